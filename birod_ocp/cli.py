@@ -1,0 +1,104 @@
+"""`birod` command line: solve and validate scenes.
+
+Exit codes: 0 success, 1 solver failure (message and advice printed), 2 bad input (nothing written).
+"""
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from importlib import resources
+from pathlib import Path
+
+__all__ = ["main"]
+
+EXIT_OK, EXIT_SOLVE_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def default_scene_text() -> str:
+    return resources.files("birod_ocp").joinpath("data/default.yaml").read_text()
+
+
+def _load(args):
+    from .scene import load_scene_text, load_scenes
+
+    if args.scene is None:
+        return load_scene_text(default_scene_text(), source="<default scene>", overrides=args.set)
+    path = Path(args.scene)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such scene file")
+    return load_scenes(path, overrides=args.set)
+
+
+def cmd_validate(args) -> int:
+    scenes = _load(args)
+    for sc in scenes:
+        print(f"{sc.source}: scene {sc.name!r} (model {sc.model}) is valid")
+    return EXIT_OK
+
+
+def cmd_solve(args) -> int:
+    from .post.output import write_outputs
+    from .problem import ModelNotAvailable, Problem
+
+    scenes = _load(args)
+    out = Path(args.out)
+    code = EXIT_OK
+    names = [sc.name for sc in scenes]
+    for sc in scenes:
+        target = out / sc.name if len(scenes) > 1 and names.count(sc.name) == 1 else out
+        if len(scenes) > 1 and names.count(sc.name) > 1:
+            target = out / f"{sc.name}-{scenes.index(sc)}"
+        try:
+            prob = Problem(sc)
+        except ModelNotAvailable as exc:
+            print(f"birod: {sc.source}: model: {exc}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        res = prob.solve()
+        o = sc.data["outputs"]
+        write_outputs(prob, res, target, samples=o["samples"], plots=o["plots"] and not args.no_plots)
+        nlp = res.nlp
+        print(f"{sc.name}: {res.status} ({res.iterations} IPOPT iterations, max residual "
+              f"{res.max_residual:.2e}, error estimate {res.error_estimate:.2e}; NLP {nlp['variables']} "
+              f"unknowns x {nlp['constraints']} constraints; build {res.timing['build_s']:.2f} s, "
+              f"solve {res.timing['solve_s']:.2f} s)")
+        if not res.success:
+            print(f"birod: {sc.name}: solve failed: {res.message}", file=sys.stderr)
+            code = EXIT_SOLVE_FAILED
+        print(f"wrote {target / 'result.json'}")
+    return code
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="birod", description="Growing birods as collocation NLPs (IPOPT).")
+    ap.add_argument("-v", "--verbose", action="store_true", help="log progress")
+    sub = ap.add_subparsers(dest="command", required=True)
+    for name, helptext in (("solve", "solve a scene (the embedded default scene if none is given)"),
+                           ("validate", "check a scene file and report the first error")):
+        p = sub.add_parser(name, help=helptext)
+        p.add_argument("scene", nargs="?" if name == "solve" else None, help="scene YAML file")
+        p.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
+                       help="override a scene value (validated like the file); repeatable")
+        if name == "solve":
+            p.add_argument("--out", default="birod-out", help="output directory (default ./birod-out)")
+            p.add_argument("--no-plots", action="store_true", help="skip PNG figures")
+    return ap
+
+
+def main(argv=None) -> int:
+    from .errors import SceneError
+
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, format="%(message)s")
+    try:
+        return {"solve": cmd_solve, "validate": cmd_validate}[args.command](args)
+    except SceneError as exc:
+        print(f"birod: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except (FileNotFoundError, IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
+        print(f"birod: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+if __name__ == "__main__":
+    sys.exit(main())

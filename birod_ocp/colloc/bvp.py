@@ -1,0 +1,129 @@
+"""Model-agnostic boundary-value problem for a differential-algebraic system (the 'model' layer output).
+
+On the normalised coordinate s in [0, 1]:
+
+    x'(s) = f(x, z, w, p, s)          ODE (nx)
+    0     = h(x, z, w, p, s)          algebraic constraints (nz), e.g. constitutive laws
+    0     = r(x(0), x(1), w, p)       boundary conditions (nr = nx + nw for a square system)
+
+x are states, z algebraic unknowns, w unknown constants (e.g. a uniform growth ratio g^-), p
+parameters fixed per solve (growth time t, loads, design values). Optional: objective
+terminal(xa, xb, w, p) + int_0^1 quad ds, and path inequalities lb <= c(x, z, w, p, s) <= ub.
+
+Scales are the nominal magnitudes of each unknown and residual, chosen by the model from the
+scene's own units (lengths, stiffnesses). They make the NLP dimensionless and define the
+dimensionless residuals used for the success check.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+__all__ = ["BVP", "Guess"]
+
+
+def _arr(v, n, default):
+    if v is None:
+        return np.full(n, default, float)
+    a = np.atleast_1d(np.asarray(v, float))
+    if a.size == 1 and n != 1:
+        a = np.full(n, float(a[0]))
+    if a.shape != (n,):
+        raise ValueError(f"expected {n} values, got {a.shape}")
+    return a
+
+
+@dataclass
+class BVP:
+    s: ca.SX
+    x: ca.SX
+    z: ca.SX
+    w: ca.SX
+    p: ca.SX
+    f: ca.SX
+    h: ca.SX
+    xa: ca.SX
+    xb: ca.SX
+    r: ca.SX
+    x_names: tuple
+    z_names: tuple = ()
+    w_names: tuple = ()
+    p_names: tuple = ()
+    x_scale: np.ndarray | None = None
+    z_scale: np.ndarray | None = None
+    w_scale: np.ndarray | None = None
+    h_scale: np.ndarray | None = None
+    r_scale: np.ndarray | None = None
+    x_lb: np.ndarray | None = None
+    x_ub: np.ndarray | None = None
+    z_lb: np.ndarray | None = None
+    z_ub: np.ndarray | None = None
+    w_lb: np.ndarray | None = None
+    w_ub: np.ndarray | None = None
+    quad: ca.SX | None = None
+    terminal: ca.SX | None = None
+    c: ca.SX | None = None
+    c_lb: np.ndarray | None = None
+    c_ub: np.ndarray | None = None
+
+    def __post_init__(self):
+        self.nx, self.nz, self.nw, self.np = (v.numel() for v in (self.x, self.z, self.w, self.p))
+        self.nr = self.r.numel()
+        if self.f.numel() != self.nx or self.h.numel() != self.nz:
+            raise ValueError("f must have nx rows and h nz rows")
+        if len(self.x_names) != self.nx or len(self.z_names) != self.nz or len(self.w_names) != self.nw:
+            raise ValueError("one name per state / algebraic unknown / constant is required")
+        self.x_scale = _arr(self.x_scale, self.nx, 1.0)
+        self.z_scale = _arr(self.z_scale, self.nz, 1.0)
+        self.w_scale = _arr(self.w_scale, self.nw, 1.0)
+        self.h_scale = _arr(self.h_scale, self.nz, 1.0)
+        self.r_scale = _arr(self.r_scale, self.nr, 1.0)
+        for name, n, d in (("x_lb", self.nx, -np.inf), ("x_ub", self.nx, np.inf), ("z_lb", self.nz, -np.inf),
+                           ("z_ub", self.nz, np.inf), ("w_lb", self.nw, -np.inf), ("w_ub", self.nw, np.inf)):
+            setattr(self, name, _arr(getattr(self, name), n, d))
+        for sc in (self.x_scale, self.z_scale, self.w_scale, self.h_scale, self.r_scale):
+            if np.any(~np.isfinite(sc)) or np.any(sc <= 0):
+                raise ValueError("scales must be positive and finite")
+        self.nc = 0 if self.c is None else self.c.numel()
+        if self.nc:
+            self.c_lb = _arr(self.c_lb, self.nc, -np.inf)
+            self.c_ub = _arr(self.c_ub, self.nc, np.inf)
+
+    @property
+    def is_square(self) -> bool:
+        return self.nr == self.nx + self.nw and self.nc == 0
+
+    def functions(self):
+        """Named CasADi Functions of the problem (f, h, r, c, quad, terminal)."""
+        args = [self.x, self.z, self.w, self.p, self.s]
+        names = ["x", "z", "w", "p", "s"]
+        out = {
+            "f": ca.Function("f", args, [self.f], names, ["f"]),
+            "h": ca.Function("h", args, [self.h], names, ["h"]),
+            "r": ca.Function("r", [self.xa, self.xb, self.w, self.p], [self.r], ["xa", "xb", "w", "p"], ["r"]),
+        }
+        zero = ca.SX(0)
+        out["quad"] = ca.Function("quad", args, [self.quad if self.quad is not None else zero])
+        out["terminal"] = ca.Function("terminal", [self.xa, self.xb, self.w, self.p],
+                                      [self.terminal if self.terminal is not None else zero])
+        out["c"] = ca.Function("c", args, [self.c if self.c is not None else ca.SX(0, 1)])
+        return out
+
+
+@dataclass
+class Guess:
+    """Initial guess: callables of s (array (m,)) returning (n, m) arrays, or constants."""
+
+    x: object = 0.0
+    z: object = 0.0
+    w: object = 0.0
+
+    @staticmethod
+    def sample(spec, s: np.ndarray, n: int) -> np.ndarray:
+        if callable(spec):
+            v = np.asarray(spec(s), float).reshape(n, s.size)
+        else:
+            v = np.broadcast_to(np.asarray(spec, float).reshape(-1, 1) if np.ndim(spec) else float(spec), (n, s.size))
+        return np.array(v, float)

@@ -1,0 +1,57 @@
+"""Piecewise collocation polynomials of a solved transcription, evaluated anywhere on [0, 1]."""
+from __future__ import annotations
+
+import numpy as np
+
+from .scheme import CollocationScheme, lagrange_basis
+
+__all__ = ["Trajectory"]
+
+
+class Trajectory:
+    """States x(s) (degree d per interval) and algebraic unknowns z(s) (degree d-1 through the
+    collocation points) on the normalised coordinate s in [0, 1].
+
+    Xc (nx, N(d+1)) node values, Zc (nz, N d) collocation values, XN (nx,), w (nw,).
+    """
+
+    def __init__(self, scheme: CollocationScheme, mesh, Xc, Zc, XN, w, x_names, z_names, w_names):
+        self.scheme, self.mesh = scheme, np.asarray(mesh, float)
+        self.N, d = self.mesh.size - 1, scheme.degree
+        self.Xc, self.Zc, self.XN, self.w = Xc, Zc, XN, w
+        self.x_names, self.z_names, self.w_names = tuple(x_names), tuple(z_names), tuple(w_names)
+        self._X = Xc.reshape(Xc.shape[0], self.N, d + 1)  # (nx, N, d+1)
+        self._Z = Zc.reshape(Zc.shape[0], self.N, d)
+
+    def _locate(self, s):
+        s = np.clip(np.atleast_1d(np.asarray(s, float)), 0.0, 1.0)
+        i = np.clip(np.searchsorted(self.mesh, s, side="right") - 1, 0, self.N - 1)
+        h = self.mesh[i + 1] - self.mesh[i]
+        return s, i, (s - self.mesh[i]) / h, h
+
+    def x(self, s, derivative: bool = False) -> np.ndarray:
+        """States (nx, m) at s (m,); with derivative=True, dx/ds."""
+        s, i, tau, h = self._locate(s)
+        L, dL = lagrange_basis(self.scheme.nodes, tau)  # (d+1, m)
+        B = dL / h if derivative else L
+        return np.einsum("knj,jn->kn", self._X[:, i, :], B)
+
+    def z(self, s) -> np.ndarray:
+        """Algebraic unknowns (nz, m) at s (m,) (interpolated through the collocation points)."""
+        s, i, tau, _ = self._locate(s)
+        if self.scheme.degree == 1:
+            return self._Z[:, i, 0]
+        L, _ = lagrange_basis(self.scheme.tau, tau)
+        return np.einsum("knj,jn->kn", self._Z[:, i, :], L)
+
+    def __getitem__(self, name: str):
+        """Named access: a callable of s for states / algebraic unknowns, a float for constants."""
+        if name in self.x_names:
+            k = self.x_names.index(name)
+            return lambda s: self.x(s)[k]
+        if name in self.z_names:
+            k = self.z_names.index(name)
+            return lambda s: self.z(s)[k]
+        if name in self.w_names:
+            return float(self.w[self.w_names.index(name)])
+        raise KeyError(f"no unknown named {name!r}; have {self.x_names + self.z_names + self.w_names}")

@@ -1,0 +1,64 @@
+"""Sub-rod tension laws n3 = k(alpha) (paper (4.7), (4.11), (4.17)), shared by every model.
+
+Each law is built from a rod's normalized scene entry and evaluated at that rod's own initial arc
+length s0 and growth time t (CasADi or float). `stiffness` is dn3/dalpha at alpha = 1 (the small
+strain stretching stiffness: EA for linear, 3 mu for neo-Hookean and Fung).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+__all__ = ["Linear", "NeoHookean", "Fung", "tension_law"]
+
+
+@dataclass(frozen=True)
+class Linear:
+    EA: object
+
+    def n3(self, alpha):  # (4.7)
+        return self.EA * (alpha - 1)
+
+    @property
+    def stiffness(self):
+        return self.EA
+
+
+@dataclass(frozen=True)
+class NeoHookean:
+    mu: object
+
+    def n3(self, alpha):  # (4.11)
+        return self.mu * (alpha**2 - 1 / alpha)
+
+    @property
+    def stiffness(self):
+        return 3 * self.mu
+
+
+@dataclass(frozen=True)
+class Fung:
+    mu: object
+    nu: object
+
+    def n3(self, alpha):  # (4.17): neo-Hookean times exp(nu (alpha^2 + 2/alpha - 3))
+        return self.mu * (alpha**2 - 1 / alpha) * ca.exp(self.nu * (alpha**2 + 2 / alpha - 3))
+
+    @property
+    def stiffness(self):
+        return 3 * self.mu
+
+
+def tension_law(rod: dict, s0, t):
+    """The tension law of a normalized rod entry at (s0, t)."""
+    law = rod["tension_law"]
+    env = {"s0": s0, "t": t}
+    kind = law["kind"]
+    if kind == "linear":
+        return Linear(rod["stiffness"]["stretch"].casadi(**env))
+    if kind == "neo_hookean":
+        return NeoHookean(law["mu"].casadi(**env))
+    if kind == "fung":
+        return Fung(law["mu"].casadi(**env), law["nu"].casadi(**env))
+    raise ValueError(f"unknown tension law {kind!r}")

@@ -1,0 +1,130 @@
+"""The model interface: scene -> BVP (+ guess, post-processing). Drivers (CLI, sweeps, design)
+use only this interface and never the physics."""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from ..colloc.bvp import BVP, Guess
+
+__all__ = ["Model", "Builder"]
+
+
+class Builder:
+    """Collects named unknowns, equations and scales while a model writes its physics once."""
+
+    def __init__(self):
+        self.s = ca.SX.sym("sigma")
+        self.x, self.z, self.w, self.p = [], [], [], []
+        self.f, self.h, self.r, self.post = [], [], [], {}
+        self.scales = {}
+        self.bounds = {}
+        self.h_scale, self.r_scale = [], []
+        self.r_names = []
+
+    def _add(self, where, name, scale, lb=-np.inf, ub=np.inf):
+        v = ca.SX.sym(name)
+        where.append((name, v))
+        self.scales[name] = float(scale)
+        self.bounds[name] = (lb, ub)
+        return v
+
+    def state(self, name, scale=1.0, lb=-np.inf, ub=np.inf):
+        return self._add(self.x, name, scale, lb, ub)
+
+    def algebraic(self, name, scale=1.0, lb=-np.inf, ub=np.inf):
+        return self._add(self.z, name, scale, lb, ub)
+
+    def constant(self, name, scale=1.0, lb=-np.inf, ub=np.inf):
+        return self._add(self.w, name, scale, lb, ub)
+
+    def parameter(self, name):
+        v = ca.SX.sym(name)
+        self.p.append((name, v))
+        return v
+
+    def ode(self, name, rhs):
+        self.f.append((name, rhs))
+
+    def equation(self, residual, scale):
+        self.h.append(residual)
+        self.h_scale.append(float(scale))
+
+    def boundary(self, name, residual, scale):
+        self.r.append(residual)
+        self.r_scale.append(float(scale))
+        self.r_names.append(name)
+
+    def output(self, name, expr):
+        """A named quantity of (x, z, w, p, s) sampled in results (stresses, sub-rod stretches...)."""
+        self.post[name] = expr
+
+    def output_function(self) -> ca.Function:
+        args = [ca.vertcat(*[v for _, v in g]) if g else ca.SX(0, 1) for g in (self.x, self.z, self.w, self.p)]
+        names = list(self.post)
+        return ca.Function("outputs", args + [self.s], [self.post[n] for n in names],
+                           ["x", "z", "w", "p", "s"], names)
+
+    def bvp(self) -> BVP:
+        xn = [n for n, _ in self.x]
+        fdict = dict(self.f)
+        if set(fdict) != set(xn):
+            raise ValueError(f"one ODE per state: states {xn}, ODEs {list(fdict)}")
+        x = ca.vertcat(*[v for _, v in self.x])
+        xa, xb = ca.SX.sym("xa", len(xn)), ca.SX.sym("xb", len(xn))
+        r = ca.vertcat(*self.r) if self.r else ca.SX(0, 1)
+        # boundary residuals are written with a(name)/b(name) = ca.SX states at the ends
+        r = ca.substitute(r, ca.vertcat(self._ends["a"], self._ends["b"]), ca.vertcat(xa, xb)) if self.r else r
+        sc = lambda group: np.array([self.scales[n] for n, _ in group])
+        lb = lambda group: np.array([self.bounds[n][0] for n, _ in group])
+        ub = lambda group: np.array([self.bounds[n][1] for n, _ in group])
+        return BVP(
+            s=self.s, x=x, z=ca.vertcat(*[v for _, v in self.z]) if self.z else ca.SX(0, 1),
+            w=ca.vertcat(*[v for _, v in self.w]) if self.w else ca.SX(0, 1),
+            p=ca.vertcat(*[v for _, v in self.p]) if self.p else ca.SX(0, 1),
+            f=ca.vertcat(*[fdict[n] for n in xn]), h=ca.vertcat(*self.h) if self.h else ca.SX(0, 1),
+            xa=xa, xb=xb, r=r, x_names=tuple(xn), z_names=tuple(n for n, _ in self.z),
+            w_names=tuple(n for n, _ in self.w), p_names=tuple(n for n, _ in self.p),
+            x_scale=sc(self.x), z_scale=sc(self.z), w_scale=sc(self.w), h_scale=self.h_scale or None,
+            r_scale=self.r_scale or None, x_lb=lb(self.x), x_ub=ub(self.x), z_lb=lb(self.z), z_ub=ub(self.z),
+            w_lb=lb(self.w), w_ub=ub(self.w))
+
+    def ends(self):
+        """Symbols for the states at s = 0 ('a') and s = 1 ('b'), by name, for boundary conditions."""
+        xn = [n for n, _ in self.x]
+        a = ca.SX.sym("a", len(xn))
+        b = ca.SX.sym("b", len(xn))
+        self._ends = {"a": a, "b": b}
+        return ({n: a[i] for i, n in enumerate(xn)}, {n: b[i] for i, n in enumerate(xn)})
+
+
+class Model:
+    """Base class. A model sets: name, effects (list of str), parameters (dict name -> value),
+    and implements bvp(), guess(), post_expressions() and summary(result)."""
+
+    name = "model"
+
+    def __init__(self, scene):
+        self.scene = scene
+        self.data = scene.data
+
+    # to implement --------------------------------------------------------------------------------
+    def bvp(self) -> BVP:
+        raise NotImplementedError
+
+    def guess(self) -> Guess:
+        return Guess()
+
+    def summary(self, result) -> dict:
+        return {}
+
+    # shared --------------------------------------------------------------------------------------
+    @property
+    def parameter_values(self) -> np.ndarray:
+        return np.array([self.parameters[n] for n in self.bvp_cached.p_names], float)
+
+    @property
+    def bvp_cached(self) -> BVP:
+        if not hasattr(self, "_bvp"):
+            self._bvp = self.bvp()
+        return self._bvp

@@ -1,0 +1,83 @@
+"""Scene -> model -> transcription -> solver, built once; `Problem.solve` re-solves with new
+parameters and warm starts (sweeps and design drive this object, not the physics)."""
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+
+from .colloc.scheme import make_scheme
+from .colloc.solve import Solver
+from .models.line import LineModel, sample_outputs
+from .result import SolveResult
+
+__all__ = ["Problem", "MODELS", "solve_scene", "ModelNotAvailable"]
+log = logging.getLogger(__name__)
+
+MODELS = {"line": LineModel}
+
+
+class ModelNotAvailable(Exception):
+    """The scene is valid but its model is not implemented in this version."""
+
+
+class Problem:
+    """A built birod problem.
+
+    >>> prob = Problem(scene)            # builds the NLP once
+    >>> res = prob.solve()               # scene parameter values, model's initial guess
+    >>> res2 = prob.solve(p={"t": 2.0}, guess=res)   # new growth time, primal-dual warm start
+    """
+
+    def __init__(self, scene, mesh=None):
+        if scene.model not in MODELS:
+            raise ModelNotAvailable(f"model {scene.model!r} is not available in this version of birod_ocp "
+                                    f"(available: {', '.join(sorted(MODELS))})")
+        self.scene = scene
+        self.model = MODELS[scene.model](scene)
+        self.bvp = self.model.bvp_cached
+        opts = scene.data["solve"]
+        self.scheme = make_scheme(opts["scheme"], opts["degree"])
+        if mesh is None:
+            mesh = opts.get("mesh") or np.linspace(0.0, 1.0, opts["intervals"] + 1)
+        self.tolerance = opts["tolerance"]
+        self.solver = Solver(self.bvp, self.scheme, mesh, tolerance=opts["tolerance"],
+                             max_iter=opts["max_iter"], ipopt=opts.get("ipopt") or {})
+
+    @property
+    def parameter_names(self) -> tuple:
+        return self.bvp.p_names
+
+    def parameters(self, p=None) -> np.ndarray:
+        vals = dict(self.model.parameters)
+        if p is not None:
+            unknown = set(p) - set(vals)
+            if unknown:
+                raise KeyError(f"unknown parameter(s) {sorted(unknown)}; this problem has {sorted(vals)}")
+            vals.update(p)
+        return np.array([vals[n] for n in self.bvp.p_names], float)
+
+    def solve(self, p: dict | None = None, guess=None) -> SolveResult:
+        res = self.solver.solve(self.parameters(p), guess if guess is not None else self.model.guess())
+        res.model = self.scene.model
+        res.effects = list(self.model.effects)
+        res.parameters = dict(zip(self.bvp.p_names, map(float, res.p if res.p is not None else [])))
+        if res.trajectory is not None and np.isfinite(res.max_residual):
+            try:
+                res.summary = self.model.summary(res)
+            except Exception as exc:  # a summary must never hide the solve status
+                log.warning("summary failed: %s", exc)
+                res.summary = {}
+        return res
+
+    def samples(self, res: SolveResult, m: int) -> dict:
+        """Arc-length samples of every state and output (for solution.npz)."""
+        sigma = np.linspace(0.0, 1.0, m)
+        out = {"sigma": sigma}
+        out.update(sample_outputs(self.model, res, sigma))
+        return out
+
+
+def solve_scene(scene) -> tuple[Problem, SolveResult]:
+    prob = Problem(scene)
+    return prob, prob.solve()

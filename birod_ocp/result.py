@@ -1,0 +1,107 @@
+"""Result objects: status, message with a remedy, honest success, sizes, timings."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["SolveResult", "classify", "TERMINATION_MESSAGES"]
+
+CONVERGED = {"Solve_Succeeded", "Solved_To_Acceptable_Level", "Feasible_Point_Found"}
+
+# IPOPT return_status -> (status, message with remedy)
+TERMINATION_MESSAGES = {
+    "Solve_Succeeded": ("converged", "IPOPT converged."),
+    "Solved_To_Acceptable_Level": ("converged_acceptable", "IPOPT stopped at its acceptable level."),
+    "Feasible_Point_Found": ("converged_feasible", "IPOPT found a feasible point."),
+    "Maximum_Iterations_Exceeded": ("max_iter", "IPOPT reached solve.max_iter without converging. "
+                                    "Try a larger solve.max_iter, a better initial guess, or reach this "
+                                    "state by continuation (a sweep from an easier scene)."),
+    "Maximum_CpuTime_Exceeded": ("max_time", "IPOPT ran out of time. Try a coarser mesh or a warm start."),
+    "Infeasible_Problem_Detected": ("infeasible", "IPOPT found the equations locally infeasible: the boundary "
+                                    "conditions may contradict the birod (e.g. an inextensible birod held "
+                                    "with its ends farther apart than its length). Check the boundary block."),
+    "Restoration_Failed": ("restoration_failed", "IPOPT's restoration phase failed: the equations could not "
+                           "be satisfied from this start. Check boundary conditions for compatibility, try a "
+                           "better initial guess, or approach the state by continuation."),
+    "Search_Direction_Becomes_Too_Small": ("stalled", "IPOPT's step became too small. Try tightening or "
+                                           "loosening solve.tolerance, or a different initial guess."),
+    "Invalid_Number_Detected": ("invalid_number", "NaN or inf appeared while evaluating the equations "
+                                "(e.g. a stretch reaching 0 in a 1/alpha law, an exponential overflowing). "
+                                "Try a closer initial guess or continuation."),
+    "Error_In_Step_Computation": ("linear_solver", "IPOPT's linear solver failed. Try a finer or coarser mesh."),
+    "Not_Enough_Degrees_Of_Freedom": ("overdetermined", "More equations than unknowns: check the boundary "
+                                      "conditions (one per state)."),
+    "Diverging_Iterates": ("diverging", "Iterates diverged: the problem may be unbounded or badly scaled."),
+    "User_Requested_Stop": ("stopped", "The solve was stopped by the user."),
+}
+
+
+def classify(ipopt_status: str, max_residual: float, tolerance: float):
+    """(status, message, success): success needs convergence AND residuals below tolerance."""
+    status, message = TERMINATION_MESSAGES.get(
+        ipopt_status, ("solver_error", f"IPOPT ended with {ipopt_status}. Try another initial guess or mesh."))
+    if ipopt_status in CONVERGED:
+        if np.isfinite(max_residual) and max_residual <= tolerance:
+            return "success", f"{message} Max residual {max_residual:.2e} <= tolerance {tolerance:.1e}.", True
+        return ("residual_too_large", f"{message} But the max dimensionless residual {max_residual:.2e} exceeds "
+                f"the tolerance {tolerance:.1e}: not trusted. Try a finer mesh, a larger solve.max_iter or "
+                "a looser solve.tolerance.", False)
+    return status, message, False
+
+
+@dataclass
+class SolveResult:
+    status: str
+    message: str
+    success: bool
+    ipopt_status: str
+    iterations: int
+    timing: dict
+    nlp: dict
+    max_residual: float
+    residuals: dict
+    error_estimate: float
+    trajectory: object = None
+    p: np.ndarray | None = None
+    warm_started: bool = False
+    raw: dict | None = field(default=None, repr=False)
+    model: str = ""
+    effects: list = field(default_factory=list)
+    parameters: dict = field(default_factory=dict)
+    summary: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        """The JSON-serialisable record written to result.json (keys documented in the README)."""
+        return {
+            "status": self.status, "success": bool(self.success), "message": self.message,
+            "model": self.model, "effects": list(self.effects), "nlp": dict(self.nlp),
+            "timing": {k: float(v) for k, v in self.timing.items()}, "iterations": int(self.iterations),
+            "ipopt_status": self.ipopt_status, "max_residual": _num(self.max_residual),
+            "residuals": {k: _num(v) for k, v in self.residuals.items()},
+            "error_estimate": _num(self.error_estimate), "parameters": dict(self.parameters),
+            "warm_started": bool(self.warm_started), "summary": _jsonable(self.summary),
+        }
+
+    @classmethod
+    def failed(cls, status, message, nlp, build_s):
+        return cls(status=status, message=message, success=False, ipopt_status="not_run", iterations=0,
+                   timing={"build_s": build_s, "solve_s": 0.0}, nlp=nlp, max_residual=float("inf"),
+                   residuals={}, error_estimate=float("inf"))
+
+
+def _num(v):
+    v = float(v)
+    return v if np.isfinite(v) else None
+
+
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, (np.floating, float)):
+        return _num(obj)
+    if isinstance(obj, (np.integer, int)) and not isinstance(obj, bool):
+        return int(obj)
+    return obj
