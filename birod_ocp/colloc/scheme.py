@@ -92,6 +92,8 @@ class CollocationScheme:
 
 
 def _points(kind: str, d: int) -> np.ndarray:
+    if not (isinstance(d, (int, np.integer)) and 1 <= d <= 9):
+        raise ValueError(f"collocation degree must be an integer 1..9, got {d!r}")
     return np.array(ca.collocation_points(d, kind), float)
 
 
