@@ -7,7 +7,7 @@ import numpy as np
 
 from ..colloc.bvp import BVP, Guess
 
-__all__ = ["Model", "Builder"]
+__all__ = ["Model", "Builder", "consistent_z", "sample_outputs"]
 
 
 class Builder:
@@ -128,3 +128,33 @@ class Model:
         if not hasattr(self, "_bvp"):
             self._bvp = self.bvp()
         return self._bvp
+
+
+def consistent_z(bvp, tr, p, sigma) -> np.ndarray:
+    """Algebraic unknowns at sigma made consistent with the states: Newton on h(x(s), z, w, p, s) = 0
+    from the interpolated z (which is only accurate to O(h^d) between collocation points)."""
+    Z0 = tr.z(sigma)
+    if bvp.nz == 0:
+        return Z0
+    m = sigma.size
+    rest = ca.vertcat(bvp.x, bvp.w, bvp.p, bvp.s)
+    rf = ca.rootfinder("zc", "newton", ca.Function("hz", [bvp.z, rest], [bvp.h]),
+                       {"error_on_fail": False, "abstol": 1e-14})
+    R = np.vstack([tr.x(sigma), np.tile(np.asarray(tr.w, float).reshape(-1, 1), (1, m)),
+                   np.tile(np.asarray(p if p is not None else [], float).reshape(-1, 1), (1, m)), sigma[None, :]])
+    Z = np.array(rf.map(m)(Z0, R))
+    bad = ~np.all(np.isfinite(Z), axis=0) | (np.abs(Z - Z0).max(axis=0) > 1e-3 * (1 + np.abs(Z0).max(axis=0)))
+    Z[:, bad] = Z0[:, bad]
+    return Z
+
+
+def sample_outputs(model, result, sigma) -> dict:
+    """Every named output of `model` at normalized coordinates sigma (m,), as numpy arrays."""
+    tr = result.trajectory
+    fn = model.B.output_function()
+    m = sigma.size
+    X, Z = tr.x(sigma), consistent_z(model.bvp_cached, tr, result.p, sigma)
+    W = np.tile(np.asarray(tr.w, float).reshape(-1, 1), (1, m))
+    P = np.tile(np.asarray(result.p, float).reshape(-1, 1), (1, m))
+    res = fn.map(m)(x=X, z=Z, w=W, p=P, s=sigma)
+    return {k: np.array(v).ravel() for k, v in res.items()}

@@ -16,9 +16,9 @@ import numpy as np
 from ..colloc.bvp import Guess
 from ..growth import growth_maps
 from ..laws import tension_law
-from .base import Builder, Model
+from .base import Builder, Model, sample_outputs
 
-__all__ = ["LineModel"]
+__all__ = ["LineModel", "sample_outputs"]
 
 
 class LineModel(Model):
@@ -70,7 +70,12 @@ class LineModel(Model):
         # Step 3: the loaded birod
         r = b.state("r", L0m)
         N3 = b.state("N3", k_ref)
-        S = b.state("S", L0m) if "nonuniform_reference" in effects else None
+        # the map S <-> S0^- (4.6) needs a state only when dS/ds0 varies along the rod
+        if "nonuniform_reference" in effects or ca.depends_on(ca.SX(gm_.dS_minus), b.s):
+            S = b.state("S", L0m)
+            effects.append("arc_length_map")
+        else:
+            S = None
         if any(self.inext.values()):
             alpha = ca.SX(1.0)
         else:
@@ -122,7 +127,7 @@ class LineModel(Model):
         for name, expr in (("s0", s0), ("alpha", alpha), ("alpha_minus", alpha / g_minus),
                            ("alpha_plus", alpha / g_plus), ("n3_minus", n_minus), ("n3_plus", n_plus),
                            ("N3", N3), ("r", r), ("g", g), ("g_minus", g_minus), ("g_plus", g_plus),
-                           ("dS_ds0", dS)):
+                           ("dS_ds0", dS), ("S", S if S is not None else s0 * dS)):
             b.output(name, ca.SX(expr))
         self._dS, self._g_minus, self._g, self._law, self._S = dS, g_minus, g, law, S
         self._uniform = uniform
@@ -208,7 +213,7 @@ class LineModel(Model):
     def summary(self, result) -> dict:
         """Reference length L, g^- range, birod stiffness dN3/dalpha at alpha = 1, end values."""
         out = sample_outputs(self, result, np.linspace(0.0, 1.0, 257))
-        S_L = float(np.trapezoid(out["dS_ds0"], out["s0"]))
+        S_L = float(out["S"][-1])
         summ = {
             "reference_length_L": S_L,
             "g": _range(out["g"]), "g_minus": _range(out["g_minus"]), "g_plus": _range(out["g_plus"]),
@@ -234,22 +239,10 @@ class LineModel(Model):
         dN = ca.jacobian(N3, a)
         args = [a, self.B.s] + ([gm] if self.B.w else []) + ([p for _, p in self.B.p])
         fn = ca.Function("dN", args, [dN])
-        vals = [1.0, 0.5] + ([gmv] if self.B.w else []) + [self.parameters[n] for n, _ in self.B.p]
+        vals = [1.0, 0.5] + ([gmv] if self.B.w else []) + list(np.asarray(result.p, float))
         return float(fn(*vals))
 
 
 def _range(v):
     v = np.asarray(v, float)
     return {"min": float(v.min()), "max": float(v.max()), "mean": float(v.mean())}
-
-
-def sample_outputs(model, result, sigma) -> dict:
-    """Every named output of `model` at normalized coordinates sigma (m,), as numpy arrays."""
-    tr = result.trajectory
-    fn = model.B.output_function()
-    m = sigma.size
-    X, Z = tr.x(sigma), tr.z(sigma)
-    W = np.tile(np.asarray(tr.w, float).reshape(-1, 1), (1, m))
-    P = np.tile(np.asarray(result.p, float).reshape(-1, 1), (1, m))
-    res = fn.map(m)(x=X, z=Z, w=W, p=P, s=sigma)
-    return {k: np.array(v).ravel() for k, v in res.items()}
