@@ -30,6 +30,10 @@ class LineModel(Model):
         rods = d["rods"]
         self.L0m = float(rods["minus"]["length"])
         self.inext = {k: bool(rods[k]["inextensible"]) for k in ("minus", "plus")}
+        ends = d["boundary"]
+        if all(ends[e].get("force") is not None for e in ("start", "end")):
+            raise scene.error("boundary", "at least one end with a position (fixed)",
+                              "forces at both ends: the rigid translation of the birod is undetermined")
         self._build()
 
     # -- physics -------------------------------------------------------------------------------
@@ -117,12 +121,11 @@ class LineModel(Model):
                 b.boundary(f"{end}.force", xs["N3"] - (P if end == "end" else -P), k_ref)
             else:
                 pos = bc.get("position")
-                pos = (0.0 if end == "start" else None) if pos is None else (
-                    float(pos.value) if hasattr(pos, "value") else float(pos))
-                if pos is None:
-                    raise self.scene.error("boundary.end", "a position (number) for a fixed end",
-                                           "'fixed' with no position (the end's position is unknown "
-                                           "before the reference state is solved)")
+                if pos is None:  # 'fixed' / null: the reference position (r(0) = 0, r(L) = L)
+                    pos = 0.0 if end == "start" else (
+                        xs["S"] if S is not None else L0m * ca.substitute(ca.SX(dS), b.s, 1.0))
+                else:
+                    pos = float(pos.value) if hasattr(pos, "value") else float(pos)
                 b.boundary(f"{end}.position", xs["r"] - pos, L0m)
         for name, expr in (("s0", s0), ("alpha", alpha), ("alpha_minus", alpha / g_minus),
                            ("alpha_plus", alpha / g_plus), ("n3_minus", n_minus), ("n3_plus", n_plus),

@@ -1,0 +1,379 @@
+"""Safe arithmetic expressions for scene values, e.g. ``"1 + 1.2e-5*t"`` or ``"0.9*sin(pi*s0/L)"``.
+
+User text is never handed to Python's ``eval`` (nor to ``ast``): a small tokenizer and a
+precedence-climbing parser build a tiny tuple AST, and one recursive builder turns it into
+numpy arrays or CasADi expressions depending on a function table.
+
+Grammar (lowest to highest precedence)::
+
+    expr   := term (('+' | '-') term)*
+    term   := unary (('*' | '/') unary)*
+    unary  := ('+' | '-') unary | power
+    power  := atom (('^' | '**') unary)?        # right-associative; -2^2 == -4, 2^-1 == 0.5
+    atom   := number | name | name '(' expr [',' expr] ')' | '(' expr ')'
+
+Functions: sin cos tan asin acos atan atan2(y, x) sinh cosh tanh exp log sqrt abs
+min(a, b) max(a, b).  Constant: ``pi``.  Symbols are those the caller allows.
+
+AST nodes: ``('num', float)``, ``('sym', name)``, ``('neg', a)``, ``('bin', op, a, b)`` with op in
+``+ - * / ^``, ``('call', name, (args...))``.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Iterable
+
+import casadi as ca
+import numpy as np
+
+__all__ = ["Expr", "ExprError", "parse", "constant", "FUNCTIONS", "CONSTANTS"]
+
+
+class ExprError(ValueError):
+    """A syntax error or a disallowed name in an expression; ``column`` is 1-based (or None)."""
+
+    def __init__(self, message: str, text: str = "", column: int | None = None):
+        self.text = text
+        self.column = column
+        where = f" at column {column}" if column is not None else ""
+        super().__init__(f"{message}{where} in {text!r}" if text else f"{message}{where}")
+
+
+# name -> (number of arguments, numpy implementation, casadi implementation)
+FUNCTIONS = {
+    "sin": (1, np.sin, ca.sin), "cos": (1, np.cos, ca.cos), "tan": (1, np.tan, ca.tan),
+    "asin": (1, np.arcsin, ca.asin), "acos": (1, np.arccos, ca.acos),
+    "atan": (1, np.arctan, ca.atan), "atan2": (2, np.arctan2, ca.atan2),
+    "sinh": (1, np.sinh, ca.sinh), "cosh": (1, np.cosh, ca.cosh), "tanh": (1, np.tanh, ca.tanh),
+    "exp": (1, np.exp, ca.exp), "log": (1, np.log, ca.log), "sqrt": (1, np.sqrt, ca.sqrt),
+    "abs": (1, np.abs, ca.fabs), "min": (2, np.minimum, ca.fmin), "max": (2, np.maximum, ca.fmax),
+}
+CONSTANTS = {"pi": math.pi}
+
+_TOKEN = re.compile(r"""
+    (?P<ws>\s+)
+  | (?P<num>(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)
+  | (?P<name>[A-Za-z_][A-Za-z_0-9]*)
+  | (?P<op>\*\*|[-+*/^(),])
+""", re.VERBOSE)
+
+
+def _tokenize(text: str) -> list[tuple[str, str, int]]:
+    """``[(kind, value, column)]`` ending with ``('end', '', len+1)``; columns are 1-based."""
+    tokens, pos = [], 0
+    while pos < len(text):
+        m = _TOKEN.match(text, pos)
+        if m is None:
+            raise ExprError(f"unexpected character {text[pos]!r}", text, pos + 1)
+        if m.lastgroup != "ws":
+            value = "^" if m.group() == "**" else m.group()
+            tokens.append((m.lastgroup, value, pos + 1))
+        pos = m.end()
+    tokens.append(("end", "", len(text) + 1))
+    return tokens
+
+
+class _Parser:
+    def __init__(self, text: str, symbols: frozenset[str]):
+        self.text, self.allowed = text, symbols
+        self.tokens, self.i = _tokenize(text), 0
+        self.used: set[str] = set()
+
+    def peek(self):
+        return self.tokens[self.i]
+
+    def take(self):
+        tok = self.tokens[self.i]
+        self.i += 1
+        return tok
+
+    def fail(self, message, tok):
+        raise ExprError(message, self.text, tok[2])
+
+    def expect(self, value):
+        tok = self.take()
+        if tok[1] != value or tok[0] == "end":
+            found = "end of expression" if tok[0] == "end" else repr(tok[1])
+            self.fail(f"expected {value!r}, found {found}", tok)
+
+    def parse(self):
+        if self.peek()[0] == "end":
+            self.fail("empty expression", self.peek())
+        node = self.expr()
+        tok = self.peek()
+        if tok[0] != "end":
+            self.fail(f"unexpected {tok[1]!r}", tok)
+        return node
+
+    def expr(self):
+        node = self.term()
+        while self.peek()[1] in ("+", "-") and self.peek()[0] == "op":
+            op = self.take()[1]
+            node = ("bin", op, node, self.term())
+        return node
+
+    def term(self):
+        node = self.unary()
+        while self.peek()[1] in ("*", "/") and self.peek()[0] == "op":
+            op = self.take()[1]
+            node = ("bin", op, node, self.unary())
+        return node
+
+    def unary(self):
+        tok = self.peek()
+        if tok[0] == "op" and tok[1] in ("+", "-"):
+            self.take()
+            operand = self.unary()
+            return ("neg", operand) if tok[1] == "-" else operand
+        return self.power()
+
+    def power(self):
+        base = self.atom()
+        if self.peek()[0] == "op" and self.peek()[1] == "^":
+            self.take()
+            return ("bin", "^", base, self.unary())
+        return base
+
+    def atom(self):
+        tok = self.take()
+        kind, value = tok[0], tok[1]
+        if kind == "num":
+            return ("num", float(value))
+        if kind == "name":
+            if self.peek()[1] == "(" and self.peek()[0] == "op":
+                return self.call(tok)
+            return self.name(tok)
+        if value == "(":
+            node = self.expr()
+            self.expect(")")
+            return node
+        self.fail("unexpected end of expression" if kind == "end" else f"unexpected {value!r}", tok)
+
+    def name(self, tok):
+        name = tok[1]
+        if name in CONSTANTS:
+            return ("num", CONSTANTS[name])
+        if name in self.allowed:
+            self.used.add(name)
+            return ("sym", name)
+        allowed = ", ".join(sorted(self.allowed)) or "none"
+        what = "function used without arguments" if name in FUNCTIONS else "unknown symbol"
+        self.fail(f"{what} {name!r} (allowed symbols: {allowed}; constant: pi)", tok)
+
+    def call(self, tok):
+        name = tok[1]
+        if name not in FUNCTIONS:
+            self.fail(f"unknown function {name!r} (allowed: {', '.join(sorted(FUNCTIONS))})", tok)
+        self.expect("(")
+        args = [self.expr()]
+        while self.peek()[1] == "," and self.peek()[0] == "op":
+            self.take()
+            args.append(self.expr())
+        self.expect(")")
+        arity = FUNCTIONS[name][0]
+        if len(args) != arity:
+            self.fail(f"{name}() takes {arity} argument{'s' * (arity > 1)}, got {len(args)}", tok)
+        return ("call", name, tuple(args))
+
+
+def _build(node, env, num, call):
+    """Evaluate ``node`` with symbol values ``env``; ``num`` wraps literals, ``call(name, args)``."""
+    kind = node[0]
+    if kind == "num":
+        return num(node[1])
+    if kind == "sym":
+        return env[node[1]]
+    if kind == "neg":
+        return -_build(node[1], env, num, call)
+    if kind == "call":
+        return call(node[1], [_build(a, env, num, call) for a in node[2]])
+    a, b = _build(node[2], env, num, call), _build(node[3], env, num, call)
+    op = node[1]
+    if op == "+":
+        return a + b
+    if op == "-":
+        return a - b
+    if op == "*":
+        return a * b
+    if op == "/":
+        return a / b
+    return a ** b
+
+
+def _numpy_call(name, args):
+    return FUNCTIONS[name][1](*args)
+
+
+def _casadi_call(name, args):
+    return FUNCTIONS[name][2](*args)
+
+
+_CASADI_TYPES = (ca.SX, ca.MX, ca.DM)
+
+
+class Expr:
+    """An immutable parsed expression.
+
+    Attributes: ``text`` (source text), ``symbols`` (frozenset of symbols actually used),
+    ``is_constant``, ``value`` (float; only for constants).  Combine with ``+ - * / **``
+    and numbers or other Exprs.
+    """
+
+    __slots__ = ("_text", "_ast", "_symbols", "_value")
+
+    def __init__(self, text: str, ast, symbols: Iterable[str]):
+        object.__setattr__(self, "_text", text)
+        object.__setattr__(self, "_ast", ast)
+        object.__setattr__(self, "_symbols", frozenset(symbols))
+        value = None
+        if not self._symbols:
+            with np.errstate(all="ignore"):
+                value = float(_build(ast, {}, np.float64, _numpy_call))
+        object.__setattr__(self, "_value", value)
+
+    def __setattr__(self, name, value):
+        raise AttributeError("Expr is immutable")
+
+    def __deepcopy__(self, memo):
+        return self
+
+    def __copy__(self):
+        return self
+
+    def __reduce__(self):
+        return (_rebuild, (self._text, self._ast, tuple(sorted(self._symbols))))
+
+    @property
+    def text(self) -> str:
+        return self._text
+
+    @property
+    def ast(self):
+        return self._ast
+
+    @property
+    def symbols(self) -> frozenset[str]:
+        return self._symbols
+
+    @property
+    def is_constant(self) -> bool:
+        return not self._symbols
+
+    @property
+    def value(self) -> float:
+        """The value of a constant expression (may be inf/nan, e.g. ``1/0``)."""
+        if self._value is None:
+            raise ExprError(f"expression {self._text!r} is not constant: it depends on "
+                            f"{', '.join(sorted(self._symbols))}")
+        return self._value
+
+    def _env(self, env):
+        missing = self._symbols - env.keys()
+        if missing:
+            raise ExprError(f"expression {self._text!r} needs a value for "
+                            f"{', '.join(sorted(missing))}")
+        return {k: env[k] for k in self._symbols}
+
+    def evaluate(self, **env):
+        """numpy evaluation; array arguments broadcast, result has their broadcast shape.
+
+        Extra keyword arguments are ignored, so callers may always pass ``s0=..., t=...``.
+        Returns a float when every argument is a scalar, else a float ndarray.
+        """
+        used = {k: np.asarray(v, dtype=float) for k, v in self._env(env).items()}
+        shape = np.broadcast_shapes(*(np.shape(v) for v in env.values()
+                                      if not isinstance(v, _CASADI_TYPES)))
+        with np.errstate(all="ignore"):
+            out = np.asarray(_build(self._ast, used, np.float64, _numpy_call), dtype=float)
+        if shape == () and out.shape == ():
+            return float(out)
+        return np.array(np.broadcast_to(out, np.broadcast_shapes(shape, out.shape)), dtype=float)
+
+    def casadi(self, **env):
+        """A CasADi expression; ``env`` values may be SX/MX/DM or floats (extras ignored).
+
+        The result has the type of the first SX/MX argument (a constant expression is
+        returned as such a constant), or DM when no symbolic argument is given.
+        """
+        used = self._env(env)
+        out = _build(self._ast, used, ca.DM, _casadi_call)
+        kinds = [type(v) for v in env.values() if isinstance(v, (ca.SX, ca.MX))]
+        target = kinds[0] if kinds else ca.DM
+        return out if isinstance(out, target) else target(out)
+
+    def __repr__(self):
+        return f"Expr({self._text!r})"
+
+    def __str__(self):
+        return self._text
+
+    def __eq__(self, other):
+        return isinstance(other, Expr) and self._ast == other._ast
+
+    def __hash__(self):
+        return hash(self._ast)
+
+    # -- composition (used to resolve e.g. bend2 = bend * bend_ratio) --
+    def _combine(self, op, other, reverse=False):
+        other = other if isinstance(other, Expr) else constant(other)
+        a, b = (other, self) if reverse else (self, other)
+        ast = ("bin", op, a._ast, b._ast)
+        if a.is_constant and b.is_constant:  # fold: bend*bend_ratio of numbers is a number
+            folded = Expr("", ast, ())
+            if math.isfinite(folded.value):
+                return constant(folded.value)
+        return Expr(f"({a._text}) {'**' if op == '^' else op} ({b._text})", ast,
+                    a._symbols | b._symbols)
+
+    def __add__(self, o): return self._combine("+", o)
+    def __radd__(self, o): return self._combine("+", o, True)
+    def __sub__(self, o): return self._combine("-", o)
+    def __rsub__(self, o): return self._combine("-", o, True)
+    def __mul__(self, o): return self._combine("*", o)
+    def __rmul__(self, o): return self._combine("*", o, True)
+    def __truediv__(self, o): return self._combine("/", o)
+    def __rtruediv__(self, o): return self._combine("/", o, True)
+    def __pow__(self, o): return self._combine("^", o)
+    def __rpow__(self, o): return self._combine("^", o, True)
+
+    def __neg__(self):
+        return Expr(f"-({self._text})", ("neg", self._ast), self._symbols)
+
+
+def _rebuild(text, ast, symbols):
+    return Expr(text, ast, symbols)
+
+
+def constant(value: float) -> Expr:
+    """A constant Expr; ``value`` must be a real number (not bool)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ExprError(f"expected a number, found {value!r}")
+    try:
+        value = float(value)
+    except OverflowError:
+        raise ExprError(f"number too large: {value}") from None
+    return Expr(repr(value), ("num", value), ())
+
+
+def parse(text_or_number, symbols: Iterable[str] = frozenset()) -> Expr:
+    """Parse ``text_or_number`` allowing only the given ``symbols``; raises :class:`ExprError`.
+
+    Numbers (int/float, not bool) give constant Exprs; an existing Expr is re-checked
+    against ``symbols`` and returned.
+    """
+    allowed = frozenset(symbols)
+    if isinstance(text_or_number, Expr):
+        extra = text_or_number.symbols - allowed
+        if extra:
+            raise ExprError(f"unknown symbol {sorted(extra)[0]!r} (allowed symbols: "
+                            f"{', '.join(sorted(allowed)) or 'none'}; constant: pi)",
+                            text_or_number.text)
+        return text_or_number
+    if not isinstance(text_or_number, str):
+        return constant(text_or_number)
+    text = text_or_number.strip()
+    parser = _Parser(text, allowed)
+    ast = parser.parse()
+    return Expr(text, ast, parser.used)

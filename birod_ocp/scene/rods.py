@@ -1,0 +1,217 @@
+"""The ``rods`` section: the two sub-rods, their stiffnesses, tension laws and intrinsic curvature.
+
+Stiffnesses come either from ``stiffness`` (numbers or expressions in s0, t) or from a
+``section`` and a ``material``; both are resolved to the four Exprs the models read:
+``stretch`` (EA), ``bend`` ((EI) in-plane for planar, (EI)1 for spatial), ``bend2`` ((EI)2)
+and ``twist`` (muJ).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import join_keypath
+from ..expr import Expr, constant
+from . import rules
+from .fields import (NONNEGATIVE, POSITIVE, REQUIRED, S0_T, Ctx, Field, Spec, boolean,
+                     check_mapping, check_on_rod, choice, expression, number, require_mapping,
+                     check_keys, did_you_mean)
+
+_EXPR = expression(S0_T)
+_STIFFNESS_KEYS = ("stretch", "bend", "bend2", "twist")
+
+STIFFNESS = Spec({
+    "stretch": Field(_EXPR, doc="EA"),
+    "bend": Field(_EXPR, doc="(EI), or (EI)1 for spatial"),
+    "bend_ratio": Field(_EXPR, doc="b = (EI)2/(EI)1"),
+    "bend2": Field(_EXPR, doc="(EI)2"),
+    "twist_ratio": Field(_EXPR, doc="Gamma = muJ/(EI)1"),
+    "twist": Field(_EXPR, doc="muJ"),
+}, exclusive=(("bend_ratio", "bend2"), ("twist_ratio", "twist")))
+
+SECTIONS = {
+    "rectangle": Spec({"shape": Field(choice("rectangle")),
+                       "width": Field(POSITIVE, REQUIRED, "w"),
+                       "thickness": Field(POSITIVE, REQUIRED, "h, in the plane of bending")}),
+    "circle": Spec({"shape": Field(choice("circle")), "radius": Field(POSITIVE, REQUIRED, "R")}),
+    "annulus": Spec({"shape": Field(choice("annulus")), "inner": Field(NONNEGATIVE, REQUIRED, "Ri"),
+                     "outer": Field(POSITIVE, REQUIRED, "Ro > Ri")}),
+}
+
+MATERIAL = Spec({
+    "youngs_modulus": Field(POSITIVE, REQUIRED, "E > 0"),
+    "poisson_ratio": Field(number(-1, 0.5, lo_open=True), doc="nu in (-1, 0.5]"),
+    "shear_modulus": Field(POSITIVE, doc="G > 0"),
+}, exclusive=(("poisson_ratio", "shear_modulus"),))
+
+INTRINSIC = Spec({k: Field(_EXPR, 0.0) for k in ("u1", "u2", "u3")})
+
+LAWS = {
+    "linear": Spec({}),
+    "neo_hookean": Spec({"mu": Field(_EXPR, doc="mu > 0")}),
+    "fung": Spec({"mu": Field(_EXPR, doc="mu > 0"), "nu": Field(_EXPR, REQUIRED, "nu >= 0")}),
+}
+
+
+def _section(ctx: Ctx, value, keypath: str) -> dict:
+    value = require_mapping(ctx, value, keypath, "a section mapping with a 'shape'")
+    if "shape" not in value:
+        ctx.fail(keypath, f"a key 'shape' ({' | '.join(SECTIONS)})", found="no 'shape'")
+    shape = choice(*SECTIONS)(ctx, value["shape"], join_keypath(keypath, "shape"))
+    sec = check_mapping(ctx, value, keypath, SECTIONS[shape])
+    if shape == "annulus" and sec["inner"] >= sec["outer"]:
+        ctx.fail(join_keypath(keypath, "inner"), f"inner < outer = {sec['outer']:g}", sec["inner"])
+    return sec
+
+
+def _tension_law(ctx: Ctx, value, keypath: str) -> dict:
+    """``linear`` | ``neo_hookean`` | ``fung`` or ``{kind: {mu, nu}}``, as ``{kind, mu, nu}``."""
+    if isinstance(value, str):
+        kind, params, sub = choice(*LAWS)(ctx, value, keypath), {}, keypath
+    else:
+        value = require_mapping(ctx, value, keypath, f"one of {' | '.join(LAWS)} or {{kind: {{...}}}}")
+        if len(value) != 1:
+            ctx.fail(keypath, "a mapping with exactly one law: " + " | ".join(LAWS), value)
+        (kind, params), = value.items()
+        check_keys(ctx, value, keypath, LAWS)
+        sub = join_keypath(keypath, kind)
+        params = {} if params is None else params
+    law = check_mapping(ctx, params, sub, LAWS[kind])
+    return {"kind": kind, "mu": law.get("mu"), "nu": law.get("nu"), "keypath": sub}
+
+
+ROD = Spec({
+    "length": Field(POSITIVE, REQUIRED, "initial reference length L0 > 0"),
+    "inextensible": Field(boolean, False),
+    "stiffness": Field(lambda c, v, k: check_mapping(c, v, k, STIFFNESS)),
+    "section": Field(_section),
+    "material": Field(lambda c, v, k: check_mapping(c, v, k, MATERIAL)),
+    "tension_law": Field(_tension_law, lambda: {"kind": "linear", "mu": None, "nu": None,
+                                                 "keypath": ""}),
+    "intrinsic": Field(lambda c, v, k: check_mapping(c, v, k, INTRINSIC)),
+}, exclusive=(("stiffness", "section"), ("stiffness", "material")), what="a rod mapping")
+
+
+# ------------------------------------------------------------------ section properties
+
+def section_properties(sec: dict) -> dict:
+    """Area A, second moments I1 (about d1), I2 (about d2) and torsion constant J (floats;
+    inf on overflow)."""
+    with np.errstate(all="ignore"):
+        return {k: float(v) for k, v in _section_properties(sec).items()}
+
+
+def _section_properties(sec: dict) -> dict:
+    shape = sec["shape"]
+    if shape == "rectangle":
+        w, h = np.float64(sec["width"]), np.float64(sec["thickness"])
+        a, b = max(w, h), min(w, h)
+        j = a * b**3 * (1 / 3 - 0.21 * (b / a) * (1 - b**4 / (12 * a**4)))
+        return {"A": w * h, "I1": h * w**3 / 12, "I2": w * h**3 / 12, "J": j}
+    ri, ro = (np.float64(0.0), np.float64(sec["radius"])) if shape == "circle" else \
+        (np.float64(sec["inner"]), np.float64(sec["outer"]))
+    i = math.pi * (ro**4 - ri**4) / 4
+    return {"A": math.pi * (ro**2 - ri**2), "I1": i, "I2": i, "J": 2 * i}
+
+
+def _from_section(sec: dict, mat: dict, model: str) -> dict:
+    p = {k: np.float64(v) for k, v in section_properties(sec).items()}
+    e = np.float64(mat["youngs_modulus"])
+    g = mat["shear_modulus"] or e / (2 * (1 + (0.5 if mat["poisson_ratio"] is None
+                                                 else mat["poisson_ratio"])))
+    out = dict.fromkeys(_STIFFNESS_KEYS)
+    out["stretch"] = constant(e * p["A"])
+    if model == "planar":
+        out["bend"] = constant(e * p["I2"])  # thickness h lies in the plane of bending
+    elif model == "spatial":
+        out.update(bend=constant(e * p["I1"]), bend2=constant(e * p["I2"]), twist=constant(g * p["J"]))
+    return out
+
+
+def _from_stiffness(st: dict, model: str) -> dict:
+    out = {"stretch": st["stretch"], "bend": st["bend"], "bend2": None, "twist": None}
+    if model == "spatial" and st["bend"] is not None:
+        ratio = st["bend_ratio"] if st["bend_ratio"] is not None else 1.0
+        out["bend2"] = st["bend2"] if st["bend2"] is not None else _times(st["bend"], ratio)
+        out["twist"] = st["twist"] if st["twist"] is not None or st["twist_ratio"] is None \
+            else _times(st["bend"], st["twist_ratio"])
+    elif model == "spatial":
+        out["bend2"], out["twist"] = st["bend2"], st["twist"]
+    if model == "line":
+        out["bend"] = None
+    return out
+
+
+def _times(a: Expr, b) -> Expr:
+    """``a*b``, simplified to ``a`` when ``b`` is exactly 1."""
+    one = b.is_constant and b.value == 1.0 if isinstance(b, Expr) else b == 1.0
+    return a if one else a * b
+
+
+# ------------------------------------------------------------------ one rod
+
+def check_rod(ctx: Ctx, value, keypath: str) -> dict:
+    """Validate and normalize one sub-rod (see the ``rods`` table in schema.py)."""
+    rod = check_mapping(ctx, value, keypath, ROD)
+    length = rod["length"]
+    if rod["material"] is not None and rod["section"] is None:
+        ctx.fail(keypath, "a key 'section' together with 'material'", found="no 'section'")
+    if rod["stiffness"] is not None:
+        for key, expr in rod["stiffness"].items():
+            if expr is not None:
+                check_on_rod(ctx, expr, join_keypath(keypath, f"stiffness.{key}"), length,
+                             bound="positive")
+        stiffness = _from_stiffness(rod["stiffness"], ctx.model)
+    elif rod["section"] is not None and rod["material"] is not None:
+        with np.errstate(all="ignore"):
+            stiffness = _from_section(rod["section"], rod["material"], ctx.model)
+        for key, expr in stiffness.items():
+            if expr is not None and not (math.isfinite(expr.value) and expr.value > 0):
+                ctx.fail(join_keypath(keypath, "section"), f"a section giving a finite, positive "
+                         f"{key} stiffness", found=f"{key} = {expr.value}")
+    else:
+        stiffness = dict.fromkeys(_STIFFNESS_KEYS)
+    law = _check_law(ctx, rod["tension_law"], stiffness["stretch"], length)
+    intrinsic = rod["intrinsic"] or {k: constant(0.0) for k in ("u1", "u2", "u3")}
+    for key, expr in intrinsic.items():
+        check_on_rod(ctx, expr, join_keypath(keypath, f"intrinsic.{key}"), length, bound=None)
+    out = {"length": length, "inextensible": rod["inextensible"], "stiffness": stiffness,
+           "tension_law": law, "intrinsic": intrinsic,
+           "section_area": section_properties(rod["section"])["A"] if rod["section"] else None}
+    hint = "add a 'material' to derive stiffnesses from the section" \
+        if rod["section"] is not None and rod["material"] is None else None
+    rules.check_stiffness(ctx, out, keypath, ctx.model, hint)
+    return out
+
+
+def _check_law(ctx: Ctx, law, stretch: Expr | None, length: float) -> dict:
+    kind, mu, nu, keypath = law["kind"], law["mu"], law["nu"], law["keypath"]
+    if kind != "linear":
+        if mu is None and stretch is None:
+            ctx.fail(keypath, "a 'mu' (or a stretch stiffness, giving mu = stretch/3)",
+                     found="neither")
+        if mu is None:
+            mu = stretch / 3.0  # small-strain modulus of (4.11) matches EA
+        check_on_rod(ctx, mu, join_keypath(keypath, "mu"), length, bound="positive")
+    if nu is not None:
+        check_on_rod(ctx, nu, join_keypath(keypath, "nu"), length, bound="nonnegative")
+    return {"kind": kind, "mu": mu, "nu": nu}
+
+
+def check_rods(ctx: Ctx, value, keypath: str = "rods") -> dict:
+    if value is None:
+        ctx.fail("", "a key 'rods' (the 'minus' and 'plus' sub-rods)", found="no 'rods'")
+    value = require_mapping(ctx, value, keypath, "a mapping with 'minus' and 'plus' rods")
+    for key in value:
+        if key not in ("minus", "plus"):
+            ctx.fail(join_keypath(keypath, key), "exactly the rods 'minus' and 'plus'",
+                     found=f"unknown key {key!r}", hint=did_you_mean(key, ("minus", "plus")))
+    rods = {key: check_rod(ctx, value[key], join_keypath(keypath, key))
+            for key in ("minus", "plus") if key in value}
+    for key in ("minus", "plus"):
+        if key not in rods:
+            ctx.fail(keypath, f"a key {key!r} (the {key} sub-rod)", found=f"no {key!r}")
+    rules.check_line_extensible(ctx, rods)
+    return rods

@@ -1,0 +1,182 @@
+"""The ``units``, ``loads``, ``boundary``, ``solve`` and ``outputs`` sections."""
+
+from __future__ import annotations
+
+import math
+
+from ..errors import join_keypath
+from .fields import (POSITIVE, S0_T, Ctx, Field, Spec, boolean, check_keys, check_mapping,
+                     check_on_rod, choice, did_you_mean, expression, integer, number,
+                     require_mapping, string, string_list, vector)
+
+DIM = {"line": 1, "planar": 2, "spatial": 3}  # components of a position or force
+MOMENT_DIM = {"line": 0, "planar": 1, "spatial": 3}
+
+UNITS = Spec({"length": Field(string, "m"), "force": Field(string, "N"),
+              "temperature": Field(string, "K")})
+
+
+def _components(n: int, item, what: str):
+    return item if n == 1 else vector(item, n, what)
+
+
+# ------------------------------------------------------------------ loads
+
+def check_loads(ctx: Ctx, value, rods: dict, keypath: str = "loads") -> dict:
+    """Declared, non-zero distributed loads (force, moment) as Expr or lists of Expr."""
+    if value is None:
+        return {}
+    model, expr = ctx.model, expression(S0_T)
+    fields = {"force": Field(_components(DIM[model], expr, "numbers or expressions"))}
+    if MOMENT_DIM[model]:
+        fields["moment"] = Field(_components(MOMENT_DIM[model], expr, "numbers or expressions"))
+    loads = check_mapping(ctx, value, keypath, Spec(fields))
+    out = {}
+    for key, load in loads.items():
+        if load is None:
+            continue
+        items = load if isinstance(load, list) else [load]
+        for i, e in enumerate(items):
+            at = join_keypath(join_keypath(keypath, key), i) if isinstance(load, list) else \
+                join_keypath(keypath, key)
+            check_on_rod(ctx, e, at, rods["minus"]["length"], what="loads")
+        if not all(e.is_constant and e.value == 0.0 for e in items):
+            out[key] = load  # a declared zero load is no load
+    return out
+
+
+# ------------------------------------------------------------------ boundary
+
+def _zero(n: int):
+    return 0.0 if n == 1 else [0.0] * n
+
+
+def _end_kinds(model: str) -> dict[str, dict]:
+    """The string forms of an end, normalized."""
+    n, m = DIM[model], MOMENT_DIM[model]
+    if model == "line":
+        return {"fixed": {"position": None}, "free": {"force": 0.0}}
+    rot = "angle" if model == "planar" else "frame"
+    clamped = {"position": None, rot: None}
+    return {"clamped": clamped, "fixed": dict(clamped),
+            "pinned": {"position": None, "moment": _zero(m)},
+            "free": {"force": _zero(n), "moment": _zero(m)}}
+
+
+def _nullable(check):
+    def inner(ctx, value, keypath):
+        return None if value is None else check(ctx, value, keypath)
+    return inner
+
+
+def _end_spec(model: str) -> Spec:
+    n, m = DIM[model], MOMENT_DIM[model]
+    num = number()
+    fields = {"position": Field(_nullable(_components(n, num, "numbers")),
+                                doc="null means the reference position"),
+              "force": Field(_components(n, num, "numbers"))}
+    exclusive = [("position", "force")]
+    if model == "planar":
+        fields["angle"] = Field(_nullable(num), doc="tangent angle (radians)")
+        exclusive.append(("angle", "moment"))
+    if m:
+        fields["moment"] = Field(_components(m, num, "numbers"))
+    return Spec(fields, exclusive=tuple(exclusive))
+
+
+def check_end(ctx: Ctx, value, keypath: str) -> dict:
+    model = ctx.model
+    kinds = _end_kinds(model)
+    if isinstance(value, str):
+        if value not in kinds:
+            ctx.fail(keypath, " | ".join(kinds) + " or a mapping", value,
+                     hint=did_you_mean(value, kinds))
+        return {"kind": value, **kinds[value]}
+    value = require_mapping(ctx, value, keypath, " | ".join(kinds) + " or a mapping")
+    spec = _end_spec(model)
+    end = check_mapping(ctx, value, keypath, spec)
+    out = {"kind": "custom"}
+    for pair in spec.exclusive:
+        given = [k for k in pair if k in value]
+        if given:
+            out[given[0]] = end[given[0]]
+        elif model == "line":
+            ctx.fail(keypath, "one of 'position', 'force'", found="neither")
+        else:
+            out[pair[1]] = _zero(DIM[model] if pair[1] == "force" else MOMENT_DIM[model])
+    if model == "spatial":
+        out.setdefault("moment", end["moment"] if end["moment"] is not None else _zero(3))
+    return out
+
+
+def check_boundary(ctx: Ctx, value, keypath: str = "boundary") -> dict:
+    if value is None:
+        ctx.fail("", "a key 'boundary' (start and end conditions)", found="no 'boundary'")
+    if value == "closed":
+        if ctx.model != "planar":
+            ctx.fail(keypath, f"start and end conditions (model {ctx.model!r})",
+                     found="'closed', which is only used by model 'planar'")
+        return {"closed": True, "start": None, "end": None}
+    what = "a mapping with 'start' and 'end'" + (" or 'closed'" if ctx.model == "planar" else "")
+    value = require_mapping(ctx, value, keypath, what)
+    check_keys(ctx, value, keypath, ("start", "end"))
+    ends = {k: check_end(ctx, value[k], join_keypath(keypath, k)) for k in ("start", "end")
+            if k in value}
+    for key in ("start", "end"):
+        if key not in ends:
+            ctx.fail(keypath, f"a key {key!r}", found=f"no {key!r}")
+    return {"closed": False, **ends}
+
+
+# ------------------------------------------------------------------ solve, outputs
+
+def _ipopt(ctx: Ctx, value, keypath: str) -> dict:
+    value = require_mapping(ctx, value, keypath, "a mapping of IPOPT option names to values")
+    for key, v in value.items():
+        at = join_keypath(keypath, key)
+        if not isinstance(v, (str, int, float, bool)) or (isinstance(v, float) and not math.isfinite(v)):
+            ctx.fail(at, "a string, integer, number or boolean", v)
+    return dict(value)
+
+
+def _mesh(ctx: Ctx, value, keypath: str) -> list[float]:
+    if not isinstance(value, list) or len(value) < 2:
+        ctx.fail(keypath, "a list of at least 2 mesh points from 0 to 1", value)
+    pts = [number()(ctx, v, join_keypath(keypath, i)) for i, v in enumerate(value)]
+    if pts[0] != 0.0 or pts[-1] != 1.0:
+        bad = 0 if pts[0] != 0.0 else len(pts) - 1
+        ctx.fail(join_keypath(keypath, bad), "a mesh starting at 0 and ending at 1", pts[bad])
+    for i in range(1, len(pts)):
+        if pts[i] <= pts[i - 1]:
+            ctx.fail(join_keypath(keypath, i), f"a strictly increasing mesh (> {pts[i-1]:g})", pts[i])
+    return pts
+
+
+SOLVE = Spec({
+    "scheme": Field(choice("legendre", "radau"), "legendre"),
+    "degree": Field(integer(1, 9), 4),
+    "intervals": Field(integer(1), 40),
+    "mesh": Field(_mesh),
+    "tolerance": Field(POSITIVE, 1e-9),
+    "max_iter": Field(integer(1), 500),
+    "target_error": Field(POSITIVE),
+    "branches": Field(choice("one", "all"), "one"),
+    "ipopt": Field(_ipopt, dict),
+})
+
+OUTPUTS = Spec({
+    "samples": Field(integer(2), 201),
+    "plots": Field(boolean, True),
+    "figures": Field(string_list, list),
+})
+
+
+def check_solve(ctx: Ctx, value, keypath: str = "solve") -> dict:
+    solve = check_mapping(ctx, {} if value is None else value, keypath, SOLVE)
+    if solve["mesh"] is not None:
+        solve["intervals"] = len(solve["mesh"]) - 1  # an explicit mesh overrides intervals
+    return solve
+
+
+def check_outputs(ctx: Ctx, value, keypath: str = "outputs") -> dict:
+    return check_mapping(ctx, {} if value is None else value, keypath, OUTPUTS)
