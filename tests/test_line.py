@@ -178,3 +178,15 @@ def test_growth_time_parameter_resolve_matches_fresh_build():
         assert r1.summary[key] == pytest.approx(fresh.summary[key], rel=1e-12)
     g = 1 + 0.5 * 0.4
     assert r1.summary["g"]["mean"] == pytest.approx(g, rel=1e-12)
+
+
+def test_large_mesh_over_10000_unknowns():
+    """Solver settings chosen at >= 10,000 unknowns (MUMPS scaling off: see colloc/solve.py)."""
+    sc = scene('tension_law: {neo_hookean: {mu: 1.0}}', 'tension_law: {fung: {mu: 0.01, nu: 2.0}}', L0p=0.9,
+               end="{force: 0.01}", extra='growth: {plus: {stretch: "1 + 0.05*sin(3*s0)"}}')
+    sc = sc.with_overrides(["solve.intervals=1000"])
+    prob = Problem(sc)
+    assert prob.solver.size["variables"] >= 10_000
+    res = prob.solve()
+    assert res.success, res.message
+    assert res.iterations <= 20  # a near-Newton square system: measured 3-4 iterations

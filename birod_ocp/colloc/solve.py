@@ -45,8 +45,9 @@ class Solver:
     """
 
     def __init__(self, bvp: BVP, scheme: CollocationScheme, mesh, tolerance: float = 1e-9,
-                 max_iter: int = 500, ipopt: dict | None = None):
+                 max_iter: int = 500, ipopt: dict | None = None, expand: bool = False):
         t0 = time.perf_counter()
+        self.expand = expand
         self.bvp, self.scheme = bvp, scheme
         self.tr = Transcription(bvp, scheme, mesh)
         self.tolerance = float(tolerance)
@@ -60,7 +61,7 @@ class Solver:
 
     def _nlpsol(self, ipopt_opts):
         return ca.nlpsol("birod", "ipopt", self.tr.nlp,
-                         {"ipopt": ipopt_opts, "print_time": False, "expand": True,
+                         {"ipopt": ipopt_opts, "print_time": False, "expand": self.expand,
                           "error_on_fail": False})
 
     @property
