@@ -8,7 +8,8 @@ import numpy as np
 
 from .colloc.scheme import make_scheme
 from .colloc.solve import Solver
-from .models.line import LineModel, sample_outputs
+from .models.base import sample_outputs
+from .models.line import LineModel
 from .result import SolveResult
 
 __all__ = ["Problem", "MODELS", "solve_scene", "ModelNotAvailable"]

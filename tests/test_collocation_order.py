@@ -48,7 +48,7 @@ def mesh_error(bvp, guess, exact, scheme, N, p=None):
 
 CASES = [("legendre", 1, (8, 16, 32)), ("legendre", 2, (4, 8, 16)), ("legendre", 3, (2, 4, 8)),
          ("radau", 1, (32, 64, 128)), ("radau", 2, (8, 16, 32)), ("radau", 3, (4, 8, 16)),
-         ("radau", 4, (2, 4, 8))]
+         ("radau", 4, (2, 4, 8)), ("legendre", 4, (2, 4, 8))]
 
 
 @pytest.mark.parametrize("name,degree,Ns", CASES)
@@ -136,3 +136,18 @@ def test_nlp_size_formula():
         N, d, nx, nz = 5, 3, 2, 1
         assert solver.size["variables"] == N * (nx * (d + 1) + nz * d) + nx
         assert solver.size["constraints"] == N * (nx * d + nz * d + nx) + 2
+
+
+def test_objective_and_path_inequality_design():
+    """Design: x' = w (w an unknown constant), x(0) = 0; minimise (x(1) - 1)^2 + 0.1 w^2 + int_0^1 0 ds.
+    Unconstrained optimum w = 1/1.1; with the path constraint x(s) <= 0.5 it is w = 0.5."""
+    s, x, z = ca.SX.sym("s"), ca.SX.sym("x", 1), ca.SX.sym("z", 0)
+    w, p = ca.SX.sym("w", 1), ca.SX.sym("p", 0)
+    xa, xb = ca.SX.sym("xa", 1), ca.SX.sym("xb", 1)
+    common = dict(s=s, x=x, z=z, w=w, p=p, f=w, h=ca.SX(0, 1), xa=xa, xb=xb, r=xa[0], x_names=("x",),
+                  w_names=("w",), terminal=(xb[0] - 1) ** 2 + 0.1 * w[0] ** 2, quad=0 * x[0])
+    free = Solver(BVP(**common), make_scheme("radau", 2), np.linspace(0, 1, 5), tolerance=1e-10).solve()
+    assert free.success and free.trajectory["w"] == pytest.approx(1 / 1.1, rel=1e-8)
+    capped = Solver(BVP(**common, c=x, c_ub=[0.5]), make_scheme("radau", 2), np.linspace(0, 1, 5),
+                    tolerance=1e-10).solve()
+    assert capped.success and capped.trajectory["w"] == pytest.approx(0.5, rel=1e-6)  # IPOPT's mu -> 0

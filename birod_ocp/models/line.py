@@ -18,7 +18,7 @@ from ..growth import growth_maps
 from ..laws import tension_law
 from .base import Builder, Model, sample_outputs
 
-__all__ = ["LineModel", "sample_outputs"]
+__all__ = ["LineModel"]
 
 
 class LineModel(Model):
@@ -116,7 +116,7 @@ class LineModel(Model):
         for end, xs in (("start", a_), ("end", b_)):
             bc = d["boundary"][end]
             if bc.get("force") is not None:
-                P = float(bc["force"].value) if hasattr(bc["force"], "value") else float(bc["force"])
+                P = float(bc["force"])
                 # force applied ON the birod: N3(L) = P at the end, N3(0) = -P at the start
                 b.boundary(f"{end}.force", xs["N3"] - (P if end == "end" else -P), k_ref)
             else:
@@ -125,7 +125,7 @@ class LineModel(Model):
                     pos = 0.0 if end == "start" else (
                         xs["S"] if S is not None else L0m * ca.substitute(ca.SX(dS), b.s, 1.0))
                 else:
-                    pos = float(pos.value) if hasattr(pos, "value") else float(pos)
+                    pos = float(pos)
                 b.boundary(f"{end}.position", xs["r"] - pos, L0m)
         for name, expr in (("s0", s0), ("alpha", alpha), ("alpha_minus", alpha / g_minus),
                            ("alpha_plus", alpha / g_plus), ("n3_minus", n_minus), ("n3_plus", n_plus),
@@ -163,7 +163,7 @@ class LineModel(Model):
         for end in ("start", "end"):
             P = self.data["boundary"][end].get("force")
             if P is not None:
-                vals.append(abs(float(getattr(P, "value", P))))
+                vals.append(abs(float(P)))
         v = max(vals) if vals else 1.0
         return v if v > 0 else 1.0
 
@@ -179,7 +179,7 @@ class LineModel(Model):
         for end, sgn in (("end", 1.0), ("start", -1.0)):
             f = self.data["boundary"][end].get("force")
             if f is not None:
-                P = sgn * float(getattr(f, "value", f))
+                P = sgn * float(f)
         s = np.linspace(0.0, 1.0, 401)
         gmv = np.array(lin(s)).ravel()
         if any(self.inext.values()):
