@@ -30,12 +30,13 @@ class GrowthMaps:
 def growth_maps(scene_data: dict, s0: ca.SX, t) -> GrowthMaps:
     gr, att = scene_data["growth"], scene_data.get("attachment") or {}
     gluing = att.get("gluing") or {"kind": "proportional"}
+    x = ca.SX.sym("s0")  # G0' is taken with respect to a pure symbol, then composed with s0
     if gluing.get("map") is not None:
-        G0 = gluing["map"].casadi(s0=s0)
+        G0x = ca.SX(gluing["map"].casadi(s0=x))
     else:
         rods = scene_data["rods"]
-        G0 = rods["plus"]["length"] / rods["minus"]["length"] * s0
-    dG0 = ca.jacobian(G0, s0)
+        G0x = rods["plus"]["length"] / rods["minus"]["length"] * x
+    G0, dG0 = (ca.substitute(e, x, s0) for e in (G0x, ca.jacobian(G0x, x)))
     gm = gr["minus"]["stretch"].casadi(s0=s0, t=t)
     gp = gr["plus"]["stretch"].casadi(s0=G0, t=t)
     dSm, dSp = gm, gp * dG0

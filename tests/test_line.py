@@ -190,3 +190,16 @@ def test_large_mesh_over_10000_unknowns():
     res = prob.solve()
     assert res.success, res.message
     assert res.iterations <= 20  # a near-Newton square system: measured 3-4 iterations
+
+
+def test_expression_gluing_and_non_unit_lengths():
+    """G0(s0) = 0.75 s0 + 0.375 s0^2 on L0- = 2, L0+ = 3: g = G0'(s0) varies; L by quadrature of (4.9)."""
+    kp, km = 2.0, 1.0
+    sc = scene(f"stiffness: {{stretch: {km}}}", f"stiffness: {{stretch: {kp}}}", L0m=2.0, L0p=3.0,
+               extra='attachment: {gluing: "0.75*s0 + 0.375*s0^2"}')
+    _, res = solved(sc)
+    g = lambda s0: 0.75 + 0.75 * s0
+    g_minus = lambda s0: (kp + g(s0) * km) / (g(s0) * (kp + km))
+    L, _ = quad(lambda s0: 1 / g_minus(s0), 0, 2, epsrel=1e-13)
+    assert res.summary["reference_length_L"] == pytest.approx(L, rel=QUADRATURE_RTOL)
+    assert res.summary["g"]["min"] == pytest.approx(0.75) and res.summary["g"]["max"] == pytest.approx(2.25)
