@@ -9,8 +9,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import casadi as ca
+import numpy as np
 
-__all__ = ["Linear", "NeoHookean", "Fung", "tension_law"]
+__all__ = ["Linear", "NeoHookean", "Fung", "tension_law", "tension_energy", "LinearBending", "bending_law"]
 
 
 @dataclass(frozen=True)
@@ -62,3 +63,37 @@ def tension_law(rod: dict, s0, t):
     if kind == "fung":
         return Fung(law["mu"].casadi(**env), law["nu"].casadi(**env))
     raise ValueError(f"unknown tension law {kind!r}")
+
+
+# --- energies (for summaries: energy comparisons of branches) ---------------------------------
+_XG, _WG = np.polynomial.legendre.leggauss(12)
+
+
+def tension_energy(law, alpha):
+    """W(alpha) = int_1^alpha n3(a) da by 12-point Gauss quadrature (exact for the polynomial
+    parts, ~1e-12 relative for Fung at the stretches of interest)."""
+    mid, half = 0.5 * (alpha + 1), 0.5 * (alpha - 1)
+    return half * sum(w * law.n3(mid + half * x) for x, w in zip(_XG, _WG))
+
+
+@dataclass(frozen=True)
+class LinearBending:
+    """m2 = EI (u2 - uhat2) per unit of the rod's own reference length ((2.20), (5.32))."""
+
+    EI: object
+    uhat: object
+
+    def m2(self, u):
+        return self.EI * (u - self.uhat)
+
+    def energy(self, u):
+        return 0.5 * self.EI * (u - self.uhat) ** 2
+
+    @property
+    def stiffness(self):
+        return self.EI
+
+
+def bending_law(rod: dict, s0, t, component: str = "u2", stiffness: str = "bend"):
+    env = {"s0": s0, "t": t}
+    return LinearBending(rod["stiffness"][stiffness].casadi(**env), rod["intrinsic"][component].casadi(**env))

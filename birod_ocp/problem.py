@@ -10,12 +10,13 @@ from .colloc.scheme import make_scheme
 from .colloc.solve import Solver
 from .models.base import sample_outputs
 from .models.line import LineModel
+from .models.planar import PlanarModel
 from .result import SolveResult
 
 __all__ = ["Problem", "MODELS", "solve_scene", "ModelNotAvailable"]
 log = logging.getLogger(__name__)
 
-MODELS = {"line": LineModel}
+MODELS = {"line": LineModel, "planar": PlanarModel}
 
 
 class ModelNotAvailable(Exception):

@@ -63,7 +63,7 @@ class Builder:
         args = [ca.vertcat(*[v for _, v in g]) if g else ca.SX(0, 1) for g in (self.x, self.z, self.w, self.p)]
         names = list(self.post)
         return ca.Function("outputs", args + [self.s], [self.post[n] for n in names],
-                           ["x", "z", "w", "p", "s"], names)
+                           ["in_x", "in_z", "in_w", "in_p", "in_s"], names)
 
     def bvp(self) -> BVP:
         xn = [n for n, _ in self.x]
@@ -156,5 +156,5 @@ def sample_outputs(model, result, sigma) -> dict:
     X, Z = tr.x(sigma), consistent_z(model.bvp_cached, tr, result.p, sigma)
     W = np.tile(np.asarray(tr.w, float).reshape(-1, 1), (1, m))
     P = np.tile(np.asarray(result.p, float).reshape(-1, 1), (1, m))
-    res = fn.map(m)(x=X, z=Z, w=W, p=P, s=sigma)
+    res = fn.map(m)(in_x=X, in_z=Z, in_w=W, in_p=P, in_s=sigma)
     return {k: np.array(v).ravel() for k, v in res.items()}

@@ -1,0 +1,393 @@
+"""Planar birods (paper Sec. 5): the Kirchhoff system (5.9) with the birod law built from the
+sub-rods' own laws (5.4)-(5.6); reference state (5.7) for any tension law; closed rings (App. C).
+
+Coordinate sigma in [0, 1], s0 = L0^- sigma; J = dS/dsigma = L0^- gamma^-/g^- (4.6).
+Reference state: the sub-rods' reference stretches ah^+- (independent of beta) solve (E.6)
+    n3^+(ah^+) + n3^-(ah^-) = 0,
+    m2^+((ah^- - g ah^+)/(a g)) + m2^-((ah^- - g ah^+)/a) + a n3^-(ah^-) = 0,
+then g^- and uhat2 follow from (5.3) at alpha = 1 (kinematics.planar_reference).
+beta = 'diagonal' is (E.3): beta (dk^+ + g dk^-) = dk^+ at ah^+-, which uncouples the linearised
+law; for linear laws it is kappa/(g + kappa) (the condition under (5.21)).
+Loaded: states x, y, theta, nx, ny, m; algebraic u2 (and alpha unless a sub-rod is
+inextensible: then beta sits on that rod, alpha = 1 and its tension is a reaction, Sec. 5.2.3).
+"""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from ..colloc.bvp import Guess
+from ..growth import growth_maps
+from ..kinematics import planar_reference, planar_resultants, planar_substrains
+from ..laws import bending_law, tension_energy, tension_law
+from .base import Builder, Model, sample_outputs
+
+__all__ = ["PlanarModel"]
+
+
+class PlanarModel(Model):
+    name = "planar"
+
+    def __init__(self, scene):
+        super().__init__(scene)
+        d = self.data
+        rods = d["rods"]
+        self.L0m = float(rods["minus"]["length"])
+        self.inext = {k: bool(rods[k]["inextensible"]) for k in ("minus", "plus")}
+        if all(self.inext.values()):
+            raise scene.error("rods", "at most one inextensible sub-rod",
+                              "both inextensible: a planar birod of two inextensible rods is rigid")
+        beta = d["attachment"]["centreline"]
+        for k, b_on in (("minus", 0.0), ("plus", 1.0)):
+            if self.inext[k] and beta != "diagonal" and float(beta) != b_on:
+                raise scene.error("attachment.centreline", f"'diagonal' or {b_on:g} (the centreline on the "
+                                  f"inextensible {k} rod, Sec. 5.2.3)", repr(beta))
+        self.closed = bool(d["boundary"]["closed"])
+        if self.closed and d.get("loads"):
+            raise scene.error("loads", "no distributed loads on a closed ring",
+                              "loads (a free closed ring has no equilibrium under unbalanced loads)")
+        self._build()
+
+    # -- physics -------------------------------------------------------------------------------
+    def _uses_time(self) -> bool:
+        d = self.data
+        exprs = [d["growth"][k]["stretch"] for k in ("minus", "plus")] + [d["attachment"]["distance"]]
+        for k in ("minus", "plus"):
+            rod = d["rods"][k]
+            exprs += [v for v in rod["stiffness"].values() if v is not None]
+            exprs += [v for key, v in rod["tension_law"].items() if key != "kind" and v is not None]
+            exprs.append(rod["intrinsic"]["u2"])
+        for v in (d.get("loads") or {}).values():
+            exprs += v if isinstance(v, list) else [v]
+        return any("t" in getattr(e, "symbols", ()) for e in exprs)
+
+    def _build(self):
+        d, L0m = self.data, self.L0m
+        b = self.B = Builder()
+        s0 = L0m * b.s
+        t = b.parameter("t") if self._uses_time() else d["growth"]["time"]
+        self.parameters = {"t": d["growth"]["time"]} if self.B.p else {}
+        gm_ = growth_maps(d, s0, t)
+        g = gm_.g
+        a = d["attachment"]["distance"].casadi(t=t)
+        rods = d["rods"]
+        at = {"minus": s0, "plus": gm_.s0_plus}
+        tl = {k: None if self.inext[k] else tension_law(rods[k], at[k], t) for k in at}
+        bl = {k: bending_law(rods[k], at[k], t) for k in at}
+        self._laws = (tl, bl)
+        props = [g, a] + [v for l in tl.values() if l is not None for v in vars(l).values()] + \
+            [v for l in bl.values() for v in vars(l).values()]
+        uniform = not ca.depends_on(ca.vertcat(*[ca.SX(v) for v in props]), b.s)
+        k_ref, M_s = self._scales(tl, bl, a, b.s)
+        F_s = M_s / L0m
+        for end in ("start", "end"):
+            bc = d["boundary"][end] or {}
+            if bc.get("force") is not None:
+                F_s = max(F_s, float(np.abs(bc["force"]).max()))
+        self.k_ref, self.M_s, self.F_s = k_ref, M_s, F_s
+        effects = ["uniform_reference" if uniform else "nonuniform_reference"]
+        unknown = b.constant if uniform else b.algebraic
+        # Step 2: reference state (E.6) in the beta-independent stretches ah^+-
+        ref_eqs = []
+        if self.inext["minus"]:
+            effects.append("inextensible:minus")
+            ah_m, ah_p = ca.SX(1.0), unknown("ahat_plus", 1.0, lb=1e-8)
+            um = (ah_m - g * ah_p) / a
+            ref_eqs.append(bl["plus"].m2(um / g) + bl["minus"].m2(um) - a * tl["plus"].n3(ah_p))
+        elif self.inext["plus"]:
+            effects.append("inextensible:plus")
+            ah_m, ah_p = unknown("ahat_minus", 1.0, lb=1e-8), ca.SX(1.0)
+            um = (ah_m - g * ah_p) / a
+            ref_eqs.append(bl["plus"].m2(um / g) + bl["minus"].m2(um) + a * tl["minus"].n3(ah_m))
+        else:
+            ah_m, ah_p = unknown("ahat_minus", 1.0, lb=1e-8), unknown("ahat_plus", 1.0, lb=1e-8)
+            um = (ah_m - g * ah_p) / a
+            ref_eqs += [tl["plus"].n3(ah_p) + tl["minus"].n3(ah_m),
+                        bl["plus"].m2(um / g) + bl["minus"].m2(um) + a * tl["minus"].n3(ah_m)]
+        ref_scales = [k_ref, M_s] if len(ref_eqs) == 2 else [M_s]
+        beta, beta_eq = self._beta(tl, g, ah_m, ah_p, uniform)
+        if beta_eq is not None:
+            effects.append("diagonal_beta_unknown")
+        g_minus, uhat = planar_reference(ah_m, ah_p, g, a, beta)
+        J = L0m * gm_.dS_minus / g_minus  # dS/dsigma
+        # Step 3: loaded birod (5.9)
+        x, y = b.state("x", L0m), b.state("y", L0m)
+        th = b.state("theta", 1.0)
+        nx, ny = b.state("nx", F_s), b.state("ny", F_s)
+        m = b.state("m", M_s)
+        need_S = (not uniform) or ca.depends_on(ca.SX(gm_.dS_minus), b.s)
+        S = b.state("S", L0m) if need_S else None
+        if need_S:
+            effects.append("arc_length_map")
+        ref_shape = self._needs_reference_shape()
+        if ref_shape:
+            effects.append("reference_shape")
+            th_h, x_h, y_h = b.state("theta_ref", 1.0), b.state("x_ref", L0m), b.state("y_ref", L0m)
+        u2 = b.algebraic("u2", 1.0 / L0m)
+        if any(self.inext.values()):
+            alpha = ca.SX(1.0)
+        else:
+            alpha = b.algebraic("alpha", 1.0, lb=1e-8)
+            effects.append("stretch_unknown")
+        am, ap, um2, up2 = planar_substrains(alpha, u2, g, g_minus, a, beta)
+        N3 = nx * ca.cos(th) + ny * ca.sin(th)
+        n3m = tl["minus"].n3(am) if tl["minus"] else None
+        n3p = tl["plus"].n3(ap) if tl["plus"] else None
+        if n3m is None:
+            n3m = N3 - n3p  # reaction of the inextensible rod
+        if n3p is None:
+            n3p = N3 - n3m
+        m2m, m2p = bl["minus"].m2(um2), bl["plus"].m2(up2)
+        N3_law, M2_law = planar_resultants(n3m, n3p, m2m, m2p, a, beta)
+        loads = d.get("loads") or {}
+        f = loads.get("force")
+        fx, fy = (f[0].casadi(s0=s0, t=t), f[1].casadi(s0=s0, t=t)) if f else (0, 0)
+        lm = loads.get("moment").casadi(s0=s0, t=t) if loads.get("moment") is not None else 0
+        if f:
+            effects.append("distributed_force")
+        if loads.get("moment") is not None:
+            effects.append("distributed_moment")
+        b.ode("x", J * alpha * ca.cos(th))
+        b.ode("y", J * alpha * ca.sin(th))
+        b.ode("theta", J * u2)
+        b.ode("nx", ca.SX(-J * fx))
+        b.ode("ny", ca.SX(-J * fy))
+        b.ode("m", -J * alpha * (ca.cos(th) * ny - ca.sin(th) * nx) - J * lm)
+        if S is not None:
+            b.ode("S", J)
+        if ref_shape:
+            b.ode("theta_ref", J * uhat)
+            b.ode("x_ref", J * ca.cos(th_h))
+            b.ode("y_ref", J * ca.sin(th_h))
+        if "stretch_unknown" in effects:
+            b.equation(N3 - N3_law, k_ref)
+        b.equation(m - M2_law, M_s)
+        if not uniform:
+            for eq, sc in zip(ref_eqs, ref_scales):
+                b.equation(eq, sc)
+        # boundary conditions
+        A, B_ = b.ends()
+        if uniform:
+            for i, (eq, sc) in enumerate(zip(ref_eqs, ref_scales)):
+                b.boundary(f"reference (E.6) {i}", ca.substitute(eq, b.s, 0.0), sc)
+        if beta_eq is not None:
+            b.boundary("diagonal beta (E.3)", ca.substitute(beta_eq, b.s, 0.0), k_ref)
+        if S is not None:
+            b.boundary("S(0)", A["S"], L0m)
+        if ref_shape:
+            for n in ("theta_ref", "x_ref", "y_ref"):
+                b.boundary(f"{n}(0)", A[n], 1.0 if n == "theta_ref" else L0m)
+        self._boundary(b, A, B_, L0m, F_s, M_s)
+        # outputs
+        d1 = ca.vertcat(-ca.sin(th), ca.cos(th))
+        E_dens = self._energy_density(tl, bl, am, ap, um2, up2, g_minus, g)
+        outs = {"s0": s0, "S": S if S is not None else s0 * J / L0m, "x": x, "y": y, "theta": th,
+                "nx": nx, "ny": ny, "m": m, "N3": N3, "N1": -nx * ca.sin(th) + ny * ca.cos(th),
+                "alpha": alpha, "u2": u2, "alpha_minus": am, "alpha_plus": ap, "u2_minus": um2,
+                "u2_plus": up2, "n3_minus": n3m, "n3_plus": n3p, "m2_minus": m2m, "m2_plus": m2p,
+                "x_minus": x - a * beta * d1[0], "y_minus": y - a * beta * d1[1],
+                "x_plus": x + a * (1 - beta) * d1[0], "y_plus": y + a * (1 - beta) * d1[1],
+                "g": g, "g_minus": g_minus, "g_plus": g * g_minus, "uhat2": uhat, "beta": beta,
+                "ahat_minus": ah_m, "ahat_plus": ah_p, "energy_density": E_dens, "dS_dsigma": J}
+        for name, expr in outs.items():
+            b.output(name, ca.SX(expr))
+        self._sym = dict(g=g, a=a, beta=beta, ah_m=ah_m, ah_p=ah_p, g_minus=g_minus, uhat=uhat, J=J)
+        self._uniform = uniform
+        self.effects = effects
+
+    def _scales(self, tl, bl, a, sigma):
+        """Stretch stiffness scale k_ref and birod bending scale M_s ~ (5.26), at mid-rod."""
+        f = lambda e: abs(float(ca.Function("v", [sigma], [self._fix_p(e)])(0.5)))
+        ks = [f(l.stiffness) for l in tl.values() if l is not None]
+        EI = [f(l.stiffness) for l in bl.values()]
+        av = f(a)
+        k_ref = max(ks) if ks else max(EI) / av**2
+        if len(ks) == 2:
+            kk = ks[0] * ks[1] / (ks[0] + ks[1])
+        else:
+            kk = ks[0] if ks else 0.0
+        return k_ref, sum(EI) + av**2 * kk
+
+    def _beta(self, tl, g, ah_m, ah_p, uniform):
+        beta = self.data["attachment"]["centreline"]
+        if self.inext["minus"]:
+            return ca.SX(0.0), None
+        if self.inext["plus"]:
+            return ca.SX(1.0), None
+        if beta != "diagonal":
+            return ca.SX(float(beta)), None
+        a_ = ca.SX.sym("a_")
+        dkp = ca.substitute(ca.jacobian(tl["plus"].n3(a_), a_), a_, ah_p)
+        dkm = ca.substitute(ca.jacobian(tl["minus"].n3(a_), a_), a_, ah_m)
+        if uniform:
+            bsym = self.B.constant("beta", 1.0, lb=0.0, ub=1.0)
+            return bsym, bsym * (dkp + g * dkm) - dkp  # (E.3)
+        # non-uniform rods: beta is a constant (3.10); take (E.3) at mid-rod, at the scene's t
+        return ca.SX(self._mid_rod_beta(dkp, dkm, g, ah_m, ah_p)), None
+
+    def _mid_rod_beta(self, dkp, dkm, g, ah_m, ah_p):
+        ref = self._reference_function()
+        ahm, ahp = ref(np.array([0.5]))
+        fn = ca.Function("beta", [self.B.s, ah_m, ah_p], [self._fix_p(dkp / (dkp + g * dkm))])
+        return float(fn(0.5, ahm[0], ahp[0]))
+
+    def _needs_reference_shape(self) -> bool:
+        if self.closed:
+            return False
+        e = self.data["boundary"]["end"]
+        return ("position" in e and e["position"] is None) or ("angle" in e and e["angle"] is None)
+
+    def _boundary(self, b, A, B_, L0m, F_s, M_s):
+        if self.closed:  # App. C: gauge at S = 0, closure at S = L with one full turn
+            for n, v, sc in (("x", 0.0, L0m), ("y", 0.0, L0m), ("theta", 0.0, 1.0)):
+                b.boundary(f"ring {n}(0)", A[n] - v, sc)
+            b.boundary("ring x(L) = x(0)", B_["x"] - A["x"], L0m)
+            b.boundary("ring y(L) = y(0)", B_["y"] - A["y"], L0m)
+            b.boundary("ring theta(L) = theta(0) + 2 pi", B_["theta"] - A["theta"] - 2 * np.pi, 1.0)
+            return
+        for end, X, sgn in (("start", A, -1.0), ("end", B_, 1.0)):
+            bc = self.data["boundary"][end]
+            if "force" in bc and bc["force"] is not None:  # n(L) = F, n(0) = -F: force applied ON the birod
+                b.boundary(f"{end}.force.x", X["nx"] - sgn * bc["force"][0], F_s)
+                b.boundary(f"{end}.force.y", X["ny"] - sgn * bc["force"][1], F_s)
+            else:
+                pos = bc.get("position")
+                if pos is None:
+                    pos = (0.0, 0.0) if end == "start" else (X["x_ref"], X["y_ref"])
+                b.boundary(f"{end}.position.x", X["x"] - pos[0], L0m)
+                b.boundary(f"{end}.position.y", X["y"] - pos[1], L0m)
+            if "moment" in bc and bc["moment"] is not None:
+                b.boundary(f"{end}.moment", X["m"] - sgn * bc["moment"], M_s)
+            else:
+                ang = bc.get("angle")
+                if ang is None:
+                    ang = 0.0 if end == "start" else X["theta_ref"]
+                b.boundary(f"{end}.angle", X["theta"] - ang, 1.0)
+
+    def _energy_density(self, tl, bl, am, ap, um2, up2, g_minus, g):
+        """Elastic energy per unit birod reference length: sum over rods of g^+- W^+-."""
+        Wm = bl["minus"].energy(um2) + (tension_energy(tl["minus"], am) if tl["minus"] else 0)
+        Wp = bl["plus"].energy(up2) + (tension_energy(tl["plus"], ap) if tl["plus"] else 0)
+        return g_minus * Wm + g * g_minus * Wp
+
+    def _fix_p(self, expr):
+        for n, sym in self.B.p:
+            expr = ca.substitute(ca.SX(expr), sym, self.parameters[n])
+        return expr
+
+    # -- reference state numerically (guesses, mid-rod beta) --------------------------------------
+    def _reference_function(self):
+        """sigma (m,) -> (ah^-, ah^+) arrays: Newton on (E.6) at the scene's parameter values."""
+        b = self.B
+        tl, bl = self._laws
+        d = self.data
+        s0 = self.L0m * b.s
+        t = d["growth"]["time"]
+        gm_ = growth_maps(d, s0, t)
+        g, a = gm_.g, d["attachment"]["distance"].casadi(t=t)
+        v = ca.SX.sym("v", 2)
+        ahm = ca.SX(1.0) if self.inext["minus"] else v[0]
+        ahp = ca.SX(1.0) if self.inext["plus"] else v[1]
+        um = (ahm - g * ahp) / a
+        fix = self._fix_p
+        eqs = []
+        if not (self.inext["minus"] or self.inext["plus"]):
+            eqs.append(fix(tl["plus"].n3(ahp) + tl["minus"].n3(ahm)) / self.k_ref)
+        else:
+            eqs.append(v[0] - 1.0 if self.inext["minus"] else v[1] - 1.0)
+        if self.inext["minus"]:
+            react = -a * tl["plus"].n3(ahp)
+        else:
+            react = a * tl["minus"].n3(ahm)
+        eqs.append(fix(bl["plus"].m2(um / g) + bl["minus"].m2(um) + react) / self.M_s)
+        rf = ca.rootfinder("ref", "newton", ca.Function("E6", [v, b.s], [ca.vertcat(*eqs)]),
+                           {"error_on_fail": False})
+
+        def solve(sig):
+            sig = np.atleast_1d(sig)
+            sol = np.array(rf.map(sig.size)(np.ones((2, sig.size)), sig))
+            return sol[0], sol[1]
+
+        return solve
+
+    def guess(self) -> Guess:
+        """Reference shape (theta = int uhat2 dS, alpha = 1, u2 = uhat2) with the end forces."""
+        b, sy = self.B, self._sym
+        sig = np.linspace(0.0, 1.0, 401)
+        ahm, ahp = self._reference_function()(sig)
+        ins = [b.s, ca.SX(sy["ah_m"]), ca.SX(sy["ah_p"])]
+        ins = [e for e in ins if e.is_symbolic()]
+        bsym = [v for n, v in b.w if n == "beta"]
+        vals = {"ahat_minus": ahm, "ahat_plus": ahp}
+        exprs = [sy["g_minus"], sy["uhat"], sy["J"]]
+        if bsym:  # diagonal beta from (E.3) at the guessed stretches
+            tl = self._laws[0]
+            a_ = ca.SX.sym("a_")
+            dkp = ca.substitute(ca.jacobian(tl["plus"].n3(a_), a_), a_, sy["ah_p"])
+            dkm = ca.substitute(ca.jacobian(tl["minus"].n3(a_), a_), a_, sy["ah_m"])
+            bexpr = dkp / (dkp + sy["g"] * dkm)
+            exprs = [ca.substitute(e, bsym[0], bexpr) for e in exprs] + [bexpr]
+        args = [b.s] + [v for n, v in b.w + b.z if n in vals]
+        fn = ca.Function("refq", args, [self._fix_p(e) for e in exprs])
+        res = [np.array(r).ravel() for r in fn(sig, *[vals[n] for n, v in b.w + b.z if n in vals])]
+        gmv, uh, J = res[:3]
+        beta_v = float(np.mean(res[3])) if bsym else None
+        cum = lambda f: np.concatenate([[0.0], np.cumsum(0.5 * (f[1:] + f[:-1]) * np.diff(sig))])
+        th = cum(uh * J)
+        X, Y, S = cum(np.cos(th) * J), cum(np.sin(th) * J), cum(J)
+        end = self.data["boundary"]["end"] or {}
+        F = np.array(end.get("force") or [0.0, 0.0], float) if "force" in end and end["force"] is not None \
+            else np.zeros(2)
+        M = float(end.get("moment") or 0.0) if end.get("moment") is not None else 0.0
+        xs = {"x": X, "y": Y, "theta": th, "nx": np.full_like(sig, F[0]), "ny": np.full_like(sig, F[1]),
+              "m": np.full_like(sig, M), "S": S, "theta_ref": th, "x_ref": X, "y_ref": Y}
+        zs = {"u2": uh, "alpha": np.ones_like(sig), "ahat_minus": ahm, "ahat_plus": ahp}
+        ws = {"ahat_minus": float(np.mean(ahm)), "ahat_plus": float(np.mean(ahp)), "beta": beta_v}
+        interp = lambda arr: (lambda q: np.interp(q, sig, arr))
+        xn, zn, wn = [n for n, _ in b.x], [n for n, _ in b.z], [n for n, _ in b.w]
+        return Guess(x=lambda q: np.vstack([interp(xs[n])(q) for n in xn]),
+                     z=(lambda q: np.vstack([interp(zs[n])(q) for n in zn])) if zn else 0.0,
+                     w=[ws[n] for n in wn] if wn else 0.0)
+
+    def bvp(self):
+        return self.B.bvp()
+
+    # -- summary ---------------------------------------------------------------------------------
+    def summary(self, result) -> dict:
+        out = sample_outputs(self, result, np.linspace(0.0, 1.0, 401))
+        rng = lambda v: {"min": float(np.min(v)), "max": float(np.max(v)), "mean": float(np.mean(v))}
+        J, E = out["dS_dsigma"], out["energy_density"]
+        energy = float(np.sum(0.5 * (E[1:] * J[1:] + E[:-1] * J[:-1]) * np.diff(np.linspace(0, 1, 401))))
+        summ = {
+            "reference_length_L": float(out["S"][-1]),
+            "reference_curvature_uhat2": rng(out["uhat2"]),
+            "g": rng(out["g"]), "g_minus": rng(out["g_minus"]), "beta": float(out["beta"][0]),
+            "end_position": [float(out["x"][-1]), float(out["y"][-1])],
+            "end_angle": float(out["theta"][-1]),
+            "start_force": [float(out["nx"][0]), float(out["ny"][0])], "start_moment": float(out["m"][0]),
+            "max_abs_u2": float(np.abs(out["u2"]).max()),
+            "elastic_energy": energy,
+        }
+        summ["stiffness_matrix"] = self.stiffness_matrix(result)
+        return summ
+
+    def stiffness_matrix(self, result, sigma: float = 0.5):
+        """Linearised birod law d(N3, M2)/d(alpha, u2) at (1, uhat2) (App. E; (5.21) for linear
+        laws), at mid-rod. For an inextensible birod only dM2/du2 is returned."""
+        b, sy = self.B, self._sym
+        tl, bl = self._laws
+        al, u = ca.SX.sym("al"), ca.SX.sym("u")
+        am, ap, um2, up2 = planar_substrains(al, u, sy["g"], sy["g_minus"], sy["a"], sy["beta"])
+        inext = any(self.inext.values())
+        n3m = tl["minus"].n3(am) if tl["minus"] else 0
+        n3p = tl["plus"].n3(ap) if tl["plus"] else 0
+        N3, M2 = planar_resultants(n3m, n3p, bl["minus"].m2(um2), bl["plus"].m2(up2), sy["a"], sy["beta"])
+        Kmat = ca.jacobian(ca.vertcat(N3, M2), ca.vertcat(al, u))
+        Kmat = ca.substitute(ca.substitute(Kmat, al, 1.0), u, sy["uhat"])
+        syms = [b.s] + [v for _, v in b.w] + [v for _, v in b.z] + [v for _, v in b.p]
+        fn = ca.Function("K", [ca.vertcat(*syms)], [Kmat])
+        tr = result.trajectory
+        zvals = tr.z(np.array([sigma]))[:, 0] if b.z else []
+        vals = np.concatenate([[sigma], np.asarray(tr.w, float), zvals, np.asarray(result.p, float)])
+        K = np.array(fn(vals))
+        return [[float(K[1, 1])]] if inext else K.tolist()
