@@ -333,8 +333,11 @@ class PlanarModel(Model):
         gmv, uh, J = res[:3]
         beta_v = float(np.mean(res[3])) if bsym else None
         cum = lambda f: np.concatenate([[0.0], np.cumsum(0.5 * (f[1:] + f[:-1]) * np.diff(sig))])
+        S = cum(J)
+        if self.closed:  # App. C: the ring is a circle of the reference length, alpha = 1
+            uh = np.full_like(sig, 2 * np.pi / S[-1])
         th = cum(uh * J)
-        X, Y, S = cum(np.cos(th) * J), cum(np.sin(th) * J), cum(J)
+        X, Y = cum(np.cos(th) * J), cum(np.sin(th) * J)
         end = self.data["boundary"]["end"] or {}
         F = np.array(end.get("force") or [0.0, 0.0], float) if "force" in end and end["force"] is not None \
             else np.zeros(2)
