@@ -198,7 +198,8 @@ def test_closed_ring_keeps_alpha_one_and_length():
     L = ro.summary["reference_length_L"]
     xc, yc = data["x"][:-1].mean(), data["y"][:-1].mean()  # 100 equally spaced points of the circle
     radius = np.hypot(data["x"] - xc, data["y"] - yc)
-    assert np.allclose(radius, L / (2 * np.pi), rtol=1e-9)
+    # samples between mesh points carry the interpolant's O(h^(d+1)) error: (1/40)^4 ~ 4e-7
+    assert np.allclose(radius, L / (2 * np.pi), rtol=2e-6)
     # (5.45): L = L^-/g^- with 1/g^- = 1 + beta (g - 1) (linear laws, diagonal beta)
     beta = rc.summary["beta"]
     assert L == pytest.approx(2.0 * (1 + beta * (1.1 - 1)), rel=CLOSED_FORM_RTOL)
