@@ -238,3 +238,53 @@ def test_large_deflection_cantilever_against_scipy():
     assert abs(x_ref - res.summary["end_position"][0]) < 1e-8
     assert abs(y_ref - res.summary["end_position"][1]) < 1e-8
     assert -res.summary["end_angle"] > 0.9  # genuinely large deflection
+
+
+def test_nonuniform_reference_profiles_against_pointwise_516_and_quadrature():
+    """Intrinsic curvature and growth varying along the rod, beta fixed: g^-(s0), uhat2(s0) are the
+    pointwise solutions of (5.16); L = int gamma^-/g^- ds0 (4.6) by scipy quadrature."""
+    from scipy.integrate import quad
+    km, kp, Km, Kp, a, beta = 1.0, 2.0, 0.01, 0.03, 0.1, 0.4
+    sc = scene(km, kp, Km, Kp, a=a, beta=beta, L0m=1.0,
+               minus_extra="", extra='growth: {plus: {stretch: "1 + 0.2*s0"}}', intervals=20, degree=4)
+    sc = sc.with_overrides(['rods.minus.intrinsic.u2="0.5 + sin(2*s0)"'])
+    prob, res = solved(sc)
+    assert "nonuniform_reference" in res.effects and "arc_length_map" in res.effects
+    data = prob.samples(res, 21)
+    for s0, gm, uh in zip(data["s0"], data["g_minus"], data["uhat2"]):
+        g_ref, uh_ref, _ = linear_reference_516(km, kp, Km, Kp, 0.5 + np.sin(2 * s0), 0.0, 1 + 0.2 * s0, a, beta)
+        assert gm == pytest.approx(g_ref, rel=1e-9) and uh == pytest.approx(uh_ref, rel=1e-9)
+    L, _ = quad(lambda s0: 1 / linear_reference_516(km, kp, Km, Kp, 0.5 + np.sin(2 * s0), 0.0, 1 + 0.2 * s0,
+                                                        a, beta)[0], 0, 1, epsrel=1e-13)
+    assert res.summary["reference_length_L"] == pytest.approx(L, rel=1e-9)
+
+
+def test_nonlinear_tension_reference_against_fsolve_of_5_7():
+    """Neo-Hookean / Fung sub-rods: (5.7) solved by scipy fsolve in the paper's own unknowns
+    (g^-, uhat2) with beta fixed — an independent route from the model's (E.6) formulation."""
+    from scipy.optimize import fsolve
+    mum, mup, nu, Km, Kp, um, up, g, a, beta = 1.0, 0.3, 2.0, 0.02, 0.01, 0.5, 2.0, 0.9, 0.1, 0.5
+    sc = load_scene_text(f"""
+model: planar
+rods:
+  minus: {{length: 1.0, tension_law: {{neo_hookean: {{mu: {mum}}}}}, stiffness: {{bend: {Km}}}, intrinsic: {{u2: {um}}}}}
+  plus: {{length: {g}, tension_law: {{fung: {{mu: {mup}, nu: {nu}}}}}, stiffness: {{bend: {Kp}}}, intrinsic: {{u2: {up}}}}}
+attachment: {{distance: {a}, centreline: {beta}}}
+boundary: {{start: clamped, end: free}}
+solve: {{degree: 3, intervals: 10, tolerance: 1.0e-10}}
+""")[0]
+    _, res = solved(sc)
+    nh = lambda x: mum * (x**2 - 1 / x)
+    fung = lambda x: mup * (x**2 - 1 / x) * np.exp(nu * (x**2 + 2 / x - 3))
+
+    def eqs(v):  # (5.6)-(5.7) at alpha = 1, u2 = uhat2 with (5.2)-(5.3), (3.26)-(3.27)
+        gm, uh = v
+        am, ap = (1 + a * beta * uh) / gm, (1 - a * (1 - beta) * uh) / (g * gm)
+        n3m, n3p = nh(am), fung(ap)
+        m2m, m2p = Km * (uh / gm - um), Kp * (uh / (g * gm) - up)
+        return [n3p + n3m, m2p + m2m - a * (1 - beta) * n3p + a * beta * n3m]
+
+    gm, uh = fsolve(eqs, [1.0, 1.0], xtol=1e-14)
+    assert np.max(np.abs(eqs([gm, uh]))) < 1e-12
+    assert res.summary["g_minus"]["mean"] == pytest.approx(gm, rel=1e-9)
+    assert res.summary["reference_curvature_uhat2"]["mean"] == pytest.approx(uh, rel=1e-9)
