@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-__all__ = ["Linear", "NeoHookean", "Fung", "tension_law", "tension_energy", "LinearBending", "bending_law"]
+__all__ = ["Linear", "NeoHookean", "Fung", "tension_law", "tension_energy", "LinearBending", "bending_law", "PlanarRodLaw", "planar_rod_law"]
 
 
 @dataclass(frozen=True)
@@ -97,3 +97,37 @@ class LinearBending:
 def bending_law(rod: dict, s0, t, component: str = "u2", stiffness: str = "bend"):
     env = {"s0": s0, "t": t}
     return LinearBending(rod["stiffness"][stiffness].casadi(**env), rod["intrinsic"][component].casadi(**env))
+
+
+@dataclass(frozen=True)
+class PlanarRodLaw:
+    """A sub-rod's planar law (5.4)-(5.5): n3 = k(alpha) + C (u - uhat), m2 = EI (u - uhat) + C (alpha - 1),
+    from the energy W(alpha) + C (alpha - 1)(u - uhat) + EI (u - uhat)^2 / 2 per unit reference
+    length. `tension` is None for an inextensible rod (alpha = 1, n3 a reaction)."""
+
+    tension: object
+    bending: LinearBending
+    coupling: object = 0.0
+
+    def n3(self, alpha, u):
+        return self.tension.n3(alpha) + self.coupling * (u - self.bending.uhat)
+
+    def m2(self, alpha, u):
+        return self.bending.m2(u) + self.coupling * (alpha - 1)
+
+    def energy(self, alpha, u):
+        if self.tension is None:
+            return self.bending.energy(u)
+        return (tension_energy(self.tension, alpha) + self.coupling * (alpha - 1) * (u - self.bending.uhat)
+                + self.bending.energy(u))
+
+    @property
+    def params(self):
+        vals = [self.bending.EI, self.bending.uhat, self.coupling]
+        return vals + (list(vars(self.tension).values()) if self.tension is not None else [])
+
+
+def planar_rod_law(rod: dict, s0, t, inextensible: bool) -> PlanarRodLaw:
+    C = rod["stiffness"].get("coupling")
+    return PlanarRodLaw(None if inextensible else tension_law(rod, s0, t), bending_law(rod, s0, t),
+                        C.casadi(s0=s0, t=t) if C is not None and not inextensible else 0.0)

@@ -35,6 +35,8 @@ def test_fig8b_stiffening_with_nu(tmp_path):
 
 
 def test_examples_all_have_tests():
+    """Every example script is loaded by some test (by its file stem)."""
     scripts = {p.stem for p in (ROOT / "examples").glob("*.py")}
-    tested = {"fig7_stiffening", "fig8b_rhubarb"}
-    assert scripts <= tested, f"examples without a test: {scripts - tested}"
+    tests = "".join(p.read_text() for p in (ROOT / "tests").glob("test_*.py"))
+    untested = {s for s in scripts if f'"{s}"' not in tests}
+    assert not untested, f"examples without a test: {untested}"

@@ -288,3 +288,44 @@ solve: {{degree: 3, intervals: 10, tolerance: 1.0e-10}}
     assert np.max(np.abs(eqs([gm, uh]))) < 1e-12
     assert res.summary["g_minus"]["mean"] == pytest.approx(gm, rel=1e-9)
     assert res.summary["reference_curvature_uhat2"]["mean"] == pytest.approx(uh, rel=1e-9)
+
+
+def test_coupled_nonlinear_reference_state_minimises_the_glued_energy():
+    """Independent route: the reference state of a uniform birod minimises the sub-rods' energy per
+    unit S^- over concentric-arc configurations (alpha^-, kappa): alpha^+ = (1 - a kappa) alpha^-/g,
+    u^- = kappa alpha^-, u^+ = kappa alpha^-/g (geometry of two glued arcs at distance a), with
+    W = W_t(alpha) + C (alpha - 1)(u - uhat) + EI (u - uhat)^2/2 (coupled stretch-bending law)."""
+    from scipy.optimize import minimize
+    mum, km, Kmb, Cm, um = 1.0, 3.0, 0.02, 0.05, 0.5
+    mup, nu, Kpb, Cp, up = 0.4, 1.5, 0.01, -0.02, 1.5
+    g, a = 1.15, 0.1
+    sc = load_scene_text(f"""
+model: planar
+rods:
+  minus: {{length: 1.0, tension_law: {{neo_hookean: {{mu: {mum}}}}}, stiffness: {{stretch: {km}, bend: {Kmb}, coupling: {Cm}}}, intrinsic: {{u2: {um}}}}}
+  plus: {{length: {g}, tension_law: {{fung: {{mu: {mup}, nu: {nu}}}}}, stiffness: {{stretch: 1.0, bend: {Kpb}, coupling: {Cp}}}, intrinsic: {{u2: {up}}}}}
+attachment: {{distance: {a}}}
+boundary: {{start: clamped, end: free}}
+solve: {{degree: 3, intervals: 8, tolerance: 1.0e-10}}
+""")[0]
+    prob, res = solved(sc)
+    Wnh = lambda x: mum * ((x**3 - 1) / 3 - np.log(x))  # int_1^x mu (s^2 - 1/s) ds
+    from scipy.integrate import quad
+    Wf = lambda x: quad(lambda s: mup * (s**2 - 1 / s) * np.exp(nu * (s**2 + 2 / s - 3)), 1, x, epsabs=1e-15)[0]
+
+    def energy(v):
+        am, kap = v
+        ap, u_m, u_p = (1 - a * kap) * am / g, kap * am, kap * am / g
+        Wm = Wnh(am) + Cm * (am - 1) * (u_m - um) + 0.5 * Kmb * (u_m - um) ** 2
+        Wp = Wf(ap) + Cp * (ap - 1) * (u_p - up) + 0.5 * Kpb * (u_p - up) ** 2
+        return Wm + g * Wp
+
+    opt = minimize(energy, [1.0, 1.0], method="Nelder-Mead", options={"xatol": 1e-12, "fatol": 1e-16, "maxiter": 20000})
+    am, kap = opt.x
+    data = prob.samples(res, 3)
+    # Nelder-Mead locates a smooth minimum to ~sqrt(fatol)-level in the arguments: 1e-6 is safe
+    assert data["ahat_minus"][1] == pytest.approx(am, abs=1e-6)
+    assert data["ahat_plus"][1] == pytest.approx((1 - a * kap) * am / g, abs=1e-6)
+    # and the linearised law is uncoupled at the diagonal beta (generalised (E.3))
+    K = np.array(res.summary["stiffness_matrix"])
+    assert abs(K[0, 1]) < 1e-9 * np.sqrt(K[0, 0] * K[1, 1])

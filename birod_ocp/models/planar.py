@@ -19,7 +19,7 @@ import numpy as np
 from ..colloc.bvp import Guess
 from ..growth import growth_maps
 from ..kinematics import planar_reference, planar_resultants, planar_substrains
-from ..laws import bending_law, tension_energy, tension_law
+from ..laws import planar_rod_law
 from .base import Builder, Model, sample_outputs
 
 __all__ = ["PlanarModel"]
@@ -72,13 +72,14 @@ class PlanarModel(Model):
         a = d["attachment"]["distance"].casadi(t=t)
         rods = d["rods"]
         at = {"minus": s0, "plus": gm_.s0_plus}
-        tl = {k: None if self.inext[k] else tension_law(rods[k], at[k], t) for k in at}
-        bl = {k: bending_law(rods[k], at[k], t) for k in at}
-        self._laws = (tl, bl)
-        props = [g, a] + [v for l in tl.values() if l is not None for v in vars(l).values()] + \
-            [v for l in bl.values() for v in vars(l).values()]
+        for k in at:
+            if self.inext[k] and rods[k]["stiffness"].get("coupling") is not None:
+                raise self.scene.error(f"rods.{k}.stiffness.coupling", "no coupling on an inextensible rod",
+                                       "a coupling (alpha = 1: it would only shift the intrinsic curvature)")
+        rl = self._laws = {k: planar_rod_law(rods[k], at[k], t, self.inext[k]) for k in at}
+        props = [g, a] + [v for l in rl.values() for v in l.params]
         uniform = not ca.depends_on(ca.vertcat(*[ca.SX(v) for v in props]), b.s)
-        k_ref, M_s = self._scales(tl, bl, a, b.s)
+        k_ref, M_s = self._scales(rl, a, b.s)
         F_s = M_s / L0m
         for end in ("start", "end"):
             bc = d["boundary"][end] or {}
@@ -88,24 +89,17 @@ class PlanarModel(Model):
         effects = ["uniform_reference" if uniform else "nonuniform_reference"]
         unknown = b.constant if uniform else b.algebraic
         # Step 2: reference state (E.6) in the beta-independent stretches ah^+-
-        ref_eqs = []
         if self.inext["minus"]:
             effects.append("inextensible:minus")
             ah_m, ah_p = ca.SX(1.0), unknown("ahat_plus", 1.0, lb=1e-8)
-            um = (ah_m - g * ah_p) / a
-            ref_eqs.append(bl["plus"].m2(um / g) + bl["minus"].m2(um) - a * tl["plus"].n3(ah_p))
         elif self.inext["plus"]:
             effects.append("inextensible:plus")
             ah_m, ah_p = unknown("ahat_minus", 1.0, lb=1e-8), ca.SX(1.0)
-            um = (ah_m - g * ah_p) / a
-            ref_eqs.append(bl["plus"].m2(um / g) + bl["minus"].m2(um) + a * tl["minus"].n3(ah_m))
         else:
             ah_m, ah_p = unknown("ahat_minus", 1.0, lb=1e-8), unknown("ahat_plus", 1.0, lb=1e-8)
-            um = (ah_m - g * ah_p) / a
-            ref_eqs += [tl["plus"].n3(ah_p) + tl["minus"].n3(ah_m),
-                        bl["plus"].m2(um / g) + bl["minus"].m2(um) + a * tl["minus"].n3(ah_m)]
+        ref_eqs = reference_equations(rl, self.inext, ah_m, ah_p, g, a)
         ref_scales = [k_ref, M_s] if len(ref_eqs) == 2 else [M_s]
-        beta, beta_eq = self._beta(tl, g, ah_m, ah_p, uniform)
+        beta, beta_eq = self._beta(rl, g, a, ah_m, ah_p, uniform)
         if beta_eq is not None:
             effects.append("diagonal_beta_unknown")
         g_minus, uhat = planar_reference(ah_m, ah_p, g, a, beta)
@@ -131,13 +125,7 @@ class PlanarModel(Model):
             effects.append("stretch_unknown")
         am, ap, um2, up2 = planar_substrains(alpha, u2, g, g_minus, a, beta)
         N3 = nx * ca.cos(th) + ny * ca.sin(th)
-        n3m = tl["minus"].n3(am) if tl["minus"] else None
-        n3p = tl["plus"].n3(ap) if tl["plus"] else None
-        if n3m is None:
-            n3m = N3 - n3p  # reaction of the inextensible rod
-        if n3p is None:
-            n3p = N3 - n3m
-        m2m, m2p = bl["minus"].m2(um2), bl["plus"].m2(up2)
+        n3m, n3p, m2m, m2p = substresses(rl, self.inext, am, ap, um2, up2, N3)
         N3_law, M2_law = planar_resultants(n3m, n3p, m2m, m2p, a, beta)
         loads = d.get("loads") or {}
         f = loads.get("force")
@@ -180,7 +168,8 @@ class PlanarModel(Model):
         self._boundary(b, A, B_, L0m, F_s, M_s)
         # outputs
         d1 = ca.vertcat(-ca.sin(th), ca.cos(th))
-        E_dens = self._energy_density(tl, bl, am, ap, um2, up2, g_minus, g)
+        # elastic energy per unit birod reference length: sum over rods of g^+- W^+-
+        E_dens = g_minus * rl["minus"].energy(am, um2) + g * g_minus * rl["plus"].energy(ap, up2)
         outs = {"s0": s0, "S": S if S is not None else s0 * J / L0m, "x": x, "y": y, "theta": th,
                 "nx": nx, "ny": ny, "m": m, "N3": N3, "N1": -nx * ca.sin(th) + ny * ca.cos(th),
                 "alpha": alpha, "u2": u2, "alpha_minus": am, "alpha_plus": ap, "u2_minus": um2,
@@ -195,20 +184,17 @@ class PlanarModel(Model):
         self._uniform = uniform
         self.effects = effects
 
-    def _scales(self, tl, bl, a, sigma):
+    def _scales(self, rl, a, sigma):
         """Stretch stiffness scale k_ref and birod bending scale M_s ~ (5.26), at mid-rod."""
         f = lambda e: abs(float(ca.Function("v", [sigma], [self._fix_p(e)])(0.5)))
-        ks = [f(l.stiffness) for l in tl.values() if l is not None]
-        EI = [f(l.stiffness) for l in bl.values()]
+        ks = [f(l.tension.stiffness) for l in rl.values() if l.tension is not None]
+        EI = [f(l.bending.stiffness) for l in rl.values()]
         av = f(a)
         k_ref = max(ks) if ks else max(EI) / av**2
-        if len(ks) == 2:
-            kk = ks[0] * ks[1] / (ks[0] + ks[1])
-        else:
-            kk = ks[0] if ks else 0.0
+        kk = ks[0] * ks[1] / (ks[0] + ks[1]) if len(ks) == 2 else (ks[0] if ks else 0.0)
         return k_ref, sum(EI) + av**2 * kk
 
-    def _beta(self, tl, g, ah_m, ah_p, uniform):
+    def _beta(self, rl, g, a, ah_m, ah_p, uniform):
         beta = self.data["attachment"]["centreline"]
         if self.inext["minus"]:
             return ca.SX(0.0), None
@@ -216,20 +202,14 @@ class PlanarModel(Model):
             return ca.SX(1.0), None
         if beta != "diagonal":
             return ca.SX(float(beta)), None
-        a_ = ca.SX.sym("a_")
-        dkp = ca.substitute(ca.jacobian(tl["plus"].n3(a_), a_), a_, ah_p)
-        dkm = ca.substitute(ca.jacobian(tl["minus"].n3(a_), a_), a_, ah_m)
+        num, den = diagonal_beta_terms(rl, g, a, ah_m, ah_p)
         if uniform:
             bsym = self.B.constant("beta", 1.0, lb=0.0, ub=1.0)
-            return bsym, bsym * (dkp + g * dkm) - dkp  # (E.3)
+            return bsym, bsym * den - num  # generalised (E.3)
         # non-uniform rods: beta is a constant (3.10); take (E.3) at mid-rod, at the scene's t
-        return ca.SX(self._mid_rod_beta(dkp, dkm, g, ah_m, ah_p)), None
-
-    def _mid_rod_beta(self, dkp, dkm, g, ah_m, ah_p):
-        ref = self._reference_function()
-        ahm, ahp = ref(np.array([0.5]))
-        fn = ca.Function("beta", [self.B.s, ah_m, ah_p], [self._fix_p(dkp / (dkp + g * dkm))])
-        return float(fn(0.5, ahm[0], ahp[0]))
+        ahm, ahp = self._reference_function()(np.array([0.5]))
+        fn = ca.Function("beta", [self.B.s, ah_m, ah_p], [self._fix_p(num / den)])
+        return ca.SX(float(fn(0.5, ahm[0], ahp[0]))), None
 
     def _needs_reference_shape(self) -> bool:
         if self.closed:
@@ -264,12 +244,6 @@ class PlanarModel(Model):
                     ang = 0.0 if end == "start" else X["theta_ref"]
                 b.boundary(f"{end}.angle", X["theta"] - ang, 1.0)
 
-    def _energy_density(self, tl, bl, am, ap, um2, up2, g_minus, g):
-        """Elastic energy per unit birod reference length: sum over rods of g^+- W^+-."""
-        Wm = bl["minus"].energy(um2) + (tension_energy(tl["minus"], am) if tl["minus"] else 0)
-        Wp = bl["plus"].energy(up2) + (tension_energy(tl["plus"], ap) if tl["plus"] else 0)
-        return g_minus * Wm + g * g_minus * Wp
-
     def _fix_p(self, expr):
         for n, sym in self.B.p:
             expr = ca.substitute(ca.SX(expr), sym, self.parameters[n])
@@ -279,7 +253,7 @@ class PlanarModel(Model):
     def _reference_function(self):
         """sigma (m,) -> (ah^-, ah^+) arrays: Newton on (E.6) at the scene's parameter values."""
         b = self.B
-        tl, bl = self._laws
+        rl = self._laws
         d = self.data
         s0 = self.L0m * b.s
         t = d["growth"]["time"]
@@ -288,18 +262,10 @@ class PlanarModel(Model):
         v = ca.SX.sym("v", 2)
         ahm = ca.SX(1.0) if self.inext["minus"] else v[0]
         ahp = ca.SX(1.0) if self.inext["plus"] else v[1]
-        um = (ahm - g * ahp) / a
-        fix = self._fix_p
-        eqs = []
-        if not (self.inext["minus"] or self.inext["plus"]):
-            eqs.append(fix(tl["plus"].n3(ahp) + tl["minus"].n3(ahm)) / self.k_ref)
-        else:
-            eqs.append(v[0] - 1.0 if self.inext["minus"] else v[1] - 1.0)
-        if self.inext["minus"]:
-            react = -a * tl["plus"].n3(ahp)
-        else:
-            react = a * tl["minus"].n3(ahm)
-        eqs.append(fix(bl["plus"].m2(um / g) + bl["minus"].m2(um) + react) / self.M_s)
+        scales = (self.M_s,) if any(self.inext.values()) else (self.k_ref, self.M_s)
+        eqs = [self._fix_p(e) / sc for e, sc in zip(reference_equations(rl, self.inext, ahm, ahp, g, a), scales)]
+        if any(self.inext.values()):
+            eqs.insert(0, v[0] - 1.0 if self.inext["minus"] else v[1] - 1.0)
         rf = ca.rootfinder("ref", "newton", ca.Function("E6", [v, b.s], [ca.vertcat(*eqs)]),
                            {"error_on_fail": False})
 
@@ -321,11 +287,8 @@ class PlanarModel(Model):
         vals = {"ahat_minus": ahm, "ahat_plus": ahp}
         exprs = [sy["g_minus"], sy["uhat"], sy["J"]]
         if bsym:  # diagonal beta from (E.3) at the guessed stretches
-            tl = self._laws[0]
-            a_ = ca.SX.sym("a_")
-            dkp = ca.substitute(ca.jacobian(tl["plus"].n3(a_), a_), a_, sy["ah_p"])
-            dkm = ca.substitute(ca.jacobian(tl["minus"].n3(a_), a_), a_, sy["ah_m"])
-            bexpr = dkp / (dkp + sy["g"] * dkm)
+            num, den = diagonal_beta_terms(self._laws, sy["g"], sy["a"], sy["ah_m"], sy["ah_p"])
+            bexpr = num / den
             exprs = [ca.substitute(e, bsym[0], bexpr) for e in exprs] + [bexpr]
         args = [b.s] + [v for n, v in b.w + b.z if n in vals]
         fn = ca.Function("refq", args, [self._fix_p(e) for e in exprs])
@@ -378,13 +341,11 @@ class PlanarModel(Model):
         """Linearised birod law d(N3, M2)/d(alpha, u2) at (1, uhat2) (App. E; (5.21) for linear
         laws), at mid-rod. For an inextensible birod only dM2/du2 is returned."""
         b, sy = self.B, self._sym
-        tl, bl = self._laws
         al, u = ca.SX.sym("al"), ca.SX.sym("u")
         am, ap, um2, up2 = planar_substrains(al, u, sy["g"], sy["g_minus"], sy["a"], sy["beta"])
         inext = any(self.inext.values())
-        n3m = tl["minus"].n3(am) if tl["minus"] else 0
-        n3p = tl["plus"].n3(ap) if tl["plus"] else 0
-        N3, M2 = planar_resultants(n3m, n3p, bl["minus"].m2(um2), bl["plus"].m2(up2), sy["a"], sy["beta"])
+        n3m, n3p, m2m, m2p = substresses(self._laws, self.inext, am, ap, um2, up2, ca.SX(0.0))
+        N3, M2 = planar_resultants(n3m, n3p, m2m, m2p, sy["a"], sy["beta"])
         Kmat = ca.jacobian(ca.vertcat(N3, M2), ca.vertcat(al, u))
         Kmat = ca.substitute(ca.substitute(Kmat, al, 1.0), u, sy["uhat"])
         syms = [b.s] + [v for _, v in b.w] + [v for _, v in b.z] + [v for _, v in b.p]
@@ -394,3 +355,45 @@ class PlanarModel(Model):
         vals = np.concatenate([[sigma], np.asarray(tr.w, float), zvals, np.asarray(result.p, float)])
         K = np.array(fn(vals))
         return [[float(K[1, 1])]] if inext else K.tolist()
+
+
+def reference_equations(rl, inext, ah_m, ah_p, g, a) -> list:
+    """(E.6) generalised to coupled laws: N3 = 0 and M2 = 0 at alpha = 1 in terms of the sub-rods'
+    reference stretches (u2^- = (ah^- - g ah^+)/a, u2^+ = u2^-/g). With an inextensible rod its
+    tension is the reaction -n3 of the other, leaving one equation."""
+    um = (ah_m - g * ah_p) / a
+    up = um / g
+    if inext["minus"]:
+        return [rl["plus"].m2(ah_p, up) + rl["minus"].m2(1.0, um) - a * rl["plus"].n3(ah_p, up)]
+    if inext["plus"]:
+        return [rl["plus"].m2(1.0, up) + rl["minus"].m2(ah_m, um) + a * rl["minus"].n3(ah_m, um)]
+    return [rl["plus"].n3(ah_p, up) + rl["minus"].n3(ah_m, um),
+            rl["plus"].m2(ah_p, up) + rl["minus"].m2(ah_m, um) + a * rl["minus"].n3(ah_m, um)]
+
+
+def diagonal_beta_terms(rl, g, a, ah_m, ah_p):
+    """beta = num/den making dN3/du2 = 0 at the reference state (a diagonal linearised law):
+    beta = (a dk+/dalpha - dk+/du - g dk-/du) / (a (dk+/dalpha + g dk-/dalpha)),
+    which is (E.3) when the sub-rod laws are diagonal (dk/du = 0)."""
+    al, u = ca.SX.sym("al"), ca.SX.sym("u")
+    um = (ah_m - g * ah_p) / a
+    d = {}
+    for k, ah, uu in (("minus", ah_m, um), ("plus", ah_p, um / g)):
+        n = rl[k].n3(al, u)
+        d[k] = [ca.substitute(ca.substitute(ca.jacobian(n, v), al, ah), u, uu) for v in (al, u)]
+    num = a * d["plus"][0] - d["plus"][1] - g * d["minus"][1]
+    den = a * (d["plus"][0] + g * d["minus"][0])
+    return num, den
+
+
+def substresses(rl, inext, am, ap, um2, up2, N3):
+    """(n3^-, n3^+, m2^-, m2^+); an inextensible rod's tension is the reaction N3 - n3 of the other."""
+    m2m = rl["minus"].m2(1.0 if inext["minus"] else am, um2)
+    m2p = rl["plus"].m2(1.0 if inext["plus"] else ap, up2)
+    n3m = None if inext["minus"] else rl["minus"].n3(am, um2)
+    n3p = None if inext["plus"] else rl["plus"].n3(ap, up2)
+    if n3m is None:
+        n3m = N3 - n3p
+    if n3p is None:
+        n3p = N3 - n3m
+    return n3m, n3p, m2m, m2p

@@ -1,4 +1,9 @@
-"""Figures for solved scenes (headless: the Agg backend)."""
+"""Figures for solved scenes (headless: the Agg backend).
+
+`PLOTTERS[model](problem, result, data, out_dir)` writes a model's figures from the sampled
+solution `data` (`Problem.samples`) and returns the file names. `draw_shape` is shared with the
+examples, which compose their own figures from it.
+"""
 from __future__ import annotations
 
 from pathlib import Path
@@ -8,7 +13,10 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-__all__ = ["plot_result"]
+__all__ = ["plot_result", "draw_shape"]
+
+# one style per curve family, shared by every figure: birod, minus rod, plus rod
+BIROD, MINUS, PLUS = dict(color="k", ls="-"), dict(color="b", ls="--"), dict(color="r", ls="-.")
 
 
 def plot_result(problem, result, data: dict, out_dir: Path) -> list[str]:
@@ -16,30 +24,79 @@ def plot_result(problem, result, data: dict, out_dir: Path) -> list[str]:
     return fn(problem, result, data, Path(out_dir)) if fn else []
 
 
-def _line(problem, result, data, out_dir):
+# -- shared helpers ------------------------------------------------------------------------------
+def _units(problem) -> tuple[str, str]:
+    """(length, force) labels of the scene."""
     u = problem.scene.data["units"]
-    Lu, Fu = u["length"], u["force"]
-    s0 = data["s0"]
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
-    a1.plot(s0, data["N3"], "k-", label="birod $N_3$")
-    a1.plot(s0, data["n3_minus"], "b--", label="minus rod $n_3^-$")
-    a1.plot(s0, data["n3_plus"], "r-.", label="plus rod $n_3^+$")
-    a1.set_xlabel(f"initial arc length $S_0^-$ [{Lu}]")
-    a1.set_ylabel(f"tension [{Fu}]")
-    a1.legend()
-    a1.set_title("Tensions (4.4)")
-    a2.plot(s0, data["alpha"], "k-", label=r"birod $\alpha$")
-    a2.plot(s0, data["alpha_minus"], "b--", label=r"$\alpha^-$")
-    a2.plot(s0, data["alpha_plus"], "r-.", label=r"$\alpha^+$")
-    a2.set_xlabel(f"initial arc length $S_0^-$ [{Lu}]")
-    a2.set_ylabel("elastic stretch [-]")
-    a2.legend()
-    a2.set_title("Stretches (4.2)")
-    fig.suptitle(f"{problem.scene.name}: line birod, status {result.status}")
+    return u["length"], u["force"]
+
+
+def _curves(ax, x, curves, xlabel: str, ylabel: str, title: str) -> None:
+    """Plot (y, style, label) curves against x on ax, with labels, legend and title."""
+    for y, style, label in curves:
+        ax.plot(x, y, label=label, **style)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.legend()
+
+
+def _save(fig, out_dir: Path, name: str, title: str) -> list[str]:
+    fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(out_dir / "line.png", dpi=120)
+    fig.savefig(Path(out_dir) / name, dpi=120)
     plt.close(fig)
-    return ["line.png"]
+    return [name]
 
 
-PLOTTERS = {"line": _line}
+def draw_shape(ax, data: dict, length_unit: str, label: str = "", legend: bool = True) -> None:
+    """The birod centreline and both sub-rod centrelines r -+ (3.16) on ax, equal aspect.
+
+    data: samples with x, y, x_minus, y_minus, x_plus, y_plus (arrays (m,)); the start is
+    marked with a dot. `label` prefixes the legend entries (e.g. the value of a swept parameter).
+    """
+    pre = f"{label}: " if label else ""
+    ax.plot(data["x"], data["y"], label=f"{pre}birod centreline", **BIROD)
+    ax.plot(data["x_minus"], data["y_minus"], label=f"{pre}minus rod", lw=0.9, **MINUS)
+    ax.plot(data["x_plus"], data["y_plus"], label=f"{pre}plus rod", lw=0.9, **PLUS)
+    ax.plot(data["x"][:1], data["y"][:1], "ko", ms=4)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel(f"$x$ [{length_unit}]")
+    ax.set_ylabel(f"$y$ [{length_unit}]")
+    if legend:
+        ax.legend(fontsize="small")
+
+
+# -- models --------------------------------------------------------------------------------------
+def _line(problem, result, data, out_dir):
+    Lu, Fu = _units(problem)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    xlabel = f"initial arc length $S_0^-$ [{Lu}]"
+    _curves(a1, data["s0"], [(data["N3"], BIROD, "birod $N_3$"), (data["n3_minus"], MINUS, "minus rod $n_3^-$"),
+                             (data["n3_plus"], PLUS, "plus rod $n_3^+$")],
+            xlabel, f"tension [{Fu}]", "Tensions (4.4)")
+    _curves(a2, data["s0"], [(data["alpha"], BIROD, r"birod $\alpha$"), (data["alpha_minus"], MINUS, r"$\alpha^-$"),
+                             (data["alpha_plus"], PLUS, r"$\alpha^+$")],
+            xlabel, "elastic stretch [-]", "Stretches (4.2)")
+    return _save(fig, out_dir, "line.png", f"{problem.scene.name}: line birod, status {result.status}")
+
+
+def _planar(problem, result, data, out_dir):
+    """shape.png: centrelines (3.16); stresses.png: tensions (3.26) and moments (3.27) vs S."""
+    Lu, Fu = _units(problem)
+    name = problem.scene.name
+    fig, ax = plt.subplots(figsize=(6, 5))
+    draw_shape(ax, data, Lu)
+    files = _save(fig, out_dir, "shape.png", f"{name}: planar birod, status {result.status}")
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    xlabel = f"birod reference arc length $S$ [{Lu}]"
+    _curves(a1, data["S"], [(data["N3"], BIROD, "birod $N_3$"), (data["n3_minus"], MINUS, "minus rod $n_3^-$"),
+                            (data["n3_plus"], PLUS, "plus rod $n_3^+$")],
+            xlabel, f"tension [{Fu}]", r"Tensions, $N_3 = n_3^+ + n_3^-$ (3.26)")
+    _curves(a2, data["S"], [(data["m"], BIROD, "birod $M_2$"), (data["m2_minus"], MINUS, "minus rod $m_2^-$"),
+                            (data["m2_plus"], PLUS, "plus rod $m_2^+$")],
+            xlabel, f"bending moment [{Fu} {Lu}]", "Moments (3.27)")
+    return files + _save(fig, out_dir, "stresses.png", f"{name}: stresses, status {result.status}")
+
+
+PLOTTERS = {"line": _line, "planar": _planar}

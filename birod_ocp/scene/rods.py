@@ -20,7 +20,7 @@ from .fields import (NONNEGATIVE, POSITIVE, REQUIRED, S0_T, Ctx, Field, Spec, bo
                      check_keys, did_you_mean)
 
 _EXPR = expression(S0_T)
-_STIFFNESS_KEYS = ("stretch", "bend", "bend2", "twist")
+_STIFFNESS_KEYS = ("stretch", "bend", "bend2", "twist", "coupling")
 
 STIFFNESS = Spec({
     "stretch": Field(_EXPR, doc="EA"),
@@ -29,6 +29,7 @@ STIFFNESS = Spec({
     "bend2": Field(_EXPR, doc="(EI)2"),
     "twist_ratio": Field(_EXPR, doc="Gamma = muJ/(EI)1"),
     "twist": Field(_EXPR, doc="muJ"),
+    "coupling": Field(_EXPR, doc="C: stretch-bending coupling (planar): n3 += C (u2 - uhat2), m2 += C (alpha - 1)"),
 }, exclusive=(("bend_ratio", "bend2"), ("twist_ratio", "twist")))
 
 SECTIONS = {
@@ -131,7 +132,8 @@ def _from_section(sec: dict, mat: dict, model: str) -> dict:
 
 
 def _from_stiffness(st: dict, model: str) -> dict:
-    out = {"stretch": st["stretch"], "bend": st["bend"], "bend2": None, "twist": None}
+    out = {"stretch": st["stretch"], "bend": st["bend"], "bend2": None, "twist": None,
+           "coupling": st.get("coupling")}
     if model == "spatial" and st["bend"] is not None:
         ratio = st["bend_ratio"] if st["bend_ratio"] is not None else 1.0
         out["bend2"] = st["bend2"] if st["bend2"] is not None else _times(st["bend"], ratio)
@@ -142,6 +144,23 @@ def _from_stiffness(st: dict, model: str) -> dict:
     if model == "line":
         out["bend"] = None
     return out
+
+
+def _check_coupling(ctx: Ctx, st: dict, keypath: str, length: float) -> None:
+    """A coupled law derives from a convex energy only if C^2 < EA EI everywhere on the rod."""
+    C = st.get("coupling")
+    if C is None:
+        return
+    if st["stretch"] is None or st["bend"] is None:
+        ctx.fail(keypath, "a coupling together with stiffness.stretch and stiffness.bend",
+                 found="a coupling without both")
+    s0 = np.linspace(0.0, length, 257)
+    with np.errstate(all="ignore"):
+        c, ea, ei = (np.broadcast_to(e.evaluate(s0=s0, t=ctx.time), s0.shape)
+                     for e in (C, st["stretch"], st["bend"]))
+    if not np.all(c**2 < ea * ei):
+        ctx.fail(keypath, "|coupling| < sqrt(stretch * bend) on the whole rod (a convex energy)",
+                 found=f"max |C|/sqrt(EA EI) = {np.max(np.abs(c) / np.sqrt(ea * ei)):.3g}")
 
 
 def _times(a: Expr, b) -> Expr:
@@ -162,8 +181,9 @@ def check_rod(ctx: Ctx, value, keypath: str) -> dict:
         for key, expr in rod["stiffness"].items():
             if expr is not None:
                 check_on_rod(ctx, expr, join_keypath(keypath, f"stiffness.{key}"), length,
-                             bound="positive")
+                             bound=None if key == "coupling" else "positive")
         stiffness = _from_stiffness(rod["stiffness"], ctx.model)
+        _check_coupling(ctx, stiffness, join_keypath(keypath, "stiffness.coupling"), length)
     elif rod["section"] is not None and rod["material"] is not None:
         with np.errstate(all="ignore"):
             stiffness = _from_section(rod["section"], rod["material"], ctx.model)

@@ -10,7 +10,7 @@ from .fields import Ctx
 
 MODELS = ("line", "planar", "spatial")
 
-_BENDING = ("bend", "bend2", "bend_ratio", "twist", "twist_ratio")
+_BENDING = ("bend", "bend2", "bend_ratio", "twist", "twist_ratio", "coupling")
 _SPATIAL_ONLY = ("bend2", "bend_ratio", "twist", "twist_ratio")
 
 # Key-path patterns ('*' = one segment) that a model rejects as "not used by model ...".
@@ -22,7 +22,7 @@ UNUSED: dict[str, tuple[str, ...]] = {
     "planar": ("rods.*.intrinsic.u1", "rods.*.intrinsic.u3",
                *(f"rods.*.stiffness.{k}" for k in _SPATIAL_ONLY),
                "attachment.polar_angle", "attachment.glue", "solve.branches"),
-    "spatial": ("boundary.*.angle",),
+    "spatial": ("boundary.*.angle", "rods.*.stiffness.coupling"),
 }
 
 # Keys a model needs (a missing parent mapping counts as missing).

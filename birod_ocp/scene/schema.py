@@ -45,7 +45,8 @@ intrinsic           {u1, u2, u3}          0, 0, 0    intrinsic Darboux vector pe
 
 ``stiffness`` (each expr(s0, t), > 0 on the rod, all optional): ``stretch`` EA; ``bend`` (EI)
 (planar: in-plane bending; spatial: (EI)1); ``bend_ratio`` b = (EI)2/(EI)1 (spatial, default 1)
-or ``bend2`` (EI)2 (spatial); ``twist_ratio`` Gamma = muJ/(EI)1 or ``twist`` muJ (spatial).
+or ``bend2`` (EI)2 (spatial); ``twist_ratio`` Gamma = muJ/(EI)1 or ``twist`` muJ (spatial);
+``coupling`` C (planar; any sign, |C| < sqrt(stretch * bend)): n3 += C (u2 - uhat2), m2 += C (alpha - 1).
 Needed: line: stretch for an extensible rod (or a tension law with mu); planar: stretch
 (unless inextensible) and bend; spatial: stretch (unless inextensible), bend, twist.
 
