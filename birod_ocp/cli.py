@@ -45,21 +45,23 @@ def cmd_solve(args) -> int:
     out = Path(args.out)
     code = EXIT_OK
     names = [sc.name for sc in scenes]
-    for sc in scenes:
-        target = out / sc.name if len(scenes) > 1 and names.count(sc.name) == 1 else out
-        if len(scenes) > 1 and names.count(sc.name) > 1:
-            target = out / f"{sc.name}-{scenes.index(sc)}"
+    problems = []
+    for sc in scenes:  # build every problem before writing anything
         try:
-            prob = Problem(sc)
+            problems.append(Problem(sc))
         except ModelNotAvailable as exc:
             print(f"birod: {sc.source}: model: {exc}", file=sys.stderr)
             return EXIT_BAD_INPUT
-        res = prob.solve()
+    for i, (sc, prob) in enumerate(zip(scenes, problems)):
+        target = out / sc.name if len(scenes) > 1 and names.count(sc.name) == 1 else out
+        if len(scenes) > 1 and names.count(sc.name) > 1:
+            target = out / f"{sc.name}-{i}"
+        res = prob.solve_scene_settings()
         o = sc.data["outputs"]
         write_outputs(prob, res, target, samples=o["samples"], plots=o["plots"] and not args.no_plots)
         nlp = res.nlp
         print(f"{sc.name}: {res.status} ({res.iterations} IPOPT iterations, max residual "
-              f"{res.max_residual:.2e}, error estimate {res.error_estimate:.2e}; NLP {nlp['variables']} "
+              f"{res.max_residual:.2e}, error estimate {res.error_estimate:.2e} ({res.error_estimate_method}); NLP {nlp['variables']} "
               f"unknowns x {nlp['constraints']} constraints; build {res.timing['build_s']:.2f} s, "
               f"solve {res.timing['solve_s']:.2f} s)")
         if not res.success:

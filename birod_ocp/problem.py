@@ -59,8 +59,40 @@ class Problem:
             vals.update(p)
         return np.array([vals[n] for n in self.bvp.p_names], float)
 
-    def solve(self, p: dict | None = None, guess=None) -> SolveResult:
+    def solve(self, p: dict | None = None, guess=None, estimate: str = "defect") -> SolveResult:
+        """Solve at parameters `p` (dict; default the scene's) from `guess` (a previous result:
+        warm start). estimate='halving' replaces the cheap defect-based error_estimate by the
+        halved-mesh (Richardson) estimate of the mesh-point error (one extra solve on 2N intervals,
+        whose NLP is built once and cached)."""
         res = self.solver.solve(self.parameters(p), guess if guess is not None else self.model.guess())
+        res.error_estimate_method = "defect"
+        if estimate == "halving" and res.success:
+            from .accuracy.estimate import halving_estimate
+
+            est, _, self._fine = halving_estimate(self.solver, res, getattr(self, "_fine", None))
+            res.error_estimate, res.error_estimate_method = est, "halving"
+        return self._finish(res)
+
+    def solve_to_target(self, target: float, p: dict | None = None, guess=None, max_intervals: int = 4096):
+        """Refine the mesh until the halved-mesh error estimate is <= target (solve.target_error);
+        the refined solver replaces this problem's solver. Non-success 'target_not_reached' when
+        the interval limit stops the refinement."""
+        from .accuracy.refine import refine_to_target
+
+        res, self.solver, ref = refine_to_target(self.solver, guess if guess is not None else self.model.guess(),
+                                                 self.parameters(p), target, max_intervals=max_intervals)
+        res.error_estimate_method = "halving"
+        res.refinement = ref.to_dict()
+        return self._finish(res)
+
+    def solve_scene_settings(self) -> SolveResult:
+        """Solve as the scene's solve block asks (target_error -> refinement; estimate method)."""
+        opts = self.scene.data["solve"]
+        if opts.get("target_error") is not None:
+            return self.solve_to_target(opts["target_error"], max_intervals=opts.get("max_intervals", 4096))
+        return self.solve(estimate=opts.get("estimate", "halving"))
+
+    def _finish(self, res: SolveResult) -> SolveResult:
         res.model = self.scene.model
         res.effects = list(self.model.effects)
         res.parameters = dict(zip(self.bvp.p_names, map(float, res.p if res.p is not None else [])))

@@ -70,6 +70,8 @@ class SolveResult:
     effects: list = field(default_factory=list)
     parameters: dict = field(default_factory=dict)
     summary: dict = field(default_factory=dict)
+    error_estimate_method: str = "defect"
+    refinement: dict | None = None
 
     def to_dict(self) -> dict:
         """The JSON-serialisable record written to result.json (keys documented in the README)."""
@@ -79,7 +81,8 @@ class SolveResult:
             "timing": {k: float(v) for k, v in self.timing.items()}, "iterations": int(self.iterations),
             "ipopt_status": self.ipopt_status, "max_residual": _num(self.max_residual),
             "residuals": {k: _num(v) for k, v in self.residuals.items()},
-            "error_estimate": _num(self.error_estimate), "parameters": dict(self.parameters),
+            "error_estimate": _num(self.error_estimate), "error_estimate_method": self.error_estimate_method,
+            "parameters": dict(self.parameters), "refinement": _jsonable(self.refinement),
             "warm_started": bool(self.warm_started), "summary": _jsonable(self.summary),
         }
 

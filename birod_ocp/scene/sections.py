@@ -160,6 +160,8 @@ SOLVE = Spec({
     "tolerance": Field(POSITIVE, 1e-9),
     "max_iter": Field(integer(1), 500),
     "target_error": Field(POSITIVE),
+    "max_intervals": Field(integer(1), 4096),
+    "estimate": Field(choice("halving", "defect"), "halving"),
     "branches": Field(choice("one", "all"), "one"),
     "ipopt": Field(_ipopt, dict),
 })

@@ -1,0 +1,5 @@
+"""What accuracy costs: a-posteriori error estimates, mesh refinement to a target, refinement studies."""
+from .estimate import halving_estimate, refined_mesh
+from .refine import refine_to_target
+
+__all__ = ["halving_estimate", "refined_mesh", "refine_to_target"]
