@@ -71,6 +71,44 @@ def cmd_solve(args) -> int:
     return code
 
 
+def _int_list(text: str) -> tuple:
+    try:
+        vals = tuple(int(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated integers, found {text!r}") from None
+    if not vals or min(vals) < 1:
+        raise argparse.ArgumentTypeError(f"expected positive integers, found {text!r}")
+    return vals
+
+
+def cmd_accuracy(args) -> int:
+    from .accuracy.study import accuracy_study, measured_orders, write_study
+    from .problem import ModelNotAvailable, Problem
+
+    scenes = _load(args)
+    sc = scenes[0]
+    if any(d > 9 for d in args.degrees):
+        print("birod: --degrees: expected degrees 1..9", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        prob = Problem(sc)
+    except ModelNotAvailable as exc:
+        print(f"birod: {sc.source}: model: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    report = lambda p: print(f"  {p.scheme:8s} d={p.degree} N={p.intervals:5d}  error {p.error:.2e}  "
+                             f"build {p.build_s:.3f} s  solve {p.solve_s:.3f} s  it {p.iterations}")
+    try:
+        points, meta = accuracy_study(prob, args.intervals, args.degrees, args.schemes, progress=report)
+    except RuntimeError as exc:
+        print(f"birod: {sc.name}: {exc}", file=sys.stderr)
+        return EXIT_SOLVE_FAILED
+    paths = write_study(points, meta, Path(args.out), sc.name)
+    for key, o in measured_orders(points, meta["tolerance"]).items():
+        print(f"  order {key}: measured {o['measured']:.2f} (declared {o['declared']})")
+    print("wrote " + ", ".join(str(p) for p in paths))
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="birod", description="Growing birods as collocation NLPs (IPOPT).")
     ap.add_argument("-v", "--verbose", action="store_true", help="log progress")
@@ -84,6 +122,13 @@ def build_parser() -> argparse.ArgumentParser:
         if name == "solve":
             p.add_argument("--out", default="birod-out", help="output directory (default ./birod-out)")
             p.add_argument("--no-plots", action="store_true", help="skip PNG figures")
+    acc = sub.add_parser("accuracy", help="refinement study: error vs wall time over schemes, degrees, meshes")
+    acc.add_argument("scene", help="scene YAML file")
+    acc.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE")
+    acc.add_argument("--out", default="birod-accuracy", help="output directory (default ./birod-accuracy)")
+    acc.add_argument("--intervals", type=_int_list, default=(8, 16, 32, 64, 128), help="e.g. 8,16,32")
+    acc.add_argument("--degrees", type=_int_list, default=(2, 3, 4, 5), help="e.g. 2,3,4")
+    acc.add_argument("--schemes", type=lambda t: tuple(t.split(",")), default=("legendre", "radau"))
     return ap
 
 
@@ -93,7 +138,7 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, format="%(message)s")
     try:
-        return {"solve": cmd_solve, "validate": cmd_validate}[args.command](args)
+        return {"solve": cmd_solve, "validate": cmd_validate, "accuracy": cmd_accuracy}[args.command](args)
     except SceneError as exc:
         print(f"birod: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

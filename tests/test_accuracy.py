@@ -94,3 +94,24 @@ def test_refinement_reports_failure_when_limit_too_small():
     res = Problem(sc).solve_scene_settings()
     assert not res.success and res.status == "target_not_reached"
     assert "solve.target_error" in res.message and not res.refinement["reached"]
+
+
+def test_accuracy_command_writes_csv_pareto_and_orders(tmp_path):
+    import csv
+    import json
+    from pathlib import Path
+
+    from birod_ocp.cli import main
+
+    root = Path(__file__).resolve().parents[1]
+    code = main(["accuracy", str(root / "configs" / "cantilever-large-deflection.yaml"), "--out", str(tmp_path),
+                 "--intervals", "4,8,16", "--degrees", "2", "--schemes", "legendre,radau"])
+    assert code == 0
+    rows = list(csv.DictReader(open(tmp_path / "accuracy.csv")))
+    assert len(rows) == 6 and all(r["success"] == "True" for r in rows)
+    orders = json.loads((tmp_path / "orders.json").read_text())["orders"]
+    assert abs(orders["legendre-2"]["measured"] - 4) < 0.5 and abs(orders["radau-2"]["measured"] - 3) < 0.5
+    assert (tmp_path / "pareto.png").stat().st_size > 0
+    with pytest.raises(SystemExit) as exc:  # argparse: bad option values exit 2
+        main(["accuracy", str(root / "configs" / "cantilever-large-deflection.yaml"), "--intervals", "4,-2"])
+    assert exc.value.code == 2
