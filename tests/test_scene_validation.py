@@ -87,7 +87,7 @@ def test_line_normalization():
                                     "nu": None}
     assert plus["tension_law"]["kind"] == "fung"
     assert plus["tension_law"]["mu"].value == 0.01 and plus["tension_law"]["nu"].value == 2.0
-    assert minus["stiffness"] == dict.fromkeys(("stretch", "bend", "bend2", "twist"))
+    assert minus["stiffness"] == dict.fromkeys(("stretch", "bend", "bend2", "twist", "coupling"))
     gluing = d["attachment"]["gluing"]
     assert gluing["kind"] == "proportional"
     assert gluing["map"].evaluate(s0=1.0) == pytest.approx(0.9)
