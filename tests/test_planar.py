@@ -329,3 +329,15 @@ solve: {{degree: 3, intervals: 8, tolerance: 1.0e-10}}
     # and the linearised law is uncoupled at the diagonal beta (generalised (E.3))
     K = np.array(res.summary["stiffness_matrix"])
     assert abs(K[0, 1]) < 1e-9 * np.sqrt(K[0, 0] * K[1, 1])
+
+
+def test_distributed_load_cantilever_qL4_over_8K():
+    """Uniform transverse load q per unit reference length on a clamped-free straight birod:
+    tip deflection q L^4 / (8 K) and clamp moment q L^2 / 2 in the linear regime (q L^3/K = 1e-6)."""
+    q = -1e-6
+    sc = scene(1.0, 2.0, 0.01, 0.03, a=0.1, extra=f"loads: {{force: [0.0, {q}]}}", intervals=20, degree=4)
+    _, res = solved(sc)
+    assert "distributed_force" in res.effects
+    K = res.summary["stiffness_matrix"][1][1]
+    assert res.summary["end_position"][1] == pytest.approx(q / (8 * K), rel=1e-6)
+    assert res.summary["start_force"][1] == pytest.approx(q * 1.0, rel=1e-9)  # N(0) = N(L) + int F dS = q L
