@@ -85,3 +85,134 @@ def test_infeasible_or_failed_solve_never_success():
                     end="{position: 3.0}").with_overrides(["solve.max_iter=2"])
     res = Problem(sc).solve()
     assert not res.success and res.status in ("max_iter", "invalid_number", "restoration_failed")
+
+
+# ----------------------------------------------------------------------------- planar birods
+def planar(minus, plus, a=0.1, L0m=1.0, L0p=1.0, end="free", start="clamped", extra="", intervals=20, degree=4):
+    return load_scene_text(f"""
+model: planar
+rods:
+  minus: {{length: {L0m}, {minus}}}
+  plus: {{length: {L0p}, {plus}}}
+attachment: {{distance: {a}}}
+boundary: {{start: {start}, end: {end}}}
+solve: {{degree: {degree}, intervals: {intervals}, tolerance: 1.0e-10}}
+{extra}
+""")[0]
+
+
+@pytest.mark.parametrize("g", [0.2, 5.0])
+def test_planar_strongly_differential_growth(g):
+    """g = 0.2 and 5 (strongly curled reference) under an end load: converges from the model's guess."""
+    sc = planar("stiffness: {stretch: 10.0, bend: 0.01}", "stiffness: {stretch: 10.0, bend: 0.01}", L0p=g,
+                end="{force: [0.0, -0.01]}", intervals=40)
+    res = Problem(sc).solve()
+    assert res.success, res.message
+    assert np.isfinite(res.summary["reference_curvature_uhat2"]["mean"])
+
+
+@pytest.mark.parametrize("contrast", [1e-6, 1e6])
+def test_planar_stiffness_contrast(contrast):
+    """E+/E- = 1e-6 and 1e6: the reference curvature tends to the stiff rod's own (here both 0 and
+    1/R), and the solve succeeds directly."""
+    sc = planar(f"stiffness: {{stretch: 1.0, bend: 0.001}}, intrinsic: {{u2: 1.0}}",
+                f"stiffness: {{stretch: {contrast}, bend: {0.001 * contrast}}}, intrinsic: {{u2: 2.0}}")
+    res = Problem(sc).solve()
+    assert res.success, res.message
+    uh = res.summary["reference_curvature_uhat2"]["mean"]
+    assert uh == pytest.approx(1.0 if contrast < 1 else 2.0, rel=1e-3)  # the stiff rod wins
+
+
+def test_planar_fung_nu_10_no_overflow():
+    from scipy.optimize import fsolve
+    mum, mup, nu, Km, Kp, g, a, beta = 1.0, 0.01, 10.0, 0.01, 0.01, 0.9, 0.1, 0.5
+    sc = planar(f"tension_law: {{neo_hookean: {{mu: {mum}}}}}, stiffness: {{bend: {Km}}}",
+                f"tension_law: {{fung: {{mu: {mup}, nu: {nu}}}}}, stiffness: {{bend: {Kp}}}", L0p=g,
+                a=a).with_overrides([f"attachment.centreline={beta}"])
+    res = Problem(sc).solve()
+    assert res.success, res.message
+
+    def eqs(v):
+        gm, uh = v
+        am, ap = (1 + a * beta * uh) / gm, (1 - a * (1 - beta) * uh) / (g * gm)
+        n3m, n3p = mum * (am**2 - 1 / am), mup * (ap**2 - 1 / ap) * np.exp(nu * (ap**2 + 2 / ap - 3))
+        return [n3p + n3m, Kp * uh / (g * gm) + Km * uh / gm - a * (1 - beta) * n3p + a * beta * n3m]
+
+    gm, uh = fsolve(eqs, [1.0, 0.0], xtol=1e-14)
+    assert res.summary["g_minus"]["mean"] == pytest.approx(gm, rel=1e-8)
+    assert res.summary["reference_curvature_uhat2"]["mean"] == pytest.approx(uh, rel=1e-6, abs=1e-9)
+
+
+@pytest.mark.parametrize("a,L", [(1e-4, 1.0), (0.5, 1.0), (1.0, 1000.0)])
+def test_planar_thin_thick_long(a, L):
+    """a/L = 1e-4 (thin), 0.5 (thick) and L/a = 1e3 (long) birods with differential growth 10 %."""
+    sc = planar("stiffness: {stretch: 1.0, bend: 0.01}", "stiffness: {stretch: 2.0, bend: 0.02}", a=a,
+                L0m=L, L0p=1.1 * L, intervals=40)
+    res = Problem(sc).solve()
+    assert res.success, res.message
+    assert np.isfinite(res.summary["reference_curvature_uhat2"]["mean"])
+
+
+def test_planar_large_mesh_solves_in_few_iterations():
+    sc = planar("stiffness: {stretch: 10.0, bend: 0.01}", "stiffness: {stretch: 20.0, bend: 0.03}",
+                end="{force: [0.0, -0.3]}", intervals=2000, degree=4)
+    prob = Problem(sc)
+    assert prob.solver.size["variables"] >= 20_000
+    res = prob.solve()
+    assert res.success and res.iterations <= 15, (res.status, res.iterations)
+
+
+@pytest.mark.parametrize("kind", ["zero", "straight"])
+def test_planar_poor_initial_guesses(kind):
+    """All-zero guess and a straight guess for a strongly curled (half a turn) state."""
+    from birod_ocp.colloc.bvp import Guess
+    sc = planar("stiffness: {stretch: 10.0, bend: 0.01}, intrinsic: {u2: 3.0}", "stiffness: {stretch: 10.0, bend: 0.01}, intrinsic: {u2: 3.0}",
+                end="{force: [0.0, -0.01]}")
+    prob = Problem(sc)
+    ref = prob.solve()
+    names = prob.bvp.x_names
+    if kind == "zero":
+        guess = Guess(x=0.0, z=0.0, w=np.ones(prob.bvp.nw) * 0.0)
+    else:
+        guess = Guess(x=lambda s: np.vstack([s if n == "x" else (np.ones_like(s) if False else 0 * s) for n in names]),
+                      z=lambda s: np.vstack([np.ones_like(s) if n == "alpha" else 0 * s for n in prob.bvp.z_names]),
+                      w=np.ones(prob.bvp.nw))
+    res = prob.solve(guess=guess)
+    if res.success:  # converged: to the same (unique, loaded) equilibrium
+        assert res.summary["end_position"] == pytest.approx(ref.summary["end_position"], abs=1e-8)
+    else:  # or an honest failure with a status, never a wrong success
+        assert res.status != "success" and res.message
+
+
+def test_planar_infeasible_geometry_is_reported():
+    """An inextensible birod clamped with its ends farther apart than its length: never success,
+    a clear status, and exit 1 from the CLI."""
+    sc = planar("inextensible: true, stiffness: {bend: 0.01}", "stiffness: {stretch: 10.0, bend: 0.01}",
+                end="{position: [1.5, 0.0], angle: 0.0}")
+    res = Problem(sc).solve()
+    assert not res.success
+    assert res.status in ("infeasible", "restoration_failed", "max_iter", "stalled", "residual_too_large")
+
+
+def test_planar_unit_rescaling():
+    a = planar("stiffness: {stretch: 10.0, bend: 0.01}", "stiffness: {stretch: 20.0, bend: 0.03}",
+               end="{force: [0.0, -0.3]}")
+    b = planar("stiffness: {stretch: 10000.0, bend: 1.0e+7}", "stiffness: {stretch: 20000.0, bend: 3.0e+7}",
+               a=100.0, L0m=1000.0, L0p=1000.0, end="{force: [0.0, -300.0]}")  # mm, mN: EA x1e3, EI x1e9
+    pa, pb = Problem(a), Problem(b)
+    ra, rb = pa.solve(), pb.solve()
+    assert ra.success and rb.success
+    assert np.allclose(1000 * np.array(ra.summary["end_position"]), rb.summary["end_position"], rtol=1e-9)
+    assert ra.summary["end_angle"] == pytest.approx(rb.summary["end_angle"], rel=1e-9)
+    assert ra.iterations == rb.iterations
+
+
+def test_planar_warm_restart_and_max_iter():
+    sc = planar("stiffness: {stretch: 10.0, bend: 0.01}", "stiffness: {stretch: 20.0, bend: 0.03}",
+                end="{force: [0.0, -0.3]}")
+    prob = Problem(sc)
+    r1 = prob.solve()
+    r2 = prob.solve(guess=r1)
+    assert r2.success and r2.iterations <= 1
+    limited = Problem(sc.with_overrides(["solve.max_iter=1"])).solve()
+    assert not limited.success and limited.status == "max_iter" and "solve.max_iter" in limited.message

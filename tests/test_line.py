@@ -145,14 +145,15 @@ def test_effects_change_exactly_their_unknowns():
     N, d = 10, 4
     a, b, c = nlp_size(ext), nlp_size(inext), nlp_size(nonuni)
     # an inextensible sub-rod removes the stretch unknown alpha and its law (N d each) and fixes
-    # the reference state (g^- = 1/g): the constant g^- and its equation (4.5) go too
-    assert a["variables"] - b["variables"] == N * d + 1
-    assert a["constraints"] - b["constraints"] == N * d + 1
-    # non-uniform reference: g^- at collocation points (N d) and the state S (N(d+1)+1),
-    # minus the single constant g^-; constraints: N d laws (4.5) + N d + N colloc/continuity of S
-    # + S(0) = 0, minus the single reference equation
-    assert c["variables"] - a["variables"] == N * d + N * (d + 1) + 1 - 1
-    assert c["constraints"] - a["constraints"] == N * d + (N * d + N) + 1 - 1
+    # the reference state (g^- = 1/g): the constant g^- goes too — one copy per interval (N), tied
+    # by N - 1 equalities, plus its equation (4.5)
+    assert a["variables"] - b["variables"] == N * d + N
+    assert a["constraints"] - b["constraints"] == N * d + N
+    # non-uniform reference: g^- at collocation points (N d) and the state S (N(d+1)+1) replace
+    # the N copies of the constant g^-; constraints: N d laws (4.5), N d + N colloc/continuity of S
+    # and S(0) = 0 replace the N - 1 copy equalities and the single reference equation
+    assert c["variables"] - a["variables"] == N * d + N * (d + 1) + 1 - N
+    assert c["constraints"] - a["constraints"] == N * d + (N * d + N) + 1 - (N - 1) - 1
 
 
 def test_no_loads_no_load_terms():

@@ -130,10 +130,11 @@ solve: {degree: 3, intervals: 10}
 """)[0]
     pi = Problem(inext)
     N, d = 10, 3
-    # no stretch unknown alpha (N d) and one reference stretch fewer (ahat^-) and its equation,
-    # and no diagonal-beta unknown (beta sits on the inextensible rod)
-    assert pb.solver.size["variables"] - pi.solver.size["variables"] == N * d + 2
-    assert pb.solver.size["constraints"] - pi.solver.size["constraints"] == N * d + 2
+    # no stretch unknown alpha (N d), one reference stretch fewer (ahat^-) and no diagonal-beta
+    # unknown (beta sits on the inextensible rod): 2 constants, N copies each tied by N - 1
+    # equalities, plus their 2 equations
+    assert pb.solver.size["variables"] - pi.solver.size["variables"] == N * d + 2 * N
+    assert pb.solver.size["constraints"] - pi.solver.size["constraints"] == N * d + 2 * N
 
 
 def test_timoshenko_ratio_converges_first_order():

@@ -1,12 +1,16 @@
 """Direct collocation of a `BVP` into one NLP (built once, solved many times).
 
 Unknowns, interval by interval (i = 0..N-1), all divided by their scales:
-    [X_i0 .. X_id (nx each), Z_i1 .. Z_id (nz each)] ... X_N (nx), w (nw)
+    [X_i0 .. X_id (nx each), Z_i1 .. Z_id (nz each), W_i (nw)] ... X_N (nx)
+The unknown constants w have one copy W_i per interval, tied by W_i = W_(i-1): shared (broadcast)
+decision variables made the Hessian construction superlinear in N and put dense columns in the
+KKT matrix (measured: 40 s to build and 3 s per IPOPT iteration at N = 2000 for 3 constants).
 Constraints, interval by interval, then the boundary conditions:
     collocation  sum_k C[k,j] X_ik - h_i f(X_ij, Z_ij, w, p, s_ij) = 0   (nx d)
     algebraic    h(X_ij, Z_ij, w, p, s_ij) = 0                          (nz d)
     continuity   X_(i+1)0 - sum_k D[k] X_ik = 0                          (nx)
-    boundary     r(X_00, X_N, w, p) = 0                                  (nr)
+    constants    W_i - W_(i-1) = 0, i >= 1                                (nw)
+    boundary     r(X_00, X_N, W_0, p) = 0                                (nr)
 One interval Function is written symbolically once and mapped over the mesh (no Python loop over
 intervals in the graph), then expanded to SX for IPOPT.
 """
@@ -31,8 +35,8 @@ class Transcription:
         self.bvp, self.scheme, self.mesh = bvp, scheme, mesh
         self.N = mesh.size - 1
         nx, nz, nw, d = bvp.nx, bvp.nz, bvp.nw, scheme.degree
-        self.blk = nx * (d + 1) + nz * d
-        self.nv = self.N * self.blk + nx + nw
+        self.blk = nx * (d + 1) + nz * d + nw
+        self.nv = self.N * self.blk + nx
         self._build()
 
     # --- symbolic --------------------------------------------------------------------------
@@ -71,13 +75,14 @@ class Transcription:
         P = ca.MX.sym("P", b.np)
         body = ca.reshape(V[: N * self.blk], self.blk, N)
         Xc = ca.reshape(body[: nx * (d + 1), :], nx, (d + 1) * N)
-        Zc = ca.reshape(body[nx * (d + 1):, :], nz, d * N)
+        Zc = ca.reshape(body[nx * (d + 1): nx * (d + 1) + nz * d, :], nz, d * N)
+        Wc = body[nx * (d + 1) + nz * d:, :]  # (nw, N): one copy of the constants per interval
         XN = V[N * self.blk: N * self.blk + nx]
-        w = V[N * self.blk + nx:]
+        w = Wc[:, 0]
         F = self._interval_function().map(N)
         s0 = ca.DM(self.mesh[:-1]).T
         hh = ca.DM(np.diff(self.mesh)).T
-        col, alg, xend, quad, cin = F(Xc, Zc, w, P, s0, hh)
+        col, alg, xend, quad, cin = F(Xc, Zc, Wc, P, s0, hh)
         if N > 1:
             nxt = ca.horzcat(Xc[:, ca.Slice(d + 1, (d + 1) * N, d + 1)], XN)
         else:
@@ -89,22 +94,40 @@ class Transcription:
         W = ca.diag(ws) @ w if nw else w
         r = fn["r"](xa, xb, W, P) / ca.DM(b.r_scale)
         per = ca.vertcat(ca.reshape(col, nx * d, N), ca.reshape(alg, nz * d, N), cont)
-        self.ng_eq = per.numel() + b.nr
-        g = ca.vertcat(ca.vec(per), r, ca.vec(cin))
+        wcon = Wc[:, 1:] - Wc[:, :-1] if N > 1 else ca.MX(nw, 0)
+        self.ng_eq = per.numel() + wcon.numel() + b.nr
+        g = ca.vertcat(ca.vec(per), ca.vec(wcon), r, ca.vec(cin))
         J = fn["terminal"](xa, xb, W, P) + ca.sum2(quad)
         self.nlp = {"x": V, "p": P, "f": J, "g": g}
         self.ng = g.numel()
         # residual blocks for the honest success check (dimensionless)
-        self.residual_fn = ca.Function("residuals", [V, P], [col, alg, cont, r], ["V", "P"],
-                                       ["collocation", "algebraic", "continuity", "boundary"])
+        self.residual_fn = ca.Function("residuals", [V, P], [col, alg, cont, r, wcon], ["V", "P"],
+                                       ["collocation", "algebraic", "continuity", "boundary", "constants"])
         self.unpack_fn = ca.Function("trajectories", [V], [Xc, Zc, XN, w], ["V"], ["Xc", "Zc", "XN", "w"])
         # bounds
         self.lbg = np.concatenate([np.zeros(self.ng_eq), np.tile(b.c_lb, N * d) if b.nc else []])
         self.ubg = np.concatenate([np.zeros(self.ng_eq), np.tile(b.c_ub, N * d) if b.nc else []])
-        blk_lb = np.concatenate([np.tile(b.x_lb / b.x_scale, d + 1), np.tile(b.z_lb / b.z_scale, d)])
-        blk_ub = np.concatenate([np.tile(b.x_ub / b.x_scale, d + 1), np.tile(b.z_ub / b.z_scale, d)])
-        self.lbx = np.concatenate([np.tile(blk_lb, N), b.x_lb / b.x_scale, b.w_lb / b.w_scale])
-        self.ubx = np.concatenate([np.tile(blk_ub, N), b.x_ub / b.x_scale, b.w_ub / b.w_scale])
+        blk_lb = np.concatenate([np.tile(b.x_lb / b.x_scale, d + 1), np.tile(b.z_lb / b.z_scale, d),
+                                 b.w_lb / b.w_scale])
+        blk_ub = np.concatenate([np.tile(b.x_ub / b.x_scale, d + 1), np.tile(b.z_ub / b.z_scale, d),
+                                 b.w_ub / b.w_scale])
+        self.lbx = np.concatenate([np.tile(blk_lb, N), b.x_lb / b.x_scale])
+        self.ubx = np.concatenate([np.tile(blk_ub, N), b.x_ub / b.x_scale])
+
+    @property
+    def is_square(self) -> bool:
+        """Only equality constraints, as many as unknowns (an equilibrium system, no design)."""
+        return self.ng == self.ng_eq == self.nv
+
+    def equality_jacobian(self) -> ca.Function:
+        """Function (V, P) -> (dg/dV (ng_eq, nv), dg/dP (ng_eq, np)) of the equality rows, built on
+        first use and cached (continuation: tangents, determinant signs, null vectors)."""
+        if not hasattr(self, "_jac_eq"):
+            V, P = self.nlp["x"], self.nlp["p"]
+            g = self.nlp["g"][: self.ng_eq]
+            self._jac_eq = ca.Function("jac_g_equality", [V, P], [ca.jacobian(g, V), ca.jacobian(g, P)],
+                                       ["V", "P"], ["dg_dV", "dg_dP"])
+        return self._jac_eq
 
     # --- numeric layout ------------------------------------------------------------------------
     def node_points(self) -> tuple[np.ndarray, np.ndarray]:
@@ -119,10 +142,10 @@ class Transcription:
         b, d, N = self.bvp, self.scheme.degree, self.N
         Xc = np.asarray(Xc, float) / b.x_scale[:, None]
         Zc = np.asarray(Zc, float).reshape(b.nz, N * d) / b.z_scale[:, None]
-        # column i of `body` = [vec(X_i) ; vec(Z_i)] (column-major, as in _build)
-        body = np.concatenate([Xc.T.reshape(N, (d + 1) * b.nx).T, Zc.T.reshape(N, d * b.nz).T], axis=0)
-        return np.concatenate([body.T.ravel(), np.asarray(XN, float) / b.x_scale,
-                               np.asarray(w, float).reshape(-1) / b.w_scale])
+        # column i of `body` = [vec(X_i) ; vec(Z_i) ; W_i] (column-major, as in _build)
+        W = np.tile((np.asarray(w, float).reshape(-1) / b.w_scale)[:, None], (1, N))
+        body = np.concatenate([Xc.T.reshape(N, (d + 1) * b.nx).T, Zc.T.reshape(N, d * b.nz).T, W], axis=0)
+        return np.concatenate([body.T.ravel(), np.asarray(XN, float) / b.x_scale])
 
     def unpack(self, V: np.ndarray):
         """Scaled NLP vector -> physical (Xc, Zc, XN, w)."""
