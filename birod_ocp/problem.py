@@ -11,12 +11,13 @@ from .colloc.solve import Solver
 from .models.base import sample_outputs
 from .models.line import LineModel
 from .models.planar import PlanarModel
+from .models.spatial import SpatialModel
 from .result import SolveResult
 
 __all__ = ["Problem", "MODELS", "solve_scene", "ModelNotAvailable"]
 log = logging.getLogger(__name__)
 
-MODELS = {"line": LineModel, "planar": PlanarModel}
+MODELS = {"line": LineModel, "planar": PlanarModel, "spatial": SpatialModel}
 
 
 class ModelNotAvailable(Exception):
@@ -91,6 +92,11 @@ class Problem:
         if opts.get("target_error") is not None:
             return self.solve_to_target(opts["target_error"], max_intervals=opts.get("max_intervals", 4096))
         return self.solve(estimate=opts.get("estimate", "halving"))
+
+    def finish(self, res: SolveResult) -> SolveResult:
+        """Attach model, effects, parameter values and the model's summary to a result of this
+        problem's solver, e.g. a point solved by a driver's related NLP (pseudo-arclength sweeps)."""
+        return self._finish(res)
 
     def _finish(self, res: SolveResult) -> SolveResult:
         res.model = self.scene.model

@@ -1,0 +1,273 @@
+"""3D birods (paper Sec. 6-7) from the sub-rods' own Kirchhoff equations, with no 1/sin(theta).
+
+Unknowns (s0 = L0^- sigma, the minus rod's initial arc length, is the birod parameter R):
+  states     r^- (3), quaternion of E^- (4), total force N (3) and total moment about r^-,
+             A = m^+ + m^- + a d1 x n^+ (I.10) (3), all in global components; theta and
+             Q = m^+ . e1 (the plus rod's moment about the chord) unless the glue is rigid.
+  algebraic  q1 = U - theta'/2, omega = theta', alpha^+- (extensible rods only), and the two
+             components (n2, n3) of n^+ across the chord (its chord component does no work).
+Equations:
+  (r^-)' = alpha^- g^- e3,  E^-' = q x E^- (kinematics, spatial_kinematics),
+  N' + F = 0 (3.28),   A' + (r^-)' x N + L = 0 (I.13),   theta' = omega,
+  Q' = m^+ . (q x e1) - alpha^+ g^+ n^+ . c^- - l1          (the plus rod's moment balance (3.25)
+                                                            projected on d1; c^- = -cos th e2 - sin th e3)
+  A_b = m^- + m^+ + a e1 x n^+   (3 algebraic; A_b = E^-^T A),
+  n^+ . e3^+ = k^+(alpha^+),  (N_b - n^+) . e3 = k^-(alpha^-)  (tensions (2.19)),  Q = m^+ . e1,
+with m^+- = K^+- (u^+- - uhat^+-) in D^+- (2.20) and l1 = -dW_glue/dtheta (elastic glue, per unit s0).
+Distributed force F and couple L (per unit s0) act on the minus rod.
+"""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from ..colloc.bvp import Guess
+from ..growth import growth_maps
+from ..laws import tension_energy, tension_law
+from . import spatial_kinematics as K
+from .base import Builder, Model, sample_outputs
+
+__all__ = ["SpatialModel"]
+
+
+class SpatialModel(Model):
+    name = "spatial"
+
+    def __init__(self, scene):
+        super().__init__(scene)
+        d = self.data
+        self.L0m = float(d["rods"]["minus"]["length"])
+        self.inext = {k: bool(d["rods"][k]["inextensible"]) for k in ("minus", "plus")}
+        self.glue = d["attachment"]["glue"]["kind"]
+        ends = d["boundary"]
+        self.free_free = all(ends[e]["kind"] == "free" for e in ("start", "end"))
+        if self.free_free and (d.get("loads") or any(np.any(ends[e]["force"]) or np.any(ends[e]["moment"])
+                                                     for e in ("start", "end"))):
+            raise scene.error("boundary", "a held end (clamped or pinned) when loads are applied",
+                              "free ends with loads: a free birod has no equilibrium under unbalanced loads")
+        if ends["end"]["kind"] == "clamped":
+            raise scene.error("boundary.end", "free, pinned or an end force/moment (the frame of a clamped "
+                              "end at S = L cannot be prescribed in this version)", "clamped")
+        self._build()
+
+    def _uses_time(self) -> bool:
+        d = self.data
+        exprs = [d["growth"][k]["stretch"] for k in ("minus", "plus")] + [d["attachment"]["distance"]]
+        for k in ("minus", "plus"):
+            rod = d["rods"][k]
+            exprs += [v for v in rod["stiffness"].values() if v is not None]
+            exprs += [v for key, v in rod["tension_law"].items() if key != "kind" and v is not None]
+            exprs += list(rod["intrinsic"].values())
+            exprs.append(d["attachment"]["polar_angle"][k])
+        g = d["attachment"]["glue"]
+        exprs += [e for e in (g.get("theta"), g.get("potential")) if e is not None]
+        return any("t" in getattr(e, "symbols", ()) for e in exprs)
+
+    def _build(self):
+        d, L0m = self.data, self.L0m
+        b = self.B = Builder()
+        s0 = L0m * b.s
+        t = b.parameter("t") if self._uses_time() else d["growth"]["time"]
+        self.parameters = {"t": d["growth"]["time"]} if b.p else {}
+        gm_ = growth_maps(d, s0, t)
+        gm, gp = gm_.dS_minus, gm_.dS_plus  # g^+- = dS^+-/ds0 (6.1)
+        att = d["attachment"]
+        a = att["distance"].casadi(t=t)
+        at = {"minus": s0, "plus": gm_.s0_plus}
+        rods = d["rods"]
+        phi = {k: att["polar_angle"][k].casadi(s0=s0, t=t) for k in at}
+        dphi = {k: ca.jacobian(ca.SX(phi[k]), b.s) / L0m for k in at}
+        law = {k: None if self.inext[k] else tension_law(rods[k], at[k], t) for k in at}
+        stiff = {k: ca.vertcat(*[rods[k]["stiffness"][n].casadi(s0=at[k], t=t) for n in ("bend", "bend2", "twist")])
+                 for k in at}
+        uhat = {k: ca.vertcat(*[rods[k]["intrinsic"][n].casadi(s0=at[k], t=t) for n in ("u1", "u2", "u3")])
+                for k in at}
+        EI = max(float(ca.Function("k", [b.s], [self._fix_p(ca.mmax(stiff[k]))])(0.5)) for k in at)
+        av = float(ca.Function("a", [b.s], [self._fix_p(ca.SX(a))])(0.5))
+        ks = [float(ca.Function("k", [b.s], [self._fix_p(ca.SX(l.stiffness))])(0.5)) for l in law.values() if l]
+        M_s, F_s = EI, EI / (L0m * av)
+        k_ref = max(ks) if ks else F_s
+        for e in ("start", "end"):
+            F_s = max(F_s, float(np.abs(d["boundary"][e].get("force") or [0.0]).max()))
+        effects = []
+        # states
+        r = ca.vertcat(*[b.state(f"r{i}", L0m) for i in "xyz"])
+        qt = ca.vertcat(*[b.state(f"q{i}", 1.0) for i in "wxyz"])
+        N = ca.vertcat(*[b.state(f"N{i}", F_s) for i in "xyz"])
+        A = ca.vertcat(*[b.state(f"A{i}", M_s) for i in "xyz"])
+        rigid = self.glue == "rigid"
+        if rigid:
+            effects.append("rigid_glue")
+            th = ca.SX(att["glue"]["theta"].casadi(s0=s0, t=t))
+            om = ca.jacobian(th, b.s) / L0m
+        else:
+            th = b.state("theta", 1.0)
+            Q = b.state("Q", M_s)
+            om = b.algebraic("omega", 1.0 / L0m)
+        # algebraic
+        q1 = b.algebraic("q1", 1.0 / L0m)
+        am = ca.SX(1.0) if self.inext["minus"] else b.algebraic("alpha_minus", 1.0, lb=1e-8)
+        ap = ca.SX(1.0) if self.inext["plus"] else b.algebraic("alpha_plus", 1.0, lb=1e-8)
+        for k in at:
+            effects.append(f"{'inextensible' if self.inext[k] else 'extensible'}:{k}")
+        n2, n3 = b.algebraic("n2_plus", F_s), b.algebraic("n3_plus", F_s)
+        # kinematics
+        q = K.darboux_E(q1, th, am, ap, gm, gp, a)
+        um = K.rod_components_minus(q - dphi["minus"] * ca.DM([0, 0, 1]), phi["minus"]) / gm
+        qp_plus = K.to_plus_frame(q + om * ca.DM([1, 0, 0]), th)
+        up = K.rod_components_plus(qp_plus - dphi["plus"] * ca.DM([0, 0, 1]), phi["plus"]) / gp
+        m_m = K.rod_vector_minus(stiff["minus"] * (um - uhat["minus"]), phi["minus"])  # E^- comps
+        m_p = K.from_plus_frame(K.rod_vector_plus(stiff["plus"] * (up - uhat["plus"]), phi["plus"]), th)
+        R = K.quat_rotation(qt)
+        Nb, Ab = R.T @ N, R.T @ A
+        nplus = ca.vertcat(0, n2, n3)
+        cminus = ca.vertcat(0, -ca.cos(th), -ca.sin(th))
+        e3p = ca.vertcat(0, -ca.sin(th), ca.cos(th))
+        # loads
+        loads = d.get("loads") or {}
+        Fd = ca.vertcat(*[f.casadi(s0=s0, t=t) for f in loads["force"]]) if loads.get("force") else None
+        Ld = ca.vertcat(*[f.casadi(s0=s0, t=t) for f in loads["moment"]]) if loads.get("moment") else None
+        if Fd is not None:
+            effects.append("distributed_force")
+        if Ld is not None:
+            effects.append("distributed_moment")
+        l1 = 0
+        if self.glue == "elastic":
+            effects.append("elastic_glue")
+            W = self._glue_energy(th, s0, t)
+            l1 = -ca.jacobian(W, th) if not rigid else 0
+        # ODEs (d/dsigma = L0m d/ds0)
+        rp = am * gm * (R @ ca.DM([0, 0, 1]))
+        for i, n in enumerate("xyz"):
+            b.ode(f"r{n}", L0m * rp[i])
+        dq = K.quat_rate(qt, q)
+        for i, n in enumerate("wxyz"):
+            b.ode(f"q{n}", L0m * dq[i])
+        for i, n in enumerate("xyz"):
+            b.ode(f"N{n}", ca.SX(-L0m * Fd[i]) if Fd is not None else ca.SX(0))
+        dA = -ca.cross(rp, N) - (Ld if Ld is not None else 0)
+        for i, n in enumerate("xyz"):
+            b.ode(f"A{n}", L0m * dA[i])
+        if not rigid:
+            b.ode("theta", L0m * om)
+            qxe1 = ca.vertcat(0, q[2], -q[1])
+            b.ode("Q", L0m * (ca.dot(m_p, qxe1) - ap * gp * ca.dot(nplus, cminus) - l1))
+            b.equation(Q - m_p[0], M_s)
+        # algebraic equations
+        rhs = m_m + m_p + a * ca.vertcat(0, -n3, n2)  # a e1 x n^+
+        for i in range(3):
+            b.equation(Ab[i] - rhs[i], M_s)
+        if not self.inext["plus"]:
+            b.equation(ca.dot(nplus, e3p) - law["plus"].n3(ap), k_ref)
+        if not self.inext["minus"]:
+            b.equation(Nb[2] - n3 - law["minus"].n3(am), k_ref)
+        # boundary conditions
+        A0, B0 = b.ends()
+        self._boundary(b, A0, B0, L0m, F_s, M_s, rigid)
+        # outputs
+        e1g = R @ ca.DM([1, 0, 0])
+        rplus = r + a * e1g
+        n3m = Nb[2] - n3  # the minus rod's tension (a reaction if it is inextensible)
+        # elastic energy per unit s0: sum over rods of g^+- (bending/twist + tension energy) (2.20), (4.x)
+        energy = 0.5 * ca.dot(stiff["minus"] * (um - uhat["minus"]), um - uhat["minus"]) * gm + \
+            0.5 * ca.dot(stiff["plus"] * (up - uhat["plus"]), up - uhat["plus"]) * gp
+        for k, al, gk in (("minus", am, gm), ("plus", ap, gp)):
+            if law[k] is not None:
+                energy += gk * tension_energy(law[k], al)
+        outs = {"s0": s0, "theta": th, "omega": om, "U": q1 + om / 2, "q1": q1, "q2": q[1], "q3": q[2],
+                "alpha_minus": am, "alpha_plus": ap, "x_minus": r[0], "y_minus": r[1], "z_minus": r[2],
+                "x_plus": rplus[0], "y_plus": rplus[1], "z_plus": rplus[2],
+                "e1_x": e1g[0], "e1_y": e1g[1], "e1_z": e1g[2],
+                "u1_minus": um[0], "u2_minus": um[1], "u3_minus": um[2],
+                "u1_plus": up[0], "u2_plus": up[1], "u3_plus": up[2],
+                "m1_minus": m_m[0], "m1_plus": m_p[0], "n3_plus": ca.dot(nplus, e3p), "n3_minus": n3m,
+                "Nx": N[0], "Ny": N[1], "Nz": N[2], "Ax": A[0], "Ay": A[1], "Az": A[2],
+                "l1": ca.SX(l1), "energy_density": energy, "quat_norm": ca.dot(qt, qt),
+                "curvature_minus": ca.sqrt(q[0] ** 2 + q[1] ** 2) / (am * gm), "torsion_minus": q[2] / (am * gm)}
+        for name, expr in outs.items():
+            b.output(name, ca.SX(expr))
+        self.effects = effects
+        self._scales_ = (L0m, F_s, M_s)
+
+    def _glue_energy(self, th, s0, t):
+        g = self.data["attachment"]["glue"]
+        if g.get("potential") is not None:
+            return ca.SX(g["potential"].casadi(theta=th, s0=s0, t=t))
+        return 0.5 * g["stiffness"] * th**2
+
+    def _boundary(self, b, A0, B0, L0m, F_s, M_s, rigid):
+        """Per end: clamped (start only: position, frame E^- = identity), held (pinned or a given
+        position: position, moment), or loaded (force, moment); the quaternion norm is fixed at the
+        start when its frame is not; Q = 0 at both ends (the plus rod carries no moment about the
+        chord at an end) unless the glue is rigid. Free-free: the start fixes the rigid motion."""
+        ends = self.data["boundary"]
+        held = {e: ends[e]["kind"] in ("clamped", "pinned") or ends[e].get("position") is not None
+                for e in ("start", "end")}
+        if not self.free_free and not any(held.values()):
+            raise self.scene.error("boundary", "at least one held end (clamped, pinned or a position)",
+                                   "forces at both ends: the rigid motion of the birod is undetermined")
+        if ends["start"]["kind"] == "pinned" and held["end"]:
+            raise self.scene.error("boundary", "not both ends pinned/positioned without a clamp",
+                                   "the rotation about the line through both pins is undetermined")
+        for end, X, sgn in (("start", A0, -1.0), ("end", B0, 1.0)):
+            bc = ends[end]
+            vec = lambda p, v, sc, what: [b.boundary(f"{end}.{what}.{n}", X[f"{p}{n}"] - v[i], sc)
+                                          for i, n in enumerate("xyz")]
+            gauge = self.free_free and end == "start"
+            if held[end] or gauge:
+                pos = bc.get("position")
+                if pos is None and end == "end":
+                    raise self.scene.error("boundary.end.position", "a position [x, y, z] for a held end",
+                                           "null (the reference position of the end is not known a priori)")
+                vec("r", np.zeros(3) if pos is None else np.asarray(pos, float), L0m, "position")
+            if bc["kind"] == "clamped" or gauge:
+                for n in "wxyz":  # the frame E^- at the start is the identity
+                    b.boundary(f"{end}.frame.{n}", X[f"q{n}"] - (1.0 if n == "w" else 0.0), 1.0)
+            elif end == "start":
+                b.boundary("start.frame.norm", X["qw"] ** 2 + X["qx"] ** 2 + X["qy"] ** 2 + X["qz"] ** 2 - 1, 1.0)
+            if gauge:  # free-free (unloaded): no end force or moment
+                vec("N", np.zeros(3), F_s, "force")
+                vec("A", np.zeros(3), M_s, "moment")
+            elif bc["kind"] != "clamped" and not self.free_free:
+                if not held[end]:  # N(L) = F, N(0) = -F: the force applied ON the birod
+                    vec("N", sgn * np.asarray(bc.get("force") or [0, 0, 0], float), F_s, "force")
+                Mv = bc.get("moment")
+                vec("A", sgn * np.asarray(Mv if Mv is not None else [0, 0, 0], float), M_s, "moment")
+            if not rigid:
+                b.boundary(f"{end}.Q", X["Q"], M_s)
+
+    def _fix_p(self, expr):
+        for n, sym in self.B.p:
+            expr = ca.substitute(ca.SX(expr), sym, self.parameters[n])
+        return expr
+
+    def bvp(self):
+        return self.B.bvp()
+
+    def guess(self) -> Guess:
+        """Straight, untwisted, stress-free start: E^- = identity, theta = 0, r^- along e3."""
+        b = self.B
+        L0m = self.L0m
+        xs = {"rz": lambda s: L0m * s, "qw": lambda s: np.ones_like(s)}
+        zs = {"alpha_minus": lambda s: np.ones_like(s), "alpha_plus": lambda s: np.ones_like(s)}
+        xn, zn = [n for n, _ in b.x], [n for n, _ in b.z]
+        zero = lambda s: np.zeros_like(s)
+        return Guess(x=lambda s: np.vstack([xs.get(n, zero)(s) for n in xn]),
+                     z=lambda s: np.vstack([zs.get(n, zero)(s) for n in zn]), w=0.0)
+
+    def summary(self, result) -> dict:
+        out = sample_outputs(self, result, np.linspace(0.0, 1.0, 401))
+        th = out["theta"]
+        ds = np.diff(out["s0"])
+        E = out["energy_density"]
+        summ = {"theta": {"min": float(th.min()), "max": float(th.max()), "mean": float(th.mean())},
+                "elastic_energy": float(np.sum(0.5 * (E[1:] + E[:-1]) * ds)),
+                "end_position_minus": [float(out[f"{c}_minus"][-1]) for c in "xyz"],
+                "max_quat_norm_error": float(np.abs(out["quat_norm"] - 1).max())}
+        if np.ptp(th) < 1e-6 * max(1.0, abs(th.mean())) and abs(th.mean()) > 1e-9:
+            kap, tau = float(np.mean(out["curvature_minus"])), float(np.mean(out["torsion_minus"]))
+            rad = kap / (kap**2 + tau**2)
+            summ["helix_minus"] = {"curvature": kap, "torsion": tau, "radius": rad,
+                                   "pitch": 2 * np.pi * abs(tau) / (kap**2 + tau**2),
+                                   "handedness": "right" if tau > 0 else "left"}
+        return summ

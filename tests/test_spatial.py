@@ -1,0 +1,191 @@
+"""3D birods (paper Sec. 6-7): planar limit, helices at the extrema of V (7.6), the first integral
+(7.2) and the Euler-Lagrange equations of the sub-rods' energy — all independent routes."""
+import casadi as ca
+import numpy as np
+import pytest
+
+from birod_ocp.colloc.bvp import Guess
+from birod_ocp.problem import Problem
+from birod_ocp.scene import load_scene_text
+
+PLANAR = """
+model: planar
+rods:
+  minus: {length: 2.0, stiffness: {stretch: 5.0, bend: 0.02}, intrinsic: {u2: 1.5}}
+  plus: {length: 2.2, stiffness: {stretch: 3.0, bend: 0.01}, intrinsic: {u2: 0.5}}
+attachment: {distance: 0.1}
+boundary: {start: clamped, end: %s}
+solve: {degree: 4, intervals: 20, tolerance: 1.0e-12}
+"""
+# the same birod in 3D: phi- = 0, phi+ = pi align the sub-rods' frames with the planar birod's
+# (d1+- = d1, d2+- = c+), in-plane bending is (EI)2; out-of-plane stiffnesses are arbitrary
+SPATIAL = """
+model: spatial
+rods:
+  minus: {length: 2.0, stiffness: {stretch: 5.0, bend: 0.05, bend2: 0.02, twist: 0.03}, intrinsic: {u2: 1.5}}
+  plus: {length: 2.2, stiffness: {stretch: 3.0, bend: 0.04, bend2: 0.01, twist: 0.02}, intrinsic: {u2: 0.5}}
+attachment: {distance: 0.1, polar_angle: {minus: 0.0, plus: "pi"}}
+boundary: {start: clamped, end: %s}
+solve: {degree: 4, intervals: 20, tolerance: 1.0e-12}
+"""
+
+
+def solved(text, guess=None):
+    prob = Problem(load_scene_text(text)[0])
+    res = prob.solve(guess=guess)
+    assert res.success, res.message
+    return prob, res
+
+
+@pytest.mark.parametrize("end", ["free", "moment"])
+def test_planar_scene_posed_as_spatial(end):
+    """theta = 0 exactly; stretches, curvatures, energy and the end chord agree with the planar model."""
+    pe, se = ("free", "free") if end == "free" else ("{moment: 0.004}", "{moment: [0.0, 0.004, 0.0]}")
+    pp, rp = solved(PLANAR % pe)
+    ps, rs = solved(SPATIAL % se)
+    dp, ds = pp.samples(rp, 21), ps.samples(rs, 21)
+    assert np.abs(ds["theta"]).max() < 1e-12
+    for k in ("alpha_minus", "alpha_plus", "u2_minus", "u2_plus"):
+        assert np.allclose(dp[k], ds[k], rtol=1e-9, atol=1e-12), k
+    assert rs.summary["elastic_energy"] == pytest.approx(rp.summary["elastic_energy"], rel=1e-9)
+    chord_p = np.hypot(dp["x_minus"][-1] - dp["x_minus"][0], dp["y_minus"][-1] - dp["y_minus"][0])
+    chord_s = np.linalg.norm([ds["x_minus"][-1], ds["y_minus"][-1], ds["z_minus"][-1]])
+    assert chord_s == pytest.approx(chord_p, rel=1e-9)
+
+
+def test_tiny_theta_start_no_nan():
+    """A guess with theta = 1e-8 (no 1/sin(theta) anywhere): converges to the planar state."""
+    prob = Problem(load_scene_text(SPATIAL % "free")[0])
+    g0 = prob.model.guess()
+    k = prob.bvp.x_names.index("theta")
+
+    def gx(s):
+        X = g0.x(s)
+        X[k] = 1e-8
+        return X
+
+    res = prob.solve(guess=Guess(x=gx, z=g0.z, w=0.0))
+    assert res.success and np.all(np.isfinite(res.raw["x"]))
+    assert abs(res.summary["theta"]["max"]) < 1e-10
+
+
+HELIX = """
+model: spatial
+rods:
+  minus: {{length: 18.0, inextensible: true, stiffness: {{bend: 1.0, bend_ratio: 1.0, twist_ratio: {G}}}, intrinsic: {{u2: {u}}}}}
+  plus: {{length: {Lp}, inextensible: true, stiffness: {{bend: 1.0, bend_ratio: 1.0, twist_ratio: {G}}}, intrinsic: {{u2: {up}}}}}
+attachment: {{distance: 1.0}}
+boundary: {{start: free, end: free}}
+solve: {{degree: 4, intervals: {N}, tolerance: 1.0e-11}}
+"""
+
+
+def theta_guess(prob, fn):
+    g0 = prob.model.guess()
+    k = prob.bvp.x_names.index("theta")
+
+    def gx(s):
+        X = g0.x(s)
+        X[k] = fn(s)
+        return X
+
+    return Guess(x=gx, z=g0.z, w=0.0)
+
+
+@pytest.mark.parametrize("sign", [1, -1])
+def test_helices_sit_at_the_extrema_of_V(sign):
+    """Identical inextensible rods, free glue, g = 1: V = (1 - U2) cos th - (1 - G)/4 cos 2 th (7.6)
+    has extrema at cos th = (1 - U2)/(1 - G); the birod is a helix there, with constant curvature
+    and torsion equal to the frame's Darboux vector, both rods on coaxial helices."""
+    G, u = 2 / 3, 0.9
+    prob = Problem(load_scene_text(HELIX.format(G=G, u=u, up=u, Lp=18.0, N=20))[0])
+    res = prob.solve(guess=theta_guess(prob, lambda s: sign * 0.8 + 0 * s))
+    assert res.success, res.message
+    th = np.arccos((1 - u) / (1 - G))
+    assert res.summary["theta"]["mean"] == pytest.approx(sign * th, rel=1e-9)
+    d = prob.samples(res, 21)  # the mesh points (N = 20), where the states are most accurate
+    assert np.ptp(d["theta"]) < 1e-9 and np.ptp(d["curvature_minus"]) < 1e-9 and np.ptp(d["torsion_minus"]) < 1e-9
+    hx = res.summary["helix_minus"]
+    assert hx["handedness"] == ("left" if sign > 0 else "right")  # theta > 0 left-handed (Sec. 7.3)
+    # coaxial: both centrelines at the same distance from the helix axis
+    kap, tau = hx["curvature"], hx["torsion"]
+    P = np.vstack([d["x_minus"], d["y_minus"], d["z_minus"]])
+    Pp = np.vstack([d["x_plus"], d["y_plus"], d["z_plus"]])
+    # axis direction from three consecutive points' binormal construction: fit by least squares
+    c, axis = _helix_axis(P)
+    dist = lambda X: np.linalg.norm(np.cross((X - c[:, None]).T, axis), axis=1)
+    assert np.allclose(dist(P), kap / (kap**2 + tau**2), rtol=1e-6)
+    assert np.allclose(dist(Pp), dist(P).mean(), rtol=1e-6)
+
+
+def _helix_axis(P):
+    """(point on the axis, unit axis) of points P (3, m) equally spaced along a circular helix, from
+    the geometry alone: second differences P[i+1] - 2 P[i] + P[i-1] point at the axis, so the axis
+    is the direction orthogonal to all of them; the projected points lie on a circle."""
+    D = P[:, 2:] - 2 * P[:, 1:-1] + P[:, :-2]
+    axis = np.linalg.svd(D.T)[2][-1]
+    proj = P - np.outer(axis, axis @ P)
+    e1 = np.linalg.svd(proj.T - proj.mean(axis=1))[2][0]
+    e2 = np.cross(axis, e1)
+    x, y = e1 @ proj, e2 @ proj
+    cx, cy, _ = np.linalg.lstsq(np.column_stack([x, y, np.ones_like(x)]), x**2 + y**2, rcond=None)[0]
+    return cx / 2 * e1 + cy / 2 * e2, axis
+
+
+def reduced_energy(prob):
+    """e(theta, omega, q1) per unit s0 as a CasADi Function of the model's own symbols, and the
+    momentum p = de/d omega at fixed U = q1 + omega/2 (the paper's bending about the chord)."""
+    b = prob.model.B
+    e = b.post["energy_density"]
+    syms = {n: v for n, v in b.x + b.z}
+    th, om, q1 = syms["theta"], syms["omega"], syms["q1"]
+    de_dom = ca.jacobian(e, om) - 0.5 * ca.jacobian(e, q1)  # d/d omega at fixed U
+    de_dU = ca.jacobian(e, q1)
+    de_dth = ca.jacobian(e, th)
+    return ca.Function("E", [th, om, q1, b.s], [e, de_dom, de_dU, de_dth])
+
+
+def oscillating(prob, k=2, amp=1.0):
+    res = prob.solve(guess=theta_guess(prob, lambda s: amp * np.cos(k * np.pi * s)))
+    assert res.success, res.message
+    assert np.ptp(prob.samples(res, 41)["theta"]) > 0.1  # genuinely oscillating
+    return res
+
+
+def test_first_integral_conserved_on_an_oscillating_branch():
+    """Homogeneous unloaded birod: H = omega p - e (the 'energy of the ball' (7.2)) is constant."""
+    prob = Problem(load_scene_text(HELIX.format(G=2 / 3, u=0.9, up=0.9, Lp=18.0, N=60))[0])
+    res = oscillating(prob)
+    E = reduced_energy(prob)
+    s = np.linspace(0, 1, 61)  # the mesh points (N = 60): superconvergent Gauss values
+    d = prob.samples(res, 61)
+    e, p, _, _ = (np.array(v).ravel() for v in E.map(s.size)(d["theta"], d["omega"], d["q1"], s))
+    H = d["omega"] * p - e
+    # between mesh points the interpolant's error (h = 0.3, degree 4) shows at ~1e-7; at the mesh
+    # points H is constant to the discretisation error of order h^8
+    assert np.ptp(H) < 1e-8 * max(1.0, np.abs(H).max())
+
+
+@pytest.mark.parametrize("u_minus,u_plus,Lp", [(0.9, 0.9, 18.0), (1.2, 0.5, 19.8)])
+def test_euler_lagrange_of_the_sub_rods_energy(u_minus, u_plus, Lp):
+    """Unloaded equilibria are stationary points of int e(theta, theta', U) ds0 over the four
+    functions describing the birod (Sec. 6.1): de/dU = 0 and (de/dtheta')' = de/dtheta, with
+    de/dtheta' = 0 at free ends — for identical and for different sub-rods (g = 1.1)."""
+    prob = Problem(load_scene_text(HELIX.format(G=2 / 3, u=u_minus, up=u_plus, Lp=Lp, N=60))[0])
+    res = prob.solve(guess=theta_guess(prob, lambda s: np.cos(2 * np.pi * s)))
+    assert res.success, res.message
+    assert np.abs(prob.samples(res, 41)["theta"]).max() > 0.1  # a genuinely 3D equilibrium
+    E = reduced_energy(prob)
+    m = 2001
+    s = np.linspace(0, 1, m)
+    d = prob.samples(res, m)
+    _, p, dU, dth = (np.array(v).ravel() for v in E.map(m)(d["theta"], d["omega"], d["q1"], s))
+    scale = np.abs(dth).max() + np.abs(p).max() + 1e-12
+    assert np.abs(dU).max() < 1e-8 * scale
+    # weak form of (de/dtheta')' = de/dtheta: p(s) - p(0) = int_0^s de/dtheta (cumulative Simpson,
+    # O(h^4) on 2001 points; avoids differentiating p across the mesh points, where the
+    # collocation polynomials' derivatives jump by O(h^d))
+    from scipy.integrate import cumulative_simpson
+    I = cumulative_simpson(dth, x=d["s0"], initial=0.0)
+    assert np.abs(p - p[0] - I).max() < 1e-7 * scale * prob.model.L0m
+    assert abs(p[0]) < 1e-8 * scale and abs(p[-1]) < 1e-8 * scale
