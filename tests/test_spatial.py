@@ -189,3 +189,73 @@ def test_euler_lagrange_of_the_sub_rods_energy(u_minus, u_plus, Lp):
     I = cumulative_simpson(dth, x=d["s0"], initial=0.0)
     assert np.abs(p - p[0] - I).max() < 1e-7 * scale * prob.model.L0m
     assert abs(p[0]) < 1e-8 * scale and abs(p[-1]) < 1e-8 * scale
+
+
+def _expm_so3(w):
+    """exp([w]x) by Rodrigues' formula."""
+    th = np.linalg.norm(w)
+    K = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
+    if th < 1e-14:
+        return np.eye(3) + K
+    return np.eye(3) + np.sin(th) / th * K + (1 - np.cos(th)) / th**2 * K @ K
+
+
+def explicit_helix_energy(th, q1, g, a, rods, h=1e-5):
+    """Energy per unit S^- of two rods glued with constant angle th, built explicitly: the minus
+    rod's frame E(s) = exp(s [q]x) (the only constant-th configurations: q2, q3 are fixed by the
+    gluing), r^+ = r^- + a E e1; each rod's Darboux vector by central differences of its frame,
+    per unit of its own reference length (|r^+'| = g); energy sum of g^+- W^+- (2.20)."""
+    q = np.array([q1, (1 - g * np.cos(th)) / a, -g * np.sin(th) / a])
+    E = lambda s: _expm_so3(s * q)
+    Rth = _expm_so3(np.array([th, 0, 0]))
+    # the gluing, checked on the explicit curves: |r^+'| = g and the tangent angle is th
+    rp_dot = E(0.0) @ (np.array([0, 0, 1.0]) + a * np.cross(q, [1.0, 0, 0]))
+    assert abs(np.linalg.norm(rp_dot) - g) < 1e-12
+    assert abs(np.arctan2(np.cross([0, 0, 1.0], rp_dot / g)[0], rp_dot[2] / g) - th) < 1e-12
+    frames = {"minus": lambda s: E(s), "plus": lambda s: E(s) @ Rth @ np.diag([-1.0, -1.0, 1.0])}  # phi+ = 0
+    total = 0.0
+    for k, gk in (("minus", 1.0), ("plus", g)):
+        D = frames[k]
+        dD = (D(h) - D(-h)) / (2 * h)
+        W = D(0.0).T @ dD  # [u]x per unit s0
+        u = np.array([W[2, 1], W[0, 2], W[1, 0]]) / gk
+        EI, b, G, uh = rods[k]
+        K = np.array([EI, b * EI, G * EI])
+        total += gk * 0.5 * np.sum(K * (u - np.array([0, uh, 0])) ** 2)
+    return total
+
+
+@pytest.mark.parametrize("case", [
+    dict(Em=1.0, Ep=1.0, bm=1.0, bp=1.0, Gm=2 / 3, Gp=2 / 3, um=0.9, up=0.9, g=1.2),
+    dict(Em=1.0, Ep=2.0, bm=1.5, bp=1.0, Gm=0.5, Gp=2 / 3, um=1.5, up=0.9, g=1.3)])
+def test_helix_angle_for_different_sub_rods_against_explicit_geometry(case):
+    """Different sub-rods (g != 1, different stiffnesses and curvatures): the model's helix angle is
+    the constant-angle configuration of least energy built from explicit glued helices (scipy
+    minimisation) — and satisfies the corrected V of errata E9, not (7.4)-(7.5) as printed."""
+    from scipy.optimize import minimize
+    c, a = case, 1.0
+    text = f"""
+model: spatial
+rods:
+  minus: {{length: 18.0, inextensible: true, stiffness: {{bend: {c['Em']}, bend_ratio: {c['bm']}, twist_ratio: {c['Gm']}}}, intrinsic: {{u2: {c['um']}}}}}
+  plus: {{length: {18.0 * c['g']}, inextensible: true, stiffness: {{bend: {c['Ep']}, bend_ratio: {c['bp']}, twist_ratio: {c['Gp']}}}, intrinsic: {{u2: {c['up']}}}}}
+attachment: {{distance: {a}}}
+boundary: {{start: free, end: free}}
+solve: {{degree: 4, intervals: 10, tolerance: 1.0e-11}}
+"""
+    prob = Problem(load_scene_text(text)[0])
+    res = None
+    for th0 in (0.6, 1.0, 1.4, 2.0):
+        res = prob.solve(guess=theta_guess(prob, lambda s: th0 + 0 * s))
+        if res.success and abs(res.summary["theta"]["mean"]) > 1e-6:
+            break
+    assert res.success and "helix_minus" in res.summary
+    th_model = abs(res.summary["theta"]["mean"])
+    rods = {"minus": (c["Em"], c["bm"], c["Gm"], c["um"]), "plus": (c["Ep"], c["bp"], c["Gp"], c["up"])}
+    opt = minimize(lambda v: explicit_helix_energy(v[0], v[1], c["g"], a, rods), [th_model + 0.05, 0.0],
+                   method="Nelder-Mead", options={"xatol": 1e-10, "fatol": 1e-14, "maxiter": 4000})
+    assert abs(opt.x[0]) == pytest.approx(th_model, abs=1e-5)  # Nelder-Mead + central differences (h = 1e-5)
+    g = c["g"]
+    A = g**2 * (c["bm"] - c["Gm"]) * c["Em"] + (c["bp"] - c["Gp"]) * c["Ep"] / g  # errata E9
+    B = g * c["bm"] * c["Em"] * (1 - a * c["um"]) + c["bp"] * c["Ep"] * (1 - a * c["up"])
+    assert np.cos(th_model) == pytest.approx(B / A, rel=1e-9)
