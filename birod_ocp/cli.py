@@ -56,9 +56,16 @@ def cmd_solve(args) -> int:
         target = out / sc.name if len(scenes) > 1 and names.count(sc.name) == 1 else out
         if len(scenes) > 1 and names.count(sc.name) > 1:
             target = out / f"{sc.name}-{i}"
-        res = prob.solve_scene_settings()
         o = sc.data["outputs"]
-        write_outputs(prob, res, target, samples=o["samples"], plots=o["plots"] and not args.no_plots)
+        plots = o["plots"] and not args.no_plots
+        if sc.model == "spatial" and sc.data["solve"]["branches"] == "all":
+            res, code_b = _solve_branches(prob, sc, target, plots)
+            if res is None:
+                return code_b
+            code = max(code, code_b)
+        else:
+            res = prob.solve_scene_settings()
+        write_outputs(prob, res, target, samples=o["samples"], plots=plots)
         nlp = res.nlp
         print(f"{sc.name}: {res.status} ({res.iterations} IPOPT iterations, max residual "
               f"{res.max_residual:.2e}, error estimate {res.error_estimate:.2e} ({res.error_estimate_method}); NLP {nlp['variables']} "
@@ -69,6 +76,48 @@ def cmd_solve(args) -> int:
             code = EXIT_SOLVE_FAILED
         print(f"wrote {target / 'result.json'}")
     return code
+
+
+def _solve_branches(prob, sc, target, plots):
+    """solve.branches: all — enumerate every unloaded branch of a homogeneous birod (Sec. 7),
+    print the table, write branches.csv (+ branches.png); the lowest-energy branch is the result."""
+    import csv
+
+    from .errors import SceneError
+    from .models.homogeneous import classify_potential, enumerate_branches
+
+    try:
+        shape = classify_potential(prob.model)
+        branches = enumerate_branches(prob)
+    except ValueError as exc:
+        raise sc.error("solve.branches", "'one' unless the birod is homogeneous, inextensible, unloaded with free "
+                       "ends and a free or elastic glue", f"'all' ({exc})") from None
+    ok = [b for b in branches if b.result is not None and b.result.success]
+    print(f"{sc.name}: V(theta) is {shape['shape']}-shaped; {len(ok)} of {len(branches)} branches converged")
+    print(f"  {'branch':16s} {'theta min':>10s} {'theta max':>10s} {'energy':>12s}  handedness  status")
+    for b in branches:
+        r = b.row()
+        print(f"  {r['branch']:16s} {r['theta_min']:10.5f} {r['theta_max']:10.5f} {r['energy']:12.6g}  "
+              f"{r['handedness']:10s}  {r['status']}")
+    if not ok:
+        print(f"birod: {sc.name}: no branch converged", file=sys.stderr)
+        return None, EXIT_SOLVE_FAILED
+    target.mkdir(parents=True, exist_ok=True)
+    tmp = target / ".branches.csv.tmp"
+    with open(tmp, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(branches[0].row()))
+        w.writeheader()
+        w.writerows(b.row() for b in branches)
+    tmp.replace(target / "branches.csv")
+    if plots:
+        from .post.plots import plot_branches
+
+        plot_branches(prob, branches, target)
+    best = min(ok, key=lambda b: b.energy)
+    best.result.summary["branches"] = [b.row() for b in branches]
+    best.result.summary["potential_shape"] = shape
+    code = EXIT_OK if len(ok) == len(branches) else EXIT_SOLVE_FAILED
+    return best.result, code
 
 
 def _int_list(text: str) -> tuple:

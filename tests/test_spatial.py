@@ -259,3 +259,33 @@ solve: {{degree: 4, intervals: 10, tolerance: 1.0e-11}}
     A = g**2 * (c["bm"] - c["Gm"]) * c["Em"] + (c["bp"] - c["Gp"]) * c["Ep"] / g  # errata E9
     B = g * c["bm"] * c["Em"] * (1 - a * c["um"]) + c["bp"] * c["Ep"] * (1 - a * c["up"])
     assert np.cos(th_model) == pytest.approx(B / A, rel=1e-9)
+
+
+@pytest.mark.slow
+def test_all_branches_of_the_fig15_birod_and_their_count():
+    """Fig. 15 parameters (identical inextensible rods, Gamma = 2/3, a u2 = 0.9, g = 1, L = 18): V is
+    M-shaped; two helices (one per handedness), the planar state, and k-oscillating branches for
+    k = 1..floor(kappa L / pi), kappa^2 = 2 (A - B)/(a^2 EI) from the corrected V (errata E9) and the
+    chord-bending inertia L_omom = EI/2 of identical rods — an analytic count, independent of the
+    enumeration's own numbers. The count does not change between N and 2N intervals."""
+    from birod_ocp.models.homogeneous import classify_potential, enumerate_branches
+
+    G, u, g, L = 2 / 3, 0.9, 1.0, 18.0
+    A, B = (1 - G) * (g**2 + 1 / g), (1 + g) * (1 - u)
+    K = int(np.floor(np.sqrt(2 * (A - B)) * L / np.pi))
+    assert K == 5
+    counts = []
+    for N in (40, 80):
+        prob = Problem(load_scene_text(HELIX.format(G=G, u=u, up=u, Lp=L, N=N))[0])
+        assert classify_potential(prob.model)["shape"] == "M"
+        br = enumerate_branches(prob)
+        assert all(b.status == "success" for b in br)
+        rows = [b.row() for b in br]
+        counts.append(len(rows))
+        assert sorted(r["handedness"] for r in rows if r["branch"] == "helix") == ["left", "right"]
+        assert [r["k"] for r in rows if r["k"]] == list(range(1, K + 1))
+        for b in br:  # a k-oscillating branch crosses its mean k times... has k half waves
+            if b.k:
+                th = prob.samples(b.result, 801)["theta"]
+                assert np.sum(np.diff(np.sign(th)) != 0) == b.k
+    assert counts[0] == counts[1] == 3 + K

@@ -13,7 +13,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-__all__ = ["plot_result", "draw_shape"]
+__all__ = ["plot_result", "draw_shape", "draw_shape3d", "plot_branches"]
 
 # one style per curve family, shared by every figure: birod, minus rod, plus rod
 BIROD, MINUS, PLUS = dict(color="k", ls="-"), dict(color="b", ls="--"), dict(color="r", ls="-.")
@@ -99,4 +99,64 @@ def _planar(problem, result, data, out_dir):
     return files + _save(fig, out_dir, "stresses.png", f"{name}: stresses, status {result.status}")
 
 
-PLOTTERS = {"line": _line, "planar": _planar}
+def draw_shape3d(ax, data: dict, length_unit: str, spokes: int = 24) -> None:
+    """Both sub-rod centrelines in 3D with `spokes` chords r^- -> r^+ (as in Figs 17-18)."""
+    ax.plot(data["x_minus"], data["y_minus"], data["z_minus"], label="minus rod", **MINUS)
+    ax.plot(data["x_plus"], data["y_plus"], data["z_plus"], label="plus rod", **PLUS)
+    m = len(data["x_minus"])
+    for i in range(0, m, max(1, m // max(spokes, 1))):
+        ax.plot([data["x_minus"][i], data["x_plus"][i]], [data["y_minus"][i], data["y_plus"][i]],
+                [data["z_minus"][i], data["z_plus"][i]], color="0.6", lw=0.6)
+    pts = [data[f"{c}_{r}"] for c in "xyz" for r in ("minus", "plus")]
+    lo, hi = min(p.min() for p in pts), max(p.max() for p in pts)
+    ax.set_xlim(lo, hi), ax.set_ylim(lo, hi), ax.set_zlim(lo, hi)
+    for c, f in zip("xyz", (ax.set_xlabel, ax.set_ylabel, ax.set_zlabel)):
+        f(f"${c}$ [{length_unit}]")
+    ax.legend(fontsize="small")
+
+
+def _spatial(problem, result, data, out_dir):
+    """shape3d.png: both sub-rods and spokes; theta.png: theta and U along s0."""
+    Lu, _ = _units(problem)
+    name = problem.scene.name
+    fig = plt.figure(figsize=(6, 6))
+    draw_shape3d(fig.add_subplot(projection="3d"), data, Lu)
+    files = _save(fig, out_dir, "shape3d.png", f"{name}: 3D birod, status {result.status}")
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    xlabel = f"initial arc length $S_0^-$ [{Lu}]"
+    _curves(a1, data["s0"], [(data["theta"], BIROD, r"$\theta$")], xlabel, r"$\theta$ [rad]",
+            r"Angle between the sub-rods' tangents (3.19)")
+    _curves(a2, data["s0"], [(data["U"], BIROD, r"$\mathcal{U}$")], xlabel, f"[1/{Lu}]",
+            "Bending about the chord (6.28)")
+    return files + _save(fig, out_dir, "theta.png", f"{name}: theta, U, status {result.status}")
+
+
+def plot_branches(problem, branches, out_dir: Path) -> list[str]:
+    """branches.png: V(theta) (7.1) with each branch's theta range, and theta(s0) per branch."""
+    import numpy as np
+
+    from ..models.homogeneous import potential
+
+    th = np.linspace(-np.pi, np.pi, 721)
+    V = potential(problem.model, th)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.5))
+    a1.plot(th, V, "k-")
+    a1.set_xlabel(r"$\theta$ [rad]")
+    a1.set_ylabel(r"$V(\theta)$ (shifted to min 0)")
+    a1.set_title("Potential (7.1) from the sub-rods' energy")
+    for i, b in enumerate(branches):
+        if b.result is None or not b.result.success:
+            continue
+        d = problem.samples(b.result, 201)
+        label = b.row()["branch"] + ("" if b.k else f" ({b.handedness})")
+        a2.plot(d["s0"], d["theta"], label=label)
+        a1.plot([b.theta_min, b.theta_max], [V.max() * (0.05 + 0.9 * i / max(len(branches), 1))] * 2, lw=3)
+    Lu, _ = _units(problem)
+    a2.set_xlabel(f"initial arc length $S_0^-$ [{Lu}]")
+    a2.set_ylabel(r"$\theta$ [rad]")
+    a2.set_title("Unloaded branches")
+    a2.legend(fontsize="x-small", ncol=2)
+    return _save(fig, out_dir, "branches.png", f"{problem.scene.name}: all unloaded branches")
+
+
+PLOTTERS = {"line": _line, "planar": _planar, "spatial": _spatial}

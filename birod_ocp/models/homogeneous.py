@@ -1,0 +1,184 @@
+"""Homogeneous 3D birods (paper Sec. 7): the potential V(theta), hill/M classification, and every
+unloaded branch for a given length, each solved by collocation.
+
+The reduced Lagrangian per unit s0 is L(theta, omega) = min_U e(theta, omega, U), e the sub-rods'
+energy density of the spatial model (physics written once: the model's own expression); e is
+quadratic in U, so one exact Newton step in q1 = U - omega/2 eliminates it. Unloaded equilibria
+solve (L_omega)' = L_theta with L_omega = 0 at free ends (7.1); V = -L(theta, 0) up to a constant.
+  helices    extrema of V (theta constant; theta = 0 is the planar branch)
+  k-oscillating  solutions about a minimum of V: small oscillations have wavenumber
+             kappa = sqrt(-L_thth / L_omom), so a length L0 admits k = 1..floor(kappa L0 / pi) of
+             them; each is seeded with the amplitude whose half period is L0/k (first integral
+             H = omega L_omega - L, (7.2)) and converged by collocation.
+"""
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..colloc.bvp import Guess
+
+__all__ = ["Branch", "reduced_lagrangian", "potential", "classify_potential", "enumerate_branches"]
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class Branch:
+    kind: str  # planar | helix | oscillating
+    k: int  # number of half oscillations (0 for constant theta)
+    theta_min: float
+    theta_max: float
+    energy: float
+    handedness: str  # left | right | planar | mixed
+    result: object = None
+    status: str = ""
+
+    def row(self) -> dict:
+        return {"branch": self.kind if not self.k else f"{self.k}-oscillating", "k": self.k,
+                "theta_min": self.theta_min, "theta_max": self.theta_max, "energy": self.energy,
+                "handedness": self.handedness, "status": self.status}
+
+
+def reduced_lagrangian(model) -> ca.Function:
+    """(theta, omega) -> (L, L_theta, L_omega, L_thth, L_omom); requires homogeneous, inextensible
+    sub-rods and free or elastic glue (theta and omega unknowns, no alpha unknowns)."""
+    b = model.B
+    names = {n: v for n, v in b.x + b.z}
+    if "theta" not in names or "alpha_minus" in names or "alpha_plus" in names:
+        raise ValueError("branch enumeration needs inextensible sub-rods and a free or elastic glue")
+    e = b.post["energy_density"]
+    if model.glue == "elastic":
+        e = e + model._glue_energy(names["theta"], model.L0m * b.s, model.data["growth"]["time"])
+    if ca.depends_on(e, b.s) or (b.p and ca.depends_on(e, ca.vertcat(*[p for _, p in b.p]))):
+        e = model._fix_p(e)
+        if ca.depends_on(e, b.s):
+            raise ValueError("branch enumeration needs homogeneous sub-rods (nothing varying along s0)")
+    th, om, q1 = names["theta"], names["omega"], names["q1"]
+    e_q, e_qq = ca.jacobian(e, q1), ca.hessian(e, q1)[0]
+    q1_star = -ca.substitute(e_q, q1, 0) / ca.substitute(e_qq, q1, 0)  # exact: e is quadratic in q1
+    L = ca.substitute(e, q1, q1_star)
+    others = [v for n, v in b.x + b.z if n not in ("theta", "omega", "q1")]
+    L = ca.substitute(L, ca.vertcat(*others), ca.DM.zeros(len(others))) if others else L
+    return ca.Function("L", [th, om], [L, ca.jacobian(L, th), ca.jacobian(L, om), ca.hessian(L, th)[0],
+                                        ca.hessian(L, om)[0]], ["theta", "omega"],
+                       ["L", "L_th", "L_om", "L_thth", "L_omom"])
+
+
+def potential(model, thetas) -> np.ndarray:
+    """V(theta) = -L(theta, 0) - min, on an array of angles."""
+    Lf = reduced_lagrangian(model)
+    V = -np.array(Lf.map(len(thetas))(np.asarray(thetas, float), 0.0)[0]).ravel()
+    return V - V.min()
+
+
+def _extrema(Lf, lo=-np.pi + 1e-3, hi=np.pi - 1e-3, n=2001):
+    from scipy.optimize import brentq
+
+    th = np.linspace(lo, hi, n)
+    d = np.array(Lf.map(n)(th, 0.0)[1]).ravel()
+    f = lambda x: float(Lf(x, 0.0)[1])
+    roots = []
+    for i in range(n - 1):
+        if d[i] == 0:
+            roots.append(th[i])
+        elif d[i] * d[i + 1] < 0:
+            roots.append(brentq(f, th[i], th[i + 1], xtol=1e-14))
+    out = []
+    for r in roots:
+        Lthth = float(Lf(r, 0.0)[3])
+        out.append((r, "min" if Lthth < 0 else "max"))  # V = -L: V'' = -L_thth
+    return out
+
+
+def classify_potential(model) -> dict:
+    """Extrema of V in (-pi, pi) and the shape of V about theta = 0: 'hill' (one maximum in
+    (-pi/2, pi/2)) or 'M' (two maxima around a minimum), the criterion (7.8)."""
+    ex = _extrema(reduced_lagrangian(model))
+    central = [(t, k) for t, k in ex if abs(t) < np.pi / 2]
+    shape = "hill" if len(central) == 1 and central[0][1] == "max" else (
+        "M" if [k for _, k in central] == ["max", "min", "max"] else "other")
+    return {"extrema": [{"theta": float(t), "V": kind} for t, kind in ex], "shape": shape}
+
+
+def _half_period(Lf, th_m, amp):
+    """Half period of the oscillation about th_m with turning point th_m + amp (symmetric V),
+    from the first integral: omega(theta) = sqrt(2 (L0(theta) - L0(turning)) / L_omom), with
+    theta = th_m + amp sin(phi) (adaptive quadrature: the integrand has a log singularity at the
+    ends as the amplitude approaches the separatrix)."""
+    from scipy.integrate import quad
+
+    Lt = float(Lf(th_m + amp, 0.0)[0])
+
+    def integrand(phi):
+        th = th_m + amp * np.sin(phi)
+        out = Lf(th, 0.0)
+        dL = max(float(out[0]) - Lt, 1e-300)
+        return amp * np.cos(phi) / np.sqrt(2 * dL / float(out[4]))
+
+    import warnings
+
+    with warnings.catch_warnings():  # near the separatrix quad warns; the value is still a bound
+        warnings.simplefilter("ignore")
+        val, _ = quad(integrand, -np.pi / 2, np.pi / 2, limit=400, epsrel=1e-10)
+    return float(val)
+
+
+def enumerate_branches(problem, max_k: int = 50) -> list[Branch]:
+    """Every unloaded branch of a homogeneous free-free birod of the problem's length."""
+    from scipy.optimize import brentq
+
+    model = problem.model
+    Lf = reduced_lagrangian(model)
+    L0 = model.L0m
+    ex = _extrema(Lf)
+    guess0 = model.guess()
+    k_th = problem.bvp.x_names.index("theta")
+
+    def seed(fn):
+        def gx(s):
+            X = guess0.x(s)
+            X[k_th] = fn(s)
+            return X
+
+        return Guess(x=gx, z=guess0.z, w=0.0)
+
+    branches = []
+    for th_e, kind in ex:  # every extremum of V: constant theta (helices; theta = 0: planar)
+        res = problem.solve(guess=seed(lambda s, t=th_e: t + 0 * s))
+        branches.append(_branch(problem, res, 0))
+    maxima = sorted(t for t, k in ex if k == "max")
+    for th_m, kind in ex:
+        if kind != "min":
+            continue
+        Lthth, Lomom = (float(v) for v in Lf(th_m, 0.0)[3:5])
+        kappa = np.sqrt(max(-Lthth / Lomom, 0.0))
+        K = min(int(np.floor(kappa * L0 / np.pi)), max_k)
+        left = max([t for t in maxima if t < th_m], default=th_m - np.pi)
+        right = min([t for t in maxima if t > th_m], default=th_m + np.pi)
+        amp_max = (1 - 1e-12) * min(th_m - left, right - th_m)
+        for k in range(1, K + 1):
+            target = L0 / k
+            try:
+                amp = brentq(lambda A: _half_period(Lf, th_m, A) - target, 1e-4, amp_max, xtol=1e-10)
+            except ValueError:
+                log.info("k = %d: no amplitude with half period %.4g", k, target)
+                continue
+            res = problem.solve(guess=seed(lambda s, A=amp, k=k: th_m + A * np.cos(k * np.pi * s)))
+            branches.append(_branch(problem, res, k))
+    return branches
+
+
+def _branch(problem, res, k) -> Branch:
+    if not res.success:
+        return Branch("oscillating" if k else "helix", k, np.nan, np.nan, np.nan, "", res, res.status)
+    th = problem.samples(res, 201)["theta"]
+    lo, hi = float(th.min()), float(th.max())
+    if k == 0:
+        kind = "planar" if abs(th.mean()) < 1e-9 else "helix"
+        hand = "planar" if kind == "planar" else ("left" if th.mean() > 0 else "right")  # Sec. 7.3
+    else:
+        kind, hand = "oscillating", "mixed" if lo < 0 < hi else ("left" if lo > 0 else "right")
+    return Branch(kind, k, lo, hi, res.summary.get("elastic_energy", np.nan), hand, res, res.status)
