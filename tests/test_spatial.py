@@ -289,3 +289,53 @@ def test_all_branches_of_the_fig15_birod_and_their_count():
                 th = prob.samples(b.result, 801)["theta"]
                 assert np.sum(np.diff(np.sign(th)) != 0) == b.k
     assert counts[0] == counts[1] == 3 + K
+
+
+LOADED = """
+model: spatial
+rods:
+  minus: {{length: 1.0, stiffness: {{stretch: 100.0, bend: 0.02, bend2: 0.03, twist: 0.015}}}}
+  plus: {{length: 1.0, stiffness: {{stretch: 200.0, bend: 0.01, bend2: 0.04, twist: 0.01}}}}
+attachment: {{distance: 0.1, polar_angle: {{minus: 0.0, plus: "pi"}}, glue: {glue}}}
+boundary: {{start: clamped, end: {{force: {F}}}}}
+solve: {{degree: 4, intervals: 20, tolerance: 1.0e-12}}
+"""
+
+
+def test_loaded_3d_cantilever_in_and_out_of_plane_and_glue_laws():
+    """Straight birod clamped at s = 0, tip force P = 1e-6 (linear regime, corrections ~1e-8):
+    in the plane of the rods the deflection is P L^3 / (3 K) with K of (5.26); out of that plane,
+    with a rigid glue (theta = 0 prescribed), K = (EI)1^- + (EI)1^+; a free glue lets the rods turn
+    about the chord (softer), an elastic glue lies in between; I1 = l1 is reported."""
+    P, a, k1, k2 = 1e-6, 0.1, 100.0, 200.0
+    K_in = 0.03 + 0.04 + a**2 * k1 * k2 / (k1 + k2)
+    res = Problem(load_scene_text(LOADED.format(glue="free", F=[P, 0, 0]))[0]).solve()
+    assert res.success and res.summary["end_position_minus"][0] == pytest.approx(P / (3 * K_in), rel=1e-6)
+    tips = {}
+    for name, glue in (("rigid", "{rigid: {theta: 0.0}}"), ("elastic", "{elastic: {stiffness: 5.0}}"),
+                       ("free", "free")):
+        prob = Problem(load_scene_text(LOADED.format(glue=glue, F=[0, P, 0]))[0])
+        r = prob.solve()
+        assert r.success, r.message
+        tips[name] = r.summary["end_position_minus"][1]
+        if name == "rigid":
+            assert "theta" not in prob.bvp.x_names  # rigid glue: theta is not an unknown
+        if name == "elastic":
+            d = prob.samples(r, 11)
+            assert np.allclose(d["l1"], -5.0 * d["theta"])  # I1 = -dW/dtheta, W = k theta^2/2
+    assert tips["rigid"] == pytest.approx(P / (3 * (0.02 + 0.01)), rel=1e-6)
+    assert tips["rigid"] < tips["elastic"] < tips["free"]
+
+
+def test_spatial_effects_inextensible_and_rigid_glue_sizes():
+    """An inextensible rod removes its stretch unknown and law; a rigid glue removes theta, Q, omega."""
+    base = Problem(load_scene_text(LOADED.format(glue="free", F=[0, 0, 0]))[0])
+    rigid = Problem(load_scene_text(LOADED.format(glue="{rigid: {theta: 0.0}}", F=[0, 0, 0]))[0])
+    inext = Problem(load_scene_text(LOADED.format(glue="free", F=[0, 0, 0]).replace(
+        "minus: {length: 1.0, stiffness: {stretch: 100.0,", "minus: {length: 1.0, inextensible: true, stiffness: {"))[0])
+    N, d = 20, 4
+    assert base.solver.size["variables"] - inext.solver.size["variables"] == N * d  # alpha_minus
+    assert base.solver.size["constraints"] - inext.solver.size["constraints"] == N * d
+    # theta and Q (states: 2 (N(d+1)+1)) and omega (N d), their equations and the two Q end conditions
+    assert base.solver.size["variables"] - rigid.solver.size["variables"] == 2 * (N * (d + 1) + 1) + N * d
+    assert base.bvp.f[base.bvp.x_names.index("Nx")].is_zero()  # no loads: no load terms
