@@ -216,3 +216,39 @@ def test_planar_warm_restart_and_max_iter():
     assert r2.success and r2.iterations <= 1
     limited = Problem(sc.with_overrides(["solve.max_iter=1"])).solve()
     assert not limited.success and limited.status == "max_iter" and "solve.max_iter" in limited.message
+
+
+# ----------------------------------------------------------------------------- 3D birods
+SPATIAL_G = """
+model: spatial
+rods:
+  minus: {{length: {L}, inextensible: true, stiffness: {{bend: 1.0, bend_ratio: 1.0, twist_ratio: 0.6666666666666666}}}}
+  plus: {{length: {Lp}, inextensible: true, stiffness: {{bend: 1.0, bend_ratio: 1.0, twist_ratio: 0.6666666666666666}}}}
+attachment: {{distance: 1.0}}
+boundary: {{start: free, end: free}}
+solve: {{degree: 4, intervals: 60, tolerance: 1.0e-10}}
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("g,L", [(0.2, 18.0), (5.0, 6.0)])
+def test_strongly_differential_growth_all_branches(g, L):
+    """g = 0.2 and 5 (M-shaped V: g^2 - 4 g + 1 > 0, errata E9): every branch converges or is
+    reported unresolved (near-separatrix amplitudes beyond double precision), never a wrong one:
+    each k-oscillating result has exactly k sign changes of theta."""
+    from birod_ocp.models.homogeneous import classify_potential, enumerate_branches
+    prob = Problem(load_scene_text(SPATIAL_G.format(L=L, Lp=g * L))[0])
+    assert classify_potential(prob.model)["shape"] == "M"
+    br = enumerate_branches(prob)
+    helices = [b for b in br if b.kind == "helix"]
+    assert len(helices) == 2 and all(b.status == "success" for b in helices)
+    # helix angle from the corrected V (E9): cos th = B/A, identical rods, u2 = 0
+    A, B = (1 / 3) * (g**2 + 1 / g), 1 + g
+    assert abs(helices[0].theta_max) == pytest.approx(np.arccos(B / A), rel=1e-9)
+    for b in br:
+        if b.k and b.status == "success":
+            th = prob.samples(b.result, 1601)["theta"]
+            assert np.sum(np.diff(np.sign(th)) != 0) == b.k
+        elif b.k:
+            assert b.result is None and b.status  # honest: unresolved or failed, with a reason
+    assert sum(1 for b in br if b.k and b.status == "success") >= 3

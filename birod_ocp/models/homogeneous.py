@@ -163,12 +163,41 @@ def enumerate_branches(problem, max_k: int = 50) -> list[Branch]:
             target = L0 / k
             try:
                 amp = brentq(lambda A: _half_period(Lf, th_m, A) - target, 1e-4, amp_max, xtol=1e-10)
-            except ValueError:
+            except ValueError:  # the amplitude lies within ~1e-12 of the separatrix (T ~ -log distance)
                 log.info("k = %d: no amplitude with half period %.4g", k, target)
+                branches.append(Branch("oscillating", k, np.nan, np.nan, np.nan, "", None,
+                                       "unresolved: its amplitude lies within 1e-12 of the separatrix "
+                                       "(beyond double precision); shorten the birod or use fewer k"))
                 continue
-            res = problem.solve(guess=seed(lambda s, A=amp, k=k: th_m + A * np.cos(k * np.pi * s)))
-            branches.append(_branch(problem, res, k))
+            prof = _profile(Lf, th_m, amp, L0)
+            res = problem.solve(guess=seed(prof))
+            br = _branch(problem, res, k)
+            if res.success and _crossings(problem, res, th_m) != k:  # converged to another branch
+                br.status = f"converged to a {_crossings(problem, res, th_m)}-oscillating state"
+                br.result = None
+            branches.append(br)
     return branches
+
+
+def _profile(Lf, th_m, amp, L0):
+    """theta(sigma) of the oscillation with turning point th_m + amp at s0 = 0, from the initial
+    value problem of (7.1), C theta'' + C' theta'^2 / 2 = L0'(theta) (L = C omega^2/2 + L0), as a
+    seed: near the separatrix the profile dwells at the maxima, far from a cosine."""
+    from scipy.integrate import solve_ivp
+
+    def rhs(_, y):
+        th, w = y
+        out = Lf(th, 0.0)
+        C, dC = float(out[4]), (float(Lf(th + 1e-6, 0.0)[4]) - float(Lf(th - 1e-6, 0.0)[4])) / 2e-6
+        return [w, (float(out[1]) - 0.5 * dC * w * w) / C]
+
+    sol = solve_ivp(rhs, (0.0, L0), [th_m + amp, 0.0], rtol=1e-10, atol=1e-12, dense_output=True)
+    return lambda sigma: sol.sol(np.clip(sigma, 0, 1) * L0)[0]
+
+
+def _crossings(problem, res, th_m) -> int:
+    th = problem.samples(res, 1601)["theta"] - th_m
+    return int(np.sum(np.diff(np.sign(th[np.abs(th) > 1e-12])) != 0))
 
 
 def _branch(problem, res, k) -> Branch:
