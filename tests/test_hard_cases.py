@@ -252,3 +252,47 @@ def test_strongly_differential_growth_all_branches(g, L):
         elif b.k:
             assert b.result is None and b.status  # honest: unresolved or failed, with a reason
     assert sum(1 for b in br if b.k and b.status == "success") >= 3
+
+
+# ----------------------------------------------------------------------------- property-based
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from birod_ocp.errors import SceneError  # noqa: E402
+
+pos = st.floats(min_value=1e-3, max_value=1e3, allow_nan=False)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(model=st.sampled_from(["line", "planar", "spatial"]), L=pos, g=st.floats(0.3, 3.0), k=pos, K=pos,
+       a=st.floats(1e-3, 1.0), u=st.floats(-3.0, 3.0), end=st.sampled_from(["free", "force", "position"]),
+       law=st.sampled_from(["linear", "{neo_hookean: {}}", "{fung: {nu: 2.0}}"]))
+def test_random_valid_scenes_solve_or_fail_honestly(model, L, g, k, K, a, u, end, law):
+    """Any valid scene either solves (success with residuals below tolerance) or returns a status
+    and a message — never an uncaught exception; scene-level refusals are SceneErrors."""
+    stiff = f"stretch: {k}" + ("" if model == "line" else f", bend: {K}") + (
+        f", twist: {K}" if model == "spatial" else "")
+    intr = "" if model == "line" else f", intrinsic: {{u2: {u / L}}}"
+    dim = {"line": 1, "planar": 2, "spatial": 3}[model]
+    end_bc = {"free": "free", "force": "{force: %s}" % ([0.01 * k] * dim if dim > 1 else 0.01 * k),
+              "position": "{position: %s}" % ([0.0] * (dim - 1) + [1.01 * L] if dim > 1 else 1.01 * L)}[end]
+    start = "{position: 0.0}" if model == "line" else "clamped"
+    text = f"""
+model: {model}
+rods:
+  minus: {{length: {L}, stiffness: {{{stiff}}}, tension_law: {law}{intr}}}
+  plus: {{length: {g * L}, stiffness: {{{stiff}}}, tension_law: {law}{intr}}}
+{'' if model == 'line' else f'attachment: {{distance: {a * L}}}'}
+boundary: {{start: {start}, end: {end_bc}}}
+solve: {{degree: 3, intervals: 8, max_iter: 200}}
+"""
+    try:
+        sc = load_scene_text(text)[0]
+        prob = Problem(sc)
+    except SceneError:
+        return
+    res = prob.solve()
+    if res.success:
+        assert res.max_residual <= sc.data["solve"]["tolerance"]
+    else:
+        assert res.status and res.message and res.status != "success"
