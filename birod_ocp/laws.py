@@ -43,8 +43,12 @@ class Fung:
     mu: object
     nu: object
 
+    # exponent cap: exp(60) ~ 1e26 is far beyond any physical stretch but keeps IPOPT's trial
+    # points (a poor guess, a long step) finite instead of overflowing to inf (issue 6)
+    EXP_CAP = 60.0
+
     def n3(self, alpha):  # (4.17): neo-Hookean times exp(nu (alpha^2 + 2/alpha - 3))
-        return self.mu * (alpha**2 - 1 / alpha) * ca.exp(self.nu * (alpha**2 + 2 / alpha - 3))
+        return self.mu * (alpha**2 - 1 / alpha) * ca.exp(ca.fmin(self.nu * (alpha**2 + 2 / alpha - 3), self.EXP_CAP))
 
     @property
     def stiffness(self):
