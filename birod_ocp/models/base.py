@@ -119,6 +119,12 @@ class Model:
         return {}
 
     # shared --------------------------------------------------------------------------------------
+    def _fix_p(self, expr):
+        """expr with the NLP parameters replaced by their scene values (for guesses and scales)."""
+        for n, sym in self.B.p:
+            expr = ca.substitute(ca.SX(expr), sym, self.parameters[n])
+        return expr
+
     @property
     def parameter_values(self) -> np.ndarray:
         return np.array([self.parameters[n] for n in self.bvp_cached.p_names], float)

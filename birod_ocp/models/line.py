@@ -198,12 +198,6 @@ class LineModel(Model):
                      z=(lambda q: np.vstack([zs[n](q) for n in z_names])) if z_names else 0.0,
                      w=[float(np.mean(gmv))] if b.w else 0.0)
 
-    def _fix_p(self, expr):
-        """expr with the parameters replaced by their scene values."""
-        for n, sym in self.B.p:
-            expr = ca.substitute(ca.SX(expr), sym, self.parameters[n])
-        return expr
-
     def _linear_g_minus(self) -> ca.Function:
         b, g = self.B, self._g
         if self.inext["minus"]:

@@ -244,11 +244,6 @@ class PlanarModel(Model):
                     ang = 0.0 if end == "start" else X["theta_ref"]
                 b.boundary(f"{end}.angle", X["theta"] - ang, 1.0)
 
-    def _fix_p(self, expr):
-        for n, sym in self.B.p:
-            expr = ca.substitute(ca.SX(expr), sym, self.parameters[n])
-        return expr
-
     # -- reference state numerically (guesses, mid-rod beta) --------------------------------------
     def _reference_function(self):
         """sigma (m,) -> (ah^-, ah^+) arrays: Newton on (E.6) at the scene's parameter values."""

@@ -236,11 +236,6 @@ class SpatialModel(Model):
             if not rigid:
                 b.boundary(f"{end}.Q", X["Q"], M_s)
 
-    def _fix_p(self, expr):
-        for n, sym in self.B.p:
-            expr = ca.substitute(ca.SX(expr), sym, self.parameters[n])
-        return expr
-
     def bvp(self):
         return self.B.bvp()
 
