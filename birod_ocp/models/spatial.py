@@ -75,7 +75,7 @@ class SpatialModel(Model):
         a = att["distance"].casadi(t=t)
         at = {"minus": s0, "plus": gm_.s0_plus}
         rods = d["rods"]
-        phi = {k: att["polar_angle"][k].casadi(s0=s0, t=t) for k in at}
+        phi = {k: att["polar_angle"][k].casadi(s0=at[k], t=t) for k in at}  # each in its rod's own s0
         dphi = {k: ca.jacobian(ca.SX(phi[k]), b.s) / L0m for k in at}
         law = {k: None if self.inext[k] else tension_law(rods[k], at[k], t) for k in at}
         stiff = {k: ca.vertcat(*[rods[k]["stiffness"][n].casadi(s0=at[k], t=t) for n in ("bend", "bend2", "twist")])

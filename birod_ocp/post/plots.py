@@ -107,9 +107,12 @@ def draw_shape3d(ax, data: dict, length_unit: str, spokes: int = 24) -> None:
     for i in range(0, m, max(1, m // max(spokes, 1))):
         ax.plot([data["x_minus"][i], data["x_plus"][i]], [data["y_minus"][i], data["y_plus"][i]],
                 [data["z_minus"][i], data["z_plus"][i]], color="0.6", lw=0.6)
-    pts = [data[f"{c}_{r}"] for c in "xyz" for r in ("minus", "plus")]
-    lo, hi = min(p.min() for p in pts), max(p.max() for p in pts)
-    ax.set_xlim(lo, hi), ax.set_ylim(lo, hi), ax.set_zlim(lo, hi)
+    import numpy as np
+
+    P = np.array([np.concatenate([data[f"{c}_minus"], data[f"{c}_plus"]]) for c in "xyz"])
+    mid, half = 0.5 * (P.max(axis=1) + P.min(axis=1)), 0.5 * np.ptp(P, axis=1).max()
+    for (lo, hi), f in zip(zip(mid - half, mid + half), (ax.set_xlim, ax.set_ylim, ax.set_zlim)):
+        f(lo, hi)  # one scale on every axis, centred on the shape
     for c, f in zip("xyz", (ax.set_xlabel, ax.set_ylabel, ax.set_zlabel)):
         f(f"${c}$ [{length_unit}]")
     ax.legend(fontsize="small")
