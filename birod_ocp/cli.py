@@ -178,7 +178,29 @@ def build_parser() -> argparse.ArgumentParser:
     acc.add_argument("--intervals", type=_int_list, default=(8, 16, 32, 64, 128), help="e.g. 8,16,32")
     acc.add_argument("--degrees", type=_int_list, default=(2, 3, 4, 5), help="e.g. 2,3,4")
     acc.add_argument("--schemes", type=lambda t: tuple(t.split(",")), default=("legendre", "radau"))
+    sw = sub.add_parser("sweep", help="continuation over one parameter (growth time or any numeric scene value)")
+    sw.add_argument("scene", help="scene YAML file (its sweep: block gives the defaults)")
+    sw.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE")
+    sw.add_argument("--over", help="NLP parameter or scene key path (default growth.time)")
+    sw.add_argument("--from", dest="start", help="first parameter value")
+    sw.add_argument("--to", dest="stop", help="last parameter value")
+    grp = sw.add_mutually_exclusive_group()
+    grp.add_argument("--steps", type=int, help="N equal steps (each end a milestone)")
+    grp.add_argument("--milestones", help="comma-separated values to land on exactly, e.g. 1,2.5,4")
+    sw.add_argument("--method", help="natural | arclength (passes folds)")
+    sw.add_argument("--quantity", help="summary key for the diagram, e.g. reference_curvature_uhat2.mean")
+    sw.add_argument("--max-step", dest="max_step")
+    sw.add_argument("--min-step", dest="min_step")
+    sw.add_argument("--switch-branches", action="store_true", help="follow both branches at branch points")
+    sw.add_argument("--out", default="birod-sweep", help="output directory (default ./birod-sweep)")
+    sw.add_argument("--resume", action="store_true", help="continue an interrupted sweep in --out")
     return ap
+
+
+def cmd_sweep(args) -> int:
+    from .sweep.command import cmd_sweep as run
+
+    return run(args)
 
 
 def main(argv=None) -> int:
@@ -187,7 +209,8 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, format="%(message)s")
     try:
-        return {"solve": cmd_solve, "validate": cmd_validate, "accuracy": cmd_accuracy}[args.command](args)
+        return {"solve": cmd_solve, "validate": cmd_validate, "accuracy": cmd_accuracy,
+                "sweep": cmd_sweep}[args.command](args)
     except SceneError as exc:
         print(f"birod: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -59,10 +59,16 @@ class Solver:
         self._fh = ca.Function("fh", [bvp.x, bvp.z, bvp.w, bvp.p, bvp.s], [bvp.f, bvp.h])
         self.build_s = time.perf_counter() - t0
 
-    def _nlpsol(self, ipopt_opts):
-        return ca.nlpsol("birod", "ipopt", self.tr.nlp,
+    def _nlpsol(self, ipopt_opts, nlp=None, options=None):
+        return ca.nlpsol("birod", "ipopt", self.tr.nlp if nlp is None else nlp,
                          {"ipopt": ipopt_opts, "print_time": False, "expand": self.expand,
-                          "error_on_fail": False})
+                          "error_on_fail": False, **(options or {})})
+
+    def warm_nlpsol(self, nlp: dict, options: dict | None = None):
+        """IPOPT for a related NLP built from this transcription (e.g. the pseudo-arclength system
+        of birod_ocp.sweep), with this solver's IPOPT options and the warm-start settings;
+        `options`: extra nlpsol options (e.g. a hand-built 'jac_g')."""
+        return self._nlpsol(dict(self.opts, **WARM_IPOPT), nlp, options)
 
     @property
     def size(self) -> dict:
@@ -102,8 +108,16 @@ class Solver:
         t0 = time.perf_counter()
         sol = solver(**args)
         solve_s = time.perf_counter() - t0
-        stats = solver.stats()
-        V = np.array(sol["x"]).ravel()
+        return self.make_result(p, np.array(sol["x"]).ravel(), np.array(sol["lam_x"]).ravel(),
+                                np.array(sol["lam_g"]).ravel(), float(sol["f"]), solver.stats(), solve_s,
+                                warm=(kind == "warm"))
+
+    def make_result(self, p, V, lam_x, lam_g, f, stats: dict, solve_s: float, warm: bool = True) -> SolveResult:
+        """The honest `SolveResult` of an NLP point V (scaled, (nv,)) with multipliers lam_x (nv,),
+        lam_g (ng,), at parameters p (np,). Used by `solve` and by drivers that solve a related NLP
+        built from the same transcription (e.g. the pseudo-arclength system of birod_ocp.sweep)."""
+        b = self.bvp
+        p = np.atleast_1d(np.asarray(p, float))
         res = {k: np.abs(np.array(v)).max(initial=0.0) for k, v in self.tr.residual_fn(V=V, P=p).items()}
         res = {k: float(v) if np.isfinite(v) else float("inf") for k, v in res.items()}
         max_res = max(res.values())
@@ -115,9 +129,7 @@ class Solver:
             ipopt_status=stats.get("return_status", "unknown"), iterations=int(stats.get("iter_count", -1)),
             timing={"build_s": self.build_s, "solve_s": solve_s}, nlp=self.size, max_residual=max_res,
             residuals=res, error_estimate=self.error_estimate(traj, p), trajectory=traj, p=p,
-            warm_started=(kind == "warm"),
-            raw={"x": V, "lam_x": np.array(sol["lam_x"]).ravel(), "lam_g": np.array(sol["lam_g"]).ravel(),
-                 "f": float(sol["f"])})
+            warm_started=warm, raw={"x": V, "lam_x": lam_x, "lam_g": lam_g, "f": float(f)})
 
     # -- a-posteriori error ----------------------------------------------------------------------
     def error_estimate(self, traj: Trajectory, p) -> float:

@@ -169,12 +169,16 @@ def enumerate_branches(problem, max_k: int = 50) -> list[Branch]:
                                        "unresolved: its amplitude lies within 1e-12 of the separatrix "
                                        "(beyond double precision); shorten the birod or use fewer k"))
                 continue
-            prof = _profile(Lf, th_m, amp, L0)
-            res = problem.solve(guess=seed(prof))
-            br = _branch(problem, res, k)
-            if res.success and _crossings(problem, res, th_m) != k:  # converged to another branch
-                br.status = f"converged to a {_crossings(problem, res, th_m)}-oscillating state"
-                br.result = None
+            # seeds: the IVP profile (right near the separatrix, where the solution dwells at the
+            # maxima), then a cosine of the same amplitude; the first that converges to k wins
+            for prof in (_profile(Lf, th_m, amp, L0), lambda s, A=amp, k=k: th_m + A * np.cos(k * np.pi * s)):
+                res = problem.solve(guess=seed(prof))
+                br = _branch(problem, res, k)
+                if res.success and _crossings(problem, res, th_m) == k:
+                    break
+                if res.success:  # converged to another branch
+                    br.status = f"converged to a {_crossings(problem, res, th_m)}-oscillating state"
+                    br.result = None
             branches.append(br)
     return branches
 

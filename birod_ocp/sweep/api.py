@@ -1,0 +1,65 @@
+"""The Python API of sweeps.
+
+    from birod_ocp.sweep import sweep, run_sweep
+    for step in sweep(scene, over="growth.time", start=0, stop=5, steps=50):   # Step records
+        print(step.parameter, step.summary["end_angle"], step.events)
+    result = run_sweep(scene, over="t", start=0, stop=5, method="arclength", checkpoint="out/")
+    result.table, result.events, result.status, result.message
+
+Keywords override the scene's `sweep:` block (spec.py); errors name the keyword (source
+'<sweep() arguments>') or the scene key path (sweep.steps, ...).
+"""
+from __future__ import annotations
+
+from ..errors import SceneError
+from .driver import Sweep
+from .records import SweepResult
+from .spec import parse_spec, scene_value
+
+__all__ = ["sweep", "run_sweep"]
+API_NAMES = {"from": "start", "to": "stop"}
+
+
+def sweep(target, *, callback=None, checkpoint=None, resume=False, detect=True, samples=None,
+          max_steps=1000, control=None, **keys) -> "Sweep":
+    """An iterable of `Step` records (see module doc). keys: over, start, stop, steps, milestones,
+    method, quantity, max_step, min_step, switch_branches (override the scene's sweep block).
+    control: dict of StepControl fields (grow_iter, max_change, min_cos, locate_tol, ...)."""
+    from ..problem import Problem
+
+    problem = target if isinstance(target, Problem) else None
+    scene = problem.scene if problem is not None else target
+    block = dict(scene.data.get("sweep") or {})
+    named = {{"start": "from", "stop": "to"}.get(k, k): v for k, v in keys.items() if v is not None}
+    if "milestones" in named:
+        named["milestones"] = list(named["milestones"])
+    if "steps" in named:
+        block.pop("milestones", None)
+    if "milestones" in named:
+        block.pop("steps", None)
+    block.update(named)
+
+    def fail(key, expected, found, hint=None):
+        base = key.split("[")[0]
+        if base in named:
+            raise SceneError("<sweep() arguments>", API_NAMES.get(base, base) + key[len(base):], expected, found,
+                             hint=hint)
+        raise scene.error(f"sweep.{key}" if key else "sweep", expected, found, hint)
+
+    def default_start(over):
+        if over in ("growth.time", "t"):
+            return float(scene.data["growth"]["time"])
+        v = scene_value(scene.raw, over)
+        return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else None
+
+    spec = parse_spec(block, fail, default_start)
+    return Sweep(scene, problem, spec, fail, callback=callback, checkpoint=checkpoint, resume=resume,
+                 detect=detect, samples=samples, max_steps=max_steps, control=control or {})
+
+
+def run_sweep(target, **kw) -> SweepResult:
+    """Run a sweep to the end and return its SweepResult (table, events, status)."""
+    s = sweep(target, **kw)
+    for _ in s:
+        pass
+    return s.result

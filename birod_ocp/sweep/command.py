@@ -1,0 +1,93 @@
+"""`birod sweep SCENE ...`: the CLI face of the sweep driver (what a person sees is decided here).
+
+Flags become overrides of the scene's `sweep:` block (so a flag and a YAML key are validated the
+same way, and a bad flag is reported like a bad `--set`). Exit codes: 0 the sweep reached its
+end; 1 a step failed below the minimum step (where and what to try are printed; every accepted
+step so far is in DIR and `--resume` continues); 2 bad input (nothing written).
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+__all__ = ["cmd_sweep", "flag_overrides"]
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def flag_overrides(args) -> list:
+    """--over/--from/--to/--steps/--milestones/... -> ['sweep.over=growth.time', ...]."""
+    out = []
+    for flag, key in (("over", "over"), ("start", "from"), ("stop", "to"), ("method", "method"),
+                      ("quantity", "quantity"), ("max_step", "max_step"), ("min_step", "min_step")):
+        v = getattr(args, flag, None)
+        if v is not None:
+            out.append(f"sweep.{key}={v}")
+    if args.steps is not None:
+        out += [f"sweep.steps={args.steps}", "sweep.milestones=null"]
+    if args.milestones is not None:
+        out += [f"sweep.milestones=[{args.milestones}]", "sweep.steps=null"]
+    if args.switch_branches:
+        out.append("sweep.switch_branches=true")
+    return out
+
+
+def _progress(total):
+    """A tqdm bar on stderr when it is a terminal (and tqdm is installed), else None."""
+    if not sys.stderr.isatty():
+        return None
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        return None
+    return tqdm(total=total, file=sys.stderr, unit="step", dynamic_ncols=True)
+
+
+def cmd_sweep(args) -> int:
+    from ..errors import SceneError
+    from ..problem import ModelNotAvailable
+    from ..scene import load_scenes
+    from .checkpoint import CheckpointMismatch
+    from .api import sweep
+
+    path = Path(args.scene)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such scene file")
+    scenes = load_scenes(path, overrides=list(args.set) + flag_overrides(args))
+    if len(scenes) > 1:
+        raise SceneError(str(path), "", "one scene document for a sweep", f"{len(scenes)} documents")
+    scene = scenes[0]
+    out = Path(args.out)
+    try:
+        s = sweep(scene, checkpoint=out, resume=args.resume)
+    except ModelNotAvailable as exc:
+        print(f"birod: {scene.source}: model: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    spec = s.spec
+    bar = _progress(len(spec.targets()) + 1 if spec.method == "natural" else None)
+    try:
+        for step in s:
+            if bar is not None:
+                bar.update(1)
+                bar.set_postfix_str(f"{spec.over}={step.parameter:.6g} branch {step.branch} it {step.iterations}")
+    except CheckpointMismatch as exc:
+        print(f"birod: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print(f"\nbirod: interrupted after {len(s.steps)} steps; every accepted step is in {out}: "
+              "continue with --resume", file=sys.stderr)
+        return EXIT_FAILED
+    finally:
+        if bar is not None:
+            bar.close()
+    res = s.result
+    for ev in res.events:
+        print(f"{ev['type']} at {spec.over} = {ev['parameter']:.10g} (branch {ev['branch']}, step {ev.get('step')})")
+    print(f"{scene.name}: {res.status}: {res.message} ({len(res.steps)} steps, {res.wall_s:.1f} s)")
+    if not res.success:
+        print(f"birod: {scene.name}: sweep stopped: {res.message}", file=sys.stderr)
+        if res.steps:
+            print(f"birod: the {len(res.steps)} accepted steps are in {out}; after changing the settings "
+                  "rerun without --resume (or with --resume if nothing changed)", file=sys.stderr)
+    print(f"wrote {out / 'sweep.csv'}")
+    return EXIT_OK if res.success else EXIT_FAILED

@@ -1,0 +1,272 @@
+"""The sweep driver (`Sweep`, made by api.sweep): continuation of any Problem over one parameter,
+independent of the physics.
+
+`over` is an NLP parameter (the Problem is built once: natural or arclength) or any numeric scene
+value (the Problem is rebuilt per step with `scene.with_overrides` and warm-started: natural
+continuation only). Branch points are detected when the equilibrium system is square; with
+switch_branches both new branches of every branch point of branch 0 are followed (by arclength)
+after branch 0 ends. Every accepted step is persisted (checkpoint.py) before it is reported.
+"""
+from __future__ import annotations
+
+import logging
+import time
+
+import numpy as np
+
+from ..errors import describe
+from .arclength import ArclengthSystem
+from .checkpoint import Store
+from .control import BranchStart, Cursor, StepControl
+from .natural import det_sign, natural_step
+from .path import ParameterPath, ScenePath
+from .pseudo import arclength_step, initial_tangent, switch_branch
+from .records import Step, SweepResult, columns, flatten
+from .spec import digest, scene_value
+
+__all__ = ["Sweep"]
+log = logging.getLogger(__name__)
+
+
+class Sweep:
+    def __init__(self, scene, problem, spec, fail, *, callback, checkpoint, resume, detect, samples, max_steps,
+                 control):
+        from ..problem import Problem
+
+        self.scene, self.spec, self.fail = scene, spec, fail
+        self.callback, self.checkpoint, self.resume, self.max_steps = callback, checkpoint, resume, max_steps
+        over = spec.over
+        name = "t" if over == "growth.time" else over
+        if problem is None:
+            base = scene.with_overrides([f"growth.time={spec.start!r}"]) if name == "t" else scene
+            problem = Problem(base)
+        if name in problem.parameter_names:
+            self.path = ParameterPath(problem, name, over)
+        else:
+            if spec.method == "arclength":
+                fail("method", "natural (arclength needs an NLP parameter such as growth.time; "
+                     f"'{over}' is a scene value, rebuilt per step)", repr(spec.method))
+            v = scene_value(scene.raw, over)
+            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float, str))):
+                fail("over", "a numeric scene value or an NLP parameter "
+                     f"({', '.join(problem.parameter_names) or 'none'})", f"{over} = {describe(v)}")
+            for lam in (spec.start, spec.stop):
+                scene.with_overrides([f"{over}={lam!r}"])  # raises a located SceneError if invalid
+            self.path = ScenePath(scene, over)
+            problem = self.path.problem_at(spec.start)
+        square = problem.solver.tr.is_square
+        if spec.method == "arclength" and not square:
+            fail("method", "natural (arclength needs a square equilibrium system)", repr(spec.method))
+        self.detect = bool(detect) and square
+        self.tangent_ok = square and not self.path.rebuilds
+        self.samples = int(samples or scene.data["outputs"]["samples"])
+        span = spec.span
+        self.ctl = StepControl(first=spec.first_step(), max_step=spec.max_step or max(spec.first_step(), span / 10),
+                               min_step=min(spec.min_step or 1e-6 * span, 0.5 * spec.first_step()), span=span,
+                               **control)
+        self.actl = self.ctl.scaled()
+        self.targets = spec.targets()
+        self.ends = (min(spec.start, spec.stop), max(spec.start, spec.stop))
+        self.digest = digest(scene, spec, self.samples)
+        self._system = None
+        self.status, self.message, self.steps, self.events = "not_run", "", [], []
+        self.wall_s = 0.0
+
+    # -- pieces -----------------------------------------------------------------------------------
+    def system(self) -> ArclengthSystem:
+        if self._system is None:
+            self._system = ArclengthSystem(self.path, self.spec.start, self.spec.span)
+        return self._system
+
+    @property
+    def result(self) -> SweepResult:
+        return SweepResult(self.status, self.message, self.steps, self.events, self.spec, self.checkpoint,
+                           self.wall_s)
+
+    def _state(self):
+        meta, arrays = self.cursor.to_state("cursor.")
+        queue = []
+        for j, bs in enumerate(self.queue):
+            m, a = bs.to_state(f"queue{j}.")
+            queue.append(m)
+            arrays.update(a)
+        return {"next_index": len(self.steps), "next_branch": self.next_branch, "cursor": meta, "queue": queue,
+                "weighted": self._system is not None}, {**arrays, **({"arc_weight": self._system.wv}
+                                                                   if self._system is not None else {})}
+
+    def _restore(self, state, arrays):
+        self.cursor = Cursor.from_state(state["cursor"], arrays, "cursor.")
+        self.queue = [BranchStart.from_state(q, arrays, f"queue{j}.") for j, q in enumerate(state["queue"])]
+        self.next_branch = state["next_branch"]
+        if state.get("weighted"):
+            self.system().wv = np.array(arrays["arc_weight"])
+
+    def _emit(self, accepted, events):
+        """Number, persist (one atomic chunk), report and yield the accepted points of one step."""
+        new = []
+        for a in accepted:
+            res = a.res
+            norm = float(np.sqrt(np.mean(res.raw["x"] ** 2)))
+            new.append(Step(len(self.steps) + len(new), self.cursor.branch, float(a.lam), a.milestone, res.status,
+                            res.success, res.iterations, float(res.max_residual), norm, res.summary, [],
+                            res, a.problem))
+        target = new[-1] if new else (self.steps[-1] if self.steps else None)
+        for ev in events:
+            ev["step"] = target.index if target else 0
+            if target is not None:
+                target.events.append(ev)
+            self.events.append(ev)
+        for st in new:
+            log.info("step %d (branch %d): %s = %.8g, %d IPOPT iterations%s", st.index, st.branch, self.spec.over,
+                     st.parameter, st.iterations, "".join(f", {e['type']}" for e in st.events))
+        self.steps += new
+        if self.store is not None and new:
+            if getattr(self, "_fresh", False):
+                self.store.clear()
+                self._fresh = False
+            state, arrays = self._state()
+            recs = [(st.meta(), st.problem.samples(st.result, self.samples)) for st in new]
+            self.store.write_chunk(recs, state, arrays)
+            self._samples.update({m["step"]: smp for m, smp in recs})
+            rows = [s.row() for s in self.steps]
+            self.store.write_table(rows, columns(rows))
+        for st in new:
+            if self.callback is not None:
+                self.callback(st)
+            yield st
+
+    def _queue_branch_points(self, out):
+        if not (self.spec.switch_branches and self.cursor.branch == 0 and out.branch_points):
+            return
+        if self.path.rebuilds:
+            log.warning("branch switching needs an NLP parameter; %s is rebuilt per step", self.spec.over)
+            return
+        sys = self.system()
+        for bp in out.branch_points:
+            tau = bp.get("tau_old")
+            if tau is None:
+                (l0, x0), (l1, x1) = bp["secant"]
+                tau = sys.z(x1, l1) - sys.z(x0, l0)
+                tau = tau / sys.norm(tau)
+            for sign in (1, -1):
+                self.queue.append(BranchStart(self.next_branch, sign, bp["lam"], bp["raw"], tau))
+                self.next_branch += 1
+
+    # -- the run ----------------------------------------------------------------------------------
+    def __iter__(self):
+        return self._run()
+
+    def _run(self):
+        t0 = time.perf_counter()
+        self.store = Store(self.checkpoint, self.digest) if self.checkpoint is not None else None
+        self._samples = {}  # step -> samples computed in this run (steps.npz without re-reading)
+        loaded = None
+        if self.store is not None:
+            if self.store.finished():
+                yield from self._replay(self.store.load()[0])
+                self.status = "success"
+                self.message = f"already complete in {self.checkpoint} (same scene and settings): nothing recomputed"
+                return
+            loaded = self.store.load() if self.resume else None
+            self._fresh = loaded is None  # old files are cleared at the first write, not before
+        if loaded is not None:
+            yield from self._replay(loaded[0])
+            self._restore(loaded[1], loaded[2])
+        else:
+            first = yield from self._start()
+            if not first:
+                self._finish(t0)
+                return
+        while True:
+            if len(self.steps) >= self.max_steps:
+                self.status, self.message = "max_steps", (f"stopped after max_steps = {self.max_steps} steps at "
+                                                          f"{self.spec.over} = {self.cursor.lam:.8g}; raise max_steps "
+                                                          "or a larger max_step")
+                break
+            if self.cursor.done:
+                if not self.queue:
+                    self.status, self.message = "success", f"reached {self.spec.over} = {self.spec.stop:g}"
+                    break
+                start = self.queue.pop(0)
+                out = switch_branch(self.system(), start, self.actl, self.ends)
+                if out is None:
+                    self.events.append({"type": "branch_switch_failed", "parameter": start.lam, "branch": start.branch})
+                    continue
+                self.cursor = out.cursor
+            else:
+                out = self._step()
+                if out.failure:
+                    self.status, self.message = "step_failed", out.failure
+                    break
+                self.cursor = out.cursor
+                self._queue_branch_points(out)
+            yield from self._emit(out.accepted, out.events)
+        self._finish(t0)
+
+    def _step(self):
+        if self.cursor.method == "natural":
+            return natural_step(self.path, self.cursor, self.ctl, self.targets, self.spec.direction, self.detect,
+                                self.tangent_ok)
+        return arclength_step(self.system(), self.cursor, self.actl, self.ends, self.targets, self.detect)
+
+    def _start(self):
+        """Step 0: a cold solve at `from`; False if it failed."""
+        from .control import Accepted
+
+        spec = self.spec
+        res, prob = self.path.solve(spec.start, None)
+        self.queue, self.next_branch = [], 1
+        if not res.success:
+            self.status = "start_failed"
+            self.message = (f"the first point {spec.over} = {spec.start:g} did not solve ({res.status}): "
+                            f"{res.message}")
+            return False
+        q = spec.quantity
+        if q not in (None, "solution_norm") and q not in flatten(res.summary):
+            import difflib
+
+            keys = sorted(flatten(res.summary)) + ["solution_norm"]
+            close = difflib.get_close_matches(q, keys, n=1)
+            self.fail("quantity", "a summary key (" + ", ".join(keys) + ")", repr(q),
+                      f"did you mean {close[0]!r}?" if close else None)
+        x = res.raw["x"]
+        if spec.method == "arclength" or (spec.switch_branches and self.tangent_ok):
+            self.system().balance(x, spec.start)
+        if spec.method == "arclength":
+            tau, test = initial_tangent(self.system(), x, spec.start, spec.direction)
+            self.cursor = Cursor(0, "arclength", spec.start, res.raw, self.actl.first, tau=tau, test=test)
+        else:
+            test = det_sign(self.path, x, spec.start) if self.detect else None
+            self.cursor = Cursor(0, "natural", spec.start, res.raw, self.ctl.first, test=test)
+        yield from self._emit([Accepted(spec.start, res, prob)], [])
+        return True
+
+    def _replay(self, records):
+        for m, _, _ in records:
+            st = Step.from_meta(m)
+            self.steps.append(st)
+            self.events += st.events
+            yield st
+
+    def _finish(self, t0):
+        self.wall_s = time.perf_counter() - t0
+        if self.status != "success":
+            log.warning("sweep: %s: %s", self.status, self.message)
+        if self.store is None:
+            return
+        from .plot import plot_bifurcation
+
+        if getattr(self, "_fresh", False):
+            self.store.clear()
+        rows = [s.row() for s in self.steps]
+        if rows:
+            self.store.write_table(rows, columns(rows))
+            self.store.write_steps_npz(self._samples)
+            if self.scene.data["outputs"]["plots"]:
+                plot_bifurcation(self.steps, self.events, self.spec, self.store.dir / "bifurcation.png")
+        report = {"status": self.status, "success": self.status == "success", "message": self.message,
+                  "scene": self.scene.name, "over": self.spec.over, "spec": self.spec.fingerprint(),
+                  "quantity": self.spec.quantity or "solution_norm", "steps": len(self.steps),
+                  "events": [{k: v for k, v in e.items() if k != "summary"} for e in self.events],
+                  "digest": self.digest, "wall_s": self.wall_s}
+        self.store.write_report(report, done=self.status == "success")

@@ -1,0 +1,93 @@
+"""How a sweep solves at a parameter value lam, without knowing the physics.
+
+`ParameterPath`: lam is an NLP parameter of one `Problem` built once (growth time t, ...): every
+step re-solves the same NLP with a new parameter vector. `ScenePath`: lam is any numeric scene
+value (a key path such as rods.plus.stiffness.stretch); the Problem is rebuilt at each value
+(`scene.with_overrides`) and warm-started from the previous point (same NLP size), which allows
+natural continuation only.
+
+Both offer: solve(lam, guess) -> (SolveResult, Problem), jacobians(x, lam) -> (G_V, G_lam or None)
+of the equality system at the scaled NLP point x, clip(x) to the variable bounds.
+"""
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+
+from ..errors import SceneError
+from ..result import SolveResult
+
+__all__ = ["ParameterPath", "ScenePath", "warm_guess"]
+log = logging.getLogger(__name__)
+
+
+def warm_guess(raw: dict, x=None) -> SolveResult:
+    """A SolveResult carrying only a primal-dual point (raw x, lam_x, lam_g), usable as `guess`;
+    `x` replaces the primal part (a predictor)."""
+    g = SolveResult.failed("guess", "a warm start point", {}, 0.0)
+    g.raw = {"x": np.asarray(raw["x"] if x is None else x, float), "lam_x": raw["lam_x"], "lam_g": raw["lam_g"]}
+    return g
+
+
+class ParameterPath:
+    rebuilds = False
+
+    def __init__(self, problem, name: str, label: str | None = None):
+        self.problem, self.name, self.label = problem, name, label or name
+        self.index = list(problem.parameter_names).index(name)
+        self.tr = problem.solver.tr
+
+    def p_vector(self, lam: float) -> np.ndarray:
+        return self.problem.parameters({self.name: float(lam)})
+
+    def solve(self, lam: float, guess=None, finish: bool = True):
+        """finish=False skips the model's summary (intermediate solves of event location)."""
+        if not finish:
+            return self.problem.solver.solve(self.p_vector(lam), guess), self.problem
+        return self.problem.solve(p={self.name: float(lam)}, guess=guess), self.problem
+
+    def jacobians(self, x, lam: float):
+        GV, GP = self.tr.equality_jacobian()(x, self.p_vector(lam))
+        return GV, np.array(GP.full(), float)[:, self.index]
+
+    def clip(self, x):
+        return np.clip(x, self.tr.lbx, self.tr.ubx)
+
+
+class ScenePath:
+    rebuilds = True
+
+    def __init__(self, scene, keypath: str):
+        from ..problem import Problem
+
+        self._Problem = Problem
+        self.scene, self.name, self.label = scene, keypath, keypath
+        self._cache = {}
+
+    def problem_at(self, lam: float):
+        lam = float(lam)
+        if lam not in self._cache:
+            if len(self._cache) > 4:  # keep the few most recent builds (bisection revisits values)
+                self._cache.pop(next(iter(self._cache)))
+            self._cache[lam] = self._Problem(self.scene.with_overrides([f"{self.name}={lam!r}"]))
+        return self._cache[lam]
+
+    def solve(self, lam: float, guess=None, finish: bool = True):
+        try:
+            prob = self.problem_at(lam)
+        except SceneError as exc:
+            return SolveResult.failed("invalid_scene", f"{self.name} = {lam:g} makes the scene invalid: {exc}",
+                                      {}, 0.0), None
+        if guess is not None and guess.raw is not None and guess.raw["x"].size != prob.solver.tr.nv:
+            log.info("NLP size changed at %s = %g: cold start", self.name, lam)
+            guess = None
+        return (prob.solve(guess=guess) if finish else prob.solver.solve(prob.parameters(), guess)), prob
+
+    def jacobians(self, x, lam: float):
+        tr = self.problem_at(lam).solver.tr
+        p = self.problem_at(lam).parameters()
+        return tr.equality_jacobian()(x, p)[0], None
+
+    def clip(self, x, lam: float | None = None):
+        return x

@@ -1,0 +1,50 @@
+"""bifurcation.png: the chosen summary quantity against the sweep parameter, one line per
+branch, folds and branch points marked."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .records import quantity_value
+
+__all__ = ["plot_bifurcation"]
+MARKERS = {"fold": ("x", "tab:red", "fold"), "branch_point": ("o", "k", "branch point")}
+
+
+def plot_bifurcation(steps: list, events: list, spec, path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    q = spec.quantity or "solution_norm"
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    for b in sorted({s.branch for s in steps}):
+        pts = [s for s in steps if s.branch == b]
+        lam = np.array([s.parameter for s in pts])
+        val = np.array([quantity_value(s.summary, q, s.solution_norm) for s in pts])
+        ax.plot(lam, val, ".-", ms=3, lw=1, label=f"branch {b}")
+        mil = np.array([s.milestone for s in pts])
+        if mil.any():
+            ax.plot(lam[mil], val[mil], "s", ms=3, mfc="none", color="0.4")
+    shown = set()
+    for ev in events:
+        if ev["type"] not in MARKERS or "summary" not in ev:
+            continue
+        marker, color, label = MARKERS[ev["type"]]
+        at = [s for s in steps if s.index == ev.get("step")]
+        norm = at[0].solution_norm if at else np.nan
+        v = quantity_value(ev["summary"], q, norm)
+        ax.plot([ev["parameter"]], [v], marker, color=color, ms=9, mfc="none", mew=2,
+                label=None if label in shown else label)
+        shown.add(label)
+    ax.set_xlabel(spec.over)
+    ax.set_ylabel(q)
+    ax.set_title(f"sweep over {spec.over} ({spec.method})")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -1,0 +1,158 @@
+"""Pseudo-arclength steps (the system of arclength.py): pass folds, detect and locate events,
+land on milestones, leave a branch point along its null vector.
+
+Events between two accepted points z0 -> z1 (tangents tau0, tau1):
+    fold          sign(tau_q) changes (d lam / ds = 0)
+    branch point  the bordered determinant's sign changes (sign det G_V sign tau_q)
+Both are located on the arclength ds' in (0, ds) from z0 along tau0 (Illinois regula falsi on
+tau_q, or on the bordered determinant, locate.py) to `locate_tol` (units: the parameter span);
+at a fold lam(s) is stationary, so the located parameter value is accurate to O(locate_tol^2).
+Milestones crossed by a step are landed on exactly by a natural solve at that value, predicted by
+interpolation between z0 and z1. A step that leaves [from, to] lands on that end and ends the branch.
+"""
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+
+from .control import Accepted, Cursor, Outcome, corrector_ratio
+from .locate import illinois
+from .path import warm_guess
+
+__all__ = ["initial_tangent", "arclength_step", "switch_branch"]
+log = logging.getLogger(__name__)
+
+
+def initial_tangent(sys, x, lam: float, direction: float):
+    border = np.zeros(sys.nv + 1)
+    border[-1] = direction
+    return sys.tangent(x, lam, border)
+
+
+def _sign(v) -> int:
+    return int(np.sign(v))
+
+
+def arclength_step(sys, cur: Cursor, ctl, ends: tuple, targets: list, detect: bool) -> Outcome:
+    """One accepted arclength step from `cur` (ctl in arclength units, see StepControl.scaled)."""
+    z0 = sys.z(cur.raw["x"], cur.lam)
+    ds = cur.h
+    while True:
+        res, lam = sys.solve(z0, cur.tau, ds, cur.raw)
+        why, tau1, test1 = None, None, 0
+        if res.success:
+            tau1, test1 = sys.tangent(res.raw["x"], lam, cur.tau)
+            change = corrector_ratio(sys.z(res.raw["x"], lam), z0 + ds * cur.tau, z0, sys.norm)
+            cos = sys.inner(tau1, cur.tau) if tau1 is not None else -1.0
+            if change > ctl.max_change:
+                why = f"the corrector moved the point {change:.2g} times the step > max_change {ctl.max_change:g}"
+            elif cos < ctl.min_cos:
+                why = f"the tangent turned too much (cos {cos:.3f} < {ctl.min_cos:g})"
+        else:
+            why = f"{res.status}: {res.message}"
+        if why is None:
+            break
+        log.info("arclength step ds=%.3g from %s = %.6g rejected (%s); halving", ds, sys.path.label, cur.lam, why)
+        ds *= 0.5
+        if ds < ctl.min_step:
+            return Outcome(cur, failure=(
+                f"the arclength step from {sys.path.label} = {cur.lam:.8g} failed even at the minimum step "
+                f"{ctl.min_step * sys.scale:.3g} ({why}). Try a smaller min_step, a finer mesh "
+                "(solve.intervals) or a larger solve.max_iter."))
+    new = Cursor(cur.branch, "arclength", lam, res.raw, ctl.adapt(ds, res.iterations), cur.lam, cur.raw["x"],
+                 tau1, test1)
+    out = Outcome(new, [Accepted(lam, res, sys.path.problem)])
+    if _sign(tau1[-1]) * _sign(cur.tau[-1]) < 0:
+        lam_f, _, summ = locate(sys, cur, ds, "fold", ctl)
+        out.events.append({"type": "fold", "parameter": lam_f, "branch": cur.branch, "summary": summ})
+        log.info("fold at %s = %.10g", sys.path.label, lam_f)
+    if detect and cur.test and test1 and test1 != cur.test:
+        lam_b, lo, summ = locate(sys, cur, ds, "branch_point", ctl)
+        out.events.append({"type": "branch_point", "parameter": lam_b, "branch": cur.branch, "summary": summ})
+        out.branch_points.append({"lam": lo[0], "raw": lo[1], "tau_old": lo[2]})
+        log.info("branch point at %s = %.10g", sys.path.label, lam_b)
+    _milestones(sys, cur, out, ctl, ends, targets)
+    return out
+
+
+def locate(sys, cur: Cursor, ds_hi: float, kind: str, ctl):
+    """Root of the fold test tau_q or of the bordered determinant (border: cur.tau, the same for
+    every point) over ds' in (0, ds_hi) from `cur` along cur.tau. Returns the parameter value at
+    the located point, that point (lam, raw, tau) and its summary."""
+    z0 = sys.z(cur.raw["x"], cur.lam)
+    tau0, _, fac0 = sys.tangent(cur.raw["x"], cur.lam, cur.tau, factor=True)
+    ref = fac0.logabsdet
+    value = (lambda tau, fac: float(tau[-1])) if kind == "fold" else (lambda tau, fac: fac.det_relative(ref))
+
+    def f(m):
+        res, lam = sys.solve(z0, cur.tau, m, cur.raw, finish=False)
+        ok = res.success and corrector_ratio(sys.z(res.raw["x"], lam), z0 + m * cur.tau, z0, sys.norm) <= ctl.max_change
+        if not ok:
+            return None
+        tau, _, fac = sys.tangent(res.raw["x"], lam, cur.tau, factor=True)
+        return (value(tau, fac), (lam, res, tau)) if tau is not None else None
+
+    end = f(ds_hi)
+    if end is None:
+        return cur.lam, (cur.lam, cur.raw, cur.tau), {}
+    _, data = illinois(f, 0.0, ds_hi, value(tau0, fac0), end[0], ctl.locate_tol)
+    lam, res, tau = data if data is not None else end[1]
+    res = sys.path.problem.finish(res)
+    return lam, (lam, res.raw, tau), res.summary
+
+
+def _milestones(sys, cur: Cursor, out: Outcome, ctl, ends: tuple, targets: list):
+    """Land exactly on every milestone the step crossed; end the branch when it left [from, to]."""
+    new = out.cursor
+    l0, l1 = cur.lam, new.lam
+    lo, hi = ends
+    leaving = not lo <= l1 <= hi
+    vals = sorted({m for m in list(targets) + [lo, hi] if (m - l0) * (m - l1) < 0 or m == l1},
+                  key=lambda m: abs(m - l0))
+    landed = []
+    for m in vals:
+        if m == l1:
+            out.accepted[0].milestone = True
+            continue
+        f = (m - l0) / (l1 - l0)
+        x0 = cur.raw["x"] + f * (new.raw["x"] - cur.raw["x"])
+        res, prob = sys.path.solve(m, warm_guess(cur.raw, x0))
+        step = np.max(np.abs(new.raw["x"] - cur.raw["x"]))
+        if res.success and np.max(np.abs(res.raw["x"] - x0)) <= ctl.max_change * step:  # same branch
+            landed.append(Accepted(m, res, prob, milestone=True))
+        else:
+            log.warning("could not land on milestone %s = %g (%s); continuing", sys.path.label, m, res.status)
+        if m in (lo, hi) and leaving:
+            break
+    if leaving:
+        new.done = True
+        out.accepted = landed  # the point beyond the range is not recorded, nor events beyond it
+        out.events = [e for e in out.events if lo <= e["parameter"] <= hi]
+        out.branch_points = [b for b in out.branch_points if lo <= b["lam"] <= hi]
+    else:
+        out.accepted = landed + out.accepted
+    if not out.accepted:  # left the range without a landing: keep the events on nothing
+        new.done = True
+
+
+def switch_branch(sys, start, ctl, ends: tuple):
+    """First point of a new branch at a branch point: arclength ds from the point along
+    sign * (phi, 0), phi the null vector of G_V made orthogonal to the old tangent."""
+    x, lam0 = start.raw["x"], start.lam
+    d = start.sign * sys.null_direction(x, lam0, start.tau_old)
+    z0 = sys.z(x, lam0)
+    ds = ctl.switch_rms * sys.norm(d) / np.sqrt(np.mean(d[:-1] ** 2))  # the unknowns move by switch_rms (RMS)
+    for _ in range(8):
+        res, lam = sys.solve(z0, d, ds, start.raw)
+        if res.success and corrector_ratio(sys.z(res.raw["x"], lam), z0 + ds * d, z0, sys.norm) <= ctl.max_change:
+            tau, test = sys.tangent(res.raw["x"], lam, d)
+            if tau is not None:
+                break
+        ds *= 0.5
+    else:
+        log.warning("branch switching at %s = %g (sign %+d) failed", sys.path.label, lam0, start.sign)
+        return None
+    cur = Cursor(start.branch, "arclength", lam, res.raw, ds, lam0, x, tau, test)
+    cur.done = not ends[0] <= lam <= ends[1]
+    return Outcome(cur, [] if cur.done else [Accepted(lam, res, sys.path.problem)])

@@ -1,0 +1,111 @@
+"""Step records and the sweep result: what a sweep yields and returns, and the table rows."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["Step", "SweepResult", "flatten", "quantity_value", "BASE_COLUMNS"]
+
+BASE_COLUMNS = ["step", "branch", "parameter", "milestone"]
+TAIL_COLUMNS = ["solution_norm", "iterations", "max_residual", "status", "events"]
+
+
+def flatten(summary: dict, prefix: str = "") -> dict:
+    """Numeric leaves of a (nested) summary with dotted keys: {'g': {'mean': 1}} -> {'g.mean': 1.0};
+    list items by index ('end_position.1')."""
+    out = {}
+    items = summary.items() if isinstance(summary, dict) else enumerate(summary)
+    for k, v in items:
+        key = f"{prefix}{k}"
+        if isinstance(v, (dict, list, tuple)):
+            out.update(flatten(v, key + "."))
+        elif isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool):
+            out[key] = float(v)
+    return out
+
+
+def quantity_value(summary: dict, quantity: str | None, norm: float) -> float:
+    if quantity in (None, "solution_norm"):
+        return norm
+    return flatten(summary).get(quantity, float("nan"))
+
+
+def format_events(events: list) -> str:
+    return ";".join(f"{e['type']}@{e['parameter']:.10g}" for e in events)
+
+
+@dataclass
+class Step:
+    """One accepted step. `result` (SolveResult) and `problem` are None for steps restored from a
+    checkpoint; `summary`, `events` and the table row are always there."""
+    index: int
+    branch: int
+    parameter: float
+    milestone: bool
+    status: str
+    success: bool
+    iterations: int
+    max_residual: float
+    solution_norm: float
+    summary: dict
+    events: list = field(default_factory=list)
+    result: object = None
+    problem: object = None
+    restored: bool = False
+
+    def meta(self) -> dict:
+        return {"step": self.index, "branch": self.branch, "parameter": self.parameter,
+                "milestone": self.milestone, "status": self.status, "success": self.success,
+                "iterations": self.iterations, "max_residual": self.max_residual,
+                "solution_norm": self.solution_norm, "summary": self.summary, "events": self.events}
+
+    @classmethod
+    def from_meta(cls, m: dict) -> "Step":
+        return cls(index=m["step"], branch=m["branch"], parameter=m["parameter"], milestone=m["milestone"],
+                   status=m["status"], success=m["success"], iterations=m["iterations"],
+                   max_residual=m["max_residual"], solution_norm=m["solution_norm"], summary=m["summary"],
+                   events=m["events"], restored=True)
+
+    def row(self) -> dict:
+        r = {"step": self.index, "branch": self.branch, "parameter": self.parameter,
+             "milestone": int(self.milestone)}
+        if getattr(self, "_flat", None) is None:  # the summary never changes: flatten it once
+            self._flat = flatten(self.summary)
+        r.update(self._flat)
+        r.update(solution_norm=self.solution_norm, iterations=self.iterations, max_residual=self.max_residual,
+                 status=self.status, events=format_events(self.events))
+        return r
+
+
+def columns(rows: list) -> list:
+    """Table columns: base, every summary leaf (in first-seen order), tail."""
+    seen = {}
+    for r in rows:
+        for k in r:
+            if k not in BASE_COLUMNS and k not in TAIL_COLUMNS:
+                seen.setdefault(k, None)
+    return BASE_COLUMNS + list(seen) + TAIL_COLUMNS
+
+
+@dataclass
+class SweepResult:
+    """status 'success' | 'step_failed' | 'start_failed' | 'max_steps'; `message` says what to try."""
+    status: str
+    message: str
+    steps: list
+    events: list
+    spec: object
+    out_dir: object = None
+    wall_s: float = 0.0
+
+    @property
+    def success(self) -> bool:
+        return self.status == "success"
+
+    @property
+    def table(self) -> list:
+        return [s.row() for s in self.steps]
+
+    def column(self, key: str) -> np.ndarray:
+        return np.array([s.row().get(key, np.nan) for s in self.steps], float)
