@@ -20,6 +20,7 @@ import casadi as ca
 import numpy as np
 
 from ..colloc.bvp import Guess
+from ..roots import bracketed_root, tanh_sinh
 
 __all__ = ["Branch", "reduced_lagrangian", "potential", "classify_potential", "enumerate_branches"]
 log = logging.getLogger(__name__)
@@ -75,8 +76,6 @@ def potential(model, thetas) -> np.ndarray:
 
 
 def _extrema(Lf, lo=-np.pi + 1e-3, hi=np.pi - 1e-3, n=2001):
-    from scipy.optimize import brentq
-
     th = np.linspace(lo, hi, n)
     d = np.array(Lf.map(n)(th, 0.0)[1]).ravel()
     f = lambda x: float(Lf(x, 0.0)[1])
@@ -85,7 +84,7 @@ def _extrema(Lf, lo=-np.pi + 1e-3, hi=np.pi - 1e-3, n=2001):
         if d[i] == 0:
             roots.append(th[i])
         elif d[i] * d[i + 1] < 0:
-            roots.append(brentq(f, th[i], th[i + 1], xtol=1e-14))
+            roots.append(bracketed_root(f, th[i], th[i + 1], xtol=1e-14))
     out = []
     for r in roots:
         Lthth = float(Lf(r, 0.0)[3])
@@ -106,30 +105,27 @@ def classify_potential(model) -> dict:
 def _half_period(Lf, th_m, amp):
     """Half period of the oscillation about th_m with turning point th_m + amp (symmetric V),
     from the first integral: omega(theta) = sqrt(2 (L0(theta) - L0(turning)) / L_omom), with
-    theta = th_m + amp sin(phi) (adaptive quadrature: the integrand has a log singularity at the
+    theta = th_m + amp sin(phi) (tanh-sinh quadrature: the integrand has a log singularity at the
     ends as the amplitude approaches the separatrix)."""
-    from scipy.integrate import quad
-
-    Lt = float(Lf(th_m + amp, 0.0)[0])
+    out_t = Lf(th_m + amp, 0.0)
+    Lt, slope, curv = float(out_t[0]), float(out_t[1]), float(out_t[3])
 
     def integrand(phi):
         th = th_m + amp * np.sin(phi)
         out = Lf(th, 0.0)
-        dL = max(float(out[0]) - Lt, 1e-300)
-        return amp * np.cos(phi) / np.sqrt(2 * dL / float(out[4]))
+        dL = float(out[0]) - Lt
+        if dL < 1e-6 * (1.0 + abs(Lt)):  # next to a turning point: the Taylor series of L0 there,
+            # with |theta - theta_t| = amp (1 - sin|phi|) = 2 amp sin^2((pi/2 - |phi|)/2) (no cancellation)
+            d = 2 * amp * np.sin(0.5 * (np.pi / 2 - abs(phi))) ** 2
+            dL = abs(slope) * d + 0.5 * curv * d * d
+        return amp * np.cos(phi) / np.sqrt(2 * max(dL, 1e-300) / float(out[4]))
 
-    import warnings
-
-    with warnings.catch_warnings():  # near the separatrix quad warns; the value is still a bound
-        warnings.simplefilter("ignore")
-        val, _ = quad(integrand, -np.pi / 2, np.pi / 2, limit=400, epsrel=1e-10)
+    val = tanh_sinh(integrand, -np.pi / 2, np.pi / 2)
     return float(val)
 
 
 def enumerate_branches(problem, max_k: int = 50) -> list[Branch]:
     """Every unloaded branch of a homogeneous free-free birod of the problem's length."""
-    from scipy.optimize import brentq
-
     model = problem.model
     Lf = reduced_lagrangian(model)
     L0 = model.L0m
@@ -162,7 +158,7 @@ def enumerate_branches(problem, max_k: int = 50) -> list[Branch]:
         for k in range(1, K + 1):
             target = L0 / k
             try:
-                amp = brentq(lambda A: _half_period(Lf, th_m, A) - target, 1e-4, amp_max, xtol=1e-10)
+                amp = bracketed_root(lambda A: _half_period(Lf, th_m, A) - target, 1e-4, amp_max, xtol=1e-10)
             except ValueError:  # the amplitude lies within ~1e-12 of the separatrix (T ~ -log distance)
                 log.info("k = %d: no amplitude with half period %.4g", k, target)
                 branches.append(Branch("oscillating", k, np.nan, np.nan, np.nan, "", None,
@@ -187,16 +183,15 @@ def _profile(Lf, th_m, amp, L0):
     """theta(sigma) of the oscillation with turning point th_m + amp at s0 = 0, from the initial
     value problem of (7.1), C theta'' + C' theta'^2 / 2 = L0'(theta) (L = C omega^2/2 + L0), as a
     seed: near the separatrix the profile dwells at the maxima, far from a cosine."""
-    from scipy.integrate import solve_ivp
-
-    def rhs(_, y):
-        th, w = y
-        out = Lf(th, 0.0)
-        C, dC = float(out[4]), (float(Lf(th + 1e-6, 0.0)[4]) - float(Lf(th - 1e-6, 0.0)[4])) / 2e-6
-        return [w, (float(out[1]) - 0.5 * dC * w * w) / C]
-
-    sol = solve_ivp(rhs, (0.0, L0), [th_m + amp, 0.0], rtol=1e-10, atol=1e-12, dense_output=True)
-    return lambda sigma: sol.sol(np.clip(sigma, 0, 1) * L0)[0]
+    y, w = ca.SX.sym("y"), ca.SX.sym("w")
+    out = Lf(y, 0.0)
+    C = out[4]
+    dC = ca.jacobian(C, y)
+    ode = {"x": ca.vertcat(y, w), "ode": ca.vertcat(w, (out[1] - 0.5 * dC * w * w) / C)}
+    grid = np.linspace(0.0, L0, 801)
+    F = ca.integrator("ivp", "cvodes", ode, 0.0, grid[1:], {"abstol": 1e-12, "reltol": 1e-10})
+    sol = np.concatenate([[th_m + amp], np.array(F(x0=[th_m + amp, 0.0])["xf"])[0]])
+    return lambda sigma: np.interp(np.clip(sigma, 0, 1) * L0, grid, sol)
 
 
 def _crossings(problem, res, th_m) -> int:
