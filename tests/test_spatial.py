@@ -339,3 +339,22 @@ def test_spatial_effects_inextensible_and_rigid_glue_sizes():
     # theta and Q (states: 2 (N(d+1)+1)) and omega (N d), their equations and the two Q end conditions
     assert base.solver.size["variables"] - rigid.solver.size["variables"] == 2 * (N * (d + 1) + 1) + N * d
     assert base.bvp.f[base.bvp.x_names.index("Nx")].is_zero()  # no loads: no load terms
+
+
+def test_results_do_not_depend_on_the_parameterisation():
+    """The same physical birod described two ways: minus rod of initial length 18 with no growth,
+    or of initial length 9 grown by gamma- = 2 (so g^- = dS^-/ds0 = 2 in the model's parameter);
+    the plus rod likewise. Helix angle, energy and the end-to-end distance agree."""
+    base = HELIX.format(G=2 / 3, u=0.9, up=0.9, Lp=18.0, N=20)
+    half = base.replace("minus: {length: 18.0", "minus: {length: 9.0").replace(
+        "plus: {length: 18.0", "plus: {length: 9.0").replace(
+        "attachment:", "growth: {minus: {stretch: 2.0}, plus: {stretch: 2.0}}\nattachment:")
+    out = []
+    for text in (base, half):
+        prob = Problem(load_scene_text(text)[0])
+        res = prob.solve(guess=theta_guess(prob, lambda s: 0.8 + 0 * s))
+        assert res.success, res.message
+        d = prob.samples(res, 21)
+        chord = np.linalg.norm([d["x_minus"][-1], d["y_minus"][-1], d["z_minus"][-1]])
+        out.append((res.summary["theta"]["mean"], res.summary["elastic_energy"], chord))
+    assert out[0] == pytest.approx(out[1], rel=1e-9)
