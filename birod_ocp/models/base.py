@@ -119,6 +119,20 @@ class Model:
         return {}
 
     # shared --------------------------------------------------------------------------------------
+    def _uses_time(self) -> bool:
+        """Does any expression of the scene's physics depend on the growth time t? (Then t is an
+        NLP parameter; otherwise the scene's time is baked in.)"""
+        def walk(v):
+            if hasattr(v, "symbols"):
+                yield "t" in v.symbols
+            elif isinstance(v, dict):
+                for w in v.values():
+                    yield from walk(w)
+            elif isinstance(v, (list, tuple)):
+                for w in v:
+                    yield from walk(w)
+        return any(walk({k: v for k, v in self.data.items() if k not in ("solve", "outputs", "sweep")}))
+
     def _fix_p(self, expr):
         """expr with the NLP parameters replaced by their scene values (for guesses and scales)."""
         for n, sym in self.B.p:

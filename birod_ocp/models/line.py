@@ -136,18 +136,6 @@ class LineModel(Model):
         self._uniform = uniform
         self.effects = effects
 
-    def _uses_time(self) -> bool:
-        d = self.data
-        exprs = [d["growth"][k]["stretch"] for k in ("minus", "plus")]
-        for k in ("minus", "plus"):
-            rod = d["rods"][k]
-            exprs += [v for v in rod["stiffness"].values() if v is not None]
-            exprs += [v for key, v in rod["tension_law"].items() if key != "kind" and v is not None]
-        F = d.get("loads", {}).get("force")
-        if F is not None:
-            exprs.append(F)
-        return any("t" in getattr(e, "symbols", ()) for e in exprs)
-
     def _distributed_force(self, s0, t):
         F = (self.data.get("loads") or {}).get("force")
         if F is None:

@@ -49,18 +49,6 @@ class PlanarModel(Model):
         self._build()
 
     # -- physics -------------------------------------------------------------------------------
-    def _uses_time(self) -> bool:
-        d = self.data
-        exprs = [d["growth"][k]["stretch"] for k in ("minus", "plus")] + [d["attachment"]["distance"]]
-        for k in ("minus", "plus"):
-            rod = d["rods"][k]
-            exprs += [v for v in rod["stiffness"].values() if v is not None]
-            exprs += [v for key, v in rod["tension_law"].items() if key != "kind" and v is not None]
-            exprs.append(rod["intrinsic"]["u2"])
-        for v in (d.get("loads") or {}).values():
-            exprs += v if isinstance(v, list) else [v]
-        return any("t" in getattr(e, "symbols", ()) for e in exprs)
-
     def _build(self):
         d, L0m = self.data, self.L0m
         b = self.B = Builder()

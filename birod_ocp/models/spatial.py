@@ -50,19 +50,6 @@ class SpatialModel(Model):
                               "end at S = L cannot be prescribed in this version)", "clamped")
         self._build()
 
-    def _uses_time(self) -> bool:
-        d = self.data
-        exprs = [d["growth"][k]["stretch"] for k in ("minus", "plus")] + [d["attachment"]["distance"]]
-        for k in ("minus", "plus"):
-            rod = d["rods"][k]
-            exprs += [v for v in rod["stiffness"].values() if v is not None]
-            exprs += [v for key, v in rod["tension_law"].items() if key != "kind" and v is not None]
-            exprs += list(rod["intrinsic"].values())
-            exprs.append(d["attachment"]["polar_angle"][k])
-        g = d["attachment"]["glue"]
-        exprs += [e for e in (g.get("theta"), g.get("potential")) if e is not None]
-        return any("t" in getattr(e, "symbols", ()) for e in exprs)
-
     def _build(self):
         d, L0m = self.data, self.L0m
         b = self.B = Builder()
