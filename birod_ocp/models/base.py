@@ -107,6 +107,16 @@ class Model:
     def __init__(self, scene):
         self.scene = scene
         self.data = scene.data
+        rods = self.data["rods"]
+        self.L0m = float(rods["minus"]["length"])  # s0 = L0^- sigma: every model's parameter
+        self.inext = {k: bool(rods[k]["inextensible"]) for k in ("minus", "plus")}
+
+    def growth_time(self, b: Builder):
+        """The growth time t: an NLP parameter when the scene's physics depends on it (then
+        self.parameters = {'t': scene value}), else the scene's number baked in."""
+        t0 = self.data["growth"]["time"]
+        self.parameters = {"t": t0} if self._uses_time() else {}
+        return b.parameter("t") if self.parameters else t0
 
     # to implement --------------------------------------------------------------------------------
     def bvp(self) -> BVP:

@@ -26,11 +26,7 @@ class LineModel(Model):
 
     def __init__(self, scene):
         super().__init__(scene)
-        d = self.data
-        rods = d["rods"]
-        self.L0m = float(rods["minus"]["length"])
-        self.inext = {k: bool(rods[k]["inextensible"]) for k in ("minus", "plus")}
-        ends = d["boundary"]
+        ends = self.data["boundary"]
         if all(ends[e].get("force") is not None for e in ("start", "end")):
             raise scene.error("boundary", "at least one end with a position (fixed)",
                               "forces at both ends: the rigid translation of the birod is undetermined")
@@ -41,9 +37,7 @@ class LineModel(Model):
         d, L0m = self.data, self.L0m
         b = self.B = Builder()
         s0 = L0m * b.s
-        t_used = self._uses_time()
-        t = b.parameter("t") if t_used else d["growth"]["time"]
-        self.parameters = {"t": d["growth"]["time"]} if t_used else {}
+        t = self.growth_time(b)
         gm_ = growth_maps(d, s0, t)
         g = gm_.g
         law = {"minus": None if self.inext["minus"] else tension_law(d["rods"]["minus"], s0, t),

@@ -31,9 +31,6 @@ class PlanarModel(Model):
     def __init__(self, scene):
         super().__init__(scene)
         d = self.data
-        rods = d["rods"]
-        self.L0m = float(rods["minus"]["length"])
-        self.inext = {k: bool(rods[k]["inextensible"]) for k in ("minus", "plus")}
         if all(self.inext.values()):
             raise scene.error("rods", "at most one inextensible sub-rod",
                               "both inextensible: a planar birod of two inextensible rods is rigid")
@@ -53,8 +50,7 @@ class PlanarModel(Model):
         d, L0m = self.data, self.L0m
         b = self.B = Builder()
         s0 = L0m * b.s
-        t = b.parameter("t") if self._uses_time() else d["growth"]["time"]
-        self.parameters = {"t": d["growth"]["time"]} if self.B.p else {}
+        t = self.growth_time(b)
         gm_ = growth_maps(d, s0, t)
         g = gm_.g
         a = d["attachment"]["distance"].casadi(t=t)

@@ -36,8 +36,6 @@ class SpatialModel(Model):
     def __init__(self, scene):
         super().__init__(scene)
         d = self.data
-        self.L0m = float(d["rods"]["minus"]["length"])
-        self.inext = {k: bool(d["rods"][k]["inextensible"]) for k in ("minus", "plus")}
         self.glue = d["attachment"]["glue"]["kind"]
         ends = d["boundary"]
         self.free_free = all(ends[e]["kind"] == "free" for e in ("start", "end"))
@@ -54,8 +52,7 @@ class SpatialModel(Model):
         d, L0m = self.data, self.L0m
         b = self.B = Builder()
         s0 = L0m * b.s
-        t = b.parameter("t") if self._uses_time() else d["growth"]["time"]
-        self.parameters = {"t": d["growth"]["time"]} if b.p else {}
+        t = self.growth_time(b)
         gm_ = growth_maps(d, s0, t)
         gm, gp = gm_.dS_minus, gm_.dS_plus  # g^+- = dS^+-/ds0 (6.1)
         att = d["attachment"]
