@@ -67,7 +67,7 @@ def cmd_solve(args) -> int:
             res = prob.solve_scene_settings()
         write_outputs(prob, res, target, samples=o["samples"], plots=plots)
         nlp = res.nlp
-        print(f"{sc.name}: {res.status} ({res.iterations} IPOPT iterations, max residual "
+        print(f"{sc.name}: {res.status} ({res.iterations} {res.method} iterations, max residual "
               f"{res.max_residual:.2e}, error estimate {res.error_estimate:.2e} ({res.error_estimate_method}); NLP {nlp['variables']} "
               f"unknowns x {nlp['constraints']} constraints; build {res.timing['build_s']:.2f} s, "
               f"solve {res.timing['solve_s']:.2f} s)")

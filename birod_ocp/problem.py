@@ -45,7 +45,8 @@ class Problem:
             mesh = opts.get("mesh") or np.linspace(0.0, 1.0, opts["intervals"] + 1)
         self.tolerance = opts["tolerance"]
         self.solver = Solver(self.bvp, self.scheme, mesh, tolerance=opts["tolerance"],
-                             max_iter=opts["max_iter"], ipopt=opts.get("ipopt") or {})
+                             max_iter=opts["max_iter"], ipopt=opts.get("ipopt") or {},
+                             method=opts.get("method", "auto"))
 
     @property
     def parameter_names(self) -> tuple:

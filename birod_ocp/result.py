@@ -7,7 +7,7 @@ import numpy as np
 
 __all__ = ["SolveResult", "classify", "TERMINATION_MESSAGES"]
 
-CONVERGED = {"Solve_Succeeded", "Solved_To_Acceptable_Level", "Feasible_Point_Found"}
+CONVERGED = {"Solve_Succeeded", "Solved_To_Acceptable_Level", "Feasible_Point_Found", "Newton_Converged"}
 
 # IPOPT return_status -> (status, message with remedy)
 TERMINATION_MESSAGES = {
@@ -34,6 +34,18 @@ TERMINATION_MESSAGES = {
                                       "conditions (one per state)."),
     "Diverging_Iterates": ("diverging", "Iterates diverged: the problem may be unbounded or badly scaled."),
     "User_Requested_Stop": ("stopped", "The solve was stopped by the user."),
+    # damped Newton on square equilibrium systems (colloc.newton; solve.method auto | newton)
+    "Newton_Converged": ("converged", "Newton converged."),
+    "Newton_Max_Iter": ("max_iter", "Newton reached solve.max_iter without converging. Try solve.method: auto "
+                        "(IPOPT fallback), a better initial guess, or continuation (a sweep from an easier scene)."),
+    "Newton_Line_Search_Failed": ("stalled", "Newton's line search could not reduce the residual (a poor start "
+                                  "or no solution nearby). Try solve.method: auto or ipopt, or continuation."),
+    "Newton_Singular": ("singular", "The Jacobian of the equations is singular here (a bifurcation point, or "
+                        "an under-determined boundary block). Try solve.method: ipopt or another start."),
+    "Newton_Invalid_Number": ("invalid_number", "NaN or inf appeared while evaluating the equations. Try a "
+                              "closer initial guess, solve.method: auto, or continuation."),
+    "Newton_Out_Of_Bounds": ("out_of_bounds", "Newton converged to a point outside the unknowns' bounds (e.g. a "
+                             "negative stretch). Try solve.method: ipopt, which keeps to the bounds."),
 }
 
 
@@ -72,6 +84,8 @@ class SolveResult:
     summary: dict = field(default_factory=dict)
     error_estimate_method: str = "defect"
     refinement: dict | None = None
+    method: str = "ipopt"          # the method that produced this result: newton | ipopt
+    fallback: dict | None = None   # Newton's status when IPOPT had to take over (solve.method auto)
 
     def to_dict(self) -> dict:
         """The JSON-serialisable record written to result.json (keys documented in the README)."""
@@ -79,7 +93,8 @@ class SolveResult:
             "status": self.status, "success": bool(self.success), "message": self.message,
             "model": self.model, "effects": list(self.effects), "nlp": dict(self.nlp),
             "timing": {k: float(v) for k, v in self.timing.items()}, "iterations": int(self.iterations),
-            "ipopt_status": self.ipopt_status, "max_residual": _num(self.max_residual),
+            "ipopt_status": self.ipopt_status, "method": self.method, "fallback": _jsonable(self.fallback),
+            "max_residual": _num(self.max_residual),
             "residuals": {k: _num(v) for k, v in self.residuals.items()},
             "error_estimate": _num(self.error_estimate), "error_estimate_method": self.error_estimate_method,
             "parameters": dict(self.parameters), "refinement": _jsonable(self.refinement),

@@ -40,8 +40,7 @@ def halving_estimate(solver: Solver, result, fine_solver: Solver | None = None):
         return float("inf"), None, fine_solver
     mesh = solver.tr.mesh
     if fine_solver is None:
-        fine_solver = Solver(solver.bvp, solver.scheme, refined_mesh(mesh, 2), tolerance=solver.tolerance,
-                             max_iter=solver.opts["max_iter"])
+        fine_solver = solver.remeshed(refined_mesh(mesh, 2))
     fine = fine_solver.solve(result.p, trajectory_guess(result))
     if not fine.success:
         return float("inf"), fine, fine_solver

@@ -80,8 +80,7 @@ def refine_to_target(solver: Solver, guess, p, target: float, max_intervals: int
         if mesh.size - 1 > max_intervals:
             log.info("refinement stopped: %d intervals needed, limit %d", mesh.size - 1, max_intervals)
             break
-        solver = Solver(solver.bvp, solver.scheme, mesh, tolerance=solver.tolerance,
-                        max_iter=solver.opts["max_iter"])
+        solver = solver.remeshed(mesh)
         res = solver.solve(p, trajectory_guess(res))
     ref.wall_s = time.perf_counter() - t0
     res.error_estimate = ref.achieved if np.isfinite(ref.achieved) else res.error_estimate

@@ -1,6 +1,12 @@
-"""IPOPT on a `Transcription`: built once, re-solved with new parameters and warm starts.
+"""The solver of a `Transcription`: built once, re-solved with new parameters and warm starts.
 
-Success is honest: IPOPT must report convergence *and* the dimensionless residuals of the
+method 'auto' (default): a square equilibrium system (no design objective, no inequalities) is
+solved by damped Newton with a sparse factorisation (colloc.newton; no KKT system, ~5x cheaper per
+iteration than IPOPT + MUMPS), falling back to IPOPT from the same start if Newton fails (line
+search stalls, singular Jacobian, NaN, a bound violated). 'newton': Newton only. 'ipopt': IPOPT
+only (design problems always use IPOPT). IPOPT is built on first use.
+
+Success is honest: the method must report convergence *and* the dimensionless residuals of the
 collocation, algebraic, continuity and boundary equations (unscaled by IPOPT: divided only by
 the model's physical scales) must all be below `tolerance`.
 """
@@ -13,12 +19,14 @@ import casadi as ca
 import numpy as np
 
 from .bvp import BVP, Guess
+from .newton import NewtonSystem
 from .scheme import CollocationScheme
 from .trajectory import Trajectory
 from .transcription import Transcription
 from ..result import SolveResult, classify
 
-__all__ = ["Solver"]
+__all__ = ["Solver", "METHODS"]
+METHODS = ("auto", "newton", "ipopt")
 log = logging.getLogger(__name__)
 
 # Settings measured to matter (issue 2): without these, MUMPS' scaling/permutation stalled for
@@ -45,9 +53,11 @@ class Solver:
     """
 
     def __init__(self, bvp: BVP, scheme: CollocationScheme, mesh, tolerance: float = 1e-9,
-                 max_iter: int = 500, ipopt: dict | None = None, expand: bool = False):
+                 max_iter: int = 500, ipopt: dict | None = None, expand: bool = False, method: str = "auto"):
         t0 = time.perf_counter()
-        self.expand = expand
+        if method not in METHODS:
+            raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+        self.expand, self.method, self.max_iter = expand, method, int(max_iter)
         self.bvp, self.scheme = bvp, scheme
         self.tr = Transcription(bvp, scheme, mesh)
         self.tolerance = float(tolerance)
@@ -55,7 +65,18 @@ class Solver:
                          acceptable_tol=tolerance, acceptable_constr_viol_tol=tolerance,
                          max_iter=int(max_iter))
         self.opts.update(ipopt or {})
-        self._solvers = {"cold": self._nlpsol(self.opts)}
+        self.user_ipopt = dict(ipopt or {})
+        self._solvers = {}
+        self.newton = None
+        if method != "ipopt":
+            if not self.tr.is_square:
+                if method == "newton":
+                    raise ValueError("solve.method 'newton' needs a square equilibrium system; this problem "
+                                     "has an objective or inequalities: use 'auto' or 'ipopt'")
+            else:
+                self.newton = NewtonSystem(self.tr)
+        if self.newton is None:
+            self._ipopt("cold")
         self._fh = ca.Function("fh", [bvp.x, bvp.z, bvp.w, bvp.p, bvp.s], [bvp.f, bvp.h])
         self.build_s = time.perf_counter() - t0
 
@@ -63,6 +84,19 @@ class Solver:
         return ca.nlpsol("birod", "ipopt", self.tr.nlp if nlp is None else nlp,
                          {"ipopt": ipopt_opts, "print_time": False, "expand": self.expand,
                           "error_on_fail": False, **(options or {})})
+
+    def remeshed(self, mesh) -> "Solver":
+        """A solver of the same BVP and settings on another mesh (refinement, halving estimate)."""
+        return Solver(self.bvp, self.scheme, mesh, tolerance=self.tolerance, max_iter=self.max_iter,
+                      ipopt=self.user_ipopt, expand=self.expand, method=self.method)
+
+    def _ipopt(self, kind: str):
+        """The cold or warm-start IPOPT solver, built on first use (timed in timing['ipopt_build_s'])."""
+        if kind not in self._solvers:
+            t0 = time.perf_counter()
+            self._solvers[kind] = self._nlpsol(dict(self.opts, **WARM_IPOPT) if kind == "warm" else self.opts)
+            self.ipopt_build_s = getattr(self, "ipopt_build_s", 0.0) + time.perf_counter() - t0
+        return self._solvers[kind]
 
     def warm_nlpsol(self, nlp: dict, options: dict | None = None):
         """IPOPT for a related NLP built from this transcription (e.g. the pseudo-arclength system
@@ -102,17 +136,36 @@ class Solver:
             return SolveResult.failed("invalid_guess", "The initial guess contains NaN or inf. "
                                       "Give a finite guess (or none: the model's default).", self.size,
                                       self.build_s)
-        if kind == "warm" and "warm" not in self._solvers:
-            self._solvers["warm"] = self._nlpsol(dict(self.opts, **WARM_IPOPT))
-        solver = self._solvers[kind]
+        newton = None
+        if self.newton is not None:
+            t0 = time.perf_counter()
+            V, st = self.newton.solve(args["x0"], p, ftol=0.1 * self.tolerance, max_iter=self.max_iter)
+            solve_s = time.perf_counter() - t0
+            if st["success"] or self.method == "newton":
+                return self.make_result(p, V, np.zeros(self.tr.nv), np.zeros(self.tr.ng), self._objective(V, p),
+                                        st, solve_s, warm=(kind == "warm"), method="newton")
+            newton = {"status": st["return_status"], "iterations": st["iter_count"], "solve_s": solve_s}
+            log.info("Newton ended with %s after %d iterations: IPOPT from the same start", *newton.values())
+        solver = self._ipopt(kind)
         t0 = time.perf_counter()
         sol = solver(**args)
         solve_s = time.perf_counter() - t0
-        return self.make_result(p, np.array(sol["x"]).ravel(), np.array(sol["lam_x"]).ravel(),
-                                np.array(sol["lam_g"]).ravel(), float(sol["f"]), solver.stats(), solve_s,
-                                warm=(kind == "warm"))
+        res = self.make_result(p, np.array(sol["x"]).ravel(), np.array(sol["lam_x"]).ravel(),
+                               np.array(sol["lam_g"]).ravel(), float(sol["f"]), solver.stats(), solve_s,
+                               warm=(kind == "warm"))
+        if newton is not None:
+            res.fallback = newton
+            res.timing["newton_s"] = newton["solve_s"]
+            res.message += f" (Newton ended with {newton['status']} first; IPOPT solved from the same start.)"
+        return res
 
-    def make_result(self, p, V, lam_x, lam_g, f, stats: dict, solve_s: float, warm: bool = True) -> SolveResult:
+    def _objective(self, V, p) -> float:
+        if not hasattr(self, "_f_fn"):
+            self._f_fn = ca.Function("objective", [self.tr.nlp["x"], self.tr.nlp["p"]], [self.tr.nlp["f"]])
+        return float(self._f_fn(V, p))
+
+    def make_result(self, p, V, lam_x, lam_g, f, stats: dict, solve_s: float, warm: bool = True,
+                    method: str = "ipopt") -> SolveResult:
         """The honest `SolveResult` of an NLP point V (scaled, (nv,)) with multipliers lam_x (nv,),
         lam_g (ng,), at parameters p (np,). Used by `solve` and by drivers that solve a related NLP
         built from the same transcription (e.g. the pseudo-arclength system of birod_ocp.sweep)."""
@@ -127,7 +180,9 @@ class Solver:
         return SolveResult(
             status=status, message=message, success=success,
             ipopt_status=stats.get("return_status", "unknown"), iterations=int(stats.get("iter_count", -1)),
-            timing={"build_s": self.build_s, "solve_s": solve_s}, nlp=self.size, max_residual=max_res,
+            timing={"build_s": self.build_s, "solve_s": solve_s,
+                    **({"ipopt_build_s": self.ipopt_build_s} if hasattr(self, "ipopt_build_s") else {})},
+            nlp=self.size, max_residual=max_res, method=method,
             residuals=res, error_estimate=self.error_estimate(traj, p), trajectory=traj, p=p,
             warm_started=warm, raw={"x": V, "lam_x": lam_x, "lam_g": lam_g, "f": float(f)})
 

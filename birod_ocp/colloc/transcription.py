@@ -79,7 +79,9 @@ class Transcription:
         Wc = body[nx * (d + 1) + nz * d:, :]  # (nw, N): one copy of the constants per interval
         XN = V[N * self.blk: N * self.blk + nx]
         w = Wc[:, 0]
-        F = self._interval_function().map(N)
+        self.w_blocks = Wc
+        self.interval_fn = self._interval_function()
+        F = self.interval_fn.map(N)
         s0 = ca.DM(self.mesh[:-1]).T
         hh = ca.DM(np.diff(self.mesh)).T
         col, alg, xend, quad, cin = F(Xc, Zc, Wc, P, s0, hh)

@@ -63,7 +63,8 @@ class PlanarModel(Model):
         rl = self._laws = {k: planar_rod_law(rods[k], at[k], t, self.inext[k]) for k in at}
         props = [g, a] + [v for l in rl.values() for v in l.params]
         uniform = not ca.depends_on(ca.vertcat(*[ca.SX(v) for v in props]), b.s)
-        k_ref, M_s = self._scales(rl, a, b.s)
+        k_ref, K_s = self._scales(rl, a, b.s)
+        M_s = K_s / L0m          # moment ~ K u with u ~ 1/L: scales consistent in units (issue 6, item 9)
         F_s = M_s / L0m
         for end in ("start", "end"):
             bc = d["boundary"][end] or {}

@@ -69,7 +69,7 @@ class SpatialModel(Model):
         EI = max(float(ca.Function("k", [b.s], [self._fix_p(ca.mmax(stiff[k]))])(0.5)) for k in at)
         av = float(ca.Function("a", [b.s], [self._fix_p(ca.SX(a))])(0.5))
         ks = [float(ca.Function("k", [b.s], [self._fix_p(ca.SX(l.stiffness))])(0.5)) for l in law.values() if l]
-        M_s, F_s = EI, EI / (L0m * av)
+        M_s, F_s = EI / L0m, EI / (L0m * av)  # moment ~ EI u, u ~ 1/L: consistent in units (issue 6)
         k_ref = max(ks) if ks else F_s
         for e in ("start", "end"):
             F_s = max(F_s, float(np.abs(d["boundary"][e].get("force") or [0.0]).max()))

@@ -108,7 +108,9 @@ solve
 ``scheme`` legendre | radau (legendre); ``degree`` int 1..9 (4); ``intervals`` int >= 1
 (40); ``mesh`` strictly increasing list from 0 to 1 (overrides intervals); ``tolerance``
 > 0 (1e-9); ``max_iter`` int >= 1 (500); ``target_error`` > 0 (none); ``branches``
-one | all (spatial only, one); ``ipopt`` raw IPOPT options, scalar values ({}).
+one | all (spatial only, one); ``method`` auto | newton | ipopt (auto: damped Newton for
+square equilibrium systems, IPOPT if it fails; design problems always IPOPT); ``ipopt`` raw
+IPOPT options, scalar values ({}).
 
 outputs
 =======
@@ -134,7 +136,7 @@ Normalized data (``Scene.data``)
      'loads': {} or {'force': Expr | [Expr], 'moment': Expr | [Expr]},
      'boundary': {'closed': bool, 'start', 'end': {'kind': str, ...} | None},
      'solve': {'scheme', 'degree', 'intervals', 'mesh', 'tolerance', 'max_iter',
-               'target_error', 'branches', 'ipopt'},
+               'target_error', 'branches', 'method', 'ipopt'},
      'outputs': {'samples', 'plots', 'figures'}, 'sweep': dict | None}
 
 End dicts: line ``{kind, position}`` or ``{kind, force}``; planar one of position/force and

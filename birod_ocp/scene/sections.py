@@ -162,6 +162,7 @@ SOLVE = Spec({
     "target_error": Field(POSITIVE),
     "max_intervals": Field(integer(1), 4096),
     "estimate": Field(choice("halving", "defect"), "halving"),
+    "method": Field(choice("auto", "newton", "ipopt"), "auto"),
     "branches": Field(choice("one", "all"), "one"),
     "ipopt": Field(_ipopt, dict),
 })

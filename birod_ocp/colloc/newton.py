@@ -1,0 +1,140 @@
+"""Damped Newton on the square collocation system g(V) = 0 of a `Transcription` (issue 5).
+
+An equilibrium problem (no design objective, no inequalities) has as many equations as unknowns;
+it needs no optimiser. The Jacobian dg/dV is assembled from the one-interval Jacobian (SX, mapped
+over the mesh: the same interval Function as the NLP) and the known +-1 entries of the continuity
+and constant-tying rows, in a sparsity fixed at build time; each step is one CasADi call
+    dV = -J(V)^-1 g(V)     (sparse QR, CasADi 'qr': no pivoting breakdown on the saddle-point-like
+                            rows of algebraic laws; cost linear in N for this banded structure)
+damped by backtracking on ||g||^2 (Armijo), so poor guesses degrade gracefully. Failures return a
+status; the caller (colloc.solve.Solver) then falls back to IPOPT.
+
+Measured (large-deflection cantilever, Legendre 4, N = 200, 8,206 unknowns): IPOPT + MUMPS
+~65 ms per iteration (KKT factorisation), this ~10 ms per step.
+"""
+from __future__ import annotations
+
+import time
+
+import casadi as ca
+import numpy as np
+
+from .transcription import Transcription
+
+__all__ = ["NewtonSystem", "NEWTON_STATUSES"]
+
+NEWTON_STATUSES = ("Newton_Converged", "Newton_Max_Iter", "Newton_Line_Search_Failed",
+                   "Newton_Singular", "Newton_Invalid_Number", "Newton_Out_Of_Bounds")
+
+
+class NewtonSystem:
+    """Damped Newton for `tr` (must be square: `tr.is_square`)."""
+
+    ARMIJO = 1e-4
+    MIN_STEP = 1.0 / 2**14
+
+    def __init__(self, tr: Transcription):
+        if not tr.is_square:
+            raise ValueError("Newton needs a square system (no objective-only unknowns, no inequalities)")
+        self.tr = tr
+        b, d, N, blk = tr.bvp, tr.scheme.degree, tr.N, tr.blk
+        nx, nz, nw, nr = b.nx, b.nz, b.nw, b.nr
+        ni, R, ow = nx * d + nz * d, nx * d + nz * d + nx, nx * (d + 1) + nz * d  # ow: offset of W_i
+        # one interval: rows (col, alg, -xend) w.r.t. its own unknowns u_i = (vec X_i, vec Z_i, W_i)
+        X, Z = ca.SX.sym("X", nx, d + 1), ca.SX.sym("Z", nz, d)
+        w, p, s0, h = ca.SX.sym("w", nw), ca.SX.sym("p", b.np), ca.SX.sym("s0"), ca.SX.sym("h")
+        col, alg, xend, _, _ = tr.interval_fn(X, Z, w, p, s0, h)
+        Jloc = ca.jacobian(ca.vertcat(col, alg, -xend), ca.vertcat(ca.vec(X), ca.vec(Z), w))
+        loc = ca.Function("newton_interval", [X, Z, w, p, s0, h], [Jloc]).map(N)
+        lr, lc = (np.asarray(v) for v in Jloc.sparsity().get_triplet())
+        i = np.repeat(np.arange(N), lr.size)
+        rows, cols = [np.tile(lr, N) + i * R], [np.tile(lc, N) + i * blk]
+        # continuity: +I on the next interval's first node (or X_N)
+        k, i = np.tile(np.arange(nx), N), np.repeat(np.arange(N), nx)
+        rows.append(i * R + ni + k)
+        cols.append((i + 1) * blk + k)
+        ones = [np.ones(N * nx)]
+        # constants tied between intervals: W_i - W_(i-1)
+        if N > 1 and nw:
+            k, i = np.tile(np.arange(nw), N - 1), np.repeat(np.arange(1, N), nw)
+            rows += [N * R + (i - 1) * nw + k] * 2
+            cols += [i * blk + ow + k, (i - 1) * blk + ow + k]
+            ones += [np.ones(k.size), -np.ones(k.size)]
+        # boundary rows w.r.t. (X_00, X_N, W_0), with their structural sparsity (a dense block would
+        # couple the first and last columns and fill the factorisation)
+        r0 = N * R + (N - 1) * nw
+        fn = b.functions()
+        xs, wsc = ca.DM(b.x_scale), ca.DM(b.w_scale)
+        ra = ca.SX.sym("xa", nx), ca.SX.sym("xb", nx), ca.SX.sym("w", nw), ca.SX.sym("p", b.np)
+        rfun = fn["r"](ca.diag(xs) @ ra[0], ca.diag(xs) @ ra[1], ca.diag(wsc) @ ra[2] if nw else ra[2], ra[3])
+        Jr_expr = ca.jacobian(rfun / ca.DM(b.r_scale), ca.vertcat(*ra[:3]))
+        Jr = ca.Function("newton_bc", list(ra), [Jr_expr])
+        br, bcn = (np.asarray(v) for v in Jr_expr.sparsity().get_triplet())
+        bc_cols = np.concatenate([np.arange(nx), N * blk + np.arange(nx), ow + np.arange(nw)])
+        rows.append(r0 + br)
+        cols.append(bc_cols[bcn])
+        rows, cols = np.concatenate(rows), np.concatenate(cols)
+        nv = tr.nv
+        order = np.lexsort((rows, cols))
+        if np.any((np.diff(cols[order]) == 0) & (np.diff(rows[order]) == 0)) or r0 + nr != tr.ng_eq:
+            raise AssertionError("inconsistent Newton Jacobian layout")
+        colind = np.concatenate([[0], np.cumsum(np.bincount(cols, minlength=nv))])
+        sp = ca.Sparsity(nv, nv, colind.tolist(), rows[order].tolist())
+        # the step as one MX Function of (V, P), built from the transcription's own symbols
+        V, P = tr.nlp["x"], tr.nlp["p"]
+        Xc, Zc, XN, Wc = tr.unpack_fn(V)[0], tr.unpack_fn(V)[1], tr.unpack_fn(V)[2], tr.w_blocks
+        s0m, hm = ca.DM(tr.mesh[:-1]).T, ca.DM(np.diff(tr.mesh)).T
+        Jl = loc(Xc, Zc, Wc, P, s0m, hm)
+        xa, xb, W0 = Xc[:, 0], XN, Wc[:, 0]
+        vals = ca.vertcat(Jl.nz[:], ca.DM(np.concatenate(ones)), Jr(xa, xb, W0, P).nz[:])
+        J = ca.sparsity_cast(vals[order.tolist()], sp)
+        g = tr.nlp["g"][: tr.ng_eq]
+        self._step = ca.Function("newton_step", [V, P], [-ca.solve(J, g, "qr"), g])
+        self._g = ca.Function("newton_g", [V, P], [g])
+        self.jacobian_fn = ca.Function("newton_jacobian", [V, P], [J])
+        self.nnz = int(sp.nnz())
+
+    def solve(self, V0, p, ftol: float, max_iter: int = 50):
+        """Damped Newton from V0 (scaled). Returns (V, stats) with stats['return_status'] one of
+        NEWTON_STATUSES, 'iter_count', 'max_residual' (of g), 't_wall_s'."""
+        t0 = time.perf_counter()
+        p = np.atleast_1d(np.asarray(p, float))
+        V = np.asarray(V0, float)
+        status, it, res = "Newton_Max_Iter", 0, None
+        for it in range(max_iter + 1):
+            try:
+                dV, res = (np.array(a).ravel() for a in self._step(V, p))
+            except RuntimeError:  # CasADi's factorisation refuses a (numerically) singular Jacobian
+                res = np.array(self._g(V, p)).ravel()
+                dV = np.full(V.shape, np.nan)
+            if not np.all(np.isfinite(res)):
+                status = "Newton_Invalid_Number"
+                break
+            if np.abs(res).max(initial=0.0) <= ftol:
+                status = "Newton_Converged"
+                break
+            if it == max_iter:
+                break
+            if not np.all(np.isfinite(dV)):
+                status = "Newton_Singular"
+                break
+            phi0, t = res @ res, 1.0
+            while True:
+                trial = V + t * dV
+                rt = np.array(self._g(trial, p)).ravel()
+                if np.all(np.isfinite(rt)) and rt @ rt <= (1.0 - 2 * self.ARMIJO * t) * phi0:
+                    break
+                t *= 0.5
+                if t < self.MIN_STEP:
+                    trial = None
+                    break
+            if trial is None:
+                status = "Newton_Line_Search_Failed"
+                break
+            V = trial
+        if status == "Newton_Converged" and (np.any(V < self.tr.lbx - 1e-12) or np.any(V > self.tr.ubx + 1e-12)):
+            status = "Newton_Out_Of_Bounds"
+        finite = res is not None and np.all(np.isfinite(res))
+        return V, {"return_status": status, "iter_count": it, "success": status == "Newton_Converged",
+                   "max_residual": float(np.abs(res).max(initial=0.0)) if finite else float("inf"),
+                   "t_wall_s": time.perf_counter() - t0}
