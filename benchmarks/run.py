@@ -28,7 +28,6 @@ import os
 import platform
 import sys
 import time
-import types
 from contextlib import redirect_stdout
 from pathlib import Path
 
@@ -193,14 +192,14 @@ def mesh_values(res_traj, mesh, idx):
     return np.asarray(res_traj.x(mesh))[idx]
 
 
-def ocp_once(case, ref, scheme, d, N, expand=False, ipopt=None, resolves=0):
+def ocp_once(case, ref, scheme, d, N, expand=False, ipopt=None, resolves=0, method="auto"):
     """Build (model + NLP) and solve once (+ `resolves` more cold solves of the built NLP from the same
     guess, for the solve timing only); returns a dict of times and accuracy."""
     mesh = np.linspace(0.0, 1.0, N + 1)
     t0 = perf()
     bvp, guess, p = case.build()
     t1 = perf()
-    solver = Solver(bvp, make_scheme(scheme, d), mesh, tolerance=OCP_TOL, expand=expand, ipopt=ipopt)
+    solver = Solver(bvp, make_scheme(scheme, d), mesh, tolerance=OCP_TOL, expand=expand, ipopt=ipopt, method=method)
     t2 = perf()
     res = solver.solve(p, guess)
     t3 = perf()
@@ -217,7 +216,20 @@ def ocp_once(case, ref, scheme, d, N, expand=False, ipopt=None, resolves=0):
     return {"model": t1 - t0, "nlp": t2 - t1, "build": t2 - t0, "ipopt": ipopt_s,
             "call": call_s, "post": post_s, "e2e": t3 - t0, "iter": res.iterations, "ok": bool(res.success),
             "status": res.status, "err": err, "nv": solver.size["variables"], "N": N, "scheme": scheme, "d": d,
-            "expand": expand}
+            "expand": expand, "method": method, "used": res.method}
+
+
+VARIANTS = (("auto", False), ("ipopt", False), ("ipopt", True))   # (solve.method, expand)
+DEFAULT = "birod_ocp default (method auto -> Newton)"
+SCALE_VARIANTS = ((DEFAULT, "auto", False), ("birod_ocp method=ipopt, expand=False", "ipopt", False),
+                  ("birod_ocp method=ipopt, expand=True", "ipopt", True))
+
+
+def vlabel(r):
+    """The solver variant of a timing row."""
+    if r.get("method", "auto") == "auto":
+        return f"method auto ({r.get('used', '?')})"
+    return f"method ipopt, expand={r['expand']}"
 
 
 def best(runs):
@@ -233,43 +245,6 @@ def best(runs):
 def ocp_best(case, ref, scheme, d, N, reps, **kw):
     """reps builds, each solved twice: build and e2e best of reps, solve best of 2 reps."""
     return best([ocp_once(case, ref, scheme, d, N, resolves=1, **kw) for _ in range(reps)])
-
-
-def newton_once(case, ref, scheme, d, N, expand=True):
-    """Experiment (not in the library): the same transcription's square system g(V) = 0 solved by
-    CasADi's Newton rootfinder with a sparse LU (csparse) instead of IPOPT + MUMPS."""
-    mesh = np.linspace(0.0, 1.0, N + 1)
-    t0 = perf()
-    bvp, guess, p = case.build()
-    tm = perf()
-    sch = make_scheme(scheme, d)
-    tr = Transcription(bvp, sch, mesh)
-    G = ca.Function("G", [tr.nlp["x"], tr.nlp["p"]], [tr.nlp["g"]])
-    if expand:
-        G = G.expand()
-    rf = ca.rootfinder("newton", "newton", G, {"linear_solver": "csparse", "abstol": 0.1 * OCP_TOL,
-                                                "max_iter": 50, "error_on_fail": False})
-    t1 = perf()
-    x0 = Solver.initial_vector(types.SimpleNamespace(bvp=bvp, tr=tr), guess)
-    pp = np.zeros(0) if p is None else p
-    t2 = perf()
-    V = np.array(rf(x0, pp)).ravel()
-    t3 = perf()
-    res = max(float(np.abs(np.array(v)).max(initial=0.0)) for v in tr.residual_fn(V=V, P=pp).values())
-    Xc, _, XN, _ = tr.unpack(V)
-    t5 = perf()
-    stats = rf.stats()
-    t6 = perf()
-    rf(x0, pp)  # a second solve of the built system, for the solve timing (as for IPOPT)
-    solve_s = min(t3 - t2, perf() - t6)
-    nodes = np.hstack([Xc[:, :: d + 1], XN.reshape(-1, 1)])[case.common]
-    ok = bool(stats.get("success", False)) and res <= OCP_TOL
-    err = float(np.abs(nodes - ref(mesh)).max()) if ok else float("inf")
-    return {"model": tm - t0, "nlp": t1 - tm, "build": t1 - t0, "ipopt": solve_s, "call": t5 - t1,
-            "post": (t2 - t1) + (t5 - t3), "e2e": t5 - t0,
-            "iter": int(stats.get("iter_count", -1)), "ok": bool(ok), "err": err, "nv": int(tr.nv), "N": N,
-            "scheme": scheme, "d": d, "residual": res, "expand": expand,
-            "status": "success" if ok else str(stats.get("return_status"))}
 
 
 def bvp_once(case, ref, tol, m, jac=False):
@@ -449,7 +424,7 @@ def case_report(case, R, reps):
 
     def row(lab, r):
         post = r["post"]
-        add(f"| {lab} | {r['scheme']} {r['d']} x {r['N']} intervals, expand={r['expand']} | {r['nv']} | {r['iter']} | "
+        add(f"| {lab} | {r['scheme']} {r['d']} x {r['N']} intervals, {vlabel(r)} | {r['nv']} | {r['iter']} | "
             f"{r['err']:.1e} | {ms(r['build'])} ({ms(r['model'])} + {ms(r['nlp'])}) | {ms(r['ipopt'])} | {ms(max(post, 0.0))} | "
             f"{ms(r['e2e'])} | "
             f"{r['ipopt'] / b['time']:.2f} | {r['e2e'] / b['time']:.2f} |")
@@ -462,11 +437,8 @@ def case_report(case, R, reps):
         mark = " (fastest solve)" if r is R["best_solve"] else ""
         mark += " (fastest e2e)" if r is R["best_e2e"] else ""
         row(f"birod_ocp{mark}", r)
-    for nt in R.get("newton_best", []):
-        if nt["ok"]:
-            row("Newton+csparse on the same NLP (experiment)", nt)
     mins = sorted({(r["scheme"], r["d"], r["N"]) for r in R["ocp"]})
-    add(f"\nSmallest N reaching {TARGET:g} per scheme and degree (all timed with expand False and True; the "
+    add(f"\nSmallest N reaching {TARGET:g} per scheme and degree (all timed with method auto, and ipopt with expand False and True; the "
         f"{len(shown)} fastest solves shown): " + ", ".join(f"{s_} {d_}: {N_}" for s_, d_, N_ in mins) + ".")
     missing = [f"{s} {d}" for (s, d), v in R["found"].items() if v is None]
     if missing:
@@ -474,8 +446,9 @@ def case_report(case, R, reps):
     bs, be = R["best_solve"], R["best_e2e"]
     add("")
     bd = R["best_solve_default"]
-    add(f"- solve ratio (birod_ocp IPOPT time / solve_bvp time) at equal accuracy: {verdict(bs['ipopt'] / b['time'], 0.5)}; "
-        f"with the library default expand=False: {verdict(bd['ipopt'] / b['time'], 0.5)} ({bd['scheme']} {bd['d']} x {bd['N']})")
+    add(f"- solve ratio (birod_ocp solver call / solve_bvp time) at equal accuracy: {verdict(bs['ipopt'] / b['time'], 0.5)} "
+        f"({vlabel(bs)}); with the library default (method auto): {verdict(bd['ipopt'] / b['time'], 0.5)} "
+        f"({bd['scheme']} {bd['d']} x {bd['N']})")
     add(f"- end-to-end ratio (model + NLP construction + solve call) at equal accuracy: {verdict(be['e2e'] / b['time'], 1.0)}")
     # scaling
     add("\n### Cost growth, " + f"{SCALE_SCHEME[0]} {SCALE_SCHEME[1]}, N = {SCALE_N[0]} and {SCALE_N[1]} intervals\n")
@@ -496,7 +469,7 @@ def case_report(case, R, reps):
         add(f"| {lab} | {r1['build'] / r0['build']:.1f} | {r1['ipopt'] / r0['ipopt']:.1f} | {r1['e2e'] / r0['e2e']:.1f} |")
     for lab, (r0, r1) in R["scale_bvp"].items():
         add(f"| {lab} | | {r1['time'] / r0['time']:.1f} | {r1['time'] / r0['time']:.1f} |")
-    dflt = R["scale"]["birod_ocp expand=False (default)"]
+    dflt = R["scale"][DEFAULT]
     add("")
     add(f"- birod_ocp (default) solve growth 1600/200: {verdict(dflt[1]['ipopt'] / dflt[0]['ipopt'], 10)}; "
         f"end-to-end growth: {verdict(dflt[1]['e2e'] / dflt[0]['e2e'], 10)}")
@@ -524,59 +497,45 @@ def case_report(case, R, reps):
 def findings(case, R):
     out = []
     sc = R["scale"]
-    d0, d1 = sc["birod_ocp expand=False (default)"]
-    e0, e1 = sc["birod_ocp expand=True"]
-    n0, n1 = sc["Newton+csparse, expanded (experiment)"]
-    u0, u1 = sc["Newton+csparse, not expanded (experiment)"]
-    bs = R["best_solve"]
-    pair = {r["expand"]: r for r in R["ocp"] if (r["scheme"], r["d"], r["N"]) == (bs["scheme"], bs["d"], bs["N"])}
-    small = ""
-    if len(pair) == 2:
-        small = (f"; at the fastest-solve setting ({bs['scheme']} {bs['d']} x {bs['N']}) IPOPT "
-                 f"x{pair[True]['ipopt'] / pair[False]['ipopt']:.2f}, build x{pair[True]['build'] / pair[False]['build']:.2f}")
-    out.append(f"expand=True (SX graph handed to IPOPT) vs the default (mapped SX interval Function inside an MX graph): "
-               f"IPOPT time x{e0['ipopt'] / d0['ipopt']:.2f} at N = {d0['N']} and x{e1['ipopt'] / d1['ipopt']:.2f} at "
-               f"N = {d1['N']}; build x{e0['build'] / d0['build']:.1f} and x{e1['build'] / d1['build']:.1f}{small}")
+    d0, d1 = sc[DEFAULT]
+    i0, i1 = sc["birod_ocp method=ipopt, expand=False"]
+    e0, e1 = sc["birod_ocp method=ipopt, expand=True"]
+    out.append(f"damped Newton on the square system (the default for equilibria, colloc/newton.py) vs IPOPT on the same "
+               f"NLP: solve x{d0['ipopt'] / i0['ipopt']:.2f} at N = {d0['N']} and x{d1['ipopt'] / i1['ipopt']:.2f} at "
+               f"N = {d1['N']} (vs IPOPT expand=False), x{d0['ipopt'] / e0['ipopt']:.2f} / x{d1['ipopt'] / e1['ipopt']:.2f} "
+               f"(vs IPOPT expand=True); build x{d0['build'] / i0['build']:.2f} / x{d1['build'] / i1['build']:.2f} "
+               f"(no Hessian of the Lagrangian, no KKT system; IPOPT is built only if Newton fails)")
+    out.append(f"IPOPT, expand=True (SX graph) vs expand=False (mapped SX interval Function inside an MX graph): "
+               f"IPOPT time x{e0['ipopt'] / i0['ipopt']:.2f} at N = {i0['N']} and x{e1['ipopt'] / i1['ipopt']:.2f} at "
+               f"N = {i1['N']}; build x{e0['build'] / i0['build']:.1f} and x{e1['build'] / i1['build']:.1f}")
     opts = dict(R["options"])
-    base = opts["expand=False (default)"]
-    for lab in ("expand=False, hessian_approximation=limited-memory", "expand=True, hessian_approximation=limited-memory",
-                "expand=True, mumps_pivot_order=6 (QAMD)", "expand=True, linear_solver=spral"):
+    for lab in ("ipopt, expand=False, hessian_approximation=limited-memory",
+                "ipopt, expand=True, hessian_approximation=limited-memory",
+                "ipopt, expand=True, mumps_pivot_order=6 (QAMD)", "ipopt, expand=True, linear_solver=spral"):
         r = opts[lab]
-        ref_ = base if lab.startswith("expand=False") else opts["expand=True"]
+        ref_ = opts["ipopt, expand=False"] if "expand=False" in lab else opts["ipopt, expand=True"]
         out.append(f"{lab}: IPOPT time x{r['ipopt'] / ref_['ipopt']:.2f} vs the same expand setting with the defaults "
-                   f"({r['iter']} iterations)")
-    ma = opts["expand=True, linear_solver=ma27 (HSL)"]
+                   f"({r['iter']} iterations, {r['status']})")
+    ma = opts["ipopt, expand=True, linear_solver=ma27 (HSL)"]
     if not ma["ok"]:
-        out.append("linear_solver=ma27: not available in this CasADi build (no HSL library), so MUMPS is the only "
-                   "usable fast option")
-    out.append(f"IPOPT vs a plain Newton iteration on the same square system (rootfinder 'newton' + csparse LU, "
-               f"experiment): solve x{n0['ipopt'] / e0['ipopt']:.2f} (expanded) / x{u0['ipopt'] / d0['ipopt']:.2f} "
-               f"(MX) at N = {d0['N']}, x{n1['ipopt'] / e1['ipopt']:.2f} / x{u1['ipopt'] / d1['ipopt']:.2f} at "
-               f"N = {d1['N']}; build x{n0['build'] / e0['build']:.2f} / x{u0['build'] / d0['build']:.2f} (no Hessian "
-               f"of the Lagrangian to generate)")
+        out.append("linear_solver=ma27: not available in this CasADi build (no HSL library)")
     be = R["best_e2e"]
     out.append(f"where the end-to-end time goes at the fastest end-to-end setting ({be['scheme']} {be['d']} x {be['N']}, "
-               f"expand={be['expand']}): model {ms(be['model'])} ms, NLP construction {ms(be['nlp'])} ms, IPOPT "
+               f"{vlabel(be)}): model {ms(be['model'])} ms, solver construction {ms(be['nlp'])} ms, solve "
                f"{ms(be['ipopt'])} ms, post-processing in Solver.solve (residual check, trajectory, error estimate) "
                f"{ms(be['post'])} ms, against {ms(R['bvp']['time'])} ms for solve_bvp")
-    nb = [r for r in R.get("newton_best", []) if r["ok"]]
-    if nb:
-        f = min(nb, key=lambda r: r["ipopt"])
-        out.append(f"at the fastest-solve setting ({bs['scheme']} {bs['d']} x {bs['N']}), Newton+csparse solves in "
-                   f"{ms(f['ipopt'])} ms vs IPOPT {ms(bs['ipopt'])} ms: solve / solve_bvp = "
-                   f"{f['ipopt'] / R['bvp']['time']:.2f} (target 0.5)")
     return out
 
 
 def summary_report(cases, results):
-    L = ["## Targets\n", "| problem | solve <= 0.5x solve_bvp (equal accuracy; best / default expand=False) | "
+    L = ["## Targets\n", "| problem | solve <= 0.5x solve_bvp (equal accuracy; best / library default) | "
          "e2e <= 1x (equal accuracy) | "
          "e2e <= 1x (equal mesh, N = 200) | "
          "time(1600)/time(200) <= 10 (solve, e2e) |", "|---|---|---|---|---|"]
     for case in cases:
         R = results[case.key]
         b = R["bvp"]
-        dflt = R["scale"]["birod_ocp expand=False (default)"]
+        dflt = R["scale"][DEFAULT]
         b200 = R["scale_bvp"]["solve_bvp, same intervals"][0]
         f = lambda x, lim: f"{x:.2f} {'met' if x <= lim else 'NOT met'}"
         L.append(f"| {case.key} | {f(R['best_solve']['ipopt'] / b['time'], 0.5)} / "
@@ -605,59 +564,50 @@ def run_case(case, reps, log):
     for (scheme, d), r in found.items():
         if r is None:
             continue
-        for ex in (False, True):
-            t = ocp_best(case, f, scheme, d, r["N"], reps, expand=ex)
+        for meth, ex in VARIANTS:
+            t = ocp_best(case, f, scheme, d, r["N"], reps, expand=ex, method=meth)
             R["ocp"].append(t)
-            log(f"[{case.key}] timed birod_ocp {scheme} {d} x {r['N']} expand={ex}: build {ms(t['build'])} ms, "
+            log(f"[{case.key}] timed birod_ocp {scheme} {d} x {r['N']} {vlabel(t)}: build {ms(t['build'])} ms, "
                 f"solve {ms(t['ipopt'])} ms, e2e {ms(t['e2e'])} ms, err {t['err']:.1e}, {t['status']}")
     R["ocp"] = [t for t in R["ocp"] if t["ok"] and t["err"] <= TARGET]
     if not R["ocp"]:
         raise SystemExit(f"{case.key}: birod_ocp never reached the target")
     R["best_solve"] = min(R["ocp"], key=lambda r: r["ipopt"])
-    R["best_solve_default"] = min((r for r in R["ocp"] if not r["expand"]), key=lambda r: r["ipopt"])
+    R["best_solve_default"] = min((r for r in R["ocp"] if r["method"] == "auto"), key=lambda r: r["ipopt"])
     R["best_e2e"] = min(R["ocp"], key=lambda r: r["e2e"])
-    bs = R["best_solve"]
-    R["newton_best"] = [best([newton_once(case, f, bs["scheme"], bs["d"], bs["N"], expand=ex) for _ in range(reps)])
-                        for ex in (False, True)]
     # scaling
     sch, d = SCALE_SCHEME
     R["scale"] = {}
-    for lab, ex in (("birod_ocp expand=False (default)", False), ("birod_ocp expand=True", True)):
-        R["scale"][lab] = [ocp_best(case, f, sch, d, N, reps, expand=ex) for N in SCALE_N]
+    for lab, meth, ex in SCALE_VARIANTS:
+        R["scale"][lab] = [ocp_best(case, f, sch, d, N, reps, expand=ex, method=meth) for N in SCALE_N]
         for r in R["scale"][lab]:
             log(f"[{case.key}] scale {lab} N={r['N']}: build {ms(r['build'])} ms, solve {ms(r['ipopt'])} ms, "
                 f"e2e {ms(r['e2e'])} ms, {r['iter']} iters, {r['status']}")
-    for lab, ex in (("Newton+csparse, not expanded (experiment)", False), ("Newton+csparse, expanded (experiment)", True)):
-        R["scale"][lab] = [best([newton_once(case, f, sch, d, N, expand=ex) for _ in range(reps)]) for N in SCALE_N]
-        for r in R["scale"][lab]:
-            log(f"[{case.key}] scale {lab} N={r['N']}: build {ms(r['build'])} ms, solve {ms(r['ipopt'])} ms")
     R["scale_bvp"] = {
         "solve_bvp, same intervals": [bvp_best(case, f, 1e-3, N + 1, reps) for N in SCALE_N],
         "solve_bvp, same unknowns": [bvp_best(case, f, 1e-3, N * (d + 1) + 1, reps) for N in SCALE_N],
     }
     # options at N = SCALE_N[0]
     N = SCALE_N[0]
-    variants = [("expand=False (default)", False, {}), ("expand=True", True, {}),
-                ("expand=False, hessian_approximation=limited-memory", False, {"hessian_approximation": "limited-memory"}),
-                ("expand=True, hessian_approximation=limited-memory", True, {"hessian_approximation": "limited-memory"}),
-                ("expand=True, mumps_pivot_order=6 (QAMD)", True, {"mumps_pivot_order": 6}),
-                ("expand=True, linear_solver=spral", True, {"linear_solver": "spral"}),
-                ("expand=True, linear_solver=ma27 (HSL)", True, {"linear_solver": "ma27"})]
+    variants = [(DEFAULT, False, {}), ("ipopt, expand=False", False, {}), ("ipopt, expand=True", True, {}),
+                ("ipopt, expand=False, hessian_approximation=limited-memory", False, {"hessian_approximation": "limited-memory"}),
+                ("ipopt, expand=True, hessian_approximation=limited-memory", True, {"hessian_approximation": "limited-memory"}),
+                ("ipopt, expand=True, mumps_pivot_order=6 (QAMD)", True, {"mumps_pivot_order": 6}),
+                ("ipopt, expand=True, linear_solver=spral", True, {"linear_solver": "spral"}),
+                ("ipopt, expand=True, linear_solver=ma27 (HSL)", True, {"linear_solver": "ma27"})]
     R["options"] = []
     for lab, ex, opts in variants:
-        if lab.startswith("expand=False (default)"):
-            r = R["scale"]["birod_ocp expand=False (default)"][0]
-        elif lab == "expand=True":
-            r = R["scale"]["birod_ocp expand=True"][0]
+        if lab == DEFAULT:
+            r = R["scale"][DEFAULT][0]
+        elif lab.startswith("ipopt, expand="):
+            r = R["scale"][f"birod_ocp method={lab}"][0]
         else:
             with redirect_stdout(io.StringIO()):  # linear-solver banners
-                r = ocp_best(case, f, sch, d, N, 1 if "ma27" in lab else reps, expand=ex, ipopt=opts)
+                r = ocp_best(case, f, sch, d, N, 1 if "ma27" in lab else reps, expand=ex, ipopt=opts, method="ipopt")
             if "ma27" in lab and not r["ok"]:
                 r["status"] = f"{r['status']} (HSL library not available)"
         R["options"].append((lab, r))
         log(f"[{case.key}] option {lab}: build {ms(r['build'])} ms, solve {ms(r['ipopt'])} ms, {r.get('status')}")
-    R["options"].append(("Newton+csparse instead of IPOPT, expanded (experiment)",
-                         R["scale"]["Newton+csparse, expanded (experiment)"][0]))
     return R
 
 
@@ -678,14 +628,14 @@ def main(argv=None):
          f"Generated by `python benchmarks/run.py` ({time.strftime('%Y-%m-%d %H:%M')}, {perf() - t_start:.0f} s).\n"]
     L += head
     L += ["",
-          "Definitions. *build* = scene -> model -> BVP (cantilever) plus `Solver(...)` (transcription, "
-          "`nlpsol` set-up: derivatives, sparsity); *solve* = the IPOPT call (`res.timing['solve_s']`); "
+          "Definitions. *build* = scene -> model -> BVP (cantilever) plus `Solver(...)` (transcription; "
+          "Newton Jacobian assembly for method auto, `nlpsol` set-up for method ipopt); *solve* = the solver "
+          "call (`res.timing['solve_s']`: damped Newton for method auto on these square systems, IPOPT for "
+          "method ipopt); "
           "*post* = the rest of the `Solver.solve` call (guess packing, residual check, trajectory, "
           "error estimate); *end-to-end* = build + the whole `Solver.solve` call. solve_bvp has no build step: its time is the `solve_bvp` call (finite-difference "
           "Jacobians unless stated). Both start from the same initial guess sampled on their own nodes "
-          "(cantilever: the model's straight reference shape; theta: 0.6 cos(pi S/L)). Newton+csparse rows "
-          "are an experiment in this script (CasADi `rootfinder('newton')` with a sparse LU on the same "
-          "transcription's equations g(V) = 0), not a library feature.", ""]
+          "(cantilever: the model's straight reference shape; theta: 0.6 cos(pi S/L)).", ""]
     L += summary_report(cases, results)
     for case in cases:
         L += case_report(case, results[case.key], args.reps)

@@ -94,19 +94,23 @@ class NewtonSystem:
         self.jacobian_fn = ca.Function("newton_jacobian", [V, P], [J])
         self.nnz = int(sp.nnz())
 
+    def _eval(self, V, p):
+        """(Newton direction, residual) at V; the direction is NaN where the factorisation fails."""
+        try:
+            dV, res = (np.array(a).ravel() for a in self._step(V, p))
+        except RuntimeError:  # CasADi's factorisation refuses a (numerically) singular Jacobian
+            res, dV = np.array(self._g(V, p)).ravel(), np.full(V.shape, np.nan)
+        return dV, res
+
     def solve(self, V0, p, ftol: float, max_iter: int = 50):
         """Damped Newton from V0 (scaled). Returns (V, stats) with stats['return_status'] one of
         NEWTON_STATUSES, 'iter_count', 'max_residual' (of g), 't_wall_s'."""
         t0 = time.perf_counter()
         p = np.atleast_1d(np.asarray(p, float))
         V = np.asarray(V0, float)
-        status, it, res = "Newton_Max_Iter", 0, None
+        status, it = "Newton_Max_Iter", 0
+        dV, res = self._eval(V, p)
         for it in range(max_iter + 1):
-            try:
-                dV, res = (np.array(a).ravel() for a in self._step(V, p))
-            except RuntimeError:  # CasADi's factorisation refuses a (numerically) singular Jacobian
-                res = np.array(self._g(V, p)).ravel()
-                dV = np.full(V.shape, np.nan)
             if not np.all(np.isfinite(res)):
                 status = "Newton_Invalid_Number"
                 break
@@ -118,23 +122,24 @@ class NewtonSystem:
             if not np.all(np.isfinite(dV)):
                 status = "Newton_Singular"
                 break
-            phi0, t = res @ res, 1.0
-            while True:
-                trial = V + t * dV
-                rt = np.array(self._g(trial, p)).ravel()
-                if np.all(np.isfinite(rt)) and rt @ rt <= (1.0 - 2 * self.ARMIJO * t) * phi0:
-                    break
+            phi0 = res @ res
+            trial = V + dV                       # full step: its own step is computed with its residual
+            dV_t, rt = self._eval(trial, p)
+            t = 1.0
+            while not (np.all(np.isfinite(rt)) and rt @ rt <= (1.0 - 2 * self.ARMIJO * t) * phi0):
                 t *= 0.5
                 if t < self.MIN_STEP:
-                    trial = None
                     break
-            if trial is None:
+                trial = V + t * dV
+                rt, dV_t = np.array(self._g(trial, p)).ravel(), None
+            if t < self.MIN_STEP:
                 status = "Newton_Line_Search_Failed"
                 break
-            V = trial
+            V, res = trial, rt
+            dV = dV_t if dV_t is not None else self._eval(V, p)[0]
         if status == "Newton_Converged" and (np.any(V < self.tr.lbx - 1e-12) or np.any(V > self.tr.ubx + 1e-12)):
             status = "Newton_Out_Of_Bounds"
-        finite = res is not None and np.all(np.isfinite(res))
+        finite = np.all(np.isfinite(res))
         return V, {"return_status": status, "iter_count": it, "success": status == "Newton_Converged",
                    "max_residual": float(np.abs(res).max(initial=0.0)) if finite else float("inf"),
                    "t_wall_s": time.perf_counter() - t0}

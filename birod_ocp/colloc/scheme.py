@@ -14,6 +14,7 @@ Order at mesh points: Gauss-Legendre 2d (superconvergent), Radau IIA 2d-1.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import casadi as ca
 import numpy as np
@@ -56,6 +57,8 @@ class CollocationScheme:
     B: np.ndarray = field(repr=False)  # (d,)
 
     def __post_init__(self):
+        for arr in (self.tau, self.C, self.D, self.B):  # shared through make_scheme's cache
+            arr.setflags(write=False)
         d = self.degree
         if not 1 <= d <= 9:
             raise ValueError(f"collocation degree must be 1..9, got {d}")
@@ -110,7 +113,9 @@ def Radau(degree: int) -> CollocationScheme:
 SCHEMES = {"legendre": Legendre, "radau": Radau}
 
 
+@lru_cache(maxsize=None)
 def make_scheme(name: str, degree: int) -> CollocationScheme:
+    """The (immutable, cached) tableau of `name` ('legendre' | 'radau') and `degree`."""
     try:
         return SCHEMES[name](degree)
     except KeyError:

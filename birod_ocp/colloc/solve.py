@@ -203,7 +203,9 @@ class Solver:
         s = (mesh[:-1, None] + h[:, None] * tau_t[None, :]).ravel()
         X, dX, Z = traj.x(s), traj.x(s, derivative=True), traj.z(s)
         m = s.size
-        fmap = self._fh.map(m)
+        if getattr(self, "_fh_map", (None, 0))[1] != m:
+            self._fh_map = (self._fh.map(m), m)
+        fmap = self._fh_map[0]
         f, _ = fmap(X, Z, np.tile(traj.w.reshape(-1, 1), (1, m)), np.tile(p.reshape(-1, 1), (1, m)), s)
         delta = np.abs(dX - np.array(f)) / b.x_scale[:, None]
         per_interval = delta.reshape(b.nx, -1, d + 1).max(axis=2)  # (nx, N)

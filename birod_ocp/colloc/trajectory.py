@@ -8,6 +8,13 @@ from .scheme import CollocationScheme, lagrange_basis
 __all__ = ["Trajectory"]
 
 
+def _basis(nodes, tau):
+    """lagrange_basis at the distinct local coordinates only (sampling points repeat per interval)."""
+    u, inv = np.unique(tau, return_inverse=True)
+    L, dL = lagrange_basis(nodes, u)
+    return L[:, inv], dL[:, inv]
+
+
 class Trajectory:
     """States x(s) (degree d per interval) and algebraic unknowns z(s) (degree d-1 through the
     collocation points) on the normalised coordinate s in [0, 1].
@@ -32,7 +39,7 @@ class Trajectory:
     def x(self, s, derivative: bool = False) -> np.ndarray:
         """States (nx, m) at s (m,); with derivative=True, dx/ds."""
         s, i, tau, h = self._locate(s)
-        L, dL = lagrange_basis(self.scheme.nodes, tau)  # (d+1, m)
+        L, dL = _basis(self.scheme.nodes, tau)  # (d+1, m)
         B = dL / h if derivative else L
         return np.einsum("knj,jn->kn", self._X[:, i, :], B)
 
@@ -41,7 +48,7 @@ class Trajectory:
         s, i, tau, _ = self._locate(s)
         if self.scheme.degree == 1:
             return self._Z[:, i, 0]
-        L, _ = lagrange_basis(self.scheme.tau, tau)
+        L, _ = _basis(self.scheme.tau, tau)
         return np.einsum("knj,jn->kn", self._Z[:, i, :], L)
 
     def __getitem__(self, name: str):

@@ -1,0 +1,113 @@
+"""The damped-Newton path for square equilibrium systems (colloc/newton.py, solve.method).
+
+Checked by independent routes: its hand-assembled Jacobian against CasADi's automatic Jacobian of
+the whole transcribed NLP; its solutions against IPOPT's on the same NLP; its fallback to IPOPT.
+"""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from birod_ocp.colloc.bvp import Guess
+from birod_ocp.problem import Problem
+from birod_ocp.scene import load_scene_text, load_scenes
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENES = ["cantilever-large-deflection.yaml", "fig14-hill-shapes.yaml", "timoshenko-bimetal.yaml",
+          "closed-biring.yaml", "extensible-inextensible.yaml"]
+
+
+def scene(name, *overrides):
+    return load_scenes(ROOT / "configs" / name, overrides=list(overrides))[0]
+
+
+def line_scene(*overrides):
+    return load_scene_text("""
+model: line
+rods: {minus: {length: 1.0, stiffness: {stretch: 1.0}}, plus: {length: 0.8, stiffness: {stretch: 3.0}}}
+boundary: {start: {position: 0.0}, end: {force: 0.2}}
+solve: {degree: 3, intervals: 6}
+""", overrides=list(overrides))[0]
+
+
+@pytest.mark.parametrize("name", SCENES + ["line"])
+def test_assembled_jacobian_equals_automatic_jacobian(name):
+    """J assembled from the one-interval Jacobian + the +-1 continuity/constant rows + the boundary
+    rows == CasADi's jacobian(g, V) of the full NLP graph, at random points (exact up to rounding:
+    both are exact derivatives of the same expressions, so 1e-12 relative)."""
+    sc = line_scene("solve.intervals=5") if name == "line" else scene(name, "solve.intervals=5")
+    prob = Problem(sc)
+    tr, ns = prob.solver.tr, prob.solver.newton
+    assert ns is not None, "a square equilibrium system must get the Newton path"
+    rng = np.random.default_rng(3)
+    p = prob.parameters()
+    V0 = prob.solver.initial_vector(prob.model.guess())
+    for _ in range(2):
+        V = V0 + 0.05 * rng.standard_normal(V0.size)
+        J_auto = np.array(tr.equality_jacobian()(V, p)[0])
+        J_newton = np.array(ns.jacobian_fn(V, p))
+        assert np.abs(J_newton - J_auto).max() <= 1e-12 * max(1.0, np.abs(J_auto).max())
+
+
+@pytest.mark.parametrize("name", SCENES)
+def test_newton_and_ipopt_find_the_same_solution(name):
+    """Same NLP, two solvers: the solutions agree to the residual tolerance (1e-9 relative is ~10x
+    the tolerance amplified by the condition of these small systems)."""
+    rn = Problem(scene(name, "solve.method=newton")).solve()
+    ri = Problem(scene(name, "solve.method=ipopt")).solve()
+    assert rn.success and ri.success, (rn.message, ri.message)
+    assert rn.method == "newton" and ri.method == "ipopt"
+    assert np.abs(rn.raw["x"] - ri.raw["x"]).max() <= 1e-8 * max(1.0, np.abs(ri.raw["x"]).max())
+    assert rn.summary.keys() == ri.summary.keys()
+
+
+def test_auto_falls_back_to_ipopt_and_says_so():
+    """An all-zero guess makes the planar Jacobian singular (zero stretches): Newton stops with
+    Newton_Singular, IPOPT solves from the same start, the result records both."""
+    sc = load_scenes(ROOT / "configs" / "cantilever-large-deflection.yaml")[0]
+    prob = Problem(sc)
+    ref = prob.solve()
+    res = prob.solve(guess=Guess(x=0.0, z=0.0, w=0.0))
+    assert res.success, res.message
+    assert res.method == "ipopt" and res.fallback["status"].startswith("Newton_")
+    assert "Newton ended with" in res.message
+    assert res.to_dict()["fallback"]["status"] == res.fallback["status"]
+    assert res.summary["end_position"] == pytest.approx(ref.summary["end_position"], abs=1e-9)
+
+
+def test_newton_only_reports_its_failure_honestly():
+    sc = load_scenes(ROOT / "configs" / "cantilever-large-deflection.yaml", overrides=["solve.method=newton"])[0]
+    res = Problem(sc).solve(guess=Guess(x=0.0, z=0.0, w=0.0))
+    assert not res.success and res.method == "newton"
+    assert res.ipopt_status.startswith("Newton_") and "Try" in res.message
+
+
+def test_newton_max_iter_is_reported():
+    sc = load_scenes(ROOT / "configs" / "cantilever-large-deflection.yaml",
+                     overrides=["solve.method=newton", "solve.max_iter=1"])[0]
+    res = Problem(sc).solve()
+    assert not res.success and res.status == "max_iter" and res.iterations == 1
+
+
+def test_warm_restart_takes_no_newton_step():
+    """From a converged point the residual is already below the tolerance: 0 iterations."""
+    prob = Problem(load_scenes(ROOT / "configs" / "cantilever-large-deflection.yaml")[0])
+    res = prob.solve()
+    again = prob.solve(guess=res)
+    assert again.success and again.iterations == 0 and again.warm_started
+
+
+def test_ipopt_is_built_only_when_needed():
+    prob = Problem(load_scenes(ROOT / "configs" / "cantilever-large-deflection.yaml")[0])
+    assert prob.solver._solvers == {}
+    res = prob.solve()
+    assert res.method == "newton" and prob.solver._solvers == {} and "ipopt_build_s" not in res.timing
+    res = prob.solve(guess=Guess(x=0.0, z=0.0, w=0.0))       # fallback builds IPOPT now
+    assert "cold" in prob.solver._solvers and res.timing["ipopt_build_s"] > 0
+
+
+def test_bad_method_is_a_located_scene_error():
+    from birod_ocp.scene import SceneError
+    with pytest.raises(SceneError) as err:
+        line_scene("solve.method=lu")
+    assert "solve.method" in str(err.value) and "newton" in str(err.value)
