@@ -599,7 +599,7 @@ def run_case(case, reps, log):
     for lab, ex, opts in variants:
         if lab == DEFAULT:
             r = R["scale"][DEFAULT][0]
-        elif lab.startswith("ipopt, expand="):
+        elif lab in ("ipopt, expand=False", "ipopt, expand=True"):
             r = R["scale"][f"birod_ocp method={lab}"][0]
         else:
             with redirect_stdout(io.StringIO()):  # linear-solver banners

@@ -145,17 +145,48 @@ def cmd_accuracy(args) -> int:
         print(f"birod: {sc.source}: model: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     report = lambda p: print(f"  {p.scheme:8s} d={p.degree} N={p.intervals:5d}  error {p.error:.2e}  "
-                             f"build {p.build_s:.3f} s  solve {p.solve_s:.3f} s  it {p.iterations}")
+                             f"build {p.build_s:.3f} s  solve {p.solve_s:.3f} s  it {p.iterations} ({p.method})")
+    guess, title = None, sc.name
+    if args.branch is not None:
+        guess = _branch_guess(prob, sc, args.branch)
+        if guess is None:
+            return EXIT_SOLVE_FAILED
+        title = f"{sc.name}, {args.branch}-oscillating branch" if args.branch else f"{sc.name}, helix branch"
     try:
-        points, meta = accuracy_study(prob, args.intervals, args.degrees, args.schemes, progress=report)
+        points, meta = accuracy_study(prob, args.intervals, args.degrees, args.schemes, progress=report, guess=guess)
     except RuntimeError as exc:
         print(f"birod: {sc.name}: {exc}", file=sys.stderr)
         return EXIT_SOLVE_FAILED
-    paths = write_study(points, meta, Path(args.out), sc.name)
+    meta["branch"] = args.branch
+    paths = write_study(points, meta, Path(args.out), title)
     for key, o in measured_orders(points, meta["tolerance"]).items():
         print(f"  order {key}: measured {o['measured']:.2f} (declared {o['declared']})")
     print("wrote " + ", ".join(str(p) for p in paths))
     return EXIT_OK
+
+
+def _branch_guess(prob, sc, k):
+    """The trajectory of the k-oscillating unloaded branch (k = 0: the lowest-energy helix / planar
+    state) of a homogeneous spatial birod, as a guess for every point of an accuracy study."""
+    import numpy as np
+
+    from .accuracy.estimate import trajectory_guess
+    from .models.homogeneous import enumerate_branches
+
+    if sc.model != "spatial":
+        raise sc.error("model", "spatial (--branch follows a branch of a homogeneous 3D birod, Sec. 7)", sc.model)
+    try:
+        branches = enumerate_branches(prob)
+    except ValueError as exc:
+        raise sc.error("solve.branches", "a homogeneous, inextensible, unloaded, free-free birod for --branch",
+                       str(exc)) from None
+    ok = [b for b in branches if b.k == k and b.result is not None and b.result.success]
+    if not ok:
+        have = sorted({b.k for b in branches if b.result is not None and b.result.success})
+        print(f"birod: {sc.name}: no converged {k}-oscillating branch (converged: k = {have})", file=sys.stderr)
+        return None
+    best = min(ok, key=lambda b: b.energy if np.isfinite(b.energy) else np.inf)
+    return trajectory_guess(best.result)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -178,6 +209,8 @@ def build_parser() -> argparse.ArgumentParser:
     acc.add_argument("--intervals", type=_int_list, default=(8, 16, 32, 64, 128), help="e.g. 8,16,32")
     acc.add_argument("--degrees", type=_int_list, default=(2, 3, 4, 5), help="e.g. 2,3,4")
     acc.add_argument("--schemes", type=lambda t: tuple(t.split(",")), default=("legendre", "radau"))
+    acc.add_argument("--branch", type=int, metavar="K", help="spatial homogeneous birods: study the "
+                     "k-oscillating unloaded branch (0: the lowest-energy helix), found as solve.branches all does")
     sw = sub.add_parser("sweep", help="continuation over one parameter (growth time or any numeric scene value)")
     sw.add_argument("scene", help="scene YAML file (its sweep: block gives the defaults)")
     sw.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE")

@@ -34,15 +34,19 @@ class StudyPoint:
     iterations: int
     error: float
     success: bool
+    method: str = ""
 
 
 def accuracy_study(problem, intervals=(8, 16, 32, 64, 128), degrees=(2, 3, 4, 5),
-                   schemes=("legendre", "radau"), progress=None) -> tuple[list, dict]:
+                   schemes=("legendre", "radau"), progress=None, guess=None) -> tuple[list, dict]:
+    """Study points over schemes x degrees x intervals, all from `guess` (default the model's; e.g.
+    a branch's trajectory) with the problem's solve settings (method, IPOPT options)."""
     bvp, p = problem.bvp, problem.parameters()
-    guess = problem.model.guess()
+    guess = problem.model.guess() if guess is None else guess
     tol = problem.tolerance
+    like = {"tolerance": tol, "method": problem.solver.method, "ipopt": problem.solver.user_ipopt}
     ref_solver = Solver(bvp, make_scheme("legendre", min(max(degrees) + 1, 9)),
-                        np.linspace(0, 1, 2 * max(intervals) + 1), tolerance=tol)
+                        np.linspace(0, 1, 2 * max(intervals) + 1), **like)
     ref = ref_solver.solve(p, guess)
     if not ref.success:
         raise RuntimeError(f"reference solve failed: {ref.message}")
@@ -52,7 +56,7 @@ def accuracy_study(problem, intervals=(8, 16, 32, 64, 128), degrees=(2, 3, 4, 5)
             for N in intervals:
                 mesh = np.linspace(0.0, 1.0, N + 1)
                 t0 = time.perf_counter()
-                solver = Solver(bvp, make_scheme(name, d), mesh, tolerance=tol)
+                solver = Solver(bvp, make_scheme(name, d), mesh, **like)
                 build = time.perf_counter() - t0
                 res = solver.solve(p, guess)
                 err = float("inf")
@@ -60,7 +64,8 @@ def accuracy_study(problem, intervals=(8, 16, 32, 64, 128), degrees=(2, 3, 4, 5)
                     err = float((np.abs(res.trajectory.x(mesh) - ref.trajectory.x(mesh))
                                  / bvp.x_scale[:, None]).max())
                 points.append(StudyPoint(name, d, N, solver.size["variables"], solver.size["constraints"],
-                                         build, res.timing["solve_s"], res.iterations, err, res.success))
+                                         build, res.timing["solve_s"], res.iterations, err, res.success,
+                                         res.method))
                 if progress:
                     progress(points[-1])
     return points, {"reference": {"scheme": "legendre", "degree": ref_solver.scheme.degree,
