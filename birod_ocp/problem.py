@@ -8,6 +8,7 @@ import numpy as np
 
 from .colloc.scheme import make_scheme
 from .colloc.solve import Solver
+from .homotopy import solve_by_homotopy
 from .models.base import sample_outputs
 from .models.line import LineModel
 from .models.planar import PlanarModel
@@ -64,8 +65,12 @@ class Problem:
         """Solve at parameters `p` (dict; default the scene's) from `guess` (a previous result:
         warm start). estimate='halving' replaces the cheap defect-based error_estimate by the
         halved-mesh (Richardson) estimate of the mesh-point error (one extra solve on 2N intervals,
-        whose NLP is built once and cached)."""
+        whose NLP is built once and cached). A failed cold solve (no guess) is retried by
+        homotopy from an easier scene unless solve.homotopy is off (birod_ocp.homotopy)."""
         res = self.solver.solve(self.parameters(p), guess if guess is not None else self.model.guess())
+        if guess is None and not res.success and res.status != "invalid_guess" \
+                and self.scene.data["solve"]["homotopy"]["mode"] == "auto":
+            res = solve_by_homotopy(self, p, res)
         res.error_estimate_method = "defect"
         if estimate == "halving" and res.success:
             from .accuracy.estimate import halving_estimate

@@ -72,6 +72,7 @@ class SolveResult:
     summary: dict = field(default_factory=dict)
     error_estimate_method: str = "defect"
     refinement: dict | None = None
+    homotopy: dict | None = None  # set when a failed cold solve was retried by continuation
 
     def to_dict(self) -> dict:
         """The JSON-serialisable record written to result.json (keys documented in the README)."""
@@ -84,6 +85,7 @@ class SolveResult:
             "error_estimate": _num(self.error_estimate), "error_estimate_method": self.error_estimate_method,
             "parameters": dict(self.parameters), "refinement": _jsonable(self.refinement),
             "warm_started": bool(self.warm_started), "summary": _jsonable(self.summary),
+            "homotopy": _jsonable(self.homotopy),
         }
 
     @classmethod

@@ -152,6 +152,24 @@ def _mesh(ctx: Ctx, value, keypath: str) -> list[float]:
     return pts
 
 
+HOMOTOPY_MODES = ("auto", "off")
+HOMOTOPY = Spec({
+    "mode": Field(choice(*HOMOTOPY_MODES), "auto", "auto: continue from an easier scene when a cold solve fails"),
+    "max_steps": Field(integer(1), 40, "at most this many intermediate solves"),
+    "min_step": Field(number(0, 1, lo_open=True, hi_open=True), 1.0 / 64, "smallest step in lambda"),
+}, what="auto | off or a mapping {mode, max_steps, min_step}")
+
+
+def _homotopy(ctx: Ctx, value, keypath: str) -> dict:
+    """``auto`` | ``off`` | ``{mode, max_steps, min_step}`` -> the full mapping."""
+    if isinstance(value, str):
+        if value not in HOMOTOPY_MODES:
+            ctx.fail(keypath, "auto | off (or a mapping {mode, max_steps, min_step})", value,
+                     hint=did_you_mean(value, HOMOTOPY_MODES))
+        value = {"mode": value}
+    return check_mapping(ctx, value, keypath, HOMOTOPY)
+
+
 SOLVE = Spec({
     "scheme": Field(choice("legendre", "radau"), "legendre"),
     "degree": Field(integer(1, 9), 4),
@@ -164,6 +182,7 @@ SOLVE = Spec({
     "estimate": Field(choice("halving", "defect"), "halving"),
     "branches": Field(choice("one", "all"), "one"),
     "ipopt": Field(_ipopt, dict),
+    "homotopy": Field(_homotopy, "auto"),
 })
 
 OUTPUTS = Spec({
