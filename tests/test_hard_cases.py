@@ -230,6 +230,50 @@ solve: {{degree: 4, intervals: 60, tolerance: 1.0e-10}}
 """
 
 
+CONTRAST_PLANAR = """
+model: planar
+rods:
+  minus: {{length: 2.0, stiffness: {{stretch: 5.0, bend: 0.02}}, intrinsic: {{u2: 1.5}}}}
+  plus: {{length: 2.2, stiffness: {{stretch: {s}, bend: {b2}}}, intrinsic: {{u2: 0.5}}}}
+attachment: {{distance: 0.1, centreline: 0.0}}
+boundary: {{start: clamped, end: {{force: {F2}}}}}
+solve: {{degree: 4, intervals: 20, tolerance: 1.0e-10}}
+"""
+# the same birod in 3D (phi- = 0, phi+ = pi: in-plane bending is (EI)2, as in test_spatial.py;
+# the spatial end force acts on r^- (A is the moment about r^-): planar centreline beta = 0)
+CONTRAST_SPATIAL = """
+model: spatial
+rods:
+  minus: {{length: 2.0, stiffness: {{stretch: 5.0, bend: 0.05, bend2: 0.02, twist: 0.03}}, intrinsic: {{u2: 1.5}}}}
+  plus: {{length: 2.2, stiffness: {{stretch: {s}, bend: {b1}, bend2: {b2}, twist: {tw}}}, intrinsic: {{u2: 0.5}}}}
+attachment: {{distance: 0.1, polar_angle: {{minus: 0.0, plus: "pi"}}}}
+boundary: {{start: clamped, end: {{force: {F3}}}}}
+solve: {{degree: 4, intervals: 20, tolerance: 1.0e-10}}
+"""
+
+
+@pytest.mark.parametrize("contrast", [1e-6, 1e-3, 1e3, 1e6])
+def test_spatial_stiffness_contrast_against_the_planar_model(contrast):
+    """3D birod with E+/E- = 1e-6 ... 1e6 (every plus modulus x contrast), curled and loaded in its
+    plane: theta stays 0 and stretches, curvatures and the tip agree with the planar model (an
+    independent implementation, itself checked against (5.16)). 1e-9: both solves end at
+    residuals ~1e-14 (scaled by the stiff rod's moduli); conditioning ~1e6 leaves margin."""
+    P = 1e-3 * max(1.0, contrast)  # a visible in-plane tip load on the softer-or-stiffer birod
+    kw = dict(s=3.0 * contrast, b1=0.04 * contrast, b2=0.01 * contrast, tw=0.02 * contrast,
+              F2=[0.0, -P], F3=[-P, 0.0, 0.0])  # planar (x, y) is spatial (z, x) (test_spatial.py)
+    pp, ps = Problem(load_scene_text(CONTRAST_PLANAR.format(**kw))[0]), Problem(load_scene_text(CONTRAST_SPATIAL.format(**kw))[0])
+    rp, rs = pp.solve(), ps.solve()
+    assert rp.success and rs.success, (rp.message, rs.message)
+    assert rs.homotopy is None  # reached directly: no homotopy needed for this case
+    dp, ds = pp.samples(rp, 21), ps.samples(rs, 21)
+    assert np.abs(ds["theta"]).max() < 1e-12
+    for k in ("alpha_minus", "alpha_plus", "u2_minus", "u2_plus"):
+        assert np.allclose(dp[k], ds[k], rtol=1e-9, atol=1e-12), k
+    for kp, ks in (("x_minus", "z_minus"), ("y_minus", "x_minus")):  # the tip, from the clamp
+        assert ds[ks][-1] - ds[ks][0] == pytest.approx(dp[kp][-1] - dp[kp][0], rel=1e-9, abs=1e-12), ks
+    assert np.abs(ds["y_minus"]).max() < 1e-12
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("g,L", [(0.2, 18.0), (5.0, 6.0)])
 def test_strongly_differential_growth_all_branches(g, L):

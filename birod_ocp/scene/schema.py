@@ -108,7 +108,10 @@ solve
 ``scheme`` legendre | radau (legendre); ``degree`` int 1..9 (4); ``intervals`` int >= 1
 (40); ``mesh`` strictly increasing list from 0 to 1 (overrides intervals); ``tolerance``
 > 0 (1e-9); ``max_iter`` int >= 1 (500); ``target_error`` > 0 (none); ``branches``
-one | all (spatial only, one); ``ipopt`` raw IPOPT options, scalar values ({}).
+one | all (spatial only, one); ``ipopt`` raw IPOPT options, scalar values ({});
+``homotopy`` auto | off | {mode: auto | off, max_steps: int >= 1 (40), min_step: number in
+(0, 1) (1/64)} (auto): a failed cold solve is retried by continuation from an easier scene
+(plus-rod moduli geometric from the minus rod's, then loads 0 -> 1; birod_ocp.homotopy).
 
 outputs
 =======
@@ -134,7 +137,8 @@ Normalized data (``Scene.data``)
      'loads': {} or {'force': Expr | [Expr], 'moment': Expr | [Expr]},
      'boundary': {'closed': bool, 'start', 'end': {'kind': str, ...} | None},
      'solve': {'scheme', 'degree', 'intervals', 'mesh', 'tolerance', 'max_iter',
-               'target_error', 'branches', 'ipopt'},
+               'target_error', 'branches', 'ipopt',
+               'homotopy': {'mode', 'max_steps', 'min_step'}},
      'outputs': {'samples', 'plots', 'figures'}, 'sweep': dict | None}
 
 End dicts: line ``{kind, position}`` or ``{kind, force}``; planar one of position/force and
