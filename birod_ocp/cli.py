@@ -84,11 +84,16 @@ def _solve_branches(prob, sc, target, plots):
     import csv
 
     from .errors import SceneError
-    from .models.homogeneous import classify_potential, enumerate_branches
+    from .models.homogeneous import (BranchesUnsupported, check_enumerable, classify_potential,
+                                     enumerate_branches)
 
     try:
+        check_enumerable(prob.model)  # refuse, with a key path, what Sec. 7 does not cover
         shape = classify_potential(prob.model)
         branches = enumerate_branches(prob)
+    except BranchesUnsupported as exc:  # outside Sec. 7's assumptions: say which key
+        raise sc.error(exc.keypath, exc.expected, exc.found,
+                       hint="solve.branches: all covers these birods only; use solve.branches: one") from None
     except ValueError as exc:
         raise sc.error("solve.branches", "'one' unless the birod is homogeneous, inextensible, unloaded with free "
                        "ends and a free or elastic glue", f"'all' ({exc})") from None

@@ -22,8 +22,17 @@ import numpy as np
 from ..colloc.bvp import Guess
 from ..roots import bracketed_root, tanh_sinh
 
-__all__ = ["Branch", "reduced_lagrangian", "potential", "classify_potential", "enumerate_branches"]
+__all__ = ["Branch", "BranchesUnsupported", "check_enumerable", "reduced_lagrangian", "potential",
+           "classify_potential", "enumerate_branches"]
 log = logging.getLogger(__name__)
+
+
+class BranchesUnsupported(ValueError):
+    """A scene outside what the enumeration assumes; keypath, expected, found for a SceneError."""
+
+    def __init__(self, keypath: str, expected: str, found: str):
+        super().__init__(f"{keypath}: expected {expected}, found {found}")
+        self.keypath, self.expected, self.found = keypath, expected, found
 
 
 @dataclass
@@ -124,10 +133,62 @@ def _half_period(Lf, th_m, amp):
     return float(val)
 
 
-def enumerate_branches(problem, max_k: int = 50) -> list[Branch]:
-    """Every unloaded branch of a homogeneous free-free birod of the problem's length."""
-    model = problem.model
+_SYM_TH = np.linspace(0.05, np.pi - 0.05, 13)  # angles at which the assumptions are checked
+_SYM_RTOL = 1e-9  # of the energy's scale: round-off of L is ~1e-15 of it; any real effect is larger
+
+
+def _rod_with(model, *groups) -> str:
+    """The first rod whose intrinsic curvature has a non-zero component in the first group that
+    has one (for the key path of an error), else both rods."""
+    for comps in groups:
+        for side in ("minus", "plus"):
+            ex = model.data["rods"][side]["intrinsic"]
+            if any(not (ex[c].is_constant and ex[c].value == 0.0) for c in comps):
+                return f"rods.{side}.intrinsic"
+    return "rods.minus.intrinsic / rods.plus.intrinsic"
+
+
+def check_enumerable(model):
+    """Refuse what the enumeration (Sec. 7, (7.1)-(7.2) and the symmetric oscillations of
+    _half_period) does not cover, with a key path; returns the reduced Lagrangian otherwise:
+    inextensible homogeneous sub-rods, free or elastic glue (reduced_lagrangian); free, unloaded
+    ends; constant polar angles; Uhat0 = 0 (theta' = 0 at the ends (6.56): L_omega(theta, 0) = 0);
+    Uhat3 = 0 and an even glue potential (V even in theta (7.6), symmetric about its extrema)."""
+    d = model.data
+    ends = d["boundary"]
+    kinds = [ends[e]["kind"] for e in ("start", "end")]
+    if kinds != ["free", "free"]:
+        raise BranchesUnsupported("boundary", "free start and end (unloaded branches, Sec. 7)",
+                                  f"start {kinds[0]}, end {kinds[1]}")
+    for side in ("minus", "plus"):
+        phi = d["attachment"]["polar_angle"][side]
+        if not phi.is_constant:
+            raise BranchesUnsupported(f"attachment.polar_angle.{side}", "a constant polar angle (its "
+                                      "derivative enters Uhat3 (6.45), making V asymmetric)", repr(phi.text))
     Lf = reduced_lagrangian(model)
+    n = _SYM_TH.size
+    both = np.concatenate([_SYM_TH, -_SYM_TH])
+    L, _, L_om, _, L_omom = (np.array(v).ravel() for v in Lf.map(2 * n)(both, 0.0))
+    U0 = np.abs(L_om / L_omom).max() * model.L0m  # the omega of zero momentum, times L0: Uhat0 L0
+    if not U0 <= _SYM_RTOL:
+        raise BranchesUnsupported(_rod_with(model, ("u1",), ("u2",)), "Uhat0 = a (g u^+ - u^-) . d1 = 0 (6.45): "
+                                  "free ends then have theta' = 0 (6.56) and constant-theta helices exist",
+                                  f"|Uhat0| L0 = {U0:.3g} in this birod's energy (intrinsic curvature about the chord d1)")
+    scale = np.abs(L).max() + np.abs(L_omom).max() / model.L0m**2
+    asym = max(np.abs(L[:n] - L[n:]).max(), np.abs(L_omom[:n] - L_omom[n:]).max() / model.L0m**2) / scale
+    if not asym <= _SYM_RTOL:
+        where = _rod_with(model, ("u3",)) if model.glue != "elastic" else "attachment.glue"
+        raise BranchesUnsupported(where, "Uhat3 = 0 (no reference twist, (6.45)) and an even glue potential: "
+                                  "V(theta) = V(-theta) (7.6), so oscillations are symmetric about a minimum",
+                                  f"V(theta) - V(-theta) of relative size {asym:.3g}")
+    return Lf
+
+
+def enumerate_branches(problem, max_k: int = 50) -> list[Branch]:
+    """Every unloaded branch of a homogeneous free-free birod of the problem's length
+    (refuses, BranchesUnsupported, what check_enumerable does not cover)."""
+    model = problem.model
+    Lf = check_enumerable(model)
     L0 = model.L0m
     ex = _extrema(Lf)
     guess0 = model.guess()
