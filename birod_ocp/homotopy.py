@@ -13,8 +13,8 @@ Positions, angles, growth and intrinsic curvature are never changed.  The path i
 its model's own guess, then lam_k: 0 -> 1 at lam_f = 0, then lam_f: 0 -> 1 (a phase is skipped
 when it has nothing to vary).  Each scene is built with ``Scene.with_overrides`` on the real
 problem's mesh and started from the previous trajectory (physical values, matched by name:
-scales may depend on the stiffnesses).  A failed step is halved; a step that needed few
-iterations grows x2.  The last solve is the real problem's own solver, judged by its honest
+scales may depend on the stiffnesses) with at most STEP_MAX_ITER IPOPT iterations.  A failed
+step is halved; a step that needed few iterations grows x2.  The last solve is the real problem's own solver, judged by its honest
 success check.  Options: ``solve.homotopy`` (mode auto | off, max_steps, min_step).
 """
 from __future__ import annotations
@@ -27,6 +27,7 @@ import time
 import numpy as np
 
 from .colloc.bvp import Guess
+from .errors import SceneError
 
 __all__ = ["ScenePath", "solve_by_homotopy", "guess_from"]
 log = logging.getLogger(__name__)
@@ -34,6 +35,7 @@ log = logging.getLogger(__name__)
 MODULI = ("stretch", "bend", "bend2", "twist")
 FIRST_STEP = 0.25
 EASY_ITERATIONS = 8     # a step this cheap doubles the next one
+STEP_MAX_ITER = 60      # a continuation step needing more is too long: halve it instead
 
 
 # ----------------------------------------------------------------------------- scene path
@@ -126,8 +128,9 @@ class ScenePath:
         ov = [f"{k}={_yaml(_scaled(v, r ** (1.0 - lam_k)))}" for k, (v, r) in self.moduli.items()]
         return ov + [f"{k}={_yaml(_scaled(v, lam_f))}" for k, v in self.loads.items()]
 
-    def scene_at(self, lam_k: float, lam_f: float):
-        return self.scene.with_overrides(self.overrides(lam_k, lam_f))
+    def scene_at(self, lam_k: float, lam_f: float, max_iter: int | None = None):
+        extra = [] if max_iter is None else [f"solve.max_iter={max_iter}"]
+        return self.scene.with_overrides(self.overrides(lam_k, lam_f) + extra)
 
 
 # ----------------------------------------------------------------------------- guesses
@@ -165,7 +168,12 @@ class _Walk:
         if self.record["steps"] >= self.opts["max_steps"]:
             raise _Stop(f"solve.homotopy.max_steps = {self.opts['max_steps']} reached")
         final = lam_k == 1.0 and lam_f == 1.0
-        prob = self.problem if final else type(self.problem)(self.path.scene_at(lam_k, lam_f), mesh=self.mesh)
+        cap = None if prev is None else min(STEP_MAX_ITER, self.problem.scene.data["solve"]["max_iter"])
+        try:
+            prob = self.problem if final else type(self.problem)(self.path.scene_at(lam_k, lam_f, cap),
+                                                                  mesh=self.mesh)
+        except (SceneError, ValueError) as exc:  # e.g. a continued scene outside the schema
+            raise _Stop(f"the scene at stiffness lambda {lam_k:g}, loads lambda {lam_f:g} is not valid: {exc}")
         guess = prob.model.guess() if prev is None else guess_from(prev, prob.bvp, prob.model.guess())
         p = prob.parameters({n: v for n, v in self.values.items() if n in prob.bvp.p_names})
         res = prob.solver.solve(p, guess)

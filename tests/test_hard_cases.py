@@ -307,6 +307,7 @@ from birod_ocp.errors import SceneError  # noqa: E402
 pos = st.floats(min_value=1e-3, max_value=1e3, allow_nan=False)
 
 
+@pytest.mark.slow  # ~26 s: failing random scenes are retried by the homotopy
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(model=st.sampled_from(["line", "planar", "spatial"]), L=pos, g=st.floats(0.3, 3.0), k=pos, K=pos,
        a=st.floats(1e-3, 1.0), u=st.floats(-3.0, 3.0), end=st.sampled_from(["free", "force", "position"]),

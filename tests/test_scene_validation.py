@@ -99,7 +99,8 @@ def test_line_normalization():
     assert d["growth"]["minus"]["form"] == "default" and d["growth"]["minus"]["stretch"].value == 1.0
     assert d["solve"] == {"scheme": "legendre", "degree": 4, "intervals": 40, "mesh": None,
                           "tolerance": 1e-9, "max_iter": 500, "target_error": None, "max_intervals": 4096, "estimate": "halving",
-                          "branches": "one", "ipopt": {}}
+                          "branches": "one", "ipopt": {},
+                          "homotopy": {"mode": "auto", "max_steps": 24, "min_step": 1 / 64}}
     assert d["outputs"] == {"samples": 201, "plots": True, "figures": []}
     assert d["units"] == {"length": "m", "force": "N", "temperature": "K"}
     assert d["name"] == "rhubarb" and d["sweep"] is None

@@ -109,7 +109,7 @@ solve
 (40); ``mesh`` strictly increasing list from 0 to 1 (overrides intervals); ``tolerance``
 > 0 (1e-9); ``max_iter`` int >= 1 (500); ``target_error`` > 0 (none); ``branches``
 one | all (spatial only, one); ``ipopt`` raw IPOPT options, scalar values ({});
-``homotopy`` auto | off | {mode: auto | off, max_steps: int >= 1 (40), min_step: number in
+``homotopy`` auto | off | {mode: auto | off, max_steps: int >= 1 (24), min_step: number in
 (0, 1) (1/64)} (auto): a failed cold solve is retried by continuation from an easier scene
 (plus-rod moduli geometric from the minus rod's, then loads 0 -> 1; birod_ocp.homotopy).
 

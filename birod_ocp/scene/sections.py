@@ -155,7 +155,7 @@ def _mesh(ctx: Ctx, value, keypath: str) -> list[float]:
 HOMOTOPY_MODES = ("auto", "off")
 HOMOTOPY = Spec({
     "mode": Field(choice(*HOMOTOPY_MODES), "auto", "auto: continue from an easier scene when a cold solve fails"),
-    "max_steps": Field(integer(1), 40, "at most this many intermediate solves"),
+    "max_steps": Field(integer(1), 24, "at most this many solves on the way"),
     "min_step": Field(number(0, 1, lo_open=True, hi_open=True), 1.0 / 64, "smallest step in lambda"),
 }, what="auto | off or a mapping {mode, max_steps, min_step}")
 
