@@ -65,7 +65,7 @@ def test_direct_start_fails_and_the_homotopy_succeeds(contrast):
     assert h["succeeded"] and h["phases"] == ["stiffness", "loads"]
     assert 2 <= h["steps"] <= 24 and h["path"][-1]["stiffness"] == h["path"][-1]["loads"] == 1.0
     x_ref, y_ref = elastica_tip(k, K, P)
-    # collocation at 40 intervals, degree 4 (order 8 at mesh points) plus scipy's 1e-12: both
+    # collocation at 40 intervals, degree 4 (order 8 at mesh points) plus scipy's tol 1e-10: both
     # far below 1e-7 of the unit length; a wrong branch or load would be off by O(0.1)
     assert res.summary["end_position"][0] == pytest.approx(x_ref, abs=1e-7)
     assert res.summary["end_position"][1] == pytest.approx(y_ref, abs=1e-7)
