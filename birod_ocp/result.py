@@ -86,6 +86,7 @@ class SolveResult:
     refinement: dict | None = None
     method: str = "ipopt"          # the method that produced this result: newton | ipopt
     fallback: dict | None = None   # Newton's status when IPOPT had to take over (solve.method auto)
+    homotopy: dict | None = None  # set when a failed cold solve was retried by continuation
 
     def to_dict(self) -> dict:
         """The JSON-serialisable record written to result.json (keys documented in the README)."""
@@ -99,6 +100,7 @@ class SolveResult:
             "error_estimate": _num(self.error_estimate), "error_estimate_method": self.error_estimate_method,
             "parameters": dict(self.parameters), "refinement": _jsonable(self.refinement),
             "warm_started": bool(self.warm_started), "summary": _jsonable(self.summary),
+            "homotopy": _jsonable(self.homotopy),
         }
 
     @classmethod

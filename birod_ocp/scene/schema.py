@@ -110,7 +110,10 @@ solve
 > 0 (1e-9); ``max_iter`` int >= 1 (500); ``target_error`` > 0 (none); ``branches``
 one | all (spatial only, one); ``method`` auto | newton | ipopt (auto: damped Newton for
 square equilibrium systems, IPOPT if it fails; design problems always IPOPT); ``ipopt`` raw
-IPOPT options, scalar values ({}).
+IPOPT options, scalar values ({});
+``homotopy`` auto | off | {mode: auto | off, max_steps: int >= 1 (24), min_step: number in
+(0, 1) (1/64)} (auto): a failed cold solve is retried by continuation from an easier scene
+(plus-rod moduli geometric from the minus rod's, then loads 0 -> 1; birod_ocp.homotopy).
 
 outputs
 =======
@@ -136,7 +139,8 @@ Normalized data (``Scene.data``)
      'loads': {} or {'force': Expr | [Expr], 'moment': Expr | [Expr]},
      'boundary': {'closed': bool, 'start', 'end': {'kind': str, ...} | None},
      'solve': {'scheme', 'degree', 'intervals', 'mesh', 'tolerance', 'max_iter',
-               'target_error', 'branches', 'method', 'ipopt'},
+               'target_error', 'branches', 'method', 'ipopt',
+               'homotopy': {'mode', 'max_steps', 'min_step'}},
      'outputs': {'samples', 'plots', 'figures'}, 'sweep': dict | None}
 
 End dicts: line ``{kind, position}`` or ``{kind, force}``; planar one of position/force and
