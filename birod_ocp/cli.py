@@ -191,7 +191,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--quantity", help="summary key for the diagram, e.g. reference_curvature_uhat2.mean")
     sw.add_argument("--max-step", dest="max_step")
     sw.add_argument("--min-step", dest="min_step")
-    sw.add_argument("--switch-branches", action="store_true", help="follow both branches at branch points")
+    sw.add_argument("--switch-branches", nargs="?", const="true", metavar="N",
+                    help="follow both branches at branch points (all, or the first N)")
+    sw.add_argument("--frames", metavar="DIR", help="write one PNG of the shape per accepted step into DIR")
     sw.add_argument("--out", default="birod-sweep", help="output directory (default ./birod-sweep)")
     sw.add_argument("--resume", action="store_true", help="continue an interrupted sweep in --out")
     return ap

@@ -50,6 +50,53 @@ def euler_critical_time(sc) -> float:
     return 4 * np.pi**2 * K / (k * c)
 
 
+@pytest.mark.parametrize("sparse", [True, False])
+def test_smallest_singular_values_against_a_dense_svd(monkeypatch, sparse):
+    """Subspace inverse iteration with the LU (linalg.py) against numpy's SVD, with scipy's
+    SuperLU and with the numpy fallback used when scipy is absent at run time. 4 sweeps with a
+    gap sigma_1 / sigma_3 <= 0.1 converge like 0.1^8: rel 1e-6 is loose."""
+    import scipy.sparse as sp
+
+    from birod_ocp.sweep import linalg
+
+    if not sparse:
+        monkeypatch.setattr(linalg, "_sp", None)
+        monkeypatch.setattr(linalg, "_splu", None)
+    rng = np.random.default_rng(3)
+    Q, R = (np.linalg.qr(rng.standard_normal((60, 60)))[0] for _ in range(2))
+    A = Q @ np.diag(np.r_[1e-4, -3e-3, np.linspace(0.5, 20, 58)]) @ R
+    fac = linalg.Factor(sp.csc_matrix(A) if sparse else A)
+    ref = np.linalg.svd(A, compute_uv=False)[::-1][:2]
+    assert linalg.smallest_singular(fac, k=2, sweeps=4) == pytest.approx(ref, rel=1e-6)
+    assert fac.sign == int(np.sign(np.linalg.det(A)))
+    b = rng.standard_normal(60)
+    assert fac.solve(b, transpose=True) == pytest.approx(np.linalg.solve(A.T, b), rel=1e-9, abs=1e-9)
+
+
+def test_guard_flags_a_pair_of_crossings_inside_one_step():
+    """J(lam) = Q diag(lam - a, lam - b, 1, 2, ...) R: det J keeps its sign over a step holding
+    both a and b; the signed smallest singular value (guard.py) sees the pair coming."""
+    from birod_ocp.sweep.guard import near_miss, secant_slope, signed_sigma
+    from birod_ocp.sweep.linalg import Factor
+
+    rng = np.random.default_rng(4)
+    Q, R = (np.linalg.qr(rng.standard_normal((12, 12)))[0] for _ in range(2))
+
+    def sigma(lam, a, b):
+        return signed_sigma(Factor(Q @ np.diag(np.r_[lam - a, lam - b, np.arange(1.0, 11.0)]) @ R))
+
+    for (a, b), flagged in (((3.73, 3.77), True), ((3.95, 3.99), False), ((3.83, 3.87), False)):
+        s = [sigma(lam, a, b) for lam in (3.6, 3.7, 3.8)]
+        # |signed sigma| is the exact min |lam - a|, |lam - b| (rel 1e-9: a 12 x 12 problem)
+        assert [abs(v) for v in s] == pytest.approx([min(abs(l - a), abs(l - b)) for l in (3.6, 3.7, 3.8)],
+                                                    rel=1e-9)
+        assert np.sign(s[1]) == np.sign(s[2])  # det alone: nothing happened in (3.7, 3.8)
+        assert near_miss(s[1], secant_slope(s[0], s[1], 0.1), 0.1, s[2]) is flagged
+    s = [sigma(lam, 3.75, 3.99) for lam in (3.6, 3.7, 3.8)]
+    assert np.sign(s[1]) != np.sign(s[2])  # a single crossing changes the sign: no guard needed
+    assert not near_miss(s[1], secant_slope(s[0], s[1], 0.1), 0.1, s[2])
+
+
 def test_milestones_hit_exactly():
     sc = scene("sweep-buckling", "sweep.switch_branches=false")
     res = run_sweep(sc, stop=3.0, milestones=[0.3, 1.7, 2.9], max_step=0.5)
@@ -195,6 +242,8 @@ def test_cli_sweep_writes_and_does_not_recompute(tmp_path, capsys):
     (["--over", "rods.plus.stiffness.stretch", "--from", "3000", "--to", "2000", "--method", "arclength"],
      "sweep.method"),
     (["--steps", "2", "--quantity", "end_angel"], "sweep.quantity"),  # found after the first solve
+    (["--steps", "2", "--switch-branches", "0"], "sweep.switch_branches"),
+    (["--steps", "2", "--set", "sweep.frames=[1]"], "sweep.frames"),
 ])
 def test_cli_sweep_bad_input_exit_2_nothing_written(tmp_path, capsys, args, keypath):
     out = tmp_path / "o"
@@ -202,6 +251,25 @@ def test_cli_sweep_bad_input_exit_2_nothing_written(tmp_path, capsys, args, keyp
     err = capsys.readouterr().err
     assert code == 2 and keypath in err and "<--set>" in err
     assert not out.exists()
+
+
+def test_cli_sweep_frames_one_png_per_accepted_step(tmp_path, capsys):
+    out, frames = tmp_path / "o", tmp_path / "frames"
+    cfg = str(ROOT / "configs" / "sweep-buckling.yaml")
+    assert main(["sweep", cfg, "--to", "4", "--steps", "2", "--switch-branches", "1", "--frames", str(frames),
+                 "--out", str(out)]) == 0
+    rows = list(csv.DictReader((out / "sweep.csv").open()))
+    assert len(rows) > 3 and {r["branch"] for r in rows} == {"0", "1", "2"}  # the buckled branches too
+    names = sorted(p.name for p in frames.glob("*.png"))
+    assert names == [f"{int(r['step']):05d}.png" for r in rows]
+    assert all((frames / n).stat().st_size > 0 for n in names)
+    # the YAML key, relative to the output directory; a scene without a shape is refused (exit 2)
+    res = run_sweep(scene("sweep-buckling"), stop=1.0, steps=1, frames="pics", checkpoint=tmp_path / "o2")
+    assert sorted(p.name for p in (tmp_path / "o2" / "pics").glob("*.png")) == ["00000.png", "00001.png"]
+    assert res.success
+    line = str(ROOT / "configs" / "fig7-neo-hookean-stiffening.yaml")
+    assert main(["sweep", line, "--to", "2", "--frames", str(frames), "--out", str(tmp_path / "o3")]) == 2
+    assert "sweep.frames" in capsys.readouterr().err
 
 
 def test_cli_natural_sweep_stops_at_the_fold_exit_1(tmp_path, capsys):

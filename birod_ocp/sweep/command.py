@@ -27,8 +27,10 @@ def flag_overrides(args) -> list:
         out += [f"sweep.steps={args.steps}", "sweep.milestones=null"]
     if args.milestones is not None:
         out += [f"sweep.milestones=[{args.milestones}]", "sweep.steps=null"]
-    if args.switch_branches:
-        out.append("sweep.switch_branches=true")
+    if args.switch_branches is not None:
+        out.append(f"sweep.switch_branches={args.switch_branches}")
+    if getattr(args, "frames", None):
+        out.append(f"sweep.frames={Path(args.frames).resolve()}")  # relative to the working directory
     return out
 
 

@@ -12,7 +12,7 @@ predictor foresaw: near a fold or a sharp turn the step is refined instead of ju
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
@@ -33,6 +33,7 @@ class StepControl:
     min_cos: float = 0.9
     locate_tol: float = 1e-7     # bisection bracket, relative to the span (1e-7: far below any test tolerance)
     switch_rms: float = 0.05     # branch switching: RMS move of the scaled unknowns off the branch point
+    guard_min: float = 1e-3      # even-crossing guard (guard.py): smallest step it halves to, relative to the span; 0: off
 
     def adapt(self, h: float, iterations: int) -> float:
         if iterations <= self.grow_iter:
@@ -44,9 +45,12 @@ class StepControl:
     def scaled(self) -> "StepControl":
         """The same control in arclength units (the parameter measured in units of the span)."""
         s = self.span
-        return StepControl(self.first / s, self.max_step / s, self.min_step / s, 1.0, self.grow_iter,
-                           self.shrink_iter, self.grow, self.shrink, self.max_change, self.min_cos, self.locate_tol,
-                           self.switch_rms)
+        return replace(self, first=self.first / s, max_step=self.max_step / s, min_step=self.min_step / s, span=1.0)
+
+    def guard_floor(self) -> float:
+        """Steps at or below this are not halved by the even-crossing guard (inf: guard off); at
+        least twice min_step, so that the guard's halving never ends a sweep."""
+        return max(self.guard_min * self.span, 2 * self.min_step) if self.guard_min > 0 else np.inf
 
 
 def corrector_ratio(x_new, x_pred, x_old, norm=None) -> float:
@@ -79,6 +83,8 @@ class Cursor:
     test: int | None = None
     target: int = 0
     done: bool = False
+    sigma: float | None = None        # signed smallest singular value of the test matrix (guard.py)
+    sigma_slope: float | None = None  # its secant slope over the last step, per unit step length
 
     def to_state(self, prefix: str) -> tuple[dict, dict]:
         meta = {k: v for k, v in asdict(self).items() if k not in _ARRAYS + ("raw",)}

@@ -4,8 +4,9 @@ independent of the physics.
 `over` is an NLP parameter (the Problem is built once: natural or arclength) or any numeric scene
 value (the Problem is rebuilt per step with `scene.with_overrides` and warm-started: natural
 continuation only). Branch points are detected when the equilibrium system is square; with
-switch_branches both new branches of every branch point of branch 0 are followed (by arclength)
-after branch 0 ends. Every accepted step is persisted (checkpoint.py) before it is reported.
+switch_branches both new branches of every (or of the first N) branch point(s) of branch 0 are
+followed (by arclength) after branch 0 ends. Every accepted step is persisted (checkpoint.py)
+before it is reported, and drawn into the frames directory if one is asked for (frames.py).
 """
 from __future__ import annotations
 
@@ -18,7 +19,8 @@ from ..errors import describe
 from .arclength import ArclengthSystem
 from .checkpoint import Store
 from .control import BranchStart, Cursor, StepControl
-from .natural import det_sign, natural_step
+from .frames import SHAPED_MODELS, frames_dir, write_frame
+from .natural import det_test, natural_step
 from .path import ParameterPath, ScenePath
 from .pseudo import arclength_step, initial_tangent, switch_branch
 from .records import Step, SweepResult, columns, flatten
@@ -68,6 +70,11 @@ class Sweep:
         self.targets = spec.targets()
         self.ends = (min(spec.start, spec.stop), max(spec.start, spec.stop))
         self.digest = digest(scene, spec, self.samples)
+        self.frames = None
+        if spec.frames is not None:
+            if scene.model not in SHAPED_MODELS:
+                fail("frames", f"a {' or '.join(SHAPED_MODELS)} scene (a shape to draw)", f"model {scene.model!r}")
+            self.frames = frames_dir(spec.frames, checkpoint)
         self._system = None
         self.status, self.message, self.steps, self.events = "not_run", "", [], []
         self.wall_s = 0.0
@@ -131,18 +138,23 @@ class Sweep:
             rows = [s.row() for s in self.steps]
             self.store.write_table(rows, columns(rows))
         for st in new:
+            if self.frames is not None:
+                data = self._samples.get(st.index) or st.problem.samples(st.result, self.samples)
+                write_frame(st, data, self.spec.over, self.frames)
             if self.callback is not None:
                 self.callback(st)
             yield st
 
     def _queue_branch_points(self, out):
-        if not (self.spec.switch_branches and self.cursor.branch == 0 and out.branch_points):
+        done = sum(1 for e in self.events if e["type"] == "branch_point" and e["branch"] == 0)
+        room = self.spec.switch_limit() - done  # events of earlier steps only: this step's come later
+        if not (room > 0 and self.cursor.branch == 0 and out.branch_points):
             return
         if self.path.rebuilds:
             log.warning("branch switching needs an NLP parameter; %s is rebuilt per step", self.spec.over)
             return
         sys = self.system()
-        for bp in out.branch_points:
+        for bp in out.branch_points[:room]:
             tau = bp.get("tau_old")
             if tau is None:
                 (l0, x0), (l1, x1) = bp["secant"]
@@ -233,11 +245,12 @@ class Sweep:
         if spec.method == "arclength" or (spec.switch_branches and self.tangent_ok):
             self.system().balance(x, spec.start)
         if spec.method == "arclength":
-            tau, test = initial_tangent(self.system(), x, spec.start, spec.direction)
-            self.cursor = Cursor(0, "arclength", spec.start, res.raw, self.actl.first, tau=tau, test=test)
+            tau, test, sigma = initial_tangent(self.system(), x, spec.start, spec.direction)
+            self.cursor = Cursor(0, "arclength", spec.start, res.raw, self.actl.first, tau=tau, test=test,
+                                 sigma=sigma if self.detect else None)
         else:
-            test = det_sign(self.path, x, spec.start) if self.detect else None
-            self.cursor = Cursor(0, "natural", spec.start, res.raw, self.ctl.first, test=test)
+            test, sigma = det_test(self.path, x, spec.start) if self.detect else (None, None)
+            self.cursor = Cursor(0, "natural", spec.start, res.raw, self.ctl.first, test=test, sigma=sigma)
         yield from self._emit([Accepted(spec.start, res, prob)], [])
         return True
 

@@ -5,6 +5,11 @@ scipy the LU is sparse (SuperLU); without it a dense LU (numpy) is used, which i
 few thousand unknowns.
 
     sign(det A) = sign(P_r) sign(P_c) prod sign(U_ii)      for  P_r A P_c = L U,  L unit lower
+
+`smallest_singular` estimates the few smallest singular values of A by subspace inverse iteration
+on (A^T A)^{-1} = A^{-1} A^{-T} with the same LU (two triangular solves per vector and sweep),
+then Rayleigh-Ritz: the singular values of A X (n, k) for the orthonormal iterate X, each an upper
+bound of the true one, converging like (sigma_i / sigma_{k+1})^(2 m) after m sweeps.
 """
 from __future__ import annotations
 
@@ -16,7 +21,7 @@ try:  # scipy is optional at run time (a test extra)
 except ImportError:  # pragma: no cover - exercised only without scipy
     _sp = _splu = None
 
-__all__ = ["Factor", "to_matrix", "permutation_sign", "null_vector", "bordered"]
+__all__ = ["Factor", "to_matrix", "permutation_sign", "null_vector", "bordered", "smallest_singular"]
 
 
 def to_matrix(A):
@@ -53,17 +58,19 @@ class Factor:
         A = to_matrix(A)
         if A.shape[0] != A.shape[1]:
             raise ValueError(f"a square matrix is needed, got {A.shape}")
-        self.n = A.shape[0]
+        self.n, self.A = A.shape[0], A
         if _splu is not None and not isinstance(A, np.ndarray):
             self._lu = _splu(A.tocsc())
             d = self._lu.U.diagonal()
             perm = permutation_sign(self._lu.perm_r) * permutation_sign(self._lu.perm_c)
             self._solve = self._lu.solve
-        else:  # dense fallback: numpy's LU through slogdet and solve
-            self._A = np.asarray(A, float)
+        else:  # dense fallback: numpy's LU through slogdet and solve (the inverse, once, for many solves)
+            self._A = A.toarray() if hasattr(A, "toarray") else np.asarray(A, float)
+            self.A = self._A
             s, _ = np.linalg.slogdet(self._A)
             d, perm = np.array([s if s != 0 else 0.0]), 1
-            self._solve = lambda b: np.linalg.solve(self._A, b)
+            self._inv = None
+            self._solve = self._dense_solve
         self.sign = int(perm * np.prod(np.sign(d)))
         absd = np.abs(d)
         with np.errstate(divide="ignore"):
@@ -71,8 +78,14 @@ class Factor:
                 else float(np.linalg.slogdet(self._A)[1])
         self.min_pivot = float(absd.min() / absd.max()) if absd.size and absd.max() > 0 else 0.0
 
-    def solve(self, b) -> np.ndarray:
-        return np.asarray(self._solve(np.asarray(b, float)), float)
+    def _dense_solve(self, b, trans="N"):
+        if self._inv is None:
+            self._inv = np.linalg.inv(self._A)
+        return (self._inv.T if trans == "T" else self._inv) @ b
+
+    def solve(self, b, transpose: bool = False) -> np.ndarray:
+        """A^{-1} b, or A^{-T} b with transpose=True; b of shape (n,) or (n, k)."""
+        return np.asarray(self._solve(np.asarray(b, float), trans="T" if transpose else "N"), float)
 
     def det_relative(self, ref: float) -> float:
         """det A / exp(ref): the determinant as a smooth test function, scaled to stay finite."""
@@ -102,3 +115,18 @@ def bordered(A, col, row, corner: float):
         return _sp.bmat([[A, _sp.csc_matrix(col)], [_sp.csc_matrix(row), _sp.csc_matrix([[corner]])]],
                         format="csc")
     return np.block([[np.asarray(A), col], [row, np.array([[corner]])]])
+
+
+def smallest_singular(factor: Factor, k: int = 2, sweeps: int = 4, seed: int = 0) -> np.ndarray:
+    """Estimates (k,) of the k smallest singular values of the factorised A (n, n), ascending, by
+    subspace inverse iteration with its LU (module doc). inf where a solve is not finite (A
+    singular to machine precision: the caller sees a zero crossing through the determinant)."""
+    k = min(k, factor.n)
+    X = np.linalg.qr(np.random.default_rng(seed).standard_normal((factor.n, k)))[0]
+    for _ in range(sweeps):
+        Y = factor.solve(factor.solve(X, transpose=True))  # A^{-1} A^{-T} X
+        if not np.all(np.isfinite(Y)):
+            return np.full(k, np.inf)
+        X = np.linalg.qr(Y)[0]
+    AX = factor.A @ X
+    return np.sort(np.linalg.svd(np.asarray(AX), compute_uv=False))

@@ -3,8 +3,9 @@
 Predictor: the secant through the last two accepted points; for the first step the tangent
 dV/dlam = -G_V^{-1} dg/dlam when the NLP is square and lam is an NLP parameter (else the last
 point). Branch points show as a sign change of det G_V between accepted points and are located
-on the parameter by Illinois regula falsi on det G_V (locate.py). A fold cannot be passed here: the step shrinks to `min_step` and
-the failure message points to method arclength.
+on the parameter by Illinois regula falsi on det G_V (locate.py); a step that masks an even
+number of crossings is refined by the guard of guard.py. A fold cannot be passed here: the step
+shrinks to `min_step` and the failure message points to method arclength.
 """
 from __future__ import annotations
 
@@ -13,21 +14,24 @@ import logging
 import numpy as np
 
 from .control import Accepted, Cursor, Outcome, corrector_ratio
+from .guard import near_miss, secant_slope, signed_sigma
 from .linalg import Factor
 from .locate import illinois
 from .path import warm_guess
 
-__all__ = ["natural_step", "det_sign", "locate_natural"]
+__all__ = ["natural_step", "det_test", "locate_natural"]
 log = logging.getLogger(__name__)
 
 
-def det_sign(path, x, lam) -> int:
-    """sign det G_V of the square equality system at the scaled point x (0 if not computable)."""
+def det_test(path, x, lam) -> tuple:
+    """(sign det G_V, signed smallest singular value of G_V (guard.py)) of the square equality
+    system at the scaled point x; (0, 0.0) if G_V is singular to machine precision."""
     try:
-        return Factor(path.jacobians(x, lam)[0]).sign
-    except (RuntimeError, ValueError) as exc:  # singular to machine precision
+        fac = Factor(path.jacobians(x, lam)[0])
+    except (RuntimeError, ValueError) as exc:
         log.debug("det G_V failed at %g: %s", lam, exc)
-        return 0
+        return 0, 0.0
+    return fac.sign, signed_sigma(fac)
 
 
 def predict(path, cur: Cursor, lam: float, tangent_ok: bool) -> np.ndarray:
@@ -55,10 +59,16 @@ def natural_step(path, cur: Cursor, ctl, targets: list, direction: float, detect
         res, prob = path.solve(lam, warm_guess(cur.raw, x_pred))
         change = corrector_ratio(res.raw["x"], x_pred, cur.raw["x"]) if res.raw is not None else np.inf
         if res.success and change <= ctl.max_change:
-            break
-        why = (f"the corrector moved the solution {change:.2g} times the predicted step > max_change "
-               f"{ctl.max_change:g}"
-               if res.success else f"{res.status}: {res.message}")
+            test = det_test(path, res.raw["x"], lam) if detect else (None, None)
+            taken = abs(lam - cur.lam)
+            if not (test[0] == cur.test and taken > ctl.guard_floor()
+                    and near_miss(cur.sigma, cur.sigma_slope, taken, test[1])):
+                break
+            why = "even-crossing guard: the smallest singular value was heading through zero, det G_V kept its sign"
+        else:
+            why = (f"the corrector moved the solution {change:.2g} times the predicted step > max_change "
+                   f"{ctl.max_change:g}"
+                   if res.success else f"{res.status}: {res.message}")
         log.info("step %s -> %.6g rejected (%s); halving", cur.lam, lam, why)
         h = 0.5 * abs(lam - cur.lam)
         if h < ctl.min_step:
@@ -71,7 +81,8 @@ def natural_step(path, cur: Cursor, ctl, targets: list, direction: float, detect
                  target=cur.target + (1 if landed else 0), done=landed and cur.target + 1 == len(targets))
     out = Outcome(new, [Accepted(lam, res, prob, milestone=landed)])
     if detect:
-        new.test = det_sign(path, res.raw["x"], lam)
+        new.test, new.sigma = test
+        new.sigma_slope = secant_slope(cur.sigma, new.sigma, abs(lam - cur.lam))
         if cur.test and new.test and new.test != cur.test:
             lam_bp, lo, summary = locate_natural(path, cur, new, ctl, res.summary)
             ev = {"type": "branch_point", "parameter": lam_bp, "branch": cur.branch, "summary": summary}

@@ -7,6 +7,8 @@ Events between two accepted points z0 -> z1 (tangents tau0, tau1):
 Both are located on the arclength ds' in (0, ds) from z0 along tau0 (Illinois regula falsi on
 tau_q, or on the bordered determinant, locate.py) to `locate_tol` (units: the parameter span);
 at a fold lam(s) is stationary, so the located parameter value is accurate to O(locate_tol^2).
+A step that masks an even number of branch points (the bordered determinant kept its sign while
+its signed smallest singular value was heading through zero) is halved by the guard of guard.py.
 Milestones crossed by a step are landed on exactly by a natural solve at that value, predicted by
 interpolation between z0 and z1. A step that leaves [from, to] lands on that end and ends the branch.
 """
@@ -17,6 +19,7 @@ import logging
 import numpy as np
 
 from .control import Accepted, Cursor, Outcome, corrector_ratio
+from .guard import near_miss, secant_slope, signed_sigma
 from .locate import illinois
 from .path import warm_guess
 
@@ -25,9 +28,11 @@ log = logging.getLogger(__name__)
 
 
 def initial_tangent(sys, x, lam: float, direction: float):
+    """(unit tangent, sign of the bordered determinant, its signed smallest singular value)."""
     border = np.zeros(sys.nv + 1)
     border[-1] = direction
-    return sys.tangent(x, lam, border)
+    tau, test, fac = sys.tangent(x, lam, border, factor=True)
+    return tau, test, signed_sigma(fac)
 
 
 def _sign(v) -> int:
@@ -40,15 +45,19 @@ def arclength_step(sys, cur: Cursor, ctl, ends: tuple, targets: list, detect: bo
     ds = cur.h
     while True:
         res, lam = sys.solve(z0, cur.tau, ds, cur.raw)
-        why, tau1, test1 = None, None, 0
+        why, tau1, test1, sigma1 = None, None, 0, None
         if res.success:
-            tau1, test1 = sys.tangent(res.raw["x"], lam, cur.tau)
+            tau1, test1, fac1 = sys.tangent(res.raw["x"], lam, cur.tau, factor=True)
             change = corrector_ratio(sys.z(res.raw["x"], lam), z0 + ds * cur.tau, z0, sys.norm)
             cos = sys.inner(tau1, cur.tau) if tau1 is not None else -1.0
             if change > ctl.max_change:
                 why = f"the corrector moved the point {change:.2g} times the step > max_change {ctl.max_change:g}"
             elif cos < ctl.min_cos:
                 why = f"the tangent turned too much (cos {cos:.3f} < {ctl.min_cos:g})"
+            elif detect:
+                sigma1 = signed_sigma(fac1)
+                if test1 == cur.test and ds > ctl.guard_floor() and near_miss(cur.sigma, cur.sigma_slope, ds, sigma1):
+                    why = "even-crossing guard: the smallest singular value was heading through zero, det kept its sign"
         else:
             why = f"{res.status}: {res.message}"
         if why is None:
@@ -61,7 +70,7 @@ def arclength_step(sys, cur: Cursor, ctl, ends: tuple, targets: list, detect: bo
                 f"{ctl.min_step * sys.scale:.3g} ({why}). Try a smaller min_step, a finer mesh "
                 "(solve.intervals) or a larger solve.max_iter."))
     new = Cursor(cur.branch, "arclength", lam, res.raw, ctl.adapt(ds, res.iterations), cur.lam, cur.raw["x"],
-                 tau1, test1)
+                 tau1, test1, sigma=sigma1, sigma_slope=secant_slope(cur.sigma, sigma1, ds))
     out = Outcome(new, [Accepted(lam, res, sys.path.problem)])
     if _sign(tau1[-1]) * _sign(cur.tau[-1]) < 0:
         lam_f, _, summ = locate(sys, cur, ds, "fold", ctl)
@@ -146,13 +155,13 @@ def switch_branch(sys, start, ctl, ends: tuple):
     for _ in range(8):
         res, lam = sys.solve(z0, d, ds, start.raw)
         if res.success and corrector_ratio(sys.z(res.raw["x"], lam), z0 + ds * d, z0, sys.norm) <= ctl.max_change:
-            tau, test = sys.tangent(res.raw["x"], lam, d)
+            tau, test, fac = sys.tangent(res.raw["x"], lam, d, factor=True)
             if tau is not None:
                 break
         ds *= 0.5
     else:
         log.warning("branch switching at %s = %g (sign %+d) failed", sys.path.label, lam0, start.sign)
         return None
-    cur = Cursor(start.branch, "arclength", lam, res.raw, ds, lam0, x, tau, test)
+    cur = Cursor(start.branch, "arclength", lam, res.raw, ds, lam0, x, tau, test, sigma=signed_sigma(fac))
     cur.done = not ends[0] <= lam <= ends[1]
     return Outcome(cur, [] if cur.done else [Accepted(lam, res, sys.path.problem)])

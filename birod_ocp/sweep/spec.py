@@ -11,6 +11,8 @@
       max_step: 0.5            # bounds of the step in the parameter (arclength: ds times |to - from|)
       min_step: 1.0e-6
       switch_branches: false   # follow both new branches at each branch point of the first branch
+                               # (true), at its first N branch points only (an integer N >= 1), or not
+      frames: DIR              # write one PNG of the shape per accepted step into DIR (optional)
 
 Errors name the key path, what was expected and what was found (SceneError through
 `Scene.error`; `ValueError` with the keyword name from the Python API).
@@ -28,7 +30,7 @@ from ..errors import describe
 __all__ = ["SweepSpec", "KEYS", "parse_spec", "scene_value"]
 
 KEYS = ("over", "from", "to", "steps", "milestones", "method", "quantity", "max_step", "min_step",
-        "switch_branches")
+        "switch_branches", "frames")
 METHODS = ("natural", "arclength")
 
 
@@ -43,7 +45,14 @@ class SweepSpec:
     quantity: str | None = None
     max_step: float | None = None
     min_step: float | None = None
-    switch_branches: bool = False
+    switch_branches: bool | int = False
+    frames: str | None = None
+
+    def switch_limit(self) -> int:
+        """How many branch points of branch 0 to switch at (0: none)."""
+        if self.switch_branches is True:
+            return 1 << 30
+        return int(self.switch_branches or 0)
 
     @property
     def span(self) -> float:
@@ -70,6 +79,7 @@ class SweepSpec:
         """Everything that decides the computed path (not `quantity`, which only selects a column)."""
         d = asdict(self)
         d.pop("quantity")
+        d.pop("frames")  # pictures of the steps, not the steps
         d["milestones"] = list(d["milestones"])
         return d
 
@@ -151,11 +161,15 @@ def parse_spec(block: dict, fail, default_start=None) -> SweepSpec:
     if "max_step" in steps_ and "min_step" in steps_ and steps_["min_step"] >= steps_["max_step"]:
         fail("min_step", f"a number < max_step ({steps_['max_step']:g})", describe(block["min_step"]))
     switch = block.get("switch_branches", False)
-    if not isinstance(switch, bool):
-        fail("switch_branches", "true or false", describe(switch))
+    if not (isinstance(switch, bool) or (isinstance(switch, int) and switch >= 1)):
+        fail("switch_branches", "true, false or the number N >= 1 of branch points to switch at", describe(switch))
+    frames = block.get("frames")
+    if frames is not None and (not isinstance(frames, str) or not frames.strip()):
+        fail("frames", "a directory for the shape frames (PNG per step)", describe(frames))
     return SweepSpec(over=over, start=start, stop=stop, steps=steps, milestones=tuple(ms), method=method,
                      quantity=quantity.strip() if quantity else None, max_step=steps_.get("max_step"),
-                     min_step=steps_.get("min_step"), switch_branches=switch)
+                     min_step=steps_.get("min_step"), switch_branches=switch,
+                     frames=frames.strip() if frames else None)
 
 
 def scene_value(raw, keypath: str):

@@ -1,0 +1,40 @@
+"""Frames of a sweep: one PNG of the shape per accepted step (`frames:` / `--frames DIR`), drawn
+with the solve figures' own helpers (post/plots.py: draw_shape, draw_shape3d), headless (Agg).
+
+    DIR/NNNNN.png    step NNNNN (the table's `step`), titled with the parameter and the branch
+
+Assemble an animation with any tool, e.g. `ffmpeg -i DIR/%05d.png sweep.mp4`.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+__all__ = ["SHAPED_MODELS", "frames_dir", "write_frame"]
+SHAPED_MODELS = ("planar", "spatial")
+
+
+def frames_dir(frames: str, out_dir) -> Path:
+    """A relative `frames` path is inside the sweep's output directory (if it has one)."""
+    p = Path(frames).expanduser()
+    return p if p.is_absolute() or out_dir is None else Path(out_dir) / p
+
+
+def write_frame(step, data: dict, label: str, directory: Path) -> Path:
+    """The shape of one accepted `step` (its sampled solution `data`) as directory/NNNNN.png."""
+    from ..post.plots import draw_shape, draw_shape3d, plt
+
+    problem = step.problem
+    unit = problem.scene.data["units"]["length"]
+    if problem.scene.model == "spatial":
+        fig = plt.figure(figsize=(5.5, 5.5))
+        draw_shape3d(fig.add_subplot(projection="3d"), data, unit)
+    else:
+        fig, ax = plt.subplots(figsize=(6, 4.5))
+        draw_shape(ax, data, unit)
+    fig.suptitle(f"{problem.scene.name}: {label} = {step.parameter:.6g} (branch {step.branch}, step {step.index})")
+    fig.tight_layout()
+    directory.mkdir(parents=True, exist_ok=True)
+    path = directory / f"{step.index:05d}.png"
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
