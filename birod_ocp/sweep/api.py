@@ -23,8 +23,8 @@ API_NAMES = {"from": "start", "to": "stop"}
 def sweep(target, *, callback=None, checkpoint=None, resume=False, detect=True, samples=None,
           max_steps=1000, control=None, **keys) -> "Sweep":
     """An iterable of `Step` records (see module doc). keys: over, start, stop, steps, milestones,
-    method, quantity, max_step, min_step, switch_branches (override the scene's sweep block).
-    control: dict of StepControl fields (grow_iter, max_change, min_cos, locate_tol, ...)."""
+    method, quantity, max_step, min_step, switch_branches, frames (override the scene's sweep block).
+    control: dict of StepControl fields (grow_iter, max_change, min_cos, locate_tol, guard_min, ...)."""
     from ..problem import Problem
 
     problem = target if isinstance(target, Problem) else None
