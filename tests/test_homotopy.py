@@ -73,14 +73,15 @@ def test_direct_start_fails_and_the_homotopy_succeeds(contrast):
 
 
 def test_homotopy_driver_small_load_limit_is_PL3_over_3K():
-    """The driver alone, handed a failed direct result (from a max_iter = 1 copy, where the
+    """The driver alone, handed a failed direct result (from a max_iter = 1 IPOPT copy, where the
     homotopy cannot help either), continues contrast 1e6 and a small tip load to the real
     problem: the tip deflection is P L^3 / (3 K) with K of (5.26)."""
     from birod_ocp.homotopy import solve_by_homotopy
 
     P = 1e-3  # P L^2 / K = 1e-6: linear theory's relative error ~ (P L^2/K)^2 = 1e-12
     prob = Problem(cantilever(1e6, P))
-    limited = Problem(cantilever(1e6, P).with_overrides(["solve.max_iter=1"])).solve()
+    # one IPOPT iteration cannot solve it (one Newton step would: the problem is nearly linear)
+    limited = Problem(cantilever(1e6, P).with_overrides(["solve.max_iter=1", "solve.method=ipopt"])).solve()
     assert limited.status == "max_iter"  # with max_iter = 1 the homotopy cannot help either
     assert limited.homotopy is not None and not limited.homotopy["succeeded"]
     res = prob.finish(solve_by_homotopy(prob, None, limited))  # as Problem.solve does after a failed cold start
