@@ -11,7 +11,8 @@ TOL = 1e-10  # the scene's solve.tolerance
 
 
 def loaded_cantilever(ipopt="{}", extra=""):
-    """A ~60 degree tip-loaded planar cantilever (tests/test_planar.py, vs scipy there)."""
+    """A ~60 degree tip-loaded planar cantilever (tests/test_planar.py, vs scipy there), solved by
+    IPOPT (solve.method ipopt): these tests are about IPOPT's statuses (Newton's: test_newton.py)."""
     return load_scene_text(f"""
 model: planar
 rods:
@@ -19,7 +20,7 @@ rods:
   plus: {{length: 1.0, stiffness: {{stretch: 20.0, bend: 0.03}}}}
 attachment: {{distance: 0.1}}
 boundary: {{start: clamped, end: {{force: [0.0, -0.3]}}}}
-solve: {{degree: 4, intervals: 40, tolerance: {TOL}, homotopy: off, ipopt: {ipopt}{extra}}}
+solve: {{degree: 4, intervals: 40, tolerance: {TOL}, homotopy: off, method: ipopt, ipopt: {ipopt}{extra}}}
 """)[0]
 
 
