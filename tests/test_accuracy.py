@@ -115,3 +115,31 @@ def test_accuracy_command_writes_csv_pareto_and_orders(tmp_path):
     with pytest.raises(SystemExit) as exc:  # argparse: bad option values exit 2
         main(["accuracy", str(root / "configs" / "cantilever-large-deflection.yaml"), "--intervals", "4,-2"])
     assert exc.value.code == 2
+
+
+def test_accuracy_study_of_a_3d_oscillating_branch(tmp_path):
+    """`birod accuracy --branch 1` on the 3D oscillating scene: every point converges to the
+    1-oscillating state and Legendre 3 shows its order 6 between 8, 16 and 32 intervals (the
+    README table: 5.78 over 4..64; pre-asymptotic, so ORDER_ABS + 0.35 around the declared 6);
+    no such branch -> exit 1; a planar scene -> exit 2 (a located error, no traceback)."""
+    import csv
+    import json
+    from pathlib import Path
+
+    from birod_ocp.cli import main
+
+    scene = str(Path(__file__).resolve().parents[1] / "configs" / "accuracy-3d-oscillating.yaml")
+    code = main(["accuracy", scene, "--branch", "1", "--out", str(tmp_path), "--intervals", "8,16,32",
+                 "--degrees", "3", "--schemes", "legendre"])
+    assert code == 0
+    rows = list(csv.DictReader(open(tmp_path / "accuracy.csv")))
+    assert len(rows) == 3 and all(r["success"] == "True" for r in rows)
+    err = [float(r["error"]) for r in rows]
+    assert err[0] > err[1] > err[2] and err[0] < 1e-2   # the same state, refined (not another branch)
+    orders = json.loads((tmp_path / "orders.json").read_text())
+    assert orders["branch"] == 1
+    assert abs(orders["orders"]["legendre-3"]["measured"] - 6) < ORDER_ABS + 0.35
+    assert main(["accuracy", scene, "--branch", "9", "--out", str(tmp_path / "x"), "--intervals", "8",
+                 "--degrees", "3", "--schemes", "legendre"]) == 1
+    planar = str(Path(scene).with_name("cantilever-large-deflection.yaml"))
+    assert main(["accuracy", planar, "--branch", "1", "--out", str(tmp_path / "y")]) == 2
