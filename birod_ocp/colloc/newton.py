@@ -32,6 +32,7 @@ class NewtonSystem:
 
     ARMIJO = 1e-4
     MIN_STEP = 1.0 / 2**14
+    MAX_DAMPED = 6      # consecutive steps with t <= 1/4 before giving up (no quadratic phase)
 
     def __init__(self, tr: Transcription):
         if not tr.is_square:
@@ -102,13 +103,18 @@ class NewtonSystem:
             res, dV = np.array(self._g(V, p)).ravel(), np.full(V.shape, np.nan)
         return dV, res
 
-    def solve(self, V0, p, ftol: float, max_iter: int = 50):
+    def solve(self, V0, p, ftol: float, max_iter: int = 50, floor_tol: float | None = None):
         """Damped Newton from V0 (scaled). Returns (V, stats) with stats['return_status'] one of
-        NEWTON_STATUSES, 'iter_count', 'max_residual' (of g), 't_wall_s'."""
+        NEWTON_STATUSES, 'iter_count', 'max_residual' (of g), 't_wall_s'.
+
+        Converged: max |g| <= ftol, or max |g| <= floor_tol (default 10 ftol) when a full step no
+        longer reduces ||g|| -- the rounding floor of an ill-conditioned system (measured: a
+        k-oscillating 3D branch whose residual stalls at 5e-10 after quadratic convergence)."""
+        floor_tol = 10 * ftol if floor_tol is None else floor_tol
         t0 = time.perf_counter()
         p = np.atleast_1d(np.asarray(p, float))
         V = np.asarray(V0, float)
-        status, it = "Newton_Max_Iter", 0
+        status, it, damped = "Newton_Max_Iter", 0, 0
         dV, res = self._eval(V, p)
         for it in range(max_iter + 1):
             if not np.all(np.isfinite(res)):
@@ -126,6 +132,10 @@ class NewtonSystem:
             trial = V + dV                       # full step: its own step is computed with its residual
             dV_t, rt = self._eval(trial, p)
             t = 1.0
+            if not (np.all(np.isfinite(rt)) and rt @ rt <= (1.0 - 2 * self.ARMIJO) * phi0) \
+                    and np.abs(res).max() <= floor_tol:
+                status = "Newton_Converged"      # at the rounding floor, already within floor_tol
+                break
             while not (np.all(np.isfinite(rt)) and rt @ rt <= (1.0 - 2 * self.ARMIJO * t) * phi0):
                 t *= 0.5
                 if t < self.MIN_STEP:
@@ -133,6 +143,10 @@ class NewtonSystem:
                 trial = V + t * dV
                 rt, dV_t = np.array(self._g(trial, p)).ravel(), None
             if t < self.MIN_STEP:
+                status = "Newton_Line_Search_Failed"
+                break
+            damped = damped + 1 if t <= 0.25 else 0
+            if damped >= self.MAX_DAMPED:      # crawling: leave it to IPOPT (solve.method auto)
                 status = "Newton_Line_Search_Failed"
                 break
             V, res = trial, rt

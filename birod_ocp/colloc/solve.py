@@ -27,6 +27,10 @@ from ..result import SolveResult, classify
 
 __all__ = ["Solver", "METHODS"]
 METHODS = ("auto", "newton", "ipopt")
+# method auto: Newton gets this many iterations before IPOPT takes over. A start inside Newton's
+# region of quadratic convergence needs < 10; measured on the g = 5 all-branches enumeration,
+# uncapped damped Newton crawled for up to ~300 iterations (30 s) where IPOPT needs ~30 (4 s).
+AUTO_NEWTON_MAX_ITER = 30
 log = logging.getLogger(__name__)
 
 # Settings measured to matter (issue 2): without these, MUMPS' scaling/permutation stalled for
@@ -139,7 +143,9 @@ class Solver:
         newton = None
         if self.newton is not None:
             t0 = time.perf_counter()
-            V, st = self.newton.solve(args["x0"], p, ftol=0.1 * self.tolerance, max_iter=self.max_iter)
+            cap = self.max_iter if self.method == "newton" else min(self.max_iter, AUTO_NEWTON_MAX_ITER)
+            V, st = self.newton.solve(args["x0"], p, ftol=0.1 * self.tolerance, max_iter=cap,
+                                      floor_tol=self.tolerance)
             solve_s = time.perf_counter() - t0
             if st["success"] or self.method == "newton":
                 return self.make_result(p, V, np.zeros(self.tr.nv), np.zeros(self.tr.ng), self._objective(V, p),
