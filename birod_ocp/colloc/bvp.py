@@ -96,7 +96,10 @@ class BVP:
         return self.nr == self.nx + self.nw and self.nc == 0
 
     def functions(self):
-        """Named CasADi Functions of the problem (f, h, r, c, quad, terminal)."""
+        """Named CasADi Functions of the problem (f, h, r, c, quad, terminal), built once."""
+        cached = self.__dict__.get("_functions")
+        if cached is not None:
+            return cached
         args = [self.x, self.z, self.w, self.p, self.s]
         names = ["x", "z", "w", "p", "s"]
         out = {
@@ -109,6 +112,7 @@ class BVP:
         out["terminal"] = ca.Function("terminal", [self.xa, self.xb, self.w, self.p],
                                       [self.terminal if self.terminal is not None else zero])
         out["c"] = ca.Function("c", args, [self.c if self.c is not None else ca.SX(0, 1)])
+        self.__dict__["_functions"] = out
         return out
 
 

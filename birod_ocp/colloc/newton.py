@@ -83,7 +83,8 @@ class NewtonSystem:
         sp = ca.Sparsity(nv, nv, colind.tolist(), rows[order].tolist())
         # the step as one MX Function of (V, P), built from the transcription's own symbols
         V, P = tr.nlp["x"], tr.nlp["p"]
-        Xc, Zc, XN, Wc = tr.unpack_fn(V)[0], tr.unpack_fn(V)[1], tr.unpack_fn(V)[2], tr.w_blocks
+        Xc, Zc, XN, _ = tr.unpack_fn(V)
+        Wc = tr.w_blocks
         s0m, hm = ca.DM(tr.mesh[:-1]).T, ca.DM(np.diff(tr.mesh)).T
         Jl = loc(Xc, Zc, Wc, P, s0m, hm)
         xa, xb, W0 = Xc[:, 0], XN, Wc[:, 0]
