@@ -1,5 +1,7 @@
 """Homotopy from an easier scene when a cold solve fails (issue 6, item 4): the tool, not the
-user, reaches stiffness contrasts E+/E- of 1e+-6 and large loads.
+user, reaches stiffness contrasts E+/E- of 1e+-6 and large loads. Under large loads (load number
+F L^2/K, M L/K, ... above LOAD_CONTINUATION) a cold solve is a load continuation from the start,
+in bounded load steps: the answer is the equilibrium reached by loading (solve_by_load_continuation).
 
 Scenes on the way, S(lam_k, lam_f), both lambdas in [0, 1], are the real scene with
 
@@ -34,6 +36,8 @@ log = logging.getLogger(__name__)
 
 MODULI = ("stretch", "bend", "bend2", "twist")
 FIRST_STEP = 0.25
+LOAD_STEP = 3.0         # largest load increment per step, in units of the load number (K / L^2 ...)
+LOAD_CONTINUATION = 5.0  # load number above which a cold solve follows the loads from 0 (below)
 EASY_ITERATIONS = 8     # a step this cheap doubles the next one
 STEP_MAX_ITER = 60      # a continuation step needing more is too long: halve it instead
 
@@ -185,10 +189,11 @@ class _Walk:
                  lam_k, lam_f, res.status, res.iterations)
         return res
 
-    def march(self, phase, lam, prev):
-        """lam[phase]: 0 -> 1 from the solved `prev`; returns the result at lam[phase] = 1."""
-        at, h = 0.0, FIRST_STEP
+    def march(self, phase, lam, prev, h_max=1.0):
+        """lam[phase]: 0 -> 1 from the solved `prev` in steps <= h_max; the result at lam = 1."""
+        at, h = 0.0, min(FIRST_STEP, h_max)
         while at < 1.0:
+            h = min(h, h_max)
             target = min(1.0, at + h)
             lam_try = dict(lam, **{phase: target})
             res = self.solve(lam_try["stiffness"], lam_try["loads"], prev)
@@ -207,10 +212,33 @@ class _Stop(Exception):
     pass
 
 
+def solve_by_load_continuation(problem, p, load_number: float):
+    """A cold solve under large loads (load number > LOAD_CONTINUATION): the birod is loaded
+    quasi-statically, the load growing by at most LOAD_STEP load units per step (after the
+    stiffness phase, if any), so the result is the equilibrium reached by loading it from the
+    unloaded state -- a direct start from the unloaded shape can converge to another equilibrium
+    of the same equations (measured: a looped cantilever at F L^2/K = 28, end angle 3.65 rad
+    instead of -1.54). Returns (result, record), or (None, record) if the continuation failed
+    (the caller then solves directly and attaches the record)."""
+    budget = problem.scene.data["solve"]["homotopy"]["max_steps"]
+    h = min(1.0, max(LOAD_STEP / load_number, 1.0 / max(4, budget - 8)))  # keep within the budget
+    out = _run(problem, p, None, h_loads=h)
+    why = f"load continuation: load number {load_number:.3g} > {LOAD_CONTINUATION:g}"
+    if isinstance(out, tuple):
+        out[1]["reason"] = f"{why}; it failed: {out[1].get('reason', 'a step did not converge')}"
+        return None, out[1]
+    out.homotopy["reason"] = why
+    return out, out.homotopy
+
+
 def solve_by_homotopy(problem, p, direct):
     """Retry a failed cold solve `direct` of `problem` at parameters `p` (dict or None) by
     continuation; returns the real problem's result (``.homotopy`` records the path) or, if the
     continuation fails too, `direct` with the attempt recorded and explained in its message."""
+    return _run(problem, p, direct)
+
+
+def _run(problem, p, direct, h_loads=1.0):
     t0 = time.perf_counter()
     walk = _Walk(problem, p, problem.scene.data["solve"]["homotopy"])
     rec = walk.record
@@ -226,13 +254,22 @@ def solve_by_homotopy(problem, p, direct):
             raise _Stop(f"the easiest scene (stiffness lambda {lam['stiffness']:g}, loads lambda "
                         f"{lam['loads']:g}) did not solve either ({prev.status})")
         for phase in walk.path.phases:
-            prev = walk.march(phase, lam, prev)
+            prev = walk.march(phase, lam, prev, h_loads if phase == "loads" else 1.0)
             lam[phase] = 1.0
         res = prev
     except _Stop as stop:
         rec["reason"] = str(stop)
         res = None
     rec["time_s"] = time.perf_counter() - t0
+    if direct is None and (res is None or not res.success):
+        return None, rec       # load continuation failed: the caller solves directly
+    if direct is None:
+        rec["succeeded"] = True
+        res.homotopy = rec
+        res.timing["homotopy_s"] = rec["time_s"]
+        res.message += (f" Reached by homotopy, loading quasi-statically ({' then '.join(walk.path.phases)}) in "
+                        f"{rec['steps']} solves from the unloaded birod (load number above {LOAD_CONTINUATION:g}).")
+        return res
     if res is None or not res.success:
         direct.homotopy = rec
         direct.message += (f" A homotopy from an easier scene ({' then '.join(walk.path.phases)}) failed too: "

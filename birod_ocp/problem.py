@@ -8,7 +8,7 @@ import numpy as np
 
 from .colloc.scheme import make_scheme
 from .colloc.solve import Solver
-from .homotopy import solve_by_homotopy
+from .homotopy import LOAD_CONTINUATION, solve_by_homotopy, solve_by_load_continuation
 from .models.base import sample_outputs
 from .models.line import LineModel
 from .models.planar import PlanarModel
@@ -68,10 +68,18 @@ class Problem:
         halved-mesh (Richardson) estimate of the mesh-point error (one extra solve on 2N intervals,
         whose NLP is built once and cached). A failed cold solve (no guess) is retried by
         homotopy from an easier scene unless solve.homotopy is off (birod_ocp.homotopy)."""
-        res = self.solver.solve(self.parameters(p), guess if guess is not None else self.model.guess())
-        if guess is None and not res.success and res.status != "invalid_guess" \
-                and self.scene.data["solve"]["homotopy"]["mode"] == "auto":
-            res = solve_by_homotopy(self, p, res)
+        auto = guess is None and self.scene.data["solve"]["homotopy"]["mode"] == "auto"
+        res, record = None, None
+        if auto and self.model.load_number() > LOAD_CONTINUATION:  # large loads: load it quasi-statically
+            res, record = solve_by_load_continuation(self, p, self.model.load_number())
+        if res is None:
+            res = self.solver.solve(self.parameters(p), guess if guess is not None else self.model.guess())
+            if record is not None:
+                res.homotopy = record
+                res.message += (f" ({record['reason']}: this direct start may have found another equilibrium "
+                                "than the one reached by loading; raise solve.homotopy.max_steps or sweep the load.)")
+            elif auto and not res.success and res.status != "invalid_guess":
+                res = solve_by_homotopy(self, p, res)
         res.error_estimate_method = "defect"
         if estimate == "halving" and res.success:
             from .accuracy.estimate import halving_estimate

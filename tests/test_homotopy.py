@@ -151,3 +151,30 @@ solve:
     assert main(["solve", str(sc), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert keypath in err and "s.yaml:5:" in err and "Traceback" not in err  # file:line
+
+
+@pytest.mark.parametrize("P_units", [28.0, 90.0])
+def test_large_loads_follow_the_loading_path_not_another_equilibrium(P_units):
+    """F L^2 / K = 28 and 90 (load number > LOAD_CONTINUATION): a direct start from the straight
+    shape converges to *another* equilibrium (a looped one; asserted with homotopy off), while
+    the default loads the birod quasi-statically and lands on the elastica reached by loading
+    (scipy solve_bvp with its own load continuation): tip to 1e-7 (collocation at 40 x 4 and
+    scipy's tol 1e-10 are both far below; a different equilibrium is off by O(0.1..1))."""
+    from birod_ocp.homotopy import LOAD_CONTINUATION
+
+    contrast = 2.0
+    km, Km = 1.0, 1e-3
+    k, K = km * (1 + contrast), Km * (1 + contrast) + A**2 * km * km * contrast / (km + km * contrast)
+    P = P_units * K
+    prob = Problem(cantilever(contrast, P))
+    assert prob.model.load_number() == pytest.approx(P_units, rel=1e-6)
+    assert prob.model.load_number() > LOAD_CONTINUATION
+    res = prob.solve()
+    assert res.success, res.message
+    assert res.homotopy["succeeded"] and "load continuation" in res.homotopy["reason"]
+    x_ref, y_ref = elastica_tip(k, K, P)
+    assert res.summary["end_position"][0] == pytest.approx(x_ref, abs=1e-7)
+    assert res.summary["end_position"][1] == pytest.approx(y_ref, abs=1e-7)
+    direct = Problem(cantilever(contrast, P, homotopy="off")).solve()
+    if direct.success:  # the trap this guards against: an equilibrium, but not the loaded one
+        assert abs(direct.summary["end_position"][1] - y_ref) > 1e-2

@@ -125,6 +125,34 @@ class Model:
     def guess(self) -> Guess:
         return Guess()
 
+    def bending_stiffness(self) -> float | None:
+        """The birod's bending stiffness scale K (planar (5.26), spatial EI); None: no bending."""
+        return None
+
+    def load_number(self) -> float:
+        """The largest applied load made dimensionless by K and L0-: F L^2/K, M L/K (ends),
+        f L^3/K, m L^2/K (distributed). Above ~1 the load bends the birod by O(1) angles and
+        several equilibria can exist; 0 without loads or without bending (line model)."""
+        K = self.bending_stiffness()
+        if not K:
+            return 0.0
+        d, L = self.data, self.L0m
+        t = d["growth"]["time"]
+        vals = []
+        for end in ("start", "end"):
+            bc = d["boundary"].get(end) or {}
+            if bc.get("force") is not None:
+                vals.append(float(np.abs(bc["force"]).max()) * L**2 / K)
+            if bc.get("moment") is not None:
+                vals.append(float(np.abs(bc["moment"]).max()) * L / K)
+        s0 = np.linspace(0.0, L, 33)
+        for key, power in (("force", 3), ("moment", 2)):
+            v = (d.get("loads") or {}).get(key)
+            for e in (v if isinstance(v, (list, tuple)) else [v] if v is not None else []):
+                with np.errstate(all="ignore"):
+                    vals.append(float(np.abs(np.broadcast_to(e.evaluate(s0=s0, t=t), s0.shape)).max()) * L**power / K)
+        return max(vals, default=0.0)
+
     def summary(self, result) -> dict:
         return {}
 

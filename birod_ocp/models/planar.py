@@ -169,6 +169,9 @@ class PlanarModel(Model):
         self._uniform = uniform
         self.effects = effects
 
+    def bending_stiffness(self) -> float:
+        return self.M_s * self.L0m   # K of (5.26) at mid-rod
+
     def _scales(self, rl, a, sigma):
         """Stretch stiffness scale k_ref and birod bending scale M_s ~ (5.26), at mid-rod."""
         f = lambda e: abs(float(ca.Function("v", [sigma], [self._fix_p(e)])(0.5)))

@@ -223,6 +223,9 @@ class SpatialModel(Model):
     def bvp(self):
         return self.B.bvp()
 
+    def bending_stiffness(self) -> float:
+        return self._scales_[2] * self.L0m   # EI (the moment scale is EI / L0-)
+
     def guess(self) -> Guess:
         """Straight, untwisted, stress-free start: E^- = identity, theta = 0, r^- along e3."""
         b = self.B
