@@ -306,7 +306,8 @@ class PlanarModel(Model):
         out = sample_outputs(self, result, np.linspace(0.0, 1.0, 401))
         rng = lambda v: {"min": float(np.min(v)), "max": float(np.max(v)), "mean": float(np.mean(v))}
         J, E = out["dS_dsigma"], out["energy_density"]
-        energy = float(np.sum(0.5 * (E[1:] * J[1:] + E[:-1] * J[:-1]) * np.diff(np.linspace(0, 1, 401))))
+        with np.errstate(invalid="ignore", over="ignore"):  # a failed solve's summary may be non-finite
+            energy = float(np.sum(0.5 * (E[1:] * J[1:] + E[:-1] * J[:-1]) * np.diff(np.linspace(0, 1, 401))))
         summ = {
             "reference_length_L": float(out["S"][-1]),
             "reference_curvature_uhat2": rng(out["uhat2"]),
