@@ -68,18 +68,7 @@ class Problem:
         halved-mesh (Richardson) estimate of the mesh-point error (one extra solve on 2N intervals,
         whose NLP is built once and cached). A failed cold solve (no guess) is retried by
         homotopy from an easier scene unless solve.homotopy is off (birod_ocp.homotopy)."""
-        auto = guess is None and self.scene.data["solve"]["homotopy"]["mode"] == "auto"
-        res, record = None, None
-        if auto and self.model.load_number() > LOAD_CONTINUATION:  # large loads: load it quasi-statically
-            res, record = solve_by_load_continuation(self, p, self.model.load_number())
-        if res is None:
-            res = self.solver.solve(self.parameters(p), guess if guess is not None else self.model.guess())
-            if record is not None:
-                res.homotopy = record
-                res.message += (f" ({record['reason']}: this direct start may have found another equilibrium "
-                                "than the one reached by loading; raise solve.homotopy.max_steps or sweep the load.)")
-            elif auto and not res.success and res.status != "invalid_guess":
-                res = solve_by_homotopy(self, p, res)
+        res = self.solver.solve(self.parameters(p), guess) if guess is not None else self._cold_start(p)
         res.error_estimate_method = "defect"
         if estimate == "halving" and res.success:
             from .accuracy.estimate import halving_estimate
@@ -88,14 +77,42 @@ class Problem:
             res.error_estimate, res.error_estimate_method = est, "halving"
         return self._finish(res)
 
+    def _cold_start(self, p: dict | None) -> SolveResult:
+        """A solve without a user guess: load continuation under large loads (so the answer is the
+        equilibrium reached by loading), else a direct start from the model's guess, retried by
+        homotopy if it fails -- unless solve.homotopy is off (birod_ocp.homotopy)."""
+        auto = self.scene.data["solve"]["homotopy"]["mode"] == "auto"
+        t = (p or {}).get("t", self.scene.data["growth"]["time"])
+        load = self.model.load_number(t=t) if auto else 0.0
+        res, record = None, None
+        if load > LOAD_CONTINUATION:  # large loads: load it quasi-statically
+            res, record = solve_by_load_continuation(self, p, load)
+        if res is None:
+            res = self.solver.solve(self.parameters(p), self.model.guess())
+            if record is not None:
+                res.homotopy = record
+                res.message += (f" ({record['reason']}: this direct start may have found another equilibrium "
+                                "than the one reached by loading; raise solve.homotopy.max_steps or sweep the load.)")
+            elif auto and not res.success and res.status != "invalid_guess":
+                res = solve_by_homotopy(self, p, res)
+        return res
+
     def solve_to_target(self, target: float, p: dict | None = None, guess=None, max_intervals: int = 4096):
         """Refine the mesh until the halved-mesh error estimate is <= target (solve.target_error);
         the refined solver replaces this problem's solver. Non-success 'target_not_reached' when
         the interval limit stops the refinement."""
+        from .accuracy.estimate import trajectory_guess
         from .accuracy.refine import refine_to_target
 
-        res, self.solver, ref = refine_to_target(self.solver, guess if guess is not None else self.model.guess(),
-                                                 self.parameters(p), target, max_intervals=max_intervals)
+        homotopy = None
+        if guess is None:  # the same cold start as solve(): load continuation / homotopy first
+            start = self._cold_start(p)
+            homotopy = start.homotopy
+            guess = trajectory_guess(start) if start.success else self.model.guess()
+        res, self.solver, ref = refine_to_target(self.solver, guess, self.parameters(p), target,
+                                                 max_intervals=max_intervals)
+        self._fine = None  # the cached halving solver belonged to the old mesh
+        res.homotopy = res.homotopy or homotopy
         res.error_estimate_method = "halving"
         res.refinement = ref.to_dict()
         return self._finish(res)

@@ -178,3 +178,16 @@ def test_large_loads_follow_the_loading_path_not_another_equilibrium(P_units):
     direct = Problem(cantilever(contrast, P, homotopy="off")).solve()
     if direct.success:  # the trap this guards against: an equilibrium, but not the loaded one
         assert abs(direct.summary["end_position"][1] - y_ref) > 1e-2
+
+
+def test_target_error_refinement_starts_from_the_loaded_equilibrium_too():
+    """solve.target_error (what `birod solve` runs with it) takes the same cold start as solve():
+    load continuation first, then refinement -- not a direct start that can land on another
+    equilibrium (review finding): the tip agrees with the default solve's to 1e-8."""
+    contrast, km, Km = 2.0, 1.0, 1e-3
+    K = Km * (1 + contrast) + A**2 * km * km * contrast / (km + km * contrast)
+    base = Problem(cantilever(contrast, 28 * K)).solve()
+    res = Problem(cantilever(contrast, 28 * K).with_overrides(["solve.target_error=1e-6"])).solve_scene_settings()
+    assert res.success and res.refinement["reached"]
+    assert "load continuation" in res.homotopy["reason"]
+    assert res.summary["end_position"] == pytest.approx(base.summary["end_position"], abs=1e-8)

@@ -111,3 +111,13 @@ def test_bad_method_is_a_located_scene_error():
     with pytest.raises(SceneError) as err:
         line_scene("solve.method=lu")
     assert "solve.method" in str(err.value) and "newton" in str(err.value)
+
+
+def test_warm_start_from_another_mesh_is_an_invalid_guess_not_a_traceback():
+    sc = load_scenes(ROOT / "configs" / "cantilever-large-deflection.yaml")[0]
+    res = Problem(sc).solve()
+    other = Problem(sc.with_overrides(["solve.intervals=7"]))
+    bad = other.solve(guess=res)
+    assert not bad.success and bad.status == "invalid_guess" and "trajectory_guess" in bad.message
+    from birod_ocp.accuracy.estimate import trajectory_guess
+    assert other.solve(guess=trajectory_guess(res)).success  # the remedy the message names

@@ -113,7 +113,7 @@ def test_milestones_hit_exactly():
 def test_warm_started_steps_need_fewer_iterations_than_cold_solves():
     sc = scene("sweep-snap-arch")  # loaded arch below its limit load: the cold guess is the unloaded arch
     res = run_sweep(sc, start=0.0, stop=1.5, steps=10, method="natural")
-    cold = Problem(sc)
+    cold = Problem(sc.with_overrides(["solve.homotopy=off"]))  # one solve from the model's guess
     for st in res.steps[1:]:
         c = cold.solve(p={"t": st.parameter})
         assert c.success and st.result.warm_started

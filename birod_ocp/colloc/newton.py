@@ -152,6 +152,8 @@ class NewtonSystem:
                 break
             V, res = trial, rt
             dV = dV_t if dV_t is not None else self._eval(V, p)[0]
+        if status == "Newton_Max_Iter" and np.all(np.isfinite(res)) and np.abs(res).max() <= floor_tol:
+            status = "Newton_Converged"          # the cap reached within the tolerance
         if status == "Newton_Converged" and (np.any(V < self.tr.lbx - 1e-12) or np.any(V > self.tr.ubx + 1e-12)):
             status = "Newton_Out_Of_Bounds"
         finite = np.all(np.isfinite(res))

@@ -129,15 +129,17 @@ class Model:
         """The birod's bending stiffness scale K (planar (5.26), spatial EI); None: no bending."""
         return None
 
-    def load_number(self) -> float:
+    def load_number(self, t: float | None = None) -> float:
         """The largest applied load made dimensionless by K and L0-: F L^2/K, M L/K (ends),
-        f L^3/K, m L^2/K (distributed). Above ~1 the load bends the birod by O(1) angles and
-        several equilibria can exist; 0 without loads or without bending (line model)."""
+        f L^3/K, m L^2/K (distributed, at growth time t; default the scene's). Above ~1 the load
+        bends the birod by O(1) angles and several equilibria can exist; 0 without loads or
+        without bending (line model). K: planar (5.26); spatial the largest single-rod bending
+        or twisting stiffness (a smaller, conservative K would only continue more often)."""
         K = self.bending_stiffness()
         if not K:
             return 0.0
         d, L = self.data, self.L0m
-        t = d["growth"]["time"]
+        t = d["growth"]["time"] if t is None else t
         vals = []
         for end in ("start", "end"):
             bc = d["boundary"].get(end) or {}
@@ -150,7 +152,9 @@ class Model:
             v = (d.get("loads") or {}).get(key)
             for e in (v if isinstance(v, (list, tuple)) else [v] if v is not None else []):
                 with np.errstate(all="ignore"):
-                    vals.append(float(np.abs(np.broadcast_to(e.evaluate(s0=s0, t=t), s0.shape)).max()) * L**power / K)
+                    v = np.abs(np.broadcast_to(np.asarray(e.evaluate(s0=s0, t=t), float), s0.shape))
+                v = v[np.isfinite(v)]  # e.g. log(s0) at s0 = 0: judge the load where it is finite
+                vals.append(float(v.max()) * L**power / K if v.size else 0.0)
         return max(vals, default=0.0)
 
     def summary(self, result) -> dict:
