@@ -261,23 +261,19 @@ def _run(problem, p, direct, h_loads=1.0):
         rec["reason"] = str(stop)
         res = None
     rec["time_s"] = time.perf_counter() - t0
-    if direct is None and (res is None or not res.success):
-        return None, rec       # load continuation failed: the caller solves directly
-    if direct is None:
-        rec["succeeded"] = True
-        res.homotopy = rec
-        res.timing["homotopy_s"] = rec["time_s"]
-        res.message += (f" Reached by homotopy, loading quasi-statically ({' then '.join(walk.path.phases)}) in "
-                        f"{rec['steps']} solves from the unloaded birod (load number above {LOAD_CONTINUATION:g}).")
-        return res
+    phases = " then ".join(walk.path.phases)
     if res is None or not res.success:
+        if direct is None:
+            return None, rec       # load continuation failed: the caller solves directly
         direct.homotopy = rec
-        direct.message += (f" A homotopy from an easier scene ({' then '.join(walk.path.phases)}) failed too: "
-                           f"{rec['reason']}. Try a finer mesh, or a sweep from a scene that solves.")
+        direct.message += (f" A homotopy from an easier scene ({phases}) failed too: {rec['reason']}. Try a finer "
+                           "mesh, or a sweep from a scene that solves.")
         return direct
     rec["succeeded"] = True
     res.homotopy = rec
     res.timing["homotopy_s"] = rec["time_s"]
-    res.message += (f" Reached by homotopy ({' then '.join(walk.path.phases)}) in {rec['steps']} solves "
-                    f"after the direct start failed ({direct.status}).")
+    how = (f"loading quasi-statically ({phases}) in {rec['steps']} solves from the unloaded birod (load number "
+           f"above {LOAD_CONTINUATION:g})" if direct is None else
+           f"({phases}) in {rec['steps']} solves after the direct start failed ({direct.status})")
+    res.message += f" Reached by homotopy, {how}."
     return res
