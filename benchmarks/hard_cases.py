@@ -1,5 +1,5 @@
 """The 12 hard cases of issue 6, one representative solve each (scenes from the tests), as a
-markdown table: case, model, status, IPOPT iterations, max residual, build / solve seconds, NLP
+markdown table: case, model, status, solver iterations, max residual, build / solve seconds, NLP
 size. Not a test: run by hand from the repository root,
 
     python benchmarks/hard_cases.py          # prints the table, writes benchmarks/hard_cases.md

@@ -6,7 +6,7 @@ Run from anywhere: ``python benchmarks/sweep_cost.py [--reps 3] [--skip-3d]``. P
 1. the detected bifurcation values: the 3D pitchfork sweep (configs/sweep-pitchfork-3d.yaml,
    g = 1..5, both helical branches) against g* = 2 + sqrt(3) (7.9)/E9, and the planar sweeps
    (sweep-buckling: branch point vs t* = 4 pi^2 K / (k c); sweep-snap-arch: folds);
-2. the median IPOPT iterations per warm-started step of every sweep (steps after the first);
+2. the median solver iterations per warm-started step of every sweep (steps after the first);
 3. the wall time of the 100-step bimetal sweep (configs/sweep-bimetal.yaml, dT = 0..200)
    relative to one cold solve of the same scene: Problem built from scratch and solved from the
    default guess (best of --reps), both at the scene's start (dT = 0) and at its end (dT = 200).
@@ -46,14 +46,14 @@ def timed_sweep(name, *overrides, **kw):
     res = run_sweep(scene(name, *overrides), **kw)
     wall = time.perf_counter() - t0
     med, n = warm_iterations(res)
-    print(f"  {name}: {res.status}, {len(res.steps)} steps in {wall:.1f} s; median IPOPT iterations per "
+    print(f"  {name}: {res.status}, {len(res.steps)} steps in {wall:.1f} s; median solver iterations per "
           f"warm-started step {med:g} (over {n})")
     return res, wall
 
 
 def cold_solve(sc, reps):
     """Best wall times of (building the Problem + solving it from the default guess) and of the
-    solve alone on the built Problem; IPOPT iterations."""
+    solve alone on the built Problem; solver iterations (Newton or IPOPT)."""
     best, solve, it = np.inf, np.inf, None
     for _ in range(reps):
         t0 = time.perf_counter()
@@ -102,7 +102,7 @@ def main(argv=None):
               f"iterations); 100-step sweep / cold solve = {wall / cold:.1f} (build + solve), {wall / solve:.1f} "
               "(solve alone)")
     med, n = warm_iterations(res)
-    print(f"  bimetal: median IPOPT iterations per warm-started step {med:g} over {n} steps; "
+    print(f"  bimetal: median solver iterations per warm-started step {med:g} over {n} steps; "
           f"sweep wall {wall:.2f} s = {wall / n * 1e3:.0f} ms per step")
 
 

@@ -15,7 +15,7 @@ Positions, angles, growth and intrinsic curvature are never changed.  The path i
 its model's own guess, then lam_k: 0 -> 1 at lam_f = 0, then lam_f: 0 -> 1 (a phase is skipped
 when it has nothing to vary).  Each scene is built with ``Scene.with_overrides`` on the real
 problem's mesh and started from the previous trajectory (physical values, matched by name:
-scales may depend on the stiffnesses) with at most STEP_MAX_ITER IPOPT iterations.  A failed
+scales may depend on the stiffnesses) with at most STEP_MAX_ITER solver iterations.  A failed
 step is halved; a step that needed few iterations grows x2.  The last solve is the real problem's own solver, judged by its honest
 success check.  Options: ``solve.homotopy`` (mode auto | off, max_steps, min_step).
 """

@@ -29,7 +29,7 @@ class Refinement:
     reached: bool
     meshes: list = field(default_factory=list)  # intervals per iteration
     estimates: list = field(default_factory=list)
-    iterations: int = 0  # total IPOPT iterations
+    iterations: int = 0  # total solver iterations (Newton or IPOPT)
     wall_s: float = 0.0
 
     def to_dict(self) -> dict:

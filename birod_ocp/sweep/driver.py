@@ -124,7 +124,7 @@ class Sweep:
                 target.events.append(ev)
             self.events.append(ev)
         for st in new:
-            log.info("step %d (branch %d): %s = %.8g, %d IPOPT iterations%s", st.index, st.branch, self.spec.over,
+            log.info("step %d (branch %d): %s = %.8g, %d solver iterations%s", st.index, st.branch, self.spec.over,
                      st.parameter, st.iterations, "".join(f", {e['type']}" for e in st.events))
         self.steps += new
         if self.store is not None and new:
