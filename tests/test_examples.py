@@ -1,18 +1,12 @@
 """Every example runs headless and reproduces its paper figure's independent reference."""
-import importlib.util
 from pathlib import Path
 
 import numpy as np
 import pytest
+from examples_loader import load_example as load
 
 ROOT = Path(__file__).resolve().parents[1]
 
-
-def load(name):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "examples" / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def test_fig7_matches_closed_form(tmp_path):

@@ -12,24 +12,18 @@ SHAPE_RTOL: radii measured on sampled shapes between collocation points (degree 
 BISECTION_RTOL: the flat E+ are bisected to a bracket of 1e-8 (relative) on uhat2 values exact
     to ~1e-12; 1e-7 covers both.
 """
-import importlib.util
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from tolerances import CLOSED_FORM_RTOL as EXACT_RTOL
+from examples_loader import load_example as load
 
 ROOT = Path(__file__).resolve().parents[1]
 SHAPE_RTOL = 1e-5
 BISECTION_RTOL = 1e-7
 
-
-def load(name):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "examples" / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def test_timoshenko_ratio_tends_to_one(tmp_path):

@@ -22,7 +22,6 @@ AMPLITUDE_ATOL: oscillating branches' turning points theta(0) against the amplit
     (A = theta_m - O(exp(-kappa_m L))) and 60 intervals move it by ~3e-7 (|theta(0)| and
     |theta(L)| differ by 1e-7), so the distance theta_m - |theta(0)| is compared within a factor 2.
 """
-import importlib.util
 import warnings
 from pathlib import Path
 
@@ -32,6 +31,7 @@ from scipy.integrate import IntegrationWarning, quad
 from scipy.optimize import brentq
 
 from tolerances import CLOSED_FORM_RTOL as EXACT_RTOL
+from examples_loader import load_example as load
 
 ROOT = Path(__file__).resolve().parents[1]
 POTENTIAL_ATOL = 1e-12
@@ -41,12 +41,6 @@ AMPLITUDE_ATOL = 1e-9
 SEPARATRIX = 1e-4
 GAMMA = 2 / 3
 
-
-def load(name):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "examples" / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 # -- references: the paper's (7.6), (7.9) and (7.1) for identical rods (a = 1, EI = 1) ---------------

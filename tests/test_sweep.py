@@ -11,7 +11,6 @@ Fold: the independent estimate is the largest parameter on a finely sampled arcl
     sample by at most that drop when neighbouring spacings differ by less than ~2.4x).
 """
 import csv
-import importlib.util
 import json
 from pathlib import Path
 
@@ -22,6 +21,7 @@ from birod_ocp import Problem, load_scenes
 from birod_ocp.cli import main
 from birod_ocp.errors import SceneError
 from birod_ocp.sweep import run_sweep, sweep
+from examples_loader import load_example
 
 ROOT = Path(__file__).resolve().parents[1]
 BP_RTOL = 1e-3
@@ -30,12 +30,6 @@ BP_RTOL = 1e-3
 def scene(name, *overrides):
     return load_scenes(ROOT / "configs" / f"{name}.yaml", overrides=list(overrides))[0]
 
-
-def load_example(name):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "examples" / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def euler_critical_time(sc) -> float:

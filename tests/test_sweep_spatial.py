@@ -24,6 +24,7 @@ from scipy.optimize import brentq
 from birod_ocp.scene import load_scenes
 from birod_ocp.sweep import run_sweep
 from tolerances import CLOSED_FORM_RTOL
+from examples_loader import load_example
 
 ROOT = Path(__file__).resolve().parents[1]
 G_STAR = 2 + np.sqrt(3)  # (7.9) with U2 = 0, Gamma = 2/3 (E9): g^2 - 4 g + 1 = 0
@@ -33,14 +34,6 @@ BP_RTOL, HELIX_RTOL, LOCATE_ABS = 1e-3, CLOSED_FORM_RTOL, 1e-6
 def scene(*overrides):
     return load_scenes(ROOT / "configs" / "sweep-pitchfork-3d.yaml", overrides=list(overrides))[0]
 
-
-def load_example(name):
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location(name, ROOT / "examples" / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def theta_star(g, gamma=2 / 3, b=1.0, E=1.0, a_u2=0.0):
