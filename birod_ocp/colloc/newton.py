@@ -21,10 +21,7 @@ import numpy as np
 
 from .transcription import Transcription
 
-__all__ = ["NewtonSystem", "NEWTON_STATUSES"]
-
-NEWTON_STATUSES = ("Newton_Converged", "Newton_Max_Iter", "Newton_Line_Search_Failed",
-                   "Newton_Singular", "Newton_Invalid_Number", "Newton_Out_Of_Bounds")
+__all__ = ["NewtonSystem"]
 
 
 class NewtonSystem:
@@ -64,11 +61,8 @@ class NewtonSystem:
         # boundary rows w.r.t. (X_00, X_N, W_0), with their structural sparsity (a dense block would
         # couple the first and last columns and fill the factorisation)
         r0 = N * R + (N - 1) * nw
-        fn = b.functions()
-        xs, wsc = ca.DM(b.x_scale), ca.DM(b.w_scale)
         ra = ca.SX.sym("xa", nx), ca.SX.sym("xb", nx), ca.SX.sym("w", nw), ca.SX.sym("p", b.np)
-        rfun = fn["r"](ca.diag(xs) @ ra[0], ca.diag(xs) @ ra[1], ca.diag(wsc) @ ra[2] if nw else ra[2], ra[3])
-        Jr_expr = ca.jacobian(rfun / ca.DM(b.r_scale), ca.vertcat(*ra[:3]))
+        Jr_expr = ca.jacobian(tr.boundary_fn(*ra), ca.vertcat(*ra[:3]))  # the NLP's own scaled r
         Jr = ca.Function("newton_bc", list(ra), [Jr_expr])
         br, bcn = (np.asarray(v) for v in Jr_expr.sparsity().get_triplet())
         bc_cols = np.concatenate([np.arange(nx), N * blk + np.arange(nx), ow + np.arange(nw)])
@@ -94,7 +88,6 @@ class NewtonSystem:
         self._step = ca.Function("newton_step", [V, P], [-ca.solve(J, g, "qr"), g])
         self._g = ca.Function("newton_g", [V, P], [g])
         self.jacobian_fn = ca.Function("newton_jacobian", [V, P], [J])
-        self.nnz = int(sp.nnz())
 
     def _eval(self, V, p):
         """(Newton direction, residual) at V; the direction is NaN where the factorisation fails."""
@@ -104,9 +97,15 @@ class NewtonSystem:
             res, dV = np.array(self._g(V, p)).ravel(), np.full(V.shape, np.nan)
         return dV, res
 
+    def _decreases(self, r, t: float, phi0: float) -> bool:
+        """Armijo's sufficient decrease of ||g||^2 for a step of length t (the Newton direction's
+        slope is -2 phi0)."""
+        return bool(np.all(np.isfinite(r)) and r @ r <= (1.0 - 2 * self.ARMIJO * t) * phi0)
+
     def solve(self, V0, p, ftol: float, max_iter: int = 50, floor_tol: float | None = None):
         """Damped Newton from V0 (scaled). Returns (V, stats) with stats['return_status'] one of
-        NEWTON_STATUSES, 'iter_count', 'max_residual' (of g), 't_wall_s'.
+        Newton_Converged, _Max_Iter, _Line_Search_Failed, _Singular, _Invalid_Number, _Out_Of_Bounds
+        (messages in birod_ocp.result), 'iter_count', 'max_residual' (of g), 't_wall_s'.
 
         Converged: max |g| <= ftol, or max |g| <= floor_tol (default 10 ftol) when a full step no
         longer reduces ||g|| -- the rounding floor of an ill-conditioned system (measured: a
@@ -133,11 +132,10 @@ class NewtonSystem:
             trial = V + dV                       # full step: its own step is computed with its residual
             dV_t, rt = self._eval(trial, p)
             t = 1.0
-            if not (np.all(np.isfinite(rt)) and rt @ rt <= (1.0 - 2 * self.ARMIJO) * phi0) \
-                    and np.abs(res).max() <= floor_tol:
+            if not self._decreases(rt, t, phi0) and np.abs(res).max() <= floor_tol:
                 status = "Newton_Converged"      # at the rounding floor, already within floor_tol
                 break
-            while not (np.all(np.isfinite(rt)) and rt @ rt <= (1.0 - 2 * self.ARMIJO * t) * phi0):
+            while not self._decreases(rt, t, phi0):
                 t *= 0.5
                 if t < self.MIN_STEP:
                     break

@@ -131,12 +131,12 @@ class Solver:
             raise ValueError(f"expected {b.np} parameter values {b.p_names}, got {p.shape}")
         args = {"p": p, "lbx": self.tr.lbx, "ubx": self.tr.ubx, "lbg": self.tr.lbg, "ubg": self.tr.ubg}
         kind = "cold"
-        if isinstance(guess, SolveResult) and guess.raw is not None and np.size(guess.raw["x"]) != self.tr.nv:
-            return SolveResult.failed("invalid_guess", f"The warm-start result has {np.size(guess.raw['x'])} unknowns, "
-                                      f"this NLP {self.tr.nv} (another mesh or problem). Pass "
-                                      "birod_ocp.accuracy.estimate.trajectory_guess(result) to start from its "
-                                      "trajectory instead.", self.size, self.build_s)
         if isinstance(guess, SolveResult) and guess.raw is not None:
+            if np.size(guess.raw["x"]) != self.tr.nv:
+                return SolveResult.failed("invalid_guess", f"The warm-start result has {np.size(guess.raw['x'])} "
+                                          f"unknowns, this NLP {self.tr.nv} (another mesh or problem). Pass "
+                                          "birod_ocp.accuracy.estimate.trajectory_guess(result) to start from its "
+                                          "trajectory instead.", self.size, self.build_s)
             args.update(x0=guess.raw["x"], lam_x0=guess.raw["lam_x"], lam_g0=guess.raw["lam_g"])
             kind = "warm"
         else:
@@ -167,7 +167,7 @@ class Solver:
         if newton is not None:
             res.fallback = newton
             res.timing["newton_s"] = newton["solve_s"]
-            res.message += f" (Newton ended with {newton['status']} first; IPOPT solved from the same start.)"
+            res.message += f" (Newton ended with {newton['status']} first; IPOPT then ran from the same start.)"
         return res
 
     def _objective(self, V, p) -> float:

@@ -68,6 +68,15 @@ class Transcription:
         return ca.Function("interval", [Xs, Zs, w, p, s0, h], outs,
                            ["X", "Z", "w", "p", "s0", "h"], ["col", "alg", "xend", "quad", "c"])
 
+    def _boundary_function(self) -> ca.Function:
+        """Boundary residuals r / r_scale of the scaled (X_00, X_N, W_0, p), SX."""
+        b = self.bvp
+        xa, xb, w, p = ca.SX.sym("xa", b.nx), ca.SX.sym("xb", b.nx), ca.SX.sym("w", b.nw), ca.SX.sym("p", b.np)
+        xs = ca.DM(b.x_scale)
+        W = ca.diag(ca.DM(b.w_scale)) @ w if b.nw else w
+        r = b.functions()["r"](ca.diag(xs) @ xa, ca.diag(xs) @ xb, W, p) / ca.DM(b.r_scale)
+        return ca.Function("boundary", [xa, xb, w, p], [r], ["xa", "xb", "w", "p"], ["r"])
+
     def _build(self):
         b, d, N = self.bvp, self.scheme.degree, self.N
         nx, nz, nw = b.nx, b.nz, b.nw
@@ -94,7 +103,8 @@ class Transcription:
         xs, ws = ca.DM(b.x_scale), ca.DM(b.w_scale)
         xa, xb = ca.diag(xs) @ Xc[:, 0], ca.diag(xs) @ XN
         W = ca.diag(ws) @ w if nw else w
-        r = fn["r"](xa, xb, W, P) / ca.DM(b.r_scale)
+        self.boundary_fn = self._boundary_function()
+        r = self.boundary_fn(Xc[:, 0], XN, w, P)
         per = ca.vertcat(ca.reshape(col, nx * d, N), ca.reshape(alg, nz * d, N), cont)
         wcon = Wc[:, 1:] - Wc[:, :-1] if N > 1 else ca.MX(nw, 0)
         self.ng_eq = per.numel() + wcon.numel() + b.nr
