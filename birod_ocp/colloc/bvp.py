@@ -16,7 +16,7 @@ dimensionless residuals used for the success check.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np

@@ -6,6 +6,7 @@ import casadi as ca
 import numpy as np
 
 from ..colloc.bvp import BVP, Guess
+from ..growth import growth_maps
 
 __all__ = ["Model", "Builder", "consistent_z", "sample_outputs"]
 
@@ -117,6 +118,14 @@ class Model:
         t0 = self.data["growth"]["time"]
         self.parameters = {"t": t0} if self._uses_time() else {}
         return b.parameter("t") if self.parameters else t0
+
+    def begin_build(self):
+        """What every model's physics starts from: a fresh Builder (self.B), s0 = L0- sigma, the
+        growth time t (growth_time) and the growth maps of s0 (growth.growth_maps)."""
+        b = self.B = Builder()
+        s0 = self.L0m * b.s
+        t = self.growth_time(b)
+        return b, s0, t, growth_maps(self.data, s0, t)
 
     # to implement --------------------------------------------------------------------------------
     def bvp(self) -> BVP:

@@ -14,9 +14,8 @@ import casadi as ca
 import numpy as np
 
 from ..colloc.bvp import Guess
-from ..growth import growth_maps
 from ..laws import tension_law
-from .base import Builder, Model, sample_outputs
+from .base import Model, sample_outputs
 
 __all__ = ["LineModel"]
 
@@ -35,10 +34,7 @@ class LineModel(Model):
     # -- physics -------------------------------------------------------------------------------
     def _build(self):
         d, L0m = self.data, self.L0m
-        b = self.B = Builder()
-        s0 = L0m * b.s
-        t = self.growth_time(b)
-        gm_ = growth_maps(d, s0, t)
+        b, s0, t, gm_ = self.begin_build()
         g = gm_.g
         law = {"minus": None if self.inext["minus"] else tension_law(d["rods"]["minus"], s0, t),
                "plus": None if self.inext["plus"] else tension_law(d["rods"]["plus"], gm_.s0_plus, t)}

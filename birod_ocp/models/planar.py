@@ -20,7 +20,7 @@ from ..colloc.bvp import Guess
 from ..growth import growth_maps
 from ..kinematics import planar_reference, planar_resultants, planar_substrains
 from ..laws import planar_rod_law
-from .base import Builder, Model, sample_outputs
+from .base import Model, sample_outputs
 
 __all__ = ["PlanarModel"]
 
@@ -48,10 +48,7 @@ class PlanarModel(Model):
     # -- physics -------------------------------------------------------------------------------
     def _build(self):
         d, L0m = self.data, self.L0m
-        b = self.B = Builder()
-        s0 = L0m * b.s
-        t = self.growth_time(b)
-        gm_ = growth_maps(d, s0, t)
+        b, s0, t, gm_ = self.begin_build()
         g = gm_.g
         a = d["attachment"]["distance"].casadi(t=t)
         rods = d["rods"]

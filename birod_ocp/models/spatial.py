@@ -22,10 +22,9 @@ import casadi as ca
 import numpy as np
 
 from ..colloc.bvp import Guess
-from ..growth import growth_maps
 from ..laws import tension_energy, tension_law
 from . import spatial_kinematics as K
-from .base import Builder, Model, sample_outputs
+from .base import Model, sample_outputs
 
 __all__ = ["SpatialModel"]
 
@@ -50,10 +49,7 @@ class SpatialModel(Model):
 
     def _build(self):
         d, L0m = self.data, self.L0m
-        b = self.B = Builder()
-        s0 = L0m * b.s
-        t = self.growth_time(b)
-        gm_ = growth_maps(d, s0, t)
+        b, s0, t, gm_ = self.begin_build()
         gm, gp = gm_.dS_minus, gm_.dS_plus  # g^+- = dS^+-/ds0 (6.1)
         att = d["attachment"]
         a = att["distance"].casadi(t=t)
