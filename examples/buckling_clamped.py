@@ -27,7 +27,7 @@ import numpy as np
 
 from birod_ocp import Problem, load_scenes
 from birod_ocp.colloc.bvp import Guess
-from birod_ocp.post.plots import draw_shape
+from birod_ocp.post.plots import draw_shape, save_figure
 
 ROOT = Path(__file__).resolve().parents[1]
 DELTA_OVER_EULER = [0.5, 0.9, 0.97, 1.02, 1.05, 1.1, 1.3, 1.6, 2.0]  # delta / delta_E
@@ -98,10 +98,7 @@ def main(out_dir=ROOT / "examples" / "out"):
                       fontsize="medium")
     axes[2].set_aspect("auto")
     fig.suptitle("Clamped-clamped birod buckling (Sec. 5.4): both directions")
-    fig.tight_layout()
-    path = out_dir / "buckling_clamped.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    path = save_figure(fig, out_dir / "buckling_clamped.png")
     out = dict(P_critical=P_c, P_euler=P_euler, P_extensible=P_ext, K=K, k=k, deltas=deltas,
                max_abs_y_up=[abs(r["y_mid"]) for r in up], max_abs_y_down=[abs(r["y_mid"]) for r in down],
                y_up=up[-1]["y_mid"], y_down=down[-1]["y_mid"],

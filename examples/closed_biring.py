@@ -22,7 +22,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from birod_ocp import Problem, load_scenes
-from birod_ocp.post.plots import draw_shape
+from birod_ocp.post.plots import draw_shape, save_figure
 
 ROOT = Path(__file__).resolve().parents[1]
 E_PLUS = [1e-2, 1e-1, 1.0, 10.0, 100.0]
@@ -96,10 +96,7 @@ def main(out_dir=ROOT / "examples" / "out"):
     for ax, (title, d) in zip(axes[1:], shapes.items()):
         draw_shape(ax, d, Lu, legend=ax is axes[1])
         ax.set_title(title)
-    fig.tight_layout()
-    path = out_dir / "closed_biring.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    path = save_figure(fig, out_dir / "closed_biring.png")
     worst = max(abs(r["radius_shape"] / r["radius_5_45"] - 1) for r in rows)
     print(f"wrote {path}; ring radius vs (5.45): max relative deviation {worst:.1e}; max |alpha - 1| "
           f"{max(r['max_abs_alpha_minus_1'] for r in rows):.1e}; fitting biring energy {fit['elastic_energy']:.1e}")

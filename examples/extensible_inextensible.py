@@ -23,6 +23,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from birod_ocp import Problem, load_scenes
+from birod_ocp.post.plots import save_figure
 
 ROOT = Path(__file__).resolve().parents[1]
 G_SWEEP = np.linspace(0.8, 1.25, 10)
@@ -76,10 +77,7 @@ def main(out_dir=ROOT / "examples" / "out"):
     for ax in (a1, a2):
         ax.legend()
     fig.suptitle("Extensible-inextensible birod (Sec. 5.2.3): minus rod inextensible")
-    fig.tight_layout()
-    path = out_dir / "extensible_inextensible.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    path = save_figure(fig, out_dir / "extensible_inextensible.png")
     out = dict(g=G_SWEEP, uhat2=np.array(uhat), uhat2_5_34=u_ref, K=np.array(K), K_5_34=K_ref,
                beta=res.summary["beta"], u2_loaded=u2, u2_loaded_expected=u_s + END_MOMENT / K_s)
     err = max(np.max(np.abs(out["uhat2"] / u_ref - 1)), np.max(np.abs(out["K"] / K_ref - 1)))

@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from birod_ocp.models.homogeneous import potential, reduced_lagrangian
+from birod_ocp.post.plots import save_figure
 
 GAMMA = 2 / 3  # twist ratio of every figure of Sec. 7
 
@@ -135,10 +136,7 @@ def branch_figures(prob, branches, out_dir, stem, ks, a=1.0, const_order=("right
         shape3d(fig.add_subplot(len(const_order), 3, 3 * i + 3, projection="3d"), d, spokes=48)
     fig.suptitle(f"{title}: constant-angle equilibria")
     fig.subplots_adjust(left=0.07, right=0.97, bottom=0.05, top=0.93, wspace=0.3, hspace=0.35)
-    p = out_dir / f"{stem}_constant.png"
-    fig.savefig(p, dpi=100)
-    plt.close(fig)
-    paths.append(p)
+    paths.append(save_figure(fig, out_dir / f"{stem}_constant.png", dpi=100, tight=False))
     osc = {b.k: b for b in branches if b.k and b.result is not None and b.result.success}
     fig = plt.figure(figsize=(4.2 * len(ks), 8))
     for j, k in enumerate(ks):
@@ -155,10 +153,7 @@ def branch_figures(prob, branches, out_dir, stem, ks, a=1.0, const_order=("right
         shape3d(fig.add_subplot(2, len(ks), len(ks) + j + 1, projection="3d"), d, spokes=48)
     fig.suptitle(f"{title}: equilibria oscillating k times about theta = 0")
     fig.subplots_adjust(left=0.06, right=0.97, bottom=0.05, top=0.9, wspace=0.35, hspace=0.25)
-    p = out_dir / f"{stem}_oscillating.png"
-    fig.savefig(p, dpi=100)
-    plt.close(fig)
-    paths.append(p)
+    paths.append(save_figure(fig, out_dir / f"{stem}_oscillating.png", dpi=100, tight=False))
     return paths
 
 

@@ -28,6 +28,7 @@ from fig12_18_common import GAMMA, overrides, v76, v_paper  # noqa: E402
 from birod_ocp import load_scenes  # noqa: E402
 from birod_ocp.models.homogeneous import classify_potential  # noqa: E402
 from birod_ocp.models.spatial import SpatialModel  # noqa: E402
+from birod_ocp.post.plots import save_figure  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 GS = (0.75, 1.0, 2.0, 3.0, 4.0, 5.0)
@@ -78,10 +79,7 @@ def main(out_dir=ROOT / "examples" / "out"):
         ax.legend(fontsize="small")
         out["panels"][name] = {"U2": U2, "phi": phi, "rows": rows}
     fig.suptitle(r"Fig. 12: V($\theta$) from the sub-rods' energy (lines) and (7.6) (dots), $\Gamma$ = 2/3")
-    fig.tight_layout()
-    path = out_dir / "fig12_potential.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    path = save_figure(fig, out_dir / "fig12_potential.png", dpi=110)
     # panel (c) with the twist carried by the polar angles instead of u3: phi+- = w s0 with
     # dphi-/dS- = w and dphi+/dS+ = w/g (S+ = g s0), the same as u3-+ = w
     w = float(np.tan(PANELS["c"][1]) / GAMMA)  # a = 1: u3 = Uhat3/(g Gamma) = tan(phi)/Gamma

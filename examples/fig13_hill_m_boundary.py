@@ -27,6 +27,7 @@ from fig12_18_common import GAMMA, overrides  # noqa: E402
 from birod_ocp import load_scenes  # noqa: E402
 from birod_ocp.models.homogeneous import classify_potential, reduced_lagrangian  # noqa: E402
 from birod_ocp.models.spatial import SpatialModel  # noqa: E402
+from birod_ocp.post.plots import save_figure  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 GAMMAS = (0.5, GAMMA, 0.8, 1.0)
@@ -94,10 +95,7 @@ def main(out_dir=ROOT / "examples" / "out"):
     ax.set_title("Fig. 13: hill (light) / M (dark; darkest: maxima beyond $\\pm\\pi/2$)\n"
                  "regions classified from the model's V; boundary $V''(0)=0$ vs (7.9)", fontsize=9)
     ax.legend(fontsize="small", loc="lower left")
-    fig.tight_layout()
-    path = out_dir / "fig13_hill_m_boundary.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    path = save_figure(fig, out_dir / "fig13_hill_m_boundary.png", dpi=110)
     print(f"wrote {path}")
     for Gamma, b in out["boundary"].items():
         print(f"Gamma = {Gamma:.4g}: max |Uhat2_model - (7.9)| = {b['max_abs_diff']:.2e} over {b['g'].size} g")

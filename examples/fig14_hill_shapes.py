@@ -26,7 +26,7 @@ from fig12_18_common import Potential, reference_rod  # noqa: E402
 
 from birod_ocp import Problem, load_scenes  # noqa: E402
 from birod_ocp.models.homogeneous import classify_potential  # noqa: E402
-from birod_ocp.post.plots import draw_shape3d  # noqa: E402
+from birod_ocp.post.plots import draw_shape3d, save_figure  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = {1: dict(g=1.0, U2=0.0, U3=0.0), 2: dict(g=1.25, U2=0.0, U3=0.0), 3: dict(g=1.0, U2=0.0, U3=0.2)}
@@ -98,9 +98,7 @@ def main(out_dir=ROOT / "examples" / "out"):
     fig.suptitle("Fig. 14: hill-shaped V - the single unloaded equilibrium (solid: minus blue, plus red, "
                  "spokes grey); dotted, beside it: the sub-rods' reference shapes")
     fig.subplots_adjust(left=0.04, right=0.98, bottom=0.04, top=0.93, wspace=0.15, hspace=0.25)
-    path = out_dir / "fig14_hill_shapes.png"
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    path = save_figure(fig, out_dir / "fig14_hill_shapes.png", dpi=90, tight=False)
     # Example 3 with twisted polar angles instead of intrinsic twist
     prob = Problem(scenes["fig14-ex3-1-polar"])
     res = prob.solve()

@@ -14,6 +14,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from birod_ocp import Problem, load_scenes
+from birod_ocp.post.plots import save_figure
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -42,10 +43,7 @@ def main(out_dir=ROOT / "examples" / "out"):
     ax.set_ylabel(r"birod stiffness $\mu/\mu^-$")
     ax.set_title(r"Fig. 7: neo-Hookean birod, $\mu^+/\mu^- = 1$")
     ax.legend()
-    fig.tight_layout()
-    path = out_dir / "fig7_stiffening.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    path = save_figure(fig, out_dir / "fig7_stiffening.png")
     err = float(np.max(np.abs(vals / closed - 1)))
     print(f"wrote {path}; max relative deviation from (4.14): {err:.1e}")
     return path, err

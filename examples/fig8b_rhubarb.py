@@ -14,6 +14,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from birod_ocp import Problem, load_scenes
+from birod_ocp.post.plots import save_figure
 
 ROOT = Path(__file__).resolve().parents[1]
 NUS = (0.0, 0.5, 1.0, 2.0)
@@ -44,10 +45,7 @@ def main(out_dir=ROOT / "examples" / "out"):
     ax.set_yscale("log")
     ax.set_title(r"Fig. 8b: rhubarb stalk, $\mu^+/\mu^- = 0.01$, $\mathcal{A}^+ + \mathcal{A}^- = 1$")
     ax.legend()
-    fig.tight_layout()
-    path = out_dir / "fig8b_rhubarb.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    path = save_figure(fig, out_dir / "fig8b_rhubarb.png")
     print(f"wrote {path}")
     return path, gs, curves
 

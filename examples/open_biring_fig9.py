@@ -22,7 +22,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from birod_ocp import Problem, load_scenes
-from birod_ocp.post.plots import draw_shape
+from birod_ocp.post.plots import draw_shape, save_figure
 
 ROOT = Path(__file__).resolve().parents[1]
 A_DIST = 0.1                       # a; section radius a/2
@@ -84,10 +84,7 @@ def plot_curve(out_dir, E, u, flat, marks, scene):
     ax.set_ylabel(rf"reference curvature $\hat u_2$ [1/{scene.data['units']['length']}]")
     ax.set_title(r"Fig. 9B: open biring, $R^+ = 1$, $R^- = 0.9$, $a = 0.1$")
     ax.legend(fontsize="small")
-    fig.tight_layout()
-    path = out_dir / "open_biring_fig9b.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    path = save_figure(fig, out_dir / "open_biring_fig9b.png")
     return path
 
 
@@ -97,10 +94,7 @@ def plot_shapes(out_dir, shapes, Lu):
         draw_shape(ax, data, Lu, legend=name == "I")
         ax.set_title(rf"{name}: $E^+$ = {Ep:g}, $\hat u_2$ = {up:.3f}")
     fig.suptitle("Fig. 9C: reference open birings (clamped at the dot)")
-    fig.tight_layout()
-    path = out_dir / "open_biring_fig9c.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    path = save_figure(fig, out_dir / "open_biring_fig9c.png")
     return path
 
 

@@ -23,6 +23,7 @@ import yaml
 
 from birod_ocp import load_scenes
 from birod_ocp.sweep import run_sweep
+from birod_ocp.post.plots import save_figure
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -71,10 +72,7 @@ def main(out_dir=ROOT / "examples" / "out", steps=None, overrides=()):
     a3.legend(fontsize=7)
     a3.set_title("strip shapes (clamped at the origin)")
     fig.suptitle("Heated bilayer: birod vs Timoshenko's linear law")
-    fig.tight_layout()
-    path = out_dir / "sweep_bimetal.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    path = save_figure(fig, out_dir / "sweep_bimetal.png", dpi=110)
     print(f"wrote {path}; |uhat2|/u_Timo = {ratio[1]:.5f} at dT = {dT[1]:g}, {ratio[-1]:.4f} at dT = {dT[-1]:g}")
     return path, dT, u_birod, u_timo, res
 

@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # the working tree, not an installed copy
 
 from birod_ocp import load_scenes  # noqa: E402
-from birod_ocp.post.plots import draw_shape3d  # noqa: E402
+from birod_ocp.post.plots import draw_shape3d, save_figure  # noqa: E402
 from birod_ocp.sweep import run_sweep  # noqa: E402
 
 GAMMA = 2 / 3
@@ -72,10 +72,7 @@ def main(out_dir=ROOT / "examples" / "out", overrides=()):
         a2 = fig.add_subplot(1, 2, 2, projection="3d")
         draw_shape3d(a2, data, scene.data["units"]["length"])
         a2.set_title(f"branch 1 at g = {helix[-1].parameter:g}", fontsize=9)
-    fig.tight_layout()
-    path = out_dir / "sweep_pitchfork_3d.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    path = save_figure(fig, out_dir / "sweep_pitchfork_3d.png", dpi=110)
     print(f"wrote {path}; branch points at g = " + ", ".join(f"{p:.7f}" for p in bps))
     return path, res, bps
 

@@ -21,6 +21,7 @@ import numpy as np
 
 from birod_ocp import load_scenes
 from birod_ocp.sweep import run_sweep
+from birod_ocp.post.plots import save_figure
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -62,10 +63,7 @@ def main(out_dir=ROOT / "examples" / "out", overrides=()):
     a2.set_aspect("equal")
     a2.legend(fontsize=8)
     a2.set_title("shapes (clamped at both ends)")
-    fig.tight_layout()
-    path = out_dir / "sweep_snap_arch.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    path = save_figure(fig, out_dir / "sweep_snap_arch.png", dpi=110)
     print(f"wrote {path}; folds at t = " + ", ".join(f"{e['parameter']:.6f}" for e in folds))
     return path, folds, res, h
 

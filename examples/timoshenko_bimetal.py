@@ -22,7 +22,7 @@ import numpy as np
 import yaml
 
 from birod_ocp import Problem, load_scenes
-from birod_ocp.post.plots import draw_shape
+from birod_ocp.post.plots import draw_shape, save_figure
 
 ROOT = Path(__file__).resolve().parents[1]
 DELTA_T = [1, 2, 5, 10, 20, 50, 100, 200, 500]
@@ -68,10 +68,7 @@ def main(out_dir=ROOT / "examples" / "out"):
     draw_shape(a2, prob.samples(res, 201), Lu)
     a2.set_title(rf"strip at $\Delta T$ = {dTs[-1]:g} {Tu} (clamped at the dot)")
     fig.suptitle("Timoshenko's bimetallic strip (Sec. 5.3)")
-    fig.tight_layout()
-    path = out_dir / "timoshenko_bimetal.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    path = save_figure(fig, out_dir / "timoshenko_bimetal.png")
     print(f"wrote {path}; |uhat2|/u_Timo from {ratios[0]:.7f} (dT = {dTs[0]:g}) to {ratios[-1]:.5f} (dT = {dTs[-1]:g})")
     return path, dTs, ratios
 

@@ -41,11 +41,19 @@ def _curves(ax, x, curves, xlabel: str, ylabel: str, title: str) -> None:
     ax.legend()
 
 
+def save_figure(fig, path, dpi: int = 120, tight: bool = True) -> Path:
+    """Lay out (tight=False: keep the figure's own subplots_adjust), write and close a figure (the
+    CLI's plots and the examples); returns the path."""
+    if tight:
+        fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return Path(path)
+
+
 def _save(fig, out_dir: Path, name: str, title: str) -> list[str]:
     fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(Path(out_dir) / name, dpi=120)
-    plt.close(fig)
+    save_figure(fig, Path(out_dir) / name)
     return [name]
 
 
