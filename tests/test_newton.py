@@ -72,6 +72,8 @@ def test_auto_falls_back_to_ipopt_and_says_so():
     assert res.method == "ipopt" and res.fallback["status"].startswith("Newton_")
     assert "Newton ended with" in res.message
     assert res.to_dict()["fallback"]["status"] == res.fallback["status"]
+    # both solves meet residuals <= 1e-12 (the scene tolerance) on the same NLP; 1e-9 leaves three
+    # orders of magnitude for the conditioning of this small system
     assert res.summary["end_position"] == pytest.approx(ref.summary["end_position"], abs=1e-9)
 
 
