@@ -28,7 +28,8 @@ from collections.abc import Iterable
 import casadi as ca
 import numpy as np
 
-__all__ = ["Expr", "ExprError", "parse", "constant", "FUNCTIONS", "CONSTANTS"]
+__all__ = ["Expr", "ExprError", "parse", "constant", "parameter", "with_params", "nominal", "FUNCTIONS",
+           "CONSTANTS"]
 
 
 class ExprError(ValueError):
@@ -221,12 +222,17 @@ class Expr:
     and numbers or other Exprs.
     """
 
-    __slots__ = ("_text", "_ast", "_symbols", "_value")
+    __slots__ = ("_text", "_ast", "_symbols", "_value", "_params")
 
-    def __init__(self, text: str, ast, symbols: Iterable[str]):
+    def __init__(self, text: str, ast, symbols: Iterable[str], params=None):
         object.__setattr__(self, "_text", text)
         object.__setattr__(self, "_ast", ast)
         object.__setattr__(self, "_symbols", frozenset(symbols))
+        # NLP parameters among the symbols, with their nominal (scene) values: evaluate() and
+        # casadi() use these values unless the caller passes the symbol (a CasADi parameter)
+        params = dict(params or {})
+        object.__setattr__(self, "_params", tuple(sorted((k, float(v)) for k, v in params.items()
+                                                         if k in self._symbols)))
         value = None
         if not self._symbols:
             with np.errstate(all="ignore"):
@@ -243,7 +249,12 @@ class Expr:
         return self
 
     def __reduce__(self):
-        return (_rebuild, (self._text, self._ast, tuple(sorted(self._symbols))))
+        return (_rebuild, (self._text, self._ast, tuple(sorted(self._symbols)), self._params))
+
+    @property
+    def params(self) -> dict:
+        """{parameter name: nominal value} of the NLP parameters this expression uses."""
+        return dict(self._params)
 
     @property
     def text(self) -> str:
@@ -269,7 +280,14 @@ class Expr:
                             f"{', '.join(sorted(self._symbols))}")
         return self._value
 
-    def _env(self, env):
+    def _env(self, env, symbolic: bool = False):
+        given = env
+        env = dict(self._params, **env)
+        if symbolic and any(isinstance(v, (ca.SX, ca.MX)) for v in given.values()):
+            baked = [k for k, _ in self._params if k not in given]
+            if baked:  # a symbolic build must receive every parameter, never bake in its value
+                raise ExprError(f"expression {self._text!r} uses the NLP parameter(s) "
+                                f"{', '.join(baked)}, which the CasADi build did not pass")
         missing = self._symbols - env.keys()
         if missing:
             raise ExprError(f"expression {self._text!r} needs a value for "
@@ -297,7 +315,7 @@ class Expr:
         The result has the type of the first SX/MX argument (a constant expression is
         returned as such a constant), or DM when no symbolic argument is given.
         """
-        used = self._env(env)
+        used = self._env(env, symbolic=True)
         out = _build(self._ast, used, ca.DM, _casadi_call)
         kinds = [type(v) for v in env.values() if isinstance(v, (ca.SX, ca.MX))]
         target = kinds[0] if kinds else ca.DM
@@ -310,7 +328,7 @@ class Expr:
         return self._text
 
     def __eq__(self, other):
-        return isinstance(other, Expr) and self._ast == other._ast
+        return isinstance(other, Expr) and self._ast == other._ast and self._params == other._params
 
     def __hash__(self):
         return hash(self._ast)
@@ -325,7 +343,7 @@ class Expr:
             if math.isfinite(folded.value):
                 return constant(folded.value)
         return Expr(f"({a._text}) {'**' if op == '^' else op} ({b._text})", ast,
-                    a._symbols | b._symbols)
+                    a._symbols | b._symbols, dict(a._params + b._params))
 
     def __add__(self, o): return self._combine("+", o)
     def __radd__(self, o): return self._combine("+", o, True)
@@ -339,11 +357,32 @@ class Expr:
     def __rpow__(self, o): return self._combine("^", o, True)
 
     def __neg__(self):
-        return Expr(f"-({self._text})", ("neg", self._ast), self._symbols)
+        return Expr(f"-({self._text})", ("neg", self._ast), self._symbols, dict(self._params))
 
 
-def _rebuild(text, ast, symbols):
-    return Expr(text, ast, symbols)
+def _rebuild(text, ast, symbols, params=()):
+    return Expr(text, ast, symbols, dict(params))
+
+
+def parameter(name: str, value: float) -> Expr:
+    """The NLP parameter ``name`` with nominal value ``value`` (a scene value made symbolic)."""
+    return Expr(name, ("sym", name), (name,), {name: value})
+
+
+def with_params(expr: Expr, params: dict) -> Expr:
+    """``expr`` with the parameter bindings it uses among ``params`` attached."""
+    used = {k: v for k, v in params.items() if k in expr.symbols}
+    return expr if not used else Expr(expr.text, expr.ast, expr.symbols, dict(expr.params, **used))
+
+
+def nominal(value):
+    """A scene number, or a constant/parameter Expr at its nominal value, as a float; lists
+    elementwise (scales, guesses and load numbers are computed at the scene's values)."""
+    if isinstance(value, (list, tuple)):
+        return [nominal(v) for v in value]
+    if isinstance(value, Expr):
+        return float(value.evaluate())
+    return value if value is None else float(value)
 
 
 def constant(value: float) -> Expr:

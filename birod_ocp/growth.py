@@ -27,7 +27,8 @@ class GrowthMaps:
     g: object           # (3.6)
 
 
-def growth_maps(scene_data: dict, s0: ca.SX, t) -> GrowthMaps:
+def growth_maps(scene_data: dict, s0: ca.SX, env: dict) -> GrowthMaps:
+    """The maps at s0; ``env``: the growth time 't' and the NLP parameters by name."""
     gr, att = scene_data["growth"], scene_data.get("attachment") or {}
     gluing = att.get("gluing") or {"kind": "proportional"}
     x = ca.SX.sym("s0")  # G0' is taken with respect to a pure symbol, then composed with s0
@@ -37,7 +38,7 @@ def growth_maps(scene_data: dict, s0: ca.SX, t) -> GrowthMaps:
         rods = scene_data["rods"]
         G0x = rods["plus"]["length"] / rods["minus"]["length"] * x
     G0, dG0 = (ca.substitute(e, x, s0) for e in (G0x, ca.jacobian(G0x, x)))
-    gm = gr["minus"]["stretch"].casadi(s0=s0, t=t)
-    gp = gr["plus"]["stretch"].casadi(s0=G0, t=t)
+    gm = gr["minus"]["stretch"].casadi(**{**env, "s0": s0})
+    gp = gr["plus"]["stretch"].casadi(**{**env, "s0": G0})
     dSm, dSp = gm, gp * dG0
     return GrowthMaps(s0, G0, gm, gp, dSm, dSp, dSp / dSm)

@@ -55,10 +55,11 @@ class Fung:
         return 3 * self.mu
 
 
-def tension_law(rod: dict, s0, t):
-    """The tension law of a normalized rod entry at (s0, t)."""
+def tension_law(rod: dict, s0, env: dict):
+    """The tension law of a normalized rod entry at s0; ``env``: the growth time 't' and the
+    NLP parameters by name (numbers or CasADi symbols)."""
     law = rod["tension_law"]
-    env = {"s0": s0, "t": t}
+    env = {**env, "s0": s0}
     kind = law["kind"]
     if kind == "linear":
         return Linear(rod["stiffness"]["stretch"].casadi(**env))
@@ -98,8 +99,8 @@ class LinearBending:
         return self.EI
 
 
-def bending_law(rod: dict, s0, t, component: str = "u2", stiffness: str = "bend"):
-    env = {"s0": s0, "t": t}
+def bending_law(rod: dict, s0, env: dict, component: str = "u2", stiffness: str = "bend"):
+    env = {**env, "s0": s0}
     return LinearBending(rod["stiffness"][stiffness].casadi(**env), rod["intrinsic"][component].casadi(**env))
 
 
@@ -131,7 +132,7 @@ class PlanarRodLaw:
         return vals + (list(vars(self.tension).values()) if self.tension is not None else [])
 
 
-def planar_rod_law(rod: dict, s0, t, inextensible: bool) -> PlanarRodLaw:
+def planar_rod_law(rod: dict, s0, env: dict, inextensible: bool) -> PlanarRodLaw:
     C = rod["stiffness"].get("coupling")
-    return PlanarRodLaw(None if inextensible else tension_law(rod, s0, t), bending_law(rod, s0, t),
-                        C.casadi(s0=s0, t=t) if C is not None and not inextensible else 0.0)
+    return PlanarRodLaw(None if inextensible else tension_law(rod, s0, env), bending_law(rod, s0, env),
+                        C.casadi(**{**env, "s0": s0}) if C is not None and not inextensible else 0.0)

@@ -3,6 +3,7 @@ parameters and warm starts (sweeps and design drive this object, not the physics
 from __future__ import annotations
 
 import logging
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -14,8 +15,9 @@ from .models.line import LineModel
 from .models.planar import PlanarModel
 from .models.spatial import SpatialModel
 from .result import SolveResult
+from .scene.parameters import canonical
 
-__all__ = ["Problem", "MODELS", "solve_scene", "ModelNotAvailable"]
+__all__ = ["Problem", "ProblemSpec", "MODELS", "solve_scene", "ModelNotAvailable"]
 log = logging.getLogger(__name__)
 
 MODELS = {"line": LineModel, "planar": PlanarModel, "spatial": SpatialModel}
@@ -33,11 +35,15 @@ class Problem:
     >>> res2 = prob.solve(p={"t": 2.0}, guess=res)   # new growth time, primal-dual warm start
     """
 
-    def __init__(self, scene, mesh=None):
+    def __init__(self, scene, mesh=None, parameters=()):
         if scene.model not in MODELS:
             raise ModelNotAvailable(f"model {scene.model!r} is not available in this version of birod_ocp "
                                     f"(available: {', '.join(sorted(MODELS))})")
+        keys = [k for k in map(canonical, parameters) if k != "t" and k not in scene.parameters]
+        if keys:  # key paths a driver varies: NLP parameters of this build (scene/parameters.py)
+            scene = scene.with_parameters(keys)
         self.scene = scene
+        self._mesh_arg = mesh
         self.model = MODELS[scene.model](scene)
         self.bvp = self.model.bvp_cached
         opts = scene.data["solve"]
@@ -53,14 +59,39 @@ class Problem:
     def parameter_names(self) -> tuple:
         return self.bvp.p_names
 
+    @property
+    def spec(self) -> "ProblemSpec":
+        """What rebuilds this problem in another process (picklable; see ProblemSpec)."""
+        return ProblemSpec(self.scene, tuple(n for n in self.bvp.p_names if n != "t"),
+                           None if self._mesh_arg is None else tuple(np.asarray(self._mesh_arg, float)))
+
     def parameters(self, p=None) -> np.ndarray:
+        """The NLP parameter vector (ordered as parameter_names) at the scene's values updated by
+        `p` ({name or key path: value}; 'growth.time' is 't'). A name this NLP does not have is a
+        KeyError (use Problem(scene, parameters=[...]) or promote it in the scene)."""
         vals = dict(self.model.parameters)
-        if p is not None:
+        if p:
+            p = {canonical(k): float(v) for k, v in p.items()}
             unknown = set(p) - set(vals)
             if unknown:
-                raise KeyError(f"unknown parameter(s) {sorted(unknown)}; this problem has {sorted(vals)}")
+                raise KeyError(f"unknown parameter(s) {sorted(unknown)}; this problem has {sorted(vals)}: "
+                               "build it with Problem(scene, parameters=[...]) or list the key in the "
+                               "scene's parameters: block")
             vals.update(p)
         return np.array([vals[n] for n in self.bvp.p_names], float)
+
+    def check_values(self, p: dict | None):
+        """Raise SceneError if the scene at parameter values `p` is outside the scene format's
+        domain (e.g. a negative stiffness): the scene re-validated with those values, cached."""
+        if not p:
+            return
+        ov = tuple(sorted(_override(canonical(k), float(v), self.scene) for k, v in p.items()))
+        cache = self.__dict__.setdefault("_checked", {})
+        if ov not in cache:
+            self.scene.with_overrides(ov)
+            cache[ov] = True
+            if len(cache) > 4096:
+                cache.clear()
 
     def solve(self, p: dict | None = None, guess=None, estimate: str = "defect") -> SolveResult:
         """Solve at parameters `p` (dict; default the scene's) from `guess` (a previous result:
@@ -68,6 +99,7 @@ class Problem:
         halved-mesh (Richardson) estimate of the mesh-point error (one extra solve on 2N intervals,
         whose NLP is built once and cached). A failed cold solve (no guess) is retried by
         homotopy from an easier scene unless solve.homotopy is off (birod_ocp.homotopy)."""
+        self.check_values(p)
         res = self.solver.solve(self.parameters(p), guess) if guess is not None else self._cold_start(p)
         res.error_estimate_method = "defect"
         if estimate == "halving" and res.success:
@@ -82,8 +114,8 @@ class Problem:
         equilibrium reached by loading), else a direct start from the model's guess, retried by
         homotopy if it fails -- unless solve.homotopy is off (birod_ocp.homotopy)."""
         auto = self.scene.data["solve"]["homotopy"]["mode"] == "auto"
-        t = (p or {}).get("t", self.scene.data["growth"]["time"])
-        load = self.model.load_number(t=t) if auto else 0.0
+        vals = dict(zip(self.bvp.p_names, self.parameters(p)))
+        load = self.model.load_number(t=vals.get("t"), values=vals) if auto else 0.0
         res, record = None, None
         if load > LOAD_CONTINUATION:  # large loads: load it quasi-statically
             res, record = solve_by_load_continuation(self, p, load)
@@ -147,6 +179,32 @@ class Problem:
         out = {"sigma": sigma}
         out.update(sample_outputs(self.model, res, sigma))
         return out
+
+
+def _override(name: str, value: float, scene) -> str:
+    """The --set override that puts parameter `name` at `value` in the scene."""
+    if name == "t":
+        return f"growth.time={value!r}"
+    if name in scene.data["parameters"]["symbols"]:
+        return f"parameters.{name}={value!r}"
+    return f"{name}={value!r}"
+
+
+@dataclass(frozen=True)
+class ProblemSpec:
+    """A Problem as plain, picklable data (scene, NLP parameter key paths, mesh): what a process
+    pool or a Dask worker receives to build the same NLP once and re-solve it.
+
+    >>> spec = Problem(scene, parameters=["attachment.distance"]).spec
+    >>> prob = pickle.loads(pickle.dumps(spec)).build()"""
+
+    scene: object
+    parameters: tuple = ()
+    mesh: tuple | None = None
+
+    def build(self) -> "Problem":
+        return Problem(self.scene, mesh=None if self.mesh is None else np.asarray(self.mesh, float),
+                       parameters=self.parameters)
 
 
 def solve_scene(scene) -> tuple[Problem, SolveResult]:

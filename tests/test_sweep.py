@@ -198,15 +198,19 @@ def test_bimetal_example_parts_from_timoshenko(tmp_path):
     assert np.all(np.diff(ratio) < 0) and ratio[-1] < 0.9  # they part at large dT
 
 
-def test_scene_value_sweep_rebuilds_per_step():
+def test_scene_value_sweep_is_one_nlp():
+    """A sweep over a scene value is a parameter sweep of one built NLP (issue 11), natural or
+    arclength; a value that fixes the mesh (a rod length) is still rebuilt per step."""
     sc = scene("sweep-buckling", "sweep.switch_branches=false")
-    res = run_sweep(sc, over="rods.plus.stiffness.stretch", start=3000.0, stop=2000.0, steps=2)
-    lam = res.column("parameter")
-    assert res.success and {3000.0, 2500.0, 2000.0} <= set(lam.tolist()) and np.all(np.diff(lam) < 0)
-    k = [s.summary["stiffness_matrix"][0][0] for s in res.steps]  # k = k- + k+ of the rebuilt scene
-    assert k == pytest.approx(1000.0 + lam)
+    for method in ("natural", "arclength"):
+        res = run_sweep(sc, over="rods.plus.stiffness.stretch", start=3000.0, stop=2000.0, steps=2, method=method)
+        lam = res.column("parameter")
+        assert res.success and lam[0] == 3000.0 and lam[-1] == pytest.approx(2000.0) and np.all(np.diff(lam) < 0)
+        k = [s.summary["stiffness_matrix"][0][0] for s in res.steps]  # k = k- + k+ at each parameter value
+        assert k == pytest.approx(1000.0 + lam, rel=1e-12)
+        assert res.nlps_built == 1
     with pytest.raises(SceneError, match="method"):
-        sweep(sc, over="rods.plus.stiffness.stretch", start=3000.0, stop=2000.0, method="arclength")
+        sweep(sc, over="rods.minus.length", start=1.0, stop=1.1, method="arclength")
 
 
 # -- CLI ---------------------------------------------------------------------------------------------
@@ -233,8 +237,8 @@ def test_cli_sweep_writes_and_does_not_recompute(tmp_path, capsys):
     (["--steps", "2", "--set", "sweep.stepz=3"], "sweep.stepz"),
     (["--steps", "2", "--method", "bogus"], "sweep.method"),
     (["--milestones", "1,9"], "sweep.milestones[1]"),
-    (["--over", "rods.plus.stiffness.stretch", "--from", "3000", "--to", "2000", "--method", "arclength"],
-     "sweep.method"),
+    (["--over", "rods.minus.length", "--from", "1", "--to", "1.1", "--method", "arclength"],
+     "sweep.method"),  # a length fixes the mesh: rebuilt per step, natural only
     (["--steps", "2", "--quantity", "end_angel"], "sweep.quantity"),  # found after the first solve
     (["--steps", "2", "--switch-branches", "0"], "sweep.switch_branches"),
     (["--steps", "2", "--set", "sweep.frames=[1]"], "sweep.frames"),

@@ -26,9 +26,15 @@ __all__ = ["Transcription"]
 
 
 class Transcription:
-    """Layout and symbolic NLP of `bvp` collocated by `scheme` on `mesh` (increasing, 0 -> 1)."""
+    """Layout and symbolic NLP of `bvp` collocated by `scheme` on `mesh` (increasing, 0 -> 1).
+
+    `Transcription.built` counts the NLPs built in this process (sweep records report how many a
+    sweep needed: one for a sweep over an NLP parameter)."""
+
+    built = 0
 
     def __init__(self, bvp: BVP, scheme: CollocationScheme, mesh):
+        Transcription.built += 1
         mesh = np.asarray(mesh, float)
         if mesh.ndim != 1 or mesh.size < 2 or np.any(np.diff(mesh) <= 0) or mesh[0] != 0.0 or mesh[-1] != 1.0:
             raise ValueError("mesh must increase strictly from 0 to 1")

@@ -6,6 +6,7 @@ import casadi as ca
 import numpy as np
 
 from ..colloc.bvp import BVP, Guess
+from ..expr import Expr
 from ..growth import growth_maps
 
 __all__ = ["Model", "Builder", "consistent_z", "sample_outputs"]
@@ -121,11 +122,22 @@ class Model:
 
     def begin_build(self):
         """What every model's physics starts from: a fresh Builder (self.B), s0 = L0- sigma, the
-        growth time t (growth_time) and the growth maps of s0 (growth.growth_maps)."""
+        growth time t (growth_time), the scene's other NLP parameters as CasADi symbols (self.env:
+        name -> value for every Expr of the scene, with 't') and the growth maps of s0."""
         b = self.B = Builder()
         s0 = self.L0m * b.s
         t = self.growth_time(b)
-        return b, s0, t, growth_maps(self.data, s0, t)
+        named = self.scene.parameters  # parameters: block symbols and promoted key paths
+        self.parameters.update(named)
+        self.env = {"t": t, **{n: b.parameter(n) for n in named}}
+        return b, s0, t, growth_maps(self.data, s0, self.env)
+
+    def val(self, v):
+        """A scene number (or list of them) as a value of the build: a promoted key (an Expr
+        parameter) becomes its CasADi symbol, a plain number stays a number."""
+        if isinstance(v, (list, tuple)):
+            return [self.val(x) for x in v]
+        return v.casadi(**self.env) if isinstance(v, Expr) else v
 
     # to implement --------------------------------------------------------------------------------
     def bvp(self) -> BVP:
@@ -138,30 +150,34 @@ class Model:
         """The birod's bending stiffness scale K (planar (5.26), spatial EI); None: no bending."""
         return None
 
-    def load_number(self, t: float | None = None) -> float:
+    def load_number(self, t: float | None = None, values: dict | None = None) -> float:
         """The largest applied load made dimensionless by K and L0-: F L^2/K, M L/K (ends),
-        f L^3/K, m L^2/K (distributed, at growth time t; default the scene's). Above ~1 the load
-        bends the birod by O(1) angles and several equilibria can exist; 0 without loads or
-        without bending (line model). K: planar (5.26); spatial the largest single-rod bending
-        or twisting stiffness (a smaller, conservative K would only continue more often)."""
+        f L^3/K, m L^2/K (distributed), at growth time t and parameter values `values` (name ->
+        value; default the scene's). Above ~1 the load bends the birod by O(1) angles and several
+        equilibria can exist; 0 without loads or without bending (line model). K: planar (5.26);
+        spatial the largest single-rod bending or twisting stiffness (a smaller, conservative K
+        would only continue more often)."""
         K = self.bending_stiffness()
         if not K:
             return 0.0
         d, L = self.data, self.L0m
-        t = d["growth"]["time"] if t is None else t
+        env = dict(values or {})
+        env["t"] = d["growth"]["time"] if t is None else t
+        at = lambda v: np.abs(np.asarray([x.evaluate(**env) if isinstance(x, Expr) else x
+                                          for x in np.atleast_1d(np.asarray(v, dtype=object))], float))
         vals = []
         for end in ("start", "end"):
             bc = d["boundary"].get(end) or {}
             if bc.get("force") is not None:
-                vals.append(float(np.abs(bc["force"]).max()) * L**2 / K)
+                vals.append(float(at(bc["force"]).max()) * L**2 / K)
             if bc.get("moment") is not None:
-                vals.append(float(np.abs(bc["moment"]).max()) * L / K)
+                vals.append(float(at(bc["moment"]).max()) * L / K)
         s0 = np.linspace(0.0, L, 33)
         for key, power in (("force", 3), ("moment", 2)):
             v = (d.get("loads") or {}).get(key)
             for e in (v if isinstance(v, (list, tuple)) else [v] if v is not None else []):
                 with np.errstate(all="ignore"):
-                    v = np.abs(np.broadcast_to(np.asarray(e.evaluate(s0=s0, t=t), float), s0.shape))
+                    v = np.abs(np.broadcast_to(np.asarray(e.evaluate(**env, s0=s0), float), s0.shape))
                 v = v[np.isfinite(v)]  # e.g. log(s0) at s0 = 0: judge the load where it is finite
                 vals.append(float(v.max()) * L**power / K if v.size else 0.0)
         return max(vals, default=0.0)

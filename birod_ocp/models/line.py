@@ -14,6 +14,7 @@ import casadi as ca
 import numpy as np
 
 from ..colloc.bvp import Guess
+from ..expr import nominal
 from ..laws import tension_law
 from .base import Model, sample_outputs
 
@@ -36,8 +37,8 @@ class LineModel(Model):
         d, L0m = self.data, self.L0m
         b, s0, t, gm_ = self.begin_build()
         g = gm_.g
-        law = {"minus": None if self.inext["minus"] else tension_law(d["rods"]["minus"], s0, t),
-               "plus": None if self.inext["plus"] else tension_law(d["rods"]["plus"], gm_.s0_plus, t)}
+        law = {"minus": None if self.inext["minus"] else tension_law(d["rods"]["minus"], s0, self.env),
+               "plus": None if self.inext["plus"] else tension_law(d["rods"]["plus"], gm_.s0_plus, self.env)}
         k_ref = self._force_scale(law, b.s)
         self.k_ref = k_ref
         # is everything uniform along the rod? (then g^- is a single constant)
@@ -106,7 +107,7 @@ class LineModel(Model):
         for end, xs in (("start", a_), ("end", b_)):
             bc = d["boundary"][end]
             if bc.get("force") is not None:
-                P = float(bc["force"])
+                P = self.val(bc["force"])
                 # force applied ON the birod: N3(L) = P at the end, N3(0) = -P at the start
                 b.boundary(f"{end}.force", xs["N3"] - (P if end == "end" else -P), k_ref)
             else:
@@ -115,7 +116,7 @@ class LineModel(Model):
                     pos = 0.0 if end == "start" else (
                         xs["S"] if S is not None else L0m * ca.substitute(ca.SX(dS), b.s, 1.0))
                 else:
-                    pos = float(pos)
+                    pos = self.val(pos)
                 b.boundary(f"{end}.position", xs["r"] - pos, L0m)
         for name, expr in (("s0", s0), ("alpha", alpha), ("alpha_minus", alpha / g_minus),
                            ("alpha_plus", alpha / g_plus), ("n3_minus", n_minus), ("n3_plus", n_plus),
@@ -130,7 +131,7 @@ class LineModel(Model):
         F = (self.data.get("loads") or {}).get("force")
         if F is None:
             return None
-        return F.casadi(s0=s0, t=t)
+        return F.casadi(s0=s0, **self.env)
 
     def _force_scale(self, law, sigma) -> float:
         vals = []
@@ -141,7 +142,7 @@ class LineModel(Model):
         for end in ("start", "end"):
             P = self.data["boundary"][end].get("force")
             if P is not None:
-                vals.append(abs(float(P)))
+                vals.append(abs(nominal(P)))
         v = max(vals) if vals else 1.0
         return v if v > 0 else 1.0
 
@@ -157,7 +158,7 @@ class LineModel(Model):
         for end, sgn in (("end", 1.0), ("start", -1.0)):
             f = self.data["boundary"][end].get("force")
             if f is not None:
-                P = sgn * float(f)
+                P = sgn * nominal(f)
         s = np.linspace(0.0, 1.0, 401)
         gmv = np.array(lin(s)).ravel()
         if any(self.inext.values()):

@@ -17,6 +17,7 @@ import casadi as ca
 import numpy as np
 
 from ..colloc.bvp import Guess
+from ..expr import nominal
 from ..growth import growth_maps
 from ..kinematics import planar_reference, planar_resultants, planar_substrains
 from ..laws import planar_rod_law
@@ -36,7 +37,7 @@ class PlanarModel(Model):
                               "both inextensible: a planar birod of two inextensible rods is rigid")
         beta = d["attachment"]["centreline"]
         for k, b_on in (("minus", 0.0), ("plus", 1.0)):
-            if self.inext[k] and beta != "diagonal" and float(beta) != b_on:
+            if self.inext[k] and beta != "diagonal" and nominal(beta) != b_on:
                 raise scene.error("attachment.centreline", f"'diagonal' or {b_on:g} (the centreline on the "
                                   f"inextensible {k} rod, Sec. 5.2.3)", repr(beta))
         self.closed = bool(d["boundary"]["closed"])
@@ -50,14 +51,14 @@ class PlanarModel(Model):
         d, L0m = self.data, self.L0m
         b, s0, t, gm_ = self.begin_build()
         g = gm_.g
-        a = d["attachment"]["distance"].casadi(t=t)
+        a = d["attachment"]["distance"].casadi(**self.env)
         rods = d["rods"]
         at = {"minus": s0, "plus": gm_.s0_plus}
         for k in at:
             if self.inext[k] and rods[k]["stiffness"].get("coupling") is not None:
                 raise self.scene.error(f"rods.{k}.stiffness.coupling", "no coupling on an inextensible rod",
                                        "a coupling (alpha = 1: it would only shift the intrinsic curvature)")
-        rl = self._laws = {k: planar_rod_law(rods[k], at[k], t, self.inext[k]) for k in at}
+        rl = self._laws = {k: planar_rod_law(rods[k], at[k], self.env, self.inext[k]) for k in at}
         props = [g, a] + [v for l in rl.values() for v in l.params]
         uniform = not ca.depends_on(ca.vertcat(*[ca.SX(v) for v in props]), b.s)
         k_ref, K_s = self._scales(rl, a, b.s)
@@ -66,7 +67,7 @@ class PlanarModel(Model):
         for end in ("start", "end"):
             bc = d["boundary"][end] or {}
             if bc.get("force") is not None:
-                F_s = max(F_s, float(np.abs(bc["force"]).max()))
+                F_s = max(F_s, float(np.abs(nominal(bc["force"])).max()))
         self.k_ref, self.M_s, self.F_s = k_ref, M_s, F_s
         effects = ["uniform_reference" if uniform else "nonuniform_reference"]
         unknown = b.constant if uniform else b.algebraic
@@ -111,8 +112,8 @@ class PlanarModel(Model):
         N3_law, M2_law = planar_resultants(n3m, n3p, m2m, m2p, a, beta)
         loads = d.get("loads") or {}
         f = loads.get("force")
-        fx, fy = (f[0].casadi(s0=s0, t=t), f[1].casadi(s0=s0, t=t)) if f else (0, 0)
-        lm = loads.get("moment").casadi(s0=s0, t=t) if loads.get("moment") is not None else 0
+        fx, fy = (f[0].casadi(s0=s0, **self.env), f[1].casadi(s0=s0, **self.env)) if f else (0, 0)
+        lm = loads.get("moment").casadi(s0=s0, **self.env) if loads.get("moment") is not None else 0
         if f:
             effects.append("distributed_force")
         if loads.get("moment") is not None:
@@ -186,7 +187,7 @@ class PlanarModel(Model):
         if self.inext["plus"]:
             return ca.SX(1.0), None
         if beta != "diagonal":
-            return ca.SX(float(beta)), None
+            return ca.SX(self.val(beta)), None
         num, den = diagonal_beta_terms(rl, g, a, ah_m, ah_p)
         if uniform:
             bsym = self.B.constant("beta", 1.0, lb=0.0, ub=1.0)
@@ -211,7 +212,7 @@ class PlanarModel(Model):
             b.boundary("ring theta(L) = theta(0) + 2 pi", B_["theta"] - A["theta"] - 2 * np.pi, 1.0)
             return
         for end, X, sgn in (("start", A, -1.0), ("end", B_, 1.0)):
-            bc = self.data["boundary"][end]
+            bc = {k: self.val(v) for k, v in self.data["boundary"][end].items()}  # parameters: symbols
             if "force" in bc and bc["force"] is not None:  # n(L) = F, n(0) = -F: force applied ON the birod
                 b.boundary(f"{end}.force.x", X["nx"] - sgn * bc["force"][0], F_s)
                 b.boundary(f"{end}.force.y", X["ny"] - sgn * bc["force"][1], F_s)
@@ -237,8 +238,8 @@ class PlanarModel(Model):
         d = self.data
         s0 = self.L0m * b.s
         t = d["growth"]["time"]
-        gm_ = growth_maps(d, s0, t)
-        g, a = gm_.g, d["attachment"]["distance"].casadi(t=t)
+        gm_ = growth_maps(d, s0, self.env)
+        g, a = gm_.g, d["attachment"]["distance"].casadi(**self.env)
         v = ca.SX.sym("v", 2)
         ahm = ca.SX(1.0) if self.inext["minus"] else v[0]
         ahp = ca.SX(1.0) if self.inext["plus"] else v[1]
@@ -282,9 +283,9 @@ class PlanarModel(Model):
         th = cum(uh * J)
         X, Y = cum(np.cos(th) * J), cum(np.sin(th) * J)
         end = self.data["boundary"]["end"] or {}
-        F = np.array(end.get("force") or [0.0, 0.0], float) if "force" in end and end["force"] is not None \
+        F = np.array(nominal(end.get("force")) or [0.0, 0.0], float) if "force" in end and end["force"] is not None \
             else np.zeros(2)
-        M = float(end.get("moment") or 0.0) if end.get("moment") is not None else 0.0
+        M = nominal(end.get("moment")) if end.get("moment") is not None else 0.0
         xs = {"x": X, "y": Y, "theta": th, "nx": np.full_like(sig, F[0]), "ny": np.full_like(sig, F[1]),
               "m": np.full_like(sig, M), "S": S, "theta_ref": th, "x_ref": X, "y_ref": Y}
         zs = {"u2": uh, "alpha": np.ones_like(sig), "ahat_minus": ahm, "ahat_plus": ahp}

@@ -22,6 +22,7 @@ import casadi as ca
 import numpy as np
 
 from ..colloc.bvp import Guess
+from ..expr import nominal
 from ..laws import tension_energy, tension_law
 from . import spatial_kinematics as K
 from .base import Model, sample_outputs
@@ -38,7 +39,7 @@ class SpatialModel(Model):
         self.glue = d["attachment"]["glue"]["kind"]
         ends = d["boundary"]
         self.free_free = all(ends[e]["kind"] == "free" for e in ("start", "end"))
-        if self.free_free and (d.get("loads") or any(np.any(ends[e]["force"]) or np.any(ends[e]["moment"])
+        if self.free_free and (d.get("loads") or any(np.any(nominal(ends[e]["force"])) or np.any(nominal(ends[e]["moment"]))
                                                      for e in ("start", "end"))):
             raise scene.error("boundary", "a held end (clamped or pinned) when loads are applied",
                               "free ends with loads: a free birod has no equilibrium under unbalanced loads")
@@ -52,15 +53,15 @@ class SpatialModel(Model):
         b, s0, t, gm_ = self.begin_build()
         gm, gp = gm_.dS_minus, gm_.dS_plus  # g^+- = dS^+-/ds0 (6.1)
         att = d["attachment"]
-        a = att["distance"].casadi(t=t)
+        a = att["distance"].casadi(**self.env)
         at = {"minus": s0, "plus": gm_.s0_plus}
         rods = d["rods"]
-        phi = {k: att["polar_angle"][k].casadi(s0=at[k], t=t) for k in at}  # each in its rod's own s0
+        phi = {k: att["polar_angle"][k].casadi(s0=at[k], **self.env) for k in at}  # each in its rod's own s0
         dphi = {k: ca.jacobian(ca.SX(phi[k]), b.s) / L0m for k in at}
-        law = {k: None if self.inext[k] else tension_law(rods[k], at[k], t) for k in at}
-        stiff = {k: ca.vertcat(*[rods[k]["stiffness"][n].casadi(s0=at[k], t=t) for n in ("bend", "bend2", "twist")])
+        law = {k: None if self.inext[k] else tension_law(rods[k], at[k], self.env) for k in at}
+        stiff = {k: ca.vertcat(*[rods[k]["stiffness"][n].casadi(s0=at[k], **self.env) for n in ("bend", "bend2", "twist")])
                  for k in at}
-        uhat = {k: ca.vertcat(*[rods[k]["intrinsic"][n].casadi(s0=at[k], t=t) for n in ("u1", "u2", "u3")])
+        uhat = {k: ca.vertcat(*[rods[k]["intrinsic"][n].casadi(s0=at[k], **self.env) for n in ("u1", "u2", "u3")])
                 for k in at}
         EI = max(float(ca.Function("k", [b.s], [self._fix_p(ca.mmax(stiff[k]))])(0.5)) for k in at)
         av = float(ca.Function("a", [b.s], [self._fix_p(ca.SX(a))])(0.5))
@@ -68,7 +69,7 @@ class SpatialModel(Model):
         M_s, F_s = EI / L0m, EI / (L0m * av)  # moment ~ EI u, u ~ 1/L: consistent in units (issue 6)
         k_ref = max(ks) if ks else F_s
         for e in ("start", "end"):
-            F_s = max(F_s, float(np.abs(d["boundary"][e].get("force") or [0.0]).max()))
+            F_s = max(F_s, float(np.abs(nominal(d["boundary"][e].get("force")) or [0.0]).max()))
         effects = []
         # states
         r = ca.vertcat(*[b.state(f"r{i}", L0m) for i in "xyz"])
@@ -78,7 +79,7 @@ class SpatialModel(Model):
         rigid = self.glue == "rigid"
         if rigid:
             effects.append("rigid_glue")
-            th = ca.SX(att["glue"]["theta"].casadi(s0=s0, t=t))
+            th = ca.SX(att["glue"]["theta"].casadi(s0=s0, **self.env))
             om = ca.jacobian(th, b.s) / L0m
         else:
             th = b.state("theta", 1.0)
@@ -105,8 +106,8 @@ class SpatialModel(Model):
         e3p = ca.vertcat(0, -ca.sin(th), ca.cos(th))
         # loads
         loads = d.get("loads") or {}
-        Fd = ca.vertcat(*[f.casadi(s0=s0, t=t) for f in loads["force"]]) if loads.get("force") else None
-        Ld = ca.vertcat(*[f.casadi(s0=s0, t=t) for f in loads["moment"]]) if loads.get("moment") else None
+        Fd = ca.vertcat(*[f.casadi(s0=s0, **self.env) for f in loads["force"]]) if loads.get("force") else None
+        Ld = ca.vertcat(*[f.casadi(s0=s0, **self.env) for f in loads["moment"]]) if loads.get("moment") else None
         if Fd is not None:
             effects.append("distributed_force")
         if Ld is not None:
@@ -172,8 +173,8 @@ class SpatialModel(Model):
     def _glue_energy(self, th, s0, t):
         g = self.data["attachment"]["glue"]
         if g.get("potential") is not None:
-            return ca.SX(g["potential"].casadi(theta=th, s0=s0, t=t))
-        return 0.5 * g["stiffness"] * th**2
+            return ca.SX(g["potential"].casadi(theta=th, s0=s0, **self.env))
+        return 0.5 * self.val(g["stiffness"]) * th**2
 
     def _boundary(self, b, A0, B0, L0m, F_s, M_s, rigid):
         """Per end: clamped (start only: position, frame E^- = identity), held (pinned or a given
@@ -199,7 +200,7 @@ class SpatialModel(Model):
                 if pos is None and end == "end":
                     raise self.scene.error("boundary.end.position", "a position [x, y, z] for a held end",
                                            "null (the reference position of the end is not known a priori)")
-                vec("r", np.zeros(3) if pos is None else np.asarray(pos, float), L0m, "position")
+                vec("r", np.zeros(3) if pos is None else ca.vertcat(*self.val(pos)), L0m, "position")
             if bc["kind"] == "clamped" or gauge:
                 for n in "wxyz":  # the frame E^- at the start is the identity
                     b.boundary(f"{end}.frame.{n}", X[f"q{n}"] - (1.0 if n == "w" else 0.0), 1.0)
@@ -210,9 +211,9 @@ class SpatialModel(Model):
                 vec("A", np.zeros(3), M_s, "moment")
             elif bc["kind"] != "clamped" and not self.free_free:
                 if not held[end]:  # N(L) = F, N(0) = -F: the force applied ON the birod
-                    vec("N", sgn * np.asarray(bc.get("force") or [0, 0, 0], float), F_s, "force")
+                    vec("N", sgn * ca.vertcat(*self.val(bc.get("force") or [0.0, 0.0, 0.0])), F_s, "force")
                 Mv = bc.get("moment")
-                vec("A", sgn * np.asarray(Mv if Mv is not None else [0, 0, 0], float), M_s, "moment")
+                vec("A", sgn * ca.vertcat(*self.val(Mv if Mv is not None else [0.0, 0.0, 0.0])), M_s, "moment")
             if not rigid:
                 b.boundary(f"{end}.Q", X["Q"], M_s)
 

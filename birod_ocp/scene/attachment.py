@@ -130,7 +130,7 @@ def _check_gluing(ctx: Ctx, gluing, l_minus: float, l_plus: float, keypath: str)
 
 ROD_GROWTH = Spec({
     "stretch": Field(expression(S0_T), doc="gamma(s0, t) > 0"),
-    "thermal": Field(lambda c, v, k: to_number(c, v, k), doc="c, gamma = 1 + c t"),
+    "thermal": Field(number(), doc="c, gamma = 1 + c t"),
 }, exclusive=(("stretch", "thermal"),), what="{stretch: gamma} or {thermal: c}")
 
 GROWTH = Spec({
@@ -163,7 +163,8 @@ def check_growth(ctx: Ctx, value, rods: dict, keypath: str = "growth") -> dict:
             gamma, form, coef, at = spec["stretch"], "stretch", None, f"{sub}.stretch"
         elif spec["thermal"] is not None:
             coef = spec["thermal"]
-            gamma, form, at = parse(f"1 + ({coef!r})*t", S0_T), "thermal", f"{sub}.thermal"
+            gamma = (1 + coef * parse("t", S0_T)) if isinstance(coef, Expr) else parse(f"1 + ({coef!r})*t", S0_T)
+            form, at = "thermal", f"{sub}.thermal"
         else:
             ctx.fail(sub, "one of 'stretch', 'thermal'", found="neither")
         check_on_rod(ctx, gamma, at, rods[side]["length"], bound="positive",

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import SceneError, describe, join_keypath, parent_keypath
-from ..expr import Expr, ExprError, parse
+from ..expr import Expr, ExprError, parameter, parse, with_params
 
 S0_T = frozenset({"s0", "t"})
 T_ONLY = frozenset({"t"})
@@ -38,6 +38,9 @@ class Ctx:
     overridden: frozenset[str] = frozenset()
     model: str | None = None
     time: float = 0.0
+    params: Mapping[str, float] = field(default_factory=dict)   # named symbols (parameters: block)
+    promote: tuple[str, ...] = ()                                # key paths made NLP parameters
+    promoted: set = field(default_factory=set)                   # ... those met during validation
 
     def line(self, keypath: str) -> int | None:
         while True:
@@ -159,9 +162,23 @@ def to_number(ctx: Ctx, value, keypath: str, expected: str = "a number") -> floa
     return value
 
 
+def promoted(ctx: Ctx, keypath: str, value):
+    """``value`` (a checked number or constant Expr), or the NLP parameter ``keypath`` with
+    that nominal value when the scene or a driver promoted this key (scene/parameters.py)."""
+    if keypath not in ctx.promote:
+        return value
+    if isinstance(value, Expr):
+        if not value.is_constant:
+            ctx.fail(keypath, "a number (this key is an NLP parameter)", found=repr(value.text))
+        value = value.value
+    ctx.promoted.add(keypath)
+    return parameter(keypath, float(value))
+
+
 def number(lo: float | None = None, hi: float | None = None, *, lo_open: bool = False,
            hi_open: bool = False) -> Check:
-    """A finite number in an interval, e.g. ``number(0, lo_open=True)`` for a > 0."""
+    """A finite number in an interval, e.g. ``number(0, lo_open=True)`` for a > 0 (an Expr
+    parameter if the key is promoted)."""
     expected = "a number" + _interval(lo, hi, lo_open, hi_open)
 
     def check(ctx, value, keypath):
@@ -169,7 +186,7 @@ def number(lo: float | None = None, hi: float | None = None, *, lo_open: bool = 
         if (lo is not None and (x < lo or (lo_open and x == lo))) or \
            (hi is not None and (x > hi or (hi_open and x == hi))):
             ctx.fail(keypath, expected, x)
-        return x
+        return promoted(ctx, keypath, x)
     return check
 
 
@@ -229,21 +246,21 @@ def choice(*options: str) -> Check:
 
 def expression(symbols: frozenset[str]) -> Check:
     """A number or an expression string in ``symbols``, as an :class:`Expr` (constant: finite)."""
-    names = ", ".join(sorted(symbols))
-    expected = f"a number or an expression in {names}" if symbols else "a number"
-
     def check(ctx, value, keypath):
+        allowed = symbols | frozenset(ctx.params)  # + the scene's named parameters
+        names = ", ".join(sorted(allowed))
+        expected = f"a number or an expression in {names}" if allowed else "a number"
         if isinstance(value, str) and _NUMBER.match(value.strip()):
             value = float(value.strip().replace("_", ""))
         if isinstance(value, bool) or not isinstance(value, (int, float, str)):
             ctx.fail(keypath, expected, value)
         try:
-            expr = parse(value, symbols)
+            expr = with_params(parse(value, allowed), ctx.params)
         except ExprError as exc:
             ctx.fail(keypath, expected, value, hint=str(exc))
         if expr.is_constant and not math.isfinite(expr.value):
             ctx.fail(keypath, f"{expected} (finite)", value, found=f"{value!r} = {expr.value}")
-        return expr
+        return promoted(ctx, keypath, expr)
     return check
 
 

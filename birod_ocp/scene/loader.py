@@ -38,6 +38,12 @@ class Scene:
     overrides: tuple[str, ...] = ()
     _raw: object = field(default=None, repr=False)  # the document after overrides
     _overridden: frozenset = field(default=frozenset(), repr=False)
+    promote: tuple[str, ...] = ()                    # key paths a driver made NLP parameters
+
+    def __reduce__(self):
+        """Picklable (process pools, Dask workers): rebuilt from its plain fields, unvalidated."""
+        return (_restore, (self.source, self._data, self._document, dict(self._lines), self.overrides,
+                           self._raw, self._overridden, self.promote))
 
     @property
     def name(self) -> str:
@@ -55,6 +61,17 @@ class Scene:
     def raw(self) -> dict:
         return copy.deepcopy(self._raw)
 
+    @property
+    def parameters(self) -> dict:
+        """{NLP parameter name: the scene's value}: the named symbols of the ``parameters:``
+        block and every promoted key path (scene/parameters.py); the growth time 't' is added
+        by the model when its physics depends on it."""
+        par = self._data["parameters"]
+        out = dict(par["symbols"])
+        for k in par["keys"]:
+            out[k] = _value_at(self._raw, k)
+        return out
+
     def _ctx(self) -> Ctx:
         return Ctx(self.source, self._lines, self._overridden, self.model,
                    self._data["growth"]["time"])
@@ -71,7 +88,15 @@ class Scene:
     def with_overrides(self, overrides: Iterable[str]) -> "Scene":
         """A re-validated copy with more ``key.path=value`` overrides applied."""
         return build_scene(self._document, self.source, self._lines,
-                           self.overrides + tuple(overrides))
+                           self.overrides + tuple(overrides), self.promote)
+
+    def with_parameters(self, keys: Iterable[str]) -> "Scene":
+        """A re-validated copy in which the scene values at ``keys`` are NLP parameters too."""
+        keys = tuple(k for k in keys if k not in self.promote)
+        if not keys:
+            return self
+        return build_scene(self._document, self.source, self._lines, self.overrides,
+                           self.promote + keys)
 
     def to_yaml(self) -> str:
         """The validated document (overrides applied) as YAML; it loads to an equal scene."""
@@ -83,15 +108,33 @@ class Scene:
 
 
 def build_scene(document, source: str, lines: Mapping[str, int] | None = None,
-                overrides: Iterable[str] = ()) -> Scene:
-    """Validate one parsed document (plain data) with overrides; raises SceneError."""
-    overrides = tuple(overrides)
+                overrides: Iterable[str] = (), parameters: Iterable[str] = ()) -> Scene:
+    """Validate one parsed document (plain data) with overrides; ``parameters``: key paths to
+    make NLP parameters besides those of the scene's ``parameters:`` block; raises SceneError."""
+    overrides, parameters = tuple(overrides), tuple(parameters)
     lines = dict(lines or {})
     raw, touched = apply_overrides(document, overrides)
-    ctx = Ctx(source, MappingProxyType(lines), touched)
+    ctx = Ctx(source, MappingProxyType(lines), touched, promote=parameters)
     data = validate(raw, ctx)
     return Scene(source, data, copy.deepcopy(document), MappingProxyType(lines), overrides,
-                 raw, touched)
+                 raw, touched, parameters)
+
+
+def _restore(source, data, document, lines, overrides, raw, touched, promote) -> Scene:
+    return Scene(source, data, document, MappingProxyType(lines), overrides, raw, touched, promote)
+
+
+def _value_at(raw, keypath: str) -> float:
+    """The number at a dotted key path ('a.b[1]') of a validated document."""
+    import re
+
+    node = raw
+    for part in keypath.split("."):
+        name, *idx = re.findall(r"[^\[\]]+", part)
+        node = node[name]
+        for i in idx:
+            node = node[int(i)]
+    return float(node)
 
 
 def load_scene_text(text: str, source: str = "<string>",

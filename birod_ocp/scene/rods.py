@@ -118,17 +118,24 @@ def _section_properties(sec: dict) -> dict:
 
 
 def _from_section(sec: dict, mat: dict, model: str) -> dict:
+    """Stiffness Exprs EA, EI, GJ; the moduli may be NLP parameters (Exprs), the section stays
+    numeric."""
     p = {k: np.float64(v) for k, v in section_properties(sec).items()}
-    e = np.float64(mat["youngs_modulus"])
-    g = mat["shear_modulus"] or e / (2 * (1 + (0.5 if mat["poisson_ratio"] is None
-                                                 else mat["poisson_ratio"])))
+    e = _modulus(mat["youngs_modulus"])
+    nu = 0.5 if mat["poisson_ratio"] is None else _modulus(mat["poisson_ratio"])
+    g = _modulus(mat["shear_modulus"]) if mat["shear_modulus"] is not None else e / (2 * (1 + nu))
     out = dict.fromkeys(_STIFFNESS_KEYS)
-    out["stretch"] = constant(e * p["A"])
+    out["stretch"] = e * float(p["A"])
     if model == "planar":
-        out["bend"] = constant(e * p["I2"])  # thickness h lies in the plane of bending
+        out["bend"] = e * float(p["I2"])  # thickness h lies in the plane of bending
     elif model == "spatial":
-        out.update(bend=constant(e * p["I1"]), bend2=constant(e * p["I2"]), twist=constant(g * p["J"]))
+        out.update(bend=e * float(p["I1"]), bend2=e * float(p["I2"]), twist=g * float(p["J"]))
     return out
+
+
+def _modulus(v) -> Expr:
+    """A modulus as an Expr: a constant, or the NLP parameter it was promoted to."""
+    return v if isinstance(v, Expr) else constant(np.float64(v))
 
 
 def _from_stiffness(st: dict, model: str) -> dict:
@@ -188,9 +195,10 @@ def check_rod(ctx: Ctx, value, keypath: str) -> dict:
         with np.errstate(all="ignore"):
             stiffness = _from_section(rod["section"], rod["material"], ctx.model)
         for key, expr in stiffness.items():
-            if expr is not None and not (math.isfinite(expr.value) and expr.value > 0):
+            v = expr.evaluate() if expr is not None else None  # nominal value of a parameter
+            if expr is not None and not (math.isfinite(v) and v > 0):
                 ctx.fail(join_keypath(keypath, "section"), f"a section giving a finite, positive "
-                         f"{key} stiffness", found=f"{key} = {expr.value}")
+                         f"{key} stiffness", found=f"{key} = {v}")
     else:
         stiffness = dict.fromkeys(_STIFFNESS_KEYS)
     law = _check_law(ctx, rod["tension_law"], stiffness["stretch"], length)

@@ -150,10 +150,12 @@ one of angle/moment; spatial one of position/force plus ``moment`` (``clamped`` 
 
 from __future__ import annotations
 
+from ..errors import join_keypath
 from . import rules
 from .attachment import check_attachment, check_growth, growth_time
 from .fields import (REQUIRED, Ctx, Field, Spec, check_mapping, choice, plain, require_mapping,
                      string)
+from .parameters import check_parameters_block
 from .rods import check_rods
 from .sections import UNITS, check_boundary, check_loads, check_outputs, check_solve
 
@@ -169,6 +171,7 @@ TOP = Spec({
     "solve": Field(lambda c, v, k: v),
     "outputs": Field(lambda c, v, k: v),
     "sweep": Field(lambda c, v, k: plain(c, require_mapping(c, v, k), k)),
+    "parameters": Field(lambda c, v, k: v),    # checked first by check_parameters_block
 }, what="a scene mapping")
 
 
@@ -180,6 +183,10 @@ def validate(raw, ctx: Ctx) -> dict:
     error is raised; a missing required section is reported when its turn comes.
     """
     top = check_mapping(ctx, raw, "", TOP)
+    symbols, keys = check_parameters_block(ctx, top["parameters"])
+    ctx.params = symbols
+    ctx.promote = tuple(dict.fromkeys(keys + tuple(ctx.promote)))  # the block's first, then drivers'
+
     model = ctx.model = top["model"]
     rules.check_unused(ctx, raw, model)
     ctx.time = growth_time(ctx, top["growth"])
@@ -197,6 +204,12 @@ def validate(raw, ctx: Ctx) -> dict:
         "outputs": check_outputs(ctx, top["outputs"]),
         "sweep": top["sweep"],
     }
+    missing = [k for k in ctx.promote if k not in ctx.promoted]
+    if missing:
+        ctx.fail(join_keypath("parameters", missing[0]) if missing[0] in keys else missing[0],
+                 "a numeric value given in the scene at this key path (to make it an NLP parameter)",
+                 found=f"no number at {missing[0]!r} (absent, or written as a string form such as 'free')")
+    data["parameters"] = {"symbols": dict(symbols), "keys": tuple(ctx.promote)}
     return data
 
 

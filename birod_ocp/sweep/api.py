@@ -49,6 +49,8 @@ def sweep(target, *, callback=None, checkpoint=None, resume=False, detect=True, 
     def default_start(over):
         if over in ("growth.time", "t"):
             return float(scene.data["growth"]["time"])
+        if over in scene.parameters:  # a symbol of the parameters: block, or a promoted key
+            return float(scene.parameters[over])
         v = scene_value(scene.raw, over)
         return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else None
 

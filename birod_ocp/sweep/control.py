@@ -57,11 +57,21 @@ def corrector_ratio(x_new, x_pred, x_old, norm=None) -> float:
     """How far the corrector moved the predicted point, relative to the predicted step:
     |x_new - x_pred| / |x_pred - x_old| (max-norm unless `norm` is given). On a smooth branch this
     is O(h / curvature length) for a secant or tangent predictor; a jump to another branch makes it
-    large. 0 when there was no prediction (x_pred = x_old)."""
+    large. The predicted step is floored at STEP_FLOOR: where the solution hardly depends on lam
+    (a predicted move at round-off level, e.g. a stiffness swept in an unloaded, ungrown birod)
+    a corrector move of the same size is no jump to another branch (issue 11: an E+ sweep was
+    rejected down to min_step for moves of 1e-14)."""
     norm = norm or (lambda v: float(np.max(np.abs(v))) if np.size(v) else 0.0)
     x_new, x_pred, x_old = np.asarray(x_new), np.asarray(x_pred), np.asarray(x_old)
     step = norm(x_pred - x_old)
-    return norm(x_new - x_pred) / step if step > 0 else 0.0
+    moved = norm(x_new - x_pred)
+    return moved / max(step, STEP_FLOOR) if moved > 0 else 0.0
+
+
+# scaled NLP unknowns are O(1); a branch jump moves them by O(1). A corrector move below
+# max_change * STEP_FLOOR (3e-7 at the default) is far below that and far above the solver's
+# tolerance (1e-9), so it cannot be mistaken for a jump.
+STEP_FLOOR = 1e-6
 
 
 _ARRAYS = ("prev_x", "tau")

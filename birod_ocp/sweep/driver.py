@@ -15,7 +15,9 @@ import time
 
 import numpy as np
 
+from ..colloc.transcription import Transcription
 from ..errors import describe
+from ..scene.parameters import canonical, promotable
 from .arclength import ArclengthSystem
 from .checkpoint import Store
 from .control import BranchStart, Cursor, StepControl
@@ -37,12 +39,18 @@ class Sweep:
 
         self.scene, self.spec, self.fail = scene, spec, fail
         self.callback, self.checkpoint, self.resume, self.max_steps = callback, checkpoint, resume, max_steps
+        self._built0 = Transcription.built
         over = spec.over
-        name = "t" if over == "growth.time" else over
+        name = canonical(over)
+        as_parameter = name == "t" or name in scene.parameters or promotable(name) is None
         if problem is None:
             base = scene.with_overrides([f"growth.time={spec.start!r}"]) if name == "t" else scene
-            problem = Problem(base)
+            problem = Problem(base, parameters=[name] if as_parameter and name != "t" else ())
+        elif as_parameter and name != "t" and name not in problem.parameter_names:
+            problem = Problem(problem.scene, mesh=problem.spec.mesh, parameters=problem.spec.parameters + (name,))
         if name in problem.parameter_names:
+            for lam in (spec.start, spec.stop):
+                problem.check_values({name: lam})  # raises a located SceneError if invalid
             self.path = ParameterPath(problem, name, over)
         else:
             if spec.method == "arclength":
@@ -88,7 +96,12 @@ class Sweep:
     @property
     def result(self) -> SweepResult:
         return SweepResult(self.status, self.message, self.steps, self.events, self.spec, self.checkpoint,
-                           self.wall_s)
+                           self.wall_s, self.nlps_built)
+
+    @property
+    def nlps_built(self) -> int:
+        """NLP transcriptions built since this sweep was set up (its Problem(s) included)."""
+        return Transcription.built - self._built0
 
     def _state(self):
         meta, arrays = self.cursor.to_state("cursor.")
@@ -281,5 +294,6 @@ class Sweep:
                   "scene": self.scene.name, "over": self.spec.over, "spec": self.spec.fingerprint(),
                   "quantity": self.spec.quantity or "solution_norm", "steps": len(self.steps),
                   "events": [{k: v for k, v in e.items() if k != "summary"} for e in self.events],
-                  "digest": self.digest, "wall_s": self.wall_s}
+                  "digest": self.digest, "wall_s": self.wall_s, "nlps_built": self.nlps_built,
+                  "path": "rebuilt per step" if self.path.rebuilds else "one NLP, parameter " + self.path.name}
         self.store.write_report(report, done=self.status == "success")

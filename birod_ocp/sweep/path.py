@@ -43,6 +43,11 @@ class ParameterPath:
 
     def solve(self, lam: float, guess=None, finish: bool = True):
         """finish=False skips the model's summary (intermediate solves of event location)."""
+        try:
+            self.problem.check_values({self.name: float(lam)})
+        except SceneError as exc:
+            return SolveResult.failed("invalid_scene", f"{self.label} = {lam:g} makes the scene invalid: {exc}",
+                                      {}, 0.0), self.problem
         if not finish:
             return self.problem.solver.solve(self.p_vector(lam), guess), self.problem
         return self.problem.solve(p={self.name: float(lam)}, guess=guess), self.problem

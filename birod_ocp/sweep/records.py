@@ -98,6 +98,7 @@ class SweepResult:
     spec: object
     out_dir: object = None
     wall_s: float = 0.0
+    nlps_built: int = 0  # NLP transcriptions the sweep built (1 when `over` is an NLP parameter)
 
     @property
     def success(self) -> bool:

@@ -1,0 +1,102 @@
+"""NLP parameters of a scene: which scene values can be CasADi parameters, and the
+``parameters:`` block.
+
+A parameter is a scene value the NLP takes as an input ``p`` instead of a number baked into its
+graph, so one built NLP re-solves at any value of it (sweeps, design, atlases). Two kinds:
+
+* **named symbols** declared in the scene's ``parameters:`` block, usable in every physics
+  expression: ``parameters: {dT: 100}`` and ``growth.plus.stretch: 1 + 1.9e-5*dT``;
+* **key paths** of numeric scene values (``rods.plus.material.youngs_modulus``,
+  ``boundary.end.force[1]``, ``attachment.distance`` ...), promoted by listing them in the
+  ``parameters:`` block with the value ``null`` (the value stays where it is in the scene) or
+  by a driver (sweep, design, atlas) that varies them.
+
+The growth time ``growth.time`` is the parameter ``t`` (always one when the physics depends
+on t). During validation a promoted value becomes an :class:`~birod_ocp.expr.Expr` parameter
+(name = key path, nominal value = the scene's number); every check sees the nominal value, and
+models pass the CasADi symbol when they build the NLP. Values that fix the mesh, the scales
+or a formula's branch stay numbers (``PROMOTABLE`` below says which ones can be parameters;
+anything else is rejected with the reason).
+"""
+from __future__ import annotations
+
+import re
+
+from ..errors import join_keypath
+from .fields import Ctx, require_mapping, to_number
+
+__all__ = ["PROMOTABLE", "TIME_ALIASES", "canonical", "check_parameters_block", "promotable",
+           "RESERVED"]
+
+TIME_ALIASES = ("t", "growth.time")
+_ROD = r"rods\.(minus|plus)"
+_END = r"boundary\.(start|end)"
+_IDX = r"(\[\d\])?"
+PROMOTABLE = tuple(re.compile(p + r"\Z") for p in (
+    _ROD + r"\.stiffness\.(stretch|bend|bend_ratio|bend2|twist_ratio|twist|coupling)",
+    _ROD + r"\.material\.(youngs_modulus|poisson_ratio|shear_modulus)",
+    _ROD + r"\.tension_law\.(neo_hookean|fung)\.(mu|nu)",
+    _ROD + r"\.intrinsic\.u[123]",
+    r"attachment\.(distance|centreline)",
+    r"attachment\.polar_angle\.(minus|plus)",
+    r"attachment\.glue\.elastic\.stiffness",
+    r"attachment\.glue\.rigid\.theta",
+    r"growth\.(minus|plus)\.(stretch|thermal)",
+    r"loads\.(force|moment)" + _IDX,
+    _END + r"\.(force|moment|position)" + _IDX,
+    _END + r"\.angle",
+))
+# why the other numeric values stay numbers (the message of a rejected promotion)
+STAYS_NUMERIC = (
+    (re.compile(_ROD + r"\.length\Z"), "a rod length fixes s0 = L0- sigma, the gluing map and the scales"),
+    (re.compile(_ROD + r"\.section\."), "section dimensions select the formulas of A, I and J "
+                                        "(min/max of width and thickness); make the stiffness a parameter"),
+    (re.compile(r"(solve|outputs|sweep|units)(\.|\Z)"), "it is a setting, not physics"),
+)
+RESERVED = frozenset({"s0", "t", "theta", "pi"})
+
+
+def canonical(name: str) -> str:
+    """The parameter's name in the NLP: 't' for the growth time, else the name itself."""
+    return "t" if name in TIME_ALIASES else name
+
+
+def promotable(keypath: str) -> str | None:
+    """None if ``keypath`` can be an NLP parameter, else why not."""
+    if any(p.match(keypath) for p in PROMOTABLE):
+        return None
+    for pattern, why in STAYS_NUMERIC:
+        if pattern.match(keypath):
+            return why
+    return "it is not a numeric physics value of the scene format"
+
+
+def check_parameters_block(ctx: Ctx, value, keypath: str = "parameters") -> tuple[dict, tuple]:
+    """``parameters:`` -> ({symbol: value}, (promoted key paths, ...))."""
+    from ..expr import FUNCTIONS
+
+    if value is None:
+        return {}, ()
+    value = require_mapping(ctx, value, keypath, "a mapping of symbol: number or key.path: null")
+    symbols, keys = {}, []
+    for name, v in value.items():
+        at = join_keypath(keypath, name)
+        if not isinstance(name, str):
+            ctx.fail(at, "a symbol name or a scene key path", name)
+        if name.isidentifier() and "." not in name:
+            if name in RESERVED or name in FUNCTIONS:
+                ctx.fail(at, f"a symbol name other than {', '.join(sorted(RESERVED | set(FUNCTIONS)))}",
+                         found=repr(name))
+            symbols[name] = to_number(ctx, v, at, "a number (the symbol's value)")
+            continue
+        if name in TIME_ALIASES:
+            ctx.fail(at, "a scene value other than the growth time",
+                     found=f"{name!r} (the growth time is always the parameter t when the physics uses it)")
+        why = promotable(name)
+        if why is not None:
+            ctx.fail(at, "a key path of a numeric physics value (e.g. rods.plus.material.youngs_modulus, "
+                     "boundary.end.force[1]) or a symbol name", found=f"{name!r}: {why}")
+        if v is not None:
+            ctx.fail(at, "null (the value stays at its key in the scene)", v)
+        keys.append(name)
+    return symbols, tuple(keys)
