@@ -137,7 +137,7 @@ class LineModel(Model):
         vals = []
         for l in law.values():
             if l is not None:
-                f = ca.Function("k", [sigma], [ca.SX(l.stiffness)])
+                f = ca.Function("k", [sigma], [self._fix_p(ca.SX(l.stiffness))])
                 vals.append(abs(float(f(0.5))))
         for end in ("start", "end"):
             P = self.data["boundary"][end].get("force")
