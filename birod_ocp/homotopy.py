@@ -1,40 +1,42 @@
-"""Homotopy from an easier scene when a cold solve fails (issue 6, item 4): the tool, not the
+"""Homotopy from an easier problem when a cold solve fails (issue 6, item 4): the tool, not the
 user, reaches stiffness contrasts E+/E- of 1e+-6 and large loads. Under large loads (load number
 F L^2/K, M L/K, ... above LOAD_CONTINUATION) a cold solve is a load continuation from the start,
 in bounded load steps: the answer is the equilibrium reached by loading (solve_by_load_continuation).
 
-Scenes on the way, S(lam_k, lam_f), both lambdas in [0, 1], are the real scene with
+The homotopy is continuation in two NLP parameters of the scene's own equations (issue 11,
+item 3): the scene's data is rewritten once (homotopy_scene) with
 
-* plus-rod moduli interpolated geometrically from the minus rod's typical values,
-  k+(lam_k) = k+ (k-/k+)^(1 - lam_k), for stretch EA, bend, bend2, twist (and the ratios, so
-  that (EI)2 and muJ follow), the coupling C (by sqrt(r_EA r_EI), which keeps C^2 < EA EI),
-  the tension-law mu, or the material's moduli (``youngs_modulus``, ``shear_modulus``);
-* applied loads (end forces and moments, distributed force and moment) times lam_f.
+* plus-rod moduli interpolated geometrically towards the minus rod's typical values,
+  k+(lam_k) = k+ (k-/k+)^(1 - lam_k), for stretch EA, bend, bend2 and twist (each by its own
+  ratio), the coupling C (by sqrt(r_EA r_EI), which keeps C^2 < EA EI) and the tension-law mu;
+* applied loads (end forces and moments, distributed force and moment) times lam_f,
 
-Positions, angles, growth and intrinsic curvature are never changed.  The path is S(0, 0) from
-its model's own guess, then lam_k: 0 -> 1 at lam_f = 0, then lam_f: 0 -> 1 (a phase is skipped
-when it has nothing to vary).  Each scene is built with ``Scene.with_overrides`` on the real
-problem's mesh and started from the previous trajectory (physical values, matched by name:
-scales may depend on the stiffnesses) with at most STEP_MAX_ITER solver iterations.  A failed
-step is halved; a step that needed few iterations grows x2.  The last solve is the real problem's own solver, judged by its honest
-success check.  Options: ``solve.homotopy`` (mode auto | off, max_steps, min_step).
+where lam_k = ``homotopy.stiffness`` and lam_f = ``homotopy.loads`` are NLP parameters (scene
+value 1, where the equations are exactly the scene's). Positions, angles, growth and intrinsic
+curvature are never changed. That NLP is built once; the path lam_k: 0 -> 1 at lam_f = 0, then
+lam_f: 0 -> 1 (a phase is skipped when it has nothing to vary) is walked by the sweep's natural
+continuation step (sweep.natural.natural_step: secant predictor, a failed step halved down to
+``min_step``, a step that needed few iterations grown x2), each solve capped at STEP_MAX_ITER
+solver iterations, at most ``max_steps`` solves. The end point (1, 1) is re-solved by the real
+problem's own solver from there and judged by its honest success check.
+Options: ``solve.homotopy`` (mode auto | off, max_steps, min_step).
 """
 from __future__ import annotations
 
-import json
+import dataclasses
 import logging
 import math
 import time
 
 import numpy as np
 
-from .colloc.bvp import Guess
-from .errors import SceneError
+from .expr import Expr, constant, parameter
 
-__all__ = ["ScenePath", "solve_by_homotopy", "guess_from"]
+__all__ = ["homotopy_scene", "solve_by_homotopy", "solve_by_load_continuation", "guess_from", "LAMBDA"]
 log = logging.getLogger(__name__)
 
 MODULI = ("stretch", "bend", "bend2", "twist")
+LAMBDA = {"stiffness": "homotopy.stiffness", "loads": "homotopy.loads"}  # the two NLP parameters
 FIRST_STEP = 0.25
 LOAD_STEP = 3.0         # largest load increment per step, in units of the load number (K / L^2 ...)
 LOAD_CONTINUATION = 5.0  # load number above which a cold solve follows the loads from 0 (below)
@@ -42,7 +44,7 @@ EASY_ITERATIONS = 8     # a step this cheap doubles the next one
 STEP_MAX_ITER = 60      # a continuation step needing more is too long: halve it instead
 
 
-# ----------------------------------------------------------------------------- scene path
+# ----------------------------------------------------------------------------- the rewritten scene
 def _typical(expr, length: float, t: float) -> float | None:
     """Geometric mean of |expr| on the rod at growth time t (expr > 0 there: validated)."""
     if expr is None:
@@ -56,91 +58,70 @@ def _ratio(m, p) -> float:
     return m / p if m is not None and p is not None and math.isfinite(m / p) else 1.0
 
 
-def _scaled(value, f: float):
-    """A raw scene value (number, expression string or list of them) times f."""
-    if f == 1.0:
+def moduli_ratios(rods: dict, t: float) -> dict:
+    """{plus-rod modulus: k-/k+ of the typical values} for the moduli the scene has, without the
+    ones already equal (ratio 1). Keys: stiffness names and 'mu' (tension law)."""
+    typ = {side: {k: _typical(rods[side]["stiffness"][k], rods[side]["length"], t) for k in MODULI}
+           for side in ("minus", "plus")}
+    r = {k: _ratio(typ["minus"][k], typ["plus"][k]) for k in MODULI}
+    r["coupling"] = math.sqrt(r["stretch"] * r["bend"])
+    lm, lp = rods["minus"]["tension_law"], rods["plus"]["tension_law"]
+    if lp["mu"] is not None:
+        mu_m = lm["mu"] if lm["mu"] is not None else rods["minus"]["stiffness"]["stretch"]
+        mu_m = _typical(mu_m, rods["minus"]["length"], t)
+        if lm["mu"] is None and mu_m is not None:
+            mu_m /= 3.0  # a linear minus law: small-strain modulus EA = 3 mu
+        r["mu"] = _ratio(mu_m, _typical(lp["mu"], rods["plus"]["length"], t))
+    have = {k for k, v in rods["plus"]["stiffness"].items() if v is not None} | ({"mu"} if lp["mu"] is not None else set())
+    return {k: v for k, v in r.items() if k in have and v != 1.0}
+
+
+def _times(value, lam: Expr):
+    """A load (number, Expr or list) times lam; zeros stay zeros (nothing to continue)."""
+    if isinstance(value, (list, tuple)):
+        return [_times(v, lam) for v in value]
+    if value is None or (not isinstance(value, Expr) and float(value) == 0.0):
         return value
-    if isinstance(value, list):
-        return [_scaled(v, f) for v in value]
-    if isinstance(value, (int, float)) and not isinstance(value, bool):
-        return float(value) * f
-    if isinstance(value, str):
-        return f"({value})*{f!r}"
-    return value  # None (e.g. a reference position): nothing to scale
+    return lam * value
 
 
-def _yaml(value) -> str:
-    """One override value as YAML flow text (JSON is YAML)."""
-    return json.dumps(value)
-
-
-class ScenePath:
-    """The scenes S(lam_k, lam_f) between an easy scene and `scene` (see the module docstring).
-
-    ``moduli``: {override key path: (raw value, minus/plus ratio)}; ``loads``: {key path: raw
-    value}; ``phases``: the non-trivial ones among ('stiffness', 'loads')."""
-
-    def __init__(self, scene):
-        self.scene, raw, data = scene, scene.raw, scene.data
-        self.moduli = self._moduli(raw["rods"]["plus"], data["rods"], data["growth"]["time"])
-        self.loads = self._loads(raw)
-        self.phases = tuple(n for n, v in (("stiffness", self.moduli), ("loads", self.loads)) if v)
-
-    @staticmethod
-    def _moduli(plus_raw: dict, rods: dict, t: float) -> dict:
-        typ = {side: {k: _typical(rods[side]["stiffness"][k], rods[side]["length"], t) for k in MODULI}
-               for side in ("minus", "plus")}
-        r = {k: _ratio(typ["minus"][k], typ["plus"][k]) for k in MODULI}
-        out = {}
-        st = plus_raw.get("stiffness")
-        if isinstance(st, dict):
-            per_key = dict(r, coupling=math.sqrt(r["stretch"] * r["bend"]),
-                           bend_ratio=r["bend2"] / r["bend"], twist_ratio=r["twist"] / r["bend"])
-            out.update({f"rods.plus.stiffness.{k}": (v, per_key[k]) for k, v in st.items() if k in per_key})
-        mat = plus_raw.get("material")
-        if isinstance(mat, dict):
-            f = r["bend"] if r["bend"] != 1.0 else r["stretch"]
-            out.update({f"rods.plus.material.{k}": (mat[k], f) for k in ("youngs_modulus", "shear_modulus")
-                        if k in mat})
-        law = plus_raw.get("tension_law")
-        if isinstance(law, dict):
-            (kind, params), = law.items()
-            if isinstance(params, dict) and "mu" in params:
-                lm, lp = rods["minus"]["tension_law"], rods["plus"]["tension_law"]
-                mu_m = lm["mu"] if lm["mu"] is not None else rods["minus"]["stiffness"]["stretch"]
-                mu_m = _typical(mu_m, rods["minus"]["length"], t)
-                if lm["mu"] is None and mu_m is not None:
-                    mu_m /= 3.0  # a linear minus law: small-strain modulus EA = 3 mu
-                out[f"rods.plus.tension_law.{kind}.mu"] = (
-                    params["mu"], _ratio(mu_m, _typical(lp["mu"], rods["plus"]["length"], t)))
-        return {k: v for k, v in out.items() if v[1] != 1.0}
-
-    @staticmethod
-    def _loads(raw: dict) -> dict:
-        out = {}
+def homotopy_scene(scene):
+    """(scene', phases): `scene` with its plus-rod moduli and loads written as functions of the NLP
+    parameters LAMBDA (scene value 1 = the scene's own equations), and the non-trivial phases
+    among ('stiffness', 'loads')."""
+    data = scene.data
+    lam_k, lam_f = (parameter(LAMBDA[n], 1.0) for n in ("stiffness", "loads"))
+    ratios = moduli_ratios(data["rods"], data["growth"]["time"])
+    plus = data["rods"]["plus"]
+    for key, r in ratios.items():
+        factor = constant(r) ** (1 - lam_k)  # k+(lam) = k+ (k-/k+)^(1 - lam)
+        if key == "mu":
+            plus["tension_law"]["mu"] = plus["tension_law"]["mu"] * factor
+        else:
+            plus["stiffness"][key] = plus["stiffness"][key] * factor
+    loaded = False
+    for key in ("force", "moment"):
+        if data["loads"].get(key) is not None:
+            data["loads"][key] = _times(data["loads"][key], lam_f)
+            loaded = True
+    for end in ("start", "end"):
+        bc = data["boundary"].get(end) or {}
         for key in ("force", "moment"):
-            if isinstance(raw.get("loads"), dict) and raw["loads"].get(key) is not None:
-                out[f"loads.{key}"] = raw["loads"][key]
-        bnd = raw.get("boundary")
-        for end in ("start", "end"):
-            spec = bnd.get(end) if isinstance(bnd, dict) else None
-            if isinstance(spec, dict):
-                out.update({f"boundary.{end}.{k}": spec[k] for k in ("force", "moment") if spec.get(k) is not None})
-        return {k: v for k, v in out.items() if _scaled(v, 0.0) != v}
-
-    def overrides(self, lam_k: float, lam_f: float) -> list[str]:
-        ov = [f"{k}={_yaml(_scaled(v, r ** (1.0 - lam_k)))}" for k, (v, r) in self.moduli.items()]
-        return ov + [f"{k}={_yaml(_scaled(v, lam_f))}" for k, v in self.loads.items()]
-
-    def scene_at(self, lam_k: float, lam_f: float, max_iter: int | None = None):
-        extra = [] if max_iter is None else [f"solve.max_iter={max_iter}"]
-        return self.scene.with_overrides(self.overrides(lam_k, lam_f) + extra)
+            if bc.get(key) is not None and np.any(np.asarray([v if isinstance(v, Expr) else float(v) != 0.0
+                                                              for v in np.atleast_1d(np.asarray(bc[key], object))])):
+                bc[key] = _times(bc[key], lam_f)
+                loaded = True
+    phases = tuple(n for n, on in (("stiffness", bool(ratios)), ("loads", loaded)) if on)
+    data["parameters"]["symbols"].update({LAMBDA[n]: 1.0 for n in phases})
+    return dataclasses.replace(scene, _data=data), phases
 
 
 # ----------------------------------------------------------------------------- guesses
-def guess_from(res, bvp, default: Guess) -> Guess:
+def guess_from(res, bvp, default):
     """A Guess for `bvp` from a solved result's trajectory (physical values), unknowns matched
     by name; unknowns the result does not have come from `default`."""
+    from .colloc.bvp import Guess
+
     tr = res.trajectory
 
     def rows(names_from, values, names_to, spec):
@@ -156,31 +137,53 @@ def guess_from(res, bvp, default: Guess) -> Guess:
                  w=w)
 
 
-# ----------------------------------------------------------------------------- the driver
+# ----------------------------------------------------------------------------- the walk
+class _Stop(Exception):
+    pass
+
+
+class _LambdaPath:
+    """One homotopy parameter as the continuation parameter of the homotopy NLP (the interface of
+    sweep.path.ParameterPath), the other parameters held; every solve is recorded and counted."""
+
+    rebuilds = False
+
+    def __init__(self, walk, phase: str, held: dict):
+        self.walk, self.phase, self.held = walk, phase, held
+        self.problem = walk.hprob
+        self.name = self.label = LAMBDA[phase]
+        self.index = list(self.problem.parameter_names).index(self.name)
+        self.tr = self.problem.solver.tr
+
+    def p_vector(self, lam: float) -> np.ndarray:
+        return self.problem.parameters({**self.held, self.name: float(lam)})
+
+    def solve(self, lam: float, guess=None, finish: bool = True):
+        lam_k = float(lam) if self.phase == "stiffness" else self.held.get(LAMBDA["stiffness"], 1.0)
+        lam_f = float(lam) if self.phase == "loads" else self.held.get(LAMBDA["loads"], 1.0)
+        return self.walk.solve(lam_k, lam_f, self.p_vector(lam), guess), self.problem
+
+    def jacobians(self, x, lam: float):
+        GV, GP = self.tr.equality_jacobian()(x, self.p_vector(lam))
+        return GV, np.array(GP.full(), float)[:, self.index]
+
+    def clip(self, x):
+        return np.clip(x, self.tr.lbx, self.tr.ubx)
+
+
 class _Walk:
-    """Solves along the path, counting steps against the budget and recording each."""
+    """Solves along the path on the homotopy NLP, counting solves against the budget."""
 
-    def __init__(self, problem, p, opts):
-        self.problem, self.opts = problem, opts
+    def __init__(self, problem, p):
+        self.problem, self.opts = problem, problem.scene.data["solve"]["homotopy"]
+        self.hprob, self.phases = _homotopy_problem(problem)
         self.values = dict(zip(problem.bvp.p_names, problem.parameters(p)))
-        self.path = ScenePath(problem.scene)
-        self.mesh = problem.solver.tr.mesh
-        self.record = {"steps": 0, "succeeded": False, "phases": list(self.path.phases), "path": [],
-                       "iterations": 0}
+        self.record = {"steps": 0, "succeeded": False, "phases": list(self.phases), "path": [], "iterations": 0}
 
-    def solve(self, lam_k, lam_f, prev):
+    def solve(self, lam_k, lam_f, pvec, guess):
         if self.record["steps"] >= self.opts["max_steps"]:
             raise _Stop(f"solve.homotopy.max_steps = {self.opts['max_steps']} reached")
-        final = lam_k == 1.0 and lam_f == 1.0
-        cap = None if prev is None else min(STEP_MAX_ITER, self.problem.scene.data["solve"]["max_iter"])
-        try:
-            prob = self.problem if final else type(self.problem)(self.path.scene_at(lam_k, lam_f, cap),
-                                                                  mesh=self.mesh)
-        except (SceneError, ValueError) as exc:  # e.g. a continued scene outside the schema
-            raise _Stop(f"the scene at stiffness lambda {lam_k:g}, loads lambda {lam_f:g} is not valid: {exc}")
-        guess = prob.model.guess() if prev is None else guess_from(prev, prob.bvp, prob.model.guess())
-        p = prob.parameters({n: v for n, v in self.values.items() if n in prob.bvp.p_names})
-        res = prob.solver.solve(p, guess)
+        res = self.hprob.solver.solve(pvec, guess)
         self.record["steps"] += 1
         self.record["iterations"] += max(res.iterations, 0)
         self.record["path"].append({"stiffness": lam_k, "loads": lam_f, "status": res.status,
@@ -189,27 +192,47 @@ class _Walk:
                  lam_k, lam_f, res.status, res.iterations)
         return res
 
-    def march(self, phase, lam, prev, h_max=1.0):
-        """lam[phase]: 0 -> 1 from the solved `prev` in steps <= h_max; the result at lam = 1."""
-        at, h = 0.0, min(FIRST_STEP, h_max)
-        while at < 1.0:
-            h = min(h, h_max)
-            target = min(1.0, at + h)
-            lam_try = dict(lam, **{phase: target})
-            res = self.solve(lam_try["stiffness"], lam_try["loads"], prev)
-            if res.success:
-                at, prev = target, res
-                h = min(1.0, 2 * h) if res.iterations <= EASY_ITERATIONS else h
-                continue
-            h /= 2
-            if h < self.opts["min_step"]:
+    def first(self, lam: dict):
+        """The easiest problem from the model's own guess."""
+        held = {**self.values, **{LAMBDA[n]: v for n, v in lam.items() if n in self.phases}}
+        pvec = self.hprob.parameters(held)
+        return self.solve(lam["stiffness"], lam["loads"], pvec, self.hprob.model.guess())
+
+    def march(self, phase: str, lam: dict, prev, h_max: float = 1.0):
+        """lam[phase]: 0 -> 1 from the solved `prev` by natural continuation; the raw point at 1."""
+        from .sweep.control import Cursor, StepControl
+        from .sweep.natural import natural_step
+
+        held = {**self.values, **{LAMBDA[n]: v for n, v in lam.items() if n != phase and n in self.phases}}
+        path = _LambdaPath(self, phase, held)
+        first = min(FIRST_STEP, h_max)
+        ctl = StepControl(first=first, max_step=h_max, min_step=self.opts["min_step"], span=1.0,
+                          grow_iter=EASY_ITERATIONS, shrink_iter=STEP_MAX_ITER + 1, grow=2.0,
+                          max_change=np.inf, guard_min=0.0)
+        cur = Cursor(0, "natural", 0.0, prev.raw, first)
+        while not cur.done:
+            out = natural_step(path, cur, ctl, [1.0], 1.0, False, False)  # secant predictor, no Jacobian
+            if out.failure:
+                last = self.record["path"][-1]["status"] if self.record["path"] else "not run"
                 raise _Stop(f"the {phase} step fell below solve.homotopy.min_step = {self.opts['min_step']:g} "
-                            f"at {phase} lambda = {at:.4g} ({res.status})")
+                            f"at {phase} lambda = {cur.lam:.4g} ({last})")
+            cur = out.cursor
+            prev = out.accepted[-1].res
         return prev
 
 
-class _Stop(Exception):
-    pass
+def _homotopy_problem(problem):
+    """The homotopy NLP of `problem`'s scene (built once per Problem, cached on it)."""
+    cached = getattr(problem, "_homotopy", None)
+    if cached is None:
+        from .problem import Problem
+
+        scene = problem.scene
+        cap = min(STEP_MAX_ITER, scene.data["solve"]["max_iter"])
+        hscene, phases = homotopy_scene(scene.with_overrides([f"solve.max_iter={cap}"]))
+        hprob = Problem(hscene, mesh=problem.solver.tr.mesh) if phases else None
+        cached = problem._homotopy = (hprob, phases)
+    return cached
 
 
 def solve_by_load_continuation(problem, p, load_number: float):
@@ -222,58 +245,69 @@ def solve_by_load_continuation(problem, p, load_number: float):
     (the caller then solves directly and attaches the record)."""
     budget = problem.scene.data["solve"]["homotopy"]["max_steps"]
     h = min(1.0, max(LOAD_STEP / load_number, 1.0 / max(4, budget - 8)))  # keep within the budget
-    out = _run(problem, p, None, h_loads=h)
+    res, rec = _run(problem, p, h_loads=h)
     why = f"load continuation: load number {load_number:.3g} > {LOAD_CONTINUATION:g}"
-    if isinstance(out, tuple):
-        out[1]["reason"] = f"{why}; it failed: {out[1].get('reason', 'a step did not converge')}"
-        return None, out[1]
-    out.homotopy["reason"] = why
-    return out, out.homotopy
+    if res is None:
+        rec["reason"] = f"{why}; it failed: {rec.get('reason', 'a step did not converge')}"
+        return None, rec
+    rec["reason"] = why
+    return _reached(res, rec, f"loading quasi-statically ({' then '.join(rec['phases'])}) in {rec['steps']} solves "
+                    f"from the unloaded birod (load number above {LOAD_CONTINUATION:g})"), rec
 
 
 def solve_by_homotopy(problem, p, direct):
     """Retry a failed cold solve `direct` of `problem` at parameters `p` (dict or None) by
     continuation; returns the real problem's result (``.homotopy`` records the path) or, if the
     continuation fails too, `direct` with the attempt recorded and explained in its message."""
-    return _run(problem, p, direct)
-
-
-def _run(problem, p, direct, h_loads=1.0):
-    t0 = time.perf_counter()
-    walk = _Walk(problem, p, problem.scene.data["solve"]["homotopy"])
-    rec = walk.record
-    if not walk.path.phases:
-        rec["reason"] = "nothing to continue: the plus rod's moduli equal the minus rod's and there are no loads"
+    res, rec = _run(problem, p)
+    if res is None:
         direct.homotopy = rec
+        if rec["phases"]:
+            direct.message += (f" A homotopy from an easier scene ({' then '.join(rec['phases'])}) failed too: "
+                               f"{rec['reason']}. Try a finer mesh, or a sweep from a scene that solves.")
         return direct
-    lam = {"stiffness": 0.0 if "stiffness" in walk.path.phases else 1.0,
-           "loads": 0.0 if "loads" in walk.path.phases else 1.0}
+    return _reached(res, rec, f"({' then '.join(rec['phases'])}) in {rec['steps']} solves after the direct start "
+                    f"failed ({direct.status})")
+
+
+def _reached(res, rec, how: str):
+    rec["succeeded"] = True
+    res.homotopy = rec
+    res.timing["homotopy_s"] = rec["time_s"]
+    res.message += f" Reached by homotopy, {how}."
+    return res
+
+
+def _run(problem, p, h_loads: float = 1.0):
+    """(result of the real problem, record), or (None, record) when the continuation failed."""
+    from .sweep.path import warm_guess
+
+    t0 = time.perf_counter()
+    walk = _Walk(problem, p)
+    rec = walk.record
+    if not walk.phases:
+        rec["reason"] = "nothing to continue: the plus rod's moduli equal the minus rod's and there are no loads"
+        rec["time_s"] = time.perf_counter() - t0
+        return None, rec
+    lam = {n: 0.0 if n in walk.phases else 1.0 for n in ("stiffness", "loads")}
+    res = None
     try:
-        prev = walk.solve(lam["stiffness"], lam["loads"], None)
+        prev = walk.first(lam)
         if not prev.success:
             raise _Stop(f"the easiest scene (stiffness lambda {lam['stiffness']:g}, loads lambda "
                         f"{lam['loads']:g}) did not solve either ({prev.status})")
-        for phase in walk.path.phases:
+        for phase in walk.phases:
             prev = walk.march(phase, lam, prev, h_loads if phase == "loads" else 1.0)
             lam[phase] = 1.0
-        res = prev
+        # lam = (1, 1) is the scene's own NLP: the real problem's solver, from that point, decides
+        res = problem.solver.solve(problem.parameters(p), warm_guess(prev.raw))
+        rec["steps"] += 1
+        rec["iterations"] += max(res.iterations, 0)
+        rec["path"].append({"stiffness": 1.0, "loads": 1.0, "status": res.status, "iterations": res.iterations})
+        if not res.success:
+            raise _Stop(f"the scene's own solve from the end of the path failed ({res.status})")
     except _Stop as stop:
         rec["reason"] = str(stop)
         res = None
     rec["time_s"] = time.perf_counter() - t0
-    phases = " then ".join(walk.path.phases)
-    if res is None or not res.success:
-        if direct is None:
-            return None, rec       # load continuation failed: the caller solves directly
-        direct.homotopy = rec
-        direct.message += (f" A homotopy from an easier scene ({phases}) failed too: {rec['reason']}. Try a finer "
-                           "mesh, or a sweep from a scene that solves.")
-        return direct
-    rec["succeeded"] = True
-    res.homotopy = rec
-    res.timing["homotopy_s"] = rec["time_s"]
-    how = (f"loading quasi-statically ({phases}) in {rec['steps']} solves from the unloaded birod (load number "
-           f"above {LOAD_CONTINUATION:g})" if direct is None else
-           f"({phases}) in {rec['steps']} solves after the direct start failed ({direct.status})")
-    res.message += f" Reached by homotopy, {how}."
-    return res
+    return res, rec

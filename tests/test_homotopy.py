@@ -7,7 +7,9 @@ import pytest
 from scipy.integrate import solve_bvp
 
 from birod_ocp.cli import main
-from birod_ocp.homotopy import ScenePath
+from birod_ocp.colloc.transcription import Transcription
+from birod_ocp.expr import Expr
+from birod_ocp.homotopy import LAMBDA, homotopy_scene
 from birod_ocp.problem import Problem
 from birod_ocp.scene import SceneError, load_scene_text
 
@@ -100,18 +102,30 @@ def test_result_json_records_the_homotopy(tmp_path):
     assert rec["timing"]["homotopy_s"] > 0
 
 
-def test_scene_path_interpolates_moduli_geometrically_and_scales_loads():
-    """S(lam_k, lam_f): k+(lam_k) = k+ (k-/k+)^(1-lam_k); loads x lam_f; lam = 1 is the scene."""
+def test_homotopy_scene_interpolates_moduli_geometrically_and_scales_loads():
+    """S(lam_k, lam_f): k+(lam_k) = k+ (k-/k+)^(1-lam_k); loads x lam_f; lam = 1 is the scene,
+    exactly; and the homotopy NLP is built once for the whole path (issue 11, item 3)."""
     sc = cantilever(1e6, 5.0)
-    path = ScenePath(sc)
-    mid = path.scene_at(0.5, 0.25).data
-    assert mid["rods"]["plus"]["stiffness"]["stretch"].value == pytest.approx(1e3, rel=1e-12)
-    assert mid["rods"]["plus"]["stiffness"]["bend"].value == pytest.approx(1.0, rel=1e-12)
-    assert mid["boundary"]["end"]["force"] == pytest.approx([0.0, -1.25])
-    start = path.scene_at(0.0, 0.0).data
-    assert start["rods"]["plus"]["stiffness"]["stretch"].value == pytest.approx(1.0, rel=1e-12)
-    assert start["boundary"]["end"]["force"] == [0.0, 0.0]
-    assert path.scene_at(1.0, 1.0).data["rods"]["plus"]["stiffness"]["stretch"].value == 1e6
+    hs, phases = homotopy_scene(sc)
+    assert phases == ("stiffness", "loads")
+    d = hs.data
+
+    def at(v, lam_k, lam_f):
+        env = {LAMBDA["stiffness"]: lam_k, LAMBDA["loads"]: lam_f, "s0": 0.3, "t": 0.0}
+        return [at(x, lam_k, lam_f) for x in v] if isinstance(v, list) else (
+            v.evaluate(**env) if isinstance(v, Expr) else v)
+
+    st, force = d["rods"]["plus"]["stiffness"], d["boundary"]["end"]["force"]
+    assert at(st["stretch"], 0.5, 0.25) == pytest.approx(1e3, rel=1e-12)
+    assert at(st["bend"], 0.5, 0.25) == pytest.approx(1.0, rel=1e-12)
+    assert at(force, 0.5, 0.25) == pytest.approx([0.0, -1.25])
+    assert at(st["stretch"], 0.0, 0.0) == pytest.approx(1.0, rel=1e-12) and at(force, 0.0, 0.0) == [0.0, 0.0]
+    assert at(st["stretch"], 1.0, 1.0) == 1e6 and at(force, 1.0, 1.0) == [0.0, -5.0]  # exactly the scene
+    prob = Problem(cantilever(1e6, 30e3, homotopy="auto"))
+    built = Transcription.built
+    res = prob.solve()
+    assert res.success and res.homotopy["succeeded"] and res.homotopy["steps"] >= 3
+    assert Transcription.built - built == 1  # one homotopy NLP for every step (was one per step)
 
 
 def test_homotopy_failure_keeps_the_honest_direct_status():
