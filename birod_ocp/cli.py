@@ -234,11 +234,26 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--frames", metavar="DIR", help="write one PNG of the shape per accepted step into DIR")
     sw.add_argument("--out", default="birod-sweep", help="output directory (default ./birod-sweep)")
     sw.add_argument("--resume", action="store_true", help="continue an interrupted sweep in --out")
+    de = sub.add_parser("design", help="design optimisation: the scene's design: block (variables, objective, "
+                        "constraints) solved all at once by IPOPT, every optimum verified")
+    de.add_argument("scene", help="scene YAML file with a design: block")
+    de.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
+                    help="override a scene value (validated like the file); repeatable")
+    de.add_argument("--starts", type=int, help="multistart: number of starts (the given ones, then seeded "
+                    "random ones)")
+    de.add_argument("--out", default="birod-design", help="output directory (default ./birod-design)")
+    de.add_argument("--no-plots", action="store_true", help="skip PNG figures")
     return ap
 
 
 def cmd_sweep(args) -> int:
     from .sweep.command import cmd_sweep as run
+
+    return run(args)
+
+
+def cmd_design(args) -> int:
+    from .design.command import cmd_design as run
 
     return run(args)
 
@@ -250,7 +265,7 @@ def main(argv=None) -> int:
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, format="%(message)s")
     try:
         return {"solve": cmd_solve, "validate": cmd_validate, "accuracy": cmd_accuracy,
-                "sweep": cmd_sweep}[args.command](args)
+                "sweep": cmd_sweep, "design": cmd_design}[args.command](args)
     except SceneError as exc:
         print(f"birod: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

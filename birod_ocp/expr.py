@@ -50,6 +50,8 @@ FUNCTIONS = {
     "sinh": (1, np.sinh, ca.sinh), "cosh": (1, np.cosh, ca.cosh), "tanh": (1, np.tanh, ca.tanh),
     "exp": (1, np.exp, ca.exp), "log": (1, np.log, ca.log), "sqrt": (1, np.sqrt, ca.sqrt),
     "abs": (1, np.abs, ca.fabs), "min": (2, np.minimum, ca.fmin), "max": (2, np.maximum, ca.fmax),
+    # step(x) = 1 for x > 0, else 0 (piecewise-constant profiles, e.g. designed growth segments)
+    "step": (1, lambda x: np.where(np.asarray(x) > 0, 1.0, 0.0), lambda x: ca.if_else(x > 0, 1, 0)),
 }
 CONSTANTS = {"pi": math.pi}
 

@@ -172,6 +172,7 @@ TOP = Spec({
     "outputs": Field(lambda c, v, k: v),
     "sweep": Field(lambda c, v, k: plain(c, require_mapping(c, v, k), k)),
     "parameters": Field(lambda c, v, k: v),    # checked first by check_parameters_block
+    "design": Field(lambda c, v, k: plain(c, require_mapping(c, v, k), k)),  # validated by birod design
 }, what="a scene mapping")
 
 
@@ -203,6 +204,7 @@ def validate(raw, ctx: Ctx) -> dict:
         "solve": check_solve(ctx, top["solve"]),
         "outputs": check_outputs(ctx, top["outputs"]),
         "sweep": top["sweep"],
+        "design": top["design"],
     }
     missing = [k for k in ctx.promote if k not in ctx.promoted]
     if missing:

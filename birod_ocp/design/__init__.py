@@ -1,0 +1,151 @@
+"""Constrained design optimisation: which growth, material or intrinsic shape gives the birod I
+want? The scene's ``design:`` block (spec.py) names the variables, the objective and the
+constraints; the equilibrium NLP with the design variables as unknowns is solved by IPOPT
+(nlp.py), from every start of a multistart, and each optimum is verified by a forward solve.
+
+    from birod_ocp.design import design
+    res = design(scene)                 # DesignResult
+    res.success, res.status, res.values, res.objective, res.optima, res.designed_yaml()
+"""
+from __future__ import annotations
+
+import copy
+import re
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import yaml
+
+from .nlp import DesignNLP, DesignRun
+from .profiles import rewrite_document
+from .spec import DesignSpec, parse_design
+
+__all__ = ["design", "DesignResult", "DesignRun", "parse_design"]
+DISTINCT = 1e-5  # two optima are the same if every value agrees to this relative difference
+
+
+@dataclass
+class DesignResult:
+    status: str
+    success: bool
+    message: str
+    best: DesignRun | None
+    runs: list
+    optima: list
+    nlp: dict
+    timing: dict
+    problem: object = field(repr=False, default=None)
+    document: dict = field(repr=False, default=None)
+    spec: DesignSpec | None = field(repr=False, default=None)
+
+    @property
+    def values(self) -> dict:
+        return dict(self.best.values) if self.best else {}
+
+    @property
+    def objective(self) -> float:
+        return self.best.objective if self.best else float("nan")
+
+    def designed_document(self, run: DesignRun | None = None) -> dict:
+        """The scene document with the design values written in (design block removed): `birod
+        solve` on it reproduces the designed equilibrium."""
+        run = run or self.best
+        doc = copy.deepcopy(self.document)
+        doc.pop("design", None)
+        for name, value in (run.values if run else {}).items():
+            if name == "t":
+                doc.setdefault("growth", {})["time"] = value
+            elif name in (doc.get("parameters") or {}) and doc["parameters"][name] is not None:
+                doc["parameters"][name] = value
+            else:
+                _set_keypath(doc, name, value)
+        return doc
+
+    def designed_yaml(self, run: DesignRun | None = None) -> str:
+        return yaml.safe_dump(self.designed_document(run), sort_keys=False, default_flow_style=None)
+
+    def to_dict(self) -> dict:
+        from ..result import _jsonable
+
+        return _jsonable({"status": self.status, "success": self.success, "message": self.message,
+                          "values": self.values, "objective": self.objective,
+                          "best": self.best.to_dict() if self.best else None,
+                          "optima": [r.to_dict() for r in self.optima],
+                          "runs": [{"start": r.start, "status": r.status, "objective": r.objective,
+                                    "values": r.values, "iterations": r.iterations} for r in self.runs],
+                          "nlp": self.nlp, "timing": self.timing,
+                          "settings": self.spec.raw if self.spec else {}})
+
+
+def _set_keypath(doc, keypath: str, value):
+    node, parts = doc, keypath.split(".")
+    for j, part in enumerate(parts):
+        name, *idx = re.findall(r"[^\[\]]+", part)
+        last = j == len(parts) - 1
+        if last and not idx:
+            node[name] = value
+            return
+        node = node[name]
+        for n, i in enumerate(idx):
+            if last and n == len(idx) - 1:
+                node[int(i)] = value
+                return
+            node = node[int(i)]
+
+
+def _distinct(runs) -> list:
+    out = []
+    for r in sorted(runs, key=lambda r: r.objective):
+        same = lambda o: all(abs(r.values[k] - o.values[k]) <= DISTINCT * max(abs(r.values[k]), abs(o.values[k]), 1e-300)
+                             for k in r.values)
+        if not any(same(o) for o in out):
+            out.append(r)
+    return out
+
+
+def design(scene, *, starts: int | None = None, seed: int | None = None, hessian: str | None = None,
+           progress=None) -> DesignResult:
+    """Run the scene's design (see the module doc); `progress(k, run)` after each start."""
+    from ..problem import Problem
+    from ..scene.loader import build_scene
+
+    t0 = time.perf_counter()
+    spec = parse_design(scene, {"starts": starts, "seed": seed, "hessian": hessian})
+    doc = rewrite_document(scene.raw, spec.variables)
+    dscene = build_scene(doc, scene.source, dict(scene._lines), (), scene.promote)
+    symbols = dscene.data["parameters"]["symbols"]
+    keys = [n for v in spec.variables if not v.segments for n in v.names if n != "t" and n not in symbols]
+    prob = Problem(dscene, parameters=keys)
+
+    def fail(key, expected, found, hint=None):
+        raise scene.error(f"design.{key}", expected, found, hint)
+
+    for v in spec.variables:
+        if "t" in v.names and "t" not in prob.parameter_names:
+            fail(f"variables.{v.key}", "a value the physics depends on", "growth.time, but no expression of the "
+                 "scene uses t (give a growth stretch in t or a thermal growth)")
+    dn = DesignNLP(prob, spec, fail)
+    rng = np.random.default_rng(spec.seed)
+    runs = []
+    for k in range(spec.starts):
+        run = dn.run(dn.start_values(k, rng))
+        runs.append(run)
+        if progress is not None:
+            progress(k, run)
+    good = [r for r in runs if r.success]
+    close = [r for r in runs if r.status in ("target_unreachable", "infeasible") and np.isfinite(r.objective)]
+    optima = _distinct(good) if good else _distinct(close)
+    best = optima[0] if optima else (runs[0] if runs else None)
+    if good:
+        status, success = "success", True
+        message = (f"{len(optima)} distinct local optim{'um' if len(optima) == 1 else 'a'} from {spec.starts} "
+                   f"start(s); best objective {best.objective:.6g}. {best.message}")
+    else:
+        status, success = (best.status if best else "no_start"), False
+        message = (best.message if best else "no start") + (f" ({spec.starts} start(s), none succeeded.)")
+    size = {"variables": int(dn.lbx.size), "constraints": int(dn.lbg.size), "equilibrium_rows": int(dn.n_eq),
+            "design_rows": int(dn.n_design), "design_variables": int(dn.nq), "intervals": int(dn.tr.N)}
+    timing = {"build_s": dn.build_s + prob.solver.build_s, "wall_s": time.perf_counter() - t0,
+              "ipopt_s": float(sum(r.solve_s for r in runs))}
+    return DesignResult(status, success, message, best, runs, optima, size, timing, prob, doc, spec)

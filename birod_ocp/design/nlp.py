@@ -1,0 +1,279 @@
+"""The design NLP: the equilibrium NLP of the scene with its design parameters as unknowns,
+solved all at once by IPOPT with exact CasADi derivatives.
+
+Unknowns (all scaled):
+    [ V (the transcription's unknowns, colloc/transcription.py) ; q (design variables) ; e (epigraphs) ]
+    a design value is v = scale q (linear; scale = max(|lower|, |upper|)) or v = exp(q) (log)
+Objective: sum_k weight_k J_k(V, q) + sum smoothness (c_k+1 - c_k)^2       (design/terms.py)
+Constraints:
+    g_eq(V, P(q)) = 0      the equilibrium equations, exactly the forward problem's rows
+    c(V, q) in [lb, ub]    design constraints, profile jumps, epigraph rows
+Success (DesignResult.success) needs all of: IPOPT converged; the equilibrium's honest residual
+check (the forward solver's make_result at P(q*), physical scales); every design constraint
+within its bound; the KKT stationarity residual ||grad f + J^T lam_g + lam_x||_inf /
+(1 + ||grad f||_inf) <= kkt_tolerance; for a pure target design (only target terms), every
+target met to target_tolerance (else 'target_unreachable'); and the verification: a forward
+Newton solve at v* from a perturbed start reproduces the objective terms and constraint values.
+"""
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from ..colloc.solve import BASE_IPOPT
+from ..result import TERMINATION_MESSAGES
+from .sample import OutputSampler
+from .terms import TARGET_TERMS, build_terms
+
+__all__ = ["DesignNLP", "DesignRun"]
+log = logging.getLogger(__name__)
+CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+PERTURBATION = 1e-3   # verification start: V* + 1e-3 N(0, 1) in scaled units (O(1) unknowns)
+REPRODUCE = 1e-6      # verification: terms' RMS and constraint values reproduced to 1e-6 (1 + |value|)
+
+
+@dataclass
+class DesignRun:
+    """One local optimisation (one start)."""
+    start: dict
+    status: str
+    success: bool
+    message: str
+    values: dict = field(default_factory=dict)
+    objective: float = float("nan")
+    terms: dict = field(default_factory=dict)
+    constraints: list = field(default_factory=list)
+    ipopt_status: str = ""
+    iterations: int = 0
+    solve_s: float = 0.0
+    kkt_residual: float = float("inf")
+    max_residual: float = float("inf")
+    targets_met: bool | None = None
+    verification: dict = field(default_factory=dict)
+    history: dict = field(default_factory=dict)
+    forward: object = field(default=None, repr=False)   # the SolveResult of the equilibrium at v*
+    raw: dict = field(default=None, repr=False)
+
+    def to_dict(self) -> dict:
+        from ..result import _jsonable
+
+        d = {k: getattr(self, k) for k in ("status", "success", "message", "start", "values", "objective", "terms",
+                                           "constraints", "ipopt_status", "iterations", "solve_s", "kkt_residual",
+                                           "max_residual", "targets_met", "verification", "history")}
+        return _jsonable(d)
+
+
+class DesignNLP:
+    """Built once from a Problem (whose NLP parameters include every design variable) and a
+    DesignSpec; `run(start)` is one local optimisation from one start."""
+
+    def __init__(self, problem, spec, fail):
+        t0 = time.perf_counter()
+        self.problem, self.spec = problem, spec
+        tr = self.tr = problem.solver.tr
+        self.p_names, self.p0 = tuple(problem.parameter_names), problem.parameters()
+        self.slots = []  # (parameter name, variable, scale kind, scale) per design unknown
+        for v in spec.variables:
+            for name in v.names:
+                self.slots.append((name, v, v.scale, max(abs(v.lower), abs(v.upper))))
+        nq = len(self.slots)
+        V, q = ca.MX.sym("V", tr.nv), ca.MX.sym("q", nq)
+        value = {name: (ca.exp(q[i]) if kind == "log" else sc * q[i]) for i, (name, _, kind, sc) in enumerate(self.slots)}
+        P = ca.vertcat(*[value[n] if n in value else ca.MX(float(v)) for n, v in zip(self.p_names, self.p0)])
+        self.sampler = OutputSampler(problem)
+        q_start = self.to_scaled(self.start_values(0))
+        built = build_terms(spec, self.sampler, V, P, q, q_start, problem.scene.model, problem.model.L0m, fail)
+        J = 0
+        for w, Jk in built.terms.values():
+            J = J + w * Jk
+        g_rows, lb, ub = list(built.g), list(built.lb), list(built.ub)
+        for v in spec.variables:  # profiles: jumps and smoothness, in the variable's own units
+            if v.segments < 2:
+                continue
+            c = ca.vertcat(*[value[n] for n in v.names])
+            jumps = c[1:] - c[:-1]
+            if v.smoothness:
+                J = J + v.smoothness * ca.sumsqr(jumps)
+            if v.max_jump is not None:
+                g_rows.append(jumps)
+                lb.append(np.full(v.segments - 1, -v.max_jump))
+                ub.append(np.full(v.segments - 1, v.max_jump))
+        e = ca.vertcat(*built.epigraph) if built.epigraph else ca.MX(0, 1)
+        self.nq, self.ne = nq, e.numel()
+        geq = ca.Function("g_eq", [tr.nlp["x"], tr.nlp["p"]], [tr.nlp["g"][: tr.ng_eq]])(V, P)
+        gd = ca.vertcat(*[ca.vec(r) for r in g_rows]) if g_rows else ca.MX(0, 1)
+        self.n_eq, self.n_design = tr.ng_eq, gd.numel()
+        x = ca.vertcat(V, q, e)
+        self.nlp = {"x": x, "f": J, "g": ca.vertcat(geq, gd)}
+        self.lbg = np.concatenate([np.zeros(tr.ng_eq)] + [np.asarray(a, float) for a in lb])
+        self.ubg = np.concatenate([np.zeros(tr.ng_eq)] + [np.asarray(a, float) for a in ub])
+        qlb = self.to_scaled([v.lower for _, v, _, _ in self.slots])
+        qub = self.to_scaled([v.upper for _, v, _, _ in self.slots])
+        self.lbx = np.concatenate([tr.lbx, qlb, np.zeros(self.ne)])
+        self.ubx = np.concatenate([tr.ubx, qub, np.full(self.ne, np.inf)])
+        self.groups, self.term_labels, self.targets = built.groups, list(built.terms), built.targets
+        self.epi_rows = built.epi_rows
+        self.pure_target = all(k.split(":")[1] in TARGET_TERMS for k in built.terms) and \
+            not any(v.smoothness for v in spec.variables)
+        self.fns = ca.Function("design_eval", [x], [J, gd, P] + [Jk for _, Jk in built.terms.values()])
+        self.kkt_fn = ca.Function("kkt", [x], [ca.gradient(J, x), ca.jacobian(self.nlp["g"], x)])
+        opts = dict(problem.solver.opts)
+        for k in ("mumps_permuting_scaling", "mumps_scaling"):  # a design KKT system is not square
+            opts.pop(k, None)
+        opts.update(print_level=0, sb="yes")
+        if spec.hessian == "lbfgs":
+            opts["hessian_approximation"] = "limited-memory"
+        opts.update(problem.solver.user_ipopt)
+        self.solver = ca.nlpsol("design", "ipopt", self.nlp, {"ipopt": opts, "print_time": False,
+                                                                "error_on_fail": False})
+        self.build_s = time.perf_counter() - t0
+
+    # -- values -------------------------------------------------------------------------------
+    def to_scaled(self, vals) -> np.ndarray:
+        return np.array([np.log(v) if kind == "log" else v / sc for v, (_, _, kind, sc) in zip(vals, self.slots)])
+
+    def from_scaled(self, q) -> np.ndarray:
+        return np.array([np.exp(x) if kind == "log" else sc * x for x, (_, _, kind, sc) in zip(q, self.slots)])
+
+    def start_values(self, k: int, rng=None) -> list:
+        """The k-th start: the variables' own starts (their last one when they have fewer), or
+        seeded uniform (log-uniform for scale: log) samples once the given starts run out."""
+        vals = []
+        given = max(len(v.starts) for v in self.spec.variables)
+        for v in self.spec.variables:
+            if k < given:
+                vals += list(v.starts[min(k, len(v.starts) - 1)])
+            else:
+                u = rng.uniform(size=v.size)
+                vals += list(np.exp(np.log(v.lower) + u * np.log(v.upper / v.lower)) if v.scale == "log"
+                             else v.lower + u * (v.upper - v.lower))
+        return vals
+
+    def p_of(self, vals) -> dict:
+        return {name: float(x) for (name, *_), x in zip(self.slots, vals)}
+
+    # -- one local optimisation ---------------------------------------------------------------
+    def run(self, vals) -> DesignRun:
+        from ..sweep.path import warm_guess
+
+        start = self.p_of(vals)
+        fwd = self.problem.solve(p=start)
+        if not fwd.success:
+            return DesignRun(start, "start_failed", False, f"the forward solve at the start did not succeed "
+                             f"({fwd.status}): {fwd.message} Give another start.")
+        x0 = np.concatenate([fwd.raw["x"], self.to_scaled(vals), np.zeros(self.ne)])
+        if self.ne:  # epigraph bounds start at the start's max |q|
+            x0[-self.ne:] = self._epigraph_start(x0)
+        t0 = time.perf_counter()
+        sol = self.solver(x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
+        solve_s = time.perf_counter() - t0
+        st = self.solver.stats()
+        x = np.array(sol["x"]).ravel()
+        lam_g, lam_x = np.array(sol["lam_g"]).ravel(), np.array(sol["lam_x"]).ravel()
+        run = self._evaluate(start, x, lam_g, lam_x, st, solve_s)
+        if run.status == "success" or run.status == "target_unreachable":
+            run.verification = self._verify(x, run)
+            if not run.verification["reproduced"]:
+                run.status, run.success = "verification_failed", False
+                run.message = ("The forward solve at the designed values did not reproduce the design "
+                               f"({run.verification['why']}). Try a finer mesh or a tighter solve.tolerance.")
+        return run
+
+    def _epigraph_start(self, x0):
+        """e_k = max |q| at the start (its rows q - e, -q - e evaluated with e = 0)."""
+        gd = np.array(self.fns(x0)[1]).ravel()
+        return np.array([float(np.max(gd[sl])) for sl in self.epi_rows])
+
+    def _evaluate(self, start, x, lam_g, lam_x, st, solve_s) -> DesignRun:
+        tr, tol = self.tr, self.problem.tolerance
+        V, q = x[: tr.nv], x[tr.nv: tr.nv + self.nq]
+        ev = self.fns(x)
+        J, gd, P = float(ev[0]), np.array(ev[1]).ravel(), np.array(ev[2]).ravel()
+        terms = {lab: float(v) for lab, v in zip(self.term_labels, ev[3:])}
+        vals = self.from_scaled(q)
+        res = self.problem.solver.make_result(P, V, lam_x[: tr.nv], lam_g[: tr.ng_eq], J, st, solve_s)
+        forward = self.problem.finish(res)
+        grad, jac = self.kkt_fn(x)
+        grad = np.array(grad).ravel()
+        r = grad + np.asarray(jac.T @ ca.DM(lam_g)).ravel() + lam_x
+        kkt = float(np.max(np.abs(r)) / (1.0 + np.max(np.abs(grad))))
+        cons = self._constraint_report(gd, lam_g[tr.ng_eq:])
+        viol = max([c["violation"] for c in cons] + [0.0])
+        status_raw = st.get("return_status", "unknown")
+        run = DesignRun(start, "", False, "", values=self.p_of(vals), objective=J, terms=terms, constraints=cons,
+                        ipopt_status=status_raw, iterations=int(st.get("iter_count", -1)), solve_s=solve_s,
+                        kkt_residual=kkt, max_residual=float(forward.max_residual),
+                        history={k: list(map(float, st["iterations"][k])) for k in ("obj", "inf_pr", "inf_du")}
+                        if "iterations" in st else {},
+                        forward=forward, raw={"x": x, "lam_g": lam_g, "lam_x": lam_x})
+        if self.pure_target:
+            rms = {lab: float(np.sqrt(max(v, 0.0))) for lab, v in terms.items()}
+            run.targets_met = all(rms[lab] <= self.spec.target_tolerance * max(1.0, self.targets.get(lab, 1.0))
+                                  for lab in terms)
+        if status_raw == "Infeasible_Problem_Detected":
+            run.status, run.message = "infeasible", ("IPOPT found the design's constraints locally infeasible: no "
+                                                     "design within the bounds meets them. The values are the "
+                                                     "closest design found (least infeasibility).")
+        elif status_raw not in CONVERGED:
+            run.status = TERMINATION_MESSAGES.get(status_raw, ("solver_error", ""))[0]
+            run.message = TERMINATION_MESSAGES.get(status_raw, ("", f"IPOPT ended with {status_raw}."))[1]
+        elif not forward.success:
+            run.status, run.message = "residual_too_large", ("IPOPT converged but the equilibrium's residuals "
+                                                             f"fail the honest check: {forward.message}")
+        elif viol > 10 * tol * 1.0:
+            run.status, run.message = "constraint_violated", f"a design constraint is violated by {viol:.2e}."
+        elif kkt > self.spec.kkt_tolerance:
+            run.status, run.message = "kkt_not_met", (f"the KKT stationarity residual {kkt:.2e} exceeds "
+                                                      f"kkt_tolerance {self.spec.kkt_tolerance:.1e}: not a verified "
+                                                      "optimum. Try more iterations or hessian: exact.")
+        elif run.targets_met is False:
+            run.status, run.message = "target_unreachable", ("the optimum within the bounds does not meet the "
+                                                             "targets (the RMS mismatch of each term is in terms); "
+                                                             "the values are the closest design found.")
+        else:
+            run.status, run.success = "success", True
+            run.message = (f"IPOPT converged in {run.iterations} iterations; equilibrium residual "
+                           f"{forward.max_residual:.2e}, KKT residual {kkt:.2e}.")
+        return run
+
+    def _constraint_report(self, gd, lam) -> list:
+        """Per design constraint: value range, violation, and the multiplier of its most active row:
+        sensitivity = d(objective*)/d(bound) = -lambda (IPOPT's sign: L = f + lam^T g)."""
+        out = []
+        for label, sl, sig in self.groups:
+            v, lg = gd[sl], lam[sl]
+            lo, hi = self.lbg[self.n_eq:][sl], self.ubg[self.n_eq:][sl]
+            viol = float(np.max(np.maximum(0.0, np.maximum(lo - v, v - hi)))) if v.size else 0.0
+            k = int(np.argmax(np.abs(lg))) if lg.size else 0
+            out.append({"constraint": label, "min": float(v.min()), "max": float(v.max()), "violation": viol,
+                        "multiplier": float(lg[k]) if lg.size else 0.0, "sensitivity": float(-lg[k]) if lg.size else 0.0,
+                        "active_at_sigma": float(sig[k]) if lg.size and abs(lg[k]) > 0 else None})
+        return out
+
+    def _verify(self, x, run) -> dict:
+        """A forward Newton solve at v* from a perturbed start reproduces the terms and constraints."""
+        from ..sweep.path import warm_guess
+
+        tr = self.tr
+        rng = np.random.default_rng(12345)
+        V = x[: tr.nv] + PERTURBATION * rng.standard_normal(tr.nv)
+        V = np.clip(V, tr.lbx, tr.ubx)
+        P = np.array(self.fns(x)[2]).ravel()
+        fwd = self.problem.solver.solve(P, warm_guess({"x": V, "lam_x": np.zeros(tr.nv), "lam_g": np.zeros(tr.ng)}))
+        rec = {"forward_status": fwd.status, "forward_method": fwd.method, "forward_iterations": fwd.iterations}
+        if not fwd.success:
+            return {**rec, "reproduced": False, "why": f"the forward solve ended {fwd.status}"}
+        x2 = np.concatenate([fwd.raw["x"], x[tr.nv:]])
+        ev = self.fns(x2)
+        rms = lambda v: np.sqrt(max(float(v), 0.0))
+        dterm = max([abs(rms(a) - rms(b)) / (1 + rms(b)) for a, b in zip(ev[3:], run.terms.values())] + [0.0])
+        g1, g0 = np.array(ev[1]).ravel(), np.array(self.fns(x)[1]).ravel()
+        dcon = float(np.max(np.abs(g1 - g0) / (1 + np.abs(g0)))) if g0.size else 0.0
+        ok = dterm <= REPRODUCE and dcon <= REPRODUCE
+        return {**rec, "reproduced": bool(ok), "max_term_difference": float(dterm),
+                "max_constraint_difference": dcon, "why": "" if ok else
+                f"terms differ by {dterm:.2e}, constraints by {dcon:.2e} (relative, > {REPRODUCE:g})"}

@@ -1,0 +1,177 @@
+"""Objective terms and constraints of a design, as CasADi expressions of the NLP unknowns.
+
+Each objective term is ``weight * J`` with J (target terms are mean squared mismatches, so
+sqrt(J) is the RMS error in the quantity's own units):
+
+    profile         J = int_0^1 (q(sigma) - target(s0))^2 dsigma      (collocation quadrature)
+    at              J = mean_k (q(sigma_k) - target_k)^2
+    points          J = mean_k |r(sigma_k) - p_k|^2                    (r: a centreline)
+    helix           J = ((R - R*)/R*)^2 + ((pitch - pitch*)/pitch*)^2  (spatial; minus rod at mid-length)
+    max             J = e, with -e <= q <= e at every collocation point (epigraph of max |q|)
+    regularisation  J = sum_i (v_i - v_i,start)^2 in scaled units
+
+A constraint bounds a quantity at every collocation point (or at the given sigma): lower <= q <=
+upper, or q = equals.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..expr import ExprError, parse
+
+__all__ = ["build_terms", "Built", "TARGET_TERMS", "centreline_names"]
+
+TARGET_TERMS = ("profile", "at", "points", "helix")
+
+
+@dataclass
+class Built:
+    """The assembled pieces: objective terms {label: (weight, J)}, constraint rows (g, lb, ub,
+    [(label, row slice, sigma)]), epigraph variables e (MX) with bounds, target info."""
+    terms: dict
+    g: list
+    lb: list
+    ub: list
+    groups: list
+    epigraph: list
+    targets: dict
+    epi_rows: list = None   # per epigraph variable: the slice of its rows (q - e, -q - e) in g
+
+
+def centreline_names(model: str, rod: str) -> tuple:
+    if model == "line":
+        return ("r",)
+    if model == "planar":
+        return ("x", "y") if rod == "birod" else (f"x_{rod}", f"y_{rod}")
+    side = "minus" if rod == "birod" else rod
+    return (f"x_{side}", f"y_{side}", f"z_{side}")
+
+
+def _floats(fail, key, v, n=None):
+    vals = v if isinstance(v, list) else [v]
+    try:
+        out = [float(x) for x in vals]
+    except (TypeError, ValueError):
+        fail(key, "a number or a list of numbers", repr(v))
+    if n is not None and len(out) not in (1, n):
+        fail(key, f"one number or {n}", repr(v))
+    if not all(np.isfinite(out)):
+        fail(key, "finite numbers", repr(v))
+    return out
+
+
+def _quantity(fail, at, t, names):
+    q = t.get("quantity")
+    if q not in names:
+        import difflib
+
+        close = difflib.get_close_matches(str(q), names, n=1)
+        fail(f"{at}.quantity", "an output of the model: " + ", ".join(names), repr(q),
+             f"did you mean {close[0]!r}?" if close else None)
+    return q
+
+
+def _sigmas(fail, key, v, default):
+    s = default if v is None else _floats(fail, key, v)
+    if not all(0.0 <= x <= 1.0 for x in s):
+        fail(key, "sigma values in [0, 1] (s0 / L0-)", repr(v))
+    return s
+
+
+def build_terms(spec, sampler, V, P, q_scaled, q_start, model: str, L0m: float, fail) -> Built:
+    """Objective terms and constraint rows of `spec` (design/spec.py) on the sampled outputs."""
+    names = sampler.names
+    col = sampler.at_collocation(V, P)
+    wq = ca.DM(sampler.weights).T
+    s0_col = L0m * sampler.sigma_col
+    b = Built({}, [], [], [], [], [], {}, [])
+    for at, t in spec.objective:
+        kind, w = t["term"], float(t.get("weight", 1.0))
+        label = f"{at}:{kind}" + (f":{t['quantity']}" if "quantity" in t else "")
+        if kind == "profile":
+            qn = _quantity(fail, at, t, names)
+            target = t.get("target", 0.0)
+            try:
+                ex = parse(target, {"s0"})
+            except ExprError as exc:
+                fail(f"{at}.target", "a number or an expression in s0", repr(target), str(exc))
+            tv = np.broadcast_to(np.asarray(ex.evaluate(s0=s0_col), float), s0_col.shape)
+            J = ca.sum2(wq * (col[qn] - ca.DM(tv).T) ** 2)
+            b.targets[label] = float(np.max(np.abs(tv)))
+        elif kind == "at":
+            qn = _quantity(fail, at, t, names)
+            sig = _sigmas(fail, f"{at}.at", t.get("at"), [1.0])
+            tv = _floats(fail, f"{at}.target", t.get("target"), len(sig))
+            vals = sampler.at(V, P, sig)[qn]
+            J = ca.sumsqr(vals - ca.DM(np.broadcast_to(tv, (len(sig),))).T) / len(sig)
+            b.targets[label] = float(np.max(np.abs(tv)))
+        elif kind == "points":
+            rod = t.get("rod", "birod")
+            if rod not in ("birod", "minus", "plus"):
+                fail(f"{at}.rod", "birod | minus | plus", repr(rod))
+            comps = centreline_names(model, rod)
+            pts = t.get("target")
+            if not isinstance(pts, list) or not pts:
+                fail(f"{at}.target", f"a list of points (each {len(comps)} numbers)", repr(pts))
+            pts = [_floats(fail, f"{at}.target[{i}]", p, len(comps)) for i, p in enumerate(pts)]
+            if any(len(p) != len(comps) for p in pts):
+                fail(f"{at}.target", f"points of {len(comps)} coordinates", repr(t.get("target")))
+            sig = _sigmas(fail, f"{at}.at", t.get("at"), list(np.linspace(0.0, 1.0, len(pts) + 1)[1:]))
+            if len(sig) != len(pts):
+                fail(f"{at}.at", f"{len(pts)} sigma values (one per target point)", repr(t.get("at")))
+            out = sampler.at(V, P, sig)
+            R = ca.vertcat(*[out[c] for c in comps])
+            J = ca.sumsqr(R - ca.DM(np.array(pts).T)) / len(pts)
+            b.targets[label] = float(np.max(np.abs(pts)))
+        elif kind == "helix":
+            if model != "spatial":
+                fail(f"{at}.term", "a term the model has (helix: spatial only)", repr(kind))
+            R0, p0 = (_floats(fail, f"{at}.{k}", t.get(k))[0] for k in ("radius", "pitch"))
+            out = sampler.at(V, P, [0.5])
+            kap, tau = out["curvature_minus"], out["torsion_minus"]
+            den = kap**2 + tau**2
+            J = ((kap / den - R0) / R0) ** 2 + ((2 * np.pi * ca.fabs(tau) / den - p0) / p0) ** 2
+            b.targets[label] = 1.0  # relative
+        elif kind == "max":
+            qn = _quantity(fail, at, t, names)
+            e = ca.MX.sym(f"e{len(b.epigraph)}")
+            b.epigraph.append(e)
+            n = col[qn].numel()
+            start = sum(x.numel() for x in b.g)
+            b.epi_rows.append(slice(start, start + 2 * n))
+            b.g += [ca.vec(col[qn]) - e, -ca.vec(col[qn]) - e]
+            b.lb += [np.full(n, -np.inf)] * 2
+            b.ub += [np.zeros(n)] * 2
+            J = e
+        elif kind == "regularisation":
+            J = ca.sumsqr(q_scaled - ca.DM(q_start))
+        b.terms[label] = (w, J)
+    for at, c in spec.constraints:
+        qn = _quantity(fail, at, c, names)
+        for k in c:
+            if k not in ("quantity", "lower", "upper", "equals", "at"):
+                fail(f"{at}.{k}", "one of quantity, lower, upper, equals, at", f"unknown key {k!r}")
+        if "equals" in c and ("lower" in c or "upper" in c):
+            fail(f"{at}.equals", "either equals or lower/upper", "both")
+        if not any(k in c for k in ("lower", "upper", "equals")):
+            fail(at, "a key lower, upper or equals", "none")
+        if c.get("at") is None:
+            vals, sig = ca.vec(col[qn]), sampler.sigma_col
+        else:
+            sig = np.asarray(_sigmas(fail, f"{at}.at", c["at"], None))
+            vals = ca.vec(sampler.at(V, P, sig)[qn])
+        n = vals.numel()
+        if "equals" in c:
+            lo = hi = np.broadcast_to(_floats(fail, f"{at}.equals", c["equals"], n), (n,))
+        else:
+            lo = np.broadcast_to(_floats(fail, f"{at}.lower", c["lower"], n), (n,)) if "lower" in c else np.full(n, -np.inf)
+            hi = np.broadcast_to(_floats(fail, f"{at}.upper", c["upper"], n), (n,)) if "upper" in c else np.full(n, np.inf)
+        start = sum(x.numel() for x in b.g)
+        b.g.append(vals)
+        b.lb.append(np.array(lo, float))
+        b.ub.append(np.array(hi, float))
+        b.groups.append((f"{at}:{qn}", slice(start, start + n), np.asarray(sig, float)))
+    return b
