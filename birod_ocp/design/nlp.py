@@ -156,6 +156,35 @@ class DesignNLP:
     def p_of(self, vals) -> dict:
         return {name: float(x) for (name, *_), x in zip(self.slots, vals)}
 
+    def reduced_gradient(self, vals) -> tuple[float, np.ndarray]:
+        """(J, dJ/dv) at design values `vals` along the equilibrium manifold: a forward solve gives
+        V(v); the adjoint G_V^T mu = dJ/dV of the square equilibrium Jacobian gives
+        dJ/dv = dJ/dv|_V - mu^T G_v (per unit of each design value). Epigraph terms are not smooth
+        functions of v: designs with 'max' terms have no reduced gradient."""
+        import scipy.sparse as sp
+        import scipy.sparse.linalg as spla
+
+        if self.ne:
+            raise ValueError("the reduced gradient is not defined with a 'max' (epigraph) term")
+        fwd = self.problem.solve(p=self.p_of(vals))
+        if not fwd.success:
+            raise RuntimeError(f"forward solve failed: {fwd.message}")
+        x = np.concatenate([fwd.raw["x"], self.to_scaled(vals)])
+        if not hasattr(self, "_rg"):
+            X = self.nlp["x"]
+            g_eq = self.nlp["g"][: self.n_eq]
+            self._rg = ca.Function("rg", [X], [self.nlp["f"], ca.gradient(self.nlp["f"], X), ca.jacobian(g_eq, X)])
+        J, grad, G = self._rg(x)
+        grad, G = np.array(grad).ravel(), G.sparse() if hasattr(G, "sparse") else G
+        G = sp.csc_matrix(G)
+        nv = self.tr.nv
+        GV, Gq = G[:, :nv], G[:, nv:nv + self.nq].toarray()
+        mu = spla.spsolve(GV.T.tocsc(), grad[:nv])
+        dJ_dq = grad[nv:nv + self.nq] - Gq.T @ mu
+        # chain rule to the design values: v = scale q (linear) or exp(q) (log)
+        dq_dv = np.array([1.0 / v if kind == "log" else 1.0 / sc for v, (_, _, kind, sc) in zip(vals, self.slots)])
+        return float(J), dJ_dq * dq_dv
+
     # -- one local optimisation ---------------------------------------------------------------
     def run(self, vals) -> DesignRun:
         from ..sweep.path import warm_guess
