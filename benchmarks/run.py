@@ -45,7 +45,7 @@ from birod_ocp.colloc.bvp import BVP, Guess  # noqa: E402
 from birod_ocp.colloc.scheme import make_scheme  # noqa: E402
 from birod_ocp.colloc.solve import Solver  # noqa: E402
 from birod_ocp.colloc.transcription import Transcription  # noqa: E402
-from birod_ocp.problem import MODELS  # noqa: E402
+from birod_ocp.models import registry  # noqa: E402
 
 perf = time.perf_counter
 TARGET = 1e-8          # max abs error at the mesh nodes, against the reference
@@ -99,7 +99,7 @@ class Cantilever(Case):
 
     def build(self):
         """Scene -> planar model -> BVP, guess, parameters (what Problem does before the NLP)."""
-        model = MODELS[self.scene.model](self.scene)
+        model = registry.spec(self.scene.model).model(self.scene)
         bvp = model.bvp_cached
         return bvp, model.guess(), np.array([model.parameters[n] for n in bvp.p_names], float)
 

@@ -31,8 +31,14 @@ def _load(args):
 
 
 def cmd_validate(args) -> int:
+    """The schema and the model's scene checks (at load), then the checks that need the built
+    model (ModelSpec.built_checks): exactly what `birod solve` accepts."""
+    from .models import registry
+
     scenes = _load(args)
     for sc in scenes:
+        spec = registry.spec(sc.model)
+        spec.check_built(sc, spec.model(sc))
         print(f"{sc.source}: scene {sc.name!r} (model {sc.model}) is valid")
     return EXIT_OK
 
@@ -52,13 +58,14 @@ def cmd_solve(args) -> int:
         except ModelNotAvailable as exc:
             print(f"birod: {sc.source}: model: {exc}", file=sys.stderr)
             return EXIT_BAD_INPUT
+        problems[-1].spec.check_built(sc, problems[-1].model)  # as `birod validate` (SceneError: exit 2)
     for i, (sc, prob) in enumerate(zip(scenes, problems)):
         target = out / sc.name if len(scenes) > 1 and names.count(sc.name) == 1 else out
         if len(scenes) > 1 and names.count(sc.name) > 1:
             target = out / f"{sc.name}-{i}"
         o = sc.data["outputs"]
         plots = o["plots"] and not args.no_plots
-        if sc.model == "spatial" and sc.data["solve"]["branches"] == "all":
+        if prob.spec.branches is not None and sc.data["solve"]["branches"] == "all":
             res, code_b = _solve_branches(prob, sc, target, plots)
             if res is None:
                 return code_b
@@ -83,20 +90,9 @@ def _solve_branches(prob, sc, target, plots):
     print the table, write branches.csv (+ branches.png); the lowest-energy branch is the result."""
     import csv
 
-    from .errors import SceneError
-    from .models.homogeneous import (BranchesUnsupported, check_enumerable, classify_potential,
-                                     enumerate_branches)
-
-    try:
-        check_enumerable(prob.model)  # refuse, with a key path, what Sec. 7 does not cover
-        shape = classify_potential(prob.model)
-        branches = enumerate_branches(prob)
-    except BranchesUnsupported as exc:  # outside Sec. 7's assumptions: say which key
-        raise sc.error(exc.keypath, exc.expected, exc.found,
-                       hint="solve.branches: all covers these birods only; use solve.branches: one") from None
-    except ValueError as exc:
-        raise sc.error("solve.branches", "'one' unless the birod is homogeneous, inextensible, unloaded with free "
-                       "ends and a free or elastic glue", f"'all' ({exc})") from None
+    # what the enumeration does not cover was refused when the problem was built (spec.built_checks)
+    shape = prob.spec.branches.classify(prob.model)
+    branches = prob.spec.branches.enumerate(prob)
     ok = [b for b in branches if b.result is not None and b.result.success]
     print(f"{sc.name}: V(theta) is {shape['shape']}-shaped; {len(ok)} of {len(branches)} branches converged")
     print(f"  {'branch':16s} {'theta min':>10s} {'theta max':>10s} {'energy':>12s}  handedness  status")
@@ -119,10 +115,10 @@ def _solve_branches(prob, sc, target, plots):
 
         plot_branches(prob, branches, target)
     best = min(ok, key=lambda b: b.energy)
-    best.result.summary["branches"] = [b.row() for b in branches]
-    best.result.summary["potential_shape"] = shape
+    res = best.result.replace(summary={**best.result.summary, "branches": [b.row() for b in branches],
+                                       "potential_shape": shape})
     code = EXIT_OK if len(ok) == len(branches) else EXIT_SOLVE_FAILED
-    return best.result, code
+    return res, code
 
 
 def _int_list(text: str) -> tuple:
@@ -176,12 +172,11 @@ def _branch_guess(prob, sc, k):
     import numpy as np
 
     from .accuracy.estimate import trajectory_guess
-    from .models.homogeneous import enumerate_branches
 
-    if sc.model != "spatial":
+    if prob.spec.branches is None:
         raise sc.error("model", "spatial (--branch follows a branch of a homogeneous 3D birod, Sec. 7)", sc.model)
     try:
-        branches = enumerate_branches(prob)
+        branches = prob.spec.branches.enumerate(prob)
     except ValueError as exc:
         raise sc.error("solve.branches", "a homogeneous, inextensible, unloaded, free-free birod for --branch",
                        str(exc)) from None

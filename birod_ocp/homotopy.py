@@ -227,7 +227,7 @@ def solve_by_load_continuation(problem, p, load_number: float):
     if isinstance(out, tuple):
         out[1]["reason"] = f"{why}; it failed: {out[1].get('reason', 'a step did not converge')}"
         return None, out[1]
-    out.homotopy["reason"] = why
+    out = out.replace(homotopy={**out.homotopy, "reason": why})
     return out, out.homotopy
 
 
@@ -244,8 +244,7 @@ def _run(problem, p, direct, h_loads=1.0):
     rec = walk.record
     if not walk.path.phases:
         rec["reason"] = "nothing to continue: the plus rod's moduli equal the minus rod's and there are no loads"
-        direct.homotopy = rec
-        return direct
+        return direct.replace(homotopy=rec)
     lam = {"stiffness": 0.0 if "stiffness" in walk.path.phases else 1.0,
            "loads": 0.0 if "loads" in walk.path.phases else 1.0}
     try:
@@ -265,15 +264,12 @@ def _run(problem, p, direct, h_loads=1.0):
     if res is None or not res.success:
         if direct is None:
             return None, rec       # load continuation failed: the caller solves directly
-        direct.homotopy = rec
-        direct.message += (f" A homotopy from an easier scene ({phases}) failed too: {rec['reason']}. Try a finer "
-                           "mesh, or a sweep from a scene that solves.")
-        return direct
+        return direct.replace(homotopy=rec, message=direct.message + (
+            f" A homotopy from an easier scene ({phases}) failed too: {rec['reason']}. Try a finer "
+            "mesh, or a sweep from a scene that solves."))
     rec["succeeded"] = True
-    res.homotopy = rec
-    res.timing["homotopy_s"] = rec["time_s"]
     how = (f"loading quasi-statically ({phases}) in {rec['steps']} solves from the unloaded birod (load number "
            f"above {LOAD_CONTINUATION:g})" if direct is None else
            f"({phases}) in {rec['steps']} solves after the direct start failed ({direct.status})")
-    res.message += f" Reached by homotopy, {how}."
-    return res
+    return res.replace(homotopy=rec, timing={**res.timing, "homotopy_s": rec["time_s"]},
+                       message=res.message + f" Reached by homotopy, {how}.")

@@ -9,20 +9,13 @@ import numpy as np
 from .colloc.scheme import make_scheme
 from .colloc.solve import Solver
 from .homotopy import LOAD_CONTINUATION, solve_by_homotopy, solve_by_load_continuation
+from .models import registry
 from .models.base import sample_outputs
-from .models.line import LineModel
-from .models.planar import PlanarModel
-from .models.spatial import SpatialModel
+from .models.registry import ModelNotAvailable
 from .result import SolveResult
 
-__all__ = ["Problem", "MODELS", "solve_scene", "ModelNotAvailable"]
+__all__ = ["Problem", "solve_scene", "ModelNotAvailable"]
 log = logging.getLogger(__name__)
-
-MODELS = {"line": LineModel, "planar": PlanarModel, "spatial": SpatialModel}
-
-
-class ModelNotAvailable(Exception):
-    """The scene is valid but its model is not implemented in this version."""
 
 
 class Problem:
@@ -34,11 +27,9 @@ class Problem:
     """
 
     def __init__(self, scene, mesh=None):
-        if scene.model not in MODELS:
-            raise ModelNotAvailable(f"model {scene.model!r} is not available in this version of birod_ocp "
-                                    f"(available: {', '.join(sorted(MODELS))})")
+        self.spec = registry.spec(scene.model)  # the model's plug-in declaration (models/registry.py)
         self.scene = scene
-        self.model = MODELS[scene.model](scene)
+        self.model = self.spec.model(scene)
         self.bvp = self.model.bvp_cached
         opts = scene.data["solve"]
         self.scheme = make_scheme(opts["scheme"], opts["degree"])
@@ -69,12 +60,12 @@ class Problem:
         whose NLP is built once and cached). A failed cold solve (no guess) is retried by
         homotopy from an easier scene unless solve.homotopy is off (birod_ocp.homotopy)."""
         res = self.solver.solve(self.parameters(p), guess) if guess is not None else self._cold_start(p)
-        res.error_estimate_method = "defect"
+        res = res.replace(error_estimate_method="defect")
         if estimate == "halving" and res.success:
             from .accuracy.estimate import halving_estimate
 
             est, _, self._fine = halving_estimate(self.solver, res, getattr(self, "_fine", None))
-            res.error_estimate, res.error_estimate_method = est, "halving"
+            res = res.replace(error_estimate=est, error_estimate_method="halving")
         return self._finish(res)
 
     def _cold_start(self, p: dict | None) -> SolveResult:
@@ -90,9 +81,9 @@ class Problem:
         if res is None:
             res = self.solver.solve(self.parameters(p), self.model.guess())
             if record is not None:
-                res.homotopy = record
-                res.message += (f" ({record['reason']}: this direct start may have found another equilibrium "
-                                "than the one reached by loading; raise solve.homotopy.max_steps or sweep the load.)")
+                res = res.replace(homotopy=record, message=res.message + (
+                    f" ({record['reason']}: this direct start may have found another equilibrium "
+                    "than the one reached by loading; raise solve.homotopy.max_steps or sweep the load.)"))
             elif auto and not res.success and res.status != "invalid_guess":
                 res = solve_by_homotopy(self, p, res)
         return res
@@ -112,9 +103,8 @@ class Problem:
         res, self.solver, ref = refine_to_target(self.solver, guess, self.parameters(p), target,
                                                  max_intervals=max_intervals)
         self._fine = None  # the cached halving solver belonged to the old mesh
-        res.homotopy = res.homotopy or homotopy
-        res.error_estimate_method = "halving"
-        res.refinement = ref.to_dict()
+        res = res.replace(homotopy=res.homotopy or homotopy, error_estimate_method="halving",
+                          refinement=ref.to_dict())
         return self._finish(res)
 
     def solve_scene_settings(self) -> SolveResult:
@@ -130,15 +120,17 @@ class Problem:
         return self._finish(res)
 
     def _finish(self, res: SolveResult) -> SolveResult:
-        res.model = self.scene.model
-        res.effects = list(self.model.effects)
-        res.parameters = dict(zip(self.bvp.p_names, map(float, res.p if res.p is not None else [])))
+        """A new result with the model, its effects (labels of the typed Effects), parameter values
+        and summary; the status stays the solver's classification (result.classify)."""
+        res = res.replace(model=self.scene.model, effects=self.model.effects.labels(),
+                          parameters=dict(zip(self.bvp.p_names, map(float, res.p if res.p is not None else []))))
         if res.trajectory is not None and np.isfinite(res.max_residual):
             try:
-                res.summary = self.model.summary(res)
+                summary = self.model.summary(res)
             except Exception as exc:  # a summary must never hide the solve status
                 log.warning("summary failed: %s", exc)
-                res.summary = {}
+                summary = {}
+            res = res.replace(summary=summary)
         return res
 
     def samples(self, res: SolveResult, m: int) -> dict:

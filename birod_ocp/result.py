@@ -1,11 +1,19 @@
-"""Result objects: status, message with a remedy, honest success, sizes, timings."""
+"""Result objects: status, message with a remedy, honest success, sizes, timings.
+
+The status authority: `classify` alone decides status, message and success of a solve from the
+solver's return status, the dimensionless residuals of the equations, the violation of the
+inequality rows and (problems with an objective) the KKT stationarity residual;
+`target_not_reached` is the one later verdict (mesh refinement). A `SolveResult` is frozen:
+drivers derive a new one with extra fields (`result.replace(homotopy=...)`), never mutate it.
+"""
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["SolveResult", "classify", "TERMINATION_MESSAGES"]
+__all__ = ["SolveResult", "classify", "target_not_reached", "TERMINATION_MESSAGES"]
 
 CONVERGED = {"Solve_Succeeded", "Solved_To_Acceptable_Level", "Feasible_Point_Found", "Newton_Converged"}
 
@@ -49,20 +57,43 @@ TERMINATION_MESSAGES = {
 }
 
 
-def classify(ipopt_status: str, max_residual: float, tolerance: float):
-    """(status, message, success): success needs convergence AND residuals below tolerance."""
+def classify(ipopt_status: str, max_residual: float, tolerance: float, inequality: float | None = None,
+             kkt: float | None = None):
+    """(status, message, success): success needs the solver's convergence AND every check below
+    `tolerance`: the max dimensionless residual of the equations; `inequality`, the largest
+    violation of the inequality rows lb <= c <= ub (None: the NLP has none); `kkt`, the relative
+    stationarity residual of the Lagrangian with the solver's multipliers (None: no objective;
+    see colloc.solve.Solver.kkt_residual). A non-finite check fails."""
     status, message = TERMINATION_MESSAGES.get(
         ipopt_status, ("solver_error", f"IPOPT ended with {ipopt_status}. Try another initial guess or mesh."))
-    if ipopt_status in CONVERGED:
-        if np.isfinite(max_residual) and max_residual <= tolerance:
-            return "success", f"{message} Max residual {max_residual:.2e} <= tolerance {tolerance:.1e}.", True
+    if ipopt_status not in CONVERGED:
+        return status, message, False
+    ok = lambda v: v is None or (np.isfinite(v) and v <= tolerance)
+    if not ok(max_residual):
         return ("residual_too_large", f"{message} But the max dimensionless residual {max_residual:.2e} exceeds "
                 f"the tolerance {tolerance:.1e}: not trusted. Try a finer mesh, a larger solve.max_iter or "
                 "a looser solve.tolerance.", False)
-    return status, message, False
+    if not ok(inequality):
+        return ("inequality_violated", f"{message} But an inequality row is violated by {inequality:.2e} > "
+                f"tolerance {tolerance:.1e}: not feasible. Try another start or a larger solve.max_iter; check "
+                "that the bounds can be met together.", False)
+    if not ok(kkt):
+        return ("not_stationary", f"{message} But the Lagrangian's gradient with the solver's multipliers is "
+                f"{kkt:.2e} (relative) > tolerance {tolerance:.1e}: not a KKT point of the objective, so not "
+                "an optimum. Try a larger solve.max_iter, a tighter IPOPT tol, or another start.", False)
+    checks = "".join(f", {n} {v:.2e}" for n, v in (("inequality violation", inequality), ("KKT residual", kkt))
+                     if v is not None)
+    return "success", f"{message} Max residual {max_residual:.2e}{checks} <= tolerance {tolerance:.1e}.", True
 
 
-@dataclass
+def target_not_reached(res: "SolveResult", intervals: int, achieved: float, target: float) -> "SolveResult":
+    """The verdict of a mesh refinement that stopped above its target error (a new result)."""
+    return res.replace(success=False, status="target_not_reached", message=(
+        f"Mesh refinement stopped at {intervals} intervals with estimated error {achieved:.2e} > "
+        f"solve.target_error {target:.1e}. Raise the interval limit, raise solve.degree, or loosen the target."))
+
+
+@dataclass(frozen=True)
 class SolveResult:
     status: str
     message: str
@@ -79,7 +110,7 @@ class SolveResult:
     warm_started: bool = False
     raw: dict | None = field(default=None, repr=False)
     model: str = ""
-    effects: list = field(default_factory=list)
+    effects: tuple = ()            # the model's Effects.labels()
     parameters: dict = field(default_factory=dict)
     summary: dict = field(default_factory=dict)
     error_estimate_method: str = "defect"
@@ -87,6 +118,12 @@ class SolveResult:
     method: str = "ipopt"          # the method that produced this result: newton | ipopt
     fallback: dict | None = None   # Newton's status when IPOPT had to take over (solve.method auto)
     homotopy: dict | None = None  # set when a failed cold solve was retried by continuation
+    inequality_violation: float | None = None  # largest violation of lb <= c <= ub (None: no rows)
+    kkt_residual: float | None = None          # relative Lagrangian stationarity (None: no objective)
+
+    def replace(self, **changes) -> "SolveResult":
+        """A new result with `changes` (dataclasses.replace): results are never mutated."""
+        return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict:
         """The JSON-serialisable record written to result.json (keys documented in the README)."""
@@ -101,6 +138,7 @@ class SolveResult:
             "parameters": dict(self.parameters), "refinement": _jsonable(self.refinement),
             "warm_started": bool(self.warm_started), "summary": _jsonable(self.summary),
             "homotopy": _jsonable(self.homotopy),
+            "inequality_violation": _opt(self.inequality_violation), "kkt_residual": _opt(self.kkt_residual),
         }
 
     @classmethod
@@ -108,6 +146,10 @@ class SolveResult:
         return cls(status=status, message=message, success=False, ipopt_status="not_run", iterations=0,
                    timing={"build_s": build_s, "solve_s": 0.0}, nlp=nlp, max_residual=float("inf"),
                    residuals={}, error_estimate=float("inf"))
+
+
+def _opt(v):
+    return None if v is None else _num(v)
 
 
 def _num(v):

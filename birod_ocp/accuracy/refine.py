@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..colloc.solve import Solver
+from ..result import target_not_reached
 from .estimate import halving_estimate, refined_mesh, trajectory_guess
 
 __all__ = ["refine_to_target", "Refinement"]
@@ -83,11 +84,7 @@ def refine_to_target(solver: Solver, guess, p, target: float, max_intervals: int
         solver = solver.remeshed(mesh)
         res = solver.solve(p, trajectory_guess(res))
     ref.wall_s = time.perf_counter() - t0
-    res.error_estimate = ref.achieved if np.isfinite(ref.achieved) else res.error_estimate
+    res = res.replace(error_estimate=ref.achieved if np.isfinite(ref.achieved) else res.error_estimate)
     if res.success and not ref.reached:
-        res.success = False
-        res.status = "target_not_reached"
-        res.message = (f"Mesh refinement stopped at {ref.meshes[-1]} intervals with estimated error "
-                       f"{ref.achieved:.2e} > solve.target_error {target:.1e}. Raise the interval limit, "
-                       "raise solve.degree, or loosen the target.")
+        res = target_not_reached(res, ref.meshes[-1], ref.achieved, target)
     return res, solver, ref

@@ -165,9 +165,9 @@ class Solver:
                                np.array(sol["lam_g"]).ravel(), float(sol["f"]), solver.stats(), solve_s,
                                warm=(kind == "warm"))
         if newton is not None:
-            res.fallback = newton
-            res.timing["newton_s"] = newton["solve_s"]
-            res.message += f" (Newton ended with {newton['status']} first; IPOPT then ran from the same start.)"
+            res = res.replace(fallback=newton, timing={**res.timing, "newton_s": newton["solve_s"]},
+                              message=res.message + f" (Newton ended with {newton['status']} first; IPOPT then "
+                              "ran from the same start.)")
         return res
 
     def _objective(self, V, p) -> float:
@@ -187,7 +187,12 @@ class Solver:
         max_res = max(res.values())
         Xc, Zc, XN, w = self.tr.unpack(V)
         traj = Trajectory(self.scheme, self.tr.mesh, Xc, Zc, XN, w, b.x_names, b.z_names, b.w_names)
-        status, message, success = classify(stats.get("return_status", "unknown"), max_res, self.tolerance)
+        ineq = self.inequality_violation(V, p) if self.tr.ng > self.tr.ng_eq else None
+        # Newton solves square systems only: their solution is locally the only feasible point, so
+        # it is stationary with lam = -J^-T grad f; it returns no multipliers to check
+        kkt = self.kkt_residual(V, p, lam_x, lam_g) if self.has_objective and method == "ipopt" else None
+        status, message, success = classify(stats.get("return_status", "unknown"), max_res, self.tolerance,
+                                            inequality=ineq, kkt=kkt)
         return SolveResult(
             status=status, message=message, success=success,
             ipopt_status=stats.get("return_status", "unknown"), iterations=int(stats.get("iter_count", -1)),
@@ -195,7 +200,46 @@ class Solver:
                     **({"ipopt_build_s": self.ipopt_build_s} if hasattr(self, "ipopt_build_s") else {})},
             nlp=self.size, max_residual=max_res, method=method,
             residuals=res, error_estimate=self.error_estimate(traj, p), trajectory=traj, p=p,
-            warm_started=warm, raw={"x": V, "lam_x": lam_x, "lam_g": lam_g, "f": float(f)})
+            warm_started=warm, raw={"x": V, "lam_x": lam_x, "lam_g": lam_g, "f": float(f)},
+            inequality_violation=ineq, kkt_residual=kkt)
+
+    # -- optimality checks (result.classify decides with them) -------------------------------------
+    @property
+    def has_objective(self) -> bool:
+        return self.bvp.quad is not None or self.bvp.terminal is not None
+
+    def _check_functions(self) -> ca.Function:
+        """(V, P, lam_g) -> (inequality rows c (nc N d,), grad f (nv,), J_g^T lam_g (nv,)), built once."""
+        if not hasattr(self, "_checks_fn"):
+            V, P, g, f = self.tr.nlp["x"], self.tr.nlp["p"], self.tr.nlp["g"], self.tr.nlp["f"]
+            lam = ca.MX.sym("lam_g", self.tr.ng)
+            self._checks_fn = ca.Function("checks", [V, P, lam], [g[self.tr.ng_eq:], ca.gradient(f, V),
+                                                                  ca.jtimes(g, V, lam, True)])
+        return self._checks_fn
+
+    def inequality_violation(self, V, p) -> float:
+        """max over the inequality rows of max(lb - c, c - ub, 0), in the units of the model's c."""
+        c = np.array(self._check_functions()(V, p, np.zeros(self.tr.ng))[0]).ravel()
+        lb, ub = self.tr.lbg[self.tr.ng_eq:], self.tr.ubg[self.tr.ng_eq:]
+        v = np.maximum(np.maximum(lb - c, c - ub), 0.0).max(initial=0.0)
+        return float(v) if np.isfinite(v) else float("inf")
+
+    def kkt_residual(self, V, p, lam_x, lam_g) -> float:
+        """Stationarity of the Lagrangian f + lam_g^T g + lam_x^T V (CasADi's sign convention) at
+        the scaled unknowns V with the solver's multipliers:
+            |grad f + J_g^T lam_g + lam_x|_inf / max(|grad f|_inf, |J_g^T lam_g|_inf, |lam_x|_inf).
+        Relative to the largest term, so it is O(1) whenever the terms do not cancel -- wrong
+        multipliers, or a point that is not stationary -- whatever the objective's magnitude;
+        IPOPT's own scaled dual infeasibility can be small there (its objective and constraint
+        scaling, and the s_d multiplier scaling). 0 when every term vanishes (an unconstrained
+        stationary point of a flat objective); a Newton result (no multipliers) has none."""
+        _, gf, jtl = (np.array(v).ravel() for v in self._check_functions()(V, p, lam_g))
+        lam_x = np.asarray(lam_x, float)
+        r = np.abs(gf + jtl + lam_x).max(initial=0.0)
+        den = max(np.abs(gf).max(initial=0.0), np.abs(jtl).max(initial=0.0), np.abs(lam_x).max(initial=0.0))
+        if not np.isfinite(r) or not np.isfinite(den):
+            return float("inf")
+        return float(r / den) if den > 0 else 0.0
 
     # -- a-posteriori error ----------------------------------------------------------------------
     def error_estimate(self, traj: Trajectory, p) -> float:

@@ -10,14 +10,30 @@ fixes alpha = 1 (no stretch unknown) and its tension becomes a reaction; loads o
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import casadi as ca
 import numpy as np
 
 from ..colloc.bvp import Guess
 from ..laws import tension_law
 from .base import Model, sample_outputs
+from .spec import Effects, ModelSpec, SchemaRules, flag
 
-__all__ = ["LineModel"]
+__all__ = ["LineModel", "LineEffects", "SPEC"]
+
+
+@dataclass(frozen=True)
+class LineEffects(Effects):
+    """What the scene called for and the NLP contains (result.json `effects`, in this order)."""
+
+    inextensible_minus: bool = flag("inextensible:minus")  # alpha = 1, g^- = 1
+    inextensible_plus: bool = flag("inextensible:plus")    # alpha = 1, g^- = 1/g
+    uniform_reference: bool = flag()     # g^- one unknown constant (4.5)
+    nonuniform_reference: bool = flag()  # g^-(s0) algebraic (4.5)
+    arc_length_map: bool = flag()        # the state S(s0) (4.6)
+    stretch_unknown: bool = flag()       # alpha algebraic with the law (4.4)
+    distributed_force: bool = flag()     # N3' = -F (3.28)
 
 
 class LineModel(Model):
@@ -25,10 +41,6 @@ class LineModel(Model):
 
     def __init__(self, scene):
         super().__init__(scene)
-        ends = self.data["boundary"]
-        if all(ends[e].get("force") is not None for e in ("start", "end")):
-            raise scene.error("boundary", "at least one end with a position (fixed)",
-                              "forces at both ends: the rigid translation of the birod is undetermined")
         self._build()
 
     # -- physics -------------------------------------------------------------------------------
@@ -43,50 +55,42 @@ class LineModel(Model):
         # is everything uniform along the rod? (then g^- is a single constant)
         props = [g] + [v for l in law.values() if l is not None for v in vars(l).values()]
         uniform = not ca.depends_on(ca.vertcat(*[ca.SX(v) for v in props]), b.s)
-        effects = []
+        extensible = not any(self.inext.values())
         # Step 2: the reference state (4.5)
         if self.inext["minus"]:
             g_minus = ca.SX(1.0)
-            effects.append("inextensible:minus")
         elif self.inext["plus"]:
             g_minus = 1 / g
-            effects.append("inextensible:plus")
         else:
             if uniform:
                 g_minus = b.constant("g_minus", 1.0, lb=1e-8)
-                effects.append("uniform_reference")
             else:
                 g_minus = b.algebraic("g_minus", 1.0, lb=1e-8)
-                effects.append("nonuniform_reference")
             ref = law["plus"].n3(1 / (g * g_minus)) + law["minus"].n3(1 / g_minus)  # (4.5)
         g_plus = g * g_minus
         dS = gm_.dS_minus / g_minus  # dS/ds0 (4.6)
         # Step 3: the loaded birod
         r = b.state("r", L0m)
         N3 = b.state("N3", k_ref)
-        # the map S <-> S0^- (4.6) needs a state only when dS/ds0 varies along the rod
-        if "nonuniform_reference" in effects or ca.depends_on(ca.SX(gm_.dS_minus), b.s):
-            S = b.state("S", L0m)
-            effects.append("arc_length_map")
-        else:
-            S = None
-        if any(self.inext.values()):
-            alpha = ca.SX(1.0)
-        else:
-            alpha = b.algebraic("alpha", 1.0, lb=1e-8)
-            effects.append("stretch_unknown")
-        b.ode("r", L0m * alpha * dS)
         F = self._distributed_force(s0, t)
-        if F is not None:
-            effects.append("distributed_force")
+        # the map S <-> S0^- (4.6) needs a state only when dS/ds0 varies along the rod
+        fx = LineEffects(inextensible_minus=self.inext["minus"], inextensible_plus=self.inext["plus"],
+                         uniform_reference=extensible and uniform, nonuniform_reference=extensible and not uniform,
+                         arc_length_map=(extensible and not uniform) or ca.depends_on(ca.SX(gm_.dS_minus), b.s),
+                         stretch_unknown=extensible,
+                         distributed_force=F is not None)
+        S = b.state("S", L0m) if fx.arc_length_map else None
+        alpha = b.algebraic("alpha", 1.0, lb=1e-8) if fx.stretch_unknown else ca.SX(1.0)
+        b.ode("r", L0m * alpha * dS)
+        if fx.distributed_force:
             b.ode("N3", -L0m * F * dS)  # (3.28)
         else:
             b.ode("N3", ca.SX(0))
         if S is not None:
             b.ode("S", L0m * dS)
-        if "stretch_unknown" in effects:
+        if fx.stretch_unknown:
             b.equation(N3 - law["plus"].n3(alpha / g_plus) - law["minus"].n3(alpha / g_minus), k_ref)  # (4.4)
-        if "nonuniform_reference" in effects:
+        if fx.nonuniform_reference:
             b.equation(ref, k_ref)
         # sub-rod tensions: an inextensible rod carries the reaction
         if self.inext["minus"]:
@@ -101,7 +105,7 @@ class LineModel(Model):
         a_, b_ = b.ends()
         if S is not None:
             b.boundary("S(0)", a_["S"], L0m)
-        if "uniform_reference" in effects:
+        if fx.uniform_reference:
             b.boundary("reference (4.5)", ca.substitute(ref, b.s, 0.0), k_ref)
         for end, xs in (("start", a_), ("end", b_)):
             bc = d["boundary"][end]
@@ -124,7 +128,7 @@ class LineModel(Model):
             b.output(name, ca.SX(expr))
         self._dS, self._g_minus, self._g, self._law, self._S = dS, g_minus, g, law, S
         self._uniform = uniform
-        self.effects = effects
+        self.effects = fx
 
     def _distributed_force(self, s0, t):
         F = (self.data.get("loads") or {}).get("force")
@@ -168,7 +172,7 @@ class LineModel(Model):
         interp = lambda arr: (lambda q: np.interp(q, s, arr))
         x_names = [n for n, _ in b.x]
         k_eff = self.k_ref
-        alpha0 = 1.0 + P / k_eff if "stretch_unknown" in self.effects else 1.0
+        alpha0 = 1.0 + P / k_eff if self.effects.stretch_unknown else 1.0
         xs = {"r": interp(alpha0 * S), "N3": (lambda q: np.full(np.size(q), P)), "S": interp(S)}
         zs = {"g_minus": interp(gmv), "alpha": (lambda q: np.full(np.size(q), alpha0))}
         z_names = [n for n, _ in b.z]
@@ -196,7 +200,7 @@ class LineModel(Model):
             "position_start": float(out["r"][0]), "position_end": float(out["r"][-1]),
             "current_length": float(out["r"][-1] - out["r"][0]),
         }
-        if self._uniform and "stretch_unknown" in self.effects:
+        if self._uniform and self.effects.stretch_unknown:
             k_eff = self.effective_stiffness(result)
             summ["birod_stiffness_dN3_dalpha"] = k_eff
             areas = [self.data["rods"][k].get("section_area") for k in ("minus", "plus")]
@@ -221,3 +225,34 @@ class LineModel(Model):
 def _range(v):
     v = np.asarray(v, float)
     return {"min": float(v.min()), "max": float(v.max()), "mean": float(v.mean())}
+
+
+# -- the plug-in declaration (models/registry.py) ---------------------------------------------------
+def _check_extensible(data, fail):
+    rods = data["rods"]
+    if rods["minus"]["inextensible"] and rods["plus"]["inextensible"]:
+        fail("rods.plus.inextensible", "at most one inextensible rod for model 'line'", "both rods inextensible",
+             hint="two glued inextensible rods on a line cannot grow differentially")
+
+
+def _check_held(data, fail):
+    ends = data["boundary"]
+    if all(ends[e].get("force") is not None for e in ("start", "end")):
+        fail("boundary", "at least one end with a position (fixed)",
+             "forces at both ends: the rigid translation of the birod is undetermined")
+
+
+_BENDING = ("bend", "bend2", "bend_ratio", "twist", "twist_ratio", "coupling")
+
+SPEC = ModelSpec(
+    name="line", paper="Sec. 4", model=LineModel,
+    schema=SchemaRules(
+        dim=1, moment_dim=0,
+        unused=("rods.*.intrinsic", *(f"rods.*.stiffness.{k}" for k in _BENDING),
+                "attachment.distance", "attachment.centreline", "attachment.polar_angle",
+                "attachment.glue", "loads.moment", "boundary.*.angle", "boundary.*.moment",
+                "solve.branches"),
+        stiffness_needed=(("stretch", True),), stiffness_keys=("stretch",),
+        end_kinds={"fixed": {"position": None}, "free": {"force": 0.0}}, end_requires_one=True),
+    checks=(_check_extensible, _check_held),
+    figures=("line",))

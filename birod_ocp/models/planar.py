@@ -13,6 +13,8 @@ inextensible: then beta sits on that rod, alpha = 1 and its tension is a reactio
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import casadi as ca
 import numpy as np
 
@@ -21,8 +23,25 @@ from ..growth import growth_maps
 from ..kinematics import planar_reference, planar_resultants, planar_substrains
 from ..laws import planar_rod_law
 from .base import Model, sample_outputs
+from .spec import Effects, ModelSpec, SchemaRules, flag, held_end_kinds
 
-__all__ = ["PlanarModel"]
+__all__ = ["PlanarModel", "PlanarEffects", "SPEC"]
+
+
+@dataclass(frozen=True)
+class PlanarEffects(Effects):
+    """What the scene called for and the NLP contains (result.json `effects`, in this order)."""
+
+    uniform_reference: bool = flag()      # ah^+- unknown constants (E.6)
+    nonuniform_reference: bool = flag()   # ah^+-(s0) algebraic (E.6)
+    inextensible_minus: bool = flag("inextensible:minus")  # beta = 0, alpha = 1 (Sec. 5.2.3)
+    inextensible_plus: bool = flag("inextensible:plus")    # beta = 1, alpha = 1
+    diagonal_beta_unknown: bool = flag()  # beta an unknown constant with (E.3)
+    arc_length_map: bool = flag()         # the state S (4.6)
+    reference_shape: bool = flag()        # theta_ref, x_ref, y_ref for null end positions/angles
+    stretch_unknown: bool = flag()        # alpha algebraic with N3 = N3(alpha, u2)
+    distributed_force: bool = flag()
+    distributed_moment: bool = flag()
 
 
 class PlanarModel(Model):
@@ -30,19 +49,7 @@ class PlanarModel(Model):
 
     def __init__(self, scene):
         super().__init__(scene)
-        d = self.data
-        if all(self.inext.values()):
-            raise scene.error("rods", "at most one inextensible sub-rod",
-                              "both inextensible: a planar birod of two inextensible rods is rigid")
-        beta = d["attachment"]["centreline"]
-        for k, b_on in (("minus", 0.0), ("plus", 1.0)):
-            if self.inext[k] and beta != "diagonal" and float(beta) != b_on:
-                raise scene.error("attachment.centreline", f"'diagonal' or {b_on:g} (the centreline on the "
-                                  f"inextensible {k} rod, Sec. 5.2.3)", repr(beta))
-        self.closed = bool(d["boundary"]["closed"])
-        if self.closed and d.get("loads"):
-            raise scene.error("loads", "no distributed loads on a closed ring",
-                              "loads (a free closed ring has no equilibrium under unbalanced loads)")
+        self.closed = bool(self.data["boundary"]["closed"])
         self._build()
 
     # -- physics -------------------------------------------------------------------------------
@@ -53,10 +60,6 @@ class PlanarModel(Model):
         a = d["attachment"]["distance"].casadi(t=t)
         rods = d["rods"]
         at = {"minus": s0, "plus": gm_.s0_plus}
-        for k in at:
-            if self.inext[k] and rods[k]["stiffness"].get("coupling") is not None:
-                raise self.scene.error(f"rods.{k}.stiffness.coupling", "no coupling on an inextensible rod",
-                                       "a coupling (alpha = 1: it would only shift the intrinsic curvature)")
         rl = self._laws = {k: planar_rod_law(rods[k], at[k], t, self.inext[k]) for k in at}
         props = [g, a] + [v for l in rl.values() for v in l.params]
         uniform = not ca.depends_on(ca.vertcat(*[ca.SX(v) for v in props]), b.s)
@@ -68,22 +71,17 @@ class PlanarModel(Model):
             if bc.get("force") is not None:
                 F_s = max(F_s, float(np.abs(bc["force"]).max()))
         self.k_ref, self.M_s, self.F_s = k_ref, M_s, F_s
-        effects = ["uniform_reference" if uniform else "nonuniform_reference"]
         unknown = b.constant if uniform else b.algebraic
         # Step 2: reference state (E.6) in the beta-independent stretches ah^+-
         if self.inext["minus"]:
-            effects.append("inextensible:minus")
             ah_m, ah_p = ca.SX(1.0), unknown("ahat_plus", 1.0, lb=1e-8)
         elif self.inext["plus"]:
-            effects.append("inextensible:plus")
             ah_m, ah_p = unknown("ahat_minus", 1.0, lb=1e-8), ca.SX(1.0)
         else:
             ah_m, ah_p = unknown("ahat_minus", 1.0, lb=1e-8), unknown("ahat_plus", 1.0, lb=1e-8)
         ref_eqs = reference_equations(rl, self.inext, ah_m, ah_p, g, a)
         ref_scales = [k_ref, M_s] if len(ref_eqs) == 2 else [M_s]
         beta, beta_eq = self._beta(rl, g, a, ah_m, ah_p, uniform)
-        if beta_eq is not None:
-            effects.append("diagonal_beta_unknown")
         g_minus, uhat = planar_reference(ah_m, ah_p, g, a, beta)
         J = L0m * gm_.dS_minus / g_minus  # dS/dsigma
         # Step 3: loaded birod (5.9)
@@ -93,18 +91,12 @@ class PlanarModel(Model):
         m = b.state("m", M_s)
         need_S = (not uniform) or ca.depends_on(ca.SX(gm_.dS_minus), b.s)
         S = b.state("S", L0m) if need_S else None
-        if need_S:
-            effects.append("arc_length_map")
         ref_shape = self._needs_reference_shape()
         if ref_shape:
-            effects.append("reference_shape")
             th_h, x_h, y_h = b.state("theta_ref", 1.0), b.state("x_ref", L0m), b.state("y_ref", L0m)
         u2 = b.algebraic("u2", 1.0 / L0m)
-        if any(self.inext.values()):
-            alpha = ca.SX(1.0)
-        else:
-            alpha = b.algebraic("alpha", 1.0, lb=1e-8)
-            effects.append("stretch_unknown")
+        stretch_unknown = not any(self.inext.values())
+        alpha = b.algebraic("alpha", 1.0, lb=1e-8) if stretch_unknown else ca.SX(1.0)
         am, ap, um2, up2 = planar_substrains(alpha, u2, g, g_minus, a, beta)
         N3 = nx * ca.cos(th) + ny * ca.sin(th)
         n3m, n3p, m2m, m2p = substresses(rl, self.inext, am, ap, um2, up2, N3)
@@ -113,10 +105,6 @@ class PlanarModel(Model):
         f = loads.get("force")
         fx, fy = (f[0].casadi(s0=s0, t=t), f[1].casadi(s0=s0, t=t)) if f else (0, 0)
         lm = loads.get("moment").casadi(s0=s0, t=t) if loads.get("moment") is not None else 0
-        if f:
-            effects.append("distributed_force")
-        if loads.get("moment") is not None:
-            effects.append("distributed_moment")
         b.ode("x", J * alpha * ca.cos(th))
         b.ode("y", J * alpha * ca.sin(th))
         b.ode("theta", J * u2)
@@ -129,7 +117,7 @@ class PlanarModel(Model):
             b.ode("theta_ref", J * uhat)
             b.ode("x_ref", J * ca.cos(th_h))
             b.ode("y_ref", J * ca.sin(th_h))
-        if "stretch_unknown" in effects:
+        if stretch_unknown:
             b.equation(N3 - N3_law, k_ref)
         b.equation(m - M2_law, M_s)
         if not uniform:
@@ -164,7 +152,11 @@ class PlanarModel(Model):
             b.output(name, ca.SX(expr))
         self._sym = dict(g=g, a=a, beta=beta, ah_m=ah_m, ah_p=ah_p, g_minus=g_minus, uhat=uhat, J=J)
         self._uniform = uniform
-        self.effects = effects
+        self.effects = PlanarEffects(
+            uniform_reference=uniform, nonuniform_reference=not uniform, inextensible_minus=self.inext["minus"],
+            inextensible_plus=self.inext["plus"], diagonal_beta_unknown=beta_eq is not None,
+            arc_length_map=bool(need_S), reference_shape=ref_shape, stretch_unknown=stretch_unknown,
+            distributed_force=bool(f), distributed_moment=loads.get("moment") is not None)
 
     def bending_stiffness(self) -> float:
         return self.M_s * self.L0m   # K of (5.26) at mid-rod
@@ -378,3 +370,46 @@ def substresses(rl, inext, am, ap, um2, up2, N3):
     if n3p is None:
         n3p = N3 - n3m
     return n3m, n3p, m2m, m2p
+
+
+# -- the plug-in declaration (models/registry.py) ---------------------------------------------------
+def _check_rods(data, fail):
+    """At most one inextensible rod; beta on an inextensible rod (Sec. 5.2.3); no coupling there."""
+    rods = data["rods"]
+    inext = {k: rods[k]["inextensible"] for k in ("minus", "plus")}
+    if all(inext.values()):
+        fail("rods", "at most one inextensible sub-rod",
+             "both inextensible: a planar birod of two inextensible rods is rigid")
+    beta = data["attachment"]["centreline"]
+    for k, b_on in (("minus", 0.0), ("plus", 1.0)):
+        if inext[k] and beta != "diagonal" and float(beta) != b_on:
+            fail("attachment.centreline", f"'diagonal' or {b_on:g} (the centreline on the "
+                 f"inextensible {k} rod, Sec. 5.2.3)", repr(beta))
+    for k in ("minus", "plus"):
+        if inext[k] and rods[k]["stiffness"].get("coupling") is not None:
+            fail(f"rods.{k}.stiffness.coupling", "no coupling on an inextensible rod",
+                 "a coupling (alpha = 1: it would only shift the intrinsic curvature)")
+
+
+def _check_ring(data, fail):
+    if data["boundary"]["closed"] and data.get("loads"):
+        fail("loads", "no distributed loads on a closed ring",
+             "loads (a free closed ring has no equilibrium under unbalanced loads)")
+
+
+SPEC = ModelSpec(
+    name="planar", paper="Sec. 5", model=PlanarModel,
+    schema=SchemaRules(
+        dim=2, moment_dim=1,
+        unused=("rods.*.intrinsic.u1", "rods.*.intrinsic.u3",
+                *(f"rods.*.stiffness.{k}" for k in ("bend2", "bend_ratio", "twist", "twist_ratio")),
+                "attachment.polar_angle", "attachment.glue", "solve.branches"),
+        needed=("attachment", "attachment.distance"),
+        stiffness_needed=(("stretch", True), ("bend", False)), stiffness_keys=("stretch", "bend", "coupling"),
+        section_moments={"bend": "I2"},  # the thickness h lies in the plane of bending
+        end_kinds=held_end_kinds(2, 1, "angle"), end_angle=True, closed_ring=True,
+        # planar birods are glued rigidly with phi+- = pi/2 (paper Sec. 3.1.3, example 1)
+        attachment_defaults={"centreline": "diagonal", "polar_angle": {"minus": "pi/2", "plus": "pi/2"},
+                             "glue": "rigid"}),
+    checks=(_check_rods, _check_ring),
+    figures=("shape", "stresses"), frame="shape")

@@ -18,15 +18,37 @@ Distributed force F and couple L (per unit s0) act on the minus rod.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import casadi as ca
 import numpy as np
 
 from ..colloc.bvp import Guess
 from ..laws import tension_energy, tension_law
+from . import homogeneous
 from . import spatial_kinematics as K
 from .base import Model, sample_outputs
+from .spec import Branches, Effects, ModelSpec, SchemaRules, flag, held_end_kinds
 
-__all__ = ["SpatialModel"]
+__all__ = ["SpatialModel", "SpatialEffects", "SPEC"]
+
+
+@dataclass(frozen=True)
+class SpatialEffects(Effects):
+    """What the scene called for and the NLP contains (result.json `effects`, in this order)."""
+
+    rigid_glue: bool = flag()           # theta prescribed: no theta, Q, omega unknowns
+    inextensible_minus: bool = flag("inextensible:minus", "extensible:minus")  # alpha^- = 1 or unknown
+    inextensible_plus: bool = flag("inextensible:plus", "extensible:plus")
+    distributed_force: bool = flag()    # on the minus rod
+    distributed_moment: bool = flag()
+    elastic_glue: bool = flag()         # l1 = -dW/dtheta
+
+
+def _held(ends) -> dict:
+    """Per end: held (clamped, pinned or a given position) or loaded."""
+    return {e: ends[e]["kind"] in ("clamped", "pinned") or ends[e].get("position") is not None
+            for e in ("start", "end")}
 
 
 class SpatialModel(Model):
@@ -38,13 +60,6 @@ class SpatialModel(Model):
         self.glue = d["attachment"]["glue"]["kind"]
         ends = d["boundary"]
         self.free_free = all(ends[e]["kind"] == "free" for e in ("start", "end"))
-        if self.free_free and (d.get("loads") or any(np.any(ends[e]["force"]) or np.any(ends[e]["moment"])
-                                                     for e in ("start", "end"))):
-            raise scene.error("boundary", "a held end (clamped or pinned) when loads are applied",
-                              "free ends with loads: a free birod has no equilibrium under unbalanced loads")
-        if ends["end"]["kind"] == "clamped":
-            raise scene.error("boundary.end", "free, pinned or an end force/moment (the frame of a clamped "
-                              "end at S = L cannot be prescribed in this version)", "clamped")
         self._build()
 
     def _build(self):
@@ -69,7 +84,6 @@ class SpatialModel(Model):
         k_ref = max(ks) if ks else F_s
         for e in ("start", "end"):
             F_s = max(F_s, float(np.abs(d["boundary"][e].get("force") or [0.0]).max()))
-        effects = []
         # states
         r = ca.vertcat(*[b.state(f"r{i}", L0m) for i in "xyz"])
         qt = ca.vertcat(*[b.state(f"q{i}", 1.0) for i in "wxyz"])
@@ -77,7 +91,6 @@ class SpatialModel(Model):
         A = ca.vertcat(*[b.state(f"A{i}", M_s) for i in "xyz"])
         rigid = self.glue == "rigid"
         if rigid:
-            effects.append("rigid_glue")
             th = ca.SX(att["glue"]["theta"].casadi(s0=s0, t=t))
             om = ca.jacobian(th, b.s) / L0m
         else:
@@ -88,8 +101,6 @@ class SpatialModel(Model):
         q1 = b.algebraic("q1", 1.0 / L0m)
         am = ca.SX(1.0) if self.inext["minus"] else b.algebraic("alpha_minus", 1.0, lb=1e-8)
         ap = ca.SX(1.0) if self.inext["plus"] else b.algebraic("alpha_plus", 1.0, lb=1e-8)
-        for k in at:
-            effects.append(f"{'inextensible' if self.inext[k] else 'extensible'}:{k}")
         n2, n3 = b.algebraic("n2_plus", F_s), b.algebraic("n3_plus", F_s)
         # kinematics
         q = K.darboux_E(q1, th, am, ap, gm, gp, a)
@@ -107,13 +118,8 @@ class SpatialModel(Model):
         loads = d.get("loads") or {}
         Fd = ca.vertcat(*[f.casadi(s0=s0, t=t) for f in loads["force"]]) if loads.get("force") else None
         Ld = ca.vertcat(*[f.casadi(s0=s0, t=t) for f in loads["moment"]]) if loads.get("moment") else None
-        if Fd is not None:
-            effects.append("distributed_force")
-        if Ld is not None:
-            effects.append("distributed_moment")
         l1 = 0
         if self.glue == "elastic":
-            effects.append("elastic_glue")
             W = self._glue_energy(th, s0, t)
             l1 = -ca.jacobian(W, th) if not rigid else 0
         # ODEs (d/dsigma = L0m d/ds0)
@@ -166,7 +172,9 @@ class SpatialModel(Model):
                 "curvature_minus": ca.sqrt(q[0] ** 2 + q[1] ** 2) / (am * gm), "torsion_minus": q[2] / (am * gm)}
         for name, expr in outs.items():
             b.output(name, ca.SX(expr))
-        self.effects = effects
+        self.effects = SpatialEffects(rigid_glue=rigid, inextensible_minus=self.inext["minus"],
+                                      inextensible_plus=self.inext["plus"], distributed_force=Fd is not None,
+                                      distributed_moment=Ld is not None, elastic_glue=self.glue == "elastic")
         self._scales_ = (L0m, F_s, M_s)
 
     def _glue_energy(self, th, s0, t):
@@ -181,24 +189,14 @@ class SpatialModel(Model):
         start when its frame is not; Q = 0 at both ends (the plus rod carries no moment about the
         chord at an end) unless the glue is rigid. Free-free: the start fixes the rigid motion."""
         ends = self.data["boundary"]
-        held = {e: ends[e]["kind"] in ("clamped", "pinned") or ends[e].get("position") is not None
-                for e in ("start", "end")}
-        if not self.free_free and not any(held.values()):
-            raise self.scene.error("boundary", "at least one held end (clamped, pinned or a position)",
-                                   "forces at both ends: the rigid motion of the birod is undetermined")
-        if ends["start"]["kind"] == "pinned" and held["end"]:
-            raise self.scene.error("boundary", "not both ends pinned/positioned without a clamp",
-                                   "the rotation about the line through both pins is undetermined")
+        held = _held(ends)
         for end, X, sgn in (("start", A0, -1.0), ("end", B0, 1.0)):
             bc = ends[end]
             vec = lambda p, v, sc, what: [b.boundary(f"{end}.{what}.{n}", X[f"{p}{n}"] - v[i], sc)
                                           for i, n in enumerate("xyz")]
             gauge = self.free_free and end == "start"
             if held[end] or gauge:
-                pos = bc.get("position")
-                if pos is None and end == "end":
-                    raise self.scene.error("boundary.end.position", "a position [x, y, z] for a held end",
-                                           "null (the reference position of the end is not known a priori)")
+                pos = bc.get("position")  # not None at a held end (_check_ends)
                 vec("r", np.zeros(3) if pos is None else np.asarray(pos, float), L0m, "position")
             if bc["kind"] == "clamped" or gauge:
                 for n in "wxyz":  # the frame E^- at the start is the identity
@@ -249,3 +247,57 @@ class SpatialModel(Model):
                                    "pitch": 2 * np.pi * abs(tau) / (kap**2 + tau**2),
                                    "handedness": "right" if tau > 0 else "left"}
         return summ
+
+
+# -- the plug-in declaration (models/registry.py) ---------------------------------------------------
+def _check_ends(data, fail):
+    """The end conditions _boundary can pose: loads need a held end; the end cannot be clamped
+    (its frame is unknown a priori); one held end fixes the rigid motion, a pinned start with a
+    held end leaves the rotation about the pins free; a held end needs its position."""
+    ends = data["boundary"]
+    free_free = all(ends[e]["kind"] == "free" for e in ("start", "end"))
+    if free_free and (data.get("loads") or any(np.any(ends[e]["force"]) or np.any(ends[e]["moment"])
+                                               for e in ("start", "end"))):
+        fail("boundary", "a held end (clamped or pinned) when loads are applied",
+             "free ends with loads: a free birod has no equilibrium under unbalanced loads")
+    if ends["end"]["kind"] == "clamped":
+        fail("boundary.end", "free, pinned or an end force/moment (the frame of a clamped "
+             "end at S = L cannot be prescribed in this version)", "clamped")
+    held = _held(ends)
+    if not free_free and not any(held.values()):
+        fail("boundary", "at least one held end (clamped, pinned or a position)",
+             "forces at both ends: the rigid motion of the birod is undetermined")
+    if ends["start"]["kind"] == "pinned" and held["end"]:
+        fail("boundary", "not both ends pinned/positioned without a clamp",
+             "the rotation about the line through both pins is undetermined")
+    if held["end"] and ends["end"].get("position") is None:
+        fail("boundary.end.position", "a position [x, y, z] for a held end",
+             "null (the reference position of the end is not known a priori)")
+
+
+def _check_branches(scene, model):
+    """solve.branches: all only for the birods the enumeration covers (Sec. 7), with a key path."""
+    if scene.data["solve"]["branches"] != "all":
+        return
+    try:
+        homogeneous.check_enumerable(model)
+    except homogeneous.BranchesUnsupported as exc:  # outside Sec. 7's assumptions: say which key
+        raise scene.error(exc.keypath, exc.expected, exc.found,
+                          hint="solve.branches: all covers these birods only; use solve.branches: one") from None
+    except ValueError as exc:
+        raise scene.error("solve.branches", "'one' unless the birod is homogeneous, inextensible, unloaded with "
+                          "free ends and a free or elastic glue", f"'all' ({exc})") from None
+
+
+SPEC = ModelSpec(
+    name="spatial", paper="Secs. 6-7", model=SpatialModel,
+    schema=SchemaRules(
+        dim=3, moment_dim=3, unused=("boundary.*.angle", "rods.*.stiffness.coupling"),
+        needed=("attachment", "attachment.distance"),
+        stiffness_needed=(("stretch", True), ("bend", False), ("twist", False)),
+        stiffness_keys=("stretch", "bend", "bend2", "twist"), section_moments={"bend": "I1", "bend2": "I2"},
+        end_kinds=held_end_kinds(3, 3, "frame"), attachment_defaults={"centreline": 0.5}),
+    checks=(_check_ends,), built_checks=(_check_branches,),
+    figures=("shape3d", "theta"), frame="shape3d",
+    branches=Branches(check=homogeneous.check_enumerable, enumerate=homogeneous.enumerate_branches,
+                      classify=homogeneous.classify_potential, potential=homogeneous.potential))

@@ -1,8 +1,9 @@
 """Figures for solved scenes (headless: the Agg backend).
 
-`PLOTTERS[model](problem, result, data, out_dir)` writes a model's figures from the sampled
-solution `data` (`Problem.samples`) and returns the file names. `draw_shape` is shared with the
-examples, which compose their own figures from it.
+`FIGURES[name](problem, result, data, out_dir)` writes one figure from the sampled solution
+`data` (`Problem.samples`) and returns its file names; a model declares the figures it offers
+(ModelSpec.figures, models/registry.py). `draw_shape` is shared with the examples, which compose
+their own figures from it.
 """
 from __future__ import annotations
 
@@ -20,8 +21,8 @@ BIROD, MINUS, PLUS = dict(color="k", ls="-"), dict(color="b", ls="--"), dict(col
 
 
 def plot_result(problem, result, data: dict, out_dir: Path) -> list[str]:
-    fn = PLOTTERS.get(problem.scene.model)
-    return fn(problem, result, data, Path(out_dir)) if fn else []
+    """Every figure the problem's model declares (ModelSpec.figures)."""
+    return [f for name in problem.spec.figures for f in FIGURES[name](problem, result, data, Path(out_dir))]
 
 
 # -- shared helpers ------------------------------------------------------------------------------
@@ -89,13 +90,18 @@ def _line(problem, result, data, out_dir):
     return _save(fig, out_dir, "line.png", f"{problem.scene.name}: line birod, status {result.status}")
 
 
-def _planar(problem, result, data, out_dir):
-    """shape.png: centrelines (3.16); stresses.png: tensions (3.26) and moments (3.27) vs S."""
-    Lu, Fu = _units(problem)
-    name = problem.scene.name
+def _shape(problem, result, data, out_dir):
+    """shape.png: the planar centrelines (3.16)."""
+    Lu, _ = _units(problem)
     fig, ax = plt.subplots(figsize=(6, 5))
     draw_shape(ax, data, Lu)
-    files = _save(fig, out_dir, "shape.png", f"{name}: planar birod, status {result.status}")
+    return _save(fig, out_dir, "shape.png", f"{problem.scene.name}: planar birod, status {result.status}")
+
+
+def _stresses(problem, result, data, out_dir):
+    """stresses.png: tensions (3.26) and moments (3.27) vs S."""
+    Lu, Fu = _units(problem)
+    name = problem.scene.name
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
     xlabel = f"birod reference arc length $S$ [{Lu}]"
     _curves(a1, data["S"], [(data["N3"], BIROD, "birod $N_3$"), (data["n3_minus"], MINUS, "minus rod $n_3^-$"),
@@ -104,7 +110,7 @@ def _planar(problem, result, data, out_dir):
     _curves(a2, data["S"], [(data["m"], BIROD, "birod $M_2$"), (data["m2_minus"], MINUS, "minus rod $m_2^-$"),
                             (data["m2_plus"], PLUS, "plus rod $m_2^+$")],
             xlabel, f"bending moment [{Fu} {Lu}]", "Moments (3.27)")
-    return files + _save(fig, out_dir, "stresses.png", f"{name}: stresses, status {result.status}")
+    return _save(fig, out_dir, "stresses.png", f"{name}: stresses, status {result.status}")
 
 
 def draw_shape3d(ax, data: dict, length_unit: str, spokes: int = 24) -> None:
@@ -126,30 +132,33 @@ def draw_shape3d(ax, data: dict, length_unit: str, spokes: int = 24) -> None:
     ax.legend(fontsize="small")
 
 
-def _spatial(problem, result, data, out_dir):
-    """shape3d.png: both sub-rods and spokes; theta.png: theta and U along s0."""
+def _shape3d(problem, result, data, out_dir):
+    """shape3d.png: both sub-rods and spokes."""
     Lu, _ = _units(problem)
-    name = problem.scene.name
     fig = plt.figure(figsize=(6, 6))
     draw_shape3d(fig.add_subplot(projection="3d"), data, Lu)
-    files = _save(fig, out_dir, "shape3d.png", f"{name}: 3D birod, status {result.status}")
+    return _save(fig, out_dir, "shape3d.png", f"{problem.scene.name}: 3D birod, status {result.status}")
+
+
+def _theta(problem, result, data, out_dir):
+    """theta.png: theta and U along s0."""
+    Lu, _ = _units(problem)
+    name = problem.scene.name
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
     xlabel = f"initial arc length $S_0^-$ [{Lu}]"
     _curves(a1, data["s0"], [(data["theta"], BIROD, r"$\theta$")], xlabel, r"$\theta$ [rad]",
             r"Angle between the sub-rods' tangents (3.19)")
     _curves(a2, data["s0"], [(data["U"], BIROD, r"$\mathcal{U}$")], xlabel, f"[1/{Lu}]",
             "Bending about the chord (6.28)")
-    return files + _save(fig, out_dir, "theta.png", f"{name}: theta, U, status {result.status}")
+    return _save(fig, out_dir, "theta.png", f"{name}: theta, U, status {result.status}")
 
 
 def plot_branches(problem, branches, out_dir: Path) -> list[str]:
     """branches.png: V(theta) (7.1) with each branch's theta range, and theta(s0) per branch."""
     import numpy as np
 
-    from ..models.homogeneous import potential
-
     th = np.linspace(-np.pi, np.pi, 721)
-    V = potential(problem.model, th)
+    V = problem.spec.branches.potential(problem.model, th)
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.5))
     a1.plot(th, V, "k-")
     a1.set_xlabel(r"$\theta$ [rad]")
@@ -170,4 +179,5 @@ def plot_branches(problem, branches, out_dir: Path) -> list[str]:
     return _save(fig, out_dir, "branches.png", f"{problem.scene.name}: all unloaded branches")
 
 
-PLOTTERS = {"line": _line, "planar": _planar, "spatial": _spatial}
+# the figures a model may declare (ModelSpec.figures), by name
+FIGURES = {"line": _line, "shape": _shape, "stresses": _stresses, "shape3d": _shape3d, "theta": _theta}

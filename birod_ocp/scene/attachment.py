@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -74,8 +75,14 @@ POLAR = Spec({"minus": Field(expression(S0_T), 0.0), "plus": Field(expression(S0
 
 
 def check_attachment(ctx: Ctx, value, rods: dict, keypath: str = "attachment") -> dict:
-    """Validate and normalize ``attachment`` (model-dependent defaults, see schema.py)."""
-    att = check_mapping(ctx, {} if value is None else value, keypath, ATTACHMENT)
+    """Validate and normalize ``attachment``; the model's declared defaults (SchemaRules
+    attachment_defaults, e.g. the planar polar angles and glue) are validated as if given."""
+    defaults = ctx.rules.attachment_defaults
+    if value is None:
+        value = dict(defaults)
+    elif isinstance(value, Mapping):
+        value = {**defaults, **value}
+    att = check_mapping(ctx, value, keypath, ATTACHMENT)
     l_minus, l_plus = rods["minus"]["length"], rods["plus"]["length"]
     if att["distance"] is not None:
         a = att["distance"].evaluate(t=ctx.time)
@@ -90,15 +97,7 @@ def check_attachment(ctx: Ctx, value, rods: dict, keypath: str = "attachment") -
     glue = att["glue"] or _glue(ctx, "free", keypath)
     if glue["theta"] is not None:
         check_on_rod(ctx, glue["theta"], f"{keypath}.glue.rigid.theta", l_minus)
-    centreline = att["centreline"]
-    if ctx.model == "planar":
-        # planar birods are glued rigidly with phi+- = pi/2 (paper Sec. 3.1.3, example 1)
-        polar = {"minus": parse("pi/2"), "plus": parse("pi/2")}
-        glue = {"kind": "rigid", "theta": constant(0.0), "stiffness": None, "potential": None}
-        centreline = "diagonal" if centreline is None else centreline
-    elif ctx.model == "spatial":
-        centreline = 0.5 if centreline is None else centreline
-    return {"distance": att["distance"], "gluing": gluing, "centreline": centreline,
+    return {"distance": att["distance"], "gluing": gluing, "centreline": att["centreline"],
             "polar_angle": polar, "glue": glue}
 
 

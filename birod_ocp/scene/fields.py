@@ -31,13 +31,15 @@ REQUIRED = object()  # marker: no default, key must be given
 
 @dataclass
 class Ctx:
-    """Where errors point: source name, ``{keypath: line}``, overridden key paths, model, time."""
+    """Where errors point: source name, ``{keypath: line}``, overridden key paths, model, time;
+    and the model's schema rules while validating."""
 
     source: str
     lines: Mapping[str, int] = field(default_factory=dict)
     overridden: frozenset[str] = frozenset()
     model: str | None = None
     time: float = 0.0
+    rules: object = None  # the model's SchemaRules (models/spec.py), set by schema.validate
 
     def line(self, keypath: str) -> int | None:
         while True:

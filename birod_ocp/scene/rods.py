@@ -117,32 +117,32 @@ def _section_properties(sec: dict) -> dict:
     return {"A": math.pi * (ro**2 - ri**2), "I1": i, "I2": i, "J": 2 * i}
 
 
-def _from_section(sec: dict, mat: dict, model: str) -> dict:
+def _from_section(sec: dict, mat: dict, rules) -> dict:
+    """Stiffnesses of a section and material: stretch E A, the model's bending stiffnesses E I
+    (SchemaRules.section_moments: which second moment each uses) and twist G J if it reads one."""
     p = {k: np.float64(v) for k, v in section_properties(sec).items()}
     e = np.float64(mat["youngs_modulus"])
     g = mat["shear_modulus"] or e / (2 * (1 + (0.5 if mat["poisson_ratio"] is None
                                                  else mat["poisson_ratio"])))
     out = dict.fromkeys(_STIFFNESS_KEYS)
     out["stretch"] = constant(e * p["A"])
-    if model == "planar":
-        out["bend"] = constant(e * p["I2"])  # thickness h lies in the plane of bending
-    elif model == "spatial":
-        out.update(bend=constant(e * p["I1"]), bend2=constant(e * p["I2"]), twist=constant(g * p["J"]))
+    for key, moment in rules.section_moments.items():
+        out[key] = constant(e * p[moment])
+    if "twist" in rules.stiffness_keys:
+        out["twist"] = constant(g * p["J"])
     return out
 
 
-def _from_stiffness(st: dict, model: str) -> dict:
-    out = {"stretch": st["stretch"], "bend": st["bend"], "bend2": None, "twist": None,
-           "coupling": st.get("coupling")}
-    if model == "spatial" and st["bend"] is not None:
-        ratio = st["bend_ratio"] if st["bend_ratio"] is not None else 1.0
-        out["bend2"] = st["bend2"] if st["bend2"] is not None else _times(st["bend"], ratio)
-        out["twist"] = st["twist"] if st["twist"] is not None or st["twist_ratio"] is None \
-            else _times(st["bend"], st["twist_ratio"])
-    elif model == "spatial":
-        out["bend2"], out["twist"] = st["bend2"], st["twist"]
-    if model == "line":
-        out["bend"] = None
+def _from_stiffness(st: dict, rules) -> dict:
+    """The stiffnesses the model reads (SchemaRules.stiffness_keys); (EI)2 and muJ from the
+    ratios to (EI)1 when the model reads them and they are not given."""
+    keys = rules.stiffness_keys
+    out = {k: (st.get(k) if k in keys else None) for k in _STIFFNESS_KEYS}
+    bend = out["bend"]
+    if bend is not None and "bend2" in keys and st["bend2"] is None:
+        out["bend2"] = _times(bend, st["bend_ratio"] if st["bend_ratio"] is not None else 1.0)
+    if bend is not None and "twist" in keys and st["twist"] is None and st["twist_ratio"] is not None:
+        out["twist"] = _times(bend, st["twist_ratio"])
     return out
 
 
@@ -182,11 +182,11 @@ def check_rod(ctx: Ctx, value, keypath: str) -> dict:
             if expr is not None:
                 check_on_rod(ctx, expr, join_keypath(keypath, f"stiffness.{key}"), length,
                              bound=None if key == "coupling" else "positive")
-        stiffness = _from_stiffness(rod["stiffness"], ctx.model)
+        stiffness = _from_stiffness(rod["stiffness"], ctx.rules)
         _check_coupling(ctx, stiffness, join_keypath(keypath, "stiffness.coupling"), length)
     elif rod["section"] is not None and rod["material"] is not None:
         with np.errstate(all="ignore"):
-            stiffness = _from_section(rod["section"], rod["material"], ctx.model)
+            stiffness = _from_section(rod["section"], rod["material"], ctx.rules)
         for key, expr in stiffness.items():
             if expr is not None and not (math.isfinite(expr.value) and expr.value > 0):
                 ctx.fail(join_keypath(keypath, "section"), f"a section giving a finite, positive "
@@ -233,5 +233,4 @@ def check_rods(ctx: Ctx, value, keypath: str = "rods") -> dict:
     for key in ("minus", "plus"):
         if key not in rods:
             ctx.fail(keypath, f"a key {key!r} (the {key} sub-rod)", found=f"no {key!r}")
-    rules.check_line_extensible(ctx, rods)
     return rods

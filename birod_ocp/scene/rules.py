@@ -1,4 +1,5 @@
-"""Per-model rules: which keys a model does not use, and which stiffnesses it needs."""
+"""Per-model rules, as each model declares them (models/spec.py SchemaRules, collected by
+models/registry.py): which keys a model does not use, which it needs, which stiffnesses."""
 
 from __future__ import annotations
 
@@ -7,37 +8,6 @@ from fnmatch import fnmatchcase
 
 from ..errors import join_keypath
 from .fields import Ctx
-
-MODELS = ("line", "planar", "spatial")
-
-_BENDING = ("bend", "bend2", "bend_ratio", "twist", "twist_ratio", "coupling")
-_SPATIAL_ONLY = ("bend2", "bend_ratio", "twist", "twist_ratio")
-
-# Key-path patterns ('*' = one segment) that a model rejects as "not used by model ...".
-UNUSED: dict[str, tuple[str, ...]] = {
-    "line": ("rods.*.intrinsic", *(f"rods.*.stiffness.{k}" for k in _BENDING),
-             "attachment.distance", "attachment.centreline", "attachment.polar_angle",
-             "attachment.glue", "loads.moment", "boundary.*.angle", "boundary.*.moment",
-             "solve.branches"),
-    "planar": ("rods.*.intrinsic.u1", "rods.*.intrinsic.u3",
-               *(f"rods.*.stiffness.{k}" for k in _SPATIAL_ONLY),
-               "attachment.polar_angle", "attachment.glue", "solve.branches"),
-    "spatial": ("boundary.*.angle", "rods.*.stiffness.coupling"),
-}
-
-# Keys a model needs (a missing parent mapping counts as missing).
-NEEDED: dict[str, tuple[str, ...]] = {
-    "line": (),
-    "planar": ("attachment", "attachment.distance"),
-    "spatial": ("attachment", "attachment.distance"),
-}
-
-# Stiffnesses each rod needs, by model: (key, needed only when extensible).
-STIFFNESS_NEEDED: dict[str, tuple[tuple[str, bool], ...]] = {
-    "line": (("stretch", True),),
-    "planar": (("stretch", True), ("bend", False)),
-    "spatial": (("stretch", True), ("bend", False), ("twist", False)),
-}
 
 _STIFFNESS_KEYS = {"stretch": "stiffness.stretch", "bend": "stiffness.bend",
                    "twist": "stiffness.twist or stiffness.twist_ratio"}
@@ -56,13 +26,14 @@ def _matches(path: str, pattern: str) -> bool:
     return len(parts) == len(pats) and all(fnmatchcase(a, p) for a, p in zip(parts, pats))
 
 
-def check_unused(ctx: Ctx, raw: Mapping, model: str) -> None:
-    """Reject keys the model does not use, naming the key and the model."""
-    others = [m for m in MODELS if m != model]
+def check_unused(ctx: Ctx, raw: Mapping, model: str, all_rules: Mapping) -> None:
+    """Reject keys the model does not use, naming the key and the model (and the models that
+    use it: `all_rules` maps every model's name to its SchemaRules)."""
+    others = [m for m in all_rules if m != model]
     for path in _keypaths(raw):
-        for pattern in UNUSED[model]:
+        for pattern in all_rules[model].unused:
             if _matches(path, pattern):
-                users = [m for m in others if not any(_matches(path, p) for p in UNUSED[m])]
+                users = [m for m in others if not any(_matches(path, p) for p in all_rules[m].unused)]
                 hint = f"remove it, or use model {' or '.join(map(repr, users))}" if users else None
                 ctx.fail(path, f"only keys used by model {model!r}",
                          found=f"{path.rpartition('.')[2]!r}, which is not used by model {model!r}",
@@ -70,7 +41,7 @@ def check_unused(ctx: Ctx, raw: Mapping, model: str) -> None:
 
 
 def check_needed(ctx: Ctx, raw: Mapping, model: str) -> None:
-    for path in NEEDED[model]:
+    for path in ctx.rules.needed:
         node, parent = raw, ""
         for key in path.split("."):
             if not isinstance(node, Mapping) or key not in node:
@@ -80,7 +51,7 @@ def check_needed(ctx: Ctx, raw: Mapping, model: str) -> None:
 
 def check_stiffness(ctx: Ctx, rod: dict, keypath: str, model: str, hint: str | None = None) -> None:
     """Each rod has the stiffnesses its model needs (a tension law mu stands in for stretch)."""
-    for key, only_extensible in STIFFNESS_NEEDED[model]:
+    for key, only_extensible in ctx.rules.stiffness_needed:
         if only_extensible and rod["inextensible"]:
             continue
         if rod["stiffness"][key] is not None:
@@ -90,10 +61,3 @@ def check_stiffness(ctx: Ctx, rod: dict, keypath: str, model: str, hint: str | N
         ctx.fail(keypath, f"a {key} stiffness for model {model!r} ({_STIFFNESS_KEYS[key]}, "
                           "or 'section' + 'material')", found=f"no {key} stiffness",
                  hint=hint or ("or set inextensible: true" if key == "stretch" else None))
-
-
-def check_line_extensible(ctx: Ctx, rods: dict) -> None:
-    if ctx.model == "line" and rods["minus"]["inextensible"] and rods["plus"]["inextensible"]:
-        ctx.fail("rods.plus.inextensible", "at most one inextensible rod for model 'line'",
-                 found="both rods inextensible",
-                 hint="two glued inextensible rods on a line cannot grow differentially")

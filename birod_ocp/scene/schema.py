@@ -150,6 +150,7 @@ one of angle/moment; spatial one of position/force plus ``moment`` (``clamped`` 
 
 from __future__ import annotations
 
+from ..models import registry
 from . import rules
 from .attachment import check_attachment, check_growth, growth_time
 from .fields import (REQUIRED, Ctx, Field, Spec, check_mapping, choice, plain, require_mapping,
@@ -159,7 +160,7 @@ from .sections import UNITS, check_boundary, check_loads, check_outputs, check_s
 
 TOP = Spec({
     "name": Field(string, "birod"),
-    "model": Field(choice(*rules.MODELS), REQUIRED, "line | planar | spatial"),
+    "model": Field(choice(*registry.names()), REQUIRED, " | ".join(registry.names())),
     "units": Field(lambda c, v, k: check_mapping(c, v, k, UNITS)),
     "rods": Field(lambda c, v, k: v),          # required: checked in order by check_rods
     "attachment": Field(lambda c, v, k: v),
@@ -176,12 +177,15 @@ def validate(raw, ctx: Ctx) -> dict:
     """Validate one scene document ``raw`` and return the normalized data (see above).
 
     Sections are checked in dependency order: model, unused keys, growth time, rods,
-    keys the model needs, attachment, growth, loads, boundary, solve, outputs.  The first
-    error is raised; a missing required section is reported when its turn comes.
+    keys the model needs, attachment, growth, loads, boundary, solve, outputs, and then the
+    model's own scene checks (its ModelSpec.checks).  The first error is raised; a missing
+    required section is reported when its turn comes.
     """
     top = check_mapping(ctx, raw, "", TOP)
     model = ctx.model = top["model"]
-    rules.check_unused(ctx, raw, model)
+    spec = registry.spec(model)
+    ctx.rules = spec.schema
+    rules.check_unused(ctx, raw, model, registry.schema_rules())
     ctx.time = growth_time(ctx, top["growth"])
     rods = check_rods(ctx, top["rods"])
     rules.check_needed(ctx, raw, model)
@@ -197,6 +201,9 @@ def validate(raw, ctx: Ctx) -> dict:
         "outputs": check_outputs(ctx, top["outputs"]),
         "sweep": top["sweep"],
     }
+    fail = lambda keypath, expected, found, hint=None: ctx.fail(keypath, expected, found=found, hint=hint)
+    for check in spec.checks:
+        check(data, fail)
     return data
 
 

@@ -2,15 +2,13 @@
 
 from __future__ import annotations
 
+import copy
 import math
 
 from ..errors import join_keypath
 from .fields import (POSITIVE, S0_T, Ctx, Field, Spec, boolean, check_keys, check_mapping,
                      check_on_rod, choice, did_you_mean, expression, integer, number,
                      require_mapping, string, string_list, vector)
-
-DIM = {"line": 1, "planar": 2, "spatial": 3}  # components of a position or force
-MOMENT_DIM = {"line": 0, "planar": 1, "spatial": 3}
 
 UNITS = Spec({"length": Field(string, "m"), "force": Field(string, "N"),
               "temperature": Field(string, "K")})
@@ -26,10 +24,10 @@ def check_loads(ctx: Ctx, value, rods: dict, keypath: str = "loads") -> dict:
     """Declared, non-zero distributed loads (force, moment) as Expr or lists of Expr."""
     if value is None:
         return {}
-    model, expr = ctx.model, expression(S0_T)
-    fields = {"force": Field(_components(DIM[model], expr, "numbers or expressions"))}
-    if MOMENT_DIM[model]:
-        fields["moment"] = Field(_components(MOMENT_DIM[model], expr, "numbers or expressions"))
+    rules, expr = ctx.rules, expression(S0_T)
+    fields = {"force": Field(_components(rules.dim, expr, "numbers or expressions"))}
+    if rules.moment_dim:
+        fields["moment"] = Field(_components(rules.moment_dim, expr, "numbers or expressions"))
     loads = check_mapping(ctx, value, keypath, Spec(fields))
     out = {}
     for key, load in loads.items():
@@ -51,32 +49,20 @@ def _zero(n: int):
     return 0.0 if n == 1 else [0.0] * n
 
 
-def _end_kinds(model: str) -> dict[str, dict]:
-    """The string forms of an end, normalized."""
-    n, m = DIM[model], MOMENT_DIM[model]
-    if model == "line":
-        return {"fixed": {"position": None}, "free": {"force": 0.0}}
-    rot = "angle" if model == "planar" else "frame"
-    clamped = {"position": None, rot: None}
-    return {"clamped": clamped, "fixed": dict(clamped),
-            "pinned": {"position": None, "moment": _zero(m)},
-            "free": {"force": _zero(n), "moment": _zero(m)}}
-
-
 def _nullable(check):
     def inner(ctx, value, keypath):
         return None if value is None else check(ctx, value, keypath)
     return inner
 
 
-def _end_spec(model: str) -> Spec:
-    n, m = DIM[model], MOMENT_DIM[model]
+def _end_spec(rules) -> Spec:
+    n, m = rules.dim, rules.moment_dim
     num = number()
     fields = {"position": Field(_nullable(_components(n, num, "numbers")),
                                 doc="null means the reference position"),
               "force": Field(_components(n, num, "numbers"))}
     exclusive = [("position", "force")]
-    if model == "planar":
+    if rules.end_angle:
         fields["angle"] = Field(_nullable(num), doc="tangent angle (radians)")
         exclusive.append(("angle", "moment"))
     if m:
@@ -85,27 +71,29 @@ def _end_spec(model: str) -> Spec:
 
 
 def check_end(ctx: Ctx, value, keypath: str) -> dict:
-    model = ctx.model
-    kinds = _end_kinds(model)
+    """An end as the model declares its kinds and keys (SchemaRules: end_kinds, end_angle,
+    end_requires_one); a missing pair defaults to zero force / moment."""
+    rules = ctx.rules
+    kinds = rules.end_kinds
     if isinstance(value, str):
         if value not in kinds:
             ctx.fail(keypath, " | ".join(kinds) + " or a mapping", value,
                      hint=did_you_mean(value, kinds))
-        return {"kind": value, **kinds[value]}
+        return {"kind": value, **copy.deepcopy(kinds[value])}
     value = require_mapping(ctx, value, keypath, " | ".join(kinds) + " or a mapping")
-    spec = _end_spec(model)
+    spec = _end_spec(rules)
     end = check_mapping(ctx, value, keypath, spec)
     out = {"kind": "custom"}
     for pair in spec.exclusive:
         given = [k for k in pair if k in value]
         if given:
             out[given[0]] = end[given[0]]
-        elif model == "line":
+        elif rules.end_requires_one:
             ctx.fail(keypath, "one of 'position', 'force'", found="neither")
         else:
-            out[pair[1]] = _zero(DIM[model] if pair[1] == "force" else MOMENT_DIM[model])
-    if model == "spatial":
-        out.setdefault("moment", end["moment"] if end["moment"] is not None else _zero(3))
+            out[pair[1]] = _zero(rules.dim if pair[1] == "force" else rules.moment_dim)
+    if rules.moment_dim and not rules.end_angle:  # a moment of its own, not paired with an angle
+        out.setdefault("moment", end["moment"] if end["moment"] is not None else _zero(rules.moment_dim))
     return out
 
 
@@ -113,11 +101,11 @@ def check_boundary(ctx: Ctx, value, keypath: str = "boundary") -> dict:
     if value is None:
         ctx.fail("", "a key 'boundary' (start and end conditions)", found="no 'boundary'")
     if value == "closed":
-        if ctx.model != "planar":
+        if not ctx.rules.closed_ring:
             ctx.fail(keypath, f"start and end conditions (model {ctx.model!r})",
-                     found="'closed', which is only used by model 'planar'")
+                     found=f"'closed', which is only used by model {_ring_models(ctx)}")
         return {"closed": True, "start": None, "end": None}
-    what = "a mapping with 'start' and 'end'" + (" or 'closed'" if ctx.model == "planar" else "")
+    what = "a mapping with 'start' and 'end'" + (" or 'closed'" if ctx.rules.closed_ring else "")
     value = require_mapping(ctx, value, keypath, what)
     check_keys(ctx, value, keypath, ("start", "end"))
     ends = {k: check_end(ctx, value[k], join_keypath(keypath, k)) for k in ("start", "end")
@@ -126,6 +114,12 @@ def check_boundary(ctx: Ctx, value, keypath: str = "boundary") -> dict:
         if key not in ends:
             ctx.fail(keypath, f"a key {key!r}", found=f"no {key!r}")
     return {"closed": False, **ends}
+
+
+def _ring_models(ctx: Ctx) -> str:
+    from ..models.registry import schema_rules
+
+    return " or ".join(repr(n) for n, r in schema_rules().items() if r.closed_ring)
 
 
 # ------------------------------------------------------------------ solve, outputs

@@ -108,7 +108,7 @@ class ArclengthSystem:
         res = prob.solver.make_result(self.path.p_vector(lam), zs[: self.nv], lam_x[: self.nv],
                                       lam_g[: self.ng], float(sol["f"]), self.solver.stats(), solve_s)
         res = prob.finish(res) if finish else res
-        res.raw["lam_arc"] = float(lam_g[self.ng])
+        res = res.replace(raw={**res.raw, "lam_arc": float(lam_g[self.ng])})
         return res, lam
 
     def tangent(self, x, lam: float, border, factor: bool = False):

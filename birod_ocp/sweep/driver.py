@@ -19,7 +19,7 @@ from ..errors import describe
 from .arclength import ArclengthSystem
 from .checkpoint import Store
 from .control import BranchStart, Cursor, StepControl
-from .frames import SHAPED_MODELS, frames_dir, write_frame
+from .frames import frames_dir, shaped_models, write_frame
 from .natural import det_test, natural_step
 from .path import ParameterPath, ScenePath
 from .pseudo import arclength_step, initial_tangent, switch_branch
@@ -72,8 +72,8 @@ class Sweep:
         self.digest = digest(scene, spec, self.samples)
         self.frames = None
         if spec.frames is not None:
-            if scene.model not in SHAPED_MODELS:
-                fail("frames", f"a {' or '.join(SHAPED_MODELS)} scene (a shape to draw)", f"model {scene.model!r}")
+            if scene.model not in shaped_models():
+                fail("frames", f"a {' or '.join(shaped_models())} scene (a shape to draw)", f"model {scene.model!r}")
             self.frames = frames_dir(spec.frames, checkpoint)
         self._system = None
         self.status, self.message, self.steps, self.events = "not_run", "", [], []

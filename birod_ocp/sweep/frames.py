@@ -9,8 +9,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-__all__ = ["SHAPED_MODELS", "frames_dir", "write_frame"]
-SHAPED_MODELS = ("planar", "spatial")
+from ..models.registry import REGISTRY
+
+__all__ = ["shaped_models", "frames_dir", "write_frame"]
+
+
+def shaped_models() -> tuple[str, ...]:
+    """The models that declare a shape to draw per step (ModelSpec.frame)."""
+    return tuple(n for n, s in REGISTRY.items() if s.frame is not None)
 
 
 def frames_dir(frames: str, out_dir) -> Path:
@@ -25,10 +31,10 @@ def write_frame(step, data: dict, label: str, directory: Path) -> Path:
 
     problem = step.problem
     unit = problem.scene.data["units"]["length"]
-    if problem.scene.model == "spatial":
+    if problem.spec.frame == "shape3d":
         fig = plt.figure(figsize=(5.5, 5.5))
         draw_shape3d(fig.add_subplot(projection="3d"), data, unit)
-    else:
+    else:  # "shape"
         fig, ax = plt.subplots(figsize=(6, 4.5))
         draw_shape(ax, data, unit)
     fig.suptitle(f"{problem.scene.name}: {label} = {step.parameter:.6g} (branch {step.branch}, step {step.index})")
