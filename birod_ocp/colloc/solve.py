@@ -225,16 +225,25 @@ class Solver:
         return float(v) if np.isfinite(v) else float("inf")
 
     def kkt_residual(self, V, p, lam_x, lam_g) -> float:
-        """Stationarity of the Lagrangian f + lam_g^T g + lam_x^T V (CasADi's sign convention) at
-        the scaled unknowns V with the solver's multipliers:
-            |grad f + J_g^T lam_g + lam_x|_inf / max(|grad f|_inf, |J_g^T lam_g|_inf, |lam_x|_inf).
-        Relative to the largest term, so it is O(1) whenever the terms do not cancel -- wrong
-        multipliers, or a point that is not stationary -- whatever the objective's magnitude;
-        IPOPT's own scaled dual infeasibility can be small there (its objective and constraint
-        scaling, and the s_d multiplier scaling). 0 when every term vanishes (an unconstrained
-        stationary point of a flat objective); a Newton result (no multipliers) has none."""
+        """KKT residual of the point V (scaled unknowns) with the solver's multipliers, relative:
+            |grad f + J_g^T lam_g' + lam_x'|_inf / max(|grad f|_inf, |J_g^T lam_g'|_inf, |lam_x'|_inf)
+        for the Lagrangian f + lam_g^T g + lam_x^T V (CasADi's sign convention), where lam' keeps
+        only what the KKT conditions allow: every equality row's multiplier; an inequality row's or
+        a bound's only if it is active (slack <= sqrt(tolerance) max(1, |bound|)) and of the right
+        sign (>= 0 at an upper bound, <= 0 at a lower one). So stationarity, complementarity and
+        dual feasibility are one number. Relative to the largest term, it is O(1) whenever the
+        terms do not cancel -- wrong multipliers, a point that is not stationary, an interior
+        point held by a barrier multiplier -- whatever the objective's magnitude, where IPOPT's
+        own scaled dual infeasibility (objective scaling, multiplier scaling s_d) can be tiny.
+        0 when every term vanishes; Newton results (no multipliers) are not checked."""
+        tr = self.tr
+        V, lam_x, lam_g = (np.asarray(a, float).ravel() for a in (V, lam_x, lam_g))
+        c = np.array(self._check_functions()(V, p, lam_g)[0]).ravel()
+        lam_g = lam_g.copy()
+        lam_g[tr.ng_eq:] = _active_multipliers(c, tr.lbg[tr.ng_eq:], tr.ubg[tr.ng_eq:], lam_g[tr.ng_eq:],
+                                               np.sqrt(self.tolerance))
+        lam_x = _active_multipliers(V, tr.lbx, tr.ubx, lam_x, np.sqrt(self.tolerance))
         _, gf, jtl = (np.array(v).ravel() for v in self._check_functions()(V, p, lam_g))
-        lam_x = np.asarray(lam_x, float)
         r = np.abs(gf + jtl + lam_x).max(initial=0.0)
         den = max(np.abs(gf).max(initial=0.0), np.abs(jtl).max(initial=0.0), np.abs(lam_x).max(initial=0.0))
         if not np.isfinite(r) or not np.isfinite(den):
@@ -266,3 +275,12 @@ class Solver:
         per_interval = delta.reshape(b.nx, -1, d + 1).max(axis=2)  # (nx, N)
         est = (per_interval * h[None, :]).sum(axis=1)
         return float(est.max()) if est.size and np.all(np.isfinite(est)) else float("inf")
+
+
+def _active_multipliers(v, lb, ub, lam, rtol):
+    """lam (n,) with what an inactive bound or a wrong sign does not allow set to 0: at an active
+    upper bound lam >= 0, at an active lower bound lam <= 0 (lb == ub: an equality, any sign)."""
+    with np.errstate(invalid="ignore"):
+        up = np.isfinite(ub) & (ub - v <= rtol * np.maximum(1.0, np.abs(ub)))
+        lo = np.isfinite(lb) & (v - lb <= rtol * np.maximum(1.0, np.abs(lb)))
+    return np.where(up & lo, lam, np.where(up, np.maximum(lam, 0.0), np.where(lo, np.minimum(lam, 0.0), 0.0)))

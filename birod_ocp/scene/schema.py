@@ -160,7 +160,8 @@ from .sections import UNITS, check_boundary, check_loads, check_outputs, check_s
 
 TOP = Spec({
     "name": Field(string, "birod"),
-    "model": Field(choice(*registry.names()), REQUIRED, " | ".join(registry.names())),
+    "model": Field(lambda c, v, k: choice(*registry.names())(c, v, k), REQUIRED,
+                   "a registered model (models/registry.py): line | planar | spatial"),
     "units": Field(lambda c, v, k: check_mapping(c, v, k, UNITS)),
     "rods": Field(lambda c, v, k: v),          # required: checked in order by check_rods
     "attachment": Field(lambda c, v, k: v),
