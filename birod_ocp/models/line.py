@@ -255,4 +255,4 @@ SPEC = ModelSpec(
         stiffness_needed=(("stretch", True),), stiffness_keys=("stretch",),
         end_kinds={"fixed": {"position": None}, "free": {"force": 0.0}}, end_requires_one=True),
     checks=(_check_extensible, _check_held),
-    figures=("line",))
+    figures=("tensions",))

@@ -77,7 +77,8 @@ def draw_shape(ax, data: dict, length_unit: str, label: str = "", legend: bool =
 
 
 # -- models --------------------------------------------------------------------------------------
-def _line(problem, result, data, out_dir):
+def _tensions(problem, result, data, out_dir):
+    """line.png: tensions (4.4) and stretches (4.2) of the birod and both sub-rods along S0-."""
     Lu, Fu = _units(problem)
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
     xlabel = f"initial arc length $S_0^-$ [{Lu}]"
@@ -180,4 +181,4 @@ def plot_branches(problem, branches, out_dir: Path) -> list[str]:
 
 
 # the figures a model may declare (ModelSpec.figures), by name
-FIGURES = {"line": _line, "shape": _shape, "stresses": _stresses, "shape3d": _shape3d, "theta": _theta}
+FIGURES = {"tensions": _tensions, "shape": _shape, "stresses": _stresses, "shape3d": _shape3d, "theta": _theta}
