@@ -26,8 +26,8 @@ def warm_guess(raw: dict, x=None) -> SolveResult:
     """A SolveResult carrying only a primal-dual point (raw x, lam_x, lam_g), usable as `guess`;
     `x` replaces the primal part (a predictor)."""
     g = SolveResult.failed("guess", "a warm start point", {}, 0.0)
-    g.raw = {"x": np.asarray(raw["x"] if x is None else x, float), "lam_x": raw["lam_x"], "lam_g": raw["lam_g"]}
-    return g
+    return g.replace(raw={"x": np.asarray(raw["x"] if x is None else x, float), "lam_x": raw["lam_x"],
+                          "lam_g": raw["lam_g"]})
 
 
 class ParameterPath:
