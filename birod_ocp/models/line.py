@@ -45,28 +45,17 @@ class LineModel(Model):
 
     # -- physics -------------------------------------------------------------------------------
     def _build(self):
+        """Scales, Step 2 (reference state), Step 3 (kinematics, balance, laws), ends, outputs."""
         d, L0m = self.data, self.L0m
         b, s0, t, gm_ = self.begin_build()
         g = gm_.g
         law = {"minus": None if self.inext["minus"] else tension_law(d["rods"]["minus"], s0, t),
                "plus": None if self.inext["plus"] else tension_law(d["rods"]["plus"], gm_.s0_plus, t)}
-        k_ref = self._force_scale(law, b.s)
-        self.k_ref = k_ref
+        k_ref = self.k_ref = self._force_scale(law, b.s)
         # is everything uniform along the rod? (then g^- is a single constant)
-        props = [g] + [v for l in law.values() if l is not None for v in vars(l).values()]
-        uniform = not ca.depends_on(ca.vertcat(*[ca.SX(v) for v in props]), b.s)
+        uniform = _uniform([g] + [v for l in law.values() if l is not None for v in vars(l).values()], b.s)
         extensible = not any(self.inext.values())
-        # Step 2: the reference state (4.5)
-        if self.inext["minus"]:
-            g_minus = ca.SX(1.0)
-        elif self.inext["plus"]:
-            g_minus = 1 / g
-        else:
-            if uniform:
-                g_minus = b.constant("g_minus", 1.0, lb=1e-8)
-            else:
-                g_minus = b.algebraic("g_minus", 1.0, lb=1e-8)
-            ref = law["plus"].n3(1 / (g * g_minus)) + law["minus"].n3(1 / g_minus)  # (4.5)
+        g_minus, ref = line_reference(b, law, g, self.inext, uniform)  # Step 2 (4.5)
         g_plus = g * g_minus
         dS = gm_.dS_minus / g_minus  # dS/ds0 (4.6)
         # Step 3: the loaded birod
@@ -81,32 +70,32 @@ class LineModel(Model):
                          distributed_force=F is not None)
         S = b.state("S", L0m) if fx.arc_length_map else None
         alpha = b.algebraic("alpha", 1.0, lb=1e-8) if fx.stretch_unknown else ca.SX(1.0)
-        b.ode("r", L0m * alpha * dS)
-        if fx.distributed_force:
-            b.ode("N3", -L0m * F * dS)  # (3.28)
-        else:
-            b.ode("N3", ca.SX(0))
-        if S is not None:
-            b.ode("S", L0m * dS)
+        line_balance(b, L0m, alpha, dS, F, S)
         if fx.stretch_unknown:
             b.equation(N3 - law["plus"].n3(alpha / g_plus) - law["minus"].n3(alpha / g_minus), k_ref)  # (4.4)
         if fx.nonuniform_reference:
             b.equation(ref, k_ref)
-        # sub-rod tensions: an inextensible rod carries the reaction
-        if self.inext["minus"]:
-            n_plus = law["plus"].n3(alpha / g_plus)
-            n_minus = N3 - n_plus
-        elif self.inext["plus"]:
-            n_minus = law["minus"].n3(alpha / g_minus)
-            n_plus = N3 - n_minus
-        else:
-            n_plus, n_minus = law["plus"].n3(alpha / g_plus), law["minus"].n3(alpha / g_minus)
+        n_minus, n_plus = line_subtensions(law, self.inext, N3, alpha, g_minus, g_plus)
         # boundary conditions
         a_, b_ = b.ends()
         if S is not None:
             b.boundary("S(0)", a_["S"], L0m)
         if fx.uniform_reference:
             b.boundary("reference (4.5)", ca.substitute(ref, b.s, 0.0), k_ref)
+        self._boundary(b, a_, b_, S, dS, k_ref)
+        for name, expr in (("s0", s0), ("alpha", alpha), ("alpha_minus", alpha / g_minus),
+                           ("alpha_plus", alpha / g_plus), ("n3_minus", n_minus), ("n3_plus", n_plus),
+                           ("N3", N3), ("r", r), ("g", g), ("g_minus", g_minus), ("g_plus", g_plus),
+                           ("dS_ds0", dS), ("S", S if S is not None else s0 * dS)):
+            b.output(name, ca.SX(expr))
+        self._dS, self._g_minus, self._g, self._law, self._S = dS, g_minus, g, law, S
+        self._uniform = uniform
+        self.effects = fx
+
+    def _boundary(self, b, a_, b_, S, dS, k_ref):
+        """One condition per end, by end type: a force (N3 = +-P, applied ON the birod) or a
+        position (null / 'fixed': the reference position r(0) = 0, r(L) = S(L))."""
+        d, L0m = self.data, self.L0m
         for end, xs in (("start", a_), ("end", b_)):
             bc = d["boundary"][end]
             if bc.get("force") is not None:
@@ -121,14 +110,6 @@ class LineModel(Model):
                 else:
                     pos = float(pos)
                 b.boundary(f"{end}.position", xs["r"] - pos, L0m)
-        for name, expr in (("s0", s0), ("alpha", alpha), ("alpha_minus", alpha / g_minus),
-                           ("alpha_plus", alpha / g_plus), ("n3_minus", n_minus), ("n3_plus", n_plus),
-                           ("N3", N3), ("r", r), ("g", g), ("g_minus", g_minus), ("g_plus", g_plus),
-                           ("dS_ds0", dS), ("S", S if S is not None else s0 * dS)):
-            b.output(name, ca.SX(expr))
-        self._dS, self._g_minus, self._g, self._law, self._S = dS, g_minus, g, law, S
-        self._uniform = uniform
-        self.effects = fx
 
     def _distributed_force(self, s0, t):
         F = (self.data.get("loads") or {}).get("force")
@@ -220,6 +201,48 @@ class LineModel(Model):
         fn = ca.Function("dN", args, [dN])
         vals = [1.0, 0.5] + ([gmv] if self.B.w else []) + list(np.asarray(result.p, float))
         return float(fn(*vals))
+
+
+# -- the paper's steps as functions (symbols in, symbols out; `b` declares unknowns) ---------------
+def _uniform(props, sigma) -> bool:
+    """Does nothing of `props` (expressions) vary along the rod?"""
+    return not ca.depends_on(ca.vertcat(*[ca.SX(v) for v in props]), sigma)
+
+
+def line_reference(b, law, g, inext, uniform):
+    """Step 2: g^- and the reference equation (4.5) k^+(1/(g g^-)) + k^-(1/g^-) = 0 (None when a
+    sub-rod is inextensible: g^- = 1, or 1/g if the plus rod is); g^- is one unknown constant
+    for uniform birods, an algebraic unknown otherwise."""
+    if inext["minus"]:
+        return ca.SX(1.0), None
+    if inext["plus"]:
+        return 1 / g, None
+    g_minus = b.constant("g_minus", 1.0, lb=1e-8) if uniform else b.algebraic("g_minus", 1.0, lb=1e-8)
+    return g_minus, law["plus"].n3(1 / (g * g_minus)) + law["minus"].n3(1 / g_minus)  # (4.5)
+
+
+def line_balance(b, L0m, alpha, dS, F, S):
+    """Step 3 on sigma (d/dsigma = L0- d/ds0): r' = alpha dS/ds0, N3' = -F dS/ds0 (3.28) with F
+    per unit reference length (None: no load), and S' = dS/ds0 when S is a state (4.6)."""
+    b.ode("r", L0m * alpha * dS)
+    if F is not None:
+        b.ode("N3", -L0m * F * dS)  # (3.28)
+    else:
+        b.ode("N3", ca.SX(0))
+    if S is not None:
+        b.ode("S", L0m * dS)
+
+
+def line_subtensions(law, inext, N3, alpha, g_minus, g_plus):
+    """(n3^-, n3^+) from the laws (4.4) at alpha^+- = alpha/g^+-; an inextensible rod carries the
+    reaction N3 - n3 of the other."""
+    if inext["minus"]:
+        n_plus = law["plus"].n3(alpha / g_plus)
+        return N3 - n_plus, n_plus
+    if inext["plus"]:
+        n_minus = law["minus"].n3(alpha / g_minus)
+        return n_minus, N3 - n_minus
+    return law["minus"].n3(alpha / g_minus), law["plus"].n3(alpha / g_plus)
 
 
 def _range(v):

@@ -54,6 +54,8 @@ class PlanarModel(Model):
 
     # -- physics -------------------------------------------------------------------------------
     def _build(self):
+        """Scales, Step 2 (reference state (E.6), beta), Step 3 (kinematics and balance (5.9), the
+        birod law), ends, outputs."""
         d, L0m = self.data, self.L0m
         b, s0, t, gm_ = self.begin_build()
         g = gm_.g
@@ -63,22 +65,9 @@ class PlanarModel(Model):
         rl = self._laws = {k: planar_rod_law(rods[k], at[k], t, self.inext[k]) for k in at}
         props = [g, a] + [v for l in rl.values() for v in l.params]
         uniform = not ca.depends_on(ca.vertcat(*[ca.SX(v) for v in props]), b.s)
-        k_ref, K_s = self._scales(rl, a, b.s)
-        M_s = K_s / L0m          # moment ~ K u with u ~ 1/L: scales consistent in units (issue 6, item 9)
-        F_s = M_s / L0m
-        for end in ("start", "end"):
-            bc = d["boundary"][end] or {}
-            if bc.get("force") is not None:
-                F_s = max(F_s, float(np.abs(bc["force"]).max()))
-        self.k_ref, self.M_s, self.F_s = k_ref, M_s, F_s
-        unknown = b.constant if uniform else b.algebraic
+        k_ref, M_s, F_s = self._set_scales(rl, a, b.s)
         # Step 2: reference state (E.6) in the beta-independent stretches ah^+-
-        if self.inext["minus"]:
-            ah_m, ah_p = ca.SX(1.0), unknown("ahat_plus", 1.0, lb=1e-8)
-        elif self.inext["plus"]:
-            ah_m, ah_p = unknown("ahat_minus", 1.0, lb=1e-8), ca.SX(1.0)
-        else:
-            ah_m, ah_p = unknown("ahat_minus", 1.0, lb=1e-8), unknown("ahat_plus", 1.0, lb=1e-8)
+        ah_m, ah_p = reference_unknowns(b.constant if uniform else b.algebraic, self.inext)
         ref_eqs = reference_equations(rl, self.inext, ah_m, ah_p, g, a)
         ref_scales = [k_ref, M_s] if len(ref_eqs) == 2 else [M_s]
         beta, beta_eq = self._beta(rl, g, a, ah_m, ah_p, uniform)
@@ -105,18 +94,11 @@ class PlanarModel(Model):
         f = loads.get("force")
         fx, fy = (f[0].casadi(s0=s0, t=t), f[1].casadi(s0=s0, t=t)) if f else (0, 0)
         lm = loads.get("moment").casadi(s0=s0, t=t) if loads.get("moment") is not None else 0
-        b.ode("x", J * alpha * ca.cos(th))
-        b.ode("y", J * alpha * ca.sin(th))
-        b.ode("theta", J * u2)
-        b.ode("nx", ca.SX(-J * fx))
-        b.ode("ny", ca.SX(-J * fy))
-        b.ode("m", -J * alpha * (ca.cos(th) * ny - ca.sin(th) * nx) - J * lm)
+        planar_balance(b, J, alpha, u2, th, nx, ny, fx, fy, lm)
         if S is not None:
             b.ode("S", J)
         if ref_shape:
-            b.ode("theta_ref", J * uhat)
-            b.ode("x_ref", J * ca.cos(th_h))
-            b.ode("y_ref", J * ca.sin(th_h))
+            reference_shape_odes(b, J, uhat, th_h)
         if stretch_unknown:
             b.equation(N3 - N3_law, k_ref)
         b.equation(m - M2_law, M_s)
@@ -136,18 +118,10 @@ class PlanarModel(Model):
             for n in ("theta_ref", "x_ref", "y_ref"):
                 b.boundary(f"{n}(0)", A[n], 1.0 if n == "theta_ref" else L0m)
         self._boundary(b, A, B_, L0m, F_s, M_s)
-        # outputs
-        d1 = ca.vertcat(-ca.sin(th), ca.cos(th))
-        # elastic energy per unit birod reference length: sum over rods of g^+- W^+-
-        E_dens = g_minus * rl["minus"].energy(am, um2) + g * g_minus * rl["plus"].energy(ap, up2)
-        outs = {"s0": s0, "S": S if S is not None else s0 * J / L0m, "x": x, "y": y, "theta": th,
-                "nx": nx, "ny": ny, "m": m, "N3": N3, "N1": -nx * ca.sin(th) + ny * ca.cos(th),
-                "alpha": alpha, "u2": u2, "alpha_minus": am, "alpha_plus": ap, "u2_minus": um2,
-                "u2_plus": up2, "n3_minus": n3m, "n3_plus": n3p, "m2_minus": m2m, "m2_plus": m2p,
-                "x_minus": x - a * beta * d1[0], "y_minus": y - a * beta * d1[1],
-                "x_plus": x + a * (1 - beta) * d1[0], "y_plus": y + a * (1 - beta) * d1[1],
-                "g": g, "g_minus": g_minus, "g_plus": g * g_minus, "uhat2": uhat, "beta": beta,
-                "ahat_minus": ah_m, "ahat_plus": ah_p, "energy_density": E_dens, "dS_dsigma": J}
+        outs = planar_outputs(rl, dict(
+            s0=s0, S=S, J=J, L0m=L0m, x=x, y=y, th=th, nx=nx, ny=ny, m=m, N3=N3, alpha=alpha, u2=u2,
+            am=am, ap=ap, um2=um2, up2=up2, n3m=n3m, n3p=n3p, m2m=m2m, m2p=m2p, a=a, beta=beta, g=g,
+            g_minus=g_minus, uhat=uhat, ah_m=ah_m, ah_p=ah_p))
         for name, expr in outs.items():
             b.output(name, ca.SX(expr))
         self._sym = dict(g=g, a=a, beta=beta, ah_m=ah_m, ah_p=ah_p, g_minus=g_minus, uhat=uhat, J=J)
@@ -157,6 +131,20 @@ class PlanarModel(Model):
             inextensible_plus=self.inext["plus"], diagonal_beta_unknown=beta_eq is not None,
             arc_length_map=bool(need_S), reference_shape=ref_shape, stretch_unknown=stretch_unknown,
             distributed_force=bool(f), distributed_moment=loads.get("moment") is not None)
+
+    def _set_scales(self, rl, a, sigma):
+        """k_ref (stretch), M_s (moment ~ K u, u ~ 1/L: scales consistent in units, issue 6 item 9)
+        and F_s (force: M_s / L0-, or the largest end force)."""
+        d, L0m = self.data, self.L0m
+        k_ref, K_s = self._scales(rl, a, sigma)
+        M_s = K_s / L0m          # moment ~ K u with u ~ 1/L: scales consistent in units (issue 6, item 9)
+        F_s = M_s / L0m
+        for end in ("start", "end"):
+            bc = d["boundary"][end] or {}
+            if bc.get("force") is not None:
+                F_s = max(F_s, float(np.abs(bc["force"]).max()))
+        self.k_ref, self.M_s, self.F_s = k_ref, M_s, F_s
+        return k_ref, M_s, F_s
 
     def bending_stiffness(self) -> float:
         return self.M_s * self.L0m   # K of (5.26) at mid-rod
@@ -328,6 +316,56 @@ class PlanarModel(Model):
         vals = np.concatenate([[sigma], np.asarray(tr.w, float), zvals, np.asarray(result.p, float)])
         K = np.array(fn(vals))
         return [[float(K[1, 1])]] if inext else K.tolist()
+
+
+# -- the paper's steps as functions (symbols in, symbols out; `b` declares unknowns) ---------------
+def reference_unknowns(unknown, inext):
+    """The sub-rods' reference stretches (ah^-, ah^+) of (E.6): unknowns (`unknown` declares a
+    constant or an algebraic unknown), 1 on an inextensible rod."""
+    if inext["minus"]:
+        return ca.SX(1.0), unknown("ahat_plus", 1.0, lb=1e-8)
+    if inext["plus"]:
+        return unknown("ahat_minus", 1.0, lb=1e-8), ca.SX(1.0)
+    return unknown("ahat_minus", 1.0, lb=1e-8), unknown("ahat_plus", 1.0, lb=1e-8)
+
+
+def planar_balance(b, J, alpha, u2, th, nx, ny, fx, fy, lm):
+    """(5.9) on sigma (J = dS/dsigma): r' = alpha d3, theta' = u2, n' + f = 0,
+    m' + alpha (d3 x n) + l = 0, with d3 = (cos theta, sin theta) and loads per unit S."""
+    b.ode("x", J * alpha * ca.cos(th))
+    b.ode("y", J * alpha * ca.sin(th))
+    b.ode("theta", J * u2)
+    b.ode("nx", ca.SX(-J * fx))
+    b.ode("ny", ca.SX(-J * fy))
+    b.ode("m", -J * alpha * (ca.cos(th) * ny - ca.sin(th) * nx) - J * lm)
+
+
+def reference_shape_odes(b, J, uhat, th_h):
+    """The stress-free reference shape (theta_ref' = uhat2, r_ref' = d3(theta_ref)): what a null end
+    position or angle refers to."""
+    b.ode("theta_ref", J * uhat)
+    b.ode("x_ref", J * ca.cos(th_h))
+    b.ode("y_ref", J * ca.sin(th_h))
+
+
+def planar_outputs(rl, v: dict) -> dict:
+    """Named outputs from the build's symbols `v` (by their names in _build): resultants, both sub-rods' centrelines (3.16)
+    r^-+ = r -+ a (beta, 1 - beta) d1, strains, stresses and the elastic energy per unit birod
+    reference length (sum over rods of g^+- W^+-)."""
+    th, x, y, a, beta = v["th"], v["x"], v["y"], v["a"], v["beta"]
+    nx, ny, g, g_minus, J, L0m = v["nx"], v["ny"], v["g"], v["g_minus"], v["J"], v["L0m"]
+    d1 = ca.vertcat(-ca.sin(th), ca.cos(th))
+    E_dens = g_minus * rl["minus"].energy(v["am"], v["um2"]) + g * g_minus * rl["plus"].energy(v["ap"], v["up2"])
+    S = v["S"]
+    return {"s0": v["s0"], "S": S if S is not None else v["s0"] * J / L0m, "x": x, "y": y, "theta": th,
+            "nx": nx, "ny": ny, "m": v["m"], "N3": v["N3"], "N1": -nx * ca.sin(th) + ny * ca.cos(th),
+            "alpha": v["alpha"], "u2": v["u2"], "alpha_minus": v["am"], "alpha_plus": v["ap"],
+            "u2_minus": v["um2"], "u2_plus": v["up2"], "n3_minus": v["n3m"], "n3_plus": v["n3p"],
+            "m2_minus": v["m2m"], "m2_plus": v["m2p"],
+            "x_minus": x - a * beta * d1[0], "y_minus": y - a * beta * d1[1],
+            "x_plus": x + a * (1 - beta) * d1[0], "y_plus": y + a * (1 - beta) * d1[1],
+            "g": g, "g_minus": g_minus, "g_plus": g * g_minus, "uhat2": v["uhat"], "beta": beta,
+            "ahat_minus": v["ah_m"], "ahat_plus": v["ah_p"], "energy_density": E_dens, "dS_dsigma": J}
 
 
 def reference_equations(rl, inext, ah_m, ah_p, g, a) -> list:

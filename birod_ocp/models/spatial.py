@@ -77,13 +77,7 @@ class SpatialModel(Model):
                  for k in at}
         uhat = {k: ca.vertcat(*[rods[k]["intrinsic"][n].casadi(s0=at[k], t=t) for n in ("u1", "u2", "u3")])
                 for k in at}
-        EI = max(float(ca.Function("k", [b.s], [self._fix_p(ca.mmax(stiff[k]))])(0.5)) for k in at)
-        av = float(ca.Function("a", [b.s], [self._fix_p(ca.SX(a))])(0.5))
-        ks = [float(ca.Function("k", [b.s], [self._fix_p(ca.SX(l.stiffness))])(0.5)) for l in law.values() if l]
-        M_s, F_s = EI / L0m, EI / (L0m * av)  # moment ~ EI u, u ~ 1/L: consistent in units (issue 6)
-        k_ref = max(ks) if ks else F_s
-        for e in ("start", "end"):
-            F_s = max(F_s, float(np.abs(d["boundary"][e].get("force") or [0.0]).max()))
+        k_ref, M_s, F_s = self._set_scales(law, stiff, a)
         # states
         r = ca.vertcat(*[b.state(f"r{i}", L0m) for i in "xyz"])
         qt = ca.vertcat(*[b.state(f"q{i}", 1.0) for i in "wxyz"])
@@ -102,13 +96,7 @@ class SpatialModel(Model):
         am = ca.SX(1.0) if self.inext["minus"] else b.algebraic("alpha_minus", 1.0, lb=1e-8)
         ap = ca.SX(1.0) if self.inext["plus"] else b.algebraic("alpha_plus", 1.0, lb=1e-8)
         n2, n3 = b.algebraic("n2_plus", F_s), b.algebraic("n3_plus", F_s)
-        # kinematics
-        q = K.darboux_E(q1, th, am, ap, gm, gp, a)
-        um = K.rod_components_minus(q - dphi["minus"] * ca.DM([0, 0, 1]), phi["minus"]) / gm
-        qp_plus = K.to_plus_frame(q + om * ca.DM([1, 0, 0]), th)
-        up = K.rod_components_plus(qp_plus - dphi["plus"] * ca.DM([0, 0, 1]), phi["plus"]) / gp
-        m_m = K.rod_vector_minus(stiff["minus"] * (um - uhat["minus"]), phi["minus"])  # E^- comps
-        m_p = K.from_plus_frame(K.rod_vector_plus(stiff["plus"] * (up - uhat["plus"]), phi["plus"]), th)
+        q, um, up, m_m, m_p = sub_rod_kinematics(q1, th, om, am, ap, gm, gp, a, phi, dphi, stiff, uhat)
         R = K.quat_rotation(qt)
         Nb, Ab = R.T @ N, R.T @ A
         nplus = ca.vertcat(0, n2, n3)
@@ -122,31 +110,13 @@ class SpatialModel(Model):
         if self.glue == "elastic":
             W = self._glue_energy(th, s0, t)
             l1 = -ca.jacobian(W, th) if not rigid else 0
-        # ODEs (d/dsigma = L0m d/ds0)
-        rp = am * gm * (R @ ca.DM([0, 0, 1]))
-        for i, n in enumerate("xyz"):
-            b.ode(f"r{n}", L0m * rp[i])
-        dq = K.quat_rate(qt, q)
-        for i, n in enumerate("wxyz"):
-            b.ode(f"q{n}", L0m * dq[i])
-        for i, n in enumerate("xyz"):
-            b.ode(f"N{n}", ca.SX(-L0m * Fd[i]) if Fd is not None else ca.SX(0))
-        dA = -ca.cross(rp, N) - (Ld if Ld is not None else 0)
-        for i, n in enumerate("xyz"):
-            b.ode(f"A{n}", L0m * dA[i])
+        total_balance(b, L0m, am * gm * (R @ ca.DM([0, 0, 1])), K.quat_rate(qt, q), N, Fd, Ld)
         if not rigid:
             b.ode("theta", L0m * om)
             qxe1 = ca.vertcat(0, q[2], -q[1])
             b.ode("Q", L0m * (ca.dot(m_p, qxe1) - ap * gp * ca.dot(nplus, cminus) - l1))
             b.equation(Q - m_p[0], M_s)
-        # algebraic equations
-        rhs = m_m + m_p + a * ca.vertcat(0, -n3, n2)  # a e1 x n^+
-        for i in range(3):
-            b.equation(Ab[i] - rhs[i], M_s)
-        if not self.inext["plus"]:
-            b.equation(ca.dot(nplus, e3p) - law["plus"].n3(ap), k_ref)
-        if not self.inext["minus"]:
-            b.equation(Nb[2] - n3 - law["minus"].n3(am), k_ref)
+        constitutive_equations(b, Ab, Nb, m_m, m_p, a, n2, n3, nplus, e3p, law, am, ap, M_s, k_ref)
         # boundary conditions
         A0, B0 = b.ends()
         self._boundary(b, A0, B0, L0m, F_s, M_s, rigid)
@@ -176,6 +146,19 @@ class SpatialModel(Model):
                                       inextensible_plus=self.inext["plus"], distributed_force=Fd is not None,
                                       distributed_moment=Ld is not None, elastic_glue=self.glue == "elastic")
         self._scales_ = (L0m, F_s, M_s)
+
+    def _set_scales(self, law, stiff, a):
+        """k_ref (stretch), M_s = EI / L0- (moment ~ EI u, u ~ 1/L: consistent in units, issue 6)
+        and F_s (force: EI / (L0- a), or the largest end force), at mid-rod."""
+        d, L0m, b = self.data, self.L0m, self.B
+        EI = max(float(ca.Function("k", [b.s], [self._fix_p(ca.mmax(stiff[k]))])(0.5)) for k in stiff)
+        av = float(ca.Function("a", [b.s], [self._fix_p(ca.SX(a))])(0.5))
+        ks = [float(ca.Function("k", [b.s], [self._fix_p(ca.SX(l.stiffness))])(0.5)) for l in law.values() if l]
+        M_s, F_s = EI / L0m, EI / (L0m * av)  # moment ~ EI u, u ~ 1/L: consistent in units (issue 6)
+        k_ref = max(ks) if ks else F_s
+        for e in ("start", "end"):
+            F_s = max(F_s, float(np.abs(d["boundary"][e].get("force") or [0.0]).max()))
+        return k_ref, M_s, F_s
 
     def _glue_energy(self, th, s0, t):
         g = self.data["attachment"]["glue"]
@@ -247,6 +230,46 @@ class SpatialModel(Model):
                                    "pitch": 2 * np.pi * abs(tau) / (kap**2 + tau**2),
                                    "handedness": "right" if tau > 0 else "left"}
         return summ
+
+
+# -- the paper's steps as functions (symbols in, symbols out; `b` declares equations) ------------
+def sub_rod_kinematics(q1, th, om, am, ap, gm, gp, a, phi, dphi, stiff, uhat):
+    """Darboux vector q of {c1, c+, c-} (App. I), both sub-rods' Darboux components u^+- in their
+    director frames (polar angles phi^+-, per unit reference length) and their moments (2.20)
+    m^+- = K^+- (u^+- - uhat^+-), in E^- components: (q, u^-, u^+, m^-, m^+)."""
+    q = K.darboux_E(q1, th, am, ap, gm, gp, a)
+    um = K.rod_components_minus(q - dphi["minus"] * ca.DM([0, 0, 1]), phi["minus"]) / gm
+    qp_plus = K.to_plus_frame(q + om * ca.DM([1, 0, 0]), th)
+    up = K.rod_components_plus(qp_plus - dphi["plus"] * ca.DM([0, 0, 1]), phi["plus"]) / gp
+    m_m = K.rod_vector_minus(stiff["minus"] * (um - uhat["minus"]), phi["minus"])  # E^- comps
+    m_p = K.from_plus_frame(K.rod_vector_plus(stiff["plus"] * (up - uhat["plus"]), phi["plus"]), th)
+    return q, um, up, m_m, m_p
+
+
+def total_balance(b, L0m, rp, dq, N, Fd, Ld):
+    """On sigma (d/dsigma = L0- d/ds0): (r^-)' = rp, the quaternion's rate dq, N' + F = 0 (3.28)
+    and A' + (r^-)' x N + L = 0 (I.13) with F, L per unit s0 (None: no load)."""
+    for i, n in enumerate("xyz"):
+        b.ode(f"r{n}", L0m * rp[i])
+    for i, n in enumerate("wxyz"):
+        b.ode(f"q{n}", L0m * dq[i])
+    for i, n in enumerate("xyz"):
+        b.ode(f"N{n}", ca.SX(-L0m * Fd[i]) if Fd is not None else ca.SX(0))
+    dA = -ca.cross(rp, N) - (Ld if Ld is not None else 0)
+    for i, n in enumerate("xyz"):
+        b.ode(f"A{n}", L0m * dA[i])
+
+
+def constitutive_equations(b, Ab, Nb, m_m, m_p, a, n2, n3, nplus, e3p, law, am, ap, M_s, k_ref):
+    """A_b = m^- + m^+ + a e1 x n^+ (3 rows, E^- components) and the tensions (2.19)
+    n^+ . e3^+ = k^+(alpha^+), (N_b - n^+) . e3 = k^-(alpha^-) of the extensible rods."""
+    rhs = m_m + m_p + a * ca.vertcat(0, -n3, n2)  # a e1 x n^+
+    for i in range(3):
+        b.equation(Ab[i] - rhs[i], M_s)
+    if law["plus"] is not None:
+        b.equation(ca.dot(nplus, e3p) - law["plus"].n3(ap), k_ref)
+    if law["minus"] is not None:
+        b.equation(Nb[2] - n3 - law["minus"].n3(am), k_ref)
 
 
 # -- the plug-in declaration (models/registry.py) ---------------------------------------------------
