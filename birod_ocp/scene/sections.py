@@ -6,6 +6,7 @@ import copy
 import math
 
 from ..errors import join_keypath
+from ..models.registry import schema_rules
 from .fields import (POSITIVE, S0_T, Ctx, Field, Spec, boolean, check_keys, check_mapping,
                      check_on_rod, choice, did_you_mean, expression, integer, number,
                      require_mapping, string, string_list, vector)
@@ -117,8 +118,6 @@ def check_boundary(ctx: Ctx, value, keypath: str = "boundary") -> dict:
 
 
 def _ring_models(ctx: Ctx) -> str:
-    from ..models.registry import schema_rules
-
     return " or ".join(repr(n) for n, r in schema_rules().items() if r.closed_ring)
 
 
