@@ -25,18 +25,31 @@ def frames_dir(frames: str, out_dir) -> Path:
     return p if p.is_absolute() or out_dir is None else Path(out_dir) / p
 
 
+def _shape(data, unit):
+    from ..post.plots import draw_shape, plt
+
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    draw_shape(ax, data, unit)
+    return fig
+
+
+def _shape3d(data, unit):
+    from ..post.plots import draw_shape3d, plt
+
+    fig = plt.figure(figsize=(5.5, 5.5))
+    draw_shape3d(fig.add_subplot(projection="3d"), data, unit)
+    return fig
+
+
+FRAMES = {"shape": _shape, "shape3d": _shape3d}  # the frames a model may declare (ModelSpec.frame)
+
+
 def write_frame(step, data: dict, label: str, directory: Path) -> Path:
     """The shape of one accepted `step` (its sampled solution `data`) as directory/NNNNN.png."""
-    from ..post.plots import draw_shape, draw_shape3d, plt
+    from ..post.plots import plt
 
     problem = step.problem
-    unit = problem.scene.data["units"]["length"]
-    if problem.spec.frame == "shape3d":
-        fig = plt.figure(figsize=(5.5, 5.5))
-        draw_shape3d(fig.add_subplot(projection="3d"), data, unit)
-    else:  # "shape"
-        fig, ax = plt.subplots(figsize=(6, 4.5))
-        draw_shape(ax, data, unit)
+    fig = FRAMES[problem.spec.frame](data, problem.scene.data["units"]["length"])
     fig.suptitle(f"{problem.scene.name}: {label} = {step.parameter:.6g} (branch {step.branch}, step {step.index})")
     fig.tight_layout()
     directory.mkdir(parents=True, exist_ok=True)
