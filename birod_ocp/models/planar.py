@@ -102,16 +102,9 @@ class PlanarModel(Model):
         if stretch_unknown:
             b.equation(N3 - N3_law, k_ref)
         b.equation(m - M2_law, M_s)
-        if not uniform:
-            for eq, sc in zip(ref_eqs, ref_scales):
-                b.equation(eq, sc)
+        reference_rows(b, uniform, ref_eqs, ref_scales, beta_eq, k_ref)
         # boundary conditions
         A, B_ = b.ends()
-        if uniform:
-            for i, (eq, sc) in enumerate(zip(ref_eqs, ref_scales)):
-                b.boundary(f"reference (E.6) {i}", ca.substitute(eq, b.s, 0.0), sc)
-        if beta_eq is not None:
-            b.boundary("diagonal beta (E.3)", ca.substitute(beta_eq, b.s, 0.0), k_ref)
         if S is not None:
             b.boundary("S(0)", A["S"], L0m)
         if ref_shape:
@@ -327,6 +320,18 @@ def reference_unknowns(unknown, inext):
     if inext["plus"]:
         return unknown("ahat_minus", 1.0, lb=1e-8), ca.SX(1.0)
     return unknown("ahat_minus", 1.0, lb=1e-8), unknown("ahat_plus", 1.0, lb=1e-8)
+
+
+def reference_rows(b, uniform, ref_eqs, ref_scales, beta_eq, k_ref):
+    """Step 2's equations: (E.6) as algebraic equations along a non-uniform birod, or one row at
+    s = 0 per unknown constant of a uniform one; (E.3) for a diagonal beta (a constant)."""
+    for i, (eq, sc) in enumerate(zip(ref_eqs, ref_scales)):
+        if uniform:
+            b.boundary(f"reference (E.6) {i}", ca.substitute(eq, b.s, 0.0), sc)
+        else:
+            b.equation(eq, sc)
+    if beta_eq is not None:
+        b.boundary("diagonal beta (E.3)", ca.substitute(beta_eq, b.s, 0.0), k_ref)
 
 
 def planar_balance(b, J, alpha, u2, th, nx, ny, fx, fy, lm):

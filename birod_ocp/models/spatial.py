@@ -112,10 +112,7 @@ class SpatialModel(Model):
             l1 = -ca.jacobian(W, th) if not rigid else 0
         total_balance(b, L0m, am * gm * (R @ ca.DM([0, 0, 1])), K.quat_rate(qt, q), N, Fd, Ld)
         if not rigid:
-            b.ode("theta", L0m * om)
-            qxe1 = ca.vertcat(0, q[2], -q[1])
-            b.ode("Q", L0m * (ca.dot(m_p, qxe1) - ap * gp * ca.dot(nplus, cminus) - l1))
-            b.equation(Q - m_p[0], M_s)
+            glue_balance(b, L0m, om, q, m_p, ap * gp * ca.dot(nplus, cminus), l1, Q, M_s)
         constitutive_equations(b, Ab, Nb, m_m, m_p, a, n2, n3, nplus, e3p, law, am, ap, M_s, k_ref)
         # boundary conditions
         A0, B0 = b.ends()
@@ -258,6 +255,15 @@ def total_balance(b, L0m, rp, dq, N, Fd, Ld):
     dA = -ca.cross(rp, N) - (Ld if Ld is not None else 0)
     for i, n in enumerate("xyz"):
         b.ode(f"A{n}", L0m * dA[i])
+
+
+def glue_balance(b, L0m, om, q, m_p, work, l1, Q, M_s):
+    """theta' = omega and the plus rod's moment balance (3.25) projected on d1 (Q = m^+ . e1):
+    Q' = m^+ . (q x e1) - alpha^+ g^+ n^+ . c^- - l1, with `work` = alpha^+ g^+ n^+ . c^-."""
+    b.ode("theta", L0m * om)
+    qxe1 = ca.vertcat(0, q[2], -q[1])
+    b.ode("Q", L0m * (ca.dot(m_p, qxe1) - work - l1))
+    b.equation(Q - m_p[0], M_s)
 
 
 def constitutive_equations(b, Ab, Nb, m_m, m_p, a, n2, n3, nplus, e3p, law, am, ap, M_s, k_ref):
