@@ -261,21 +261,19 @@ def solve_by_homotopy(problem, p, direct):
     continuation fails too, `direct` with the attempt recorded and explained in its message."""
     res, rec = _run(problem, p)
     if res is None:
-        direct.homotopy = rec
-        if rec["phases"]:
-            direct.message += (f" A homotopy from an easier scene ({' then '.join(rec['phases'])}) failed too: "
-                               f"{rec['reason']}. Try a finer mesh, or a sweep from a scene that solves.")
-        return direct
+        if not rec["phases"]:
+            return direct.replace(homotopy=rec)
+        return direct.replace(homotopy=rec, message=direct.message + (
+            f" A homotopy from an easier scene ({' then '.join(rec['phases'])}) failed too: {rec['reason']}. Try a "
+            "finer mesh, or a sweep from a scene that solves."))
     return _reached(res, rec, f"({' then '.join(rec['phases'])}) in {rec['steps']} solves after the direct start "
                     f"failed ({direct.status})")
 
 
 def _reached(res, rec, how: str):
     rec["succeeded"] = True
-    res.homotopy = rec
-    res.timing["homotopy_s"] = rec["time_s"]
-    res.message += f" Reached by homotopy, {how}."
-    return res
+    return res.replace(homotopy=rec, timing={**res.timing, "homotopy_s": rec["time_s"]},
+                       message=res.message + f" Reached by homotopy, {how}.")
 
 
 def _run(problem, p, h_loads: float = 1.0):

@@ -158,9 +158,9 @@ def test_scene_and_spec_pickle_and_spawn():
     back = pickle.loads(pickle.dumps(scene))
     assert back.data["rods"]["minus"]["stiffness"]["bend"] == scene.data["rods"]["minus"]["stiffness"]["bend"]
     assert back.to_yaml() == scene.to_yaml()
-    spec = pickle.loads(pickle.dumps(prob.spec))
+    spec = pickle.loads(pickle.dumps(prob.problem_spec))
     assert isinstance(spec, ProblemSpec) and spec.build().parameter_names == prob.parameter_names
     here = prob.solve()
     with mp.get_context("spawn").Pool(1) as pool:  # a fresh interpreter: nothing shared but the pickle
-        ok, angle = pool.apply(_solve_spec, (pickle.dumps(prob.spec),))
+        ok, angle = pool.apply(_solve_spec, (pickle.dumps(prob.problem_spec),))
     assert ok and angle == pytest.approx(here.summary["end_angle"], abs=1e-12)

@@ -165,9 +165,9 @@ class Solver:
                                np.array(sol["lam_g"]).ravel(), float(sol["f"]), solver.stats(), solve_s,
                                warm=(kind == "warm"))
         if newton is not None:
-            res.fallback = newton
-            res.timing["newton_s"] = newton["solve_s"]
-            res.message += f" (Newton ended with {newton['status']} first; IPOPT then ran from the same start.)"
+            res = res.replace(fallback=newton, timing={**res.timing, "newton_s": newton["solve_s"]},
+                              message=res.message + f" (Newton ended with {newton['status']} first; IPOPT then "
+                              "ran from the same start.)")
         return res
 
     def _objective(self, V, p) -> float:
@@ -187,7 +187,12 @@ class Solver:
         max_res = max(res.values())
         Xc, Zc, XN, w = self.tr.unpack(V)
         traj = Trajectory(self.scheme, self.tr.mesh, Xc, Zc, XN, w, b.x_names, b.z_names, b.w_names)
-        status, message, success = classify(stats.get("return_status", "unknown"), max_res, self.tolerance)
+        ineq = self.inequality_violation(V, p) if self.tr.ng > self.tr.ng_eq else None
+        # Newton solves square systems only: their solution is locally the only feasible point, so
+        # it is stationary with lam = -J^-T grad f; it returns no multipliers to check
+        kkt = self.kkt_residual(V, p, lam_x, lam_g) if self.has_objective and method == "ipopt" else None
+        status, message, success = classify(stats.get("return_status", "unknown"), max_res, self.tolerance,
+                                            inequality=ineq, kkt=kkt)
         return SolveResult(
             status=status, message=message, success=success,
             ipopt_status=stats.get("return_status", "unknown"), iterations=int(stats.get("iter_count", -1)),
@@ -195,7 +200,51 @@ class Solver:
                     **({"ipopt_build_s": self.ipopt_build_s} if hasattr(self, "ipopt_build_s") else {})},
             nlp=self.size, max_residual=max_res, method=method,
             residuals=res, error_estimate=self.error_estimate(traj, p), trajectory=traj, p=p,
-            warm_started=warm, raw={"x": V, "lam_x": lam_x, "lam_g": lam_g, "f": float(f)})
+            warm_started=warm, raw={"x": V, "lam_x": lam_x, "lam_g": lam_g, "f": float(f)},
+            inequality_violation=ineq, kkt_residual=kkt)
+
+    # -- optimality checks (result.classify decides with them) -------------------------------------
+    @property
+    def has_objective(self) -> bool:
+        return self.bvp.quad is not None or self.bvp.terminal is not None
+
+    def _check_functions(self) -> ca.Function:
+        """(V, P, lam_g) -> (inequality rows c (nc N d,), grad f (nv,), J_g^T lam_g (nv,)), built once."""
+        if not hasattr(self, "_checks_fn"):
+            V, P, g, f = self.tr.nlp["x"], self.tr.nlp["p"], self.tr.nlp["g"], self.tr.nlp["f"]
+            lam = ca.MX.sym("lam_g", self.tr.ng)
+            self._checks_fn = ca.Function("checks", [V, P, lam], [g[self.tr.ng_eq:], ca.gradient(f, V),
+                                                                  ca.jtimes(g, V, lam, True)])
+        return self._checks_fn
+
+    def inequality_violation(self, V, p) -> float:
+        """max over the inequality rows of max(lb - c, c - ub, 0), in the units of the model's c."""
+        c = np.array(self._check_functions()(V, p, np.zeros(self.tr.ng))[0]).ravel()
+        lb, ub = self.tr.lbg[self.tr.ng_eq:], self.tr.ubg[self.tr.ng_eq:]
+        v = np.maximum(np.maximum(lb - c, c - ub), 0.0).max(initial=0.0)
+        return float(v) if np.isfinite(v) else float("inf")
+
+    def kkt_residual(self, V, p, lam_x, lam_g) -> float:
+        """KKT residual of the point V (scaled unknowns) with the solver's multipliers, relative:
+            |grad f + J_g^T lam_g' + lam_x'|_inf / max(|grad f|_inf, |J_g^T lam_g'|_inf, |lam_x'|_inf)
+        for the Lagrangian f + lam_g^T g + lam_x^T V (CasADi's sign convention), where lam' keeps
+        only what the KKT conditions allow: every equality row's multiplier; an inequality row's or
+        a bound's only if it is active (slack <= sqrt(tolerance) max(1, |bound|)) and of the right
+        sign (>= 0 at an upper bound, <= 0 at a lower one). So stationarity, complementarity and
+        dual feasibility are one number. Relative to the largest term, it is O(1) whenever the
+        terms do not cancel -- wrong multipliers, a point that is not stationary, an interior
+        point held by a barrier multiplier -- whatever the objective's magnitude, where IPOPT's
+        own scaled dual infeasibility (objective scaling, multiplier scaling s_d) can be tiny.
+        0 when every term vanishes; Newton results (no multipliers) are not checked."""
+        tr = self.tr
+        V, lam_x, lam_g = (np.asarray(a, float).ravel() for a in (V, lam_x, lam_g))
+        c = np.array(self._check_functions()(V, p, lam_g)[0]).ravel()
+        lam_g = lam_g.copy()
+        lam_g[tr.ng_eq:] = _active_multipliers(c, tr.lbg[tr.ng_eq:], tr.ubg[tr.ng_eq:], lam_g[tr.ng_eq:],
+                                               np.sqrt(self.tolerance))
+        lam_x = _active_multipliers(V, tr.lbx, tr.ubx, lam_x, np.sqrt(self.tolerance))
+        _, gf, jtl = (np.array(v).ravel() for v in self._check_functions()(V, p, lam_g))
+        return relative_kkt(gf, jtl, lam_x)
 
     # -- a-posteriori error ----------------------------------------------------------------------
     def error_estimate(self, traj: Trajectory, p) -> float:
@@ -222,3 +271,30 @@ class Solver:
         per_interval = delta.reshape(b.nx, -1, d + 1).max(axis=2)  # (nx, N)
         est = (per_interval * h[None, :]).sum(axis=1)
         return float(est.max()) if est.size and np.all(np.isfinite(est)) else float("inf")
+
+
+def relative_kkt(gf, jtl, lam_x, floor: float = 0.0) -> float:
+    """|gf + jtl + lam_x|_inf / max(|gf|_inf, |jtl|_inf, |lam_x|_inf, floor) (0 when all vanish,
+    inf if not finite): gf the objective's gradient, jtl = J_g^T lam_g, multipliers filtered by
+    active_multipliers. `floor`: a scale below which the terms are round-off (an optimum where
+    the objective and every multiplier vanish, e.g. a target met exactly, has all three terms at
+    rounding level, and their ratio means nothing). Shared by the Solver's and the design NLP's
+    success checks."""
+    r = np.abs(gf + jtl + lam_x).max(initial=0.0)
+    den = max(np.abs(gf).max(initial=0.0), np.abs(jtl).max(initial=0.0), np.abs(lam_x).max(initial=0.0), floor)
+    if not np.isfinite(r) or not np.isfinite(den):
+        return float("inf")
+    return float(r / den) if den > 0 else 0.0
+
+
+def active_multipliers(v, lb, ub, lam, rtol):
+    return _active_multipliers(v, lb, ub, lam, rtol)
+
+
+def _active_multipliers(v, lb, ub, lam, rtol):
+    """lam (n,) with what an inactive bound or a wrong sign does not allow set to 0: at an active
+    upper bound lam >= 0, at an active lower bound lam <= 0 (lb == ub: an equality, any sign)."""
+    with np.errstate(invalid="ignore"):
+        up = np.isfinite(ub) & (ub - v <= rtol * np.maximum(1.0, np.abs(ub)))
+        lo = np.isfinite(lb) & (v - lb <= rtol * np.maximum(1.0, np.abs(lb)))
+    return np.where(up & lo, lam, np.where(up, np.maximum(lam, 0.0), np.where(lo, np.minimum(lam, 0.0), 0.0)))

@@ -11,7 +11,8 @@ Constraints:
 Success (DesignResult.success) needs all of: IPOPT converged; the equilibrium's honest residual
 check (the forward solver's make_result at P(q*), physical scales); every design constraint
 within its bound; the KKT stationarity residual ||grad f + J^T lam_g + lam_x||_inf /
-(1 + ||grad f||_inf) <= kkt_tolerance; for a pure target design (only target terms), every
+max(|grad f|, |J^T lam_g|, |lam_x|) <= kkt_tolerance with only admissible multipliers (active,
+right sign; colloc.solve.relative_kkt); for a pure target design (only target terms), every
 target met to target_tolerance (else 'target_unreachable'); and the verification: a forward
 Newton solve at v* from a perturbed start reproduces the objective terms and constraint values.
 """
@@ -86,7 +87,7 @@ class DesignNLP:
         P = ca.vertcat(*[value[n] if n in value else ca.MX(float(v)) for n, v in zip(self.p_names, self.p0)])
         self.sampler = OutputSampler(problem)
         q_start = self.to_scaled(self.start_values(0))
-        built = build_terms(spec, self.sampler, V, P, q, q_start, problem.scene.model, problem.model.L0m, fail)
+        built = build_terms(spec, self.sampler, V, P, q, q_start, problem.spec.centrelines, problem.model.L0m, fail)
         J = 0
         for w, Jk in built.terms.values():
             J = J + w * Jk
@@ -197,6 +198,7 @@ class DesignNLP:
         x0 = np.concatenate([fwd.raw["x"], self.to_scaled(vals), np.zeros(self.ne)])
         if self.ne:  # epigraph bounds start at the start's max |q|
             x0[-self.ne:] = self._epigraph_start(x0)
+        self._grad_scale = float(np.abs(np.array(self.kkt_fn(x0)[0])).max(initial=0.0))
         t0 = time.perf_counter()
         sol = self.solver(x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
         solve_s = time.perf_counter() - t0
@@ -226,10 +228,7 @@ class DesignNLP:
         vals = self.from_scaled(q)
         res = self.problem.solver.make_result(P, V, lam_x[: tr.nv], lam_g[: tr.ng_eq], J, st, solve_s)
         forward = self.problem.finish(res)
-        grad, jac = self.kkt_fn(x)
-        grad = np.array(grad).ravel()
-        r = grad + np.asarray(jac.T @ ca.DM(lam_g)).ravel() + lam_x
-        kkt = float(np.max(np.abs(r)) / (1.0 + np.max(np.abs(grad))))
+        kkt = self._kkt(x, lam_g, lam_x)
         cons = self._constraint_report(gd, lam_g[tr.ng_eq:])
         viol = max([c["violation"] for c in cons] + [0.0])
         status_raw = st.get("return_status", "unknown")
@@ -241,8 +240,7 @@ class DesignNLP:
                         forward=forward, raw={"x": x, "lam_g": lam_g, "lam_x": lam_x})
         if self.pure_target:
             rms = {lab: float(np.sqrt(max(v, 0.0))) for lab, v in terms.items()}
-            run.targets_met = all(rms[lab] <= self.spec.target_tolerance * max(1.0, self.targets.get(lab, 1.0))
-                                  for lab in terms)
+            run.targets_met = all(rms[lab] <= self.spec.target_tolerance for lab in terms)  # relative RMS
         if status_raw == "Infeasible_Problem_Detected":
             run.status, run.message = "infeasible", ("IPOPT found the design's constraints locally infeasible: no "
                                                      "design within the bounds meets them. The values are the "
@@ -269,9 +267,29 @@ class DesignNLP:
                            f"{forward.max_residual:.2e}, KKT residual {kkt:.2e}.")
         return run
 
+    def _kkt(self, x, lam_g, lam_x) -> float:
+        """Relative KKT residual (colloc.solve.relative_kkt, the forward solver's measure): only
+        multipliers the KKT conditions allow are kept -- every equality row's; a design row's or
+        a bound's if active (slack <= sqrt(tolerance) max(1, |bound|)) with the right sign -- so
+        a point held by a barrier multiplier of an inactive bound is not a KKT point. Relative to
+        the largest term or, when every term is at rounding level (a target met exactly), to
+        the objective's gradient at the start: the scale on which the optimiser moved."""
+        from ..colloc.solve import active_multipliers, relative_kkt
+
+        rtol = np.sqrt(self.problem.tolerance)
+        grad, jac = self.kkt_fn(x)
+        g = np.array(self.fns(x)[1]).ravel()
+        lam_g = lam_g.copy()
+        lam_g[self.n_eq:] = active_multipliers(g, self.lbg[self.n_eq:], self.ubg[self.n_eq:], lam_g[self.n_eq:], rtol)
+        lam_x = active_multipliers(x, self.lbx, self.ubx, lam_x, rtol)
+        jtl = np.asarray(jac.T @ ca.DM(lam_g)).ravel()
+        return relative_kkt(np.array(grad).ravel(), jtl, lam_x, floor=self._grad_scale)
+
     def _constraint_report(self, gd, lam) -> list:
-        """Per design constraint: value range, violation, and the multiplier of its most active row:
-        sensitivity = d(objective*)/d(bound) = -lambda (IPOPT's sign: L = f + lam^T g)."""
+        """Per design constraint: value range, violation, its rows' multipliers and the sensitivity
+        of the optimal objective to its bound. One bound value is shared by all rows of the
+        constraint (every collocation point), so d(objective*)/d(bound) = -sum_k lambda_k (IPOPT's
+        sign: L = f + lam^T g); `active_at_sigma` is the row with the largest |lambda|."""
         out = []
         for label, sl, sig in self.groups:
             v, lg = gd[sl], lam[sl]
@@ -279,7 +297,8 @@ class DesignNLP:
             viol = float(np.max(np.maximum(0.0, np.maximum(lo - v, v - hi)))) if v.size else 0.0
             k = int(np.argmax(np.abs(lg))) if lg.size else 0
             out.append({"constraint": label, "min": float(v.min()), "max": float(v.max()), "violation": viol,
-                        "multiplier": float(lg[k]) if lg.size else 0.0, "sensitivity": float(-lg[k]) if lg.size else 0.0,
+                        "multiplier": float(lg.sum()), "sensitivity": float(-lg.sum()),
+                        "active_rows": int(np.sum(np.abs(lg) > 1e-9 * max(1.0, float(np.abs(lg).max(initial=0.0))))),
                         "active_at_sigma": float(sig[k]) if lg.size and abs(lg[k]) > 0 else None})
         return out
 

@@ -59,12 +59,12 @@ def _figures(res, out: Path) -> list:
         ax.set_title(f"{name}: design convergence")
         ax.legend(loc="best", fontsize=8)
         paths.append(save_figure(fig, out / "design_history.png"))
-    model = res.problem.scene.model
-    if model in ("planar", "spatial"):
+    comps = res.problem.spec.centrelines.get("birod", ())
+    if len(comps) >= 2:  # a shape to draw: the first and the last coordinate (planar x-y, spatial x-z)
         prob, best = res.problem, res.best
         sig = np.linspace(0.0, 1.0, 201)
         fig, ax = plt.subplots(figsize=(5.5, 4.5))
-        x, y = ("x", "y") if model == "planar" else ("x_minus", "z_minus")
+        x, y = comps[0], comps[-1]
         after = prob.samples(best.forward, sig.size)
         ax.plot(after[x], after[y], "C0-", lw=2, label="designed")
         fwd0 = prob.solve(p=best.start) if best.start else None

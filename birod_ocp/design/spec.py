@@ -18,7 +18,8 @@
       starts: 1                        # multistart: the given start(s), then seeded random ones
       seed: 0
       hessian: exact                   # exact | lbfgs
-      target_tolerance: 1.0e-6         # a pure target design succeeds only if every target is met
+      target_tolerance: 1.0e-6         # a pure target design succeeds only if every target's relative
+                                       # RMS error sqrt(J) (design/terms.py) is below this
       kkt_tolerance: 1.0e-6            # stationarity of the Lagrangian, relative (see nlp.py)
 
 `quantity` names any output of the model (the keys of solution.npz: planar `x`, `y`, `theta`,

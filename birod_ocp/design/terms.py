@@ -1,11 +1,13 @@
 """Objective terms and constraints of a design, as CasADi expressions of the NLP unknowns.
 
-Each objective term is ``weight * J`` with J (target terms are mean squared mismatches, so
-sqrt(J) is the RMS error in the quantity's own units):
+Each objective term is ``weight * J``. Target terms are mean squared mismatches divided by the
+square of the target's scale c (key `scale`; default max |target|, or 1 for a zero target), so
+J is dimensionless, sqrt(J) is the relative RMS error, and IPOPT's tolerance means the same
+for a curvature of 1e-3 /mm as for 1 /m:
 
-    profile         J = int_0^1 (q(sigma) - target(s0))^2 dsigma      (collocation quadrature)
-    at              J = mean_k (q(sigma_k) - target_k)^2
-    points          J = mean_k |r(sigma_k) - p_k|^2                    (r: a centreline)
+    profile         J = int_0^1 (q(sigma) - target(s0))^2 dsigma / c^2  (collocation quadrature)
+    at              J = mean_k (q(sigma_k) - target_k)^2 / c^2
+    points          J = mean_k |r(sigma_k) - p_k|^2 / c^2              (r: a centreline)
     helix           J = ((R - R*)/R*)^2 + ((pitch - pitch*)/pitch*)^2  (spatial; minus rod at mid-length)
     max             J = e, with -e <= q <= e at every collocation point (epigraph of max |q|)
     regularisation  J = sum_i (v_i - v_i,start)^2 in scaled units
@@ -22,7 +24,7 @@ import numpy as np
 
 from ..expr import ExprError, parse
 
-__all__ = ["build_terms", "Built", "TARGET_TERMS", "centreline_names"]
+__all__ = ["build_terms", "Built", "TARGET_TERMS"]
 
 TARGET_TERMS = ("profile", "at", "points", "helix")
 
@@ -41,13 +43,6 @@ class Built:
     epi_rows: list = None   # per epigraph variable: the slice of its rows (q - e, -q - e) in g
 
 
-def centreline_names(model: str, rod: str) -> tuple:
-    if model == "line":
-        return ("r",)
-    if model == "planar":
-        return ("x", "y") if rod == "birod" else (f"x_{rod}", f"y_{rod}")
-    side = "minus" if rod == "birod" else rod
-    return (f"x_{side}", f"y_{side}", f"z_{side}")
 
 
 def _floats(fail, key, v, n=None):
@@ -74,6 +69,16 @@ def _quantity(fail, at, t, names):
     return q
 
 
+def _scale(fail, at, t, target_abs: float) -> float:
+    """The target's scale c: `scale`, else max |target|, else 1."""
+    if "scale" in t:
+        c = _floats(fail, f"{at}.scale", t["scale"])[0]
+        if c <= 0:
+            fail(f"{at}.scale", "a number > 0", repr(t["scale"]))
+        return c
+    return target_abs if target_abs > 0 else 1.0
+
+
 def _sigmas(fail, key, v, default):
     s = default if v is None else _floats(fail, key, v)
     if not all(0.0 <= x <= 1.0 for x in s):
@@ -81,8 +86,9 @@ def _sigmas(fail, key, v, default):
     return s
 
 
-def build_terms(spec, sampler, V, P, q_scaled, q_start, model: str, L0m: float, fail) -> Built:
-    """Objective terms and constraint rows of `spec` (design/spec.py) on the sampled outputs."""
+def build_terms(spec, sampler, V, P, q_scaled, q_start, centrelines: dict, L0m: float, fail) -> Built:
+    """Objective terms and constraint rows of `spec` (design/spec.py) on the sampled outputs;
+    `centrelines`: the model's {rod: coordinate output names} (ModelSpec.centrelines)."""
     names = sampler.names
     col = sampler.at_collocation(V, P)
     wq = ca.DM(sampler.weights).T
@@ -99,20 +105,22 @@ def build_terms(spec, sampler, V, P, q_scaled, q_start, model: str, L0m: float, 
             except ExprError as exc:
                 fail(f"{at}.target", "a number or an expression in s0", repr(target), str(exc))
             tv = np.broadcast_to(np.asarray(ex.evaluate(s0=s0_col), float), s0_col.shape)
-            J = ca.sum2(wq * (col[qn] - ca.DM(tv).T) ** 2)
-            b.targets[label] = float(np.max(np.abs(tv)))
+            c = _scale(fail, at, t, float(np.max(np.abs(tv))))
+            J = ca.sum2(wq * (col[qn] - ca.DM(tv).T) ** 2) / c**2
+            b.targets[label] = c
         elif kind == "at":
             qn = _quantity(fail, at, t, names)
             sig = _sigmas(fail, f"{at}.at", t.get("at"), [1.0])
             tv = _floats(fail, f"{at}.target", t.get("target"), len(sig))
             vals = sampler.at(V, P, sig)[qn]
-            J = ca.sumsqr(vals - ca.DM(np.broadcast_to(tv, (len(sig),))).T) / len(sig)
-            b.targets[label] = float(np.max(np.abs(tv)))
+            c = _scale(fail, at, t, float(np.max(np.abs(tv))))
+            J = ca.sumsqr(vals - ca.DM(np.broadcast_to(tv, (len(sig),))).T) / len(sig) / c**2
+            b.targets[label] = c
         elif kind == "points":
             rod = t.get("rod", "birod")
             if rod not in ("birod", "minus", "plus"):
                 fail(f"{at}.rod", "birod | minus | plus", repr(rod))
-            comps = centreline_names(model, rod)
+            comps = centrelines[rod]
             pts = t.get("target")
             if not isinstance(pts, list) or not pts:
                 fail(f"{at}.target", f"a list of points (each {len(comps)} numbers)", repr(pts))
@@ -124,11 +132,13 @@ def build_terms(spec, sampler, V, P, q_scaled, q_start, model: str, L0m: float, 
                 fail(f"{at}.at", f"{len(pts)} sigma values (one per target point)", repr(t.get("at")))
             out = sampler.at(V, P, sig)
             R = ca.vertcat(*[out[c] for c in comps])
-            J = ca.sumsqr(R - ca.DM(np.array(pts).T)) / len(pts)
-            b.targets[label] = float(np.max(np.abs(pts)))
+            c = _scale(fail, at, t, float(np.max(np.abs(pts))))
+            J = ca.sumsqr(R - ca.DM(np.array(pts).T)) / len(pts) / c**2
+            b.targets[label] = c
         elif kind == "helix":
-            if model != "spatial":
-                fail(f"{at}.term", "a term the model has (helix: spatial only)", repr(kind))
+            if not {"curvature_minus", "torsion_minus"} <= set(names):
+                fail(f"{at}.term", "a term the model has (helix: a model with the outputs curvature_minus and "
+                     "torsion_minus, i.e. spatial)", repr(kind))
             R0, p0 = (_floats(fail, f"{at}.{k}", t.get(k))[0] for k in ("radius", "pitch"))
             out = sampler.at(V, P, [0.5])
             kap, tau = out["curvature_minus"], out["torsion_minus"]

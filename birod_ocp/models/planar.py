@@ -13,6 +13,8 @@ inextensible: then beta sits on that rod, alpha = 1 and its tension is a reactio
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import casadi as ca
 import numpy as np
 
@@ -22,8 +24,25 @@ from ..growth import growth_maps
 from ..kinematics import planar_reference, planar_resultants, planar_substrains
 from ..laws import planar_rod_law
 from .base import Model, sample_outputs
+from .spec import Effects, ModelSpec, SchemaRules, flag, held_end_kinds
 
-__all__ = ["PlanarModel"]
+__all__ = ["PlanarModel", "PlanarEffects", "SPEC"]
+
+
+@dataclass(frozen=True)
+class PlanarEffects(Effects):
+    """What the scene called for and the NLP contains (result.json `effects`, in this order)."""
+
+    uniform_reference: bool = flag()      # ah^+- unknown constants (E.6)
+    nonuniform_reference: bool = flag()   # ah^+-(s0) algebraic (E.6)
+    inextensible_minus: bool = flag("inextensible:minus")  # beta = 0, alpha = 1 (Sec. 5.2.3)
+    inextensible_plus: bool = flag("inextensible:plus")    # beta = 1, alpha = 1
+    diagonal_beta_unknown: bool = flag()  # beta an unknown constant with (E.3)
+    arc_length_map: bool = flag()         # the state S (4.6)
+    reference_shape: bool = flag()        # theta_ref, x_ref, y_ref for null end positions/angles
+    stretch_unknown: bool = flag()        # alpha algebraic with N3 = N3(alpha, u2)
+    distributed_force: bool = flag()
+    distributed_moment: bool = flag()
 
 
 class PlanarModel(Model):
@@ -31,60 +50,28 @@ class PlanarModel(Model):
 
     def __init__(self, scene):
         super().__init__(scene)
-        d = self.data
-        if all(self.inext.values()):
-            raise scene.error("rods", "at most one inextensible sub-rod",
-                              "both inextensible: a planar birod of two inextensible rods is rigid")
-        beta = d["attachment"]["centreline"]
-        for k, b_on in (("minus", 0.0), ("plus", 1.0)):
-            if self.inext[k] and beta != "diagonal" and nominal(beta) != b_on:
-                raise scene.error("attachment.centreline", f"'diagonal' or {b_on:g} (the centreline on the "
-                                  f"inextensible {k} rod, Sec. 5.2.3)", repr(beta))
-        self.closed = bool(d["boundary"]["closed"])
-        if self.closed and d.get("loads"):
-            raise scene.error("loads", "no distributed loads on a closed ring",
-                              "loads (a free closed ring has no equilibrium under unbalanced loads)")
+        self.closed = bool(self.data["boundary"]["closed"])
         self._build()
 
     # -- physics -------------------------------------------------------------------------------
     def _build(self):
+        """Scales, Step 2 (reference state (E.6), beta), Step 3 (kinematics and balance (5.9), the
+        birod law), ends, outputs."""
         d, L0m = self.data, self.L0m
         b, s0, t, gm_ = self.begin_build()
         g = gm_.g
         a = d["attachment"]["distance"].casadi(**self.env)
         rods = d["rods"]
         at = {"minus": s0, "plus": gm_.s0_plus}
-        for k in at:
-            if self.inext[k] and rods[k]["stiffness"].get("coupling") is not None:
-                raise self.scene.error(f"rods.{k}.stiffness.coupling", "no coupling on an inextensible rod",
-                                       "a coupling (alpha = 1: it would only shift the intrinsic curvature)")
         rl = self._laws = {k: planar_rod_law(rods[k], at[k], self.env, self.inext[k]) for k in at}
         props = [g, a] + [v for l in rl.values() for v in l.params]
         uniform = not ca.depends_on(ca.vertcat(*[ca.SX(v) for v in props]), b.s)
-        k_ref, K_s = self._scales(rl, a, b.s)
-        M_s = K_s / L0m          # moment ~ K u with u ~ 1/L: scales consistent in units (issue 6, item 9)
-        F_s = M_s / L0m
-        for end in ("start", "end"):
-            bc = d["boundary"][end] or {}
-            if bc.get("force") is not None:
-                F_s = max(F_s, float(np.abs(nominal(bc["force"])).max()))
-        self.k_ref, self.M_s, self.F_s = k_ref, M_s, F_s
-        effects = ["uniform_reference" if uniform else "nonuniform_reference"]
-        unknown = b.constant if uniform else b.algebraic
+        k_ref, M_s, F_s = self._set_scales(rl, a, b.s)
         # Step 2: reference state (E.6) in the beta-independent stretches ah^+-
-        if self.inext["minus"]:
-            effects.append("inextensible:minus")
-            ah_m, ah_p = ca.SX(1.0), unknown("ahat_plus", 1.0, lb=1e-8)
-        elif self.inext["plus"]:
-            effects.append("inextensible:plus")
-            ah_m, ah_p = unknown("ahat_minus", 1.0, lb=1e-8), ca.SX(1.0)
-        else:
-            ah_m, ah_p = unknown("ahat_minus", 1.0, lb=1e-8), unknown("ahat_plus", 1.0, lb=1e-8)
+        ah_m, ah_p = reference_unknowns(b.constant if uniform else b.algebraic, self.inext)
         ref_eqs = reference_equations(rl, self.inext, ah_m, ah_p, g, a)
         ref_scales = [k_ref, M_s] if len(ref_eqs) == 2 else [M_s]
         beta, beta_eq = self._beta(rl, g, a, ah_m, ah_p, uniform)
-        if beta_eq is not None:
-            effects.append("diagonal_beta_unknown")
         g_minus, uhat = planar_reference(ah_m, ah_p, g, a, beta)
         J = L0m * gm_.dS_minus / g_minus  # dS/dsigma
         # Step 3: loaded birod (5.9)
@@ -94,18 +81,12 @@ class PlanarModel(Model):
         m = b.state("m", M_s)
         need_S = (not uniform) or ca.depends_on(ca.SX(gm_.dS_minus), b.s)
         S = b.state("S", L0m) if need_S else None
-        if need_S:
-            effects.append("arc_length_map")
         ref_shape = self._needs_reference_shape()
         if ref_shape:
-            effects.append("reference_shape")
             th_h, x_h, y_h = b.state("theta_ref", 1.0), b.state("x_ref", L0m), b.state("y_ref", L0m)
         u2 = b.algebraic("u2", 1.0 / L0m)
-        if any(self.inext.values()):
-            alpha = ca.SX(1.0)
-        else:
-            alpha = b.algebraic("alpha", 1.0, lb=1e-8)
-            effects.append("stretch_unknown")
+        stretch_unknown = not any(self.inext.values())
+        alpha = b.algebraic("alpha", 1.0, lb=1e-8) if stretch_unknown else ca.SX(1.0)
         am, ap, um2, up2 = planar_substrains(alpha, u2, g, g_minus, a, beta)
         N3 = nx * ca.cos(th) + ny * ca.sin(th)
         n3m, n3p, m2m, m2p = substresses(rl, self.inext, am, ap, um2, up2, N3)
@@ -114,58 +95,50 @@ class PlanarModel(Model):
         f = loads.get("force")
         fx, fy = (f[0].casadi(s0=s0, **self.env), f[1].casadi(s0=s0, **self.env)) if f else (0, 0)
         lm = loads.get("moment").casadi(s0=s0, **self.env) if loads.get("moment") is not None else 0
-        if f:
-            effects.append("distributed_force")
-        if loads.get("moment") is not None:
-            effects.append("distributed_moment")
-        b.ode("x", J * alpha * ca.cos(th))
-        b.ode("y", J * alpha * ca.sin(th))
-        b.ode("theta", J * u2)
-        b.ode("nx", ca.SX(-J * fx))
-        b.ode("ny", ca.SX(-J * fy))
-        b.ode("m", -J * alpha * (ca.cos(th) * ny - ca.sin(th) * nx) - J * lm)
+        planar_balance(b, J, alpha, u2, th, nx, ny, fx, fy, lm)
         if S is not None:
             b.ode("S", J)
         if ref_shape:
-            b.ode("theta_ref", J * uhat)
-            b.ode("x_ref", J * ca.cos(th_h))
-            b.ode("y_ref", J * ca.sin(th_h))
-        if "stretch_unknown" in effects:
+            reference_shape_odes(b, J, uhat, th_h)
+        if stretch_unknown:
             b.equation(N3 - N3_law, k_ref)
         b.equation(m - M2_law, M_s)
-        if not uniform:
-            for eq, sc in zip(ref_eqs, ref_scales):
-                b.equation(eq, sc)
+        reference_rows(b, uniform, ref_eqs, ref_scales, beta_eq, k_ref)
         # boundary conditions
         A, B_ = b.ends()
-        if uniform:
-            for i, (eq, sc) in enumerate(zip(ref_eqs, ref_scales)):
-                b.boundary(f"reference (E.6) {i}", ca.substitute(eq, b.s, 0.0), sc)
-        if beta_eq is not None:
-            b.boundary("diagonal beta (E.3)", ca.substitute(beta_eq, b.s, 0.0), k_ref)
         if S is not None:
             b.boundary("S(0)", A["S"], L0m)
         if ref_shape:
             for n in ("theta_ref", "x_ref", "y_ref"):
                 b.boundary(f"{n}(0)", A[n], 1.0 if n == "theta_ref" else L0m)
         self._boundary(b, A, B_, L0m, F_s, M_s)
-        # outputs
-        d1 = ca.vertcat(-ca.sin(th), ca.cos(th))
-        # elastic energy per unit birod reference length: sum over rods of g^+- W^+-
-        E_dens = g_minus * rl["minus"].energy(am, um2) + g * g_minus * rl["plus"].energy(ap, up2)
-        outs = {"s0": s0, "S": S if S is not None else s0 * J / L0m, "x": x, "y": y, "theta": th,
-                "nx": nx, "ny": ny, "m": m, "N3": N3, "N1": -nx * ca.sin(th) + ny * ca.cos(th),
-                "alpha": alpha, "u2": u2, "alpha_minus": am, "alpha_plus": ap, "u2_minus": um2,
-                "u2_plus": up2, "n3_minus": n3m, "n3_plus": n3p, "m2_minus": m2m, "m2_plus": m2p,
-                "x_minus": x - a * beta * d1[0], "y_minus": y - a * beta * d1[1],
-                "x_plus": x + a * (1 - beta) * d1[0], "y_plus": y + a * (1 - beta) * d1[1],
-                "g": g, "g_minus": g_minus, "g_plus": g * g_minus, "uhat2": uhat, "beta": beta,
-                "ahat_minus": ah_m, "ahat_plus": ah_p, "energy_density": E_dens, "dS_dsigma": J}
+        outs = planar_outputs(rl, dict(
+            s0=s0, S=S, J=J, L0m=L0m, x=x, y=y, th=th, nx=nx, ny=ny, m=m, N3=N3, alpha=alpha, u2=u2,
+            am=am, ap=ap, um2=um2, up2=up2, n3m=n3m, n3p=n3p, m2m=m2m, m2p=m2p, a=a, beta=beta, g=g,
+            g_minus=g_minus, uhat=uhat, ah_m=ah_m, ah_p=ah_p))
         for name, expr in outs.items():
             b.output(name, ca.SX(expr))
         self._sym = dict(g=g, a=a, beta=beta, ah_m=ah_m, ah_p=ah_p, g_minus=g_minus, uhat=uhat, J=J)
         self._uniform = uniform
-        self.effects = effects
+        self.effects = PlanarEffects(
+            uniform_reference=uniform, nonuniform_reference=not uniform, inextensible_minus=self.inext["minus"],
+            inextensible_plus=self.inext["plus"], diagonal_beta_unknown=beta_eq is not None,
+            arc_length_map=bool(need_S), reference_shape=ref_shape, stretch_unknown=stretch_unknown,
+            distributed_force=bool(f), distributed_moment=loads.get("moment") is not None)
+
+    def _set_scales(self, rl, a, sigma):
+        """k_ref (stretch), M_s (moment ~ K u, u ~ 1/L: scales consistent in units, issue 6 item 9)
+        and F_s (force: M_s / L0-, or the largest end force)."""
+        d, L0m = self.data, self.L0m
+        k_ref, K_s = self._scales(rl, a, sigma)
+        M_s = K_s / L0m          # moment ~ K u with u ~ 1/L: scales consistent in units (issue 6, item 9)
+        F_s = M_s / L0m
+        for end in ("start", "end"):
+            bc = d["boundary"][end] or {}
+            if bc.get("force") is not None:
+                F_s = max(F_s, float(np.abs(nominal(bc["force"])).max()))
+        self.k_ref, self.M_s, self.F_s = k_ref, M_s, F_s
+        return k_ref, M_s, F_s
 
     def bending_stiffness(self) -> float:
         return self.M_s * self.L0m   # K of (5.26) at mid-rod
@@ -339,6 +312,68 @@ class PlanarModel(Model):
         return [[float(K[1, 1])]] if inext else K.tolist()
 
 
+# -- the paper's steps as functions (symbols in, symbols out; `b` declares unknowns) ---------------
+def reference_unknowns(unknown, inext):
+    """The sub-rods' reference stretches (ah^-, ah^+) of (E.6): unknowns (`unknown` declares a
+    constant or an algebraic unknown), 1 on an inextensible rod."""
+    if inext["minus"]:
+        return ca.SX(1.0), unknown("ahat_plus", 1.0, lb=1e-8)
+    if inext["plus"]:
+        return unknown("ahat_minus", 1.0, lb=1e-8), ca.SX(1.0)
+    return unknown("ahat_minus", 1.0, lb=1e-8), unknown("ahat_plus", 1.0, lb=1e-8)
+
+
+def reference_rows(b, uniform, ref_eqs, ref_scales, beta_eq, k_ref):
+    """Step 2's equations: (E.6) as algebraic equations along a non-uniform birod, or one row at
+    s = 0 per unknown constant of a uniform one; (E.3) for a diagonal beta (a constant)."""
+    for i, (eq, sc) in enumerate(zip(ref_eqs, ref_scales)):
+        if uniform:
+            b.boundary(f"reference (E.6) {i}", ca.substitute(eq, b.s, 0.0), sc)
+        else:
+            b.equation(eq, sc)
+    if beta_eq is not None:
+        b.boundary("diagonal beta (E.3)", ca.substitute(beta_eq, b.s, 0.0), k_ref)
+
+
+def planar_balance(b, J, alpha, u2, th, nx, ny, fx, fy, lm):
+    """(5.9) on sigma (J = dS/dsigma): r' = alpha d3, theta' = u2, n' + f = 0,
+    m' + alpha (d3 x n) + l = 0, with d3 = (cos theta, sin theta) and loads per unit S."""
+    b.ode("x", J * alpha * ca.cos(th))
+    b.ode("y", J * alpha * ca.sin(th))
+    b.ode("theta", J * u2)
+    b.ode("nx", ca.SX(-J * fx))
+    b.ode("ny", ca.SX(-J * fy))
+    b.ode("m", -J * alpha * (ca.cos(th) * ny - ca.sin(th) * nx) - J * lm)
+
+
+def reference_shape_odes(b, J, uhat, th_h):
+    """The stress-free reference shape (theta_ref' = uhat2, r_ref' = d3(theta_ref)): what a null end
+    position or angle refers to."""
+    b.ode("theta_ref", J * uhat)
+    b.ode("x_ref", J * ca.cos(th_h))
+    b.ode("y_ref", J * ca.sin(th_h))
+
+
+def planar_outputs(rl, v: dict) -> dict:
+    """Named outputs from the build's symbols `v` (by their names in _build): resultants, both sub-rods' centrelines (3.16)
+    r^-+ = r -+ a (beta, 1 - beta) d1, strains, stresses and the elastic energy per unit birod
+    reference length (sum over rods of g^+- W^+-)."""
+    th, x, y, a, beta = v["th"], v["x"], v["y"], v["a"], v["beta"]
+    nx, ny, g, g_minus, J, L0m = v["nx"], v["ny"], v["g"], v["g_minus"], v["J"], v["L0m"]
+    d1 = ca.vertcat(-ca.sin(th), ca.cos(th))
+    E_dens = g_minus * rl["minus"].energy(v["am"], v["um2"]) + g * g_minus * rl["plus"].energy(v["ap"], v["up2"])
+    S = v["S"]
+    return {"s0": v["s0"], "S": S if S is not None else v["s0"] * J / L0m, "x": x, "y": y, "theta": th,
+            "nx": nx, "ny": ny, "m": v["m"], "N3": v["N3"], "N1": -nx * ca.sin(th) + ny * ca.cos(th),
+            "alpha": v["alpha"], "u2": v["u2"], "alpha_minus": v["am"], "alpha_plus": v["ap"],
+            "u2_minus": v["um2"], "u2_plus": v["up2"], "n3_minus": v["n3m"], "n3_plus": v["n3p"],
+            "m2_minus": v["m2m"], "m2_plus": v["m2p"],
+            "x_minus": x - a * beta * d1[0], "y_minus": y - a * beta * d1[1],
+            "x_plus": x + a * (1 - beta) * d1[0], "y_plus": y + a * (1 - beta) * d1[1],
+            "g": g, "g_minus": g_minus, "g_plus": g * g_minus, "uhat2": v["uhat"], "beta": beta,
+            "ahat_minus": v["ah_m"], "ahat_plus": v["ah_p"], "energy_density": E_dens, "dS_dsigma": J}
+
+
 def reference_equations(rl, inext, ah_m, ah_p, g, a) -> list:
     """(E.6) generalised to coupled laws: N3 = 0 and M2 = 0 at alpha = 1 in terms of the sub-rods'
     reference stretches (u2^- = (ah^- - g ah^+)/a, u2^+ = u2^-/g). With an inextensible rod its
@@ -379,3 +414,47 @@ def substresses(rl, inext, am, ap, um2, up2, N3):
     if n3p is None:
         n3p = N3 - n3m
     return n3m, n3p, m2m, m2p
+
+
+# -- the plug-in declaration (models/registry.py) ---------------------------------------------------
+def _check_rods(data, fail):
+    """At most one inextensible rod; beta on an inextensible rod (Sec. 5.2.3); no coupling there."""
+    rods = data["rods"]
+    inext = {k: rods[k]["inextensible"] for k in ("minus", "plus")}
+    if all(inext.values()):
+        fail("rods", "at most one inextensible sub-rod",
+             "both inextensible: a planar birod of two inextensible rods is rigid")
+    beta = data["attachment"]["centreline"]
+    for k, b_on in (("minus", 0.0), ("plus", 1.0)):
+        if inext[k] and beta != "diagonal" and nominal(beta) != b_on:
+            fail("attachment.centreline", f"'diagonal' or {b_on:g} (the centreline on the "
+                 f"inextensible {k} rod, Sec. 5.2.3)", repr(beta))
+    for k in ("minus", "plus"):
+        if inext[k] and rods[k]["stiffness"].get("coupling") is not None:
+            fail(f"rods.{k}.stiffness.coupling", "no coupling on an inextensible rod",
+                 "a coupling (alpha = 1: it would only shift the intrinsic curvature)")
+
+
+def _check_ring(data, fail):
+    if data["boundary"]["closed"] and data.get("loads"):
+        fail("loads", "no distributed loads on a closed ring",
+             "loads (a free closed ring has no equilibrium under unbalanced loads)")
+
+
+SPEC = ModelSpec(
+    name="planar", paper="Sec. 5", model=PlanarModel,
+    schema=SchemaRules(
+        dim=2, moment_dim=1,
+        unused=("rods.*.intrinsic.u1", "rods.*.intrinsic.u3",
+                *(f"rods.*.stiffness.{k}" for k in ("bend2", "bend_ratio", "twist", "twist_ratio")),
+                "attachment.polar_angle", "attachment.glue", "solve.branches"),
+        needed=("attachment", "attachment.distance"),
+        stiffness_needed=(("stretch", True), ("bend", False)), stiffness_keys=("stretch", "bend", "coupling"),
+        section_moments={"bend": "I2"},  # the thickness h lies in the plane of bending
+        end_kinds=held_end_kinds(2, 1, "angle"), end_angle=True, closed_ring=True,
+        # planar birods are glued rigidly with phi+- = pi/2 (paper Sec. 3.1.3, example 1)
+        attachment_defaults={"centreline": "diagonal", "polar_angle": {"minus": "pi/2", "plus": "pi/2"},
+                             "glue": "rigid"}),
+    checks=(_check_rods, _check_ring),
+    figures=("shape", "stresses"), frame="shape",
+    centrelines={"birod": ("x", "y"), "minus": ("x_minus", "y_minus"), "plus": ("x_plus", "y_plus")})

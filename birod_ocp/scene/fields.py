@@ -31,7 +31,8 @@ REQUIRED = object()  # marker: no default, key must be given
 
 @dataclass
 class Ctx:
-    """Where errors point: source name, ``{keypath: line}``, overridden key paths, model, time."""
+    """Where errors point: source name, ``{keypath: line}``, overridden key paths, model, time;
+    and the model's schema rules while validating."""
 
     source: str
     lines: Mapping[str, int] = field(default_factory=dict)
@@ -41,6 +42,7 @@ class Ctx:
     params: Mapping[str, float] = field(default_factory=dict)   # named symbols (parameters: block)
     promote: tuple[str, ...] = ()                                # key paths made NLP parameters
     promoted: set = field(default_factory=set)                   # ... those met during validation
+    rules: object = None  # the model's SchemaRules (models/spec.py), set by schema.validate
 
     def line(self, keypath: str) -> int | None:
         while True:

@@ -117,19 +117,20 @@ def _section_properties(sec: dict) -> dict:
     return {"A": math.pi * (ro**2 - ri**2), "I1": i, "I2": i, "J": 2 * i}
 
 
-def _from_section(sec: dict, mat: dict, model: str) -> dict:
-    """Stiffness Exprs EA, EI, GJ; the moduli may be NLP parameters (Exprs), the section stays
-    numeric."""
+def _from_section(sec: dict, mat: dict, rules) -> dict:
+    """Stiffnesses of a section and material: stretch E A, the model's bending stiffnesses E I
+    (SchemaRules.section_moments: which second moment each uses) and twist G J if it reads one.
+    The moduli may be NLP parameters (Exprs); the section stays numeric."""
     p = {k: np.float64(v) for k, v in section_properties(sec).items()}
     e = _modulus(mat["youngs_modulus"])
     nu = 0.5 if mat["poisson_ratio"] is None else _modulus(mat["poisson_ratio"])
     g = _modulus(mat["shear_modulus"]) if mat["shear_modulus"] is not None else e / (2 * (1 + nu))
     out = dict.fromkeys(_STIFFNESS_KEYS)
     out["stretch"] = e * float(p["A"])
-    if model == "planar":
-        out["bend"] = e * float(p["I2"])  # thickness h lies in the plane of bending
-    elif model == "spatial":
-        out.update(bend=e * float(p["I1"]), bend2=e * float(p["I2"]), twist=g * float(p["J"]))
+    for key, moment in rules.section_moments.items():
+        out[key] = e * float(p[moment])
+    if "twist" in rules.stiffness_keys:
+        out["twist"] = g * float(p["J"])
     return out
 
 
@@ -138,18 +139,16 @@ def _modulus(v) -> Expr:
     return v if isinstance(v, Expr) else constant(np.float64(v))
 
 
-def _from_stiffness(st: dict, model: str) -> dict:
-    out = {"stretch": st["stretch"], "bend": st["bend"], "bend2": None, "twist": None,
-           "coupling": st.get("coupling")}
-    if model == "spatial" and st["bend"] is not None:
-        ratio = st["bend_ratio"] if st["bend_ratio"] is not None else 1.0
-        out["bend2"] = st["bend2"] if st["bend2"] is not None else _times(st["bend"], ratio)
-        out["twist"] = st["twist"] if st["twist"] is not None or st["twist_ratio"] is None \
-            else _times(st["bend"], st["twist_ratio"])
-    elif model == "spatial":
-        out["bend2"], out["twist"] = st["bend2"], st["twist"]
-    if model == "line":
-        out["bend"] = None
+def _from_stiffness(st: dict, rules) -> dict:
+    """The stiffnesses the model reads (SchemaRules.stiffness_keys); (EI)2 and muJ from the
+    ratios to (EI)1 when the model reads them and they are not given."""
+    keys = rules.stiffness_keys
+    out = {k: (st.get(k) if k in keys else None) for k in _STIFFNESS_KEYS}
+    bend = out["bend"]
+    if bend is not None and "bend2" in keys and st["bend2"] is None:
+        out["bend2"] = _times(bend, st["bend_ratio"] if st["bend_ratio"] is not None else 1.0)
+    if bend is not None and "twist" in keys and st["twist"] is None and st["twist_ratio"] is not None:
+        out["twist"] = _times(bend, st["twist_ratio"])
     return out
 
 
@@ -189,11 +188,11 @@ def check_rod(ctx: Ctx, value, keypath: str) -> dict:
             if expr is not None:
                 check_on_rod(ctx, expr, join_keypath(keypath, f"stiffness.{key}"), length,
                              bound=None if key == "coupling" else "positive")
-        stiffness = _from_stiffness(rod["stiffness"], ctx.model)
+        stiffness = _from_stiffness(rod["stiffness"], ctx.rules)
         _check_coupling(ctx, stiffness, join_keypath(keypath, "stiffness.coupling"), length)
     elif rod["section"] is not None and rod["material"] is not None:
         with np.errstate(all="ignore"):
-            stiffness = _from_section(rod["section"], rod["material"], ctx.model)
+            stiffness = _from_section(rod["section"], rod["material"], ctx.rules)
         for key, expr in stiffness.items():
             v = expr.evaluate() if expr is not None else None  # nominal value of a parameter
             if expr is not None and not (math.isfinite(v) and v > 0):
@@ -241,5 +240,4 @@ def check_rods(ctx: Ctx, value, keypath: str = "rods") -> dict:
     for key in ("minus", "plus"):
         if key not in rods:
             ctx.fail(keypath, f"a key {key!r} (the {key} sub-rod)", found=f"no {key!r}")
-    rules.check_line_extensible(ctx, rods)
     return rods

@@ -151,6 +151,7 @@ one of angle/moment; spatial one of position/force plus ``moment`` (``clamped`` 
 from __future__ import annotations
 
 from ..errors import join_keypath
+from ..models import registry
 from . import rules
 from .attachment import check_attachment, check_growth, growth_time
 from .fields import (REQUIRED, Ctx, Field, Spec, check_mapping, choice, plain, require_mapping,
@@ -161,7 +162,8 @@ from .sections import UNITS, check_boundary, check_loads, check_outputs, check_s
 
 TOP = Spec({
     "name": Field(string, "birod"),
-    "model": Field(choice(*rules.MODELS), REQUIRED, "line | planar | spatial"),
+    "model": Field(lambda c, v, k: choice(*registry.names())(c, v, k), REQUIRED,
+                   "a registered model (models/registry.py): line | planar | spatial"),
     "units": Field(lambda c, v, k: check_mapping(c, v, k, UNITS)),
     "rods": Field(lambda c, v, k: v),          # required: checked in order by check_rods
     "attachment": Field(lambda c, v, k: v),
@@ -180,8 +182,9 @@ def validate(raw, ctx: Ctx) -> dict:
     """Validate one scene document ``raw`` and return the normalized data (see above).
 
     Sections are checked in dependency order: model, unused keys, growth time, rods,
-    keys the model needs, attachment, growth, loads, boundary, solve, outputs.  The first
-    error is raised; a missing required section is reported when its turn comes.
+    keys the model needs, attachment, growth, loads, boundary, solve, outputs, and then the
+    model's own scene checks (its ModelSpec.checks).  The first error is raised; a missing
+    required section is reported when its turn comes.
     """
     top = check_mapping(ctx, raw, "", TOP)
     symbols, keys = check_parameters_block(ctx, top["parameters"])
@@ -189,7 +192,9 @@ def validate(raw, ctx: Ctx) -> dict:
     ctx.promote = tuple(dict.fromkeys(keys + tuple(ctx.promote)))  # the block's first, then drivers'
 
     model = ctx.model = top["model"]
-    rules.check_unused(ctx, raw, model)
+    spec = registry.spec(model)
+    ctx.rules = spec.schema
+    rules.check_unused(ctx, raw, model, registry.schema_rules())
     ctx.time = growth_time(ctx, top["growth"])
     rods = check_rods(ctx, top["rods"])
     rules.check_needed(ctx, raw, model)
@@ -212,6 +217,9 @@ def validate(raw, ctx: Ctx) -> dict:
                  "a numeric value given in the scene at this key path (to make it an NLP parameter)",
                  found=f"no number at {missing[0]!r} (absent, or written as a string form such as 'free')")
     data["parameters"] = {"symbols": dict(symbols), "keys": tuple(ctx.promote)}
+    fail = lambda keypath, expected, found, hint=None: ctx.fail(keypath, expected, found=found, hint=hint)
+    for check in spec.checks:
+        check(data, fail)
     return data
 
 

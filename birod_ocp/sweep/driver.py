@@ -21,7 +21,7 @@ from ..scene.parameters import canonical, promotable
 from .arclength import ArclengthSystem
 from .checkpoint import Store
 from .control import BranchStart, Cursor, StepControl
-from .frames import SHAPED_MODELS, frames_dir, write_frame
+from .frames import frames_dir, shaped_models, write_frame
 from .natural import det_test, natural_step
 from .path import ParameterPath, ScenePath
 from .pseudo import arclength_step, initial_tangent, switch_branch
@@ -47,7 +47,7 @@ class Sweep:
             base = scene.with_overrides([f"growth.time={spec.start!r}"]) if name == "t" else scene
             problem = Problem(base, parameters=[name] if as_parameter and name != "t" else ())
         elif as_parameter and name != "t" and name not in problem.parameter_names:
-            problem = Problem(problem.scene, mesh=problem.spec.mesh, parameters=problem.spec.parameters + (name,))
+            problem = Problem(problem.scene, mesh=problem.problem_spec.mesh, parameters=problem.problem_spec.parameters + (name,))
         if name in problem.parameter_names:
             for lam in (spec.start, spec.stop):
                 problem.check_values({name: lam})  # raises a located SceneError if invalid
@@ -80,8 +80,8 @@ class Sweep:
         self.digest = digest(scene, spec, self.samples)
         self.frames = None
         if spec.frames is not None:
-            if scene.model not in SHAPED_MODELS:
-                fail("frames", f"a {' or '.join(SHAPED_MODELS)} scene (a shape to draw)", f"model {scene.model!r}")
+            if scene.model not in shaped_models():
+                fail("frames", f"a {' or '.join(shaped_models())} scene (a shape to draw)", f"model {scene.model!r}")
             self.frames = frames_dir(spec.frames, checkpoint)
         self._system = None
         self.status, self.message, self.steps, self.events = "not_run", "", [], []
