@@ -12,8 +12,13 @@ import numpy as np
 __all__ = ["write_outputs"]
 
 
-def write_outputs(problem, result, out_dir: Path, samples: int = 201, plots: bool = True) -> list[Path]:
-    """Write everything for one solve into `out_dir`; files appear only once complete."""
+def write_outputs(problem, result, out_dir: Path, samples: int = 201, plots: bool = True,
+                  formats=("npz", "csv", "vtk"), guess: bool = False, plot_options: dict | None = None,
+                  scene_yaml: str | None = None, title: str | None = None) -> list[Path]:
+    """Write everything for one solve into `out_dir`; files appear only once complete.
+    formats: any of npz, csv, vtk (post/export.py); guess: also guess.npz (post/guessfile.py);
+    plot_options: keyword arguments of plot_result (e.g. exaggerate); scene_yaml: the scene.yaml
+    text (default the problem's scene); title: the figures' scene label (default the scene name)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=".birod-tmp-", dir=out_dir))
@@ -25,12 +30,12 @@ def write_outputs(problem, result, out_dir: Path, samples: int = 201, plots: boo
         written = ["result.json"]
         if result.trajectory is not None and np.isfinite(result.max_residual):
             data = problem.samples(result, samples)
-            np.savez(tmp / "solution.npz", **data)
-            written.append("solution.npz")
+            written += _exports(problem, result, data, tmp, formats, guess)
             if plots:
                 from .plots import plot_result  # matplotlib only when figures are wanted
-                written += plot_result(problem, result, data, tmp)
-        (tmp / "scene.yaml").write_text(problem.scene.to_yaml())
+                written += plot_result(problem, result, data, tmp, **{**(plot_options or {}),
+                                                                       **({"title": title} if title else {})})
+        (tmp / "scene.yaml").write_text(problem.scene.to_yaml() if scene_yaml is None else scene_yaml)
         written.append("scene.yaml")
         paths = []
         for name in written:
@@ -39,3 +44,24 @@ def write_outputs(problem, result, out_dir: Path, samples: int = 201, plots: boo
         return paths
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _exports(problem, result, data: dict, tmp: Path, formats, guess: bool) -> list[str]:
+    from . import export
+
+    names = []
+    if "npz" in formats:
+        np.savez(tmp / "solution.npz", **data)
+        names.append("solution.npz")
+    if "csv" in formats:
+        export.write_csv(tmp / "solution.csv", data, problem.scene.data["units"])
+        names.append("solution.csv")
+    if "vtk" in formats:
+        export.write_vtu(tmp / "solution.vtu", problem.scene.model, data, export.scene_beta(problem.scene))
+        names.append("solution.vtu")
+    if guess:
+        from .guessfile import write_guess
+
+        write_guess(tmp / "guess.npz", problem, result)
+        names.append("guess.npz")
+    return names

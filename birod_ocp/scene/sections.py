@@ -184,6 +184,7 @@ SOLVE = Spec({
     "branches": Field(choice("one", "all"), "one"),
     "ipopt": Field(_ipopt, dict),
     "homotopy": Field(_homotopy, "auto"),
+    "guess": Field(string),  # a guess.npz to start from (post/guessfile.py), relative to the scene file
 })
 
 OUTPUTS = Spec({

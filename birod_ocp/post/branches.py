@@ -1,0 +1,69 @@
+"""Every branch of `solve.branches: all` saved on its own:
+
+    DIR/branches.csv                the table, with `directory` = branches/<name> (empty if the
+                                    branch did not converge)
+    DIR/branches/<name>/            result.json, solution.{npz,csv,vtu} (per --format), its figures
+                                    (shape3d.png, theta.png), guess.npz and scene.yaml
+
+<name> is `<kind>-<k>` (planar-0, helix-0, oscillating-3), with the handedness appended when two
+branches share it (helix-0-left, helix-0-right) and then an index. The branch's scene.yaml is the
+scene with `solve.branches: one` and `solve.guess: guess.npz`: `birod solve
+DIR/branches/<name>/scene.yaml` re-solves that branch (post/guessfile.py).
+"""
+from __future__ import annotations
+
+import csv
+import os
+from pathlib import Path
+
+from .guessfile import write_guess  # noqa: F401  (re-exported for callers that save one branch)
+
+__all__ = ["branch_names", "save_branches", "write_table"]
+
+
+def branch_names(branches) -> list[str]:
+    base = [f"{b.kind}-{b.k}" for b in branches]
+    names = []
+    for i, (b, n) in enumerate(zip(branches, base)):
+        if base.count(n) > 1 and b.handedness:
+            n = f"{n}-{b.handedness}"
+        names.append(n)
+    seen: dict = {}
+    out = []
+    for n in names:
+        seen[n] = seen.get(n, 0) + 1
+        out.append(n if names.count(n) == 1 else f"{n}-{seen[n]}")
+    return out
+
+
+def write_table(path, rows: list) -> Path:
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp")
+    with open(tmp, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    os.replace(tmp, path)
+    return path
+
+
+def save_branches(problem, branches, target, samples: int, plots: bool, formats, plot_options=None):
+    """Write every converged branch into target/branches/<name>/ and target/branches.csv;
+    returns (rows of the table, paths written)."""
+    from .output import write_outputs
+
+    target = Path(target)
+    scene = problem.scene.with_overrides(["solve.branches=one", "solve.guess=guess.npz"])
+    rows, paths = [], []
+    for b, name in zip(branches, branch_names(branches)):
+        row = b.row()
+        ok = b.result is not None and b.result.success
+        row["directory"] = f"branches/{name}" if ok else ""
+        rows.append(row)
+        if ok:
+            paths += write_outputs(problem, b.result, target / "branches" / name, samples=samples, plots=plots,
+                                   formats=formats, guess=True, plot_options=plot_options,
+                                   scene_yaml=scene.to_yaml(), title=f"{problem.scene.name}, {name}")
+    target.mkdir(parents=True, exist_ok=True)
+    paths.append(write_table(target / "branches.csv", rows))
+    return rows, paths
