@@ -19,9 +19,22 @@ __all__ = ["plot_result", "draw_shape", "draw_shape3d", "plot_branches"]
 BIROD, MINUS, PLUS = dict(color="k", ls="-"), dict(color="b", ls="--"), dict(color="r", ls="-.")
 
 
-def plot_result(problem, result, data: dict, out_dir: Path) -> list[str]:
+def plot_result(problem, result, data: dict, out_dir: Path, title: str | None = None,
+                exaggerate: float = 1.0) -> list[str]:
+    """title: the scene label of the figures (default the scene name); exaggerate: the sub-rods'
+    distance from the centreline drawn K times larger in shape figures (K = 1: true geometry)."""
     fn = PLOTTERS.get(problem.scene.model)
-    return fn(problem, result, data, Path(out_dir)) if fn else []
+    if not fn:
+        return []
+    global _TITLE, _EXAGGERATE
+    _TITLE, _EXAGGERATE = title, float(exaggerate)
+    try:
+        return fn(problem, result, data, Path(out_dir))
+    finally:
+        _TITLE, _EXAGGERATE = None, 1.0
+
+
+_TITLE, _EXAGGERATE = None, 1.0  # set for one plot_result call
 
 
 # -- shared helpers ------------------------------------------------------------------------------
@@ -31,14 +44,43 @@ def _units(problem) -> tuple[str, str]:
     return u["length"], u["force"]
 
 
-def _curves(ax, x, curves, xlabel: str, ylabel: str, title: str) -> None:
-    """Plot (y, style, label) curves against x on ax, with labels, legend and title."""
+def _curves(ax, x, curves, xlabel: str, ylabel: str, title: str, scale: float = 1.0) -> None:
+    """Plot (y, style, label) curves against x on ax, with labels, title and a legend below the
+    axes (clear of the data); y-limits from the physical `scale` when the curves are constant."""
     for y, style, label in curves:
         ax.plot(x, y, label=label, **style)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title(title)
-    ax.legend()
+    physical_ylim(ax, [y for y, _, _ in curves], scale)
+    legend_below(ax, len(curves))
+
+
+def legend_below(ax, n: int, fontsize="small") -> None:
+    """The legend under the axes, one row (it never covers a curve)."""
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=min(max(n, 1), 4), fontsize=fontsize,
+              frameon=False)
+
+
+def physical_ylim(ax, ys, scale: float = 1.0, rel: float = 1e-9) -> tuple | None:
+    """Constant or zero signals shown as constant: when the curves' spread is below rel x their
+    magnitude (round-off, e.g. theta = 1.266103673 +- 1e-16), the y-limits are the mean +- 10 % of
+    the physical scale max(|mean|, scale) (scale: the quantity's physical magnitude, e.g. 1 rad,
+    the loads), and matplotlib's offset notation is off. Returns the limits set (or None)."""
+    import numpy as np
+
+    y = np.concatenate([np.ravel(np.asarray(v, float)) for v in ys])
+    y = y[np.isfinite(y)]
+    ax.ticklabel_format(axis="y", useOffset=False)
+    if y.size == 0:
+        return None
+    mag = max(float(np.abs(y).max()), float(scale))
+    if np.ptp(y) > rel * mag:
+        return None
+    mid = float(np.mean(y))
+    half = 0.1 * max(abs(mid), float(scale))
+    ax.set_ylim(mid - half, mid + half)
+    return mid - half, mid + half
 
 
 def save_figure(fig, path, dpi: int = 120, tight: bool = True) -> Path:
@@ -52,21 +94,40 @@ def save_figure(fig, path, dpi: int = 120, tight: bool = True) -> Path:
 
 
 def _save(fig, out_dir: Path, name: str, title: str) -> list[str]:
+    if _TITLE:  # a branch: "scene, branch" instead of the scene name
+        title = title.replace(title.split(":", 1)[0], _TITLE, 1)
     fig.suptitle(title)
     save_figure(fig, Path(out_dir) / name)
     return [name]
 
 
-def draw_shape(ax, data: dict, length_unit: str, label: str = "", legend: bool = True) -> None:
+def _scale(problem, name: str, default: float = 1.0) -> float:
+    """The model's physical scale of state `name` (its NLP scaling), else `default`."""
+    names, sc = problem.bvp.x_names, problem.bvp.x_scale
+    return float(sc[names.index(name)]) if sc is not None and name in names else default
+
+
+def _separated(data: dict, rod: str, centre: tuple, k: float, coords="xy"):
+    """A sub-rod's coordinates with its offset from the centreline drawn k times larger."""
+    return [centre[i] + k * (data[f"{c}_{rod}"] - centre[i]) for i, c in enumerate(coords)]
+
+
+def draw_shape(ax, data: dict, length_unit: str, label: str = "", legend: bool = True,
+               exaggerate: float | None = None) -> None:
     """The birod centreline and both sub-rod centrelines r -+ (3.16) on ax, equal aspect.
 
     data: samples with x, y, x_minus, y_minus, x_plus, y_plus (arrays (m,)); the start is
     marked with a dot. `label` prefixes the legend entries (e.g. the value of a swept parameter).
+    exaggerate K: the sub-rods drawn at K times their distance from the centreline (a << L).
     """
+    k = _EXAGGERATE if exaggerate is None else float(exaggerate)
     pre = f"{label}: " if label else ""
+    sep = f" (separation x{k:g})" if k != 1 else ""
     ax.plot(data["x"], data["y"], label=f"{pre}birod centreline", **BIROD)
-    ax.plot(data["x_minus"], data["y_minus"], label=f"{pre}minus rod", lw=0.9, **MINUS)
-    ax.plot(data["x_plus"], data["y_plus"], label=f"{pre}plus rod", lw=0.9, **PLUS)
+    xm, ym = _separated(data, "minus", (data["x"], data["y"]), k)
+    xp, yp = _separated(data, "plus", (data["x"], data["y"]), k)
+    ax.plot(xm, ym, label=f"{pre}minus rod{sep}", lw=0.9, **MINUS)
+    ax.plot(xp, yp, label=f"{pre}plus rod{sep}", lw=0.9, **PLUS)
     ax.plot(data["x"][:1], data["y"][:1], "ko", ms=4)
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel(f"$x$ [{length_unit}]")
@@ -82,10 +143,10 @@ def _line(problem, result, data, out_dir):
     xlabel = f"initial arc length $S_0^-$ [{Lu}]"
     _curves(a1, data["s0"], [(data["N3"], BIROD, "birod $N_3$"), (data["n3_minus"], MINUS, "minus rod $n_3^-$"),
                              (data["n3_plus"], PLUS, "plus rod $n_3^+$")],
-            xlabel, f"tension [{Fu}]", "Tensions (4.4)")
+            xlabel, f"tension [{Fu}]", "Tensions (4.4)", scale=_scale(problem, "N3"))
     _curves(a2, data["s0"], [(data["alpha"], BIROD, r"birod $\alpha$"), (data["alpha_minus"], MINUS, r"$\alpha^-$"),
                              (data["alpha_plus"], PLUS, r"$\alpha^+$")],
-            xlabel, "elastic stretch [-]", "Stretches (4.2)")
+            xlabel, "elastic stretch [-]", "Stretches (4.2)", scale=1.0)
     return _save(fig, out_dir, "line.png", f"{problem.scene.name}: line birod, status {result.status}")
 
 
@@ -100,24 +161,29 @@ def _planar(problem, result, data, out_dir):
     xlabel = f"birod reference arc length $S$ [{Lu}]"
     _curves(a1, data["S"], [(data["N3"], BIROD, "birod $N_3$"), (data["n3_minus"], MINUS, "minus rod $n_3^-$"),
                             (data["n3_plus"], PLUS, "plus rod $n_3^+$")],
-            xlabel, f"tension [{Fu}]", r"Tensions, $N_3 = n_3^+ + n_3^-$ (3.26)")
+            xlabel, f"tension [{Fu}]", r"Tensions, $N_3 = n_3^+ + n_3^-$ (3.26)", scale=_scale(problem, "nx"))
     _curves(a2, data["S"], [(data["m"], BIROD, "birod $M_2$"), (data["m2_minus"], MINUS, "minus rod $m_2^-$"),
                             (data["m2_plus"], PLUS, "plus rod $m_2^+$")],
-            xlabel, f"bending moment [{Fu} {Lu}]", "Moments (3.27)")
+            xlabel, f"bending moment [{Fu} {Lu}]", "Moments (3.27)", scale=_scale(problem, "m"))
     return files + _save(fig, out_dir, "stresses.png", f"{name}: stresses, status {result.status}")
 
 
-def draw_shape3d(ax, data: dict, length_unit: str, spokes: int = 24) -> None:
-    """Both sub-rod centrelines in 3D with `spokes` chords r^- -> r^+ (as in Figs 17-18)."""
-    ax.plot(data["x_minus"], data["y_minus"], data["z_minus"], label="minus rod", **MINUS)
-    ax.plot(data["x_plus"], data["y_plus"], data["z_plus"], label="plus rod", **PLUS)
-    m = len(data["x_minus"])
-    for i in range(0, m, max(1, m // max(spokes, 1))):
-        ax.plot([data["x_minus"][i], data["x_plus"][i]], [data["y_minus"][i], data["y_plus"][i]],
-                [data["z_minus"][i], data["z_plus"][i]], color="0.6", lw=0.6)
+def draw_shape3d(ax, data: dict, length_unit: str, spokes: int = 24, exaggerate: float | None = None) -> None:
+    """Both sub-rod centrelines in 3D with `spokes` chords r^- -> r^+ (as in Figs 17-18);
+    exaggerate K: both rods drawn K times farther from their midline (r^- + r^+)/2."""
     import numpy as np
 
-    P = np.array([np.concatenate([data[f"{c}_minus"], data[f"{c}_plus"]]) for c in "xyz"])
+    k = _EXAGGERATE if exaggerate is None else float(exaggerate)
+    mid = tuple(0.5 * (np.asarray(data[f"{c}_minus"]) + np.asarray(data[f"{c}_plus"])) for c in "xyz")
+    rm, rp = _separated(data, "minus", mid, k, "xyz"), _separated(data, "plus", mid, k, "xyz")
+    sep = f" (separation x{k:g})" if k != 1 else ""
+    ax.plot(*rm, label=f"minus rod{sep}", **MINUS)
+    ax.plot(*rp, label=f"plus rod{sep}", **PLUS)
+    m = len(data["x_minus"])
+    for i in range(0, m, max(1, m // max(spokes, 1))):
+        ax.plot([rm[0][i], rp[0][i]], [rm[1][i], rp[1][i]], [rm[2][i], rp[2][i]], color="0.6", lw=0.6)
+
+    P = np.array([np.concatenate([a, b]) for a, b in zip(rm, rp)])
     mid, half = 0.5 * (P.max(axis=1) + P.min(axis=1)), 0.5 * np.ptp(P, axis=1).max()
     for (lo, hi), f in zip(zip(mid - half, mid + half), (ax.set_xlim, ax.set_ylim, ax.set_zlim)):
         f(lo, hi)  # one scale on every axis, centred on the shape
@@ -136,9 +202,10 @@ def _spatial(problem, result, data, out_dir):
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
     xlabel = f"initial arc length $S_0^-$ [{Lu}]"
     _curves(a1, data["s0"], [(data["theta"], BIROD, r"$\theta$")], xlabel, r"$\theta$ [rad]",
-            r"Angle between the sub-rods' tangents (3.19)")
-    _curves(a2, data["s0"], [(data["U"], BIROD, r"$\mathcal{U}$")], xlabel, f"[1/{Lu}]",
-            "Bending about the chord (6.28)")
+            r"Angle between the sub-rods' tangents (3.19)", scale=1.0)  # 1 rad
+    L0 = float(problem.scene.data["rods"]["minus"]["length"])
+    _curves(a2, data["s0"], [(data["U"], BIROD, r"$\mathcal{U}$")], xlabel, rf"$\mathcal{{U}}$ [1/{Lu}]",
+            "Bending about the chord (6.28)", scale=1.0 / L0)  # one turn per length: 1/L0
     return files + _save(fig, out_dir, "theta.png", f"{name}: theta, U, status {result.status}")
 
 
@@ -153,7 +220,8 @@ def plot_branches(problem, branches, out_dir: Path) -> list[str]:
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.5))
     a1.plot(th, V, "k-")
     a1.set_xlabel(r"$\theta$ [rad]")
-    a1.set_ylabel(r"$V(\theta)$ (shifted to min 0)")
+    Lu, Fu = _units(problem)
+    a1.set_ylabel(rf"$V(\theta)$ [{Fu}] (energy per unit length, min 0)")
     a1.set_title("Potential (7.1) from the sub-rods' energy")
     for i, b in enumerate(branches):
         if b.result is None or not b.result.success:
@@ -162,11 +230,10 @@ def plot_branches(problem, branches, out_dir: Path) -> list[str]:
         label = b.row()["branch"] + ("" if b.k else f" ({b.handedness})")
         a2.plot(d["s0"], d["theta"], label=label)
         a1.plot([b.theta_min, b.theta_max], [V.max() * (0.05 + 0.9 * i / max(len(branches), 1))] * 2, lw=3)
-    Lu, _ = _units(problem)
     a2.set_xlabel(f"initial arc length $S_0^-$ [{Lu}]")
     a2.set_ylabel(r"$\theta$ [rad]")
     a2.set_title("Unloaded branches")
-    a2.legend(fontsize="x-small", ncol=2)
+    a2.legend(fontsize="x-small", loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return _save(fig, out_dir, "branches.png", f"{problem.scene.name}: all unloaded branches")
 
 
