@@ -13,6 +13,7 @@ from pathlib import Path
 __all__ = ["main"]
 
 EXIT_OK, EXIT_SOLVE_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+FORMATS = ("npz", "csv", "vtk")  # post/export.py FORMATS: every export is cheap (no extra solve)
 
 
 def default_scene_text() -> str:
@@ -58,14 +59,18 @@ def cmd_solve(args) -> int:
             target = out / f"{sc.name}-{i}"
         o = sc.data["outputs"]
         plots = o["plots"] and not args.no_plots
+        fmt = getattr(args, "format", None) or FORMATS
+        popts = {"exaggerate": getattr(args, "exaggerate", None) or 1.0}
+        written = []
         if sc.model == "spatial" and sc.data["solve"]["branches"] == "all":
-            res, code_b = _solve_branches(prob, sc, target, plots)
+            res, code_b, written = _solve_branches(prob, sc, target, plots, o["samples"], fmt, popts)
             if res is None:
                 return code_b
             code = max(code, code_b)
         else:
-            res = prob.solve_scene_settings()
-        write_outputs(prob, res, target, samples=o["samples"], plots=plots)
+            res = _solve_with_guess(prob, sc)
+        written += write_outputs(prob, res, target, samples=o["samples"], plots=plots, formats=fmt,
+                                 plot_options=popts)
         nlp = res.nlp
         print(f"{sc.name}: {res.status} ({res.iterations} {res.method} iterations, max residual "
               f"{res.max_residual:.2e}, error estimate {res.error_estimate:.2e} ({res.error_estimate_method}); NLP {nlp['variables']} "
@@ -74,55 +79,84 @@ def cmd_solve(args) -> int:
         if not res.success:
             print(f"birod: {sc.name}: solve failed: {res.message}", file=sys.stderr)
             code = EXIT_SOLVE_FAILED
-        print(f"wrote {target / 'result.json'}")
+        _report_written(target, written)
     return code
 
 
-def _solve_branches(prob, sc, target, plots):
-    """solve.branches: all — enumerate every unloaded branch of a homogeneous birod (Sec. 7),
-    print the table, write branches.csv (+ branches.png); the lowest-energy branch is the result."""
-    import csv
+def _report_written(target, written, kind: str = "solve") -> None:
+    """manifest.json, stale files of this kind removed (post/manifest.py), every file listed."""
+    from .post.manifest import finalize
 
-    from .errors import SceneError
+    removed = finalize(target, written, kind)
+    for p in removed:
+        print(f"removed stale {p}")
+    groups: dict = {}
+    for p in list(written) + [Path(target) / "manifest.json"]:
+        groups.setdefault(str(Path(p).parent), []).append(Path(p).name)
+    print(f"wrote {len(written) + 1} files:")
+    for d in sorted(groups):
+        print(f"  {d}/: {', '.join(sorted(groups[d]))}")
+
+
+def _solve_with_guess(prob, sc):
+    """The scene's solve settings, from solve.guess (a guess.npz, post/guessfile.py) if given."""
+    from .post.guessfile import read_guess
+
+    guess = read_guess(sc, prob)
+    if guess is None:
+        return prob.solve_scene_settings()
+    opts = sc.data["solve"]
+    if opts.get("target_error") is not None:
+        return prob.solve_to_target(opts["target_error"], guess=guess, max_intervals=opts.get("max_intervals", 4096))
+    return prob.solve(guess=guess, estimate=opts.get("estimate", "halving"))
+
+
+def _solve_branches(prob, sc, target, plots, samples=201, formats=("npz",), plot_options=None):
+    """solve.branches: all — enumerate every unloaded branch of a homogeneous birod (Sec. 7),
+    print the table, write branches.csv (+ branches.png) and every branch into
+    branches/<kind>-<k>/ (post/branches.py); the lowest-energy branch is the result.
+    Returns (result or None, exit code, paths written)."""
     from .models.homogeneous import (BranchesUnsupported, check_enumerable, classify_potential,
                                      enumerate_branches)
+    from .post.branches import save_branches
+    from .progress import Progress
 
+    bar = Progress(None, f"{sc.name}: branches", unit="branch")
     try:
         check_enumerable(prob.model)  # refuse, with a key path, what Sec. 7 does not cover
         shape = classify_potential(prob.model)
-        branches = enumerate_branches(prob)
+        branches = enumerate_branches(prob, progress=lambda b: bar.update(f"{b.row()['branch']} {b.status}"))
     except BranchesUnsupported as exc:  # outside Sec. 7's assumptions: say which key
         raise sc.error(exc.keypath, exc.expected, exc.found,
                        hint="solve.branches: all covers these birods only; use solve.branches: one") from None
     except ValueError as exc:
         raise sc.error("solve.branches", "'one' unless the birod is homogeneous, inextensible, unloaded with free "
                        "ends and a free or elastic glue", f"'all' ({exc})") from None
+    finally:
+        bar.close()
     ok = [b for b in branches if b.result is not None and b.result.success]
     print(f"{sc.name}: V(theta) is {shape['shape']}-shaped; {len(ok)} of {len(branches)} branches converged")
-    print(f"  {'branch':16s} {'theta min':>10s} {'theta max':>10s} {'energy':>12s}  handedness  status")
-    for b in branches:
+    print(f"  {'branch':16s} {'theta min':>10s} {'theta max':>10s} {'energy':>12s}  handedness  directory  status")
+    from .post.branches import branch_names
+
+    for b, name in zip(branches, branch_names(branches)):
         r = b.row()
+        where = f"branches/{name}" if b.result is not None and b.result.success else "-"
         print(f"  {r['branch']:16s} {r['theta_min']:10.5f} {r['theta_max']:10.5f} {r['energy']:12.6g}  "
-              f"{r['handedness']:10s}  {r['status']}")
+              f"{r['handedness']:10s}  {where}  {r['status']}")
     if not ok:
         print(f"birod: {sc.name}: no branch converged", file=sys.stderr)
-        return None, EXIT_SOLVE_FAILED
-    target.mkdir(parents=True, exist_ok=True)
-    tmp = target / ".branches.csv.tmp"
-    with open(tmp, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(branches[0].row()))
-        w.writeheader()
-        w.writerows(b.row() for b in branches)
-    tmp.replace(target / "branches.csv")
+        return None, EXIT_SOLVE_FAILED, []
+    rows, written = save_branches(prob, branches, target, samples, plots, formats, plot_options)
     if plots:
         from .post.plots import plot_branches
 
-        plot_branches(prob, branches, target)
+        written += [target / n for n in plot_branches(prob, branches, target)]
     best = min(ok, key=lambda b: b.energy)
-    best.result.summary["branches"] = [b.row() for b in branches]
+    best.result.summary["branches"] = rows
     best.result.summary["potential_shape"] = shape
     code = EXIT_OK if len(ok) == len(branches) else EXIT_SOLVE_FAILED
-    return best.result, code
+    return best.result, code, written
 
 
 def _int_list(text: str) -> tuple:
@@ -149,8 +183,13 @@ def cmd_accuracy(args) -> int:
     except ModelNotAvailable as exc:
         print(f"birod: {sc.source}: model: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    report = lambda p: print(f"  {p.scheme:8s} d={p.degree} N={p.intervals:5d}  error {p.error:.2e}  "
-                             f"build {p.build_s:.3f} s  solve {p.solve_s:.3f} s  it {p.iterations} ({p.method})")
+    total, done = len(args.intervals) * len(args.degrees) * len(args.schemes), []
+    print(f"{sc.name}: reference solve, then {total} study points", flush=True)
+
+    def report(p):
+        done.append(p)
+        print(f"  [{len(done)}/{total}] {p.scheme:8s} d={p.degree} N={p.intervals:5d}  error {p.error:.2e}  "
+              f"build {p.build_s:.3f} s  solve {p.solve_s:.3f} s  it {p.iterations} ({p.method})", flush=True)
     guess, title = None, sc.name
     if args.branch is not None:
         guess = _branch_guess(prob, sc, args.branch)
@@ -166,7 +205,9 @@ def cmd_accuracy(args) -> int:
     paths = write_study(points, meta, Path(args.out), title)
     for key, o in measured_orders(points, meta["tolerance"]).items():
         print(f"  order {key}: measured {o['measured']:.2f} (declared {o['declared']})")
-    print("wrote " + ", ".join(str(p) for p in paths))
+    print(f"wrote {len(paths)} files:")
+    for p in paths:
+        print(f"  {p}")
     return EXIT_OK
 
 
@@ -197,6 +238,7 @@ def _branch_guess(prob, sc, k):
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="birod", description="Growing birods as collocation NLPs (IPOPT).")
     ap.add_argument("-v", "--verbose", action="store_true", help="log progress")
+    ap.add_argument("--version", action="version", version=_version(), help="print the version and exit")
     sub = ap.add_subparsers(dest="command", required=True)
     for name, helptext in (("solve", "solve a scene (the embedded default scene if none is given)"),
                            ("validate", "check a scene file and report the first error")):
@@ -207,18 +249,24 @@ def build_parser() -> argparse.ArgumentParser:
         if name == "solve":
             p.add_argument("--out", default="birod-out", help="output directory (default ./birod-out)")
             p.add_argument("--no-plots", action="store_true", help="skip PNG figures")
+            _export_options(p)
     acc = sub.add_parser("accuracy", help="refinement study: error vs wall time over schemes, degrees, meshes")
     acc.add_argument("scene", help="scene YAML file")
-    acc.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE")
+    acc.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
+                     help="override a scene value (validated like the file); repeatable")
     acc.add_argument("--out", default="birod-accuracy", help="output directory (default ./birod-accuracy)")
-    acc.add_argument("--intervals", type=_int_list, default=(8, 16, 32, 64, 128), help="e.g. 8,16,32")
-    acc.add_argument("--degrees", type=_int_list, default=(2, 3, 4, 5), help="e.g. 2,3,4")
-    acc.add_argument("--schemes", type=lambda t: tuple(t.split(",")), default=("legendre", "radau"))
+    acc.add_argument("--intervals", type=_int_list, default=(8, 16, 32, 64, 128),
+                     help="mesh sizes, comma-separated (default 8,16,32,64,128)")
+    acc.add_argument("--degrees", type=_int_list, default=(2, 3, 4, 5),
+                     help="collocation degrees 1..9, comma-separated (default 2,3,4,5)")
+    acc.add_argument("--schemes", type=_scheme_list, default=("legendre", "radau"),
+                     help="collocation schemes, comma-separated: legendre, radau (default both)")
     acc.add_argument("--branch", type=int, metavar="K", help="spatial homogeneous birods: study the "
                      "k-oscillating unloaded branch (0: the lowest-energy helix), found as solve.branches all does")
     sw = sub.add_parser("sweep", help="continuation over one parameter (growth time or any numeric scene value)")
     sw.add_argument("scene", help="scene YAML file (its sweep: block gives the defaults)")
-    sw.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE")
+    sw.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
+                    help="override a scene value (validated like the file); repeatable")
     sw.add_argument("--over", help="NLP parameter or scene key path (default growth.time)")
     sw.add_argument("--from", dest="start", help="first parameter value")
     sw.add_argument("--to", dest="stop", help="last parameter value")
@@ -227,14 +275,83 @@ def build_parser() -> argparse.ArgumentParser:
     grp.add_argument("--milestones", help="comma-separated values to land on exactly, e.g. 1,2.5,4")
     sw.add_argument("--method", help="natural | arclength (passes folds)")
     sw.add_argument("--quantity", help="summary key for the diagram, e.g. reference_curvature_uhat2.mean")
-    sw.add_argument("--max-step", dest="max_step")
-    sw.add_argument("--min-step", dest="min_step")
+    sw.add_argument("--max-step", dest="max_step", metavar="H",
+                    help="largest step in the parameter (default span/10; arclength: in its scaled arc length)")
+    sw.add_argument("--min-step", dest="min_step", metavar="H",
+                    help="smallest step before the sweep gives up (default 1e-6 x span)")
     sw.add_argument("--switch-branches", nargs="?", const="true", metavar="N",
                     help="follow both branches at branch points (all, or the first N)")
     sw.add_argument("--frames", metavar="DIR", help="write one PNG of the shape per accepted step into DIR")
     sw.add_argument("--out", default="birod-sweep", help="output directory (default ./birod-sweep)")
     sw.add_argument("--resume", action="store_true", help="continue an interrupted sweep in --out")
+    _export_options(sw, sweep=True)
+    new = sub.add_parser("new", help="print a commented scene template (redirect it into a file)")
+    new.add_argument("model", choices=("line", "planar", "spatial"), help="birod model (paper Sec. 4, 5, 6-7)")
+    new.add_argument("--example", metavar="NAME", help="which template: line strip|pulled, planar bimetal|ring, "
+                     "spatial helix|cantilever (default the first)")
     return ap
+
+
+def _version() -> str:
+    from . import __version__
+
+    try:
+        import casadi
+
+        return f"birod {__version__} (casadi {casadi.__version__}, Python {sys.version.split()[0]})"
+    except ImportError:
+        return f"birod {__version__}"
+
+
+def _formats(text: str) -> tuple:
+    from .post.export import parse_formats
+
+    try:
+        return parse_formats(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _positive(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        v = float("nan")
+    if not v > 0 or v == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a positive number, found {text!r}")
+    return v
+
+
+def _scheme_list(text: str) -> tuple:
+    vals = tuple(t.strip() for t in text.split(","))
+    bad = [v for v in vals if v not in ("legendre", "radau")]
+    if bad:
+        raise argparse.ArgumentTypeError(f"expected legendre and/or radau, found {text!r}")
+    return vals
+
+
+def _export_options(p, sweep: bool = False) -> None:
+    what = "per accepted step (vtk: vtk/step-NNNNN.vtu + sweep.pvd for ParaView)" if sweep else \
+        "solution.npz, solution.csv (units in the header), solution.vtu (ParaView)"
+    p.add_argument("--format", type=_formats, default=None if sweep else FORMATS, metavar="LIST",
+                   help=f"exports, comma-separated subset of npz,csv,vtk or all: {what} "
+                        f"(default {'npz only (steps.npz)' if sweep else 'all'})")
+    if not sweep:
+        p.add_argument("--exaggerate", type=_positive, default=1.0, metavar="K",
+                       help="draw the sub-rods K times farther from the centreline in shape figures "
+                            "(for a << L; default 1, the true geometry)")
+
+
+def cmd_new(args) -> int:
+    from .templates import template_text
+
+    try:
+        text = template_text(args.model, args.example)
+    except ValueError as exc:
+        print(f"birod: new: --example: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    sys.stdout.write(text)
+    return EXIT_OK
 
 
 def cmd_sweep(args) -> int:
@@ -250,7 +367,7 @@ def main(argv=None) -> int:
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, format="%(message)s")
     try:
         return {"solve": cmd_solve, "validate": cmd_validate, "accuracy": cmd_accuracy,
-                "sweep": cmd_sweep}[args.command](args)
+                "sweep": cmd_sweep, "new": cmd_new}[args.command](args)
     except SceneError as exc:
         print(f"birod: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

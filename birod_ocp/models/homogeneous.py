@@ -184,9 +184,10 @@ def check_enumerable(model):
     return Lf
 
 
-def enumerate_branches(problem, max_k: int = 50) -> list[Branch]:
+def enumerate_branches(problem, max_k: int = 50, progress=None) -> list[Branch]:
     """Every unloaded branch of a homogeneous free-free birod of the problem's length
-    (refuses, BranchesUnsupported, what check_enumerable does not cover)."""
+    (refuses, BranchesUnsupported, what check_enumerable does not cover); progress(branch) is
+    called after each branch (solved or not)."""
     model = problem.model
     Lf = check_enumerable(model)
     L0 = model.L0m
@@ -202,7 +203,7 @@ def enumerate_branches(problem, max_k: int = 50) -> list[Branch]:
 
         return Guess(x=gx, z=guess0.z, w=0.0)
 
-    branches = []
+    branches = _Reported(progress)
     for th_e, kind in ex:  # every extremum of V: constant theta (helices; theta = 0: planar)
         res = problem.solve(guess=seed(lambda s, t=th_e: t + 0 * s))
         branches.append(_branch(problem, res, 0))
@@ -237,7 +238,20 @@ def enumerate_branches(problem, max_k: int = 50) -> list[Branch]:
                     br.status = f"converged to a {_crossings(problem, res, th_m)}-oscillating state"
                     br.result = None
             branches.append(br)
-    return branches
+    return list(branches)
+
+
+class _Reported(list):
+    """A list that calls progress(item) on every append."""
+
+    def __init__(self, progress):
+        super().__init__()
+        self.progress = progress
+
+    def append(self, item):
+        super().append(item)
+        if self.progress is not None:
+            self.progress(item)
 
 
 def _profile(Lf, th_m, amp, L0):
