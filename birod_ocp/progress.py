@@ -33,12 +33,19 @@ class Progress:
                 self.bar.set_postfix_str(text)
             return
         now = time.perf_counter()
-        if self.n == 1 or now - self.last >= self.every_s or (self.total and self.n >= self.total):
-            self.last = now
-            of = f"/{self.total}" if self.total else ""
-            print(f"birod: {self.what}: {self.unit} {self.n}{of} ({now - self.t0:.1f} s){': ' + text if text else ''}",
-                  file=self.stream, flush=True)
+        self.text = text
+        if self.n == 1 or now - self.last >= self.every_s or (self.total and self.n == self.total):
+            self._line(now)
+
+    def _line(self, now: float) -> None:
+        self.last, self.printed = now, self.n
+        of = f"/{self.total}" if self.total and self.n <= self.total else ""
+        print(f"birod: {self.what}: {self.unit} {self.n}{of} ({now - self.t0:.1f} s)"
+              f"{': ' + self.text if self.text else ''}", file=self.stream, flush=True)
 
     def close(self) -> None:
+        """Close the bar, or print the last item's line if it was not printed."""
         if self.bar is not None:
             self.bar.close()
+        elif self.n and getattr(self, "printed", 0) != self.n:
+            self._line(time.perf_counter())

@@ -53,3 +53,28 @@ def quantity_unit(key: str, length: str = "m", force: str = "N") -> str:
     if parts[0] == "youngs_modulus_effective":
         return f"{force}/{length}^2"
     return format_unit(_SUMMARY.get(parts[0]), length, force)
+
+
+# the default sweep quantity of each model: what a researcher plots against the parameter
+DEFAULT_SWEEP_QUANTITY = {"line": "current_length", "planar": "end_angle", "spatial": "theta.max"}
+
+
+def parameter_unit(over: str, scene) -> str:
+    """Unit of a swept scene value or NLP parameter ('' if it has none we know)."""
+    u = scene.data["units"]
+    L, F = u["length"], u["force"]
+    last = over.split(".")[-1].split("[")[0]
+    if over in ("growth.time", "t"):
+        thermal = any((scene.data["growth"].get(k) or {}).get("form") == "thermal" for k in ("minus", "plus"))
+        return u["temperature"] if thermal else ""  # thermal growth: t is the temperature change
+    if "force" in over and "loads" in over:
+        return f"{F}/{L}"
+    if "moment" in over and "loads" in over:
+        return F
+    return {"force": F, "moment": f"{F} {L}", "length": L, "distance": L, "position": L, "angle": "rad",
+            "stretch": "-", "bend": f"{F} {L}^2", "bend2": f"{F} {L}^2", "twist": f"{F} {L}^2",
+            "youngs_modulus": f"{F}/{L}^2"}.get(last, "")
+
+
+def axis_label(name: str, unit: str) -> str:
+    return f"{name} [{unit}]" if unit else name

@@ -34,15 +34,11 @@ def flag_overrides(args) -> list:
     return out
 
 
-def _progress(total):
-    """A tqdm bar on stderr when it is a terminal (and tqdm is installed), else None."""
-    if not sys.stderr.isatty():
-        return None
-    try:
-        from tqdm import tqdm
-    except ImportError:
-        return None
-    return tqdm(total=total, file=sys.stderr, unit="step", dynamic_ncols=True)
+def _progress(total, what: str = "sweep"):
+    """A tqdm bar on stderr when it is a terminal, else a log line every 10 s (progress.py)."""
+    from ..progress import Progress
+
+    return Progress(total, what, unit="step")
 
 
 def cmd_sweep(args) -> int:
@@ -66,12 +62,11 @@ def cmd_sweep(args) -> int:
         print(f"birod: {scene.source}: model: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     spec = s.spec
-    bar = _progress(len(spec.targets()) + 1 if spec.method == "natural" else None)
+    bar = _progress(None)  # the step count is not known in advance (steps adapt)
     try:
         for step in s:
             if bar is not None:
-                bar.update(1)
-                bar.set_postfix_str(f"{spec.over}={step.parameter:.6g} branch {step.branch} it {step.iterations}")
+                bar.update(f"{spec.over}={step.parameter:.6g} branch {step.branch} it {step.iterations}")
     except CheckpointMismatch as exc:
         print(f"birod: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -91,5 +86,22 @@ def cmd_sweep(args) -> int:
         if res.steps:
             print(f"birod: the {len(res.steps)} accepted steps are in {out}; after changing the settings "
                   "rerun without --resume (or with --resume if nothing changed)", file=sys.stderr)
-    print(f"wrote {out / 'sweep.csv'}")
+    _exports(out, scene, res, getattr(args, "format", None))
     return EXIT_OK if res.success else EXIT_FAILED
+
+
+def _exports(out: Path, scene, res, formats) -> None:
+    """VTK (vtk/step-NNNNN.vtu + sweep.pvd) / CSV per accepted step (post/export.py), the manifest
+    and the list of every file written (default formats npz,vtk: steps.npz is always written)."""
+    from ..cli import _report_written
+    from ..post.export import write_sweep_exports
+
+    formats = formats or ("npz", "vtk")
+    write_sweep_exports(out, scene, res.steps, formats)
+    files = [p for p in out.glob("*") if p.is_file() and p.name != "manifest.json" and not p.name.startswith(".")]
+    for sub in ("steps", "vtk", "csv"):
+        files += sorted((out / sub).glob("*")) if (out / sub).is_dir() else []
+    frames = getattr(res.spec, "frames", None)
+    _report_written(out, sorted(files), kind="sweep")
+    if frames:
+        print(f"frames: {frames}")

@@ -276,7 +276,7 @@ class Sweep:
             self.store.write_table(rows, columns(rows))
             self.store.write_steps_npz(self._samples)
             if self.scene.data["outputs"]["plots"]:
-                plot_bifurcation(self.steps, self.events, self.spec, self.store.dir / "bifurcation.png")
+                plot_bifurcation(self.steps, self.events, self.spec, self.store.dir / "bifurcation.png", self.scene)
         report = {"status": self.status, "success": self.status == "success", "message": self.message,
                   "scene": self.scene.name, "over": self.spec.over, "spec": self.spec.fingerprint(),
                   "quantity": self.spec.quantity or "solution_norm", "steps": len(self.steps),

@@ -6,19 +6,25 @@ from pathlib import Path
 
 import numpy as np
 
-from .records import quantity_value
+from .records import flatten, quantity_value
 
 __all__ = ["plot_bifurcation"]
 MARKERS = {"fold": ("x", "tab:red", "fold"), "branch_point": ("o", "k", "branch point")}
 
 
-def plot_bifurcation(steps: list, events: list, spec, path: Path) -> Path:
+def plot_bifurcation(steps: list, events: list, spec, path: Path, scene=None) -> Path:
+    """scene (optional): the default quantity of its model (post/units.py DEFAULT_SWEEP_QUANTITY,
+    when spec.quantity is unset), units on both axes and its name in the title."""
     import matplotlib
 
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
-    q = spec.quantity or "solution_norm"
+    from ..post.units import DEFAULT_SWEEP_QUANTITY, axis_label, parameter_unit, quantity_unit
+
+    q = spec.quantity or (DEFAULT_SWEEP_QUANTITY.get(scene.model) if scene is not None else None) or "solution_norm"
+    if scene is not None and q != "solution_norm" and steps and q not in flatten(steps[0].summary):
+        q = "solution_norm"  # the model's default is not in this summary
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
     for b in sorted({s.branch for s in steps}):
         pts = [s for s in steps if s.branch == b]
@@ -39,9 +45,16 @@ def plot_bifurcation(steps: list, events: list, spec, path: Path) -> Path:
         ax.plot([ev["parameter"]], [v], marker, color=color, ms=9, mfc="none", mew=2,
                 label=None if label in shown else label)
         shown.add(label)
-    ax.set_xlabel(spec.over)
-    ax.set_ylabel(q)
-    ax.set_title(f"sweep over {spec.over} ({spec.method})")
+    if scene is not None:
+        u = scene.data["units"]
+        ax.set_xlabel(axis_label(spec.over, parameter_unit(spec.over, scene)))
+        ax.set_ylabel(axis_label(q, "- (RMS of the scaled unknowns)" if q == "solution_norm"
+                                 else quantity_unit(q, u["length"], u["force"])))
+        ax.set_title(f"{scene.name}: sweep over {spec.over} ({spec.method})")
+    else:
+        ax.set_xlabel(spec.over)
+        ax.set_ylabel(q)
+        ax.set_title(f"sweep over {spec.over} ({spec.method})")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
