@@ -13,7 +13,8 @@ solution.vtu   VTK unstructured grid (meshio): the points of the minus rod, the 
                r^- -> r^+ (the chord a c1 at each sample). Point data: every sample array at the
                point's sample (so a centreline point carries N3, theta, ...), plus `part`
                (0 minus, 1 plus, 2 centreline), `sample` (index 0..m-1) and the curve's own
-               `tension` (n3^-, n3^+, N3) and `stretch` (alpha^-, alpha^+, alpha). Cell data:
+               `tension` (n3^-, n3^+, N3) and `stretch` (alpha^-, alpha^+, alpha); NaN where
+               the model has no such array (a spatial birod has no single N3 or alpha). Cell data:
                `part` (0 minus, 1 plus, 2 centreline, 3 spoke). In ParaView: Threshold on
                `part` to show one rod; Tube to give the polylines a thickness.
 sweep.pvd      <Collection> of DataSet timestep=parameter file=vtk/step-NNNNN.vtu, one per step
