@@ -285,6 +285,8 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--out", default="birod-sweep", help="output directory (default ./birod-sweep)")
     sw.add_argument("--resume", action="store_true", help="continue an interrupted sweep in --out")
     _export_options(sw, sweep=True)
+    sw.add_argument("--animate", action="store_true",
+                    help="write DIR/sweep.gif: the shape at every step of branch 0 (planar, spatial)")
     new = sub.add_parser("new", help="print a commented scene template (redirect it into a file)")
     new.add_argument("model", choices=("line", "planar", "spatial"), help="birod model (paper Sec. 4, 5, 6-7)")
     new.add_argument("--example", metavar="NAME", help="which template: line strip|pulled, planar bimetal|ring, "

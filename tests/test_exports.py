@@ -110,7 +110,8 @@ def test_cli_format_error_names_the_option(tmp_path, capsys):
 
 def test_sweep_writes_a_vtu_per_step_and_a_pvd(tmp_path, capsys):
     out = tmp_path / "sw"
-    assert main(["sweep", "configs/sweep-bimetal.yaml", "--out", str(out), "--steps", "2", "--to", "50"]) == 0
+    assert main(["sweep", "configs/sweep-bimetal.yaml", "--out", str(out), "--steps", "2", "--to", "50",
+                 "--animate"]) == 0
     text = capsys.readouterr().out
     with open(out / "sweep.csv") as fh:
         rows = list(csv.DictReader(fh))
@@ -127,6 +128,10 @@ def test_sweep_writes_a_vtu_per_step_and_a_pvd(tmp_path, capsys):
         assert np.array_equal(mesh.point_data["theta"][part == 2], steps[f"{i}/theta"])
         assert f"step-{i:05d}.vtu" in text  # the final lines list every file
     assert "sweep.pvd" in text and "manifest.json" in text
+    from PIL import Image  # a matplotlib dependency
+
+    with Image.open(out / "sweep.gif") as gif:  # one frame per accepted step of branch 0
+        assert gif.n_frames == len(rows)
 
 
 def test_exaggerate_scales_the_drawn_separation():

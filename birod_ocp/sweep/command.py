@@ -86,11 +86,11 @@ def cmd_sweep(args) -> int:
         if res.steps:
             print(f"birod: the {len(res.steps)} accepted steps are in {out}; after changing the settings "
                   "rerun without --resume (or with --resume if nothing changed)", file=sys.stderr)
-    _exports(out, scene, res, getattr(args, "format", None))
+    _exports(out, scene, res, getattr(args, "format", None), getattr(args, "animate", False))
     return EXIT_OK if res.success else EXIT_FAILED
 
 
-def _exports(out: Path, scene, res, formats) -> None:
+def _exports(out: Path, scene, res, formats, animate: bool = False) -> None:
     """VTK (vtk/step-NNNNN.vtu + sweep.pvd) / CSV per accepted step (post/export.py), the manifest
     and the list of every file written (default formats npz,vtk: steps.npz is always written)."""
     from ..cli import _report_written
@@ -98,6 +98,14 @@ def _exports(out: Path, scene, res, formats) -> None:
 
     formats = formats or ("npz", "vtk")
     write_sweep_exports(out, scene, res.steps, formats)
+    if animate:
+        from ..post.animate import ANIMATED_MODELS, animate_sweep
+
+        if scene.model in ANIMATED_MODELS and animate_sweep(out, scene, res.steps, label=res.spec.over) is None:
+            print(f"birod: {scene.name}: no step of branch 0 to animate", file=sys.stderr)
+        elif scene.model not in ANIMATED_MODELS:
+            print(f"birod: --animate: a {scene.model} birod has no shape to draw (planar or spatial only)",
+                  file=sys.stderr)
     files = [p for p in out.glob("*") if p.is_file() and p.name != "manifest.json" and not p.name.startswith(".")]
     for sub in ("steps", "vtk", "csv"):
         files += sorted((out / sub).glob("*")) if (out / sub).is_dir() else []
