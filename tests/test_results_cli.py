@@ -137,6 +137,16 @@ def test_argument_errors_name_their_option(tmp_path, capsys):
         assert f"argument {opt}" in capsys.readouterr().err
 
 
+def test_sweep_flag_errors_name_the_flag(tmp_path, capsys):
+    for argv, flag in ((["--from", "abc"], "--from"), (["--max-step", "-1"], "--max-step"),
+                       (["--quantity", "nope"], "--quantity")):
+        assert main(["sweep", "configs/sweep-bimetal.yaml", "--out", str(tmp_path / "o")] + argv) == 2
+        assert f"argument {flag}: sweep." in capsys.readouterr().err
+    # the same bad value from --set is reported as an override, not as a flag
+    assert main(["sweep", "configs/sweep-bimetal.yaml", "--out", str(tmp_path / "o"), "--set", "sweep.from=abc"]) == 2
+    assert "<--set>: sweep.from" in capsys.readouterr().err
+
+
 def test_progress_lines_off_a_terminal():
     from birod_ocp.progress import Progress
 

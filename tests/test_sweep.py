@@ -243,7 +243,9 @@ def test_cli_sweep_bad_input_exit_2_nothing_written(tmp_path, capsys, args, keyp
     out = tmp_path / "o"
     code = main(["sweep", str(ROOT / "configs" / "sweep-buckling.yaml"), "--to", "2", "--out", str(out)] + args)
     err = capsys.readouterr().err
-    assert code == 2 and keypath in err and "<--set>" in err
+    # a value from a flag is reported with the flag (issue 18), one from --set as an override
+    by_flag = "--set" not in args
+    assert code == 2 and keypath in err and (("argument --" in err) if by_flag else ("<--set>" in err))
     assert not out.exists()
 
 

@@ -41,7 +41,33 @@ def _progress(total, what: str = "sweep"):
     return Progress(total, what, unit="step")
 
 
+FLAGS = {"over": "--over", "from": "--from", "to": "--to", "steps": "--steps", "milestones": "--milestones",
+         "method": "--method", "quantity": "--quantity", "max_step": "--max-step", "min_step": "--min-step",
+         "switch_branches": "--switch-branches", "frames": "--frames"}
+
+
 def cmd_sweep(args) -> int:
+    """The sweep command; an error in a value that came from a flag names the flag (exit 2)."""
+    from ..errors import SceneError
+
+    try:
+        return _cmd_sweep(args)
+    except SceneError as exc:
+        raise flag_error(exc, args) from None
+
+
+def flag_error(exc, args):
+    """A SceneError at sweep.<key> whose value came from a flag, relabelled with that flag."""
+    from ..errors import SceneError
+
+    key = exc.keypath.split(".", 1)[1].split("[")[0] if exc.keypath.startswith("sweep.") else None
+    given = {f"sweep.{k}" for k in FLAGS} & {o.split("=", 1)[0] for o in flag_overrides(args)}
+    if key in FLAGS and exc.source == "<--set>" and f"sweep.{key}" in given:
+        return SceneError(f"argument {FLAGS[key]}", exc.keypath, exc.expected, exc.found, hint=exc.hint)
+    return exc
+
+
+def _cmd_sweep(args) -> int:
     from ..errors import SceneError
     from ..problem import ModelNotAvailable
     from ..scene import load_scenes
