@@ -6,6 +6,7 @@ examples, which compose their own figures from it.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
@@ -24,17 +25,16 @@ def plot_result(problem, result, data: dict, out_dir: Path, title: str | None = 
     """title: the scene label of the figures (default the scene name); exaggerate: the sub-rods'
     distance from the centreline drawn K times larger in shape figures (K = 1: true geometry)."""
     fn = PLOTTERS.get(problem.scene.model)
-    if not fn:
-        return []
-    global _TITLE, _EXAGGERATE
-    _TITLE, _EXAGGERATE = title, float(exaggerate)
-    try:
-        return fn(problem, result, data, Path(out_dir))
-    finally:
-        _TITLE, _EXAGGERATE = None, 1.0
+    opts = PlotOptions(title or problem.scene.name, float(exaggerate))
+    return fn(problem, result, data, Path(out_dir), opts) if fn else []
 
 
-_TITLE, _EXAGGERATE = None, 1.0  # set for one plot_result call
+@dataclass(frozen=True)
+class PlotOptions:
+    """name: the scene label in titles (a branch: 'scene, helix-0-left'); exaggerate: K of
+    draw_shape / draw_shape3d."""
+    name: str
+    exaggerate: float = 1.0
 
 
 # -- shared helpers ------------------------------------------------------------------------------
@@ -94,8 +94,6 @@ def save_figure(fig, path, dpi: int = 120, tight: bool = True) -> Path:
 
 
 def _save(fig, out_dir: Path, name: str, title: str) -> list[str]:
-    if _TITLE:  # a branch: "scene, branch" instead of the scene name
-        title = title.replace(title.split(":", 1)[0], _TITLE, 1)
     fig.suptitle(title)
     save_figure(fig, Path(out_dir) / name)
     return [name]
@@ -120,7 +118,7 @@ def draw_shape(ax, data: dict, length_unit: str, label: str = "", legend: bool =
     marked with a dot. `label` prefixes the legend entries (e.g. the value of a swept parameter).
     exaggerate K: the sub-rods drawn at K times their distance from the centreline (a << L).
     """
-    k = _EXAGGERATE if exaggerate is None else float(exaggerate)
+    k = 1.0 if exaggerate is None else float(exaggerate)
     pre = f"{label}: " if label else ""
     sep = f" (separation x{k:g})" if k != 1 else ""
     ax.plot(data["x"], data["y"], label=f"{pre}birod centreline", **BIROD)
@@ -137,7 +135,7 @@ def draw_shape(ax, data: dict, length_unit: str, label: str = "", legend: bool =
 
 
 # -- models --------------------------------------------------------------------------------------
-def _line(problem, result, data, out_dir):
+def _line(problem, result, data, out_dir, opts):
     Lu, Fu = _units(problem)
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
     xlabel = f"initial arc length $S_0^-$ [{Lu}]"
@@ -147,15 +145,15 @@ def _line(problem, result, data, out_dir):
     _curves(a2, data["s0"], [(data["alpha"], BIROD, r"birod $\alpha$"), (data["alpha_minus"], MINUS, r"$\alpha^-$"),
                              (data["alpha_plus"], PLUS, r"$\alpha^+$")],
             xlabel, "elastic stretch [-]", "Stretches (4.2)", scale=1.0)
-    return _save(fig, out_dir, "line.png", f"{problem.scene.name}: line birod, status {result.status}")
+    return _save(fig, out_dir, "line.png", f"{opts.name}: line birod, status {result.status}")
 
 
-def _planar(problem, result, data, out_dir):
+def _planar(problem, result, data, out_dir, opts):
     """shape.png: centrelines (3.16); stresses.png: tensions (3.26) and moments (3.27) vs S."""
     Lu, Fu = _units(problem)
-    name = problem.scene.name
+    name = opts.name
     fig, ax = plt.subplots(figsize=(6, 5))
-    draw_shape(ax, data, Lu)
+    draw_shape(ax, data, Lu, exaggerate=opts.exaggerate)
     files = _save(fig, out_dir, "shape.png", f"{name}: planar birod, status {result.status}")
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
     xlabel = f"birod reference arc length $S$ [{Lu}]"
@@ -173,7 +171,7 @@ def draw_shape3d(ax, data: dict, length_unit: str, spokes: int = 24, exaggerate:
     exaggerate K: both rods drawn K times farther from their midline (r^- + r^+)/2."""
     import numpy as np
 
-    k = _EXAGGERATE if exaggerate is None else float(exaggerate)
+    k = 1.0 if exaggerate is None else float(exaggerate)
     mid = tuple(0.5 * (np.asarray(data[f"{c}_minus"]) + np.asarray(data[f"{c}_plus"])) for c in "xyz")
     rm, rp = _separated(data, "minus", mid, k, "xyz"), _separated(data, "plus", mid, k, "xyz")
     sep = f" (separation x{k:g})" if k != 1 else ""
@@ -192,12 +190,12 @@ def draw_shape3d(ax, data: dict, length_unit: str, spokes: int = 24, exaggerate:
     ax.legend(fontsize="small")
 
 
-def _spatial(problem, result, data, out_dir):
+def _spatial(problem, result, data, out_dir, opts):
     """shape3d.png: both sub-rods and spokes; theta.png: theta and U along s0."""
     Lu, _ = _units(problem)
-    name = problem.scene.name
+    name = opts.name
     fig = plt.figure(figsize=(6, 6))
-    draw_shape3d(fig.add_subplot(projection="3d"), data, Lu)
+    draw_shape3d(fig.add_subplot(projection="3d"), data, Lu, exaggerate=opts.exaggerate)
     files = _save(fig, out_dir, "shape3d.png", f"{name}: 3D birod, status {result.status}")
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
     xlabel = f"initial arc length $S_0^-$ [{Lu}]"
