@@ -170,3 +170,14 @@ def test_designed_yaml_and_cli(tmp_path):
                  ["--set", "design.objective=[{term: profile, quantity: uhat3}]"]):
         code = main(["design", str(CFG / "design-growth-profile.yaml"), "--out", str(bad)] + args)
         assert code == 2 and not bad.exists(), args
+
+
+def test_design_examples_run(tmp_path):
+    from examples_loader import load_example as load
+
+    path, roots, res = load("design_open_biring").main(tmp_path)
+    assert path.stat().st_size > 0 and len(roots) == 2 and res.success
+    path, growth, mismatch, res = load("design_growth_profile").main(tmp_path)
+    # the designed reference curvature equals the target away from the segment ends (samples at
+    # the jumps excluded): a constant per segment, to the design's tolerance
+    assert path.stat().st_size > 0 and res.success and mismatch < 1e-8

@@ -118,8 +118,8 @@ class DesignNLP:
         self.ubx = np.concatenate([tr.ubx, qub, np.full(self.ne, np.inf)])
         self.groups, self.term_labels, self.targets = built.groups, list(built.terms), built.targets
         self.epi_rows = built.epi_rows
-        self.pure_target = all(k.split(":")[1] in TARGET_TERMS for k in built.terms) and \
-            not any(v.smoothness for v in spec.variables)
+        self.pure_target = spec.targets == "required" and \
+            all(k.split(":")[1] in TARGET_TERMS for k in built.terms) and not any(v.smoothness for v in spec.variables)
         self.fns = ca.Function("design_eval", [x], [J, gd, P] + [Jk for _, Jk in built.terms.values()])
         self.kkt_fn = ca.Function("kkt", [x], [ca.gradient(J, x), ca.jacobian(self.nlp["g"], x)])
         opts = dict(problem.solver.opts)

@@ -18,8 +18,9 @@
       starts: 1                        # multistart: the given start(s), then seeded random ones
       seed: 0
       hessian: exact                   # exact | lbfgs
-      target_tolerance: 1.0e-6         # a pure target design succeeds only if every target's relative
-                                       # RMS error sqrt(J) (design/terms.py) is below this
+      targets: required                # required: a pure target design succeeds only if every target's
+                                       # relative RMS error sqrt(J) (design/terms.py) is below
+      target_tolerance: 1.0e-6         # target_tolerance; best_fit: the closest design is the answer
       kkt_tolerance: 1.0e-6            # stationarity of the Lagrangian, relative (see nlp.py)
 
 `quantity` names any output of the model (the keys of solution.npz: planar `x`, `y`, `theta`,
@@ -72,6 +73,7 @@ class DesignSpec:
     hessian: str = "exact"
     target_tolerance: float = 1e-6
     kkt_tolerance: float = 1e-6
+    targets: str = "required"
     raw: dict = field(default_factory=dict, repr=False)
 
 
@@ -196,7 +198,7 @@ def parse_design(scene, overrides: dict | None = None) -> DesignSpec:
     if not block:
         fail("", "a design: block with variables and an objective (README: Design)", "no design block")
     allowed = {"variables", "objective", "constraints", "starts", "seed", "hessian", "target_tolerance",
-               "kkt_tolerance"}
+               "kkt_tolerance", "targets"}
     for k in block:
         if k not in allowed:
             fail(str(k), "one of " + ", ".join(sorted(allowed)), f"unknown key {k!r}")
@@ -220,4 +222,7 @@ def parse_design(scene, overrides: dict | None = None) -> DesignSpec:
     kt = _number(fail, "kkt_tolerance", block.get("kkt_tolerance", 1e-6))
     if tt <= 0 or kt <= 0:
         fail("target_tolerance" if tt <= 0 else "kkt_tolerance", "a number > 0", describe(min(tt, kt)))
-    return DesignSpec(variables, objective, constraints, starts, seed, hessian, tt, kt, block)
+    targets = block.get("targets", "required")
+    if targets not in ("required", "best_fit"):
+        fail("targets", "required | best_fit", describe(targets))
+    return DesignSpec(variables, objective, constraints, starts, seed, hessian, tt, kt, targets, block)

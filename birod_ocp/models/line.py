@@ -280,4 +280,5 @@ SPEC = ModelSpec(
         end_kinds={"fixed": {"position": None}, "free": {"force": 0.0}}, end_requires_one=True),
     checks=(_check_extensible, _check_held),
     figures=("tensions",),
-    centrelines={"birod": ("r",), "minus": ("r",), "plus": ("r",)})
+    centrelines={"birod": ("r",), "minus": ("r",), "plus": ("r",)},
+    sweep_quantity="current_length", templates=("strip", "pulled"))

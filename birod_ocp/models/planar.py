@@ -457,4 +457,5 @@ SPEC = ModelSpec(
                              "glue": "rigid"}),
     checks=(_check_rods, _check_ring),
     figures=("shape", "stresses"), frame="shape",
-    centrelines={"birod": ("x", "y"), "minus": ("x_minus", "y_minus"), "plus": ("x_plus", "y_plus")})
+    centrelines={"birod": ("x", "y"), "minus": ("x_minus", "y_minus"), "plus": ("x_plus", "y_plus")},
+    sweep_quantity="end_angle", templates=("bimetal", "ring"))

@@ -332,4 +332,5 @@ SPEC = ModelSpec(
     branches=Branches(check=homogeneous.check_enumerable, enumerate=homogeneous.enumerate_branches,
                       classify=homogeneous.classify_potential, potential=homogeneous.potential),
     centrelines={"birod": ("x_minus", "y_minus", "z_minus"), "minus": ("x_minus", "y_minus", "z_minus"),
-                 "plus": ("x_plus", "y_plus", "z_plus")})
+                 "plus": ("x_plus", "y_plus", "z_plus")},
+    sweep_quantity="theta.max", templates=("helix", "cantilever"))

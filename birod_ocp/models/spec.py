@@ -110,7 +110,12 @@ class ModelSpec:
     frame           the figure drawn per accepted sweep step, or None (no shape to draw)
     branches        Branches capability or None
     centrelines     {'birod' | 'minus' | 'plus': output names of that centreline's coordinates}
-                    (design targets and shape plots)
+                    (design targets, shape plots, VTK exports, animations; 3 names: a 3D model;
+                    the same names for 'birod' and 'minus': the birod's own line is between them)
+    sweep_quantity  the summary key a sweep plots by default (what a researcher plots against
+                    the parameter)
+    templates       the `birod new` templates (birod_ocp/templates/<name>-<template>.yaml), the
+                    first being the default
     """
 
     name: str
@@ -123,6 +128,8 @@ class ModelSpec:
     frame: str | None = None
     branches: Branches | None = None
     centrelines: dict = field(default_factory=dict)
+    sweep_quantity: str | None = None
+    templates: tuple = ()
 
     def check_built(self, scene, model) -> None:
         for check in self.built_checks:
