@@ -43,9 +43,9 @@ def scene_for(K: int):
 def black_box(sc, J_star: float):
     """SLSQP over forward solves; returns (wall s to J <= J*(1+1e-6) or None, final J, solves, wall)."""
     spec = parse_design(sc)
-    doc = rewrite_document(sc.raw, spec.variables)
+    doc, local = rewrite_document(sc.raw, spec.variables, local=True)
     t0 = time.perf_counter()
-    prob = Problem(build_scene(doc, sc.source))
+    prob = Problem(build_scene(doc, sc.source), local=local)  # the same one-parameter-per-interval model
     dn = DesignNLP(prob, spec, None)  # only to evaluate the same objective at a forward solution
     names = spec.variables[0].names
     state = {"guess": None, "solves": 0, "hit": None}
@@ -94,8 +94,9 @@ def main():
              "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         ratio = (r["bb_hit_s"] / r["design_wall_s"]) if r["bb_hit_s"] else float("nan")
+        hit = f"{r['bb_hit_s']:.2f}" if r["bb_hit_s"] else "not reached"
         lines.append(f"| {r['K']} | {r['J*']:.6g} | {r['ipopt_iter']} | {r['ipopt_s']:.3f} | {r['per_iter_ms']:.1f} | "
-                     f"{r['design_wall_s']:.2f} | {r['bb_hit_s'] if r['bb_hit_s'] else 'not reached'} "
+                     f"{r['design_wall_s']:.2f} | {hit} "
                      f"(final J {r['bb_J']:.3g}) | {r['bb_solves']} | {ratio:.1f}x | "
                      f"{r['design_wall_s'] / r['forward_s']:.1f} |")
     lines += ["", "Both sides start from the same design (all segments 1.0), use the same built model, bounds and "

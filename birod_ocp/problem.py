@@ -2,6 +2,7 @@
 parameters and warm starts (sweeps and design drive this object, not the physics)."""
 from __future__ import annotations
 
+import dataclasses
 import logging
 from dataclasses import dataclass
 
@@ -28,13 +29,16 @@ class Problem:
     >>> res2 = prob.solve(p={"t": 2.0}, guess=res)   # new growth time, primal-dual warm start
     """
 
-    def __init__(self, scene, mesh=None, parameters=()):
+    def __init__(self, scene, mesh=None, parameters=(), local=None):
         self.spec = registry.spec(scene.model)  # the model's plug-in declaration (models/registry.py)
         keys = [k for k in map(canonical, parameters) if k != "t" and k not in scene.parameters]
         if keys:  # key paths a driver varies: NLP parameters of this build (scene/parameters.py)
             scene = scene.with_parameters(keys)
         self.scene = scene
         self._mesh_arg = mesh
+        if local:  # piecewise-constant parameters (colloc/bvp.py): declared on the scene the model reads
+            scene = dataclasses.replace(scene, local=tuple((n, tuple(v)) for n, v in dict(local).items()))
+            self.scene = scene
         self.model = self.spec.model(scene)
         self.bvp = self.model.bvp_cached
         opts = scene.data["solve"]
@@ -54,7 +58,8 @@ class Problem:
     def problem_spec(self) -> "ProblemSpec":
         """What rebuilds this problem in another process (picklable; see ProblemSpec)."""
         return ProblemSpec(self.scene, tuple(n for n in self.bvp.p_names if n != "t"),
-                           None if self._mesh_arg is None else tuple(np.asarray(self._mesh_arg, float)))
+                           None if self._mesh_arg is None else tuple(np.asarray(self._mesh_arg, float)),
+                           tuple(self.scene.local))
 
     def parameters(self, p=None) -> np.ndarray:
         """The NLP parameter vector (ordered as parameter_names) at the scene's values updated by
@@ -193,10 +198,11 @@ class ProblemSpec:
     scene: object
     parameters: tuple = ()
     mesh: tuple | None = None
+    local: tuple = ()  # ((local parameter, (its segment parameters, ...)), ...)
 
     def build(self) -> "Problem":
         return Problem(self.scene, mesh=None if self.mesh is None else np.asarray(self.mesh, float),
-                       parameters=self.parameters)
+                       parameters=self.parameters, local=dict(self.local))
 
 
 def solve_scene(scene) -> tuple[Problem, SolveResult]:

@@ -120,9 +120,9 @@ def test_reduced_gradient_against_finite_differences(name, values):
     from birod_ocp.scene.loader import build_scene
 
     spec = parse_design(sc)
-    doc = profiles.rewrite_document(sc.raw, spec.variables)
+    doc, local = profiles.rewrite_document(sc.raw, spec.variables, local=True)
     prob = Problem(build_scene(doc, sc.source), parameters=[n for v in spec.variables for n in v.names
-                                                           if "." in n and not v.segments])
+                                                           if "." in n and not v.segments], local=local)
     dn = DesignNLP(prob, spec, None)
     for vals in values:
         J, g = dn.reduced_gradient(vals)

@@ -48,7 +48,7 @@ def local_indicators(solver: Solver, result) -> np.ndarray:
     s = (mesh[:-1, None] + h[:, None] * tau[None, :]).ravel()
     m = s.size
     f, _ = solver._fh.map(m)(tr.x(s), tr.z(s), np.tile(np.reshape(tr.w, (-1, 1)), (1, m)),
-                             np.tile(np.reshape(result.p, (-1, 1)), (1, m)), s)
+                             solver.bvp.p_at(result.p, s), s)
     delta = np.abs(tr.x(s, derivative=True) - np.array(f)) / b.x_scale[:, None]
     return delta.reshape(b.nx, -1, d + 1).max(axis=(0, 2)) * h
 

@@ -7,7 +7,12 @@ On the normalised coordinate s in [0, 1]:
     0     = r(x(0), x(1), w, p)       boundary conditions (nr = nx + nw for a square system)
 
 x are states, z algebraic unknowns, w unknown constants (e.g. a uniform growth ratio g^-), p
-parameters fixed per solve (growth time t, loads, design values). Optional: objective
+parameters fixed per solve (growth time t, loads, design values). A *local* parameter is
+piecewise constant in s: on K equal segments of [0, 1] it takes the values of K other
+parameters (`local`: (index of the local parameter, (indices of its K segment values))); every
+place that evaluates f, h or outputs at points s uses `p_at(p, s)`, and the mesh has the segment
+ends as mesh points, so an interval sees one segment value (designed growth profiles: the
+interval's expression then depends on one parameter, not on all K). Optional: objective
 terminal(xa, xb, w, p) + int_0^1 quad ds, and path inequalities lb <= c(x, z, w, p, s) <= ub.
 
 Scales are the nominal magnitudes of each unknown and residual, chosen by the model from the
@@ -67,6 +72,7 @@ class BVP:
     c: ca.SX | None = None
     c_lb: np.ndarray | None = None
     c_ub: np.ndarray | None = None
+    local: tuple = ()
 
     def __post_init__(self):
         self.nx, self.nz, self.nw, self.np = (v.numel() for v in (self.x, self.z, self.w, self.p))
@@ -90,6 +96,33 @@ class BVP:
         if self.nc:
             self.c_lb = _arr(self.c_lb, self.nc, -np.inf)
             self.c_ub = _arr(self.c_ub, self.nc, np.inf)
+
+    def selection(self, sigma) -> ca.DM:
+        """Sparse (np m, np) 0/1 matrix A with reshape(A p, np, m)[:, i] = the parameters at
+        sigma_i (column-major): p itself, each local parameter replaced by the value of the segment
+        containing sigma_i: k = ceil(K (sigma - 1e-9)) - 1 in [0, K - 1], a segment end belonging
+        to the left segment, as the expression sum_k (c_k - c_k-1) step(s0 - s_k - 1e-9 L) of the
+        same profile does (design/profiles.py)."""
+        sigma = np.atleast_1d(np.asarray(sigma, float))
+        m, n = sigma.size, self.np
+        src = np.tile(np.arange(n), (m, 1))  # (m, n): which entry of p each slot takes
+        for j, seg in self.local:
+            k = np.ceil(len(seg) * (sigma - 1e-9)).astype(int) - 1
+            src[:, j] = np.asarray(seg)[np.clip(k, 0, len(seg) - 1)]
+        rows = np.arange(m * n)
+        return ca.DM(ca.Sparsity.triplet(m * n, n, rows.tolist(), src.ravel().tolist()), 1.0)
+
+    def p_at(self, p, sigma):
+        """Parameter vectors at the points sigma (m,): numeric p (np,) -> array (np, m); a CasADi
+        p (np, 1) -> (np, m) expression. Without local parameters p is repeated."""
+        sigma = np.atleast_1d(np.asarray(sigma, float))
+        m = sigma.size
+        if isinstance(p, (ca.MX, ca.SX)):
+            return ca.repmat(p, 1, m) if not self.local else ca.reshape(ca.mtimes(self.selection(sigma), p), self.np, m)
+        p = np.asarray(p if p is not None else [], float).reshape(-1)
+        if not self.local:
+            return np.tile(p.reshape(-1, 1), (1, m))
+        return np.array(ca.reshape(ca.mtimes(self.selection(sigma), ca.DM(p)), self.np, m))
 
     @property
     def is_square(self) -> bool:

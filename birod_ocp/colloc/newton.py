@@ -80,7 +80,7 @@ class NewtonSystem:
         Xc, Zc, XN, _ = tr.unpack_fn(V)
         Wc = tr.w_blocks
         s0m, hm = ca.DM(tr.mesh[:-1]).T, ca.DM(np.diff(tr.mesh)).T
-        Jl = loc(Xc, Zc, Wc, P, s0m, hm)
+        Jl = loc(Xc, Zc, Wc, tr.P_intervals, s0m, hm)  # per-interval parameters (local ones: bvp.p_at)
         xa, xb, W0 = Xc[:, 0], XN, Wc[:, 0]
         vals = ca.vertcat(Jl.nz[:], ca.DM(np.concatenate(ones)), Jr(xa, xb, W0, P).nz[:])
         J = ca.sparsity_cast(vals[order.tolist()], sp)

@@ -266,7 +266,7 @@ class Solver:
         if getattr(self, "_fh_map", (None, 0))[1] != m:
             self._fh_map = (self._fh.map(m), m)
         fmap = self._fh_map[0]
-        f, _ = fmap(X, Z, np.tile(traj.w.reshape(-1, 1), (1, m)), np.tile(p.reshape(-1, 1), (1, m)), s)
+        f, _ = fmap(X, Z, np.tile(traj.w.reshape(-1, 1), (1, m)), b.p_at(p, s), s)
         delta = np.abs(dX - np.array(f)) / b.x_scale[:, None]
         per_interval = delta.reshape(b.nx, -1, d + 1).max(axis=2)  # (nx, N)
         est = (per_interval * h[None, :]).sum(axis=1)

@@ -99,7 +99,8 @@ class Transcription:
         F = self.interval_fn.map(N)
         s0 = ca.DM(self.mesh[:-1]).T
         hh = ca.DM(np.diff(self.mesh)).T
-        col, alg, xend, quad, cin = F(Xc, Zc, Wc, P, s0, hh)
+        self.P_intervals = b.p_at(P, 0.5 * (self.mesh[:-1] + self.mesh[1:]))  # (np, N): local parameters
+        col, alg, xend, quad, cin = F(Xc, Zc, Wc, self.P_intervals, s0, hh)
         if N > 1:
             nxt = ca.horzcat(Xc[:, ca.Slice(d + 1, (d + 1) * N, d + 1)], XN)
         else:
@@ -110,6 +111,8 @@ class Transcription:
         xa, xb = ca.diag(xs) @ Xc[:, 0], ca.diag(xs) @ XN
         W = ca.diag(ws) @ w if nw else w
         self.boundary_fn = self._boundary_function()
+        if b.local and ca.depends_on(b.r, b.p[[j for j, _ in b.local]]):
+            raise ValueError("a local (piecewise-constant) parameter cannot enter the boundary conditions")
         r = self.boundary_fn(Xc[:, 0], XN, w, P)
         per = ca.vertcat(ca.reshape(col, nx * d, N), ca.reshape(alg, nz * d, N), cont)
         wcon = Wc[:, 1:] - Wc[:, :-1] if N > 1 else ca.MX(nw, 0)

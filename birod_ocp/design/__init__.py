@@ -112,11 +112,12 @@ def design(scene, *, starts: int | None = None, seed: int | None = None, hessian
 
     t0 = time.perf_counter()
     spec = parse_design(scene, {"starts": starts, "seed": seed, "hessian": hessian})
-    doc = rewrite_document(scene.raw, spec.variables)
-    dscene = build_scene(doc, scene.source, dict(scene._lines), (), scene.promote)
+    doc, _ = rewrite_document(scene.raw, spec.variables)             # designed.yaml's form
+    nlp_doc, local = rewrite_document(scene.raw, spec.variables, local=True)
+    dscene = build_scene(nlp_doc, scene.source, dict(scene._lines), (), scene.promote)
     symbols = dscene.data["parameters"]["symbols"]
     keys = [n for v in spec.variables if not v.segments for n in v.names if n != "t" and n not in symbols]
-    prob = Problem(dscene, parameters=keys)
+    prob = Problem(dscene, parameters=keys, local=local)
 
     def fail(key, expected, found, hint=None):
         raise scene.error(f"design.{key}", expected, found, hint)

@@ -36,7 +36,7 @@ class OutputSampler:
 
     def _call(self, X, Z, w, P, s, m):
         fn = self.out_fn.map(m) if m > 1 else self.out_fn
-        out = fn(in_x=X, in_z=Z, in_w=ca.repmat(w, 1, m), in_p=ca.repmat(P, 1, m), in_s=ca.DM(s).T)
+        out = fn(in_x=X, in_z=Z, in_w=ca.repmat(w, 1, m), in_p=self.bvp.p_at(P, s), in_s=ca.DM(s).T)
         return {k: out[k] for k in self.names}
 
     def at_collocation(self, V, P) -> dict:

@@ -2,6 +2,8 @@
 use only this interface and never the physics."""
 from __future__ import annotations
 
+import dataclasses
+
 import casadi as ca
 import numpy as np
 
@@ -130,6 +132,8 @@ class Model:
         named = self.scene.parameters  # parameters: block symbols and promoted key paths
         self.parameters.update(named)
         self.env = {"t": t, **{n: b.parameter(n) for n in named}}
+        # what varies along the rod: sigma and the local (piecewise-constant) parameters
+        self.along = ca.vertcat(b.s, *[self.env[n] for n, _ in self.scene.local if n in self.env])
         return b, s0, t, growth_maps(self.data, s0, self.env)
 
     def val(self, v):
@@ -212,8 +216,19 @@ class Model:
 
     @property
     def bvp_cached(self) -> BVP:
+        """The model's BVP, built once; with the local (piecewise-constant) parameters a driver
+        declared in self.local ({name: (segment value names, ...)}; see colloc/bvp.py)."""
         if not hasattr(self, "_bvp"):
-            self._bvp = self.bvp()
+            bvp = self.bvp()
+            local = dict(self.scene.local)
+            if local:
+                idx = {n: i for i, n in enumerate(bvp.p_names)}
+                missing = [n for n in list(local) + [s for v in local.values() for s in v] if n not in idx]
+                if missing:
+                    raise ValueError(f"local parameters {missing} are not NLP parameters of this problem")
+                bvp = dataclasses.replace(bvp, local=tuple((idx[n], tuple(idx[s] for s in seg))
+                                                          for n, seg in local.items()))
+            self._bvp = bvp
         return self._bvp
 
 
@@ -228,7 +243,7 @@ def consistent_z(bvp, tr, p, sigma) -> np.ndarray:
     rf = ca.rootfinder("zc", "newton", ca.Function("hz", [bvp.z, rest], [bvp.h]),
                        {"error_on_fail": False, "abstol": 1e-14})
     R = np.vstack([tr.x(sigma), np.tile(np.asarray(tr.w, float).reshape(-1, 1), (1, m)),
-                   np.tile(np.asarray(p if p is not None else [], float).reshape(-1, 1), (1, m)), sigma[None, :]])
+                   bvp.p_at(p, sigma), sigma[None, :]])
     Z = np.array(rf.map(m)(Z0, R))
     bad = ~np.all(np.isfinite(Z), axis=0) | (np.abs(Z - Z0).max(axis=0) > 1e-3 * (1 + np.abs(Z0).max(axis=0)))
     Z[:, bad] = Z0[:, bad]
@@ -242,6 +257,6 @@ def sample_outputs(model, result, sigma) -> dict:
     m = sigma.size
     X, Z = tr.x(sigma), consistent_z(model.bvp_cached, tr, result.p, sigma)
     W = np.tile(np.asarray(tr.w, float).reshape(-1, 1), (1, m))
-    P = np.tile(np.asarray(result.p, float).reshape(-1, 1), (1, m))
+    P = model.bvp_cached.p_at(result.p, sigma)
     res = fn.map(m)(in_x=X, in_z=Z, in_w=W, in_p=P, in_s=sigma)
     return {k: np.array(v).ravel() for k, v in res.items()}

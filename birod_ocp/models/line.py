@@ -54,7 +54,7 @@ class LineModel(Model):
                "plus": None if self.inext["plus"] else tension_law(d["rods"]["plus"], gm_.s0_plus, self.env)}
         k_ref = self.k_ref = self._force_scale(law, b.s)
         # is everything uniform along the rod? (then g^- is a single constant)
-        uniform = _uniform([g] + [v for l in law.values() if l is not None for v in vars(l).values()], b.s)
+        uniform = _uniform([g] + [v for l in law.values() if l is not None for v in vars(l).values()], self.along)
         extensible = not any(self.inext.values())
         g_minus, ref = line_reference(b, law, g, self.inext, uniform)  # Step 2 (4.5)
         g_plus = g * g_minus
@@ -66,7 +66,7 @@ class LineModel(Model):
         # the map S <-> S0^- (4.6) needs a state only when dS/ds0 varies along the rod
         fx = LineEffects(inextensible_minus=self.inext["minus"], inextensible_plus=self.inext["plus"],
                          uniform_reference=extensible and uniform, nonuniform_reference=extensible and not uniform,
-                         arc_length_map=(extensible and not uniform) or ca.depends_on(ca.SX(gm_.dS_minus), b.s),
+                         arc_length_map=(extensible and not uniform) or ca.depends_on(ca.SX(gm_.dS_minus), self.along),
                          stretch_unknown=extensible,
                          distributed_force=F is not None)
         S = b.state("S", L0m) if fx.arc_length_map else None
@@ -200,7 +200,7 @@ class LineModel(Model):
         dN = ca.jacobian(N3, a)
         args = [a, self.B.s] + ([gm] if self.B.w else []) + ([p for _, p in self.B.p])
         fn = ca.Function("dN", args, [dN])
-        vals = [1.0, 0.5] + ([gmv] if self.B.w else []) + list(np.asarray(result.p, float))
+        vals = [1.0, 0.5] + ([gmv] if self.B.w else []) + list(self.bvp_cached.p_at(result.p, 0.5)[:, 0])
         return float(fn(*vals))
 
 

@@ -65,7 +65,7 @@ class PlanarModel(Model):
         at = {"minus": s0, "plus": gm_.s0_plus}
         rl = self._laws = {k: planar_rod_law(rods[k], at[k], self.env, self.inext[k]) for k in at}
         props = [g, a] + [v for l in rl.values() for v in l.params]
-        uniform = not ca.depends_on(ca.vertcat(*[ca.SX(v) for v in props]), b.s)
+        uniform = not ca.depends_on(ca.vertcat(*[ca.SX(v) for v in props]), self.along)
         k_ref, M_s, F_s = self._set_scales(rl, a, b.s)
         # Step 2: reference state (E.6) in the beta-independent stretches ah^+-
         ah_m, ah_p = reference_unknowns(b.constant if uniform else b.algebraic, self.inext)
@@ -79,7 +79,7 @@ class PlanarModel(Model):
         th = b.state("theta", 1.0)
         nx, ny = b.state("nx", F_s), b.state("ny", F_s)
         m = b.state("m", M_s)
-        need_S = (not uniform) or ca.depends_on(ca.SX(gm_.dS_minus), b.s)
+        need_S = (not uniform) or ca.depends_on(ca.SX(gm_.dS_minus), self.along)
         S = b.state("S", L0m) if need_S else None
         ref_shape = self._needs_reference_shape()
         if ref_shape:
@@ -307,7 +307,7 @@ class PlanarModel(Model):
         fn = ca.Function("K", [ca.vertcat(*syms)], [Kmat])
         tr = result.trajectory
         zvals = tr.z(np.array([sigma]))[:, 0] if b.z else []
-        vals = np.concatenate([[sigma], np.asarray(tr.w, float), zvals, np.asarray(result.p, float)])
+        vals = np.concatenate([[sigma], np.asarray(tr.w, float), zvals, self.bvp_cached.p_at(result.p, sigma)[:, 0]])
         K = np.array(fn(vals))
         return [[float(K[1, 1])]] if inext else K.tolist()
 

@@ -7,6 +7,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 import os
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
@@ -39,11 +40,12 @@ class Scene:
     _raw: object = field(default=None, repr=False)  # the document after overrides
     _overridden: frozenset = field(default=frozenset(), repr=False)
     promote: tuple[str, ...] = ()                    # key paths a driver made NLP parameters
+    local: tuple = ()  # ((symbol, (segment symbols, ...)), ...): piecewise-constant parameters (colloc/bvp.py)
 
     def __reduce__(self):
         """Picklable (process pools, Dask workers): rebuilt from its plain fields, unvalidated."""
         return (_restore, (self.source, self._data, self._document, dict(self._lines), self.overrides,
-                           self._raw, self._overridden, self.promote))
+                           self._raw, self._overridden, self.promote, self.local))
 
     @property
     def name(self) -> str:
@@ -87,16 +89,16 @@ class Scene:
 
     def with_overrides(self, overrides: Iterable[str]) -> "Scene":
         """A re-validated copy with more ``key.path=value`` overrides applied."""
-        return build_scene(self._document, self.source, self._lines,
-                           self.overrides + tuple(overrides), self.promote)
+        return dataclasses.replace(build_scene(self._document, self.source, self._lines,
+                                               self.overrides + tuple(overrides), self.promote), local=self.local)
 
     def with_parameters(self, keys: Iterable[str]) -> "Scene":
         """A re-validated copy in which the scene values at ``keys`` are NLP parameters too."""
         keys = tuple(k for k in keys if k not in self.promote)
         if not keys:
             return self
-        return build_scene(self._document, self.source, self._lines, self.overrides,
-                           self.promote + keys)
+        return dataclasses.replace(build_scene(self._document, self.source, self._lines, self.overrides,
+                                               self.promote + keys), local=self.local)
 
     def to_yaml(self) -> str:
         """The validated document (overrides applied) as YAML; it loads to an equal scene."""
@@ -120,8 +122,8 @@ def build_scene(document, source: str, lines: Mapping[str, int] | None = None,
                  raw, touched, parameters)
 
 
-def _restore(source, data, document, lines, overrides, raw, touched, promote) -> Scene:
-    return Scene(source, data, document, MappingProxyType(lines), overrides, raw, touched, promote)
+def _restore(source, data, document, lines, overrides, raw, touched, promote, local=()) -> Scene:
+    return Scene(source, data, document, MappingProxyType(lines), overrides, raw, touched, promote, local)
 
 
 def _value_at(raw, keypath: str) -> float:

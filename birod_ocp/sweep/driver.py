@@ -47,7 +47,8 @@ class Sweep:
             base = scene.with_overrides([f"growth.time={spec.start!r}"]) if name == "t" else scene
             problem = Problem(base, parameters=[name] if as_parameter and name != "t" else ())
         elif as_parameter and name != "t" and name not in problem.parameter_names:
-            problem = Problem(problem.scene, mesh=problem.problem_spec.mesh, parameters=problem.problem_spec.parameters + (name,))
+            ps = problem.problem_spec
+            problem = Problem(problem.scene, mesh=ps.mesh, parameters=ps.parameters + (name,), local=dict(ps.local))
         if name in problem.parameter_names:
             for lam in (spec.start, spec.stop):
                 problem.check_values({name: lam})  # raises a located SceneError if invalid
