@@ -181,3 +181,14 @@ def test_design_examples_run(tmp_path):
     # the designed reference curvature equals the target away from the segment ends (samples at
     # the jumps excluded): a constant per segment, to the design's tolerance
     assert path.stat().st_size > 0 and res.success and mismatch < 1e-8
+
+
+def test_seeded_multistart_and_lbfgs():
+    """One given start plus 5 seeded log-uniform ones find both flat birings; L-BFGS reaches the
+    same bimetal optimum as the exact Hessian (both to the design's ~1e-10)."""
+    res = design(scene("design-open-biring-flat", "design.variables.Eplus.start=1.0", "design.starts=6"))
+    assert res.success and len(res.runs) == 6
+    assert sorted(r.values["Eplus"] for r in res.optima) == pytest.approx([0.0797741886, 15.4757814], rel=1e-8)
+    exact = design(scene("design-bimetal-curvature"))
+    lbfgs = design(scene("design-bimetal-curvature", "design.hessian=lbfgs"))
+    assert lbfgs.success and lbfgs.values["t"] == pytest.approx(exact.values["t"], rel=1e-8)

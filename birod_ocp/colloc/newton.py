@@ -4,8 +4,11 @@ An equilibrium problem (no design objective, no inequalities) has as many equati
 it needs no optimiser. The Jacobian dg/dV is assembled from the one-interval Jacobian (SX, mapped
 over the mesh: the same interval Function as the NLP) and the known +-1 entries of the continuity
 and constant-tying rows, in a sparsity fixed at build time; each step is one CasADi call
-    dV = -J(V)^-1 g(V)     (sparse QR, CasADi 'qr': no pivoting breakdown on the saddle-point-like
-                            rows of algebraic laws; cost linear in N for this banded structure)
+    dV = -J(V)^-1 g(V)     (sparse LU, CasADi 'csparse', with its linear residual |J dV + g|
+                            computed in the same call; sparse QR ('qr', no pivoting breakdown on the
+                            saddle-point-like rows of algebraic laws) when LU fails or its residual
+                            exceeds LU_CHECK |g| -- measured on the g = 5 3D birod at N = 400, 36,415
+                            unknowns: QR 0.54 s, LU 0.10 s per factorisation, equal residuals)
 damped by backtracking on ||g||^2 (Armijo), so poor guesses degrade gracefully. Failures return a
 status; the caller (colloc.solve.Solver) then falls back to IPOPT.
 
@@ -30,6 +33,8 @@ class NewtonSystem:
     ARMIJO = 1e-4
     MIN_STEP = 1.0 / 2**14
     MAX_DAMPED = 6      # consecutive steps with t <= 1/4 before giving up (no quadratic phase)
+    LU_CHECK = 1e-8     # LU's step is kept if |J dV + g|_inf <= LU_CHECK (1 + |g|_inf): far below
+                        # the Newton tolerances (~1e-10 on g after the step) times the steps' size
 
     def __init__(self, tr: Transcription):
         if not tr.is_square:
@@ -85,13 +90,25 @@ class NewtonSystem:
         vals = ca.vertcat(Jl.nz[:], ca.DM(np.concatenate(ones)), Jr(xa, xb, W0, P).nz[:])
         J = ca.sparsity_cast(vals[order.tolist()], sp)
         g = tr.nlp["g"][: tr.ng_eq]
+        dV_lu = -ca.solve(J, g, "csparse")
+        self._step_lu = ca.Function("newton_step_lu", [V, P], [dV_lu, g, ca.mtimes(J, dV_lu) + g])
         self._step = ca.Function("newton_step", [V, P], [-ca.solve(J, g, "qr"), g])
+        self.factorisations = {"lu": 0, "qr": 0}
         self._g = ca.Function("newton_g", [V, P], [g])
         self.jacobian_fn = ca.Function("newton_jacobian", [V, P], [J])
 
     def _eval(self, V, p):
-        """(Newton direction, residual) at V; the direction is NaN where the factorisation fails."""
+        """(Newton direction, residual) at V: sparse LU, sparse QR if LU fails its residual check;
+        the direction is NaN where both factorisations fail."""
         try:
+            dV, res, lin = (np.array(a).ravel() for a in self._step_lu(V, p))
+            if np.all(np.isfinite(dV)) and np.abs(lin).max(initial=0.0) <= self.LU_CHECK * (1 + np.abs(res).max(initial=0.0)):
+                self.factorisations["lu"] += 1
+                return dV, res
+        except RuntimeError:
+            pass
+        try:
+            self.factorisations["qr"] += 1
             dV, res = (np.array(a).ravel() for a in self._step(V, p))
         except RuntimeError:  # CasADi's factorisation refuses a (numerically) singular Jacobian
             res, dV = np.array(self._g(V, p)).ravel(), np.full(V.shape, np.nan)
