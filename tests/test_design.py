@@ -192,3 +192,39 @@ def test_seeded_multistart_and_lbfgs():
     exact = design(scene("design-bimetal-curvature"))
     lbfgs = design(scene("design-bimetal-curvature", "design.hessian=lbfgs"))
     assert lbfgs.success and lbfgs.values["t"] == pytest.approx(exact.values["t"], rel=1e-8)
+
+
+def _helix_from_positions(data):
+    """Radius and pitch of the minus rod's centreline from its sampled positions alone: Frenet
+    curvature and torsion by central differences (kappa = |r' x r''|/|r'|^3, tau = (r' x r'').r'''
+    / |r' x r''|^2), averaged over the interior -- independent of the model's curvature outputs."""
+    r = np.vstack([data[f"{c}_minus"] for c in "xyz"]).T
+    s = data["s0"]
+    d1, d2 = np.gradient(r, s, axis=0, edge_order=2), None
+    d2 = np.gradient(d1, s, axis=0, edge_order=2)
+    d3 = np.gradient(d2, s, axis=0, edge_order=2)
+    c = np.cross(d1, d2)
+    k = np.linalg.norm(c, axis=1) / np.linalg.norm(d1, axis=1) ** 3
+    t = np.einsum("ij,ij->i", c, d3) / np.einsum("ij,ij->i", c, c)
+    k, t = np.mean(k[20:-20]), np.mean(t[20:-20])
+    return k / (k**2 + t**2), 2 * np.pi * abs(t) / (k**2 + t**2)
+
+
+def test_helix_design_both_roots_and_the_g_inverse_mirror():
+    sc = scene("design-helix-3d")
+    res = design(sc)
+    assert res.success and len(res.optima) == 2, res.message
+    by_g = sorted(res.optima, key=lambda r: r.values["growth.plus.stretch"])
+    assert by_g[0].values["growth.plus.stretch"] < 1 < by_g[1].values["growth.plus.stretch"]
+    for r in by_g:
+        data = res.problem.samples(r.forward, 801)
+        R, pitch = _helix_from_positions(data)
+        # central differences on 801 samples of a smooth helix: O(h^2) ~ 1e-5 relative
+        assert R == pytest.approx(1.5, rel=1e-4) and pitch == pytest.approx(5.0, rel=1e-4)
+    # the mirror: the g < 1 root is 1/g of the design whose minus rod has radius R - a = 0.5
+    inner = design(sc.with_overrides(["design.objective=[{term: helix, radius: 0.5, pitch: 5.0}]"]))
+    assert inner.success
+    g_out, th_out = by_g[0].values["growth.plus.stretch"], by_g[0].values["attachment.glue.rigid.theta"]
+    mirrored = [r for r in inner.optima if abs(r.values["growth.plus.stretch"] * g_out - 1) < 1e-8
+                and abs(r.values["attachment.glue.rigid.theta"] - th_out) < 1e-8]
+    assert len(mirrored) == 1, [r.values for r in inner.optima]
