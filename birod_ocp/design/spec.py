@@ -34,6 +34,7 @@ import math
 from dataclasses import dataclass, field
 
 from ..errors import describe
+from ..sweep.spec import as_number as _num
 
 __all__ = ["DesignSpec", "Variable", "parse_design", "TERMS"]
 
@@ -75,20 +76,6 @@ class DesignSpec:
     kkt_tolerance: float = 1e-6
     targets: str = "required"
     raw: dict = field(default_factory=dict, repr=False)
-
-
-def _num(v):
-    if isinstance(v, bool):
-        return None
-    if isinstance(v, (int, float)) and math.isfinite(v):
-        return float(v)
-    if isinstance(v, str):
-        try:
-            x = float(v)
-        except ValueError:
-            return None
-        return x if math.isfinite(x) else None
-    return None
 
 
 def _number(fail, key, v, what="a number"):

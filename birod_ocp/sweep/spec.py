@@ -27,7 +27,7 @@ from dataclasses import asdict, dataclass
 
 from ..errors import describe
 
-__all__ = ["SweepSpec", "KEYS", "parse_spec", "scene_value"]
+__all__ = ["SweepSpec", "KEYS", "parse_spec", "scene_value", "as_number"]
 
 KEYS = ("over", "from", "to", "steps", "milestones", "method", "quantity", "max_step", "min_step",
         "switch_branches", "frames")
@@ -82,6 +82,11 @@ class SweepSpec:
         d.pop("frames")  # pictures of the steps, not the steps
         d["milestones"] = list(d["milestones"])
         return d
+
+
+def as_number(v):
+    """A finite float from a number or a numeric string, else None (bools are not numbers)."""
+    return _num(v)
 
 
 def _num(v):
