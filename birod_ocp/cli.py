@@ -7,28 +7,14 @@ from __future__ import annotations
 import argparse
 import logging
 import sys
-from importlib import resources
 from pathlib import Path
 
-__all__ = ["main"]
+from .cli_common import default_scene_text, load_args_scenes as _load, report_written as _report_written
+
+__all__ = ["main", "default_scene_text"]
 
 EXIT_OK, EXIT_SOLVE_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 FORMATS = ("npz", "csv", "vtk")  # post/export.py FORMATS: every export is cheap (no extra solve)
-
-
-def default_scene_text() -> str:
-    return resources.files("birod_ocp").joinpath("data/default.yaml").read_text()
-
-
-def _load(args):
-    from .scene import load_scene_text, load_scenes
-
-    if args.scene is None:
-        return load_scene_text(default_scene_text(), source="<default scene>", overrides=args.set)
-    path = Path(args.scene)
-    if not path.is_file():
-        raise FileNotFoundError(f"{path}: no such scene file")
-    return load_scenes(path, overrides=args.set)
 
 
 def cmd_validate(args) -> int:
@@ -88,21 +74,6 @@ def cmd_solve(args) -> int:
             code = EXIT_SOLVE_FAILED
         _report_written(target, written)
     return code
-
-
-def _report_written(target, written, kind: str = "solve") -> None:
-    """manifest.json, stale files of this kind removed (post/manifest.py), every file listed."""
-    from .post.manifest import finalize
-
-    removed = finalize(target, written, kind)
-    for p in removed:
-        print(f"removed stale {p}")
-    groups: dict = {}
-    for p in list(written) + [Path(target) / "manifest.json"]:
-        groups.setdefault(str(Path(p).parent), []).append(Path(p).name)
-    print(f"wrote {len(written) + 1} files:")
-    for d in sorted(groups):
-        print(f"  {d}/: {', '.join(sorted(groups[d]))}")
 
 
 def _solve_with_guess(prob, sc):

@@ -225,12 +225,10 @@ def _homotopy_problem(problem):
     """The homotopy NLP of `problem`'s scene (built once per Problem, cached on it)."""
     cached = getattr(problem, "_homotopy", None)
     if cached is None:
-        from .problem import Problem
-
         scene = problem.scene
         cap = min(STEP_MAX_ITER, scene.data["solve"]["max_iter"])
         hscene, phases = homotopy_scene(scene.with_overrides([f"solve.max_iter={cap}"]))
-        hprob = Problem(hscene, mesh=problem.solver.tr.mesh) if phases else None
+        hprob = type(problem)(hscene, mesh=problem.solver.tr.mesh) if phases else None  # a Problem like it
         cached = problem._homotopy = (hprob, phases)
     return cached
 

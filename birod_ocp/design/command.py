@@ -15,7 +15,7 @@ EXIT_OK, EXIT_FAILED = 0, 1
 
 
 def cmd_design(args) -> int:
-    from ..cli import _load
+    from ..cli_common import load_args_scenes as _load
     from . import design
     from .report import write_design
 

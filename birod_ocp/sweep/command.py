@@ -119,7 +119,7 @@ def _cmd_sweep(args) -> int:
 def _exports(out: Path, scene, res, formats, animate: bool = False) -> None:
     """VTK (vtk/step-NNNNN.vtu + sweep.pvd) / CSV per accepted step (post/export.py), the manifest
     and the list of every file written (default formats npz,vtk: steps.npz is always written)."""
-    from ..cli import _report_written
+    from ..cli_common import report_written as _report_written
     from ..post.export import write_sweep_exports
 
     formats = formats or ("npz", "vtk")

@@ -63,7 +63,7 @@ class Sweep:
                      f"({', '.join(problem.parameter_names) or 'none'})", f"{over} = {describe(v)}")
             for lam in (spec.start, spec.stop):
                 scene.with_overrides([f"{over}={lam!r}"])  # raises a located SceneError if invalid
-            self.path = ScenePath(scene, over)
+            self.path = ScenePath(scene, over, Problem)
             problem = self.path.problem_at(spec.start)
         square = problem.solver.tr.is_square
         if spec.method == "arclength" and not square:

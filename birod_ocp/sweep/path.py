@@ -63,10 +63,10 @@ class ParameterPath:
 class ScenePath:
     rebuilds = True
 
-    def __init__(self, scene, keypath: str):
-        from ..problem import Problem
-
-        self._Problem = Problem
+    def __init__(self, scene, keypath: str, build):
+        """build(scene) -> a Problem (the driver's; this module does not import the problem layer,
+        which itself uses the continuation steps for its homotopy)."""
+        self._Problem = build
         self.scene, self.name, self.label = scene, keypath, keypath
         self._cache = {}
 

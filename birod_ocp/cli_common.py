@@ -1,0 +1,39 @@
+"""What every `birod` subcommand shares (cli.py and the subcommands' modules, so that they do
+not import each other): loading the scenes of the command line, and reporting the files written."""
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+__all__ = ["default_scene_text", "load_args_scenes", "report_written"]
+
+
+def default_scene_text() -> str:
+    return resources.files("birod_ocp").joinpath("data/default.yaml").read_text()
+
+
+def load_args_scenes(args):
+    """The scenes of args.scene (the embedded default scene if None) with args.set applied."""
+    from .scene import load_scene_text, load_scenes
+
+    if args.scene is None:
+        return load_scene_text(default_scene_text(), source="<default scene>", overrides=args.set)
+    path = Path(args.scene)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such scene file")
+    return load_scenes(path, overrides=args.set)
+
+
+def report_written(target, written, kind: str = "solve") -> None:
+    """manifest.json, stale files of this kind removed (post/manifest.py), every file listed."""
+    from .post.manifest import finalize
+
+    removed = finalize(target, written, kind)
+    for p in removed:
+        print(f"removed stale {p}")
+    groups: dict = {}
+    for p in list(written) + [Path(target) / "manifest.json"]:
+        groups.setdefault(str(Path(p).parent), []).append(Path(p).name)
+    print(f"wrote {len(written) + 1} files:")
+    for d in sorted(groups):
+        print(f"  {d}/: {', '.join(sorted(groups[d]))}")
