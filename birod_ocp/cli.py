@@ -10,6 +10,8 @@ import sys
 from importlib import resources
 from pathlib import Path
 
+from .post.outdir import OutDirError, check_out_dir
+
 __all__ = ["main"]
 
 EXIT_OK, EXIT_SOLVE_FAILED, EXIT_BAD_INPUT = 0, 1, 2
@@ -42,9 +44,13 @@ def cmd_solve(args) -> int:
     from .problem import ModelNotAvailable, Problem
 
     scenes = _load(args)
-    out = Path(args.out)
+    out = check_out_dir(args.out)  # before any work (issue 17)
     code = EXIT_OK
     names = [sc.name for sc in scenes]
+    for sc in scenes if len(scenes) > 1 else ():  # a name becomes DIR/<name>: never a path
+        if not _safe_dir_name(sc.name):
+            raise sc.error("name", "a plain name (letters, digits, '.', '_', '-'; not '.' or '..') for the "
+                           "output subdirectory DIR/<name>", repr(sc.name))
     problems = []
     for sc in scenes:  # build every problem before writing anything
         try:
@@ -76,6 +82,12 @@ def cmd_solve(args) -> int:
             code = EXIT_SOLVE_FAILED
         print(f"wrote {target / 'result.json'}")
     return code
+
+
+def _safe_dir_name(name: str) -> bool:
+    import re
+
+    return bool(re.fullmatch(r"[A-Za-z0-9._-]{1,100}", name)) and name not in (".", "..")
 
 
 def _solve_branches(prob, sc, target, plots):
@@ -139,11 +151,19 @@ def cmd_accuracy(args) -> int:
     from .accuracy.study import accuracy_study, measured_orders, write_study
     from .problem import ModelNotAvailable, Problem
 
+    from .colloc.scheme import SCHEMES
+
     scenes = _load(args)
     sc = scenes[0]
     if any(d > 9 for d in args.degrees):
         print("birod: --degrees: expected degrees 1..9", file=sys.stderr)
         return EXIT_BAD_INPUT
+    bad = [s for s in args.schemes if s not in SCHEMES]
+    if bad:
+        print(f"birod: --schemes: expected a comma-separated list of {' | '.join(sorted(SCHEMES))}, found "
+              f"{bad[0]!r}{_did_you_mean(bad[0], SCHEMES)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    check_out_dir(args.out)  # before any work (issue 17)
     try:
         prob = Problem(sc)
     except ModelNotAvailable as exc:
@@ -243,6 +263,13 @@ def cmd_sweep(args) -> int:
     return run(args)
 
 
+def _did_you_mean(word, choices) -> str:
+    import difflib
+
+    close = difflib.get_close_matches(word, list(choices), n=1)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
 def main(argv=None) -> int:
     from .errors import SceneError
 
@@ -251,7 +278,7 @@ def main(argv=None) -> int:
     try:
         return {"solve": cmd_solve, "validate": cmd_validate, "accuracy": cmd_accuracy,
                 "sweep": cmd_sweep}[args.command](args)
-    except SceneError as exc:
+    except (SceneError, OutDirError) as exc:
         print(f"birod: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except (FileNotFoundError, IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:

@@ -156,7 +156,8 @@ class Solver:
                 return self.make_result(p, V, np.zeros(self.tr.nv), np.zeros(self.tr.ng), self._objective(V, p),
                                         st, solve_s, warm=(kind == "warm"), method="newton")
             newton = {"status": st["return_status"], "iterations": st["iter_count"], "solve_s": solve_s}
-            log.info("Newton ended with %s after %d iterations: IPOPT from the same start", *newton.values())
+            log.info("Newton ended with %s after %d iterations: IPOPT from the same start", newton["status"],
+                     newton["iterations"])
         solver = self._ipopt(kind)
         t0 = time.perf_counter()
         sol = solver(**args)

@@ -16,6 +16,7 @@ import yaml
 
 from ..errors import SceneError
 from .fields import Ctx
+from .magnitudes import check_magnitudes
 from .schema import validate
 from .yamlnodes import apply_overrides, load_documents
 
@@ -90,6 +91,7 @@ def build_scene(document, source: str, lines: Mapping[str, int] | None = None,
     raw, touched = apply_overrides(document, overrides)
     ctx = Ctx(source, MappingProxyType(lines), touched)
     data = validate(raw, ctx)
+    check_magnitudes(raw, ctx)  # issue 17: values whose products overflow double precision
     return Scene(source, data, copy.deepcopy(document), MappingProxyType(lines), overrides,
                  raw, touched)
 

@@ -51,6 +51,7 @@ def cmd_sweep(args) -> int:
     from ..scene import load_scenes
     from .checkpoint import CheckpointMismatch
     from .api import sweep
+    from ..post.outdir import check_out_dir
 
     path = Path(args.scene)
     if not path.is_file():
@@ -59,7 +60,9 @@ def cmd_sweep(args) -> int:
     if len(scenes) > 1:
         raise SceneError(str(path), "", "one scene document for a sweep", f"{len(scenes)} documents")
     scene = scenes[0]
-    out = Path(args.out)
+    out = check_out_dir(args.out)  # before any work (issue 17)
+    if getattr(args, "frames", None):
+        check_out_dir(args.frames, "--frames")
     try:
         s = sweep(scene, checkpoint=out, resume=args.resume)
     except ModelNotAvailable as exc:
