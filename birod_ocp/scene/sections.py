@@ -136,6 +136,9 @@ def _ipopt(ctx: Ctx, value, keypath: str) -> dict:
         at = join_keypath(keypath, key)
         if not isinstance(v, (str, int, float, bool)) or (isinstance(v, float) and not math.isfinite(v)):
             ctx.fail(at, "a string, integer, number or boolean", v)
+    from ..colloc.ipopt_options import check_ipopt_options  # issue 17: names, values, crashes
+
+    check_ipopt_options(ctx, value, keypath)
     return dict(value)
 
 

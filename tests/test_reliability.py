@@ -1,0 +1,148 @@
+"""Issue 17: every input gets a clear error (exit 2, nothing written) or an honest answer.
+
+Each test reproduces one defect found on main (described in its docstring) and fails on it.
+The scenes are the README's line and planar scene-format examples (tests/data/readme-*.yaml).
+"""
+import json
+import logging
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from birod_ocp.cli import main
+
+DATA = Path(__file__).parent / "data"
+LINE, PLANAR = DATA / "readme-line.yaml", DATA / "readme-planar.yaml"
+
+
+def cli(*args, cwd=None):
+    """`birod ARGS` in a child process (so a segfault or traceback is seen as such)."""
+    return subprocess.run([sys.executable, "-m", "birod_ocp.cli", *map(str, args)], capture_output=True,
+                          text=True, cwd=cwd, timeout=600)
+
+
+def files_under(root: Path) -> set:
+    return {p.relative_to(root) for p in root.rglob("*")}
+
+
+# -- 1. --out checked before any work -----------------------------------------------------------
+@pytest.mark.parametrize("command", [
+    ["solve", LINE, "--no-plots"],
+    ["accuracy", LINE, "--intervals", "4", "--degrees", "2", "--schemes", "radau"],
+    ["sweep", LINE, "--over", "growth.time", "--from", "0", "--to", "1", "--steps", "1"],
+])
+@pytest.mark.parametrize("where", ["file", "inside-file"])
+def test_out_that_is_a_file_exit_2_before_work(tmp_path, capsys, command, where):
+    """Was: a FileExistsError / NotADirectoryError traceback, exit 1, for solve only after the
+    whole computation."""
+    f = tmp_path / "afile"
+    f.write_text("keep me")
+    out = f if where == "file" else f / "sub"
+    before = files_under(tmp_path)
+    assert main([*map(str, command), "--out", str(out)]) == 2
+    err = capsys.readouterr()
+    assert "--out" in err.err and str(out) in err.err
+    assert err.out == ""  # refused before any solve printed progress
+    assert files_under(tmp_path) == before and f.read_text() == "keep me"
+
+
+def test_out_not_creatable_names_out(tmp_path, capsys):
+    """Was: a bare '[Errno 2] No such file or directory' without the flag."""
+    assert main(["solve", str(LINE), "--no-plots", "--out", "/proc/birod-x"]) == 2
+    assert "--out /proc/birod-x" in capsys.readouterr().err
+
+
+def test_accuracy_unknown_scheme_exit_2(tmp_path, capsys):
+    """Was: ValueError: unknown collocation scheme 'gauss' (traceback, exit 1)."""
+    out = tmp_path / "acc"
+    assert main(["accuracy", str(LINE), "--schemes", "gauss", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "--schemes" in err and "'gauss'" in err and "legendre" in err
+    assert not out.exists()
+
+
+def test_multi_scene_name_cannot_escape_out(tmp_path, capsys):
+    """Was: a scene named ../../elsewhere wrote result.json two levels above --out."""
+    text = LINE.read_text()
+    (tmp_path / "m.yaml").write_text(text + "\n---\n" + text.replace("name: line-example", "name: ../../elsewhere"))
+    before = files_under(tmp_path)
+    assert main(["solve", str(tmp_path / "m.yaml"), "--out", str(tmp_path / "a" / "b"), "--no-plots"]) == 2
+    assert "name" in capsys.readouterr().err
+    assert files_under(tmp_path) == before
+
+
+@pytest.mark.parametrize("override, key", [("rods.minus.length=1e200", "rods.minus.length"),
+                                           ("growth.time=1e308", "growth.time"),
+                                           ("loads.force=[0, \"-1e-300*s0\"]", "loads.force[1]")])
+def test_values_outside_double_precision_exit_2(tmp_path, capsys, override, key):
+    """Was: rods.minus.length=1e200 -> ValueError 'scales must be positive and finite' (traceback);
+    growth.time=1e308 -> success with g ~ 5e306 and "mean": null in result.json."""
+    out = tmp_path / "o"
+    assert main(["solve", str(PLANAR), "--set", override, "--out", str(out), "--no-plots"]) == 2
+    err = capsys.readouterr().err
+    assert key in err and "1e+100" in err
+    assert not out.exists()
+
+
+# -- 2. IPOPT options against the installed IPOPT --------------------------------------------------
+def test_crashing_linear_solver_refused_not_loaded(tmp_path):
+    """Was: linear_solver ma97 + method ipopt -> segmentation fault (exit 139, no output). The
+    probe runs in a child; if ma97 happens to work on this machine the scene is simply valid."""
+    from birod_ocp.colloc.ipopt_options import _probe
+
+    crashes = "crash" in _probe((("linear_solver", "ma97"),))
+    p = cli("solve", LINE, "--set", "solve.ipopt={linear_solver: ma97}", "--set", "solve.method=ipopt",
+            "--out", tmp_path / "o", "--no-plots")
+    assert p.returncode in (0, 2) and "Traceback" not in p.stderr
+    if crashes:
+        assert p.returncode == 2 and "solve.ipopt.linear_solver" in p.stderr and "crashed" in p.stderr
+        assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("options, key, words", [
+    ("{linear_solvr: mumps}", "solve.ipopt.linear_solvr", ["did you mean 'linear_solver'?"]),
+    ("{mu_strategy: fast}", "solve.ipopt.mu_strategy", ["monotone", "adaptive", "'fast'"]),
+    ("{tol: -1}", "solve.ipopt.tol", ["0 <"]),
+    ("{linear_solver: nosuch}", "solve.ipopt.linear_solver", ["mumps"]),
+])
+def test_bad_ipopt_options_exit_2_with_key(tmp_path, capsys, options, key, words):
+    """Was: 'No such IPOPT option' RuntimeError traceback (exit 1), or Invalid_Option after a homotopy."""
+    assert main(["validate", str(LINE), "--set", f"solve.ipopt={options}"]) == 2
+    err = capsys.readouterr().err
+    assert key in err and all(w in err for w in words), err
+
+
+def test_unavailable_hsl_solver_refused(capsys):
+    """Was: ma27 -> 'IPOPT ended with Invalid_Option ... Try another initial guess' after a homotopy.
+    Only meaningful where libhsl is absent (as in CI); where it loads, the scene is valid."""
+    from birod_ocp.colloc.ipopt_options import _probe
+
+    ok = _probe((("linear_solver", "ma27"),)).get("status") == "Solve_Succeeded"
+    code = main(["validate", str(LINE), "--set", "solve.ipopt={linear_solver: ma27}"])
+    if ok:
+        assert code == 0
+    else:
+        err = capsys.readouterr().err
+        assert code == 2 and "solve.ipopt.linear_solver" in err and "ma27" in err
+
+
+def test_good_ipopt_options_accepted():
+    assert main(["validate", str(LINE), "--set", "solve.ipopt={linear_solver: mumps, mu_strategy: adaptive}"]) == 0
+
+
+# -- 3. logging ----------------------------------------------------------------------------------
+def test_newton_fallback_log_message_formats(caplog):
+    """Was: '--- Logging error ---' (2 placeholders, 3 arguments) whenever Newton fell back to IPOPT."""
+    from birod_ocp import Problem
+    from birod_ocp.cli import default_scene_text
+    from birod_ocp.scene import load_scene_text
+
+    # the default scene needs 2 Newton iterations, so a cap of 1 forces the IPOPT fallback
+    sc = load_scene_text(default_scene_text(), overrides=["solve.max_iter=1", "solve.homotopy=off"])[0]
+    with caplog.at_level(logging.INFO, logger="birod_ocp"):
+        res = Problem(sc).solve()
+    assert res.fallback is not None  # Newton (capped at 1 iteration) did fall back
+    msgs = [r.getMessage() for r in caplog.records]  # raises TypeError on a bad format string
+    assert any("Newton ended with Newton_Max_Iter after 1 iterations" in m for m in msgs), msgs
