@@ -6,6 +6,7 @@ import logging
 
 import numpy as np
 
+from .balance import physical_check
 from .colloc.scheme import make_scheme
 from .colloc.solve import Solver
 from .homotopy import LOAD_CONTINUATION, solve_by_homotopy, solve_by_load_continuation
@@ -139,6 +140,7 @@ class Problem:
             except Exception as exc:  # a summary must never hide the solve status
                 log.warning("summary failed: %s", exc)
                 res.summary = {}
+        physical_check(self.model, res)  # issue 17: finite numbers, stresses balancing the loads
         return res
 
     def samples(self, res: SolveResult, m: int) -> dict:

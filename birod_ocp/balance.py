@@ -1,0 +1,267 @@
+"""Physical consistency of a solution, independent of the NLP's scaling (issue 17, item 4).
+
+The residual check of colloc/solve.py divides every equation by a physical scale (forces by the
+largest small-strain stiffness). When the stiffness dwarfs the loads, a residual of 1e-13 still
+allows force errors of 1e-13 x stiffness: with E = 1e40 the README's planar example reported a
+start force of [5.2e6, 2.0e7] where the balance demands the load's resultant [0, -0.01], and was
+called a success. So success also requires that the reported stresses balance the applied
+loads, to a tolerance relative to the loads themselves:
+
+    force   n(L) - n(0) + int_0^L f dS = 0                                   (3.28) integrated
+    moment  m(L) - m(0) + [r x n]_0^L + int_0^L (r x f + l) dS = 0         (3.29)/(5.9)/(I.13)
+
+(the moment form follows from m' + r' x n + l = 0 and (r x n)' = r' x n - r x f; it uses the
+positions, not r', so it is a second, independent route to the ODE the NLP integrates), plus the
+prescribed end loads: n(L) = F_end, n(0) = -F_start, m likewise (loads applied ON the birod).
+Integrals are Gauss-Legendre quadratures (GAUSS_POINTS per mesh interval) of the sampled outputs
+and the scene's load expressions, accurate far beyond BALANCE_RTOL for smooth loads.
+
+Kernels (pure, numpy arrays; k = number of quadrature points):
+  force_balance(n0 (c,), nL (c,), w (k,), f (c, k))                  -> (c,) residual
+  moment_balance_2d(m0, mL, r0 (2,), rL (2,), n0 (2,), nL (2,), w, r (2, k), f (2, k), l (k,))
+  moment_balance_3d(A0 (3,), AL (3,), r0, rL, N0, NL, w, r (3, k), f (3, k), l (3, k))
+The model adapters (`_line`, `_planar`, `_spatial`) read the samples and the scene's loads; a
+model registry can own them (one `balance` capability per model).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .models.base import sample_outputs
+
+__all__ = ["force_balance", "moment_balance_2d", "moment_balance_3d", "check_balance", "finite_record",
+           "physical_check", "BALANCE_RTOL", "RATIO_MAX"]
+
+EPS = np.finfo(float).eps
+# The reported stresses must balance the loads to this fraction of the load (and stress) scale.
+# Measured on every config in configs/ at its own mesh: relative balance errors 1e-16 .. 1e-10
+# (collocation integrates smooth loads to O(h^2d)); a wrong answer is off by O(1) or more.
+BALANCE_RTOL = 1e-6
+# Stiffness-to-load ratio above which double precision cannot resolve the load: stresses are
+# carried with an absolute resolution of ~eps x stiffness, i.e. 2e-2 of the load at 1e14.
+RATIO_MAX = 1e14
+# Absolute floor for unloaded birods only: a few ulps of the largest stress scale the NLP carries
+# (an unloaded rod's "zero" end force is Newton noise of this size).
+FLOOR_ULPS = 64
+GAUSS_POINTS = 6
+
+
+# -- kernels --------------------------------------------------------------------------------------
+def force_balance(n0, nL, w, f):
+    """n(L) - n(0) + sum_k w_k f_k: the integrated force balance n' + f = 0, shape (c,)."""
+    return np.asarray(nL, float) - np.asarray(n0, float) + np.asarray(f, float) @ np.asarray(w, float)
+
+
+def _cross2(a, b):
+    return a[0] * b[1] - a[1] * b[0]
+
+
+def moment_balance_2d(m0, mL, r0, rL, n0, nL, w, r, f, l):
+    """m(L) - m(0) + [r x n]_0^L + int (r x f + l) dS for planar rods (5.9); a scalar."""
+    r, f = np.asarray(r, float), np.asarray(f, float)
+    return (mL - m0 + _cross2(rL, nL) - _cross2(r0, n0)
+            + float(np.dot(_cross2(r, f) + np.asarray(l, float), w)))
+
+
+def moment_balance_3d(A0, AL, r0, rL, N0, NL, w, r, f, l):
+    """A(L) - A(0) + [r x N]_0^L + int (r x F + L) ds0 (I.13), shape (3,); A the moment about r."""
+    r, f, l = (np.asarray(v, float) for v in (r, f, l))
+    return (np.asarray(AL) - np.asarray(A0) + np.cross(rL, NL) - np.cross(r0, N0)
+            + (np.cross(r.T, f.T).T + l) @ np.asarray(w, float))
+
+
+# -- quadrature ------------------------------------------------------------------------------------
+def _nodes(mesh):
+    """Gauss-Legendre nodes and weights in sigma on every mesh interval: (k,), (k,)."""
+    x, w = np.polynomial.legendre.leggauss(GAUSS_POINTS)
+    a, h = np.asarray(mesh[:-1]), np.diff(mesh)
+    s = (a[:, None] + h[:, None] * (x[None, :] + 1) / 2).ravel()
+    return s, (h[:, None] * w[None, :] / 2).ravel()
+
+
+def _eval(expr, s0, t):
+    with np.errstate(all="ignore"):
+        return np.broadcast_to(np.asarray(expr.evaluate(s0=s0, t=t), float), s0.shape)
+
+
+def _samples(model, res):
+    s, w = _nodes(res.trajectory.mesh)
+    sig = np.concatenate([[0.0], s, [1.0]])
+    out = sample_outputs(model, res, sig)
+    ends = {k: (v[0], v[-1]) for k, v in out.items()}
+    inner = {k: v[1:-1] for k, v in out.items()}
+    t = float(res.parameters.get("t", model.data["growth"]["time"]))
+    return ends, inner, w, t
+
+
+# -- model adapters: [(name, residual, load scale)], end stresses (force units), the stiffness
+#    scale (the largest force scale the NLP carries), the lever arm (length) -------------------------
+def _line(model, res):
+    d = model.data
+    ends, q, w, t = _samples(model, res)
+    F = (d.get("loads") or {}).get("force")
+    f = _eval(F, q["s0"], t) if F is not None else np.zeros_like(q["s0"])
+    wS = w * model.L0m * q["dS_ds0"]  # dS = L0- dS/ds0 dsigma
+    N0, NL = ends["N3"]
+    checks = [("force", force_balance([N0], [NL], wS, f[None, :]), np.abs(f) @ np.abs(wS))]
+    for end, sgn, val in (("start", -1.0, N0), ("end", 1.0, NL)):
+        P = d["boundary"][end].get("force")
+        if P is not None:
+            checks.append((f"{end} force", np.array([val - sgn * float(P)]), abs(float(P))))
+    return checks, [abs(N0), abs(NL)], float(model.k_ref), model.L0m
+
+
+def _planar(model, res):
+    d = model.data
+    ends, q, w, t = _samples(model, res)
+    loads = d.get("loads") or {}
+    s0 = q["s0"]
+    f = np.vstack([_eval(e, s0, t) for e in loads["force"]]) if loads.get("force") else np.zeros((2, s0.size))
+    lm = _eval(loads["moment"], s0, t) if loads.get("moment") is not None else np.zeros(s0.size)
+    wS = w * q["dS_dsigma"]
+    n0 = np.array([ends["nx"][0], ends["ny"][0]])
+    nL = np.array([ends["nx"][1], ends["ny"][1]])
+    r0 = np.array([ends["x"][0], ends["y"][0]])
+    rL = np.array([ends["x"][1], ends["y"][1]])
+    r = np.vstack([q["x"], q["y"]])
+    m0, mL = ends["m"]
+    lever = max(float(np.abs(r).max(initial=0.0)), np.abs(r0).max(), np.abs(rL).max(), model.L0m)
+    f_sc = float(np.linalg.norm(f, axis=0) @ np.abs(wS))
+    checks = [("force", force_balance(n0, nL, wS, f), f_sc),
+              ("moment", np.array([moment_balance_2d(m0, mL, r0, rL, n0, nL, wS, r, f, lm)]),
+               lever * f_sc + float(np.abs(lm) @ np.abs(wS)))]
+    if not model.closed:
+        for end, sgn, n_e, m_e in (("start", -1.0, n0, m0), ("end", 1.0, nL, mL)):
+            bc = d["boundary"][end] or {}
+            if bc.get("force") is not None:
+                F = np.asarray(bc["force"], float)
+                checks.append((f"{end} force", n_e - sgn * F, float(np.abs(F).max())))
+            if bc.get("moment") is not None:
+                checks.append((f"{end} moment", np.array([m_e - sgn * float(bc["moment"])]),
+                               abs(float(bc["moment"]))))
+    stress = [*np.abs(n0), *np.abs(nL), abs(m0) / lever, abs(mL) / lever]
+    return checks, stress, float(max(model.k_ref, model.F_s)), lever
+
+
+def _spatial(model, res):
+    d = model.data
+    ends, q, w, t = _samples(model, res)
+    loads = d.get("loads") or {}
+    s0 = q["s0"]
+    z = np.zeros((3, s0.size))
+    F = np.vstack([_eval(e, s0, t) for e in loads["force"]]) if loads.get("force") else z
+    Lm = np.vstack([_eval(e, s0, t) for e in loads["moment"]]) if loads.get("moment") else z
+    ws = w * model.L0m  # per unit s0
+    vec = lambda p, i: np.array([ends[f"{p}{c}"][i] for c in "xyz"])
+    N0, NL, A0, AL = vec("N", 0), vec("N", 1), vec("A", 0), vec("A", 1)
+    rv = lambda i: np.array([ends[f"{c}_minus"][i] for c in "xyz"])
+    r0, rL = rv(0), rv(1)
+    r = np.vstack([q[f"{c}_minus"] for c in "xyz"])
+    lever = max(float(np.abs(r).max(initial=0.0)), model.L0m)
+    f_sc = float(np.linalg.norm(F, axis=0) @ np.abs(ws))
+    checks = [("force", force_balance(N0, NL, ws, F), f_sc),
+              ("moment", moment_balance_3d(A0, AL, r0, rL, N0, NL, ws, r, F, Lm),
+               lever * f_sc + float(np.linalg.norm(Lm, axis=0) @ np.abs(ws)))]
+    bnd = d["boundary"]
+    for end, sgn, N_e, A_e in (("start", -1.0, N0, A0), ("end", 1.0, NL, AL)):
+        bc = bnd[end]
+        held = bc["kind"] in ("clamped", "pinned") or bc.get("position") is not None
+        if model.free_free:
+            checks += [(f"{end} force", N_e, 0.0), (f"{end} moment", A_e, 0.0)]
+        elif bc["kind"] != "clamped":
+            if not held:
+                Fv = np.asarray(bc.get("force") or [0, 0, 0], float)
+                checks.append((f"{end} force", N_e - sgn * Fv, float(np.abs(Fv).max())))
+            Mv = np.asarray(bc.get("moment") if bc.get("moment") is not None else [0, 0, 0], float)
+            checks.append((f"{end} moment", A_e - sgn * Mv, float(np.abs(Mv).max())))
+    L0m, F_s, M_s = model._scales_
+    stress = [*np.abs(N0), *np.abs(NL), *(np.abs(A0) / lever), *(np.abs(AL) / lever)]
+    return checks, stress, float(F_s), lever
+
+
+ADAPTERS = {"line": _line, "planar": _planar, "spatial": _spatial}
+
+
+# -- the check ---------------------------------------------------------------------------------------
+def check_balance(model, res):
+    """None if res's stresses balance the applied loads, else (status, message).
+
+    Each balance's residual is compared with BALANCE_RTOL x (its own load scale, the largest
+    applied load, the end stresses); without applied loads, FLOOR_ULPS ulps of the stiffness
+    scale are allowed on top. A failure is
+    `ill_conditioned` when stiffness / load > RATIO_MAX (double precision cannot resolve the
+    load: nothing a solver setting fixes), else `unbalanced`."""
+    adapter = ADAPTERS.get(model.name)
+    if adapter is None or res.trajectory is None:
+        return None
+    checks, stress, stiffness, lever_arm = adapter(model, res)
+    load = max([sc / (lever_arm if "moment" in n else 1.0) for n, _, sc in checks] + [0.0])  # force units
+    scale = max([load] + [float(v) for v in stress])
+    # with no applied load there is nothing to resolve: stresses that are zero up to a few ulps of
+    # the stiffness scale are zero; under a load they must balance it to BALANCE_RTOL, whatever
+    # the stiffness (the floor would hide a wrong answer exactly when stiffness >> load)
+    floor = FLOOR_ULPS * EPS * stiffness if load == 0.0 else 0.0
+    worst = None
+    for name, r, sc in checks:
+        err = float(np.abs(r).max(initial=0.0)) if np.all(np.isfinite(r)) else np.inf
+        lever = lever_arm if "moment" in name else 1.0  # moments: force scales x the lever arm
+        tol = BALANCE_RTOL * max(sc, scale * lever) + floor * lever
+        if not err <= tol:
+            rel = err / max(sc, scale * lever, floor * lever)
+            if worst is None or rel > worst[1]:
+                worst = (name, rel, err)
+    if worst is None:
+        return None
+    name, rel, err = worst
+    ratio = stiffness / load if load > 0 else np.inf
+    what = (f"The reported stresses violate the global {name} balance by {err:.3g} ({rel:.2g} of the "
+            f"load and stress scale; allowed {BALANCE_RTOL:g})")
+    if ratio > RATIO_MAX:
+        return "ill_conditioned", (
+            f"{what}: the stiffness-to-load ratio {ratio:.2g} exceeds {RATIO_MAX:.0e}, so double precision "
+            "cannot resolve the loads against the stiffness. Rescale the problem (units), or use loads "
+            "that are not negligible against the stiffness.")
+    return "unbalanced", (f"{what}: the solver's residuals are small in its own scaling but the answer is "
+                          "not an equilibrium of the applied loads. Try a finer mesh, a tighter "
+                          "solve.tolerance, or solve.method: ipopt.")
+
+
+def finite_record(record) -> str | None:
+    """The key path of the first non-finite or null number in a result.json record, else None."""
+    def walk(v, path):
+        if isinstance(v, dict):
+            for k, x in v.items():
+                yield from walk(x, f"{path}.{k}" if path else k)
+        elif isinstance(v, (list, tuple)):
+            for i, x in enumerate(v):
+                yield from walk(x, f"{path}[{i}]")
+        elif isinstance(v, float) and not np.isfinite(v):
+            yield path
+    for k in ("max_residual", "residuals", "error_estimate", "summary", "parameters"):
+        for p in walk(record.get(k), k):
+            return p
+        if record.get(k) is None and k in ("max_residual", "error_estimate"):
+            return k
+    return None
+
+
+def physical_check(model, res) -> None:
+    """Downgrade a successful `res` in place when its numbers are not finite or its stresses do
+    not balance the loads (the hook called by Problem's finishing step)."""
+    if not res.success:
+        return
+    bad = finite_record({"max_residual": res.max_residual, "residuals": res.residuals,
+                         "error_estimate": res.error_estimate, "summary": res.summary,
+                         "parameters": res.parameters})
+    if bad is not None:
+        res.status, res.success = "non_finite", False
+        res.message += (f" But {bad} is not a finite number (overflow: a value beyond double precision's "
+                        "range): not trusted. Check the scene's magnitudes (units).")
+        return
+    try:
+        verdict = check_balance(model, res)
+    except Exception as exc:  # the check must never hide a result; say it could not run
+        verdict = ("unbalanced", f"The balance check could not evaluate the solution ({exc}).")
+    if verdict is not None:
+        res.status, res.success = verdict[0], False
+        res.message += " " + verdict[1]
