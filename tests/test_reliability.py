@@ -146,3 +146,118 @@ def test_newton_fallback_log_message_formats(caplog):
     assert res.fallback is not None  # Newton (capped at 1 iteration) did fall back
     msgs = [r.getMessage() for r in caplog.records]  # raises TypeError on a bad format string
     assert any("Newton ended with Newton_Max_Iter after 1 iterations" in m for m in msgs), msgs
+
+
+# -- 4. physical consistency: balance against the applied loads, finite numbers ----------------------
+def test_force_and_moment_kernels_on_a_cantilever():
+    """Straight cantilever along x, clamped at 0, uniform load (0, -q), free end: by hand
+    n(s) = (0, -q(L - s)), m(s) = -q (L - s)^2 / 2 (from n' + f = 0, m' + r' x n = 0)."""
+    import numpy as np
+
+    from birod_ocp.balance import force_balance, moment_balance_2d
+
+    q, L = 0.3, 2.0
+    x, w = np.polynomial.legendre.leggauss(5)
+    s, w = L * (x + 1) / 2, w * L / 2
+    f = np.vstack([0 * s, -q + 0 * s])
+    n0, nL, m0, mL = np.array([0, -q * L]), np.zeros(2), -q * L**2 / 2, 0.0
+    r = np.vstack([s, 0 * s])
+    assert np.allclose(force_balance(n0, nL, w, f), 0, atol=1e-14)
+    assert abs(moment_balance_2d(m0, mL, [0, 0], [L, 0], n0, nL, w, r, f, 0 * s)) < 1e-14
+    # a wrong clamp moment or force is seen, by exactly the error made
+    assert abs(moment_balance_2d(m0 + 0.1, mL, [0, 0], [L, 0], n0, nL, w, r, f, 0 * s) + 0.1) < 1e-14
+    assert np.allclose(force_balance(n0 + [0, 0.2], nL, w, f), [0, -0.2], atol=1e-14)
+
+
+def test_moment_kernel_3d_rod_along_z():
+    """Rod r = (0, 0, s), distributed force (q, 0, 0): N(s) = (q (L-s), 0, 0) and, from
+    A' + r' x N = 0, A(s) = (0, q (L-s)^2 / 2, 0); the balance must vanish."""
+    import numpy as np
+
+    from birod_ocp.balance import moment_balance_3d
+
+    q, L = 0.7, 1.5
+    x, w = np.polynomial.legendre.leggauss(4)
+    s, w = L * (x + 1) / 2, w * L / 2
+    r, F, l = np.vstack([0 * s, 0 * s, s]), np.vstack([q + 0 * s, 0 * s, 0 * s]), np.zeros((3, s.size))
+    A0, N0 = np.array([0, q * L**2 / 2, 0]), np.array([q * L, 0, 0])
+    res = moment_balance_3d(A0, np.zeros(3), np.zeros(3), [0, 0, L], N0, np.zeros(3), w, r, F, l)
+    assert np.allclose(res, 0, atol=1e-14)
+
+
+def test_stiff_plus_rod_is_ill_conditioned_not_success(tmp_path, capsys):
+    """Was: E = 1e40 -> success with start force [5.2e6, 2.0e7] where the balance demands the
+    resultant of the load, ~[0, -0.01]. The ratio EI/(f L) ~ 1e37 is in the message."""
+    out = tmp_path / "o"
+    assert main(["solve", str(PLANAR), "--set", "rods.plus.material.youngs_modulus=1e40", "--out", str(out),
+                 "--no-plots"]) == 1
+    rec = json.loads((out / "result.json").read_text())
+    assert rec["status"] == "ill_conditioned" and rec["success"] is False
+    assert "stiffness-to-load ratio" in rec["message"] and "e+37" in rec["message"]
+
+
+@pytest.mark.parametrize("E", [1e9, 1e20])
+def test_resolvable_stiffness_passes_and_balances(tmp_path, E):
+    """At E = 1e9 (the README's) and 1e20 the answer is right: success, and the start force is
+    the resultant of the load, -0.01 x L (L the reference length), independently of the check."""
+    out = tmp_path / "o"
+    assert main(["solve", str(PLANAR), "--set", f"rods.plus.material.youngs_modulus={E}", "--out", str(out),
+                 "--no-plots"]) == 0
+    rec = json.loads((out / "result.json").read_text())
+    L = rec["summary"]["reference_length_L"]
+    # the collocation integrates the constant load exactly: only solver noise (1e-12 relative)
+    assert rec["summary"]["start_force"][1] == pytest.approx(-0.01 * L, rel=1e-9)
+
+
+def test_wrong_loads_are_unbalanced():
+    """The check compares with the scene's loads: the solution of load -0.01 judged against a
+    scene whose load is -0.02 is off by the whole load (and the ratio is moderate: unbalanced)."""
+    from birod_ocp import Problem, load_scenes
+    from birod_ocp.balance import check_balance
+
+    prob = Problem(load_scenes(PLANAR)[0])
+    res = prob.solve()
+    assert res.success and check_balance(prob.model, res) is None
+    other = Problem(load_scenes(PLANAR, overrides=["loads.force=[0, -0.02]"])[0])
+    status, message = check_balance(other.model, res)
+    assert status == "unbalanced" and "force" in message
+
+
+def test_non_finite_summary_is_not_success():
+    """Was: growth.time=1e308 -> success with "mean": null (an overflowed mean) in result.json."""
+    from birod_ocp import Problem, load_scenes
+    from birod_ocp.balance import physical_check
+
+    prob = Problem(load_scenes(LINE)[0])
+    res = prob.solve()
+    assert res.success
+    res.summary["g"]["mean"] = float("inf")
+    physical_check(prob.model, res)
+    assert res.status == "non_finite" and not res.success and "summary.g.mean" in res.message
+
+
+# -- 5. free-free planar birods: gauge fixed as in 3D -----------------------------------------------
+def test_free_free_planar_gauge_gives_the_unloaded_shape():
+    """Was: a singular Newton step, an IPOPT fallback, and an error estimate of rigid-body drift.
+    Now r(0) = 0, theta(0) = 0 fix the rigid motion: Newton converges without fallback, and the
+    shape equals the clamped-free one (an unloaded birod takes its stress-free reference shape
+    whatever holds it; the clamp r(0) = 0, theta(0) = 0 is the same convention)."""
+    from birod_ocp import Problem, load_scenes
+
+    base = ["loads=null"]
+    free = Problem(load_scenes(PLANAR, overrides=base + ["boundary.start=free"])[0]).solve(estimate="halving")
+    held = Problem(load_scenes(PLANAR, overrides=base)[0]).solve(estimate="halving")
+    assert free.success and free.method == "newton" and free.fallback is None
+    for key in ("end_position", "end_angle", "reference_length_L"):
+        # both are Newton solves of the same discrete shape to ~1e-13 residuals
+        assert free.summary[key] == pytest.approx(held.summary[key], abs=1e-10), key
+    assert abs(free.summary["end_angle"]) > 1e-3  # the shape is curved: the check is not vacuous
+    assert free.error_estimate < 1e-10  # measures the (smooth) solution, not a drift
+
+
+def test_free_free_planar_with_loads_exit_2(tmp_path, capsys):
+    """Like 3D: a free birod under (unbalanced) loads has no equilibrium; refused with the key.
+    (`birod validate` does not build models yet; the registry work makes it refuse this too.)"""
+    out = tmp_path / "o"
+    assert main(["solve", str(PLANAR), "--set", "boundary.start=free", "--out", str(out)]) == 2
+    assert "loads" in capsys.readouterr().err and not out.exists()

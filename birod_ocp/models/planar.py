@@ -8,6 +8,9 @@ Reference state: the sub-rods' reference stretches ah^+- (independent of beta) s
 then g^- and uhat2 follow from (5.3) at alpha = 1 (kinematics.planar_reference).
 beta = 'diagonal' is (E.3): beta (dk^+ + g dk^-) = dk^+ at ah^+-, which uncouples the linearised
 law; for linear laws it is kappa/(g + kappa) (the condition under (5.21)).
+Free-free (both ends free, no loads): the rigid motion is gauged as in 3D, r(0) = 0 and
+theta(0) = 0 (the start's material frame along x), with n(0) = 0, m(0) = 0; the free end's
+conditions follow from the balance.
 Loaded: states x, y, theta, nx, ny, m; algebraic u2 (and alpha unless a sub-rod is
 inextensible: then beta sits on that rod, alpha = 1 and its tension is a reaction, Sec. 5.2.3).
 """
@@ -40,6 +43,11 @@ class PlanarModel(Model):
                 raise scene.error("attachment.centreline", f"'diagonal' or {b_on:g} (the centreline on the "
                                   f"inextensible {k} rod, Sec. 5.2.3)", repr(beta))
         self.closed = bool(d["boundary"]["closed"])
+        # free-free (both ends: force [0, 0], moment 0): the rigid motion is fixed by a gauge (as in 3D)
+        self.free_free = not self.closed and all(_is_free(d["boundary"][e]) for e in ("start", "end"))
+        if self.free_free and d.get("loads"):
+            raise scene.error("loads", "no distributed loads on a birod with both ends free",
+                              "loads (a free birod has no equilibrium under unbalanced loads; hold an end)")
         if self.closed and d.get("loads"):
             raise scene.error("loads", "no distributed loads on a closed ring",
                               "loads (a free closed ring has no equilibrium under unbalanced loads)")
@@ -210,6 +218,12 @@ class PlanarModel(Model):
             b.boundary("ring y(L) = y(0)", B_["y"] - A["y"], L0m)
             b.boundary("ring theta(L) = theta(0) + 2 pi", B_["theta"] - A["theta"] - 2 * np.pi, 1.0)
             return
+        if self.free_free:  # gauge: r(0) = 0, theta(0) = 0; n(0) = 0, m(0) = 0 (free start). The free
+            # end's n(L) = 0, m(L) = 0 follow from the balance without loads (and are checked by
+            # birod_ocp.balance); imposing them too made the Jacobian singular (issue 17)
+            for n, sc in (("x", L0m), ("y", L0m), ("theta", 1.0), ("nx", F_s), ("ny", F_s), ("m", M_s)):
+                b.boundary(f"free-free gauge {n}(0)", A[n], sc)
+            return
         for end, X, sgn in (("start", A, -1.0), ("end", B_, 1.0)):
             bc = self.data["boundary"][end]
             if "force" in bc and bc["force"] is not None:  # n(L) = F, n(0) = -F: force applied ON the birod
@@ -336,6 +350,13 @@ class PlanarModel(Model):
         vals = np.concatenate([[sigma], np.asarray(tr.w, float), zvals, np.asarray(result.p, float)])
         K = np.array(fn(vals))
         return [[float(K[1, 1])]] if inext else K.tolist()
+
+
+def _is_free(bc) -> bool:
+    """A free end: force [0, 0] and moment 0 (no position, no angle)."""
+    bc = bc or {}
+    return (bc.get("force") is not None and not np.any(np.asarray(bc["force"], float))
+            and bc.get("moment") is not None and float(bc["moment"]) == 0.0)
 
 
 def reference_equations(rl, inext, ah_m, ah_p, g, a) -> list:
