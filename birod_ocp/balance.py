@@ -40,8 +40,9 @@ BALANCE_RTOL = 1e-6
 # Stiffness-to-load ratio above which double precision cannot resolve the load: stresses are
 # carried with an absolute resolution of ~eps x stiffness, i.e. 2e-2 of the load at 1e14.
 RATIO_MAX = 1e14
-# Absolute floor for unloaded birods only: a few ulps of the largest stress scale the NLP carries
-# (an unloaded rod's "zero" end force is Newton noise of this size).
+# Absolute floor for unloaded birods only (nothing to resolve): what the solver's residual
+# criterion allows, solve.tolerance x the stiffness scale per mesh interval (the end stresses of
+# a free end are the sum of the intervals' continuity residuals), at least FLOOR_ULPS ulps.
 FLOOR_ULPS = 64
 GAUSS_POINTS = 6
 
@@ -187,8 +188,8 @@ def check_balance(model, res):
     """None if res's stresses balance the applied loads, else (status, message).
 
     Each balance's residual is compared with BALANCE_RTOL x (its own load scale, the largest
-    applied load, the end stresses); without applied loads, FLOOR_ULPS ulps of the stiffness
-    scale are allowed on top. A failure is
+    applied load, the end stresses); without applied loads, the solver's own allowance
+    (solve.tolerance x stiffness scale x intervals) is added. A failure is
     `ill_conditioned` when stiffness / load > RATIO_MAX (double precision cannot resolve the
     load: nothing a solver setting fixes), else `unbalanced`."""
     adapter = ADAPTERS.get(model.name)
@@ -200,7 +201,10 @@ def check_balance(model, res):
     # with no applied load there is nothing to resolve: stresses that are zero up to a few ulps of
     # the stiffness scale are zero; under a load they must balance it to BALANCE_RTOL, whatever
     # the stiffness (the floor would hide a wrong answer exactly when stiffness >> load)
-    floor = FLOOR_ULPS * EPS * stiffness if load == 0.0 else 0.0
+    floor = 0.0
+    if load == 0.0:  # what the solver's own criterion allows: tolerance x stiffness per interval
+        tol = float(model.data["solve"]["tolerance"])
+        floor = max(FLOOR_ULPS * EPS, tol) * stiffness * max(int(res.nlp.get("intervals", 1)), 1)
     worst = None
     for name, r, sc in checks:
         err = float(np.abs(r).max(initial=0.0)) if np.all(np.isfinite(r)) else np.inf
@@ -216,7 +220,7 @@ def check_balance(model, res):
     ratio = stiffness / load if load > 0 else np.inf
     what = (f"The reported stresses violate the global {name} balance by {err:.3g} ({rel:.2g} of the "
             f"load and stress scale; allowed {BALANCE_RTOL:g})")
-    if ratio > RATIO_MAX:
+    if load > 0 and ratio > RATIO_MAX:
         return "ill_conditioned", (
             f"{what}: the stiffness-to-load ratio {ratio:.2g} exceeds {RATIO_MAX:.0e}, so double precision "
             "cannot resolve the loads against the stiffness. Rescale the problem (units), or use loads "

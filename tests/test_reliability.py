@@ -261,3 +261,85 @@ def test_free_free_planar_with_loads_exit_2(tmp_path, capsys):
     out = tmp_path / "o"
     assert main(["solve", str(PLANAR), "--set", "boundary.start=free", "--out", str(out)]) == 2
     assert "loads" in capsys.readouterr().err and not out.exists()
+
+
+# -- 6. sweep step control ---------------------------------------------------------------------------
+class _Path:
+    """A fake natural path whose solution is x(lam) = lam^2 (exact solves), G_V = [[1]]
+    (regular) unless `singular`, dg/dlam = -2 lam; `fail` makes every solve fail."""
+    label = "p"
+
+    def __init__(self, fail=False, singular=False):
+        self.fail, self.singular = fail, singular
+
+    def solve(self, lam, guess=None, finish=True):
+        from types import SimpleNamespace
+
+        import numpy as np
+
+        raw = {"x": np.array([lam * lam]), "lam_x": np.zeros(1), "lam_g": np.zeros(1)}
+        return SimpleNamespace(success=not self.fail, raw=raw, iterations=2, summary={},
+                               status="max_iter" if self.fail else "success", message="m"), None
+
+    def jacobians(self, x, lam):
+        import numpy as np
+
+        return np.array([[0.0 if self.singular else 1.0]]), np.array([-2.0 * lam])
+
+    def clip(self, x):
+        return x
+
+
+def _cursor():
+    import numpy as np
+
+    from birod_ocp.sweep.control import Cursor
+
+    raw = {"x": np.array([1.0]), "lam_x": np.zeros(1), "lam_g": np.zeros(1)}
+    # last accepted step 0 -> 1: its secant slope (1) is half the true slope at 1 (2)
+    return Cursor(0, "natural", 1.0, raw, h=1.0, prev_lam=0.0, prev_x=np.array([0.0]))
+
+
+def test_rejected_step_discards_the_large_steps_secant():
+    """Was: after a rejection the secant over the last (large) step was kept; its relative error
+    |x'(1) H - dx| / |dx| = 1 does not shrink with the step, so halving never helped and a smooth
+    path 'failed even at the minimum step'. With x = lam^2 from lam = 1 (secant slope 1, true 2)
+    the step to 2 is rejected (the corrector moved 2x the predicted step), and the retry without
+    the secant is accepted at a smaller step, exactly on the path."""
+    from birod_ocp.sweep.control import StepControl
+    from birod_ocp.sweep.natural import natural_step
+
+    ctl = StepControl(first=1.0, max_step=1.0, min_step=1e-3, span=2.0, guard_min=0.0)
+    out = natural_step(_Path(), _cursor(), ctl, [3.0], 1.0, detect=False, tangent_ok=False)
+    assert out.failure is None
+    lam = out.cursor.lam
+    assert 1.0 < lam < 2.0 and out.cursor.raw["x"][0] == pytest.approx(lam * lam, rel=1e-15)
+    # with the tangent (exact for a ParameterPath) the first retry is accepted too
+    out = natural_step(_Path(), _cursor(), ctl, [3.0], 1.0, detect=False, tangent_ok=True)
+    assert out.failure is None and out.cursor.lam == pytest.approx(1.5)
+
+
+def test_fold_is_claimed_only_with_evidence():
+    """Was: every failure at the minimum step said 'Near a fold ... try method arclength'."""
+    from birod_ocp.sweep.control import StepControl
+    from birod_ocp.sweep.natural import natural_step
+
+    ctl = StepControl(first=1.0, max_step=1.0, min_step=0.1, span=2.0, guard_min=0.0)
+    regular = natural_step(_Path(fail=True), _cursor(), ctl, [3.0], 1.0, detect=False, tangent_ok=True).failure
+    assert "Near a fold" not in regular and "nothing indicates a fold" in regular and "solve.max_iter" in regular
+    singular = natural_step(_Path(fail=True, singular=True), _cursor(), ctl, [3.0], 1.0, detect=False,
+                            tangent_ok=True).failure
+    assert "Near a fold" in singular and "arclength" in singular
+
+
+def test_sweep_over_youngs_modulus_reaches_its_end(tmp_path):
+    """Was: 1e10 -> 1e12 in 5 steps failed 'even at the minimum step ... Near a fold' on a path
+    without a fold (the planar example stiffens monotonically)."""
+    import csv
+
+    out = tmp_path / "sw"
+    assert main(["sweep", str(PLANAR), "--over", "rods.plus.material.youngs_modulus", "--from", "1e10",
+                 "--to", "1e12", "--steps", "5", "--out", str(out)]) == 0
+    rows = list(csv.DictReader((out / "sweep.csv").open()))
+    assert float(rows[-1]["parameter"]) == pytest.approx(1e12)
+    assert {round(float(r["parameter"]) / 1e10) for r in rows} >= {1, 21, 41, 60, 80, 100}  # the milestones

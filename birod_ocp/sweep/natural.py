@@ -34,13 +34,18 @@ def det_test(path, x, lam) -> tuple:
     return fac.sign, signed_sigma(fac)
 
 
-def predict(path, cur: Cursor, lam: float, tangent_ok: bool) -> np.ndarray:
+def predict(path, cur: Cursor, lam: float, tangent_ok: bool, secant: bool = True) -> np.ndarray:
+    """Secant through the last two accepted points (if `secant`), else the tangent
+    dV/dlam = -G_V^{-1} dg/dlam (if `tangent_ok`), else the last point."""
     x = cur.raw["x"]
-    if cur.prev_x is not None and cur.prev_lam != cur.lam:
+    if secant and cur.prev_x is not None and cur.prev_lam != cur.lam:
         x = x + (lam - cur.lam) / (cur.lam - cur.prev_lam) * (x - cur.prev_x)
     elif tangent_ok:
         GV, Gl = path.jacobians(x, cur.lam)
-        dx = -Factor(GV).solve(Gl)
+        try:
+            dx = -Factor(GV).solve(Gl)
+        except (RuntimeError, ValueError):  # G_V singular (e.g. at a fold): no tangent
+            dx = np.full(np.shape(x), np.nan)
         if np.all(np.isfinite(dx)):
             x = x + (lam - cur.lam) * dx
     return path.clip(x)
@@ -50,14 +55,22 @@ def natural_step(path, cur: Cursor, ctl, targets: list, direction: float, detect
     """One accepted step from `cur` towards the next target (cur.target indexes `targets`)."""
     target = targets[cur.target]
     h = cur.h
+    secant, statuses = True, []
     while True:
         lam = cur.lam + direction * h
         landed = direction * (lam - target) >= -1e-12 * ctl.span
         if landed:
             lam = target
-        x_pred = predict(path, cur, lam, tangent_ok)
+        x_pred = predict(path, cur, lam, tangent_ok, secant)
         res, prob = path.solve(lam, warm_guess(cur.raw, x_pred))
-        change = corrector_ratio(res.raw["x"], x_pred, cur.raw["x"]) if res.raw is not None else np.inf
+        statuses.append(res.status)
+        if res.raw is None:
+            change = np.inf
+        elif x_pred is cur.raw["x"] or np.array_equal(x_pred, cur.raw["x"]):  # no prediction: the move
+            # accepted when it moved at most 1/max_change times the last step's rate over this step
+            change = ctl.max_change ** 2 * move_ratio(res.raw["x"], cur, lam)
+        else:
+            change = corrector_ratio(res.raw["x"], x_pred, cur.raw["x"])
         if res.success and change <= ctl.max_change:
             test = det_test(path, res.raw["x"], lam) if detect else (None, None)
             taken = abs(lam - cur.lam)
@@ -71,12 +84,10 @@ def natural_step(path, cur: Cursor, ctl, targets: list, direction: float, detect
                    if res.success else f"{res.status}: {res.message}")
         log.info("step %s -> %.6g rejected (%s); halving", cur.lam, lam, why)
         h = 0.5 * abs(lam - cur.lam)
+        secant = False  # the secant over the last (large) step failed: its slope error does not
+        # shrink with h (|x' H - dx| / |dx|, H the last step), so retry with the tangent / no predictor
         if h < ctl.min_step:
-            return Outcome(cur, failure=(
-                f"the step from {path.label} = {cur.lam:.8g} to {lam:.8g} failed even at the minimum step "
-                f"{ctl.min_step:.3g} ({why}). Near a fold (the branch turns back) natural continuation "
-                "cannot go on: try method arclength. Otherwise try a smaller min_step, a finer mesh "
-                "(solve.intervals) or a larger solve.max_iter."))
+            return Outcome(cur, failure=step_failure(path, cur, lam, ctl, why, statuses, detect, tangent_ok))
     new = Cursor(cur.branch, cur.method, lam, res.raw, ctl.adapt(h, res.iterations), cur.lam, cur.raw["x"],
                  target=cur.target + (1 if landed else 0), done=landed and cur.target + 1 == len(targets))
     out = Outcome(new, [Accepted(lam, res, prob, milestone=landed)])
@@ -114,3 +125,70 @@ def locate_natural(path, cur: Cursor, new: Cursor, ctl, summary: dict):
     lam, res = data
     res, prob = path.solve(lam, warm_guess(res.raw))  # the summary at the located point
     return lam, (lam, res.raw), res.summary
+
+
+def move_ratio(x_new, cur: Cursor, lam: float) -> float:
+    """Without a predictor: how far the solution moved, relative to the last accepted step's rate
+    extended to this step, |x_new - x| / (|lam - lam_c| |x - x_prev| / |lam_c - lam_prev|); a jump
+    to another branch moves O(1) however small the step, so this grows like 1/h. 0 without a
+    previous step (nothing to compare with)."""
+    if cur.prev_x is None or cur.prev_lam == cur.lam:
+        return 0.0
+    rate = np.max(np.abs(cur.raw["x"] - cur.prev_x)) / abs(cur.lam - cur.prev_lam)
+    move = np.max(np.abs(np.asarray(x_new) - cur.raw["x"]))
+    expected = rate * abs(lam - cur.lam)
+    return float(move / expected) if expected > 0 else (0.0 if move == 0 else np.inf)
+
+
+# A fold is claimed only with evidence (issue 17): G_V nearly singular at the last point, the
+# smallest singular value heading through zero within the next step, the natural tangent
+# |dV/dlam| much steeper than the secant over the last step, or singular trial solves.
+FOLD_SIGMA_REL = 1e-12    # sigma_min(G_V) / max |G_V| below this: singular to ~1e4 ulps (measured
+# on regular points of the configs: 1e-9 .. 1e-3, so only the trend and slope tests judge those)
+FOLD_SLOPE_GROWTH = 10.0  # |tangent| / |secant slope| above this: the path is turning vertical
+FOLD_STEPS = 2.0          # sigma^2 extrapolated to 0 within this many last steps: a fold ahead
+
+
+def fold_evidence(path, cur: Cursor, statuses, detect: bool, tangent_ok: bool) -> str | None:
+    """What suggests a fold (d lam / ds -> 0) at `cur`, or None if nothing does."""
+    if any(st in ("singular",) for st in statuses):
+        return "the Jacobian was singular at the trial points"
+    try:
+        fac = Factor(path.jacobians(cur.raw["x"], cur.lam)[0])
+    except (RuntimeError, ValueError):
+        return "the Jacobian G_V could not be factorised at the last point"
+    size = float(np.max(np.abs(fac.A.data))) if hasattr(fac.A, "data") else float(np.max(np.abs(fac.A)))
+    sigma = abs(signed_sigma(fac))
+    if size > 0 and sigma / size < FOLD_SIGMA_REL:
+        return f"G_V is nearly singular at the last point (sigma_min / max|G_V| = {sigma / size:.1e})"
+    if detect and cur.sigma and cur.sigma_slope and cur.prev_lam is not None:
+        # at a fold sigma_min ~ sqrt|lam_f - lam|: sigma^2 is linear in lam; extrapolate it
+        H = abs(cur.lam - cur.prev_lam)
+        s1, s0 = cur.sigma ** 2, (cur.sigma - cur.sigma_slope * H) ** 2
+        if s0 > s1:
+            dist = s1 * H / (s0 - s1)
+            if dist <= FOLD_STEPS * H:
+                lam_f = cur.lam + np.sign(cur.lam - cur.prev_lam) * dist
+                return (f"the smallest singular value of G_V is falling like a fold's square root, "
+                        f"extrapolated to 0 at {path.label} ~ {lam_f:.6g}")
+    if tangent_ok and cur.prev_x is not None and cur.prev_lam != cur.lam:
+        GV, Gl = path.jacobians(cur.raw["x"], cur.lam)
+        tan = float(np.max(np.abs(fac.solve(Gl))))
+        sec = float(np.max(np.abs(cur.raw["x"] - cur.prev_x))) / abs(cur.lam - cur.prev_lam)
+        if sec > 0 and tan > FOLD_SLOPE_GROWTH * sec:
+            return f"the path steepened: |dV/dlam| is {tan / sec:.3g} times the slope of the last step"
+    return None
+
+
+def step_failure(path, cur: Cursor, lam: float, ctl, why: str, statuses, detect: bool, tangent_ok: bool) -> str:
+    head = (f"the step from {path.label} = {cur.lam:.8g} to {lam:.8g} failed even at the minimum step "
+            f"{ctl.min_step:.3g} ({why})")
+    ev = fold_evidence(path, cur, statuses, detect, tangent_ok)
+    if ev is not None:
+        return (f"{head}. Near a fold ({ev}) natural continuation cannot go on: try method arclength. "
+                "Otherwise try a smaller min_step, a finer mesh (solve.intervals) or a larger solve.max_iter.")
+    fix = ("the corrector kept moving the point farther than predicted: allow larger corrections "
+           "(control max_change) or smaller steps (max_step)" if "max_change" in why else
+           "try a larger solve.max_iter, a finer mesh (solve.intervals) or a smaller max_step")
+    return (f"{head}. The corrector failed; nothing indicates a fold (G_V is regular and the path's slope "
+            f"steady at {path.label} = {cur.lam:.8g}): {fix}.")
