@@ -343,3 +343,27 @@ def test_sweep_over_youngs_modulus_reaches_its_end(tmp_path):
     rows = list(csv.DictReader((out / "sweep.csv").open()))
     assert float(rows[-1]["parameter"]) == pytest.approx(1e12)
     assert {round(float(r["parameter"]) / 1e10) for r in rows} >= {1, 21, 41, 60, 80, 100}  # the milestones
+
+
+# -- resource exhaustion: refused before any allocation ---------------------------------------------
+@pytest.mark.parametrize("args, key", [
+    (["validate", LINE, "--set", "solve.intervals=300000000"], "solve.intervals"),
+    (["validate", LINE, "--set", "outputs.samples=1e9"], "outputs.samples"),
+    (["sweep", LINE, "--to", "2", "--steps", "1000000000"], "sweep.steps"),
+])
+def test_absurd_sizes_exit_2_with_the_limit(tmp_path, capsys, args, key):
+    """Was: a traceback after allocating memory (hundreds of millions of intervals)."""
+    assert main([*map(str, args), *(["--out", str(tmp_path / "o")] if args[0] == "sweep" else [])]) == 2
+    err = capsys.readouterr().err
+    assert key in err and "100000" in err.replace(",", "") or "1000000" in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_yaml_alias_bomb_exit_2(tmp_path, capsys):
+    """Was: aliases expanding to millions of nodes were built (10^7 here) before validation."""
+    text = "model: line\na: &a [1, 1, 1, 1, 1, 1, 1, 1, 1, 1]\n"
+    for prev, cur in zip("abcdef", "bcdefg"):
+        text += f"{cur}: &{cur} [" + ", ".join([f"*{prev}"] * 10) + "]\n"
+    (tmp_path / "bomb.yaml").write_text(text)
+    assert main(["validate", str(tmp_path / "bomb.yaml")]) == 2
+    assert "100000 YAML nodes" in capsys.readouterr().err

@@ -173,15 +173,18 @@ def _homotopy(ctx: Ctx, value, keypath: str) -> dict:
     return check_mapping(ctx, value, keypath, HOMOTOPY)
 
 
+# sizes refused before anything is allocated (issue 17): 100,000 intervals of degree 9 are ~1e7
+# NLP unknowns for the 3D model, far beyond any figure of the paper (<= 4,096 intervals)
+MAX_INTERVALS, MAX_SAMPLES = 100_000, 1_000_000
 SOLVE = Spec({
     "scheme": Field(choice("legendre", "radau"), "legendre"),
     "degree": Field(integer(1, 9), 4),
-    "intervals": Field(integer(1), 40),
+    "intervals": Field(integer(1, MAX_INTERVALS), 40),
     "mesh": Field(_mesh),
     "tolerance": Field(POSITIVE, 1e-9),
     "max_iter": Field(integer(1), 500),
     "target_error": Field(POSITIVE),
-    "max_intervals": Field(integer(1), 4096),
+    "max_intervals": Field(integer(1, MAX_INTERVALS), 4096),
     "estimate": Field(choice("halving", "defect"), "halving"),
     "method": Field(choice("auto", "newton", "ipopt"), "auto"),
     "branches": Field(choice("one", "all"), "one"),
@@ -190,7 +193,7 @@ SOLVE = Spec({
 })
 
 OUTPUTS = Spec({
-    "samples": Field(integer(2), 201),
+    "samples": Field(integer(2, MAX_SAMPLES), 201),
     "plots": Field(boolean, True),
     "figures": Field(string_list, list),
 })

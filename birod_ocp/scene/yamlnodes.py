@@ -19,6 +19,7 @@ from ..errors import SceneError, describe, join_keypath
 _BOOL = "tag:yaml.org,2002:bool"
 _FLOAT = "tag:yaml.org,2002:float"
 _MAX_DEPTH = 64
+_MAX_NODES = 100_000  # a real scene has < 1,000; alias "billion laughs" documents expand to millions
 
 
 class LineLoader(yaml.SafeLoader):
@@ -53,6 +54,10 @@ class _Builder:
         raise SceneError(self.source, keypath, expected, found, line=node.start_mark.line + 1)
 
     def build(self, node, keypath: str = "", depth: int = 0):
+        self.count = getattr(self, "count", 0) + 1  # aliases re-expand shared nodes: count built ones
+        if self.count > _MAX_NODES:
+            self.fail(node, keypath, f"at most {_MAX_NODES} YAML nodes (after expanding aliases)",
+                      "more (a scene this large is refused before it is built, issue 17)")
         if depth > _MAX_DEPTH:
             self.fail(node, keypath, f"at most {_MAX_DEPTH} levels of nesting", "deeper nesting")
         if isinstance(node, yaml.MappingNode):

@@ -98,6 +98,9 @@ def _num(v):
     return None
 
 
+MAX_STEPS = 100_000  # (issue 17) a list of 1e9 milestones would exhaust memory before the first solve
+
+
 def parse_spec(block: dict, fail, default_start=None) -> SweepSpec:
     """Validate a sweep mapping. `fail(key, expected, found, hint=None)` raises the located error
     (key without the 'sweep.' prefix; list items as 'milestones[2]'); `default_start(over)` gives
@@ -132,8 +135,8 @@ def parse_spec(block: dict, fail, default_start=None) -> SweepSpec:
     if "steps" in block and "milestones" in block:
         fail("milestones", "at most one of 'steps', 'milestones'", "'steps' and 'milestones'")
     steps = block.get("steps")
-    if steps is not None and (isinstance(steps, bool) or not isinstance(steps, int) or steps < 1):
-        fail("steps", "an integer >= 1", describe(steps))
+    if steps is not None and (isinstance(steps, bool) or not isinstance(steps, int) or not 1 <= steps <= MAX_STEPS):
+        fail("steps", f"an integer in [1, {MAX_STEPS}]", describe(steps))  # refused before any allocation
     lo, hi = min(start, stop), max(start, stop)
     miles = block.get("milestones", [])
     if not isinstance(miles, list):
