@@ -158,6 +158,12 @@ def cmd_accuracy(args) -> int:
     if any(d > 9 for d in args.degrees):
         print("birod: --degrees: expected degrees 1..9", file=sys.stderr)
         return EXIT_BAD_INPUT
+    from .scene.sections import MAX_INTERVALS
+
+    if max(args.intervals) > MAX_INTERVALS // 2:  # the reference solve doubles the finest mesh
+        print(f"birod: --intervals: expected at most {MAX_INTERVALS // 2} intervals (the reference solve "
+              f"uses twice the finest mesh), found {max(args.intervals)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     bad = [s for s in args.schemes if s not in SCHEMES]
     if bad:
         print(f"birod: --schemes: expected a comma-separated list of {' | '.join(sorted(SCHEMES))}, found "

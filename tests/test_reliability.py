@@ -346,16 +346,17 @@ def test_sweep_over_youngs_modulus_reaches_its_end(tmp_path):
 
 
 # -- resource exhaustion: refused before any allocation ---------------------------------------------
-@pytest.mark.parametrize("args, key", [
-    (["validate", LINE, "--set", "solve.intervals=300000000"], "solve.intervals"),
-    (["validate", LINE, "--set", "outputs.samples=1e9"], "outputs.samples"),
-    (["sweep", LINE, "--to", "2", "--steps", "1000000000"], "sweep.steps"),
+@pytest.mark.parametrize("args, key, limit", [
+    (["validate", LINE, "--set", "solve.intervals=300000000"], "solve.intervals", "8192"),
+    (["validate", LINE, "--set", "outputs.samples=1e9"], "outputs.samples", "1000000"),
+    (["sweep", LINE, "--to", "2", "--steps", "1000000000"], "sweep.steps", "100000"),
+    (["accuracy", LINE, "--intervals", "4,1000000"], "--intervals", "4096"),
 ])
-def test_absurd_sizes_exit_2_with_the_limit(tmp_path, capsys, args, key):
+def test_absurd_sizes_exit_2_with_the_limit(tmp_path, capsys, args, key, limit):
     """Was: a traceback after allocating memory (hundreds of millions of intervals)."""
-    assert main([*map(str, args), *(["--out", str(tmp_path / "o")] if args[0] == "sweep" else [])]) == 2
+    assert main([*map(str, args), *(["--out", str(tmp_path / "o")] if args[0] != "validate" else [])]) == 2
     err = capsys.readouterr().err
-    assert key in err and "100000" in err.replace(",", "") or "1000000" in err
+    assert key in err and limit in err  # the limit is in the message
     assert not (tmp_path / "o").exists()
 
 

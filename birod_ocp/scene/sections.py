@@ -173,9 +173,12 @@ def _homotopy(ctx: Ctx, value, keypath: str) -> dict:
     return check_mapping(ctx, value, keypath, HOMOTOPY)
 
 
-# sizes refused before anything is allocated (issue 17): 100,000 intervals of degree 9 are ~1e7
-# NLP unknowns for the 3D model, far beyond any figure of the paper (<= 4,096 intervals)
-MAX_INTERVALS, MAX_SAMPLES = 100_000, 1_000_000
+# sizes refused before anything is allocated (issue 17). Measured: the README planar scene at
+# 20,000 intervals (degree 4; 1.0e6 unknowns, halving solve at 40,000) peaked at 6.0 GB RSS in
+# 41 s, and 1e6 intervals was killed by the OOM killer; 3D has ~2x the unknowns per interval.
+# 8,192 (the halving estimate doubles it) keeps a solve within ~2.5 GB (planar) / ~5 GB (3D);
+# the paper's figures need <= 4,096.
+MAX_INTERVALS, MAX_SAMPLES = 8192, 1_000_000
 SOLVE = Spec({
     "scheme": Field(choice("legendre", "radau"), "legendre"),
     "degree": Field(integer(1, 9), 4),
