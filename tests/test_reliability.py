@@ -237,7 +237,8 @@ def test_non_finite_summary_is_not_success():
 
 
 # -- 5. free-free planar birods: gauge fixed as in 3D -----------------------------------------------
-def test_free_free_planar_gauge_gives_the_unloaded_shape():
+@pytest.mark.parametrize("start", ["free", "pinned"])
+def test_free_free_planar_gauge_gives_the_unloaded_shape(start):
     """Was: a singular Newton step, an IPOPT fallback, and an error estimate of rigid-body drift.
     Now r(0) = 0, theta(0) = 0 fix the rigid motion: Newton converges without fallback, and the
     shape equals the clamped-free one (an unloaded birod takes its stress-free reference shape
@@ -245,7 +246,8 @@ def test_free_free_planar_gauge_gives_the_unloaded_shape():
     from birod_ocp import Problem, load_scenes
 
     base = ["loads=null"]
-    free = Problem(load_scenes(PLANAR, overrides=base + ["boundary.start=free"])[0]).solve(estimate="halving")
+    # pinned-free: the rotation about the pin was free too (the same singular Newton step)
+    free = Problem(load_scenes(PLANAR, overrides=base + [f"boundary.start={start}"])[0]).solve(estimate="halving")
     held = Problem(load_scenes(PLANAR, overrides=base)[0]).solve(estimate="halving")
     assert free.success and free.method == "newton" and free.fallback is None
     for key in ("end_position", "end_angle", "reference_length_L"):
@@ -253,6 +255,29 @@ def test_free_free_planar_gauge_gives_the_unloaded_shape():
         assert free.summary[key] == pytest.approx(held.summary[key], abs=1e-10), key
     assert abs(free.summary["end_angle"]) > 1e-3  # the shape is curved: the check is not vacuous
     assert free.error_estimate < 1e-10  # measures the (smooth) solution, not a drift
+
+
+def test_planar_pulled_at_both_ends_aligns_with_the_force():
+    """Both ends pulled by +-F along x, no end held: the translation is gauged (r(0) = 0), the
+    end force condition follows from the balance, and the equilibrium (an independent fact of
+    statics: with no distributed load n is constant = F and m(L) = m(0) = 0 needs the chord
+    parallel to F) has its end on the x axis."""
+    from birod_ocp import Problem, load_scenes
+
+    res = Problem(load_scenes(PLANAR, overrides=["loads=null", "boundary.start={force: [-0.1, 0]}",
+                                                 "boundary.end={force: [0.1, 0]}"])[0]).solve()
+    assert res.success and res.fallback is None
+    assert abs(res.summary["end_position"][1]) < 1e-12 * res.summary["end_position"][0]
+    assert res.summary["start_force"] == pytest.approx([0.1, 0.0], abs=1e-12)
+
+
+@pytest.mark.parametrize("ends", [["boundary.start={force: [-0.1, 0]}", "boundary.end={force: [0.2, 0]}"],
+                                  ["boundary.start=pinned", "boundary.end={force: [0, 0], moment: 0.01}"]])
+def test_planar_unbalanced_free_birod_exit_2(tmp_path, capsys, ends):
+    out = tmp_path / "o"
+    assert main(["solve", str(PLANAR), "--set", "loads=null", *sum([["--set", e] for e in ends], []),
+                 "--out", str(out)]) == 2
+    assert "balance" in capsys.readouterr().err and not out.exists()
 
 
 def test_free_free_planar_with_loads_exit_2(tmp_path, capsys):

@@ -8,9 +8,9 @@ Reference state: the sub-rods' reference stretches ah^+- (independent of beta) s
 then g^- and uhat2 follow from (5.3) at alpha = 1 (kinematics.planar_reference).
 beta = 'diagonal' is (E.3): beta (dk^+ + g dk^-) = dk^+ at ah^+-, which uncouples the linearised
 law; for linear laws it is kappa/(g + kappa) (the condition under (5.21)).
-Free-free (both ends free, no loads): the rigid motion is gauged as in 3D, r(0) = 0 and
-theta(0) = 0 (the start's material frame along x), with n(0) = 0, m(0) = 0; the free end's
-conditions follow from the balance.
+Rigid motions nothing holds (free-free, pinned-free, both ends pulled; rigid_gauge) are gauged
+at the start as in 3D: r(0) = 0 and/or theta(0) = 0; the end condition each replaces follows
+from the balance (checked by birod_ocp.balance).
 Loaded: states x, y, theta, nx, ny, m; algebraic u2 (and alpha unless a sub-rod is
 inextensible: then beta sits on that rod, alpha = 1 and its tension is a reaction, Sec. 5.2.3).
 """
@@ -43,11 +43,7 @@ class PlanarModel(Model):
                 raise scene.error("attachment.centreline", f"'diagonal' or {b_on:g} (the centreline on the "
                                   f"inextensible {k} rod, Sec. 5.2.3)", repr(beta))
         self.closed = bool(d["boundary"]["closed"])
-        # free-free (both ends: force [0, 0], moment 0): the rigid motion is fixed by a gauge (as in 3D)
-        self.free_free = not self.closed and all(_is_free(d["boundary"][e]) for e in ("start", "end"))
-        if self.free_free and d.get("loads"):
-            raise scene.error("loads", "no distributed loads on a birod with both ends free",
-                              "loads (a free birod has no equilibrium under unbalanced loads; hold an end)")
+        self.gauge = {} if self.closed else rigid_gauge(d["boundary"], bool(d.get("loads")), scene)
         if self.closed and d.get("loads"):
             raise scene.error("loads", "no distributed loads on a closed ring",
                               "loads (a free closed ring has no equilibrium under unbalanced loads)")
@@ -218,17 +214,18 @@ class PlanarModel(Model):
             b.boundary("ring y(L) = y(0)", B_["y"] - A["y"], L0m)
             b.boundary("ring theta(L) = theta(0) + 2 pi", B_["theta"] - A["theta"] - 2 * np.pi, 1.0)
             return
-        if self.free_free:  # gauge: r(0) = 0, theta(0) = 0; n(0) = 0, m(0) = 0 (free start). The free
-            # end's n(L) = 0, m(L) = 0 follow from the balance without loads (and are checked by
-            # birod_ocp.balance); imposing them too made the Jacobian singular (issue 17)
-            for n, sc in (("x", L0m), ("y", L0m), ("theta", 1.0), ("nx", F_s), ("ny", F_s), ("m", M_s)):
-                b.boundary(f"free-free gauge {n}(0)", A[n], sc)
-            return
+        # a rigid motion nothing holds (rigid_gauge): fixed at the start; the end's force / moment
+        # condition it replaces follows from the balance (and is checked by birod_ocp.balance)
+        gauge = [("x", L0m), ("y", L0m)] if self.gauge.get("translation") else []
+        gauge += [("theta", 1.0)] if self.gauge.get("rotation") else []
+        for n, sc in gauge:
+            b.boundary(f"gauge {n}(0)", A[n], sc)
         for end, X, sgn in (("start", A, -1.0), ("end", B_, 1.0)):
             bc = self.data["boundary"][end]
             if "force" in bc and bc["force"] is not None:  # n(L) = F, n(0) = -F: force applied ON the birod
-                b.boundary(f"{end}.force.x", X["nx"] - sgn * bc["force"][0], F_s)
-                b.boundary(f"{end}.force.y", X["ny"] - sgn * bc["force"][1], F_s)
+                if not (end == "end" and self.gauge.get("translation")):  # else n(L) = n(0), no loads
+                    b.boundary(f"{end}.force.x", X["nx"] - sgn * bc["force"][0], F_s)
+                    b.boundary(f"{end}.force.y", X["ny"] - sgn * bc["force"][1], F_s)
             else:
                 pos = bc.get("position")
                 if pos is None:
@@ -236,7 +233,8 @@ class PlanarModel(Model):
                 b.boundary(f"{end}.position.x", X["x"] - pos[0], L0m)
                 b.boundary(f"{end}.position.y", X["y"] - pos[1], L0m)
             if "moment" in bc and bc["moment"] is not None:
-                b.boundary(f"{end}.moment", X["m"] - sgn * bc["moment"], M_s)
+                if not (end == "end" and self.gauge.get("rotation")):  # else m(L) = m(0): n = 0, no loads
+                    b.boundary(f"{end}.moment", X["m"] - sgn * bc["moment"], M_s)
             else:
                 ang = bc.get("angle")
                 if ang is None:
@@ -352,11 +350,29 @@ class PlanarModel(Model):
         return [[float(K[1, 1])]] if inext else K.tolist()
 
 
-def _is_free(bc) -> bool:
-    """A free end: force [0, 0] and moment 0 (no position, no angle)."""
-    bc = bc or {}
-    return (bc.get("force") is not None and not np.any(np.asarray(bc["force"], float))
-            and bc.get("moment") is not None and float(bc["moment"]) == 0.0)
+def rigid_gauge(ends, loaded: bool, scene) -> dict:
+    """Which rigid motions of an open planar birod nothing holds (issue 17; 3D gauges free-free too):
+    'translation' when no end has a position (both ends carry given forces), 'rotation' when no
+    end has an angle and no force acts anywhere (end forces 0, no loads: a pinned-free or
+    free-free birod turns freely). Such a motion is fixed at the start, r(0) = 0 / theta(0) = 0,
+    and the end's force / moment condition it replaces must then follow from the global balance:
+    refused (SceneError) when the given loads cannot balance."""
+    forced = {e: ends[e].get("force") is not None for e in ("start", "end")}
+    turned = {e: ends[e].get("moment") is not None for e in ("start", "end")}
+    F = {e: np.asarray(ends[e]["force"], float) if forced[e] else np.zeros(2) for e in forced}
+    M = {e: float(ends[e]["moment"]) if turned[e] else 0.0 for e in turned}
+    gauge = {"translation": all(forced.values()),
+             "rotation": all(turned.values()) and not loaded and not any(np.any(f) for f in F.values())}
+    if gauge["translation"] and loaded:
+        raise scene.error("loads", "no distributed loads on a birod held at neither end",
+                          "loads (a free birod has no equilibrium under unbalanced loads; hold an end)")
+    if gauge["translation"] and np.any(F["start"] + F["end"]):
+        raise scene.error("boundary", "end forces that balance (start force = -end force) when no end is held",
+                          f"{F['start'].tolist()} and {F['end'].tolist()}")
+    if gauge["rotation"] and M["start"] + M["end"] != 0.0:
+        raise scene.error("boundary", "end moments that balance (start moment = -end moment) when the "
+                          "birod is free to turn", f"{M['start']:g} and {M['end']:g}")
+    return gauge
 
 
 def reference_equations(rl, inext, ah_m, ah_p, g, a) -> list:
