@@ -37,6 +37,10 @@ EPS = np.finfo(float).eps
 # Measured on every config in configs/ at its own mesh: relative balance errors 1e-16 .. 1e-10
 # (collocation integrates smooth loads to O(h^2d)); a wrong answer is off by O(1) or more.
 BALANCE_RTOL = 1e-6
+# A looser solve.tolerance loosens the check with it (the user accepted that accuracy), up to
+# BALANCE_RTOL_MAX: an answer 0.1 % off the loads' balance is never called a success. (Fuzzing:
+# solve.tolerance 0.01 gave Newton points 4e-4 off the balance; 293 gave 2e-5.)
+BALANCE_RTOL_MAX = 1e-3
 # Stiffness-to-load ratio above which double precision cannot resolve the load: stresses are
 # carried with an absolute resolution of ~eps x stiffness, i.e. 2e-2 of the load at 1e14.
 RATIO_MAX = 1e14
@@ -187,9 +191,10 @@ ADAPTERS = {"line": _line, "planar": _planar, "spatial": _spatial}
 def check_balance(model, res):
     """None if res's stresses balance the applied loads, else (status, message).
 
-    Each balance's residual is compared with BALANCE_RTOL x (its own load scale, the largest
+    Each balance's residual is compared with rtol x (its own load scale, the largest
     applied load, the end stresses); without applied loads, the solver's own allowance
-    (solve.tolerance x stiffness scale x intervals) is added. A failure is
+    (solve.tolerance x stiffness scale x intervals) is added; rtol is solve.tolerance clipped
+    to [BALANCE_RTOL, BALANCE_RTOL_MAX]. A failure is
     `ill_conditioned` when stiffness / load > RATIO_MAX (double precision cannot resolve the
     load: nothing a solver setting fixes), else `unbalanced`."""
     adapter = ADAPTERS.get(model.name)
@@ -201,16 +206,17 @@ def check_balance(model, res):
     # with no applied load there is nothing to resolve: stresses that are zero up to a few ulps of
     # the stiffness scale are zero; under a load they must balance it to BALANCE_RTOL, whatever
     # the stiffness (the floor would hide a wrong answer exactly when stiffness >> load)
+    tol = float(model.data["solve"]["tolerance"])
+    rtol = min(max(BALANCE_RTOL, tol), BALANCE_RTOL_MAX)
     floor = 0.0
     if load == 0.0:  # what the solver's own criterion allows: tolerance x stiffness per interval
-        tol = float(model.data["solve"]["tolerance"])
         floor = max(FLOOR_ULPS * EPS, tol) * stiffness * max(int(res.nlp.get("intervals", 1)), 1)
     worst = None
     for name, r, sc in checks:
         err = float(np.abs(r).max(initial=0.0)) if np.all(np.isfinite(r)) else np.inf
         lever = lever_arm if "moment" in name else 1.0  # moments: force scales x the lever arm
-        tol = BALANCE_RTOL * max(sc, scale * lever) + floor * lever
-        if not err <= tol:
+        allowed = rtol * max(sc, scale * lever) + floor * lever
+        if not err <= allowed:
             rel = err / max(sc, scale * lever, floor * lever)
             if worst is None or rel > worst[1]:
                 worst = (name, rel, err)
@@ -219,7 +225,7 @@ def check_balance(model, res):
     name, rel, err = worst
     ratio = stiffness / load if load > 0 else np.inf
     what = (f"The reported stresses violate the global {name} balance by {err:.3g} ({rel:.2g} of the "
-            f"load and stress scale; allowed {BALANCE_RTOL:g})")
+            f"load and stress scale; allowed {rtol:g})")
     if load > 0 and ratio > RATIO_MAX:
         return "ill_conditioned", (
             f"{what}: the stiffness-to-load ratio {ratio:.2g} exceeds {RATIO_MAX:.0e}, so double precision "

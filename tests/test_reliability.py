@@ -209,6 +209,33 @@ def test_resolvable_stiffness_passes_and_balances(tmp_path, E):
     assert rec["summary"]["start_force"][1] == pytest.approx(-0.01 * L, rel=1e-9)
 
 
+@pytest.mark.parametrize("sets, ok", [
+    (["rods.minus.length=395"], False),                         # 197 half-waves of the load on 10 intervals
+    (["rods.minus.length=395", "solve.intervals=400"], True),  # resolved: the same scene balances
+])
+def test_underresolved_load_is_unbalanced(sets, ok):
+    """Found by the fuzz harness: the line example with L0- = 395 (load -0.01 sin(pi s0)) ended
+    'success' with max residual 2e-16 (Newton solves the discrete equations exactly) while its
+    N3 missed the load's resultant by 3 % (the collocation cannot integrate the load on this
+    mesh). The refined mesh passes: the check measures the answer, not the scene."""
+    from birod_ocp import Problem, load_scenes
+
+    res = Problem(load_scenes(LINE, overrides=sets)[0]).solve()
+    assert res.success is ok and (ok or res.status == "unbalanced"), res.message
+
+
+def test_loose_tolerance_cannot_accept_the_guess():
+    """Found by the fuzz harness: solve.tolerance 0.5 let Newton accept the planar example's
+    initial guess (0 iterations, residual 2e-2) as 'success' though its end force is off by the
+    whole load. The balance check caps its tolerance at BALANCE_RTOL_MAX = 1e-3."""
+    from birod_ocp import Problem, load_scenes
+
+    res = Problem(load_scenes(PLANAR, overrides=["solve.tolerance=0.5"])[0]).solve()
+    assert not res.success and res.status == "unbalanced" and res.iterations == 0
+    loose = Problem(load_scenes(PLANAR, overrides=["solve.tolerance=0.01"])[0]).solve()
+    assert loose.success  # 4e-4 off the balance: within the user's own 1e-2 (and the 1e-3 cap)
+
+
 def test_wrong_loads_are_unbalanced():
     """The check compares with the scene's loads: the solution of load -0.01 judged against a
     scene whose load is -0.02 is off by the whole load (and the ratio is moderate: unbalanced)."""
