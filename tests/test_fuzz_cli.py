@@ -13,7 +13,7 @@ Invariants checked on every example:
     solution.npz (trapezoid rule on the written samples, independent of birod_ocp.balance's
     Gauss quadrature of the trajectory).
 
-Examples: FUZZ_EXAMPLES (default 60, ~25 s: the CI budget); for a local campaign
+Examples: FUZZ_EXAMPLES (default 40, ~20-30 s: the CI budget); for a local campaign
     FUZZ_EXAMPLES=400 FUZZ_RANDOM=1 FUZZ_LOG=fuzz.jsonl MPLBACKEND=Agg python -m pytest -q -m slow tests/test_fuzz_cli.py
 (FUZZ_RANDOM: new examples each run instead of the fixed derandomized set; FUZZ_LOG: one JSON line
 per example; FUZZ_SHRINK=1: let Hypothesis shrink a failure to a minimal command line, slow
@@ -34,7 +34,7 @@ from hypothesis import strategies as st
 ROOT = Path(__file__).resolve().parents[1]
 DATA = Path(__file__).parent / "data"
 SCENES = {"line": (DATA / "readme-line.yaml").read_text(), "planar": (DATA / "readme-planar.yaml").read_text()}
-EXAMPLES = int(os.environ.get("FUZZ_EXAMPLES", "60"))  # ~0.4 s each (measured: 300 in 114 s)
+EXAMPLES = int(os.environ.get("FUZZ_EXAMPLES", "40"))  # 0.4-0.7 s each (measured: 300 in 114 s, 60 in 44 s)
 TIMEOUT_S = 240
 
 # keys of the README scenes (and some that do not exist); values from the brief: 0, negative,
