@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .balance import physical_check
 from .colloc.scheme import make_scheme
 from .colloc.solve import Solver
 from .homotopy import LOAD_CONTINUATION, solve_by_homotopy, solve_by_load_continuation
@@ -168,7 +169,7 @@ class Problem:
                 log.warning("summary failed: %s", exc)
                 summary = {}
             res = res.replace(summary=summary)
-        return res
+        return physical_check(self.model, res, self.spec.balance)  # issue 17: finite, balancing the loads
 
     def samples(self, res: SolveResult, m: int) -> dict:
         """Arc-length samples of every state and output (for solution.npz)."""

@@ -25,6 +25,10 @@ from birod_ocp.templates import template_text, templates
 TEMPLATES = templates()
 
 BRANCH_ATOL = 1e-8
+# k-oscillating states near the separatrix: the turn's position is an almost free direction, so two
+# converged solves (different factorisations: QR before, sparse LU now) differ by up to ~6e-6 rad
+# (measured) whatever the error estimate; 1e-5 rad is still 4 orders below another branch (O(0.1))
+SEPARATRIX_ATOL = 1e-5
 
 
 @pytest.fixture(scope="module")
@@ -66,7 +70,8 @@ def test_every_branch_solves_back_from_its_scene(helix_dir, tmp_path):
         assert main(["solve", str(d / "scene.yaml"), "--out", str(out), "--format", "npz", "--no-plots"]) == 0
         est = json.loads((out / "result.json").read_text())["error_estimate"]
         new, old = np.load(out / "solution.npz")["theta"], np.load(d / "solution.npz")["theta"]
-        np.testing.assert_allclose(new, old, rtol=0, atol=max(BRANCH_ATOL, est), err_msg=r["directory"])
+        atol = max(BRANCH_ATOL, est) if int(r["k"]) == 0 else max(SEPARATRIX_ATOL, est)
+        np.testing.assert_allclose(new, old, rtol=0, atol=atol, err_msg=r["directory"])
         cross = lambda th: int(np.sum(np.diff(np.sign(th[np.abs(th) > 1e-12])) != 0))
         assert cross(new) == cross(old) == int(r["k"])
 

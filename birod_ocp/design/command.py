@@ -8,7 +8,6 @@ verification failed: what happened and the closest design are printed and writte
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 __all__ = ["cmd_design"]
 EXIT_OK, EXIT_FAILED = 0, 1
@@ -16,9 +15,11 @@ EXIT_OK, EXIT_FAILED = 0, 1
 
 def cmd_design(args) -> int:
     from ..cli_common import load_args_scenes as _load
+    from ..post.outdir import check_out_dir
     from . import design
     from .report import write_design
 
+    out = check_out_dir(args.out)  # before any work (issue 17): not a file, creatable, writable
     overrides = list(args.set)
     if args.starts is not None:
         overrides.append(f"design.starts={args.starts}")
@@ -34,7 +35,6 @@ def cmd_design(args) -> int:
     print(f"{sc.name}: design, {sc.data['design'] and len((sc.data['design'] or {}).get('variables') or {})} "
           "variable(s)", flush=True)
     res = design(sc, progress=progress)
-    out = Path(args.out)
     paths = write_design(res, out, plots=sc.data["outputs"]["plots"] and not args.no_plots)
     n = res.nlp
     print(f"{sc.name}: {res.status}: {res.message} (NLP {n['variables']} unknowns x {n['constraints']} "

@@ -268,6 +268,12 @@ def _check_held(data, fail):
 
 _BENDING = ("bend", "bend2", "bend_ratio", "twist", "twist_ratio", "coupling")
 
+def _balance(model, res):  # balance.py imports the model layer: bound lazily
+    from ..balance import line_balance as balance_checks
+
+    return balance_checks(model, res)
+
+
 SPEC = ModelSpec(
     name="line", paper="Sec. 4", model=LineModel,
     schema=SchemaRules(
@@ -281,4 +287,5 @@ SPEC = ModelSpec(
     checks=(_check_extensible, _check_held),
     figures=("tensions",),
     centrelines={"birod": ("r",), "minus": ("r",), "plus": ("r",)},
-    sweep_quantity="current_length", templates=("strip", "pulled"))
+    sweep_quantity="current_length", templates=("strip", "pulled"),
+    balance=_balance)

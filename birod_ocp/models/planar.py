@@ -8,6 +8,9 @@ Reference state: the sub-rods' reference stretches ah^+- (independent of beta) s
 then g^- and uhat2 follow from (5.3) at alpha = 1 (kinematics.planar_reference).
 beta = 'diagonal' is (E.3): beta (dk^+ + g dk^-) = dk^+ at ah^+-, which uncouples the linearised
 law; for linear laws it is kappa/(g + kappa) (the condition under (5.21)).
+Rigid motions nothing holds (free-free, pinned-free, both ends pulled; rigid_gauge) are gauged
+at the start as in 3D: r(0) = 0 and/or theta(0) = 0; the end condition each replaces follows
+from the balance (checked by birod_ocp.balance).
 Loaded: states x, y, theta, nx, ny, m; algebraic u2 (and alpha unless a sub-rod is
 inextensible: then beta sits on that rod, alpha = 1 and its tension is a reaction, Sec. 5.2.3).
 """
@@ -50,7 +53,10 @@ class PlanarModel(Model):
 
     def __init__(self, scene):
         super().__init__(scene)
-        self.closed = bool(self.data["boundary"]["closed"])
+        d = self.data
+        self.closed = bool(d["boundary"]["closed"])
+        # rigid motions nothing holds are gauged at the start (rigid_gauge; refusals: _check_gauge)
+        self.gauge = {} if self.closed else rigid_gauge(d["boundary"], bool(d.get("loads")))
         self._build()
 
     # -- physics -------------------------------------------------------------------------------
@@ -184,11 +190,18 @@ class PlanarModel(Model):
             b.boundary("ring y(L) = y(0)", B_["y"] - A["y"], L0m)
             b.boundary("ring theta(L) = theta(0) + 2 pi", B_["theta"] - A["theta"] - 2 * np.pi, 1.0)
             return
+        # a rigid motion nothing holds (rigid_gauge): fixed at the start; the end's force / moment
+        # condition it replaces follows from the balance (and is checked by birod_ocp.balance)
+        gauge = [("x", L0m), ("y", L0m)] if self.gauge.get("translation") else []
+        gauge += [("theta", 1.0)] if self.gauge.get("rotation") else []
+        for n, sc in gauge:
+            b.boundary(f"gauge {n}(0)", A[n], sc)
         for end, X, sgn in (("start", A, -1.0), ("end", B_, 1.0)):
             bc = {k: self.val(v) for k, v in self.data["boundary"][end].items()}  # parameters: symbols
             if "force" in bc and bc["force"] is not None:  # n(L) = F, n(0) = -F: force applied ON the birod
-                b.boundary(f"{end}.force.x", X["nx"] - sgn * bc["force"][0], F_s)
-                b.boundary(f"{end}.force.y", X["ny"] - sgn * bc["force"][1], F_s)
+                if not (end == "end" and self.gauge.get("translation")):  # else n(L) = n(0), no loads
+                    b.boundary(f"{end}.force.x", X["nx"] - sgn * bc["force"][0], F_s)
+                    b.boundary(f"{end}.force.y", X["ny"] - sgn * bc["force"][1], F_s)
             else:
                 pos = bc.get("position")
                 if pos is None:
@@ -196,7 +209,8 @@ class PlanarModel(Model):
                 b.boundary(f"{end}.position.x", X["x"] - pos[0], L0m)
                 b.boundary(f"{end}.position.y", X["y"] - pos[1], L0m)
             if "moment" in bc and bc["moment"] is not None:
-                b.boundary(f"{end}.moment", X["m"] - sgn * bc["moment"], M_s)
+                if not (end == "end" and self.gauge.get("rotation")):  # else m(L) = m(0): n = 0, no loads
+                    b.boundary(f"{end}.moment", X["m"] - sgn * bc["moment"], M_s)
             else:
                 ang = bc.get("angle")
                 if ang is None:
@@ -374,6 +388,42 @@ def planar_outputs(rl, v: dict) -> dict:
             "ahat_minus": v["ah_m"], "ahat_plus": v["ah_p"], "energy_density": E_dens, "dS_dsigma": J}
 
 
+def rigid_gauge(ends, loaded: bool) -> dict:
+    """Which rigid motions of an open planar birod nothing holds (issue 17; 3D gauges free-free too):
+    'translation' when no end has a position (both ends carry given forces), 'rotation' when no
+    end has an angle and no force acts anywhere (end forces 0, no loads: a pinned-free or
+    free-free birod turns freely). Such a motion is fixed at the start, r(0) = 0 / theta(0) = 0,
+    and the end's force / moment condition it replaces then follows from the global balance
+    (_check_gauge refuses the scenes where the given loads cannot balance)."""
+    forced = {e: ends[e].get("force") is not None for e in ("start", "end")}
+    turned = {e: ends[e].get("moment") is not None for e in ("start", "end")}
+    F = {e: np.asarray(nominal(ends[e]["force"]), float) if forced[e] else np.zeros(2) for e in forced}
+    return {"translation": all(forced.values()),
+            "rotation": all(turned.values()) and not loaded and not any(np.any(f) for f in F.values())}
+
+
+def _check_gauge(data, fail) -> None:
+    """A birod held at neither end must balance: no distributed loads, opposite end forces; one free
+    to turn needs opposite end moments (scene checks: validate and solve refuse the same scenes)."""
+    ends = data["boundary"]
+    if ends["closed"]:
+        return
+    loaded = bool(data.get("loads"))
+    gauge = rigid_gauge(ends, loaded)
+    F = {e: np.asarray(nominal(ends[e]["force"]), float) if ends[e].get("force") is not None else np.zeros(2)
+         for e in ("start", "end")}
+    M = {e: float(nominal(ends[e]["moment"])) if ends[e].get("moment") is not None else 0.0 for e in ("start", "end")}
+    if gauge["translation"] and loaded:
+        fail("loads", "no distributed loads on a birod held at neither end",
+             "loads (a free birod has no equilibrium under unbalanced loads; hold an end)")
+    if gauge["translation"] and np.any(F["start"] + F["end"]):
+        fail("boundary", "end forces that balance (start force = -end force) when no end is held",
+             f"{F['start'].tolist()} and {F['end'].tolist()}")
+    if gauge["rotation"] and M["start"] + M["end"] != 0.0:
+        fail("boundary", "end moments that balance (start moment = -end moment) when the birod is free to turn",
+             f"{M['start']:g} and {M['end']:g}")
+
+
 def reference_equations(rl, inext, ah_m, ah_p, g, a) -> list:
     """(E.6) generalised to coupled laws: N3 = 0 and M2 = 0 at alpha = 1 in terms of the sub-rods'
     reference stretches (u2^- = (ah^- - g ah^+)/a, u2^+ = u2^-/g). With an inextensible rod its
@@ -441,6 +491,12 @@ def _check_ring(data, fail):
              "loads (a free closed ring has no equilibrium under unbalanced loads)")
 
 
+def _balance(model, res):  # balance.py imports the model layer: bound lazily
+    from ..balance import planar_balance as balance_checks
+
+    return balance_checks(model, res)
+
+
 SPEC = ModelSpec(
     name="planar", paper="Sec. 5", model=PlanarModel,
     schema=SchemaRules(
@@ -455,7 +511,8 @@ SPEC = ModelSpec(
         # planar birods are glued rigidly with phi+- = pi/2 (paper Sec. 3.1.3, example 1)
         attachment_defaults={"centreline": "diagonal", "polar_angle": {"minus": "pi/2", "plus": "pi/2"},
                              "glue": "rigid"}),
-    checks=(_check_rods, _check_ring),
+    checks=(_check_rods, _check_ring, _check_gauge),
     figures=("shape", "stresses"), frame="shape",
     centrelines={"birod": ("x", "y"), "minus": ("x_minus", "y_minus"), "plus": ("x_plus", "y_plus")},
-    sweep_quantity="end_angle", templates=("bimetal", "ring"))
+    sweep_quantity="end_angle", templates=("bimetal", "ring"),
+    balance=_balance)

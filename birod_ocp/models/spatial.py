@@ -319,6 +319,12 @@ def _check_branches(scene, model):
                           "free ends and a free or elastic glue", f"'all' ({exc})") from None
 
 
+def _balance(model, res):  # balance.py imports the model layer: bound lazily
+    from ..balance import spatial_balance as balance_checks
+
+    return balance_checks(model, res)
+
+
 SPEC = ModelSpec(
     name="spatial", paper="Secs. 6-7", model=SpatialModel,
     schema=SchemaRules(
@@ -333,4 +339,5 @@ SPEC = ModelSpec(
                       classify=homogeneous.classify_potential, potential=homogeneous.potential),
     centrelines={"birod": ("x_minus", "y_minus", "z_minus"), "minus": ("x_minus", "y_minus", "z_minus"),
                  "plus": ("x_plus", "y_plus", "z_plus")},
-    sweep_quantity="theta.max", templates=("helix", "cantilever"))
+    sweep_quantity="theta.max", templates=("helix", "cantilever"),
+    balance=_balance)

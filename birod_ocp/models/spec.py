@@ -114,6 +114,7 @@ class ModelSpec:
                     the same names for 'birod' and 'minus': the birod's own line is between them)
     sweep_quantity  the summary key a sweep plots by default (what a researcher plots against
                     the parameter)
+    balance         (model, result) -> the global balance checks of its stresses (balance.py)
     templates       the `birod new` templates (birod_ocp/templates/<name>-<template>.yaml), the
                     first being the default
     """
@@ -130,6 +131,7 @@ class ModelSpec:
     centrelines: dict = field(default_factory=dict)
     sweep_quantity: str | None = None
     templates: tuple = ()
+    balance: Callable | None = None
 
     def check_built(self, scene, model) -> None:
         for check in self.built_checks:

@@ -129,6 +129,9 @@ def _ipopt(ctx: Ctx, value, keypath: str) -> dict:
         at = join_keypath(keypath, key)
         if not isinstance(v, (str, int, float, bool)) or (isinstance(v, float) and not math.isfinite(v)):
             ctx.fail(at, "a string, integer, number or boolean", v)
+    from ..colloc.ipopt_options import check_ipopt_options  # issue 17: names, values, crashes
+
+    check_ipopt_options(ctx, value, keypath)
     return dict(value)
 
 
@@ -163,15 +166,21 @@ def _homotopy(ctx: Ctx, value, keypath: str) -> dict:
     return check_mapping(ctx, value, keypath, HOMOTOPY)
 
 
+# sizes refused before anything is allocated (issue 17). Measured: the README planar scene at
+# 20,000 intervals (degree 4; 1.0e6 unknowns, halving solve at 40,000) peaked at 6.0 GB RSS in
+# 41 s, and 1e6 intervals was killed by the OOM killer; 3D has ~2x the unknowns per interval.
+# 8,192 (the halving estimate doubles it) keeps a solve within ~2.5 GB (planar) / ~5 GB (3D);
+# the paper's figures need <= 4,096.
+MAX_INTERVALS, MAX_SAMPLES = 8192, 1_000_000
 SOLVE = Spec({
     "scheme": Field(choice("legendre", "radau"), "legendre"),
     "degree": Field(integer(1, 9), 4),
-    "intervals": Field(integer(1), 40),
+    "intervals": Field(integer(1, MAX_INTERVALS), 40),
     "mesh": Field(_mesh),
     "tolerance": Field(POSITIVE, 1e-9),
     "max_iter": Field(integer(1), 500),
     "target_error": Field(POSITIVE),
-    "max_intervals": Field(integer(1), 4096),
+    "max_intervals": Field(integer(1, MAX_INTERVALS), 4096),
     "estimate": Field(choice("halving", "defect"), "halving"),
     "method": Field(choice("auto", "newton", "ipopt"), "auto"),
     "branches": Field(choice("one", "all"), "one"),
@@ -181,7 +190,7 @@ SOLVE = Spec({
 })
 
 OUTPUTS = Spec({
-    "samples": Field(integer(2), 201),
+    "samples": Field(integer(2, MAX_SAMPLES), 201),
     "plots": Field(boolean, True),
     "figures": Field(string_list, list),
 })
