@@ -86,6 +86,13 @@ def test_values_outside_double_precision_exit_2(tmp_path, capsys, override, key)
     assert not out.exists()
 
 
+def test_sweep_to_outside_double_precision_exit_2(tmp_path, capsys):
+    """Found by the fuzz harness: --to 1e300 over growth.time ran (exit 1, 'diverging')."""
+    out = tmp_path / "o"
+    assert main(["sweep", str(LINE), "--from", "0", "--to", "1e300", "--steps", "1", "--out", str(out)]) == 2
+    assert "sweep.to" in capsys.readouterr().err and not out.exists()
+
+
 # -- 2. IPOPT options against the installed IPOPT --------------------------------------------------
 def test_crashing_linear_solver_refused_not_loaded(tmp_path):
     """Was: linear_solver ma97 + method ipopt -> segmentation fault (exit 139, no output). The

@@ -39,8 +39,13 @@ def check_magnitudes(raw, ctx) -> None:
     """Raise ctx.error(key path, ...) for the first number of the physics outside the range."""
     if not isinstance(raw, dict):
         return
-    for top in PHYSICS:
-        for path, v in _leaves(raw.get(top), top):
+    sweep = raw.get("sweep") if isinstance(raw.get("sweep"), dict) else {}
+    over = sweep.get("over", "growth.time")
+    # a sweep over a value of the physics carries it through [from, to] (and its milestones)
+    swept = {k: sweep[k] for k in ("from", "to", "milestones") if k in sweep} \
+        if isinstance(over, str) and over.split(".")[0].split("[")[0] in PHYSICS else {}
+    for top, block in [(t, raw.get(t)) for t in PHYSICS] + [("sweep", swept)]:
+        for path, v in _leaves(block, top):
             nums = []
             if isinstance(v, (int, float)) and not isinstance(v, bool):
                 nums = [float(v)]
