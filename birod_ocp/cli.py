@@ -28,7 +28,8 @@ def _load(args):
         return load_scene_text(default_scene_text(), source="<default scene>", overrides=args.set)
     path = Path(args.scene)
     if not path.is_file():
-        raise FileNotFoundError(f"{path}: no such scene file")
+        raise FileNotFoundError(f"{path}: " + ("a directory, expected a scene YAML file" if path.is_dir()
+                                               else "no such scene file"))
     return load_scenes(path, overrides=args.set)
 
 

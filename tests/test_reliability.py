@@ -93,6 +93,13 @@ def test_sweep_to_outside_double_precision_exit_2(tmp_path, capsys):
     assert "sweep.to" in capsys.readouterr().err and not out.exists()
 
 
+@pytest.mark.parametrize("command", ["validate", "solve", "sweep"])
+def test_directory_as_scene_says_so(tmp_path, capsys, command):
+    """Was: 'no such scene file' for a directory that exists."""
+    assert main([command, str(tmp_path)] + (["--out", str(tmp_path / "o")] if command != "validate" else [])) == 2
+    assert "a directory, expected a scene YAML file" in capsys.readouterr().err
+
+
 # -- 2. IPOPT options against the installed IPOPT --------------------------------------------------
 def test_crashing_linear_solver_refused_not_loaded(tmp_path):
     """Was: linear_solver ma97 + method ipopt -> segmentation fault (exit 139, no output). The

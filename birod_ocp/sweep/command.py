@@ -55,7 +55,8 @@ def cmd_sweep(args) -> int:
 
     path = Path(args.scene)
     if not path.is_file():
-        raise FileNotFoundError(f"{path}: no such scene file")
+        raise FileNotFoundError(f"{path}: " + ("a directory, expected a scene YAML file" if path.is_dir()
+                                               else "no such scene file"))
     scenes = load_scenes(path, overrides=list(args.set) + flag_overrides(args))
     if len(scenes) > 1:
         raise SceneError(str(path), "", "one scene document for a sweep", f"{len(scenes)} documents")
