@@ -86,6 +86,20 @@ def test_values_outside_double_precision_exit_2(tmp_path, capsys, override, key)
     assert not out.exists()
 
 
+def test_sweep_to_outside_double_precision_exit_2(tmp_path, capsys):
+    """Found by the fuzz harness: --to 1e300 over growth.time ran (exit 1, 'diverging')."""
+    out = tmp_path / "o"
+    assert main(["sweep", str(LINE), "--from", "0", "--to", "1e300", "--steps", "1", "--out", str(out)]) == 2
+    assert "sweep.to" in capsys.readouterr().err and not out.exists()
+
+
+@pytest.mark.parametrize("command", ["validate", "solve", "sweep"])
+def test_directory_as_scene_says_so(tmp_path, capsys, command):
+    """Was: 'no such scene file' for a directory that exists."""
+    assert main([command, str(tmp_path)] + (["--out", str(tmp_path / "o")] if command != "validate" else [])) == 2
+    assert "a directory, expected a scene YAML file" in capsys.readouterr().err
+
+
 # -- 2. IPOPT options against the installed IPOPT --------------------------------------------------
 def test_crashing_linear_solver_refused_not_loaded(tmp_path):
     """Was: linear_solver ma97 + method ipopt -> segmentation fault (exit 139, no output). The
