@@ -139,7 +139,21 @@ class Problem:
             except Exception as exc:  # a summary must never hide the solve status
                 log.warning("summary failed: %s", exc)
                 res.summary = {}
+        if res.success and self.scene.data["solve"].get("stability", "off") == "on":
+            self.assess_stability(res)
         return res
+
+    def assess_stability(self, res: SolveResult, keep_modes: bool = False) -> dict:
+        """Attach the stability block (birod_ocp.stability) to a successful result of this problem's
+        solver; an unstable equilibrium keeps success but says so in its message."""
+        from . import stability
+
+        if res.raw is None or np.size(res.raw["x"]) != self.solver.tr.nv:
+            return None
+        res.stability = stability.assess(self.solver, res, nonconservative=getattr(self.model, "nonconservative", ()),
+                                         keep_modes=keep_modes)
+        res.message += stability.message(res.stability)
+        return res.stability
 
     def samples(self, res: SolveResult, m: int) -> dict:
         """Arc-length samples of every state and output (for solution.npz)."""

@@ -87,6 +87,8 @@ class SolveResult:
     method: str = "ipopt"          # the method that produced this result: newton | ipopt
     fallback: dict | None = None   # Newton's status when IPOPT had to take over (solve.method auto)
     homotopy: dict | None = None  # set when a failed cold solve was retried by continuation
+    energy: dict | None = None    # the model's energy components (colloc quadrature): rods, glue, loads
+    stability: dict | None = None  # birod_ocp.stability: index, lowest eigenvalues, marginal, method
 
     def to_dict(self) -> dict:
         """The JSON-serialisable record written to result.json (keys documented in the README)."""
@@ -101,6 +103,7 @@ class SolveResult:
             "parameters": dict(self.parameters), "refinement": _jsonable(self.refinement),
             "warm_started": bool(self.warm_started), "summary": _jsonable(self.summary),
             "homotopy": _jsonable(self.homotopy),
+            **({"stability": _jsonable(self.stability)} if self.stability is not None else {}),
         }
 
     @classmethod

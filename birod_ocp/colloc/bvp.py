@@ -10,6 +10,16 @@ x are states, z algebraic unknowns, w unknown constants (e.g. a uniform growth r
 parameters fixed per solve (growth time t, loads, design values). Optional: objective
 terminal(xa, xb, w, p) + int_0^1 quad ds, and path inequalities lb <= c(x, z, w, p, s) <= ub.
 
+Energy (optional, not the NLP objective): the model's total potential energy, one named
+component per row (e.g. rods, glue, loads),
+    E_k = energy_terminal_k(xa, xb, w, p) + int_0^1 energy_k(x, z, w, p, s) ds,
+integrated by the transcription with the collocation quadrature (Transcription.energy_fn).
+`energy_scale` makes it dimensionless; `config_names` are the unknowns (states and algebraic
+unknowns) that describe the configuration: the energy's admissible variations move them subject
+to their own ODEs and the boundary rows that involve only them (the kinematic constraints); the
+other unknowns (stresses: the multipliers of those constraints; reference-state unknowns) are
+held (birod_ocp.stability).
+
 Scales are the nominal magnitudes of each unknown and residual, chosen by the model from the
 scene's own units (lengths, stiffnesses). They make the NLP dimensionless and define the
 dimensionless residuals used for the success check.
@@ -67,6 +77,11 @@ class BVP:
     c: ca.SX | None = None
     c_lb: np.ndarray | None = None
     c_ub: np.ndarray | None = None
+    energy: ca.SX | None = None
+    energy_terminal: ca.SX | None = None
+    energy_names: tuple = ()
+    energy_scale: float = 1.0
+    config_names: tuple = ()
 
     def __post_init__(self):
         self.nx, self.nz, self.nw, self.np = (v.numel() for v in (self.x, self.z, self.w, self.p))
@@ -90,13 +105,24 @@ class BVP:
         if self.nc:
             self.c_lb = _arr(self.c_lb, self.nc, -np.inf)
             self.c_ub = _arr(self.c_ub, self.nc, np.inf)
+        self.ne = len(self.energy_names)
+        if self.ne:
+            for name in ("energy", "energy_terminal"):
+                if getattr(self, name) is None or getattr(self, name).numel() != self.ne:
+                    raise ValueError(f"{name} needs one row per energy name {self.energy_names}")
+        if not (np.isfinite(self.energy_scale) and self.energy_scale > 0):
+            raise ValueError("energy_scale must be positive and finite")
+        unknown = set(self.config_names) - set(self.x_names) - set(self.z_names)
+        if unknown:
+            raise ValueError(f"config_names {sorted(unknown)} are not states or algebraic unknowns")
 
     @property
     def is_square(self) -> bool:
         return self.nr == self.nx + self.nw and self.nc == 0
 
     def functions(self):
-        """Named CasADi Functions of the problem (f, h, r, c, quad, terminal), built once."""
+        """Named CasADi Functions of the problem (f, h, r, c, quad, terminal, energy, energy_terminal),
+        built once."""
         cached = self.__dict__.get("_functions")
         if cached is not None:
             return cached
@@ -112,6 +138,10 @@ class BVP:
         out["terminal"] = ca.Function("terminal", [self.xa, self.xb, self.w, self.p],
                                       [self.terminal if self.terminal is not None else zero])
         out["c"] = ca.Function("c", args, [self.c if self.c is not None else ca.SX(0, 1)])
+        out["energy"] = ca.Function("energy", args, [self.energy if self.ne else ca.SX(0, 1)], names, ["e"])
+        out["energy_terminal"] = ca.Function("energy_terminal", [self.xa, self.xb, self.w, self.p],
+                                             [self.energy_terminal if self.ne else ca.SX(0, 1)],
+                                             ["xa", "xb", "w", "p"], ["e"])
         self.__dict__["_functions"] = out
         return out
 

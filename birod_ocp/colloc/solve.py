@@ -195,7 +195,17 @@ class Solver:
                     **({"ipopt_build_s": self.ipopt_build_s} if hasattr(self, "ipopt_build_s") else {})},
             nlp=self.size, max_residual=max_res, method=method,
             residuals=res, error_estimate=self.error_estimate(traj, p), trajectory=traj, p=p,
-            warm_started=warm, raw={"x": V, "lam_x": lam_x, "lam_g": lam_g, "f": float(f)})
+            warm_started=warm, raw={"x": V, "lam_x": lam_x, "lam_g": lam_g, "f": float(f)},
+            energy=self.energy(V, p))
+
+    def energy(self, V, p) -> dict | None:
+        """The BVP's energy components {name: value} at the NLP point V (collocation quadrature,
+        Transcription.energy_fn); None when the model declares no energy."""
+        if self.tr.energy_fn is None:
+            return None
+        with np.errstate(invalid="ignore"):
+            E = np.array(self.tr.energy_fn(V, p), float).ravel()
+        return dict(zip(self.bvp.energy_names, map(float, E)))
 
     # -- a-posteriori error ----------------------------------------------------------------------
     def error_estimate(self, traj: Trajectory, p) -> float:

@@ -13,6 +13,11 @@ Constraints, interval by interval, then the boundary conditions:
     boundary     r(X_00, X_N, W_0, p) = 0                                (nr)
 One interval Function is written symbolically once and mapped over the mesh (no Python loop over
 intervals in the graph), then expanded to SX for IPOPT.
+
+Energy (when the BVP declares one): E_k = e_term_k(x(0), x(1), w, p) + sum_i h_i sum_j B_j
+e_k(X_ij, Z_ij, w, p, s_ij), the collocation quadrature. It is the collocation of the augmented
+ODE E' = e with E(0) = 0, so E(1) is a mesh-point value of the same scheme and converges at its
+order (2d for Gauss-Legendre, 2d-1 for Radau), not at the interpolants' order.
 """
 from __future__ import annotations
 
@@ -68,6 +73,19 @@ class Transcription:
         return ca.Function("interval", [Xs, Zs, w, p, s0, h], outs,
                            ["X", "Z", "w", "p", "s0", "h"], ["col", "alg", "xend", "quad", "c"])
 
+    def _energy_interval_function(self) -> ca.Function:
+        """(X (nx, d+1) scaled, Z (nz, d) scaled, w, p, s0, h) -> h sum_j B_j e(X_j, Z_j, w, p, s_j), (ne,)."""
+        b, sc = self.bvp, self.scheme
+        d = sc.degree
+        Xs, Zs = ca.SX.sym("X", b.nx, d + 1), ca.SX.sym("Z", b.nz, d)
+        w, p = ca.SX.sym("w", b.nw), ca.SX.sym("p", b.np)
+        s0, h = ca.SX.sym("s0"), ca.SX.sym("h")
+        X, Z = ca.diag(ca.DM(b.x_scale)) @ Xs, ca.diag(ca.DM(b.z_scale)) @ Zs
+        W = ca.diag(ca.DM(b.w_scale)) @ w if b.nw else w
+        e = b.functions()["energy"]
+        quad = sum(h * sc.B[j] * e(X[:, j + 1], Z[:, j], W, p, s0 + h * sc.tau[j]) for j in range(d))
+        return ca.Function("energy_interval", [Xs, Zs, w, p, s0, h], [quad], ["X", "Z", "w", "p", "s0", "h"], ["e"])
+
     def _boundary_function(self) -> ca.Function:
         """Boundary residuals r / r_scale of the scaled (X_00, X_N, W_0, p), SX."""
         b = self.bvp
@@ -116,6 +134,12 @@ class Transcription:
         self.residual_fn = ca.Function("residuals", [V, P], [col, alg, cont, r, wcon], ["V", "P"],
                                        ["collocation", "algebraic", "continuity", "boundary", "constants"])
         self.unpack_fn = ca.Function("trajectories", [V], [Xc, Zc, XN, w], ["V"], ["Xc", "Zc", "XN", "w"])
+        if b.ne:  # the energy functional (not the objective): collocation quadrature + terminal part
+            Eq = self._energy_interval_function().map(N)(Xc, Zc, Wc, P, s0, hh)
+            E = ca.sum2(Eq) + fn["energy_terminal"](xa, xb, W, P)
+            self.energy_fn = ca.Function("energy", [V, P], [E], ["V", "P"], ["E"])
+        else:
+            self.energy_fn = None
         # bounds
         self.lbg = np.concatenate([np.zeros(self.ng_eq), np.tile(b.c_lb, N * d) if b.nc else []])
         self.ubg = np.concatenate([np.zeros(self.ng_eq), np.tile(b.c_ub, N * d) if b.nc else []])

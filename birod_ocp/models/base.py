@@ -8,7 +8,9 @@ import numpy as np
 from ..colloc.bvp import BVP, Guess
 from ..growth import growth_maps
 
-__all__ = ["Model", "Builder", "consistent_z", "sample_outputs"]
+__all__ = ["Model", "Builder", "consistent_z", "sample_outputs", "energy_summary"]
+
+ELASTIC_COMPONENTS = ("rods", "glue")  # the stored elastic energy; "loads" is the load potential
 
 
 class Builder:
@@ -22,6 +24,8 @@ class Builder:
         self.bounds = {}
         self.h_scale, self.r_scale = [], []
         self.r_names = []
+        self.energies, self.energy_terms = {}, {}
+        self.energy_scale, self.config = 1.0, ()
 
     def _add(self, where, name, scale, lb=-np.inf, ub=np.inf):
         v = ca.SX.sym(name)
@@ -56,6 +60,21 @@ class Builder:
         self.r_scale.append(float(scale))
         self.r_names.append(name)
 
+    def energy(self, name, integrand):
+        """Add `integrand` (per unit sigma, of x, z, w, p, s) to the energy component `name`."""
+        self.energies[name] = self.energies.get(name, 0) + integrand
+        self.energy_terms.setdefault(name, 0)
+
+    def energy_terminal(self, name, expr):
+        """Add an end term (written with the ends() symbols, e.g. -F . r(L)) to component `name`."""
+        self.energy_terms[name] = self.energy_terms.get(name, 0) + expr
+        self.energies.setdefault(name, 0)
+
+    def configuration(self, names, energy_scale: float):
+        """The unknowns that describe the configuration (varied by the energy's admissible
+        variations) and the energy scale that makes the energy dimensionless."""
+        self.config, self.energy_scale = tuple(names), float(energy_scale)
+
     def output(self, name, expr):
         """A named quantity of (x, z, w, p, s) sampled in results (stresses, sub-rod stretches...)."""
         self.post[name] = expr
@@ -76,6 +95,11 @@ class Builder:
         r = ca.vertcat(*self.r) if self.r else ca.SX(0, 1)
         # boundary residuals are written with a(name)/b(name) = ca.SX states at the ends
         r = ca.substitute(r, ca.vertcat(self._ends["a"], self._ends["b"]), ca.vertcat(xa, xb)) if self.r else r
+        en = list(self.energies)
+        energy = ca.vertcat(*[ca.SX(self.energies[n]) for n in en]) if en else None
+        eterm = ca.vertcat(*[ca.SX(self.energy_terms[n]) for n in en]) if en else None
+        if en and hasattr(self, "_ends"):
+            eterm = ca.substitute(eterm, ca.vertcat(self._ends["a"], self._ends["b"]), ca.vertcat(xa, xb))
         sc = lambda group: np.array([self.scales[n] for n, _ in group])
         lb = lambda group: np.array([self.bounds[n][0] for n, _ in group])
         ub = lambda group: np.array([self.bounds[n][1] for n, _ in group])
@@ -88,7 +112,8 @@ class Builder:
             w_names=tuple(n for n, _ in self.w), p_names=tuple(n for n, _ in self.p),
             x_scale=sc(self.x), z_scale=sc(self.z), w_scale=sc(self.w), h_scale=self.h_scale or None,
             r_scale=self.r_scale or None, x_lb=lb(self.x), x_ub=ub(self.x), z_lb=lb(self.z), z_ub=ub(self.z),
-            w_lb=lb(self.w), w_ub=ub(self.w))
+            w_lb=lb(self.w), w_ub=ub(self.w), energy=energy, energy_terminal=eterm, energy_names=tuple(en),
+            energy_scale=self.energy_scale, config_names=self.config)
 
     def ends(self):
         """Symbols for the states at s = 0 ('a') and s = 1 ('b'), by name, for boundary conditions."""
@@ -229,3 +254,14 @@ def sample_outputs(model, result, sigma) -> dict:
     P = np.tile(np.asarray(result.p, float).reshape(-1, 1), (1, m))
     res = fn.map(m)(in_x=X, in_z=Z, in_w=W, in_p=P, in_s=sigma)
     return {k: np.array(v).ravel() for k, v in res.items()}
+
+
+def energy_summary(result) -> dict:
+    """Summary entries from the one energy functional (result.energy, integrated by the
+    transcription): elastic_energy (sub-rods + glue), total_energy (+ the load potential) and
+    energy_components. Empty when the solver attached no energy."""
+    E = getattr(result, "energy", None)
+    if not E:
+        return {}
+    return {"elastic_energy": float(sum(v for k, v in E.items() if k in ELASTIC_COMPONENTS)),
+            "total_energy": float(sum(E.values())), "energy_components": {k: float(v) for k, v in E.items()}}

@@ -59,9 +59,7 @@ def reduced_lagrangian(model) -> ca.Function:
     names = {n: v for n, v in b.x + b.z}
     if "theta" not in names or "alpha_minus" in names or "alpha_plus" in names:
         raise ValueError("branch enumeration needs inextensible sub-rods and a free or elastic glue")
-    e = b.post["energy_density"]
-    if model.glue == "elastic":
-        e = e + model._glue_energy(names["theta"], model.L0m * b.s, model.data["growth"]["time"])
+    e = (b.energies["rods"] + b.energies["glue"]) / model.L0m  # the model's energy, per unit s0
     if ca.depends_on(e, b.s) or (b.p and ca.depends_on(e, ca.vertcat(*[p for _, p in b.p]))):
         e = model._fix_p(e)
         if ca.depends_on(e, b.s):

@@ -14,8 +14,8 @@ import casadi as ca
 import numpy as np
 
 from ..colloc.bvp import Guess
-from ..laws import tension_law
-from .base import Model, sample_outputs
+from ..laws import tension_energy, tension_law
+from .base import Model, energy_summary, sample_outputs
 
 __all__ = ["LineModel"]
 
@@ -122,6 +122,18 @@ class LineModel(Model):
                            ("N3", N3), ("r", r), ("g", g), ("g_minus", g_minus), ("g_plus", g_plus),
                            ("dS_ds0", dS), ("S", S if S is not None else s0 * dS)):
             b.output(name, ca.SX(expr))
+        # the total potential energy, once: the sub-rods' elastic energy per unit S, g^-+ W^-+(alpha
+        # / g^-+) (dE/dalpha = n3^- + n3^+ = N3 (4.4)), over dS = L0- dS/ds0 dsigma, and the dead
+        # loads' potential -int F r dS - P r at each end with a force
+        W = sum(gk * tension_energy(law[k], alpha / gk) for k, gk in (("minus", g_minus), ("plus", g_plus))
+                if law[k] is not None)
+        b.energy("rods", L0m * dS * W)
+        b.energy("loads", -L0m * dS * F * r if F is not None else ca.SX(0))
+        for end, xs in (("start", a_), ("end", b_)):
+            if d["boundary"][end].get("force") is not None:
+                b.energy_terminal("loads", -float(d["boundary"][end]["force"]) * xs["r"])
+        b.configuration([n for n, _ in b.x if n != "N3"] + (["alpha"] if "stretch_unknown" in effects else []),
+                        energy_scale=k_ref * L0m)   # energy ~ k alpha^2 L
         self._dS, self._g_minus, self._g, self._law, self._S = dS, g_minus, g, law, S
         self._uniform = uniform
         self.effects = effects
@@ -195,6 +207,7 @@ class LineModel(Model):
             "N3_start": float(out["N3"][0]), "N3_end": float(out["N3"][-1]),
             "position_start": float(out["r"][0]), "position_end": float(out["r"][-1]),
             "current_length": float(out["r"][-1] - out["r"][0]),
+            **energy_summary(result),  # elastic_energy, total_energy, energy_components
         }
         if self._uniform and "stretch_unknown" in self.effects:
             k_eff = self.effective_stiffness(result)

@@ -20,7 +20,7 @@ from ..colloc.bvp import Guess
 from ..growth import growth_maps
 from ..kinematics import planar_reference, planar_resultants, planar_substrains
 from ..laws import planar_rod_law
-from .base import Model, sample_outputs
+from .base import Model, energy_summary, sample_outputs
 
 __all__ = ["PlanarModel"]
 
@@ -162,6 +162,21 @@ class PlanarModel(Model):
                 "ahat_minus": ah_m, "ahat_plus": ah_p, "energy_density": E_dens, "dS_dsigma": J}
         for name, expr in outs.items():
             b.output(name, ca.SX(expr))
+        # the total potential energy, once (birod_ocp.colloc.transcription integrates it):
+        # sub-rods' elastic energy int E_dens dS (J = dS/dsigma) and the potential of the dead
+        # loads, -int (f . r + l theta) dS - F . r - M theta at each loaded end (the force and
+        # moment applied ON the birod; a planar dead moment is conservative: its work is M dtheta)
+        b.energy("rods", E_dens * J)
+        b.energy("loads", -J * (fx * x + fy * y + lm * th))
+        if not self.closed:
+            for end, X in (("start", A), ("end", B_)):
+                bc = d["boundary"][end]
+                if "force" in bc and bc["force"] is not None:
+                    b.energy_terminal("loads", -(bc["force"][0] * X["x"] + bc["force"][1] * X["y"]))
+                if "moment" in bc and bc["moment"] is not None:
+                    b.energy_terminal("loads", -bc["moment"] * X["theta"])
+        kin = [n for n, _ in b.x if n not in ("nx", "ny", "m")] + [n for n in ("u2", "alpha") if n in b.scales]
+        b.configuration(kin, energy_scale=M_s)   # energy ~ K u^2 L ~ K / L0 = M_s
         self._sym = dict(g=g, a=a, beta=beta, ah_m=ah_m, ah_p=ah_p, g_minus=g_minus, uhat=uhat, J=J)
         self._uniform = uniform
         self.effects = effects
@@ -302,9 +317,6 @@ class PlanarModel(Model):
     def summary(self, result) -> dict:
         out = sample_outputs(self, result, np.linspace(0.0, 1.0, 401))
         rng = lambda v: {"min": float(np.min(v)), "max": float(np.max(v)), "mean": float(np.mean(v))}
-        J, E = out["dS_dsigma"], out["energy_density"]
-        with np.errstate(invalid="ignore", over="ignore"):  # a failed solve's summary may be non-finite
-            energy = float(np.sum(0.5 * (E[1:] * J[1:] + E[:-1] * J[:-1]) * np.diff(np.linspace(0, 1, 401))))
         summ = {
             "reference_length_L": float(out["S"][-1]),
             "reference_curvature_uhat2": rng(out["uhat2"]),
@@ -313,8 +325,8 @@ class PlanarModel(Model):
             "end_angle": float(out["theta"][-1]),
             "start_force": [float(out["nx"][0]), float(out["ny"][0])], "start_moment": float(out["m"][0]),
             "max_abs_u2": float(np.abs(out["u2"]).max()),
-            "elastic_energy": energy,
         }
+        summ.update(energy_summary(result))  # elastic_energy, total_energy, energy_components
         summ["stiffness_matrix"] = self.stiffness_matrix(result)
         return summ
 

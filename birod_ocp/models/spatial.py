@@ -24,7 +24,7 @@ import numpy as np
 from ..colloc.bvp import Guess
 from ..laws import tension_energy, tension_law
 from . import spatial_kinematics as K
-from .base import Model, sample_outputs
+from .base import Model, energy_summary, sample_outputs
 
 __all__ = ["SpatialModel"]
 
@@ -166,6 +166,19 @@ class SpatialModel(Model):
                 "curvature_minus": ca.sqrt(q[0] ** 2 + q[1] ** 2) / (am * gm), "torsion_minus": q[2] / (am * gm)}
         for name, expr in outs.items():
             b.output(name, ca.SX(expr))
+        # the total potential energy, once (per unit sigma = L0- per unit s0): both sub-rods'
+        # elastic energy, the glue potential psi(theta) and the potential of the dead distributed
+        # force on the minus rod, -F . r^-; end forces add -F . r^- at their ends (_boundary).
+        # Dead couples (end moments, distributed moments) are not conservative in 3D (their work
+        # depends on the path of the rotation) and have no potential: excluded, and said so.
+        b.energy("rods", L0m * energy)
+        b.energy("glue", L0m * W if self.glue == "elastic" else ca.SX(0))
+        b.energy("loads", -L0m * ca.dot(Fd, r) if Fd is not None else ca.SX(0))
+        self.nonconservative = (["loads.moment"] if Ld is not None else []) + [
+            f"boundary.{e}.moment" for e in ("start", "end") if np.any(d["boundary"][e].get("moment") or 0)]
+        kin = [n for n, _ in b.x if n[0] in "rq" or n == "theta"] + [n for n, _ in b.z if n in
+                                                                      ("q1", "omega", "alpha_minus", "alpha_plus")]
+        b.configuration(kin, energy_scale=M_s)   # energy ~ EI u^2 L ~ EI / L0 = M_s
         self.effects = effects
         self._scales_ = (L0m, F_s, M_s)
 
@@ -210,7 +223,9 @@ class SpatialModel(Model):
                 vec("A", np.zeros(3), M_s, "moment")
             elif bc["kind"] != "clamped" and not self.free_free:
                 if not held[end]:  # N(L) = F, N(0) = -F: the force applied ON the birod
-                    vec("N", sgn * np.asarray(bc.get("force") or [0, 0, 0], float), F_s, "force")
+                    F = np.asarray(bc.get("force") or [0, 0, 0], float)
+                    vec("N", sgn * F, F_s, "force")
+                    b.energy_terminal("loads", -sum(F[i] * X[f"r{n}"] for i, n in enumerate("xyz")))
                 Mv = bc.get("moment")
                 vec("A", sgn * np.asarray(Mv if Mv is not None else [0, 0, 0], float), M_s, "moment")
             if not rigid:
@@ -236,12 +251,12 @@ class SpatialModel(Model):
     def summary(self, result) -> dict:
         out = sample_outputs(self, result, np.linspace(0.0, 1.0, 401))
         th = out["theta"]
-        ds = np.diff(out["s0"])
-        E = out["energy_density"]
         summ = {"theta": {"min": float(th.min()), "max": float(th.max()), "mean": float(th.mean())},
-                "elastic_energy": float(np.sum(0.5 * (E[1:] + E[:-1]) * ds)),
+                **energy_summary(result),  # elastic_energy (rods + glue), total_energy, components
                 "end_position_minus": [float(out[f"{c}_minus"][-1]) for c in "xyz"],
                 "max_quat_norm_error": float(np.abs(out["quat_norm"] - 1).max())}
+        if self.nonconservative:
+            summ["load_potential_excludes"] = list(self.nonconservative)
         if np.ptp(th) < 1e-6 * max(1.0, abs(th.mean())) and abs(th.mean()) > 1e-9:
             kap, tau = float(np.mean(out["curvature_minus"])), float(np.mean(out["torsion_minus"]))
             rad = kap / (kap**2 + tau**2)

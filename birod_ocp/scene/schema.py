@@ -114,6 +114,10 @@ IPOPT options, scalar values ({});
 ``homotopy`` auto | off | {mode: auto | off, max_steps: int >= 1 (24), min_step: number in
 (0, 1) (1/64)} (auto): a failed cold solve is retried by continuation from an easier scene
 (plus-rod moduli geometric from the minus rod's, then loads 0 -> 1; birod_ocp.homotopy).
+``stability`` on | off (on): the index of the equilibrium (number of unstable directions of the
+second variation of the energy on the constraint manifold) and its lowest eigenvalues, in
+result.json ``stability`` (birod_ocp.stability); an unstable equilibrium stays ``success`` and
+says so in its message.
 
 outputs
 =======
@@ -140,7 +144,7 @@ Normalized data (``Scene.data``)
      'boundary': {'closed': bool, 'start', 'end': {'kind': str, ...} | None},
      'solve': {'scheme', 'degree', 'intervals', 'mesh', 'tolerance', 'max_iter',
                'target_error', 'branches', 'method', 'ipopt',
-               'homotopy': {'mode', 'max_steps', 'min_step'}},
+               'homotopy': {'mode', 'max_steps', 'min_step'}, 'stability'},
      'outputs': {'samples', 'plots', 'figures'}, 'sweep': dict | None}
 
 End dicts: line ``{kind, position}`` or ``{kind, force}``; planar one of position/force and

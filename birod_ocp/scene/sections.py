@@ -184,6 +184,7 @@ SOLVE = Spec({
     "branches": Field(choice("one", "all"), "one"),
     "ipopt": Field(_ipopt, dict),
     "homotopy": Field(_homotopy, "auto"),
+    "stability": Field(choice("on", "off"), "on"),
 })
 
 OUTPUTS = Spec({

@@ -1,0 +1,150 @@
+"""The energy formulation of a collocated equilibrium: the discrete energy on the discrete
+constraint manifold of the configuration (the model's kinematics), built from the same
+transcription the equilibrium was solved on.
+
+Unknowns q (a subset of the scaled NLP vector V): the configuration, i.e. the states and algebraic
+unknowns the model lists in `BVP.config_names` (positions, angles, the quaternion, strains), at
+every node / collocation point. The other unknowns (stresses, reference state, constants) are held
+at their solved values. Constraints c(q) = 0 (m rows of the NLP's own g):
+    collocation rows of the configuration states  (the kinematic ODEs, e.g. r' = alpha J t)
+    continuity rows of the configuration states
+    boundary rows that involve configuration states and no stress state (positions, angles,
+        clamped frames, the quaternion norm at a pinned start: the gauge-fixing rows)
+The discrete energy is E(q) = Transcription.energy_fn / BVP.energy_scale (dimensionless).
+
+An equilibrium of the full collocation system is a KKT point of  min E(q) s.t. c(q) = 0:
+    grad E + J^T lam = 0,   J = dc/dq (m, n)
+(the stresses are the multipliers; for Gauss-Legendre this holds to the scheme's accuracy, since
+its direct transcription commutes with forming the optimality conditions up to the costate
+interpolation). The multipliers lam are recovered by least squares from the augmented system
+    [I  J^T] [r  ]   [-grad E]
+    [J   0 ] [lam] = [   0   ],      r = -P_null grad E, the residual of stationarity,
+and the second variation is the Hessian of the Lagrangian H = d^2 (E + lam . c)/dq^2 on the null
+space of J (birod_ocp.stability.index).
+Array shapes: V (nv,), q = V[config_index] (n,), rows (m,) indices into g.
+"""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ..colloc.scheme import lagrange_basis
+
+__all__ = ["EnergyFormulation", "NotVariational"]
+
+
+class NotVariational(ValueError):
+    """The model declares no energy formulation, or its kinematics depend on stresses."""
+
+
+def _to_csc(m) -> sp.csc_matrix:
+    m = ca.DM(m)
+    r, c = m.sparsity().get_triplet()
+    return sp.csc_matrix((np.array(m.nonzeros(), float), (r, c)), shape=m.shape)
+
+
+class EnergyFormulation:
+    """Configuration indices, kinematic rows and the CasADi Functions of energy, gradient, Jacobian
+    and Lagrangian Hessian for a `Transcription` `tr`. Built once per transcription (cache it)."""
+
+    def __init__(self, tr):
+        b, d, N = tr.bvp, tr.scheme.degree, tr.N
+        if not b.ne or not b.config_names:
+            raise NotVariational("this model declares no energy formulation")
+        self.tr = tr
+        nx, nz, nw = b.nx, b.nz, b.nw
+        cx = np.array([n in b.config_names for n in b.x_names], bool)
+        cz = np.array([n in b.config_names for n in b.z_names], bool)
+        # the configuration's own ODEs must not involve the stresses (else they are no kinematics)
+        stress = ca.vertcat(*([b.x[i] for i in np.flatnonzero(~cx)] + [b.z[i] for i in np.flatnonzero(~cz)]))
+        if stress.numel() and cx.any():
+            fk = ca.vertcat(*[b.f[i] for i in np.flatnonzero(cx)])
+            if ca.depends_on(fk, stress):
+                raise NotVariational("the configuration's ODEs depend on stress unknowns")
+        blk = tr.blk
+        # --- configuration unknowns in V --------------------------------------------------------
+        per = np.concatenate([np.tile(cx, d + 1), np.tile(cz, d), np.zeros(nw, bool)])
+        mask = np.concatenate([np.tile(per, N), cx])
+        self.index = np.flatnonzero(mask)
+        # --- kinematic rows of g -----------------------------------------------------------------
+        R = nx * d + nz * d + nx
+        per_r = np.concatenate([np.tile(cx, d), np.zeros(nz * d, bool), cx])
+        rmask = [np.tile(per_r, N), np.zeros(nw * (N - 1), bool)]
+        Jr = ca.jacobian(b.r, ca.vertcat(b.xa, b.xb))
+        rr, rc = (np.asarray(v) for v in Jr.sparsity().get_triplet())
+        on_config = np.concatenate([cx, cx])[rc]
+        kin_r = np.zeros(b.nr, bool)
+        for i in range(b.nr):
+            cols = on_config[rr == i]
+            kin_r[i] = cols.size > 0 and cols.all()
+        rmask.append(kin_r)
+        rmask.append(np.zeros(tr.ng - tr.ng_eq, bool))
+        self.rows = np.flatnonzero(np.concatenate(rmask))
+        assert R * N + nw * (N - 1) + b.nr == tr.ng_eq
+        self.n, self.m = self.index.size, self.rows.size
+        self.boundary_rows = [i for i in range(b.nr) if kin_r[i]]
+        # --- Functions of (V, P) (full V; sliced to q numerically) --------------------------------
+        V, P = tr.nlp["x"], tr.nlp["p"]
+        E = ca.sum1(tr.energy_fn(V, P)) / b.energy_scale
+        g = tr.nlp["g"][self.rows.tolist()]
+        lam = ca.MX.sym("lam", self.m)
+        self._E = ca.Function("E", [V, P], [E])
+        self._grad = ca.Function("grad_E", [V, P], [ca.gradient(E, V)])
+        self._jac = ca.Function("jac_c", [V, P], [ca.jacobian(g, V)])
+        self._hess = ca.Function("hess_L", [V, P, lam], [ca.hessian(E + ca.dot(lam, g), V)[0]])
+        self._metric = self._metric_matrix(tr, cx, cz)
+
+    # --- numeric ------------------------------------------------------------------------------------
+    def energy(self, V, p) -> float:
+        return float(self._E(V, p))
+
+    def gradient(self, V, p) -> np.ndarray:
+        return np.array(self._grad(V, p), float).ravel()[self.index]
+
+    def jacobian(self, V, p) -> sp.csc_matrix:
+        return _to_csc(self._jac(V, p))[:, self.index].tocsc()
+
+    def hessian(self, V, p, lam) -> sp.csc_matrix:
+        H = _to_csc(self._hess(V, p, lam))
+        H = H[self.index][:, self.index]
+        return (0.5 * (H + H.T)).tocsc()  # hessian returns one triangle's worth symmetric; enforce it
+
+    def multipliers(self, V, p):
+        """(lam (m,), stationarity): least-squares multipliers of grad E + J^T lam = 0 and the
+        relative residual |P_null grad E| / |grad E| (0 at an exact discrete equilibrium)."""
+        gE, J = self.gradient(V, p), self.jacobian(V, p)
+        A = sp.bmat([[sp.identity(self.n), J.T], [J, None]], format="csc")
+        sol = spla.splu(A).solve(np.concatenate([-gE, np.zeros(self.m)]))
+        r, lam = sol[: self.n], sol[self.n:]
+        return lam, float(np.linalg.norm(r) / max(np.linalg.norm(gE), 1e-300))
+
+    @property
+    def metric(self) -> sp.csc_matrix:
+        """(n, n) mass matrix, positive definite on the null space of J: the L2 inner product on
+        sigma in [0, 1] of the scaled configuration states (positions / L0, angles, quaternion),
+        sum_i h_i int_0^1 (state polynomial)^2, exact with the Lagrange basis' mass matrix. The
+        strains carry no mass: they follow from the states on the constraint manifold (u2 = theta'
+        / J), and a metric with them would bound the spectrum (an accumulation point at the
+        bending stiffness, slow Lanczos convergence); without them the second variation's
+        eigenvalues are discrete and unbounded above, as for -K phi'' - P phi = lam phi."""
+        return self._metric
+
+    @staticmethod
+    def _metric_matrix(tr, cx, cz) -> sp.csc_matrix:
+        b, sc, N = tr.bvp, tr.scheme, tr.N
+        d, nx, nz, nw = sc.degree, b.nx, b.nz, b.nw
+        xg, wg = np.polynomial.legendre.leggauss(d + 1)
+        L, _ = lagrange_basis(sc.nodes, 0.5 * (xg + 1))
+        Mloc = (L * (0.5 * wg)) @ L.T  # (d+1, d+1): int_0^1 l_k l_m
+        h = np.diff(tr.mesh)
+        blocks = []
+        ix, iz = np.flatnonzero(cx), np.flatnonzero(cz)
+        for i in range(N):
+            # configuration unknowns of interval i in V order: nodes k (state-major inside a node), then Z
+            Mx = sp.kron(sp.csr_matrix(Mloc), sp.identity(ix.size)) * h[i]
+            Mz = sp.csr_matrix((d * iz.size, d * iz.size))
+            blocks += [Mx, Mz]
+        blocks.append(sp.csr_matrix((ix.size, ix.size)))  # X_N: fixed by continuity
+        return sp.block_diag(blocks, format="csc")

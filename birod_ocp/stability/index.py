@@ -1,0 +1,106 @@
+"""Index (number of unstable directions) and lowest eigenvalues of the second variation of the
+energy on the constraint manifold, for a collocated equilibrium (birod_ocp.stability.formulation).
+
+Second variation: Q(v) = v^T H v on the null space of J (the linearised kinematic constraints,
+including the gauge-fixing boundary rows: clamped / pinned positions and frames, the quaternion
+norm at a pinned start; so rigid motions and the quaternion's scaling are removed by the
+constraints themselves, not left as spurious zero eigenvalues). Eigenvalues are those of the
+pencil (Z^T H Z, Z^T M Z), M the L2 metric of the scaled configuration states on sigma in [0, 1]
+(EnergyFormulation.metric), i.e. the finite eigenvalues of the KKT pencil
+    [H  J^T] [v]       [M 0] [v]
+    [J   0 ] [mu] = lam [0 0] [mu]                                          (1)
+so they converge under mesh refinement to those of the continuous second variation.
+
+Index (Sylvester's law of inertia + Debreu's lemma): for rho above a threshold,
+    n_-(H + rho J^T J) = n_-(Z^T H Z)                                       (2)
+counted exactly from the signs of D in a sparse LDL^T (CasADi's 'ldl'; H + rho J^T J has a
+nonzero diagonal, so no pivoting is needed). The count is repeated with rho 100x larger and must
+agree (else rho grows), so a rho below the threshold cannot pass silently. Cost: one banded
+sparse factorisation per rho and one shift-invert Lanczos run (scipy.sparse.linalg.eigsh) for the
+eigenvalues; no dense eigendecomposition.
+"""
+from __future__ import annotations
+
+import time
+
+import casadi as ca
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+__all__ = ["second_variation", "inertia_count", "lowest_eigenpairs", "MARGINAL_FLOOR"]
+
+# an eigenvalue (dimensionless: energy / BVP.energy_scale per unit squared L2 norm of the scaled
+# configuration on sigma in [0, 1]) is 'marginal' below max(MARGINAL_FLOOR, 10 x the solution's
+# error estimate): eigenvalues of well-resolved modes are O(1)-O(1e2) in these units and their
+# discretisation error is of the order of the solution's own error.
+MARGINAL_FLOOR = 1e-6
+_RHO = (1e6, 1e8, 1e10, 1e12)
+
+
+def inertia_count(A: sp.spmatrix) -> int:
+    """Number of negative pivots of a sparse LDL^T of the symmetric matrix A (CasADi 'ldl')."""
+    A = sp.csc_matrix(A)
+    A.sort_indices()
+    spc = ca.Sparsity(A.shape[0], A.shape[1], A.indptr.tolist(), A.indices.tolist())
+    Ad = ca.DM(spc, A.data)
+    L = ca.Linsol("stability_ldl", "ldl", spc)
+    L.sfact(Ad)
+    L.nfact(Ad)
+    return int(L.neig(Ad))
+
+
+def penalty_index(H, J) -> tuple[int, float]:
+    """(index, rho) by (2), with rho relative to |H| / |J|^2; two successive rho must agree."""
+    s = max(abs(H).max(), 1e-300) / max(abs(J).max() ** 2, 1e-300)
+    JtJ = (J.T @ J).tocsc()
+    counts = []
+    for rho in _RHO:
+        counts.append(inertia_count((H + (rho * s) * JtJ).tocsc()))
+        if len(counts) >= 2 and counts[-1] == counts[-2]:
+            return counts[-1], rho
+    raise ArithmeticError(f"the penalty inertia did not settle: counts {counts} for rho {_RHO}")
+
+
+def lowest_eigenpairs(H, J, M, k: int, index: int):
+    """The k algebraically smallest finite eigenvalues of (1) (k > index), and their modes (n, k).
+    Shift-invert Lanczos about sigma; sigma moves below the lowest eigenvalue found until all
+    `index` negative ones are among the k returned."""
+    n, m = H.shape[0], J.shape[0]
+    k = max(1, min(k, n - m - 1))
+    KKT = sp.bmat([[H, J.T], [J, None]], format="csc")
+    MB = sp.block_diag([M, sp.csc_matrix((m, m))], format="csc")
+    scale = max(abs(H).max(), 1.0)
+    sigma = -1e-3 * scale
+    for _ in range(8):
+        lu = spla.splu((KKT - sigma * MB).tocsc())
+        op = spla.LinearOperator(KKT.shape, matvec=lu.solve, dtype=float)
+        vals, vecs = spla.eigsh(KKT, k=k, M=MB, sigma=sigma, which="LM", OPinv=op, tol=1e-10,
+                                maxiter=20 * KKT.shape[0])
+        order = np.argsort(vals)
+        vals, vecs = vals[order], vecs[:, order]
+        if np.count_nonzero(vals < 0) >= index:
+            return vals, vecs[:n]
+        sigma = 2.0 * min(vals.min(), sigma)  # some negative ones lie farther out: shift below
+    raise ArithmeticError("the negative eigenvalues could not all be located")
+
+
+def second_variation(form, V, p, k: int = 4, error_estimate: float = 0.0) -> dict:
+    """Stability of the equilibrium V (scaled NLP vector) at parameters p: the 'stability' block
+    {index, stable, marginal, lowest_eigenvalues, method, ...} plus the modes (not JSON)."""
+    t0 = time.perf_counter()
+    lam, stat = form.multipliers(V, p)
+    H, J = form.hessian(V, p, lam), form.jacobian(V, p)
+    index, rho = penalty_index(H, J)
+    vals, modes = lowest_eigenpairs(H, J, form.metric, k + index, index)
+    tol = max(MARGINAL_FLOOR, 10.0 * float(error_estimate or 0.0))
+    marginal = bool(np.min(np.abs(vals)) < tol)
+    return {
+        "index": int(index), "stable": bool(index == 0), "marginal": marginal,
+        "marginal_tolerance": tol, "lowest_eigenvalues": [float(v) for v in vals],
+        "method": "second variation on the kinematic constraint manifold: index n-(H + rho J^T J) "
+                  "(sparse LDL^T), eigenvalues of the KKT pencil (shift-invert Lanczos)",
+        "stationarity": stat, "unknowns": int(form.n), "constraints": int(form.m),
+        "penalty_rho": rho, "time_s": time.perf_counter() - t0,
+        "_modes": modes,
+    }
