@@ -113,12 +113,14 @@ class EnergyFormulation:
 
     def multipliers(self, V, p):
         """(lam (m,), stationarity): least-squares multipliers of grad E + J^T lam = 0 and the
-        relative residual |P_null grad E| / |grad E| (0 at an exact discrete equilibrium)."""
+        residual max |P_null grad E| (dimensionless: energy / energy_scale per unit of the scaled
+        unknowns; 0 at an exact discrete equilibrium, whatever the size of grad E, which vanishes
+        itself at e.g. an unloaded helix)."""
         gE, J = self.gradient(V, p), self.jacobian(V, p)
         A = sp.bmat([[sp.identity(self.n), J.T], [J, None]], format="csc")
         sol = spla.splu(A).solve(np.concatenate([-gE, np.zeros(self.m)]))
         r, lam = sol[: self.n], sol[self.n:]
-        return lam, float(np.linalg.norm(r) / max(np.linalg.norm(gE), 1e-300))
+        return lam, float(np.abs(r).max(initial=0.0))
 
     @property
     def metric(self) -> sp.csc_matrix:
