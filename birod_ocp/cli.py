@@ -71,11 +71,21 @@ def cmd_solve(args) -> int:
               f"{res.max_residual:.2e}, error estimate {res.error_estimate:.2e} ({res.error_estimate_method}); NLP {nlp['variables']} "
               f"unknowns x {nlp['constraints']} constraints; build {res.timing['build_s']:.2f} s, "
               f"solve {res.timing['solve_s']:.2f} s)")
+        if res.stability is not None:
+            print(_stability_line(res.stability))
         if not res.success:
             print(f"birod: {sc.name}: solve failed: {res.message}", file=sys.stderr)
             code = EXIT_SOLVE_FAILED
         print(f"wrote {target / 'result.json'}")
     return code
+
+
+def _stability_line(st: dict) -> str:
+    if st.get("index") is None:
+        return f"  stability: not assessed ({st.get('reason', '')})"
+    kind = "stable" if st["index"] == 0 else "UNSTABLE"
+    return (f"  stability: index {st['index']} ({kind}{', marginal' if st['marginal'] else ''}); lowest "
+            f"eigenvalues {', '.join(f'{v:.4g}' for v in st['lowest_eigenvalues'][:3])} ({st['time_s']:.2f} s)")
 
 
 def _solve_branches(prob, sc, target, plots):

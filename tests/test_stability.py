@@ -1,0 +1,200 @@
+"""Stability (birod_ocp.stability): the index of equilibria against the known answers of Euler
+columns, buckled branches and a second, independent route (Jacobi conjugate points).
+
+Columns (planar, straight, g = 1, no growth; K = bending_stiffness() of (5.26), L = 1):
+  * inextensible (minus rod inextensible: alpha = 1), clamped start, end angle 0 and a dead end
+    force [-P, 0] (a sliding clamp): the second variation int K phi'^2 - P phi^2, phi(0) = phi(L)
+    = 0, has the pinned-pinned spectrum: index = #{n >= 1 : n^2 pi^2 K / L^2 < P};
+  * extensible (configs/buckling-clamped.yaml, k = 4000, K = 0.33), end displaced to L - delta:
+    P = k delta, and the thresholds are P (1 - P/k) = c pi^2 K / L^2 (the compressed length),
+    c = 4 and 8.183 (tan(x) = x at x = 4.4934: (2 x / 2 pi)^2) clamped-clamped, c = n^2 pinned-pinned.
+Loads are placed 3-5 % from the thresholds: the index is an integer and the eigenvalue through
+zero moves by O(1) there (measured +-1.4 at 4 +- 0.15), far beyond the discretisation error.
+
+MESH_RATIO: eigenvalue differences between successive meshes (Gauss-Legendre degree 2, smooth
+    modes) must shrink by at least 2^3 per halving: the measured ratios are ~2^4 (order 2d = 4).
+"""
+import numpy as np
+import pytest
+
+from birod_ocp import Problem, load_scenes
+from birod_ocp.colloc.bvp import Guess
+from birod_ocp.stability import formulation
+from birod_ocp.stability.index import second_variation
+from birod_ocp.stability.jacobi import jacobi_index
+
+K_INEXT = 0.13   # 0.01 + 0.02 + a^2 k+ = 0.01^2 * 1000 (5.26) with the minus rod inextensible
+K_EXT, k_EXT = 0.33, 4000.0
+MESH_RATIO = 8.0
+
+INEXTENSIBLE = """
+name: column
+model: planar
+rods:
+  minus: {length: 1.0, inextensible: true, stiffness: {bend: 0.01}}
+  plus: {length: 1.0, stiffness: {stretch: 1000.0, bend: 0.02}}
+attachment: {distance: 0.01}
+boundary: {start: clamped, end: {force: [-1.0, 0.0], angle: 0.0}}
+solve: {degree: 3, intervals: 30, tolerance: 1.0e-10, homotopy: off}
+"""
+
+
+def column(tmp_path, P, end="angle: 0.0", intervals=30, degree=3):
+    f = tmp_path / "column.yaml"
+    f.write_text(INEXTENSIBLE)
+    sc = load_scenes(str(f), overrides=[f"boundary.end={{force: [{-P}, 0.0], {end}}}",
+                                        f"solve.intervals={intervals}", f"solve.degree={degree}"])[0]
+    return Problem(sc)
+
+
+def seeded(prob, theta):
+    g0 = prob.model.guess()
+    k = prob.bvp.x_names.index("theta")
+
+    def gx(s):
+        X = g0.x(s)
+        X[k] = theta(s)
+        return X
+
+    return Guess(x=gx, z=g0.z, w=g0.w)
+
+
+def test_bending_stiffness_of_the_columns(tmp_path):
+    assert column(tmp_path, 1.0).model.bending_stiffness() == pytest.approx(K_INEXT, rel=1e-12)
+
+
+@pytest.mark.parametrize("c, index", [(0.5, 0), (0.97, 0), (1.03, 1), (3.9, 1), (4.1, 2), (8.8, 2), (9.2, 3)])
+def test_straight_inextensible_column_index(tmp_path, c, index):
+    """Thresholds n^2 pi^2 K / L^2; the Jacobi route (zeros of phi, (J2)) agrees."""
+    prob = column(tmp_path, c * np.pi**2 * K_INEXT)
+    res = prob.solve()
+    assert res.success and abs(res.summary["end_position"][1]) < 1e-12   # the straight state
+    st = res.stability
+    assert st["index"] == index and st["stable"] == (index == 0)
+    assert sum(v < 0 for v in st["lowest_eigenvalues"]) == index and "warning" not in st
+    assert jacobi_index(prob, res)["index"] == index
+    if index:  # success stays true, the message says it
+        assert res.success and "UNSTABLE" in res.message and f"index {index}" in res.message
+
+
+def test_clamped_free_column_above_its_euler_load_is_unstable(tmp_path):
+    """The issue's case: clamped at S = 0, dead end force 5.8 x the Euler load pi^2 K / (4 L^2):
+    the straight state comes back (success) with index 1 (thresholds ((2n - 1) pi / 2)^2 K / L^2:
+    5.8 pi^2 / 4 = 14.3 lies between 2.47 and 22.2); Jacobi: one zero of C phi' (natural end)."""
+    prob = column(tmp_path, 5.8 * np.pi**2 * K_INEXT / 4, end="moment: 0.0")
+    res = prob.solve()
+    assert res.success and res.stability["index"] == 1 and res.stability["stable"] is False
+    jac = jacobi_index(prob, res)
+    assert jac["end"] == "moment" and jac["index"] == 1
+    assert jac["zeros"][0] == pytest.approx(np.pi / 2 / np.sqrt(5.8 * np.pi**2 / 4), abs=2e-3)  # cos zero
+
+
+@pytest.mark.parametrize("c, mode", [(2.0, 1), (5.0, 2), (10.0, 3)])
+def test_buckled_inextensible_branches(tmp_path, c, mode):
+    """The n-th buckled mode of the (pinned-pinned-spectrum) column has index n - 1: the first is
+    stable, the S-shaped second has one unstable direction; Jacobi agrees."""
+    prob = column(tmp_path, c * np.pi**2 * K_INEXT)
+    res = prob.solve(guess=seeded(prob, lambda s: np.sin(mode * np.pi * s)))
+    th = prob.samples(res, 401)["theta"][1:-1]
+    assert res.success and np.abs(th).max() > 0.5
+    assert np.count_nonzero(np.diff(np.sign(th)) != 0) == mode - 1   # the mode's shape
+    assert res.stability["index"] == mode - 1
+    assert jacobi_index(prob, res)["index"] == mode - 1
+
+
+def extensible(start, end_rot, c):
+    """configs/buckling-clamped.yaml with the end displaced so that P (1 - P/k) = c pi^2 K."""
+    delta = (1 - np.sqrt(1 - 4 * c * np.pi**2 * K_EXT / k_EXT)) / 2   # k delta (1 - delta) = c pi^2 K
+    sc = load_scenes("configs/buckling-clamped.yaml", overrides=[
+        f"boundary.start={start}", f"boundary.end={{position: [{1 - delta}, 0.0], {end_rot}}}",
+        "growth.time=0.0", "solve.homotopy=off"])[0]
+    return Problem(sc)
+
+
+@pytest.mark.parametrize("start, end_rot, c, index", [
+    ("clamped", "angle: 0.0", 3.85, 0), ("clamped", "angle: 0.0", 4.15, 1),
+    ("clamped", "angle: 0.0", 7.95, 1), ("clamped", "angle: 0.0", 8.45, 2),
+    ("pinned", "moment: 0.0", 0.9, 0), ("pinned", "moment: 0.0", 1.1, 1),
+    ("pinned", "moment: 0.0", 3.8, 1), ("pinned", "moment: 0.0", 4.2, 2)])
+def test_straight_extensible_columns(start, end_rot, c, index):
+    prob = extensible(start, end_rot, c)
+    res = prob.solve()
+    P = -prob.samples(res, 11)["N3"].mean()
+    assert res.success and P * (1 - P / k_EXT) / (np.pi**2 * K_EXT) == pytest.approx(c, rel=1e-8)
+    assert res.stability["index"] == index
+
+
+def test_buckled_clamped_clamped_first_mode_is_stable():
+    """Between the first two thresholds (c = 6) the straight state has index 1 and the first-mode
+    buckled state (seeded with the mode theta = A sin(2 pi s), y ~ 1 - cos(2 pi s)) index 0, with
+    less energy."""
+    prob = extensible("clamped", "angle: 0.0", 6.0)
+    straight = prob.solve()
+    buckled = prob.solve(guess=seeded(prob, lambda s: 0.2 * np.sin(2 * np.pi * s)))
+    assert straight.stability["index"] == 1
+    assert buckled.success and buckled.summary["max_abs_u2"] > 0.5 and buckled.stability["index"] == 0
+    assert buckled.summary["total_energy"] < straight.summary["total_energy"]
+
+
+def test_eigenvalues_converge_under_mesh_refinement(tmp_path):
+    """The two lowest eigenvalues of the straight column at c = 2 (one negative, one positive) and
+    of the buckled first mode: differences between successive halvings shrink at high order."""
+    for seed in (None, lambda s: np.sin(np.pi * s)):
+        lam = []
+        for N in (5, 10, 20, 40):
+            prob = column(tmp_path, 2.0 * np.pi**2 * K_INEXT, intervals=N, degree=2)
+            res = prob.solve(guess=seeded(prob, seed) if seed else None)
+            lam.append(res.stability["lowest_eigenvalues"][:2])
+        diff = np.abs(np.diff(np.array(lam), axis=0))   # (3, 2)
+        assert np.all(diff[1:] * MESH_RATIO < diff[:-1]), diff
+        assert diff[-1].max() < 1e-4 * abs(np.array(lam[-1])).max()
+
+
+def test_index_is_independent_of_the_penalty_and_of_a_dense_count(tmp_path):
+    """Sylvester + Debreu: n-(H + rho J^T J) for large rho equals the dense inertia of the KKT
+    matrix minus the number of constraints (numpy eigvalsh on a small mesh)."""
+    import scipy.sparse as sp
+
+    prob = column(tmp_path, 5.0 * np.pi**2 * K_INEXT, intervals=8)
+    res = prob.solve()
+    form = formulation(prob.solver.tr)
+    lam, _ = form.multipliers(res.raw["x"], res.p)
+    H, J = form.hessian(res.raw["x"], res.p, lam), form.jacobian(res.raw["x"], res.p)
+    KKT = sp.bmat([[H, J.T], [J, None]]).toarray()
+    dense = int(np.sum(np.linalg.eigvalsh(KKT) < 0)) - form.m
+    assert dense == 2 == second_variation(form, res.raw["x"], res.p)["index"]
+
+
+def test_spatial_helices_and_planar_state_of_fig15(tmp_path):
+    """3D (Fig. 15 birod, free-free, gauge fixed at the start by the position and frame rows): the
+    helices at the maxima of V are stable (index 0), the planar state at its minimum is not."""
+    from birod_ocp.models.homogeneous import classify_potential
+
+    sc = load_scenes("configs/fig15-16-large-u2.yaml", overrides=["solve.intervals=20", "solve.branches=one"])[0]
+    prob = Problem(sc)
+    for e in classify_potential(prob.model)["extrema"]:
+        res = prob.solve(guess=seeded(prob, lambda s, t=e["theta"]: t + 0 * s))
+        assert res.success
+        if e["V"] == "max":
+            assert res.stability["index"] == 0, e
+        else:
+            assert res.stability["index"] > 0, e
+
+
+def test_result_json_and_cli_report_stability(tmp_path):
+    import json
+    import subprocess
+    import sys
+
+    f = tmp_path / "col.yaml"
+    f.write_text(INEXTENSIBLE.replace("[-1.0, 0.0]", f"[{-2 * np.pi**2 * K_INEXT}, 0.0]"))
+    out = tmp_path / "out"
+    p = subprocess.run([sys.executable, "-m", "birod_ocp.cli", "solve", str(f), "--out", str(out), "--no-plots"],
+                       capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert "stability: index 1 (UNSTABLE" in p.stdout
+    data = json.loads((out / "result.json").read_text())
+    assert data["success"] is True and data["stability"]["index"] == 1 and data["stability"]["stable"] is False
+    off = subprocess.run([sys.executable, "-m", "birod_ocp.cli", "solve", str(f), "--out", str(tmp_path / "o2"),
+                          "--no-plots", "--set", "solve.stability=off"], capture_output=True, text=True)
+    assert off.returncode == 0 and "stability" not in json.loads((tmp_path / "o2" / "result.json").read_text())
