@@ -109,11 +109,11 @@ def _solve_branches(prob, sc, target, plots):
                        "ends and a free or elastic glue", f"'all' ({exc})") from None
     ok = [b for b in branches if b.result is not None and b.result.success]
     print(f"{sc.name}: V(theta) is {shape['shape']}-shaped; {len(ok)} of {len(branches)} branches converged")
-    print(f"  {'branch':16s} {'theta min':>10s} {'theta max':>10s} {'energy':>12s}  handedness  status")
+    print(f"  {'branch':16s} {'theta min':>10s} {'theta max':>10s} {'energy':>12s}  handedness  index  status")
     for b in branches:
         r = b.row()
         print(f"  {r['branch']:16s} {r['theta_min']:10.5f} {r['theta_max']:10.5f} {r['energy']:12.6g}  "
-              f"{r['handedness']:10s}  {r['status']}")
+              f"{r['handedness']:10s}  {'-' if r['index'] is None else r['index']:>5}  {r['status']}")
     if not ok:
         print(f"birod: {sc.name}: no branch converged", file=sys.stderr)
         return None, EXIT_SOLVE_FAILED

@@ -153,6 +153,9 @@ class Problem:
         res.stability = stability.assess(self.solver, res, nonconservative=getattr(self.model, "nonconservative", ()),
                                          keep_modes=keep_modes)
         res.message += stability.message(res.stability)
+        if res.stability.get("index") is not None:  # compact, so sweep tables get an index column
+            res.summary["stability"] = {"index": res.stability["index"],
+                                        "lowest_eigenvalue": res.stability["lowest_eigenvalues"][0]}
         return res.stability
 
     def samples(self, res: SolveResult, m: int) -> dict:

@@ -26,7 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from fig12_18_common import GAMMA, overrides, v76, v_paper  # noqa: E402
 
 from birod_ocp import load_scenes  # noqa: E402
-from birod_ocp.models.homogeneous import classify_potential  # noqa: E402
+from birod_ocp.models.homogeneous import classify_potential, energy_per_s0  # noqa: E402
 from birod_ocp.models.spatial import SpatialModel  # noqa: E402
 from birod_ocp.post.plots import save_figure  # noqa: E402
 
@@ -41,7 +41,7 @@ def potential_at(model, thetas, sigma):
     make it even when (b = 1) the energy does not; evaluating at several sigma shows it does not."""
     b = model.B
     names = {n: v for n, v in b.x + b.z}
-    e = ca.substitute(b.post["energy_density"], b.s, sigma)
+    e = ca.substitute(energy_per_s0(model), b.s, sigma)  # the model's energy functional's integrand
     th, om, q1 = names["theta"], names["omega"], names["q1"]
     q1_star = -ca.substitute(ca.jacobian(e, q1), q1, 0) / ca.substitute(ca.hessian(e, q1)[0], q1, 0)
     L = ca.substitute(ca.substitute(e, q1, q1_star), om, 0)

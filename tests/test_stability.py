@@ -26,6 +26,8 @@ from birod_ocp.stability.jacobi import jacobi_index
 K_INEXT = 0.13   # 0.01 + 0.02 + a^2 k+ = 0.01^2 * 1000 (5.26) with the minus rod inextensible
 K_EXT, k_EXT = 0.33, 4000.0
 MESH_RATIO = 8.0
+NEAR_ZERO = 1e-6  # |eigenvalue| below which the reduced route cannot resolve its sign: its coefficients are
+# linearly interpolated from 20001 samples (relative errors ~ (1/20000)^2 ~ 3e-9 on a spectrum of scale 1-60)
 
 INEXTENSIBLE = """
 name: column
@@ -198,3 +200,32 @@ def test_result_json_and_cli_report_stability(tmp_path):
     off = subprocess.run([sys.executable, "-m", "birod_ocp.cli", "solve", str(f), "--out", str(tmp_path / "o2"),
                           "--no-plots", "--set", "solve.stability=off"], capture_output=True, text=True)
     assert off.returncode == 0 and "stability" not in json.loads((tmp_path / "o2" / "result.json").read_text())
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("config, K", [("configs/fig15-16-large-u2.yaml", 5), ("configs/fig17-18-large-g.yaml", 7)])
+def test_branch_indices_of_figs_15_and_17_agree_with_the_reduced_functional(config, K):
+    """Every unloaded branch (solve.branches: all): the index from the full second variation on the
+    collocation mesh equals the index of the reduced one-dimensional functional int L(theta,
+    theta') ds0 of Sec. 7.3 (Jacobi fields with free ends, scipy DOP853: an independent route).
+    Helices at the maxima of V: 0 (stable: the paper's conjecture of Sec. 7.3 holds); the planar
+    state at its minimum: K + 1 (the Neumann modes cos(n pi s / L), n = 0..K, below kappa L / pi);
+    the k-oscillating states: k (the 1-oscillating one, a wall between the two helices, only
+    marginally: its translation mode has an exponentially small eigenvalue, -1.2e-6 for Fig. 15, and
+    for Fig. 17 (theta_m - amplitude = 7.7e-7) -3.2e-7, below NEAR_ZERO, whose sign the reduced route's
+    sampled coefficients cannot resolve: there both counts are accepted, and 'marginal' required)."""
+    from birod_ocp.models.homogeneous import enumerate_branches
+    from birod_ocp.stability.jacobi import reduced_index
+
+    prob = Problem(load_scenes(config, overrides=["solve.intervals=40"])[0])
+    branches = enumerate_branches(prob)
+    assert len(branches) == 3 + K and all(b.status == "success" for b in branches)
+    for b in branches:
+        expected = {"helix": 0, "planar": K + 1}.get(b.kind, b.k)
+        assert b.index == expected == b.row()["index"], (b.kind, b.k, b.index)
+        lam0 = b.result.stability["lowest_eigenvalues"][0]
+        reduced = reduced_index(prob, b.result)["index"]
+        if abs(lam0) < NEAR_ZERO:  # a sign below both routes' resolution: either count, flagged marginal
+            assert b.result.stability["marginal"] and reduced in (expected - 1, expected), (b.k, lam0, reduced)
+        else:
+            assert reduced == expected, (b.kind, b.k)

@@ -22,7 +22,7 @@ import numpy as np
 from ..colloc.bvp import Guess
 from ..roots import bracketed_root, tanh_sinh
 
-__all__ = ["Branch", "BranchesUnsupported", "check_enumerable", "reduced_lagrangian", "potential",
+__all__ = ["Branch", "BranchesUnsupported", "check_enumerable", "energy_per_s0", "reduced_lagrangian", "potential",
            "classify_potential", "enumerate_branches"]
 log = logging.getLogger(__name__)
 
@@ -46,10 +46,23 @@ class Branch:
     result: object = None
     status: str = ""
 
+    @property
+    def index(self):
+        """The stability index of the branch's equilibrium (birod_ocp.stability), None if not assessed."""
+        st = getattr(self.result, "stability", None) if self.result is not None else None
+        return None if not st else st.get("index")
+
     def row(self) -> dict:
         return {"branch": self.kind if not self.k else f"{self.k}-oscillating", "k": self.k,
                 "theta_min": self.theta_min, "theta_max": self.theta_max, "energy": self.energy,
-                "handedness": self.handedness, "status": self.status}
+                "handedness": self.handedness, "index": self.index, "status": self.status}
+
+
+def energy_per_s0(model) -> ca.SX:
+    """The model's stored energy per unit s0 (sub-rods + glue potential), the integrand of its
+    one energy functional (BVP.energy, per unit sigma) divided by L0-: symbolic in the unknowns."""
+    b = model.B
+    return (b.energies["rods"] + b.energies["glue"]) / model.L0m
 
 
 def reduced_lagrangian(model) -> ca.Function:
@@ -59,7 +72,7 @@ def reduced_lagrangian(model) -> ca.Function:
     names = {n: v for n, v in b.x + b.z}
     if "theta" not in names or "alpha_minus" in names or "alpha_plus" in names:
         raise ValueError("branch enumeration needs inextensible sub-rods and a free or elastic glue")
-    e = (b.energies["rods"] + b.energies["glue"]) / model.L0m  # the model's energy, per unit s0
+    e = energy_per_s0(model)
     if ca.depends_on(e, b.s) or (b.p and ca.depends_on(e, ca.vertcat(*[p for _, p in b.p]))):
         e = model._fix_p(e)
         if ca.depends_on(e, b.s):

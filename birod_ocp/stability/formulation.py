@@ -41,8 +41,8 @@ class NotVariational(ValueError):
 
 def _to_csc(m) -> sp.csc_matrix:
     m = ca.DM(m)
-    r, c = m.sparsity().get_triplet()
-    return sp.csc_matrix((np.array(m.nonzeros(), float), (r, c)), shape=m.shape)
+    colind, row = m.sparsity().get_ccs()
+    return sp.csc_matrix((np.array(m.nonzeros(), float), np.array(row), np.array(colind)), shape=m.shape)
 
 
 class EnergyFormulation:
@@ -111,12 +111,13 @@ class EnergyFormulation:
         H = H[self.index][:, self.index]
         return (0.5 * (H + H.T)).tocsc()  # hessian returns one triangle's worth symmetric; enforce it
 
-    def multipliers(self, V, p):
+    def multipliers(self, V, p, J=None):
         """(lam (m,), stationarity): least-squares multipliers of grad E + J^T lam = 0 and the
         residual max |P_null grad E| (dimensionless: energy / energy_scale per unit of the scaled
         unknowns; 0 at an exact discrete equilibrium, whatever the size of grad E, which vanishes
         itself at e.g. an unloaded helix)."""
-        gE, J = self.gradient(V, p), self.jacobian(V, p)
+        gE = self.gradient(V, p)
+        J = self.jacobian(V, p) if J is None else J
         A = sp.bmat([[sp.identity(self.n), J.T], [J, None]], format="csc")
         sol = spla.splu(A).solve(np.concatenate([-gE, np.zeros(self.m)]))
         r, lam = sol[: self.n], sol[self.n:]

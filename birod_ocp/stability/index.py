@@ -63,15 +63,15 @@ def penalty_index(H, J) -> tuple[int, float]:
 
 
 def lowest_eigenpairs(H, J, M, k: int, index: int):
-    """The k algebraically smallest finite eigenvalues of (1) (k > index), and their modes (n, k).
-    Shift-invert Lanczos about sigma; sigma moves below the lowest eigenvalue found until all
-    `index` negative ones are among the k returned."""
+    """The k algebraically smallest finite eigenvalues of (1) found (k > index) and their modes
+    (n, k). Shift-invert Lanczos about sigma, which moves below the eigenvalues found until all
+    `index` negative ones are among them (at most 8 shifts; then the values found are returned and
+    the caller compares the counts: a marginal eigenvalue may carry either sign)."""
     n, m = H.shape[0], J.shape[0]
     k = max(1, min(k, n - m - 1))
     KKT = sp.bmat([[H, J.T], [J, None]], format="csc")
     MB = sp.block_diag([M, sp.csc_matrix((m, m))], format="csc")
-    scale = max(abs(H).max(), 1.0)
-    sigma = -1e-3 * scale
+    sigma = -1e-3 * max(abs(H).max(), 1.0)
     for _ in range(8):
         lu = spla.splu((KKT - sigma * MB).tocsc())
         op = spla.LinearOperator(KKT.shape, matvec=lu.solve, dtype=float)
@@ -80,17 +80,19 @@ def lowest_eigenpairs(H, J, M, k: int, index: int):
         order = np.argsort(vals)
         vals, vecs = vals[order], vecs[:, order]
         if np.count_nonzero(vals < 0) >= index:
-            return vals, vecs[:n]
-        sigma = 2.0 * min(vals.min(), sigma)  # some negative ones lie farther out: shift below
-    raise ArithmeticError("the negative eigenvalues could not all be located")
+            break
+        # some negative ones lie farther out: shift below what was found, by its spread
+        sigma = min(vals.min(), sigma) - max(vals.max() - vals.min(), abs(vals).max())
+    return vals, vecs[:n]
 
 
 def second_variation(form, V, p, k: int = 4, error_estimate: float = 0.0) -> dict:
     """Stability of the equilibrium V (scaled NLP vector) at parameters p: the 'stability' block
     {index, stable, marginal, lowest_eigenvalues, method, ...} plus the modes (not JSON)."""
     t0 = time.perf_counter()
-    lam, stat = form.multipliers(V, p)
-    H, J = form.hessian(V, p, lam), form.jacobian(V, p)
+    J = form.jacobian(V, p)
+    lam, stat = form.multipliers(V, p, J=J)
+    H = form.hessian(V, p, lam)
     index, rho = penalty_index(H, J)
     vals, modes = lowest_eigenpairs(H, J, form.metric, k + index, index)
     tol = max(MARGINAL_FLOOR, 10.0 * float(error_estimate or 0.0))
