@@ -82,13 +82,15 @@ def test_straight_inextensible_column_index(tmp_path, c, index):
 def test_clamped_free_column_above_its_euler_load_is_unstable(tmp_path):
     """The issue's case: clamped at S = 0, dead end force 5.8 x the Euler load pi^2 K / (4 L^2):
     the straight state comes back (success) with index 1 (thresholds ((2n - 1) pi / 2)^2 K / L^2:
-    5.8 pi^2 / 4 = 14.3 lies between 2.47 and 22.2); Jacobi: one zero of C phi' (natural end)."""
+    5.8 pi^2 / 4 = 14.3 lies between 2.47 and 22.2); Jacobi (natural end): index 1."""
     prob = column(tmp_path, 5.8 * np.pi**2 * K_INEXT / 4, end="moment: 0.0")
     res = prob.solve()
     assert res.success and res.stability["index"] == 1 and res.stability["stable"] is False
     jac = jacobi_index(prob, res)
     assert jac["end"] == "moment" and jac["index"] == 1
-    assert jac["zeros"][0] == pytest.approx(np.pi / 2 / np.sqrt(5.8 * np.pi**2 / 4), abs=2e-3)  # cos zero
+    # phi = sin(kappa S), kappa = sqrt(P/K): its zero at pi / kappa < L; the natural end adds none
+    # more (phi psi(L) = sin cos(kappa L) C kappa > 0 at kappa L = 3.78): index 1
+    assert jac["zeros"] == [pytest.approx(np.pi / np.sqrt(5.8 * np.pi**2 / 4), abs=2e-3)]
 
 
 @pytest.mark.parametrize("c, mode", [(2.0, 1), (5.0, 2), (10.0, 3)])
@@ -179,6 +181,9 @@ def test_spatial_helices_and_planar_state_of_fig15(tmp_path):
         assert res.success
         if e["V"] == "max":
             assert res.stability["index"] == 0, e
+            # no spurious zero modes: rigid motions and the quaternion's scale are removed by the
+            # start's gauge rows (position, frame); the lowest eigenvalue is O(1), not ~0
+            assert res.stability["lowest_eigenvalues"][0] > 1.0 and not res.stability["marginal"]
         else:
             assert res.stability["index"] > 0, e
 

@@ -38,7 +38,8 @@ def assess(solver, result, k: int = 4, nonconservative=(), keep_modes: bool = Fa
                 "reason": "loads without a potential (" + ", ".join(nonconservative) + "): the energy "
                           "criterion does not apply"}
     try:
-        block = second_variation(formulation(solver.tr), result.raw["x"], result.p, k, result.error_estimate)
+        block = second_variation(formulation(solver.tr), result.raw["x"], result.p, k, result.error_estimate,
+                                 modes=keep_modes)
     except (NotVariational, ArithmeticError, RuntimeError) as exc:
         log.warning("stability not assessed: %s", exc)
         return {"index": None, "stable": None, "method": "none", "reason": str(exc)}

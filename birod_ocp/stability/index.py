@@ -62,9 +62,10 @@ def penalty_index(H, J) -> tuple[int, float]:
     raise ArithmeticError(f"the penalty inertia did not settle: counts {counts} for rho {_RHO}")
 
 
-def lowest_eigenpairs(H, J, M, k: int, index: int):
+def lowest_eigenpairs(H, J, M, k: int, index: int, modes: bool = True):
     """The k algebraically smallest finite eigenvalues of (1) found (k > index) and their modes
-    (n, k). Shift-invert Lanczos about sigma, which moves below the eigenvalues found until all
+    (n, k), or None with modes=False (ARPACK's Ritz vectors of this semi-definite pencil cost ~10x
+    the eigenvalues: measured 70 ms against 5 ms at 609 unknowns). Shift-invert Lanczos about sigma, which moves below the eigenvalues found until all
     `index` negative ones are among them (at most 8 shifts; then the values found are returned and
     the caller compares the counts: a marginal eigenvalue may carry either sign)."""
     n, m = H.shape[0], J.shape[0]
@@ -72,29 +73,32 @@ def lowest_eigenpairs(H, J, M, k: int, index: int):
     KKT = sp.bmat([[H, J.T], [J, None]], format="csc")
     MB = sp.block_diag([M, sp.csc_matrix((m, m))], format="csc")
     sigma = -1e-3 * max(abs(H).max(), 1.0)
+    v0 = np.random.default_rng(0).standard_normal(n + m)  # fixed start: reproducible to the last bit
     for _ in range(8):
         lu = spla.splu((KKT - sigma * MB).tocsc())
         op = spla.LinearOperator(KKT.shape, matvec=lu.solve, dtype=float)
-        vals, vecs = spla.eigsh(KKT, k=k, M=MB, sigma=sigma, which="LM", OPinv=op, tol=1e-10,
-                                maxiter=20 * KKT.shape[0])
+        out = spla.eigsh(KKT, k=k, M=MB, sigma=sigma, which="LM", OPinv=op, tol=1e-10, v0=v0,
+                         maxiter=20 * KKT.shape[0], return_eigenvectors=modes)
+        vals, vecs = out if modes else (out, None)
         order = np.argsort(vals)
-        vals, vecs = vals[order], vecs[:, order]
+        vals, vecs = vals[order], (vecs[:, order] if modes else None)
         if np.count_nonzero(vals < 0) >= index:
             break
         # some negative ones lie farther out: shift below what was found, by its spread
         sigma = min(vals.min(), sigma) - max(vals.max() - vals.min(), abs(vals).max())
-    return vals, vecs[:n]
+    return vals, (vecs[:n] if modes else None)
 
 
-def second_variation(form, V, p, k: int = 4, error_estimate: float = 0.0) -> dict:
+def second_variation(form, V, p, k: int = 4, error_estimate: float = 0.0, modes: bool = False) -> dict:
     """Stability of the equilibrium V (scaled NLP vector) at parameters p: the 'stability' block
-    {index, stable, marginal, lowest_eigenvalues, method, ...} plus the modes (not JSON)."""
+    {index, stable, marginal, lowest_eigenvalues, method, ...} plus, with modes=True, the
+    eigenmodes (n, k) of the configuration unknowns (scaled; not JSON)."""
     t0 = time.perf_counter()
     J = form.jacobian(V, p)
     lam, stat = form.multipliers(V, p, J=J)
     H = form.hessian(V, p, lam)
     index, rho = penalty_index(H, J)
-    vals, modes = lowest_eigenpairs(H, J, form.metric, k + index, index)
+    vals, vecs = lowest_eigenpairs(H, J, form.metric, k + index, index, modes=modes)
     tol = max(MARGINAL_FLOOR, 10.0 * float(error_estimate or 0.0))
     marginal = bool(np.min(np.abs(vals)) < tol)
     return {
@@ -104,5 +108,5 @@ def second_variation(form, V, p, k: int = 4, error_estimate: float = 0.0) -> dic
                   "(sparse LDL^T), eigenvalues of the KKT pencil (shift-invert Lanczos)",
         "stationarity": stat, "unknowns": int(form.n), "constraints": int(form.m),
         "penalty_rho": rho, "time_s": time.perf_counter() - t0,
-        "_modes": modes,
+        "_modes": vecs,
     }
