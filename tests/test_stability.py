@@ -12,7 +12,8 @@ Loads are placed 3-5 % from the thresholds: the index is an integer and the eige
 zero moves by O(1) there (measured +-1.4 at 4 +- 0.15), far beyond the discretisation error.
 
 MESH_RATIO: eigenvalue differences between successive meshes (Gauss-Legendre degree 2, smooth
-    modes) must shrink by at least 2^3 per halving: the measured ratios are ~2^4 (order 2d = 4).
+    modes) must shrink by at least 2^3 per halving: the measured slopes are 3.9-4.0 for the
+    straight column and 3.8-4.9 for the buckled first mode (order 2d = 4).
 """
 import numpy as np
 import pytest
@@ -234,3 +235,34 @@ def test_branch_indices_of_figs_15_and_17_agree_with_the_reduced_functional(conf
             assert b.result.stability["marginal"] and reduced in (expected - 1, expected), (b.k, lam0, reduced)
         else:
             assert reduced == expected, (b.kind, b.k)
+
+
+@pytest.mark.slow
+def test_snap_arch_index_changes_by_one_at_each_fold():
+    """configs/sweep-snap-arch.yaml (pseudo-arclength through both folds): the index per step is 0
+    on the lower stable part, 1 on the unstable middle part, 0 after the second fold, and it
+    changes exactly at the steps the driver flags as folds (the lowest eigenvalue passes 0)."""
+    from birod_ocp.sweep import run_sweep
+
+    out = run_sweep(load_scenes("configs/sweep-snap-arch.yaml")[0])
+    idx = [s.summary["stability"]["index"] for s in out.steps]
+    lam = [s.summary["stability"]["lowest_eigenvalue"] for s in out.steps]
+    folds = [i for i, s in enumerate(out.steps) if any(e["type"] == "fold" for e in s.events)]
+    changes = [i for i in range(1, len(idx)) if idx[i] != idx[i - 1]]
+    assert len(folds) == 2 and changes == folds
+    assert idx[0] == 0 and idx[folds[0]] == 1 and idx[folds[1]] == 0 and idx[-1] == 0
+    assert all(abs(idx[i] - idx[i - 1]) <= 1 for i in range(1, len(idx)))
+    assert all((l < 0) == (k == 1) for l, k in zip(lam, idx))
+
+
+def test_the_unstable_mode_of_the_column_is_its_first_buckling_mode(tmp_path):
+    """Eigenvectors: at c = 2 the one unstable direction of the straight column (pinned-pinned
+    spectrum) is theta ~ sin(pi s) (+ the y it implies), to discretisation accuracy."""
+    prob = column(tmp_path, 2.0 * np.pi**2 * K_INEXT, intervals=20)
+    res = prob.solve()
+    st = prob.assess_stability(res, keep_modes=True)
+    assert st["index"] == 1 and st["modes"].shape[1] == len(st["lowest_eigenvalues"])
+    s, th = formulation(prob.solver.tr).mode_fields(st["modes"][:, 0])["theta"]
+    ref = np.sin(np.pi * s)
+    cos = abs(th @ ref) / (np.linalg.norm(th) * np.linalg.norm(ref))
+    assert cos > 1 - 1e-3, cos  # measured 1 - 4e-4: the metric's y term tilts the optimum slightly

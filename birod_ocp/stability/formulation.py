@@ -68,6 +68,21 @@ class EnergyFormulation:
         per = np.concatenate([np.tile(cx, d + 1), np.tile(cz, d), np.zeros(nw, bool)])
         mask = np.concatenate([np.tile(per, N), cx])
         self.index = np.flatnonzero(mask)
+        # name and sigma of every entry of V (node points for states, collocation points for z)
+        xs, zs = tr.node_points()
+        names, where = [], []
+        for i in range(N):
+            for k in range(d + 1):
+                names += list(b.x_names)
+                where += [xs[i * (d + 1) + k]] * nx
+            for j in range(d):
+                names += list(b.z_names)
+                where += [zs[i * d + j]] * nz
+            names += list(b.w_names)
+            where += [np.nan] * nw
+        names += list(b.x_names)
+        where += [1.0] * nx
+        self._names, self._sigma = np.array(names)[self.index], np.array(where)[self.index]
         # --- kinematic rows of g -----------------------------------------------------------------
         R = nx * d + nz * d + nx
         per_r = np.concatenate([np.tile(cx, d), np.zeros(nz * d, bool), cx])
@@ -122,6 +137,19 @@ class EnergyFormulation:
         sol = spla.splu(A).solve(np.concatenate([-gE, np.zeros(self.m)]))
         r, lam = sol[: self.n], sol[self.n:]
         return lam, float(np.abs(r).max(initial=0.0))
+
+    def mode_fields(self, vec) -> dict:
+        """A mode (n,) of the configuration unknowns (scaled) as physical fields of sigma: {name:
+        (sigma (m,), values (m,))} for every configuration state and strain, sorted along the rod
+        (an interval's first node and its predecessor's end are the same point)."""
+        b = self.tr.bvp
+        scale = dict(zip(b.x_names + b.z_names, np.concatenate([b.x_scale, b.z_scale])))
+        out = {}
+        for name in dict.fromkeys(self._names):
+            sel = self._names == name
+            order = np.argsort(self._sigma[sel], kind="stable")
+            out[name] = (self._sigma[sel][order], np.asarray(vec)[sel][order] * scale[name])
+        return out
 
     @property
     def metric(self) -> sp.csc_matrix:
