@@ -151,3 +151,19 @@ def test_radau_energy_is_stationary_to_its_order():
                               f"solve.intervals={N}", "solve.stability=off"))
         vals.append(_stationarity(prob, prob.solve()))
     assert vals[1] < vals[0] / 8 and vals[0] < 1e-3, vals
+
+
+def test_line_bar_energy_closed_form(tmp_path):
+    """Uniform linear line birod (k = 1 + 3), fixed at S = 0, end force P = 0.1: alpha = 1 + P/k,
+    elastic energy P^2 L / (2 k), load potential -P r(L) = -P L (1 + P/k); polynomial solution,
+    exact on any mesh."""
+    from test_stability import LINE_BAR
+
+    f = tmp_path / "bar.yaml"
+    f.write_text(LINE_BAR)
+    res = Problem(load_scenes(str(f), overrides=["solve.stability=off"])[0]).solve()
+    P, k = 0.1, 4.0
+    E = res.summary["energy_components"]
+    assert E["rods"] == pytest.approx(P**2 / (2 * k), rel=EXACT_RTOL)
+    assert E["loads"] == pytest.approx(-P * (1 + P / k), rel=EXACT_RTOL)
+    assert res.summary["total_energy"] == pytest.approx(P**2 / (2 * k) - P * (1 + P / k), rel=EXACT_RTOL)

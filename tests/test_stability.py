@@ -266,3 +266,28 @@ def test_the_unstable_mode_of_the_column_is_its_first_buckling_mode(tmp_path):
     ref = np.sin(np.pi * s)
     cos = abs(th @ ref) / (np.linalg.norm(th) * np.linalg.norm(ref))
     assert cos > 1 - 1e-3, cos  # measured 1 - 4e-4: the metric's y term tilts the optimum slightly
+
+
+LINE_BAR = """
+name: line-bar
+model: line
+rods:
+  minus: {length: 1.0, stiffness: {stretch: 1.0}}
+  plus: {length: 1.0, stiffness: {stretch: 3.0}}
+boundary: {start: fixed, end: {force: 0.1}}
+solve: {degree: 3, intervals: 10, tolerance: 1.0e-12}
+"""
+
+
+def test_line_bar_spectrum(tmp_path):
+    """A uniform linear line birod fixed at S = 0 with an end force (no geometric stiffness on the
+    line): d2E = int k delta r'^2, k = k- + k+ = 4, in units of k_ref L0 (k_ref = 3, the largest
+    stiffness) against the metric int delta r^2 / L0^2: lam_n = (4/3) ((2n - 1) pi / 2)^2. On 10
+    intervals (d = 3) measured relative errors 1.5e-10 and 1.1e-7 (the second mode is 3x shorter);
+    1e-6 leaves margin and still catches any wrong factor."""
+    f = tmp_path / "bar.yaml"
+    f.write_text(LINE_BAR)
+    res = Problem(load_scenes(str(f))[0]).solve()
+    lam = res.stability["lowest_eigenvalues"]
+    assert res.stability["index"] == 0
+    assert lam[:2] == pytest.approx([4 / 3 * np.pi**2 / 4, 4 / 3 * 9 * np.pi**2 / 4], rel=1e-6)

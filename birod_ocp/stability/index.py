@@ -36,6 +36,9 @@ __all__ = ["second_variation", "inertia_count", "lowest_eigenpairs", "MARGINAL_F
 # discretisation error is of the order of the solution's own error.
 MARGINAL_FLOOR = 1e-6
 _RHO = (1e6, 1e8, 1e10, 1e12)
+# at most this many finite eigenvalues (n - m): the dense reduced pencil, cheaper than Lanczos and
+# robust where the Krylov space would exceed them (e.g. a line birod on 4 intervals: n - m = 8)
+DENSE_BELOW = 60
 
 
 def inertia_count(A: sp.spmatrix) -> int:
@@ -70,6 +73,9 @@ def lowest_eigenpairs(H, J, M, k: int, index: int, modes: bool = True):
     the caller compares the counts: a marginal eigenvalue may carry either sign)."""
     n, m = H.shape[0], J.shape[0]
     k = max(1, min(k, n - m - 1))
+    ncv = min(max(2 * k + 1, 20), n - m)  # the pencil has only n - m finite eigenvalues
+    if ncv < k + 2 or n - m <= DENSE_BELOW:
+        return _dense_eigenpairs(H, J, M, k, modes)
     KKT = sp.bmat([[H, J.T], [J, None]], format="csc")
     MB = sp.block_diag([M, sp.csc_matrix((m, m))], format="csc")
     sigma = -1e-3 * max(abs(H).max(), 1.0)
@@ -77,7 +83,7 @@ def lowest_eigenpairs(H, J, M, k: int, index: int, modes: bool = True):
     for _ in range(8):
         lu = spla.splu((KKT - sigma * MB).tocsc())
         op = spla.LinearOperator(KKT.shape, matvec=lu.solve, dtype=float)
-        out = spla.eigsh(KKT, k=k, M=MB, sigma=sigma, which="LM", OPinv=op, tol=1e-10, v0=v0,
+        out = spla.eigsh(KKT, k=k, M=MB, sigma=sigma, which="LM", OPinv=op, tol=1e-10, v0=v0, ncv=ncv,
                          maxiter=20 * KKT.shape[0], return_eigenvectors=modes)
         vals, vecs = out if modes else (out, None)
         order = np.argsort(vals)
@@ -87,6 +93,17 @@ def lowest_eigenpairs(H, J, M, k: int, index: int, modes: bool = True):
         # some negative ones lie farther out: shift below what was found, by its spread
         sigma = min(vals.min(), sigma) - max(vals.max() - vals.min(), abs(vals).max())
     return vals, (vecs[:n] if modes else None)
+
+
+def _dense_eigenpairs(H, J, M, k, modes):
+    """Small problems (at most DENSE_BELOW finite eigenvalues): the reduced pencil (Z^T H Z,
+    Z^T M Z) on an orthonormal null-space basis Z of J (SVD), solved densely."""
+    from scipy.linalg import eigh, null_space
+
+    Z = null_space(J.toarray())
+    Hr, Mr = Z.T @ (H @ Z), Z.T @ (M @ Z)
+    vals, vecs = eigh(0.5 * (Hr + Hr.T), 0.5 * (Mr + Mr.T))
+    return vals[:k], ((Z @ vecs[:, :k]) if modes else None)
 
 
 def second_variation(form, V, p, k: int = 4, error_estimate: float = 0.0, modes: bool = False) -> dict:
