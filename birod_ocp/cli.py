@@ -84,6 +84,8 @@ def _stability_line(st: dict) -> str:
     if st.get("index") is None:
         return f"  stability: not assessed ({st.get('reason', '')})"
     kind = "stable" if st["index"] == 0 else "UNSTABLE"
+    if not st["lowest_eigenvalues"]:
+        return "  stability: index 0 (stable: no admissible variation, a rigid configuration)"
     return (f"  stability: index {st['index']} ({kind}{', marginal' if st['marginal'] else ''}); lowest "
             f"eigenvalues {', '.join(f'{v:.4g}' for v in st['lowest_eigenvalues'][:3])} ({st['time_s']:.2f} s)")
 

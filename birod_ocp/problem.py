@@ -154,8 +154,9 @@ class Problem:
                                          keep_modes=keep_modes)
         res.message += stability.message(res.stability)
         if res.stability.get("index") is not None:  # compact, so sweep tables get an index column
+            lam = res.stability["lowest_eigenvalues"]
             res.summary["stability"] = {"index": res.stability["index"],
-                                        "lowest_eigenvalue": res.stability["lowest_eigenvalues"][0]}
+                                        "lowest_eigenvalue": lam[0] if lam else float("nan")}
         return res.stability
 
     def samples(self, res: SolveResult, m: int) -> dict:

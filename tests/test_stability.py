@@ -291,3 +291,44 @@ def test_line_bar_spectrum(tmp_path):
     lam = res.stability["lowest_eigenvalues"]
     assert res.stability["index"] == 0
     assert lam[:2] == pytest.approx([4 / 3 * np.pi**2 / 4, 4 / 3 * 9 * np.pi**2 / 4], rel=1e-6)
+
+
+def test_descend_buckles_the_unstable_column(tmp_path):
+    """stability.descend: from the unstable straight clamped-free column (5.8 x its Euler load)
+    along its unstable mode, the energy is minimised on the constraint manifold and the equations
+    re-solved: a stable (index 0) buckled equilibrium of lower energy (the tip turns by ~3 rad)."""
+    from birod_ocp.stability.descend import descend
+
+    prob = column(tmp_path, 5.8 * np.pi**2 * K_INEXT / 4, end="moment: 0.0")
+    straight = prob.solve()
+    buckled = descend(prob, straight)
+    assert buckled.success and buckled.stability["index"] == 0
+    assert buckled.summary["total_energy"] < straight.summary["total_energy"] - 1.0
+    assert abs(buckled.summary["end_angle"]) > 2.5
+
+
+@pytest.mark.parametrize("c, index", [(0.5, 0), (0.8, 1)])
+def test_3d_column_index_is_confirmed_by_descent(c, index):
+    """3D (two identical inextensible rods, free glue, no intrinsic curvature, L = 2), clamped,
+    with a dead compressive end force c pi^2 (2 EI) / (4 L^2) on the minus rod. There is no closed
+    form for this eccentric, torsion-coupled column (measured threshold c ~ 0.63), so the index is
+    checked by its meaning: index 1 -> minimising the energy from the unstable mode reaches a
+    distinct stable equilibrium of lower energy; index 0 -> the state is kept."""
+    from birod_ocp.stability.descend import descend
+
+    L = 2.0
+    P = c * np.pi**2 * 2.0 / (4 * L**2)
+    sc = load_scenes("configs/fig15-16-large-u2.yaml", overrides=[
+        "solve.intervals=30", "solve.branches=one", f"rods.minus.length={L}", f"rods.plus.length={L}",
+        "rods.minus.intrinsic.u2=0.0", "rods.plus.intrinsic.u2=0.0", "solve.homotopy=off",
+        f"boundary={{start: clamped, end: {{force: [0.0, 0.0, {-P}]}}}}"])[0]
+    prob = Problem(sc)
+    straight = prob.solve()
+    assert straight.success and straight.stability["index"] == index
+    after = descend(prob, straight)
+    if index:
+        assert after.success and after.stability["index"] == 0
+        assert after.summary["total_energy"] < straight.summary["total_energy"] - 1e-3
+        assert np.hypot(*after.summary["end_position_minus"][:2]) > 0.1   # it buckled sideways
+    else:
+        assert after is straight

@@ -57,6 +57,8 @@ def message(block: dict) -> str:
     """A sentence for the result's message ('' when stable or not assessed)."""
     if not block or block.get("index") is None:
         return ""
+    if not block["lowest_eigenvalues"]:
+        return ""
     lam = block["lowest_eigenvalues"][0]
     if block["index"] > 0:
         return (f" UNSTABLE equilibrium: index {block['index']} ({block['index']} direction(s) lower the "

@@ -111,6 +111,13 @@ def second_variation(form, V, p, k: int = 4, error_estimate: float = 0.0, modes:
     {index, stable, marginal, lowest_eigenvalues, method, ...} plus, with modes=True, the
     eigenmodes (n, k) of the configuration unknowns (scaled; not JSON)."""
     t0 = time.perf_counter()
+    method = ("second variation on the kinematic constraint manifold: index n-(H + rho J^T J) (sparse LDL^T), "
+              "eigenvalues of the KKT pencil (shift-invert Lanczos; dense reduced pencil when small)")
+    if form.n <= form.m:  # e.g. a line birod with an inextensible rod: the constraints fix everything
+        return {"index": 0, "stable": True, "marginal": False, "marginal_tolerance": MARGINAL_FLOOR,
+                "lowest_eigenvalues": [], "method": method + "; no admissible variation (a rigid configuration)",
+                "stationarity": 0.0, "unknowns": int(form.n), "constraints": int(form.m), "penalty_rho": None,
+                "time_s": time.perf_counter() - t0, "_modes": None}
     J = form.jacobian(V, p)
     lam, stat = form.multipliers(V, p, J=J)
     H = form.hessian(V, p, lam)
@@ -121,8 +128,7 @@ def second_variation(form, V, p, k: int = 4, error_estimate: float = 0.0, modes:
     return {
         "index": int(index), "stable": bool(index == 0), "marginal": marginal,
         "marginal_tolerance": tol, "lowest_eigenvalues": [float(v) for v in vals],
-        "method": "second variation on the kinematic constraint manifold: index n-(H + rho J^T J) "
-                  "(sparse LDL^T), eigenvalues of the KKT pencil (shift-invert Lanczos)",
+        "method": method,
         "stationarity": stat, "unknowns": int(form.n), "constraints": int(form.m),
         "penalty_rho": rho, "time_s": time.perf_counter() - t0,
         "_modes": vecs,
