@@ -110,6 +110,11 @@ CASES = {
     # extensible bilayer cantilever, clamped + dead tip force, ~1 rad tip rotation
     "planar cantilever": ("configs/cantilever-large-deflection.yaml", ["solve.intervals=12", "solve.degree=3"],
                           "boundary.end.force=[0.0, -0.33]"),
+    # planar, distributed dead force and moment + an end moment (their potentials -int (f.r + l theta) dS, -M theta(L))
+    "planar distributed loads": ("configs/cantilever-large-deflection.yaml",
+                                 ["solve.intervals=12", "solve.degree=3", "loads={force: [0.05, '-0.2*s0'], moment: 0.03}",
+                                  "boundary.end={force: [0.0, -0.1], moment: 0.02}"],
+                                 "loads={force: [0.05, '-0.22*s0'], moment: 0.033}"),
     # line birod (rhubarb stalk, neo-Hookean / Fung) with a distributed axial load and an end force
     "line stalk": ("configs/fig8b-rhubarb.yaml", ["solve.intervals=12", "growth.time=1.3",
                                                   "loads={force: '0.002*(1 + s0)'}", "boundary.end={force: 0.003}"],
@@ -120,6 +125,12 @@ CASES = {
                            ["solve.intervals=16", "solve.branches=one", "rods.minus.length=2.0",
                             "rods.plus.length=2.0", "boundary={start: clamped, end: {force: [0.0, 0.3, -0.2]}}"],
                            "boundary.end.force=[0.0, 0.33, -0.22]"),
+    # 3D: a dead distributed force on the minus rod (potential -int F . r^- ds0) and an end force
+    "spatial distributed force": ("configs/fig15-16-large-u2.yaml",
+                                  ["solve.intervals=16", "solve.branches=one", "rods.minus.length=2.0",
+                                   "rods.plus.length=2.0", "loads={force: [0.0, '0.1*s0', -0.05]}",
+                                   "boundary={start: clamped, end: {force: [0.0, 0.1, 0.0]}}"],
+                                  "loads={force: [0.0, '0.11*s0', -0.055]}"),
 }
 
 

@@ -332,3 +332,15 @@ def test_3d_column_index_is_confirmed_by_descent(c, index):
         assert np.hypot(*after.summary["end_position_minus"][:2]) > 0.1   # it buckled sideways
     else:
         assert after is straight
+
+
+def test_3d_dead_couples_have_no_potential_and_are_not_assessed():
+    """A dead end couple in 3D does work that depends on the rotation's path: no potential, so
+    the energy criterion does not apply; the block says why, the summary lists the load."""
+    sc = load_scenes("configs/fig15-16-large-u2.yaml", overrides=[
+        "solve.intervals=10", "solve.branches=one", "rods.minus.length=2.0", "rods.plus.length=2.0",
+        "boundary={start: clamped, end: {force: [0.0, 0.0, 0.0], moment: [0.0, 0.0, 0.05]}}"])[0]
+    res = Problem(sc).solve()
+    assert res.success and res.stability["index"] is None and "no potential" not in res.message
+    assert "boundary.end.moment" in res.stability["reason"]
+    assert res.summary["load_potential_excludes"] == ["boundary.end.moment"]

@@ -44,7 +44,7 @@ def descend(problem, res, amplitude: float = 0.1, p: dict | None = None):
     form = formulation(problem.solver.tr)
     tr = problem.solver.tr
     mode = st.pop("modes")[:, 0]
-    states = np.isin(form._names, problem.bvp.x_names)
+    states = np.isin(form.names, problem.bvp.x_names)
     mode = mode / np.abs(mode[states]).max()
     V0 = np.asarray(res.raw["x"], float)
     fixed = np.ones(V0.size, bool)

@@ -68,7 +68,7 @@ class EnergyFormulation:
         per = np.concatenate([np.tile(cx, d + 1), np.tile(cz, d), np.zeros(nw, bool)])
         mask = np.concatenate([np.tile(per, N), cx])
         self.index = np.flatnonzero(mask)
-        # name and sigma of every entry of V (node points for states, collocation points for z)
+        # names / sigma (n,): the unknown and the point of every configuration entry of q
         xs, zs = tr.node_points()
         names, where = [], []
         for i in range(N):
@@ -82,7 +82,7 @@ class EnergyFormulation:
             where += [np.nan] * nw
         names += list(b.x_names)
         where += [1.0] * nx
-        self._names, self._sigma = np.array(names)[self.index], np.array(where)[self.index]
+        self.names, self.sigma = np.array(names)[self.index], np.array(where)[self.index]
         # --- kinematic rows of g -----------------------------------------------------------------
         R = nx * d + nz * d + nx
         per_r = np.concatenate([np.tile(cx, d), np.zeros(nz * d, bool), cx])
@@ -145,10 +145,10 @@ class EnergyFormulation:
         b = self.tr.bvp
         scale = dict(zip(b.x_names + b.z_names, np.concatenate([b.x_scale, b.z_scale])))
         out = {}
-        for name in dict.fromkeys(self._names):
-            sel = self._names == name
-            order = np.argsort(self._sigma[sel], kind="stable")
-            out[name] = (self._sigma[sel][order], np.asarray(vec)[sel][order] * scale[name])
+        for name in dict.fromkeys(self.names):
+            sel = self.names == name
+            order = np.argsort(self.sigma[sel], kind="stable")
+            out[name] = (self.sigma[sel][order], np.asarray(vec)[sel][order] * scale[name])
         return out
 
     @property
