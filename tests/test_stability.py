@@ -27,8 +27,8 @@ from birod_ocp.stability.jacobi import jacobi_index
 K_INEXT = 0.13   # 0.01 + 0.02 + a^2 k+ = 0.01^2 * 1000 (5.26) with the minus rod inextensible
 K_EXT, k_EXT = 0.33, 4000.0
 MESH_RATIO = 8.0
-NEAR_ZERO = 1e-6  # |eigenvalue| below which the reduced route cannot resolve its sign: its coefficients are
-# linearly interpolated from 20001 samples (relative errors ~ (1/20000)^2 ~ 3e-9 on a spectrum of scale 1-60)
+NEAR_ZERO = 1e-8  # |eigenvalue| below which the reduced route cannot resolve its sign: cubic-spline
+# coefficients from 4001 samples (O(h^4) ~ 4e-15) and DOP853 at rtol 1e-10 on a spectrum of scale 1-60
 
 INEXTENSIBLE = """
 name: column
@@ -217,9 +217,9 @@ def test_branch_indices_of_figs_15_and_17_agree_with_the_reduced_functional(conf
     Helices at the maxima of V: 0 (stable: the paper's conjecture of Sec. 7.3 holds); the planar
     state at its minimum: K + 1 (the Neumann modes cos(n pi s / L), n = 0..K, below kappa L / pi);
     the k-oscillating states: k (the 1-oscillating one, a wall between the two helices, only
-    marginally: its translation mode has an exponentially small eigenvalue, -1.2e-6 for Fig. 15, and
-    for Fig. 17 (theta_m - amplitude = 7.7e-7) -3.2e-7, below NEAR_ZERO, whose sign the reduced route's
-    sampled coefficients cannot resolve: there both counts are accepted, and 'marginal' required)."""
+    marginally: its translation mode has an exponentially small eigenvalue, -1.2e-6 for Fig. 15 and
+    -3.2e-7 for Fig. 17 (theta_m - amplitude = 7.7e-7), flagged 'marginal'; both routes still agree.
+    Below NEAR_ZERO the sign would be beyond the reduced route's resolution: either count accepted)."""
     from birod_ocp.models.homogeneous import enumerate_branches
     from birod_ocp.stability.jacobi import reduced_index
 

@@ -22,6 +22,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp
+from scipy.interpolate import CubicSpline
 
 from ..models.base import consistent_z, sample_outputs
 
@@ -88,7 +89,7 @@ def sturm_count(phi, psi, natural_end: bool):
     return idx, int(index)
 
 
-def reduced_index(problem, result, samples: int = 20001) -> dict:
+def reduced_index(problem, result, samples: int = 4001) -> dict:
     """The index of an unloaded free-free homogeneous 3D birod's equilibrium from the reduced
     one-dimensional functional of Sec. 7.3, int_0^L0 L(theta, theta') ds0 (L = min over U of the
     sub-rods' energy + glue, models.homogeneous.reduced_lagrangian; the configuration of a
@@ -110,8 +111,7 @@ def reduced_index(problem, result, samples: int = 20001) -> dict:
     out = problem.samples(result, samples)
     Loo, Lto, Ltt = (np.array(v).ravel() for v in D.map(samples)(out["theta"], out["omega"]))
     L0 = model.L0m
-    f = lambda a: (lambda s: np.interp(s, sig, a))
-    Loo_, Lto_, Ltt_ = f(Loo), f(Lto), f(Ltt)
+    Loo_, Lto_, Ltt_ = (CubicSpline(sig, a) for a in (Loo, Lto, Ltt))  # O(h^4) coefficients
 
     def rhs(s, y):  # d/dsigma = L0 d/ds0
         dphi = (y[1] - Lto_(s) * y[0]) / Loo_(s)
