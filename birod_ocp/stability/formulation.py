@@ -63,7 +63,6 @@ class EnergyFormulation:
             fk = ca.vertcat(*[b.f[i] for i in np.flatnonzero(cx)])
             if ca.depends_on(fk, stress):
                 raise NotVariational("the configuration's ODEs depend on stress unknowns")
-        blk = tr.blk
         # --- configuration unknowns in V --------------------------------------------------------
         per = np.concatenate([np.tile(cx, d + 1), np.tile(cz, d), np.zeros(nw, bool)])
         mask = np.concatenate([np.tile(per, N), cx])

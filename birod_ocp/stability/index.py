@@ -68,9 +68,10 @@ def penalty_index(H, J) -> tuple[int, float]:
 def lowest_eigenpairs(H, J, M, k: int, index: int, modes: bool = True):
     """The k algebraically smallest finite eigenvalues of (1) found (k > index) and their modes
     (n, k), or None with modes=False (ARPACK's Ritz vectors of this semi-definite pencil cost ~10x
-    the eigenvalues: measured 70 ms against 5 ms at 609 unknowns). Shift-invert Lanczos about sigma, which moves below the eigenvalues found until all
-    `index` negative ones are among them (at most 8 shifts; then the values found are returned and
-    the caller compares the counts: a marginal eigenvalue may carry either sign)."""
+    the eigenvalues: measured 70 ms against 5 ms at 609 unknowns). Shift-invert Lanczos about
+    sigma, which moves below the eigenvalues found until all `index` negative ones are among them
+    (at most 8 shifts; then the values found are returned and the caller compares the counts: a
+    marginal eigenvalue may carry either sign)."""
     n, m = H.shape[0], J.shape[0]
     k = max(1, min(k, n - m - 1))
     ncv = min(max(2 * k + 1, 20), n - m)  # the pencil has only n - m finite eigenvalues
