@@ -11,6 +11,7 @@ from ..growth import growth_maps
 __all__ = ["Model", "Builder", "consistent_z", "sample_outputs", "energy_summary"]
 
 ELASTIC_COMPONENTS = ("rods", "glue")  # the stored elastic energy; "loads" is the load potential
+ORDER = {"rods": 0, "glue": 1, "loads": 2}
 
 
 class Builder:
@@ -264,4 +265,5 @@ def energy_summary(result) -> dict:
     if not E:
         return {}
     return {"elastic_energy": float(sum(v for k, v in E.items() if k in ELASTIC_COMPONENTS)),
-            "total_energy": float(sum(E.values())), "energy_components": {k: float(v) for k, v in E.items()}}
+            "total_energy": float(sum(E.values())),
+            "energy_components": {k: float(E[k]) for k in sorted(E, key=lambda k: (ORDER.get(k, 9), k))}}

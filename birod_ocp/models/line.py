@@ -109,6 +109,7 @@ class LineModel(Model):
                 P = float(bc["force"])
                 # force applied ON the birod: N3(L) = P at the end, N3(0) = -P at the start
                 b.boundary(f"{end}.force", xs["N3"] - (P if end == "end" else -P), k_ref)
+                b.energy_terminal("loads", -P * xs["r"])  # the dead end force's potential -P r
             else:
                 pos = bc.get("position")
                 if pos is None:  # 'fixed' / null: the reference position (r(0) = 0, r(L) = L)
@@ -124,14 +125,11 @@ class LineModel(Model):
             b.output(name, ca.SX(expr))
         # the total potential energy, once: the sub-rods' elastic energy per unit S, g^-+ W^-+(alpha
         # / g^-+) (dE/dalpha = n3^- + n3^+ = N3 (4.4)), over dS = L0- dS/ds0 dsigma, and the dead
-        # loads' potential -int F r dS - P r at each end with a force
+        # loads' potential -int F r dS (- P r at each end with a force: beside its boundary row)
         W = sum(gk * tension_energy(law[k], alpha / gk) for k, gk in (("minus", g_minus), ("plus", g_plus))
                 if law[k] is not None)
         b.energy("rods", L0m * dS * W)
         b.energy("loads", -L0m * dS * F * r if F is not None else ca.SX(0))
-        for end, xs in (("start", a_), ("end", b_)):
-            if d["boundary"][end].get("force") is not None:
-                b.energy_terminal("loads", -float(d["boundary"][end]["force"]) * xs["r"])
         b.configuration([n for n, _ in b.x if n != "N3"] + (["alpha"] if "stretch_unknown" in effects else []),
                         energy_scale=k_ref * L0m)   # energy ~ k alpha^2 L
         self._dS, self._g_minus, self._g, self._law, self._S = dS, g_minus, g, law, S

@@ -167,14 +167,7 @@ class PlanarModel(Model):
         # loads, -int (f . r + l theta) dS - F . r - M theta at each loaded end (the force and
         # moment applied ON the birod; a planar dead moment is conservative: its work is M dtheta)
         b.energy("rods", E_dens * J)
-        b.energy("loads", -J * (fx * x + fy * y + lm * th))
-        if not self.closed:
-            for end, X in (("start", A), ("end", B_)):
-                bc = d["boundary"][end]
-                if "force" in bc and bc["force"] is not None:
-                    b.energy_terminal("loads", -(bc["force"][0] * X["x"] + bc["force"][1] * X["y"]))
-                if "moment" in bc and bc["moment"] is not None:
-                    b.energy_terminal("loads", -bc["moment"] * X["theta"])
+        b.energy("loads", -J * (fx * x + fy * y + lm * th))  # the end terms: _boundary, beside each BC
         kin = [n for n, _ in b.x if n not in ("nx", "ny", "m")] + [n for n in ("u2", "alpha") if n in b.scales]
         b.configuration(kin, energy_scale=M_s)   # energy ~ K u^2 L ~ K / L0 = M_s
         self._sym = dict(g=g, a=a, beta=beta, ah_m=ah_m, ah_p=ah_p, g_minus=g_minus, uhat=uhat, J=J)
@@ -230,6 +223,7 @@ class PlanarModel(Model):
             if "force" in bc and bc["force"] is not None:  # n(L) = F, n(0) = -F: force applied ON the birod
                 b.boundary(f"{end}.force.x", X["nx"] - sgn * bc["force"][0], F_s)
                 b.boundary(f"{end}.force.y", X["ny"] - sgn * bc["force"][1], F_s)
+                b.energy_terminal("loads", -(bc["force"][0] * X["x"] + bc["force"][1] * X["y"]))  # -F . r
             else:
                 pos = bc.get("position")
                 if pos is None:
@@ -238,6 +232,7 @@ class PlanarModel(Model):
                 b.boundary(f"{end}.position.y", X["y"] - pos[1], L0m)
             if "moment" in bc and bc["moment"] is not None:
                 b.boundary(f"{end}.moment", X["m"] - sgn * bc["moment"], M_s)
+                b.energy_terminal("loads", -bc["moment"] * X["theta"])  # -M theta (planar: conservative)
             else:
                 ang = bc.get("angle")
                 if ang is None:
