@@ -75,11 +75,23 @@ def cmd_solve(args) -> int:
               f"{res.max_residual:.2e}, error estimate {res.error_estimate:.2e} ({res.error_estimate_method}); NLP {nlp['variables']} "
               f"unknowns x {nlp['constraints']} constraints; build {res.timing['build_s']:.2f} s, "
               f"solve {res.timing['solve_s']:.2f} s)")
+        if res.stability is not None:
+            print(_stability_line(res.stability))
         if not res.success:
             print(f"birod: {sc.name}: solve failed: {res.message}", file=sys.stderr)
             code = EXIT_SOLVE_FAILED
         _report_written(target, written)
     return code
+
+
+def _stability_line(st: dict) -> str:
+    if st.get("index") is None:
+        return f"  stability: not assessed ({st.get('reason', '')})"
+    kind = "stable" if st["index"] == 0 else "UNSTABLE"
+    if not st["lowest_eigenvalues"]:
+        return "  stability: index 0 (stable: no admissible variation, a rigid configuration)"
+    return (f"  stability: index {st['index']} ({kind}{', marginal' if st['marginal'] else ''}); lowest "
+            f"eigenvalues {', '.join(f'{v:.4g}' for v in st['lowest_eigenvalues'][:3])} ({st['time_s']:.2f} s)")
 
 
 def _safe_dir_name(name: str) -> bool:
@@ -118,14 +130,14 @@ def _solve_branches(prob, sc, target, plots, samples=201, formats=("npz",), plot
         bar.close()
     ok = [b for b in branches if b.result is not None and b.result.success]
     print(f"{sc.name}: V(theta) is {shape['shape']}-shaped; {len(ok)} of {len(branches)} branches converged")
-    print(f"  {'branch':16s} {'theta min':>10s} {'theta max':>10s} {'energy':>12s}  handedness  directory  status")
+    print(f"  {'branch':16s} {'theta min':>10s} {'theta max':>10s} {'energy':>12s}  handedness  index  directory  status")
     from .post.branches import branch_names
 
     for b, name in zip(branches, branch_names(branches)):
         r = b.row()
         where = f"branches/{name}" if b.result is not None and b.result.success else "-"
         print(f"  {r['branch']:16s} {r['theta_min']:10.5f} {r['theta_max']:10.5f} {r['energy']:12.6g}  "
-              f"{r['handedness']:10s}  {where}  {r['status']}")
+              f"{r['handedness']:10s}  {'-' if r.get('index') is None else r['index']:>5}  {where}  {r['status']}")
     if not ok:
         print(f"birod: {sc.name}: no branch converged", file=sys.stderr)
         return None, EXIT_SOLVE_FAILED, []

@@ -169,7 +169,26 @@ class Problem:
                 log.warning("summary failed: %s", exc)
                 summary = {}
             res = res.replace(summary=summary)
-        return physical_check(self.model, res, self.spec.balance)  # issue 17: finite, balancing the loads
+        res = physical_check(self.model, res, self.spec.balance)  # issue 17: finite, balancing the loads
+        if res.success and self.scene.data["solve"].get("stability", "off") == "on":
+            res = self.assess_stability(res)
+        return res
+
+    def assess_stability(self, res: SolveResult, keep_modes: bool = False) -> SolveResult:
+        """`res` with the stability block (birod_ocp.stability) of a successful result of this
+        problem's solver (a new result: results are frozen); an unstable equilibrium keeps success
+        but says so in its message."""
+        from . import stability
+
+        if res.raw is None or np.size(res.raw["x"]) != self.solver.tr.nv:
+            return res
+        st = stability.assess(self.solver, res, nonconservative=getattr(self.model, "nonconservative", ()),
+                              keep_modes=keep_modes)
+        summary = dict(res.summary)
+        if st.get("index") is not None:  # compact, so sweep tables get an index column
+            lam = st["lowest_eigenvalues"]
+            summary["stability"] = {"index": st["index"], "lowest_eigenvalue": lam[0] if lam else float("nan")}
+        return res.replace(stability=st, message=res.message + stability.message(st), summary=summary)
 
     def samples(self, res: SolveResult, m: int) -> dict:
         """Arc-length samples of every state and output (for solution.npz)."""

@@ -118,6 +118,8 @@ class SolveResult:
     method: str = "ipopt"          # the method that produced this result: newton | ipopt
     fallback: dict | None = None   # Newton's status when IPOPT had to take over (solve.method auto)
     homotopy: dict | None = None  # set when a failed cold solve was retried by continuation
+    energy: dict | None = None    # the model's energy components (colloc quadrature): rods, glue, loads
+    stability: dict | None = None  # birod_ocp.stability: index, lowest eigenvalues, marginal, method
     inequality_violation: float | None = None  # largest violation of lb <= c <= ub (None: no rows)
     kkt_residual: float | None = None          # relative Lagrangian stationarity (None: no objective)
 
@@ -139,6 +141,7 @@ class SolveResult:
             "warm_started": bool(self.warm_started), "summary": _jsonable(self.summary),
             "homotopy": _jsonable(self.homotopy),
             "inequality_violation": _opt(self.inequality_violation), "kkt_residual": _opt(self.kkt_residual),
+            **({"stability": _jsonable(self.stability)} if self.stability is not None else {}),
         }
 
     @classmethod

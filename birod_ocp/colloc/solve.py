@@ -202,7 +202,7 @@ class Solver:
             nlp=self.size, max_residual=max_res, method=method,
             residuals=res, error_estimate=self.error_estimate(traj, p), trajectory=traj, p=p,
             warm_started=warm, raw={"x": V, "lam_x": lam_x, "lam_g": lam_g, "f": float(f)},
-            inequality_violation=ineq, kkt_residual=kkt)
+            inequality_violation=ineq, kkt_residual=kkt, energy=self.energy(V, p))
 
     # -- optimality checks (result.classify decides with them) -------------------------------------
     @property
@@ -246,6 +246,15 @@ class Solver:
         lam_x = _active_multipliers(V, tr.lbx, tr.ubx, lam_x, np.sqrt(self.tolerance))
         _, gf, jtl = (np.array(v).ravel() for v in self._check_functions()(V, p, lam_g))
         return relative_kkt(gf, jtl, lam_x)
+
+    def energy(self, V, p) -> dict | None:
+        """The BVP's energy components {name: value} at the NLP point V (collocation quadrature,
+        Transcription.energy_fn); None when the model declares no energy."""
+        if self.tr.energy_fn is None:
+            return None
+        with np.errstate(invalid="ignore"):
+            E = np.array(self.tr.energy_fn(V, p), float).ravel()
+        return dict(zip(self.bvp.energy_names, map(float, E)))
 
     # -- a-posteriori error ----------------------------------------------------------------------
     def error_estimate(self, traj: Trajectory, p) -> float:

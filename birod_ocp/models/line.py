@@ -17,8 +17,8 @@ import numpy as np
 
 from ..colloc.bvp import Guess
 from ..expr import nominal
-from ..laws import tension_law
-from .base import Model, sample_outputs
+from ..laws import tension_energy, tension_law
+from .base import Model, energy_summary, sample_outputs
 from .spec import Effects, ModelSpec, SchemaRules, flag
 
 __all__ = ["LineModel", "LineEffects", "SPEC"]
@@ -89,6 +89,15 @@ class LineModel(Model):
                            ("N3", N3), ("r", r), ("g", g), ("g_minus", g_minus), ("g_plus", g_plus),
                            ("dS_ds0", dS), ("S", S if S is not None else s0 * dS)):
             b.output(name, ca.SX(expr))
+        # the total potential energy, once: the sub-rods' elastic energy per unit S, g^-+ W^-+(alpha
+        # / g^-+) (dE/dalpha = n3^- + n3^+ = N3 (4.4)), over dS = L0- dS/ds0 dsigma, and the dead
+        # loads' potential -int F r dS (- P r at each end with a force: beside its boundary row)
+        W = sum(gk * tension_energy(law[k], alpha / gk) for k, gk in (("minus", g_minus), ("plus", g_plus))
+                if law[k] is not None)
+        b.energy("rods", L0m * dS * W)
+        b.energy("loads", -L0m * dS * F * r if F is not None else ca.SX(0))
+        b.configuration([n for n, _ in b.x if n != "N3"] + (["alpha"] if fx.stretch_unknown else []),
+                        energy_scale=k_ref * L0m)   # energy ~ k alpha^2 L
         self._dS, self._g_minus, self._g, self._law, self._S = dS, g_minus, g, law, S
         self._uniform = uniform
         self.effects = fx
@@ -103,6 +112,7 @@ class LineModel(Model):
                 P = self.val(bc["force"])
                 # force applied ON the birod: N3(L) = P at the end, N3(0) = -P at the start
                 b.boundary(f"{end}.force", xs["N3"] - (P if end == "end" else -P), k_ref)
+                b.energy_terminal("loads", -P * xs["r"])  # the dead end force's potential -P r
             else:
                 pos = bc.get("position")
                 if pos is None:  # 'fixed' / null: the reference position (r(0) = 0, r(L) = L)
@@ -181,6 +191,7 @@ class LineModel(Model):
             "N3_start": float(out["N3"][0]), "N3_end": float(out["N3"][-1]),
             "position_start": float(out["r"][0]), "position_end": float(out["r"][-1]),
             "current_length": float(out["r"][-1] - out["r"][0]),
+            **energy_summary(result),  # elastic_energy, total_energy, energy_components
         }
         if self._uniform and self.effects.stretch_unknown:
             k_eff = self.effective_stiffness(result)

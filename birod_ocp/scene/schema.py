@@ -116,6 +116,10 @@ IPOPT options, scalar values ({});
 (plus-rod moduli geometric from the minus rod's, then loads 0 -> 1; birod_ocp.homotopy).
 ``guess`` path of a guess.npz to start from, relative to the scene file (none;
 birod_ocp.post.guessfile).
+``stability`` on | off (on): the index of the equilibrium (number of unstable directions of the
+second variation of the energy on the constraint manifold) and its lowest eigenvalues, in
+result.json ``stability`` (birod_ocp.stability); an unstable equilibrium stays ``success`` and
+says so in its message.
 
 outputs
 =======
@@ -142,7 +146,8 @@ Normalized data (``Scene.data``)
      'boundary': {'closed': bool, 'start', 'end': {'kind': str, ...} | None},
      'solve': {'scheme', 'degree', 'intervals', 'mesh', 'tolerance', 'max_iter',
                'target_error', 'branches', 'method', 'ipopt',
-               'homotopy': {'mode', 'max_steps', 'min_step'}, 'guess': str | None},
+               'homotopy': {'mode', 'max_steps', 'min_step'}, 'guess': str | None,
+               'stability'},
      'outputs': {'samples', 'plots', 'figures'}, 'sweep': dict | None}
 
 End dicts: line ``{kind, position}`` or ``{kind, force}``; planar one of position/force and

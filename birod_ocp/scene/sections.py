@@ -187,6 +187,7 @@ SOLVE = Spec({
     "ipopt": Field(_ipopt, dict),
     "homotopy": Field(_homotopy, "auto"),
     "guess": Field(string),  # a guess.npz to start from (post/guessfile.py), relative to the scene file
+    "stability": Field(choice("on", "off"), "on"),
 })
 
 OUTPUTS = Spec({
