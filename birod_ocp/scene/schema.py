@@ -23,6 +23,7 @@ boundary        mapping | closed          required    end conditions; ``closed``
 solve           mapping                   defaults    discretisation and IPOPT settings
 outputs         mapping                   defaults    samples and plots
 sweep           mapping                   none        free-form, validated by the sweep driver
+atlas           mapping                   none        free-form, validated by birod atlas
 ==============  ========================  ==========  ===========================================
 
 rods.minus / rods.plus
@@ -175,6 +176,7 @@ TOP = Spec({
     "sweep": Field(lambda c, v, k: plain(c, require_mapping(c, v, k), k)),
     "parameters": Field(lambda c, v, k: v),    # checked first by check_parameters_block
     "design": Field(lambda c, v, k: plain(c, require_mapping(c, v, k), k)),  # validated by birod design
+    "atlas": Field(lambda c, v, k: plain(c, require_mapping(c, v, k), k)),   # validated by birod atlas
 }, what="a scene mapping")
 
 
@@ -210,6 +212,7 @@ def validate(raw, ctx: Ctx) -> dict:
         "outputs": check_outputs(ctx, top["outputs"]),
         "sweep": top["sweep"],
         "design": top["design"],
+        "atlas": top["atlas"],
     }
     missing = [k for k in ctx.promote if k not in ctx.promoted]
     if missing:

@@ -1,0 +1,78 @@
+"""The Python API of atlases.
+
+    from birod_ocp.atlas import run_atlas
+    res = run_atlas(scene, grid=["Ep=0.01:100:21:log", "attachment.distance=0.05:0.15:11"],
+                    workers=2, out="atlas-out", resume=True)
+    res.rows, res.columns, res.stats, res.column("reference_curvature_uhat2.mean")
+
+Keywords override the scene's `atlas:` block (spec.py); errors name the keyword (source
+'<run_atlas() arguments>', or the CLI's flags) or the scene key path (atlas.grid[1], ...).
+"""
+from __future__ import annotations
+
+from ..errors import SceneError
+from .driver import Atlas, AtlasResult
+from .plan import classify_keys
+from .spec import parse_spec
+
+__all__ = ["run_atlas", "atlas", "resolve"]
+
+
+def resolve(scene, named: dict, source: str = "<run_atlas() arguments>", names: dict | None = None):
+    """(AtlasSpec, NLP-parameter keys, rebuild keys) from the scene's atlas block updated by
+    `named` (keywords or flags); errors name `names[key]` (e.g. '--grid') for a named key."""
+    names = names or {}
+    block = dict(scene.data.get("atlas") or {})
+    named = {k: v for k, v in named.items() if v is not None}
+    if "grid" in named:
+        block.pop("sample", None)
+    if "sample" in named:
+        block.pop("grid", None)
+    block.update(named)
+
+    def fail(key, expected, found, hint=None):
+        base = key.split("[")[0]
+        if base in named:
+            raise SceneError(source, names.get(base, base) + key[len(base):], expected, found, hint=hint)
+        raise scene.error(f"atlas.{key}" if key else "atlas", expected, found, hint)
+
+    spec = parse_spec(block, fail)
+    if spec.sample is None:
+        ends = {a.key: (a.start, a.stop) for a in spec.axes}
+        where = {a.key: f"grid[{i}]" for i, a in enumerate(spec.axes)}
+    else:
+        ends = {k: (lo, hi) for k, lo, hi, _ in spec.sample.ranges}
+        where = {r[0]: f"sample[{i}]" for i, r in enumerate(spec.sample.ranges, 1)}
+
+    def fail_key(key, expected, found):
+        fail(where[key], expected, found)
+
+    params, rebuild = classify_keys(scene, spec.keys, ends, spec.branches, fail_key)
+    return spec, params, rebuild
+
+
+def atlas(scene, *, out=None, resume=False, retry_failed=False, hook=None, progress=None, **keys) -> Atlas:
+    """An Atlas ready to run (see run_atlas)."""
+    if isinstance(scene, (str, bytes)) or hasattr(scene, "__fspath__"):
+        from ..scene import load_scenes
+
+        scene = load_scenes(scene)[0]
+    spec, params, rebuild = resolve(scene, keys)
+    out = out if out is not None else spec.out
+    return Atlas(scene, spec, params, rebuild, out=out, resume=resume, retry_failed=retry_failed, hook=hook,
+                 progress=progress)
+
+
+def run_atlas(scene, *, out=None, resume=False, retry_failed=False, hook=None, progress=None,
+              **keys) -> AtlasResult:
+    """Solve the scene at every point of a grid or sample and return the table (AtlasResult).
+
+    keys (override the scene's atlas: block): grid=['key=start:stop:n[:log]', ...] or
+    sample=['lhs:N', 'key=lo:hi[:log]', ...], seed, quantities=[summary keys], chain (warm starts
+    along grid lines), time_limit (s per point), workers (local processes; 0 = serial), dask
+    ('local' or a scheduler address), start_method ('spawn' | 'forkserver'), branches ('one' | 'all').
+    out: directory for atlas.csv / atlas.parquet / atlas.json / points.jsonl (None: nothing
+    written); resume: skip the points already in out; retry_failed: recompute failed ones;
+    hook(values): called in the worker before each solve (picklable); progress(done, total, row)."""
+    return atlas(scene, out=out, resume=resume, retry_failed=retry_failed, hook=hook, progress=progress,
+                 **keys).run()

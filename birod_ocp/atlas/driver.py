@@ -1,0 +1,177 @@
+"""The atlas driver: plan the points, hand them to an engine chain by chain, record every point
+as it finishes, resume from the records.
+
+Scheduling: each chain (plan.py) is a sequence of points in which a point is submitted when its
+predecessor has finished, with the predecessor's primal-dual point as its warm start (none after
+a failure: the next point starts cold). At most `engine.slots` points are in flight, one per
+chain, so W workers keep busy as long as there are W chains left; chains of one rebuild group
+are consecutive and a local engine hands a point to a worker that already built its NLP.
+Because every chain is computed by the same sequence of solves from the same starts, serial,
+local-process and Dask runs give the same table (the engine only changes `worker`, `solve_s`).
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .checkpoint import AtlasStore
+from .engines import make_engine
+from .plan import make_plan
+from .table import columns, write_csv, write_parquet
+from .worker import Job, Task
+
+__all__ = ["Atlas", "AtlasResult", "digest", "provenance"]
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class AtlasResult:
+    """rows: the tidy table (list of dicts, point order); stats: computed, skipped, nlps_built,
+    wall_s, engine, workers, failed, time_limit."""
+    rows: list
+    columns: list
+    out_dir: object
+    stats: dict
+
+    @property
+    def success(self) -> bool:
+        return all(r.get("success") for r in self.rows)
+
+    def column(self, key: str) -> np.ndarray:
+        return np.array([np.nan if r.get(key) is None else r.get(key) for r in self.rows], float)
+
+
+class _NullStore:
+    """No output directory (Python API without out=): nothing written, nothing resumed."""
+    dir = None
+
+    def load(self):
+        return {}
+
+    def __getattr__(self, name):
+        return lambda *a, **k: None
+
+
+def digest(scene, spec) -> str:
+    raw = scene.raw
+    for k in ("atlas", "outputs", "sweep"):
+        raw.pop(k, None)
+    text = json.dumps({"format": 1, "scene": raw, "spec": spec.fingerprint()}, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def provenance(scene, spec, dig) -> dict:
+    import platform
+    from importlib import metadata
+
+    def version(name):
+        try:
+            return metadata.version(name)
+        except metadata.PackageNotFoundError:
+            return None
+    import casadi
+
+    from .. import __version__ as ours
+    return {"birod_ocp": ours, "casadi": casadi.__version__, "numpy": np.__version__,
+            "python": platform.python_version(), "dask": version("distributed"), "pyarrow": version("pyarrow"),
+            "scene": scene.name, "source": scene.source, "scene_hash": dig, "options": spec.fingerprint(),
+            "engine": {"workers": spec.workers, "dask": spec.dask, "start_method": spec.start_method,
+                       "time_limit": spec.time_limit}}
+
+
+class Atlas:
+    def __init__(self, scene, spec, param_keys, rebuild_keys, out=None, resume=False, retry_failed=False,
+                 hook=None, progress=None):
+        self.scene, self.spec = scene, spec
+        self.plan = make_plan(spec, param_keys, rebuild_keys)
+        self.digest = digest(scene, spec)
+        self.job = Job(self.digest, scene, param_keys, rebuild_keys, spec.quantities, spec.branches, hook)
+        self.store = AtlasStore(out, self.digest) if out is not None else _NullStore()
+        self.resume, self.retry_failed, self.progress = resume, retry_failed, progress
+
+    def run(self) -> AtlasResult:
+        t0 = time.perf_counter()
+        store, plan, spec = self.store, self.plan, self.spec
+        if self.resume:
+            store.check()
+        else:
+            store.clear()
+        done = store.load() if self.resume else {}
+        if self.retry_failed:
+            done = {k: r for k, r in done.items() if all(row.get("success") for row in r["rows"])}
+        meta = provenance(self.scene, spec, self.digest)
+        store.write_manifest({"points": len(plan.points), "keys": list(plan.keys), "parameters": list(plan.param_keys),
+                              "rebuild": list(plan.rebuild_keys), "provenance": meta, "finished": False})
+        todo = []
+        for c, chain in enumerate(plan.chains):
+            left = [pos for pos, i in enumerate(chain) if plan.points[i].id not in done]
+            if left:
+                todo.append([c, left])
+        skipped = len(plan.points) - sum(len(t) for _, t in todo)
+        records = dict(done)
+        stats = {"points": len(plan.points), "skipped": skipped, "computed": 0, "nlps_built": 0, "chains": len(plan.chains)}
+        states = {}
+        engine = make_engine(spec)
+        engine.start(self.job)
+        inflight = {}
+        finished = skipped
+        if self.progress:
+            self.progress(finished, len(plan.points))
+        try:
+            while todo or inflight:
+                while todo and len(inflight) < engine.slots:
+                    c, left = todo.pop(0)
+                    pos = left.pop(0)
+                    point = plan.points[plan.chains[c][pos]]
+                    guess = None
+                    if spec.chain and pos > 0:
+                        guess = states.get((c, pos - 1)) or store.state(c, pos - 1)
+                    engine.submit(Task(point.index, point.values, point.group, guess, spec.time_limit))
+                    inflight[point.index] = (c, pos, left)
+                for out in engine.wait(timeout=0.5):
+                    c, pos, left = inflight.pop(out["index"])
+                    point = plan.points[out["index"]]
+                    if out["state"] is not None and spec.chain and pos + 1 < len(plan.chains[c]):
+                        store.save_state(c, pos, out["state"])  # before its line: see checkpoint.py
+                        states[(c, pos)] = out["state"]
+                    rec = {"id": point.id, "index": point.index, "rows": [self._row(point, r) for r in out["rows"]]}
+                    store.append(rec)
+                    records[point.id] = rec
+                    states.pop((c, pos - 1), None)
+                    store.drop_state(c, pos - 1)
+                    stats["computed"] += 1
+                    stats["nlps_built"] += out["built"]
+                    finished += 1
+                    if self.progress:
+                        self.progress(finished, len(plan.points), rec["rows"][0])
+                    if left:
+                        todo.insert(0, [c, left])  # continue this chain next (its worker has its NLP)
+        finally:
+            engine.close()
+        stats.update(wall_s=time.perf_counter() - t0, engine=engine.name, workers=getattr(engine, "workers", []),
+                     worker_blas_threads=getattr(engine, "threads", None))
+        rows = [r for rec in sorted(records.values(), key=lambda r: r["index"]) for r in rec["rows"]]
+        stats["failed"] = sum(not r.get("success") for r in rows)
+        stats["time_limit"] = sum(r.get("status") == "time_limit" for r in rows)
+        cols = columns(rows, plan.keys)
+        if store.dir is not None:
+            write_csv(store.dir / "atlas.csv", rows, cols)
+            stats["parquet"] = write_parquet(store.dir / "atlas.parquet", rows, cols, meta)
+            store.write_manifest({"points": len(plan.points), "keys": list(plan.keys),
+                                  "parameters": list(plan.param_keys), "rebuild": list(plan.rebuild_keys),
+                                  "provenance": meta, "finished": True, "stats": stats})
+        return AtlasResult(rows, cols, store.dir, stats)
+
+    @staticmethod
+    def _row(point, r) -> dict:
+        row = {"point": point.index, "id": point.id, **dict(point.values)}
+        row.update({k: v for k, v in r.items() if not k.startswith("_")})
+        for k, v in row.items():
+            if isinstance(v, (np.floating, np.integer)):
+                row[k] = v.item()
+        return row

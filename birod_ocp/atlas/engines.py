@@ -1,0 +1,293 @@
+"""Engines: where atlas points are solved, behind one small interface.
+
+    engine.start(job)           # the Job (scene, keys) once per atlas
+    engine.slots                # how many points may be in flight at once
+    engine.submit(task)         # a Task (one point, its warm start)
+    engine.wait(timeout)        # -> [outcome, ...]: finished points (possibly none)
+    engine.close()
+
+`SerialEngine` solves in this process (the soft time limit: an alarm, which interrupts Python
+code but not a hung C call). `ProcessEngine` runs W worker processes (spawn or forkserver; BLAS
+and OpenMP pinned to one thread through the environment they start with), each with its own
+pipe, so a point past its time limit is stopped by killing *its* worker and starting a fresh one
+-- the atlas never hangs, and the other workers keep their built NLPs. `DaskEngine` submits the
+same task function to a Dask distributed cluster (`local`: a LocalCluster of processes, one
+thread each; or any scheduler address); a point past its limit is abandoned (recorded as
+`time_limit`) and the worker running it is restarted by its nanny.
+
+Outcomes are dicts {'index', 'rows', 'state', 'built', 'worker'} (worker.run_task).
+"""
+from __future__ import annotations
+
+import logging
+import os
+import time
+from contextlib import contextmanager
+
+from .worker import BLAS_ENV, Task, run_task, time_limit_row, worker_name
+
+__all__ = ["SerialEngine", "ProcessEngine", "DaskEngine", "make_engine", "blas_env"]
+log = logging.getLogger(__name__)
+GRACE = 1.0  # s beyond the soft limit before a local worker is killed
+
+
+@contextmanager
+def blas_env():
+    """os.environ with BLAS/OpenMP threads = 1 while workers start (they inherit it before they
+    import numpy); restored afterwards."""
+    old = {k: os.environ.get(k) for k in BLAS_ENV}
+    os.environ.update(BLAS_ENV)
+    try:
+        yield
+    finally:
+        for k, v in old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def _timed_out(task: Task, limit: float, how: str, worker: str) -> dict:
+    row = {**time_limit_row(limit, how), "solve_s": limit, "worker": worker, "_values": dict(task.values)}
+    return {"index": task.index, "rows": [row], "state": None, "built": 0, "worker": worker}
+
+
+class SerialEngine:
+    name = "serial"
+    slots = 1
+
+    def __init__(self, time_limit=None):
+        self.time_limit = time_limit
+        self.queue = []
+
+    def start(self, job):
+        self.job = job
+        self.workers = [worker_name()]
+
+    def submit(self, task: Task):
+        self.queue.append(task)
+
+    def wait(self, timeout=None):
+        out = [run_task(self.job, t) for t in self.queue]
+        self.queue = []
+        return out
+
+    def close(self):
+        pass
+
+
+def _pool_main(conn, job):
+    """A local worker: solve the tasks it is sent until told to stop (or killed)."""
+    conn.send(("ready", worker_name(), os.environ.get("OMP_NUM_THREADS")))
+    while True:
+        try:
+            msg = conn.recv()
+        except EOFError:
+            return
+        if msg[0] == "stop":
+            return
+        task = msg[1]
+        out = run_task(job, task, on_start=lambda: conn.send(("start", task.index)))
+        conn.send(("done", out))
+
+
+class _Proc:
+    def __init__(self, ctx, job, n):
+        parent, child = ctx.Pipe()
+        self.proc = ctx.Process(target=_pool_main, args=(child, job), name=f"birod-atlas-{n}", daemon=True)
+        self.proc.start()
+        child.close()
+        self.conn, self.task, self.deadline, self.groups = parent, None, None, set()
+        self.name, self.threads = f"pid {self.proc.pid}", None
+
+    def kill(self):
+        self.proc.kill()
+        self.proc.join(5)
+        self.conn.close()
+
+
+class ProcessEngine:
+    name = "processes"
+
+    def __init__(self, workers: int, start_method: str = "spawn", time_limit=None):
+        import multiprocessing as mp
+
+        self.ctx = mp.get_context(start_method)
+        self.n, self.time_limit, self.slots = workers, time_limit, workers
+        self.procs, self.started = [], 0
+        self.workers, self.threads = [], []
+
+    def _spawn(self):
+        with blas_env():
+            p = _Proc(self.ctx, self.job, self.started)
+        self.started += 1
+        return p
+
+    def start(self, job):
+        self.job = job
+        self.procs = [self._spawn() for _ in range(self.n)]
+
+    def submit(self, task: Task):
+        idle = [p for p in self.procs if p.task is None]
+        p = next((q for q in idle if task.group in q.groups), idle[0])  # a worker that built this NLP
+        p.task, p.deadline = task, None
+        p.groups.add(task.group)
+        p.conn.send(("task", task))
+
+    def wait(self, timeout=None):
+        from multiprocessing.connection import wait as conn_wait
+
+        busy = [p for p in self.procs if p.task is not None]
+        if not busy:
+            return []
+        now = time.monotonic()
+        dl = [p.deadline for p in busy if p.deadline is not None]
+        t = None if timeout is None else timeout
+        if dl:
+            t = max(0.0, min(dl) - now) if t is None else max(0.0, min(t, min(dl) - now))
+        ready = conn_wait([p.conn for p in busy], timeout=t)
+        out = []
+        for p in busy:
+            if p.conn in ready:
+                out += self._receive(p)
+        now = time.monotonic()
+        for p in list(self.procs):
+            if p.task is not None and p.deadline is not None and now >= p.deadline:
+                log.warning("point %d passed its time limit: killing worker %s", p.task.index, p.name)
+                out.append(_timed_out(p.task, self.time_limit, "its worker process was killed and replaced",
+                                      p.name))
+                self._replace(p)
+        return out
+
+    def _receive(self, p):
+        out = []
+        while p.task is not None and p.conn.poll():
+            try:
+                msg = p.conn.recv()
+            except (EOFError, OSError):  # the worker died (a crash in C code): the point is a row
+                row = {"status": "worker_died", "success": False, "method": None, "start": None,
+                       "iterations": None, "max_residual": None, "solve_s": None, "worker": p.name,
+                       "message": f"the worker process died (exit code {p.proc.exitcode}) solving this point; "
+                                  "it was replaced", "_values": dict(p.task.values)}
+                out.append({"index": p.task.index, "rows": [row], "state": None, "built": 0, "worker": p.name})
+                self._replace(p)
+                return out
+            if msg[0] == "ready":
+                p.name, p.threads = msg[1], msg[2]
+                self.workers.append(msg[1])
+                self.threads.append(msg[2])
+            elif msg[0] == "start" and self.time_limit:
+                p.deadline = time.monotonic() + self.time_limit + GRACE
+            elif msg[0] == "done":
+                p.task, p.deadline = None, None
+                out.append(msg[1])
+        return out
+
+    def _replace(self, p):
+        p.kill()
+        i = self.procs.index(p)
+        self.procs[i] = self._spawn()
+
+    def close(self):
+        for p in self.procs:
+            try:
+                p.conn.send(("stop",))
+            except (OSError, BrokenPipeError):
+                pass
+        for p in self.procs:
+            p.proc.join(5)
+            if p.proc.is_alive():
+                p.proc.kill()
+                p.proc.join(5)
+        self.procs = []
+
+
+def _dask_task(job, task):
+    return run_task(job, task)
+
+
+class DaskEngine:
+    """address 'local' (a LocalCluster of `workers` processes, default 2, one thread each) or a
+    scheduler address (tcp://host:8786, e.g. of a dask-jobqueue cluster)."""
+    name = "dask"
+
+    def __init__(self, address: str, workers: int = 0, time_limit=None):
+        try:
+            import distributed  # noqa: F401
+        except ImportError:
+            raise ImportError("--dask needs the optional extra: pip install \".[dask]\" (dask[distributed])") from None
+        self.address, self.n, self.time_limit = address, workers or 2, time_limit
+        self.cluster = self.client = None
+        self.futures = {}
+
+    def start(self, job):
+        from distributed import Client, LocalCluster
+
+        if self.address == "local":
+            with blas_env():
+                self.cluster = LocalCluster(n_workers=self.n, threads_per_worker=1, processes=True,
+                                            dashboard_address=None, env=dict(BLAS_ENV),
+                                            silence_logs=logging.WARNING)
+            self.client = Client(self.cluster)
+        else:
+            self.client = Client(self.address)
+        self.slots = max(1, sum(self.client.nthreads().values()))
+        self.workers = list(self.client.nthreads())
+        self.job = self.client.scatter(job, broadcast=True)
+
+    def submit(self, task: Task):
+        fut = self.client.submit(_dask_task, self.job, task, pure=False)
+        self.futures[fut.key] = (fut, task, time.monotonic())
+
+    def wait(self, timeout=None):
+        from distributed import wait as dwait
+
+        if not self.futures:
+            return []
+        futs = [f for f, _, _ in self.futures.values()]
+        t = timeout
+        if self.time_limit:
+            first = min(t0 for _, _, t0 in self.futures.values()) + self.time_limit + GRACE
+            t = max(0.0, first - time.monotonic()) if t is None else max(0.0, min(t, first - time.monotonic()))
+        try:
+            dwait(futs, timeout=t, return_when="FIRST_COMPLETED")
+        except Exception:  # distributed raises a TimeoutError subclass when nothing finished
+            pass
+        out = []
+        now = time.monotonic()
+        for key, (fut, task, t0) in list(self.futures.items()):
+            if fut.done():
+                del self.futures[key]
+                try:
+                    out.append(fut.result())
+                except Exception as exc:
+                    row = {"status": "error", "success": False, "method": None, "start": None, "iterations": None,
+                           "max_residual": None, "solve_s": None, "worker": "dask",
+                           "message": repr(exc), "_values": dict(task.values)}
+                    out.append({"index": task.index, "rows": [row], "state": None, "built": 0, "worker": "dask"})
+            elif self.time_limit and now >= t0 + self.time_limit + GRACE:
+                del self.futures[key]
+                where = [w for w, keys in self.client.processing().items() if key in keys]
+                fut.cancel()
+                if where:
+                    try:
+                        self.client.restart_workers(where)
+                    except Exception as exc:  # older distributed, or a worker without nanny
+                        log.warning("could not restart Dask worker %s: %s", where, exc)
+                out.append(_timed_out(task, self.time_limit, "abandoned; its Dask worker was restarted",
+                                      where[0] if where else "dask"))
+        return out
+
+    def close(self):
+        if self.client is not None:
+            self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+
+def make_engine(spec):
+    if spec.dask:
+        return DaskEngine(spec.dask, spec.workers, spec.time_limit)
+    if spec.workers:
+        return ProcessEngine(spec.workers, spec.start_method, spec.time_limit)
+    return SerialEngine(spec.time_limit)
