@@ -238,11 +238,20 @@ def build_parser() -> argparse.ArgumentParser:
                     "random ones)")
     de.add_argument("--out", default="birod-design", help="output directory (default ./birod-design)")
     de.add_argument("--no-plots", action="store_true", help="skip PNG figures")
+    from .atlas.command import add_parser as add_atlas
+
+    add_atlas(sub)
     return ap
 
 
 def cmd_sweep(args) -> int:
     from .sweep.command import cmd_sweep as run
+
+    return run(args)
+
+
+def cmd_atlas(args) -> int:
+    from .atlas.command import cmd_atlas as run
 
     return run(args)
 
@@ -260,7 +269,7 @@ def main(argv=None) -> int:
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, format="%(message)s")
     try:
         return {"solve": cmd_solve, "validate": cmd_validate, "accuracy": cmd_accuracy,
-                "sweep": cmd_sweep, "design": cmd_design}[args.command](args)
+                "sweep": cmd_sweep, "design": cmd_design, "atlas": cmd_atlas}[args.command](args)
     except SceneError as exc:
         print(f"birod: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import describe
+from ..errors import SceneError, describe
 from ..scene.parameters import canonical, promotable
 
 __all__ = ["Point", "Plan", "classify_keys", "make_plan", "point_id", "scene_override"]
@@ -77,7 +77,10 @@ def classify_keys(scene, keys, ends: dict, branches: str, fail) -> tuple[tuple, 
                 fail(key, "a numeric scene value (an NLP parameter, or a number such as rods.minus.length "
                           "that is rebuilt per value)", f"{key} = {describe(v)}")
         for v in ends[key]:
-            scene.with_overrides([scene_override(scene, key, v)])  # located SceneError if invalid
+            try:
+                scene.with_overrides([scene_override(scene, key, v)])
+            except SceneError as exc:  # unknown key, value outside the scene format's domain
+                fail(key, exc.expected, f"{exc.found} (at {exc.keypath} = {v:g})")
         (params if is_param and branches != "all" else rebuild).append(key)
     if params:
         promote = [canonical(k) for k in params if canonical(k) != "t" and canonical(k) not in scene.parameters]

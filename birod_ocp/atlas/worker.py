@@ -164,7 +164,9 @@ def run_task(job: Job, task: Task, on_start=None) -> dict:
                 res, start = _solve(prob, job, values, task.guess)
                 row = {"status": res.status, "success": bool(res.success), "method": res.method, "start": start,
                        "iterations": res.iterations, "max_residual": res.max_residual, "message": res.message}
-                row.update(_quantities(flatten(res.summary or {}), job.quantities))
+                # a failed solve's iterate is not an equilibrium: its summary columns stay empty
+                row.update(_quantities(flatten(res.summary or {}) if res.success else {}, job.quantities,
+                                       missing=None if not res.success else float("nan")))
                 row.update(_stability(prob, res))
                 rows = [row]
                 if res.success and res.raw is not None:
@@ -199,10 +201,10 @@ def _solve(prob, job, values, guess):
     return prob.solve(p=p), "cold"
 
 
-def _quantities(flat: dict, wanted):
+def _quantities(flat: dict, wanted, missing=float("nan")):
     if wanted is None:
         return flat
-    return {q: flat.get(q, float("nan")) for q in wanted}
+    return {q: flat.get(q, missing) for q in wanted}
 
 
 def _stability(prob, res) -> dict:
@@ -231,7 +233,7 @@ def _branches(prob, values, job) -> list:
                "max_residual": getattr(res, "max_residual", None), "message": r["status"],
                "theta_min": r["theta_min"], "theta_max": r["theta_max"], "energy": r["energy"],
                "handedness": r["handedness"]}
-        if res is not None:
+        if res is not None and res.success:
             row.update(_quantities(flatten(res.summary or {}), job.quantities))
             row.update(_stability(prob, res))
         rows.append(row)

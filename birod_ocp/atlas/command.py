@@ -1,0 +1,121 @@
+"""`birod atlas SCENE ...`: the CLI face of atlases (what a person sees is decided here).
+
+    birod atlas SCENE --grid key=start:stop:n[:log] [--grid ...] | --sample lhs:N key=lo:hi[:log] ...
+                [--seed S] [--quantities a,b] [--no-chain] [--workers N | --dask ADDRESS|local]
+                [--start-method spawn|forkserver] [--time-limit S] [--branches one|all]
+                [--set key.path=value ...] [--out DIR] [--resume [--retry-failed]]
+
+Flags override the scene's `atlas:` block and are validated the same way; an error names the
+flag (or atlas.<key> in the file) and the key path. Exit codes: 0 every point succeeded; 1 the
+atlas is complete but some points failed (their rows say why); 2 bad input (nothing computed).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+__all__ = ["cmd_atlas", "add_parser"]
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+FLAGS = {"grid": "--grid", "sample": "--sample", "seed": "--seed", "quantities": "--quantities",
+         "chain": "--no-chain", "time_limit": "--time-limit", "workers": "--workers", "dask": "--dask",
+         "start_method": "--start-method", "branches": "--branches"}
+
+
+def add_parser(sub):
+    at = sub.add_parser("atlas", help="solve a scene at every point of a grid or sample of scene values "
+                        "(local processes or Dask; one table; resumable)")
+    at.add_argument("scene", help="scene YAML file (its atlas: block gives the defaults)")
+    at.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE")
+    g = at.add_mutually_exclusive_group()
+    g.add_argument("--grid", action="extend", nargs="+", metavar="KEY=START:STOP:N[:log]",
+                   help="grid axis (repeatable); any numeric scene value or symbol")
+    g.add_argument("--sample", nargs="+", metavar="lhs:N KEY=LO:HI[:log]", help="Latin hypercube sample")
+    at.add_argument("--seed", type=int, help="random seed of --sample (default 0)")
+    at.add_argument("--quantities", help="comma-separated summary keys to record (default: all)")
+    at.add_argument("--no-chain", dest="chain", action="store_false", default=None,
+                    help="cold-start every point (default: warm starts along grid lines)")
+    e = at.add_mutually_exclusive_group()
+    e.add_argument("--workers", type=int, help="local worker processes (0: serial, in this process)")
+    e.add_argument("--dask", metavar="ADDRESS", help="'local' (a LocalCluster) or a scheduler address tcp://host:port")
+    at.add_argument("--start-method", dest="start_method", choices=("spawn", "forkserver"))
+    at.add_argument("--time-limit", dest="time_limit", type=float, metavar="S", help="seconds per point")
+    at.add_argument("--branches", choices=("one", "all"))
+    at.add_argument("--out", help="output directory (default: atlas.out in the scene, else ./birod-atlas)")
+    at.add_argument("--resume", action="store_true", help="skip the points already in --out")
+    at.add_argument("--retry-failed", dest="retry_failed", action="store_true",
+                    help="with --resume: recompute the points that failed")
+    return at
+
+
+def _progress(total_hint=None):
+    if not sys.stderr.isatty():
+        return None, None
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        return None, None
+    bar = tqdm(total=total_hint, file=sys.stderr, unit="point", dynamic_ncols=True)
+
+    def update(done, total, row=None):
+        bar.total = total
+        bar.n = done
+        if row is not None:
+            bar.set_postfix_str(f"{row.get('status')}")
+        bar.refresh()
+    return bar, update
+
+
+def cmd_atlas(args) -> int:
+    from ..errors import SceneError
+    from ..problem import ModelNotAvailable
+    from ..scene import load_scenes
+    from .api import resolve
+    from .checkpoint import CheckpointMismatch
+    from .driver import Atlas
+
+    path = Path(args.scene)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such scene file")
+    scenes = load_scenes(path, overrides=args.set)
+    if len(scenes) > 1:
+        raise SceneError(str(path), "", "one scene document for an atlas", f"{len(scenes)} documents")
+    scene = scenes[0]
+    named = {k: getattr(args, k) for k in FLAGS}
+    if named["quantities"] is not None:
+        named["quantities"] = [q for q in named["quantities"].split(",") if q]
+    spec, params, rebuild = resolve(scene, named, source="<command line>", names=FLAGS)
+    if args.retry_failed and not args.resume:
+        raise SceneError("<command line>", "--retry-failed", "--resume with it (it redoes the failed points "
+                         "of an existing atlas)", "no --resume")
+    out = Path(args.out or spec.out or "birod-atlas")
+    bar, update = _progress()
+    try:
+        at = Atlas(scene, spec, params, rebuild, out=out, resume=args.resume, retry_failed=args.retry_failed,
+                   progress=update)
+        res = at.run()
+    except ModelNotAvailable as exc:
+        print(f"birod: {scene.source}: model: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except CheckpointMismatch as exc:
+        print(f"birod: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except ImportError as exc:
+        print(f"birod: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print(f"\nbirod: interrupted; every finished point is in {out / 'points.jsonl'}: continue with --resume",
+              file=sys.stderr)
+        return EXIT_FAILED
+    finally:
+        if bar is not None:
+            bar.close()
+    st = res.stats
+    how = "one NLP re-solved" if not rebuild else f"rebuilt per value of {', '.join(rebuild)}"
+    print(f"{scene.name}: {st['points']} points ({st['computed']} computed, {st['skipped']} from {out}), "
+          f"{st['failed']} failed ({st['time_limit']} over the time limit); {st['nlps_built']} NLPs built "
+          f"({how}); {st['engine']}, {st['wall_s']:.1f} s")
+    print(f"wrote {out / 'atlas.csv'}" + (f", {out / 'atlas.parquet'}" if st.get("parquet") else
+                                           " (no Parquet: pip install \".[parquet]\")"))
+    return EXIT_OK if st["failed"] == 0 else EXIT_FAILED
