@@ -276,3 +276,23 @@ def test_lhs_sample_is_stratified_and_seeded(scene):
     res = run_atlas(scene, sample=["lhs:6", "Ep=0.5:2", "attachment.distance=0.08:0.12"], quantities=Q)
     assert len(res.rows) == 6 and all(r["success"] for r in res.rows)
     assert sum(r["start"] == "cold" for r in res.rows) == 2  # chains of ceil(sqrt(6)) = 3 points
+
+
+def test_branches_all_gives_a_row_per_branch_either_side_of_the_hill_m_boundary():
+    """configs/sweep-pitchfork-3d.yaml (homogeneous inextensible 3D birod, Gamma = 2/3, g = t):
+    below the hill/M boundary g* = 2 + sqrt(3) (7.9)/E9 only the planar state; at g = 4 also the
+    two helices theta = +-theta*, cos theta* = B/A, A = (1 - Gamma)(g^2 + 1/g), B = 1 + g (E9), and
+    the k = 1, 2 oscillating branches (born at g = 3.7709, 3.8804 < 4 < 4.0437, README *Sweeps*)."""
+    from tolerances import CLOSED_FORM_RTOL
+
+    sc = load_scenes(ROOT / "configs" / "sweep-pitchfork-3d.yaml")[0]
+    res = run_atlas(sc, grid=["growth.time=3.5:4:2"], branches="all", quantities=["elastic_energy"])
+    below = [r for r in res.rows if r["growth.time"] == 3.5]
+    above = [r for r in res.rows if r["growth.time"] == 4.0]
+    assert [r["branch"] for r in below] == ["planar"]
+    assert sorted(r["branch"] for r in above) == ["1-oscillating", "2-oscillating", "helix", "helix", "planar"]
+    assert all(r["success"] for r in res.rows) and res.stats["nlps_built"] == 2  # rebuilt per point
+    g, gamma = 4.0, 2.0 / 3.0
+    theta_star = math.acos((1 + g) / ((1 - gamma) * (g * g + 1 / g)))
+    helices = sorted(r["theta_max"] for r in above if r["branch"] == "helix")
+    assert helices == pytest.approx([-theta_star, theta_star], rel=CLOSED_FORM_RTOL)

@@ -37,6 +37,12 @@ def resolve(scene, named: dict, source: str = "<run_atlas() arguments>", names: 
         raise scene.error(f"atlas.{key}" if key else "atlas", expected, found, hint)
 
     spec = parse_spec(block, fail)
+    if spec.branches == "all":
+        from ..models import registry
+
+        if registry.spec(scene.model).branches is None:
+            fail("branches", "one (the model cannot enumerate its branches; branches: all needs a model "
+                 "with that capability, e.g. spatial)", f"all, model {scene.model!r}")
     if spec.sample is None:
         ends = {a.key: (a.start, a.stop) for a in spec.axes}
         where = {a.key: f"grid[{i}]" for i, a in enumerate(spec.axes)}

@@ -90,6 +90,8 @@ def cmd_atlas(args) -> int:
         raise SceneError("<command line>", "--retry-failed", "--resume with it (it redoes the failed points "
                          "of an existing atlas)", "no --resume")
     out = Path(args.out or spec.out or "birod-atlas")
+    if out.exists() and not out.is_dir():
+        raise SceneError("<command line>", "--out", "a directory (new or existing)", f"{out}: an existing file")
     bar, update = _progress()
     try:
         at = Atlas(scene, spec, params, rebuild, out=out, resume=args.resume, retry_failed=args.retry_failed,

@@ -130,9 +130,15 @@ class ProcessEngine:
     def submit(self, task: Task):
         idle = [p for p in self.procs if p.task is None]
         p = next((q for q in idle if task.group in q.groups), idle[0])  # a worker that built this NLP
+        try:
+            p.conn.send(("task", task))
+        except (BrokenPipeError, OSError):  # it died while idle: a fresh worker takes the point
+            i = self.procs.index(p)
+            self._replace(p)
+            p = self.procs[i]
+            p.conn.send(("task", task))
         p.task, p.deadline = task, None
         p.groups.add(task.group)
-        p.conn.send(("task", task))
 
     def wait(self, timeout=None):
         from multiprocessing.connection import wait as conn_wait
