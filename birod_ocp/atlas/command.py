@@ -46,6 +46,7 @@ def add_parser(sub):
     at.add_argument("--resume", action="store_true", help="skip the points already in --out")
     at.add_argument("--retry-failed", dest="retry_failed", action="store_true",
                     help="with --resume: recompute the points that failed")
+    at.add_argument("--no-plots", action="store_true", help="skip atlas.png")
     return at
 
 
@@ -114,10 +115,16 @@ def cmd_atlas(args) -> int:
         if bar is not None:
             bar.close()
     st = res.stats
+    figure = None
+    if scene.data["outputs"]["plots"] and not args.no_plots:
+        from .plot import plot_atlas
+
+        figure = plot_atlas(res.rows, spec, out / "atlas.png")
     how = "one NLP re-solved" if not rebuild else f"rebuilt per value of {', '.join(rebuild)}"
     print(f"{scene.name}: {st['points']} points ({st['computed']} computed, {st['skipped']} from {out}), "
           f"{st['failed']} failed ({st['time_limit']} over the time limit); {st['nlps_built']} NLPs built "
           f"({how}); {st['engine']}, {st['wall_s']:.1f} s")
     print(f"wrote {out / 'atlas.csv'}" + (f", {out / 'atlas.parquet'}" if st.get("parquet") else
-                                           " (no Parquet: pip install \".[parquet]\")"))
+                                           " (no Parquet: pip install \".[parquet]\")")
+          + (f", {figure}" if figure else ""))
     return EXIT_OK if st["failed"] == 0 else EXIT_FAILED
