@@ -77,7 +77,7 @@ def test_valid_scenes_load(model):
     scene = one(VALID[model])
     assert scene.model == model and scene.source == "scene.yaml"
     assert set(scene.data) == {"name", "model", "units", "rods", "attachment", "growth", "loads",
-                               "boundary", "solve", "outputs", "sweep", "parameters", "design"}
+                               "boundary", "solve", "outputs", "sweep", "parameters", "design", "atlas"}
 
 
 def test_line_normalization():
