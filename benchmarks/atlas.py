@@ -71,6 +71,19 @@ def warm_loop(scene, plan):
     return time.perf_counter() - t0, its
 
 
+def solver_loop(scene, plan):
+    """The same chains with the bare solver call (no re-validation of the values, no summary)."""
+    prob = Problem(scene, parameters=list(plan.param_keys))
+    t0 = time.perf_counter()
+    for chain in plan.chains:
+        prev = None
+        for i in chain:
+            pvec = prob.parameters(dict(plan.points[i].values))
+            res = prob.solver.solve(pvec, prob.model.guess() if prev is None else warm_guess(prev.raw))
+            prev = res if res.success else None
+    return time.perf_counter() - t0
+
+
 def run(kind, scene, grid, **kw):
     t0 = time.perf_counter()
     res = run_atlas(scene, grid=grid, quantities=Q, **kw)
@@ -95,6 +108,7 @@ def main():
     t_naive, built_naive = naive(scene, pts[::10])
     t_naive *= N / len(pts[::10])
     t_warm, its_warm = warm_loop(scene, plan)
+    t_solver = solver_loop(scene, plan)
     results = {}
     results["atlas cold"] = run("cold", scene, grid, chain=False)
     results["atlas chained"] = run("chained", scene, grid)
@@ -122,6 +136,8 @@ def main():
         f"{1e3 * t_naive / N:.1f} | {N} (measured {built_naive} for {len(pts[::10])}) | - | 0 | - |",
         f"| warm loop (one Problem, prob.solve(p, guess) along the chains) | {t_warm:.2f} | {1e3 * t_warm / N:.1f} | 1 | "
         f"{statistics.median(its_warm):g} | - | - |",
+        f"| solver loop (the same, bare `prob.solver.solve`: no re-validation of the values, no summary) | "
+        f"{t_solver:.2f} | {1e3 * t_solver / N:.1f} | 1 | - | - | - |",
     ]
     u_ref = ref.column(UHAT2)
     for name, (wall, res) in results.items():

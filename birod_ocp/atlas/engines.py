@@ -237,7 +237,11 @@ class DaskEngine:
             self.client = Client(self.cluster)
         else:
             self.client = Client(self.address)
-        self.slots = max(1, sum(self.client.nthreads().values()))
+        threads = max(1, sum(self.client.nthreads().values()))
+        # without a time limit, two points per worker thread are in flight, so a worker never idles
+        # while its result travels to the scheduler and back; with one, a point's clock starts at
+        # its submission, so a point must not wait in a worker's queue behind another
+        self.slots = threads if self.time_limit else 2 * threads
         self.workers = list(self.client.nthreads())
         self.job = self.client.scatter(job, broadcast=True)
 

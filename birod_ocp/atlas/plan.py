@@ -139,6 +139,8 @@ def make_plan(spec, param_keys, rebuild_keys) -> Plan:
     for i, r in enumerate(rows):
         values = tuple(zip(keys, r))
         points.append(Point(i, point_id(values), values, tuple(r[j] for j in rpos)))
+    if len({p.id for p in points}) != len(points):
+        raise ValueError("atlas points with equal values (their ids, the resume keys, would collide)")
     groups = {}
     for p in points:
         groups.setdefault(p.group, []).append(p.index)
