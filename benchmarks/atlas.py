@@ -84,11 +84,23 @@ def solver_loop(scene, plan):
     return time.perf_counter() - t0
 
 
+def cpu_seconds() -> float:
+    """CPU time of this process and of its terminated children (the atlas' workers, once closed)."""
+    import resource
+
+    me, ch = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + ch.ru_utime + ch.ru_stime
+
+
 def run(kind, scene, grid, **kw):
-    t0 = time.perf_counter()
+    c0, t0 = cpu_seconds(), time.perf_counter()
     res = run_atlas(scene, grid=grid, quantities=Q, **kw)
     wall = time.perf_counter() - t0
+    CPU[kind] = cpu_seconds() - c0
     return wall, res
+
+
+CPU = {}
 
 
 def main():
@@ -110,13 +122,13 @@ def main():
     t_warm, its_warm = warm_loop(scene, plan)
     t_solver = solver_loop(scene, plan)
     results = {}
-    results["atlas cold"] = run("cold", scene, grid, chain=False)
-    results["atlas chained"] = run("chained", scene, grid)
-    results["2 processes"] = run("procs", scene, grid, workers=2)
+    results["atlas cold"] = run("atlas cold", scene, grid, chain=False)
+    results["atlas chained"] = run("atlas chained", scene, grid)
+    results["2 processes"] = run("2 processes", scene, grid, workers=2)
     if not args.no_dask:
         try:
             import distributed  # noqa: F401
-            results["Dask local (2 x 1)"] = run("dask", scene, grid, dask="local")
+            results["Dask local (2 x 1)"] = run("Dask local (2 x 1)", scene, grid, dask="local")
         except ImportError:
             pass
     ref = results["atlas chained"][1]
@@ -130,20 +142,20 @@ def main():
         f"Scene `configs/atlas-open-biring.yaml` (planar open biring, Fig. 9B), grid {n} x {n} = {N} points: "
         "Ep = E+/E- = 1e-3..1e3 (log) x a = 0.05..0.15; both NLP parameters; quantity uhat2.",
         "",
-        "| run | wall [s] | per point [ms] | NLPs built | median iterations | failed | max abs diff of uhat2 vs chained |",
-        "|---|---|---|---|---|---|---|",
+        "| run | wall [s] | per point [ms] | CPU per point [ms] | NLPs built | median iterations | failed | max abs diff of uhat2 vs chained |",
+        "|---|---|---|---|---|---|---|---|",
         f"| naive loop (rebuild + cold solve per point; every 10th point, scaled) | {t_naive:.2f} | "
-        f"{1e3 * t_naive / N:.1f} | {N} (measured {built_naive} for {len(pts[::10])}) | - | 0 | - |",
-        f"| warm loop (one Problem, prob.solve(p, guess) along the chains) | {t_warm:.2f} | {1e3 * t_warm / N:.1f} | 1 | "
+        f"{1e3 * t_naive / N:.1f} | - | {N} ({built_naive} for {len(pts[::10])} points) | - | 0 | - |",
+        f"| warm loop (one Problem, prob.solve(p, guess) along the chains) | {t_warm:.2f} | {1e3 * t_warm / N:.1f} | - | 1 | "
         f"{statistics.median(its_warm):g} | - | - |",
         f"| solver loop (the same, bare `prob.solver.solve`: no re-validation of the values, no summary) | "
-        f"{t_solver:.2f} | {1e3 * t_solver / N:.1f} | 1 | - | - | - |",
+        f"{t_solver:.2f} | {1e3 * t_solver / N:.1f} | - | 1 | - | - | - |",
     ]
     u_ref = ref.column(UHAT2)
     for name, (wall, res) in results.items():
         its = [r["iterations"] for r in res.rows if r["iterations"] is not None]
         diff = float(np.nanmax(np.abs(res.column(UHAT2) - u_ref)))
-        lines.append(f"| {name} | {wall:.2f} | {1e3 * wall / N:.1f} | {res.stats['nlps_built']} | "
+        lines.append(f"| {name} | {wall:.2f} | {1e3 * wall / N:.1f} | {1e3 * CPU[name] / N:.1f} | {res.stats['nlps_built']} | "
                      f"{statistics.median(its):g} | {res.stats['failed']} | {diff:.1e} |")
     w = {k: v[0] for k, v in results.items()}
     lines += [
@@ -153,7 +165,9 @@ def main():
         f"- naive loop / atlas chained: {t_naive / w['atlas chained']:.2f}",
         f"- atlas cold / atlas chained (serial): {w['atlas cold'] / w['atlas chained']:.2f}",
         f"- atlas chained per point / warm loop per point: {w['atlas chained'] / t_warm:.2f}",
-        f"- speed-up, 2 processes vs serial chained: {w['atlas chained'] / w['2 processes']:.2f}",
+        f"- speed-up, 2 processes vs serial chained: {w['atlas chained'] / w['2 processes']:.2f} (wall; "
+        f"CPU per point {CPU['2 processes'] / CPU['atlas chained']:.2f}x serial's, worker start-up included: "
+        f"on W idle cores the wall speed-up is about W / that)",
     ]
     if "Dask local (2 x 1)" in w:
         lines.append(f"- Dask local / 2 processes (wall): {w['Dask local (2 x 1)'] / w['2 processes']:.2f}")

@@ -296,3 +296,20 @@ def test_branches_all_gives_a_row_per_branch_either_side_of_the_hill_m_boundary(
     theta_star = math.acos((1 + g) / ((1 - gamma) * (g * g + 1 / g)))
     helices = sorted(r["theta_max"] for r in above if r["branch"] == "helix")
     assert helices == pytest.approx([-theta_star, theta_star], rel=CLOSED_FORM_RTOL)
+
+
+def test_example_open_biring_atlas_flat_birings(tmp_path):
+    """examples/atlas_open_biring.py: every point's sign of uhat2 and the flat birings located on
+    the atlas' NLP against the closed-form quadratic (docstring there)."""
+    from examples_loader import load_example
+
+    ex = load_example("atlas_open_biring")
+    path, res, found, exact = ex.main(tmp_path, n_E=12, n_a=3)
+    assert path.stat().st_size > 0 and res.stats["nlps_built"] == 1 and res.success
+    # uhat2 is a constant of the uniform reference state, exact on any mesh up to the solver
+    # tolerance; regula falsi stops at 1e-13 in log Ep: 1e-8 leaves two orders of margin
+    for f, x in zip(found, exact):
+        assert f == pytest.approx(x, rel=1e-8)
+    for r in res.rows:  # negative exactly between the two flat birings (Fig. 9B), at every point
+        lo, hi = ex.flat_closed_form(r["attachment.distance"])
+        assert (r[UHAT2] < 0) == (lo < r["Ep"] < hi)
