@@ -259,7 +259,7 @@ def test_yaml_block_and_a_rebuilt_rod_length(tmp_path):
         "grid: [rods.minus.length=5.5:5.8:2, Ep=0.5:2:3]"))
     r = _cli(sc, "--out", tmp_path / "o")
     assert r.returncode == 0, r.stderr
-    assert "2 NLPs built (rebuilt per value of rods.minus.length)" in r.stdout
+    assert "2 NLPs built (one per worker and value of rods.minus.length)" in r.stdout
     rows = read_csv(tmp_path / "o" / "atlas.csv")
     assert [r["rods.minus.length"] for r in rows] == [5.5] * 3 + [5.8] * 3 and all(r["success"] for r in rows)
 

@@ -120,7 +120,7 @@ def cmd_atlas(args) -> int:
         from .plot import plot_atlas
 
         figure = plot_atlas(res.rows, spec, out / "atlas.png")
-    how = "one NLP re-solved" if not rebuild else f"rebuilt per value of {', '.join(rebuild)}"
+    how = "one NLP per worker, re-solved" if not rebuild else f"one per worker and value of {', '.join(rebuild)}"
     print(f"{scene.name}: {st['points']} points ({st['computed']} computed, {st['skipped']} from {out}), "
           f"{st['failed']} failed ({st['time_limit']} over the time limit); {st['nlps_built']} NLPs built "
           f"({how}); {st['engine']}, {st['wall_s']:.1f} s")

@@ -229,6 +229,9 @@ class DaskEngine:
     def start(self, job):
         from distributed import Client, LocalCluster
 
+        if logging.getLogger().getEffectiveLevel() > logging.INFO:  # not -v: no scheduler chatter
+            for name in ("distributed", "tornado"):
+                logging.getLogger(name).setLevel(logging.WARNING)
         if self.address == "local":
             with blas_env():
                 self.cluster = LocalCluster(n_workers=self.n, threads_per_worker=1, processes=True,
