@@ -173,6 +173,7 @@ def run_task(job: Job, task: Task, on_start=None) -> dict:
                     out["state"] = {k: res.raw[k] for k in ("x", "lam_x", "lam_g")}
     except PointTimeout:
         rows = [time_limit_row(task.soft_limit, "by the worker's alarm")]
+        _CACHE.pop((job.digest, task.group), None)  # interrupted anywhere: rebuild, never reuse
     except SceneError as exc:  # a value inside the range outside the scene format's domain
         rows = [{"status": "invalid_scene", "success": False, "message": str(exc)}]
     except Exception as exc:
