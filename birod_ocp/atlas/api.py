@@ -63,8 +63,7 @@ def atlas(scene, *, out=None, resume=False, retry_failed=False, hook=None, progr
         from ..scene import load_scenes
 
         scene = load_scenes(scene)[0]
-    spec, params, rebuild = resolve(scene, keys)
-    out = out if out is not None else spec.out
+    spec, params, rebuild = resolve(scene, keys)  # the block's `out` is the CLI's default only
     return Atlas(scene, spec, params, rebuild, out=out, resume=resume, retry_failed=retry_failed, hook=hook,
                  progress=progress)
 
@@ -78,7 +77,7 @@ def run_atlas(scene, *, out=None, resume=False, retry_failed=False, hook=None, p
     along grid lines), time_limit (s per point), workers (local processes; 0 = serial), dask
     ('local' or a scheduler address), start_method ('spawn' | 'forkserver'), branches ('one' | 'all').
     out: directory for atlas.csv / atlas.parquet / atlas.json / points.jsonl (None: nothing
-    written); resume: skip the points already in out; retry_failed: recompute failed ones;
+    written, whatever the block's `out`, which is the CLI's default); resume: skip the points already in out; retry_failed: recompute failed ones;
     hook(values): called in the worker before each solve (picklable); progress(done, total, row)."""
     return atlas(scene, out=out, resume=resume, retry_failed=retry_failed, hook=hook, progress=progress,
                  **keys).run()
