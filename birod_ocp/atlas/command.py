@@ -50,22 +50,47 @@ def add_parser(sub):
     return at
 
 
-def _progress(total_hint=None):
-    if not sys.stderr.isatty():
-        return None, None
-    try:
-        from tqdm import tqdm
-    except ImportError:
-        return None, None
-    bar = tqdm(total=total_hint, file=sys.stderr, unit="point", dynamic_ncols=True)
+class _Bar:
+    """Progress by completed points: birod_ocp.progress.Progress when the package has it (a tqdm
+    bar on a terminal, else a log line every 10 s: batch jobs), else a tqdm bar on a terminal."""
 
-    def update(done, total, row=None):
-        bar.total = total
-        bar.n = done
-        if row is not None:
-            bar.set_postfix_str(f"{row.get('status')}")
-        bar.refresh()
-    return bar, update
+    def __init__(self):
+        self.p = None
+
+    def __call__(self, done, total, row=None):
+        if self.p is None:  # the first call: points still to compute
+            try:
+                from ..progress import Progress
+            except ImportError:
+                Progress = _TqdmOnly
+            self.p = Progress(total - done, "atlas", unit="point")
+            return
+        self.p.update(str(row.get("status")) if row else "")
+
+    def close(self):
+        if self.p is not None:
+            self.p.close()
+
+
+class _TqdmOnly:
+    def __init__(self, total, what, unit):
+        self.bar = None
+        if sys.stderr.isatty():
+            try:
+                from tqdm import tqdm
+
+                self.bar = tqdm(total=total, file=sys.stderr, unit=unit, desc=what, dynamic_ncols=True)
+            except ImportError:
+                pass
+
+    def update(self, text=""):
+        if self.bar is not None:
+            self.bar.update(1)
+            self.bar.set_postfix_str(text)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
 
 
 def cmd_atlas(args) -> int:
@@ -93,10 +118,10 @@ def cmd_atlas(args) -> int:
     out = Path(args.out or spec.out or "birod-atlas")
     if out.exists() and not out.is_dir():
         raise SceneError("<command line>", "--out", "a directory (new or existing)", f"{out}: an existing file")
-    bar, update = _progress()
+    bar = _Bar()
     try:
         at = Atlas(scene, spec, params, rebuild, out=out, resume=args.resume, retry_failed=args.retry_failed,
-                   progress=update)
+                   progress=bar)
         res = at.run()
     except ModelNotAvailable as exc:
         print(f"birod: {scene.source}: model: {exc}", file=sys.stderr)
@@ -112,8 +137,7 @@ def cmd_atlas(args) -> int:
               file=sys.stderr)
         return EXIT_FAILED
     finally:
-        if bar is not None:
-            bar.close()
+        bar.close()
     st = res.stats
     figure = None
     if scene.data["outputs"]["plots"] and not args.no_plots:
