@@ -96,6 +96,12 @@ def test_processes_and_dask_give_the_serial_table(scene, serial, tmp_path):
     _same_tables(serial.rows, dask.rows)
 
 
+def test_forkserver_workers_give_the_serial_table(scene, serial, tmp_path):
+    procs = run_atlas(scene, grid=GRID, quantities=Q, workers=2, start_method="forkserver", out=tmp_path)
+    _same_tables(serial.rows, procs.rows)
+    assert procs.stats["worker_blas_threads"] == ["1", "1"]
+
+
 def test_parquet_table_and_provenance(serial):
     pq = pytest.importorskip("pyarrow.parquet")
     t = pq.read_table(serial.out_dir / "atlas.parquet")
