@@ -306,6 +306,9 @@ def build_parser() -> argparse.ArgumentParser:
                     "random ones)")
     de.add_argument("--out", default="birod-design", help="output directory (default ./birod-design)")
     de.add_argument("--no-plots", action="store_true", help="skip PNG figures")
+    from .atlas.command import add_parser as add_atlas
+
+    add_atlas(sub)
     return ap
 
 
@@ -377,6 +380,12 @@ def cmd_sweep(args) -> int:
     return run(args)
 
 
+def cmd_atlas(args) -> int:
+    from .atlas.command import cmd_atlas as run
+
+    return run(args)
+
+
 def cmd_design(args) -> int:
     from .design.command import cmd_design as run
 
@@ -400,7 +409,7 @@ def main(argv=None) -> int:
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, format="%(message)s")
     try:
         return {"solve": cmd_solve, "validate": cmd_validate, "accuracy": cmd_accuracy,
-                "sweep": cmd_sweep, "design": cmd_design, "new": cmd_new}[args.command](args)
+                "sweep": cmd_sweep, "design": cmd_design, "new": cmd_new, "atlas": cmd_atlas}[args.command](args)
     except (SceneError, OutDirError) as exc:
         print(f"birod: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
