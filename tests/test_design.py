@@ -228,3 +228,34 @@ def test_helix_design_both_roots_and_the_g_inverse_mirror():
     mirrored = [r for r in inner.optima if abs(r.values["growth.plus.stretch"] * g_out - 1) < 1e-8
                 and abs(r.values["attachment.glue.rigid.theta"] - th_out) < 1e-8]
     assert len(mirrored) == 1, [r.values for r in inner.optima]
+
+
+def test_energy_growth_curve_terms_and_the_designs_stability():
+    """The energy term is the model's energy functional (= the forward result's elastic energy);
+    the growth term penalises growth; a curve target is met by the curve it was drawn from; every
+    successful design carries the designed equilibrium's stability index."""
+    sc = scene("design-bimetal-curvature")
+    res = design(sc.with_overrides(["design.objective=[{term: profile, quantity: uhat2, target: -1.0e-3}, "
+                                    "{term: energy, weight: 1.0e-3}]", "design.targets=best_fit"]))
+    assert res.success, res.message
+    J_energy = res.best.terms["objective[1]:energy"]
+    E = res.best.forward.summary["elastic_energy"]
+    assert J_energy == pytest.approx(E / res.problem.bvp.energy_scale, rel=1e-10)
+    assert res.best.stability is not None and res.best.stability["index"] == 0  # a clamped bimetal: stable
+    from birod_ocp.errors import SceneError
+
+    with pytest.raises(SceneError, match="growth"):  # growth.time is no growth stretch: no growth to count
+        design(sc.with_overrides(["design.objective=[{term: growth}]"]))
+    prof = scene("design-growth-profile")
+    free = design(prof)
+    held = design(prof.with_overrides(["design.objective=[{term: profile, quantity: uhat2, target: "
+                                       "'-0.5 - 0.5*step(s0 - 0.25) - 0.5*step(s0 - 0.5) + 0.75*step(s0 - 0.75)'}, "
+                                       "{term: growth, weight: 10.0}]", "design.targets=best_fit"]))
+    assert held.success
+    for k in range(4):  # the growth penalty pulls every segment towards no growth
+        n = f"d_growth_plus_stretch_{k}"
+        assert 1.0 < held.values[n] < free.values[n]
+    # a curve target: the centreline of the design-growth-profile optimum, as expressions? use a straight
+    # line drawn from the start shape of an unloaded straight birod: y = 0, x = s0 -> g = 1 exactly
+    flat = design(scene("design-growth-profile", "design.objective=[{term: curve, target: [s0, 0]}]"))
+    assert flat.success and all(abs(v - 1.0) < 1e-8 for v in flat.values.values())

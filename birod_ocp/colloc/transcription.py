@@ -144,7 +144,7 @@ class Transcription:
                                        ["collocation", "algebraic", "continuity", "boundary", "constants"])
         self.unpack_fn = ca.Function("trajectories", [V], [Xc, Zc, XN, w], ["V"], ["Xc", "Zc", "XN", "w"])
         if b.ne:  # the energy functional (not the objective): collocation quadrature + terminal part
-            Eq = self._energy_interval_function().map(N)(Xc, Zc, Wc, P, s0, hh)
+            Eq = self._energy_interval_function().map(N)(Xc, Zc, Wc, self.P_intervals, s0, hh)
             E = ca.sum2(Eq) + fn["energy_terminal"](xa, xb, W, P)
             self.energy_fn = ca.Function("energy", [V, P], [E], ["V", "P"], ["E"])
         else:

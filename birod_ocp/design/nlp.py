@@ -55,6 +55,7 @@ class DesignRun:
     max_residual: float = float("inf")
     targets_met: bool | None = None
     verification: dict = field(default_factory=dict)
+    stability: dict | None = None  # the designed equilibrium's (birod_ocp.stability), solve.stability on
     history: dict = field(default_factory=dict)
     forward: object = field(default=None, repr=False)   # the SolveResult of the equilibrium at v*
     raw: dict = field(default=None, repr=False)
@@ -64,7 +65,7 @@ class DesignRun:
 
         d = {k: getattr(self, k) for k in ("status", "success", "message", "start", "values", "objective", "terms",
                                            "constraints", "ipopt_status", "iterations", "solve_s", "kkt_residual",
-                                           "max_residual", "targets_met", "verification", "history")}
+                                           "max_residual", "targets_met", "verification", "stability", "history")}
         return _jsonable(d)
 
 
@@ -87,7 +88,10 @@ class DesignNLP:
         P = ca.vertcat(*[value[n] if n in value else ca.MX(float(v)) for n, v in zip(self.p_names, self.p0)])
         self.sampler = OutputSampler(problem)
         q_start = self.to_scaled(self.start_values(0))
-        built = build_terms(spec, self.sampler, V, P, q, q_start, problem.spec.centrelines, problem.model.L0m, fail)
+        growth_values = {name: value[name] for name, v, _, _ in self.slots if v.key.startswith("growth.")
+                         and ".stretch" in v.key}
+        built = build_terms(spec, self.sampler, V, P, q, q_start, problem.spec.centrelines, problem.model.L0m, fail,
+                            values=growth_values)
         J = 0
         for w, Jk in built.terms.values():
             J = J + w * Jk
@@ -198,7 +202,10 @@ class DesignNLP:
         x0 = np.concatenate([fwd.raw["x"], self.to_scaled(vals), np.zeros(self.ne)])
         if self.ne:  # epigraph bounds start at the start's max |q|
             x0[-self.ne:] = self._epigraph_start(x0)
-        self._grad_scale = float(np.abs(np.array(self.kkt_fn(x0)[0])).max(initial=0.0))
+        # the objective's gradient at the start: the scale of the terms (KKT floor, _kkt); at least 1:
+        # the terms are dimensionless and the unknowns scaled, so an O(1) gradient is the natural
+        # scale, and a start that is already optimal (gradient 0) is judged absolutely
+        self._grad_scale = max(float(np.abs(np.array(self.kkt_fn(x0)[0])).max(initial=0.0)), 1.0)
         t0 = time.perf_counter()
         sol = self.solver(x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
         solve_s = time.perf_counter() - t0
@@ -212,6 +219,12 @@ class DesignNLP:
                 run.status, run.success = "verification_failed", False
                 run.message = ("The forward solve at the designed values did not reproduce the design "
                                f"({run.verification['why']}). Try a finer mesh or a tighter solve.tolerance.")
+            elif self.problem.scene.data["solve"].get("stability", "off") == "on":
+                run.forward = self.problem.assess_stability(run.forward)  # is the design a stable birod?
+                run.stability = run.forward.stability
+                if (run.stability or {}).get("index"):
+                    run.message += (f" The designed equilibrium is UNSTABLE (index {run.stability['index']}): a "
+                                    "real birod would leave it; constrain the design or choose another optimum.")
         return run
 
     def _epigraph_start(self, x0):
@@ -273,7 +286,7 @@ class DesignNLP:
         a bound's if active (slack <= sqrt(tolerance) max(1, |bound|)) with the right sign -- so
         a point held by a barrier multiplier of an inactive bound is not a KKT point. Relative to
         the largest term or, when every term is at rounding level (a target met exactly), to
-        the objective's gradient at the start: the scale on which the optimiser moved."""
+        the objective's gradient at the start (at least 1): the scale on which the optimiser moved."""
         from ..colloc.solve import active_multipliers, relative_kkt
 
         rtol = np.sqrt(self.problem.tolerance)

@@ -38,7 +38,7 @@ from ..sweep.spec import as_number as _num
 
 __all__ = ["DesignSpec", "Variable", "parse_design", "TERMS"]
 
-TERMS = ("profile", "at", "points", "max", "regularisation", "helix")
+TERMS = ("profile", "at", "points", "curve", "max", "energy", "growth", "regularisation", "helix")
 PROFILE_KEYS = ("growth.minus.stretch", "growth.plus.stretch", "rods.minus.intrinsic.u1",
                 "rods.minus.intrinsic.u2", "rods.minus.intrinsic.u3", "rods.plus.intrinsic.u1",
                 "rods.plus.intrinsic.u2", "rods.plus.intrinsic.u3", "attachment.polar_angle.minus",

@@ -9,7 +9,11 @@ for a curvature of 1e-3 /mm as for 1 /m:
     at              J = mean_k (q(sigma_k) - target_k)^2 / c^2
     points          J = mean_k |r(sigma_k) - p_k|^2 / c^2              (r: a centreline)
     helix           J = ((R - R*)/R*)^2 + ((pitch - pitch*)/pitch*)^2  (spatial; minus rod at mid-length)
+    curve           J = int_0^1 |r(sigma) - c(s0)|^2 dsigma / c^2         (a target curve c(s0))
     max             J = e, with -e <= q <= e at every collocation point (epigraph of max |q|)
+    energy          J = E / energy scale: the model's one energy functional (colloc quadrature),
+                    `which: elastic` (sub-rods + glue, default) or `total` (+ the load potential)
+    growth          J = mean over the designed growth values of (gamma - 1)^2 (total growth)
     regularisation  J = sum_i (v_i - v_i,start)^2 in scaled units
 
 A constraint bounds a quantity at every collocation point (or at the given sigma): lower <= q <=
@@ -26,7 +30,7 @@ from ..expr import ExprError, parse
 
 __all__ = ["build_terms", "Built", "TARGET_TERMS"]
 
-TARGET_TERMS = ("profile", "at", "points", "helix")
+TARGET_TERMS = ("profile", "at", "points", "helix", "curve")
 
 
 @dataclass
@@ -86,7 +90,8 @@ def _sigmas(fail, key, v, default):
     return s
 
 
-def build_terms(spec, sampler, V, P, q_scaled, q_start, centrelines: dict, L0m: float, fail) -> Built:
+def build_terms(spec, sampler, V, P, q_scaled, q_start, centrelines: dict, L0m: float, fail,
+                values: dict | None = None) -> Built:
     """Objective terms and constraint rows of `spec` (design/spec.py) on the sampled outputs;
     `centrelines`: the model's {rod: coordinate output names} (ModelSpec.centrelines)."""
     names = sampler.names
@@ -156,6 +161,41 @@ def build_terms(spec, sampler, V, P, q_scaled, q_start, centrelines: dict, L0m: 
             b.lb += [np.full(n, -np.inf)] * 2
             b.ub += [np.zeros(n)] * 2
             J = e
+        elif kind == "curve":
+            rod = t.get("rod", "birod")
+            if rod not in centrelines:
+                fail(f"{at}.rod", "birod | minus | plus", repr(rod))
+            comps = centrelines[rod]
+            tgt = t.get("target")
+            if not isinstance(tgt, list) or len(tgt) != len(comps):
+                fail(f"{at}.target", f"{len(comps)} expressions in s0 (the curve's coordinates)", repr(tgt))
+            cur = []
+            for i, e in enumerate(tgt):
+                try:
+                    ex = parse(e, {"s0"})
+                except ExprError as exc:
+                    fail(f"{at}.target[{i}]", "a number or an expression in s0", repr(e), str(exc))
+                cur.append(np.broadcast_to(np.asarray(ex.evaluate(s0=s0_col), float), s0_col.shape))
+            cur = np.array(cur)
+            c = _scale(fail, at, t, float(np.max(np.abs(cur))))
+            J = sum(ca.sum2(wq * (col[n] - ca.DM(cur[i]).T) ** 2) for i, n in enumerate(comps)) / c**2
+            b.targets[label] = c
+        elif kind == "energy":
+            which = t.get("which", "elastic")
+            if which not in ("elastic", "total"):
+                fail(f"{at}.which", "elastic | total", repr(which))
+            tr = sampler.tr
+            if tr.energy_fn is None:
+                fail(f"{at}.term", "a term the model has (the model declares no energy)", repr(kind))
+            E = tr.energy_fn(V, P)
+            names = sampler.bvp.energy_names
+            keep = [i for i, n in enumerate(names) if which == "total" or n in ("rods", "glue")]
+            J = sum(E[i] for i in keep) / float(sampler.bvp.energy_scale)
+        elif kind == "growth":
+            grown = [v for n, v in (values or {}).items() if n.startswith("d_growth_") or n.startswith("growth.")]
+            if not grown:
+                fail(f"{at}.term", "a design with growth variables (growth.<rod>.stretch | thermal)", repr(kind))
+            J = sum((v - 1) ** 2 for v in grown) / len(grown)
         elif kind == "regularisation":
             J = ca.sumsqr(q_scaled - ca.DM(q_start))
         b.terms[label] = (w, J)
