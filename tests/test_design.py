@@ -259,3 +259,28 @@ def test_energy_growth_curve_terms_and_the_designs_stability():
     # line drawn from the start shape of an unloaded straight birod: y = 0, x = s0 -> g = 1 exactly
     flat = design(scene("design-growth-profile", "design.objective=[{term: curve, target: [s0, 0]}]"))
     assert flat.success and all(abs(v - 1.0) < 1e-8 for v in flat.values.values())
+
+
+def test_linear_profile_recovers_the_growth_that_made_a_shape():
+    """An inverse problem with a known answer: the shape of a birod grown by the linear profile
+    gamma+ = 1 + 0.1 s0 (a forward solve with the profile as an expression), sampled at 4 points,
+    is the target; a 2-segment continuous piecewise-linear design recovers its 3 node values."""
+    base = scene("design-growth-profile")
+    fwd_scene = load_scene_text(base.to_yaml().replace("design:", "growth: {plus: {stretch: 1 + 0.1*s0}}\ndesign:"))[0]
+    prob = Problem(fwd_scene)
+    res = prob.solve()
+    sig = [0.25, 0.5, 0.75, 1.0]
+    data = prob.samples(res, 5)
+    pts = [[float(data["x"][i]), float(data["y"][i])] for i in (1, 2, 3, 4)]
+    import json as _json
+    obj = _json.dumps([{"term": "points", "at": sig, "target": pts}])
+    var = ("{growth.plus.stretch: {profile: linear, segments: 2, lower: 0.8, upper: 1.25, start: 1.0}}")
+    des = design(base.with_overrides([f"design.objective={obj}", f"design.variables={var}"]))
+    assert des.success, des.message
+    nodes = [des.values[f"d_growth_plus_stretch_{k}"] for k in range(3)]
+    # exact recovery up to the design's convergence (relative RMS of the fit ~1e-11)
+    assert nodes == pytest.approx([1.0, 1.05, 1.1], abs=1e-7)
+    again = design(base.with_overrides([f"design.objective={obj}", f"design.variables={var}"]))
+    doc = yaml.safe_load(again.designed_yaml())
+    re_solved = Problem(load_scene_text(yaml.safe_dump(doc))[0]).solve()
+    assert np.abs(np.asarray(re_solved.summary["end_position"]) - np.asarray(pts[-1])).max() < 1e-8

@@ -97,7 +97,7 @@ class DesignNLP:
             J = J + w * Jk
         g_rows, lb, ub = list(built.g), list(built.lb), list(built.ub)
         for v in spec.variables:  # profiles: jumps and smoothness, in the variable's own units
-            if v.segments < 2:
+            if len(v.names) < 2:
                 continue
             c = ca.vertcat(*[value[n] for n in v.names])
             jumps = c[1:] - c[:-1]
@@ -105,8 +105,8 @@ class DesignNLP:
                 J = J + v.smoothness * ca.sumsqr(jumps)
             if v.max_jump is not None:
                 g_rows.append(jumps)
-                lb.append(np.full(v.segments - 1, -v.max_jump))
-                ub.append(np.full(v.segments - 1, v.max_jump))
+                lb.append(np.full(len(v.names) - 1, -v.max_jump))
+                ub.append(np.full(len(v.names) - 1, v.max_jump))
         e = ca.vertcat(*built.epigraph) if built.epigraph else ca.MX(0, 1)
         self.nq, self.ne = nq, e.numel()
         geq = ca.Function("g_eq", [tr.nlp["x"], tr.nlp["p"]], [tr.nlp["g"][: tr.ng_eq]])(V, P)

@@ -24,6 +24,18 @@ __all__ = ["profile_expression", "rewrite_document", "local_symbol"]
 DELTA = 1e-9
 
 
+def linear_expression(names, length: float) -> str:
+    """The continuous piecewise-linear profile through node values c_0..c_K at s0 = k L0/K:
+    c_0 + m_0 x + sum_k (m_k - m_k-1) max(x - k, 0), x = K s0 / L0, m_k = c_k+1 - c_k."""
+    K = len(names) - 1
+    x = f"({K}*s0/{length!r})"
+    m = [f"({names[k + 1]} - {names[k]})" for k in range(K)]
+    parts = [names[0], f"{m[0]}*{x}"]
+    for k in range(1, K):
+        parts.append(f"({m[k]} - {m[k - 1]})*max({x} - {k}, 0)")
+    return " + ".join(parts)
+
+
 def profile_expression(names, length: float) -> str:
     K = len(names)
     parts = [names[0]]
@@ -72,11 +84,23 @@ def rewrite_document(doc: dict, variables, local: bool = False) -> tuple[dict, d
         doc["parameters"] = params
         for name, start in zip(v.names, v.starts[0]):
             params[name] = float(start)
-        if local and (".minus." in f".{v.key}." or v.key.endswith(".minus") or _proportional(doc)):
+        exact_local = ".minus." in f".{v.key}." or v.key.endswith(".minus") or _proportional(doc)
+        if local and exact_local and v.profile == "linear":
+            # on segment k: c_k + (c_k+1 - c_k) (K s0/L0 - k), with three local parameters
+            base, K = local_symbol(v.key), v.segments
+            left, right, start = f"{base}_L", f"{base}_R", f"{base}_A"
+            params.update({left: float(v.starts[0][0]), right: float(v.starts[0][1]), start: 0.0})
+            marks = [f"{base}_a{k}" for k in range(K)]
+            params.update({mk: float(k) for k, mk in enumerate(marks)})
+            locals_.update({left: tuple(v.names[:K]), right: tuple(v.names[1:]), start: tuple(marks)})
+            expr = f"{left} + ({right} - {left})*({K}*s0/{_rod_length(doc, v.key)!r} - {start})"
+        elif local and exact_local:
             sym = local_symbol(v.key)
             params[sym] = float(v.starts[0][0])
             locals_[sym] = tuple(v.names)
             expr = sym
+        elif v.profile == "linear":
+            expr = linear_expression(v.names, _rod_length(doc, v.key))
         else:
             expr = profile_expression(v.names, _rod_length(doc, v.key))
         if v.key.startswith("growth."):

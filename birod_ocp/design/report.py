@@ -88,8 +88,12 @@ def _figures(res, out: Path) -> list:
             K = v.segments
             edges = np.linspace(0.0, 1.0, K + 1)
             vals = [res.best.values[n] for n in v.names]
-            ax.stairs(vals, edges, color=f"C{j}", lw=2, label=f"{v.key} (designed)")
-            ax.stairs(list(v.starts[0]), edges, color=f"C{j}", ls="--", lw=1, label=f"{v.key} (start)")
+            if v.profile == "linear":
+                ax.plot(edges, vals, f"C{j}-o", lw=2, label=f"{v.key} (designed)")
+                ax.plot(edges, list(v.starts[0]), f"C{j}--", lw=1, label=f"{v.key} (start)")
+            else:
+                ax.stairs(vals, edges, color=f"C{j}", lw=2, label=f"{v.key} (designed)")
+                ax.stairs(list(v.starts[0]), edges, color=f"C{j}", ls="--", lw=1, label=f"{v.key} (start)")
         ax.set_xlabel("s0 / L0 of the rod")
         ax.set_title(f"{name}: design profiles")
         ax.legend(loc="best", fontsize=8)

@@ -6,6 +6,8 @@
         growth.time: {lower: 0, upper: 300, start: 100}                        # any promotable key path
         growth.plus.stretch: {profile: constant, segments: 4, lower: 0.8, upper: 1.5, start: 1.0,
                               max_jump: 0.2, smoothness: 1.0e-3}               # a function of s0
+        rods.plus.intrinsic.u2: {profile: linear, segments: 4, lower: -2, upper: 2, start: 0.0}
+                                       # continuous, piecewise linear: segments + 1 node values
       objective:                       # a weighted sum of terms (each: weight, default 1)
         - {term: profile, quantity: uhat2, target: 0.5}   # int_0^1 (q - target(s0))^2 dsigma
         - {term: at, quantity: theta, at: 1.0, target: 1.2}        # (q(sigma) - target)^2
@@ -47,8 +49,10 @@ PROFILE_KEYS = ("growth.minus.stretch", "growth.plus.stretch", "rods.minus.intri
 
 @dataclass(frozen=True)
 class Variable:
-    """One design variable: a scalar (a parameters: symbol or a key path) or a piecewise-constant
-    profile on `segments` equal segments of the rod's own s0 (then `names` are its symbols)."""
+    """One design variable: a scalar (a parameters: symbol or a key path) or a profile on
+    `segments` equal segments of the rod's own s0: piecewise constant (one value per segment) or
+    continuous piecewise linear (`profile: linear`: segments + 1 node values); `names` are its
+    symbols."""
     key: str
     lower: float
     upper: float
@@ -57,11 +61,12 @@ class Variable:
     segments: int = 0              # 0: a scalar
     max_jump: float | None = None  # profiles: |c_k+1 - c_k| <= max_jump
     smoothness: float = 0.0        # profiles: weight of sum (c_k+1 - c_k)^2 in the objective
-    names: tuple = ()              # the NLP parameter names (one, or one per segment)
+    names: tuple = ()              # the NLP parameter names (one, one per segment, or one per node)
+    profile: str = "constant"      # constant | linear
 
     @property
     def size(self) -> int:
-        return max(1, self.segments)
+        return len(self.names) if self.names else max(1, self.segments)
 
 
 @dataclass(frozen=True)
@@ -114,8 +119,9 @@ def _variable(fail, key, v, scene) -> Variable:
     profile = v.get("profile")
     segments = 0
     if profile is not None:
-        if profile != "constant":
-            fail(f"{at}.profile", "constant (piecewise-constant segments)", describe(profile))
+        if profile not in ("constant", "linear"):
+            fail(f"{at}.profile", "constant (piecewise-constant segments) | linear (continuous, piecewise "
+                 "linear: segments + 1 node values)", describe(profile))
         if key not in PROFILE_KEYS:
             fail(at, "a key that can be a profile: " + ", ".join(PROFILE_KEYS), repr(key))
         segments = v.get("segments")
@@ -129,15 +135,15 @@ def _variable(fail, key, v, scene) -> Variable:
         if name != "t" and name not in scene.data["parameters"]["symbols"] and promotable(name) is not None:
             fail(at, "a parameters: symbol or a key path that can be an NLP parameter (README: Parameters)",
                  f"{key!r}: {promotable(name)}")
-    n = max(1, segments)
+    n = (segments + 1 if profile == "linear" else segments) if segments else 1
     if "start" not in v:
         fail(at, "a key 'start' (a number, or a list of starts for multistart)", "no 'start'")
     raw_starts = v["start"] if isinstance(v["start"], list) else [v["start"]]
     starts = []
     for i, s in enumerate(raw_starts):
         if segments and isinstance(s, list):  # a profile start given per segment
-            if len(s) != segments:
-                fail(f"{at}.start[{i}]", f"a number or a list of {segments} numbers", describe(s))
+            if len(s) != n:
+                fail(f"{at}.start[{i}]", f"a number or a list of {n} numbers", describe(s))
             vals = tuple(_number(fail, f"{at}.start[{i}]", x) for x in s)
         else:
             vals = (_number(fail, f"{at}.start" + (f"[{i}]" if isinstance(v["start"], list) else ""), s),) * n
@@ -153,8 +159,9 @@ def _variable(fail, key, v, scene) -> Variable:
     smooth = _number(fail, f"{at}.smoothness", v.get("smoothness", 0.0))
     if smooth < 0:
         fail(f"{at}.smoothness", "a number >= 0", describe(v["smoothness"]))
-    names = tuple(profile_symbol(key, k) for k in range(segments)) if segments else (canonical(key),)
-    return Variable(key, lo, hi, tuple(starts), scale, segments, max_jump, smooth, names)
+    names = tuple(profile_symbol(key, k) for k in range(n)) if segments else (canonical(key),)
+    return Variable(key, lo, hi, tuple(starts), scale, segments, max_jump, smooth, names,
+                    profile or "constant")
 
 
 def _terms(fail, items, key: str, allowed: tuple, what: str) -> tuple:
