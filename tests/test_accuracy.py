@@ -112,9 +112,8 @@ def test_accuracy_command_writes_csv_pareto_and_orders(tmp_path):
     orders = json.loads((tmp_path / "orders.json").read_text())["orders"]
     assert abs(orders["legendre-2"]["measured"] - 4) < 0.5 and abs(orders["radau-2"]["measured"] - 3) < 0.5
     assert (tmp_path / "pareto.png").stat().st_size > 0
-    with pytest.raises(SystemExit) as exc:  # argparse: bad option values exit 2
-        main(["accuracy", str(root / "configs" / "cantilever-large-deflection.yaml"), "--intervals", "4,-2"])
-    assert exc.value.code == 2
+    # argparse: bad option values exit 2 (main returns argparse's code)
+    assert main(["accuracy", str(root / "configs" / "cantilever-large-deflection.yaml"), "--intervals", "4,-2"]) == 2
 
 
 def test_accuracy_study_of_a_3d_oscillating_branch(tmp_path):

@@ -101,9 +101,7 @@ def test_formats_choose_the_files(tmp_path):
 
 
 def test_cli_format_error_names_the_option(tmp_path, capsys):
-    with pytest.raises(SystemExit) as e:
-        main(["solve", "--out", str(tmp_path / "o"), "--format", "npz,png"])
-    assert e.value.code == 2
+    assert main(["solve", "--out", str(tmp_path / "o"), "--format", "npz,png"]) == 2
     assert "argument --format" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
 

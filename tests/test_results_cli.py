@@ -113,9 +113,7 @@ def test_templates_solve(tmp_path):
 
 
 def test_version(capsys):
-    with pytest.raises(SystemExit) as e:
-        main(["--version"])
-    assert e.value.code == 0
+    assert main(["--version"]) == 0  # argparse's exit becomes main's return code
     from birod_ocp import __version__
 
     assert f"birod {__version__}" in capsys.readouterr().out
@@ -138,9 +136,7 @@ def test_argument_errors_name_their_option(tmp_path, capsys):
     for argv, opt in ((["solve", "--exaggerate", "-3"], "--exaggerate"),
                       (["accuracy", "x.yaml", "--schemes", "gauss"], "--schemes"),
                       (["accuracy", "x.yaml", "--intervals", "8,a"], "--intervals")):
-        with pytest.raises(SystemExit) as e:
-            main(argv + ["--out", str(tmp_path / "o")])
-        assert e.value.code == 2
+        assert main(argv + ["--out", str(tmp_path / "o")]) == 2
         assert f"argument {opt}" in capsys.readouterr().err
 
 

@@ -27,7 +27,8 @@ def add_parser(sub):
     at = sub.add_parser("atlas", help="solve a scene at every point of a grid or sample of scene values "
                         "(local processes or Dask; one table; resumable)")
     at.add_argument("scene", help="scene YAML file (its atlas: block gives the defaults)")
-    at.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE")
+    at.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
+                    help="override a scene value (validated like the file); repeatable")
     g = at.add_mutually_exclusive_group()
     g.add_argument("--grid", action="extend", nargs="+", metavar="KEY=START:STOP:N[:log]",
                    help="grid axis (repeatable); any numeric scene value or symbol")
@@ -39,9 +40,11 @@ def add_parser(sub):
     e = at.add_mutually_exclusive_group()
     e.add_argument("--workers", type=int, help="local worker processes (0: serial, in this process)")
     e.add_argument("--dask", metavar="ADDRESS", help="'local' (a LocalCluster) or a scheduler address tcp://host:port")
-    at.add_argument("--start-method", dest="start_method", choices=("spawn", "forkserver"))
+    at.add_argument("--start-method", dest="start_method", choices=("spawn", "forkserver"),
+                    help="how local worker processes start (default spawn)")
     at.add_argument("--time-limit", dest="time_limit", type=float, metavar="S", help="seconds per point")
-    at.add_argument("--branches", choices=("one", "all"))
+    at.add_argument("--branches", choices=("one", "all"),
+                    help="one: a row per point; all: a row per enumerated branch (models that enumerate them)")
     at.add_argument("--out", help="output directory (default: atlas.out in the scene, else ./birod-atlas)")
     at.add_argument("--resume", action="store_true", help="skip the points already in --out")
     at.add_argument("--retry-failed", dest="retry_failed", action="store_true",
