@@ -83,11 +83,22 @@ class Builder:
         """A named quantity of (x, z, w, p, s) sampled in results (stresses, sub-rod stretches...)."""
         self.post[name] = expr
 
-    def output_function(self) -> ca.Function:
-        args = [ca.vertcat(*[v for _, v in g]) if g else ca.SX(0, 1) for g in (self.x, self.z, self.w, self.p)]
-        names = list(self.post)
-        return ca.Function("outputs", args + [self.s], [self.post[n] for n in names],
-                           ["in_x", "in_z", "in_w", "in_p", "in_s"], names)
+    def output_function(self, m: int | None = None) -> ca.Function:
+        """The named outputs as one Function of (x, z, w, p, s); mapped over m points if given.
+        Built once (and once per m): summaries of every sweep or atlas step reuse it."""
+        cache = self.__dict__.setdefault("_out_fns", {})
+        if None not in cache:
+            args = [ca.vertcat(*[v for _, v in g]) if g else ca.SX(0, 1) for g in (self.x, self.z, self.w, self.p)]
+            names = list(self.post)
+            cache[None] = ca.Function("outputs", args + [self.s], [self.post[n] for n in names],
+                                      ["in_x", "in_z", "in_w", "in_p", "in_s"], names)
+        if m is not None and m not in cache:
+            if len(cache) > 16:
+                base = cache[None]
+                cache.clear()
+                cache[None] = base
+            cache[m] = cache[None].map(m)
+        return cache[m if m is not None else None]
 
     def bvp(self) -> BVP:
         xn = [n for n, _ in self.x]
@@ -258,6 +269,22 @@ class Model:
         return self._bvp
 
 
+def _z_rootfinder(bvp, m: int) -> ca.Function:
+    """Newton on h(x, z, w, p, s) = 0 for z, mapped over m points; built once per BVP and m (sweeps
+    and atlases sample every step: rebuilding it cost a few ms per summary)."""
+    cache = bvp.__dict__.setdefault("_z_rootfinders", {})
+    if m not in cache:
+        if "base" not in cache:
+            rest = ca.vertcat(bvp.x, bvp.w, bvp.p, bvp.s)
+            cache["base"] = ca.rootfinder("zc", "newton", ca.Function("hz", [bvp.z, rest], [bvp.h]),
+                                          {"error_on_fail": False, "abstol": 1e-14})
+        if len(cache) > 16:
+            cache.clear()
+            return _z_rootfinder(bvp, m)
+        cache[m] = cache["base"].map(m)
+    return cache[m]
+
+
 def consistent_z(bvp, tr, p, sigma) -> np.ndarray:
     """Algebraic unknowns at sigma made consistent with the states: Newton on h(x(s), z, w, p, s) = 0
     from the interpolated z (which is only accurate to O(h^d) between collocation points)."""
@@ -265,12 +292,9 @@ def consistent_z(bvp, tr, p, sigma) -> np.ndarray:
     if bvp.nz == 0:
         return Z0
     m = sigma.size
-    rest = ca.vertcat(bvp.x, bvp.w, bvp.p, bvp.s)
-    rf = ca.rootfinder("zc", "newton", ca.Function("hz", [bvp.z, rest], [bvp.h]),
-                       {"error_on_fail": False, "abstol": 1e-14})
     R = np.vstack([tr.x(sigma), np.tile(np.asarray(tr.w, float).reshape(-1, 1), (1, m)),
                    bvp.p_at(p, sigma), sigma[None, :]])
-    Z = np.array(rf.map(m)(Z0, R))
+    Z = np.array(_z_rootfinder(bvp, m)(Z0, R))
     bad = ~np.all(np.isfinite(Z), axis=0) | (np.abs(Z - Z0).max(axis=0) > 1e-3 * (1 + np.abs(Z0).max(axis=0)))
     Z[:, bad] = Z0[:, bad]
     return Z
@@ -279,12 +303,12 @@ def consistent_z(bvp, tr, p, sigma) -> np.ndarray:
 def sample_outputs(model, result, sigma) -> dict:
     """Every named output of `model` at normalized coordinates sigma (m,), as numpy arrays."""
     tr = result.trajectory
-    fn = model.B.output_function()
+    fn = model.B.output_function(sigma.size)
     m = sigma.size
     X, Z = tr.x(sigma), consistent_z(model.bvp_cached, tr, result.p, sigma)
     W = np.tile(np.asarray(tr.w, float).reshape(-1, 1), (1, m))
     P = model.bvp_cached.p_at(result.p, sigma)
-    res = fn.map(m)(in_x=X, in_z=Z, in_w=W, in_p=P, in_s=sigma)
+    res = fn(in_x=X, in_z=Z, in_w=W, in_p=P, in_s=sigma)
     return {k: np.array(v).ravel() for k, v in res.items()}
 
 
