@@ -27,6 +27,7 @@ from ..colloc.bvp import Guess
 from ..expr import nominal
 from ..laws import tension_energy, tension_law
 from . import homogeneous
+from . import spatial_ends as E
 from . import spatial_kinematics as K
 from .base import Model, sample_outputs
 from .spec import Branches, Effects, ModelSpec, SchemaRules, flag, held_end_kinds
@@ -44,12 +45,9 @@ class SpatialEffects(Effects):
     distributed_force: bool = flag()    # on the minus rod
     distributed_moment: bool = flag()
     elastic_glue: bool = flag()         # l1 = -dW/dtheta
-
-
-def _held(ends) -> dict:
-    """Per end: held (clamped, pinned or a given position) or loaded."""
-    return {e: ends[e]["kind"] in ("clamped", "pinned") or ends[e].get("position") is not None
-            for e in ("start", "end")}
+    frame_start: bool = flag("frame:start")  # the start's frame held: 4 rows (q(0) = q_t)
+    frame_end: bool = flag("frame:end")      # the end's frame held: 3 rows (q(L) = +-q_t)
+    rotation_gauge: bool = flag()       # one rotation left free by the ends: gauge row (spatial_ends.py)
 
 
 class SpatialModel(Model):
@@ -142,7 +140,10 @@ class SpatialModel(Model):
             b.output(name, ca.SX(expr))
         self.effects = SpatialEffects(rigid_glue=rigid, inextensible_minus=self.inext["minus"],
                                       inextensible_plus=self.inext["plus"], distributed_force=Fd is not None,
-                                      distributed_moment=Ld is not None, elastic_glue=self.glue == "elastic")
+                                      distributed_moment=Ld is not None, elastic_glue=self.glue == "elastic",
+                                      frame_start=E.holds_frame(d["boundary"]["start"]) or self.free_free,
+                                      frame_end=E.holds_frame(d["boundary"]["end"]),
+                                      rotation_gauge=self.gauge_axis is not None)
         self._scales_ = (L0m, F_s, M_s)
 
     def _set_scales(self, law, stiff, a):
@@ -165,35 +166,56 @@ class SpatialModel(Model):
         return 0.5 * self.val(g["stiffness"]) * th**2
 
     def _boundary(self, b, A0, B0, L0m, F_s, M_s, rigid):
-        """Per end: clamped (start only: position, frame E^- = identity), held (pinned or a given
-        position: position, moment), or loaded (force, moment); the quaternion norm is fixed at the
-        start when its frame is not; Q = 0 at both ends (the plus rod carries no moment about the
-        chord at an end) unless the glue is rigid. Free-free: the start fixes the rigid motion."""
+        """Per end (models/spatial_ends.py): a held position (3 rows) or an applied force (3), a
+        held frame (4 rows at the start, 3 at the end: the quaternion's sign is free) or an applied
+        moment (3; the norm of the quaternion is fixed at the start when its frame is not); Q = 0
+        at both ends (the plus rod carries no moment about the chord at an end) unless the glue
+        is rigid. One free rotation (two pins, or a pin and an end force, without distributed
+        loads) trades the end moment's row about its axis for a gauge. Free-free: the start fixes
+        the rigid motion."""
         ends = self.data["boundary"]
-        held = _held(ends)
+        axis = None if self.free_free else E.rotation_gauge(ends, bool(self.data.get("loads")))
+        q0 = ca.vertcat(*[A0[f"q{n}"] for n in "wxyz"])
         for end, X, sgn in (("start", A0, -1.0), ("end", B0, 1.0)):
             bc = ends[end]
             vec = lambda p, v, sc, what: [b.boundary(f"{end}.{what}.{n}", X[f"{p}{n}"] - v[i], sc)
                                           for i, n in enumerate("xyz")]
+            q = ca.vertcat(*[X[f"q{n}"] for n in "wxyz"])
             gauge = self.free_free and end == "start"
-            if held[end] or gauge:
+            if E.holds_position(bc) or gauge:
                 pos = bc.get("position")  # not None at a held end (_check_ends)
                 vec("r", np.zeros(3) if pos is None else ca.vertcat(*self.val(pos)), L0m, "position")
-            if bc["kind"] == "clamped" or gauge:
-                for n in "wxyz":  # the frame E^- at the start is the identity
-                    b.boundary(f"{end}.frame.{n}", X[f"q{n}"] - (1.0 if n == "w" else 0.0), 1.0)
-            elif end == "start":
-                b.boundary("start.frame.norm", X["qw"] ** 2 + X["qx"] ** 2 + X["qy"] ** 2 + X["qz"] ** 2 - 1, 1.0)
+            elif not self.free_free:  # N(L) = F, N(0) = -F: the force applied ON the birod
+                vec("N", sgn * ca.vertcat(*self.val(bc.get("force") or [0.0, 0.0, 0.0])), F_s, "force")
+            if E.holds_frame(bc) or gauge:
+                fr = bc.get("frame")
+                qt = E.frame_quaternion(fr, self.val(fr["twist"]) if fr else 0.0)
+                if end == "start":
+                    for i, n in enumerate("wxyz"):
+                        b.boundary(f"start.frame.{n}", q[i] - qt[i], 1.0)
+                else:
+                    res = E.frame_residual(q, qt)
+                    for i, n in enumerate("xyz"):
+                        b.boundary(f"end.frame.{n}", res[i], 1.0)
+            elif not self.free_free:
+                if end == "start":
+                    b.boundary("start.frame.norm", ca.dot(q, q) - 1, 1.0)
+                Mv = bc.get("moment")
+                dA = X_vec(X, "A") - sgn * ca.vertcat(*self.val(Mv if Mv is not None else [0.0, 0.0, 0.0]))
+                if end == "end" and axis is not None:  # the row about the free axis -> the gauge
+                    n_, t1, t2 = _basis(axis)
+                    b.boundary("end.moment.t1", ca.dot(dA, t1), M_s)
+                    b.boundary("end.moment.t2", ca.dot(dA, t2), M_s)
+                    b.boundary("rotation_gauge", ca.dot(ca.DM(n_), q0[1:4]), 1.0)
+                else:
+                    for i, n in enumerate("xyz"):
+                        b.boundary(f"{end}.moment.{n}", dA[i], M_s)
             if gauge:  # free-free (unloaded): no end force or moment
                 vec("N", np.zeros(3), F_s, "force")
                 vec("A", np.zeros(3), M_s, "moment")
-            elif bc["kind"] != "clamped" and not self.free_free:
-                if not held[end]:  # N(L) = F, N(0) = -F: the force applied ON the birod
-                    vec("N", sgn * ca.vertcat(*self.val(bc.get("force") or [0.0, 0.0, 0.0])), F_s, "force")
-                Mv = bc.get("moment")
-                vec("A", sgn * ca.vertcat(*self.val(Mv if Mv is not None else [0.0, 0.0, 0.0])), M_s, "moment")
             if not rigid:
                 b.boundary(f"{end}.Q", X["Q"], M_s)
+        self.gauge_axis = axis
 
     def bvp(self):
         return self.B.bvp()
@@ -202,10 +224,24 @@ class SpatialModel(Model):
         return self._scales_[2] * self.L0m   # EI (the moment scale is EI / L0-)
 
     def guess(self) -> Guess:
-        """Straight, untwisted, stress-free start: E^- = identity, theta = 0, r^- along e3."""
-        b = self.B
-        L0m = self.L0m
-        xs = {"rz": lambda s: L0m * s, "qw": lambda s: np.ones_like(s)}
+        """Straight, stress-free start, theta = 0: the frame E^- interpolated from the start's held
+        frame (or the identity) to the end's (spatial_ends.slerp_guess: a uniform twist for a
+        twisted clamp), r^- along the start's tangent, or straight between two held positions."""
+        b, L0m, ends = self.B, self.L0m, self.data["boundary"]
+        fr = {e: ends[e].get("frame") if E.holds_frame(ends[e]) else None for e in ("start", "end")}
+        qr = {e: E.frame_rotation(fr[e]) for e in fr}
+        tw = {e: float(nominal(fr[e]["twist"])) if fr[e] else 0.0 for e in fr}
+        if not E.holds_frame(ends["end"]):
+            qr["end"], tw["end"] = qr["start"], tw["start"]
+        p0 = np.zeros(3)
+        if E.holds_position(ends["start"]) and ends["start"].get("position") is not None:
+            p0 = np.asarray(nominal(ends["start"]["position"]), float)
+        pL = ends["end"].get("position") if E.holds_position(ends["end"]) else None
+        t0 = np.asarray(ca.DM(K.quat_rotation(ca.DM(qr["start"])))) @ [0, 0, 1.0]  # twist keeps e3
+        dr = (np.asarray(nominal(pL), float) - p0) if pL is not None and not self.free_free else L0m * t0
+        Q = lambda s: E.slerp_guess(qr["start"], qr["end"], tw["start"], tw["end"], np.atleast_1d(s))
+        xs = {f"r{c}": (lambda i: lambda s: p0[i] + dr[i] * s)(i) for i, c in enumerate("xyz")}
+        xs.update({f"q{c}": (lambda i: lambda s: Q(s)[i])(i) for i, c in enumerate("wxyz")})
         zs = {"alpha_minus": lambda s: np.ones_like(s), "alpha_plus": lambda s: np.ones_like(s)}
         xn, zn = [n for n, _ in b.x], [n for n, _ in b.z]
         zero = lambda s: np.zeros_like(s)
@@ -228,6 +264,19 @@ class SpatialModel(Model):
                                    "pitch": 2 * np.pi * abs(tau) / (kap**2 + tau**2),
                                    "handedness": "right" if tau > 0 else "left"}
         return summ
+
+
+def X_vec(X, p):
+    """The end values of a 3-vector state (p = 'r', 'N', 'A')."""
+    return ca.vertcat(*[X[f"{p}{n}"] for n in "xyz"])
+
+
+def _basis(axis):
+    """Unit n along axis and two unit vectors t1, t2 completing a right-handed basis."""
+    n = np.asarray(axis, float) / np.linalg.norm(axis)
+    t1 = np.cross(n, np.eye(3)[int(np.argmin(np.abs(n)))])
+    t1 /= np.linalg.norm(t1)
+    return n, ca.DM(t1), ca.DM(np.cross(n, t1))
 
 
 # -- the paper's steps as functions (symbols in, symbols out; `b` declares equations) ------------
@@ -281,28 +330,47 @@ def constitutive_equations(b, Ab, Nb, m_m, m_p, a, n2, n3, nplus, e3p, law, am, 
 
 # -- the plug-in declaration (models/registry.py) ---------------------------------------------------
 def _check_ends(data, fail):
-    """The end conditions _boundary can pose: loads need a held end; the end cannot be clamped
-    (its frame is unknown a priori); one held end fixes the rigid motion, a pinned start with a
-    held end leaves the rotation about the pins free; a held end needs its position."""
+    """The end conditions _boundary can pose (models/spatial_ends.py): every rigid motion fixed
+    exactly once. Loads need a held end; a held position fixes the translations, a held frame the
+    rotations; without a held frame, two held positions (distinct) or one and an end force (nonzero)
+    leave one rotation free, fixed by the gauge when there are no distributed loads -- then the end
+    moments must balance about its axis; a held position at S = L needs its value."""
     ends = data["boundary"]
     free_free = all(ends[e]["kind"] == "free" for e in ("start", "end"))
-    if free_free and (data.get("loads") or any(np.any(nominal(ends[e]["force"])) or np.any(nominal(ends[e]["moment"]))
-                                               for e in ("start", "end"))):
+    loads = bool(data.get("loads"))
+    if free_free and (loads or any(np.any(nominal(ends[e]["force"])) or np.any(nominal(ends[e]["moment"]))
+                                   for e in ("start", "end"))):
         fail("boundary", "a held end (clamped or pinned) when loads are applied",
              "free ends with loads: a free birod has no equilibrium under unbalanced loads")
-    if ends["end"]["kind"] == "clamped":
-        fail("boundary.end", "free, pinned or an end force/moment (the frame of a clamped "
-             "end at S = L cannot be prescribed in this version)", "clamped")
-    held = _held(ends)
-    if not free_free and not any(held.values()):
-        fail("boundary", "at least one held end (clamped, pinned or a position)",
-             "forces at both ends: the rigid motion of the birod is undetermined")
-    if ends["start"]["kind"] == "pinned" and held["end"]:
-        fail("boundary", "not both ends pinned/positioned without a clamp",
-             "the rotation about the line through both pins is undetermined")
-    if held["end"] and ends["end"].get("position") is None:
+    if free_free:
+        return
+    pos = {e: E.holds_position(ends[e]) for e in ("start", "end")}
+    frame = {e: E.holds_frame(ends[e]) for e in ("start", "end")}
+    if pos["end"] and ends["end"].get("position") is None:
         fail("boundary.end.position", "a position [x, y, z] for a held end",
              "null (the reference position of the end is not known a priori)")
+    if not any(pos.values()):
+        fail("boundary", "at least one held end (clamped, pinned or a position)",
+             "forces at both ends: the rigid translation of the birod is undetermined")
+    if any(frame.values()) or loads:
+        return
+    axis = E.rotation_gauge(ends, loads)
+    L = float(data["rods"]["minus"]["length"])
+    if np.linalg.norm(axis) <= 1e-12 * (L if all(pos.values()) else 1.0):
+        if all(pos.values()):
+            fail("boundary.end.position", "a position away from the start's (two pins at one point leave "
+                 "every rotation free)", f"{nominal(ends['end']['position'])}, the start's position")
+        loaded = "end" if pos["start"] else "start"
+        fail(f"boundary.{loaded}", "a clamp (a held frame: clamped, rotation, tangent/chord or twist) at one end, "
+             "a second held position or a nonzero end force",
+             "one held position and no force: every rotation about it is undetermined")
+    n = axis / np.linalg.norm(axis)
+    Msum = sum(np.asarray(nominal(ends[e]["moment"]), float) for e in ("start", "end"))
+    scale = max([1e-300] + [float(np.abs(nominal(ends[e]["moment"])).max()) for e in ("start", "end")])
+    if abs(Msum @ n) > 1e-12 * max(scale, 1.0):
+        fail("boundary.end.moment", f"end moments balancing about the free axis {np.round(n, 12).tolist()} "
+             "(sum of both ends' moments . axis = 0)",
+             f"{Msum @ n:.6g}: a birod with no held frame cannot resist a moment about that axis")
 
 
 def _check_branches(scene, model):
@@ -326,7 +394,7 @@ SPEC = ModelSpec(
         needed=("attachment", "attachment.distance"),
         stiffness_needed=(("stretch", True), ("bend", False), ("twist", False)),
         stiffness_keys=("stretch", "bend", "bend2", "twist"), section_moments={"bend": "I1", "bend2": "I2"},
-        end_kinds=held_end_kinds(3, 3, "frame"), attachment_defaults={"centreline": 0.5}),
+        end_kinds=held_end_kinds(3, 3, "frame"), end_frame=True, attachment_defaults={"centreline": 0.5}),
     checks=(_check_ends,), built_checks=(_check_branches,),
     figures=("shape3d", "theta"), frame="shape3d",
     branches=Branches(check=homogeneous.check_enumerable, enumerate=homogeneous.enumerate_branches,

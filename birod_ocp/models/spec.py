@@ -27,6 +27,9 @@ class SchemaRules:
                         giving E*I; 'twist' in stiffness_keys gives G*J
     end_kinds           the string forms of an end and their normalized mappings
     end_angle           an end mapping may give 'angle' (exclusive with 'moment')
+    end_frame           an end mapping may hold its frame: 'rotation' (a rotation vector) or
+                        'tangent' + 'chord' (two vectors), and 'twist' about the tangent (all
+                        exclusive with 'moment'); normalized as end['frame'] (models/spatial_ends.py)
     end_requires_one    an end mapping must give one of 'position', 'force' (no default)
     closed_ring         `boundary: closed` is allowed (App. C)
     attachment_defaults raw values validated as if the scene gave them (model-specific defaults,
@@ -42,6 +45,7 @@ class SchemaRules:
     section_moments: dict = field(default_factory=dict)
     end_kinds: dict = field(default_factory=dict)
     end_angle: bool = False
+    end_frame: bool = False
     end_requires_one: bool = False
     closed_ring: bool = False
     attachment_defaults: dict = field(default_factory=dict)

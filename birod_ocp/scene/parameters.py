@@ -44,7 +44,7 @@ PROMOTABLE = tuple(re.compile(p + r"\Z") for p in (
     r"growth\.(minus|plus)\.(stretch|thermal)",
     r"loads\.(force|moment)" + _IDX,
     _END + r"\.(force|moment|position)" + _IDX,
-    _END + r"\.angle",
+    _END + r"\.(angle|twist)",
 ))
 # why the other numeric values stay numbers (the message of a rejected promotion)
 STAYS_NUMERIC = (
@@ -52,6 +52,8 @@ STAYS_NUMERIC = (
     (re.compile(_ROD + r"\.section\."), "section dimensions select the formulas of A, I and J "
                                         "(min/max of width and thickness); make the stiffness a parameter"),
     (re.compile(r"(solve|outputs|sweep|units)(\.|\Z)"), "it is a setting, not physics"),
+    (re.compile(_END + r"\.(rotation|tangent|chord)"), "a held frame becomes a quaternion when the NLP is "
+                                                     "built; make the end's 'twist' (about its tangent) the parameter"),
 )
 RESERVED = frozenset({"s0", "t", "theta", "pi"})
 

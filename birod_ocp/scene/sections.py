@@ -5,7 +5,10 @@ from __future__ import annotations
 import copy
 import math
 
+import numpy as np
+
 from ..errors import join_keypath
+from ..expr import nominal
 from ..models.registry import schema_rules
 from .fields import (POSITIVE, S0_T, Ctx, Field, Spec, boolean, check_keys, check_mapping,
                      check_on_rod, choice, did_you_mean, expression, integer, number,
@@ -56,6 +59,9 @@ def _nullable(check):
     return inner
 
 
+FRAME_KEYS = ("rotation", "tangent", "chord", "twist")  # a held frame (SchemaRules.end_frame)
+
+
 def _end_spec(rules) -> Spec:
     n, m = rules.dim, rules.moment_dim
     num = number()
@@ -68,12 +74,40 @@ def _end_spec(rules) -> Spec:
         exclusive.append(("angle", "moment"))
     if m:
         fields["moment"] = Field(_components(m, num, "numbers"))
+    if rules.end_frame:
+        fields["rotation"] = Field(_nullable(vector(num, 3, "numbers (a rotation vector)")),
+                                   doc="rotation vector of the end's frame from the reference frame")
+        fields["tangent"] = Field(vector(num, 3, "numbers"))
+        fields["chord"] = Field(vector(num, 3, "numbers"))
+        fields["twist"] = Field(num, doc="rotation of the frame about its tangent (radians)")
+        exclusive += [("rotation", "tangent"), ("rotation", "chord")] + [(k, "moment") for k in FRAME_KEYS]
     return Spec(fields, exclusive=tuple(exclusive))
+
+
+def _frame(ctx: Ctx, end: dict, value: dict, keypath: str) -> dict:
+    """A held frame: rotation vector or (tangent, chord) -- unit, orthogonal -- and a twist."""
+    given = [k for k in ("tangent", "chord") if k in value]
+    if len(given) == 1:
+        other = "chord" if given[0] == "tangent" else "tangent"
+        ctx.fail(keypath, f"both 'tangent' and 'chord' (the frame from two vectors)", found=f"no {other!r}")
+    if given:
+        vecs = {}
+        for k in ("tangent", "chord"):
+            v = np.asarray(nominal(end[k]), float)
+            if not np.linalg.norm(v) > 0:
+                ctx.fail(join_keypath(keypath, k), "a nonzero vector", end[k])
+            vecs[k] = v / np.linalg.norm(v)
+        if abs(vecs["tangent"] @ vecs["chord"]) > 1e-9:
+            ctx.fail(join_keypath(keypath, "chord"), "a chord orthogonal to the tangent (|cos| <= 1e-9)",
+                     f"{end['chord']} at cos = {vecs['tangent'] @ vecs['chord']:.3g} to the tangent")
+    return {"rotation": end["rotation"], "tangent": end["tangent"], "chord": end["chord"],
+            "twist": end["twist"] if end["twist"] is not None else 0.0}
 
 
 def check_end(ctx: Ctx, value, keypath: str) -> dict:
     """An end as the model declares its kinds and keys (SchemaRules: end_kinds, end_angle,
-    end_requires_one); a missing pair defaults to zero force / moment."""
+    end_frame, end_requires_one); a missing pair defaults to zero force / moment, unless the end
+    holds its frame (then end['frame'] says how, and the moment is a reaction)."""
     rules = ctx.rules
     kinds = rules.end_kinds
     if isinstance(value, str):
@@ -85,7 +119,8 @@ def check_end(ctx: Ctx, value, keypath: str) -> dict:
     spec = _end_spec(rules)
     end = check_mapping(ctx, value, keypath, spec)
     out = {"kind": "custom"}
-    for pair in spec.exclusive:
+    held_frame = rules.end_frame and any(k in value for k in FRAME_KEYS)
+    for pair in [("position", "force")] + ([("angle", "moment")] if rules.end_angle else []):
         given = [k for k in pair if k in value]
         if given:
             out[given[0]] = end[given[0]]
@@ -93,7 +128,9 @@ def check_end(ctx: Ctx, value, keypath: str) -> dict:
             ctx.fail(keypath, "one of 'position', 'force'", found="neither")
         else:
             out[pair[1]] = _zero(rules.dim if pair[1] == "force" else rules.moment_dim)
-    if rules.moment_dim and not rules.end_angle:  # a moment of its own, not paired with an angle
+    if held_frame:
+        out["frame"] = _frame(ctx, end, value, keypath)
+    elif rules.moment_dim and not rules.end_angle:  # a moment of its own, not paired with an angle
         out.setdefault("moment", end["moment"] if end["moment"] is not None else _zero(rules.moment_dim))
     return out
 
