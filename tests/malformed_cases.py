@@ -174,6 +174,42 @@ CASES = [
 ]
 
 
+def _ends(start: str, end: str, extra: str = "") -> str:
+    """The spatial reference scene with other ends (all on line 18) and solve.branches: one."""
+    return _sub(S, "boundary: {start: free, end: free}\nsolve: {branches: all}\n",
+                f"boundary: {{start: {start}, end: {end}}}\nsolve: {{branches: one}}\n{extra}")
+
+
+# 3D end conditions (issue 14): held frames, pins, the rotation gauge's conditions
+CASES += [
+    ("spatial-end-tangent-without-chord", _ends("clamped", "{position: [0, 0, 18], tangent: [0, 0, 1]}"),
+     "boundary.end", 18),
+    ("spatial-end-chord-not-orthogonal",
+     _ends("clamped", "{position: [0, 0, 18], tangent: [0, 0, 1], chord: [1, 0, 0.1]}"), "boundary.end.chord", 18),
+    ("spatial-end-chord-zero", _ends("clamped", "{position: [0, 0, 18], tangent: [0, 0, 1], chord: [0, 0, 0]}"),
+     "boundary.end.chord", 18),
+    ("spatial-end-twist-and-moment", _ends("clamped", "{position: [0, 0, 18], twist: 0.1, moment: [0, 0, 1]}"),
+     "boundary.end.moment", 18),
+    ("spatial-end-rotation-and-vectors",
+     _ends("clamped", "{position: [0, 0, 18], rotation: [0, 0, 0], tangent: [0, 0, 1], chord: [1, 0, 0]}"),
+     "boundary.end.tangent", 18),
+    ("spatial-end-rotation-wrong-length", _ends("clamped", "{position: [0, 0, 18], rotation: [0, 1]}"),
+     "boundary.end.rotation", 18),
+    ("spatial-end-twist-not-a-number", _ends("clamped", "{position: [0, 0, 18], twist: [1]}"),
+     "boundary.end.twist", 18),
+    ("spatial-clamped-end-without-position", _ends("clamped", "clamped"), "boundary.end.position", 18),
+    ("spatial-pins-at-one-point", _ends("pinned", "{position: [0, 0, 0]}"), "boundary.end.position", 18),
+    ("spatial-pin-and-free-end", _ends("pinned", "free"), "boundary.end", 18),
+    ("spatial-pins-unbalanced-moments", _ends("pinned", "{position: [0, 0, 17], moment: [0, 0, 0.1]}"),
+     "boundary.end.moment", 18),
+    ("spatial-frames-without-position", _ends("{rotation: [0, 0, 0]}", "{force: [0, 0, 0.1], twist: 0.2}"),
+     "boundary", 18),
+    ("spatial-promote-end-rotation", _ends("clamped", "{position: [0, 0, 18], rotation: [0, 0.1, 0]}",
+                                           "parameters: {'boundary.end.rotation[1]': null}\n"),
+     "parameters", 20),
+]
+
+
 # Overrides (CLI --set) that must fail with source '<--set>':
 # (id, yaml_text, overrides, expected_keypath_substring).
 SET_CASES = [

@@ -91,9 +91,10 @@ REFUSED_AT_BUILD = [
     ("planar", "beta off the inextensible rod", scene_text("planar", "clamped", "free").replace(
         "minus:\n    length: 1.0\n    inextensible: false", "minus:\n    length: 1.0\n    inextensible: true")
      .replace("distance: 0.1", "distance: 0.1\n  centreline: 0.5"), "attachment.centreline"),
-    ("spatial", "pinned start, positioned end", scene_text("spatial", "pinned", {"position": [0, 0, 1.0]}),
-     "boundary"),
-    ("spatial", "clamped end", scene_text("spatial", "clamped", "clamped"), "boundary.end"),
+    ("spatial", "two pins at one point", scene_text("spatial", "pinned", {"position": [0, 0, 0.0]}),
+     "boundary.end.position"),
+    ("spatial", "pin and a free end", scene_text("spatial", "pinned", "free"), "boundary.end"),
+    ("spatial", "clamped end without a position", scene_text("spatial", "clamped", "clamped"), "boundary.end.position"),
     ("spatial", "held end without a position", scene_text("spatial", {"force": [0, 0, 0.1]}, "pinned"),
      "boundary.end.position"),
     ("spatial", "forces at both ends", scene_text("spatial", {"force": [0, 0, -0.1]}, {"force": [0, 0, 0.1]}),
@@ -139,7 +140,8 @@ END = {
                                {"position": [1.0, 0.0], "moment": 0.0}, {"angle": 0.1, "force": [0.0, 0.0]}]),
     "spatial": st.sampled_from(["clamped", "pinned", "free", {"force": [0.0, 0.01, 0.0]},
                                 {"position": [0.0, 0.0, 1.0]}, {"position": None},
-                                {"moment": [0.0, 0.0, 0.001]}]),
+                                {"moment": [0.0, 0.0, 0.001]}, {"position": [0.0, 0.0, 1.0], "twist": 0.1},
+                                {"position": [0.1, 0.0, 0.9], "rotation": [0.0, 0.2, 0.0]}]),
 }
 
 

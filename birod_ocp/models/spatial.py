@@ -153,6 +153,7 @@ class SpatialModel(Model):
         EI = max(float(ca.Function("k", [b.s], [self._fix_p(ca.mmax(stiff[k]))])(0.5)) for k in stiff)
         av = float(ca.Function("a", [b.s], [self._fix_p(ca.SX(a))])(0.5))
         ks = [float(ca.Function("k", [b.s], [self._fix_p(ca.SX(l.stiffness))])(0.5)) for l in law.values() if l]
+        self._a_nominal = av
         M_s, F_s = EI / L0m, EI / (L0m * av)  # moment ~ EI u, u ~ 1/L: consistent in units (issue 6)
         k_ref = max(ks) if ks else F_s
         for e in ("start", "end"):
@@ -242,6 +243,9 @@ class SpatialModel(Model):
         Q = lambda s: E.slerp_guess(qr["start"], qr["end"], tw["start"], tw["end"], np.atleast_1d(s))
         xs = {f"r{c}": (lambda i: lambda s: p0[i] + dr[i] * s)(i) for i, c in enumerate("xyz")}
         xs.update({f"q{c}": (lambda i: lambda s: Q(s)[i])(i) for i, c in enumerate("wxyz")})
+        if E.holds_frame(ends["end"]) and self.glue != "rigid":  # the plus rod's tilt of a uniform twist:
+            sin_th = -self._a_nominal * (tw["end"] - tw["start"]) / L0m  # q3 = -sin(theta)/a (I.2), g = 1
+            xs["theta"] = lambda s: np.arcsin(np.clip(sin_th, -0.9, 0.9)) + 0 * s
         zs = {"alpha_minus": lambda s: np.ones_like(s), "alpha_plus": lambda s: np.ones_like(s)}
         xn, zn = [n for n, _ in b.x], [n for n, _ in b.z]
         zero = lambda s: np.zeros_like(s)

@@ -33,7 +33,8 @@ __all__ = ["holds_position", "holds_frame", "frame_quaternion", "qmul", "qconj",
 
 
 def holds_position(bc) -> bool:
-    return bc["kind"] in ("clamped", "fixed", "pinned") or bc.get("position") is not None
+    """Clamped, pinned or a 'position' (null: the reference position; at the start the origin)."""
+    return bc["kind"] in ("clamped", "fixed", "pinned") or "position" in bc
 
 
 def holds_frame(bc) -> bool:

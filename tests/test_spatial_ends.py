@@ -1,0 +1,190 @@
+"""3D birods held at both ends (issue 14): clamped and pinned ends at S = L, prescribed end frames and
+twists, the rotation gauge of pinned ends — each against an independent route (the planar model,
+the torsional stiffness from the sub-rods' energy, rigid motions of the whole set-up)."""
+import numpy as np
+import pytest
+from scipy.integrate import simpson
+from scipy.spatial.transform import Rotation
+
+from birod_ocp.errors import SceneError
+from birod_ocp.problem import Problem
+from birod_ocp.scene import load_scene_text
+
+# the planar birod of test_spatial.py, with its centreline on the minus rod (beta = 0), so that both
+# models hold the same point; planar (x, y) is spatial (z, x), a planar angle psi is the rotation
+# vector [0, psi, 0] and the planar moment m is A_y (test_spatial.py, test_hard_cases.py)
+PLANAR = """
+model: planar
+rods:
+  minus: {{length: 2.0, stiffness: {{stretch: 5.0, bend: 0.02}}, intrinsic: {{u2: 1.5}}}}
+  plus: {{length: 2.2, stiffness: {{stretch: 3.0, bend: 0.01}}, intrinsic: {{u2: 0.5}}}}
+attachment: {{distance: 0.1, centreline: 0.0}}
+boundary: {{start: {start}, end: {end}}}
+solve: {{degree: 4, intervals: 20, tolerance: 1.0e-12}}
+"""
+SPATIAL = """
+model: spatial
+rods:
+  minus: {{length: 2.0, stiffness: {{stretch: 5.0, bend: 0.05, bend2: 0.02, twist: 0.03}}, intrinsic: {{u2: 1.5}}}}
+  plus: {{length: 2.2, stiffness: {{stretch: 3.0, bend: 0.04, bend2: 0.01, twist: 0.02}}, intrinsic: {{u2: 0.5}}}}
+attachment: {{distance: 0.1, polar_angle: {{minus: 0.0, plus: "pi"}}}}
+boundary: {{start: {start}, end: {end}}}
+solve: {{degree: 4, intervals: 20, tolerance: 1.0e-12}}
+"""
+
+
+def solved(text, **kw):
+    prob = Problem(load_scene_text(text)[0], **kw)
+    res = prob.solve()
+    assert res.success, res.message
+    return prob, res
+
+
+def energy(prob, res, arc):
+    """Elastic energy by Simpson's rule on 2001 samples (O(h^4) ~ 1e-13 here): each model's own
+    density over its own parameter (planar: per unit S; spatial: per unit s0)."""
+    d = prob.samples(res, 2001)
+    return simpson(d["energy_density"], x=d[arc])
+
+
+CASES = {  # id: (planar start, planar end, spatial start, spatial end, spatial boundary rows at S = L)
+    "clamped-clamped": ("clamped", "{position: [1.2, 0.6], angle: 1.0}",
+                        "clamped", "{position: [0.6, 0.0, 1.2], rotation: [0.0, 1.0, 0.0]}",
+                        ["end.position.x", "end.position.y", "end.position.z", "end.frame.x", "end.frame.y",
+                         "end.frame.z", "end.Q"]),
+    "clamped-clamped-vectors": ("clamped", "{position: [1.2, 0.6], angle: 1.0}", "clamped",
+                                "{position: [0.6, 0.0, 1.2], tangent: [0.8414709848078965, 0.0, 0.5403023058681398], "
+                                "chord: [0.5403023058681398, 0.0, -0.8414709848078965]}", None),
+    "pinned-pinned": ("pinned", "{position: [1.2, 0.6]}", "pinned", "{position: [0.6, 0.0, 1.2]}",
+                      ["end.position.x", "end.position.y", "end.position.z", "end.moment.t1", "end.moment.t2",
+                       "rotation_gauge", "end.Q"]),
+    "pinned-force": ("pinned", "{force: [0.01, 0.02]}", "pinned", "{force: [0.02, 0.0, 0.01]}",
+                     ["end.force.x", "end.force.y", "end.force.z", "end.moment.t1", "end.moment.t2",
+                      "rotation_gauge", "end.Q"]),
+    "sliding-clamp-start": ("{angle: 0.3}", "{position: [1.0, 0.9], moment: 0.003}",
+                                  "{rotation: [0.0, 0.3, 0.0]}", "{position: [0.9, 0.0, 1.0], moment: [0.0, 0.003, 0.0]}",
+                                  None),
+}
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_planar_scenes_posed_as_spatial(case):
+    """A planar birod held at both ends posed in 3D: theta = 0, the same centrelines, end forces and
+    moments and energy as the planar model (an independent implementation). 1e-9: both solves end
+    at residuals ~1e-14; the pinned cases' positions differ by ~3e-10 (Newton stops at 0.1 tol on
+    the planar side, whose conditioning is ~1e3 here)."""
+    ps_, pe, ss, se, rows = CASES[case]
+    pp, rp = solved(PLANAR.format(start=ps_, end=pe))
+    sp, rs = solved(SPATIAL.format(start=ss, end=se))
+    dp, ds = pp.samples(rp, 21), sp.samples(rs, 21)  # the mesh points (between them the two models'
+    # polynomials are different O(h^5) approximations: planar and spatial unknowns differ)
+    assert np.abs(ds["theta"]).max() < 1e-12 and np.abs(ds["y_minus"]).max() < 1e-12
+    for kp, ks in (("x_minus", "z_minus"), ("y_minus", "x_minus"), ("x_plus", "z_plus"), ("y_plus", "x_plus"),
+                   ("nx", "Nz"), ("ny", "Nx"), ("m", "Ay")):
+        assert np.allclose(dp[kp], ds[ks], rtol=1e-9, atol=1e-9 * max(np.abs(dp[kp]).max(), 1e-3)), (kp, ks)  # 1e-3: the loads
+    assert energy(sp, rs, "s0") == pytest.approx(energy(pp, rp, "S"), rel=1e-9)
+    assert sp.bvp.is_square
+    if rows is not None:  # exactly its rows at S = L (7 = 15 states - 8 rows at the start)
+        assert [n for n in sp.model.B.r_names if n.startswith(("end.", "rotation_gauge"))] == rows
+    if "pinned" in case:
+        assert "rotation_gauge" in rs.effects and "frame:end" not in rs.effects
+    if case.startswith("clamped-clamped"):
+        assert "frame:end" in rs.effects and "rotation_gauge" not in rs.effects
+
+
+TWIST = """
+model: spatial
+rods:
+  minus: {{length: 1.0, stiffness: {{stretch: 100.0, bend: 0.02, bend2: 0.03, twist: {tm}}}}}
+  plus: {{length: 1.0, stiffness: {{stretch: 200.0, bend: 0.01, bend2: 0.04, twist: {tp}}}}}
+attachment: {{distance: {a}, polar_angle: {{minus: 0.0, plus: "pi"}}, glue: {glue}}}
+boundary: {{start: clamped, end: {{position: [0, 0, 1.0], twist: {phi}}}}}
+solve: {{degree: 4, intervals: 10, tolerance: 1.0e-12}}
+"""
+
+
+@pytest.mark.parametrize("glue,k", [("free", 0.0), ("{elastic: {stiffness: 5.0}}", 5.0)])
+def test_small_twist_end_moment_is_the_torsional_stiffness(glue, k):
+    """Straight birod, clamped at both ends, the end clamp turned by phi about the tangent. Derived
+    from the sub-rods' energy (not the model): under a uniform twist tau = phi/L of the frame E^-,
+    the plus rod winds at distance a about the minus rod, its tangent tilted by theta = -a tau
+    (the gluing (I.2): q3 = -alpha+ g+ sin theta / a), both rods twist by tau and bend and stretch
+    only at O(tau^2); energy per length (muJ- + muJ+ + k a^2) tau^2 / 2 with the glue W = k theta^2/2,
+    so the end moment about the tangent is K_t phi / L, K_t = muJ- + muJ+ + k a^2.
+    phi = 1e-4: the neglected terms are O(phi^2) ~ 1e-8 relative (measured 4e-9); 1e-6 as asked."""
+    tm, tp, a, L, phi = 0.015, 0.01, 0.1, 1.0, 1e-4
+    prob, res = solved(TWIST.format(tm=tm, tp=tp, a=a, glue=glue, phi=phi))
+    d = prob.samples(res, 11)
+    Kt = tm + tp + k * a**2
+    assert d["Az"][-1] == pytest.approx(Kt * phi / L, rel=1e-6)
+    assert d["Az"][0] == pytest.approx(Kt * phi / L, rel=1e-6)  # no distributed loads: A' = -r' x N, r' || N = 0
+    assert np.allclose(d["theta"], -a * phi / L, rtol=1e-6)
+    assert res.iterations <= 3  # the guess (a uniform twist, spatial_ends.slerp_guess) is nearly exact
+
+
+def test_twist_as_an_nlp_parameter_matches_a_rebuilt_scene():
+    """boundary.end.twist is promotable: one NLP re-solved at another twist = that scene built anew
+    (1e-10: both converge to ~1e-14 residuals on the same mesh)."""
+    base = TWIST.format(tm=0.015, tp=0.01, a=0.1, glue="free", phi=0.0)
+    prob = Problem(load_scene_text(base)[0], parameters=["boundary.end.twist"])
+    r0 = prob.solve()
+    r1 = prob.solve(p={"boundary.end.twist": 1.2}, guess=r0)
+    assert r1.success and r1.parameters["boundary.end.twist"] == 1.2
+    p2, r2 = solved(TWIST.format(tm=0.015, tp=0.01, a=0.1, glue="free", phi=1.2))
+    d1, d2 = prob.samples(r1, 21), p2.samples(r2, 21)
+    for k in ("Az", "theta", "x_plus", "y_plus", "alpha_plus"):
+        assert np.allclose(d1[k], d2[k], rtol=1e-10, atol=1e-12), k
+
+
+def _rotvec_after(R, rotvec):
+    return (R * Rotation.from_rotvec(rotvec)).as_rotvec().tolist()
+
+
+def test_rigid_motion_of_both_clamps_moves_the_solution():
+    """Rotating and translating both clamps' positions and frames by the same rigid motion (R, p)
+    rotates and translates the solution: r -> p + R r, N -> R N, A -> R A (moments about r^-),
+    theta, stretches and energy unchanged. 1e-9: the two NLPs are different floating-point problems
+    solved to residuals ~1e-14 with a conditioning ~1e3."""
+    R = Rotation.from_rotvec([0.3, -0.5, 0.7])
+    p = np.array([0.2, -0.1, 0.4])
+    pL, wL = np.array([0.5, 0.2, 1.5]), [0.3, 0.8, -0.2]
+    base = SPATIAL.format(start="{position: [0, 0, 0], rotation: [0, 0, 0]}",
+                          end=f"{{position: {pL.tolist()}, rotation: {wL}, twist: 0.4}}")
+    moved = SPATIAL.format(start=f"{{position: {p.tolist()}, rotation: {R.as_rotvec().tolist()}}}",
+                           end=f"{{position: {(p + R.apply(pL)).tolist()}, rotation: {_rotvec_after(R, wL)}, twist: 0.4}}")
+    pb, rb = solved(base)
+    pm, rm = solved(moved)
+    db, dm = pb.samples(rb, 41), pm.samples(rm, 41)
+    assert np.ptp(db["theta"]) > 1e-3  # a genuinely 3D equilibrium
+    M = R.as_matrix()
+    for v, off in (("_minus", p), ("_plus", p)):
+        X = np.vstack([db[f"{c}{v}"] for c in "xyz"])
+        Y = np.vstack([dm[f"{c}{v}"] for c in "xyz"])
+        assert np.allclose(Y, off[:, None] + M @ X, atol=1e-9), v
+    for q in ("N", "A"):
+        X = np.vstack([db[f"{q}{c}"] for c in "xyz"])
+        Y = np.vstack([dm[f"{q}{c}"] for c in "xyz"])
+        assert np.allclose(Y, M @ X, atol=1e-9 * np.abs(X).max()), q
+    for k in ("theta", "alpha_minus", "alpha_plus", "u1_minus", "u2_plus", "u3_plus"):
+        assert np.allclose(db[k], dm[k], atol=1e-9), k
+    assert rm.summary["elastic_energy"] == pytest.approx(rb.summary["elastic_energy"], rel=1e-9)
+
+
+def test_full_turn_of_a_clamp_flips_the_quaternion_without_over_constraining():
+    """A clamp turned by 2 pi: the same frame, the quaternion's opposite sign (q(L) = -q_t of the
+    untwisted clamp); the 3 frame rows accept it (4 rows q(L) = q_t would be 1 too many: the norm
+    is conserved) and the NLP stays square, Newton converging quadratically."""
+    text = TWIST.format(tm=0.015, tp=0.01, a=0.01, glue="free", phi=2 * np.pi)  # a = 0.01: the plus
+    prob, res = solved(text)  # rod's helix stretches little, the response stays near linear
+    assert prob.bvp.is_square and res.method == "newton"
+    assert float(np.ravel(res.trajectory["qw"](1.0))[0]) == pytest.approx(-1.0, abs=1e-9)  # q(L) = -q_t(0)
+    assert float(np.ravel(res.trajectory["qw"](0.5))[0]) == pytest.approx(0.0, abs=1e-6)   # half a turn
+    d = prob.samples(res, 5)
+    assert d["Az"][-1] == pytest.approx(0.025 * 2 * np.pi, rel=1e-2)  # measured 1.0035 x linear
+
+
+def test_pinned_start_with_a_force_at_the_other_end_refuses_no_force():
+    """A pin and a free end leave every rotation free: refused at the scene layer (exit 2 in the CLI)."""
+    with pytest.raises(SceneError) as info:
+        load_scene_text(SPATIAL.format(start="pinned", end="free"))
+    assert info.value.keypath == "boundary.end"
