@@ -188,3 +188,23 @@ def test_pinned_start_with_a_force_at_the_other_end_refuses_no_force():
     with pytest.raises(SceneError) as info:
         load_scene_text(SPATIAL.format(start="pinned", end="free"))
     assert info.value.keypath == "boundary.end"
+
+
+def test_sliding_clamp_at_the_free_translation_equilibrium_carries_no_transverse_force():
+    """An end clamp that translates freely under a force F (frame held, {force, rotation}) and the same
+    clamp sliding along F's axis, held across it at the first solution's end position: the same
+    equilibrium (the slide's transverse reaction is zero there), 1e-9; the slide's rows are
+    2 position rows and the force along the axis."""
+    free = SPATIAL.format(start="clamped", end="{force: [0.0, 0.0, 0.01], rotation: [0, 0.3, 0]}")
+    pa, ra = solved(free)
+    da = pa.samples(ra, 21)
+    x, y = float(da["x_minus"][-1]), float(da["y_minus"][-1])
+    slide = SPATIAL.format(start="clamped", end=f"{{position: [{x!r}, {y!r}, 0.0], slide: {{axis: [0, 0, 1], "
+                                                  "force: 0.01}, rotation: [0, 0.3, 0]}")
+    pb, rb = solved(slide)
+    db = pb.samples(rb, 21)
+    for k in ("x_minus", "y_minus", "z_minus", "theta", "Nx", "Nz", "Ay"):
+        assert np.allclose(da[k], db[k], atol=1e-9 * max(1.0, np.abs(da[k]).max())), k
+    assert [n for n in pb.model.B.r_names if n.startswith("end.")][:3] == ["end.position.t1", "end.position.t2",
+                                                                          "end.slide.force"]
+    assert "slide" in rb.effects and pb.bvp.is_square

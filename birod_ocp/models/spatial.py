@@ -48,6 +48,7 @@ class SpatialEffects(Effects):
     frame_start: bool = flag("frame:start")  # the start's frame held: 4 rows (q(0) = q_t)
     frame_end: bool = flag("frame:end")      # the end's frame held: 3 rows (q(L) = +-q_t)
     rotation_gauge: bool = flag()       # one rotation left free by the ends: gauge row (spatial_ends.py)
+    slide: bool = flag()                # a sliding end: 2 position rows and the force along its axis
 
 
 class SpatialModel(Model):
@@ -143,7 +144,9 @@ class SpatialModel(Model):
                                       distributed_moment=Ld is not None, elastic_glue=self.glue == "elastic",
                                       frame_start=E.holds_frame(d["boundary"]["start"]) or self.free_free,
                                       frame_end=E.holds_frame(d["boundary"]["end"]),
-                                      rotation_gauge=self.gauge_axis is not None)
+                                      rotation_gauge=self.gauge_axis is not None,
+                                      slide=any(d["boundary"][e] and d["boundary"][e].get("slide")
+                                                for e in ("start", "end") if not d["boundary"]["closed"]))
         self._scales_ = (L0m, F_s, M_s)
 
     def _set_scales(self, law, stiff, a):
@@ -158,6 +161,8 @@ class SpatialModel(Model):
         k_ref = max(ks) if ks else F_s
         for e in ("start", "end"):
             F_s = max(F_s, float(np.abs(nominal(d["boundary"][e].get("force")) or [0.0]).max()))
+            if d["boundary"][e].get("slide"):
+                F_s = max(F_s, abs(float(nominal(d["boundary"][e]["slide"]["force"]))))
         return k_ref, M_s, F_s
 
     def _glue_energy(self, th, s0, t):
@@ -185,7 +190,15 @@ class SpatialModel(Model):
             gauge = self.free_free and end == "start"
             if E.holds_position(bc) or gauge:
                 pos = bc.get("position")  # not None at a held end (_check_ends)
-                vec("r", np.zeros(3) if pos is None else ca.vertcat(*self.val(pos)), L0m, "position")
+                p = ca.DM.zeros(3) if pos is None else ca.vertcat(*self.val(pos))
+                sl = bc.get("slide")
+                if sl:  # held across the axis, the force given along it (N(L) = F, N(0) = -F)
+                    ax, t1, t2 = _basis(nominal(sl["axis"]))
+                    b.boundary(f"{end}.position.t1", ca.dot(X_vec(X, "r") - p, t1), L0m)
+                    b.boundary(f"{end}.position.t2", ca.dot(X_vec(X, "r") - p, t2), L0m)
+                    b.boundary(f"{end}.slide.force", ca.dot(X_vec(X, "N"), ca.DM(ax)) - sgn * self.val(sl["force"]), F_s)
+                else:
+                    vec("r", p, L0m, "position")
             elif not self.free_free:  # N(L) = F, N(0) = -F: the force applied ON the birod
                 vec("N", sgn * ca.vertcat(*self.val(bc.get("force") or [0.0, 0.0, 0.0])), F_s, "force")
             if E.holds_frame(bc) or gauge:
@@ -356,6 +369,13 @@ def _check_ends(data, fail):
     if not any(pos.values()):
         fail("boundary", "at least one held end (clamped, pinned or a position)",
              "forces at both ends: the rigid translation of the birod is undetermined")
+    slides = [e for e in ("start", "end") if ends[e].get("slide")]
+    if slides and not any(frame.values()):
+        fail(f"boundary.{slides[0]}.slide", "a sliding end with a held frame at one end (clamped, rotation, "
+             "tangent/chord or twist)", "no held frame: the rotations of a sliding birod are not fixed")
+    if slides and not all(pos.values()):
+        fail(f"boundary.{slides[0]}.slide", "a held position at the other end",
+             "a force: the translation along the slide axis is undetermined")
     if any(frame.values()) or loads:
         return
     axis = E.rotation_gauge(ends, loads)

@@ -44,7 +44,7 @@ PROMOTABLE = tuple(re.compile(p + r"\Z") for p in (
     r"growth\.(minus|plus)\.(stretch|thermal)",
     r"loads\.(force|moment)" + _IDX,
     _END + r"\.(force|moment|position)" + _IDX,
-    _END + r"\.(angle|twist)",
+    _END + r"\.(angle|twist|slide\.force)",
 ))
 # why the other numeric values stay numbers (the message of a rejected promotion)
 STAYS_NUMERIC = (

@@ -10,7 +10,7 @@ import numpy as np
 from ..errors import join_keypath
 from ..expr import nominal
 from ..models.registry import schema_rules
-from .fields import (POSITIVE, S0_T, Ctx, Field, Spec, boolean, check_keys, check_mapping,
+from .fields import (POSITIVE, REQUIRED, S0_T, Ctx, Field, Spec, boolean, check_keys, check_mapping,
                      check_on_rod, choice, did_you_mean, expression, integer, number,
                      require_mapping, string, string_list, vector)
 
@@ -80,8 +80,26 @@ def _end_spec(rules) -> Spec:
         fields["tangent"] = Field(vector(num, 3, "numbers"))
         fields["chord"] = Field(vector(num, 3, "numbers"))
         fields["twist"] = Field(num, doc="rotation of the frame about its tangent (radians)")
+        fields["slide"] = Field(lambda c, v, k: check_mapping(c, v, k, SLIDE),
+                                doc="the position is free along 'axis', where 'force' is applied")
         exclusive += [("rotation", "tangent"), ("rotation", "chord")] + [(k, "moment") for k in FRAME_KEYS]
+        exclusive += [("slide", "force")]
     return Spec(fields, exclusive=tuple(exclusive))
+
+
+SLIDE = Spec({"axis": Field(vector(number(), 3, "numbers"), REQUIRED, "the direction the end slides along"),
+              "force": Field(number(), 0.0, "force applied on the birod along the axis")},
+             what="a mapping {axis: [ax, ay, az], force: F}")
+
+
+def _slide(ctx: Ctx, end: dict, value: dict, keypath: str) -> dict:
+    """A sliding end: a position (its component along the axis is only the initial guess), a nonzero axis."""
+    if "position" not in value or end["position"] is None:
+        ctx.fail(join_keypath(keypath, "position"), "a position [x, y, z] with 'slide' (held across the axis)",
+                 "none" if "position" not in value else "null")
+    if not np.linalg.norm(np.asarray(nominal(end["slide"]["axis"]), float)) > 0:
+        ctx.fail(join_keypath(keypath, "slide.axis"), "a nonzero vector", end["slide"]["axis"])
+    return end["slide"]
 
 
 def _frame(ctx: Ctx, end: dict, value: dict, keypath: str) -> dict:
@@ -128,6 +146,8 @@ def check_end(ctx: Ctx, value, keypath: str) -> dict:
             ctx.fail(keypath, "one of 'position', 'force'", found="neither")
         else:
             out[pair[1]] = _zero(rules.dim if pair[1] == "force" else rules.moment_dim)
+    if rules.end_frame and "slide" in value:
+        out["slide"] = _slide(ctx, end, value, keypath)
     if held_frame:
         out["frame"] = _frame(ctx, end, value, keypath)
     elif rules.moment_dim and not rules.end_angle:  # a moment of its own, not paired with an angle
