@@ -1,8 +1,10 @@
-# Issue 14: a straight birod clamped at both ends, the end clamp turned about its tangent by
-# phi = boundary.end.twist (an NLP parameter: one NLP for the whole sweep). Identical extensible
-# sub-rods with isotropic sections, a = 0.02 L, elastic glue. Small phi: the end moment is
-# K_t phi / L with K_t = muJ- + muJ+ + k a^2 (tests/test_spatial_ends.py); the straight twisted
-# state loses stability at the first branch point found by the sweep (examples/twist_clamped.py).
+# Issue 14: twisting a straight birod (examples/twist_clamped.py). Clamped at S = 0; at S = L a
+# clamp on a slide along the tangent (held across it, pulled by a tension T = 0.01), turned about
+# the tangent by phi = boundary.end.twist -- an NLP parameter: the sweep is one NLP. Identical
+# extensible sub-rods with isotropic sections, a = 0.02 L, elastic glue. Small phi: the end moment
+# is K_t phi / L, K_t = muJ- + muJ+ + k a^2 = 2e-3 (derived in tests/test_spatial_ends.py); the
+# twisted birod buckles: the arclength sweep finds the branch point (phi = 9.7307 on 40 intervals).
+# Beyond it (phi ~ 11.3) the branch folds: the birod coils and the slide is drawn in.
 name: twist-clamped
 model: spatial
 rods:
@@ -11,7 +13,7 @@ rods:
 attachment: {distance: 0.02, glue: {elastic: {stiffness: 1.0}}}
 boundary:
   start: clamped
-  end: {position: [0.0, 0.0, 1.0], twist: 0.0}
+  end: {position: [0.0, 0.0, 1.0], slide: {axis: [0.0, 0.0, 1.0], force: 0.01}, twist: 0.0}
 solve: {degree: 4, intervals: 40, tolerance: 1.0e-10}
 outputs: {samples: 81}
-sweep: {over: boundary.end.twist, from: 0.0, to: 40.0, steps: 40, method: natural, quantity: end_moment_twist}
+sweep: {over: boundary.end.twist, from: 0.0, to: 10.5, steps: 21, method: arclength, quantity: end_moment.2}

@@ -273,6 +273,8 @@ class SpatialModel(Model):
         summ = {"theta": {"min": float(th.min()), "max": float(th.max()), "mean": float(th.mean())},
                 "elastic_energy": float(np.sum(0.5 * (E[1:] + E[:-1]) * ds)),
                 "end_position_minus": [float(out[f"{c}_minus"][-1]) for c in "xyz"],
+                "end_force": [float(out[f"N{c}"][-1]) for c in "xyz"],    # N(L): the force on the birod at S = L
+                "end_moment": [float(out[f"A{c}"][-1]) for c in "xyz"],   # A(L): its moment about r^-(L)
                 "max_quat_norm_error": float(np.abs(out["quat_norm"] - 1).max())}
         if np.ptp(th) < 1e-6 * max(1.0, abs(th.mean())) and abs(th.mean()) > 1e-9:
             kap, tau = float(np.mean(out["curvature_minus"])), float(np.mean(out["torsion_minus"]))
