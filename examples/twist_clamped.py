@@ -2,11 +2,11 @@
 
 Clamped at S = 0; at S = L a clamp on a slide along the tangent (held across it, pulled by a
 tension T) is turned by phi about the tangent. phi = boundary.end.twist is an NLP parameter, so
-the whole arclength sweep is one NLP. At small phi the end moment is the linear torsional response
+the whole sweep is one NLP. At small phi the end moment is the linear torsional response
 K_t phi / L with K_t = muJ- + muJ+ + k a^2 (the sub-rods' twist plus the glue sheared by the
 plus rod's tilt theta = -a tau, derived in tests/test_spatial_ends.py); the sweep follows the
-twisted birod until it buckles (the first branch point or fold it finds) and beyond, where it
-coils and the slide is drawn in. Left: end moment vs phi with the linear law and the events;
+twisted birod until it buckles (the first branch point or fold it finds: a branch point, where
+det G_V changes sign) and a little beyond, on the now unstable straight branch. Left: end moment vs phi with the linear law and the events;
 right: the birod at the last step.
 Run: python examples/twist_clamped.py [OUT_DIR]   (writes twist_clamped.png and OUT_DIR/twist-clamped/)
 """
