@@ -111,6 +111,7 @@ class PlanarModel(Model):
         if ref_shape:
             for n in ("theta_ref", "x_ref", "y_ref"):
                 b.boundary(f"{n}(0)", A[n], 1.0 if n == "theta_ref" else L0m)
+        self._sym = dict(g=g, a=a, beta=beta, ah_m=ah_m, ah_p=ah_p, g_minus=g_minus, uhat=uhat, J=J)
         self._boundary(b, A, B_, L0m, F_s, M_s)
         outs = planar_outputs(rl, dict(
             s0=s0, S=S, J=J, L0m=L0m, x=x, y=y, th=th, nx=nx, ny=ny, m=m, N3=N3, alpha=alpha, u2=u2,
@@ -182,7 +183,8 @@ class PlanarModel(Model):
                 b.boundary(f"ring {n}(0)", A[n] - v, sc)
             b.boundary("ring x(L) = x(0)", B_["x"] - A["x"], L0m)
             b.boundary("ring y(L) = y(0)", B_["y"] - A["y"], L0m)
-            b.boundary("ring theta(L) = theta(0) + 2 pi", B_["theta"] - A["theta"] - 2 * np.pi, 1.0)
+            n = self.turns = self.ring_turns()  # its sign: the turning direction (boundary.closed.turns)
+            b.boundary("ring theta(L) = theta(0) + 2 pi n", B_["theta"] - A["theta"] - 2 * np.pi * n, 1.0)
             return
         for end, X, sgn in (("start", A, -1.0), ("end", B_, 1.0)):
             bc = {k: self.val(v) for k, v in self.data["boundary"][end].items()}  # parameters: symbols
@@ -230,10 +232,10 @@ class PlanarModel(Model):
 
         return solve
 
-    def guess(self) -> Guess:
-        """Reference shape (theta = int uhat2 dS, alpha = 1, u2 = uhat2) with the end forces."""
+    def _reference_profiles(self, sig):
+        """(g^-, uhat2, dS/dsigma, beta or None, ah^-, ah^+) of the reference state at sigma (m,), at
+        the scene's parameter values."""
         b, sy = self.B, self._sym
-        sig = np.linspace(0.0, 1.0, 401)
         ahm, ahp = self._reference_function()(sig)
         ins = [b.s, ca.SX(sy["ah_m"]), ca.SX(sy["ah_p"])]
         ins = [e for e in ins if e.is_symbolic()]
@@ -247,12 +249,27 @@ class PlanarModel(Model):
         args = [b.s] + [v for n, v in b.w + b.z if n in vals]
         fn = ca.Function("refq", args, [self._fix_p(e) for e in exprs])
         res = [np.array(r).ravel() for r in fn(sig, *[vals[n] for n, v in b.w + b.z if n in vals])]
-        gmv, uh, J = res[:3]
         beta_v = float(np.mean(res[3])) if bsym else None
+        return res[0], res[1], res[2], beta_v, ahm, ahp
+
+    def ring_turns(self) -> int:
+        """Turns n of a closed ring: boundary.closed.turns, or for 'auto' the sign of the mean
+        reference curvature (the ring closing the way the birod curls by itself)."""
+        n = self.data["boundary"].get("turns", 1)
+        if n != "auto":
+            return int(n)
+        uh = self._reference_profiles(np.linspace(0.0, 1.0, 33))[1]
+        return -1 if np.mean(uh) < 0 else 1
+
+    def guess(self) -> Guess:
+        """Reference shape (theta = int uhat2 dS, alpha = 1, u2 = uhat2) with the end forces."""
+        b = self.B
+        sig = np.linspace(0.0, 1.0, 401)
+        gmv, uh, J, beta_v, ahm, ahp = self._reference_profiles(sig)
         cum = lambda f: np.concatenate([[0.0], np.cumsum(0.5 * (f[1:] + f[:-1]) * np.diff(sig))])
         S = cum(J)
         if self.closed:  # App. C: the ring is a circle of the reference length, alpha = 1
-            uh = np.full_like(sig, 2 * np.pi / S[-1])
+            uh = np.full_like(sig, 2 * np.pi * self.turns / S[-1])
         th = cum(uh * J)
         X, Y = cum(np.cos(th) * J), cum(np.sin(th) * J)
         end = self.data["boundary"]["end"] or {}

@@ -155,14 +155,34 @@ def check_end(ctx: Ctx, value, keypath: str) -> dict:
     return out
 
 
+def _turns(ctx: Ctx, value, keypath: str):
+    if value == "auto":
+        return "auto"
+    n = integer()(ctx, value, keypath)
+    if n == 0:
+        ctx.fail(keypath, "a nonzero integer (1: counter-clockwise, -1: clockwise) or 'auto'", 0)
+    return n
+
+
+RING = Spec({"turns": Field(_turns, 1, "full turns of the tangent along the ring (sign = direction), or 'auto'")},
+            what="a mapping {turns: n | auto}")
+
+
 def check_boundary(ctx: Ctx, value, keypath: str = "boundary") -> dict:
     if value is None:
         ctx.fail("", "a key 'boundary' (start and end conditions)", found="no 'boundary'")
-    if value == "closed":
+    ring = value == "closed" or (isinstance(value, dict) and "closed" in value)
+    if ring:
         if not ctx.rules.closed_ring:
             ctx.fail(keypath, f"start and end conditions (model {ctx.model!r})",
                      found=f"'closed', which is only used by model {_ring_models(ctx)}")
-        return {"closed": True, "start": None, "end": None}
+        turns = 1
+        if value != "closed":  # {closed: {turns: n}}: theta(L) = theta(0) + 2 pi n
+            check_keys(ctx, value, keypath, ("closed",))
+            at = join_keypath(keypath, "closed")
+            ring_spec = check_mapping(ctx, {} if value["closed"] is None else value["closed"], at, RING)
+            turns = ring_spec["turns"]
+        return {"closed": True, "turns": turns, "start": None, "end": None}
     what = "a mapping with 'start' and 'end'" + (" or 'closed'" if ctx.rules.closed_ring else "")
     value = require_mapping(ctx, value, keypath, what)
     check_keys(ctx, value, keypath, ("start", "end"))
