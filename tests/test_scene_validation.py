@@ -210,7 +210,7 @@ def test_elastic_glue_and_closed_ring():
     glue = one(text).data["attachment"]["glue"]
     assert glue["kind"] == "elastic" and glue["potential"].symbols == {"theta"}
     ring = VALID_PLANAR_SCENE.replace("boundary:\n  start: clamped\n  end: free\n", "boundary: closed\n")
-    assert one(ring).data["boundary"] == {"closed": True, "start": None, "end": None}
+    assert one(ring).data["boundary"] == {"closed": True, "turns": 1, "start": None, "end": None}
 
 
 def test_sweep_is_free_form():
