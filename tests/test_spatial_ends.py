@@ -208,3 +208,65 @@ def test_sliding_clamp_at_the_free_translation_equilibrium_carries_no_transverse
     assert [n for n in pb.model.B.r_names if n.startswith("end.")][:3] == ["end.position.t1", "end.position.t2",
                                                                           "end.slide.force"]
     assert "slide" in rb.effects and pb.bvp.is_square
+
+
+def _ring_text(template, boundary):
+    return template.format(start="x", end="y").replace("boundary: {start: x, end: y}", f"boundary: {boundary}")
+
+
+@pytest.mark.parametrize("turns", [1, -1])
+def test_closed_3d_ring_without_twist_is_the_planar_ring(turns):
+    """boundary: closed in 3D = the planar closed ring (App. C, itself checked against (5.45) in
+    test_planar.py), both turning directions: theta = 0, the same centrelines, forces, moment and
+    energy (1e-9 as for the open scenes); the quaternion ends at -q(0) (one full turn of the frame),
+    which the 3 closure rows accept."""
+    bd = "closed" if turns == 1 else "{closed: {turns: -1}}"
+    pp, rp = solved(_ring_text(PLANAR, bd))
+    sp, rs = solved(_ring_text(SPATIAL, bd))
+    dp, ds = pp.samples(rp, 21), sp.samples(rs, 21)
+    assert np.abs(ds["theta"]).max() < 1e-12 and np.abs(ds["y_minus"]).max() < 1e-12
+    for kp, ks in (("x_minus", "z_minus"), ("y_minus", "x_minus"), ("x_plus", "z_plus"), ("y_plus", "x_plus"),
+                   ("nx", "Nz"), ("ny", "Nx"), ("m", "Ay")):
+        assert np.allclose(dp[kp], ds[ks], rtol=1e-9, atol=1e-9 * max(np.abs(dp[kp]).max(), 1e-3)), (kp, ks)
+    assert energy(sp, rs, "s0") == pytest.approx(energy(pp, rp, "S"), rel=1e-9)
+    assert float(np.ravel(rs.trajectory["qw"](1.0))[0]) == pytest.approx(-1.0, abs=1e-9)
+    assert sp.bvp.is_square and "closed_ring" in rs.effects
+    assert [n for n in sp.model.B.r_names if n.startswith("ring.") and "start" not in n] == [
+        "ring.position.x", "ring.position.y", "ring.position.z", "ring.frame.x", "ring.frame.y", "ring.frame.z",
+        "ring.theta", "ring.Q"]
+
+
+def _writhe(P):
+    """Writhe of the closed polygon P (3, m+1), P[:, -1] = P[:, 0]: Gauss's double integral
+    (1/4 pi) sum_{i != j} (dr_i x dr_j) . (c_i - c_j) / |c_i - c_j|^3 on the segments' midpoints c."""
+    dr = np.diff(P, axis=1).T
+    c = 0.5 * (P[:, 1:] + P[:, :-1]).T
+    D = c[:, None, :] - c[None, :, :]
+    dist = np.linalg.norm(D, axis=2)
+    np.fill_diagonal(dist, np.inf)
+    cr = np.cross(dr[:, None, :], dr[None, :, :])
+    return float(np.sum(np.einsum("ijk,ijk->ij", cr, D) / dist**3) / (4 * np.pi))
+
+
+@pytest.mark.parametrize("k", [1, 2])
+def test_closed_3d_ring_with_twists_has_that_link(k):
+    """boundary: {closed: {twists: k}}: the chord turns k times about the tangent along the ring. The
+    number of turns is topological (the closure rows only match the frames; it enters through the
+    initial guess): checked by Calugareanu's theorem on the solution, Lk = Tw + Wr = k for the ribbon
+    (r^-, d1), Tw = (1/2 pi) int q3 ds0 (the frame's rotation about the tangent), Wr by Gauss's
+    integral on 400 segments (error ~1e-3, hence 1e-2); the quaternion's sign parity (-1)^(k+1)."""
+    sp, rs = solved(_ring_text(SPATIAL, f"{{closed: {{twists: {k}}}}}"))
+    d = sp.samples(rs, 401)
+    Tw = simpson(d["q3"], x=d["s0"]) / (2 * np.pi)
+    Wr = _writhe(np.vstack([d[f"{c}_minus"] for c in "xyz"]))
+    assert Tw + Wr == pytest.approx(k, abs=1e-2)
+    assert abs(Wr) > 1e-3  # a twisted ring leaves its plane (measured Wr ~ 0.05)
+    assert float(np.ravel(rs.trajectory["qw"](1.0))[0]) == pytest.approx((-1.0) ** (k + 1), abs=1e-9)
+
+
+def test_closed_spatial_ring_refuses_loads_and_auto():
+    for bd, extra, key in (("closed", "loads: {force: [0, 0.1, 0]}\n", "loads"),
+                           ("{closed: {turns: auto}}", "", "boundary.closed.turns")):
+        with pytest.raises(SceneError) as info:
+            load_scene_text(_ring_text(SPATIAL, bd) + extra)
+        assert info.value.keypath == key

@@ -25,7 +25,7 @@ def test_tendril_perversion_two_opposite_helices_mesh_independent(tmp_path):
     ex = load_example("tendril_perversion")
     runs = {}
     for N in (40, 80):
-        path, info = ex.main(tmp_path / str(N), overrides=[f"solve.intervals={N}"], t_end=0.6, dt=0.15)
+        path, info = ex.main(tmp_path / str(N), overrides=[f"solve.intervals={N}"], dt=0.15)
         assert path.stat().st_size > 0
         runs[N] = info
         c = info["clamped"]

@@ -156,6 +156,8 @@ def check_enumerable(model):
     Uhat3 = 0 and an even glue potential (V even in theta (7.6), symmetric about its extrema)."""
     d = model.data
     ends = d["boundary"]
+    if ends["closed"]:
+        raise BranchesUnsupported("boundary", "free start and end (unloaded branches, Sec. 7)", "closed")
     kinds = [ends[e]["kind"] for e in ("start", "end")]
     if kinds != ["free", "free"]:
         raise BranchesUnsupported("boundary", "free start and end (unloaded branches, Sec. 7)",

@@ -49,6 +49,7 @@ class SpatialEffects(Effects):
     frame_end: bool = flag("frame:end")      # the end's frame held: 3 rows (q(L) = +-q_t)
     rotation_gauge: bool = flag()       # one rotation left free by the ends: gauge row (spatial_ends.py)
     slide: bool = flag()                # a sliding end: 2 position rows and the force along its axis
+    closed_ring: bool = flag()          # both ends joined (_ring): frames matched, both sub-rods closed
 
 
 class SpatialModel(Model):
@@ -59,7 +60,8 @@ class SpatialModel(Model):
         d = self.data
         self.glue = d["attachment"]["glue"]["kind"]
         ends = d["boundary"]
-        self.free_free = all(ends[e]["kind"] == "free" for e in ("start", "end"))
+        self.closed = bool(ends["closed"])
+        self.free_free = not self.closed and all(ends[e]["kind"] == "free" for e in ("start", "end"))
         self._build()
 
     def _build(self):
@@ -116,6 +118,7 @@ class SpatialModel(Model):
         constitutive_equations(b, Ab, Nb, m_m, m_p, a, n2, n3, nplus, e3p, law, am, ap, M_s, k_ref)
         # boundary conditions
         A0, B0 = b.ends()
+        self._scales_M = M_s
         self._boundary(b, A0, B0, L0m, F_s, M_s, rigid)
         # outputs
         e1g = R @ ca.DM([1, 0, 0])
@@ -142,8 +145,9 @@ class SpatialModel(Model):
         self.effects = SpatialEffects(rigid_glue=rigid, inextensible_minus=self.inext["minus"],
                                       inextensible_plus=self.inext["plus"], distributed_force=Fd is not None,
                                       distributed_moment=Ld is not None, elastic_glue=self.glue == "elastic",
-                                      frame_start=E.holds_frame(d["boundary"]["start"]) or self.free_free,
-                                      frame_end=E.holds_frame(d["boundary"]["end"]),
+                                      frame_start=self.closed or E.holds_frame(d["boundary"]["start"]) or self.free_free,
+                                      frame_end=not self.closed and E.holds_frame(d["boundary"]["end"]),
+                                      closed_ring=self.closed,
                                       rotation_gauge=self.gauge_axis is not None,
                                       slide=any(d["boundary"][e] and d["boundary"][e].get("slide")
                                                 for e in ("start", "end") if not d["boundary"]["closed"]))
@@ -159,7 +163,7 @@ class SpatialModel(Model):
         self._a_nominal = av
         M_s, F_s = EI / L0m, EI / (L0m * av)  # moment ~ EI u, u ~ 1/L: consistent in units (issue 6)
         k_ref = max(ks) if ks else F_s
-        for e in ("start", "end"):
+        for e in () if self.closed else ("start", "end"):
             F_s = max(F_s, float(np.abs(nominal(d["boundary"][e].get("force")) or [0.0]).max()))
             if d["boundary"][e].get("slide"):
                 F_s = max(F_s, abs(float(nominal(d["boundary"][e]["slide"]["force"]))))
@@ -180,6 +184,9 @@ class SpatialModel(Model):
         loads) trades the end moment's row about its axis for a gauge. Free-free: the start fixes
         the rigid motion."""
         ends = self.data["boundary"]
+        if self.closed:
+            self.gauge_axis = None
+            return self._ring(b, A0, B0, L0m, rigid)
         axis = None if self.free_free else E.rotation_gauge(ends, bool(self.data.get("loads")))
         q0 = ca.vertcat(*[A0[f"q{n}"] for n in "wxyz"])
         for end, X, sgn in (("start", A0, -1.0), ("end", B0, 1.0)):
@@ -231,6 +238,25 @@ class SpatialModel(Model):
                 b.boundary(f"{end}.Q", X["Q"], M_s)
         self.gauge_axis = axis
 
+    def _ring(self, b, A0, B0, L0m, rigid):
+        """Closed birod (boundary: closed): the gauge r^-(0) = 0, E^-(0) = identity (7 rows) and the
+        closure r^-(L) = r^-(0), E^-(L) = E^-(0) (3 rows: the quaternion's sign is free -- it flips with
+        each full turn of the frame), theta(L) = theta(0), Q(L) = Q(0): both sub-rods closed, r^+ = r^- +
+        a d1. N and A need no rows: without loads N' = 0 and A(L) - A(0) = -(r(L) - r(0)) x N = 0."""
+        for i, n in enumerate("xyz"):
+            b.boundary(f"ring.start.position.{n}", A0[f"r{n}"], L0m)
+        for n in "wxyz":
+            b.boundary(f"ring.start.frame.{n}", A0[f"q{n}"] - (1.0 if n == "w" else 0.0), 1.0)
+        for n in "xyz":
+            b.boundary(f"ring.position.{n}", B0[f"r{n}"] - A0[f"r{n}"], L0m)
+        qL = ca.vertcat(*[B0[f"q{n}"] for n in "wxyz"])
+        res = E.frame_residual(qL, ca.DM([1.0, 0.0, 0.0, 0.0]))
+        for i, n in enumerate("xyz"):
+            b.boundary(f"ring.frame.{n}", res[i], 1.0)
+        if not rigid:
+            b.boundary("ring.theta", B0["theta"] - A0["theta"], 1.0)
+            b.boundary("ring.Q", B0["Q"] - A0["Q"], self._scales_M)
+
     def bvp(self):
         return self.B.bvp()
 
@@ -242,6 +268,8 @@ class SpatialModel(Model):
         frame (or the identity) to the end's (spatial_ends.slerp_guess: a uniform twist for a
         twisted clamp), r^- along the start's tangent, or straight between two held positions."""
         b, L0m, ends = self.B, self.L0m, self.data["boundary"]
+        if self.closed:
+            return self._ring_guess()
         fr = {e: ends[e].get("frame") if E.holds_frame(ends[e]) else None for e in ("start", "end")}
         qr = {e: E.frame_rotation(fr[e]) for e in fr}
         tw = {e: float(nominal(fr[e]["twist"])) if fr[e] else 0.0 for e in fr}
@@ -264,6 +292,26 @@ class SpatialModel(Model):
         zero = lambda s: np.zeros_like(s)
         return Guess(x=lambda s: np.vstack([xs.get(n, zero)(s) for n in xn]),
                      z=lambda s: np.vstack([zs.get(n, zero)(s) for n in zn]), w=0.0)
+
+    def _ring_guess(self) -> Guess:
+        """A circle of length L0- in the plane of the rods (x-z), turning n = boundary.closed.turns
+        times about +y (planar angle phi = 2 pi n s, as the planar model's theta), the chord turning
+        k = boundary.closed.twists times about the tangent: q = q_y(phi) (x) q_z(2 pi k s)."""
+        b, L0m, ring = self.B, self.L0m, self.data["boundary"]
+        n, k = int(ring.get("turns", 1)), int(ring.get("twists", 0))
+        R = L0m / (2 * np.pi * n)
+        phi = lambda s: 2 * np.pi * n * s
+        xs = {"rx": lambda s: R * (1 - np.cos(phi(s))), "rz": lambda s: R * np.sin(phi(s)),
+              "qw": lambda s: np.cos(phi(s) / 2) * np.cos(np.pi * k * s),
+              "qx": lambda s: np.sin(phi(s) / 2) * np.sin(np.pi * k * s),
+              "qy": lambda s: np.sin(phi(s) / 2) * np.cos(np.pi * k * s),
+              "qz": lambda s: np.cos(phi(s) / 2) * np.sin(np.pi * k * s)}
+        zs = {"alpha_minus": lambda s: np.ones_like(s), "alpha_plus": lambda s: np.ones_like(s),
+              "q1": lambda s: 0 * s}
+        xn, zn = [m for m, _ in b.x], [m for m, _ in b.z]
+        zero = lambda s: np.zeros_like(s)
+        return Guess(x=lambda s: np.vstack([xs.get(m, zero)(np.asarray(s, float)) for m in xn]),
+                     z=lambda s: np.vstack([zs.get(m, zero)(np.asarray(s, float)) for m in zn]), w=0.0)
 
     def summary(self, result) -> dict:
         out = sample_outputs(self, result, np.linspace(0.0, 1.0, 401))
@@ -355,8 +403,15 @@ def _check_ends(data, fail):
     leave one rotation free, fixed by the gauge when there are no distributed loads -- then the end
     moments must balance about its axis; a held position at S = L needs its value."""
     ends = data["boundary"]
-    free_free = all(ends[e]["kind"] == "free" for e in ("start", "end"))
     loads = bool(data.get("loads"))
+    if ends["closed"]:
+        if loads:
+            fail("loads", "no distributed loads on a closed ring",
+                 "loads (a free closed birod has no equilibrium under unbalanced loads)")
+        if ends["turns"] == "auto":
+            fail("boundary.closed.turns", "a nonzero integer for model 'spatial' ('auto' is planar only)", "'auto'")
+        return
+    free_free = all(ends[e]["kind"] == "free" for e in ("start", "end"))
     if free_free and (loads or any(np.any(nominal(ends[e]["force"])) or np.any(nominal(ends[e]["moment"]))
                                    for e in ("start", "end"))):
         fail("boundary", "a held end (clamped or pinned) when loads are applied",
@@ -420,7 +475,7 @@ SPEC = ModelSpec(
         needed=("attachment", "attachment.distance"),
         stiffness_needed=(("stretch", True), ("bend", False), ("twist", False)),
         stiffness_keys=("stretch", "bend", "bend2", "twist"), section_moments={"bend": "I1", "bend2": "I2"},
-        end_kinds=held_end_kinds(3, 3, "frame"), end_frame=True, attachment_defaults={"centreline": 0.5}),
+        end_kinds=held_end_kinds(3, 3, "frame"), end_frame=True, closed_ring=True, attachment_defaults={"centreline": 0.5}),
     checks=(_check_ends,), built_checks=(_check_branches,),
     figures=("shape3d", "theta"), frame="shape3d",
     branches=Branches(check=homogeneous.check_enumerable, enumerate=homogeneous.enumerate_branches,

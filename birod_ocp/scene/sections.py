@@ -164,7 +164,8 @@ def _turns(ctx: Ctx, value, keypath: str):
     return n
 
 
-RING = Spec({"turns": Field(_turns, 1, "full turns of the tangent along the ring (sign = direction), or 'auto'")},
+RING = Spec({"turns": Field(_turns, 1, "full turns of the tangent along the ring (sign = direction), or 'auto'"),
+             "twists": Field(integer(), 0, "turns of the chord about the tangent along the ring (spatial)")},
             what="a mapping {turns: n | auto}")
 
 
@@ -176,13 +177,18 @@ def check_boundary(ctx: Ctx, value, keypath: str = "boundary") -> dict:
         if not ctx.rules.closed_ring:
             ctx.fail(keypath, f"start and end conditions (model {ctx.model!r})",
                      found=f"'closed', which is only used by model {_ring_models(ctx)}")
-        turns = 1
+        turns, twists = 1, 0
         if value != "closed":  # {closed: {turns: n}}: theta(L) = theta(0) + 2 pi n
             check_keys(ctx, value, keypath, ("closed",))
             at = join_keypath(keypath, "closed")
             ring_spec = check_mapping(ctx, {} if value["closed"] is None else value["closed"], at, RING)
-            turns = ring_spec["turns"]
-        return {"closed": True, "turns": turns, "start": None, "end": None}
+            turns, twists = ring_spec["turns"], ring_spec["twists"]
+            if twists and not ctx.rules.end_frame:
+                ctx.fail(join_keypath(at, "twists"), "no 'twists' (a planar ring has no twist)", twists)
+        out = {"closed": True, "turns": turns, "start": None, "end": None}
+        if ctx.rules.end_frame:
+            out["twists"] = twists
+        return out
     what = "a mapping with 'start' and 'end'" + (" or 'closed'" if ctx.rules.closed_ring else "")
     value = require_mapping(ctx, value, keypath, what)
     check_keys(ctx, value, keypath, ("start", "end"))
