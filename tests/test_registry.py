@@ -44,7 +44,8 @@ def test_every_model_is_a_registered_plugin():
     for name, spec in registry.REGISTRY.items():
         assert spec.name == name and spec.model.name == name and spec.figures
     assert registry.spec("spatial").branches is not None and registry.spec("planar").branches is None
-    assert registry.spec("planar").schema.closed_ring and not registry.spec("spatial").schema.closed_ring
+    assert registry.spec("planar").schema.closed_ring and registry.spec("spatial").schema.closed_ring
+    assert not registry.spec("line").schema.closed_ring
     with pytest.raises(registry.ModelNotAvailable):
         registry.spec("membrane")
 
