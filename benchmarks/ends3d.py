@@ -42,7 +42,8 @@ def main(quick=False):
     if not quick:
         import tendril_perversion
         import twist_clamped
-        out = ROOT / "benchmarks" / "out-ends3d"
+        import tempfile
+        out = Path(tempfile.mkdtemp(prefix="ends3d-"))  # the examples' files: not kept
         for N in (40, 80):
             _, info = tendril_perversion.main(out / f"tendril{N}", overrides=[f"solve.intervals={N}"])
             lines.append(f"\ntendril perversion, {N} intervals: NLP {info['nlp']['variables']} unknowns; sweep "
@@ -53,7 +54,7 @@ def main(quick=False):
                          f"wall {info['wall_s']:.1f} s")
         t0 = time.perf_counter()
         _, res, Kt, events = twist_clamped.main(out / "twist")
-        lines.append(f"\ntwisting (arclength over boundary.end.twist, {res.nlps_built} NLP): {len(res.steps)} steps, "
+        lines.append(f"\ntwisting (natural continuation over boundary.end.twist, {res.nlps_built} NLP): {len(res.steps)} steps, "
                      f"iterations {sum(s.result.iterations for s in res.steps)} in all, events "
                      f"{[(e['type'], round(e['parameter'], 6)) for e in events]}, wall {time.perf_counter() - t0:.1f} s")
     text = "\n".join(lines) + "\n"
