@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .expr import Expr
+from .expr import Expr, nominal
 from .models.base import sample_outputs
 
 __all__ = ["force_balance", "moment_balance_2d", "moment_balance_3d", "check_balance", "finite_record",
@@ -176,17 +176,31 @@ def spatial_balance(model, res):
               ("moment", moment_balance_3d(A0, AL, r0, rL, N0, NL, ws, r, F, Lm),
                lever * f_sc + float(np.linalg.norm(Lm, axis=0) @ np.abs(ws)))]
     bnd = d["boundary"]
+    from .models import spatial_ends as E  # which end conditions hold what (the model's own rules)
+
     for end, sgn, N_e, A_e in (("start", -1.0, N0, A0), ("end", 1.0, NL, AL)):
-        bc = bnd[end]
-        held = bc["kind"] in ("clamped", "pinned") or bc.get("position") is not None
+        bc = bnd.get(end)
+        if bc is None:  # a closed ring: only the global balances
+            continue
         if model.free_free:
             checks += [(f"{end} force", N_e, 0.0), (f"{end} moment", A_e, 0.0)]
-        elif bc["kind"] != "clamped":
-            if not held:
-                Fv = _val(bc.get("force") or [0.0, 0.0, 0.0], t)
-                checks.append((f"{end} force", N_e - sgn * Fv, float(np.abs(Fv).max())))
+            continue
+        if bc.get("slide"):  # held across its axis: only the force along it is given
+            ax = np.asarray(nominal(bc["slide"]["axis"]), float)
+            ax = ax / np.linalg.norm(ax)
+            Fs = _val(bc["slide"]["force"], t)
+            checks.append((f"{end} slide force", np.array([N_e @ ax - sgn * Fs]), abs(Fs)))
+        elif not E.holds_position(bc):
+            Fv = _val(bc.get("force") or [0.0, 0.0, 0.0], t)
+            checks.append((f"{end} force", N_e - sgn * Fv, float(np.abs(Fv).max())))
+        if not E.holds_frame(bc):
             Mv = _val(bc.get("moment") if bc.get("moment") is not None else [0.0, 0.0, 0.0], t)
-            checks.append((f"{end} moment", A_e - sgn * Mv, float(np.abs(Mv).max())))
+            axis = getattr(model, "gauge_axis", None)
+            r = A_e - sgn * Mv
+            if axis is not None:  # a free rotation: its moment row was traded for a gauge
+                ax = np.asarray(axis, float) / np.linalg.norm(axis)
+                r = r - (r @ ax) * ax
+            checks.append((f"{end} moment", r, float(np.abs(Mv).max())))
     L0m, F_s, M_s = model._scales_
     stress = [*np.abs(N0), *np.abs(NL), *(np.abs(A0) / lever), *(np.abs(AL) / lever)]
     return checks, stress, float(F_s), lever

@@ -27,6 +27,7 @@ from ..colloc.bvp import Guess
 from ..expr import nominal
 from ..laws import tension_energy, tension_law
 from . import homogeneous
+from . import spatial_ends as E
 from . import spatial_kinematics as K
 from .base import Model, energy_summary, sample_outputs
 from .spec import Branches, Effects, ModelSpec, SchemaRules, flag, held_end_kinds
@@ -44,12 +45,11 @@ class SpatialEffects(Effects):
     distributed_force: bool = flag()    # on the minus rod
     distributed_moment: bool = flag()
     elastic_glue: bool = flag()         # l1 = -dW/dtheta
-
-
-def _held(ends) -> dict:
-    """Per end: held (clamped, pinned or a given position) or loaded."""
-    return {e: ends[e]["kind"] in ("clamped", "pinned") or ends[e].get("position") is not None
-            for e in ("start", "end")}
+    frame_start: bool = flag("frame:start")  # the start's frame held: 4 rows (q(0) = q_t)
+    frame_end: bool = flag("frame:end")      # the end's frame held: 3 rows (q(L) = +-q_t)
+    rotation_gauge: bool = flag()       # one rotation left free by the ends: gauge row (spatial_ends.py)
+    slide: bool = flag()                # a sliding end: 2 position rows and the force along its axis
+    closed_ring: bool = flag()          # both ends joined (_ring): frames matched, both sub-rods closed
 
 
 class SpatialModel(Model):
@@ -60,7 +60,8 @@ class SpatialModel(Model):
         d = self.data
         self.glue = d["attachment"]["glue"]["kind"]
         ends = d["boundary"]
-        self.free_free = all(ends[e]["kind"] == "free" for e in ("start", "end"))
+        self.closed = bool(ends["closed"])
+        self.free_free = not self.closed and all(ends[e]["kind"] == "free" for e in ("start", "end"))
         self._build()
 
     def _build(self):
@@ -117,6 +118,7 @@ class SpatialModel(Model):
         constitutive_equations(b, Ab, Nb, m_m, m_p, a, n2, n3, nplus, e3p, law, am, ap, M_s, k_ref)
         # boundary conditions
         A0, B0 = b.ends()
+        self._scales_M = M_s
         self._boundary(b, A0, B0, L0m, F_s, M_s, rigid)
         # outputs
         e1g = R @ ca.DM([1, 0, 0])
@@ -149,13 +151,20 @@ class SpatialModel(Model):
         b.energy("glue", L0m * W if self.glue == "elastic" else ca.SX(0))
         b.energy("loads", -L0m * ca.dot(Fd, r) if Fd is not None else ca.SX(0))
         self.nonconservative = (["loads.moment"] if Ld is not None else []) + [
-            f"boundary.{e}.moment" for e in ("start", "end") if np.any(nominal(d["boundary"][e].get("moment")) or 0)]
+            f"boundary.{e}.moment" for e in ("start", "end")
+            if d["boundary"].get(e) and np.any(nominal(d["boundary"][e].get("moment")) or 0)]  # rings: no ends
         kin = [n for n, _ in b.x if n[0] in "rq" or n == "theta"] + [n for n, _ in b.z if n in
                                                                       ("q1", "omega", "alpha_minus", "alpha_plus")]
         b.configuration(kin, energy_scale=M_s)   # energy ~ EI u^2 L ~ EI / L0 = M_s
         self.effects = SpatialEffects(rigid_glue=rigid, inextensible_minus=self.inext["minus"],
                                       inextensible_plus=self.inext["plus"], distributed_force=Fd is not None,
-                                      distributed_moment=Ld is not None, elastic_glue=self.glue == "elastic")
+                                      distributed_moment=Ld is not None, elastic_glue=self.glue == "elastic",
+                                      frame_start=self.closed or E.holds_frame(d["boundary"]["start"]) or self.free_free,
+                                      frame_end=not self.closed and E.holds_frame(d["boundary"]["end"]),
+                                      closed_ring=self.closed,
+                                      rotation_gauge=self.gauge_axis is not None,
+                                      slide=any(d["boundary"][e] and d["boundary"][e].get("slide")
+                                                for e in ("start", "end") if not d["boundary"]["closed"]))
         self._scales_ = (L0m, F_s, M_s)
 
     def _set_scales(self, law, stiff, a):
@@ -165,10 +174,13 @@ class SpatialModel(Model):
         EI = max(float(ca.Function("k", [b.s], [self._fix_p(ca.mmax(stiff[k]))])(0.5)) for k in stiff)
         av = float(ca.Function("a", [b.s], [self._fix_p(ca.SX(a))])(0.5))
         ks = [float(ca.Function("k", [b.s], [self._fix_p(ca.SX(l.stiffness))])(0.5)) for l in law.values() if l]
+        self._a_nominal = av
         M_s, F_s = EI / L0m, EI / (L0m * av)  # moment ~ EI u, u ~ 1/L: consistent in units (issue 6)
         k_ref = max(ks) if ks else F_s
-        for e in ("start", "end"):
+        for e in () if self.closed else ("start", "end"):
             F_s = max(F_s, float(np.abs(nominal(d["boundary"][e].get("force")) or [0.0]).max()))
+            if d["boundary"][e].get("slide"):
+                F_s = max(F_s, abs(float(nominal(d["boundary"][e]["slide"]["force"]))))
         return k_ref, M_s, F_s
 
     def _glue_energy(self, th, s0, t):
@@ -178,37 +190,89 @@ class SpatialModel(Model):
         return 0.5 * self.val(g["stiffness"]) * th**2
 
     def _boundary(self, b, A0, B0, L0m, F_s, M_s, rigid):
-        """Per end: clamped (start only: position, frame E^- = identity), held (pinned or a given
-        position: position, moment), or loaded (force, moment); the quaternion norm is fixed at the
-        start when its frame is not; Q = 0 at both ends (the plus rod carries no moment about the
-        chord at an end) unless the glue is rigid. Free-free: the start fixes the rigid motion."""
+        """Per end (models/spatial_ends.py): a held position (3 rows) or an applied force (3), a
+        held frame (4 rows at the start, 3 at the end: the quaternion's sign is free) or an applied
+        moment (3; the norm of the quaternion is fixed at the start when its frame is not); Q = 0
+        at both ends (the plus rod carries no moment about the chord at an end) unless the glue
+        is rigid. One free rotation (two pins, or a pin and an end force, without distributed
+        loads) trades the end moment's row about its axis for a gauge. Free-free: the start fixes
+        the rigid motion."""
         ends = self.data["boundary"]
-        held = _held(ends)
+        if self.closed:
+            self.gauge_axis = None
+            return self._ring(b, A0, B0, L0m, rigid)
+        axis = None if self.free_free else E.rotation_gauge(ends, bool(self.data.get("loads")))
+        q0 = ca.vertcat(*[A0[f"q{n}"] for n in "wxyz"])
         for end, X, sgn in (("start", A0, -1.0), ("end", B0, 1.0)):
             bc = ends[end]
             vec = lambda p, v, sc, what: [b.boundary(f"{end}.{what}.{n}", X[f"{p}{n}"] - v[i], sc)
                                           for i, n in enumerate("xyz")]
+            q = ca.vertcat(*[X[f"q{n}"] for n in "wxyz"])
             gauge = self.free_free and end == "start"
-            if held[end] or gauge:
+            if E.holds_position(bc) or gauge:
                 pos = bc.get("position")  # not None at a held end (_check_ends)
-                vec("r", np.zeros(3) if pos is None else ca.vertcat(*self.val(pos)), L0m, "position")
-            if bc["kind"] == "clamped" or gauge:
-                for n in "wxyz":  # the frame E^- at the start is the identity
-                    b.boundary(f"{end}.frame.{n}", X[f"q{n}"] - (1.0 if n == "w" else 0.0), 1.0)
-            elif end == "start":
-                b.boundary("start.frame.norm", X["qw"] ** 2 + X["qx"] ** 2 + X["qy"] ** 2 + X["qz"] ** 2 - 1, 1.0)
+                p = ca.DM.zeros(3) if pos is None else ca.vertcat(*self.val(pos))
+                sl = bc.get("slide")
+                if sl:  # held across the axis, the force given along it (N(L) = F, N(0) = -F)
+                    ax, t1, t2 = _basis(nominal(sl["axis"]))
+                    b.boundary(f"{end}.position.t1", ca.dot(X_vec(X, "r") - p, t1), L0m)
+                    b.boundary(f"{end}.position.t2", ca.dot(X_vec(X, "r") - p, t2), L0m)
+                    b.boundary(f"{end}.slide.force", ca.dot(X_vec(X, "N"), ca.DM(ax)) - sgn * self.val(sl["force"]), F_s)
+                    b.energy_terminal("loads", -self.val(sl["force"]) * ca.dot(X_vec(X, "r"), ca.DM(ax)))
+                else:
+                    vec("r", p, L0m, "position")
+            elif not self.free_free:  # N(L) = F, N(0) = -F: the force applied ON the birod
+                F = ca.vertcat(*self.val(bc.get("force") or [0.0, 0.0, 0.0]))
+                vec("N", sgn * F, F_s, "force")
+                b.energy_terminal("loads", -sum(F[i] * X[f"r{n}"] for i, n in enumerate("xyz")))  # -F . r
+            if E.holds_frame(bc) or gauge:
+                fr = bc.get("frame")
+                qt = E.frame_quaternion(fr, self.val(fr["twist"]) if fr else 0.0)
+                if end == "start":
+                    for i, n in enumerate("wxyz"):
+                        b.boundary(f"start.frame.{n}", q[i] - qt[i], 1.0)
+                else:
+                    res = E.frame_residual(q, qt)
+                    for i, n in enumerate("xyz"):
+                        b.boundary(f"end.frame.{n}", res[i], 1.0)
+            elif not self.free_free:
+                if end == "start":
+                    b.boundary("start.frame.norm", ca.dot(q, q) - 1, 1.0)
+                Mv = bc.get("moment")
+                dA = X_vec(X, "A") - sgn * ca.vertcat(*self.val(Mv if Mv is not None else [0.0, 0.0, 0.0]))
+                if end == "end" and axis is not None:  # the row about the free axis -> the gauge
+                    n_, t1, t2 = _basis(axis)
+                    b.boundary("end.moment.t1", ca.dot(dA, t1), M_s)
+                    b.boundary("end.moment.t2", ca.dot(dA, t2), M_s)
+                    b.boundary("rotation_gauge", ca.dot(ca.DM(n_), q0[1:4]), 1.0)
+                else:
+                    for i, n in enumerate("xyz"):
+                        b.boundary(f"{end}.moment.{n}", dA[i], M_s)
             if gauge:  # free-free (unloaded): no end force or moment
                 vec("N", np.zeros(3), F_s, "force")
                 vec("A", np.zeros(3), M_s, "moment")
-            elif bc["kind"] != "clamped" and not self.free_free:
-                if not held[end]:  # N(L) = F, N(0) = -F: the force applied ON the birod
-                    F = ca.vertcat(*self.val(bc.get("force") or [0.0, 0.0, 0.0]))
-                    vec("N", sgn * F, F_s, "force")
-                    b.energy_terminal("loads", -sum(F[i] * X[f"r{n}"] for i, n in enumerate("xyz")))
-                Mv = bc.get("moment")
-                vec("A", sgn * ca.vertcat(*self.val(Mv if Mv is not None else [0.0, 0.0, 0.0])), M_s, "moment")
             if not rigid:
                 b.boundary(f"{end}.Q", X["Q"], M_s)
+        self.gauge_axis = axis
+
+    def _ring(self, b, A0, B0, L0m, rigid):
+        """Closed birod (boundary: closed): the gauge r^-(0) = 0, E^-(0) = identity (7 rows) and the
+        closure r^-(L) = r^-(0), E^-(L) = E^-(0) (3 rows: the quaternion's sign is free -- it flips with
+        each full turn of the frame), theta(L) = theta(0), Q(L) = Q(0): both sub-rods closed, r^+ = r^- +
+        a d1. N and A need no rows: without loads N' = 0 and A(L) - A(0) = -(r(L) - r(0)) x N = 0."""
+        for i, n in enumerate("xyz"):
+            b.boundary(f"ring.start.position.{n}", A0[f"r{n}"], L0m)
+        for n in "wxyz":
+            b.boundary(f"ring.start.frame.{n}", A0[f"q{n}"] - (1.0 if n == "w" else 0.0), 1.0)
+        for n in "xyz":
+            b.boundary(f"ring.position.{n}", B0[f"r{n}"] - A0[f"r{n}"], L0m)
+        qL = ca.vertcat(*[B0[f"q{n}"] for n in "wxyz"])
+        res = E.frame_residual(qL, ca.DM([1.0, 0.0, 0.0, 0.0]))
+        for i, n in enumerate("xyz"):
+            b.boundary(f"ring.frame.{n}", res[i], 1.0)
+        if not rigid:
+            b.boundary("ring.theta", B0["theta"] - A0["theta"], 1.0)
+            b.boundary("ring.Q", B0["Q"] - A0["Q"], self._scales_M)
 
     def bvp(self):
         return self.B.bvp()
@@ -217,15 +281,54 @@ class SpatialModel(Model):
         return self._scales_[2] * self.L0m   # EI (the moment scale is EI / L0-)
 
     def guess(self) -> Guess:
-        """Straight, untwisted, stress-free start: E^- = identity, theta = 0, r^- along e3."""
-        b = self.B
-        L0m = self.L0m
-        xs = {"rz": lambda s: L0m * s, "qw": lambda s: np.ones_like(s)}
+        """Straight, stress-free start, theta = 0: the frame E^- interpolated from the start's held
+        frame (or the identity) to the end's (spatial_ends.slerp_guess: a uniform twist for a
+        twisted clamp), r^- along the start's tangent, or straight between two held positions."""
+        b, L0m, ends = self.B, self.L0m, self.data["boundary"]
+        if self.closed:
+            return self._ring_guess()
+        fr = {e: ends[e].get("frame") if E.holds_frame(ends[e]) else None for e in ("start", "end")}
+        qr = {e: E.frame_rotation(fr[e]) for e in fr}
+        tw = {e: float(nominal(fr[e]["twist"])) if fr[e] else 0.0 for e in fr}
+        if not E.holds_frame(ends["end"]):
+            qr["end"], tw["end"] = qr["start"], tw["start"]
+        p0 = np.zeros(3)
+        if E.holds_position(ends["start"]) and ends["start"].get("position") is not None:
+            p0 = np.asarray(nominal(ends["start"]["position"]), float)
+        pL = ends["end"].get("position") if E.holds_position(ends["end"]) else None
+        t0 = np.asarray(ca.DM(K.quat_rotation(ca.DM(qr["start"])))) @ [0, 0, 1.0]  # twist keeps e3
+        dr = (np.asarray(nominal(pL), float) - p0) if pL is not None and not self.free_free else L0m * t0
+        Q = lambda s: E.slerp_guess(qr["start"], qr["end"], tw["start"], tw["end"], np.atleast_1d(s))
+        xs = {f"r{c}": (lambda i: lambda s: p0[i] + dr[i] * s)(i) for i, c in enumerate("xyz")}
+        xs.update({f"q{c}": (lambda i: lambda s: Q(s)[i])(i) for i, c in enumerate("wxyz")})
+        if E.holds_frame(ends["end"]) and self.glue != "rigid":  # the plus rod's tilt of a uniform twist:
+            sin_th = -self._a_nominal * (tw["end"] - tw["start"]) / L0m  # q3 = -sin(theta)/a (I.2), g = 1
+            xs["theta"] = lambda s: np.arcsin(np.clip(sin_th, -0.9, 0.9)) + 0 * s
         zs = {"alpha_minus": lambda s: np.ones_like(s), "alpha_plus": lambda s: np.ones_like(s)}
         xn, zn = [n for n, _ in b.x], [n for n, _ in b.z]
         zero = lambda s: np.zeros_like(s)
         return Guess(x=lambda s: np.vstack([xs.get(n, zero)(s) for n in xn]),
                      z=lambda s: np.vstack([zs.get(n, zero)(s) for n in zn]), w=0.0)
+
+    def _ring_guess(self) -> Guess:
+        """A circle of length L0- in the plane of the rods (x-z), turning n = boundary.closed.turns
+        times about +y (planar angle phi = 2 pi n s, as the planar model's theta), the chord turning
+        k = boundary.closed.twists times about the tangent: q = q_y(phi) (x) q_z(2 pi k s)."""
+        b, L0m, ring = self.B, self.L0m, self.data["boundary"]
+        n, k = int(ring.get("turns", 1)), int(ring.get("twists", 0))
+        R = L0m / (2 * np.pi * n)
+        phi = lambda s: 2 * np.pi * n * s
+        xs = {"rx": lambda s: R * (1 - np.cos(phi(s))), "rz": lambda s: R * np.sin(phi(s)),
+              "qw": lambda s: np.cos(phi(s) / 2) * np.cos(np.pi * k * s),
+              "qx": lambda s: np.sin(phi(s) / 2) * np.sin(np.pi * k * s),
+              "qy": lambda s: np.sin(phi(s) / 2) * np.cos(np.pi * k * s),
+              "qz": lambda s: np.cos(phi(s) / 2) * np.sin(np.pi * k * s)}
+        zs = {"alpha_minus": lambda s: np.ones_like(s), "alpha_plus": lambda s: np.ones_like(s),
+              "q1": lambda s: 0 * s}
+        xn, zn = [m for m, _ in b.x], [m for m, _ in b.z]
+        zero = lambda s: np.zeros_like(s)
+        return Guess(x=lambda s: np.vstack([xs.get(m, zero)(np.asarray(s, float)) for m in xn]),
+                     z=lambda s: np.vstack([zs.get(m, zero)(np.asarray(s, float)) for m in zn]), w=0.0)
 
     def summary(self, result) -> dict:
         out = sample_outputs(self, result, np.linspace(0.0, 1.0, 401))
@@ -233,6 +336,8 @@ class SpatialModel(Model):
         summ = {"theta": {"min": float(th.min()), "max": float(th.max()), "mean": float(th.mean())},
                 **energy_summary(result),  # elastic_energy (rods + glue), total_energy, components
                 "end_position_minus": [float(out[f"{c}_minus"][-1]) for c in "xyz"],
+                "end_force": [float(out[f"N{c}"][-1]) for c in "xyz"],    # N(L): the force on the birod at S = L
+                "end_moment": [float(out[f"A{c}"][-1]) for c in "xyz"],   # A(L): its moment about r^-(L)
                 "max_quat_norm_error": float(np.abs(out["quat_norm"] - 1).max())}
         if self.nonconservative:
             summ["load_potential_excludes"] = list(self.nonconservative)
@@ -243,6 +348,19 @@ class SpatialModel(Model):
                                    "pitch": 2 * np.pi * abs(tau) / (kap**2 + tau**2),
                                    "handedness": "right" if tau > 0 else "left"}
         return summ
+
+
+def X_vec(X, p):
+    """The end values of a 3-vector state (p = 'r', 'N', 'A')."""
+    return ca.vertcat(*[X[f"{p}{n}"] for n in "xyz"])
+
+
+def _basis(axis):
+    """Unit n along axis and two unit vectors t1, t2 completing a right-handed basis."""
+    n = np.asarray(axis, float) / np.linalg.norm(axis)
+    t1 = np.cross(n, np.eye(3)[int(np.argmin(np.abs(n)))])
+    t1 /= np.linalg.norm(t1)
+    return n, ca.DM(t1), ca.DM(np.cross(n, t1))
 
 
 # -- the paper's steps as functions (symbols in, symbols out; `b` declares equations) ------------
@@ -296,28 +414,61 @@ def constitutive_equations(b, Ab, Nb, m_m, m_p, a, n2, n3, nplus, e3p, law, am, 
 
 # -- the plug-in declaration (models/registry.py) ---------------------------------------------------
 def _check_ends(data, fail):
-    """The end conditions _boundary can pose: loads need a held end; the end cannot be clamped
-    (its frame is unknown a priori); one held end fixes the rigid motion, a pinned start with a
-    held end leaves the rotation about the pins free; a held end needs its position."""
+    """The end conditions _boundary can pose (models/spatial_ends.py): every rigid motion fixed
+    exactly once. Loads need a held end; a held position fixes the translations, a held frame the
+    rotations; without a held frame, two held positions (distinct) or one and an end force (nonzero)
+    leave one rotation free, fixed by the gauge when there are no distributed loads -- then the end
+    moments must balance about its axis; a held position at S = L needs its value."""
     ends = data["boundary"]
+    loads = bool(data.get("loads"))
+    if ends["closed"]:
+        if loads:
+            fail("loads", "no distributed loads on a closed ring",
+                 "loads (a free closed birod has no equilibrium under unbalanced loads)")
+        if ends["turns"] == "auto":
+            fail("boundary.closed.turns", "a nonzero integer for model 'spatial' ('auto' is planar only)", "'auto'")
+        return
     free_free = all(ends[e]["kind"] == "free" for e in ("start", "end"))
-    if free_free and (data.get("loads") or any(np.any(nominal(ends[e]["force"])) or np.any(nominal(ends[e]["moment"]))
-                                               for e in ("start", "end"))):
+    if free_free and (loads or any(np.any(nominal(ends[e]["force"])) or np.any(nominal(ends[e]["moment"]))
+                                   for e in ("start", "end"))):
         fail("boundary", "a held end (clamped or pinned) when loads are applied",
              "free ends with loads: a free birod has no equilibrium under unbalanced loads")
-    if ends["end"]["kind"] == "clamped":
-        fail("boundary.end", "free, pinned or an end force/moment (the frame of a clamped "
-             "end at S = L cannot be prescribed in this version)", "clamped")
-    held = _held(ends)
-    if not free_free and not any(held.values()):
-        fail("boundary", "at least one held end (clamped, pinned or a position)",
-             "forces at both ends: the rigid motion of the birod is undetermined")
-    if ends["start"]["kind"] == "pinned" and held["end"]:
-        fail("boundary", "not both ends pinned/positioned without a clamp",
-             "the rotation about the line through both pins is undetermined")
-    if held["end"] and ends["end"].get("position") is None:
+    if free_free:
+        return
+    pos = {e: E.holds_position(ends[e]) for e in ("start", "end")}
+    frame = {e: E.holds_frame(ends[e]) for e in ("start", "end")}
+    if pos["end"] and ends["end"].get("position") is None:
         fail("boundary.end.position", "a position [x, y, z] for a held end",
              "null (the reference position of the end is not known a priori)")
+    if not any(pos.values()):
+        fail("boundary", "at least one held end (clamped, pinned or a position)",
+             "forces at both ends: the rigid translation of the birod is undetermined")
+    slides = [e for e in ("start", "end") if ends[e].get("slide")]
+    if slides and not any(frame.values()):
+        fail(f"boundary.{slides[0]}.slide", "a sliding end with a held frame at one end (clamped, rotation, "
+             "tangent/chord or twist)", "no held frame: the rotations of a sliding birod are not fixed")
+    if slides and not all(pos.values()):
+        fail(f"boundary.{slides[0]}.slide", "a held position at the other end",
+             "a force: the translation along the slide axis is undetermined")
+    if any(frame.values()) or loads:
+        return
+    axis = E.rotation_gauge(ends, loads)
+    L = float(data["rods"]["minus"]["length"])
+    if np.linalg.norm(axis) <= 1e-12 * (L if all(pos.values()) else 1.0):
+        if all(pos.values()):
+            fail("boundary.end.position", "a position away from the start's (two pins at one point leave "
+                 "every rotation free)", f"{nominal(ends['end']['position'])}, the start's position")
+        loaded = "end" if pos["start"] else "start"
+        fail(f"boundary.{loaded}", "a clamp (a held frame: clamped, rotation, tangent/chord or twist) at one end, "
+             "a second held position or a nonzero end force",
+             "one held position and no force: every rotation about it is undetermined")
+    n = axis / np.linalg.norm(axis)
+    Msum = sum(np.asarray(nominal(ends[e]["moment"]), float) for e in ("start", "end"))
+    scale = max([1e-300] + [float(np.abs(nominal(ends[e]["moment"])).max()) for e in ("start", "end")])
+    if abs(Msum @ n) > 1e-12 * max(scale, 1.0):
+        fail("boundary.end.moment", f"end moments balancing about the free axis {np.round(n, 12).tolist()} "
+             "(sum of both ends' moments . axis = 0)",
+             f"{Msum @ n:.6g}: a birod with no held frame cannot resist a moment about that axis")
 
 
 def _check_branches(scene, model):
@@ -347,7 +498,7 @@ SPEC = ModelSpec(
         needed=("attachment", "attachment.distance"),
         stiffness_needed=(("stretch", True), ("bend", False), ("twist", False)),
         stiffness_keys=("stretch", "bend", "bend2", "twist"), section_moments={"bend": "I1", "bend2": "I2"},
-        end_kinds=held_end_kinds(3, 3, "frame"), attachment_defaults={"centreline": 0.5}),
+        end_kinds=held_end_kinds(3, 3, "frame"), end_frame=True, closed_ring=True, attachment_defaults={"centreline": 0.5}),
     checks=(_check_ends,), built_checks=(_check_branches,),
     figures=("shape3d", "theta"), frame="shape3d",
     branches=Branches(check=homogeneous.check_enumerable, enumerate=homogeneous.enumerate_branches,

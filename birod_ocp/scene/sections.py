@@ -5,9 +5,12 @@ from __future__ import annotations
 import copy
 import math
 
+import numpy as np
+
 from ..errors import join_keypath
+from ..expr import nominal
 from ..models.registry import schema_rules
-from .fields import (POSITIVE, S0_T, Ctx, Field, Spec, boolean, check_keys, check_mapping,
+from .fields import (POSITIVE, REQUIRED, S0_T, Ctx, Field, Spec, boolean, check_keys, check_mapping,
                      check_on_rod, choice, did_you_mean, expression, integer, number,
                      require_mapping, string, string_list, vector)
 
@@ -56,6 +59,9 @@ def _nullable(check):
     return inner
 
 
+FRAME_KEYS = ("rotation", "tangent", "chord", "twist")  # a held frame (SchemaRules.end_frame)
+
+
 def _end_spec(rules) -> Spec:
     n, m = rules.dim, rules.moment_dim
     num = number()
@@ -68,12 +74,58 @@ def _end_spec(rules) -> Spec:
         exclusive.append(("angle", "moment"))
     if m:
         fields["moment"] = Field(_components(m, num, "numbers"))
+    if rules.end_frame:
+        fields["rotation"] = Field(_nullable(vector(num, 3, "numbers (a rotation vector)")),
+                                   doc="rotation vector of the end's frame from the reference frame")
+        fields["tangent"] = Field(vector(num, 3, "numbers"))
+        fields["chord"] = Field(vector(num, 3, "numbers"))
+        fields["twist"] = Field(num, doc="rotation of the frame about its tangent (radians)")
+        fields["slide"] = Field(lambda c, v, k: check_mapping(c, v, k, SLIDE),
+                                doc="the position is free along 'axis', where 'force' is applied")
+        exclusive += [("rotation", "tangent"), ("rotation", "chord")] + [(k, "moment") for k in FRAME_KEYS]
+        exclusive += [("slide", "force")]
     return Spec(fields, exclusive=tuple(exclusive))
+
+
+SLIDE = Spec({"axis": Field(vector(number(), 3, "numbers"), REQUIRED, "the direction the end slides along"),
+              "force": Field(number(), 0.0, "force applied on the birod along the axis")},
+             what="a mapping {axis: [ax, ay, az], force: F}")
+
+
+def _slide(ctx: Ctx, end: dict, value: dict, keypath: str) -> dict:
+    """A sliding end: a position (its component along the axis is only the initial guess), a nonzero axis."""
+    if "position" not in value or end["position"] is None:
+        ctx.fail(join_keypath(keypath, "position"), "a position [x, y, z] with 'slide' (held across the axis)",
+                 "none" if "position" not in value else "null")
+    if not np.linalg.norm(np.asarray(nominal(end["slide"]["axis"]), float)) > 0:
+        ctx.fail(join_keypath(keypath, "slide.axis"), "a nonzero vector", end["slide"]["axis"])
+    return end["slide"]
+
+
+def _frame(ctx: Ctx, end: dict, value: dict, keypath: str) -> dict:
+    """A held frame: rotation vector or (tangent, chord) -- unit, orthogonal -- and a twist."""
+    given = [k for k in ("tangent", "chord") if k in value]
+    if len(given) == 1:
+        other = "chord" if given[0] == "tangent" else "tangent"
+        ctx.fail(keypath, f"both 'tangent' and 'chord' (the frame from two vectors)", found=f"no {other!r}")
+    if given:
+        vecs = {}
+        for k in ("tangent", "chord"):
+            v = np.asarray(nominal(end[k]), float)
+            if not np.linalg.norm(v) > 0:
+                ctx.fail(join_keypath(keypath, k), "a nonzero vector", end[k])
+            vecs[k] = v / np.linalg.norm(v)
+        if abs(vecs["tangent"] @ vecs["chord"]) > 1e-9:
+            ctx.fail(join_keypath(keypath, "chord"), "a chord orthogonal to the tangent (|cos| <= 1e-9)",
+                     f"{end['chord']} at cos = {vecs['tangent'] @ vecs['chord']:.3g} to the tangent")
+    return {"rotation": end["rotation"], "tangent": end["tangent"], "chord": end["chord"],
+            "twist": end["twist"] if end["twist"] is not None else 0.0}
 
 
 def check_end(ctx: Ctx, value, keypath: str) -> dict:
     """An end as the model declares its kinds and keys (SchemaRules: end_kinds, end_angle,
-    end_requires_one); a missing pair defaults to zero force / moment."""
+    end_frame, end_requires_one); a missing pair defaults to zero force / moment, unless the end
+    holds its frame (then end['frame'] says how, and the moment is a reaction)."""
     rules = ctx.rules
     kinds = rules.end_kinds
     if isinstance(value, str):
@@ -85,7 +137,8 @@ def check_end(ctx: Ctx, value, keypath: str) -> dict:
     spec = _end_spec(rules)
     end = check_mapping(ctx, value, keypath, spec)
     out = {"kind": "custom"}
-    for pair in spec.exclusive:
+    held_frame = rules.end_frame and any(k in value for k in FRAME_KEYS)
+    for pair in [("position", "force")] + ([("angle", "moment")] if rules.end_angle else []):
         given = [k for k in pair if k in value]
         if given:
             out[given[0]] = end[given[0]]
@@ -93,19 +146,49 @@ def check_end(ctx: Ctx, value, keypath: str) -> dict:
             ctx.fail(keypath, "one of 'position', 'force'", found="neither")
         else:
             out[pair[1]] = _zero(rules.dim if pair[1] == "force" else rules.moment_dim)
-    if rules.moment_dim and not rules.end_angle:  # a moment of its own, not paired with an angle
+    if rules.end_frame and "slide" in value:
+        out["slide"] = _slide(ctx, end, value, keypath)
+    if held_frame:
+        out["frame"] = _frame(ctx, end, value, keypath)
+    elif rules.moment_dim and not rules.end_angle:  # a moment of its own, not paired with an angle
         out.setdefault("moment", end["moment"] if end["moment"] is not None else _zero(rules.moment_dim))
     return out
+
+
+def _turns(ctx: Ctx, value, keypath: str):
+    if value == "auto":
+        return "auto"
+    n = integer()(ctx, value, keypath)
+    if n == 0:
+        ctx.fail(keypath, "a nonzero integer (1: counter-clockwise, -1: clockwise) or 'auto'", 0)
+    return n
+
+
+RING = Spec({"turns": Field(_turns, 1, "full turns of the tangent along the ring (sign = direction), or 'auto'"),
+             "twists": Field(integer(), 0, "turns of the chord about the tangent along the ring (spatial)")},
+            what="a mapping {turns: n | auto}")
 
 
 def check_boundary(ctx: Ctx, value, keypath: str = "boundary") -> dict:
     if value is None:
         ctx.fail("", "a key 'boundary' (start and end conditions)", found="no 'boundary'")
-    if value == "closed":
+    ring = value == "closed" or (isinstance(value, dict) and "closed" in value)
+    if ring:
         if not ctx.rules.closed_ring:
             ctx.fail(keypath, f"start and end conditions (model {ctx.model!r})",
                      found=f"'closed', which is only used by model {_ring_models(ctx)}")
-        return {"closed": True, "start": None, "end": None}
+        turns, twists = 1, 0
+        if value != "closed":  # {closed: {turns: n}}: theta(L) = theta(0) + 2 pi n
+            check_keys(ctx, value, keypath, ("closed",))
+            at = join_keypath(keypath, "closed")
+            ring_spec = check_mapping(ctx, {} if value["closed"] is None else value["closed"], at, RING)
+            turns, twists = ring_spec["turns"], ring_spec["twists"]
+            if twists and not ctx.rules.end_frame:
+                ctx.fail(join_keypath(at, "twists"), "no 'twists' (a planar ring has no twist)", twists)
+        out = {"closed": True, "turns": turns, "start": None, "end": None}
+        if ctx.rules.end_frame:
+            out["twists"] = twists
+        return out
     what = "a mapping with 'start' and 'end'" + (" or 'closed'" if ctx.rules.closed_ring else "")
     value = require_mapping(ctx, value, keypath, what)
     check_keys(ctx, value, keypath, ("start", "end"))
