@@ -19,7 +19,7 @@ from ..colloc.bvp import Guess
 from ..expr import nominal
 from ..laws import tension_energy, tension_law
 from .base import Model, energy_summary, sample_outputs
-from .spec import Effects, ModelSpec, SchemaRules, flag
+from .spec import Effects, ModelSpec, SchemaRules, flag, lazy
 
 __all__ = ["LineModel", "LineEffects", "SPEC"]
 
@@ -279,12 +279,6 @@ def _check_held(data, fail):
 
 _BENDING = ("bend", "bend2", "bend_ratio", "twist", "twist_ratio", "coupling")
 
-def _balance(model, res):  # balance.py imports the model layer: bound lazily
-    from ..balance import line_balance as balance_checks
-
-    return balance_checks(model, res)
-
-
 SPEC = ModelSpec(
     name="line", paper="Sec. 4", model=LineModel,
     schema=SchemaRules(
@@ -299,4 +293,4 @@ SPEC = ModelSpec(
     figures=("tensions",),
     centrelines={"birod": ("r",), "minus": ("r",), "plus": ("r",)},
     sweep_quantity="current_length", templates=("strip", "pulled"),
-    balance=_balance)
+    balance=lazy("birod_ocp.balance", "line_balance"))

@@ -27,7 +27,7 @@ from ..growth import growth_maps
 from ..kinematics import planar_reference, planar_resultants, planar_substrains
 from ..laws import planar_rod_law
 from .base import Model, energy_summary, sample_outputs
-from .spec import Effects, ModelSpec, SchemaRules, flag, held_end_kinds
+from .spec import Effects, ModelSpec, SchemaRules, flag, held_end_kinds, lazy
 
 __all__ = ["PlanarModel", "PlanarEffects", "SPEC"]
 
@@ -517,12 +517,6 @@ def _check_ring(data, fail):
              "loads (a free closed ring has no equilibrium under unbalanced loads)")
 
 
-def _balance(model, res):  # balance.py imports the model layer: bound lazily
-    from ..balance import planar_balance as balance_checks
-
-    return balance_checks(model, res)
-
-
 SPEC = ModelSpec(
     name="planar", paper="Sec. 5", model=PlanarModel,
     schema=SchemaRules(
@@ -541,4 +535,4 @@ SPEC = ModelSpec(
     figures=("shape", "stresses"), frame="shape",
     centrelines={"birod": ("x", "y"), "minus": ("x_minus", "y_minus"), "plus": ("x_plus", "y_plus")},
     sweep_quantity="end_angle", templates=("bimetal", "ring"),
-    balance=_balance)
+    balance=lazy("birod_ocp.balance", "planar_balance"))

@@ -30,7 +30,7 @@ from . import homogeneous
 from . import spatial_ends as E
 from . import spatial_kinematics as K
 from .base import Model, energy_summary, sample_outputs
-from .spec import Branches, Effects, ModelSpec, SchemaRules, flag, held_end_kinds
+from .spec import Branches, Effects, ModelSpec, SchemaRules, flag, held_end_kinds, lazy
 
 __all__ = ["SpatialModel", "SpatialEffects", "SPEC"]
 
@@ -485,12 +485,6 @@ def _check_branches(scene, model):
                           "free ends and a free or elastic glue", f"'all' ({exc})") from None
 
 
-def _balance(model, res):  # balance.py imports the model layer: bound lazily
-    from ..balance import spatial_balance as balance_checks
-
-    return balance_checks(model, res)
-
-
 SPEC = ModelSpec(
     name="spatial", paper="Secs. 6-7", model=SpatialModel,
     schema=SchemaRules(
@@ -506,4 +500,4 @@ SPEC = ModelSpec(
     centrelines={"birod": ("x_minus", "y_minus", "z_minus"), "minus": ("x_minus", "y_minus", "z_minus"),
                  "plus": ("x_plus", "y_plus", "z_plus")},
     sweep_quantity="theta.max", templates=("helix", "cantilever"),
-    balance=_balance)
+    balance=lazy("birod_ocp.balance", "spatial_balance"))

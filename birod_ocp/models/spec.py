@@ -98,6 +98,18 @@ class Branches:
     potential: Callable
 
 
+def lazy(module: str, name: str) -> Callable:
+    """A capability implemented in a module that itself imports the model layer (e.g. balance.py):
+    imported on first call, so declaring it creates no import circle."""
+    def call(*args, **kw):
+        import importlib
+
+        return getattr(importlib.import_module(module), name)(*args, **kw)
+
+    call.__name__ = name
+    return call
+
+
 @dataclass(frozen=True)
 class ModelSpec:
     """One model plug-in.
