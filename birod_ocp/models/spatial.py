@@ -20,6 +20,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from types import SimpleNamespace
+
 import casadi as ca
 import numpy as np
 
@@ -65,107 +67,123 @@ class SpatialModel(Model):
         self._build()
 
     def _build(self):
-        d, L0m = self.data, self.L0m
+        """A short composition of the paper's steps: the sub-rods' data along s0 (6.1), (2.20);
+        the scales; the unknowns; kinematics, balances (I.10)-(I.13) and laws; the ends
+        (models/spatial_ends.py); outputs; the energy functional."""
         b, s0, t, gm_ = self.begin_build()
-        gm, gp = gm_.dS_minus, gm_.dS_plus  # g^+- = dS^+-/ds0 (6.1)
-        att = d["attachment"]
-        a = att["distance"].casadi(**self.env)
-        at = {"minus": s0, "plus": gm_.s0_plus}
-        rods = d["rods"]
-        phi = {k: att["polar_angle"][k].casadi(s0=at[k], **self.env) for k in at}  # each in its rod's own s0
-        dphi = {k: ca.jacobian(ca.SX(phi[k]), b.s) / L0m for k in at}
-        law = {k: None if self.inext[k] else tension_law(rods[k], at[k], self.env) for k in at}
-        stiff = {k: ca.vertcat(*[rods[k]["stiffness"][n].casadi(s0=at[k], **self.env) for n in ("bend", "bend2", "twist")])
-                 for k in at}
-        uhat = {k: ca.vertcat(*[rods[k]["intrinsic"][n].casadi(s0=at[k], **self.env) for n in ("u1", "u2", "u3")])
-                for k in at}
-        k_ref, M_s, F_s = self._set_scales(law, stiff, a)
-        # states
-        r = ca.vertcat(*[b.state(f"r{i}", L0m) for i in "xyz"])
-        qt = ca.vertcat(*[b.state(f"q{i}", 1.0) for i in "wxyz"])
-        N = ca.vertcat(*[b.state(f"N{i}", F_s) for i in "xyz"])
-        A = ca.vertcat(*[b.state(f"A{i}", M_s) for i in "xyz"])
-        rigid = self.glue == "rigid"
-        if rigid:
-            th = ca.SX(att["glue"]["theta"].casadi(s0=s0, **self.env))
-            om = ca.jacobian(th, b.s) / L0m
-        else:
-            th = b.state("theta", 1.0)
-            Q = b.state("Q", M_s)
-            om = b.algebraic("omega", 1.0 / L0m)
-        # algebraic
-        q1 = b.algebraic("q1", 1.0 / L0m)
-        am = ca.SX(1.0) if self.inext["minus"] else b.algebraic("alpha_minus", 1.0, lb=1e-8)
-        ap = ca.SX(1.0) if self.inext["plus"] else b.algebraic("alpha_plus", 1.0, lb=1e-8)
-        n2, n3 = b.algebraic("n2_plus", F_s), b.algebraic("n3_plus", F_s)
-        q, um, up, m_m, m_p = sub_rod_kinematics(q1, th, om, am, ap, gm, gp, a, phi, dphi, stiff, uhat)
-        R = K.quat_rotation(qt)
-        Nb, Ab = R.T @ N, R.T @ A
-        nplus = ca.vertcat(0, n2, n3)
-        cminus = ca.vertcat(0, -ca.cos(th), -ca.sin(th))
-        e3p = ca.vertcat(0, -ca.sin(th), ca.cos(th))
-        # loads
-        loads = d.get("loads") or {}
-        Fd = ca.vertcat(*[f.casadi(s0=s0, **self.env) for f in loads["force"]]) if loads.get("force") else None
-        Ld = ca.vertcat(*[f.casadi(s0=s0, **self.env) for f in loads["moment"]]) if loads.get("moment") else None
-        l1 = 0
-        if self.glue == "elastic":
-            W = self._glue_energy(th, s0, t)
-            l1 = -ca.jacobian(W, th) if not rigid else 0
-        total_balance(b, L0m, am * gm * (R @ ca.DM([0, 0, 1])), K.quat_rate(qt, q), N, Fd, Ld)
-        if not rigid:
-            glue_balance(b, L0m, om, q, m_p, ap * gp * ca.dot(nplus, cminus), l1, Q, M_s)
-        constitutive_equations(b, Ab, Nb, m_m, m_p, a, n2, n3, nplus, e3p, law, am, ap, M_s, k_ref)
-        # boundary conditions
+        rd = self._rod_data(b, s0, gm_)
+        k_ref, M_s, F_s = self._set_scales(rd.law, rd.stiff, rd.a)
+        u = self._unknowns(b, s0, F_s, M_s)
+        kin = self._kinematics(rd, u, gm_)
+        ld = self._loads(s0, t, u)
+        self._balances(b, rd, u, kin, ld, gm_, M_s, k_ref)
         A0, B0 = b.ends()
         self._scales_M = M_s
-        self._boundary(b, A0, B0, L0m, F_s, M_s, rigid)
-        # outputs
-        e1g = R @ ca.DM([1, 0, 0])
-        rplus = r + a * e1g
-        n3m = Nb[2] - n3  # the minus rod's tension (a reaction if it is inextensible)
-        # elastic energy per unit s0: sum over rods of g^+- (bending/twist + tension energy) (2.20), (4.x)
-        energy = 0.5 * ca.dot(stiff["minus"] * (um - uhat["minus"]), um - uhat["minus"]) * gm + \
-            0.5 * ca.dot(stiff["plus"] * (up - uhat["plus"]), up - uhat["plus"]) * gp
-        for k, al, gk in (("minus", am, gm), ("plus", ap, gp)):
-            if law[k] is not None:
-                energy += gk * tension_energy(law[k], al)
-        outs = {"s0": s0, "theta": th, "omega": om, "U": q1 + om / 2, "q1": q1, "q2": q[1], "q3": q[2],
-                "alpha_minus": am, "alpha_plus": ap, "x_minus": r[0], "y_minus": r[1], "z_minus": r[2],
-                "x_plus": rplus[0], "y_plus": rplus[1], "z_plus": rplus[2],
-                "e1_x": e1g[0], "e1_y": e1g[1], "e1_z": e1g[2],
-                "u1_minus": um[0], "u2_minus": um[1], "u3_minus": um[2],
-                "u1_plus": up[0], "u2_plus": up[1], "u3_plus": up[2],
-                "m1_minus": m_m[0], "m1_plus": m_p[0], "n3_plus": ca.dot(nplus, e3p), "n3_minus": n3m,
-                "Nx": N[0], "Ny": N[1], "Nz": N[2], "Ax": A[0], "Ay": A[1], "Az": A[2],
-                "l1": ca.SX(l1), "energy_density": energy, "quat_norm": ca.dot(qt, qt),
-                "curvature_minus": ca.sqrt(q[0] ** 2 + q[1] ** 2) / (am * gm), "torsion_minus": q[2] / (am * gm)}
+        self._boundary(b, A0, B0, self.L0m, F_s, M_s, u.rigid)
+        outs = spatial_outputs(rd, u, kin, ld, gm_, s0)
         for name, expr in outs.items():
             b.output(name, ca.SX(expr))
-        # the total potential energy, once (per unit sigma = L0- per unit s0): both sub-rods'
-        # elastic energy, the glue potential psi(theta) and the potential of the dead distributed
-        # force on the minus rod, -F . r^-; end forces add -F . r^- at their ends (_boundary).
-        # Dead couples (end moments, distributed moments) are not conservative in 3D (their work
-        # depends on the path of the rotation) and have no potential: excluded, and said so.
-        b.energy("rods", L0m * energy)
-        b.energy("glue", L0m * W if self.glue == "elastic" else ca.SX(0))
-        b.energy("loads", -L0m * ca.dot(Fd, r) if Fd is not None else ca.SX(0))
-        self.nonconservative = (["loads.moment"] if Ld is not None else []) + [
+        self._declare_energy(b, outs, u, ld, M_s)
+        self.effects = self._effects(u.rigid, ld)
+        self._scales_ = (self.L0m, F_s, M_s)
+
+    def _rod_data(self, b, s0, gm_) -> SimpleNamespace:
+        """Each sub-rod's polar angle (and its rate), tension law, stiffnesses (EI1, EI2, muJ) and
+        intrinsic Darboux vector, each in its rod's own s0; the distance a."""
+        att, rods, L0m = self.data["attachment"], self.data["rods"], self.L0m
+        at = {"minus": s0, "plus": gm_.s0_plus}
+        phi = {k: att["polar_angle"][k].casadi(s0=at[k], **self.env) for k in at}  # each in its rod's own s0
+        return SimpleNamespace(
+            a=att["distance"].casadi(**self.env), phi=phi,
+            dphi={k: ca.jacobian(ca.SX(phi[k]), b.s) / L0m for k in at},
+            law={k: None if self.inext[k] else tension_law(rods[k], at[k], self.env) for k in at},
+            stiff={k: ca.vertcat(*[rods[k]["stiffness"][n].casadi(s0=at[k], **self.env) for n in ("bend", "bend2", "twist")])
+                   for k in at},
+            uhat={k: ca.vertcat(*[rods[k]["intrinsic"][n].casadi(s0=at[k], **self.env) for n in ("u1", "u2", "u3")])
+                  for k in at})
+
+    def _unknowns(self, b, s0, F_s, M_s) -> SimpleNamespace:
+        """States r^-, the frame's quaternion, N, A (and theta, Q unless the glue is rigid);
+        algebraic q1 = U - theta'/2, theta', the stretches and the plus rod's force across the chord."""
+        L0m, att = self.L0m, self.data["attachment"]
+        u = SimpleNamespace(rigid=self.glue == "rigid")
+        u.r = ca.vertcat(*[b.state(f"r{i}", L0m) for i in "xyz"])
+        u.qt = ca.vertcat(*[b.state(f"q{i}", 1.0) for i in "wxyz"])
+        u.N = ca.vertcat(*[b.state(f"N{i}", F_s) for i in "xyz"])
+        u.A = ca.vertcat(*[b.state(f"A{i}", M_s) for i in "xyz"])
+        if u.rigid:
+            u.th = ca.SX(att["glue"]["theta"].casadi(s0=s0, **self.env))
+            u.om, u.Q = ca.jacobian(u.th, b.s) / L0m, None
+        else:
+            u.th = b.state("theta", 1.0)
+            u.Q = b.state("Q", M_s)
+            u.om = b.algebraic("omega", 1.0 / L0m)
+        u.q1 = b.algebraic("q1", 1.0 / L0m)
+        u.am = ca.SX(1.0) if self.inext["minus"] else b.algebraic("alpha_minus", 1.0, lb=1e-8)
+        u.ap = ca.SX(1.0) if self.inext["plus"] else b.algebraic("alpha_plus", 1.0, lb=1e-8)
+        u.n2, u.n3 = b.algebraic("n2_plus", F_s), b.algebraic("n3_plus", F_s)
+        return u
+
+    def _kinematics(self, rd, u, gm_) -> SimpleNamespace:
+        """The frame's Darboux vector q, both rods' strains and moments (App. I), the rotation R and
+        the stresses in the frame; the plus rod's force and the chord's directions."""
+        q, um, up, m_m, m_p = sub_rod_kinematics(u.q1, u.th, u.om, u.am, u.ap, gm_.dS_minus, gm_.dS_plus,
+                                                 rd.a, rd.phi, rd.dphi, rd.stiff, rd.uhat)
+        R = K.quat_rotation(u.qt)
+        return SimpleNamespace(q=q, um=um, up=up, m_m=m_m, m_p=m_p, R=R, Nb=R.T @ u.N, Ab=R.T @ u.A,
+                               nplus=ca.vertcat(0, u.n2, u.n3), cminus=ca.vertcat(0, -ca.cos(u.th), -ca.sin(u.th)),
+                               e3p=ca.vertcat(0, -ca.sin(u.th), ca.cos(u.th)))
+
+    def _loads(self, s0, t, u) -> SimpleNamespace:
+        """Distributed force and moment on the minus rod (or None); the glue potential W(theta) and
+        its moment l1 = -dW/dtheta (elastic glue)."""
+        loads = self.data.get("loads") or {}
+        ld = SimpleNamespace(
+            Fd=ca.vertcat(*[f.casadi(s0=s0, **self.env) for f in loads["force"]]) if loads.get("force") else None,
+            Ld=ca.vertcat(*[f.casadi(s0=s0, **self.env) for f in loads["moment"]]) if loads.get("moment") else None,
+            W=None, l1=0)
+        if self.glue == "elastic":
+            ld.W = self._glue_energy(u.th, s0, t)
+            ld.l1 = -ca.jacobian(ld.W, u.th) if not u.rigid else 0
+        return ld
+
+    def _balances(self, b, rd, u, kin, ld, gm_, M_s, k_ref):
+        """(I.10)-(I.13): the total force and moment about r^-, the glue's balance about the chord
+        (unless rigid), and the constitutive equations (2.20) + the tension laws."""
+        gm, gp, L0m = gm_.dS_minus, gm_.dS_plus, self.L0m
+        total_balance(b, L0m, u.am * gm * (kin.R @ ca.DM([0, 0, 1])), K.quat_rate(u.qt, kin.q), u.N, ld.Fd, ld.Ld)
+        if not u.rigid:
+            glue_balance(b, L0m, u.om, kin.q, kin.m_p, u.ap * gp * ca.dot(kin.nplus, kin.cminus), ld.l1, u.Q, M_s)
+        constitutive_equations(b, kin.Ab, kin.Nb, kin.m_m, kin.m_p, rd.a, u.n2, u.n3, kin.nplus, kin.e3p, rd.law,
+                               u.am, u.ap, M_s, k_ref)
+
+    def _declare_energy(self, b, outs, u, ld, M_s):
+        """The total potential energy, once (per unit sigma = L0- per unit s0): both sub-rods'
+        elastic energy, the glue potential psi(theta) and the potential of the dead distributed
+        force on the minus rod, -F . r^-; end forces add -F . r^- at their ends (_boundary).
+        Dead couples (end moments, distributed moments) are not conservative in 3D (their work
+        depends on the path of the rotation) and have no potential: excluded, and said so."""
+        d, L0m = self.data, self.L0m
+        b.energy("rods", L0m * outs["energy_density"])
+        b.energy("glue", L0m * ld.W if self.glue == "elastic" else ca.SX(0))
+        b.energy("loads", -L0m * ca.dot(ld.Fd, u.r) if ld.Fd is not None else ca.SX(0))
+        self.nonconservative = (["loads.moment"] if ld.Ld is not None else []) + [
             f"boundary.{e}.moment" for e in ("start", "end")
             if d["boundary"].get(e) and np.any(nominal(d["boundary"][e].get("moment")) or 0)]  # rings: no ends
         kin = [n for n, _ in b.x if n[0] in "rq" or n == "theta"] + [n for n, _ in b.z if n in
                                                                       ("q1", "omega", "alpha_minus", "alpha_plus")]
         b.configuration(kin, energy_scale=M_s)   # energy ~ EI u^2 L ~ EI / L0 = M_s
-        self.effects = SpatialEffects(rigid_glue=rigid, inextensible_minus=self.inext["minus"],
-                                      inextensible_plus=self.inext["plus"], distributed_force=Fd is not None,
-                                      distributed_moment=Ld is not None, elastic_glue=self.glue == "elastic",
-                                      frame_start=self.closed or E.holds_frame(d["boundary"]["start"]) or self.free_free,
-                                      frame_end=not self.closed and E.holds_frame(d["boundary"]["end"]),
-                                      closed_ring=self.closed,
-                                      rotation_gauge=self.gauge_axis is not None,
-                                      slide=any(d["boundary"][e] and d["boundary"][e].get("slide")
-                                                for e in ("start", "end") if not d["boundary"]["closed"]))
-        self._scales_ = (L0m, F_s, M_s)
+
+    def _effects(self, rigid, ld) -> "SpatialEffects":
+        bnd = self.data["boundary"]
+        return SpatialEffects(rigid_glue=rigid, inextensible_minus=self.inext["minus"],
+                              inextensible_plus=self.inext["plus"], distributed_force=ld.Fd is not None,
+                              distributed_moment=ld.Ld is not None, elastic_glue=self.glue == "elastic",
+                              frame_start=self.closed or E.holds_frame(bnd["start"]) or self.free_free,
+                              frame_end=not self.closed and E.holds_frame(bnd["end"]),
+                              closed_ring=self.closed,
+                              rotation_gauge=self.gauge_axis is not None,
+                              slide=any(bnd[e] and bnd[e].get("slide") for e in ("start", "end") if not bnd["closed"]))
 
     def _set_scales(self, law, stiff, a):
         """k_ref (stretch), M_s = EI / L0- (moment ~ EI u, u ~ 1/L: consistent in units, issue 6)
@@ -483,6 +501,33 @@ def _check_branches(scene, model):
     except ValueError as exc:
         raise scene.error("solve.branches", "'one' unless the birod is homogeneous, inextensible, unloaded with "
                           "free ends and a free or elastic glue", f"'all' ({exc})") from None
+
+
+def spatial_outputs(rd, u, kin, ld, gm_, s0) -> dict:
+    """Named outputs: both sub-rods' centrelines (r^+ = r^- + a e1), strains, moments, stresses,
+    the glue moment, and the elastic energy per unit s0: sum over rods of g^+- (bending/twist
+    (2.20) + tension energy)."""
+    gm, gp = gm_.dS_minus, gm_.dS_plus
+    r, q, um, up, uhat, stiff = u.r, kin.q, kin.um, kin.up, rd.uhat, rd.stiff
+    e1g = kin.R @ ca.DM([1, 0, 0])
+    rplus = r + rd.a * e1g
+    energy = 0.5 * ca.dot(stiff["minus"] * (um - uhat["minus"]), um - uhat["minus"]) * gm + \
+        0.5 * ca.dot(stiff["plus"] * (up - uhat["plus"]), up - uhat["plus"]) * gp
+    for k, al, gk in (("minus", u.am, gm), ("plus", u.ap, gp)):
+        if rd.law[k] is not None:
+            energy += gk * tension_energy(rd.law[k], al)
+    N, A = u.N, u.A
+    return {"s0": s0, "theta": u.th, "omega": u.om, "U": u.q1 + u.om / 2, "q1": u.q1, "q2": q[1], "q3": q[2],
+            "alpha_minus": u.am, "alpha_plus": u.ap, "x_minus": r[0], "y_minus": r[1], "z_minus": r[2],
+            "x_plus": rplus[0], "y_plus": rplus[1], "z_plus": rplus[2],
+            "e1_x": e1g[0], "e1_y": e1g[1], "e1_z": e1g[2],
+            "u1_minus": um[0], "u2_minus": um[1], "u3_minus": um[2],
+            "u1_plus": up[0], "u2_plus": up[1], "u3_plus": up[2],
+            "m1_minus": kin.m_m[0], "m1_plus": kin.m_p[0], "n3_plus": ca.dot(kin.nplus, kin.e3p),
+            "n3_minus": kin.Nb[2] - u.n3,  # the minus rod's tension (a reaction if it is inextensible)
+            "Nx": N[0], "Ny": N[1], "Nz": N[2], "Ax": A[0], "Ay": A[1], "Az": A[2],
+            "l1": ca.SX(ld.l1), "energy_density": energy, "quat_norm": ca.dot(u.qt, u.qt),
+            "curvature_minus": ca.sqrt(q[0] ** 2 + q[1] ** 2) / (u.am * gm), "torsion_minus": q[2] / (u.am * gm)}
 
 
 SPEC = ModelSpec(
