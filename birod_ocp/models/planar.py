@@ -61,85 +61,112 @@ class PlanarModel(Model):
 
     # -- physics -------------------------------------------------------------------------------
     def _build(self):
-        """Scales, Step 2 (reference state (E.6), beta), Step 3 (kinematics and balance (5.9), the
-        birod law), ends, outputs."""
-        d, L0m = self.data, self.L0m
+        """A short composition of the paper's steps: the sub-rods' laws and the scales; Step 2, the
+        reference state (E.6) and beta; Step 3, the unknowns, kinematics (5.2)-(5.3), the balance
+        (5.9) and the birod law; the ends; outputs; the energy functional."""
         b, s0, t, gm_ = self.begin_build()
-        g = gm_.g
-        a = d["attachment"]["distance"].casadi(**self.env)
-        rods = d["rods"]
-        at = {"minus": s0, "plus": gm_.s0_plus}
-        rl = self._laws = {k: planar_rod_law(rods[k], at[k], self.env, self.inext[k]) for k in at}
-        props = [g, a] + [v for l in rl.values() for v in l.params]
-        uniform = not ca.depends_on(ca.vertcat(*[ca.SX(v) for v in props]), self.along)
-        k_ref, M_s, F_s = self._set_scales(rl, a, b.s)
-        # Step 2: reference state (E.6) in the beta-independent stretches ah^+-
-        ah_m, ah_p = reference_unknowns(b.constant if uniform else b.algebraic, self.inext)
-        ref_eqs = reference_equations(rl, self.inext, ah_m, ah_p, g, a)
-        ref_scales = [k_ref, M_s] if len(ref_eqs) == 2 else [M_s]
-        beta, beta_eq = self._beta(rl, g, a, ah_m, ah_p, uniform)
-        g_minus, uhat = planar_reference(ah_m, ah_p, g, a, beta)
-        J = L0m * gm_.dS_minus / g_minus  # dS/dsigma
-        # Step 3: loaded birod (5.9)
-        x, y = b.state("x", L0m), b.state("y", L0m)
-        th = b.state("theta", 1.0)
-        nx, ny = b.state("nx", F_s), b.state("ny", F_s)
-        m = b.state("m", M_s)
-        need_S = (not uniform) or ca.depends_on(ca.SX(gm_.dS_minus), self.along)
-        S = b.state("S", L0m) if need_S else None
-        ref_shape = self._needs_reference_shape()
-        if ref_shape:
-            th_h, x_h, y_h = b.state("theta_ref", 1.0), b.state("x_ref", L0m), b.state("y_ref", L0m)
-        u2 = b.algebraic("u2", 1.0 / L0m)
-        stretch_unknown = not any(self.inext.values())
-        alpha = b.algebraic("alpha", 1.0, lb=1e-8) if stretch_unknown else ca.SX(1.0)
-        am, ap, um2, up2 = planar_substrains(alpha, u2, g, g_minus, a, beta)
-        N3 = nx * ca.cos(th) + ny * ca.sin(th)
-        n3m, n3p, m2m, m2p = substresses(rl, self.inext, am, ap, um2, up2, N3)
-        N3_law, M2_law = planar_resultants(n3m, n3p, m2m, m2p, a, beta)
-        loads = d.get("loads") or {}
-        f = loads.get("force")
-        fx, fy = (f[0].casadi(s0=s0, **self.env), f[1].casadi(s0=s0, **self.env)) if f else (0, 0)
-        lm = loads.get("moment").casadi(s0=s0, **self.env) if loads.get("moment") is not None else 0
-        planar_balance(b, J, alpha, u2, th, nx, ny, fx, fy, lm)
-        if S is not None:
-            b.ode("S", J)
-        if ref_shape:
-            reference_shape_odes(b, J, uhat, th_h)
-        if stretch_unknown:
-            b.equation(N3 - N3_law, k_ref)
-        b.equation(m - M2_law, M_s)
-        reference_rows(b, uniform, ref_eqs, ref_scales, beta_eq, k_ref)
-        # boundary conditions
-        A, B_ = b.ends()
-        if S is not None:
-            b.boundary("S(0)", A["S"], L0m)
-        if ref_shape:
-            for n in ("theta_ref", "x_ref", "y_ref"):
-                b.boundary(f"{n}(0)", A[n], 1.0 if n == "theta_ref" else L0m)
-        self._sym = dict(g=g, a=a, beta=beta, ah_m=ah_m, ah_p=ah_p, g_minus=g_minus, uhat=uhat, J=J)
-        self._boundary(b, A, B_, L0m, F_s, M_s)
-        outs = planar_outputs(rl, dict(
-            s0=s0, S=S, J=J, L0m=L0m, x=x, y=y, th=th, nx=nx, ny=ny, m=m, N3=N3, alpha=alpha, u2=u2,
-            am=am, ap=ap, um2=um2, up2=up2, n3m=n3m, n3p=n3p, m2m=m2m, m2p=m2p, a=a, beta=beta, g=g,
-            g_minus=g_minus, uhat=uhat, ah_m=ah_m, ah_p=ah_p))
+        v = self._reference_step(b, s0, gm_)
+        v.update(self._unknowns(b, v, gm_))
+        v.update(self._balance_step(b, s0, v))
+        self._end_rows(b, v)
+        outs = planar_outputs(self._laws, v)
         for name, expr in outs.items():
             b.output(name, ca.SX(expr))
-        # the total potential energy, once (birod_ocp.colloc.transcription integrates it):
-        # sub-rods' elastic energy int E_dens dS (J = dS/dsigma) and the potential of the dead
-        # loads, -int (f . r + l theta) dS - F . r - M theta at each loaded end (the force and
-        # moment applied ON the birod; a planar dead moment is conservative: its work is M dtheta)
-        b.energy("rods", outs["energy_density"] * J)
-        b.energy("loads", -J * (fx * x + fy * y + lm * th))  # the end terms: _boundary, beside each BC
-        kin = [n for n, _ in b.x if n not in ("nx", "ny", "m")] + [n for n in ("u2", "alpha") if n in b.scales]
-        b.configuration(kin, energy_scale=M_s)   # energy ~ K u^2 L ~ K / L0 = M_s
-        self._sym = dict(g=g, a=a, beta=beta, ah_m=ah_m, ah_p=ah_p, g_minus=g_minus, uhat=uhat, J=J)
-        self._uniform = uniform
+        self._declare_energy(b, outs, v)
+        self._sym = {k: v[k] for k in ("g", "a", "beta", "ah_m", "ah_p", "g_minus", "uhat", "J")}
+        self._uniform = v["uniform"]
         self.effects = PlanarEffects(
-            uniform_reference=uniform, nonuniform_reference=not uniform, inextensible_minus=self.inext["minus"],
-            inextensible_plus=self.inext["plus"], diagonal_beta_unknown=beta_eq is not None,
-            arc_length_map=bool(need_S), reference_shape=ref_shape, stretch_unknown=stretch_unknown,
-            distributed_force=bool(f), distributed_moment=loads.get("moment") is not None)
+            uniform_reference=v["uniform"], nonuniform_reference=not v["uniform"],
+            inextensible_minus=self.inext["minus"], inextensible_plus=self.inext["plus"],
+            diagonal_beta_unknown=v["beta_eq"] is not None, arc_length_map=v["S"] is not None,
+            reference_shape=v["ref_shape"], stretch_unknown=v["stretch_unknown"],
+            distributed_force=v["f"] is not None, distributed_moment=v["l"] is not None)
+
+    def _reference_step(self, b, s0, gm_) -> dict:
+        """The sub-rods' laws at their own s0, the scales, and Step 2: the reference stretches
+        ah^+- of (E.6) (unknown constants of a uniform birod, algebraic unknowns otherwise), beta,
+        g^-, uhat2 and J = dS/dsigma."""
+        d, L0m = self.data, self.L0m
+        g = gm_.g
+        a = d["attachment"]["distance"].casadi(**self.env)
+        at = {"minus": s0, "plus": gm_.s0_plus}
+        rl = self._laws = {k: planar_rod_law(d["rods"][k], at[k], self.env, self.inext[k]) for k in at}
+        props = [g, a] + [p for l in rl.values() for p in l.params]
+        uniform = not ca.depends_on(ca.vertcat(*[ca.SX(p) for p in props]), self.along)
+        k_ref, M_s, F_s = self._set_scales(rl, a, b.s)
+        ah_m, ah_p = reference_unknowns(b.constant if uniform else b.algebraic, self.inext)
+        ref_eqs = reference_equations(rl, self.inext, ah_m, ah_p, g, a)
+        beta, beta_eq = self._beta(rl, g, a, ah_m, ah_p, uniform)
+        g_minus, uhat = planar_reference(ah_m, ah_p, g, a, beta)
+        return dict(g=g, a=a, uniform=uniform, k_ref=k_ref, M_s=M_s, F_s=F_s, ah_m=ah_m, ah_p=ah_p,
+                    ref_eqs=ref_eqs, ref_scales=[k_ref, M_s] if len(ref_eqs) == 2 else [M_s], beta=beta,
+                    beta_eq=beta_eq, g_minus=g_minus, uhat=uhat, J=L0m * gm_.dS_minus / g_minus, s0=s0, L0m=L0m)
+
+    def _unknowns(self, b, v, gm_) -> dict:
+        """States x, y, theta, n, m (S and the reference shape when needed); algebraic u2 and alpha
+        (an inextensible rod: alpha = 1); the sub-rods' strains (5.2)-(5.3), stresses and the
+        birod's resultants (3.26)-(3.27)."""
+        L0m, F_s, M_s = self.L0m, v["F_s"], v["M_s"]
+        u = dict(x=b.state("x", L0m), y=b.state("y", L0m), th=b.state("theta", 1.0),
+                 nx=b.state("nx", F_s), ny=b.state("ny", F_s), m=b.state("m", M_s))
+        need_S = (not v["uniform"]) or ca.depends_on(ca.SX(gm_.dS_minus), self.along)
+        u["S"] = b.state("S", L0m) if need_S else None
+        u["ref_shape"] = self._needs_reference_shape()
+        if u["ref_shape"]:
+            u["th_h"] = b.state("theta_ref", 1.0)
+            b.state("x_ref", L0m), b.state("y_ref", L0m)
+        u["u2"] = b.algebraic("u2", 1.0 / L0m)
+        u["stretch_unknown"] = not any(self.inext.values())
+        u["alpha"] = b.algebraic("alpha", 1.0, lb=1e-8) if u["stretch_unknown"] else ca.SX(1.0)
+        am, ap, um2, up2 = planar_substrains(u["alpha"], u["u2"], v["g"], v["g_minus"], v["a"], v["beta"])
+        N3 = u["nx"] * ca.cos(u["th"]) + u["ny"] * ca.sin(u["th"])
+        n3m, n3p, m2m, m2p = substresses(self._laws, self.inext, am, ap, um2, up2, N3)
+        N3_law, M2_law = planar_resultants(n3m, n3p, m2m, m2p, v["a"], v["beta"])
+        u.update(am=am, ap=ap, um2=um2, up2=up2, N3=N3, n3m=n3m, n3p=n3p, m2m=m2m, m2p=m2p,
+                 N3_law=N3_law, M2_law=M2_law)
+        return u
+
+    def _balance_step(self, b, s0, v) -> dict:
+        """The distributed loads, the balance (5.9) on sigma, the arc-length map and reference
+        shape ODEs, the birod law N3, M2 and Step 2's rows."""
+        loads = self.data.get("loads") or {}
+        f, l = loads.get("force"), loads.get("moment")
+        fx, fy = (f[0].casadi(s0=s0, **self.env), f[1].casadi(s0=s0, **self.env)) if f else (0, 0)
+        lm = l.casadi(s0=s0, **self.env) if l is not None else 0
+        J = v["J"]
+        planar_balance(b, J, v["alpha"], v["u2"], v["th"], v["nx"], v["ny"], fx, fy, lm)
+        if v["S"] is not None:
+            b.ode("S", J)
+        if v["ref_shape"]:
+            reference_shape_odes(b, J, v["uhat"], v["th_h"])
+        if v["stretch_unknown"]:
+            b.equation(v["N3"] - v["N3_law"], v["k_ref"])
+        b.equation(v["m"] - v["M2_law"], v["M_s"])
+        reference_rows(b, v["uniform"], v["ref_eqs"], v["ref_scales"], v["beta_eq"], v["k_ref"])
+        return dict(f=f, l=l, fx=fx, fy=fy, lm=lm)
+
+    def _end_rows(self, b, v):
+        """S(0) = 0, the reference shape's start, and the ends (_boundary: a table per end type)."""
+        L0m = self.L0m
+        A, B_ = b.ends()
+        if v["S"] is not None:
+            b.boundary("S(0)", A["S"], L0m)
+        if v["ref_shape"]:
+            for n in ("theta_ref", "x_ref", "y_ref"):
+                b.boundary(f"{n}(0)", A[n], 1.0 if n == "theta_ref" else L0m)
+        self._sym = {k: v[k] for k in ("g", "a", "beta", "ah_m", "ah_p", "g_minus", "uhat", "J")}
+        self._boundary(b, A, B_, L0m, v["F_s"], v["M_s"])
+
+    def _declare_energy(self, b, outs, v):
+        """The total potential energy, once (birod_ocp.colloc.transcription integrates it):
+        sub-rods' elastic energy int E_dens dS (J = dS/dsigma) and the potential of the dead
+        loads, -int (f . r + l theta) dS - F . r - M theta at each loaded end (the force and
+        moment applied ON the birod; a planar dead moment is conservative: its work is M dtheta)."""
+        J = v["J"]
+        b.energy("rods", outs["energy_density"] * J)
+        b.energy("loads", -J * (v["fx"] * v["x"] + v["fy"] * v["y"] + v["lm"] * v["th"]))  # ends: _boundary
+        kin = [n for n, _ in b.x if n not in ("nx", "ny", "m")] + [n for n in ("u2", "alpha") if n in b.scales]
+        b.configuration(kin, energy_scale=v["M_s"])   # energy ~ K u^2 L ~ K / L0 = M_s
 
     def _set_scales(self, rl, a, sigma):
         """k_ref (stretch), M_s (moment ~ K u, u ~ 1/L: scales consistent in units, issue 6 item 9)
