@@ -46,61 +46,72 @@ class LineModel(Model):
 
     # -- physics -------------------------------------------------------------------------------
     def _build(self):
-        """Scales, Step 2 (reference state), Step 3 (kinematics, balance, laws), ends, outputs."""
-        d, L0m = self.data, self.L0m
+        """A short composition: the tension laws and the scale; Step 2, the reference state (4.5),
+        (4.6); Step 3, the unknowns, the balance N3' + F = 0 (3.28) and the birod law (4.4); the
+        ends; outputs; the energy functional."""
         b, s0, t, gm_ = self.begin_build()
+        v = self._reference_step(b, s0, gm_)
+        v.update(self._loaded_step(b, s0, t, v, gm_))
+        a_, b_ = b.ends()
+        if v["S"] is not None:
+            b.boundary("S(0)", a_["S"], self.L0m)
+        if v["fx"].uniform_reference:
+            b.boundary("reference (4.5)", ca.substitute(v["ref"], b.s, 0.0), v["k_ref"])
+        self._boundary(b, a_, b_, v["S"], v["dS"], v["k_ref"])
+        for name, expr in line_outputs(v, s0).items():
+            b.output(name, ca.SX(expr))
+        self._declare_energy(b, v)
+        self._dS, self._g_minus, self._g, self._law, self._S = v["dS"], v["g_minus"], v["g"], v["law"], v["S"]
+        self._uniform = v["uniform"]
+        self.effects = v["fx"]
+
+    def _reference_step(self, b, s0, gm_) -> dict:
+        """The tension laws at each rod's own s0, the force scale, uniformity, and Step 2: g^- (4.5)
+        (a constant of a uniform birod, an algebraic unknown otherwise) and dS/ds0 (4.6)."""
+        d = self.data
         g = gm_.g
         law = {"minus": None if self.inext["minus"] else tension_law(d["rods"]["minus"], s0, self.env),
                "plus": None if self.inext["plus"] else tension_law(d["rods"]["plus"], gm_.s0_plus, self.env)}
         k_ref = self.k_ref = self._force_scale(law, b.s)
         # is everything uniform along the rod? (then g^- is a single constant)
-        uniform = _uniform([g] + [v for l in law.values() if l is not None for v in vars(l).values()], self.along)
-        extensible = not any(self.inext.values())
+        uniform = _uniform([g] + [p for l in law.values() if l is not None for p in vars(l).values()], self.along)
         g_minus, ref = line_reference(b, law, g, self.inext, uniform)  # Step 2 (4.5)
-        g_plus = g * g_minus
-        dS = gm_.dS_minus / g_minus  # dS/ds0 (4.6)
-        # Step 3: the loaded birod
-        r = b.state("r", L0m)
-        N3 = b.state("N3", k_ref)
+        return dict(g=g, law=law, k_ref=k_ref, uniform=uniform, g_minus=g_minus, g_plus=g * g_minus, ref=ref,
+                    dS=gm_.dS_minus / g_minus)  # dS/ds0 (4.6)
+
+    def _loaded_step(self, b, s0, t, v, gm_) -> dict:
+        """Step 3: states r, N3 (S when dS/ds0 varies), the stretch alpha (unless a rod is
+        inextensible), the balance (3.28), the law (4.4) and the sub-rods' tensions."""
+        L0m, k_ref, law = self.L0m, v["k_ref"], v["law"]
+        extensible = not any(self.inext.values())
+        r, N3 = b.state("r", L0m), b.state("N3", k_ref)
         F = self._distributed_force(s0, t)
-        # the map S <-> S0^- (4.6) needs a state only when dS/ds0 varies along the rod
         fx = LineEffects(inextensible_minus=self.inext["minus"], inextensible_plus=self.inext["plus"],
-                         uniform_reference=extensible and uniform, nonuniform_reference=extensible and not uniform,
-                         arc_length_map=(extensible and not uniform) or ca.depends_on(ca.SX(gm_.dS_minus), self.along),
-                         stretch_unknown=extensible,
-                         distributed_force=F is not None)
-        S = b.state("S", L0m) if fx.arc_length_map else None
+                         uniform_reference=extensible and v["uniform"],
+                         nonuniform_reference=extensible and not v["uniform"],
+                         arc_length_map=(extensible and not v["uniform"]) or ca.depends_on(ca.SX(gm_.dS_minus), self.along),
+                         stretch_unknown=extensible, distributed_force=F is not None)
+        S = b.state("S", L0m) if fx.arc_length_map else None  # the map S <-> S0^- (4.6)
         alpha = b.algebraic("alpha", 1.0, lb=1e-8) if fx.stretch_unknown else ca.SX(1.0)
-        line_balance(b, L0m, alpha, dS, F, S)
+        line_balance(b, L0m, alpha, v["dS"], F, S)
         if fx.stretch_unknown:
-            b.equation(N3 - law["plus"].n3(alpha / g_plus) - law["minus"].n3(alpha / g_minus), k_ref)  # (4.4)
+            b.equation(N3 - law["plus"].n3(alpha / v["g_plus"]) - law["minus"].n3(alpha / v["g_minus"]), k_ref)  # (4.4)
         if fx.nonuniform_reference:
-            b.equation(ref, k_ref)
-        n_minus, n_plus = line_subtensions(law, self.inext, N3, alpha, g_minus, g_plus)
-        # boundary conditions
-        a_, b_ = b.ends()
-        if S is not None:
-            b.boundary("S(0)", a_["S"], L0m)
-        if fx.uniform_reference:
-            b.boundary("reference (4.5)", ca.substitute(ref, b.s, 0.0), k_ref)
-        self._boundary(b, a_, b_, S, dS, k_ref)
-        for name, expr in (("s0", s0), ("alpha", alpha), ("alpha_minus", alpha / g_minus),
-                           ("alpha_plus", alpha / g_plus), ("n3_minus", n_minus), ("n3_plus", n_plus),
-                           ("N3", N3), ("r", r), ("g", g), ("g_minus", g_minus), ("g_plus", g_plus),
-                           ("dS_ds0", dS), ("S", S if S is not None else s0 * dS)):
-            b.output(name, ca.SX(expr))
-        # the total potential energy, once: the sub-rods' elastic energy per unit S, g^-+ W^-+(alpha
-        # / g^-+) (dE/dalpha = n3^- + n3^+ = N3 (4.4)), over dS = L0- dS/ds0 dsigma, and the dead
-        # loads' potential -int F r dS (- P r at each end with a force: beside its boundary row)
-        W = sum(gk * tension_energy(law[k], alpha / gk) for k, gk in (("minus", g_minus), ("plus", g_plus))
+            b.equation(v["ref"], k_ref)
+        n_minus, n_plus = line_subtensions(law, self.inext, N3, alpha, v["g_minus"], v["g_plus"])
+        return dict(r=r, N3=N3, F=F, fx=fx, S=S, alpha=alpha, n_minus=n_minus, n_plus=n_plus)
+
+    def _declare_energy(self, b, v):
+        """The total potential energy, once: the sub-rods' elastic energy per unit S, g^-+ W^-+(alpha
+        / g^-+) (dE/dalpha = n3^- + n3^+ = N3 (4.4)), over dS = L0- dS/ds0 dsigma, and the dead
+        loads' potential -int F r dS (- P r at each end with a force: beside its boundary row)."""
+        L0m, law, alpha, dS, F = self.L0m, v["law"], v["alpha"], v["dS"], v["F"]
+        W = sum(gk * tension_energy(law[k], alpha / gk) for k, gk in (("minus", v["g_minus"]), ("plus", v["g_plus"]))
                 if law[k] is not None)
         b.energy("rods", L0m * dS * W)
-        b.energy("loads", -L0m * dS * F * r if F is not None else ca.SX(0))
-        b.configuration([n for n, _ in b.x if n != "N3"] + (["alpha"] if fx.stretch_unknown else []),
-                        energy_scale=k_ref * L0m)   # energy ~ k alpha^2 L
-        self._dS, self._g_minus, self._g, self._law, self._S = dS, g_minus, g, law, S
-        self._uniform = uniform
-        self.effects = fx
+        b.energy("loads", -L0m * dS * F * v["r"] if F is not None else ca.SX(0))
+        b.configuration([n for n, _ in b.x if n != "N3"] + (["alpha"] if v["fx"].stretch_unknown else []),
+                        energy_scale=v["k_ref"] * L0m)   # energy ~ k alpha^2 L
 
     def _boundary(self, b, a_, b_, S, dS, k_ref):
         """One condition per end, by end type: a force (N3 = +-P, applied ON the birod) or a
@@ -216,6 +227,15 @@ class LineModel(Model):
 
 
 # -- the paper's steps as functions (symbols in, symbols out; `b` declares unknowns) ---------------
+def line_outputs(v: dict, s0) -> dict:
+    """Named outputs: stretches and tensions of the birod and both sub-rods, position, growth
+    ratios, dS/ds0 and the reference arc length S."""
+    alpha, g_minus, g_plus, dS, S = v["alpha"], v["g_minus"], v["g_plus"], v["dS"], v["S"]
+    return {"s0": s0, "alpha": alpha, "alpha_minus": alpha / g_minus, "alpha_plus": alpha / g_plus,
+            "n3_minus": v["n_minus"], "n3_plus": v["n_plus"], "N3": v["N3"], "r": v["r"], "g": v["g"],
+            "g_minus": g_minus, "g_plus": g_plus, "dS_ds0": dS, "S": S if S is not None else s0 * dS}
+
+
 def _uniform(props, sigma) -> bool:
     """Does nothing of `props` (expressions) vary along the rod?"""
     return not ca.depends_on(ca.vertcat(*[ca.SX(v) for v in props]), sigma)
