@@ -28,6 +28,7 @@ from __future__ import annotations
 import numpy as np
 
 from .expr import Expr, nominal
+from .result import physically_inconsistent
 from .models.base import sample_outputs
 
 __all__ = ["force_balance", "moment_balance_2d", "moment_balance_3d", "check_balance", "finite_record",
@@ -283,13 +284,13 @@ def physical_check(model, res, adapter=None):
                          "error_estimate": res.error_estimate, "summary": res.summary,
                          "parameters": res.parameters})
     if bad is not None:
-        return res.replace(status="non_finite", success=False, message=res.message + (
-            f" But {bad} is not a finite number (overflow: a value beyond double precision's "
+        return physically_inconsistent(res, "non_finite", (
+            f"But {bad} is not a finite number (overflow: a value beyond double precision's "
             "range): not trusted. Check the scene's magnitudes (units)."))
     try:
         verdict = check_balance(model, res, adapter)
     except Exception as exc:  # the check must never hide a result; say it could not run
         verdict = ("unbalanced", f"The balance check could not evaluate the solution ({exc}).")
     if verdict is not None:
-        return res.replace(status=verdict[0], success=False, message=res.message + " " + verdict[1])
+        return physically_inconsistent(res, *verdict)  # result.py decides: one status authority
     return res

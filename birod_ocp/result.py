@@ -86,6 +86,19 @@ def classify(ipopt_status: str, max_residual: float, tolerance: float, inequalit
     return "success", f"{message} Max residual {max_residual:.2e}{checks} <= tolerance {tolerance:.1e}.", True
 
 
+# the physical-consistency stage of the authority (balance.py: finite numbers, stresses balancing
+# the loads): a converged solve whose answer fails it is not a success
+PHYSICAL_STATUSES = ("non_finite", "unbalanced", "ill_conditioned")
+
+
+def physically_inconsistent(res: "SolveResult", status: str, why: str) -> "SolveResult":
+    """The verdict on a converged result whose numbers fail the physical-consistency check (a new
+    result): `status` one of PHYSICAL_STATUSES, `why` the check's explanation and remedy."""
+    if status not in PHYSICAL_STATUSES:
+        raise ValueError(f"unknown physical-consistency status {status!r}")
+    return res.replace(status=status, success=False, message=f"{res.message} {why}")
+
+
 def target_not_reached(res: "SolveResult", intervals: int, achieved: float, target: float) -> "SolveResult":
     """The verdict of a mesh refinement that stopped above its target error (a new result)."""
     return res.replace(success=False, status="target_not_reached", message=(
