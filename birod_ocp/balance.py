@@ -194,6 +194,10 @@ def spatial_balance(model, res):
         elif not E.holds_position(bc):
             Fv = _val(bc.get("force") or [0.0, 0.0, 0.0], t)
             checks.append((f"{end} force", N_e - sgn * Fv, float(np.abs(Fv).max())))
+        fr = bc.get("frame") or {}
+        if fr.get("hinge") is not None:  # moment-free about the hinge's axis only
+            ax = E.hinge_axis_in_space(fr, _val(fr["twist"], t))
+            checks.append((f"{end} hinge moment", np.array([A_e @ ax]), 0.0))
         if not E.holds_frame(bc):
             Mv = _val(bc.get("moment") if bc.get("moment") is not None else [0.0, 0.0, 0.0], t)
             axis = getattr(model, "gauge_axis", None)

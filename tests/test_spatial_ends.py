@@ -270,3 +270,30 @@ def test_closed_spatial_ring_refuses_loads_and_auto():
         with pytest.raises(SceneError) as info:
             load_scene_text(_ring_text(SPATIAL, bd) + extra)
         assert info.value.keypath == key
+
+
+@pytest.mark.parametrize("hinged", ["end", "start"])
+def test_a_hinge_about_the_plane_normal_is_the_planar_pin(hinged):
+    """A hinge whose axis is the normal of the plane of bending (the frame's d3 x d1 = [0, 1, 0] in
+    its own coordinates) lets that end turn in the plane only: with a pin at the other end, the
+    planar pinned-pinned birod (an independent model) at the mesh points to 1e-9; the NLP has
+    exactly the hinge's rows (2 frame rows and a moment row, + the quaternion's norm at the start)."""
+    pp, pr = solved(PLANAR.format(start="pinned", end="{position: [1.2, 0.6]}"))
+    hinge = "{position: [0.6, 0.0, 1.2], hinge: [0, 1, 0]}" if hinged == "end" else None
+    spatial = SPATIAL.format(start="pinned", end=hinge) if hinged == "end" else \
+        SPATIAL.format(start="{position: [0, 0, 0], hinge: [0, 1, 0]}", end="{position: [0.6, 0.0, 1.2]}")
+    rows = [f"{hinged}.hinge.t1", f"{hinged}.hinge.t2", f"{hinged}.hinge.moment"]
+    sp, sr = solved(spatial)
+    names = sp.model.B.r_names
+    assert all(r in names for r in rows) and sp.bvp.is_square and "rotation_gauge" not in names
+    dp, ds = pp.samples(pr, 21), sp.samples(sr, 21)
+    assert np.abs(ds["theta"]).max() < 1e-12 and np.abs(ds["y_minus"]).max() < 1e-12
+    for kp, ks in (("x_minus", "z_minus"), ("y_minus", "x_minus"), ("nx", "Nz"), ("ny", "Nx"), ("m", "Ay")):
+        assert np.allclose(dp[kp], ds[ks], rtol=1e-9, atol=1e-9 * max(np.abs(dp[kp]).max(), 1e-3)), (kp, ks)
+
+
+def test_a_zero_hinge_axis_is_a_located_error():
+    from birod_ocp.errors import SceneError
+
+    with pytest.raises(SceneError, match=r"boundary\.end\.hinge.*nonzero axis"):
+        load_scene_text(SPATIAL.format(start="clamped", end="{position: [0.6, 0.0, 1.2], hinge: [0, 0, 0]}"))

@@ -87,6 +87,22 @@ class SpatialModel(Model):
         self.effects = self._effects(u.rigid, ld)
         self._scales_ = (self.L0m, F_s, M_s)
 
+    def _hinge(self, b, end, X, q, bc, sgn, M_s):
+        """A hinged end (models/spatial_ends.py): the frame held but for the rotation about the axis
+        n: vec(conj(q_t) (x) q) . t1 = . t2 = 0 (+ the norm's row at the start), and no moment about
+        the axis R(q_t) n."""
+        fr = bc["frame"]
+        qt = E.frame_quaternion(fr, self.val(fr["twist"]))
+        n_, t1, t2 = E.hinge_axes(fr["hinge"])
+        res = E.frame_residual(q, qt)
+        b.boundary(f"{end}.hinge.t1", ca.dot(res, ca.DM(t1)), 1.0)
+        b.boundary(f"{end}.hinge.t2", ca.dot(res, ca.DM(t2)), 1.0)
+        if end == "start":
+            b.boundary("start.frame.norm", ca.dot(q, q) - 1, 1.0)
+        w, v, n = qt[0], qt[1:4], ca.DM(n_)
+        axis = n + 2 * w * ca.cross(v, n) + 2 * ca.cross(v, ca.cross(v, n))  # R(q_t) n (twist: a parameter too)
+        b.boundary(f"{end}.hinge.moment", ca.dot(X_vec(X, "A"), axis), M_s)  # moment-free about the axis
+
     def _rod_data(self, b, s0, gm_) -> SimpleNamespace:
         """Each sub-rod's polar angle (and its rate), tension law, stiffnesses (EI1, EI2, muJ) and
         intrinsic Darboux vector, each in its rod's own s0; the distance a."""
@@ -243,7 +259,9 @@ class SpatialModel(Model):
                 F = ca.vertcat(*self.val(bc.get("force") or [0.0, 0.0, 0.0]))
                 vec("N", sgn * F, F_s, "force")
                 b.energy_terminal("loads", -sum(F[i] * X[f"r{n}"] for i, n in enumerate("xyz")))  # -F . r
-            if E.holds_frame(bc) or gauge:
+            if (E.holds_frame(bc) and (bc.get("frame") or {}).get("hinge") is not None) and not gauge:
+                self._hinge(b, end, X, q, bc, sgn, M_s)
+            elif E.holds_frame(bc) or gauge:
                 fr = bc.get("frame")
                 qt = E.frame_quaternion(fr, self.val(fr["twist"]) if fr else 0.0)
                 if end == "start":

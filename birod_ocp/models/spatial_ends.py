@@ -11,6 +11,10 @@ about its own tangent. The quaternion of E^- is a unit quaternion only up to sig
 conserved by q' = q (x) (0, u)/2, so a held frame is 3 rows, not 4:
     vec(conj(q_t) (x) q) = 0          (zero for q = +q_t and q = -q_t, the same frame)
 except at the start, where the 4 rows q(0) = q_t also fix the norm (the norm's own row otherwise).
+A hinge (`hinge: n`, in the frame's own coordinates) leaves the rotation q = q_t (x) (cos phi/2,
+sin phi/2 n) free: vec(conj(q_t) (x) q) is parallel to n, so 2 rows (its components along t1, t2
+orthogonal to n), plus the norm's row at the start, and the end is moment-free about the axis
+R(q_t) n (1 row A . R(q_t) n = sign M_n with M_n = 0): the same count as a held frame.
 
 Rigid motions. The 6 rigid motions of an unloaded birod are fixed by a held position (translations)
 and a held frame (rotations). Without a held frame, two held positions leave the rotation about the
@@ -29,7 +33,7 @@ import numpy as np
 from ..expr import nominal
 
 __all__ = ["holds_position", "holds_frame", "frame_quaternion", "qmul", "qconj", "frame_residual",
-           "rotation_gauge", "frame_rotation", "slerp_guess"]
+           "rotation_gauge", "frame_rotation", "slerp_guess", "hinge_axes", "hinge_axis_in_space"]
 
 
 def holds_position(bc) -> bool:
@@ -106,6 +110,23 @@ def frame_quaternion(frame, twist):
 def frame_residual(q, q_target):
     """The 3 rows of a held frame: vec(conj(q_t) (x) q), zero exactly for q = +-q_t."""
     return qmul(qconj(q_target), q)[1:4]
+
+
+def hinge_axes(n):
+    """(n, t1, t2): the unit hinge axis and two unit vectors completing it (numbers)."""
+    n = np.asarray(nominal(n), float)
+    n = n / np.linalg.norm(n)
+    t1 = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+    t1 /= np.linalg.norm(t1)
+    return n, t1, np.cross(n, t1)
+
+
+def hinge_axis_in_space(frame, twist=0.0) -> np.ndarray:
+    """R(q_t) n: the hinge axis in space, for a numeric twist."""
+    q = np.array(frame_quaternion(frame, float(twist)), float).ravel()
+    n = hinge_axes(frame["hinge"])[0]
+    w, v = q[0], q[1:]
+    return n + 2 * w * np.cross(v, n) + 2 * np.cross(v, np.cross(v, n))
 
 
 def rotation_gauge(ends, has_loads: bool):

@@ -59,7 +59,7 @@ def _nullable(check):
     return inner
 
 
-FRAME_KEYS = ("rotation", "tangent", "chord", "twist")  # a held frame (SchemaRules.end_frame)
+FRAME_KEYS = ("rotation", "tangent", "chord", "twist", "hinge")  # a held frame (SchemaRules.end_frame)
 
 
 def _end_spec(rules) -> Spec:
@@ -80,6 +80,9 @@ def _end_spec(rules) -> Spec:
         fields["tangent"] = Field(vector(num, 3, "numbers"))
         fields["chord"] = Field(vector(num, 3, "numbers"))
         fields["twist"] = Field(num, doc="rotation of the frame about its tangent (radians)")
+        fields["hinge"] = Field(vector(number(), 3, "numbers"),
+                                doc="a hinge: the frame held but free to turn about this axis (in the frame's "
+                                    "own coordinates: [0, 1, 0] is d3 x d1), moment-free about it")
         fields["slide"] = Field(lambda c, v, k: check_mapping(c, v, k, SLIDE),
                                 doc="the position is free along 'axis', where 'force' is applied")
         exclusive += [("rotation", "tangent"), ("rotation", "chord")] + [(k, "moment") for k in FRAME_KEYS]
@@ -118,8 +121,11 @@ def _frame(ctx: Ctx, end: dict, value: dict, keypath: str) -> dict:
         if abs(vecs["tangent"] @ vecs["chord"]) > 1e-9:
             ctx.fail(join_keypath(keypath, "chord"), "a chord orthogonal to the tangent (|cos| <= 1e-9)",
                      f"{end['chord']} at cos = {vecs['tangent'] @ vecs['chord']:.3g} to the tangent")
+    hinge = end.get("hinge")
+    if hinge is not None and not np.linalg.norm(np.asarray(nominal(hinge), float)) > 0:
+        ctx.fail(join_keypath(keypath, "hinge"), "a nonzero axis", hinge)
     return {"rotation": end["rotation"], "tangent": end["tangent"], "chord": end["chord"],
-            "twist": end["twist"] if end["twist"] is not None else 0.0}
+            "twist": end["twist"] if end["twist"] is not None else 0.0, "hinge": hinge}
 
 
 def check_end(ctx: Ctx, value, keypath: str) -> dict:
