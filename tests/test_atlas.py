@@ -319,3 +319,14 @@ def test_example_open_biring_atlas_flat_birings(tmp_path):
     for r in res.rows:  # negative exactly between the two flat birings (Fig. 9B), at every point
         lo, hi = ex.flat_closed_form(r["attachment.distance"])
         assert (r[UHAT2] < 0) == (lo < r["Ep"] < hi)
+
+
+def test_stability_index_only_when_asked(scene, serial):
+    """Default: no stability column (the points are solved with solve.stability off: it about
+    doubled a point's cost); stability: true adds the index and lowest eigenvalue per row, the
+    same equilibria (a clamped open biring: stable, index 0)."""
+    assert not any(k.startswith("stability.") for k in serial.columns)
+    withst = run_atlas(scene, grid=GRID, quantities=Q + ["stability.index", "stability.lowest_eigenvalue"],
+                       stability=True)
+    assert all(r["stability.index"] == 0 and r["stability.lowest_eigenvalue"] > 0 for r in withst.rows)
+    assert [r[UHAT2] for r in withst.rows] == pytest.approx([r[UHAT2] for r in serial.rows], rel=SAME_POINT_RTOL)

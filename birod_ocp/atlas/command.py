@@ -20,7 +20,7 @@ __all__ = ["cmd_atlas", "add_parser"]
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 FLAGS = {"grid": "--grid", "sample": "--sample", "seed": "--seed", "quantities": "--quantities",
          "chain": "--no-chain", "time_limit": "--time-limit", "workers": "--workers", "dask": "--dask",
-         "start_method": "--start-method", "branches": "--branches"}
+         "start_method": "--start-method", "branches": "--branches", "stability": "--stability"}
 
 
 def add_parser(sub):
@@ -45,6 +45,9 @@ def add_parser(sub):
     at.add_argument("--time-limit", dest="time_limit", type=float, metavar="S", help="seconds per point")
     at.add_argument("--branches", choices=("one", "all"),
                     help="one: a row per point; all: a row per enumerated branch (models that enumerate them)")
+    at.add_argument("--stability", action="store_true", default=None,
+                    help="a stability index (and lowest eigenvalue) per row; off by default: it about doubles "
+                         "a point's cost")
     at.add_argument("--out", help="output directory (default: atlas.out in the scene, else ./birod-atlas)")
     at.add_argument("--resume", action="store_true", help="skip the points already in --out")
     at.add_argument("--retry-failed", dest="retry_failed", action="store_true",

@@ -12,6 +12,7 @@
       dask: local              # or a scheduler address tcp://host:8786 (instead of workers)
       start_method: spawn      # spawn | forkserver (local processes)
       branches: one            # one | all (every unloaded branch, models that can enumerate them)
+      stability: false         # true: a stability index per row (solve.stability on; about 2x the cost)
       out: atlas-out           # output directory (CLI: --out wins)
 
 Keys are any numeric scene values: NLP parameters (named symbols, `growth.time` = `t`, the
@@ -34,7 +35,7 @@ from ..errors import describe
 __all__ = ["Axis", "Sample", "AtlasSpec", "KEYS", "parse_spec", "parse_axis", "parse_sample"]
 
 KEYS = ("grid", "sample", "seed", "quantities", "chain", "time_limit", "workers", "dask", "start_method",
-        "branches", "out")
+        "branches", "stability", "out")
 START_METHODS = ("spawn", "forkserver")
 _KEY = r"[A-Za-z_][\w.\[\]]*"
 
@@ -82,6 +83,7 @@ class AtlasSpec:
     start_method: str = "spawn"
     branches: str = "one"
     out: str | None = None
+    stability: bool = False   # a stability index per row (solve.stability: on for the points)
 
     @property
     def keys(self) -> tuple:
@@ -235,6 +237,10 @@ def parse_spec(block: dict, fail) -> AtlasSpec:
     out = block.get("out")
     if out is not None and (not isinstance(out, str) or not out.strip()):
         fail("out", "an output directory", describe(out))
+    stab = block.get("stability", False)
+    if not isinstance(stab, bool):
+        fail("stability", "true or false (a stability index per row)", describe(stab))
     return AtlasSpec(axes=axes, sample=sample, seed=seed, quantities=tuple(q) if q else None, chain=chain,
                      time_limit=None if tl is None else float(tl), workers=workers,
-                     dask=dask.strip() if dask else None, start_method=sm, branches=br, out=out)
+                     dask=dask.strip() if dask else None, start_method=sm, branches=br, out=out,
+                     stability=stab)
