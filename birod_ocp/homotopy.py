@@ -31,8 +31,9 @@ import time
 import numpy as np
 
 from .expr import Expr, constant, parameter
+from .sweep.path import ParameterPath, warm_guess
 
-__all__ = ["homotopy_scene", "solve_by_homotopy", "solve_by_load_continuation", "guess_from", "LAMBDA"]
+__all__ = ["homotopy_scene", "solve_by_homotopy", "solve_by_load_continuation", "LAMBDA"]
 log = logging.getLogger(__name__)
 
 MODULI = ("stretch", "bend", "bend2", "twist")
@@ -116,44 +117,18 @@ def homotopy_scene(scene):
     return dataclasses.replace(scene, _data=data), phases
 
 
-# ----------------------------------------------------------------------------- guesses
-def guess_from(res, bvp, default):
-    """A Guess for `bvp` from a solved result's trajectory (physical values), unknowns matched
-    by name; unknowns the result does not have come from `default`."""
-    from .colloc.bvp import Guess
-
-    tr = res.trajectory
-
-    def rows(names_from, values, names_to, spec):
-        def fn(s):
-            v, d = values(s), Guess.sample(spec, s, len(names_to))
-            out = [v[names_from.index(n)] if n in names_from else d[i] for i, n in enumerate(names_to)]
-            return np.vstack(out) if out else np.zeros((0, np.size(s)))
-        return fn
-
-    dw = np.broadcast_to(np.asarray(default.w, float), (bvp.nw,)) if bvp.nw else np.zeros(0)
-    w = np.array([tr.w[tr.w_names.index(n)] if n in tr.w_names else dw[i] for i, n in enumerate(bvp.w_names)])
-    return Guess(x=rows(tr.x_names, tr.x, bvp.x_names, default.x), z=rows(tr.z_names, tr.z, bvp.z_names, default.z),
-                 w=w)
-
-
 # ----------------------------------------------------------------------------- the walk
 class _Stop(Exception):
     pass
 
 
-class _LambdaPath:
-    """One homotopy parameter as the continuation parameter of the homotopy NLP (the interface of
-    sweep.path.ParameterPath), the other parameters held; every solve is recorded and counted."""
-
-    rebuilds = False
+class _LambdaPath(ParameterPath):
+    """One homotopy parameter as the continuation parameter of the homotopy NLP (a ParameterPath
+    whose other parameters are held); every solve is the walk's, recorded and counted."""
 
     def __init__(self, walk, phase: str, held: dict):
+        super().__init__(walk.hprob, LAMBDA[phase])
         self.walk, self.phase, self.held = walk, phase, held
-        self.problem = walk.hprob
-        self.name = self.label = LAMBDA[phase]
-        self.index = list(self.problem.parameter_names).index(self.name)
-        self.tr = self.problem.solver.tr
 
     def p_vector(self, lam: float) -> np.ndarray:
         return self.problem.parameters({**self.held, self.name: float(lam)})
@@ -162,13 +137,6 @@ class _LambdaPath:
         lam_k = float(lam) if self.phase == "stiffness" else self.held.get(LAMBDA["stiffness"], 1.0)
         lam_f = float(lam) if self.phase == "loads" else self.held.get(LAMBDA["loads"], 1.0)
         return self.walk.solve(lam_k, lam_f, self.p_vector(lam), guess), self.problem
-
-    def jacobians(self, x, lam: float):
-        GV, GP = self.tr.equality_jacobian()(x, self.p_vector(lam))
-        return GV, np.array(GP.full(), float)[:, self.index]
-
-    def clip(self, x):
-        return np.clip(x, self.tr.lbx, self.tr.ubx)
 
 
 class _Walk:
@@ -276,8 +244,6 @@ def _reached(res, rec, how: str):
 
 def _run(problem, p, h_loads: float = 1.0):
     """(result of the real problem, record), or (None, record) when the continuation failed."""
-    from .sweep.path import warm_guess
-
     t0 = time.perf_counter()
     walk = _Walk(problem, p)
     rec = walk.record

@@ -241,9 +241,9 @@ class Solver:
         V, lam_x, lam_g = (np.asarray(a, float).ravel() for a in (V, lam_x, lam_g))
         c = np.array(self._check_functions()(V, p, lam_g)[0]).ravel()
         lam_g = lam_g.copy()
-        lam_g[tr.ng_eq:] = _active_multipliers(c, tr.lbg[tr.ng_eq:], tr.ubg[tr.ng_eq:], lam_g[tr.ng_eq:],
+        lam_g[tr.ng_eq:] = active_multipliers(c, tr.lbg[tr.ng_eq:], tr.ubg[tr.ng_eq:], lam_g[tr.ng_eq:],
                                                np.sqrt(self.tolerance))
-        lam_x = _active_multipliers(V, tr.lbx, tr.ubx, lam_x, np.sqrt(self.tolerance))
+        lam_x = active_multipliers(V, tr.lbx, tr.ubx, lam_x, np.sqrt(self.tolerance))
         _, gf, jtl = (np.array(v).ravel() for v in self._check_functions()(V, p, lam_g))
         return relative_kkt(gf, jtl, lam_x)
 
@@ -298,10 +298,6 @@ def relative_kkt(gf, jtl, lam_x, floor: float = 0.0) -> float:
 
 
 def active_multipliers(v, lb, ub, lam, rtol):
-    return _active_multipliers(v, lb, ub, lam, rtol)
-
-
-def _active_multipliers(v, lb, ub, lam, rtol):
     """lam (n,) with what an inactive bound or a wrong sign does not allow set to 0: at an active
     upper bound lam >= 0, at an active lower bound lam <= 0 (lb == ub: an equality, any sign)."""
     with np.errstate(invalid="ignore"):

@@ -192,8 +192,6 @@ class DesignNLP:
 
     # -- one local optimisation ---------------------------------------------------------------
     def run(self, vals) -> DesignRun:
-        from ..sweep.path import warm_guess
-
         start = self.p_of(vals)
         fwd = self.problem.solve(p=start)
         if not fwd.success:
@@ -219,9 +217,8 @@ class DesignNLP:
                 run.status, run.success = "verification_failed", False
                 run.message = ("The forward solve at the designed values did not reproduce the design "
                                f"({run.verification['why']}). Try a finer mesh or a tighter solve.tolerance.")
-            elif self.problem.scene.data["solve"].get("stability", "off") == "on":
-                run.forward = self.problem.assess_stability(run.forward)  # is the design a stable birod?
-                run.stability = run.forward.stability
+            else:
+                run.stability = run.forward.stability  # assessed by Problem.finish (solve.stability: on)
                 if (run.stability or {}).get("index"):
                     run.message += (f" The designed equilibrium is UNSTABLE (index {run.stability['index']}): a "
                                     "real birod would leave it; constrain the design or choose another optimum.")

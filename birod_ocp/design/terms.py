@@ -192,7 +192,7 @@ def build_terms(spec, sampler, V, P, q_scaled, q_start, centrelines: dict, L0m: 
             keep = [i for i, n in enumerate(names) if which == "total" or n in ("rods", "glue")]
             J = sum(E[i] for i in keep) / float(sampler.bvp.energy_scale)
         elif kind == "growth":
-            grown = [v for n, v in (values or {}).items() if n.startswith("d_growth_") or n.startswith("growth.")]
+            grown = list((values or {}).values())  # the designed growth stretches (DesignNLP)
             if not grown:
                 fail(f"{at}.term", "a design with growth variables (growth.<rod>.stretch | thermal)", repr(kind))
             J = sum((v - 1) ** 2 for v in grown) / len(grown)

@@ -86,10 +86,6 @@ class SweepSpec:
 
 def as_number(v):
     """A finite float from a number or a numeric string, else None (bools are not numbers)."""
-    return _num(v)
-
-
-def _num(v):
     if isinstance(v, bool):
         return None
     if isinstance(v, (int, float)) and math.isfinite(v):
@@ -124,11 +120,11 @@ def parse_spec(block: dict, fail, default_start=None) -> SweepSpec:
     over = over.strip()
     if "to" not in block:
         fail("to", "the final parameter value (sweep.to in the scene, --to, or stop=)", "no 'to'")
-    stop = _num(block["to"])
+    stop = as_number(block["to"])
     if stop is None:
         fail("to", "a number", describe(block["to"]))
     if "from" in block:
-        start = _num(block["from"])
+        start = as_number(block["from"])
         if start is None:
             fail("from", "a number", describe(block["from"]))
     else:
@@ -148,7 +144,7 @@ def parse_spec(block: dict, fail, default_start=None) -> SweepSpec:
         fail("milestones", "a list of numbers", describe(miles))
     ms = []
     for i, v in enumerate(miles):
-        x = _num(v)
+        x = as_number(v)
         if x is None or not lo <= x <= hi:
             fail(f"milestones[{i}]", f"a number in [{lo:g}, {hi:g}] (between 'from' and 'to')", describe(v))
         ms.append(x)
@@ -162,7 +158,7 @@ def parse_spec(block: dict, fail, default_start=None) -> SweepSpec:
     steps_ = {}
     for key in ("max_step", "min_step"):
         if key in block:
-            x = _num(block[key])
+            x = as_number(block[key])
             if x is None or x <= 0:
                 fail(key, "a number > 0", describe(block[key]))
             steps_[key] = x
