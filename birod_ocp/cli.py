@@ -21,13 +21,17 @@ FORMATS = ("npz", "csv", "vtk")  # post/export.py FORMATS: every export is cheap
 
 def cmd_validate(args) -> int:
     """The schema and the model's scene checks (at load), then the checks that need the built
-    model (ModelSpec.built_checks): exactly what `birod solve` accepts."""
+    model (ModelSpec.built_checks): exactly what `birod solve` accepts; a design: block's own
+    keys too (design/spec.py; its terms' quantities are checked by `birod design`)."""
+    from .design.spec import parse_design
     from .models import registry
 
     scenes = _load(args)
     for sc in scenes:
         spec = registry.spec(sc.model)
         spec.check_built(sc, spec.model(sc))
+        if sc.data.get("design"):
+            parse_design(sc)
         print(f"{sc.source}: scene {sc.name!r} (model {sc.model}) is valid")
     return EXIT_OK
 

@@ -284,3 +284,11 @@ def test_linear_profile_recovers_the_growth_that_made_a_shape():
     doc = yaml.safe_load(again.designed_yaml())
     re_solved = Problem(load_scene_text(yaml.safe_dump(doc))[0]).solve()
     assert np.abs(np.asarray(re_solved.summary["end_position"]) - np.asarray(pts[-1])).max() < 1e-8
+
+
+def test_validate_checks_the_design_block(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text((CFG / "design-bimetal-curvature.yaml").read_text().replace("upper: 1000.0", "upper: -1.0"))
+    assert main(["validate", str(bad)]) == 2
+    assert "design.variables.growth.time.upper" in capsys.readouterr().err
+    assert main(["validate", str(CFG / "design-bimetal-curvature.yaml")]) == 0
