@@ -186,9 +186,13 @@ def test_design_examples_run(tmp_path):
 def test_seeded_multistart_and_lbfgs():
     """One given start plus 5 seeded log-uniform ones find both flat birings; L-BFGS reaches the
     same bimetal optimum as the exact Hessian (both to the design's ~1e-10)."""
-    res = design(scene("design-open-biring-flat", "design.variables.Eplus.start=1.0", "design.starts=6"))
+    sc = scene("design-open-biring-flat", "design.variables.Eplus.start=1.0", "design.starts=6")
+    res = design(sc)
     assert res.success and len(res.runs) == 6
-    assert sorted(r.values["Eplus"] for r in res.optima) == pytest.approx([0.0797741886, 15.4757814], rel=1e-8)
+    prob = Problem(sc)  # the roots by brentq on forward solves, as in test_open_biring_flat_both_roots
+    ref = [np.exp(brentq(lambda lg: uhat2(prob, {"Eplus": np.exp(lg)}), np.log(a), np.log(b), xtol=1e-13))
+           for a, b in ((0.03, 0.3), (3.0, 50.0))]
+    assert sorted(r.values["Eplus"] for r in res.optima) == pytest.approx(ref, rel=ROOT_RTOL)
     exact = design(scene("design-bimetal-curvature"))
     lbfgs = design(scene("design-bimetal-curvature", "design.hessian=lbfgs"))
     assert lbfgs.success and lbfgs.values["t"] == pytest.approx(exact.values["t"], rel=1e-8)
