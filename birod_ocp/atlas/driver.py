@@ -15,7 +15,7 @@ import hashlib
 import json
 import logging
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -170,6 +170,44 @@ class Atlas:
                                   "parameters": list(plan.param_keys), "rebuild": list(plan.rebuild_keys),
                                   "provenance": meta, "finished": True, "stats": stats})
         return AtlasResult(rows, cols, store.dir, stats)
+
+    def evaluate(self, points: list, engine=None) -> list:
+        """Solve extra points of this atlas -- [{key: value} over the atlas' keys, ...] -- with its
+        job (the same worker task, NLP and row format as the table's points), each from a cold
+        start, none recorded in the output directory: [[row, ...] per point] (a row per branch
+        with branches: all). For refinements such as bisection (refine.py); `engine` (started
+        with this atlas' job) lets a caller keep one engine across calls, else a serial one is
+        used, which keeps its built NLPs between calls in this process (worker._CACHE)."""
+        from .plan import Point, point_id
+
+        keys = self.plan.keys
+        tasks = []
+        for i, vals in enumerate(points):
+            if set(vals) != set(keys):
+                raise ValueError(f"evaluate: points need the atlas keys {list(keys)}, got {sorted(vals)}")
+            values = tuple((k, float(vals[k])) for k in keys)
+            group = tuple(float(vals[k]) for k in self.plan.rebuild_keys)
+            pt = Point(i, point_id(values), values, group)
+            tasks.append((pt, Task(i, values, group, None, self.spec.time_limit)))
+        own = engine is None
+        if own:
+            engine = make_engine(replace(self.spec, workers=0, dask=None))
+            engine.start(self.job)
+        out = {}
+        try:
+            pending = list(tasks)
+            inflight = 0
+            while pending or inflight:
+                while pending and inflight < engine.slots:
+                    engine.submit(pending.pop(0)[1])
+                    inflight += 1
+                for o in engine.wait(timeout=0.5):
+                    out[o["index"]] = o
+                    inflight -= 1
+        finally:
+            if own:
+                engine.close()
+        return [[self._row(pt, r) for r in out[pt.index]["rows"]] for pt, _ in tasks]
 
     @staticmethod
     def _row(point, r) -> dict:

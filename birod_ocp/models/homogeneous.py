@@ -105,11 +105,39 @@ def _extrema(Lf, lo=-np.pi + 1e-3, hi=np.pi - 1e-3, n=2001):
             roots.append(th[i])
         elif d[i] * d[i + 1] < 0:
             roots.append(bracketed_root(f, th[i], th[i + 1], xtol=1e-14))
+    roots = sorted(set(roots) | set(_hidden_pairs(Lf, f, th, d, roots)))
     out = []
     for r in roots:
         Lthth = float(Lf(r, 0.0)[3])
         out.append((r, "min" if Lthth < 0 else "max"))  # V = -L: V'' = -L_thth
     return out
+
+
+def _hidden_pairs(Lf, f, th, d, roots) -> list:
+    """Extrema that leave no sign change of L_theta on the grid: next to a pitchfork (the helices
+    born at theta = 0 on the hill/M boundary (7.8)-(7.9)) a pair lies closer to a found root r
+    than the grid spacing. Beside a simple root, L_theta has the sign of L_thth(r) (theta - r);
+    where the neighbouring grid value has the other sign, L_theta changes sign again in between,
+    and that root is located (its mirror on the other side alike). Without this the count of
+    extrema changed about A h^2 / 2 ~ 5e-6 A (h the grid spacing) away from V''(0) = 0."""
+    extra = []
+    for r in roots:
+        c = float(Lf(r, 0.0)[3])
+        if c == 0:
+            continue
+        for side in (1, -1):
+            j = np.searchsorted(th, r, side="right") if side > 0 else np.searchsorted(th, r, side="left") - 1
+            if not 0 <= j < th.size or d[j] == 0 or np.sign(d[j]) == np.sign(c) * side:
+                continue
+            gap = abs(th[j] - r)
+            eta = 1e-3 * gap
+            while eta > 1e-15 * max(1.0, abs(r)) and np.sign(f(r + side * eta)) != np.sign(c) * side:
+                eta *= 1e-3
+            x = r + side * eta
+            if np.sign(f(x)) == np.sign(c) * side and f(x) * d[j] < 0:
+                a, b = sorted((x, th[j]))
+                extra.append(bracketed_root(f, a, b, xtol=1e-14))
+    return extra
 
 
 def classify_potential(model) -> dict:
