@@ -11,7 +11,8 @@ form: uhat2 = 0 <=> ah- = g ah+ (E.6), n3+ + n3- = 0 gives ah- - 1 = k+ (g - 1)/
 M2 = 0 gives a k- (ah- - 1) = K+ u+ + K- u-; with k = EA, K = EI, x = Ep:
     I u+ x^2 + (I (g u+ + u-) - a A (g - 1)) x + I g u- = 0
 (the quadratic of tests/test_planar_examples.py, with a free and A, I fixed).
-Run: python examples/atlas_open_biring.py [OUT_DIR]   (writes atlas_open_biring.png)
+`curve()`: Fig. 9B itself, uhat2 against Ep at a = 0.1, as a one-key atlas with its zeros bisected.
+Run: python examples/atlas_open_biring.py [OUT_DIR]   (writes atlas_open_biring.png, atlas_fig9b.png)
 """
 import sys
 from pathlib import Path
@@ -101,5 +102,47 @@ def main(out_dir=ROOT / "examples" / "out", n_E=20, n_a=5, workers=0):
     return path, res, found, exact
 
 
+def curve(out_dir=ROOT / "examples" / "out", n_E=41, xtol=1e-11):
+    """Fig. 9B itself as a one-key atlas: uhat2 against Ep at the scene's a = 0.1 (one chain on
+    one NLP; `birod atlas` draws one key as curves), its zeros bracketed by the sign changes on
+    the grid and bisected with the atlas' own job (atlas.refine: midpoints solved by
+    Atlas.evaluate), against the closed-form quadratic. Writes atlas_fig9b/atlas.png and
+    atlas_fig9b.png."""
+    import matplotlib.pyplot as plt
+
+    from birod_ocp.atlas.refine import bisect, crossings
+    from birod_ocp.post.plots import save_figure
+
+    out_dir = Path(out_dir)
+    scene = load_scenes(ROOT / "configs" / "atlas-open-biring.yaml")[0]
+    a = float(scene.data["attachment"]["distance"].value)
+    at = atlas(scene, grid=[f"Ep=0.001:1000:{n_E}:log"], quantities=[Q], out=out_dir / "atlas_fig9b")
+    res = at.run()
+    plot_atlas(res.rows, at.spec, out_dir / "atlas_fig9b" / "atlas.png")
+
+    def positive(rows):
+        return None if not rows[0]["success"] else rows[0][Q] > 0
+
+    brackets = bisect(at, crossings(res.rows, at.spec, "Ep", positive), "Ep", positive, xtol=xtol)
+    zeros = sorted(b.mid for b in brackets)
+    exact = list(flat_closed_form(a))
+    E = res.column("Ep")
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.semilogx(E, res.column(Q), "o-", ms=3, label=f"atlas, {len(res.rows)} points (a = {a:g})")
+    ax.axhline(0.0, color="k", lw=0.6)
+    for x in exact:
+        ax.axvline(x, color="0.5", ls="--", lw=0.8)
+    ax.plot(zeros, [0.0] * len(zeros), "ko", mfc="none", ms=8, label="zeros bisected on the atlas")
+    ax.set_xlabel(r"$E^+/E^-$")
+    ax.set_ylabel(r"$\hat u_2$")
+    ax.set_title("Fig. 9B: reference curvature of the open biring (dashed: closed form)")
+    ax.legend(fontsize=8)
+    path = save_figure(fig, out_dir / "atlas_fig9b.png")
+    print(f"wrote {path}; flat birings at Ep = {', '.join(f'{z:.10g}' for z in zeros)} (closed form "
+          f"{', '.join(f'{x:.10g}' for x in exact)}), {sum(len(b.evaluated) for b in brackets)} bisection solves")
+    return path, res, zeros, exact
+
+
 if __name__ == "__main__":
     main(*sys.argv[1:])
+    curve(*sys.argv[1:])
