@@ -94,6 +94,10 @@ def test_processes_and_dask_give_the_serial_table(scene, serial, tmp_path):
     assert len({r["worker"] for r in procs.rows}) == 2 and procs.stats["nlps_built"] == 2
     dask = run_atlas(scene, grid=GRID, quantities=Q, dask="local", out=tmp_path / "d")
     _same_tables(serial.rows, dask.rows)
+    # Dask without a time limit: a task per chain (4 lines along a), the points warm-started in the
+    # worker -- the same rows as a task per point (processes: 12 tasks)
+    assert dask.stats["tasks"] == 4 and procs.stats["tasks"] == 12
+    assert [r["start"] for r in dask.rows] == ["cold", "warm", "warm"] * 4
 
 
 def test_forkserver_workers_give_the_serial_table(scene, serial, tmp_path):

@@ -32,7 +32,8 @@ log = logging.getLogger(__name__)
 @dataclass
 class AtlasResult:
     """rows: the tidy table (list of dicts, point order); stats: computed, skipped, nlps_built,
-    wall_s, engine, workers, failed, time_limit."""
+    tasks (engine submissions: a point each, or a chain each on a batched engine), wall_s, engine,
+    workers, failed, time_limit."""
     rows: list
     columns: list
     out_dir: object
@@ -118,9 +119,12 @@ class Atlas:
                 todo.append([c, left])
         skipped = len(plan.points) - sum(len(t) for _, t in todo)
         records = dict(done)
-        stats = {"points": len(plan.points), "skipped": skipped, "computed": 0, "nlps_built": 0, "chains": len(plan.chains)}
+        stats = {"points": len(plan.points), "skipped": skipped, "computed": 0, "nlps_built": 0, "chains": len(plan.chains),
+                 "tasks": 0}
         states = {}
         engine = make_engine(spec)
+        if getattr(engine, "batch", False):
+            engine.chain = spec.chain
         engine.start(self.job)
         inflight = {}
         finished = skipped
@@ -128,15 +132,29 @@ class Atlas:
             self.progress(finished, len(plan.points))
         try:
             while todo or inflight:
-                while todo and len(inflight) < engine.slots:
+                while todo and len({v[0] for v in inflight.values()}) < engine.slots:  # chains in flight
                     c, left = todo.pop(0)
                     pos = left.pop(0)
                     point = plan.points[plan.chains[c][pos]]
                     guess = None
                     if spec.chain and pos > 0:
                         guess = states.get((c, pos - 1)) or store.state(c, pos - 1)
-                    engine.submit(Task(point.index, point.values, point.group, guess, spec.time_limit))
-                    inflight[point.index] = (c, pos, left)
+                    task = Task(point.index, point.values, point.group, guess, spec.time_limit)
+                    stats["tasks"] += 1
+                    if not engine.batch:
+                        engine.submit(task)
+                        inflight[point.index] = (c, pos, left)
+                        continue
+                    # the chain's next consecutive points as one task (worker.run_chain: warm-started
+                    # in the worker exactly as here, so the same rows; one engine round trip per chain)
+                    run = [pos]
+                    while left and left[0] == run[-1] + 1:
+                        run.append(left.pop(0))
+                    batch = [task] + [Task(p.index, p.values, p.group, None, spec.time_limit)
+                                      for p in (plan.points[plan.chains[c][q]] for q in run[1:])]
+                    engine.submit(batch)
+                    for q, t in zip(run, batch):
+                        inflight[t.index] = (c, q, left if q == run[-1] else [])
                 for out in engine.wait(timeout=0.5):
                     c, pos, left = inflight.pop(out["index"])
                     point = plan.points[out["index"]]

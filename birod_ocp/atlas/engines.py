@@ -1,8 +1,9 @@
 """Engines: where atlas points are solved, behind one small interface.
 
     engine.start(job)           # the Job (scene, keys) once per atlas
-    engine.slots                # how many points may be in flight at once
-    engine.submit(task)         # a Task (one point, its warm start)
+    engine.slots                # how many points (batched engines: chains) may be in flight at once
+    engine.batch                # True: submit() takes a list of Tasks, a chain's remaining points
+    engine.submit(task)         # a Task (one point, its warm start), or [Task, ...] when batch
     engine.wait(timeout)        # -> [outcome, ...]: finished points (possibly none)
     engine.close()
 
@@ -12,8 +13,10 @@ and OpenMP pinned to one thread through the environment they start with), each w
 pipe, so a point past its time limit is stopped by killing *its* worker and starting a fresh one
 -- the atlas never hangs, and the other workers keep their built NLPs. `DaskEngine` submits the
 same task function to a Dask distributed cluster (`local`: a LocalCluster of processes, one
-thread each; or any scheduler address); a point past its limit is abandoned (recorded as
-`time_limit`) and the worker running it is restarted by its nanny.
+thread each; or any scheduler address); without a time limit a Dask task is a whole chain
+(worker.run_chain: a Dask task costs milliseconds, a warm point ~10 ms), with one a point per
+task: a point past its limit is abandoned (recorded as `time_limit`) and the worker running it
+is restarted by its nanny.
 
 Outcomes are dicts {'index', 'rows', 'state', 'built', 'worker'} (worker.run_task).
 """
@@ -24,7 +27,7 @@ import os
 import time
 from contextlib import contextmanager
 
-from .worker import BLAS_ENV, Task, run_task, time_limit_row, worker_name
+from .worker import BLAS_ENV, Task, run_chain, run_task, time_limit_row, worker_name
 
 __all__ = ["SerialEngine", "ProcessEngine", "DaskEngine", "make_engine", "blas_env"]
 log = logging.getLogger(__name__)
@@ -55,6 +58,7 @@ def _timed_out(task: Task, limit: float, how: str, worker: str) -> dict:
 class SerialEngine:
     name = "serial"
     slots = 1
+    batch = False
 
     def __init__(self, time_limit=None):
         self.time_limit = time_limit
@@ -108,6 +112,7 @@ class _Proc:
 
 class ProcessEngine:
     name = "processes"
+    batch = False  # a point per message: its kill-on-timeout is per point (a pipe message ~0.1 ms)
 
     def __init__(self, workers: int, start_method: str = "spawn", time_limit=None):
         import multiprocessing as mp
@@ -212,6 +217,10 @@ def _dask_task(job, task):
     return run_task(job, task)
 
 
+def _dask_chain(job, tasks, chain):
+    return run_chain(job, tasks, chain)
+
+
 class DaskEngine:
     """address 'local' (a LocalCluster of `workers` processes, default 2, one thread each) or a
     scheduler address (tcp://host:8786, e.g. of a dask-jobqueue cluster)."""
@@ -225,6 +234,8 @@ class DaskEngine:
         self.address, self.n, self.time_limit = address, workers or 2, time_limit
         self.cluster = self.client = None
         self.futures = {}
+        self.batch = not time_limit  # chains per task; a per-point limit needs a point per task
+        self.chain = True
 
     def start(self, job):
         from distributed import Client, LocalCluster
@@ -244,12 +255,15 @@ class DaskEngine:
         # without a time limit, two points per worker thread are in flight, so a worker never idles
         # while its result travels to the scheduler and back; with one, a point's clock starts at
         # its submission, so a point must not wait in a worker's queue behind another
-        self.slots = threads if self.time_limit else 2 * threads
+        self.slots = threads if self.time_limit else 2 * threads  # points, or chains when batched
         self.workers = list(self.client.nthreads())
         self.job = self.client.scatter(job, broadcast=True)
 
-    def submit(self, task: Task):
-        fut = self.client.submit(_dask_task, self.job, task, pure=False)
+    def submit(self, task):
+        if isinstance(task, list):
+            fut = self.client.submit(_dask_chain, self.job, task, self.chain, pure=False)
+        else:
+            fut = self.client.submit(_dask_task, self.job, task, pure=False)
         self.futures[fut.key] = (fut, task, time.monotonic())
 
     def wait(self, timeout=None):
@@ -272,12 +286,14 @@ class DaskEngine:
             if fut.done():
                 del self.futures[key]
                 try:
-                    out.append(fut.result())
+                    res = fut.result()
+                    out += res if isinstance(task, list) else [res]
                 except Exception as exc:
-                    row = {"status": "error", "success": False, "method": None, "start": None, "iterations": None,
-                           "max_residual": None, "solve_s": None, "worker": "dask",
-                           "message": repr(exc), "_values": dict(task.values)}
-                    out.append({"index": task.index, "rows": [row], "state": None, "built": 0, "worker": "dask"})
+                    for t in task if isinstance(task, list) else [task]:
+                        row = {"status": "error", "success": False, "method": None, "start": None,
+                               "iterations": None, "max_residual": None, "solve_s": None, "worker": "dask",
+                               "message": repr(exc), "_values": dict(t.values)}
+                        out.append({"index": t.index, "rows": [row], "state": None, "built": 0, "worker": "dask"})
             elif self.time_limit and now >= t0 + self.time_limit + GRACE:
                 del self.futures[key]
                 where = [w for w, keys in self.client.processing().items() if key in keys]

@@ -23,7 +23,7 @@ import threading
 import time
 from dataclasses import dataclass
 
-__all__ = ["Job", "Task", "run_task", "BLAS_ENV", "Delay", "PointTimeout", "worker_name"]
+__all__ = ["Job", "Task", "run_task", "run_chain", "BLAS_ENV", "Delay", "PointTimeout", "worker_name"]
 
 # set before numpy is imported in a worker: one BLAS/OpenMP thread per process (W processes on
 # W cores; several threads each would oversubscribe them)
@@ -182,6 +182,27 @@ def run_task(job: Job, task: Task, on_start=None) -> dict:
     out["rows"] = [_row(values, r, dt) for r in rows]
     out["built"] = Transcription.built - n0
     return out
+
+
+def run_chain(job: Job, tasks: list, chain: bool = True) -> list:
+    """Solve consecutive points of one continuation chain in this worker, in order: [outcome of
+    run_task, ...]. The first task carries its warm start (or none); each next one is warm-started
+    from its predecessor's state when `chain` and that point succeeded, else cold -- exactly what
+    the driver does when it hands the points over one at a time, so a batched chain gives the
+    same rows. One task per chain instead of one per point: an engine's per-task cost (a Dask
+    task costs milliseconds of scheduling and transfer) is paid once per chain. The last
+    outcome's state is kept (the driver saves it for a resumed chain); the others are dropped,
+    since the next point of the chain already used them here."""
+    outs, guess = [], None
+    for k, task in enumerate(tasks):
+        if k:
+            task = Task(task.index, task.values, task.group, guess, task.soft_limit)
+        out = run_task(job, task)
+        guess = out["state"] if chain else None
+        outs.append(out)
+    for out in outs[:-1]:
+        out["state"] = None
+    return outs
 
 
 def _row(values, r, dt):
