@@ -7,7 +7,7 @@
                      with a single write(2) on an O_APPEND descriptor as each point finishes; a
                      line cut short by a kill is ignored on reading; the last line of a point wins
                      (--retry-failed appends a newer one)
-    chains/C-P.npz   warm-start state (x, lam_x, lam_g) of the latest finished point P of chain C,
+    chains/C-P.state warm-start state (x, lam_x, lam_g) of the latest finished point P of chain C,
                      written before its line, the previous one removed after: a resumed chain
                      continues from exactly the point an uninterrupted run would have used
     atlas.csv        the table (table.py), rewritten atomically from points.jsonl
@@ -104,14 +104,41 @@ class AtlasStore:
 
     # -- warm-start states of the chains ----------------------------------------------------------
     def save_state(self, chain: int, pos: int, state: dict):
-        _atomic(self.chains / f"{chain}-{pos}.npz", lambda fh: np.savez(fh, **state))
+        """One small file per chain: a JSON header line (names, lengths) and the float64 bytes,
+        written to a fixed temporary name and renamed (atomic; one writer per chain). About 0.1 ms
+        (np.savez through a temporary file took ~1 ms per point, in the parent of the workers)."""
+        names = list(state)
+        arrays = [np.ascontiguousarray(np.asarray(state[k], dtype=np.float64)) for k in names]
+        head = json.dumps({"names": names, "shapes": [a.shape for a in arrays]}).encode() + b"\n"
+        self.chains.mkdir(parents=True, exist_ok=True)
+        path = self.chains / f"{chain}-{pos}.state"
+        tmp = self.chains / f".{chain}.tmp"
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+        try:
+            os.write(fd, head + b"".join(a.tobytes() for a in arrays))
+        finally:
+            os.close(fd)
+        os.replace(tmp, path)
 
     def drop_state(self, chain: int, pos: int):
-        (self.chains / f"{chain}-{pos}.npz").unlink(missing_ok=True)
+        try:
+            os.unlink(self.chains / f"{chain}-{pos}.state")
+        except FileNotFoundError:
+            pass
 
     def state(self, chain: int, pos: int) -> dict | None:
-        path = self.chains / f"{chain}-{pos}.npz"
+        path = self.chains / f"{chain}-{pos}.state"
         if not path.is_file():
             return None
-        with np.load(path) as z:
-            return {k: np.array(z[k]) for k in z.files}
+        data = path.read_bytes()
+        nl = data.index(b"\n")
+        head = json.loads(data[:nl])
+        flat = np.frombuffer(data[nl + 1:], dtype=np.float64)
+        sizes = [int(np.prod(sh)) for sh in head["shapes"]]
+        if flat.size != sum(sizes):
+            return None  # cannot happen after a rename; a cold start is always safe
+        out, k = {}, 0
+        for name, shape, n in zip(head["names"], head["shapes"], sizes):
+            out[name] = flat[k:k + n].reshape(shape).copy()
+            k += n
+        return out
