@@ -169,6 +169,8 @@ def main():
     M = n1k[0] * n1k[1]
     ts, tp, r_s, r_p = pairs(lambda: atlas_run(scene, g1k), lambda: atlas_run(scene, g1k, workers=2))
     speed = min(ts) / min(tp)
+    t_up, _ = atlas_run(scene, ["Ep=1:2:2", "attachment.distance=0.1:0.1:1"], workers=2)  # 2 workers, 1 point each
+    speed_steady = min(ts) / max(min(tp) - t_up, 1e-9)
     note(f"2. speed-up ({M} points): serial {[round(t, 2) for t in ts]} s, 2 processes {[round(t, 2) for t in tp]} s; "
          f"load {load()}")
     results += [(f"atlas, serial, chained ({M} points)", min(ts), M, r_s.stats["nlps_built"],
@@ -176,7 +178,8 @@ def main():
                 (f"atlas, 2 local processes ({M} points, start-up included)", min(tp), M, r_p.stats["nlps_built"],
                  statistics.median(r["iterations"] for r in r_p.rows), r_p.stats["failed"])]
     targets.append((f"speed-up of 2 local workers >= 1.6x on 2 cores ({M} points)",
-                    f"{speed:.2f}x ({min(ts):.2f} s -> {min(tp):.2f} s)", speed >= 1.6))
+                    f"{speed:.2f}x ({min(ts):.2f} s -> {min(tp):.2f} s, the workers' start-up included; without "
+                    f"it, {t_up:.2f} s measured as a 2-point atlas on 2 workers: {speed_steady:.2f}x)", speed >= 1.6))
     same = max(abs(a[UHAT2] - b[UHAT2]) for a, b in zip(r_s.rows, r_p.rows))
 
     # 3. Dask ----------------------------------------------------------------------------------
@@ -239,7 +242,8 @@ def main():
         "Scene `configs/atlas-open-biring.yaml` (planar open biring, Fig. 9B): Ep = E+/E- = 1e-3..1e3 (log) x "
         "a = 0.05..0.15, both NLP parameters, chains along a; quantity uhat2. Compared runs were interleaved "
         "(A B A B) and the faster of each kept; the atlases write their table (CSV, Parquet when installed, "
-        "points.jsonl, chain states) to a temporary directory.",
+        "points.jsonl, chain states) to a temporary directory. NLPs built 0: the serial engine reused the NLP "
+        "it built for the same atlas earlier in this process.",
         "",
         "## Targets",
         "",
