@@ -83,3 +83,25 @@ def test_fig9b_zeros_bisected_on_the_atlas_curve(tmp_path):
     # uhat2 is a constant of the uniform reference state (exact on any mesh, solver tolerance 1e-10);
     # bisection stops at 1e-11 in Ep: 1e-8 relative leaves margin for both
     assert zeros == pytest.approx(exact, rel=1e-8)
+
+
+def test_enumeration_sees_the_helices_next_to_the_pitchfork():
+    """models/homogeneous.py: within 1e-9 of the hill/M boundary the helices sit at |theta| ~ 1e-4,
+    inside one cell of the extrema search's grid (spacing ~3e-3); they are still found (3 extrema
+    on the M side, 1 on the hill side), at cos theta* = (g - Uhat2)/A (E9)."""
+    from birod_ocp import load_scenes
+    from birod_ocp.models.homogeneous import _extrema, reduced_lagrangian
+    from birod_ocp.models.spatial import SpatialModel
+
+    ex = load_example("atlas_fig13")
+    sc = load_scenes(ex.ROOT / "configs" / "atlas-fig13.yaml")[0]
+    g = 2.5
+    A = (1 - GAMMA) * (1 - g + g * g)
+    for delta, n in ((-1e-9, 1), (1e-9, 3), (1e-6, 3)):
+        U2 = ex.parabola(g) + delta
+        model = SpatialModel(sc.with_overrides([f"parameters.g={g!r}", f"parameters.U2={U2!r}"]))
+        found = sorted(t for t, _ in _extrema(reduced_lagrangian(model)))
+        assert len(found) == n, (delta, found)
+        if n == 3:  # theta* ~ sqrt(2 delta / A): the root finder's 1e-14 is far below it
+            assert found[2] == pytest.approx(math.acos((g - U2) / A), rel=1e-6)
+            assert found[0] == pytest.approx(-found[2], rel=1e-12) and found[1] == 0.0
