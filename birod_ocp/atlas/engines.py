@@ -91,7 +91,9 @@ def _pool_main(conn, job):
         if msg[0] == "stop":
             return
         task = msg[1]
-        out = run_task(job, task, on_start=lambda: conn.send(("start", task.index)))
+        # "start" arms the parent's kill deadline; without a time limit it is one wake-up per point saved
+        start = (lambda: conn.send(("start", task.index))) if task.soft_limit else None
+        out = run_task(job, task, on_start=start)
         conn.send(("done", out))
 
 
