@@ -1,650 +1,821 @@
 #!/usr/bin/env python
-"""birod_ocp vs scipy.integrate.solve_bvp on the same BVPs at the same accuracy (issue 5, item 4).
+"""Honest benchmarks of birod_ocp through its real models (issue 15, items 5-6). Not a test.
 
-Run from anywhere: ``python benchmarks/run.py [--reps 3] [--out benchmarks/results.md]``.
-Not part of the test suite. One run measures, on this machine:
+Run from anywhere: ``python benchmarks/run.py [--quick] [--reps R] [--out benchmarks/results.md]``
+(--quick: a smoke run, fewer repetitions and sizes; ~2 min). One run measures and writes:
 
-1. Cantilever (configs/cantilever-large-deflection.yaml): the planar birod scene (birod_ocp's
-   planar model: states x, y, theta, nx, ny, m; algebraic u2, alpha; constants ahat-, ahat+, beta)
-   against solve_bvp on the extensible elastica it reduces to (g = 1, diagonal beta):
-   x' = a cos th, y' = a sin th, th' = m/K, m' = -a (cos th ny - sin th nx), a = 1 + (nx cos th +
-   ny sin th)/k, nx = 0, ny = -P, k = k- + k+, K = K- + K+ + a^2 k- k+/(k- + k+) (5.26).
-2. theta-equation (7.1) of a homogeneous 3D birod with Neumann ends, theta'' = -V'(theta),
-   V = (g - U2) cos th - (1 - Gamma)/4 (1 - g + g^2) cos 2th (7.6), posed directly with the
-   collocation core (BVP/Solver) on s in [0, 1] (rhs multiplied by L).
-
-For each: a reference (birod_ocp Legendre 6 x 400 intervals, cross-checked against solve_bvp at
-tol 1e-12), the cheapest setting of each solver reaching max error <= 1e-8 at its mesh nodes from
-the same initial guess, wall times (best of --reps), ratios against the issue's targets, cost
-growth from 200 to 1600 intervals, and the CasADi/IPOPT choices (expand, Hessian approximation,
-linear solver) that move the numbers. Writes a markdown report (default benchmarks/results.md)
-and prints it.
+a. planar cantilever (configs/cantilever-large-deflection.yaml) through the planar model: the
+   built Problem's solve() and Problem() + solve() against scipy solve_bvp on the extensible
+   elastica it reduces to (g = 1, diagonal beta), both at max error <= 1e-8 against one reference;
+b. the 3D Fig. 15 k = 5 oscillating branch (configs/fig15-16-large-u2.yaml) through the spatial
+   model against solve_bvp on the reduced theta-equation (7.1) and on the full 3D birod equations
+   (benchmarks/full3d_bvp.py, written from Sec. 6), with the same seed, at equal accuracy;
+c. the 100-step growth sweep (configs/sweep-bimetal.yaml) against one cold solve and against a
+   warm-started solve_bvp loop over the same growth times (errors against the closed form);
+d. scaling N = 100 ... 3,200 intervals for planar and 3D (fitted exponents), the Newton floor (one
+   sparse LU of its own Jacobian x factorisations), peak memory of a 3D solve at 3,200 intervals
+   (subprocess, ru_maxrss), and the planar 400 -> 800 cost split (item 6);
+e. `birod solve` (default scene) with figures vs --no-plots, subprocess wall times.
+Every timed pair is measured interleaved (A, B, A, B, ...); ratios are the median of the
+per-repetition ratios; times shown are medians. The load average is printed with each section.
 """
 from __future__ import annotations
 
 import argparse
+import cProfile
 import io
+import json
 import os
 import platform
+import pstats
+import subprocess
 import sys
+import tempfile
 import time
-from contextlib import redirect_stdout
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # the working tree, not an installed copy
+sys.path.insert(0, str(ROOT / "benchmarks"))
 
 import casadi as ca  # noqa: E402
 import numpy as np  # noqa: E402
 import scipy  # noqa: E402
+import scipy.sparse as sps  # noqa: E402
+import scipy.sparse.linalg as spl  # noqa: E402
 from scipy.integrate import solve_bvp  # noqa: E402
 
 import birod_ocp  # noqa: E402
-from birod_ocp import load_scenes, Problem  # noqa: E402
-from birod_ocp.colloc.bvp import BVP, Guess  # noqa: E402
-from birod_ocp.colloc.scheme import make_scheme  # noqa: E402
-from birod_ocp.colloc.solve import Solver  # noqa: E402
-from birod_ocp.colloc.transcription import Transcription  # noqa: E402
-from birod_ocp.models import registry  # noqa: E402
+from birod_ocp import Problem, load_scenes  # noqa: E402
+from birod_ocp.colloc.bvp import Guess  # noqa: E402
+from birod_ocp.models import homogeneous as H  # noqa: E402
+from birod_ocp.roots import bracketed_root  # noqa: E402
+from birod_ocp.sweep import run_sweep  # noqa: E402
+from full3d_bvp import Birod3D, reduced_theta  # noqa: E402
 
 perf = time.perf_counter
-TARGET = 1e-8          # max abs error at the mesh nodes, against the reference
-OCP_TOL = 1e-10        # birod_ocp residual tolerance (IPOPT tol 1e-11) for every timed solve
-REF_TOL = 1e-12
-N_LIST = [1, 2, 3, 4, 5, 6, 8, 10, 12, 16, 20, 24, 32, 40, 48, 64, 80, 96, 128, 160, 192, 256, 320, 384, 512]
-DEGREES = range(2, 9)
-SCHEMES = ("legendre", "radau")
-BVP_TOLS = [1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8, 1e-9]
-BVP_MESHES = [3, 5, 9, 17, 33, 65, 129, 257, 513]
-SCALE_N = (200, 1600)
-SCALE_SCHEME = ("legendre", 4)   # the scenes' default scheme, used for the scaling and option tables
-MAX_NODES = 10**6
-TABLE_ROWS = 8
+TARGET = 1e-8                                    # max abs error at the solver's nodes, vs the reference
+BVP_TOLS = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9]
+MAX_NODES = 200_000
 
 
 # ----------------------------------------------------------------------------------------------
-# the two problems
+# helpers
 # ----------------------------------------------------------------------------------------------
-class Case:
-    """One BVP posed twice: as a birod_ocp BVP (build() -> bvp, guess, p) and for solve_bvp."""
-
-    key: str
-    title: str
-    common: list            # indices of the birod_ocp states compared (solve_bvp's state order)
-    common_names: tuple
-
-    def build(self):
-        raise NotImplementedError
-
-    def sguess(self, s):
-        raise NotImplementedError
+def load():
+    la = os.getloadavg()
+    return f"load average {la[0]:.2f} / {la[1]:.2f} / {la[2]:.2f}"
 
 
-class Cantilever(Case):
-    key, title = "cantilever", "large-deflection cantilever (planar birod scene vs extensible elastica)"
-    scene_file = ROOT / "configs" / "cantilever-large-deflection.yaml"
+def scene(name, *overrides):
+    return load_scenes(str(ROOT / "configs" / f"{name}.yaml"), overrides=list(overrides))[0]
 
-    def __init__(self):
-        self.scene = load_scenes(str(self.scene_file))[0]
-        rods = self.scene.data["rods"]
+
+def val(x):
+    """A scene value as a float (the loader keeps expressions with a .value, plain numbers as such)."""
+    return float(getattr(x, "value", x))
+
+
+def interleaved(fns: dict, reps: int) -> dict:
+    """{name: [times]} with the callables run in turn, reps rounds (one warm-up round first)."""
+    for f in fns.values():
+        f()
+    out = {k: [] for k in fns}
+    for _ in range(reps):
+        for k, f in fns.items():
+            t0 = perf()
+            f()
+            out[k].append(perf() - t0)
+    return out
+
+
+def ratio(ts, a, b):
+    """Median of the per-repetition ratios ts[a][i] / ts[b][i]."""
+    return float(np.median(np.asarray(ts[a]) / np.asarray(ts[b])))
+
+
+def med(x):
+    return float(np.median(x))
+
+
+def ms(t):
+    return f"{t * 1e3:.1f}" if t < 1 else f"{t * 1e3:.0f}"
+
+
+def verdict(x, goal):
+    return "met" if x <= goal else "NOT met"
+
+
+def cheapest_bvp(run, tols=BVP_TOLS, meshes=(None,)):
+    """The cheapest (by one timing, then re-timed best of 3) solve_bvp setting whose error <= TARGET.
+    run(tol, mesh) -> (time, err, nodes, sol)."""
+    ok = []
+    for m in meshes:
+        for tol in tols:
+            t, err, nodes, _ = run(tol, m)
+            if err <= TARGET:
+                ok.append((t, tol, m, err, nodes))
+                break   # tighter tolerances only cost more on this mesh
+    if not ok:
+        raise SystemExit("solve_bvp never reached the target")
+    ok.sort()
+    best = []
+    for _, tol, m, err, nodes in ok[:3]:
+        t = min(run(tol, m)[0] for _ in range(3))
+        best.append((t, tol, m, err, nodes))
+    best.sort()
+    return best[0]
+
+
+def profile_top(fn, n=8):
+    """cProfile's top entries by cumulative time (birod_ocp functions and CasADi calls)."""
+    pr = cProfile.Profile()
+    pr.enable()
+    fn()
+    pr.disable()
+    s = io.StringIO()
+    st = pstats.Stats(pr, stream=s)
+    st.sort_stats("cumulative")
+    rows = []
+    for (file, line, name), (cc, nc, tt, ct, _) in sorted(st.stats.items(), key=lambda kv: -kv[1][3]):
+        if "birod_ocp" in file or "casadi" in name.lower() or "Function_call" in name:
+            short = file.split("birod_ocp/")[-1] if "birod_ocp" in file else "casadi"
+            rows.append(f"{short}:{line}({name}) {ct * 1e3:.1f} ms cum, {tt * 1e3:.1f} ms own, {nc} calls")
+        if len(rows) >= n:
+            break
+    return rows
+
+
+# ----------------------------------------------------------------------------------------------
+# a. planar cantilever
+# ----------------------------------------------------------------------------------------------
+class Elastica:
+    """solve_bvp's side of the cantilever: the extensible elastica the planar birod reduces to for
+    g = 1 and diagonal beta (5.26): x' = al cos th, y' = al sin th, th' = m/K, m' = -al (cos th ny -
+    sin th nx), al = 1 + (nx cos th + ny sin th)/k, (nx, ny) = the tip force, k = k- + k+,
+    K = K- + K+ + a^2 k- k+/(k- + k+); on s in [0, 1] (L = 1); the same straight initial guess."""
+
+    names = ("x", "y", "theta", "m")
+
+    def __init__(self, sc):
+        rods = sc.data["rods"]
         km, kp = (rods[r]["stiffness"]["stretch"].value for r in ("minus", "plus"))
         Km, Kp = (rods[r]["stiffness"]["bend"].value for r in ("minus", "plus"))
-        a = self.scene.data["attachment"]["distance"].value
-        self.F = np.array(self.scene.data["boundary"]["end"]["force"], float)
+        a = sc.data["attachment"]["distance"].value
+        self.F = np.array(sc.data["boundary"]["end"]["force"], float)
         self.k, self.K = km + kp, Km + Kp + a**2 * km * kp / (km + kp)
-        bvp, guess, _ = self.build()
-        self.common_names = ("x", "y", "theta", "m")
-        self.common = [bvp.x_names.index(n) for n in self.common_names]
-        self._guess = guess
-
-    def build(self):
-        """Scene -> planar model -> BVP, guess, parameters (what Problem does before the NLP)."""
-        model = registry.spec(self.scene.model).model(self.scene)
-        bvp = model.bvp_cached
-        return bvp, model.guess(), np.array([model.parameters[n] for n in bvp.p_names], float)
-
-    def sguess(self, s):
-        # the same initial guess as birod_ocp: the model's own (the straight reference shape)
-        return np.asarray(self._guess.x(s))[self.common]
 
     def rhs(self, s, Y):
-        _, _, th, m = Y
+        th, m = Y[2], Y[3]
         nx, ny = self.F
         c, sn = np.cos(th), np.sin(th)
         al = 1 + (nx * c + ny * sn) / self.k
         return np.vstack([al * c, al * sn, m / self.K, -al * (c * ny - sn * nx)])
 
-    def bc(self, Ya, Yb):
+    @staticmethod
+    def bc(Ya, Yb):
         return np.array([Ya[0], Ya[1], Ya[2], Yb[3]])
 
-    def jac(self, s, Y):
-        _, _, th, m = Y
-        nx, ny = self.F
-        c, sn = np.cos(th), np.sin(th)
-        al = 1 + (nx * c + ny * sn) / self.k
-        dal = (-nx * sn + ny * c) / self.k
-        J = np.zeros((4, 4, np.size(th)))
-        J[0, 2] = dal * c - al * sn
-        J[1, 2] = dal * sn + al * c
-        J[2, 3] = 1.0 / self.K
-        J[3, 2] = -dal * (c * ny - sn * nx) - al * (-sn * ny - c * nx)
-        return J
-
-    def bc_jac(self, Ya, Yb):
-        A, B = np.zeros((4, 4)), np.zeros((4, 4))
-        A[0, 0] = A[1, 1] = A[2, 2] = 1.0
-        B[3, 3] = 1.0
-        return A, B
+    @staticmethod
+    def guess(s):
+        return np.vstack([s, 0 * s, 0 * s, 0 * s])
 
 
-class Theta(Case):
-    key, title = "theta", "3D theta-equation (7.1), Neumann ends (collocation core vs solve_bvp)"
-    L, g, U2, Gamma, U0 = 18.0, 1.0, 3.0, 2.0 / 3.0, 0.2
-    common, common_names = [0, 1], ("theta", "theta'")
+def planar_section(reps, log):
+    log(f"[a] planar cantilever ({load()})")
+    base = scene("cantilever-large-deflection")
+    # reference: Legendre 6 x 400, tol 1e-12, cross-checked against solve_bvp tol 1e-11
+    refp = Problem(base.with_overrides(["solve.degree=6", "solve.tolerance=1e-12", "solve.stability=off"]),
+                   mesh=np.linspace(0, 1, 401))
+    rres = refp.solve()
+    idx = [refp.bvp.x_names.index(n) for n in Elastica.names]
+    ref = lambda s: np.asarray(rres.trajectory.x(np.asarray(s, float)))[idx]
+    el = Elastica(base)
+    s = np.linspace(0, 1, 1001)
+    sb = solve_bvp(el.rhs, el.bc, s, el.guess(s), tol=1e-11, max_nodes=MAX_NODES)
+    xdiff = float(np.abs(sb.y - ref(sb.x)).max())
+    if not (rres.success and sb.success and xdiff <= 1e-9):
+        raise SystemExit(f"cantilever references disagree ({xdiff:.1e})")
+    out = {"ref": f"birod_ocp Legendre 6 x 400 ({rres.nlp['variables']} unknowns, residual {rres.max_residual:.0e}) "
+                  f"vs solve_bvp tol 1e-11 ({sb.x.size} nodes): max |difference| {xdiff:.1e}"}
 
-    def V(self, th, cos=np.cos):
-        return (self.g - self.U2) * cos(th) - (1 - self.Gamma) / 4 * (1 - self.g + self.g**2) * cos(2 * th)
+    def err_of(prob, res):
+        mesh = prob.solver.tr.mesh
+        return float(np.abs(np.asarray(res.trajectory.x(mesh))[idx] - ref(mesh)).max())
 
-    def dV(self, th, sin=np.sin):
-        return -(self.g - self.U2) * sin(th) + (1 - self.Gamma) / 2 * (1 - self.g + self.g**2) * sin(2 * th)
+    # birod_ocp: the scene's scheme/degree, cheapest N reaching the target, and the scene as written
+    cands = {}
+    for N in (2, 3, 4, 5, 6, 8, 12, 20):
+        prob = Problem(base, mesh=np.linspace(0, 1, N + 1))
+        res = prob.solve()
+        e = err_of(prob, res) if res.success else np.inf
+        log(f"[a] birod_ocp legendre {prob.scheme.degree} x {N}: error {e:.1e}")
+        if e <= TARGET:
+            cands[N] = (prob, res, e)
+            break
+    if not cands:
+        raise SystemExit("the planar model never reached the target")
+    Nmin = min(cands)
+    settings = {"cheapest": Nmin, "as written": base.data["solve"]["intervals"]}
 
-    def d2V(self, th):
-        return -(self.g - self.U2) * np.cos(th) + (1 - self.Gamma) * (1 - self.g + self.g**2) * np.cos(2 * th)
+    def run_bvp(tol, m):
+        x = np.linspace(0, 1, m)
+        t0 = perf()
+        sol = solve_bvp(el.rhs, el.bc, x, el.guess(x), tol=tol, max_nodes=MAX_NODES)
+        t = perf() - t0
+        e = float(np.abs(sol.y - ref(sol.x)).max()) if sol.success else np.inf
+        return t, e, sol.x.size, sol
 
-    def build(self):
-        s, x = ca.SX.sym("s"), ca.SX.sym("x", 2)
-        z, w, p = ca.SX.sym("z", 0), ca.SX.sym("w", 0), ca.SX.sym("p", 0)
-        xa, xb = ca.SX.sym("xa", 2), ca.SX.sym("xb", 2)
-        f = self.L * ca.vertcat(x[1], -self.dV(x[0], sin=ca.sin))
-        bvp = BVP(s=s, x=x, z=z, w=w, p=p, f=f, h=ca.SX(0, 1), xa=xa, xb=xb,
-                  r=ca.vertcat(xa[1] - self.U0, xb[1] - self.U0), x_names=("theta", "dtheta"))
-        return bvp, Guess(x=self.sguess), None
+    tb, tol, m, eb, nodes = cheapest_bvp(run_bvp, meshes=(9, 17, 33, 65, 129))
+    x0 = np.linspace(0, 1, m)
+    bvp_call = lambda: solve_bvp(el.rhs, el.bc, x0, el.guess(x0), tol=tol, max_nodes=MAX_NODES)
+    out["bvp"] = f"solve_bvp tol {tol:g}, initial mesh {m} -> {nodes} nodes, error {eb:.1e}"
+    rows = []
+    for label, N in settings.items():
+        prob, res, e = cands.get(N) or (None, None, None)
+        if prob is None:
+            prob = Problem(base, mesh=np.linspace(0, 1, N + 1))
+            res = prob.solve()
+            e = err_of(prob, res)
+        sc_N = base.with_overrides([f"solve.intervals={N}"])
+        newton = []
 
-    def sguess(self, s):
-        s = np.atleast_1d(s)  # theta = 0.6 cos(pi S / L), S = L s
-        return np.vstack([0.6 * np.cos(np.pi * s), -0.6 * np.pi / self.L * np.sin(np.pi * s)])
+        def solve_built(prob=prob):
+            r = prob.solve()
+            newton.append(r.timing["solve_s"])
 
-    def rhs(self, s, Y):
-        return self.L * np.vstack([Y[1], -self.dV(Y[0])])
-
-    def bc(self, Ya, Yb):
-        return np.array([Ya[1] - self.U0, Yb[1] - self.U0])
-
-    def jac(self, s, Y):
-        J = np.zeros((2, 2, Y.shape[1]))
-        J[0, 1] = self.L
-        J[1, 0] = -self.L * self.d2V(Y[0])
-        return J
-
-    def bc_jac(self, Ya, Yb):
-        A, B = np.zeros((2, 2)), np.zeros((2, 2))
-        A[0, 1] = B[1, 1] = 1.0
-        return A, B
-
-    def first_integral(self, Y):
-        return 0.5 * Y[1] ** 2 + self.V(Y[0])
-
-
-# ----------------------------------------------------------------------------------------------
-# runners
-# ----------------------------------------------------------------------------------------------
-def mesh_values(res_traj, mesh, idx):
-    return np.asarray(res_traj.x(mesh))[idx]
-
-
-def ocp_once(case, ref, scheme, d, N, expand=False, ipopt=None, resolves=0, method="auto"):
-    """Build (model + NLP) and solve once (+ `resolves` more cold solves of the built NLP from the same
-    guess, for the solve timing only); returns a dict of times and accuracy."""
-    mesh = np.linspace(0.0, 1.0, N + 1)
-    t0 = perf()
-    bvp, guess, p = case.build()
-    t1 = perf()
-    solver = Solver(bvp, make_scheme(scheme, d), mesh, tolerance=OCP_TOL, expand=expand, ipopt=ipopt, method=method)
-    t2 = perf()
-    res = solver.solve(p, guess)
-    t3 = perf()
-    ipopt_s, call_s = float(res.timing["solve_s"]), t3 - t2
-    post_s = call_s - ipopt_s  # residual check, trajectory, error estimate
-    for _ in range(resolves):
-        t4 = perf()
-        again = solver.solve(p, guess)
-        call_s = min(call_s, perf() - t4)
-        ipopt_s = min(ipopt_s, float(again.timing["solve_s"]))
-    err = float("inf")
-    if res.trajectory is not None and res.success:
-        err = float(np.abs(mesh_values(res.trajectory, mesh, case.common) - ref(mesh)).max())
-    return {"model": t1 - t0, "nlp": t2 - t1, "build": t2 - t0, "ipopt": ipopt_s,
-            "call": call_s, "post": post_s, "e2e": t3 - t0, "iter": res.iterations, "ok": bool(res.success),
-            "status": res.status, "err": err, "nv": solver.size["variables"], "N": N, "scheme": scheme, "d": d,
-            "expand": expand, "method": method, "used": res.method}
-
-
-VARIANTS = (("auto", False), ("ipopt", False), ("ipopt", True))   # (solve.method, expand)
-DEFAULT = "birod_ocp default (method auto -> Newton)"
-SCALE_VARIANTS = ((DEFAULT, "auto", False), ("birod_ocp method=ipopt, expand=False", "ipopt", False),
-                  ("birod_ocp method=ipopt, expand=True", "ipopt", True))
-
-
-def vlabel(r):
-    """The solver variant of a timing row."""
-    if r.get("method", "auto") == "auto":
-        return f"method auto ({r.get('used', '?')})"
-    return f"method ipopt, expand={r['expand']}"
-
-
-def best(runs):
-    """Best (min) of each timing over repetitions; the rest from the last run."""
-    out = dict(runs[-1])
-    for k in ("model", "nlp", "build", "ipopt", "call", "post", "e2e", "time"):
-        if k in out:
-            out[k] = min(r[k] for r in runs)
-    out["reps"] = len(runs)
+        prob_off = Problem(base.with_overrides(["solve.stability=off"]), mesh=np.linspace(0, 1, N + 1))
+        ts = interleaved({"solve": solve_built, "off": lambda p=prob_off: p.solve(),
+                          "e2e": lambda sc_N=sc_N: Problem(sc_N).solve(), "bvp": bvp_call}, reps)
+        nt = med(newton[1:])
+        r_s, r_e = ratio(ts, "solve", "bvp"), ratio(ts, "e2e", "bvp")
+        desc = f"legendre {prob.scheme.degree} x {N} ({label}; {res.nlp['variables']} unknowns, {res.iterations} Newton iterations, error {e:.1e})"
+        rows.append(dict(case="a. planar cantilever", what=f"built solve() vs solve_bvp — {desc}",
+                         ours=med(ts["solve"]), theirs=med(ts["bvp"]), ratio=r_s, goal=1.0,
+                         note=f"Newton alone {ms(nt)} ms = {nt / med(ts['bvp']):.2f}x; solve() with solve.stability "
+                              f"off {ms(med(ts['off']))} ms = {ratio(ts, 'off', 'bvp'):.2f}x"))
+        rows.append(dict(case="a. planar cantilever", what=f"Problem() + solve() vs solve_bvp — {desc}",
+                         ours=med(ts["e2e"]), theirs=med(ts["bvp"]), ratio=r_e, goal=3.0, note=""))
+        log(f"[a] {label}: solve {ms(med(ts['solve']))} ms, e2e {ms(med(ts['e2e']))} ms, solve_bvp "
+            f"{ms(med(ts['bvp']))} ms -> {r_s:.2f}x, {r_e:.2f}x")
+        if label == "cheapest":
+            out["profile_solve"] = profile_top(lambda: prob.solve())
+            out["profile_e2e"] = profile_top(lambda: Problem(sc_N).solve())
+    out["rows"] = rows
     return out
 
 
-def ocp_best(case, ref, scheme, d, N, reps, **kw):
-    """reps builds, each solved twice: build and e2e best of reps, solve best of 2 reps."""
-    return best([ocp_once(case, ref, scheme, d, N, resolves=1, **kw) for _ in range(reps)])
-
-
-def bvp_once(case, ref, tol, m, jac=False):
-    s = np.linspace(0.0, 1.0, m)
-    Y0 = case.sguess(s)
-    kw = {"fun_jac": case.jac, "bc_jac": case.bc_jac} if jac else {}
-    t0 = perf()
-    sol = solve_bvp(case.rhs, case.bc, s, Y0, tol=tol, max_nodes=MAX_NODES, **kw)
-    t = perf() - t0
-    err = float(np.abs(sol.y - ref(sol.x)).max()) if sol.success else float("inf")
-    return {"time": t, "ok": bool(sol.success), "err": err, "nodes": int(sol.x.size), "tol": tol, "m": m,
-            "status": int(sol.status), "sol": sol}
-
-
-def bvp_best(case, ref, tol, m, reps, jac=False):
-    """Best of 2 reps calls (as many samples as birod_ocp's solve timing)."""
-    return best([bvp_once(case, ref, tol, m, jac=jac) for _ in range(2 * reps)])
-
-
 # ----------------------------------------------------------------------------------------------
-# stages
+# b. 3D Fig. 15 k = 5 branch
 # ----------------------------------------------------------------------------------------------
-def reference(case, log):
-    bvp, guess, p = case.build()
-    mesh = np.linspace(0.0, 1.0, 401)
-    solver = Solver(bvp, make_scheme("legendre", 6), mesh, tolerance=REF_TOL)
-    res = solver.solve(p, guess)
-    if not res.success:
-        raise SystemExit(f"{case.key}: reference solve failed: {res.message}")
-    traj = res.trajectory
-    ref = lambda s: np.asarray(traj.x(np.asarray(s, float)))[case.common]
-    s = np.linspace(0.0, 1.0, 1001)
-    for tol in (1e-12, 1e-11, 1e-10):  # solve_bvp's residual may not reach 1e-12 in double precision
-        sb = solve_bvp(case.rhs, case.bc, s, case.sguess(s), tol=tol, max_nodes=200_000)
-        if sb.success:
+def k5_seed(prob, k=5):
+    """The seed enumerate_branches uses for the k-oscillating branch (models/homogeneous.py): the
+    amplitude whose half period is L/k (first integral (7.2)) and the IVP profile of (7.1)."""
+    model = prob.model
+    Lf = H.check_enumerable(model)
+    L0 = model.L0m
+    maxima = sorted(t for t, kind in H._extrema(Lf) if kind == "max")
+    amp_max = (1 - 1e-12) * min(-maxima[0], maxima[-1])
+    amp = bracketed_root(lambda A: H._half_period(Lf, 0.0, A) - L0 / k, 1e-4, amp_max, xtol=1e-10)
+    prof = H._profile(Lf, 0.0, amp, L0)
+    g0 = model.guess()
+    kth = prob.bvp.x_names.index("theta")
+
+    def gx(sg):
+        X = g0.x(sg)
+        X[kth] = prof(sg)
+        return X
+
+    return Guess(x=gx, z=g0.z, w=0.0), prof, amp
+
+
+def birod3d_of(sc, q0):
+    """Full3D data of the Fig. 15-16 scene (identical isotropic inextensible rods, phi = 0)."""
+    rods, L = sc.data["rods"], None
+    Ks, uh = {}, {}
+    for r in ("minus", "plus"):
+        st = rods[r]["stiffness"]
+        Ks[r] = (st["bend"].value, st["bend2"].value, st["twist"].value)   # (EI1, EI2, muJ), normalised by the loader
+        uh[r] = tuple(rods[r]["intrinsic"][c].value for c in ("u1", "u2", "u3"))
+    L, Lp = rods["minus"]["length"], rods["plus"]["length"]
+    L, Lp = (getattr(v, "value", v) for v in (L, Lp))
+    return Birod3D(L=L, a=getattr(sc.data["attachment"]["distance"], "value", sc.data["attachment"]["distance"]), g=Lp / L, K_minus=Ks["minus"], K_plus=Ks["plus"],
+                   uhat_minus=uh["minus"], uhat_plus=uh["plus"], q0=tuple(q0))
+
+
+def spatial_section(reps, log, quick):
+    log(f"[b] 3D Fig. 15 k = 5 ({load()})")
+    base = scene("fig15-16-large-u2")
+    refp = Problem(base.with_overrides(["solve.degree=6", "solve.tolerance=1e-12", "solve.stability=off"]),
+                   mesh=np.linspace(0, 1, 401))
+    seed, prof, amp = k5_seed(refp)
+    rres = refp.solve(guess=seed)
+    if not rres.success:
+        raise SystemExit(f"3D reference failed: {rres.message}")
+    L0 = refp.model.L0m
+    kth = refp.bvp.x_names.index("theta")
+    ref = lambda sg: np.asarray(rres.trajectory.x(np.asarray(sg, float)))
+    q0 = ref(0.0)[3:7].ravel()
+    b3 = birod3d_of(base, q0)
+    rhs, bc, jac, Rmax = reduced_theta(b3.L, b3.a, b3.g, b3.Km[2] / b3.Km[0],
+                                       b3.g * b3.a * b3.uhat_minus[1])
+    scale = b3.L / Rmax   # S- = a R: the reduced equation's R in [0, L/a]
+    # the three references agree?
+    S = np.linspace(0, b3.L, 361)
+    full = solve_bvp(b3.rhs, b3.bc, S, b3.guess(S, prof(S / b3.L)), tol=1e-8, max_nodes=MAX_NODES)
+    d_full = float(np.abs(full.y - ref(full.x / b3.L)).max())
+    Rr = np.linspace(0, Rmax, 361)
+    th0 = prof(Rr * scale / b3.L)
+    red = solve_bvp(rhs, bc, Rr, np.vstack([th0, np.gradient(th0, Rr)]), fun_jac=jac, tol=1e-10, max_nodes=MAX_NODES)
+    d_red = float(np.abs(red.y[0] - ref(red.x * scale / b3.L)[kth]).max())
+    d_fr = float(np.abs(full.sol(red.x * scale)[13] - red.y[0]).max())
+    out = {"ref": (f"birod_ocp Legendre 6 x 400, tol 1e-12 ({rres.nlp['variables']} unknowns); full-3D solve_bvp "
+                   f"(benchmarks/full3d_bvp.py, tol 1e-8, {full.x.size} nodes, status {full.status}): max |difference| "
+                   f"over all 15 states {d_full:.1e}; reduced (7.1) solve_bvp tol 1e-10 ({red.x.size} nodes): theta "
+                   f"differs by {d_red:.1e} from the model, {d_fr:.1e} from full-3D solve_bvp; seed amplitude {amp:.6f} rad")}
+    log(f"[b] {out['ref']}")
+    if max(d_full, d_red, d_fr) > 1e-8 or not (full.success and red.success):
+        raise SystemExit("3D references disagree: the systems are not the same")
+
+    def err_of(prob, res, which=None):
+        mesh = prob.solver.tr.mesh
+        X = np.asarray(res.trajectory.x(mesh))
+        R = ref(mesh)
+        return float(np.abs((X - R) if which is None else (X[which] - R[which])).max())
+
+    Ns = (40, 60, 80, 100, 120, 160, 200, 240, 320)
+    found = None
+    for N in Ns:
+        prob = Problem(base.with_overrides(["solve.stability=off"]), mesh=np.linspace(0, 1, N + 1))
+        sd = k5_seed(prob)[0]
+        res = prob.solve(guess=sd)
+        e = err_of(prob, res) if res.success else np.inf
+        log(f"[b] birod_ocp legendre 4 x {N}: error {e:.1e} over all states ({res.iterations} iterations)")
+        if e <= TARGET:
+            found = (N, prob, sd, res, e)
             break
-    xdiff = float(np.abs(sb.y - ref(sb.x)).max()) if sb.success else float("inf")
-    info = {"ref": ref, "traj": traj, "res": res, "scipy": sb, "xdiff": xdiff, "scipy_tol": tol,
-            "desc": f"birod_ocp Legendre 6 x 400 intervals ({res.nlp['variables']} unknowns, max residual "
-                    f"{res.max_residual:.1e}); solve_bvp tol {tol:g}: {sb.x.size} nodes, status {sb.status}; "
-                    f"max |difference| at solve_bvp's nodes {xdiff:.1e}"}
-    log(f"[{case.key}] reference: {info['desc']}")
-    if xdiff > 1e-9:
-        raise SystemExit(f"{case.key}: the two references disagree ({xdiff:.2e}): not the same solution")
-    return info
+    if found is None:
+        raise SystemExit("3D model never reached the target")
+    N, prob, sd, res, e = found
+    e_th = err_of(prob, res, kth)
+    prob_st = Problem(base, mesh=np.linspace(0, 1, N + 1))   # the scene's default: stability on
+
+    # reduced (7.1) with solve_bvp: cheapest to reach theta error <= TARGET, same seed profile
+    def run_red(tol, m, jacobian=False):
+        R = np.linspace(0, Rmax, m)
+        th = prof(R * scale / b3.L)
+        Y0 = np.vstack([th, np.gradient(th, R)])
+        t0 = perf()
+        sol = solve_bvp(rhs, bc, R, Y0, tol=tol, max_nodes=MAX_NODES, **({"fun_jac": jac} if jacobian else {}))
+        t = perf() - t0
+        er = float(np.abs(sol.y[0] - ref(sol.x * scale / b3.L)[kth]).max()) if sol.success else np.inf
+        return t, er, sol.x.size, sol
+
+    tr_, tol_r, m_r, e_r, n_r = cheapest_bvp(run_red, meshes=(91, 181, 361))
+
+    def run_full(tol, m):
+        S = np.linspace(0, b3.L, m)
+        Y0 = b3.guess(S, prof(S / b3.L))
+        t0 = perf()
+        sol = solve_bvp(b3.rhs, b3.bc, S, Y0, tol=tol, max_nodes=MAX_NODES)
+        t = perf() - t0
+        er = float(np.abs(sol.y - ref(sol.x / b3.L)).max()) if sol.success else np.inf
+        return t, er, sol.x.size, sol
+
+    tf_, tol_f, m_f, e_f, n_f = cheapest_bvp(run_full, tols=[1e-4, 1e-5, 1e-6, 1e-7, 1e-8], meshes=(91, 181, 361))
+    out["bvp"] = (f"reduced (7.1): tol {tol_r:g}, initial mesh {m_r} -> {n_r} nodes, theta error {e_r:.1e} "
+                  f"(finite-difference Jacobian); full 3D: tol {tol_f:g}, initial mesh {m_f} -> {n_f} nodes, error "
+                  f"over all 15 states {e_f:.1e}")
+    newton = []
+
+    def solve_built():
+        r = prob.solve(guess=sd)
+        newton.append(r.timing["solve_s"])
+
+    Rm = np.linspace(0, Rmax, m_r)
+    thm = prof(Rm * scale / b3.L)
+    Y0r = np.vstack([thm, np.gradient(thm, Rm)])
+    Sf = np.linspace(0, b3.L, m_f)
+    Y0f = b3.guess(Sf, prof(Sf / b3.L))
+    sc_off = base.with_overrides(["solve.stability=off", f"solve.intervals={N}"])
+    fns = {"solve": solve_built, "solve_stab": lambda: prob_st.solve(guess=sd),
+           "e2e": lambda: (lambda p: p.solve(guess=k5_seed(p)[0]))(Problem(sc_off)),
+           "red": lambda: solve_bvp(rhs, bc, Rm, Y0r, tol=tol_r, max_nodes=MAX_NODES),
+           "full": lambda: solve_bvp(b3.rhs, b3.bc, Sf, Y0f, tol=tol_f, max_nodes=MAX_NODES)}
+    ts = interleaved(fns, max(2, reps // 2) if quick else reps)
+    nt = med(newton[1:])
+    desc = (f"legendre 4 x {N} ({res.nlp['variables']} unknowns, {res.iterations} Newton iterations, error {e:.1e} "
+            f"all states, {e_th:.1e} theta)")
+    C = "b. 3D Fig. 15 k = 5"
+    rows = [dict(case=C, what=f"built solve() (stability off) vs solve_bvp on reduced (7.1) — {desc}",
+                 ours=med(ts["solve"]), theirs=med(ts["red"]), ratio=ratio(ts, "solve", "red"), goal=2.0,
+                 note=f"Newton alone {ms(nt)} ms = {nt / med(ts['red']):.1f}x"),
+            dict(case=C, what="built solve() with the scene's default solve.stability on vs reduced (7.1)",
+                 ours=med(ts["solve_stab"]), theirs=med(ts["red"]), ratio=ratio(ts, "solve_stab", "red"), goal=2.0,
+                 note="stability index = an extra eigen-solve solve_bvp does not do"),
+            dict(case=C, what="Problem() + seed + solve() vs reduced (7.1)", ours=med(ts["e2e"]), theirs=med(ts["red"]),
+                 ratio=ratio(ts, "e2e", "red"), goal=None, note="no goal set"),
+            dict(case=C, what=f"built solve() (stability off) vs solve_bvp on the full 3D birod equations (15 states)",
+                 ours=med(ts["solve"]), theirs=med(ts["full"]), ratio=ratio(ts, "solve", "full"), goal=0.5,
+                 note=f"Newton alone {nt / med(ts['full']):.2f}x"),
+            dict(case=C, what="Problem() + seed + solve() vs full 3D solve_bvp", ours=med(ts["e2e"]),
+                 theirs=med(ts["full"]), ratio=ratio(ts, "e2e", "full"), goal=None, note="no goal set")]
+    for r in rows:
+        log(f"[b] {r['what'][:60]}: {ms(r['ours'])} vs {ms(r['theirs'])} ms -> {r['ratio']:.2f}x")
+    out["rows"] = rows
+    out["profile_solve"] = profile_top(lambda: prob.solve(guess=sd))
+    out["N"] = N
+    return out
 
 
-def cantilever_api_check(case, refinfo, log):
-    """Problem(scene).solve() (scene as written) vs solve_bvp tol 1e-12: end position."""
-    prob = Problem(case.scene)
-    res = prob.solve()
-    end = np.array(res.summary["end_position"])
-    sb = refinfo["scipy"]
-    d = float(np.abs(end - sb.sol(1.0)[:2]).max())
-    line = (f"Problem(scene).solve() as written ({res.nlp['scheme']} {res.nlp['degree']} x {res.nlp['intervals']}): "
-            f"end_position = ({end[0]:.12f}, {end[1]:.12f}); solve_bvp tol {refinfo['scipy_tol']:g}: "
-            f"({sb.sol(1.0)[0]:.12f}, {sb.sol(1.0)[1]:.12f}); max |difference| {d:.1e} "
-            f"({'<= 1e-8: same solution' if d <= 1e-8 else 'NOT within 1e-8'}); end angle {res.summary['end_angle']:.4f} rad")
-    log(f"[{case.key}] {line}")
-    if d > 1e-8:
-        raise SystemExit("cantilever: birod_ocp and solve_bvp disagree; stopping")
-    return line
+# ----------------------------------------------------------------------------------------------
+# c. growth sweep
+# ----------------------------------------------------------------------------------------------
+class Bimetal:
+    """Closed form of the unloaded clamped-free bilayer (configs/sweep-bimetal.yaml) at growth
+    time t, from the sub-rods' laws alone: linear laws n3 = k (alpha - 1), m2 = K u (rectangles:
+    k = E w h, K = E w h^3/12), g = gamma+/gamma- = 1 + c+ t; the reference stretches ah+- solve (E.6)
+        k+ (ah+ - 1) + k- (ah- - 1) = 0,  (K+/g + K-) (ah- - g ah+)/a + a k- (ah- - 1) = 0,
+    the angle grows at th' = (ah- - g ah+)/a per unit s0 and the birod's centreline (beta = kappa/(g +
+    kappa), kappa = k+/k-, diagonal beta for linear laws (5.21)) at speed c = (1 - beta) ah- + beta g ah+:
+    an arc, theta = th' s0, x = c sin(th' s0)/th', y = c (1 - cos(th' s0))/th'."""
+
+    def __init__(self, path):
+        import yaml
+
+        doc = yaml.safe_load(Path(path).read_text())   # the scene file as written (sections, moduli)
+        rods = doc["rods"]
+        self.L = float(rods["minus"]["length"])
+        self.a = float(doc["attachment"]["distance"])
+        self.cp = float(doc["growth"]["plus"]["thermal"])
+        self.cm = float(doc["growth"]["minus"]["thermal"])
+        k, K = {}, {}
+        for r in ("minus", "plus"):
+            w, h = float(rods[r]["section"]["width"]), float(rods[r]["section"]["thickness"])
+            E = float(rods[r]["material"]["youngs_modulus"])
+            k[r], K[r] = E * w * h, E * w * h**3 / 12
+        self.k, self.K = k, K
+
+    def at(self, t):
+        g = (1 + self.cp * t) / (1 + self.cm * t)
+        a, k, K = self.a, self.k, self.K
+        A = np.array([[k["plus"], k["minus"]], [-(K["plus"] / g + K["minus"]) * g / a, (K["plus"] / g + K["minus"]) / a + a * k["minus"]]])
+        ap, am = np.linalg.solve(A, [k["plus"] + k["minus"], a * k["minus"]])
+        kap = k["plus"] / k["minus"]
+        beta = kap / (g + kap)
+        return (am - g * ap) / a * (1 + self.cm * t), ((1 - beta) * am + beta * g * ap) * (1 + self.cm * t)
+
+    def exact(self, t, s0):
+        w, c = self.at(t)
+        if abs(w) < 1e-12:
+            return np.vstack([c * s0, 0 * s0, 0 * s0])
+        return np.vstack([c * np.sin(w * s0) / w, c * (1 - np.cos(w * s0)) / w, w * s0])
 
 
-def theta_branch(case, refinfo, log):
-    traj, sb = refinfo["traj"], refinfo["scipy"]
-    s = np.linspace(0.0, 1.0, 4001)
-    Y = np.asarray(traj.x(s))
-    E = case.first_integral(Y)
-    Es = case.first_integral(sb.y)
-    zeros = int(np.sum(np.diff(np.sign(Y[0])) != 0))
-    line = (f"branch: theta(0) = {Y[0, 0]:.10f}, theta(L) = {Y[0, -1]:.10f}, max|theta| = {np.abs(Y[0]).max():.4f}, "
-            f"{zeros} zero crossings; first integral theta'^2/2 + V = {E.mean():.12f}, spread along the "
-            f"reference {E.max() - E.min():.1e}, along solve_bvp {Es.max() - Es.min():.1e}")
-    log(f"[{case.key}] {line}")
-    return line
+def sweep_section(reps, log):
+    log(f"[c] growth sweep ({load()})")
+    sc = scene("sweep-bimetal")
+    bm = Bimetal(ROOT / "configs" / "sweep-bimetal.yaml")
+    res = run_sweep(sc)
+    ts_par = [st.parameter for st in res.steps]
+    errs = []
+    for st in res.steps:
+        mesh = st.problem.solver.tr.mesh if st.problem is not None else None
+        X = np.asarray(st.result.trajectory.x(mesh))[:3]
+        errs.append(float(np.abs(X - bm.exact(st.parameter, mesh * bm.L)).max()))
+    e_sweep = max(errs)
+    log(f"[c] sweep: {len(res.steps)} steps, max error vs the closed form {e_sweep:.1e}")
 
+    # solve_bvp loop: the planar Kirchhoff rod (x, y, th, nx, ny, m) on s0 in [0, L] with the birod's
+    # law linearised about its reference (stretch c, curvature w from Bimetal.at): the same BVP, the
+    # same solution (n = m = 0); warm-started from the previous step's solution
+    kk = bm.k["minus"] + bm.k["plus"]
+    KK = bm.K["minus"] + bm.K["plus"] + bm.a**2 * bm.k["minus"] * bm.k["plus"] / kk
 
-def search_ocp(case, ref, log):
-    """Smallest N per (scheme, degree) reaching TARGET (one solve per candidate)."""
-    found, trail = {}, []
-    passes = lambda r: r["ok"] and r["err"] <= TARGET
-    for scheme in SCHEMES:
-        for d in DEGREES:
-            order = 2 * d if scheme == "legendre" else 2 * d - 1
-            tried, hit, i = {}, None, 0
+    def loop(tol, m=21, params=ts_par):
+        x = np.linspace(0, bm.L, m)
+        y = np.zeros((6, m))
+        y[0] = x
+        worst, nodes = 0.0, 0
+        for t in params:
+            w, c = bm.at(t)
 
-            def run(N):
-                tried[N] = ocp_once(case, ref, scheme, d, N)
-                trail.append(tried[N])
-                return tried[N]
+            def f(s, Y, w=w, c=c):
+                th, nx, ny, mm = Y[2], Y[3], Y[4], Y[5]
+                al = c + (nx * np.cos(th) + ny * np.sin(th)) / kk
+                return np.vstack([al * np.cos(th), al * np.sin(th), w + mm / KK, 0 * th, 0 * th,
+                                  -al * (np.cos(th) * ny - np.sin(th) * nx)])
 
-            while True:
-                r = run(N_LIST[i])
-                if passes(r):
-                    hit, j = N_LIST[i], i - 1
-                    while j >= 0 and N_LIST[j] not in tried and passes(run(N_LIST[j])):  # overshot?
-                        hit, j = N_LIST[j], j - 1
-                    break
-                if i == len(N_LIST) - 1:
-                    break
-                nxt = i + 1
-                if r["ok"] and np.isfinite(r["err"]) and r["err"] > 0:  # jump ahead by the scheme's order
-                    need = N_LIST[i] * (r["err"] / TARGET) ** (1.0 / order)
-                    nxt = max(nxt, min(int(np.searchsorted(N_LIST, 0.85 * need)), len(N_LIST) - 1))
-                i = nxt
-            found[(scheme, d)] = tried[hit] if hit is not None else None
-            msg = f"N = {hit}" if hit is not None else f"not reached with N <= {N_LIST[-1]}"
-            log(f"[{case.key}] search birod_ocp {scheme} {d}: {msg} (tried {sorted(tried)})")
-    return found, trail
+            bcf = lambda ya, yb: np.array([ya[0], ya[1], ya[2], yb[3], yb[4], yb[5]])
+            sol = solve_bvp(f, bcf, x, y, tol=tol, max_nodes=MAX_NODES)
+            if not sol.success:
+                return np.inf, sol.x.size
+            x, y = sol.x, sol.y
+            worst = max(worst, float(np.abs(sol.y[:3] - bm.exact(t, sol.x)).max()))
+            nodes = max(nodes, sol.x.size)
+        return worst, nodes
 
-
-def search_bvp(case, ref, reps, log):
-    grid = []
+    tol_l = None
+    target = max(TARGET, e_sweep)   # equal accuracy: the sweep's own error when it is above 1e-8
     for tol in BVP_TOLS:
-        for m in BVP_MESHES:
-            grid.append(bvp_once(case, ref, tol, m))
-    ok = [r for r in grid if r["ok"] and r["err"] <= TARGET]
-    if not ok:
-        raise SystemExit(f"{case.key}: solve_bvp never reached {TARGET}")
-    ok.sort(key=lambda r: r["time"])
-    timed = [bvp_best(case, ref, r["tol"], r["m"], reps) for r in ok[:6]]
-    timed.sort(key=lambda r: r["time"])
-    b = timed[0]
-    log(f"[{case.key}] search solve_bvp: {len(ok)}/{len(grid)} settings reach {TARGET:g}; cheapest tol {b['tol']:g}, "
-        f"initial mesh {b['m']}, {b['nodes']} nodes, err {b['err']:.1e}, {b['time'] * 1e3:.2f} ms")
-    bj = bvp_best(case, ref, b["tol"], b["m"], reps, jac=True)
-    return b, timed, grid, bj
+        e_l, n_l = loop(tol)
+        if e_l <= target:
+            tol_l = tol
+            break
+    if tol_l is None:
+        raise SystemExit("the solve_bvp loop never reached the target")
+    sc_end = sc.with_overrides([f"growth.time={ts_par[-1]!r}"])
+    fns = {"sweep": lambda: run_sweep(sc), "cold0": lambda: Problem(sc).solve(),
+           "cold1": lambda: Problem(sc_end).solve(), "loop": lambda: loop(tol_l)}
+    ts = interleaved(fns, max(1, reps // 2))
+    C = "c. 100-step growth sweep"
+    rows = [dict(case=C, what=f"sweep ({len(ts_par)} points, degree 3 x 20, error {e_sweep:.1e}) vs one cold "
+                 "Problem() + solve() at the scene's dT = 0", ours=med(ts["sweep"]), theirs=med(ts["cold0"]),
+                 ratio=ratio(ts, "sweep", "cold0"), goal=10.0, note=""),
+            dict(case=C, what=f"the same vs one cold Problem() + solve() at dT = {ts_par[-1]:g}", ours=med(ts["sweep"]),
+                 theirs=med(ts["cold1"]), ratio=ratio(ts, "sweep", "cold1"), goal=10.0, note=""),
+            dict(case=C, what=f"the same vs warm-started solve_bvp loop over the same dT (tol {tol_l:g}, <= {n_l} "
+                 f"nodes, error {e_l:.1e})", ours=med(ts["sweep"]), theirs=med(ts["loop"]),
+                 ratio=ratio(ts, "sweep", "loop"), goal=1.0, note="")]
+    for r in rows:
+        log(f"[c] {r['what'][:50]}: {ms(r['ours'])} vs {ms(r['theirs'])} ms -> {r['ratio']:.2f}x")
+    prof = profile_top(lambda: run_sweep(sc), n=12)
+    ref = (f"closed form (class Bimetal: (E.6) from the scene file's sections and moduli, an arc per dT), checked "
+           f"by the solve_bvp loop converging to it; the sweep's max error over its {len(ts_par)} points and nodes "
+           f"(x, y, theta) {e_sweep:.1e}" + (f" (above 1e-8: the solve_bvp loop is held to the same {target:.1e})"
+                                               if target > TARGET else ""))
+    return {"rows": rows, "profile": prof, "steps": len(ts_par), "ref": ref}
+
+
+# ----------------------------------------------------------------------------------------------
+# d. scaling, floor, memory, the 400 -> 800 split
+# ----------------------------------------------------------------------------------------------
+def newton_split(prob, guess, reps=3):
+    """Newton solve time and its parts at the solution V: one step Function call (Jacobian + LU +
+    solve + residual), the Jacobian alone, g alone, one csparse LU (sfact + nfact + solve, as the
+    step does) and scipy's splu fill-in (nnz(L + U)) with the natural and COLAMD orderings."""
+    slv, nw = prob.solver, prob.solver.newton
+    p = prob.parameters()
+    f0 = dict(nw.factorisations)
+    times = []
+    for _ in range(reps):
+        t0 = perf()
+        res = slv.solve(p, guess)
+        times.append(res.timing["solve_s"])
+    nf = {k: (nw.factorisations[k] - f0[k]) / reps for k in f0}
+    V = np.asarray(res.raw["x"]).ravel()
+    J = nw.jacobian_fn(V, p)
+    b = ca.DM(np.asarray(nw._g(V, p)).ravel())
+    ls = ca.Linsol("floor", "csparse", J.sparsity())
+
+    def lu():
+        ls.sfact(J)
+        ls.nfact(J)
+        ls.solve(J, b)
+
+    def best(f, n=reps + 2):
+        out = []
+        for _ in range(n):
+            t0 = perf()
+            f()
+            out.append(perf() - t0)
+        return min(out)
+
+    t_lu = best(lu)
+    # the factorisations' quality on this Jacobian: relative residual for a random right-hand side
+    rb = np.random.default_rng(0).standard_normal(J.shape[0])
+    ls.sfact(J)
+    ls.nfact(J)
+    xr = np.asarray(ls.solve(J, ca.DM(rb))).ravel()
+    t_step, t_J, t_g = best(lambda: nw._step_lu(V, p)), best(lambda: nw.jacobian_fn(V, p)), best(lambda: nw._g(V, p))
+    r, c = J.sparsity().get_triplet()
+    A = sps.csc_matrix((np.asarray(J.nonzeros()).ravel(), (r, c)), shape=J.shape)
+    lu_rel = float(np.abs(A @ xr - rb).max() / np.abs(rb).max())
+    fill = {}
+    for perm in ("NATURAL", "COLAMD"):
+        t0 = perf()
+        F = spl.splu(A, permc_spec=perm)
+        x_s = F.solve(rb)
+        fill[perm] = (int(F.L.nnz + F.U.nnz), perf() - t0, float(np.abs(A @ x_s - rb).max() / np.abs(rb).max()))
+    t_qr = np.nan
+    if A.shape[0] <= 80_000:   # QR's cost at the largest sizes is not needed for the table
+        lq = ca.Linsol("floor_qr", "qr", J.sparsity())
+        t0 = perf()
+        lq.sfact(J)
+        lq.nfact(J)
+        lq.solve(J, b)
+        t_qr = perf() - t0
+    n_fact = nf["lu"] + nf["qr"]
+    return {"newton": min(times), "newton_med": med(times), "iter": res.iterations, "nv": int(A.shape[0]),
+            "nnz": int(A.nnz), "lu": t_lu, "step": t_step, "J": t_J, "g": t_g, "fill": fill, "fact": nf,
+            "floor": t_lu * n_fact, "times": times, "ok": bool(res.success), "lu_rel": lu_rel, "qr": t_qr}
+
+
+def scaling_section(log, quick):
+    log(f"[d] scaling ({load()})")
+    Ns = (100, 400, 800) if quick else (100, 200, 400, 800, 1600, 3200)
+    planar = scene("cantilever-large-deflection", "solve.stability=off")
+    spatial = scene("fig15-16-large-u2", "solve.stability=off")
+    out = {"planar": [], "spatial": []}
+    for N in Ns:
+        for key, sc in (("planar", planar), ("spatial", spatial)):
+            t0 = perf()
+            prob = Problem(sc, mesh=np.linspace(0, 1, N + 1))
+            t_build = perf() - t0
+            guess = prob.model.guess() if key == "planar" else k5_seed(prob)[0]
+            d = newton_split(prob, guess, reps=2 if (quick or N >= 1600) else 3)
+            d["N"], d["build"] = N, t_build
+            out[key].append(d)
+            log(f"[d] {key} N = {N}: build {ms(t_build)} ms, Newton {ms(d['newton'])} ms ({d['iter']} it, "
+                f"{d['fact']}), floor {ms(d['floor'])} ms, step {ms(d['step'])}, J {ms(d['J'])}, LU {ms(d['lu'])} ms; "
+                f"csparse rel {d['lu_rel']:.0e}, QR {ms(d['qr']) if np.isfinite(d['qr']) else '-'} ms, splu {ms(d['fill']['NATURAL'][1])} ms "
+                f"(rel {d['fill']['NATURAL'][2]:.0e}); fill {d['fill']['NATURAL'][0]} / {d['fill']['COLAMD'][0]} ({load()})")
+            del prob
+    for key in ("planar", "spatial"):
+        rs = [d for d in out[key] if d["N"] >= 200] or out[key]
+        lg = np.log([d["N"] for d in rs])
+        out[f"exp_{key}"] = {k: float(np.polyfit(lg, np.log([d[k] for d in rs]), 1)[0]) for k in ("build", "newton", "floor")}
+    # peak memory: a 3D solve at 3,200 intervals (1,600 in --quick) in a fresh process
+    Nm = 1600 if quick else 3200
+    # VmHWM (the peak resident set of this address space, reset by exec) -- not ru_maxrss, which
+    # Linux carries over from the forking parent across exec
+    code = (f"import sys; sys.path.insert(0, {str(ROOT)!r}); sys.path.insert(0, {str(ROOT / 'benchmarks')!r})\n"
+            "def hwm():\n"
+            "    return next(int(l.split()[1]) for l in open('/proc/self/status') if l.startswith('VmHWM'))\n"
+            "import numpy as np\nfrom birod_ocp import Problem, load_scenes\nfrom run import k5_seed\n"
+            "base = hwm()\n"
+            f"sc = load_scenes({str(ROOT / 'configs' / 'fig15-16-large-u2.yaml')!r}, overrides=['solve.stability=off'])[0]\n"
+            f"prob = Problem(sc, mesh=np.linspace(0, 1, {Nm} + 1))\n"
+            "built = hwm()\n"
+            "res = prob.solve(guess=k5_seed(prob)[0])\n"
+            "peak = hwm()\n"
+            "print(base, built, peak, res.success, res.nlp['variables'])\n")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+    try:
+        base_kb, built_kb, peak_kb, ok, nv = p.stdout.split()[:5]
+        out["memory"] = {"N": Nm, "base": int(base_kb) / 2**20, "built": int(built_kb) / 2**20,
+                         "peak": int(peak_kb) / 2**20, "ok": ok, "nv": int(nv)}
+    except ValueError:
+        out["memory"] = {"N": Nm, "error": (p.stderr or p.stdout)[-500:]}
+    log(f"[d] memory: {out['memory']}")
+    return out
+
+
+# ----------------------------------------------------------------------------------------------
+# e. birod solve with and without figures
+# ----------------------------------------------------------------------------------------------
+def cli_section(reps, log):
+    log(f"[e] birod solve ({load()})")
+    tmp = Path(tempfile.mkdtemp(prefix="birod-bench-"))
+    boot = f"import sys; sys.path.insert(0, {str(ROOT)!r}); from birod_ocp.cli import main; sys.exit(main())"
+    env = dict(os.environ, MPLBACKEND="Agg")
+
+    def run(*extra):
+        def f():
+            p = subprocess.run([sys.executable, "-c", boot, "solve", "--out", str(tmp / "out"), *extra],
+                               capture_output=True, text=True, env=env, timeout=600)
+            if p.returncode != 0:
+                raise SystemExit(f"birod solve failed: {p.stderr[-400:]}")
+        return f
+
+    t_imp = interleaved({"import": lambda: subprocess.run([sys.executable, "-c", f"import sys; sys.path.insert(0, {str(ROOT)!r}); import birod_ocp.cli"], env=env)}, 1)
+    ts = interleaved({"plots": run(), "noplots": run("--no-plots")}, reps)
+    r = ratio(ts, "plots", "noplots")
+    log(f"[e] with figures {ms(med(ts['plots']))} ms, --no-plots {ms(med(ts['noplots']))} ms -> {r:.2f}x")
+    return {"rows": [dict(case="e. CLI", what="`birod solve` (default scene) with figures vs `--no-plots`, wall time of the process",
+                          ours=med(ts["plots"]), theirs=med(ts["noplots"]), ratio=r, goal=1.5,
+                          note=f"python + `import birod_ocp.cli` alone: {ms(med(t_imp['import']))} ms")]}
 
 
 # ----------------------------------------------------------------------------------------------
 # report
 # ----------------------------------------------------------------------------------------------
-def ms(t):
-    return f"{t * 1e3:.1f}" if t < 10 else f"{t * 1e3:.0f}"
-
-
-def verdict(x, limit):
-    return f"**{x:.2f}x** ({'met' if x <= limit else 'NOT met'}, target <= {limit:g})"
-
-
-def machine(reps):
+def machine():
     try:
         cpu = next(l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name"))
     except Exception:
         cpu = platform.processor() or "unknown"
     nproc = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    load = os.getloadavg() if hasattr(os, "getloadavg") else ("?",) * 3
-    return [f"- machine: {cpu}, nproc = {nproc}, {platform.system()} {platform.release()}",
-            f"- python {platform.python_version()}, casadi {ca.__version__}, scipy {scipy.__version__}, "
-            f"numpy {np.__version__}, birod_ocp {getattr(birod_ocp, '__version__', '?')} (working tree {ROOT})",
-            f"- load average at start {load[0]:.2f} / {load[1]:.2f} / {load[2]:.2f} (other jobs may share the 2 cores: "
-            f"timings are minima to filter them); time.perf_counter; build and end-to-end: best of {reps} "
-            f"builds; solve: best of {2 * reps} cold solves from the same guess (each build solved twice); "
-            f"solve_bvp: best of {2 * reps} calls"]
+    return (f"{cpu}, nproc = {nproc}, {platform.system()} {platform.release()}; python {platform.python_version()}, "
+            f"casadi {ca.__version__}, scipy {scipy.__version__}, numpy {np.__version__}, birod_ocp "
+            f"{getattr(birod_ocp, '__version__', '?')}")
 
 
-def case_report(case, R, reps):
-    L = []
-    add = L.append
-    add(f"## {case.title}\n")
-    for line in R["checks"]:
-        add(f"- {line}")
-    add(f"- reference: {R['ref']['desc']}")
-    add(f"- error = max over the states {', '.join(case.common_names)} and the solver's mesh nodes of "
-        f"|value - reference|; target <= {TARGET:g}; birod_ocp solves with tolerance {OCP_TOL:g} (residuals)")
-    b, bj = R["bvp"], R["bvp_jac"]
-    add("")
-    add("### Cheapest settings reaching the target, same initial guess\n")
-    add("| solver | setting | unknowns | iters | error | build ms (model + NLP) | solve ms | post ms | end-to-end ms "
-        "| solve / solve_bvp | e2e / solve_bvp |")
-    add("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
-    add(f"| solve_bvp | tol {b['tol']:g}, initial mesh {b['m']} -> {b['nodes']} nodes | {b['nodes'] * len(case.common)} "
-        f"| | {b['err']:.1e} | 0 | {ms(b['time'])} | 0 | {ms(b['time'])} | 1 | 1 |")
-    add(f"| solve_bvp + analytic fun_jac/bc_jac | same | {bj['nodes'] * len(case.common)} | | {bj['err']:.1e} | 0 | "
-        f"{ms(bj['time'])} | 0 | {ms(bj['time'])} | {bj['time'] / b['time']:.2f} | {bj['time'] / b['time']:.2f} |")
-
-    def row(lab, r):
-        post = r["post"]
-        add(f"| {lab} | {r['scheme']} {r['d']} x {r['N']} intervals, {vlabel(r)} | {r['nv']} | {r['iter']} | "
-            f"{r['err']:.1e} | {ms(r['build'])} ({ms(r['model'])} + {ms(r['nlp'])}) | {ms(r['ipopt'])} | {ms(max(post, 0.0))} | "
-            f"{ms(r['e2e'])} | "
-            f"{r['ipopt'] / b['time']:.2f} | {r['e2e'] / b['time']:.2f} |")
-
-    by_solve = sorted(R["ocp"], key=lambda r: r["ipopt"])
-    shown = by_solve[:TABLE_ROWS]
-    if R["best_e2e"] not in shown:
-        shown.append(R["best_e2e"])
-    for r in shown:
-        mark = " (fastest solve)" if r is R["best_solve"] else ""
-        mark += " (fastest e2e)" if r is R["best_e2e"] else ""
-        row(f"birod_ocp{mark}", r)
-    mins = sorted({(r["scheme"], r["d"], r["N"]) for r in R["ocp"]})
-    add(f"\nSmallest N reaching {TARGET:g} per scheme and degree (all timed with method auto, and ipopt with expand False and True; the "
-        f"{len(shown)} fastest solves shown): " + ", ".join(f"{s_} {d_}: {N_}" for s_, d_, N_ in mins) + ".")
-    missing = [f"{s} {d}" for (s, d), v in R["found"].items() if v is None]
-    if missing:
-        add(f"\nNot reaching {TARGET:g} with N <= {N_LIST[-1]}: {', '.join(missing)}.")
-    bs, be = R["best_solve"], R["best_e2e"]
-    add("")
-    bd = R["best_solve_default"]
-    add(f"- solve ratio (birod_ocp solver call / solve_bvp time) at equal accuracy: {verdict(bs['ipopt'] / b['time'], 0.5)} "
-        f"({vlabel(bs)}); with the library default (method auto): {verdict(bd['ipopt'] / b['time'], 0.5)} "
-        f"({bd['scheme']} {bd['d']} x {bd['N']})")
-    add(f"- end-to-end ratio (model + NLP construction + solve call) at equal accuracy: {verdict(be['e2e'] / b['time'], 1.0)}")
-    # scaling
-    add("\n### Cost growth, " + f"{SCALE_SCHEME[0]} {SCALE_SCHEME[1]}, N = {SCALE_N[0]} and {SCALE_N[1]} intervals\n")
-    add("| solver | intervals | unknowns | iters | error | build ms | solve ms | end-to-end ms |")
-    add("|---|---:|---:|---:|---:|---:|---:|---:|")
-    for lab, rs in R["scale"].items():
-        for r in rs:
-            add(f"| {lab} | {r['N']} | {r['nv']} | {r['iter']} | {r['err']:.1e} | {ms(r['build'])} | {ms(r['ipopt'])} | "
-                f"{ms(r['e2e'])} |")
-    for lab, rs in R["scale_bvp"].items():
-        for r in rs:
-            add(f"| {lab} (tol {r['tol']:g}) | {r['m'] - 1} -> {r['nodes'] - 1} | {r['nodes'] * len(case.common)} | | "
-                f"{r['err']:.1e} | 0 | {ms(r['time'])} | {ms(r['time'])} |")
-    add("")
-    add("| solver | time(1600)/time(200): build | solve | end-to-end |")
-    add("|---|---:|---:|---:|")
-    for lab, (r0, r1) in R["scale"].items():
-        add(f"| {lab} | {r1['build'] / r0['build']:.1f} | {r1['ipopt'] / r0['ipopt']:.1f} | {r1['e2e'] / r0['e2e']:.1f} |")
-    for lab, (r0, r1) in R["scale_bvp"].items():
-        add(f"| {lab} | | {r1['time'] / r0['time']:.1f} | {r1['time'] / r0['time']:.1f} |")
-    dflt = R["scale"][DEFAULT]
-    add("")
-    add(f"- birod_ocp (default) solve growth 1600/200: {verdict(dflt[1]['ipopt'] / dflt[0]['ipopt'], 10)}; "
-        f"end-to-end growth: {verdict(dflt[1]['e2e'] / dflt[0]['e2e'], 10)}")
-    r200 = dflt[0]
-    b200 = R["scale_bvp"]["solve_bvp, same intervals"][0]
-    add(f"- end to end at equal mesh, N = {r200['N']} ({SCALE_SCHEME[0]} {SCALE_SCHEME[1]}, error {r200['err']:.0e}) vs "
-        f"solve_bvp on {b200['m']} initial nodes (error {b200['err']:.0e}): {verdict(r200['e2e'] / b200['time'], 1.0)}")
-    # options
-    add(f"\n### CasADi / IPOPT choices at N = {SCALE_N[0]} ({SCALE_SCHEME[0]} {SCALE_SCHEME[1]})\n")
-    add("| variant | status | iters | build ms | solve ms | end-to-end ms | solve vs default |")
-    add("|---|---|---:|---:|---:|---:|---:|")
-    base = R["options"][0][1]
-    for lab, r in R["options"]:
-        st = r.get("status", "success" if r["ok"] else "failed")
-        add(f"| {lab} | {st} | {r['iter'] if r['ok'] else ''} | {ms(r['build'])} | {ms(r['ipopt'])} | {ms(r['e2e'])} | "
-            f"{r['ipopt'] / base['ipopt']:.2f} |")
-    add("")
-    add("### What moved the numbers (this run)\n")
-    for line in findings(case, R):
-        add(f"- {line}")
-    add("")
-    return L
-
-
-def findings(case, R):
-    out = []
-    sc = R["scale"]
-    d0, d1 = sc[DEFAULT]
-    i0, i1 = sc["birod_ocp method=ipopt, expand=False"]
-    e0, e1 = sc["birod_ocp method=ipopt, expand=True"]
-    out.append(f"damped Newton on the square system (the default for equilibria, colloc/newton.py) vs IPOPT on the same "
-               f"NLP: solve x{d0['ipopt'] / i0['ipopt']:.2f} at N = {d0['N']} and x{d1['ipopt'] / i1['ipopt']:.2f} at "
-               f"N = {d1['N']} (vs IPOPT expand=False), x{d0['ipopt'] / e0['ipopt']:.2f} / x{d1['ipopt'] / e1['ipopt']:.2f} "
-               f"(vs IPOPT expand=True); build x{d0['build'] / i0['build']:.2f} / x{d1['build'] / i1['build']:.2f} "
-               f"(no Hessian of the Lagrangian, no KKT system; IPOPT is built only if Newton fails)")
-    out.append(f"IPOPT, expand=True (SX graph) vs expand=False (mapped SX interval Function inside an MX graph): "
-               f"IPOPT time x{e0['ipopt'] / i0['ipopt']:.2f} at N = {i0['N']} and x{e1['ipopt'] / i1['ipopt']:.2f} at "
-               f"N = {i1['N']}; build x{e0['build'] / i0['build']:.1f} and x{e1['build'] / i1['build']:.1f}")
-    opts = dict(R["options"])
-    for lab in ("ipopt, expand=False, hessian_approximation=limited-memory",
-                "ipopt, expand=True, hessian_approximation=limited-memory",
-                "ipopt, expand=True, mumps_pivot_order=6 (QAMD)", "ipopt, expand=True, linear_solver=spral"):
-        r = opts[lab]
-        ref_ = opts["ipopt, expand=False"] if "expand=False" in lab else opts["ipopt, expand=True"]
-        out.append(f"{lab}: IPOPT time x{r['ipopt'] / ref_['ipopt']:.2f} vs the same expand setting with the defaults "
-                   f"({r['iter']} iterations, {r['status']})")
-    ma = opts["ipopt, expand=True, linear_solver=ma27 (HSL)"]
-    if not ma["ok"]:
-        out.append("linear_solver=ma27: not available in this CasADi build (no HSL library)")
-    be = R["best_e2e"]
-    out.append(f"where the end-to-end time goes at the fastest end-to-end setting ({be['scheme']} {be['d']} x {be['N']}, "
-               f"{vlabel(be)}): model {ms(be['model'])} ms, solver construction {ms(be['nlp'])} ms, solve "
-               f"{ms(be['ipopt'])} ms, post-processing in Solver.solve (residual check, trajectory, error estimate) "
-               f"{ms(be['post'])} ms, against {ms(R['bvp']['time'])} ms for solve_bvp")
-    return out
-
-
-def summary_report(cases, results):
-    L = ["## Targets\n", "| problem | solve <= 0.5x solve_bvp (equal accuracy; best / library default) | "
-         "e2e <= 1x (equal accuracy) | "
-         "e2e <= 1x (equal mesh, N = 200) | "
-         "time(1600)/time(200) <= 10 (solve, e2e) |", "|---|---|---|---|---|"]
-    for case in cases:
-        R = results[case.key]
-        b = R["bvp"]
-        dflt = R["scale"][DEFAULT]
-        b200 = R["scale_bvp"]["solve_bvp, same intervals"][0]
-        f = lambda x, lim: f"{x:.2f} {'met' if x <= lim else 'NOT met'}"
-        L.append(f"| {case.key} | {f(R['best_solve']['ipopt'] / b['time'], 0.5)} / "
-                 f"{f(R['best_solve_default']['ipopt'] / b['time'], 0.5)} | {f(R['best_e2e']['e2e'] / b['time'], 1)} | "
-                 f"{f(dflt[0]['e2e'] / b200['time'], 1)} | {f(dflt[1]['ipopt'] / dflt[0]['ipopt'], 10)}, "
-                 f"{f(dflt[1]['e2e'] / dflt[0]['e2e'], 10)} |")
-    L.append("")
-    return L
-
-
-# ----------------------------------------------------------------------------------------------
-def run_case(case, reps, log):
-    R = {"checks": []}
-    ref = reference(case, log)
-    R["ref"] = ref
-    if isinstance(case, Cantilever):
-        R["checks"].append(cantilever_api_check(case, ref, log))
-    else:
-        R["checks"].append(theta_branch(case, ref, log))
-    f = ref["ref"]
-    # cheapest settings
-    R["bvp"], R["bvp_timed"], R["bvp_grid"], R["bvp_jac"] = search_bvp(case, f, reps, log)
-    found, R["trail"] = search_ocp(case, f, log)
-    R["found"] = found
-    R["ocp"] = []
-    for (scheme, d), r in found.items():
-        if r is None:
+def table(rows):
+    L = ["| case | measurement | birod_ocp ms | other ms | ratio | goal | |", "|---|---|---:|---:|---:|---:|---|"]
+    for r in rows:
+        g = r["goal"]
+        if r.get("unit") == "GB":
+            L.append(f"| {r['case']} | {r['what']}; {r['note']} | {r['ours']:.2f} GB | | {r['ratio']:.2f} GB | <= {g:g} GB | "
+                     f"{verdict(r['ratio'], g)} |")
             continue
-        for meth, ex in VARIANTS:
-            t = ocp_best(case, f, scheme, d, r["N"], reps, expand=ex, method=meth)
-            R["ocp"].append(t)
-            log(f"[{case.key}] timed birod_ocp {scheme} {d} x {r['N']} {vlabel(t)}: build {ms(t['build'])} ms, "
-                f"solve {ms(t['ipopt'])} ms, e2e {ms(t['e2e'])} ms, err {t['err']:.1e}, {t['status']}")
-    R["ocp"] = [t for t in R["ocp"] if t["ok"] and t["err"] <= TARGET]
-    if not R["ocp"]:
-        raise SystemExit(f"{case.key}: birod_ocp never reached the target")
-    R["best_solve"] = min(R["ocp"], key=lambda r: r["ipopt"])
-    R["best_solve_default"] = min((r for r in R["ocp"] if r["method"] == "auto"), key=lambda r: r["ipopt"])
-    R["best_e2e"] = min(R["ocp"], key=lambda r: r["e2e"])
-    # scaling
-    sch, d = SCALE_SCHEME
-    R["scale"] = {}
-    for lab, meth, ex in SCALE_VARIANTS:
-        R["scale"][lab] = [ocp_best(case, f, sch, d, N, reps, expand=ex, method=meth) for N in SCALE_N]
-        for r in R["scale"][lab]:
-            log(f"[{case.key}] scale {lab} N={r['N']}: build {ms(r['build'])} ms, solve {ms(r['ipopt'])} ms, "
-                f"e2e {ms(r['e2e'])} ms, {r['iter']} iters, {r['status']}")
-    R["scale_bvp"] = {
-        "solve_bvp, same intervals": [bvp_best(case, f, 1e-3, N + 1, reps) for N in SCALE_N],
-        "solve_bvp, same unknowns": [bvp_best(case, f, 1e-3, N * (d + 1) + 1, reps) for N in SCALE_N],
-    }
-    # options at N = SCALE_N[0]
-    N = SCALE_N[0]
-    variants = [(DEFAULT, False, {}), ("ipopt, expand=False", False, {}), ("ipopt, expand=True", True, {}),
-                ("ipopt, expand=False, hessian_approximation=limited-memory", False, {"hessian_approximation": "limited-memory"}),
-                ("ipopt, expand=True, hessian_approximation=limited-memory", True, {"hessian_approximation": "limited-memory"}),
-                ("ipopt, expand=True, mumps_pivot_order=6 (QAMD)", True, {"mumps_pivot_order": 6}),
-                ("ipopt, expand=True, linear_solver=spral", True, {"linear_solver": "spral"}),
-                ("ipopt, expand=True, linear_solver=ma27 (HSL)", True, {"linear_solver": "ma27"})]
-    R["options"] = []
-    for lab, ex, opts in variants:
-        if lab == DEFAULT:
-            r = R["scale"][DEFAULT][0]
-        elif lab in ("ipopt, expand=False", "ipopt, expand=True"):
-            r = R["scale"][f"birod_ocp method={lab}"][0]
-        else:
-            with redirect_stdout(io.StringIO()):  # linear-solver banners
-                r = ocp_best(case, f, sch, d, N, 1 if "ma27" in lab else reps, expand=ex, ipopt=opts, method="ipopt")
-            if "ma27" in lab and not r["ok"]:
-                r["status"] = f"{r['status']} (HSL library not available)"
-        R["options"].append((lab, r))
-        log(f"[{case.key}] option {lab}: build {ms(r['build'])} ms, solve {ms(r['ipopt'])} ms, {r.get('status')}")
-    return R
+        L.append(f"| {r['case']} | {r['what']}{'; ' + r['note'] if r['note'] else ''} | {ms(r['ours'])} | {ms(r['theirs'])} | "
+                 f"{r['ratio']:.2f}x | {'' if g is None else f'<= {g:g}x'} | {'' if g is None else verdict(r['ratio'], g)} |")
+    return L
+
+
+def report(R, args, wall, loads):
+    L = ["# Benchmarks: birod_ocp through its real models vs scipy solve_bvp", "",
+         f"Generated by `python benchmarks/run.py{' --quick' if args.quick else ''}` "
+         f"({time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {wall:.0f} s). Not a test.", "",
+         f"- machine: {machine()}",
+         f"- load: {'; '.join(loads)} (2 cores shared with other jobs while this ran: the ratios are medians "
+         f"of per-repetition ratios from interleaved runs, A B A B ..., after one warm-up round; "
+         f"{args.reps} repetitions unless said otherwise; times are medians)",
+         "- accuracy: every row compares settings that reach max |error| <= 1e-8 at their own nodes against "
+         "the same reference (described per section); solve_bvp starts from the same initial guess as birod_ocp "
+         "and its setting is the cheapest (tolerance, initial mesh) reaching 1e-8",
+         "- *built solve()* = `Problem.solve()` on a Problem built beforehand (Newton + residual check + "
+         "summary + balance check, and the stability index when solve.stability is on); *Problem() + solve()* "
+         "adds the model, transcription and Newton-Jacobian construction in the same process (imports excluded)",
+         "", "## Results", ""]
+    rows = [r for k in ("a", "b", "c", "e") if k in R for r in R[k]["rows"]]
+    d = R.get("d")
+    if d:
+        s16 = next((x for x in d["spatial"] if x["N"] == 1600), d["spatial"][-1])
+        rows.append(dict(case="d. 3D Newton", what=f"3D Newton at N = {s16['N']} ({s16['nv']} unknowns, {s16['iter']} iterations) "
+                         f"vs its floor: one csparse LU of its own Jacobian ({ms(s16['lu'])} ms) x {s16['fact']['lu']:.0f} "
+                         "LU factorisations", ours=s16["newton"], theirs=s16["floor"], ratio=s16["newton"] / s16["floor"],
+                         goal=1.5, note="min of repetitions"))
+        m = d["memory"]
+        if "peak" in m:
+            rows.append(dict(case="d. memory", what=f"peak RSS of a 3D solve at {m['N']} intervals ({m['nv']} unknowns) in a "
+                             f"fresh process (GB; after imports {m['base']:.2f} GB, after the build {m['built']:.2f} GB)",
+                             ours=m["peak"], theirs=None, ratio=m["peak"], goal=0.6, unit="GB",
+                             note="VmHWM of the solving process"))
+    L += table(rows)
+    if d:
+        L += ["", "## d. Scaling (Newton from the same guess; min of repetitions)", "",
+              "| model | N | unknowns | nnz(J) | build ms | Newton ms | iters | factorisations LU/QR | floor ms | "
+              "Newton/floor | one step ms | Jacobian ms | g ms | csparse LU ms (rel. residual) | QR ms | splu natural ms (rel. residual) | nnz(L+U) natural / COLAMD |",
+              "|---|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
+        for key in ("planar", "spatial"):
+            for x in d[key]:
+                L.append(f"| {key} | {x['N']} | {x['nv']} | {x['nnz']} | {ms(x['build'])} | {ms(x['newton'])} | {x['iter']} | "
+                         f"{x['fact']['lu']:.0f}/{x['fact']['qr']:.0f} | {ms(x['floor'])} | {x['newton'] / x['floor']:.2f} | "
+                         f"{ms(x['step'])} | {ms(x['J'])} | {ms(x['g'])} | {ms(x['lu'])} ({x['lu_rel']:.0e}) | "
+                         f"{'' if not np.isfinite(x['qr']) else ms(x['qr'])} | {ms(x['fill']['NATURAL'][1])} "
+                         f"({x['fill']['NATURAL'][2]:.0e}) | {x['fill']['NATURAL'][0]} / {x['fill']['COLAMD'][0]} |")
+        L += ["", "Fitted exponents (time ~ N^p, least squares over N >= 200): " + "; ".join(
+            f"{key}: build {d['exp_' + key]['build']:.2f}, Newton {d['exp_' + key]['newton']:.2f}, floor "
+            f"{d['exp_' + key]['floor']:.2f}" for key in ("planar", "spatial")) + "."]
+    for k, title in (("a", "a. planar cantilever"), ("b", "b. 3D Fig. 15 k = 5"), ("c", "c. sweep")):
+        if k not in R:
+            continue
+        L += ["", f"## {title}: references and profiles", ""]
+        for key in ("ref", "bvp"):
+            if key in R[k]:
+                L.append(f"- {key}: {R[k][key]}")
+        for key in ("profile_solve", "profile_e2e", "profile"):
+            if key in R[k]:
+                L.append(f"- cProfile ({key.replace('profile_', '') if key != 'profile' else 'sweep'}), top by cumulative time:")
+                L += [f"  - `{line}`" for line in R[k][key]]
+    L += ["", "## Notes", "", "(written by hand below this line after each run: see `NOTES` in run.py)", ""]
+    L += NOTES
+    return "\n".join(L) + "\n"
+
+
+NOTES: list = []   # filled from benchmarks/notes.md if present (explanations that need a human)
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--reps", type=int, default=3, help="repetitions per timing (best of); default 3")
+    ap.add_argument("--quick", action="store_true", help="smoke run: fewer repetitions and sizes")
+    ap.add_argument("--reps", type=int, default=None)
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results.md"))
-    ap.add_argument("--only", choices=("cantilever", "theta"), help="run one problem only")
+    ap.add_argument("--only", default="abcde", help="sections to run (letters a-e)")
     args = ap.parse_args(argv)
-    t_start = perf()
-    head = machine(args.reps)
-    log = lambda msg: print(msg, file=sys.stderr, flush=True)
-    cases = [c for c in (Cantilever(), Theta()) if args.only in (None, c.key)]
-    results = {}
-    for case in cases:
-        results[case.key] = run_case(case, args.reps, log)
-    L = ["# Benchmarks: birod_ocp vs scipy.integrate.solve_bvp\n",
-         f"Generated by `python benchmarks/run.py` ({time.strftime('%Y-%m-%d %H:%M')}, {perf() - t_start:.0f} s).\n"]
-    L += head
-    L += ["",
-          "Definitions. *build* = scene -> model -> BVP (cantilever) plus `Solver(...)` (transcription; "
-          "Newton Jacobian assembly for method auto, `nlpsol` set-up for method ipopt); *solve* = the solver "
-          "call (`res.timing['solve_s']`: damped Newton for method auto on these square systems, IPOPT for "
-          "method ipopt); "
-          "*post* = the rest of the `Solver.solve` call (guess packing, residual check, trajectory, "
-          "error estimate); *end-to-end* = build + the whole `Solver.solve` call. solve_bvp has no build step: its time is the `solve_bvp` call (finite-difference "
-          "Jacobians unless stated). Both start from the same initial guess sampled on their own nodes "
-          "(cantilever: the model's straight reference shape; theta: 0.6 cos(pi S/L)).", ""]
-    L += summary_report(cases, results)
-    for case in cases:
-        L += case_report(case, results[case.key], args.reps)
-    load = os.getloadavg() if hasattr(os, "getloadavg") else ("?",) * 3
-    L.append(f"Load average at the end: {load[0]:.2f} / {load[1]:.2f} / {load[2]:.2f}.")
-    text = "\n".join(L) + "\n"
+    args.reps = args.reps or (2 if args.quick else 5)
+    import logging
+
+    logging.disable(logging.WARNING)
+    t0 = perf()
+    loads = [f"start: {load()}"]
+    log = lambda m: print(m, flush=True)
+    R = {}
+    if "a" in args.only:
+        R["a"] = planar_section(args.reps, log)
+        loads.append(f"after a: {load()}")
+    if "b" in args.only:
+        R["b"] = spatial_section(args.reps, log, args.quick)
+        loads.append(f"after b: {load()}")
+    if "c" in args.only:
+        R["c"] = sweep_section(args.reps, log)
+        loads.append(f"after c: {load()}")
+    if "d" in args.only:
+        R["d"] = scaling_section(log, args.quick)
+        loads.append(f"after d: {load()}")
+    if "e" in args.only:
+        R["e"] = cli_section(max(2, args.reps // 2 + 1), log)
+        loads.append(f"end: {load()}")
+    notes = ROOT / "benchmarks" / "notes.md"
+    if notes.exists():
+        NOTES.extend(notes.read_text().splitlines())
+    text = report(R, args, perf() - t0, loads)
     Path(args.out).write_text(text)
+    json_out = Path(args.out).with_suffix(".json")
+    json_out.write_text(json.dumps(R, default=lambda o: str(o), indent=1))
     print(text)
-    log(f"wrote {args.out} in {perf() - t_start:.0f} s")
 
 
 if __name__ == "__main__":
