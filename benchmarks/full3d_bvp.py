@@ -146,10 +146,14 @@ class Birod3D:
 
 
 def reduced_theta(L, a, g, Gamma, U2hat):
-    """(7.1) with (7.6) for identical isotropic inextensible rods with free glue, Uhat0 = Uhat3 = 0
-    (errata E9: Uhat2 = g a u2 as printed for identical rods): on R = S-/a in [0, L/a],
-    theta'' = -V'(theta)/(E+ E-), theta'(0) = theta'(L/a) = 0, E+ = E- ... = (EI)+-/(...)
-    (H.2): for identical rods E+ = 1/(1 + g), E- = g/(1 + g). Returns (rhs, bc, jac, Rmax)."""
+    """The reduced problem (7.1) with the potential (7.6): identical isotropic inextensible rods,
+    free glue, Uhat0 = Uhat3 = 0, on R = S-/a in [0, L/a]:
+        theta'' = -V'(theta) / (E+ E-),   theta'(0) = theta'(L/a) = 0 (= Uhat0),
+        V = (g - Uhat2) cos theta - (1 - Gamma)/4 (1 - g + g^2) cos 2 theta,
+    with the normalised stiffnesses (H.2) of identical rods E+ = 1/(1 + g), E- = g/(1 + g) and
+    Uhat2 = g a u2 (errata E9: (7.6) holds as printed with Uhat2 read so). Checked against the
+    model and against Birod3D at g = 1 only (benchmarks/run.py, Fig. 15-16 scene: <= 1e-10).
+    Returns (rhs, bc, jac, R_max) for solve_bvp."""
     Ep, Em = 1.0 / (1.0 + g), g / (1.0 + g)
     c = 1.0 / (Ep * Em)
     B, A = g - U2hat, (1 - Gamma) / 4 * (1 - g + g * g)

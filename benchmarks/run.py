@@ -734,8 +734,8 @@ def report(R, args, wall, loads):
     if d:
         s16 = next((x for x in d["spatial"] if x["N"] == 1600), d["spatial"][-1])
         rows.append(dict(case="d. 3D Newton", what=f"3D Newton at N = {s16['N']} ({s16['nv']} unknowns, {s16['iter']} iterations) "
-                         f"vs its floor: one csparse LU of its own Jacobian ({ms(s16['lu'])} ms) x {s16['fact']['lu']:.0f} "
-                         "LU factorisations", ours=s16["newton"], theirs=s16["floor"], ratio=s16["newton"] / s16["floor"],
+                         f"vs its floor: one csparse LU of its own Jacobian ({ms(s16['lu'])} ms) x its {s16['fact']['lu'] + s16['fact']['qr']:.0f} "
+                         f"factorisations (of which {s16['fact']['qr']:.0f} fell back to QR)", ours=s16["newton"], theirs=s16["floor"], ratio=s16["newton"] / s16["floor"],
                          goal=1.5, note="min of repetitions"))
         m = d["memory"]
         if "peak" in m:

@@ -123,3 +123,13 @@ def test_warm_start_from_another_mesh_is_an_invalid_guess_not_a_traceback():
     assert not bad.success and bad.status == "invalid_guess" and "trajectory_guess" in bad.message
     from birod_ocp.accuracy.estimate import trajectory_guess
     assert other.solve(guess=trajectory_guess(res)).success  # the remedy the message names
+
+
+def test_sumsq_is_the_squared_norm():
+    """The Armijo test's ||r||^2 (no BLAS: colloc/newton.py sumsq) equals the dot product r . r up
+    to summation-order rounding (relative 1e-13 for 50,000 entries of mixed sign and size)."""
+    from birod_ocp.colloc.newton import sumsq
+
+    r = np.random.default_rng(7).standard_normal(50_000) * np.logspace(-6, 3, 50_000)
+    assert abs(sumsq(r) - float(np.dot(r, r))) <= 1e-13 * float(np.dot(r, r))
+    assert sumsq(np.zeros(0)) == 0.0

@@ -24,7 +24,16 @@ import numpy as np
 
 from .transcription import Transcription
 
-__all__ = ["NewtonSystem"]
+__all__ = ["NewtonSystem", "sumsq"]
+
+
+def sumsq(r: np.ndarray) -> float:
+    """||r||^2 without BLAS. numpy's r @ r calls OpenBLAS's threaded ddot above ~10^4 entries, and
+    on busy cores its threads stall 1-30 ms per call (measured, 2 shared cores: a 16,406-entry
+    dot product with median 3 us and maximum 33 ms; the planar cantilever at N = 400 took 312-348 ms
+    per Newton solve against 61-63 ms with OPENBLAS_NUM_THREADS=1 -- benchmarks/results.md, item 6).
+    numpy's own pairwise sum has no threads."""
+    return float(np.square(r).sum())
 
 
 class NewtonSystem:
@@ -117,7 +126,7 @@ class NewtonSystem:
     def _decreases(self, r, t: float, phi0: float) -> bool:
         """Armijo's sufficient decrease of ||g||^2 for a step of length t (the Newton direction's
         slope is -2 phi0)."""
-        return bool(np.all(np.isfinite(r)) and r @ r <= (1.0 - 2 * self.ARMIJO * t) * phi0)
+        return bool(np.all(np.isfinite(r)) and sumsq(r) <= (1.0 - 2 * self.ARMIJO * t) * phi0)
 
     def solve(self, V0, p, ftol: float, max_iter: int = 50, floor_tol: float | None = None):
         """Damped Newton from V0 (scaled). Returns (V, stats) with stats['return_status'] one of
@@ -145,7 +154,7 @@ class NewtonSystem:
             if not np.all(np.isfinite(dV)):
                 status = "Newton_Singular"
                 break
-            phi0 = res @ res
+            phi0 = sumsq(res)
             trial = V + dV                       # full step: its own step is computed with its residual
             dV_t, rt = self._eval(trial, p)
             t = 1.0
