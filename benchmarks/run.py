@@ -24,7 +24,6 @@ from __future__ import annotations
 import argparse
 import cProfile
 import io
-import json
 import os
 import platform
 import pstats
@@ -813,8 +812,6 @@ def main(argv=None):
         NOTES.extend(notes.read_text().splitlines())
     text = report(R, args, perf() - t0, loads)
     Path(args.out).write_text(text)
-    json_out = Path(args.out).with_suffix(".json")
-    json_out.write_text(json.dumps(R, default=lambda o: str(o), indent=1))
     print(text)
 
 
