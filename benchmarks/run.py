@@ -769,7 +769,7 @@ def report(R, args, wall, loads):
             if key in R[k]:
                 L.append(f"- cProfile ({key.replace('profile_', '') if key != 'profile' else 'sweep'}), top by cumulative time:")
                 L += [f"  - `{line}`" for line in R[k][key]]
-    L += ["", "## Notes", "", "(written by hand below this line after each run: see `NOTES` in run.py)", ""]
+    L += ["", "## Notes (benchmarks/notes.md, written by hand; not regenerated)", ""]
     L += NOTES
     return "\n".join(L) + "\n"
 
