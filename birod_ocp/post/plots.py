@@ -4,18 +4,56 @@
 solution `data` (`Problem.samples`) and returns its file names; a model declares the figures it
 offers (ModelSpec.figures, models/registry.py). `draw_shape` is shared with the examples, which
 compose their own figures from it.
+
+Cost (issue 15): matplotlib is imported only when a figure is drawn (importing this module does
+not import it); the CLI's figures are `matplotlib.figure.Figure`s on an Agg canvas (no pyplot, no
+backend selection) at their output dpi, laid out by fixed margins (`LAYOUTS`) instead of
+`tight_layout` (a second text-layout pass, ~0.1 s per figure). `plt` (pyplot with the Agg
+backend) is still importable from here for the examples and the sweep frames.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
 __all__ = ["plot_result", "draw_shape", "draw_shape3d", "plot_branches"]
+
+DPI = 120  # the figures' output resolution (the figure is created at it: no dpi switch in savefig)
+
+# fixed margins per figure shape (fractions of the figure), from tight_layout's choice on the
+# model figures (left 0.079-0.131, bottom 0.117-0.236, top 0.82-0.92) with room for wider tick
+# labels; the legends sit below the axes (legend_below), inside `bottom`
+LAYOUTS = {
+    "pair": dict(left=0.08, right=0.985, bottom=0.24, top=0.82, wspace=0.24),  # 10 x 4, two panels
+    "shape": dict(left=0.14, right=0.975, bottom=0.11, top=0.9),  # 6 x 5, equal aspect
+    "shape3d": dict(left=0.02, right=0.95, bottom=0.03, top=0.92),  # 6 x 6, 3D axes
+    "branches": dict(left=0.07, right=0.8, bottom=0.12, top=0.84, wspace=0.3),  # 11 x 4.5, legend right
+}
+
+
+def __getattr__(name):
+    """`plt`: pyplot on the Agg backend, imported on first use (PEP 562)."""
+    if name == "plt":
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        return plt
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def new_figure(figsize, layout: str | None = None, dpi: int = DPI):
+    """A matplotlib Figure on an Agg canvas (not registered with pyplot: nothing to close) with
+    the fixed margins LAYOUTS[layout]."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=figsize, dpi=dpi)
+    FigureCanvasAgg(fig)
+    if layout is not None:
+        fig.subplots_adjust(**LAYOUTS[layout])
+    return fig
 
 # one style per curve family, shared by every figure: birod, minus rod, plus rod
 BIROD, MINUS, PLUS = dict(color="k", ls="-"), dict(color="b", ls="--"), dict(color="r", ls="-.")
@@ -83,19 +121,24 @@ def physical_ylim(ax, ys, scale: float = 1.0, rel: float = 1e-9) -> tuple | None
     return mid - half, mid + half
 
 
-def save_figure(fig, path, dpi: int = 120, tight: bool = True) -> Path:
+def save_figure(fig, path, dpi: int = DPI, tight: bool = True) -> Path:
     """Lay out (tight=False: keep the figure's own subplots_adjust), write and close a figure (the
-    CLI's plots and the examples); returns the path."""
+    CLI's plots and the examples); returns the path. A figure of pyplot is closed there."""
+    import sys
+
     if tight:
         fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
+    fig.savefig(path, dpi="figure" if fig.dpi == dpi else dpi)
+    plt = sys.modules.get("matplotlib.pyplot")  # a pyplot figure is registered: release it
+    if plt is not None and getattr(fig.canvas, "manager", None) is not None:
+        plt.close(fig)
     return Path(path)
 
 
 def _save(fig, out_dir: Path, name: str, title: str) -> list[str]:
+    """The CLI's figures: suptitle, fixed layout (new_figure), written at the figure's dpi."""
     fig.suptitle(title)
-    save_figure(fig, Path(out_dir) / name)
+    save_figure(fig, Path(out_dir) / name, tight=False)
     return [name]
 
 
@@ -138,7 +181,8 @@ def draw_shape(ax, data: dict, length_unit: str, label: str = "", legend: bool =
 def _tensions(problem, result, data, out_dir, opts):
     """line.png: tensions (4.4) and stretches (4.2) of the birod and both sub-rods along S0-."""
     Lu, Fu = _units(problem)
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    fig = new_figure((10, 4), "pair")
+    a1, a2 = fig.subplots(1, 2)
     xlabel = f"initial arc length $S_0^-$ [{Lu}]"
     _curves(a1, data["s0"], [(data["N3"], BIROD, "birod $N_3$"), (data["n3_minus"], MINUS, "minus rod $n_3^-$"),
                              (data["n3_plus"], PLUS, "plus rod $n_3^+$")],
@@ -152,7 +196,8 @@ def _tensions(problem, result, data, out_dir, opts):
 def _shape(problem, result, data, out_dir, opts):
     """shape.png: the planar centrelines (3.16)."""
     Lu, _ = _units(problem)
-    fig, ax = plt.subplots(figsize=(6, 5))
+    fig = new_figure((6, 5), "shape")
+    ax = fig.subplots()
     draw_shape(ax, data, Lu, exaggerate=opts.exaggerate)
     return _save(fig, out_dir, "shape.png", f"{opts.name}: planar birod, status {result.status}")
 
@@ -161,7 +206,8 @@ def _stresses(problem, result, data, out_dir, opts):
     """stresses.png: tensions (3.26) and moments (3.27) vs S."""
     Lu, Fu = _units(problem)
     name = opts.name
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    fig = new_figure((10, 4), "pair")
+    a1, a2 = fig.subplots(1, 2)
     xlabel = f"birod reference arc length $S$ [{Lu}]"
     _curves(a1, data["S"], [(data["N3"], BIROD, "birod $N_3$"), (data["n3_minus"], MINUS, "minus rod $n_3^-$"),
                             (data["n3_plus"], PLUS, "plus rod $n_3^+$")],
@@ -199,7 +245,7 @@ def draw_shape3d(ax, data: dict, length_unit: str, spokes: int = 24, exaggerate:
 def _shape3d(problem, result, data, out_dir, opts):
     """shape3d.png: both sub-rods and spokes."""
     Lu, _ = _units(problem)
-    fig = plt.figure(figsize=(6, 6))
+    fig = new_figure((6, 6), "shape3d")
     draw_shape3d(fig.add_subplot(projection="3d"), data, Lu, exaggerate=opts.exaggerate)
     return _save(fig, out_dir, "shape3d.png", f"{opts.name}: 3D birod, status {result.status}")
 
@@ -208,7 +254,8 @@ def _theta(problem, result, data, out_dir, opts):
     """theta.png: theta and U along s0."""
     Lu, _ = _units(problem)
     name = opts.name
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    fig = new_figure((10, 4), "pair")
+    a1, a2 = fig.subplots(1, 2)
     xlabel = f"initial arc length $S_0^-$ [{Lu}]"
     _curves(a1, data["s0"], [(data["theta"], BIROD, r"$\theta$")], xlabel, r"$\theta$ [rad]",
             r"Angle between the sub-rods' tangents (3.19)", scale=1.0)  # 1 rad
@@ -224,7 +271,8 @@ def plot_branches(problem, branches, out_dir: Path) -> list[str]:
 
     th = np.linspace(-np.pi, np.pi, 721)
     V = problem.spec.branches.potential(problem.model, th)
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.5))
+    fig = new_figure((11, 4.5), "branches")
+    a1, a2 = fig.subplots(1, 2)
     a1.plot(th, V, "k-")
     a1.set_xlabel(r"$\theta$ [rad]")
     Lu, Fu = _units(problem)

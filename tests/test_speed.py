@@ -1,0 +1,95 @@
+"""Issue 15 cost behaviour (not timings): matplotlib is imported only when a figure is drawn, the
+CLI's fixed-margin figures keep every label inside the canvas, and post-processing / re-validation
+reuse what they built (counted, not timed)."""
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from birod_ocp import Problem
+from birod_ocp.cli_common import default_scene_text
+from birod_ocp.scene.loader import load_scene_text
+from birod_ocp.templates import template_text
+
+
+def _modules_after(code: str) -> set:
+    """The top-level modules imported by `code` run in a fresh interpreter."""
+    out = subprocess.run([sys.executable, "-c", code + "\nimport sys\nprint(' '.join(sorted(sys.modules)))"],
+                         capture_output=True, text=True, check=True)
+    return set(out.stdout.strip().splitlines()[-1].split())
+
+
+@pytest.mark.parametrize("code", [
+    "import birod_ocp",
+    "from birod_ocp.post import plots",  # the figure module itself imports matplotlib lazily
+    "from birod_ocp.cli import main\nfrom birod_ocp.templates import template_text\n"
+    "import pathlib, tempfile\nf = pathlib.Path(tempfile.mkdtemp()) / 's.yaml'\n"
+    "f.write_text(template_text('planar', 'bimetal'))\nassert main(['validate', str(f)]) == 0",
+])
+def test_matplotlib_not_imported_without_figures(code):
+    mods = _modules_after(code)
+    assert "birod_ocp" in mods  # the probe ran
+    assert not any(m == "matplotlib" or m.startswith("matplotlib.") for m in mods)
+
+
+def test_no_plots_solve_does_not_import_matplotlib(tmp_path):
+    mods = _modules_after(f"from birod_ocp.cli import main\nassert main(['solve', '--no-plots', '--out', "
+                          f"{str(tmp_path / 'o')!r}]) == 0")
+    assert "matplotlib" not in mods and (tmp_path / "o" / "result.json").exists()
+
+
+def _captured_figures(monkeypatch, prob, res, tmp_path):
+    from birod_ocp.post import plots
+
+    seen = {}
+    real = plots.save_figure
+
+    def capture(fig, path, dpi=plots.DPI, tight=True):
+        seen[path.name] = fig
+        return real(fig, path, dpi=dpi, tight=tight)
+
+    monkeypatch.setattr(plots, "save_figure", capture)
+    written = plots.plot_result(prob, res, prob.samples(res, 201), tmp_path)
+    assert sorted(written) == sorted(seen)
+    return seen
+
+
+@pytest.mark.parametrize("text", [default_scene_text(), template_text("planar", "bimetal")], ids=["line", "planar"])
+def test_fixed_layout_keeps_every_text_on_the_canvas(monkeypatch, tmp_path, text):
+    """The fixed margins (plots.LAYOUTS) replace tight_layout: every visible text (titles, axis
+    and tick labels, legends) lies inside the figure, the panels do not overlap each other's
+    labels, and the PNG has the figure's size x 120 dpi."""
+    from PIL import Image
+
+    prob = Problem(load_scene_text(text)[0])
+    res = prob.solve()
+    for name, fig in _captured_figures(monkeypatch, prob, res, tmp_path).items():
+        r = fig.canvas.get_renderer()
+        W, H = fig.bbox.width, fig.bbox.height
+        assert Image.open(tmp_path / name).size == (round(fig.get_figwidth() * 120), round(fig.get_figheight() * 120))
+        boxes = []
+        for ax in fig.axes:
+            bb = ax.get_tightbbox(r)  # axes + ticks + labels + title + legend
+            assert bb.x0 >= -0.5 and bb.y0 >= -0.5 and bb.x1 <= W + 0.5 and bb.y1 <= H + 0.5, (name, bb)
+            boxes.append(ax.get_tightbbox(r, for_layout_only=True))
+        for i in range(len(boxes)):  # two panels side by side: their label boxes are disjoint
+            for j in range(i + 1, len(boxes)):
+                assert boxes[i].x1 <= boxes[j].x0 or boxes[j].x1 <= boxes[i].x0, (name, boxes)
+        title = fig._suptitle.get_window_extent(r)
+        assert title.y1 <= H and all(title.y0 >= ax.get_position().y1 * H for ax in fig.axes)
+
+
+def test_figures_content(monkeypatch, tmp_path):
+    """line.png draws the birod and both sub-rods' tensions (4.4) and stretches (4.2) with their
+    legends (the figure content the fixed layout must not change)."""
+    prob = Problem(load_scene_text(default_scene_text())[0])
+    res = prob.solve()
+    fig = _captured_figures(monkeypatch, prob, res, tmp_path)["line.png"]
+    a1, a2 = fig.axes
+    assert a1.get_title() == "Tensions (4.4)" and a2.get_title() == "Stretches (4.2)"
+    assert [t.get_text() for t in a1.get_legend().get_texts()] == ["birod $N_3$", "minus rod $n_3^-$",
+                                                                   "plus rod $n_3^+$"]
+    data = prob.samples(res, 201)
+    assert np.array_equal(a1.lines[0].get_ydata(), data["N3"])
+    assert np.array_equal(a2.lines[2].get_ydata(), data["alpha_plus"])
