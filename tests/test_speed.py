@@ -93,3 +93,42 @@ def test_figures_content(monkeypatch, tmp_path):
     data = prob.samples(res, 201)
     assert np.array_equal(a1.lines[0].get_ydata(), data["N3"])
     assert np.array_equal(a2.lines[2].get_ydata(), data["alpha_plus"])
+
+
+PLANAR = template_text("planar", "bimetal")
+
+
+def test_qr_fallback_built_only_when_lu_fails():
+    """The QR step (Newton's fallback) is not set up for a solve whose LU steps pass their residual
+    check; when LU is refused (LU_CHECK < 0: every LU step fails the check) QR solves the same
+    system to the same root (both converge to max |g| <= 0.1 tol, so the states agree to the
+    conditioning times that: 1e-8 relative is loose)."""
+    sc = load_scene_text(PLANAR)[0]
+    prob = Problem(sc)
+    res = prob.solve()
+    nw = prob.solver.newton
+    assert res.success and nw.factorisations["lu"] > 0 and nw.factorisations["qr"] == 0
+    assert "_step_fn" not in nw.__dict__
+    prob2 = Problem(sc)
+    prob2.solver.newton.LU_CHECK = -1.0
+    res2 = prob2.solve()
+    nw2 = prob2.solver.newton
+    assert res2.success and nw2.factorisations["qr"] > 0 and "_step_fn" in nw2.__dict__
+    x, x2 = res.raw["x"], res2.raw["x"]
+    assert np.abs(x - x2).max() <= 1e-8 * (1 + np.abs(x).max())
+
+
+def test_post_processing_functions_built_once():
+    """Summaries and guesses of repeated solves (a sweep's steps) reuse the model's CasADi
+    Functions: counted by Model.functions_built and the output stack cache."""
+    prob = Problem(load_scene_text(PLANAR)[0])
+    res = prob.solve()
+    built = dict(prob.model.functions_built)
+    stacks = set(prob.model.B._out_stacks)
+    for _ in range(3):
+        prob.model.summary(res)
+        prob.model.guess()
+        prob.solve(guess=res)
+    assert prob.model.functions_built == built and set(prob.model.B._out_stacks) == stacks
+    assert {"stiffness_matrix", "reference_E6", "reference_profiles"} <= set(built)
+    assert all(n == 1 for n in built.values())

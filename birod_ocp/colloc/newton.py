@@ -92,10 +92,19 @@ class NewtonSystem:
         g = tr.nlp["g"][: tr.ng_eq]
         dV_lu = -ca.solve(J, g, "csparse")
         self._step_lu = ca.Function("newton_step_lu", [V, P], [dV_lu, g, ca.mtimes(J, dV_lu) + g])
-        self._step = ca.Function("newton_step", [V, P], [-ca.solve(J, g, "qr"), g])
+        self._qr_step = (V, P, J, g)  # the QR fallback, built on first use (_step): its symbolic
+        # set-up is most of this constructor's cost (28 ms of 92 at N = 400 planar) and LU rarely fails
         self.factorisations = {"lu": 0, "qr": 0}
         self._g = ca.Function("newton_g", [V, P], [g])
         self.jacobian_fn = ca.Function("newton_jacobian", [V, P], [J])
+
+    @property
+    def _step(self) -> ca.Function:
+        """(V, P) -> (QR Newton direction, g): the fallback of the LU step, built once when needed."""
+        if "_step_fn" not in self.__dict__:
+            V, P, J, g = self._qr_step
+            self._step_fn = ca.Function("newton_step", [V, P], [-ca.solve(J, g, "qr"), g])
+        return self._step_fn
 
     def _eval(self, V, p):
         """(Newton direction, residual) at V: sparse LU, sparse QR if LU fails its residual check;
@@ -117,7 +126,7 @@ class NewtonSystem:
     def _decreases(self, r, t: float, phi0: float) -> bool:
         """Armijo's sufficient decrease of ||g||^2 for a step of length t (the Newton direction's
         slope is -2 phi0)."""
-        return bool(np.all(np.isfinite(r)) and r @ r <= (1.0 - 2 * self.ARMIJO * t) * phi0)
+        return bool(np.all(np.isfinite(r)) and _sq(r) <= (1.0 - 2 * self.ARMIJO * t) * phi0)
 
     def solve(self, V0, p, ftol: float, max_iter: int = 50, floor_tol: float | None = None):
         """Damped Newton from V0 (scaled). Returns (V, stats) with stats['return_status'] one of
@@ -145,7 +154,7 @@ class NewtonSystem:
             if not np.all(np.isfinite(dV)):
                 status = "Newton_Singular"
                 break
-            phi0 = res @ res
+            phi0 = _sq(res)
             trial = V + dV                       # full step: its own step is computed with its residual
             dV_t, rt = self._eval(trial, p)
             t = 1.0
@@ -175,3 +184,9 @@ class NewtonSystem:
         return V, {"return_status": status, "iter_count": it, "success": status == "Newton_Converged",
                    "max_residual": float(np.abs(res).max(initial=0.0)) if finite else float("inf"),
                    "t_wall_s": time.perf_counter() - t0}
+
+
+def _sq(r) -> float:
+    """||r||^2 without BLAS: numpy's r @ r calls a threaded OpenBLAS ddot that was measured at
+    ~8 ms per call (N = 400 planar, 16,406 entries) when the cores are shared, against 5 us here."""
+    return float(np.einsum("i,i->", r, r))

@@ -100,6 +100,28 @@ class Builder:
             cache[m] = cache[None].map(m)
         return cache[m if m is not None else None]
 
+    def output_stack(self, m: int) -> tuple:
+        """(F, layout): every named output stacked in one column, F mapped over m points (one
+        (k, m) array per call instead of one CasADi matrix per output: the conversions cost more
+        than the evaluation in a sweep's summary), layout = ((name, first row, rows), ...).
+        Built once per m, like output_function."""
+        cache = self.__dict__.setdefault("_out_stacks", {})
+        if m not in cache:
+            if "base" not in cache:
+                args = [ca.vertcat(*[v for _, v in g]) if g else ca.SX(0, 1) for g in (self.x, self.z, self.w, self.p)]
+                names = list(self.post)
+                outs = [ca.vec(ca.SX(self.post[n])) for n in names]
+                sizes = [int(o.numel()) for o in outs]
+                starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(int)
+                cache["base"] = (ca.Function("outputs_stacked", args + [self.s], [ca.vertcat(*outs)]),
+                                 tuple(zip(names, starts.tolist(), sizes)))
+            if len(cache) > 16:
+                cache.clear()
+                return self.output_stack(m)
+            fn, layout = cache["base"]
+            cache[m] = (fn.map(m), layout)
+        return cache[m]
+
     def bvp(self) -> BVP:
         xn = [n for n, _ in self.x]
         fdict = dict(self.f)
@@ -226,6 +248,18 @@ class Model:
     def summary(self, result) -> dict:
         return {}
 
+    def cached_function(self, key: str, build):
+        """The CasADi Function `key` of this model, built by `build()` once (post-processing,
+        guesses and summaries of every sweep or atlas step reuse it; they are evaluated at the
+        NLP parameters or at the scene's values, both fixed per model). `functions_built` counts
+        the builds per key."""
+        cache = self.__dict__.setdefault("_functions", {})
+        if key not in cache:
+            cache[key] = build()
+            built = self.__dict__.setdefault("functions_built", {})
+            built[key] = built.get(key, 0) + 1
+        return cache[key]
+
     # shared --------------------------------------------------------------------------------------
     def _uses_time(self) -> bool:
         """Does any expression of the scene's physics depend on the growth time t? (Then t is an
@@ -285,31 +319,36 @@ def _z_rootfinder(bvp, m: int) -> ca.Function:
     return cache[m]
 
 
-def consistent_z(bvp, tr, p, sigma) -> np.ndarray:
+def consistent_z(bvp, tr, p, sigma, X=None, P=None) -> np.ndarray:
     """Algebraic unknowns at sigma made consistent with the states: Newton on h(x(s), z, w, p, s) = 0
-    from the interpolated z (which is only accurate to O(h^d) between collocation points)."""
+    from the interpolated z (which is only accurate to O(h^d) between collocation points).
+    X (nx, m), P (np, m): the states and parameters at sigma if the caller has them already."""
     Z0 = tr.z(sigma)
     if bvp.nz == 0:
         return Z0
     m = sigma.size
-    R = np.vstack([tr.x(sigma), np.tile(np.asarray(tr.w, float).reshape(-1, 1), (1, m)),
-                   bvp.p_at(p, sigma), sigma[None, :]])
-    Z = np.array(_z_rootfinder(bvp, m)(Z0, R))
+    X = tr.x(sigma) if X is None else X
+    P = bvp.p_at(p, sigma) if P is None else P
+    R = np.vstack([X, np.tile(np.asarray(tr.w, float).reshape(-1, 1), (1, m)), P, sigma[None, :]])
+    Z = _z_rootfinder(bvp, m)(Z0, R).full()
     bad = ~np.all(np.isfinite(Z), axis=0) | (np.abs(Z - Z0).max(axis=0) > 1e-3 * (1 + np.abs(Z0).max(axis=0)))
     Z[:, bad] = Z0[:, bad]
     return Z
 
 
 def sample_outputs(model, result, sigma) -> dict:
-    """Every named output of `model` at normalized coordinates sigma (m,), as numpy arrays."""
+    """Every named output of `model` at normalized coordinates sigma (m,), as numpy arrays: the
+    collocation polynomials of x and z at sigma (z made consistent with x: consistent_z), the
+    outputs in one stacked, mapped CasADi call (Builder.output_stack)."""
     tr = result.trajectory
-    fn = model.B.output_function(sigma.size)
     m = sigma.size
-    X, Z = tr.x(sigma), consistent_z(model.bvp_cached, tr, result.p, sigma)
+    bvp = model.bvp_cached
+    fn, layout = model.B.output_stack(m)
+    X, P = tr.x(sigma), bvp.p_at(result.p, sigma)
+    Z = consistent_z(bvp, tr, result.p, sigma, X=X, P=P)
     W = np.tile(np.asarray(tr.w, float).reshape(-1, 1), (1, m))
-    P = model.bvp_cached.p_at(result.p, sigma)
-    res = fn(in_x=X, in_z=Z, in_w=W, in_p=P, in_s=sigma)
-    return {k: np.array(v).ravel() for k, v in res.items()}
+    out = fn(X, Z, W, P, sigma).full()  # (sum of output sizes, m)
+    return {k: out[i:i + n].ravel() for k, i, n in layout}
 
 
 def energy_summary(result) -> dict:

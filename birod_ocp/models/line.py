@@ -159,7 +159,7 @@ class LineModel(Model):
     def guess(self) -> Guess:
         """Linearised reference state (4.9) with small-strain stiffnesses, alpha = 1 + N3/k."""
         b = self.B
-        lin = self._linear_g_minus()
+        lin = self.cached_function("linear_g_minus", self._linear_g_minus)
         P = 0.0
         for end, sgn in (("end", 1.0), ("start", -1.0)):
             f = self.data["boundary"][end].get("force")
@@ -168,9 +168,10 @@ class LineModel(Model):
         s = np.linspace(0.0, 1.0, 401)
         gmv = np.array(lin(s)).ravel()
         if any(self.inext.values()):
-            dS = np.array(ca.Function("dS", [b.s], [self._fix_p(self._dS)])(s)).ravel()
+            dS = np.array(self.cached_function("dS", lambda: ca.Function("dS", [b.s], [self._fix_p(self._dS)]))(s)).ravel()
         else:
-            dS = np.array(ca.Function("dS", [b.s, self._g_minus], [self._fix_p(self._dS)])(s, gmv)).ravel()
+            dS = np.array(self.cached_function("dS", lambda: ca.Function("dS", [b.s, self._g_minus],
+                                                                         [self._fix_p(self._dS)]))(s, gmv)).ravel()
         S = np.concatenate([[0.0], np.cumsum(0.5 * (dS[1:] + dS[:-1]) * np.diff(s))]) * self.L0m
         interp = lambda arr: (lambda q: np.interp(q, s, arr))
         x_names = [n for n, _ in b.x]
@@ -214,14 +215,17 @@ class LineModel(Model):
 
     def effective_stiffness(self, result) -> float:
         """dN3/dalpha at alpha = 1 with the solved g^- (the birod's law N3(alpha), Step 3)."""
-        a = ca.SX.sym("a")
         gm = self._g_minus
         gmv = result.trajectory.w[0] if self.B.w else None
-        law, g = self._law, self._g
-        N3 = law["plus"].n3(a / (g * gm)) + law["minus"].n3(a / gm)
-        dN = ca.jacobian(N3, a)
-        args = [a, self.B.s] + ([gm] if self.B.w else []) + ([p for _, p in self.B.p])
-        fn = ca.Function("dN", args, [dN])
+
+        def build():
+            a = ca.SX.sym("a")
+            law, g = self._law, self._g
+            N3 = law["plus"].n3(a / (g * gm)) + law["minus"].n3(a / gm)
+            args = [a, self.B.s] + ([gm] if self.B.w else []) + ([p for _, p in self.B.p])
+            return ca.Function("dN", args, [ca.jacobian(N3, a)])
+
+        fn = self.cached_function("effective_stiffness", build)
         vals = [1.0, 0.5] + ([gmv] if self.B.w else []) + list(self.bvp_cached.p_at(result.p, 0.5)[:, 0])
         return float(fn(*vals))
 

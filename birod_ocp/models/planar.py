@@ -258,7 +258,19 @@ class PlanarModel(Model):
 
     # -- reference state numerically (guesses, mid-rod beta) --------------------------------------
     def _reference_function(self):
-        """sigma (m,) -> (ah^-, ah^+) arrays: Newton on (E.6) at the scene's parameter values."""
+        """sigma (m,) -> (ah^-, ah^+) arrays: Newton on (E.6) at the scene's parameter values
+        (the rootfinder built once per model)."""
+        rf = self.cached_function("reference_E6", self._reference_rootfinder)
+
+        def solve(sig):
+            sig = np.atleast_1d(sig)
+            rfm = self.cached_function(f"reference_E6 x {sig.size}", lambda: rf.map(sig.size))
+            sol = np.array(rfm(np.ones((2, sig.size)), sig))
+            return sol[0], sol[1]
+
+        return solve
+
+    def _reference_rootfinder(self):
         b = self.B
         rl = self._laws
         d = self.data
@@ -273,32 +285,27 @@ class PlanarModel(Model):
         eqs = [self._fix_p(e) / sc for e, sc in zip(reference_equations(rl, self.inext, ahm, ahp, g, a), scales)]
         if any(self.inext.values()):
             eqs.insert(0, v[0] - 1.0 if self.inext["minus"] else v[1] - 1.0)
-        rf = ca.rootfinder("ref", "newton", ca.Function("E6", [v, b.s], [ca.vertcat(*eqs)]),
-                           {"error_on_fail": False})
-
-        def solve(sig):
-            sig = np.atleast_1d(sig)
-            sol = np.array(rf.map(sig.size)(np.ones((2, sig.size)), sig))
-            return sol[0], sol[1]
-
-        return solve
+        return ca.rootfinder("ref", "newton", ca.Function("E6", [v, b.s], [ca.vertcat(*eqs)]),
+                             {"error_on_fail": False})
 
     def _reference_profiles(self, sig):
         """(g^-, uhat2, dS/dsigma, beta or None, ah^-, ah^+) of the reference state at sigma (m,), at
         the scene's parameter values."""
         b, sy = self.B, self._sym
         ahm, ahp = self._reference_function()(sig)
-        ins = [b.s, ca.SX(sy["ah_m"]), ca.SX(sy["ah_p"])]
-        ins = [e for e in ins if e.is_symbolic()]
         bsym = [v for n, v in b.w if n == "beta"]
         vals = {"ahat_minus": ahm, "ahat_plus": ahp}
-        exprs = [sy["g_minus"], sy["uhat"], sy["J"]]
-        if bsym:  # diagonal beta from (E.3) at the guessed stretches
-            num, den = diagonal_beta_terms(self._laws, sy["g"], sy["a"], sy["ah_m"], sy["ah_p"])
-            bexpr = num / den
-            exprs = [ca.substitute(e, bsym[0], bexpr) for e in exprs] + [bexpr]
-        args = [b.s] + [v for n, v in b.w + b.z if n in vals]
-        fn = ca.Function("refq", args, [self._fix_p(e) for e in exprs])
+
+        def build():
+            exprs = [sy["g_minus"], sy["uhat"], sy["J"]]
+            if bsym:  # diagonal beta from (E.3) at the guessed stretches
+                num, den = diagonal_beta_terms(self._laws, sy["g"], sy["a"], sy["ah_m"], sy["ah_p"])
+                bexpr = num / den
+                exprs = [ca.substitute(e, bsym[0], bexpr) for e in exprs] + [bexpr]
+            args = [b.s] + [v for n, v in b.w + b.z if n in vals]
+            return ca.Function("refq", args, [self._fix_p(e) for e in exprs])
+
+        fn = self.cached_function("reference_profiles", build)
         res = [np.array(r).ravel() for r in fn(sig, *[vals[n] for n, v in b.w + b.z if n in vals])]
         beta_v = float(np.mean(res[3])) if bsym else None
         return res[0], res[1], res[2], beta_v, ahm, ahp
@@ -361,15 +368,19 @@ class PlanarModel(Model):
         """Linearised birod law d(N3, M2)/d(alpha, u2) at (1, uhat2) (App. E; (5.21) for linear
         laws), at mid-rod. For an inextensible birod only dM2/du2 is returned."""
         b, sy = self.B, self._sym
-        al, u = ca.SX.sym("al"), ca.SX.sym("u")
-        am, ap, um2, up2 = planar_substrains(al, u, sy["g"], sy["g_minus"], sy["a"], sy["beta"])
         inext = any(self.inext.values())
-        n3m, n3p, m2m, m2p = substresses(self._laws, self.inext, am, ap, um2, up2, ca.SX(0.0))
-        N3, M2 = planar_resultants(n3m, n3p, m2m, m2p, sy["a"], sy["beta"])
-        Kmat = ca.jacobian(ca.vertcat(N3, M2), ca.vertcat(al, u))
-        Kmat = ca.substitute(ca.substitute(Kmat, al, 1.0), u, sy["uhat"])
-        syms = [b.s] + [v for _, v in b.w] + [v for _, v in b.z] + [v for _, v in b.p]
-        fn = ca.Function("K", [ca.vertcat(*syms)], [Kmat])
+
+        def build():
+            al, u = ca.SX.sym("al"), ca.SX.sym("u")
+            am, ap, um2, up2 = planar_substrains(al, u, sy["g"], sy["g_minus"], sy["a"], sy["beta"])
+            n3m, n3p, m2m, m2p = substresses(self._laws, self.inext, am, ap, um2, up2, ca.SX(0.0))
+            N3, M2 = planar_resultants(n3m, n3p, m2m, m2p, sy["a"], sy["beta"])
+            Kmat = ca.jacobian(ca.vertcat(N3, M2), ca.vertcat(al, u))
+            Kmat = ca.substitute(ca.substitute(Kmat, al, 1.0), u, sy["uhat"])
+            syms = [b.s] + [v for _, v in b.w] + [v for _, v in b.z] + [v for _, v in b.p]
+            return ca.Function("K", [ca.vertcat(*syms)], [Kmat])
+
+        fn = self.cached_function("stiffness_matrix", build)
         tr = result.trajectory
         zvals = tr.z(np.array([sigma]))[:, 0] if b.z else []
         vals = np.concatenate([[sigma], np.asarray(tr.w, float), zvals, self.bvp_cached.p_at(result.p, sigma)[:, 0]])
