@@ -79,16 +79,43 @@ class Problem:
 
     def check_values(self, p: dict | None):
         """Raise SceneError if the scene at parameter values `p` is outside the scene format's
-        domain (e.g. a negative stiffness): the scene re-validated with those values, cached."""
+        domain (e.g. a negative stiffness): the scene re-validated with those values, cached.
+        Only the sections that read the changed values are re-validated (_reads): a sweep step
+        re-checks e.g. the growth laws of t, not the rods, the solve block or the key structure."""
         if not p:
             return
-        ov = tuple(sorted(_override(canonical(k), float(v), self.scene) for k, v in p.items()))
+        names = {canonical(k): float(v) for k, v in p.items()}
+        ov = tuple(sorted(_override(n, v, self.scene) for n, v in names.items()))
         cache = self.__dict__.setdefault("_checked", {})
         if ov not in cache:
-            self.scene.with_overrides(ov)
+            self.scene.check_values(ov, set().union(*(self._reads(n) for n in names)))
             cache[ov] = True
             if len(cache) > 4096:
                 cache.clear()
+
+    def _reads(self, name: str) -> frozenset:
+        """The top-level scene sections whose validation reads parameter `name`: those holding an
+        expression of it (a promoted key path is the symbol of its own value), the section of the
+        key path itself, and for t the growth block (growth.time; growth laws such as thermal
+        read t without writing it). Cached per name."""
+        cache = self.__dict__.setdefault("_section_reads", {})
+        if name not in cache:
+            from .expr import Expr
+
+            def uses(v):
+                if isinstance(v, Expr):
+                    return name in v.symbols
+                if isinstance(v, dict):
+                    return any(uses(w) for w in v.values())
+                if isinstance(v, (list, tuple)):
+                    return any(uses(w) for w in v)
+                return not isinstance(v, (str, int, float, bool, type(None)))  # unknown: may read it
+
+            data = self.scene.data
+            secs = {k for k, v in data.items() if k not in ("parameters",) and uses(v)}
+            secs.add("growth" if name == "t" else name.split(".")[0].split("[")[0])
+            cache[name] = frozenset(secs)
+        return cache[name]
 
     def solve(self, p: dict | None = None, guess=None, estimate: str = "defect") -> SolveResult:
         """Solve at parameters `p` (dict; default the scene's) from `guess` (a previous result:

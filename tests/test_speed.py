@@ -1,8 +1,10 @@
 """Issue 15 cost behaviour (not timings): matplotlib is imported only when a figure is drawn, the
 CLI's fixed-margin figures keep every label inside the canvas, and post-processing / re-validation
 reuse what they built (counted, not timed)."""
+import re
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -132,3 +134,40 @@ def test_post_processing_functions_built_once():
     assert prob.model.functions_built == built and set(prob.model.B._out_stacks) == stacks
     assert {"stiffness_matrix", "reference_E6", "reference_profiles"} <= set(built)
     assert all(n == 1 for n in built.values())
+
+
+def _error(fn):
+    from birod_ocp.errors import SceneError
+
+    try:
+        fn()
+    except SceneError as exc:
+        return str(exc)
+    return None
+
+
+CANTILEVER = (Path(__file__).resolve().parents[1] / "configs" / "cantilever-large-deflection.yaml").read_text()
+NAMED = re.sub(r"growth:\n(  .*\n)+", "parameters: {dT: 2.0}\ngrowth: {plus: {stretch: 1 + 0.01*dT}}\n", PLANAR)
+
+
+@pytest.mark.parametrize("text, params, name, values", [
+    (PLANAR, ["attachment.distance"], "attachment.distance", [0.5, -0.1, 0.0, 2.0]),
+    (CANTILEVER, ["boundary.end.force[1]"], "boundary.end.force[1]", [0.1, -3.0, 1e300]),
+    (CANTILEVER, ["rods.plus.stiffness.bend"], "rods.plus.stiffness.bend", [0.1, -3.0, 0.0]),
+    (PLANAR, [], "t", [0.0, 1.0, -1e5, -5.0]),
+    (NAMED, [], "dT", [1.0, -200.0, 50.0, -100.0]),
+], ids=["distance", "end-force", "stiffness", "time", "named-symbol"])
+def test_partial_revalidation_matches_the_full_one(text, params, name, values):
+    """Problem.check_values re-validates only the sections that read the changed value; it
+    raises exactly the located SceneError (same text) the full re-validation raises, and nothing
+    when that passes."""
+    prob = Problem(load_scene_text(text)[0], parameters=params)
+    from birod_ocp.problem import _override
+
+    seen = set()
+    for v in values:
+        full = _error(lambda: prob.scene.with_overrides([_override(name, v, prob.scene)]))
+        part = _error(lambda: prob.check_values({name: v}))
+        assert part == full, (name, v)
+        seen.add(full is None)
+    assert seen == {True, False}  # both valid and invalid values were exercised

@@ -93,6 +93,15 @@ class Scene:
         return dataclasses.replace(build_scene(self._document, self.source, self._lines,
                                                self.overrides + tuple(overrides), self.promote), local=self.local)
 
+    def check_values(self, overrides: Iterable[str], sections: Iterable[str]) -> None:
+        """Raise the SceneError with_overrides(overrides) would raise, where the overrides change
+        only values read by the top-level `sections` (e.g. a parameter's new value: the sections
+        whose expressions use it; Problem.check_values): only those are re-validated."""
+        raw, touched = apply_overrides(self._document, self.overrides + tuple(overrides))
+        ctx = Ctx(self.source, self._lines, touched, promote=self.promote)
+        validate(raw, ctx, reuse=self._data, sections=frozenset(sections))
+        check_magnitudes(raw, ctx)
+
     def with_parameters(self, keys: Iterable[str]) -> "Scene":
         """A re-validated copy in which the scene values at ``keys`` are NLP parameters too."""
         keys = tuple(k for k in keys if k not in self.promote)

@@ -187,14 +187,20 @@ TOP = Spec({
 }, what="a scene mapping")
 
 
-def validate(raw, ctx: Ctx) -> dict:
+def validate(raw, ctx: Ctx, reuse: dict | None = None, sections=()) -> dict:
     """Validate one scene document ``raw`` and return the normalized data (see above).
 
     Sections are checked in dependency order: model, unused keys, growth time, rods,
     keys the model needs, attachment, growth, loads, boundary, solve, outputs, and then the
     model's own scene checks (its ModelSpec.checks).  The first error is raised; a missing
     required section is reported when its turn comes.
+
+    ``reuse``: the data of a valid scene of which ``raw`` differs only in values read by
+    ``sections`` (Scene.check_values): the other sections are taken from it and the checks of
+    the keys' structure (unused, needed, promoted keys present) are skipped; the parameters
+    block, the growth time and the model's checks always run.
     """
+    again = lambda sec: reuse is None or sec in sections
     top = check_mapping(ctx, raw, "", TOP)
     symbols, keys = check_parameters_block(ctx, top["parameters"])
     ctx.params = symbols
@@ -203,25 +209,28 @@ def validate(raw, ctx: Ctx) -> dict:
     model = ctx.model = top["model"]
     spec = registry.spec(model)
     ctx.rules = spec.schema
-    rules.check_unused(ctx, raw, model, registry.schema_rules())
+    if reuse is None:
+        rules.check_unused(ctx, raw, model, registry.schema_rules())
     ctx.time = growth_time(ctx, top["growth"])
-    rods = check_rods(ctx, top["rods"])
-    rules.check_needed(ctx, raw, model)
-    data = {
-        "name": top["name"], "model": model,
-        "units": top["units"] or check_mapping(ctx, {}, "units", UNITS),
-        "rods": rods,
-        "attachment": check_attachment(ctx, top["attachment"], rods),
-        "growth": check_growth(ctx, top["growth"], rods),
-        "loads": check_loads(ctx, top["loads"], rods),
-        "boundary": check_boundary(ctx, top["boundary"]),
-        "solve": check_solve(ctx, top["solve"]),
-        "outputs": check_outputs(ctx, top["outputs"]),
-        "sweep": top["sweep"],
-        "design": top["design"],
-        "atlas": top["atlas"],
+    rods = check_rods(ctx, top["rods"]) if again("rods") else reuse["rods"]
+    if reuse is None:
+        rules.check_needed(ctx, raw, model)
+    checks = {
+        "units": lambda: top["units"] or check_mapping(ctx, {}, "units", UNITS),
+        "attachment": lambda: check_attachment(ctx, top["attachment"], rods),
+        "growth": lambda: check_growth(ctx, top["growth"], rods),
+        "loads": lambda: check_loads(ctx, top["loads"], rods),
+        "boundary": lambda: check_boundary(ctx, top["boundary"]),
+        "solve": lambda: check_solve(ctx, top["solve"]),
+        "outputs": lambda: check_outputs(ctx, top["outputs"]),
     }
-    missing = [k for k in ctx.promote if k not in ctx.promoted]
+    data = {"name": top["name"], "model": model, "rods": rods}
+    for sec, check in checks.items():  # in this order (the first error is the one reported)
+        data[sec] = check() if again(sec) else reuse[sec]
+    data = {k: data[k] for k in ("name", "model", "units", "rods", "attachment", "growth", "loads",
+                                 "boundary", "solve", "outputs")}
+    data.update(sweep=top["sweep"], design=top["design"], atlas=top["atlas"])
+    missing = [k for k in ctx.promote if k not in ctx.promoted] if reuse is None else []
     if missing:
         ctx.fail(join_keypath("parameters", missing[0]) if missing[0] in keys else missing[0],
                  "a numeric value given in the scene at this key path (to make it an NLP parameter)",
