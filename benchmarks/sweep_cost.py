@@ -9,12 +9,22 @@ Run from anywhere: ``python benchmarks/sweep_cost.py [--reps 3] [--skip-3d]``. P
 2. the median solver iterations per warm-started step of every sweep (steps after the first);
 3. the wall time of the 100-step bimetal sweep (configs/sweep-bimetal.yaml, dT = 0..200)
    relative to one cold solve of the same scene: Problem built from scratch and solved from the
-   default guess (best of --reps), both at the scene's start (dT = 0) and at its end (dT = 200).
+   default guess (best of --reps), both at the scene's start (dT = 0) and at its end (dT = 200);
+4. the cost of one step of that sweep against its Newton solve (issue 15 item 2: goal <= 2x),
+   with solve.stability off and on, in fresh subprocesses interleaved over --reps, for this tree
+   and every --tree (e.g. an export of main), and where a step's time goes (cProfile, off).
+
+``--only-steps`` runs section 4 alone. Results: benchmarks/sweep_cost.md (this run's output).
 """
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
+import json
 import logging
+import os
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -67,12 +77,109 @@ def cold_solve(sc, reps):
     return best, solve, it
 
 
+STEP_PARTS = {  # where a sweep step's time goes: cumulative cProfile time of these functions
+    "Newton solve (colloc Solver.solve, incl. result)": "colloc/solve.py:Solver.solve",
+    "  result checks (make_result: residuals, error estimate)": "colloc/solve.py:Solver.make_result",
+    "model summary": "summary",
+    "balance check (balance.physical_check)": "balance.py:physical_check",
+    "stability index (Problem.assess_stability)": "problem.py:Problem.assess_stability",
+    "re-validation (Problem.check_values)": "problem.py:Problem.check_values",
+    "determinant test (sweep/natural.det_test)": "sweep/natural.py:det_test",
+}
+
+
+def step_cost_child(stability: str, profile: bool) -> dict:
+    """In this process (the tree on sys.path): the 100-step bimetal sweep after a warm-up run; wall
+    time per step and the Newton time per step (SolveResult.timing solve_s of the steps)."""
+    sc = scene("sweep-bimetal", f"solve.stability={stability}")
+    run_sweep(sc)  # warm: CasADi Functions, caches, imports
+    t0 = time.perf_counter()
+    res = run_sweep(sc)
+    wall = time.perf_counter() - t0
+    steps = [s for s in res.steps[1:] if s.result is not None]
+    newton = float(np.mean([s.result.timing["solve_s"] for s in steps]))
+    out = {"wall_per_step": wall / len(res.steps), "newton_per_step": newton, "steps": len(res.steps)}
+    if profile:
+        import cProfile
+        import pstats
+
+        pr = cProfile.Profile()
+        pr.enable()
+        run_sweep(sc)
+        pr.disable()
+        st = pstats.Stats(pr).stats  # (file, line, function) -> (cc, nc, tottime, cumtime, callers)
+
+        def cum(where):
+            path, _, fn = where.rpartition(":")
+            fn = fn.split(".")[-1]
+            return sum(v[3] for k, v in st.items() if k[2] == fn and (k[0].endswith(path) if path else "/models/" in k[0]))
+
+        total = cum("sweep/api.py:run_sweep")
+        parts = {label: cum(where) / total for label, where in STEP_PARTS.items()}
+        out["parts"] = parts
+    return out
+
+
+def step_costs(trees, reps):
+    """Section 4: per-step cost, interleaved subprocesses per tree and stability setting."""
+    runs = {(t, st): [] for t in trees for st in ("off", "on")}
+    load0 = os.getloadavg()[0]
+    for rep in range(reps):
+        for t in trees:
+            for st in ("off", "on"):
+                code = (f"import sys, json; sys.argv = ['x']; sys.path.insert(0, {str(t)!r}); "
+                        f"sys.path.insert(0, {str(ROOT / 'benchmarks')!r}); import sweep_cost as b; "
+                        f"print(json.dumps(b.step_cost_child({st!r}, {rep == 0 and st == 'off'!r})))")
+                env = {**os.environ, "PYTHONPATH": str(t)}
+                out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                                     check=True).stdout.strip().splitlines()[-1]
+                runs[t, st].append(json.loads(out))
+    print(f"4. one step of the 100-step bimetal sweep vs its Newton solve ({reps} interleaved subprocess runs; "
+          f"load average {load0:.2f} before, {os.getloadavg()[0]:.2f} after)")
+    print("   | tree | solve.stability | ms per step | Newton ms per step | step / Newton |")
+    print("   |---|---|---|---|---|")
+    for t in trees:
+        for st in ("off", "on"):
+            r = runs[t, st]
+            w = np.median([x["wall_per_step"] for x in r])
+            n = np.median([x["newton_per_step"] for x in r])
+            ratio = np.median([x["wall_per_step"] / x["newton_per_step"] for x in r])
+            print(f"   | {'this tree' if t == ROOT else t} | {st} | {1e3 * w:.1f} | {1e3 * n:.2f} | {ratio:.1f} |")
+    for t in trees:
+        parts = runs[t, "off"][0].get("parts")
+        if parts:
+            print(f"   where a step goes ({'this tree' if t == ROOT else t}, stability off, cProfile cumulative "
+                  "shares of the sweep; profiling inflates the Python-heavy parts):")
+            for label, share in parts.items():
+                print(f"     {label}: {100 * share:.0f} %")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--reps", type=int, default=3, help="repetitions of the cold solves (best of)")
+    ap.add_argument("--reps", type=int, default=3, help="repetitions of the cold solves (best of) and of section 4")
     ap.add_argument("--skip-3d", action="store_true", help="skip the 3D pitchfork sweep (about a minute)")
+    ap.add_argument("--only-steps", action="store_true", help="section 4 only")
+    ap.add_argument("--tree", action="append", default=[], help="another source tree for section 4 (repeatable)")
+    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "sweep_cost.md"))
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.WARNING)
+    buf = io.StringIO()
+
+    class Tee(io.TextIOBase):
+        def write(self, s):
+            sys.__stdout__.write(s)
+            return buf.write(s)
+
+    with contextlib.redirect_stdout(Tee()):
+        print("# Sweep cost (benchmarks/sweep_cost.py)\n\n```")
+        if not args.only_steps:
+            sections(args)
+        step_costs([ROOT] + [Path(t).resolve() for t in args.tree], args.reps)
+        print("```")
+    Path(args.out).write_text(buf.getvalue())
+
+
+def sections(args):
 
     print("1. detected bifurcation values")
     if not args.skip_3d:

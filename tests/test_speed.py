@@ -164,6 +164,9 @@ def test_partial_revalidation_matches_the_full_one(text, params, name, values):
     prob = Problem(load_scene_text(text)[0], parameters=params)
     from birod_ocp.problem import _override
 
+    import copy
+
+    document = copy.deepcopy(prob.scene._document)
     seen = set()
     for v in values:
         full = _error(lambda: prob.scene.with_overrides([_override(name, v, prob.scene)]))
@@ -171,3 +174,4 @@ def test_partial_revalidation_matches_the_full_one(text, params, name, values):
         assert part == full, (name, v)
         seen.add(full is None)
     assert seen == {True, False}  # both valid and invalid values were exercised
+    assert prob.scene._document == document  # the overrides were applied to copies (deep=False)

@@ -15,6 +15,26 @@ def _basis(nodes, tau):
     return L[:, inv], dL[:, inv]
 
 
+_BASES: dict = {}  # (mesh, nodes, s) -> (i, h, L, dL): every step of a sweep samples the same points
+
+
+def _located_basis(mesh, nodes, s):
+    """(interval i, its length h, L, dL) at s (m,) on `mesh` for the basis through `nodes`,
+    cached by value (summaries, balance checks and figures sample fixed points on a fixed mesh)."""
+    key = (mesh.tobytes(), np.asarray(nodes, float).tobytes(), s.tobytes())
+    hit = _BASES.get(key)
+    if hit is None:
+        i = np.clip(np.searchsorted(mesh, s, side="right") - 1, 0, mesh.size - 2)
+        h = mesh[i + 1] - mesh[i]
+        hit = (i, h) + _basis(nodes, (s - mesh[i]) / h)
+        for a in hit:
+            a.setflags(write=False)  # shared by every caller
+        if len(_BASES) >= 32:
+            _BASES.clear()
+        _BASES[key] = hit
+    return hit
+
+
 class Trajectory:
     """States x(s) (degree d per interval) and algebraic unknowns z(s) (degree d-1 through the
     collocation points) on the normalised coordinate s in [0, 1].
@@ -38,17 +58,17 @@ class Trajectory:
 
     def x(self, s, derivative: bool = False) -> np.ndarray:
         """States (nx, m) at s (m,); with derivative=True, dx/ds."""
-        s, i, tau, h = self._locate(s)
-        L, dL = _basis(self.scheme.nodes, tau)  # (d+1, m)
+        s = np.clip(np.atleast_1d(np.asarray(s, float)), 0.0, 1.0)
+        i, h, L, dL = _located_basis(self.mesh, self.scheme.nodes, s)  # (d+1, m)
         B = dL / h if derivative else L
         return np.einsum("knj,jn->kn", self._X[:, i, :], B)
 
     def z(self, s) -> np.ndarray:
         """Algebraic unknowns (nz, m) at s (m,) (interpolated through the collocation points)."""
-        s, i, tau, _ = self._locate(s)
+        s = np.clip(np.atleast_1d(np.asarray(s, float)), 0.0, 1.0)
         if self.scheme.degree == 1:
-            return self._Z[:, i, 0]
-        L, _ = _basis(self.scheme.tau, tau)
+            return self._Z[:, self._locate(s)[1], 0]
+        i, _, L, _ = _located_basis(self.mesh, self.scheme.tau, s)
         return np.einsum("knj,jn->kn", self._Z[:, i, :], L)
 
     def __getitem__(self, name: str):

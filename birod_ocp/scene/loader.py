@@ -97,8 +97,8 @@ class Scene:
         """Raise the SceneError with_overrides(overrides) would raise, where the overrides change
         only values read by the top-level `sections` (e.g. a parameter's new value: the sections
         whose expressions use it; Problem.check_values): only those are re-validated."""
-        raw, touched = apply_overrides(self._document, self.overrides + tuple(overrides))
-        ctx = Ctx(self.source, self._lines, touched, promote=self.promote)
+        raw, touched = apply_overrides(self._document, self.overrides + tuple(overrides), deep=False)
+        ctx = Ctx(self.source, self._lines, touched, promote=self.promote)  # validate only reads raw
         validate(raw, ctx, reuse=self._data, sections=frozenset(sections))
         check_magnitudes(raw, ctx)
 

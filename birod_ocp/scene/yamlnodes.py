@@ -140,9 +140,15 @@ def parse_override(text: str) -> tuple[str, list, object]:
     return path, segments, value
 
 
-def apply_overrides(raw, overrides) -> tuple[object, frozenset[str]]:
-    """A deep copy of ``raw`` with overrides applied, and the key paths they set or created."""
-    raw = copy.deepcopy(raw)
+def _shallow(node):
+    return dict(node) if isinstance(node, dict) else list(node) if isinstance(node, list) else node
+
+
+def apply_overrides(raw, overrides, deep: bool = True) -> tuple[object, frozenset[str]]:
+    """A deep copy of ``raw`` with overrides applied, and the key paths they set or created.
+    deep=False: only the containers along the overrides' paths are copied, the rest is shared
+    with ``raw`` (for a validation that only reads the result: Scene.check_values)."""
+    raw = copy.deepcopy(raw) if deep else _shallow(raw)
     touched: set[str] = set()
     for text in overrides:
         _, segments, value = parse_override(text)
@@ -165,5 +171,7 @@ def apply_overrides(raw, overrides) -> tuple[object, frozenset[str]]:
             if isinstance(seg, str) and (seg not in node or node[seg] is None):
                 node[seg] = [] if isinstance(nxt, int) else {}
                 touched.add(here)
+            elif not deep:
+                node[seg] = _shallow(node[seg])
             node, path = node[seg], here
     return raw, frozenset(touched)
