@@ -26,13 +26,14 @@ import logging
 import os
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))  # the working tree, not an installed copy
+sys.path.insert(0, os.environ.get("BIROD_TREE", str(ROOT)))  # the working tree (or section 4's --tree)
 
 from birod_ocp import Problem, load_scenes  # noqa: E402
 from birod_ocp.sweep import run_sweep  # noqa: E402
@@ -127,12 +128,12 @@ def step_costs(trees, reps):
     for rep in range(reps):
         for t in trees:
             for st in ("off", "on"):
-                code = (f"import sys, json; sys.argv = ['x']; sys.path.insert(0, {str(t)!r}); "
-                        f"sys.path.insert(0, {str(ROOT / 'benchmarks')!r}); import sweep_cost as b; "
+                code = (f"import sys, json; sys.path.insert(0, {str(ROOT / 'benchmarks')!r}); "
+                        f"import sweep_cost as b; import birod_ocp; assert birod_ocp.__file__.startswith({str(t)!r}); "
                         f"print(json.dumps(b.step_cost_child({st!r}, {rep == 0 and st == 'off'!r})))")
-                env = {**os.environ, "PYTHONPATH": str(t)}
+                env = {**os.environ, "PYTHONPATH": str(t), "BIROD_TREE": str(t)}
                 out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
-                                     check=True).stdout.strip().splitlines()[-1]
+                                     check=True, cwd=tempfile.gettempdir()).stdout.strip().splitlines()[-1]
                 runs[t, st].append(json.loads(out))
     print(f"4. one step of the 100-step bimetal sweep vs its Newton solve ({reps} interleaved subprocess runs; "
           f"load average {load0:.2f} before, {os.getloadavg()[0]:.2f} after)")

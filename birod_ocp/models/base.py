@@ -100,27 +100,29 @@ class Builder:
             cache[m] = cache[None].map(m)
         return cache[m if m is not None else None]
 
-    def output_stack(self, m: int) -> tuple:
-        """(F, layout): every named output stacked in one column, F mapped over m points (one
-        (k, m) array per call instead of one CasADi matrix per output: the conversions cost more
-        than the evaluation in a sweep's summary), layout = ((name, first row, rows), ...).
-        Built once per m, like output_function."""
+    def output_stack(self, m: int, names: tuple | None = None) -> tuple:
+        """(F, layout): the named outputs (default all) stacked in one column, F mapped over m
+        points (one (k, m) array per call instead of one CasADi matrix per output: the conversions
+        cost more than the evaluation in a sweep's summary), layout = ((name, first row, rows), ...).
+        Built once per (m, names), like output_function."""
         cache = self.__dict__.setdefault("_out_stacks", {})
-        if m not in cache:
-            if "base" not in cache:
+        key = m if names is None else (m, tuple(names))
+        base = "base" if names is None else ("base", tuple(names))
+        if key not in cache:
+            if base not in cache:
                 args = [ca.vertcat(*[v for _, v in g]) if g else ca.SX(0, 1) for g in (self.x, self.z, self.w, self.p)]
-                names = list(self.post)
+                names = list(self.post) if names is None else list(names)
                 outs = [ca.vec(ca.SX(self.post[n])) for n in names]
                 sizes = [int(o.numel()) for o in outs]
                 starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(int)
-                cache["base"] = (ca.Function("outputs_stacked", args + [self.s], [ca.vertcat(*outs)]),
-                                 tuple(zip(names, starts.tolist(), sizes)))
-            if len(cache) > 16:
+                cache[base] = (ca.Function("outputs_stacked", args + [self.s], [ca.vertcat(*outs)]),
+                               tuple(zip(names, starts.tolist(), sizes)))
+            if len(cache) > 32:
                 cache.clear()
-                return self.output_stack(m)
-            fn, layout = cache["base"]
-            cache[m] = (fn.map(m), layout)
-        return cache[m]
+                return self.output_stack(m, names)
+            fn, layout = cache[base]
+            cache[key] = (fn.map(m), layout)
+        return cache[key]
 
     def bvp(self) -> BVP:
         xn = [n for n, _ in self.x]
@@ -336,14 +338,15 @@ def consistent_z(bvp, tr, p, sigma, X=None, P=None) -> np.ndarray:
     return Z
 
 
-def sample_outputs(model, result, sigma) -> dict:
-    """Every named output of `model` at normalized coordinates sigma (m,), as numpy arrays: the
-    collocation polynomials of x and z at sigma (z made consistent with x: consistent_z), the
-    outputs in one stacked, mapped CasADi call (Builder.output_stack)."""
+def sample_outputs(model, result, sigma, names=None) -> dict:
+    """The named outputs of `model` (default every one; `names`: only those, e.g. what a summary
+    reads) at normalized coordinates sigma (m,), as numpy arrays: the collocation polynomials of
+    x and z at sigma (z made consistent with x: consistent_z), the outputs in one stacked, mapped
+    CasADi call (Builder.output_stack)."""
     tr = result.trajectory
     m = sigma.size
     bvp = model.bvp_cached
-    fn, layout = model.B.output_stack(m)
+    fn, layout = model.B.output_stack(m, None if names is None else tuple(names))
     X, P = tr.x(sigma), bvp.p_at(result.p, sigma)
     Z = consistent_z(bvp, tr, result.p, sigma, X=X, P=P)
     W = np.tile(np.asarray(tr.w, float).reshape(-1, 1), (1, m))

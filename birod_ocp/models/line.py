@@ -195,7 +195,7 @@ class LineModel(Model):
 
     def summary(self, result) -> dict:
         """Reference length L, g^- range, birod stiffness dN3/dalpha at alpha = 1, end values."""
-        out = sample_outputs(self, result, np.linspace(0.0, 1.0, 257))
+        out = sample_outputs(self, result, np.linspace(0.0, 1.0, 257), ("S", "g", "g_minus", "g_plus", "N3", "r"))
         S_L = float(out["S"][-1])
         summ = {
             "reference_length_L": S_L,

@@ -349,7 +349,7 @@ class PlanarModel(Model):
 
     # -- summary ---------------------------------------------------------------------------------
     def summary(self, result) -> dict:
-        out = sample_outputs(self, result, np.linspace(0.0, 1.0, 401))
+        out = sample_outputs(self, result, np.linspace(0.0, 1.0, 401), SUMMARY_OUTPUTS)
         rng = lambda v: {"min": float(np.min(v)), "max": float(np.max(v)), "mean": float(np.mean(v))}
         summ = {
             "reference_length_L": float(out["S"][-1]),
@@ -386,6 +386,9 @@ class PlanarModel(Model):
         vals = np.concatenate([[sigma], np.asarray(tr.w, float), zvals, self.bvp_cached.p_at(result.p, sigma)[:, 0]])
         K = np.array(fn(vals))
         return [[float(K[1, 1])]] if inext else K.tolist()
+
+
+SUMMARY_OUTPUTS = ("S", "uhat2", "g", "g_minus", "beta", "x", "y", "theta", "nx", "ny", "m", "u2")  # summary() reads
 
 
 # -- the paper's steps as functions (symbols in, symbols out; `b` declares unknowns) ---------------

@@ -367,7 +367,7 @@ class SpatialModel(Model):
                      z=lambda s: np.vstack([zs.get(m, zero)(np.asarray(s, float)) for m in zn]), w=0.0)
 
     def summary(self, result) -> dict:
-        out = sample_outputs(self, result, np.linspace(0.0, 1.0, 401))
+        out = sample_outputs(self, result, np.linspace(0.0, 1.0, 401), SUMMARY_OUTPUTS)
         th = out["theta"]
         summ = {"theta": {"min": float(th.min()), "max": float(th.max()), "mean": float(th.mean())},
                 **energy_summary(result),  # elastic_energy (rods + glue), total_energy, components
@@ -384,6 +384,10 @@ class SpatialModel(Model):
                                    "pitch": 2 * np.pi * abs(tau) / (kap**2 + tau**2),
                                    "handedness": "right" if tau > 0 else "left"}
         return summ
+
+
+SUMMARY_OUTPUTS = ("theta", "x_minus", "y_minus", "z_minus", "Nx", "Ny", "Nz", "Ax", "Ay", "Az", "quat_norm",
+                   "curvature_minus", "torsion_minus")  # what summary() reads
 
 
 def X_vec(X, p):
