@@ -11,6 +11,7 @@ import numpy as np
 from .balance import physical_check
 from .colloc.scheme import make_scheme
 from .colloc.solve import Solver
+from .homotopy import LOAD_CONTINUATION, solve_by_homotopy, solve_by_load_continuation
 from .models import registry
 from .models.base import sample_outputs
 from .models.registry import ModelNotAvailable
@@ -136,9 +137,6 @@ class Problem:
         """A solve without a user guess: load continuation under large loads (so the answer is the
         equilibrium reached by loading), else a direct start from the model's guess, retried by
         homotopy if it fails -- unless solve.homotopy is off (birod_ocp.homotopy)."""
-        # homotopy imports the sweep package (and scipy): only when a cold start is solved
-        from .homotopy import LOAD_CONTINUATION, solve_by_homotopy, solve_by_load_continuation
-
         auto = self.scene.data["solve"]["homotopy"]["mode"] == "auto"
         vals = dict(zip(self.bvp.p_names, self.parameters(p)))
         load = self.model.load_number(t=vals.get("t"), values=vals) if auto else 0.0
