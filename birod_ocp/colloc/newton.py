@@ -101,10 +101,19 @@ class NewtonSystem:
         g = tr.nlp["g"][: tr.ng_eq]
         dV_lu = -ca.solve(J, g, "csparse")
         self._step_lu = ca.Function("newton_step_lu", [V, P], [dV_lu, g, ca.mtimes(J, dV_lu) + g])
-        self._step = ca.Function("newton_step", [V, P], [-ca.solve(J, g, "qr"), g])
+        self._qr_step = (V, P, J, g)  # the QR fallback, built on first use (_step): its symbolic
+        # set-up is most of this constructor's cost (28 ms of 92 at N = 400 planar) and LU rarely fails
         self.factorisations = {"lu": 0, "qr": 0}
         self._g = ca.Function("newton_g", [V, P], [g])
         self.jacobian_fn = ca.Function("newton_jacobian", [V, P], [J])
+
+    @property
+    def _step(self) -> ca.Function:
+        """(V, P) -> (QR Newton direction, g): the fallback of the LU step, built once when needed."""
+        if "_step_fn" not in self.__dict__:
+            V, P, J, g = self._qr_step
+            self._step_fn = ca.Function("newton_step", [V, P], [-ca.solve(J, g, "qr"), g])
+        return self._step_fn
 
     def _eval(self, V, p):
         """(Newton direction, residual) at V: sparse LU, sparse QR if LU fails its residual check;
@@ -184,3 +193,4 @@ class NewtonSystem:
         return V, {"return_status": status, "iter_count": it, "success": status == "Newton_Converged",
                    "max_residual": float(np.abs(res).max(initial=0.0)) if finite else float("inf"),
                    "t_wall_s": time.perf_counter() - t0}
+
