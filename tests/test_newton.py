@@ -133,3 +133,40 @@ def test_sumsq_is_the_squared_norm():
     r = np.random.default_rng(7).standard_normal(50_000) * np.logspace(-6, 3, 50_000)
     assert abs(sumsq(r) - float(np.dot(r, r))) <= 1e-13 * float(np.dot(r, r))
     assert sumsq(np.zeros(0)) == 0.0
+
+
+def test_superlu_takes_over_when_the_casadi_lu_step_fails():
+    """A csparse step that fails the inexact-Newton test (here: corrupted on purpose, as csparse's
+    unstable pivoting does on 3D Jacobians) is redone by SuperLU on the same Jacobian, not by QR;
+    the root is the one the unperturbed solve finds (both converge to max |g| <= tol, the states
+    then agree to the conditioning times that: 1e-8 relative is loose for this small system)."""
+    sc = scene("cantilever-large-deflection.yaml", "solve.stability=off")
+    ref = Problem(sc).solve()
+    prob = Problem(sc)
+    ns = prob.solver.newton
+    lu = ns._step_lu
+
+    def corrupted(V, p):
+        dV, g, lin = (np.array(a).ravel() for a in lu(V, p))
+        return 1.5 * dV, g, lin + 0.5 * g     # |J dV + g| = |g| / 2: far above LU_ETA |g|
+
+    ns._step_lu = corrupted
+    res = prob.solve()
+    assert res.success, res.message
+    assert ns.factorisations["lu"] == 0 and ns.factorisations["splu"] > 0 and ns.factorisations["qr"] == 0
+    assert ns.route == "splu"  # the rule: after one failed csparse step, SuperLU directly
+    ns.factorisations = dict.fromkeys(ns.factorisations, 0)
+    again = prob.solve()
+    assert again.success and ns.factorisations["lu"] == 0 and ns.factorisations["splu"] > 0
+    assert np.abs(res.raw["x"] - ref.raw["x"]).max() <= 1e-8 * (1 + np.abs(ref.raw["x"]).max())
+
+
+def test_superlu_jacobian_equals_the_casadi_jacobian():
+    """The buffered nonzeros + the fixed CSC pattern (NewtonSystem.jacobian) == jacobian_fn's DM
+    at a random point (the same Function's values: exact)."""
+    prob = Problem(scene("fig14-hill-shapes.yaml", "solve.intervals=5"))
+    ns, p = prob.solver.newton, prob.parameters()
+    V = prob.solver.initial_vector(prob.model.guess()) + 0.05 * np.random.default_rng(5).standard_normal(prob.solver.tr.nv)
+    A, g = ns.jacobian(V, p)
+    assert np.array_equal(A.toarray(), np.array(ns.jacobian_fn(V, p)))
+    assert np.array_equal(g, np.array(ns._g(V, p)).ravel())

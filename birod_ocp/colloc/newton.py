@@ -4,11 +4,14 @@ An equilibrium problem (no design objective, no inequalities) has as many equati
 it needs no optimiser. The Jacobian dg/dV is assembled from the one-interval Jacobian (SX, mapped
 over the mesh: the same interval Function as the NLP) and the known +-1 entries of the continuity
 and constant-tying rows, in a sparsity fixed at build time; each step is one CasADi call
-    dV = -J(V)^-1 g(V)     (sparse LU, CasADi 'csparse', with its linear residual |J dV + g|
-                            computed in the same call; sparse QR ('qr', no pivoting breakdown on the
-                            saddle-point-like rows of algebraic laws) when LU fails or its residual
-                            exceeds LU_CHECK |g| -- measured on the g = 5 3D birod at N = 400, 36,415
-                            unknowns: QR 0.54 s, LU 0.10 s per factorisation, equal residuals)
+    dV = -J(V)^-1 g(V)     three factorisations, each kept only if its step passes the inexact-
+                            Newton test |J dV + g| <= LU_ETA |g| (inf norms):
+                            1. sparse LU in CasADi ('csparse', one compiled call with the residual);
+                            2. SuperLU (scipy splu, partial pivoting) of the same J, its nonzeros
+                               evaluated into a preallocated buffer -- csparse's pivoting is
+                               unstable on the 3D Jacobians (relative residual 3e-8 .. 2 on the
+                               Fig. 15 birod, N = 400 .. 3,200; SuperLU 1e-13 .. 1e-12, same cost);
+                            3. sparse QR ('qr'), the last resort (4-5 LUs' cost).
 damped by backtracking on ||g||^2 (Armijo), so poor guesses degrade gracefully. Failures return a
 status; the caller (colloc.solve.Solver) then falls back to IPOPT.
 
@@ -21,6 +24,8 @@ import time
 
 import casadi as ca
 import numpy as np
+import scipy.sparse as sps
+import scipy.sparse.linalg as spla
 
 from .transcription import Transcription
 
@@ -42,8 +47,11 @@ class NewtonSystem:
     ARMIJO = 1e-4
     MIN_STEP = 1.0 / 2**14
     MAX_DAMPED = 6      # consecutive steps with t <= 1/4 before giving up (no quadratic phase)
-    LU_CHECK = 1e-8     # LU's step is kept if |J dV + g|_inf <= LU_CHECK (1 + |g|_inf): far below
-                        # the Newton tolerances (~1e-10 on g after the step) times the steps' size
+    LU_ETA = 1e-6       # a step is kept if |J dV + g|_inf <= LU_ETA |g|_inf: an inexact-Newton
+    # forcing term (Dembo, Eisenstat & Steihaug 1982): the next residual is <= LU_ETA |g| + O(|dV|^2),
+    # so the linear error costs at most a factor 1e6 of decrease per step and Newton still reaches
+    # ftol; relative, because the previous absolute test (1e-8 (1 + |g|)) rejected good LU steps when
+    # |g| ~ 1 and accepted useless ones once |g| < 1e-8.
 
     def __init__(self, tr: Transcription):
         if not tr.is_square:
@@ -101,9 +109,12 @@ class NewtonSystem:
         g = tr.nlp["g"][: tr.ng_eq]
         dV_lu = -ca.solve(J, g, "csparse")
         self._step_lu = ca.Function("newton_step_lu", [V, P], [dV_lu, g, ca.mtimes(J, dV_lu) + g])
-        self._qr_step = (V, P, J, g)  # the QR fallback, built on first use (_step): its symbolic
-        # set-up is most of this constructor's cost (28 ms of 92 at N = 400 planar) and LU rarely fails
-        self.factorisations = {"lu": 0, "qr": 0}
+        self._qr_step = (V, P, J, g)  # the fallbacks (SuperLU's buffer, QR) are built on first use
+        # (_jnz, _step): QR's symbolic set-up was most of this constructor's cost (28 ms of 92 at
+        # N = 400 planar) and csparse's step rarely fails
+        self.factorisations = {"lu": 0, "splu": 0, "qr": 0}
+        self.route = "csparse"  # or "splu" once a csparse step has failed (_eval)
+        self._sp = (sp.shape, np.array(sp.colind()), np.array(sp.row()))
         self._g = ca.Function("newton_g", [V, P], [g])
         self.jacobian_fn = ca.Function("newton_jacobian", [V, P], [J])
 
@@ -115,15 +126,49 @@ class NewtonSystem:
             self._step_fn = ca.Function("newton_step", [V, P], [-ca.solve(J, g, "qr"), g])
         return self._step_fn
 
+    @property
+    def _jnz(self) -> "_Buffered":
+        """(V, P) -> (the nonzeros of J, g) into preallocated arrays: SuperLU's input, built on first use."""
+        if "_jnz_fn" not in self.__dict__:
+            V, P, J, g = self._qr_step
+            self._jnz_fn = _Buffered(ca.Function("newton_jnz", [V, P], [ca.sparsity_cast(J, ca.Sparsity.dense(J.nnz(), 1)), g]))
+        return self._jnz_fn
+
+    def _kept(self, dV, lin, res) -> bool:
+        """The inexact-Newton test of a step: finite and |J dV + g| <= LU_ETA |g|."""
+        return bool(np.all(np.isfinite(dV)) and np.abs(lin).max(initial=0.0) <= self.LU_ETA * np.abs(res).max(initial=0.0))
+
+    def jacobian(self, V, p) -> tuple:
+        """(J as scipy CSC, g) at V, through the preallocated buffer (no DM conversion)."""
+        nz, g = self._jnz(V, p)
+        shape, colind, row = self._sp
+        return sps.csc_matrix((nz.copy(), row, colind), shape=shape), g.copy()
+
     def _eval(self, V, p):
-        """(Newton direction, residual) at V: sparse LU, sparse QR if LU fails its residual check;
-        the direction is NaN where both factorisations fail."""
+        """(Newton direction, residual) at V: CasADi sparse LU, SuperLU if that step fails the
+        inexact-Newton test, sparse QR if both do; the direction is NaN where all fail. The rule
+        per problem: once a csparse step has failed, this system goes straight to SuperLU (`route`)
+        -- csparse's pivoting fails on every later step of such a Jacobian too (measured: 3 of 4
+        steps on the Fig. 15 k = 5 birod, N = 400 .. 3,200), and each failed try costs an LU."""
+        res = None
+        if self.route == "csparse":
+            try:
+                dV, res, lin = (np.array(a).ravel() for a in self._step_lu(V, p))
+                if self._kept(dV, lin, res):
+                    self.factorisations["lu"] += 1
+                    return dV, res
+            except RuntimeError:
+                pass
+            self.route = "splu"
         try:
-            dV, res, lin = (np.array(a).ravel() for a in self._step_lu(V, p))
-            if np.all(np.isfinite(dV)) and np.abs(lin).max(initial=0.0) <= self.LU_CHECK * (1 + np.abs(res).max(initial=0.0)):
-                self.factorisations["lu"] += 1
-                return dV, res
-        except RuntimeError:
+            A, res = self.jacobian(V, p)
+            if np.all(np.isfinite(A.data)) and np.all(np.isfinite(res)):
+                dV = -spla.splu(A, permc_spec="NATURAL").solve(res)  # block-banded as laid out:
+                # COLAMD was within 2 % of the natural order's fill (benchmarks/notes.md)
+                if self._kept(dV, A @ dV + res, res):
+                    self.factorisations["splu"] += 1
+                    return dV, res
+        except (RuntimeError, ValueError):  # splu: "Factor is exactly singular"
             pass
         try:
             self.factorisations["qr"] += 1
@@ -194,3 +239,24 @@ class NewtonSystem:
                    "max_residual": float(np.abs(res).max(initial=0.0)) if finite else float("inf"),
                    "t_wall_s": time.perf_counter() - t0}
 
+
+class _Buffered:
+    """A CasADi Function (dense outputs) evaluated into preallocated numpy arrays (Function.buffer):
+    no DM -> numpy conversion, which costs ~10x the evaluation for a 3D Jacobian's nonzeros
+    (N = 1,600: 16 ms evaluation against 120-230 ms through np.array(DM), measured)."""
+
+    def __init__(self, fn: ca.Function):
+        self.fn = fn
+        self.buf, self.call = fn.buffer()
+        self.args = [np.zeros(fn.nnz_in(i)) for i in range(fn.n_in())]
+        self.outs = [np.zeros(fn.nnz_out(i)) for i in range(fn.n_out())]
+        for i, a in enumerate(self.args):
+            self.buf.set_arg(i, memoryview(a))
+        for i, o in enumerate(self.outs):
+            self.buf.set_res(i, memoryview(o))
+
+    def __call__(self, *args) -> list:
+        for a, v in zip(self.args, args):
+            a[:] = np.ravel(v)
+        self.call()
+        return self.outs
