@@ -148,7 +148,7 @@ def test_superlu_takes_over_when_the_casadi_lu_step_fails():
 
     def corrupted(V, p):
         dV, g, lin = (np.array(a).ravel() for a in lu(V, p))
-        return 1.5 * dV, g, lin + 0.5 * g     # |J dV + g| = |g| / 2: far above LU_ETA |g|
+        return 1.5 * dV, g, lin + 0.5 * g     # |J dV + g| = |g| / 2: far above the test (_kept)
 
     ns._step_lu = corrupted
     res = prob.solve()

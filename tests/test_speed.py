@@ -102,7 +102,7 @@ PLANAR = template_text("planar", "bimetal")
 
 def test_qr_fallback_built_only_when_lu_fails():
     """The QR step (Newton's fallback) is not set up for a solve whose LU steps pass their residual
-    check; when LU is refused (LU_ETA < 0: every LU and SuperLU step fails the check) QR solves the same
+    check; when LU is refused (_kept False: every LU and SuperLU step fails the check) QR solves the same
     system to the same root (both converge to max |g| <= 0.1 tol, so the states agree to the
     conditioning times that: 1e-8 relative is loose)."""
     sc = load_scene_text(PLANAR)[0]
@@ -112,7 +112,7 @@ def test_qr_fallback_built_only_when_lu_fails():
     assert res.success and nw.factorisations["lu"] > 0 and nw.factorisations["qr"] == 0
     assert "_step_fn" not in nw.__dict__
     prob2 = Problem(sc)
-    prob2.solver.newton.LU_ETA = -1.0
+    prob2.solver.newton._kept = lambda *a: False
     res2 = prob2.solve()
     nw2 = prob2.solver.newton
     assert res2.success and nw2.factorisations["qr"] > 0 and "_step_fn" in nw2.__dict__

@@ -47,11 +47,14 @@ class NewtonSystem:
     ARMIJO = 1e-4
     MIN_STEP = 1.0 / 2**14
     MAX_DAMPED = 6      # consecutive steps with t <= 1/4 before giving up (no quadratic phase)
-    LU_ETA = 1e-6       # a step is kept if |J dV + g|_inf <= LU_ETA |g|_inf: an inexact-Newton
-    # forcing term (Dembo, Eisenstat & Steihaug 1982): the next residual is <= LU_ETA |g| + O(|dV|^2),
-    # so the linear error costs at most a factor 1e6 of decrease per step and Newton still reaches
-    # ftol; relative, because the previous absolute test (1e-8 (1 + |g|)) rejected good LU steps when
-    # |g| ~ 1 and accepted useless ones once |g| < 1e-8.
+    LU_ETA = 1e-2       # a step is kept if |J dV + g| <= min(LU_ETA, |g|) |g| (inf norms), or below
+    # ftol / 10: the inexact-Newton forcing term eta = min(1e-2, |g|) (Dembo, Eisenstat & Steihaug
+    # 1982; Kelley 1995, Thm 6.1.4) keeps quadratic convergence, since the linear error is O(|g|^2)
+    # like Newton's own remainder; the floor, because at |g| ~ ftol no factorisation's round-off
+    # (eps |J| |dV|) meets a relative test (planar N = 200: 1.2e-15 at |g| = 4.5e-11), and a step
+    # leaving a linear residual below ftol / 10 converges anyway. The previous
+    # absolute test (1e-8 (1 + |g|)) rejected good LU steps when |g| ~ 1e-2 .. 1 (planar N = 200:
+    # 1.5e-7 at |g| = 1.2e-2 sent the step to QR) and accepted useless ones once |g| < 1e-8.
 
     def __init__(self, tr: Transcription):
         if not tr.is_square:
@@ -114,6 +117,7 @@ class NewtonSystem:
         # N = 400 planar) and csparse's step rarely fails
         self.factorisations = {"lu": 0, "splu": 0, "qr": 0}
         self.route = "csparse"  # or "splu" once a csparse step has failed (_eval)
+        self._floor = 0.0       # ftol / 10 during solve (_kept)
         self._sp = (sp.shape, np.array(sp.colind()), np.array(sp.row()))
         self._g = ca.Function("newton_g", [V, P], [g])
         self.jacobian_fn = ca.Function("newton_jacobian", [V, P], [J])
@@ -135,8 +139,11 @@ class NewtonSystem:
         return self._jnz_fn
 
     def _kept(self, dV, lin, res) -> bool:
-        """The inexact-Newton test of a step: finite and |J dV + g| <= LU_ETA |g|."""
-        return bool(np.all(np.isfinite(dV)) and np.abs(lin).max(initial=0.0) <= self.LU_ETA * np.abs(res).max(initial=0.0))
+        """The inexact-Newton test of a step: finite and |J dV + g| <= min(LU_ETA, |g|) |g|, or
+        <= ftol / 10 (`_floor`, set by solve)."""
+        gn = np.abs(res).max(initial=0.0)
+        tol = max(min(self.LU_ETA, gn) * gn, self._floor)
+        return bool(np.all(np.isfinite(dV)) and np.abs(lin).max(initial=0.0) <= tol)
 
     def jacobian(self, V, p) -> tuple:
         """(J as scipy CSC, g) at V, through the preallocated buffer (no DM conversion)."""
@@ -191,6 +198,7 @@ class NewtonSystem:
         longer reduces ||g|| -- the rounding floor of an ill-conditioned system (measured: a
         k-oscillating 3D branch whose residual stalls at 5e-10 after quadratic convergence)."""
         floor_tol = 10 * ftol if floor_tol is None else floor_tol
+        self._floor = 0.1 * ftol
         t0 = time.perf_counter()
         p = np.atleast_1d(np.asarray(p, float))
         V = np.asarray(V0, float)
