@@ -146,6 +146,17 @@ def test_refused_promotions(entry, why):
         load_scene_text(PLANAR.replace("solve:", f"parameters:\n  {entry}\nsolve:"))
 
 
+@pytest.mark.parametrize("key, why", [("rods.minus.length", "fixes s0"), ("solve.tolerance", "setting"),
+                                      ("rods.plus.section.width", "section")])
+def test_refused_promotions_from_python(key, why):
+    """Problem(scene, parameters=[...]) refuses what the parameters: block refuses, with a located
+    SceneError (was a TypeError from a format string for a rod length)."""
+    sc = load_scene_text(PLANAR)[0]
+    with pytest.raises(SceneError, match=why) as err:
+        Problem(sc, parameters=[key])
+    assert err.value.keypath == key
+
+
 def _solve_spec(blob):
     spec = pickle.loads(blob)
     res = spec.build().solve()

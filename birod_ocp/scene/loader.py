@@ -104,9 +104,16 @@ class Scene:
 
     def with_parameters(self, keys: Iterable[str]) -> "Scene":
         """A re-validated copy in which the scene values at ``keys`` are NLP parameters too."""
+        from .parameters import promotable
+
         keys = tuple(k for k in keys if k not in self.promote)
         if not keys:
             return self
+        for k in keys:  # the parameters: block's check (scene/parameters.py) for a driver's key paths
+            why = promotable(k)
+            if why is not None:
+                raise self.error(k, "a key path of a numeric physics value to make an NLP parameter "
+                                 "(e.g. rods.plus.material.youngs_modulus, boundary.end.force[1])", f"{k!r}: {why}")
         return dataclasses.replace(build_scene(self._document, self.source, self._lines, self.overrides,
                                                self.promote + keys), local=self.local)
 
