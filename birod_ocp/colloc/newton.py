@@ -24,8 +24,6 @@ import time
 
 import casadi as ca
 import numpy as np
-import scipy.sparse as sps
-import scipy.sparse.linalg as spla
 
 from .transcription import Transcription
 
@@ -147,6 +145,8 @@ class NewtonSystem:
 
     def jacobian(self, V, p) -> tuple:
         """(J as scipy CSC, g) at V, through the preallocated buffer (no DM conversion)."""
+        import scipy.sparse as sps  # here, not at import: `import birod_ocp` stays without scipy
+
         nz, g = self._jnz(V, p)
         shape, colind, row = self._sp
         return sps.csc_matrix((nz.copy(), row, colind), shape=shape), g.copy()
@@ -167,10 +167,12 @@ class NewtonSystem:
             except RuntimeError:
                 pass
             self.route = "splu"
+        from scipy.sparse.linalg import splu
+
         try:
             A, res = self.jacobian(V, p)
             if np.all(np.isfinite(A.data)) and np.all(np.isfinite(res)):
-                dV = -spla.splu(A, permc_spec="NATURAL").solve(res)  # block-banded as laid out:
+                dV = -splu(A, permc_spec="NATURAL").solve(res)  # block-banded as laid out:
                 # COLAMD was within 2 % of the natural order's fill (benchmarks/notes.md)
                 if self._kept(dV, A @ dV + res, res):
                     self.factorisations["splu"] += 1
