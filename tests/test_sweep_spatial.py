@@ -76,8 +76,10 @@ def test_3d_pitchfork_both_helical_branches_at_theta_star(tmp_path):
 @pytest.mark.slow
 def test_even_crossing_guard_finds_two_branch_points_in_one_step():
     """Steps 3.6 -> 3.7 -> 3.8: the second holds g* = 3.732 and the first k-oscillating branch
-    point 3.771, so det G_V has the same sign at both ends of it."""
-    sc = scene("sweep.switch_branches=false")
+    point 3.771, so det G_V has the same sign at both ends of it. Without the stability index
+    (solve.stability off: the guard is what remains; with the index the step is subdivided by
+    crossings.py, tests/test_sweep_crossings.py)."""
+    sc = scene("sweep.switch_branches=false", "solve.stability=off")
     coarse = dict(start=3.6, stop=3.8, steps=2)
     bp = lambda r: [e["parameter"] for e in r.events if e["type"] == "branch_point"]
     off = run_sweep(sc, control={"guard_min": 0}, **coarse)

@@ -34,6 +34,7 @@ class StepControl:
     locate_tol: float = 1e-7     # bisection bracket, relative to the span (1e-7: far below any test tolerance)
     switch_rms: float = 0.05     # branch switching: RMS move of the scaled unknowns off the branch point
     guard_min: float = 1e-3      # even-crossing guard (guard.py): smallest step it halves to, relative to the span; 0: off
+    index_min: float = 1e-5      # index subdivision (crossings.py): smallest step it halves to, relative to the span; 0: off
 
     def adapt(self, h: float, iterations: int) -> float:
         if iterations <= self.grow_iter:
@@ -51,6 +52,14 @@ class StepControl:
         """Steps at or below this are not halved by the even-crossing guard (inf: guard off); at
         least twice min_step, so that the guard's halving never ends a sweep."""
         return max(self.guard_min * self.span, 2 * self.min_step) if self.guard_min > 0 else np.inf
+
+    def index_floor(self) -> float:
+        """Steps at or below this are not subdivided by the index test (crossings.py; inf: off):
+        crossings closer than it are reported as one event of their multiplicity. 1e-5 of the span
+        costs at most log2(0.1 / 1e-5) ~ 13 halvings of a default step per unresolved group, and is
+        far below the spacing of distinct branch points in the configs (>= 0.039 in the 3D
+        pitchfork, 1e-2 of its span)."""
+        return max(self.index_min * self.span, 2 * self.min_step) if self.index_min > 0 else np.inf
 
 
 def corrector_ratio(x_new, x_pred, x_old, norm=None) -> float:
@@ -95,6 +104,8 @@ class Cursor:
     done: bool = False
     sigma: float | None = None        # signed smallest singular value of the test matrix (guard.py)
     sigma_slope: float | None = None  # its secant slope over the last step, per unit step length
+    index: int | None = None          # stability index at the point (crossings.py; None: not assessed)
+    eigs: list | None = None          # its lowest eigenvalues (sorted), for multiple-eigenvalue crossings
 
     def to_state(self, prefix: str) -> tuple[dict, dict]:
         meta = {k: v for k, v in asdict(self).items() if k not in _ARRAYS + ("raw",)}

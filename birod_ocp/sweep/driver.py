@@ -21,6 +21,7 @@ from ..scene.parameters import canonical, promotable
 from .arclength import ArclengthSystem
 from .checkpoint import Store
 from .control import BranchStart, Cursor, StepControl
+from .crossings import stability_of
 from .frames import frames_dir, shaped_models, write_frame
 from .natural import det_test, natural_step
 from .path import ParameterPath, ScenePath
@@ -265,6 +266,8 @@ class Sweep:
         else:
             test, sigma = det_test(self.path, x, spec.start) if self.detect else (None, None)
             self.cursor = Cursor(0, "natural", spec.start, res.raw, self.ctl.first, test=test, sigma=sigma)
+        if self.detect:  # the index at the start: crossings are counted from it (crossings.py)
+            self.cursor.index, self.cursor.eigs = stability_of(res)
         yield from self._emit([Accepted(spec.start, res, prob)], [])
         return True
 

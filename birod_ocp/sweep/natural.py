@@ -3,8 +3,11 @@
 Predictor: the secant through the last two accepted points; for the first step the tangent
 dV/dlam = -G_V^{-1} dg/dlam when the NLP is square and lam is an NLP parameter (else the last
 point). Branch points show as a sign change of det G_V between accepted points and are located
-on the parameter by Illinois regula falsi on det G_V (locate.py); a step that masks an even
-number of crossings is refined by the guard of guard.py. A fold cannot be passed here: the step
+on the parameter by Illinois regula falsi on det G_V (locate.py). With the stability index at
+every point (solve.stability on), a step whose index changed by more than one, or by a parity
+det G_V disagrees with, is subdivided until each crossing is alone in a step (crossings.py); a
+multiple eigenvalue is one event of that multiplicity, located on the eigenvalue. A step that
+masks an even number of crossings the index cannot see is refined by the guard of guard.py. A fold cannot be passed here: the step
 shrinks to `min_step` and the failure message points to method arclength.
 """
 from __future__ import annotations
@@ -14,6 +17,7 @@ import logging
 import numpy as np
 
 from .control import Accepted, Cursor, Outcome, corrector_ratio
+from .crossings import crossing_check, crossing_eigenvalue, degenerate, stability_of
 from .guard import near_miss, secant_slope, signed_sigma
 from .linalg import Factor
 from .locate import illinois
@@ -76,10 +80,17 @@ def natural_step(path, cur: Cursor, ctl, targets: list, direction: float, detect
         if res.success and change <= ctl.max_change:
             test = det_test(path, res.raw["x"], lam) if detect else (None, None)
             taken = abs(lam - cur.lam)
-            if not (test[0] == cur.test and taken > ctl.guard_floor()
-                    and near_miss(cur.sigma, cur.sigma_slope, taken, test[1])):
+            stab = stability_of(res) if detect else (None, None)
+            flips = int(bool(cur.test and test[0] and test[0] != cur.test))
+            n, consistent = crossing_check(cur.index, stab[0], flips)
+            if not consistent and taken > ctl.index_floor() and not degenerate(cur.index, cur.eigs, *stab):
+                why = (f"the stability index changed {cur.index} -> {stab[0]} ({n} crossings) and det G_V "
+                       f"{'changed' if flips else 'kept'} its sign: subdividing until each crossing is alone")
+            elif not (test[0] == cur.test and taken > ctl.guard_floor()
+                      and near_miss(cur.sigma, cur.sigma_slope, taken, test[1])):
                 break
-            why = "even-crossing guard: the smallest singular value was heading through zero, det G_V kept its sign"
+            else:
+                why = "even-crossing guard: the smallest singular value was heading through zero, det G_V kept its sign"
         else:
             why = (f"the corrector moved the solution {change:.2g} times the predicted step > max_change "
                    f"{ctl.max_change:g}"
@@ -95,10 +106,25 @@ def natural_step(path, cur: Cursor, ctl, targets: list, direction: float, detect
     out = Outcome(new, [Accepted(lam, res, prob, milestone=landed)])
     if detect:
         new.test, new.sigma = test
+        new.index, new.eigs = stab
         new.sigma_slope = secant_slope(cur.sigma, new.sigma, abs(lam - cur.lam))
-        if cur.test and new.test and new.test != cur.test:
+        if n is not None and (n >= 2 or (n == 1 and not flips)):
+            # a multiple eigenvalue, crossings closer than the floor, or a crossing det G_V missed:
+            # located on the crossing eigenvalue itself (crossings.py); no branch switching (the
+            # null space is not one direction, or det G_V does not confirm it)
+            lam_bp, summary = locate_eigenvalue(path, cur, new, ctl)
+            ev = {"type": "branch_point", "parameter": lam_bp, "branch": cur.branch, "summary": summary,
+                  "multiplicity": n, "located_by": "eigenvalue",
+                  "note": ("a multiple eigenvalue (equal at both ends of the step)" if degenerate(cur.index, cur.eigs, *stab)
+                           else f"crossings not separated down to {ctl.index_floor():.3g}" if n >= 2
+                           else "det G_V kept its sign")}
+            out.events.append(ev)
+            log.info("branch point of multiplicity %d at %s = %.10g (index %s -> %s)", n, path.label, lam_bp,
+                     cur.index, new.index)
+        elif cur.test and new.test and new.test != cur.test:
             lam_bp, lo, summary = locate_natural(path, cur, new, ctl, res.summary)
-            ev = {"type": "branch_point", "parameter": lam_bp, "branch": cur.branch, "summary": summary}
+            ev = {"type": "branch_point", "parameter": lam_bp, "branch": cur.branch, "summary": summary,
+                  **({"multiplicity": 1} if n is not None else {})}
             out.events.append(ev)
             out.branch_points.append({"lam": lo[0], "raw": lo[1],
                                       "secant": ((cur.lam, cur.raw["x"]), (lam, res.raw["x"]))})
@@ -127,6 +153,32 @@ def locate_natural(path, cur: Cursor, new: Cursor, ctl, summary: dict):
     lam, res = data
     res, prob = path.solve(lam, warm_guess(res.raw))  # the summary at the located point
     return lam, (lam, res.raw), res.summary
+
+
+def locate_eigenvalue(path, cur: Cursor, new: Cursor, ctl):
+    """Root in lam of the eigenvalue that changes sign between two accepted points (crossings.py:
+    the lowest of the crossing group, of order min(index) in the sorted spectrum), by Illinois
+    regula falsi on real solves along the secant. Returns the located value and the summary there
+    (the step's end if the eigenvalue could not be followed)."""
+    pos = crossing_eigenvalue(cur.index, new.index)
+    dx = new.raw["x"] - cur.raw["x"]
+
+    def f(lam):
+        x0 = cur.raw["x"] + (lam - cur.lam) / (new.lam - cur.lam) * dx
+        res, prob = path.solve(lam, warm_guess(cur.raw, x0), finish=False)
+        if not res.success or corrector_ratio(res.raw["x"], x0, cur.raw["x"]) > ctl.max_change:
+            return None
+        _, vals = stability_of(prob.assess_stability(res))
+        return (vals[pos], (lam, res)) if vals is not None and len(vals) > pos else None
+
+    if cur.eigs is None or new.eigs is None or len(cur.eigs) <= pos or len(new.eigs) <= pos:
+        return new.lam, {}
+    _, data = illinois(f, cur.lam, new.lam, cur.eigs[pos], new.eigs[pos], ctl.locate_tol * ctl.span)
+    if data is None:
+        return new.lam, {}
+    lam, res = data
+    res, _ = path.solve(lam, warm_guess(res.raw))
+    return lam, res.summary
 
 
 def move_ratio(x_new, cur: Cursor, lam: float) -> float:

@@ -7,8 +7,11 @@ Events between two accepted points z0 -> z1 (tangents tau0, tau1):
 Both are located on the arclength ds' in (0, ds) from z0 along tau0 (Illinois regula falsi on
 tau_q, or on the bordered determinant, locate.py) to `locate_tol` (units: the parameter span);
 at a fold lam(s) is stationary, so the located parameter value is accurate to O(locate_tol^2).
-A step that masks an even number of branch points (the bordered determinant kept its sign while
-its signed smallest singular value was heading through zero) is halved by the guard of guard.py.
+With the stability index at every point, a step whose index changed by more than one, or by a
+parity the two sign tests disagree with, is halved until each crossing (fold or branch point) is
+alone (crossings.py). A step that masks an even number of branch points (the bordered determinant
+kept its sign while its signed smallest singular value was heading through zero) is halved by the
+guard of guard.py.
 Milestones crossed by a step are landed on exactly by a natural solve at that value, predicted by
 interpolation between z0 and z1. A step that leaves [from, to] lands on that end and ends the branch.
 """
@@ -19,6 +22,7 @@ import logging
 import numpy as np
 
 from .control import Accepted, Cursor, Outcome, corrector_ratio
+from .crossings import crossing_check, crossing_eigenvalue, degenerate, stability_of
 from .guard import near_miss, secant_slope, signed_sigma
 from .locate import illinois
 from .path import warm_guess
@@ -56,7 +60,13 @@ def arclength_step(sys, cur: Cursor, ctl, ends: tuple, targets: list, detect: bo
                 why = f"the tangent turned too much (cos {cos:.3f} < {ctl.min_cos:g})"
             elif detect:
                 sigma1 = signed_sigma(fac1)
-                if test1 == cur.test and ds > ctl.guard_floor() and near_miss(cur.sigma, cur.sigma_slope, ds, sigma1):
+                stab = stability_of(res)
+                flips = int(_sign(tau1[-1]) * _sign(cur.tau[-1]) < 0) + int(bool(cur.test and test1 and test1 != cur.test))
+                n, consistent = crossing_check(cur.index, stab[0], flips)
+                if not consistent and ds > ctl.index_floor() and not degenerate(cur.index, cur.eigs, *stab):
+                    why = (f"the stability index changed {cur.index} -> {stab[0]} ({n} crossings) against {flips} "
+                           "sign change(s) of tau_q and the bordered det: subdividing until each crossing is alone")
+                elif test1 == cur.test and ds > ctl.guard_floor() and near_miss(cur.sigma, cur.sigma_slope, ds, sigma1):
                     why = "even-crossing guard: the smallest singular value was heading through zero, det kept its sign"
         else:
             why = f"{res.status}: {res.message}"
@@ -69,30 +79,55 @@ def arclength_step(sys, cur: Cursor, ctl, ends: tuple, targets: list, detect: bo
                 f"the arclength step from {sys.path.label} = {cur.lam:.8g} failed even at the minimum step "
                 f"{ctl.min_step * sys.scale:.3g} ({why}). Try a smaller min_step, a finer mesh "
                 "(solve.intervals) or a larger solve.max_iter."))
+    stab = stability_of(res) if detect else (None, None)
     new = Cursor(cur.branch, "arclength", lam, res.raw, ctl.adapt(ds, res.iterations), cur.lam, cur.raw["x"],
-                 tau1, test1, sigma=sigma1, sigma_slope=secant_slope(cur.sigma, sigma1, ds))
+                 tau1, test1, sigma=sigma1, sigma_slope=secant_slope(cur.sigma, sigma1, ds), index=stab[0],
+                 eigs=stab[1])
     out = Outcome(new, [Accepted(lam, res, sys.path.problem)])
-    if _sign(tau1[-1]) * _sign(cur.tau[-1]) < 0:
+    n, _ = crossing_check(cur.index, stab[0], 0)
+    fold = _sign(tau1[-1]) * _sign(cur.tau[-1]) < 0
+    bp = bool(detect and cur.test and test1 and test1 != cur.test)
+    if n is not None and (n >= 2 or (n == 1 and not fold and not bp)):
+        # crossings the sign tests cannot separate (a multiple eigenvalue, or closer than the
+        # floor): one event of multiplicity n, located on the crossing eigenvalue (crossings.py)
+        lam_e, _, summ = locate(sys, cur, ds, "eigenvalue", ctl, pos=crossing_eigenvalue(cur.index, stab[0]),
+                                ends=(cur.eigs, stab[1]))
+        out.events.append({"type": "branch_point", "parameter": lam_e, "branch": cur.branch, "summary": summ,
+                           "multiplicity": n, "located_by": "eigenvalue"})
+        log.info("branch point of multiplicity %d at %s = %.10g (index %s -> %s)", n, sys.path.label, lam_e,
+                 cur.index, stab[0])
+        fold = bp = False
+    if fold:
         lam_f, _, summ = locate(sys, cur, ds, "fold", ctl)
         out.events.append({"type": "fold", "parameter": lam_f, "branch": cur.branch, "summary": summ})
         log.info("fold at %s = %.10g", sys.path.label, lam_f)
-    if detect and cur.test and test1 and test1 != cur.test:
+    if bp:
         lam_b, lo, summ = locate(sys, cur, ds, "branch_point", ctl)
-        out.events.append({"type": "branch_point", "parameter": lam_b, "branch": cur.branch, "summary": summ})
+        out.events.append({"type": "branch_point", "parameter": lam_b, "branch": cur.branch, "summary": summ,
+                           **({"multiplicity": 1} if n is not None else {})})
         out.branch_points.append({"lam": lo[0], "raw": lo[1], "tau_old": lo[2]})
         log.info("branch point at %s = %.10g", sys.path.label, lam_b)
     _milestones(sys, cur, out, ctl, ends, targets)
     return out
 
 
-def locate(sys, cur: Cursor, ds_hi: float, kind: str, ctl):
-    """Root of the fold test tau_q or of the bordered determinant (border: cur.tau, the same for
-    every point) over ds' in (0, ds_hi) from `cur` along cur.tau. Returns the parameter value at
+def locate(sys, cur: Cursor, ds_hi: float, kind: str, ctl, pos: int = 0, ends=None):
+    """Root of the fold test tau_q, of the bordered determinant (border: cur.tau, the same for
+    every point) or (kind 'eigenvalue') of the eigenvalue of order `pos` (ends: the spectra at
+    both ends) over ds' in (0, ds_hi) from `cur` along cur.tau. Returns the parameter value at
     the located point, that point (lam, raw, tau) and its summary."""
     z0 = sys.z(cur.raw["x"], cur.lam)
     tau0, _, fac0 = sys.tangent(cur.raw["x"], cur.lam, cur.tau, factor=True)
     ref = fac0.logabsdet
-    value = (lambda tau, fac: float(tau[-1])) if kind == "fold" else (lambda tau, fac: fac.det_relative(ref))
+    prob = sys.path.problem
+
+    def value(tau, fac, res):
+        if kind == "fold":
+            return float(tau[-1])
+        if kind == "eigenvalue":
+            _, vals = stability_of(res if res.stability else prob.assess_stability(res))
+            return vals[pos] if vals is not None and len(vals) > pos else None
+        return fac.det_relative(ref)
 
     def f(m):
         res, lam = sys.solve(z0, cur.tau, m, cur.raw, finish=False)
@@ -100,12 +135,14 @@ def locate(sys, cur: Cursor, ds_hi: float, kind: str, ctl):
         if not ok:
             return None
         tau, _, fac = sys.tangent(res.raw["x"], lam, cur.tau, factor=True)
-        return (value(tau, fac), (lam, res, tau)) if tau is not None else None
+        v = value(tau, fac, res) if tau is not None else None
+        return (v, (lam, res, tau)) if v is not None else None
 
     end = f(ds_hi)
     if end is None:
         return cur.lam, (cur.lam, cur.raw, cur.tau), {}
-    _, data = illinois(f, 0.0, ds_hi, value(tau0, fac0), end[0], ctl.locate_tol)
+    start = ends[0][pos] if kind == "eigenvalue" else value(tau0, fac0, None)
+    _, data = illinois(f, 0.0, ds_hi, start, end[0], ctl.locate_tol)
     lam, res, tau = data if data is not None else end[1]
     res = sys.path.problem.finish(res)
     return lam, (lam, res.raw, tau), res.summary
@@ -162,6 +199,8 @@ def switch_branch(sys, start, ctl, ends: tuple):
     else:
         log.warning("branch switching at %s = %g (sign %+d) failed", sys.path.label, lam0, start.sign)
         return None
-    cur = Cursor(start.branch, "arclength", lam, res.raw, ds, lam0, x, tau, test, sigma=signed_sigma(fac))
+    idx, eigs = stability_of(res)
+    cur = Cursor(start.branch, "arclength", lam, res.raw, ds, lam0, x, tau, test, sigma=signed_sigma(fac),
+                 index=idx, eigs=eigs)
     cur.done = not ends[0] <= lam <= ends[1]
     return Outcome(cur, [] if cur.done else [Accepted(lam, res, sys.path.problem)])
