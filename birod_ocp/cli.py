@@ -71,7 +71,7 @@ def cmd_solve(args) -> int:
                 return code_b
             code = max(code, code_b)
         else:
-            res = _solve_with_guess(prob, sc)
+            res = _solve_with_guess(prob, sc, descend=getattr(args, "descend", False))
         written += write_outputs(prob, res, target, samples=o["samples"], plots=plots, formats=fmt,
                                  plot_options=popts)
         nlp = res.nlp
@@ -94,8 +94,11 @@ def _stability_line(st: dict) -> str:
     kind = "stable" if st["index"] == 0 else "UNSTABLE"
     if not st["lowest_eigenvalues"]:
         return "  stability: index 0 (stable: no admissible variation, a rigid configuration)"
+    d = st.get("descended")
+    how = "" if not d else (f"; descended from index {d['from_index']}" if d["descents"] else
+                             f"; descend found no neighbour (index {d['from_index']} kept)")
     return (f"  stability: index {st['index']} ({kind}{', marginal' if st['marginal'] else ''}); lowest "
-            f"eigenvalues {', '.join(f'{v:.4g}' for v in st['lowest_eigenvalues'][:3])} ({st['time_s']:.2f} s)")
+            f"eigenvalues {', '.join(f'{v:.4g}' for v in st['lowest_eigenvalues'][:3])} ({st['time_s']:.2f} s){how}")
 
 
 def _safe_dir_name(name: str) -> bool:
@@ -104,17 +107,22 @@ def _safe_dir_name(name: str) -> bool:
     return bool(re.fullmatch(r"[A-Za-z0-9._-]{1,100}", name)) and name not in (".", "..")
 
 
-def _solve_with_guess(prob, sc):
-    """The scene's solve settings, from solve.guess (a guess.npz, post/guessfile.py) if given."""
+def _solve_with_guess(prob, sc, descend: bool = False):
+    """The scene's solve settings, from solve.guess (a guess.npz, post/guessfile.py) if given;
+    descend (--descend) or solve.descend: an unstable result is left for a stable neighbour."""
     from .post.guessfile import read_guess
+    from .stability.descend import descend_result
 
     guess = read_guess(sc, prob)
-    if guess is None:
-        return prob.solve_scene_settings()
     opts = sc.data["solve"]
+    if guess is None:
+        res = prob.solve_scene_settings()  # applies solve.descend itself
+        return descend_result(prob, res) if descend and not opts.get("descend") else res
     if opts.get("target_error") is not None:
-        return prob.solve_to_target(opts["target_error"], guess=guess, max_intervals=opts.get("max_intervals", 4096))
-    return prob.solve(guess=guess, estimate=opts.get("estimate", "halving"))
+        res = prob.solve_to_target(opts["target_error"], guess=guess, max_intervals=opts.get("max_intervals", 4096))
+    else:
+        res = prob.solve(guess=guess, estimate=opts.get("estimate", "halving"))
+    return descend_result(prob, res) if descend or opts.get("descend") else res
 
 
 def _solve_branches(prob, sc, target, plots, samples=201, formats=("npz",), plot_options=None):
@@ -259,6 +267,8 @@ def build_parser() -> argparse.ArgumentParser:
         if name == "solve":
             p.add_argument("--out", default="birod-out", help="output directory (default ./birod-out)")
             p.add_argument("--no-plots", action="store_true", help="skip PNG figures")
+            p.add_argument("--descend", action="store_true", help="if the equilibrium is unstable, leave it along "
+                           "its unstable mode for a stable neighbour (as solve.descend: true)")
             _export_options(p)
     acc = sub.add_parser("accuracy", help="refinement study: error vs wall time over schemes, degrees, meshes")
     acc.add_argument("scene", help="scene YAML file")

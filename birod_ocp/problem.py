@@ -146,11 +146,18 @@ class Problem:
         return self._finish(res)
 
     def solve_scene_settings(self) -> SolveResult:
-        """Solve as the scene's solve block asks (target_error -> refinement; estimate method)."""
+        """Solve as the scene's solve block asks (target_error -> refinement; estimate method;
+        descend -> an unstable result is left for a stable neighbour)."""
         opts = self.scene.data["solve"]
         if opts.get("target_error") is not None:
-            return self.solve_to_target(opts["target_error"], max_intervals=opts.get("max_intervals", 4096))
-        return self.solve(estimate=opts.get("estimate", "halving"))
+            res = self.solve_to_target(opts["target_error"], max_intervals=opts.get("max_intervals", 4096))
+        else:
+            res = self.solve(estimate=opts.get("estimate", "halving"))
+        if opts.get("descend"):  # an unstable result -> a stable neighbour (stability/descend.py)
+            from .stability.descend import descend_result
+
+            res = descend_result(self, res)
+        return res
 
     def finish(self, res: SolveResult) -> SolveResult:
         """Attach model, effects, parameter values and the model's summary to a result of this

@@ -120,7 +120,10 @@ birod_ocp.post.guessfile).
 ``stability`` on | off (on): the index of the equilibrium (number of unstable directions of the
 second variation of the energy on the constraint manifold) and its lowest eigenvalues, in
 result.json ``stability`` (birod_ocp.stability); an unstable equilibrium stays ``success`` and
-says so in its message.
+says so in its message. ``descend`` bool (false): when the equilibrium is unstable, perturb
+along its unstable mode, minimise the energy on the constraint manifold and re-solve, to a stable
+neighbour (birod_ocp.stability.descend.descend_result; ``birod solve --descend``); result.json
+``stability.descended`` gives the original and the new index.
 
 outputs
 =======
@@ -148,7 +151,7 @@ Normalized data (``Scene.data``)
      'solve': {'scheme', 'degree', 'intervals', 'mesh', 'tolerance', 'max_iter',
                'target_error', 'branches', 'method', 'ipopt',
                'homotopy': {'mode', 'max_steps', 'min_step'}, 'guess': str | None,
-               'stability'},
+               'stability', 'descend'},
      'outputs': {'samples', 'plots', 'figures'}, 'sweep': dict | None}
 
 End dicts: line ``{kind, position}`` or ``{kind, force}``; planar one of position/force and

@@ -277,6 +277,7 @@ SOLVE = Spec({
     "homotopy": Field(_homotopy, "auto"),
     "guess": Field(string),  # a guess.npz to start from (post/guessfile.py), relative to the scene file
     "stability": Field(choice("on", "off"), "on"),
+    "descend": Field(boolean, False),  # stability.descend.descend_result: leave an unstable result
 })
 
 OUTPUTS = Spec({
