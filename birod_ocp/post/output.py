@@ -35,6 +35,8 @@ def write_outputs(problem, result, out_dir: Path, samples: int = 201, plots: boo
                 from .plots import plot_result  # matplotlib only when figures are wanted
                 written += plot_result(problem, result, data, tmp, **{**(plot_options or {}),
                                                                        **({"title": title} if title else {})})
+                from .eigenmodes import plot_eigenmodes  # only for unstable / marginal results
+                written += plot_eigenmodes(problem, result, tmp, title=title)
         (tmp / "scene.yaml").write_text(problem.scene.to_yaml() if scene_yaml is None else scene_yaml)
         written.append("scene.yaml")
         paths = []

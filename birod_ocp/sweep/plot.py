@@ -1,5 +1,6 @@
 """bifurcation.png: the chosen summary quantity against the sweep parameter, one line per
-branch, folds and branch points marked."""
+branch (solid where stable, dashed where unstable, from the index of every step: styles.py),
+folds and branch points marked."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -7,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from .records import flatten, quantity_value
+from .styles import stability_pieces, step_index
 
 __all__ = ["plot_bifurcation"]
 MARKERS = {"fold": ("x", "tab:red", "fold"), "branch_point": ("o", "k", "branch point")}
@@ -26,11 +28,26 @@ def plot_bifurcation(steps: list, events: list, spec, path: Path, scene=None) ->
     if scene is not None and q != "solution_norm" and steps and q not in flatten(steps[0].summary):
         q = "solution_norm"  # the model's default is not in this summary
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    styled = False
     for b in sorted({s.branch for s in steps}):
         pts = [s for s in steps if s.branch == b]
         lam = np.array([s.parameter for s in pts])
         val = np.array([quantity_value(s.summary, q, s.solution_norm) for s in pts])
-        ax.plot(lam, val, ".-", ms=3, lw=1, label=f"branch {b}")
+        idx = [step_index(s) for s in pts]
+        if all(i is None for i in idx):
+            ax.plot(lam, val, ".-", ms=3, lw=1, label=f"branch {b}")
+        else:  # solid: stable (index 0), dashed: unstable (styles.py)
+            pos = {s.index: i for i, s in enumerate(pts)}
+            cuts = {pos[e["step"]] - 1: (e["parameter"], quantity_value(e["summary"], q, np.nan))
+                    for e in events if e.get("branch") == b and "summary" in e and pos.get(e.get("step"), 0) > 0
+                    and e["type"] in MARKERS}
+            color = None
+            for x, y, stable in stability_pieces(lam, val, idx, cuts):
+                line, = ax.plot(x, y, "-" if stable is not False else "--", lw=1.2, color=color,
+                                label=None if color else f"branch {b}")
+                color = line.get_color()
+            ax.plot(lam, val, ".", ms=3, color=color)
+            styled = True
         mil = np.array([s.milestone for s in pts])
         if mil.any():
             ax.plot(lam[mil], val[mil], "s", ms=3, mfc="none", color="0.4")
@@ -56,6 +73,9 @@ def plot_bifurcation(steps: list, events: list, spec, path: Path, scene=None) ->
         ax.set_ylabel(q)
         ax.set_title(f"sweep over {spec.over} ({spec.method})")
     ax.grid(alpha=0.3)
+    if styled:
+        ax.plot([], [], "-", color="0.3", label="stable (index 0)")
+        ax.plot([], [], "--", color="0.3", label="unstable (index > 0)")
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
