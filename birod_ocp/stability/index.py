@@ -14,10 +14,19 @@ so they converge under mesh refinement to those of the continuous second variati
 Index (Sylvester's law of inertia + Debreu's lemma): for rho above a threshold,
     n_-(H + rho J^T J) = n_-(Z^T H Z)                                       (2)
 counted exactly from the signs of D in a sparse LDL^T (CasADi's 'ldl'; H + rho J^T J has a
-nonzero diagonal, so no pivoting is needed). The count is repeated with rho 100x larger and must
-agree (else rho grows), so a rho below the threshold cannot pass silently. Cost: one banded
-sparse factorisation per rho and one shift-invert Lanczos run (scipy.sparse.linalg.eigsh) for the
-eigenvalues; no dense eigendecomposition.
+nonzero diagonal, so no pivoting is needed). For every rho >= 0
+
+    n_neg(Lanczos) <= n_-(Z^T H Z) <= n_-(H + rho J^T J)                   (3)
+
+(left: the negative eigenvalues found are eigenvalues of the pencil (1); right: Courant-Fischer,
+the form restricted to the subspace null(J) = range(Z), where it is Z^T H Z, has at most as many
+negative directions), so when the count at the first rho equals the number of negative
+eigenvalues the shift-invert Lanczos run found, both equal the index: one factorisation suffices.
+Otherwise (a marginal eigenvalue of uncertain sign, or rho below the threshold) the count is
+repeated with rho 100x larger and must agree (else rho grows), so a rho below the threshold
+cannot pass silently. Cost: one banded sparse factorisation (two or more when (3) does not
+settle it) and one shift-invert Lanczos run (scipy.sparse.linalg.eigsh) for the eigenvalues; no
+dense eigendecomposition.
 """
 from __future__ import annotations
 
@@ -41,40 +50,56 @@ _RHO = (1e6, 1e8, 1e10, 1e12)
 DENSE_BELOW = 60
 
 
+_LDL = {}  # sparsity pattern -> CasADi Linsol with its symbolic factorisation (same per transcription)
+
+
 def inertia_count(A: sp.spmatrix) -> int:
-    """Number of negative pivots of a sparse LDL^T of the symmetric matrix A (CasADi 'ldl')."""
+    """Number of negative pivots of a sparse LDL^T of the symmetric matrix A (CasADi 'ldl'); the
+    symbolic analysis is kept per sparsity pattern (a sweep factorises the same pattern each step)."""
     A = sp.csc_matrix(A)
     A.sort_indices()
-    spc = ca.Sparsity(A.shape[0], A.shape[1], A.indptr.tolist(), A.indices.tolist())
+    key = (A.shape, A.indptr.tobytes(), A.indices.tobytes())
+    entry = _LDL.get(key)
+    if entry is None:
+        spc = ca.Sparsity(A.shape[0], A.shape[1], A.indptr.tolist(), A.indices.tolist())
+        L = ca.Linsol("stability_ldl", "ldl", spc)
+        L.sfact(ca.DM(spc, A.data))
+        if len(_LDL) >= 8:
+            _LDL.pop(next(iter(_LDL)))
+        entry = _LDL[key] = (spc, L)
+    spc, L = entry
     Ad = ca.DM(spc, A.data)
-    L = ca.Linsol("stability_ldl", "ldl", spc)
-    L.sfact(Ad)
     L.nfact(Ad)
     return int(L.neig(Ad))
 
 
-def penalty_index(H, J) -> tuple[int, float]:
-    """(index, rho) by (2), with rho relative to |H| / |J|^2; two successive rho must agree."""
+def penalty_index(H, J, rhos=_RHO) -> tuple[int, float]:
+    """(index, rho) by (2), with rho relative to |H| / |J|^2; two successive rho must agree
+    (rhos of length 1: the count at that rho alone, to be confirmed otherwise: second_variation)."""
     s = max(abs(H).max(), 1e-300) / max(abs(J).max() ** 2, 1e-300)
     JtJ = (J.T @ J).tocsc()
     counts = []
-    for rho in _RHO:
+    for rho in rhos:
         counts.append(inertia_count((H + (rho * s) * JtJ).tocsc()))
-        if len(counts) >= 2 and counts[-1] == counts[-2]:
+        if len(rhos) == 1 or (len(counts) >= 2 and counts[-1] == counts[-2]):
             return counts[-1], rho
-    raise ArithmeticError(f"the penalty inertia did not settle: counts {counts} for rho {_RHO}")
+    raise ArithmeticError(f"the penalty inertia did not settle: counts {counts} for rho {rhos}")
 
 
-def lowest_eigenpairs(H, J, M, k: int, index: int, modes: bool = True):
+def lowest_eigenpairs(H, J, M, k: int, index: int, modes: bool = True, marginal: float = 0.0):
     """The k algebraically smallest finite eigenvalues of (1) found (k > index) and their modes
     (n, k), or None with modes=False (ARPACK's Ritz vectors of this semi-definite pencil cost ~10x
     the eigenvalues: measured 70 ms against 5 ms at 609 unknowns). Shift-invert Lanczos about
     sigma, which moves below the eigenvalues found until all `index` negative ones are among them
     (at most 8 shifts; then the values found are returned and the caller compares the counts: a
-    marginal eigenvalue may carry either sign)."""
+    marginal eigenvalue may carry either sign, so one with |lam| < `marginal` among the values
+    found counts as a possible negative one and ends the shifting: farther shifts cannot change
+    its sign)."""
     n, m = H.shape[0], J.shape[0]
     k = max(1, min(k, n - m - 1))
-    ncv = min(max(2 * k + 1, 20), n - m)  # the pencil has only n - m finite eigenvalues
+    # the pencil has only n - m finite eigenvalues; 2k + 1 >= 12 vectors: one Lanczos pass converges
+    # the lowest k to 1e-10 in the configs (measured 15-21 solves; 20 vectors: 21-31 solves)
+    ncv = min(max(2 * k + 1, 12), n - m)
     if ncv < k + 2 or n - m <= DENSE_BELOW:
         return _dense_eigenpairs(H, J, M, k, modes)
     KKT = sp.bmat([[H, J.T], [J, None]], format="csc")
@@ -89,7 +114,7 @@ def lowest_eigenpairs(H, J, M, k: int, index: int, modes: bool = True):
         vals, vecs = out if modes else (out, None)
         order = np.argsort(vals)
         vals, vecs = vals[order], (vecs[:, order] if modes else None)
-        if np.count_nonzero(vals < 0) >= index:
+        if np.count_nonzero((vals < 0) | (np.abs(vals) < marginal)) >= index:
             break
         # some negative ones lie farther out: shift below what was found, by its spread
         sigma = min(vals.min(), sigma) - max(vals.max() - vals.min(), abs(vals).max())
@@ -122,9 +147,16 @@ def second_variation(form, V, p, k: int = 4, error_estimate: float = 0.0, modes:
     J = form.jacobian(V, p)
     lam, stat = form.multipliers(V, p, J=J)
     H = form.hessian(V, p, lam)
-    index, rho = penalty_index(H, J)
-    vals, vecs = lowest_eigenpairs(H, J, form.metric, k + index, index, modes=modes)
     tol = max(MARGINAL_FLOOR, 10.0 * float(error_estimate or 0.0))
+    # (3): one LDL^T at the first rho, confirmed by the negative eigenvalues Lanczos finds; the
+    # two-rho check of (2) only when they disagree
+    index, rho = penalty_index(H, J, rhos=_RHO[:1])
+    vals, vecs = lowest_eigenpairs(H, J, form.metric, k + index, index, modes=modes, marginal=tol)
+    if np.count_nonzero(vals < 0) != index:
+        index2, rho = penalty_index(H, J)
+        if index2 != index:
+            index = index2
+            vals, vecs = lowest_eigenpairs(H, J, form.metric, k + index, index, modes=modes, marginal=tol)
     marginal = bool(np.min(np.abs(vals)) < tol)
     return {
         "index": int(index), "stable": bool(index == 0), "marginal": marginal,
