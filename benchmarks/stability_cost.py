@@ -1,69 +1,122 @@
 #!/usr/bin/env python
-"""Figures for the issue-13 note (stability of equilibria), measured in one run. Not a test.
+"""Cost figures for the issue-13 note (stability of equilibria), measured in one run. Not a test.
 
-Run from anywhere: ``python benchmarks/stability_cost.py [--reps 3]``. Prints:
+Run from anywhere: ``python benchmarks/stability_cost.py [--reps 5]``. It rewrites the part of
+benchmarks/stability.md between the markers ``<!-- stability_cost.py: begin -->`` and
+``<!-- stability_cost.py: end -->`` (and prints the same):
 
-1. the cost of the stability assessment (birod_ocp.stability) of the large-deflection cantilever
-   (configs/cantilever-large-deflection.yaml, Legendre 4) at N = 50, 100, 200 intervals (8,206
-   NLP unknowns at N = 200) against its Newton solve from the default guess: the one-off build of
-   the energy formulation's Functions (gradient, Jacobian, Lagrangian Hessian), and the per-call
-   time (best of --reps) with its parts;
-2. the wall time of the planar buckling sweep (configs/sweep-buckling.yaml, 12 steps, natural,
-   with branch switching) with solve.stability on and off.
+1. the cost of the stability assessment (birod_ocp.stability.second_variation) of the
+   large-deflection cantilever (configs/cantilever-large-deflection.yaml, Legendre 4) at N = 50 ..
+   800 intervals (8,206 NLP unknowns at N = 200) against its Newton solve from the default guess:
+   the one-off build of the energy formulation's Functions, and the per-call times (median of
+   --reps, the solve and the assessment interleaved, so machine load hits both alike) with the
+   assessment's parts;
+2. the wall time of the planar buckling sweep (configs/sweep-buckling.yaml, natural + branch
+   switching, 39 accepted steps) with solve.stability on and off, interleaved, median of --reps;
+3. the same for the 3D pitchfork sweep (configs/sweep-pitchfork-3d.yaml, 20 steps, no
+   switching), where the index also subdivides the steps (sweep/crossings.py).
+The load average is printed with the results: on a shared machine only the ratios mean much.
 """
 from __future__ import annotations
 
 import argparse
+import os
+import re
 import sys
 import time
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # the working tree, not an installed copy
 
 from birod_ocp import Problem, load_scenes  # noqa: E402
 from birod_ocp.stability import formulation  # noqa: E402
-from birod_ocp.stability.index import second_variation  # noqa: E402
+from birod_ocp.stability.index import penalty_index, lowest_eigenpairs, second_variation, _RHO  # noqa: E402
 from birod_ocp.sweep import run_sweep  # noqa: E402
 
-
-def best(fn, reps):
-    times = []
-    for _ in range(reps):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return min(times), out
+NOTE = ROOT / "benchmarks" / "stability.md"
+BEGIN, END = "<!-- stability_cost.py: begin -->", "<!-- stability_cost.py: end -->"
 
 
-def cantilever(reps):
-    print("N     unknowns  newton_solve_s  build_s  stability_s  index  lowest eigenvalue")
-    for N in (50, 100, 200):
+def timed(fn):
+    t0 = time.perf_counter()
+    out = fn()
+    return time.perf_counter() - t0, out
+
+
+def cantilever(reps, sizes):
+    rows = ["| N | unknowns | Newton solve s | build s (once) | stability s | ratio | parts: J / multipliers / H / "
+            "LDL^T / eigenvalues s | index | lowest eigenvalue |", "|---|---:|---:|---:|---:|---:|---|---:|---:|"]
+    for N in sizes:
         sc = load_scenes(str(ROOT / "configs/cantilever-large-deflection.yaml"),
                          overrides=[f"solve.intervals={N}", "solve.stability=off"])[0]
         prob = Problem(sc)
-        t_solve, res = best(lambda: prob.solver.solve(prob.parameters(), prob.model.guess()), reps)
-        t0 = time.perf_counter()
-        form = formulation(prob.solver.tr)
-        t_build = time.perf_counter() - t0
-        t_st, st = best(lambda: second_variation(form, res.raw["x"], res.p), reps)
-        print(f"{N:<5d} {res.nlp['variables']:<9d} {t_solve:<15.3f} {t_build:<8.2f} {t_st:<12.3f} "
-              f"{st['index']:<6d} {st['lowest_eigenvalues'][0]:.6g}")
+        res = prob.solver.solve(prob.parameters(), prob.model.guess())
+        t_build, form = timed(lambda: formulation(prob.solver.tr))
+        V, p = res.raw["x"], res.p
+        ts, tst, parts = [], [], []
+        for _ in range(reps):
+            ts.append(timed(lambda: prob.solver.solve(prob.parameters(), prob.model.guess()))[0])
+            t, st = timed(lambda: second_variation(form, V, p))
+            tst.append(t)
+            tj, J = timed(lambda: form.jacobian(V, p))
+            tm, (lam, _) = timed(lambda: form.multipliers(V, p, J=J))
+            th, H = timed(lambda: form.hessian(V, p, lam))
+            tl, (idx, _) = timed(lambda: penalty_index(H, J, rhos=_RHO[:1]))
+            te, _ = timed(lambda: lowest_eigenpairs(H, J, form.metric, 4 + idx, idx, modes=False))
+            parts.append((tj, tm, th, tl, te))
+        s, a = np.median(ts), np.median(tst)
+        pm = np.median(np.array(parts), axis=0)
+        rows.append(f"| {N} | {res.nlp['variables']:,} | {s:.3f} | {t_build:.2f} | {a:.3f} | {a / s:.2f} | "
+                    + " / ".join(f"{v:.3f}" for v in pm)
+                    + f" | {st['index']} | {st['lowest_eigenvalues'][0]:.10g} |")
+    return rows
 
 
-def sweep_cost():
-    for mode in ("off", "on"):
-        sc = load_scenes(str(ROOT / "configs/sweep-buckling.yaml"), overrides=[f"solve.stability={mode}"])[0]
-        t0 = time.perf_counter()
-        out = run_sweep(sc)
-        wall = time.perf_counter() - t0
-        idx = [s.summary.get("stability", {}).get("index") for s in out.steps]
-        print(f"sweep-buckling, stability {mode}: {len(out.steps)} steps, {wall:.2f} s; indices {idx}")
+def sweep_ratio(config, reps, overrides=(), **kw):
+    walls = {"off": [], "on": []}
+    steps = {}
+    for _ in range(reps):
+        for mode in ("off", "on"):
+            sc = load_scenes(str(ROOT / config), overrides=[f"solve.stability={mode}", *overrides])[0]
+            t, out = timed(lambda: run_sweep(sc, **kw))
+            walls[mode].append(t)
+            steps[mode] = (len(out.steps), sum(e["type"] == "branch_point" for e in out.events))
+    off, on = np.median(walls["off"]), np.median(walls["on"])
+    return (f"| {config} | {steps['off'][0]} / {steps['on'][0]} | {steps['off'][1]} / {steps['on'][1]} | "
+            f"{off:.2f} | {on:.2f} | {on / off:.2f} | {on / steps['on'][0] / (off / steps['off'][0]):.2f} |")
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--reps", type=int, default=5)
+    ap.add_argument("--sizes", default="50,100,200,400,800")
+    args = ap.parse_args()
+    load0 = os.getloadavg()
+    lines = [BEGIN, "",
+             f"Generated by `python benchmarks/stability_cost.py --reps {args.reps}` "
+             f"({time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; load average before "
+             f"{load0[0]:.2f}, after LOAD_AFTER; medians of interleaved repetitions).", "",
+             "Assessment of the cantilever (Legendre 4) against its Newton solve from the default guess:", ""]
+    lines += cantilever(args.reps, [int(v) for v in args.sizes.split(",")])
+    lines += ["", "Sweeps, `solve.stability` off vs on (steps and branch points off / on; wall s; ratio of the "
+              "walls; ratio per accepted step):", "",
+              "| sweep | steps | branch points | off s | on s | ratio | per step |", "|---|---:|---:|---:|---:|---:|---:|"]
+    lines.append(sweep_ratio("configs/sweep-buckling.yaml", args.reps))
+    lines.append(sweep_ratio("configs/sweep-pitchfork-3d.yaml", max(1, args.reps // 2),
+                             overrides=["sweep.switch_branches=false"], steps=20))
+    lines += ["", END]
+    text = "\n".join(lines).replace("LOAD_AFTER", f"{os.getloadavg()[0]:.2f}")
+    print(text)
+    old = NOTE.read_text()
+    if BEGIN in old and END in old:
+        new = re.sub(re.escape(BEGIN) + ".*?" + re.escape(END), lambda _: text, old, flags=re.S)
+    else:
+        new = old.rstrip() + "\n\n" + text + "\n"
+    NOTE.write_text(new)
 
 
 if __name__ == "__main__":
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--reps", type=int, default=3)
-    args = ap.parse_args()
-    cantilever(args.reps)
-    sweep_cost()
+    main()
