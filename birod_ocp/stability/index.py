@@ -104,8 +104,30 @@ def lowest_eigenpairs(H, J, M, k: int, index: int, modes: bool = True, marginal:
         return _dense_eigenpairs(H, J, M, k, modes)
     KKT = sp.bmat([[H, J.T], [J, None]], format="csc")
     MB = sp.block_diag([M, sp.csc_matrix((m, m))], format="csc")
-    sigma = -1e-3 * max(abs(H).max(), 1.0)
+    sigma = -1e-3 * max(abs(H).max(), 1.0)  # an initial shift just below the spectrum's low end
     v0 = np.random.default_rng(0).standard_normal(n + m)  # fixed start: reproducible to the last bit
+    with _one_blas_thread(n + m):
+        return _shifted_lanczos(KKT, MB, H, n, k, index, sigma, v0, ncv, modes, marginal)
+
+
+def _one_blas_thread(size: int):
+    """ARPACK's work is BLAS-2 on (size, ncv) blocks: multithreaded OpenBLAS gains nothing there
+    and, on a loaded machine, loses badly (measured at 16,406 unknowns, load 4 on 2 cores: 0.78 s
+    in eigsh with the default threads, 0.053 s with one; at 8,206 both ~0.03 s: OpenBLAS stays on
+    one thread for the smaller blocks). threadpoolctl (optional) limits it, above 10,000 rows only
+    (the limit itself costs ~0.7 ms a call, 7 % of a small assessment)."""
+    from contextlib import nullcontext
+
+    if size < 10_000:
+        return nullcontext()
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        return nullcontext()
+    return threadpool_limits(1, user_api="blas")
+
+
+def _shifted_lanczos(KKT, MB, H, n, k, index, sigma, v0, ncv, modes, marginal):
     for _ in range(8):
         lu = spla.splu((KKT - sigma * MB).tocsc())
         op = spla.LinearOperator(KKT.shape, matvec=lu.solve, dtype=float)
