@@ -32,7 +32,9 @@ def quantity_value(summary: dict, quantity: str | None, norm: float) -> float:
 
 
 def format_events(events: list) -> str:
-    return ";".join(f"{e['type']}@{e['parameter']:.10g}" for e in events)
+    """'type@value' per event; a multiple crossing (crossings.py) as 'type*n@value'."""
+    return ";".join(f"{e['type']}{'*%d' % e['multiplicity'] if e.get('multiplicity', 1) > 1 else ''}"
+                    f"@{e['parameter']:.10g}" for e in events)
 
 
 @dataclass
