@@ -73,7 +73,7 @@ def cmd_solve(args) -> int:
         else:
             res = _solve_with_guess(prob, sc, descend=getattr(args, "descend", False))
         written += write_outputs(prob, res, target, samples=o["samples"], plots=plots, formats=fmt,
-                                 plot_options=popts)
+                                 plot_options=popts, eigenmodes=True)
         nlp = res.nlp
         print(f"{sc.name}: {res.status} ({res.iterations} {res.method} iterations, max residual "
               f"{res.max_residual:.2e}, error estimate {res.error_estimate:.2e} ({res.error_estimate_method}); NLP {nlp['variables']} "

@@ -50,3 +50,15 @@ def test_eigenmodes_png_only_for_unstable_results(tmp_path, load, figure):
     names = plot_eigenmodes(prob, res, tmp_path)
     assert names == (["eigenmodes.png"] if figure else [])
     assert (tmp_path / "eigenmodes.png").is_file() == figure
+
+
+def test_birod_solve_writes_eigenmodes_png_for_an_unstable_result(tmp_path):
+    import subprocess
+    import sys
+
+    f = tmp_path / "col.yaml"
+    f.write_text(COLUMN)
+    p = subprocess.run([sys.executable, "-m", "birod_ocp.cli", "solve", str(f), "--out", str(tmp_path / "o")],
+                       capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert "UNSTABLE" in p.stdout and (tmp_path / "o" / "eigenmodes.png").stat().st_size > 0

@@ -14,11 +14,13 @@ __all__ = ["write_outputs"]
 
 def write_outputs(problem, result, out_dir: Path, samples: int = 201, plots: bool = True,
                   formats=("npz", "csv", "vtk"), guess: bool = False, plot_options: dict | None = None,
-                  scene_yaml: str | None = None, title: str | None = None) -> list[Path]:
+                  scene_yaml: str | None = None, title: str | None = None, eigenmodes: bool = False) -> list[Path]:
     """Write everything for one solve into `out_dir`; files appear only once complete.
     formats: any of npz, csv, vtk (post/export.py); guess: also guess.npz (post/guessfile.py);
     plot_options: keyword arguments of plot_result (e.g. exaggerate); scene_yaml: the scene.yaml
-    text (default the problem's scene); title: the figures' scene label (default the scene name)."""
+    text (default the problem's scene); title: the figures' scene label (default the scene name);
+    eigenmodes: also eigenmodes.png when the result is unstable or marginal (post/eigenmodes.py;
+    `birod solve` asks for it, branch tables do not: one Ritz-vector run per branch)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=".birod-tmp-", dir=out_dir))
@@ -35,8 +37,9 @@ def write_outputs(problem, result, out_dir: Path, samples: int = 201, plots: boo
                 from .plots import plot_result  # matplotlib only when figures are wanted
                 written += plot_result(problem, result, data, tmp, **{**(plot_options or {}),
                                                                        **({"title": title} if title else {})})
-                from .eigenmodes import plot_eigenmodes  # only for unstable / marginal results
-                written += plot_eigenmodes(problem, result, tmp, title=title)
+                if eigenmodes:
+                    from .eigenmodes import plot_eigenmodes  # only for unstable / marginal results
+                    written += plot_eigenmodes(problem, result, tmp, title=title)
         (tmp / "scene.yaml").write_text(problem.scene.to_yaml() if scene_yaml is None else scene_yaml)
         written.append("scene.yaml")
         paths = []
