@@ -596,6 +596,7 @@ def newton_split(prob, guess, reps=3):
         F = spl.splu(A, permc_spec=perm)
         x_s = F.solve(rb)
         fill[perm] = (int(F.L.nnz + F.U.nnz), perf() - t0, float(np.abs(A @ x_s - rb).max() / np.abs(rb).max()))
+    t_splu = best(lambda: spl.splu(A, permc_spec="NATURAL").solve(rb))
     t_qr = np.nan
     if A.shape[0] <= 80_000:   # QR's cost at the largest sizes is not needed for the table
         lq = ca.Linsol("floor_qr", "qr", J.sparsity())
@@ -604,10 +605,13 @@ def newton_split(prob, guess, reps=3):
         lq.nfact(J)
         lq.solve(J, b)
         t_qr = perf() - t0
-    n_fact = nf["lu"] + nf["qr"]
+    # the floor: each factorisation the solve made, at the cost of the accurate LU it would need --
+    # csparse where its step was kept, SuperLU where the step went to SuperLU or QR (colloc/newton.py)
+    nf.setdefault("splu", 0.0)
+    floor = nf["lu"] * t_lu + (nf["splu"] + nf["qr"]) * t_splu
     return {"newton": min(times), "newton_med": med(times), "iter": res.iterations, "nv": int(A.shape[0]),
             "nnz": int(A.nnz), "lu": t_lu, "step": t_step, "J": t_J, "g": t_g, "fill": fill, "fact": nf,
-            "floor": t_lu * n_fact, "times": times, "ok": bool(res.success), "lu_rel": lu_rel, "qr": t_qr}
+            "floor": floor, "splu": t_splu, "times": times, "ok": bool(res.success), "lu_rel": lu_rel, "qr": t_qr}
 
 
 def scaling_section(log, quick):
@@ -733,8 +737,9 @@ def report(R, args, wall, loads):
     if d:
         s16 = next((x for x in d["spatial"] if x["N"] == 1600), d["spatial"][-1])
         rows.append(dict(case="d. 3D Newton", what=f"3D Newton at N = {s16['N']} ({s16['nv']} unknowns, {s16['iter']} iterations) "
-                         f"vs its floor: one csparse LU of its own Jacobian ({ms(s16['lu'])} ms) x its {s16['fact']['lu'] + s16['fact']['qr']:.0f} "
-                         f"factorisations (of which {s16['fact']['qr']:.0f} fell back to QR)", ours=s16["newton"], theirs=s16["floor"], ratio=s16["newton"] / s16["floor"],
+                         f"vs its floor: one sparse LU of its own Jacobian per factorisation it made (csparse {ms(s16['lu'])} ms x "
+                         f"{s16['fact']['lu']:.0f}, SuperLU {ms(s16['splu'])} ms x {s16['fact']['splu'] + s16['fact']['qr']:.0f}; "
+                         f"{s16['fact']['qr']:.0f} fell back to QR)", ours=s16["newton"], theirs=s16["floor"], ratio=s16["newton"] / s16["floor"],
                          goal=1.5, note="min of repetitions"))
         m = d["memory"]
         if "peak" in m:
@@ -745,13 +750,13 @@ def report(R, args, wall, loads):
     L += table(rows)
     if d:
         L += ["", "## d. Scaling (Newton from the same guess; min of repetitions)", "",
-              "| model | N | unknowns | nnz(J) | build ms | Newton ms | iters | factorisations LU/QR | floor ms | "
+              "| model | N | unknowns | nnz(J) | build ms | Newton ms | iters | factorisations csparse/SuperLU/QR | floor ms | "
               "Newton/floor | one step ms | Jacobian ms | g ms | csparse LU ms (rel. residual) | QR ms | splu natural ms (rel. residual) | nnz(L+U) natural / COLAMD |",
               "|---|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
         for key in ("planar", "spatial"):
             for x in d[key]:
                 L.append(f"| {key} | {x['N']} | {x['nv']} | {x['nnz']} | {ms(x['build'])} | {ms(x['newton'])} | {x['iter']} | "
-                         f"{x['fact']['lu']:.0f}/{x['fact']['qr']:.0f} | {ms(x['floor'])} | {x['newton'] / x['floor']:.2f} | "
+                         f"{x['fact']['lu']:.0f}/{x['fact']['splu']:.0f}/{x['fact']['qr']:.0f} | {ms(x['floor'])} | {x['newton'] / x['floor']:.2f} | "
                          f"{ms(x['step'])} | {ms(x['J'])} | {ms(x['g'])} | {ms(x['lu'])} ({x['lu_rel']:.0e}) | "
                          f"{'' if not np.isfinite(x['qr']) else ms(x['qr'])} | {ms(x['fill']['NATURAL'][1])} "
                          f"({x['fill']['NATURAL'][2]:.0e}) | {x['fill']['NATURAL'][0]} / {x['fill']['COLAMD'][0]} |")
