@@ -94,10 +94,20 @@ def test_processes_and_dask_give_the_serial_table(scene, serial, tmp_path):
     assert len({r["worker"] for r in procs.rows}) == 2 and procs.stats["nlps_built"] == 2
     dask = run_atlas(scene, grid=GRID, quantities=Q, dask="local", out=tmp_path / "d")
     _same_tables(serial.rows, dask.rows)
-    # Dask without a time limit: a task per chain (4 lines along a), the points warm-started in the
-    # worker -- the same rows as a task per point (processes: 12 tasks)
-    assert dask.stats["tasks"] == 4 and procs.stats["tasks"] == 12
+    # without a time limit both engines send a task per chain (4 lines along a; processes: runs of
+    # at most ProcessEngine.BATCH points), the points warm-started in the worker -- the same rows as
+    # a task per point (below: BATCH = 2 cuts each 3-point chain into 2 tasks, 8 in all)
+    assert dask.stats["tasks"] == 4 and procs.stats["tasks"] == 4
     assert [r["start"] for r in dask.rows] == ["cold", "warm", "warm"] * 4
+    assert [r["start"] for r in procs.rows] == ["cold", "warm", "warm"] * 4
+    from birod_ocp.atlas.engines import ProcessEngine
+    old, ProcessEngine.BATCH = ProcessEngine.BATCH, 2
+    try:
+        cut = run_atlas(scene, grid=GRID, quantities=Q, workers=2, out=tmp_path / "p2")
+    finally:
+        ProcessEngine.BATCH = old
+    _same_tables(serial.rows, cut.rows)
+    assert cut.stats["tasks"] == 8 and [r["start"] for r in cut.rows] == ["cold", "warm", "warm"] * 4
 
 
 def test_forkserver_workers_give_the_serial_table(scene, serial, tmp_path):

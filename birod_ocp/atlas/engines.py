@@ -81,7 +81,8 @@ class SerialEngine:
 
 
 def _pool_main(conn, job):
-    """A local worker: solve the tasks it is sent until told to stop (or killed)."""
+    """A local worker: solve the tasks it is sent until told to stop (or killed). A task is one
+    point, or (no time limit) a run of consecutive points of one chain (worker.run_chain)."""
     conn.send(("ready", worker_name(), os.environ.get("OMP_NUM_THREADS")))
     while True:
         try:
@@ -90,6 +91,9 @@ def _pool_main(conn, job):
             return
         if msg[0] == "stop":
             return
+        if msg[0] == "chain":
+            conn.send(("done_many", run_chain(job, msg[1], msg[2])))
+            continue
         task = msg[1]
         # "start" arms the parent's kill deadline; without a time limit it is one wake-up per point saved
         start = (lambda: conn.send(("start", task.index))) if task.soft_limit else None
@@ -113,8 +117,13 @@ class _Proc:
 
 
 class ProcessEngine:
+    """Local worker processes. Without a time limit a message carries up to BATCH consecutive
+    points of one chain (run_chain in the worker: the same warm starts, so the same rows), so the
+    parent handles one message and no warm-start state per point; with a time limit, a point per
+    message, since its kill-on-timeout is per point. Measured (1,000-point planar atlas, 2 cores):
+    the per-point round trip cost the parent ~1 ms of CPU per point, which the two workers need."""
     name = "processes"
-    batch = False  # a point per message: its kill-on-timeout is per point (a pipe message ~0.1 ms)
+    BATCH = 16  # points per message: checkpoint and progress granularity vs the parent's share
 
     def __init__(self, workers: int, start_method: str = "spawn", time_limit=None):
         import multiprocessing as mp
@@ -123,6 +132,8 @@ class ProcessEngine:
         self.n, self.time_limit, self.slots = workers, time_limit, workers
         self.procs, self.started = [], 0
         self.workers, self.threads = [], []
+        self.batch, self.chain = not time_limit, True
+        self.batch_max = self.BATCH
 
     def _spawn(self):
         with blas_env():
@@ -134,18 +145,20 @@ class ProcessEngine:
         self.job = job
         self.procs = [self._spawn() for _ in range(self.n)]
 
-    def submit(self, task: Task):
+    def submit(self, task):
+        first = task[0] if isinstance(task, list) else task
+        msg = ("chain", task, self.chain) if isinstance(task, list) else ("task", task)
         idle = [p for p in self.procs if p.task is None]
-        p = next((q for q in idle if task.group in q.groups), idle[0])  # a worker that built this NLP
+        p = next((q for q in idle if first.group in q.groups), idle[0])  # a worker that built this NLP
         try:
-            p.conn.send(("task", task))
+            p.conn.send(msg)
         except (BrokenPipeError, OSError):  # it died while idle: a fresh worker takes the point
             i = self.procs.index(p)
             self._replace(p)
             p = self.procs[i]
-            p.conn.send(("task", task))
+            p.conn.send(msg)
         p.task, p.deadline = task, None
-        p.groups.add(task.group)
+        p.groups.add(first.group)
 
     def wait(self, timeout=None):
         from multiprocessing.connection import wait as conn_wait
@@ -177,12 +190,14 @@ class ProcessEngine:
         while p.task is not None and p.conn.poll():
             try:
                 msg = p.conn.recv()
-            except (EOFError, OSError):  # the worker died (a crash in C code): the point is a row
-                row = {"status": "worker_died", "success": False, "method": None, "start": None,
-                       "iterations": None, "max_residual": None, "solve_s": None, "worker": p.name,
-                       "message": f"the worker process died (exit code {p.proc.exitcode}) solving this point; "
-                                  "it was replaced", "_values": dict(p.task.values)}
-                out.append({"index": p.task.index, "rows": [row], "state": None, "built": 0, "worker": p.name})
+            except (EOFError, OSError):  # the worker died (a crash in C code): the points are rows
+                for t in p.task if isinstance(p.task, list) else [p.task]:
+                    row = {"status": "worker_died", "success": False, "method": None, "start": None,
+                           "iterations": None, "max_residual": None, "solve_s": None, "worker": p.name,
+                           "message": f"the worker process died (exit code {p.proc.exitcode}) solving this "
+                                      "point or one before it in its chain; it was replaced",
+                           "_values": dict(t.values)}
+                    out.append({"index": t.index, "rows": [row], "state": None, "built": 0, "worker": p.name})
                 self._replace(p)
                 return out
             if msg[0] == "ready":
@@ -194,6 +209,9 @@ class ProcessEngine:
             elif msg[0] == "done":
                 p.task, p.deadline = None, None
                 out.append(msg[1])
+            elif msg[0] == "done_many":
+                p.task, p.deadline = None, None
+                out += msg[1]
         return out
 
     def _replace(self, p):
