@@ -170,3 +170,17 @@ def test_superlu_jacobian_equals_the_casadi_jacobian():
     A, g = ns.jacobian(V, p)
     assert np.array_equal(A.toarray(), np.array(ns.jacobian_fn(V, p)))
     assert np.array_equal(g, np.array(ns._g(V, p)).ravel())
+
+
+def test_spatial_model_starts_on_superlu_planar_on_csparse():
+    """The per-problem rule (BVP.lu): the spatial model's Newton steps start on SuperLU (csparse's
+    pivoting fails the step test on 3D Jacobians), the planar model's on csparse, which keeps it
+    for this scene (every step passes)."""
+    sp_prob = Problem(scene("fig14-hill-shapes.yaml", "solve.stability=off"))
+    res = sp_prob.solve()
+    ns = sp_prob.solver.newton
+    assert res.success and ns.route == "splu" and ns.factorisations["lu"] == 0 and ns.factorisations["splu"] > 0
+    pl_prob = Problem(scene("cantilever-large-deflection.yaml", "solve.stability=off"))
+    res = pl_prob.solve()
+    ns = pl_prob.solver.newton
+    assert res.success and ns.route == "csparse" and ns.factorisations["lu"] > 0 and ns.factorisations["splu"] == 0

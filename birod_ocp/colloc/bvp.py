@@ -88,6 +88,7 @@ class BVP:
     energy_names: tuple = ()
     energy_scale: float = 1.0
     config_names: tuple = ()
+    lu: str = "csparse"  # Newton's first factorisation (colloc/newton.py): 'csparse' or 'splu'
 
     def __post_init__(self):
         self.nx, self.nz, self.nw, self.np = (v.numel() for v in (self.x, self.z, self.w, self.p))

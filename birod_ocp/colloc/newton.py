@@ -114,7 +114,7 @@ class NewtonSystem:
         # (_jnz, _step): QR's symbolic set-up was most of this constructor's cost (28 ms of 92 at
         # N = 400 planar) and csparse's step rarely fails
         self.factorisations = {"lu": 0, "splu": 0, "qr": 0}
-        self.route = "csparse"  # or "splu" once a csparse step has failed (_eval)
+        self.route = tr.bvp.lu  # the model's choice (BVP.lu); "splu" once a csparse step has failed (_eval)
         self._floor = 0.0       # ftol / 10 during solve (_kept)
         self._sp = (sp.shape, np.array(sp.colind()), np.array(sp.row()))
         self._g = ca.Function("newton_g", [V, P], [g])
@@ -154,7 +154,8 @@ class NewtonSystem:
     def _eval(self, V, p):
         """(Newton direction, residual) at V: CasADi sparse LU, SuperLU if that step fails the
         inexact-Newton test, sparse QR if both do; the direction is NaN where all fail. The rule
-        per problem: once a csparse step has failed, this system goes straight to SuperLU (`route`)
+        per problem: a model may start on SuperLU (BVP.lu: the spatial model does); once a csparse
+        step has failed, this system goes straight to SuperLU (`route`)
         -- csparse's pivoting fails on every later step of such a Jacobian too (measured: 3 of 4
         steps on the Fig. 15 k = 5 birod, N = 400 .. 3,200), and each failed try costs an LU."""
         res = None

@@ -18,6 +18,8 @@ Distributed force F and couple L (per unit s0) act on the minus rod.
 """
 from __future__ import annotations
 
+import dataclasses
+
 from dataclasses import dataclass
 
 from types import SimpleNamespace
@@ -311,7 +313,11 @@ class SpatialModel(Model):
             b.boundary("ring.Q", B0["Q"] - A0["Q"], self._scales_M)
 
     def bvp(self):
-        return self.B.bvp()
+        # SuperLU from the first Newton step: csparse's pivoting fails the step test on these
+        # Jacobians (relative residual 3e-4 .. 0.5 at N = 200 .. 1,600), and SuperLU is as fast or
+        # faster on them (benchmarks/results.md, table d); skipping the failed csparse try also
+        # saves its factors' memory (3,200 intervals: peak 0.79 -> 0.65 GB)
+        return dataclasses.replace(self.B.bvp(), lu="splu")
 
     def bending_stiffness(self) -> float:
         return self._scales_[2] * self.L0m   # EI (the moment scale is EI / L0-)
