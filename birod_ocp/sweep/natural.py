@@ -132,17 +132,26 @@ def natural_step(path, cur: Cursor, ctl, targets: list, direction: float, detect
     return out
 
 
+def secant_solve(path, cur: Cursor, new: Cursor, ctl, lam: float):
+    """(result, problem) of a solve at lam between two accepted points, predicted on their secant
+    (no summary: event location); (None, None) if it fails or its corrector moved the point more
+    than max_change times the prediction (it jumped to another branch)."""
+    x0 = cur.raw["x"] + (lam - cur.lam) / (new.lam - cur.lam) * (new.raw["x"] - cur.raw["x"])
+    res, prob = path.solve(lam, warm_guess(cur.raw, x0), finish=False)
+    if not res.success or corrector_ratio(res.raw["x"], x0, cur.raw["x"]) > ctl.max_change:
+        return None, None
+    return res, prob
+
+
 def locate_natural(path, cur: Cursor, new: Cursor, ctl, summary: dict):
     """Root of det G_V (scaled by its value at `cur`) in lam between two accepted points where its
     sign differs (Illinois regula falsi, locate.py). Returns the located parameter value, the
     solved point (lam, raw) there and its summary."""
     ref = Factor(path.jacobians(cur.raw["x"], cur.lam)[0]).logabsdet
-    dx = new.raw["x"] - cur.raw["x"]
 
     def f(lam):
-        x0 = cur.raw["x"] + (lam - cur.lam) / (new.lam - cur.lam) * dx
-        res, _ = path.solve(lam, warm_guess(cur.raw, x0), finish=False)
-        if not res.success or corrector_ratio(res.raw["x"], x0, cur.raw["x"]) > ctl.max_change:
+        res, _ = secant_solve(path, cur, new, ctl, lam)
+        if res is None:
             return None
         return Factor(path.jacobians(res.raw["x"], lam)[0]).det_relative(ref), (lam, res)
 
@@ -161,12 +170,10 @@ def locate_eigenvalue(path, cur: Cursor, new: Cursor, ctl):
     regula falsi on real solves along the secant. Returns the located value and the summary there
     (the step's end if the eigenvalue could not be followed)."""
     pos = crossing_eigenvalue(cur.index, new.index)
-    dx = new.raw["x"] - cur.raw["x"]
 
     def f(lam):
-        x0 = cur.raw["x"] + (lam - cur.lam) / (new.lam - cur.lam) * dx
-        res, prob = path.solve(lam, warm_guess(cur.raw, x0), finish=False)
-        if not res.success or corrector_ratio(res.raw["x"], x0, cur.raw["x"]) > ctl.max_change:
+        res, prob = secant_solve(path, cur, new, ctl, lam)
+        if res is None:
             return None
         _, vals = stability_of(prob.assess_stability(res))
         return (vals[pos], (lam, res)) if vals is not None and len(vals) > pos else None
