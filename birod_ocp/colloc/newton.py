@@ -143,13 +143,17 @@ class NewtonSystem:
         tol = max(min(self.LU_ETA, gn) * gn, self._floor)
         return bool(np.all(np.isfinite(dV)) and np.abs(lin).max(initial=0.0) <= tol)
 
-    def jacobian(self, V, p) -> tuple:
-        """(J as scipy CSC, g) at V, through the preallocated buffer (no DM conversion)."""
+    def jacobian(self, V, p, copy: bool = True) -> tuple:
+        """(J as scipy CSC, g) at V, through the preallocated buffer (no DM conversion); with
+        copy=False both share the buffer's arrays, valid until the next call (the Newton step's
+        own use: one 3D Jacobian's nonzeros less in memory while SuperLU factorises)."""
         import scipy.sparse as sps  # here, not at import: `import birod_ocp` stays without scipy
 
         nz, g = self._jnz(V, p)
         shape, colind, row = self._sp
-        return sps.csc_matrix((nz.copy(), row, colind), shape=shape), g.copy()
+        if copy:
+            nz, g = nz.copy(), g.copy()
+        return sps.csc_matrix((nz, row, colind), shape=shape, copy=False), g
 
     def _eval(self, V, p):
         """(Newton direction, residual) at V: CasADi sparse LU, SuperLU if that step fails the
@@ -171,13 +175,13 @@ class NewtonSystem:
         from scipy.sparse.linalg import splu
 
         try:
-            A, res = self.jacobian(V, p)
+            A, res = self.jacobian(V, p, copy=False)
             if np.all(np.isfinite(A.data)) and np.all(np.isfinite(res)):
                 dV = -splu(A, permc_spec="NATURAL").solve(res)  # block-banded as laid out:
                 # COLAMD was within 2 % of the natural order's fill (benchmarks/notes.md)
                 if self._kept(dV, A @ dV + res, res):
                     self.factorisations["splu"] += 1
-                    return dV, res
+                    return dV, res.copy()  # res is the buffer's: the next call overwrites it
         except (RuntimeError, ValueError):  # splu: "Factor is exactly singular"
             pass
         try:
@@ -254,20 +258,24 @@ class NewtonSystem:
 class _Buffered:
     """A CasADi Function (dense outputs) evaluated into preallocated numpy arrays (Function.buffer):
     no DM -> numpy conversion, which costs ~10x the evaluation for a 3D Jacobian's nonzeros
-    (N = 1,600: 16 ms evaluation against 120-230 ms through np.array(DM), measured)."""
+    (N = 1,600: 16 ms evaluation against 120-230 ms through np.array(DM), measured). The buffer
+    (with the Function's work memory: the MX graph's intermediate nonzero vectors, ~0.08 GB for
+    a 3D Jacobian at 3,200 intervals) lives for one call only, so it is not held while SuperLU
+    factorises (3D at 3,200 intervals: peak 0.65 -> 0.58 GB with the uncopied Jacobian, measured;
+    no time cost within noise: 1.14-1.15 s against 1.16-1.18 s at N = 1,600)."""
 
     def __init__(self, fn: ca.Function):
         self.fn = fn
-        self.buf, self.call = fn.buffer()
         self.args = [np.zeros(fn.nnz_in(i)) for i in range(fn.n_in())]
         self.outs = [np.zeros(fn.nnz_out(i)) for i in range(fn.n_out())]
-        for i, a in enumerate(self.args):
-            self.buf.set_arg(i, memoryview(a))
-        for i, o in enumerate(self.outs):
-            self.buf.set_res(i, memoryview(o))
 
     def __call__(self, *args) -> list:
         for a, v in zip(self.args, args):
             a[:] = np.ravel(v)
-        self.call()
+        buf, call = self.fn.buffer()
+        for i, a in enumerate(self.args):
+            buf.set_arg(i, memoryview(a))
+        for i, o in enumerate(self.outs):
+            buf.set_res(i, memoryview(o))
+        call()
         return self.outs
