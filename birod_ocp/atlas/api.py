@@ -10,7 +10,6 @@ Keywords override the scene's `atlas:` block (spec.py); errors name the keyword 
 """
 from __future__ import annotations
 
-from ..errors import SceneError
 from .driver import Atlas, AtlasResult
 from .plan import classify_keys
 from .spec import parse_spec
@@ -21,21 +20,7 @@ __all__ = ["run_atlas", "atlas", "resolve"]
 def resolve(scene, named: dict, source: str = "<run_atlas() arguments>", names: dict | None = None):
     """(AtlasSpec, NLP-parameter keys, rebuild keys) from the scene's atlas block updated by
     `named` (keywords or flags); errors name `names[key]` (e.g. '--grid') for a named key."""
-    names = names or {}
-    block = dict(scene.data.get("atlas") or {})
-    named = {k: v for k, v in named.items() if v is not None}
-    if "grid" in named:
-        block.pop("sample", None)
-    if "sample" in named:
-        block.pop("grid", None)
-    block.update(named)
-
-    def fail(key, expected, found, hint=None):
-        base = key.split("[")[0]
-        if base in named:
-            raise SceneError(source, names.get(base, base) + key[len(base):], expected, found, hint=hint)
-        raise scene.error(f"atlas.{key}" if key else "atlas", expected, found, hint)
-
+    block, fail = scene.keyword_block("atlas", named, exclusive=(("grid", "sample"),), source=source, names=names)
     spec = parse_spec(block, fail)
     if spec.branches == "all":
         from ..models import registry

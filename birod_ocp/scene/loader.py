@@ -88,6 +88,31 @@ class Scene:
         'both ends free')``."""
         return self._ctx().error(keypath, expected, found, hint)
 
+    def keyword_block(self, section: str, named: Mapping, exclusive: tuple = (), source: str = "<arguments>",
+                      names: Mapping | None = None):
+        """(block, fail) for a driver's keywords over the scene's ``section:`` block (sweep, atlas):
+        the block updated by the keywords that are not None, where a keyword of an ``exclusive``
+        pair (e.g. ('steps', 'milestones')) drops the block's other one; ``fail(key, expected,
+        found, hint=None)`` raises the SceneError of ``key`` (a block key path such as 'grid[1]'):
+        at the keyword (source ``source``, named ``names[key]``, e.g. '--grid') when the keyword set
+        it, else at ``section.key`` in the scene file."""
+        names = names or {}
+        block = dict(self.data.get(section) or {})
+        named = {k: v for k, v in named.items() if v is not None}
+        for a, b in exclusive:
+            for key, other in ((a, b), (b, a)):
+                if key in named:
+                    block.pop(other, None)
+        block.update(named)
+
+        def fail(key, expected, found, hint=None):
+            base = key.split("[")[0]
+            if base in named:
+                raise SceneError(source, names.get(base, base) + key[len(base):], expected, found, hint=hint)
+            raise self.error(f"{section}.{key}" if key else section, expected, found, hint)
+
+        return block, fail
+
     def with_overrides(self, overrides: Iterable[str]) -> "Scene":
         """A re-validated copy with more ``key.path=value`` overrides applied."""
         return dataclasses.replace(build_scene(self._document, self.source, self._lines,

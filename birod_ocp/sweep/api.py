@@ -11,7 +11,6 @@ Keywords override the scene's `sweep:` block (spec.py); errors name the keyword 
 """
 from __future__ import annotations
 
-from ..errors import SceneError
 from .driver import Sweep
 from .records import SweepResult
 from .spec import parse_spec, scene_value
@@ -29,22 +28,11 @@ def sweep(target, *, callback=None, checkpoint=None, resume=False, detect=True, 
 
     problem = target if isinstance(target, Problem) else None
     scene = problem.scene if problem is not None else target
-    block = dict(scene.data.get("sweep") or {})
     named = {{"start": "from", "stop": "to"}.get(k, k): v for k, v in keys.items() if v is not None}
     if "milestones" in named:
         named["milestones"] = list(named["milestones"])
-    if "steps" in named:
-        block.pop("milestones", None)
-    if "milestones" in named:
-        block.pop("steps", None)
-    block.update(named)
-
-    def fail(key, expected, found, hint=None):
-        base = key.split("[")[0]
-        if base in named:
-            raise SceneError("<sweep() arguments>", API_NAMES.get(base, base) + key[len(base):], expected, found,
-                             hint=hint)
-        raise scene.error(f"sweep.{key}" if key else "sweep", expected, found, hint)
+    block, fail = scene.keyword_block("sweep", named, exclusive=(("steps", "milestones"),),
+                                      source="<sweep() arguments>", names=API_NAMES)
 
     def default_start(over):
         if over in ("growth.time", "t"):
