@@ -56,13 +56,8 @@ def main():
     _, r = solve(SP.SPATIAL % "free")
     add("1 3D, theta = 0 exactly", "spatial", r)
     prob = Problem(load_scene_text(SP.SPATIAL % "free")[0])
-    g0, k = prob.model.guess(), prob.bvp.x_names.index("theta")
-
-    def gx(s):
-        X = g0.x(s)
-        X[k] = 1e-8
-        return X
-    add("1 3D, theta guess 1e-8", "spatial", prob.solve(guess=Guess(x=gx, z=g0.z, w=0.0)))
+    seed = prob.model.guess().with_state(prob.bvp.x_names.index("theta"), 1e-8)
+    add("1 3D, theta guess 1e-8", "spatial", prob.solve(guess=seed))
     # 2 strongly differential growth, homogeneous, all branches
     for g, L in ((5.0, 6.0), (0.2, 18.0)):
         prob = Problem(load_scene_text(H.SPATIAL_G.format(L=L, Lp=g * L))[0])

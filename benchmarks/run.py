@@ -46,7 +46,6 @@ from scipy.integrate import solve_bvp  # noqa: E402
 
 import birod_ocp  # noqa: E402
 from birod_ocp import Problem, load_scenes  # noqa: E402
-from birod_ocp.colloc.bvp import Guess  # noqa: E402
 from birod_ocp.models import homogeneous as H  # noqa: E402
 from birod_ocp.roots import bracketed_root  # noqa: E402
 from birod_ocp.sweep import run_sweep  # noqa: E402
@@ -277,15 +276,7 @@ def k5_seed(prob, k=5):
     amp_max = (1 - 1e-12) * min(-maxima[0], maxima[-1])
     amp = bracketed_root(lambda A: H._half_period(Lf, 0.0, A) - L0 / k, 1e-4, amp_max, xtol=1e-10)
     prof = H._profile(Lf, 0.0, amp, L0)
-    g0 = model.guess()
-    kth = prob.bvp.x_names.index("theta")
-
-    def gx(sg):
-        X = g0.x(sg)
-        X[kth] = prof(sg)
-        return X
-
-    return Guess(x=gx, z=g0.z, w=0.0), prof, amp
+    return model.guess().with_state(prob.bvp.x_names.index("theta"), prof), prof, amp
 
 
 def birod3d_of(sc, q0):

@@ -23,7 +23,6 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from birod_ocp import Problem, load_scene_text
-from birod_ocp.colloc.bvp import Guess
 from birod_ocp.post.conventions import planar_frame, spatial_directors, spatial_frames, theta_from_positions
 from birod_ocp.post.plots import MINUS, PLUS, save_figure
 from birod_ocp.templates import template_text
@@ -44,14 +43,7 @@ solve: {degree: 4, intervals: 20, tolerance: 1.0e-11}
 def solve_helix(theta0=1.2):
     """The theta > 0 helix of HELIX (seeded with a constant theta0)."""
     prob = Problem(load_scene_text(HELIX)[0])
-    base, k = prob.model.guess(), prob.bvp.x_names.index("theta")
-
-    def gx(s):
-        X = base.x(s)
-        X[k] = theta0
-        return X
-
-    res = prob.solve(guess=Guess(x=gx, z=base.z, w=0.0))
+    res = prob.solve(guess=prob.model.guess().with_state(prob.bvp.x_names.index("theta"), theta0))
     assert res.success, res.message
     return prob, res, prob.samples(res, 241)
 

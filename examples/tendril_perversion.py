@@ -24,7 +24,6 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # the working tree, not an installed copy
 
 from birod_ocp import Problem, load_scenes  # noqa: E402
-from birod_ocp.colloc.bvp import Guess  # noqa: E402
 from birod_ocp.post.plots import draw_shape3d, save_figure  # noqa: E402
 from birod_ocp.sweep import run_sweep  # noqa: E402
 
@@ -67,16 +66,8 @@ def main(out_dir=ROOT / "examples" / "out", overrides=(), t_end=T_END, dt=DT):
     free_scene = load_scenes(ROOT / "configs" / "tendril-perversion.yaml",
                              overrides=list(overrides) + ["boundary.end=free", f"growth.time={t_end}"])[0]
     fprob = Problem(free_scene)
-    g0 = fprob.model.guess()
-    k = fprob.bvp.x_names.index("theta")
     th_helix = float(np.median(clamped["theta"][:40]))
-
-    def gx(s):
-        X = g0.x(s)
-        X[k] = th_helix
-        return X
-
-    fres = fprob.solve(guess=Guess(x=gx, z=g0.z, w=0.0))
+    fres = fprob.solve(guess=fprob.model.guess().with_state(fprob.bvp.x_names.index("theta"), th_helix))
     if not fres.success:
         raise RuntimeError(f"released birod failed: {fres.message}")
     free = fprob.samples(fres, 161)

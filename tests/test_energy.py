@@ -16,7 +16,6 @@ import numpy as np
 import pytest
 
 from birod_ocp import Problem, load_scenes
-from birod_ocp.colloc.bvp import Guess
 from birod_ocp.models.homogeneous import _branch, classify_potential, reduced_lagrangian
 from birod_ocp.stability import formulation
 from tolerances import CLOSED_FORM_RTOL as EXACT_RTOL, ORDER_ABS
@@ -39,15 +38,7 @@ def _scene(path, *overrides):
 
 
 def _seeded(prob, theta):
-    g0 = prob.model.guess()
-    k = prob.bvp.x_names.index("theta")
-
-    def gx(s):
-        X = g0.x(s)
-        X[k] = theta(s)
-        return X
-
-    return Guess(x=gx, z=g0.z, w=g0.w)
+    return prob.model.guess().with_state(prob.bvp.x_names.index("theta"), theta)
 
 
 @pytest.fixture(scope="module")

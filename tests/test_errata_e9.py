@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 
 from birod_ocp import Problem, load_scene_text
-from birod_ocp.colloc.bvp import Guess
 
 CASES = [dict(Em=1.0, Ep=1.0, bm=1.0, bp=1.0, Gm=2 / 3, Gp=2 / 3, um=0.9, up=0.9, g=1.2),
          dict(Em=1.0, Ep=2.0, bm=1.5, bp=1.0, Gm=0.5, Gp=2 / 3, um=1.5, up=0.9, g=1.3)]
@@ -44,11 +43,7 @@ solve: {{degree: 4, intervals: 10, tolerance: 1.0e-11}}
     base = prob.model.guess()
     k = prob.bvp.x_names.index("theta")
     for th0 in (0.6, 1.0, 1.4, 2.0):
-        def gx(s, th0=th0):
-            X = base.x(s)
-            X[k] = th0
-            return X
-        res = prob.solve(guess=Guess(x=gx, z=base.z, w=0.0))
+        res = prob.solve(guess=base.with_state(k, th0))
         if res.success and abs(res.summary["theta"]["mean"]) > 1e-6:
             return abs(res.summary["theta"]["mean"])
     raise AssertionError("no helix found")

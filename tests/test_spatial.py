@@ -56,15 +56,7 @@ def test_planar_scene_posed_as_spatial(end):
 def test_tiny_theta_start_no_nan():
     """A guess with theta = 1e-8 (no 1/sin(theta) anywhere): converges to the planar state."""
     prob = Problem(load_scene_text(SPATIAL % "free")[0])
-    g0 = prob.model.guess()
-    k = prob.bvp.x_names.index("theta")
-
-    def gx(s):
-        X = g0.x(s)
-        X[k] = 1e-8
-        return X
-
-    res = prob.solve(guess=Guess(x=gx, z=g0.z, w=0.0))
+    res = prob.solve(guess=prob.model.guess().with_state(prob.bvp.x_names.index("theta"), 1e-8))
     assert res.success and np.all(np.isfinite(res.raw["x"]))
     assert abs(res.summary["theta"]["max"]) < 1e-10
 
@@ -81,15 +73,7 @@ solve: {{degree: 4, intervals: {N}, tolerance: 1.0e-11}}
 
 
 def theta_guess(prob, fn):
-    g0 = prob.model.guess()
-    k = prob.bvp.x_names.index("theta")
-
-    def gx(s):
-        X = g0.x(s)
-        X[k] = fn(s)
-        return X
-
-    return Guess(x=gx, z=g0.z, w=0.0)
+    return prob.model.guess().with_state(prob.bvp.x_names.index("theta"), fn)
 
 
 @pytest.mark.parametrize("sign", [1, -1])
@@ -358,3 +342,19 @@ def test_results_do_not_depend_on_the_parameterisation():
         chord = np.linalg.norm([d["x_minus"][-1], d["y_minus"][-1], d["z_minus"][-1]])
         out.append((res.summary["theta"]["mean"], res.summary["elastic_energy"], chord))
     assert out[0] == pytest.approx(out[1], rel=1e-9)
+
+
+def test_guess_with_state_replaces_one_state_only():
+    """Guess.with_state (the seeds of branches and helices): state k becomes the value (a number or
+    a function of s), every other state, z and w stay the model's guess, exactly."""
+    prob = Problem(load_scene_text(SPATIAL % "free")[0])
+    g0, k = prob.model.guess(), prob.bvp.x_names.index("theta")
+    s = np.linspace(0.0, 1.0, 7)
+    for value, expected in ((0.3, np.full(s.size, 0.3)), (np.sin, np.sin(s))):
+        g = g0.with_state(k, value)
+        X, X0 = np.asarray(g.x(s)), np.asarray(g0.x(s))
+        assert np.array_equal(X[k], expected)
+        assert np.array_equal(np.delete(X, k, axis=0), np.delete(X0, k, axis=0))
+        assert g.z is g0.z and g.w is g0.w
+    with pytest.raises(TypeError, match="function of s"):
+        Guess().with_state(0, 1.0)

@@ -19,7 +19,6 @@ import numpy as np
 import pytest
 
 from birod_ocp import Problem, load_scenes
-from birod_ocp.colloc.bvp import Guess
 from birod_ocp.stability import formulation
 from birod_ocp.stability.index import second_variation
 from birod_ocp.stability.jacobi import jacobi_index
@@ -51,15 +50,7 @@ def column(tmp_path, P, end="angle: 0.0", intervals=30, degree=3):
 
 
 def seeded(prob, theta):
-    g0 = prob.model.guess()
-    k = prob.bvp.x_names.index("theta")
-
-    def gx(s):
-        X = g0.x(s)
-        X[k] = theta(s)
-        return X
-
-    return Guess(x=gx, z=g0.z, w=g0.w)
+    return prob.model.guess().with_state(prob.bvp.x_names.index("theta"), theta)
 
 
 def test_bending_stiffness_of_the_columns(tmp_path):

@@ -188,6 +188,21 @@ class Guess:
     z: object = 0.0
     w: object = 0.0
 
+    def with_state(self, k: int, value) -> "Guess":
+        """This guess with state k (an index of BVP.x_names) replaced by `value`, a number or a
+        function of s: a seed, e.g. a constant theta for a helix or an IVP profile for an
+        oscillating branch. Needs a callable x (a model's guess)."""
+        base = self.x
+        if not callable(base):
+            raise TypeError("with_state needs a guess whose x is a function of s")
+
+        def gx(s):
+            X = base(s)
+            X[k] = value(s) if callable(value) else value
+            return X
+
+        return Guess(x=gx, z=self.z, w=self.w)
+
     @staticmethod
     def sample(spec, s: np.ndarray, n: int) -> np.ndarray:
         if callable(spec):

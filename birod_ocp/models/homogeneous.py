@@ -19,7 +19,6 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..colloc.bvp import Guess
 from ..roots import bracketed_root, tanh_sinh
 
 __all__ = ["Branch", "BranchesUnsupported", "check_enumerable", "energy_per_s0", "reduced_lagrangian", "potential",
@@ -233,16 +232,11 @@ def enumerate_branches(problem, max_k: int = 50, progress=None) -> list[Branch]:
     Lf = check_enumerable(model)
     L0 = model.L0m
     ex = _extrema(Lf)
-    guess0 = model.guess()
+    guess0 = model.guess()  # w = 0.0 (the spatial model's guess)
     k_th = problem.bvp.x_names.index("theta")
 
     def seed(fn):
-        def gx(s):
-            X = guess0.x(s)
-            X[k_th] = fn(s)
-            return X
-
-        return Guess(x=gx, z=guess0.z, w=0.0)
+        return guess0.with_state(k_th, fn)
 
     branches = _Reported(progress)
     for th_e, kind in ex:  # every extremum of V: constant theta (helices; theta = 0: planar)
