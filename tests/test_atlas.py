@@ -95,17 +95,17 @@ def test_processes_and_dask_give_the_serial_table(scene, serial, tmp_path):
     dask = run_atlas(scene, grid=GRID, quantities=Q, dask="local", out=tmp_path / "d")
     _same_tables(serial.rows, dask.rows)
     # without a time limit both engines send a task per chain (4 lines along a; processes: runs of
-    # at most ProcessEngine.BATCH points), the points warm-started in the worker -- the same rows as
-    # a task per point (below: BATCH = 2 cuts each 3-point chain into 2 tasks, 8 in all)
+    # at most ProcessEngine.batch_max points), the points warm-started in the worker -- the same rows as
+    # a task per point (below: batch_max = 2 cuts each 3-point chain into 2 tasks, 8 in all)
     assert dask.stats["tasks"] == 4 and procs.stats["tasks"] == 4
     assert [r["start"] for r in dask.rows] == ["cold", "warm", "warm"] * 4
     assert [r["start"] for r in procs.rows] == ["cold", "warm", "warm"] * 4
     from birod_ocp.atlas.engines import ProcessEngine
-    old, ProcessEngine.BATCH = ProcessEngine.BATCH, 2
+    old, ProcessEngine.batch_max = ProcessEngine.batch_max, 2
     try:
         cut = run_atlas(scene, grid=GRID, quantities=Q, workers=2, out=tmp_path / "p2")
     finally:
-        ProcessEngine.BATCH = old
+        ProcessEngine.batch_max = old
     _same_tables(serial.rows, cut.rows)
     assert cut.stats["tasks"] == 8 and [r["start"] for r in cut.rows] == ["cold", "warm", "warm"] * 4
 

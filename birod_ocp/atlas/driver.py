@@ -148,7 +148,7 @@ class Atlas:
                     # the chain's next consecutive points as one task (worker.run_chain: warm-started
                     # in the worker exactly as here, so the same rows; one engine round trip per chain)
                     run = [pos]
-                    cap = getattr(engine, "batch_max", None) or len(left) + 1
+                    cap = getattr(engine, "batch_max", None) or len(left) + 1  # Dask: the whole run
                     while left and left[0] == run[-1] + 1 and len(run) < cap:
                         run.append(left.pop(0))
                     batch = [task] + [Task(p.index, p.values, p.group, None, spec.time_limit)

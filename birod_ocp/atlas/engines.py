@@ -117,13 +117,13 @@ class _Proc:
 
 
 class ProcessEngine:
-    """Local worker processes. Without a time limit a message carries up to BATCH consecutive
+    """Local worker processes. Without a time limit a message carries up to batch_max consecutive
     points of one chain (run_chain in the worker: the same warm starts, so the same rows), so the
     parent handles one message and no warm-start state per point; with a time limit, a point per
     message, since its kill-on-timeout is per point. Measured (1,000-point planar atlas, 2 cores):
     the per-point round trip cost the parent ~1 ms of CPU per point, which the two workers need."""
     name = "processes"
-    BATCH = 16  # points per message: checkpoint and progress granularity vs the parent's share
+    batch_max = 16  # points per message: checkpoint and progress granularity vs the parent's share
 
     def __init__(self, workers: int, start_method: str = "spawn", time_limit=None):
         import multiprocessing as mp
@@ -133,7 +133,6 @@ class ProcessEngine:
         self.procs, self.started = [], 0
         self.workers, self.threads = [], []
         self.batch, self.chain = not time_limit, True
-        self.batch_max = self.BATCH
 
     def _spawn(self):
         with blas_env():
