@@ -110,7 +110,7 @@ class NewtonSystem:
         g = tr.nlp["g"][: tr.ng_eq]
         dV_lu = -ca.solve(J, g, "csparse")
         self._step_lu = ca.Function("newton_step_lu", [V, P], [dV_lu, g, ca.mtimes(J, dV_lu) + g])
-        self._qr_step = (V, P, J, g)  # the fallbacks (SuperLU's buffer, QR) are built on first use
+        self._fallback_symbols = (V, P, J, g)  # the fallbacks (SuperLU's buffer, QR) are built on first use
         # (_jnz, _step): QR's symbolic set-up was most of this constructor's cost (28 ms of 92 at
         # N = 400 planar) and csparse's step rarely fails
         self.factorisations = {"lu": 0, "splu": 0, "qr": 0}
@@ -124,7 +124,7 @@ class NewtonSystem:
     def _step(self) -> ca.Function:
         """(V, P) -> (QR Newton direction, g): the fallback of the LU step, built once when needed."""
         if "_step_fn" not in self.__dict__:
-            V, P, J, g = self._qr_step
+            V, P, J, g = self._fallback_symbols
             self._step_fn = ca.Function("newton_step", [V, P], [-ca.solve(J, g, "qr"), g])
         return self._step_fn
 
@@ -132,7 +132,7 @@ class NewtonSystem:
     def _jnz(self) -> "_Buffered":
         """(V, P) -> (the nonzeros of J, g) into preallocated arrays: SuperLU's input, built on first use."""
         if "_jnz_fn" not in self.__dict__:
-            V, P, J, g = self._qr_step
+            V, P, J, g = self._fallback_symbols
             self._jnz_fn = _Buffered(ca.Function("newton_jnz", [V, P], [ca.sparsity_cast(J, ca.Sparsity.dense(J.nnz(), 1)), g]))
         return self._jnz_fn
 
