@@ -45,7 +45,7 @@ import numpy as np  # noqa: E402
 from birod_ocp import Problem, load_scenes  # noqa: E402
 from birod_ocp.atlas import atlas, run_atlas  # noqa: E402
 from birod_ocp.colloc.transcription import Transcription  # noqa: E402
-from birod_ocp.sweep.path import warm_guess  # noqa: E402
+from birod_ocp.result import warm_guess  # noqa: E402
 
 SCENE = ROOT / "configs" / "atlas-open-biring.yaml"
 Q = ["reference_curvature_uhat2.mean"]

@@ -14,7 +14,7 @@ benchmarks/stability.md between the markers ``<!-- stability_cost.py: begin -->`
 2. the wall time of the planar buckling sweep (configs/sweep-buckling.yaml, natural + branch
    switching, 39 accepted steps) with solve.stability on and off, interleaved, median of --reps;
 3. the same for the 3D pitchfork sweep (configs/sweep-pitchfork-3d.yaml, 20 steps, no
-   switching), where the index also subdivides the steps (sweep/crossings.py).
+   switching), where the index also subdivides the steps (continuation/crossings.py).
 The load average is printed with the results: on a shared machine only the ratios mean much.
 """
 from __future__ import annotations

@@ -87,7 +87,7 @@ STEP_PARTS = {  # where a sweep step's time goes: cumulative cProfile time of th
     "balance check (balance.physical_check)": "balance.py:physical_check",
     "stability index (Problem.assess_stability)": "problem.py:Problem.assess_stability",
     "re-validation (Problem.check_values)": "problem.py:Problem.check_values",
-    "determinant test (sweep/natural.det_test)": "sweep/natural.py:det_test",
+    "determinant test (continuation/natural.det_test)": "continuation/natural.py:det_test",
 }
 
 

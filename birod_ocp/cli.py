@@ -16,6 +16,7 @@ from .cli_common import default_scene_text, load_args_scenes as _load, report_wr
 from .post.outdir import OutDirError, check_out_dir
 from .post.rundir import RunDir
 from .post.safewrite import WriteFailed, writing
+from .strategy import branch_guess, list_branches, solve_as_asked
 
 __all__ = ["main", "default_scene_text"]
 
@@ -108,7 +109,7 @@ def _solve_one(args, sc, prob, target, run):
             return None
         code = max(code, code_b)
     else:
-        res = _solve_with_guess(prob, sc, descend=getattr(args, "descend", False))
+        res = solve_as_asked(prob, descend=getattr(args, "descend", False))  # solve.guess, target, descend
     written += write_outputs(prob, res, target, samples=o["samples"], plots=plots, formats=fmt,
                              plot_options=popts, eigenmodes=True, protect=run.protect)
     nlp = res.nlp
@@ -145,24 +146,6 @@ def _safe_dir_name(name: str) -> bool:
     return bool(re.fullmatch(r"[A-Za-z0-9._-]{1,100}", name)) and name not in (".", "..")
 
 
-def _solve_with_guess(prob, sc, descend: bool = False):
-    """The scene's solve settings, from solve.guess (a guess.npz, post/guessfile.py) if given;
-    descend (--descend) or solve.descend: an unstable result is left for a stable neighbour."""
-    from .post.guessfile import read_guess
-    from .stability.descend import descend_result
-
-    guess = read_guess(sc, prob)
-    opts = sc.data["solve"]
-    if guess is None:
-        res = prob.solve_scene_settings()  # applies solve.descend itself
-        return descend_result(prob, res) if descend and not opts.get("descend") else res
-    if opts.get("target_error") is not None:
-        res = prob.solve_to_target(opts["target_error"], guess=guess, max_intervals=opts.get("max_intervals", 4096))
-    else:
-        res = prob.solve(guess=guess, estimate=opts.get("estimate", "halving"))
-    return descend_result(prob, res) if descend or opts.get("descend") else res
-
-
 def _solve_branches(prob, sc, target, plots, samples=201, formats=("npz",), plot_options=None, protect=()):
     """solve.branches: all — enumerate every unloaded branch of a homogeneous birod (Sec. 7),
     print the table, write branches.csv (+ branches.png) and every branch into
@@ -173,9 +156,7 @@ def _solve_branches(prob, sc, target, plots, samples=201, formats=("npz",), plot
 
     bar = Progress(None, f"{sc.name}: branches", unit="branch")
     try:
-        # what the enumeration does not cover was refused when the problem was built (spec.built_checks)
-        shape = prob.spec.branches.classify(prob.model)
-        branches = prob.spec.branches.enumerate(prob, progress=lambda b: bar.update(f"{b.row()['branch']} {b.status}"))
+        shape, branches = list_branches(prob, progress=lambda b: bar.update(f"{b.row()['branch']} {b.status}"))
     finally:
         bar.close()
     ok = [b for b in branches if b.result is not None and b.result.success]
@@ -298,26 +279,18 @@ def _print_orders(meta: dict) -> None:
 
 
 def _branch_guess(prob, sc, k):
-    """The trajectory of the k-oscillating unloaded branch (k = 0: the lowest-energy helix / planar
-    state) of a homogeneous spatial birod, as a guess for every point of an accuracy study."""
-    import numpy as np
-
-    from .accuracy.estimate import trajectory_guess
-
+    """The k-oscillating branch's trajectory as the guess of an accuracy study (strategy/branches.py);
+    None (reported) if no such branch converged."""
     if prob.spec.branches is None:
         raise sc.error("model", "spatial (--branch follows a branch of a homogeneous 3D birod, Sec. 7)", sc.model)
     try:
-        branches = prob.spec.branches.enumerate(prob)
+        return branch_guess(prob, k)
     except ValueError as exc:
         raise sc.error("solve.branches", "a homogeneous, inextensible, unloaded, free-free birod for --branch",
                        str(exc)) from None
-    ok = [b for b in branches if b.k == k and b.result is not None and b.result.success]
-    if not ok:
-        have = sorted({b.k for b in branches if b.result is not None and b.result.success})
-        print(f"birod: {sc.name}: no converged {k}-oscillating branch (converged: k = {have})", file=sys.stderr)
+    except LookupError as exc:
+        print(f"birod: {sc.name}: {exc.args[0]}", file=sys.stderr)
         return None
-    best = min(ok, key=lambda b: b.energy if np.isfinite(b.energy) else np.inf)
-    return trajectory_guess(best.result)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,5 +1,10 @@
 """Scene -> model -> transcription -> solver, built once; `Problem.solve` re-solves with new
-parameters and warm starts (sweeps and design drive this object, not the physics)."""
+parameters and warm starts (sweeps and design drive this object, not the physics).
+
+A Problem is the build, `solve(p, guess)` and its results. Without a guess it asks its cold start
+(strategy/cold.py: load continuation, the direct start, the homotopy); refinement to a target
+error, the scene's solve settings, descend and branch listing are strategies above it
+(birod_ocp.strategy), which the CLI and the Python API call."""
 from __future__ import annotations
 
 import dataclasses
@@ -14,14 +19,16 @@ from .balance import balance_probes, physical_check
 from .errors import SceneError, top_section
 from .colloc.scheme import make_scheme
 from .accuracy.estimate import halving_estimate, trajectory_guess
-from .accuracy.refine import refine_to_target
 from .colloc.solve import Solver
-from .homotopy import LOAD_CONTINUATION, solve_by_homotopy, solve_by_load_continuation
+from .expr import Expr
 from .models import registry
 from .models.base import sample_outputs
 from .models.registry import ModelNotAvailable
 from .result import SolveResult, warm_guess
 from .scene.parameters import canonical
+from .stability import assess, message as stability_message
+from .strategy.cold import ColdStart, Start
+from .strategy.settings import solve_as_asked
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -49,9 +56,11 @@ class Problem:
     """
 
     def __init__(self, scene: Scene, mesh: ArrayLike | None = None, parameters: Iterable[str] = (),
-                 local: Mapping[str, Sequence[str]] | None = None, *, family: dict | None = None) -> None:
+                 local: Mapping[str, Sequence[str]] | None = None, *, family: dict | None = None,
+                 start: type[Start] = ColdStart) -> None:
         """family: the rescaled builds shared with the problem this one is a rescaled build of
-        (_scaled_for); None for a new problem."""
+        (_scaled_for); None for a new problem. start: how a solve without a guess begins
+        (strategy/cold.py: ColdStart, or DirectStart for the model's guess alone); one per problem."""
         self.spec = registry.spec(scene.model)  # the model's plug-in declaration (models/registry.py)
         keys = [k for k in map(canonical, parameters) if k != "t" and k not in scene.parameters]
         if keys:  # key paths a driver varies: NLP parameters of this build (scene/parameters.py)
@@ -80,6 +89,7 @@ class Problem:
         self.scales = self.model.scales_at(self.model.parameter_values)
         self._family = {} if family is None else family
         self._family[tuple(self.scales)] = self
+        self.start = start(self)
 
     @property
     def parameter_names(self) -> tuple:
@@ -131,8 +141,6 @@ class Problem:
         read t without writing it). Cached per name."""
         cache = self._section_reads
         if name not in cache:
-            from .expr import Expr
-
             def uses(v):
                 if isinstance(v, Expr):
                     return name in v.symbols
@@ -153,8 +161,9 @@ class Problem:
         """Solve at parameters `p` (dict; default the scene's) from `guess` (a previous result:
         warm start). estimate='halving' replaces the cheap defect-based error_estimate by the
         halved-mesh (Richardson) estimate of the mesh-point error (one extra solve on 2N intervals,
-        whose NLP is built once and cached). A failed cold solve (no guess) is retried by
-        homotopy from an easier scene unless solve.homotopy is off (birod_ocp.homotopy). keep_factor:
+        whose NLP is built once and cached). Without a guess the problem's cold start solves
+        (strategy/cold.py: load continuation under large loads, a failed direct start retried by
+        homotopy unless solve.homotopy is off). keep_factor:
         a warm Newton solve keeps its Jacobian's LU at the answer (Solver.solve; sweeps' det test)."""
         self.check_values(p)
         target = self._scaled_for(self.parameters(p)) if rescale else self  # far from its scales: a build at p
@@ -164,7 +173,7 @@ class Problem:
         """solve() on this build (its scales suit p); keep_factor: Newton keeps the converged
         point's factorisation (a sweep's determinant test reuses it)."""
         res = (self.solver.solve(self.parameters(p), guess, keep_factor=keep_factor) if guess is not None
-               else self._cold_start(p))
+               else self.start.solve(p))
         res = res.replace(error_estimate_method="defect")
         if estimate == "halving" and res.success:
             est, _, self._fine = halving_estimate(self.solver, res, self._fine)
@@ -193,7 +202,7 @@ class Problem:
                 scene = self.scene.with_values(vals)
             ps = self.problem_spec
             self._family[key] = Problem(scene, mesh=self._mesh_arg, parameters=ps.parameters,
-                                        local=dict(ps.local), family=self._family)
+                                        local=dict(ps.local), family=self._family, start=type(self.start))
             log.info("parameters far from the NLP's scales: rebuilt at %s", snapped)
         return self._family[key]
 
@@ -213,57 +222,14 @@ class Problem:
         x = tr.pack(*src.solver.tr.unpack(np.asarray(raw["x"], float)))
         return warm_guess({"x": x, "lam_x": np.zeros(tr.nv), "lam_g": np.zeros(tr.ng)})
 
-    def _cold_start(self, p: Mapping[str, float] | None) -> SolveResult:
-        """A solve without a user guess: load continuation under large loads (so the answer is the
-        equilibrium reached by loading), else a direct start from the model's guess, retried by
-        homotopy if it fails -- unless solve.homotopy is off (birod_ocp.homotopy)."""
-        auto = self.scene.data["solve"]["homotopy"]["mode"] == "auto"
-        vals = dict(zip(self.bvp.p_names, self.parameters(p)))
-        load = self.model.load_number(t=vals.get("t"), values=vals) if auto else 0.0
-        res, record = None, None
-        if load > LOAD_CONTINUATION:  # large loads: load it quasi-statically
-            res, record = solve_by_load_continuation(self, p, load)
-        if res is None:
-            res = self.solver.solve(self.parameters(p), self.model.guess(vals))  # the guess at p
-            if record is not None:
-                res = res.replace(homotopy=record, message=res.message + (
-                    f" ({record['reason']}: this direct start may have found another equilibrium "
-                    "than the one reached by loading; raise solve.homotopy.max_steps or sweep the load.)"))
-            elif auto and not res.success and res.status != "invalid_guess":
-                res = solve_by_homotopy(self, p, res)
-        return res
-
-    def solve_to_target(self, target: float, p: Mapping[str, float] | None = None,
-                        guess: SolveResult | Guess | None = None, max_intervals: int = 4096) -> SolveResult:
-        """Refine the mesh until the halved-mesh error estimate is <= target (solve.target_error);
-        the refined solver replaces this problem's solver. Non-success 'target_not_reached' when
-        the interval limit stops the refinement."""
-        homotopy = None
-        if guess is None:  # the same cold start as solve(): load continuation / homotopy first
-            start = self._cold_start(p)
-            homotopy = start.homotopy
-            guess = trajectory_guess(start) if start.success else \
-                self.model.guess(dict(zip(self.bvp.p_names, self.parameters(p))))
-        res, self.solver, ref = refine_to_target(self.solver, guess, self.parameters(p), target,
-                                                 max_intervals=max_intervals)
-        self._fine = None  # the cached halving solver belonged to the old mesh
-        res = res.replace(homotopy=res.homotopy or homotopy, error_estimate_method="halving",
-                          refinement=ref.to_dict())
-        return self._finish(res)
+    def adopt(self, solver: Solver) -> None:
+        """Solve from now on with `solver` (the same NLP on a refined mesh: strategy/refine.py);
+        the halving estimate's solver belonged to the old mesh."""
+        self.solver, self._fine = solver, None
 
     def solve_scene_settings(self) -> SolveResult:
-        """Solve as the scene's solve block asks (target_error -> refinement; estimate method;
-        descend -> an unstable result is left for a stable neighbour)."""
-        opts = self.scene.data["solve"]
-        if opts.get("target_error") is not None:
-            res = self.solve_to_target(opts["target_error"], max_intervals=opts.get("max_intervals", 4096))
-        else:
-            res = self.solve(estimate=opts.get("estimate", "halving"))
-        if opts.get("descend"):  # an unstable result -> a stable neighbour (stability/descend.py)
-            from .stability.descend import descend_result
-
-            res = descend_result(self, res)
-        return res
+        """Solve as the scene's solve block asks (strategy/settings.py solve_as_asked)."""
+        return solve_as_asked(self)
 
     def finish(self, res: SolveResult) -> SolveResult:
         """Attach model, effects, parameter values and the model's summary to a result of this
@@ -293,17 +259,15 @@ class Problem:
         """`res` with the stability block (birod_ocp.stability) of a successful result of this
         problem's solver (a new result: results are frozen); an unstable equilibrium keeps success
         but says so in its message."""
-        from . import stability
-
         if res.raw is None or np.size(res.raw["x"]) != self.solver.tr.nv:
             return res
-        st = stability.assess(self.solver, res, nonconservative=getattr(self.model, "nonconservative", ()),
+        st = assess(self.solver, res, nonconservative=getattr(self.model, "nonconservative", ()),
                               keep_modes=keep_modes)
         summary = dict(res.summary)
         if st.get("index") is not None:  # compact, so sweep tables get an index column
             lam = st["lowest_eigenvalues"]
             summary["stability"] = {"index": st["index"], "lowest_eigenvalue": lam[0] if lam else float("nan")}
-        return res.replace(stability=st, message=res.message + stability.message(st), summary=summary)
+        return res.replace(stability=st, message=res.message + stability_message(st), summary=summary)
 
     def samples(self, res: SolveResult, m: int) -> dict:
         """Arc-length samples of every state and output (for solution.npz)."""
@@ -332,6 +296,6 @@ class ProblemSpec:
 
 
 def solve_scene(scene: Scene) -> tuple[Problem, SolveResult]:
-    """Build the scene's Problem and solve it at the scene's values (the model's guess)."""
+    """Build the scene's Problem and solve it as its solve block asks (strategy/settings.py)."""
     prob = Problem(scene)
-    return prob, prob.solve()
+    return prob, solve_as_asked(prob)

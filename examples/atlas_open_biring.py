@@ -26,7 +26,7 @@ from birod_ocp import Problem, load_scenes
 from birod_ocp.atlas import atlas
 from birod_ocp.atlas.plot import plot_atlas
 from birod_ocp.roots import bracketed_root
-from birod_ocp.sweep.path import warm_guess
+from birod_ocp.result import warm_guess
 
 ROOT = Path(__file__).resolve().parents[1]
 Q = "reference_curvature_uhat2.mean"

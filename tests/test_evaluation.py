@@ -19,10 +19,10 @@ from birod_ocp import Problem, load_scenes
 from birod_ocp.balance import balance_points
 from birod_ocp.colloc.evaluation import defect_points
 from birod_ocp.models.base import sample_outputs
-from birod_ocp.sweep.linalg import Factor
-from birod_ocp.sweep.natural import det_test
-from birod_ocp.sweep.path import ParameterPath
-from birod_ocp.sweep.guard import signed_sigma
+from birod_ocp.continuation.linalg import Factor
+from birod_ocp.continuation.natural import det_test
+from birod_ocp.continuation.path import ParameterPath
+from birod_ocp.continuation.guard import signed_sigma
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 SAMPLE_RTOL = 1e-12   # see the module docstring: a few ulps, summation order only

@@ -1,5 +1,5 @@
 """Homotopy done by the tool itself (issue 6, item 4): a cold solve that fails is retried by
-continuation from an easier scene (birod_ocp.homotopy), and the answer is checked independently."""
+continuation from an easier scene (birod_ocp.strategy.homotopy), and the answer is checked independently."""
 import json
 
 import numpy as np
@@ -9,7 +9,7 @@ from scipy.integrate import solve_bvp
 from birod_ocp.cli import main
 from birod_ocp.colloc.transcription import Transcription
 from birod_ocp.expr import Expr
-from birod_ocp.homotopy import LAMBDA, homotopy_scene
+from birod_ocp.strategy.homotopy import LAMBDA, homotopy_scene
 from birod_ocp.problem import Problem
 from birod_ocp.scene import SceneError, load_scene_text
 
@@ -78,7 +78,7 @@ def test_homotopy_driver_small_load_limit_is_PL3_over_3K():
     """The driver alone, handed a failed direct result (from a max_iter = 1 IPOPT copy, where the
     homotopy cannot help either), continues contrast 1e6 and a small tip load to the real
     problem: the tip deflection is P L^3 / (3 K) with K of (5.26)."""
-    from birod_ocp.homotopy import solve_by_homotopy
+    from birod_ocp.strategy.homotopy import solve_by_homotopy
 
     P = 1e-3  # P L^2 / K = 1e-6: linear theory's relative error ~ (P L^2/K)^2 = 1e-12
     prob = Problem(cantilever(1e6, P))
@@ -174,7 +174,7 @@ def test_large_loads_follow_the_loading_path_not_another_equilibrium(P_units):
     the default loads the birod quasi-statically and lands on the elastica reached by loading
     (scipy solve_bvp with its own load continuation): tip to 1e-7 (collocation at 40 x 4 and
     scipy's tol 1e-10 are both far below; a different equilibrium is off by O(0.1..1))."""
-    from birod_ocp.homotopy import LOAD_CONTINUATION
+    from birod_ocp.strategy.homotopy import LOAD_CONTINUATION
 
     contrast = 2.0
     km, Km = 1.0, 1e-3

@@ -363,7 +363,7 @@ class _Path:
 def _cursor():
     import numpy as np
 
-    from birod_ocp.sweep.control import Cursor
+    from birod_ocp.continuation.control import Cursor
 
     raw = {"x": np.array([1.0]), "lam_x": np.zeros(1), "lam_g": np.zeros(1)}
     # last accepted step 0 -> 1: its secant slope (1) is half the true slope at 1 (2)
@@ -376,8 +376,8 @@ def test_rejected_step_discards_the_large_steps_secant():
     path 'failed even at the minimum step'. With x = lam^2 from lam = 1 (secant slope 1, true 2)
     the step to 2 is rejected (the corrector moved 2x the predicted step), and the retry without
     the secant is accepted at a smaller step, exactly on the path."""
-    from birod_ocp.sweep.control import StepControl
-    from birod_ocp.sweep.natural import natural_step
+    from birod_ocp.continuation.control import StepControl
+    from birod_ocp.continuation.natural import natural_step
 
     ctl = StepControl(first=1.0, max_step=1.0, min_step=1e-3, span=2.0, guard_min=0.0)
     out = natural_step(_Path(), _cursor(), ctl, [3.0], 1.0, detect=False, tangent_ok=False)
@@ -391,8 +391,8 @@ def test_rejected_step_discards_the_large_steps_secant():
 
 def test_fold_is_claimed_only_with_evidence():
     """Was: every failure at the minimum step said 'Near a fold ... try method arclength'."""
-    from birod_ocp.sweep.control import StepControl
-    from birod_ocp.sweep.natural import natural_step
+    from birod_ocp.continuation.control import StepControl
+    from birod_ocp.continuation.natural import natural_step
 
     ctl = StepControl(first=1.0, max_step=1.0, min_step=0.1, span=2.0, guard_min=0.0)
     regular = natural_step(_Path(fail=True), _cursor(), ctl, [3.0], 1.0, detect=False, tangent_ok=True).failure

@@ -51,7 +51,7 @@ def test_smallest_singular_values_against_a_dense_svd(monkeypatch, sparse):
     gap sigma_1 / sigma_3 <= 0.1 converge like 0.1^8: rel 1e-6 is loose."""
     import scipy.sparse as sp
 
-    from birod_ocp.sweep import linalg
+    from birod_ocp.continuation import linalg
 
     if not sparse:
         monkeypatch.setattr(linalg, "_sp", None)
@@ -70,8 +70,8 @@ def test_smallest_singular_values_against_a_dense_svd(monkeypatch, sparse):
 def test_guard_flags_a_pair_of_crossings_inside_one_step():
     """J(lam) = Q diag(lam - a, lam - b, 1, 2, ...) R: det J keeps its sign over a step holding
     both a and b; the signed smallest singular value (guard.py) sees the pair coming."""
-    from birod_ocp.sweep.guard import near_miss, secant_slope, signed_sigma
-    from birod_ocp.sweep.linalg import Factor
+    from birod_ocp.continuation.guard import near_miss, secant_slope, signed_sigma
+    from birod_ocp.continuation.linalg import Factor
 
     rng = np.random.default_rng(4)
     Q, R = (np.linalg.qr(rng.standard_normal((12, 12)))[0] for _ in range(2))

@@ -1,5 +1,5 @@
 """Issue 13, item 4: every branch point found in sweeps, from the change of the stability index
-between accepted steps (birod_ocp/sweep/crossings.py).
+between accepted steps (birod_ocp/continuation/crossings.py).
 
 Reference (independent of the collocation, the Hessian, det G_V and the sweep): the straight state
 theta = 0 of the homogeneous inextensible 3D birod of configs/sweep-pitchfork-3d.yaml (identical
@@ -31,9 +31,9 @@ from scipy.optimize import brentq
 
 from birod_ocp.scene import load_scenes
 from birod_ocp.sweep import run_sweep
-from birod_ocp.sweep.control import Cursor, StepControl
-from birod_ocp.sweep.crossings import DEGENERATE_RTOL, crossing_check, degenerate
-from birod_ocp.sweep.natural import natural_step
+from birod_ocp.continuation.control import Cursor, StepControl
+from birod_ocp.continuation.crossings import DEGENERATE_RTOL, crossing_check, degenerate
+from birod_ocp.continuation.natural import natural_step
 
 ROOT = Path(__file__).resolve().parents[1]
 BP_ABS = 1e-6

@@ -17,6 +17,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from ..models.registry import ModelNotAvailable
 from ..post.outdir import check_out_dir
 from ..post.rundir import RunDir
 from ..post.safewrite import writing
@@ -141,7 +142,6 @@ def cmd_atlas(args) -> int:
 
 
 def _run(args, scene, spec, params, rebuild, out, run) -> int:
-    from ..problem import ModelNotAvailable
     from .checkpoint import CheckpointMismatch
     from .driver import Atlas
     from .engines import SchedulerUnavailable

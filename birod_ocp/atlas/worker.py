@@ -23,6 +23,9 @@ import threading
 import time
 from dataclasses import dataclass
 
+from ..colloc.transcription import Transcription
+from ..problem import Problem
+from ..result import warm_guess
 from ..scene.parameters import TIME, is_time
 
 __all__ = ["Job", "Task", "run_task", "run_chain", "Delay", "PointTimeout", "worker_name"]
@@ -85,9 +88,6 @@ def worker_name() -> str:
 
 def _problem(job: Job, group: tuple):
     """The worker's Problem for this atlas and NLP signature, built on first use."""
-    from ..colloc.transcription import Transcription
-    from ..problem import Problem
-
     key = (job.digest, group)
     if key in _CACHE:
         _CACHE[key] = _CACHE.pop(key)  # most recently used last
@@ -207,8 +207,6 @@ def _row(values, r, dt):
 
 
 def _solve(prob, job, values, guess):
-    from ..sweep.path import warm_guess
-
     p = {k: v for k, v in values.items() if k in job.param_keys}
     if TIME not in prob.parameter_names:  # physics that does not depend on the growth time
         p = {k: v for k, v in p.items() if not is_time(k)}

@@ -18,13 +18,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 import yaml
 
+from ..problem import Problem
+from ..scene.loader import build_scene
 from ..scene.parameters import TIME, document_path, parse_keypath, set_value
 from .nlp import DesignNLP, DesignRun
 from .profiles import rewrite_document
 from .spec import DesignSpec, parse_design
 
 if TYPE_CHECKING:
-    from ..problem import Problem
     from ..scene.loader import Scene
 
 __all__ = ["design", "DesignResult", "DesignRun", "parse_design"]
@@ -99,9 +100,6 @@ def _distinct(runs) -> list:
 def design(scene: Scene, *, starts: int | None = None, seed: int | None = None, hessian: str | None = None,
            progress: Callable[[int, DesignRun], object] | None = None) -> DesignResult:
     """Run the scene's design (see the module doc); `progress(k, run)` after each start."""
-    from ..problem import Problem
-    from ..scene.loader import build_scene
-
     t0 = time.perf_counter()
     spec = parse_design(scene, {"starts": starts, "seed": seed, "hessian": hessian})
     doc, _ = rewrite_document(scene.raw, spec.variables)             # designed.yaml's form

@@ -319,7 +319,7 @@ class DesignNLP:
         v* (cold_build) gives the same equilibrium (physical unknowns to REPRODUCE of their scales)
         and, evaluated in the design NLP, the same terms and constraint values. Without cold_build,
         a forward solve of this NLP at v* from a perturbed start."""
-        from ..sweep.path import warm_guess
+        from ..result import warm_guess
 
         tr = self.tr
         if self.cold_build is not None:

@@ -114,7 +114,7 @@ square equilibrium systems, IPOPT if it fails; design problems always IPOPT); ``
 IPOPT options, scalar values ({});
 ``homotopy`` auto | off | {mode: auto | off, max_steps: int >= 1 (24), min_step: number in
 (0, 1) (1/64)} (auto): a failed cold solve is retried by continuation from an easier scene
-(plus-rod moduli geometric from the minus rod's, then loads 0 -> 1; birod_ocp.homotopy).
+(plus-rod moduli geometric from the minus rod's, then loads 0 -> 1; birod_ocp.strategy.homotopy).
 ``guess`` path of a guess.npz to start from, relative to the scene file (none;
 birod_ocp.post.guessfile).
 ``stability`` on | off (on): the index of the equilibrium (number of unstable directions of the

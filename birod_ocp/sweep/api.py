@@ -15,13 +15,13 @@ import os
 from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, Any
 
+from ..problem import Problem
 from .driver import Sweep
 from .records import Step, SweepResult
 from ..scene.parameters import get_value, is_time
 from .spec import parse_spec
 
 if TYPE_CHECKING:
-    from ..problem import Problem
     from ..scene.loader import Scene
 
 __all__ = ["sweep", "run_sweep"]
@@ -35,8 +35,6 @@ def sweep(target: Scene | Problem, *, callback: Callable[[Step], object] | None 
     """An iterable of `Step` records (see module doc). keys: over, start, stop, steps, milestones,
     method, quantity, max_step, min_step, switch_branches, frames (override the scene's sweep block).
     control: dict of StepControl fields (grow_iter, max_change, min_cos, locate_tol, guard_min, ...)."""
-    from ..problem import Problem
-
     problem = target if isinstance(target, Problem) else None
     scene: Scene = target.scene if isinstance(target, Problem) else target
     named = {{"start": "from", "stop": "to"}.get(k, k): v for k, v in keys.items() if v is not None}

@@ -12,6 +12,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from ..models.registry import ModelNotAvailable
 from ..post.outdir import check_out_dir
 from ..post.rundir import RunDir
 from ..post.safewrite import plain_name, writing
@@ -100,7 +101,6 @@ def _frames(s, args, out: Path, scene):
 
 def _cmd_sweep(args) -> int:
     from ..errors import SceneError
-    from ..problem import ModelNotAvailable
     from ..scene import load_scenes
     from .api import sweep
 

@@ -15,18 +15,22 @@ import time
 
 import numpy as np
 
+import difflib
+
 from ..colloc.transcription import Transcription
+from ..continuation import registry as steppers
+from ..continuation.control import Accepted, BranchStart, Cursor, StepControl
+from ..continuation.crossings import stability_of
+from ..continuation.path import ParameterPath, ScenePath
+from ..continuation.pseudo import switch_branch
+from ..continuation.stepper import Walk
 from ..errors import describe, top_section
-from ..scene.parameters import SETTINGS, TIME, canonical, get_value, is_nlp_parameter
-from .arclength import ArclengthSystem
 from ..post.safewrite import writing
+from ..problem import Problem
+from ..scene.parameters import SETTINGS, TIME, canonical, get_value, is_nlp_parameter
 from .checkpoint import Store
-from .control import BranchStart, Cursor, StepControl
-from .crossings import stability_of
 from .frames import frames_dir, shaped_models, write_frame
-from .natural import det_test, natural_step
-from .path import ParameterPath, ScenePath
-from .pseudo import arclength_step, initial_tangent, switch_branch
+from .plot import plot_bifurcation
 from .records import Step, SweepResult, columns, flatten
 from .spec import digest
 
@@ -41,8 +45,6 @@ DOMAIN_EDGE = 1e-6
 class Sweep:
     def __init__(self, scene, problem, spec, fail, *, callback, checkpoint, resume, detect, samples, max_steps,
                  control):
-        from ..problem import Problem
-
         self.scene, self.spec, self.fail = scene, spec, fail
         self.callback, self.checkpoint, self.resume, self.max_steps = callback, checkpoint, resume, max_steps
         self._built0 = Transcription.built
@@ -60,13 +62,14 @@ class Sweep:
         elif as_parameter and name != TIME and name not in problem.parameter_names:
             ps = problem.problem_spec
             problem = Problem(problem.scene, mesh=ps.mesh, parameters=ps.parameters + (name,), local=dict(ps.local))
+        stepper = steppers.stepper(spec.method)
         if name in problem.parameter_names:
             for lam in (spec.start, spec.stop):
                 problem.check_values({name: lam})  # raises a located SceneError if invalid
             self.path = ParameterPath(problem, name, over)
         else:
-            if spec.method == "arclength":
-                fail("method", "natural (arclength needs an NLP parameter such as growth.time; "
+            if stepper.needs_parameter:
+                fail("method", f"natural ({spec.method} needs an NLP parameter such as growth.time; "
                      f"'{over}' is a scene value, rebuilt per step)", repr(spec.method))
             v = get_value(scene.raw, over)
             if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float, str))):
@@ -77,18 +80,16 @@ class Sweep:
             self.path = ScenePath(scene, over, Problem)
             problem = self.path.problem_at(spec.start)
         square = problem.solver.tr.is_square
-        if spec.method == "arclength" and not square:
-            fail("method", "natural (arclength needs a square equilibrium system)", repr(spec.method))
+        if stepper.needs_square and not square:
+            fail("method", f"natural ({spec.method} needs a square equilibrium system)", repr(spec.method))
         self.detect = bool(detect) and square
         self.tangent_ok = square and not self.path.rebuilds
         self.samples = int(samples or scene.data["outputs"]["samples"])
         span = spec.span
-        self.ctl = StepControl(first=spec.first_step(), max_step=spec.max_step or max(spec.first_step(), span / 10),
-                               min_step=min(spec.min_step or 1e-6 * span, 0.5 * spec.first_step()), span=span,
-                               **control)
-        self.actl = self.ctl.scaled()
-        self.targets = spec.targets()
-        self.ends = (min(spec.start, spec.stop), max(spec.start, spec.stop))
+        ctl = StepControl(first=spec.first_step(), max_step=spec.max_step or max(spec.first_step(), span / 10),
+                          min_step=min(spec.min_step or 1e-6 * span, 0.5 * spec.first_step()), span=span, **control)
+        self.walk = Walk(self.path, ctl, tuple(spec.targets()), spec.direction, self.detect, self.tangent_ok,
+                         spec.start, (min(spec.start, spec.stop), max(spec.start, spec.stop)))
         self.digest = digest(scene, spec, self.samples)
         self.frames = None
         if spec.frames is not None:
@@ -96,16 +97,12 @@ class Sweep:
                 fail("frames", f"a {' or '.join(shaped_models())} scene (a shape to draw)", f"model {scene.model!r}")
             self.frames = frames_dir(spec.frames, checkpoint)
         self.frame_paths = []  # the frames this run drew
-        self._system = None
+        self._fresh = False  # a checkpoint directory's old files are cleared at the first write
+        self._margins0 = None  # the domain margins at the start (_domain_note)
         self.status, self.message, self.steps, self.events = "not_run", "", [], []
         self.wall_s = 0.0
 
     # -- pieces -----------------------------------------------------------------------------------
-    def system(self) -> ArclengthSystem:
-        if self._system is None:
-            self._system = ArclengthSystem(self.path, self.spec.start, self.spec.span)
-        return self._system
-
     @property
     def result(self) -> SweepResult:
         return SweepResult(self.status, self.message, self.steps, self.events, self.spec, self.checkpoint,
@@ -123,16 +120,16 @@ class Sweep:
             m, a = bs.to_state(f"queue{j}.")
             queue.append(m)
             arrays.update(a)
+        weighted = self.walk.has_system
         return {"next_index": len(self.steps), "next_branch": self.next_branch, "cursor": meta, "queue": queue,
-                "weighted": self._system is not None}, {**arrays, **({"arc_weight": self._system.wv}
-                                                                   if self._system is not None else {})}
+                "weighted": weighted}, {**arrays, **({"arc_weight": self.walk.system.wv} if weighted else {})}
 
     def _restore(self, state, arrays):
         self.cursor = Cursor.from_state(state["cursor"], arrays, "cursor.")
         self.queue = [BranchStart.from_state(q, arrays, f"queue{j}.") for j, q in enumerate(state["queue"])]
         self.next_branch = state["next_branch"]
         if state.get("weighted"):
-            self.system().wv = np.array(arrays["arc_weight"])
+            self.walk.system.restore_weights(arrays["arc_weight"])
 
     def _emit(self, accepted, events):
         """Number, persist (one atomic chunk), report and yield the accepted points of one step."""
@@ -154,7 +151,7 @@ class Sweep:
                      st.parameter, st.iterations, "".join(f", {e['type']}" for e in st.events))
         self.steps += new
         if self.store is not None and new:
-            if getattr(self, "_fresh", False):
+            if self._fresh:
                 self.store.clear()
                 self._fresh = False
             state, arrays = self._state()
@@ -179,7 +176,7 @@ class Sweep:
         if self.path.rebuilds:
             log.warning("branch switching needs an NLP parameter; %s is rebuilt per step", self.spec.over)
             return
-        sys = self.system()
+        sys = self.walk.system
         for bp in out.branch_points[:room]:
             tau = bp.get("tau_old")
             if tau is None:
@@ -232,7 +229,7 @@ class Sweep:
                     self.status, self.message = "success", f"reached {self.spec.over} = {self.spec.stop:g}"
                     break
                 start = self.queue.pop(0)
-                out = switch_branch(self.system(), start, self.actl, self.ends)
+                out = switch_branch(self.walk.system, start, self.walk.arc_control, self.walk.ends)
                 if out is None:
                     self.events.append({"type": "branch_switch_failed", "parameter": start.lam, "branch": start.branch})
                     continue
@@ -261,7 +258,7 @@ class Sweep:
 
     def _domain_note(self, lam) -> str:
         """'' or where the path reaches the edge of the scene's domain (DOMAIN_EDGE)."""
-        if not hasattr(self, "_margins0"):
+        if self._margins0 is None:
             self._margins0 = self._margins(self.spec.start)
         now = self._margins(lam)
         for key, m0 in self._margins0.items():
@@ -273,15 +270,10 @@ class Sweep:
         return ""
 
     def _step(self):
-        if self.cursor.method == "natural":
-            return natural_step(self.path, self.cursor, self.ctl, self.targets, self.spec.direction, self.detect,
-                                self.tangent_ok)
-        return arclength_step(self.system(), self.cursor, self.actl, self.ends, self.targets, self.detect)
+        return steppers.stepper(self.cursor.method).step(self.walk, self.cursor)
 
     def _start(self):
         """Step 0: a cold solve at `from`; False if it failed."""
-        from .control import Accepted
-
         spec = self.spec
         res, prob = self.path.solve(spec.start, None)
         self.queue, self.next_branch = [], 1
@@ -292,22 +284,13 @@ class Sweep:
             return False
         q = spec.quantity
         if q not in (None, "solution_norm") and q not in flatten(res.summary):
-            import difflib
-
             keys = sorted(flatten(res.summary)) + ["solution_norm"]
             close = difflib.get_close_matches(q, keys, n=1)
             self.fail("quantity", "a summary key (" + ", ".join(keys) + ")", repr(q),
                       f"did you mean {close[0]!r}?" if close else None)
-        x = res.raw["x"]
-        if spec.method == "arclength" or (spec.switch_branches and self.tangent_ok):
-            self.system().balance(x, spec.start)
-        if spec.method == "arclength":
-            tau, test, sigma = initial_tangent(self.system(), x, spec.start, spec.direction)
-            self.cursor = Cursor(0, "arclength", spec.start, res.raw, self.actl.first, tau=tau, test=test,
-                                 sigma=sigma if self.detect else None)
-        else:
-            test, sigma = det_test(self.path, x, spec.start) if self.detect else (None, None)
-            self.cursor = Cursor(0, "natural", spec.start, res.raw, self.ctl.first, test=test, sigma=sigma)
+        self.cursor = steppers.stepper(spec.method).begin(self.walk, res)
+        if spec.switch_branches and self.tangent_ok and not self.walk.has_system:
+            self.walk.system.balance(res.raw["x"], spec.start)  # the weights branch switching steps with
         if self.detect:  # the index at the start: crossings are counted from it (crossings.py)
             self.cursor.index, self.cursor.eigs = stability_of(res)
         yield from self._emit([Accepted(spec.start, res, prob)], [])
@@ -326,9 +309,7 @@ class Sweep:
             log.warning("sweep: %s: %s", self.status, self.message)
         if self.store is None:
             return
-        from .plot import plot_bifurcation
-
-        if getattr(self, "_fresh", False):
+        if self._fresh:
             self.store.clear()
         rows = [s.row() for s in self.steps]
         if rows:

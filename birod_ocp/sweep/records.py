@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -76,12 +77,15 @@ class Step:
                    max_residual=m["max_residual"], solution_norm=m["solution_norm"], summary=m["summary"],
                    events=m["events"], restored=True)
 
+    @cached_property
+    def flat_summary(self) -> dict[str, float]:
+        """flatten(summary), once: a step's summary never changes."""
+        return flatten(self.summary)
+
     def row(self) -> dict:
         r: dict[str, Any] = {"step": self.index, "branch": self.branch, "parameter": self.parameter,
                              "milestone": int(self.milestone)}
-        if getattr(self, "_flat", None) is None:  # the summary never changes: flatten it once
-            self._flat = flatten(self.summary)
-        r.update(self._flat)
+        r.update(self.flat_summary)
         r.update(solution_norm=self.solution_norm, iterations=self.iterations, max_residual=self.max_residual,
                  status=self.status, events=format_events(self.events))
         return r

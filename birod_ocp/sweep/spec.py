@@ -25,6 +25,7 @@ import json
 import math
 from dataclasses import asdict, dataclass
 
+from ..continuation import registry as steppers
 from ..errors import describe
 from ..scene.parameters import TIME_KEY
 
@@ -32,7 +33,6 @@ __all__ = ["SweepSpec", "KEYS", "parse_spec", "as_number"]
 
 KEYS = ("over", "from", "to", "steps", "milestones", "method", "quantity", "max_step", "min_step",
         "switch_branches", "frames")
-METHODS = ("natural", "arclength")
 
 
 @dataclass(frozen=True)
@@ -150,8 +150,8 @@ def parse_spec(block: dict, fail, default_start=None) -> SweepSpec:
             fail(f"milestones[{i}]", f"a number in [{lo:g}, {hi:g}] (between 'from' and 'to')", describe(v))
         ms.append(x)
     method = block.get("method", "natural")
-    if method not in METHODS:
-        fail("method", "natural | arclength", describe(method))
+    if method not in steppers.names():  # the continuation steppers' registry (continuation/registry.py)
+        fail("method", " | ".join(steppers.names()), describe(method))
     quantity = block.get("quantity")
     if quantity is not None and (not isinstance(quantity, str) or not quantity.strip()):
         fail("quantity", "a summary key, dotted for nested values (e.g. reference_curvature_uhat2.mean)",

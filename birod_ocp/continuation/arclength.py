@@ -28,7 +28,7 @@ import time
 import casadi as ca
 import numpy as np
 
-from .linalg import Factor, bordered
+from .linalg import Factor, bordered, null_vector
 
 __all__ = ["ArclengthSystem"]
 
@@ -70,6 +70,10 @@ class ArclengthSystem:
     @property
     def w(self) -> np.ndarray:
         return np.r_[self.wv, 1.0]
+
+    def restore_weights(self, wv) -> None:
+        """The weights of a checkpointed sweep (its `balance` at the start), restored on resume."""
+        self.wv = np.array(wv, float)
 
     def balance(self, x, lam: float) -> np.ndarray:
         """Set the weights wv from dV/dq = -G_V^{-1} G_q at (x, lam) (see the module doc)."""
@@ -129,8 +133,6 @@ class ArclengthSystem:
     def null_direction(self, x, lam: float, tau_old) -> np.ndarray:
         """At a branch point: the unit direction (phi, 0) of the null vector of G_V, made
         W-orthogonal to the old branch's tangent (the new branch's initial direction)."""
-        from .linalg import null_vector
-
         GV, _ = self.path.jacobians(x, lam)
         phi = np.r_[null_vector(Factor(GV)), 0.0]
         d = phi - self.inner(phi, tau_old) * tau_old

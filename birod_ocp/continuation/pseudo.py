@@ -25,9 +25,9 @@ from .control import Accepted, Cursor, Outcome, corrector_ratio
 from .crossings import crossing_check, crossing_eigenvalue, degenerate, stability_of
 from .guard import near_miss, secant_slope, signed_sigma
 from .locate import illinois
-from .path import warm_guess
+from ..result import warm_guess
 
-__all__ = ["initial_tangent", "arclength_step", "switch_branch"]
+__all__ = ["initial_tangent", "arclength_step", "switch_branch", "ArclengthStepper", "STEPPER"]
 log = logging.getLogger(__name__)
 
 
@@ -204,3 +204,25 @@ def switch_branch(sys, start, ctl, ends: tuple):
                  index=idx, eigs=eigs)
     cur.done = not ends[0] <= lam <= ends[1]
     return Outcome(cur, [] if cur.done else [Accepted(lam, res, sys.path.problem)])
+
+
+class ArclengthStepper:
+    """Pseudo-arclength continuation (this module): passes folds; needs lam to be an NLP parameter
+    of one built NLP and the square equilibrium system. The Stepper of continuation/stepper.py."""
+
+    name = "arclength"
+    needs_parameter = True
+    needs_square = True
+
+    def begin(self, walk, res) -> Cursor:
+        sys, x = walk.system, res.raw["x"]
+        sys.balance(x, walk.start)  # the arclength weights from the first tangent (arclength.py)
+        tau, test, sigma = initial_tangent(sys, x, walk.start, walk.direction)
+        return Cursor(0, self.name, walk.start, res.raw, walk.arc_control.first, tau=tau, test=test,
+                      sigma=sigma if walk.detect else None)
+
+    def step(self, walk, cur: Cursor) -> Outcome:
+        return arclength_step(walk.system, cur, walk.arc_control, walk.ends, list(walk.targets), walk.detect)
+
+
+STEPPER = ArclengthStepper()

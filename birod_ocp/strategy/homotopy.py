@@ -15,7 +15,7 @@ where lam_k = ``homotopy.stiffness`` and lam_f = ``homotopy.loads`` are NLP para
 value 1, where the equations are exactly the scene's). Positions, angles, growth and intrinsic
 curvature are never changed. That NLP is built once; the path lam_k: 0 -> 1 at lam_f = 0, then
 lam_f: 0 -> 1 (a phase is skipped when it has nothing to vary) is walked by the sweep's natural
-continuation step (sweep.natural.natural_step: secant predictor, a failed step halved down to
+continuation stepper (continuation/natural.py, through the Stepper interface: secant predictor, a failed step halved down to
 ``min_step``, a step that needed few iterations grown x2), each solve capped at STEP_MAX_ITER
 solver iterations, at most ``max_steps`` solves. The end point (1, 1) is re-solved by the real
 problem's own solver from there and judged by its honest success check.
@@ -30,11 +30,15 @@ import time
 
 import numpy as np
 
-from .expr import Expr, constant, parameter
-from .scene.rods import MODULI
-from .sweep.path import ParameterPath, warm_guess
+from ..continuation.control import StepControl
+from ..continuation.path import ParameterPath
+from ..continuation.registry import stepper
+from ..continuation.stepper import Walk
+from ..expr import Expr, constant, parameter
+from ..result import warm_guess
+from ..scene.rods import MODULI
 
-__all__ = ["homotopy_scene", "solve_by_homotopy", "solve_by_load_continuation", "LAMBDA"]
+__all__ = ["homotopy_scene", "homotopy_problem", "solve_by_homotopy", "solve_by_load_continuation", "LAMBDA"]
 log = logging.getLogger(__name__)
 
 LAMBDA = {"stiffness": "homotopy.stiffness", "loads": "homotopy.loads"}  # the two NLP parameters
@@ -142,9 +146,9 @@ class _LambdaPath(ParameterPath):
 class _Walk:
     """Solves along the path on the homotopy NLP, counting solves against the budget."""
 
-    def __init__(self, problem, p):
+    def __init__(self, problem, p, built: tuple):
         self.problem, self.opts = problem, problem.scene.data["solve"]["homotopy"]
-        self.hprob, self.phases = _homotopy_problem(problem)
+        self.hprob, self.phases = built
         self.values = dict(zip(problem.bvp.p_names, problem.parameters(p)))
         self.record = {"steps": 0, "succeeded": False, "phases": list(self.phases), "path": [], "iterations": 0}
 
@@ -168,18 +172,17 @@ class _Walk:
 
     def march(self, phase: str, lam: dict, prev, h_max: float = 1.0):
         """lam[phase]: 0 -> 1 from the solved `prev` by natural continuation; the raw point at 1."""
-        from .sweep.control import Cursor, StepControl
-        from .sweep.natural import natural_step
-
         held = {**self.values, **{LAMBDA[n]: v for n, v in lam.items() if n != phase and n in self.phases}}
         path = _LambdaPath(self, phase, held)
         first = min(FIRST_STEP, h_max)
         ctl = StepControl(first=first, max_step=h_max, min_step=self.opts["min_step"], span=1.0,
                           grow_iter=EASY_ITERATIONS, shrink_iter=STEP_MAX_ITER + 1, grow=2.0,
                           max_change=np.inf, guard_min=0.0)
-        cur = Cursor(0, "natural", 0.0, prev.raw, first)
+        walk = Walk(path, ctl, targets=(1.0,))  # towards lam = 1, no event detection, no tangent
+        natural = stepper("natural")
+        cur = natural.begin(walk, prev)
         while not cur.done:
-            out = natural_step(path, cur, ctl, [1.0], 1.0, False, False)  # secant predictor, no Jacobian
+            out = natural.step(walk, cur)  # secant predictor, no Jacobian
             if out.failure:
                 last = self.record["path"][-1]["status"] if self.record["path"] else "not run"
                 raise _Stop(f"the {phase} step fell below solve.homotopy.min_step = {self.opts['min_step']:g} "
@@ -189,29 +192,27 @@ class _Walk:
         return prev
 
 
-def _homotopy_problem(problem):
-    """The homotopy NLP of `problem`'s scene (built once per Problem, cached on it)."""
-    cached = getattr(problem, "_homotopy", None)
-    if cached is None:
-        scene = problem.scene
-        cap = min(STEP_MAX_ITER, scene.data["solve"]["max_iter"])
-        hscene, phases = homotopy_scene(scene.with_values({"solve.max_iter": cap}))
-        hprob = type(problem)(hscene, mesh=problem.solver.tr.mesh) if phases else None  # a Problem like it
-        cached = problem._homotopy = (hprob, phases)
-    return cached
+def homotopy_problem(problem) -> tuple:
+    """(the homotopy NLP of `problem`'s scene as a Problem like it, or None; its phases). The
+    cold start that needs it builds it once and keeps it (strategy/cold.py ColdStart.homotopy)."""
+    scene = problem.scene
+    cap = min(STEP_MAX_ITER, scene.data["solve"]["max_iter"])
+    hscene, phases = homotopy_scene(scene.with_values({"solve.max_iter": cap}))
+    return (type(problem)(hscene, mesh=problem.solver.tr.mesh) if phases else None), phases
 
 
-def solve_by_load_continuation(problem, p, load_number: float):
+def solve_by_load_continuation(problem, p, load_number: float, built: tuple | None = None):
     """A cold solve under large loads (load number > LOAD_CONTINUATION): the birod is loaded
     quasi-statically, the load growing by at most LOAD_STEP load units per step (after the
     stiffness phase, if any), so the result is the equilibrium reached by loading it from the
     unloaded state -- a direct start from the unloaded shape can converge to another equilibrium
     of the same equations (measured: a looped cantilever at F L^2/K = 28, end angle 3.65 rad
     instead of -1.54). Returns (result, record), or (None, record) if the continuation failed
-    (the caller then solves directly and attaches the record)."""
+    (the caller then solves directly and attaches the record). built: homotopy_problem(problem)
+    if the caller keeps it (else built here)."""
     budget = problem.scene.data["solve"]["homotopy"]["max_steps"]
     h = min(1.0, max(LOAD_STEP / load_number, 1.0 / max(4, budget - 8)))  # keep within the budget
-    res, rec = _run(problem, p, h_loads=h)
+    res, rec = _run(problem, p, built, h_loads=h)
     why = f"load continuation: load number {load_number:.3g} > {LOAD_CONTINUATION:g}"
     if res is None:
         rec["reason"] = f"{why}; it failed: {rec.get('reason', 'a step did not converge')}"
@@ -221,11 +222,12 @@ def solve_by_load_continuation(problem, p, load_number: float):
                     f"from the unloaded birod (load number above {LOAD_CONTINUATION:g})"), rec
 
 
-def solve_by_homotopy(problem, p, direct):
+def solve_by_homotopy(problem, p, direct, built: tuple | None = None):
     """Retry a failed cold solve `direct` of `problem` at parameters `p` (dict or None) by
     continuation; returns the real problem's result (``.homotopy`` records the path) or, if the
-    continuation fails too, `direct` with the attempt recorded and explained in its message."""
-    res, rec = _run(problem, p)
+    continuation fails too, `direct` with the attempt recorded and explained in its message.
+    built: homotopy_problem(problem) if the caller keeps it (else built here)."""
+    res, rec = _run(problem, p, built)
     if res is None:
         if not rec["phases"]:
             return direct.replace(homotopy=rec)
@@ -242,10 +244,10 @@ def _reached(res, rec, how: str):
                        message=res.message + f" Reached by homotopy, {how}.")
 
 
-def _run(problem, p, h_loads: float = 1.0):
+def _run(problem, p, built: tuple | None, h_loads: float = 1.0):
     """(result of the real problem, record), or (None, record) when the continuation failed."""
     t0 = time.perf_counter()
-    walk = _Walk(problem, p)
+    walk = _Walk(problem, p, built if built is not None else homotopy_problem(problem))
     rec = walk.record
     if not walk.phases:
         rec["reason"] = "nothing to continue: the plus rod's moduli equal the minus rod's and there are no loads"

@@ -20,7 +20,7 @@ from ..errors import SceneError
 from ..result import SolveResult, warm_guess
 from .linalg import Factor
 
-__all__ = ["ParameterPath", "ScenePath", "warm_guess"]
+__all__ = ["ParameterPath", "ScenePath"]
 log = logging.getLogger(__name__)
 
 
@@ -75,8 +75,8 @@ class ScenePath:
     rebuilds = True
 
     def __init__(self, scene, keypath: str, build):
-        """build(scene) -> a Problem (the driver's; this module does not import the problem layer,
-        which itself uses the continuation steps for its homotopy)."""
+        """build(scene) -> a Problem: the continuation kernels sit below the problem layer (its
+        cold start walks with them, strategy/homotopy.py), so the driver hands its builder in."""
         self._Problem = build
         self.scene, self.name, self.label = scene, keypath, keypath
         self._cache = {}

@@ -21,9 +21,9 @@ from .crossings import crossing_check, crossing_eigenvalue, degenerate, stabilit
 from .guard import near_miss, secant_slope, signed_sigma
 from .linalg import Factor
 from .locate import illinois
-from .path import warm_guess
+from ..result import warm_guess
 
-__all__ = ["natural_step", "det_test", "locate_natural"]
+__all__ = ["natural_step", "det_test", "locate_natural", "NaturalStepper", "STEPPER"]
 log = logging.getLogger(__name__)
 
 
@@ -256,3 +256,23 @@ def step_failure(path, cur: Cursor, lam: float, ctl, why: str, statuses, detect:
            "try a larger solve.max_iter, a finer mesh (solve.intervals) or a smaller max_step")
     return (f"{head}. The corrector failed; nothing indicates a fold (G_V is regular and the path's slope "
             f"steady at {path.label} = {cur.lam:.8g}): {fix}.")
+
+
+class NaturalStepper:
+    """Natural-parameter continuation (this module): any path, square or not; the step lands
+    on every milestone. The Stepper of continuation/stepper.py."""
+
+    name = "natural"
+    needs_parameter = False  # a scene value rebuilt per step will do
+    needs_square = False     # without G_V: no tangent predictor, no determinant test
+
+    def begin(self, walk, res) -> Cursor:
+        test, sigma = det_test(walk.path, res.raw["x"], walk.start) if walk.detect else (None, None)
+        return Cursor(0, self.name, walk.start, res.raw, walk.control.first, test=test, sigma=sigma)
+
+    def step(self, walk, cur: Cursor) -> Outcome:
+        return natural_step(walk.path, cur, walk.control, list(walk.targets), walk.direction, walk.detect,
+                            walk.tangent_ok)
+
+
+STEPPER = NaturalStepper()
