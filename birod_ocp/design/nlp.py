@@ -21,6 +21,7 @@ from __future__ import annotations
 import logging
 import time
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
@@ -177,11 +178,7 @@ class DesignNLP:
         if not fwd.success:
             raise RuntimeError(f"forward solve failed: {fwd.message}")
         x = np.concatenate([fwd.raw["x"], self.to_scaled(vals)])
-        if not hasattr(self, "_rg"):
-            X = self.nlp["x"]
-            g_eq = self.nlp["g"][: self.n_eq]
-            self._rg = ca.Function("rg", [X], [self.nlp["f"], ca.gradient(self.nlp["f"], X), ca.jacobian(g_eq, X)])
-        J, grad, G = self._rg(x)
+        J, grad, G = self._reduced_fn(x)
         grad, G = np.array(grad).ravel(), G.sparse() if hasattr(G, "sparse") else G
         G = sp.csc_matrix(G)
         nv = self.tr.nv
@@ -191,6 +188,13 @@ class DesignNLP:
         # chain rule to the design values: v = scale q (linear) or exp(q) (log)
         dq_dv = np.array([1.0 / v if kind == "log" else 1.0 / sc for v, (_, _, kind, sc) in zip(vals, self.slots)])
         return float(J), dJ_dq * dq_dv
+
+    @cached_property
+    def _reduced_fn(self) -> ca.Function:
+        """x -> (f, grad f, d g_eq / dx) of this NLP (reduced_gradient), built on first use."""
+        X = self.nlp["x"]
+        g_eq = self.nlp["g"][: self.n_eq]
+        return ca.Function("rg", [X], [self.nlp["f"], ca.gradient(self.nlp["f"], X), ca.jacobian(g_eq, X)])
 
     # -- one local optimisation ---------------------------------------------------------------
     def run(self, vals) -> DesignRun:

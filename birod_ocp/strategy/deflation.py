@@ -1,0 +1,334 @@
+"""Every equilibrium of a scene: deflated Newton on the problem's own NLP (issue 22).
+
+Farrell, Birkisson & Funke, *Deflation techniques for finding distinct solutions of nonlinear
+PDEs*, SIAM J. Sci. Comput. 37 (2015) A2026. Once roots x_1..x_m of the square equilibrium
+system g(x) = 0 are known, Newton is run on the deflated system
+
+    G(x) = M(x) g(x),    M(x) = prod_i m_i(x),    m_i(x) = ||x - x_i||^-p + sigma,
+
+whose roots are the roots of g other than x_1..x_m (M -> inf at each of them, M -> sigma^m far
+away, so G keeps g's other roots and, with sigma > 0, its behaviour far from them). The norm is
+the RMS over the scaled NLP unknowns (O(1) each, so no unknown dominates by its units), taken
+modulo the quaternion's sign (q and -q are one frame) where the model has one; the NLP's own end
+conditions fix the rigid motions and the planar rotation gauge, so nothing else is free.
+
+The Newton step of G is a rank-one update of g's (derivation, with d = -J^-1 g the undeflated
+step and u = grad M / M = sum_i grad m_i / m_i):
+    (M J + g (grad M)^T) d_G = -M g   =>   (J + g u^T) d_G = -g
+    Sherman-Morrison: d_G = d - J^-1 g (u^T d_G) ... = d / (1 - u^T d),
+so one sparse LU of g's Jacobian per iteration, as undeflated Newton, and a scalar
+tau = 1 / (1 - u^T d). grad m_i = -p ||x - x_i||^(-p-2) (x - x_i) / n for the RMS norm.
+Steps are damped by backtracking on ||G|| (the deflated residual). A converged point is then
+re-solved by the problem's own solver from there (undeflated, honest success check: result.
+classify), so a "branch" is always a result of the scene's NLP, never of the deflated system.
+
+Starts, in order (each one a budgeted deflated solve; solve.deflation.max_starts):
+  1. the problem's cold start (the model's guess, load continuation, homotopy): the first root;
+  2. the model's guess again, deflated;
+  3. for each root found, +- amplitude times each of its unstable modes (negative second
+     variation, stability/index.py; normalised to max 1 over the states, as stability/descend.py),
+     then its lowest stable modes, for each amplitude of solve.deflation.amplitudes;
+  4. user starts (solve.deflation.starts: amplitudes added to 3's).
+The search stops when every start is spent, or at a budget (max_branches, max_starts): the
+report says which, with every failed start and why. Deflation cannot prove that nothing is left.
+"""
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from ..continuation.linalg import Factor
+from ..result import warm_guess
+from ..stability import formulation
+
+__all__ = ["DeflationSettings", "Deflation", "Branch", "SearchReport", "solve_all", "SAME_BRANCH"]
+log = logging.getLogger(__name__)
+
+# two converged points closer than this (RMS over the scaled unknowns, O(1) each) are one branch:
+# the problem's solver converges a point to ~1e-9 in its scaled residuals, so a branch re-solved
+# from two starts differs by ~1e-9 cond(J) << 1e-6, while distinct equilibria of the configs
+# differ by >= 1e-2 (their shapes differ at O(1) in at least one state)
+SAME_BRANCH = 1e-6
+MAX_STEP = 1.0       # largest RMS move of the scaled unknowns per deflated Newton step
+GROWTH = 10.0        # largest growth of the deflated residual accepted per step
+DEFLATED_TOL = 1e-8  # max |g| (scaled rows) at which a deflated solve hands over to the real solver
+
+
+@dataclass(frozen=True)
+class DeflationSettings:
+    """solve.deflation: budgets and the deflation operator's power p and shift sigma."""
+
+    max_branches: int = 16
+    max_starts: int = 48
+    power: float = 2.0
+    shift: float = 1.0
+    amplitudes: tuple = (0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 2.5, 3.0)  # along a mode (max 1 over the states)
+    tries: int = 1          # starts per mode and sign: the amplitudes of smallest deflated residual
+    modes: int = 1          # stable modes perturbed along per root, after its unstable ones
+    max_iter: int = 30      # deflated Newton iterations per start
+
+    @classmethod
+    def of(cls, block: dict | None) -> "DeflationSettings":
+        block = dict(block or {})
+        if "amplitudes" in block:
+            block["amplitudes"] = tuple(block["amplitudes"])
+        return cls(**block)
+
+
+class Deflation:
+    """The deflation operator over the known roots (module doc): M(x), grad M / M, distances."""
+
+    def __init__(self, power: float, shift: float, sign_mask: np.ndarray | None = None):
+        self.power, self.shift = float(power), float(shift)
+        self.sign_mask = sign_mask  # the unknowns whose joint sign is a gauge (a quaternion field)
+        self.roots: list[np.ndarray] = []
+
+    def add(self, x) -> None:
+        self.roots.append(np.asarray(x, float).copy())
+
+    def _nearest_image(self, x: np.ndarray, root: np.ndarray) -> np.ndarray:
+        """root, or root with the gauge unknowns' sign flipped, whichever is closer to x."""
+        if self.sign_mask is None or not self.sign_mask.any():
+            return root
+        flipped = root.copy()
+        flipped[self.sign_mask] *= -1.0
+        return flipped if np.sum((x - flipped) ** 2) < np.sum((x - root) ** 2) else root
+
+    def distance(self, x, root) -> float:
+        x = np.asarray(x, float)
+        return float(np.sqrt(np.mean((x - self._nearest_image(x, root)) ** 2)))
+
+    def nearest(self, x) -> tuple[int | None, float]:
+        """(index of the nearest known root, its distance), (None, inf) without roots."""
+        if not self.roots:
+            return None, np.inf
+        d = [self.distance(x, r) for r in self.roots]
+        i = int(np.argmin(d))
+        return i, d[i]
+
+    def factor(self, x) -> float:
+        """M(x)."""
+        x = np.asarray(x, float)
+        return float(np.prod([self.distance(x, r) ** -self.power + self.shift for r in self.roots])) \
+            if self.roots else 1.0
+
+    def log_gradient(self, x) -> np.ndarray:
+        """grad M / M = sum_i grad m_i / m_i."""
+        x = np.asarray(x, float)
+        out = np.zeros_like(x)
+        n = x.size
+        for r in self.roots:
+            diff = x - self._nearest_image(x, r)
+            rho = np.sqrt(np.mean(diff ** 2))
+            m = rho ** -self.power + self.shift
+            out += -self.power * rho ** (-self.power - 2) * diff / n / m
+        return out
+
+
+@dataclass
+class Branch:
+    """One equilibrium found: its result (the scene's own NLP), how it was found, its energy and
+    stability index, and its distance to the nearest other branch."""
+
+    result: object
+    found_by: str
+    deflations: int
+    index: int | None = None
+    energy: float = float("nan")
+    nearest: float = float("inf")
+
+    def row(self) -> dict:
+        return {"found_by": self.found_by, "deflations": self.deflations, "index": self.index,
+                "energy": self.energy, "nearest_branch": self.nearest, "status": self.result.status}
+
+
+@dataclass
+class SearchReport:
+    """What the search did: every start, its outcome, and why it stopped (never silent)."""
+
+    starts: list = field(default_factory=list)   # {start, outcome, iterations, reason}
+    stopped_by: str = "starts exhausted"
+    time_s: float = 0.0
+
+    @property
+    def failed(self) -> list:
+        return [s for s in self.starts if s["outcome"] not in ("new branch", "known branch")]
+
+    def to_dict(self, settings: DeflationSettings) -> dict:
+        return {"starts": self.starts, "starts_tried": len(self.starts), "failed": len(self.failed),
+                "stopped_by": self.stopped_by, "time_s": self.time_s,
+                "budget": {"max_branches": settings.max_branches, "max_starts": settings.max_starts},
+                "operator": {"power": settings.power, "shift": settings.shift},
+                "complete": "not proven: deflation finds the equilibria its starts reach"}
+
+
+class _DeflatedNewton:
+    """Damped Newton on M(x) g(x) = 0 for one problem at parameters p (module doc)."""
+
+    def __init__(self, problem, p):
+        tr = problem.solver.tr
+        if not tr.is_square or problem.solver.newton is None:
+            raise ValueError("deflation needs the square equilibrium system of a Newton-solved scene "
+                             "(no design objective, no inequality rows)")
+        self.problem, self.tr = problem, tr
+        self.P = problem.parameters(p)
+        V, P = tr.nlp["x"], tr.nlp["p"]
+        self.g = ca.Function("deflated_g", [V, P], [tr.nlp["g"][: tr.ng_eq]])
+        self.jac = problem.solver.newton.jacobian_fn
+
+    def residual(self, x) -> np.ndarray:
+        return np.asarray(self.g(x, self.P), float).ravel()
+
+    def amplitudes(self, x, v, defl: Deflation, settings: DeflationSettings) -> list[float]:
+        """The settings.tries amplitudes a of the grid settings.amplitudes at which x + a v has the
+        smallest deflated residual M ||g||: the starts along a mode (residuals only, no factorisation)."""
+        merit = []
+        for a in settings.amplitudes:
+            g = self.residual(np.clip(x + a * v, self.tr.lbx, self.tr.ubx))
+            merit.append(defl.factor(x + a * v) * np.linalg.norm(g) if np.all(np.isfinite(g)) else np.inf)
+        order = [i for i in np.argsort(merit) if np.isfinite(merit[i])]
+        return [settings.amplitudes[i] for i in order[: settings.tries]]
+
+    def solve(self, x0, defl: Deflation, max_iter: int) -> tuple[np.ndarray | None, int, str]:
+        """(root or None, iterations, reason)."""
+        tr = self.tr
+        x = np.clip(np.asarray(x0, float), tr.lbx, tr.ubx)
+        g = self.residual(x)
+        for it in range(max_iter):
+            if not np.all(np.isfinite(g)):
+                return None, it, "non-finite residual"
+            if np.max(np.abs(g)) <= DEFLATED_TOL:
+                return x, it, "converged"
+            try:
+                d = -Factor(self.jac(x, self.P).sparse()).solve(g)
+            except (RuntimeError, ValueError) as exc:
+                return None, it, f"singular Jacobian ({exc})"
+            if not np.all(np.isfinite(d)):
+                return None, it, "singular Jacobian"
+            u = defl.log_gradient(x)
+            denom = 1.0 - float(u @ d)
+            step = d / denom if abs(denom) > 1e-12 else d  # the deflated step (Sherman-Morrison)
+            merit = defl.factor(x) * np.linalg.norm(g)
+            rms = np.sqrt(np.mean(step ** 2))
+            t = min(1.0, MAX_STEP / rms) if rms > 0 else 1.0  # a trust radius on the scaled unknowns
+            while t >= 2.0 ** -10:
+                xn = np.clip(x + t * step, tr.lbx, tr.ubx)
+                gn = self.residual(xn)
+                # non-monotone: the deflated residual may grow by GROWTH per step (deflation lifts
+                # the landscape near known roots; a monotone test stalls there, measured: 42 of 48
+                # starts on the Euler column)
+                if np.all(np.isfinite(gn)) and defl.factor(xn) * np.linalg.norm(gn) <= GROWTH * merit:
+                    break
+                t *= 0.5
+            else:
+                return None, it, "the step found no finite point of bounded deflated residual"
+            x, g = xn, gn
+        return None, max_iter, f"not converged in {max_iter} deflated Newton iterations"
+
+
+def _sign_mask(problem) -> np.ndarray | None:
+    """The unknowns of the quaternion field (its sign is a gauge), or None."""
+    names = problem.bvp.x_names
+    quat = [i for i, n in enumerate(names) if n in ("qw", "qx", "qy", "qz")]
+    if len(quat) != 4:
+        return None
+    tr = problem.solver.tr
+    Xc, Zc, XN, w = (np.zeros_like(a) for a in tr.unpack(np.zeros(tr.nv)))
+    Xc[quat, :] = 1.0
+    XN[quat] = 1.0
+    return tr.pack(Xc, Zc, XN, w) != 0.0
+
+
+def _modes(problem, res, count: int) -> list[np.ndarray]:
+    """The unstable modes of `res`, then `count` stable ones, as perturbations of the NLP vector
+    (each normalised to max 1 over the states, as stability/descend.py)."""
+    st = problem.assess_stability(res, keep_modes=True).stability or {}
+    modes = st.get("modes")
+    if modes is None:
+        return []
+    form = formulation(problem.solver.tr)
+    states = np.isin(form.names, problem.bvp.x_names)
+    n = min(modes.shape[1], (st.get("index") or 0) + count)
+    out = []
+    for j in range(n):
+        v = np.zeros(problem.solver.tr.nv)
+        mode = modes[:, j]
+        scale = np.abs(mode[states]).max() if states.any() else np.abs(mode).max()
+        if scale > 0:
+            v[form.index] = mode / scale
+            out.append(v)
+    return out
+
+
+def solve_all(problem, p=None, settings: DeflationSettings | None = None, progress=None):
+    """(branches, report): every equilibrium of `problem` at parameters p the deflated search
+    reaches (module doc), each a finished result of the scene's own NLP, sorted by energy."""
+    settings = settings or DeflationSettings.of(problem.scene.data["solve"].get("deflation"))
+    t0 = time.perf_counter()
+    newton = _DeflatedNewton(problem, p)
+    defl = Deflation(settings.power, settings.shift, _sign_mask(problem))
+    report, branches = SearchReport(), []
+
+    def accept(res, how: str, deflations: int) -> str:
+        if res is None or not res.success:
+            return f"the scene's solver did not confirm it ({getattr(res, 'status', 'no result')})"
+        x = np.asarray(res.raw["x"], float)
+        i, dist = defl.nearest(x)
+        if dist <= SAME_BRANCH:
+            return "known branch"
+        if res.stability is None:
+            res = problem.assess_stability(res)
+        idx = (res.stability or {}).get("index")
+        branches.append(Branch(res, how, deflations, idx, float(res.summary.get("total_energy", np.nan))))
+        defl.add(x)
+        if progress is not None:
+            progress(branches[-1])
+        return "new branch"
+
+    first = problem.solve(p)
+    outcome = accept(first, "cold start", 0)
+    report.starts.append({"start": "cold start", "outcome": outcome, "iterations": first.iterations,
+                          "reason": first.status})
+    vals = dict(zip(problem.bvp.p_names, problem.parameters(p)))
+    queue = [("model guess", problem.solver.initial_vector(problem.model.guess(vals)))]
+    done_roots = 0
+    while True:
+        while done_roots < len(branches):  # perturbations of each new root, in the order found
+            b = branches[done_roots]
+            x = np.asarray(b.result.raw["x"], float)
+            for j, v in enumerate(_modes(problem, b.result, settings.modes)):
+                kind = "unstable" if b.index and j < b.index else "stable"
+                for sign in (1, -1):
+                    for a in newton.amplitudes(x, sign * v, defl, settings):
+                        queue.append((f"branch {done_roots} {kind} mode {j} x {sign * a:+.3g}", x + sign * a * v))
+            done_roots += 1
+        if not queue:
+            break
+        if len(branches) >= settings.max_branches:
+            report.stopped_by = f"solve.deflation.max_branches = {settings.max_branches} reached"
+            break
+        if len(report.starts) >= settings.max_starts:
+            report.stopped_by = f"solve.deflation.max_starts = {settings.max_starts} reached"
+            break
+        name, x0 = queue.pop(0)
+        if x0 is None:
+            continue
+        root, its, why = newton.solve(x0, defl, settings.max_iter)
+        if root is None:
+            report.starts.append({"start": name, "outcome": "failed", "iterations": its, "reason": why})
+            continue
+        res = problem.solve(p, guess=warm_guess({"x": root, "lam_x": np.zeros(root.size),
+                                                 "lam_g": np.zeros(problem.solver.tr.ng)}))
+        outcome = accept(res, name, len(defl.roots))
+        report.starts.append({"start": name, "outcome": outcome, "iterations": its + res.iterations,
+                              "reason": why if outcome in ("new branch", "known branch") else outcome})
+    for b in branches:
+        others = [defl.distance(b.result.raw["x"], o.result.raw["x"]) for o in branches if o is not b]
+        b.nearest = min(others) if others else float("inf")
+    report.time_s = time.perf_counter() - t0
+    branches.sort(key=lambda b: b.energy if np.isfinite(b.energy) else np.inf)
+    return branches, report
