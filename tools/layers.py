@@ -411,6 +411,10 @@ def draw(path: Path, package: Path = PACKAGE, floors=FLOORS) -> None:
         return out
 
     start, end = anchors("out"), anchors("in")
+    ax.set_xlim(-1.9, width + 0.1)
+    ax.set_ylim(-0.1, len(floors) * band + 0.1)
+    origin, ux, uy = ax.transData.transform([(0, 0), (1, 0), (0, 1)])
+    k = (uy - origin)[1] / (ux - origin)[0]  # display aspect: arc3 bends arrows in display space
     for (a, b), kinds in sorted(edges.items()):
         if a not in box or b not in box:
             continue
@@ -427,14 +431,12 @@ def draw(path: Path, package: Path = PACKAGE, floors=FLOORS) -> None:
                                      connectionstyle=f"arc3,rad={rad}"))
         dx, dy = pb[0] - pa[0], pb[1] - pa[1]
         if rad:  # the count at the curve's middle (arc3: a quadratic Bezier)
-            lx, ly = pa[0] + dx / 2 - rad * dy / 2, pa[1] + dy / 2 + rad * dx / 2
+            lx, ly = pa[0] + dx / 2 + rad * k * dy / 2, pa[1] + dy / 2 - rad * dx / (2 * k)
         else:  # the count just past the arrow's tail
             t = min(0.5, 0.14 / max(abs(dy), 1e-9))
             lx, ly = pa[0] + t * dx, pa[1] + t * dy
         ax.text(lx, ly, str(sum(kinds.values())), fontsize=5, ha="center", va="center", color=color, zorder=5,
                 bbox=dict(boxstyle="round,pad=0.1", facecolor="white", edgecolor="none", alpha=0.8))
-    ax.set_xlim(-1.9, width + 0.1)
-    ax.set_ylim(-0.1, len(floors) * band + 0.1)
     ax.axis("off")
     ax.set_title("birod_ocp: floors (bottom to top) and rooms; arrows: imports between rooms, labelled with "
                  "their import statements\nsolid: module level; dashed: only inside functions or by name; "
