@@ -40,8 +40,6 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # the working tree, not an installed copy
 
-import numpy as np  # noqa: E402
-
 from birod_ocp import Problem, load_scenes  # noqa: E402
 from birod_ocp.atlas import atlas, run_atlas  # noqa: E402
 from birod_ocp.colloc.transcription import Transcription  # noqa: E402
@@ -183,14 +181,14 @@ def main():
     same = max(abs(a[UHAT2] - b[UHAT2]) for a, b in zip(r_s.rows, r_p.rows))
 
     # 3. Dask ----------------------------------------------------------------------------------
-    dask_line = None
     if not args.no_dask:
         try:
             import distributed  # noqa: F401
         except ImportError:
             note("3. Dask: not installed (pip install '.[dask]'), skipped")
         else:
-            tq, td, r_q, r_d = pairs(lambda: atlas_run(scene, g1k, workers=2), lambda: atlas_run(scene, g1k, dask="local"))
+            tq, td, r_q, r_d = pairs(lambda: atlas_run(scene, g1k, workers=2),
+                                     lambda: atlas_run(scene, g1k, dask="local"))
             from distributed import LocalCluster
 
             from birod_ocp.threads import PINNED_ENV, pinned_env
@@ -208,7 +206,8 @@ def main():
             note(f"3. Dask ({M} points): pool {[round(t, 2) for t in tq]} s, Dask local {[round(t, 2) for t in td]} s, "
                  f"running cluster {t_run:.2f} s (its start {t_cluster:.2f} s); load {load()}")
             results += [(f"atlas, Dask LocalCluster 2 x 1 ({M} points, cluster start-up included)", min(td), M,
-                         r_d.stats["nlps_built"], statistics.median(r["iterations"] for r in r_d.rows), r_d.stats["failed"]),
+                         r_d.stats["nlps_built"], statistics.median(r["iterations"] for r in r_d.rows),
+                         r_d.stats["failed"]),
                         (f"atlas, Dask, an already running LocalCluster 2 x 1 ({M} points; its start {t_cluster:.1f} s "
                          "not included)", t_run, M, r_run.stats["nlps_built"],
                          statistics.median(r["iterations"] for r in r_run.rows), r_run.stats["failed"])]

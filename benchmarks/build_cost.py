@@ -44,7 +44,8 @@ if sys.argv[3] == "profile":
     sc = load_scenes(sys.argv[2], overrides=ov)[0]
     pr = cProfile.Profile(); pr.enable(); Problem(sc).solve(); pr.disable()
     s = io.StringIO(); pstats.Stats(pr, stream=s).sort_stats("cumulative").print_stats("birod_ocp", 25)
-    print(s.getvalue().split("ncalls", 1)[1].join(["   ncalls", ""]) if "ncalls" in s.getvalue() else "", file=sys.stderr)
+    text = s.getvalue()
+    print(text.split("ncalls", 1)[1].join(["   ncalls", ""]) if "ncalls" in text else "", file=sys.stderr)
 print(json.dumps(out))
 """
 
@@ -78,7 +79,8 @@ def main(argv=None):
              f"load average {load0:.2f} before, {os.getloadavg()[0]:.2f} after (2 cores). Times in ms, medians "
              "over the runs; *first*: the first Problem of the process (CasADi plug-ins loaded on first use), "
              "*warm*: the median of 5 more in the same process; *Newton*: the solver's own solve time.", "",
-             "| case | solve.stability | tree | first build + solve | warm build | warm solve | warm Newton | warm total |",
+             "| case | solve.stability | tree | first build + solve | warm build | warm solve | warm Newton "
+             "| warm total |",
              "|---|---|---|---|---|---|---|---|"]
     for label, _ in CASES:
         for st in ("on", "off"):

@@ -90,7 +90,8 @@ def main():
     load = os.getloadavg()
     lines = ["# Design benchmark (benchmarks/design.py)", "",
              f"Machine load (1/5/15 min): {load[0]:.2f} / {load[1]:.2f} / {load[2]:.2f}; 2 cores.", "",
-             "| K | J* | IPOPT iterations | IPOPT s | ms / iteration | design wall s | SLSQP to J* s | SLSQP forward solves | speed-up (to equal objective) | design / one forward solve |",
+             "| K | J* | IPOPT iterations | IPOPT s | ms / iteration | design wall s | SLSQP to J* s "
+             "| SLSQP forward solves | speed-up (to equal objective) | design / one forward solve |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         ratio = (r["bb_hit_s"] / r["design_wall_s"]) if r["bb_hit_s"] else float("nan")

@@ -36,7 +36,8 @@ def main(quick=False):
         row(f"planar posed in 3D: {case}", T.SPATIAL.format(start=ss, end=se))
     row("small twist (phi = 1e-4), free glue", T.TWIST.format(tm=0.015, tp=0.01, a=0.1, glue="free", phi=1e-4))
     row("full turn (phi = 2 pi)", T.TWIST.format(tm=0.015, tp=0.01, a=0.01, glue="free", phi=6.283185307179586))
-    lines = ["| case | status | method | iterations | NLP unknowns (= equations) | build [s] | solve [s] | wall [s] | end effects |",
+    lines = ["| case | status | method | iterations | NLP unknowns (= equations) | build [s] | solve [s] | wall [s] "
+             "| end effects |",
              "|---|---|---|---|---|---|---|---|---|"]
     lines += ["| " + " | ".join(str(v) for v in r) + " |" for r in ROWS]
     if not quick:
@@ -54,13 +55,15 @@ def main(quick=False):
                          f"wall {info['wall_s']:.1f} s")
         t0 = time.perf_counter()
         _, res, Kt, events = twist_clamped.main(out / "twist")
-        lines.append(f"\ntwisting (natural continuation over boundary.end.twist, {res.nlps_built} NLP): {len(res.steps)} steps, "
-                     f"iterations {sum(s.result.iterations for s in res.steps)} in all, events "
-                     f"{[(e['type'], round(e['parameter'], 6)) for e in events]}, wall {time.perf_counter() - t0:.1f} s")
+        lines.append(f"\ntwisting (natural continuation over boundary.end.twist, {res.nlps_built} NLP): "
+                     f"{len(res.steps)} steps, iterations {sum(s.result.iterations for s in res.steps)} in all, "
+                     f"events {[(e['type'], round(e['parameter'], 6)) for e in events]}, "
+                     f"wall {time.perf_counter() - t0:.1f} s")
     text = "\n".join(lines) + "\n"
     print(text)
-    (ROOT / "benchmarks" / "ends3d.md").write_text("# 3D ends (issue 14): `python benchmarks/ends3d.py`\n\n"
-                                                   "2-core machine shared with other jobs: times are indicative.\n\n" + text)
+    (ROOT / "benchmarks" / "ends3d.md").write_text(
+        "# 3D ends (issue 14): `python benchmarks/ends3d.py`\n\n"
+        "2-core machine shared with other jobs: times are indicative.\n\n" + text)
 
 
 if __name__ == "__main__":

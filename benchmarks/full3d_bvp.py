@@ -107,7 +107,7 @@ class Birod3D:
 
     # -- solve_bvp's functions ------------------------------------------------------------------
     def rhs(self, R, y):
-        r, qt, N, A, th, Q = y[0:3], y[3:7], y[7:10], y[10:13], y[13], y[14]
+        qt, N, A, th, Q = y[3:7], y[7:10], y[10:13], y[13], y[14]  # y[0:3] = r: no right-hand side uses it
         Rot = _rot(qt)                                     # (n, 3, 3)
         AE = np.einsum("nji,jn->in", Rot, A)               # E components R^T A
         u1, om, n2, n3 = self.unknowns(th, AE, Q)

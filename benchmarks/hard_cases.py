@@ -73,7 +73,8 @@ def main():
         counts[N] = [b for b in br if b.status == "success"]
         if N == 80:
             k1 = next(b for b in br if b.k == 1)
-            add("3 Fig. 15 k = 1 oscillating", "spatial", k1.result, f"theta in [{k1.theta_min:.3f}, {k1.theta_max:.3f}]")
+            add("3 Fig. 15 k = 1 oscillating", "spatial", k1.result,
+                f"theta in [{k1.theta_min:.3f}, {k1.theta_max:.3f}]")
     add_many("11 branches N = 40 / 80", "spatial", [b.result for b in counts[80]],
              f"{len(counts[40])} vs {len(counts[80])} branches")
     # 4 stiffness contrast: planar 1e6 with a large load (homotopy), spatial 1e-6 and 1e6

@@ -247,7 +247,8 @@ def planar_section(reps, log):
                           "e2e": lambda sc_N=sc_N: Problem(sc_N).solve(), "bvp": bvp_call}, reps)
         nt = med(newton[1:])
         r_s, r_e = ratio(ts, "solve", "bvp"), ratio(ts, "e2e", "bvp")
-        desc = f"legendre {prob.scheme.degree} x {N} ({label}; {res.nlp['variables']} unknowns, {res.iterations} Newton iterations, error {e:.1e})"
+        desc = (f"legendre {prob.scheme.degree} x {N} ({label}; {res.nlp['variables']} unknowns, "
+                f"{res.iterations} Newton iterations, error {e:.1e})")
         rows.append(dict(case="a. planar cantilever", what=f"built solve() vs solve_bvp — {desc}",
                          ours=med(ts["solve"]), theirs=med(ts["bvp"]), ratio=r_s, goal=1.0,
                          note=f"Newton alone {ms(nt)} ms = {nt / med(ts['bvp']):.2f}x; solve() with solve.stability "
@@ -289,7 +290,8 @@ def birod3d_of(sc, q0):
         uh[r] = tuple(rods[r]["intrinsic"][c].value for c in ("u1", "u2", "u3"))
     L, Lp = rods["minus"]["length"], rods["plus"]["length"]
     L, Lp = (getattr(v, "value", v) for v in (L, Lp))
-    return Birod3D(L=L, a=getattr(sc.data["attachment"]["distance"], "value", sc.data["attachment"]["distance"]), g=Lp / L, K_minus=Ks["minus"], K_plus=Ks["plus"],
+    a = sc.data["attachment"]["distance"]
+    return Birod3D(L=L, a=getattr(a, "value", a), g=Lp / L, K_minus=Ks["minus"], K_plus=Ks["plus"],
                    uhat_minus=uh["minus"], uhat_plus=uh["plus"], q0=tuple(q0))
 
 
@@ -302,7 +304,6 @@ def spatial_section(reps, log, quick):
     rres = refp.solve(guess=seed)
     if not rres.success:
         raise SystemExit(f"3D reference failed: {rres.message}")
-    L0 = refp.model.L0m
     kth = refp.bvp.x_names.index("theta")
     ref = lambda sg: np.asarray(rres.trajectory.x(np.asarray(sg, float)))
     q0 = ref(0.0)[3:7].ravel()
@@ -322,7 +323,8 @@ def spatial_section(reps, log, quick):
     out = {"ref": (f"birod_ocp Legendre 6 x 400, tol 1e-12 ({rres.nlp['variables']} unknowns); full-3D solve_bvp "
                    f"(benchmarks/full3d_bvp.py, tol 1e-8, {full.x.size} nodes, status {full.status}): max |difference| "
                    f"over all 15 states {d_full:.1e}; reduced (7.1) solve_bvp tol 1e-10 ({red.x.size} nodes): theta "
-                   f"differs by {d_red:.1e} from the model, {d_fr:.1e} from full-3D solve_bvp; seed amplitude {amp:.6f} rad")}
+                   f"differs by {d_red:.1e} from the model, {d_fr:.1e} from full-3D solve_bvp; "
+                   f"seed amplitude {amp:.6f} rad")}
     log(f"[b] {out['ref']}")
     if max(d_full, d_red, d_fr) > 1e-8 or not (full.success and red.success):
         raise SystemExit("3D references disagree: the systems are not the same")
@@ -405,7 +407,7 @@ def spatial_section(reps, log, quick):
                  note="stability index = an extra eigen-solve solve_bvp does not do"),
             dict(case=C, what="Problem() + seed + solve() vs reduced (7.1)", ours=med(ts["e2e"]), theirs=med(ts["red"]),
                  ratio=ratio(ts, "e2e", "red"), goal=None, note="no goal set"),
-            dict(case=C, what=f"built solve() (stability off) vs solve_bvp on the full 3D birod equations (15 states)",
+            dict(case=C, what="built solve() (stability off) vs solve_bvp on the full 3D birod equations (15 states)",
                  ours=med(ts["solve"]), theirs=med(ts["full"]), ratio=ratio(ts, "solve", "full"), goal=0.5,
                  note=f"Newton alone {nt / med(ts['full']):.2f}x"),
             dict(case=C, what="Problem() + seed + solve() vs full 3D solve_bvp", ours=med(ts["e2e"]),
@@ -449,7 +451,8 @@ class Bimetal:
     def at(self, t):
         g = (1 + self.cp * t) / (1 + self.cm * t)
         a, k, K = self.a, self.k, self.K
-        A = np.array([[k["plus"], k["minus"]], [-(K["plus"] / g + K["minus"]) * g / a, (K["plus"] / g + K["minus"]) / a + a * k["minus"]]])
+        A = np.array([[k["plus"], k["minus"]],
+                      [-(K["plus"] / g + K["minus"]) * g / a, (K["plus"] / g + K["minus"]) / a + a * k["minus"]]])
         ap, am = np.linalg.solve(A, [k["plus"] + k["minus"], a * k["minus"]])
         kap = k["plus"] / k["minus"]
         beta = kap / (g + kap)
@@ -622,13 +625,15 @@ def scaling_section(log, quick):
             out[key].append(d)
             log(f"[d] {key} N = {N}: build {ms(t_build)} ms, Newton {ms(d['newton'])} ms ({d['iter']} it, "
                 f"{d['fact']}), floor {ms(d['floor'])} ms, step {ms(d['step'])}, J {ms(d['J'])}, LU {ms(d['lu'])} ms; "
-                f"csparse rel {d['lu_rel']:.0e}, QR {ms(d['qr']) if np.isfinite(d['qr']) else '-'} ms, splu {ms(d['fill']['NATURAL'][1])} ms "
-                f"(rel {d['fill']['NATURAL'][2]:.0e}); fill {d['fill']['NATURAL'][0]} / {d['fill']['COLAMD'][0]} ({load()})")
+                f"csparse rel {d['lu_rel']:.0e}, QR {ms(d['qr']) if np.isfinite(d['qr']) else '-'} ms, "
+                f"splu {ms(d['fill']['NATURAL'][1])} ms (rel {d['fill']['NATURAL'][2]:.0e}); "
+                f"fill {d['fill']['NATURAL'][0]} / {d['fill']['COLAMD'][0]} ({load()})")
             del prob
     for key in ("planar", "spatial"):
         rs = [d for d in out[key] if d["N"] >= 200] or out[key]
         lg = np.log([d["N"] for d in rs])
-        out[f"exp_{key}"] = {k: float(np.polyfit(lg, np.log([d[k] for d in rs]), 1)[0]) for k in ("build", "newton", "floor")}
+        out[f"exp_{key}"] = {k: float(np.polyfit(lg, np.log([d[k] for d in rs]), 1)[0])
+                             for k in ("build", "newton", "floor")}
     # peak memory: a 3D solve at 3,200 intervals (1,600 in --quick) in a fresh process
     Nm = 1600 if quick else 3200
     # VmHWM (the peak resident set of this address space, reset by exec) -- not ru_maxrss, which
@@ -638,7 +643,8 @@ def scaling_section(log, quick):
             "    return next(int(l.split()[1]) for l in open('/proc/self/status') if l.startswith('VmHWM'))\n"
             "import numpy as np\nfrom birod_ocp import Problem, load_scenes\nfrom run import k5_seed\n"
             "base = hwm()\n"
-            f"sc = load_scenes({str(ROOT / 'configs' / 'fig15-16-large-u2.yaml')!r}, overrides=['solve.stability=off'])[0]\n"
+            f"sc = load_scenes({str(ROOT / 'configs' / 'fig15-16-large-u2.yaml')!r}, "
+            "overrides=['solve.stability=off'])[0]\n"
             f"prob = Problem(sc, mesh=np.linspace(0, 1, {Nm} + 1))\n"
             "built = hwm()\n"
             "res = prob.solve(guess=k5_seed(prob)[0])\n"
@@ -672,11 +678,13 @@ def cli_section(reps, log):
                 raise SystemExit(f"birod solve failed: {p.stderr[-400:]}")
         return f
 
-    t_imp = interleaved({"import": lambda: subprocess.run([sys.executable, "-c", f"import sys; sys.path.insert(0, {str(ROOT)!r}); import birod_ocp.cli"], env=env)}, 1)
+    imp = f"import sys; sys.path.insert(0, {str(ROOT)!r}); import birod_ocp.cli"
+    t_imp = interleaved({"import": lambda: subprocess.run([sys.executable, "-c", imp], env=env)}, 1)
     ts = interleaved({"plots": run(), "noplots": run("--no-plots")}, reps)
     r = ratio(ts, "plots", "noplots")
     log(f"[e] with figures {ms(med(ts['plots']))} ms, --no-plots {ms(med(ts['noplots']))} ms -> {r:.2f}x")
-    return {"rows": [dict(case="e. CLI", what="`birod solve` (default scene) with figures vs `--no-plots`, wall time of the process",
+    return {"rows": [dict(case="e. CLI",
+                          what="`birod solve` (default scene) with figures vs `--no-plots`, wall time of the process",
                           ours=med(ts["plots"]), theirs=med(ts["noplots"]), ratio=r, goal=1.5,
                           note=f"python + `import birod_ocp.cli` alone: {ms(med(t_imp['import']))} ms")]}
 
@@ -700,11 +708,12 @@ def table(rows):
     for r in rows:
         g = r["goal"]
         if r.get("unit") == "GB":
-            L.append(f"| {r['case']} | {r['what']}; {r['note']} | {r['ours']:.2f} GB | | {r['ratio']:.2f} GB | <= {g:g} GB | "
-                     f"{verdict(r['ratio'], g)} |")
+            L.append(f"| {r['case']} | {r['what']}; {r['note']} | {r['ours']:.2f} GB | | {r['ratio']:.2f} GB | "
+                     f"<= {g:g} GB | {verdict(r['ratio'], g)} |")
             continue
-        L.append(f"| {r['case']} | {r['what']}{'; ' + r['note'] if r['note'] else ''} | {ms(r['ours'])} | {ms(r['theirs'])} | "
-                 f"{r['ratio']:.2f}x | {'' if g is None else f'<= {g:g}x'} | {'' if g is None else verdict(r['ratio'], g)} |")
+        note = "; " + r["note"] if r["note"] else ""
+        L.append(f"| {r['case']} | {r['what']}{note} | {ms(r['ours'])} | {ms(r['theirs'])} | {r['ratio']:.2f}x | "
+                 f"{'' if g is None else f'<= {g:g}x'} | {'' if g is None else verdict(r['ratio'], g)} |")
     return L
 
 
@@ -727,27 +736,31 @@ def report(R, args, wall, loads):
     d = R.get("d")
     if d:
         s16 = next((x for x in d["spatial"] if x["N"] == 1600), d["spatial"][-1])
-        rows.append(dict(case="d. 3D Newton", what=f"3D Newton at N = {s16['N']} ({s16['nv']} unknowns, {s16['iter']} iterations) "
-                         f"vs its floor: one sparse LU of its own Jacobian per factorisation it made (csparse {ms(s16['lu'])} ms x "
-                         f"{s16['fact']['lu']:.0f}, SuperLU {ms(s16['splu'])} ms x {s16['fact']['splu'] + s16['fact']['qr']:.0f}; "
-                         f"{s16['fact']['qr']:.0f} fell back to QR)", ours=s16["newton"], theirs=s16["floor"], ratio=s16["newton"] / s16["floor"],
-                         goal=1.5, note="min of repetitions"))
+        what = (f"3D Newton at N = {s16['N']} ({s16['nv']} unknowns, {s16['iter']} iterations) vs its floor: "
+                f"one sparse LU of its own Jacobian per factorisation it made (csparse {ms(s16['lu'])} ms x "
+                f"{s16['fact']['lu']:.0f}, SuperLU {ms(s16['splu'])} ms x "
+                f"{s16['fact']['splu'] + s16['fact']['qr']:.0f}; {s16['fact']['qr']:.0f} fell back to QR)")
+        rows.append(dict(case="d. 3D Newton", what=what, ours=s16["newton"], theirs=s16["floor"],
+                         ratio=s16["newton"] / s16["floor"], goal=1.5, note="min of repetitions"))
         m = d["memory"]
         if "peak" in m:
-            rows.append(dict(case="d. memory", what=f"peak RSS of a 3D solve at {m['N']} intervals ({m['nv']} unknowns) in a "
-                             f"fresh process (GB; after imports {m['base']:.2f} GB, after the build {m['built']:.2f} GB)",
+            rows.append(dict(case="d. memory",
+                             what=f"peak RSS of a 3D solve at {m['N']} intervals ({m['nv']} unknowns) in a fresh "
+                             f"process (GB; after imports {m['base']:.2f} GB, after the build {m['built']:.2f} GB)",
                              ours=m["peak"], theirs=None, ratio=m["peak"], goal=0.6, unit="GB",
                              note="VmHWM of the solving process"))
     L += table(rows)
     if d:
         L += ["", "## d. Scaling (Newton from the same guess; min of repetitions)", "",
-              "| model | N | unknowns | nnz(J) | build ms | Newton ms | iters | factorisations csparse/SuperLU/QR | floor ms | "
-              "Newton/floor | one step ms | Jacobian ms | g ms | csparse LU ms (rel. residual) | QR ms | splu natural ms (rel. residual) | nnz(L+U) natural / COLAMD |",
+              "| model | N | unknowns | nnz(J) | build ms | Newton ms | iters | factorisations csparse/SuperLU/QR | "
+              "floor ms | Newton/floor | one step ms | Jacobian ms | g ms | csparse LU ms (rel. residual) | QR ms | "
+              "splu natural ms (rel. residual) | nnz(L+U) natural / COLAMD |",
               "|---|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
         for key in ("planar", "spatial"):
             for x in d[key]:
-                L.append(f"| {key} | {x['N']} | {x['nv']} | {x['nnz']} | {ms(x['build'])} | {ms(x['newton'])} | {x['iter']} | "
-                         f"{x['fact']['lu']:.0f}/{x['fact']['splu']:.0f}/{x['fact']['qr']:.0f} | {ms(x['floor'])} | {x['newton'] / x['floor']:.2f} | "
+                L.append(f"| {key} | {x['N']} | {x['nv']} | {x['nnz']} | {ms(x['build'])} | {ms(x['newton'])} | "
+                         f"{x['iter']} | {x['fact']['lu']:.0f}/{x['fact']['splu']:.0f}/{x['fact']['qr']:.0f} | "
+                         f"{ms(x['floor'])} | {x['newton'] / x['floor']:.2f} | "
                          f"{ms(x['step'])} | {ms(x['J'])} | {ms(x['g'])} | {ms(x['lu'])} ({x['lu_rel']:.0e}) | "
                          f"{'' if not np.isfinite(x['qr']) else ms(x['qr'])} | {ms(x['fill']['NATURAL'][1])} "
                          f"({x['fill']['NATURAL'][2]:.0e}) | {x['fill']['NATURAL'][0]} / {x['fill']['COLAMD'][0]} |")
@@ -763,7 +776,8 @@ def report(R, args, wall, loads):
                 L.append(f"- {key}: {R[k][key]}")
         for key in ("profile_solve", "profile_e2e", "profile"):
             if key in R[k]:
-                L.append(f"- cProfile ({key.replace('profile_', '') if key != 'profile' else 'sweep'}), top by cumulative time:")
+                what = key.replace("profile_", "") if key != "profile" else "sweep"
+                L.append(f"- cProfile ({what}), top by cumulative time:")
                 L += [f"  - `{line}`" for line in R[k][key]]
     L += ["", "## Notes (benchmarks/notes.md, written by hand; not regenerated)", ""]
     L += NOTES

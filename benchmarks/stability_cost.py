@@ -103,7 +103,8 @@ def main():
     lines += cantilever(args.reps, [int(v) for v in args.sizes.split(",")])
     lines += ["", "Sweeps, `solve.stability` off vs on (steps and branch points off / on; wall s; ratio of the "
               "walls; ratio per accepted step):", "",
-              "| sweep | steps | branch points | off s | on s | ratio | per step |", "|---|---:|---:|---:|---:|---:|---:|"]
+              "| sweep | steps | branch points | off s | on s | ratio | per step |",
+              "|---|---:|---:|---:|---:|---:|---:|"]
     lines.append(sweep_ratio("configs/sweep-buckling.yaml", args.reps))
     lines.append(sweep_ratio("configs/sweep-pitchfork-3d.yaml", max(1, args.reps // 2),
                              overrides=["sweep.switch_branches=false"], steps=20))

@@ -81,8 +81,10 @@ def cold_solve(sc, reps):
 STEP_PARTS = {  # where a sweep step's time goes: cumulative cProfile time of these functions
     "Newton solve (colloc Solver.solve, incl. result)": "colloc/solve.py:Solver.solve",
     "  Newton's iterations (NewtonSystem.solve)": "colloc/newton.py:NewtonSystem.solve",
-    "  result checks (make_result: residuals, error estimate, the probes' samples)": "colloc/solve.py:Solver.make_result",
-    "    the one evaluation (Solver.evaluate; the summary's and balance's samples included)": "colloc/solve.py:Solver.evaluate",
+    "  result checks (make_result: residuals, error estimate, the probes' samples)":
+        "colloc/solve.py:Solver.make_result",
+    "    the one evaluation (Solver.evaluate; the summary's and balance's samples included)":
+        "colloc/solve.py:Solver.evaluate",
     "model summary": "summary",
     "balance check (balance.physical_check)": "balance.py:physical_check",
     "stability index (Problem.assess_stability)": "problem.py:Problem.assess_stability",
@@ -115,7 +117,8 @@ def step_cost_child(stability: str, profile: bool) -> dict:
         def cum(where):
             path, _, fn = where.rpartition(":")
             fn = fn.split(".")[-1]
-            return sum(v[3] for k, v in st.items() if k[2] == fn and (k[0].endswith(path) if path else "/models/" in k[0]))
+            return sum(v[3] for k, v in st.items()
+                       if k[2] == fn and (k[0].endswith(path) if path else "/models/" in k[0]))
 
         total = cum("sweep/api.py:run_sweep")
         parts = {label: cum(where) / total for label, where in STEP_PARTS.items()}

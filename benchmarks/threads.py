@@ -135,13 +135,16 @@ def report(scale: list, commands: list, started: str) -> str:
              f"{time.strftime('%Y-%m-%d %H:%M')}, {os.cpu_count()} cores, shared with other engineers: "
              f"load average (1/5/15 min) {started} at the start, {load()} at the end.", "",
              "## 1. Large 3D solves, 1 vs 2 BLAS threads (one process, interleaved)", "",
-             "| intervals | unknowns | method | 1 thread s | 2 threads s | 2 / 1 | iterations (1 / 2) | max abs difference of the unknowns | load (1/5/15) |",
+             "| intervals | unknowns | method | 1 thread s | 2 threads s | 2 / 1 | iterations (1 / 2) "
+             "| max abs difference of the unknowns | load (1/5/15) |",
              "|---|---|---|---|---|---|---|---|---|"]
     for r in scale:
         lines.append(f"| {r['N']} | {r['unknowns']:,} | {r['method']} | {r['t1']:.3f} | {r['t2']:.3f} | "
                      f"{r['t2'] / r['t1']:.2f} | {r['iters']} | {r['dx']:.1e} | {r['load']} |")
     lines += ["", "## 2. The issue's commands, each in a child process (interleaved)", "",
-              "| command | environment | wall s (each run) | median wall / OMP_NUM_THREADS=1 | sys s (median) | user s (median) | CPU (user + sys) / OMP_NUM_THREADS=1 | iterations (design: IPOPT per start; sweep: all steps) | 1-min load at each run |",
+              "| command | environment | wall s (each run) | median wall / OMP_NUM_THREADS=1 | sys s (median) "
+              "| user s (median) | CPU (user + sys) / OMP_NUM_THREADS=1 "
+              "| iterations (design: IPOPT per start; sweep: all steps) | 1-min load at each run |",
               "|---|---|---|---|---|---|---|---|---|"]
     ref = {r["case"]: r for r in commands if r["variant"] == "OMP_NUM_THREADS=1"}
     for r in commands:
@@ -149,7 +152,8 @@ def report(scale: list, commands: list, started: str) -> str:
         base = ref[r["case"]]
         lines.append(f"| {r['case']} | {r['variant']} | {walls} | "
                      f"{statistics.median(r['walls']) / statistics.median(base['walls']):.2f} | "
-                     f"{r['sys']:.2f} | {r['user']:.2f} | {(r['user'] + r['sys']) / (base['user'] + base['sys']):.2f} | "
+                     f"{r['sys']:.2f} | {r['user']:.2f} | "
+                     f"{(r['user'] + r['sys']) / (base['user'] + base['sys']):.2f} | "
                      f"{'; '.join(r['iterations'])} | {', '.join(f'{x:.1f}' for x in r['load'])} |")
     lines += ["", "`default` and `OMP_NUM_THREADS=1` now run the same thread counts (one in every library, "
               "set at run time: tests/test_threads.py), so their wall times differ only by what the other "

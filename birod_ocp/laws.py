@@ -11,7 +11,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-__all__ = ["Linear", "NeoHookean", "Fung", "tension_law", "tension_energy", "LinearBending", "bending_law", "PlanarRodLaw", "planar_rod_law"]
+__all__ = ["Linear", "NeoHookean", "Fung", "tension_law", "tension_energy", "LinearBending", "bending_law",
+           "PlanarRodLaw", "planar_rod_law"]
 
 
 @dataclass(frozen=True)

@@ -135,7 +135,8 @@ CASES = [
     ("planar-missing-bend", _sub(P, "    section: {shape: rectangle, width: 10.0, thickness: 0.5}\n"
                                     "    material: {youngs_modulus: 1.0e+5}\n",
                                  "    stiffness: {stretch: 1.0}\n"), "rods.plus", 10),
-    ("spatial-missing-twist", _sub(S, "bend_ratio: 1.0, twist_ratio: 0.6667}\n    intrinsic: {u1: 0.0, u2: 0.9, u3: 0.0}\nattachment",
+    ("spatial-missing-twist", _sub(S, "bend_ratio: 1.0, twist_ratio: 0.6667}\n"
+                                      "    intrinsic: {u1: 0.0, u2: 0.9, u3: 0.0}\nattachment",
                                    "bend_ratio: 1.0}\n    intrinsic: {u1: 0.0, u2: 0.9, u3: 0.0}\nattachment"),
      "rods.plus", 9),
     ("centreline-out-of-range", _sub(P, "centreline: diagonal", "centreline: 1.5"),
@@ -212,9 +213,11 @@ CASES += [
      "boundary.end.force", 18),
     ("spatial-slide-without-frame", _ends("pinned", "{position: [0, 0, 18], slide: {axis: [0, 0, 1], force: 0.1}}"),
      "boundary.end.slide", 18),
-    ("planar-ring-turns-zero", _sub(P, "boundary:\n  start: clamped\n  end: free\n", "boundary: {closed: {turns: 0}}\n"),
+    ("planar-ring-turns-zero", _sub(P, "boundary:\n  start: clamped\n  end: free\n",
+                                    "boundary: {closed: {turns: 0}}\n"),
      "boundary.closed.turns", 22),
-    ("planar-ring-unknown-key", _sub(P, "boundary:\n  start: clamped\n  end: free\n", "boundary: {closed: {turn: 1}}\n"),
+    ("planar-ring-unknown-key", _sub(P, "boundary:\n  start: clamped\n  end: free\n",
+                                     "boundary: {closed: {turn: 1}}\n"),
      "boundary.closed.turn", 22),
     ("planar-ring-twists", _sub(P, "boundary:\n  start: clamped\n  end: free\n", "boundary: {closed: {twists: 1}}\n"),
      "boundary.closed.twists", 22),

@@ -158,7 +158,8 @@ def test_issue_case_radau_order_5_over_the_trailing_range(tmp_path):
     assert rows[("radau", "3", "16")]["regime"] == "pre_asymptotic"
     assert abs(float(rows[("radau", "3", "128")]["pair_slope"]) - 4.95) < ORDER_ABS  # log2(6.0e-4 / 1.95e-5)
     wrong = rows[("radau", "2", "32")]
-    assert wrong["regime"] == "other_branch" and "O(1)" in wrong["other_branch"] and "crossings" in wrong["other_branch"]
+    assert wrong["regime"] == "other_branch"
+    assert "O(1)" in wrong["other_branch"] and "crossings" in wrong["other_branch"]
     assert rows[("radau", "2", "16")]["regime"] == "failed"
     assert data["orders"]["radau-2"]["range"] == [64, 128] and data["orders"]["radau-2"]["status"] == "pre_asymptotic"
     for d in (2, 3):

@@ -33,7 +33,7 @@ def test_unsupported_birods_are_refused_with_a_key_path(overrides, keypath, foun
     assert main(["solve", str(scene), "--out", str(out), "--no-plots"]) == 2
     err = capsys.readouterr().err
     assert keypath in err and "expected" in err and "Traceback" not in err
-    assert f"s.yaml:" in err  # file (and line) of the offending key
+    assert "s.yaml:" in err  # file (and line) of the offending key
     assert not out.exists()  # nothing written
 
 

@@ -103,7 +103,8 @@ CASES = {
                           "boundary.end.force=[0.0, -0.33]"),
     # planar, distributed dead force and moment + an end moment (their potentials -int (f.r + l theta) dS, -M theta(L))
     "planar distributed loads": ("configs/cantilever-large-deflection.yaml",
-                                 ["solve.intervals=12", "solve.degree=3", "loads={force: [0.05, '-0.2*s0'], moment: 0.03}",
+                                 ["solve.intervals=12", "solve.degree=3",
+                                  "loads={force: [0.05, '-0.2*s0'], moment: 0.03}",
                                   "boundary.end={force: [0.0, -0.1], moment: 0.02}"],
                                  "loads={force: [0.05, '-0.22*s0'], moment: 0.033}"),
     # line birod (rhubarb stalk, neo-Hookean / Fung) with a distributed axial load and an end force

@@ -33,8 +33,10 @@ def model_theta_m(c, a=1.0):
     text = f"""
 model: spatial
 rods:
-  minus: {{length: 18.0, inextensible: true, stiffness: {{bend: {c['Em']}, bend_ratio: {c['bm']}, twist_ratio: {c['Gm']}}}, intrinsic: {{u2: {c['um']}}}}}
-  plus: {{length: {18.0 * c['g']}, inextensible: true, stiffness: {{bend: {c['Ep']}, bend_ratio: {c['bp']}, twist_ratio: {c['Gp']}}}, intrinsic: {{u2: {c['up']}}}}}
+  minus: {{length: 18.0, inextensible: true,
+           stiffness: {{bend: {c['Em']}, bend_ratio: {c['bm']}, twist_ratio: {c['Gm']}}}, intrinsic: {{u2: {c['um']}}}}}
+  plus: {{length: {18.0 * c['g']}, inextensible: true,
+          stiffness: {{bend: {c['Ep']}, bend_ratio: {c['bp']}, twist_ratio: {c['Gp']}}}, intrinsic: {{u2: {c['up']}}}}}
 attachment: {{distance: {a}}}
 boundary: {{start: free, end: free}}
 solve: {{degree: 4, intervals: 10, tolerance: 1.0e-11}}

@@ -16,7 +16,6 @@ import numpy as np
 import pytest
 
 from birod_ocp import Problem, load_scenes
-from birod_ocp.balance import balance_points
 from birod_ocp.colloc.evaluation import defect_points
 from birod_ocp.models.base import sample_outputs
 from birod_ocp.sweep.linalg import Factor
@@ -81,8 +80,9 @@ def test_one_evaluation_matches_the_separate_routes(name, overrides):
     fresh = model.summary(res.replace(samples=None))
     assert fresh.keys() == res.summary.keys() - {"stability"}  # the stability block is Problem's
     for k in fresh:
-        assert _close(np.ravel(res.summary[k]) if not isinstance(res.summary[k], dict) else list(res.summary[k].values()),
-                      np.ravel(fresh[k]) if not isinstance(fresh[k], dict) else list(fresh[k].values())), k
+        a, b = res.summary[k], fresh[k]
+        assert _close(np.ravel(a) if not isinstance(a, dict) else list(a.values()),
+                      np.ravel(b) if not isinstance(b, dict) else list(b.values())), k
 
 
 def test_det_test_reads_newtons_factor_without_refactorising(monkeypatch):

@@ -1,4 +1,4 @@
-"""CLI fuzz harness (issue 17, item 7): random scene mutations, random `--set` values and option
+r"""CLI fuzz harness (issue 17, item 7): random scene mutations, random `--set` values and option
 combinations for `birod solve | validate | accuracy | sweep`, each run in a child process (so a
 segfault or an uncaught exception is seen, not suffered).
 
@@ -14,7 +14,8 @@ Invariants checked on every example:
     Gauss quadrature of the trajectory).
 
 Examples: FUZZ_EXAMPLES (default 40, ~20-30 s: the CI budget); for a local campaign
-    FUZZ_EXAMPLES=400 FUZZ_RANDOM=1 FUZZ_LOG=fuzz.jsonl MPLBACKEND=Agg python -m pytest -q -m slow tests/test_fuzz_cli.py
+    FUZZ_EXAMPLES=400 FUZZ_RANDOM=1 FUZZ_LOG=fuzz.jsonl MPLBACKEND=Agg \
+        python -m pytest -q -m slow tests/test_fuzz_cli.py
 (FUZZ_RANDOM: new examples each run instead of the fixed derandomized set; FUZZ_LOG: one JSON line
 per example; FUZZ_SHRINK=1: let Hypothesis shrink a failure to a minimal command line, slow
 because every example is a child process).
@@ -45,7 +46,8 @@ KEYS = {
              "boundary.start", "boundary.end", "solve.intervals", "solve.degree", "solve.tolerance",
              "solve.max_iter", "solve.scheme", "solve.method", "solve.ipopt", "solve.homotopy",
              "solve.estimate", "rods.minus.inextensible", "model", "name", "no.such.key"],
-    "planar": ["rods.minus.length", "rods.plus.length", "rods.minus.stiffness.bend", "rods.plus.material.youngs_modulus",
+    "planar": ["rods.minus.length", "rods.plus.length", "rods.minus.stiffness.bend",
+               "rods.plus.material.youngs_modulus",
                "rods.plus.material.poisson_ratio", "rods.plus.intrinsic.u2", "attachment.distance",
                "attachment.centreline", "growth.time", "growth.plus.stretch", "loads.force", "loads.moment",
                "boundary.start", "boundary.end", "boundary.end.force", "solve.intervals", "solve.degree",

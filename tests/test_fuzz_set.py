@@ -1,4 +1,4 @@
-"""`--set` fuzz campaign (issue 32): random override values aimed at the reader's limits -- huge
+r"""`--set` fuzz campaign (issue 32): random override values aimed at the reader's limits -- huge
 and deep YAML (alias chains, long flow lists, nesting), the number forms YAML 1.1 and 1.2 read
 differently, long and deep expressions, control characters, duplicate keys -- on the README's
 line scene, for `birod validate` and `birod solve`.
@@ -14,7 +14,8 @@ Invariants on every example:
 The examples run in this process, not in a child as tests/test_fuzz_cli.py does: what is fuzzed
 here is the reader, in Python, and a child costs ~3 s of imports per example. Examples:
 FUZZ_SET_EXAMPLES (default 25, ~10-20 s); a local campaign:
-    FUZZ_SET_EXAMPLES=500 FUZZ_RANDOM=1 FUZZ_LOG=set.jsonl MPLBACKEND=Agg python -m pytest -q -m slow tests/test_fuzz_set.py
+    FUZZ_SET_EXAMPLES=500 FUZZ_RANDOM=1 FUZZ_LOG=set.jsonl MPLBACKEND=Agg \
+        python -m pytest -q -m slow tests/test_fuzz_set.py
 """
 import json
 import os
@@ -61,13 +62,15 @@ HUGE_YAML = st.one_of(
         lambda t: "[" + t[1] * t[0] + "]"),
     st.tuples(st.integers(1, 700), st.sampled_from(["list", "map", "block"])).map(lambda t: _nest(*t)),
     st.sampled_from(["{force: 0.1, force: 0.2}", "{a: 1, a: 1}", "{<<: {a: 1}, a: 2}", "[*nope]", "&a [*a]",
-                     "1\x07", "\x00", "a\x1bb", "'\x7f'", "--- 1\n--- 2", "!!python/object:os.system ls", "!!binary AA=="]),
+                     "1\x07", "\x00", "a\x1bb", "'\x7f'", "--- 1\n--- 2", "!!python/object:os.system ls",
+                     "!!binary AA=="]),
 )
 
 
 def _expression(kind, n):
-    return {"sum": "+".join(["0.001*s0"] * n), "parens": "(" * n + "s0" + ")" * n, "power": "1+" + "1^" * n + "s0",
-            "minus": "1+" + "-" * n + "s0", "calls": "sin(" * n + "s0" + ")" * n, "long": "1+" + "s0*0+" * n + "0"}[kind]
+    return {"sum": "+".join(["0.001*s0"] * n), "parens": "(" * n + "s0" + ")" * n,
+            "power": "1+" + "1^" * n + "s0", "minus": "1+" + "-" * n + "s0",
+            "calls": "sin(" * n + "s0" + ")" * n, "long": "1+" + "s0*0+" * n + "0"}[kind]
 
 
 EXPRESSIONS = st.tuples(st.sampled_from(["sum", "parens", "power", "minus", "calls", "long"]),

@@ -115,7 +115,7 @@ def test_planar_strongly_differential_growth(g):
 def test_planar_stiffness_contrast(contrast):
     """E+/E- = 1e-6 and 1e6: the reference curvature tends to the stiff rod's own (here both 0 and
     1/R), and the solve succeeds directly."""
-    sc = planar(f"stiffness: {{stretch: 1.0, bend: 0.001}}, intrinsic: {{u2: 1.0}}",
+    sc = planar("stiffness: {stretch: 1.0, bend: 0.001}, intrinsic: {u2: 1.0}",
                 f"stiffness: {{stretch: {contrast}, bend: {0.001 * contrast}}}, intrinsic: {{u2: 2.0}}")
     res = Problem(sc).solve()
     assert res.success, res.message
@@ -166,8 +166,8 @@ def test_planar_large_mesh_solves_in_few_iterations():
 def test_planar_poor_initial_guesses(kind):
     """All-zero guess and a straight guess for a strongly curled (half a turn) state."""
     from birod_ocp.colloc.bvp import Guess
-    sc = planar("stiffness: {stretch: 10.0, bend: 0.01}, intrinsic: {u2: 3.0}", "stiffness: {stretch: 10.0, bend: 0.01}, intrinsic: {u2: 3.0}",
-                end="{force: [0.0, -0.01]}")
+    rod = "stiffness: {stretch: 10.0, bend: 0.01}, intrinsic: {u2: 3.0}"
+    sc = planar(rod, rod, end="{force: [0.0, -0.01]}")
     prob = Problem(sc)
     ref = prob.solve()
     names = prob.bvp.x_names
@@ -261,7 +261,8 @@ def test_spatial_stiffness_contrast_against_the_planar_model(contrast):
     P = 1e-3 * max(1.0, contrast)  # a visible in-plane tip load on the softer-or-stiffer birod
     kw = dict(s=3.0 * contrast, b1=0.04 * contrast, b2=0.01 * contrast, tw=0.02 * contrast,
               F2=[0.0, -P], F3=[-P, 0.0, 0.0])  # planar (x, y) is spatial (z, x) (test_spatial.py)
-    pp, ps = Problem(load_scene_text(CONTRAST_PLANAR.format(**kw))[0]), Problem(load_scene_text(CONTRAST_SPATIAL.format(**kw))[0])
+    pp = Problem(load_scene_text(CONTRAST_PLANAR.format(**kw))[0])
+    ps = Problem(load_scene_text(CONTRAST_SPATIAL.format(**kw))[0])
     rp, rs = pp.solve(), ps.solve()
     assert rp.success and rs.success, (rp.message, rs.message)
     assert rs.homotopy is None  # reached directly: no homotopy needed for this case

@@ -166,7 +166,8 @@ def test_superlu_jacobian_equals_the_casadi_jacobian():
     at a random point (the same Function's values: exact)."""
     prob = Problem(scene("fig14-hill-shapes.yaml", "solve.intervals=5"))
     ns, p = prob.solver.newton, prob.parameters()
-    V = prob.solver.initial_vector(prob.model.guess()) + 0.05 * np.random.default_rng(5).standard_normal(prob.solver.tr.nv)
+    V = (prob.solver.initial_vector(prob.model.guess())
+         + 0.05 * np.random.default_rng(5).standard_normal(prob.solver.tr.nv))
     A, g = ns.jacobian(V, p)
     assert np.array_equal(A.toarray(), np.array(ns.jacobian_fn(V, p)))
     assert np.array_equal(g, np.array(ns._g(V, p)).ravel())

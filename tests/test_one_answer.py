@@ -129,8 +129,8 @@ growth: {minus: {stretch: "1 + 1.2e-4*dT"}, plus: {stretch: "1 + 1.9e-4*dT*(1 + 
 boundary: {start: clamped, end: {force: [0.0, -0.005]}}
 solve: {degree: 3, intervals: 16, tolerance: 1.0e-11}
 """
-SCENES = {"symbols": SYMBOLS, "strips-diagonal": STRIPS + "growth: {plus: {stretch: 1.05}}\n", "bimetal-nonuniform": BIMETAL,
-          "nonproportional": NONPROP, "strips-given-beta": GIVEN_BETA,
+SCENES = {"symbols": SYMBOLS, "strips-diagonal": STRIPS + "growth: {plus: {stretch: 1.05}}\n",
+          "bimetal-nonuniform": BIMETAL, "nonproportional": NONPROP, "strips-given-beta": GIVEN_BETA,
           "planar-template": template_text("planar", "bimetal"), "line-template": template_text("line", "strip"),
           "spatial-cantilever": template_text("spatial", "cantilever")}
 

@@ -143,8 +143,10 @@ def test_timoshenko_ratio_converges_first_order():
     sc = load_scene_text(f"""
 model: planar
 rods:
-  minus: {{length: 100.0, section: {{shape: rectangle, width: {w}, thickness: {h1}}}, material: {{youngs_modulus: {E1}}}}}
-  plus: {{length: 100.0, section: {{shape: rectangle, width: {w}, thickness: {h2}}}, material: {{youngs_modulus: {E2}}}}}
+  minus: {{length: 100.0, section: {{shape: rectangle, width: {w}, thickness: {h1}}},
+           material: {{youngs_modulus: {E1}}}}}
+  plus: {{length: 100.0, section: {{shape: rectangle, width: {w}, thickness: {h2}}},
+          material: {{youngs_modulus: {E2}}}}}
 attachment: {{distance: {(h1 + h2) / 2}}}
 growth: {{time: 1.0, minus: {{thermal: {cm}}}, plus: {{thermal: {cp}}}}}
 boundary: {{start: clamped, end: free}}
@@ -268,8 +270,10 @@ def test_nonlinear_tension_reference_against_fsolve_of_5_7():
     sc = load_scene_text(f"""
 model: planar
 rods:
-  minus: {{length: 1.0, tension_law: {{neo_hookean: {{mu: {mum}}}}}, stiffness: {{bend: {Km}}}, intrinsic: {{u2: {um}}}}}
-  plus: {{length: {g}, tension_law: {{fung: {{mu: {mup}, nu: {nu}}}}}, stiffness: {{bend: {Kp}}}, intrinsic: {{u2: {up}}}}}
+  minus: {{length: 1.0, tension_law: {{neo_hookean: {{mu: {mum}}}}}, stiffness: {{bend: {Km}}},
+           intrinsic: {{u2: {um}}}}}
+  plus: {{length: {g}, tension_law: {{fung: {{mu: {mup}, nu: {nu}}}}}, stiffness: {{bend: {Kp}}},
+          intrinsic: {{u2: {up}}}}}
 attachment: {{distance: {a}, centreline: {beta}}}
 boundary: {{start: clamped, end: free}}
 solve: {{degree: 3, intervals: 10, tolerance: 1.0e-10}}
@@ -303,8 +307,10 @@ def test_coupled_nonlinear_reference_state_minimises_the_glued_energy():
     sc = load_scene_text(f"""
 model: planar
 rods:
-  minus: {{length: 1.0, tension_law: {{neo_hookean: {{mu: {mum}}}}}, stiffness: {{stretch: {km}, bend: {Kmb}, coupling: {Cm}}}, intrinsic: {{u2: {um}}}}}
-  plus: {{length: {g}, tension_law: {{fung: {{mu: {mup}, nu: {nu}}}}}, stiffness: {{stretch: 1.0, bend: {Kpb}, coupling: {Cp}}}, intrinsic: {{u2: {up}}}}}
+  minus: {{length: 1.0, tension_law: {{neo_hookean: {{mu: {mum}}}}},
+           stiffness: {{stretch: {km}, bend: {Kmb}, coupling: {Cm}}}, intrinsic: {{u2: {um}}}}}
+  plus: {{length: {g}, tension_law: {{fung: {{mu: {mup}, nu: {nu}}}}},
+          stiffness: {{stretch: 1.0, bend: {Kpb}, coupling: {Cp}}}, intrinsic: {{u2: {up}}}}}
 attachment: {{distance: {a}}}
 boundary: {{start: clamped, end: free}}
 solve: {{degree: 3, intervals: 8, tolerance: 1.0e-10}}

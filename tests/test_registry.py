@@ -112,7 +112,7 @@ def test_validate_refuses_what_solve_refuses(model, what, text, keypath, tmp_pat
     path.write_text(text)
     assert main(["validate", str(path)]) == 2
     err = capsys.readouterr().err
-    assert f"s.yaml:" in err and f" {keypath}:" in err and "Traceback" not in err
+    assert "s.yaml:" in err and f" {keypath}:" in err and "Traceback" not in err
     assert main(["solve", str(path), "--out", str(tmp_path / "o"), "--no-plots"]) == 2
     assert not (tmp_path / "o").exists()
     with pytest.raises(SceneError):
@@ -151,7 +151,8 @@ def random_scene(draw):
     model = draw(st.sampled_from(registry.names()))
     inext = [draw(st.sampled_from([False, False, True])) for _ in range(2)]  # mostly extensible: valid
     doc = {"model": model,
-           "rods": {"minus": ROD[model](1.0, inext[0]), "plus": ROD[model](draw(st.sampled_from([1.0, 1.1])), inext[1])},
+           "rods": {"minus": ROD[model](1.0, inext[0]),
+                    "plus": ROD[model](draw(st.sampled_from([1.0, 1.1])), inext[1])},
            "solve": dict(SMALL), "outputs": {"plots": False}}
     if model == "planar" and draw(st.booleans()):
         doc["boundary"] = "closed"

@@ -69,7 +69,8 @@ def test_citation_describes_this_software_and_the_paper():
     paper, = [r for r in doc["references"] if r["type"] == "article"]
     assert paper["title"] == "Morphoelastic rods Part II: Growing birods"
     assert [a["family-names"] for a in paper["authors"]] == ["Lessinnes", "Moulton", "Goriely"]
-    assert (paper["journal"], paper["volume"], paper["year"]) == ("Journal of the Mechanics and Physics of Solids", 100, 2017)
+    assert paper["journal"] == "Journal of the Mechanics and Physics of Solids"
+    assert (paper["volume"], paper["year"]) == (100, 2017)
 
 
 def test_changelog_has_unreleased_and_the_current_release():

@@ -98,10 +98,10 @@ def test_line_normalization():
     assert d["loads"] == {}
     assert d["growth"]["minus"]["form"] == "default" and d["growth"]["minus"]["stretch"].value == 1.0
     assert d["solve"] == {"scheme": "legendre", "degree": 4, "intervals": 40, "mesh": None,
-                          "tolerance": 1e-9, "max_iter": 500, "target_error": None, "max_intervals": 4096, "estimate": "halving",
-                          "branches": "one", "method": "auto", "ipopt": {},
-                          "homotopy": {"mode": "auto", "max_steps": 24, "min_step": 1 / 64}, "guess": None, "stability": "on",
-                          "descend": False, "threads": 1}
+                          "tolerance": 1e-9, "max_iter": 500, "target_error": None, "max_intervals": 4096,
+                          "estimate": "halving", "branches": "one", "method": "auto", "ipopt": {},
+                          "homotopy": {"mode": "auto", "max_steps": 24, "min_step": 1 / 64}, "guess": None,
+                          "stability": "on", "descend": False, "threads": 1}
     assert d["outputs"] == {"samples": 201, "plots": True, "figures": []}
     assert d["units"] == {"length": "m", "force": "N", "temperature": "K"}
     assert d["name"] == "rhubarb" and d["sweep"] is None
@@ -138,7 +138,8 @@ def test_spatial_normalization_resolves_ratios():
 
 def test_spatial_section_properties():
     text = VALID_SPATIAL_SCENE.replace(
-        "    stiffness: {bend: 1.0, bend_ratio: 1.0, twist_ratio: 0.6667}\n    intrinsic: {u1: 0.0, u2: 0.9, u3: 0.0}\n  plus",
+        "    stiffness: {bend: 1.0, bend_ratio: 1.0, twist_ratio: 0.6667}\n"
+        "    intrinsic: {u1: 0.0, u2: 0.9, u3: 0.0}\n  plus",
         "    section: {shape: rectangle, width: 2.0, thickness: 1.0}\n"
         "    material: {youngs_modulus: 12.0, poisson_ratio: 0.25}\n  plus")
     st_ = one(text).data["rods"]["minus"]["stiffness"]

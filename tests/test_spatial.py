@@ -64,8 +64,10 @@ def test_tiny_theta_start_no_nan():
 HELIX = """
 model: spatial
 rods:
-  minus: {{length: 18.0, inextensible: true, stiffness: {{bend: 1.0, bend_ratio: 1.0, twist_ratio: {G}}}, intrinsic: {{u2: {u}}}}}
-  plus: {{length: {Lp}, inextensible: true, stiffness: {{bend: 1.0, bend_ratio: 1.0, twist_ratio: {G}}}, intrinsic: {{u2: {up}}}}}
+  minus: {{length: 18.0, inextensible: true, stiffness: {{bend: 1.0, bend_ratio: 1.0, twist_ratio: {G}}},
+           intrinsic: {{u2: {u}}}}}
+  plus: {{length: {Lp}, inextensible: true, stiffness: {{bend: 1.0, bend_ratio: 1.0, twist_ratio: {G}}},
+          intrinsic: {{u2: {up}}}}}
 attachment: {{distance: 1.0}}
 boundary: {{start: free, end: free}}
 solve: {{degree: 4, intervals: {N}, tolerance: 1.0e-11}}
@@ -221,8 +223,10 @@ def test_helix_angle_for_different_sub_rods_against_explicit_geometry(case):
     text = f"""
 model: spatial
 rods:
-  minus: {{length: 18.0, inextensible: true, stiffness: {{bend: {c['Em']}, bend_ratio: {c['bm']}, twist_ratio: {c['Gm']}}}, intrinsic: {{u2: {c['um']}}}}}
-  plus: {{length: {18.0 * c['g']}, inextensible: true, stiffness: {{bend: {c['Ep']}, bend_ratio: {c['bp']}, twist_ratio: {c['Gp']}}}, intrinsic: {{u2: {c['up']}}}}}
+  minus: {{length: 18.0, inextensible: true,
+           stiffness: {{bend: {c['Em']}, bend_ratio: {c['bm']}, twist_ratio: {c['Gm']}}}, intrinsic: {{u2: {c['um']}}}}}
+  plus: {{length: {18.0 * c['g']}, inextensible: true,
+          stiffness: {{bend: {c['Ep']}, bend_ratio: {c['bp']}, twist_ratio: {c['Gp']}}}, intrinsic: {{u2: {c['up']}}}}}
 attachment: {{distance: {a}}}
 boundary: {{start: free, end: free}}
 solve: {{degree: 4, intervals: 10, tolerance: 1.0e-11}}
@@ -316,7 +320,8 @@ def test_spatial_effects_inextensible_and_rigid_glue_sizes():
     base = Problem(load_scene_text(LOADED.format(glue="free", F=[0, 0, 0]))[0])
     rigid = Problem(load_scene_text(LOADED.format(glue="{rigid: {theta: 0.0}}", F=[0, 0, 0]))[0])
     inext = Problem(load_scene_text(LOADED.format(glue="free", F=[0, 0, 0]).replace(
-        "minus: {length: 1.0, stiffness: {stretch: 100.0,", "minus: {length: 1.0, inextensible: true, stiffness: {"))[0])
+        "minus: {length: 1.0, stiffness: {stretch: 100.0,",
+        "minus: {length: 1.0, inextensible: true, stiffness: {"))[0])
     N, d = 20, 4
     assert base.solver.size["variables"] - inext.solver.size["variables"] == N * d  # alpha_minus
     assert base.solver.size["constraints"] - inext.solver.size["constraints"] == N * d

@@ -62,7 +62,8 @@ CASES = {  # id: (planar start, planar end, spatial start, spatial end, spatial 
                      ["end.force.x", "end.force.y", "end.force.z", "end.moment.t1", "end.moment.t2",
                       "rotation_gauge", "end.Q"]),
     "sliding-clamp-start": ("{angle: 0.3}", "{position: [1.0, 0.9], moment: 0.003}",
-                                  "{rotation: [0.0, 0.3, 0.0]}", "{position: [0.9, 0.0, 1.0], moment: [0.0, 0.003, 0.0]}",
+                                  "{rotation: [0.0, 0.3, 0.0]}",
+                                  "{position: [0.9, 0.0, 1.0], moment: [0.0, 0.003, 0.0]}",
                                   None),
 }
 
@@ -81,7 +82,8 @@ def test_planar_scenes_posed_as_spatial(case):
     assert np.abs(ds["theta"]).max() < 1e-12 and np.abs(ds["y_minus"]).max() < 1e-12
     for kp, ks in (("x_minus", "z_minus"), ("y_minus", "x_minus"), ("x_plus", "z_plus"), ("y_plus", "x_plus"),
                    ("nx", "Nz"), ("ny", "Nx"), ("m", "Ay")):
-        assert np.allclose(dp[kp], ds[ks], rtol=1e-9, atol=1e-9 * max(np.abs(dp[kp]).max(), 1e-3)), (kp, ks)  # 1e-3: the loads
+        # 1e-3: the loads' scale
+        assert np.allclose(dp[kp], ds[ks], rtol=1e-9, atol=1e-9 * max(np.abs(dp[kp]).max(), 1e-3)), (kp, ks)
     assert energy(sp, rs, "s0") == pytest.approx(energy(pp, rp, "S"), rel=1e-9)
     assert sp.bvp.is_square
     if rows is not None:  # exactly its rows at S = L (7 = 15 states - 8 rows at the start)
@@ -151,7 +153,8 @@ def test_rigid_motion_of_both_clamps_moves_the_solution():
     base = SPATIAL.format(start="{position: [0, 0, 0], rotation: [0, 0, 0]}",
                           end=f"{{position: {pL.tolist()}, rotation: {wL}, twist: 0.4}}")
     moved = SPATIAL.format(start=f"{{position: {p.tolist()}, rotation: {R.as_rotvec().tolist()}}}",
-                           end=f"{{position: {(p + R.apply(pL)).tolist()}, rotation: {_rotvec_after(R, wL)}, twist: 0.4}}")
+                           end=f"{{position: {(p + R.apply(pL)).tolist()}, rotation: {_rotvec_after(R, wL)}, "
+                               "twist: 0.4}")
     pb, rb = solved(base)
     pm, rm = solved(moved)
     db, dm = pb.samples(rb, 41), pm.samples(rm, 41)

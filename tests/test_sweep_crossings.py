@@ -163,7 +163,8 @@ def test_one_step_over_a_double_and_two_close_crossings():
 
 
 def test_crossings_closer_than_the_floor_are_one_event_of_their_multiplicity():
-    events, indices, _ = run_fake([0.4, 0.400002, 3.0])  # 2e-6 apart: distinct eigenvalues (5e-6 relative), below the floor 1e-5
+    # 2e-6 apart: distinct eigenvalues (5e-6 relative), below the floor 1e-5
+    events, indices, _ = run_fake([0.4, 0.400002, 3.0])
     assert len(events) == 1 and events[0]["multiplicity"] == 2
     assert events[0]["parameter"] == pytest.approx(0.4, abs=1e-6)
     assert "not separated" in events[0]["note"]

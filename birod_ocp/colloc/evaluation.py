@@ -76,7 +76,7 @@ class Evaluation:
 
     def __init__(self, tr, fh: ca.Function, probes=()):
         b, sc = tr.bvp, tr.scheme
-        d, N, mesh = sc.degree, tr.N, tr.mesh
+        d, mesh = sc.degree, tr.mesh
         V, P = tr.nlp["x"], tr.nlp["p"]
         Xs, Zs, XNs, ws = tr.unpack_fn(V)
         X, Z = ca.diag(ca.DM(b.x_scale)) @ Xs, ca.diag(ca.DM(b.z_scale)) @ Zs  # physical, as unpack

@@ -213,7 +213,8 @@ def check_enumerable(model):
     if not U0 <= _SYM_RTOL:
         raise BranchesUnsupported(_rod_with(model, ("u1",), ("u2",)), "Uhat0 = a (g u^+ - u^-) . d1 = 0 (6.45): "
                                   "free ends then have theta' = 0 (6.56) and constant-theta helices exist",
-                                  f"|Uhat0| L0 = {U0:.3g} in this birod's energy (intrinsic curvature about the chord d1)")
+                                  f"|Uhat0| L0 = {U0:.3g} in this birod's energy "
+                                  "(intrinsic curvature about the chord d1)")
     scale = np.abs(L).max() + np.abs(L_omom).max() / model.L0m**2
     asym = max(np.abs(L[:n] - L[n:]).max(), np.abs(L_omom[:n] - L_omom[n:]).max() / model.L0m**2) / scale
     if not asym <= _SYM_RTOL:

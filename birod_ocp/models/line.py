@@ -89,7 +89,8 @@ class LineModel(Model):
         fx = LineEffects(inextensible_minus=self.inext["minus"], inextensible_plus=self.inext["plus"],
                          uniform_reference=extensible and v["uniform"],
                          nonuniform_reference=extensible and not v["uniform"],
-                         arc_length_map=(extensible and not v["uniform"]) or ca.depends_on(ca.SX(gm_.dS_minus), self.along),
+                         arc_length_map=((extensible and not v["uniform"])
+                                         or ca.depends_on(ca.SX(gm_.dS_minus), self.along)),
                          stretch_unknown=extensible, distributed_force=F is not None)
         S = b.state("S", L0m) if fx.arc_length_map else None  # the map S <-> S0^- (4.6)
         alpha = b.algebraic("alpha", 1.0, lb=1e-8) if fx.stretch_unknown else ca.SX(1.0)

@@ -170,7 +170,8 @@ class PlanarModel(Model):
         J = v["J"]
         b.energy("rods", outs["energy_density"] * J)
         b.energy("loads", -J * (v["fx"] * v["x"] + v["fy"] * v["y"] + v["lm"] * v["th"]))  # ends: _boundary
-        kin = [n for n, _ in b.x if n not in ("nx", "ny", "m", BETA_BALANCE)] + [n for n in ("u2", "alpha") if n in b.scales]
+        kin = ([n for n, _ in b.x if n not in ("nx", "ny", "m", BETA_BALANCE)]
+               + [n for n in ("u2", "alpha") if n in b.scales])
         b.configuration(kin, energy_scale=v["M_s"])   # energy ~ K u^2 L ~ K / L0 = M_s
 
     def _set_scales(self, rl, a, sigma):
@@ -458,9 +459,9 @@ def reference_shape_odes(b, J, uhat, th_h):
 
 
 def planar_outputs(rl, v: dict) -> dict:
-    """Named outputs from the build's symbols `v` (by their names in _build): resultants, both sub-rods' centrelines (3.16)
-    r^-+ = r -+ a (beta, 1 - beta) d1, strains, stresses and the elastic energy per unit birod
-    reference length (sum over rods of g^+- W^+-)."""
+    """Named outputs from the build's symbols `v` (by their names in _build): resultants, both
+    sub-rods' centrelines (3.16) r^-+ = r -+ a (beta, 1 - beta) d1, strains, stresses and the
+    elastic energy per unit birod reference length (sum over rods of g^+- W^+-)."""
     th, x, y, a, beta = v["th"], v["x"], v["y"], v["a"], v["beta"]
     nx, ny, g, g_minus, J, L0m = v["nx"], v["ny"], v["g"], v["g_minus"], v["J"], v["L0m"]
     d1 = ca.vertcat(-ca.sin(th), ca.cos(th))

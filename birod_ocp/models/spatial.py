@@ -115,7 +115,8 @@ class SpatialModel(Model):
             a=att["distance"].casadi(**self.env), phi=phi,
             dphi={k: ca.jacobian(ca.SX(phi[k]), b.s) / L0m for k in at},
             law={k: None if self.inext[k] else tension_law(rods[k], at[k], self.env) for k in at},
-            stiff={k: ca.vertcat(*[rods[k]["stiffness"][n].casadi(s0=at[k], **self.env) for n in ("bend", "bend2", "twist")])
+            stiff={k: ca.vertcat(*[rods[k]["stiffness"][n].casadi(s0=at[k], **self.env)
+                                   for n in ("bend", "bend2", "twist")])
                    for k in at},
             uhat={k: ca.vertcat(*[rods[k]["intrinsic"][n].casadi(s0=at[k], **self.env) for n in ("u1", "u2", "u3")])
                   for k in at})
@@ -254,7 +255,8 @@ class SpatialModel(Model):
                     ax, t1, t2 = _basis(nominal(sl["axis"]))
                     b.boundary(f"{end}.position.t1", ca.dot(X_vec(X, "r") - p, t1), L0m)
                     b.boundary(f"{end}.position.t2", ca.dot(X_vec(X, "r") - p, t2), L0m)
-                    b.boundary(f"{end}.slide.force", ca.dot(X_vec(X, "N"), ca.DM(ax)) - sgn * self.val(sl["force"]), F_s)
+                    b.boundary(f"{end}.slide.force",
+                               ca.dot(X_vec(X, "N"), ca.DM(ax)) - sgn * self.val(sl["force"]), F_s)
                     b.energy_terminal("loads", -self.val(sl["force"]) * ca.dot(X_vec(X, "r"), ca.DM(ax)))
                 else:
                     vec("r", p, L0m, "position")
@@ -324,9 +326,10 @@ class SpatialModel(Model):
         return self._scales_[2] * self.L0m   # EI (the moment scale is EI / L0-)
 
     def guess(self, values=None) -> Guess:
-        """At parameter values `values` (name -> value; default the scene's): a straight, stress-free start, theta = 0: the frame E^- interpolated from the start's held
-        frame (or the identity) to the end's (spatial_ends.slerp_guess: a uniform twist for a
-        twisted clamp), r^- along the start's tangent, or straight between two held positions."""
+        """At parameter values `values` (name -> value; default the scene's): a straight,
+        stress-free start, theta = 0: the frame E^- interpolated from the start's held frame (or
+        the identity) to the end's (spatial_ends.slerp_guess: a uniform twist for a twisted
+        clamp), r^- along the start's tangent, or straight between two held positions."""
         b, L0m, ends = self.B, self.L0m, self.data["boundary"]
         if self.closed:
             return self._ring_guess()
@@ -572,7 +575,8 @@ SPEC = ModelSpec(
         needed=("attachment", "attachment.distance"),
         stiffness_needed=(("stretch", True), ("bend", False), ("twist", False)),
         stiffness_keys=("stretch", "bend", "bend2", "twist"), section_moments={"bend": "I1", "bend2": "I2"},
-        end_kinds=held_end_kinds(3, 3, "frame"), end_frame=True, closed_ring=True, attachment_defaults={"centreline": 0.5}),
+        end_kinds=held_end_kinds(3, 3, "frame"), end_frame=True, closed_ring=True,
+        attachment_defaults={"centreline": 0.5}),
     checks=(_check_ends,), built_checks=(_check_branches,),
     figures=("shape3d", "theta"), frame="shape3d",
     branches=Branches(check=homogeneous.check_enumerable, enumerate=homogeneous.enumerate_branches,

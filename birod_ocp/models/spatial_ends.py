@@ -56,7 +56,9 @@ def qmul(a, b):
 
 
 def qconj(q):
-    return ca.vertcat(q[0], -q[1:4]) if isinstance(q, (ca.SX, ca.MX, ca.DM)) else np.array([q[0], *(-np.asarray(q[1:4]))])
+    if isinstance(q, (ca.SX, ca.MX, ca.DM)):
+        return ca.vertcat(q[0], -q[1:4])
+    return np.array([q[0], *(-np.asarray(q[1:4]))])
 
 
 def _quat_of_matrix(R: np.ndarray) -> np.ndarray:

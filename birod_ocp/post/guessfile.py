@@ -86,7 +86,8 @@ def read_guess(scene, problem) -> Guess | None:
     if path is None:
         return None
     if not path.is_file():
-        raise scene.error("solve.guess", "a guess.npz file (relative to the scene file)", f"{str(path)!r}: no such file")
+        raise scene.error("solve.guess", "a guess.npz file (relative to the scene file)",
+                          f"{str(path)!r}: no such file")
     try:
         with np.load(path) as f:
             z = {k: np.array(f[k]) for k in f.files}

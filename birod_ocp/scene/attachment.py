@@ -9,8 +9,8 @@ import numpy as np
 
 from ..errors import join_keypath
 from ..expr import Expr, constant, parse
-from .fields import (POSITIVE, REQUIRED, S0_ONLY, S0_T, T_ONLY, Ctx, Field, Spec, check_keys,
-                     check_mapping, check_on_rod, choice, expression, number, require_mapping,
+from .fields import (POSITIVE, S0_ONLY, S0_T, T_ONLY, Ctx, Field, Spec, check_keys,
+                     check_mapping, check_on_rod, expression, number, require_mapping,
                      sample, to_number, did_you_mean)
 
 GLUING_TOL = 1e-9  # relative tolerance on G0(0) = 0 and G0(L0-) = L0+

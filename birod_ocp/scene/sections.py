@@ -115,7 +115,7 @@ def _frame(ctx: Ctx, end: dict, value: dict, keypath: str) -> dict:
     given = [k for k in ("tangent", "chord") if k in value]
     if len(given) == 1:
         other = "chord" if given[0] == "tangent" else "tangent"
-        ctx.fail(keypath, f"both 'tangent' and 'chord' (the frame from two vectors)", found=f"no {other!r}")
+        ctx.fail(keypath, "both 'tangent' and 'chord' (the frame from two vectors)", found=f"no {other!r}")
     if given:
         vecs = {}
         for k in ("tangent", "chord"):
