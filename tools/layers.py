@@ -267,7 +267,7 @@ def _cycle_path(comp: list[str], edges) -> list[str]:
                     path = [v]
                     while prev[path[-1]] is not None:
                         path.append(prev[path[-1]])
-                    return [start, *reversed(path[:-1]), start] if len(path) > 1 else [start, v, start]
+                    return [start, *reversed(path[:-1]), start]
                 if b not in prev:
                     prev[b] = v
                     queue.append(b)
