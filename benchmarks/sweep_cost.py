@@ -86,7 +86,7 @@ STEP_PARTS = {  # where a sweep step's time goes: cumulative cProfile time of th
     "    the one evaluation (Solver.evaluate; the summary's and balance's samples included)":
         "colloc/solve.py:Solver.evaluate",
     "model summary": "summary",
-    "balance check (balance.physical_check)": "balance.py:physical_check",
+    "balance check (models/balance.physical_check)": "models/balance.py:physical_check",
     "stability index (Problem.assess_stability)": "problem.py:Problem.assess_stability",
     "re-validation (Problem.check_values)": "problem.py:Problem.check_values",
     "determinant test (continuation/natural.det_test)": "continuation/natural.py:det_test",

@@ -15,7 +15,9 @@ from .cli_common import default_scene_text, load_args_scenes as _load, report_wr
 
 from .post.outdir import OutDirError, check_out_dir
 from .post.rundir import RunDir
+from .models.registry import ModelNotAvailable
 from .post.safewrite import WriteFailed, writing
+from .problem import Problem
 from .strategy import branch_guess, list_branches, solve_as_asked
 
 __all__ = ["main", "default_scene_text"]
@@ -42,7 +44,6 @@ def cmd_validate(args) -> int:
 
 
 def cmd_solve(args) -> int:
-    from .problem import ModelNotAvailable, Problem
 
     scenes = _load(args)
     out = check_out_dir(args.out)  # before any work (issue 17)
@@ -196,7 +197,6 @@ def _int_list(text: str) -> tuple:
 def cmd_accuracy(args) -> int:
     from .accuracy.report import write_study
     from .accuracy.study import accuracy_study
-    from .problem import ModelNotAvailable, Problem
 
     from .colloc.scheme import SCHEMES
 
@@ -224,7 +224,6 @@ def cmd_accuracy(args) -> int:
 def _accuracy(args, sc) -> int:
     from .accuracy.report import write_study
     from .accuracy.study import accuracy_study
-    from .problem import ModelNotAvailable, Problem
 
     try:
         prob = Problem(sc)

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .balance import balance_probes, physical_check
+from .models.balance import balance_probes, physical_check
 from .errors import SceneError, top_section
 from .colloc.scheme import make_scheme
 from .accuracy.estimate import halving_estimate, trajectory_guess

@@ -87,7 +87,7 @@ def classify(ipopt_status: str, max_residual: float, tolerance: float, inequalit
     return "success", f"{message} Max residual {max_residual:.2e}{checks} <= tolerance {tolerance:.1e}.", True
 
 
-# the physical-consistency stage of the authority (balance.py: finite numbers, stresses balancing
+# the physical-consistency stage of the authority (models/balance.py: finite numbers, stresses balancing
 # the loads): a converged solve whose answer fails it is not a success
 PHYSICAL_STATUSES = ("non_finite", "unbalanced", "ill_conditioned")
 

@@ -10,7 +10,7 @@ Invariants checked on every example:
   * exit 2 writes nothing (--out is not created, the decoy is untouched);
   * exit 0 of `solve` => result.json has success true, only finite numbers (no NaN, inf or null
     where a number belongs), and its stresses balance the scene's loads: re-checked here from
-    solution.npz (trapezoid rule on the written samples, independent of birod_ocp.balance's
+    solution.npz (trapezoid rule on the written samples, independent of birod_ocp.models.balance's
     Gauss quadrature of the trajectory).
 
 Examples: FUZZ_EXAMPLES (default 40, ~20-30 s: the CI budget); for a local campaign

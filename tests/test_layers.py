@@ -18,43 +18,7 @@ _spec.loader.exec_module(layers)
 
 # Violations of today's code, each by its key (no line numbers). The set must match exactly: a new
 # violation fails, and so does a listed one that is gone (then delete its line here).
-KNOWN_VIOLATIONS = {
-    # removed by the strategy restructure (homotopy.py moves into strategy/, its walk onto
-    # continuation/'s steppers; Problem imported at module level):
-    "upward: birod_ocp.problem -> birod_ocp.homotopy (module)",
-    # removed by the strategy restructure
-    "upward: birod_ocp.homotopy -> birod_ocp.sweep.path (module)",
-    # removed by the strategy restructure
-    "upward: birod_ocp.homotopy -> birod_ocp.sweep.control (function)",
-    # removed by the strategy restructure
-    "upward: birod_ocp.homotopy -> birod_ocp.sweep.natural (function)",
-    # removed by the strategy restructure
-    "cycle: homotopy problem sweep",
-    # removed by the strategy restructure
-    "function-level Problem import: birod_ocp/sweep/driver.py in Sweep.__init__",
-    # removed by the strategy restructure
-    "function-level Problem import: birod_ocp/sweep/api.py in sweep",
-    # removed by the strategy restructure
-    "function-level Problem import: birod_ocp/atlas/worker.py in _problem",
-    # removed by the strategy restructure
-    "function-level Problem import: birod_ocp/design/__init__.py in design",
-    # removed by the strategy restructure
-    "function-level Problem import: birod_ocp/cli.py in cmd_solve",
-    # removed by the strategy restructure
-    "function-level Problem import: birod_ocp/cli.py in cmd_accuracy",
-    # removed by the strategy restructure
-    "function-level Problem import: birod_ocp/cli.py in _accuracy",
-    # NOT part of the restructure: each model names its balance check by string
-    # (models/spec.lazy("birod_ocp.balance", ...)) while balance.py imports models/: a circle dodged
-    # by name. Removed when the per-model balance checks move into models/ (or balance.py does).
-    "upward: birod_ocp.models.line -> birod_ocp.balance (by-name)",
-    # NOT part of the restructure (as above)
-    "upward: birod_ocp.models.planar -> birod_ocp.balance (by-name)",
-    # NOT part of the restructure (as above)
-    "upward: birod_ocp.models.spatial -> birod_ocp.balance (by-name)",
-    # NOT part of the restructure (as above)
-    "cycle: balance models",
-}
+KNOWN_VIOLATIONS: set[str] = set()  # none left (the strategy restructure and models/balance.py)
 
 
 @pytest.fixture(scope="module")

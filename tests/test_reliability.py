@@ -168,7 +168,7 @@ def test_force_and_moment_kernels_on_a_cantilever():
     n(s) = (0, -q(L - s)), m(s) = -q (L - s)^2 / 2 (from n' + f = 0, m' + r' x n = 0)."""
     import numpy as np
 
-    from birod_ocp.balance import force_balance, moment_balance_2d
+    from birod_ocp.models.balance import force_balance, moment_balance_2d
 
     q, L = 0.3, 2.0
     x, w = np.polynomial.legendre.leggauss(5)
@@ -188,7 +188,7 @@ def test_moment_kernel_3d_rod_along_z():
     A' + r' x N = 0, A(s) = (0, q (L-s)^2 / 2, 0); the balance must vanish."""
     import numpy as np
 
-    from birod_ocp.balance import moment_balance_3d
+    from birod_ocp.models.balance import moment_balance_3d
 
     q, L = 0.7, 1.5
     x, w = np.polynomial.legendre.leggauss(4)
@@ -258,7 +258,7 @@ def test_wrong_loads_are_unbalanced():
     """The check compares with the scene's loads: the solution of load -0.01 judged against a
     scene whose load is -0.02 is off by the whole load (and the ratio is moderate: unbalanced)."""
     from birod_ocp import Problem, load_scenes
-    from birod_ocp.balance import check_balance
+    from birod_ocp.models.balance import check_balance
 
     prob = Problem(load_scenes(PLANAR)[0])
     res = prob.solve()
@@ -271,7 +271,7 @@ def test_wrong_loads_are_unbalanced():
 def test_non_finite_summary_is_not_success():
     """Was: growth.time=1e308 -> success with "mean": null (an overflowed mean) in result.json."""
     from birod_ocp import Problem, load_scenes
-    from birod_ocp.balance import physical_check
+    from birod_ocp.models.balance import physical_check
 
     prob = Problem(load_scenes(LINE)[0])
     res = prob.solve()

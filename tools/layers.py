@@ -46,10 +46,10 @@ FLOORS: tuple[tuple[str, dict[str, str]], ...] = (
         "expr": "safe arithmetic expressions for scene values; NLP parameters in them",
     }),
     ("transcription", {"colloc/": "collocation schemes, the BVP, its transcription, Newton and IPOPT"}),
-    ("physics", {"models/": "line, planar, spatial: unknowns, laws, ends, guesses; the model registry"}),
+    ("continuation", {"continuation/": "paths, step control, the steppers behind one Stepper interface"}),
+    ("physics", {"models/": "line, planar, spatial: unknowns, laws, ends, guesses, balance checks; the registry"}),
     ("scene and checks", {
         "scene/": "the validated, frozen scene: schema, fields, loader, parameters",
-        "balance": "the physical-consistency check of a converged answer",
         "stability/": "the index of an equilibrium (second variation of the energy); descend",
     }),
     ("output", {
@@ -58,12 +58,9 @@ FLOORS: tuple[tuple[str, dict[str, str]], ...] = (
         "templates/": "the commented scene templates of `birod new`",
     }),
     ("accuracy", {"accuracy/": "error estimates, mesh refinement, accuracy studies"}),
+    ("strategy", {"strategy/": "beyond one solve: cold start, load continuation, homotopy, refinement, "
+                               "solve settings, branch listing, deflation"}),
     ("problem", {"problem": "Problem: build once, solve(p, guess), results"}),
-    ("continuation", {"continuation/": "the continuation steppers behind one Stepper protocol"}),
-    ("strategy", {
-        "strategy/": "solve strategies: cold start, load continuation, homotopy, refine, descend, branches",
-        "homotopy": "the homotopy of a hard solve (moves into strategy/ by the restructure)",
-    }),
     ("sweep", {"sweep/": "parameter sweeps: the driver, records, checkpoints, bifurcation plots"}),
     ("drivers", {
         "atlas/": "atlases: many solves over a grid, engines, the table",

@@ -19,7 +19,8 @@ from ..colloc.bvp import Guess
 from ..expr import nominal
 from ..laws import tension_energy, tension_law
 from .base import Model, energy_summary, output_probe, probed_outputs
-from .spec import Effects, ModelSpec, SchemaRules, flag, lazy
+from .balance import line_balance as balance_check  # the global balance of the stresses (models/balance.py)
+from .spec import Effects, ModelSpec, SchemaRules, flag
 
 __all__ = ["LineModel", "LineEffects", "SPEC"]
 
@@ -327,4 +328,4 @@ SPEC = ModelSpec(
     figures=("tensions",),
     centrelines={"birod": ("r",), "minus": ("r",), "plus": ("r",)},
     sweep_quantity="current_length", templates=("strip", "pulled"),
-    balance=lazy("birod_ocp.balance", "line_balance"))
+    balance=balance_check)

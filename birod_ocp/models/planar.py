@@ -10,7 +10,7 @@ beta = 'diagonal' is (E.3): beta (dk^+ + g dk^-) = dk^+ at ah^+-, which uncouple
 law; for linear laws it is kappa/(g + kappa) (the condition under (5.21)).
 Rigid motions nothing holds (free-free, pinned-free, both ends pulled; rigid_gauge) are gauged
 at the start as in 3D: r(0) = 0 and/or theta(0) = 0; the end condition each replaces follows
-from the balance (checked by birod_ocp.balance).
+from the balance (checked by birod_ocp.models.balance).
 Loaded: states x, y, theta, nx, ny, m; algebraic u2 (and alpha unless a sub-rod is
 inextensible: then beta sits on that rod, alpha = 1 and its tension is a reaction, Sec. 5.2.3).
 """
@@ -27,7 +27,8 @@ from ..growth import growth_maps
 from ..kinematics import planar_reference, planar_resultants, planar_substrains
 from ..laws import planar_rod_law
 from .base import Model, energy_summary, output_probe, probed_outputs
-from .spec import Effects, ModelSpec, SchemaRules, flag, held_end_kinds, lazy
+from .balance import planar_balance as balance_check  # the global balance of the stresses (models/balance.py)
+from .spec import Effects, ModelSpec, SchemaRules, flag, held_end_kinds
 
 __all__ = ["PlanarModel", "PlanarEffects", "SPEC"]
 _trapz = getattr(np, "trapezoid", None) or np.trapz
@@ -236,7 +237,7 @@ class PlanarModel(Model):
             b.boundary("ring theta(L) = theta(0) + 2 pi n", B_["theta"] - A["theta"] - 2 * np.pi * n, 1.0)
             return
         # a rigid motion nothing holds (rigid_gauge): fixed at the start; the end's force / moment
-        # condition it replaces follows from the balance (and is checked by birod_ocp.balance)
+        # condition it replaces follows from the balance (and is checked by birod_ocp.models.balance)
         gauge = [("x", L0m), ("y", L0m)] if self.gauge.get("translation") else []
         gauge += [("theta", 1.0)] if self.gauge.get("rotation") else []
         for n, sc in gauge:
@@ -601,4 +602,4 @@ SPEC = ModelSpec(
     figures=("shape", "stresses"), frame="shape",
     centrelines={"birod": ("x", "y"), "minus": ("x_minus", "y_minus"), "plus": ("x_plus", "y_plus")},
     sweep_quantity="end_angle", templates=("bimetal", "ring"),
-    balance=lazy("birod_ocp.balance", "planar_balance"))
+    balance=balance_check)

@@ -34,7 +34,8 @@ from . import homogeneous
 from . import spatial_ends as E
 from . import spatial_kinematics as K
 from .base import Model, energy_summary, output_probe, probed_outputs
-from .spec import Branches, Effects, ModelSpec, SchemaRules, flag, held_end_kinds, lazy
+from .balance import spatial_balance as balance_check  # the global balance of the stresses (models/balance.py)
+from .spec import Branches, Effects, ModelSpec, SchemaRules, flag, held_end_kinds
 
 __all__ = ["SpatialModel", "SpatialEffects", "SPEC"]
 
@@ -584,4 +585,4 @@ SPEC = ModelSpec(
     centrelines={"birod": ("x_minus", "y_minus", "z_minus"), "minus": ("x_minus", "y_minus", "z_minus"),
                  "plus": ("x_plus", "y_plus", "z_plus")},
     sweep_quantity="theta.max", templates=("helix", "cantilever"),
-    balance=lazy("birod_ocp.balance", "spatial_balance"))
+    balance=balance_check)

@@ -98,18 +98,6 @@ class Branches:
     potential: Callable
 
 
-def lazy(module: str, name: str) -> Callable:
-    """A capability implemented in a module that itself imports the model layer (e.g. balance.py):
-    imported on first call, so declaring it creates no import circle."""
-    def call(*args, **kw):
-        import importlib
-
-        return getattr(importlib.import_module(module), name)(*args, **kw)
-
-    call.__name__ = name
-    return call
-
-
 @dataclass(frozen=True)
 class ModelSpec:
     """One model plug-in.
@@ -130,7 +118,7 @@ class ModelSpec:
                     the same names for 'birod' and 'minus': the birod's own line is between them)
     sweep_quantity  the summary key a sweep plots by default (what a researcher plots against
                     the parameter)
-    balance         (model, result) -> the global balance checks of its stresses (balance.py)
+    balance         (model, result) -> the global balance checks of its stresses (models/balance.py)
     templates       the `birod new` templates (birod_ocp/templates/<name>-<template>.yaml), the
                     first being the default
     """

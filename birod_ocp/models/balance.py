@@ -27,9 +27,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .expr import Expr, nominal
-from .result import physically_inconsistent
-from .models.base import output_probe, probed_outputs
+from ..expr import Expr, nominal
+from ..result import physically_inconsistent
+from .base import output_probe, probed_outputs
 
 __all__ = ["force_balance", "moment_balance_2d", "moment_balance_3d", "check_balance", "finite_record",
            "physical_check", "balance_probes", "balance_points", "line_balance", "planar_balance",
