@@ -44,6 +44,7 @@ import numpy as np
 from ..continuation.linalg import Factor
 from ..result import warm_guess
 from ..stability import formulation
+from .homotopy import LAMBDA
 
 __all__ = ["DeflationSettings", "Deflation", "Branch", "SearchReport", "solve_all", "SAME_BRANCH"]
 log = logging.getLogger(__name__)
@@ -67,8 +68,9 @@ class DeflationSettings:
     power: float = 2.0
     shift: float = 1.0
     amplitudes: tuple = (0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 2.5, 3.0)  # along a mode (max 1 over the states)
-    tries: int = 1          # starts per mode and sign: the amplitudes of smallest deflated residual
+    tries: int = 2          # starts per mode and sign: the amplitudes of smallest deflated residual
     modes: int = 1          # stable modes perturbed along per root, after its unstable ones
+    load_steps: int = 8     # values of the load factor on the load path (0: no load path)
     max_iter: int = 30      # deflated Newton iterations per start
 
     @classmethod
@@ -140,6 +142,8 @@ class Branch:
     index: int | None = None
     energy: float = float("nan")
     nearest: float = float("inf")
+    origin: int | None = None  # on the load path: the index the branch had at the previous load
+    pending: int | None = None  # ... or, when the births of its last index rise were not found, before it
 
     def row(self) -> dict:
         return {"found_by": self.found_by, "deflations": self.deflations, "index": self.index,
@@ -264,70 +268,157 @@ def _modes(problem, res, count: int) -> list[np.ndarray]:
     return out
 
 
+def _warm(x, problem):
+    return warm_guess({"x": np.asarray(x, float), "lam_x": np.zeros(problem.solver.tr.nv),
+                       "lam_g": np.zeros(problem.solver.tr.ng)})
+
+
+class _Search:
+    """The deflated search on one problem at one parameter vector: its branches, its deflation
+    operator and the starts it spends (recorded in the shared report)."""
+
+    def __init__(self, problem, p: dict | None, settings: DeflationSettings, report: SearchReport, where: str = "",
+                 validated: bool = True):
+        """validated: solves go through Problem.solve (values checked against the scene format);
+        False for the homotopy NLP, whose load factor is no value of the scene (as its walk)."""
+        self.problem, self.p, self.settings, self.report, self.where = problem, p, settings, report, where
+        self.validated = validated
+        self.newton = _DeflatedNewton(problem, p)
+        self.defl = Deflation(settings.power, settings.shift, _sign_mask(problem))
+        self.branches: list[Branch] = []
+
+    def solve(self, guess=None):
+        """The problem's own solve at this search's parameters (cold without a guess)."""
+        prob = self.problem
+        if self.validated:
+            return prob.solve(self.p, guess=guess)
+        pvec = prob.parameters(self.p)
+        if guess is None:
+            guess = prob.model.guess(dict(zip(prob.bvp.p_names, pvec)))
+        return prob.finish(prob.solver.solve(pvec, guess))
+
+    def accept(self, res, how: str, deflations: int, origin=None) -> str:
+        """Add `res` as a branch if it is a success of the scene's own NLP and not a known one."""
+        if res is None or not res.success:
+            return f"the scene's solver did not confirm it ({getattr(res, 'status', 'no result')})"
+        x = np.asarray(res.raw["x"], float)
+        _, dist = self.defl.nearest(x)
+        if dist <= SAME_BRANCH:
+            return "known branch"
+        if res.stability is None:
+            res = self.problem.assess_stability(res)
+        idx = (res.stability or {}).get("index")
+        b = Branch(res, how, deflations, idx, float(res.summary.get("total_energy", np.nan)))
+        b.origin = origin
+        self.branches.append(b)
+        self.defl.add(x)
+        return "new branch"
+
+    def budget_left(self) -> bool:
+        s = self.settings
+        if len(self.branches) >= s.max_branches:
+            self.report.stopped_by = f"solve.deflation.max_branches = {s.max_branches} reached"
+            return False
+        if len(self.report.starts) >= s.max_starts:
+            self.report.stopped_by = f"solve.deflation.max_starts = {s.max_starts} reached"
+            return False
+        return True
+
+    def start(self, name: str, x0) -> str:
+        """One deflated solve from x0, confirmed by the problem's own solver; its outcome."""
+        root, its, why = self.newton.solve(x0, self.defl, self.settings.max_iter)
+        if root is None:
+            self.report.starts.append({"start": self.where + name, "outcome": "failed", "iterations": its,
+                                       "reason": why})
+            return "failed"
+        res = self.solve(_warm(root, self.problem))
+        outcome = self.accept(res, self.where + name, len(self.defl.roots))
+        self.report.starts.append({"start": self.where + name, "outcome": outcome,
+                                   "iterations": its + res.iterations,
+                                   "reason": why if outcome in ("new branch", "known branch") else outcome})
+        return outcome
+
+    def perturb(self, b: Branch, which, label: str) -> int:
+        """Deflated starts along the modes `which` (indices into the unstable-then-stable list of
+        _modes) of branch b, both signs, at the amplitudes of smallest deflated residual; the
+        number of new branches found."""
+        found = len(self.branches)
+        x = np.asarray(b.result.raw["x"], float)
+        modes = _modes(self.problem, b.result, max(0, max(which, default=-1) + 1 - (b.index or 0)))
+        for j in which:
+            if j >= len(modes):
+                continue
+            for sign in (1, -1):
+                for a in self.newton.amplitudes(x, sign * modes[j], self.defl, self.settings):
+                    if not self.budget_left():
+                        return len(self.branches) - found
+                    if self.start(f"{label} mode {j} x {sign * a:+.3g}", x + sign * a * modes[j]) == "new branch":
+                        break
+        return len(self.branches) - found
+
+
+def _load_path(problem, p, settings, report, progress):
+    """Branches at the scene's loads followed from small loads (the defcon idea, Farrell, Beentjes
+    & Birkisson 2016, on the homotopy's load parameter lam_f: strategy/homotopy.py): at each of
+    settings.load_steps values of lam_f every known branch is continued from its last point, and
+    where a branch's stability index rose, the branches born there (small, near it) are searched
+    for along the modes that became unstable. Returns the branches at lam_f = 1 as points of the
+    homotopy NLP (the same unknowns as the scene's), or None when the scene has no loads."""
+    hprob, phases = problem.start.homotopy
+    if hprob is None or "loads" not in phases or settings.load_steps < 1:
+        return None
+    vals = dict(zip(problem.bvp.p_names, problem.parameters(p)))
+    known: list[Branch] = []
+    for k, lam in enumerate(np.linspace(0.0, 1.0, settings.load_steps + 1)[1:]):
+        hp = {**vals, LAMBDA["stiffness"]: 1.0, LAMBDA["loads"]: float(lam)}
+        search = _Search(hprob, hp, settings, report, f"loads x {lam:.3g}: ", validated=False)
+        if k == 0:
+            search.accept(search.solve(), "load path: cold start", 0)
+        for b in known:  # continue every branch from its last point
+            out = search.accept(search.solve(_warm(b.result.raw["x"], hprob)), b.found_by, b.deflations,
+                                origin=b.origin)
+            if out not in ("new branch", "known branch"):
+                report.starts.append({"start": f"loads x {lam:.3g}: continue {b.found_by}", "outcome": "lost",
+                                      "iterations": 0, "reason": out})
+        for b in list(search.branches):  # where the index rose: the branches born there
+            before = b.origin if b.origin is not None else 0
+            if b.index and b.index > before and search.budget_left():
+                if not search.perturb(b, range(before, b.index), f"index {before} -> {b.index} at {b.found_by}:"):
+                    b.pending = before  # none found (e.g. a load right at the branch point): again at the next
+        known = search.branches
+        for b in known:
+            b.origin = b.pending if b.pending is not None else b.index
+        if progress is not None:
+            progress(lam, len(known))
+    return known
+
+
 def solve_all(problem, p=None, settings: DeflationSettings | None = None, progress=None):
     """(branches, report): every equilibrium of `problem` at parameters p the deflated search
     reaches (module doc), each a finished result of the scene's own NLP, sorted by energy."""
     settings = settings or DeflationSettings.of(problem.scene.data["solve"].get("deflation"))
     t0 = time.perf_counter()
-    newton = _DeflatedNewton(problem, p)
-    defl = Deflation(settings.power, settings.shift, _sign_mask(problem))
-    report, branches = SearchReport(), []
-
-    def accept(res, how: str, deflations: int) -> str:
-        if res is None or not res.success:
-            return f"the scene's solver did not confirm it ({getattr(res, 'status', 'no result')})"
-        x = np.asarray(res.raw["x"], float)
-        i, dist = defl.nearest(x)
-        if dist <= SAME_BRANCH:
-            return "known branch"
-        if res.stability is None:
-            res = problem.assess_stability(res)
-        idx = (res.stability or {}).get("index")
-        branches.append(Branch(res, how, deflations, idx, float(res.summary.get("total_energy", np.nan))))
-        defl.add(x)
-        if progress is not None:
-            progress(branches[-1])
-        return "new branch"
-
+    report = SearchReport()
+    path = _load_path(problem, p, settings, report, progress)
+    search = _Search(problem, p, settings, report)
+    if path is not None:  # the branches followed from small loads, on the scene's own NLP
+        for b in path:
+            search.accept(problem.solve(p, guess=_warm(b.result.raw["x"], problem)), b.found_by, b.deflations)
     first = problem.solve(p)
-    outcome = accept(first, "cold start", 0)
+    outcome = search.accept(first, "cold start", 0)
     report.starts.append({"start": "cold start", "outcome": outcome, "iterations": first.iterations,
                           "reason": first.status})
     vals = dict(zip(problem.bvp.p_names, problem.parameters(p)))
-    queue = [("model guess", problem.solver.initial_vector(problem.model.guess(vals)))]
-    done_roots = 0
-    while True:
-        while done_roots < len(branches):  # perturbations of each new root, in the order found
-            b = branches[done_roots]
-            x = np.asarray(b.result.raw["x"], float)
-            for j, v in enumerate(_modes(problem, b.result, settings.modes)):
-                kind = "unstable" if b.index and j < b.index else "stable"
-                for sign in (1, -1):
-                    for a in newton.amplitudes(x, sign * v, defl, settings):
-                        queue.append((f"branch {done_roots} {kind} mode {j} x {sign * a:+.3g}", x + sign * a * v))
-            done_roots += 1
-        if not queue:
-            break
-        if len(branches) >= settings.max_branches:
-            report.stopped_by = f"solve.deflation.max_branches = {settings.max_branches} reached"
-            break
-        if len(report.starts) >= settings.max_starts:
-            report.stopped_by = f"solve.deflation.max_starts = {settings.max_starts} reached"
-            break
-        name, x0 = queue.pop(0)
-        if x0 is None:
-            continue
-        root, its, why = newton.solve(x0, defl, settings.max_iter)
-        if root is None:
-            report.starts.append({"start": name, "outcome": "failed", "iterations": its, "reason": why})
-            continue
-        res = problem.solve(p, guess=warm_guess({"x": root, "lam_x": np.zeros(root.size),
-                                                 "lam_g": np.zeros(problem.solver.tr.ng)}))
-        outcome = accept(res, name, len(defl.roots))
-        report.starts.append({"start": name, "outcome": outcome, "iterations": its + res.iterations,
-                              "reason": why if outcome in ("new branch", "known branch") else outcome})
+    if search.budget_left():
+        search.start("model guess", problem.solver.initial_vector(problem.model.guess(vals)))
+    done = len(search.branches) if path is not None else 0  # the load path searched along the modes
+    while done < len(search.branches) and search.budget_left():  # each root's modes, in the order found
+        b = search.branches[done]
+        search.perturb(b, range((b.index or 0) + settings.modes), f"branch {done}")
+        done += 1
+    branches = search.branches
     for b in branches:
-        others = [defl.distance(b.result.raw["x"], o.result.raw["x"]) for o in branches if o is not b]
+        others = [search.defl.distance(b.result.raw["x"], o.result.raw["x"]) for o in branches if o is not b]
         b.nearest = min(others) if others else float("inf")
     report.time_s = time.perf_counter() - t0
     branches.sort(key=lambda b: b.energy if np.isfinite(b.energy) else np.inf)
