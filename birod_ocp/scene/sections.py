@@ -268,6 +268,24 @@ def _homotopy(ctx: Ctx, value, keypath: str) -> dict:
     return check_mapping(ctx, value, keypath, HOMOTOPY)
 
 
+# solve.deflation (strategy/deflation.py): a budget is a count below DEFLATION_BUDGET (a search
+# of 10^4 deflated solves is no setting but a mistake: at ~0.1-1 s per solve, hours to days)
+DEFLATION_BUDGET = 10_000
+DEFLATION = Spec({
+    "max_branches": Field(integer(1, DEFLATION_BUDGET - 1), 16, "stop after this many equilibria"),
+    "max_starts": Field(integer(1, DEFLATION_BUDGET - 1), 48, "deflated solves at most"),
+    "power": Field(number(0, lo_open=True), 2.0, "p of the deflation factor ||x - x_i||^-p + shift"),
+    "shift": Field(number(0), 1.0, "the shift sigma >= 0 of the deflation factor"),
+    "load_steps": Field(integer(0, 1000), 8, "loads of the load path (0: no load path)"),
+    "modes": Field(integer(0, 50), 1, "stable modes perturbed along per equilibrium"),
+}, what="a mapping {max_branches, max_starts, power, shift, load_steps, modes}")
+
+
+def _deflation(ctx: Ctx, value, keypath: str) -> dict:
+    """The deflated search's budgets and operator (strategy/deflation.py DeflationSettings)."""
+    return check_mapping(ctx, {} if value is None else value, keypath, DEFLATION)
+
+
 # sizes refused before anything is allocated (issue 17). Measured: the README planar scene at
 # 20,000 intervals (degree 4; 1.0e6 unknowns, halving solve at 40,000) peaked at 6.0 GB RSS in
 # 41 s, and 1e6 intervals was killed by the OOM killer; 3D has ~2x the unknowns per interval.
@@ -286,6 +304,7 @@ SOLVE = Spec({
     "estimate": Field(choice("halving", "defect"), "halving"),
     "method": Field(choice("auto", "newton", "ipopt"), "auto"),
     "branches": Field(choice("one", "all"), "one"),
+    "deflation": Field(_deflation, {}),  # solve.branches: all by deflation (strategy/deflation.py)
     "ipopt": Field(_ipopt, dict),
     "homotopy": Field(_homotopy, "auto"),
     "guess": Field(string),  # a guess.npz to start from (post/guessfile.py), relative to the scene file

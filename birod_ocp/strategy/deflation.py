@@ -61,24 +61,24 @@ DEFLATED_TOL = 1e-8  # max |g| (scaled rows) at which a deflated solve hands ove
 
 @dataclass(frozen=True)
 class DeflationSettings:
-    """solve.deflation: budgets and the deflation operator's power p and shift sigma."""
+    """solve.deflation (its keys and defaults: scene/sections.py DEFLATION): the budgets, the
+    deflation operator's power p and shift sigma, the load path's steps and the stable modes
+    perturbed along per equilibrium; and the search's own constants (not scene keys)."""
 
-    max_branches: int = 16
-    max_starts: int = 48
-    power: float = 2.0
-    shift: float = 1.0
+    max_branches: int
+    max_starts: int
+    power: float
+    shift: float
+    load_steps: int
+    modes: int
     amplitudes: tuple = (0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 2.5, 3.0)  # along a mode (max 1 over the states)
     tries: int = 2          # starts per mode and sign: the amplitudes of smallest deflated residual
-    modes: int = 1          # stable modes perturbed along per root, after its unstable ones
-    load_steps: int = 8     # values of the load factor on the load path (0: no load path)
     max_iter: int = 30      # deflated Newton iterations per start
 
     @classmethod
-    def of(cls, block: dict | None) -> "DeflationSettings":
-        block = dict(block or {})
-        if "amplitudes" in block:
-            block["amplitudes"] = tuple(block["amplitudes"])
-        return cls(**block)
+    def of(cls, problem, **changes) -> "DeflationSettings":
+        """The problem's scene's solve.deflation, with `changes` (keyword: value)."""
+        return cls(**{**problem.scene.data["solve"]["deflation"], **changes})
 
 
 class Deflation:
@@ -396,7 +396,7 @@ def _load_path(problem, p, settings, report, progress):
 def solve_all(problem, p=None, settings: DeflationSettings | None = None, progress=None):
     """(branches, report): every equilibrium of `problem` at parameters p the deflated search
     reaches (module doc), each a finished result of the scene's own NLP, sorted by energy."""
-    settings = settings or DeflationSettings.of(problem.scene.data["solve"].get("deflation"))
+    settings = settings or DeflationSettings.of(problem)
     t0 = time.perf_counter()
     report = SearchReport()
     path = _load_path(problem, p, settings, report, progress)
