@@ -12,6 +12,7 @@ from pathlib import Path
 
 from . import threads
 from .cli_common import default_scene_text, load_args_scenes as _load, report_written as _report_written
+from .errors import did_you_mean
 
 from .post.outdir import OutDirError, check_out_dir
 from .post.rundir import RunDir
@@ -478,10 +479,8 @@ def cmd_design(args) -> int:
 
 
 def _did_you_mean(word, choices) -> str:
-    import difflib
-
-    close = difflib.get_close_matches(word, list(choices), n=1)
-    return f" (did you mean {close[0]!r}?)" if close else ""
+    hint = did_you_mean(word, choices)
+    return f" ({hint})" if hint else ""
 
 
 def main(argv=None) -> int:

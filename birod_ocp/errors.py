@@ -10,10 +10,11 @@ Key paths are dotted, list items are indexed: ``boundary.end.force[1]``.
 
 from __future__ import annotations
 
+import difflib
 import math
 from collections.abc import Mapping
 
-__all__ = ["SceneError", "scene_error", "describe", "join_keypath", "parent_keypath", "top_section"]
+__all__ = ["SceneError", "scene_error", "describe", "did_you_mean", "join_keypath", "parent_keypath", "top_section"]
 
 _MAX_FOUND = 80
 
@@ -79,6 +80,13 @@ def describe(value) -> str:
     else:
         text = repr(value)
     return text if len(text) <= _MAX_FOUND else text[:_MAX_FOUND - 3] + "..."
+
+
+def did_you_mean(word, choices) -> str | None:
+    """The hint ``"did you mean 'x'?"`` for the closest of ``choices`` to ``word``, or None: the one
+    spelling of that hint (scene keys and values, driver blocks, IPOPT options, CLI flags)."""
+    close = difflib.get_close_matches(str(word), [str(c) for c in choices], n=1, cutoff=0.6)
+    return f"did you mean {close[0]!r}?" if close else None
 
 
 def scene_error(source: str, keypath: str, expected: str, value=None, *, found: str | None = None,

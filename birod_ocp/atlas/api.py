@@ -28,8 +28,8 @@ def resolve(scene: Scene, named: Mapping[str, Any], source: str = "<run_atlas() 
             names: Mapping[str, str] | None = None) -> tuple[AtlasSpec, tuple, tuple]:
     """(AtlasSpec, NLP-parameter keys, rebuild keys) from the scene's atlas block updated by
     `named` (keywords or flags); errors name `names[key]` (e.g. '--grid') for a named key."""
-    block, fail = scene.keyword_block("atlas", named, exclusive=(("grid", "sample"),), source=source, names=names)
-    spec = parse_spec(block, fail)
+    block, ctx = scene.keyword_block("atlas", named, exclusive=(("grid", "sample"),), source=source, names=names)
+    spec, fail = parse_spec(block, ctx), ctx.report
     if spec.branches == "all":
         from ..models import registry
 

@@ -23,24 +23,22 @@ promotable key paths of scene/parameters.py) are re-solved in one built NLP; any
 value (a rod `length`, `solve.intervals`) is a *rebuild key*: the points are grouped by their
 rebuild values and each group is one NLP per worker (see plan.py, worker.py).
 
-Errors name the key path, what was expected and what was found (`fail(key, expected, found)`,
-which the caller turns into a located SceneError naming `atlas.<key>`, the flag or the keyword).
+The keys, their checks and defaults are the field declarations of ATLAS (scene/fields.py);
+errors read as the scene's: file:line: atlas.<key> (or the flag, the keyword): expected ...,
+found ... (located by Scene.keyword_block's BlockCtx).
 """
 from __future__ import annotations
 
-import difflib
 import math
 import re
 from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ..errors import describe
+from ..scene.fields import BlockCtx, Ctx, Field, Spec, boolean, check_mapping, choice, integer, nonblank, number
 
-__all__ = ["Axis", "Sample", "AtlasSpec", "KEYS", "parse_spec", "parse_axis", "parse_sample"]
+__all__ = ["Axis", "Sample", "AtlasSpec", "ATLAS", "KEYS", "parse_spec", "parse_axis", "parse_sample"]
 
-KEYS = ("grid", "sample", "seed", "quantities", "chain", "time_limit", "workers", "dask", "start_method",
-        "branches", "stability", "out", "max_points", "force_workers", "dask_timeout")
 # (issue 32) checked before anything is allocated: 1e5 points are ~25 min of 2 cores at 30 ms a point;
 # --max-points raises the limit up to MAX_POINTS_CEILING (the plan holds ~500 B per point and takes
 # ~0.1 ms per point to make: measured, 1e5 points, 50 MB and 15 s on a loaded 2-core machine)
@@ -63,8 +61,6 @@ class Axis:
     log: bool = False
 
     def values(self) -> list:
-        import numpy as np
-
         if self.n == 1:
             return [self.start]
         if self.log:
@@ -85,21 +81,22 @@ class Sample:
 
 @dataclass(frozen=True)
 class AtlasSpec:
-    axes: tuple = ()            # Axis per grid key (grid atlases)
-    sample: Sample | None = None
-    seed: int = 0
-    quantities: tuple | None = None
-    chain: bool = True
-    time_limit: float | None = None
-    workers: int = 0
-    dask: str | None = None
-    start_method: str = "spawn"
-    branches: str = "one"
-    out: str | None = None
-    stability: bool = False   # a stability index per row (solve.stability: on for the points)
-    max_points: int = MAX_POINTS
-    force_workers: bool = False  # start `workers` processes even beyond the cores and the chains
-    dask_timeout: float = DASK_TIMEOUT
+    """A validated atlas: block (the defaults are ATLAS's field declarations)."""
+    axes: tuple                 # Axis per grid key (grid atlases; () for a sample)
+    sample: Sample | None
+    seed: int
+    quantities: tuple | None
+    chain: bool
+    time_limit: float | None
+    workers: int
+    dask: str | None
+    start_method: str
+    branches: str
+    out: str | None
+    stability: bool             # a stability index per row (solve.stability: on for the points)
+    max_points: int
+    force_workers: bool         # start `workers` processes even beyond the cores and the chains
+    dask_timeout: float
 
     @property
     def keys(self) -> tuple:
@@ -124,176 +121,164 @@ def _num(text):
     return x if math.isfinite(x) else None
 
 
-def parse_axis(text, fail, at: str) -> Axis:
+def parse_axis(text, ctx: Ctx, at: str) -> Axis:
     """'key=start:stop:n[:log]' -> Axis."""
     form = "key=start:stop:n[:log], e.g. attachment.distance=0.05:0.15:11 or Ep=0.01:100:21:log"
     if not isinstance(text, str) or "=" not in text:
-        fail(at, form, describe(text))
+        ctx.fail(at, form, text)
     key, _, rng = text.partition("=")
     key = key.strip()
     parts = [p.strip() for p in rng.split(":")]
     if not re.fullmatch(_KEY, key):
-        fail(at, form + " (a dotted scene key path or a symbol before '=')", describe(text))
+        ctx.fail(at, form + " (a dotted scene key path or a symbol before '=')", text)
     log = len(parts) == 4 and parts[3] == "log"
     if len(parts) not in (3, 4) or (len(parts) == 4 and not log):
-        fail(at, form, describe(text))
+        ctx.fail(at, form, text)
     a, b = _num(parts[0]), _num(parts[1])
     if a is None or b is None:
-        fail(at, form + " (start and stop finite numbers)", describe(text))
+        ctx.fail(at, form + " (start and stop finite numbers)", text)
     try:
         n = int(parts[2])
     except ValueError:
         n = 0
     if n < 1 or str(n) != parts[2].lstrip("+"):
-        fail(at, form + " (n an integer >= 1)", describe(text))
+        ctx.fail(at, form + " (n an integer >= 1)", text)
     if n > 1 and a == b:
-        fail(at, form + " (start != stop when n > 1)", describe(text))
+        ctx.fail(at, form + " (start != stop when n > 1)", text)
     if log and (a <= 0 or b <= 0):
-        fail(at, form + " (log spacing needs start, stop > 0)", describe(text))
+        ctx.fail(at, form + " (log spacing needs start, stop > 0)", text)
     return Axis(key, a, b, n, log)
 
 
-def parse_range(text, fail, at: str) -> tuple:
+def parse_range(text, ctx: Ctx, at: str) -> tuple:
     """'key=lo:hi[:log]' -> (key, lo, hi, log)."""
     form = "key=lo:hi[:log], e.g. attachment.distance=0.05:0.15"
     if not isinstance(text, str) or "=" not in text:
-        fail(at, form, describe(text))
+        ctx.fail(at, form, text)
     key, _, rng = text.partition("=")
     key, parts = key.strip(), [p.strip() for p in rng.split(":")]
     log = len(parts) == 3 and parts[2] == "log"
     if not re.fullmatch(_KEY, key) or len(parts) not in (2, 3) or (len(parts) == 3 and not log):
-        fail(at, form, describe(text))
+        ctx.fail(at, form, text)
     lo, hi = _num(parts[0]), _num(parts[1])
     if lo is None or hi is None or not lo < hi:
-        fail(at, form + " (lo < hi, finite numbers)", describe(text))
+        ctx.fail(at, form + " (lo < hi, finite numbers)", text)
     if log and lo <= 0:
-        fail(at, form + " (log needs lo > 0)", describe(text))
+        ctx.fail(at, form + " (log needs lo > 0)", text)
     return key, lo, hi, log
 
 
-def parse_sample(tokens, fail, at: str = "sample") -> Sample:
+def parse_sample(tokens, ctx: Ctx, at: str = "sample") -> Sample:
     """['lhs:N', 'key=lo:hi', ...] -> Sample."""
     if isinstance(tokens, str):
         tokens = tokens.split()
     if not isinstance(tokens, (list, tuple)) or not tokens:
-        fail(at, "lhs:N followed by key=lo:hi ranges, e.g. lhs:200 attachment.distance=0.05:0.15", describe(tokens))
+        ctx.fail(at, "lhs:N followed by key=lo:hi ranges, e.g. lhs:200 attachment.distance=0.05:0.15", tokens)
     head = tokens[0]
     m = re.fullmatch(r"lhs:(\d+)", head) if isinstance(head, str) else None
     if m is None or int(m.group(1)) < 1:
-        fail(f"{at}[0]", "lhs:N with N >= 1 (Latin hypercube sampling)", describe(head))
+        ctx.fail(f"{at}[0]", "lhs:N with N >= 1 (Latin hypercube sampling)", head)
     if len(tokens) < 2:
-        fail(at, "at least one key=lo:hi range after lhs:N", describe(list(tokens)))
-    ranges = tuple(parse_range(t, fail, f"{at}[{i}]") for i, t in enumerate(tokens[1:], 1))
-    _unique([r[0] for r in ranges], fail, at)
+        ctx.fail(at, "at least one key=lo:hi range after lhs:N", list(tokens))
+    ranges = tuple(parse_range(t, ctx, f"{at}[{i}]") for i, t in enumerate(tokens[1:], 1))
+    _unique([r[0] for r in ranges], ctx, at)
     return Sample("lhs", int(m.group(1)), ranges)
 
 
-def _unique(keys, fail, at):
+def _unique(keys, ctx: Ctx, at: str) -> None:
     seen = set()
     for i, k in enumerate(keys):
         if k in seen:
-            fail(f"{at}[{i}]", "each key once", f"{k!r} twice")
+            ctx.fail(f"{at}[{i}]", "each key once", found=f"{k!r} twice")
         seen.add(k)
 
 
-def parse_spec(block: dict, fail) -> AtlasSpec:
-    """Validate an atlas mapping; `fail(key, expected, found, hint=None)` raises the located error."""
-    if not isinstance(block, dict):
-        fail("", "a mapping with keys " + ", ".join(KEYS), describe(block))
-    block = {k: v for k, v in block.items() if v is not None}
-    for k in block:
-        if k not in KEYS:
-            close = difflib.get_close_matches(str(k), KEYS, n=1, cutoff=0.6)
-            fail(str(k), "one of the keys " + ", ".join(KEYS), f"unknown key {k!r}",
-                 f"did you mean {close[0]!r}?" if close else None)
-    if ("grid" in block) == ("sample" in block):
-        fail("grid", "exactly one of grid (key=start:stop:n ...) and sample (lhs:N key=lo:hi ...)",
-             "both" if "grid" in block else "neither")
-    axes, sample = (), None
-    if "grid" in block:
-        grid = block["grid"]
-        if isinstance(grid, str):
-            grid = grid.split()
-        if isinstance(grid, dict):  # {key: "start:stop:n[:log]"}
-            grid = [f"{k}={v}" for k, v in grid.items()]
-        if not isinstance(grid, list) or not grid:
-            fail("grid", "a list of key=start:stop:n[:log]", describe(block["grid"]))
-        axes = tuple(parse_axis(t, fail, f"grid[{i}]") for i, t in enumerate(grid))
-        _unique([a.key for a in axes], fail, "grid")
-    else:
-        sample = parse_sample(block["sample"], fail)
-    max_points = _size(block, axes, sample, fail)
-    seed = block.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        fail("seed", "an integer >= 0", describe(seed))
-    q = block.get("quantities")
-    if isinstance(q, str):
-        q = [s for s in re.split(r"[,\s]+", q) if s]
-    if q is not None and (not isinstance(q, list) or not all(isinstance(s, str) and s for s in q)):
-        fail("quantities", "a list of summary keys (dotted for nested, e.g. reference_curvature_uhat2.mean)",
-             describe(q))
-    chain = block.get("chain", True)
-    if not isinstance(chain, bool):
-        fail("chain", "true or false", describe(chain))
-    tl = block.get("time_limit")
-    if tl is not None and (isinstance(tl, bool) or _num(tl) is None or _num(tl) <= 0):
-        fail("time_limit", "a number of seconds > 0", describe(tl))
-    workers = block.get("workers", 0)
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
-        fail("workers", "an integer >= 0 (0: serial, in this process)", describe(workers))
-    force = block.get("force_workers", False)
-    if not isinstance(force, bool):
-        fail("force_workers", "true or false", describe(force))
-    dask = block.get("dask")
+def _grid(ctx: Ctx, value, keypath: str) -> tuple:
+    """key=start:stop:n[:log] ... (a list, one string, or a mapping {key: start:stop:n[:log]}) -> Axes."""
+    grid = value.split() if isinstance(value, str) else value
+    if isinstance(grid, dict):
+        grid = [f"{k}={v}" for k, v in grid.items()]
+    if not isinstance(grid, list) or not grid:
+        ctx.fail(keypath, "a list of key=start:stop:n[:log]", value)
+    axes = tuple(parse_axis(t, ctx, f"{keypath}[{i}]") for i, t in enumerate(grid))
+    _unique([a.key for a in axes], ctx, keypath)
+    return axes
+
+
+def _quantities(ctx: Ctx, value, keypath: str) -> tuple | None:
+    q = [s for s in re.split(r"[,\s]+", value) if s] if isinstance(value, str) else value
+    if not isinstance(q, list) or not all(isinstance(s, str) and s for s in q):
+        ctx.fail(keypath, "a list of summary keys (dotted for nested, e.g. reference_curvature_uhat2.mean)", q)
+    return tuple(q) or None
+
+
+def _dask(ctx: Ctx, value, keypath: str) -> str:
     form = "'local' (a LocalCluster) or a scheduler address [tcp://]host:port such as tcp://10.0.0.5:8786"
-    if dask is not None and (not isinstance(dask, str) or not dask.strip()):
-        fail("dask", form, describe(dask))
-    if dask is not None and dask.strip() != "local":
-        m = _ADDRESS.fullmatch(dask.strip())
+    address = nonblank(form)(ctx, value, keypath)
+    if address != "local":
+        m = _ADDRESS.fullmatch(address)
         if m is None or not 1 <= int(m.group(1)) <= 65535:
-            fail("dask", form, describe(dask))
-    timeout = block.get("dask_timeout", DASK_TIMEOUT)
-    if isinstance(timeout, bool) or _num(timeout) is None or not 0 < _num(timeout) <= 3600:
-        fail("dask_timeout", "a number of seconds in (0, 3600]", describe(timeout))
-    if dask is not None and workers and dask.strip() != "local":
-        fail("workers", "no --workers with a Dask scheduler address (the cluster has its workers)", describe(workers))
-    sm = block.get("start_method", "spawn")
-    if sm not in START_METHODS:
-        fail("start_method", " | ".join(START_METHODS), describe(sm))
-    br = block.get("branches", "one")
-    if br not in ("one", "all"):
-        fail("branches", "one | all", describe(br))
-    out = block.get("out")
-    if out is not None and (not isinstance(out, str) or not out.strip()):
-        fail("out", "an output directory", describe(out))
-    stab = block.get("stability", False)
-    if not isinstance(stab, bool):
-        fail("stability", "true or false (a stability index per row)", describe(stab))
-    return AtlasSpec(axes=axes, sample=sample, seed=seed, quantities=tuple(q) if q else None, chain=chain,
-                     time_limit=None if tl is None else float(tl), workers=workers,
-                     dask=dask.strip() if dask else None, start_method=sm, branches=br, out=out,
-                     stability=stab, max_points=max_points, force_workers=force, dask_timeout=float(timeout))
+            ctx.fail(keypath, form, value)
+    return address
 
 
-def _size(block, axes, sample, fail) -> int:
-    """The point limit, checked against the grid's or sample's size before anything is allocated;
-    then a grid axis' values must be distinct in double precision. Returns max_points."""
-    cap = block.get("max_points", MAX_POINTS)
-    if isinstance(cap, bool) or not isinstance(cap, int) or not 1 <= cap <= MAX_POINTS_CEILING:
-        fail("max_points", f"an integer in [1, {MAX_POINTS_CEILING}]", describe(cap))
+# the atlas: block, its checks and defaults (null = absent, so a flag can replace a key)
+ATLAS = Spec({
+    "grid": Field(_grid, doc="key=start:stop:n[:log] ..."),  # exactly one of grid, sample (parse_spec)
+    "sample": Field(lambda c, v, k: parse_sample(v, c, k), doc="lhs:N key=lo:hi[:log] ..."),
+    "seed": Field(integer(0), 0),
+    "quantities": Field(_quantities),  # default: every summary column
+    "chain": Field(boolean, True),
+    "time_limit": Field(number(0, lo_open=True, what="a number of seconds")),
+    "workers": Field(integer(0, note="0: serial, in this process"), 0),
+    "dask": Field(_dask),
+    "start_method": Field(choice(*START_METHODS), "spawn"),
+    "branches": Field(choice("one", "all"), "one"),
+    "stability": Field(boolean, False),
+    "out": Field(nonblank("an output directory")),
+    "max_points": Field(integer(1, MAX_POINTS_CEILING), MAX_POINTS),
+    "force_workers": Field(boolean, False),
+    "dask_timeout": Field(number(0, 3600, lo_open=True, what="a number of seconds"), DASK_TIMEOUT),
+}, exclusive=(("grid", "sample"),), what="a mapping (the atlas: block)")
+KEYS = tuple(ATLAS.fields)
+
+
+def parse_spec(block: dict, ctx: BlockCtx) -> AtlasSpec:
+    """Validate an atlas mapping against ATLAS, then what relates its keys; `ctx` locates the errors."""
+    if isinstance(block, dict):
+        block = {k: v for k, v in block.items() if v is not None}  # null = absent (lets flags replace keys)
+    d = check_mapping(ctx, block, "", ATLAS)
+    if d["grid"] is None and d["sample"] is None:
+        ctx.fail("grid", "exactly one of grid (key=start:stop:n ...) and sample (lhs:N key=lo:hi ...)",
+                 found="neither")
+    axes = d["grid"] or ()
+    _size(ctx, d["max_points"], axes, d["sample"])
+    if d["dask"] is not None and d["dask"] != "local" and d["workers"]:
+        ctx.fail("workers", "no --workers with a Dask scheduler address (the cluster has its workers)",
+                 d["workers"])
+    return AtlasSpec(axes=axes, sample=d["sample"], seed=d["seed"], quantities=d["quantities"], chain=d["chain"],
+                     time_limit=d["time_limit"], workers=d["workers"], dask=d["dask"],
+                     start_method=d["start_method"], branches=d["branches"], out=d["out"],
+                     stability=d["stability"], max_points=d["max_points"], force_workers=d["force_workers"],
+                     dask_timeout=d["dask_timeout"])
+
+
+def _size(ctx: Ctx, cap: int, axes: tuple, sample: Sample | None) -> None:
+    """The point limit `cap`, checked against the grid's or sample's size before anything is
+    allocated; then a grid axis' values must be distinct in double precision."""
     n = math.prod(a.n for a in axes) if sample is None else sample.n
     if n > cap:
         where, what = ("grid", "the product of the axes' n") if sample is None else ("sample[0]", "lhs:N")
-        fail(where, f"at most {cap} points ({what}; raise the limit with --max-points or max_points, "
-             f"up to {MAX_POINTS_CEILING})", f"{n} points")
+        ctx.fail(where, f"at most {cap} points ({what}; raise the limit with --max-points or max_points, "
+                 f"up to {MAX_POINTS_CEILING})", found=f"{n} points")
     for i, a in enumerate(axes):
         vals = a.values()
         if len(set(vals)) < a.n:
-            fail(f"grid[{i}]", f"{a.n} distinct values from {a.start!r} to {a.stop!r}", "values that coincide in "
-                 "double precision (start and stop too close for n points): fewer points, or a wider range")
+            ctx.fail(f"grid[{i}]", f"{a.n} distinct values from {a.start!r} to {a.stop!r}",
+                     found="values that coincide in double precision (start and stop too close for n points): "
+                     "fewer points, or a wider range")
     for i, (key, lo, hi, log) in enumerate(sample.ranges if sample is not None else (), 1):
         edges = np.geomspace(lo, hi, sample.n + 1) if log else np.linspace(lo, hi, sample.n + 1)
         if not np.all(np.diff(edges) > 0):
-            fail(f"sample[{i}]", f"a range {lo!r}:{hi!r} wide enough for {sample.n} distinct strata in double "
-                 "precision", describe(f"{key}={lo!r}:{hi!r}"))
-    return cap
+            ctx.fail(f"sample[{i}]", f"a range {lo!r}:{hi!r} wide enough for {sample.n} distinct strata in double "
+                     "precision", f"{key}={lo!r}:{hi!r}")

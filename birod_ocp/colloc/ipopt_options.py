@@ -13,13 +13,14 @@ Results are cached per process (one probe per distinct option set).
 """
 from __future__ import annotations
 
-import difflib
 import json
 import re
 import signal
 import subprocess
 import sys
 from functools import lru_cache
+
+from ..errors import did_you_mean
 
 __all__ = ["probe_ipopt_options", "ipopt_option_names", "check_ipopt_options", "IpoptOptionProblem"]
 
@@ -138,9 +139,8 @@ def probe_ipopt_options(options: dict) -> None:
         m = re.search(r"No such IPOPT option: (\S+)", rec["error"])
         if m:
             name = m.group(1)
-            close = difflib.get_close_matches(name, ipopt_option_names(), n=1, cutoff=0.6)
             raise IpoptOptionProblem(name, "an IPOPT option name of the installed IPOPT", repr(name),
-                                     f"did you mean {close[0]!r}?" if close else
+                                     did_you_mean(name, ipopt_option_names()) or
                                      "see IPOPT's options list (print_options_documentation: 'yes')")
         bad = _bad_setting(rec.get("log", ""))
         if bad:

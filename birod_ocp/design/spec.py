@@ -32,16 +32,17 @@ minus, plus. Errors are SceneErrors at ``design.<key>``.
 """
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
-from ..errors import describe
-from ..scene.parameters import canonical
+from ..errors import did_you_mean
+from ..scene.fields import (REQUIRED, Ctx, Field, Spec, check_mapping, choice, integer, nonblank, plain,
+                            require_mapping, to_number)
 from ..scene.magnitudes import MAX_MAGNITUDE, MIN_MAGNITUDE
-from ..sweep.spec import as_number as _num
+from ..scene.parameters import canonical, promotable
 
-__all__ = ["DesignSpec", "Variable", "parse_design", "TERMS"]
+__all__ = ["DesignSpec", "Variable", "parse_design", "TERMS", "DESIGN", "VARIABLE", "TERM_SPECS", "CONSTRAINT"]
 
+PROFILES = ("constant", "linear")
 TERMS = ("profile", "at", "points", "curve", "max", "energy", "growth", "regularisation", "helix")
 MAX_STARTS = 1000  # (issue 32) each start is a full IPOPT solve (~0.1-10 s): 1e9 ran until killed
 PROFILE_KEYS = ("growth.minus.stretch", "growth.plus.stretch", "rods.minus.intrinsic.u1",
@@ -55,17 +56,17 @@ class Variable:
     """One design variable: a scalar (a parameters: symbol or a key path) or a profile on
     `segments` equal segments of the rod's own s0: piecewise constant (one value per segment) or
     continuous piecewise linear (`profile: linear`: segments + 1 node values); `names` are its
-    symbols."""
+    symbols. The defaults are VARIABLE's field declarations."""
     key: str
     lower: float
     upper: float
     starts: tuple
-    scale: str = "linear"          # linear | log (the optimiser moves log(value))
-    segments: int = 0              # 0: a scalar
-    max_jump: float | None = None  # profiles: |c_k+1 - c_k| <= max_jump
-    smoothness: float = 0.0        # profiles: weight of sum (c_k+1 - c_k)^2 in the objective
-    names: tuple = ()              # the NLP parameter names (one, one per segment, or one per node)
-    profile: str = "constant"      # constant | linear
+    scale: str                     # linear | log (the optimiser moves log(value))
+    segments: int                  # 0: a scalar
+    max_jump: float | None         # profiles: |c_k+1 - c_k| <= max_jump
+    smoothness: float              # profiles: weight of sum (c_k+1 - c_k)^2 in the objective
+    names: tuple                   # the NLP parameter names (one, one per segment, or one per node)
+    profile: str                   # constant | linear
 
     @property
     def size(self) -> int:
@@ -74,27 +75,126 @@ class Variable:
 
 @dataclass(frozen=True)
 class DesignSpec:
+    """A validated design: block (the defaults are DESIGN's field declarations)."""
     variables: tuple
-    objective: tuple
-    constraints: tuple = ()
-    starts: int = 1
-    seed: int = 0
-    hessian: str = "exact"
-    target_tolerance: float = 1e-6
-    kkt_tolerance: float = 1e-6
-    targets: str = "required"
-    raw: dict = field(default_factory=dict, repr=False)
+    objective: tuple     # ((key path, term mapping with every key of its TERM_SPECS entry), ...)
+    constraints: tuple   # ((key path, CONSTRAINT mapping), ...)
+    starts: int
+    seed: int
+    hessian: str
+    target_tolerance: float
+    kkt_tolerance: float
+    targets: str
+    raw: dict
 
 
-def _number(fail, key, v, what="a number"):
+def value(what: str = "a number", lo: float | None = None):
     """A finite number a scene could hold (0 or a magnitude in [1e-100, 1e100], as the physics
-    values of scene/magnitudes.py: a design variable is one, and its bounds scale the optimiser)."""
-    x = _num(v)
-    if x is None:
-        fail(key, what, describe(v))
-    if x != 0 and not MIN_MAGNITUDE <= abs(x) <= MAX_MAGNITUDE:
-        fail(key, f"{what} of magnitude {MIN_MAGNITUDE:g}..{MAX_MAGNITUDE:g} (or 0)", describe(v))
+    values of scene/magnitudes.py: a design variable is one, and its bounds scale the optimiser),
+    >= ``lo`` if given."""
+    def check(ctx: Ctx, v, keypath: str) -> float:
+        x = to_number(ctx, v, keypath, what)
+        if x != 0 and not MIN_MAGNITUDE <= abs(x) <= MAX_MAGNITUDE:
+            ctx.fail(keypath, f"{what} of magnitude {MIN_MAGNITUDE:g}..{MAX_MAGNITUDE:g} (or 0)", v)
+        if lo is not None and x < lo:
+            ctx.fail(keypath, f"a number >= {lo:g}", v)
+        return x
+    return check
+
+
+def _positive(ctx: Ctx, v, keypath: str) -> float:
+    x = value()(ctx, v, keypath)
+    if x <= 0:
+        ctx.fail(keypath, "a number > 0", v)
     return x
+
+
+def _profile(ctx: Ctx, v, keypath: str) -> str:
+    if v not in PROFILES:
+        ctx.fail(keypath, "constant (piecewise-constant segments) | linear (continuous, piecewise linear: "
+                 "segments + 1 node values)", v, hint=did_you_mean(v, PROFILES) if isinstance(v, str) else None)
+    return v
+
+
+# one design variable {lower, upper, start, ...}; start is checked against the bounds and the
+# profile's size by _variable
+VARIABLE = Spec({
+    "lower": Field(value(), REQUIRED, "every design variable is bounded"),
+    "upper": Field(value(), REQUIRED, "every design variable is bounded"),
+    "start": Field(plain, REQUIRED, "a number, or a list of starts for multistart"),
+    "scale": Field(choice("linear", "log"), "linear"),
+    "profile": Field(_profile),  # absent: a scalar
+    "segments": Field(integer(1, 256)),
+    "max_jump": Field(_positive),
+    "smoothness": Field(value(lo=0.0), 0.0),
+}, what="a mapping {lower, upper, start[, scale, profile, segments, max_jump, smoothness]}")
+
+# objective terms: every term has `term` and `weight`; the values the model decides (a quantity
+# among its outputs, a target's shape) are checked by design/terms.py when the NLP is built
+_QUANTITY = Field(nonblank("an output of the model (a key of solution.npz, e.g. uhat2)"), REQUIRED,
+                  "an output of the model")
+_TARGET = Field(plain, REQUIRED, "the target")
+_SCALE = Field(value(), doc="the target's scale c (default max |target|, or 1)")
+_ROD = Field(choice("birod", "minus", "plus"), "birod")
+_COMMON = {"term": Field(choice(*TERMS), REQUIRED), "weight": Field(value(), 1.0)}
+TERM_SPECS = {kind: Spec({**_COMMON, **extra}, what=f"a mapping (a {kind} term)") for kind, extra in {
+    "profile": {"quantity": _QUANTITY, "target": Field(plain, 0.0), "scale": _SCALE},
+    "at": {"quantity": _QUANTITY, "at": Field(plain), "target": _TARGET, "scale": _SCALE},  # at: default [1.0]
+    "points": {"rod": _ROD, "at": Field(plain), "target": _TARGET, "scale": _SCALE},     # at: the points' sigmas
+    "curve": {"rod": _ROD, "target": _TARGET, "scale": _SCALE},
+    "max": {"quantity": _QUANTITY},
+    "energy": {"which": Field(choice("elastic", "total"), "elastic")},
+    "growth": {},
+    "regularisation": {},
+    "helix": {"radius": Field(value(), REQUIRED, "R*"), "pitch": Field(value(), REQUIRED, "pitch*")},
+}.items()}
+CONSTRAINT = Spec({
+    "quantity": _QUANTITY,
+    "lower": Field(plain), "upper": Field(plain), "equals": Field(plain),  # a number or one per point
+    "at": Field(plain),  # absent: every collocation point
+}, exclusive=(("equals", "lower"), ("equals", "upper")), what="a mapping {quantity, lower | upper | equals[, at]}")
+
+
+def _items(what: str, check):
+    """A non-empty list of mappings, each checked by ``check(ctx, item, keypath)``."""
+    def items(ctx: Ctx, v, keypath: str) -> tuple:
+        if not isinstance(v, list) or not v:
+            ctx.fail(keypath, f"a non-empty list of {what}", v)
+        return tuple((f"{keypath}[{i}]", check(ctx, t, f"{keypath}[{i}]")) for i, t in enumerate(v))
+    return items
+
+
+def _term(ctx: Ctx, t, keypath: str) -> dict:
+    t = require_mapping(ctx, t, keypath, "a mapping (objective terms {term: ...})")
+    kind = choice(*TERMS)(ctx, t.get("term"), f"{keypath}.term")
+    return check_mapping(ctx, t, keypath, TERM_SPECS[kind])
+
+
+def _constraint(ctx: Ctx, c, keypath: str) -> dict:
+    c = check_mapping(ctx, c, keypath, CONSTRAINT)
+    if all(c[k] is None for k in ("lower", "upper", "equals")):
+        ctx.fail(keypath, "a key lower, upper or equals", found="none")
+    return c
+
+
+def _variables(ctx: Ctx, v, keypath: str) -> dict:
+    if not isinstance(v, dict) or not v:
+        ctx.fail(keypath, "a mapping of design variables {key: {lower, upper, start}}", v)
+    return {str(k): check_mapping(ctx, x, f"{keypath}.{k}", VARIABLE) for k, x in v.items()}
+
+
+# the design: block, its checks and defaults
+DESIGN = Spec({
+    "variables": Field(_variables, REQUIRED, "the design variables {key: {lower, upper, start}}"),
+    "objective": Field(_items("objective terms {term: ...}", _term), REQUIRED, "a list of objective terms"),
+    "constraints": Field(_items("constraints {quantity, ...}", _constraint), tuple),
+    "starts": Field(integer(1, MAX_STARTS)),  # default: as many as the variable with the most starts lists
+    "seed": Field(integer(0), 0),
+    "hessian": Field(choice("exact", "lbfgs"), "exact"),
+    "target_tolerance": Field(_positive, 1e-6),
+    "kkt_tolerance": Field(_positive, 1e-6),
+    "targets": Field(choice("required", "best_fit"), "required"),
+}, what="a design: block with variables and an objective (README: Design)")
 
 
 def profile_symbol(key: str, k: int) -> str:
@@ -102,135 +202,74 @@ def profile_symbol(key: str, k: int) -> str:
     return "d_" + key.replace(".", "_") + f"_{k}"
 
 
-def _variable(fail, key, v, scene) -> Variable:
-    from ..scene.parameters import promotable
-
+def _variable(ctx: Ctx, key: str, d: dict, raw: dict, scene) -> Variable:
+    """A Variable from its checked mapping ``d`` (raw: as written): what relates its keys, and
+    whether the scene can make ``key`` an NLP parameter."""
     at = f"variables.{key}"
-    if not isinstance(v, dict):
-        fail(at, "a mapping {lower, upper, start[, scale, profile, segments, max_jump, smoothness]}", describe(v))
-    allowed = {"lower", "upper", "start", "scale", "profile", "segments", "max_jump", "smoothness"}
-    for k in v:
-        if k not in allowed:
-            fail(f"{at}.{k}", "one of " + ", ".join(sorted(allowed)), f"unknown key {k!r}")
-    for k in ("lower", "upper"):
-        if k not in v:
-            fail(at, f"a key {k!r} (every design variable is bounded)", f"no {k!r}")
-    lo, hi = _number(fail, f"{at}.lower", v["lower"]), _number(fail, f"{at}.upper", v["upper"])
+    lo, hi = d["lower"], d["upper"]
     if not lo < hi:
-        fail(f"{at}.upper", f"a number > lower ({lo:g})", describe(v["upper"]))
-    scale = v.get("scale", "linear")
-    if scale not in ("linear", "log"):
-        fail(f"{at}.scale", "linear | log", describe(scale))
-    if scale == "log" and lo <= 0:
-        fail(f"{at}.lower", "a number > 0 (scale: log)", describe(v["lower"]))
-    profile = v.get("profile")
-    segments = 0
+        ctx.fail(f"{at}.upper", f"a number > lower ({lo:g})", raw["upper"])
+    if d["scale"] == "log" and lo <= 0:
+        ctx.fail(f"{at}.lower", "a number > 0 (scale: log)", raw["lower"])
+    profile, segments = d["profile"], 0
     if profile is not None:
-        if profile not in ("constant", "linear"):
-            fail(f"{at}.profile", "constant (piecewise-constant segments) | linear (continuous, piecewise "
-                 "linear: segments + 1 node values)", describe(profile))
         if key not in PROFILE_KEYS:
-            fail(at, "a key that can be a profile: " + ", ".join(PROFILE_KEYS), repr(key))
-        segments = v.get("segments")
-        if isinstance(segments, bool) or not isinstance(segments, int) or not 1 <= segments <= 256:
-            fail(f"{at}.segments", "an integer in 1..256", describe(segments))
+            ctx.fail(at, "a key that can be a profile: " + ", ".join(PROFILE_KEYS), found=repr(key))
+        segments = d["segments"]
+        if segments is None:
+            ctx.fail(f"{at}.segments", "an integer in [1, 256]", None)
     else:
-        for k in ("segments", "max_jump", "smoothness"):
-            if k in v:
-                fail(f"{at}.{k}", "no such key without profile: constant", describe(v[k]))
+        for k in ("segments", "max_jump"):
+            if d[k] is not None:
+                ctx.fail(f"{at}.{k}", "no such key without profile: constant", raw[k])
+        if "smoothness" in raw:
+            ctx.fail(f"{at}.smoothness", "no such key without profile: constant", raw["smoothness"])
         name = canonical(key)
-        if name != "t" and name not in scene.data["parameters"]["symbols"] and promotable(name, scene) is not None:
-            fail(at, "a parameters: symbol or a key path that can be an NLP parameter (README: Parameters)",
-                 f"{key!r}: {promotable(name, scene)}")
+        why = promotable(name, scene)
+        if name != "t" and name not in scene.data["parameters"]["symbols"] and why is not None:
+            ctx.fail(at, "a parameters: symbol or a key path that can be an NLP parameter (README: Parameters)",
+                     found=f"{key!r}: {why}")
     n = (segments + 1 if profile == "linear" else segments) if segments else 1
-    if "start" not in v:
-        fail(at, "a key 'start' (a number, or a list of starts for multistart)", "no 'start'")
-    raw_starts = v["start"] if isinstance(v["start"], list) else [v["start"]]
-    starts = []
-    for i, s in enumerate(raw_starts):
-        if segments and isinstance(s, list):  # a profile start given per segment
-            if len(s) != n:
-                fail(f"{at}.start[{i}]", f"a number or a list of {n} numbers", describe(s))
-            vals = tuple(_number(fail, f"{at}.start[{i}]", x) for x in s)
-        else:
-            vals = (_number(fail, f"{at}.start" + (f"[{i}]" if isinstance(v["start"], list) else ""), s),) * n
-        for x in vals:
-            if not lo <= x <= hi:
-                fail(f"{at}.start", f"starts in [{lo:g}, {hi:g}]", describe(v["start"]))
-        starts.append(vals)
-    max_jump = None
-    if "max_jump" in v:
-        max_jump = _number(fail, f"{at}.max_jump", v["max_jump"])
-        if max_jump <= 0:
-            fail(f"{at}.max_jump", "a number > 0", describe(v["max_jump"]))
-    smooth = _number(fail, f"{at}.smoothness", v.get("smoothness", 0.0))
-    if smooth < 0:
-        fail(f"{at}.smoothness", "a number >= 0", describe(v["smoothness"]))
-    names = tuple(profile_symbol(key, k) for k in range(n)) if segments else (canonical(key),)
-    return Variable(key, lo, hi, tuple(starts), scale, segments, max_jump, smooth, names,
+    return Variable(key, lo, hi, _starts(ctx, f"{at}.start", raw["start"], lo, hi, n, bool(segments)), d["scale"],
+                    segments, d["max_jump"], d["smoothness"],
+                    tuple(profile_symbol(key, k) for k in range(n)) if segments else (canonical(key),),
                     profile or "constant")
 
 
-def _terms(fail, items, key: str, allowed: tuple, what: str) -> tuple:
-    if not isinstance(items, list) or not items:
-        fail(key, f"a non-empty list of {what}", describe(items))
-    out = []
-    for i, t in enumerate(items):
-        at = f"{key}[{i}]"
-        if not isinstance(t, dict):
-            fail(at, f"a mapping ({what})", describe(t))
-        if allowed:
-            kind = t.get("term")
-            if kind not in allowed:
-                fail(f"{at}.term", " | ".join(allowed), describe(kind))
-        out.append((at, dict(t)))
-    return tuple(out)
+def _starts(ctx: Ctx, at: str, start, lo: float, hi: float, n: int, profile: bool) -> tuple:
+    """The starts (each a tuple of n values in [lo, hi]) from a number, a list of numbers, or (a
+    profile) a list whose items are numbers or lists of n numbers."""
+    many = isinstance(start, list)
+    starts = []
+    for i, s in enumerate(start if many else [start]):
+        where = f"{at}[{i}]" if many else at
+        if profile and isinstance(s, list):  # a profile start given per segment
+            if len(s) != n:
+                ctx.fail(where, f"a number or a list of {n} numbers", s)
+            vals = tuple(value()(ctx, x, where) for x in s)
+        else:
+            vals = (value()(ctx, s, where),) * n
+        if not all(lo <= x <= hi for x in vals):
+            ctx.fail(at, f"starts in [{lo:g}, {hi:g}]", start)
+        starts.append(vals)
+    return tuple(starts)
 
 
 def parse_design(scene, overrides: dict | None = None) -> DesignSpec:
-    """Validate ``scene``'s design block (updated by `overrides`, e.g. {'starts': 4}); located
-    SceneErrors at design.<key>."""
-    block = dict(scene.data.get("design") or {})
-    block.update({k: v for k, v in (overrides or {}).items() if v is not None})
-
-    def fail(key, expected, found, hint=None):
-        raise scene.error(f"design.{key}" if key else "design", expected, found, hint)
-
+    """Validate ``scene``'s design block (updated by `overrides`, e.g. {'starts': 4}, the keywords
+    of design()); located SceneErrors at design.<key> (or at the keyword)."""
+    block, ctx = scene.keyword_block("design", overrides or {}, source="<design() arguments>")
     if not block:
-        fail("", "a design: block with variables and an objective (README: Design)", "no design block")
-    allowed = {"variables", "objective", "constraints", "starts", "seed", "hessian", "target_tolerance",
-               "kkt_tolerance", "targets"}
-    for k in block:
-        if k not in allowed:
-            fail(str(k), "one of " + ", ".join(sorted(allowed)), f"unknown key {k!r}")
-    vars_ = block.get("variables")
-    if not isinstance(vars_, dict) or not vars_:
-        fail("variables", "a mapping of design variables {key: {lower, upper, start}}", describe(vars_))
+        ctx.fail("", "a design: block with variables and an objective (README: Design)", found="no design block")
+    d = check_mapping(ctx, block, "", DESIGN)
     named = {}
-    for k in vars_:  # 't' and 'growth.time' (or any alias) are one parameter: name it once
-        name = canonical(str(k))
+    for k in d["variables"]:  # 't' and 'growth.time' (or any alias) are one parameter: name it once
+        name = canonical(k)
         if name in named:
-            fail(f"variables.{k}", "each design variable once", f"{k!r} and {named[name]!r} name the same "
-                 f"parameter {name!r}")
+            ctx.fail(f"variables.{k}", "each design variable once",
+                     found=f"{k!r} and {named[name]!r} name the same parameter {name!r}")
         named[name] = k
-    variables = tuple(_variable(fail, k, v, scene) for k, v in vars_.items())
-    objective = _terms(fail, block.get("objective"), "objective", TERMS, "objective terms {term: ...}")
-    constraints = _terms(fail, block["constraints"], "constraints", (), "constraints {quantity, ...}") \
-        if block.get("constraints") is not None else ()
-    starts = block.get("starts", max(len(v.starts) for v in variables))
-    if isinstance(starts, bool) or not isinstance(starts, int) or not 1 <= starts <= MAX_STARTS:
-        fail("starts", f"an integer in [1, {MAX_STARTS}]", describe(starts))
-    seed = block.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        fail("seed", "an integer >= 0", describe(seed))
-    hessian = block.get("hessian", "exact")
-    if hessian not in ("exact", "lbfgs"):
-        fail("hessian", "exact | lbfgs", describe(hessian))
-    tt = _number(fail, "target_tolerance", block.get("target_tolerance", 1e-6))
-    kt = _number(fail, "kkt_tolerance", block.get("kkt_tolerance", 1e-6))
-    if tt <= 0 or kt <= 0:
-        fail("target_tolerance" if tt <= 0 else "kkt_tolerance", "a number > 0", describe(min(tt, kt)))
-    targets = block.get("targets", "required")
-    if targets not in ("required", "best_fit"):
-        fail("targets", "required | best_fit", describe(targets))
-    return DesignSpec(variables, objective, constraints, starts, seed, hessian, tt, kt, targets, block)
+    variables = tuple(_variable(ctx, k, v, block["variables"][k], scene) for k, v in d["variables"].items())
+    starts = d["starts"] if d["starts"] is not None else max(len(v.starts) for v in variables)
+    return DesignSpec(variables, d["objective"], d["constraints"], starts, d["seed"], d["hessian"],
+                      d["target_tolerance"], d["kkt_tolerance"], d["targets"], block)

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..errors import did_you_mean
 from ..expr import ExprError, parse
 from ..scene.magnitudes import MAX_MAGNITUDE, MIN_MAGNITUDE
 
@@ -77,20 +78,16 @@ def _target_values(fail, key, text, s0):
 
 
 def _quantity(fail, at, t, names):
-    q = t.get("quantity")
+    q = t["quantity"]
     if q not in names:
-        import difflib
-
-        close = difflib.get_close_matches(str(q), names, n=1)
-        fail(f"{at}.quantity", "an output of the model: " + ", ".join(names), repr(q),
-             f"did you mean {close[0]!r}?" if close else None)
+        fail(f"{at}.quantity", "an output of the model: " + ", ".join(names), repr(q), did_you_mean(q, names))
     return q
 
 
 def _scale(fail, at, t, target_abs: float) -> float:
     """The target's scale c: `scale`, else max |target|, else 1."""
-    if "scale" in t:
-        c = _floats(fail, f"{at}.scale", t["scale"])[0]
+    if t["scale"] is not None:
+        c = t["scale"]
         if not c >= MIN_MAGNITUDE:  # its square divides the term
             fail(f"{at}.scale", f"a number >= {MIN_MAGNITUDE:g}", repr(t["scale"]))
         return c
@@ -114,36 +111,33 @@ def build_terms(spec, sampler, V, P, q_scaled, q_start, centrelines: dict, L0m: 
     s0_col = L0m * sampler.sigma_col
     b = Built({}, [], [], [], [], [], {}, [])
     for at, t in spec.objective:
-        kind, w = t["term"], _floats(fail, f"{at}.weight", t.get("weight", 1.0), 1)[0]
-        label = f"{at}:{kind}" + (f":{t['quantity']}" if "quantity" in t else "")
+        kind, w = t["term"], t["weight"]
+        label = f"{at}:{kind}" + (f":{t['quantity']}" if t.get("quantity") is not None else "")
         if kind == "profile":
             qn = _quantity(fail, at, t, names)
-            tv = _target_values(fail, f"{at}.target", t.get("target", 0.0), s0_col)
+            tv = _target_values(fail, f"{at}.target", t["target"], s0_col)
             c = _scale(fail, at, t, float(np.max(np.abs(tv))))
             J = ca.sum2(wq * (col[qn] - ca.DM(tv).T) ** 2) / c**2
             b.targets[label] = c
         elif kind == "at":
             qn = _quantity(fail, at, t, names)
-            sig = _sigmas(fail, f"{at}.at", t.get("at"), [1.0])
-            tv = _floats(fail, f"{at}.target", t.get("target"), len(sig))
+            sig = _sigmas(fail, f"{at}.at", t["at"], [1.0])
+            tv = _floats(fail, f"{at}.target", t["target"], len(sig))
             vals = sampler.at(V, P, sig)[qn]
             c = _scale(fail, at, t, float(np.max(np.abs(tv))))
             J = ca.sumsqr(vals - ca.DM(np.broadcast_to(tv, (len(sig),))).T) / len(sig) / c**2
             b.targets[label] = c
         elif kind == "points":
-            rod = t.get("rod", "birod")
-            if rod not in ("birod", "minus", "plus"):
-                fail(f"{at}.rod", "birod | minus | plus", repr(rod))
-            comps = centrelines[rod]
-            pts = t.get("target")
+            comps = centrelines[t["rod"]]
+            pts = t["target"]
             if not isinstance(pts, list) or not pts:
                 fail(f"{at}.target", f"a list of points (each {len(comps)} numbers)", repr(pts))
             pts = [_floats(fail, f"{at}.target[{i}]", p, len(comps)) for i, p in enumerate(pts)]
             if any(len(p) != len(comps) for p in pts):
-                fail(f"{at}.target", f"points of {len(comps)} coordinates", repr(t.get("target")))
-            sig = _sigmas(fail, f"{at}.at", t.get("at"), list(np.linspace(0.0, 1.0, len(pts) + 1)[1:]))
+                fail(f"{at}.target", f"points of {len(comps)} coordinates", repr(t["target"]))
+            sig = _sigmas(fail, f"{at}.at", t["at"], list(np.linspace(0.0, 1.0, len(pts) + 1)[1:]))
             if len(sig) != len(pts):
-                fail(f"{at}.at", f"{len(pts)} sigma values (one per target point)", repr(t.get("at")))
+                fail(f"{at}.at", f"{len(pts)} sigma values (one per target point)", repr(t["at"]))
             out = sampler.at(V, P, sig)
             R = ca.vertcat(*[out[c] for c in comps])
             c = _scale(fail, at, t, float(np.max(np.abs(pts))))
@@ -153,7 +147,7 @@ def build_terms(spec, sampler, V, P, q_scaled, q_start, centrelines: dict, L0m: 
             if not {"curvature_minus", "torsion_minus"} <= set(names):
                 fail(f"{at}.term", "a term the model has (helix: a model with the outputs curvature_minus and "
                      "torsion_minus, i.e. spatial)", repr(kind))
-            R0, p0 = (_floats(fail, f"{at}.{k}", t.get(k))[0] for k in ("radius", "pitch"))
+            R0, p0 = t["radius"], t["pitch"]
             out = sampler.at(V, P, [0.5])
             kap, tau = out["curvature_minus"], out["torsion_minus"]
             den = kap**2 + tau**2
@@ -171,11 +165,10 @@ def build_terms(spec, sampler, V, P, q_scaled, q_start, centrelines: dict, L0m: 
             b.ub += [np.zeros(n)] * 2
             J = e
         elif kind == "curve":
-            rod = t.get("rod", "birod")
-            if rod not in centrelines:
-                fail(f"{at}.rod", "birod | minus | plus", repr(rod))
-            comps = centrelines[rod]
-            tgt = t.get("target")
+            if t["rod"] not in centrelines:
+                fail(f"{at}.rod", "a centreline of the model: " + " | ".join(centrelines), repr(t["rod"]))
+            comps = centrelines[t["rod"]]
+            tgt = t["target"]
             if not isinstance(tgt, list) or len(tgt) != len(comps):
                 fail(f"{at}.target", f"{len(comps)} expressions in s0 (the curve's coordinates)", repr(tgt))
             cur = np.array([_target_values(fail, f"{at}.target[{i}]", e, s0_col) for i, e in enumerate(tgt)])
@@ -183,9 +176,7 @@ def build_terms(spec, sampler, V, P, q_scaled, q_start, centrelines: dict, L0m: 
             J = sum(ca.sum2(wq * (col[n] - ca.DM(cur[i]).T) ** 2) for i, n in enumerate(comps)) / c**2
             b.targets[label] = c
         elif kind == "energy":
-            which = t.get("which", "elastic")
-            if which not in ("elastic", "total"):
-                fail(f"{at}.which", "elastic | total", repr(which))
+            which = t["which"]
             tr = sampler.tr
             if tr.energy_fn is None:
                 fail(f"{at}.term", "a term the model has (the model declares no energy)", repr(kind))
@@ -202,25 +193,19 @@ def build_terms(spec, sampler, V, P, q_scaled, q_start, centrelines: dict, L0m: 
             J = ca.sumsqr(q_scaled - ca.DM(q_start))
         b.terms[label] = (w, J)
     for at, c in spec.constraints:
-        qn = _quantity(fail, at, c, names)
-        for k in c:
-            if k not in ("quantity", "lower", "upper", "equals", "at"):
-                fail(f"{at}.{k}", "one of quantity, lower, upper, equals, at", f"unknown key {k!r}")
-        if "equals" in c and ("lower" in c or "upper" in c):
-            fail(f"{at}.equals", "either equals or lower/upper", "both")
-        if not any(k in c for k in ("lower", "upper", "equals")):
-            fail(at, "a key lower, upper or equals", "none")
-        if c.get("at") is None:
+        qn = _quantity(fail, at, c, names)  # keys, equals xor lower/upper: design/spec.py CONSTRAINT
+        if c["at"] is None:
             vals, sig = ca.vec(col[qn]), sampler.sigma_col
         else:
             sig = np.asarray(_sigmas(fail, f"{at}.at", c["at"], None))
             vals = ca.vec(sampler.at(V, P, sig)[qn])
         n = vals.numel()
-        if "equals" in c:
-            lo = hi = np.broadcast_to(_floats(fail, f"{at}.equals", c["equals"], n), (n,))
+        bound = lambda k, inf: np.full(n, inf) if c[k] is None else np.broadcast_to(
+            _floats(fail, f"{at}.{k}", c[k], n), (n,))
+        if c["equals"] is not None:
+            lo = hi = bound("equals", None)
         else:
-            lo = np.broadcast_to(_floats(fail, f"{at}.lower", c["lower"], n), (n,)) if "lower" in c else np.full(n, -np.inf)
-            hi = np.broadcast_to(_floats(fail, f"{at}.upper", c["upper"], n), (n,)) if "upper" in c else np.full(n, np.inf)
+            lo, hi = bound("lower", -np.inf), bound("upper", np.inf)
         start = sum(x.numel() for x in b.g)
         b.g.append(vals)
         b.lb.append(np.array(lo, float))

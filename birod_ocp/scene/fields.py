@@ -9,15 +9,15 @@ required keys, then each present key's check in spec order.
 
 from __future__ import annotations
 
-import difflib
 import math
 import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from typing import NoReturn
 
 import numpy as np
 
-from ..errors import SceneError, describe, join_keypath, parent_keypath, top_section
+from ..errors import SceneError, describe, did_you_mean, join_keypath, parent_keypath, top_section
 from ..expr import Expr, ExprError, parameter, parse, with_params
 
 S0_T = frozenset({"s0", "t"})
@@ -72,6 +72,24 @@ class Ctx:
         raise self.error(keypath, expected, describe(value) if found is None else found, hint)
 
 
+class BlockCtx(Ctx):
+    """The Ctx of a driver's block (``sweep:``, ``atlas:``, ``design:``): key paths relative to the
+    block (``'grid[1]'``), located by ``locate(keypath, expected, found, hint) -> SceneError``
+    (Scene.keyword_block: at the keyword or flag that set the key, else at ``<section>.<key>`` in
+    the scene file with its line): one error format for the scene and its drivers."""
+
+    def __init__(self, locate: Callable[..., SceneError]):
+        super().__init__("<block>")
+        self._locate = locate
+
+    def error(self, keypath: str, expected: str, found: str, hint: str | None = None) -> SceneError:
+        return self._locate(keypath, expected, found, hint)
+
+    def report(self, keypath: str, expected: str, found: str, hint: str | None = None) -> NoReturn:
+        """``fail(key, expected, found, hint=None)`` for the drivers: raise the located error."""
+        raise self.error(keypath, expected, found, hint)
+
+
 Check = Callable[[Ctx, object, str], object]
 
 
@@ -98,11 +116,6 @@ class Spec:
     fields: Mapping[str, Field]
     exclusive: tuple[tuple[str, ...], ...] = ()
     what: str = "a mapping"
-
-
-def did_you_mean(word: str, choices) -> str | None:
-    close = difflib.get_close_matches(str(word), [str(c) for c in choices], n=1, cutoff=0.6)
-    return f"did you mean {close[0]!r}?" if close else None
 
 
 def require_mapping(ctx: Ctx, value, keypath: str, what: str = "a mapping") -> Mapping:
@@ -203,10 +216,11 @@ def promoted(ctx: Ctx, keypath: str, value, fixed: str | None = None):
 
 
 def number(lo: float | None = None, hi: float | None = None, *, lo_open: bool = False,
-           hi_open: bool = False, fixed: str | None = None) -> Check:
+           hi_open: bool = False, fixed: str | None = None, what: str = "a number", note: str = "") -> Check:
     """A finite number in an interval, e.g. ``number(0, lo_open=True)`` for a > 0 (an Expr
-    parameter if the key is promoted; ``fixed``: why it cannot be one)."""
-    expected = "a number" + _interval(lo, hi, lo_open, hi_open)
+    parameter if the key is promoted; ``fixed``: why it cannot be one). The expected text is
+    ``what`` + the interval + `` (note)``, e.g. 'a number of seconds > 0'."""
+    expected = what + _interval(lo, hi, lo_open, hi_open) + (f" ({note})" if note else "")
 
     def check(ctx, value, keypath):
         x = to_number(ctx, value, keypath, expected)
@@ -219,12 +233,17 @@ def number(lo: float | None = None, hi: float | None = None, *, lo_open: bool = 
 
 def _interval(lo, hi, lo_open, hi_open) -> str:
     if lo is not None and hi is not None:
-        return f" in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
+        return f" in {'(' if lo_open else '['}{_g(lo)}, {_g(hi)}{')' if hi_open else ']'}"
     if lo is not None:
-        return f" {'>' if lo_open else '>='} {lo:g}"
+        return f" {'>' if lo_open else '>='} {_g(lo)}"
     if hi is not None:
-        return f" {'<' if hi_open else '<='} {hi:g}"
+        return f" {'<' if hi_open else '<='} {_g(hi)}"
     return ""
+
+
+def _g(x) -> str:
+    """A bound as written: an int in full (1000000, not 1e+06), a float in %g."""
+    return str(x) if isinstance(x, int) else f"{x:g}"
 
 
 POSITIVE = number(0, lo_open=True)
@@ -232,8 +251,8 @@ NONNEGATIVE = number(0)
 
 
 def integer(lo: int | None = None, hi: int | None = None,
-            fixed: str = "an integer (a count or a setting) selects the NLP's structure") -> Check:
-    expected = "an integer" + _interval(lo, hi, False, False)
+            fixed: str = "an integer (a count or a setting) selects the NLP's structure", note: str = "") -> Check:
+    expected = "an integer" + _interval(lo, hi, False, False) + (f" ({note})" if note else "")
 
     def check(ctx, value, keypath):
         record(ctx, keypath, fixed)
@@ -260,6 +279,15 @@ def string(ctx: Ctx, value, keypath: str) -> str:
     if not isinstance(value, str):
         ctx.fail(keypath, "a string", value)
     return value
+
+
+def nonblank(expected: str) -> Check:
+    """A non-blank string, stripped (a name, a key path, a directory)."""
+    def check(ctx, value, keypath):
+        if not isinstance(value, str) or not value.strip():
+            ctx.fail(keypath, expected, value)
+        return value.strip()
+    return check
 
 
 def choice(*options: str) -> Check:

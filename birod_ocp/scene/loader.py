@@ -9,15 +9,15 @@ from __future__ import annotations
 import copy
 import dataclasses
 import os
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Any, NoReturn
+from typing import Any
 
 import yaml
 
 from ..errors import SceneError
-from .fields import Ctx
+from .fields import BlockCtx, Ctx
 from .magnitudes import check_magnitudes
 from .schema import validate
 from .parameters import document_path, get_value, promotable
@@ -98,13 +98,14 @@ class Scene:
         return self._ctx().error(keypath, expected, found, hint)
 
     def keyword_block(self, section: str, named: Mapping, exclusive: tuple = (), source: str = "<arguments>",
-                      names: Mapping | None = None) -> tuple[dict, Callable[..., NoReturn]]:
-        """(block, fail) for a driver's keywords over the scene's ``section:`` block (sweep, atlas):
-        the block updated by the keywords that are not None, where a keyword of an ``exclusive``
-        pair (e.g. ('steps', 'milestones')) drops the block's other one; ``fail(key, expected,
-        found, hint=None)`` raises the SceneError of ``key`` (a block key path such as 'grid[1]'):
-        at the keyword (source ``source``, named ``names[key]``, e.g. '--grid') when the keyword set
-        it, else at ``section.key`` in the scene file."""
+                      names: Mapping | None = None) -> tuple[dict, BlockCtx]:
+        """(block, ctx) for a driver's keywords over the scene's ``section:`` block (sweep, atlas,
+        design): the block updated by the keywords that are not None, where a keyword of an
+        ``exclusive`` pair (e.g. ('steps', 'milestones')) drops the block's other one; ``ctx``
+        (fields.BlockCtx, key paths relative to the block such as 'grid[1]') locates an error at
+        the keyword (source ``source``, named ``names[key]``, e.g. '--grid') when the keyword set
+        the key, else at ``section.key`` in the scene file; ``ctx.report(key, expected, found,
+        hint=None)`` raises it."""
         names = names or {}
         block = dict(self.data.get(section) or {})
         named = {k: v for k, v in named.items() if v is not None}
@@ -114,13 +115,13 @@ class Scene:
                     block.pop(other, None)
         block.update(named)
 
-        def fail(key, expected, found, hint=None):
-            base = key.split("[")[0]
+        def locate(key, expected, found, hint=None) -> SceneError:
+            base = key.split("[")[0].split(".")[0]
             if base in named:
-                raise SceneError(source, names.get(base, base) + key[len(base):], expected, found, hint=hint)
-            raise self.error(f"{section}.{key}" if key else section, expected, found, hint)
+                return SceneError(source, names.get(base, base) + key[len(base):], expected, found, hint=hint)
+            return self.error(f"{section}.{key}" if key else section, expected, found, hint)
 
-        return block, fail
+        return block, BlockCtx(locate)
 
     def with_overrides(self, overrides: Iterable[str]) -> "Scene":
         """A re-validated copy with more ``key.path=value`` overrides applied."""

@@ -42,8 +42,8 @@ def sweep(target: Scene | Problem, *, callback: Callable[[Step], object] | None 
     named = {{"start": "from", "stop": "to"}.get(k, k): v for k, v in keys.items() if v is not None}
     if "milestones" in named:
         named["milestones"] = list(named["milestones"])
-    block, fail = scene.keyword_block("sweep", named, exclusive=(("steps", "milestones"),),
-                                      source="<sweep() arguments>", names=API_NAMES)
+    block, ctx = scene.keyword_block("sweep", named, exclusive=(("steps", "milestones"),),
+                                     source="<sweep() arguments>", names=API_NAMES)
 
     def default_start(over: str) -> float | None:
         if is_time(over):
@@ -53,8 +53,8 @@ def sweep(target: Scene | Problem, *, callback: Callable[[Step], object] | None 
         v = get_value(scene.raw, over)
         return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else None
 
-    spec = parse_spec(block, fail, default_start)
-    return Sweep(scene, problem, spec, fail, callback=callback, checkpoint=checkpoint, resume=resume,
+    spec = parse_spec(block, ctx, default_start)
+    return Sweep(scene, problem, spec, ctx.report, callback=callback, checkpoint=checkpoint, resume=resume,
                  detect=detect, samples=samples, max_steps=max_steps, control=control or {})
 
 

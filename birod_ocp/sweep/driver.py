@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 from ..colloc.transcription import Transcription
-from ..errors import describe, top_section
+from ..errors import describe, did_you_mean, top_section
 from ..scene.parameters import SETTINGS, TIME, canonical, get_value, is_nlp_parameter
 from .arclength import ArclengthSystem
 from ..post.safewrite import writing
@@ -292,12 +292,8 @@ class Sweep:
             return False
         q = spec.quantity
         if q not in (None, "solution_norm") and q not in flatten(res.summary):
-            import difflib
-
             keys = sorted(flatten(res.summary)) + ["solution_norm"]
-            close = difflib.get_close_matches(q, keys, n=1)
-            self.fail("quantity", "a summary key (" + ", ".join(keys) + ")", repr(q),
-                      f"did you mean {close[0]!r}?" if close else None)
+            self.fail("quantity", "a summary key (" + ", ".join(keys) + ")", repr(q), did_you_mean(q, keys))
         x = res.raw["x"]
         if spec.method == "arclength" or (spec.switch_branches and self.tangent_ok):
             self.system().balance(x, spec.start)

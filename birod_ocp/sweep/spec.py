@@ -14,40 +14,69 @@
                                # (true), at its first N branch points only (an integer N >= 1), or not
       frames: DIR              # write one PNG of the shape per accepted step into DIR (optional)
 
-Errors name the key path, what was expected and what was found (SceneError through
-`Scene.error`; `ValueError` with the keyword name from the Python API).
+The keys, their checks and defaults are the field declarations of SWEEP (scene/fields.py), so
+errors read as the scene's: file:line: sweep.<key> (or the keyword, the flag, <--set>): expected
+..., found ... (located by Scene.keyword_block).
 """
 from __future__ import annotations
 
-import difflib
 import hashlib
 import json
-import math
 from dataclasses import asdict, dataclass
 
-from ..errors import describe
+from ..scene.fields import (POSITIVE, REQUIRED, BlockCtx, Ctx, Field, Spec, check_mapping, choice, integer,
+                            nonblank, number)
 from ..scene.parameters import TIME_KEY
 
-__all__ = ["SweepSpec", "KEYS", "parse_spec", "as_number"]
+__all__ = ["SweepSpec", "SWEEP", "KEYS", "parse_spec"]
 
-KEYS = ("over", "from", "to", "steps", "milestones", "method", "quantity", "max_step", "min_step",
-        "switch_branches", "frames")
 METHODS = ("natural", "arclength")
+MAX_STEPS = 100_000  # (issue 17) a list of 1e9 milestones would exhaust memory before the first solve
+
+
+def _numbers(ctx: Ctx, value, keypath: str) -> tuple:
+    if not isinstance(value, list):
+        ctx.fail(keypath, "a list of numbers", value)
+    return tuple(number()(ctx, v, f"{keypath}[{i}]") for i, v in enumerate(value))
+
+
+def _switch(ctx: Ctx, value, keypath: str):
+    if not (isinstance(value, bool) or (isinstance(value, int) and value >= 1)):
+        ctx.fail(keypath, "true, false or the number N >= 1 of branch points to switch at", value)
+    return value
+
+
+# the sweep: block, its checks and defaults (null = absent, so a flag can replace a key)
+SWEEP = Spec({
+    "over": Field(nonblank("a parameter name or a dotted scene key path such as growth.time"), TIME_KEY),
+    "from": Field(number(), doc="default: the scene's current value of `over`"),
+    "to": Field(number(), REQUIRED, "the final parameter value: sweep.to in the scene, --to, or stop="),
+    "steps": Field(integer(1, MAX_STEPS)),  # refused before any allocation
+    "milestones": Field(_numbers, list),
+    "method": Field(choice(*METHODS), "natural"),
+    "quantity": Field(nonblank("a summary key, dotted for nested values (e.g. reference_curvature_uhat2.mean)")),
+    "max_step": Field(POSITIVE),
+    "min_step": Field(POSITIVE),
+    "switch_branches": Field(_switch, False),
+    "frames": Field(nonblank("a directory for the shape frames (PNG per step)")),
+}, exclusive=(("steps", "milestones"),), what="a mapping (the sweep: block)")
+KEYS = tuple(SWEEP.fields)
 
 
 @dataclass(frozen=True)
 class SweepSpec:
+    """A validated sweep: block (the defaults are SWEEP's field declarations)."""
     over: str
     start: float
     stop: float
-    steps: int | None = None
-    milestones: tuple = ()
-    method: str = "natural"
-    quantity: str | None = None
-    max_step: float | None = None
-    min_step: float | None = None
-    switch_branches: bool | int = False
-    frames: str | None = None
+    steps: int | None
+    milestones: tuple
+    method: str
+    quantity: str | None
+    max_step: float | None
+    min_step: float | None
+    switch_branches: bool | int
+    frames: str | None
 
     def switch_limit(self) -> int:
         """How many branch points of branch 0 to switch at (0: none)."""
@@ -85,96 +114,32 @@ class SweepSpec:
         return d
 
 
-def as_number(v):
-    """A finite float from a number or a numeric string, else None (bools are not numbers)."""
-    if isinstance(v, bool):
-        return None
-    if isinstance(v, (int, float)) and math.isfinite(v):
-        return float(v)
-    if isinstance(v, str):
-        try:
-            x = float(v)
-        except ValueError:
-            return None
-        return x if math.isfinite(x) else None
-    return None
-
-
-MAX_STEPS = 100_000  # (issue 17) a list of 1e9 milestones would exhaust memory before the first solve
-
-
-def parse_spec(block: dict, fail, default_start=None) -> SweepSpec:
-    """Validate a sweep mapping. `fail(key, expected, found, hint=None)` raises the located error
-    (key without the 'sweep.' prefix; list items as 'milestones[2]'); `default_start(over)` gives
-    the current value of `over` when 'from' is absent (or None)."""
-    if not isinstance(block, dict):
-        fail("", "a mapping with keys " + ", ".join(KEYS), describe(block))
-    block = {k: v for k, v in block.items() if v is not None}  # null = absent (lets flags replace keys)
-    for k in block:
-        if k not in KEYS:
-            close = difflib.get_close_matches(str(k), KEYS, n=1, cutoff=0.6)
-            fail(str(k), "one of the keys " + ", ".join(KEYS), f"unknown key {k!r}",
-                 f"did you mean {close[0]!r}?" if close else None)
-    over = block.get("over", TIME_KEY)
-    if not isinstance(over, str) or not over.strip():
-        fail("over", "a parameter name or a dotted scene key path such as growth.time", describe(over))
-    over = over.strip()
-    if "to" not in block:
-        fail("to", "the final parameter value (sweep.to in the scene, --to, or stop=)", "no 'to'")
-    stop = as_number(block["to"])
-    if stop is None:
-        fail("to", "a number", describe(block["to"]))
-    if "from" in block:
-        start = as_number(block["from"])
+def parse_spec(block: dict, ctx: BlockCtx, default_start=None) -> SweepSpec:
+    """Validate a sweep mapping against SWEEP, then what relates its keys; `ctx` locates the
+    errors (Scene.keyword_block: key paths without the 'sweep.' prefix, list items as
+    'milestones[2]'); `default_start(over)` gives the current value of `over` when 'from' is
+    absent (or None)."""
+    if isinstance(block, dict):
+        block = {k: v for k, v in block.items() if v is not None}  # null = absent (lets flags replace keys)
+    d = check_mapping(ctx, block, "", SWEEP)
+    start, stop = d["from"], d["to"]
+    if start is None:
+        start = default_start(d["over"]) if default_start else None
         if start is None:
-            fail("from", "a number", describe(block["from"]))
-    else:
-        start = default_start(over) if default_start else None
-        if start is None:
-            fail("from", "the initial parameter value (a number)", f"no 'from' and no numeric value at {over}")
+            ctx.fail("from", "the initial parameter value (a number)",
+                     found=f"no 'from' and no numeric value at {d['over']}")
     if start == stop:
-        fail("to", f"a value different from 'from' ({start:g})", describe(block["to"]))
-    if "steps" in block and "milestones" in block:
-        fail("milestones", "at most one of 'steps', 'milestones'", "'steps' and 'milestones'")
-    steps = block.get("steps")
-    if steps is not None and (isinstance(steps, bool) or not isinstance(steps, int) or not 1 <= steps <= MAX_STEPS):
-        fail("steps", f"an integer in [1, {MAX_STEPS}]", describe(steps))  # refused before any allocation
+        ctx.fail("to", f"a value different from 'from' ({start:g})", block["to"])
     lo, hi = min(start, stop), max(start, stop)
-    miles = block.get("milestones", [])
-    if not isinstance(miles, list):
-        fail("milestones", "a list of numbers", describe(miles))
-    ms = []
-    for i, v in enumerate(miles):
-        x = as_number(v)
-        if x is None or not lo <= x <= hi:
-            fail(f"milestones[{i}]", f"a number in [{lo:g}, {hi:g}] (between 'from' and 'to')", describe(v))
-        ms.append(x)
-    method = block.get("method", "natural")
-    if method not in METHODS:
-        fail("method", "natural | arclength", describe(method))
-    quantity = block.get("quantity")
-    if quantity is not None and (not isinstance(quantity, str) or not quantity.strip()):
-        fail("quantity", "a summary key, dotted for nested values (e.g. reference_curvature_uhat2.mean)",
-             describe(quantity))
-    steps_ = {}
-    for key in ("max_step", "min_step"):
-        if key in block:
-            x = as_number(block[key])
-            if x is None or x <= 0:
-                fail(key, "a number > 0", describe(block[key]))
-            steps_[key] = x
-    if "max_step" in steps_ and "min_step" in steps_ and steps_["min_step"] >= steps_["max_step"]:
-        fail("min_step", f"a number < max_step ({steps_['max_step']:g})", describe(block["min_step"]))
-    switch = block.get("switch_branches", False)
-    if not (isinstance(switch, bool) or (isinstance(switch, int) and switch >= 1)):
-        fail("switch_branches", "true, false or the number N >= 1 of branch points to switch at", describe(switch))
-    frames = block.get("frames")
-    if frames is not None and (not isinstance(frames, str) or not frames.strip()):
-        fail("frames", "a directory for the shape frames (PNG per step)", describe(frames))
-    return SweepSpec(over=over, start=start, stop=stop, steps=steps, milestones=tuple(ms), method=method,
-                     quantity=quantity.strip() if quantity else None, max_step=steps_.get("max_step"),
-                     min_step=steps_.get("min_step"), switch_branches=switch,
-                     frames=frames.strip() if frames else None)
+    for i, x in enumerate(d["milestones"]):
+        if not lo <= x <= hi:
+            ctx.fail(f"milestones[{i}]", f"a number in [{lo:g}, {hi:g}] (between 'from' and 'to')",
+                     block["milestones"][i])
+    if d["max_step"] is not None and d["min_step"] is not None and d["min_step"] >= d["max_step"]:
+        ctx.fail("min_step", f"a number < max_step ({d['max_step']:g})", block["min_step"])
+    return SweepSpec(over=d["over"], start=start, stop=stop, steps=d["steps"], milestones=d["milestones"],
+                     method=d["method"], quantity=d["quantity"], max_step=d["max_step"], min_step=d["min_step"],
+                     switch_branches=d["switch_branches"], frames=d["frames"])
 
 
 def digest(scene, spec: SweepSpec, samples: int) -> str:
