@@ -13,6 +13,7 @@ from pathlib import Path
 from . import threads
 from .cli_common import default_scene_text, load_args_scenes as _load, report_written as _report_written
 from .errors import did_you_mean
+from .models import registry
 
 from .post.outdir import OutDirError, check_out_dir
 from .post.rundir import RunDir
@@ -380,7 +381,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--animate", action="store_true",
                     help="write DIR/sweep.gif: the shape at every step of branch 0 (planar, spatial)")
     new = sub.add_parser("new", help="print a commented scene template (redirect it into a file)")
-    new.add_argument("model", choices=("line", "planar", "spatial"), help="birod model (paper Sec. 4, 5, 6-7)")
+    new.add_argument("model", choices=registry.names(), help="birod model (paper Sec. 4, 5, 6-7)")
     new.add_argument("--example", metavar="NAME", help="which template: line strip|pulled, planar bimetal|ring, "
                      "spatial helix|cantilever (default the first)")
     de = sub.add_parser("design", help="design optimisation: the scene's design: block (variables, objective, "

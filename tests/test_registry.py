@@ -1,4 +1,5 @@
 """Models as plug-ins (issue 11, item 5): the registry, validate == solve acceptance, typed effects."""
+import ast
 import dataclasses
 import re
 import tempfile
@@ -50,19 +51,78 @@ def test_every_model_is_a_registered_plugin():
         registry.spec("membrane")
 
 
-def test_no_model_name_dispatch_outside_the_registry():
-    """`if model == ...` / `scene.model == ...` / a dict keyed by model names: only in the model
-    modules' own declarations (models/line.py, planar.py, spatial.py) and the registry."""
-    pattern = re.compile(r"""\.model\s*[!=]=|model\s*[!=]=\s*["']|["'](line|planar|spatial)["']\s*:""")
-    own = {"models/line.py", "models/planar.py", "models/spatial.py", "models/registry.py"}
+# the model modules' own declarations and the registry; homogeneous.py is the spatial model's branch
+# enumeration, whose branch kinds ('planar', 'helix', ...) share a word with a model name
+OWN = {"models/line.py", "models/planar.py", "models/spatial.py", "models/homogeneous.py", "models/registry.py"}
+
+
+def _names_in(node, names) -> list:
+    """The model names a literal spells: a string constant, or the constants of a tuple/list/set."""
+    if isinstance(node, ast.Constant):
+        return [node.value] if node.value in names else []
+    if isinstance(node, (ast.Tuple, ast.List, ast.Set)):
+        return [e.value for e in node.elts if isinstance(e, ast.Constant) and e.value in names]
+    return []
+
+
+def model_name_dispatch(source: str, names) -> list:
+    """[(line, form)] of every place ``source`` dispatches on a model's name: a comparison (==, !=,
+    in, is, ...) of anything with a model-name literal or a literal collection holding one;
+    ``choices=`` naming models; a literal tuple/list/set of strings holding a model name; a dict
+    key that is a model name; ``case 'planar':``."""
     hits = []
-    for path in PACKAGE.rglob("*.py"):
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Compare):
+            if any(_names_in(x, names) for x in [node.left, *node.comparators]):
+                hits.append((node.lineno, "comparison"))
+        elif isinstance(node, ast.keyword) and node.arg == "choices" and _names_in(node.value, names):
+            hits.append((node.value.lineno, "choices="))
+        elif isinstance(node, (ast.Tuple, ast.List, ast.Set)) and _names_in(node, names) and all(
+                isinstance(e, ast.Constant) and isinstance(e.value, str) for e in node.elts):
+            hits.append((node.lineno, "literal names"))
+        elif isinstance(node, ast.Dict) and any(k is not None and _names_in(k, names) for k in node.keys):
+            hits.append((node.lineno, "dict key"))
+        elif isinstance(node, ast.MatchValue) and _names_in(node.value, names):
+            hits.append((node.lineno, "case"))
+    return sorted(set(hits))
+
+
+@pytest.mark.parametrize("code, form", [
+    ('if model.name != "planar": pass', "comparison"),
+    ('ok = "spatial" == scene.model', "comparison"),
+    ('if m in ("line", "planar"): pass', "comparison"),
+    ('if "line" in names: pass', "comparison"),
+    ('p.add_argument("model", choices=("line", "planar", "spatial"))', "choices="),
+    ('MODELS = ["line", "spatial"]', "literal names"),
+    ('FIG = {"planar": "shape"}', "dict key"),
+    ('match m:\n    case "line": pass', "case"),
+])
+def test_the_dispatch_guard_sees_every_form(code, form):
+    assert form in [f for _, f in model_name_dispatch(code, registry.names())], code
+
+
+@pytest.mark.parametrize("code", [
+    'mesh = meshio.Mesh(points, [("line", cells)])',  # a VTK cell type, beside data
+    'kind = "planar"',                                # a value, not a dispatch
+    'if kind == name: pass',
+    'if str(z.get("model")) != scene.model: pass',   # two models compared (a guess file's, the scene's)
+    'help = "birod model: line | planar | spatial"',
+])
+def test_the_dispatch_guard_lets_plain_strings_be(code):
+    assert model_name_dispatch(code, registry.names()) == []
+
+
+def test_no_model_name_dispatch_outside_the_registry():
+    """Only the model modules' own declarations and the registry name models (the AST forms of
+    model_name_dispatch); everything else asks registry.spec(name) for a capability or a flag."""
+    hits = []
+    for path in sorted(PACKAGE.rglob("*.py")):
         rel = path.relative_to(PACKAGE).as_posix()
-        if rel in own:
+        if rel in OWN:
             continue
-        for i, line in enumerate(path.read_text().splitlines(), 1):
-            if pattern.search(line):
-                hits.append(f"{rel}:{i}: {line.strip()}")
+        text = path.read_text()
+        lines = text.splitlines()
+        hits += [f"{rel}:{i}: {form}: {lines[i - 1].strip()}" for i, form in model_name_dispatch(text, registry.names())]
     assert not hits, "\n".join(hits)
 
 

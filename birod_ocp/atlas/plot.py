@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..models.homogeneous import GROUND_KINDS
+
 __all__ = ["plot_atlas"]
 
 
@@ -24,7 +26,7 @@ def _grid_of(rows, spec, q, count=False):
         if count:
             Z[i, j] = (0 if np.isnan(Z[i, j]) else Z[i, j]) + bool(r.get("success"))
             ok[i, j] = True
-        elif r.get("branch") in (None, "planar", "helix") and r.get("success") and r.get(q) is not None:
+        elif r.get("branch") in (None, *GROUND_KINDS) and r.get("success") and r.get(q) is not None:
             if np.isnan(Z[i, j]):
                 Z[i, j] = r[q]
             ok[i, j] = True

@@ -22,8 +22,9 @@ import numpy as np
 from ..roots import bracketed_root, tanh_sinh
 
 __all__ = ["Branch", "BranchesUnsupported", "check_enumerable", "energy_per_s0", "reduced_lagrangian", "potential",
-           "classify_potential", "enumerate_branches"]
+           "classify_potential", "enumerate_branches", "GROUND_KINDS"]
 log = logging.getLogger(__name__)
+GROUND_KINDS = ("planar", "helix")  # the kinds of the k = 0 branch (no oscillation; Sec. 7.3)
 
 
 class BranchesUnsupported(ValueError):
@@ -315,7 +316,7 @@ def _branch(problem, res, k) -> Branch:
     th = problem.samples(res, 201)["theta"]
     lo, hi = float(th.min()), float(th.max())
     if k == 0:
-        kind = "planar" if abs(th.mean()) < 1e-9 else "helix"
+        kind = GROUND_KINDS[0] if abs(th.mean()) < 1e-9 else GROUND_KINDS[1]
         hand = "planar" if kind == "planar" else ("left" if th.mean() > 0 else "right")  # Sec. 7.3
     else:
         kind, hand = "oscillating", "mixed" if lo < 0 < hi else ("left" if lo > 0 else "right")

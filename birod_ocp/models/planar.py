@@ -600,4 +600,4 @@ SPEC = ModelSpec(
     figures=("shape", "stresses"), frame="shape",
     centrelines={"birod": ("x", "y"), "minus": ("x_minus", "y_minus"), "plus": ("x_plus", "y_plus")},
     sweep_quantity="end_angle", templates=("bimetal", "ring"),
-    balance=lazy("birod_ocp.balance", "planar_balance"))
+    balance=lazy("birod_ocp.balance", "planar_balance"), jacobi=True)

@@ -133,6 +133,8 @@ class ModelSpec:
     balance         (model, result) -> the global balance checks of its stresses (balance.py)
     templates       the `birod new` templates (birod_ocp/templates/<name>-<template>.yaml), the
                     first being the default
+    jacobi          whether the Jacobi equation checks the index (stability/jacobi.py): with an
+                    inextensible sub-rod the configuration is one tangent angle theta(S) (planar)
     """
 
     name: str
@@ -148,6 +150,7 @@ class ModelSpec:
     sweep_quantity: str | None = None
     templates: tuple = ()
     balance: Callable | None = None
+    jacobi: bool = False
 
     def check_built(self, scene, model) -> None:
         for check in self.built_checks:

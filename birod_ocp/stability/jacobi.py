@@ -24,6 +24,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicSpline
 
+from ..models import registry
 from ..models.base import consistent_z, sample_outputs
 
 __all__ = ["jacobi_index", "reduced_index", "JacobiNotApplicable"]
@@ -35,8 +36,9 @@ class JacobiNotApplicable(ValueError):
 
 def _check(model):
     d = model.data
-    if model.name != "planar" or not any(model.inext.values()) or d["boundary"]["closed"]:
-        raise JacobiNotApplicable("needs a planar open birod with an inextensible sub-rod (alpha = 1)")
+    if not registry.spec(model.name).jacobi or not any(model.inext.values()) or d["boundary"]["closed"]:
+        raise JacobiNotApplicable("needs an open birod of a model whose configuration is one tangent angle "
+                                  "(ModelSpec.jacobi: planar) with an inextensible sub-rod (alpha = 1)")
     st, en = d["boundary"]["start"], d["boundary"]["end"]
     if "position" not in st or "angle" not in st:
         raise JacobiNotApplicable("needs a clamped start (position and angle)")
