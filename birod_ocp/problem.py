@@ -285,7 +285,7 @@ class Problem:
                 summary = {}
             res = res.replace(summary=summary)
         res = physical_check(self.model, res, self.spec.balance)  # issue 17: finite, balancing the loads
-        if res.success and self.model.data["solve"].get("stability", "off") == "on":  # (scene.data copies)
+        if res.success and self.model.data["solve"]["stability"] == "on":  # (scene.data copies)
             res = self.assess_stability(res)
         return res
 

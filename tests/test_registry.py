@@ -1,7 +1,6 @@
 """Models as plug-ins (issue 11, item 5): the registry, validate == solve acceptance, typed effects."""
 import ast
 import dataclasses
-import re
 import tempfile
 from pathlib import Path
 
@@ -122,7 +121,8 @@ def test_no_model_name_dispatch_outside_the_registry():
             continue
         text = path.read_text()
         lines = text.splitlines()
-        hits += [f"{rel}:{i}: {form}: {lines[i - 1].strip()}" for i, form in model_name_dispatch(text, registry.names())]
+        hits += [f"{rel}:{i}: {form}: {lines[i - 1].strip()}"
+                 for i, form in model_name_dispatch(text, registry.names())]
     assert not hits, "\n".join(hits)
 
 

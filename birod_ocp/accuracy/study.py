@@ -96,7 +96,7 @@ def _settings(problem) -> dict:
 
 def _index(problem, solver, res):
     """The stability index of a converged solve when the scene assesses stability (solve.stability on)."""
-    if problem.scene.data["solve"].get("stability", "off") != "on":
+    if problem.scene.data["solve"]["stability"] != "on":
         return None
     return stability.assess(solver, res, nonconservative=getattr(problem.model, "nonconservative", ())).get("index")
 

@@ -89,7 +89,7 @@ def provenance(scene, spec, dig) -> dict:
 class Atlas:
     def __init__(self, scene, spec, param_keys, rebuild_keys, out=None, resume=False, retry_failed=False,
                  hook=None, progress=None):
-        if not spec.stability and scene.data["solve"].get("stability", "off") != "off":
+        if not spec.stability and scene.data["solve"]["stability"] != "off":
             # the stability index is asked for (atlas `stability: true`), not paid for by default: it
             # doubled the cost of a point (measured: 14 of 28 ms per open-biring point)
             scene = scene.with_overrides(["solve.stability=off"])

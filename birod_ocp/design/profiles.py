@@ -20,6 +20,9 @@ from __future__ import annotations
 import copy
 import math
 
+from ..scene.attachment import ATTACHMENT
+from ..scene.sections import SOLVE
+
 __all__ = ["profile_expression", "rewrite_document", "local_symbol"]
 DELTA = 1e-9
 
@@ -66,8 +69,9 @@ def local_symbol(key: str) -> str:
 
 
 def _proportional(doc) -> bool:
-    g = (doc.get("attachment") or {}).get("gluing", "proportional")
-    return g in (None, "proportional")
+    """Whether the raw document glues proportionally (its gluing, else the schema's default)."""
+    g = (doc.get("attachment") or {}).get("gluing")
+    return (ATTACHMENT.fields["gluing"].default if g is None else g) == "proportional"
 
 
 def rewrite_document(doc: dict, variables, local: bool = False) -> tuple[dict, dict]:
@@ -113,6 +117,6 @@ def rewrite_document(doc: dict, variables, local: bool = False) -> tuple[dict, d
     if lcm > 1:
         solve = doc.setdefault("solve", {})
         solve.pop("mesh", None)
-        n = int(solve.get("intervals", 40))
+        n = int(solve.get("intervals", SOLVE.fields["intervals"].default))  # absent: the schema's default
         solve["intervals"] = lcm * max(1, -(-n // lcm))
     return doc, locals_

@@ -330,7 +330,7 @@ class PlanarModel(Model):
     def ring_turns(self) -> int:
         """Turns n of a closed ring: boundary.closed.turns, or for 'auto' the sign of the mean
         reference curvature (the ring closing the way the birod curls by itself)."""
-        n = self.data["boundary"].get("turns", 1)
+        n = self.data["boundary"]["turns"]
         if n != "auto":
             return int(n)
         uh = self._reference_profiles(np.linspace(0.0, 1.0, 33))[1]

@@ -359,7 +359,7 @@ class SpatialModel(Model):
         times about +y (planar angle phi = 2 pi n s, as the planar model's theta), the chord turning
         k = boundary.closed.twists times about the tangent: q = q_y(phi) (x) q_z(2 pi k s)."""
         b, L0m, ring = self.B, self.L0m, self.data["boundary"]
-        n, k = int(ring.get("turns", 1)), int(ring.get("twists", 0))
+        n, k = int(ring["turns"]), int(ring["twists"])
         R = L0m / (2 * np.pi * n)
         phi = lambda s: 2 * np.pi * n * s
         xs = {"rx": lambda s: R * (1 - np.cos(phi(s))), "rz": lambda s: R * np.sin(phi(s)),

@@ -40,7 +40,7 @@ def write_guess(path, problem, result, m: int = GUESS_SAMPLES) -> Path:
 
 def resolve_guess_path(scene) -> Path | None:
     """solve.guess, relative to the scene file's directory (None if not set)."""
-    g = scene.data["solve"].get("guess")
+    g = scene.data["solve"]["guess"]
     if g is None:
         return None
     p = Path(g).expanduser()
