@@ -21,6 +21,7 @@ from ..post.outdir import check_out_dir
 from ..post.rundir import RunDir
 from ..post.safewrite import writing
 from .checkpoint import AtlasStore
+from .spec import ATLAS, MAX_POINTS_CEILING, START_METHODS
 
 __all__ = ["cmd_atlas", "add_parser"]
 
@@ -32,6 +33,7 @@ FLAGS = {"grid": "--grid", "sample": "--sample", "seed": "--seed", "quantities":
 
 
 def add_parser(sub):
+    default = {k: f.default for k, f in ATLAS.fields.items()}  # the help says the atlas: block's defaults
     at = sub.add_parser("atlas", help="solve a scene at every point of a grid or sample of scene values "
                         "(local processes or Dask; one table; resumable)")
     at.add_argument("scene", help="scene YAML file (its atlas: block gives the defaults)")
@@ -41,7 +43,7 @@ def add_parser(sub):
     g.add_argument("--grid", action="extend", nargs="+", metavar="KEY=START:STOP:N[:log]",
                    help="grid axis (repeatable); any numeric scene value or symbol")
     g.add_argument("--sample", nargs="+", metavar="lhs:N KEY=LO:HI[:log]", help="Latin hypercube sample")
-    at.add_argument("--seed", type=int, help="random seed of --sample (default 0)")
+    at.add_argument("--seed", type=int, help=f"random seed of --sample (default {default['seed']})")
     at.add_argument("--quantities", help="comma-separated summary keys to record (default: all)")
     at.add_argument("--no-chain", dest="chain", action="store_false", default=None,
                     help="cold-start every point (default: warm starts along grid lines)")
@@ -51,11 +53,12 @@ def add_parser(sub):
     at.add_argument("--force-workers", dest="force_workers", action="store_true", default=None,
                     help="start --workers N processes even beyond the cores and the chains of points (capped otherwise)")
     at.add_argument("--dask-timeout", dest="dask_timeout", type=float, metavar="S",
-                    help="seconds to wait for the --dask scheduler to answer (default 10)")
+                    help=f"seconds to wait for the --dask scheduler to answer (default {default['dask_timeout']:g})")
     at.add_argument("--max-points", dest="max_points", type=int, metavar="N",
-                    help="the limit on the grid's or sample's points (default 100000; at most 1000000)")
-    at.add_argument("--start-method", dest="start_method", choices=("spawn", "forkserver"),
-                    help="how local worker processes start (default spawn)")
+                    help=f"the limit on the grid's or sample's points (default {default['max_points']}; at most "
+                    f"{MAX_POINTS_CEILING})")
+    at.add_argument("--start-method", dest="start_method", choices=START_METHODS,
+                    help=f"how local worker processes start (default {default['start_method']})")
     at.add_argument("--time-limit", dest="time_limit", type=float, metavar="S", help="seconds per point")
     at.add_argument("--branches", choices=("one", "all"),
                     help="one: a row per point; all: a row per enumerated branch (models that enumerate them)")

@@ -259,6 +259,7 @@ def parse_design(scene, overrides: dict | None = None) -> DesignSpec:
     """Validate ``scene``'s design block (updated by `overrides`, e.g. {'starts': 4}, the keywords
     of design()); located SceneErrors at design.<key> (or at the keyword)."""
     block, ctx = scene.keyword_block("design", overrides or {}, source="<design() arguments>")
+    block = {k: v for k, v in block.items() if v is not None}  # null = absent, as in sweep: and atlas:
     if not block:
         ctx.fail("", "a design: block with variables and an objective (README: Design)", found="no design block")
     d = check_mapping(ctx, block, "", DESIGN)
