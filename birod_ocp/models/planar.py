@@ -332,7 +332,7 @@ class PlanarModel(Model):
     def ring_turns(self) -> int:
         """Turns n of a closed ring: boundary.closed.turns, or for 'auto' the sign of the mean
         reference curvature (the ring closing the way the birod curls by itself)."""
-        n = self.data["boundary"].get("turns", 1)
+        n = self.data["boundary"]["turns"]
         if n != "auto":
             return int(n)
         uh = self._reference_profiles(np.linspace(0.0, 1.0, 33))[1]
@@ -602,4 +602,4 @@ SPEC = ModelSpec(
     figures=("shape", "stresses"), frame="shape",
     centrelines={"birod": ("x", "y"), "minus": ("x_minus", "y_minus"), "plus": ("x_plus", "y_plus")},
     sweep_quantity="end_angle", templates=("bimetal", "ring"),
-    balance=balance_check)
+    balance=balance_check, jacobi=True)

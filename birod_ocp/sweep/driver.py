@@ -15,8 +15,6 @@ import time
 
 import numpy as np
 
-import difflib
-
 from ..colloc.transcription import Transcription
 from ..continuation import registry as steppers
 from ..continuation.control import Accepted, BranchStart, Cursor, StepControl
@@ -24,7 +22,7 @@ from ..continuation.crossings import stability_of
 from ..continuation.path import ParameterPath, ScenePath
 from ..continuation.pseudo import switch_branch
 from ..continuation.stepper import Walk
-from ..errors import describe, top_section
+from ..errors import describe, did_you_mean, top_section
 from ..post.safewrite import writing
 from ..problem import Problem
 from ..scene.parameters import SETTINGS, TIME, canonical, get_value, is_nlp_parameter
@@ -285,9 +283,7 @@ class Sweep:
         q = spec.quantity
         if q not in (None, "solution_norm") and q not in flatten(res.summary):
             keys = sorted(flatten(res.summary)) + ["solution_norm"]
-            close = difflib.get_close_matches(q, keys, n=1)
-            self.fail("quantity", "a summary key (" + ", ".join(keys) + ")", repr(q),
-                      f"did you mean {close[0]!r}?" if close else None)
+            self.fail("quantity", "a summary key (" + ", ".join(keys) + ")", repr(q), did_you_mean(q, keys))
         self.cursor = steppers.stepper(spec.method).begin(self.walk, res)
         if spec.switch_branches and self.tangent_ok and not self.walk.has_system:
             self.walk.system.balance(res.raw["x"], spec.start)  # the weights branch switching steps with
