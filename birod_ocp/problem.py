@@ -75,11 +75,11 @@ class Problem:
         opts = scene.data["solve"]
         self.scheme = make_scheme(opts["scheme"], opts["degree"])
         if mesh is None:
-            mesh = opts.get("mesh") or np.linspace(0.0, 1.0, opts["intervals"] + 1)
+            mesh = opts["mesh"] or np.linspace(0.0, 1.0, opts["intervals"] + 1)
         self.tolerance = opts["tolerance"]
         self.solver = Solver(self.bvp, self.scheme, mesh, tolerance=opts["tolerance"],
-                             max_iter=opts["max_iter"], ipopt=opts.get("ipopt") or {},
-                             method=opts.get("method", "auto"), threads=opts.get("threads", 1),
+                             max_iter=opts["max_iter"], ipopt=opts["ipopt"],
+                             method=opts["method"], threads=opts["threads"],
                              probes=self.model.probes() + balance_probes(self.model, self.spec.balance))
         self._checked: dict[tuple, dict] = {}  # explicit caches: domain margins by values (check_values)
         self._section_reads: dict[str, frozenset] = {}  # sections read per parameter (_reads)

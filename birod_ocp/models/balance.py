@@ -29,6 +29,7 @@ import numpy as np
 
 from ..expr import Expr, nominal
 from ..result import physically_inconsistent
+from . import spatial_ends as E  # which end conditions hold what (the spatial model's own rules)
 from .base import output_probe, probed_outputs
 
 __all__ = ["force_balance", "moment_balance_2d", "moment_balance_3d", "check_balance", "finite_record",
@@ -197,8 +198,6 @@ def spatial_balance(model, res):
               ("moment", moment_balance_3d(A0, AL, r0, rL, N0, NL, ws, r, F, Lm),
                lever * f_sc + float(np.linalg.norm(Lm, axis=0) @ np.abs(ws)))]
     bnd = d["boundary"]
-    from .models import spatial_ends as E  # which end conditions hold what (the model's own rules)
-
     for end, sgn, N_e, A_e in (("start", -1.0, N0, A0), ("end", 1.0, NL, AL)):
         bc = bnd.get(end)
         if bc is None:  # a closed ring: only the global balances

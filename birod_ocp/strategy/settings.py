@@ -17,7 +17,7 @@ def solve_as_asked(problem, guess=None, descend: bool = False):
     opts = problem.scene.data["solve"]
     if guess is None:
         guess = read_guess(problem.scene, problem)  # None without solve.guess
-    if opts.get("target_error") is not None:
+    if opts["target_error"] is not None:
         res = solve_to_target(problem, opts["target_error"], guess=guess, max_intervals=opts["max_intervals"])
     else:
         res = problem.solve(guess=guess, estimate=opts["estimate"])
