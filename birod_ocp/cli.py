@@ -20,7 +20,7 @@ from .post.rundir import RunDir
 from .models.registry import ModelNotAvailable
 from .post.safewrite import WriteFailed, writing
 from .problem import Problem
-from .strategy import branch_guess, list_branches, solve_as_asked
+from .strategy import all_branches, branch_guess, solve_as_asked
 
 __all__ = ["main", "default_scene_text"]
 
@@ -46,7 +46,8 @@ def cmd_validate(args) -> int:
 
 
 def cmd_solve(args) -> int:
-
+    if getattr(args, "branches", None):  # --branches all: as solve.branches in every scene
+        args.set = [*args.set, f"solve.branches={args.branches}"]
     scenes = _load(args)
     out = check_out_dir(args.out)  # before any work (issue 17)
     code = EXIT_OK
@@ -71,7 +72,7 @@ def cmd_solve(args) -> int:
         targets.append(target)
     subdirs = [t.relative_to(out).as_posix() for t in targets if t != out]  # never written through a link
     subdirs += [(t / "branches").relative_to(out).as_posix() for t, sc, prob in zip(targets, scenes, problems)
-                if prob.spec.branches is not None and sc.data["solve"]["branches"] == "all"]
+                if sc.data["solve"]["branches"] == "all"]
     with RunDir(out, "solve", subdirs=subdirs, protect=_inputs(scenes)) as run:
         for sc, prob, target in zip(scenes, problems, targets):
             c = _solve_one(args, sc, prob, target, run)
@@ -106,7 +107,7 @@ def _solve_one(args, sc, prob, target, run):
     fmt = getattr(args, "format", None) or FORMATS
     popts = {"exaggerate": getattr(args, "exaggerate", None) or 1.0}
     written = []
-    if prob.spec.branches is not None and sc.data["solve"]["branches"] == "all":
+    if sc.data["solve"]["branches"] == "all":
         res, code_b, written = _solve_branches(prob, sc, target, plots, o["samples"], fmt, popts, run.protect)
         if res is None:
             return None
@@ -150,38 +151,50 @@ def _safe_dir_name(name: str) -> bool:
 
 
 def _solve_branches(prob, sc, target, plots, samples=201, formats=("npz",), plot_options=None, protect=()):
-    """solve.branches: all — enumerate every unloaded branch of a homogeneous birod (Sec. 7),
-    print the table, write branches.csv (+ branches.png) and every branch into
+    """solve.branches: all (strategy/branches.py): the analytic enumeration of a homogeneous 3D
+    birod (Sec. 7) or the deflated search of any other scene; print the table, write
+    branches.csv (+ branches.png for the analytic route) and every branch into
     branches/<kind>-<k>/ (post/branches.py); the lowest-energy branch is the result.
     Returns (result or None, exit code, paths written)."""
-    from .post.branches import save_branches
+    from .post.branches import branch_names, save_branches
     from .progress import Progress
 
     bar = Progress(None, f"{sc.name}: branches", unit="branch")
     try:
-        shape, branches = list_branches(prob, progress=lambda b: bar.update(f"{b.row()['branch']} {b.status}"))
+        how, shape, branches, search = all_branches(prob, progress=lambda b: bar.update(f"{b.row()['branch']} {b.status}"))
     finally:
         bar.close()
     ok = [b for b in branches if b.result is not None and b.result.success]
-    print(f"{sc.name}: V(theta) is {shape['shape']}-shaped; {len(ok)} of {len(branches)} branches converged")
-    print(f"  {'branch':16s} {'theta min':>10s} {'theta max':>10s} {'energy':>12s}  handedness  index  directory  status")
-    from .post.branches import branch_names
-
+    if search is None:
+        print(f"{sc.name}: V(theta) is {shape['shape']}-shaped; {len(ok)} of {len(branches)} branches converged")
+        print(f"  {'branch':16s} {'theta min':>10s} {'theta max':>10s} {'energy':>12s}  handedness  index  directory  "
+              "status")
+    else:
+        print(f"{sc.name}: {len(ok)} equilibria by deflation ({search['starts_tried']} starts, {search['failed']} "
+              f"failed; {search['stopped_by']}; {search['time_s']:.2f} s). Deflation finds the equilibria its "
+              "starts reach: it cannot prove that none is left.")
+        print(f"  {'branch':16s} {'energy':>12s}  index  {'nearest':>8s}  directory  found by")
     for b, name in zip(branches, branch_names(branches)):
         r = b.row()
         where = f"branches/{name}" if b.result is not None and b.result.success else "-"
-        print(f"  {r['branch']:16s} {r['theta_min']:10.5f} {r['theta_max']:10.5f} {r['energy']:12.6g}  "
-              f"{r['handedness']:10s}  {'-' if r.get('index') is None else r['index']:>5}  {where}  {r['status']}")
+        idx = "-" if r.get("index") is None else r["index"]
+        if search is None:
+            print(f"  {r['branch']:16s} {r['theta_min']:10.5f} {r['theta_max']:10.5f} {r['energy']:12.6g}  "
+                  f"{r['handedness']:10s}  {idx:>5}  {where}  {r['status']}")
+        else:
+            print(f"  {r['branch']:16s} {r['energy']:12.6g}  {idx:>5}  {r['nearest_branch']:8.2g}  {where}  "
+                  f"{r['found_by']}")
     if not ok:
         print(f"birod: {sc.name}: no branch converged", file=sys.stderr)
         return None, EXIT_SOLVE_FAILED, []
     rows, written = save_branches(prob, branches, target, samples, plots, formats, plot_options, protect)
-    if plots:
+    if plots and search is None:
         from .post.plots import plot_branches
 
         written += [target / n for n in plot_branches(prob, branches, target)]
     best = min(ok, key=lambda b: b.energy)
-    res = best.result.replace(summary={**best.result.summary, "branches": rows, "potential_shape": shape})
+    extra = {"potential_shape": shape} if search is None else {"deflation": search}
+    res = best.result.replace(summary={**best.result.summary, "branches": rows, "branches_route": how, **extra})
     code = EXIT_OK if len(ok) == len(branches) else EXIT_SOLVE_FAILED
     return res, code, written
 
@@ -308,6 +321,8 @@ def build_parser() -> argparse.ArgumentParser:
         if name == "solve":
             p.add_argument("--out", default="birod-out", help="output directory (default ./birod-out)")
             p.add_argument("--no-plots", action="store_true", help="skip PNG figures")
+            p.add_argument("--branches", choices=("one", "all"), help="all: every equilibrium (the analytic "
+                           "enumeration of Sec. 7 where it applies, else deflation; as solve.branches)")
             p.add_argument("--descend", action="store_true", help="if the equilibrium is unstable, leave it along "
                            "its unstable mode for a stable neighbour (as solve.descend: true)")
             _export_options(p)

@@ -28,6 +28,7 @@ from .result import SolveResult, warm_guess
 from .scene.parameters import canonical
 from .stability import assess, message as stability_message
 from .strategy.cold import ColdStart, Start
+from .strategy.deflation import DeflationSettings, solve_all
 from .strategy.settings import solve_as_asked
 
 if TYPE_CHECKING:
@@ -226,6 +227,15 @@ class Problem:
         """Solve from now on with `solver` (the same NLP on a refined mesh: strategy/refine.py);
         the halving estimate's solver belonged to the old mesh."""
         self.solver, self._fine = solver, None
+
+    def solve_all(self, p: Mapping[str, float] | None = None, **settings) -> tuple[list, dict]:
+        """Every equilibrium at parameters p that the deflated search reaches (strategy/deflation.py:
+        deflated Newton on this NLP, the load path under loads), lowest energy first, and the
+        search's report (starts, failures, budgets: deflation cannot prove that none is left).
+        settings: solve.deflation keys (max_branches, max_starts, power, shift, load_steps, modes)."""
+        conf = DeflationSettings.of(self, **settings)
+        branches, report = solve_all(self, p, conf)
+        return branches, report.to_dict(conf)
 
     def solve_scene_settings(self) -> SolveResult:
         """Solve as the scene's solve block asks (strategy/settings.py solve_as_asked)."""

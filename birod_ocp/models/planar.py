@@ -590,7 +590,7 @@ SPEC = ModelSpec(
         dim=2, moment_dim=1,
         unused=("rods.*.intrinsic.u1", "rods.*.intrinsic.u3",
                 *(f"rods.*.stiffness.{k}" for k in ("bend2", "bend_ratio", "twist", "twist_ratio")),
-                "attachment.polar_angle", "attachment.glue", "solve.branches"),
+                "attachment.polar_angle", "attachment.glue"),
         needed=("attachment", "attachment.distance"),
         stiffness_needed=(("stretch", True), ("bend", False)), stiffness_keys=("stretch", "bend", "coupling"),
         section_moments={"bend": "I2"},  # the thickness h lies in the plane of bending

@@ -7,10 +7,11 @@ The layers: continuation/ (steppers) < strategy/ < problem.py < sweep/, atlas/, 
 A strategy receives a Problem instance and never imports the problem layer: a Problem owns its
 cold start (Problem(scene, start=ColdStart)), the CLI and the Python API call the rest.
 """
-from .branches import branch_guess, list_branches
+from .branches import all_branches, branch_guess, list_branches
 from .cold import ColdStart, DirectStart, Start
+from .deflation import solve_all
 from .refine import solve_to_target
 from .settings import solve_as_asked
 
 __all__ = ["ColdStart", "DirectStart", "Start", "solve_to_target", "solve_as_asked", "list_branches",
-           "branch_guess"]
+           "branch_guess", "all_branches", "solve_all"]

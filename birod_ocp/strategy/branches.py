@@ -1,13 +1,46 @@
-"""Branch listing (solve.branches: all): every unloaded equilibrium branch of a homogeneous 3D
-birod from the model's own enumeration (ModelSpec.branches, Sec. 7.3: the analytic V(theta)),
-and one branch's trajectory as the guess of an accuracy study (`birod accuracy --branch K`)."""
+"""Branch listing (solve.branches: all). Two routes:
+
+* analytic: every unloaded equilibrium branch of a homogeneous 3D birod from the model's own
+  enumeration (ModelSpec.branches, Sec. 7.3: the analytic V(theta)), where the scene is one it
+  covers (models/homogeneous.check_enumerable);
+* deflation: every other scene of any model (strategy/deflation.py: deflated Newton on the
+  scene's own NLP, with the load path under loads).
+
+`all_branches(problem)` picks the route; `branch_guess` gives one analytic branch's trajectory as
+the guess of an accuracy study (`birod accuracy --branch K`)."""
 from __future__ import annotations
 
 import numpy as np
 
 from ..accuracy.estimate import trajectory_guess
+from .deflation import DeflationSettings, solve_all
 
-__all__ = ["list_branches", "branch_guess"]
+__all__ = ["list_branches", "branch_guess", "route", "all_branches", "ANALYTIC", "DEFLATION"]
+ANALYTIC, DEFLATION = "analytic V(theta) (Sec. 7.3)", "deflation"
+
+
+def route(problem) -> str:
+    """ANALYTIC where the model enumerates its branches and the scene is one it covers, else DEFLATION."""
+    caps = problem.spec.branches
+    if caps is None:
+        return DEFLATION
+    try:
+        caps.check(problem.model)
+    except ValueError:  # outside the enumeration's assumptions (loads, clamped ends, non-uniform...)
+        return DEFLATION
+    return ANALYTIC
+
+
+def all_branches(problem, progress=None) -> tuple[str, dict | None, list, dict | None]:
+    """(route, the potential's shape or None, the branches, the deflated search's report or None).
+    Analytic branches are models/homogeneous.Branch, deflated ones strategy/deflation.Branch;
+    both have result, row(), energy, index, kind, k and handedness."""
+    if route(problem) == ANALYTIC:
+        shape, branches = list_branches(problem, progress)
+        return ANALYTIC, shape, branches, None
+    settings = DeflationSettings.of(problem)
+    branches, report = solve_all(problem, settings=settings)
+    return DEFLATION, None, branches, report.to_dict(settings)
 
 
 def list_branches(problem, progress=None) -> tuple[dict, list]:

@@ -145,9 +145,18 @@ class Branch:
     origin: int | None = None  # on the load path: the index the branch had at the previous load
     pending: int | None = None  # ... or, when the births of its last index rise were not found, before it
 
+    kind = "equilibrium"  # branch directories equilibrium-<k> (post/branches.py names)
+    handedness = ""
+    k: int = 0             # its rank by energy (0: the lowest), set when the search ends
+
+    @property
+    def status(self) -> str:
+        return self.result.status
+
     def row(self) -> dict:
-        return {"found_by": self.found_by, "deflations": self.deflations, "index": self.index,
-                "energy": self.energy, "nearest_branch": self.nearest, "status": self.result.status}
+        return {"branch": f"{self.kind}-{self.k}", "energy": self.energy, "index": self.index,
+                "found_by": self.found_by, "deflations": self.deflations, "nearest_branch": self.nearest,
+                "route": "deflation", "status": self.result.status}
 
 
 @dataclass
@@ -416,10 +425,18 @@ def solve_all(problem, p=None, settings: DeflationSettings | None = None, progre
         b = search.branches[done]
         search.perturb(b, range((b.index or 0) + settings.modes), f"branch {done}")
         done += 1
+    estimate = problem.scene.data["solve"]["estimate"]
+    for b in search.branches:  # each branch's result as a solve from it reports it (the scene's estimate)
+        if estimate != "defect":
+            again = problem.solve(p, guess=b.result, estimate=estimate)
+            if again.success:
+                b.result = again if again.stability is not None else problem.assess_stability(again)
     branches = search.branches
     for b in branches:
         others = [search.defl.distance(b.result.raw["x"], o.result.raw["x"]) for o in branches if o is not b]
         b.nearest = min(others) if others else float("inf")
     report.time_s = time.perf_counter() - t0
     branches.sort(key=lambda b: b.energy if np.isfinite(b.energy) else np.inf)
+    for k, b in enumerate(branches):
+        b.k = k
     return branches, report
