@@ -16,11 +16,12 @@ from .cli_common import default_scene_text, load_args_scenes as _load, report_wr
 from .post.outdir import OutDirError, check_out_dir
 from .post.rundir import RunDir
 from .post.safewrite import WriteFailed, writing
+from .post.writers import registry as writers
 
 __all__ = ["main", "default_scene_text"]
 
 EXIT_OK, EXIT_SOLVE_FAILED, EXIT_BAD_INPUT, EXIT_WRITE_FAILED = 0, 1, 2, 3
-FORMATS = ("npz", "csv", "vtk")  # post/export.py FORMATS: every export is cheap (no extra solve)
+FORMATS = writers.names("solution")  # post/writers/registry.py: every export is cheap (no extra solve)
 
 
 def cmd_validate(args) -> int:
@@ -439,7 +440,7 @@ def _export_options(p, sweep: bool = False) -> None:
     what = "per accepted step (vtk: vtk/step-NNNNN.vtu + sweep.pvd for ParaView)" if sweep else \
         "solution.npz, solution.csv (units in the header), solution.vtu (ParaView)"
     p.add_argument("--format", type=_formats, default=None if sweep else FORMATS, metavar="LIST",
-                   help=f"exports, comma-separated subset of npz,csv,vtk or all: {what} "
+                   help=f"exports, comma-separated subset of {','.join(FORMATS)} or all: {what} "
                         f"(default {'npz only (steps.npz)' if sweep else 'all'})")
     if not sweep:
         p.add_argument("--exaggerate", type=_positive, default=1.0, metavar="K",

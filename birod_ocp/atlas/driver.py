@@ -24,8 +24,10 @@ import numpy as np
 from .checkpoint import AtlasStore
 from .engines import check_scheduler, make_engine, worker_cap
 from .plan import make_plan
-from .table import columns, write_csv, write_parquet
+from .table import columns
 from .worker import Job, Task
+from ..post.writers import registry as writers
+from ..post.writers.base import TableData
 from ..version import package_version
 
 __all__ = ["Atlas", "AtlasResult", "digest", "provenance"]
@@ -189,9 +191,10 @@ class Atlas:
         stats["time_limit"] = sum(r.get("status") == "time_limit" for r in rows)
         cols = columns(rows, plan.keys)
         if store.dir is not None:
-            write_csv(store.dir / "atlas.csv", rows, cols)
-            stats["parquet"] = write_parquet(store.dir / "atlas.parquet", rows, cols, meta)
-            store.written |= {store.dir / "atlas.csv"} | ({store.dir / "atlas.parquet"} if stats["parquet"] else set())
+            table = TableData(rows, cols, meta)
+            tables = {w.name: w.write(table, store.dir) for w in writers.chosen("atlas")}  # csv, parquet, ...
+            stats["parquet"] = bool(tables.get("parquet"))  # False: pyarrow is not installed
+            store.written |= {p for paths in tables.values() for p in paths}
             store.write_manifest({"points": len(plan.points), "keys": list(plan.keys),
                                   "parameters": list(plan.param_keys), "rebuild": list(plan.rebuild_keys),
                                   "provenance": meta, "finished": True, "stats": stats})

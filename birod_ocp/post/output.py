@@ -1,4 +1,5 @@
-"""Result files: result.json, solution.npz and figures, written atomically (nothing half-written)."""
+"""Result files: result.json, the solution's exports (post/writers/: npz, csv, vtk, ...) and figures,
+written atomically (nothing half-written); a sweep's per-step exports (write_sweep_exports)."""
 from __future__ import annotations
 
 import json
@@ -11,18 +12,22 @@ from pathlib import Path
 import numpy as np
 
 from ..version import package_version
+from .guessfile import write_guess
 from .safewrite import writing
+from .writers import registry as writers
+from .writers.base import SolutionData, SweepData
 
-__all__ = ["write_outputs"]
+__all__ = ["write_outputs", "write_sweep_exports"]
 log = logging.getLogger(__name__)
 
 
 def write_outputs(problem, result, out_dir: Path, samples: int = 201, plots: bool = True,
-                  formats=("npz", "csv", "vtk"), guess: bool = False, plot_options: dict | None = None,
+                  formats=None, guess: bool = False, plot_options: dict | None = None,
                   scene_yaml: str | None = None, title: str | None = None, eigenmodes: bool = False,
                   protect=()) -> list[Path]:
     """Write everything for one solve into `out_dir`; files appear only once complete.
-    formats: any of npz, csv, vtk (post/export.py); guess: also guess.npz (post/guessfile.py);
+    formats: writer names (post/writers/registry.py: npz, csv, vtk, ...; None: every
+    writer of a solution); guess: also guess.npz (post/guessfile.py);
     plot_options: keyword arguments of plot_result (e.g. exaggerate); scene_yaml: the scene.yaml
     text (default the problem's scene); title: the figures' scene label (default the scene name);
     eigenmodes: also eigenmodes.png when the result is unstable or marginal (post/eigenmodes.py;
@@ -73,21 +78,29 @@ def _write_outputs(problem, result, out_dir, samples, plots, formats, guess, plo
 
 
 def _exports(problem, result, data: dict, tmp: Path, formats, guess: bool) -> list[str]:
-    from . import export
-
-    names = []
-    if "npz" in formats:
-        np.savez(tmp / "solution.npz", **data)
-        names.append("solution.npz")
-    if "csv" in formats:
-        export.write_csv(tmp / "solution.csv", data, problem.scene.data["units"])
-        names.append("solution.csv")
-    if "vtk" in formats:
-        export.write_vtu(tmp / "solution.vtu", problem.scene.model, data, export.scene_beta(problem.scene))
-        names.append("solution.vtu")
+    solution = SolutionData(problem.scene, data, result)
+    names = [p.name for w in writers.chosen("solution", formats) for p in w.write(solution, tmp)]
     if guess:
-        from .guessfile import write_guess
-
         write_guess(tmp / "guess.npz", problem, result)
         names.append("guess.npz")
     return names
+
+
+def write_sweep_exports(out_dir, scene, steps: list, formats=("vtk",)) -> list[Path]:
+    """Per accepted step of a finished (or stopped) sweep in out_dir, from its steps.npz, the
+    files of each writer in `formats` that writes sweeps (vtk: vtk/step-NNNNN.vtu and the
+    ParaView index sweep.pvd, sweep-branch-<b>.pvd for branches b > 0; csv: csv/step-NNNNN.csv;
+    post/writers/). Stale step files of an earlier sweep are removed by the manifest (only files
+    whose recorded hash still matches). steps: the sweep's Step records (index, branch, parameter)."""
+    out_dir = Path(out_dir)
+    src = out_dir / "steps.npz"
+    chosen = writers.chosen("sweep", formats)
+    if not src.is_file() or not steps or not chosen:
+        return []
+    with np.load(src) as z:
+        data = {}
+        for key in z.files:
+            i, name = key.split("/", 1)
+            data.setdefault(int(i), {})[name] = np.array(z[key])
+    sweep = SweepData(scene, list(steps), data)
+    return [p for w in chosen for p in w.write(sweep, out_dir)]

@@ -166,10 +166,10 @@ def _run(s, scene, out, args, run) -> int:
 
 
 def _exports(out: Path, scene, res, formats, animate: bool, files: list, run) -> None:
-    """VTK (vtk/step-NNNNN.vtu + sweep.pvd) / CSV per accepted step (post/export.py), the manifest
+    """VTK (vtk/step-NNNNN.vtu + sweep.pvd) / CSV per accepted step (post/writers/), the manifest
     and the list of every file written (default formats npz,vtk: steps.npz is always written)."""
     from ..cli_common import report_written as _report_written
-    from ..post.export import write_sweep_exports
+    from ..post.output import write_sweep_exports
 
     formats = formats or ("npz", "vtk")
     files = files + write_sweep_exports(out, scene, res.steps, formats)
