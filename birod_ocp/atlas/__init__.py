@@ -2,7 +2,7 @@
 this process, local worker processes or a Dask cluster; one tidy table; resumable.
 
 Layers: spec.py (what is asked) -> plan.py (points, rebuild groups, continuation chains) ->
-engines.py (serial | processes | Dask, one interface) running worker.py (build once per worker
+engines/ (serial | processes | Dask, one interface and registry) running worker.py (build once per worker
 and NLP signature, warm re-solves) -> checkpoint.py (append as each point finishes, resume) ->
 table.py (CSV, Parquet). driver.py ties them; api.py is the Python face, command.py the CLI's;
 refine.py bisects where a row predicate changes, solving midpoints with the atlas' job

@@ -52,7 +52,7 @@ def resolve(scene: Scene, named: Mapping[str, Any], source: str = "<run_atlas() 
 
 def atlas(scene: Scene | str | os.PathLike, *, out: str | os.PathLike | None = None, resume: bool = False,
           retry_failed: bool = False, hook: Callable[[dict], object] | None = None,
-          progress: Callable[..., object] | None = None, **keys: Any) -> Atlas:
+          progress: Callable[..., object] | None = None, engine: str | None = None, **keys: Any) -> Atlas:
     """An Atlas ready to run (see run_atlas)."""
     if isinstance(scene, (str, bytes)) or hasattr(scene, "__fspath__"):
         from ..scene import load_scenes
@@ -60,12 +60,13 @@ def atlas(scene: Scene | str | os.PathLike, *, out: str | os.PathLike | None = N
         scene = load_scenes(scene)[0]
     spec, params, rebuild = resolve(scene, keys)  # the block's `out` is the CLI's default only
     return Atlas(scene, spec, params, rebuild, out=out, resume=resume, retry_failed=retry_failed, hook=hook,
-                 progress=progress)
+                 progress=progress, engine=engine)
 
 
 def run_atlas(scene: Scene | str | os.PathLike, *, out: str | os.PathLike | None = None, resume: bool = False,
               retry_failed: bool = False, hook: Callable[[dict], object] | None = None,
-              progress: Callable[..., object] | None = None, **keys: Any) -> AtlasResult:
+              progress: Callable[..., object] | None = None, engine: str | None = None,
+              **keys: Any) -> AtlasResult:
     """Solve the scene at every point of a grid or sample and return the table (AtlasResult).
 
     keys (override the scene's atlas: block): grid=['key=start:stop:n[:log]', ...] or
@@ -74,6 +75,7 @@ def run_atlas(scene: Scene | str | os.PathLike, *, out: str | os.PathLike | None
     ('local' or a scheduler address), start_method ('spawn' | 'forkserver'), branches ('one' | 'all').
     out: directory for atlas.csv / atlas.parquet / atlas.json / points.jsonl (None: nothing
     written, whatever the block's `out`, which is the CLI's default); resume: skip the points already in out; retry_failed: recompute failed ones;
-    hook(values): called in the worker before each solve (picklable); progress(done, total, row)."""
+    hook(values): called in the worker before each solve (picklable); progress(done, total, row);
+    engine: an engine's name (atlas/engines/registry.py; None: the one `workers` / `dask` ask for)."""
     return atlas(scene, out=out, resume=resume, retry_failed=retry_failed, hook=hook, progress=progress,
-                 **keys).run()
+                 engine=engine, **keys).run()

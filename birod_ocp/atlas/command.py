@@ -21,6 +21,7 @@ from ..post.outdir import check_out_dir
 from ..post.rundir import RunDir
 from ..post.safewrite import writing
 from .checkpoint import AtlasStore
+from .engines import registry as engines
 
 __all__ = ["cmd_atlas", "add_parser"]
 
@@ -149,7 +150,7 @@ def _run(args, scene, spec, params, rebuild, out, run) -> int:
     bar = _Bar()
     try:
         at = Atlas(scene, spec, params, rebuild, out=out, resume=args.resume, retry_failed=args.retry_failed,
-                   progress=bar)
+                   progress=bar, engine=engines.name_for(spec))  # --workers / --dask: the engine's name
         res = at.run()
     except ModelNotAvailable as exc:
         print(f"birod: {scene.source}: model: {exc}", file=sys.stderr)

@@ -15,14 +15,15 @@ import hashlib
 import json
 import logging
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from .checkpoint import AtlasStore
-from .engines import check_scheduler, make_engine, worker_cap
+from .engines import registry as engines
+from .engines.base import worker_cap
 from .plan import make_plan
 from .table import columns
 from .worker import Job, Task
@@ -90,7 +91,9 @@ def provenance(scene, spec, dig) -> dict:
 
 class Atlas:
     def __init__(self, scene, spec, param_keys, rebuild_keys, out=None, resume=False, retry_failed=False,
-                 hook=None, progress=None):
+                 hook=None, progress=None, engine: str | None = None):
+        """engine: the name of the engine that solves the points (atlas/engines/registry.py; None:
+        the one the spec's keys ask for, registry.name_for: dask, processes or serial)."""
         if not spec.stability and scene.data["solve"].get("stability", "off") != "off":
             # the stability index is asked for (atlas `stability: true`), not paid for by default: it
             # doubled the cost of a point (measured: 14 of 28 ms per open-biring point)
@@ -101,12 +104,12 @@ class Atlas:
         self.job = Job(self.digest, scene, param_keys, rebuild_keys, spec.quantities, spec.branches, hook)
         self.store = AtlasStore(out, self.digest) if out is not None else _NullStore()
         self.resume, self.retry_failed, self.progress = resume, retry_failed, progress
+        self.engine = engines.spec(engine or engines.name_for(self.spec)).name  # an unknown name: UnknownEngine
 
     def run(self) -> AtlasResult:
         t0 = time.perf_counter()
         store, plan, spec = self.store, self.plan, self.spec
-        if spec.dask and spec.dask != "local":  # before anything is written (issue 32)
-            check_scheduler(spec.dask, spec.dask_timeout)
+        engines.spec(self.engine).check(spec)  # before anything is written (issue 32: a scheduler away)
         if self.resume:
             store.check()
         else:
@@ -130,9 +133,7 @@ class Atlas:
                                  "records_failed": (store.failed + len(store.bad_states))
                                  if isinstance(store, AtlasStore) else 0}
         states: dict[tuple[int, int], Any] = {}  # (chain, position): warm-start state
-        engine = make_engine(spec)
-        if getattr(engine, "batch", False):
-            engine.chain = spec.chain
+        engine = engines.make(self.engine, spec)
         engine.start(self.job)
         inflight: dict[int, tuple[int, int, list[int]]] = {}  # point index: (chain, position, left)
         finished = skipped
@@ -156,7 +157,7 @@ class Atlas:
                     # the chain's next consecutive points as one task (worker.run_chain: warm-started
                     # in the worker exactly as here, so the same rows; one engine round trip per chain)
                     run = [pos]
-                    cap = getattr(engine, "batch_max", None) or len(left) + 1  # Dask: the whole run
+                    cap = engine.batch_max or len(left) + 1  # Dask: the whole run
                     while left and left[0] == run[-1] + 1 and len(run) < cap:
                         run.append(left.pop(0))
                     batch = [task] + [Task(p.index, p.values, p.group, None, spec.time_limit)
@@ -184,8 +185,8 @@ class Atlas:
                         todo.insert(0, (c, left))  # continue this chain next (its worker has its NLP)
         finally:
             engine.close()
-        stats.update(wall_s=time.perf_counter() - t0, engine=engine.name, workers=getattr(engine, "workers", []),
-                     worker_blas_threads=getattr(engine, "threads", None))
+        stats.update(wall_s=time.perf_counter() - t0, engine=engine.name, workers=list(engine.workers),
+                     worker_blas_threads=engine.threads)
         rows = [r for rec in sorted(records.values(), key=lambda r: r["index"]) for r in rec["rows"]]
         stats["failed"] = sum(not r.get("success") for r in rows)
         stats["time_limit"] = sum(r.get("status") == "time_limit" for r in rows)
@@ -249,7 +250,7 @@ class Atlas:
             tasks.append((pt, Task(i, values, group, None, self.spec.time_limit)))
         own = engine is None
         if own:
-            engine = make_engine(replace(self.spec, workers=0, dask=None))
+            engine = engines.make("serial", self.spec)
             engine.start(self.job)
         out = {}
         try:
