@@ -3,7 +3,11 @@
 The status authority: `classify` alone decides status, message and success of a solve from the
 solver's return status, the dimensionless residuals of the equations, the violation of the
 inequality rows and (problems with an objective) the KKT stationarity residual;
-`target_not_reached` is the one later verdict (mesh refinement). A `SolveResult` is frozen:
+`target_not_reached` is the one later verdict (mesh refinement). Each nonlinear solver has its
+own status space -- colloc.newton.NewtonStatus, colloc.ipopt_status.IpoptStatus -- and this
+module's TERMINATION_MESSAGES is the one map from those raw statuses to a result's status and
+message (`termination`; tests/test_solver_status.py checks it covers both spaces and that no
+other module interprets a raw status). A `SolveResult` is frozen:
 drivers derive a new one with extra fields (`result.replace(homotopy=...)`), never mutate it.
 """
 from __future__ import annotations
@@ -14,11 +18,17 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["SolveResult", "classify", "target_not_reached", "warm_guess", "TERMINATION_MESSAGES"]
+__all__ = ["SolveResult", "classify", "termination", "target_not_reached", "warm_guess", "TERMINATION_MESSAGES"]
 
+# the raw statuses (IPOPT's, Newton's) of a converged solver: then classify checks the answer
 CONVERGED = {"Solve_Succeeded", "Solved_To_Acceptable_Level", "Feasible_Point_Found", "Newton_Converged"}
 
-# IPOPT return_status -> (status, message with remedy)
+
+def _solver_error(raw: str) -> tuple[str, str]:
+    return "solver_error", f"IPOPT ended with {raw}. Try another initial guess or mesh."
+
+
+# raw solver status -> (status, message with remedy): IPOPT's return_status, then Newton's
 TERMINATION_MESSAGES = {
     "Solve_Succeeded": ("converged", "IPOPT converged."),
     "Solved_To_Acceptable_Level": ("converged_acceptable", "IPOPT stopped at its acceptable level."),
@@ -43,6 +53,11 @@ TERMINATION_MESSAGES = {
                                       "conditions (one per state)."),
     "Diverging_Iterates": ("diverging", "Iterates diverged: the problem may be unbounded or badly scaled."),
     "User_Requested_Stop": ("stopped", "The solve was stopped by the user."),
+    "Maximum_WallTime_Exceeded": ("max_time", "IPOPT ran out of time. Try a coarser mesh or a warm start."),
+    # IPOPT's own errors (options, memory, exceptions) and CasADi's `Unknown`: no remedy of ours
+    **{raw: _solver_error(raw) for raw in ("Invalid_Problem_Definition", "Invalid_Option", "Unrecoverable_Exception",
+                                           "NonIpopt_Exception_Thrown", "Insufficient_Memory", "Internal_Error",
+                                           "Unknown")},
     # damped Newton on square equilibrium systems (colloc.newton; solve.method auto | newton)
     "Newton_Converged": ("converged", "Newton converged."),
     "Newton_Max_Iter": ("max_iter", "Newton reached solve.max_iter without converging. Try solve.method: auto "
@@ -58,16 +73,23 @@ TERMINATION_MESSAGES = {
 }
 
 
-def classify(ipopt_status: str, max_residual: float, tolerance: float, inequality: float | None = None,
+def termination(solver_status: str) -> tuple[str, str, bool]:
+    """(status, message, converged) of a solver's raw status (IPOPT's or Newton's; anything else,
+    e.g. 'not_run': solver_error). The solvers' raw statuses are interpreted here and nowhere else."""
+    status, message = TERMINATION_MESSAGES.get(solver_status) or _solver_error(solver_status)
+    return status, message, solver_status in CONVERGED
+
+
+def classify(solver_status: str, max_residual: float, tolerance: float, inequality: float | None = None,
              kkt: float | None = None):
-    """(status, message, success): success needs the solver's convergence AND every check below
+    """(status, message, success) of a solve whose solver ended with `solver_status` (a
+    NewtonStatus or IpoptStatus value): success needs the solver's convergence AND every check below
     `tolerance`: the max dimensionless residual of the equations; `inequality`, the largest
     violation of the inequality rows lb <= c <= ub (None: the NLP has none); `kkt`, the relative
     stationarity residual of the Lagrangian with the solver's multipliers (None: no objective;
     see colloc.solve.Solver.kkt_residual). A non-finite check fails."""
-    status, message = TERMINATION_MESSAGES.get(
-        ipopt_status, ("solver_error", f"IPOPT ended with {ipopt_status}. Try another initial guess or mesh."))
-    if ipopt_status not in CONVERGED:
+    status, message, converged = termination(solver_status)
+    if not converged:
         return status, message, False
     ok = lambda v: v is None or (np.isfinite(v) and v <= tolerance)
     if not ok(max_residual):
@@ -120,7 +142,7 @@ class SolveResult:
     status: str
     message: str
     success: bool
-    ipopt_status: str
+    solver_status: str             # the raw status of `method`'s solver (NewtonStatus or IpoptStatus value)
     iterations: int
     timing: dict
     nlp: dict
@@ -148,6 +170,12 @@ class SolveResult:
     # summary and the balance check (not part of result.json)
     samples: dict | None = field(default=None, repr=False)
 
+    @property
+    def ipopt_status(self) -> str:
+        """solver_status under its former name (result.json's key): the raw status of `method`'s
+        solver, Newton's too -- read `method` to know whose."""
+        return self.solver_status
+
     def replace(self, **changes: Any) -> "SolveResult":
         """A new result with `changes` (dataclasses.replace): results are never mutated."""
         return dataclasses.replace(self, **changes)
@@ -158,7 +186,7 @@ class SolveResult:
             "status": self.status, "success": bool(self.success), "message": self.message,
             "model": self.model, "effects": list(self.effects), "nlp": dict(self.nlp),
             "timing": {k: float(v) for k, v in self.timing.items()}, "iterations": int(self.iterations),
-            "ipopt_status": self.ipopt_status, "method": self.method, "fallback": _jsonable(self.fallback),
+            "ipopt_status": self.solver_status, "method": self.method, "fallback": _jsonable(self.fallback),
             "max_residual": _num(self.max_residual),
             "residuals": {k: _num(v) for k, v in self.residuals.items()},
             "error_estimate": _num(self.error_estimate), "error_estimate_method": self.error_estimate_method,
@@ -172,7 +200,7 @@ class SolveResult:
     @classmethod
     def failed(cls, status: str, message: str, nlp: dict, build_s: float) -> SolveResult:
         """A result of a solve that did not run (e.g. an invalid guess): no trajectory, infinite residual."""
-        return cls(status=status, message=message, success=False, ipopt_status="not_run", iterations=0,
+        return cls(status=status, message=message, success=False, solver_status="not_run", iterations=0,
                    timing={"build_s": build_s, "solve_s": 0.0}, nlp=nlp, max_residual=float("inf"),
                    residuals={}, error_estimate=float("inf"))
 

@@ -21,6 +21,8 @@ import subprocess
 import sys
 from functools import lru_cache
 
+from .ipopt_status import IpoptStatus
+
 __all__ = ["probe_ipopt_options", "ipopt_option_names", "check_ipopt_options", "IpoptOptionProblem"]
 
 PROBE_TIMEOUT_S = 120
@@ -148,7 +150,7 @@ def probe_ipopt_options(options: dict) -> None:
             raise IpoptOptionProblem(key, f"a valid setting of IPOPT's {key} ({valid})" if valid else
                                      f"a valid setting of IPOPT's {key}", repr(opts.get(key, found)))
         raise IpoptOptionProblem(None, "options IPOPT accepts", _last_line(rec["error"]))
-    if rec.get("status") == "Invalid_Option":
+    if rec.get("status") == IpoptStatus.INVALID_OPTION:  # the probe's own IPOPT run refused the options
         why = _invalid_reason(rec.get("log", ""))
         key = "linear_solver" if lin is not None and re.search(r"librar|HSL|MA\d\d|pardiso|linear solver",
                                                                why, re.I) else None

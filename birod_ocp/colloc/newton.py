@@ -13,7 +13,8 @@ and constant-tying rows, in a sparsity fixed at build time; each step is one Cas
                                Fig. 15 birod, N = 400 .. 3,200; SuperLU 1e-13 .. 1e-12, same cost);
                             3. sparse QR ('qr'), the last resort (4-5 LUs' cost).
 damped by backtracking on ||g||^2 (Armijo), so poor guesses degrade gracefully. Failures return a
-status; the caller (colloc.solve.Solver) then falls back to IPOPT.
+status of Newton's own space (NewtonStatus; what each means for a result: birod_ocp.result.classify);
+the caller (colloc.solve.Solver) then falls back to IPOPT.
 
 Measured (large-deflection cantilever, Legendre 4, N = 200, 8,206 unknowns): IPOPT + MUMPS
 ~65 ms per iteration (KKT factorisation), this ~10 ms per step.
@@ -22,13 +23,38 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from enum import StrEnum
 
 import casadi as ca
 import numpy as np
 
 from .transcription import Transcription
 
-__all__ = ["NewtonSystem", "sumsq"]
+__all__ = ["NewtonSystem", "NewtonStatus", "NewtonStats", "sumsq"]
+
+
+class NewtonStatus(StrEnum):
+    """What damped Newton can end with (the values are the raw statuses of result.json)."""
+    CONVERGED = "Newton_Converged"
+    MAX_ITER = "Newton_Max_Iter"
+    LINE_SEARCH_FAILED = "Newton_Line_Search_Failed"
+    SINGULAR = "Newton_Singular"
+    INVALID_NUMBER = "Newton_Invalid_Number"
+    OUT_OF_BOUNDS = "Newton_Out_Of_Bounds"
+
+
+@dataclass(frozen=True)
+class NewtonStats:
+    """The outcome of NewtonSystem.solve: status, iterations, max |g| at the end (inf when not
+    finite), wall time."""
+    status: NewtonStatus
+    iterations: int
+    max_residual: float
+    t_wall_s: float
+
+    @property
+    def success(self) -> bool:
+        return self.status is NewtonStatus.CONVERGED
 
 
 def sumsq(r: np.ndarray) -> float:
@@ -217,9 +243,8 @@ class NewtonSystem:
 
     def solve(self, V0, p, ftol: float, max_iter: int = 50, floor_tol: float | None = None,
               keep_factor: bool = False):
-        """Damped Newton from V0 (scaled). Returns (V, stats) with stats['return_status'] one of
-        Newton_Converged, _Max_Iter, _Line_Search_Failed, _Singular, _Invalid_Number, _Out_Of_Bounds
-        (messages in birod_ocp.result), 'iter_count', 'max_residual' (of g), 't_wall_s'.
+        """Damped Newton from V0 (scaled). Returns (V, NewtonStats): its status (a NewtonStatus;
+        messages in birod_ocp.result), iterations, max_residual (of g), t_wall_s.
 
         keep_factor: keep the LU of the Jacobian at the converged V (`factor`, `factor_at`): the one
         the convergence test's last evaluation computes there anyway, which a continuation's
@@ -238,21 +263,21 @@ class NewtonSystem:
         t0 = time.perf_counter()
         p = np.atleast_1d(np.asarray(p, float))
         V = np.asarray(V0, float)
-        status, it, damped = "Newton_Max_Iter", 0, 0
+        status, it, damped = NewtonStatus.MAX_ITER, 0, 0
         self.factor = None
         dV, res, fac = self._eval(V, p, keep_factor and self.route == "splu")
         fac_at, prev = V, None  # the point `fac` factorises; max |g| of the previous iterate
         for it in range(max_iter + 1):
             if not np.all(np.isfinite(res)):
-                status = "Newton_Invalid_Number"
+                status = NewtonStatus.INVALID_NUMBER
                 break
             if np.abs(res).max(initial=0.0) <= ftol:
-                status = "Newton_Converged"
+                status = NewtonStatus.CONVERGED
                 break
             if it == max_iter:
                 break
             if not np.all(np.isfinite(dV)):
-                status = "Newton_Singular"
+                status = NewtonStatus.SINGULAR
                 break
             phi0 = sumsq(res)
             gn = np.abs(res).max()
@@ -264,7 +289,7 @@ class NewtonSystem:
             dV_t, rt, fac_t = self._eval(trial, p, last)
             t = 1.0
             if not self._decreases(rt, t, phi0) and np.abs(res).max() <= floor_tol:
-                status = "Newton_Converged"      # at the rounding floor, already within floor_tol
+                status = NewtonStatus.CONVERGED      # at the rounding floor, already within floor_tol
                 break
             while not self._decreases(rt, t, phi0):
                 t *= 0.5
@@ -273,11 +298,11 @@ class NewtonSystem:
                 trial = V + t * dV
                 rt, dV_t, fac_t = np.array(self._g(trial, p)).ravel(), None, None
             if t < self.MIN_STEP:
-                status = "Newton_Line_Search_Failed"
+                status = NewtonStatus.LINE_SEARCH_FAILED
                 break
             damped = damped + 1 if t <= 0.25 else 0
             if damped >= self.MAX_DAMPED:      # crawling: leave it to IPOPT (solve.method auto)
-                status = "Newton_Line_Search_Failed"
+                status = NewtonStatus.LINE_SEARCH_FAILED
                 break
             V, res = trial, rt
             if dV_t is None:
@@ -285,16 +310,15 @@ class NewtonSystem:
             else:
                 dV = dV_t
             fac, fac_at = fac_t, V
-        if status == "Newton_Max_Iter" and np.all(np.isfinite(res)) and np.abs(res).max() <= floor_tol:
-            status = "Newton_Converged"          # the cap reached within the tolerance
-        if status == "Newton_Converged" and (np.any(V < self.tr.lbx - 1e-12) or np.any(V > self.tr.ubx + 1e-12)):
-            status = "Newton_Out_Of_Bounds"
+        if status is NewtonStatus.MAX_ITER and np.all(np.isfinite(res)) and np.abs(res).max() <= floor_tol:
+            status = NewtonStatus.CONVERGED          # the cap reached within the tolerance
+        if status is NewtonStatus.CONVERGED and (np.any(V < self.tr.lbx - 1e-12) or np.any(V > self.tr.ubx + 1e-12)):
+            status = NewtonStatus.OUT_OF_BOUNDS
         finite = np.all(np.isfinite(res))
-        if keep_factor and status == "Newton_Converged" and fac is not None and fac_at is V:
+        if keep_factor and status is NewtonStatus.CONVERGED and fac is not None and fac_at is V:
             self.factor = KeptFactor(V, p.copy(), *fac)
-        return V, {"return_status": status, "iter_count": it, "success": status == "Newton_Converged",
-                   "max_residual": float(np.abs(res).max(initial=0.0)) if finite else float("inf"),
-                   "t_wall_s": time.perf_counter() - t0}
+        return V, NewtonStats(status, it, float(np.abs(res).max(initial=0.0)) if finite else float("inf"),
+                              time.perf_counter() - t0)
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,8 @@ import numpy as np
 
 from .bvp import BVP, Guess
 from .evaluation import RESIDUALS, Evaluation
-from .newton import NewtonSystem
+from .ipopt_status import IpoptOutcome
+from .newton import NewtonStats, NewtonSystem
 from .scheme import CollocationScheme
 from .trajectory import Trajectory
 from .transcription import Transcription
@@ -169,10 +170,10 @@ class Solver:
             V, st = self.newton.solve(args["x0"], p, ftol=0.1 * self.tolerance, max_iter=cap,
                                       floor_tol=self.tolerance, keep_factor=keep_factor)
             solve_s = time.perf_counter() - t0
-            if st["success"] or self.method == "newton":
+            if st.success or self.method == "newton":
                 return self.make_result(p, V, np.zeros(self.tr.nv), np.zeros(self.tr.ng), None,
                                         st, solve_s, warm=(kind == "warm"), method="newton")
-            newton = {"status": st["return_status"], "iterations": st["iter_count"], "solve_s": solve_s}
+            newton = {"status": st.status.value, "iterations": st.iterations, "solve_s": solve_s}
             log.info("Newton ended with %s after %d iterations: IPOPT from the same start", newton["status"],
                      newton["iterations"])
         solver = self._ipopt(kind)
@@ -196,10 +197,12 @@ class Solver:
             self._evaluation = Evaluation(self.tr, self._fh, self.probes)
         return self._evaluation(V, p)
 
-    def make_result(self, p, V, lam_x, lam_g, f, stats: dict, solve_s: float, warm: bool = True,
+    def make_result(self, p, V, lam_x, lam_g, f, stats: dict | NewtonStats, solve_s: float, warm: bool = True,
                     method: str = "ipopt") -> SolveResult:
         """The honest `SolveResult` of an NLP point V (scaled, (nv,)) with multipliers lam_x (nv,),
-        lam_g (ng,), at parameters p (np,); f: the objective's value (None: evaluated here). Used by
+        lam_g (ng,), at parameters p (np,); f: the objective's value (None: evaluated here); stats:
+        the solver's outcome, IPOPT's stats (solver.stats()) or Newton's NewtonStats, each in its
+        own status space (result.classify maps both). Used by
         `solve` and by drivers that solve a related NLP built from the same transcription (e.g. the
         pseudo-arclength system of birod_ocp.sweep). One evaluation (`evaluate`) gives the residual
         check, the error estimate, the energy and the probes' samples (SolveResult.samples)."""
@@ -217,8 +220,8 @@ class Solver:
         # Newton solves square systems only: their solution is locally the only feasible point, so
         # it is stationary with lam = -J^-T grad f; it returns no multipliers to check
         kkt = self.kkt_residual(V, p, lam_x, lam_g) if self.has_objective and method == "ipopt" else None
-        status, message, success = classify(stats.get("return_status", "unknown"), max_res, self.tolerance,
-                                            inequality=ineq, kkt=kkt)
+        outcome = stats if isinstance(stats, NewtonStats) else IpoptOutcome.of(stats)
+        status, message, success = classify(outcome.status, max_res, self.tolerance, inequality=ineq, kkt=kkt)
         energy = None
         if "energy" in ev:
             energy = dict(zip(b.energy_names, map(float, ev["energy"].ravel())))
@@ -226,7 +229,7 @@ class Solver:
                    for pr in self.probes}
         return SolveResult(
             status=status, message=message, success=success,
-            ipopt_status=stats.get("return_status", "unknown"), iterations=int(stats.get("iter_count", -1)),
+            solver_status=str(outcome.status), iterations=int(outcome.iterations),
             timing={"build_s": self.build_s, "solve_s": solve_s,
                     **({"ipopt_build_s": self.ipopt_build_s} if hasattr(self, "ipopt_build_s") else {})},
             nlp=self.size, max_residual=max_res, method=method, residuals=res,

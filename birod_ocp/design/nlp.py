@@ -26,13 +26,13 @@ import casadi as ca
 import numpy as np
 
 from ..colloc.solve import BASE_IPOPT
-from ..result import TERMINATION_MESSAGES
+from ..colloc.ipopt_status import IpoptOutcome
+from ..result import termination
 from .sample import OutputSampler
 from .terms import TARGET_TERMS, build_terms
 
 __all__ = ["DesignNLP", "DesignRun"]
 log = logging.getLogger(__name__)
-CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 PERTURBATION = 1e-3   # verification start: V* + 1e-3 N(0, 1) in scaled units (O(1) unknowns)
 REPRODUCE = 1e-6      # verification: terms' RMS and constraint values reproduced to 1e-6 (1 + |value|)
 
@@ -243,9 +243,10 @@ class DesignNLP:
         kkt = self._kkt(x, lam_g, lam_x)
         cons = self._constraint_report(gd, lam_g[tr.ng_eq:])
         viol = max([c["violation"] for c in cons] + [0.0])
-        status_raw = st.get("return_status", "unknown")
+        outcome = IpoptOutcome.of(st)
+        status, message, converged = termination(outcome.status)  # the one map of raw statuses (result.py)
         run = DesignRun(start, "", False, "", values=self.p_of(vals), objective=J, terms=terms, constraints=cons,
-                        ipopt_status=status_raw, iterations=int(st.get("iter_count", -1)), solve_s=solve_s,
+                        ipopt_status=outcome.status, iterations=outcome.iterations, solve_s=solve_s,
                         kkt_residual=kkt, max_residual=float(forward.max_residual),
                         history={k: list(map(float, st["iterations"][k])) for k in ("obj", "inf_pr", "inf_du")}
                         if "iterations" in st else {},
@@ -253,13 +254,12 @@ class DesignNLP:
         if self.pure_target:
             rms = {lab: float(np.sqrt(max(v, 0.0))) for lab, v in terms.items()}
             run.targets_met = all(rms[lab] <= self.spec.target_tolerance for lab in terms)  # relative RMS
-        if status_raw == "Infeasible_Problem_Detected":
+        if status == "infeasible":
             run.status, run.message = "infeasible", ("IPOPT found the design's constraints locally infeasible: no "
                                                      "design within the bounds meets them. The values are the "
                                                      "closest design found (least infeasibility).")
-        elif status_raw not in CONVERGED:
-            run.status = TERMINATION_MESSAGES.get(status_raw, ("solver_error", ""))[0]
-            run.message = TERMINATION_MESSAGES.get(status_raw, ("", f"IPOPT ended with {status_raw}."))[1]
+        elif not converged or status == "converged_feasible":  # a design needs an optimum, not a feasible point
+            run.status, run.message = status, message
         elif not forward.success:
             run.status, run.message = "residual_too_large", ("IPOPT converged but the equilibrium's residuals "
                                                              f"fail the honest check: {forward.message}")
