@@ -4,11 +4,12 @@ The status authority: `classify` alone decides status, message and success of a 
 solver's return status, the dimensionless residuals of the equations, the violation of the
 inequality rows and (problems with an objective) the KKT stationarity residual;
 `target_not_reached` is the one later verdict (mesh refinement). Each nonlinear solver has its
-own status space -- colloc.newton.NewtonStatus, colloc.ipopt_status.IpoptStatus -- and this
-module's TERMINATION_MESSAGES is the one map from those raw statuses to a result's status and
-message (`termination`; tests/test_solver_status.py checks it covers both spaces and that no
-other module interprets a raw status). A `SolveResult` is frozen:
-drivers derive a new one with extra fields (`result.replace(homotopy=...)`), never mutate it.
+own status space (colloc/solvers.py lists them: colloc.newton.NewtonStatus,
+colloc.ipopt_status.IpoptStatus), and this module's TERMINATION_MESSAGES is the one map from
+those raw statuses to a result's status and message (`termination`; tests/test_solver_status.py
+checks it covers every space and that no other module interprets a raw status). A `SolveResult`
+is frozen: drivers derive a new one with extra fields (`result.replace(homotopy=...)`), never
+mutate it.
 """
 from __future__ import annotations
 

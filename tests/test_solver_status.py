@@ -4,6 +4,7 @@
 each space has its entry there, and no other module of the package interprets a raw status
 (no module but the spaces' own and result.py holds one as a string literal)."""
 import ast
+import inspect
 from pathlib import Path
 
 import pytest
@@ -11,15 +12,15 @@ import pytest
 from birod_ocp import result
 from birod_ocp.colloc.ipopt_status import IpoptOutcome, IpoptStatus
 from birod_ocp.colloc.newton import NewtonStats, NewtonStatus
+from birod_ocp.colloc.solvers import SPACES
 from birod_ocp.result import CONVERGED, TERMINATION_MESSAGES, classify, termination
 from tolerances import SOLVE_TOL
 
 PACKAGE = Path(result.__file__).parent
-SPACES = {"newton": NewtonStatus, "ipopt": IpoptStatus}
 CHECKS = {"success", "residual_too_large", "inequality_violated", "not_stationary"}  # classify's own verdicts
 
 
-@pytest.mark.parametrize("raw", [*NewtonStatus, *IpoptStatus], ids=str)
+@pytest.mark.parametrize("raw", [s for space in SPACES.values() for s in space], ids=str)
 def test_every_status_of_each_solver_maps_to_a_result_status(raw):
     assert raw.value in TERMINATION_MESSAGES, f"{raw.value}: no entry in result.TERMINATION_MESSAGES"
     status, message, converged = termination(raw)
@@ -31,6 +32,7 @@ def test_every_status_of_each_solver_maps_to_a_result_status(raw):
 
 
 def test_the_spaces_are_disjoint_and_only_converged_statuses_count_as_convergence():
+    assert set(SPACES) == {"newton", "ipopt"}  # SolveResult.method's values
     newton, ipopt = {s.value for s in NewtonStatus}, {s.value for s in IpoptStatus}
     assert not newton & ipopt
     assert CONVERGED <= newton | ipopt  # no convergence claimed for a status no solver returns
@@ -51,17 +53,17 @@ def _literals(path: Path) -> list:
 
 
 def _space_bodies(path: Path) -> set:
-    """Line numbers of the enum classes' bodies in a solver module (where the space is defined)."""
+    """Line numbers of the status enums' bodies in a solver module (where a space is defined)."""
     lines = set()
     for node in ast.walk(ast.parse(path.read_text())):
-        if isinstance(node, ast.ClassDef) and node.name in ("NewtonStatus", "IpoptStatus"):
+        if isinstance(node, ast.ClassDef) and node.name in {e.__name__ for e in SPACES.values()}:
             lines |= set(range(node.lineno, node.end_lineno + 1))
     return lines
 
 
 def test_no_module_but_the_status_authority_interprets_a_raw_status():
     raw = {s.value for space in SPACES.values() for s in space}
-    owners = {PACKAGE / "colloc" / "newton.py", PACKAGE / "colloc" / "ipopt_status.py"}
+    owners = {Path(inspect.getsourcefile(e)) for e in SPACES.values()}
     found = []
     for path in sorted(PACKAGE.rglob("*.py")):
         if path == PACKAGE / "result.py":

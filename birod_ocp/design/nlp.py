@@ -25,8 +25,8 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from ..colloc.solve import BASE_IPOPT
 from ..colloc.ipopt_status import IpoptOutcome
+from ..colloc.solve import BASE_IPOPT
 from ..result import termination
 from .sample import OutputSampler
 from .terms import TARGET_TERMS, build_terms
