@@ -104,12 +104,12 @@ class Atlas:
         self.job = Job(self.digest, scene, param_keys, rebuild_keys, spec.quantities, spec.branches, hook)
         self.store = AtlasStore(out, self.digest) if out is not None else _NullStore()
         self.resume, self.retry_failed, self.progress = resume, retry_failed, progress
-        self.engine = engines.spec(engine or engines.name_for(self.spec)).name  # an unknown name: UnknownEngine
+        self.engine_name = engines.spec(engine or engines.name_for(self.spec)).name  # unknown: UnknownEngine
 
     def run(self) -> AtlasResult:
         t0 = time.perf_counter()
         store, plan, spec = self.store, self.plan, self.spec
-        engines.spec(self.engine).check(spec)  # before anything is written (issue 32: a scheduler away)
+        engines.spec(self.engine_name).check(spec)  # before anything is written (issue 32: a scheduler away)
         if self.resume:
             store.check()
         else:
@@ -133,7 +133,7 @@ class Atlas:
                                  "records_failed": (store.failed + len(store.bad_states))
                                  if isinstance(store, AtlasStore) else 0}
         states: dict[tuple[int, int], Any] = {}  # (chain, position): warm-start state
-        engine = engines.make(self.engine, spec)
+        engine = engines.make(self.engine_name, spec)
         engine.start(self.job)
         inflight: dict[int, tuple[int, int, list[int]]] = {}  # point index: (chain, position, left)
         finished = skipped
