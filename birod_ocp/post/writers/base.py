@@ -8,7 +8,9 @@ A writer is a `Writer` subclass with `name` (its --format name), `suffixes` (the
 writes) and `kinds` (a subset of KINDS), and one method per kind: write_solution(data, out),
 write_sweep(data, out), write_table(data, out), each returning the paths it wrote below `out`
 (an empty list: nothing to write, e.g. Parquet without pyarrow). Every file is written
-atomically (post/safewrite.atomic_write, or a kernel doing the same) and only below `out`.
+atomically (post/safewrite.atomic_write, or a kernel doing the same) and only below `out`; a
+solution's files directly in `out` (write_outputs' temporary directory, each file then moved
+into the output directory under its name).
 """
 from __future__ import annotations
 
