@@ -22,6 +22,7 @@ from ..post.outdir import check_out_dir
 from ..post.rundir import RunDir
 from ..post.safewrite import writing
 from .checkpoint import AtlasStore
+from .engines import registry as engines
 from .spec import ATLAS, MAX_POINTS_CEILING, START_METHODS
 
 __all__ = ["cmd_atlas", "add_parser"]
@@ -152,7 +153,7 @@ def _run(args, scene, spec, params, rebuild, out, run) -> int:
     bar = _Bar()
     try:
         at = Atlas(scene, spec, params, rebuild, out=out, resume=args.resume, retry_failed=args.retry_failed,
-                   progress=bar)
+                   progress=bar, engine=engines.name_for(spec))  # --workers / --dask: the engine's name
         res = at.run()
     except ModelNotAvailable as exc:
         print(f"birod: {scene.source}: model: {exc}", file=sys.stderr)
