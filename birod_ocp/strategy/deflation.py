@@ -25,10 +25,12 @@ classify), so a "branch" is always a result of the scene's NLP, never of the def
 Starts, in order (each one a budgeted deflated solve; solve.deflation.max_starts):
   1. the problem's cold start (the model's guess, load continuation, homotopy): the first root;
   2. the model's guess again, deflated;
-  3. for each root found, +- amplitude times each of its unstable modes (negative second
-     variation, stability/index.py; normalised to max 1 over the states, as stability/descend.py),
-     then its lowest stable modes, for each amplitude of solve.deflation.amplitudes;
-  4. user starts (solve.deflation.starts: amplitudes added to 3's).
+  3. under loads, the load path (_load_path): the branches followed from small loads, the
+     births searched for where a branch's index rises;
+  4. for each root found, +- amplitude times each of its unstable modes (negative second
+     variation, stability/index.py; normalised to max 1 over the states, as stability/descend.py;
+     not again for the load path's branches), and for a stable root its solve.deflation.modes
+     softest modes, at the amplitudes of smallest deflated residual.
 The search stops when every start is spent, or at a budget (max_branches, max_starts): the
 report says which, with every failed start and why. Deflation cannot prove that nothing is left.
 """
@@ -56,6 +58,7 @@ log = logging.getLogger(__name__)
 SAME_BRANCH = 1e-6
 MAX_STEP = 1.0       # largest RMS move of the scaled unknowns per deflated Newton step
 GROWTH = 10.0        # largest growth of the deflated residual accepted per step
+STALL = 8            # deflated Newton iterations without halving max|g|: the start is given up
 DEFLATED_TOL = 1e-8  # max |g| (scaled rows) at which a deflated solve hands over to the real solver
 
 
@@ -211,11 +214,19 @@ class _DeflatedNewton:
         tr = self.tr
         x = np.clip(np.asarray(x0, float), tr.lbx, tr.ubx)
         g = self.residual(x)
+        best, since = np.inf, 0  # the smallest max|g| so far and the iterations since it halved
         for it in range(max_iter):
             if not np.all(np.isfinite(g)):
                 return None, it, "non-finite residual"
-            if np.max(np.abs(g)) <= DEFLATED_TOL:
+            now = float(np.max(np.abs(g)))
+            if now <= DEFLATED_TOL:
                 return x, it, "converged"
+            if now < 0.5 * best:
+                best, since = now, 0
+            else:
+                since += 1
+                if since >= STALL:
+                    return None, it, f"stalled: max|g| did not halve in {STALL} deflated Newton iterations"
             try:
                 d = -Factor(self.jac(x, self.P).sparse()).solve(g)
             except (RuntimeError, ValueError) as exc:
@@ -379,7 +390,9 @@ def _load_path(problem, p, settings, report, progress):
     vals = dict(zip(problem.bvp.p_names, problem.parameters(p)))
     known: list[Branch] = []
     for k, lam in enumerate(np.linspace(0.0, 1.0, settings.load_steps + 1)[1:]):
-        hp = {**vals, LAMBDA["stiffness"]: 1.0, LAMBDA["loads"]: float(lam)}
+        hp = {**vals, LAMBDA["loads"]: float(lam)}
+        if LAMBDA["stiffness"] in hprob.parameter_names:
+            hp[LAMBDA["stiffness"]] = 1.0  # the scene's own stiffnesses
         search = _Search(hprob, hp, settings, report, f"loads x {lam:.3g}: ", validated=False)
         if k == 0:
             search.accept(search.solve(), "load path: cold start", 0)
@@ -413,6 +426,7 @@ def solve_all(problem, p=None, settings: DeflationSettings | None = None, progre
     if path is not None:  # the branches followed from small loads, on the scene's own NLP
         for b in path:
             search.accept(problem.solve(p, guess=_warm(b.result.raw["x"], problem)), b.found_by, b.deflations)
+    followed = len(search.branches)  # these came by the load path, which searched their unstable modes
     first = problem.solve(p)
     outcome = search.accept(first, "cold start", 0)
     report.starts.append({"start": "cold start", "outcome": outcome, "iterations": first.iterations,
@@ -420,10 +434,14 @@ def solve_all(problem, p=None, settings: DeflationSettings | None = None, progre
     vals = dict(zip(problem.bvp.p_names, problem.parameters(p)))
     if search.budget_left():
         search.start("model guess", problem.solver.initial_vector(problem.model.guess(vals)))
-    done = len(search.branches) if path is not None else 0  # the load path searched along the modes
+    done = 0
     while done < len(search.branches) and search.budget_left():  # each root's modes, in the order found
         b = search.branches[done]
-        search.perturb(b, range((b.index or 0) + settings.modes), f"branch {done}")
+        # unstable modes (unless the load path searched them), and of a stable branch its softest
+        # settings.modes modes: over the saddle they climb towards lies its neighbour
+        first = (b.index or 0) if done < followed else 0
+        last = b.index if b.index else settings.modes
+        search.perturb(b, range(first, last), f"branch {done}")
         done += 1
     estimate = problem.scene.data["solve"]["estimate"]
     for b in search.branches:  # each branch's result as a solve from it reports it (the scene's estimate)
