@@ -143,8 +143,11 @@ class Transcription:
         self.residual_fn = ca.Function("residuals", [V, P], [col, alg, cont, r, wcon], ["V", "P"],
                                        ["collocation", "algebraic", "continuity", "boundary", "constants"])
         self.unpack_fn = ca.Function("trajectories", [V], [Xc, Zc, XN, w], ["V"], ["Xc", "Zc", "XN", "w"])
-        if b.ne:  # the energy functional (not the objective): collocation quadrature + terminal part
-            Eq = self._energy_interval_function().map(N)(Xc, Zc, Wc, self.P_intervals, s0, hh)
+        # the energy functional (not the objective): collocation quadrature + terminal part; its
+        # interval Function is kept for the stability formulation's per-interval derivatives
+        self.energy_interval_fn = self._energy_interval_function() if b.ne else None
+        if b.ne:
+            Eq = self.energy_interval_fn.map(N)(Xc, Zc, Wc, self.P_intervals, s0, hh)
             E = ca.sum2(Eq) + fn["energy_terminal"](xa, xb, W, P)
             self.energy_fn = ca.Function("energy", [V, P], [E], ["V", "P"], ["E"])
         else:

@@ -5,6 +5,8 @@ constraint manifold of the configuration, on the mesh the equilibrium was solved
     block = assess(solver, result)      # the JSON 'stability' block (modes kept out of it)
 
 formulation.py: the energy formulation (configuration unknowns, kinematic rows, multipliers).
+assembly.py:    its gradient, Jacobian and Hessian, assembled per interval.
+cache.py:       one formulation per transcription, built at the first assessment.
 index.py:       inertia (index) and the lowest eigenvalues / modes.
 jacobi.py:      an independent route for inextensible planar rods (conjugate points).
 """
@@ -14,19 +16,18 @@ import logging
 
 import numpy as np
 
+from .cache import FORMULATIONS, FormulationCache
 from .formulation import EnergyFormulation, NotVariational
 from .index import second_variation
 
-__all__ = ["assess", "formulation", "message", "EnergyFormulation", "NotVariational"]
+__all__ = ["assess", "formulation", "message", "EnergyFormulation", "NotVariational", "FORMULATIONS",
+           "FormulationCache"]
 log = logging.getLogger(__name__)
 
 
 def formulation(tr) -> EnergyFormulation:
-    """The (cached) energy formulation of a transcription."""
-    form = tr.__dict__.get("_energy_formulation")
-    if form is None:
-        form = tr.__dict__["_energy_formulation"] = EnergyFormulation(tr)
-    return form
+    """The energy formulation of a transcription, built on the first call (FORMULATIONS)."""
+    return FORMULATIONS.get(tr)
 
 
 def assess(solver, result, k: int = 4, nonconservative=(), keep_modes: bool = False) -> dict:

@@ -22,27 +22,11 @@ from __future__ import annotations
 
 import dataclasses
 
-import casadi as ca
 import numpy as np
 
 from . import formulation
 
 __all__ = ["descend", "descend_result"]
-
-
-def _minimiser(form):
-    """IPOPT for min E(V) s.t. the kinematic rows of g = 0 (built once per formulation)."""
-    solver = form.__dict__.get("_minimiser")
-    if solver is None:
-        tr = form.tr
-        V, P = tr.nlp["x"], tr.nlp["p"]
-        nlp = {"x": V, "p": P, "f": ca.sum1(tr.energy_fn(V, P)) / tr.bvp.energy_scale,
-               "g": tr.nlp["g"][form.rows.tolist()]}
-        solver = form.__dict__["_minimiser"] = ca.nlpsol(
-            "descend", "ipopt", nlp, {"ipopt": {"print_level": 0, "sb": "yes", "tol": 1e-12, "max_iter": 500,
-                                                "option_file_name": ""},
-                                      "print_time": False, "error_on_fail": False})
-    return solver
 
 
 def descend(problem, res, amplitude: float = 0.1, p: dict | None = None):
@@ -62,8 +46,8 @@ def descend(problem, res, amplitude: float = 0.1, p: dict | None = None):
     for sign in (1.0, -1.0):
         V = V0.copy()
         V[form.index] += sign * amplitude * mode
-        sol = _minimiser(form)(x0=V, p=res.p, lbx=lbx, ubx=ubx, lbg=0.0, ubg=0.0)
-        if not _minimiser(form).stats()["success"]:
+        sol = form.minimiser(x0=V, p=res.p, lbx=lbx, ubx=ubx, lbg=0.0, ubg=0.0)
+        if not form.minimiser.stats()["success"]:
             continue
         Vm = np.array(sol["x"]).ravel()
         start = dataclasses.replace(res, raw={"x": Vm, "lam_x": np.zeros_like(Vm),

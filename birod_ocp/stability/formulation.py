@@ -20,10 +20,13 @@ interpolation). The multipliers lam are recovered by least squares from the augm
     [I  J^T] [r  ]   [-grad E]
     [J   0 ] [lam] = [   0   ],      r = -P_null grad E, the residual of stationarity,
 and the second variation is the Hessian of the Lagrangian H = d^2 (E + lam . c)/dq^2 on the null
-space of J (birod_ocp.stability.index).
+space of J (birod_ocp.stability.index). Gradient, Jacobian and Hessian are assembled per interval
+from the transcription's interval Functions (birod_ocp.stability.assembly), as Newton's Jacobian is.
 Array shapes: V (nv,), q = V[config_index] (n,), rows (m,) indices into g.
 """
 from __future__ import annotations
+
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
@@ -31,6 +34,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..colloc.scheme import lagrange_basis
+from .assembly import IntervalAssembly
 
 __all__ = ["EnergyFormulation", "NotVariational"]
 
@@ -39,21 +43,16 @@ class NotVariational(ValueError):
     """The model declares no energy formulation, or its kinematics depend on stresses."""
 
 
-def _to_csc(m) -> sp.csc_matrix:
-    m = ca.DM(m)
-    colind, row = m.sparsity().get_ccs()
-    return sp.csc_matrix((np.array(m.nonzeros(), float), np.array(row), np.array(colind)), shape=m.shape)
-
-
 class EnergyFormulation:
-    """Configuration indices, kinematic rows and the CasADi Functions of energy, gradient, Jacobian
-    and Lagrangian Hessian for a `Transcription` `tr`. Built once per transcription (cache it)."""
+    """Configuration indices, kinematic rows, and the energy, gradient, Jacobian and Lagrangian
+    Hessian in q for a `Transcription` `tr`, assembled per interval (stability/assembly.py). Built
+    once per transcription, on the first assessment (stability/cache.py)."""
 
     def __init__(self, tr):
         b, d, N = tr.bvp, tr.scheme.degree, tr.N
         if not b.ne or not b.config_names:
             raise NotVariational("this model declares no energy formulation")
-        self.tr = tr
+        self.bvp = b
         nx, nz, nw = b.nx, b.nz, b.nw
         cx = np.array([n in b.config_names for n in b.x_names], bool)
         cz = np.array([n in b.config_names for n in b.z_names], bool)
@@ -69,19 +68,12 @@ class EnergyFormulation:
         self.index = np.flatnonzero(mask)
         # names / sigma (n,): the unknown and the point of every configuration entry of q
         xs, zs = tr.node_points()
-        names, where = [], []
-        for i in range(N):
-            for k in range(d + 1):
-                names += list(b.x_names)
-                where += [xs[i * (d + 1) + k]] * nx
-            for j in range(d):
-                names += list(b.z_names)
-                where += [zs[i * d + j]] * nz
-            names += list(b.w_names)
-            where += [np.nan] * nw
-        names += list(b.x_names)
-        where += [1.0] * nx
-        self.names, self.sigma = np.array(names)[self.index], np.array(where)[self.index]
+        block = np.array(list(b.x_names) * (d + 1) + list(b.z_names) * d + list(b.w_names) + [""])[:-1]
+        names = np.concatenate([np.tile(block, N), np.array(b.x_names, dtype=block.dtype)])
+        where = np.concatenate([np.repeat(xs.reshape(N, d + 1), nx, axis=1), np.repeat(zs.reshape(N, d), nz, axis=1),
+                                np.full((N, nw), np.nan)], axis=1).ravel()
+        where = np.concatenate([where, np.ones(nx)])
+        self.names, self.sigma = names[self.index], where[self.index]
         # --- kinematic rows of g -----------------------------------------------------------------
         R = nx * d + nz * d + nx
         per_r = np.concatenate([np.tile(cx, d), np.zeros(nz * d, bool), cx])
@@ -99,46 +91,26 @@ class EnergyFormulation:
         assert R * N + nw * (N - 1) + b.nr == tr.ng_eq
         self.n, self.m = self.index.size, self.rows.size
         self.boundary_rows = [i for i in range(b.nr) if kin_r[i]]
-        # --- Functions of (V, P); derivatives taken in q only ---------------------------------------
-        # V = S_q q + S_r r (S the selection of the configuration entries and of the rest): the
-        # gradient, Jacobian and Hessian come out in q directly (no (nv, nv) Hessian to slice:
-        # half the assembly time at 8k unknowns)
-        V, P = tr.nlp["x"], tr.nlp["p"]
-        E = ca.sum1(tr.energy_fn(V, P)) / b.energy_scale
-        g = tr.nlp["g"][self.rows.tolist()]
-        lam = ca.MX.sym("lam", self.m)
-        self._E = ca.Function("E", [V, P], [E])
-        nv = V.numel()
-        rest = np.setdiff1d(np.arange(nv), self.index)
-        self._rest = rest
-        q, r = ca.MX.sym("q", self.n), ca.MX.sym("r", rest.size)
-        Sq = ca.DM(ca.Sparsity.triplet(nv, self.n, self.index.tolist(), list(range(self.n))), 1.0)
-        Sr = ca.DM(ca.Sparsity.triplet(nv, rest.size, rest.tolist(), list(range(rest.size))), 1.0)
-        Vq = ca.mtimes(Sq, q) + ca.mtimes(Sr, r)
-        Fg = ca.Function("E_g", [V, P], [E, g])
-        Eq, gq = Fg(Vq, P)
-        self._grad = ca.Function("grad_E", [q, r, P], [ca.gradient(Eq, q)])
-        self._jac = ca.Function("jac_c", [q, r, P], [ca.jacobian(gq, q)])
-        self._hess = ca.Function("hess_L", [q, r, P, lam], [ca.hessian(Eq + ca.dot(lam, gq), q)[0]])
+        # --- derivatives in q, assembled per interval (stability/assembly.py) -------------------------
+        self._assembly = IntervalAssembly(tr, per, cx, kin_r, self.index, self.rows)
         self._metric = self._metric_matrix(tr, cx, cz)
+        # what the energy and the descent's minimiser need of the NLP (not the transcription: the
+        # formulation cache holds transcriptions weakly, stability/cache.py)
+        self._nlp, self._energy_fn, self._energy_scale = tr.nlp, tr.energy_fn, b.energy_scale
 
     # --- numeric ------------------------------------------------------------------------------------
     def energy(self, V, p) -> float:
-        return float(self._E(V, p))
-
-    def _split(self, V):
-        V = np.asarray(V, float).ravel()
-        return V[self.index], V[self._rest]
+        return float(np.sum(np.asarray(self._energy_fn(V, p)))) / self._energy_scale
 
     def gradient(self, V, p) -> np.ndarray:
-        return np.array(self._grad(*self._split(V), p), float).ravel()
+        return self._assembly.gradient(V, p)
 
     def jacobian(self, V, p) -> sp.csc_matrix:
-        return _to_csc(self._jac(*self._split(V), p))
+        return self._assembly.jacobian(V, p)
 
     def hessian(self, V, p, lam) -> sp.csc_matrix:
-        H = _to_csc(self._hess(*self._split(V), p, lam))
-        return (0.5 * (H + H.T)).tocsc()  # symmetric to round-off; make it exactly so
+        """The Lagrangian Hessian (n, n), symmetric exactly."""
+        return self._assembly.hessian(V, p, lam)
 
     def multipliers(self, V, p, J=None):
         """(lam (m,), stationarity): least-squares multipliers of grad E + J^T lam = 0 and the
@@ -156,7 +128,7 @@ class EnergyFormulation:
         """A mode (n,) of the configuration unknowns (scaled) as physical fields of sigma: {name:
         (sigma (m,), values (m,))} for every configuration state and strain, sorted along the rod
         (an interval's first node and its predecessor's end are the same point)."""
-        b = self.tr.bvp
+        b = self.bvp
         scale = dict(zip(b.x_names + b.z_names, np.concatenate([b.x_scale, b.z_scale])))
         out = {}
         for name in dict.fromkeys(self.names):
@@ -164,6 +136,17 @@ class EnergyFormulation:
             order = np.argsort(self.sigma[sel], kind="stable")
             out[name] = (self.sigma[sel][order], np.asarray(vec)[sel][order] * scale[name])
         return out
+
+    @cached_property
+    def minimiser(self) -> ca.Function:
+        """IPOPT for min E(V) s.t. the kinematic rows of g = 0 (stability/descend.py: the other
+        unknowns are held by their bounds), built on first use."""
+        V, P = self._nlp["x"], self._nlp["p"]
+        nlp = {"x": V, "p": P, "f": ca.sum1(self._energy_fn(V, P)) / self._energy_scale,
+               "g": self._nlp["g"][self.rows.tolist()]}
+        opts = {"ipopt": {"print_level": 0, "sb": "yes", "tol": 1e-12, "max_iter": 500, "option_file_name": ""},
+                "print_time": False, "error_on_fail": False}
+        return ca.nlpsol("descend", "ipopt", nlp, opts)
 
     @property
     def metric(self) -> sp.csc_matrix:
@@ -178,18 +161,18 @@ class EnergyFormulation:
 
     @staticmethod
     def _metric_matrix(tr, cx, cz) -> sp.csc_matrix:
-        b, sc, N = tr.bvp, tr.scheme, tr.N
-        d, nx, nz, nw = sc.degree, b.nx, b.nz, b.nw
+        """Interval i's configuration states at its nodes (node-major, state-minor: the order of q)
+        carry h_i Mloc (x) I, its strains nothing; X_N (fixed by continuity) nothing."""
+        sc, N = tr.scheme, tr.N
+        d, ncx, ncz = sc.degree, int(np.count_nonzero(cx)), int(np.count_nonzero(cz))
         xg, wg = np.polynomial.legendre.leggauss(d + 1)
         L, _ = lagrange_basis(sc.nodes, 0.5 * (xg + 1))
         Mloc = (L * (0.5 * wg)) @ L.T  # (d+1, d+1): int_0^1 l_k l_m
-        h = np.diff(tr.mesh)
-        blocks = []
-        ix, iz = np.flatnonzero(cx), np.flatnonzero(cz)
-        for i in range(N):
-            # configuration unknowns of interval i in V order: nodes k (state-major inside a node), then Z
-            Mx = sp.kron(sp.csr_matrix(Mloc), sp.identity(ix.size)) * h[i]
-            Mz = sp.csr_matrix((d * iz.size, d * iz.size))
-            blocks += [Mx, Mz]
-        blocks.append(sp.csr_matrix((ix.size, ix.size)))  # X_N: fixed by continuity
-        return sp.block_diag(blocks, format="csc")
+        k, l, a = (v.ravel() for v in np.meshgrid(np.arange(d + 1), np.arange(d + 1), np.arange(ncx), indexing="ij"))
+        keep = Mloc[k, l] != 0.0
+        k, l, a = k[keep], l[keep], a[keep]
+        per = (d + 1) * ncx + d * ncz  # configuration entries of an interval
+        off = (np.arange(N) * per)[:, None]
+        vals = Mloc[k, l][None, :] * np.diff(tr.mesh)[:, None]
+        n = N * per + ncx
+        return sp.csc_matrix((vals.ravel(), ((k * ncx + a + off).ravel(), (l * ncx + a + off).ravel())), shape=(n, n))
