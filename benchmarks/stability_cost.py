@@ -14,14 +14,20 @@ benchmarks/stability.md between the markers ``<!-- stability_cost.py: begin -->`
 2. the wall time of the planar buckling sweep (configs/sweep-buckling.yaml, natural + branch
    switching, 39 accepted steps) with solve.stability on and off, interleaved, median of --reps;
 3. the same for the 3D pitchfork sweep (configs/sweep-pitchfork-3d.yaml, 20 steps, no
-   switching), where the index also subdivides the steps (sweep/crossings.py).
+   switching), where the index also subdivides the steps (sweep/crossings.py);
+4. issue 26: the formulation's build before (the whole-graph symbolic route, the module
+   birod_ocp/stability/formulation.py as of commit BEFORE, read with `git show`) and after (assembled
+   per interval), interleaved on the same transcription, with the first assessment after each build
+   and the largest difference of their eigenvalues (--build-only: this table alone, in its own markers).
 The load average is printed with the results: on a shared machine only the ratios mean much.
 """
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import os
 import re
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -33,11 +39,14 @@ sys.path.insert(0, str(ROOT))  # the working tree, not an installed copy
 
 from birod_ocp import Problem, load_scenes  # noqa: E402
 from birod_ocp.stability import formulation  # noqa: E402
-from birod_ocp.stability.index import penalty_index, lowest_eigenpairs, second_variation, _RHO  # noqa: E402
+from birod_ocp.stability.formulation import EnergyFormulation  # noqa: E402
+from birod_ocp.stability.index import _RHO, lowest_eigenpairs, penalty_index, second_variation  # noqa: E402
 from birod_ocp.sweep import run_sweep  # noqa: E402
 
 NOTE = ROOT / "benchmarks" / "stability.md"
 BEGIN, END = "<!-- stability_cost.py: begin -->", "<!-- stability_cost.py: end -->"
+BUILD_BEGIN, BUILD_END = "<!-- stability_cost.py build: begin -->", "<!-- stability_cost.py build: end -->"
+BEFORE = "b868463"  # the last commit of the whole-graph formulation (issue 26 replaced it)
 
 
 def timed(fn):
@@ -75,6 +84,61 @@ def cantilever(reps, sizes):
     return rows
 
 
+def before_formulation():
+    """EnergyFormulation of birod_ocp/stability/formulation.py at commit BEFORE, or None without git."""
+    try:
+        src = subprocess.run(["git", "-C", str(ROOT), "show", f"{BEFORE}:birod_ocp/stability/formulation.py"],
+                             capture_output=True, text=True, check=True).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    name = "birod_ocp.stability._formulation_before"
+    mod = importlib.util.module_from_spec(importlib.util.spec_from_loader(name, loader=None))
+    mod.__package__ = "birod_ocp.stability"  # its relative imports resolve in the working tree
+    exec(compile(src, f"{BEFORE}:formulation.py", "exec"), mod.__dict__)
+    return mod.EnergyFormulation
+
+
+def build_comparison(reps, sizes):
+    """Issue 26: build, and build + first assessment, before / after, interleaved."""
+    old_cls = before_formulation()
+    if old_cls is None:
+        return [f"(commit {BEFORE} not readable with git: no before / after comparison)"]
+    rows = ["| N | unknowns | build s before | after | ratio | build + first assessment s before | after | "
+            "ratio | max eigenvalue difference |", "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for N in sizes:
+        sc = load_scenes(str(ROOT / "configs/cantilever-large-deflection.yaml"),
+                         overrides=[f"solve.intervals={N}", "solve.stability=off"])[0]
+        prob = Problem(sc)
+        res = prob.solver.solve(prob.parameters(), prob.model.guess())
+        tr, V, p = prob.solver.tr, res.raw["x"], res.p
+        t = {k: [] for k in ("old", "new", "old1", "new1")}
+        diff = 0.0
+        for _ in range(reps):
+            for key, cls in (("old", old_cls), ("new", EnergyFormulation)):
+                tb, form = timed(lambda: cls(tr))
+                ta, st = timed(lambda: second_variation(form, V, p))
+                t[key].append(tb)
+                t[key + "1"].append(tb + ta)
+                lam = np.array(st["lowest_eigenvalues"])
+                if key == "old":
+                    ref = lam
+                else:
+                    diff = max(diff, float(np.abs(lam - ref).max()))
+        m = {k: float(np.median(v)) for k, v in t.items()}
+        rows.append(f"| {N} | {tr.nv:,} | {m['old']:.3f} | {m['new']:.4f} | {m['old'] / m['new']:.1f} | "
+                    f"{m['old1']:.3f} | {m['new1']:.3f} | {m['old1'] / m['new1']:.1f} | {diff:.1e} |")
+    return rows
+
+
+def replace_block(text, begin, end):
+    old = NOTE.read_text()
+    if begin in old and end in old:
+        new = re.sub(re.escape(begin) + ".*?" + re.escape(end), lambda _: text, old, flags=re.S)
+    else:
+        new = old.rstrip() + "\n\n" + text + "\n"
+    NOTE.write_text(new)
+
+
 def sweep_ratio(config, reps, overrides=(), **kw):
     walls = {"off": [], "on": []}
     steps = {}
@@ -93,29 +157,36 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--reps", type=int, default=5)
     ap.add_argument("--sizes", default="50,100,200,400,800")
+    ap.add_argument("--build-sizes", default="200,800")
+    ap.add_argument("--build-only", action="store_true", help="only the issue-26 before / after table")
     args = ap.parse_args()
     load0 = os.getloadavg()
-    lines = [BEGIN, "",
-             f"Generated by `python benchmarks/stability_cost.py --reps {args.reps}` "
-             f"({time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; load average before "
-             f"{load0[0]:.2f}, after LOAD_AFTER; medians of interleaved repetitions).", "",
+    stamp = (f"({time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; load average before {load0[0]:.2f}, "
+             "after LOAD_AFTER; medians of interleaved repetitions)")
+    build = [BUILD_BEGIN, "", f"Generated by `python benchmarks/stability_cost.py --build-only --reps {args.reps}` "
+             + stamp + ".", "", "Issue 26: the formulation's build on the cantilever (Legendre 4), before (whole-graph "
+             f"symbolic route, commit {BEFORE}) and after (assembled per interval), the same transcription:", ""]
+    build += build_comparison(args.reps, [int(v) for v in args.build_sizes.split(",")])
+    build += ["", BUILD_END]
+    text = "\n".join(build).replace("LOAD_AFTER", f"{os.getloadavg()[0]:.2f}")
+    print(text)
+    replace_block(text, BUILD_BEGIN, BUILD_END)
+    if args.build_only:
+        return
+    lines = [BEGIN, "", f"Generated by `python benchmarks/stability_cost.py --reps {args.reps}` " + stamp + ".", "",
              "Assessment of the cantilever (Legendre 4) against its Newton solve from the default guess:", ""]
     lines += cantilever(args.reps, [int(v) for v in args.sizes.split(",")])
     lines += ["", "Sweeps, `solve.stability` off vs on (steps and branch points off / on; wall s; ratio of the "
               "walls; ratio per accepted step):", "",
-              "| sweep | steps | branch points | off s | on s | ratio | per step |", "|---|---:|---:|---:|---:|---:|---:|"]
+              "| sweep | steps | branch points | off s | on s | ratio | per step |",
+              "|---|---:|---:|---:|---:|---:|---:|"]
     lines.append(sweep_ratio("configs/sweep-buckling.yaml", args.reps))
     lines.append(sweep_ratio("configs/sweep-pitchfork-3d.yaml", max(1, args.reps // 2),
                              overrides=["sweep.switch_branches=false"], steps=20))
     lines += ["", END]
     text = "\n".join(lines).replace("LOAD_AFTER", f"{os.getloadavg()[0]:.2f}")
     print(text)
-    old = NOTE.read_text()
-    if BEGIN in old and END in old:
-        new = re.sub(re.escape(BEGIN) + ".*?" + re.escape(END), lambda _: text, old, flags=re.S)
-    else:
-        new = old.rstrip() + "\n\n" + text + "\n"
-    NOTE.write_text(new)
+    replace_block(text, BEGIN, END)
 
 
 if __name__ == "__main__":

@@ -20,13 +20,13 @@ import gc
 
 import numpy as np
 import pytest
+from test_stability import INEXTENSIBLE, K_INEXT, LINE_BAR
+from whole_graph import WholeGraph, metric_by_blocks
 
 from birod_ocp import Problem, load_scenes
 from birod_ocp.stability import FORMULATIONS, formulation
 from birod_ocp.stability.formulation import EnergyFormulation
 from birod_ocp.stability.index import second_variation
-from test_stability import INEXTENSIBLE, K_INEXT, LINE_BAR
-from whole_graph import WholeGraph
 
 ASSEMBLY_RTOL = 1e-10
 EIG_RTOL = 1e-10
@@ -67,12 +67,13 @@ def rel(a, b) -> float:
 def test_assembled_blocks_equal_the_whole_graph_route(tmp_path, case):
     """Gradient, constraint Jacobian and Lagrangian Hessian at the solution (its own multipliers)
     and at a perturbed point with random multipliers; then the index, the lowest eigenvalues and
-    the modes of second_variation from both routes."""
+    the modes of second_variation from both routes. The metric equals the per-block build bit for bit."""
     prob = problem(tmp_path, case)
     res = prob.solve()
     assert res.success
     tr = prob.solver.tr
     new, old = EnergyFormulation(tr), WholeGraph(tr)
+    assert abs(new.metric - metric_by_blocks(tr)).max() == 0.0  # the same products, vectorised
     V, p = res.raw["x"], res.p
     rng = np.random.default_rng(0)
     for X, lam in ((V, new.multipliers(V, p)[0]), (V + 1e-2 * rng.standard_normal(V.size), rng.standard_normal(new.m))):

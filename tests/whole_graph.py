@@ -7,6 +7,7 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sp
 
+from birod_ocp.colloc.scheme import lagrange_basis
 from birod_ocp.stability.formulation import EnergyFormulation
 
 
@@ -50,3 +51,21 @@ class WholeGraph(EnergyFormulation):
     def hessian(self, V, p, lam) -> sp.csc_matrix:
         H = _to_csc(self._hess(*self._split(V), p, lam))
         return (0.5 * (H + H.T)).tocsc()
+
+
+def metric_by_blocks(tr) -> sp.csc_matrix:
+    """The metric as it was built before issue 26: one sparse block per interval (kron(Mloc, I) h_i
+    for its configuration states, zeros for its strains), a zero block for X_N."""
+    b, sc, N = tr.bvp, tr.scheme, tr.N
+    d = sc.degree
+    ix = [i for i, n in enumerate(b.x_names) if n in b.config_names]
+    iz = [i for i, n in enumerate(b.z_names) if n in b.config_names]
+    xg, wg = np.polynomial.legendre.leggauss(d + 1)
+    L, _ = lagrange_basis(sc.nodes, 0.5 * (xg + 1))
+    Mloc = (L * (0.5 * wg)) @ L.T
+    h = np.diff(tr.mesh)
+    blocks = []
+    for i in range(N):
+        blocks += [sp.kron(sp.csr_matrix(Mloc), sp.identity(len(ix))) * h[i], sp.csr_matrix((d * len(iz), d * len(iz)))]
+    blocks.append(sp.csr_matrix((len(ix), len(ix))))
+    return sp.block_diag(blocks, format="csc")

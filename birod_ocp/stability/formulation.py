@@ -68,8 +68,8 @@ class EnergyFormulation:
         self.index = np.flatnonzero(mask)
         # names / sigma (n,): the unknown and the point of every configuration entry of q
         xs, zs = tr.node_points()
-        block = np.array(list(b.x_names) * (d + 1) + list(b.z_names) * d + list(b.w_names) + [""])[:-1]
-        names = np.concatenate([np.tile(block, N), np.array(b.x_names, dtype=block.dtype)])
+        block = np.array(list(b.x_names) * (d + 1) + list(b.z_names) * d + list(b.w_names))
+        names = np.concatenate([np.tile(block, N), np.array(b.x_names)])
         where = np.concatenate([np.repeat(xs.reshape(N, d + 1), nx, axis=1), np.repeat(zs.reshape(N, d), nz, axis=1),
                                 np.full((N, nw), np.nan)], axis=1).ravel()
         where = np.concatenate([where, np.ones(nx)])
@@ -168,11 +168,12 @@ class EnergyFormulation:
         xg, wg = np.polynomial.legendre.leggauss(d + 1)
         L, _ = lagrange_basis(sc.nodes, 0.5 * (xg + 1))
         Mloc = (L * (0.5 * wg)) @ L.T  # (d+1, d+1): int_0^1 l_k l_m
-        k, l, a = (v.ravel() for v in np.meshgrid(np.arange(d + 1), np.arange(d + 1), np.arange(ncx), indexing="ij"))
-        keep = Mloc[k, l] != 0.0
-        k, l, a = k[keep], l[keep], a[keep]
+        # kron(Mloc, I): entry (k ncx + a, j ncx + a) = Mloc[k, j], node k, j, state a
+        k, j, a = (v.ravel() for v in np.meshgrid(np.arange(d + 1), np.arange(d + 1), np.arange(ncx), indexing="ij"))
+        keep = Mloc[k, j] != 0.0
+        k, j, a = k[keep], j[keep], a[keep]
         per = (d + 1) * ncx + d * ncz  # configuration entries of an interval
         off = (np.arange(N) * per)[:, None]
-        vals = Mloc[k, l][None, :] * np.diff(tr.mesh)[:, None]
+        vals = Mloc[k, j][None, :] * np.diff(tr.mesh)[:, None]
         n = N * per + ncx
-        return sp.csc_matrix((vals.ravel(), ((k * ncx + a + off).ravel(), (l * ncx + a + off).ravel())), shape=(n, n))
+        return sp.csc_matrix((vals.ravel(), ((k * ncx + a + off).ravel(), (j * ncx + a + off).ravel())), shape=(n, n))
