@@ -20,13 +20,13 @@ import gc
 
 import numpy as np
 import pytest
-from test_stability import INEXTENSIBLE, K_INEXT, LINE_BAR
-from whole_graph import WholeGraph, metric_by_blocks
 
 from birod_ocp import Problem, load_scenes
 from birod_ocp.stability import FORMULATIONS, formulation
 from birod_ocp.stability.formulation import EnergyFormulation
 from birod_ocp.stability.index import second_variation
+from test_stability import INEXTENSIBLE, K_INEXT, LINE_BAR  # the tests' scenes, and the reference route
+from whole_graph import WholeGraph, metric_by_blocks
 
 ASSEMBLY_RTOL = 1e-10
 EIG_RTOL = 1e-10
