@@ -24,6 +24,7 @@ The load average is printed with the results: on a shared machine only the ratio
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib.util
 import os
 import re
@@ -115,6 +116,8 @@ def build_comparison(reps, sizes):
         diff = 0.0
         for _ in range(reps):
             for key, cls in (("old", old_cls), ("new", EnergyFormulation)):
+                form = None
+                gc.collect()  # the previous build's garbage (the old route's MX graphs) is not charged to this one
                 tb, form = timed(lambda: cls(tr))
                 ta, st = timed(lambda: second_variation(form, V, p))
                 t[key].append(tb)
