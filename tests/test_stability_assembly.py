@@ -17,6 +17,7 @@ EIG_RTOL: the eigenvalues of the two routes' pencils, |dlam| / max(1, |lam|): th
     gaps >= 0.5 here), measured <= 2e-16.
 """
 import gc
+import weakref
 
 import numpy as np
 import pytest
@@ -108,7 +109,7 @@ def test_a_problem_with_stability_on_builds_the_formulation_at_the_first_index(t
     again = prob.solve(guess=res)  # a warm re-solve (a sweep step's path): the same formulation
     assert again.success and again.stability["index"] == 2
     assert formulation(tr) is form and FORMULATIONS.built == built + 1
-    held = len(FORMULATIONS)
+    held, ref = len(FORMULATIONS), weakref.ref(tr)
     del prob, res, again, tr, form
-    gc.collect()
-    assert len(FORMULATIONS) == held - 1
+    gc.collect()  # (other tests' transcriptions may go too: hence <=)
+    assert ref() is None and len(FORMULATIONS) <= held - 1
