@@ -8,9 +8,11 @@ from __future__ import annotations
 import argparse
 import logging
 import sys
+from importlib import metadata
 from pathlib import Path
 
-from . import threads
+from . import __version__, threads
+from .cli_commands import COMMANDS, FORMATS, command
 from .cli_common import default_scene_text, load_args_scenes as _load, report_written as _report_written
 
 from .post.outdir import OutDirError, check_out_dir
@@ -20,7 +22,6 @@ from .post.safewrite import WriteFailed, writing
 __all__ = ["main", "default_scene_text"]
 
 EXIT_OK, EXIT_SOLVE_FAILED, EXIT_BAD_INPUT, EXIT_WRITE_FAILED = 0, 1, 2, 3
-FORMATS = ("npz", "csv", "vtk")  # post/export.py FORMATS: every export is cheap (no extra solve)
 
 
 def cmd_validate(args) -> int:
@@ -202,16 +203,6 @@ def _solve_branches(prob, sc, target, plots, samples=201, formats=("npz",), plot
     return res, code, written
 
 
-def _int_list(text: str) -> tuple:
-    try:
-        vals = tuple(int(v) for v in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated integers, found {text!r}") from None
-    if not vals or min(vals) < 1:
-        raise argparse.ArgumentTypeError(f"expected positive integers, found {text!r}")
-    return vals
-
-
 def cmd_accuracy(args) -> int:
     from .accuracy.report import write_study
     from .accuracy.study import accuracy_study
@@ -321,130 +312,23 @@ def _branch_guess(prob, sc, k):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """Every subcommand of cli_commands.COMMANDS, declared without importing its module."""
     ap = argparse.ArgumentParser(prog="birod", description="Growing birods as collocation NLPs (IPOPT).")
     ap.add_argument("-v", "--verbose", action="store_true", help="log progress")
     ap.add_argument("--version", action="version", version=_version(), help="print the version and exit")
     sub = ap.add_subparsers(dest="command", required=True)
-    for name, helptext in (("solve", "solve a scene (the embedded default scene if none is given)"),
-                           ("validate", "check a scene file and report the first error")):
-        p = sub.add_parser(name, help=helptext)
-        p.add_argument("scene", nargs="?" if name == "solve" else None, help="scene YAML file")
-        p.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
-                       help="override a scene value (validated like the file); repeatable")
-        if name == "solve":
-            p.add_argument("--out", default="birod-out", help="output directory (default ./birod-out)")
-            p.add_argument("--no-plots", action="store_true", help="skip PNG figures")
-            p.add_argument("--descend", action="store_true", help="if the equilibrium is unstable, leave it along "
-                           "its unstable mode for a stable neighbour (as solve.descend: true)")
-            _export_options(p)
-    acc = sub.add_parser("accuracy", help="refinement study: error vs wall time over schemes, degrees, meshes")
-    acc.add_argument("scene", help="scene YAML file")
-    acc.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
-                     help="override a scene value (validated like the file); repeatable")
-    acc.add_argument("--out", default="birod-accuracy", help="output directory (default ./birod-accuracy)")
-    acc.add_argument("--intervals", type=_int_list, default=(8, 16, 32, 64, 128),
-                     help="mesh sizes, comma-separated (default 8,16,32,64,128)")
-    acc.add_argument("--degrees", type=_int_list, default=(2, 3, 4, 5),
-                     help="collocation degrees 1..9, comma-separated (default 2,3,4,5)")
-    acc.add_argument("--schemes", type=_scheme_list, default=("legendre", "radau"),
-                     help="collocation schemes, comma-separated: legendre, radau (default both)")
-    acc.add_argument("--branch", type=int, metavar="K", help="spatial homogeneous birods: study the "
-                     "k-oscillating unloaded branch (0: the lowest-energy helix), found as solve.branches all does")
-    acc.add_argument("--recommend", type=_positive, metavar="ERROR", help="the cheapest measured scheme, degree "
-                     "and intervals for this error (interpolated by the asymptotic order), checked by a solve")
-    sw = sub.add_parser("sweep", help="continuation over one parameter (growth time or any numeric scene value)")
-    sw.add_argument("scene", help="scene YAML file (its sweep: block gives the defaults)")
-    sw.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
-                    help="override a scene value (validated like the file); repeatable")
-    sw.add_argument("--over", help="NLP parameter or scene key path (default growth.time)")
-    sw.add_argument("--from", dest="start", help="first parameter value")
-    sw.add_argument("--to", dest="stop", help="last parameter value")
-    grp = sw.add_mutually_exclusive_group()
-    grp.add_argument("--steps", type=int, help="N equal steps (each end a milestone)")
-    grp.add_argument("--milestones", help="comma-separated values to land on exactly, e.g. 1,2.5,4")
-    sw.add_argument("--method", help="natural | arclength (passes folds)")
-    sw.add_argument("--quantity", help="summary key for the diagram, e.g. reference_curvature_uhat2.mean")
-    sw.add_argument("--max-step", dest="max_step", metavar="H",
-                    help="largest step in the parameter (default span/10; arclength: in its scaled arc length)")
-    sw.add_argument("--min-step", dest="min_step", metavar="H",
-                    help="smallest step before the sweep gives up (default 1e-6 x span)")
-    sw.add_argument("--switch-branches", nargs="?", const="true", metavar="N",
-                    help="follow both branches at branch points (all, or the first N)")
-    sw.add_argument("--frames", metavar="DIR", help="write one PNG of the shape per accepted step into DIR")
-    sw.add_argument("--out", default="birod-sweep", help="output directory (default ./birod-sweep)")
-    sw.add_argument("--resume", action="store_true", help="continue an interrupted sweep in --out")
-    sw.add_argument("--force", action="store_true", help="write into a non-empty --out that holds no sweep of "
-                    "birod (files of the sweep's names are replaced; no other file is touched)")
-    _export_options(sw, sweep=True)
-    sw.add_argument("--animate", action="store_true",
-                    help="write DIR/sweep.gif: the shape at every step of branch 0 (planar, spatial)")
-    new = sub.add_parser("new", help="print a commented scene template (redirect it into a file)")
-    new.add_argument("model", choices=("line", "planar", "spatial"), help="birod model (paper Sec. 4, 5, 6-7)")
-    new.add_argument("--example", metavar="NAME", help="which template: line strip|pulled, planar bimetal|ring, "
-                     "spatial helix|cantilever (default the first)")
-    de = sub.add_parser("design", help="design optimisation: the scene's design: block (variables, objective, "
-                        "constraints) solved all at once by IPOPT, every optimum verified")
-    de.add_argument("scene", help="scene YAML file with a design: block")
-    de.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
-                    help="override a scene value (validated like the file); repeatable")
-    de.add_argument("--starts", type=int, help="multistart: number of starts (the given ones, then seeded "
-                    "random ones)")
-    de.add_argument("--out", default="birod-design", help="output directory (default ./birod-design)")
-    de.add_argument("--no-plots", action="store_true", help="skip PNG figures")
-    from .atlas.command import add_parser as add_atlas
-
-    add_atlas(sub)
+    for c in COMMANDS:
+        c.add_arguments(sub.add_parser(c.name, help=c.help))
     return ap
 
 
 def _version() -> str:
-    from . import __version__
-
+    """From the installed packages' metadata: printing the version imports no CasADi."""
     try:
-        import casadi
-
-        return f"birod {__version__} (casadi {casadi.__version__}, Python {sys.version.split()[0]})"
-    except ImportError:
+        casadi = metadata.version("casadi")
+    except metadata.PackageNotFoundError:
         return f"birod {__version__}"
-
-
-def _formats(text: str) -> tuple:
-    from .post.export import parse_formats
-
-    try:
-        return parse_formats(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
-
-
-def _positive(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        v = float("nan")
-    if not v > 0 or v == float("inf"):
-        raise argparse.ArgumentTypeError(f"expected a positive number, found {text!r}")
-    return v
-
-
-def _scheme_list(text: str) -> tuple:
-    vals = tuple(t.strip() for t in text.split(","))
-    bad = [v for v in vals if v not in ("legendre", "radau")]
-    if bad:
-        raise argparse.ArgumentTypeError(f"expected legendre and/or radau, found {text!r}")
-    return vals
-
-
-def _export_options(p, sweep: bool = False) -> None:
-    what = "per accepted step (vtk: vtk/step-NNNNN.vtu + sweep.pvd for ParaView)" if sweep else \
-        "solution.npz, solution.csv (units in the header), solution.vtu (ParaView)"
-    p.add_argument("--format", type=_formats, default=None if sweep else FORMATS, metavar="LIST",
-                   help=f"exports, comma-separated subset of npz,csv,vtk or all: {what} "
-                        f"(default {'npz only (steps.npz)' if sweep else 'all'})")
-    if not sweep:
-        p.add_argument("--exaggerate", type=_positive, default=1.0, metavar="K",
-                       help="draw the sub-rods K times farther from the centreline in shape figures "
-                            "(for a << L; default 1, the true geometry)")
+    return f"birod {__version__} (casadi {casadi}, Python {sys.version.split()[0]})"
 
 
 def cmd_new(args) -> int:
@@ -457,24 +341,6 @@ def cmd_new(args) -> int:
         return EXIT_BAD_INPUT
     sys.stdout.write(text)
     return EXIT_OK
-
-
-def cmd_sweep(args) -> int:
-    from .sweep.command import cmd_sweep as run
-
-    return run(args)
-
-
-def cmd_atlas(args) -> int:
-    from .atlas.command import cmd_atlas as run
-
-    return run(args)
-
-
-def cmd_design(args) -> int:
-    from .design.command import cmd_design as run
-
-    return run(args)
 
 
 def _did_you_mean(word, choices) -> str:
@@ -498,8 +364,7 @@ def main(argv=None) -> int:
         print(f"birod: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     try:
-        return {"solve": cmd_solve, "validate": cmd_validate, "accuracy": cmd_accuracy,
-                "sweep": cmd_sweep, "design": cmd_design, "new": cmd_new, "atlas": cmd_atlas}[args.command](args)
+        return command(args.command).runner()(args)  # the chosen command's module, imported now
     except (SceneError, OutDirError) as exc:
         print(f"birod: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -13,7 +13,6 @@ a locked DIR or a non-empty DIR that holds no atlas (`--force`); 3 the results c
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -22,54 +21,14 @@ from ..post.rundir import RunDir
 from ..post.safewrite import writing
 from .checkpoint import AtlasStore
 
-__all__ = ["cmd_atlas", "add_parser"]
+__all__ = ["cmd_atlas"]
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 FLAGS = {"grid": "--grid", "sample": "--sample", "seed": "--seed", "quantities": "--quantities",
          "chain": "--no-chain", "time_limit": "--time-limit", "workers": "--workers", "dask": "--dask",
          "start_method": "--start-method", "branches": "--branches", "stability": "--stability",
          "max_points": "--max-points", "force_workers": "--force-workers", "dask_timeout": "--dask-timeout"}
-
-
-def add_parser(sub):
-    at = sub.add_parser("atlas", help="solve a scene at every point of a grid or sample of scene values "
-                        "(local processes or Dask; one table; resumable)")
-    at.add_argument("scene", help="scene YAML file (its atlas: block gives the defaults)")
-    at.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
-                    help="override a scene value (validated like the file); repeatable")
-    g = at.add_mutually_exclusive_group()
-    g.add_argument("--grid", action="extend", nargs="+", metavar="KEY=START:STOP:N[:log]",
-                   help="grid axis (repeatable); any numeric scene value or symbol")
-    g.add_argument("--sample", nargs="+", metavar="lhs:N KEY=LO:HI[:log]", help="Latin hypercube sample")
-    at.add_argument("--seed", type=int, help="random seed of --sample (default 0)")
-    at.add_argument("--quantities", help="comma-separated summary keys to record (default: all)")
-    at.add_argument("--no-chain", dest="chain", action="store_false", default=None,
-                    help="cold-start every point (default: warm starts along grid lines)")
-    e = at.add_mutually_exclusive_group()
-    e.add_argument("--workers", type=int, help="local worker processes (0: serial, in this process)")
-    e.add_argument("--dask", metavar="ADDRESS", help="'local' (a LocalCluster) or a scheduler address tcp://host:port")
-    at.add_argument("--force-workers", dest="force_workers", action="store_true", default=None,
-                    help="start --workers N processes even beyond the cores and the chains of points (capped otherwise)")
-    at.add_argument("--dask-timeout", dest="dask_timeout", type=float, metavar="S",
-                    help="seconds to wait for the --dask scheduler to answer (default 10)")
-    at.add_argument("--max-points", dest="max_points", type=int, metavar="N",
-                    help="the limit on the grid's or sample's points (default 100000; at most 1000000)")
-    at.add_argument("--start-method", dest="start_method", choices=("spawn", "forkserver"),
-                    help="how local worker processes start (default spawn)")
-    at.add_argument("--time-limit", dest="time_limit", type=float, metavar="S", help="seconds per point")
-    at.add_argument("--branches", choices=("one", "all"),
-                    help="one: a row per point; all: a row per enumerated branch (models that enumerate them)")
-    at.add_argument("--stability", action="store_true", default=None,
-                    help="a stability index (and lowest eigenvalue) per row; off by default: it about doubles "
-                         "a point's cost")
-    at.add_argument("--out", help="output directory (default: atlas.out in the scene, else ./birod-atlas)")
-    at.add_argument("--resume", action="store_true", help="skip the points already in --out")
-    at.add_argument("--force", action="store_true", help="write into a non-empty --out that holds no atlas of "
-                    "birod (files of the atlas' names are replaced; no other file is touched)")
-    at.add_argument("--retry-failed", dest="retry_failed", action="store_true",
-                    help="with --resume: recompute the points that failed")
-    at.add_argument("--no-plots", action="store_true", help="skip atlas.png")
-    return at
+# the flags themselves: cli_commands.atlas_arguments (declared without importing this package)
 
 
 class _Bar:

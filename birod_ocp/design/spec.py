@@ -36,9 +36,9 @@ import math
 from dataclasses import dataclass, field
 
 from ..errors import describe
-from ..scene.parameters import canonical
+from ..scene.fields import as_number as _num
 from ..scene.magnitudes import MAX_MAGNITUDE, MIN_MAGNITUDE
-from ..sweep.spec import as_number as _num
+from ..scene.parameters import canonical
 
 __all__ = ["DesignSpec", "Variable", "parse_design", "TERMS"]
 

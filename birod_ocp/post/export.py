@@ -36,20 +36,8 @@ import numpy as np
 __all__ = ["FORMATS", "parse_formats", "write_csv", "write_vtu", "curves", "write_pvd",
            "read_csv"]
 
+from .formats import FORMATS, parse_formats  # re-exported
 from .units import unit_of
-
-FORMATS = ("npz", "csv", "vtk")  # every one is cheap: O(samples) numbers, no extra solve
-
-
-def parse_formats(text: str) -> tuple:
-    """'npz,csv' -> ('npz', 'csv'); 'all' -> FORMATS; ValueError naming the bad entry."""
-    items = [t.strip().lower() for t in str(text).split(",") if t.strip()]
-    if items == ["all"]:
-        return FORMATS
-    bad = [t for t in items if t not in FORMATS]
-    if bad or not items:
-        raise ValueError(f"expected a comma-separated subset of {','.join(FORMATS)} (or all), found {text!r}")
-    return tuple(dict.fromkeys(items))
 
 
 def _atomic_text(path: Path, write) -> None:

@@ -170,6 +170,21 @@ def to_number(ctx: Ctx, value, keypath: str, expected: str = "a number") -> floa
     return value
 
 
+def as_number(v):
+    """A finite float from a number or a numeric string, else None (bools are not numbers)."""
+    if isinstance(v, bool):
+        return None
+    if isinstance(v, (int, float)) and math.isfinite(v):
+        return float(v)
+    if isinstance(v, str):
+        try:
+            x = float(v)
+        except ValueError:
+            return None
+        return x if math.isfinite(x) else None
+    return None
+
+
 SETTING = "it is a setting, not physics"
 SETTING_SECTIONS = ("solve", "outputs", "sweep", "units", "atlas", "design")
 

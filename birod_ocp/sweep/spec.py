@@ -22,10 +22,10 @@ from __future__ import annotations
 import difflib
 import hashlib
 import json
-import math
 from dataclasses import asdict, dataclass
 
 from ..errors import describe
+from ..scene.fields import as_number  # re-exported: sweep.spec.as_number
 from ..scene.parameters import TIME_KEY
 
 __all__ = ["SweepSpec", "KEYS", "parse_spec", "as_number"]
@@ -83,21 +83,6 @@ class SweepSpec:
         d.pop("frames")  # pictures of the steps, not the steps
         d["milestones"] = list(d["milestones"])
         return d
-
-
-def as_number(v):
-    """A finite float from a number or a numeric string, else None (bools are not numbers)."""
-    if isinstance(v, bool):
-        return None
-    if isinstance(v, (int, float)) and math.isfinite(v):
-        return float(v)
-    if isinstance(v, str):
-        try:
-            x = float(v)
-        except ValueError:
-            return None
-        return x if math.isfinite(x) else None
-    return None
 
 
 MAX_STEPS = 100_000  # (issue 17) a list of 1e9 milestones would exhaust memory before the first solve
