@@ -24,7 +24,7 @@ def _modules_after(code: str) -> set:
 
 @pytest.mark.parametrize("code", [
     "import birod_ocp",
-    "from birod_ocp.post import plots",  # the figure module itself imports matplotlib lazily
+    "from birod_ocp.post import output",  # the writer imports the figure module (post/plots.py) only for figures
     "from birod_ocp.cli import main\nfrom birod_ocp.templates import template_text\n"
     "import pathlib, tempfile\nf = pathlib.Path(tempfile.mkdtemp()) / 's.yaml'\n"
     "f.write_text(template_text('planar', 'bimetal'))\nassert main(['validate', str(f)]) == 0",
@@ -90,8 +90,10 @@ def test_figures_content(monkeypatch, tmp_path):
     fig = _captured_figures(monkeypatch, prob, res, tmp_path)["line.png"]
     a1, a2 = fig.axes
     assert a1.get_title() == "Tensions (4.4)" and a2.get_title() == "Stretches (4.2)"
-    assert [t.get_text() for t in a1.get_legend().get_texts()] == ["birod $N_3$", "minus rod $n_3^-$",
-                                                                   "plus rod $n_3^+$"]
+    assert [t.get_text() for t in a1.get_legend().get_texts()] == ["birod N₃", "minus rod n₃⁻", "plus rod n₃⁺"]
+    assert a1.get_xlabel() == "initial arc length S₀⁻ [m]" and a1.get_ylabel() == "tension [N]"
+    texts = [t.get_text() for t in fig.findobj(lambda a: hasattr(a, "get_text"))]
+    assert texts and not any("$" in t for t in texts)  # plain text: no mathtext parse (issue 26)
     data = prob.samples(res, 201)
     assert np.array_equal(a1.lines[0].get_ydata(), data["N3"])
     assert np.array_equal(a2.lines[2].get_ydata(), data["alpha_plus"])

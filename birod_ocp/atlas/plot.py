@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..post.plots import new_figure, save_figure
+
 __all__ = ["plot_atlas"]
 
 
@@ -33,19 +35,13 @@ def _grid_of(rows, spec, q, count=False):
 
 def plot_atlas(rows: list, spec, path: Path, quantities=None) -> Path | None:
     """Draw the map (two grid keys) or curves; None when there is nothing numeric to draw."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    from ..post.plots import save_figure
-
     qs = [q for q in (quantities or spec.quantities or ()) if any(isinstance(r.get(q), float) for r in rows)][:4]
     branches = any("branch" in r for r in rows)
     if not qs and not branches:
         return None
     panels = qs + (["converged branches"] if branches else [])
-    fig, axes = plt.subplots(1, len(panels), figsize=(5.0 * len(panels), 4.2), squeeze=False)
+    fig = new_figure((5.0 * len(panels), 4.2))  # Agg, no pyplot
+    axes = fig.subplots(1, len(panels), squeeze=False)
     two = spec.sample is None and len(spec.axes) == 2
     for ax, q in zip(axes[0], panels):
         if two:

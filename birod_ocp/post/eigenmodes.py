@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .plots import new_figure, save_figure
+
 __all__ = ["wants_eigenmodes", "plot_eigenmodes", "MAX_MODES", "MAX_PANELS"]
 log = logging.getLogger(__name__)
 MAX_MODES = 3    # the unstable ones first, then the lowest stable ones, at most this many
@@ -39,16 +41,10 @@ def plot_eigenmodes(problem, result, out_dir: Path, title: str | None = None) ->
     form = formulation(problem.solver.tr)
     states = [n for n in dict.fromkeys(form.names) if n in problem.bvp.x_names][:MAX_PANELS]
     k = min(MAX_MODES, modes.shape[1], max(1, st["index"] + (1 if st.get("marginal") else 0)))
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    from .plots import save_figure
-
     cols = min(3, len(states))
     rows = int(np.ceil(len(states) / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 2.6 * rows), squeeze=False)
+    fig = new_figure((3.6 * cols, 2.6 * rows), dpi=100)  # Agg, no pyplot
+    axes = fig.subplots(rows, cols, squeeze=False)
     sel = np.isin(form.names, problem.bvp.x_names)
     for j in range(k):
         vec = modes[:, j] / max(np.abs(modes[sel, j]).max(), 1e-300)

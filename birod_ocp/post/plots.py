@@ -5,20 +5,27 @@ solution `data` (`Problem.samples`) and returns its file names; a model declares
 offers (ModelSpec.figures, models/registry.py). `draw_shape` is shared with the examples, which
 compose their own figures from it.
 
-Cost (issue 15): matplotlib is imported only when a figure is drawn (importing this module does
-not import it); the CLI's figures are `matplotlib.figure.Figure`s on an Agg canvas (no pyplot, no
-backend selection) at their output dpi, laid out by fixed margins (`LAYOUTS`) instead of
-`tight_layout` (a second text-layout pass, ~0.1 s per figure). `plt` (pyplot with the Agg
-backend) is still importable from here for the examples and the sweep frames.
+Cost (issues 15, 26): this module is the figures' importer of matplotlib, and it is imported only
+where a figure is drawn (post/output.py with figures on, the figure modules of sweeps, atlases,
+eigenmodes, studies), so `birod validate` and `solve --no-plots` load no matplotlib. The CLI's
+figures are `matplotlib.figure.Figure`s on an Agg canvas (no pyplot, no backend selection) at
+their output dpi, laid out by fixed margins (`LAYOUTS`) instead of `tight_layout` (a second
+text-layout pass, ~0.1 s per figure), with plain-text (Unicode) symbols: mathtext's parser costs
+~0.1 s on its first label, so it is kept only for a glyph the default font lacks (the
+calligraphic U of theta.png). `plt` (pyplot with the Agg backend) is importable from here for the
+examples and the sweep frames.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
 
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
 from .safewrite import save_figure as atomic_figure
 
-__all__ = ["plot_result", "draw_shape", "draw_shape3d", "plot_branches"]
+__all__ = ["plot_result", "draw_shape", "draw_shape3d", "plot_branches", "new_figure", "save_figure"]
 
 DPI = 120  # the figures' output resolution (the figure is created at it: no dpi switch in savefig)
 
@@ -48,9 +55,6 @@ def __getattr__(name):
 def new_figure(figsize, layout: str | None = None, dpi: int = DPI):
     """A matplotlib Figure on an Agg canvas (not registered with pyplot: nothing to close) with
     the fixed margins LAYOUTS[layout]."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
     fig = Figure(figsize=figsize, dpi=dpi)
     FigureCanvasAgg(fig)
     if layout is not None:
@@ -173,8 +177,8 @@ def draw_shape(ax, data: dict, length_unit: str, label: str = "", legend: bool =
     ax.plot(xp, yp, label=f"{pre}plus rod{sep}", lw=0.9, **PLUS)
     ax.plot(data["x"][:1], data["y"][:1], "ko", ms=4)
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel(f"$x$ [{length_unit}]")
-    ax.set_ylabel(f"$y$ [{length_unit}]")
+    ax.set_xlabel(f"x [{length_unit}]")
+    ax.set_ylabel(f"y [{length_unit}]")
     if legend:
         ax.legend(fontsize="small")
 
@@ -185,12 +189,12 @@ def _tensions(problem, result, data, out_dir, opts):
     Lu, Fu = _units(problem)
     fig = new_figure((10, 4), "pair")
     a1, a2 = fig.subplots(1, 2)
-    xlabel = f"initial arc length $S_0^-$ [{Lu}]"
-    _curves(a1, data["s0"], [(data["N3"], BIROD, "birod $N_3$"), (data["n3_minus"], MINUS, "minus rod $n_3^-$"),
-                             (data["n3_plus"], PLUS, "plus rod $n_3^+$")],
+    xlabel = f"initial arc length S₀⁻ [{Lu}]"
+    _curves(a1, data["s0"], [(data["N3"], BIROD, "birod N₃"), (data["n3_minus"], MINUS, "minus rod n₃⁻"),
+                             (data["n3_plus"], PLUS, "plus rod n₃⁺")],
             xlabel, f"tension [{Fu}]", "Tensions (4.4)", scale=_scale(problem, "N3"))
-    _curves(a2, data["s0"], [(data["alpha"], BIROD, r"birod $\alpha$"), (data["alpha_minus"], MINUS, r"$\alpha^-$"),
-                             (data["alpha_plus"], PLUS, r"$\alpha^+$")],
+    _curves(a2, data["s0"], [(data["alpha"], BIROD, "birod α"), (data["alpha_minus"], MINUS, "α⁻"),
+                             (data["alpha_plus"], PLUS, "α⁺")],
             xlabel, "elastic stretch [-]", "Stretches (4.2)", scale=1.0)
     return _save(fig, out_dir, "line.png", f"{opts.name}: line birod, status {result.status}")
 
@@ -210,12 +214,12 @@ def _stresses(problem, result, data, out_dir, opts):
     name = opts.name
     fig = new_figure((10, 4), "pair")
     a1, a2 = fig.subplots(1, 2)
-    xlabel = f"birod reference arc length $S$ [{Lu}]"
-    _curves(a1, data["S"], [(data["N3"], BIROD, "birod $N_3$"), (data["n3_minus"], MINUS, "minus rod $n_3^-$"),
-                            (data["n3_plus"], PLUS, "plus rod $n_3^+$")],
-            xlabel, f"tension [{Fu}]", r"Tensions, $N_3 = n_3^+ + n_3^-$ (3.26)", scale=_scale(problem, "nx"))
-    _curves(a2, data["S"], [(data["m"], BIROD, "birod $M_2$"), (data["m2_minus"], MINUS, "minus rod $m_2^-$"),
-                            (data["m2_plus"], PLUS, "plus rod $m_2^+$")],
+    xlabel = f"birod reference arc length S [{Lu}]"
+    _curves(a1, data["S"], [(data["N3"], BIROD, "birod N₃"), (data["n3_minus"], MINUS, "minus rod n₃⁻"),
+                            (data["n3_plus"], PLUS, "plus rod n₃⁺")],
+            xlabel, f"tension [{Fu}]", "Tensions, N₃ = n₃⁺ + n₃⁻ (3.26)", scale=_scale(problem, "nx"))
+    _curves(a2, data["S"], [(data["m"], BIROD, "birod M₂"), (data["m2_minus"], MINUS, "minus rod m₂⁻"),
+                            (data["m2_plus"], PLUS, "plus rod m₂⁺")],
             xlabel, f"bending moment [{Fu} {Lu}]", "Moments (3.27)", scale=_scale(problem, "m"))
     return _save(fig, out_dir, "stresses.png", f"{name}: stresses, status {result.status}")
 
@@ -240,7 +244,7 @@ def draw_shape3d(ax, data: dict, length_unit: str, spokes: int = 24, exaggerate:
     for (lo, hi), f in zip(zip(mid - half, mid + half), (ax.set_xlim, ax.set_ylim, ax.set_zlim)):
         f(lo, hi)  # one scale on every axis, centred on the shape
     for c, f in zip("xyz", (ax.set_xlabel, ax.set_ylabel, ax.set_zlabel)):
-        f(f"${c}$ [{length_unit}]")
+        f(f"{c} [{length_unit}]")
     ax.legend(fontsize="small")
 
 
@@ -258,8 +262,8 @@ def _theta(problem, result, data, out_dir, opts):
     name = opts.name
     fig = new_figure((10, 4), "pair")
     a1, a2 = fig.subplots(1, 2)
-    xlabel = f"initial arc length $S_0^-$ [{Lu}]"
-    _curves(a1, data["s0"], [(data["theta"], BIROD, r"$\theta$")], xlabel, r"$\theta$ [rad]",
+    xlabel = f"initial arc length S₀⁻ [{Lu}]"
+    _curves(a1, data["s0"], [(data["theta"], BIROD, "θ")], xlabel, "θ [rad]",
             r"Angle between the sub-rods' tangents (3.19)", scale=1.0)  # 1 rad
     L0 = float(problem.scene.data["rods"]["minus"]["length"])
     _curves(a2, data["s0"], [(data["U"], BIROD, r"$\mathcal{U}$")], xlabel, rf"$\mathcal{{U}}$ [1/{Lu}]",
@@ -276,9 +280,9 @@ def plot_branches(problem, branches, out_dir: Path) -> list[str]:
     fig = new_figure((11, 4.5), "branches")
     a1, a2 = fig.subplots(1, 2)
     a1.plot(th, V, "k-")
-    a1.set_xlabel(r"$\theta$ [rad]")
+    a1.set_xlabel("θ [rad]")
     Lu, Fu = _units(problem)
-    a1.set_ylabel(rf"$V(\theta)$ [{Fu}] (energy per unit length, min 0)")
+    a1.set_ylabel(f"V(θ) [{Fu}] (energy per unit length, min 0)")
     a1.set_title("Potential (7.1) from the sub-rods' energy")
     for i, b in enumerate(branches):
         if b.result is None or not b.result.success:
@@ -287,8 +291,8 @@ def plot_branches(problem, branches, out_dir: Path) -> list[str]:
         label = b.row()["branch"] + ("" if b.k else f" ({b.handedness})")
         a2.plot(d["s0"], d["theta"], label=label)
         a1.plot([b.theta_min, b.theta_max], [V.max() * (0.05 + 0.9 * i / max(len(branches), 1))] * 2, lw=3)
-    a2.set_xlabel(f"initial arc length $S_0^-$ [{Lu}]")
-    a2.set_ylabel(r"$\theta$ [rad]")
+    a2.set_xlabel(f"initial arc length S₀⁻ [{Lu}]")
+    a2.set_ylabel("θ [rad]")
     a2.set_title("Unloaded branches")
     a2.legend(fontsize="x-small", loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return _save(fig, out_dir, "branches.png", f"{problem.scene.name}: all unloaded branches")

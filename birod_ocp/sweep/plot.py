@@ -7,7 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..post.safewrite import save_figure
+from ..post.plots import new_figure, save_figure
+from ..post.units import axis_label, default_sweep_quantity, parameter_unit, quantity_unit
 from .records import flatten, quantity_value
 from .styles import stability_pieces, step_index
 
@@ -18,17 +19,11 @@ MARKERS = {"fold": ("x", "tab:red", "fold"), "branch_point": ("o", "k", "branch 
 def plot_bifurcation(steps: list, events: list, spec, path: Path, scene=None) -> Path:
     """scene (optional): the default quantity of its model (ModelSpec.sweep_quantity,
     when spec.quantity is unset), units on both axes and its name in the title."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    from ..post.units import axis_label, default_sweep_quantity, parameter_unit, quantity_unit
-
     q = spec.quantity or (default_sweep_quantity(scene) if scene is not None else None) or "solution_norm"
     if scene is not None and q != "solution_norm" and steps and q not in flatten(steps[0].summary):
         q = "solution_norm"  # the model's default is not in this summary
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    fig = new_figure((6.4, 4.4), dpi=110)  # Agg, no pyplot
+    ax = fig.subplots()
     styled = False
     for b in sorted({s.branch for s in steps}):
         pts = [s for s in steps if s.branch == b]
@@ -78,7 +73,5 @@ def plot_bifurcation(steps: list, events: list, spec, path: Path, scene=None) ->
         ax.plot([], [], "-", color="0.3", label="stable (index 0)")
         ax.plot([], [], "--", color="0.3", label="unstable (index > 0)")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    save_figure(fig, path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, dpi=110)  # tight_layout there
     return path
