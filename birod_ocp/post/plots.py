@@ -95,7 +95,7 @@ def _curves(ax, x, curves, xlabel: str, ylabel: str, title: str, scale: float = 
         ax.plot(x, y, label=label, **style)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
-    ax.set_title(title)
+    ax.set_title(title, y=1.0)  # where matplotlib's auto placement puts it (no axis on top), without its pass
     physical_ylim(ax, [y for y, _, _ in curves], scale)
     legend_below(ax, len(curves))
 
@@ -283,7 +283,7 @@ def plot_branches(problem, branches, out_dir: Path) -> list[str]:
     a1.set_xlabel("θ [rad]")
     Lu, Fu = _units(problem)
     a1.set_ylabel(f"V(θ) [{Fu}] (energy per unit length, min 0)")
-    a1.set_title("Potential (7.1) from the sub-rods' energy")
+    a1.set_title("Potential (7.1) from the sub-rods' energy", y=1.0)  # as _curves
     for i, b in enumerate(branches):
         if b.result is None or not b.result.success:
             continue
@@ -293,7 +293,7 @@ def plot_branches(problem, branches, out_dir: Path) -> list[str]:
         a1.plot([b.theta_min, b.theta_max], [V.max() * (0.05 + 0.9 * i / max(len(branches), 1))] * 2, lw=3)
     a2.set_xlabel(f"initial arc length S₀⁻ [{Lu}]")
     a2.set_ylabel("θ [rad]")
-    a2.set_title("Unloaded branches")
+    a2.set_title("Unloaded branches", y=1.0)
     a2.legend(fontsize="x-small", loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return _save(fig, out_dir, "branches.png", f"{problem.scene.name}: all unloaded branches")
 
