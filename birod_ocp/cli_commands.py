@@ -177,7 +177,8 @@ def atlas_arguments(at) -> None:
     e.add_argument("--workers", type=int, help="local worker processes (0: serial, in this process)")
     e.add_argument("--dask", metavar="ADDRESS", help="'local' (a LocalCluster) or a scheduler address tcp://host:port")
     at.add_argument("--force-workers", dest="force_workers", action="store_true", default=None,
-                    help="start --workers N processes even beyond the cores and the chains of points (capped otherwise)")
+                    help="start --workers N processes even beyond the cores and the chains of points "
+                         "(capped otherwise)")
     at.add_argument("--dask-timeout", dest="dask_timeout", type=float, metavar="S",
                     help="seconds to wait for the --dask scheduler to answer (default 10)")
     at.add_argument("--max-points", dest="max_points", type=int, metavar="N",

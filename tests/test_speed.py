@@ -90,7 +90,8 @@ def test_figures_content(monkeypatch, tmp_path):
     fig = _captured_figures(monkeypatch, prob, res, tmp_path)["line.png"]
     a1, a2 = fig.axes
     assert a1.get_title() == "Tensions (4.4)" and a2.get_title() == "Stretches (4.2)"
-    assert [t.get_text() for t in a1.get_legend().get_texts()] == ["birod N₃", "minus rod n₃⁻", "plus rod n₃⁺"]
+    legend = [t.get_text() for t in a1.get_legend().get_texts()]
+    assert legend == ["birod N₃", "minus rod n₃⁻", "plus rod n₃⁺"]
     assert a1.get_xlabel() == "initial arc length S₀⁻ [m]" and a1.get_ylabel() == "tension [N]"
     texts = [t.get_text() for t in fig.findobj(lambda a: hasattr(a, "get_text"))]
     assert texts and not any("$" in t for t in texts)  # plain text: no mathtext parse (issue 26)
