@@ -175,13 +175,14 @@ def atlas_row(log) -> dict:
 
 
 def report(R, reps, wall, loads) -> str:
-    a = {r["what"].split(" — ")[1].split(";")[0].split("(")[1]: r for r in R["planar"]["rows"]
-         if r["what"].startswith("Problem()")}
+    label_of = lambda r: r["what"].split(" — ")[1].split(";")[0].split("(")[1]
+    a = {label_of(r): r for r in R["planar"]["rows"] if r["what"].startswith("Problem()")}
+    built = {label_of(r): r for r in R["planar"]["rows"] if r["what"].startswith("built solve()")}
     fp, st, at = R["fresh"], R["stability"], R["atlas"]
     ts = fp["ts"]
     off, cdir = fp["builds"]["off"], fp["builds"]["dir"]
     r_fig = ratio(ts, "plots", "noplots")
-    ms = lambda t: f"{t * 1e3:.0f} ms"
+    ms = lambda t: f"{t * 1e3:.1f} ms" if t < 0.01 else f"{t * 1e3:.0f} ms"
     cache = os.environ["BIROD_CACHE"]
     cache = "a temporary directory" if cache == IN_PROCESS_CACHE else cache
     rows = []
@@ -189,7 +190,8 @@ def report(R, reps, wall, loads) -> str:
         r = a[label]
         rows.append((f"planar cantilever `Problem()` + `solve()` vs solve_bvp, equal accuracy ({label}: "
                      f"{r['what'].split(' — ')[1].split(' (')[0]})", issue, f"{r['ratio']:.1f}x "
-                     f"({ms(r['ours'])} vs {ms(r['theirs'])})", f"<= {goal:g}x",
+                     f"({ms(r['ours'])} vs {ms(r['theirs'])}; the built problem's solve() alone "
+                     f"{built[label]['ratio']:.1f}x)", f"<= {goal:g}x",
                      "met" if r["ratio"] <= goal else "not met"))
     rows.append(("`Problem()` at N = 400 (planar): first / second in one process / first in a 2nd process; "
                  "BIROD_CACHE=off", "55 ms", f"{ms(off[0])} / {ms(off[1])} / {ms(off[2])}", "", ""))
