@@ -109,6 +109,9 @@ def fresh_process_rows(reps, tmp: Path, log) -> dict:
     fns = {
         "plots": lambda: _run([py, "-m", "birod_ocp.cli", "solve", "--out", str(tmp / "o1")], env, tmp),
         "noplots": lambda: _run([py, "-m", "birod_ocp.cli", "solve", "--no-plots", "--out", str(tmp / "o2")], env, tmp),
+        "plots_b": lambda: _run([py, "-m", "birod_ocp.cli", "solve", "--out", str(tmp / "o1")], env, tmp),
+        "noplots_b": lambda: _run([py, "-m", "birod_ocp.cli", "solve", "--no-plots", "--out", str(tmp / "o2")], env,
+                                  tmp),  # a second pair per round: the ratio is the row most hit by load bursts
         "validate": lambda: _run([py, "-m", "birod_ocp.cli", "validate", str(scene)], env, tmp),
         "python": lambda: _run([py, "-c", "pass"], env, tmp),
         "casadi": lambda: _run([py, "-c", "import casadi"], env, tmp),
@@ -117,6 +120,8 @@ def fresh_process_rows(reps, tmp: Path, log) -> dict:
     }
     log(f"[fresh processes] {reps} rounds ({load()})")
     ts = interleaved(fns, reps)
+    for k in ("plots", "noplots"):
+        ts[k] = ts[k] + ts.pop(f"{k}_b")
     for k in ("build_off", "build_dir"):
         builds[k[6:]] = builds[k[6:]][1:]  # the warm-up round
     top = set(json.loads(_run([py, "-c", mods, "validate", str(scene)], env, tmp).stdout.strip().splitlines()[-1]))
