@@ -5,7 +5,12 @@ from __future__ import annotations
 from importlib import resources
 from pathlib import Path
 
-__all__ = ["default_scene_text", "load_args_scenes", "report_written"]
+__all__ = ["default_scene_text", "load_args_scenes", "report_written", "EXIT_OK", "EXIT_SOLVE_FAILED",
+           "EXIT_BAD_INPUT", "EXIT_WRITE_FAILED"]
+
+# the exit codes of every command: 0 success, 1 a solve failed (message and advice printed), 2 bad
+# input (nothing written), 3 the results could not be written (the files already in place are kept)
+EXIT_OK, EXIT_SOLVE_FAILED, EXIT_BAD_INPUT, EXIT_WRITE_FAILED = 0, 1, 2, 3
 
 
 def default_scene_text() -> str:

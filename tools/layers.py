@@ -67,7 +67,9 @@ FLOORS: tuple[tuple[str, dict[str, str]], ...] = (
         "design/": "design: an objective over scene parameters, adjoint gradients",
     }),
     ("public API", {"__init__": "birod_ocp's lazy public names"}),
-    ("command line", {"cli": "`birod`: the commands"}),
+    ("command line", {"cli": "`birod`: the parser and the exit codes of every command",
+                      "cli_commands": "the table of subcommands: names, arguments, the module that runs each",
+                      "commands/": "solve, accuracy, validate, new: each command's module"}),
 )
 KINDS = ("module", "function", "type-checking", "by-name")
 

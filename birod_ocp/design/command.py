@@ -25,7 +25,7 @@ def cmd_design(args) -> int:
 
 def _design(args, out) -> int:
     from ..cli_common import load_args_scenes as _load
-    from . import design
+    from .run import design
     from .report import write_design
 
     overrides = list(args.set)

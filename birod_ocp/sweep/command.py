@@ -14,6 +14,7 @@ from pathlib import Path
 
 from ..models.registry import ModelNotAvailable
 from ..post.outdir import check_out_dir
+from ..post.writers import registry as writers
 from ..post.rundir import RunDir
 from ..post.safewrite import plain_name, writing
 from .checkpoint import Store
@@ -104,6 +105,11 @@ def _cmd_sweep(args) -> int:
     from ..scene import load_scenes
     from .api import sweep
 
+    try:
+        args.format = writers.parse_formats(",".join(args.format)) if args.format else None
+    except ValueError as exc:  # before any work (exit 2)
+        print(f"birod: argument --format: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     path = Path(args.scene)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: " + ("a directory, expected a scene YAML file" if path.is_dir()

@@ -1,0 +1,179 @@
+"""`birod solve`: solve scenes as their solve blocks ask (strategy/settings.py), or list every
+equilibrium (solve.branches: all, strategy/branches.py), and write the result files."""
+from __future__ import annotations
+
+import re
+import sys
+from pathlib import Path
+
+from ..cli_common import (EXIT_BAD_INPUT, EXIT_OK, EXIT_SOLVE_FAILED, load_args_scenes as _load,
+                          report_written as _report_written)
+from ..models.registry import ModelNotAvailable
+from ..post.branches import branch_names, save_branches
+from ..post.guessfile import resolve_guess_path
+from ..post.outdir import check_out_dir
+from ..post.output import write_outputs
+from ..post.rundir import RunDir
+from ..post.safewrite import writing
+from ..post.writers import registry as writers
+from ..problem import Problem
+from ..progress import Progress
+from ..strategy import all_branches, solve_as_asked
+
+__all__ = ["cmd_solve"]
+FORMATS = writers.names("solution")  # post/writers/registry.py: every export is cheap (no extra solve)
+
+
+def requested_formats(names, default) -> tuple:
+    """The --format names (None: default) checked against the writers' registry (ValueError)."""
+    return writers.parse_formats(",".join(names)) if names else default
+
+
+def cmd_solve(args) -> int:
+    try:
+        requested_formats(args.format, FORMATS)  # before any work: a bad name is refused (exit 2)
+    except ValueError as exc:
+        print(f"birod: argument --format: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if getattr(args, "branches", None):  # --branches all: as solve.branches in every scene
+        args.set = [*args.set, f"solve.branches={args.branches}"]
+    scenes = _load(args)
+    out = check_out_dir(args.out)  # before any work (issue 17)
+    code = EXIT_OK
+    names = [sc.name for sc in scenes]
+    for sc in scenes if len(scenes) > 1 else ():  # a name becomes DIR/<name>: never a path
+        if not _safe_dir_name(sc.name):
+            raise sc.error("name", "a plain name (letters, digits, '.', '_', '-'; not '.' or '..') for the "
+                           "output subdirectory DIR/<name>", repr(sc.name))
+    problems = []
+    for sc in scenes:  # build every problem before writing anything
+        try:
+            problems.append(Problem(sc))
+        except ModelNotAvailable as exc:
+            print(f"birod: {sc.source}: model: {exc}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        problems[-1].spec.check_built(sc, problems[-1].model)  # as `birod validate` (SceneError: exit 2)
+    targets = []
+    for i, sc in enumerate(scenes):
+        target = out / sc.name if len(scenes) > 1 and names.count(sc.name) == 1 else out
+        if len(scenes) > 1 and names.count(sc.name) > 1:
+            target = out / f"{sc.name}-{i}"
+        targets.append(target)
+    subdirs = [t.relative_to(out).as_posix() for t in targets if t != out]  # never written through a link
+    subdirs += [(t / "branches").relative_to(out).as_posix() for t, sc, prob in zip(targets, scenes, problems)
+                if sc.data["solve"]["branches"] == "all"]
+    with RunDir(out, "solve", subdirs=subdirs, protect=_inputs(scenes)) as run:
+        for sc, prob, target in zip(scenes, problems, targets):
+            c = _solve_one(args, sc, prob, target, run)
+            if c is None:
+                return EXIT_SOLVE_FAILED
+            code = max(code, c)
+    return code
+
+
+def _inputs(scenes) -> list:
+    """The files the scenes read: each scene file and its solve.guess (never removed or overwritten)."""
+    paths = []
+    for sc in scenes:
+        src = Path(str(sc.source))
+        if src.is_file():
+            paths.append(src)
+        g = resolve_guess_path(sc)
+        if g is not None:
+            paths.append(g)
+    return paths
+
+
+def _solve_one(args, sc, prob, target, run):
+    """Solve one scene into `target` and report it; the exit code (None: no branch converged)."""
+    code = EXIT_OK
+    o = sc.data["outputs"]
+    plots = o["plots"] and not args.no_plots
+    fmt = requested_formats(args.format, FORMATS)
+    popts = {"exaggerate": getattr(args, "exaggerate", None) or 1.0}
+    written = []
+    if sc.data["solve"]["branches"] == "all":
+        res, code_b, written = _solve_branches(prob, sc, target, plots, o["samples"], fmt, popts, run.protect)
+        if res is None:
+            return None
+        code = max(code, code_b)
+    else:
+        res = solve_as_asked(prob, descend=getattr(args, "descend", False))  # solve.guess, target, descend
+    written += write_outputs(prob, res, target, samples=o["samples"], plots=plots, formats=fmt,
+                             plot_options=popts, eigenmodes=True, protect=run.protect)
+    nlp = res.nlp
+    print(f"{sc.name}: {res.status} ({res.iterations} {res.method} iterations, max residual "
+          f"{res.max_residual:.2e}, error estimate {res.error_estimate:.2e} ({res.error_estimate_method}); NLP {nlp['variables']} "
+          f"unknowns x {nlp['constraints']} constraints; build {res.timing['build_s']:.2f} s, "
+          f"solve {res.timing['solve_s']:.2f} s)")
+    if res.stability is not None:
+        print(_stability_line(res.stability))
+    if not res.success:
+        print(f"birod: {sc.name}: solve failed: {res.message}", file=sys.stderr)
+        code = EXIT_SOLVE_FAILED
+    with writing(target):
+        _report_written(run, written, target)
+    return code
+
+
+def _stability_line(st: dict) -> str:
+    if st.get("index") is None:
+        return f"  stability: not assessed ({st.get('reason', '')})"
+    kind = "stable" if st["index"] == 0 else "UNSTABLE"
+    if not st["lowest_eigenvalues"]:
+        return "  stability: index 0 (stable: no admissible variation, a rigid configuration)"
+    d = st.get("descended")
+    how = "" if not d else (f"; descended from index {d['from_index']}" if d["descents"] else
+                             f"; descend found no neighbour (index {d['from_index']} kept)")
+    return (f"  stability: index {st['index']} ({kind}{', marginal' if st['marginal'] else ''}); lowest "
+            f"eigenvalues {', '.join(f'{v:.4g}' for v in st['lowest_eigenvalues'][:3])} ({st['time_s']:.2f} s){how}")
+
+
+def _safe_dir_name(name: str) -> bool:
+    return bool(re.fullmatch(r"[A-Za-z0-9._-]{1,100}", name)) and name not in (".", "..")
+
+
+def _solve_branches(prob, sc, target, plots, samples=201, formats=("npz",), plot_options=None, protect=()):
+    """solve.branches: all (strategy/branches.py): the analytic enumeration of a homogeneous 3D
+    birod (Sec. 7) or the deflated search of any other scene; print the table, write
+    branches.csv (+ branches.png for the analytic route) and every branch into
+    branches/<kind>-<k>/ (post/branches.py); the lowest-energy branch is the result.
+    Returns (result or None, exit code, paths written)."""
+    bar = Progress(None, f"{sc.name}: branches", unit="branch")
+    try:
+        how, shape, branches, search = all_branches(prob, progress=lambda b: bar.update(f"{b.row()['branch']} {b.status}"))
+    finally:
+        bar.close()
+    ok = [b for b in branches if b.result is not None and b.result.success]
+    if search is None:
+        print(f"{sc.name}: V(theta) is {shape['shape']}-shaped; {len(ok)} of {len(branches)} branches converged")
+        print(f"  {'branch':16s} {'theta min':>10s} {'theta max':>10s} {'energy':>12s}  handedness  index  directory  "
+              "status")
+    else:
+        print(f"{sc.name}: {len(ok)} equilibria by deflation ({search['starts_tried']} starts, {search['failed']} "
+              f"failed; {search['stopped_by']}; {search['time_s']:.2f} s). Deflation finds the equilibria its "
+              "starts reach: it cannot prove that none is left.")
+        print(f"  {'branch':16s} {'energy':>12s}  index  {'nearest':>8s}  directory  found by")
+    for b, name in zip(branches, branch_names(branches)):
+        r = b.row()
+        where = f"branches/{name}" if b.result is not None and b.result.success else "-"
+        idx = "-" if r.get("index") is None else r["index"]
+        if search is None:
+            print(f"  {r['branch']:16s} {r['theta_min']:10.5f} {r['theta_max']:10.5f} {r['energy']:12.6g}  "
+                  f"{r['handedness']:10s}  {idx:>5}  {where}  {r['status']}")
+        else:
+            print(f"  {r['branch']:16s} {r['energy']:12.6g}  {idx:>5}  {r['nearest_branch']:8.2g}  {where}  "
+                  f"{r['found_by']}")
+    if not ok:
+        print(f"birod: {sc.name}: no branch converged", file=sys.stderr)
+        return None, EXIT_SOLVE_FAILED, []
+    rows, written = save_branches(prob, branches, target, samples, plots, formats, plot_options, protect)
+    if plots and search is None:
+        from ..post.plots import plot_branches  # matplotlib only when figures are drawn (issue 26)
+
+        written += [target / n for n in plot_branches(prob, branches, target)]
+    best = min(ok, key=lambda b: b.energy)
+    extra = {"potential_shape": shape} if search is None else {"deflation": search}
+    res = best.result.replace(summary={**best.result.summary, "branches": rows, "branches_route": how, **extra})
+    code = EXIT_OK if len(ok) == len(branches) else EXIT_SOLVE_FAILED
+    return res, code, written
