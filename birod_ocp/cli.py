@@ -11,7 +11,8 @@ import sys
 from pathlib import Path
 
 from . import threads
-from .cli_common import default_scene_text, load_args_scenes as _load, report_written as _report_written
+from .cli_common import add_cache_option, cache_setting, default_scene_text, load_args_scenes as _load, \
+    report_written as _report_written
 
 from .post.outdir import OutDirError, check_out_dir
 from .post.rundir import RunDir
@@ -337,6 +338,7 @@ def build_parser() -> argparse.ArgumentParser:
             p.add_argument("--descend", action="store_true", help="if the equilibrium is unstable, leave it along "
                            "its unstable mode for a stable neighbour (as solve.descend: true)")
             _export_options(p)
+            add_cache_option(p)
     acc = sub.add_parser("accuracy", help="refinement study: error vs wall time over schemes, degrees, meshes")
     acc.add_argument("scene", help="scene YAML file")
     acc.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
@@ -376,6 +378,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--force", action="store_true", help="write into a non-empty --out that holds no sweep of "
                     "birod (files of the sweep's names are replaced; no other file is touched)")
     _export_options(sw, sweep=True)
+    add_cache_option(sw)
     sw.add_argument("--animate", action="store_true",
                     help="write DIR/sweep.gif: the shape at every step of branch 0 (planar, spatial)")
     new = sub.add_parser("new", help="print a commented scene template (redirect it into a file)")
@@ -391,6 +394,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "random ones)")
     de.add_argument("--out", default="birod-design", help="output directory (default ./birod-design)")
     de.add_argument("--no-plots", action="store_true", help="skip PNG figures")
+    add_cache_option(de)
     from .atlas.command import add_parser as add_atlas
 
     add_atlas(sub)
@@ -498,8 +502,9 @@ def main(argv=None) -> int:
         print(f"birod: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     try:
-        return {"solve": cmd_solve, "validate": cmd_validate, "accuracy": cmd_accuracy,
-                "sweep": cmd_sweep, "design": cmd_design, "new": cmd_new, "atlas": cmd_atlas}[args.command](args)
+        with cache_setting(args):  # --no-cache
+            return {"solve": cmd_solve, "validate": cmd_validate, "accuracy": cmd_accuracy,
+                    "sweep": cmd_sweep, "design": cmd_design, "new": cmd_new, "atlas": cmd_atlas}[args.command](args)
     except (SceneError, OutDirError) as exc:
         print(f"birod: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -2,14 +2,41 @@
 not import each other): loading the scenes of the command line, and reporting the files written."""
 from __future__ import annotations
 
+import os
+from contextlib import contextmanager
 from importlib import resources
 from pathlib import Path
 
-__all__ = ["default_scene_text", "load_args_scenes", "report_written"]
+__all__ = ["default_scene_text", "load_args_scenes", "report_written", "add_cache_option", "cache_setting"]
 
 
 def default_scene_text() -> str:
     return resources.files("birod_ocp").joinpath("data/default.yaml").read_text()
+
+
+def add_cache_option(parser) -> None:
+    """--no-cache on a subcommand that builds NLPs (solve, sweep, design, atlas)."""
+    parser.add_argument("--no-cache", dest="no_cache", action="store_true",
+                        help="build every NLP from scratch, neither reading nor writing the structure cache "
+                        "(as BIROD_CACHE=off)")
+
+
+@contextmanager
+def cache_setting(args):
+    """With --no-cache: BIROD_CACHE=off while the command runs (worker processes it starts inherit
+    it; colloc/cache.py reads it), the previous value restored after."""
+    if not getattr(args, "no_cache", False):
+        yield
+        return
+    old = os.environ.get("BIROD_CACHE")
+    os.environ["BIROD_CACHE"] = "off"
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop("BIROD_CACHE", None)
+        else:
+            os.environ["BIROD_CACHE"] = old
 
 
 def load_args_scenes(args):

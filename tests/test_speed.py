@@ -100,22 +100,24 @@ def test_figures_content(monkeypatch, tmp_path):
 PLANAR = template_text("planar", "bimetal")
 
 
-def test_qr_fallback_built_only_when_lu_fails():
+def test_qr_fallback_built_only_when_lu_fails(monkeypatch):
     """The QR step (Newton's fallback) is not set up for a solve whose LU steps pass their residual
     check; when LU is refused (_kept False: every LU and SuperLU step fails the check) QR solves the same
     system to the same root (both converge to max |g| <= 0.1 tol, so the states agree to the
-    conditioning times that: 1e-8 relative is loose)."""
+    conditioning times that: 1e-8 relative is loose). Without the structure cache: each problem
+    builds its own Newton Functions (else an earlier test's QR step of the same structure is shared)."""
+    monkeypatch.setenv("BIROD_CACHE", "off")
     sc = load_scene_text(PLANAR)[0]
     prob = Problem(sc)
     res = prob.solve()
     nw = prob.solver.newton
     assert res.success and nw.factorisations["lu"] > 0 and nw.factorisations["qr"] == 0
-    assert "_step_fn" not in nw.__dict__
+    assert "step_qr" not in nw.parts.__dict__  # the cached_property not evaluated
     prob2 = Problem(sc)
     prob2.solver.newton._kept = lambda *a: False
     res2 = prob2.solve()
     nw2 = prob2.solver.newton
-    assert res2.success and nw2.factorisations["qr"] > 0 and "_step_fn" in nw2.__dict__
+    assert res2.success and nw2.factorisations["qr"] > 0 and "step_qr" in nw2.parts.__dict__
     x, x2 = res.raw["x"], res2.raw["x"]
     assert np.abs(x - x2).max() <= 1e-8 * (1 + np.abs(x).max())
 

@@ -17,6 +17,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from ..cli_common import add_cache_option
 from ..post.outdir import check_out_dir
 from ..post.rundir import RunDir
 from ..post.safewrite import writing
@@ -69,6 +70,7 @@ def add_parser(sub):
     at.add_argument("--retry-failed", dest="retry_failed", action="store_true",
                     help="with --resume: recompute the points that failed")
     at.add_argument("--no-plots", action="store_true", help="skip atlas.png")
+    add_cache_option(at)
     return at
 
 

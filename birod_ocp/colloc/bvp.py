@@ -31,12 +31,13 @@ dimensionless residuals used for the success check.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
 
-__all__ = ["BVP", "Guess"]
+__all__ = ["BVP", "Guess", "z_rootfinder"]
 
 
 def _arr(v, n, default):
@@ -89,6 +90,7 @@ class BVP:
     energy_scale: float = 1.0
     config_names: tuple = ()
     lu: str = "csparse"  # Newton's first factorisation (colloc/newton.py): 'csparse' or 'splu'
+    _z_rootfinders: dict = field(default_factory=dict, init=False, repr=False, compare=False)  # z_rootfinder
 
     def __post_init__(self):
         self.nx, self.nz, self.nw, self.np = (v.numel() for v in (self.x, self.z, self.w, self.p))
@@ -154,12 +156,10 @@ class BVP:
     def is_square(self) -> bool:
         return self.nr == self.nx + self.nw and self.nc == 0
 
-    def functions(self):
+    @cached_property
+    def functions(self) -> dict:
         """Named CasADi Functions of the problem (f, h, r, c, quad, terminal, energy, energy_terminal),
         built once."""
-        cached = self.__dict__.get("_functions")
-        if cached is not None:
-            return cached
         args = [self.x, self.z, self.w, self.p, self.s]
         names = ["x", "z", "w", "p", "s"]
         out = {
@@ -176,8 +176,22 @@ class BVP:
         out["energy_terminal"] = ca.Function("energy_terminal", [self.xa, self.xb, self.w, self.p],
                                              [self.energy_terminal if self.ne else ca.SX(0, 1)],
                                              ["xa", "xb", "w", "p"], ["e"])
-        self.__dict__["_functions"] = out
         return out
+
+    def z_rootfinder(self, m: int) -> ca.Function:
+        """Newton on h(x, z, w, p, s) = 0 for z (colloc.evaluation.z_rootfinder), mapped over m
+        points; built once per m, the 16 latest kept (sweeps and atlases sample every step:
+        rebuilding it cost a few ms per summary)."""
+        cache = self._z_rootfinders
+        if m not in cache:
+            if len(cache) > 16:
+                cache.clear()
+            cache[m] = self._z_rootfinder.map(m)
+        return cache[m]
+
+    @cached_property
+    def _z_rootfinder(self) -> ca.Function:
+        return z_rootfinder(self)
 
 
 @dataclass
@@ -210,3 +224,12 @@ class Guess:
         else:
             v = np.broadcast_to(np.asarray(spec, float).reshape(-1, 1) if np.ndim(spec) else float(spec), (n, s.size))
         return np.array(v, float)
+
+
+def z_rootfinder(bvp) -> ca.Function:
+    """(z0 (nz,), [x; w; p; s]) -> z with h(x, z, w, p, s) = 0: Newton from z0 to |h| <= 1e-14
+    ('fast_newton': the same iteration as 'newton' with a dense QR solve of the small dh/dz, half
+    its cost per point, measured over the 401 points of a planar summary; roots equal to 1 ulp)."""
+    rest = ca.vertcat(bvp.x, bvp.w, bvp.p, bvp.s)
+    return ca.rootfinder("zc", "fast_newton", ca.Function("hz", [bvp.z, rest], [bvp.h]),
+                         {"error_on_fail": False, "abstol": 1e-14})

@@ -27,6 +27,7 @@ from typing import Callable
 import casadi as ca
 import numpy as np
 
+from .bvp import z_rootfinder
 from .newton import _Buffered
 from .trajectory import _located_basis
 
@@ -117,15 +118,6 @@ def reads_z(fn: ca.Function, nz: int) -> bool:
     """Does fn (x, z, w, p, s) depend on its z input?"""
     args = [ca.SX.sym(f"a{i}", fn.sparsity_in(i)) for i in range(fn.n_in())]
     return bool(ca.depends_on(ca.vertcat(*[ca.vec(o) for o in fn.call(args)]), args[1]))
-
-
-def z_rootfinder(bvp) -> ca.Function:
-    """(z0 (nz,), [x; w; p; s]) -> z with h(x, z, w, p, s) = 0: Newton from z0 to |h| <= 1e-14
-    ('fast_newton': the same iteration as 'newton' with a dense QR solve of the small dh/dz, half
-    its cost per point, measured over the 401 points of a planar summary; roots equal to 1 ulp)."""
-    rest = ca.vertcat(bvp.x, bvp.w, bvp.p, bvp.s)
-    return ca.rootfinder("zc", "fast_newton", ca.Function("hz", [bvp.z, rest], [bvp.h]),
-                         {"error_on_fail": False, "abstol": 1e-14})
 
 
 def consistent_z_graph(bvp, m: int) -> ca.Function:

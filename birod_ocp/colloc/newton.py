@@ -22,13 +22,15 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
 
+from .cache import STRUCTURES, structure_key
 from .transcription import Transcription
 
-__all__ = ["NewtonSystem", "sumsq"]
+__all__ = ["NewtonSystem", "NewtonFunctions", "sumsq"]
 
 
 def sumsq(r: np.ndarray) -> float:
@@ -65,84 +67,24 @@ class NewtonSystem:
         if not tr.is_square:
             raise ValueError("Newton needs a square system (no objective-only unknowns, no inequalities)")
         self.tr = tr
-        b, d, N, blk = tr.bvp, tr.scheme.degree, tr.N, tr.blk
-        nx, nz, nw, nr = b.nx, b.nz, b.nw, b.nr
-        ni, R, ow = nx * d + nz * d, nx * d + nz * d + nx, nx * (d + 1) + nz * d  # ow: offset of W_i
-        # one interval: rows (col, alg, -xend) w.r.t. its own unknowns u_i = (vec X_i, vec Z_i, W_i)
-        X, Z = ca.SX.sym("X", nx, d + 1), ca.SX.sym("Z", nz, d)
-        w, p, s0, h = ca.SX.sym("w", nw), ca.SX.sym("p", b.np), ca.SX.sym("s0"), ca.SX.sym("h")
-        col, alg, xend, _, _ = tr.interval_fn(X, Z, w, p, s0, h)
-        Jloc = ca.jacobian(ca.vertcat(col, alg, -xend), ca.vertcat(ca.vec(X), ca.vec(Z), w))
-        loc = ca.Function("newton_interval", [X, Z, w, p, s0, h], [Jloc]).map(N)
-        lr, lc = (np.asarray(v) for v in Jloc.sparsity().get_triplet())
-        i = np.repeat(np.arange(N), lr.size)
-        rows, cols = [np.tile(lr, N) + i * R], [np.tile(lc, N) + i * blk]
-        # continuity: +I on the next interval's first node (or X_N)
-        k, i = np.tile(np.arange(nx), N), np.repeat(np.arange(N), nx)
-        rows.append(i * R + ni + k)
-        cols.append((i + 1) * blk + k)
-        ones = [np.ones(N * nx)]
-        # constants tied between intervals: W_i - W_(i-1)
-        if N > 1 and nw:
-            k, i = np.tile(np.arange(nw), N - 1), np.repeat(np.arange(1, N), nw)
-            rows += [N * R + (i - 1) * nw + k] * 2
-            cols += [i * blk + ow + k, (i - 1) * blk + ow + k]
-            ones += [np.ones(k.size), -np.ones(k.size)]
-        # boundary rows w.r.t. (X_00, X_N, W_0), with their structural sparsity (a dense block would
-        # couple the first and last columns and fill the factorisation)
-        r0 = N * R + (N - 1) * nw
-        ra = ca.SX.sym("xa", nx), ca.SX.sym("xb", nx), ca.SX.sym("w", nw), ca.SX.sym("p", b.np)
-        Jr_expr = ca.jacobian(tr.boundary_fn(*ra), ca.vertcat(*ra[:3]))  # the NLP's own scaled r
-        Jr = ca.Function("newton_bc", list(ra), [Jr_expr])
-        br, bcn = (np.asarray(v) for v in Jr_expr.sparsity().get_triplet())
-        bc_cols = np.concatenate([np.arange(nx), N * blk + np.arange(nx), ow + np.arange(nw)])
-        rows.append(r0 + br)
-        cols.append(bc_cols[bcn])
-        rows, cols = np.concatenate(rows), np.concatenate(cols)
-        nv = tr.nv
-        order = np.lexsort((rows, cols))
-        if np.any((np.diff(cols[order]) == 0) & (np.diff(rows[order]) == 0)) or r0 + nr != tr.ng_eq:
-            raise AssertionError("inconsistent Newton Jacobian layout")
-        colind = np.concatenate([[0], np.cumsum(np.bincount(cols, minlength=nv))])
-        sp = ca.Sparsity(nv, nv, colind.tolist(), rows[order].tolist())
-        # the step as one MX Function of (V, P), built from the transcription's own symbols
-        V, P = tr.nlp["x"], tr.nlp["p"]
-        Xc, Zc, XN, _ = tr.unpack_fn(V)
-        Wc = tr.w_blocks
-        s0m, hm = ca.DM(tr.mesh[:-1]).T, ca.DM(np.diff(tr.mesh)).T
-        Jl = loc(Xc, Zc, Wc, tr.P_intervals, s0m, hm)  # per-interval parameters (local ones: bvp.p_at)
-        xa, xb, W0 = Xc[:, 0], XN, Wc[:, 0]
-        vals = ca.vertcat(Jl.nz[:], ca.DM(np.concatenate(ones)), Jr(xa, xb, W0, P).nz[:])
-        J = ca.sparsity_cast(vals[order.tolist()], sp)
-        g = tr.nlp["g"][: tr.ng_eq]
-        dV_lu = -ca.solve(J, g, "csparse")
-        self._step_lu = ca.Function("newton_step_lu", [V, P], [dV_lu, g, ca.mtimes(J, dV_lu) + g])
-        self._fallback_symbols = (V, P, J, g)  # the fallbacks (SuperLU's buffer, QR) are built on first use
-        # (_jnz, _step): QR's symbolic set-up was most of this constructor's cost (28 ms of 92 at
-        # N = 400 planar) and csparse's step rarely fails
+        # the Functions, shared by the Newton systems of this structure (colloc.cache)
+        self.parts = STRUCTURES.memory(structure_key("newton", tr.key), lambda: NewtonFunctions.build(tr))
+        self._step_lu, self._g, self.jacobian_fn = self.parts.step_lu, self.parts.g, self.parts.jacobian
+        self._sp = self.parts.layout
         self.factorisations = {"lu": 0, "splu": 0, "qr": 0}
         self.route = tr.bvp.lu  # the model's choice (BVP.lu); "splu" once a csparse step has failed (_eval)
         self._floor = 0.0       # ftol / 10 during solve (_kept)
-        self._sp = (sp.shape, np.array(sp.colind()), np.array(sp.row()))
-        self._g = ca.Function("newton_g", [V, P], [g])
-        self.jacobian_fn = ca.Function("newton_jacobian", [V, P], [J])
         self.factor = None      # KeptFactor of the last solve(keep_factor=True) at its converged point
 
     @property
     def _step(self) -> ca.Function:
         """(V, P) -> (QR Newton direction, g): the fallback of the LU step, built once when needed."""
-        if "_step_fn" not in self.__dict__:
-            V, P, J, g = self._fallback_symbols
-            self._step_fn = ca.Function("newton_step", [V, P], [-ca.solve(J, g, "qr"), g])
-        return self._step_fn
+        return self.parts.step_qr
 
-    @property
+    @cached_property
     def _jnz(self) -> "_Buffered":
-        """(V, P) -> (the nonzeros of J, g) into preallocated arrays: SuperLU's input, built on first use."""
-        if "_jnz_fn" not in self.__dict__:
-            V, P, J, g = self._fallback_symbols
-            self._jnz_fn = _Buffered(ca.Function("newton_jnz", [V, P], [ca.sparsity_cast(J, ca.Sparsity.dense(J.nnz(), 1)), g]))
-        return self._jnz_fn
+        """(V, P) -> (the nonzeros of J, g) into preallocated arrays (this system's own): SuperLU's input."""
+        return _Buffered(self.parts.jnz)
 
     def _kept(self, dV, lin, res) -> bool:
         """The inexact-Newton test of a step: finite and |J dV + g| <= min(LU_ETA, |g|) |g|, or
@@ -295,6 +237,87 @@ class NewtonSystem:
         return V, {"return_status": status, "iter_count": it, "success": status == "Newton_Converged",
                    "max_residual": float(np.abs(res).max(initial=0.0)) if finite else float("inf"),
                    "t_wall_s": time.perf_counter() - t0}
+
+
+class NewtonFunctions:
+    """The Functions of the Newton system of a transcription, built once per structure and shared
+    (colloc.cache): the LU step, the residual, the Jacobian, its CSC layout (shape, colind, row),
+    and the fallbacks (the QR step, the Jacobian's nonzeros for SuperLU), built on first use --
+    QR's symbolic set-up was most of the build's cost (28 ms of 92 at N = 400 planar) and
+    csparse's step rarely fails."""
+
+    def __init__(self, V, P, J, g, layout):
+        self.symbols = (V, P, J, g)
+        self.layout = layout
+        dV_lu = -ca.solve(J, g, "csparse")
+        self.step_lu = ca.Function("newton_step_lu", [V, P], [dV_lu, g, ca.mtimes(J, dV_lu) + g])
+        self.g = ca.Function("newton_g", [V, P], [g])
+        self.jacobian = ca.Function("newton_jacobian", [V, P], [J])
+
+    @cached_property
+    def step_qr(self) -> ca.Function:
+        V, P, J, g = self.symbols
+        return ca.Function("newton_step", [V, P], [-ca.solve(J, g, "qr"), g])
+
+    @cached_property
+    def jnz(self) -> ca.Function:
+        V, P, J, g = self.symbols
+        return ca.Function("newton_jnz", [V, P], [ca.sparsity_cast(J, ca.Sparsity.dense(J.nnz(), 1)), g])
+
+    @classmethod
+    def build(cls, tr: Transcription) -> "NewtonFunctions":
+        """The Jacobian dg/dV of tr's square system assembled from the one-interval Jacobian (SX,
+        mapped over the mesh), the +-1 entries of the continuity and constant-tying rows and the
+        boundary rows' Jacobian, in a sparsity fixed here."""
+        b, d, N, blk = tr.bvp, tr.scheme.degree, tr.N, tr.blk
+        nx, nz, nw, nr = b.nx, b.nz, b.nw, b.nr
+        ni, R, ow = nx * d + nz * d, nx * d + nz * d + nx, nx * (d + 1) + nz * d  # ow: offset of W_i
+        # one interval: rows (col, alg, -xend) w.r.t. its own unknowns u_i = (vec X_i, vec Z_i, W_i)
+        fns = tr.parts.interval
+        loc = fns["interval_jacobian"].map(N)
+        lr, lc = (np.asarray(v) for v in fns["interval_jacobian"].sparsity_out(0).get_triplet())
+        i = np.repeat(np.arange(N), lr.size)
+        rows, cols = [np.tile(lr, N) + i * R], [np.tile(lc, N) + i * blk]
+        # continuity: +I on the next interval's first node (or X_N)
+        k, i = np.tile(np.arange(nx), N), np.repeat(np.arange(N), nx)
+        rows.append(i * R + ni + k)
+        cols.append((i + 1) * blk + k)
+        ones = [np.ones(N * nx)]
+        # constants tied between intervals: W_i - W_(i-1)
+        if N > 1 and nw:
+            k, i = np.tile(np.arange(nw), N - 1), np.repeat(np.arange(1, N), nw)
+            rows += [N * R + (i - 1) * nw + k] * 2
+            cols += [i * blk + ow + k, (i - 1) * blk + ow + k]
+            ones += [np.ones(k.size), -np.ones(k.size)]
+        # boundary rows w.r.t. (X_00, X_N, W_0), with their structural sparsity (a dense block would
+        # couple the first and last columns and fill the factorisation)
+        r0 = N * R + (N - 1) * nw
+        Jr = fns["boundary_jacobian"]
+        br, bcn = (np.asarray(v) for v in Jr.sparsity_out(0).get_triplet())
+        bc_cols = np.concatenate([np.arange(nx), N * blk + np.arange(nx), ow + np.arange(nw)])
+        rows.append(r0 + br)
+        cols.append(bc_cols[bcn])
+        rows, cols = np.concatenate(rows), np.concatenate(cols)
+        nv = tr.nv
+        # column-major order of the entries: one stable sort of col nv + row (runs of sorted entries:
+        # timsort's best case), the same order as np.lexsort((rows, cols)) for distinct entries
+        order = np.argsort(cols * nv + rows, kind="stable")
+        if np.any((np.diff(cols[order]) == 0) & (np.diff(rows[order]) == 0)) or r0 + nr != tr.ng_eq:
+            raise AssertionError("inconsistent Newton Jacobian layout")
+        colind = np.concatenate([[0], np.cumsum(np.bincount(cols, minlength=nv))])
+        row = rows[order]
+        sp = ca.Sparsity(nv, nv, colind.tolist(), row.tolist())
+        # the step as one MX Function of (V, P), built from the transcription's own symbols
+        V, P = tr.nlp["x"], tr.nlp["p"]
+        Xc, Zc, XN, _ = tr.unpack_fn(V)
+        Wc = tr.w_blocks
+        s0m, hm = ca.DM(tr.mesh[:-1]).T, ca.DM(np.diff(tr.mesh)).T
+        Jl = loc(Xc, Zc, Wc, tr.P_intervals, s0m, hm)  # per-interval parameters (local ones: bvp.p_at)
+        xa, xb, W0 = Xc[:, 0], XN, Wc[:, 0]
+        vals = ca.vertcat(Jl.nz[:], ca.DM(np.concatenate(ones)), Jr(xa, xb, W0, P).nz[:])
+        J = ca.sparsity_cast(vals[order.tolist()], sp)
+        g = tr.nlp["g"][: tr.ng_eq]
+        return cls(V, P, J, g, ((nv, nv), colind, row))
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,7 @@ import casadi as ca
 import numpy as np
 
 from .bvp import BVP, Guess
+from .cache import STRUCTURES, structure_key
 from .evaluation import RESIDUALS, Evaluation
 from .newton import NewtonSystem
 from .scheme import CollocationScheme
@@ -111,7 +112,9 @@ class Solver:
         """The cold or warm-start IPOPT solver, built on first use (timed in timing['ipopt_build_s'])."""
         if kind not in self._solvers:
             t0 = time.perf_counter()
-            self._solvers[kind] = self._nlpsol(dict(self.opts, **WARM_IPOPT) if kind == "warm" else self.opts)
+            opts = dict(self.opts, **WARM_IPOPT) if kind == "warm" else self.opts
+            key = structure_key("ipopt", self.tr.key, opts, self.expand)  # shared per structure and options
+            self._solvers[kind] = STRUCTURES.memory(key, lambda: self._nlpsol(opts))
             apply_threads(self.threads, self.tr.nv)  # a BLAS the IPOPT plugin loaded, before its first solve
             self.ipopt_build_s = getattr(self, "ipopt_build_s", 0.0) + time.perf_counter() - t0
         return self._solvers[kind]

@@ -8,7 +8,7 @@ import casadi as ca
 import numpy as np
 
 from ..colloc.bvp import BVP, Guess
-from ..colloc.evaluation import Probe, z_rootfinder
+from ..colloc.evaluation import Probe
 from ..expr import Expr
 from ..growth import growth_maps
 
@@ -31,6 +31,8 @@ class Builder:
         self.r_names = []
         self.energies, self.energy_terms = {}, {}
         self.energy_scale, self.config = 1.0, ()
+        self._out_fns: dict = {}     # output_function's Functions, by m (None: not mapped)
+        self._out_stacks: dict = {}  # output_stack's (Function, layout), by (m, names)
 
     def _add(self, where, name, scale, lb=-np.inf, ub=np.inf):
         v = ca.SX.sym(name)
@@ -87,7 +89,7 @@ class Builder:
     def output_function(self, m: int | None = None) -> ca.Function:
         """The named outputs as one Function of (x, z, w, p, s); mapped over m points if given.
         Built once (and once per m): summaries of every sweep or atlas step reuse it."""
-        cache = self.__dict__.setdefault("_out_fns", {})
+        cache = self._out_fns
         if None not in cache:
             args = [ca.vertcat(*[v for _, v in g]) if g else ca.SX(0, 1) for g in (self.x, self.z, self.w, self.p)]
             names = list(self.post)
@@ -106,7 +108,7 @@ class Builder:
         points (one (k, m) array per call instead of one CasADi matrix per output: the conversions
         cost more than the evaluation in a sweep's summary), layout = ((name, first row, rows), ...).
         Built once per (m, names), like output_function."""
-        cache = self.__dict__.setdefault("_out_stacks", {})
+        cache = self._out_stacks
         key = m if names is None else (m, tuple(names))
         base = "base" if names is None else ("base", tuple(names))
         if key not in cache:
@@ -176,6 +178,9 @@ class Model:
         rods = self.data["rods"]
         self.L0m = float(rods["minus"]["length"])  # s0 = L0^- sigma: every model's parameter
         self.inext = {k: bool(rods[k]["inextensible"]) for k in ("minus", "plus")}
+        self._functions: dict = {}  # cached_function's Functions, by key
+        self.functions_built: dict = {}  # builds per key of cached_function (once each)
+        self._bvp: BVP | None = None  # bvp_cached
 
     def growth_time(self, b: Builder):
         """The growth time t: an NLP parameter when the scene's physics depends on it (then
@@ -263,11 +268,10 @@ class Model:
         guesses and summaries of every sweep or atlas step reuse it; they are evaluated at the
         NLP parameters or at the scene's values, both fixed per model). `functions_built` counts
         the builds per key."""
-        cache = self.__dict__.setdefault("_functions", {})
+        cache = self._functions
         if key not in cache:
             cache[key] = build()
-            built = self.__dict__.setdefault("functions_built", {})
-            built[key] = built.get(key, 0) + 1
+            self.functions_built[key] = self.functions_built.get(key, 0) + 1
         return cache[key]
 
     # shared --------------------------------------------------------------------------------------
@@ -295,7 +299,7 @@ class Model:
         (name -> value; None: the scene's); a local parameter takes its segment's value."""
         sigma = np.atleast_1d(np.asarray(sigma, float))
         vec = self._values_vector(values)
-        if getattr(self, "_bvp", None) is not None:
+        if self._bvp is not None:
             return self._bvp.p_at(vec, sigma)
         return np.tile(vec.reshape(-1, 1), (1, sigma.size))
 
@@ -343,7 +347,7 @@ class Model:
     def bvp_cached(self) -> BVP:
         """The model's BVP, built once; with the local (piecewise-constant) parameters a driver
         declared in self.local ({name: (segment value names, ...)}; see colloc/bvp.py)."""
-        if not hasattr(self, "_bvp"):
+        if self._bvp is None:
             bvp = self.bvp()
             local = dict(self.scene.local)
             if local:
@@ -357,20 +361,6 @@ class Model:
         return self._bvp
 
 
-def _z_rootfinder(bvp, m: int) -> ca.Function:
-    """Newton on h(x, z, w, p, s) = 0 for z, mapped over m points; built once per BVP and m (sweeps
-    and atlases sample every step: rebuilding it cost a few ms per summary)."""
-    cache = bvp.__dict__.setdefault("_z_rootfinders", {})
-    if m not in cache:
-        if "base" not in cache:
-            cache["base"] = z_rootfinder(bvp)  # the solver's probes use the same (colloc.evaluation)
-        if len(cache) > 16:
-            cache.clear()
-            return _z_rootfinder(bvp, m)
-        cache[m] = cache["base"].map(m)
-    return cache[m]
-
-
 def consistent_z(bvp, tr, p, sigma, X=None, P=None) -> np.ndarray:
     """Algebraic unknowns at sigma made consistent with the states: Newton on h(x(s), z, w, p, s) = 0
     from the interpolated z (which is only accurate to O(h^d) between collocation points).
@@ -382,7 +372,7 @@ def consistent_z(bvp, tr, p, sigma, X=None, P=None) -> np.ndarray:
     X = tr.x(sigma) if X is None else X
     P = bvp.p_at(p, sigma) if P is None else P
     R = np.vstack([X, np.tile(np.asarray(tr.w, float).reshape(-1, 1), (1, m)), P, sigma[None, :]])
-    Z = _z_rootfinder(bvp, m)(Z0, R).full()
+    Z = bvp.z_rootfinder(m)(Z0, R).full()
     bad = ~np.all(np.isfinite(Z), axis=0) | (np.abs(Z - Z0).max(axis=0) > 1e-3 * (1 + np.abs(Z0).max(axis=0)))
     Z[:, bad] = Z0[:, bad]
     return Z
