@@ -56,7 +56,9 @@ FORMAT = 1  # the entry layout below; raise it when the file format or what an e
 STAMP = f"birod_ocp {package_version()} casadi {ca.__version__} format {FORMAT}"
 MAGIC = b"birod-structure-cache\n"
 SUFFIX = ".casadi"
-MEMORY_ENTRIES = 64  # built structures kept per process (a 3D transcription at N = 3,200 is ~0.1 GB)
+MEMORY_ENTRIES = 64  # built structures kept per process, at most, and together at most
+MEMORY_UNKNOWNS = 400_000  # this many NLP unknowns (weights): a 3D build at N = 3,200 (~3e5 unknowns) holds
+# ~0.4 GB; one larger than this is not kept (it lives as long as its problem, as without the cache)
 DEFAULT_MAX_MB = 200.0
 
 
@@ -141,13 +143,16 @@ class StructureCache:
 
     def __init__(self):
         self._memory: OrderedDict = OrderedDict()
+        self._weights: dict = {}  # key -> weight (memory)
         self.stats = {"memory": 0, "disk": 0, "built": 0, "rejected": 0}
 
     def clear_memory(self) -> None:
         self._memory.clear()
+        self._weights.clear()
 
-    def memory(self, key: str, build: Callable):
-        """The object of `key` built by build() once per process (None from build: not kept)."""
+    def memory(self, key: str, build: Callable, weight: int = 0):
+        """The object of `key` built by build() once per process; `weight`: its size in NLP
+        unknowns, for the memory bound (MEMORY_UNKNOWNS)."""
         if not cache_enabled():
             self.stats["built"] += 1
             return build()
@@ -157,13 +162,18 @@ class StructureCache:
             return self._memory[key]
         value = build()
         self.stats["built"] += 1
-        self._keep(key, value)
+        self._keep(key, value, weight)
         return value
 
-    def _keep(self, key, value) -> None:
+    def _keep(self, key, value, weight: int = 0) -> None:
+        """Keep value (the latest used), then drop the least recently used entries beyond the bounds."""
+        if weight > MEMORY_UNKNOWNS:
+            return
         self._memory[key] = value
-        while len(self._memory) > MEMORY_ENTRIES:
-            self._memory.popitem(last=False)
+        self._weights[key] = weight
+        while len(self._memory) > MEMORY_ENTRIES or sum(self._weights.values()) > MEMORY_UNKNOWNS:
+            old, _ = self._memory.popitem(last=False)
+            del self._weights[old]
 
     def functions(self, key: str, build: Callable[[], dict]) -> dict:
         """{name: ca.Function} of `key`: from memory, else from the disk entry (checksum

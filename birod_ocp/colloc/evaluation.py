@@ -28,6 +28,7 @@ import casadi as ca
 import numpy as np
 
 from .bvp import z_rootfinder
+from .cache import STRUCTURES, structure_key
 from .newton import _Buffered
 from .trajectory import _located_basis
 
@@ -73,45 +74,57 @@ def interpolation_matrix(mesh, nodes, per: int, sigma, derivative: bool = False,
 
 class Evaluation:
     """The one Function of a solver's transcription and probes, called into preallocated arrays.
-    `__call__(V, p)` -> dict of numpy arrays (copies: the buffers are reused by the next call)."""
+    `__call__(V, p)` -> dict of numpy arrays (copies: the buffers are reused by the next call).
+    The Function is built once per structure and probe set (colloc.cache: the transcription's key,
+    each probe's name, points and outputs Function); the buffers are this evaluation's own."""
 
     def __init__(self, tr, fh: ca.Function, probes=()):
-        b, sc = tr.bvp, tr.scheme
-        d, N, mesh = sc.degree, tr.N, tr.mesh
-        V, P = tr.nlp["x"], tr.nlp["p"]
-        Xs, Zs, XNs, ws = tr.unpack_fn(V)
-        X, Z = ca.diag(ca.DM(b.x_scale)) @ Xs, ca.diag(ca.DM(b.z_scale)) @ Zs  # physical, as unpack
-        w = ca.diag(ca.DM(b.w_scale)) @ ws if b.nw else ws
-        outs = dict(zip(RESIDUALS, tr.residual_fn(V, P)))
-        outs.update(Xc=Xs, Zc=Zs, XN=XNs, w=ws, objective=tr.nlp["f"])
-        if tr.energy_fn is not None:
-            outs["energy"] = tr.energy_fn(V, P)
-        # the error estimate's defect at the test points (interpolated z, as Solver.error_estimate)
-        s = defect_points(mesh, d)
-        Xt = ca.mtimes(X, interpolation_matrix(mesh, sc.nodes, d + 1, s))
-        dXt = ca.mtimes(X, interpolation_matrix(mesh, sc.nodes, d + 1, s, derivative=True))
-        Zt = ca.mtimes(Z, interpolation_matrix(mesh, sc.tau, d, s, side="left")) if b.nz else ca.MX(0, s.size)
-        f, _ = fh.map(s.size)(Xt, Zt, ca.repmat(w, 1, s.size), b.p_at(P, s), ca.DM(s).T)
-        outs["delta"] = ca.fabs(dXt - f) / ca.repmat(ca.DM(b.x_scale), 1, s.size)
         self.probes = tuple(probes)
-        self.points = {}
-        for pr in self.probes:
-            sig = np.asarray(pr.points(mesh) if callable(pr.points) else pr.points, float)
-            self.points[pr.name] = sig
-            m = sig.size
-            Xp = ca.mtimes(X, interpolation_matrix(mesh, sc.nodes, d + 1, sig))
-            Zp = ca.mtimes(Z, interpolation_matrix(mesh, sc.tau, d, sig, side="left")) if b.nz else ca.MX(0, m)
-            Wp, Pp, Sp = ca.repmat(w, 1, m), b.p_at(P, sig), ca.DM(sig).T
-            if b.nz and reads_z(pr.outputs, b.nz):  # else z is not read: no root-finding
-                Zp = consistent_z_graph(b, m)(Zp, ca.vertcat(Xp, Wp, Pp, Sp))
-            outs["probe:" + pr.name] = pr.outputs.map(m)(Xp, Zp, Wp, Pp, Sp)
-        self.names = tuple(outs)
-        self.fn = _Buffered(ca.Function("evaluation", [V, P], [ca.densify(o) for o in outs.values()]))
-        self.shapes = {k: (int(o.size1()), int(o.size2())) for k, o in outs.items()}
+        points = {pr.name: np.asarray(pr.points(tr.mesh) if callable(pr.points) else pr.points, float)
+                  for pr in self.probes}
+        key = structure_key("evaluation", tr.key, [(pr.name, points[pr.name], pr.outputs, pr.layout)
+                                                   for pr in self.probes])
+        build = lambda: evaluation_function(tr, fh, self.probes, points)
+        fn, self.names, self.shapes = STRUCTURES.memory(key, build, tr.nv)
+        self.points = points
+        self.fn = _Buffered(fn)
 
     def __call__(self, V, p) -> dict:
         vals = self.fn(V, p)
         return {k: v.reshape(self.shapes[k], order="F").copy() for k, v in zip(self.names, vals)}
+
+
+def evaluation_function(tr, fh: ca.Function, probes, points: dict) -> tuple:
+    """(Function (V, P) -> every output densified, output names, {name: shape}) of the module doc,
+    for the transcription tr, fh = (x, z, w, p, s) -> (f, h) and the probes at their points."""
+    b, sc = tr.bvp, tr.scheme
+    d, mesh = sc.degree, tr.mesh
+    V, P = tr.nlp["x"], tr.nlp["p"]
+    Xs, Zs, XNs, ws = tr.unpack_fn(V)
+    X, Z = ca.diag(ca.DM(b.x_scale)) @ Xs, ca.diag(ca.DM(b.z_scale)) @ Zs  # physical, as unpack
+    w = ca.diag(ca.DM(b.w_scale)) @ ws if b.nw else ws
+    outs = dict(zip(RESIDUALS, tr.residual_fn(V, P)))
+    outs.update(Xc=Xs, Zc=Zs, XN=XNs, w=ws, objective=tr.nlp["f"])
+    if tr.energy_fn is not None:
+        outs["energy"] = tr.energy_fn(V, P)
+    # the error estimate's defect at the test points (interpolated z, as Solver.error_estimate)
+    s = defect_points(mesh, d)
+    Xt = ca.mtimes(X, interpolation_matrix(mesh, sc.nodes, d + 1, s))
+    dXt = ca.mtimes(X, interpolation_matrix(mesh, sc.nodes, d + 1, s, derivative=True))
+    Zt = ca.mtimes(Z, interpolation_matrix(mesh, sc.tau, d, s, side="left")) if b.nz else ca.MX(0, s.size)
+    f, _ = fh.map(s.size)(Xt, Zt, ca.repmat(w, 1, s.size), b.p_at(P, s), ca.DM(s).T)
+    outs["delta"] = ca.fabs(dXt - f) / ca.repmat(ca.DM(b.x_scale), 1, s.size)
+    for pr in probes:
+        sig = points[pr.name]
+        m = sig.size
+        Xp = ca.mtimes(X, interpolation_matrix(mesh, sc.nodes, d + 1, sig))
+        Zp = ca.mtimes(Z, interpolation_matrix(mesh, sc.tau, d, sig, side="left")) if b.nz else ca.MX(0, m)
+        Wp, Pp, Sp = ca.repmat(w, 1, m), b.p_at(P, sig), ca.DM(sig).T
+        if b.nz and reads_z(pr.outputs, b.nz):  # else z is not read: no root-finding
+            Zp = consistent_z_graph(b, m)(Zp, ca.vertcat(Xp, Wp, Pp, Sp))
+        outs["probe:" + pr.name] = pr.outputs.map(m)(Xp, Zp, Wp, Pp, Sp)
+    fn = ca.Function("evaluation", [V, P], [ca.densify(o) for o in outs.values()])
+    return fn, tuple(outs), {k: (int(o.size1()), int(o.size2())) for k, o in outs.items()}
 
 
 def reads_z(fn: ca.Function, nz: int) -> bool:

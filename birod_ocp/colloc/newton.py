@@ -68,7 +68,7 @@ class NewtonSystem:
             raise ValueError("Newton needs a square system (no objective-only unknowns, no inequalities)")
         self.tr = tr
         # the Functions, shared by the Newton systems of this structure (colloc.cache)
-        self.parts = STRUCTURES.memory(structure_key("newton", tr.key), lambda: NewtonFunctions.build(tr))
+        self.parts = STRUCTURES.memory(structure_key("newton", tr.key), lambda: NewtonFunctions.build(tr), tr.nv)
         self._step_lu, self._g, self.jacobian_fn = self.parts.step_lu, self.parts.g, self.parts.jacobian
         self._sp = self.parts.layout
         self.factorisations = {"lu": 0, "splu": 0, "qr": 0}

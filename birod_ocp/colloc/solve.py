@@ -13,6 +13,7 @@ the model's physical scales) must all be below `tolerance`.
 from __future__ import annotations
 
 import logging
+import threading
 import time
 
 import casadi as ca
@@ -113,8 +114,9 @@ class Solver:
         if kind not in self._solvers:
             t0 = time.perf_counter()
             opts = dict(self.opts, **WARM_IPOPT) if kind == "warm" else self.opts
-            key = structure_key("ipopt", self.tr.key, opts, self.expand)  # shared per structure and options
-            self._solvers[kind] = STRUCTURES.memory(key, lambda: self._nlpsol(opts))
+            # shared per structure and options, and per thread (an nlpsol's stats() are its last call's)
+            key = structure_key("ipopt", self.tr.key, opts, self.expand, threading.get_ident())
+            self._solvers[kind] = STRUCTURES.memory(key, lambda: self._nlpsol(opts), self.tr.nv)
             apply_threads(self.threads, self.tr.nv)  # a BLAS the IPOPT plugin loaded, before its first solve
             self.ipopt_build_s = getattr(self, "ipopt_build_s", 0.0) + time.perf_counter() - t0
         return self._solvers[kind]

@@ -57,7 +57,7 @@ class Transcription:
         tableau = (scheme.name, scheme.degree, scheme.tau, scheme.C, scheme.D, scheme.B)
         self.interval_key = structure_key("interval functions", bvp_digest(bvp), tableau)
         self.key = structure_key("transcription", self.interval_key, mesh)
-        self._take(STRUCTURES.memory(self.key, self._build))
+        self._take(STRUCTURES.memory(self.key, self._build, self.nv))
 
     def _take(self, nlp: "CollocationNLP") -> None:
         """This transcription's symbolic NLP and Functions: `nlp`, built or shared (colloc.cache)."""
