@@ -15,6 +15,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
@@ -245,18 +246,22 @@ class Solver:
     def has_objective(self) -> bool:
         return self.bvp.quad is not None or self.bvp.terminal is not None
 
-    def _check_functions(self) -> ca.Function:
-        """(V, P, lam_g) -> (inequality rows c (nc N d,), grad f (nv,), J_g^T lam_g (nv,)), built once."""
-        if not hasattr(self, "_checks_fn"):
-            V, P, g, f = self.tr.nlp["x"], self.tr.nlp["p"], self.tr.nlp["g"], self.tr.nlp["f"]
-            lam = ca.MX.sym("lam_g", self.tr.ng)
-            self._checks_fn = ca.Function("checks", [V, P, lam], [g[self.tr.ng_eq:], ca.gradient(f, V),
-                                                                  ca.jtimes(g, V, lam, True)])
-        return self._checks_fn
+    @cached_property
+    def _checks(self) -> ca.Function:
+        """(V, P, lam_g) -> (inequality rows c (nc N d,), grad f (nv,), J_g^T lam_g (nv,)), built once
+        per structure (colloc.cache)."""
+        tr = self.tr
+
+        def build():
+            V, P, g, f = tr.nlp["x"], tr.nlp["p"], tr.nlp["g"], tr.nlp["f"]
+            lam = ca.MX.sym("lam_g", tr.ng)
+            return ca.Function("checks", [V, P, lam], [g[tr.ng_eq:], ca.gradient(f, V), ca.jtimes(g, V, lam, True)])
+
+        return STRUCTURES.memory(structure_key("checks", tr.key), build, tr.nv)
 
     def inequality_violation(self, V, p) -> float:
         """max over the inequality rows of max(lb - c, c - ub, 0), in the units of the model's c."""
-        c = np.array(self._check_functions()(V, p, np.zeros(self.tr.ng))[0]).ravel()
+        c = np.array(self._checks(V, p, np.zeros(self.tr.ng))[0]).ravel()
         lb, ub = self.tr.lbg[self.tr.ng_eq:], self.tr.ubg[self.tr.ng_eq:]
         v = np.maximum(np.maximum(lb - c, c - ub), 0.0).max(initial=0.0)
         return float(v) if np.isfinite(v) else float("inf")
@@ -275,12 +280,12 @@ class Solver:
         0 when every term vanishes; Newton results (no multipliers) are not checked."""
         tr = self.tr
         V, lam_x, lam_g = (np.asarray(a, float).ravel() for a in (V, lam_x, lam_g))
-        c = np.array(self._check_functions()(V, p, lam_g)[0]).ravel()
+        c = np.array(self._checks(V, p, lam_g)[0]).ravel()
         lam_g = lam_g.copy()
         lam_g[tr.ng_eq:] = active_multipliers(c, tr.lbg[tr.ng_eq:], tr.ubg[tr.ng_eq:], lam_g[tr.ng_eq:],
                                                np.sqrt(self.tolerance))
         lam_x = active_multipliers(V, tr.lbx, tr.ubx, lam_x, np.sqrt(self.tolerance))
-        _, gf, jtl = (np.array(v).ravel() for v in self._check_functions()(V, p, lam_g))
+        _, gf, jtl = (np.array(v).ravel() for v in self._checks(V, p, lam_g))
         return relative_kkt(gf, jtl, lam_x)
 
     def energy(self, V, p) -> dict | None:

@@ -33,6 +33,7 @@ class Builder:
         self.energy_scale, self.config = 1.0, ()
         self._out_fns: dict = {}     # output_function's Functions, by m (None: not mapped)
         self._out_stacks: dict = {}  # output_stack's (Function, layout), by (m, names)
+        self._ends: dict | None = None  # the end-state symbols of ends()
 
     def _add(self, where, name, scale, lb=-np.inf, ub=np.inf):
         v = ca.SX.sym(name)
@@ -140,7 +141,7 @@ class Builder:
         en = list(self.energies)
         energy = ca.vertcat(*[ca.SX(self.energies[n]) for n in en]) if en else None
         eterm = ca.vertcat(*[ca.SX(self.energy_terms[n]) for n in en]) if en else None
-        if en and hasattr(self, "_ends"):
+        if en and self._ends is not None:
             eterm = ca.substitute(eterm, ca.vertcat(self._ends["a"], self._ends["b"]), ca.vertcat(xa, xb))
         sc = lambda group: np.array([self.scales[n] for n, _ in group])
         lb = lambda group: np.array([self.bounds[n][0] for n, _ in group])
