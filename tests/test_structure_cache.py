@@ -136,13 +136,14 @@ def test_two_processes_filling_the_cache_at_once(store, tmp_path):
 
 
 def test_version_stamp_invalidates(store, monkeypatch):
-    """The stamp names the package and CasADi versions and the format; another stamp is another
-    key (a new entry, a build), the old entry untouched."""
+    """The stamp names the package and CasADi versions, the format and the digest of the code that
+    builds an entry; another stamp is another key (a new entry, a build), the old entry untouched."""
     import casadi
 
     from birod_ocp import __version__
 
     assert __version__ in cache.STAMP and casadi.__version__ in cache.STAMP and f"format {cache.FORMAT}" in cache.STAMP
+    assert f"source {cache.source_digest()}" in cache.STAMP and cache.source_digest() != "unknown"
     key = Problem(scene()).solver.tr.key
     (old,) = entries(store)
     monkeypatch.setattr(cache, "STAMP", cache.STAMP + " (next)")

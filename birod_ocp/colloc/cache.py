@@ -6,16 +6,19 @@ and so the same transcription, Newton system and IPOPT solver. Anything else the
 (a rod's length that is not a parameter, a law's constant, the scales it chose) is a constant of
 the graph and changes the key. The key is a sha256 of what the Functions are built from (the
 BVP's serialised graph and numeric arrays, the scheme, the mesh, ...; `structure_key`) and of
-the version stamp `STAMP` (package, CasADi, cache format).
+the version stamp `STAMP` (package, CasADi, cache format, and a digest of the source of the
+modules that build an entry: an edited tree never reads another code's entries).
 
 Two stores:
-  * memory (this process): the built objects themselves, by key, the `MEMORY_ENTRIES` latest;
+  * memory (this process): the built objects themselves, by key, the least recently used dropped
+    beyond MEMORY_ENTRIES entries or MEMORY_UNKNOWNS NLP unknowns;
   * disk: named CasADi Functions serialised by CasADi (StringSerializer), one file per key under
     the user cache directory (platformdirs, else $XDG_CACHE_HOME or ~/.cache, then birod_ocp/).
     Only what loads faster than it builds goes to disk: the per-interval SX Functions (the
     symbolic differentiation of the model's equations). The N-dependent MX layer (the mesh-wide
-    Jacobian's sparsity and nonzero permutation, ~6e5 indices at N = 400 planar) deserialises
-    slower than it builds (measured: 110 ms against 65 ms) and is kept in memory only.
+    Jacobian's sparsity and nonzero permutation: 1.2e5 nonzeros at N = 400 planar, 13 MB as
+    CasADi serialises them) deserialises slower than it builds (measured: 110 ms against 65 ms;
+    a 600k-entry Sparsity alone takes 115 ms) and is kept in memory only.
 
 Safety: an entry is `MAGIC`, the sha256 of its payload, the payload; one whose checksum,
 header or contents do not match is rebuilt and replaced, never used. Writes go to a temporary
@@ -53,7 +56,21 @@ __all__ = ["StructureCache", "STRUCTURES", "STAMP", "FORMAT", "structure_key", "
 log = logging.getLogger(__name__)
 
 FORMAT = 1  # the entry layout below; raise it when the file format or what an entry holds changes
-STAMP = f"birod_ocp {package_version()} casadi {ca.__version__} format {FORMAT}"
+SOURCES = ("bvp.py", "scheme.py", "transcription.py", "cache.py")  # the code that builds a disk entry
+
+
+def source_digest() -> str:
+    """sha256 (16 hex digits) of the SOURCES beside this module ('unknown' if unreadable)."""
+    h = hashlib.sha256()
+    try:
+        for name in SOURCES:
+            h.update((Path(__file__).parent / name).read_bytes())
+    except OSError:
+        return "unknown"
+    return h.hexdigest()[:16]
+
+
+STAMP = f"birod_ocp {package_version()} casadi {ca.__version__} format {FORMAT} source {source_digest()}"
 MAGIC = b"birod-structure-cache\n"
 SUFFIX = ".casadi"
 MEMORY_ENTRIES = 64  # built structures kept per process, at most, and together at most
