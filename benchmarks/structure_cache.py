@@ -102,10 +102,14 @@ def main(argv=None):
              "| scene | `Problem()` in process: cold / hit | `Problem()` + `solve()` in process | "
              "`Problem()` new process: cold / disk |", "|---|---|---|---|", *rows, "",
              "What a disk entry holds: the per-interval SX Functions (the model's equations collocated and "
-             "differentiated). The mesh-wide MX layer (the Jacobian's sparsity and nonzero permutation) is "
-             "kept in memory only: CasADi's serialiser reads it back slower than it is built (planar N = 400: "
-             "~110 ms against ~65 ms). What a memory hit still costs is the model's own symbolic build "
-             "(the scene's physics as SX expressions, its outputs and probes):", ""]
+             "differentiated: ~7 ms planar, ~13 ms 3D to build, ~2-4 ms to load). The mesh-wide MX layer (the "
+             "transcription's graph, the Newton Jacobian's sparsity and nonzero permutation, the evaluation) "
+             "is kept in memory only: CasADi's serialiser reads it back slower than it is built (planar "
+             "N = 400: ~110 ms against ~65 ms; a Sparsity of 6e5 nonzeros alone takes ~115 ms), so a new "
+             "process still builds it: that, the model's symbolic build and the process's one-time costs "
+             "(threadpoolctl's library scan ~20 ms, CasADi's plug-ins) are what limits the new-process ratio. "
+             "What a memory hit still costs is the model's own symbolic build (the scene's physics as SX "
+             "expressions, its outputs and probes), ~15 ms planar on an idle machine:", ""]
     for label, prof in profiles:
         lines += [f"### {label}: cProfile of a memory hit (birod_ocp entries)", "", "```", prof.strip(), "```", ""]
     Path(args.out).write_text("\n".join(lines) + "\n")
