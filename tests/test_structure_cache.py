@@ -231,3 +231,14 @@ def test_size_bound_applies_to_writes(store, monkeypatch):
     Problem(scene("rods.minus.length=110"))
     (left,) = entries(store)
     assert left != first
+
+
+def test_key_distinguishes_types_and_nesting():
+    """structure_key hashes a value with its type and nesting; what it cannot hash exactly is refused
+    (TypeError: the caller builds without the cache) rather than hashed by a repr that may hide content."""
+    key = cache.structure_key
+    keys = {key(1), key("1"), key(1.0), key(True), key((1, 2)), key(((1,), 2)), key([1, 2, 3]), key({1: 2})}
+    assert len(keys) == 8
+    assert key(np.float64(0.5)) == key(0.5) and key(np.arange(3.0)) != key(np.arange(3))
+    with pytest.raises(TypeError):
+        key(object())

@@ -73,9 +73,11 @@ def source_digest() -> str:
 STAMP = f"birod_ocp {package_version()} casadi {ca.__version__} format {FORMAT} source {source_digest()}"
 MAGIC = b"birod-structure-cache\n"
 SUFFIX = ".casadi"
-MEMORY_ENTRIES = 64  # built structures kept per process, at most, and together at most
-MEMORY_UNKNOWNS = 400_000  # this many NLP unknowns (weights): a 3D build at N = 3,200 (~3e5 unknowns) holds
-# ~0.4 GB; one larger than this is not kept (it lives as long as its problem, as without the cache)
+# the memory store keeps at most MEMORY_ENTRIES objects, of at most MEMORY_UNKNOWNS NLP unknowns together
+# (their weights): a 3D build at N = 3,200 (~3e5 unknowns) holds ~0.4 GB; an object larger than the
+# bound is not kept (it lives as long as its problem, as without the cache)
+MEMORY_ENTRIES = 64
+MEMORY_UNKNOWNS = 400_000
 DEFAULT_MAX_MB = 200.0
 
 
@@ -126,10 +128,12 @@ def _update(h, value) -> None:
         h.update(b"T%d" % len(value))
         for v in value:
             _update(h, v)
+    elif isinstance(value, np.generic):  # a numpy scalar: as the Python number it holds
+        _update(h, value.item())
     elif value is None or isinstance(value, (bool, int, float, str, bytes)):
-        h.update(b"V" + repr(value).encode())
-    else:  # anything else by its type and repr (an object whose repr is not its content: a miss, never a false hit)
-        h.update(b"R" + f"{type(value).__qualname__}:{value!r}".encode())
+        h.update(b"V" + f"{type(value).__name__}:{value!r}".encode())
+    else:  # a repr need not show the whole content: no key rather than a false hit
+        raise TypeError(f"structure_key: cannot hash a {type(value).__name__}")
 
 
 def structure_key(*parts) -> str:

@@ -82,10 +82,14 @@ class Evaluation:
         self.probes = tuple(probes)
         points = {pr.name: np.asarray(pr.points(tr.mesh) if callable(pr.points) else pr.points, float)
                   for pr in self.probes}
-        key = structure_key("evaluation", tr.key, [(pr.name, points[pr.name], pr.outputs, pr.layout)
-                                                   for pr in self.probes])
         build = lambda: evaluation_function(tr, fh, self.probes, points)
-        fn, self.names, self.shapes = STRUCTURES.memory(key, build, tr.nv)
+        try:
+            key = structure_key("evaluation", tr.key, [(pr.name, points[pr.name], pr.outputs, pr.layout)
+                                                       for pr in self.probes])
+        except TypeError:  # a probe the key cannot hold: this evaluation's own Function
+            fn, self.names, self.shapes = build()
+        else:
+            fn, self.names, self.shapes = STRUCTURES.memory(key, build, tr.nv)
         self.points = points
         self.fn = _Buffered(fn)
 

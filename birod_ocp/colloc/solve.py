@@ -116,8 +116,12 @@ class Solver:
             t0 = time.perf_counter()
             opts = dict(self.opts, **WARM_IPOPT) if kind == "warm" else self.opts
             # shared per structure and options, and per thread (an nlpsol's stats() are its last call's)
-            key = structure_key("ipopt", self.tr.key, opts, self.expand, threading.get_ident())
-            self._solvers[kind] = STRUCTURES.memory(key, lambda: self._nlpsol(opts), self.tr.nv)
+            try:
+                key = structure_key("ipopt", self.tr.key, opts, self.expand, threading.get_ident())
+            except TypeError:  # an option value the key cannot hold: this solver's own
+                self._solvers[kind] = self._nlpsol(opts)
+            else:
+                self._solvers[kind] = STRUCTURES.memory(key, lambda: self._nlpsol(opts), self.tr.nv)
             apply_threads(self.threads, self.tr.nv)  # a BLAS the IPOPT plugin loaded, before its first solve
             self.ipopt_build_s = getattr(self, "ipopt_build_s", 0.0) + time.perf_counter() - t0
         return self._solvers[kind]
