@@ -111,7 +111,8 @@ def main(argv=None):
              "What a memory hit still costs is the model's own symbolic build (the scene's physics as SX "
              "expressions, its outputs and probes), ~15 ms planar on an idle machine:", ""]
     for label, prof in profiles:
-        lines += [f"### {label}: cProfile of a memory hit (birod_ocp entries)", "", "```", prof.strip(), "```", ""]
+        prof = prof.strip().replace(str(ROOT) + os.sep, "")
+        lines += [f"### {label}: cProfile of a memory hit (birod_ocp entries)", "", "```", prof, "```", ""]
     Path(args.out).write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
