@@ -15,7 +15,7 @@ from pathlib import Path
 
 from . import __version__, threads
 from .cli_commands import COMMANDS, command
-from .cli_common import EXIT_BAD_INPUT, EXIT_WRITE_FAILED, default_scene_text
+from .cli_common import EXIT_BAD_INPUT, EXIT_WRITE_FAILED, cache_setting, default_scene_text
 from .errors import SceneError
 from .post.outdir import OutDirError
 from .post.safewrite import WriteFailed
@@ -55,7 +55,8 @@ def main(argv=None) -> int:
         print(f"birod: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     try:
-        return command(args.command).runner()(args)  # the chosen command's module, imported now
+        with cache_setting(args):  # --no-cache: BIROD_CACHE=off while the command runs
+            return command(args.command).runner()(args)  # the chosen command's module, imported now
     except (SceneError, OutDirError) as exc:
         print(f"birod: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

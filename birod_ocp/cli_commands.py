@@ -14,6 +14,8 @@ import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from .cli_common import add_cache_option
+
 
 __all__ = ["Command", "COMMANDS", "command"]
 
@@ -98,7 +100,7 @@ def solve_arguments(p) -> None:
     p.add_argument("--descend", action="store_true", help="if the equilibrium is unstable, leave it along "
                    "its unstable mode for a stable neighbour (as solve.descend: true)")
     _export_options(p)
-
+    add_cache_option(p)
 
 def validate_arguments(p) -> None:
     _scene_and_set(p)
@@ -145,7 +147,7 @@ def sweep_arguments(sw) -> None:
     _export_options(sw, sweep=True)
     sw.add_argument("--animate", action="store_true",
                     help="write DIR/sweep.gif: the shape at every step of branch 0 (planar, spatial)")
-
+    add_cache_option(sw)
 
 def new_arguments(new) -> None:
     new.add_argument("model", choices=("line", "planar", "spatial"), help="birod model (paper Sec. 4, 5, 6-7)")
@@ -161,7 +163,7 @@ def design_arguments(de) -> None:
                     "random ones)")
     de.add_argument("--out", default="birod-design", help="output directory (default ./birod-design)")
     de.add_argument("--no-plots", action="store_true", help="skip PNG figures")
-
+    add_cache_option(de)
 
 def atlas_arguments(at) -> None:
     """The flags of atlas/command.py (its FLAGS name them in errors)."""
@@ -201,7 +203,7 @@ def atlas_arguments(at) -> None:
     at.add_argument("--retry-failed", dest="retry_failed", action="store_true",
                     help="with --resume: recompute the points that failed")
     at.add_argument("--no-plots", action="store_true", help="skip atlas.png")
-
+    add_cache_option(at)
 
 COMMANDS = (
     Command("solve", "solve a scene (the embedded default scene if none is given)", "birod_ocp.commands.solve:cmd_solve",

@@ -13,12 +13,15 @@ the model's physical scales) must all be below `tolerance`.
 from __future__ import annotations
 
 import logging
+import threading
 import time
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
 
 from .bvp import BVP, Guess
+from .cache import STRUCTURES, structure_key
 from .evaluation import RESIDUALS, Evaluation
 from .ipopt_status import IpoptOutcome
 from .newton import NewtonStats, NewtonSystem
@@ -112,7 +115,14 @@ class Solver:
         """The cold or warm-start IPOPT solver, built on first use (timed in timing['ipopt_build_s'])."""
         if kind not in self._solvers:
             t0 = time.perf_counter()
-            self._solvers[kind] = self._nlpsol(dict(self.opts, **WARM_IPOPT) if kind == "warm" else self.opts)
+            opts = dict(self.opts, **WARM_IPOPT) if kind == "warm" else self.opts
+            # shared per structure and options, and per thread (an nlpsol's stats() are its last call's)
+            try:
+                key = structure_key("ipopt", self.tr.key, opts, self.expand, threading.get_ident())
+            except TypeError:  # an option value the key cannot hold: this solver's own
+                self._solvers[kind] = self._nlpsol(opts)
+            else:
+                self._solvers[kind] = STRUCTURES.memory(key, lambda: self._nlpsol(opts), self.tr.nv)
             apply_threads(self.threads, self.tr.nv)  # a BLAS the IPOPT plugin loaded, before its first solve
             self.ipopt_build_s = getattr(self, "ipopt_build_s", 0.0) + time.perf_counter() - t0
         return self._solvers[kind]
@@ -243,18 +253,22 @@ class Solver:
     def has_objective(self) -> bool:
         return self.bvp.quad is not None or self.bvp.terminal is not None
 
-    def _check_functions(self) -> ca.Function:
-        """(V, P, lam_g) -> (inequality rows c (nc N d,), grad f (nv,), J_g^T lam_g (nv,)), built once."""
-        if not hasattr(self, "_checks_fn"):
-            V, P, g, f = self.tr.nlp["x"], self.tr.nlp["p"], self.tr.nlp["g"], self.tr.nlp["f"]
-            lam = ca.MX.sym("lam_g", self.tr.ng)
-            self._checks_fn = ca.Function("checks", [V, P, lam], [g[self.tr.ng_eq:], ca.gradient(f, V),
-                                                                  ca.jtimes(g, V, lam, True)])
-        return self._checks_fn
+    @cached_property
+    def _checks(self) -> ca.Function:
+        """(V, P, lam_g) -> (inequality rows c (nc N d,), grad f (nv,), J_g^T lam_g (nv,)), built once
+        per structure (colloc.cache)."""
+        tr = self.tr
+
+        def build():
+            V, P, g, f = tr.nlp["x"], tr.nlp["p"], tr.nlp["g"], tr.nlp["f"]
+            lam = ca.MX.sym("lam_g", tr.ng)
+            return ca.Function("checks", [V, P, lam], [g[tr.ng_eq:], ca.gradient(f, V), ca.jtimes(g, V, lam, True)])
+
+        return STRUCTURES.memory(structure_key("checks", tr.key), build, tr.nv)
 
     def inequality_violation(self, V, p) -> float:
         """max over the inequality rows of max(lb - c, c - ub, 0), in the units of the model's c."""
-        c = np.array(self._check_functions()(V, p, np.zeros(self.tr.ng))[0]).ravel()
+        c = np.array(self._checks(V, p, np.zeros(self.tr.ng))[0]).ravel()
         lb, ub = self.tr.lbg[self.tr.ng_eq:], self.tr.ubg[self.tr.ng_eq:]
         v = np.maximum(np.maximum(lb - c, c - ub), 0.0).max(initial=0.0)
         return float(v) if np.isfinite(v) else float("inf")
@@ -273,12 +287,12 @@ class Solver:
         0 when every term vanishes; Newton results (no multipliers) are not checked."""
         tr = self.tr
         V, lam_x, lam_g = (np.asarray(a, float).ravel() for a in (V, lam_x, lam_g))
-        c = np.array(self._check_functions()(V, p, lam_g)[0]).ravel()
+        c = np.array(self._checks(V, p, lam_g)[0]).ravel()
         lam_g = lam_g.copy()
         lam_g[tr.ng_eq:] = active_multipliers(c, tr.lbg[tr.ng_eq:], tr.ubg[tr.ng_eq:], lam_g[tr.ng_eq:],
                                                np.sqrt(self.tolerance))
         lam_x = active_multipliers(V, tr.lbx, tr.ubx, lam_x, np.sqrt(self.tolerance))
-        _, gf, jtl = (np.array(v).ravel() for v in self._check_functions()(V, p, lam_g))
+        _, gf, jtl = (np.array(v).ravel() for v in self._checks(V, p, lam_g))
         return relative_kkt(gf, jtl, lam_x)
 
     def energy(self, V, p) -> dict | None:

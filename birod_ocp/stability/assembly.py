@@ -104,7 +104,7 @@ class IntervalAssembly:
         lamb = ca.SX.sym("lam", kin.size)
         xs = ca.DM(b.x_scale)
         W = ca.diag(ca.DM(b.w_scale)) @ wb if nw else wb
-        et = ca.sum1(b.functions()["energy_terminal"](ca.diag(xs) @ xa, ca.diag(xs) @ xb, W, pb)) / b.energy_scale
+        et = ca.sum1(b.functions["energy_terminal"](ca.diag(xs) @ xa, ca.diag(xs) @ xb, W, pb)) / b.energy_scale
         rk = tr.boundary_fn(xa, xb, wb, pb)[kin.tolist()]
         qb = ca.vertcat(xa[ic.tolist()], xb[ic.tolist()])
         Jb, Hb = ca.jacobian(rk, qb), ca.hessian(et + ca.dot(lamb, rk), qb)[0]
