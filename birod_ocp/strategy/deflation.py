@@ -427,10 +427,11 @@ def solve_all(problem, p=None, settings: DeflationSettings | None = None, progre
         for b in path:
             search.accept(problem.solve(p, guess=_warm(b.result.raw["x"], problem)), b.found_by, b.deflations)
     followed = len(search.branches)  # these came by the load path, which searched their unstable modes
-    first = problem.solve(p)
-    outcome = search.accept(first, "cold start", 0)
-    report.starts.append({"start": "cold start", "outcome": outcome, "iterations": first.iterations,
-                          "reason": first.status})
+    if search.budget_left():  # the cold start (load continuation, homotopy) counts as a start
+        first = problem.solve(p)
+        outcome = search.accept(first, "cold start", 0)
+        report.starts.append({"start": "cold start", "outcome": outcome, "iterations": first.iterations,
+                              "reason": first.status})
     vals = dict(zip(problem.bvp.p_names, problem.parameters(p)))
     if search.budget_left():
         search.start("model guess", problem.solver.initial_vector(problem.model.guess(vals)))

@@ -1,0 +1,189 @@
+"""Every equilibrium by deflation (issue 22, strategy/deflation.py) against answers known
+independently of it.
+
+Columns (the inextensible column of tests/test_stability.py: K = 0.13, L = 1, minus rod
+inextensible), clamped at S = 0, dead end force [-P, 0], lambda = sqrt(P / K):
+  * end angle 0 (a sliding clamp): theta'' + lambda^2 sin theta = 0, theta(0) = theta(L) = 0. Its
+    linearisation has the pinned-pinned thresholds P_n = (n pi)^2 K / L^2. The k-th mode is k
+    half-waves of the pendulum's motion, each of length L / k: max |theta| = alpha_k with
+    K(sin(alpha_k / 2)) = lambda L / (2 k) (K: the complete elliptic integral of the first kind,
+    a quarter period of the pendulum of amplitude alpha). A real alpha_k exists iff
+    lambda L / (2k) > pi / 2, i.e. P > P_k: between P_n and P_(n+1) the equilibria are the straight
+    state and +-theta_k for k = 1..n, 1 + 2n of them.
+  * end free (moment 0): theta(0) = 0, theta'(L) = 0: the k-th mode is 2k - 1 quarter-waves,
+    K(sin(alpha_k / 2)) = lambda L / (2k - 1); thresholds ((2n - 1) pi / 2)^2 K / L^2, again 1 + 2n.
+Indices: the straight state has index n (its second variation int K phi'^2 - P phi^2 with those
+boundary conditions has n negative eigenvalues: tests/test_stability.py checks it by Jacobi), the
+k-th mode index k - 1 (each of its k - 1 interior zeros of theta adds one conjugate point: the
+pattern tests/test_stability.py::test_buckled_inextensible_branches confirms by Jacobi).
+
+Loads sit well inside the intervals (c = P L^2 / (pi^2 K) = 5, 10 and 4, 9), so no state is near a
+branch point where the discretisation could merge two.
+"""
+import json
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+from scipy.special import ellipk
+
+from birod_ocp import Problem, load_scene_text, load_scenes
+from birod_ocp.cli import main
+from birod_ocp.strategy.deflation import SAME_BRANCH, Deflation, DeflationSettings, _Search, SearchReport, solve_all
+from birod_ocp.sweep import run_sweep
+
+K_INEXT = 0.13
+COLUMN = """
+name: column
+model: planar
+rods:
+  minus: {length: 1.0, inextensible: true, stiffness: {bend: 0.01}}
+  plus: {length: 1.0, stiffness: {stretch: 1000.0, bend: 0.02}}
+attachment: {distance: 0.01}
+boundary: {start: clamped, end: {force: [-1.0, 0.0], angle: 0.0}}
+solve: {degree: 3, intervals: 30, tolerance: 1.0e-10, homotopy: off}
+outputs: {plots: false}
+"""
+# max|theta| of a mode against the elliptic-integral amplitude: the collocation error at 30
+# intervals, degree 3 (~1e-7 on theta, tests/test_stability.py's mesh study: order 6 in the states)
+# and the sampled maximum on 4001 points (below the true one by <= lambda^2 h^2 / 8 ~ 1e-6) are far
+# below 1e-4
+AMPLITUDE_ABS = 1e-4
+ENERGY_RTOL = 1e-9  # +-theta_k are mirror images: equal energies to the solver's tolerance (1e-10)
+
+
+def column(c, end):
+    P = c * np.pi ** 2 * K_INEXT
+    return Problem(load_scene_text(COLUMN, overrides=[f"boundary.end={{force: [{-P}, 0.0], {end}}}"])[0])
+
+
+def amplitude(c, half_waves_per_length) -> float:
+    """alpha with K(sin^2(alpha/2)) = lambda L / half_waves_per_length (scipy's ellipk takes m = k^2)."""
+    lam = np.pi * np.sqrt(c)  # lambda L with P = c pi^2 K
+    target = lam / half_waves_per_length
+    k = brentq(lambda k: ellipk(k ** 2) - target, 1e-12, 1 - 1e-16)
+    return 2 * np.arcsin(k)
+
+
+CASES = [  # (c, end, n, mode k's K(sin(alpha_k/2)) = lambda L / waves(k))
+    (5.0, "angle: 0.0", 2, lambda k: 2 * k), (10.0, "angle: 0.0", 3, lambda k: 2 * k),
+    (4.0, "moment: 0.0", 2, lambda k: 2 * k - 1), (9.0, "moment: 0.0", 3, lambda k: 2 * k - 1),
+]
+
+
+@pytest.mark.parametrize("c, end, n, waves", CASES, ids=[f"{e.split(':')[0]}-c{c:g}" for c, e, _, _ in CASES])
+def test_columns_have_exactly_1_plus_2n_equilibria_with_their_indices_and_amplitudes(c, end, n, waves):
+    prob = column(c, end)
+    branches, report = prob.solve_all()
+    assert len(branches) == 1 + 2 * n, [b.row() for b in branches]
+    assert all(b.result.success for b in branches)
+    straight = [b for b in branches if np.abs(prob.samples(b.result, 201)["theta"]).max() < 1e-8]
+    assert len(straight) == 1 and straight[0].index == n
+    found = {}
+    for b in branches:
+        if b is straight[0]:
+            continue
+        th = prob.samples(b.result, 4001)["theta"]
+        zeros = np.count_nonzero(np.diff(np.sign(th[1:-1])) != 0)  # interior sign changes: k - 1
+        k = zeros + 1
+        assert b.index == k - 1, (k, b.index)
+        assert abs(np.abs(th).max() - amplitude(c, waves(k))) < AMPLITUDE_ABS, (k, np.abs(th).max())
+        found.setdefault(k, []).append(b)
+    assert sorted(found) == list(range(1, n + 1)) and all(len(v) == 2 for v in found.values())
+    for pair in found.values():  # the mirror images
+        assert pair[0].energy == pytest.approx(pair[1].energy, rel=ENERGY_RTOL)
+    assert report["stopped_by"] == "starts exhausted" and report["complete"].startswith("not proven")
+    new = [s for s in report["starts"] if s["outcome"] == "new branch"]
+    assert len(new) == len(branches) - 1  # the cold start's branch is found on the load path too
+
+
+def test_the_deflated_step_is_the_newton_step_of_the_deflated_system():
+    """Sherman-Morrison (module doc): d / (1 - u.d) solves (M J + g grad M^T) d_G = -M g, with
+    grad M here by central differences of M itself (an independent route to u = grad M / M)."""
+    rng = np.random.default_rng(7)
+    n = 6
+    J, g, x = rng.standard_normal((n, n)) + 4 * np.eye(n), rng.standard_normal(n), rng.standard_normal(n)
+    defl = Deflation(power=2.0, shift=0.5)
+    for _ in range(2):
+        defl.add(x + 0.3 * rng.standard_normal(n))
+    M = defl.factor(x)
+    h = 1e-6
+    grad = np.array([(defl.factor(x + h * e) - defl.factor(x - h * e)) / (2 * h) for e in np.eye(n)])
+    dense = np.linalg.solve(M * J + np.outer(g, grad), -M * g)
+    d = -np.linalg.solve(J, g)
+    assert np.allclose(defl.log_gradient(x), grad / M, rtol=1e-6)  # central differences: O(h^2)
+    assert np.allclose(d / (1 - defl.log_gradient(x) @ d), dense, rtol=1e-6, atol=1e-9)
+
+
+def test_two_points_closer_than_the_tolerance_are_one_branch():
+    prob = column(5.0, "angle: 0.0")
+    res = prob.solve()
+    search = _Search(prob, None, DeflationSettings.of(prob), SearchReport())
+    assert search.accept(res, "first", 0) == "new branch"
+    again = prob.solve(guess=res)  # the same equilibrium re-solved: within SAME_BRANCH of it
+    assert search.defl.distance(again.raw["x"], res.raw["x"]) < SAME_BRANCH
+    assert search.accept(again, "again", 0) == "known branch" and len(search.branches) == 1
+
+
+def test_a_budget_that_is_hit_is_reported():
+    prob = column(10.0, "angle: 0.0")
+    branches, report = prob.solve_all(max_branches=2)
+    assert len(branches) == 2 and report["stopped_by"] == "solve.deflation.max_branches = 2 reached"
+    branches, report = prob.solve_all(max_starts=3)
+    assert report["starts_tried"] == 3 and report["stopped_by"] == "solve.deflation.max_starts = 3 reached"
+
+
+def test_the_snap_arch_between_its_folds_has_the_three_states_of_its_s_curve():
+    """configs/sweep-snap-arch.yaml at t = 1, between its folds (0.577, 1.686): the three states
+    the arclength sweep lands on at t = 1 (an independent route: one connected path, no deflation)
+    are among the equilibria deflation finds at that one load, with the same energies and indices."""
+    sc = load_scenes("configs/sweep-snap-arch.yaml")[0]
+    path = run_sweep(sc, stop=2.5, method="arclength", switch_branches=False, milestones=[1.0])
+    on_path = [s for s in path.steps if abs(s.parameter - 1.0) < 1e-12]
+    assert len(on_path) == 3
+    branches, _ = Problem(load_scenes("configs/sweep-snap-arch.yaml", overrides=["growth.time=1.0"])[0]).solve_all()
+    for s in on_path:
+        e, idx = s.summary["total_energy"], s.summary["stability"]["index"]
+        match = [b for b in branches if abs(b.energy - e) <= 1e-8 * abs(e)]
+        assert len(match) == 1 and match[0].index == idx, (e, idx, [b.row() for b in branches])
+
+
+@pytest.mark.parametrize("key, value", [("max_starts", 0), ("max_branches", 10000), ("power", 0), ("shift", -1),
+                                        ("load_steps", -1)])
+def test_impossible_settings_are_refused_with_the_key_path(key, value, tmp_path, capsys):
+    out = tmp_path / "o"
+    assert main(["solve", "--set", f"solve.deflation.{key}={value}", "--branches", "all", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"solve.deflation.{key}" in err and "expected" in err and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_cli_branches_all_writes_every_equilibrium_and_each_re_solves(tmp_path, capsys):
+    scene = tmp_path / "column.yaml"
+    P = 5.0 * np.pi ** 2 * K_INEXT
+    scene.write_text(COLUMN.replace("force: [-1.0, 0.0]", f"force: [{-P}, 0.0]"))
+    out = tmp_path / "o"
+    assert main(["solve", str(scene), "--branches", "all", "--out", str(out), "--no-plots"]) == 0
+    text = capsys.readouterr().out
+    assert "5 equilibria by deflation" in text and "cannot prove" in text
+    result = json.loads((out / "result.json").read_text())
+    rows = result["summary"]["branches"]
+    assert result["summary"]["branches_route"] == "deflation" and len(rows) == 5
+    assert result["summary"]["deflation"]["failed"] == sum(s["outcome"] == "failed"
+                                                           for s in result["summary"]["deflation"]["starts"])
+    assert sorted(r["index"] for r in rows) == [0, 0, 1, 1, 2]
+    row = next(r for r in rows if r["index"] == 1)
+    again = tmp_path / "again"
+    assert main(["solve", str(out / row["directory"] / "scene.yaml"), "--out", str(again), "--no-plots"]) == 0
+    solved = json.loads((again / "result.json").read_text())
+    assert solved["summary"]["total_energy"] == pytest.approx(row["energy"], rel=1e-9)
+    assert solved["stability"]["index"] == 1
+
+
+def test_solve_all_leaves_the_problem_as_it_was():
+    """The search re-solves the scene's own NLP: a later cold solve gives the same answer."""
+    prob = column(5.0, "angle: 0.0")
+    before = prob.solve()
+    solve_all(prob)
+    after = prob.solve()
+    assert np.array_equal(before.raw["x"], after.raw["x"])
