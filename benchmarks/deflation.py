@@ -1,0 +1,129 @@
+#!/usr/bin/env python
+"""What finding every equilibrium costs (issue 22), measured in one run. Not a test.
+
+    python benchmarks/deflation.py [--reps 3] [--multistart 200]
+
+For each scene: N (the equilibria deflation finds), the starts it spent and how many failed,
+its wall time against one cold solve of the same built Problem (`Problem.solve()` without a
+guess: the cold start a user's `birod solve` runs, median of --reps) and the issue's budget
+3 (N + 1) cold solves. Scenes: the sliding-clamped column at c = P L^2 / (pi^2 K) = 10 (n = 3:
+7 equilibria, tests/test_deflation.py), the snap-through arch at t = 1 between its folds, and a
+non-homogeneous column (bending stiffness growing 3x along the rod) for which no closed form
+exists: there the deflated set is compared with a dense multistart (--multistart undeflated
+Newton solves from the straight state plus random combinations of its four lowest modes,
+amplitudes uniform in [-3, 3]), the evidence the README cites. Writes benchmarks/deflation.md.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from birod_ocp import Problem, load_scene_text, load_scenes  # noqa: E402
+from birod_ocp.result import warm_guess  # noqa: E402
+from birod_ocp.strategy.deflation import SAME_BRANCH, Deflation, _modes  # noqa: E402
+
+COLUMN = """
+name: column
+model: planar
+rods:
+  minus: {length: 1.0, inextensible: true, stiffness: {bend: BEND}}
+  plus: {length: 1.0, stiffness: {stretch: 1000.0, bend: 0.02}}
+attachment: {distance: 0.01}
+boundary: {start: clamped, end: {force: [FORCE, 0.0], angle: 0.0}}
+solve: {degree: 3, intervals: 30, tolerance: 1.0e-10, homotopy: off}
+outputs: {plots: false}
+"""
+
+
+def column(c: float, bend: str = "0.01") -> Problem:
+    P = c * np.pi ** 2 * 0.13
+    return Problem(load_scene_text(COLUMN.replace("BEND", bend).replace("FORCE", repr(-P)))[0])
+
+
+def cold_time(prob, reps: int) -> float:
+    times = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        prob.solve()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def measure(name, prob, reps):
+    tc = cold_time(prob, reps)
+    t0 = time.perf_counter()
+    branches, report = prob.solve_all()
+    wall = time.perf_counter() - t0
+    n = len(branches)
+    return {"scene": name, "N": n, "indices": sorted(b.index for b in branches), "starts": report["starts_tried"],
+            "failed": report["failed"], "stopped_by": report["stopped_by"], "cold_s": tc, "wall_s": wall,
+            "ratio": wall / tc, "budget": 3 * (n + 1), "branches": branches}
+
+
+def multistart(prob, count: int, seed: int = 0):
+    """Distinct converged equilibria of `count` undeflated solves from random mode combinations."""
+    rng = np.random.default_rng(seed)
+    base = prob.solve()
+    x0 = np.asarray(base.raw["x"], float)
+    modes = _modes(prob, base, 4)[:4]
+    found = Deflation(2.0, 1.0)
+    results = [base]
+    found.add(x0)
+    for _ in range(count):
+        x = x0 + sum(rng.uniform(-3, 3) * v for v in modes)
+        res = prob.solve(guess=warm_guess({"x": x, "lam_x": np.zeros(x.size), "lam_g": np.zeros(prob.solver.tr.ng)}))
+        if res.success and found.nearest(res.raw["x"])[1] > SAME_BRANCH:
+            found.add(res.raw["x"])
+            results.append(res)
+    return results
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--reps", type=int, default=3)
+    ap.add_argument("--multistart", type=int, default=200)
+    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "deflation.md"))
+    args = ap.parse_args()
+    load = os.getloadavg()[0]
+    rows = [measure("column, end angle held, c = 10 (n = 3)", column(10.0), args.reps),
+            measure("snap-through arch, t = 1 (configs/sweep-snap-arch.yaml)",
+                    Problem(load_scenes(ROOT / "configs" / "sweep-snap-arch.yaml", overrides=["growth.time=1.0"])[0]),
+                    args.reps)]
+    graded = column(6.0, "'0.01*(1 + 2*s0)'")
+    rows.append(measure("non-homogeneous column (bend 0.01 (1 + 2 s0)), c = 6", graded, args.reps))
+    t0 = time.perf_counter()
+    ms = multistart(graded, args.multistart)
+    ms_wall = time.perf_counter() - t0
+    defl = Deflation(2.0, 1.0)
+    for b in rows[-1]["branches"]:
+        defl.add(b.result.raw["x"])
+    missed_by_deflation = sum(defl.nearest(r.raw["x"])[1] > SAME_BRANCH for r in ms)
+    lines = ["# Finding every equilibrium: deflation (issue 22)", "",
+             f"`python benchmarks/deflation.py --reps {args.reps} --multistart {args.multistart}`, "
+             f"{time.strftime('%Y-%m-%d %H:%M')}, {platform.processor() or platform.machine()}, "
+             f"load average {load:.1f} at the start (2 cores).", "",
+             "| scene | N | indices | starts (failed) | stopped by | cold solve | all N | ratio | budget 3(N+1) |",
+             "|---|---:|---|---:|---|---:|---:|---:|---:|"]
+    for r in rows:
+        lines.append(f"| {r['scene']} | {r['N']} | {r['indices']} | {r['starts']} ({r['failed']}) | {r['stopped_by']} | "
+                     f"{r['cold_s'] * 1e3:.0f} ms | {r['wall_s']:.2f} s | {r['ratio']:.1f} | {r['budget']} |")
+    lines += ["", f"Dense multistart on the non-homogeneous column: {args.multistart} undeflated Newton solves from "
+              "the straight state plus random combinations of its four lowest modes (amplitudes uniform in "
+              f"[-3, 3]) found {len(ms)} distinct equilibria in {ms_wall:.1f} s; deflation found "
+              f"{rows[-1]['N']}; equilibria of the multistart that deflation missed: {missed_by_deflation}.", ""]
+    Path(args.out).write_text("\n".join(lines))
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
