@@ -38,7 +38,7 @@ design:
   variables:
     t: {lower: 0.0, upper: 2.0, start: 1.0}
     growth.time: {lower: 0.0, upper: 2.0, start: 1.0}
-  objective: [{term: target, quantity: current_length, target: 1.02}]
+  objective: [{term: at, quantity: current_length, target: 1.02}]
 """
     with pytest.raises(SceneError, match="name the same parameter 't'"):
         design(load_scene_text(text)[0])
