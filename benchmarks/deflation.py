@@ -115,8 +115,9 @@ def main() -> None:
              "| scene | N | indices | starts (failed) | stopped by | cold solve | all N | ratio | budget 3(N+1) |",
              "|---|---:|---|---:|---|---:|---:|---:|---:|"]
     for r in rows:
-        lines.append(f"| {r['scene']} | {r['N']} | {r['indices']} | {r['starts']} ({r['failed']}) | {r['stopped_by']} | "
-                     f"{r['cold_s'] * 1e3:.0f} ms | {r['wall_s']:.2f} s | {r['ratio']:.1f} | {r['budget']} |")
+        lines.append(f"| {r['scene']} | {r['N']} | {r['indices']} | {r['starts']} ({r['failed']}) | "
+                     f"{r['stopped_by']} | {r['cold_s'] * 1e3:.0f} ms | {r['wall_s']:.2f} s | {r['ratio']:.1f} | "
+                     f"{r['budget']} |")
     lines += ["", f"Dense multistart on the non-homogeneous column: {args.multistart} undeflated Newton solves from "
               "the straight state plus random combinations of its four lowest modes (amplitudes uniform in "
               f"[-3, 3]) found {len(ms)} distinct equilibria in {ms_wall:.1f} s; deflation found "

@@ -11,7 +11,6 @@ import argparse
 import logging
 import sys
 from importlib import metadata
-from pathlib import Path
 
 from . import __version__, threads
 from .cli_commands import COMMANDS, command

@@ -206,8 +206,8 @@ def atlas_arguments(at) -> None:
     add_cache_option(at)
 
 COMMANDS = (
-    Command("solve", "solve a scene (the embedded default scene if none is given)", "birod_ocp.commands.solve:cmd_solve",
-            solve_arguments),
+    Command("solve", "solve a scene (the embedded default scene if none is given)",
+            "birod_ocp.commands.solve:cmd_solve", solve_arguments),
     Command("validate", "check a scene file and report the first error", "birod_ocp.commands.validate:cmd_validate",
             validate_arguments),
     Command("accuracy", "refinement study: error vs wall time over schemes, degrees, meshes",

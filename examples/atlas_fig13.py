@@ -96,7 +96,8 @@ def main(out_dir=ROOT / "examples" / "out", grid=("g=0.33:4.9:9", "U2=-1.9:1.45:
             ax.annotate(str(C[i, j]), (u, g), ha="center", va="center", fontsize=7, color="0.3")
     gg = np.linspace(0.05, 5.0, 300)
     ax.plot(parabola(gg), gg, "b-", lw=1.8, label=r"(7.9): $\hat{\mathcal{U}}_2 = g - (1-\Gamma)(1-g+g^2)$")
-    ax.plot(gg + (1 - GAMMA) * (1 - gg + gg**2), gg, "k--", lw=1, label=r"$\hat{\mathcal{U}}_2 = g + A$ (helices at $\pm\pi$)")
+    ax.plot(gg + (1 - GAMMA) * (1 - gg + gg**2), gg, "k--", lw=1,
+            label=r"$\hat{\mathcal{U}}_2 = g + A$ (helices at $\pm\pi$)")
     if boundary.size:
         ax.plot(boundary[:, 1], boundary[:, 0], "bo", ms=6, mfc="none", label="bisected on the atlas (count 1 | 3)")
     ax.set_xlim(us[0] - 0.2, us[-1] + 0.2)

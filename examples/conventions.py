@@ -32,8 +32,10 @@ HELIX = """
 name: conventions-helix
 model: spatial
 rods:
-  minus: {length: 6.0, inextensible: true, stiffness: {bend: 1.0, bend_ratio: 1.0, twist_ratio: 0.6666666666666666}, intrinsic: {u2: 0.9}}
-  plus: {length: 6.0, inextensible: true, stiffness: {bend: 1.0, bend_ratio: 1.0, twist_ratio: 0.6666666666666666}, intrinsic: {u2: 0.9}}
+  minus: {length: 6.0, inextensible: true, stiffness: {bend: 1.0, bend_ratio: 1.0, twist_ratio: 0.6666666666666666},
+         intrinsic: {u2: 0.9}}
+  plus: {length: 6.0, inextensible: true, stiffness: {bend: 1.0, bend_ratio: 1.0, twist_ratio: 0.6666666666666666},
+        intrinsic: {u2: 0.9}}
 attachment: {distance: 1.0}
 boundary: {start: free, end: free}
 solve: {degree: 4, intervals: 20, tolerance: 1.0e-11}

@@ -170,8 +170,10 @@ def branch_table(branches) -> list[dict]:
 
 
 def print_table(rows, shape):
-    print(f"V(theta) is {shape}-shaped; {sum(r['status'] == 'success' for r in rows)} of {len(rows)} branches converged")
-    print(f"  {'branch':15s} {'theta min':>10s} {'theta max':>10s} {'energy':>10s}  {'hand':7s} {'iter':>4s} {'solve s':>8s}  status")
+    converged = sum(r['status'] == 'success' for r in rows)
+    print(f"V(theta) is {shape}-shaped; {converged} of {len(rows)} branches converged")
+    print(f"  {'branch':15s} {'theta min':>10s} {'theta max':>10s} {'energy':>10s}  "
+          f"{'hand':7s} {'iter':>4s} {'solve s':>8s}  status")
     for r in rows:
         print(f"  {r['branch']:15s} {r['theta_min']:10.5f} {r['theta_max']:10.5f} {r['energy']:10.5f}  "
               f"{r['handedness']:7s} {r['iterations']:4d} {r['solve_s']:8.2f}  {r['status']}")

@@ -25,7 +25,7 @@ def main(out_dir=ROOT / "examples" / "out"):
     scene = load_scenes(ROOT / "configs" / "fig7-neo-hookean-stiffening.yaml")[0]
     prob = Problem(scene)
     gs = np.logspace(-1, 1, 41)
-    mu_model, res = [], None
+    res = None
     order = np.argsort(np.abs(np.log(gs)))  # start at g = 1 and continue outwards
     vals = np.empty_like(gs)
     for i in order:

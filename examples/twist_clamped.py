@@ -6,8 +6,8 @@ the whole sweep is one NLP. At small phi the end moment is the linear torsional 
 K_t phi / L with K_t = muJ- + muJ+ + k a^2 (the sub-rods' twist plus the glue sheared by the
 plus rod's tilt theta = -a tau, derived in tests/test_spatial_ends.py); the sweep follows the
 twisted birod until it buckles (the first branch point or fold it finds: a branch point, where
-det G_V changes sign) and a little beyond, on the now unstable straight branch. Left: end moment vs phi with the linear law and the events;
-right: the birod at the last step.
+det G_V changes sign) and a little beyond, on the now unstable straight branch. Left: end
+moment vs phi with the linear law and the events; right: the birod at the last step.
 Run: python examples/twist_clamped.py [OUT_DIR]   (writes twist_clamped.png and OUT_DIR/twist-clamped/)
 """
 import sys

@@ -74,7 +74,8 @@ def run_atlas(scene: Scene | str | os.PathLike, *, out: str | os.PathLike | None
     along grid lines), time_limit (s per point), workers (local processes; 0 = serial), dask
     ('local' or a scheduler address), start_method ('spawn' | 'forkserver'), branches ('one' | 'all').
     out: directory for atlas.csv / atlas.parquet / atlas.json / points.jsonl (None: nothing
-    written, whatever the block's `out`, which is the CLI's default); resume: skip the points already in out; retry_failed: recompute failed ones;
+    written, whatever the block's `out`, which is the CLI's default); resume: skip the points
+    already in out; retry_failed: recompute failed ones;
     hook(values): called in the worker before each solve (picklable); progress(done, total, row);
     engine: an engine's name (atlas/engines/registry.py; None: the one `workers` / `dask` ask for)."""
     return atlas(scene, out=out, resume=resume, retry_failed=retry_failed, hook=hook, progress=progress,

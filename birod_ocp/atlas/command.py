@@ -22,7 +22,6 @@ from ..post.rundir import RunDir
 from ..post.safewrite import writing
 from .checkpoint import AtlasStore
 from .engines import registry as engines
-from .spec import ATLAS, MAX_POINTS_CEILING, START_METHODS
 
 __all__ = ["cmd_atlas"]
 

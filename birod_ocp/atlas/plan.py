@@ -135,8 +135,9 @@ def make_plan(spec, param_keys, rebuild_keys) -> Plan:
         values = tuple(zip(keys, r))
         points.append(Point(i, point_id(values), values, tuple(r[j] for j in rpos)))
     if len({p.id for p in points}) != len(points):
-        raise SceneError("<atlas>", "sample" if spec.sample is not None else "grid", "points with distinct values "
-                         "(their ids are the resume keys)", "two points with equal values: a wider range or fewer points")
+        raise SceneError("<atlas>", "sample" if spec.sample is not None else "grid",
+                         "points with distinct values (their ids are the resume keys)",
+                         "two points with equal values: a wider range or fewer points")
     groups = {}
     for p in points:
         groups.setdefault(p.group, []).append(p.index)

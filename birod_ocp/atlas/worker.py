@@ -107,7 +107,8 @@ def _alarm(limit):
     """A context manager raising PointTimeout after `limit` s in the main thread (else no-op)."""
     class _A:
         def __enter__(self):
-            self.on = bool(limit) and threading.current_thread() is threading.main_thread() and hasattr(signal, "setitimer")
+            self.on = (bool(limit) and threading.current_thread() is threading.main_thread()
+                       and hasattr(signal, "setitimer"))
             if self.on:
                 def handler(signum, frame):
                     raise PointTimeout()

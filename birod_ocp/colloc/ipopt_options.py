@@ -57,7 +57,8 @@ import casadi as ca
 x = ca.SX.sym("x")
 s = ca.nlpsol("doc", "ipopt", {"x": x, "f": x ** 2},
               {"ipopt": {"print_options_documentation": "yes", "print_advanced_options": "yes",
-                         "sb": "yes", "max_iter": 0, "option_file_name": ""}, "print_time": False, "error_on_fail": False})
+                         "sb": "yes", "max_iter": 0, "option_file_name": ""},
+               "print_time": False, "error_on_fail": False})
 s(x0=0)
 """
 

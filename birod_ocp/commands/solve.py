@@ -103,8 +103,8 @@ def _solve_one(args, sc, prob, target, run):
                              plot_options=popts, eigenmodes=True, protect=run.protect)
     nlp = res.nlp
     print(f"{sc.name}: {res.status} ({res.iterations} {res.method} iterations, max residual "
-          f"{res.max_residual:.2e}, error estimate {res.error_estimate:.2e} ({res.error_estimate_method}); NLP {nlp['variables']} "
-          f"unknowns x {nlp['constraints']} constraints; build {res.timing['build_s']:.2f} s, "
+          f"{res.max_residual:.2e}, error estimate {res.error_estimate:.2e} ({res.error_estimate_method}); "
+          f"NLP {nlp['variables']} unknowns x {nlp['constraints']} constraints; build {res.timing['build_s']:.2f} s, "
           f"solve {res.timing['solve_s']:.2f} s)")
     if res.stability is not None:
         print(_stability_line(res.stability))
@@ -141,7 +141,8 @@ def _solve_branches(prob, sc, target, plots, samples=201, formats=("npz",), plot
     Returns (result or None, exit code, paths written)."""
     bar = Progress(None, f"{sc.name}: branches", unit="branch")
     try:
-        how, shape, branches, search = all_branches(prob, progress=lambda b: bar.update(f"{b.row()['branch']} {b.status}"))
+        how, shape, branches, search = all_branches(
+            prob, progress=lambda b: bar.update(f"{b.row()['branch']} {b.status}"))
     finally:
         bar.close()
     ok = [b for b in branches if b.result is not None and b.result.success]

@@ -33,8 +33,9 @@ class StepControl:
     min_cos: float = 0.9
     locate_tol: float = 1e-7     # bisection bracket, relative to the span (1e-7: far below any test tolerance)
     switch_rms: float = 0.05     # branch switching: RMS move of the scaled unknowns off the branch point
-    guard_min: float = 1e-3      # even-crossing guard (guard.py): smallest step it halves to, relative to the span; 0: off
-    index_min: float = 1e-5      # index subdivision (crossings.py): smallest step it halves to, relative to the span; 0: off
+    # the smallest step the refinements halve to, relative to the span (0: off):
+    guard_min: float = 1e-3      # even-crossing guard (guard.py)
+    index_min: float = 1e-5      # index subdivision (crossings.py)
 
     def adapt(self, h: float, iterations: int) -> float:
         if iterations <= self.grow_iter:

@@ -7,8 +7,9 @@ on the parameter by Illinois regula falsi on det G_V (locate.py). With the stabi
 every point (solve.stability on), a step whose index changed by more than one, or by a parity
 det G_V disagrees with, is subdivided until each crossing is alone in a step (crossings.py); a
 multiple eigenvalue is one event of that multiplicity, located on the eigenvalue. A step that
-masks an even number of crossings the index cannot see is refined by the guard of guard.py. A fold cannot be passed here: the step
-shrinks to `min_step` and the failure message points to method arclength.
+masks an even number of crossings the index cannot see is refined by the guard of guard.py. A
+fold cannot be passed here: the step shrinks to `min_step` and the failure message points to
+method arclength.
 """
 from __future__ import annotations
 
@@ -118,7 +119,8 @@ def natural_step(path, cur: Cursor, ctl, targets: list, direction: float, detect
             lam_bp, summary = locate_eigenvalue(path, cur, new, ctl)
             ev = {"type": "branch_point", "parameter": lam_bp, "branch": cur.branch, "summary": summary,
                   "multiplicity": n, "located_by": "eigenvalue",
-                  "note": ("a multiple eigenvalue (equal at both ends of the step)" if degenerate(cur.index, cur.eigs, *stab)
+                  "note": ("a multiple eigenvalue (equal at both ends of the step)"
+                           if degenerate(cur.index, cur.eigs, *stab)
                            else f"crossings not separated down to {ctl.index_floor():.3g}" if n >= 2
                            else "det G_V kept its sign")}
             out.events.append(ev)

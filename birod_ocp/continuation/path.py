@@ -17,7 +17,7 @@ import logging
 import numpy as np
 
 from ..errors import SceneError
-from ..result import SolveResult, warm_guess
+from ..result import SolveResult
 from .linalg import Factor
 
 __all__ = ["ParameterPath", "ScenePath"]

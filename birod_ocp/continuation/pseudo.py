@@ -61,7 +61,8 @@ def arclength_step(sys, cur: Cursor, ctl, ends: tuple, targets: list, detect: bo
             elif detect:
                 sigma1 = signed_sigma(fac1)
                 stab = stability_of(res)
-                flips = int(_sign(tau1[-1]) * _sign(cur.tau[-1]) < 0) + int(bool(cur.test and test1 and test1 != cur.test))
+                flips = (int(_sign(tau1[-1]) * _sign(cur.tau[-1]) < 0)
+                         + int(bool(cur.test and test1 and test1 != cur.test)))
                 n, consistent = crossing_check(cur.index, stab[0], flips)
                 if not consistent and ds > ctl.index_floor() and not degenerate(cur.index, cur.eigs, *stab):
                     why = (f"the stability index changed {cur.index} -> {stab[0]} ({n} crossings) against {flips} "

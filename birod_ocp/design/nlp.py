@@ -27,7 +27,6 @@ import casadi as ca
 import numpy as np
 
 from ..colloc.ipopt_status import IpoptOutcome
-from ..colloc.solve import BASE_IPOPT
 from ..result import termination
 from .sample import OutputSampler
 from .terms import TARGET_TERMS, build_terms
@@ -87,7 +86,8 @@ class DesignNLP:
                 self.slots.append((name, v, v.scale, max(abs(v.lower), abs(v.upper))))
         nq = len(self.slots)
         V, q = ca.MX.sym("V", tr.nv), ca.MX.sym("q", nq)
-        value = {name: (ca.exp(q[i]) if kind == "log" else sc * q[i]) for i, (name, _, kind, sc) in enumerate(self.slots)}
+        value = {name: (ca.exp(q[i]) if kind == "log" else sc * q[i])
+                 for i, (name, _, kind, sc) in enumerate(self.slots)}
         P = ca.vertcat(*[value[n] if n in value else ca.MX(float(v)) for n, v in zip(self.p_names, self.p0)])
         self.sampler = OutputSampler(problem)
         q_start = self.to_scaled(self.start_values(0))

@@ -90,8 +90,8 @@ def designed_document(document: dict, values: dict) -> dict:
 def _distinct(runs) -> list:
     out: list[DesignRun] = []
     for r in sorted(runs, key=lambda r: r.objective):
-        same = lambda o: all(abs(r.values[k] - o.values[k]) <= DISTINCT * max(abs(r.values[k]), abs(o.values[k]), 1e-300)
-                             for k in r.values)
+        same = lambda o: all(abs(r.values[k] - o.values[k])
+                             <= DISTINCT * max(abs(r.values[k]), abs(o.values[k]), 1e-300) for k in r.values)
         if not any(same(o) for o in out):
             out.append(r)
     return out

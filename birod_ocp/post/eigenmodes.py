@@ -3,10 +3,10 @@ unstable or marginal equilibrium, as the variations of the configuration states 
 
 Written by write_outputs(eigenmodes=True) (`birod solve`; branch tables do not ask) only when the
 result's stability block says index > 0 or marginal (a stable result has no mode worth drawing,
-and the modes cost one extra Lanczos run with Ritz vectors, ~10x the eigenvalues alone: index.py). Each panel is one state of the configuration
-(planar x, y, theta; spatial r-, the quaternion, theta; ...) against sigma = S/L, one line per mode,
-labelled with its eigenvalue; the mode's sign is arbitrary and its scale is the scaled unknowns'
-(normalised to max |mode| = 1 over the states).
+and the modes cost one extra Lanczos run with Ritz vectors, ~10x the eigenvalues alone: index.py).
+Each panel is one state of the configuration (planar x, y, theta; spatial r-, the quaternion,
+theta; ...) against sigma = S/L, one line per mode, labelled with its eigenvalue; the mode's sign
+is arbitrary and its scale is the scaled unknowns' (normalised to max |mode| = 1 over the states).
 """
 from __future__ import annotations
 

@@ -15,10 +15,11 @@ where lam_k = ``homotopy.stiffness`` and lam_f = ``homotopy.loads`` are NLP para
 value 1, where the equations are exactly the scene's). Positions, angles, growth and intrinsic
 curvature are never changed. That NLP is built once; the path lam_k: 0 -> 1 at lam_f = 0, then
 lam_f: 0 -> 1 (a phase is skipped when it has nothing to vary) is walked by the sweep's natural
-continuation stepper (continuation/natural.py, through the Stepper interface: secant predictor, a failed step halved down to
-``min_step``, a step that needed few iterations grown x2), each solve capped at STEP_MAX_ITER
-solver iterations, at most ``max_steps`` solves. The end point (1, 1) is re-solved by the real
-problem's own solver from there and judged by its honest success check.
+continuation stepper (continuation/natural.py, through the Stepper interface: secant predictor,
+a failed step halved down to ``min_step``, a step that needed few iterations grown x2), each
+solve capped at STEP_MAX_ITER solver iterations, at most ``max_steps`` solves. The end point
+(1, 1) is re-solved by the real problem's own solver from there and judged by its honest success
+check.
 Options: ``solve.homotopy`` (mode auto | off, max_steps, min_step).
 """
 from __future__ import annotations
@@ -77,7 +78,8 @@ def moduli_ratios(rods: dict, t: float) -> dict:
         if lm["mu"] is None and mu_m is not None:
             mu_m /= 3.0  # a linear minus law: small-strain modulus EA = 3 mu
         r["mu"] = _ratio(mu_m, _typical(lp["mu"], rods["plus"]["length"], t))
-    have = {k for k, v in rods["plus"]["stiffness"].items() if v is not None} | ({"mu"} if lp["mu"] is not None else set())
+    have = {k for k, v in rods["plus"]["stiffness"].items() if v is not None}
+    have |= {"mu"} if lp["mu"] is not None else set()
     return {k: v for k, v in r.items() if k in have and v != 1.0}
 
 

@@ -234,7 +234,8 @@ class Store:
         self.written.add(self.dir / "steps.npz")
 
     def write_report(self, report: dict, done: bool):
-        _atomic(self.dir / "sweep.json", lambda fh: fh.write((json.dumps(report, indent=2, default=str) + "\n").encode()))
+        _atomic(self.dir / "sweep.json",
+                lambda fh: fh.write((json.dumps(report, indent=2, default=str) + "\n").encode()))
         self.written.add(self.dir / "sweep.json")
         if done:
             m = {"digest": self.digest, "steps": report.get("steps")}

@@ -158,7 +158,8 @@ def _run(s, scene, out, args, run) -> int:
               file=sys.stderr)
     for ev in res.events:
         mult = f" of multiplicity {ev['multiplicity']}" if ev.get("multiplicity", 1) > 1 else ""
-        print(f"{ev['type']}{mult} at {spec.over} = {ev['parameter']:.10g} (branch {ev['branch']}, step {ev.get('step')})")
+        print(f"{ev['type']}{mult} at {spec.over} = {ev['parameter']:.10g} "
+              f"(branch {ev['branch']}, step {ev.get('step')})")
     print(f"{scene.name}: {res.status}: {res.message} ({len(res.steps)} steps, {res.wall_s:.1f} s)")
     if not res.success:
         print(f"birod: {scene.name}: sweep stopped: {res.message}", file=sys.stderr)
