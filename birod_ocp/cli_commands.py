@@ -149,8 +149,10 @@ def sweep_arguments(sw) -> None:
                     help="write DIR/sweep.gif: the shape at every step of branch 0 (planar, spatial)")
     add_cache_option(sw)
 
+
 def new_arguments(new) -> None:
-    new.add_argument("model", choices=("line", "planar", "spatial"), help="birod model (paper Sec. 4, 5, 6-7)")
+    new.add_argument("model", metavar="MODEL", help="birod model: line, planar or spatial (paper Sec. 4, 5, "
+                     "6-7; checked against the model registry when the command runs)")
     new.add_argument("--example", metavar="NAME", help="which template: line strip|pulled, planar bimetal|ring, "
                      "spatial helix|cantilever (default the first)")
 
@@ -164,6 +166,7 @@ def design_arguments(de) -> None:
     de.add_argument("--out", default="birod-design", help="output directory (default ./birod-design)")
     de.add_argument("--no-plots", action="store_true", help="skip PNG figures")
     add_cache_option(de)
+
 
 def atlas_arguments(at) -> None:
     """The flags of atlas/command.py (its FLAGS name them in errors)."""

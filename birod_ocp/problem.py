@@ -181,6 +181,11 @@ class Problem:
             res = res.replace(error_estimate=est, error_estimate_method="halving")
         return self._finish(res)
 
+    def build_for(self, p: Mapping[str, float] | None = None) -> "Problem":
+        """The build that solves at parameters p: this one, or a rescaled build of the family
+        (_scaled_for) when p's scales are far from this build's."""
+        return self._scaled_for(self.parameters(p))
+
     def _scaled_for(self, pvec) -> "Problem":
         """This problem, or when a scale of the model (Model.scale) at the parameter vector pvec
         differs from this build's by more than RESCALE, the same problem built at pvec's values

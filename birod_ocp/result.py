@@ -19,7 +19,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["SolveResult", "classify", "termination", "target_not_reached", "warm_guess", "TERMINATION_MESSAGES"]
+__all__ = ["SolveResult", "classify", "termination", "target_not_reached", "warm_guess", "jsonable",
+           "TERMINATION_MESSAGES"]
 
 # the raw statuses (IPOPT's, Newton's) of a converged solver: then classify checks the answer
 CONVERGED = {"Solve_Succeeded", "Solved_To_Acceptable_Level", "Feasible_Point_Found", "Newton_Converged"}
@@ -187,15 +188,15 @@ class SolveResult:
             "status": self.status, "success": bool(self.success), "message": self.message,
             "model": self.model, "effects": list(self.effects), "nlp": dict(self.nlp),
             "timing": {k: float(v) for k, v in self.timing.items()}, "iterations": int(self.iterations),
-            "ipopt_status": self.solver_status, "method": self.method, "fallback": _jsonable(self.fallback),
+            "ipopt_status": self.solver_status, "method": self.method, "fallback": jsonable(self.fallback),
             "max_residual": _num(self.max_residual),
             "residuals": {k: _num(v) for k, v in self.residuals.items()},
             "error_estimate": _num(self.error_estimate), "error_estimate_method": self.error_estimate_method,
-            "parameters": dict(self.parameters), "refinement": _jsonable(self.refinement),
-            "warm_started": bool(self.warm_started), "summary": _jsonable(self.summary),
-            "homotopy": _jsonable(self.homotopy),
+            "parameters": dict(self.parameters), "refinement": jsonable(self.refinement),
+            "warm_started": bool(self.warm_started), "summary": jsonable(self.summary),
+            "homotopy": jsonable(self.homotopy),
             "inequality_violation": _opt(self.inequality_violation), "kkt_residual": _opt(self.kkt_residual),
-            **({"stability": _jsonable(self.stability)} if self.stability is not None else {}),
+            **({"stability": jsonable(self.stability)} if self.stability is not None else {}),
         }
 
     @classmethod
@@ -215,11 +216,13 @@ def _num(v):
     return v if np.isfinite(v) else None
 
 
-def _jsonable(obj):
+def jsonable(obj):
+    """`obj` with numpy scalars and arrays as Python numbers and lists (for result.json and the
+    other JSON files)."""
     if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
+        return {str(k): jsonable(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
+        return [jsonable(v) for v in obj]
     if isinstance(obj, (np.floating, float)):
         return _num(obj)
     if isinstance(obj, (np.integer, int)) and not isinstance(obj, bool):

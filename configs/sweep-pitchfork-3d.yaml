@@ -6,7 +6,7 @@
 # A = (1 - Gamma)(g^2 + 1/g), B = 1 + g), mirror images of each other. The k-oscillating branches
 # follow on the straight branch at 3.7709, 3.8804, 4.0437, ... (8 branch points up to g = 5).
 # Steps of 0.1 put the first two branch points (3.732, 3.771) inside one step, where det G_V keeps
-# its sign: the even-crossing guard (birod_ocp/sweep/guard.py) halves that step and finds both.
+# its sign: the even-crossing guard (birod_ocp/continuation/guard.py) halves that step and finds both.
 # switch_branches: 1 follows both helical branches from g* only (not the oscillating ones).
 # examples/sweep_pitchfork_3d.py draws the pitchfork against theta*(g).
 name: sweep-pitchfork-3d

@@ -30,20 +30,11 @@ from scipy.special import ellipk
 from birod_ocp import Problem, load_scene_text, load_scenes
 from birod_ocp.cli import main
 from birod_ocp.strategy.deflation import SAME_BRANCH, Deflation, DeflationSettings, _Search, SearchReport, solve_all
+from birod_ocp.strategy.cold import DirectStart
+from birod_ocp.errors import SceneError
 from birod_ocp.sweep import run_sweep
+from columns import COLUMN, K_INEXT
 
-K_INEXT = 0.13
-COLUMN = """
-name: column
-model: planar
-rods:
-  minus: {length: 1.0, inextensible: true, stiffness: {bend: 0.01}}
-  plus: {length: 1.0, stiffness: {stretch: 1000.0, bend: 0.02}}
-attachment: {distance: 0.01}
-boundary: {start: clamped, end: {force: [-1.0, 0.0], angle: 0.0}}
-solve: {degree: 3, intervals: 30, tolerance: 1.0e-10, homotopy: off}
-outputs: {plots: false}
-"""
 # max|theta| of a mode against the elliptic-integral amplitude: the collocation error at 30
 # intervals, degree 3 (~1e-7 on theta, tests/test_stability.py's mesh study: order 6 in the states)
 # and the sampled maximum on 4001 points (below the true one by <= lambda^2 h^2 / 8 ~ 1e-6) are far
@@ -187,3 +178,34 @@ def test_solve_all_leaves_the_problem_as_it_was():
     solve_all(prob)
     after = prob.solve()
     assert np.array_equal(before.raw["x"], after.raw["x"])
+
+
+def test_a_root_is_infinitely_deflated_and_ends_a_start():
+    defl = Deflation(2.0, 1.0)
+    x = np.arange(4.0)
+    defl.add(x)
+    assert defl.factor(x) == np.inf and not np.all(np.isfinite(defl.log_gradient(x)))
+
+
+def test_settings_from_python_are_validated_and_any_start_strategy_works():
+    prob = column(5.0, "angle: 0.0")
+    with pytest.raises(SceneError, match="solve.deflation.max_starts"):
+        prob.solve_all(max_starts=0)
+    with pytest.raises(SceneError, match="did you mean 'max_starts'"):
+        prob.solve_all(max_start=3)
+    direct = Problem(prob.scene, start=DirectStart)  # no ColdStart: the load path builds its own NLP
+    branches, _ = direct.solve_all()
+    assert len(branches) == 5
+    route = prob.solver.newton.route
+    prob.solve_all()
+    assert prob.solver.newton.route == route  # the search leaves the LU route as it found it
+
+
+def test_branches_all_without_newton_is_refused(tmp_path, capsys):
+    scene = tmp_path / "column.yaml"
+    scene.write_text(COLUMN)
+    out = tmp_path / "o"
+    assert main(["solve", str(scene), "--branches", "all", "--set", "solve.method=ipopt", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "solve.branches" in err and "Newton" in err and "Traceback" not in err
+    assert not out.exists()

@@ -213,7 +213,7 @@ def test_stiff_plus_rod_is_ill_conditioned_not_success(tmp_path, capsys):
 @pytest.mark.parametrize("E", [1e9, 1e14])
 def test_resolvable_stiffness_passes_and_balances(tmp_path, E):
     """At E = 1e9 (the README's) and 1e14 (stiffness-to-load ratio 1e11, below the 1e14 limit of
-    balance.py) the answer is right: success, and the start force is the resultant of the load,
+    models/balance.py) the answer is right: success, and the start force is the resultant of the load,
     -0.01 x L (L the reference length), independently of the check. (E = 1e20, ratio 1e17, passed
     while this birod's diagonal beta was a number frozen at the scene's values; with beta an
     unknown of the NLP (issue 31) it is, honestly, ill_conditioned, as the README says of ratios

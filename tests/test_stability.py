@@ -22,23 +22,13 @@ from birod_ocp import Problem, load_scenes
 from birod_ocp.stability import formulation
 from birod_ocp.stability.index import second_variation
 from birod_ocp.stability.jacobi import jacobi_index
+from columns import COLUMN as INEXTENSIBLE, K_INEXT
 
-K_INEXT = 0.13   # 0.01 + 0.02 + a^2 k+ = 0.01^2 * 1000 (5.26) with the minus rod inextensible
 K_EXT, k_EXT = 0.33, 4000.0
 MESH_RATIO = 8.0
 NEAR_ZERO = 1e-8  # |eigenvalue| below which the reduced route cannot resolve its sign: cubic-spline
 # coefficients from 4001 samples (O(h^4) ~ 4e-15) and DOP853 at rtol 1e-10 on a spectrum of scale 1-60
 
-INEXTENSIBLE = """
-name: column
-model: planar
-rods:
-  minus: {length: 1.0, inextensible: true, stiffness: {bend: 0.01}}
-  plus: {length: 1.0, stiffness: {stretch: 1000.0, bend: 0.02}}
-attachment: {distance: 0.01}
-boundary: {start: clamped, end: {force: [-1.0, 0.0], angle: 0.0}}
-solve: {degree: 3, intervals: 30, tolerance: 1.0e-10, homotopy: off}
-"""
 
 
 def column(tmp_path, P, end="angle: 0.0", intervals=30, degree=3):

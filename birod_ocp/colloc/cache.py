@@ -174,17 +174,25 @@ class StructureCache:
     def memory(self, key: str, build: Callable, weight: int = 0):
         """The object of `key` built by build() once per process; `weight`: its size in NLP
         unknowns, for the memory bound (MEMORY_UNKNOWNS)."""
-        if not cache_enabled():
-            self.stats["built"] += 1
-            return build()
-        if key in self._memory:
-            self._memory.move_to_end(key)
-            self.stats["memory"] += 1
-            return self._memory[key]
+        hit, value = self._lookup(key, build)
+        if hit:
+            return value
         value = build()
         self.stats["built"] += 1
         self._keep(key, value, weight)
         return value
+
+    def _lookup(self, key: str, build: Callable) -> tuple[bool, object]:
+        """(True, value) when the answer needs no build of this store: the cache off (built now,
+        not kept) or `key` in memory (the latest used); else (False, None)."""
+        if not cache_enabled():
+            self.stats["built"] += 1
+            return True, build()
+        if key in self._memory:
+            self._memory.move_to_end(key)
+            self.stats["memory"] += 1
+            return True, self._memory[key]
+        return False, None
 
     def _keep(self, key, value, weight: int = 0) -> None:
         """Keep value (the latest used), then drop the least recently used entries beyond the bounds."""
@@ -199,13 +207,9 @@ class StructureCache:
     def functions(self, key: str, build: Callable[[], dict]) -> dict:
         """{name: ca.Function} of `key`: from memory, else from the disk entry (checksum
         verified), else build() -- stored in both."""
-        if not cache_enabled():
-            self.stats["built"] += 1
-            return build()
-        if key in self._memory:
-            self._memory.move_to_end(key)
-            self.stats["memory"] += 1
-            return self._memory[key]
+        hit, value = self._lookup(key, build)
+        if hit:
+            return value
         directory = cache_dir()
         fns = self._load(directory / (key + SUFFIX)) if directory is not None else None
         if fns is None:

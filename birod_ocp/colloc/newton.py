@@ -22,6 +22,7 @@ Measured (large-deflection cantilever, Legendre 4, N = 200, 8,206 unknowns): IPO
 from __future__ import annotations
 
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from enum import StrEnum
 from functools import cached_property
@@ -170,6 +171,16 @@ class NewtonSystem:
         except RuntimeError:  # CasADi's factorisation refuses a (numerically) singular Jacobian
             res, dV = np.array(self._g(V, p)).ravel(), np.full(V.shape, np.nan)
         return dV, res, None
+
+    @contextmanager
+    def route_kept(self):
+        """Solves inside leave this system's LU route as it was: a search of many trial starts
+        (strategy/deflation.py) must not move a later cold solve onto another factorisation."""
+        route = self.route
+        try:
+            yield self
+        finally:
+            self.route = route
 
     def factor_at(self, V, p):
         """(J as scipy CSC, its SuperLU factor) kept by the last solve(keep_factor=True) if V (nv,) and

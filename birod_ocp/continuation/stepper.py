@@ -14,7 +14,7 @@ issue all step through this one signature:
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 from typing import TYPE_CHECKING, Any, ClassVar, Protocol, runtime_checkable
 
@@ -44,10 +44,14 @@ class Walk:
     start: float = 0.0
     ends: tuple = (float("-inf"), float("inf"))
 
-    @cached_property
+    _system: ArclengthSystem | None = field(default=None, init=False, repr=False)
+
+    @property
     def system(self) -> ArclengthSystem:
         """The path's pseudo-arclength system (built once, the first time a step needs it)."""
-        return ArclengthSystem(self.path, self.start, self.control.span)
+        if self._system is None:
+            self._system = ArclengthSystem(self.path, self.start, self.control.span)
+        return self._system
 
     @cached_property
     def arc_control(self) -> StepControl:
@@ -56,7 +60,7 @@ class Walk:
 
     @property
     def has_system(self) -> bool:
-        return "system" in vars(self)  # cached_property's own slot: built or not
+        return self._system is not None
 
 
 @runtime_checkable

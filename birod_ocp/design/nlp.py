@@ -27,7 +27,8 @@ import casadi as ca
 import numpy as np
 
 from ..colloc.ipopt_status import IpoptOutcome
-from ..result import termination
+from ..colloc.solve import active_multipliers, relative_kkt
+from ..result import jsonable, termination, warm_guess
 from .sample import OutputSampler
 from .terms import TARGET_TERMS, build_terms
 
@@ -61,12 +62,10 @@ class DesignRun:
     raw: dict = field(default=None, repr=False)
 
     def to_dict(self) -> dict:
-        from ..result import _jsonable
-
         d = {k: getattr(self, k) for k in ("status", "success", "message", "start", "values", "objective", "terms",
                                            "constraints", "ipopt_status", "iterations", "solve_s", "kkt_residual",
                                            "max_residual", "targets_met", "verification", "stability", "history")}
-        return _jsonable(d)
+        return jsonable(d)
 
 
 class DesignNLP:
@@ -290,8 +289,6 @@ class DesignNLP:
         a point held by a barrier multiplier of an inactive bound is not a KKT point. Relative to
         the largest term or, when every term is at rounding level (a target met exactly), to
         the objective's gradient at the start (at least 1): the scale on which the optimiser moved."""
-        from ..colloc.solve import active_multipliers, relative_kkt
-
         rtol = np.sqrt(self.problem.tolerance)
         grad, jac = self.kkt_fn(x)
         g = np.array(self.fns(x)[1]).ravel()
@@ -323,8 +320,6 @@ class DesignNLP:
         v* (cold_build) gives the same equilibrium (physical unknowns to REPRODUCE of their scales)
         and, evaluated in the design NLP, the same terms and constraint values. Without cold_build,
         a forward solve of this NLP at v* from a perturbed start."""
-        from ..result import warm_guess
-
         tr = self.tr
         if self.cold_build is not None:
             prob, fwd = self.cold_build(run.values)

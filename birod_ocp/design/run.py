@@ -19,6 +19,7 @@ import numpy as np
 import yaml
 
 from ..problem import Problem
+from ..result import jsonable
 from ..scene.loader import build_scene
 from ..scene.parameters import TIME, document_path, parse_keypath, set_value
 from .nlp import DesignNLP, DesignRun
@@ -64,9 +65,7 @@ class DesignResult:
         return yaml.safe_dump(self.designed_document(run), sort_keys=False, default_flow_style=None)
 
     def to_dict(self) -> dict:
-        from ..result import _jsonable
-
-        return _jsonable({"status": self.status, "success": self.success, "message": self.message,
+        return jsonable({"status": self.status, "success": self.success, "message": self.message,
                           "values": self.values, "objective": self.objective,
                           "best": self.best.to_dict() if self.best else None,
                           "optima": [r.to_dict() for r in self.optima],

@@ -38,8 +38,11 @@ def all_branches(problem, progress=None) -> tuple[str, dict | None, list, dict |
     if route(problem) == ANALYTIC:
         shape, branches = list_branches(problem, progress)
         return ANALYTIC, shape, branches, None
+    if problem.solver.newton is None:
+        raise problem.scene.error("solve.branches", "one here: deflation runs Newton on the square equilibrium "
+                                  "system (solve.method auto or newton, no design objective)", "all")
     settings = DeflationSettings.of(problem)
-    branches, report = solve_all(problem, settings=settings)
+    branches, report = solve_all(problem, settings=settings, progress=progress)
     return DEFLATION, None, branches, report.to_dict(settings)
 
 

@@ -40,13 +40,13 @@ import logging
 import time
 from dataclasses import dataclass, field
 
-import casadi as ca
 import numpy as np
 
 from ..continuation.linalg import Factor
 from ..result import warm_guess
 from ..stability import formulation
-from .homotopy import LAMBDA
+from .cold import ColdStart
+from .homotopy import LAMBDA, homotopy_problem
 
 __all__ = ["DeflationSettings", "Deflation", "Branch", "SearchReport", "solve_all", "SAME_BRANCH"]
 log = logging.getLogger(__name__)
@@ -80,8 +80,12 @@ class DeflationSettings:
 
     @classmethod
     def of(cls, problem, **changes) -> "DeflationSettings":
-        """The problem's scene's solve.deflation, with `changes` (keyword: value)."""
-        return cls(**{**problem.scene.data["solve"]["deflation"], **changes})
+        """The problem's scene's solve.deflation, with `changes` (keyword: value) validated as the
+        scene's own keys would be (a located SceneError: solve.deflation.<key>, expected, found)."""
+        scene = problem.scene
+        if changes:
+            scene = scene.with_values({f"solve.deflation.{k}": v for k, v in changes.items()})
+        return cls(**scene.data["solve"]["deflation"])
 
 
 class Deflation:
@@ -116,10 +120,12 @@ class Deflation:
         return i, d[i]
 
     def factor(self, x) -> float:
-        """M(x)."""
+        """M(x); inf at a known root."""
         x = np.asarray(x, float)
-        return float(np.prod([self.distance(x, r) ** -self.power + self.shift for r in self.roots])) \
-            if self.roots else 1.0
+        dist = [self.distance(x, r) for r in self.roots]
+        if any(d == 0.0 for d in dist):
+            return np.inf
+        return float(np.prod([d ** -self.power + self.shift for d in dist]))
 
     def log_gradient(self, x) -> np.ndarray:
         """grad M / M = sum_i grad m_i / m_i."""
@@ -129,6 +135,8 @@ class Deflation:
         for r in self.roots:
             diff = x - self._nearest_image(x, r)
             rho = np.sqrt(np.mean(diff ** 2))
+            if rho == 0.0:  # at a known root: no direction (the caller ends the start there)
+                return np.full_like(x, np.nan)
             m = rho ** -self.power + self.shift
             out += -self.power * rho ** (-self.power - 2) * diff / n / m
         return out
@@ -166,7 +174,8 @@ class Branch:
 class SearchReport:
     """What the search did: every start, its outcome, and why it stopped (never silent)."""
 
-    starts: list = field(default_factory=list)   # {start, outcome, iterations, reason}
+    starts: list = field(default_factory=list)   # {start, outcome, iterations, reason}: the budgeted starts
+    load_path: list = field(default_factory=list)  # {load, start, outcome, iterations}: continuation solves
     stopped_by: str = "starts exhausted"
     time_s: float = 0.0
 
@@ -176,6 +185,8 @@ class SearchReport:
 
     def to_dict(self, settings: DeflationSettings) -> dict:
         return {"starts": self.starts, "starts_tried": len(self.starts), "failed": len(self.failed),
+                "load_path": self.load_path,
+                "lost_on_load_path": sum(s["outcome"] == "lost" for s in self.load_path),
                 "stopped_by": self.stopped_by, "time_s": self.time_s,
                 "budget": {"max_branches": settings.max_branches, "max_starts": settings.max_starts},
                 "operator": {"power": settings.power, "shift": settings.shift},
@@ -187,13 +198,12 @@ class _DeflatedNewton:
 
     def __init__(self, problem, p):
         tr = problem.solver.tr
-        if not tr.is_square or problem.solver.newton is None:
-            raise ValueError("deflation needs the square equilibrium system of a Newton-solved scene "
-                             "(no design objective, no inequality rows)")
+        if problem.solver.newton is None:  # refused before (strategy/branches.py); a Python caller is told
+            raise ValueError("deflation runs Newton on the square equilibrium system: solve.method auto or "
+                             "newton, and a scene without a design objective or inequality rows")
         self.problem, self.tr = problem, tr
         self.P = problem.parameters(p)
-        V, P = tr.nlp["x"], tr.nlp["p"]
-        self.g = ca.Function("deflated_g", [V, P], [tr.nlp["g"][: tr.ng_eq]])
+        self.g = problem.solver.newton.parts.g  # the Newton system's own residual Function
         self.jac = problem.solver.newton.jacobian_fn
 
     def residual(self, x) -> np.ndarray:
@@ -204,8 +214,9 @@ class _DeflatedNewton:
         smallest deflated residual M ||g||: the starts along a mode (residuals only, no factorisation)."""
         merit = []
         for a in settings.amplitudes:
-            g = self.residual(np.clip(x + a * v, self.tr.lbx, self.tr.ubx))
-            merit.append(defl.factor(x + a * v) * np.linalg.norm(g) if np.all(np.isfinite(g)) else np.inf)
+            xa = np.clip(x + a * v, self.tr.lbx, self.tr.ubx)
+            g = self.residual(xa)
+            merit.append(defl.factor(xa) * np.linalg.norm(g) if np.all(np.isfinite(g)) else np.inf)
         order = [i for i in np.argsort(merit) if np.isfinite(merit[i])]
         return [settings.amplitudes[i] for i in order[: settings.tries]]
 
@@ -234,6 +245,8 @@ class _DeflatedNewton:
             if not np.all(np.isfinite(d)):
                 return None, it, "singular Jacobian"
             u = defl.log_gradient(x)
+            if not np.all(np.isfinite(u)):
+                return None, it, "reached a known root"
             denom = 1.0 - float(u @ d)
             step = d / denom if abs(denom) > 1e-12 else d  # the deflated step (Sherman-Morrison)
             merit = defl.factor(x) * np.linalg.norm(g)
@@ -298,11 +311,11 @@ class _Search:
     operator and the starts it spends (recorded in the shared report)."""
 
     def __init__(self, problem, p: dict | None, settings: DeflationSettings, report: SearchReport, where: str = "",
-                 validated: bool = True):
+                 validated: bool = True, progress=None):
         """validated: solves go through Problem.solve (values checked against the scene format);
         False for the homotopy NLP, whose load factor is no value of the scene (as its walk)."""
         self.problem, self.p, self.settings, self.report, self.where = problem, p, settings, report, where
-        self.validated = validated
+        self.validated, self.progress = validated, progress  # progress(branch): each new branch
         self.newton = _DeflatedNewton(problem, p)
         self.defl = Deflation(settings.power, settings.shift, _sign_mask(problem))
         self.branches: list[Branch] = []
@@ -310,8 +323,8 @@ class _Search:
     def solve(self, guess=None):
         """The problem's own solve at this search's parameters (cold without a guess)."""
         prob = self.problem
-        if self.validated:
-            return prob.solve(self.p, guess=guess)
+        if self.validated:  # on this build (solve_all chose the one for p: Problem.build_for)
+            return prob.solve(self.p, guess=guess, rescale=False)
         pvec = prob.parameters(self.p)
         if guess is None:
             guess = prob.model.guess(dict(zip(prob.bvp.p_names, pvec)))
@@ -332,6 +345,8 @@ class _Search:
         b.origin = origin
         self.branches.append(b)
         self.defl.add(x)
+        if self.progress is not None:
+            self.progress(b)
         return "new branch"
 
     def budget_left(self) -> bool:
@@ -377,14 +392,15 @@ class _Search:
         return len(self.branches) - found
 
 
-def _load_path(problem, p, settings, report, progress):
+def _load_path(problem, p, settings, report):
     """Branches at the scene's loads followed from small loads (the defcon idea, Farrell, Beentjes
     & Birkisson 2016, on the homotopy's load parameter lam_f: strategy/homotopy.py): at each of
     settings.load_steps values of lam_f every known branch is continued from its last point, and
     where a branch's stability index rose, the branches born there (small, near it) are searched
     for along the modes that became unstable. Returns the branches at lam_f = 1 as points of the
     homotopy NLP (the same unknowns as the scene's), or None when the scene has no loads."""
-    hprob, phases = problem.start.homotopy
+    # the homotopy NLP (its load factor); a ColdStart keeps it, else it is built here
+    hprob, phases = problem.start.homotopy if isinstance(problem.start, ColdStart) else homotopy_problem(problem)
     if hprob is None or "loads" not in phases or settings.load_steps < 1:
         return None
     vals = dict(zip(problem.bvp.p_names, problem.parameters(p)))
@@ -395,13 +411,16 @@ def _load_path(problem, p, settings, report, progress):
             hp[LAMBDA["stiffness"]] = 1.0  # the scene's own stiffnesses
         search = _Search(hprob, hp, settings, report, f"loads x {lam:.3g}: ", validated=False)
         if k == 0:
-            search.accept(search.solve(), "load path: cold start", 0)
+            first = search.solve()
+            out = search.accept(first, "load path: cold start", 0)
+            report.load_path.append({"load": float(lam), "start": "cold start", "outcome": out,
+                                     "iterations": first.iterations})
         for b in known:  # continue every branch from its last point
-            out = search.accept(search.solve(_warm(b.result.raw["x"], hprob)), b.found_by, b.deflations,
-                                origin=b.origin)
-            if out not in ("new branch", "known branch"):
-                report.starts.append({"start": f"loads x {lam:.3g}: continue {b.found_by}", "outcome": "lost",
-                                      "iterations": 0, "reason": out})
+            res = search.solve(_warm(b.result.raw["x"], hprob))
+            out = search.accept(res, b.found_by, b.deflations, origin=b.origin)
+            report.load_path.append({"load": float(lam), "start": f"continue {b.found_by}",
+                                     "outcome": "continued" if out in ("new branch", "known branch") else "lost",
+                                     "iterations": res.iterations, "reason": out})
         for b in list(search.branches):  # where the index rose: the branches born there
             before = b.origin if b.origin is not None else 0
             if b.index and b.index > before and search.budget_left():
@@ -410,8 +429,6 @@ def _load_path(problem, p, settings, report, progress):
         known = search.branches
         for b in known:
             b.origin = b.pending if b.pending is not None else b.index
-        if progress is not None:
-            progress(lam, len(known))
     return known
 
 
@@ -420,15 +437,24 @@ def solve_all(problem, p=None, settings: DeflationSettings | None = None, progre
     reaches (module doc), each a finished result of the scene's own NLP, sorted by energy."""
     settings = settings or DeflationSettings.of(problem)
     t0 = time.perf_counter()
+    problem = problem.build_for(p)  # one build for the whole search: its scales suit p
     report = SearchReport()
-    path = _load_path(problem, p, settings, report, progress)
-    search = _Search(problem, p, settings, report)
+    with problem.solver.newton.route_kept():  # a later cold solve factorises as it did before
+        branches = _search_all(problem, p, settings, report, progress)
+    report.time_s = time.perf_counter() - t0
+    return branches, report
+
+
+def _search_all(problem, p, settings: DeflationSettings, report: SearchReport, progress) -> list:
+    path = _load_path(problem, p, settings, report)
+    search = _Search(problem, p, settings, report, progress=progress)
     if path is not None:  # the branches followed from small loads, on the scene's own NLP
         for b in path:
-            search.accept(problem.solve(p, guess=_warm(b.result.raw["x"], problem)), b.found_by, b.deflations)
+            search.accept(problem.solve(p, guess=_warm(b.result.raw["x"], problem), rescale=False), b.found_by,
+                          b.deflations)
     followed = len(search.branches)  # these came by the load path, which searched their unstable modes
     if search.budget_left():  # the cold start (load continuation, homotopy) counts as a start
-        first = problem.solve(p)
+        first = problem.solve(p, rescale=False)
         outcome = search.accept(first, "cold start", 0)
         report.starts.append({"start": "cold start", "outcome": outcome, "iterations": first.iterations,
                               "reason": first.status})
@@ -447,15 +473,14 @@ def solve_all(problem, p=None, settings: DeflationSettings | None = None, progre
     estimate = problem.scene.data["solve"]["estimate"]
     for b in search.branches:  # each branch's result as a solve from it reports it (the scene's estimate)
         if estimate != "defect":
-            again = problem.solve(p, guess=b.result, estimate=estimate)
+            again = problem.solve(p, guess=b.result, estimate=estimate, rescale=False)
             if again.success:
                 b.result = again if again.stability is not None else problem.assess_stability(again)
     branches = search.branches
     for b in branches:
         others = [search.defl.distance(b.result.raw["x"], o.result.raw["x"]) for o in branches if o is not b]
         b.nearest = min(others) if others else float("inf")
-    report.time_s = time.perf_counter() - t0
     branches.sort(key=lambda b: b.energy if np.isfinite(b.energy) else np.inf)
     for k, b in enumerate(branches):
         b.k = k
-    return branches, report
+    return branches

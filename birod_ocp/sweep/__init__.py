@@ -3,9 +3,9 @@ any numeric scene value), with step control, fold and branch-point detection, br
 checkpoints and resume. The driver uses only `Problem`, `SolveResult` and the NLP: no physics.
 
 Branch points are sign changes of det G_V (natural) or of the bordered determinant (arclength).
-Two crossings in one step leave that sign unchanged; the even-crossing guard (guard.py) tracks
+Two crossings in one step leave that sign unchanged; the even-crossing guard (continuation/guard.py) tracks
 the signed smallest singular value sign(det) sigma_min (inverse iteration with the same LU,
-linalg.py) and halves a step that it predicted to cross zero but did not, so such a pair is
+continuation/linalg.py) and halves a step that it predicted to cross zero but did not, so such a pair is
 resolved into two located branch points. Optional frames (frames.py): one PNG per step.
 
     from birod_ocp.sweep import sweep, run_sweep

@@ -287,7 +287,7 @@ class Sweep:
         self.cursor = steppers.stepper(spec.method).begin(self.walk, res)
         if spec.switch_branches and self.tangent_ok and not self.walk.has_system:
             self.walk.system.balance(res.raw["x"], spec.start)  # the weights branch switching steps with
-        if self.detect:  # the index at the start: crossings are counted from it (crossings.py)
+        if self.detect:  # the index at the start: crossings are counted from it (continuation/crossings.py)
             self.cursor.index, self.cursor.eigs = stability_of(res)
         yield from self._emit([Accepted(spec.start, res, prob)], [])
         return True

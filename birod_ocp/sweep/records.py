@@ -40,7 +40,7 @@ def quantity_value(summary: dict, quantity: str | None, norm: float) -> float:
 
 
 def format_events(events: list) -> str:
-    """'type@value' per event; a multiple crossing (crossings.py) as 'type*n@value'."""
+    """'type@value' per event; a multiple crossing (continuation/crossings.py) as 'type*n@value'."""
     return ";".join(f"{e['type']}{'*%d' % e['multiplicity'] if e.get('multiplicity', 1) > 1 else ''}"
                     f"@{e['parameter']:.10g}" for e in events)
 
