@@ -233,7 +233,7 @@ class Problem:
         the halving estimate's solver belonged to the old mesh."""
         self.solver, self._fine = solver, None
 
-    def solve_all(self, p: Mapping[str, float] | None = None, **settings) -> tuple[list, dict]:
+    def solve_all(self, p: Mapping[str, float] | None = None, **settings: float) -> tuple[list, dict]:
         """Every equilibrium at parameters p that the deflated search reaches (strategy/deflation.py:
         deflated Newton on this NLP, the load path under loads), lowest energy first, and the
         search's report (starts, failures, budgets: deflation cannot prove that none is left).
