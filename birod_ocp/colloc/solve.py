@@ -85,6 +85,7 @@ class Solver:
         self.opts.update(ipopt or {})
         self.user_ipopt = dict(ipopt or {})
         self._solvers = {}
+        self.ipopt_build_s: float | None = None  # IPOPT's build time, once an IPOPT solver is built (_ipopt)
         self.newton = None
         if method != "ipopt":
             if not self.tr.is_square:
@@ -124,7 +125,7 @@ class Solver:
             else:
                 self._solvers[kind] = STRUCTURES.memory(key, lambda: self._nlpsol(opts), self.tr.nv)
             apply_threads(self.threads, self.tr.nv)  # a BLAS the IPOPT plugin loaded, before its first solve
-            self.ipopt_build_s = getattr(self, "ipopt_build_s", 0.0) + time.perf_counter() - t0
+            self.ipopt_build_s = (self.ipopt_build_s or 0.0) + time.perf_counter() - t0
         return self._solvers[kind]
 
     def warm_nlpsol(self, nlp: dict, options: dict | None = None):
@@ -241,7 +242,7 @@ class Solver:
             status=status, message=message, success=success,
             solver_status=str(outcome.status), iterations=int(outcome.iterations),
             timing={"build_s": self.build_s, "solve_s": solve_s,
-                    **({"ipopt_build_s": self.ipopt_build_s} if hasattr(self, "ipopt_build_s") else {})},
+                    **({"ipopt_build_s": self.ipopt_build_s} if self.ipopt_build_s is not None else {})},
             nlp=self.size, max_residual=max_res, method=method, residuals=res,
             error_estimate=defect_estimate(ev["delta"], np.diff(self.tr.mesh), self.scheme.degree),
             trajectory=traj, p=p, warm_started=warm,
