@@ -58,6 +58,7 @@ log = logging.getLogger(__name__)
 SAME_BRANCH = 1e-6
 MAX_STEP = 1.0       # largest RMS move of the scaled unknowns per deflated Newton step
 GROWTH = 10.0        # largest growth of the deflated residual accepted per step
+MODES_KEPT = 4        # stable modes computed per branch (stability.assess's k: no extra eigenpairs)
 STALL = 8            # deflated Newton iterations without halving max|g|: the start is given up
 DEFLATED_TOL = 1e-8  # max |g| (scaled rows) at which a deflated solve hands over to the real solver
 
@@ -160,9 +161,18 @@ class Branch:
     handedness = ""
     k: int = 0             # its rank by energy (0: the lowest), set when the search ends
 
+    mode_cache: list | None = field(default=None, repr=False)  # mode_vectors, computed once
+
     @property
     def status(self) -> str:
         return self.result.status
+
+    def mode_vectors(self, problem) -> list:
+        """Its unstable modes, then the MODES_KEPT softest stable ones, as perturbations of the
+        NLP vector (_modes): one eigen-solve per branch, whatever the starts drawn from it."""
+        if self.mode_cache is None:
+            self.mode_cache = _modes(problem, self.result, MODES_KEPT)
+        return self.mode_cache
 
     def row(self) -> dict:
         return {"branch": f"{self.kind}-{self.k}", "energy": self.energy, "index": self.index,
@@ -379,7 +389,7 @@ class _Search:
         number of new branches found."""
         found = len(self.branches)
         x = np.asarray(b.result.raw["x"], float)
-        modes = _modes(self.problem, b.result, max(0, max(which, default=-1) + 1 - (b.index or 0)))
+        modes = b.mode_vectors(self.problem)
         for j in which:
             if j >= len(modes):
                 continue
