@@ -56,14 +56,20 @@ def timed(fn):
     return time.perf_counter() - t0, out
 
 
+def solved_cantilever(N: int):
+    """(Problem, its solve from the model's guess) of the large-deflection cantilever at N intervals,
+    stability off (the formulation is timed by the caller)."""
+    sc = load_scenes(str(ROOT / "configs/cantilever-large-deflection.yaml"),
+                     overrides=[f"solve.intervals={N}", "solve.stability=off"])[0]
+    prob = Problem(sc)
+    return prob, prob.solver.solve(prob.parameters(), prob.model.guess())
+
+
 def cantilever(reps, sizes):
     rows = ["| N | unknowns | Newton solve s | build s (once) | stability s | ratio | parts: J / multipliers / H / "
             "LDL^T / eigenvalues s | index | lowest eigenvalue |", "|---|---:|---:|---:|---:|---:|---|---:|---:|"]
     for N in sizes:
-        sc = load_scenes(str(ROOT / "configs/cantilever-large-deflection.yaml"),
-                         overrides=[f"solve.intervals={N}", "solve.stability=off"])[0]
-        prob = Problem(sc)
-        res = prob.solver.solve(prob.parameters(), prob.model.guess())
+        prob, res = solved_cantilever(N)
         t_build, form = timed(lambda: formulation(prob.solver.tr))
         V, p = res.raw["x"], res.p
         ts, tst, parts = [], [], []
@@ -107,10 +113,7 @@ def build_comparison(reps, sizes):
     rows = ["| N | unknowns | build s before | after | ratio | build + first assessment s before | after | "
             "ratio | max abs eigenvalue difference |", "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for N in sizes:
-        sc = load_scenes(str(ROOT / "configs/cantilever-large-deflection.yaml"),
-                         overrides=[f"solve.intervals={N}", "solve.stability=off"])[0]
-        prob = Problem(sc)
-        res = prob.solver.solve(prob.parameters(), prob.model.guess())
+        prob, res = solved_cantilever(N)
         tr, V, p = prob.solver.tr, res.raw["x"], res.p
         t = {k: [] for k in ("old", "new", "old1", "new1")}
         diff = 0.0

@@ -7,9 +7,7 @@ Scene and grid as tests/test_atlas.py (planar open biring, 12 points in 3 chains
 both engines solve each chain by the same sequence of solves from the same starts, and the
 build of a point depends on the point alone, so the numbers agree exactly; compared to 1e-10
 (= SOLVE_TOL) as test_atlas compares engines, beyond the columns that name the worker and its time."""
-import importlib
 import pkgutil
-import textwrap
 from pathlib import Path
 
 import pytest
@@ -19,6 +17,7 @@ from birod_ocp.atlas import engines, run_atlas
 from birod_ocp.atlas.engines import registry
 from birod_ocp.atlas.engines.base import Engine
 from tolerances import SOLVE_TOL
+from toys import plug_in, written_module
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = ROOT / "configs" / "atlas-open-biring.yaml"
@@ -50,13 +49,7 @@ ENGINE = ReverseEngine
 
 @pytest.fixture
 def toy(tmp_path, monkeypatch):
-    (tmp_path / "toy_reverse_engine.py").write_text(textwrap.dedent(TOY))
-    monkeypatch.syspath_prepend(str(tmp_path))
-    module = importlib.import_module("toy_reverse_engine")
-    plugins = registry.PLUGINS + (module,)
-    monkeypatch.setattr(registry, "PLUGINS", plugins)
-    monkeypatch.setattr(registry, "REGISTRY", registry.by_name(plugins))
-    return module
+    return plug_in(monkeypatch, registry, written_module(tmp_path, monkeypatch, "toy_reverse_engine", TOY))
 
 
 def test_every_engine_module_is_registered_and_every_entry_is_a_module():

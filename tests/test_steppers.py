@@ -11,7 +11,7 @@ from birod_ocp.continuation import registry
 from birod_ocp.continuation.stepper import Stepper
 from birod_ocp.errors import SceneError
 from birod_ocp.sweep import run_sweep
-from toys import fixed_stepper
+from toys import fixed_stepper, plug_in
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "birod_ocp"
@@ -44,7 +44,7 @@ def test_a_toy_stepper_is_one_module_and_one_registry_line(monkeypatch):
     is accepted and its sweep lands on the same milestones at the same equilibria as the natural
     sweep (same NLP, same tolerance 1e-9 on scaled residuals: the end angles agree to 1e-7, far
     below the solution's O(1) and above Newton's converged-point spread of ~1e-10)."""
-    monkeypatch.setattr(registry, "REGISTRY", {**registry.REGISTRY, fixed_stepper.STEPPER.name: fixed_stepper.STEPPER})
+    plug_in(monkeypatch, registry, fixed_stepper)
     sc = buckling()
     toy = run_sweep(sc, stop=1.0, steps=4, method="fixed", max_step=0.25)
     ref = run_sweep(sc, stop=1.0, steps=4, method="natural", max_step=0.25)

@@ -9,7 +9,6 @@ import csv
 import importlib
 import json
 import pkgutil
-import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +18,7 @@ from birod_ocp.cli import main
 from birod_ocp.post import writers
 from birod_ocp.post.writers import registry
 from birod_ocp.post.writers.base import Writer
+from toys import plug_in, written_module
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -55,13 +55,7 @@ WRITER = TxtWriter()
 def toy(tmp_path, monkeypatch):
     """The toy module on the path, added to PLUGINS as a contributor would add its line (the
     registry's REGISTRY is what importing the edited registry module computes from PLUGINS)."""
-    (tmp_path / "toy_txt_writer.py").write_text(textwrap.dedent(TOY))
-    monkeypatch.syspath_prepend(str(tmp_path))
-    module = importlib.import_module("toy_txt_writer")
-    plugins = registry.PLUGINS + (module,)
-    monkeypatch.setattr(registry, "PLUGINS", plugins)
-    monkeypatch.setattr(registry, "REGISTRY", registry.by_name(plugins))
-    yield module
+    yield plug_in(monkeypatch, registry, written_module(tmp_path, monkeypatch, "toy_txt_writer", TOY))
     importlib.invalidate_caches()
 
 

@@ -10,10 +10,17 @@ from __future__ import annotations
 from . import natural, pseudo
 from .stepper import Stepper
 
-__all__ = ["PLUGINS", "REGISTRY", "stepper", "names"]
+__all__ = ["PLUGINS", "REGISTRY", "by_name", "stepper", "names"]
 
 PLUGINS = (natural, pseudo)  # one entry per stepper module
-REGISTRY: dict[str, Stepper] = {m.STEPPER.name: m.STEPPER for m in PLUGINS}
+
+
+def by_name(plugins) -> dict[str, Stepper]:
+    """{name: stepper} of plugin modules (each with its STEPPER), in their order."""
+    return {m.STEPPER.name: m.STEPPER for m in plugins}
+
+
+REGISTRY: dict[str, Stepper] = by_name(PLUGINS)
 
 
 def names() -> tuple[str, ...]:
