@@ -209,3 +209,17 @@ def test_branches_all_without_newton_is_refused(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "solve.branches" in err and "Newton" in err and "Traceback" not in err
     assert not out.exists()
+
+
+def test_an_atlas_lists_every_equilibrium_per_point_on_one_nlp():
+    """branches: all on a planar atlas: deflation at each point's values on one NLP (the load is an
+    NLP parameter, not rebuilt): c = 2.5 has 1 + 2*1 equilibria, c = 5.5 has 1 + 2*2."""
+    from birod_ocp.atlas import run_atlas
+
+    P = [-c * np.pi ** 2 * K_INEXT for c in (2.5, 5.5)]
+    res = run_atlas(load_scene_text(COLUMN)[0], grid=[f"boundary.end.force[0]={P[0]}:{P[1]}:2"], branches="all",
+                    stability=True, quantities=["total_energy"])
+    rows = {p: [r for r in res.rows if r["boundary.end.force[0]"] == pytest.approx(p)] for p in P}
+    assert [len(v) for v in rows.values()] == [3, 5] and all(r["success"] for r in res.rows)
+    assert sorted(r["index"] for r in rows[P[1]]) == [0, 0, 1, 1, 2]
+    assert res.stats["nlps_built"] <= 3  # the scene's NLP (+ the load path's homotopy NLP), not one per point

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 
 from .driver import Atlas, AtlasResult
 from .plan import classify_keys
+from ..models import registry
 from .spec import AtlasSpec, parse_spec
 
 if TYPE_CHECKING:
@@ -30,12 +31,9 @@ def resolve(scene: Scene, named: Mapping[str, Any], source: str = "<run_atlas() 
     `named` (keywords or flags); errors name `names[key]` (e.g. '--grid') for a named key."""
     block, ctx = scene.keyword_block("atlas", named, exclusive=(("grid", "sample"),), source=source, names=names)
     spec, fail = parse_spec(block, ctx), ctx.report
-    if spec.branches == "all":
-        from ..models import registry
-
-        if registry.spec(scene.model).branches is None:
-            fail("branches", "one (the model cannot enumerate its branches; branches: all needs a model "
-                 "with that capability, e.g. spatial)", f"all, model {scene.model!r}")
+    # branches: all -- the analytic enumeration where the model has one (it reads the model's
+    # numbers: every key rebuilt), else deflation on one NLP (strategy/deflation.py: keys stay parameters)
+    analytic = spec.branches == "all" and registry.spec(scene.model).branches is not None
     if spec.sample is None:
         ends = {a.key: (a.start, a.stop) for a in spec.axes}
         where = {a.key: f"grid[{i}]" for i, a in enumerate(spec.axes)}
@@ -46,7 +44,7 @@ def resolve(scene: Scene, named: Mapping[str, Any], source: str = "<run_atlas() 
     def fail_key(key: str, expected: str, found: str) -> None:
         fail(where[key], expected, found)
 
-    params, rebuild = classify_keys(scene, spec.keys, ends, spec.branches, fail_key)
+    params, rebuild = classify_keys(scene, spec.keys, ends, analytic, fail_key)
     return spec, params, rebuild
 
 

@@ -54,8 +54,9 @@ def scene_override(scene, key: str, value: float) -> str:
     return format_override(key, value, scene.data["parameters"]["symbols"])
 
 
-def classify_keys(scene, keys, ends: dict, branches: str, fail) -> tuple[tuple, tuple]:
-    """(NLP-parameter keys, rebuild keys). Every key is checked at the ends of its range (a
+def classify_keys(scene, keys, ends: dict, rebuild_all: bool, fail) -> tuple[tuple, tuple]:
+    """(NLP-parameter keys, rebuild keys); rebuild_all: every key rebuilt (the analytic branch
+    enumeration reads the model's numbers, not p). Every key is checked at the ends of its range (a
     located SceneError from the scene validator if a value is invalid, an unknown key or a value
     that is not a number); `fail(key, expected, found)` names the key of the atlas."""
     params, rebuild = [], []
@@ -76,7 +77,7 @@ def classify_keys(scene, keys, ends: dict, branches: str, fail) -> tuple[tuple, 
                 scene.with_values({key: v})
             except SceneError as exc:  # unknown key, value outside the scene format's domain
                 fail(key, exc.expected, f"{exc.found} (at {exc.keypath} = {v:g})")
-        (params if is_param and branches != "all" else rebuild).append(key)
+        (params if is_param and not rebuild_all else rebuild).append(key)
     if params:
         promote = [canonical(k) for k in params if canonical(k) != TIME and canonical(k) not in scene.parameters]
         scene.with_parameters(promote)  # a key that cannot be an NLP parameter here: located error

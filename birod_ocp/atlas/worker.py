@@ -24,9 +24,11 @@ import time
 from dataclasses import dataclass
 
 from ..colloc.transcription import Transcription
+from ..errors import SceneError
 from ..problem import Problem
 from ..result import warm_guess
 from ..scene.parameters import TIME, is_time
+from ..sweep.records import flatten
 
 __all__ = ["Job", "Task", "run_task", "run_chain", "Delay", "PointTimeout", "worker_name"]
 
@@ -134,10 +136,6 @@ def time_limit_row(limit: float, how: str) -> dict:
 def run_task(job: Job, task: Task, on_start=None) -> dict:
     """Solve one point: {'index', 'rows': [row, ...], 'state': warm-start arrays or None,
     'built': NLPs built for it, 'worker'}. Never raises for a bad point."""
-    from ..colloc.transcription import Transcription
-    from ..errors import SceneError
-    from ..sweep.records import flatten
-
     values = dict(task.values)
     out = {"index": task.index, "state": None, "built": 0, "worker": worker_name()}
     n0 = Transcription.built
@@ -219,6 +217,25 @@ def _solve(prob, job, values, guess):
     return prob.solve(p=p), "cold"
 
 
+def _deflated_rows(prob, values, job) -> list:
+    p = {k: v for k, v in values.items() if k in job.param_keys}
+    if TIME not in prob.parameter_names:
+        p = {k: v for k, v in p.items() if not is_time(k)}
+    branches, report = prob.solve_all(p)
+    rows = []
+    for b in branches:
+        res, r = b.result, b.row()
+        row = {"branch": r["branch"], "k": b.k, "status": res.status, "success": bool(res.success),
+               "method": res.method, "start": r["found_by"], "iterations": res.iterations,
+               "max_residual": res.max_residual, "message": f"deflation: {report['stopped_by']}",
+               "energy": r["energy"], "index": b.index, "nearest_branch": r["nearest_branch"]}
+        row.update(_quantities(flatten(res.summary or {}), job.quantities))
+        row.update(_stability(prob, res))
+        rows.append(row)
+    return rows or [{"status": "no_branch", "success": False,
+                     "message": f"deflation found no equilibrium ({report['stopped_by']})"}]
+
+
 def _quantities(flat: dict, wanted, missing=float("nan")):
     if wanted is None:
         return flat
@@ -235,12 +252,11 @@ def _stability(prob, res) -> dict:
 
 
 def _branches(prob, values, job) -> list:
-    """branches: all -- one row per unloaded branch (models with the Branches capability)."""
-    from ..sweep.records import flatten
-
+    """branches: all -- one row per branch: the analytic enumeration of a model that has one (the
+    values rebuilt into the scene), else every equilibrium deflation finds at the point's values on
+    this one NLP (strategy/deflation.py; no rebuild per point)."""
     if prob.spec.branches is None:
-        return [{"status": "unsupported", "success": False,
-                 "message": f"model {prob.scene.model!r} cannot enumerate branches (branches: all)"}]
+        return _deflated_rows(prob, values, job)
     rows = []
     for b in prob.spec.branches.enumerate(prob):
         r = b.row()
