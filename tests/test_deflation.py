@@ -223,3 +223,23 @@ def test_an_atlas_lists_every_equilibrium_per_point_on_one_nlp():
     assert [len(v) for v in rows.values()] == [3, 5] and all(r["success"] for r in res.rows)
     assert sorted(r["index"] for r in rows[P[1]]) == [0, 0, 1, 1, 2]
     assert res.stats["nlps_built"] <= 3  # the scene's NLP (+ the load path's homotopy NLP), not one per point
+
+
+def test_user_starts_guess_files_and_amplitudes(tmp_path):
+    """solve.deflation.starts: a guess.npz (here a branch the CLI wrote) is a start of its own,
+    reported by its key path; a number joins the amplitudes; a missing file is a located error."""
+    scene = tmp_path / "column.yaml"
+    P = 5.0 * np.pi ** 2 * K_INEXT
+    scene.write_text(COLUMN.replace("force: [-1.0, 0.0]", f"force: [{-P}, 0.0]"))
+    out = tmp_path / "o"
+    assert main(["solve", str(scene), "--branches", "all", "--out", str(out), "--no-plots"]) == 0
+    rows = json.loads((out / "result.json").read_text())["summary"]["branches"]
+    guess = out / next(r for r in rows if r["index"] == 1)["directory"] / "guess.npz"
+    sc = load_scenes(str(scene), overrides=[f"solve.deflation={{starts: [{str(guess)!r}, 0.6], load_steps: 0}}"])[0]
+    branches, report = Problem(sc).solve_all()
+    mine = [s for s in report["starts"] if s["start"].startswith("solve.deflation.starts[0]")]
+    assert len(mine) == 1 and mine[0]["outcome"] in ("new branch", "known branch")
+    assert 0.6 in DeflationSettings.of(Problem(sc)).amplitudes
+    bad = load_scenes(str(scene), overrides=["solve.deflation={starts: [nowhere.npz]}"])[0]
+    with pytest.raises(SceneError, match=r"solve.deflation.starts\[0\]"):
+        Problem(bad).solve_all()

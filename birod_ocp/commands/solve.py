@@ -72,15 +72,17 @@ def cmd_solve(args) -> int:
 
 
 def _inputs(scenes) -> list:
-    """The files the scenes read: each scene file and its solve.guess (never removed or overwritten)."""
+    """The files the scenes read: each scene file, its solve.guess and its solve.deflation starts
+    guess files (never removed or overwritten)."""
     paths = []
     for sc in scenes:
         src = Path(str(sc.source))
         if src.is_file():
             paths.append(src)
-        g = resolve_guess_path(sc)
-        if g is not None:
-            paths.append(g)
+        for text in [None] + [s for s in sc.data["solve"]["deflation"]["starts"] if isinstance(s, str)]:
+            g = resolve_guess_path(sc, text)  # solve.guess, and the deflation's guess files
+            if g is not None:
+                paths.append(g)
     return paths
 
 

@@ -38,9 +38,10 @@ def write_guess(path, problem, result, m: int = GUESS_SAMPLES) -> Path:
     return Path(path)
 
 
-def resolve_guess_path(scene) -> Path | None:
-    """solve.guess, relative to the scene file's directory (None if not set)."""
-    g = scene.data["solve"]["guess"]
+def resolve_guess_path(scene, text: str | None = None) -> Path | None:
+    """solve.guess (or the path `text`, e.g. a solve.deflation start), relative to the scene
+    file's directory (None if not set)."""
+    g = scene.data["solve"]["guess"] if text is None else text
     if g is None:
         return None
     p = Path(g).expanduser()
@@ -50,12 +51,12 @@ def resolve_guess_path(scene) -> Path | None:
     return p
 
 
-def check_arrays(scene, path, z: dict) -> None:
+def check_arrays(scene, path, z: dict, keypath: str = "solve.guess") -> None:
     """(issue 32) The arrays' shapes and dtypes, each named on failure: sigma strictly increasing,
     finite, at least 2 samples; x/<state> and z/<unknown> real, finite, one value per sigma;
     w/<constant> a real finite scalar."""
     def bad(name, expected, a):
-        raise scene.error("solve.guess", f"a guess.npz written by birod ({name}: {expected})",
+        raise scene.error(keypath, f"a guess.npz written by birod ({name}: {expected})",
                           f"{str(path)!r}: {name} of shape {a.shape} and dtype {a.dtype}")
 
     def real(name, a):
@@ -79,27 +80,27 @@ def check_arrays(scene, path, z: dict) -> None:
             real(name, a)
 
 
-def read_guess(scene, problem) -> Guess | None:
-    """The Guess of `solve.guess` for `problem` (None if unset); a missing file, another model or
-    no matching state is a located SceneError at solve.guess."""
-    path = resolve_guess_path(scene)
+def read_guess(scene, problem, text: str | None = None, keypath: str = "solve.guess") -> Guess | None:
+    """The Guess of `solve.guess` (or of the file `text` given at `keypath`) for `problem` (None
+    if unset); a missing file, another model or no matching state is a located SceneError there."""
+    path = resolve_guess_path(scene, text)
     if path is None:
         return None
     if not path.is_file():
-        raise scene.error("solve.guess", "a guess.npz file (relative to the scene file)",
+        raise scene.error(keypath, "a guess.npz file (relative to the scene file)",
                           f"{str(path)!r}: no such file")
     try:
         with np.load(path) as f:
             z = {k: np.array(f[k]) for k in f.files}
     except Exception as exc:  # not an npz
-        raise scene.error("solve.guess", "a guess.npz written by birod", f"{str(path)!r} ({exc})") from None
+        raise scene.error(keypath, "a guess.npz written by birod", f"{str(path)!r} ({exc})") from None
     if str(z.get("model")) != scene.model or "sigma" not in z:
-        raise scene.error("solve.guess", f"a guess of a {scene.model} scene", f"{str(path)!r} (model {z.get('model')})")
-    check_arrays(scene, path, z)
+        raise scene.error(keypath, f"a guess of a {scene.model} scene", f"{str(path)!r} (model {z.get('model')})")
+    check_arrays(scene, path, z, keypath)
     bvp, base = problem.bvp, problem.model.guess()
     sig = z["sigma"]
     if not any(f"x/{n}" in z for n in bvp.x_names):
-        raise scene.error("solve.guess", f"a guess with the states {', '.join(bvp.x_names)}",
+        raise scene.error(keypath, f"a guess with the states {', '.join(bvp.x_names)}",
                           f"{str(path)!r} with {', '.join(k for k in z if k.startswith('x/')) or 'none'}")
 
     def table(prefix, names, fallback, n):

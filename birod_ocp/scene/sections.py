@@ -11,7 +11,7 @@ from .. import threads
 from ..errors import join_keypath
 from ..expr import nominal
 from ..models.registry import schema_rules
-from .fields import (POSITIVE, REQUIRED, S0_T, Ctx, Field, Spec, boolean, check_keys, check_mapping,
+from .fields import (POSITIVE, REQUIRED, S0_T, Ctx, Field, Spec, as_number, boolean, check_keys, check_mapping,
                      check_on_rod, choice, did_you_mean, expression, integer, number,
                      require_mapping, string, string_list, vector)
 
@@ -270,6 +270,21 @@ def _homotopy(ctx: Ctx, value, keypath: str) -> dict:
 
 # solve.deflation (strategy/deflation.py): a budget is a count below DEFLATION_BUDGET (a search
 # of 10^4 deflated solves is no setting but a mistake: at ~0.1-1 s per solve, hours to days)
+def _deflation_starts(ctx: Ctx, value, keypath: str) -> list:
+    """A list of starts: a number > 0 (an amplitude along each equilibrium's modes, beside the
+    search's own) or a guess.npz file (post/guessfile.py; relative to the scene file)."""
+    if not isinstance(value, list):
+        ctx.fail(keypath, "a list of amplitudes (numbers > 0) and guess.npz files", value)
+    out = []
+    for i, v in enumerate(value):
+        at = join_keypath(keypath, i)
+        if isinstance(v, str) and v.strip() and as_number(v) is None:
+            out.append(v.strip())
+        else:
+            out.append(number(0, lo_open=True, fixed="a setting of the search")(ctx, v, at))
+    return out
+
+
 DEFLATION_BUDGET = 10_000
 DEFLATION = Spec({
     "max_branches": Field(integer(1, DEFLATION_BUDGET - 1), 16, "stop after this many equilibria"),
@@ -278,7 +293,8 @@ DEFLATION = Spec({
     "shift": Field(number(0), 1.0, "the shift sigma >= 0 of the deflation factor"),
     "load_steps": Field(integer(0, 1000), 8, "loads of the load path (0: no load path)"),
     "modes": Field(integer(0, 50), 1, "stable modes perturbed along per equilibrium"),
-}, what="a mapping {max_branches, max_starts, power, shift, load_steps, modes}")
+    "starts": Field(_deflation_starts, list, "the user's starts: amplitudes along the modes, guess.npz files"),
+}, what="a mapping {max_branches, max_starts, power, shift, load_steps, modes, starts}")
 
 
 def _deflation(ctx: Ctx, value, keypath: str) -> dict:

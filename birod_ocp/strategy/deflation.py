@@ -43,6 +43,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..continuation.linalg import Factor
+from ..post.guessfile import read_guess
 from ..result import warm_guess
 from ..stability import formulation
 from .cold import ColdStart
@@ -75,6 +76,7 @@ class DeflationSettings:
     shift: float
     load_steps: int
     modes: int
+    starts: tuple           # the user's: amplitudes (numbers, added to the grid) and guess.npz files
     amplitudes: tuple = (0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 2.5, 3.0)  # along a mode (max 1 over the states)
     tries: int = 2          # starts per mode and sign: the amplitudes of smallest deflated residual
     max_iter: int = 30      # deflated Newton iterations per start
@@ -86,7 +88,10 @@ class DeflationSettings:
         scene = problem.scene
         if changes:
             scene = scene.with_values({f"solve.deflation.{k}": v for k, v in changes.items()})
-        return cls(**scene.data["solve"]["deflation"])
+        data = dict(scene.data["solve"]["deflation"])
+        data["starts"] = tuple(data["starts"])
+        extra = tuple(float(a) for a in data["starts"] if not isinstance(a, str))
+        return cls(**data, amplitudes=tuple(sorted(set(cls.amplitudes + extra))))
 
 
 class Deflation:
@@ -471,6 +476,10 @@ def _search_all(problem, p, settings: DeflationSettings, report: SearchReport, p
     vals = dict(zip(problem.bvp.p_names, problem.parameters(p)))
     if search.budget_left():
         search.start("model guess", problem.solver.initial_vector(problem.model.guess(vals)))
+    for i, start in enumerate(settings.starts):  # the user's guess files (amplitudes joined the grid)
+        if isinstance(start, str) and search.budget_left():
+            guess = read_guess(problem.scene, problem, start, f"solve.deflation.starts[{i}]")
+            search.start(f"solve.deflation.starts[{i}] ({start})", problem.solver.initial_vector(guess))
     done = 0
     while done < len(search.branches) and search.budget_left():  # each root's modes, in the order found
         b = search.branches[done]
