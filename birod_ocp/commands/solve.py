@@ -153,7 +153,8 @@ def _solve_branches(prob, sc, target, plots, samples=201, formats=("npz",), plot
         print(f"  {'branch':16s} {'theta min':>10s} {'theta max':>10s} {'energy':>12s}  handedness  index  directory  "
               "status")
     else:
-        print(f"{sc.name}: {len(ok)} equilibri{'um' if len(ok) == 1 else 'a'} by deflation ({search['starts_tried']} starts, {search['failed']} "
+        what = "equilibrium" if len(ok) == 1 else "equilibria"
+        print(f"{sc.name}: {len(ok)} {what} by deflation ({search['starts_tried']} starts, {search['failed']} "
               f"failed; {search['stopped_by']}; {search['time_s']:.2f} s). Deflation finds the equilibria its "
               "starts reach: it cannot prove that none is left.")
         print(f"  {'branch':16s} {'energy':>12s}  index  {'nearest':>8s}  directory  found by")
