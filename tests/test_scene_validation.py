@@ -101,7 +101,7 @@ def test_line_normalization():
                           "tolerance": 1e-9, "max_iter": 500, "target_error": None, "max_intervals": 4096,
                           "estimate": "halving", "branches": "one", "method": "auto", "ipopt": {},
                           "deflation": {"max_branches": 16, "max_starts": 48, "power": 2.0, "shift": 1.0,
-                                        "load_steps": 8, "modes": 1},
+                                        "load_steps": 8, "modes": 1, "starts": []},
                           "homotopy": {"mode": "auto", "max_steps": 24, "min_step": 1 / 64}, "guess": None,
                           "stability": "on", "descend": False, "threads": 1}
     assert d["outputs"] == {"samples": 201, "plots": True, "figures": []}
