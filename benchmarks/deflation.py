@@ -29,7 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from birod_ocp import Problem, load_scene_text, load_scenes  # noqa: E402
-from birod_ocp.result import warm_guess  # noqa: E402
+from birod_ocp.result import primal_guess  # noqa: E402
 from birod_ocp.strategy.deflation import SAME_BRANCH, Deflation, _modes  # noqa: E402
 
 COLUMN = """
@@ -81,7 +81,7 @@ def multistart(prob, count: int, seed: int = 0):
     found.add(x0)
     for _ in range(count):
         x = x0 + sum(rng.uniform(-3, 3) * v for v in modes)
-        res = prob.solve(guess=warm_guess({"x": x, "lam_x": np.zeros(x.size), "lam_g": np.zeros(prob.solver.tr.ng)}))
+        res = prob.solve(guess=primal_guess(x, x.size, prob.solver.tr.ng))
         if res.success and found.nearest(res.raw["x"])[1] > SAME_BRANCH:
             found.add(res.raw["x"])
             results.append(res)

@@ -24,7 +24,7 @@ from .expr import Expr
 from .models import registry
 from .models.base import sample_outputs
 from .models.registry import ModelNotAvailable
-from .result import SolveResult, warm_guess
+from .result import SolveResult, primal_guess
 from .scene.parameters import canonical
 from .stability import assess, message as stability_message
 from .strategy.cold import ColdStart, Start
@@ -226,7 +226,7 @@ class Problem:
             return trajectory_guess(guess) if guess.trajectory is not None else None  # None: cold
         tr = target.solver.tr
         x = tr.pack(*src.solver.tr.unpack(np.asarray(raw["x"], float)))
-        return warm_guess({"x": x, "lam_x": np.zeros(tr.nv), "lam_g": np.zeros(tr.ng)})
+        return primal_guess(x, tr.nv, tr.ng)
 
     def adopt(self, solver: Solver) -> None:
         """Solve from now on with `solver` (the same NLP on a refined mesh: strategy/refine.py);

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["SolveResult", "classify", "termination", "target_not_reached", "warm_guess", "jsonable",
+__all__ = ["SolveResult", "classify", "termination", "target_not_reached", "warm_guess", "primal_guess", "jsonable",
            "TERMINATION_MESSAGES"]
 
 # the raw statuses (IPOPT's, Newton's) of a converged solver: then classify checks the answer
@@ -130,6 +130,12 @@ def warm_guess(raw: dict, x=None) -> "SolveResult":
     g = SolveResult.failed("guess", "a warm start point", {}, 0.0)
     return g.replace(raw={"x": np.asarray(raw["x"] if x is None else x, float), "lam_x": raw["lam_x"],
                           "lam_g": raw["lam_g"]})
+
+
+def primal_guess(x, nv: int, ng: int) -> "SolveResult":
+    """warm_guess of a primal point x alone (nv unknowns, ng constraint rows): zero multipliers,
+    e.g. a point converted from another build or found by another system (deflation)."""
+    return warm_guess({"x": x, "lam_x": np.zeros(nv), "lam_g": np.zeros(ng)})
 
 
 def target_not_reached(res: "SolveResult", intervals: int, achieved: float, target: float) -> "SolveResult":

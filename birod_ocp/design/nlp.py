@@ -28,7 +28,7 @@ import numpy as np
 
 from ..colloc.ipopt_status import IpoptOutcome
 from ..colloc.solve import active_multipliers, relative_kkt
-from ..result import jsonable, termination, warm_guess
+from ..result import jsonable, primal_guess, termination
 from .sample import OutputSampler
 from .terms import TARGET_TERMS, build_terms
 
@@ -343,7 +343,7 @@ class DesignNLP:
             V = x[: tr.nv] + PERTURBATION * rng.standard_normal(tr.nv)
             V = np.clip(V, tr.lbx, tr.ubx)
             P = np.array(self.fns(x)[2]).ravel()
-            fwd = self.problem.solver.solve(P, warm_guess({"x": V, "lam_x": np.zeros(tr.nv), "lam_g": np.zeros(tr.ng)}))
+            fwd = self.problem.solver.solve(P, primal_guess(V, tr.nv, tr.ng))
             rec = {"forward_status": fwd.status, "forward_method": fwd.method, "forward_iterations": fwd.iterations}
             if not fwd.success:
                 return {**rec, "reproduced": False, "why": f"the forward solve ended {fwd.status}"}

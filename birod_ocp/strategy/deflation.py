@@ -44,7 +44,7 @@ import numpy as np
 
 from ..continuation.linalg import Factor
 from ..post.guessfile import read_guess
-from ..result import warm_guess
+from ..result import primal_guess
 from ..stability import formulation
 from .cold import ColdStart
 from .homotopy import LAMBDA, homotopy_problem
@@ -159,8 +159,7 @@ class Branch:
     index: int | None = None
     energy: float = float("nan")
     nearest: float = float("inf")
-    origin: int | None = None  # on the load path: the index the branch had at the previous load
-    pending: int | None = None  # ... or, when the births of its last index rise were not found, before it
+    origin: int | None = None  # on the load path: the index up to which its births have been searched
 
     kind = "equilibrium"  # branch directories equilibrium-<k> (post/branches.py names)
     handedness = ""
@@ -316,11 +315,6 @@ def _modes(problem, res, count: int) -> list[np.ndarray]:
     return out
 
 
-def _warm(x, problem):
-    return warm_guess({"x": np.asarray(x, float), "lam_x": np.zeros(problem.solver.tr.nv),
-                       "lam_g": np.zeros(problem.solver.tr.ng)})
-
-
 class _Search:
     """The deflated search on one problem at one parameter vector: its branches, its deflation
     operator and the starts it spends (recorded in the shared report)."""
@@ -356,8 +350,7 @@ class _Search:
         if res.stability is None:
             res = self.problem.assess_stability(res)
         idx = (res.stability or {}).get("index")
-        b = Branch(res, how, deflations, idx, float(res.summary.get("total_energy", np.nan)))
-        b.origin = origin
+        b = Branch(res, how, deflations, idx, float(res.summary.get("total_energy", np.nan)), origin=origin)
         self.branches.append(b)
         self.defl.add(x)
         if self.progress is not None:
@@ -381,7 +374,7 @@ class _Search:
             self.report.starts.append({"start": self.where + name, "outcome": "failed", "iterations": its,
                                        "reason": why})
             return "failed"
-        res = self.solve(_warm(root, self.problem))
+        res = self.solve(primal_guess(root, self.problem.solver.tr.nv, self.problem.solver.tr.ng))
         outcome = self.accept(res, self.where + name, len(self.defl.roots))
         self.report.starts.append({"start": self.where + name, "outcome": outcome,
                                    "iterations": its + res.iterations,
@@ -431,19 +424,22 @@ def _load_path(problem, p, settings, report):
             report.load_path.append({"load": float(lam), "start": "cold start", "outcome": out,
                                      "iterations": first.iterations})
         for b in known:  # continue every branch from its last point
-            res = search.solve(_warm(b.result.raw["x"], hprob))
+            res = search.solve(primal_guess(b.result.raw["x"], hprob.solver.tr.nv, hprob.solver.tr.ng))
             out = search.accept(res, b.found_by, b.deflations, origin=b.origin)
             report.load_path.append({"load": float(lam), "start": f"continue {b.found_by}",
                                      "outcome": "continued" if out in ("new branch", "known branch") else "lost",
                                      "iterations": res.iterations, "reason": out})
         for b in list(search.branches):  # where the index rose: the branches born there
             before = b.origin if b.origin is not None else 0
-            if b.index and b.index > before and search.budget_left():
-                if not search.perturb(b, range(before, b.index), f"index {before} -> {b.index} at {b.found_by}:"):
-                    b.pending = before  # none found (e.g. a load right at the branch point): again at the next
+            if b.index and b.index > before and search.budget_left() and \
+                    not search.perturb(b, range(before, b.index), f"index {before} -> {b.index} at {b.found_by}:"):
+                b.origin = before  # none found (e.g. a load right on the branch point): again at the next load
+            else:
+                b.origin = b.index
         known = search.branches
-        for b in known:
-            b.origin = b.pending if b.pending is not None else b.index
+        for b in known:  # the branches born at this load: their births are still to come
+            if b.origin is None:
+                b.origin = b.index
     return known
 
 
@@ -465,8 +461,8 @@ def _search_all(problem, p, settings: DeflationSettings, report: SearchReport, p
     search = _Search(problem, p, settings, report, progress=progress)
     if path is not None:  # the branches followed from small loads, on the scene's own NLP
         for b in path:
-            search.accept(problem.solve(p, guess=_warm(b.result.raw["x"], problem), rescale=False), b.found_by,
-                          b.deflations)
+            x = primal_guess(b.result.raw["x"], problem.solver.tr.nv, problem.solver.tr.ng)
+            search.accept(problem.solve(p, guess=x, rescale=False), b.found_by, b.deflations)
     followed = len(search.branches)  # these came by the load path, which searched their unstable modes
     if search.budget_left():  # the cold start (load continuation, homotopy) counts as a start
         first = problem.solve(p, rescale=False)
