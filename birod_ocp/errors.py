@@ -14,7 +14,8 @@ import difflib
 import math
 from collections.abc import Mapping
 
-__all__ = ["SceneError", "scene_error", "describe", "did_you_mean", "join_keypath", "parent_keypath", "top_section"]
+__all__ = ["SceneError", "scene_error", "describe", "did_you_mean", "hint_suffix", "join_keypath", "parent_keypath",
+           "top_section"]
 
 _MAX_FOUND = 80
 
@@ -87,6 +88,12 @@ def did_you_mean(word, choices) -> str | None:
     spelling of that hint (scene keys and values, driver blocks, IPOPT options, CLI flags)."""
     close = difflib.get_close_matches(str(word), [str(c) for c in choices], n=1, cutoff=0.6)
     return f"did you mean {close[0]!r}?" if close else None
+
+
+def hint_suffix(word, choices) -> str:
+    """did_you_mean as the end of a one-line message: " (did you mean 'x'?)", or ""."""
+    hint = did_you_mean(word, choices)
+    return f" ({hint})" if hint else ""
 
 
 def scene_error(source: str, keypath: str, expected: str, value=None, *, found: str | None = None,

@@ -9,7 +9,7 @@ from ..accuracy.report import write_study
 from ..accuracy.study import accuracy_study
 from ..cli_common import EXIT_BAD_INPUT, EXIT_OK, EXIT_SOLVE_FAILED, load_args_scenes as _load
 from ..colloc.scheme import SCHEMES
-from ..errors import did_you_mean
+from ..errors import hint_suffix
 from ..models.registry import ModelNotAvailable
 from ..post.outdir import check_out_dir
 from ..post.rundir import RunDir
@@ -19,11 +19,6 @@ from ..scene.sections import MAX_INTERVALS
 from ..strategy import branch_guess
 
 __all__ = ["cmd_accuracy"]
-
-
-def _hint(word, choices) -> str:
-    hint = did_you_mean(word, choices)
-    return f" ({hint})" if hint else ""
 
 
 def cmd_accuracy(args) -> int:
@@ -39,7 +34,7 @@ def cmd_accuracy(args) -> int:
     bad = [s for s in args.schemes if s not in SCHEMES]
     if bad:
         print(f"birod: --schemes: expected a comma-separated list of {' | '.join(sorted(SCHEMES))}, found "
-              f"{bad[0]!r}{_hint(bad[0], SCHEMES)}", file=sys.stderr)
+              f"{bad[0]!r}{hint_suffix(bad[0], SCHEMES)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     check_out_dir(args.out)  # before any work (issue 17)
     with RunDir(args.out, "accuracy"):  # held for the whole study: one run per directory

@@ -24,14 +24,9 @@ __all__ = ["cmd_solve"]
 FORMATS = writers.names("solution")  # post/writers/registry.py: every export is cheap (no extra solve)
 
 
-def requested_formats(names, default) -> tuple:
-    """The --format names (None: default) checked against the writers' registry (ValueError)."""
-    return writers.parse_formats(",".join(names)) if names else default
-
-
 def cmd_solve(args) -> int:
-    try:
-        requested_formats(args.format, FORMATS)  # before any work: a bad name is refused (exit 2)
+    try:  # the --format names against the writers' registry, before any work (exit 2)
+        formats = writers.parse_formats(",".join(args.format)) if args.format else FORMATS
     except ValueError as exc:
         print(f"birod: argument --format: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -64,7 +59,7 @@ def cmd_solve(args) -> int:
                 if sc.data["solve"]["branches"] == "all"]
     with RunDir(out, "solve", subdirs=subdirs, protect=_inputs(scenes)) as run:
         for sc, prob, target in zip(scenes, problems, targets):
-            c = _solve_one(args, sc, prob, target, run)
+            c = _solve_one(args, sc, prob, target, run, formats)
             if c is None:
                 return EXIT_SOLVE_FAILED
             code = max(code, c)
@@ -86,12 +81,12 @@ def _inputs(scenes) -> list:
     return paths
 
 
-def _solve_one(args, sc, prob, target, run):
-    """Solve one scene into `target` and report it; the exit code (None: no branch converged)."""
+def _solve_one(args, sc, prob, target, run, fmt):
+    """Solve one scene into `target` and report it, exported in the formats `fmt`; the exit code
+    (None: no branch converged)."""
     code = EXIT_OK
     o = sc.data["outputs"]
     plots = o["plots"] and not args.no_plots
-    fmt = requested_formats(args.format, FORMATS)
     popts = {"exaggerate": getattr(args, "exaggerate", None) or 1.0}
     written = []
     if sc.data["solve"]["branches"] == "all":

@@ -6,7 +6,7 @@ import sys
 
 from ..cli_common import EXIT_BAD_INPUT, EXIT_OK, load_args_scenes as _load
 from ..design.spec import parse_design
-from ..errors import did_you_mean
+from ..errors import hint_suffix
 from ..models import registry
 from ..templates import template_text
 
@@ -29,9 +29,8 @@ def cmd_validate(args) -> int:
 
 def cmd_new(args) -> int:
     if args.model not in registry.names():  # the registry's models (the parser declares no names)
-        hint = did_you_mean(args.model, registry.names())
         print(f"birod: new: model: expected one of {', '.join(registry.names())}, found {args.model!r}"
-              + (f" ({hint})" if hint else ""), file=sys.stderr)
+              + hint_suffix(args.model, registry.names()), file=sys.stderr)
         return EXIT_BAD_INPUT
     try:
         text = template_text(args.model, args.example)

@@ -106,7 +106,7 @@ def _cmd_sweep(args) -> int:
     from .api import sweep
 
     try:
-        args.format = writers.parse_formats(",".join(args.format)) if args.format else None
+        formats = writers.parse_formats(",".join(args.format)) if args.format else None
     except ValueError as exc:  # before any work (exit 2)
         print(f"birod: argument --format: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -129,10 +129,10 @@ def _cmd_sweep(args) -> int:
     subdirs = ["steps", "vtk", "csv"] + ([frames_rel] if frames_rel else [])
     with RunDir(out, "sweep", exclusive=True, force=getattr(args, "force", False), own=Store.recognizes,
                 subdirs=subdirs, protect=[path]) as run:
-        return _run(s, scene, out, args, run)
+        return _run(s, scene, out, args, run, formats)
 
 
-def _run(s, scene, out, args, run) -> int:
+def _run(s, scene, out, args, run, formats) -> int:
     from .checkpoint import CheckpointMismatch
 
     spec = s.spec
@@ -168,7 +168,7 @@ def _run(s, scene, out, args, run) -> int:
                   "rerun without --resume (or with --resume if nothing changed)", file=sys.stderr)
     files = sorted(s.store.written) + s.frame_paths
     with writing(out):
-        _exports(out, scene, res, getattr(args, "format", None), getattr(args, "animate", False), files, run)
+        _exports(out, scene, res, formats, getattr(args, "animate", False), files, run)
     return EXIT_OK if res.success else EXIT_FAILED
 
 
