@@ -28,6 +28,7 @@ from ..errors import SceneError
 from ..problem import Problem
 from ..result import warm_guess
 from ..scene.parameters import TIME, is_time
+from ..strategy.branches import DEFLATION, route
 from ..sweep.records import flatten
 
 __all__ = ["Job", "Task", "run_task", "run_chain", "Delay", "PointTimeout", "worker_name"]
@@ -205,10 +206,16 @@ def _row(values, r, dt):
     return {**r, "solve_s": dt, "worker": worker_name(), "_values": values}
 
 
-def _solve(prob, job, values, guess):
+def _point_parameters(prob, job, values) -> dict:
+    """The point's values of this NLP's parameters (the growth time only where the physics reads it)."""
     p = {k: v for k, v in values.items() if k in job.param_keys}
     if TIME not in prob.parameter_names:  # physics that does not depend on the growth time
         p = {k: v for k, v in p.items() if not is_time(k)}
+    return p
+
+
+def _solve(prob, job, values, guess):
+    p = _point_parameters(prob, job, values)
     if guess is not None:
         res = prob.solve(p=p, guess=warm_guess(guess))
         if res.success:
@@ -218,10 +225,7 @@ def _solve(prob, job, values, guess):
 
 
 def _deflated_rows(prob, values, job) -> list:
-    p = {k: v for k, v in values.items() if k in job.param_keys}
-    if TIME not in prob.parameter_names:
-        p = {k: v for k, v in p.items() if not is_time(k)}
-    branches, report = prob.solve_all(p)
+    branches, report = prob.solve_all(_point_parameters(prob, job, values))
     rows = []
     for b in branches:
         res, r = b.result, b.row()
@@ -255,7 +259,7 @@ def _branches(prob, values, job) -> list:
     """branches: all -- one row per branch: the analytic enumeration of a model that has one (the
     values rebuilt into the scene), else every equilibrium deflation finds at the point's values on
     this one NLP (strategy/deflation.py; no rebuild per point)."""
-    if prob.spec.branches is None:
+    if route(prob) == DEFLATION:  # the one decision of the route (strategy/branches.py)
         return _deflated_rows(prob, values, job)
     rows = []
     for b in prob.spec.branches.enumerate(prob):
