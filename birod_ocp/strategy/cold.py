@@ -38,8 +38,8 @@ class DirectStart:
 
     def solve(self, p: Mapping[str, float] | None) -> "SolveResult":
         prob = self.problem
-        vals = dict(zip(prob.bvp.p_names, prob.parameters(p)))
-        return prob.solver.solve(prob.parameters(p), prob.model.guess(vals))
+        pvec = prob.parameters(p)
+        return prob.solver.solve(pvec, prob.model.guess(dict(zip(prob.bvp.p_names, pvec))))
 
 
 class ColdStart(DirectStart):
