@@ -24,6 +24,7 @@ from .expr import Expr
 from .models import registry
 from .models.base import sample_outputs
 from .models.registry import ModelNotAvailable
+from .post.notebook import ResultView, problem_html
 from .result import SolveResult, primal_guess
 from .scene.parameters import canonical
 from .stability import assess, message as stability_message
@@ -256,7 +257,7 @@ class Problem:
         and summary; the status stays the solver's classification (result.classify)."""
         if res.raw is not None:  # which scaling its NLP vector is in (_converted)
             res = res.replace(raw={**res.raw, "scales": self.scales})
-        res = res.replace(model=self.scene.model, effects=self.model.effects.labels(),
+        res = res.replace(model=self.scene.model, effects=self.model.effects.labels(), view=ResultView(self),
                           parameters=dict(zip(self.bvp.p_names, map(float, res.p if res.p is not None else []))))
         if res.trajectory is not None and np.isfinite(res.max_residual):
             try:
@@ -283,6 +284,10 @@ class Problem:
             lam = st["lowest_eigenvalues"]
             summary["stability"] = {"index": st["index"], "lowest_eigenvalue": lam[0] if lam else float("nan")}
         return res.replace(stability=st, message=res.message + stability_message(st), summary=summary)
+
+    def _repr_html_(self) -> str:
+        """A short HTML summary for notebooks (post/notebook.problem_html)."""
+        return problem_html(self)
 
     def samples(self, res: SolveResult, m: int) -> dict:
         """Arc-length samples of every state and output (for solution.npz)."""

@@ -9,11 +9,14 @@ colloc.ipopt_status.IpoptStatus), and this module's TERMINATION_MESSAGES is the 
 those raw statuses to a result's status and message (`termination`; tests/test_solver_status.py
 checks it covers every space and that no other module interprets a raw status). A `SolveResult`
 is frozen: drivers derive a new one with extra fields (`result.replace(homotopy=...)`), never
-mutate it.
+mutate it. In a notebook a result shows an HTML summary and converts to tables
+(`to_pandas`, `to_xarray`) through its `view`, which the Problem that finished it attaches
+(post/notebook.ResultView: this floor imports nothing of the package).
 """
 from __future__ import annotations
 
 import dataclasses
+import html
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -177,6 +180,9 @@ class SolveResult:
     # the probes' outputs at their points ({probe: {output: array}}, colloc.evaluation), read by the
     # summary and the balance check (not part of result.json)
     samples: dict | None = field(default=None, repr=False)
+    # what samples the solution and draws the HTML summary (post/notebook.ResultView of the build that
+    # finished it, Problem.finish); None for a result no Problem finished (not part of result.json)
+    view: Any = field(default=None, repr=False, compare=False)
 
     @property
     def ipopt_status(self) -> str:
@@ -204,6 +210,33 @@ class SolveResult:
             "inequality_violation": _opt(self.inequality_violation), "kkt_residual": _opt(self.kkt_residual),
             **({"stability": jsonable(self.stability)} if self.stability is not None else {}),
         }
+
+    def to_pandas(self, samples: int | None = None) -> Any:
+        """The solution along the rod as a pandas DataFrame: one row per sample (`samples` points,
+        default the scene's outputs.samples), one column per array of solution.csv (sigma, s0,
+        ..., the sub-rods' x_minus, n3_plus, ...); df.attrs["units"] = {column: unit} in the
+        scene's units; df.attrs also holds scene, model, status, success, parameters. Needs
+        pandas (pip install "birod_ocp[notebook]")."""
+        return self._view().frame(self, samples)
+
+    def to_xarray(self, samples: int | None = None) -> Any:
+        """The solution as an xarray Dataset on the coordinate s0 (reference arc length S0-, with
+        sigma and, where sampled, S as further coordinates): every array a variable with attrs
+        units, long_name and rod ('minus', 'plus', 'birod'). Needs xarray (pip install
+        "birod_ocp[notebook]")."""
+        return self._view().dataset(self, samples)
+
+    def _view(self) -> Any:
+        if self.view is None:
+            raise ValueError("this result was not finished by a Problem (e.g. a warm-start point): it has no "
+                             "solution to sample; use the result of Problem.solve")
+        return self.view
+
+    def _repr_html_(self) -> str:
+        """A short HTML summary for notebooks (post/notebook.result_html)."""
+        if self.view is not None:
+            return self.view.html(self)
+        return f"<pre>SolveResult {html.escape(self.status)}: {html.escape(self.message)}</pre>"
 
     @classmethod
     def failed(cls, status: str, message: str, nlp: dict, build_s: float) -> SolveResult:

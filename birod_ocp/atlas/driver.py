@@ -15,7 +15,7 @@ import hashlib
 import json
 import logging
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +27,8 @@ from .engines.base import worker_cap
 from .plan import make_plan
 from .table import columns
 from .worker import Job, Task
+from ..post import frames
+from ..post.notebook import atlas_html
 from ..post.writers import registry as writers
 from ..post.writers.base import TableData
 from ..version import package_version
@@ -39,11 +41,14 @@ log = logging.getLogger(__name__)
 class AtlasResult:
     """rows: the tidy table (list of dicts, point order); stats: computed, skipped, nlps_built,
     tasks (engine submissions: a point each, or a chain each on a batched engine), wall_s, engine,
-    workers, failed, time_limit."""
+    workers, failed, time_limit; scene: the atlas' scene and keys: its keys (their units, for
+    to_pandas and the HTML summary)."""
     rows: list[dict]
     columns: list[str]
     out_dir: Path | None
     stats: dict[str, Any]
+    scene: Any = field(default=None, repr=False)
+    keys: tuple[str, ...] = ()
 
     @property
     def success(self) -> bool:
@@ -51,6 +56,18 @@ class AtlasResult:
 
     def column(self, key: str) -> np.ndarray:
         return np.array([np.nan if r.get(key) is None else r.get(key) for r in self.rows], float)
+
+    def to_pandas(self) -> Any:
+        """The table (atlas.csv's: one row per point and branch, in the column order of
+        atlas/table.columns; failed points are rows too) as a pandas DataFrame; df.attrs["units"] =
+        {column: unit}, df.attrs["keys"] the atlas keys. Needs pandas (pip install "birod_ocp[notebook]")."""
+        units = frames.atlas_units(self.columns, self.keys, self.scene)
+        meta = {"keys": list(self.keys), "scene": self.scene.name if self.scene is not None else ""}
+        return frames.table_frame(self.rows, self.columns, units, meta)
+
+    def _repr_html_(self) -> str:
+        """A short HTML summary for notebooks (post/notebook.atlas_html)."""
+        return atlas_html(self)
 
 
 class _NullStore:
@@ -199,7 +216,7 @@ class Atlas:
             store.write_manifest({"points": len(plan.points), "keys": list(plan.keys),
                                   "parameters": list(plan.param_keys), "rebuild": list(plan.rebuild_keys),
                                   "provenance": meta, "finished": True, "stats": stats})
-        return AtlasResult(rows, cols, store.dir, stats)
+        return AtlasResult(rows, cols, store.dir, stats, self.scene, tuple(plan.keys))
 
     def _trusted(self, done: dict) -> dict:
         """The finished points a resumed chain may build on. A chain whose next point lacks the

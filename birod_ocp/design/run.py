@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import yaml
 
+from ..post.notebook import design_html
 from ..problem import Problem
 from ..result import jsonable
 from ..scene.loader import build_scene
@@ -63,6 +64,10 @@ class DesignResult:
 
     def designed_yaml(self, run: DesignRun | None = None) -> str:
         return yaml.safe_dump(self.designed_document(run), sort_keys=False, default_flow_style=None)
+
+    def _repr_html_(self) -> str:
+        """A short HTML summary for notebooks (post/notebook.design_html)."""
+        return design_html(self)
 
     def to_dict(self) -> dict:
         return jsonable({"status": self.status, "success": self.success, "message": self.message,

@@ -1,7 +1,12 @@
 """Loading scene files into validated, frozen :class:`Scene` objects.
 
 >>> scenes = load_scenes("bimetal.yaml", overrides=["solve.intervals=80"])
+>>> scenes = load_scenes("bimetal.yaml", overrides={"solve.intervals": 80, "growth.time": 2.5})
 >>> scenes[0].data["rods"]["minus"]["stiffness"]["bend"].value
+
+Overrides are ``--set`` strings (``"key.path=value"``, the value read as YAML), one such string,
+or a mapping ``{key.path: Python value}`` (each value written as YAML: numbers, strings, booleans,
+None, lists and mappings of them; numpy scalars and arrays too); None is no override.
 """
 
 from __future__ import annotations
@@ -23,7 +28,48 @@ from .schema import validate
 from .parameters import document_path, get_value, promotable
 from .yamlnodes import MAX_TEXT, apply_overrides, load_documents
 
-__all__ = ["Scene", "load_scenes", "load_scene_text", "build_scene"]
+__all__ = ["Scene", "load_scenes", "load_scene_text", "build_scene", "override_texts", "Overrides"]
+
+# what `overrides=` accepts (module doc): --set strings, one such string, {key path: value}, or None
+Overrides = Iterable[str] | str | Mapping[str, Any] | None
+OVERRIDES_SOURCE = "<overrides>"
+
+
+def _yaml_value(key: str, value: Any) -> str:
+    """`value` (a Python value of an overrides mapping) as the YAML text of a --set value."""
+    if hasattr(value, "tolist"):  # numpy scalars and arrays: their Python numbers and lists
+        value = value.tolist()
+    try:
+        text = yaml.safe_dump(value, default_flow_style=True, width=float("inf"), allow_unicode=True)
+    except yaml.YAMLError:
+        raise SceneError(OVERRIDES_SOURCE, key, "a number, string, boolean, None, or a list or mapping of "
+                         "them", f"{type(value).__name__} {value!r}") from None
+    return text.removesuffix("\n").removesuffix("\n...").strip()  # a scalar ends its document with '...'
+
+
+def override_texts(overrides: Overrides) -> tuple[str, ...]:
+    """`overrides` (module doc) as ``key.path=value`` strings, the form Scene.overrides keeps."""
+    if overrides is None:
+        return ()
+    if isinstance(overrides, str):
+        return (overrides,)
+    if isinstance(overrides, Mapping):
+        out = []
+        for key, value in overrides.items():
+            if not isinstance(key, str) or not key.strip():
+                raise SceneError(OVERRIDES_SOURCE, str(key), "a dotted key path string such as solve.intervals",
+                                 repr(key))
+            out.append(f"{key.strip()}={_yaml_value(key.strip(), value)}")
+        return tuple(out)
+    if isinstance(overrides, Iterable):
+        texts = tuple(overrides)
+        for text in texts:
+            if not isinstance(text, str):
+                raise SceneError(OVERRIDES_SOURCE, "", "overrides as 'key.path=value' strings or a mapping "
+                                 "{key.path: value}", f"an item {text!r} ({type(text).__name__})")
+        return texts
+    raise SceneError(OVERRIDES_SOURCE, "", "overrides as 'key.path=value' strings, a mapping {key.path: value} "
+                     "or None", f"{type(overrides).__name__} {overrides!r}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -123,10 +169,12 @@ class Scene:
 
         return block, BlockCtx(locate)
 
-    def with_overrides(self, overrides: Iterable[str]) -> "Scene":
-        """A re-validated copy with more ``key.path=value`` overrides applied."""
+    def with_overrides(self, overrides: Overrides) -> "Scene":
+        """A re-validated copy with more overrides applied (``key.path=value`` strings or a mapping
+        {key.path: value}, as load_scenes takes)."""
         return dataclasses.replace(build_scene(self._document, self.source, self._lines,
-                                               self.overrides + tuple(overrides), self.promote, self.values),
+                                               self.overrides + override_texts(overrides), self.promote,
+                                               self.values),
                                    local=self.local)
 
     def value_paths(self, values: Mapping) -> tuple:
@@ -180,11 +228,11 @@ class Scene:
 
 
 def build_scene(document: Any, source: str, lines: Mapping[str, int] | None = None,
-                overrides: Iterable[str] = (), parameters: Iterable[str] = (), values: tuple = ()) -> Scene:
-    """Validate one parsed document (plain data) with overrides; ``parameters``: key paths to
+                overrides: Overrides = (), parameters: Iterable[str] = (), values: tuple = ()) -> Scene:
+    """Validate one parsed document (plain data) with overrides (module doc); ``parameters``: key paths to
     make NLP parameters besides those of the scene's ``parameters:`` block; ``values``: ((key
     path, number), ...) written in after the overrides; raises SceneError."""
-    overrides, parameters, values = tuple(overrides), tuple(parameters), tuple(values)
+    overrides, parameters, values = override_texts(overrides), tuple(parameters), tuple(values)
     lines = dict(lines or {})
     raw, touched = apply_overrides(document, overrides, values=values)
     ctx = Ctx(source, MappingProxyType(lines), touched, promote=parameters)
@@ -199,18 +247,19 @@ def _restore(source, data, document, lines, overrides, raw, touched, promote, lo
                  values)
 
 
-def load_scene_text(text: str, source: str = "<string>",
-                    overrides: Iterable[str] = ()) -> list[Scene]:
-    """All scenes of a YAML text (documents separated by ``---``); raises SceneError."""
+def load_scene_text(text: str, source: str = "<string>", overrides: Overrides = None) -> list[Scene]:
+    """All scenes of a YAML text (documents separated by ``---``); ``overrides`` (module doc)
+    apply to every one; raises SceneError."""
+    overrides = override_texts(overrides)  # checked before the text is read
     docs = load_documents(text, source)
     if not docs:
         raise SceneError(source, "", "at least one scene document", "an empty file")
-    overrides = tuple(overrides)
     return [build_scene(doc, source, lines, overrides) for doc, lines in docs]
 
 
-def load_scenes(path: str | os.PathLike, overrides: Iterable[str] = ()) -> list[Scene]:
-    """All scenes of a YAML file; ``overrides`` (``"key.path=value"``) apply to every one."""
+def load_scenes(path: str | os.PathLike, overrides: Overrides = None) -> list[Scene]:
+    """All scenes of a YAML file; ``overrides`` apply to every one: ``"key.path=value"`` strings
+    (a list, or one string), a mapping ``{"key.path": value}``, or None (module doc)."""
     source = os.fspath(path)
     try:
         with open(source, encoding="utf-8") as fh:

@@ -104,7 +104,7 @@ class Sweep:
     @property
     def result(self) -> SweepResult:
         return SweepResult(self.status, self.message, self.steps, self.events, self.spec, self.checkpoint,
-                           self.wall_s, self.nlps_built)
+                           self.wall_s, self.nlps_built, self.scene)
 
     @property
     def nlps_built(self) -> int:

@@ -1,4 +1,6 @@
-"""Step records and the sweep result: what a sweep yields and returns, and the table rows."""
+"""Step records and the sweep result: what a sweep yields and returns, and the table rows; in a
+notebook the result shows an HTML summary and converts to a DataFrame (post/notebook.py,
+post/frames.py)."""
 from __future__ import annotations
 
 import os
@@ -8,9 +10,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..post import frames
+from ..post.notebook import sweep_html
+
 if TYPE_CHECKING:
     from ..problem import Problem
     from ..result import SolveResult
+    from ..scene.loader import Scene
     from .spec import SweepSpec
 
 __all__ = ["Step", "SweepResult", "flatten", "quantity_value", "BASE_COLUMNS"]
@@ -112,6 +118,7 @@ class SweepResult:
     out_dir: str | os.PathLike | None = None
     wall_s: float = 0.0
     nlps_built: int = 0  # NLP transcriptions the sweep built (1 when `over` is an NLP parameter)
+    scene: Scene | None = field(default=None, repr=False)  # the swept scene (its units, for to_pandas)
 
     @property
     def success(self) -> bool:
@@ -123,3 +130,17 @@ class SweepResult:
 
     def column(self, key: str) -> np.ndarray:
         return np.array([s.row().get(key, np.nan) for s in self.steps], float)
+
+    def to_pandas(self) -> Any:
+        """The table (sweep.csv's: one row per accepted step and branch, columns step, branch,
+        parameter, milestone, the summary leaves, solution_norm, iterations, max_residual, status,
+        events) as a pandas DataFrame; df.attrs["units"] = {column: unit} (`parameter` in the unit
+        of `over`), df.attrs also holds over, status. Needs pandas (pip install "birod_ocp[notebook]")."""
+        rows = self.table
+        cols = columns(rows)
+        meta = {"over": self.spec.over, "status": self.status, "scene": self.scene.name if self.scene else ""}
+        return frames.table_frame(rows, cols, frames.sweep_units(cols, self.spec.over, self.scene), meta)
+
+    def _repr_html_(self) -> str:
+        """A short HTML summary for notebooks (post/notebook.sweep_html)."""
+        return sweep_html(self)
