@@ -35,12 +35,21 @@ Overrides = Iterable[str] | str | Mapping[str, Any] | None
 OVERRIDES_SOURCE = "<overrides>"
 
 
+def _plain(value: Any) -> Any:
+    """`value` with numpy scalars and arrays as Python numbers and lists, tuples as lists."""
+    if hasattr(value, "tolist"):
+        return value.tolist()
+    if isinstance(value, Mapping):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return value
+
+
 def _yaml_value(key: str, value: Any) -> str:
     """`value` (a Python value of an overrides mapping) as the YAML text of a --set value."""
-    if hasattr(value, "tolist"):  # numpy scalars and arrays: their Python numbers and lists
-        value = value.tolist()
     try:
-        text = yaml.safe_dump(value, default_flow_style=True, width=float("inf"), allow_unicode=True)
+        text = yaml.safe_dump(_plain(value), default_flow_style=True, width=float("inf"), allow_unicode=True)
     except yaml.YAMLError:
         raise SceneError(OVERRIDES_SOURCE, key, "a number, string, boolean, None, or a list or mapping of "
                          "them", f"{type(value).__name__} {value!r}") from None
