@@ -17,7 +17,7 @@ from birod_ocp.atlas import run_atlas
 from birod_ocp.cli_common import default_scene_text
 from birod_ocp.design import design
 from birod_ocp.errors import SceneError
-from birod_ocp.post.frames import EXTRA
+from birod_ocp.post.dataframes import EXTRA
 from birod_ocp.post.units import unit_of
 from birod_ocp.post.writers.csv import write_csv
 from birod_ocp.result import SolveResult

@@ -27,7 +27,7 @@ from .engines.base import worker_cap
 from .plan import make_plan
 from .table import columns
 from .worker import Job, Task
-from ..post import frames
+from ..post import dataframes
 from ..post.notebook import atlas_html
 from ..post.writers import registry as writers
 from ..post.writers.base import TableData
@@ -61,9 +61,9 @@ class AtlasResult:
         """The table (atlas.csv's: one row per point and branch, in the column order of
         atlas/table.columns; failed points are rows too) as a pandas DataFrame; df.attrs["units"] =
         {column: unit}, df.attrs["keys"] the atlas keys. Needs pandas (pip install "birod_ocp[notebook]")."""
-        units = frames.atlas_units(self.columns, self.keys, self.scene)
+        units = dataframes.atlas_units(self.columns, self.keys, self.scene)
         meta = {"keys": list(self.keys), "scene": self.scene.name if self.scene is not None else ""}
-        return frames.table_frame(self.rows, self.columns, units, meta)
+        return dataframes.table_frame(self.rows, self.columns, units, meta)
 
     def _repr_html_(self) -> str:
         """A short HTML summary for notebooks (post/notebook.atlas_html)."""

@@ -8,7 +8,7 @@ sweep, an atlas and a design, and the view through which a result reaches its sa
 Every text that comes from a scene or a solver (names, messages, keys) is escaped. Numbers carry
 the units of post/units.py in the scene's `units:`. A `ResultView` is what Problem.finish attaches
 to a result (SolveResult.view): the build that solved it, which samples its solution for
-to_pandas / to_xarray (post/frames.py, the optional pandas / xarray).
+to_pandas / to_xarray (post/dataframes.py, the optional pandas / xarray).
 """
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from . import frames
+from . import dataframes
 from .units import parameter_unit, quantity_unit
 
 __all__ = ["ResultView", "summary_html", "number", "problem_html", "result_html", "sweep_html", "atlas_html",
@@ -159,7 +159,7 @@ def _events(events: list) -> str:
 def sweep_html(res: Any) -> str:
     """The HTML summary of a SweepResult: status, range, steps, branches, events, cost."""
     spec, scene = res.spec, res.scene
-    unit = frames.sweep_units(["parameter"], spec.over, scene)["parameter"]
+    unit = dataframes.sweep_units(["parameter"], spec.over, scene)["parameter"]
     branches = sorted({s.branch for s in res.steps})
     reached = number(res.steps[-1].parameter, unit) if res.steps else "n/a"
     rows = [("status", res.status), ("message", res.message),
@@ -176,7 +176,7 @@ def sweep_html(res: Any) -> str:
 def atlas_html(res: Any) -> str:
     """The HTML summary of an AtlasResult: points, failures, the keys' ranges, engine, cost."""
     st, scene = res.stats, res.scene
-    units = frames.atlas_units(res.keys, res.keys, scene)
+    units = dataframes.atlas_units(res.keys, res.keys, scene)
     failed = sum(not r.get("success") for r in res.rows)
     points = len({r.get("point") for r in res.rows})
     rows = [("points", f"{points} ({len(res.rows)} row{'s' * (len(res.rows) != 1)}), {failed} failed")]
@@ -238,12 +238,12 @@ class ResultView:
                 "parameters": dict(result.parameters)}
 
     def frame(self, result: Any, samples: int | None = None) -> Any:
-        return frames.solution_frame(self._samples(result, samples), self.units, self.meta(result))
+        return dataframes.solution_frame(self._samples(result, samples), self.units, self.meta(result))
 
     def dataset(self, result: Any, samples: int | None = None) -> Any:
         meta = {k: (int(v) if isinstance(v, bool) else v) for k, v in self.meta(result).items() if k != "parameters"}
         meta.update({f"parameter {k}": v for k, v in result.parameters.items()})  # netCDF attrs: flat numbers
-        return frames.solution_dataset(self._samples(result, samples), self.units, meta)
+        return dataframes.solution_dataset(self._samples(result, samples), self.units, meta)
 
     def html(self, result: Any) -> str:
         return result_html(result, self.problem.scene)

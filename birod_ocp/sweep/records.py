@@ -1,6 +1,6 @@
 """Step records and the sweep result: what a sweep yields and returns, and the table rows; in a
 notebook the result shows an HTML summary and converts to a DataFrame (post/notebook.py,
-post/frames.py)."""
+post/dataframes.py)."""
 from __future__ import annotations
 
 import os
@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..post import frames
+from ..post import dataframes
 from ..post.notebook import sweep_html
 
 if TYPE_CHECKING:
@@ -139,7 +139,7 @@ class SweepResult:
         rows = self.table
         cols = columns(rows)
         meta = {"over": self.spec.over, "status": self.status, "scene": self.scene.name if self.scene else ""}
-        return frames.table_frame(rows, cols, frames.sweep_units(cols, self.spec.over, self.scene), meta)
+        return dataframes.table_frame(rows, cols, dataframes.sweep_units(cols, self.spec.over, self.scene), meta)
 
     def _repr_html_(self) -> str:
         """A short HTML summary for notebooks (post/notebook.sweep_html)."""
