@@ -17,7 +17,7 @@ from ..expr import Expr, constant
 from . import rules
 from .fields import (POSITIVE, REQUIRED, S0_T, Ctx, Field, Spec, boolean,
                      check_mapping, check_on_rod, choice, expression, number, require_mapping,
-                     check_keys, did_you_mean)
+                     check_keys, did_you_mean, vector)
 
 _EXPR = expression(S0_T)
 MODULI = ("stretch", "bend", "bend2", "twist")   # the normalised stiffnesses of a rod (one vocabulary)
@@ -87,6 +87,19 @@ def _tension_law(ctx: Ctx, value, keypath: str) -> dict:
     return {"kind": kind, "mu": law.get("mu"), "nu": law.get("nu"), "keypath": sub}
 
 
+INERTIA_WHY = "inertia enters the vibration modes only (birod modes), not the equilibrium's NLP"
+_INERTIA = number(0, fixed=INERTIA_WHY)
+
+
+def _rotary(ctx: Ctx, value, keypath: str) -> list:
+    """Rotary inertia per unit length (mass x length): one number (about each axis of an isotropic
+    section: [i, i, 2 i]) or [i1, i2, i3] about d1, d2, d3 (spatial; planar reads i2, about e_z)."""
+    if isinstance(value, list):
+        return vector(_INERTIA, 3, "numbers >= 0 (about d1, d2, d3)")(ctx, value, keypath)
+    i = _INERTIA(ctx, value, keypath)
+    return [i, i, 2.0 * i]
+
+
 ROD = Spec({
     "length": Field(number(0, lo_open=True, fixed="a rod length fixes s0 = L0- sigma, the gluing map and the "
                                                   "scales"), REQUIRED, "initial reference length L0 > 0"),
@@ -97,7 +110,12 @@ ROD = Spec({
     "tension_law": Field(_tension_law, lambda: {"kind": "linear", "mu": None, "nu": None,
                                                  "keypath": ""}),
     "intrinsic": Field(lambda c, v, k: check_mapping(c, v, k, INTRINSIC)),
-}, exclusive=(("stiffness", "section"), ("stiffness", "material")), what="a rod mapping")
+    # inertia (birod modes, stability/modes.py): not NLP parameters, the equilibrium never reads them
+    "density": Field(number(0, lo_open=True, fixed=INERTIA_WHY), doc="rho, mass per volume (needs a section)"),
+    "line_density": Field(number(0, lo_open=True, fixed=INERTIA_WHY), doc="rho A, mass per length"),
+    "rotary_inertia": Field(_rotary),
+}, exclusive=(("stiffness", "section"), ("stiffness", "material"), ("density", "line_density")),
+    what="a rod mapping")
 
 
 # ------------------------------------------------------------------ section properties
@@ -211,11 +229,35 @@ def check_rod(ctx: Ctx, value, keypath: str) -> dict:
         check_on_rod(ctx, expr, join_keypath(keypath, f"intrinsic.{key}"), length, bound=None)
     out = {"length": length, "inextensible": rod["inextensible"], "stiffness": stiffness,
            "tension_law": law, "intrinsic": intrinsic,
-           "section_area": section_properties(rod["section"])["A"] if rod["section"] else None}
+           "section_area": section_properties(rod["section"])["A"] if rod["section"] else None,
+           "inertia": _inertia(ctx, rod, keypath)}
     hint = "add a 'material' to derive stiffnesses from the section" \
         if rod["section"] is not None and rod["material"] is None else None
     rules.check_stiffness(ctx, out, keypath, ctx.model, hint)
     return out
+
+
+def _inertia(ctx: Ctx, rod: dict, keypath: str) -> dict | None:
+    """{'line_density': rho A, 'rotary': [i1, i2, i3] per unit length, 'keypath'} or None: from
+    ``density`` and the section (rho A, rho [I1, I2, I1 + I2]) or ``line_density`` (rotary 0 unless
+    given: a line of point masses, the Euler-Bernoulli limit); ``rotary_inertia`` wins if given."""
+    rho, lin, rot = rod["density"], rod["line_density"], rod["rotary_inertia"]
+    if rho is None and lin is None:
+        if rot is not None:
+            ctx.fail(join_keypath(keypath, "rotary_inertia"), "a 'density' or 'line_density' beside it",
+                     found="rotary inertia without a mass")
+        return None
+    if rho is not None:
+        if rod["section"] is None:
+            ctx.fail(join_keypath(keypath, "density"), "a 'section' beside a density (or give 'line_density', "
+                     "the mass per length)", found="no 'section'")
+        sec = section_properties(rod["section"])
+        lin = rho * sec["A"]
+        rot = rot if rot is not None else [rho * sec["I1"], rho * sec["I2"], rho * (sec["I1"] + sec["I2"])]
+        key = join_keypath(keypath, "density")
+    else:
+        key = join_keypath(keypath, "line_density")
+    return {"line_density": float(lin), "rotary": [float(v) for v in (rot or [0.0, 0.0, 0.0])], "keypath": key}
 
 
 def _check_law(ctx: Ctx, law, stretch: Expr | None, length: float) -> dict:

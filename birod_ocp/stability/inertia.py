@@ -1,0 +1,192 @@
+"""The birod's kinetic energy and its consistent mass matrix on the collocation mesh (issue 25),
+for the vibration modes (birod_ocp.stability.modes).
+
+Mass lives on the sub-rods: rods.<r>.inertia = {line_density rho A, rotary [i1, i2, i3]} per unit
+length of the sub-rod's stress-free (grown) reference state, i.e. growth adds material at the
+stated density (for a mass-conserving growth such as thermal expansion give rho A / gamma). Per
+unit sigma (s0 = L0- sigma, dS+-/ds0 from the growth maps, growth.py) the kinetic energy density is
+
+    T = L0- sum_{r = -, +} dS^r/ds0 (1/2 rho A^r |v^r|^2 + 1/2 w^r . diag(i^r) w^r)            (1)
+
+with v^r the velocity of sub-rod r's centreline and w^r its director frame's angular velocity in
+its own director components (d1, d2, d3). Both follow from the configuration states' rates xd:
+  planar   r^- = r - a beta d1, r^+ = r + a (1 - beta) d1 (3.16), d1' = -theta' d3 in time as in
+           sigma: v^- = rd + a beta thd d3, v^+ = rd - a (1 - beta) thd d3; w^+- = thd about d2
+           (= e_z; the planar model's bending moment of area is I2: planar reads i2);
+  spatial  r = r^-, E^- from the quaternion q: Omega = 2 vec(conj(q) qd) / |q|^2 (body, E^-),
+           w^- = D^- components of Omega, w^+ = D^+ components of Omega + thd e1 (E^+ = R(e1, theta)
+           E^-), v^- = rd, v^+ = rd + a R(q) (Omega x e1) (r^+ = r^- + a e1).
+(1) is a quadratic form T = 1/2 xd^T W(x) xd; W (nx, nx) is its Hessian in xd, a CasADi Function
+of the states and a few pointwise data (dS-/ds0, dS+/ds0, a, beta, phi-, phi+).
+
+Consistent mass matrix: the configuration states of interval i are the Lagrange polynomials of
+its nodes, so int_0^1 T dsigma = 1/2 qd^T M qd with
+    M[(k, a), (j, b)] = h_i sum_g w_g/2 l_k(tau_g) l_j(tau_g) W_ab(x(sigma_g))              (2)
+on the d + 1 Gauss-Legendre points of each interval (exact for constant W: degree 2d), in the
+scaled unknowns of q (EnergyFormulation.index: node-major, state-minor) as the stability metric
+(formulation.py) is: the strains, X_N and the non-kinematic states carry no mass.
+"""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import scipy.sparse as sp
+
+from ..colloc.scheme import lagrange_basis
+from ..growth import growth_maps
+from ..models import spatial_kinematics as SK
+from ..models.base import sample_outputs
+
+__all__ = ["NoInertia", "rod_inertia", "rates_function", "mass_matrix", "total_mass", "AUX"]
+
+AUX = ("dS_minus", "dS_plus", "a", "beta", "phi_minus", "phi_plus")  # W's pointwise data, in order
+
+
+class NoInertia(ValueError):
+    """The scene gives a sub-rod no mass: .keypath names the key to add."""
+
+    def __init__(self, keypath: str):
+        super().__init__(f"{keypath}: a mass per volume (with a section) or 'line_density' (mass per length)")
+        self.keypath = keypath
+
+
+def rod_inertia(data: dict) -> dict:
+    """{rod: (rho A, [i1, i2, i3])} of the scene's normalised data, or NoInertia."""
+    out = {}
+    for k in ("minus", "plus"):
+        inert = data["rods"][k].get("inertia")
+        if inert is None:
+            raise NoInertia(f"rods.{k}.density")
+        out[k] = (float(inert["line_density"]), np.asarray(inert["rotary"], float))
+    return out
+
+
+def _planar_rates(x, xd, names, aux):
+    """(v-, v+, w-, w+) of the planar model: 3-vectors (positions in the plane z = 0)."""
+    g = {n: (x[i], xd[i]) for i, n in enumerate(names)}
+    a, beta = aux[2], aux[3]
+    (_, xdot), (_, ydot), (th, thd) = g["x"], g["y"], g["theta"]
+    d3 = ca.vertcat(ca.cos(th), ca.sin(th), 0)
+    rd = ca.vertcat(xdot, ydot, 0)
+    w = ca.vertcat(0, thd, 0)
+    return rd + a * beta * thd * d3, rd - a * (1 - beta) * thd * d3, w, w
+
+
+def _spatial_rates(x, xd, names, aux):
+    """(v-, v+, w-, w+) of the spatial model (module doc); theta a state (a rigid glue, whose
+    prescribed theta is no state, is refused: rates_function)."""
+    i = {n: k for k, n in enumerate(names)}
+    rd = ca.vertcat(*[xd[i[f"r{c}"]] for c in "xyz"])
+    q = ca.vertcat(*[x[i[f"q{c}"]] for c in "wxyz"])
+    qd = ca.vertcat(*[xd[i[f"q{c}"]] for c in "wxyz"])
+    w0, v, wd, vd = q[0], q[1:4], qd[0], qd[1:4]
+    Om = 2 * (w0 * vd - wd * v - ca.cross(v, vd)) / ca.dot(q, q)
+    th, thd = x[i["theta"]], xd[i["theta"]]
+    e1 = ca.DM([1, 0, 0])
+    a, phim, phip = aux[2], aux[4], aux[5]
+    wm = SK.rod_components_minus(Om, phim)
+    wp = SK.rod_components_plus(SK.to_plus_frame(Om + thd * e1, th), phip)
+    vp = rd + a * SK.quat_rotation(q) @ ca.cross(Om, e1)
+    return rd, vp, wm, wp
+
+
+RATES = {"planar": _planar_rates, "spatial": _spatial_rates}
+
+
+def rates_function(model_name: str, x_names) -> ca.Function:
+    """(x (nx,), xd (nx,), aux (len(AUX),)) -> (v-, v+, w-, w+) (3 each): the sub-rods' velocities
+    and director-frame angular velocities for the states' rates xd (physical units)."""
+    if model_name not in RATES:
+        raise ValueError(f"vibration modes need a planar or spatial birod, found model {model_name!r}")
+    if model_name == "spatial" and "theta" not in x_names:
+        raise ValueError("vibration modes of a spatial birod need an elastic or free glue (a rigid glue's "
+                         "prescribed theta is not a state)")
+    nx = len(x_names)
+    x, xd, aux = ca.SX.sym("x", nx), ca.SX.sym("xd", nx), ca.SX.sym("aux", len(AUX))
+    outs = RATES[model_name](x, xd, list(x_names), aux)
+    return ca.Function("birod_rates", [x, xd, aux], list(outs), ["x", "xd", "aux"], ["v_minus", "v_plus",
+                                                                                  "w_minus", "w_plus"])
+
+
+def _density_function(rates: ca.Function, nx: int, inertia: dict) -> ca.Function:
+    """(x, aux) -> W (nx, nx): the Hessian in xd of (1) divided by L0- (per unit s0)."""
+    x, xd, aux = ca.SX.sym("x", nx), ca.SX.sym("xd", nx), ca.SX.sym("aux", len(AUX))
+    vm, vp, wm, wp = rates(x, xd, aux)
+    (mm, im), (mp, ip) = inertia["minus"], inertia["plus"]
+    T = aux[0] * 0.5 * (mm * ca.dot(vm, vm) + ca.dot(wm, ca.DM(im) * wm)) + \
+        aux[1] * 0.5 * (mp * ca.dot(vp, vp) + ca.dot(wp, ca.DM(ip) * wp))
+    W = ca.hessian(T, xd)[0]
+    return ca.Function("kinetic_density", [x, aux], [ca.densify(W)])
+
+
+def aux_function(model) -> ca.Function:
+    """(sigma, p) -> the pointwise data AUX but beta (growth maps, attachment distance and the
+    sections' polar angles as the model builds them)."""
+    s, P = ca.SX.sym("sigma"), model.bvp_cached.p
+    s0 = model.L0m * s
+    gm = growth_maps(model.data, s0, model.env)
+    att = model.data["attachment"]
+    a = att["distance"].casadi(**model.env)
+    pol = att.get("polar_angle") or {}
+    phi = [pol[k].casadi(s0=at, **model.env) if pol.get(k) is not None else 0.0
+           for k, at in (("minus", s0), ("plus", gm.s0_plus))]
+    return ca.Function("inertia_aux", [s, P], [ca.vertcat(gm.dS_minus, gm.dS_plus, a, 0.0, *phi)])
+
+
+def gauss_points(mesh, degree: int):
+    """(sigma (N (d+1),), weights (N (d+1),) of int_0^1, tau (d+1,)): d + 1 Gauss-Legendre points
+    per interval, interval-major."""
+    xg, wg = np.polynomial.legendre.leggauss(degree + 1)
+    tau, h = 0.5 * (xg + 1), np.diff(mesh)
+    return (mesh[:-1, None] + h[:, None] * tau[None, :]).ravel(), (h[:, None] * 0.5 * wg[None, :]).ravel(), tau
+
+
+def pointwise_data(problem, result, sigma) -> np.ndarray:
+    """AUX (len(AUX), m) at sigma: growth, distance and polar angles from aux_function; beta the
+    planar model's output (an unknown constant for a diagonal beta), 0 in 3D (r = r^-)."""
+    model, bvp = problem.model, problem.bvp
+    aux = np.asarray(aux_function(model).map(sigma.size)(sigma[None, :], bvp.p_at(result.p, sigma)), float)
+    if model.name == "planar":
+        aux[3] = np.broadcast_to(np.asarray(sample_outputs(model, result, sigma, ("beta",))["beta"], float),
+                                 sigma.shape)
+    return aux
+
+
+def mass_matrix(problem, form, result) -> sp.csc_matrix:
+    """M (n, n) of (2) in the scaled configuration unknowns q of `form` (EnergyFormulation of the
+    problem's transcription), at the equilibrium `result`; NoInertia if a sub-rod has no mass."""
+    inertia = rod_inertia(problem.model.data)
+    tr, bvp = problem.solver.tr, problem.bvp
+    sc, N = tr.scheme, tr.N
+    d = sc.degree
+    cx = np.array([n in bvp.config_names for n in bvp.x_names], bool)
+    cz = np.array([n in bvp.config_names for n in bvp.z_names], bool)
+    ncx, ncz = int(cx.sum()), int(cz.sum())
+    sig, wq, tau = gauss_points(tr.mesh, d)
+    X = result.trajectory.x(sig)  # (nx, N (d+1)) physical
+    aux = pointwise_data(problem, result, sig)
+    Wfn = _density_function(rates_function(problem.model.name, bvp.x_names), bvp.nx, inertia)
+    W = np.asarray(Wfn.map(sig.size)(X, aux), float).reshape(bvp.nx, bvp.nx, sig.size, order="F")
+    W = W.transpose(2, 0, 1)[:, cx][:, :, cx]  # (G, ncx, ncx): [g, a, b] = W_ab at sigma_g
+    D = bvp.x_scale[cx]
+    W = W * (problem.model.L0m * D[None, :, None] * D[None, None, :] * wq[:, None, None])
+    Lg, _ = lagrange_basis(sc.nodes, tau)  # (d+1, d+1): l_k(tau_g)
+    W = W.reshape(N, d + 1, ncx, ncx)
+    blocks = np.einsum("kg,jg,igab->ikajb", Lg, Lg, W)  # (N, d+1, ncx, d+1, ncx)
+    per = (d + 1) * ncx + d * ncz
+    loc = np.arange((d + 1) * ncx)
+    r = (np.arange(N)[:, None, None] * per + loc[None, :, None]) + 0 * loc[None, None, :]
+    c = (np.arange(N)[:, None, None] * per + loc[None, None, :]) + 0 * loc[None, :, None]
+    n = N * per + ncx
+    if n != form.n:
+        raise AssertionError(f"mass matrix of {n} unknowns against the formulation's {form.n}")
+    M = sp.csc_matrix((blocks.reshape(N, loc.size, loc.size).ravel(), (r.ravel(), c.ravel())), shape=(n, n))
+    return ((M + M.T) * 0.5).tocsc()
+
+
+def total_mass(problem, result) -> float:
+    """int rho A dS over both sub-rods (mass units), on the same quadrature as M."""
+    inertia = rod_inertia(problem.model.data)
+    sig, wq, _ = gauss_points(problem.solver.tr.mesh, problem.solver.tr.scheme.degree)
+    aux = pointwise_data(problem, result, sig)
+    return float(problem.model.L0m * np.sum(wq * (inertia["minus"][0] * aux[0] + inertia["plus"][0] * aux[1])))

@@ -1,0 +1,152 @@
+"""Natural frequencies and mode shapes of a computed equilibrium (issue 25): the linearised
+dynamics  M qdd + E_s H q = 0  on the kinematic constraint manifold J q = 0, i.e. the pencil
+
+    [H  J^T] [phi]           [M/m_s 0] [phi]
+    [J   0 ] [mu ] = lam~    [0     0] [mu ],     omega^2 = lam~ E_s / m_s            (1)
+
+with H, J the stability formulation's Lagrangian Hessian and constraint Jacobian at the
+equilibrium (formulation.py: the same second variation as the stability index, multipliers
+recovered by least squares), E_s = BVP.energy_scale (H is of E / E_s in the scaled unknowns), M
+the consistent mass matrix of the kinetic energy (inertia.py) and m_s = max diag M (a scale, so
+that lam~ is O(H)). The eigenvalues are found by index.lowest_eigenpairs (shift-invert Lanczos,
+dense reduced pencil when small), the same solver the stability index uses with its metric.
+
+Gauges: the stability formulation removes the rigid motions nothing holds by boundary rows (planar
+'gauge x(0)', 'gauge y(0)', 'gauge theta(0)'; spatial 'rotation_gauge', and a free-free birod's
+start position and frame). For the dynamics they are motions, not gauges: their rows are taken out
+of J (a free-free 3D start frame keeps only its quaternion norm, q(0) . dq(0) = 0, the one true
+gauge), so the rigid-body modes appear with omega^2 = 0: 3 in the plane, 6 in 3D. A closed ring's
+gauge stays (its rigid motions are not reported). A mode is `rigid` when |omega^2| <= RIGID_TOL
+omega_ref^2, omega_ref^2 = E_s / (m L0-^2) (m the birod's mass: omega_ref = sqrt(K / (rho A L^4))
+for a beam of bending stiffness K = E_s L).
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..colloc.trajectory import Trajectory
+from .index import MARGINAL_FLOOR, lowest_eigenpairs, penalty_index
+from .inertia import mass_matrix, total_mass
+
+__all__ = ["natural_modes", "max_count", "participation", "kinetic_shares", "mode_trajectory", "free_rows", "RIGID_TOL", "POSITIONS", "ModesError"]
+
+# a rigid mode's omega^2 is zero up to the eigensolver's tolerance (1e-10 relative, index.py) on a
+# spectrum whose lowest flexible value is >= 12 omega_ref^2 (a free-free beam: 4.73^4 / 41 at
+# worst) and the equilibrium's residual (1e-9): 1e-6 leaves 3 decades either side
+RIGID_TOL = 1e-6
+POSITIONS = {"planar": ("x", "y"), "spatial": ("rx", "ry", "rz")}  # the translation states per model
+_GAUGES = ("gauge x(0)", "gauge y(0)", "gauge theta(0)", "rotation_gauge")
+_FREE_START = tuple(f"start.position.{c}" for c in "xyz")
+_FREE_FRAME = tuple(f"start.frame.{c}" for c in "wxyz")
+
+
+class ModesError(ValueError):
+    """Modes cannot be computed as asked (a count out of range): the message says the range."""
+
+
+def free_rows(model, form) -> tuple[np.ndarray, list]:
+    """(J rows kept (positions into form.rows), names of the rows released as rigid motions)."""
+    names = model.B.r_names
+    nb = len(form.boundary_rows)
+    keep = np.ones(form.m, bool)
+    released = []
+    free_free = getattr(model, "free_free", False)
+    for j, i in enumerate(form.boundary_rows):
+        n = names[i]
+        if n in _GAUGES or (free_free and (n in _FREE_START or n in _FREE_FRAME)):
+            keep[form.m - nb + j] = False
+            released.append(n)
+    return np.flatnonzero(keep), released
+
+
+def _frame_norm_row(model, form, J, V) -> sp.csr_matrix | None:
+    """A free-free 3D start: the quaternion norm's linearised row q(0) . dq(0) = 0 (q scaled by 1)."""
+    if not getattr(model, "free_free", False):
+        return None
+    names = model.B.r_names
+    nb = len(form.boundary_rows)
+    rows = [form.m - nb + j for j, i in enumerate(form.boundary_rows) if names[i] in _FREE_FRAME]
+    if len(rows) != 4:
+        return None
+    q0 = np.asarray(V)[form.index[np.asarray(J[rows].tocsr().indices)]]  # each frame row: one entry, dq_i(0)
+    return sp.csr_matrix(q0 @ J[rows].toarray())
+
+
+def reduced_jacobian(model, form, J, V):
+    keep, released = free_rows(model, form)
+    Jm = J[keep]
+    extra = _frame_norm_row(model, form, J, V)
+    if extra is not None:
+        Jm = sp.vstack([Jm, extra])
+    return Jm.tocsc(), released
+
+
+def max_count(model, form) -> int:
+    """The largest count of modes on this mesh: the admissible variations (n - m of the reduced
+    constraints) - 1 (known before any solve: the rows depend on the structure only)."""
+    keep, released = free_rows(model, form)
+    extra = int(sum(n in _FREE_FRAME for n in released) == 4)
+    return form.n - keep.size - extra - 1
+
+
+def natural_modes(problem, form, result, count: int) -> dict:
+    """{omega2 (K,), vectors (n, K) scaled q, M-normalised; rigid (K,) bool; ...} of (1) at the
+    successful equilibrium `result` of `problem` (its solver's transcription, formulation `form`)."""
+    t0 = time.perf_counter()
+    V, p = result.raw["x"], result.p
+    J = form.jacobian(V, p)
+    lam, stat = form.multipliers(V, p, J=J)
+    H = form.hessian(V, p, lam)
+    Jm, released = reduced_jacobian(problem.model, form, J, V)
+    limit = max_count(problem.model, form)
+    if not 1 <= count <= limit:
+        raise ModesError(f"a mode count in [1, {limit}] (the admissible variations of this mesh - 1)")
+    M = mass_matrix(problem, form, result)
+    ms = float(M.diagonal().max())
+    index, _ = penalty_index(H, J, rhos=(1e6,))  # a guide for the shifts only: signs come from (1)
+    vals, vecs = lowest_eigenpairs(H, Jm, M / ms, count, index, modes=True, marginal=MARGINAL_FLOOR)
+    Es = float(problem.bvp.energy_scale)
+    omega2 = np.asarray(vals, float) * Es / ms
+    vecs = np.asarray(vecs, float)
+    vecs = vecs / np.sqrt(np.einsum("ik,ik->k", vecs, M @ vecs))
+    mtot = total_mass(problem, result)
+    ref2 = Es / (mtot * problem.model.L0m ** 2)
+    return {"omega2": omega2, "vectors": vecs, "rigid": np.abs(omega2) <= RIGID_TOL * ref2,
+            "omega_ref2": ref2, "mass": mtot, "M": M, "H": H * Es, "released": released,
+            "index_guide": int(index), "stationarity": stat, "unknowns": int(form.n),
+            "constraints": int(Jm.shape[0]), "time_s": time.perf_counter() - t0}
+
+
+def participation(problem, form, M, vecs) -> dict:
+    """{direction: effective mass fraction (K,)}: (phi^T M u_d)^2 / (u_d^T M u_d) for the unit rigid
+    translation u_d along each axis (phi M-normalised; the fractions of all modes sum to 1)."""
+    b = problem.bvp
+    scale = dict(zip(b.x_names, b.x_scale))
+    out = {}
+    for state, axis in zip(POSITIONS[problem.model.name], "xyz"):
+        u = np.where(form.names == state, 1.0 / scale[state], 0.0)
+        Mu = M @ u
+        out[axis] = (vecs.T @ Mu) ** 2 / float(u @ Mu)
+    return out
+
+
+def kinetic_shares(problem, form, M, vecs) -> dict:
+    """{'positions': (K,), 'orientations': (K,)}: the shares of phi^T M phi (= 1) carried by the
+    position states' rows and by the orientation states' (planar theta; spatial q, theta)."""
+    pos = np.isin(form.names, POSITIONS[problem.model.name])
+    Mv = M @ vecs
+    sp_ = np.einsum("ik,ik->k", vecs * pos[:, None], Mv)
+    return {"positions": sp_, "orientations": 1.0 - sp_}
+
+
+def mode_trajectory(problem, form, vec) -> Trajectory:
+    """The mode (n,) as a Trajectory of physical state perturbations (zero outside the configuration)."""
+    tr = problem.solver.tr
+    dV = np.zeros(tr.nv)
+    dV[form.index] = vec
+    Xc, Zc, XN, w = tr.unpack(dV)
+    b = problem.bvp
+    return Trajectory(tr.scheme, tr.mesh, Xc, Zc, XN, w, b.x_names, b.z_names, b.w_names)
