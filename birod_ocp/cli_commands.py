@@ -102,6 +102,16 @@ def solve_arguments(p) -> None:
     _export_options(p)
     add_cache_option(p)
 
+def modes_arguments(p) -> None:
+    _scene_and_set(p)
+    p.add_argument("--count", type=int, default=10, metavar="K", help="the K lowest modes (default 10)")
+    p.add_argument("--out", default="birod-modes", help="output directory (default ./birod-modes)")
+    p.add_argument("--format", type=formats, default=None, metavar="LIST",
+                   help="exports beside modes.json, comma-separated: npz, vtk (a ParaView series per mode) or all "
+                        "(default all)")
+    p.add_argument("--no-plots", action="store_true", help="skip modes.png")
+
+
 def validate_arguments(p) -> None:
     _scene_and_set(p)
 
@@ -215,6 +225,8 @@ COMMANDS = (
             validate_arguments),
     Command("accuracy", "refinement study: error vs wall time over schemes, degrees, meshes",
             "birod_ocp.commands.accuracy:cmd_accuracy", accuracy_arguments),
+    Command("modes", "natural frequencies and mode shapes of the scene's equilibrium (needs rods.<r>.density)",
+            "birod_ocp.commands.modes:cmd_modes", modes_arguments),
     Command("sweep", "continuation over one parameter (growth time or any numeric scene value)",
             "birod_ocp.sweep.command:cmd_sweep", sweep_arguments),
     Command("new", "print a commented scene template (redirect it into a file)", "birod_ocp.commands.validate:cmd_new",

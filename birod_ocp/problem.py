@@ -27,6 +27,7 @@ from .models.registry import ModelNotAvailable
 from .result import SolveResult, primal_guess
 from .scene.parameters import canonical
 from .stability import assess, message as stability_message
+from .stability.modes import ModesReport, vibration_modes
 from .strategy.cold import ColdStart, Start
 from .strategy.deflation import DeflationSettings, solve_all
 from .strategy.settings import solve_as_asked
@@ -283,6 +284,12 @@ class Problem:
             lam = st["lowest_eigenvalues"]
             summary["stability"] = {"index": st["index"], "lowest_eigenvalue": lam[0] if lam else float("nan")}
         return res.replace(stability=st, message=res.message + stability_message(st), summary=summary)
+
+    def modes(self, res: SolveResult, count: int = 10) -> ModesReport:
+        """The `count` lowest natural frequencies and mode shapes of the successful result `res` of
+        this problem's solver (birod_ocp.stability.modes; the scene gives rods.<r>.density or
+        line_density, else stability.inertia.NoInertia; a count out of range: ModesError)."""
+        return vibration_modes(self, res, count)
 
     def samples(self, res: SolveResult, m: int) -> dict:
         """Arc-length samples of every state and output (for solution.npz)."""

@@ -108,11 +108,16 @@ def rates_function(model_name: str, x_names) -> ca.Function:
                                                                                   "w_minus", "w_plus"])
 
 
-def _density_function(rates: ca.Function, nx: int, inertia: dict) -> ca.Function:
-    """(x, aux) -> W (nx, nx): the Hessian in xd of (1) divided by L0- (per unit s0)."""
+def _density_function(rates: ca.Function, nx: int, inertia: dict, part: str | None = None) -> ca.Function:
+    """(x, aux) -> W (nx, nx): the Hessian in xd of (1) divided by L0- (per unit s0); part
+    'translation' keeps the rho A terms of (1) only, 'rotation' the rotary ones (M = sum of both)."""
     x, xd, aux = ca.SX.sym("x", nx), ca.SX.sym("xd", nx), ca.SX.sym("aux", len(AUX))
     vm, vp, wm, wp = rates(x, xd, aux)
     (mm, im), (mp, ip) = inertia["minus"], inertia["plus"]
+    if part == "translation":
+        im, ip = 0.0 * im, 0.0 * ip
+    elif part == "rotation":
+        mm, mp = 0.0, 0.0
     T = aux[0] * 0.5 * (mm * ca.dot(vm, vm) + ca.dot(wm, ca.DM(im) * wm)) + \
         aux[1] * 0.5 * (mp * ca.dot(vp, vp) + ca.dot(wp, ca.DM(ip) * wp))
     W = ca.hessian(T, xd)[0]
@@ -152,9 +157,10 @@ def pointwise_data(problem, result, sigma) -> np.ndarray:
     return aux
 
 
-def mass_matrix(problem, form, result) -> sp.csc_matrix:
+def mass_matrix(problem, form, result, part: str | None = None) -> sp.csc_matrix:
     """M (n, n) of (2) in the scaled configuration unknowns q of `form` (EnergyFormulation of the
-    problem's transcription), at the equilibrium `result`; NoInertia if a sub-rod has no mass."""
+    problem's transcription), at the equilibrium `result`; NoInertia if a sub-rod has no mass.
+    part: None (all of (1)), 'translation' or 'rotation' (_density_function)."""
     inertia = rod_inertia(problem.model.data)
     tr, bvp = problem.solver.tr, problem.bvp
     sc, N = tr.scheme, tr.N
@@ -165,7 +171,7 @@ def mass_matrix(problem, form, result) -> sp.csc_matrix:
     sig, wq, tau = gauss_points(tr.mesh, d)
     X = result.trajectory.x(sig)  # (nx, N (d+1)) physical
     aux = pointwise_data(problem, result, sig)
-    Wfn = _density_function(rates_function(problem.model.name, bvp.x_names), bvp.nx, inertia)
+    Wfn = _density_function(rates_function(problem.model.name, bvp.x_names), bvp.nx, inertia, part)
     W = np.asarray(Wfn.map(sig.size)(X, aux), float).reshape(bvp.nx, bvp.nx, sig.size, order="F")
     W = W.transpose(2, 0, 1)[:, cx][:, :, cx]  # (G, ncx, ncx): [g, a, b] = W_ab at sigma_g
     D = bvp.x_scale[cx]

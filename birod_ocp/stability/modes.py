@@ -23,15 +23,17 @@ for a beam of bending stiffness K = E_s L).
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
 
 from ..colloc.trajectory import Trajectory
+from .cache import FORMULATIONS
 from .index import MARGINAL_FLOOR, lowest_eigenpairs, penalty_index
-from .inertia import mass_matrix, total_mass
+from .inertia import mass_matrix, pointwise_data, rates_function, rod_inertia, total_mass
 
-__all__ = ["natural_modes", "max_count", "participation", "kinetic_shares", "mode_trajectory", "free_rows", "RIGID_TOL", "POSITIONS", "ModesError"]
+__all__ = ["vibration_modes", "ModesReport", "sub_rod_displacements", "natural_modes", "max_count", "participation", "kinetic_shares", "mode_trajectory", "free_rows", "RIGID_TOL", "POSITIONS", "ModesError"]
 
 # a rigid mode's omega^2 is zero up to the eigensolver's tolerance (1e-10 relative, index.py) on a
 # spectrum whose lowest flexible value is >= 12 omega_ref^2 (a free-free beam: 4.73^4 / 41 at
@@ -133,13 +135,14 @@ def participation(problem, form, M, vecs) -> dict:
     return out
 
 
-def kinetic_shares(problem, form, M, vecs) -> dict:
-    """{'positions': (K,), 'orientations': (K,)}: the shares of phi^T M phi (= 1) carried by the
-    position states' rows and by the orientation states' (planar theta; spatial q, theta)."""
-    pos = np.isin(form.names, POSITIONS[problem.model.name])
-    Mv = M @ vecs
-    sp_ = np.einsum("ik,ik->k", vecs * pos[:, None], Mv)
-    return {"positions": sp_, "orientations": 1.0 - sp_}
+def kinetic_shares(problem, form, result, vecs) -> dict:
+    """{'translation': (K,), 'rotation': (K,)}: the shares of each mode's kinetic energy carried by
+    the sub-rods' centrelines (rho A |v|^2) and by their sections' rotary inertia (sum 1)."""
+    Mt = mass_matrix(problem, form, result, "translation")
+    Mr = mass_matrix(problem, form, result, "rotation")
+    et = np.einsum("ik,ik->k", vecs, Mt @ vecs)
+    er = np.einsum("ik,ik->k", vecs, Mr @ vecs)
+    return {"translation": et / (et + er), "rotation": er / (et + er)}
 
 
 def mode_trajectory(problem, form, vec) -> Trajectory:
@@ -150,3 +153,82 @@ def mode_trajectory(problem, form, vec) -> Trajectory:
     Xc, Zc, XN, w = tr.unpack(dV)
     b = problem.bvp
     return Trajectory(tr.scheme, tr.mesh, Xc, Zc, XN, w, b.x_names, b.z_names, b.w_names)
+
+
+@dataclass(frozen=True, eq=False)
+class ModesReport:
+    """The K lowest modes of one equilibrium (Problem.modes). Arrays (K,) in mode order, omega^2
+    ascending: omega2 (1/time^2; < 0: an unstable direction, its growth rate sqrt(-omega^2)),
+    rigid (bool), participation {axis: (K,)} effective mass fractions, kinetic {'translation',
+    'rotation': (K,)}, modal_mass and strain_energy at unit amplitude (the largest sub-rod
+    displacement of the mode = 1 length unit); vectors (n, K) the modes in the scaled
+    configuration unknowns of `form`, M-normalised (phi^T M phi = 1)."""
+
+    omega2: np.ndarray
+    rigid: np.ndarray
+    participation: dict
+    kinetic: dict
+    modal_mass: np.ndarray
+    strain_energy: np.ndarray
+    vectors: np.ndarray
+    mass: float
+    omega_ref: float
+    released: tuple
+    unknowns: int
+    constraints: int
+    rayleigh_residual: float
+    time_s: float
+    form: object = field(repr=False)
+
+    @property
+    def count(self) -> int:
+        return int(self.omega2.size)
+
+    @property
+    def omega(self) -> np.ndarray:
+        """sqrt(omega^2), 0 for a rigid mode, NaN for an unstable one (omega^2 < 0)."""
+        w = np.sqrt(np.where(self.omega2 > 0, self.omega2, np.nan))
+        return np.where(self.rigid, 0.0, w)
+
+
+def vibration_modes(problem, result, count: int) -> ModesReport:
+    """The `count` lowest modes of `result` (a success of problem.solver): ModesError if the count
+    is out of range or the result failed; inertia.NoInertia if a sub-rod has no mass."""
+    if result is None or not result.success or result.raw is None:
+        raise ModesError("a converged equilibrium (the solve failed: no modes of it)")
+    form = FORMULATIONS.get(problem.solver.tr)
+    rod_inertia(problem.model.data)  # NoInertia before any work
+    out = natural_modes(problem, form, result, count)
+    M, vecs = out["M"], out["vectors"]
+    amp = np.array([_largest_displacement(problem, form, result, vecs[:, j]) for j in range(vecs.shape[1])])
+    amp = np.where(amp > 0, amp, 1.0)
+    modal_mass = 1.0 / amp**2  # phi^T M phi = 1 at amplitude amp: at amplitude 1 the mass scales by amp^-2
+    HV = out["H"] @ vecs
+    quotient = np.einsum("ik,ik->k", vecs, HV)  # = omega^2 (phi M-normalised)
+    scale = max(float(np.max(np.abs(out["omega2"]))), out["omega_ref2"])
+    return ModesReport(
+        omega2=out["omega2"], rigid=out["rigid"], participation=participation(problem, form, M, vecs),
+        kinetic=kinetic_shares(problem, form, result, vecs), modal_mass=modal_mass,
+        strain_energy=0.5 * out["omega2"] * modal_mass, vectors=vecs, mass=out["mass"],
+        omega_ref=float(np.sqrt(out["omega_ref2"])), released=tuple(out["released"]), unknowns=out["unknowns"],
+        constraints=out["constraints"], rayleigh_residual=float(np.max(np.abs(quotient - out["omega2"])) / scale),
+        time_s=out["time_s"], form=form)
+
+
+def _largest_displacement(problem, form, result, vec, samples: int = 201) -> float:
+    """max over sigma of |dr^-| and |dr^+| (length units) of the mode `vec`, at `samples` points."""
+    sigma = np.linspace(0.0, 1.0, samples)
+    vm, vp = sub_rod_displacements(problem, form, result, vec, sigma)
+    return float(max(np.linalg.norm(vm, axis=0).max(), np.linalg.norm(vp, axis=0).max()))
+
+
+def sub_rod_displacements(problem, form, res, vec, sigma):
+    """(dr^- (3, m), dr^+ (3, m)) of the mode `vec` at sigma: the linearised sub-rod motion of the
+    configuration perturbation about the equilibrium `res` (inertia.rates_function with the
+    perturbation as the rates)."""
+    rates = rates_function(problem.model.name, problem.bvp.x_names)
+    X = res.trajectory.x(sigma)
+    dX = mode_trajectory(problem, form, vec).x(sigma)
+    aux = pointwise_data(problem, res, sigma)
+    vm, vp, _, _ = rates.map(sigma.size)(X, dX, aux)
+    return np.asarray(vm, float), np.asarray(vp, float)

@@ -1,0 +1,182 @@
+"""The files of `birod modes` (issue 25): the K lowest vibration modes of one equilibrium
+(birod_ocp.stability.modes.ModesReport), written under the output directory only, atomically.
+
+modes.json   omega^2, omega (rad/time), frequency (cycles/time), rigid, the kinetic energy's
+             shares (sub-rod translation / section rotation), effective mass fractions along x,
+             y (, z), modal mass and strain energy at unit amplitude, per mode; units from the
+             scene's `units:` (time in the unit that makes mass = force time^2 / length: s with N
+             and m, density in kg/m^3; s with N and mm, density in t/mm^3).
+modes.npz    the same numbers as arrays, sigma (m,), the equilibrium's sub-rod centrelines
+             r_minus, r_plus (3, m), each mode's sub-rod displacements dr_minus, dr_plus (K, 3, m)
+             at unit amplitude, and the modes in the configuration unknowns (vectors (n, K),
+             unknown_names, unknown_sigma: EnergyFormulation.names / sigma).
+modes.png    omega_k against k (rigid modes marked), and the first modes' displacements.
+vtk/         with the vtk format: mode-KK.pvd, a ParaView time series of one period per mode
+             (FRAMES frames, time in the scene's time unit; a rigid or unstable mode: time = the
+             phase / 2 pi), frames vtk/mode-KK-NN.vtu of the equilibrium displaced by
+             AMPLITUDE L0- sin(phase) x the mode, with point data `displacement` (vectors at unit
+             amplitude: Warp By Vector scales them freely).
+"""
+from __future__ import annotations
+
+import io
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from ..models.base import sample_outputs
+from ..result import jsonable
+from ..stability.modes import sub_rod_displacements
+from .safewrite import TEMP_PREFIX, atomic_write
+from .writers.base import scene_beta
+from .writers.vtk import vtu_mesh, write_pvd
+
+__all__ = ["modes_block", "write_modes", "FRAMES", "AMPLITUDE"]
+FRAMES = 24        # frames per period in a mode's VTK series
+AMPLITUDE = 0.05   # the largest displacement drawn in the VTK frames, as a fraction of L0-
+_CENTRELINES = {"planar": {"minus": ("x_minus", "y_minus"), "plus": ("x_plus", "y_plus"), "birod": ("x", "y")},
+                "spatial": {"minus": ("x_minus", "y_minus", "z_minus"), "plus": ("x_plus", "y_plus", "z_plus")}}
+
+
+def modes_block(problem, result, rep) -> dict:
+    """modes.json's content (module doc)."""
+    u = problem.scene.data["units"]
+    L, F = u["length"], u["force"]
+    mass = f"{F} s^2/{L}"
+    modes = []
+    for k in range(rep.count):
+        w2, w = float(rep.omega2[k]), float(rep.omega[k])
+        modes.append({
+            "mode": k + 1, "omega2": w2, "omega": None if not np.isfinite(w) else w,
+            "frequency": None if not np.isfinite(w) else w / (2 * np.pi), "rigid": bool(rep.rigid[k]),
+            "unstable": bool(w2 < 0 and not rep.rigid[k]),
+            "kinetic_share": {n: float(v[k]) for n, v in rep.kinetic.items()},
+            "mass_participation": {n: float(v[k]) for n, v in rep.participation.items()},
+            "modal_mass": float(rep.modal_mass[k]), "strain_energy": float(rep.strain_energy[k])})
+    st = result.stability or {}
+    return jsonable({
+        "scene": problem.scene.name, "model": problem.scene.model, "count": rep.count,
+        "units": {"omega": "rad/s", "omega2": "1/s^2", "frequency": "Hz", "mass": mass, "modal_mass": mass,
+                  "strain_energy": f"{F} {L}", "note": f"time in s when mass is in {mass} (force time^2/length)"},
+        "total_mass": rep.mass, "omega_ref": rep.omega_ref,
+        "rigid_tolerance": "|omega^2| <= 1e-6 omega_ref^2, omega_ref^2 = energy_scale / (mass L0^2)",
+        "rigid_modes": int(np.count_nonzero(rep.rigid)), "released_gauges": list(rep.released),
+        "amplitude": "modal_mass and strain_energy at a largest sub-rod displacement of 1 " + L,
+        "modes": modes,
+        "cumulative_mass_participation": {n: float(np.sum(v)) for n, v in rep.participation.items()},
+        "stability_index": st.get("index"),
+        "check": {"rayleigh_residual": rep.rayleigh_residual,
+                  "what": "max |phi^T K phi - omega^2| / max |omega^2| over the modes (phi M-normalised)"},
+        "mesh": {"intervals": int(problem.solver.tr.N), "degree": int(problem.solver.tr.scheme.degree),
+                 "unknowns": rep.unknowns, "constraints": rep.constraints},
+        "time_s": rep.time_s,
+    })
+
+
+def _shapes(problem, result, rep, sigma):
+    """(dr_minus, dr_plus (K, 3, m)) at unit amplitude (the largest sub-rod displacement 1)."""
+    dm, dp = [], []
+    for k in range(rep.count):
+        vm, vp = sub_rod_displacements(problem, rep.form, result, rep.vectors[:, k], sigma)
+        amp = max(np.linalg.norm(vm, axis=0).max(), np.linalg.norm(vp, axis=0).max())
+        amp = amp if amp > 0 else 1.0
+        dm.append(vm / amp)
+        dp.append(vp / amp)
+    return np.array(dm), np.array(dp)
+
+
+def write_modes(problem, result, rep, out: Path, samples: int = 201, plots: bool = True,
+                vtk: bool = True, npz: bool = True) -> list[Path]:
+    """Write the files of the module doc into `out`; the paths written."""
+    out = Path(out)
+    sigma = np.linspace(0.0, 1.0, samples)
+    model = problem.scene.model
+    eq = sample_outputs(problem.model, result, sigma)
+    names = _CENTRELINES[model]
+    rm = _curve(eq, names["minus"])
+    rp = _curve(eq, names["plus"])
+    dm, dp = _shapes(problem, result, rep, sigma)
+    block = modes_block(problem, result, rep)
+    written = [atomic_write(out / "modes.json", lambda fh: fh.write(json.dumps(block, indent=2).encode()))]
+    if npz:
+        arrays = {"omega2": rep.omega2, "omega": rep.omega, "rigid": rep.rigid, "modal_mass": rep.modal_mass,
+                  "strain_energy": rep.strain_energy, "sigma": sigma, "r_minus": rm, "r_plus": rp,
+                  "dr_minus": dm, "dr_plus": dp, "vectors": rep.vectors,
+                  "unknown_names": np.asarray(rep.form.names, str), "unknown_sigma": rep.form.sigma,
+                  **{f"kinetic_{n}": v for n, v in rep.kinetic.items()},
+                  **{f"participation_{n}": v for n, v in rep.participation.items()}}
+        written.append(atomic_write(out / "modes.npz", lambda fh: _savez(fh, arrays)))
+    if plots:
+        from .modes_plot import plot_modes  # matplotlib only when figures are drawn
+
+        written.append(plot_modes(problem, rep, sigma, dm, dp, out / "modes.png"))
+    if vtk:
+        written += _write_series(problem, rep, eq, sigma, dm, dp, out)
+    return written
+
+
+def _curve(data: dict, names) -> np.ndarray:
+    m = len(np.asarray(data[names[0]]))
+    return np.array([np.asarray(data[n], float) for n in names] + [np.zeros(m)] * (3 - len(names)))
+
+
+def _savez(fh, arrays: dict) -> None:
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    fh.write(buf.getvalue())
+
+
+def beta_c(eq: dict, model: str, beta: float):
+    """The centreline's beta per sample (planar: the model's output; spatial: the drawn beta)."""
+    return np.asarray(eq["beta"], float) if model == "planar" else beta
+
+
+def _write_frame(path: Path, model: str, data: dict, beta: float, disp: np.ndarray) -> Path:
+    """One frame (vtk.vtu_mesh) with the point data `displacement` (3 m, 3), atomically."""
+    mesh = vtu_mesh(model, data, beta)
+    mesh.point_data["displacement"] = np.asarray(disp, float)
+    fd, tmp = tempfile.mkstemp(prefix=TEMP_PREFIX + "tmp-", suffix=".vtu", dir=path.parent)
+    os.close(fd)
+    try:
+        mesh.write(tmp, file_format="vtu")
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def _write_series(problem, rep, eq, sigma, dm, dp, out: Path) -> list[Path]:
+    """vtk/mode-KK-NN.vtu and mode-KK.pvd per mode (module doc)."""
+    d = out / "vtk"
+    d.mkdir(exist_ok=True)
+    model, beta = problem.scene.model, scene_beta(problem.scene)
+    names = _CENTRELINES[model]
+    A = AMPLITUDE * problem.model.L0m
+    written = []
+    for k in range(rep.count):
+        w = float(rep.omega[k])
+        period = 2 * np.pi / w if np.isfinite(w) and w > 0 else 2 * np.pi  # rigid / unstable: time = phase
+        entries = []
+        for j in range(FRAMES):
+            phase = 2 * np.pi * j / FRAMES
+            s = A * np.sin(phase)
+            data = {"sigma": sigma}
+            for rod, shape in (("minus", dm[k]), ("plus", dp[k])):
+                for i, n in enumerate(names[rod]):
+                    data[n] = np.asarray(eq[n], float) + s * shape[i]
+            if "birod" in names:  # planar: the centreline r = r^- + beta (r^+ - r^-), beta of the samples
+                b = np.asarray(eq["beta"], float)
+                for i, n in enumerate(names["birod"]):
+                    data[n] = data[names["minus"][i]] + b * (data[names["plus"][i]] - data[names["minus"][i]])
+            # per point of the three curves (minus, plus, centreline: vtu_mesh's order)
+            disp = np.hstack([dm[k], dp[k], dm[k] + beta_c(eq, model, beta) * (dp[k] - dm[k])]).T
+            name = f"mode-{k + 1:02d}-{j:02d}.vtu"
+            written.append(_write_frame(d / name, model, data, beta, disp))
+            entries.append((period * j / FRAMES, f"vtk/{name}"))
+        written.append(write_pvd(out / f"mode-{k + 1:02d}.pvd", entries))
+    return written
