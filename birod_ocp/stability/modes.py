@@ -27,6 +27,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from scipy.linalg import eigh, null_space
 
 from ..colloc.trajectory import Trajectory
 from .cache import FORMULATIONS
@@ -94,9 +96,36 @@ def max_count(model, form) -> int:
     return form.n - keep.size - extra - 1
 
 
+def _released_positions(model, form) -> np.ndarray:
+    """Positions in J's rows of the released gauge rows (free_rows)."""
+    keep, _ = free_rows(model, form)
+    return np.setdiff1d(np.arange(form.m), keep)
+
+
+def rigid_modes(H, J, Jm, released) -> np.ndarray:
+    """(n, r): the rigid motions the released rows (positions into J's rows) gauged: for each, the
+    least-energy variation with that gauge row = 1 and every other row of J = 0,
+        [H J^T] [d ]   [0  ]
+        [J  0 ] [mu] = [e_i],
+    which is the rigid motion itself (zero energy; unique where H is positive on null(J), a
+    stable gauged equilibrium); then the combinations that satisfy the reduced rows Jm (a 3D
+    free-free start keeps its quaternion norm row)."""
+    n, m = H.shape[0], J.shape[0]
+    K = sp.bmat([[H, J.T], [J, None]], format="csc")
+    rhs = np.zeros((n + m, released.size))
+    rhs[n + released, np.arange(released.size)] = 1.0
+    D = spla.splu(K).solve(rhs)[:n]
+    C = np.asarray(Jm @ D)
+    keep = null_space(C) if np.abs(C).max(initial=0.0) > 1e-12 * max(np.abs(D).max(), 1.0) else np.eye(D.shape[1])
+    return D @ keep
+
+
 def natural_modes(problem, form, result, count: int) -> dict:
     """{omega2 (K,), vectors (n, K) scaled q, M-normalised; rigid (K,) bool; ...} of (1) at the
-    successful equilibrium `result` of `problem` (its solver's transcription, formulation `form`)."""
+    successful equilibrium `result` of `problem` (its solver's transcription, formulation `form`).
+    The rigid motions (rigid_modes) are found directly and the flexible modes of (1) under the
+    extra rows R^T M phi = 0 (M-orthogonal to them, as every other eigenvector of (1) is): a
+    Krylov solver resolves one vector per multiple eigenvalue only, and omega^2 = 0 is r-fold."""
     t0 = time.perf_counter()
     V, p = result.raw["x"], result.p
     J = form.jacobian(V, p)
@@ -108,11 +137,21 @@ def natural_modes(problem, form, result, count: int) -> dict:
         raise ModesError(f"a mode count in [1, {limit}] (the admissible variations of this mesh - 1)")
     M = mass_matrix(problem, form, result)
     ms = float(M.diagonal().max())
-    index, _ = penalty_index(H, J, rhos=(1e6,))  # a guide for the shifts only: signs come from (1)
-    vals, vecs = lowest_eigenpairs(H, Jm, M / ms, count, index, modes=True, marginal=MARGINAL_FLOOR)
     Es = float(problem.bvp.energy_scale)
-    omega2 = np.asarray(vals, float) * Es / ms
-    vecs = np.asarray(vecs, float)
+    index, _ = penalty_index(H, J, rhos=(1e6,))  # a guide for the shifts only: signs come from (1)
+    vals, vecs = np.zeros(0), np.zeros((form.n, 0))
+    C = Jm
+    if released:
+        R = rigid_modes(H, J, Jm, _released_positions(problem.model, form))
+        vals, w = eigh(0.5 * (R.T @ (H @ R) + (R.T @ (H @ R)).T), 0.5 * (R.T @ (M @ R) + (R.T @ (M @ R)).T) / ms)
+        vecs = R @ w
+        C = sp.vstack([Jm, sp.csr_matrix(np.asarray(M @ R).T / ms)]).tocsc()
+    if count > vals.size:
+        fv, fw = lowest_eigenpairs(H, C, M / ms, count - vals.size, index, modes=True, marginal=MARGINAL_FLOOR)
+        vals, vecs = np.concatenate([vals, fv]), np.column_stack([vecs, fw])
+    order = np.argsort(vals, kind="stable")[:count]
+    omega2 = np.asarray(vals, float)[order] * Es / ms
+    vecs = np.asarray(vecs, float)[:, order]
     vecs = vecs / np.sqrt(np.einsum("ik,ik->k", vecs, M @ vecs))
     mtot = total_mass(problem, result)
     ref2 = Es / (mtot * problem.model.L0m ** 2)

@@ -1,0 +1,237 @@
+"""Vibration modes (birod_ocp.stability.modes, `birod modes`) against closed forms (issue 25).
+
+References, each derived here and not read from the code:
+  * Euler-Bernoulli: omega_k = (beta_k L)^2 sqrt(K / (rho A L^4)), beta_k L of the cantilever
+    (1.87510407, 4.69409113, 7.85475744) and of the free-free beam (4.73004074), with the birod's
+    bending stiffness (5.26) K = K- + K+ + a^2 k- k+ / (k- + k+) in the plane of the sub-rods (the
+    planar model; bending about d2 in 3D) and K = K- + K+ about the chord (3D), rho A = sum of the
+    line densities.
+  * the axially loaded pinned-pinned column: omega_1^2 = (pi/L)^4 (K/rho A)(1 - P/P_cr). An
+    extensible rod whose end is moved in by delta carries P = k delta/L at the stretch alpha =
+    1 - delta/L; its second variation per unit reference length S is (K/alpha^2) y''^2 - (P/alpha)
+    y'^2 (test_stability's thresholds P alpha = pi^2 K/L^2), so with y = sin(pi S/L):
+    omega_1^2 = (pi/L)^4 (K/(alpha^2 rho A)) (1 - P/P_cr), P_cr = pi^2 K/(alpha L^2) -> the
+    issue's formula as alpha -> 1 (here 1 - 3e-6: it matters at 6e-6).
+  * torsion of a straight clamped-clamped 3D birod: omega = (pi/L) sqrt(K_t/I_t), K_t = muJ- + muJ+
+    + k_glue a^2 (test_spatial_ends), I_t = i3- + i3+ + rho A- (a/2)^2 + rho A+ (a/2)^2 (identical
+    sub-rods turning about their midline, at a/2 each; i3 the polar rotary inertia per length).
+Tolerances (each test says its measured error):
+  EB_RTOL 1e-6 (the issue's): the birod departs from Euler-Bernoulli by its sub-rods' offset
+    inertia (Rayleigh's rotary correction, relative (beta a)^2 / 16 <= 4e-8 at a = 1e-4) and the
+    mesh (8 intervals, degree 4: measured <= 2.3e-8);
+  OUT_OF_PLANE_RTOL 3e-4: bending about the chord in 3D: the plus rod turns freely about the chord
+    at an end (Q = 0), a boundary layer of width ~ a sqrt(K/muJ) softens the clamp by O(a/L)
+    (measured 1.0e-4 at 64 intervals, 1.2e-3 at 8: the layer, not the modes, needs the mesh);
+  TORSION_RTOL 5e-6: the sub-rods' own bending about the chord (B = 2 EI1 (a/2)^2) adds a boundary
+    layer of width sqrt(B/K_t) = 1e-4 L at the clamps (measured 3.2e-6 at 24 and 1.4e-6 at 32 intervals).
+"""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from birod_ocp import Problem, load_scene_text
+from birod_ocp.stability.inertia import NoInertia, mass_matrix, total_mass
+from birod_ocp.stability.modes import ModesError, sub_rod_displacements
+
+EB_RTOL = 1e-6
+OUT_OF_PLANE_RTOL = 3e-4
+TORSION_RTOL = 5e-6
+CANTILEVER = (1.87510407, 4.69409113, 7.85475744)
+FREE_FREE = 4.73004074
+
+PLANAR = """
+name: beam
+model: planar
+rods:
+  minus: {length: 1.0, stiffness: {stretch: 1.0e6, bend: 0.5}, line_density: 1.0}
+  plus:  {length: 1.0, stiffness: {stretch: 1.0e6, bend: 0.5}, line_density: 1.0}
+attachment: {distance: 1.0e-4}
+boundary: {start: clamped, end: free}
+solve: {degree: 4, intervals: 8}
+outputs: {samples: 41}
+"""
+K_PLANAR = 0.5 + 0.5 + 1.0e-8 * 1.0e6 * 1.0e6 / 2.0e6   # (5.26)
+RHO_A = 2.0
+
+SPATIAL = """
+name: beam3d
+model: spatial
+rods:
+  minus: {length: 1.0, stiffness: {stretch: 1.0e6, bend: 0.5, bend2: 1.0, twist: 0.5}, line_density: 1.0}
+  plus:  {length: 1.0, stiffness: {stretch: 1.0e6, bend: 0.5, bend2: 1.0, twist: 0.5}, line_density: 1.0}
+attachment: {distance: 1.0e-4, glue: {elastic: {stiffness: 1.0}}}
+boundary: {start: clamped, end: free}
+solve: {degree: 4, intervals: 8}
+outputs: {samples: 41}
+"""
+K_CHORD = 1.0                                     # about d1 = the chord: K1- + K1+
+K_IN_PLANE = 2.0 + 1.0e-8 * 1.0e6 * 1.0e6 / 2.0e6  # about d2: K2- + K2+ + a^2 k- k+ / k
+
+
+def modes_of(text, count, overrides=()):
+    prob = Problem(load_scene_text(text, overrides=list(overrides))[0])
+    res = prob.solve()
+    assert res.success, res.message
+    return prob, res, prob.modes(res, count)
+
+
+def beta_L(omega, K, L=1.0):
+    return (omega**2 * RHO_A * L**4 / K) ** 0.25
+
+
+def direction(prob, res, rep, k):
+    """The axis (0 x, 1 y, 2 z) of mode k's largest centreline displacement."""
+    vm, vp = sub_rod_displacements(prob, rep.form, res, rep.vectors[:, k], np.linspace(0, 1, 41))
+    return int(np.argmax(np.abs(vm + vp).max(axis=1)))
+
+
+def test_planar_cantilever_euler_bernoulli():
+    """measured |beta L / reference - 1| = 5e-9, 2e-8, 2.3e-8."""
+    _, _, rep = modes_of(PLANAR, 3)
+    assert not rep.rigid.any()
+    np.testing.assert_allclose(beta_L(rep.omega, K_PLANAR), CANTILEVER, rtol=EB_RTOL)
+    assert rep.rayleigh_residual < 1e-9  # phi^T K phi = omega^2 for M-normalised modes
+    # the first mode carries most of the transverse mass (the cantilever's 61.3 % of rho A L)
+    assert rep.participation["y"][0] == pytest.approx(0.6131, abs=2e-3)
+
+
+def test_mass_matrix_weighs_the_birod():
+    """A unit rigid translation has kinetic form u^T M u = the birod's mass rho A L (exact quadrature)."""
+    prob = Problem(load_scene_text(PLANAR)[0])
+    res = prob.solve()
+    form = prob.modes(res, 1).form
+    M = mass_matrix(prob, form, res)
+    scale = dict(zip(prob.bvp.x_names, prob.bvp.x_scale))
+    for state in ("x", "y"):
+        u = np.where(form.names == state, 1.0 / scale[state], 0.0)
+        assert u @ M @ u == pytest.approx(RHO_A, rel=1e-12)
+    assert total_mass(prob, res) == pytest.approx(RHO_A, rel=1e-12)
+
+
+def test_spatial_cantilever_both_planes():
+    """In the plane of the sub-rods (about d2): Euler-Bernoulli to 1e-6 (measured 7e-9); about the
+    chord: the O(a/L) boundary layer (OUT_OF_PLANE_RTOL; measured 1.0e-4 at 64 intervals)."""
+    prob, res, rep = modes_of(SPATIAL, 6, ["solve.intervals=64"])
+    along = {0: [], 1: []}
+    for k in range(rep.count):
+        along[direction(prob, res, rep, k)].append(rep.omega[k])
+    np.testing.assert_allclose(beta_L(np.array(along[0][:3]), K_IN_PLANE), CANTILEVER, rtol=EB_RTOL)
+    np.testing.assert_allclose(beta_L(np.array(along[1][:3]), K_CHORD), CANTILEVER, rtol=OUT_OF_PLANE_RTOL)
+
+
+@pytest.mark.parametrize("end_x", [0.9999985, 0.999997])
+def test_loaded_pinned_column(end_x):
+    """P/P_cr = 0.30 and 0.60; measured |omega_1^2 / reference - 1| = 2.4e-8 at both."""
+    k, delta = 2.0e6, 1.0 - end_x
+    alpha, P = 1.0 - delta, k * delta
+    K = K_PLANAR
+    P_cr = np.pi**2 * K / alpha
+    ref = np.pi**4 * K / (alpha**2 * RHO_A) * (1.0 - P / P_cr)
+    _, _, rep = modes_of(PLANAR, 2, ["boundary.start=pinned", f"boundary.end={{position: [{end_x}, 0.0]}}"])
+    assert rep.omega2[0] == pytest.approx(ref, rel=EB_RTOL)
+    assert 0.25 < P / P_cr < 0.65
+
+
+def test_planar_free_free():
+    """Exactly 3 rigid modes (omega^2 = 0 within RIGID_TOL), then beta L = 4.73004074 (measured 3e-8)."""
+    _, _, rep = modes_of(PLANAR, 4, ["boundary.start=free", "solve.intervals=16"])
+    assert rep.rigid.tolist() == [True, True, True, False]
+    assert set(rep.released) == {"gauge x(0)", "gauge y(0)", "gauge theta(0)"}
+    assert beta_L(rep.omega[3], K_PLANAR) == pytest.approx(FREE_FREE, rel=EB_RTOL)
+    # the rigid modes carry all the mass along x and y: the fractions of all modes sum to 1
+    for axis in ("x", "y"):
+        assert np.sum(rep.participation[axis][:3]) == pytest.approx(1.0, abs=1e-10)
+
+
+def test_spatial_free_free():
+    """6 rigid modes, then the first flexural mode (about the chord, K = 1): measured 2e-9."""
+    _, _, rep = modes_of(SPATIAL, 7, ["boundary.start=free", "solve.intervals=16"])
+    assert rep.rigid.tolist() == [True] * 6 + [False]
+    assert beta_L(rep.omega[6], K_CHORD) == pytest.approx(FREE_FREE, rel=EB_RTOL)
+
+
+TORSION = """
+name: torsion
+model: spatial
+rods:
+  minus: {length: 1.0, stiffness: {stretch: 1.0e4, bend: 1.0e-3, bend2: 1.0e-3, twist: 8.0e-4},
+          line_density: 1.0, rotary_inertia: 1.0e-8}
+  plus:  {length: 1.0, stiffness: {stretch: 1.0e4, bend: 1.0e-3, bend2: 1.0e-3, twist: 8.0e-4},
+          line_density: 1.0, rotary_inertia: 1.0e-8}
+attachment: {distance: 2.0e-4, glue: {elastic: {stiffness: 1.0e4}}}
+boundary: {start: clamped, end: {position: [0.0, 0.0, 1.0], twist: 0.0}}
+solve: {degree: 4, intervals: 32}
+"""
+
+
+def test_torsion_clamped_clamped():
+    """The torsional mode (most of its kinetic energy in the sections' rotation: 2/3 here, the rest
+    the sub-rods circling the midline) against (pi/L) sqrt(K_t/I_t); 84 softer bending modes about
+    the chord lie below it. Measured 1.4e-6."""
+    a, i3, m = 2.0e-4, 2.0 * 1.0e-8, 1.0   # rotary_inertia i: [i, i, 2 i] (isotropic section)
+    K_t = 8.0e-4 + 8.0e-4 + 1.0e4 * a**2
+    I_t = i3 + i3 + m * (a / 2) ** 2 + m * (a / 2) ** 2
+    _, _, rep = modes_of(TORSION, 100)
+    k = int(np.argmax(rep.kinetic["rotation"]))
+    assert rep.kinetic["rotation"][k] == pytest.approx(i3 * 2 / I_t, abs=1e-3)
+    assert rep.omega[k] == pytest.approx(np.pi * np.sqrt(K_t / I_t), rel=TORSION_RTOL)
+
+
+def test_api_refusals():
+    with pytest.raises(NoInertia, match="rods.minus.density"):
+        modes_of(PLANAR.replace(", line_density: 1.0", ""), 2)
+    prob = Problem(load_scene_text(PLANAR)[0])
+    res = prob.solve()
+    with pytest.raises(ModesError, match=r"in \[1, "):
+        prob.modes(res, 0)
+    with pytest.raises(ModesError, match=r"in \[1, "):
+        prob.modes(res, 10_000)
+
+
+# --- the command ---------------------------------------------------------------------------------
+def birod(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "birod_ocp.cli", *args], capture_output=True, text=True, cwd=cwd)
+
+
+def test_cli_writes_modes(tmp_path):
+    scene = tmp_path / "beam.yaml"
+    scene.write_text(PLANAR)
+    out = tmp_path / "out"
+    r = birod("modes", str(scene), "--count", "3", "--out", str(out), cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    block = json.loads((out / "modes.json").read_text())
+    w = [m["omega"] for m in block["modes"]]
+    ref = [b**2 * np.sqrt(K_PLANAR / RHO_A) for b in CANTILEVER]
+    np.testing.assert_allclose(w, ref, rtol=EB_RTOL)
+    assert block["units"]["omega"] == "rad/s" and block["rigid_modes"] == 0
+    with np.load(out / "modes.npz") as z:
+        np.testing.assert_allclose(z["omega"], w, rtol=1e-15)
+        assert z["dr_minus"].shape == (3, 3, 41)
+        largest = max(np.linalg.norm(z["dr_minus"], axis=1).max(), np.linalg.norm(z["dr_plus"], axis=1).max())
+        assert largest == pytest.approx(1.0, rel=1e-12)  # unit amplitude: the largest sub-rod displacement
+    assert (out / "modes.png").stat().st_size > 0
+    pvd = (out / "mode-01.pvd").read_text()
+    assert pvd.count("<DataSet") == 24 and (out / "vtk" / "mode-03-23.vtu").is_file()
+
+
+@pytest.mark.parametrize("args, scene_edit, code, message", [
+    (["--count", "0"], None, 2, "--count: expected a mode count in [1, "),
+    (["--count", "100000"], None, 2, "--count: expected a mode count in [1, "),
+    ([], (", line_density: 1.0}", "}"), 2, "rods.minus: expected a 'density'"),
+    ([], ("line_density: 1.0}", "line_density: 0.0}"), 2, "rods.minus.line_density: expected a number > 0"),
+    ([], ("line_density: 1.0}", "density: 7800.0}"), 2, "rods.minus.density: expected a 'section'"),
+    (["--set", "boundary.end={force: [0.0, 50.0]}", "--set", "solve.max_iter=2", "--set", "solve.homotopy=off"],
+     None, 1, "solve failed, no modes"),
+])
+def test_cli_bad_input(tmp_path, args, scene_edit, code, message):
+    text = PLANAR if scene_edit is None else PLANAR.replace(*scene_edit, 1)
+    scene = tmp_path / "beam.yaml"
+    scene.write_text(text)
+    out = tmp_path / "out"
+    r = birod("modes", str(scene), *args, "--out", str(out), cwd=tmp_path)
+    assert r.returncode == code, (r.stdout, r.stderr)
+    assert message in r.stderr and "Traceback" not in r.stderr
+    assert not out.exists() or not any(out.iterdir())  # nothing written
