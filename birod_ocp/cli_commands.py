@@ -155,6 +155,8 @@ def sweep_arguments(sw) -> None:
     sw.add_argument("--force", action="store_true", help="write into a non-empty --out that holds no sweep of "
                     "birod (files of the sweep's names are replaced; no other file is touched)")
     _export_options(sw, sweep=True)
+    sw.add_argument("--modes", type=int, metavar="K", help="record the K lowest omega^2 of the vibration modes at "
+                    "every step (sweep-modes.json, sweep-modes.png; needs rods.<r>.density)")
     sw.add_argument("--animate", action="store_true",
                     help="write DIR/sweep.gif: the shape at every step of branch 0 (planar, spatial)")
     add_cache_option(sw)

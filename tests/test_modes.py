@@ -28,9 +28,11 @@ Tolerances (each test says its measured error):
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.optimize import brentq
 
 from birod_ocp import Problem, load_scene_text
 from birod_ocp.stability.inertia import NoInertia, mass_matrix, total_mass
@@ -235,3 +237,42 @@ def test_cli_bad_input(tmp_path, args, scene_edit, code, message):
     assert r.returncode == code, (r.stdout, r.stderr)
     assert message in r.stderr and "Traceback" not in r.stderr
     assert not out.exists() or not any(out.iterdir())  # nothing written
+
+
+# --- along a sweep -------------------------------------------------------------------------------
+T_STAR = 3.2569695  # configs/sweep-buckling.yaml: k (1 - alpha) alpha L^2 = 4 pi^2 K (its header)
+INERTIA = ["--set", "rods.minus.line_density=1.0", "--set", "rods.plus.line_density=1.0"]
+
+
+def test_sweep_modes_agree_with_the_index(tmp_path):
+    """`birod sweep --modes 3` along the buckling sweep (both buckled branches too): at every step
+    the count of negative omega^2 equals the stability index (Sylvester: the signs of the pencil
+    (H, M) do not depend on M > 0), and omega_1^2 through zero is the branch point the sweep
+    locates: the root of omega_1^2(t) (brentq on solves) lies 4.9e-7 from the sweep's branch point
+    (located by det G_V to ~5e-7, the config's header) and 1.4e-8 from the closed form."""
+    out = tmp_path / "sw"
+    r = birod("sweep", "configs/sweep-buckling.yaml", "--modes", "3", "--steps", "6", "--out", str(out),
+              *INERTIA, cwd=Path.cwd())
+    assert r.returncode == 0, r.stderr
+    rows = json.loads((out / "sweep-modes.json").read_text())["steps"]
+    assert len(rows) > 10 and all(row["omega2"] is not None for row in rows)
+    for row in rows:
+        negative = sum(w < 0 for w in row["omega2"])
+        assert negative == row["index"] and row["agree"], row
+    assert {row["index"] for row in rows} == {0, 1}
+    (bp,) = [e["parameter"] for e in json.loads((out / "sweep.json").read_text())["events"]
+             if e["type"] == "branch_point"]
+    sc = load_scene_text(Path("configs/sweep-buckling.yaml").read_text(),
+                         overrides=["rods.minus.line_density=1.0", "rods.plus.line_density=1.0"])[0]
+    prob = Problem(sc)
+    root = brentq(lambda t: prob.modes(prob.solve(p={"growth.time": t}), 1).omega2[0], 3.0, 3.5, xtol=1e-12)
+    assert root == pytest.approx(bp, abs=1e-6)
+    assert root == pytest.approx(T_STAR, abs=1e-6)
+
+
+def test_sweep_modes_refusals(tmp_path):
+    out = tmp_path / "sw"
+    r = birod("sweep", "configs/sweep-buckling.yaml", "--modes", "2", "--out", str(out), cwd=Path.cwd())
+    assert r.returncode == 2 and "rods.minus: expected a 'density'" in r.stderr and not out.exists()
+    r = birod("sweep", "configs/sweep-buckling.yaml", "--modes", "0", "--out", str(out), *INERTIA, cwd=Path.cwd())
+    assert r.returncode == 2 and "--modes: expected a mode count >= 1" in r.stderr and not out.exists()

@@ -17,6 +17,7 @@ from ..post.outdir import check_out_dir
 from ..post.writers import registry as writers
 from ..post.rundir import RunDir
 from ..post.safewrite import plain_name, writing
+from . import modes as sweep_modes
 from .checkpoint import Store
 
 __all__ = ["cmd_sweep", "flag_overrides"]
@@ -119,6 +120,10 @@ def _cmd_sweep(args) -> int:
         raise SceneError(str(path), "", "one scene document for a sweep", f"{len(scenes)} documents")
     scene = scenes[0]
     out = check_out_dir(args.out)  # before any work (issue 17)
+    why = None if getattr(args, "modes", None) is None else sweep_modes.refusal(scene, args.modes)
+    if why:  # --modes K (sweep/modes.py): before any work
+        print(f"birod: {why}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     keys = {"frames": str(Path(args.frames).absolute())} if getattr(args, "frames", None) else {}
     try:
         s = sweep(scene, checkpoint=out, resume=args.resume, **keys)
@@ -137,8 +142,11 @@ def _run(s, scene, out, args, run, formats) -> int:
 
     spec = s.spec
     bar = _progress(None)  # the step count is not known in advance (steps adapt)
+    modes = []  # --modes K: a row per step (sweep/modes.py)
     try:
         for step in s:
+            if getattr(args, "modes", None):
+                modes.append(sweep_modes.step_modes(step, args.modes))
             if bar is not None:
                 bar.update(f"{spec.over}={step.parameter:.6g} branch {step.branch} it {step.iterations}")
     except CheckpointMismatch as exc:
@@ -167,6 +175,9 @@ def _run(s, scene, out, args, run, formats) -> int:
             print(f"birod: the {len(res.steps)} accepted steps are in {out}; after changing the settings "
                   "rerun without --resume (or with --resume if nothing changed)", file=sys.stderr)
     files = sorted(s.store.written) + s.frame_paths
+    if getattr(args, "modes", None):
+        with writing(out):
+            files += sweep_modes.write_sweep_modes(out, modes, spec.over, plots=not getattr(args, "no_plots", False))
     with writing(out):
         _exports(out, scene, res, formats, getattr(args, "animate", False), files, run)
     return EXIT_OK if res.success else EXIT_FAILED
