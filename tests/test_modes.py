@@ -87,7 +87,7 @@ def beta_L(omega, K, L=1.0):
 def direction(prob, res, rep, k):
     """The axis (0 x, 1 y, 2 z) of mode k's largest centreline displacement."""
     vm, vp = sub_rod_displacements(prob, rep.form, res, rep.vectors[:, k], np.linspace(0, 1, 41))
-    return int(np.argmax(np.abs(vm + vp).max(axis=1)))
+    return int(np.argmax(np.abs(vm[0] + vp[0]).max(axis=1)))
 
 
 def test_planar_cantilever_euler_bernoulli():

@@ -52,7 +52,7 @@ def cmd_modes(args) -> int:
         return EXIT_BAD_INPUT
     prob.spec.check_built(sc, prob.model)
     try:
-        rates_function(prob.model.name, prob.bvp.x_names)
+        rates_function(prob.model.name, tuple(prob.bvp.x_names))
         limit = max_count(prob.model, FORMULATIONS.get(prob.solver.tr))
     except (ValueError, NotVariational) as exc:
         print(f"birod: {sc.source}: model: {exc}", file=sys.stderr)

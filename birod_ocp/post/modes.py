@@ -78,14 +78,10 @@ def modes_block(problem, result, rep) -> dict:
 
 def _shapes(problem, result, rep, sigma):
     """(dr_minus, dr_plus (K, 3, m)) at unit amplitude (the largest sub-rod displacement 1)."""
-    dm, dp = [], []
-    for k in range(rep.count):
-        vm, vp = sub_rod_displacements(problem, rep.form, result, rep.vectors[:, k], sigma)
-        amp = max(np.linalg.norm(vm, axis=0).max(), np.linalg.norm(vp, axis=0).max())
-        amp = amp if amp > 0 else 1.0
-        dm.append(vm / amp)
-        dp.append(vp / amp)
-    return np.array(dm), np.array(dp)
+    dm, dp = sub_rod_displacements(problem, rep.form, result, rep.vectors, sigma)
+    amp = np.maximum(np.linalg.norm(dm, axis=1).max(axis=1), np.linalg.norm(dp, axis=1).max(axis=1))
+    amp = np.where(amp > 0, amp, 1.0)[:, None, None]
+    return dm / amp, dp / amp
 
 
 def write_modes(problem, result, rep, out: Path, samples: int = 201, plots: bool = True,

@@ -28,6 +28,8 @@ scaled unknowns of q (EnergyFormulation.index: node-major, state-minor) as the s
 """
 from __future__ import annotations
 
+from functools import lru_cache
+
 import casadi as ca
 import numpy as np
 import scipy.sparse as sp
@@ -37,7 +39,8 @@ from ..growth import growth_maps
 from ..models import spatial_kinematics as SK
 from ..models.base import sample_outputs
 
-__all__ = ["NoInertia", "rod_inertia", "rates_function", "mass_matrix", "total_mass", "AUX"]
+__all__ = ["NoInertia", "rod_inertia", "rates_function", "density_function", "mass_matrix", "mass_matrices",
+           "total_mass", "pointwise_data", "AUX"]
 
 AUX = ("dS_minus", "dS_plus", "a", "beta", "phi_minus", "phi_plus")  # W's pointwise data, in order
 
@@ -93,9 +96,11 @@ def _spatial_rates(x, xd, names, aux):
 RATES = {"planar": _planar_rates, "spatial": _spatial_rates}
 
 
-def rates_function(model_name: str, x_names) -> ca.Function:
+@lru_cache(maxsize=16)
+def rates_function(model_name: str, x_names: tuple) -> ca.Function:
     """(x (nx,), xd (nx,), aux (len(AUX),)) -> (v-, v+, w-, w+) (3 each): the sub-rods' velocities
-    and director-frame angular velocities for the states' rates xd (physical units)."""
+    and director-frame angular velocities for the states' rates xd (physical units); one Function
+    per model and state list (kept: a sweep asks at every step)."""
     if model_name not in RATES:
         raise ValueError(f"vibration modes need a planar or spatial birod, found model {model_name!r}")
     if model_name == "spatial" and "theta" not in x_names:
@@ -108,20 +113,17 @@ def rates_function(model_name: str, x_names) -> ca.Function:
                                                                                   "w_minus", "w_plus"])
 
 
-def _density_function(rates: ca.Function, nx: int, inertia: dict, part: str | None = None) -> ca.Function:
-    """(x, aux) -> W (nx, nx): the Hessian in xd of (1) divided by L0- (per unit s0); part
-    'translation' keeps the rho A terms of (1) only, 'rotation' the rotary ones (M = sum of both)."""
-    x, xd, aux = ca.SX.sym("x", nx), ca.SX.sym("xd", nx), ca.SX.sym("aux", len(AUX))
-    vm, vp, wm, wp = rates(x, xd, aux)
-    (mm, im), (mp, ip) = inertia["minus"], inertia["plus"]
-    if part == "translation":
-        im, ip = 0.0 * im, 0.0 * ip
-    elif part == "rotation":
-        mm, mp = 0.0, 0.0
-    T = aux[0] * 0.5 * (mm * ca.dot(vm, vm) + ca.dot(wm, ca.DM(im) * wm)) + \
-        aux[1] * 0.5 * (mp * ca.dot(vp, vp) + ca.dot(wp, ca.DM(ip) * wp))
-    W = ca.hessian(T, xd)[0]
-    return ca.Function("kinetic_density", [x, aux], [ca.densify(W)])
+@lru_cache(maxsize=16)
+def density_function(model_name: str, x_names: tuple) -> ca.Function:
+    """(x, aux, inertia (8,) = [rho A-, i-, rho A+, i+]) -> (W, W_translation) (nx, nx): the Hessian
+    in xd of (1) divided by L0- (per unit s0), and of its rho A terms alone."""
+    nx = len(x_names)
+    x, xd, aux, c = ca.SX.sym("x", nx), ca.SX.sym("xd", nx), ca.SX.sym("aux", len(AUX)), ca.SX.sym("inertia", 8)
+    vm, vp, wm, wp = rates_function(model_name, x_names)(x, xd, aux)
+    Tt = aux[0] * 0.5 * c[0] * ca.dot(vm, vm) + aux[1] * 0.5 * c[4] * ca.dot(vp, vp)
+    Tr = aux[0] * 0.5 * ca.dot(wm, c[1:4] * wm) + aux[1] * 0.5 * ca.dot(wp, c[5:8] * wp)
+    Wt = ca.hessian(Tt, xd)[0]
+    return ca.Function("kinetic_density", [x, aux, c], [ca.densify(Wt + ca.hessian(Tr, xd)[0]), ca.densify(Wt)])
 
 
 def aux_function(model) -> ca.Function:
@@ -148,31 +150,47 @@ def gauss_points(mesh, degree: int):
 
 def pointwise_data(problem, result, sigma) -> np.ndarray:
     """AUX (len(AUX), m) at sigma: growth, distance and polar angles from aux_function; beta the
-    planar model's output (an unknown constant for a diagonal beta), 0 in 3D (r = r^-)."""
+    planar model's output (an unknown constant for a diagonal beta, one constant along the rod
+    (3.10): read at mid-rod), 0 in 3D (r = r^-)."""
     model, bvp = problem.model, problem.bvp
     aux = np.asarray(aux_function(model).map(sigma.size)(sigma[None, :], bvp.p_at(result.p, sigma)), float)
     if model.name == "planar":
-        aux[3] = np.broadcast_to(np.asarray(sample_outputs(model, result, sigma, ("beta",))["beta"], float),
-                                 sigma.shape)
+        aux[3] = float(np.asarray(sample_outputs(model, result, np.array([0.5]), ("beta",))["beta"]).ravel()[0])
     return aux
 
 
 def mass_matrix(problem, form, result, part: str | None = None) -> sp.csc_matrix:
     """M (n, n) of (2) in the scaled configuration unknowns q of `form` (EnergyFormulation of the
     problem's transcription), at the equilibrium `result`; NoInertia if a sub-rod has no mass.
-    part: None (all of (1)), 'translation' or 'rotation' (_density_function)."""
+    part: None (all of (1)), 'translation' (its rho A terms) or 'rotation' (the rotary ones)."""
+    M, Mt, _ = mass_matrices(problem, form, result)
+    return {None: M, "translation": Mt, "rotation": (M - Mt).tocsc()}[part]
+
+
+def mass_matrices(problem, form, result) -> tuple:
+    """(M, M_translation, the birod's mass) of (2), from one evaluation of the kinetic density at
+    the Gauss points (the mass: int rho A dS over both sub-rods on the same quadrature)."""
     inertia = rod_inertia(problem.model.data)
+    c = np.concatenate([[inertia["minus"][0]], inertia["minus"][1], [inertia["plus"][0]], inertia["plus"][1]])
+    tr, bvp = problem.solver.tr, problem.bvp
+    sig, wq, tau = gauss_points(tr.mesh, tr.scheme.degree)
+    X = result.trajectory.x(sig)  # (nx, N (d+1)) physical
+    aux = pointwise_data(problem, result, sig)
+    fn = density_function(problem.model.name, tuple(bvp.x_names)).map(sig.size)
+    Ws = fn(X, aux, np.tile(c[:, None], (1, sig.size)))
+    mass = float(problem.model.L0m * np.sum(wq * (c[0] * aux[0] + c[4] * aux[1])))
+    return tuple(_assemble(problem, form, np.asarray(W, float), wq, tau) for W in Ws) + (mass,)
+
+
+def _assemble(problem, form, W, wq, tau) -> sp.csc_matrix:
+    """(2) from W (nx, nx G) at the G Gauss points (a mapped Function's output)."""
     tr, bvp = problem.solver.tr, problem.bvp
     sc, N = tr.scheme, tr.N
     d = sc.degree
     cx = np.array([n in bvp.config_names for n in bvp.x_names], bool)
     cz = np.array([n in bvp.config_names for n in bvp.z_names], bool)
     ncx, ncz = int(cx.sum()), int(cz.sum())
-    sig, wq, tau = gauss_points(tr.mesh, d)
-    X = result.trajectory.x(sig)  # (nx, N (d+1)) physical
-    aux = pointwise_data(problem, result, sig)
-    Wfn = _density_function(rates_function(problem.model.name, bvp.x_names), bvp.nx, inertia, part)
-    W = np.asarray(Wfn.map(sig.size)(X, aux), float).reshape(bvp.nx, bvp.nx, sig.size, order="F")
+    W = W.reshape(bvp.nx, bvp.nx, wq.size, order="F")
     W = W.transpose(2, 0, 1)[:, cx][:, :, cx]  # (G, ncx, ncx): [g, a, b] = W_ab at sigma_g
     D = bvp.x_scale[cx]
     W = W * (problem.model.L0m * D[None, :, None] * D[None, None, :] * wq[:, None, None])

@@ -30,12 +30,13 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.linalg import eigh, null_space
 
-from ..colloc.trajectory import Trajectory
+from ..colloc.trajectory import Trajectory, _located_basis
 from .cache import FORMULATIONS
 from .index import MARGINAL_FLOOR, lowest_eigenpairs, penalty_index
-from .inertia import mass_matrix, pointwise_data, rates_function, rod_inertia, total_mass
+from .inertia import mass_matrices, pointwise_data, rates_function, rod_inertia
 
-__all__ = ["vibration_modes", "ModesReport", "sub_rod_displacements", "natural_modes", "max_count", "participation", "kinetic_shares", "mode_trajectory", "free_rows", "RIGID_TOL", "POSITIONS", "ModesError"]
+__all__ = ["vibration_modes", "ModesReport", "sub_rod_displacements", "natural_modes", "max_count", "participation",
+           "kinetic_shares", "mode_trajectory", "free_rows", "RIGID_TOL", "POSITIONS", "ModesError"]
 
 # a rigid mode's omega^2 is zero up to the eigensolver's tolerance (1e-10 relative, index.py) on a
 # spectrum whose lowest flexible value is >= 12 omega_ref^2 (a free-free beam: 4.73^4 / 41 at
@@ -135,10 +136,12 @@ def natural_modes(problem, form, result, count: int) -> dict:
     limit = max_count(problem.model, form)
     if not 1 <= count <= limit:
         raise ModesError(f"a mode count in [1, {limit}] (the admissible variations of this mesh - 1)")
-    M = mass_matrix(problem, form, result)
+    M, Mt, mtot = mass_matrices(problem, form, result)
     ms = float(M.diagonal().max())
     Es = float(problem.bvp.energy_scale)
-    index, _ = penalty_index(H, J, rhos=(1e6,))  # a guide for the shifts only: signs come from (1)
+    index = (result.stability or {}).get("index")  # a guide for the shifts only: signs come from (1)
+    if index is None:
+        index, _ = penalty_index(H, J, rhos=(1e6,))
     vals, vecs = np.zeros(0), np.zeros((form.n, 0))
     C = Jm
     if released:
@@ -153,10 +156,9 @@ def natural_modes(problem, form, result, count: int) -> dict:
     omega2 = np.asarray(vals, float)[order] * Es / ms
     vecs = np.asarray(vecs, float)[:, order]
     vecs = vecs / np.sqrt(np.einsum("ik,ik->k", vecs, M @ vecs))
-    mtot = total_mass(problem, result)
     ref2 = Es / (mtot * problem.model.L0m ** 2)
     return {"omega2": omega2, "vectors": vecs, "rigid": np.abs(omega2) <= RIGID_TOL * ref2,
-            "omega_ref2": ref2, "mass": mtot, "M": M, "H": H * Es, "released": released,
+            "omega_ref2": ref2, "mass": mtot, "M": M, "M_translation": Mt, "H": H * Es, "released": released,
             "index_guide": int(index), "stationarity": stat, "unknowns": int(form.n),
             "constraints": int(Jm.shape[0]), "time_s": time.perf_counter() - t0}
 
@@ -174,14 +176,12 @@ def participation(problem, form, M, vecs) -> dict:
     return out
 
 
-def kinetic_shares(problem, form, result, vecs) -> dict:
+def kinetic_shares(M, Mt, vecs) -> dict:
     """{'translation': (K,), 'rotation': (K,)}: the shares of each mode's kinetic energy carried by
-    the sub-rods' centrelines (rho A |v|^2) and by their sections' rotary inertia (sum 1)."""
-    Mt = mass_matrix(problem, form, result, "translation")
-    Mr = mass_matrix(problem, form, result, "rotation")
-    et = np.einsum("ik,ik->k", vecs, Mt @ vecs)
-    er = np.einsum("ik,ik->k", vecs, Mr @ vecs)
-    return {"translation": et / (et + er), "rotation": er / (et + er)}
+    the sub-rods' centrelines (rho A |v|^2: M_translation) and by their sections' rotary inertia."""
+    e = np.einsum("ik,ik->k", vecs, M @ vecs)
+    et = np.einsum("ik,ik->k", vecs, Mt @ vecs) / e
+    return {"translation": et, "rotation": 1.0 - et}
 
 
 def mode_trajectory(problem, form, vec) -> Trajectory:
@@ -239,7 +239,8 @@ def vibration_modes(problem, result, count: int) -> ModesReport:
     rod_inertia(problem.model.data)  # NoInertia before any work
     out = natural_modes(problem, form, result, count)
     M, vecs = out["M"], out["vectors"]
-    amp = np.array([_largest_displacement(problem, form, result, vecs[:, j]) for j in range(vecs.shape[1])])
+    vm, vp = sub_rod_displacements(problem, form, result, vecs, np.linspace(0.0, 1.0, 201))
+    amp = np.maximum(np.linalg.norm(vm, axis=1).max(axis=1), np.linalg.norm(vp, axis=1).max(axis=1))
     amp = np.where(amp > 0, amp, 1.0)
     modal_mass = 1.0 / amp**2  # phi^T M phi = 1 at amplitude amp: at amplitude 1 the mass scales by amp^-2
     HV = out["H"] @ vecs
@@ -247,27 +248,39 @@ def vibration_modes(problem, result, count: int) -> ModesReport:
     scale = max(float(np.max(np.abs(out["omega2"]))), out["omega_ref2"])
     return ModesReport(
         omega2=out["omega2"], rigid=out["rigid"], participation=participation(problem, form, M, vecs),
-        kinetic=kinetic_shares(problem, form, result, vecs), modal_mass=modal_mass,
+        kinetic=kinetic_shares(M, out["M_translation"], vecs), modal_mass=modal_mass,
         strain_energy=0.5 * out["omega2"] * modal_mass, vectors=vecs, mass=out["mass"],
         omega_ref=float(np.sqrt(out["omega_ref2"])), released=tuple(out["released"]), unknowns=out["unknowns"],
         constraints=out["constraints"], rayleigh_residual=float(np.max(np.abs(quotient - out["omega2"])) / scale),
         time_s=out["time_s"], form=form)
 
 
-def _largest_displacement(problem, form, result, vec, samples: int = 201) -> float:
-    """max over sigma of |dr^-| and |dr^+| (length units) of the mode `vec`, at `samples` points."""
-    sigma = np.linspace(0.0, 1.0, samples)
-    vm, vp = sub_rod_displacements(problem, form, result, vec, sigma)
-    return float(max(np.linalg.norm(vm, axis=0).max(), np.linalg.norm(vp, axis=0).max()))
+def _state_values(problem, form, vecs, sigma) -> np.ndarray:
+    """(nx, K, m): the physical state perturbations of the modes vecs (n, K) at sigma, from their node
+    values (the configuration states' entries of q; every other state 0) by the Lagrange basis."""
+    tr, b = problem.solver.tr, problem.bvp
+    d, N, nx = tr.scheme.degree, tr.N, b.nx
+    blk = nx * (d + 1) + b.nz * d + b.nw
+    v = form.index
+    i, r = v // blk, v % blk
+    on = (v < N * blk) & (r < nx * (d + 1))  # node states of an interval (X_N and strains: not drawn)
+    a, j = r[on] % nx, r[on] // nx
+    Xc = np.zeros((nx, N, d + 1, vecs.shape[1]))
+    Xc[a, i[on], j] = vecs[on] * b.x_scale[a][:, None]
+    ii, _, L, _ = _located_basis(tr.mesh, tr.scheme.nodes, np.clip(np.asarray(sigma, float), 0.0, 1.0))
+    return np.einsum("anjk,jn->akn", Xc[:, ii], L)
 
 
-def sub_rod_displacements(problem, form, res, vec, sigma):
-    """(dr^- (3, m), dr^+ (3, m)) of the mode `vec` at sigma: the linearised sub-rod motion of the
-    configuration perturbation about the equilibrium `res` (inertia.rates_function with the
-    perturbation as the rates)."""
-    rates = rates_function(problem.model.name, problem.bvp.x_names)
+def sub_rod_displacements(problem, form, res, vecs, sigma):
+    """(dr^- (K, 3, m), dr^+ (K, 3, m)) of the modes `vecs` (n, K) at sigma (m,): the linearised
+    sub-rod motion of each configuration perturbation about the equilibrium `res`
+    (inertia.rates_function with the perturbation as the rates), in one mapped evaluation."""
+    vecs = np.asarray(vecs, float).reshape(form.n, -1)
+    K, m = vecs.shape[1], sigma.size
+    rates = rates_function(problem.model.name, tuple(problem.bvp.x_names))
     X = res.trajectory.x(sigma)
-    dX = mode_trajectory(problem, form, vec).x(sigma)
+    dX = _state_values(problem, form, vecs, sigma).reshape(problem.bvp.nx, K * m)  # (nx, K m), mode-major
     aux = pointwise_data(problem, res, sigma)
-    vm, vp, _, _ = rates.map(sigma.size)(X, dX, aux)
-    return np.asarray(vm, float), np.asarray(vp, float)
+    vm, vp, _, _ = rates.map(K * m)(np.tile(X, (1, K)), dX, np.tile(aux, (1, K)))
+    shape = lambda v: np.asarray(v, float).reshape(3, K, m).transpose(1, 0, 2)
+    return shape(vm), shape(vp)
