@@ -276,3 +276,44 @@ def test_sweep_modes_refusals(tmp_path):
     assert r.returncode == 2 and "rods.minus: expected a 'density'" in r.stderr and not out.exists()
     r = birod("sweep", "configs/sweep-buckling.yaml", "--modes", "0", "--out", str(out), *INERTIA, cwd=Path.cwd())
     assert r.returncode == 2 and "--modes: expected a mode count >= 1" in r.stderr and not out.exists()
+
+
+SECTION = """
+name: strip
+model: planar
+rods:
+  minus: {length: 1.0, section: {shape: rectangle, width: 0.01, thickness: 0.001},
+          material: {youngs_modulus: 1.0e9}, density: 1000.0}
+  plus:  {length: 1.0, section: {shape: rectangle, width: 0.01, thickness: 0.001},
+          material: {youngs_modulus: 1.0e9}, density: 1000.0}
+attachment: {distance: 0.001}
+boundary: {start: clamped, end: free}
+solve: {degree: 4, intervals: 8}
+"""
+
+
+def test_density_and_section():
+    """rho A = rho w h and rotary rho [h w^3/12, w h^3/12, sum] (the rectangle's moments, d2 in the
+    plane of bending: the thickness h), and the birod's mass 2 rho w h L."""
+    w, h, rho = 0.01, 0.001, 1000.0
+    sc = load_scene_text(SECTION)[0]
+    inertia = sc.data["rods"]["minus"]["inertia"]
+    assert inertia["line_density"] == pytest.approx(rho * w * h, rel=1e-15)
+    np.testing.assert_allclose(inertia["rotary"], rho * np.array([h * w**3 / 12, w * h**3 / 12,
+                                                                  h * w**3 / 12 + w * h**3 / 12]), rtol=1e-15)
+    prob = Problem(sc)
+    rep = prob.modes(prob.solve(), 2)
+    assert rep.mass == pytest.approx(2 * rho * w * h, rel=1e-12)
+    assert 0 < rep.kinetic["rotation"][0] < 1e-3  # the sections' rotation: a small part of a bending mode
+
+
+@pytest.mark.parametrize("edit, message", [
+    (("density: 1000.0}", "density: 0.0}"), "rods.minus.density: expected a number > 0"),
+    (("density: 1000.0}", "density: 1000.0, line_density: 1.0}"), "density"),
+    (("density: 1000.0}", "rotary_inertia: 1.0}"), "rods.minus.rotary_inertia: expected a 'density'"),
+])
+def test_inertia_keys_refused(tmp_path, edit, message):
+    scene = tmp_path / "strip.yaml"
+    scene.write_text(SECTION.replace(*edit, 1))
+    r = birod("validate", str(scene), cwd=tmp_path)
+    assert r.returncode == 2 and message in r.stderr and "Traceback" not in r.stderr, r.stderr
