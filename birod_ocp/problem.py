@@ -28,6 +28,7 @@ from .post.notebook import ResultView, problem_html
 from .result import SolveResult, primal_guess
 from .scene.parameters import canonical
 from .stability import assess, message as stability_message
+from .stability.modes import ModesReport, vibration_modes
 from .strategy.cold import ColdStart, Start
 from .strategy.deflation import DeflationSettings, solve_all
 from .strategy.settings import solve_as_asked
@@ -288,6 +289,12 @@ class Problem:
     def _repr_html_(self) -> str:
         """A short HTML summary for notebooks (post/notebook.problem_html)."""
         return problem_html(self)
+
+    def modes(self, res: SolveResult, count: int = 10) -> ModesReport:
+        """The `count` lowest natural frequencies and mode shapes of the successful result `res` of
+        this problem's solver (birod_ocp.stability.modes; the scene gives rods.<r>.density or
+        line_density, else stability.inertia.NoInertia; a count out of range: ModesError)."""
+        return vibration_modes(self, res, count)
 
     def samples(self, res: SolveResult, m: int) -> dict:
         """Arc-length samples of every state and output (for solution.npz)."""
