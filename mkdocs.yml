@@ -7,9 +7,10 @@ strict: true
 exclude_docs: |
   hooks/
   make_tutorial.py
-  tutorial/*.yaml
 hooks:
   - docs/hooks/scene_reference.py   # the generated reference/scene.md
+  - docs/hooks/home.py              # the home page is README.md
+  - docs/hooks/notebooks.py         # examples/notebooks/*.ipynb, rendered by mkdocs-jupyter
 theme:
   name: material
   features:
@@ -27,6 +28,11 @@ markdown_extensions:
   - pymdownx.highlight
 plugins:
   - search
+  - mkdocs-jupyter:
+      execute: false          # CI executes the notebooks in a test; the build only renders them
+      include: ["*.ipynb"]    # not the .py files of docs/
+      include_source: true
+      cache: false            # its cache would be written into the working tree (.cache/)
   - mkdocstrings:
       handlers:
         python:

@@ -105,7 +105,8 @@ def blocks() -> Iterator[Block]:
     yield Block("sweep", sweep_spec.SWEEP, "Read by `birod sweep` (its flags override these keys).")
     yield Block("atlas", atlas_spec.ATLAS, "Read by `birod atlas` (its flags override these keys).")
     yield Block("design", design_spec.DESIGN, "Read by `birod validate` and `birod design`.")
-    yield Block("design.variables.<name>", design_spec.VARIABLE, "`<name>`: a parameter symbol or a promotable key path.")
+    yield Block("design.variables.<name>", design_spec.VARIABLE,
+                "`<name>`: a parameter symbol or a promotable key path.")
     for kind, spec in design_spec.TERM_SPECS.items():
         yield Block(f"design.objective[i] ({kind})", spec, f"An objective term `term: {kind}`.")
     yield Block("design.constraints[i]", design_spec.CONSTRAINT)
@@ -171,15 +172,32 @@ def _text(s: str) -> str:
     return html.escape(s, quote=False).replace("|", "&#124;").replace("*", "\\*").replace("_", "\\_")
 
 
-def rows(block: Block) -> Iterator[str]:
+# keys validated by a function of their own rather than a Spec (scene/parameters.py)
+ELSEWHERE = {"parameters": "a mapping: named symbols `name: number` and promoted key paths `key.path: null` "
+                           "([Parameters](../guide/parameters.md))"}
+
+
+def _described(block: Block, key: str, text: str, paths: set[str]) -> str:
+    """The check's words, or for a mapping checked later, where its table is."""
+    if text:
+        return _text(text)
+    path = ".".join(p for p in (block.path, key) if p)
+    if path in ELSEWHERE:
+        return ELSEWHERE[path]
+    if any(p == path or p.startswith((path + ".", path + " (")) for p in paths):
+        return "a mapping (its table below)"
+    return ""
+
+
+def rows(block: Block, paths: set[str]) -> Iterator[str]:
     rules = registry.schema_rules()
     model_rules = rules[block.models[0]] if block.models and len(block.models) == 1 else None
     for key, fld in block.spec.fields.items():
         path = ".".join(p for p in (_concrete(block.path), key) if p)
         models = block.models or users(path)
         used = "all" if set(models) == set(MODELS) else ", ".join(models) or "none"
-        yield (f"| `{key}` | {_text(expects(fld, model_rules))} | {default(fld)} | {used} | "
-               f"{_text(fld.doc)} |")
+        yield (f"| `{key}` | {_described(block, key, expects(fld, model_rules), paths)} | {default(fld)} | "
+               f"{used} | {_text(fld.doc)} |")
 
 
 def render() -> str:
@@ -190,7 +208,9 @@ def render() -> str:
            "wording (what an error would say); an empty cell is a mapping described by its own table. "
            "For the meaning of each key, the forms of the values and worked examples see the "
            "[scene format guide](../guide/scene-format.md).", ""]
-    for block in blocks():
+    every = list(blocks())
+    paths = {b.path for b in every}
+    for block in every:
         out += [f"## `{block.path or '<top level>'}`", ""]
         if block.note:
             out += [block.note, ""]
@@ -200,7 +220,7 @@ def render() -> str:
         if not block.spec.fields:
             out += ["No keys.", ""]
             continue
-        out += ["| key | expects | default | models | doc |", "|---|---|---|---|---|", *rows(block), ""]
+        out += ["| key | expects | default | models | doc |", "|---|---|---|---|---|", *rows(block, paths), ""]
     return "\n".join(out)
 
 
