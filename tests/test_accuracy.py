@@ -118,7 +118,7 @@ def test_accuracy_command_writes_csv_pareto_and_orders(tmp_path):
 
 def test_accuracy_study_of_a_3d_oscillating_branch(tmp_path):
     """`birod accuracy --branch 1` on the 3D oscillating scene: every point converges to the
-    1-oscillating state and Legendre 3 shows its order 6 between 8, 16 and 32 intervals (README:
+    1-oscillating state and Legendre 3 shows its order 6 between 8, 16 and 32 intervals (docs/guide/accuracy.md:
     6.24 over this asymptotic range; ORDER_ABS + 0.35 around the declared 6);
     no such branch -> exit 1; a planar scene -> exit 2 (a located error, no traceback)."""
     import csv

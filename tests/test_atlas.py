@@ -306,7 +306,7 @@ def test_branches_all_gives_a_row_per_branch_either_side_of_the_hill_m_boundary(
     """configs/sweep-pitchfork-3d.yaml (homogeneous inextensible 3D birod, Gamma = 2/3, g = t):
     below the hill/M boundary g* = 2 + sqrt(3) (7.9)/E9 only the planar state; at g = 4 also the
     two helices theta = +-theta*, cos theta* = B/A, A = (1 - Gamma)(g^2 + 1/g), B = 1 + g (E9), and
-    the k = 1, 2 oscillating branches (born at g = 3.7709, 3.8804 < 4 < 4.0437, README *Sweeps*)."""
+    the k = 1, 2 oscillating branches (born at g = 3.7709, 3.8804 < 4 < 4.0437, docs/guide/sweeps.md)."""
     from tolerances import CLOSED_FORM_RTOL
 
     sc = load_scenes(ROOT / "configs" / "sweep-pitchfork-3d.yaml")[0]

@@ -1,4 +1,4 @@
-"""The conventions documented in README "Conventions" and drawn by examples/conventions.py hold in
+"""The conventions documented in docs/guide/conventions.md and drawn by examples/conventions.py hold in
 what the models compute (issue 18).
 
 Tolerances: theta recovered from the positions alone uses second-order finite differences of

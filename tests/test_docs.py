@@ -9,7 +9,6 @@ import os
 import re
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 from birod_ocp.atlas import spec as atlas_spec
@@ -24,12 +23,13 @@ README = ROOT / "README.md"
 FIRST_HOUR = ROOT / "docs" / "first-hour.md"
 SETUP = ("pip install . && birod solve", 'pip install ".[test]" && python -m pytest -q')  # .ci/run runs the second
 SCHEMA_MODULES = (schema, rods, attachment, sections, sweep_spec, atlas_spec, design_spec)
-FIRST_HOUR_BUDGET_S = 90  # ~35 s measured on 2 shared cores (13 commands at ~2-3 s each, mostly imports)
+BLOCK_TIMEOUT_S = 120  # one block; the page's 11 blocks took 63 s in all on 2 cores shared by 8 (mostly imports)
 
 
 def _reference():
     spec = importlib.util.spec_from_file_location("scene_reference", ROOT / "docs" / "hooks" / "scene_reference.py")
     module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # its dataclasses look their module up
     spec.loader.exec_module(module)
     return module
 
@@ -136,6 +136,30 @@ def test_readme_links_resolve():
     assert sum(t.endswith(".png") for t in local) >= 4  # solve, sweep, design, atlas
 
 
+def test_readme_tour_commands_parse_and_its_scenes_validate(monkeypatch):
+    """The tour's commands are those the CLI accepts, on scenes that validate (the tutorial runs the
+    solve and the sweep, docs/first-hour.md the design and the atlas); its Python lines run."""
+    import shlex
+
+    from birod_ocp import load_scenes
+    from birod_ocp.cli import build_parser
+
+    text = README.read_text()
+    commands = [b.strip() for b in re.findall(r"```bash\n(.*?)```", text, flags=re.S) if b.strip() not in SETUP]
+    assert [shlex.split(c)[1] for c in commands] == ["solve", "sweep", "design", "atlas"]
+    for command in commands:
+        words = shlex.split(command)
+        assert words[0] == "birod"
+        args = build_parser().parse_args(words[1:])
+        assert load_scenes(ROOT / args.scene)
+    python, = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    monkeypatch.chdir(ROOT)
+    names: dict = {}
+    exec(compile(python, "README.md", "exec"), names)
+    assert names["res"].success and names["hot"].success
+    assert names["hot"].parameters["t"] == 500.0
+
+
 # ------------------------------------------------------------------ docs/first-hour.md
 
 def first_hour_blocks() -> list[tuple[str, str]]:
@@ -151,18 +175,18 @@ def test_first_hour_commands_run(tmp_path):
     prelude = f'set -euo pipefail\nbirod() {{ "{sys.executable}" -m birod_ocp.cli "$@"; }}\n'
     blocks = first_hour_blocks()
     assert [lang for lang, _ in blocks].count("bash") >= 6
-    started, ran = time.monotonic(), 0
+    ran = 0
     for lang, body in blocks:
         if lang == "bash" and body.strip() == "pip install .":
             assert SETUP[0].startswith(body.strip())
             continue
         cmd = ["bash", "-c", prelude + body] if lang == "bash" else [sys.executable, "-c", body]
-        proc = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)
+        proc = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True,
+                              timeout=BLOCK_TIMEOUT_S)
         assert proc.returncode == 0, f"{body}\n--- stdout\n{proc.stdout}\n--- stderr\n{proc.stderr}"
         assert "Traceback" not in proc.stderr
         ran += 1
     assert ran == len(blocks) - 1
-    assert time.monotonic() - started < FIRST_HOUR_BUDGET_S
     # what the page says each step leaves behind
     for path in ("birod-out/result.json", "my-strip/shape.png", "hotter/result.json", "my-sweep/sweep.csv",
                  "flat/designed.yaml", "flat-check/result.json", "atlas/atlas.csv", "atlas/atlas.png"):

@@ -2,7 +2,7 @@
 (checked by content), never hang on another run's lock, never trust a checkpoint blindly.
 
 Each test reproduces one defect found on main (its docstring says what happened) and fails on
-it. Scenes: the README's line and planar examples (tests/data/readme-*.yaml), the planar
+it. Scenes: the line and planar examples of docs/guide/scene-format.md (tests/data/readme-*.yaml), the planar
 bimetal template, the spatial helix template, configs/atlas-open-biring.yaml.
 """
 import csv

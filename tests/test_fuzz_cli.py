@@ -38,8 +38,8 @@ SCENES = {"line": (DATA / "readme-line.yaml").read_text(), "planar": (DATA / "re
 EXAMPLES = int(os.environ.get("FUZZ_EXAMPLES", "40"))  # 0.4-0.7 s each (measured: 300 in 114 s, 60 in 44 s)
 TIMEOUT_S = 240
 
-# keys of the README scenes (and some that do not exist); values from the brief: 0, negative,
-# huge, tiny, NaN, strings, plus ordinary ones so that some runs succeed
+# keys of the scene-format example scenes (docs/guide/scene-format.md; and some that do not exist); values
+# from the brief: 0, negative, huge, tiny, NaN, strings, plus ordinary ones so that some runs succeed
 KEYS = {
     "line": ["rods.minus.length", "rods.minus.stiffness.stretch", "rods.plus.material.youngs_modulus",
              "rods.plus.section.width", "growth.time", "growth.plus.thermal", "loads.force", "boundary.end.force",

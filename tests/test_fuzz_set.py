@@ -1,7 +1,7 @@
 r"""`--set` fuzz campaign (issue 32): random override values aimed at the reader's limits -- huge
 and deep YAML (alias chains, long flow lists, nesting), the number forms YAML 1.1 and 1.2 read
-differently, long and deep expressions, control characters, duplicate keys -- on the README's
-line scene, for `birod validate` and `birod solve`.
+differently, long and deep expressions, control characters, duplicate keys -- on the line scene
+of docs/guide/scene-format.md, for `birod validate` and `birod solve`.
 
 Invariants on every example:
   * exit code in {0, 1, 2};
@@ -31,7 +31,7 @@ from birod_ocp.cli import main
 
 LINE = Path(__file__).parent / "data" / "readme-line.yaml"
 EXAMPLES = int(os.environ.get("FUZZ_SET_EXAMPLES", "25"))
-PER_EXAMPLE_S = 30.0  # a solve of the README line scene takes ~1 s; a refusal milliseconds to ~1 s
+PER_EXAMPLE_S = 30.0  # a solve of the scene-format line scene takes ~1 s; a refusal milliseconds to ~1 s
 
 KEYS = ["sweep", "rods.minus.length", "rods.plus.material.youngs_modulus", "growth.time", "growth.plus",
         "loads.force", "boundary.end", "boundary.end.force", "solve.intervals", "solve.degree", "outputs.samples",

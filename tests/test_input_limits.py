@@ -309,7 +309,7 @@ def test_design_bound_outside_double_precision_exit_2(tmp_path, capsys):
 # -- guess.npz -----------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def guess_arrays(tmp_path_factory):
-    """A real guess.npz of the README line scene, as a dict of arrays."""
+    """A real guess.npz of the scene-format line scene (tests/data/readme-line.yaml), as a dict of arrays."""
     from birod_ocp.post.guessfile import write_guess
     from birod_ocp.problem import Problem
 

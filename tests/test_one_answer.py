@@ -235,10 +235,11 @@ def test_case1_design_is_reproduced_by_its_designed_yaml_and_case4_no_spike(tmp_
 
 
 def test_nonuniform_diagonal_beta_is_the_rod_average_and_does_not_flip():
-    """README's definition: beta of a non-uniform birod with centreline: diagonal solves
-    int_0^1 (beta den - num) dsigma = 0; for linear identical strips den = k (1 + g) a and
-    num = k a, so beta = 1 / (1 + <g>) is checked by quadrature of the two segments' g; moving
-    the step by 1e-9 moves beta by O(1e-9), not 0.48 -> 0.52."""
+    """The definition of docs/guide/scene-format.md (attachment.centreline): beta of a non-uniform
+    birod with centreline: diagonal solves int_0^1 (beta den - num) dsigma = 0; for linear
+    identical strips den = k (1 + g) a and num = k a, so beta = 1 / (1 + <g>) is checked by
+    quadrature of the two segments' g; moving the step by 1e-9 moves beta by O(1e-9), not
+    0.48 -> 0.52."""
     base = STRIPS + "parameters: {c0: 1.0833333333, c1: 0.9230769231}\n"
     betas = []
     for shift in (0.0, 1e-9, -1e-9):

@@ -65,7 +65,7 @@ def test_citation_describes_this_software_and_the_paper():
     assert doc["version"] == PYPROJECT["version"]  # bumped together with pyproject
     assert doc["license"] == PYPROJECT["license"] == "MIT"
     assert doc["authors"] == [{"name": "birod_ocp developers"}]
-    assert "repository-code" not in doc  # no public URL known yet (README *Citing* says so)
+    assert "repository-code" not in doc  # no public URL known yet (README and docs/citing.md say so)
     paper, = [r for r in doc["references"] if r["type"] == "article"]
     assert paper["title"] == "Morphoelastic rods Part II: Growing birods"
     assert [a["family-names"] for a in paper["authors"]] == ["Lessinnes", "Moulton", "Goriely"]

@@ -1,7 +1,7 @@
 """Issue 17: every input gets a clear error (exit 2, nothing written) or an honest answer.
 
 Each test reproduces one defect found on main (described in its docstring) and fails on it.
-The scenes are the README's line and planar scene-format examples (tests/data/readme-*.yaml).
+The scenes are the line and planar examples of docs/guide/scene-format.md (tests/data/readme-*.yaml).
 """
 import json
 import logging
@@ -212,11 +212,11 @@ def test_stiff_plus_rod_is_ill_conditioned_not_success(tmp_path, capsys):
 
 @pytest.mark.parametrize("E", [1e9, 1e14])
 def test_resolvable_stiffness_passes_and_balances(tmp_path, E):
-    """At E = 1e9 (the README's) and 1e14 (stiffness-to-load ratio 1e11, below the 1e14 limit of
+    """At E = 1e9 (the scene-format example's) and 1e14 (stiffness-to-load ratio 1e11, below the 1e14 limit of
     models/balance.py) the answer is right: success, and the start force is the resultant of the load,
     -0.01 x L (L the reference length), independently of the check. (E = 1e20, ratio 1e17, passed
     while this birod's diagonal beta was a number frozen at the scene's values; with beta an
-    unknown of the NLP (issue 31) it is, honestly, ill_conditioned, as the README says of ratios
+    unknown of the NLP (issue 31) it is, honestly, ill_conditioned, as docs/guide/result-files.md says of ratios
     above 1e14.)"""
     out = tmp_path / "o"
     assert main(["solve", str(PLANAR), "--set", f"rods.plus.material.youngs_modulus={E}", "--out", str(out),

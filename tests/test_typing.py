@@ -1,5 +1,5 @@
 """The typed public API (issue 28): every public function and method of the names users import
-(README *Python API*) is annotated, and mypy (pyproject [tool.mypy]: the public modules at its
+(docs/guide/python-api.md) is annotated, and mypy (pyproject [tool.mypy]: the public modules at its
 default strictness) finds no error in them."""
 import inspect
 import os
