@@ -115,6 +115,22 @@ def test_the_reference_rows_say_what_the_checks_expect():
     assert "| `coupling` | a number or an expression in s0, t | — | planar |" in page
 
 
+def test_the_api_reference_documents_every_public_name():
+    """Each name of the public modules' __all__ has its mkdocstrings entry, under the module that
+    defines it (the package's names are lazy: their objects say where they live)."""
+    import importlib
+
+    page = (ROOT / "docs" / "reference" / "api.md").read_text()
+    entries = set(re.findall(r"^::: (\S+)$", page, flags=re.M))
+    names = []
+    for module in ("birod_ocp", "birod_ocp.sweep", "birod_ocp.atlas", "birod_ocp.design"):
+        mod = importlib.import_module(module)
+        names += [getattr(mod, name) for name in mod.__all__]
+    assert len(names) >= 20
+    assert [f"{o.__module__}.{o.__qualname__}" for o in names
+            if f"{o.__module__}.{o.__qualname__}" not in entries] == []
+
+
 # ------------------------------------------------------------------ README
 
 def test_readme_is_short_and_keeps_the_set_up_commands():
