@@ -139,7 +139,9 @@ def test_readme_is_short_and_keeps_the_set_up_commands():
     blocks = re.findall(r"```bash\n(.*?)```", text, flags=re.S)
     for command in SETUP:
         assert f"{command}\n" in blocks, command  # each alone in its own block, verbatim
-    assert SETUP[1] in (ROOT / ".ci" / "run").read_text()  # CI runs the second command as written
+    ci = (ROOT / ".ci" / "run").read_text()
+    assert SETUP[1] in ci  # CI runs the second command as written
+    assert ci.index(SETUP[1]) < ci.index("mkdocs build --strict")  # ... and then builds the site strictly
 
 
 def test_readme_links_resolve():
