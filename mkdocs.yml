@@ -65,6 +65,7 @@ nav:
       - Result files: guide/result-files.md
       - Conventions: guide/conventions.md
       - Python API: guide/python-api.md
+      - In notebooks: guide/notebooks.md
       - Parameters: guide/parameters.md
       - Scene format: guide/scene-format.md
       - Solvers: guide/solvers.md
@@ -74,6 +75,7 @@ nav:
       - "Every equilibrium: deflation": guide/deflation.md
       - Energy: guide/energy.md
       - Stability: guide/stability.md
+      - Vibration modes: guide/modes.md
       - Sweeps: guide/sweeps.md
       - Design: guide/design.md
       - Atlases: guide/atlases.md

@@ -42,6 +42,10 @@ tension_law         see below             linear     uniaxial law n3(alpha)
 intrinsic           {u1, u2, u3}          0, 0, 0    intrinsic Darboux vector per unit reference
                                                      length, expr(s0, t); line: not used;
                                                      planar: u2 only
+density             number > 0            --         mass per volume (needs a section): rho A and
+                                                     rho [I1, I2, I1 + I2]; birod modes only
+line_density        number > 0            --         mass per length rho A (or density)
+rotary_inertia      number or [i1,i2,i3]  --         rotary inertia per length (wins if given)
 ==================  ====================  =========  ==========================================
 
 ``stiffness`` (each expr(s0, t), > 0 on the rod, all optional): ``stretch`` EA; ``bend`` (EI)
