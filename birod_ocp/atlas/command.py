@@ -135,7 +135,7 @@ def _run(args, scene, spec, params, rebuild, out, run) -> int:
         from .plot import plot_atlas
 
         with writing(out):
-            figure = plot_atlas(res.rows, spec, out / "atlas.png")
+            figure = plot_atlas(res.rows, spec, out / "atlas.png", scene=scene)
     how = "one NLP per worker, re-solved" if not rebuild else f"one per worker and value of {', '.join(rebuild)}"
     print(f"{scene.name}: {st['points']} points ({st['computed']} computed, {st['skipped']} from {out}), "
           f"{st['failed']} failed ({st['time_limit']} over the time limit); {st['nlps_built']} NLPs built "

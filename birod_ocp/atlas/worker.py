@@ -241,9 +241,15 @@ def _deflated_rows(prob, values, job) -> list:
 
 
 def _quantities(flat: dict, wanted, missing=float("nan")):
+    """The wanted summary columns of a flattened summary; a non-scalar quantity (`end_position`,
+    `g`) is expanded into its components (`end_position.0`, `end_position.1`; `g.mean`, ...)."""
     if wanted is None:
         return flat
-    return {q: flat.get(q, missing) for q in wanted}
+    out = {}
+    for q in wanted:
+        parts = {k: v for k, v in flat.items() if k.startswith(q + ".")} if q not in flat else {}
+        out.update(parts or {q: flat.get(q, missing)})
+    return out
 
 
 def _stability(prob, res) -> dict:
