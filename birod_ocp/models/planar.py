@@ -599,7 +599,7 @@ SPEC = ModelSpec(
         attachment_defaults={"centreline": "diagonal", "polar_angle": {"minus": "pi/2", "plus": "pi/2"},
                              "glue": "rigid"}),
     checks=(_check_rods, _check_ring, _check_gauge),
-    figures=("shape", "stresses"), frame="shape",
+    figures=("shape", "stresses", "curvature"), frame="shape",
     centrelines={"birod": ("x", "y"), "minus": ("x_minus", "y_minus"), "plus": ("x_plus", "y_plus")},
     sweep_quantity="end_angle", templates=("bimetal", "ring"),
     balance=balance_check, jacobi=True)

@@ -25,7 +25,7 @@ from matplotlib.figure import Figure
 
 from .safewrite import save_figure as atomic_figure
 
-__all__ = ["plot_result", "draw_shape", "draw_shape3d", "plot_branches", "new_figure", "save_figure"]
+__all__ = ["plot_result", "auto_exaggeration", "draw_shape", "draw_shape3d", "plot_branches", "new_figure", "save_figure"]
 
 DPI = 120  # the figures' output resolution (the figure is created at it: no dpi switch in savefig)
 
@@ -63,22 +63,24 @@ def new_figure(figsize, layout: str | None = None, dpi: int = DPI):
 
 # one style per curve family, shared by every figure: birod, minus rod, plus rod
 BIROD, MINUS, PLUS = dict(color="k", ls="-"), dict(color="b", ls="--"), dict(color="r", ls="-.")
+INTRINSIC = dict(color="g", ls=":", lw=2.0)  # a reference (intrinsic) quantity against its actual one
 
 
 def plot_result(problem, result, data: dict, out_dir: Path, title: str | None = None,
-                exaggerate: float = 1.0) -> list[str]:
+                exaggerate: float | None = None) -> list[str]:
     """title: the scene label of the figures (default the scene name); exaggerate: the sub-rods'
-    distance from the centreline drawn K times larger in shape figures (K = 1: true geometry)."""
-    opts = PlotOptions(title or problem.scene.name, float(exaggerate))
+    distance from the centreline drawn K times larger in shape figures (K = 1: true geometry;
+    None: chosen by shape.png when the true separation is below what the figure can show)."""
+    opts = PlotOptions(title or problem.scene.name, None if exaggerate is None else float(exaggerate))
     return [f for name in problem.spec.figures for f in FIGURES[name](problem, result, data, Path(out_dir), opts)]
 
 
 @dataclass(frozen=True)
 class PlotOptions:
     """name: the scene label in titles (a branch: 'scene, helix-0-left'); exaggerate: K of
-    draw_shape / draw_shape3d."""
+    draw_shape / draw_shape3d (None: automatic in shape.png, auto_exaggeration; 1 elsewhere)."""
     name: str
-    exaggerate: float = 1.0
+    exaggerate: float | None = None
 
 
 # -- shared helpers ------------------------------------------------------------------------------
@@ -199,17 +201,52 @@ def _tensions(problem, result, data, out_dir, opts):
     return _save(fig, out_dir, "line.png", f"{opts.name}: line birod, status {result.status}")
 
 
+MIN_SEPARATION_PX = 6.0  # two sub-rod lines (0.9 pt = 1.5 px wide at DPI) closer than this read as one
+_NICE = (1.0, 2.0, 5.0)
+
+
+def auto_exaggeration(data: dict, axes_px: tuple[float, float]) -> tuple[float, float]:
+    """(K, separation in pixels at K = 1): the smallest K of 1, 2, 5, 10, 20, ... that draws the
+    sub-rods at least MIN_SEPARATION_PX apart on equal-aspect axes of axes_px (width, height)
+    pixels showing the shape (with matplotlib's 5 % margins); K = 1 when they already are.
+
+    data: samples with x, y, x_minus, y_minus, x_plus, y_plus (arrays (m,)); the separation is
+    the median distance |r+ - r-| (the attachment distance a when the glue is rigid)."""
+    import numpy as np
+
+    sep = float(np.median(np.hypot(data["x_plus"] - data["x_minus"], data["y_plus"] - data["y_minus"])))
+    xs = np.concatenate([data[k] for k in ("x", "x_minus", "x_plus")])
+    ys = np.concatenate([data[k] for k in ("y", "y_minus", "y_plus")])
+    per_px = max(1.1 * np.ptp(xs) / axes_px[0], 1.1 * np.ptp(ys) / axes_px[1], 1e-300)  # data units per pixel
+    px = sep / per_px
+    if px >= MIN_SEPARATION_PX or sep <= 0.0:
+        return 1.0, px
+    need = MIN_SEPARATION_PX / px
+    decade = 10.0 ** np.floor(np.log10(need))
+    return float(next(n * decade for n in (*_NICE, 10.0) if n * decade >= need)), px
+
+
 def _shape(problem, result, data, out_dir, opts):
-    """shape.png: the planar centrelines (3.16)."""
+    """shape.png: the planar centrelines (3.16); the sub-rods' separation exaggerated (and said so
+    above the axes) when the true one is below the figure's resolution, unless K was given."""
     Lu, _ = _units(problem)
     fig = new_figure((6, 5), "shape")
     ax = fig.subplots()
-    draw_shape(ax, data, Lu, exaggerate=opts.exaggerate)
+    k = opts.exaggerate
+    if k is None:
+        box = ax.get_position()
+        k, px = auto_exaggeration(data, (box.width * fig.bbox.width, box.height * fig.bbox.height))
+        if k != 1.0:
+            ax.set_title(f"sub-rods drawn ×{k:g} farther apart (auto: true gap {px:.1f} px)", fontsize="small")
+    elif k != 1.0:
+        ax.set_title(f"sub-rods drawn ×{k:g} farther apart (--exaggerate {k:g})", fontsize="small")
+    draw_shape(ax, data, Lu, exaggerate=k)
     return _save(fig, out_dir, "shape.png", f"{opts.name}: planar birod, status {result.status}")
 
 
 def _stresses(problem, result, data, out_dir, opts):
-    """stresses.png: tensions (3.26) and moments (3.27) vs S."""
+    """stresses.png: the stress resultants, tensions (3.26) and moments (3.27), vs S (forces and
+    moments over the cross-section: N and N mm in mm/N units, not stresses)."""
     Lu, Fu = _units(problem)
     name = opts.name
     fig = new_figure((10, 4), "pair")
@@ -217,11 +254,27 @@ def _stresses(problem, result, data, out_dir, opts):
     xlabel = f"birod reference arc length S [{Lu}]"
     _curves(a1, data["S"], [(data["N3"], BIROD, "birod N₃"), (data["n3_minus"], MINUS, "minus rod n₃⁻"),
                             (data["n3_plus"], PLUS, "plus rod n₃⁺")],
-            xlabel, f"tension [{Fu}]", "Tensions, N₃ = n₃⁺ + n₃⁻ (3.26)", scale=_scale(problem, "nx"))
+            xlabel, f"tension resultant [{Fu}]", "Tension resultants, N₃ = n₃⁺ + n₃⁻ (3.26)",
+            scale=_scale(problem, "nx"))
     _curves(a2, data["S"], [(data["m"], BIROD, "birod M₂"), (data["m2_minus"], MINUS, "minus rod m₂⁻"),
                             (data["m2_plus"], PLUS, "plus rod m₂⁺")],
-            xlabel, f"bending moment [{Fu} {Lu}]", "Moments (3.27)", scale=_scale(problem, "m"))
-    return _save(fig, out_dir, "stresses.png", f"{name}: stresses, status {result.status}")
+            xlabel, f"bending moment resultant [{Fu} {Lu}]", "Moment resultants (3.27)", scale=_scale(problem, "m"))
+    return _save(fig, out_dir, "stresses.png", f"{name}: stress resultants (force, moment), status {result.status}")
+
+
+def _curvature(problem, result, data, out_dir, opts):
+    """curvature.png: the birod's actual curvature u2 against its intrinsic (reference) curvature
+    û2 along S, and the elastic part u2 - û2 (what the bending moment resists)."""
+    Lu, _ = _units(problem)
+    fig = new_figure((10, 4), "pair")
+    a1, a2 = fig.subplots(1, 2)
+    xlabel = f"birod reference arc length S [{Lu}]"
+    scale = 1.0 / float(problem.scene.data["rods"]["minus"]["length"])  # one turn per length: 1/L0
+    _curves(a1, data["S"], [(data["u2"], BIROD, "actual u₂"), (data["uhat2"], INTRINSIC, "intrinsic û₂")],
+            xlabel, f"curvature [1/{Lu}]", "Actual and intrinsic curvature (birod)", scale=scale)
+    _curves(a2, data["S"], [(data["u2"] - data["uhat2"], BIROD, "u₂ − û₂")], xlabel, f"curvature [1/{Lu}]",
+            "Elastic bending, u₂ − û₂", scale=scale)
+    return _save(fig, out_dir, "curvature.png", f"{opts.name}: curvature, status {result.status}")
 
 
 def draw_shape3d(ax, data: dict, length_unit: str, spokes: int = 24, exaggerate: float | None = None) -> None:
@@ -299,4 +352,5 @@ def plot_branches(problem, branches, out_dir: Path) -> list[str]:
 
 
 # the figures a model may declare (ModelSpec.figures), by name
-FIGURES = {"tensions": _tensions, "shape": _shape, "stresses": _stresses, "shape3d": _shape3d, "theta": _theta}
+FIGURES = {"tensions": _tensions, "shape": _shape, "stresses": _stresses, "curvature": _curvature,
+           "shape3d": _shape3d, "theta": _theta}
