@@ -173,7 +173,8 @@ def test_stale_files_of_a_solve_are_removed(tmp_path, capsys):
     text = capsys.readouterr().out
     assert (out / "shape3d.png").read_bytes() == b"old" and (out / "notes.txt").exists()
     man = json.loads((out / "manifest.json").read_text())
-    assert set(man["files"]) == {"result.json", "solution.npz", "shape.png", "stresses.png", "scene.yaml"}
+    assert set(man["files"]) == {"result.json", "solution.npz", "shape.png", "stresses.png", "curvature.png",
+                                 "scene.yaml"}
     for f in man["files"]:
         assert f in text  # the final lines list every file written
     # a second run with fewer formats removes the files of the first it did not rewrite

@@ -274,6 +274,8 @@ def _curvature(problem, result, data, out_dir, opts):
             xlabel, f"curvature [1/{Lu}]", "Actual and intrinsic curvature (birod)", scale=scale)
     _curves(a2, data["S"], [(data["u2"] - data["uhat2"], BIROD, "u₂ − û₂")], xlabel, f"curvature [1/{Lu}]",
             "Elastic bending, u₂ − û₂", scale=scale)
+    for ax in (a1, a2):  # curvatures in 1/mm are small: 1e-3 at the axis' top, short tick labels
+        ax.ticklabel_format(axis="y", style="sci", scilimits=(-2, 3), useOffset=False)
     return _save(fig, out_dir, "curvature.png", f"{opts.name}: curvature, status {result.status}")
 
 
