@@ -25,7 +25,8 @@ from matplotlib.figure import Figure
 
 from .safewrite import save_figure as atomic_figure
 
-__all__ = ["plot_result", "auto_exaggeration", "draw_shape", "draw_shape3d", "plot_branches", "new_figure", "save_figure"]
+__all__ = ["plot_result", "auto_exaggeration", "draw_shape", "draw_shape3d", "plot_branches", "new_figure",
+           "save_figure"]
 
 DPI = 120  # the figures' output resolution (the figure is created at it: no dpi switch in savefig)
 
