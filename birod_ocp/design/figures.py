@@ -89,18 +89,18 @@ def _shape(res, start):
 def _targets(res, start):
     """Each profile target (an expression in s0) and at target (values at sigma) with the
     achieved quantity (and the start's) along s0: one panel per term, None without such terms."""
-    terms = [(at, t) for at, t in res.spec.objective if t["term"] in ("profile", "at")]
+    after = res.problem.samples(res.best.forward, SAMPLES)
+    terms = [(at, t) for at, t in res.spec.objective if t["term"] in ("profile", "at") and t["quantity"] in after]
     if not terms:
         return None
     L, F = _units(res)
-    after = res.problem.samples(res.best.forward, SAMPLES)
     s0 = after["s0"]
     L0 = float(s0[-1]) if s0[-1] > 0 else 1.0
     fig = new_figure((5.0 * len(terms), 3.8))
     for ax, (at, t) in zip(fig.subplots(1, len(terms), squeeze=False)[0], terms):
         q = t["quantity"]
         ax.plot(s0, after[q], "C0-", lw=2, label=f"achieved {q}")
-        if start is not None:
+        if start is not None and q in start:
             ax.plot(start["s0"], start[q], "C7--", lw=1.2, label=f"start {q}")
         if t["term"] == "profile":
             ex = parse(t["target"], {"s0"})
@@ -112,9 +112,11 @@ def _targets(res, start):
             ax.plot(sig * L0, tv, "rx", ms=9, mew=2, label="target")
         ax.set_xlabel(axis_label("initial arc length s0", L))
         ax.set_ylabel(axis_label(q, unit_of(q, L, F)))
-        ax.set_title(f"{res.problem.scene.name}: {q} and its target ({at})", fontsize=10)
+        ax.set_title(f"{q}: achieved and target ({at})", fontsize=10)
+        ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 4), useOffset=False)
         ax.grid(alpha=0.3)
         ax.legend(loc="best", fontsize=8)
+    fig.suptitle(f"{res.problem.scene.name}: design targets")
     return fig
 
 
