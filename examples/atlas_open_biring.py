@@ -72,7 +72,7 @@ def main(out_dir=ROOT / "examples" / "out", n_E=20, n_a=5, workers=0):
     at = atlas(scene, grid=[f"Ep=0.001:1000:{n_E}:log", f"attachment.distance=0.05:0.15:{n_a}"],
                quantities=[Q], workers=workers, out=out_dir / "atlas_open_biring")
     res = at.run()
-    plot_atlas(res.rows, at.spec, out_dir / "atlas_open_biring" / "atlas.png")  # what birod atlas draws
+    plot_atlas(res.rows, at.spec, out_dir / "atlas_open_biring" / "atlas.png", scene=scene)  # as birod atlas
     prob = Problem(scene, parameters=list(at.plan.param_keys))    # the atlas' NLP, for the roots
     E = np.array(at.spec.axes[0].values())
     found, exact = [], []
@@ -118,7 +118,7 @@ def curve(out_dir=ROOT / "examples" / "out", n_E=41, xtol=1e-11):
     a = float(scene.data["attachment"]["distance"].value)
     at = atlas(scene, grid=[f"Ep=0.001:1000:{n_E}:log"], quantities=[Q], out=out_dir / "atlas_fig9b")
     res = at.run()
-    plot_atlas(res.rows, at.spec, out_dir / "atlas_fig9b" / "atlas.png")
+    plot_atlas(res.rows, at.spec, out_dir / "atlas_fig9b" / "atlas.png", scene=scene)
 
     def positive(rows):
         return None if not rows[0]["success"] else rows[0][Q] > 0

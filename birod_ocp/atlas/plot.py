@@ -68,11 +68,12 @@ def _grid_of(rows, spec, q, count=False):
 
 
 class _Labels:
-    """Axis labels with units: the scene's (length, force) when a scene is given, else SI."""
+    """The units of the axes, in the scene's (length, force); none but '-' without a scene
+    (its units are unknown)."""
 
     def __init__(self, scene):
         self.scene = scene
-        u = scene.data["units"] if scene is not None else {"length": "m", "force": "N"}
+        u = scene.data["units"] if scene is not None else {"length": None, "force": None}
         self.length, self.force = u["length"], u["force"]
 
     def key(self, key: str) -> str:
@@ -82,6 +83,8 @@ class _Labels:
     def quantity(self, q: str) -> str:
         if q == COUNT:
             return "-"
+        if self.scene is None:
+            return "-" if quantity_unit(q) == "-" else ""
         unit = quantity_unit(q, self.length, self.force)
         return "" if unit == "?" else unit
 
