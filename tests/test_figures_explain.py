@@ -66,6 +66,8 @@ def test_atlas_curves_have_readable_ticks_units_and_components(tmp_path, figures
     out = tmp_path / "a"
     assert main(["atlas", str(CFG / "atlas-bimetal.yaml"), "--grid", "growth.time=50000:200000:6", "--workers", "0",
                  "--quantities", "end_position,beta", "--out", str(out)]) == 0
+    header = (out / "atlas.csv").read_text().splitlines()[0].split(",")
+    assert "end_position.0" in header and "end_position.1" in header and "end_position" not in header
     fig = figures["atlas.png"]
     axes = [ax for ax in fig.axes if ax.get_title()]
     assert [ax.get_title() for ax in axes] == ["end_position.0", "end_position.1", "beta"]
