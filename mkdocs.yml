@@ -63,6 +63,7 @@ nav:
       - Status of the models: guide/models.md
       - The CLI: guide/cli.md
       - Result files: guide/result-files.md
+      - Figures: guide/figures.md
       - Conventions: guide/conventions.md
       - Python API: guide/python-api.md
       - In notebooks: guide/notebooks.md
