@@ -195,7 +195,7 @@ class SolveResult:
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict:
-        """The JSON-serialisable record written to result.json (keys documented in the README)."""
+        """The JSON-serialisable record written to result.json (keys documented in docs/guide/result-files.md)."""
         return {
             "status": self.status, "success": bool(self.success), "message": self.message,
             "model": self.model, "effects": list(self.effects), "nlp": dict(self.nlp),

@@ -1,4 +1,4 @@
-"""Conventions of birod_ocp, drawn from solved scenes (README "Conventions"; issue 18).
+"""Conventions of birod_ocp, drawn from solved scenes (docs/guide/conventions.md; issue 18).
 
 (a) a 3D birod (identical rods, equal u2 = 0.9, g = 1: an M-shaped V(theta) whose theta > 0 helix
     is left-handed, Sec. 7.3), both sub-rods, chords c1 and each rod's directors d1, d2, d3 at

@@ -194,7 +194,7 @@ DESIGN = Spec({
     "target_tolerance": Field(_positive, 1e-6),
     "kkt_tolerance": Field(_positive, 1e-6),
     "targets": Field(choice("required", "best_fit"), "required"),
-}, what="a design: block with variables and an objective (README: Design)")
+}, what="a design: block with variables and an objective (docs: guide/design.md)")
 
 
 def profile_symbol(key: str, k: int) -> str:
@@ -227,7 +227,7 @@ def _variable(ctx: Ctx, key: str, d: dict, raw: dict, scene) -> Variable:
         name = canonical(key)
         why = promotable(name, scene)
         if name != "t" and name not in scene.data["parameters"]["symbols"] and why is not None:
-            ctx.fail(at, "a parameters: symbol or a key path that can be an NLP parameter (README: Parameters)",
+            ctx.fail(at, "a parameters: symbol or a key path that can be an NLP parameter (docs: guide/parameters.md)",
                      found=f"{key!r}: {why}")
     n = (segments + 1 if profile == "linear" else segments) if segments else 1
     return Variable(key, lo, hi, _starts(ctx, f"{at}.start", raw["start"], lo, hi, n, bool(segments)), d["scale"],
@@ -261,7 +261,7 @@ def parse_design(scene, overrides: dict | None = None) -> DesignSpec:
     block, ctx = scene.keyword_block("design", overrides or {}, source="<design() arguments>")
     block = {k: v for k, v in block.items() if v is not None}  # null = absent, as in sweep: and atlas:
     if not block:
-        ctx.fail("", "a design: block with variables and an objective (README: Design)", found="no design block")
+        ctx.fail("", "a design: block with variables and an objective (docs: guide/design.md)", found="no design block")
     d = check_mapping(ctx, block, "", DESIGN)
     named = {}
     for k in d["variables"]:  # 't' and 'growth.time' (or any alias) are one parameter: name it once

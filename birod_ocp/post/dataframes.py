@@ -27,7 +27,7 @@ __all__ = ["optional", "solution_frame", "solution_dataset", "table_frame", "sol
 EXTRA = 'pip install "birod_ocp[notebook]"'
 COORDINATE = "s0"  # the dimension of a solution's dataset: S0-, the reference arc length every model samples
 
-# the arrays whose meaning a name alone does not say (README, *Result files*); the others are
+# the arrays whose meaning a name alone does not say (docs/guide/result-files.md); the others are
 # described by their name and rod (describe)
 MEANINGS = {
     "sigma": "normalised coordinate along the rod", "s0": "reference arc length S0- (minus sub-rod)",

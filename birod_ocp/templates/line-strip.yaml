@@ -1,7 +1,7 @@
 # birod scene template: model line (paper Sec. 4). Two sub-rods glued on a line, r+ = r- (4.1);
 # the plus strip grows thermally, so the glue puts the minus strip in tension and the plus strip
 # in compression. Solve with:  birod solve THIS.yaml --out out/
-# Every key is documented in README.md, "Scene format"; units below only label the figures.
+# Every key is documented in docs/reference/scene.md (the scene reference); units below only label the figures.
 name: line-strip
 model: line
 units: {length: m, force: N}
