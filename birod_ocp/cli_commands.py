@@ -5,7 +5,7 @@ function that runs it as "module:function".
 module; `cli.main` imports the module of the chosen command only (Command.runner). So `birod
 validate` and `birod new` load no atlas, sweep, design solver, scipy or matplotlib, and `birod
 solve --no-plots` no matplotlib (issue 26; tests/test_imports_on_demand.py). This module imports
-argparse and the exports' format names only: a new subcommand is one add_arguments function and one row.
+argparse and cli_common's option declarations only: a new subcommand is one add_arguments function and one row.
 """
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from .cli_common import add_cache_option
+from .cli_common import add_cache_option, add_output_options, add_scene_options, add_verbosity_options
 
 
 __all__ = ["Command", "COMMANDS", "command"]
@@ -63,52 +63,32 @@ def scheme_list(text: str) -> tuple:
     return vals
 
 
-def formats(text: str) -> tuple:
-    """'npz,CSV' -> ('npz', 'csv'): the names only; the command checks them against the writers'
-    registry (post/writers/registry.parse_formats), which a contributor's writer joins."""
-    items = tuple(dict.fromkeys(t.strip().lower() for t in str(text).split(",") if t.strip()))
-    if not items:
-        raise argparse.ArgumentTypeError(f"expected a comma-separated list of export formats (or all), found {text!r}")
-    return items
-
-
 # -- each subcommand's arguments ----------------------------------------------------------------
-def _scene_and_set(p, optional: bool = False) -> None:
-    p.add_argument("scene", nargs="?" if optional else None, help="scene YAML file")
-    p.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
-                   help="override a scene value (validated like the file); repeatable")
-
-
-def _export_options(p, sweep: bool = False) -> None:
-    what = "per accepted step (vtk: vtk/step-NNNNN.vtu + sweep.pvd for ParaView)" if sweep else \
-        "solution.npz, solution.csv (units in the header), solution.vtu (ParaView)"
-    p.add_argument("--format", type=formats, default=None, metavar="LIST",
-                   help=f"exports, comma-separated: npz, csv, vtk, any registered writer, or all: {what} "
-                        f"(default {'npz only (steps.npz)' if sweep else 'all'})")
-    if not sweep:
-        p.add_argument("--exaggerate", type=positive, default=1.0, metavar="K",
-                       help="draw the sub-rods K times farther from the centreline in shape figures "
-                            "(for a << L; default 1, the true geometry)")
+def _exaggerate_option(p) -> None:
+    p.add_argument("--exaggerate", type=positive, default=1.0, metavar="K",
+                   help="draw the sub-rods K times farther from the centreline in shape figures "
+                        "(for a << L; default 1, the true geometry)")
 
 
 def solve_arguments(p) -> None:
-    _scene_and_set(p, optional=True)
-    p.add_argument("--out", default="birod-out", help="output directory (default ./birod-out)")
-    p.add_argument("--no-plots", action="store_true", help="skip PNG figures")
+    add_scene_options(p, optional=True, scene_help="scene YAML file (default: the embedded default scene)")
+    add_output_options(p, out="birod-out")
     p.add_argument("--branches", choices=("one", "all"), help="all: every equilibrium (the analytic "
                    "enumeration of Sec. 7 where it applies, else deflation; as solve.branches)")
     p.add_argument("--descend", action="store_true", help="if the equilibrium is unstable, leave it along "
                    "its unstable mode for a stable neighbour (as solve.descend: true)")
-    _export_options(p)
+    _exaggerate_option(p)
     add_cache_option(p)
 
+
 def validate_arguments(p) -> None:
-    _scene_and_set(p)
+    add_scene_options(p)
+    add_verbosity_options(p)
 
 
 def accuracy_arguments(acc) -> None:
-    _scene_and_set(acc)
-    acc.add_argument("--out", default="birod-accuracy", help="output directory (default ./birod-accuracy)")
+    add_scene_options(acc)
+    add_output_options(acc, out="birod-accuracy", plots=False, exports=False)  # pareto.png is the study's answer
     acc.add_argument("--intervals", type=int_list, default=(8, 16, 32, 64, 128),
                      help="mesh sizes, comma-separated (default 8,16,32,64,128)")
     acc.add_argument("--degrees", type=int_list, default=(2, 3, 4, 5),
@@ -122,9 +102,7 @@ def accuracy_arguments(acc) -> None:
 
 
 def sweep_arguments(sw) -> None:
-    sw.add_argument("scene", help="scene YAML file (its sweep: block gives the defaults)")
-    sw.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
-                    help="override a scene value (validated like the file); repeatable")
+    add_scene_options(sw, scene_help="scene YAML file (its sweep: block gives the defaults)")
     sw.add_argument("--over", help="NLP parameter or scene key path (default growth.time)")
     sw.add_argument("--from", dest="start", help="first parameter value")
     sw.add_argument("--to", dest="stop", help="last parameter value")
@@ -140,11 +118,10 @@ def sweep_arguments(sw) -> None:
     sw.add_argument("--switch-branches", nargs="?", const="true", metavar="N",
                     help="follow both branches at branch points (all, or the first N)")
     sw.add_argument("--frames", metavar="DIR", help="write one PNG of the shape per accepted step into DIR")
-    sw.add_argument("--out", default="birod-sweep", help="output directory (default ./birod-sweep)")
+    add_output_options(sw, out="birod-sweep")
     sw.add_argument("--resume", action="store_true", help="continue an interrupted sweep in --out")
     sw.add_argument("--force", action="store_true", help="write into a non-empty --out that holds no sweep of "
                     "birod (files of the sweep's names are replaced; no other file is touched)")
-    _export_options(sw, sweep=True)
     sw.add_argument("--animate", action="store_true",
                     help="write DIR/sweep.gif: the shape at every step of branch 0 (planar, spatial)")
     add_cache_option(sw)
@@ -155,24 +132,20 @@ def new_arguments(new) -> None:
                      "6-7; checked against the model registry when the command runs)")
     new.add_argument("--example", metavar="NAME", help="which template: line strip|pulled, planar bimetal|ring, "
                      "spatial helix|cantilever (default the first)")
+    add_verbosity_options(new)
 
 
 def design_arguments(de) -> None:
-    de.add_argument("scene", help="scene YAML file with a design: block")
-    de.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
-                    help="override a scene value (validated like the file); repeatable")
+    add_scene_options(de, scene_help="scene YAML file with a design: block")
     de.add_argument("--starts", type=int, help="multistart: number of starts (the given ones, then seeded "
                     "random ones)")
-    de.add_argument("--out", default="birod-design", help="output directory (default ./birod-design)")
-    de.add_argument("--no-plots", action="store_true", help="skip PNG figures")
+    add_output_options(de, out="birod-design", exports=False)  # design/report.py writes every export
     add_cache_option(de)
 
 
 def atlas_arguments(at) -> None:
     """The flags of atlas/command.py (its FLAGS name them in errors)."""
-    at.add_argument("scene", help="scene YAML file (its atlas: block gives the defaults)")
-    at.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
-                    help="override a scene value (validated like the file); repeatable")
+    add_scene_options(at, scene_help="scene YAML file (its atlas: block gives the defaults)")
     g = at.add_mutually_exclusive_group()
     g.add_argument("--grid", action="extend", nargs="+", metavar="KEY=START:STOP:N[:log]",
                    help="grid axis (repeatable); any numeric scene value or symbol")
@@ -199,13 +172,13 @@ def atlas_arguments(at) -> None:
     at.add_argument("--stability", action="store_true", default=None,
                     help="a stability index (and lowest eigenvalue) per row; off by default: it about doubles "
                          "a point's cost")
-    at.add_argument("--out", help="output directory (default: atlas.out in the scene, else ./birod-atlas)")
+    add_output_options(at, out=None, out_default_text="the scene's atlas.out, else ./birod-atlas",
+                       exports=False)  # a table (atlas.csv, atlas.parquet), not a solution's exports
     at.add_argument("--resume", action="store_true", help="skip the points already in --out")
     at.add_argument("--force", action="store_true", help="write into a non-empty --out that holds no atlas of "
                     "birod (files of the atlas' names are replaced; no other file is touched)")
     at.add_argument("--retry-failed", dest="retry_failed", action="store_true",
                     help="with --resume: recompute the points that failed")
-    at.add_argument("--no-plots", action="store_true", help="skip atlas.png")
     add_cache_option(at)
 
 COMMANDS = (

@@ -1,23 +1,99 @@
 """What every `birod` subcommand shares (cli.py and the subcommands' modules, so that they do
-not import each other): loading the scenes of the command line, and reporting the files written."""
+not import each other): the shared options (one declaration each: --set, --out, --no-plots,
+--format, -q/-v), loading the scenes of the command line, the per-run Reporter (what a person
+sees, each note once), plurals, numbers to their accuracy, and the summary of the files written.
+
+A new subcommand that writes results declares its options with
+
+    add_scene_options(p)                       # SCENE and --set
+    add_output_options(p, out="birod-modes")   # --out, --no-plots, --format, -q/-v
+
+and prints through `reporter_of(args)` (docs/guide/cli.md; tests/test_cli_grammar.py checks
+every parser of cli_commands.COMMANDS against these declarations).
+"""
 from __future__ import annotations
 
+import argparse
+import logging
+import math
 import os
+import sys
+from collections import Counter
 from contextlib import contextmanager
 from importlib import resources
 from pathlib import Path
 
+from .progress import Progress
+
 __all__ = ["default_scene_text", "load_args_scenes", "report_written", "EXIT_OK", "EXIT_SOLVE_FAILED",
-           "EXIT_BAD_INPUT", "EXIT_WRITE_FAILED",
-           "add_cache_option", "cache_setting"]
+           "EXIT_BAD_INPUT", "EXIT_WRITE_FAILED", "add_cache_option", "cache_setting", "add_scene_options",
+           "add_output_options", "add_verbosity_options", "SHARED_HELP", "plural", "at_accuracy", "Reporter",
+           "reporter_of", "written_summary", "NOTES"]
 
 # the exit codes of every command: 0 success, 1 a solve failed (message and advice printed), 2 bad
 # input (nothing written), 3 the results could not be written (the files already in place are kept)
 EXIT_OK, EXIT_SOLVE_FAILED, EXIT_BAD_INPUT, EXIT_WRITE_FAILED = 0, 1, 2, 3
 
+# the help of each shared option, the same on every subcommand (tests/test_cli_grammar.py)
+SHARED_HELP = {
+    "--set": "override a scene value (validated like the file); repeatable",
+    "--no-plots": "skip the PNG figures (as outputs.plots: false, for this run)",
+    "--format": "solution exports, comma-separated: npz, csv, vtk, any registered writer, or all "
+                "(default: solve and design write all: solution.npz, solution.csv with units in its header, "
+                "solution.vtu; a sweep writes npz,vtk: steps.npz, which it always writes, and vtk/step-NNNNN.vtu "
+                "with sweep.pvd for ParaView; csv adds csv/step-NNNNN.csv)",
+    "--verbose": "log progress and details (INFO)",
+    "--quiet": "print errors only: no summary lines, no warnings (the exit code and manifest.json tell "
+               "the outcome)",
+}
+
+
+def out_help(default: str) -> str:
+    """The --out help naming the command's default directory."""
+    return f"output directory, created if needed; the command writes only below it (default {default})"
+
 
 def default_scene_text() -> str:
     return resources.files("birod_ocp").joinpath("data/default.yaml").read_text()
+
+
+# -- the shared options ------------------------------------------------------------------------------
+def formats(text: str) -> tuple:
+    """'npz,CSV' -> ('npz', 'csv'): the names only; the command checks them against the writers'
+    registry (post/writers/registry.parse_formats), which a contributor's writer joins."""
+    items = tuple(dict.fromkeys(t.strip().lower() for t in str(text).split(",") if t.strip()))
+    if not items:
+        raise argparse.ArgumentTypeError(f"expected a comma-separated list of export formats (or all), found {text!r}")
+    return items
+
+
+def add_scene_options(p, optional: bool = False, scene_help: str = "scene YAML file") -> None:
+    """SCENE (optional: the embedded default scene when absent) and --set KEY.PATH=VALUE."""
+    p.add_argument("scene", nargs="?" if optional else None, help=scene_help)
+    p.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE", help=SHARED_HELP["--set"])
+
+
+def add_output_options(p, out: str | None, out_default_text: str | None = None, plots: bool = True,
+                       exports: bool = True) -> None:
+    """--out DIR (default `out`; `out_default_text` when the default is decided later, e.g. by the
+    scene), --no-plots (plots: the command draws figures), --format LIST (exports: the command
+    writes a solution's exports) and -q/-v, each declared once here."""
+    p.add_argument("--out", default=out, metavar="DIR", help=out_help(out_default_text or f"./{out}"))
+    if plots:
+        p.add_argument("--no-plots", dest="no_plots", action="store_true", help=SHARED_HELP["--no-plots"])
+    if exports:
+        p.add_argument("--format", type=formats, default=None, metavar="LIST", help=SHARED_HELP["--format"])
+    add_verbosity_options(p)
+
+
+def add_verbosity_options(p, default=argparse.SUPPRESS) -> None:
+    """-v/--verbose and -q/--quiet (dest 'verbosity': 1 / -1). On a subcommand the default is
+    SUPPRESS, so `birod -v solve` (the top-level flag) is not reset by the subcommand's parser."""
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("-v", "--verbose", dest="verbosity", action="store_const", const=1, default=default,
+                   help=SHARED_HELP["--verbose"])
+    g.add_argument("-q", "--quiet", dest="verbosity", action="store_const", const=-1, default=default,
+                   help=SHARED_HELP["--quiet"])
 
 
 def add_cache_option(parser) -> None:
@@ -25,6 +101,13 @@ def add_cache_option(parser) -> None:
     parser.add_argument("--no-cache", dest="no_cache", action="store_true",
                         help="build every NLP from scratch, neither reading nor writing the structure cache "
                         "(as BIROD_CACHE=off)")
+
+
+def scene_overrides(args) -> list:
+    """args.set, and outputs.plots=false with --no-plots: for a command that reads outputs.plots
+    from the scene (sweep) and writes no scene.yaml back."""
+    return list(getattr(args, "set", None) or []) + (["outputs.plots=false"] if getattr(args, "no_plots", False)
+                                                     else [])
 
 
 @contextmanager
@@ -46,28 +129,164 @@ def cache_setting(args):
 
 
 def load_args_scenes(args):
-    """The scenes of args.scene (the embedded default scene if None) with args.set applied."""
+    """The scenes of args.scene (the embedded default scene if None) with args.set applied
+    (--no-plots is the command's: the scene.yaml written keeps the file's outputs.plots)."""
     from .scene import load_scene_text, load_scenes
 
+    overrides = list(args.set)
     if args.scene is None:
-        return load_scene_text(default_scene_text(), source="<default scene>", overrides=args.set)
+        return load_scene_text(default_scene_text(), source="<default scene>", overrides=overrides)
     path = Path(args.scene)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: " + ("a directory, expected a scene YAML file" if path.is_dir()
                                                else "no such scene file"))
-    return load_scenes(path, overrides=args.set)
+    return load_scenes(path, overrides=overrides)
 
 
-def report_written(run, written, target=None) -> None:
+# -- words and numbers ---------------------------------------------------------------------------------
+def plural(n, word: str, many: str | None = None) -> str:
+    """'1 design variable', '2 design variables', plural(3, 'equilibrium', 'equilibria'); an
+    integral float prints as an int ('1 NLP built', not '1.0')."""
+    if isinstance(n, float) and n.is_integer():
+        n = int(n)
+    return f"{n} {word if n == 1 else (many or word + 's')}"
+
+
+def at_accuracy(value: float, accuracy: float | None) -> str:
+    """`value` to the digits `accuracy` (an absolute error bound > 0) justifies: 3.2569690 for
+    3.2569690263 known to 6e-7; '%.6g' without a usable accuracy."""
+    value = float(value)
+    if accuracy is None or not math.isfinite(accuracy) or accuracy <= 0 or not math.isfinite(value):
+        return f"{value:.6g}"
+    e = math.floor(math.log10(accuracy))
+    if e < 0:
+        return f"{value:.{-e}f}"
+    return f"{round(value, -e):.0f}"
+
+
+# -- what a person sees: one Reporter per run ------------------------------------------------------
+# notes that explain a library warning to the user, by the warning's first words (said once per run)
+NOTES = {
+    "stability not assessed: the configuration's ODEs depend on stress unknowns": (
+        "the model's kinematic equations use the stress unknowns (its law is solved for the strains), so the "
+        "energy test of stability (the second variation on the configuration) does not apply. The equilibrium "
+        "is solved and checked as usual; only whether it is stable is unknown (result.json: stability.index "
+        "null). Set solve.stability: off to skip the check."),
+}
+
+
+class Reporter(logging.Filter):
+    """What one run shows a person: `say` (stdout, not with -q), `error` (stderr, always), `note`
+    (stderr, each distinct text once). As a logging filter (cli.main attaches it to the run's
+    handler) it lets each distinct warning through once and adds its NOTES explanation; later
+    copies are counted in `repeats`. Made per run (cli.main), never module state."""
+
+    def __init__(self, verbosity: int = 0, out=None, err=None):
+        super().__init__()
+        self.verbosity = int(verbosity or 0)
+        self._out, self._err = out, err
+        self.seen: set = set()
+        self.repeats: Counter = Counter()
+
+    @property
+    def quiet(self) -> bool:
+        return self.verbosity < 0
+
+    def say(self, text: str = "") -> None:
+        if not self.quiet:
+            print(text, file=self._out or sys.stdout, flush=True)
+
+    def error(self, text: str) -> None:
+        print(text if text.startswith("birod:") else f"birod: {text}", file=self._err or sys.stderr, flush=True)
+
+    def progress(self, total, what: str, unit: str = "step"):
+        """A Progress (progress.py: a bar on a terminal, else a line every 10 s); silent with -q."""
+        return _Silent() if self.quiet else Progress(total, what, unit=unit)
+
+    def first_time(self, text: str) -> bool:
+        """True the first time this run meets `text` (then remembered)."""
+        if text in self.seen:
+            self.repeats[text] += 1
+            return False
+        self.seen.add(text)
+        return True
+
+    def note(self, text: str) -> None:
+        """A warning for the person, once per run, with its explanation (NOTES) if it has one."""
+        if self.quiet or not self.first_time(text):
+            return
+        print(f"birod: {self._explained(text)}", file=self._err or sys.stderr, flush=True)
+
+    @staticmethod
+    def _explained(text: str) -> str:
+        why = next((w for key, w in NOTES.items() if text.startswith(key)), None)
+        return f"{text}\n  what it means: {why}" if why else text
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        if record.levelno < logging.WARNING:
+            return True
+        text = record.getMessage()
+        if not self.first_time(text):
+            return False
+        record.msg, record.args = self._explained(text), None
+        return True
+
+
+class _Silent:
+    """The progress of a -q run: nothing shown."""
+
+    def update(self, text: str = "") -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+def reporter_of(args) -> Reporter:
+    """The run's Reporter (cli.main passes it as args.reporter), or a new one for a runner called
+    without cli.main (tests, scripts), at args.verbosity."""
+    rep = getattr(args, "reporter", None)
+    return rep if rep is not None else Reporter(getattr(args, "verbosity", 0))
+
+
+# -- the files written ---------------------------------------------------------------------------------
+def written_summary(paths, root) -> str:
+    """'result.json, scene.yaml, 4 .png; 39 .vtu + 1 .pvd in vtk/': the files of `root` by name
+    (a kind of more than NAMED files counted by its suffix), those of each subdirectory (relative
+    to root) counted by suffix."""
+    root = Path(root)
+    dirs: dict = {}
+    for p in paths:
+        p = Path(p)
+        try:
+            rel = p.parent.relative_to(root).as_posix()
+        except ValueError:
+            rel = str(p.parent)
+        dirs.setdefault(rel, []).append(p.name)
+    parts = []
+    for d in sorted(dirs, key=lambda d: (d != ".", d)):
+        kinds = Counter(Path(n).suffix or n for n in dirs[d])
+        if d == ".":
+            named = sorted(n for n in dirs[d] if kinds[Path(n).suffix or n] <= NAMED)
+            parts.append(", ".join(named + [f"{c} {k}" for k, c in sorted(kinds.items()) if c > NAMED]))
+        else:
+            parts.append(" + ".join(f"{c} {k}" for k, c in sorted(kinds.items(), key=lambda kc: -kc[1])) + f" in {d}/")
+    return "; ".join(parts)
+
+
+NAMED = 3  # files of one kind in the output directory listed by name (more: counted)
+
+
+def report_written(run, written, target=None, reporter: Reporter | None = None) -> None:
     """manifest.json of `target` (default the run's directory), the stale files of the run's
-    kind removed (post/rundir.py, post/manifest.py), every file listed."""
+    kind removed (post/rundir.py, post/manifest.py), then one summary line (written_summary);
+    manifest.json lists every file."""
     target = Path(target) if target is not None else run.path
+    rep = reporter or Reporter()
     removed = run.finalize(written, target)
-    for p in removed:
-        print(f"removed stale {p}")
-    groups: dict = {}
-    for p in list(written) + [Path(target) / "manifest.json"]:
-        groups.setdefault(str(Path(p).parent), []).append(Path(p).name)
-    print(f"wrote {len(written) + 1} files:")
-    for d in sorted(groups):
-        print(f"  {d}/: {', '.join(sorted(groups[d]))}")
+    if removed:
+        rep.say(f"removed {plural(len(removed), 'stale file')} of the last run in {target}: "
+                f"{written_summary(removed, target)}")
+    files = sorted({Path(p) for p in written} | {target / "manifest.json"})
+    rep.say(f"wrote {plural(len(files), 'file')} in {target}/: {written_summary(files, target)} "
+            f"(every file, with its size and sha256: {target / 'manifest.json'})")

@@ -16,6 +16,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from ..cli_common import plural, report_written, reporter_of
 from ..models.registry import ModelNotAvailable
 from ..post.outdir import check_out_dir
 from ..post.rundir import RunDir
@@ -37,16 +38,13 @@ class _Bar:
     """Progress by completed points: birod_ocp.progress.Progress when the package has it (a tqdm
     bar on a terminal, else a log line every 10 s: batch jobs), else a tqdm bar on a terminal."""
 
-    def __init__(self):
-        self.p = None
+    def __init__(self, rep=None):
+        self.p, self.rep = None, rep
 
     def __call__(self, done, total, row=None):
         if self.p is None:  # the first call: points still to compute
-            try:
-                from ..progress import Progress
-            except ImportError:
-                Progress = _TqdmOnly
-            self.p = Progress(total - done, "atlas", unit="point")
+            self.p = self.rep.progress(total - done, "atlas", unit="point") if self.rep is not None else \
+                _TqdmOnly(total - done, "atlas", unit="point")
             return
         self.p.update(str(row.get("status")) if row else "")
 
@@ -106,7 +104,8 @@ def _run(args, scene, spec, params, rebuild, out, run) -> int:
     from .driver import Atlas
     from .engines import SchedulerUnavailable
 
-    bar = _Bar()
+    rep = reporter_of(args)
+    bar = _Bar(rep)
     try:
         at = Atlas(scene, spec, params, rebuild, out=out, resume=args.resume, retry_failed=args.retry_failed,
                    progress=bar, engine=engines.name_for(spec))  # --workers / --dask: the engine's name
@@ -137,15 +136,14 @@ def _run(args, scene, spec, params, rebuild, out, run) -> int:
         with writing(out):
             figure = plot_atlas(res.rows, spec, out / "atlas.png")
     how = "one NLP per worker, re-solved" if not rebuild else f"one per worker and value of {', '.join(rebuild)}"
-    print(f"{scene.name}: {st['points']} points ({st['computed']} computed, {st['skipped']} from {out}), "
-          f"{st['failed']} failed ({st['time_limit']} over the time limit); {st['nlps_built']} NLPs built "
-          f"({how}); {st['engine']}, {st['wall_s']:.1f} s")
-    print(f"wrote {out / 'atlas.csv'}" + (f", {out / 'atlas.parquet'}" if st.get("parquet") else
-                                           " (no Parquet: pip install \".[parquet]\")")
-          + (f", {figure}" if figure else ""))
+    rep.say(f"{scene.name}: {plural(st['points'], 'point')} ({st['computed']} computed, {st['skipped']} from {out}), "
+            f"{st['failed']} failed ({st['time_limit']} over the time limit); {plural(st['nlps_built'], 'NLP')} built "
+            f"({how}); {st['engine']}, {st['wall_s']:.1f} s")
+    if not st.get("parquet"):
+        rep.say("no atlas.parquet: pip install \".[parquet]\" (atlas.csv holds the same table)")
     if st.get("records_failed"):
-        print(f"birod: {st['records_failed']} checkpoint record(s) in {out} failed their checksum and were "
-              "recomputed", file=sys.stderr)
+        rep.error(f"{plural(st['records_failed'], 'checkpoint record')} in {out} failed their checksum and were "
+                  "recomputed")
     with writing(out):
-        run.finalize(sorted(at.store.written) + ([Path(figure)] if figure else []))
+        report_written(run, sorted(at.store.written) + ([Path(figure)] if figure else []), reporter=rep)
     return EXIT_OK if st["failed"] == 0 else EXIT_FAILED

@@ -7,7 +7,8 @@ from pathlib import Path
 
 from ..accuracy.report import write_study
 from ..accuracy.study import accuracy_study
-from ..cli_common import EXIT_BAD_INPUT, EXIT_OK, EXIT_SOLVE_FAILED, load_args_scenes as _load
+from ..cli_common import (EXIT_BAD_INPUT, EXIT_OK, EXIT_SOLVE_FAILED, load_args_scenes as _load, plural,
+                          report_written, reporter_of)
 from ..colloc.scheme import SCHEMES
 from ..errors import hint_suffix
 from ..models.registry import ModelNotAvailable
@@ -37,23 +38,23 @@ def cmd_accuracy(args) -> int:
               f"{bad[0]!r}{hint_suffix(bad[0], SCHEMES)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     check_out_dir(args.out)  # before any work (issue 17)
-    with RunDir(args.out, "accuracy"):  # held for the whole study: one run per directory
-        return _accuracy(args, sc)
+    with RunDir(args.out, "accuracy") as run:  # held for the whole study: one run per directory
+        return _accuracy(args, sc, run)
 
 
-def _accuracy(args, sc) -> int:
+def _accuracy(args, sc, run) -> int:
     try:
         prob = Problem(sc)
     except ModelNotAvailable as exc:
         print(f"birod: {sc.source}: model: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    total, done = len(args.intervals) * len(args.degrees) * len(args.schemes), []
-    print(f"{sc.name}: reference solve, then {total} study points", flush=True)
+    total, done, rep = len(args.intervals) * len(args.degrees) * len(args.schemes), [], reporter_of(args)
+    rep.say(f"{sc.name}: reference solve, then {plural(total, 'study point')}")
 
     def report(p):
         done.append(p)
-        print(f"  [{len(done)}/{total}] {p.scheme:8s} d={p.degree} N={p.intervals:5d}  error {p.error:.2e}  "
-              f"build {p.build_s:.3f} s  solve {p.solve_s:.3f} s  it {p.iterations} ({p.method})", flush=True)
+        rep.say(f"  [{len(done)}/{total}] {p.scheme:8s} d={p.degree} N={p.intervals:5d}  error {p.error:.2e}  "
+                f"build {p.build_s:.3f} s  solve {p.solve_s:.3f} s  it {p.iterations} ({p.method})")
     guess, title = None, sc.name
     if args.branch is not None:
         guess = _branch_guess(prob, sc, args.branch)
@@ -69,28 +70,27 @@ def _accuracy(args, sc) -> int:
     meta["branch"] = args.branch
     with writing(args.out):
         paths = write_study(points, meta, Path(args.out), title)
-    _print_orders(meta)
-    print(f"wrote {len(paths)} files:")
-    for p in paths:
-        print(f"  {p}")
+    _print_orders(meta, rep.say)
+    with writing(args.out):
+        report_written(run, paths, reporter=rep)
     return EXIT_OK
 
 
-def _print_orders(meta: dict) -> None:
+def _print_orders(meta: dict, say) -> None:
     ref, floor = meta["reference"], meta["floor"]
-    print(f"  reference legendre d={ref['degree']} N={ref['intervals']}: own error {ref['error_estimate']:.2e} "
+    say(f"  reference legendre d={ref['degree']} N={ref['intervals']}: own error {ref['error_estimate']:.2e} "
           f"(by N={ref['halved_intervals']}); error floor {floor['value']:.2e} ({floor['set_by']})")
     for key, o in meta["orders"].items():
-        print(f"  {key}: {o['status']}: {o['message']}")
+        say(f"  {key}: {o['status']}: {o['message']}")
     rec = meta.get("recommendation")
     if rec is not None:
-        print(f"  recommend for {rec['target']:.2g}: {rec['message']}")
+        say(f"  recommend for {rec['target']:.2g}: {rec['message']}")
         if rec.get("check_failed"):
-            print(f"    not checked: {rec['check_failed']}")
+            say(f"    not checked: {rec['check_failed']}")
         elif rec["status"] == "ok":
             verdict = "met" if rec["met"] else "NOT met" + (f" ({rec['check_other_branch']})"
                                                              if rec["check_other_branch"] else "")
-            print(f"    checked by a solve: achieved error {rec['achieved_error']:.2e} vs target "
+            say(f"    checked by a solve: achieved error {rec['achieved_error']:.2e} vs target "
                   f"{rec['target']:.2g}: {verdict} ({rec['check_cost_s']:.3f} s)")
 
 

@@ -6,8 +6,8 @@ import re
 import sys
 from pathlib import Path
 
-from ..cli_common import (EXIT_BAD_INPUT, EXIT_OK, EXIT_SOLVE_FAILED, load_args_scenes as _load,
-                          report_written as _report_written)
+from ..cli_common import (EXIT_BAD_INPUT, EXIT_OK, EXIT_SOLVE_FAILED, load_args_scenes as _load, plural,
+                          report_written as _report_written, reporter_of)
 from ..models.registry import ModelNotAvailable
 from ..post.branches import branch_names, save_branches
 from ..post.guessfile import resolve_guess_path
@@ -17,7 +17,6 @@ from ..post.rundir import RunDir
 from ..post.safewrite import writing
 from ..post.writers import registry as writers
 from ..problem import Problem
-from ..progress import Progress
 from ..strategy import all_branches, solve_as_asked
 
 __all__ = ["cmd_solve"]
@@ -90,7 +89,8 @@ def _solve_one(args, sc, prob, target, run, fmt):
     popts = {"exaggerate": getattr(args, "exaggerate", None) or 1.0}
     written = []
     if sc.data["solve"]["branches"] == "all":
-        res, code_b, written = _solve_branches(prob, sc, target, plots, o["samples"], fmt, popts, run.protect)
+        res, code_b, written = _solve_branches(prob, sc, target, plots, o["samples"], fmt, popts, run.protect,
+                                                   reporter_of(args))
         if res is None:
             return None
         code = max(code, code_b)
@@ -98,30 +98,75 @@ def _solve_one(args, sc, prob, target, run, fmt):
         res = solve_as_asked(prob, descend=getattr(args, "descend", False))  # solve.guess, target, descend
     written += write_outputs(prob, res, target, samples=o["samples"], plots=plots, formats=fmt,
                              plot_options=popts, eigenmodes=True, protect=run.protect)
-    nlp = res.nlp
-    print(f"{sc.name}: {res.status} ({res.iterations} {res.method} iterations, max residual "
-          f"{res.max_residual:.2e}, error estimate {res.error_estimate:.2e} ({res.error_estimate_method}); "
-          f"NLP {nlp['variables']} unknowns x {nlp['constraints']} constraints; build {res.timing['build_s']:.2f} s, "
-          f"solve {res.timing['solve_s']:.2f} s)")
+    rep = reporter_of(args)
+    rep.say(solve_line(sc, res))
     if res.stability is not None:
-        print(_stability_line(res.stability))
+        rep.say(stability_line(res.stability, rep))
     if not res.success:
-        print(f"birod: {sc.name}: solve failed: {res.message}", file=sys.stderr)
+        rep.error(f"{sc.name}: solve failed: {res.message}")
         code = EXIT_SOLVE_FAILED
     with writing(target):
-        _report_written(run, written, target)
+        _report_written(run, written, target, rep)
     return code
 
 
-def _stability_line(st: dict) -> str:
+def solve_line(sc, res) -> str:
+    """'<name>: <status> (how it was reached, residual, error estimate; NLP size; timings)'."""
+    nlp = res.nlp
+    t = res.timing
+    return (f"{sc.name}: {res.status} ({solves_text(res)}, max residual {res.max_residual:.2e}, error estimate "
+            f"{res.error_estimate:.2e} ({estimate_text(res, sc.data['solve'])}); NLP {nlp['variables']} unknowns x "
+            f"{nlp['constraints']} constraints; build {t['build_s']:.2f} s, solve {t['solve_s']:.2f} s)")
+
+
+def solves_text(res) -> str:
+    """The solver's iterations, or for a result reached by load continuation or the homotopy
+    (strategy/homotopy.py: res.homotopy) the solves and iterations of that path (its last solve,
+    on the scene's own NLP, may need no iteration at all)."""
+    own = plural(res.iterations, f"{res.method} iteration")
+    h = res.homotopy or {}
+    if not h.get("succeeded"):
+        return own
+    route = "load continuation" if str(h.get("reason", "")).startswith("load continuation") else "homotopy"
+    return (f"reached by {route} in {plural(h.get('steps', 0), 'solve')}, {plural(h.get('iterations', 0), 'iteration')}"
+            f" in all; the last solve {own}")
+
+
+def estimate_text(res, opts: dict) -> str:
+    """The error estimate's method, and why when it is not the one solve.estimate asks for."""
+    got = res.error_estimate_method
+    asked = "halving" if opts.get("target_error") is not None else opts.get("estimate", got)
+    if got == asked:
+        return got
+    if asked == "halving" and not res.success:
+        why = "the halving estimate needs a converged solve, and this one failed"
+    elif asked == "halving" and (res.stability or {}).get("descended", {}).get("descents"):
+        why = "the equilibrium reached by --descend (solve.descend) is re-solved once, with the defect estimate"
+    elif asked == "halving":
+        why = "no halved-mesh solve was made for this result"
+    else:
+        why = "solve.target_error refines the mesh by the halving estimate"
+    return f"{got}, not {asked} as solve.estimate asks: {why}"
+
+
+def stability_line(st: dict, rep=None) -> str:
+    """The stability summary under the solve line; an unstable result names the remedy (--descend),
+    a result not assessed says why once per run (the Reporter's note, explained)."""
     if st.get("index") is None:
+        if rep is not None:
+            rep.note(f"stability not assessed: {st.get('reason', '')}")
+            return "  stability: not assessed (see the note on stderr)"
         return f"  stability: not assessed ({st.get('reason', '')})"
     kind = "stable" if st["index"] == 0 else "UNSTABLE"
     if not st["lowest_eigenvalues"]:
         return "  stability: index 0 (stable: no admissible variation, a rigid configuration)"
     d = st.get("descended")
     how = "" if not d else (f"; descended from index {d['from_index']}" if d["descents"] else
-                             f"; descend found no neighbour (index {d['from_index']} kept)")
+                             f"; --descend found no stable neighbour (index {d['from_index']} kept): sweep the load "
+                             "from an easier state (birod sweep)")
+    if st["index"] > 0 and not d:
+        how = ("; a real birod would leave this state: rerun with --descend (solve.descend: true) to follow "
+               "its unstable mode to a stable neighbour")
     return (f"  stability: index {st['index']} ({kind}{', marginal' if st['marginal'] else ''}); lowest "
             f"eigenvalues {', '.join(f'{v:.4g}' for v in st['lowest_eigenvalues'][:3])} ({st['time_s']:.2f} s){how}")
 
@@ -130,13 +175,15 @@ def _safe_dir_name(name: str) -> bool:
     return bool(re.fullmatch(r"[A-Za-z0-9._-]{1,100}", name)) and name not in (".", "..")
 
 
-def _solve_branches(prob, sc, target, plots, samples=201, formats=("npz",), plot_options=None, protect=()):
+def _solve_branches(prob, sc, target, plots, samples=201, formats=("npz",), plot_options=None, protect=(),
+                    rep=None):
     """solve.branches: all (strategy/branches.py): the analytic enumeration of a homogeneous 3D
     birod (Sec. 7) or the deflated search of any other scene; print the table, write
     branches.csv (+ branches.png for the analytic route) and every branch into
     branches/<kind>-<k>/ (post/branches.py); the lowest-energy branch is the result.
     Returns (result or None, exit code, paths written)."""
-    bar = Progress(None, f"{sc.name}: branches", unit="branch")
+    rep = rep or reporter_of(None)
+    bar = rep.progress(None, f"{sc.name}: branches", unit="branch")
     try:
         how, shape, branches, search = all_branches(
             prob, progress=lambda b: bar.update(f"{b.row()['branch']} {b.status}"))
@@ -144,27 +191,28 @@ def _solve_branches(prob, sc, target, plots, samples=201, formats=("npz",), plot
         bar.close()
     ok = [b for b in branches if b.result is not None and b.result.success]
     if search is None:
-        print(f"{sc.name}: V(theta) is {shape['shape']}-shaped; {len(ok)} of {len(branches)} branches converged")
-        print(f"  {'branch':16s} {'theta min':>10s} {'theta max':>10s} {'energy':>12s}  handedness  index  directory  "
-              "status")
+        rep.say(f"{sc.name}: V(theta) is {shape['shape']}-shaped; {len(ok)} of "
+                f"{plural(len(branches), 'branch', 'branches')} converged")
+        rep.say(f"  {'branch':16s} {'theta min':>10s} {'theta max':>10s} {'energy':>12s}  handedness  index  "
+                "directory  status")
     else:
-        what = "equilibrium" if len(ok) == 1 else "equilibria"
-        print(f"{sc.name}: {len(ok)} {what} by deflation ({search['starts_tried']} starts, {search['failed']} "
-              f"failed; {search['stopped_by']}; {search['time_s']:.2f} s). Deflation finds the equilibria its "
-              "starts reach: it cannot prove that none is left.")
-        print(f"  {'branch':16s} {'energy':>12s}  index  {'nearest':>8s}  directory  found by")
+        rep.say(f"{sc.name}: {plural(len(ok), 'equilibrium', 'equilibria')} by deflation "
+                f"({plural(search['starts_tried'], 'start')}, {search['failed']} "
+                f"failed; {search['stopped_by']}; {search['time_s']:.2f} s). Deflation finds the equilibria its "
+                "starts reach: it cannot prove that none is left.")
+        rep.say(f"  {'branch':16s} {'energy':>12s}  index  {'nearest':>8s}  directory  found by")
     for b, name in zip(branches, branch_names(branches)):
         r = b.row()
         where = f"branches/{name}" if b.result is not None and b.result.success else "-"
-        idx = "-" if r.get("index") is None else r["index"]
+        idx = "-" if r.get("index") is None else int(r["index"])
         if search is None:
-            print(f"  {r['branch']:16s} {r['theta_min']:10.5f} {r['theta_max']:10.5f} {r['energy']:12.6g}  "
-                  f"{r['handedness']:10s}  {idx:>5}  {where}  {r['status']}")
+            rep.say(f"  {r['branch']:16s} {r['theta_min']:10.5f} {r['theta_max']:10.5f} {r['energy']:12.6g}  "
+                    f"{r['handedness']:10s}  {idx:>5}  {where}  {r['status']}")
         else:
-            print(f"  {r['branch']:16s} {r['energy']:12.6g}  {idx:>5}  {r['nearest_branch']:8.2g}  {where}  "
-                  f"{r['found_by']}")
+            rep.say(f"  {r['branch']:16s} {r['energy']:12.6g}  {idx:>5}  {r['nearest_branch']:8.2g}  {where}  "
+                    f"{r['found_by']}")
     if not ok:
-        print(f"birod: {sc.name}: no branch converged", file=sys.stderr)
+        rep.error(f"{sc.name}: no branch converged")
         return None, EXIT_SOLVE_FAILED, []
     rows, written = save_branches(prob, branches, target, samples, plots, formats, plot_options, protect)
     if plots and search is None:

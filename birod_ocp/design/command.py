@@ -7,8 +7,9 @@ verification failed: what happened and the closest design are printed and writte
 """
 from __future__ import annotations
 
-import sys
+import argparse
 
+from ..cli_common import load_args_scenes as _load, plural, report_written, reporter_of
 from ..post.outdir import check_out_dir
 from ..post.rundir import RunDir
 from ..post.safewrite import writing
@@ -19,39 +20,36 @@ EXIT_OK, EXIT_FAILED = 0, 1
 
 def cmd_design(args) -> int:
     out = check_out_dir(args.out)  # before any work (issue 17): not a file, creatable, writable
-    with RunDir(out, "design"):  # held for the whole run: one run per directory
-        return _design(args, out)
+    with RunDir(out, "design") as run:  # held for the whole run: one run per directory
+        return _design(args, out, run)
 
 
-def _design(args, out) -> int:
-    from ..cli_common import load_args_scenes as _load
+def _design(args, out, run) -> int:
     from .run import design
     from .report import write_design
 
-    overrides = list(args.set)
-    if args.starts is not None:
-        overrides.append(f"design.starts={args.starts}")
-    args.set = overrides
-    scenes = _load(args)
-    sc = scenes[0]
+    starts = [f"design.starts={args.starts}"] if args.starts is not None else []
+    scenes = _load(argparse.Namespace(**{**vars(args), "set": [*args.set, *starts]}))  # --starts: design.starts
+    sc, rep = scenes[0], reporter_of(args)
 
-    def progress(k, run):
-        vals = ", ".join(f"{n} = {v:.8g}" for n, v in run.values.items()) or "-"
-        print(f"  start {k + 1}: {run.status}  objective {run.objective:.6g}  {vals}  ({run.iterations} IPOPT "
-              f"iterations, KKT {run.kkt_residual:.1e})", flush=True)
+    def progress(k, start):
+        vals = ", ".join(f"{n} = {v:.8g}" for n, v in start.values.items()) or "-"
+        rep.say(f"  start {k + 1}: {start.status}  objective {start.objective:.6g}  {vals}  "
+                f"({plural(start.iterations, 'IPOPT iteration')}, KKT {start.kkt_residual:.1e})")
 
-    print(f"{sc.name}: design, {sc.data['design'] and len((sc.data['design'] or {}).get('variables') or {})} "
-          "variable(s)", flush=True)
+    variables = len((sc.data.get("design") or {}).get("variables") or {})
+    rep.say(f"{sc.name}: design of {plural(variables, 'variable')} of the design: block")
     res = design(sc, progress=progress)
     with writing(out):
         paths = write_design(res, out, plots=sc.data["outputs"]["plots"] and not args.no_plots)
     n = res.nlp
-    print(f"{sc.name}: {res.status}: {res.message} (NLP {n['variables']} unknowns x {n['constraints']} "
-          f"constraints, {n['design_variables']} design variables; {res.timing['wall_s']:.2f} s)")
-    for r in res.optima:
-        print("  optimum: " + ", ".join(f"{k} = {v:.10g}" for k, v in r.values.items())
-              + f"  objective {r.objective:.6g}")
+    rep.say(f"{sc.name}: {res.status}: {res.message} (NLP {n['variables']} unknowns x {n['constraints']} "
+            f"constraints, {plural(n['design_variables'], 'design variable')}; {res.timing['wall_s']:.2f} s)")
+    for r in res.optima:  # values to 8 digits, as each start's: the KKT residual bounds them far below
+        rep.say("  optimum: " + ", ".join(f"{k} = {v:.8g}" for k, v in r.values.items())
+                + f"  objective {r.objective:.6g}")
     if not res.success:
-        print(f"birod: {sc.name}: design failed: {res.message}", file=sys.stderr)
-    print("wrote " + ", ".join(str(p) for p in paths))
+        rep.error(f"{sc.name}: design failed: {res.message}")
+    with writing(out):
+        report_written(run, paths, reporter=rep)
     return EXIT_OK if res.success else EXIT_FAILED

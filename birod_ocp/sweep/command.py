@@ -12,6 +12,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from ..cli_common import at_accuracy, plural, report_written, reporter_of, scene_overrides
 from ..models.registry import ModelNotAvailable
 from ..post.outdir import check_out_dir
 from ..post.writers import registry as writers
@@ -39,13 +40,6 @@ def flag_overrides(args) -> list:
     if args.switch_branches is not None:
         out.append(f"sweep.switch_branches={args.switch_branches}")
     return out  # --frames is a path, passed as a keyword (never parsed as YAML: '#', ': ' are names)
-
-
-def _progress(total, what: str = "sweep"):
-    """A tqdm bar on stderr when it is a terminal, else a log line every 10 s (progress.py)."""
-    from ..progress import Progress
-
-    return Progress(total, what, unit="step")
 
 
 FLAGS = {"over": "--over", "from": "--from", "to": "--to", "steps": "--steps", "milestones": "--milestones",
@@ -114,7 +108,7 @@ def _cmd_sweep(args) -> int:
     if not path.is_file():
         raise FileNotFoundError(f"{path}: " + ("a directory, expected a scene YAML file" if path.is_dir()
                                                else "no such scene file"))
-    scenes = load_scenes(path, overrides=list(args.set) + flag_overrides(args))
+    scenes = load_scenes(path, overrides=scene_overrides(args) + flag_overrides(args))  # --no-plots: outputs.plots
     if len(scenes) > 1:
         raise SceneError(str(path), "", "one scene document for a sweep", f"{len(scenes)} documents")
     scene = scenes[0]
@@ -135,8 +129,8 @@ def _cmd_sweep(args) -> int:
 def _run(s, scene, out, args, run, formats) -> int:
     from .checkpoint import CheckpointMismatch
 
-    spec = s.spec
-    bar = _progress(None)  # the step count is not known in advance (steps adapt)
+    spec, rep = s.spec, reporter_of(args)
+    bar = rep.progress(None, "sweep", unit="step")  # the step count is not known in advance (steps adapt)
     try:
         for step in s:
             if bar is not None:
@@ -156,11 +150,10 @@ def _run(s, scene, out, args, run, formats) -> int:
         print(f"birod: {s.store.failed} checkpoint record(s) in {out / 'steps'} failed their checksum and were "
               f"recomputed" + (f" (with the {s.store.discarded} after them)" if s.store.discarded else ""),
               file=sys.stderr)
+    accuracy = located_accuracy(s)
     for ev in res.events:
-        mult = f" of multiplicity {ev['multiplicity']}" if ev.get("multiplicity", 1) > 1 else ""
-        print(f"{ev['type']}{mult} at {spec.over} = {ev['parameter']:.10g} "
-              f"(branch {ev['branch']}, step {ev.get('step')})")
-    print(f"{scene.name}: {res.status}: {res.message} ({len(res.steps)} steps, {res.wall_s:.1f} s)")
+        rep.say(event_line(ev, spec.over, accuracy))
+    rep.say(f"{scene.name}: {res.status}: {res.message} ({plural(len(res.steps), 'step')}, {res.wall_s:.1f} s)")
     if not res.success:
         print(f"birod: {scene.name}: sweep stopped: {res.message}", file=sys.stderr)
         if res.steps:
@@ -168,14 +161,34 @@ def _run(s, scene, out, args, run, formats) -> int:
                   "rerun without --resume (or with --resume if nothing changed)", file=sys.stderr)
     files = sorted(s.store.written) + s.frame_paths
     with writing(out):
-        _exports(out, scene, res, formats, getattr(args, "animate", False), files, run)
+        _exports(out, scene, res, formats, getattr(args, "animate", False), files, run, rep)
     return EXIT_OK if res.success else EXIT_FAILED
 
 
-def _exports(out: Path, scene, res, formats, animate: bool, files: list, run) -> None:
+def located_accuracy(s) -> float | None:
+    """The accuracy of a located event's parameter value: the event solver's bracket,
+    locate_tol x the sweep's span (continuation/natural.py, pseudo.py: both locate to
+    StepControl.locate_tol in units of the span)."""
+    ctl = getattr(getattr(s, "walk", None), "control", None)
+    span = abs(float(s.spec.stop) - float(s.spec.start))
+    return None if ctl is None or not span else ctl.locate_tol * span
+
+
+def event_line(ev: dict, over: str, accuracy: float | None) -> str:
+    """'branch_point at growth.time = 3.2569690 (located to 6e-07; branch 0, step 7)': the value to
+    the digits its location holds (cli_common.at_accuracy); an event that was not located (a
+    failed branch switch) to 6 digits."""
+    mult = f" of multiplicity {ev['multiplicity']}" if ev.get("multiplicity", 1) > 1 else ""
+    located = ev["type"] in ("branch_point", "fold") and accuracy is not None
+    value = at_accuracy(ev["parameter"], accuracy if located else None)
+    where = f"located to {accuracy:.0e}; " if located else ""
+    step = f", step {ev['step']}" if ev.get("step") is not None else ""
+    return f"{ev['type']}{mult} at {over} = {value} ({where}branch {ev['branch']}{step})"
+
+
+def _exports(out: Path, scene, res, formats, animate: bool, files: list, run, rep) -> None:
     """VTK (vtk/step-NNNNN.vtu + sweep.pvd) / CSV per accepted step (post/writers/), the manifest
     and the list of every file written (default formats npz,vtk: steps.npz is always written)."""
-    from ..cli_common import report_written as _report_written
     from ..post.output import write_sweep_exports
 
     formats = formats or ("npz", "vtk")
@@ -186,11 +199,22 @@ def _exports(out: Path, scene, res, formats, animate: bool, files: list, run) ->
         gif = animate_sweep(out, scene, res.steps, label=res.spec.over) if animated(scene) else None
         files += [gif] if gif is not None else []
         if animated(scene) and gif is None:
-            print(f"birod: {scene.name}: no step of branch 0 to animate", file=sys.stderr)
+            rep.error(f"{scene.name}: no step of branch 0 to animate")
         elif not animated(scene):
-            print(f"birod: --animate: a {scene.model} birod has no shape to draw (planar or spatial only)",
-                  file=sys.stderr)
+            rep.error(f"--animate: a {scene.model} birod has no shape to draw (planar or spatial only)")
     frames = getattr(res.spec, "frames", None)
-    _report_written(run, sorted({Path(f) for f in files}))
-    if frames:
-        print(f"frames: {frames}")
+    inside = [f for f in files if _inside(f, out)]
+    report_written(run, sorted({Path(f) for f in inside}), reporter=rep)
+    outside = [f for f in files if not _inside(f, out)]
+    if outside:  # --frames DIR outside --out: not in the manifest (it lists --out only)
+        rep.say(f"wrote {plural(len(outside), 'frame')} in {frames}/")
+    elif frames:
+        rep.say(f"frames: {frames}")
+
+
+def _inside(path, out: Path) -> bool:
+    try:
+        Path(path).absolute().relative_to(out.absolute())
+        return True
+    except ValueError:
+        return False
