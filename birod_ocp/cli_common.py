@@ -39,9 +39,9 @@ SHARED_HELP = {
     "--set": "override a scene value (validated like the file); repeatable",
     "--no-plots": "skip the PNG figures (as outputs.plots: false, for this run)",
     "--format": "solution exports, comma-separated: npz, csv, vtk, any registered writer, or all "
-                "(default: solve and design write all: solution.npz, solution.csv with units in its header, "
-                "solution.vtu; a sweep writes npz,vtk: steps.npz, which it always writes, and vtk/step-NNNNN.vtu "
-                "with sweep.pvd for ParaView; csv adds csv/step-NNNNN.csv)",
+                "(default: solve writes all: solution.npz, solution.csv with units in its header, solution.vtu; "
+                "sweep writes npz,vtk: steps.npz, which it always writes, and vtk/step-NNNNN.vtu with sweep.pvd "
+                "for ParaView; csv adds csv/step-NNNNN.csv)",
     "--verbose": "log progress and details (INFO)",
     "--quiet": "print errors only: no summary lines, no warnings (the exit code and manifest.json tell "
                "the outcome)",
@@ -285,8 +285,8 @@ def report_written(run, written, target=None, reporter: Reporter | None = None) 
     rep = reporter or Reporter()
     removed = run.finalize(written, target)
     if removed:
-        rep.say(f"removed {plural(len(removed), 'stale file')} of the last run in {target}: "
-                f"{written_summary(removed, target)}")
+        rep.say(f"removed stale files of the last run in {target}/ ({plural(len(removed), 'file')}: "
+                f"{written_summary(removed, target)})")
     files = sorted({Path(p) for p in written} | {target / "manifest.json"})
     rep.say(f"wrote {plural(len(files), 'file')} in {target}/: {written_summary(files, target)} "
             f"(every file, with its size and sha256: {target / 'manifest.json'})")

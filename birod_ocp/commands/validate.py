@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from ..cli_common import EXIT_BAD_INPUT, EXIT_OK, load_args_scenes as _load
+from ..cli_common import EXIT_BAD_INPUT, EXIT_OK, load_args_scenes as _load, reporter_of
 from ..design.spec import parse_design
 from ..errors import hint_suffix
 from ..models import registry
@@ -23,7 +23,7 @@ def cmd_validate(args) -> int:
         spec.check_built(sc, spec.model(sc))
         if sc.data.get("design"):
             parse_design(sc)
-        print(f"{sc.source}: scene {sc.name!r} (model {sc.model}) is valid")
+        reporter_of(args).say(f"{sc.source}: scene {sc.name!r} (model {sc.model}) is valid")
     return EXIT_OK
 
 

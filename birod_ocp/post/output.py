@@ -1,5 +1,6 @@
-"""Result files: result.json, the solution's exports (post/writers/: npz, csv, vtk, ...) and figures,
-written atomically (nothing half-written); a sweep's per-step exports (write_sweep_exports)."""
+"""Result files: result.json (the units of its numbers in its "units" map, post/result_units.py),
+the solution's exports (post/writers/: npz, csv, vtk, ...) and figures, written atomically (nothing
+half-written); a sweep's per-step exports (write_sweep_exports)."""
 from __future__ import annotations
 
 import json
@@ -13,6 +14,7 @@ import numpy as np
 
 from ..version import package_version
 from .guessfile import write_guess
+from .result_units import UNITS_KEY, result_units
 from .safewrite import writing
 from .writers import registry as writers
 from .writers.base import SolutionData, SweepData
@@ -51,6 +53,7 @@ def _write_outputs(problem, result, out_dir, samples, plots, formats, guess, plo
         record["scene"] = problem.scene.name
         record["source"] = str(problem.scene.source)
         record["version"] = package_version()  # the birod_ocp that wrote it (pyproject's version)
+        record[UNITS_KEY] = result_units(record, problem.scene)  # post/result_units.py
         (tmp / "result.json").write_text(json.dumps(record, indent=2) + "\n")
         written = ["result.json"]
         if result.trajectory is not None and np.isfinite(result.max_residual):
