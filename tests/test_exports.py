@@ -117,6 +117,7 @@ def test_sweep_writes_a_vtu_per_step_and_a_pvd(tmp_path, capsys):
     sets = pvd.find("Collection").findall("DataSet")
     assert len(sets) == len(rows) >= 3
     steps = np.load(out / "steps.npz")
+    listed = json.loads((out / "manifest.json").read_text())["files"]  # every file; stdout summarises them
     for ds, row in zip(sets, rows):  # one branch, parameter increasing: timestep = parameter
         assert float(ds.get("timestep")) == float(row["parameter"])
         mesh = meshio.read(out / ds.get("file"))
@@ -124,8 +125,8 @@ def test_sweep_writes_a_vtu_per_step_and_a_pvd(tmp_path, capsys):
         part = mesh.point_data["part"]
         assert np.array_equal(mesh.points[part == 0][:, 0], steps[f"{i}/x_minus"])
         assert np.array_equal(mesh.point_data["theta"][part == 2], steps[f"{i}/theta"])
-        assert f"step-{i:05d}.vtu" in text  # the final lines list every file
-    assert "sweep.pvd" in text and "manifest.json" in text
+        assert f"vtk/step-{i:05d}.vtu" in listed
+    assert f"{len(rows)} .vtu in vtk/" in text and "sweep.pvd" in text and "manifest.json" in text
     from PIL import Image  # a matplotlib dependency
 
     with Image.open(out / "sweep.gif") as gif:  # one frame per accepted step of branch 0
