@@ -7,6 +7,7 @@ the VTU stores float64 (meshio, binary), so both compare with `==`. The spoke le
 = a holds to rounding of the positions (|r| ~ L, so atol 1e-12 L).
 """
 import csv
+import json
 import xml.etree.ElementTree as ET
 
 import meshio
