@@ -18,7 +18,6 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from birod_ocp.cli import build_parser, main
 from birod_ocp.cli_commands import COMMANDS
@@ -86,7 +85,7 @@ def test_sweep_takes_no_plots_and_its_help_states_the_default_exports():
     sw = options(subparsers()["sweep"])
     assert "--no-plots" in sw
     text = sw["--format"].help
-    assert "npz only" not in text and "sweep writes npz,vtk" in text and "sweep.pvd" in text
+    assert text == SHARED_HELP["--format"] and "npz only" not in text and "sweep writes npz,vtk" in text and "sweep.pvd" in text
 
 
 def test_verbosity_flag_before_or_after_the_subcommand():

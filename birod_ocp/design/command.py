@@ -45,7 +45,7 @@ def _design(args, out, run) -> int:
     n = res.nlp
     rep.say(f"{sc.name}: {res.status}: {res.message} (NLP {n['variables']} unknowns x {n['constraints']} "
             f"constraints, {plural(n['design_variables'], 'design variable')}; {res.timing['wall_s']:.2f} s)")
-    for r in res.optima:  # values to 8 digits, as each start's: the KKT residual bounds them far below
+    for r in res.optima:  # 8 digits, as each start's line (no accuracy of the values is estimated)
         rep.say("  optimum: " + ", ".join(f"{k} = {v:.8g}" for k, v in r.values.items())
                 + f"  objective {r.objective:.6g}")
     if not res.success:
