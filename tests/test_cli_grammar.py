@@ -85,7 +85,8 @@ def test_sweep_takes_no_plots_and_its_help_states_the_default_exports():
     sw = options(subparsers()["sweep"])
     assert "--no-plots" in sw
     text = sw["--format"].help
-    assert text == SHARED_HELP["--format"] and "npz only" not in text and "sweep writes npz,vtk" in text and "sweep.pvd" in text
+    assert text == SHARED_HELP["--format"] and "npz only" not in text
+    assert "sweep writes npz,vtk" in text and "sweep.pvd" in text
 
 
 def test_verbosity_flag_before_or_after_the_subcommand():
