@@ -254,10 +254,10 @@ def written_summary(paths, root) -> str:
     """'result.json, scene.yaml, 4 .png; 39 .vtu + 1 .pvd in vtk/': the files of `root` by name
     (a kind of more than NAMED files counted by its suffix), those of each subdirectory (relative
     to root) counted by suffix."""
-    root = Path(root)
+    root = Path(os.path.abspath(root))
     dirs: dict = {}
     for p in paths:
-        p = Path(p)
+        p = Path(os.path.abspath(p))  # a relative --out and the absolute paths of a store compare alike
         try:
             rel = p.parent.relative_to(root).as_posix()
         except ValueError:

@@ -121,11 +121,13 @@ def test_numbers_to_the_digits_their_accuracy_holds():
     assert at_accuracy(0.5, None) == "0.5"
 
 
-def test_written_files_are_summarised_by_directory_and_kind(tmp_path):
+def test_written_files_are_summarised_by_directory_and_kind(tmp_path, monkeypatch):
     paths = ([tmp_path / "frames" / f"step-{i:05d}.vtu" for i in range(146)] + [tmp_path / "frames" / "sweep.pvd"]
              + [tmp_path / n for n in ("a.png", "b.png", "c.png", "d.png", "result.json", "manifest.json")])
     text = written_summary(paths, tmp_path)
     assert text == "manifest.json, result.json, 4 .png; 146 .vtu + 1 .pvd in frames/"
+    monkeypatch.chdir(tmp_path)  # a relative root and absolute paths (a sweep's store, --frames) group alike
+    assert written_summary(paths, ".") == text
 
 
 def test_stability_index_is_written_as_an_int():
