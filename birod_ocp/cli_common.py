@@ -28,7 +28,7 @@ from .progress import Progress
 __all__ = ["default_scene_text", "load_args_scenes", "report_written", "EXIT_OK", "EXIT_SOLVE_FAILED",
            "EXIT_BAD_INPUT", "EXIT_WRITE_FAILED", "add_cache_option", "cache_setting", "add_scene_options",
            "add_output_options", "add_verbosity_options", "SHARED_HELP", "plural", "at_accuracy", "Reporter",
-           "reporter_of", "written_summary", "NOTES"]
+           "reporter_of", "written_summary", "NOTES", "formats", "out_help", "scene_overrides"]
 
 # the exit codes of every command: 0 success, 1 a solve failed (message and advice printed), 2 bad
 # input (nothing written), 3 the results could not be written (the files already in place are kept)
@@ -43,8 +43,8 @@ SHARED_HELP = {
                 "sweep writes npz,vtk: steps.npz, which it always writes, and vtk/step-NNNNN.vtu with sweep.pvd "
                 "for ParaView; csv adds csv/step-NNNNN.csv)",
     "--verbose": "log progress and details (INFO)",
-    "--quiet": "print errors only: no summary lines, no warnings (the exit code and manifest.json tell "
-               "the outcome)",
+    "--quiet": "print errors only: no summary or progress lines, no warnings (the exit code and "
+               "manifest.json tell the outcome)",
 }
 
 
