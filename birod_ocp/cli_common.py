@@ -179,7 +179,8 @@ class Reporter(logging.Filter):
     """What one run shows a person: `say` (stdout, not with -q), `error` (stderr, always), `note`
     (stderr, each distinct text once). As a logging filter (cli.main attaches it to the run's
     handler) it lets each distinct warning through once and adds its NOTES explanation; later
-    copies are counted in `repeats`. Made per run (cli.main), never module state."""
+    copies are counted in `repeats`; other libraries' warnings are shown with -v only. Made per
+    run (cli.main), never module state."""
 
     def __init__(self, verbosity: int = 0, out=None, err=None):
         super().__init__()
@@ -223,6 +224,8 @@ class Reporter(logging.Filter):
         return f"{text}\n  what it means: {why}" if why else text
 
     def filter(self, record: logging.LogRecord) -> bool:
+        if not record.name.startswith("birod_ocp") and record.levelno < logging.ERROR and self.verbosity < 1:
+            return False  # another library's warnings (matplotlib's layout notes, ...): with -v only
         if record.levelno < logging.WARNING:
             return True
         text = record.getMessage()
@@ -252,25 +255,30 @@ def reporter_of(args) -> Reporter:
 # -- the files written ---------------------------------------------------------------------------------
 def written_summary(paths, root) -> str:
     """'result.json, scene.yaml, 4 .png; 39 .vtu + 1 .pvd in vtk/': the files of `root` by name
-    (a kind of more than NAMED files counted by its suffix), those of each subdirectory (relative
-    to root) counted by suffix."""
+    (a kind of more than NAMED files counted by its suffix); below root, per top-level
+    subdirectory, the files counted by suffix ('70 files in branches/ (10 directories)' style:
+    '20 .npz + 20 .png + ... in branches/, 10 directories')."""
     root = Path(os.path.abspath(root))
-    dirs: dict = {}
+    top: list = []
+    below: dict = {}
     for p in paths:
         p = Path(os.path.abspath(p))  # a relative --out and the absolute paths of a store compare alike
         try:
-            rel = p.parent.relative_to(root).as_posix()
+            rel = p.relative_to(root).parts
         except ValueError:
-            rel = str(p.parent)
-        dirs.setdefault(rel, []).append(p.name)
-    parts = []
-    for d in sorted(dirs, key=lambda d: (d != ".", d)):
-        kinds = Counter(Path(n).suffix or n for n in dirs[d])
-        if d == ".":
-            named = sorted(n for n in dirs[d] if kinds[Path(n).suffix or n] <= NAMED)
-            parts.append(", ".join(named + [f"{c} {k}" for k, c in sorted(kinds.items()) if c > NAMED]))
+            rel = (str(p.parent), p.name)
+        if len(rel) == 1:
+            top.append(p.name)
         else:
-            parts.append(" + ".join(f"{c} {k}" for k, c in sorted(kinds.items(), key=lambda kc: -kc[1])) + f" in {d}/")
+            below.setdefault(rel[0], []).append(rel)
+    kinds = Counter(Path(n).suffix or n for n in top)
+    named = sorted(n for n in top if kinds[Path(n).suffix or n] <= NAMED)
+    parts = [", ".join(named + [f"{c} {k}" for k, c in sorted(kinds.items()) if c > NAMED])] if top else []
+    for d in sorted(below):
+        count = Counter(Path(r[-1]).suffix or r[-1] for r in below[d])
+        subdirs = {r[1] for r in below[d] if len(r) > 2}
+        text = " + ".join(f"{c} {k}" for k, c in sorted(count.items(), key=lambda kc: (-kc[1], kc[0])))
+        parts.append(f"{text} in {d}/" + (f" ({plural(len(subdirs), 'directory', 'directories')})" if subdirs else ""))
     return "; ".join(parts)
 
 
@@ -288,5 +296,5 @@ def report_written(run, written, target=None, reporter: Reporter | None = None) 
         rep.say(f"removed stale files of the last run in {target}/ ({plural(len(removed), 'file')}: "
                 f"{written_summary(removed, target)})")
     files = sorted({Path(p) for p in written} | {target / "manifest.json"})
-    rep.say(f"wrote {plural(len(files), 'file')} in {target}/: {written_summary(files, target)} "
-            f"(every file, with its size and sha256: {target / 'manifest.json'})")
+    rep.say(f"wrote {plural(len(files), 'file')} in {target}/: {written_summary(files, target)}. "
+            f"Every file, with its size and sha256, is listed in {target / 'manifest.json'}")

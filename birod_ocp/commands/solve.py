@@ -142,6 +142,8 @@ def estimate_text(res, opts: dict) -> str:
         why = "the halving estimate needs a converged solve, and this one failed"
     elif asked == "halving" and (res.stability or {}).get("descended", {}).get("descents"):
         why = "the equilibrium reached by --descend (solve.descend) is re-solved once, with the defect estimate"
+    elif asked == "halving" and "branches" in (res.summary or {}):
+        why = "each equilibrium of solve.branches: all is estimated by its defect, with no halved-mesh solve"
     elif asked == "halving":
         why = "no halved-mesh solve was made for this result"
     else:
