@@ -128,6 +128,8 @@ def test_written_files_are_summarised_by_directory_and_kind(tmp_path, monkeypatc
     assert text == "manifest.json, result.json, 4 .png; 146 .vtu + 1 .pvd in frames/"
     monkeypatch.chdir(tmp_path)  # a relative root and absolute paths (a sweep's store, --frames) group alike
     assert written_summary(paths, ".") == text
+    branches = [tmp_path / "branches" / f"helix-{k}" / n for k in range(10) for n in ("result.json", "theta.png")]
+    assert written_summary(branches, tmp_path) == "10 .json + 10 .png in branches/ (10 directories)"
 
 
 def test_stability_index_is_written_as_an_int():
