@@ -75,18 +75,18 @@ def cmd_modes(args) -> int:
         plots = sc.data["outputs"]["plots"] and not args.no_plots
         written = write_modes(prob, res, rep, out, samples=sc.data["outputs"]["samples"], plots=plots,
                               vtk="vtk" in fmt, npz="npz" in fmt)
-        _print(sc, res, rep)
+        _print(sc, res, rep, reporter_of(args))
         with writing(out):
-            report_written(run, written, out)
+            report_written(run, written, out, reporter_of(args))
     return EXIT_OK
 
 
-def _print(sc, res, rep) -> None:
+def _print(sc, res, rep, say) -> None:
     st = res.stability or {}
     idx = "" if st.get("index") is None else f"; stability index {st['index']}"
-    print(f"{sc.name}: {rep.count} modes ({rep.unknowns} unknowns, {rep.constraints} constraints; "
+    say.say(f"{sc.name}: {rep.count} modes ({rep.unknowns} unknowns, {rep.constraints} constraints; "
           f"{rep.time_s:.2f} s{idx})")
     for k in range(rep.count):
         w2, w = rep.omega2[k], rep.omega[k]
         kind = "rigid" if rep.rigid[k] else ("UNSTABLE" if w2 < 0 else "")
-        print(f"  {k + 1:3d}  omega^2 {w2: .8e}  omega {w:.8g}  {kind}".rstrip())
+        say.say(f"  {k + 1:3d}  omega^2 {w2: .8e}  omega {w:.8g}  {kind}".rstrip())
