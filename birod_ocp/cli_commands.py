@@ -65,9 +65,9 @@ def scheme_list(text: str) -> tuple:
 
 # -- each subcommand's arguments ----------------------------------------------------------------
 def _exaggerate_option(p) -> None:
-    p.add_argument("--exaggerate", type=positive, default=1.0, metavar="K",
-                   help="draw the sub-rods K times farther from the centreline in shape figures "
-                        "(for a << L; default 1, the true geometry)")
+    p.add_argument("--exaggerate", type=positive, default=None, metavar="K",
+                   help="draw the sub-rods K times farther from the centreline in shape figures (default: "
+                        "automatic when the sub-rods' gap is below 6 px, said on the figure; 1: the true geometry)")
 
 
 def solve_arguments(p) -> None:

@@ -86,7 +86,7 @@ def _solve_one(args, sc, prob, target, run, fmt):
     code = EXIT_OK
     o = sc.data["outputs"]
     plots = o["plots"] and not args.no_plots
-    popts = {"exaggerate": getattr(args, "exaggerate", None) or 1.0}
+    popts = {"exaggerate": getattr(args, "exaggerate", None)}  # None: chosen by the figure
     written = []
     if sc.data["solve"]["branches"] == "all":
         res, code_b, written = _solve_branches(prob, sc, target, plots, o["samples"], fmt, popts, run.protect,
