@@ -16,6 +16,7 @@ from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, Any
 
 from ..problem import Problem
+from .deflated import DeflatedSweep
 from .driver import Sweep
 from .records import Step, SweepResult
 from ..scene.parameters import get_value, is_time
@@ -33,7 +34,8 @@ def sweep(target: Scene | Problem, *, callback: Callable[[Step], object] | None 
           samples: int | None = None, max_steps: int = 1000, control: Mapping[str, float] | None = None,
           **keys: Any) -> Sweep:
     """An iterable of `Step` records (see module doc). keys: over, start, stop, steps, milestones,
-    method, quantity, max_step, min_step, switch_branches, frames (override the scene's sweep block).
+    method, quantity, max_step, min_step, switch_branches, frames, deflation (override the scene's sweep
+    block; deflation=True: every branch, deflated.py).
     control: dict of StepControl fields (grow_iter, max_change, min_cos, locate_tol, guard_min, ...)."""
     problem = target if isinstance(target, Problem) else None
     scene: Scene = target.scene if isinstance(target, Problem) else target
@@ -52,7 +54,8 @@ def sweep(target: Scene | Problem, *, callback: Callable[[Step], object] | None 
         return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else None
 
     spec = parse_spec(block, ctx, default_start)
-    return Sweep(scene, problem, spec, ctx.report, callback=callback, checkpoint=checkpoint, resume=resume,
+    driver = DeflatedSweep if spec.deflation else Sweep  # deflated continuation: every branch (deflated.py)
+    return driver(scene, problem, spec, ctx.report, callback=callback, checkpoint=checkpoint, resume=resume,
                  detect=detect, samples=samples, max_steps=max_steps, control=control or {})
 
 

@@ -38,6 +38,8 @@ def flag_overrides(args) -> list:
         out += [f"sweep.milestones=[{args.milestones}]", "sweep.steps=null"]
     if args.switch_branches is not None:
         out.append(f"sweep.switch_branches={args.switch_branches}")
+    if getattr(args, "deflation", None):
+        out.append("sweep.deflation=true")
     return out  # --frames is a path, passed as a keyword (never parsed as YAML: '#', ': ' are names)
 
 
@@ -50,7 +52,7 @@ def _progress(total, what: str = "sweep"):
 
 FLAGS = {"over": "--over", "from": "--from", "to": "--to", "steps": "--steps", "milestones": "--milestones",
          "method": "--method", "quantity": "--quantity", "max_step": "--max-step", "min_step": "--min-step",
-         "switch_branches": "--switch-branches", "frames": "--frames"}
+         "switch_branches": "--switch-branches", "frames": "--frames", "deflation": "--deflation"}
 
 
 def cmd_sweep(args) -> int:

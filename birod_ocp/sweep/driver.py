@@ -189,8 +189,9 @@ class Sweep:
     def __iter__(self):
         return self._run()
 
-    def _run(self):
-        t0 = time.perf_counter()
+    def _open(self, t0):
+        """Open the checkpoint store (if any) and replay what it holds: 'done' (a finished sweep of
+        this digest, replayed, nothing to compute), 'resumed' (its state restored) or 'fresh'."""
         self.store = Store(self.checkpoint, self.digest) if self.checkpoint is not None else None
         self._samples = {}  # step -> samples computed in this run (steps.npz without re-reading)
         loaded = None
@@ -204,14 +205,22 @@ class Sweep:
                 self.message = f"already complete in {self.checkpoint} (same scene and settings): nothing recomputed"
                 if not self.store.outputs_intact(self.scene.data["outputs"]["plots"]):
                     self._finish(t0)  # the table and the assembled files again, from the verified chunks
-                return
+                return "done"
             if not self.resume:
                 loaded = None
             self._fresh = loaded is None  # old files are cleared at the first write, not before
-        if loaded is not None:
-            yield from self._replay(loaded[0])
-            self._restore(loaded[1], loaded[2])
-        else:
+        if loaded is None:
+            return "fresh"
+        yield from self._replay(loaded[0])
+        self._restore(loaded[1], loaded[2])
+        return "resumed"
+
+    def _run(self):
+        t0 = time.perf_counter()
+        opened = yield from self._open(t0)
+        if opened == "done":
+            return
+        if opened == "fresh":
             first = yield from self._start()
             if not first:
                 self._finish(t0)
@@ -313,12 +322,20 @@ class Sweep:
             self.store.write_steps_npz(self._samples)
             if self.scene.data["outputs"]["plots"]:
                 with writing(self.store.dir):
-                    plot_bifurcation(self.steps, self.events, self.spec, self.store.dir / "bifurcation.png", self.scene)
+                    self._draw(self.store.dir / "bifurcation.png")
                 self.store.written.add(self.store.dir / "bifurcation.png")
         report = {"status": self.status, "success": self.status == "success", "message": self.message,
                   "scene": self.scene.name, "over": self.spec.over, "spec": self.spec.fingerprint(),
                   "quantity": self.spec.quantity or "solution_norm", "steps": len(self.steps),
                   "events": [{k: v for k, v in e.items() if k != "summary"} for e in self.events],
                   "digest": self.digest, "wall_s": self.wall_s, "nlps_built": self.nlps_built,
-                  "path": "rebuilt per step" if self.path.rebuilds else "one NLP, parameter " + self.path.name}
+                  "path": "rebuilt per step" if self.path.rebuilds else "one NLP, parameter " + self.path.name,
+                  **self._report()}
         self.store.write_report(report, done=self.status == "success")
+
+    def _draw(self, path):
+        plot_bifurcation(self.steps, self.events, self.spec, path, self.scene)
+
+    def _report(self) -> dict:
+        """What a driver adds to sweep.json (deflated.py: the branches and the searches)."""
+        return {}

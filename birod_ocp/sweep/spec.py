@@ -13,6 +13,8 @@
       switch_branches: false   # follow both new branches at each branch point of the first branch
                                # (true), at its first N branch points only (an integer N >= 1), or not
       frames: DIR              # write one PNG of the shape per accepted step into DIR (optional)
+      deflation: false         # deflated continuation (deflated.py): every branch continued, and at
+                               # each step a deflated search for new ones (solve.deflation budgets)
 
 The keys, their checks and defaults are the field declarations of SWEEP (scene/fields.py), so
 errors read as the scene's: file:line: sweep.<key> (or the keyword, the flag, <--set>): expected
@@ -25,8 +27,8 @@ import json
 from dataclasses import asdict, dataclass
 
 from ..continuation import registry as steppers
-from ..scene.fields import (POSITIVE, REQUIRED, BlockCtx, Ctx, Field, Spec, check_mapping, choice, integer,
-                            nonblank, number)
+from ..scene.fields import (POSITIVE, REQUIRED, BlockCtx, Ctx, Field, Spec, boolean, check_mapping, choice,
+                            integer, nonblank, number)
 from ..scene.parameters import TIME_KEY
 
 __all__ = ["SweepSpec", "SWEEP", "KEYS", "parse_spec"]
@@ -64,6 +66,7 @@ SWEEP = Spec({
     "min_step": Field(POSITIVE),
     "switch_branches": Field(_switch, False),
     "frames": Field(nonblank("a directory for the shape frames (PNG per step)")),
+    "deflation": Field(boolean, False, "deflated continuation: every branch, and a deflated search per step"),
 }, exclusive=(("steps", "milestones"),), what="a mapping (the sweep: block)")
 KEYS = tuple(SWEEP.fields)
 
@@ -82,6 +85,7 @@ class SweepSpec:
     min_step: float | None
     switch_branches: bool | int
     frames: str | None
+    deflation: bool = False
 
     def switch_limit(self) -> int:
         """How many branch points of branch 0 to switch at (0: none)."""
@@ -116,6 +120,8 @@ class SweepSpec:
         d.pop("quantity")
         d.pop("frames")  # pictures of the steps, not the steps
         d["milestones"] = list(d["milestones"])
+        if not d["deflation"]:
+            d.pop("deflation")  # a plain sweep's hash as before the key existed (its checkpoints resume)
         return d
 
 
@@ -144,7 +150,8 @@ def parse_spec(block: dict, ctx: BlockCtx, default_start=None) -> SweepSpec:
         ctx.fail("min_step", f"a number < max_step ({d['max_step']:g})", block["min_step"])
     return SweepSpec(over=d["over"], start=start, stop=stop, steps=d["steps"], milestones=d["milestones"],
                      method=d["method"], quantity=d["quantity"], max_step=d["max_step"], min_step=d["min_step"],
-                     switch_branches=d["switch_branches"], frames=d["frames"])
+                     switch_branches=d["switch_branches"], frames=d["frames"],
+                     deflation=d["deflation"])
 
 
 def digest(scene, spec: SweepSpec, samples: int) -> str:
