@@ -210,6 +210,9 @@ class DeflatedSweep(Sweep):
         for j, res in enumerate(jumps):
             if search.budget_left():
                 search.start(f"jump {j}", np.asarray(res.raw["x"], float))
+        for t, b in zip(live, cont):  # a stable branch's softest modes: over the saddle lies its neighbour
+            if b.index == 0 and search.budget_left():
+                search.perturb(b, range(0, self.settings.modes), f"branch {t.id}")
         for t in live:  # defcon's initial guesses: the branches' previous points
             if search.budget_left():
                 search.start(f"branch {t.id} previous point", prev[t.id])

@@ -1,0 +1,123 @@
+#!/usr/bin/env python
+"""What a deflated sweep step costs (issue 22 item 4), measured in one run. Not a test.
+
+    python benchmarks/deflated_sweep.py [--reps 3]
+
+A deflated step at lam_k with B live branches (birod_ocp/sweep/deflated.py: B warm Newton
+continuations, then the deflated search for new branches) against B undeflated steps: one
+undeflated step is what a plain natural sweep does per point of one branch, a warm Newton solve
+of the same built NLP from the branch's previous point plus its stability assessment (median
+over the branches and --reps). The issue's goal: ratio <= 1.5. Each scene is swept over a few
+grid points where B is constant (no births: the cost of a routine step), with the scene's
+solve.deflation budgets, and again with solve.deflation.modes = 0 (no stable-mode starts: the
+search is then the previous points and the model's guess only). Scenes: the sliding-clamped
+column (pinned-pinned thresholds) at c = P L^2 / (pi^2 K) in 9.2 .. 9.8 (n = 3: B = 7) and the
+snap-through arch (configs/sweep-snap-arch.yaml) at t = 1.0 .. 1.4 between its folds (B = 4).
+Writes benchmarks/deflated_sweep.md.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from birod_ocp import load_scene_text, load_scenes  # noqa: E402
+from birod_ocp.sweep import sweep  # noqa: E402
+
+K_INEXT = 0.13
+COLUMN = """
+name: column
+model: planar
+rods:
+  minus: {length: 1.0, inextensible: true, stiffness: {bend: 0.01}}
+  plus: {length: 1.0, stiffness: {stretch: 1000.0, bend: 0.02}}
+attachment: {distance: 0.01}
+boundary: {start: clamped, end: {force: [-1.0, 0.0], angle: 0.0}}
+solve: {degree: 3, intervals: 30, tolerance: 1.0e-10, homotopy: off}
+outputs: {plots: false}
+"""
+P1 = np.pi ** 2 * K_INEXT
+
+
+def scenes(modes: int):
+    over = [f"solve.deflation.modes={modes}"]
+    yield ("column, end angle held, c = 9.2 .. 9.8 (n = 3)",
+           load_scene_text(COLUMN, overrides=over)[0],
+           dict(over="boundary.end.force[0]", start=-9.2 * P1, stop=-9.8 * P1, steps=3))
+    yield ("snap-through arch, t = 1.0 .. 1.4 (configs/sweep-snap-arch.yaml)",
+           load_scenes(str(ROOT / "configs/sweep-snap-arch.yaml"), overrides=over)[0],
+           dict(start=1.0, stop=1.4, steps=2))
+
+
+def measure(sc, kw, reps: int) -> dict:
+    """Per deflated step after the first point: its wall time, B, the starts it spent, and the
+    undeflated reference (B warm solves + stability of the same branches over the same gap)."""
+    s = sweep(sc, deflation=True, **kw)
+    stamps = {}
+    for st in s:
+        stamps.setdefault(st.parameter, []).append((time.perf_counter(), st))
+    lams = list(stamps)
+    prob = s.problem
+    rows = []
+    for k in range(1, len(lams)):
+        t_step = stamps[lams[k]][0][0] - stamps[lams[k - 1]][-1][0]
+        before = {st.branch: st for _, st in stamps[lams[k - 1]]}
+        after = [st for _, st in stamps[lams[k]]]
+        plain = []
+        for _ in range(reps):
+            for st in after:
+                if st.branch not in before:
+                    continue
+                t0 = time.perf_counter()
+                res = prob.solve({s.path.name: lams[k]}, guess=before[st.branch].result, rescale=False)
+                if res.stability is None:
+                    prob.assess_stability(res)
+                plain.append(time.perf_counter() - t0)
+        B = len(after)
+        one = statistics.median(plain)
+        search = s.searches[k]
+        rows.append({"lam": lams[k], "B": B, "t_step": t_step, "one": one, "ratio": t_step / (B * one),
+                     "starts": search["starts"], "failed": search["failed"], "new": search["new_branches"]})
+    return {"rows": rows, "indices": sorted(st.summary["stability"]["index"] for _, st in stamps[lams[-1]])}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    ap.add_argument("--reps", type=int, default=3)
+    args = ap.parse_args()
+    load = os.getloadavg()[0]
+    lines = ["# A deflated sweep step against undeflated steps (issue 22 item 4)", "",
+             f"`python benchmarks/deflated_sweep.py --reps {args.reps}`, {time.strftime('%Y-%m-%d %H:%M')}, "
+             f"{platform.machine()}, load average {load:.1f} at the start (2 cores).", "",
+             "| scene | solve.deflation.modes | parameter | B | indices | search starts (failed) | "
+             "undeflated step | deflated step | ratio | goal |",
+             "|---|---:|---:|---:|---|---:|---:|---:|---:|---:|"]
+    for modes in (1, 0):
+        for name, sc, kw in scenes(modes):
+            m = measure(sc, kw, args.reps)
+            for r in m["rows"]:
+                lam = f"c = {-r['lam'] / P1:.2f}" if "column" in name else f"t = {r['lam']:.2f}"
+                lines.append(f"| {name} | {modes} | {lam} | {r['B']} | {m['indices']} | {r['starts']} ({r['failed']}) | "
+                             f"{1e3 * r['one']:.0f} ms | {r['t_step']:.2f} s | {r['ratio']:.1f} | 1.5 |")
+                print(lines[-1], flush=True)
+    lines += ["", "Ratio = deflated step / (B x undeflated step). See deflated_sweep.md's notes below the table "
+              "(kept by hand) for why the goal is or is not met."]
+    out = ROOT / "benchmarks" / "deflated_sweep.md"
+    notes = ""
+    if out.exists() and "## Notes" in out.read_text():
+        notes = "\n" + out.read_text()[out.read_text().index("## Notes"):]
+    out.write_text("\n".join(lines) + "\n" + notes)
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()
