@@ -139,8 +139,8 @@ def sweep_arguments(sw) -> None:
                     help="smallest step before the sweep gives up (default 1e-6 x span)")
     sw.add_argument("--switch-branches", nargs="?", const="true", metavar="N",
                     help="follow both branches at branch points (all, or the first N)")
-    sw.add_argument("--deflation", action="store_const", const=True, help="deflated continuation: every "
-                    "branch continued, and a deflated search for new ones at each step (sweep.deflation)")
+    sw.add_argument("--deflation", nargs="?", const="true", metavar="N", help="deflated continuation: every "
+                    "branch continued, a deflated search for new ones at every (or every N-th) step")
     sw.add_argument("--frames", metavar="DIR", help="write one PNG of the shape per accepted step into DIR")
     sw.add_argument("--out", default="birod-sweep", help="output directory (default ./birod-sweep)")
     sw.add_argument("--resume", action="store_true", help="continue an interrupted sweep in --out")

@@ -106,7 +106,7 @@ def test_branches_that_land_on_one_point_are_merged_and_reported():
 @pytest.fixture(scope="module")
 def arch():
     sc = load_scenes("configs/sweep-snap-arch.yaml")[0]
-    return sc, run_sweep(sc, start=0.0, stop=2.0, steps=10, deflation=True)
+    return sc, run_sweep(sc, start=0.0, stop=1.8, steps=9, deflation=True)  # t = 0, 0.2, ..., 1.8
 
 
 def test_the_snap_arch_between_its_folds_carries_the_three_states_of_its_s_curve(arch):
@@ -169,7 +169,7 @@ def test_cli_deflation_writes_every_branch_to_the_table_and_figure(tmp_path, cap
     rows = list(csv.DictReader((out / "sweep.csv").open()))
     assert [r["branch"] for r in rows] == ["0", "0", "1", "2", "0", "1", "2"]
     assert {"stability.index", "total_energy", "parameter"} <= set(rows[0])
-    assert [r["stability.index"] for r in rows[-3:]] == ["1", "0", "0"]
+    assert [float(r["stability.index"]) for r in rows[-3:]] == [1, 0, 0]
     assert (out / "bifurcation.png").stat().st_size > 0
     report = json.loads((out / "sweep.json").read_text())
     assert [b["branch"] for b in report["branches"]] == [0, 1, 2] and report["searches"][0]["starts"] >= 1
@@ -184,7 +184,21 @@ def test_deflation_over_a_rebuilt_scene_value_is_refused(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "deflation" in err and "NLP parameter" in err and "Traceback" not in err and not out.exists()
     bad = tmp_path / "bad.yaml"
-    bad.write_text(COLUMN + f"sweep: {{over: '{OVER}', to: -2.0, deflation: 3}}\n")
+    bad.write_text(COLUMN + f"sweep: {{over: '{OVER}', to: -2.0, deflation: 0}}\n")
     assert main(["sweep", str(bad), "--out", str(out)]) == 2
     err = capsys.readouterr().err
-    assert "sweep.deflation" in err and "true or false" in err and not out.exists()
+    assert "sweep.deflation" in err and "true, false or the number N >= 1" in err and not out.exists()
+    assert main(["sweep", str(scene), "--over", OVER, "--to", "-2.0", "--deflation", "nope", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "--deflation" in err and "Traceback" not in err and not out.exists()
+
+
+def test_a_sparse_full_search_still_finds_the_births_at_branch_points():
+    """deflation: N runs the full search (fold and disconnected births) every N-th step only; a
+    branch point shows in the continued branch's index and its births are searched at once."""
+    s = sweep(load_scene_text(COLUMN)[0], over=OVER, deflation=5, start=-0.6 * P1, stop=-1.6 * P1, steps=2)
+    steps = list(s)
+    assert s.result.success and [len(v) for v in by_parameter(steps).values()] == [1, 3, 3]
+    assert [x["full"] for x in s.searches] == [True, False, False]
+    born = [e for e in s.events if e["type"] == "branch_born" and e["parameter"] != s.grid[0]]
+    assert len(born) == 2 and all(e["how"] == "branch point of branch 0" for e in born)

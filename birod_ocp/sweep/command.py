@@ -38,8 +38,8 @@ def flag_overrides(args) -> list:
         out += [f"sweep.milestones=[{args.milestones}]", "sweep.steps=null"]
     if args.switch_branches is not None:
         out.append(f"sweep.switch_branches={args.switch_branches}")
-    if getattr(args, "deflation", None):
-        out.append("sweep.deflation=true")
+    if getattr(args, "deflation", None) is not None:
+        out.append(f"sweep.deflation={args.deflation}")
     return out  # --frames is a path, passed as a keyword (never parsed as YAML: '#', ': ' are names)
 
 

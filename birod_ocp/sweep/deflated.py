@@ -20,14 +20,17 @@ At each later lam_k:
        - where a branch's stability index rose in the step, +- its newly unstable modes (the
          branches born at its branch point, as deflation's load path);
        - a point a jumping continuation converged to (an equilibrium, maybe a new branch);
-       - each continued branch's previous point (defcon's initial guesses: what lay near the
-         old branch and is not the continued one);
-       - the model's guess;
+       - the full search, at every step (`deflation: true`) or every N-th (`deflation: N`), for
+         the births no index shows (folds, disconnected branches): each stable branch's softest
+         solve.deflation.modes modes (over the saddle they climb lies a neighbour), each
+         continued branch's previous point (defcon's initial guesses: what lay near the old
+         branch and is not the continued one) and the model's guess;
        - each branch found new at lam_k: its unstable modes and, stable, its softest
          solve.deflation.modes (as solve_all for each root: the other half of a fold pair).
      A branch found is born at lam_k: "branch point of branch j" (along j's newly unstable
      modes), "fold with branch m" (two born in one step whose indices differ by one, the halves
-     of a fold), else "disconnected".
+     of a fold), else "disconnected". Births at branch points are found at the first step past
+     them; births no index shows, at the first full search that reaches them.
 
 Every point is a Step (records.py) with its branch id; one checkpoint chunk per lam_k holds the
 steps and every live branch's state (tracks.py), so a resumed sweep computes what an
@@ -42,7 +45,7 @@ import numpy as np
 
 from ..continuation.control import STEP_FLOOR, corrector_ratio
 from ..continuation.linalg import Factor
-from ..result import primal_guess, warm_guess
+from ..result import warm_guess
 from ..errors import did_you_mean
 from ..strategy.deflation import SAME_BRANCH, DeflationSettings, SearchReport, _Search, solve_all
 from .branchplot import plot_branches
@@ -76,13 +79,14 @@ class DeflatedSweep(Sweep):
         super().__init__(scene, problem, spec, fail, **kw)
         if self.path.rebuilds:
             fail("deflation", f"a sweep over an NLP parameter (deflated continuation solves one NLP; '{spec.over}' "
-                 "is a scene value, rebuilt per step: list it in the scene's parameters: block)", "true")
+                 "is a scene value, rebuilt per step: list it in the scene's parameters: block)", repr(spec.deflation))
         if self.path.problem.solver.newton is None:
             fail("deflation", "a scene whose equilibrium system is square (solve.method auto or newton, no "
-                 "design objective or inequality rows: deflation runs Newton on it)", "true")
+                 "design objective or inequality rows: deflation runs Newton on it)", repr(spec.deflation))
         self.problem = self.path.problem
         self.settings = DeflationSettings.of(self.problem)
         self.grid = grid(spec)
+        self.every = spec.search_every()
         self.control = self.walk.control
         self.tracks: list[Track] = []
         self.ended: list[dict] = []     # the ended branches (Track.summary with where and why)
@@ -128,9 +132,9 @@ class DeflatedSweep(Sweep):
             born.append(t)
         return born
 
-    def _record_search(self, lam, report: SearchReport, new: int):
-        self.searches.append({"parameter": lam, "starts": len(report.starts), "failed": len(report.failed),
-                              "new_branches": new, "stopped_by": report.stopped_by})
+    def _record_search(self, lam, report: SearchReport, new: int, full: bool = True):
+        self.searches.append({"parameter": lam, "full": full, "starts": len(report.starts),
+                              "failed": len(report.failed), "new_branches": new, "stopped_by": report.stopped_by})
 
     def _predict(self, t: Track, lam: float) -> tuple[np.ndarray, bool]:
         """(predicted point, whether it is a prediction: the secant, else the tangent)."""
@@ -210,6 +214,22 @@ class DeflatedSweep(Sweep):
         for j, res in enumerate(jumps):
             if search.budget_left():
                 search.start(f"jump {j}", np.asarray(res.raw["x"], float))
+        if k % self.every == 0:  # the full search (sweep.deflation: every N-th step)
+            self._full_search(search, live, cont, prev, lam)
+        done = len(cont)
+        while done < len(search.branches) and search.budget_left():  # the new branches' neighbours
+            b = search.branches[done]
+            search.perturb(b, range(0, b.index if b.index else self.settings.modes), f"new branch {done - len(cont)}")
+            done += 1
+        new = search.branches[len(cont):]
+        self._record_search(lam, report, len(new), k % self.every == 0)
+        born = self._born(new, births, lam, search.defl)
+        for t in born:
+            events[t.id] = [{"type": "branch_born", "branch": t.id, "parameter": lam, "how": t.born}]
+        return live + born, events
+
+    def _full_search(self, search, live: list, cont: list, prev: dict, lam: float) -> None:
+        """The starts of the module doc that look for births no index shows (folds, disconnected)."""
         for t, b in zip(live, cont):  # a stable branch's softest modes: over the saddle lies its neighbour
             if b.index == 0 and search.budget_left():
                 search.perturb(b, range(0, self.settings.modes), f"branch {t.id}")
@@ -219,17 +239,6 @@ class DeflatedSweep(Sweep):
         vals = dict(zip(self.problem.bvp.p_names, self.problem.parameters(self._p(lam))))
         if search.budget_left():
             search.start("model guess", self.problem.solver.initial_vector(self.problem.model.guess(vals)))
-        done = len(cont)
-        while done < len(search.branches) and search.budget_left():  # the new branches' neighbours
-            b = search.branches[done]
-            search.perturb(b, range(0, b.index if b.index else self.settings.modes), f"new branch {done - len(cont)}")
-            done += 1
-        new = search.branches[len(cont):]
-        self._record_search(lam, report, len(new))
-        born = self._born(new, births, lam, search.defl)
-        for t in born:
-            events[t.id] = [{"type": "branch_born", "branch": t.id, "parameter": lam, "how": t.born}]
-        return live + born, events
 
     def _born(self, new: list, births: dict, lam: float, defl) -> list[Track]:
         """Tracks of the branches found new at lam, with how each was born (module doc)."""

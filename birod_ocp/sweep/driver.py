@@ -201,6 +201,7 @@ class Sweep:
             if marker is not None and loaded is not None and len(loaded[0]) == marker.get("steps") \
                     and not self.store.failed:
                 yield from self._replay(loaded[0])
+                self._restore(loaded[1], loaded[2])  # what the finished sweep's report needs (its branches)
                 self.status = "success"
                 self.message = f"already complete in {self.checkpoint} (same scene and settings): nothing recomputed"
                 if not self.store.outputs_intact(self.scene.data["outputs"]["plots"]):

@@ -13,8 +13,8 @@
       switch_branches: false   # follow both new branches at each branch point of the first branch
                                # (true), at its first N branch points only (an integer N >= 1), or not
       frames: DIR              # write one PNG of the shape per accepted step into DIR (optional)
-      deflation: false         # deflated continuation (deflated.py): every branch continued, and at
-                               # each step a deflated search for new ones (solve.deflation budgets)
+      deflation: false         # deflated continuation (deflated.py): every branch continued, and a
+                               # deflated search for new ones at every step (true) or every N-th (N)
 
 The keys, their checks and defaults are the field declarations of SWEEP (scene/fields.py), so
 errors read as the scene's: file:line: sweep.<key> (or the keyword, the flag, <--set>): expected
@@ -27,8 +27,8 @@ import json
 from dataclasses import asdict, dataclass
 
 from ..continuation import registry as steppers
-from ..scene.fields import (POSITIVE, REQUIRED, BlockCtx, Ctx, Field, Spec, boolean, check_mapping, choice,
-                            integer, nonblank, number)
+from ..scene.fields import (POSITIVE, REQUIRED, BlockCtx, Ctx, Field, Spec, check_mapping, choice, integer,
+                            nonblank, number)
 from ..scene.parameters import TIME_KEY
 
 __all__ = ["SweepSpec", "SWEEP", "KEYS", "parse_spec"]
@@ -45,6 +45,12 @@ def _numbers(ctx: Ctx, value, keypath: str) -> tuple:
 def _method(ctx: Ctx, value, keypath: str) -> str:
     """A continuation method: a name of the steppers' registry (continuation/registry.py)."""
     return choice(*steppers.names())(ctx, value, keypath)
+
+
+def _deflation(ctx: Ctx, value, keypath: str):
+    if not (isinstance(value, bool) or (isinstance(value, int) and 1 <= value <= MAX_STEPS)):
+        ctx.fail(keypath, "true, false or the number N >= 1 of steps between full deflated searches", value)
+    return value
 
 
 def _switch(ctx: Ctx, value, keypath: str):
@@ -66,7 +72,7 @@ SWEEP = Spec({
     "min_step": Field(POSITIVE),
     "switch_branches": Field(_switch, False),
     "frames": Field(nonblank("a directory for the shape frames (PNG per step)")),
-    "deflation": Field(boolean, False, "deflated continuation: every branch, and a deflated search per step"),
+    "deflation": Field(_deflation, False, "deflated continuation: every branch, a deflated search every N steps"),
 }, exclusive=(("steps", "milestones"),), what="a mapping (the sweep: block)")
 KEYS = tuple(SWEEP.fields)
 
@@ -85,7 +91,11 @@ class SweepSpec:
     min_step: float | None
     switch_branches: bool | int
     frames: str | None
-    deflation: bool = False
+    deflation: bool | int = False
+
+    def search_every(self) -> int:
+        """Steps between the full deflated searches of a deflated sweep (0: no deflation)."""
+        return 1 if self.deflation is True else int(self.deflation or 0)
 
     def switch_limit(self) -> int:
         """How many branch points of branch 0 to switch at (0: none)."""
