@@ -6,7 +6,8 @@
 A deflated step at lam_k with B live branches (birod_ocp/sweep/deflated.py: B warm Newton
 continuations, then the deflated search for new branches) against B undeflated steps: one
 undeflated step is what a plain natural sweep does per point of one branch, a warm Newton solve
-of the same built NLP from the branch's previous point plus its stability assessment (median
+of the same built NLP from the branch's secant prediction (its previous point on its first
+step, which the deflated sweep predicts by the tangent) plus its stability assessment (median
 over the branches and --reps). The issue's goal: ratio <= 1.5. Each scene is swept over a few
 grid points where B is constant (no births: the cost of a routine step), with the scene's
 solve.deflation budgets, and again with solve.deflation.modes = 0 (no stable-mode starts: the
@@ -32,6 +33,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from birod_ocp import load_scene_text, load_scenes  # noqa: E402
+from birod_ocp.result import warm_guess  # noqa: E402
 from birod_ocp.sweep import sweep  # noqa: E402
 
 K_INEXT = 0.13
@@ -72,14 +74,20 @@ def measure(sc, kw, reps: int, every: int) -> dict:
     for k in range(1, len(lams)):
         t_step = stamps[lams[k]][0][0] - stamps[lams[k - 1]][-1][0]
         before = {st.branch: st for _, st in stamps[lams[k - 1]]}
+        older = {st.branch: st for _, st in stamps[lams[k - 2]]} if k >= 2 else {}
         after = [st for _, st in stamps[lams[k]]]
         plain = []
         for _ in range(reps):
             for st in after:
                 if st.branch not in before:
                     continue
+                prev = before[st.branch].result
+                x = prev.raw["x"]
+                if st.branch in older:  # the secant predictor, as a plain natural sweep (and deflated.py)
+                    slope = (lams[k] - lams[k - 1]) / (lams[k - 1] - lams[k - 2])
+                    x = x + slope * (x - older[st.branch].result.raw["x"])
                 t0 = time.perf_counter()
-                res = prob.solve({s.path.name: lams[k]}, guess=before[st.branch].result, rescale=False)
+                res = prob.solve({s.path.name: lams[k]}, guess=warm_guess(prev.raw, x), rescale=False)
                 if res.stability is None:
                     prob.assess_stability(res)
                 plain.append(time.perf_counter() - t0)

@@ -171,12 +171,6 @@ class DeflatedSweep(Sweep):
         mid = 0.5 * (t.lam + lam)
         return self._advance(t, mid, jumps, depth + 1) or self._advance(t, lam, jumps, depth + 1)
 
-    def _end(self, t: Track, lam: float, reason: str, kind: str = "branch_ended", **extra):
-        ev = {"type": kind, "branch": t.id, "parameter": t.lam, "tried": lam, "reason": reason, **extra}
-        self.events.append(ev)
-        self.ended.append(t.summary({"parameter": t.lam, "reason": reason}))
-        log.info("branch %d ended at %s = %.8g: %s", t.id, self.spec.over, t.lam, reason)
-
     def _step_at(self, lam: float, k: int) -> tuple[list[Track], dict]:
         """Steps 1 and 2 of the module doc at lam: (the live tracks there, born ones included;
         {track id: its events at lam})."""
@@ -207,7 +201,7 @@ class DeflatedSweep(Sweep):
                 n0 = len(search.branches)
                 search.perturb(b, range(t.searched, b.index), f"branch {t.id} index {t.searched} -> {b.index}:")
                 births.update({id(nb): f"branch point of branch {t.id}" for nb in search.branches[n0:]})
-                if len(search.branches) > n0:  # none found (a step right at the branch point): again next step
+                if len(search.branches) > n0:  # else (a step right at the branch point) again at the next
                     t.searched = b.index
             elif b.index is not None and b.index < t.searched:
                 t.searched = b.index
@@ -224,8 +218,9 @@ class DeflatedSweep(Sweep):
         new = search.branches[len(cont):]
         self._record_search(lam, report, len(new), k % self.every == 0)
         born = self._born(new, births, lam, search.defl)
-        for t in born:
-            events[t.id] = [{"type": "branch_born", "branch": t.id, "parameter": lam, "how": t.born}]
+        for t, b in zip(born, new):
+            events[t.id] = [{"type": "branch_born", "branch": t.id, "parameter": lam, "how": t.born,
+                             "start": b.found_by}]
         return live + born, events
 
     def _full_search(self, search, live: list, cont: list, prev: dict, lam: float) -> None:
