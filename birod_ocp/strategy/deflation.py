@@ -49,7 +49,7 @@ from ..stability import formulation
 from .cold import ColdStart
 from .homotopy import LAMBDA, homotopy_problem
 
-__all__ = ["DeflationSettings", "Deflation", "Branch", "SearchReport", "solve_all", "SAME_BRANCH"]
+__all__ = ["DeflationSettings", "Deflation", "Branch", "SearchReport", "solve_all", "search_at", "SAME_BRANCH"]
 log = logging.getLogger(__name__)
 
 # two converged points closer than this (RMS over the scaled unknowns, O(1) each) are one branch:
@@ -454,6 +454,12 @@ def solve_all(problem, p=None, settings: DeflationSettings | None = None, progre
         branches = _search_all(problem, p, settings, report, progress)
     report.time_s = time.perf_counter() - t0
     return branches, report
+
+
+def search_at(problem, p: dict | None, settings: DeflationSettings, report: SearchReport, where: str = ""):
+    """A deflated search on `problem`'s own NLP at parameters p with no start spent yet: its
+    accept, start, perturb and budget_left (the sweep's deflated continuation, sweep/deflated.py)."""
+    return _Search(problem, p, settings, report, where)
 
 
 def _search_all(problem, p, settings: DeflationSettings, report: SearchReport, progress) -> list:
