@@ -102,14 +102,14 @@ class DeflatedSweep(Sweep):
             arrays.update(a)
         return {"next_index": len(self.steps), "next_k": self.k + 1, "next_id": self.next_id, "tracks": tracks,
                 "ended": self.ended, "searches": self.searches,
-                "events": [e for e in self.events if "step" not in e]}, arrays
+                "events": [e for e in self.events if "tried" in e]}, arrays  # the ends and merges (no row's)
 
     def _restore(self, state, arrays):
         self.tracks = [Track.from_state(m, arrays, f"track{m['id']}.") for m in state["tracks"]]
         self.k, self.next_id = state["next_k"] - 1, state["next_id"]
         self.ended, self.searches = list(state["ended"]), list(state["searches"])
         # the uninterrupted run's order: per parameter, the ends and merges, then the steps' events
-        self.events = sorted(self.events + state["events"], key=lambda e: (e["k"], "step" in e))
+        self.events = sorted(self.events + state["events"], key=lambda e: (e["k"], "tried" not in e))
 
     # -- one parameter value ----------------------------------------------------------------------
     def _p(self, lam: float) -> dict:
@@ -257,8 +257,9 @@ class DeflatedSweep(Sweep):
         last = self.grid[k - 1]
         if t.lam != last:
             reason += f" (its bisected steps reached {self.spec.over} = {t.lam:.8g})"
+        row = next(st.index for st in reversed(self.steps) if st.branch == t.id)  # its last row
         self.events.append({"type": kind, "branch": t.id, "parameter": last, "tried": lam, "reason": reason,
-                            "k": k, **extra})
+                            "k": k, "step": row, **extra})
         self.ended.append(t.summary({"parameter": last, "reason": reason}))
         log.info("branch %d ended after %s = %.8g: %s", t.id, self.spec.over, last, reason)
 

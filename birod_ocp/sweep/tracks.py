@@ -52,6 +52,6 @@ class Track:
         """Its line of sweep.json's branch list: born where and how, ended where and why."""
         out = {"branch": self.id, "born_at": self.born_at, "born": self.born, "points": self.points,
                "last": self.lam, "index": self.index}
-        if ended is not None:
-            out.update(ended_at=ended["parameter"], ended=ended["reason"])
+        if ended is not None:  # its last row is at ended_at (bisected steps may have gone a little further)
+            out.update(last=ended["parameter"], ended_at=ended["parameter"], ended=ended["reason"])
         return out
