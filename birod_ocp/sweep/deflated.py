@@ -111,6 +111,9 @@ class DeflatedSweep(Sweep):
         # the uninterrupted run's order: per parameter, the ends and merges, then the steps' events
         self.events = sorted(self.events + state["events"], key=lambda e: (e["k"], "tried" not in e))
 
+    def _finished_state(self, state, arrays):
+        self._restore(state, arrays)  # the branches and searches of its sweep.json
+
     # -- one parameter value ----------------------------------------------------------------------
     def _p(self, lam: float) -> dict:
         return {self.path.name: float(lam)}

@@ -201,7 +201,7 @@ class Sweep:
             if marker is not None and loaded is not None and len(loaded[0]) == marker.get("steps") \
                     and not self.store.failed:
                 yield from self._replay(loaded[0])
-                self._restore(loaded[1], loaded[2])  # what the finished sweep's report needs (its branches)
+                self._finished_state(loaded[1], loaded[2])
                 self.status = "success"
                 self.message = f"already complete in {self.checkpoint} (same scene and settings): nothing recomputed"
                 if not self.store.outputs_intact(self.scene.data["outputs"]["plots"]):
@@ -333,6 +333,9 @@ class Sweep:
                   "path": "rebuilt per step" if self.path.rebuilds else "one NLP, parameter " + self.path.name,
                   **self._report()}
         self.store.write_report(report, done=self.status == "success")
+
+    def _finished_state(self, state, arrays):
+        """What the report of a finished sweep, replayed, needs from its last state (nothing here)."""
 
     def _draw(self, path):
         plot_bifurcation(self.steps, self.events, self.spec, path, self.scene)
