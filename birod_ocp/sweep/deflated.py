@@ -32,7 +32,8 @@ At each later lam_k:
      of a fold), else "disconnected". Births at branch points are found at the first step past
      them; births no index shows, at the first full search that reaches them.
 
-Every point is a Step (records.py) with its branch id; one checkpoint chunk per lam_k holds the
+sweep.method and switch_branches are not used (each branch is continued by natural steps; the
+search finds what branch switching would). Every point is a Step (records.py) with its branch id; one checkpoint chunk per lam_k holds the
 steps and every live branch's state (tracks.py), so a resumed sweep computes what an
 uninterrupted one does (each step on the LU route the sweep started with).
 """
@@ -83,6 +84,10 @@ class DeflatedSweep(Sweep):
         if self.path.problem.solver.newton is None:
             fail("deflation", "a scene whose equilibrium system is square (solve.method auto or newton, no "
                  "design objective or inequality rows: deflation runs Newton on it)", repr(spec.deflation))
+        if spec.method != "natural" or spec.switch_branches:
+            log.info("deflated sweep: each branch is continued by natural steps and deflation finds the branches "
+                     "branch switching would; sweep.method %s and switch_branches %s are not used",
+                     spec.method, spec.switch_branches)
         self.problem = self.path.problem
         self.settings = DeflationSettings.of(self.problem)
         self.grid = grid(spec)
