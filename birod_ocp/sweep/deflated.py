@@ -33,9 +33,10 @@ At each later lam_k:
      them; births no index shows, at the first full search that reaches them.
 
 sweep.method and switch_branches are not used (each branch is continued by natural steps; the
-search finds what branch switching would). Every point is a Step (records.py) with its branch id; one checkpoint chunk per lam_k holds the
-steps and every live branch's state (tracks.py), so a resumed sweep computes what an
-uninterrupted one does (each step on the LU route the sweep started with).
+search finds what branch switching would). Every point is a Step (records.py) with its branch
+id; one checkpoint chunk per lam_k holds the steps and every live branch's state (tracks.py), so
+a resumed sweep computes what an uninterrupted one does (each step on the LU route the sweep
+started with).
 """
 from __future__ import annotations
 
