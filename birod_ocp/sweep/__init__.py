@@ -6,7 +6,8 @@ Branch points are sign changes of det G_V (natural) or of the bordered determina
 Two crossings in one step leave that sign unchanged; the even-crossing guard (continuation/guard.py) tracks
 the signed smallest singular value sign(det) sigma_min (inverse iteration with the same LU,
 continuation/linalg.py) and halves a step that it predicted to cross zero but did not, so such a pair is
-resolved into two located branch points. Optional frames (frames.py): one PNG per step.
+resolved into two located branch points. Optional frames (frames.py): one PNG per step. With
+`deflation` (deflated.py) every branch is followed, those born at folds or disconnected included.
 
     from birod_ocp.sweep import sweep, run_sweep
     for step in sweep(scene, over="growth.time", start=0, stop=5, steps=50):
@@ -14,8 +15,9 @@ resolved into two located branch points. Optional frames (frames.py): one PNG pe
 """
 from .checkpoint import CheckpointMismatch
 from .api import run_sweep, sweep
+from .deflated import DeflatedSweep
 from .driver import Sweep
 from .records import Step, SweepResult, flatten
 from .spec import SweepSpec
 
-__all__ = ["sweep", "run_sweep", "Sweep", "Step", "SweepResult", "SweepSpec", "CheckpointMismatch", "flatten"]
+__all__ = ["sweep", "run_sweep", "Sweep", "DeflatedSweep", "Step", "SweepResult", "SweepSpec", "CheckpointMismatch", "flatten"]
