@@ -20,4 +20,5 @@ from .driver import Sweep
 from .records import Step, SweepResult, flatten
 from .spec import SweepSpec
 
-__all__ = ["sweep", "run_sweep", "Sweep", "DeflatedSweep", "Step", "SweepResult", "SweepSpec", "CheckpointMismatch", "flatten"]
+__all__ = ["sweep", "run_sweep", "Sweep", "DeflatedSweep", "Step", "SweepResult", "SweepSpec", "CheckpointMismatch",
+           "flatten"]
