@@ -101,6 +101,7 @@ def test_branches_that_land_on_one_point_are_merged_and_reported():
     live, _ = s._step_at(s.grid[1], 1)
     merged = [e for e in s.events if e["type"] == "branch_merged"]
     assert [t.id for t in live] == [0] and len(merged) == 1 and merged[0]["branch"] == 1 and merged[0]["into"] == 0
+    assert merged[0]["reason"].startswith("merged into branch 0") and "bisected" not in merged[0]["reason"]
 
 
 @pytest.fixture(scope="module")

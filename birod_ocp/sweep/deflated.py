@@ -264,9 +264,9 @@ class DeflatedSweep(Sweep):
     def _end(self, t: Track, lam: float, k: int, reason: str, kind: str = "branch_ended", **extra):
         """End t (its last point in the table grid[k - 1]; lam the value it did not reach) with why."""
         last = self.grid[k - 1]
-        if t.lam != last:
+        if t.lam not in (last, lam):
             reason += f" (its bisected steps reached {self.spec.over} = {t.lam:.8g})"
-        row = next(st.index for st in reversed(self.steps) if st.branch == t.id)  # its last row
+        row = next((st.index for st in reversed(self.steps) if st.branch == t.id), None)  # its last row
         self.events.append({"type": kind, "branch": t.id, "parameter": last, "tried": lam, "reason": reason,
                             "k": k, "step": row, **extra})
         self.ended.append(t.summary({"parameter": last, "reason": reason}))
