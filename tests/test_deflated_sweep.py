@@ -52,7 +52,7 @@ def test_the_column_has_1_then_3_then_5_branches_born_at_the_analytic_thresholds
     assert column.success, column.message
     at = by_parameter(column.steps)
     counts = {c: len(v) for c, v in at.items()}
-    assert counts == {c: 1 if c < 1 else 3 if c < 4 else 5 for c in counts}, counts
+    assert len(counts) == 9 and counts == {c: 1 if c < 1 else 3 if c < 4 else 5 for c in counts}, counts
     born = [e for e in column.events if e["type"] == "branch_born" and e["parameter"] != C_GRID["start"]]
     # two births at the first grid point past each threshold (n pi)^2 K / L^2, at a branch point of
     # the straight branch 0, whose index rises there
@@ -123,6 +123,9 @@ def test_the_snap_arch_between_its_folds_carries_the_three_states_of_its_s_curve
         assert len(match) == 1 and match[0].summary["stability"]["index"] == idx, (e, idx)
     below = [s for s in res.steps if s.parameter < LOWER_FOLD]
     assert {s.branch for s in below} == {0}  # one equilibrium below the lower fold
+    for t in (1.0, 1.2, 1.4, 1.6):  # between the folds, from the first full search that reached them (t = 1)
+        idx = sorted(s.summary["stability"]["index"] for s in res.steps if abs(s.parameter - t) < 1e-12)
+        assert len(idx) >= 3 and idx[:3] == [0, 0, 1], (t, idx)  # the S-curve: stable, unstable, stable
 
 
 def test_the_snap_arch_branches_are_born_past_the_lower_fold_and_end_at_the_upper(arch):
