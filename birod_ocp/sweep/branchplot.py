@@ -1,6 +1,7 @@
 """bifurcation.png of a deflated sweep (deflated.py): every branch, one colour each, solid where
 stable (index 0) and dashed where unstable (styles.py, from each point's index); a branch's
-birth is an open circle, its end (a failed continuation, a merge) a cross."""
+birth is an open circle, its end (a failed continuation, a merge) a cross. Values decades apart
+(the far-off states a deflated search finds beside a small S-curve) get a symmetric-log axis."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -13,6 +14,7 @@ from .records import flatten, quantity_value
 from .styles import stability_pieces, step_index
 
 __all__ = ["plot_branches", "branch_quantity"]
+SPAN = 1e3  # values more than this many times their median apart: a symmetric-log axis
 
 
 def branch_quantity(steps: list, spec, scene=None) -> str:
@@ -28,6 +30,7 @@ def plot_branches(steps: list, events: list, spec, path: Path, scene=None) -> Pa
     fig = new_figure((6.4, 4.6), dpi=110)  # Agg, no pyplot
     ax = fig.subplots()
     ended = {e["branch"] for e in events if e["type"] in ("branch_ended", "branch_merged")}
+    drawn = []
     for b in sorted({s.branch for s in steps}):
         pts = [s for s in steps if s.branch == b]
         lam = np.array([s.parameter for s in pts])
@@ -38,6 +41,7 @@ def plot_branches(steps: list, events: list, spec, path: Path, scene=None) -> Pa
                             label=None if color else f"branch {b}")
             color = line.get_color()
         ax.plot(lam, val, ".", ms=3, color=color)
+        drawn.append(val)
         if lam[0] != spec.start:
             ax.plot(lam[:1], val[:1], "o", ms=6, mfc="none", color=color)
         if b in ended:
@@ -52,6 +56,10 @@ def plot_branches(steps: list, events: list, spec, path: Path, scene=None) -> Pa
         ax.set_xlabel(spec.over)
         ax.set_ylabel(q)
         ax.set_title(f"deflated sweep over {spec.over}")
+    mag = np.abs(np.concatenate(drawn)) if drawn else np.array([])
+    mag = mag[np.isfinite(mag) & (mag > 0)]
+    if mag.size and mag.max() > SPAN * np.median(mag):  # branches decades apart (a deflated search finds
+        ax.set_yscale("symlog", linthresh=float(np.quantile(mag, 0.1)))  # far-off states): each one readable
     ax.grid(alpha=0.3)
     ax.plot([], [], "-", color="0.3", label="stable (index 0)")
     ax.plot([], [], "--", color="0.3", label="unstable (index > 0)")
