@@ -13,6 +13,8 @@
       switch_branches: false   # follow both new branches at each branch point of the first branch
                                # (true), at its first N branch points only (an integer N >= 1), or not
       frames: DIR              # write one PNG of the shape per accepted step into DIR (optional)
+      deflation: false         # deflated continuation (deflated.py): every branch continued, and a
+                               # deflated search for new ones at every step (true) or every N-th (N)
 
 The keys, their checks and defaults are the field declarations of SWEEP (scene/fields.py), so
 errors read as the scene's: file:line: sweep.<key> (or the keyword, the flag, <--set>): expected
@@ -45,6 +47,12 @@ def _method(ctx: Ctx, value, keypath: str) -> str:
     return choice(*steppers.names())(ctx, value, keypath)
 
 
+def _deflation(ctx: Ctx, value, keypath: str):
+    if not (isinstance(value, bool) or (isinstance(value, int) and 1 <= value <= MAX_STEPS)):
+        ctx.fail(keypath, "true, false or the number N >= 1 of steps between full deflated searches", value)
+    return value
+
+
 def _switch(ctx: Ctx, value, keypath: str):
     if not (isinstance(value, bool) or (isinstance(value, int) and value >= 1)):
         ctx.fail(keypath, "true, false or the number N >= 1 of branch points to switch at", value)
@@ -64,6 +72,7 @@ SWEEP = Spec({
     "min_step": Field(POSITIVE),
     "switch_branches": Field(_switch, False),
     "frames": Field(nonblank("a directory for the shape frames (PNG per step)")),
+    "deflation": Field(_deflation, False, "deflated continuation: every branch, a deflated search every N steps"),
 }, exclusive=(("steps", "milestones"),), what="a mapping (the sweep: block)")
 KEYS = tuple(SWEEP.fields)
 
@@ -82,6 +91,11 @@ class SweepSpec:
     min_step: float | None
     switch_branches: bool | int
     frames: str | None
+    deflation: bool | int = False
+
+    def search_every(self) -> int:
+        """Steps between the full deflated searches of a deflated sweep (0: no deflation)."""
+        return 1 if self.deflation is True else int(self.deflation or 0)
 
     def switch_limit(self) -> int:
         """How many branch points of branch 0 to switch at (0: none)."""
@@ -116,6 +130,8 @@ class SweepSpec:
         d.pop("quantity")
         d.pop("frames")  # pictures of the steps, not the steps
         d["milestones"] = list(d["milestones"])
+        if not d["deflation"]:
+            d.pop("deflation")  # a plain sweep's hash as before the key existed (its checkpoints resume)
         return d
 
 
@@ -144,7 +160,8 @@ def parse_spec(block: dict, ctx: BlockCtx, default_start=None) -> SweepSpec:
         ctx.fail("min_step", f"a number < max_step ({d['max_step']:g})", block["min_step"])
     return SweepSpec(over=d["over"], start=start, stop=stop, steps=d["steps"], milestones=d["milestones"],
                      method=d["method"], quantity=d["quantity"], max_step=d["max_step"], min_step=d["min_step"],
-                     switch_branches=d["switch_branches"], frames=d["frames"])
+                     switch_branches=d["switch_branches"], frames=d["frames"],
+                     deflation=d["deflation"])
 
 
 def digest(scene, spec: SweepSpec, samples: int) -> str:
