@@ -78,6 +78,7 @@ nav:
       - Stability: guide/stability.md
       - Vibration modes: guide/modes.md
       - Sweeps: guide/sweeps.md
+      - "Deflated sweeps: every branch": guide/deflated-sweeps.md
       - Design: guide/design.md
       - Atlases: guide/atlases.md
       - Examples: guide/examples.md
