@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import yaml
 
+from ..cli_common import plural
 from ..post.notebook import design_html
 from ..problem import Problem
 from ..result import jsonable
@@ -138,11 +139,11 @@ def design(scene: Scene, *, starts: int | None = None, seed: int | None = None, 
     best = optima[0] if optima else (runs[0] if runs else None)
     if good:
         status, success = "success", True
-        message = (f"{len(optima)} distinct local optim{'um' if len(optima) == 1 else 'a'} from {spec.starts} "
-                   f"start(s); best objective {optima[0].objective:.6g}. {optima[0].message}")
+        message = (f"{len(optima)} distinct local optim{'um' if len(optima) == 1 else 'a'} from "
+                   f"{plural(spec.starts, 'start')}; best objective {optima[0].objective:.6g}. {optima[0].message}")
     else:
         status, success = (best.status if best else "no_start"), False
-        message = (best.message if best else "no start") + (f" ({spec.starts} start(s), none succeeded.)")
+        message = (best.message if best else "no start") + f" ({plural(spec.starts, 'start')}, none succeeded.)"
     size = {"variables": int(dn.lbx.size), "constraints": int(dn.lbg.size), "equilibrium_rows": int(dn.n_eq),
             "design_rows": int(dn.n_design), "design_variables": int(dn.nq), "intervals": int(dn.tr.N)}
     timing = {"build_s": dn.build_s + prob.solver.build_s, "wall_s": time.perf_counter() - t0,

@@ -157,7 +157,7 @@ def _run(s, scene, out, args, run, formats) -> int:
             bar.close()
     res = s.result
     if s.store.failed or s.store.discarded:
-        print(f"birod: {s.store.failed} checkpoint record(s) in {out / 'steps'} failed their checksum and were "
+        print(f"birod: {plural(s.store.failed, 'checkpoint record')} in {out / 'steps'} failed their checksum and were "
               f"recomputed" + (f" (with the {s.store.discarded} after them)" if s.store.discarded else ""),
               file=sys.stderr)
     accuracy = located_accuracy(s)
