@@ -31,7 +31,11 @@ def __getattr__(name: str) -> Any:  # lazy public API, keeps `import birod_ocp` 
         from .errors import SceneError
 
         return SceneError
+    if name == "fit":  # fitting growth to measured shapes (design/fitting.py), on first use
+        from .design import fit
+
+        return fit
     raise AttributeError(name)
 
 
-__all__ = ["load_scenes", "load_scene_text", "Problem", "solve_scene", "SceneError"]
+__all__ = ["load_scenes", "load_scene_text", "Problem", "solve_scene", "SceneError", "fit"]

@@ -168,6 +168,21 @@ def design_arguments(de) -> None:
     add_cache_option(de)
 
 
+def fit_arguments(ft) -> None:
+    ft.add_argument("scene", help="scene YAML file with a design: block (the variables to fit)")
+    ft.add_argument("--data", metavar="CSV", help="measured data: a header x, y[, z][, s][, sigma] (or s, value[, "
+                    "sigma] for a term with quantity:), scene units; replaces the scene's data term's file")
+    ft.add_argument("--profile", metavar="VAR", help="profile likelihood of one design variable (its parameter "
+                    "name, or key[k] of a profile): the others re-optimised on a grid")
+    ft.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
+                    help="override a scene value (validated like the file); repeatable")
+    ft.add_argument("--out", default="birod-fit", help="output directory (default ./birod-fit)")
+    ft.add_argument("--no-plots", action="store_true", help="skip PNG figures")
+    ft.add_argument("-q", "--quiet", action="store_true", help="print only warnings and errors")
+    _export_options(ft)
+    add_cache_option(ft)
+
+
 def atlas_arguments(at) -> None:
     """The flags of atlas/command.py (its FLAGS name them in errors)."""
     at.add_argument("scene", help="scene YAML file (its atlas: block gives the defaults)")
@@ -222,6 +237,8 @@ COMMANDS = (
     Command("design", "design optimisation: the scene's design: block (variables, objective, constraints) "
             "solved all at once by IPOPT, every optimum verified", "birod_ocp.design.command:cmd_design",
             design_arguments),
+    Command("fit", "fit the design variables to measured shapes (a CSV of points or a measured quantity), with "
+            "covariance, identifiability and profile likelihood", "birod_ocp.design.fit_command:cmd_fit", fit_arguments),
     Command("atlas", "solve a scene at every point of a grid or sample of scene values (local processes or "
             "Dask; one table; resumable)", "birod_ocp.atlas.command:cmd_atlas", atlas_arguments),
 )

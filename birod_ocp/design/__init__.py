@@ -7,6 +7,8 @@ constraints; the equilibrium NLP with the design variables as unknowns is solved
     from birod_ocp.design import design
     res = design(scene)                 # DesignResult
     res.success, res.status, res.values, res.objective, res.optima, res.designed_yaml()
+    from birod_ocp.design import fit    # the growth behind measured shapes, with uncertainty
+    res = fit(scene, "points.csv")      # FitResult: values, se, intervals, correlation, warnings
 
 The block's declaration (spec.py) is imported with the package; the optimiser (run.py, which
 builds on the problem layer: scipy, the solvers) when `design`, `DesignResult` or `DesignRun` is
@@ -19,9 +21,10 @@ from typing import TYPE_CHECKING, Any
 from .spec import DesignSpec, parse_design
 
 if TYPE_CHECKING:  # the lazy names' real types for type checkers
+    from .fitting import FitResult, fit
     from .run import DesignResult, DesignRun, design
 
-__all__ = ["design", "DesignResult", "DesignRun", "DesignSpec", "parse_design"]
+__all__ = ["design", "DesignResult", "DesignRun", "DesignSpec", "parse_design", "fit", "FitResult"]
 
 
 def __getattr__(name: str) -> Any:  # the optimiser on first use (module doc)
@@ -29,4 +32,8 @@ def __getattr__(name: str) -> Any:  # the optimiser on first use (module doc)
         from . import run
 
         return getattr(run, name)
+    if name in ("fit", "FitResult"):  # fitting to measured data (fitting.py, issue 24)
+        from . import fitting
+
+        return getattr(fitting, name)
     raise AttributeError(name)

@@ -2,7 +2,8 @@
 solved all at once by IPOPT with exact CasADi derivatives.
 
 Unknowns (all scaled):
-    [ V (the transcription's unknowns, colloc/transcription.py) ; q (design variables) ; e (epigraphs) ]
+    [ V (the transcription's unknowns, colloc/transcription.py) ; q (design variables) ; e (epigraphs) ;
+      a (the data terms' extra unknowns: unknown positions, rigid motions; design/dataterm.py) ]
     a design value is v = scale q (linear; scale = max(|lower|, |upper|)) or v = exp(q) (log)
 Objective: sum_k weight_k J_k(V, q) + sum smoothness (c_k+1 - c_k)^2       (design/terms.py)
 Constraints:
@@ -28,6 +29,7 @@ import numpy as np
 
 from ..colloc.ipopt_status import IpoptOutcome
 from ..colloc.solve import active_multipliers, relative_kkt
+from ..models.base import sample_outputs
 from ..result import jsonable, primal_guess, termination
 from .sample import OutputSampler
 from .terms import TARGET_TERMS, build_terms
@@ -72,9 +74,11 @@ class DesignNLP:
     """Built once from a Problem (whose NLP parameters include every design variable) and a
     DesignSpec; `run(start)` is one local optimisation from one start."""
 
-    def __init__(self, problem, spec, fail, cold_build=None):
+    def __init__(self, problem, spec, fail, cold_build=None, assign=None):
         """cold_build(values) -> (Problem, SolveResult): the cold build and solve of designed.yaml at
-        the design values (the verification); None: a re-solve of this NLP from a perturbed start."""
+        the design values (the verification); None: a re-solve of this NLP from a perturbed start.
+        assign: {data term key path: positions} the unknown positions' intervals come from
+        (design/dataterm.py; default the start equilibrium's projection)."""
         t0 = time.perf_counter()
         self.problem, self.spec, self.cold_build = problem, spec, cold_build
         tr = self.tr = problem.solver.tr
@@ -93,7 +97,11 @@ class DesignNLP:
         growth_values = {name: value[name] for name, v, _, _ in self.slots if v.key.startswith("growth.")
                          and ".stretch" in v.key}
         built = build_terms(spec, self.sampler, V, P, q, q_start, problem.spec.centrelines, problem.model.L0m, fail,
-                            values=growth_values)
+                            values=growth_values, problem=problem, curve0=self._start_curves, assign=assign)
+        self.data = built.data
+        a = ca.vertcat(*[d.extra for d in built.data]) if built.data else ca.MX(0, 1)
+        self.na = a.numel()
+        self.residual = ca.vertcat(*[d.residual for d in built.data]) if built.data else ca.MX(0, 1)
         J = 0
         for w, Jk in built.terms.values():
             J = J + w * Jk
@@ -114,14 +122,15 @@ class DesignNLP:
         geq = ca.Function("g_eq", [tr.nlp["x"], tr.nlp["p"]], [tr.nlp["g"][: tr.ng_eq]])(V, P)
         gd = ca.vertcat(*[ca.vec(r) for r in g_rows]) if g_rows else ca.MX(0, 1)
         self.n_eq, self.n_design = tr.ng_eq, gd.numel()
-        x = ca.vertcat(V, q, e)
+        x = ca.vertcat(V, q, e, a)
+        self.q_sym, self.P_sym = q, P
         self.nlp = {"x": x, "f": J, "g": ca.vertcat(geq, gd)}
         self.lbg = np.concatenate([np.zeros(tr.ng_eq)] + [np.asarray(a, float) for a in lb])
         self.ubg = np.concatenate([np.zeros(tr.ng_eq)] + [np.asarray(a, float) for a in ub])
         qlb = self.to_scaled([v.lower for _, v, _, _ in self.slots])
         qub = self.to_scaled([v.upper for _, v, _, _ in self.slots])
-        self.lbx = np.concatenate([tr.lbx, qlb, np.zeros(self.ne)])
-        self.ubx = np.concatenate([tr.ubx, qub, np.full(self.ne, np.inf)])
+        self.lbx = np.concatenate([tr.lbx, qlb, np.zeros(self.ne)] + [d.extra_lb for d in built.data])
+        self.ubx = np.concatenate([tr.ubx, qub, np.full(self.ne, np.inf)] + [d.extra_ub for d in built.data])
         self.groups, self.term_labels, self.targets = built.groups, list(built.terms), built.targets
         self.epi_rows = built.epi_rows
         self.pure_target = spec.targets == "required" and \
@@ -171,8 +180,9 @@ class DesignNLP:
         import scipy.sparse as sp
         import scipy.sparse.linalg as spla
 
-        if self.ne:
-            raise ValueError("the reduced gradient is not defined with a 'max' (epigraph) term")
+        if self.ne or self.na:
+            raise ValueError("the reduced gradient is defined for design variables alone (no 'max' term, no data "
+                             "term's extra unknowns)")
         fwd = self.problem.solve(p=self.p_of(vals))
         if not fwd.success:
             raise RuntimeError(f"forward solve failed: {fwd.message}")
@@ -196,21 +206,47 @@ class DesignNLP:
         return ca.Function("rg", [X], [self.nlp["f"], ca.gradient(self.nlp["f"], X), ca.jacobian(g_eq, X)])
 
     # -- one local optimisation ---------------------------------------------------------------
-    def run(self, vals) -> DesignRun:
+    def _start_curves(self, comps):
+        """curve(sigma) -> (k, m) of the outputs `comps` at the first start's equilibrium."""
+        fwd = self.problem.solve(p=self.p_of(self.start_values(0)))
+        if not fwd.success:
+            raise RuntimeError(f"the forward solve at the start did not succeed ({fwd.status}): {fwd.message}")
+        return self._curve(fwd, comps)
+
+    def _curve(self, fwd, comps):
+        return lambda sig: np.array([np.asarray(sample_outputs(self.problem.model, fwd, sig)[c], float)
+                                     for c in comps])
+
+    def extra_start(self, fwd) -> np.ndarray:
+        """The data terms' extra unknowns at the start: from the start equilibrium's curves."""
+        parts = []
+        for d in self.data:
+            parts.append(np.asarray(d.start(self._curve(fwd, d.comps)), float))
+        return np.concatenate(parts) if parts else np.zeros(0)
+
+    def run(self, vals, fixed: tuple = (), extra: np.ndarray | None = None) -> DesignRun:
+        """One local optimisation from the design values `vals`; `fixed`: indices of design
+        unknowns held at their start (a profile likelihood); `extra`: the data terms' extra
+        unknowns' start (default extra_start of the start equilibrium)."""
         start = self.p_of(vals)
         fwd = self.problem.solve(p=start)
         if not fwd.success:
             return DesignRun(start, "start_failed", False, f"the forward solve at the start did not succeed "
                              f"({fwd.status}): {fwd.message} Give another start.")
-        x0 = np.concatenate([fwd.raw["x"], self.to_scaled(vals), np.zeros(self.ne)])
+        a0 = self.extra_start(fwd) if extra is None else np.asarray(extra, float)
+        x0 = np.concatenate([fwd.raw["x"], self.to_scaled(vals), np.zeros(self.ne), a0])
         if self.ne:  # epigraph bounds start at the start's max |q|
-            x0[-self.ne:] = self._epigraph_start(x0)
+            x0[self.tr.nv + self.nq: self.tr.nv + self.nq + self.ne] = self._epigraph_start(x0)
+        lbx, ubx = self.lbx.copy(), self.ubx.copy()
+        for i in fixed:
+            lbx[self.tr.nv + i] = ubx[self.tr.nv + i] = x0[self.tr.nv + i]
+        self._bounds = (lbx, ubx)  # this run's (the KKT check's admissible bound multipliers)
         # the objective's gradient at the start: the scale of the terms (KKT floor, _kkt); at least 1:
         # the terms are dimensionless and the unknowns scaled, so an O(1) gradient is the natural
         # scale, and a start that is already optimal (gradient 0) is judged absolutely
         self._grad_scale = max(float(np.abs(np.array(self.kkt_fn(x0)[0])).max(initial=0.0)), 1.0)
         t0 = time.perf_counter()
-        sol = self.solver(x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
+        sol = self.solver(x0=x0, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg)
         solve_s = time.perf_counter() - t0
         st = self.solver.stats()
         x = np.array(sol["x"]).ravel()
@@ -294,7 +330,7 @@ class DesignNLP:
         g = np.array(self.fns(x)[1]).ravel()
         lam_g = lam_g.copy()
         lam_g[self.n_eq:] = active_multipliers(g, self.lbg[self.n_eq:], self.ubg[self.n_eq:], lam_g[self.n_eq:], rtol)
-        lam_x = active_multipliers(x, self.lbx, self.ubx, lam_x, rtol)
+        lam_x = active_multipliers(x, *self._bounds, lam_x, rtol)
         jtl = np.asarray(jac.T @ ca.DM(lam_g)).ravel()
         return relative_kkt(np.array(grad).ravel(), jtl, lam_x, floor=self._grad_scale)
 

@@ -29,7 +29,7 @@ from .spec import DesignSpec, parse_design
 if TYPE_CHECKING:
     from ..scene.loader import Scene
 
-__all__ = ["design", "DesignResult", "DesignRun", "parse_design"]
+__all__ = ["design", "design_problem", "DesignResult", "DesignRun", "parse_design"]
 DISTINCT = 1e-5  # two optima are the same if every value agrees to this relative difference
 
 
@@ -96,11 +96,10 @@ def _distinct(runs) -> list:
     return out
 
 
-def design(scene: Scene, *, starts: int | None = None, seed: int | None = None, hessian: str | None = None,
-           progress: Callable[[int, DesignRun], object] | None = None) -> DesignResult:
-    """Run the scene's design (see the module doc); `progress(k, run)` after each start."""
-    t0 = time.perf_counter()
-    spec = parse_design(scene, {"starts": starts, "seed": seed, "hessian": hessian})
+def design_problem(scene: Scene, spec: DesignSpec) -> tuple:
+    """(designed.yaml's document, the Problem with the design variables as NLP parameters,
+    fail(key, expected, found, hint) raising a SceneError at design.<key>, cold_build(values) ->
+    (Problem, SolveResult) of designed.yaml at the values: the verification's)."""
     doc, _ = rewrite_document(scene.raw, spec.variables)             # designed.yaml's form
     nlp_doc, local = rewrite_document(scene.raw, spec.variables, local=True)
     dscene = build_scene(nlp_doc, scene.source, dict(scene._lines), (), scene.promote)
@@ -119,6 +118,15 @@ def design(scene: Scene, *, starts: int | None = None, seed: int | None = None, 
         cold = Problem(build_scene(designed_document(doc, values), scene.source, dict(scene._lines)))
         return cold, cold.solve()
 
+    return doc, prob, fail, cold_build
+
+
+def design(scene: Scene, *, starts: int | None = None, seed: int | None = None, hessian: str | None = None,
+           progress: Callable[[int, DesignRun], object] | None = None) -> DesignResult:
+    """Run the scene's design (see the module doc); `progress(k, run)` after each start."""
+    t0 = time.perf_counter()
+    spec = parse_design(scene, {"starts": starts, "seed": seed, "hessian": hessian})
+    doc, prob, fail, cold_build = design_problem(scene, spec)
     dn = DesignNLP(prob, spec, fail, cold_build)
     rng = np.random.default_rng(spec.seed)
     runs = []

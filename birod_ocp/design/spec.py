@@ -14,6 +14,7 @@
         - {term: points, rod: birod, at: [0.5, 1.0], target: [[0.4, 0.2], [0.6, 0.5]]}
         - {term: max, quantity: n3_plus}                            # max |q| (epigraph)
         - {term: regularisation}                                    # sum ((v - start) / scale)^2
+        - {term: data, file: points.csv, rod: birod, positions: auto, rigid: false}  # measured (fit)
       constraints:                     # at every collocation point, or at the given sigma
         - {quantity: n3_minus, lower: -1.0, upper: 1.0}
         - {quantity: y, at: 1.0, equals: 0.3}
@@ -43,7 +44,7 @@ from ..scene.parameters import canonical, promotable
 __all__ = ["DesignSpec", "Variable", "parse_design", "TERMS", "DESIGN", "VARIABLE", "TERM_SPECS", "CONSTRAINT"]
 
 PROFILES = ("constant", "linear")
-TERMS = ("profile", "at", "points", "curve", "max", "energy", "growth", "regularisation", "helix")
+TERMS = ("profile", "at", "points", "curve", "max", "energy", "growth", "regularisation", "helix", "data")
 MAX_STARTS = 1000  # (issue 32) each start is a full IPOPT solve (~0.1-10 s): 1e9 ran until killed
 PROFILE_KEYS = ("growth.minus.stretch", "growth.plus.stretch", "rods.minus.intrinsic.u1",
                 "rods.minus.intrinsic.u2", "rods.minus.intrinsic.u3", "rods.plus.intrinsic.u1",
@@ -109,6 +110,12 @@ def _positive(ctx: Ctx, v, keypath: str) -> float:
     return x
 
 
+def _boolean(ctx: Ctx, v, keypath: str) -> bool:
+    if not isinstance(v, bool):
+        ctx.fail(keypath, "true or false", v)
+    return v
+
+
 def _profile(ctx: Ctx, v, keypath: str) -> str:
     if v not in PROFILES:
         ctx.fail(keypath, "constant (piecewise-constant segments) | linear (continuous, piecewise linear: "
@@ -147,6 +154,12 @@ TERM_SPECS = {kind: Spec({**_COMMON, **extra}, what=f"a mapping (a {kind} term)"
     "growth": {},
     "regularisation": {},
     "helix": {"radius": Field(value(), REQUIRED, "R*"), "pitch": Field(value(), REQUIRED, "pitch*")},
+    # measured data (design/dataterm.py, design/data.py): points of a centreline, or a quantity against s
+    "data": {"file": Field(nonblank("a CSV file of measured data (relative to the scene file)"), REQUIRED,
+                           "the measured data's CSV file"),
+             "rod": _ROD, "quantity": Field(nonblank("an output of the model (a key of solution.npz)")),
+             "positions": Field(choice("auto", "given", "unknown"), "auto"),  # auto: given if the file has s
+             "rigid": Field(_boolean, False)},
 }.items()}
 CONSTRAINT = Spec({
     "quantity": _QUANTITY,

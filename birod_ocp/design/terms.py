@@ -15,6 +15,7 @@ for a curvature of 1e-3 /mm as for 1 /m:
                     `which: elastic` (sub-rods + glue, default) or `total` (+ the load potential)
     growth          J = mean over the designed growth values of (gamma - 1)^2 (total growth)
     regularisation  J = sum_i (v_i - v_i,start)^2 in scaled units
+    data            J = mean_k |r_k|^2, r_k the weighted residuals of measured data (design/dataterm.py)
 
 A constraint bounds a quantity at every collocation point (or at the given sigma): lower <= q <=
 upper, or q = equals.
@@ -29,6 +30,7 @@ import numpy as np
 from ..errors import did_you_mean
 from ..expr import ExprError, parse
 from ..scene.magnitudes import MAX_MAGNITUDE, MIN_MAGNITUDE
+from .dataterm import build_data_term
 
 __all__ = ["build_terms", "Built", "TARGET_TERMS"]
 
@@ -47,6 +49,7 @@ class Built:
     epigraph: list
     targets: dict
     epi_rows: list = None   # per epigraph variable: the slice of its rows (q - e, -q - e) in g
+    data: list = None       # the data terms (design/dataterm.DataBuilt): residuals, extra unknowns, rows
 
 
 
@@ -102,14 +105,15 @@ def _sigmas(fail, key, v, default):
 
 
 def build_terms(spec, sampler, V, P, q_scaled, q_start, centrelines: dict, L0m: float, fail,
-                values: dict | None = None) -> Built:
+                values: dict | None = None, problem=None, curve0=None, assign=None) -> Built:
     """Objective terms and constraint rows of `spec` (design/spec.py) on the sampled outputs;
-    `centrelines`: the model's {rod: coordinate output names} (ModelSpec.centrelines)."""
+    `centrelines`: the model's {rod: coordinate output names} (ModelSpec.centrelines); data
+    terms: curve0 and assign ({key path: positions}) of design/dataterm.build_data_term."""
     names = sampler.names
     col = sampler.at_collocation(V, P)
     wq = ca.DM(sampler.weights).T
     s0_col = L0m * sampler.sigma_col
-    b = Built({}, [], [], [], [], [], {}, [])
+    b = Built({}, [], [], [], [], [], {}, [], [])
     for at, t in spec.objective:
         kind, w = t["term"], t["weight"]
         label = f"{at}:{kind}" + (f":{t['quantity']}" if t.get("quantity") is not None else "")
@@ -191,6 +195,14 @@ def build_terms(spec, sampler, V, P, q_scaled, q_start, centrelines: dict, L0m: 
             J = sum((v - 1) ** 2 for v in grown) / len(grown)
         elif kind == "regularisation":
             J = ca.sumsqr(q_scaled - ca.DM(q_start))
+        elif kind == "data":
+            d = build_data_term(at, t, sampler, V, P, problem, centrelines, fail, curve0, (assign or {}).get(at))
+            label = d.label
+            b.data.append(d)
+            b.g += d.g  # its own rows (monotone positions), reported with no constraint group
+            b.lb += d.lb
+            b.ub += d.ub
+            J = d.J
         b.terms[label] = (w, J)
     for at, c in spec.constraints:
         qn = _quantity(fail, at, c, names)  # keys, equals xor lower/upper: design/spec.py CONSTRAINT

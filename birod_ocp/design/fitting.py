@@ -1,0 +1,395 @@
+"""Fitting growth to measured shapes, with uncertainty (issue 24): the design engine with data
+terms (design/dataterm.py), then the covariance, identifiability and profile likelihood.
+
+    from birod_ocp.design import fit
+    res = fit(scene, "points.csv")        # FitResult
+    res.values, res.se, res.intervals, res.correlation, res.warnings, res.fitted_yaml()
+
+The estimate minimises chi^2 = sum_k |r_k / w_k|^2 over the design variables theta and the data
+terms' extra unknowns a (unknown positions, rigid motion) on the equilibrium manifold g(V, theta) =
+0: one IPOPT NLP (design/nlp.py) with objective chi^2 / n. Its uncertainty comes from the
+residuals' total derivative along the manifold,
+
+    J_theta = dr/dtheta + dr/dV dV/dtheta,   dV/dtheta = -G_V^-1 G_theta   (the implicit function:
+    one sparse LU of the equilibrium Jacobian G_V, the forward Newton matrix, and one solve per
+    design variable),       J_a = dr/da,
+
+and Cov = s^2 (J^T J)^-1 (design/uncertainty.py) over (theta, a); s^2 = 1 with sigma given, else
+RSS / (n - p) (one unknown sigma, estimated from the residuals). 95 % intervals: theta +- z se
+(z the normal quantile, or Student's t with n - p degrees of freedom when sigma is estimated).
+The profile likelihood of one variable re-optimises the others at each value of a grid:
+Delta(v) = chi^2(v) - chi^2_min (sigma given) or n log(RSS(v) / RSS_min) (sigma estimated); the
+95 % interval is Delta <= chi^2_1(0.95) = 3.84, asymmetric where the problem is nonlinear.
+
+A fit's objective is its data terms only (a penalty would bias the estimate and its covariance:
+such terms, and `smoothness`, are refused); several data terms are weighed by their given sigma.
+"""
+from __future__ import annotations
+
+import copy
+import logging
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+import yaml
+from scipy import stats
+
+from ..result import jsonable
+from .data import DataError
+from .dataterm import read_term_data
+from .nlp import DesignNLP
+from .run import design_problem, designed_document
+from .spec import parse_design
+from .uncertainty import uncertainty, warnings
+
+__all__ = ["fit", "FitResult", "Residuals"]
+log = logging.getLogger(__name__)
+CHI2_95 = float(stats.chi2.ppf(0.95, 1))   # 3.84: the profile likelihood's 95 % threshold
+MAX_PASSES = 6     # re-builds with the unknown positions' intervals re-assigned (design/dataterm.py)
+POOR_FIT = 1e-3    # chi^2's upper tail probability below which the fit is reported as not explaining the data
+EDGE = 1e-6        # a position within EDGE h of its window's edge (not the rod's end) is re-assigned
+
+
+@dataclass
+class FitResult:
+    """A fit: status/success/message as a design's; values {variable: estimate}; names: the
+    reported unknowns (design variables, then the rigid motions); se, intervals (95 %), covariance
+    and correlation over those; singular: relative singular values of the equilibrated reduced
+    Jacobian; warnings: what the data cannot fix, by name; sigma: given, or the estimate."""
+    status: str
+    success: bool
+    message: str
+    values: dict
+    names: list
+    labels: list
+    estimate: np.ndarray
+    se: np.ndarray
+    intervals: np.ndarray
+    covariance: np.ndarray
+    correlation: np.ndarray
+    singular: np.ndarray
+    warnings: list
+    sigma: dict
+    chi2: float
+    dof: int
+    n_residuals: int
+    positions: dict = field(default_factory=dict)
+    profile: dict | None = None
+    cost: dict = field(default_factory=dict)
+    run: object = field(default=None, repr=False)
+    nlp: DesignNLP | None = field(default=None, repr=False)
+    residuals: Residuals | None = field(default=None, repr=False)
+    jacobian: np.ndarray | None = field(default=None, repr=False)
+    document: dict = field(default_factory=dict, repr=False)
+    full_se: np.ndarray | None = field(default=None, repr=False)        # every unknown's, positions included
+    full_names: list = field(default_factory=list, repr=False)
+    full_estimate: np.ndarray | None = field(default=None, repr=False)
+
+    def fitted_document(self) -> dict:
+        """The scene with the fitted values written in, the design block removed: re-solvable."""
+        return designed_document(self.document, self.values)
+
+    def fitted_yaml(self) -> str:
+        return yaml.safe_dump(self.fitted_document(), sort_keys=False, default_flow_style=None)
+
+    def to_dict(self) -> dict:
+        fin = lambda a: [None if not np.isfinite(x) else float(x) for x in np.ravel(a)]
+        p = len(self.names)
+        return jsonable({
+            "status": self.status, "success": self.success, "message": self.message,
+            "values": self.values,
+            "parameters": [{"name": n, "label": lab, "estimate": float(e), "standard_error": fin([s])[0],
+                            "interval_95": fin(iv)} for n, lab, e, s, iv in
+                           zip(self.names, self.labels, self.estimate, self.se, self.intervals)],
+            "covariance": [fin(r) for r in self.covariance.reshape(p, p)],
+            "correlation": [fin(r) for r in self.correlation.reshape(p, p)],
+            "singular_values": fin(self.singular), "warnings": self.warnings, "sigma": self.sigma,
+            "chi2": self.chi2, "dof": self.dof, "residuals": self.n_residuals,
+            "reduced_chi2": self.chi2 / self.dof if self.dof > 0 else None,
+            "positions": self.positions, "profile": self.profile, "cost": self.cost,
+            "run": self.run.to_dict() if self.run is not None else None})
+
+
+def _objective(scene, data) -> list:
+    """The fit's objective terms: the scene's, with --data's file in its one data term (or a new
+    data term); refused: terms that are not data (located at design.objective[i])."""
+    block = scene.data.get("design") or {}
+    terms = copy.deepcopy(list(block.get("objective") or []))
+    for i, t in enumerate(terms):
+        if isinstance(t, dict) and t.get("term") != "data":
+            raise scene.error(f"design.objective[{i}].term", "data terms only in a fit (a penalty would bias the "
+                              "estimate and its covariance)", repr(t.get("term")))
+    if data is not None:
+        path = str(Path(data).resolve())
+        if len(terms) > 1:
+            raise scene.error("design.objective", "at most one data term with --data (give the files in the "
+                              "scene's data terms instead)", f"{len(terms)} terms")
+        terms = [dict(terms[0], file=path)] if terms else [{"term": "data", "file": path}]
+    if not terms:
+        raise scene.error("design.objective", "a data term {term: data, file: points.csv} (or --data)", "none")
+    return terms
+
+
+def _labels(dn) -> list:
+    """Each design unknown's name for a person: 'segment 3 of growth.plus.stretch'."""
+    out = []
+    for name, v, _, _ in dn.slots:
+        if v.segments:
+            k = v.names.index(name)
+            out.append(f"segment {k + 1} of {v.key}" if v.profile == "constant" else
+                       f"node {k} (s0 = {k}/{v.segments} L0) of {v.key}")
+        else:
+            out.append(v.key)
+    return out
+
+
+class Residuals:
+    """The weighted residuals of a fit NLP `dn` and their derivatives: x -> (r, dr/dx, d g_eq/dx),
+    built once (a CasADi Function)."""
+
+    def __init__(self, dn: DesignNLP):
+        self.dn = dn
+        X = dn.nlp["x"]
+        self.fn = ca.Function("fit_jac", [X], [dn.residual, ca.jacobian(dn.residual, X),
+                                               ca.jacobian(dn.nlp["g"][: dn.n_eq], X)])
+
+    def at(self, values, extra) -> np.ndarray:
+        """The weighted residuals at design `values` on the equilibrium (a forward solve) with the
+        data terms' extra unknowns `extra`: what reduced_jacobian differentiates (tests, finite
+        differences)."""
+        dn = self.dn
+        fwd = dn.problem.solve(p=dn.p_of(values))
+        if not fwd.success:
+            raise RuntimeError(f"forward solve failed: {fwd.message}")
+        x = np.concatenate([fwd.raw["x"], dn.to_scaled(values), np.zeros(dn.ne), np.asarray(extra, float)])
+        return np.array(self.fn(x)[0]).ravel()
+
+    def reduced_jacobian(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(r (n,), J (n, nq + na)): the weighted residuals at the NLP point x and their total
+        derivative along the equilibrium manifold with respect to the design values (per unit of
+        each value) and the data terms' extra unknowns (module doc)."""
+        dn = self.dn
+        r, Jr, G = self.fn(x)
+        Jr, G = sp.csc_matrix(Jr.sparse()), sp.csc_matrix(G.sparse())
+        nv, nq, ne = dn.tr.nv, dn.nq, dn.ne
+        dVdq = -spla.splu(G[:, :nv].tocsc()).solve(G[:, nv:nv + nq].toarray())
+        Jq = Jr[:, :nv] @ dVdq + Jr[:, nv:nv + nq].toarray()
+        vals = dn.from_scaled(x[nv:nv + nq])
+        dq_dv = np.array([1.0 / v if kind == "log" else 1.0 / sc for v, (_, _, kind, sc) in zip(vals, dn.slots)])
+        return np.array(r).ravel(), np.hstack([Jq * dq_dv, Jr[:, nv + nq + ne:].toarray()])
+
+
+def _edges(dn, x) -> dict:
+    """{data term key path: positions} of the terms with a position on its window's inner edge."""
+    out, off = {}, dn.tr.nv + dn.nq + dn.ne
+    for d in dn.data:
+        n = d.extra.numel()
+        if d.unknown:
+            sig, lo, hi = x[off:off + d.data.m], dn.lbx[off:off + d.data.m], dn.ubx[off:off + d.data.m]
+            h = hi - lo
+            edge = ((sig - lo < EDGE * h) & (lo > 0)) | ((hi - sig < EDGE * h) & (hi < 1))
+            if edge.any():
+                out[d.label.split(":")[0]] = sig.copy()
+        off += n
+    return out
+
+
+def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: float = 3.0) -> FitResult:
+    """Fit the scene's design variables to measured data (the module doc): `data` a CSV file
+    (design/data.py) replacing the file of the scene's data term (or making one); `profile` a
+    design variable (its parameter name or key) whose profile likelihood is computed on `grid`
+    values within +- span standard errors. Bad input raises SceneError / DataError."""
+    t0 = time.perf_counter()
+    terms = _objective(scene, data)
+    spec = parse_design(scene, {"objective": terms})
+    for v in spec.variables:
+        if v.smoothness:
+            raise scene.error(f"design.variables.{v.key}.smoothness", "0 in a fit (a penalty would bias the "
+                              "estimate and its covariance)", repr(v.smoothness))
+    doc, prob, fail, cold_build = design_problem(scene, spec)
+    names = tuple(prob.model.B.output_function().name_out())
+    sets = [read_term_data(at, t, prob, prob.spec.centrelines, names, fail) for at, t in spec.objective]
+    n_res = [d.residual_count() for d in sets]
+    if len(sets) > 1:
+        for d in sets:
+            if d.sigma is None:
+                d.fail(0, "sigma", "a column sigma (several data terms are weighed by their sigma)", "none")
+    weighted = [dict(t, weight=n / sum(n_res)) for t, n in zip(terms, n_res)]
+    spec = parse_design(scene, {"objective": weighted})
+    t_build = time.perf_counter()
+    dn = DesignNLP(prob, spec, fail, cold_build)
+    p_total = dn.nq + dn.na + (1 if sets[0].sigma is None else 0)
+    if sum(n_res) <= p_total:
+        d = sets[0]
+        raise DataError(d.source, d.lines[-1], 1, "", f"more residuals than unknowns: the fit has {p_total} "
+                        f"(design variables, positions, rigid motion{', sigma' if d.sigma is None else ''}), so "
+                        f"more than {p_total} residuals", f"{sum(n_res)} ({d.m} rows x {d.values.shape[1]})")
+    build_s = [time.perf_counter() - t_build]
+    if profile is not None:
+        _variable_index(dn, scene, profile)  # a bad name fails before the fit (exit 2)
+    run = dn.run(dn.start_values(0))
+    passes = 1
+    while run.raw is not None and passes < MAX_PASSES:
+        assign = _edges(dn, run.raw["x"])
+        if not assign:
+            break
+        log.info("fit: %d data term(s) with positions on their interval's edge: re-assigned", len(assign))
+        x = run.raw["x"]
+        tb = time.perf_counter()
+        dn = DesignNLP(prob, spec, fail, cold_build, assign=assign)
+        build_s.append(time.perf_counter() - tb)
+        run = dn.run([run.values[n] for n, *_ in dn.slots], extra=x[dn.tr.nv + dn.nq + dn.ne:])
+        passes += 1
+    solve_s = time.perf_counter() - t0
+    res = _uncertainty(dn, run, sets, n_res, doc)
+    res.cost = {"wall_s": solve_s, "build_s": float(sum(build_s)), "passes": passes,
+                "ipopt_iterations": run.iterations, "ipopt_s": run.solve_s}
+    if res.residuals is not None:
+        tc = time.perf_counter()
+        res.residuals.reduced_jacobian(run.raw["x"])  # timed again once built: the covariance's own cost
+        res.cost["covariance_s"] = time.perf_counter() - tc
+        tf = time.perf_counter()
+        dn.problem.solve(p=dn.p_of([run.values[n] for n, *_ in dn.slots]))
+        res.cost["forward_solve_s"] = time.perf_counter() - tf
+    if profile is not None and run.raw is not None:
+        res.profile = _profile(dn, res, profile, grid, span, scene)
+    return res
+
+
+def _uncertainty(dn, run, sets, n_res, doc) -> FitResult:
+    """FitResult of a run: the covariance and what the data cannot fix (module doc)."""
+    nq = dn.nq
+    qnames = [n for n, *_ in dn.slots]
+    labels = _labels(dn)
+    extra_names, extra_labels = [], []
+    for d in dn.data:
+        at = d.label.split(":")[0]
+        for n in d.extra_names:
+            extra_names.append(f"{at}.{n}")
+            if n.startswith("s["):
+                i = int(n[2:-1])
+                extra_labels.append(f"the position of point {i + 1} (line {d.data.lines[i]} of {Path(d.data.source).name})")
+            else:
+                extra_labels.append(f"the data's {n.replace('rigid.', 'rigid motion ')}")
+    if run.raw is None:
+        nan = np.full(nq, np.nan)
+        return FitResult(run.status, False, run.message, {}, qnames, labels, nan, nan, np.full((nq, 2), np.nan),
+                         np.full((nq, nq), np.nan), np.full((nq, nq), np.nan), np.zeros(0), [], {}, float("nan"), 0,
+                         sum(n_res), run=run, nlp=dn, document=doc)
+    x = run.raw["x"]
+    tc = time.perf_counter()
+    resid = Residuals(dn)
+    log.info("fit: residual derivatives built in %.2f s", time.perf_counter() - tc)
+    r, J = resid.reduced_jacobian(x)
+    n, p = r.size, J.shape[1]
+    rss = float(r @ r)
+    given = all(d.sigma is not None for d in sets)
+    dof = n - p - (0 if given else 1)
+    s2 = 1.0 if given else rss / max(dof, 1)
+    mags = [sc for _, _, _, sc in dn.slots]
+    for d in dn.data:  # positions in sigma (O(1)), angles in radians, translations in the rod's length
+        mags += [d.length if n.startswith("rigid.") and n[6:] in ("x", "y", "z") else 1.0 for n in d.extra_names]
+    u = uncertainty(J, s2, magnitudes=mags)
+    all_labels = labels + extra_labels
+    warn = warnings(u, all_labels)
+    keep = [i for i, nm in enumerate(qnames + extra_names) if ".s[" not in nm]   # positions: listed apart
+    est = np.concatenate([dn.from_scaled(x[dn.tr.nv:dn.tr.nv + nq]), x[dn.tr.nv + nq + dn.ne:]])
+    z = stats.norm.ppf(0.975) if given else stats.t.ppf(0.975, max(dof, 1))
+    se = u.se
+    iv = np.stack([est - z * se, est + z * se], axis=1)
+    cov = u.covariance[np.ix_(keep, keep)]
+    corr = u.correlation[np.ix_(keep, keep)]
+    sigma = {"given": True} if given else {"given": False, "estimate": float(np.sqrt(s2) * dn.data[0].scale),
+                                             "dof": int(dof)}
+    positions, off = {}, nq
+    for d in dn.data:
+        if d.unknown:
+            s = est[off:off + d.data.m] * d.length
+            positions[d.label.split(":")[0]] = {"s": s.tolist(), "standard_error": [
+                None if not np.isfinite(v) else float(v * d.length) for v in se[off:off + d.data.m]]}
+        off += d.extra.numel()
+    status, success, message = run.status, run.success, run.message
+    if given and dof > 0 and stats.chi2.sf(rss, dof) < POOR_FIT:
+        warn.append(f"the data are not explained within their sigma: chi^2 = {rss:.4g} on {dof} degrees of freedom "
+                    f"(p = {stats.chi2.sf(rss, dof):.1e}); the model (or the sigma) is wrong, and the error bars "
+                    "understate the error")
+    if warn:
+        message += " WARNING: " + "; ".join(warn) + "."
+    names = [(qnames + extra_names)[i] for i in keep]
+    return FitResult(status, success, message, dict(run.values), names, [all_labels[i] for i in keep],
+                     est[keep], se[keep], iv[keep], cov, corr, u.singular, warn, sigma, float(rss if given else dof),
+                     int(dof), int(n), positions, run=run, nlp=dn, residuals=resid, jacobian=J, document=doc,
+                     full_se=se, full_names=qnames + extra_names, full_estimate=est)
+
+
+def _variable_index(dn, scene, name: str) -> int:
+    """The design unknown `name` names: its parameter name, its key (a scalar), or key[k]."""
+    qnames = [n for n, *_ in dn.slots]
+    if name in qnames:
+        return qnames.index(name)
+    for i, (n, v, _, _) in enumerate(dn.slots):
+        if (not v.segments and v.key == name) or (v.segments and f"{v.key}[{v.names.index(n)}]" == name):
+            return i
+    choices = qnames + [f"{v.key}[{v.names.index(n)}]" for n, v, _, _ in dn.slots if v.segments]
+    raise scene.error("design.variables", "--profile naming a design variable: " + ", ".join(choices), repr(name))
+
+
+def _profile(dn, res: FitResult, name: str, grid: int, span: float, scene) -> dict:
+    """The profile likelihood of one design variable (module doc): the others re-optimised at
+    each of `grid` values within +- span se (the bounds if se is infinite), outward from the
+    estimate, each start the previous neighbour's optimum."""
+    i = _variable_index(dn, scene, name)
+    run = res.run
+    nq = dn.nq
+    v_hat, se = float(res.estimate[i]), float(res.se[i])
+    lo, hi = dn.slots[i][1].lower, dn.slots[i][1].upper
+    if np.isfinite(se) and se > 0:
+        vals = np.linspace(max(lo, v_hat - span * se), min(hi, v_hat + span * se), grid)
+    else:
+        vals = np.linspace(lo, hi, grid)
+    vals = np.unique(np.append(vals, v_hat))
+    given = res.sigma.get("given", True)
+    n = res.n_residuals
+    J_hat = run.objective
+    delta = np.full(vals.size, np.nan)
+    centre = int(np.argmin(np.abs(vals - v_hat)))
+    qnames = [nm for nm, *_ in dn.slots]
+    a_hat = run.raw["x"][dn.tr.nv + nq + dn.ne:]
+    for side in (range(centre, vals.size), range(centre, -1, -1)):
+        start, extra = [run.values[q] for q in qnames], a_hat
+        for k in side:
+            start = list(start)
+            start[i] = float(vals[k])
+            r = dn.run(start, fixed=(i,), extra=extra)
+            if r.raw is None or r.status not in ("success", "kkt_not_met", "verification_failed"):
+                log.warning("profile of %s at %g: %s", name, vals[k], r.status)
+                break
+            J = r.objective
+            delta[k] = n * (J - J_hat) if given else n * np.log(J / J_hat)
+            start, extra = [r.values[q] for q in qnames], r.raw["x"][dn.tr.nv + nq + dn.ne:]
+    delta = np.where(np.isfinite(delta), np.maximum(delta, 0.0), np.nan)
+    return {"variable": qnames[i], "values": vals.tolist(), "delta_chi2": [None if not np.isfinite(d) else float(d)
+                                                                          for d in delta],
+            "threshold": CHI2_95, "interval_95": _crossings(vals, delta, centre), "estimate": v_hat,
+            "wald_95": [float(res.intervals[i][0]), float(res.intervals[i][1])]}
+
+
+def _crossings(vals, delta, centre) -> list:
+    """[low, high] where Delta crosses CHI2_95 on each side of the centre (linear interpolation;
+    None: not within the grid)."""
+    out = []
+    for side in (range(centre, 0, -1), range(centre, len(vals) - 1)):
+        hit = None
+        for k in side:
+            k2 = k - 1 if side.step < 0 else k + 1
+            a, b = delta[k], delta[k2]
+            if np.isfinite(a) and np.isfinite(b) and a <= CHI2_95 < b:
+                hit = float(vals[k] + (CHI2_95 - a) / (b - a) * (vals[k2] - vals[k]))
+                break
+        out.append(hit)
+    return out

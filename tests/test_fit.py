@@ -1,0 +1,207 @@
+"""Fitting growth to measured shapes (issue 24), on synthetic truth: a planar strip grown by a
+4-segment plus-rod profile, its centreline sampled, Gaussian noise added, and fitted.
+
+Checked against independent references: the reduced Jacobian against central differences of
+forward solves; the estimates against the truth that made the data (within 3 standard errors);
+coverage and the covariance against the spread of the estimates over noise seeds (a fast version
+here, the 40-seed one in benchmarks/fit.py); the profile likelihood against the Wald interval
+(the problem is nearly linear at this noise); identifiability on cases whose null directions are
+known exactly; bad data files (exit 2, file:line:column, nothing written).
+"""
+import json
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from birod_ocp import Problem, fit, load_scenes
+from birod_ocp.cli import main
+from birod_ocp.design.run import design_problem
+from birod_ocp.design.spec import parse_design
+from birod_ocp.models.base import sample_outputs
+from birod_ocp.scene import load_scene_text
+
+TRUTH = [1.02, 1.05, 1.03, 1.06]
+NAMES = [f"d_growth_plus_stretch_{k}" for k in range(4)]
+NOISE = 1e-3   # the points' standard deviation (the strip is 1 long: 0.1 % of its length)
+SCENE = """name: fit-strip
+model: planar
+rods:
+  minus: {length: 1.0, stiffness: {stretch: 100.0, bend: 0.01}}
+  plus: {length: 1.0, stiffness: {stretch: 100.0, bend: 0.01}}
+attachment: {distance: 0.05, centreline: 0.5}
+boundary: {start: clamped, end: free}
+solve: {degree: 3, intervals: 16, tolerance: 1.0e-10, stability: off}
+design:
+  variables:
+    growth.plus.stretch: {profile: constant, segments: 4, lower: 0.8, upper: 1.25, start: 1.0}
+  objective:
+    - {term: data, file: points.csv}
+"""
+
+
+@pytest.fixture(scope="module")
+def truth_curve(tmp_path_factory):
+    """curve(sigma, comps) -> (m, k) of the true strip (the design Problem at TRUTH)."""
+    d = tmp_path_factory.mktemp("truth")
+    (d / "strip.yaml").write_text(SCENE)
+    sc = load_scenes(d / "strip.yaml")[0]
+    _, prob, _, _ = design_problem(sc, parse_design(sc))
+    res = prob.solve(p=dict(zip(NAMES, TRUTH)))
+    assert res.success, res.message
+    return lambda sig, comps=("x", "y"): np.array([sample_outputs(prob.model, res, sig)[c] for c in comps]).T
+
+
+def write_points(path, P, s=None, sigma=None):
+    cols, names = [P[:, 0], P[:, 1]], ["x", "y"]
+    if s is not None:
+        cols.append(s)
+        names.append("s")
+    if sigma is not None:
+        cols.append(np.full(len(P), sigma))
+        names.append("sigma")
+    np.savetxt(path, np.column_stack(cols), delimiter=",", header=",".join(names), comments="", fmt="%.17g")
+
+
+def strip(tmp_path, text=SCENE, *overrides):
+    (tmp_path / "strip.yaml").write_text(text)
+    return load_scenes(tmp_path / "strip.yaml", overrides=list(overrides))[0]
+
+
+def noisy_fit(tmp_path, truth_curve, seed, m=20, sigma_column=True, **kw):
+    sig = np.linspace(0.05, 1.0, m)
+    rng = np.random.default_rng(seed)
+    P = truth_curve(sig) + NOISE * rng.standard_normal((m, 2))
+    write_points(tmp_path / "points.csv", P, s=sig, sigma=NOISE if sigma_column else None)
+    return fit(strip(tmp_path), tmp_path / "points.csv", **kw)
+
+
+def test_reduced_jacobian_against_finite_differences(tmp_path, truth_curve):
+    """J_r = dr/dv along the equilibrium (implicit function, one LU) = central differences of the
+    residuals over forward solves (relative step 1e-6: truncation ~1e-12 relative, solves to 1e-10
+    of residuals of size ~1/NOISE, so the quotients are good to ~1e-4 of J's scale)."""
+    res = noisy_fit(tmp_path, truth_curve, 0)
+    assert res.success, res.message
+    v = np.array([res.values[n] for n in NAMES])
+    fd = []
+    for i in range(4):
+        h = 1e-6 * v[i]
+        up, dn = v.copy(), v.copy()
+        up[i] += h
+        dn[i] -= h
+        fd.append((res.residuals.at(up, []) - res.residuals.at(dn, [])) / (2 * h))
+    fd = np.array(fd).T
+    assert np.abs(res.jacobian[:, :4] - fd).max() <= 1e-4 * np.abs(fd).max()
+    # the estimate: within 3 standard errors of the truth that made the data
+    assert np.all(np.abs(res.estimate - TRUTH) < 3 * res.se), (res.estimate, res.se)
+    # the fitted scene re-solves to the fitted equilibrium (written by the API as by the CLI)
+    again = Problem(load_scene_text(res.fitted_yaml())[0]).solve()
+    P = again.summary["end_position"]
+    assert np.abs(np.asarray(P) - np.asarray(res.run.forward.summary["end_position"])).max() < 1e-8
+
+
+def test_coverage_and_covariance_over_seeds(tmp_path, truth_curve):
+    """SEEDS noise realisations (the fast version; 40 in benchmarks/fit.py): the 95 % intervals'
+    coverage, and the reported covariance against the estimates' spread. With the truth known,
+    sum_seeds (e - truth)^T Cov^-1 (e - truth) is chi^2 with SEEDS * 4 degrees of freedom if the
+    covariance is right; it is asserted within its 0.1 % and 99.9 % quantiles (a covariance off
+    by 25 % in scale moves the statistic by 25 %, about 1.2 of its standard deviations here: the
+    benchmark's 40 seeds measure that). Coverage: the count of the SEEDS * 4 intervals holding
+    the truth above the binomial(n, 0.95) 0.1 % quantile."""
+    SEEDS = 10
+    chi, hits, est = 0.0, 0, []
+    for seed in range(SEEDS):
+        res = noisy_fit(tmp_path, truth_curve, 100 + seed)
+        assert res.success, res.message
+        e = res.estimate - TRUTH
+        chi += float(e @ np.linalg.solve(res.covariance, e))
+        hits += int(np.sum((res.intervals[:, 0] <= TRUTH) & (TRUTH <= res.intervals[:, 1])))
+        est.append(res.estimate)
+    n = SEEDS * 4
+    assert stats.chi2.ppf(0.001, n) < chi < stats.chi2.ppf(0.999, n), chi / n
+    assert hits >= stats.binom.ppf(0.001, n, 0.95), hits
+    mc = np.std(est, axis=0, ddof=1)
+    assert np.all(mc < 2.0 * res.se) and np.all(mc > 0.4 * res.se)  # each SE within its sampling spread
+
+
+def test_estimated_sigma_and_profile_likelihood(tmp_path, truth_curve):
+    """Without a sigma column one sigma is estimated from the residuals: it matches the noise
+    (RSS / dof is a chi^2_dof / dof variable: 36 dof, sd 24 %, asserted within 3 sd). The profile
+    likelihood of one segment, at this noise nearly quadratic, gives the Wald interval to 10 %."""
+    res = noisy_fit(tmp_path, truth_curve, 7, sigma_column=False, profile="growth.plus.stretch[2]", grid=5)
+    assert res.success, res.message
+    assert not res.sigma["given"] and abs(res.sigma["estimate"] / NOISE - 1) < 3 * np.sqrt(2 / res.dof)
+    assert np.all(np.abs(res.estimate - TRUTH) < 3 * res.se)
+    lo, hi = res.profile["interval_95"]
+    wlo, whi = res.profile["wald_95"]
+    assert lo is not None and hi is not None
+    assert abs(lo - wlo) < 0.1 * (whi - wlo) and abs(hi - whi) < 0.1 * (whi - wlo)
+
+
+def test_unknown_positions_and_a_rigid_motion(tmp_path, truth_curve):
+    """Points with no arc length, photographed rotated by 0.3 rad and shifted: each point's
+    position and the motion are fitted too; the growth and the motion (its inverse: model =
+    R(-0.3) (data - t0)) come back within 3 standard errors."""
+    m, th, t0 = 40, 0.3, np.array([0.2, -0.1])
+    rng = np.random.default_rng(3)
+    P = truth_curve(np.linspace(0.05, 1.0, m)) + NOISE * rng.standard_normal((m, 2))
+    R = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
+    write_points(tmp_path / "points.csv", P @ R.T + t0, sigma=NOISE)
+    sc = strip(tmp_path, SCENE.replace("file: points.csv}", "file: points.csv, rigid: true}"))
+    res = fit(sc)
+    assert res.success, res.message
+    truth = TRUTH + [-th, *(-R.T @ t0)]
+    assert res.names[4:] == ["objective[0].rigid.angle", "objective[0].rigid.x", "objective[0].rigid.y"]
+    assert np.all(np.abs(res.estimate - truth) < 3 * res.se), (res.estimate - truth) / res.se
+    assert len(res.positions["objective[0]"]["s"]) == m
+
+
+def test_non_identifiable_directions_are_named(tmp_path, truth_curve):
+    """Two exact null directions. (a) the growth 1 + ga + gb: only ga + gb is seen; (b) points on
+    the first half of a free, unloaded strip: segments 3 and 4 (the second half) do not move them
+    (the shape is local in the growth: the stress resultants vanish with no load). The singular
+    values are reported, the warnings name the variables, their SE is infinite."""
+    text = SCENE.replace("growth.plus.stretch: {profile: constant, segments: 4, lower: 0.8, upper: 1.25, start: 1.0}",
+                         "ga: {lower: -0.2, upper: 0.2, start: 0.0}\n    gb: {lower: -0.2, upper: 0.2, start: 0.01}")
+    text = text.replace("design:", "parameters: {ga: 0.0, gb: 0.0}\ngrowth: {plus: {stretch: 1 + ga + gb}}\ndesign:")
+    sig = np.linspace(0.1, 1.0, 10)
+    write_points(tmp_path / "points.csv", truth_curve(sig), s=sig, sigma=NOISE)
+    res = fit(strip(tmp_path, text))
+    assert res.singular[-1] < 1e-6
+    assert any("ga and gb are not separately identifiable" in w for w in res.warnings), res.warnings
+    assert np.all(np.isinf(res.se[:2]))
+    half = np.linspace(0.05, 0.45, 12)
+    write_points(tmp_path / "points.csv", truth_curve(half), s=half, sigma=NOISE)
+    (tmp_path / "strip.yaml").write_text(SCENE)
+    out = tmp_path / "o"
+    assert main(["fit", str(tmp_path / "strip.yaml"), "--out", str(out), "--no-plots", "-q"]) == 0
+    rec = json.loads((out / "fit.json").read_text())
+    assert rec["warnings"] == [w for w in rec["warnings"] if w.startswith(
+        "segments 3 and 4 of growth.plus.stretch are not identifiable from the data, neither alone nor in any "
+        "combination")] and rec["warnings"], rec["warnings"]
+    assert min(rec["singular_values"]) < 1e-6
+    se = [p["standard_error"] for p in rec["parameters"]]
+    assert se[2] is None and se[3] is None and se[0] is not None and se[1] is not None
+    for f in ("fit.json", "fitted.yaml", "solution.npz"):
+        assert (out / f).is_file()
+
+
+BAD = {  # name: (file text, line, column, what the message says)
+    "too_few": ("x,y,s,sigma\n0.1,0.0,0.1,0.001\n0.2,0.0,0.2,0.001\n", 3, 1, "more residuals than unknowns"),
+    "nan_row": ("x,y,s\n0.1,0.0,0.1\nnan,0.0,0.2\n0.3,0.0,0.3\n", 3, 1, "finite number"),
+    "columns": ("x,y,s\n0.1,0.0,0.1\n0.2,0.0\n0.3,0.0,0.3\n", 3, 3, "3 columns"),
+    "monotone": ("# photograph 1\nx,y,s\n0.1,0.0,0.1\n0.2,0.0,0.3\n0.3,0.0,0.2\n", 5, 3, "increasing"),
+    "sigma": ("x,y,s,sigma\n0.1,0.0,0.1,0.001\n0.2,0.0,0.2,0.0\n0.3,0.0,0.3,0.001\n", 3, 4, "> 0"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_data_exit_2_located_nothing_written(tmp_path, capsys, case):
+    text, line, col, says = BAD[case]
+    (tmp_path / "strip.yaml").write_text(SCENE)
+    (tmp_path / "bad.csv").write_text(text)
+    out = tmp_path / "out"
+    code = main(["fit", str(tmp_path / "strip.yaml"), "--data", str(tmp_path / "bad.csv"), "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and not out.exists(), err
+    assert f"bad.csv:{line}:{col}:" in err and says in err and "Traceback" not in err, err
