@@ -238,7 +238,8 @@ COMMANDS = (
             "solved all at once by IPOPT, every optimum verified", "birod_ocp.design.command:cmd_design",
             design_arguments),
     Command("fit", "fit the design variables to measured shapes (a CSV of points or a measured quantity), with "
-            "covariance, identifiability and profile likelihood", "birod_ocp.design.fit_command:cmd_fit", fit_arguments),
+            "covariance, identifiability and profile likelihood", "birod_ocp.design.fit_command:cmd_fit",
+            fit_arguments),
     Command("atlas", "solve a scene at every point of a grid or sample of scene values (local processes or "
             "Dask; one table; resumable)", "birod_ocp.atlas.command:cmd_atlas", atlas_arguments),
 )

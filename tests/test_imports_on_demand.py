@@ -40,7 +40,7 @@ def test_the_table_declares_every_subcommand_and_each_runner_resolves():
 
     subs = [a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction)][0]
     assert list(subs.choices) == [c.name for c in COMMANDS]
-    assert {c.name for c in COMMANDS} == {"solve", "validate", "accuracy", "sweep", "new", "design", "atlas"}
+    assert {c.name for c in COMMANDS} == {"solve", "validate", "accuracy", "sweep", "new", "design", "atlas", "fit"}
     for c in COMMANDS:
         assert callable(c.runner()), c.run
         assert command(c.name) is c

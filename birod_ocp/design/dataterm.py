@@ -33,10 +33,14 @@ from pathlib import Path
 
 import casadi as ca
 import numpy as np
+import scipy.sparse as sp
+
+from ..colloc.scheme import lagrange_basis
 
 from .data import DataSet, read_data
 
-__all__ = ["DataBuilt", "build_data_term", "read_term_data", "data_path", "rotation", "lagrange_function", "kabsch", "start_positions"]
+__all__ = ["DataBuilt", "build_data_term", "read_term_data", "data_path", "rotation", "lagrange_function", "kabsch",
+           "start_positions"]
 DENSE = 2001            # start of unknown positions: the start curve sampled at this many sigma
 
 
@@ -134,6 +138,18 @@ def _rigid_params(R: np.ndarray, t: np.ndarray) -> list:
     return [float(K[2, 1]), float(K[0, 2]), float(K[1, 0]), *map(float, t)]
 
 
+def node_values(sampler, V, P, comps) -> ca.MX:
+    """The outputs `comps` at every interval's state nodes, (k, N (d+1)): rows of the states
+    themselves when they are states (a centreline's coordinates usually are: linear in V), else
+    the model's outputs evaluated there (sampler.at)."""
+    names = tuple(sampler.bvp.x_names)
+    if all(c in names for c in comps):
+        X = sampler.physical(V)[0]
+        return ca.vertcat(*[X[names.index(c), :] for c in comps])
+    Q = sampler.at(V, P, sampler.tr.node_points()[0])
+    return ca.vertcat(*[Q[c] for c in comps])
+
+
 def rod_length(problem, rod: str) -> float:
     """The reference length whose s the data's s column measures: the plus rod's own, else L0-."""
     return float(problem.scene.data["rods"]["plus"]["length"]) if rod == "plus" else float(problem.model.L0m)
@@ -189,6 +205,8 @@ def build_data_term(at: str, t: dict, sampler, V, P, problem, centrelines: dict,
     w, weighted, scale = _weights(data)
     extra, extra_names, lb, ub, rows = [], [], [], [], ([], [], [])
     mesh = sampler.tr.mesh
+    n = sampler.scheme.degree + 1
+    Qm = node_values(sampler, V, P, comps)                              # (k, N (d+1))
     if unknown:
         sig = ca.MX.sym(f"{at}_sigma", m)
         extra.append(sig)
@@ -202,17 +220,19 @@ def build_data_term(at: str, t: dict, sampler, V, P, problem, centrelines: dict,
             rows[0].append(sig[1:] - sig[:-1])
             rows[1].append(np.zeros(m - 1))
             rows[2].append(np.full(m - 1, np.inf))
-        n = sampler.scheme.degree + 1
-        Q = sampler.at(V, P, sampler.tr.node_points()[0])
-        Qm = ca.vertcat(*[Q[c] for c in comps])                            # (k, N (d+1))
         tau = (sig.T - ca.DM(mesh[iv]).T) / ca.DM(h).T
         Lm = lagrange_function(sampler.scheme.nodes).map(m)(tau)          # (d+1, m)
         C = 0
         for j in range(n):
             C = C + Qm[:, list(iv * n + j)] * ca.repmat(Lm[j, :], k, 1)
-    else:
-        out = sampler.at(V, P, data.s / L)
-        C = ca.vertcat(*[out[c] for c in comps])
+    else:  # the same polynomials at the given sigma: a sparse matrix of Lagrange weights
+        sig = np.clip(data.s / L, 0.0, 1.0)
+        iv = np.clip(np.searchsorted(mesh, sig, side="right") - 1, 0, len(mesh) - 2)
+        tau = (sig - mesh[iv]) / np.diff(mesh)[iv]
+        Lw = lagrange_basis(sampler.scheme.nodes, tau)[0]                # (d+1, m)
+        W = sp.csc_matrix((Lw.T.ravel(), ((iv[:, None] * n + np.arange(n)).ravel(), np.repeat(np.arange(m), n))),
+                          shape=(Qm.shape[1], m))
+        C = Qm @ ca.DM(W)
     pts = data.values
     if t["rigid"]:
         nr = 1 + k if k == 2 else 6

@@ -41,7 +41,8 @@ from scipy import stats
 
 from ..result import jsonable
 from .data import DataError
-from .dataterm import read_term_data
+from ..models.base import sample_outputs
+from .dataterm import DENSE, read_term_data, rotation
 from .nlp import DesignNLP
 from .run import design_problem, designed_document
 from .spec import parse_design
@@ -52,6 +53,8 @@ log = logging.getLogger(__name__)
 CHI2_95 = float(stats.chi2.ppf(0.95, 1))   # 3.84: the profile likelihood's 95 % threshold
 MAX_PASSES = 6     # re-builds with the unknown positions' intervals re-assigned (design/dataterm.py)
 POOR_FIT = 1e-3    # chi^2's upper tail probability below which the fit is reported as not explaining the data
+PROFILE_OK = ("success", "kkt_not_met", "stalled")  # a profile point's re-optimisation that reached its minimum
+                   # (stalled: IPOPT's step too small at the optimum's objective, to rounding; its status is kept)
 EDGE = 1e-6        # a position within EDGE h of its window's edge (not the rod's end) is re-assigned
 
 
@@ -184,6 +187,40 @@ class Residuals:
         return np.array(r).ravel(), np.hstack([Jq * dq_dv, Jr[:, nv + nq + ne:].toarray()])
 
 
+def _position_indices(dn) -> tuple:
+    """Indices, among the data terms' extra unknowns, of the unknown positions."""
+    out, off = [], 0
+    for d in dn.data:
+        if d.unknown:
+            out += range(off, off + d.data.m)
+        off += d.extra.numel()
+    return tuple(out)
+
+
+def _projected(dn, run) -> tuple[dict, np.ndarray]:
+    """({term: positions}, extra unknowns): every unknown-position term's points (moved by the
+    run's rigid motion) projected on the run's fitted curve, the rigid motion kept."""
+    x = run.raw["x"]
+    a = x[dn.tr.nv + dn.nq + dn.ne:].copy()
+    assign, off = {}, 0
+    for d in dn.data:
+        n = d.extra.numel()
+        if d.unknown:
+            k = len(d.comps)
+            pts = d.data.values
+            if d.rigid:
+                params = a[off + d.data.m: off + n]
+                pts = pts @ np.array(ca.DM(rotation(ca.DM(params), k))).T + params[-k:]
+            dense = np.linspace(0.0, 1.0, DENSE)
+            cd = np.array([sample_outputs(dn.problem.model, run.forward, dense)[c] for c in d.comps]).T
+            d2 = ((pts[:, None, :] - cd[None, :, :]) ** 2).sum(-1)
+            sig = np.maximum.accumulate(dense[np.argmin(d2, axis=1)])
+            assign[d.label.split(":")[0]] = sig
+            a[off:off + d.data.m] = sig
+        off += n
+    return assign, a
+
+
 def _edges(dn, x) -> dict:
     """{data term key path: positions} of the terms with a position on its window's inner edge."""
     out, off = {}, dn.tr.nv + dn.nq + dn.ne
@@ -232,8 +269,20 @@ def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: f
     build_s = [time.perf_counter() - t_build]
     if profile is not None:
         _variable_index(dn, scene, profile)  # a bad name fails before the fit (exit 2)
-    run = dn.run(dn.start_values(0))
     passes = 1
+    if any(d.unknown for d in dn.data):  # first stage: the positions held at their start (module doc)
+        run = dn.run(dn.start_values(0), hold_extra=_position_indices(dn), verify=False)
+        if run.raw is not None:
+            assign, extra = _projected(dn, run)
+            tb = time.perf_counter()
+            dn = DesignNLP(prob, spec, fail, cold_build, assign=assign)
+            build_s.append(time.perf_counter() - tb)
+            passes += 1
+            run = dn.run([run.values[n] for n, *_ in dn.slots], extra=extra, verify=False)
+        else:
+            run = dn.run(dn.start_values(0), verify=False)
+    else:
+        run = dn.run(dn.start_values(0), verify=False)
     while run.raw is not None and passes < MAX_PASSES:
         assign = _edges(dn, run.raw["x"])
         if not assign:
@@ -243,8 +292,9 @@ def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: f
         tb = time.perf_counter()
         dn = DesignNLP(prob, spec, fail, cold_build, assign=assign)
         build_s.append(time.perf_counter() - tb)
-        run = dn.run([run.values[n] for n, *_ in dn.slots], extra=x[dn.tr.nv + dn.nq + dn.ne:])
+        run = dn.run([run.values[n] for n, *_ in dn.slots], extra=x[dn.tr.nv + dn.nq + dn.ne:], verify=False)
         passes += 1
+    run = dn.verify(run)  # the final optimum only: designed.yaml built and solved cold (design/nlp.py)
     solve_s = time.perf_counter() - t0
     res = _uncertainty(dn, run, sets, n_res, doc)
     res.cost = {"wall_s": solve_s, "build_s": float(sum(build_s)), "passes": passes,
@@ -273,7 +323,8 @@ def _uncertainty(dn, run, sets, n_res, doc) -> FitResult:
             extra_names.append(f"{at}.{n}")
             if n.startswith("s["):
                 i = int(n[2:-1])
-                extra_labels.append(f"the position of point {i + 1} (line {d.data.lines[i]} of {Path(d.data.source).name})")
+                where = f"line {d.data.lines[i]} of {Path(d.data.source).name}"
+                extra_labels.append(f"the position of point {i + 1} ({where})")
             else:
                 extra_labels.append(f"the data's {n.replace('rigid.', 'rigid motion ')}")
     if run.raw is None:
@@ -357,6 +408,7 @@ def _profile(dn, res: FitResult, name: str, grid: int, span: float, scene) -> di
     n = res.n_residuals
     J_hat = run.objective
     delta = np.full(vals.size, np.nan)
+    status = [None] * vals.size
     centre = int(np.argmin(np.abs(vals - v_hat)))
     qnames = [nm for nm, *_ in dn.slots]
     a_hat = run.raw["x"][dn.tr.nv + nq + dn.ne:]
@@ -365,9 +417,10 @@ def _profile(dn, res: FitResult, name: str, grid: int, span: float, scene) -> di
         for k in side:
             start = list(start)
             start[i] = float(vals[k])
-            r = dn.run(start, fixed=(i,), extra=extra)
-            if r.raw is None or r.status not in ("success", "kkt_not_met", "verification_failed"):
-                log.warning("profile of %s at %g: %s", name, vals[k], r.status)
+            r = dn.run(start, fixed=(i,), extra=extra, verify=False)
+            status[k] = r.status
+            if r.raw is None or r.status not in PROFILE_OK:
+                log.warning("profile of %s at %g: %s (the profile stops on this side)", name, vals[k], r.status)
                 break
             J = r.objective
             delta[k] = n * (J - J_hat) if given else n * np.log(J / J_hat)
@@ -375,7 +428,7 @@ def _profile(dn, res: FitResult, name: str, grid: int, span: float, scene) -> di
     delta = np.where(np.isfinite(delta), np.maximum(delta, 0.0), np.nan)
     return {"variable": qnames[i], "values": vals.tolist(), "delta_chi2": [None if not np.isfinite(d) else float(d)
                                                                           for d in delta],
-            "threshold": CHI2_95, "interval_95": _crossings(vals, delta, centre), "estimate": v_hat,
+            "status": status, "threshold": CHI2_95, "interval_95": _crossings(vals, delta, centre), "estimate": v_hat,
             "wald_95": [float(res.intervals[i][0]), float(res.intervals[i][1])]}
 
 

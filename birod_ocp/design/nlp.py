@@ -224,10 +224,13 @@ class DesignNLP:
             parts.append(np.asarray(d.start(self._curve(fwd, d.comps)), float))
         return np.concatenate(parts) if parts else np.zeros(0)
 
-    def run(self, vals, fixed: tuple = (), extra: np.ndarray | None = None) -> DesignRun:
+    def run(self, vals, fixed: tuple = (), extra: np.ndarray | None = None, hold_extra: tuple = (),
+            verify: bool = True) -> DesignRun:
         """One local optimisation from the design values `vals`; `fixed`: indices of design
         unknowns held at their start (a profile likelihood); `extra`: the data terms' extra
-        unknowns' start (default extra_start of the start equilibrium)."""
+        unknowns' start (default extra_start of the start equilibrium), `hold_extra` the indices
+        of those held at it (a fit's first stage); verify=False: no verification (a stage whose
+        optimum only starts another run)."""
         start = self.p_of(vals)
         fwd = self.problem.solve(p=start)
         if not fwd.success:
@@ -238,8 +241,8 @@ class DesignNLP:
         if self.ne:  # epigraph bounds start at the start's max |q|
             x0[self.tr.nv + self.nq: self.tr.nv + self.nq + self.ne] = self._epigraph_start(x0)
         lbx, ubx = self.lbx.copy(), self.ubx.copy()
-        for i in fixed:
-            lbx[self.tr.nv + i] = ubx[self.tr.nv + i] = x0[self.tr.nv + i]
+        for i in [self.tr.nv + i for i in fixed] + [self.tr.nv + self.nq + self.ne + j for j in hold_extra]:
+            lbx[i] = ubx[i] = x0[i]
         self._bounds = (lbx, ubx)  # this run's (the KKT check's admissible bound multipliers)
         # the objective's gradient at the start: the scale of the terms (KKT floor, _kkt); at least 1:
         # the terms are dimensionless and the unknowns scaled, so an O(1) gradient is the natural
@@ -252,7 +255,14 @@ class DesignNLP:
         x = np.array(sol["x"]).ravel()
         lam_g, lam_x = np.array(sol["lam_g"]).ravel(), np.array(sol["lam_x"]).ravel()
         run = self._evaluate(start, x, lam_g, lam_x, st, solve_s)
-        if run.status == "success" or run.status == "target_unreachable":
+        return self.verify(run) if verify else run
+
+    def verify(self, run: DesignRun) -> DesignRun:
+        """The verification of a run that succeeded or came closest (nlp.py doc): its status
+        becomes verification_failed if the forward solve does not reproduce it; the stability of
+        its equilibrium is attached. Returns the run."""
+        x = run.raw["x"] if run.raw is not None else None
+        if x is not None and (run.status == "success" or run.status == "target_unreachable"):
             run.verification = self._verify(x, run)
             if not run.verification["reproduced"]:
                 run.status, run.success = "verification_failed", False
