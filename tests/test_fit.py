@@ -3,8 +3,7 @@
 
 Checked against independent references: the reduced Jacobian against central differences of
 forward solves; the estimates against the truth that made the data (within 3 standard errors);
-coverage and the covariance against the spread of the estimates over noise seeds (a fast version
-here, the 40-seed one in benchmarks/fit.py); the profile likelihood against the Wald interval
+coverage and the covariance against the spread of the estimates over 40 noise seeds; the profile likelihood against the Wald interval
 (the problem is nearly linear at this noise); identifiability on cases whose null directions are
 known exactly; bad data files (exit 2, file:line:column, nothing written).
 """
@@ -101,27 +100,26 @@ def test_reduced_jacobian_against_finite_differences(tmp_path, truth_curve):
 
 
 def test_coverage_and_covariance_over_seeds(tmp_path, truth_curve):
-    """SEEDS noise realisations (the fast version; 40 in benchmarks/fit.py): the 95 % intervals'
-    coverage, and the reported covariance against the estimates' spread. With the truth known,
-    sum_seeds (e - truth)^T Cov^-1 (e - truth) is chi^2 with SEEDS * 4 degrees of freedom if the
-    covariance is right; it is asserted within its 0.1 % and 99.9 % quantiles (a covariance off
-    by 25 % in scale moves the statistic by 25 %, about 1.2 of its standard deviations here: the
-    benchmark's 40 seeds measure that). Coverage: the count of the SEEDS * 4 intervals holding
-    the truth above the binomial(n, 0.95) 0.1 % quantile."""
-    SEEDS = 10
-    chi, hits, est = 0.0, 0, []
+    """40 noise seeds (the issue's check; ~0.25 s a fit): each variable's 95 % interval holds the
+    truth in 85-100 % of the seeds, and its standard error matches the estimates' spread over the
+    seeds within 25 % (the sample SD of 40 has a relative SD of 11 %: 25 % is 2.2 of them; the
+    seeds are fixed). A sharper, pooled check: sum_seeds (e - truth)^T Cov^-1 (e - truth) is
+    chi^2 with 160 degrees of freedom if the covariance is right, asserted within its 0.1 % and
+    99.9 % quantiles (0.68 and 1.38 of its mean: a covariance 40 % off fails it)."""
+    SEEDS = 40
+    chi, hits, est = 0.0, np.zeros(4), []
     for seed in range(SEEDS):
         res = noisy_fit(tmp_path, truth_curve, 100 + seed)
         assert res.success, res.message
         e = res.estimate - TRUTH
         chi += float(e @ np.linalg.solve(res.covariance, e))
-        hits += int(np.sum((res.intervals[:, 0] <= TRUTH) & (TRUTH <= res.intervals[:, 1])))
+        hits += (res.intervals[:, 0] <= TRUTH) & (TRUTH <= res.intervals[:, 1])
         est.append(res.estimate)
     n = SEEDS * 4
     assert stats.chi2.ppf(0.001, n) < chi < stats.chi2.ppf(0.999, n), chi / n
-    assert hits >= stats.binom.ppf(0.001, n, 0.95), hits
+    assert np.all(hits >= 0.85 * SEEDS), hits
     mc = np.std(est, axis=0, ddof=1)
-    assert np.all(mc < 2.0 * res.se) and np.all(mc > 0.4 * res.se)  # each SE within its sampling spread
+    assert np.all(np.abs(mc / res.se - 1) < 0.25), mc / res.se
 
 
 def test_estimated_sigma_and_profile_likelihood(tmp_path, truth_curve):
@@ -154,6 +152,21 @@ def test_unknown_positions_and_a_rigid_motion(tmp_path, truth_curve):
     assert res.names[4:] == ["objective[0].rigid.angle", "objective[0].rigid.x", "objective[0].rigid.y"]
     assert np.all(np.abs(res.estimate - truth) < 3 * res.se), (res.estimate - truth) / res.se
     assert len(res.positions["objective[0]"]["s"]) == m
+
+
+def test_a_measured_curvature_profile(tmp_path, truth_curve):
+    """A curvature-profile data term (quantity: uhat2, the reference curvature, against s): 12
+    noisy values recover the four segments within 3 standard errors; the curvature of a segment
+    is local in its growth (E.6), so the covariance is near diagonal."""
+    s = np.linspace(0.02, 0.98, 12)
+    k = truth_curve(s, ("uhat2",))[:, 0] + 1e-3 * np.random.default_rng(5).standard_normal(12)
+    np.savetxt(tmp_path / "kappa.csv", np.c_[s, k, np.full(12, 1e-3)], delimiter=",", header="s,uhat2,sigma",
+               comments="", fmt="%.17g")
+    res = fit(strip(tmp_path, SCENE.replace("file: points.csv}", "file: kappa.csv, quantity: uhat2}")))
+    assert res.success, res.message
+    assert np.all(np.abs(res.estimate - TRUTH) < 3 * res.se), (res.estimate - TRUTH) / res.se
+    off = res.correlation - np.diag(np.diag(res.correlation))
+    assert np.abs(off).max() < 0.05
 
 
 def test_non_identifiable_directions_are_named(tmp_path, truth_curve):

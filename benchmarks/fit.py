@@ -1,0 +1,146 @@
+"""Fit benchmark (issue 24): what a fit and its covariance cost, in forward solves.
+
+The strip of tests/test_fit.py (free-end planar birod, plus-rod growth on K equal segments, the
+mesh 2K intervals of degree 3), grown by gamma+ = 1.03 + 0.05 sin(2 pi s0) (piecewise constant),
+its centreline sampled at 200 points with Gaussian noise sigma = 1e-3 (0.1 % of the length):
+
+* given positions (the file has s), unknown positions (an orthogonal-distance fit), and unknown
+  positions with a rigid motion of the data (rotated by 0.3 rad, shifted);
+* the unit: one forward solve of the same built Problem at the true growth, from its own cold
+  start (the median of 5), and the same warm-started from the truth's own solution;
+* the covariance: the residuals' derivative Function built once, then the reduced Jacobian (one
+  sparse LU of the equilibrium Jacobian and K solves) and the SVD.
+
+And the statistics of the 4-segment test over 40 noise seeds: each variable's coverage of its
+95 % interval and its standard error against the spread of the estimates.
+Run: python benchmarks/fit.py  (writes benchmarks/fit.md)
+"""
+from __future__ import annotations
+
+import os
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from birod_ocp import fit, load_scenes
+from birod_ocp.design.fitting import Residuals
+from birod_ocp.design.run import design_problem
+from birod_ocp.design.spec import parse_design
+from birod_ocp.design.uncertainty import uncertainty
+from birod_ocp.models.base import sample_outputs
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENE = (ROOT / "tests" / "test_fit.py").read_text().split('SCENE = """')[1].split('"""')[0]
+NOISE, M = 1e-3, 200
+
+
+def strip(d: Path, K: int, rigid: bool = False):
+    text = SCENE.replace("segments: 4", f"segments: {K}").replace("intervals: 16", f"intervals: {2 * K}")
+    if rigid:
+        text = text.replace("file: points.csv}", "file: points.csv, rigid: true}")
+    (d / "strip.yaml").write_text(text)
+    return load_scenes(d / "strip.yaml")[0]
+
+
+def truth(K: int) -> np.ndarray:
+    s0 = (np.arange(K) + 0.5) / K
+    return 1.03 + 0.05 * np.sin(2 * np.pi * s0)
+
+
+def timed(f, n=1):
+    out, ts = None, []
+    for _ in range(n):
+        t0 = time.perf_counter()
+        out = f()
+        ts.append(time.perf_counter() - t0)
+    return out, statistics.median(ts)
+
+
+def cost_case(d: Path, K: int, mode: str) -> dict:
+    sc = strip(d, K, rigid=mode == "rigid")
+    _, prob, _, _ = design_problem(sc, parse_design(sc))
+    p = {f"d_growth_plus_stretch_{k}": v for k, v in enumerate(truth(K))}
+    fwd, cold = timed(lambda: prob.solve(p=p), 5)
+    _, warm = timed(lambda: prob.solve(p=p, guess=fwd), 5)
+    sig = np.linspace(0.02, 1.0, M)
+    P = np.array([sample_outputs(prob.model, fwd, sig)[c] for c in ("x", "y")]).T
+    P = P + NOISE * np.random.default_rng(0).standard_normal(P.shape)
+    cols, head = [P, np.full(M, NOISE)], "x,y,sigma"
+    if mode == "given":
+        cols, head = [P, sig, np.full(M, NOISE)], "x,y,s,sigma"
+    elif mode == "rigid":
+        th = 0.3
+        R = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
+        cols[0] = P @ R.T + [0.2, -0.1]
+    np.savetxt(d / "points.csv", np.column_stack(cols), delimiter=",", header=head, comments="", fmt="%.17g")
+    res, wall = timed(lambda: fit(sc))
+    z = np.abs((res.estimate[:K] - truth(K)) / res.se[:K])
+    resid, build = timed(lambda: Residuals(res.nlp))
+    (r, J), jac = timed(lambda: resid.reduced_jacobian(res.run.raw["x"]), 3)
+    _, svd = timed(lambda: uncertainty(J), 3)
+    return {"K": K, "mode": mode, "status": res.status, "cold": cold, "warm": warm, "wall": wall,
+            "passes": res.cost["passes"], "iterations": res.run.iterations, "build": res.cost["build_s"],
+            "max_z": float(z.max()), "cov_build": build, "cov_jac": jac, "cov_svd": svd, "unknowns": J.shape[1]}
+
+
+def seeds_case(d: Path, n: int = 40) -> dict:
+    sc = strip(d, 4)
+    _, prob, _, _ = design_problem(sc, parse_design(sc))
+    tr = [1.02, 1.05, 1.03, 1.06]
+    fwd = prob.solve(p={f"d_growth_plus_stretch_{k}": v for k, v in enumerate(tr)})
+    sig = np.linspace(0.05, 1.0, 20)
+    C = np.array([sample_outputs(prob.model, fwd, sig)[c] for c in ("x", "y")]).T
+    hits, est, se, t0 = np.zeros(4), [], None, time.perf_counter()
+    for seed in range(n):
+        P = C + NOISE * np.random.default_rng(100 + seed).standard_normal(C.shape)
+        np.savetxt(d / "points.csv", np.c_[P, sig, np.full(20, NOISE)], delimiter=",", header="x,y,s,sigma",
+                   comments="", fmt="%.17g")
+        res = fit(sc)
+        hits += (res.intervals[:, 0] <= tr) & (tr <= res.intervals[:, 1])
+        est.append(res.estimate)
+        se = res.se
+    mc = np.std(est, axis=0, ddof=1)
+    return {"coverage": hits / n, "ratio": mc / se, "per_fit": (time.perf_counter() - t0) / n}
+
+
+def main():
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        d = Path(tmp)
+        for K, mode in ((4, "given"), (16, "given"), (16, "unknown"), (16, "rigid")):
+            rows.append(cost_case(d, K, mode))
+            print(rows[-1], flush=True)
+        st = seeds_case(d)
+    load = " / ".join(f"{x:.2f}" for x in os.getloadavg())
+    lines = ["# Fit benchmark (benchmarks/fit.py)", "",
+             f"Machine load (1/5/15 min): {load}; {os.cpu_count()} cores. 200 points, noise 1e-3, K segments on "
+             "2K intervals (degree 3).", "",
+             "| K | positions | status | fit wall s | passes | IPOPT iterations (last) | builds s | max \\|z\\| | "
+             "forward cold s | forward warm s | fit / cold forward | fit / warm forward |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['K']} | {r['mode']} | {r['status']} | {r['wall']:.2f} | {r['passes']} | "
+                     f"{r['iterations']} | {r['build']:.2f} | {r['max_z']:.2f} | {r['cold']:.3f} | {r['warm']:.3f} | "
+                     f"{r['wall'] / r['cold']:.1f} | {r['wall'] / r['warm']:.0f} |")
+    lines += ["", "The covariance (same runs): the residuals' derivative Function built once, then the reduced "
+              "Jacobian (one sparse LU of the equilibrium Jacobian, K solves) and the SVD:", "",
+              "| K | positions | unknowns | build s | reduced Jacobian s | SVD s | (Jacobian + SVD) / cold forward |",
+              "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['K']} | {r['mode']} | {r['unknowns']} | {r['cov_build']:.3f} | {r['cov_jac']:.4f} | "
+                     f"{r['cov_svd']:.4f} | {(r['cov_jac'] + r['cov_svd']) / r['cold']:.2f} |")
+    lines += ["", "40 noise seeds, the 4-segment strip of tests/test_fit.py (20 points, s given): coverage of "
+              "each variable's 95 % interval and (SD of the 40 estimates) / (reported standard error):", "",
+              "| variable | coverage | MC SD / SE |", "|---|---|---|"]
+    for k in range(4):
+        lines.append(f"| segment {k + 1} | {st['coverage'][k]:.3f} | {st['ratio'][k]:.3f} |")
+    lines += ["", f"{st['per_fit']:.2f} s per fit (build, solve, verification, covariance)."]
+    (ROOT / "benchmarks" / "fit.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
