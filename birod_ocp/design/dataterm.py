@@ -14,9 +14,12 @@ unknown in [0, 1] (`positions: unknown`, an orthogonal-distance fit) with sigma_
 collocation polynomial of one interval, the point's own: the outputs at that interval's state
 nodes (known sigma) times the Lagrange basis of (sigma - mesh_i) / h_i. A point's interval is
 the one holding its start position (the data's chord length, `start_positions`),
-and its sigma may leave it by half an interval each side (the polynomial extrapolated: still of
-the scheme's order for a smooth centreline); a point on that window's edge is reported
-(DataBuilt.edge) and fit() re-builds once with the intervals re-assigned. One interval per point
+and its sigma may leave it by EXTEND intervals each side (the polynomial extrapolated: still of
+the scheme's order for a smooth centreline, its error magnified by the polynomial's growth off
+its interval, ~10-100 for degree 3); a point on that window's edge makes fit() re-build with the
+intervals re-assigned. (A window of several intervals, each with its own polynomial, is not
+smooth in sigma while IPOPT's iterates are off the equilibrium: the states jump across interval
+ends until continuity holds, and IPOPT stalled on it.) One interval per point
 keeps the Hessian sparse: a basis over all intervals couples each position to every node, and
 IPOPT's Hessian took ~0.17 s per iteration at 40 points (16 intervals).
 
@@ -41,6 +44,7 @@ from .data import DataSet, read_data
 
 __all__ = ["DataBuilt", "build_data_term", "read_term_data", "data_path", "rotation", "lagrange_function", "kabsch",
            "start_positions"]
+EXTEND = 1.0            # an unknown position may leave its interval by this many intervals each side
 DENSE = 2001            # start of unknown positions: the start curve sampled at this many sigma
 
 
@@ -214,8 +218,8 @@ def build_data_term(at: str, t: dict, sampler, V, P, problem, centrelines: dict,
         sig0 = assign if assign is not None else start_positions(data.values, curve0(comps), t["rigid"])[0]
         iv = np.clip(np.searchsorted(mesh, sig0, side="right") - 1, 0, len(mesh) - 2)
         h = np.diff(mesh)[iv]
-        lb.append(np.maximum(mesh[iv] - h / 2, 0.0))
-        ub.append(np.minimum(mesh[iv + 1] + h / 2, 1.0))
+        lb.append(np.maximum(mesh[iv] - EXTEND * h, 0.0))
+        ub.append(np.minimum(mesh[iv + 1] + EXTEND * h, 1.0))
         if m > 1:
             rows[0].append(sig[1:] - sig[:-1])
             rows[1].append(np.zeros(m - 1))

@@ -55,6 +55,10 @@ MAX_PASSES = 6     # re-builds with the unknown positions' intervals re-assigned
 POOR_FIT = 1e-3    # chi^2's upper tail probability below which the fit is reported as not explaining the data
 PROFILE_OK = ("success", "kkt_not_met", "stalled")  # a profile point's re-optimisation that reached its minimum
                    # (stalled: IPOPT's step too small at the optimum's objective, to rounding; its status is kept)
+# IPOPT stops a fit at 1e-8 (the forward solves' 0.1 solve.tolerance is below what a chi^2 of ~n with
+# unknowns of very different scales reaches: 200 positions sat at a dual infeasibility ~1e-9 for 480
+# iterations); success is still the design engine's relative KKT check (kkt_tolerance, design/nlp.py)
+FIT_IPOPT = {"tol": 1e-8}
 EDGE = 1e-6        # a position within EDGE h of its window's edge (not the rod's end) is re-assigned
 
 
@@ -259,7 +263,7 @@ def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: f
     weighted = [dict(t, weight=n / sum(n_res)) for t, n in zip(terms, n_res)]
     spec = parse_design(scene, {"objective": weighted})
     t_build = time.perf_counter()
-    dn = DesignNLP(prob, spec, fail, cold_build)
+    dn = DesignNLP(prob, spec, fail, cold_build, ipopt=FIT_IPOPT)
     p_total = dn.nq + dn.na + (1 if sets[0].sigma is None else 0)
     if sum(n_res) <= p_total:
         d = sets[0]
@@ -269,20 +273,24 @@ def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: f
     build_s = [time.perf_counter() - t_build]
     if profile is not None:
         _variable_index(dn, scene, profile)  # a bad name fails before the fit (exit 2)
-    passes = 1
+    passes, stages = 1, []
     if any(d.unknown for d in dn.data):  # first stage: the positions held at their start (module doc)
         run = dn.run(dn.start_values(0), hold_extra=_position_indices(dn), verify=False)
+        stages.append(("positions held", run))
         if run.raw is not None:
             assign, extra = _projected(dn, run)
             tb = time.perf_counter()
-            dn = DesignNLP(prob, spec, fail, cold_build, assign=assign)
+            dn = DesignNLP(prob, spec, fail, cold_build, assign=assign, ipopt=FIT_IPOPT)
             build_s.append(time.perf_counter() - tb)
             passes += 1
             run = dn.run([run.values[n] for n, *_ in dn.slots], extra=extra, verify=False)
+            stages.append(("positions projected, then free", run))
         else:
             run = dn.run(dn.start_values(0), verify=False)
+            stages.append(("fit", run))
     else:
         run = dn.run(dn.start_values(0), verify=False)
+        stages.append(("fit", run))
     while run.raw is not None and passes < MAX_PASSES:
         assign = _edges(dn, run.raw["x"])
         if not assign:
@@ -290,15 +298,19 @@ def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: f
         log.info("fit: %d data term(s) with positions on their interval's edge: re-assigned", len(assign))
         x = run.raw["x"]
         tb = time.perf_counter()
-        dn = DesignNLP(prob, spec, fail, cold_build, assign=assign)
+        dn = DesignNLP(prob, spec, fail, cold_build, assign=assign, ipopt=FIT_IPOPT)
         build_s.append(time.perf_counter() - tb)
         run = dn.run([run.values[n] for n, *_ in dn.slots], extra=x[dn.tr.nv + dn.nq + dn.ne:], verify=False)
+        stages.append(("intervals re-assigned", run))
         passes += 1
     run = dn.verify(run)  # the final optimum only: designed.yaml built and solved cold (design/nlp.py)
     solve_s = time.perf_counter() - t0
     res = _uncertainty(dn, run, sets, n_res, doc)
+    stages = stages or [("fit", run)]
     res.cost = {"wall_s": solve_s, "build_s": float(sum(build_s)), "passes": passes,
-                "ipopt_iterations": run.iterations, "ipopt_s": run.solve_s}
+                "ipopt_iterations": sum(r.iterations for _, r in stages), "ipopt_s": sum(r.solve_s for _, r in stages),
+                "stages": [{"stage": k, "status": r.status, "iterations": r.iterations, "ipopt_s": r.solve_s}
+                           for k, r in stages]}
     if res.residuals is not None:
         tc = time.perf_counter()
         res.residuals.reduced_jacobian(run.raw["x"])  # timed again once built: the covariance's own cost

@@ -74,11 +74,12 @@ class DesignNLP:
     """Built once from a Problem (whose NLP parameters include every design variable) and a
     DesignSpec; `run(start)` is one local optimisation from one start."""
 
-    def __init__(self, problem, spec, fail, cold_build=None, assign=None):
+    def __init__(self, problem, spec, fail, cold_build=None, assign=None, ipopt=None):
         """cold_build(values) -> (Problem, SolveResult): the cold build and solve of designed.yaml at
         the design values (the verification); None: a re-solve of this NLP from a perturbed start.
         assign: {data term key path: positions} the unknown positions' intervals come from
-        (design/dataterm.py; default the start equilibrium's projection)."""
+        (design/dataterm.py; default the start equilibrium's projection). ipopt: IPOPT options over
+        the forward solver's (a fit's stopping tolerance: design/fitting.py), under the scene's own."""
         t0 = time.perf_counter()
         self.problem, self.spec, self.cold_build = problem, spec, cold_build
         tr = self.tr = problem.solver.tr
@@ -143,6 +144,7 @@ class DesignNLP:
         opts.update(print_level=0, sb="yes")
         if spec.hessian == "lbfgs":
             opts["hessian_approximation"] = "limited-memory"
+        opts.update(ipopt or {})
         opts.update(problem.solver.user_ipopt)
         self.solver = ca.nlpsol("design", "ipopt", self.nlp, {"ipopt": opts, "print_time": False,
                                                                 "error_on_fail": False})
