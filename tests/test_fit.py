@@ -4,8 +4,9 @@
 Checked against independent references: the reduced Jacobian against central differences of
 forward solves; the estimates against the truth that made the data (within 3 standard errors);
 coverage and the covariance against the spread of the estimates over 40 noise seeds; the profile
-likelihood against the Wald interval (the problem is nearly linear at this noise); identifiability on cases whose null directions are
-known exactly; bad data files (exit 2, file:line:column, nothing written).
+likelihood against the Wald interval (the problem is nearly linear at this noise); a measured
+curvature profile; identifiability on cases whose null directions are known exactly; bad data
+files (exit 2, file:line:column, nothing written).
 """
 import json
 
