@@ -61,7 +61,7 @@ def timed(f, n=1):
 
 def cost_case(d: Path, K: int, mode: str) -> dict:
     sc = strip(d, K, rigid=mode == "rigid")
-    _, prob, _, _ = design_problem(sc, parse_design(sc))
+    (_, prob, _, _), built = timed(lambda: design_problem(sc, parse_design(sc)))
     p = {f"d_growth_plus_stretch_{k}": v for k, v in enumerate(truth(K))}
     fwd, cold = timed(lambda: prob.solve(p=p), 5)
     _, warm = timed(lambda: prob.solve(p=p, guess=fwd), 5)
@@ -81,7 +81,8 @@ def cost_case(d: Path, K: int, mode: str) -> dict:
     resid, build = timed(lambda: Residuals(res.nlp))
     (r, J), jac = timed(lambda: resid.reduced_jacobian(res.run.raw["x"]), 3)
     _, svd = timed(lambda: uncertainty(J), 3)
-    return {"K": K, "mode": mode, "status": res.status, "cold": cold, "warm": warm, "wall": wall,
+    return {"K": K, "mode": mode, "status": res.status, "cold": cold, "problem": built,
+            "stages": " + ".join(str(st["iterations"]) for st in res.cost["stages"]), "warm": warm, "wall": wall,
             "passes": res.cost["passes"], "iterations": res.run.iterations, "build": res.cost["build_s"],
             "max_z": float(z.max()), "cov_build": build, "cov_jac": jac, "cov_svd": svd, "unknowns": J.shape[1]}
 
@@ -118,14 +119,21 @@ def main():
     lines = ["# Fit benchmark (benchmarks/fit.py)", "",
              f"Machine load (1/5/15 min): {load}; {os.cpu_count()} cores. 200 points, noise 1e-3, K segments on "
              "2K intervals (degree 3).", "",
-             "| K | positions | status | fit wall s | passes | IPOPT iterations (last) | builds s | max \\|z\\| | "
-             "forward cold s | forward warm s | fit / cold forward | fit / warm forward |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| K | positions | status | fit wall s | passes | IPOPT iterations per stage | NLP builds s | "
+             "max \\|z\\| | "
+             "forward cold s | forward warm s | fit / cold forward | fit / warm forward | fit / (Problem build + cold "
+             "forward) |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r['K']} | {r['mode']} | {r['status']} | {r['wall']:.2f} | {r['passes']} | "
-                     f"{r['iterations']} | {r['build']:.2f} | {r['max_z']:.2f} | {r['cold']:.3f} | {r['warm']:.3f} | "
-                     f"{r['wall'] / r['cold']:.1f} | {r['wall'] / r['warm']:.0f} |")
-    lines += ["", "The covariance (same runs): the residuals' derivative Function built once, then the reduced "
+                     f"{r['stages']} | {r['build']:.2f} | {r['max_z']:.2f} | {r['cold']:.3f} | {r['warm']:.3f} | "
+                     f"{r['wall'] / r['cold']:.1f} | {r['wall'] / r['warm']:.0f} | "
+                     f"{r['wall'] / (r['problem'] + r['cold']):.1f} |")
+    lines += ["", "max |z|: the largest |estimate - truth| / SE over the K segments. The fit's wall time includes "
+              "building its Problem, the NLP(s), the verification (designed.yaml built and solved cold) and the "
+              "covariance; a forward solve is one solve of the built Problem (cold: from its own start; warm: from "
+              "the solution). The issue's target (a 200-point 16-segment fit with unknown positions in <= 30 "
+              "forward solves) is not met: see the last three columns.",
+              "", "The covariance (same runs): the residuals' derivative Function built once, then the reduced "
               "Jacobian (one sparse LU of the equilibrium Jacobian, K solves) and the SVD:", "",
               "| K | positions | unknowns | build s | reduced Jacobian s | SVD s | (Jacobian + SVD) / cold forward |",
               "|---|---|---|---|---|---|---|"]

@@ -39,6 +39,7 @@ import scipy.sparse.linalg as spla
 import yaml
 from scipy import stats
 
+from ..errors import SceneError
 from ..result import jsonable
 from .data import DataError
 from ..models.base import sample_outputs
@@ -399,7 +400,7 @@ def _variable_index(dn, scene, name: str) -> int:
         if (not v.segments and v.key == name) or (v.segments and f"{v.key}[{v.names.index(n)}]" == name):
             return i
     choices = qnames + [f"{v.key}[{v.names.index(n)}]" for n, v, _, _ in dn.slots if v.segments]
-    raise scene.error("design.variables", "--profile naming a design variable: " + ", ".join(choices), repr(name))
+    raise SceneError("<fit() arguments>", "profile", "a design variable: " + ", ".join(choices), repr(name))
 
 
 def _profile(dn, res: FitResult, name: str, grid: int, span: float, scene) -> dict:

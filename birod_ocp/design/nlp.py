@@ -124,7 +124,6 @@ class DesignNLP:
         gd = ca.vertcat(*[ca.vec(r) for r in g_rows]) if g_rows else ca.MX(0, 1)
         self.n_eq, self.n_design = tr.ng_eq, gd.numel()
         x = ca.vertcat(V, q, e, a)
-        self.q_sym, self.P_sym = q, P
         self.nlp = {"x": x, "f": J, "g": ca.vertcat(geq, gd)}
         self.lbg = np.concatenate([np.zeros(tr.ng_eq)] + [np.asarray(a, float) for a in lb])
         self.ubg = np.concatenate([np.zeros(tr.ng_eq)] + [np.asarray(a, float) for a in ub])
