@@ -9,10 +9,12 @@ curvature profile; identifiability on cases whose null directions are known exac
 files (exit 2, file:line:column, nothing written).
 """
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy import stats
+from scipy.spatial.transform import Rotation
 
 from birod_ocp import Problem, fit, load_scenes
 from birod_ocp.cli import main
@@ -21,6 +23,7 @@ from birod_ocp.design.spec import parse_design
 from birod_ocp.models.base import sample_outputs
 from birod_ocp.scene import load_scene_text
 
+ROOT = Path(__file__).resolve().parents[1]
 TRUTH = [1.02, 1.05, 1.03, 1.06]
 NAMES = [f"d_growth_plus_stretch_{k}" for k in range(4)]
 NOISE = 1e-3   # the points' standard deviation (the strip is 1 long: 0.1 % of its length)
@@ -219,3 +222,31 @@ def test_bad_data_exit_2_located_nothing_written(tmp_path, capsys, case):
     err = capsys.readouterr().err
     assert code == 2 and not out.exists(), err
     assert f"bad.csv:{line}:{col}:" in err and says in err and "Traceback" not in err, err
+
+
+def test_helix_growth_and_glue_angle_from_a_rotated_3d_photograph(tmp_path):
+    """3D (the issue's second case): the minus rod of configs/design-helix-3d.yaml (free-free,
+    rigid glue) at g = 1.4, theta = 0.5, sampled at 60 marked points, rotated by the rotation
+    vector r = (0.2, -0.3, 0.1) and shifted: g, theta and the motion come back within 3 SE. The
+    fitted motion maps the data back, R^T (p - t0): Cayley's w = -tan(|r|/2) r / |r|."""
+    text = (ROOT / "configs" / "design-helix-3d.yaml").read_text()
+    text = text.replace("- {term: helix, radius: 1.5, pitch: 5.0}", "- {term: data, file: h.csv, rigid: true}")
+    text = text.replace("start: [1.5, 0.6], scale: log}", "start: 1.3, scale: log}")
+    text = text.replace("tolerance: 1.0e-10}", "tolerance: 1.0e-10, stability: off}")
+    (tmp_path / "h.yaml").write_text(text)
+    sc = load_scenes(tmp_path / "h.yaml")[0]
+    _, prob, _, _ = design_problem(sc, parse_design(sc))
+    f = prob.solve(p={"growth.plus.stretch": 1.4, "attachment.glue.rigid.theta": 0.5})
+    s = np.linspace(0.0, 1.0, 60)
+    C = np.array([sample_outputs(prob.model, f, s)[c] for c in ("x_minus", "y_minus", "z_minus")]).T
+    r = np.array([0.2, -0.3, 0.1])
+    R = Rotation.from_rotvec(r).as_matrix()
+    t0 = np.array([0.5, -0.2, 0.3])
+    P = (C + NOISE * np.random.default_rng(1).standard_normal(C.shape)) @ R.T + t0
+    np.savetxt(tmp_path / "h.csv", np.c_[P, 6.0 * s, np.full(60, NOISE)], delimiter=",", header="x,y,z,s,sigma",
+               comments="", fmt="%.17g")
+    res = fit(sc)
+    assert res.success, res.message
+    angle = np.linalg.norm(r)
+    truth = [1.4, 0.5, *(-np.tan(angle / 2) * r / angle), *(-R.T @ t0)]
+    assert np.all(np.abs(res.estimate - truth) < 3 * res.se), (res.estimate - truth) / res.se
