@@ -8,7 +8,9 @@ likelihood against the Wald interval (the problem is nearly linear at this noise
 curvature profile; identifiability on cases whose null directions are known exactly; bad data
 files (exit 2, file:line:column, nothing written).
 """
+import fcntl
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -250,3 +252,25 @@ def test_helix_growth_and_glue_angle_from_a_rotated_3d_photograph(tmp_path):
     angle = np.linalg.norm(r)
     truth = [1.4, 0.5, *(-np.tan(angle / 2) * r / angle), *(-R.T @ t0)]
     assert np.all(np.abs(res.estimate - truth) < 3 * res.se), (res.estimate - truth) / res.se
+
+
+def test_a_locked_out_and_a_bad_profile_name_exit_2_nothing_written(tmp_path, capsys):
+    """The run's hold on --out (post/rundir.py) as every command's; --profile naming no design
+    variable fails before the fit, at the argument."""
+    (tmp_path / "strip.yaml").write_text(SCENE)
+    write_points(tmp_path / "points.csv", np.c_[np.linspace(0.1, 1, 8), np.zeros(8)], s=np.linspace(0.1, 1, 8),
+                 sigma=NOISE)
+    out = tmp_path / "o"
+    out.mkdir()
+    fd = os.open(out / ".birod.lock", os.O_RDWR | os.O_CREAT)
+    os.write(fd, b"4242\n")
+    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    try:
+        assert main(["fit", str(tmp_path / "strip.yaml"), "--out", str(out)]) == 2
+    finally:
+        os.close(fd)
+    assert "another birod run (pid 4242)" in capsys.readouterr().err and os.listdir(out) == [".birod.lock"]
+    bad = tmp_path / "bad"
+    assert main(["fit", str(tmp_path / "strip.yaml"), "--out", str(bad), "--profile", "bogus"]) == 2
+    err = capsys.readouterr().err
+    assert "profile: expected a design variable: d_growth_plus_stretch_0" in err and not bad.exists(), err
