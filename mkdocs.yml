@@ -80,6 +80,7 @@ nav:
       - Sweeps: guide/sweeps.md
       - "Deflated sweeps: every branch": guide/deflated-sweeps.md
       - Design: guide/design.md
+      - "Fitting growth to data": guide/fit.md
       - Atlases: guide/atlases.md
       - Examples: guide/examples.md
   - Reference:
