@@ -148,7 +148,7 @@ def design_arguments(de) -> None:
     add_scene_options(de, scene_help="scene YAML file with a design: block")
     de.add_argument("--starts", type=int, help="multistart: number of starts (the given ones, then seeded "
                     "random ones)")
-    add_output_options(de, out="birod-design", exports=False)  # design/report.py writes every export
+    add_output_options(de, out="birod-design")
     add_cache_option(de)
 
 

@@ -33,7 +33,7 @@ from test_stability_descend import COLUMN  # noqa: E402  (the column that is uns
 
 # commands that draw figures / write a solution's exports: these must take --no-plots / --format
 DRAWS = {"solve", "sweep", "design", "atlas"}
-EXPORTS = {"solve", "sweep"}
+EXPORTS = {"solve", "sweep", "design", "fit", "modes"}
 
 
 def birod(*args, cwd=None):
@@ -255,3 +255,16 @@ def test_sweep_grammar_no_plots_default_exports_and_located_digits(tmp_path):
     printed = m.group(1)
     assert len(printed.split(".")[1]) == -math.floor(math.log10(acc))
     assert abs(float(printed) - rec["events"][0]["parameter"]) <= acc
+
+
+def test_design_takes_format_like_solve(tmp_path):
+    """Was: design had no --format and always wrote npz, csv and vtu of the designed solution."""
+    out = tmp_path / "d"
+    r = birod("design", ROOT / "configs" / "design-bimetal-curvature.yaml", "--out", out, "--no-plots",
+              "--format", "npz")
+    assert r.returncode == 0, r.stderr
+    assert (out / "solution.npz").is_file() and not (out / "solution.csv").exists()
+    assert not (out / "solution.vtu").exists()
+    bad = birod("design", ROOT / "configs" / "design-bimetal-curvature.yaml", "--out", tmp_path / "e", "--format",
+                "nosuch")
+    assert bad.returncode == 2 and "--format" in bad.stderr and not (tmp_path / "e").exists()

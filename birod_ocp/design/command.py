@@ -8,23 +8,30 @@ verification failed: what happened and the closest design are printed and writte
 from __future__ import annotations
 
 import argparse
+import sys
 
-from ..cli_common import load_args_scenes as _load, plural, report_written, reporter_of
+from ..cli_common import EXIT_BAD_INPUT, load_args_scenes as _load, plural, report_written, reporter_of
 from ..post.outdir import check_out_dir
 from ..post.rundir import RunDir
 from ..post.safewrite import writing
+from ..post.writers import registry as writers
 
 __all__ = ["cmd_design"]
 EXIT_OK, EXIT_FAILED = 0, 1
 
 
 def cmd_design(args) -> int:
+    try:  # the --format names against the writers' registry, before any work (exit 2)
+        formats = writers.parse_formats(",".join(args.format)) if args.format else None
+    except ValueError as exc:
+        print(f"birod: argument --format: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     out = check_out_dir(args.out)  # before any work (issue 17): not a file, creatable, writable
     with RunDir(out, "design") as run:  # held for the whole run: one run per directory
-        return _design(args, out, run)
+        return _design(args, out, run, formats)
 
 
-def _design(args, out, run) -> int:
+def _design(args, out, run, formats) -> int:
     from .run import design
     from .report import write_design
 
@@ -41,7 +48,7 @@ def _design(args, out, run) -> int:
     rep.say(f"{sc.name}: design of {plural(variables, 'variable')} of the design: block")
     res = design(sc, progress=progress)
     with writing(out):
-        paths = write_design(res, out, plots=sc.data["outputs"]["plots"] and not args.no_plots)
+        paths = write_design(res, out, plots=sc.data["outputs"]["plots"] and not args.no_plots, formats=formats)
     n = res.nlp
     rep.say(f"{sc.name}: {res.status}: {res.message} (NLP {n['variables']} unknowns x {n['constraints']} "
             f"constraints, {plural(n['design_variables'], 'design variable')}; {res.timing['wall_s']:.2f} s)")

@@ -16,15 +16,16 @@ def _atomic_text(path: Path, text: str):
     os.replace(tmp, path)
 
 
-def write_design(res, out: Path, plots: bool = True) -> list:
-    """Write everything of a DesignResult `res` into `out`; returns the paths written."""
+def write_design(res, out: Path, plots: bool = True, formats=None) -> list:
+    """Write everything of a DesignResult `res` into `out`; returns the paths written. formats:
+    the designed equilibrium's exports (writer names, as `birod solve --format`; None: all)."""
     from ..post.output import write_outputs
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     if res.best is not None and res.best.forward is not None:
-        paths += write_outputs(res.problem, res.best.forward, out, plots=False,
+        paths += write_outputs(res.problem, res.best.forward, out, plots=False, formats=formats,
                                samples=res.problem.scene.data["outputs"]["samples"])
     _atomic_text(out / "design.json", json.dumps(res.to_dict(), indent=2) + "\n")
     paths.append(out / "design.json")
