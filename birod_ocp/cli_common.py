@@ -41,7 +41,8 @@ SHARED_HELP = {
     "--format": "solution exports, comma-separated: npz, csv, vtk, any registered writer, or all "
                 "(default: solve writes all: solution.npz, solution.csv with units in its header, solution.vtu; "
                 "sweep writes npz,vtk: steps.npz, which it always writes, and vtk/step-NNNNN.vtu with sweep.pvd "
-                "for ParaView; csv adds csv/step-NNNNN.csv; design writes all, fit npz; modes writes npz,vtk: modes.npz and a ParaView series per mode)",
+                "for ParaView; csv adds csv/step-NNNNN.csv; design writes all, fit npz; modes writes npz,vtk: "
+                "modes.npz and a ParaView series per mode)",
     "--verbose": "log progress and details (INFO)",
     "--quiet": "print errors only: no summary or progress lines, no warnings (the exit code and "
                "manifest.json tell the outcome)",

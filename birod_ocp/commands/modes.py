@@ -9,7 +9,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ..cli_common import EXIT_BAD_INPUT, EXIT_OK, EXIT_SOLVE_FAILED, load_args_scenes, report_written
+from ..cli_common import (EXIT_BAD_INPUT, EXIT_OK, EXIT_SOLVE_FAILED, load_args_scenes, report_written,
+                          reporter_of)
 from ..models.registry import ModelNotAvailable
 from ..post.modes import write_modes
 from ..post.outdir import check_out_dir

@@ -43,7 +43,8 @@ def _fit(args, sc, out, formats, run) -> int:
     with writing(out):
         paths = write_fit(res, out, plots=sc.data["outputs"]["plots"] and not args.no_plots, formats=formats)
     c = res.cost
-    say(f"{sc.name}: {res.status}: {res.message} ({c.get('wall_s', 0.0):.2f} s, {plural(c.get('passes', 0), 'pass', 'passes')})")
+    passes = plural(c.get("passes", 0), "pass", "passes")
+    say(f"{sc.name}: {res.status}: {res.message} ({c.get('wall_s', 0.0):.2f} s, {passes})")
     if res.values:
         say(f"  chi^2 = {res.chi2:.6g} on {res.dof} degrees of freedom"
             + ("" if res.sigma.get("given") else f"; sigma estimated {res.sigma['estimate']:.4g}"))

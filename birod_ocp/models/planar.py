@@ -28,7 +28,8 @@ from ..kinematics import planar_reference, planar_resultants, planar_substrains
 from ..laws import planar_rod_law
 from .base import Model, energy_summary, output_probe, probed_outputs
 from .balance import planar_balance as balance_check  # the global balance of the stresses (models/balance.py)
-from .spec import Effects, ModelSpec, SchemaRules, flag, held_end_kinds
+from .kinetics import planar_rates
+from .spec import Effects, Kinetics, ModelSpec, SchemaRules, flag, held_end_kinds
 
 __all__ = ["PlanarModel", "PlanarEffects", "SPEC"]
 _trapz = getattr(np, "trapezoid", None) or np.trapz
@@ -601,5 +602,6 @@ SPEC = ModelSpec(
     checks=(_check_rods, _check_ring, _check_gauge),
     figures=("shape", "stresses", "curvature"), frame="shape",
     centrelines={"birod": ("x", "y"), "minus": ("x_minus", "y_minus"), "plus": ("x_plus", "y_plus")},
+    kinetics=Kinetics(rates=planar_rates, positions=("x", "y"), beta_output="beta"),
     sweep_quantity="end_angle", templates=("bimetal", "ring"),
     balance=balance_check, jacobi=True)

@@ -35,7 +35,8 @@ from . import spatial_ends as E
 from . import spatial_kinematics as K
 from .base import Model, energy_summary, output_probe, probed_outputs
 from .balance import spatial_balance as balance_check  # the global balance of the stresses (models/balance.py)
-from .spec import Branches, Effects, ModelSpec, SchemaRules, flag, held_end_kinds
+from .kinetics import spatial_rates
+from .spec import Branches, Effects, Kinetics, ModelSpec, SchemaRules, flag, held_end_kinds
 
 __all__ = ["SpatialModel", "SpatialEffects", "SPEC"]
 
@@ -584,5 +585,8 @@ SPEC = ModelSpec(
                       classify=homogeneous.classify_potential, potential=homogeneous.potential),
     centrelines={"birod": ("x_minus", "y_minus", "z_minus"), "minus": ("x_minus", "y_minus", "z_minus"),
                  "plus": ("x_plus", "y_plus", "z_plus")},
+    kinetics=Kinetics(rates=spatial_rates, positions=("rx", "ry", "rz"),
+                      requires={"theta": "vibration modes of a spatial birod need an elastic or free glue (a rigid "
+                                         "glue's prescribed theta is not a state)"}),
     sweep_quantity="theta.max", templates=("helix", "cantilever"),
     balance=balance_check)

@@ -99,6 +99,21 @@ class Branches:
 
 
 @dataclass(frozen=True)
+class Kinetics:
+    """Capability: how the configuration states move, for the kinetic energy of the vibration modes
+    (stability/inertia.py). rates(x, xd, names, aux) -> (v-, v+, w-, w+), the sub-rods' centreline
+    velocities and director-frame angular velocities (3-vectors, CasADi) for the states' rates xd
+    (aux: stability.inertia.AUX); positions: the translation states (the rigid modes'
+    directions); requires: {state: why} states the rates need; beta_output: the output giving the
+    centreline's beta per sample (None: the scene's attachment.centreline is only drawn)."""
+
+    rates: Callable
+    positions: tuple[str, ...]
+    requires: dict = field(default_factory=dict)
+    beta_output: str | None = None
+
+
+@dataclass(frozen=True)
 class ModelSpec:
     """One model plug-in.
 
@@ -123,6 +138,7 @@ class ModelSpec:
                     first being the default
     jacobi          whether the Jacobi equation checks the index (stability/jacobi.py): with an
                     inextensible sub-rod the configuration is one tangent angle theta(S) (planar)
+    kinetics        Kinetics capability or None (no vibration modes)
     """
 
     name: str
@@ -139,6 +155,7 @@ class ModelSpec:
     templates: tuple = ()
     balance: Callable | None = None
     jacobi: bool = False
+    kinetics: Kinetics | None = None
 
     def check_built(self, scene, model) -> None:
         for check in self.built_checks:

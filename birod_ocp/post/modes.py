@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..models import registry
 from ..models.base import sample_outputs
 from ..result import jsonable
 from ..stability.modes import sub_rod_displacements
@@ -37,8 +38,6 @@ from .writers.vtk import vtu_mesh, write_pvd
 __all__ = ["modes_block", "write_modes", "FRAMES", "AMPLITUDE"]
 FRAMES = 24        # frames per period in a mode's VTK series
 AMPLITUDE = 0.05   # the largest displacement drawn in the VTK frames, as a fraction of L0-
-_CENTRELINES = {"planar": {"minus": ("x_minus", "y_minus"), "plus": ("x_plus", "y_plus"), "birod": ("x", "y")},
-                "spatial": {"minus": ("x_minus", "y_minus", "z_minus"), "plus": ("x_plus", "y_plus", "z_plus")}}
 
 
 def modes_block(problem, result, rep) -> dict:
@@ -91,7 +90,7 @@ def write_modes(problem, result, rep, out: Path, samples: int = 201, plots: bool
     sigma = np.linspace(0.0, 1.0, samples)
     model = problem.scene.model
     eq = sample_outputs(problem.model, result, sigma)
-    names = _CENTRELINES[model]
+    names = registry.spec(model).centrelines
     rm = _curve(eq, names["minus"])
     rp = _curve(eq, names["plus"])
     dm, dp = _shapes(problem, result, rep, sigma)
@@ -126,8 +125,10 @@ def _savez(fh, arrays: dict) -> None:
 
 
 def beta_c(eq: dict, model: str, beta: float):
-    """The centreline's beta per sample (planar: the model's output; spatial: the drawn beta)."""
-    return np.asarray(eq["beta"], float) if model == "planar" else beta
+    """The centreline's beta per sample (the model's beta output where it has one, Kinetics; else
+    the drawn beta)."""
+    out = registry.spec(model).kinetics.beta_output
+    return beta if out is None else np.asarray(eq[out], float)
 
 
 def _write_frame(path: Path, model: str, data: dict, beta: float, disp: np.ndarray) -> Path:
@@ -151,7 +152,7 @@ def _write_series(problem, rep, eq, sigma, dm, dp, out: Path) -> list[Path]:
     d = out / "vtk"
     d.mkdir(exist_ok=True)
     model, beta = problem.scene.model, scene_beta(problem.scene)
-    names = _CENTRELINES[model]
+    names, out_beta = registry.spec(model).centrelines, registry.spec(model).kinetics.beta_output
     A = AMPLITUDE * problem.model.L0m
     written = []
     for k in range(rep.count):
@@ -165,8 +166,8 @@ def _write_series(problem, rep, eq, sigma, dm, dp, out: Path) -> list[Path]:
             for rod, shape in (("minus", dm[k]), ("plus", dp[k])):
                 for i, n in enumerate(names[rod]):
                     data[n] = np.asarray(eq[n], float) + s * shape[i]
-            if "birod" in names:  # planar: the centreline r = r^- + beta (r^+ - r^-), beta of the samples
-                b = np.asarray(eq["beta"], float)
+            if out_beta is not None:  # planar: the centreline r = r^- + beta (r^+ - r^-), beta of the samples
+                b = np.asarray(eq[out_beta], float)
                 for i, n in enumerate(names["birod"]):
                     data[n] = data[names["minus"][i]] + b * (data[names["plus"][i]] - data[names["minus"][i]])
             # per point of the three curves (minus, plus, centreline: vtu_mesh's order)

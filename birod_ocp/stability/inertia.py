@@ -36,10 +36,10 @@ import scipy.sparse as sp
 
 from ..colloc.scheme import lagrange_basis
 from ..growth import growth_maps
-from ..models import spatial_kinematics as SK
+from ..models import registry
 from ..models.base import sample_outputs
 
-__all__ = ["NoInertia", "rod_inertia", "rates_function", "density_function", "mass_matrix", "mass_matrices",
+__all__ = ["NoInertia", "rod_inertia", "kinetics", "rates_function", "density_function", "mass_matrix", "mass_matrices",
            "total_mass", "pointwise_data", "AUX"]
 
 AUX = ("dS_minus", "dS_plus", "a", "beta", "phi_minus", "phi_plus")  # W's pointwise data, in order
@@ -64,51 +64,27 @@ def rod_inertia(data: dict) -> dict:
     return out
 
 
-def _planar_rates(x, xd, names, aux):
-    """(v-, v+, w-, w+) of the planar model: 3-vectors (positions in the plane z = 0)."""
-    g = {n: (x[i], xd[i]) for i, n in enumerate(names)}
-    a, beta = aux[2], aux[3]
-    (_, xdot), (_, ydot), (th, thd) = g["x"], g["y"], g["theta"]
-    d3 = ca.vertcat(ca.cos(th), ca.sin(th), 0)
-    rd = ca.vertcat(xdot, ydot, 0)
-    w = ca.vertcat(0, thd, 0)
-    return rd + a * beta * thd * d3, rd - a * (1 - beta) * thd * d3, w, w
-
-
-def _spatial_rates(x, xd, names, aux):
-    """(v-, v+, w-, w+) of the spatial model (module doc); theta a state (a rigid glue, whose
-    prescribed theta is no state, is refused: rates_function)."""
-    i = {n: k for k, n in enumerate(names)}
-    rd = ca.vertcat(*[xd[i[f"r{c}"]] for c in "xyz"])
-    q = ca.vertcat(*[x[i[f"q{c}"]] for c in "wxyz"])
-    qd = ca.vertcat(*[xd[i[f"q{c}"]] for c in "wxyz"])
-    w0, v, wd, vd = q[0], q[1:4], qd[0], qd[1:4]
-    Om = 2 * (w0 * vd - wd * v - ca.cross(v, vd)) / ca.dot(q, q)
-    th, thd = x[i["theta"]], xd[i["theta"]]
-    e1 = ca.DM([1, 0, 0])
-    a, phim, phip = aux[2], aux[4], aux[5]
-    wm = SK.rod_components_minus(Om, phim)
-    wp = SK.rod_components_plus(SK.to_plus_frame(Om + thd * e1, th), phip)
-    vp = rd + a * SK.quat_rotation(q) @ ca.cross(Om, e1)
-    return rd, vp, wm, wp
-
-
-RATES = {"planar": _planar_rates, "spatial": _spatial_rates}
+def kinetics(model_name: str, x_names: tuple):
+    """The model's Kinetics capability (models/spec.py), or ValueError saying why there are no
+    vibration modes (no capability, or a state its rates need is not a state of this scene)."""
+    kin = registry.spec(model_name).kinetics
+    if kin is None:
+        raise ValueError(f"vibration modes need a planar or spatial birod, found model {model_name!r}")
+    for state, why in kin.requires.items():
+        if state not in x_names:
+            raise ValueError(why)
+    return kin
 
 
 @lru_cache(maxsize=16)
 def rates_function(model_name: str, x_names: tuple) -> ca.Function:
     """(x (nx,), xd (nx,), aux (len(AUX),)) -> (v-, v+, w-, w+) (3 each): the sub-rods' velocities
-    and director-frame angular velocities for the states' rates xd (physical units); one Function
-    per model and state list (kept: a sweep asks at every step)."""
-    if model_name not in RATES:
-        raise ValueError(f"vibration modes need a planar or spatial birod, found model {model_name!r}")
-    if model_name == "spatial" and "theta" not in x_names:
-        raise ValueError("vibration modes of a spatial birod need an elastic or free glue (a rigid glue's "
-                         "prescribed theta is not a state)")
+    and director-frame angular velocities for the states' rates xd (physical units; the model's
+    Kinetics.rates); one Function per model and state list (kept: a sweep asks at every step)."""
+    kin = kinetics(model_name, x_names)
     nx = len(x_names)
     x, xd, aux = ca.SX.sym("x", nx), ca.SX.sym("xd", nx), ca.SX.sym("aux", len(AUX))
-    outs = RATES[model_name](x, xd, list(x_names), aux)
+    outs = kin.rates(x, xd, list(x_names), aux)
     return ca.Function("birod_rates", [x, xd, aux], list(outs), ["x", "xd", "aux"], ["v_minus", "v_plus",
                                                                                   "w_minus", "w_plus"])
 
@@ -154,8 +130,9 @@ def pointwise_data(problem, result, sigma) -> np.ndarray:
     (3.10): read at mid-rod), 0 in 3D (r = r^-)."""
     model, bvp = problem.model, problem.bvp
     aux = np.asarray(aux_function(model).map(sigma.size)(sigma[None, :], bvp.p_at(result.p, sigma)), float)
-    if model.name == "planar":
-        aux[3] = float(np.asarray(sample_outputs(model, result, np.array([0.5]), ("beta",))["beta"]).ravel()[0])
+    beta = registry.spec(model.name).kinetics.beta_output
+    if beta is not None:
+        aux[3] = float(np.asarray(sample_outputs(model, result, np.array([0.5]), (beta,))[beta]).ravel()[0])
     return aux
 
 

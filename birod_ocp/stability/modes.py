@@ -33,16 +33,15 @@ from scipy.linalg import eigh, null_space
 from ..colloc.trajectory import Trajectory, _located_basis
 from .cache import FORMULATIONS
 from .index import MARGINAL_FLOOR, lowest_eigenpairs, penalty_index
-from .inertia import mass_matrices, pointwise_data, rates_function, rod_inertia
+from .inertia import kinetics, mass_matrices, pointwise_data, rates_function, rod_inertia
 
 __all__ = ["vibration_modes", "ModesReport", "sub_rod_displacements", "natural_modes", "max_count", "participation",
-           "kinetic_shares", "mode_trajectory", "free_rows", "RIGID_TOL", "POSITIONS", "ModesError"]
+           "kinetic_shares", "mode_trajectory", "free_rows", "RIGID_TOL", "ModesError"]
 
 # a rigid mode's omega^2 is zero up to the eigensolver's tolerance (1e-10 relative, index.py) on a
 # spectrum whose lowest flexible value is >= 12 omega_ref^2 (a free-free beam: 4.73^4 / 41 at
 # worst) and the equilibrium's residual (1e-9): 1e-6 leaves 3 decades either side
 RIGID_TOL = 1e-6
-POSITIONS = {"planar": ("x", "y"), "spatial": ("rx", "ry", "rz")}  # the translation states per model
 _GAUGES = ("gauge x(0)", "gauge y(0)", "gauge theta(0)", "rotation_gauge")
 _FREE_START = tuple(f"start.position.{c}" for c in "xyz")
 _FREE_FRAME = tuple(f"start.frame.{c}" for c in "wxyz")
@@ -169,7 +168,7 @@ def participation(problem, form, M, vecs) -> dict:
     b = problem.bvp
     scale = dict(zip(b.x_names, b.x_scale))
     out = {}
-    for state, axis in zip(POSITIONS[problem.model.name], "xyz"):
+    for state, axis in zip(kinetics(problem.model.name, tuple(b.x_names)).positions, "xyz"):
         u = np.where(form.names == state, 1.0 / scale[state], 0.0)
         Mu = M @ u
         out[axis] = (vecs.T @ Mu) ** 2 / float(u @ Mu)
