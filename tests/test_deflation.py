@@ -140,7 +140,8 @@ def test_the_snap_arch_between_its_folds_has_the_three_states_of_its_s_curve():
 
 
 @pytest.mark.parametrize("key, value", [("max_starts", 0), ("max_branches", 10000), ("power", 0), ("shift", -1),
-                                        ("load_steps", -1)])
+                                        ("load_steps", -1), ("max_branches", -3), ("max_starts", 10 ** 5),
+                                        ("power", -1.5), ("shift", -1e-9)])
 def test_impossible_settings_are_refused_with_the_key_path(key, value, tmp_path, capsys):
     out = tmp_path / "o"
     assert main(["solve", "--set", f"solve.deflation.{key}={value}", "--branches", "all", "--out", str(out)]) == 2

@@ -7,16 +7,33 @@
   scene's own NLP, with the load path under loads).
 
 `all_branches(problem)` picks the route; `branch_guess` gives one analytic branch's trajectory as
-the guess of an accuracy study (`birod accuracy --branch K`)."""
+the guess of an accuracy study (`birod accuracy --branch K`).
+
+Where both routes apply (a homogeneous scene the enumeration covers), `cross_check(problem)` runs
+deflation alone (the analytic route switched off: it knows nothing of V(theta)) and compares the
+two sets: each analytic branch is matched by a deflated equilibrium that is it (the same NLP
+point, SAME_BRANCH) or its mirror image theta -> -theta (equal energy, theta(sigma) negated: the
+enumeration lists one oscillating state per k, Sec. 7.3, where the equations have both), with the
+same stability index. Every branch then says which route produced it, and where the sets agree the
+deflated search's completeness statement says "confirmed by the analytic count"."""
 from __future__ import annotations
+
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..accuracy.estimate import trajectory_guess
-from .deflation import DeflationSettings, solve_all
+from .deflation import SAME_BRANCH, Deflation, DeflationSettings, solve_all
 
-__all__ = ["list_branches", "branch_guess", "route", "all_branches", "ANALYTIC", "DEFLATION"]
+__all__ = ["list_branches", "branch_guess", "route", "all_branches", "cross_check", "CrossCheck", "ANALYTIC",
+           "DEFLATION", "BOTH"]
 ANALYTIC, DEFLATION = "analytic V(theta) (Sec. 7.3)", "deflation"
+BOTH = f"{ANALYTIC} and {DEFLATION}"
+# a mirror image theta -> -theta of a branch: energies equal to the solver's tolerance (1e-10, relative
+# energy error ~1e-10 cond) and theta(sigma) negated to the collocation's accuracy on the configs' meshes
+# (theta ~ 1e-8 at 60 intervals, degree 4; the mirror pairs of Figs. 15 and 17 differ by >= 0.5 rad)
+MIRROR_ENERGY_RTOL = 1e-8
+MIRROR_THETA_ABS = 1e-6
 
 
 def route(problem) -> str:
@@ -31,11 +48,20 @@ def route(problem) -> str:
     return ANALYTIC
 
 
-def all_branches(problem, progress=None) -> tuple[str, dict | None, list, dict | None]:
+def all_branches(problem, progress=None, cross: bool = False) -> tuple[str, dict | None, list, dict | None]:
     """(route, the potential's shape or None, the branches, the deflated search's report or None).
     Analytic branches are models/homogeneous.Branch, deflated ones strategy/deflation.Branch;
-    both have result, row(), energy, index, kind, k and handedness."""
+    both have result, row(), energy, index, kind, k and handedness. cross: where the analytic route
+    applies, deflation runs too (cross_check) and the branches are Checked (each row says its
+    route and what deflation found of it; the deflated mirror images are rows of their own); the
+    report is then the cross-check's (cross_check.to_dict under 'cross_check')."""
     if route(problem) == ANALYTIC:
+        if cross:
+            shape = problem.spec.branches.classify(problem.model)
+            cc = cross_check(problem, progress)
+            extra = [Checked(None, [(d, "mirror")]) for c in cc.checked for d, how in c.deflated if how == "mirror"]
+            rest = [Checked(None, [(d, "deflation only")]) for d in cc.unmatched]
+            return ANALYTIC, shape, cc.checked + extra + rest, {**cc.report, "cross_check": cc.to_dict()}
         shape, branches = list_branches(problem, progress)
         return ANALYTIC, shape, branches, None
     if problem.solver.newton is None:
@@ -65,3 +91,108 @@ def branch_guess(problem, k: int):
         raise LookupError(f"no converged {k}-oscillating branch (converged: k = {have})")
     best = min(ok, key=lambda b: b.energy if np.isfinite(b.energy) else np.inf)
     return trajectory_guess(best.result)
+
+
+@dataclass
+class Checked:
+    """One equilibrium of a cross-checked scene: the route(s) that produced it, the analytic
+    branch it is (or None) and the deflated equilibria that are it or its mirror image."""
+
+    analytic: object | None        # models/homogeneous.Branch
+    deflated: list = field(default_factory=list)  # strategy/deflation.Branch: [(branch, 'same' | 'mirror')]
+
+    @property
+    def source(self):
+        """The branch whose result this is: the analytic one, else the deflated one."""
+        return self.analytic if self.analytic is not None else self.deflated[0][0]
+
+    result = property(lambda self: self.source.result)
+    energy = property(lambda self: self.source.energy)
+    index = property(lambda self: self.source.index)
+    kind = property(lambda self: self.source.kind)
+    k = property(lambda self: self.source.k)
+    handedness = property(lambda self: self.source.handedness)
+    status = property(lambda self: self.source.status)
+
+    @property
+    def route(self) -> str:
+        same = any(how == "same" for _, how in self.deflated)
+        if self.analytic is None:
+            return DEFLATION
+        return BOTH if same else ANALYTIC
+
+    def row(self) -> dict:
+        found = ", ".join(f"equilibrium-{b.k} ({how})" for b, how in self.deflated) or "not found"
+        return {**self.source.row(), "route": self.route, "deflation": found}
+
+
+@dataclass
+class CrossCheck:
+    """The two routes on one scene: the analytic branches (each a Checked), the deflated ones, the
+    deflated ones matching no analytic branch, and whether the sets agree (with the indices)."""
+
+    checked: list
+    deflated: list
+    unmatched: list
+    report: dict
+    agree: bool
+
+    def to_dict(self) -> dict:
+        return {"agree": self.agree, "analytic": sum(c.analytic is not None for c in self.checked),
+                "deflated": len(self.deflated), "deflated_unmatched": [b.row() for b in self.unmatched],
+                "index_mismatches": [c.row() for c in self.checked if any(b.index != c.analytic.index
+                                                                         for b, _ in c.deflated)],
+                "complete": self.report["complete"]}
+
+
+def _theta(problem, res) -> np.ndarray:
+    return np.asarray(problem.samples(res, 201)["theta"], float)
+
+
+def _match(problem, a, d, defl: Deflation) -> str | None:
+    """'same' when the deflated d is the analytic a (one NLP point), 'mirror' when it is a's mirror
+    image theta -> -theta, else None."""
+    if defl.distance(d.result.raw["x"], a.result.raw["x"]) <= SAME_BRANCH:
+        return "same"
+    ea, ed = a.result.summary.get("total_energy", np.nan), d.energy
+    if not abs(ea - ed) <= MIRROR_ENERGY_RTOL * max(abs(ea), 1.0):
+        return None
+    return "mirror" if np.abs(_theta(problem, a.result) + _theta(problem, d.result)).max() <= MIRROR_THETA_ABS else None
+
+
+def cross_check(problem, progress=None, settings: DeflationSettings | None = None) -> CrossCheck:
+    """Deflation alone against the analytic enumeration on a scene both cover (module doc); raises
+    ValueError where the enumeration does not apply."""
+    if route(problem) != ANALYTIC:
+        raise ValueError("the cross-check needs a scene the analytic enumeration covers (homogeneous 3D birod, "
+                         "free unloaded ends: models/homogeneous.check_enumerable)")
+    settings = settings or DeflationSettings.of(problem)
+    deflated, report = solve_all(problem, settings=settings, progress=progress)
+    report = report.to_dict(settings)
+    _, analytic = list_branches(problem)
+    defl = Deflation(settings.power, settings.shift)
+    checked, used = [], set()
+    for a in analytic:
+        c = Checked(a)
+        if a.result is not None and a.result.success:
+            for d in deflated:
+                how = _match(problem, a, d, defl)
+                if how is not None:
+                    c.deflated.append((d, how))
+                    used.add(id(d))
+        checked.append(c)
+    unmatched = [d for d in deflated if id(d) not in used]
+    ok = [c for c in checked if c.analytic.result is not None and c.analytic.result.success]
+    agree = bool(ok) and len(ok) == len(checked) and not unmatched and all(
+        c.deflated and all(d.index == c.analytic.index for d, _ in c.deflated) for c in ok)
+    mirrors = sum(how == "mirror" for c in checked for _, how in c.deflated)
+    if agree:
+        report["complete"] = (f"confirmed by the analytic count: the {len(ok)} branches of V(theta) (Sec. 7.3) "
+                              f"and {mirrors} mirror images theta -> -theta are the {len(deflated)} equilibria "
+                              "deflation found, with the same stability indices")
+    else:
+        report["complete"] = (f"not confirmed: the analytic enumeration lists {len(ok)} converged branches; "
+                              f"{sum(bool(c.deflated) for c in ok)} of them found by deflation, {len(unmatched)} "
+                              "deflated equilibria match none (see cross_check)")
+    report["route"] = DEFLATION
+    return CrossCheck(checked, deflated, unmatched, report, agree)

@@ -47,6 +47,7 @@ from ..post.guessfile import read_guess
 from ..result import primal_guess
 from ..stability import formulation
 from .cold import ColdStart
+from .frustration import FRUSTRATION, frustration_problem
 from .homotopy import LAMBDA, homotopy_problem
 
 __all__ = ["DeflationSettings", "Deflation", "Branch", "SearchReport", "solve_all", "SAME_BRANCH"]
@@ -218,21 +219,23 @@ class _DeflatedNewton:
         self.problem, self.tr = problem, tr
         self.P = problem.parameters(p)
         self.g = problem.solver.newton.parts.g  # the Newton system's own residual Function
-        self.jac = problem.solver.newton.jacobian_fn
+        self.system = problem.solver.newton     # its Jacobian through the preallocated buffer (SuperLU's input)
 
     def residual(self, x) -> np.ndarray:
         return np.asarray(self.g(x, self.P), float).ravel()
 
-    def amplitudes(self, x, v, defl: Deflation, settings: DeflationSettings) -> list[float]:
-        """The settings.tries amplitudes a of the grid settings.amplitudes at which x + a v has the
-        smallest deflated residual M ||g||: the starts along a mode (residuals only, no factorisation)."""
+    def amplitudes(self, x, v, defl: Deflation, settings: DeflationSettings, grid=None) -> list[float]:
+        """The settings.tries amplitudes a of the grid (settings.amplitudes unless given) at which
+        x + a v has the smallest deflated residual M ||g||: the starts along a mode (residuals only,
+        no factorisation)."""
+        grid = settings.amplitudes if grid is None else grid
         merit = []
-        for a in settings.amplitudes:
+        for a in grid:
             xa = np.clip(x + a * v, self.tr.lbx, self.tr.ubx)
             g = self.residual(xa)
             merit.append(defl.factor(xa) * np.linalg.norm(g) if np.all(np.isfinite(g)) else np.inf)
         order = [i for i in np.argsort(merit) if np.isfinite(merit[i])]
-        return [settings.amplitudes[i] for i in order[: settings.tries]]
+        return [grid[i] for i in order[: settings.tries]]
 
     def solve(self, x0, defl: Deflation, max_iter: int) -> tuple[np.ndarray | None, int, str]:
         """(root or None, iterations, reason)."""
@@ -253,7 +256,7 @@ class _DeflatedNewton:
                 if since >= STALL:
                     return None, it, f"stalled: max|g| did not halve in {STALL} deflated Newton iterations"
             try:
-                d = -Factor(self.jac(x, self.P).sparse()).solve(g)
+                d = -Factor(self.system.jacobian(x, self.P)[0]).solve(g)
             except (RuntimeError, ValueError) as exc:
                 return None, it, f"singular Jacobian ({exc})"
             if not np.all(np.isfinite(d)):
@@ -381,10 +384,27 @@ class _Search:
                                    "reason": why if outcome in ("new branch", "known branch") else outcome})
         return outcome
 
-    def perturb(self, b: Branch, which, label: str) -> int:
+    def follow(self, x, found_by: str, deflations: int, origin=None):
+        """(outcome, result): a branch continued to this search's parameters from its point x (of
+        nearby parameters): a warm solve, and where that lands on a branch already continued here
+        or fails, a deflated solve from x (the known ones deflated: deflated continuation, as
+        defcon), confirmed by the problem's own solver."""
+        tr = self.problem.solver.tr
+        res = self.solve(primal_guess(x, tr.nv, tr.ng))
+        out = self.accept(res, found_by, deflations, origin=origin)
+        if out == "new branch" or not self.defl.roots:
+            return out, res
+        root, _, why = self.newton.solve(x, self.defl, self.settings.max_iter)
+        if root is None:
+            return f"{out}; deflated: {why}", res
+        res = self.solve(primal_guess(root, tr.nv, tr.ng))
+        return self.accept(res, found_by, deflations, origin=origin), res
+
+    def perturb(self, b: Branch, which, label: str, ordered=None) -> int:
         """Deflated starts along the modes `which` (indices into the unstable-then-stable list of
-        _modes) of branch b, both signs, at the amplitudes of smallest deflated residual; the
-        number of new branches found."""
+        _modes) of branch b, both signs, at the amplitudes of smallest deflated residual on
+        settings.amplitudes, or at the amplitudes `ordered` in their order; the number of new
+        branches found (a sign's starts end at its first)."""
         found = len(self.branches)
         x = np.asarray(b.result.raw["x"], float)
         modes = b.mode_vectors(self.problem)
@@ -392,7 +412,7 @@ class _Search:
             if j >= len(modes):
                 continue
             for sign in (1, -1):
-                for a in self.newton.amplitudes(x, sign * modes[j], self.defl, self.settings):
+                for a in ordered or self.newton.amplitudes(x, sign * modes[j], self.defl, self.settings):
                     if not self.budget_left():
                         return len(self.branches) - found
                     if self.start(f"{label} mode {j} x {sign * a:+.3g}", x + sign * a * modes[j]) == "new branch":
@@ -401,46 +421,144 @@ class _Search:
 
 
 def _load_path(problem, p, settings, report):
-    """Branches at the scene's loads followed from small loads (the defcon idea, Farrell, Beentjes
-    & Birkisson 2016, on the homotopy's load parameter lam_f: strategy/homotopy.py): at each of
-    settings.load_steps values of lam_f every known branch is continued from its last point, and
-    where a branch's stability index rose, the branches born there (small, near it) are searched
-    for along the modes that became unstable. Returns the branches at lam_f = 1 as points of the
-    homotopy NLP (the same unknowns as the scene's), or None when the scene has no loads."""
+    """Branches at the scene's loads followed from small loads (_path on the homotopy's load
+    parameter lam_f: strategy/homotopy.py), or None when the scene has no loads."""
     # the homotopy NLP (its load factor); a ColdStart keeps it, else it is built here
     hprob, phases = problem.start.homotopy if isinstance(problem.start, ColdStart) else homotopy_problem(problem)
     if hprob is None or "loads" not in phases or settings.load_steps < 1:
         return None
-    vals = dict(zip(problem.bvp.p_names, problem.parameters(p)))
+    held = dict(zip(problem.bvp.p_names, problem.parameters(p)))
+    if LAMBDA["stiffness"] in hprob.parameter_names:
+        held[LAMBDA["stiffness"]] = 1.0  # the scene's own stiffnesses
+    return _path(hprob, LAMBDA["loads"], held, settings, report, "loads")
+
+
+def _frustration_path(problem, p, settings, report):
+    """Branches of an unloaded scene followed from the unfrustrated birod (_path on lam_u of
+    strategy/frustration.py: intrinsic curvatures and growth stretches times lam_u), or None
+    when the scene has neither."""
+    if settings.load_steps < 1:
+        return None
+    fprob = frustration_problem(problem)
+    if fprob is None:
+        return None
+    held = dict(zip(problem.bvp.p_names, problem.parameters(p)))
+    return _path(fprob, FRUSTRATION, held, settings, report, "frustration")
+
+
+# the births' amplitudes along a mode (max 1 over the states), tried in this order: a branch born at
+# a pitchfork lam* lies ~ c sqrt(lam - lam*) from the one it leaves along the mode that became
+# unstable; searched for just past lam* (_birth_point), the born pairs of Figs. 15 and 17 converged
+# from 0.7 and 1 (measured; the smallest deflated residual on a grid picked far amplitudes there)
+BIRTH_AMPLITUDES = (0.7, 1.0, 0.4)
+BIRTH_REFINE = 6     # regula falsi steps locating a crossing eigenvalue's zero (a warm solve and an index each)
+BIRTH_WIDTH = 0.05   # ... until the bracket is this fraction of the path's step
+
+
+def _path(hprob, lam_name, held, settings, report, label):
+    """Branches at lam = 1 of the NLP `hprob` followed from small lam (the defcon idea, Farrell,
+    Beentjes & Birkisson 2016): at each of settings.load_steps values of lam every known branch
+    is continued from its last point; where a branch's stability index rose, the branches born
+    there are searched for next to their birth (_births). Returns the branches at lam = 1 as
+    points of `hprob` (the same unknowns as the scene's); every solve is recorded in
+    report.load_path ({path, load: lam, start, outcome, iterations})."""
     known: list[Branch] = []
+    lam_prev = 0.0
     for k, lam in enumerate(np.linspace(0.0, 1.0, settings.load_steps + 1)[1:]):
-        hp = {**vals, LAMBDA["loads"]: float(lam)}
-        if LAMBDA["stiffness"] in hprob.parameter_names:
-            hp[LAMBDA["stiffness"]] = 1.0  # the scene's own stiffnesses
-        search = _Search(hprob, hp, settings, report, f"loads x {lam:.3g}: ", validated=False)
+        lam = float(lam)
+        search = _Search(hprob, {**held, lam_name: lam}, settings, report, f"{label} x {lam:.3g}: ", validated=False)
         if k == 0:
             first = search.solve()
-            out = search.accept(first, "load path: cold start", 0)
-            report.load_path.append({"load": float(lam), "start": "cold start", "outcome": out,
+            out = search.accept(first, f"{label} path: cold start", 0)
+            report.load_path.append({"path": label, "load": lam, "start": "cold start", "outcome": out,
                                      "iterations": first.iterations})
-        for b in known:  # continue every branch from its last point
-            res = search.solve(primal_guess(b.result.raw["x"], hprob.solver.tr.nv, hprob.solver.tr.ng))
-            out = search.accept(res, b.found_by, b.deflations, origin=b.origin)
-            report.load_path.append({"load": float(lam), "start": f"continue {b.found_by}",
+        before: dict[int, Branch] = {}  # the new branch's id -> the branch it continues (its last point)
+        for b in known:  # continue every branch from its last point (deflated where it lands on another)
+            n = len(search.branches)
+            out, res = search.follow(b.result.raw["x"], b.found_by, b.deflations, origin=b.origin)
+            if len(search.branches) > n:
+                before[id(search.branches[-1])] = b
+            report.load_path.append({"path": label, "load": lam, "start": f"continue {b.found_by}",
                                      "outcome": "continued" if out in ("new branch", "known branch") else "lost",
                                      "iterations": res.iterations, "reason": out})
         for b in list(search.branches):  # where the index rose: the branches born there
-            before = b.origin if b.origin is not None else 0
-            if b.index and b.index > before and search.budget_left() and \
-                    not search.perturb(b, range(before, b.index), f"index {before} -> {b.index} at {b.found_by}:"):
-                b.origin = before  # none found (e.g. a load right on the branch point): again at the next load
-            else:
-                b.origin = b.index
+            rose_from = b.origin if b.origin is not None else 0
+            if b.index and b.index > rose_from and search.budget_left():
+                _births(search, b, before.get(id(b)), rose_from, (lam_prev, lam), (hprob, held, lam_name))
+            b.origin = b.index
         known = search.branches
-        for b in known:  # the branches born at this load: their births are still to come
+        for b in known:  # the branches born at this value: their births are still to come
             if b.origin is None:
                 b.origin = b.index
+        lam_prev = lam
     return known
+
+
+def _eigenvalue(res, j: int) -> float:
+    """The j-th lowest eigenvalue of the second variation at `res` (+inf where not computed: the
+    stability block lists the index + a few more)."""
+    mu = (res.stability or {}).get("lowest_eigenvalues") or []
+    return float(mu[j]) if j < len(mu) else np.inf
+
+
+def _birth_point(hprob, held, lam_name, j: int, lo, hi):
+    """(lam, result) just past the zero of the j-th lowest eigenvalue along a branch bracketed by
+    lo = (lam, result) with it positive and hi with it negative: regula falsi (Illinois) on the
+    eigenvalue, each step a warm solve and a stability assessment (BIRTH_REFINE, BIRTH_WIDTH)."""
+    width = BIRTH_WIDTH * (hi[0] - lo[0])
+    side = 0
+    for _ in range(BIRTH_REFINE):
+        if lo[1] is None or hi[0] - lo[0] <= width:
+            break
+        m0, m1 = _eigenvalue(lo[1], j), _eigenvalue(hi[1], j)
+        m0, m1 = m0 * (0.5 if side == 1 else 1.0), m1 * (0.5 if side == -1 else 1.0)  # Illinois: the kept end halved
+        t = 0.5 if not np.isfinite(m0) else m0 / (m0 - m1)
+        t = min(max(t, 0.1), 0.9)
+        lam = lo[0] + t * (hi[0] - lo[0])
+        res = near_at(hprob, held, lam_name, lam, lo[1])
+        if not res.success:
+            break
+        res = hprob.assess_stability(res)
+        if _eigenvalue(res, j) < 0:
+            hi, side = (lam, res), 1
+        else:
+            lo, side = (lam, res), -1
+    return hi
+
+
+def _births(search: "_Search", b: Branch, prev: Branch | None, rose_from: int, span, nlp) -> None:
+    """The branches born where b's index rose from `rose_from` between span[0] and span[1]: for
+    each eigenvalue that crossed zero, the crossing is located along b (_birth_point), where the
+    born pair lies close to b along the mode that became unstable; deflated starts along that mode
+    at small amplitudes (BIRTH_AMPLITUDES) find them, and each is taken by warm solves to span[1]
+    and added to `search` (the path's search there)."""
+    hprob, held, lam_name = nlp
+    lam = span[1]
+    tr = hprob.solver.tr
+    for j in range(rose_from, b.index):
+        lam_b, res = _birth_point(hprob, held, lam_name, j, (span[0], prev.result if prev is not None else None),
+                                  (lam, b.result))
+        near = _Search(hprob, {**held, lam_name: lam_b}, search.settings, search.report,
+                       f"{search.where}born at {lam_name} = {lam_b:.4g}: ", validated=False)
+        if near.accept(res, b.found_by, b.deflations) != "new branch":
+            continue
+        for other in search.branches:  # the branches known at lam are deflated at lam_b too
+            if other is not b:
+                near.defl.add(other.result.raw["x"])
+        near.perturb(near.branches[0], [j], f"index {rose_from} -> {b.index} at {b.found_by}:", BIRTH_AMPLITUDES)
+        for born in near.branches[1:]:  # to lam, the branches there deflated (b's continuation among them)
+            out, res = search.follow(born.result.raw["x"], born.found_by, born.deflations)
+            search.report.load_path.append({"path": search.where.split(" x ")[0], "load": lam,
+                                            "start": f"continue {born.found_by}",
+                                            "outcome": "continued" if out in ("new branch", "known branch") else "lost",
+                                            "iterations": res.iterations, "reason": out})
+
+
+def near_at(hprob, held, lam_name, lam, res):
+    """`hprob` solved at lam from the result `res` (a warm solve on the path; the result or None)."""
+    pvec = hprob.parameters({**held, lam_name: float(lam)})
+    tr = hprob.solver.tr
+    return hprob.finish(hprob.solver.solve(pvec, primal_guess(res.raw["x"], tr.nv, tr.ng)))
 
 
 def solve_all(problem, p=None, settings: DeflationSettings | None = None, progress=None):
@@ -458,6 +576,8 @@ def solve_all(problem, p=None, settings: DeflationSettings | None = None, progre
 
 def _search_all(problem, p, settings: DeflationSettings, report: SearchReport, progress) -> list:
     path = _load_path(problem, p, settings, report)
+    if path is None:
+        path = _frustration_path(problem, p, settings, report)
     search = _Search(problem, p, settings, report, progress=progress)
     if path is not None:  # the branches followed from small loads, on the scene's own NLP
         for b in path:
