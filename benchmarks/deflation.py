@@ -11,12 +11,18 @@ guess: the cold start a user's `birod solve` runs, median of --reps) and the iss
 non-homogeneous column (bending stiffness growing 3x along the rod) for which no closed form
 exists: there the deflated set is compared with a dense multistart (--multistart undeflated
 Newton solves from the straight state plus random combinations of its four lowest modes,
-amplitudes uniform in [-3, 3]), the evidence the README cites. Writes benchmarks/deflation.md.
+amplitudes uniform in [-3, 3]), the evidence the README cites; and the homogeneous 3D birod of
+Fig. 15 (configs/fig15-16-large-u2.yaml) by deflation alone, cross-checked against the analytic
+enumeration of Sec. 7.3 (strategy/branches.py cross_check). Each search is profiled (cProfile):
+its time in the stability index, the deflated Newton, the problem's own solves and the final
+error-estimate re-solves, in units of one cold solve. Writes benchmarks/deflation.md.
 """
 from __future__ import annotations
 
 import argparse
+import cProfile
 import os
+import pstats
 import platform
 import statistics
 import sys
@@ -30,7 +36,12 @@ sys.path.insert(0, str(ROOT))
 
 from birod_ocp import Problem, load_scene_text, load_scenes  # noqa: E402
 from birod_ocp.result import primal_guess  # noqa: E402
-from birod_ocp.strategy.deflation import SAME_BRANCH, Deflation, _modes  # noqa: E402
+from birod_ocp.strategy.branches import cross_check  # noqa: E402
+from birod_ocp.colloc.solve import Solver  # noqa: E402
+from birod_ocp.strategy.deflation import SAME_BRANCH, Deflation, _DeflatedNewton, _modes  # noqa: E402
+
+# where a search spends its time (cumulative, cProfile): (label, function)
+PARTS = [("index", Problem.assess_stability), ("deflated Newton", _DeflatedNewton.solve), ("own solves", Solver.solve)]
 
 COLUMN = """
 name: column
@@ -59,15 +70,39 @@ def cold_time(prob, reps: int) -> float:
     return statistics.median(times)
 
 
-def measure(name, prob, reps):
-    tc = cold_time(prob, reps)
+def _profiled(fn):
+    """(fn()'s value, wall time, {part: cumulative seconds}) under cProfile (PARTS)."""
+    prof = cProfile.Profile()
     t0 = time.perf_counter()
-    branches, report = prob.solve_all()
+    out = prof.runcall(fn)
     wall = time.perf_counter() - t0
+    stats = pstats.Stats(prof).stats
+    parts = {}
+    for label, fn in PARTS:
+        code = fn.__code__
+        parts[label] = stats.get((code.co_filename, code.co_firstlineno, code.co_name), (0, 0, 0, 0.0))[3]
+    return out, wall, parts
+
+
+def measure(name, prob, reps, check=False):
+    tc = cold_time(prob, reps)
+    if check:  # deflation alone, then the analytic enumeration (timed apart: the cross-check's cost)
+        cc, wall, parts = _profiled(lambda: cross_check(prob))
+        branches, report = cc.deflated, cc.report
+        t0 = time.perf_counter()
+        prob.spec.branches.enumerate(prob)
+        analytic = time.perf_counter() - t0
+        wall -= analytic
+    else:
+        (branches, report), wall, parts = _profiled(prob.solve_all)
     n = len(branches)
-    return {"scene": name, "N": n, "indices": sorted(b.index for b in branches), "starts": report["starts_tried"],
-            "failed": report["failed"], "stopped_by": report["stopped_by"], "cold_s": tc, "wall_s": wall,
-            "ratio": wall / tc, "budget": 3 * (n + 1), "branches": branches}
+    row = {"scene": name, "N": n, "indices": sorted(b.index for b in branches), "starts": report["starts_tried"],
+           "failed": report["failed"], "stopped_by": report["stopped_by"], "cold_s": tc, "wall_s": wall,
+           "ratio": wall / tc, "budget": 3 * (n + 1), "branches": branches, "parts": parts,
+           "path_solves": len(report["load_path"]), "complete": report["complete"]}
+    if check:
+        row["analytic_s"] = analytic
+    return row
 
 
 def multistart(prob, count: int, seed: int = 0):
@@ -99,6 +134,9 @@ def main() -> None:
             measure("snap-through arch, t = 1 (configs/sweep-snap-arch.yaml)",
                     Problem(load_scenes(ROOT / "configs" / "sweep-snap-arch.yaml", overrides=["growth.time=1.0"])[0]),
                     args.reps)]
+    fig15 = Problem(load_scenes(ROOT / "configs" / "fig15-16-large-u2.yaml")[0])
+    rows.append(measure("Fig. 15 birod, deflation alone (configs/fig15-16-large-u2.yaml)", fig15, args.reps,
+                        check=True))
     graded = column(6.0, "'0.01*(1 + 2*s0)'")
     rows.append(measure("non-homogeneous column (bend 0.01 (1 + 2 s0)), c = 6", graded, args.reps))
     t0 = time.perf_counter()
@@ -118,6 +156,17 @@ def main() -> None:
         lines.append(f"| {r['scene']} | {r['N']} | {r['indices']} | {r['starts']} ({r['failed']}) | "
                      f"{r['stopped_by']} | {r['cold_s'] * 1e3:.0f} ms | {r['wall_s']:.2f} s | {r['ratio']:.1f} | "
                      f"{r['budget']} |")
+    lines += ["", "Where the time goes, in cold solves of the scene (cumulative: the own solves include the path's "
+              "and the confirmations; the index includes the modes' eigen-solves):", "",
+              "| scene | path solves | index | deflated Newton | own solves | all |", "|---|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        c = r["cold_s"]
+        lines.append(f"| {r['scene']} | {r['path_solves']} | {r['parts']['index'] / c:.1f} | "
+                     f"{r['parts']['deflated Newton'] / c:.1f} | {r['parts']['own solves'] / c:.1f} | {r['ratio']:.1f} |")
+    for r in rows:
+        if "analytic_s" in r:
+            lines += ["", f"{r['scene']}: {r['complete']}. The analytic enumeration itself took "
+                      f"{r['analytic_s']:.2f} s ({r['analytic_s'] / r['cold_s']:.1f} cold solves)."]
     lines += ["", f"Dense multistart on the non-homogeneous column: {args.multistart} undeflated Newton solves from "
               "the straight state plus random combinations of its four lowest modes (amplitudes uniform in "
               f"[-3, 3]) found {len(ms)} distinct equilibria in {ms_wall:.1f} s; deflation found "

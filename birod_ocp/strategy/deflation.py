@@ -25,8 +25,16 @@ classify), so a "branch" is always a result of the scene's NLP, never of the def
 Starts, in order (each one a budgeted deflated solve; solve.deflation.max_starts):
   1. the problem's cold start (the model's guess, load continuation, homotopy): the first root;
   2. the model's guess again, deflated;
-  3. under loads, the load path (_load_path): the branches followed from small loads, the
-     births searched for where a branch's index rises;
+  3. a path (_path, the defcon idea): under loads the load path (_load_path, the loads times
+     lam_f), else for a frustrated birod the frustration path (_frustration_path: intrinsic
+     curvatures and growth stretches times lam_u, strategy/frustration.py), each from small lam
+     to 1 in solve.deflation.load_steps values. Every known branch is continued to each value
+     (a warm solve; sub-steps where it is lost; a deflated solve where it lands on another), and
+     where a branch's index rises the branches born there are searched for: along the modes that
+     became unstable, then, unless a pair of the born index came for each, next to each birth
+     (_births: the eigenvalue's zero located by regula falsi, small amplitudes along its mode).
+     Without it the helices of Fig. 15 are not found: they lie far from the planar state (theta
+     = +-1.27 against 0, a coiled centreline), beyond Newton from any mode start of it;
   4. for each root found, +- amplitude times each of its unstable modes (negative second
      variation, stability/index.py; normalised to max 1 over the states, as stability/descend.py;
      not again for the load path's branches), and for a stable root its solve.deflation.modes
@@ -384,14 +392,21 @@ class _Search:
                                    "reason": why if outcome in ("new branch", "known branch") else outcome})
         return outcome
 
-    def follow(self, x, found_by: str, deflations: int, origin=None):
+    def follow(self, x, found_by: str, deflations: int, origin=None, closer=None):
         """(outcome, result): a branch continued to this search's parameters from its point x (of
-        nearby parameters): a warm solve, and where that lands on a branch already continued here
-        or fails, a deflated solve from x (the known ones deflated: deflated continuation, as
-        defcon), confirmed by the problem's own solver."""
+        nearby parameters): a warm solve; where that lands on a branch already continued here or
+        fails, again from closer() (a point of the branch nearer these parameters, None if there is
+        none: the path's sub-steps); and then a deflated solve from the nearest point (the known
+        ones deflated: deflated continuation, as defcon), confirmed by the problem's own solver."""
         tr = self.problem.solver.tr
         res = self.solve(primal_guess(x, tr.nv, tr.ng))
         out = self.accept(res, found_by, deflations, origin=origin)
+        if out != "new branch" and closer is not None:
+            near = closer()
+            if near is not None:
+                x = near
+                res = self.solve(primal_guess(x, tr.nv, tr.ng))
+                out = self.accept(res, found_by, deflations, origin=origin)
         if out == "new branch" or not self.defl.roots:
             return out, res
         root, _, why = self.newton.solve(x, self.defl, self.settings.max_iter)
@@ -443,23 +458,26 @@ def _frustration_path(problem, p, settings, report):
     if fprob is None:
         return None
     held = dict(zip(problem.bvp.p_names, problem.parameters(p)))
-    return _path(fprob, FRUSTRATION, held, settings, report, "frustration")
+    return _path(fprob, FRUSTRATION, held, settings, report, "frustration", located=True)
 
 
-# the births' amplitudes along a mode (max 1 over the states), tried in this order: a branch born at
-# a pitchfork lam* lies ~ c sqrt(lam - lam*) from the one it leaves along the mode that became
-# unstable; searched for just past lam* (_birth_point), the born pairs of Figs. 15 and 17 converged
-# from 0.7 and 1 (measured; the smallest deflated residual on a grid picked far amplitudes there)
-BIRTH_AMPLITUDES = (0.7, 1.0, 0.4)
+# the births' amplitudes along a mode (max 1 over the states), tried from the smallest: a branch
+# born at a pitchfork lam* lies ~ c sqrt(lam - lam*) from the one it leaves along the mode that
+# became unstable, with a c no one knows beforehand (on Figs. 15 and 17, just past their births:
+# 0.1 .. 1, measured); a sign's starts end at the first new branch whose index is the born one's
+BIRTH_AMPLITUDES = (0.05, 0.1, 0.2, 0.4, 0.7, 1.0)
 BIRTH_REFINE = 6     # regula falsi steps locating a crossing eigenvalue's zero (a warm solve and an index each)
 BIRTH_WIDTH = 0.05   # ... until the bracket is this fraction of the path's step
 
 
-def _path(hprob, lam_name, held, settings, report, label):
+def _path(hprob, lam_name, held, settings, report, label, located: bool = False):
     """Branches at lam = 1 of the NLP `hprob` followed from small lam (the defcon idea, Farrell,
     Beentjes & Birkisson 2016): at each of settings.load_steps values of lam every known branch
-    is continued from its last point; where a branch's stability index rose, the branches born
-    there are searched for next to their birth (_births). Returns the branches at lam = 1 as
+    is continued from its last point (_Search.follow, _substeps); where a branch's stability index
+    rose, the branches born there are searched for: along the modes that became unstable at that
+    value (the load path: its births, e.g. the column's modes, lie there within the amplitudes'
+    reach), or, `located`, next to each birth (_births: the frustration path, whose births crowd
+    -- six within 0.21 of lam_u on Fig. 15 -- and whose born states grow fast from their birth). Returns the branches at lam = 1 as
     points of `hprob` (the same unknowns as the scene's); every solve is recorded in
     report.load_path ({path, load: lam, start, outcome, iterations})."""
     known: list[Branch] = []
@@ -473,9 +491,14 @@ def _path(hprob, lam_name, held, settings, report, label):
             report.load_path.append({"path": label, "load": lam, "start": "cold start", "outcome": out,
                                      "iterations": first.iterations})
         before: dict[int, Branch] = {}  # the new branch's id -> the branch it continues (its last point)
-        for b in known:  # continue every branch from its last point (deflated where it lands on another)
+        for b in known:  # continue every branch from its last point
             n = len(search.branches)
-            out, res = search.follow(b.result.raw["x"], b.found_by, b.deflations, origin=b.origin)
+            if located:  # born states grow fast: sub-steps, then deflated continuation, where a step loses one
+                out, res = search.follow(b.result.raw["x"], b.found_by, b.deflations, origin=b.origin,
+                                         closer=lambda b=b: _substeps(hprob, held, lam_name, b.result, lam_prev, lam))
+            else:
+                res = search.solve(primal_guess(b.result.raw["x"], hprob.solver.tr.nv, hprob.solver.tr.ng))
+                out = search.accept(res, b.found_by, b.deflations, origin=b.origin)
             if len(search.branches) > n:
                 before[id(search.branches[-1])] = b
             report.load_path.append({"path": label, "load": lam, "start": f"continue {b.found_by}",
@@ -484,7 +507,12 @@ def _path(hprob, lam_name, held, settings, report, label):
         for b in list(search.branches):  # where the index rose: the branches born there
             rose_from = b.origin if b.origin is not None else 0
             if b.index and b.index > rose_from and search.budget_left():
-                _births(search, b, before.get(id(b)), rose_from, (lam_prev, lam), (hprob, held, lam_name))
+                if located:  # next to each birth (_births)
+                    _births(search, b, before.get(id(b)), rose_from, (lam_prev, lam), (hprob, held, lam_name))
+                elif not search.perturb(b, range(rose_from, b.index),
+                                        f"index {rose_from} -> {b.index} at {b.found_by}:"):  # at this value
+                    b.origin = rose_from  # none found (e.g. a load right on the branch point): again at the next one
+                    continue
             b.origin = b.index
         known = search.branches
         for b in known:  # the branches born at this value: their births are still to come
@@ -545,13 +573,45 @@ def _births(search: "_Search", b: Branch, prev: Branch | None, rose_from: int, s
         for other in search.branches:  # the branches known at lam are deflated at lam_b too
             if other is not b:
                 near.defl.add(other.result.raw["x"])
-        near.perturb(near.branches[0], [j], f"index {rose_from} -> {b.index} at {b.found_by}:", BIRTH_AMPLITUDES)
+        _born(near, near.branches[0], j, f"index {rose_from} -> {b.index} at {b.found_by}:")
         for born in near.branches[1:]:  # to lam, the branches there deflated (b's continuation among them)
             out, res = search.follow(born.result.raw["x"], born.found_by, born.deflations)
             search.report.load_path.append({"path": search.where.split(" x ")[0], "load": lam,
                                             "start": f"continue {born.found_by}",
                                             "outcome": "continued" if out in ("new branch", "known branch") else "lost",
                                             "iterations": res.iterations, "reason": out})
+
+
+def _born(near: "_Search", base: Branch, j: int, label: str) -> None:
+    """Deflated starts from `base` along its j-th mode, both signs, at BIRTH_AMPLITUDES from the
+    smallest, until a new branch of index j or j + 1 is found on that side (the pair born as the
+    j-th eigenvalue crosses zero: a supercritical pitchfork gives index j, a subcritical one j + 1).
+    Every new branch met on the way is kept: each is an equilibrium of the NLP."""
+    modes = base.mode_vectors(near.problem)
+    if j >= len(modes):
+        return
+    x = np.asarray(base.result.raw["x"], float)
+    for sign in (1, -1):
+        for a in BIRTH_AMPLITUDES:
+            if not near.budget_left():
+                return
+            n = len(near.branches)
+            near.start(f"{label} mode {j} x {sign * a:+.3g}", x + sign * a * modes[j])
+            if len(near.branches) > n and near.branches[-1].index in (j, j + 1):
+                break
+
+
+SUBSTEPS = 4  # a branch that a step lost is walked there again in this many warm solves
+
+
+def _substeps(hprob, held, lam_name, res, lo: float, hi: float):
+    """The point of the branch through `res` (at lo) walked towards hi in SUBSTEPS - 1 warm solves,
+    at hi - (hi - lo) / SUBSTEPS (the step's last solve is the caller's); None where one failed."""
+    for t in np.arange(1, SUBSTEPS) / SUBSTEPS:
+        res = near_at(hprob, held, lam_name, lo + t * (hi - lo), res)
+        if not res.success:
+            return None
+    return np.asarray(res.raw["x"], float)
 
 
 def near_at(hprob, held, lam_name, lam, res):
