@@ -162,7 +162,8 @@ def main() -> None:
     for r in rows:
         c = r["cold_s"]
         lines.append(f"| {r['scene']} | {r['path_solves']} | {r['parts']['index'] / c:.1f} | "
-                     f"{r['parts']['deflated Newton'] / c:.1f} | {r['parts']['own solves'] / c:.1f} | {r['ratio']:.1f} |")
+                     f"{r['parts']['deflated Newton'] / c:.1f} | {r['parts']['own solves'] / c:.1f} | "
+                     f"{r['ratio']:.1f} |")
     for r in rows:
         if "analytic_s" in r:
             lines += ["", f"{r['scene']}: {r['complete']}. The analytic enumeration itself took "

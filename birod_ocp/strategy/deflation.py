@@ -395,25 +395,29 @@ class _Search:
     def follow(self, x, found_by: str, deflations: int, origin=None, closer=None):
         """(outcome, result): a branch continued to this search's parameters from its point x (of
         nearby parameters): a warm solve; where that lands on a branch already continued here or
-        fails, again from closer() (a point of the branch nearer these parameters, None if there is
-        none: the path's sub-steps); and then a deflated solve from the nearest point (the known
-        ones deflated: deflated continuation, as defcon), confirmed by the problem's own solver."""
+        fails, a deflated solve from x (the known ones deflated: deflated continuation, as defcon),
+        confirmed by the problem's own solver; where that fails too, both again from closer() (a
+        point of the branch nearer these parameters, or None: the path's sub-steps)."""
         tr = self.problem.solver.tr
-        res = self.solve(primal_guess(x, tr.nv, tr.ng))
-        out = self.accept(res, found_by, deflations, origin=origin)
-        if out != "new branch" and closer is not None:
-            near = closer()
-            if near is not None:
-                x = near
-                res = self.solve(primal_guess(x, tr.nv, tr.ng))
-                out = self.accept(res, found_by, deflations, origin=origin)
-        if out == "new branch" or not self.defl.roots:
-            return out, res
-        root, _, why = self.newton.solve(x, self.defl, self.settings.max_iter)
-        if root is None:
-            return f"{out}; deflated: {why}", res
-        res = self.solve(primal_guess(root, tr.nv, tr.ng))
-        return self.accept(res, found_by, deflations, origin=origin), res
+        out, res = "not tried", None
+        for start in (x, None):
+            if start is None:
+                start = closer() if closer is not None else None
+                if start is None:
+                    break
+            res = self.solve(primal_guess(start, tr.nv, tr.ng))
+            out = self.accept(res, found_by, deflations, origin=origin)
+            if out == "new branch" or not self.defl.roots:
+                return out, res
+            root, _, why = self.newton.solve(start, self.defl, self.settings.max_iter)
+            if root is None:
+                out = f"{out}; deflated: {why}"
+                continue
+            res = self.solve(primal_guess(root, tr.nv, tr.ng))
+            out = self.accept(res, found_by, deflations, origin=origin)
+            if out == "new branch":
+                return out, res
+        return out, res
 
     def perturb(self, b: Branch, which, label: str, ordered=None) -> int:
         """Deflated starts along the modes `which` (indices into the unstable-then-stable list of
@@ -473,13 +477,13 @@ BIRTH_WIDTH = 0.05   # ... until the bracket is this fraction of the path's step
 def _path(hprob, lam_name, held, settings, report, label, located: bool = False):
     """Branches at lam = 1 of the NLP `hprob` followed from small lam (the defcon idea, Farrell,
     Beentjes & Birkisson 2016): at each of settings.load_steps values of lam every known branch
-    is continued from its last point (_Search.follow, _substeps); where a branch's stability index
-    rose, the branches born there are searched for: along the modes that became unstable at that
+    is continued from its last point (a warm solve; `located`: _Search.follow, _substeps); where a
+    branch's stability index rose, the branches born there are searched for: along the modes that became unstable at that
     value (the load path: its births, e.g. the column's modes, lie there within the amplitudes'
     reach), or, `located`, next to each birth (_births: the frustration path, whose births crowd
-    -- six within 0.21 of lam_u on Fig. 15 -- and whose born states grow fast from their birth). Returns the branches at lam = 1 as
-    points of `hprob` (the same unknowns as the scene's); every solve is recorded in
-    report.load_path ({path, load: lam, start, outcome, iterations})."""
+    -- six within 0.21 of lam_u on Fig. 15 -- and whose born states grow fast from their birth).
+    Returns the branches at lam = 1 as points of `hprob` (the same unknowns as the scene's); every
+    continuation is recorded in report.load_path ({path, load: lam, start, outcome, iterations})."""
     known: list[Branch] = []
     lam_prev = 0.0
     for k, lam in enumerate(np.linspace(0.0, 1.0, settings.load_steps + 1)[1:]):
@@ -558,11 +562,10 @@ def _births(search: "_Search", b: Branch, prev: Branch | None, rose_from: int, s
     """The branches born where b's index rose from `rose_from` between span[0] and span[1]: for
     each eigenvalue that crossed zero, the crossing is located along b (_birth_point), where the
     born pair lies close to b along the mode that became unstable; deflated starts along that mode
-    at small amplitudes (BIRTH_AMPLITUDES) find them, and each is taken by warm solves to span[1]
-    and added to `search` (the path's search there)."""
+    at small amplitudes (BIRTH_AMPLITUDES, _born) find them, and each is followed to span[1] and
+    added to `search` (the path's search there: _Search.follow)."""
     hprob, held, lam_name = nlp
     lam = span[1]
-    tr = hprob.solver.tr
     for j in range(rose_from, b.index):
         lam_b, res = _birth_point(hprob, held, lam_name, j, (span[0], prev.result if prev is not None else None),
                                   (lam, b.result))
