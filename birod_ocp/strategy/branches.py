@@ -171,28 +171,35 @@ def cross_check(problem, progress=None, settings: DeflationSettings | None = Non
     report = report.to_dict(settings)
     _, analytic = list_branches(problem)
     defl = Deflation(settings.power, settings.shift)
-    checked, used = [], set()
-    for a in analytic:
-        c = Checked(a)
-        if a.result is not None and a.result.success:
-            for d in deflated:
-                how = _match(problem, a, d, defl)
-                if how is not None:
-                    c.deflated.append((d, how))
-                    used.add(id(d))
-        checked.append(c)
-    unmatched = [d for d in deflated if id(d) not in used]
+    checked = [Checked(a) for a in analytic]
     ok = [c for c in checked if c.analytic.result is not None and c.analytic.result.success]
+    same = {}  # a deflated equilibrium that is an analytic branch is no other's mirror (the helices are each other's)
+    for c in ok:
+        for d in deflated:
+            if id(d) not in same and defl.distance(d.result.raw["x"], c.analytic.result.raw["x"]) <= SAME_BRANCH:
+                c.deflated.append((d, "same"))
+                same[id(d)] = c
+    used = set(same)
+    for c in ok:
+        for d in deflated:
+            if id(d) not in same and _match(problem, c.analytic, d, defl) == "mirror":
+                c.deflated.append((d, "mirror"))
+                used.add(id(d))
+    unmatched = [d for d in deflated if id(d) not in used]
+    # the count the enumeration implies: each branch itself, and each oscillating one's mirror image too
     agree = bool(ok) and len(ok) == len(checked) and not unmatched and all(
-        c.deflated and all(d.index == c.analytic.index for d, _ in c.deflated) for c in ok)
+        {how for _, how in c.deflated} == ({"same"} if not c.analytic.k else {"same", "mirror"})
+        and all(d.index == c.analytic.index for d, _ in c.deflated) for c in ok)
     mirrors = sum(how == "mirror" for c in checked for _, how in c.deflated)
     if agree:
         report["complete"] = (f"confirmed by the analytic count: the {len(ok)} branches of V(theta) (Sec. 7.3) "
                               f"and {mirrors} mirror images theta -> -theta are the {len(deflated)} equilibria "
                               "deflation found, with the same stability indices")
     else:
-        report["complete"] = (f"not confirmed: the analytic enumeration lists {len(ok)} converged branches; "
-                              f"{sum(bool(c.deflated) for c in ok)} of them found by deflation, {len(unmatched)} "
-                              "deflated equilibria match none (see cross_check)")
+        implied = len(ok) + sum(1 for c in ok if c.analytic.k)
+        report["complete"] = (f"not confirmed: the analytic enumeration implies {implied} equilibria ({len(ok)} "
+                              f"branches and the oscillating ones' mirror images); deflation found {len(deflated)}, "
+                              f"{sum(any(h == 'same' for _, h in c.deflated) for c in ok)} of the branches themselves, "
+                              f"{mirrors} mirror images, {len(unmatched)} matching none (see cross_check)")
     report["route"] = DEFLATION
     return CrossCheck(checked, deflated, unmatched, report, agree)
