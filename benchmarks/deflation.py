@@ -172,6 +172,17 @@ def main() -> None:
               "the straight state plus random combinations of its four lowest modes (amplitudes uniform in "
               f"[-3, 3]) found {len(ms)} distinct equilibria in {ms_wall:.1f} s; deflation found "
               f"{rows[-1]['N']}; equilibria of the multistart that deflation missed: {missed_by_deflation}.", ""]
+    met = [r["scene"] for r in rows if r["ratio"] <= r["budget"]]
+    lines += ["", "## The cost goal (issue 22: all N equilibria in <= 3 (N + 1) cold solves)", "",
+              f"Met on: {', '.join(met) if met else 'none of these scenes'}. Where it is not, the profile above "
+              "says why. The path (load or frustration) continues every branch at every value and counts "
+              "its index there; the index on a path is an inertia count alone (one sparse LDL^T, "
+              "strategy/deflation.py _path_index), the eigen-solves are left to the branches whose modes "
+              "are perturbed along and to the final branches. Each failed deflated start costs ~10 "
+              "deflated Newton iterations (a sparse LU each, ~1-2 cold solves). On the 3D birod the "
+              "frustration path also locates each birth (6 bisections, a warm solve and an inertia count "
+              "each) and walks born states in sub-steps. The analytic route of Sec. 7.3 stays far cheaper "
+              "on the scenes it covers.", ""]
     Path(args.out).write_text("\n".join(lines))
     print("\n".join(lines))
 

@@ -32,7 +32,7 @@ Starts, in order (each one a budgeted deflated solve; solve.deflation.max_starts
      (a warm solve; sub-steps where it is lost; a deflated solve where it lands on another), and
      where a branch's index rises the branches born there are searched for: along the modes that
      became unstable, then, unless a pair of the born index came for each, next to each birth
-     (_births: the eigenvalue's zero located by regula falsi, small amplitudes along its mode).
+     (_births: the birth located by bisection on the index, small amplitudes along its mode).
      Without it the helices of Fig. 15 are not found: they lie far from the planar state (theta
      = +-1.27 against 0, a coiled centreline), beyond Newton from any mode start of it;
   4. for each root found, +- amplitude times each of its unstable modes (negative second
@@ -54,6 +54,8 @@ from ..continuation.linalg import Factor
 from ..post.guessfile import read_guess
 from ..result import primal_guess
 from ..stability import formulation
+from ..stability.formulation import NotVariational
+from ..stability.index import _RHO, penalty_index
 from .cold import ColdStart
 from .frustration import FRUSTRATION, frustration_problem
 from .homotopy import LAMBDA, homotopy_problem
@@ -358,9 +360,12 @@ class _Search:
         _, dist = self.defl.nearest(x)
         if dist <= SAME_BRANCH:
             return "known branch"
-        if res.stability is None:
-            res = self.problem.assess_stability(res)
-        idx = (res.stability or {}).get("index")
+        if self.validated:
+            if res.stability is None:
+                res = self.problem.assess_stability(res)
+            idx = (res.stability or {}).get("index")
+        else:  # a point of a path: its index by the inertia alone (_path_index), no eigen-solve
+            idx = _path_index(self.problem, res)
         b = Branch(res, how, deflations, idx, float(res.summary.get("total_energy", np.nan)), origin=origin)
         self.branches.append(b)
         self.defl.add(x)
@@ -470,18 +475,18 @@ def _frustration_path(problem, p, settings, report):
 # became unstable, with a c no one knows beforehand (on Figs. 15 and 17, just past their births:
 # 0.1 .. 1, measured); a sign's starts end at the first new branch whose index is the born one's
 BIRTH_AMPLITUDES = (0.05, 0.1, 0.2, 0.4, 0.7, 1.0)
-BIRTH_REFINE = 6     # regula falsi steps locating a crossing eigenvalue's zero (a warm solve and an index each)
-BIRTH_WIDTH = 0.05   # ... until the bracket is this fraction of the path's step
+BIRTH_REFINE = 6     # bisections locating a birth (a warm solve and an inertia count each): within 1/64 of a step
 
 
 def _path(hprob, lam_name, held, settings, report, label, located: bool = False):
     """Branches at lam = 1 of the NLP `hprob` followed from small lam (the defcon idea, Farrell,
     Beentjes & Birkisson 2016): at each of settings.load_steps values of lam every known branch
     is continued from its last point (a warm solve; `located`: _Search.follow, _substeps); where a
-    branch's stability index rose, the branches born there are searched for: along the modes that became unstable at that
-    value (the load path: its births, e.g. the column's modes, lie there within the amplitudes'
-    reach), or, `located`, next to each birth (_births: the frustration path, whose births crowd
-    -- six within 0.21 of lam_u on Fig. 15 -- and whose born states grow fast from their birth).
+    branch's stability index (_path_index) rose, the branches born there are searched for: along
+    the modes that became unstable at that value (the load path: its births, e.g. the column's
+    modes, lie there within the amplitudes' reach), or, `located`, next to each birth (_births:
+    the frustration path, whose births crowd -- six within 0.21 of lam_u on Fig. 15 -- and whose
+    born states grow fast from their birth).
     Returns the branches at lam = 1 as points of `hprob` (the same unknowns as the scene's); every
     continuation is recorded in report.load_path ({path, load: lam, start, outcome, iterations})."""
     known: list[Branch] = []
@@ -526,36 +531,46 @@ def _path(hprob, lam_name, held, settings, report, label, located: bool = False)
     return known
 
 
-def _eigenvalue(res, j: int) -> float:
-    """The j-th lowest eigenvalue of the second variation at `res` (+inf where not computed: the
-    stability block lists the index + a few more)."""
-    mu = (res.stability or {}).get("lowest_eigenvalues") or []
-    return float(mu[j]) if j < len(mu) else np.inf
+def _path_index(problem, res) -> int | None:
+    """The stability index of a path point by the inertia alone: stability/index.py's first count,
+    n-(H + rho J^T J) by one sparse LDL^T at its first penalty rho, without the eigenvalues that
+    confirm it there (measured on Fig. 15: the shift-invert Lanczos of a full assessment was 65% of
+    the search's time, 165 of 255 cold solves; the path only compares indices). None where the
+    energy criterion does not apply (loads without a potential) or the count fails."""
+    if getattr(problem.model, "nonconservative", ()):
+        return None
+    form = formulation(problem.solver.tr)
+    if form.n <= form.m:  # the constraints fix everything (second_variation: index 0)
+        return 0
+    V, p = np.asarray(res.raw["x"], float), res.p
+    try:
+        J = form.jacobian(V, p)
+        lam, _ = form.multipliers(V, p, J=J)
+        return int(penalty_index(form.hessian(V, p, lam), J, rhos=_RHO[:1])[0])
+    except (NotVariational, ArithmeticError, RuntimeError):
+        return None
 
 
 def _birth_point(hprob, held, lam_name, j: int, lo, hi):
-    """(lam, result) just past the zero of the j-th lowest eigenvalue along a branch bracketed by
-    lo = (lam, result) with it positive and hi with it negative: regula falsi (Illinois) on the
-    eigenvalue, each step a warm solve and a stability assessment (BIRTH_REFINE, BIRTH_WIDTH)."""
-    width = BIRTH_WIDTH * (hi[0] - lo[0])
-    side = 0
+    """(lam_lo, lam, result): (lam, result) just past the point where a branch's index passes j
+    (its j-th eigenvalue crosses zero) and lam_lo just before it, bracketed by lo = (lam, result)
+    with index <= j and hi with index > j: bisection on the index (_path_index), BIRTH_REFINE warm
+    solves; hi itself where lo has no result."""
     for _ in range(BIRTH_REFINE):
-        if lo[1] is None or hi[0] - lo[0] <= width:
+        if lo[1] is None:
             break
-        m0, m1 = _eigenvalue(lo[1], j), _eigenvalue(hi[1], j)
-        m0, m1 = m0 * (0.5 if side == 1 else 1.0), m1 * (0.5 if side == -1 else 1.0)  # Illinois: the kept end halved
-        t = 0.5 if not np.isfinite(m0) else m0 / (m0 - m1)
-        t = min(max(t, 0.1), 0.9)
-        lam = lo[0] + t * (hi[0] - lo[0])
+        lam = 0.5 * (lo[0] + hi[0])
         res = near_at(hprob, held, lam_name, lam, lo[1])
         if not res.success:
             break
-        res = hprob.assess_stability(res)
-        if _eigenvalue(res, j) < 0:
-            hi, side = (lam, res), 1
+        idx = _path_index(hprob, res)
+        if idx is None:
+            break
+        if idx > j:
+            hi = (lam, res)
         else:
-            lo, side = (lam, res), -1
-    return hi
+            lo = (lam, res)
+    return (lo[0], *hi)
 
 
 def _births(search: "_Search", b: Branch, prev: Branch | None, rose_from: int, span, nlp) -> None:
@@ -567,8 +582,8 @@ def _births(search: "_Search", b: Branch, prev: Branch | None, rose_from: int, s
     hprob, held, lam_name = nlp
     lam = span[1]
     for j in range(rose_from, b.index):
-        lam_b, res = _birth_point(hprob, held, lam_name, j, (span[0], prev.result if prev is not None else None),
-                                  (lam, b.result))
+        last = (span[0], prev.result if prev is not None else None)
+        lam_lo, lam_b, res = _birth_point(hprob, held, lam_name, j, last, (lam, b.result))
         near = _Search(hprob, {**held, lam_name: lam_b}, search.settings, search.report,
                        f"{search.where}born at {lam_name} = {lam_b:.4g}: ", validated=False)
         if near.accept(res, b.found_by, b.deflations) != "new branch":
@@ -577,8 +592,14 @@ def _births(search: "_Search", b: Branch, prev: Branch | None, rose_from: int, s
             if other is not b:
                 near.defl.add(other.result.raw["x"])
         _born(near, near.branches[0], j, f"index {rose_from} -> {b.index} at {b.found_by}:")
+        base = np.asarray(near.branches[0].result.raw["x"], float)
+        # a pitchfork's branch leaves the one it is born from as sqrt(lam - lam*): its point at lam
+        # predicted so from b's there (lam* ~ lam_lo), else walked there in sub-steps
+        grow = np.sqrt((lam - lam_lo) / max(lam_b - lam_lo, 1e-12))
         for born in near.branches[1:]:  # to lam, the branches there deflated (b's continuation among them)
-            out, res = search.follow(born.result.raw["x"], born.found_by, born.deflations)
+            walk = (lambda r=born.result, lo=lam_b: _substeps(hprob, held, lam_name, r, lo, lam))
+            guess = np.asarray(b.result.raw["x"], float) + grow * (np.asarray(born.result.raw["x"], float) - base)
+            out, res = search.follow(guess, born.found_by, born.deflations, closer=walk)
             search.report.load_path.append({"path": search.where.split(" x ")[0], "load": lam,
                                             "start": f"continue {born.found_by}",
                                             "outcome": "continued" if out in ("new branch", "known branch") else "lost",
