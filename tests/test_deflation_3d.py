@@ -9,7 +9,8 @@ Fig. 18) and the indices of the reduced functional (tests/test_stability.py chec
 fields): helices 0, the planar state K + 1, the k-oscillating state k. The equations have each
 k-oscillating state with its mirror image theta -> -theta (the enumeration lists one per k), so
 the full set is 3 + 2K equilibria: each analytic branch, and each oscillating one's mirror. Deflation
-alone does not reach all of them yet (REACHED); what it finds must be in that set, with those indices.
+alone finds all of Fig. 15's and all but one pair of Fig. 17's (REACHED); what it finds must be in
+that set, with those indices.
 
 Mesh: 20 intervals of degree 4 (the paper's configs use 60). The count is the physics' (kappa L / pi),
 not the mesh's; at 20 intervals the enumeration still converges all 3 + K branches with the indices
@@ -25,11 +26,11 @@ from birod_ocp.strategy.frustration import FRUSTRATION, frustration_problem
 MESH = ["solve.intervals=20"]
 
 
-# what deflation alone reaches today (measured, 20 intervals): all but the 1-oscillating pair
-# (a domain wall between the two helices whose translation mode is nearly neutral: eigenvalue
-# -1.2e-6 on Fig. 15, tests/test_stability.py; the path loses it where it becomes one) and a few
-# mirror images; a lower bound, so that a better search still passes
-REACHED = {"fig15": 10, "fig17": 12}
+# what deflation alone reaches (measured, 20 intervals): all 13 of Fig. 15; 15 of Fig. 17's 17, all
+# but its 1-oscillating pair (a domain wall between the two helices whose translation mode is nearly
+# neutral, cf. tests/test_stability.py: the path loses it between its birth and lam_u = 1). Fig. 17's
+# is a lower bound, so that a better search still passes; there the cross-check must say "not confirmed"
+REACHED = {"fig15": 13, "fig17": 15}
 
 
 @pytest.mark.slow
@@ -59,6 +60,7 @@ def test_deflation_alone_against_the_analytic_set_and_its_indices(config, K, nam
     mirrors = [b for b in branches if b.analytic is None]
     assert all(b.row()["route"] == DEFLATION and b.row()["deflation"].endswith("(mirror)") for b in mirrors)
     full = len(deflated) == 3 + 2 * K
+    assert full or name != "fig15"
     assert cc["agree"] == full and report["complete"].startswith("confirmed" if full else "not confirmed")
     assert report["stopped_by"] == "starts exhausted"
 

@@ -476,6 +476,8 @@ def _frustration_path(problem, p, settings, report):
 # 0.1 .. 1, measured); a sign's starts end at the first new branch whose index is the born one's
 BIRTH_AMPLITUDES = (0.05, 0.1, 0.2, 0.4, 0.7, 1.0)
 BIRTH_REFINE = 6     # bisections locating a birth (a warm solve and an inertia count each): within 1/64 of a step
+BIRTH_RETRIES = 2    # where no born state is found just past a birth, once more at
+BIRTH_FURTHER = 8.0  # ... this many times as far past it (the born pair sqrt(8) ~ 2.8 times as far out)
 
 
 def _path(hprob, lam_name, held, settings, report, label, located: bool = False):
@@ -584,14 +586,24 @@ def _births(search: "_Search", b: Branch, prev: Branch | None, rose_from: int, s
     for j in range(rose_from, b.index):
         last = (span[0], prev.result if prev is not None else None)
         lam_lo, lam_b, res = _birth_point(hprob, held, lam_name, j, last, (lam, b.result))
-        near = _Search(hprob, {**held, lam_name: lam_b}, search.settings, search.report,
-                       f"{search.where}born at {lam_name} = {lam_b:.4g}: ", validated=False)
-        if near.accept(res, b.found_by, b.deflations) != "new branch":
+        for again in range(BIRTH_RETRIES):  # none found just past the birth: further past it
+            if again:
+                lam_b = min(lam, lam_lo + BIRTH_FURTHER * (lam_b - lam_lo))
+                res = near_at(hprob, held, lam_name, lam_b, res)
+                if not res.success:
+                    break
+            near = _Search(hprob, {**held, lam_name: lam_b}, search.settings, search.report,
+                           f"{search.where}born at {lam_name} = {lam_b:.4g}: ", validated=False)
+            if near.accept(res, b.found_by, b.deflations) != "new branch":
+                break
+            for other in search.branches:  # the branches known at lam are deflated at lam_b too
+                if other is not b:
+                    near.defl.add(other.result.raw["x"])
+            _born(near, near.branches[0], j, f"index {rose_from} -> {b.index} at {b.found_by}:")
+            if len(near.branches) > 1 or lam_b >= lam:
+                break
+        if len(near.branches) < 2:
             continue
-        for other in search.branches:  # the branches known at lam are deflated at lam_b too
-            if other is not b:
-                near.defl.add(other.result.raw["x"])
-        _born(near, near.branches[0], j, f"index {rose_from} -> {b.index} at {b.found_by}:")
         base = np.asarray(near.branches[0].result.raw["x"], float)
         # a pitchfork's branch leaves the one it is born from as sqrt(lam - lam*): its point at lam
         # predicted so from b's there (lam* ~ lam_lo), else walked there in sub-steps
