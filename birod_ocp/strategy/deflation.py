@@ -252,19 +252,23 @@ class _DeflatedNewton:
         tr = self.tr
         x = np.clip(np.asarray(x0, float), tr.lbx, tr.ubx)
         g = self.residual(x)
-        best, since = np.inf, 0  # the smallest max|g| so far and the iterations since it halved
+        # progress is judged on the deflated residual M max|g| (what these steps reduce): from a start
+        # next to a known root max|g| is tiny and must first grow as the iterate leaves the root, so a
+        # test on max|g| alone gave up there (measured: Fig. 15 at 60 intervals, 118 of 131 starts)
+        best, since = np.inf, 0  # the smallest M max|g| so far and the iterations since it halved
         for it in range(max_iter):
             if not np.all(np.isfinite(g)):
                 return None, it, "non-finite residual"
             now = float(np.max(np.abs(g)))
             if now <= DEFLATED_TOL:
                 return x, it, "converged"
-            if now < 0.5 * best:
-                best, since = now, 0
+            deflated = defl.factor(x) * now
+            if deflated < 0.5 * best:
+                best, since = deflated, 0
             else:
                 since += 1
                 if since >= STALL:
-                    return None, it, f"stalled: max|g| did not halve in {STALL} deflated Newton iterations"
+                    return None, it, f"stalled: M max|g| did not halve in {STALL} deflated Newton iterations"
             try:
                 d = -Factor(self.system.jacobian(x, self.P)[0]).solve(g)
             except (RuntimeError, ValueError) as exc:
