@@ -134,9 +134,10 @@ def main() -> None:
             measure("snap-through arch, t = 1 (configs/sweep-snap-arch.yaml)",
                     Problem(load_scenes(ROOT / "configs" / "sweep-snap-arch.yaml", overrides=["growth.time=1.0"])[0]),
                     args.reps)]
-    fig15 = Problem(load_scenes(ROOT / "configs" / "fig15-16-large-u2.yaml")[0])
-    rows.append(measure("Fig. 15 birod, deflation alone (configs/fig15-16-large-u2.yaml)", fig15, args.reps,
-                        check=True))
+    for mesh in (20, 60):  # 20: the mesh of tests/test_deflation_3d.py; 60: the config's own
+        fig15 = Problem(load_scenes(ROOT / "configs" / "fig15-16-large-u2.yaml",
+                                    overrides=[f"solve.intervals={mesh}"])[0])
+        rows.append(measure(f"Fig. 15 birod, {mesh} intervals, deflation alone", fig15, args.reps, check=True))
     graded = column(6.0, "'0.01*(1 + 2*s0)'")
     rows.append(measure("non-homogeneous column (bend 0.01 (1 + 2 s0)), c = 6", graded, args.reps))
     t0 = time.perf_counter()
