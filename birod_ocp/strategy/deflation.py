@@ -29,10 +29,12 @@ Starts, in order (each one a budgeted deflated solve; solve.deflation.max_starts
      lam_f), else for a frustrated birod the frustration path (_frustration_path: intrinsic
      curvatures and growth stretches times lam_u, strategy/frustration.py), each from small lam
      to 1 in solve.deflation.load_steps values. Every known branch is continued to each value
-     (a warm solve; sub-steps where it is lost; a deflated solve where it lands on another), and
-     where a branch's index rises the branches born there are searched for: along the modes that
-     became unstable, then, unless a pair of the born index came for each, next to each birth
-     (_births: the birth located by bisection on the index, small amplitudes along its mode).
+     (a warm solve; on the frustration path also a deflated solve where it lands on another, and
+     sub-steps), its index counted by the inertia alone (_path_index), and where a branch's index
+     rises the branches born there are searched for: under loads along the modes that became
+     unstable, at that load; on the frustration path next to each birth (_births: located by
+     bisection on the index, small amplitudes along its mode, each born state carried on from the
+     pitchfork's sqrt prediction).
      Without it the helices of Fig. 15 are not found: they lie far from the planar state (theta
      = +-1.27 against 0, a coiled centreline), beyond Newton from any mode start of it;
   4. for each root found, +- amplitude times each of its unstable modes (negative second
