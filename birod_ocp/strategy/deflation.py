@@ -25,8 +25,18 @@ classify), so a "branch" is always a result of the scene's NLP, never of the def
 Starts, in order (each one a budgeted deflated solve; solve.deflation.max_starts):
   1. the problem's cold start (the model's guess, load continuation, homotopy): the first root;
   2. the model's guess again, deflated;
-  3. under loads, the load path (_load_path): the branches followed from small loads, the
-     births searched for where a branch's index rises;
+  3. a path (_path, the defcon idea): under loads the load path (_load_path, the loads times
+     lam_f), else for a frustrated birod the frustration path (_frustration_path: intrinsic
+     curvatures and growth stretches times lam_u, strategy/frustration.py), each from small lam
+     to 1 in solve.deflation.load_steps values. Every known branch is continued to each value
+     (a warm solve; on the frustration path also a deflated solve where it lands on another, and
+     sub-steps), its index counted by the inertia alone (_path_index), and where a branch's index
+     rises the branches born there are searched for: under loads along the modes that became
+     unstable, at that load; on the frustration path next to each birth (_births: located by
+     bisection on the index, small amplitudes along its mode, each born state carried on from the
+     pitchfork's sqrt prediction).
+     Without it the helices of Fig. 15 are not found: they lie far from the planar state (theta
+     = +-1.27 against 0, a coiled centreline), beyond Newton from any mode start of it;
   4. for each root found, +- amplitude times each of its unstable modes (negative second
      variation, stability/index.py; normalised to max 1 over the states, as stability/descend.py;
      not again for the load path's branches), and for a stable root its solve.deflation.modes
@@ -46,7 +56,10 @@ from ..continuation.linalg import Factor
 from ..post.guessfile import read_guess
 from ..result import primal_guess
 from ..stability import formulation
+from ..stability.formulation import NotVariational
+from ..stability.index import _RHO, penalty_index
 from .cold import ColdStart
+from .frustration import FRUSTRATION, frustration_problem
 from .homotopy import LAMBDA, homotopy_problem
 
 __all__ = ["DeflationSettings", "Deflation", "Branch", "SearchReport", "solve_all", "search_at", "SAME_BRANCH"]
@@ -218,42 +231,48 @@ class _DeflatedNewton:
         self.problem, self.tr = problem, tr
         self.P = problem.parameters(p)
         self.g = problem.solver.newton.parts.g  # the Newton system's own residual Function
-        self.jac = problem.solver.newton.jacobian_fn
+        self.system = problem.solver.newton     # its Jacobian through the preallocated buffer (SuperLU's input)
 
     def residual(self, x) -> np.ndarray:
         return np.asarray(self.g(x, self.P), float).ravel()
 
-    def amplitudes(self, x, v, defl: Deflation, settings: DeflationSettings) -> list[float]:
-        """The settings.tries amplitudes a of the grid settings.amplitudes at which x + a v has the
-        smallest deflated residual M ||g||: the starts along a mode (residuals only, no factorisation)."""
+    def amplitudes(self, x, v, defl: Deflation, settings: DeflationSettings, grid=None) -> list[float]:
+        """The settings.tries amplitudes a of the grid (settings.amplitudes unless given) at which
+        x + a v has the smallest deflated residual M ||g||: the starts along a mode (residuals only,
+        no factorisation)."""
+        grid = settings.amplitudes if grid is None else grid
         merit = []
-        for a in settings.amplitudes:
+        for a in grid:
             xa = np.clip(x + a * v, self.tr.lbx, self.tr.ubx)
             g = self.residual(xa)
             merit.append(defl.factor(xa) * np.linalg.norm(g) if np.all(np.isfinite(g)) else np.inf)
         order = [i for i in np.argsort(merit) if np.isfinite(merit[i])]
-        return [settings.amplitudes[i] for i in order[: settings.tries]]
+        return [grid[i] for i in order[: settings.tries]]
 
     def solve(self, x0, defl: Deflation, max_iter: int) -> tuple[np.ndarray | None, int, str]:
         """(root or None, iterations, reason)."""
         tr = self.tr
         x = np.clip(np.asarray(x0, float), tr.lbx, tr.ubx)
         g = self.residual(x)
-        best, since = np.inf, 0  # the smallest max|g| so far and the iterations since it halved
+        # progress is judged on the deflated residual M max|g| (what these steps reduce): from a start
+        # next to a known root max|g| is tiny and must first grow as the iterate leaves the root, so a
+        # test on max|g| alone gave up there (measured: Fig. 15 at 60 intervals, 118 of 131 starts)
+        best, since = np.inf, 0  # the smallest M max|g| so far and the iterations since it halved
         for it in range(max_iter):
             if not np.all(np.isfinite(g)):
                 return None, it, "non-finite residual"
             now = float(np.max(np.abs(g)))
             if now <= DEFLATED_TOL:
                 return x, it, "converged"
-            if now < 0.5 * best:
-                best, since = now, 0
+            deflated = defl.factor(x) * now
+            if deflated < 0.5 * best:
+                best, since = deflated, 0
             else:
                 since += 1
                 if since >= STALL:
-                    return None, it, f"stalled: max|g| did not halve in {STALL} deflated Newton iterations"
+                    return None, it, f"stalled: M max|g| did not halve in {STALL} deflated Newton iterations"
             try:
-                d = -Factor(self.jac(x, self.P).sparse()).solve(g)
+                d = -Factor(self.system.jacobian(x, self.P)[0]).solve(g)
             except (RuntimeError, ValueError) as exc:
                 return None, it, f"singular Jacobian ({exc})"
             if not np.all(np.isfinite(d)):
@@ -347,9 +366,12 @@ class _Search:
         _, dist = self.defl.nearest(x)
         if dist <= SAME_BRANCH:
             return "known branch"
-        if res.stability is None:
-            res = self.problem.assess_stability(res)
-        idx = (res.stability or {}).get("index")
+        if self.validated:
+            if res.stability is None:
+                res = self.problem.assess_stability(res)
+            idx = (res.stability or {}).get("index")
+        else:  # a point of a path: its index by the inertia alone (_path_index), no eigen-solve
+            idx = _path_index(self.problem, res)
         b = Branch(res, how, deflations, idx, float(res.summary.get("total_energy", np.nan)), origin=origin)
         self.branches.append(b)
         self.defl.add(x)
@@ -381,10 +403,38 @@ class _Search:
                                    "reason": why if outcome in ("new branch", "known branch") else outcome})
         return outcome
 
-    def perturb(self, b: Branch, which, label: str) -> int:
+    def follow(self, x, found_by: str, deflations: int, origin=None, closer=None):
+        """(outcome, result): a branch continued to this search's parameters from its point x (of
+        nearby parameters): a warm solve; where that lands on a branch already continued here or
+        fails, a deflated solve from x (the known ones deflated: deflated continuation, as defcon),
+        confirmed by the problem's own solver; where that fails too, both again from closer() (a
+        point of the branch nearer these parameters, or None: the path's sub-steps)."""
+        tr = self.problem.solver.tr
+        out, res = "not tried", None
+        for start in (x, None):
+            if start is None:
+                start = closer() if closer is not None else None
+                if start is None:
+                    break
+            res = self.solve(primal_guess(start, tr.nv, tr.ng))
+            out = self.accept(res, found_by, deflations, origin=origin)
+            if out == "new branch" or not self.defl.roots:
+                return out, res
+            root, _, why = self.newton.solve(start, self.defl, self.settings.max_iter)
+            if root is None:
+                out = f"{out}; deflated: {why}"
+                continue
+            res = self.solve(primal_guess(root, tr.nv, tr.ng))
+            out = self.accept(res, found_by, deflations, origin=origin)
+            if out == "new branch":
+                return out, res
+        return out, res
+
+    def perturb(self, b: Branch, which, label: str, ordered=None) -> int:
         """Deflated starts along the modes `which` (indices into the unstable-then-stable list of
-        _modes) of branch b, both signs, at the amplitudes of smallest deflated residual; the
-        number of new branches found."""
+        _modes) of branch b, both signs, at the amplitudes of smallest deflated residual on
+        settings.amplitudes, or at the amplitudes `ordered` in their order; the number of new
+        branches found (a sign's starts end at its first)."""
         found = len(self.branches)
         x = np.asarray(b.result.raw["x"], float)
         modes = b.mode_vectors(self.problem)
@@ -392,7 +442,7 @@ class _Search:
             if j >= len(modes):
                 continue
             for sign in (1, -1):
-                for a in self.newton.amplitudes(x, sign * modes[j], self.defl, self.settings):
+                for a in ordered or self.newton.amplitudes(x, sign * modes[j], self.defl, self.settings):
                     if not self.budget_left():
                         return len(self.branches) - found
                     if self.start(f"{label} mode {j} x {sign * a:+.3g}", x + sign * a * modes[j]) == "new branch":
@@ -401,46 +451,216 @@ class _Search:
 
 
 def _load_path(problem, p, settings, report):
-    """Branches at the scene's loads followed from small loads (the defcon idea, Farrell, Beentjes
-    & Birkisson 2016, on the homotopy's load parameter lam_f: strategy/homotopy.py): at each of
-    settings.load_steps values of lam_f every known branch is continued from its last point, and
-    where a branch's stability index rose, the branches born there (small, near it) are searched
-    for along the modes that became unstable. Returns the branches at lam_f = 1 as points of the
-    homotopy NLP (the same unknowns as the scene's), or None when the scene has no loads."""
+    """Branches at the scene's loads followed from small loads (_path on the homotopy's load
+    parameter lam_f: strategy/homotopy.py), or None when the scene has no loads."""
     # the homotopy NLP (its load factor); a ColdStart keeps it, else it is built here
     hprob, phases = problem.start.homotopy if isinstance(problem.start, ColdStart) else homotopy_problem(problem)
     if hprob is None or "loads" not in phases or settings.load_steps < 1:
         return None
-    vals = dict(zip(problem.bvp.p_names, problem.parameters(p)))
+    held = dict(zip(problem.bvp.p_names, problem.parameters(p)))
+    if LAMBDA["stiffness"] in hprob.parameter_names:
+        held[LAMBDA["stiffness"]] = 1.0  # the scene's own stiffnesses
+    return _path(hprob, LAMBDA["loads"], held, settings, report, "loads")
+
+
+def _frustration_path(problem, p, settings, report):
+    """Branches of an unloaded scene followed from the unfrustrated birod (_path on lam_u of
+    strategy/frustration.py: intrinsic curvatures and growth stretches times lam_u), or None
+    when the scene has neither."""
+    if settings.load_steps < 1:
+        return None
+    fprob = frustration_problem(problem)
+    if fprob is None:
+        return None
+    held = dict(zip(problem.bvp.p_names, problem.parameters(p)))
+    return _path(fprob, FRUSTRATION, held, settings, report, "frustration", located=True)
+
+
+# the births' amplitudes along a mode (max 1 over the states), tried from the smallest: a branch
+# born at a pitchfork lam* lies ~ c sqrt(lam - lam*) from the one it leaves along the mode that
+# became unstable, with a c no one knows beforehand (on Figs. 15 and 17, just past their births:
+# 0.1 .. 1, measured); a sign's starts end at the first new branch whose index is the born one's
+BIRTH_AMPLITUDES = (0.05, 0.1, 0.2, 0.4, 0.7, 1.0)
+BIRTH_REFINE = 6     # bisections locating a birth (a warm solve and an inertia count each): within 1/64 of a step
+BIRTH_RETRIES = 2    # where no born state is found just past a birth, once more at
+BIRTH_FURTHER = 8.0  # ... this many times as far past it (the born pair sqrt(8) ~ 2.8 times as far out)
+
+
+def _path(hprob, lam_name, held, settings, report, label, located: bool = False):
+    """Branches at lam = 1 of the NLP `hprob` followed from small lam (the defcon idea, Farrell,
+    Beentjes & Birkisson 2016): at each of settings.load_steps values of lam every known branch
+    is continued from its last point (a warm solve; `located`: _Search.follow, _substeps); where a
+    branch's stability index (_path_index) rose, the branches born there are searched for: along
+    the modes that became unstable at that value (the load path: its births, e.g. the column's
+    modes, lie there within the amplitudes' reach), or, `located`, next to each birth (_births:
+    the frustration path, whose births crowd -- six within 0.21 of lam_u on Fig. 15 -- and whose
+    born states grow fast from their birth).
+    Returns the branches at lam = 1 as points of `hprob` (the same unknowns as the scene's); every
+    continuation is recorded in report.load_path ({path, load: lam, start, outcome, iterations})."""
     known: list[Branch] = []
+    lam_prev = 0.0
     for k, lam in enumerate(np.linspace(0.0, 1.0, settings.load_steps + 1)[1:]):
-        hp = {**vals, LAMBDA["loads"]: float(lam)}
-        if LAMBDA["stiffness"] in hprob.parameter_names:
-            hp[LAMBDA["stiffness"]] = 1.0  # the scene's own stiffnesses
-        search = _Search(hprob, hp, settings, report, f"loads x {lam:.3g}: ", validated=False)
+        lam = float(lam)
+        search = _Search(hprob, {**held, lam_name: lam}, settings, report, f"{label} x {lam:.3g}: ", validated=False)
         if k == 0:
             first = search.solve()
-            out = search.accept(first, "load path: cold start", 0)
-            report.load_path.append({"load": float(lam), "start": "cold start", "outcome": out,
+            out = search.accept(first, f"{label} path: cold start", 0)
+            report.load_path.append({"path": label, "load": lam, "start": "cold start", "outcome": out,
                                      "iterations": first.iterations})
+        before: dict[int, Branch] = {}  # the new branch's id -> the branch it continues (its last point)
         for b in known:  # continue every branch from its last point
-            res = search.solve(primal_guess(b.result.raw["x"], hprob.solver.tr.nv, hprob.solver.tr.ng))
-            out = search.accept(res, b.found_by, b.deflations, origin=b.origin)
-            report.load_path.append({"load": float(lam), "start": f"continue {b.found_by}",
+            n = len(search.branches)
+            if located:  # born states grow fast: sub-steps, then deflated continuation, where a step loses one
+                out, res = search.follow(b.result.raw["x"], b.found_by, b.deflations, origin=b.origin,
+                                         closer=lambda b=b: _substeps(hprob, held, lam_name, b.result, lam_prev, lam))
+            else:
+                res = search.solve(primal_guess(b.result.raw["x"], hprob.solver.tr.nv, hprob.solver.tr.ng))
+                out = search.accept(res, b.found_by, b.deflations, origin=b.origin)
+            if len(search.branches) > n:
+                before[id(search.branches[-1])] = b
+            report.load_path.append({"path": label, "load": lam, "start": f"continue {b.found_by}",
                                      "outcome": "continued" if out in ("new branch", "known branch") else "lost",
                                      "iterations": res.iterations, "reason": out})
         for b in list(search.branches):  # where the index rose: the branches born there
-            before = b.origin if b.origin is not None else 0
-            if b.index and b.index > before and search.budget_left() and \
-                    not search.perturb(b, range(before, b.index), f"index {before} -> {b.index} at {b.found_by}:"):
-                b.origin = before  # none found (e.g. a load right on the branch point): again at the next load
-            else:
-                b.origin = b.index
+            rose_from = b.origin if b.origin is not None else 0
+            if b.index and b.index > rose_from and search.budget_left():
+                if located:  # next to each birth (_births)
+                    _births(search, b, before.get(id(b)), rose_from, (lam_prev, lam), (hprob, held, lam_name))
+                elif not search.perturb(b, range(rose_from, b.index),
+                                        f"index {rose_from} -> {b.index} at {b.found_by}:"):  # at this value
+                    b.origin = rose_from  # none found (e.g. a load right on the branch point): again at the next one
+                    continue
+            b.origin = b.index
         known = search.branches
-        for b in known:  # the branches born at this load: their births are still to come
+        for b in known:  # the branches born at this value: their births are still to come
             if b.origin is None:
                 b.origin = b.index
+        lam_prev = lam
     return known
+
+
+def _path_index(problem, res) -> int | None:
+    """The stability index of a path point by the inertia alone: stability/index.py's first count,
+    n-(H + rho J^T J) by one sparse LDL^T at its first penalty rho, without the eigenvalues that
+    confirm it there (measured on Fig. 15: the shift-invert Lanczos of a full assessment was 65% of
+    the search's time, 165 of 255 cold solves; the path only compares indices). None where the
+    energy criterion does not apply (loads without a potential) or the count fails."""
+    if getattr(problem.model, "nonconservative", ()):
+        return None
+    form = formulation(problem.solver.tr)
+    if form.n <= form.m:  # the constraints fix everything (second_variation: index 0)
+        return 0
+    V, p = np.asarray(res.raw["x"], float), res.p
+    try:
+        J = form.jacobian(V, p)
+        lam, _ = form.multipliers(V, p, J=J)
+        return int(penalty_index(form.hessian(V, p, lam), J, rhos=_RHO[:1])[0])
+    except (NotVariational, ArithmeticError, RuntimeError):
+        return None
+
+
+def _birth_point(hprob, held, lam_name, j: int, lo, hi):
+    """(lam_lo, lam, result): (lam, result) just past the point where a branch's index passes j
+    (its j-th eigenvalue crosses zero) and lam_lo just before it, bracketed by lo = (lam, result)
+    with index <= j and hi with index > j: bisection on the index (_path_index), BIRTH_REFINE warm
+    solves; hi itself where lo has no result."""
+    for _ in range(BIRTH_REFINE):
+        if lo[1] is None:
+            break
+        lam = 0.5 * (lo[0] + hi[0])
+        res = near_at(hprob, held, lam_name, lam, lo[1])
+        if not res.success:
+            break
+        idx = _path_index(hprob, res)
+        if idx is None:
+            break
+        if idx > j:
+            hi = (lam, res)
+        else:
+            lo = (lam, res)
+    return (lo[0], *hi)
+
+
+def _births(search: "_Search", b: Branch, prev: Branch | None, rose_from: int, span, nlp) -> None:
+    """The branches born where b's index rose from `rose_from` between span[0] and span[1]: for
+    each eigenvalue that crossed zero, the crossing is located along b (_birth_point), where the
+    born pair lies close to b along the mode that became unstable; deflated starts along that mode
+    at small amplitudes (BIRTH_AMPLITUDES, _born) find them, and each is followed to span[1] and
+    added to `search` (the path's search there: _Search.follow)."""
+    hprob, held, lam_name = nlp
+    lam = span[1]
+    for j in range(rose_from, b.index):
+        last = (span[0], prev.result if prev is not None else None)
+        lam_lo, lam_b, res = _birth_point(hprob, held, lam_name, j, last, (lam, b.result))
+        for again in range(BIRTH_RETRIES):  # none found just past the birth: further past it
+            if again:
+                lam_b = min(lam, lam_lo + BIRTH_FURTHER * (lam_b - lam_lo))
+                res = near_at(hprob, held, lam_name, lam_b, res)
+                if not res.success:
+                    break
+            near = _Search(hprob, {**held, lam_name: lam_b}, search.settings, search.report,
+                           f"{search.where}born at {lam_name} = {lam_b:.4g}: ", validated=False)
+            if near.accept(res, b.found_by, b.deflations) != "new branch":
+                break
+            for other in search.branches:  # the branches known at lam are deflated at lam_b too
+                if other is not b:
+                    near.defl.add(other.result.raw["x"])
+            _born(near, near.branches[0], j, f"index {rose_from} -> {b.index} at {b.found_by}:")
+            if len(near.branches) > 1 or lam_b >= lam:
+                break
+        if len(near.branches) < 2:
+            continue
+        base = np.asarray(near.branches[0].result.raw["x"], float)
+        # a pitchfork's branch leaves the one it is born from as sqrt(lam - lam*): its point at lam
+        # predicted so from b's there (lam* ~ lam_lo), else walked there in sub-steps
+        grow = np.sqrt((lam - lam_lo) / max(lam_b - lam_lo, 1e-12))
+        for born in near.branches[1:]:  # to lam, the branches there deflated (b's continuation among them)
+            walk = (lambda r=born.result, lo=lam_b: _substeps(hprob, held, lam_name, r, lo, lam))
+            guess = np.asarray(b.result.raw["x"], float) + grow * (np.asarray(born.result.raw["x"], float) - base)
+            out, res = search.follow(guess, born.found_by, born.deflations, closer=walk)
+            search.report.load_path.append({"path": search.where.split(" x ")[0], "load": lam,
+                                            "start": f"continue {born.found_by}",
+                                            "outcome": "continued" if out in ("new branch", "known branch") else "lost",
+                                            "iterations": res.iterations, "reason": out})
+
+
+def _born(near: "_Search", base: Branch, j: int, label: str) -> None:
+    """Deflated starts from `base` along its j-th mode, both signs, at BIRTH_AMPLITUDES from the
+    smallest, until a new branch of index j or j + 1 is found on that side (the pair born as the
+    j-th eigenvalue crosses zero: a supercritical pitchfork gives index j, a subcritical one j + 1).
+    Every new branch met on the way is kept: each is an equilibrium of the NLP."""
+    modes = base.mode_vectors(near.problem)
+    if j >= len(modes):
+        return
+    x = np.asarray(base.result.raw["x"], float)
+    for sign in (1, -1):
+        for a in BIRTH_AMPLITUDES:
+            if not near.budget_left():
+                return
+            n = len(near.branches)
+            near.start(f"{label} mode {j} x {sign * a:+.3g}", x + sign * a * modes[j])
+            if len(near.branches) > n and near.branches[-1].index in (j, j + 1):
+                break
+
+
+SUBSTEPS = 4  # a branch that a step lost is walked there again in this many warm solves
+
+
+def _substeps(hprob, held, lam_name, res, lo: float, hi: float):
+    """The point of the branch through `res` (at lo) walked towards hi in SUBSTEPS - 1 warm solves,
+    at hi - (hi - lo) / SUBSTEPS (the step's last solve is the caller's); None where one failed."""
+    for t in np.arange(1, SUBSTEPS) / SUBSTEPS:
+        res = near_at(hprob, held, lam_name, lo + t * (hi - lo), res)
+        if not res.success:
+            return None
+    return np.asarray(res.raw["x"], float)
+
+
+def near_at(hprob, held, lam_name, lam, res):
+    """`hprob` solved at lam from the result `res` (a warm solve on the path; the result or None)."""
+    pvec = hprob.parameters({**held, lam_name: float(lam)})
+    tr = hprob.solver.tr
+    return hprob.finish(hprob.solver.solve(pvec, primal_guess(res.raw["x"], tr.nv, tr.ng)))
 
 
 def solve_all(problem, p=None, settings: DeflationSettings | None = None, progress=None):
@@ -464,6 +684,8 @@ def search_at(problem, p: dict | None, settings: DeflationSettings, report: Sear
 
 def _search_all(problem, p, settings: DeflationSettings, report: SearchReport, progress) -> list:
     path = _load_path(problem, p, settings, report)
+    if path is None:
+        path = _frustration_path(problem, p, settings, report)
     search = _Search(problem, p, settings, report, progress=progress)
     if path is not None:  # the branches followed from small loads, on the scene's own NLP
         for b in path:
