@@ -74,6 +74,7 @@ nav:
       - Performance: guide/performance.md
       - Hard cases: guide/hard-cases.md
       - "Every equilibrium: deflation": guide/deflation.md
+      - "Deflation in 3D": guide/deflation-3d.md
       - Energy: guide/energy.md
       - Stability: guide/stability.md
       - Vibration modes: guide/modes.md
