@@ -268,3 +268,13 @@ def test_design_takes_format_like_solve(tmp_path):
     bad = birod("design", ROOT / "configs" / "design-bimetal-curvature.yaml", "--out", tmp_path / "e", "--format",
                 "nosuch")
     assert bad.returncode == 2 and "--format" in bad.stderr and not (tmp_path / "e").exists()
+
+
+def test_sweep_table_writes_counts_as_ints():
+    """Was: sweep.csv wrote the stability index of every step as 0.0 (records.flatten made every
+    leaf a float)."""
+    from birod_ocp.sweep.records import flatten
+
+    flat = flatten({"stability": {"index": 2, "lowest_eigenvalue": -0.5}, "g": [1.0, np.int64(3)]})
+    assert flat == {"stability.index": 2, "stability.lowest_eigenvalue": -0.5, "g.0": 1.0, "g.1": 3}
+    assert isinstance(flat["stability.index"], int) and isinstance(flat["g.1"], int)

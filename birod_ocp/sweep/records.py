@@ -26,8 +26,8 @@ TAIL_COLUMNS = ["solution_norm", "iterations", "max_residual", "status", "events
 
 
 def flatten(summary: dict | list | tuple, prefix: str = "") -> dict[str, float]:
-    """Numeric leaves of a (nested) summary with dotted keys: {'g': {'mean': 1}} -> {'g.mean': 1.0};
-    list items by index ('end_position.1')."""
+    """Numeric leaves of a (nested) summary with dotted keys: {'g': {'mean': 1.5}} -> {'g.mean': 1.5};
+    list items by index ('end_position.1'); a count stays an int ('stability.index': 1, not 1.0)."""
     out: dict[str, float] = {}
     items = summary.items() if isinstance(summary, dict) else enumerate(summary)
     for k, v in items:
@@ -35,7 +35,7 @@ def flatten(summary: dict | list | tuple, prefix: str = "") -> dict[str, float]:
         if isinstance(v, (dict, list, tuple)):
             out.update(flatten(v, key + "."))
         elif isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool):
-            out[key] = float(v)
+            out[key] = int(v) if isinstance(v, (int, np.integer)) else float(v)
     return out
 
 
