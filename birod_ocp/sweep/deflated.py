@@ -52,8 +52,7 @@ from ..errors import did_you_mean
 from ..strategy.deflation import SAME_BRANCH, DeflationSettings, SearchReport, search_at, solve_all
 from .branchplot import plot_branches
 from .driver import Sweep
-from .frames import write_frame
-from .records import Step, columns, flatten
+from .records import Step, flatten
 from .tracks import RAW, Track
 
 __all__ = ["DeflatedSweep", "SUBSTEPS", "grid"]
@@ -340,23 +339,7 @@ class DeflatedSweep(Sweep):
         self.events += [ev for st in new for ev in st.events]
         log.info("%s = %.8g: %d branches (%s)", self.spec.over, lam, len(new),
                  ", ".join(f"{t.id}: index {t.index}" for t in self.tracks))
-        if self.store is not None and new:
-            if self._fresh:
-                self.store.clear()
-                self._fresh = False
-            state, arrays = self._state()
-            recs = [(st.meta(), st.problem.samples(st.result, self.samples)) for st in new]
-            self.store.write_chunk(recs, state, arrays)
-            self._samples.update({m["step"]: smp for m, smp in recs})
-            rows = [s.row() for s in self.steps]
-            self.store.write_table(rows, columns(rows))
-        for st in new:
-            if self.frames is not None:
-                data = self._samples.get(st.index) or st.problem.samples(st.result, self.samples)
-                self.frame_paths.append(write_frame(st, data, self.spec.over, self.frames))
-            if self.callback is not None:
-                self.callback(st)
-            yield st
+        yield from self._record(new)
 
     @property
     def milestones(self) -> set:

@@ -148,6 +148,11 @@ class Sweep:
             log.info("step %d (branch %d): %s = %.8g, %d solver iterations%s", st.index, st.branch, self.spec.over,
                      st.parameter, st.iterations, "".join(f", {e['type']}" for e in st.events))
         self.steps += new
+        yield from self._record(new)
+
+    def _record(self, new: list):
+        """The accepted steps `new` (already in self.steps) checkpointed as one chunk with the
+        table rewritten, their frames drawn and the callback called; each yielded."""
         if self.store is not None and new:
             if self._fresh:
                 self.store.clear()
