@@ -232,10 +232,9 @@ class SpatialModel(Model):
     def _boundary(self, b, A0, B0, L0m, F_s, M_s, rigid):
         """Per end (models/spatial_ends.py): a held position (3 rows) or an applied force (3), a
         held frame (4 rows at the start, 3 at the end: the quaternion's sign is free) or an applied
-        moment (3; the norm of the quaternion is fixed at the start when its frame is not); then,
-        unless the glue is rigid, theta = 0 at a clamped (fixed) end, where both sub-rods' sections
-        are held, and Q = 0 elsewhere (the plus rod free to turn about the chord: a given frame,
-        hinge, pin or free end; spatial_ends.holds_sections). One free rotation (two pins, or a pin and an end force, without distributed
+        moment (3; the norm of the quaternion is fixed at the start when its frame is not); Q = 0
+        at both ends (the plus rod carries no moment about the chord at an end) unless the glue
+        is rigid. One free rotation (two pins, or a pin and an end force, without distributed
         loads) trades the end moment's row about its axis for a gauge. Free-free: the start fixes
         the rigid motion."""
         ends = self.data["boundary"]
@@ -295,9 +294,7 @@ class SpatialModel(Model):
             if gauge:  # free-free (unloaded): no end force or moment
                 vec("N", np.zeros(3), F_s, "force")
                 vec("A", np.zeros(3), M_s, "moment")
-            if not rigid and E.holds_sections(bc):  # both sub-rods' sections held: theta too
-                b.boundary(f"{end}.theta", X["theta"], 1.0)
-            elif not rigid:
+            if not rigid:
                 b.boundary(f"{end}.Q", X["Q"], M_s)
         self.gauge_axis = axis
 

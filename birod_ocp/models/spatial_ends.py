@@ -16,13 +16,6 @@ sin phi/2 n) free: vec(conj(q_t) (x) q) is parallel to n, so 2 rows (its compone
 orthogonal to n), plus the norm's row at the start, and the end is moment-free about the axis
 R(q_t) n (1 row A . R(q_t) n = sign M_n with M_n = 0): the same count as a held frame.
 
-The glue angle theta (unless the glue is rigid) takes one row per end: theta and its conjugate
-moment Q = (m^+ - m^-) . d1 (6.30) form a pair like a position and its force. A clamp (`clamped`,
-`fixed`) holds both sub-rods' sections, the plus rod's tangent parallel to the minus rod's:
-theta = 0, Q the reaction. Every other end leaves the plus rod free to turn about the chord: Q = 0,
-the natural condition (the paper's Q1(0) = Q1(L) = 0 of a free end, Sec. 6.4) -- also at a frame
-given by keys (rotation, tangent/chord, twist), which holds the minus rod's frame E^- only.
-
 Rigid motions. The 6 rigid motions of an unloaded birod are fixed by a held position (translations)
 and a held frame (rotations). Without a held frame, two held positions leave the rotation about the
 line through them free, and one held position with a force F at the other end the rotation about F
@@ -39,7 +32,7 @@ import numpy as np
 
 from ..expr import nominal
 
-__all__ = ["holds_position", "holds_frame", "holds_sections", "frame_quaternion", "qmul", "qconj", "frame_residual",
+__all__ = ["holds_position", "holds_frame", "frame_quaternion", "qmul", "qconj", "frame_residual",
            "rotation_gauge", "frame_rotation", "slerp_guess", "hinge_axes", "hinge_axis_in_space"]
 
 
@@ -50,14 +43,6 @@ def holds_position(bc) -> bool:
 
 def holds_frame(bc) -> bool:
     return "frame" in bc
-
-
-def holds_sections(bc) -> bool:
-    """A clamp (clamped or fixed): both sub-rods' sections held, so the plus rod's too -- theta = 0
-    (the glued reference: the tangents parallel), its conjugate moment Q = (m^+ - m^-) . d1 (6.30)
-    the reaction. A frame given by keys (rotation, tangent/chord, twist, hinge) holds the minus
-    rod's frame E^- only: theta free, Q = 0 (module docstring)."""
-    return bc["kind"] in ("clamped", "fixed")
 
 
 def qmul(a, b):
