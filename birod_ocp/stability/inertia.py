@@ -40,7 +40,7 @@ from ..models import registry
 from ..models.base import sample_outputs
 
 __all__ = ["NoInertia", "rod_inertia", "kinetics", "rates_function", "density_function", "mass_matrix", "mass_matrices",
-           "total_mass", "pointwise_data", "AUX"]
+           "total_mass", "pointwise_data", "aux_function", "AUX"]
 
 AUX = ("dS_minus", "dS_plus", "a", "beta", "phi_minus", "phi_plus")  # W's pointwise data, in order
 
@@ -90,16 +90,19 @@ def rates_function(model_name: str, x_names: tuple) -> ca.Function:
 
 
 @lru_cache(maxsize=16)
-def density_function(model_name: str, x_names: tuple) -> ca.Function:
-    """(x, aux, inertia (8,) = [rho A-, i-, rho A+, i+]) -> (W, W_translation) (nx, nx): the Hessian
-    in xd of (1) divided by L0- (per unit s0), and of its rho A terms alone."""
+def density_function(model_name: str, x_names: tuple, config: tuple) -> ca.Function:
+    """(x, aux, inertia (8,) = [rho A-, i-, rho A+, i+]) -> (2 c, c): the Hessian in the rates of
+    the configuration states `config` (c of them; the others carry no mass) of (1) divided by L0-
+    (per unit s0), stacked over that of its rho A terms alone: the mass matrix's only data, in as
+    few numbers as a mapped call returns (its conversion to numpy costs per entry)."""
     nx = len(x_names)
     x, xd, aux, c = ca.SX.sym("x", nx), ca.SX.sym("xd", nx), ca.SX.sym("aux", len(AUX)), ca.SX.sym("inertia", 8)
     vm, vp, wm, wp = rates_function(model_name, x_names)(x, xd, aux)
     Tt = aux[0] * 0.5 * c[0] * ca.dot(vm, vm) + aux[1] * 0.5 * c[4] * ca.dot(vp, vp)
     Tr = aux[0] * 0.5 * ca.dot(wm, c[1:4] * wm) + aux[1] * 0.5 * ca.dot(wp, c[5:8] * wp)
-    Wt = ca.hessian(Tt, xd)[0]
-    return ca.Function("kinetic_density", [x, aux, c], [ca.densify(Wt + ca.hessian(Tr, xd)[0]), ca.densify(Wt)])
+    qd = ca.vertcat(*[xd[x_names.index(n)] for n in config])
+    Wt = ca.hessian(Tt, qd)[0]
+    return ca.Function("kinetic_density", [x, aux, c], [ca.densify(ca.vertcat(Wt + ca.hessian(Tr, qd)[0], Wt))])
 
 
 def aux_function(model) -> ca.Function:
@@ -124,12 +127,13 @@ def gauss_points(mesh, degree: int):
     return (mesh[:-1, None] + h[:, None] * tau[None, :]).ravel(), (h[:, None] * 0.5 * wg[None, :]).ravel(), tau
 
 
-def pointwise_data(problem, result, sigma) -> np.ndarray:
+def pointwise_data(problem, result, sigma, aux_fn=None) -> np.ndarray:
     """AUX (len(AUX), m) at sigma: growth, distance and polar angles from aux_function; beta the
     planar model's output (an unknown constant for a diagonal beta, one constant along the rod
-    (3.10): read at mid-rod), 0 in 3D (r = r^-)."""
+    (3.10): read at mid-rod), 0 in 3D (r = r^-). aux_fn: aux_function(model), if the caller has it."""
     model, bvp = problem.model, problem.bvp
-    aux = np.asarray(aux_function(model).map(sigma.size)(sigma[None, :], bvp.p_at(result.p, sigma)), float)
+    aux_fn = aux_function(model) if aux_fn is None else aux_fn
+    aux = np.asarray(aux_fn.map(sigma.size)(sigma[None, :], bvp.p_at(result.p, sigma)), float)
     beta = registry.spec(model.name).kinetics.beta_output
     if beta is not None:
         aux[3] = float(np.asarray(sample_outputs(model, result, np.array([0.5]), (beta,))[beta]).ravel()[0])
@@ -144,45 +148,55 @@ def mass_matrix(problem, form, result, part: str | None = None) -> sp.csc_matrix
     return {None: M, "translation": Mt, "rotation": (M - Mt).tocsc()}[part]
 
 
-def mass_matrices(problem, form, result) -> tuple:
+def mass_matrices(problem, form, result, aux_fn=None) -> tuple:
     """(M, M_translation, the birod's mass) of (2), from one evaluation of the kinetic density at
-    the Gauss points (the mass: int rho A dS over both sub-rods on the same quadrature)."""
+    the Gauss points and one assembly of both matrices (the mass: int rho A dS over both sub-rods
+    on the same quadrature). aux_fn: aux_function(model), if the caller has it."""
     inertia = rod_inertia(problem.model.data)
     c = np.concatenate([[inertia["minus"][0]], inertia["minus"][1], [inertia["plus"][0]], inertia["plus"][1]])
     tr, bvp = problem.solver.tr, problem.bvp
     sig, wq, tau = gauss_points(tr.mesh, tr.scheme.degree)
     X = result.trajectory.x(sig)  # (nx, N (d+1)) physical
-    aux = pointwise_data(problem, result, sig)
-    fn = density_function(problem.model.name, tuple(bvp.x_names)).map(sig.size)
-    Ws = fn(X, aux, np.tile(c[:, None], (1, sig.size)))
+    aux = pointwise_data(problem, result, sig, aux_fn)
+    config = tuple(n for n in bvp.x_names if n in bvp.config_names)
+    fn = density_function(problem.model.name, tuple(bvp.x_names), config).map(sig.size)
+    W = fn(X, aux, np.tile(c[:, None], (1, sig.size))).full()  # (2 c, c G)
     mass = float(problem.model.L0m * np.sum(wq * (c[0] * aux[0] + c[4] * aux[1])))
-    return tuple(_assemble(problem, form, np.asarray(W, float), wq, tau) for W in Ws) + (mass,)
+    return _assemble(problem, form, W, wq, tau) + (mass,)
 
 
-def _assemble(problem, form, W, wq, tau) -> sp.csc_matrix:
-    """(2) from W (nx, nx G) at the G Gauss points (a mapped Function's output)."""
+def _assemble(problem, form, W, wq, tau) -> tuple:
+    """(M, M_translation) of (2) from W (2 c, c G) at the G Gauss points (density_function, mapped)."""
     tr, bvp = problem.solver.tr, problem.bvp
     sc, N = tr.scheme, tr.N
     d = sc.degree
     cx = np.array([n in bvp.config_names for n in bvp.x_names], bool)
-    cz = np.array([n in bvp.config_names for n in bvp.z_names], bool)
-    ncx, ncz = int(cx.sum()), int(cz.sum())
-    W = W.reshape(bvp.nx, bvp.nx, wq.size, order="F")
-    W = W.transpose(2, 0, 1)[:, cx][:, :, cx]  # (G, ncx, ncx): [g, a, b] = W_ab at sigma_g
+    ncx, ncz = int(cx.sum()), sum(n in bvp.config_names for n in bvp.z_names)
+    W = W.reshape(ncx, 2, ncx, wq.size, order="F").transpose(1, 3, 0, 2)  # [part, g, a, b]
+    W = 0.5 * (W + W.transpose(0, 1, 3, 2))  # exactly symmetric blocks: M = M^T with no sparse sum
     D = bvp.x_scale[cx]
-    W = W * (problem.model.L0m * D[None, :, None] * D[None, None, :] * wq[:, None, None])
+    W = W * (problem.model.L0m * D[None, None, :, None] * D[None, None, None, :] * wq[None, :, None, None])
     Lg, _ = lagrange_basis(sc.nodes, tau)  # (d+1, d+1): l_k(tau_g)
-    W = W.reshape(N, d + 1, ncx, ncx)
-    blocks = np.einsum("kg,jg,igab->ikajb", Lg, Lg, W)  # (N, d+1, ncx, d+1, ncx)
+    W = W.reshape(2, N, d + 1, ncx, ncx)
+    blocks = np.einsum("kg,jg,pigab->pikajb", Lg, Lg, W)  # (2, N, d+1, ncx, d+1, ncx)
     per = (d + 1) * ncx + d * ncz
     loc = np.arange((d + 1) * ncx)
-    r = (np.arange(N)[:, None, None] * per + loc[None, :, None]) + 0 * loc[None, None, :]
-    c = (np.arange(N)[:, None, None] * per + loc[None, None, :]) + 0 * loc[None, :, None]
     n = N * per + ncx
     if n != form.n:
         raise AssertionError(f"mass matrix of {n} unknowns against the formulation's {form.n}")
-    M = sp.csc_matrix((blocks.reshape(N, loc.size, loc.size).ravel(), (r.ravel(), c.ravel())), shape=(n, n))
-    return ((M + M.T) * 0.5).tocsc()
+    # the blocks are disjoint and each interval's rows contiguous: CSC straight from the blocks
+    # (column j of interval i holds rows i per + loc), no COO sort
+    nb = loc.size
+    indices = np.broadcast_to(np.arange(N)[:, None, None] * per + loc[None, None, :], (N, nb, nb)).ravel()
+    indptr = np.zeros(n + 1, np.int64)
+    cols = (np.arange(N)[:, None] * per + loc[None, :]).ravel()
+    indptr[cols + 1] = nb
+    indptr = np.cumsum(indptr)
+    out = []
+    for part in blocks.reshape(2, N, nb, nb):
+        data = part.transpose(0, 2, 1).ravel()  # column-major within each block (symmetric anyway)
+        out.append(sp.csc_matrix((data, indices, indptr), shape=(n, n)))
+    return tuple(out)
 
 
 def total_mass(problem, result) -> float:
