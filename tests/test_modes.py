@@ -5,7 +5,8 @@ References, each derived here and not read from the code:
     (1.87510407, 4.69409113, 7.85475744) and of the free-free beam (4.73004074), with the birod's
     bending stiffness (5.26) K = K- + K+ + a^2 k- k+ / (k- + k+) in the plane of the sub-rods (the
     planar model; bending about d2 in 3D) and K = K- + K+ about the chord (3D), rho A = sum of the
-    line densities.
+    line densities; bending about the chord in 3D also against the birod's own closed form
+    (chord_bending_frequency: the clamp holds the minus rod's frame, the glue angle theta is free).
   * the axially loaded pinned-pinned column: omega_1^2 = (pi/L)^4 (K/rho A)(1 - P/P_cr). An
     extensible rod whose end is moved in by delta carries P = k delta/L at the stretch alpha =
     1 - delta/L; its second variation per unit reference length S is (K/alpha^2) y''^2 - (P/alpha)
@@ -19,9 +20,9 @@ Tolerances (each test says its measured error):
   EB_RTOL 1e-6 (the issue's): the birod departs from Euler-Bernoulli by its sub-rods' offset
     inertia (Rayleigh's rotary correction, relative (beta a)^2 / 16 <= 4e-8 at a = 1e-4) and the
     mesh (8 intervals, degree 4: measured <= 2.3e-8);
-  OUT_OF_PLANE_RTOL 3e-4: bending about the chord in 3D: the plus rod turns freely about the chord
-    at an end (Q = 0), a boundary layer of width ~ a sqrt(K/muJ) softens the clamp by O(a/L)
-    (measured 1.0e-4 at 64 intervals, 1.2e-3 at 8: the layer, not the modes, needs the mesh);
+  bending about the chord in 3D: EB_RTOL against the birod's closed form (measured 1.5e-11 at 64
+    intervals), which lies 2 l/L = 1.0e-4 below Euler-Bernoulli (l = sqrt(B/K_t) the layer where the
+    plus rod turns freely about the chord at the clamp, Q = 0);
   TORSION_RTOL 5e-6: the sub-rods' own bending about the chord (B = 2 EI1 (a/2)^2) adds a boundary
     layer of width sqrt(B/K_t) = 1e-4 L at the clamps (measured 3.2e-6 at 24 and 1.4e-6 at 32 intervals).
 """
@@ -39,7 +40,6 @@ from birod_ocp.stability.inertia import NoInertia, mass_matrix, total_mass
 from birod_ocp.stability.modes import ModesError, sub_rod_displacements
 
 EB_RTOL = 1e-6
-OUT_OF_PLANE_RTOL = 3e-4
 TORSION_RTOL = 5e-6
 CANTILEVER = (1.87510407, 4.69409113, 7.85475744)
 FREE_FREE = 4.73004074
@@ -113,15 +113,53 @@ def test_mass_matrix_weighs_the_birod():
     assert total_mass(prob, res) == pytest.approx(RHO_A, rel=1e-12)
 
 
+def chord_bending_frequency(omega_guess, K1=0.5, a=1.0e-4, muJ=0.5, k_glue=1.0, rho_A=2.0, L=1.0):
+    """The cantilever's bending about the chord as the birod bends it, derived here: identical sub-rods
+    at w -+ (a/2) chi (w the bending displacement, chi the chord's rotation about the tangent), energy
+    per length K1 w''^2 + B chi''^2/2 + K_t chi'^2/2 (B = 2 K1 (a/2)^2, K_t = 2 muJ + k a^2: the glue
+    angle is theta = a chi'), kinetic rho A w_t^2/2 + I_t chi_t^2/2 (I_t = rho A (a/2)^2). The clamp
+    holds the minus rod and its frame: w - (a/2) chi = 0, chi = 0, w' - (a/2) chi' = 0, and theta is
+    free there (Q = 0: the plus rod turns freely about the chord), whose natural condition is the plus
+    rod's moment w'' + (a/2) chi'' = 0; the free end: w'' = w''' = chi'' = B chi''' - K_t chi' = 0.
+    The 8 x 8 determinant of the exact solutions (w: cos, sin, e^{-b s}, e^{-b (L - s)}; chi: cos, sin,
+    e^{-mu s}, e^{-mu (L - s)}) vanishes at omega: its root next to omega_guess. K1, muJ per sub-rod,
+    rho A of both."""
+    Kt, B, It = 2 * muJ + k_glue * a**2, 2 * K1 * (a / 2) ** 2, rho_A * (a / 2) ** 2
+
+    def det(omega):
+        b = (omega**2 * rho_A / (2 * K1)) ** 0.25
+        disc = np.sqrt(Kt**2 + 4 * B * omega**2 * It)
+        k, mu = np.sqrt(2 * omega**2 * It / (Kt + disc)), np.sqrt((Kt + disc) / (2 * B))
+        trig = lambda q, s, n: [q**n * np.cos(q * s + n * np.pi / 2), q**n * np.sin(q * s + n * np.pi / 2)]
+        w = lambda s, n: np.r_[trig(b, s, n), (-b) ** n * np.exp(-b * s), b**n * np.exp(-b * (L - s))]
+        c = lambda s, n: np.r_[trig(k, s, n), (-mu) ** n * np.exp(-mu * s), mu**n * np.exp(-mu * (L - s))]
+        z = np.zeros(4)
+        A = np.array([np.r_[w(0, 0), z], np.r_[z, c(0, 0)], np.r_[w(0, 1), -a / 2 * c(0, 1)],
+                      np.r_[w(0, 2), a / 2 * c(0, 2)], np.r_[w(L, 2), z], np.r_[w(L, 3), z], np.r_[z, c(L, 2)],
+                      np.r_[z, B * c(L, 3) - Kt * c(L, 1)]])
+        return np.linalg.det(A / np.abs(A).max(axis=1, keepdims=True))
+
+    return brentq(det, omega_guess * (1 - 1e-3), omega_guess * (1 + 1e-6), xtol=1e-14)
+
+
 def test_spatial_cantilever_both_planes():
-    """In the plane of the sub-rods (about d2): Euler-Bernoulli to 1e-6 (measured 7e-9); about the
-    chord: the O(a/L) boundary layer (OUT_OF_PLANE_RTOL; measured 1.0e-4 at 64 intervals)."""
+    """In the plane of the sub-rods (about d2): Euler-Bernoulli to 1e-6 (measured 5e-8). About the
+    chord: the birod's own closed form (chord_bending_frequency) to 1e-6 (measured 1.5e-11 at 64
+    intervals; 1.1e-4 at 16), which lies 2 l/L = 1.0e-4 below Euler-Bernoulli: the boundary layer of
+    width l = sqrt(B/K_t) = 5e-5 where the plus rod, free to turn about the chord at the clamp, makes
+    it a compliant one (w'(0) = l w''(0): a beam longer by l). Euler-Bernoulli is this birod's limit
+    l/L -> 0 only; 1e-6 against it needs a clamp that holds theta too (docs/guide/modes.md)."""
     prob, res, rep = modes_of(SPATIAL, 6, ["solve.intervals=64"])
     along = {0: [], 1: []}
     for k in range(rep.count):
         along[direction(prob, res, rep, k)].append(rep.omega[k])
     np.testing.assert_allclose(beta_L(np.array(along[0][:3]), K_IN_PLANE), CANTILEVER, rtol=EB_RTOL)
-    np.testing.assert_allclose(beta_L(np.array(along[1][:3]), K_CHORD), CANTILEVER, rtol=OUT_OF_PLANE_RTOL)
+    euler_bernoulli = np.array([b**2 * np.sqrt(K_CHORD / RHO_A) for b in CANTILEVER])
+    birod = np.array([chord_bending_frequency(w) for w in euler_bernoulli])
+    np.testing.assert_allclose(along[1][:3], birod, rtol=EB_RTOL)
+    layer = np.sqrt(2 * 0.5 * (1.0e-4 / 2) ** 2 / (2 * 0.5 + 1.0e-8))  # sqrt(B / K_t)
+    # the departure from Euler-Bernoulli is the layer's, to O(l/L) itself (measured 1.3e-4 .. 4.6e-4 rel.)
+    np.testing.assert_allclose(birod / euler_bernoulli - 1, -2 * layer, rtol=1e-3)
 
 
 @pytest.mark.parametrize("end_x", [0.9999985, 0.999997])
