@@ -40,7 +40,7 @@ from ..models import registry
 from ..models.base import sample_outputs
 
 __all__ = ["NoInertia", "rod_inertia", "kinetics", "rates_function", "density_function", "mass_matrix", "mass_matrices",
-           "total_mass", "pointwise_data", "aux_function", "AUX"]
+           "total_mass", "pointwise_data", "aux_function", "mapped", "AUX"]
 
 AUX = ("dS_minus", "dS_plus", "a", "beta", "phi_minus", "phi_plus")  # W's pointwise data, in order
 
@@ -105,6 +105,13 @@ def density_function(model_name: str, x_names: tuple, config: tuple) -> ca.Funct
     return ca.Function("kinetic_density", [x, aux, c], [ca.densify(ca.vertcat(Wt + ca.hessian(Tr, qd)[0], Wt))])
 
 
+@lru_cache(maxsize=32)
+def mapped(factory, size: int, *key) -> ca.Function:
+    """factory(*key).map(size), kept: a sweep or a benchmark asks for the same mesh again (creating
+    the map costs as much as evaluating it on a small mesh)."""
+    return factory(*key).map(size)
+
+
 def aux_function(model) -> ca.Function:
     """(sigma, p) -> the pointwise data AUX but beta (growth maps, attachment distance and the
     sections' polar angles as the model builds them)."""
@@ -159,7 +166,7 @@ def mass_matrices(problem, form, result, aux_fn=None) -> tuple:
     X = result.trajectory.x(sig)  # (nx, N (d+1)) physical
     aux = pointwise_data(problem, result, sig, aux_fn)
     config = tuple(n for n in bvp.x_names if n in bvp.config_names)
-    fn = density_function(problem.model.name, tuple(bvp.x_names), config).map(sig.size)
+    fn = mapped(density_function, sig.size, problem.model.name, tuple(bvp.x_names), config)
     W = fn(X, aux, np.tile(c[:, None], (1, sig.size))).full()  # (2 c, c G)
     mass = float(problem.model.L0m * np.sum(wq * (c[0] * aux[0] + c[4] * aux[1])))
     return _assemble(problem, form, W, wq, tau) + (mass,)

@@ -33,7 +33,7 @@ from scipy.linalg import eigh, null_space
 from ..colloc.trajectory import Trajectory, _located_basis
 from .cache import FORMULATIONS
 from .index import MARGINAL_FLOOR, lowest_eigenpairs, penalty_index
-from .inertia import aux_function, kinetics, mass_matrices, pointwise_data, rates_function, rod_inertia
+from .inertia import aux_function, kinetics, mapped, mass_matrices, pointwise_data, rates_function, rod_inertia
 
 __all__ = ["vibration_modes", "ModesReport", "sub_rod_displacements", "natural_modes", "max_count", "participation",
            "kinetic_shares", "mode_trajectory", "free_rows", "RIGID_TOL", "ModesError"]
@@ -278,10 +278,10 @@ def sub_rod_displacements(problem, form, res, vecs, sigma, aux_fn=None):
     (inertia.rates_function with the perturbation as the rates), in one mapped evaluation."""
     vecs = np.asarray(vecs, float).reshape(form.n, -1)
     K, m = vecs.shape[1], sigma.size
-    rates = rates_function(problem.model.name, tuple(problem.bvp.x_names))
     X = res.trajectory.x(sigma)
     dX = _state_values(problem, form, vecs, sigma).reshape(problem.bvp.nx, K * m)  # (nx, K m), mode-major
     aux = pointwise_data(problem, res, sigma, aux_fn)
-    vm, vp, _, _ = rates.map(K * m)(np.tile(X, (1, K)), dX, np.tile(aux, (1, K)))
+    vm, vp, _, _ = mapped(rates_function, K * m, problem.model.name, tuple(problem.bvp.x_names))(
+        np.tile(X, (1, K)), dX, np.tile(aux, (1, K)))
     shape = lambda v: np.asarray(v, float).reshape(3, K, m).transpose(1, 0, 2)
     return shape(vm), shape(vp)
