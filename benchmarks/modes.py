@@ -11,10 +11,10 @@ line densities 1 on both sub-rods) solved once per size; then, interleaved --rep
 load hits both alike, like for like on the same solved equilibrium and the same formulation (built
 once, beforehand, as a solve's first assessment builds it):
   * the stability assessment a solve makes (stability.index.second_variation, k = 4 eigenvalues);
-  * Problem.modes(result, 10): the mass matrix, the 10 lowest modes with their vectors (the same
-    Lanczos solver), the kinetic shares (two more mass matrices), participation and the unit
-    amplitude of each mode (201 samples) -- everything modes.json holds; and its eigen-part alone
-    (stability.modes.natural_modes).
+  * Problem.modes(result, 10): the mass matrix and its translation part (one evaluation, one
+    assembly), the 10 lowest modes with their vectors (the same Lanczos solver), the kinetic shares,
+    participation and the unit amplitude of each mode (201 samples) -- everything modes.json
+    holds; and its eigen-part alone (stability.modes.natural_modes).
 Medians; the ratio is modes / assessment. The load average is printed: on a shared machine only
 the ratios mean much.
 """
