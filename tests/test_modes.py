@@ -35,7 +35,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from birod_ocp import Problem, load_scene_text
+from birod_ocp import Problem, SceneError, load_scene_text
 from birod_ocp.stability.inertia import NoInertia, mass_matrix, total_mass
 from birod_ocp.stability.modes import ModesError, sub_rod_displacements
 
@@ -355,3 +355,21 @@ def test_inertia_keys_refused(tmp_path, edit, message):
     scene.write_text(SECTION.replace(*edit, 1))
     r = birod("validate", str(scene), cwd=tmp_path)
     assert r.returncode == 2 and message in r.stderr and "Traceback" not in r.stderr, r.stderr
+
+
+def test_spatial_cantilever_with_the_glue_angle_held():
+    """`glue: held` at the clamp grips both sub-rods' sections (theta(0) = 0, spatial_ends.holds_glue):
+    no boundary layer, so both bending planes are Euler-Bernoulli's to 1e-6 (the issue's check; the
+    commit that first held theta measured 7e-10 about the chord at 16 intervals)."""
+    clamp = "boundary.start={position: null, rotation: null, glue: held}"
+    prob, res, rep = modes_of(SPATIAL, 6, [clamp, "solve.intervals=16"])
+    along = {0: [], 1: []}
+    for k in range(rep.count):
+        along[direction(prob, res, rep, k)].append(rep.omega[k])
+    np.testing.assert_allclose(beta_L(np.array(along[0][:3]), K_IN_PLANE), CANTILEVER, rtol=EB_RTOL)
+    np.testing.assert_allclose(beta_L(np.array(along[1][:3]), K_CHORD), CANTILEVER, rtol=EB_RTOL)
+
+
+def test_glue_held_needs_a_held_frame():
+    with pytest.raises(SceneError, match=r"boundary\.end\.glue: expected a held frame"):
+        load_scene_text(SPATIAL, overrides=["boundary.end={force: [0, 0, 0], glue: held}"])

@@ -234,7 +234,7 @@ class SpatialModel(Model):
         held frame (4 rows at the start, 3 at the end: the quaternion's sign is free) or an applied
         moment (3; the norm of the quaternion is fixed at the start when its frame is not); Q = 0
         at both ends (the plus rod carries no moment about the chord at an end) unless the glue
-        is rigid. One free rotation (two pins, or a pin and an end force, without distributed
+        is rigid, or theta = 0 where the end says `glue: held` (spatial_ends.holds_glue). One free rotation (two pins, or a pin and an end force, without distributed
         loads) trades the end moment's row about its axis for a gauge. Free-free: the start fixes
         the rigid motion."""
         ends = self.data["boundary"]
@@ -294,7 +294,9 @@ class SpatialModel(Model):
             if gauge:  # free-free (unloaded): no end force or moment
                 vec("N", np.zeros(3), F_s, "force")
                 vec("A", np.zeros(3), M_s, "moment")
-            if not rigid:
+            if not rigid and E.holds_glue(bc):  # both sub-rods' sections gripped: theta = 0, Q the reaction
+                b.boundary(f"{end}.theta", X["theta"], 1.0)
+            elif not rigid:
                 b.boundary(f"{end}.Q", X["Q"], M_s)
         self.gauge_axis = axis
 

@@ -16,6 +16,14 @@ sin phi/2 n) free: vec(conj(q_t) (x) q) is parallel to n, so 2 rows (its compone
 orthogonal to n), plus the norm's row at the start, and the end is moment-free about the axis
 R(q_t) n (1 row A . R(q_t) n = sign M_n with M_n = 0): the same count as a held frame.
 
+The glue angle theta (unless the glue is rigid) takes one row per end: theta and its conjugate
+moment Q = (m^+ - m^-) . d1 (6.30) form a pair like a position and its force. By default an end
+leaves the plus rod free to turn about the chord: Q = 0, the paper's natural condition of a free
+end (Q1(0) = Q1(L) = 0, Sec. 6.4; the paper states none for a held end, docs/errata.md), also at a
+held frame, which holds the minus rod's frame E^- only. `glue: held` at a held frame grips both
+sub-rods' sections: theta = 0, Q the reaction (a clamp of both strips; issue 25: the Euler-Bernoulli
+limit of a clamped cantilever about the chord).
+
 Rigid motions. The 6 rigid motions of an unloaded birod are fixed by a held position (translations)
 and a held frame (rotations). Without a held frame, two held positions leave the rotation about the
 line through them free, and one held position with a force F at the other end the rotation about F
@@ -32,7 +40,7 @@ import numpy as np
 
 from ..expr import nominal
 
-__all__ = ["holds_position", "holds_frame", "frame_quaternion", "qmul", "qconj", "frame_residual",
+__all__ = ["holds_position", "holds_frame", "holds_glue", "frame_quaternion", "qmul", "qconj", "frame_residual",
            "rotation_gauge", "frame_rotation", "slerp_guess", "hinge_axes", "hinge_axis_in_space"]
 
 
@@ -43,6 +51,11 @@ def holds_position(bc) -> bool:
 
 def holds_frame(bc) -> bool:
     return "frame" in bc
+
+
+def holds_glue(bc) -> bool:
+    """`glue: held` at a held frame: theta = 0 there, its conjugate moment Q the reaction (module doc)."""
+    return bc.get("glue") == "held"
 
 
 def qmul(a, b):

@@ -85,6 +85,9 @@ def _end_spec(rules) -> Spec:
         fields["hinge"] = Field(vector(held, 3, "numbers"),
                                 doc="a hinge: the frame held but free to turn about this axis (in the frame's "
                                     "own coordinates: [0, 1, 0] is d3 x d1), moment-free about it")
+        fields["glue"] = Field(choice("free", "held"),
+                               doc="the glue angle theta at a held frame: free (the plus rod may turn about the "
+                                   "chord, Q = 0: the default) or held (theta = 0: both sub-rods' sections gripped)")
         fields["slide"] = Field(lambda c, v, k: check_mapping(c, v, k, SLIDE),
                                 doc="the position is free along 'axis', where 'force' is applied")
         exclusive += [("rotation", "tangent"), ("rotation", "chord")] + [(k, "moment") for k in FRAME_KEYS]
@@ -161,6 +164,11 @@ def check_end(ctx: Ctx, value, keypath: str) -> dict:
         out["slide"] = _slide(ctx, end, value, keypath)
     if held_frame:
         out["frame"] = _frame(ctx, end, value, keypath)
+    if rules.end_frame and "glue" in value:
+        if not held_frame:
+            ctx.fail(join_keypath(keypath, "glue"), "a held frame beside it (rotation, tangent and chord, or "
+                     "twist): the glue angle is held only where the end's frame is", end["glue"])
+        out["glue"] = end["glue"]
     elif rules.moment_dim and not rules.end_angle:  # a moment of its own, not paired with an angle
         out.setdefault("moment", end["moment"] if end["moment"] is not None else _zero(rules.moment_dim))
     return out
