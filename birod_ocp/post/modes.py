@@ -21,8 +21,6 @@ from __future__ import annotations
 
 import io
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -31,9 +29,9 @@ from ..models import registry
 from ..models.base import sample_outputs
 from ..result import jsonable
 from ..stability.modes import sub_rod_displacements
-from .safewrite import TEMP_PREFIX, atomic_write
+from .safewrite import atomic_write
 from .writers.base import scene_beta
-from .writers.vtk import vtu_mesh, write_pvd
+from .writers.vtk import write_pvd, write_vtu
 
 __all__ = ["modes_block", "write_modes", "FRAMES", "AMPLITUDE"]
 FRAMES = 24        # frames per period in a mode's VTK series
@@ -131,22 +129,6 @@ def beta_c(eq: dict, model: str, beta: float):
     return beta if out is None else np.asarray(eq[out], float)
 
 
-def _write_frame(path: Path, model: str, data: dict, beta: float, disp: np.ndarray) -> Path:
-    """One frame (vtk.vtu_mesh) with the point data `displacement` (3 m, 3), atomically."""
-    mesh = vtu_mesh(model, data, beta)
-    mesh.point_data["displacement"] = np.asarray(disp, float)
-    fd, tmp = tempfile.mkstemp(prefix=TEMP_PREFIX + "tmp-", suffix=".vtu", dir=path.parent)
-    os.close(fd)
-    try:
-        mesh.write(tmp, file_format="vtu")
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
-
-
 def _write_series(problem, rep, eq, sigma, dm, dp, out: Path) -> list[Path]:
     """vtk/mode-KK-NN.vtu and mode-KK.pvd per mode (module doc)."""
     d = out / "vtk"
@@ -173,7 +155,7 @@ def _write_series(problem, rep, eq, sigma, dm, dp, out: Path) -> list[Path]:
             # per point of the three curves (minus, plus, centreline: vtu_mesh's order)
             disp = np.hstack([dm[k], dp[k], dm[k] + beta_c(eq, model, beta) * (dp[k] - dm[k])]).T
             name = f"mode-{k + 1:02d}-{j:02d}.vtu"
-            written.append(_write_frame(d / name, model, data, beta, disp))
+            written.append(write_vtu(d / name, model, data, beta, point_data={"displacement": disp}))
             entries.append((period * j / FRAMES, f"vtk/{name}"))
         written.append(write_pvd(out / f"mode-{k + 1:02d}.pvd", entries))
     return written

@@ -74,14 +74,18 @@ def vtu_mesh(model: str, data: dict, beta: float = 0.5):
                        point_data=point_data, cell_data={"part": [np.concatenate(part).astype(np.int32)]})
 
 
-def write_vtu(path, model: str, data: dict, beta: float = 0.5) -> Path:
+def write_vtu(path, model: str, data: dict, beta: float = 0.5, point_data: dict | None = None) -> Path:
     """solution.vtu (VTK XML unstructured grid, binary) of one sampled solution, atomically
-    (meshio writes a named file: a temporary one beside `path`, then os.replace)."""
+    (meshio writes a named file: a temporary one beside `path`, then os.replace); point_data:
+    extra point arrays (3 m rows: minus, plus, centreline, vtu_mesh's order), e.g. a mode's
+    displacement."""
     path = Path(path)
+    mesh = vtu_mesh(model, data, beta)
+    mesh.point_data.update({k: np.asarray(v, float) for k, v in (point_data or {}).items()})
     fd, tmp = tempfile.mkstemp(prefix=TEMP_PREFIX + "tmp-", suffix=".vtu", dir=path.parent)
     os.close(fd)
     try:
-        vtu_mesh(model, data, beta).write(tmp, file_format="vtu")
+        mesh.write(tmp, file_format="vtu")
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     except BaseException:
