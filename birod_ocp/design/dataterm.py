@@ -43,7 +43,7 @@ from ..colloc.scheme import lagrange_basis
 from .data import DataSet, read_data
 
 __all__ = ["DataBuilt", "build_data_term", "read_term_data", "data_path", "rotation", "lagrange_function", "kabsch",
-           "start_positions"]
+           "start_positions", "unknown_positions"]
 EXTEND = 1.0            # an unknown position may leave its interval by this many intervals each side
 DENSE = 2001            # start of unknown positions: the start curve sampled at this many sigma
 
@@ -203,7 +203,7 @@ def build_data_term(at: str, t: dict, sampler, V, P, problem, centrelines: dict,
     comps = centrelines[rod]
     coords = ("x", "y", "z")[: len(comps)]
     k, m = len(comps), data.m
-    unknown = t["positions"] == "unknown" or (t["positions"] == "auto" and data.s is None)
+    unknown = unknown_positions(t, data)
     if not unknown and data.s is None:
         data.fail(None, "s", "a column s (positions: given)", "none", "or positions: unknown")
     w, weighted, scale = _weights(data)
@@ -264,6 +264,11 @@ def build_data_term(at: str, t: dict, sampler, V, P, problem, centrelines: dict,
     return DataBuilt(label, data, res, weighted, scale, ca.vertcat(*extra) if extra else ca.MX(0, 1), extra_names,
                      np.concatenate(lb) if lb else np.zeros(0), np.concatenate(ub) if ub else np.zeros(0),
                      rows[0], rows[1], rows[2], start, L, tuple(comps), bool(t["rigid"]), unknown)
+
+
+def unknown_positions(t: dict, data: DataSet) -> bool:
+    """Whether the data term `t` with the data set `data` fits its points' positions (module doc)."""
+    return t["quantity"] is None and (t["positions"] == "unknown" or (t["positions"] == "auto" and data.s is None))
 
 
 def _weights(data: DataSet) -> tuple:

@@ -42,8 +42,7 @@ from scipy import stats
 from ..errors import SceneError
 from ..result import jsonable
 from .data import DataError
-from ..models.base import sample_outputs
-from .dataterm import DENSE, read_term_data, rotation
+from .dataterm import DENSE, read_term_data, rotation, unknown_positions
 from .nlp import DesignNLP
 from .run import design_problem, designed_document
 from .spec import parse_design
@@ -60,6 +59,11 @@ PROFILE_OK = ("success", "kkt_not_met", "stalled")  # a profile point's re-optim
 # unknowns of very different scales reaches: 200 positions sat at a dual infeasibility ~1e-9 for 480
 # iterations); success is still the design engine's relative KKT check (kkt_tolerance, design/nlp.py)
 FIT_IPOPT = {"tol": 1e-8}
+# the first stage of a fit with unknown positions (held at the data's chord length) only moves the design
+# variables off their start so that the points project near their final positions: 3 IPOPT iterations took
+# the 200-point benchmark's chi^2 from 2e4 to 1e3 (its converged value, 33 iterations on, is 264 at the
+# chord's wrong positions, and the projection after either lands the same: stage 2 took 16-17 iterations)
+HELD_ITER = 3
 EDGE = 1e-6        # a position within EDGE h of its window's edge (not the rod's end) is re-assigned
 
 
@@ -217,7 +221,7 @@ def _projected(dn, run) -> tuple[dict, np.ndarray]:
                 params = a[off + d.data.m: off + n]
                 pts = pts @ np.array(ca.DM(rotation(ca.DM(params), k))).T + params[-k:]
             dense = np.linspace(0.0, 1.0, DENSE)
-            cd = np.array([sample_outputs(dn.problem.model, run.forward, dense)[c] for c in d.comps]).T
+            cd = dn.curve(run.forward, d.comps)(dense).T
             d2 = ((pts[:, None, :] - cd[None, :, :]) ** 2).sum(-1)
             sig = np.maximum.accumulate(dense[np.argmin(d2, axis=1)])
             assign[d.label.split(":")[0]] = sig
@@ -264,7 +268,9 @@ def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: f
     weighted = [dict(t, weight=n / sum(n_res)) for t, n in zip(terms, n_res)]
     spec = parse_design(scene, {"objective": weighted})
     t_build = time.perf_counter()
-    dn = DesignNLP(prob, spec, fail, cold_build, ipopt=FIT_IPOPT)
+    unknown = any(unknown_positions(t, d) for (_, t), d in zip(spec.objective, sets))
+    # with unknown positions, the first NLP only starts the fit: HELD_ITER iterations, positions held
+    dn = DesignNLP(prob, spec, fail, cold_build, ipopt={**FIT_IPOPT, "max_iter": HELD_ITER} if unknown else FIT_IPOPT)
     p_total = dn.nq + dn.na + (1 if sets[0].sigma is None else 0)
     if sum(n_res) <= p_total:
         d = sets[0]
@@ -275,33 +281,25 @@ def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: f
     if profile is not None:
         _variable_index(dn, scene, profile)  # a bad name fails before the fit (exit 2)
     passes, stages = 1, []
-    if any(d.unknown for d in dn.data):  # first stage: the positions held at their start (module doc)
-        run = dn.run(dn.start_values(0), hold_extra=_position_indices(dn), verify=False)
-        stages.append(("positions held", run))
-        if run.raw is not None:
-            assign, extra = _projected(dn, run)
-            tb = time.perf_counter()
-            dn = DesignNLP(prob, spec, fail, cold_build, assign=assign, ipopt=FIT_IPOPT)
-            build_s.append(time.perf_counter() - tb)
-            passes += 1
-            run = dn.run([run.values[n] for n, *_ in dn.slots], extra=extra, verify=False)
-            stages.append(("positions projected, then free", run))
-        else:
-            run = dn.run(dn.start_values(0), verify=False)
-            stages.append(("fit", run))
-    else:
-        run = dn.run(dn.start_values(0), verify=False)
-        stages.append(("fit", run))
+    run = dn.run(dn.start_values(0), hold_extra=_position_indices(dn) if unknown else (), verify=False)
+    stages.append(("positions held" if unknown else "fit", run))
+    if unknown and run.raw is not None:  # the positions projected, their intervals assigned, then freed
+        assign, extra = _projected(dn, run)
+        tb = time.perf_counter()
+        dn = DesignNLP(prob, spec, fail, cold_build, assign=assign, ipopt=FIT_IPOPT)
+        build_s.append(time.perf_counter() - tb)
+        passes += 1
+        run = dn.run([run.values[n] for n, *_ in dn.slots], extra=extra, verify=False)
+        stages.append(("positions projected, then free", run))
     while run.raw is not None and passes < MAX_PASSES:
         assign = _edges(dn, run.raw["x"])
         if not assign:
             break
         log.info("fit: %d data term(s) with positions on their interval's edge: re-assigned", len(assign))
-        x = run.raw["x"]
         tb = time.perf_counter()
         dn = DesignNLP(prob, spec, fail, cold_build, assign=assign, ipopt=FIT_IPOPT)
         build_s.append(time.perf_counter() - tb)
-        run = dn.run([run.values[n] for n, *_ in dn.slots], extra=x[dn.tr.nv + dn.nq + dn.ne:], verify=False)
+        run = dn.run([run.values[n] for n, *_ in dn.slots], warm=run.raw, verify=False)
         stages.append(("intervals re-assigned", run))
         passes += 1
     run = dn.verify(run)  # the final optimum only: designed.yaml built and solved cold (design/nlp.py)

@@ -37,6 +37,12 @@ from .terms import TARGET_TERMS, build_terms
 __all__ = ["DesignNLP", "DesignRun"]
 log = logging.getLogger(__name__)
 PERTURBATION = 1e-3   # verification start: V* + 1e-3 N(0, 1) in scaled units (O(1) unknowns)
+# a warm start (run(warm=...)): IPOPT from the given primal-dual point, pushed off the bounds by 1e-9 only,
+# with the barrier parameter at 1e-4 (a start near an optimum: mu = 0.1 would first leave it; 1e-6 stalled
+# a fit whose positions had moved)
+WARM = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9, "warm_start_bound_frac": 1e-9,
+        "warm_start_slack_bound_push": 1e-9, "warm_start_slack_bound_frac": 1e-9, "warm_start_mult_bound_push": 1e-9,
+        "mu_init": 1e-4}
 REPRODUCE = 1e-6      # verification: terms' RMS and constraint values reproduced to 1e-6 (1 + |value|)
 
 
@@ -147,6 +153,8 @@ class DesignNLP:
         opts.update(problem.solver.user_ipopt)
         self.solver = ca.nlpsol("design", "ipopt", self.nlp, {"ipopt": opts, "print_time": False,
                                                                 "error_on_fail": False})
+        self._opts = opts
+        self._warm_solver = None  # built on the first warm start (run(warm=...)): IPOPT's warm-start options
         self.build_s = time.perf_counter() - t0
 
     # -- values -------------------------------------------------------------------------------
@@ -212,27 +220,48 @@ class DesignNLP:
         fwd = self.problem.solve(p=self.p_of(self.start_values(0)))
         if not fwd.success:
             raise RuntimeError(f"the forward solve at the start did not succeed ({fwd.status}): {fwd.message}")
-        return self._curve(fwd, comps)
+        return self.curve(fwd, comps)
 
-    def _curve(self, fwd, comps):
-        return lambda sig: np.array([np.asarray(sample_outputs(self.problem.model, fwd, sig)[c], float)
-                                     for c in comps])
+    def curve(self, fwd, comps):
+        """curve(sigma (m,)) -> (k, m): the outputs `comps` of the equilibrium `fwd` at sigma; the
+        states' own collocation polynomials when they are states (a centreline's coordinates
+        usually are: ~400 times cheaper than the outputs at 2001 sigma), else the outputs."""
+        names = tuple(self.problem.model.bvp_cached.x_names)
+        if all(c in names for c in comps):
+            rows = [names.index(c) for c in comps]
+            return lambda sig: np.asarray(fwd.trajectory.x(np.asarray(sig, float)), float)[rows]
+
+        def outputs(sig):
+            out = sample_outputs(self.problem.model, fwd, np.asarray(sig, float), names=comps)
+            return np.array([np.asarray(out[c], float) for c in comps])
+        return outputs
 
     def extra_start(self, fwd) -> np.ndarray:
         """The data terms' extra unknowns at the start: from the start equilibrium's curves."""
         parts = []
         for d in self.data:
-            parts.append(np.asarray(d.start(self._curve(fwd, d.comps)), float))
+            parts.append(np.asarray(d.start(self.curve(fwd, d.comps)), float))
         return np.concatenate(parts) if parts else np.zeros(0)
 
+    def warm_solver(self):
+        """The IPOPT solver of this NLP that starts from given primal and dual values (WARM)."""
+        if self._warm_solver is None:
+            self._warm_solver = ca.nlpsol("design_warm", "ipopt", self.nlp, {
+                "ipopt": {**self._opts, **WARM}, "print_time": False, "error_on_fail": False})
+        return self._warm_solver
+
     def run(self, vals, fixed: tuple = (), extra: np.ndarray | None = None, hold_extra: tuple = (),
-            verify: bool = True) -> DesignRun:
+            verify: bool = True, warm: dict | None = None) -> DesignRun:
         """One local optimisation from the design values `vals`; `fixed`: indices of design
         unknowns held at their start (a profile likelihood); `extra`: the data terms' extra
         unknowns' start (default extra_start of the start equilibrium), `hold_extra` the indices
         of those held at it (a fit's first stage); verify=False: no verification (a stage whose
-        optimum only starts another run)."""
+        optimum only starts another run); warm: {"x", "lam_g", "lam_x"} of a run of an NLP with the
+        same unknowns and rows (this one, or one re-built with other intervals): IPOPT starts from
+        them, primal and dual, at a small barrier parameter (WARM), and no forward solve is needed."""
         start = self.p_of(vals)
+        if warm is not None:
+            return self._solve(start, np.asarray(warm["x"], float), fixed, hold_extra, verify, warm)
         fwd = self.problem.solve(p=start)
         if not fwd.success:
             return DesignRun(start, "start_failed", False, f"the forward solve at the start did not succeed "
@@ -241,6 +270,9 @@ class DesignNLP:
         x0 = np.concatenate([fwd.raw["x"], self.to_scaled(vals), np.zeros(self.ne), a0])
         if self.ne:  # epigraph bounds start at the start's max |q|
             x0[self.tr.nv + self.nq: self.tr.nv + self.nq + self.ne] = self._epigraph_start(x0)
+        return self._solve(start, x0, fixed, hold_extra, verify)
+
+    def _solve(self, start, x0, fixed, hold_extra, verify, warm=None) -> DesignRun:
         lbx, ubx = self.lbx.copy(), self.ubx.copy()
         for i in [self.tr.nv + i for i in fixed] + [self.tr.nv + self.nq + self.ne + j for j in hold_extra]:
             lbx[i] = ubx[i] = x0[i]
@@ -250,9 +282,14 @@ class DesignNLP:
         # scale, and a start that is already optimal (gradient 0) is judged absolutely
         self._grad_scale = max(float(np.abs(np.array(self.kkt_fn(x0)[0])).max(initial=0.0)), 1.0)
         t0 = time.perf_counter()
-        sol = self.solver(x0=x0, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg)
+        if warm is None:
+            solver, duals = self.solver, {}
+        else:
+            solver, duals = self.warm_solver(), {"lam_g0": warm["lam_g"], "lam_x0": warm["lam_x"]}
+            x0 = np.clip(x0, lbx, ubx)
+        sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg, **duals)
         solve_s = time.perf_counter() - t0
-        st = self.solver.stats()
+        st = solver.stats()
         x = np.array(sol["x"]).ravel()
         lam_g, lam_x = np.array(sol["lam_g"]).ravel(), np.array(sol["lam_x"]).ravel()
         run = self._evaluate(start, x, lam_g, lam_x, st, solve_s)
