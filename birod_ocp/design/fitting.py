@@ -101,6 +101,7 @@ class FitResult:
     full_se: np.ndarray | None = field(default=None, repr=False)        # every unknown's, positions included
     full_names: list = field(default_factory=list, repr=False)
     full_estimate: np.ndarray | None = field(default=None, repr=False)
+    covariance_s: float = field(default=0.0, repr=False)   # the reduced Jacobian's time (cost)
 
     def fitted_document(self) -> dict:
         """The scene with the fitted values written in, the design block removed: re-solvable."""
@@ -281,7 +282,8 @@ def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: f
     if profile is not None:
         _variable_index(dn, scene, profile)  # a bad name fails before the fit (exit 2)
     passes, stages = 1, []
-    run = dn.run(dn.start_values(0), hold_extra=_position_indices(dn) if unknown else (), verify=False)
+    run = dn.run(dn.start_values(0), hold_extra=_position_indices(dn) if unknown else (), verify=False,
+                 forward=dn.start_forward)
     stages.append(("positions held" if unknown else "fit", run))
     if unknown and run.raw is not None:  # the positions projected, their intervals assigned, then freed
         assign, extra = _projected(dn, run)
@@ -311,9 +313,7 @@ def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: f
                 "stages": [{"stage": k, "status": r.status, "iterations": r.iterations, "ipopt_s": r.solve_s}
                            for k, r in stages]}
     if res.residuals is not None:
-        tc = time.perf_counter()
-        res.residuals.reduced_jacobian(run.raw["x"])  # timed again once built: the covariance's own cost
-        res.cost["covariance_s"] = time.perf_counter() - tc
+        res.cost["covariance_s"] = res.covariance_s  # the reduced Jacobian's, its Function built
         tf = time.perf_counter()
         dn.problem.solve(p=dn.p_of([run.values[n] for n, *_ in dn.slots]))
         res.cost["forward_solve_s"] = time.perf_counter() - tf
@@ -347,7 +347,9 @@ def _uncertainty(dn, run, sets, n_res, doc) -> FitResult:
     tc = time.perf_counter()
     resid = Residuals(dn)
     log.info("fit: residual derivatives built in %.2f s", time.perf_counter() - tc)
+    tj = time.perf_counter()
     r, J = resid.reduced_jacobian(x)
+    jac_s = time.perf_counter() - tj
     n, p = r.size, J.shape[1]
     rss = float(r @ r)
     given = all(d.sigma is not None for d in sets)
@@ -386,7 +388,7 @@ def _uncertainty(dn, run, sets, n_res, doc) -> FitResult:
     return FitResult(status, success, message, dict(run.values), names, [all_labels[i] for i in keep],
                      est[keep], se[keep], iv[keep], cov, corr, u.singular, warn, sigma, float(rss if given else dof),
                      int(dof), int(n), positions, run=run, nlp=dn, residuals=resid, jacobian=J, document=doc,
-                     full_se=se, full_names=qnames + extra_names, full_estimate=est)
+                     full_se=se, full_names=qnames + extra_names, full_estimate=est, covariance_s=jac_s)
 
 
 def _variable_index(dn, scene, name: str) -> int:

@@ -100,6 +100,7 @@ class DesignNLP:
                  for i, (name, _, kind, sc) in enumerate(self.slots)}
         P = ca.vertcat(*[value[n] if n in value else ca.MX(float(v)) for n, v in zip(self.p_names, self.p0)])
         self.sampler = OutputSampler(problem)
+        self.start_forward = None  # the equilibrium at start_values(0) when the data terms' starts needed it
         q_start = self.to_scaled(self.start_values(0))
         growth_values = {name: value[name] for name, v, _, _ in self.slots if v.key.startswith("growth.")
                          and ".stretch" in v.key}
@@ -217,7 +218,9 @@ class DesignNLP:
     # -- one local optimisation ---------------------------------------------------------------
     def _start_curves(self, comps):
         """curve(sigma) -> (k, m) of the outputs `comps` at the first start's equilibrium."""
-        fwd = self.problem.solve(p=self.p_of(self.start_values(0)))
+        if self.start_forward is None:
+            self.start_forward = self.problem.solve(p=self.p_of(self.start_values(0)))
+        fwd = self.start_forward
         if not fwd.success:
             raise RuntimeError(f"the forward solve at the start did not succeed ({fwd.status}): {fwd.message}")
         return self.curve(fwd, comps)
@@ -251,18 +254,19 @@ class DesignNLP:
         return self._warm_solver
 
     def run(self, vals, fixed: tuple = (), extra: np.ndarray | None = None, hold_extra: tuple = (),
-            verify: bool = True, warm: dict | None = None) -> DesignRun:
+            verify: bool = True, warm: dict | None = None, forward=None) -> DesignRun:
         """One local optimisation from the design values `vals`; `fixed`: indices of design
         unknowns held at their start (a profile likelihood); `extra`: the data terms' extra
         unknowns' start (default extra_start of the start equilibrium), `hold_extra` the indices
         of those held at it (a fit's first stage); verify=False: no verification (a stage whose
         optimum only starts another run); warm: {"x", "lam_g", "lam_x"} of a run of an NLP with the
         same unknowns and rows (this one, or one re-built with other intervals): IPOPT starts from
-        them, primal and dual, at a small barrier parameter (WARM), and no forward solve is needed."""
+        them, primal and dual, at a small barrier parameter (WARM), and no forward solve is needed;
+        forward: the equilibrium at `vals` if the caller has it (start_forward), else solved here."""
         start = self.p_of(vals)
         if warm is not None:
             return self._solve(start, np.asarray(warm["x"], float), fixed, hold_extra, verify, warm)
-        fwd = self.problem.solve(p=start)
+        fwd = self.problem.solve(p=start) if forward is None else forward
         if not fwd.success:
             return DesignRun(start, "start_failed", False, f"the forward solve at the start did not succeed "
                              f"({fwd.status}): {fwd.message} Give another start.")
