@@ -58,7 +58,10 @@ PROFILE_OK = ("success", "kkt_not_met", "stalled")  # a profile point's re-optim
 # IPOPT stops a fit at 1e-8 (the forward solves' 0.1 solve.tolerance is below what a chi^2 of ~n with
 # unknowns of very different scales reaches: 200 positions sat at a dual infeasibility ~1e-9 for 480
 # iterations); success is still the design engine's relative KKT check (kkt_tolerance, design/nlp.py)
-FIT_IPOPT = {"tol": 1e-8}
+# The barrier starts at 1e-4, not IPOPT's 0.1: a fit's start is near its optimum (the positions projected,
+# the design variables off their start), and at 0.1 the 200-point benchmark spent 12 of its 16 iterations
+# only lowering the barrier (9 in all at 1e-4, the same optimum to 1e-6 in chi^2 / n)
+FIT_IPOPT = {"tol": 1e-8, "mu_init": 1e-4}
 # the first stage of a fit with unknown positions (held at the data's chord length) only moves the design
 # variables off their start so that the points project near their final positions: 3 IPOPT iterations took
 # the 200-point benchmark's chi^2 from 2e4 to 1e3 (its converged value, 33 iterations on, is 264 at the
