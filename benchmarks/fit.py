@@ -13,12 +13,17 @@ its centreline sampled at 200 points with Gaussian noise sigma = 1e-3 (0.1 % of 
 
 And the statistics of the 4-segment test over 40 noise seeds: each variable's coverage of its
 95 % interval and its standard error against the spread of the estimates.
-Run: python benchmarks/fit.py  (writes benchmarks/fit.md)
+Run: python benchmarks/fit.py [--baseline TREE [--label TEXT]]  (writes benchmarks/fit.md); TREE: a source tree of
+an earlier birod_ocp (e.g. `git archive <commit> | tar -x -C TREE`) whose fits are timed in the same run,
+each case right after this tree's, in a subprocess with PYTHONPATH=TREE (before/after, like for like).
 """
 from __future__ import annotations
 
+import json
 import os
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -84,7 +89,8 @@ def cost_case(d: Path, K: int, mode: str) -> dict:
     return {"K": K, "mode": mode, "status": res.status, "cold": cold, "problem": built,
             "stages": " + ".join(str(st["iterations"]) for st in res.cost["stages"]), "warm": warm, "wall": wall,
             "passes": res.cost["passes"], "iterations": res.run.iterations, "build": res.cost["build_s"],
-            "max_z": float(z.max()), "cov_build": build, "cov_jac": jac, "cov_svd": svd, "unknowns": J.shape[1]}
+            "ipopt": res.cost["ipopt_s"], "max_z": float(z.max()), "cov_build": build, "cov_jac": jac,
+            "cov_svd": svd, "unknowns": J.shape[1]}
 
 
 def seeds_case(d: Path, n: int = 40) -> dict:
@@ -107,13 +113,29 @@ def seeds_case(d: Path, n: int = 40) -> dict:
     return {"coverage": hits / n, "ratio": mc / se, "per_fit": (time.perf_counter() - t0) / n}
 
 
+def baseline_case(tree: Path, K: int, mode: str) -> dict:
+    """cost_case of the source tree `tree` (its own benchmarks/fit.py), in a subprocess."""
+    code = ("import json, sys, tempfile; from pathlib import Path; sys.path.insert(0, sys.argv[1] + '/benchmarks'); "
+            "import fit; d = Path(tempfile.mkdtemp()); r = fit.cost_case(d, int(sys.argv[2]), sys.argv[3]); "
+            "print(json.dumps({k: r[k] for k in ('status', 'wall', 'cold', 'stages', 'passes')}))")
+    env = dict(os.environ, PYTHONPATH=str(tree), MPLBACKEND="Agg")
+    out = subprocess.run([sys.executable, "-c", code, str(tree), str(K), mode], env=env, capture_output=True,
+                         text=True, check=True, cwd=tree)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
 def main():
-    rows = []
+    tree = Path(sys.argv[sys.argv.index("--baseline") + 1]).resolve() if "--baseline" in sys.argv else None
+    label = sys.argv[sys.argv.index("--label") + 1] if "--label" in sys.argv else "the tree given"
+    rows, base = [], []
     with tempfile.TemporaryDirectory() as tmp:
         d = Path(tmp)
         for K, mode in ((4, "given"), (16, "given"), (16, "unknown"), (16, "rigid")):
             rows.append(cost_case(d, K, mode))
             print(rows[-1], flush=True)
+            if tree is not None:
+                base.append(baseline_case(tree, K, mode))
+                print("baseline", base[-1], flush=True)
         st = seeds_case(d)
     load = " / ".join(f"{x:.2f}" for x in os.getloadavg())
     lines = ["# Fit benchmark (benchmarks/fit.py)", "",
@@ -131,9 +153,39 @@ def main():
     lines += ["", "max |z|: the largest |estimate - truth| / SE over the K segments. The fit's wall time includes "
               "building its Problem, the NLP(s), the verification (designed.yaml built and solved cold) and the "
               "covariance; a forward solve is one solve of the built Problem (cold: from its own start; warm: from "
-              "the solution). The issue's target (a 200-point 16-segment fit with unknown positions in <= 30 "
-              "forward solves) is not met: see the last three columns.",
-              "", "The covariance (same runs): the residuals' derivative Function built once, then the reduced "
+              "the solution). The issue's target: a 200-point 16-segment fit with unknown positions in <= 30 "
+              "forward solves."]
+    lines += ["", "Where a fit's time goes, in cold forward solves (the same runs): building the Problem (the scene's "
+              "equilibrium NLP; timed apart, the same build as the fit's own), the fit NLP(s) (CasADi nlpsol and "
+              "the terms' expressions), IPOPT's iterations, and "
+              "the rest (the forward solves that start each pass, the verification's cold build and solve of "
+              "fitted.yaml, the projection, the covariance, the final forward solve timed for fit.json):", "",
+              "| K | positions | Problem build | NLP builds | IPOPT | rest | total |", "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        rest = r["wall"] - r["problem"] - r["build"] - r["ipopt"]
+        lines.append(f"| {r['K']} | {r['mode']} | {r['problem'] / r['cold']:.1f} | {r['build'] / r['cold']:.1f} | "
+                     f"{r['ipopt'] / r['cold']:.1f} | {rest / r['cold']:.1f} | {r['wall'] / r['cold']:.1f} |")
+    u = next(r for r in rows if r["mode"] == "unknown")
+    g = next(r for r in rows if r["mode"] == "given" and r["K"] == 16)
+    over = (u["wall"] - u["ipopt"]) / u["cold"]
+    met = "met" if u["wall"] <= 30 * u["cold"] else "not met"
+    lines += ["", f"The target (unknown positions, <= 30 cold forward solves) is {met}: "
+              f"{u['wall'] / u['cold']:.0f}. Before its first IPOPT iteration the unknown-position fit has spent "
+              f"{over:.0f} forward solves' worth outside IPOPT, of which {u['build'] / u['cold']:.0f} are its two NLP "
+              "builds (the first holds the positions for 3 iterations, the second has each point's interval assigned "
+              "from its projection), the rest the Problem build, the verification's cold build and solve of "
+              "fitted.yaml, the forward solves starting each pass and the covariance; IPOPT's "
+              f"{u['stages']} iterations are {u['ipopt'] / u['cold']:.0f} more. The same fit with the positions "
+              f"given costs {g['wall'] / g['cold']:.0f} (one build, {g['stages']} iterations)."]
+    if base:
+        lines += ["", f"Before and after, the same run (each baseline case timed right after this tree's, in a "
+                  f"subprocess): the baseline is {label}.", "",
+                  "| K | positions | before: IPOPT iterations per stage | before: fit / cold forward | "
+                  "after: IPOPT iterations per stage | after: fit / cold forward |", "|---|---|---|---|---|---|"]
+        for r, b in zip(rows, base):
+            lines.append(f"| {r['K']} | {r['mode']} | {b['stages']} | {b['wall'] / b['cold']:.1f} | {r['stages']} | "
+                         f"{r['wall'] / r['cold']:.1f} |")
+    lines += ["", "The covariance (same runs): the residuals' derivative Function built once, then the reduced "
               "Jacobian (one sparse LU of the equilibrium Jacobian, K solves) and the SVD:", "",
               "| K | positions | unknowns | build s | reduced Jacobian s | SVD s | (Jacobian + SVD) / cold forward |",
               "|---|---|---|---|---|---|---|"]
