@@ -7,7 +7,8 @@ its centreline sampled at 200 points with Gaussian noise sigma = 1e-3 (0.1 % of 
 * given positions (the file has s), unknown positions (an orthogonal-distance fit), and unknown
   positions with a rigid motion of the data (rotated by 0.3 rad, shifted);
 * the unit: one forward solve of the same built Problem at the true growth, from its own cold
-  start (the median of 5), and the same warm-started from the truth's own solution;
+  start (COLD_REPEATS: the median of 15, pooled over the 16-segment cases), and the same
+  warm-started from the truth's own solution;
 * the covariance: the residuals' derivative Function built once, then the reduced Jacobian (one
   sparse LU of the equilibrium Jacobian and K solves) and the SVD.
 
@@ -40,6 +41,10 @@ from birod_ocp.models.base import sample_outputs
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = (ROOT / "tests" / "test_fit.py").read_text().split('SCENE = """')[1].split('"""')[0]
 NOISE, M = 1e-3, 200
+# one cold forward solve takes 0.008-0.025 s on a shared machine (the same solve, minutes apart): the unit is
+# the median of COLD_REPEATS, and every 16-segment case (the same scene and equilibrium) is divided by the
+# median over all three cases' solves; a fit's wall time is the median of FIT_REPEATS fits
+COLD_REPEATS, FIT_REPEATS = 15, 3
 
 
 def strip(d: Path, K: int, rigid: bool = False):
@@ -55,12 +60,15 @@ def truth(K: int) -> np.ndarray:
     return 1.03 + 0.05 * np.sin(2 * np.pi * s0)
 
 
-def timed(f, n=1):
+def timed(f, n=1, samples=None):
+    """(f's value, the median of n timed calls); samples: a list the n times are appended to."""
     out, ts = None, []
     for _ in range(n):
         t0 = time.perf_counter()
         out = f()
         ts.append(time.perf_counter() - t0)
+    if samples is not None:
+        samples += ts
     return out, statistics.median(ts)
 
 
@@ -68,7 +76,8 @@ def cost_case(d: Path, K: int, mode: str) -> dict:
     sc = strip(d, K, rigid=mode == "rigid")
     (_, prob, _, _), built = timed(lambda: design_problem(sc, parse_design(sc)))
     p = {f"d_growth_plus_stretch_{k}": v for k, v in enumerate(truth(K))}
-    fwd, cold = timed(lambda: prob.solve(p=p), 5)
+    cold_samples = []
+    fwd, cold = timed(lambda: prob.solve(p=p), COLD_REPEATS, cold_samples)
     _, warm = timed(lambda: prob.solve(p=p, guess=fwd), 5)
     sig = np.linspace(0.02, 1.0, M)
     P = np.array([sample_outputs(prob.model, fwd, sig)[c] for c in ("x", "y")]).T
@@ -81,12 +90,12 @@ def cost_case(d: Path, K: int, mode: str) -> dict:
         R = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
         cols[0] = P @ R.T + [0.2, -0.1]
     np.savetxt(d / "points.csv", np.column_stack(cols), delimiter=",", header=head, comments="", fmt="%.17g")
-    res, wall = timed(lambda: fit(sc))
+    res, wall = timed(lambda: fit(sc), FIT_REPEATS)
     z = np.abs((res.estimate[:K] - truth(K)) / res.se[:K])
     resid, build = timed(lambda: Residuals(res.nlp))
     (r, J), jac = timed(lambda: resid.reduced_jacobian(res.run.raw["x"]), 3)
     _, svd = timed(lambda: uncertainty(J), 3)
-    return {"K": K, "mode": mode, "status": res.status, "cold": cold, "problem": built,
+    return {"K": K, "mode": mode, "status": res.status, "cold": cold, "cold_samples": cold_samples, "problem": built,
             "stages": " + ".join(str(st["iterations"]) for st in res.cost["stages"]), "warm": warm, "wall": wall,
             "passes": res.cost["passes"], "iterations": res.run.iterations, "build": res.cost["build_s"],
             "ipopt": res.cost["ipopt_s"], "max_z": float(z.max()), "cov_build": build, "cov_jac": jac,
@@ -116,8 +125,10 @@ def seeds_case(d: Path, n: int = 40) -> dict:
 def baseline_case(tree: Path, K: int, mode: str) -> dict:
     """cost_case of the source tree `tree` (its own benchmarks/fit.py), in a subprocess."""
     code = ("import json, sys, tempfile; from pathlib import Path; sys.path.insert(0, sys.argv[1] + '/benchmarks'); "
-            "import fit; d = Path(tempfile.mkdtemp()); r = fit.cost_case(d, int(sys.argv[2]), sys.argv[3]); "
-            "print(json.dumps({k: r[k] for k in ('status', 'wall', 'cold', 'stages', 'passes')}))")
+            "import fit; d = Path(tempfile.mkdtemp()); rs = [fit.cost_case(d, int(sys.argv[2]), sys.argv[3]) "
+            f"for _ in range({FIT_REPEATS})]; "
+            "print(json.dumps(dict({k: rs[0][k] for k in ('status', 'stages', 'passes')}, "
+            "wall=sorted(r['wall'] for r in rs)[len(rs) // 2])))")
     env = dict(os.environ, PYTHONPATH=str(tree), MPLBACKEND="Agg")
     out = subprocess.run([sys.executable, "-c", code, str(tree), str(K), mode], env=env, capture_output=True,
                          text=True, check=True, cwd=tree)
@@ -137,6 +148,11 @@ def main():
                 base.append(baseline_case(tree, K, mode))
                 print("baseline", base[-1], flush=True)
         st = seeds_case(d)
+    unit = statistics.median(t for r in rows if r["K"] == 16 for t in r["cold_samples"])
+    for r in rows:  # the 16-segment cases share one unit (COLD_REPEATS)
+        r["cold"] = unit if r["K"] == 16 else r["cold"]
+    for r, b in zip(rows, base):
+        b["cold"] = r["cold"]  # the same forward solve (the solver is not what changed)
     load = " / ".join(f"{x:.2f}" for x in os.getloadavg())
     lines = ["# Fit benchmark (benchmarks/fit.py)", "",
              f"Machine load (1/5/15 min): {load}; {os.cpu_count()} cores. 200 points, noise 1e-3, K segments on "
@@ -170,8 +186,8 @@ def main():
     over = (u["wall"] - u["ipopt"]) / u["cold"]
     met = "met" if u["wall"] <= 30 * u["cold"] else "not met"
     lines += ["", f"The target (unknown positions, <= 30 cold forward solves) is {met}: "
-              f"{u['wall'] / u['cold']:.0f}. Before its first IPOPT iteration the unknown-position fit has spent "
-              f"{over:.0f} forward solves' worth outside IPOPT, of which {u['build'] / u['cold']:.0f} are its two NLP "
+              f"{u['wall'] / u['cold']:.0f}. Outside IPOPT the unknown-position fit spends {over:.0f} forward "
+              f"solves' worth, of which {u['build'] / u['cold']:.0f} are its two NLP "
               "builds (the first holds the positions for 3 iterations, the second has each point's interval assigned "
               "from its projection), the rest the Problem build, the verification's cold build and solve of "
               "fitted.yaml, the forward solves starting each pass and the covariance; IPOPT's "
@@ -179,7 +195,8 @@ def main():
               f"given costs {g['wall'] / g['cold']:.0f} (one build, {g['stages']} iterations)."]
     if base:
         lines += ["", f"Before and after, the same run (each baseline case timed right after this tree's, in a "
-                  f"subprocess): the baseline is {label}.", "",
+                  f"subprocess, the median of {FIT_REPEATS} fits, divided by the same unit): the baseline is "
+                  f"{label}.", "",
                   "| K | positions | before: IPOPT iterations per stage | before: fit / cold forward | "
                   "after: IPOPT iterations per stage | after: fit / cold forward |", "|---|---|---|---|---|---|"]
         for r, b in zip(rows, base):
