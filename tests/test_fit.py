@@ -20,6 +20,8 @@ from scipy.spatial.transform import Rotation
 
 from birod_ocp import Problem, fit, load_scenes
 from birod_ocp.cli import main
+from birod_ocp.design.fitting import FIT_IPOPT
+from birod_ocp.design.nlp import DesignNLP
 from birod_ocp.design.run import design_problem
 from birod_ocp.design.spec import parse_design
 from birod_ocp.models.base import sample_outputs
@@ -158,6 +160,29 @@ def test_unknown_positions_and_a_rigid_motion(tmp_path, truth_curve):
     assert res.names[4:] == ["objective[0].rigid.angle", "objective[0].rigid.x", "objective[0].rigid.y"]
     assert np.all(np.abs(res.estimate - truth) < 3 * res.se), (res.estimate - truth) / res.se
     assert len(res.positions["objective[0]"]["s"]) == m
+
+
+def test_a_warm_restart_with_the_intervals_re_assigned(tmp_path, truth_curve):
+    """A re-assignment pass (design/fitting.py): the fit NLP re-built with each point's interval
+    assigned from its fitted position, re-solved warm from the optimum, primal and dual
+    (DesignNLP.run(warm=...)), converges at once to the same estimate. Iterations <= 5 (0 here;
+    a cold re-solve from the same point, the code before the warm start, took 8); the estimate moves by < 1e-2 of its standard error (only
+    points whose interval changed see another, equally accurate, collocation polynomial)."""
+    m = 40
+    rng = np.random.default_rng(5)
+    P = truth_curve(np.linspace(0.05, 1.0, m)) + NOISE * rng.standard_normal((m, 2))
+    write_points(tmp_path / "points.csv", P, sigma=NOISE)
+    res = fit(strip(tmp_path))
+    assert res.success, res.message
+    dn = res.nlp
+    off = dn.tr.nv + dn.nq + dn.ne
+    sig = res.run.raw["x"][off:off + m]
+    dn2 = DesignNLP(dn.problem, dn.spec, None, dn.cold_build, assign={"objective[0]": sig}, ipopt=FIT_IPOPT)
+    again = dn2.run([res.values[n] for n in NAMES], warm=res.run.raw, verify=False)
+    assert again.status == "success", again.message
+    assert again.iterations <= 5, again.iterations
+    moved = np.array([again.values[n] - res.values[n] for n in NAMES])
+    assert np.all(np.abs(moved) < 1e-2 * res.se[:4]), moved / res.se[:4]
 
 
 def test_a_measured_curvature_profile(tmp_path, truth_curve):
