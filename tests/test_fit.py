@@ -166,8 +166,9 @@ def test_a_warm_restart_with_the_intervals_re_assigned(tmp_path, truth_curve):
     """A re-assignment pass (design/fitting.py): the fit NLP re-built with each point's interval
     assigned from its fitted position, re-solved warm from the optimum, primal and dual
     (DesignNLP.run(warm=...)), converges at once to the same estimate. Iterations <= 5 (0 here;
-    a cold re-solve from the same point, the code before the warm start, took 8); the estimate moves by < 1e-2 of its standard error (only
-    points whose interval changed see another, equally accurate, collocation polynomial)."""
+    a cold re-solve from the same point, the code before the warm start, took 8); the estimate
+    moves by < 1e-2 of its standard error (only points whose interval changed see another,
+    equally accurate, collocation polynomial)."""
     m = 40
     rng = np.random.default_rng(5)
     P = truth_curve(np.linspace(0.05, 1.0, m)) + NOISE * rng.standard_normal((m, 2))
