@@ -7,18 +7,24 @@ its centreline sampled at 200 points with Gaussian noise sigma = 1e-3 (0.1 % of 
 * given positions (the file has s), unknown positions (an orthogonal-distance fit), and unknown
   positions with a rigid motion of the data (rotated by 0.3 rad, shifted);
 * the unit: one forward solve of the same built Problem at the true growth, from its own cold
-  start (the median of 5), and the same warm-started from the truth's own solution;
+  start (COLD_REPEATS: the median of 15, pooled over the 16-segment cases), and the same
+  warm-started from the truth's own solution;
 * the covariance: the residuals' derivative Function built once, then the reduced Jacobian (one
   sparse LU of the equilibrium Jacobian and K solves) and the SVD.
 
 And the statistics of the 4-segment test over 40 noise seeds: each variable's coverage of its
 95 % interval and its standard error against the spread of the estimates.
-Run: python benchmarks/fit.py  (writes benchmarks/fit.md)
+Run: python benchmarks/fit.py [--baseline TREE [--label TEXT]]  (writes benchmarks/fit.md); TREE: a source tree of
+an earlier birod_ocp (e.g. `git archive <commit> | tar -x -C TREE`) whose fits are timed in the same run,
+each case right after this tree's, in a subprocess with PYTHONPATH=TREE (before/after, like for like).
 """
 from __future__ import annotations
 
+import json
 import os
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -35,6 +41,10 @@ from birod_ocp.models.base import sample_outputs
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = (ROOT / "tests" / "test_fit.py").read_text().split('SCENE = """')[1].split('"""')[0]
 NOISE, M = 1e-3, 200
+# one cold forward solve takes 0.008-0.025 s on a shared machine (the same solve, minutes apart): the unit is
+# the median of COLD_REPEATS, and every 16-segment case (the same scene and equilibrium) is divided by the
+# median over all three cases' solves; a fit's wall time is the median of FIT_REPEATS fits
+COLD_REPEATS, FIT_REPEATS = 15, 3
 
 
 def strip(d: Path, K: int, rigid: bool = False):
@@ -50,12 +60,15 @@ def truth(K: int) -> np.ndarray:
     return 1.03 + 0.05 * np.sin(2 * np.pi * s0)
 
 
-def timed(f, n=1):
+def timed(f, n=1, samples=None):
+    """(f's value, the median of n timed calls); samples: a list the n times are appended to."""
     out, ts = None, []
     for _ in range(n):
         t0 = time.perf_counter()
         out = f()
         ts.append(time.perf_counter() - t0)
+    if samples is not None:
+        samples += ts
     return out, statistics.median(ts)
 
 
@@ -63,7 +76,8 @@ def cost_case(d: Path, K: int, mode: str) -> dict:
     sc = strip(d, K, rigid=mode == "rigid")
     (_, prob, _, _), built = timed(lambda: design_problem(sc, parse_design(sc)))
     p = {f"d_growth_plus_stretch_{k}": v for k, v in enumerate(truth(K))}
-    fwd, cold = timed(lambda: prob.solve(p=p), 5)
+    cold_samples = []
+    fwd, cold = timed(lambda: prob.solve(p=p), COLD_REPEATS, cold_samples)
     _, warm = timed(lambda: prob.solve(p=p, guess=fwd), 5)
     sig = np.linspace(0.02, 1.0, M)
     P = np.array([sample_outputs(prob.model, fwd, sig)[c] for c in ("x", "y")]).T
@@ -76,15 +90,16 @@ def cost_case(d: Path, K: int, mode: str) -> dict:
         R = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
         cols[0] = P @ R.T + [0.2, -0.1]
     np.savetxt(d / "points.csv", np.column_stack(cols), delimiter=",", header=head, comments="", fmt="%.17g")
-    res, wall = timed(lambda: fit(sc))
+    res, wall = timed(lambda: fit(sc), FIT_REPEATS)
     z = np.abs((res.estimate[:K] - truth(K)) / res.se[:K])
     resid, build = timed(lambda: Residuals(res.nlp))
     (r, J), jac = timed(lambda: resid.reduced_jacobian(res.run.raw["x"]), 3)
     _, svd = timed(lambda: uncertainty(J), 3)
-    return {"K": K, "mode": mode, "status": res.status, "cold": cold, "problem": built,
+    return {"K": K, "mode": mode, "status": res.status, "cold": cold, "cold_samples": cold_samples, "problem": built,
             "stages": " + ".join(str(st["iterations"]) for st in res.cost["stages"]), "warm": warm, "wall": wall,
             "passes": res.cost["passes"], "iterations": res.run.iterations, "build": res.cost["build_s"],
-            "max_z": float(z.max()), "cov_build": build, "cov_jac": jac, "cov_svd": svd, "unknowns": J.shape[1]}
+            "ipopt": res.cost["ipopt_s"], "max_z": float(z.max()), "cov_build": build, "cov_jac": jac,
+            "cov_svd": svd, "unknowns": J.shape[1]}
 
 
 def seeds_case(d: Path, n: int = 40) -> dict:
@@ -107,14 +122,37 @@ def seeds_case(d: Path, n: int = 40) -> dict:
     return {"coverage": hits / n, "ratio": mc / se, "per_fit": (time.perf_counter() - t0) / n}
 
 
+def baseline_case(tree: Path, K: int, mode: str) -> dict:
+    """cost_case of the source tree `tree` (its own benchmarks/fit.py), in a subprocess."""
+    code = ("import json, sys, tempfile; from pathlib import Path; sys.path.insert(0, sys.argv[1] + '/benchmarks'); "
+            "import fit; d = Path(tempfile.mkdtemp()); rs = [fit.cost_case(d, int(sys.argv[2]), sys.argv[3]) "
+            f"for _ in range({FIT_REPEATS})]; "
+            "print(json.dumps(dict({k: rs[0][k] for k in ('status', 'stages', 'passes')}, "
+            "wall=sorted(r['wall'] for r in rs)[len(rs) // 2])))")
+    env = dict(os.environ, PYTHONPATH=str(tree), MPLBACKEND="Agg")
+    out = subprocess.run([sys.executable, "-c", code, str(tree), str(K), mode], env=env, capture_output=True,
+                         text=True, check=True, cwd=tree)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
 def main():
-    rows = []
+    tree = Path(sys.argv[sys.argv.index("--baseline") + 1]).resolve() if "--baseline" in sys.argv else None
+    label = sys.argv[sys.argv.index("--label") + 1] if "--label" in sys.argv else "the tree given"
+    rows, base = [], []
     with tempfile.TemporaryDirectory() as tmp:
         d = Path(tmp)
         for K, mode in ((4, "given"), (16, "given"), (16, "unknown"), (16, "rigid")):
             rows.append(cost_case(d, K, mode))
             print(rows[-1], flush=True)
+            if tree is not None:
+                base.append(baseline_case(tree, K, mode))
+                print("baseline", base[-1], flush=True)
         st = seeds_case(d)
+    unit = statistics.median(t for r in rows if r["K"] == 16 for t in r["cold_samples"])
+    for r in rows:  # the 16-segment cases share one unit (COLD_REPEATS)
+        r["cold"] = unit if r["K"] == 16 else r["cold"]
+    for r, b in zip(rows, base):
+        b["cold"] = r["cold"]  # the same forward solve (the solver is not what changed)
     load = " / ".join(f"{x:.2f}" for x in os.getloadavg())
     lines = ["# Fit benchmark (benchmarks/fit.py)", "",
              f"Machine load (1/5/15 min): {load}; {os.cpu_count()} cores. 200 points, noise 1e-3, K segments on "
@@ -131,9 +169,40 @@ def main():
     lines += ["", "max |z|: the largest |estimate - truth| / SE over the K segments. The fit's wall time includes "
               "building its Problem, the NLP(s), the verification (designed.yaml built and solved cold) and the "
               "covariance; a forward solve is one solve of the built Problem (cold: from its own start; warm: from "
-              "the solution). The issue's target (a 200-point 16-segment fit with unknown positions in <= 30 "
-              "forward solves) is not met: see the last three columns.",
-              "", "The covariance (same runs): the residuals' derivative Function built once, then the reduced "
+              "the solution). The issue's target: a 200-point 16-segment fit with unknown positions in <= 30 "
+              "forward solves."]
+    lines += ["", "Where a fit's time goes, in cold forward solves (the same runs): building the Problem (the scene's "
+              "equilibrium NLP; timed apart, the same build as the fit's own), the fit NLP(s) (CasADi nlpsol and "
+              "the terms' expressions), IPOPT's iterations, and "
+              "the rest (the forward solves that start each pass, the verification's cold build and solve of "
+              "fitted.yaml, the projection, the covariance, the final forward solve timed for fit.json):", "",
+              "| K | positions | Problem build | NLP builds | IPOPT | rest | total |", "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        rest = r["wall"] - r["problem"] - r["build"] - r["ipopt"]
+        lines.append(f"| {r['K']} | {r['mode']} | {r['problem'] / r['cold']:.1f} | {r['build'] / r['cold']:.1f} | "
+                     f"{r['ipopt'] / r['cold']:.1f} | {rest / r['cold']:.1f} | {r['wall'] / r['cold']:.1f} |")
+    u = next(r for r in rows if r["mode"] == "unknown")
+    g = next(r for r in rows if r["mode"] == "given" and r["K"] == 16)
+    over = (u["wall"] - u["ipopt"]) / u["cold"]
+    met = "met" if u["wall"] <= 30 * u["cold"] else "not met"
+    lines += ["", f"The target (unknown positions, <= 30 cold forward solves) is {met}: "
+              f"{u['wall'] / u['cold']:.0f}. Outside IPOPT the unknown-position fit spends {over:.0f} forward "
+              f"solves' worth, of which {u['build'] / u['cold']:.0f} are its two NLP "
+              "builds (the first holds the positions for 3 iterations, the second has each point's interval assigned "
+              "from its projection), the rest the Problem build, the verification's cold build and solve of "
+              "fitted.yaml, the forward solves starting each pass and the covariance; IPOPT's "
+              f"{u['stages']} iterations are {u['ipopt'] / u['cold']:.0f} more. The same fit with the positions "
+              f"given costs {g['wall'] / g['cold']:.0f} (one build, {g['stages']} iterations)."]
+    if base:
+        lines += ["", f"Before and after, the same run (each baseline case timed right after this tree's, in a "
+                  f"subprocess, the median of {FIT_REPEATS} fits, divided by the same unit): the baseline is "
+                  f"{label}.", "",
+                  "| K | positions | before: IPOPT iterations per stage | before: fit / cold forward | "
+                  "after: IPOPT iterations per stage | after: fit / cold forward |", "|---|---|---|---|---|---|"]
+        for r, b in zip(rows, base):
+            lines.append(f"| {r['K']} | {r['mode']} | {b['stages']} | {b['wall'] / b['cold']:.1f} | {r['stages']} | "
+                         f"{r['wall'] / r['cold']:.1f} |")
+    lines += ["", "The covariance (same runs): the residuals' derivative Function built once, then the reduced "
               "Jacobian (one sparse LU of the equilibrium Jacobian, K solves) and the SVD:", "",
               "| K | positions | unknowns | build s | reduced Jacobian s | SVD s | (Jacobian + SVD) / cold forward |",
               "|---|---|---|---|---|---|---|"]
