@@ -235,8 +235,8 @@ class SpatialModel(Model):
         moment (3; the norm of the quaternion is fixed at the start when its frame is not); Q = 0
         at both ends (the plus rod carries no moment about the chord at an end) unless the glue
         is rigid, or theta = 0 where the end says `glue: held` (spatial_ends.holds_glue). One free
-        rotation (two pins, or a pin and an end force, without distributed loads) trades the end moment's row about its axis for a gauge. Free-free: the start fixes
-        the rigid motion."""
+        rotation (two pins, or a pin and an end force, without distributed loads) trades the end
+        moment's row about its axis for a gauge. Free-free: the start fixes the rigid motion."""
         ends = self.data["boundary"]
         if self.closed:
             self.gauge_axis = None
