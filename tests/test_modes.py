@@ -232,7 +232,7 @@ def test_api_refusals():
 
 
 # --- the command ---------------------------------------------------------------------------------
-def birod(*args, cwd):
+def birod(*args, cwd=None):
     return subprocess.run([sys.executable, "-m", "birod_ocp.cli", *args], capture_output=True, text=True, cwd=cwd)
 
 
@@ -373,3 +373,20 @@ def test_spatial_cantilever_with_the_glue_angle_held():
 def test_glue_held_needs_a_held_frame():
     with pytest.raises(SceneError, match=r"boundary\.end\.glue: expected a held frame"):
         load_scene_text(SPATIAL, overrides=["boundary.end={force: [0, 0, 0], glue: held}"])
+
+
+def test_sweep_modes_refuses_what_birod_modes_refuses(tmp_path):
+    """Was (review): `birod sweep --modes` checked only the count and the inertia, so a rigid glue
+    tracebacked (ValueError, exit 1) and left steps/ and sweep.csv in --out, and a count beyond the
+    mesh was accepted with a warning per step. Both are now exit 2 before any work, nothing written."""
+    scene = tmp_path / "rigid.yaml"
+    scene.write_text(SPATIAL.replace("glue: {elastic: {stiffness: 1.0}}", "glue: rigid"))
+    for count, expect in ((2, "elastic or free glue"), (10 ** 5, "expected a mode count in [1, ")):
+        text = SPATIAL if count > 10 else scene.read_text()
+        scene.write_text(text)
+        out = tmp_path / f"o{count}"
+        r = birod("sweep", str(scene), "--over", "growth.time", "--from", "0", "--to", "1", "--steps", "2",
+                  "--modes", str(count), "--out", str(out))
+        assert r.returncode == 2, r.stderr
+        assert expect in r.stderr and "Traceback" not in r.stderr
+        assert not out.exists() or not any(out.iterdir())

@@ -17,10 +17,8 @@ from ..post.outdir import check_out_dir
 from ..post.rundir import RunDir
 from ..post.safewrite import writing
 from ..problem import Problem
-from ..stability.cache import FORMULATIONS
-from ..stability.formulation import NotVariational
-from ..stability.inertia import NoInertia, rates_function, rod_inertia
-from ..stability.modes import ModesError, max_count
+from ..stability.inertia import NoInertia, rod_inertia
+from ..stability.modes import ModesError, modes_refusal
 from ..strategy import solve_as_asked
 
 __all__ = ["cmd_modes"]
@@ -52,15 +50,11 @@ def cmd_modes(args) -> int:
         print(f"birod: {sc.source}: model: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     prob.spec.check_built(sc, prob.model)
-    try:
-        rates_function(prob.model.name, tuple(prob.bvp.x_names))
-        limit = max_count(prob.model, FORMULATIONS.get(prob.solver.tr))
-    except (ValueError, NotVariational) as exc:
-        print(f"birod: {sc.source}: model: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    if not 1 <= args.count <= limit:
-        print(f"birod: argument --count: expected a mode count in [1, {limit}] (the admissible variations of "
-              f"this mesh, {prob.solver.tr.N} intervals, minus 1), found {args.count}", file=sys.stderr)
+    why = modes_refusal(prob, args.count)
+    if why is not None:
+        what, text = why
+        print(f"birod: {sc.source}: model: {text}" if what == "model" else f"birod: argument --count: {text}",
+              file=sys.stderr)
         return EXIT_BAD_INPUT
     res = solve_as_asked(prob)
     if not res.success:

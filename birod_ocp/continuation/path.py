@@ -43,6 +43,10 @@ class ParameterPath:
     def p_vector(self, lam: float) -> np.ndarray:
         return self.problem.parameters({self.name: float(lam)})
 
+    def problem_at(self, lam: float):
+        """The one Problem of every value (as ScenePath.problem_at, which builds one per value)."""
+        return self.problem
+
     def solve(self, lam: float, guess=None, finish: bool = True):
         """finish=False skips the model's summary (intermediate solves of event location). Newton
         keeps G_V's LU at the answer (Solver.solve keep_factor): `factor` reuses it."""

@@ -10,7 +10,8 @@ import sys
 
 import numpy as np
 
-from ..cli_common import EXIT_BAD_INPUT, load_args_scenes, plural, report_written, reporter_of
+from ..cli_common import (EXIT_BAD_INPUT, EXIT_OK, EXIT_SOLVE_FAILED as EXIT_FAILED, load_args_scenes, plural,
+                          report_written, reporter_of)
 from ..post.outdir import check_out_dir
 from ..post.rundir import RunDir
 from ..post.safewrite import writing
@@ -19,7 +20,6 @@ from .fit_report import write_fit
 from .fitting import fit
 
 __all__ = ["cmd_fit"]
-EXIT_OK, EXIT_FAILED = 0, 1
 
 
 def cmd_fit(args) -> int:
@@ -29,7 +29,11 @@ def cmd_fit(args) -> int:
         print(f"birod: argument --format: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     out = check_out_dir(args.out)  # before any work (issue 17): not a file, creatable, writable
-    sc = load_args_scenes(args)[0]
+    scenes = load_args_scenes(args)
+    if len(scenes) != 1:
+        print(f"birod: {args.scene}: expected one scene for `birod fit`, found {len(scenes)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    sc = scenes[0]
     protect = [p for p in (args.scene, args.data) if p is not None]
     with RunDir(out, "fit", protect=protect) as run:  # held for the whole run; left empty, it is removed
         return _fit(args, sc, out, formats, run)

@@ -11,7 +11,7 @@ modes.npz    the same numbers as arrays, sigma (m,), the equilibrium's sub-rod c
              at unit amplitude, and the modes in the configuration unknowns (vectors (n, K),
              unknown_names, unknown_sigma: EnergyFormulation.names / sigma).
 modes.png    omega_k against k (rigid modes marked), and the first modes' displacements.
-vtk/         with the vtk format: mode-KK.pvd, a ParaView time series of one period per mode
+mode-KK.pvd  with the vtk format (in --out itself): a ParaView time series of one period per mode
              (FRAMES frames, time in the scene's time unit; a rigid or unstable mode: time = the
              phase / 2 pi), frames vtk/mode-KK-NN.vtu of the equilibrium displaced by
              AMPLITUDE L0- sin(phase) x the mode, with point data `displacement` (vectors at unit

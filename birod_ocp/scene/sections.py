@@ -164,13 +164,13 @@ def check_end(ctx: Ctx, value, keypath: str) -> dict:
         out["slide"] = _slide(ctx, end, value, keypath)
     if held_frame:
         out["frame"] = _frame(ctx, end, value, keypath)
+    elif rules.moment_dim and not rules.end_angle:  # a moment of its own, not paired with an angle
+        out.setdefault("moment", end["moment"] if end["moment"] is not None else _zero(rules.moment_dim))
     if rules.end_frame and "glue" in value:
         if not held_frame:
             ctx.fail(join_keypath(keypath, "glue"), "a held frame beside it (rotation, tangent and chord, or "
                      "twist): the glue angle is held only where the end's frame is", end["glue"])
         out["glue"] = end["glue"]
-    elif rules.moment_dim and not rules.end_angle:  # a moment of its own, not paired with an angle
-        out.setdefault("moment", end["moment"] if end["moment"] is not None else _zero(rules.moment_dim))
     return out
 
 

@@ -39,14 +39,14 @@ import scipy.sparse.linalg as spla
 
 from ..threads import single as single_thread
 
-__all__ = ["second_variation", "inertia_count", "lowest_eigenpairs", "MARGINAL_FLOOR"]
+__all__ = ["second_variation", "inertia_count", "lowest_eigenpairs", "MARGINAL_FLOOR", "RHOS"]
 
 # an eigenvalue (dimensionless: energy / BVP.energy_scale per unit squared L2 norm of the scaled
 # configuration on sigma in [0, 1]) is 'marginal' below max(MARGINAL_FLOOR, 10 x the solution's
 # error estimate): eigenvalues of well-resolved modes are O(1)-O(1e2) in these units and their
 # discretisation error is of the order of the solution's own error.
 MARGINAL_FLOOR = 1e-6
-_RHO = (1e6, 1e8, 1e10, 1e12)
+RHOS = (1e6, 1e8, 1e10, 1e12)
 # at most this many finite eigenvalues (n - m): the dense reduced pencil, cheaper than Lanczos and
 # robust where the Krylov space would exceed them (e.g. a line birod on 4 intervals: n - m = 8)
 DENSE_BELOW = 60
@@ -75,7 +75,7 @@ def inertia_count(A: sp.spmatrix) -> int:
     return int(L.neig(Ad))
 
 
-def penalty_index(H, J, rhos=_RHO) -> tuple[int, float]:
+def penalty_index(H, J, rhos=RHOS) -> tuple[int, float]:
     """(index, rho) by (2), with rho relative to |H| / |J|^2; two successive rho must agree
     (rhos of length 1: the count at that rho alone, to be confirmed otherwise: second_variation)."""
     s = max(abs(H).max(), 1e-300) / max(abs(J).max() ** 2, 1e-300)
@@ -157,7 +157,7 @@ def second_variation(form, V, p, k: int = 4, error_estimate: float = 0.0, modes:
     tol = max(MARGINAL_FLOOR, 10.0 * float(error_estimate or 0.0))
     # (3): one LDL^T at the first rho, confirmed by the negative eigenvalues Lanczos finds; the
     # two-rho check of (2) only when they disagree
-    index, rho = penalty_index(H, J, rhos=_RHO[:1])
+    index, rho = penalty_index(H, J, rhos=RHOS[:1])
     vals, vecs = lowest_eigenpairs(H, J, form.metric, k + index, index, modes=modes, marginal=tol)
     if np.count_nonzero(vals < 0) != index:
         index2, rho = penalty_index(H, J)

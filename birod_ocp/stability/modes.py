@@ -32,11 +32,12 @@ from scipy.linalg import eigh, null_space
 
 from ..colloc.trajectory import Trajectory, _located_basis
 from .cache import FORMULATIONS
+from .formulation import NotVariational
 from .index import MARGINAL_FLOOR, lowest_eigenpairs, penalty_index
 from .inertia import aux_function, kinetics, mapped, mass_matrices, pointwise_data, rates_function, rod_inertia
 
 __all__ = ["vibration_modes", "ModesReport", "sub_rod_displacements", "natural_modes", "max_count", "participation",
-           "kinetic_shares", "mode_trajectory", "free_rows", "RIGID_TOL", "ModesError"]
+           "kinetic_shares", "mode_trajectory", "free_rows", "RIGID_TOL", "ModesError", "modes_refusal"]
 
 # a rigid mode's omega^2 is zero up to the eigensolver's tolerance (1e-10 relative, index.py) on a
 # spectrum whose lowest flexible value is >= 12 omega_ref^2 (a free-free beam: 4.73^4 / 41 at
@@ -94,6 +95,22 @@ def max_count(model, form) -> int:
     keep, released = free_rows(model, form)
     extra = int(sum(n in _FREE_FRAME for n in released) == 4)
     return form.n - keep.size - extra - 1
+
+
+def modes_refusal(problem, count: int) -> tuple[str, str] | None:
+    """Why `count` modes of `problem`'s equilibria cannot be computed, known before any solve, as
+    (what, message): ('model', ...) the model's Kinetics or its states, or no variational
+    formulation; ('count', 'expected ..., found ...') the count against max_count. None: they can.
+    `birod modes` and `birod sweep --modes` both ask it (exit 2, nothing written)."""
+    try:
+        kinetics(problem.model.name, tuple(problem.bvp.x_names))
+        limit = max_count(problem.model, FORMULATIONS.get(problem.solver.tr))
+    except (ValueError, NotVariational) as exc:
+        return "model", str(exc)
+    if not 1 <= count <= limit:
+        return "count", (f"expected a mode count in [1, {limit}] (the admissible variations of this mesh, "
+                         f"{problem.solver.tr.N} intervals, minus 1), found {count}")
+    return None
 
 
 def _released_positions(model, form) -> np.ndarray:

@@ -57,7 +57,7 @@ from ..post.guessfile import read_guess
 from ..result import primal_guess
 from ..stability import formulation
 from ..stability.formulation import NotVariational
-from ..stability.index import _RHO, penalty_index
+from ..stability.index import RHOS, penalty_index
 from .cold import ColdStart
 from .frustration import FRUSTRATION, frustration_problem
 from .homotopy import LAMBDA, homotopy_problem
@@ -554,7 +554,7 @@ def _path_index(problem, res) -> int | None:
     try:
         J = form.jacobian(V, p)
         lam, _ = form.multipliers(V, p, J=J)
-        return int(penalty_index(form.hessian(V, p, lam), J, rhos=_RHO[:1])[0])
+        return int(penalty_index(form.hessian(V, p, lam), J, rhos=RHOS[:1])[0])
     except (NotVariational, ArithmeticError, RuntimeError):
         return None
 

@@ -126,6 +126,11 @@ def _cmd_sweep(args) -> int:
     except ModelNotAvailable as exc:
         print(f"birod: {scene.source}: model: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    if getattr(args, "modes", None) is not None:  # what birod modes checks too, on the sweep's problem
+        why = sweep_modes.refusal(scene, args.modes, s.path.problem_at(s.spec.start))
+        if why:
+            print(f"birod: {why}", file=sys.stderr)
+            return EXIT_BAD_INPUT
     frames_rel = _frames(s, args, out, scene)
     subdirs = ["steps", "vtk", "csv"] + ([frames_rel] if frames_rel else [])
     with RunDir(out, "sweep", exclusive=True, force=getattr(args, "force", False), own=Store.recognizes,
@@ -172,7 +177,8 @@ def _run(s, scene, out, args, run, formats) -> int:
     files = sorted(s.store.written) + s.frame_paths
     if getattr(args, "modes", None):
         with writing(out):
-            files += sweep_modes.write_sweep_modes(out, modes, spec.over, plots=not getattr(args, "no_plots", False))
+            plots = scene.data["outputs"]["plots"] and not getattr(args, "no_plots", False)
+            files += sweep_modes.write_sweep_modes(out, modes, spec.over, plots=plots)
     with writing(out):
         _exports(out, scene, res, formats, getattr(args, "animate", False), files, run, rep)
     return EXIT_OK if res.success else EXIT_FAILED

@@ -21,7 +21,7 @@ from ..post.plots import new_figure, save_figure
 from ..post.safewrite import atomic_write
 from ..result import jsonable
 from ..stability.inertia import NoInertia, rod_inertia
-from ..stability.modes import ModesError
+from ..stability.modes import ModesError, modes_refusal
 
 __all__ = ["step_modes", "write_sweep_modes", "refusal"]
 log = logging.getLogger(__name__)
@@ -37,7 +37,7 @@ def step_modes(step, count: int) -> dict:
         return row
     try:
         rep = prob.modes(res, count)
-    except (ModesError, ArithmeticError, RuntimeError) as exc:
+    except (ModesError, ArithmeticError, RuntimeError, ValueError) as exc:
         log.warning("step %d: modes not computed: %s", step.index, exc)
         return row
     neg = int(np.count_nonzero((rep.omega2 < 0) & ~rep.rigid))
@@ -46,8 +46,10 @@ def step_modes(step, count: int) -> dict:
     return row
 
 
-def refusal(scene, count: int) -> str | None:
-    """Why `--modes count` cannot run on this scene (checked before the sweep starts: exit 2), or None."""
+def refusal(scene, count: int, problem=None) -> str | None:
+    """Why `--modes count` cannot run on this scene (checked before the sweep starts: exit 2), or
+    None: the count, the inertia, and with the sweep's `problem` what `birod modes` checks too
+    (stability.modes.modes_refusal: the model's kinetics, its formulation, the mesh's largest count)."""
     if count < 1:
         return f"argument --modes: expected a mode count >= 1, found {count}"
     try:
@@ -55,6 +57,10 @@ def refusal(scene, count: int) -> str | None:
     except NoInertia as exc:
         return f"{scene.source}: {exc.keypath.rsplit('.', 1)[0]}: expected a 'density' (with a section) or a " \
                "'line_density' for --modes, found no inertia"
+    why = None if problem is None else modes_refusal(problem, count)
+    if why is not None:
+        what, text = why
+        return f"{scene.source}: model: {text}" if what == "model" else f"argument --modes: {text}"
     return None
 
 
