@@ -127,7 +127,7 @@ def solves_text(res) -> str:
     h = res.homotopy or {}
     if not h.get("succeeded"):
         return own
-    route = "load continuation" if str(h.get("reason", "")).startswith("load continuation") else "homotopy"
+    route = h.get("route", "homotopy")  # strategy/homotopy.py records which path reached it
     return (f"reached by {route} in {plural(h.get('steps', 0), 'solve')}, {plural(h.get('iterations', 0), 'iteration')}"
             f" in all; the last solve {own}")
 

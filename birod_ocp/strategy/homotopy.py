@@ -215,6 +215,7 @@ def solve_by_load_continuation(problem, p, load_number: float, built: tuple | No
     budget = problem.scene.data["solve"]["homotopy"]["max_steps"]
     h = min(1.0, max(LOAD_STEP / load_number, 1.0 / max(4, budget - 8)))  # keep within the budget
     res, rec = _run(problem, p, built, h_loads=h)
+    rec["route"] = "load continuation"
     why = f"load continuation: load number {load_number:.3g} > {LOAD_CONTINUATION:g}"
     if res is None:
         rec["reason"] = f"{why}; it failed: {rec.get('reason', 'a step did not converge')}"
@@ -230,6 +231,7 @@ def solve_by_homotopy(problem, p, direct, built: tuple | None = None):
     continuation fails too, `direct` with the attempt recorded and explained in its message.
     built: homotopy_problem(problem) if the caller keeps it (else built here)."""
     res, rec = _run(problem, p, built)
+    rec["route"] = "homotopy"
     if res is None:
         if not rec["phases"]:
             return direct.replace(homotopy=rec)
