@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 
 from ..post.plots import new_figure, save_figure
-from ..post.units import axis_label, default_sweep_quantity, parameter_unit, quantity_unit
+from ..post.units import default_sweep_quantity
 from .records import flatten, quantity_value
-from .styles import stability_pieces, step_index
+from .styles import label_axes, stability_pieces, step_index
 
 __all__ = ["plot_branches", "branch_quantity"]
 SPAN = 1e3  # values more than this many times their median apart: a symmetric-log axis
@@ -46,16 +46,7 @@ def plot_branches(steps: list, events: list, spec, path: Path, scene=None) -> Pa
             ax.plot(lam[:1], val[:1], "o", ms=6, mfc="none", color=color)
         if b in ended:
             ax.plot(lam[-1:], val[-1:], "x", ms=6, color=color)
-    if scene is not None:
-        u = scene.data["units"]
-        ax.set_xlabel(axis_label(spec.over, parameter_unit(spec.over, scene)))
-        ax.set_ylabel(axis_label(q, "- (RMS of the scaled unknowns)" if q == "solution_norm"
-                                 else quantity_unit(q, u["length"], u["force"])))
-        ax.set_title(f"{scene.name}: deflated sweep over {spec.over}")
-    else:
-        ax.set_xlabel(spec.over)
-        ax.set_ylabel(q)
-        ax.set_title(f"deflated sweep over {spec.over}")
+    label_axes(ax, spec, q, scene, f"deflated sweep over {spec.over}")
     mag = np.abs(np.concatenate(drawn)) if drawn else np.array([])
     mag = mag[np.isfinite(mag) & (mag > 0)]
     if mag.size and mag.max() > SPAN * np.median(mag):  # branches decades apart (a deflated search finds

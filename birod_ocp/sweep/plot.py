@@ -11,10 +11,10 @@ from pathlib import Path
 import numpy as np
 
 from ..post.plots import new_figure, save_figure
-from ..post.units import axis_label, default_sweep_quantity, parameter_unit, quantity_unit
+from ..post.units import default_sweep_quantity
 from .records import flatten, quantity_value
 from .inset import zoom_inset
-from .styles import stability_pieces, step_index
+from .styles import label_axes, stability_pieces, step_index
 
 __all__ = ["plot_bifurcation"]
 MARKERS = {"fold": ("x", "tab:red", "fold"), "branch_point": ("o", "k", "branch point")}
@@ -70,16 +70,7 @@ def plot_bifurcation(steps: list, events: list, spec, path: Path, scene=None) ->
     fig = new_figure((8.2, 4.4), dpi=110)  # Agg, no pyplot; the legend right of the axes
     ax = fig.subplots()
     styled, markers, points = _draw(ax, steps, events, q, legend=True)
-    if scene is not None:
-        u = scene.data["units"]
-        ax.set_xlabel(axis_label(spec.over, parameter_unit(spec.over, scene)))
-        ax.set_ylabel(axis_label(q, "- (RMS of the scaled unknowns)" if q == "solution_norm"
-                                 else quantity_unit(q, u["length"], u["force"])))
-        ax.set_title(f"{scene.name}: sweep over {spec.over} ({spec.method})")
-    else:
-        ax.set_xlabel(spec.over)
-        ax.set_ylabel(q)
-        ax.set_title(f"sweep over {spec.over} ({spec.method})")
+    label_axes(ax, spec, q, scene, f"sweep over {spec.over} ({spec.method})")
     ax.grid(alpha=0.3)
     ax.plot([], [], ".", ms=3, color="0.3", label="computed steps")
     if styled:

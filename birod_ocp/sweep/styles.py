@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..post.units import axis_label, parameter_unit, quantity_unit
+
 __all__ = ["step_index", "stability_pieces"]
 
 
@@ -47,3 +49,18 @@ def stability_pieces(lam, val, idx, cuts=()) -> list:
         cur = nxt
     pieces.append((np.array(xs), np.array(ys), cur))
     return pieces
+
+
+def label_axes(ax, spec, q: str, scene, what: str) -> None:
+    """A sweep figure's axis labels with units (the scene's; none without a scene) and its title
+    `what`, after the scene's name (the plain and the deflated sweep's bifurcation figures)."""
+    if scene is None:
+        ax.set_xlabel(spec.over)
+        ax.set_ylabel(q)
+        ax.set_title(what)
+        return
+    u = scene.data["units"]
+    ax.set_xlabel(axis_label(spec.over, parameter_unit(spec.over, scene)))
+    ax.set_ylabel(axis_label(q, "- (RMS of the scaled unknowns)" if q == "solution_norm"
+                             else quantity_unit(q, u["length"], u["force"])))
+    ax.set_title(f"{scene.name}: {what}")
