@@ -20,7 +20,10 @@ from scipy.spatial.transform import Rotation
 
 from birod_ocp import Problem, fit, load_scenes
 from birod_ocp.cli import main
+from birod_ocp.design import fitting
+from birod_ocp.design.dataterm import read_term_data
 from birod_ocp.design.fitting import FIT_IPOPT
+from birod_ocp.design.heldfit import HeldStage
 from birod_ocp.design.nlp import DesignNLP
 from birod_ocp.design.run import design_problem
 from birod_ocp.design.spec import parse_design
@@ -184,6 +187,46 @@ def test_a_warm_restart_with_the_intervals_re_assigned(tmp_path, truth_curve):
     assert again.iterations <= 5, again.iterations
     moved = np.array([again.values[n] - res.values[n] for n in NAMES])
     assert np.all(np.abs(moved) < 1e-2 * res.se[:4]), moved / res.se[:4]
+
+
+def test_the_held_stage_against_differences_and_the_two_nlp_fit(tmp_path, truth_curve, monkeypatch):
+    """The first stage of an unknown-position fit (design/heldfit.py): its residuals' derivative
+    along the equilibrium manifold against central differences of forward solves (h = 1e-6: the
+    truncation error ~h^2 |r'''| and the forward solves' rounding / h leave ~1e-8 relative; 1e-5
+    checks it), chi^2 lowered 100-fold, and the fit that follows (one NLP) at the estimate of the
+    two-NLP fit (the fallback, held_applicable false: its first NLP holds the positions) to 0.05
+    SE: both are IPOPT's optimum at tol 1e-8 on a flat objective, ~0.01 SE apart on the benchmark."""
+    m = 40
+    rng = np.random.default_rng(7)
+    P = truth_curve(np.linspace(0.05, 1.0, m)) + NOISE * rng.standard_normal((m, 2))
+    write_points(tmp_path / "points.csv", P, sigma=NOISE)
+    sc = strip(tmp_path)
+    spec = parse_design(sc)
+    _, prob, fail, _ = design_problem(sc, spec)
+    sets = [read_term_data(at, t, prob, prob.spec.centrelines, (), fail) for at, t in spec.objective]
+    slots = [(n, v, None, None) for v in spec.variables for n in v.names]
+    v0 = np.array([1.0, 1.02, 1.04, 1.01])
+    fwd = prob.solve(p=dict(zip(NAMES, v0)))
+    stage = HeldStage(prob, spec.objective, sets, slots, fwd)
+    r, J = stage.jacobian(v0, fwd)
+    h = 1e-6
+    for j in range(4):
+        e = np.zeros(4)
+        e[j] = h
+        rp, rm = (stage.residual(prob.solve(p=dict(zip(NAMES, v0 + sgn * e)), guess=fwd))[0] for sgn in (1, -1))
+        fd = (rp - rm) / (2 * h)
+        assert np.max(np.abs(fd - J[:, j])) < 1e-5 * np.max(np.abs(J[:, j])), j
+    _, _, history, _ = stage.run(v0, fwd)
+    assert history[-1] < 1e-2 * history[0], history
+    res = fit(sc)
+    assert res.success, res.message
+    assert [st["stage"] for st in res.cost["stages"]] == ["positions held (Gauss-Newton)",
+                                                          "positions projected, then free"]
+    monkeypatch.setattr(fitting, "held_applicable", lambda *a: False)
+    two = fit(sc)
+    assert two.success, two.message
+    assert two.cost["stages"][0]["stage"] == "positions held"
+    assert np.all(np.abs(res.estimate - two.estimate) < 0.05 * two.se), (res.estimate - two.estimate) / two.se
 
 
 def test_a_measured_curvature_profile(tmp_path, truth_curve):

@@ -43,7 +43,8 @@ from ..colloc.scheme import lagrange_basis
 from .data import DataSet, read_data
 
 __all__ = ["DataBuilt", "build_data_term", "read_term_data", "data_path", "rotation", "lagrange_function", "kabsch",
-           "start_positions", "unknown_positions"]
+           "start_positions", "unknown_positions", "lagrange_weights", "node_values", "rod_length",
+           "weights"]
 EXTEND = 1.0            # an unknown position may leave its interval by this many intervals each side
 DENSE = 2001            # start of unknown positions: the start curve sampled at this many sigma
 
@@ -196,7 +197,7 @@ def build_data_term(at: str, t: dict, sampler, V, P, problem, centrelines: dict,
         if t["rigid"]:
             fail(f"{at}.rigid", "false for a quantity (a rigid motion moves points)", "true")
         vals = sampler.at(V, P, data.s / L)[q]
-        w, weighted, scale = _weights(data)
+        w, weighted, scale = weights(data)
         res = ca.vec((vals - ca.DM(data.values[:, 0]).T) / ca.DM(w).T)
         return DataBuilt(label + f":{q}", data, res, weighted, scale, ca.MX(0, 1), [], np.zeros(0), np.zeros(0),
                          start=lambda curve: np.zeros(0), length=L, comps=(q,))
@@ -206,7 +207,7 @@ def build_data_term(at: str, t: dict, sampler, V, P, problem, centrelines: dict,
     unknown = unknown_positions(t, data)
     if not unknown and data.s is None:
         data.fail(None, "s", "a column s (positions: given)", "none", "or positions: unknown")
-    w, weighted, scale = _weights(data)
+    w, weighted, scale = weights(data)
     extra, extra_names, lb, ub, rows = [], [], [], [], ([], [], [])
     mesh = sampler.tr.mesh
     n = sampler.scheme.degree + 1
@@ -230,13 +231,7 @@ def build_data_term(at: str, t: dict, sampler, V, P, problem, centrelines: dict,
         for j in range(n):
             C = C + Qm[:, list(iv * n + j)] * ca.repmat(Lm[j, :], k, 1)
     else:  # the same polynomials at the given sigma: a sparse matrix of Lagrange weights
-        sig = np.clip(data.s / L, 0.0, 1.0)
-        iv = np.clip(np.searchsorted(mesh, sig, side="right") - 1, 0, len(mesh) - 2)
-        tau = (sig - mesh[iv]) / np.diff(mesh)[iv]
-        Lw = lagrange_basis(sampler.scheme.nodes, tau)[0]                # (d+1, m)
-        W = sp.csc_matrix((Lw.T.ravel(), ((iv[:, None] * n + np.arange(n)).ravel(), np.repeat(np.arange(m), n))),
-                          shape=(Qm.shape[1], m))
-        C = Qm @ ca.DM(W)
+        C = Qm @ ca.DM(lagrange_weights(sampler, np.clip(data.s / L, 0.0, 1.0)))
     pts = data.values
     if t["rigid"]:
         nr = 1 + k if k == 2 else 6
@@ -266,12 +261,24 @@ def build_data_term(at: str, t: dict, sampler, V, P, problem, centrelines: dict,
                      rows[0], rows[1], rows[2], start, L, tuple(comps), bool(t["rigid"]), unknown)
 
 
+def lagrange_weights(sampler, sig: np.ndarray) -> sp.csc_matrix:
+    """W (N (d+1), m): the outputs at every interval's state nodes (node_values) times W are the
+    collocation polynomials at the known positions sig (m,): each column the Lagrange weights of
+    its point's interval."""
+    mesh, n, m = sampler.tr.mesh, sampler.scheme.degree + 1, len(sig)
+    iv = np.clip(np.searchsorted(mesh, sig, side="right") - 1, 0, len(mesh) - 2)
+    tau = (sig - mesh[iv]) / np.diff(mesh)[iv]
+    Lw = lagrange_basis(sampler.scheme.nodes, tau)[0]                # (d+1, m)
+    return sp.csc_matrix((Lw.T.ravel(), ((iv[:, None] * n + np.arange(n)).ravel(), np.repeat(np.arange(m), n))),
+                         shape=((len(mesh) - 1) * n, m))
+
+
 def unknown_positions(t: dict, data: DataSet) -> bool:
     """Whether the data term `t` with the data set `data` fits its points' positions (module doc)."""
     return t["quantity"] is None and (t["positions"] == "unknown" or (t["positions"] == "auto" and data.s is None))
 
 
-def _weights(data: DataSet) -> tuple:
+def weights(data: DataSet) -> tuple:
     """(w (m,), weighted, scale): the given sigma, or one scale (the data's extent, or 1)."""
     if data.sigma is not None:
         return data.sigma, True, 1.0

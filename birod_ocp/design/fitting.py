@@ -43,6 +43,7 @@ from ..errors import SceneError
 from ..result import jsonable
 from .data import DataError
 from .dataterm import DENSE, read_term_data, rotation, unknown_positions
+from .heldfit import HeldStage, held_applicable
 from .nlp import DesignNLP
 from .run import design_problem, designed_document
 from .spec import parse_design
@@ -200,6 +201,16 @@ class Residuals:
         return np.array(r).ravel(), np.hstack([Jq * dq_dv, Jr[:, nv + nq + ne:].toarray()])
 
 
+def _extra_count(objective, sets, prob) -> int:
+    """The data terms' extra unknowns (design/dataterm.py): unknown positions, rigid motions."""
+    n = 0
+    for (_, t), d in zip(objective, sets):
+        k = len(prob.spec.centrelines[t["rod"]])
+        n += (d.m if unknown_positions(t, d) else 0) + ((1 + k if k == 2 else 6) if t["rigid"] and
+                                                         t["quantity"] is None else 0)
+    return n
+
+
 def _position_indices(dn) -> tuple:
     """Indices, among the data terms' extra unknowns, of the unknown positions."""
     out, off = [], 0
@@ -273,29 +284,52 @@ def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: f
     spec = parse_design(scene, {"objective": weighted})
     t_build = time.perf_counter()
     unknown = any(unknown_positions(t, d) for (_, t), d in zip(spec.objective, sets))
-    # with unknown positions, the first NLP only starts the fit: HELD_ITER iterations, positions held
-    dn = DesignNLP(prob, spec, fail, cold_build, ipopt={**FIT_IPOPT, "max_iter": HELD_ITER} if unknown else FIT_IPOPT)
-    p_total = dn.nq + dn.na + (1 if sets[0].sigma is None else 0)
+    slots = [(n, v) for v in spec.variables for n in v.names]
+    p_total = len(slots) + _extra_count(spec.objective, sets, prob) + (1 if sets[0].sigma is None else 0)
     if sum(n_res) <= p_total:
         d = sets[0]
         raise DataError(d.source, d.lines[-1], 1, "", f"more residuals than unknowns: the fit has {p_total} "
                         f"(design variables, positions, rigid motion{', sigma' if d.sigma is None else ''}), so "
                         f"more than {p_total} residuals", f"{sum(n_res)} ({d.m} rows x {d.values.shape[1]})")
-    build_s = [time.perf_counter() - t_build]
     if profile is not None:
-        _variable_index(dn, scene, profile)  # a bad name fails before the fit (exit 2)
-    passes, stages = 1, []
-    run = dn.run(dn.start_values(0), hold_extra=_position_indices(dn) if unknown else (), verify=False,
-                 forward=dn.start_forward)
-    stages.append(("positions held" if unknown else "fit", run))
-    if unknown and run.raw is not None:  # the positions projected, their intervals assigned, then freed
-        assign, extra = _projected(dn, run)
+        _variable_index(slots, scene, profile)  # a bad name fails before the fit (exit 2)
+    passes, stages, build_s, held = 1, [], [], None
+    if unknown and held_applicable(prob, spec.objective, sets):
+        # the first stage: Gauss-Newton at held positions on the forward problem (design/heldfit.py), one NLP
+        start = [x for v in spec.variables for x in v.starts[0]]
+        fwd = prob.solve(p={n: float(x) for (n, _), x in zip(slots, start)})
+        if not fwd.success:
+            raise RuntimeError(f"the forward solve at the start did not succeed ({fwd.status}): {fwd.message}")
+        tb = time.perf_counter()
+        stage = HeldStage(prob, spec.objective, sets, [(n, v, None, None) for n, v in slots], fwd)
+        vals, fwd, history, gn_s = stage.run(start, fwd)
+        assign, extra = stage.project(fwd)
+        held = {"stage": "positions held (Gauss-Newton)", "status": "done", "iterations": 0, "ipopt_s": 0.0,
+                "gauss_newton_steps": len(history) - 1, "chi2": history, "s": time.perf_counter() - tb}
+        log.info("fit: %d Gauss-Newton step(s) at held positions, chi^2 %s", len(history) - 1,
+                 " -> ".join(f"{c:.4g}" for c in history))
         tb = time.perf_counter()
         dn = DesignNLP(prob, spec, fail, cold_build, assign=assign, ipopt=FIT_IPOPT)
         build_s.append(time.perf_counter() - tb)
         passes += 1
-        run = dn.run([run.values[n] for n, *_ in dn.slots], extra=extra, verify=False)
+        run = dn.run(list(vals), extra=extra, verify=False, forward=fwd)
         stages.append(("positions projected, then free", run))
+    else:
+        # with unknown positions, the first NLP only starts the fit: HELD_ITER iterations, positions held
+        dn = DesignNLP(prob, spec, fail, cold_build,
+                       ipopt={**FIT_IPOPT, "max_iter": HELD_ITER} if unknown else FIT_IPOPT)
+        build_s.append(time.perf_counter() - t_build)
+        run = dn.run(dn.start_values(0), hold_extra=_position_indices(dn) if unknown else (), verify=False,
+                     forward=dn.start_forward)
+        stages.append(("positions held" if unknown else "fit", run))
+        if unknown and run.raw is not None:  # the positions projected, their intervals assigned, then freed
+            assign, extra = _projected(dn, run)
+            tb = time.perf_counter()
+            dn = DesignNLP(prob, spec, fail, cold_build, assign=assign, ipopt=FIT_IPOPT)
+            build_s.append(time.perf_counter() - tb)
+            passes += 1
+            run = dn.run([run.values[n] for n, *_ in dn.slots], extra=extra, verify=False)
+            stages.append(("positions projected, then free", run))
     while run.raw is not None and passes < MAX_PASSES:
         assign = _edges(dn, run.raw["x"])
         if not assign:
@@ -313,8 +347,8 @@ def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: f
     stages = stages or [("fit", run)]
     res.cost = {"wall_s": solve_s, "build_s": float(sum(build_s)), "passes": passes,
                 "ipopt_iterations": sum(r.iterations for _, r in stages), "ipopt_s": sum(r.solve_s for _, r in stages),
-                "stages": [{"stage": k, "status": r.status, "iterations": r.iterations, "ipopt_s": r.solve_s}
-                           for k, r in stages]}
+                "stages": ([held] if held else []) + [{"stage": k, "status": r.status, "iterations": r.iterations,
+                                                        "ipopt_s": r.solve_s} for k, r in stages]}
     if res.residuals is not None:
         res.cost["covariance_s"] = res.covariance_s  # the reduced Jacobian's, its Function built
         tf = time.perf_counter()
@@ -394,15 +428,16 @@ def _uncertainty(dn, run, sets, n_res, doc) -> FitResult:
                      full_se=se, full_names=qnames + extra_names, full_estimate=est, covariance_s=jac_s)
 
 
-def _variable_index(dn, scene, name: str) -> int:
-    """The design unknown `name` names: its parameter name, its key (a scalar), or key[k]."""
-    qnames = [n for n, *_ in dn.slots]
+def _variable_index(slots, scene, name: str) -> int:
+    """The design unknown `name` names among `slots` ((name, variable, ...) per unknown, DesignNLP's):
+    its parameter name, its key (a scalar), or key[k]."""
+    qnames = [n for n, *_ in slots]
     if name in qnames:
         return qnames.index(name)
-    for i, (n, v, _, _) in enumerate(dn.slots):
+    for i, (n, v, *_) in enumerate(slots):
         if (not v.segments and v.key == name) or (v.segments and f"{v.key}[{v.names.index(n)}]" == name):
             return i
-    choices = qnames + [f"{v.key}[{v.names.index(n)}]" for n, v, _, _ in dn.slots if v.segments]
+    choices = qnames + [f"{v.key}[{v.names.index(n)}]" for n, v, *_ in slots if v.segments]
     raise SceneError("<fit() arguments>", "profile", "a design variable: " + ", ".join(choices), repr(name))
 
 
@@ -410,7 +445,7 @@ def _profile(dn, res: FitResult, name: str, grid: int, span: float, scene) -> di
     """The profile likelihood of one design variable (module doc): the others re-optimised at
     each of `grid` values within +- span se (the bounds if se is infinite), outward from the
     estimate, each start the previous neighbour's optimum."""
-    i = _variable_index(dn, scene, name)
+    i = _variable_index(dn.slots, scene, name)
     run = res.run
     nq = dn.nq
     v_hat, se = float(res.estimate[i]), float(res.se[i])

@@ -1,0 +1,162 @@
+"""The first stage of a fit with unknown positions (issue 24): Gauss-Newton steps on the design
+values with every point held at its start position, on the forward problem alone (no NLP).
+
+The start's shape may be far from the data's, so projecting the points on it misplaces them (and
+their intervals, design/dataterm.py): the design values are first moved with the positions held
+at the data's chord length (dataterm.start_positions). There the weighted residuals are linear in
+the collocation unknowns, r = A V - b (the collocation polynomials at known positions), and on the
+equilibrium g(V, v) = 0 their derivative along the manifold is
+
+    J = A dV/dv,   dV/dv = -G_V^-1 G_v     (one sparse LU of the forward Newton matrix, one solve
+                                            per design value: the covariance's reduced Jacobian)
+
+a Levenberg-Marquardt step dv = -(J^T J + lam diag J^T J)^-1 J^T r (clipped to the bounds; lam
+raised tenfold while chi^2 grows), then a forward solve warm from the last. GN_STEPS steps at the
+chord positions, then PROJECTED steps each from the points projected on the last equilibrium (an
+alternating orthogonal-distance fit); the positions projected on the final shape, one NLP with
+them free is built (design/fitting.py). Applies to point terms without a rigid motion whose
+centreline coordinates are states (else fitting.py's first stage is an NLP with the positions held).
+"""
+from __future__ import annotations
+
+import logging
+import time
+
+import casadi as ca
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .dataterm import DENSE, lagrange_weights, node_values, rod_length, start_positions, unknown_positions, weights
+from .sample import OutputSampler
+
+__all__ = ["HeldStage", "held_applicable", "GN_STEPS"]
+log = logging.getLogger(__name__)
+# the 200-point benchmark (tests/test_fit.py's strip, 16 segments): chi^2 8.9e6 at the start, 2.8e5 and
+# 1.6e5 after the 2 held steps, ~3e3 after 2 projected ones (the NLP stage this replaces: 4e5 after its
+# 3 IPOPT iterations); its optimum is 192. 1 projected step left the final NLP at an optimum 0.07 SE off
+# (IPOPT's tolerance on a flat objective), 2 within 0.01 SE of the two-NLP fit's
+GN_STEPS = 2
+PROJECTED = 2   # then steps from the positions projected on the last equilibrium
+SETTLED = 1e-2     # steps stop once chi^2 falls by less than this fraction
+HALVINGS = 3       # a step that raises chi^2 is damped (tenfold) at most this many times
+DAMPING = 1e-3     # Levenberg-Marquardt: the first damping, times diag(J^T J)
+
+
+def held_applicable(problem, objective, sets) -> bool:
+    """Whether every data term is a point term without a rigid motion on a centreline of states."""
+    names = tuple(problem.model.bvp_cached.x_names)
+    return all(t["quantity"] is None and not t["rigid"] and all(c in names for c in problem.spec.centrelines[t["rod"]])
+               for (_, t), _ in zip(objective, sets))
+
+
+class HeldStage:
+    """The residuals of a fit's data terms (`objective`, their data `sets`) on `problem` at held
+    positions, its design unknowns `slots` (design/nlp.py), from the start equilibrium `fwd`."""
+
+    def __init__(self, problem, objective, sets, slots, fwd):
+        self.problem, self.slots, self.tr = problem, slots, problem.solver.tr
+        self.sampler = OutputSampler(problem)
+        V = ca.MX.sym("V", self.tr.nv)
+        names = tuple(problem.model.bvp_cached.x_names)
+        self.terms = []   # (key path, unknown, state rows, points (m, k), w (m,), sigma (m,), d nodes / dV per comp)
+        for (at, t), d in zip(objective, sets):
+            comps = problem.spec.centrelines[t["rod"]]
+            rows = [names.index(c) for c in comps]
+            unknown = unknown_positions(t, d)
+            if unknown:
+                curve = lambda s, rows=rows: np.asarray(fwd.trajectory.x(np.asarray(s, float)), float)[rows]
+                sig = np.clip(np.maximum.accumulate(start_positions(d.values, curve, False)[0]), 0.0, 1.0)
+            else:
+                sig = np.clip(d.s / rod_length(problem, t["rod"]), 0.0, 1.0)
+            Q = node_values(self.sampler, V, ca.MX(0, 1), comps)                 # (k, nodes), linear in V
+            B = sp.csr_matrix(ca.Function("nodes", [V], [ca.jacobian(ca.vec(Q), V)])(np.zeros(self.tr.nv)).sparse())
+            k = len(comps)
+            self.terms.append([at, unknown, rows, d.values, weights(d)[0], sig, [B[c::k] for c in range(k)]])
+        self.index = [problem.parameter_names.index(n) for n, *_ in slots]
+
+    def _p(self, vals):
+        return {n: float(v) for (n, *_), v in zip(self.slots, vals)}
+
+    def residual(self, fwd, jacobian: bool = False):
+        """(r, dr/dV or None): the weighted residuals at the held positions on the equilibrium fwd."""
+        V = fwd.raw["x"]
+        rs, As = [], []
+        for _, _, _, pts, w, sig, Bs in self.terms:
+            W = lagrange_weights(self.sampler, sig).T.tocsr()                     # (m, nodes)
+            for c, Bc in enumerate(Bs):
+                Ac = sp.diags(1.0 / w) @ (W @ Bc)
+                rs.append(Ac @ V - pts[:, c] / w)
+                As.append(Ac)
+        return np.concatenate(rs), (sp.vstack(As).tocsr() if jacobian else None)
+
+    def jacobian(self, vals, fwd) -> tuple[np.ndarray, np.ndarray]:
+        """(r (n,), J (n, nq)): the residuals at the held positions on the equilibrium `fwd` at the
+        design values `vals`, and their derivative along the manifold (module doc)."""
+        r, A = self.residual(fwd, jacobian=True)
+        P = self.problem.parameters(self._p(vals))
+        GV, GP = self.tr.equality_jacobian()(fwd.raw["x"], P)
+        dV = -spla.splu(sp.csc_matrix(GV.sparse())).solve(sp.csc_matrix(GP.sparse())[:, self.index].toarray())
+        return r, A @ dV
+
+    def _step(self, vals, fwd, lo, hi, chi2):
+        """(values, forward, chi^2) after one Levenberg-Marquardt step from vals at the held positions
+        (None: none lowers chi^2 below `chi2`)."""
+        r, J = self.jacobian(vals, fwd)
+        JtJ, g = J.T @ J, J.T @ r
+        lam = DAMPING
+        for _ in range(HALVINGS + 1):   # Levenberg-Marquardt: the damping raised tenfold while chi^2 grows
+            new = np.clip(vals - np.linalg.solve(JtJ + lam * np.diag(np.diag(JtJ)), g), lo, hi)
+            trial = self.problem.solve(p=self._p(new), guess=fwd)
+            if trial.success:
+                r2 = self.residual(trial)[0]
+                if r2 @ r2 < chi2:
+                    return new, trial, float(r2 @ r2)
+            lam *= 10
+        return None
+
+    def run(self, vals, fwd, steps: int = GN_STEPS, projected: int = PROJECTED) -> tuple:
+        """(values, forward solve there, chi^2 per step, seconds): up to `steps` Gauss-Newton steps
+        from the design values `vals` at the equilibrium `fwd` at the start positions, then up to
+        `projected` steps each from the positions projected on the last equilibrium (module doc)."""
+        t0 = time.perf_counter()
+        lo = np.array([v.lower for _, v, _, _ in self.slots])
+        hi = np.array([v.upper for _, v, _, _ in self.slots])
+        vals = np.asarray(vals, float)
+        r = self.residual(fwd)[0]
+        history = [float(r @ r)]
+        for k in range(steps + projected):
+            if k >= steps:
+                self.project(fwd)
+                r = self.residual(fwd)[0]
+                history[-1] = float(r @ r)
+            out = self._step(vals, fwd, lo, hi, history[-1])
+            if out is None:
+                log.info("fit: Gauss-Newton at held positions stopped: no step lowers chi^2")
+                if k < steps:
+                    continue
+                break
+            vals, fwd, c = out
+            settled = history[-1] - c < SETTLED * history[-1]
+            history.append(c)
+            if settled and k >= steps:
+                break
+        return vals, fwd, history, time.perf_counter() - t0
+
+    def project(self, fwd) -> tuple[dict, np.ndarray]:
+        """({term: positions}, the extra unknowns): each unknown-position term's points projected
+        on the equilibrium `fwd`'s centreline (sampled at DENSE sigma), monotone in file order;
+        they become the held positions."""
+        dense = np.linspace(0.0, 1.0, DENSE)
+        X = np.asarray(fwd.trajectory.x(dense), float)
+        assign, extra = {}, []
+        for term in self.terms:
+            at, unknown, rows, pts = term[:4]
+            if unknown:
+                cd = X[rows].T
+                d2 = ((pts[:, None, :] - cd[None, :, :]) ** 2).sum(-1)
+                sig = np.maximum.accumulate(dense[np.argmin(d2, axis=1)])
+                term[5] = sig
+                assign[at] = sig
+                extra.append(sig)
+        return assign, np.concatenate(extra) if extra else np.zeros(0)
