@@ -96,7 +96,9 @@ def cost_case(d: Path, K: int, mode: str) -> dict:
     (r, J), jac = timed(lambda: resid.reduced_jacobian(res.run.raw["x"]), 3)
     _, svd = timed(lambda: uncertainty(J), 3)
     return {"K": K, "mode": mode, "status": res.status, "cold": cold, "cold_samples": cold_samples, "problem": built,
-            "stages": " + ".join(str(st["iterations"]) for st in res.cost["stages"]), "warm": warm, "wall": wall,
+            "stages": " + ".join(f"LM {st['gauss_newton_steps']}" if "gauss_newton_steps" in st
+                                 else str(st["iterations"]) for st in res.cost["stages"]), "warm": warm, "wall": wall,
+            "held": sum(st.get("s", 0.0) for st in res.cost["stages"]),
             "passes": res.cost["passes"], "iterations": res.run.iterations, "build": res.cost["build_s"],
             "ipopt": res.cost["ipopt_s"], "max_z": float(z.max()), "cov_build": build, "cov_jac": jac,
             "cov_svd": svd, "unknowns": J.shape[1]}
@@ -173,32 +175,37 @@ def main():
               "forward solves."]
     lines += ["", "Where a fit's time goes, in cold forward solves (the same runs): building the Problem (the scene's "
               "equilibrium NLP; timed apart, the same build as the fit's own), the fit NLP(s) (CasADi nlpsol and "
-              "the terms' expressions), IPOPT's iterations, and "
+              "the terms' expressions), IPOPT's iterations, the first stage of an unknown-position fit without a "
+              "rigid motion (Levenberg-Marquardt steps on the forward problem, design/heldfit.py: its residual "
+              "Function, warm forward solves, one sparse LU per step) and "
               "the rest (the forward solves that start each pass, the verification's cold build and solve of "
               "fitted.yaml, the projection, the covariance, the final forward solve timed for fit.json):", "",
-              "| K | positions | Problem build | NLP builds | IPOPT | rest | total |", "|---|---|---|---|---|---|---|"]
+              "| K | positions | Problem build | NLP builds | IPOPT | LM stage | rest | total |",
+              "|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        rest = r["wall"] - r["problem"] - r["build"] - r["ipopt"]
+        rest = r["wall"] - r["problem"] - r["build"] - r["ipopt"] - r["held"]
         lines.append(f"| {r['K']} | {r['mode']} | {r['problem'] / r['cold']:.1f} | {r['build'] / r['cold']:.1f} | "
-                     f"{r['ipopt'] / r['cold']:.1f} | {rest / r['cold']:.1f} | {r['wall'] / r['cold']:.1f} |")
+                     f"{r['ipopt'] / r['cold']:.1f} | {r['held'] / r['cold']:.1f} | {rest / r['cold']:.1f} | "
+                     f"{r['wall'] / r['cold']:.1f} |")
     u = next(r for r in rows if r["mode"] == "unknown")
     g = next(r for r in rows if r["mode"] == "given" and r["K"] == 16)
     over = (u["wall"] - u["ipopt"]) / u["cold"]
     met = "met" if u["wall"] <= 30 * u["cold"] else "not met"
     lines += ["", f"The target (unknown positions, <= 30 cold forward solves) is {met}: "
               f"{u['wall'] / u['cold']:.0f}. Outside IPOPT the unknown-position fit spends {over:.0f} forward "
-              f"solves' worth, of which {u['build'] / u['cold']:.0f} are its two NLP "
-              "builds (the first holds the positions for 3 iterations, the second has each point's interval assigned "
-              "from its projection), the rest the Problem build, the verification's cold build and solve of "
-              "fitted.yaml, the forward solves starting each pass and the covariance; IPOPT's "
+              f"solves' worth, of which {u['build'] / u['cold']:.0f} are its one NLP build (each point's interval "
+              f"assigned from its projection) and {u['held'] / u['cold']:.0f} the Levenberg-Marquardt first stage "
+              "(positions held at the chord length, then projected), the rest the Problem build, the verification's "
+              "cold build and solve of fitted.yaml, the start's forward solve and the covariance; IPOPT's "
               f"{u['stages']} iterations are {u['ipopt'] / u['cold']:.0f} more. The same fit with the positions "
               f"given costs {g['wall'] / g['cold']:.0f} (one build, {g['stages']} iterations)."]
     if base:
         lines += ["", f"Before and after, the same run (each baseline case timed right after this tree's, in a "
                   f"subprocess, the median of {FIT_REPEATS} fits, divided by the same unit): the baseline is "
                   f"{label}.", "",
-                  "| K | positions | before: IPOPT iterations per stage | before: fit / cold forward | "
-                  "after: IPOPT iterations per stage | after: fit / cold forward |", "|---|---|---|---|---|---|"]
+                  "| K | positions | before: iterations per stage | before: fit / cold forward | "
+                  "after: iterations per stage (LM: Levenberg-Marquardt steps) | after: fit / cold forward |",
+                  "|---|---|---|---|---|---|"]
         for r, b in zip(rows, base):
             lines.append(f"| {r['K']} | {r['mode']} | {b['stages']} | {b['wall'] / b['cold']:.1f} | {r['stages']} | "
                          f"{r['wall'] / r['cold']:.1f} |")
