@@ -195,7 +195,7 @@ def test_the_held_stage_against_differences_and_the_two_nlp_fit(tmp_path, truth_
     truncation error ~h^2 |r'''| and the forward solves' rounding / h leave ~1e-8 relative; 1e-5
     checks it), chi^2 lowered 100-fold, and the fit that follows (one NLP) at the estimate of the
     two-NLP fit (the fallback, held_applicable false: its first NLP holds the positions) to 0.05
-    SE: both are IPOPT's optimum at tol 1e-8 on a flat objective, ~0.01 SE apart on the benchmark."""
+    SE: both are IPOPT's optimum at tol 1e-8 on a flat objective (on the benchmark: chi^2 equal to 1e-8)."""
     m = 40
     rng = np.random.default_rng(7)
     P = truth_curve(np.linspace(0.05, 1.0, m)) + NOISE * rng.standard_normal((m, 2))

@@ -293,11 +293,13 @@ def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: f
                         f"more than {p_total} residuals", f"{sum(n_res)} ({d.m} rows x {d.values.shape[1]})")
     if profile is not None:
         _variable_index(slots, scene, profile)  # a bad name fails before the fit (exit 2)
-    passes, stages, build_s, held = 1, [], [], None
+    passes, stages, build_s, held, start_s = 1, [], [], None, None
     if unknown and held_applicable(prob, spec.objective, sets):
         # the first stage: Gauss-Newton at held positions on the forward problem (design/heldfit.py), one NLP
         start = [x for v in spec.variables for x in v.starts[0]]
+        tf = time.perf_counter()
         fwd = prob.solve(p={n: float(x) for (n, _), x in zip(slots, start)})
+        start_s = time.perf_counter() - tf   # a cold forward solve of the fit's Problem (cost: forward_solve_s)
         if not fwd.success:
             raise RuntimeError(f"the forward solve at the start did not succeed ({fwd.status}): {fwd.message}")
         tb = time.perf_counter()
@@ -351,9 +353,11 @@ def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: f
                                                         "ipopt_s": r.solve_s} for k, r in stages]}
     if res.residuals is not None:
         res.cost["covariance_s"] = res.covariance_s  # the reduced Jacobian's, its Function built
-        tf = time.perf_counter()
-        dn.problem.solve(p=dn.p_of([run.values[n] for n, *_ in dn.slots]))
-        res.cost["forward_solve_s"] = time.perf_counter() - tf
+        if start_s is None:  # no cold forward solve of this Problem timed yet: one at the estimate
+            tf = time.perf_counter()
+            dn.problem.solve(p=dn.p_of([run.values[n] for n, *_ in dn.slots]))
+            start_s = time.perf_counter() - tf
+        res.cost["forward_solve_s"] = start_s
     if profile is not None and run.raw is not None:
         res.profile = _profile(dn, res, profile, grid, span, scene)
     return res

@@ -32,12 +32,12 @@ from .sample import OutputSampler
 
 __all__ = ["HeldStage", "held_applicable", "GN_STEPS"]
 log = logging.getLogger(__name__)
-# the 200-point benchmark (tests/test_fit.py's strip, 16 segments): chi^2 8.9e6 at the start, 2.8e5 and
-# 1.6e5 after the 2 held steps, ~3e3 after 2 projected ones (the NLP stage this replaces: 4e5 after its
-# 3 IPOPT iterations); its optimum is 192. 1 projected step left the final NLP at an optimum 0.07 SE off
-# (IPOPT's tolerance on a flat objective), 2 within 0.01 SE of the two-NLP fit's
-GN_STEPS = 2
-PROJECTED = 2   # then steps from the positions projected on the last equilibrium
+# the 200-point benchmark (tests/test_fit.py's strip, 16 segments; its optimum chi^2 192): 8.9e6 at the start,
+# 2.8e5 after the held step, then 526, 227, 206 after the projected ones; the one NLP then took 8-9 IPOPT
+# iterations to the two-NLP fit's optimum (chi^2 to 1e-8). A second held step sent the tip's segments to
+# their bounds (the chord misplaces the tip's points) and the NLP took 13, to an optimum 0.01-0.07 SE off
+GN_STEPS = 1
+PROJECTED = 3   # then steps each from the positions projected on the last equilibrium
 SETTLED = 1e-2     # steps stop once chi^2 falls by less than this fraction
 HALVINGS = 3       # a step that raises chi^2 is damped (tenfold) at most this many times
 DAMPING = 1e-3     # Levenberg-Marquardt: the first damping, times diag(J^T J)
