@@ -59,7 +59,9 @@ class HeldStage:
         self.sampler = OutputSampler(problem)
         V = ca.MX.sym("V", self.tr.nv)
         names = tuple(problem.model.bvp_cached.x_names)
-        self.terms = []   # (key path, unknown, state rows, points (m, k), w (m,), sigma (m,), d nodes / dV per comp)
+        # per term: key path, unknown, state rows, points (m, k), w (m,), the held sigma (m,), d nodes / dV per
+        # coordinate, the Lagrange weights (m, nodes) at sigma
+        self.terms = []
         for (at, t), d in zip(objective, sets):
             comps = problem.spec.centrelines[t["rod"]]
             rows = [names.index(c) for c in comps]
@@ -72,22 +74,25 @@ class HeldStage:
             Q = node_values(self.sampler, V, ca.MX(0, 1), comps)                 # (k, nodes), linear in V
             B = sp.csr_matrix(ca.Function("nodes", [V], [ca.jacobian(ca.vec(Q), V)])(np.zeros(self.tr.nv)).sparse())
             k = len(comps)
-            self.terms.append([at, unknown, rows, d.values, weights(d)[0], sig, [B[c::k] for c in range(k)]])
+            self.terms.append([at, unknown, rows, d.values, weights(d)[0], sig, [B[c::k] for c in range(k)],
+                               self._weights_t(sig)])
         self.index = [problem.parameter_names.index(n) for n, *_ in slots]
 
     def _p(self, vals):
         return {n: float(v) for (n, *_), v in zip(self.slots, vals)}
 
+    def _weights_t(self, sig):
+        return lagrange_weights(self.sampler, sig).T.tocsr()
+
     def residual(self, fwd, jacobian: bool = False):
         """(r, dr/dV or None): the weighted residuals at the held positions on the equilibrium fwd."""
         V = fwd.raw["x"]
         rs, As = [], []
-        for _, _, _, pts, w, sig, Bs in self.terms:
-            W = lagrange_weights(self.sampler, sig).T.tocsr()                     # (m, nodes)
+        for _, _, _, pts, w, _, Bs, WT in self.terms:
             for c, Bc in enumerate(Bs):
-                Ac = sp.diags(1.0 / w) @ (W @ Bc)
-                rs.append(Ac @ V - pts[:, c] / w)
-                As.append(Ac)
+                rs.append((WT @ (Bc @ V) - pts[:, c]) / w)
+                if jacobian:
+                    As.append(sp.diags(1.0 / w) @ (WT @ Bc))
         return np.concatenate(rs), (sp.vstack(As).tocsr() if jacobian else None)
 
     def jacobian(self, vals, fwd) -> tuple[np.ndarray, np.ndarray]:
@@ -156,7 +161,7 @@ class HeldStage:
                 cd = X[rows].T
                 d2 = ((pts[:, None, :] - cd[None, :, :]) ** 2).sum(-1)
                 sig = np.maximum.accumulate(dense[np.argmin(d2, axis=1)])
-                term[5] = sig
+                term[5], term[7] = sig, self._weights_t(sig)
                 assign[at] = sig
                 extra.append(sig)
         return assign, np.concatenate(extra) if extra else np.zeros(0)
