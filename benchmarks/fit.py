@@ -196,8 +196,8 @@ def main():
               f"solves' worth, of which {u['build'] / u['cold']:.0f} are its one NLP build (each point's interval "
               f"assigned from its projection) and {u['held'] / u['cold']:.0f} the Levenberg-Marquardt first stage "
               "(positions held at the chord length, then projected), the rest the Problem build, the verification's "
-              "cold build and solve of fitted.yaml, the start's forward solve and the covariance; IPOPT's "
-              f"{u['stages']} iterations are {u['ipopt'] / u['cold']:.0f} more. The same fit with the positions "
+              "cold build and solve of fitted.yaml, the start's forward solve and the covariance; its stages "
+              f"({u['stages']}) spend {u['ipopt'] / u['cold']:.0f} more in IPOPT. The same fit with the positions "
               f"given costs {g['wall'] / g['cold']:.0f} (one build, {g['stages']} iterations)."]
     if base:
         lines += ["", f"Before and after, the same run (each baseline case timed right after this tree's, in a "

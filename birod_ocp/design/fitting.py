@@ -63,8 +63,9 @@ PROFILE_OK = ("success", "kkt_not_met", "stalled")  # a profile point's re-optim
 # the design variables off their start), and at 0.1 the 200-point benchmark spent 12 of its 16 iterations
 # only lowering the barrier (9 in all at 1e-4, the same optimum to 1e-6 in chi^2 / n)
 FIT_IPOPT = {"tol": 1e-8, "mu_init": 1e-4}
-# the first stage of a fit with unknown positions (held at the data's chord length) only moves the design
-# variables off their start so that the points project near their final positions: 3 IPOPT iterations took
+# without design/heldfit.py's first stage (a rigid motion, or a centreline that is not the states), the first
+# stage of a fit with unknown positions is an NLP with the positions held at the data's chord length: it only moves
+# the design variables off their start so that the points project near their final positions: 3 IPOPT iterations took
 # the 200-point benchmark's chi^2 from 2e4 to 1e3 (its converged value, 33 iterations on, is 264 at the
 # chord's wrong positions, and the projection after either lands the same: stage 2 took 16-17 iterations)
 HELD_ITER = 3
