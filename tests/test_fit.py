@@ -258,6 +258,8 @@ def test_non_identifiable_directions_are_named(tmp_path, truth_curve):
     assert res.singular[-1] < 1e-6
     assert any("ga and gb are not separately identifiable" in w for w in res.warnings), res.warnings
     assert np.all(np.isinf(res.se[:2]))
+    # no covariance either (review: fit.json gave them 0.047 while calling them non-identifiable)
+    assert np.all(np.isnan(res.covariance[:2, :])) and np.all(np.isnan(res.covariance[:, :2]))
     half = np.linspace(0.05, 0.45, 12)
     write_points(tmp_path / "points.csv", truth_curve(half), s=half, sigma=NOISE)
     (tmp_path / "strip.yaml").write_text(SCENE)

@@ -395,7 +395,7 @@ def _uncertainty(dn, run, sets, n_res, doc) -> FitResult:
     n, p = r.size, J.shape[1]
     rss = float(r @ r)
     given = all(d.sigma is not None for d in sets)
-    dof = n - p - (0 if given else 1)
+    dof = n - p  # sigma is no parameter of the mean: RSS / (n - p) is unbiased (module doc)
     s2 = 1.0 if given else rss / max(dof, 1)
     mags = [sc for _, _, _, sc in dn.slots]
     for d in dn.data:  # positions in sigma (O(1)), angles in radians, translations in the rod's length

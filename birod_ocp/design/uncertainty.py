@@ -76,6 +76,8 @@ def uncertainty(J: np.ndarray, s2: float = 1.0, tol: float = IDENTIFIABLE, magni
         corr = cov / np.outer(se, se)
     corr[lost, :] = np.nan
     corr[:, lost] = np.nan
+    cov[lost, :] = np.nan  # a variable the data cannot fix has no covariance either (only its name)
+    cov[:, lost] = np.nan
     np.fill_diagonal(corr, np.where(lost, np.nan, 1.0))
     return Uncertainty(cov, se, corr, rel, sv, null, float(s2))
 
