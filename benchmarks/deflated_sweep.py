@@ -30,24 +30,13 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+sys.path[:0] = [str(ROOT), str(ROOT / "tests")]  # the column scene of the deflation tests (as hard_cases.py)
 
 from birod_ocp import load_scene_text, load_scenes  # noqa: E402
 from birod_ocp.result import warm_guess  # noqa: E402
 from birod_ocp.sweep import sweep  # noqa: E402
+from columns import COLUMN, K_INEXT  # noqa: E402  (tests/columns.py)
 
-K_INEXT = 0.13
-COLUMN = """
-name: column
-model: planar
-rods:
-  minus: {length: 1.0, inextensible: true, stiffness: {bend: 0.01}}
-  plus: {length: 1.0, stiffness: {stretch: 1000.0, bend: 0.02}}
-attachment: {distance: 0.01}
-boundary: {start: clamped, end: {force: [-1.0, 0.0], angle: 0.0}}
-solve: {degree: 3, intervals: 30, tolerance: 1.0e-10, homotopy: off}
-outputs: {plots: false}
-"""
 P1 = np.pi ** 2 * K_INEXT
 
 
