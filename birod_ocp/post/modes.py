@@ -19,7 +19,6 @@ mode-KK.pvd  with the vtk format (in --out itself): a ParaView time series of on
 """
 from __future__ import annotations
 
-import io
 import json
 from pathlib import Path
 
@@ -101,7 +100,7 @@ def write_modes(problem, result, rep, out: Path, samples: int = 201, plots: bool
                   "unknown_names": np.asarray(rep.form.names, str), "unknown_sigma": rep.form.sigma,
                   **{f"kinetic_{n}": v for n, v in rep.kinetic.items()},
                   **{f"participation_{n}": v for n, v in rep.participation.items()}}
-        written.append(atomic_write(out / "modes.npz", lambda fh: _savez(fh, arrays)))
+        written.append(atomic_write(out / "modes.npz", lambda fh: np.savez(fh, **arrays)))
     if plots:
         from .modes_plot import plot_modes  # matplotlib only when figures are drawn
 
@@ -114,12 +113,6 @@ def write_modes(problem, result, rep, out: Path, samples: int = 201, plots: bool
 def _curve(data: dict, names) -> np.ndarray:
     m = len(np.asarray(data[names[0]]))
     return np.array([np.asarray(data[n], float) for n in names] + [np.zeros(m)] * (3 - len(names)))
-
-
-def _savez(fh, arrays: dict) -> None:
-    buf = io.BytesIO()
-    np.savez(buf, **arrays)
-    fh.write(buf.getvalue())
 
 
 def beta_c(eq: dict, model: str, beta: float):
