@@ -26,6 +26,7 @@ Tolerances (each test says its measured error):
   TORSION_RTOL 5e-6: the sub-rods' own bending about the chord (B = 2 EI1 (a/2)^2) adds a boundary
     layer of width sqrt(B/K_t) = 1e-4 L at the clamps (measured 3.2e-6 at 24 and 1.4e-6 at 32 intervals).
 """
+import gc
 import json
 import subprocess
 import sys
@@ -36,7 +37,7 @@ import pytest
 from scipy.optimize import brentq
 
 from birod_ocp import Problem, SceneError, load_scene_text
-from birod_ocp.stability.inertia import NoInertia, mass_matrix, total_mass
+from birod_ocp.stability.inertia import KERNELS, NoInertia, mass_matrix, total_mass
 from birod_ocp.stability.modes import ModesError, sub_rod_displacements
 
 EB_RTOL = 1e-6
@@ -78,6 +79,24 @@ def modes_of(text, count, overrides=()):
     res = prob.solve()
     assert res.success, res.message
     return prob, res, prob.modes(res, count)
+
+
+def test_inertia_kernels_live_with_their_problem():
+    """The mass matrix's CasADi Functions are built once per transcription and reused (a second modes
+    call on the same Problem builds nothing), and they go with the Problem: no process-wide cache
+    keeps a finished Problem's maps alive (they were module-level lru_caches)."""
+    gc.collect()
+    before = len(KERNELS)
+    prob, res, _ = modes_of(PLANAR, 2)
+    kernel = KERNELS.get(prob)
+    maps = dict(kernel._maps)
+    prob.modes(res, 2)
+    assert KERNELS.get(prob) is kernel and kernel._maps.keys() == maps.keys()
+    assert all(kernel._maps[k] is maps[k] for k in maps)
+    assert len(KERNELS) == before + 1
+    del prob, res, kernel, maps
+    gc.collect()
+    assert len(KERNELS) == before
 
 
 def beta_L(omega, K, L=1.0):

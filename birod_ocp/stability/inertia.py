@@ -25,10 +25,16 @@ its nodes, so int_0^1 T dsigma = 1/2 qd^T M qd with
 on the d + 1 Gauss-Legendre points of each interval (exact for constant W: degree 2d), in the
 scaled unknowns of q (EnergyFormulation.index: node-major, state-minor) as the stability metric
 (formulation.py) is: the strains, X_N and the non-kinematic states carry no mass.
+
+The CasADi Functions of (1) for one transcription (its model's rates, the density, the pointwise
+data and their maps over a given number of points) are one InertiaKernel, built on the first
+request and held by KERNELS weakly in the transcription, as stability/cache.py holds the
+formulation: a sweep's steps reuse them, and they go with their Problem.
 """
 from __future__ import annotations
 
-from functools import lru_cache
+import threading
+import weakref
 
 import casadi as ca
 import numpy as np
@@ -39,8 +45,8 @@ from ..growth import growth_maps
 from ..models import registry
 from ..models.base import sample_outputs
 
-__all__ = ["NoInertia", "rod_inertia", "kinetics", "rates_function", "density_function", "mass_matrix", "mass_matrices",
-           "total_mass", "pointwise_data", "aux_function", "mapped", "AUX"]
+__all__ = ["NoInertia", "rod_inertia", "kinetics", "InertiaKernel", "KERNELS", "mass_matrix", "mass_matrices",
+           "total_mass", "pointwise_data", "AUX"]
 
 AUX = ("dS_minus", "dS_plus", "a", "beta", "phi_minus", "phi_plus")  # W's pointwise data, in order
 
@@ -76,11 +82,10 @@ def kinetics(model_name: str, x_names: tuple):
     return kin
 
 
-@lru_cache(maxsize=16)
-def rates_function(model_name: str, x_names: tuple) -> ca.Function:
+def _rates_function(model_name: str, x_names: tuple) -> ca.Function:
     """(x (nx,), xd (nx,), aux (len(AUX),)) -> (v-, v+, w-, w+) (3 each): the sub-rods' velocities
     and director-frame angular velocities for the states' rates xd (physical units; the model's
-    Kinetics.rates); one Function per model and state list (kept: a sweep asks at every step)."""
+    Kinetics.rates)."""
     kin = kinetics(model_name, x_names)
     nx = len(x_names)
     x, xd, aux = ca.SX.sym("x", nx), ca.SX.sym("xd", nx), ca.SX.sym("aux", len(AUX))
@@ -89,15 +94,14 @@ def rates_function(model_name: str, x_names: tuple) -> ca.Function:
                                                                                   "w_minus", "w_plus"])
 
 
-@lru_cache(maxsize=16)
-def density_function(model_name: str, x_names: tuple, config: tuple) -> ca.Function:
+def _density_function(rates: ca.Function, x_names: tuple, config: tuple) -> ca.Function:
     """(x, aux, inertia (8,) = [rho A-, i-, rho A+, i+]) -> (2 c, c): the Hessian in the rates of
     the configuration states `config` (c of them; the others carry no mass) of (1) divided by L0-
     (per unit s0), stacked over that of its rho A terms alone: the mass matrix's only data, in as
     few numbers as a mapped call returns (its conversion to numpy costs per entry)."""
     nx = len(x_names)
     x, xd, aux, c = ca.SX.sym("x", nx), ca.SX.sym("xd", nx), ca.SX.sym("aux", len(AUX)), ca.SX.sym("inertia", 8)
-    vm, vp, wm, wp = rates_function(model_name, x_names)(x, xd, aux)
+    vm, vp, wm, wp = rates(x, xd, aux)
     Tt = aux[0] * 0.5 * c[0] * ca.dot(vm, vm) + aux[1] * 0.5 * c[4] * ca.dot(vp, vp)
     Tr = aux[0] * 0.5 * ca.dot(wm, c[1:4] * wm) + aux[1] * 0.5 * ca.dot(wp, c[5:8] * wp)
     qd = ca.vertcat(*[xd[x_names.index(n)] for n in config])
@@ -105,14 +109,7 @@ def density_function(model_name: str, x_names: tuple, config: tuple) -> ca.Funct
     return ca.Function("kinetic_density", [x, aux, c], [ca.densify(ca.vertcat(Wt + ca.hessian(Tr, qd)[0], Wt))])
 
 
-@lru_cache(maxsize=32)
-def mapped(factory, size: int, *key) -> ca.Function:
-    """factory(*key).map(size), kept: a sweep or a benchmark asks for the same mesh again (creating
-    the map costs as much as evaluating it on a small mesh)."""
-    return factory(*key).map(size)
-
-
-def aux_function(model) -> ca.Function:
+def _aux_function(model) -> ca.Function:
     """(sigma, p) -> the pointwise data AUX but beta (growth maps, attachment distance and the
     sections' polar angles as the model builds them)."""
     s, P = ca.SX.sym("sigma"), model.bvp_cached.p
@@ -126,6 +123,52 @@ def aux_function(model) -> ca.Function:
     return ca.Function("inertia_aux", [s, P], [ca.vertcat(gm.dS_minus, gm.dS_plus, a, 0.0, *phi)])
 
 
+class InertiaKernel:
+    """The Functions of (1) for one transcription: `rates` (_rates_function), `density`
+    (_density_function over its configuration states), `aux` (the pointwise data), and
+    map(name, size): one of them mapped over `size` points, built once per size (creating a map
+    costs as much as evaluating it on a small mesh; a sweep asks for the same sizes at every step).
+    Holds no reference to the model or the transcription (KERNELS keys on the transcription)."""
+
+    def __init__(self, model, x_names: tuple, config: tuple):
+        self.rates = _rates_function(model.name, tuple(x_names))
+        self.density = _density_function(self.rates, tuple(x_names), tuple(config))
+        self.aux = _aux_function(model)
+        self._maps: dict = {}
+        self._lock = threading.Lock()
+
+    def map(self, name: str, size: int) -> ca.Function:
+        with self._lock:
+            fn = self._maps.get((name, size))
+            if fn is None:
+                fn = self._maps[(name, size)] = getattr(self, name).map(int(size))
+            return fn
+
+
+class KernelCache:
+    """Transcription -> InertiaKernel, built on the first request (kinetics' ValueError then, if the
+    model has no Kinetics capability); weak in the transcription (stability/cache.py's pattern)."""
+
+    def __init__(self):
+        self._kernels: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+        self._lock = threading.Lock()
+
+    def get(self, problem) -> InertiaKernel:
+        tr, bvp = problem.solver.tr, problem.bvp
+        with self._lock:
+            kernel = self._kernels.get(tr)
+            if kernel is None:
+                config = tuple(n for n in bvp.x_names if n in bvp.config_names)
+                kernel = self._kernels[tr] = InertiaKernel(problem.model, tuple(bvp.x_names), config)
+            return kernel
+
+    def __len__(self) -> int:
+        return len(self._kernels)
+
+
+KERNELS = KernelCache()  # the process's kernels (one per live transcription)
+
+
 def gauss_points(mesh, degree: int):
     """(sigma (N (d+1),), weights (N (d+1),) of int_0^1, tau (d+1,)): d + 1 Gauss-Legendre points
     per interval, interval-major."""
@@ -134,13 +177,13 @@ def gauss_points(mesh, degree: int):
     return (mesh[:-1, None] + h[:, None] * tau[None, :]).ravel(), (h[:, None] * 0.5 * wg[None, :]).ravel(), tau
 
 
-def pointwise_data(problem, result, sigma, aux_fn=None) -> np.ndarray:
-    """AUX (len(AUX), m) at sigma: growth, distance and polar angles from aux_function; beta the
+def pointwise_data(problem, result, sigma) -> np.ndarray:
+    """AUX (len(AUX), m) at sigma: growth, distance and polar angles (InertiaKernel.aux); beta the
     planar model's output (an unknown constant for a diagonal beta, one constant along the rod
-    (3.10): read at mid-rod), 0 in 3D (r = r^-). aux_fn: aux_function(model), if the caller has it."""
+    (3.10): read at mid-rod), 0 in 3D (r = r^-)."""
     model, bvp = problem.model, problem.bvp
-    aux_fn = aux_function(model) if aux_fn is None else aux_fn
-    aux = np.asarray(aux_fn.map(sigma.size)(sigma[None, :], bvp.p_at(result.p, sigma)), float)
+    fn = KERNELS.get(problem).map("aux", sigma.size)
+    aux = np.asarray(fn(sigma[None, :], bvp.p_at(result.p, sigma)), float)
     beta = registry.spec(model.name).kinetics.beta_output
     if beta is not None:
         aux[3] = float(np.asarray(sample_outputs(model, result, np.array([0.5]), (beta,))[beta]).ravel()[0])
@@ -155,25 +198,24 @@ def mass_matrix(problem, form, result, part: str | None = None) -> sp.csc_matrix
     return {None: M, "translation": Mt, "rotation": (M - Mt).tocsc()}[part]
 
 
-def mass_matrices(problem, form, result, aux_fn=None) -> tuple:
+def mass_matrices(problem, form, result) -> tuple:
     """(M, M_translation, the birod's mass) of (2), from one evaluation of the kinetic density at
     the Gauss points and one assembly of both matrices (the mass: int rho A dS over both sub-rods
-    on the same quadrature). aux_fn: aux_function(model), if the caller has it."""
+    on the same quadrature)."""
     inertia = rod_inertia(problem.model.data)
     c = np.concatenate([[inertia["minus"][0]], inertia["minus"][1], [inertia["plus"][0]], inertia["plus"][1]])
-    tr, bvp = problem.solver.tr, problem.bvp
+    tr = problem.solver.tr
     sig, wq, tau = gauss_points(tr.mesh, tr.scheme.degree)
     X = result.trajectory.x(sig)  # (nx, N (d+1)) physical
-    aux = pointwise_data(problem, result, sig, aux_fn)
-    config = tuple(n for n in bvp.x_names if n in bvp.config_names)
-    fn = mapped(density_function, sig.size, problem.model.name, tuple(bvp.x_names), config)
+    aux = pointwise_data(problem, result, sig)
+    fn = KERNELS.get(problem).map("density", sig.size)
     W = fn(X, aux, np.tile(c[:, None], (1, sig.size))).full()  # (2 c, c G)
     mass = float(problem.model.L0m * np.sum(wq * (c[0] * aux[0] + c[4] * aux[1])))
     return _assemble(problem, form, W, wq, tau) + (mass,)
 
 
 def _assemble(problem, form, W, wq, tau) -> tuple:
-    """(M, M_translation) of (2) from W (2 c, c G) at the G Gauss points (density_function, mapped)."""
+    """(M, M_translation) of (2) from W (2 c, c G) at the G Gauss points (InertiaKernel.density, mapped)."""
     tr, bvp = problem.solver.tr, problem.bvp
     sc, N = tr.scheme, tr.N
     d = sc.degree

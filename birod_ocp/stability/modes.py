@@ -34,7 +34,7 @@ from ..colloc.trajectory import Trajectory, _located_basis
 from .cache import FORMULATIONS
 from .formulation import NotVariational
 from .index import MARGINAL_FLOOR, lowest_eigenpairs, penalty_index
-from .inertia import aux_function, kinetics, mapped, mass_matrices, pointwise_data, rates_function, rod_inertia
+from .inertia import KERNELS, kinetics, mass_matrices, pointwise_data, rod_inertia
 
 __all__ = ["vibration_modes", "ModesReport", "sub_rod_displacements", "natural_modes", "max_count", "participation",
            "kinetic_shares", "mode_trajectory", "free_rows", "RIGID_TOL", "ModesError", "modes_refusal"]
@@ -137,13 +137,12 @@ def rigid_modes(H, J, Jm, released) -> np.ndarray:
     return D @ keep
 
 
-def natural_modes(problem, form, result, count: int, aux_fn=None) -> dict:
+def natural_modes(problem, form, result, count: int) -> dict:
     """{omega2 (K,), vectors (n, K) scaled q, M-normalised; rigid (K,) bool; ...} of (1) at the
     successful equilibrium `result` of `problem` (its solver's transcription, formulation `form`).
     The rigid motions (rigid_modes) are found directly and the flexible modes of (1) under the
     extra rows R^T M phi = 0 (M-orthogonal to them, as every other eigenvector of (1) is): a
-    Krylov solver resolves one vector per multiple eigenvalue only, and omega^2 = 0 is r-fold.
-    aux_fn: inertia.aux_function(model), if the caller has it."""
+    Krylov solver resolves one vector per multiple eigenvalue only, and omega^2 = 0 is r-fold."""
     t0 = time.perf_counter()
     V, p = result.raw["x"], result.p
     J = form.jacobian(V, p)
@@ -153,7 +152,7 @@ def natural_modes(problem, form, result, count: int, aux_fn=None) -> dict:
     limit = max_count(problem.model, form)
     if not 1 <= count <= limit:
         raise ModesError(f"a mode count in [1, {limit}] (the admissible variations of this mesh - 1)")
-    M, Mt, mtot = mass_matrices(problem, form, result, aux_fn)
+    M, Mt, mtot = mass_matrices(problem, form, result)
     ms = float(M.diagonal().max())
     Es = float(problem.bvp.energy_scale)
     index = (result.stability or {}).get("index")  # a guide for the shifts only: signs come from (1)
@@ -254,10 +253,9 @@ def vibration_modes(problem, result, count: int) -> ModesReport:
         raise ModesError("a converged equilibrium (the solve failed: no modes of it)")
     form = FORMULATIONS.get(problem.solver.tr)
     rod_inertia(problem.model.data)  # NoInertia before any work
-    aux_fn = aux_function(problem.model)
-    out = natural_modes(problem, form, result, count, aux_fn)
+    out = natural_modes(problem, form, result, count)
     M, vecs = out["M"], out["vectors"]
-    vm, vp = sub_rod_displacements(problem, form, result, vecs, np.linspace(0.0, 1.0, 201), aux_fn)
+    vm, vp = sub_rod_displacements(problem, form, result, vecs, np.linspace(0.0, 1.0, 201))
     amp = np.maximum(np.linalg.norm(vm, axis=1).max(axis=1), np.linalg.norm(vp, axis=1).max(axis=1))
     amp = np.where(amp > 0, amp, 1.0)
     modal_mass = 1.0 / amp**2  # phi^T M phi = 1 at amplitude amp: at amplitude 1 the mass scales by amp^-2
@@ -289,16 +287,16 @@ def _state_values(problem, form, vecs, sigma) -> np.ndarray:
     return np.einsum("anjk,jn->akn", Xc[:, ii], L)
 
 
-def sub_rod_displacements(problem, form, res, vecs, sigma, aux_fn=None):
+def sub_rod_displacements(problem, form, res, vecs, sigma):
     """(dr^- (K, 3, m), dr^+ (K, 3, m)) of the modes `vecs` (n, K) at sigma (m,): the linearised
     sub-rod motion of each configuration perturbation about the equilibrium `res`
-    (inertia.rates_function with the perturbation as the rates), in one mapped evaluation."""
+    (InertiaKernel.rates with the perturbation as the rates), in one mapped evaluation."""
     vecs = np.asarray(vecs, float).reshape(form.n, -1)
     K, m = vecs.shape[1], sigma.size
     X = res.trajectory.x(sigma)
     dX = _state_values(problem, form, vecs, sigma).reshape(problem.bvp.nx, K * m)  # (nx, K m), mode-major
-    aux = pointwise_data(problem, res, sigma, aux_fn)
-    vm, vp, _, _ = mapped(rates_function, K * m, problem.model.name, tuple(problem.bvp.x_names))(
+    aux = pointwise_data(problem, res, sigma)
+    vm, vp, _, _ = KERNELS.get(problem).map("rates", K * m)(
         np.tile(X, (1, K)), dX, np.tile(aux, (1, K)))
     shape = lambda v: np.asarray(v, float).reshape(3, K, m).transpose(1, 0, 2)
     return shape(vm), shape(vp)
