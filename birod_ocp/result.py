@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 __all__ = ["SolveResult", "classify", "termination", "target_not_reached", "warm_guess", "primal_guess", "jsonable",
-           "counts_as_ints", "TERMINATION_MESSAGES"]
+           "TERMINATION_MESSAGES"]
 
 # the raw statuses (IPOPT's, Newton's) of a converged solver: then classify checks the answer
 CONVERGED = {"Solve_Succeeded", "Solved_To_Acceptable_Level", "Feasible_Point_Found", "Newton_Converged"}
@@ -205,10 +205,10 @@ class SolveResult:
             "residuals": {k: _num(v) for k, v in self.residuals.items()},
             "error_estimate": _num(self.error_estimate), "error_estimate_method": self.error_estimate_method,
             "parameters": dict(self.parameters), "refinement": jsonable(self.refinement),
-            "warm_started": bool(self.warm_started), "summary": counts_as_ints(jsonable(self.summary)),
+            "warm_started": bool(self.warm_started), "summary": jsonable(self.summary),
             "homotopy": jsonable(self.homotopy),
             "inequality_violation": _opt(self.inequality_violation), "kkt_residual": _opt(self.kkt_residual),
-            **({"stability": counts_as_ints(jsonable(self.stability))} if self.stability is not None else {}),
+            **({"stability": jsonable(self.stability)} if self.stability is not None else {}),
         }
 
     def to_pandas(self, samples: int | None = None) -> Any:
@@ -253,22 +253,6 @@ def _opt(v):
 def _num(v):
     v = float(v)
     return v if np.isfinite(v) else None
-
-
-# keys of result.json that hold counts (the stability index and its kin): written as ints even when
-# a value arrived as a float (a table's column, numpy), so a reader sees "index": 1, never 1.0
-COUNT_KEYS = frozenset({"index", "from_index", "to_index", "descents", "unknowns", "constraints", "steps",
-                        "iterations", "starts_tried", "failed"})
-
-
-def counts_as_ints(obj):
-    """`obj` (JSON-ready) with the integral values of COUNT_KEYS as ints, at any depth."""
-    if isinstance(obj, dict):
-        return {k: int(v) if k in COUNT_KEYS and isinstance(v, float) and v.is_integer() else counts_as_ints(v)
-                for k, v in obj.items()}
-    if isinstance(obj, list):
-        return [counts_as_ints(v) for v in obj]
-    return obj
 
 
 def jsonable(obj):

@@ -24,7 +24,8 @@ from birod_ocp.cli_commands import COMMANDS
 from birod_ocp.cli_common import (SHARED_HELP, Reporter, add_output_options, add_scene_options, at_accuracy,
                                   out_help, plural, written_summary)
 from birod_ocp.continuation.control import StepControl
-from birod_ocp.result import SolveResult
+from birod_ocp import Problem, load_scene_text
+from birod_ocp.stability.descend import descend_result
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).parent))
@@ -132,14 +133,34 @@ def test_written_files_are_summarised_by_directory_and_kind(tmp_path, monkeypatc
     assert written_summary(branches, tmp_path) == "10 .json + 10 .png in branches/ (10 directories)"
 
 
+def _counts(obj, path=""):
+    """(key path, value) of every count-like key (COUNTS) in a JSON document, at any depth."""
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            yield from ([(f"{path}{k}", v)] if k in COUNTS else _counts(v, f"{path}{k}."))
+    elif isinstance(obj, list):
+        for i, v in enumerate(obj):
+            yield from _counts(v, f"{path}{i}.")
+
+
+COUNTS = {"index", "from_index", "to_index", "descents", "unknowns", "constraints", "steps", "iterations"}
+
+
 def test_stability_index_is_written_as_an_int():
-    """Was: an index that arrived as a float (a table column, numpy) was written as 1.0."""
-    res = SolveResult.failed("x", "m", {}, 0.0).replace(
-        stability={"index": np.float64(1.0), "lowest_eigenvalues": [-1.0]},
-        summary={"stability": {"index": 1.0, "lowest_eigenvalue": -1.0}, "end_angle": 1.0})
-    d = json.loads(json.dumps(res.to_dict()))
-    assert d["stability"]["index"] == 1 and isinstance(d["stability"]["index"], int)
-    assert isinstance(d["summary"]["stability"]["index"], int) and isinstance(d["summary"]["end_angle"], float)
+    """Was: an index written as 1.0. The counts of a real result.json are ints as their sources make
+    them (the stability index, a descent's from/to index, the NLP's size), with no repair by key
+    name at writing (result.counts_as_ints is gone): the clamped-free column of
+    test_stability_descend, straight and of index 1, and its descent."""
+    prob = Problem(load_scene_text(COLUMN)[0])
+    res = prob.solve()
+    down = descend_result(prob, res)
+    for r, index in ((res, 1), (down, 0)):
+        d = json.loads(json.dumps(r.to_dict()))
+        counts = dict(_counts(d))
+        assert d["stability"]["index"] == index and d["summary"]["stability"]["index"] == index
+        assert "nlp.constraints" in counts and "stability.index" in counts
+        assert [k for k, v in counts.items() if v is not None and not isinstance(v, int)] == []
+    assert down.to_dict()["stability"]["descended"]["from_index"] == 1
 
 
 def test_reporter_says_a_warning_once_and_explains_it(capsys):
