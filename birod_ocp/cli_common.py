@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import logging
-import math
 import os
 import sys
 from collections import Counter
@@ -24,6 +23,7 @@ from importlib import resources
 from pathlib import Path
 
 from .progress import Progress
+from .words import at_accuracy, plural  # noqa: F401  (re-exported: the commands' words)
 
 __all__ = ["default_scene_text", "load_args_scenes", "report_written", "EXIT_OK", "EXIT_SOLVE_FAILED",
            "EXIT_BAD_INPUT", "EXIT_WRITE_FAILED", "add_cache_option", "cache_setting", "add_scene_options",
@@ -142,27 +142,6 @@ def load_args_scenes(args):
         raise FileNotFoundError(f"{path}: " + ("a directory, expected a scene YAML file" if path.is_dir()
                                                else "no such scene file"))
     return load_scenes(path, overrides=overrides)
-
-
-# -- words and numbers ---------------------------------------------------------------------------------
-def plural(n, word: str, many: str | None = None) -> str:
-    """'1 design variable', '2 design variables', plural(3, 'equilibrium', 'equilibria'); an
-    integral float prints as an int ('1 NLP built', not '1.0')."""
-    if isinstance(n, float) and n.is_integer():
-        n = int(n)
-    return f"{n} {word if n == 1 else (many or word + 's')}"
-
-
-def at_accuracy(value: float, accuracy: float | None) -> str:
-    """`value` to the digits `accuracy` (an absolute error bound > 0) justifies: 3.2569690 for
-    3.2569690263 known to 6e-7; '%.6g' without a usable accuracy."""
-    value = float(value)
-    if accuracy is None or not math.isfinite(accuracy) or accuracy <= 0 or not math.isfinite(value):
-        return f"{value:.6g}"
-    e = math.floor(math.log10(accuracy))
-    if e < 0:
-        return f"{value:.{-e}f}"
-    return f"{round(value, -e):.0f}"
 
 
 # -- what a person sees: one Reporter per run ------------------------------------------------------

@@ -37,6 +37,7 @@ FLOORS: tuple[tuple[str, dict[str, str]], ...] = (
         "errors": "SceneError: where (file, key path, line), what was expected, what arrived",
         "version": "the package version, from its metadata",
         "progress": "progress of long runs: a tqdm bar on a terminal, else log lines",
+        "words": "words and numbers in messages: plural, at_accuracy",
         "threads": "one thread policy for every linear-algebra library",
         "kinematics": "planar birod kinematics and stress resultants",
         "growth": "growth and gluing kinematics in s0 = S0-",

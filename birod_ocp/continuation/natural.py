@@ -23,6 +23,7 @@ from .guard import near_miss, secant_slope, signed_sigma
 from .linalg import Factor
 from .locate import illinois
 from ..result import warm_guess
+from ..words import plural
 
 __all__ = ["natural_step", "det_test", "locate_natural", "NaturalStepper", "STEPPER"]
 log = logging.getLogger(__name__)
@@ -88,7 +89,7 @@ def natural_step(path, cur: Cursor, ctl, targets: list, direction: float, detect
             flips = int(bool(cur.test and test[0] and test[0] != cur.test))
             n, consistent = crossing_check(cur.index, stab[0], flips)
             if not consistent and taken > ctl.index_floor() and not degenerate(cur.index, cur.eigs, *stab):
-                why = (f"the stability index changed {cur.index} -> {stab[0]} ({n} crossings) and det G_V "
+                why = (f"the stability index changed {cur.index} -> {stab[0]} ({plural(n, 'crossing')}) and det G_V "
                        f"{'changed' if flips else 'kept'} its sign: subdividing until each crossing is alone")
             elif not (test[0] == cur.test and taken > ctl.guard_floor()
                       and near_miss(cur.sigma, cur.sigma_slope, taken, test[1])):

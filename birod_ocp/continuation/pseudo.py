@@ -26,6 +26,7 @@ from .crossings import crossing_check, crossing_eigenvalue, degenerate, stabilit
 from .guard import near_miss, secant_slope, signed_sigma
 from .locate import illinois
 from ..result import warm_guess
+from ..words import plural
 
 __all__ = ["initial_tangent", "arclength_step", "switch_branch", "ArclengthStepper", "STEPPER"]
 log = logging.getLogger(__name__)
@@ -65,8 +66,9 @@ def arclength_step(sys, cur: Cursor, ctl, ends: tuple, targets: list, detect: bo
                          + int(bool(cur.test and test1 and test1 != cur.test)))
                 n, consistent = crossing_check(cur.index, stab[0], flips)
                 if not consistent and ds > ctl.index_floor() and not degenerate(cur.index, cur.eigs, *stab):
-                    why = (f"the stability index changed {cur.index} -> {stab[0]} ({n} crossings) against {flips} "
-                           "sign change(s) of tau_q and the bordered det: subdividing until each crossing is alone")
+                    why = (f"the stability index changed {cur.index} -> {stab[0]} ({plural(n, 'crossing')}) against "
+                           f"{plural(flips, 'sign change')} of tau_q and the bordered det: subdividing until each "
+                           "crossing is alone")
                 elif test1 == cur.test and ds > ctl.guard_floor() and near_miss(cur.sigma, cur.sigma_slope, ds, sigma1):
                     why = "even-crossing guard: the smallest singular value was heading through zero, det kept its sign"
         else:

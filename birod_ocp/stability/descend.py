@@ -24,6 +24,7 @@ import dataclasses
 
 import numpy as np
 
+from ..words import plural
 from . import formulation
 
 __all__ = ["descend", "descend_result"]
@@ -87,5 +88,5 @@ def descend_result(problem, res):
     info = {"from_index": i0, "to_index": i1, "from_energy": e0, "to_energy": e1, "descents": n}
     msg = (f"Descended (solve.descend) from an unstable equilibrium (index {i0}, total energy {e0:.6g}) along "
            f"its unstable mode to {'a stable' if i1 == 0 else 'an'} equilibrium of index {i1} (total energy "
-           f"{e1:.6g}; {n} descent{'s' if n > 1 else ''}). ")
+           f"{e1:.6g}; {plural(n, 'descent')}). ")
     return cur.replace(message=msg + cur.message, stability={**cur.stability, "descended": info})
