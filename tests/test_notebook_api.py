@@ -3,6 +3,7 @@ df.attrs["units"], a solution as an xarray Dataset on s0, the HTML summaries (_r
 Problem, SolveResult, sweep, atlas and design results, and load_scenes(path, overrides=...) with
 None, a mapping or strings. pandas and xarray are the `notebook` extra (a dependency of `test`)."""
 import dataclasses
+import pickle
 import re
 import sys
 from pathlib import Path
@@ -64,6 +65,18 @@ def test_a_solution_frame_is_the_samples_along_the_rod_with_the_csv_units(line, 
     assert [f"{k} [{u}]" for k, u in df.attrs["units"].items()] == header.split(",")
     assert df.attrs["scene"] == "rhubarb-stalk" and df.attrs["status"] == "success" and df.attrs["success"] is True
     assert len(res.to_pandas()) == prob.scene.data["outputs"]["samples"] == 201  # the default: outputs.samples
+
+
+def test_a_result_pickles_and_still_converts(planar):
+    """Was: pickling a SolveResult failed (its view held the Problem, whose CasADi objects do not
+    pickle). Its view now travels as the ProblemSpec and builds the Problem again on first use: the
+    unpickled result's table equals the original's to the last bit (the same scene, mesh and
+    trajectory sampled by the same model)."""
+    prob, res = planar
+    back = pickle.loads(pickle.dumps(res))
+    assert back.status == res.status and back.view.problem is not prob
+    pd.testing.assert_frame_equal(back.to_pandas(samples=9), res.to_pandas(samples=9))
+    assert back._repr_html_() == res._repr_html_()
 
 
 def test_units_follow_the_scenes_units(planar):

@@ -215,10 +215,25 @@ def design_html(res: Any) -> str:
 
 class ResultView:
     """The build that finished a result (SolveResult.view): samples its solution along the rod
-    (Problem.samples) as a DataFrame or Dataset, with the scene's units, and draws its HTML."""
+    (Problem.samples) as a DataFrame or Dataset, with the scene's units, and draws its HTML.
 
-    def __init__(self, problem: Any) -> None:
-        self.problem = problem
+    Pickled (a result sent to another process, saved by a user) it travels as the Problem's
+    ProblemSpec, plain data (the Problem's CasADi objects do not pickle); the Problem is built again
+    from it on the first use in the receiving process, and that build kept by this view."""
+
+    def __init__(self, problem: Any = None, spec: Any = None) -> None:
+        if (problem is None) == (spec is None):
+            raise ValueError("ResultView: give the problem or its spec")
+        self._built, self._spec = problem, spec
+
+    def __reduce__(self):
+        return (ResultView, (None, self._spec if self._built is None else self._built.problem_spec))
+
+    @property
+    def problem(self) -> Any:
+        if self._built is None:
+            self._built = self._spec.build()
+        return self._built
 
     @property
     def units(self) -> dict:
