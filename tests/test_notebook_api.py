@@ -148,6 +148,9 @@ def test_a_sweep_frame_has_a_row_per_step_and_the_tables_columns(force_sweep):
     units = df.attrs["units"]
     assert (units["parameter"], units["N3_end"], units["position_end"], units["step"]) == ("N", "N", "m", "-")
     assert units["status"] == "" and df.attrs["over"] == "boundary.end.force"
+    # every number has its unit (was '?' for total_energy, energy_components.*, the stability columns)
+    assert (units["total_energy"], units["energy_components.rods"]) == ("N m", "N m")
+    assert [c for c, u in units.items() if u == "?"] == []
     assert df["status"].tolist() == ["success"] * 5
 
 

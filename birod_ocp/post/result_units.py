@@ -20,8 +20,6 @@ from .units import format_unit, parameter_unit, quantity_unit
 __all__ = ["result_units", "UNITS_KEY"]
 UNITS_KEY = "units"
 
-# summary keys post/units.py does not list, by dimension (L length, F force, M = F L moment / energy)
-ENERGIES = ("elastic_energy", "total_energy", "energy_components", "glue_energy", "load_potential")
 # d(N3, M2)/d(alpha, u2) (models/planar.py stiffness_matrix; App. E): F, F L / F L, F L^2; an
 # inextensible birod's 1 x 1 matrix is dM2/du2 alone
 STIFFNESS = (("F", "M"), ("M", "F L^2"))
@@ -41,9 +39,7 @@ def _summary_units(summary: dict, L: str, F: str, prefix: str = "summary") -> di
     out = {}
     for key, value in summary.items():
         path = f"{prefix}.{key}"
-        if key in ENERGIES:
-            out[path] = format_unit("M", L, F)
-        elif key == "stiffness_matrix" and isinstance(value, list) and value:
+        if key == "stiffness_matrix" and isinstance(value, list) and value:
             out[path] = _stiffness(value, L, F)
         elif key == "stability" and isinstance(value, dict):
             out[f"{path}.lowest_eigenvalue"] = "-"

@@ -24,11 +24,11 @@ SAMPLE_DIMENSIONS = {
 # summary keys by their first dotted component (sweep quantities such as 'theta.max')
 SUMMARY_DIMENSIONS = {
     "-": ("g", "g_minus", "g_plus", "beta", "max_quat_norm_error", "birod_stiffness_dN3_dalpha_per_F",
-          "solution_norm"),
+          "solution_norm", "stability"),
     "L": ("reference_length_L", "end_position", "end_position_minus", "position_start", "position_end",
           "current_length"),
     "F": ("N3_start", "N3_end", "start_force", "birod_stiffness_dN3_dalpha"),
-    "M": ("start_moment", "elastic_energy"),
+    "M": ("start_moment", "elastic_energy", "total_energy", "energy_components", "glue_energy", "load_potential"),
     "1/L": ("reference_curvature_uhat2", "max_abs_u2"),
     "rad": ("theta", "end_angle"),
 }
