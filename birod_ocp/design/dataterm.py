@@ -97,7 +97,11 @@ def start_positions(pts: np.ndarray, curve, rigid: bool, given_sigma=None) -> tu
     curve: the data's chord length along the rod (the start's shape may be far from the data's,
     so projecting on it misplaces points; the chord is the arc length of a densely measured rod),
     from the first point's projection (without rigid: the frames agree) or 0 (with rigid); then
-    the rigid motion aligning the points with the curve at those sigma (Kabsch)."""
+    the rigid motion aligning the points with the curve at those sigma (Kabsch). curve None (the
+    start did not solve; its run reports it): the chord as a fraction of the data's, no motion."""
+    if curve is None:
+        chord = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+        return (chord / chord[-1] if chord[-1] > 0 else np.linspace(0.0, 1.0, len(pts))), []
     if given_sigma is None:
         dense = np.linspace(0.0, 1.0, DENSE)
         cd = curve(dense).T                                       # (DENSE, k)
@@ -216,7 +220,8 @@ def build_data_term(at: str, t: dict, sampler, V, P, problem, centrelines: dict,
         sig = ca.MX.sym(f"{at}_sigma", m)
         extra.append(sig)
         extra_names += [f"s[{i}]" for i in range(m)]
-        sig0 = assign if assign is not None else start_positions(data.values, curve0(comps), t["rigid"])[0]
+        sig0 = assign if assign is not None else \
+            start_positions(data.values, curve0(comps) if curve0 is not None else None, t["rigid"])[0]
         iv = np.clip(np.searchsorted(mesh, sig0, side="right") - 1, 0, len(mesh) - 2)
         h = np.diff(mesh)[iv]
         lb.append(np.maximum(mesh[iv] - EXTEND * h, 0.0))

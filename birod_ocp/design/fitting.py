@@ -301,8 +301,11 @@ def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: f
         tf = time.perf_counter()
         fwd = prob.solve(p={n: float(x) for (n, _), x in zip(slots, start)})
         start_s = time.perf_counter() - tf   # a cold forward solve of the fit's Problem (cost: forward_solve_s)
-        if not fwd.success:
-            raise RuntimeError(f"the forward solve at the start did not succeed ({fwd.status}): {fwd.message}")
+        if not fwd.success:  # a failed fit, not an exception: the run's status start_failed (DesignNLP.run)
+            dn = DesignNLP(prob, spec, fail, cold_build, start_forward=fwd)
+            res = _uncertainty(dn, dn.run(start, forward=fwd), sets, n_res, doc)
+            res.cost = {"wall_s": time.perf_counter() - t0, "passes": 0, "forward_solve_s": start_s}
+            return res
         tb = time.perf_counter()
         stage = HeldStage(prob, spec.objective, sets, [(n, v, None, None) for n, v in slots], fwd)
         vals, fwd, history, gn_s = stage.run(start, fwd)

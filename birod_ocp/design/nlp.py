@@ -68,6 +68,10 @@ class DesignRun:
     history: dict = field(default_factory=dict)
     forward: object = field(default=None, repr=False)   # the SolveResult of the equilibrium at v*
     raw: dict = field(default=None, repr=False)
+    # what the run was solved with (its KKT check's): the unknowns' bounds (lbx, ubx), held unknowns pinned,
+    # and the objective's gradient scale at its start (DesignNLP.kkt_of)
+    bounds: tuple | None = field(default=None, repr=False)
+    grad_scale: float = 1.0
 
     def to_dict(self) -> dict:
         d = {k: getattr(self, k) for k in ("status", "success", "message", "start", "values", "objective", "terms",
@@ -80,12 +84,15 @@ class DesignNLP:
     """Built once from a Problem (whose NLP parameters include every design variable) and a
     DesignSpec; `run(start)` is one local optimisation from one start."""
 
-    def __init__(self, problem, spec, fail, cold_build=None, assign=None, ipopt=None):
+    def __init__(self, problem, spec, fail, cold_build=None, assign=None, ipopt=None, start_forward=None):
         """cold_build(values) -> (Problem, SolveResult): the cold build and solve of designed.yaml at
         the design values (the verification); None: a re-solve of this NLP from a perturbed start.
         assign: {data term key path: positions} the unknown positions' intervals come from
         (design/dataterm.py; default the start equilibrium's projection). ipopt: IPOPT options over
-        the forward solver's (a fit's stopping tolerance: design/fitting.py), under the scene's own."""
+        the forward solver's (a fit's stopping tolerance: design/fitting.py), under the scene's own.
+        start_forward: the equilibrium at start_values(0) if the caller has solved it (else solved here
+        when the data terms' starts need it). A start that does not solve raises nothing: its run is
+        'start_failed' (run), and the unknown positions' intervals come from the data alone."""
         t0 = time.perf_counter()
         self.problem, self.spec, self.cold_build = problem, spec, cold_build
         tr = self.tr = problem.solver.tr
@@ -100,7 +107,7 @@ class DesignNLP:
                  for i, (name, _, kind, sc) in enumerate(self.slots)}
         P = ca.vertcat(*[value[n] if n in value else ca.MX(float(v)) for n, v in zip(self.p_names, self.p0)])
         self.sampler = OutputSampler(problem)
-        self.start_forward = None  # the equilibrium at start_values(0) when the data terms' starts needed it
+        self.start_forward = start_forward  # the equilibrium at start_values(0) (the data terms' starts)
         q_start = self.to_scaled(self.start_values(0))
         growth_values = {name: value[name] for name, v, _, _ in self.slots if v.key.startswith("growth.")
                          and ".stretch" in v.key}
@@ -217,12 +224,15 @@ class DesignNLP:
 
     # -- one local optimisation ---------------------------------------------------------------
     def _start_curves(self, comps):
-        """curve(sigma) -> (k, m) of the outputs `comps` at the first start's equilibrium."""
+        """curve(sigma) -> (k, m) of the outputs `comps` at the first start's equilibrium; None if
+        it does not solve (run(start_values(0), forward=start_forward) reports it: start_failed)."""
         if self.start_forward is None:
             self.start_forward = self.problem.solve(p=self.p_of(self.start_values(0)))
         fwd = self.start_forward
         if not fwd.success:
-            raise RuntimeError(f"the forward solve at the start did not succeed ({fwd.status}): {fwd.message}")
+            log.warning("design: the forward solve at the first start did not succeed (%s); the unknown positions' "
+                        "intervals come from the data's chord alone", fwd.status)
+            return None
         return self.curve(fwd, comps)
 
     def curve(self, fwd, comps):
@@ -280,11 +290,10 @@ class DesignNLP:
         lbx, ubx = self.lbx.copy(), self.ubx.copy()
         for i in [self.tr.nv + i for i in fixed] + [self.tr.nv + self.nq + self.ne + j for j in hold_extra]:
             lbx[i] = ubx[i] = x0[i]
-        self._bounds = (lbx, ubx)  # this run's (the KKT check's admissible bound multipliers)
         # the objective's gradient at the start: the scale of the terms (KKT floor, _kkt); at least 1:
         # the terms are dimensionless and the unknowns scaled, so an O(1) gradient is the natural
         # scale, and a start that is already optimal (gradient 0) is judged absolutely
-        self._grad_scale = max(float(np.abs(np.array(self.kkt_fn(x0)[0])).max(initial=0.0)), 1.0)
+        grad_scale = max(float(np.abs(np.array(self.kkt_fn(x0)[0])).max(initial=0.0)), 1.0)
         t0 = time.perf_counter()
         if warm is None:
             solver, duals = self.solver, {}
@@ -296,7 +305,7 @@ class DesignNLP:
         st = solver.stats()
         x = np.array(sol["x"]).ravel()
         lam_g, lam_x = np.array(sol["lam_g"]).ravel(), np.array(sol["lam_x"]).ravel()
-        run = self._evaluate(start, x, lam_g, lam_x, st, solve_s)
+        run = self._evaluate(start, x, lam_g, lam_x, st, solve_s, (lbx, ubx), grad_scale)
         return self.verify(run) if verify else run
 
     def verify(self, run: DesignRun) -> DesignRun:
@@ -322,7 +331,9 @@ class DesignNLP:
         gd = np.array(self.fns(x0)[1]).ravel()
         return np.array([float(np.max(gd[sl])) for sl in self.epi_rows])
 
-    def _evaluate(self, start, x, lam_g, lam_x, st, solve_s) -> DesignRun:
+    def _evaluate(self, start, x, lam_g, lam_x, st, solve_s, bounds, grad_scale) -> DesignRun:
+        """The DesignRun of IPOPT's point (x, lam_g, lam_x), solved within `bounds` (lbx, ubx) from a
+        start whose objective gradient had the scale `grad_scale` (the KKT check's, _kkt)."""
         tr, tol = self.tr, self.problem.tolerance
         V, q = x[: tr.nv], x[tr.nv: tr.nv + self.nq]
         ev = self.fns(x)
@@ -331,7 +342,7 @@ class DesignNLP:
         vals = self.from_scaled(q)
         res = self.problem.solver.make_result(P, V, lam_x[: tr.nv], lam_g[: tr.ng_eq], J, st, solve_s)
         forward = self.problem.finish(res)
-        kkt = self._kkt(x, lam_g, lam_x)
+        kkt = self._kkt(x, lam_g, lam_x, bounds, grad_scale)
         cons = self._constraint_report(gd, lam_g[tr.ng_eq:])
         viol = max([c["violation"] for c in cons] + [0.0])
         outcome = IpoptOutcome.of(st)
@@ -341,7 +352,8 @@ class DesignNLP:
                         kkt_residual=kkt, max_residual=float(forward.max_residual),
                         history={k: list(map(float, st["iterations"][k])) for k in ("obj", "inf_pr", "inf_du")}
                         if "iterations" in st else {},
-                        forward=forward, raw={"x": x, "lam_g": lam_g, "lam_x": lam_x})
+                        forward=forward, raw={"x": x, "lam_g": lam_g, "lam_x": lam_x}, bounds=bounds,
+                        grad_scale=grad_scale)
         if self.pure_target:
             rms = {lab: float(np.sqrt(max(v, 0.0))) for lab, v in terms.items()}
             run.targets_met = all(rms[lab] <= self.spec.target_tolerance for lab in terms)  # relative RMS
@@ -370,21 +382,26 @@ class DesignNLP:
                            f"{forward.max_residual:.2e}, KKT residual {kkt:.2e}.")
         return run
 
-    def _kkt(self, x, lam_g, lam_x) -> float:
+    def _kkt(self, x, lam_g, lam_x, bounds, grad_scale: float) -> float:
         """Relative KKT residual (colloc.solve.relative_kkt, the forward solver's measure): only
         multipliers the KKT conditions allow are kept -- every equality row's; a design row's or
         a bound's if active (slack <= sqrt(tolerance) max(1, |bound|)) with the right sign -- so
         a point held by a barrier multiplier of an inactive bound is not a KKT point. Relative to
         the largest term or, when every term is at rounding level (a target met exactly), to
-        the objective's gradient at the start (at least 1): the scale on which the optimiser moved."""
+        the objective's gradient at the start (at least 1): the scale on which the optimiser moved.
+        bounds (lbx, ubx) and grad_scale: the run's (DesignRun.bounds, grad_scale); kkt_of(run) re-checks a run."""
         rtol = np.sqrt(self.problem.tolerance)
         grad, jac = self.kkt_fn(x)
         g = np.array(self.fns(x)[1]).ravel()
         lam_g = lam_g.copy()
         lam_g[self.n_eq:] = active_multipliers(g, self.lbg[self.n_eq:], self.ubg[self.n_eq:], lam_g[self.n_eq:], rtol)
-        lam_x = active_multipliers(x, *self._bounds, lam_x, rtol)
+        lam_x = active_multipliers(x, *bounds, lam_x, rtol)
         jtl = np.asarray(jac.T @ ca.DM(lam_g)).ravel()
-        return relative_kkt(np.array(grad).ravel(), jtl, lam_x, floor=self._grad_scale)
+        return relative_kkt(np.array(grad).ravel(), jtl, lam_x, floor=grad_scale)
+
+    def kkt_of(self, run: DesignRun) -> float:
+        """The relative KKT residual of a run of this NLP, with the bounds it was solved with."""
+        return self._kkt(run.raw["x"], run.raw["lam_g"], run.raw["lam_x"], run.bounds, run.grad_scale)
 
     def _constraint_report(self, gd, lam) -> list:
         """Per design constraint: value range, violation, its rows' multipliers and the sensitivity
