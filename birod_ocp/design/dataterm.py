@@ -8,7 +8,8 @@ R(phi) p + t; spatial the Cayley parameters w, R = I + 2 (W + W^2) / (1 + |w|^2)
     r_k = (c(sigma_k) - (R p_k + t)) / w_k        c: the rod's centreline (`rod`)
 
 with w_k the point's sigma (given) or the data's length scale (sigma estimated afterwards from
-the residuals, design/fit.py). sigma_k = s_k / L0 of the rod when the file gives s, else an NLP
+the residuals, design/fit.py). sigma_k = s_k / L0- when the file gives s (on the plus rod the
+gluing map's preimage G0^-1(s_k) / L0-: reference_sigma), else an NLP
 unknown in [0, 1] (`positions: unknown`, an orthogonal-distance fit) with sigma_k+1 >= sigma_k
 (the points are ordered along the rod as in the file). At an unknown sigma the centreline is the
 collocation polynomial of one interval, the point's own: the outputs at that interval's state
@@ -44,9 +45,13 @@ from .data import DataSet, read_data
 
 __all__ = ["DataBuilt", "build_data_term", "read_term_data", "data_path", "rotation", "lagrange_function", "kabsch",
            "start_positions", "unknown_positions", "lagrange_weights", "node_values", "rod_length",
-           "weights"]
+           "weights", "gluing_map", "reference_sigma"]
 EXTEND = 1.0            # an unknown position may leave its interval by this many intervals each side
 DENSE = 2001            # start of unknown positions: the start curve sampled at this many sigma
+GLUING_GRID = 4097      # the gluing map's inverse (reference_sigma): bracketed on this grid of s0-, finer than the
+                        # scene check's, then BISECTIONS halvings: the cell (L0- / 4096) / 2^60, below rounding
+BISECTIONS = 60
+PREIMAGE = 1e-9         # |G0(s0) - s| left after the bisection, relative to L0+: more means G0 jumps over s
 
 
 @dataclass
@@ -159,6 +164,49 @@ def node_values(sampler, V, P, comps) -> ca.MX:
     return ca.vertcat(*[Q[c] for c in comps])
 
 
+def gluing_map(problem):
+    """G0: s0- (array) -> s0+, the scene's gluing map (attachment.gluing; proportional: (L0+/L0-) s0)."""
+    gluing = (problem.scene.data.get("attachment") or {}).get("gluing") or {}
+    if gluing.get("map") is not None:
+        return lambda s0: np.broadcast_to(np.asarray(gluing["map"].evaluate(s0=s0), float), np.shape(s0))
+    rods = problem.scene.data["rods"]
+    return lambda s0: rods["plus"]["length"] / rods["minus"]["length"] * np.asarray(s0, float)
+
+
+def reference_sigma(problem, rod: str, data: DataSet) -> np.ndarray:
+    """sigma (m,) of the data's reference arc lengths data.s along `rod`. The models are parametrised
+    by the minus rod's s0- = L0- sigma (growth.py), and the plus rod's material point s0+ is paired
+    with s0- = G0^-1(s0+) (the gluing map, paper sigma+ = G0(sigma-)): on the plus rod sigma =
+    G0^-1(s) / L0- (proportional gluing: s / L0+), else s / L0-. G0 is strictly increasing
+    (scene/attachment.py): its preimage by bisection in the cell of a fine grid that brackets s,
+    to rounding. A map the grid finds not increasing, or without a preimage, is refused (a
+    SceneError at attachment.gluing, exit 2): its points cannot be placed."""
+    L0m = float(problem.model.L0m)
+    s = np.asarray(data.s, float)
+    if rod != "plus":
+        return np.clip(s / L0m, 0.0, 1.0)
+    G0 = gluing_map(problem)
+    grid = np.linspace(0.0, L0m, GLUING_GRID)
+    g = G0(grid)
+    bad = np.flatnonzero(~(np.diff(g) > 0))
+    if bad.size:
+        raise problem.scene.error("attachment.gluing", "a strictly increasing gluing map G0 (a plus-rod data point "
+                                  "at s is placed at G0^-1(s))", f"G0 not increasing near s0 = {grid[bad[0]]:g}")
+    k = np.clip(np.searchsorted(g, s, side="left"), 1, len(grid) - 1)
+    lo, hi = grid[k - 1].copy(), grid[k].copy()
+    for _ in range(BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        below = G0(mid) < s
+        lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
+    s0 = 0.5 * (lo + hi)
+    miss = np.abs(G0(s0) - s) > PREIMAGE * max(1.0, float(np.max(np.abs(g))))
+    if miss.any():
+        i = int(np.argmax(miss))
+        data.fail(i, "s", f"an arc length the gluing map G0 (attachment.gluing) reaches on [0, {L0m:g}]",
+                  f"{s[i]:g} (G0 jumps over it)")
+    return np.clip(s0 / L0m, 0.0, 1.0)
+
+
 def rod_length(problem, rod: str) -> float:
     """The reference length whose s the data's s column measures: the plus rod's own, else L0-."""
     return float(problem.scene.data["rods"]["plus"]["length"]) if rod == "plus" else float(problem.model.L0m)
@@ -200,7 +248,7 @@ def build_data_term(at: str, t: dict, sampler, V, P, problem, centrelines: dict,
             data.fail(None, "s", "a column s (a measured quantity is compared at its arc lengths)", "none")
         if t["rigid"]:
             fail(f"{at}.rigid", "false for a quantity (a rigid motion moves points)", "true")
-        vals = sampler.at(V, P, data.s / L)[q]
+        vals = sampler.at(V, P, reference_sigma(problem, rod, data))[q]
         w, weighted, scale = weights(data)
         res = ca.vec((vals - ca.DM(data.values[:, 0]).T) / ca.DM(w).T)
         return DataBuilt(label + f":{q}", data, res, weighted, scale, ca.MX(0, 1), [], np.zeros(0), np.zeros(0),
@@ -216,6 +264,7 @@ def build_data_term(at: str, t: dict, sampler, V, P, problem, centrelines: dict,
     mesh = sampler.tr.mesh
     n = sampler.scheme.degree + 1
     Qm = node_values(sampler, V, P, comps)                              # (k, N (d+1))
+    sig_given = None
     if unknown:
         sig = ca.MX.sym(f"{at}_sigma", m)
         extra.append(sig)
@@ -236,7 +285,8 @@ def build_data_term(at: str, t: dict, sampler, V, P, problem, centrelines: dict,
         for j in range(n):
             C = C + Qm[:, list(iv * n + j)] * ca.repmat(Lm[j, :], k, 1)
     else:  # the same polynomials at the given sigma: a sparse matrix of Lagrange weights
-        C = Qm @ ca.DM(lagrange_weights(sampler, np.clip(data.s / L, 0.0, 1.0)))
+        sig_given = reference_sigma(problem, rod, data)
+        C = Qm @ ca.DM(lagrange_weights(sampler, sig_given))
     pts = data.values
     if t["rigid"]:
         nr = 1 + k if k == 2 else 6
@@ -256,7 +306,7 @@ def build_data_term(at: str, t: dict, sampler, V, P, problem, centrelines: dict,
     def start(curve) -> np.ndarray:
         """The extra unknowns' start from the start equilibrium's curve(sigma) -> (k, m): the
         positions (in their windows) and the rigid motion of start_positions."""
-        sig0, params = start_positions(pts, curve, t["rigid"], None if unknown else data.s / L)
+        sig0, params = start_positions(pts, curve, t["rigid"], None if unknown else sig_given)
         if unknown:
             sig0 = np.maximum.accumulate(np.clip(sig0, lo_sig, hi_sig))
         return np.concatenate(([sig0] if unknown else []) + [np.asarray(params, float)])

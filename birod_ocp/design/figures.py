@@ -5,6 +5,7 @@ designed profiles against their starts).
 
 Units from the scene (post/units.py) on every axis; the profiles' y range is fitted to the
 values drawn (no baseline at 0), so a designed step of 2 % spans a visible part of the axis.
+The targets drawn are those the NLP compared with, as design/terms.py parsed them (res.targets).
 """
 from __future__ import annotations
 
@@ -12,7 +13,6 @@ from pathlib import Path
 
 import numpy as np
 
-from ..expr import parse
 from ..post.plots import new_figure, save_figure
 from ..post.units import axis_label, parameter_unit, unit_of
 
@@ -74,9 +74,9 @@ def _shape(res, start):
     ax.plot(after[x], after[y], "C0-", lw=2, label="designed")
     if start is not None:
         ax.plot(start[x], start[y], "C7--", lw=1.2, label="start")
-    for _, t in res.spec.objective:
+    for at, t in res.spec.objective:
         if t["term"] == "points":
-            pts = np.array(t["target"], float)
+            pts = res.targets[at]["points"]
             ax.plot(pts[:, 0], pts[:, -1], "rx", ms=8, label="targets")
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel(axis_label(x, unit_of(x, L, F)))
@@ -102,14 +102,12 @@ def _targets(res, start):
         ax.plot(s0, after[q], "C0-", lw=2, label=f"achieved {q}")
         if start is not None and q in start:
             ax.plot(start["s0"], start[q], "C7--", lw=1.2, label=f"start {q}")
-        if t["term"] == "profile":
-            ex = parse(t["target"], {"s0"})
-            tv = np.broadcast_to(np.asarray(ex.evaluate(s0=s0), float), s0.shape)
+        target = res.targets[at]
+        if t["term"] == "profile":  # the parsed target expression at the samples' s0
+            tv = np.broadcast_to(np.asarray(target["expr"].evaluate(s0=s0), float), s0.shape)
             ax.plot(s0, tv, "r:", lw=2, label="target")
         else:
-            sig = np.atleast_1d(np.asarray(t["at"] if t["at"] is not None else [1.0], float))
-            tv = np.broadcast_to(np.asarray(t["target"], float), sig.shape)
-            ax.plot(sig * L0, tv, "rx", ms=9, mew=2, label="target")
+            ax.plot(target["sigma"] * L0, target["target"], "rx", ms=9, mew=2, label="target")
         ax.set_xlabel(axis_label("initial arc length s0", L))
         ax.set_ylabel(axis_label(q, unit_of(q, L, F)))
         ax.set_title(f"{q}: achieved and target ({at})", fontsize=10)

@@ -146,6 +146,7 @@ class DesignNLP:
         self.lbx = np.concatenate([tr.lbx, qlb, np.zeros(self.ne)] + [d.extra_lb for d in built.data])
         self.ubx = np.concatenate([tr.ubx, qub, np.full(self.ne, np.inf)] + [d.extra_ub for d in built.data])
         self.groups, self.term_labels, self.targets = built.groups, list(built.terms), built.targets
+        self.compared = built.compared  # {term key path: its targets as parsed} (design/terms.py Built)
         self.epi_rows = built.epi_rows
         self.pure_target = spec.targets == "required" and \
             all(k.split(":")[1] in TARGET_TERMS for k in built.terms) and not any(v.smoothness for v in spec.variables)

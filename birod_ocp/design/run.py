@@ -48,6 +48,7 @@ class DesignResult:
     problem: Problem | None = field(repr=False, default=None)
     document: dict = field(repr=False, default_factory=dict)
     spec: DesignSpec | None = field(repr=False, default=None)
+    targets: dict = field(repr=False, default_factory=dict)  # {term key path: its targets} (DesignNLP.compared)
 
     @property
     def values(self) -> dict:
@@ -156,4 +157,4 @@ def design(scene: Scene, *, starts: int | None = None, seed: int | None = None, 
             "design_rows": int(dn.n_design), "design_variables": int(dn.nq), "intervals": int(dn.tr.N)}
     timing = {"build_s": dn.build_s + prob.solver.build_s, "wall_s": time.perf_counter() - t0,
               "ipopt_s": float(sum(r.solve_s for r in runs))}
-    return DesignResult(status, success, message, best, runs, optima, size, timing, prob, doc, spec)
+    return DesignResult(status, success, message, best, runs, optima, size, timing, prob, doc, spec, dn.compared)

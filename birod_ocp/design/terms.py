@@ -22,7 +22,7 @@ upper, or q = equals.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -50,6 +50,9 @@ class Built:
     targets: dict
     epi_rows: list = None   # per epigraph variable: the slice of its rows (q - e, -q - e) in g
     data: list = None       # the data terms (design/dataterm.DataBuilt): residuals, extra unknowns, rows
+    # {term key path: what its quantity is compared with}, as parsed and evaluated here (the figures draw it):
+    # profile {"expr", and "s0", "target" at the collocation points}, at {"sigma", "target"}, points {"sigma", "points"}
+    compared: dict = field(default_factory=dict)
 
 
 
@@ -69,7 +72,8 @@ def _floats(fail, key, v, n=None):
 
 
 def _target_values(fail, key, text, s0):
-    """A target expression in s0 evaluated at the points s0: finite, magnitude <= MAX_MAGNITUDE."""
+    """(values, Expr): a target expression in s0, parsed, and evaluated at the points s0: finite,
+    magnitude <= MAX_MAGNITUDE."""
     try:
         ex = parse(text, {"s0"})
     except ExprError as exc:
@@ -77,7 +81,7 @@ def _target_values(fail, key, text, s0):
     tv = np.broadcast_to(np.asarray(ex.evaluate(s0=s0), float), s0.shape)
     if not np.all(np.isfinite(tv)) or np.max(np.abs(tv), initial=0.0) > MAX_MAGNITUDE:
         fail(key, f"a target finite on the rod, of magnitude <= {MAX_MAGNITUDE:g}", repr(text))
-    return tv
+    return tv, ex
 
 
 def _quantity(fail, at, t, names):
@@ -119,10 +123,11 @@ def build_terms(spec, sampler, V, P, q_scaled, q_start, centrelines: dict, L0m: 
         label = f"{at}:{kind}" + (f":{t['quantity']}" if t.get("quantity") is not None else "")
         if kind == "profile":
             qn = _quantity(fail, at, t, names)
-            tv = _target_values(fail, f"{at}.target", t["target"], s0_col)
+            tv, ex = _target_values(fail, f"{at}.target", t["target"], s0_col)
             c = _scale(fail, at, t, float(np.max(np.abs(tv))))
             J = ca.sum2(wq * (col[qn] - ca.DM(tv).T) ** 2) / c**2
             b.targets[label] = c
+            b.compared[at] = {"expr": ex, "s0": np.asarray(s0_col, float), "target": np.asarray(tv, float)}
         elif kind == "at":
             qn = _quantity(fail, at, t, names)
             sig = _sigmas(fail, f"{at}.at", t["at"], [1.0])
@@ -131,6 +136,7 @@ def build_terms(spec, sampler, V, P, q_scaled, q_start, centrelines: dict, L0m: 
             c = _scale(fail, at, t, float(np.max(np.abs(tv))))
             J = ca.sumsqr(vals - ca.DM(np.broadcast_to(tv, (len(sig),))).T) / len(sig) / c**2
             b.targets[label] = c
+            b.compared[at] = {"sigma": np.asarray(sig, float), "target": np.broadcast_to(tv, (len(sig),)).astype(float)}
         elif kind == "points":
             comps = centrelines[t["rod"]]
             pts = t["target"]
@@ -147,6 +153,7 @@ def build_terms(spec, sampler, V, P, q_scaled, q_start, centrelines: dict, L0m: 
             c = _scale(fail, at, t, float(np.max(np.abs(pts))))
             J = ca.sumsqr(R - ca.DM(np.array(pts).T)) / len(pts) / c**2
             b.targets[label] = c
+            b.compared[at] = {"sigma": np.asarray(sig, float), "points": np.array(pts, float)}
         elif kind == "helix":
             if not {"curvature_minus", "torsion_minus"} <= set(names):
                 fail(f"{at}.term", "a term the model has (helix: a model with the outputs curvature_minus and "
@@ -175,7 +182,7 @@ def build_terms(spec, sampler, V, P, q_scaled, q_start, centrelines: dict, L0m: 
             tgt = t["target"]
             if not isinstance(tgt, list) or len(tgt) != len(comps):
                 fail(f"{at}.target", f"{len(comps)} expressions in s0 (the curve's coordinates)", repr(tgt))
-            cur = np.array([_target_values(fail, f"{at}.target[{i}]", e, s0_col) for i, e in enumerate(tgt)])
+            cur = np.array([_target_values(fail, f"{at}.target[{i}]", e, s0_col)[0] for i, e in enumerate(tgt)])
             c = _scale(fail, at, t, float(np.max(np.abs(cur))))
             J = sum(ca.sum2(wq * (col[n] - ca.DM(cur[i]).T) ** 2) for i, n in enumerate(comps)) / c**2
             b.targets[label] = c
