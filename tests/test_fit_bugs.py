@@ -1,0 +1,190 @@
+"""Three bugs of `birod fit` / fit() and the design engine (issue 24), each test failing on the
+code before its fix:
+
+1. plus-rod data with a gluing map that is not proportional: a point at the plus rod's s is
+   the model's point at sigma = G0^-1(s) / L0- (was s / L0+);
+2. a start whose forward solve fails: a failed FitResult / DesignResult (status start_failed,
+   the reason), `birod fit` / `birod design` exit 1 with the reason and only the report written
+   (was a RuntimeError traceback);
+3. DesignNLP keeps no bounds between runs: each run's KKT check is its own (run.bounds).
+"""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy import stats
+from test_fit import NAMES, NOISE, SCENE, TRUTH, write_points
+
+from birod_ocp import fit, load_scenes
+from birod_ocp.cli import main
+from birod_ocp.design.dataterm import read_term_data, reference_sigma
+from birod_ocp.design.fitting import FIT_IPOPT
+from birod_ocp.design.nlp import DesignNLP
+from birod_ocp.design.run import design, design_problem
+from birod_ocp.design.spec import parse_design
+from birod_ocp.models.base import sample_outputs
+
+GLUING = "s0 + 0.3*s0*(1 - s0)"     # G0(0) = 0, G0(1) = 1 = L0+, G0' in [0.7, 1.3]: far from proportional
+GLUED = SCENE.replace("attachment: {distance: 0.05, centreline: 0.5}",
+                      f"attachment: {{distance: 0.05, centreline: 0.5, gluing: {GLUING}}}") \
+    .replace("file: points.csv}", "file: points.csv, rod: plus}")
+# a start that cannot solve: IPOPT alone (no Newton, no homotopy) allowed one iteration from the straight
+# guess at a 20 % growth
+FAILING = SCENE.replace("stability: off}", "stability: off, max_iter: 1, homotopy: off, method: ipopt}") \
+    .replace("start: 1.0}", "start: 1.2}")
+SAYS = "the forward solve at the start did not succeed"
+
+
+def cli(*args):
+    """`birod ARGS` in a child process (a traceback is seen as such)."""
+    return subprocess.run([sys.executable, "-m", "birod_ocp.cli", *map(str, args)], capture_output=True, text=True,
+                          timeout=600)
+
+
+def scene(tmp_path, text):
+    (tmp_path / "strip.yaml").write_text(text)
+    return load_scenes(tmp_path / "strip.yaml")[0]
+
+
+# -- 1. plus-rod data and the gluing map -------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def glued(tmp_path_factory):
+    """(directory, the design Problem, the true equilibrium) of the strip glued by GLUING."""
+    d = tmp_path_factory.mktemp("glued")
+    sc = scene(d, GLUED)
+    _, prob, _, _ = design_problem(sc, parse_design(sc))
+    res = prob.solve(p=dict(zip(NAMES, TRUTH)))
+    assert res.success, res.message
+    return d, prob, res
+
+
+def test_plus_rod_points_with_a_gluing_map_recover_the_truth(glued):
+    """Data made by the forward map: the plus rod's point paired with the minus rod's sigma is its
+    material point s = G0(L0- sigma). Placed by the inverse, the fit recovers the growth within 3
+    SE, and the weighted residuals at the truth are the noise: their sum of squares a chi^2 with 40
+    degrees of freedom, within its 0.1 % and 99.9 % quantiles (17.9, 73.4). The old code compared
+    the plus rod's point at sigma = s / L0+: 0.07 of the rod off mid-way, ~40 sigma per point."""
+    d, prob, res = glued
+    sig = np.linspace(0.05, 1.0, 20)
+    out = sample_outputs(prob.model, res, sig)
+    P = np.c_[out["x_plus"], out["y_plus"]] + NOISE * np.random.default_rng(0).standard_normal((20, 2))
+    write_points(d / "points.csv", P, s=sig + 0.3 * sig * (1 - sig), sigma=NOISE)
+    r = fit(load_scenes(d / "strip.yaml")[0])
+    assert r.success, r.message
+    assert np.all(np.abs(r.estimate - TRUTH) < 3 * r.se), (r.estimate - TRUTH) / r.se
+    chi2 = float(np.sum(r.residuals.at(TRUTH, []) ** 2))
+    assert stats.chi2.ppf(0.001, 40) < chi2 < stats.chi2.ppf(0.999, 40), chi2
+
+
+def test_reference_sigma_inverts_the_gluing_map(glued, tmp_path):
+    """sigma of a plus-rod s: G0(L0- sigma) = s to rounding (bisection to 2^-60 of a grid cell;
+    1e-13 leaves rounding room); minus rod and birod s / L0-; proportional gluing with L0+ = 1.5
+    L0-: s / L0+, the old formula, where it was right."""
+    d, prob, _ = glued
+    sig = np.concatenate([[0.0], np.sort(np.random.default_rng(1).uniform(size=50)), [1.0]])
+    s = sig + 0.3 * sig * (1 - sig)
+    write_points(tmp_path / "p.csv", np.zeros((52, 2)), s=s)
+    spec = parse_design(load_scenes(d / "strip.yaml")[0])
+    at, t = spec.objective[0]
+    data = read_term_data(at, {**t, "file": str(tmp_path / "p.csv")}, prob, prob.spec.centrelines, (), None)
+    assert np.abs(reference_sigma(prob, "plus", data) - sig).max() < 1e-13
+    assert np.array_equal(reference_sigma(prob, "minus", data), s)
+    long = SCENE.replace("plus: {length: 1.0", "plus: {length: 1.5")
+    sc = scene(tmp_path, long)
+    _, prob2, _, _ = design_problem(sc, parse_design(sc))
+    write_points(tmp_path / "p.csv", np.zeros((52, 2)), s=1.5 * sig)
+    data = read_term_data(at, {**t, "file": str(tmp_path / "p.csv")}, prob2, prob2.spec.centrelines, (), None)
+    assert np.abs(reference_sigma(prob2, "plus", data) - sig).max() < 1e-13
+
+
+def test_a_gluing_map_that_jumps_over_a_data_point_exit_2_located(tmp_path, capsys):
+    """G0 = 0.8 s0 + 0.2 step(s0 - 0.5) is increasing (the scene accepts it) but reaches no s in
+    (0.4, 0.6]: a plus-rod point at s = 0.5 has no material point; exit 2 at its line, nothing written."""
+    text = GLUED.replace(GLUING, "0.8*s0 + 0.2*step(s0 - 0.5)")
+    (tmp_path / "strip.yaml").write_text(text)
+    s = np.array([0.1, 0.3, 0.5, 0.7, 0.9])
+    write_points(tmp_path / "points.csv", np.c_[s, np.zeros(5)], s=s, sigma=NOISE)
+    out = tmp_path / "out"
+    assert main(["fit", str(tmp_path / "strip.yaml"), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "points.csv:4:" in err and "s: expected an arc length the gluing map G0" in err, err
+    assert not out.exists()
+
+
+# -- 2. a start that does not solve ---------------------------------------------------------------------
+ROUTES = {  # the fit's two first stages: Gauss-Newton at held positions (heldfit.py), an NLP (rigid motion)
+    "held": FAILING,
+    "nlp": FAILING.replace("file: points.csv}", "file: points.csv, rigid: true}"),
+}
+
+
+def _points(tmp_path, s=False):
+    sig = np.linspace(0.05, 1.0, 20)
+    write_points(tmp_path / "points.csv", np.c_[sig, 0.01 * sig ** 2], s=sig if s else None, sigma=NOISE)
+
+
+@pytest.mark.parametrize("route", sorted(ROUTES))
+def test_fit_with_a_failing_start_is_a_failed_result(tmp_path, route):
+    """fit(): a FitResult, status start_failed with the forward solve's reason, no values."""
+    _points(tmp_path)
+    res = fit(scene(tmp_path, ROUTES[route]))
+    assert (res.status, res.success, res.values) == ("start_failed", False, {})
+    assert SAYS in res.message and "(max_iter)" in res.message, res.message
+
+
+@pytest.mark.parametrize("route", sorted(ROUTES))
+def test_birod_fit_with_a_failing_start_exit_1_report_only(tmp_path, route):
+    """`birod fit`: exit 1, the reason on stderr, no traceback; written: fit.json (the failure) and
+    the manifest, as `birod design` writes its design.json on failure; no fitted scene or solution."""
+    _points(tmp_path)
+    (tmp_path / "strip.yaml").write_text(ROUTES[route])
+    out = tmp_path / "out"
+    p = cli("fit", tmp_path / "strip.yaml", "--out", out)
+    assert p.returncode == 1, p.stderr
+    assert "Traceback" not in p.stderr and f"fit failed: {SAYS}" in p.stderr, p.stderr
+    assert sorted(f.name for f in out.iterdir()) == ["fit.json", "manifest.json"]
+    rec = json.loads((out / "fit.json").read_text())
+    assert rec["status"] == "start_failed" and not rec["success"] and SAYS in rec["message"]
+
+
+def test_birod_design_with_a_failing_start_exit_1(tmp_path):
+    """`birod design` had the same hole (a data term with unknown positions: DesignNLP solved the
+    start to place them and raised): exit 1 with the reason, design.json says start_failed; the
+    Python API's DesignResult likewise."""
+    _points(tmp_path)
+    (tmp_path / "strip.yaml").write_text(ROUTES["nlp"])
+    out = tmp_path / "out"
+    p = cli("design", tmp_path / "strip.yaml", "--out", out, "--no-plots")
+    assert p.returncode == 1, p.stderr
+    assert "Traceback" not in p.stderr and f"design failed: {SAYS}" in p.stderr, p.stderr
+    assert json.loads((out / "design.json").read_text())["status"] == "start_failed"
+    res = design(load_scenes(tmp_path / "strip.yaml")[0])
+    assert (res.status, res.success) == ("start_failed", False) and SAYS in res.message
+
+
+# -- 3. each run's own bounds ---------------------------------------------------------------------------
+def test_two_runs_with_different_bounds_each_their_own_kkt_check(tmp_path):
+    """A profile point (segment 1 held 0.01 off its estimate, ~20 SE) then a free run of the same
+    DesignNLP: each run carries the bounds it was solved with; re-checked (kkt_of) after the other
+    run, each KKT residual is its own. The check needs the right bounds: the held run's point under
+    the free run's bounds leaves segment 1's multiplier inadmissible (an inactive bound), a
+    residual O(1) where its own is at IPOPT's tolerance."""
+    sig = np.linspace(0.05, 1.0, 20)
+    sc = scene(tmp_path, SCENE)
+    _, prob, fail, cold = design_problem(sc, parse_design(sc))
+    f = prob.solve(p=dict(zip(NAMES, TRUTH)))
+    write_points(tmp_path / "points.csv", np.array([sample_outputs(prob.model, f, sig)[c] for c in ("x", "y")]).T,
+                 s=sig, sigma=NOISE)
+    spec = parse_design(sc)
+    dn = DesignNLP(prob, spec, fail, cold, ipopt=FIT_IPOPT)
+    held = dn.run([TRUTH[0] + 0.01, *TRUTH[1:]], fixed=(0,), verify=False)
+    free = dn.run(list(TRUTH), verify=False)
+    assert held.status == free.status == "success", (held.message, free.message)
+    assert held.bounds[0][dn.tr.nv] == held.bounds[1][dn.tr.nv] and free.bounds[0][dn.tr.nv] < free.bounds[1][dn.tr.nv]
+    assert dn.kkt_of(held) == held.kkt_residual <= spec.kkt_tolerance
+    assert dn.kkt_of(free) == free.kkt_residual <= spec.kkt_tolerance
+    x, lg, lx = held.raw["x"], held.raw["lam_g"], held.raw["lam_x"]
+    assert dn._kkt(x, lg, lx, free.bounds, held.grad_scale) > 1e3 * spec.kkt_tolerance
