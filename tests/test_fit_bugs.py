@@ -11,7 +11,6 @@ code before its fix:
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
