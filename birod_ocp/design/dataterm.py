@@ -179,8 +179,8 @@ def reference_sigma(problem, rod: str, data: DataSet) -> np.ndarray:
     with s0- = G0^-1(s0+) (the gluing map, paper sigma+ = G0(sigma-)): on the plus rod sigma =
     G0^-1(s) / L0- (proportional gluing: s / L0+), else s / L0-. G0 is strictly increasing
     (scene/attachment.py): its preimage by bisection in the cell of a fine grid that brackets s,
-    to rounding. A map the grid finds not increasing, or without a preimage, is refused (a
-    SceneError at attachment.gluing, exit 2): its points cannot be placed."""
+    to rounding. Refused (exit 2), as its points cannot be placed: a map the grid finds not
+    increasing (a SceneError at attachment.gluing), an s the map jumps over (a DataError at its line)."""
     L0m = float(problem.model.L0m)
     s = np.asarray(data.s, float)
     if rod != "plus":
