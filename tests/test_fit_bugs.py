@@ -160,6 +160,7 @@ def test_birod_design_with_a_failing_start_exit_1(tmp_path):
     assert p.returncode == 1, p.stderr
     assert "Traceback" not in p.stderr and f"design failed: {SAYS}" in p.stderr, p.stderr
     assert json.loads((out / "design.json").read_text())["status"] == "start_failed"
+    assert not (out / "designed.yaml").exists()  # nothing was designed: no scene "with the design values"
     res = design(load_scenes(tmp_path / "strip.yaml")[0])
     assert (res.status, res.success) == ("start_failed", False) and SAYS in res.message
 

@@ -43,8 +43,8 @@ from ..colloc.scheme import lagrange_basis
 
 from .data import DataSet, read_data
 
-__all__ = ["DataBuilt", "build_data_term", "read_term_data", "data_path", "rotation", "lagrange_function", "kabsch",
-           "start_positions", "unknown_positions", "lagrange_weights", "node_values", "rod_length",
+__all__ = ["DataBuilt", "build_data_term", "arc_length", "read_term_data", "data_path", "rotation",
+           "lagrange_function", "kabsch", "start_positions", "unknown_positions", "lagrange_weights", "node_values", "rod_length",
            "weights", "gluing_map", "reference_sigma"]
 EXTEND = 1.0            # an unknown position may leave its interval by this many intervals each side
 DENSE = 2001            # start of unknown positions: the start curve sampled at this many sigma
@@ -76,6 +76,7 @@ class DataBuilt:
     comps: tuple = ()
     rigid: bool = False
     unknown: bool = False
+    rod: str = "minus"                  # whose arc length the data's s measures (rod_length, reference_sigma)
 
     @property
     def J(self):
@@ -207,6 +208,13 @@ def reference_sigma(problem, rod: str, data: DataSet) -> np.ndarray:
     return np.clip(s0 / L0m, 0.0, 1.0)
 
 
+def arc_length(problem, rod: str, sigma) -> np.ndarray:
+    """The data's arc length s at the model's sigma on `rod` (reference_sigma's inverse): G0(L0- sigma)
+    on the plus rod, else L0- sigma."""
+    s0 = float(problem.model.L0m) * np.asarray(sigma, float)
+    return np.asarray(gluing_map(problem)(s0), float) if rod == "plus" else s0
+
+
 def rod_length(problem, rod: str) -> float:
     """The reference length whose s the data's s column measures: the plus rod's own, else L0-."""
     return float(problem.scene.data["rods"]["plus"]["length"]) if rod == "plus" else float(problem.model.L0m)
@@ -252,7 +260,7 @@ def build_data_term(at: str, t: dict, sampler, V, P, problem, centrelines: dict,
         w, weighted, scale = weights(data)
         res = ca.vec((vals - ca.DM(data.values[:, 0]).T) / ca.DM(w).T)
         return DataBuilt(label + f":{q}", data, res, weighted, scale, ca.MX(0, 1), [], np.zeros(0), np.zeros(0),
-                         start=lambda curve: np.zeros(0), length=L, comps=(q,))
+                         start=lambda curve: np.zeros(0), length=L, comps=(q,), rod=rod)
     comps = centrelines[rod]
     coords = ("x", "y", "z")[: len(comps)]
     k, m = len(comps), data.m
@@ -313,7 +321,7 @@ def build_data_term(at: str, t: dict, sampler, V, P, problem, centrelines: dict,
 
     return DataBuilt(label, data, res, weighted, scale, ca.vertcat(*extra) if extra else ca.MX(0, 1), extra_names,
                      np.concatenate(lb) if lb else np.zeros(0), np.concatenate(ub) if ub else np.zeros(0),
-                     rows[0], rows[1], rows[2], start, L, tuple(comps), bool(t["rigid"]), unknown)
+                     rows[0], rows[1], rows[2], start, L, tuple(comps), bool(t["rigid"]), unknown, rod)
 
 
 def lagrange_weights(sampler, sig: np.ndarray) -> sp.csc_matrix:

@@ -12,7 +12,7 @@ import numpy as np
 
 from ..post.output import write_outputs
 from ..post.safewrite import atomic_write
-from .dataterm import rotation
+from .dataterm import arc_length, rotation
 
 __all__ = ["write_fit"]
 MAX_CORNER = 8       # fit_corner.png: at most this many variables (the first ones)
@@ -84,7 +84,7 @@ def _figures(res, out: Path) -> list:
                                                                       if d.rigid else ""))
         else:
             q = d.comps[0]
-            ax.plot(after["sigma"] * d.length, after[q], f"C{j}-", lw=1.8, label=f"fitted {q}")
+            ax.plot(arc_length(prob, d.rod, after["sigma"]), after[q], f"C{j}-", lw=1.8, label=f"fitted {q}")
             ax.plot(d.data.s, d.data.values[:, 0], "k.", ms=4, label=f"measured {q}")
         axr.plot(np.arange(1, rk.shape[0] + 1), np.linalg.norm(rk, axis=1), f"C{j}.", ms=4)
     if all(d.data.kind == "points" for d in res.nlp.data):

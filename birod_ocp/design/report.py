@@ -29,7 +29,7 @@ def write_design(res, out: Path, plots: bool = True, formats=None) -> list:
                                samples=res.problem.scene.data["outputs"]["samples"])
     _atomic_text(out / "design.json", json.dumps(res.to_dict(), indent=2) + "\n")
     paths.append(out / "design.json")
-    if res.best is not None:
+    if res.best is not None and res.best.status != "start_failed":  # a failed start designed nothing
         _atomic_text(out / "designed.yaml", "# written by birod design: the scene with the design values\n"
                      + res.designed_yaml())
         paths.append(out / "designed.yaml")
