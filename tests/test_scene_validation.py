@@ -99,7 +99,8 @@ def test_line_normalization():
     assert d["growth"]["minus"]["form"] == "default" and d["growth"]["minus"]["stretch"].value == 1.0
     assert d["solve"] == {"scheme": "legendre", "degree": 4, "intervals": 40, "mesh": None,
                           "tolerance": 1e-9, "max_iter": 500, "target_error": None, "max_intervals": 4096,
-                          "estimate": "halving", "branches": "one", "method": "auto", "ipopt": {},
+                          "estimate": "halving", "branches": "one", "branches_cross_check": False, "method": "auto",
+                          "ipopt": {},
                           "deflation": {"max_branches": 16, "max_starts": 48, "power": 2.0, "shift": 1.0,
                                         "load_steps": 8, "modes": 1, "starts": []},
                           "homotopy": {"mode": "auto", "max_steps": 24, "min_step": 1 / 64}, "guess": None,

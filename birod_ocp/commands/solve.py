@@ -18,6 +18,7 @@ from ..post.safewrite import writing
 from ..post.writers import registry as writers
 from ..problem import Problem
 from ..strategy import all_branches, solve_as_asked
+from ..strategy.branches import ANALYTIC, completeness
 
 __all__ = ["cmd_solve"]
 FORMATS = writers.names("solution")  # post/writers/registry.py: every export is cheap (no extra solve)
@@ -180,8 +181,9 @@ def _safe_dir_name(name: str) -> bool:
 def _solve_branches(prob, sc, target, plots, samples=201, formats=("npz",), plot_options=None, protect=(),
                     rep=None):
     """solve.branches: all (strategy/branches.py): the analytic enumeration of a homogeneous 3D
-    birod (Sec. 7) or the deflated search of any other scene; print the table, write
-    branches.csv (+ branches.png for the analytic route) and every branch into
+    birod (Sec. 7), cross-checked by deflation where solve.branches_cross_check asks, or the
+    deflated search of any other scene; print the table and the verdict (strategy/branches.py
+    completeness), write branches.csv (+ branches.png for the analytic route) and every branch into
     branches/<kind>-<k>/ (post/branches.py); the lowest-energy branch is the result.
     Returns (result or None, exit code, paths written)."""
     rep = rep or reporter_of(None)
@@ -192,37 +194,54 @@ def _solve_branches(prob, sc, target, plots, samples=201, formats=("npz",), plot
     finally:
         bar.close()
     ok = [b for b in branches if b.result is not None and b.result.success]
-    if search is None:
-        rep.say(f"{sc.name}: V(theta) is {shape['shape']}-shaped; {len(ok)} of "
-                f"{plural(len(branches), 'branch', 'branches')} converged")
-        rep.say(f"  {'branch':16s} {'theta min':>10s} {'theta max':>10s} {'energy':>12s}  handedness  index  "
-                "directory  status")
-    else:
-        rep.say(f"{sc.name}: {plural(len(ok), 'equilibrium', 'equilibria')} by deflation "
-                f"({plural(search['starts_tried'], 'start')}, {search['failed']} "
-                f"failed; {search['stopped_by']}; {search['time_s']:.2f} s). Deflation finds the equilibria its "
-                "starts reach: it cannot prove that none is left.")
-        rep.say(f"  {'branch':16s} {'energy':>12s}  index  {'nearest':>8s}  directory  found by")
-    for b, name in zip(branches, branch_names(branches)):
-        r = b.row()
-        where = f"branches/{name}" if b.result is not None and b.result.success else "-"
-        idx = "-" if r.get("index") is None else int(r["index"])
-        if search is None:
-            rep.say(f"  {r['branch']:16s} {r['theta_min']:10.5f} {r['theta_max']:10.5f} {r['energy']:12.6g}  "
-                    f"{r['handedness']:10s}  {idx:>5}  {where}  {r['status']}")
-        else:
-            rep.say(f"  {r['branch']:16s} {r['energy']:12.6g}  {idx:>5}  {r['nearest_branch']:8.2g}  {where}  "
-                    f"{r['found_by']}")
+    verdict = completeness(how, branches, search)
+    for line in _branch_table(sc, how, shape, branches, search, ok):
+        rep.say(line)
+    rep.say(f"  completeness: {verdict}")
     if not ok:
         rep.error(f"{sc.name}: no branch converged")
         return None, EXIT_SOLVE_FAILED, []
     rows, written = save_branches(prob, branches, target, samples, plots, formats, plot_options, protect)
-    if plots and search is None:
+    if plots and shape is not None:
         from ..post.plots import plot_branches  # matplotlib only when figures are drawn (issue 26)
 
         written += [target / n for n in plot_branches(prob, branches, target)]
     best = min(ok, key=lambda b: b.energy)
-    extra = {"potential_shape": shape} if search is None else {"deflation": search}
-    res = best.result.replace(summary={**best.result.summary, "branches": rows, "branches_route": how, **extra})
-    code = EXIT_OK if len(ok) == len(branches) else EXIT_SOLVE_FAILED
+    extra = {} if shape is None else {"potential_shape": shape}
+    if search is not None:
+        extra["deflation"] = search
+    res = best.result.replace(summary={**best.result.summary, "branches": rows, "branches_route": how,
+                                       "branches_complete": verdict, **extra})
+    code = EXIT_OK if len(ok) == len(branches) else EXIT_SOLVE_FAILED  # a verdict "not confirmed" is no failure
     return res, code, written
+
+
+def _branch_table(sc, how, shape, branches, search, ok) -> list[str]:
+    """The lines printed for solve.branches: all: what was searched, then a row per branch (its
+    route where both routes ran)."""
+    lines, w = [], 16 if how == ANALYTIC else 20  # 20: '1-oscillating mirror'
+    searched = None if search is None else (
+        f"{plural(search['starts_tried'], 'start')}, {search['failed']} failed; {search['stopped_by']}; "
+        f"{search['time_s']:.2f} s")
+    if shape is not None:
+        head = (f"{sc.name}: V(theta) is {shape['shape']}-shaped; {len(ok)} of "
+                f"{plural(len(branches), 'branch', 'branches')} converged")
+        lines.append(head if how == ANALYTIC else f"{head}; cross-checked by deflation ({searched})")
+        lines.append(f"  {'branch':{w}s} {'theta min':>10s} {'theta max':>10s} {'energy':>12s}  handedness  index  "
+                     + ("" if how == ANALYTIC else "route      ") + "directory  status")
+    else:
+        lines.append(f"{sc.name}: {plural(len(ok), 'equilibrium', 'equilibria')} by deflation ({searched}). "
+                     "Deflation finds the equilibria its starts reach: it cannot prove that none is left.")
+        lines.append(f"  {'branch':16s} {'energy':>12s}  index  {'nearest':>8s}  directory  found by")
+    for b, name in zip(branches, branch_names(branches)):
+        r = b.row()
+        where = f"branches/{name}" if b.result is not None and b.result.success else "-"
+        idx = "-" if r.get("index") is None else int(r["index"])
+        if shape is None:
+            lines.append(f"  {r['branch']:16s} {r['energy']:12.6g}  {idx:>5}  {r['nearest_branch']:8.2g}  {where}  "
+                         f"{r['found_by']}")
+            continue
+        col = "" if how == ANALYTIC else f"{r['route']:9s}  "
+        lines.append(f"  {r['branch']:{w}s} {r['theta_min']:10.5f} {r['theta_max']:10.5f} {r['energy']:12.6g}  "
+                     f"{r['handedness']:10s}  {idx:>5}  {col}{where}  {r['status']}")
+    return lines

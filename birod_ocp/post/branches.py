@@ -6,7 +6,8 @@
                                     (shape3d.png, theta.png), guess.npz and scene.yaml
 
 <name> is `<kind>-<k>` (planar-0, helix-0, oscillating-3), with the handedness appended when two
-branches share it (helix-0-left, helix-0-right) and then an index. The branch's scene.yaml is the
+branches share it (helix-0-left, helix-0-right) and then an index; with the cross-check
+(solve.branches_cross_check) a deflated mirror image theta -> -theta is `<kind>-<k>-mirror`. The branch's scene.yaml is the
 scene with `solve.branches: one` and `solve.guess: guess.npz`: `birod solve
 DIR/branches/<name>/scene.yaml` re-solves that branch (post/guessfile.py).
 """
@@ -23,7 +24,9 @@ __all__ = ["branch_names", "save_branches", "write_table"]
 
 
 def branch_names(branches) -> list[str]:
-    base = [f"{b.kind}-{b.k}" for b in branches]
+    """Each branch's directory name (module doc); a branch whose `stem` is set (a cross-checked
+    table's mirror image, strategy/branches.Checked: oscillating-3-mirror) is named by it."""
+    base = [getattr(b, "stem", None) or f"{b.kind}-{b.k}" for b in branches]
     names = []
     for i, (b, n) in enumerate(zip(branches, base)):
         if base.count(n) > 1 and b.handedness:
@@ -38,8 +41,10 @@ def branch_names(branches) -> list[str]:
 
 
 def write_table(path, rows: list) -> Path:
+    """The rows as CSV; the columns are every row's keys in order of appearance (an empty cell
+    where a row has none)."""
     buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\r\n")
+    w = csv.DictWriter(buf, fieldnames=list(dict.fromkeys(k for r in rows for k in r)), lineterminator="\r\n")
     w.writeheader()
     w.writerows(rows)
     return atomic_write(path, lambda fh: fh.write(buf.getvalue().encode()))

@@ -329,6 +329,11 @@ SOLVE = Spec({
     "method": Field(choice("auto", "newton", "ipopt"), "auto"),
     "branches": Field(choice("one", "all"), "one"),
     "deflation": Field(_deflation, {}),  # solve.branches: all by deflation (strategy/deflation.py)
+    # solve.branches: all on a birod the analytic V(theta) covers: deflation too, the two sets matched
+    # (strategy/branches.py cross_check). Off by default: measured ~15x the enumeration's time (the
+    # helix template: 3.2 s -> 46 s at 40 intervals; Fig. 15 at 60: 2.3 s -> 49 s)
+    "branches_cross_check": Field(boolean, False, "branches: all on a homogeneous 3D birod: deflation too, "
+                                  "matched with the analytic V(theta) (each branch's route, the count confirmed)"),
     "ipopt": Field(_ipopt, dict),
     "homotopy": Field(_homotopy, "auto"),
     "guess": Field(string),  # a guess.npz to start from (post/guessfile.py), relative to the scene file

@@ -9,13 +9,15 @@
 `all_branches(problem)` picks the route; `branch_guess` gives one analytic branch's trajectory as
 the guess of an accuracy study (`birod accuracy --branch K`).
 
-Where both routes apply (a homogeneous scene the enumeration covers), `cross_check(problem)` runs
-deflation alone (the analytic route switched off: it knows nothing of V(theta)) and compares the
-two sets: each analytic branch is matched by a deflated equilibrium that is it (the same NLP
-point, SAME_BRANCH) or its mirror image theta -> -theta (equal energy, theta(sigma) negated: the
-enumeration lists one oscillating state per k, Sec. 7.3, where the equations have both), with the
-same stability index. Every branch then says which route produced it, and where the sets agree the
-deflated search's completeness statement says "confirmed by the analytic count"."""
+Where both routes apply (a homogeneous scene the enumeration covers) and the scene asks for it
+(solve.branches_cross_check: true), `cross_check(problem)` runs deflation alone (the analytic
+route switched off: it knows nothing of V(theta)) and compares the two sets: each analytic branch
+is matched by a deflated equilibrium that is it (the same NLP point, SAME_BRANCH) or its mirror
+image theta -> -theta (equal energy, theta(sigma) negated: the enumeration lists one oscillating
+state per k, Sec. 7.3, where the equations have both), with the same stability index. Every row
+of the table then says which route produced it (ANALYTIC, DEFLATION or BOTH), and the verdict
+(`completeness`) says whether the analytic count confirms the list, or which states only one
+route found."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -23,17 +25,18 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..accuracy.estimate import trajectory_guess
-from .deflation import SAME_BRANCH, Deflation, DeflationSettings, solve_all
+from .deflation import SAME_BRANCH, Deflation, DeflationSettings, _sign_mask, solve_all
 
-__all__ = ["list_branches", "branch_guess", "route", "all_branches", "cross_check", "CrossCheck", "ANALYTIC",
-           "DEFLATION", "BOTH"]
-ANALYTIC, DEFLATION = "analytic V(theta) (Sec. 7.3)", "deflation"
-BOTH = f"{ANALYTIC} and {DEFLATION}"
+__all__ = ["list_branches", "branch_guess", "route", "all_branches", "cross_check", "completeness", "CrossCheck",
+           "Checked", "ANALYTIC", "DEFLATION", "BOTH"]
+# the route of a branch (the table's `route` column) and of a listing (result.json branches_route)
+ANALYTIC, DEFLATION, BOTH = "analytic", "deflation", "both"
 # a mirror image theta -> -theta of a branch: energies equal to the solver's tolerance (1e-10, relative
 # energy error ~1e-10 cond) and theta(sigma) negated to the collocation's accuracy on the configs' meshes
 # (theta ~ 1e-8 at 60 intervals, degree 4; the mirror pairs of Figs. 15 and 17 differ by >= 0.5 rad)
 MIRROR_ENERGY_RTOL = 1e-8
 MIRROR_THETA_ABS = 1e-6
+MIRRORED = {"left": "right", "right": "left"}  # a handedness under theta -> -theta (planar, mixed: itself)
 
 
 def route(problem) -> str:
@@ -48,20 +51,21 @@ def route(problem) -> str:
     return ANALYTIC
 
 
-def all_branches(problem, progress=None, cross: bool = False) -> tuple[str, dict | None, list, dict | None]:
+def all_branches(problem, progress=None, cross: bool | None = None) -> tuple[str, dict | None, list, dict | None]:
     """(route, the potential's shape or None, the branches, the deflated search's report or None).
     Analytic branches are models/homogeneous.Branch, deflated ones strategy/deflation.Branch;
-    both have result, row(), energy, index, kind, k and handedness. cross: where the analytic route
-    applies, deflation runs too (cross_check) and the branches are Checked (each row says its
-    route and what deflation found of it; the deflated mirror images are rows of their own); the
-    report is then the cross-check's (cross_check.to_dict under 'cross_check')."""
+    both have result, row(), energy, index, kind, k and handedness. cross (None: the scene's
+    solve.branches_cross_check): where the analytic route applies, deflation runs too
+    (cross_check), the route is BOTH and the branches are Checked (each row says its route and
+    what deflation found of it; the deflated mirror images are rows of their own); the report is
+    then the deflated search's, its 'complete' the cross-check's verdict and 'cross_check' its
+    details (CrossCheck.to_dict)."""
     if route(problem) == ANALYTIC:
+        if cross is None:
+            cross = problem.scene.data["solve"]["branches_cross_check"]
         if cross:
-            shape = problem.spec.branches.classify(problem.model)
             cc = cross_check(problem, progress)
-            extra = [Checked(None, [(d, "mirror")]) for c in cc.checked for d, how in c.deflated if how == "mirror"]
-            rest = [Checked(None, [(d, "deflation only")]) for d in cc.unmatched]
-            return ANALYTIC, shape, cc.checked + extra + rest, {**cc.report, "cross_check": cc.to_dict()}
+            return BOTH, cc.shape, cc.rows, {**cc.report, "cross_check": cc.to_dict()}
         shape, branches = list_branches(problem, progress)
         return ANALYTIC, shape, branches, None
     if problem.solver.newton is None:
@@ -70,6 +74,17 @@ def all_branches(problem, progress=None, cross: bool = False) -> tuple[str, dict
     settings = DeflationSettings.of(problem)
     branches, report = solve_all(problem, settings=settings, progress=progress)
     return DEFLATION, None, branches, report.to_dict(settings)
+
+
+def completeness(how: str, branches: list, report: dict | None) -> str:
+    """What the listing of all_branches proves: the deflated search's or the cross-check's
+    verdict (report['complete']), or for the analytic route alone that it was not cross-checked."""
+    if report is not None:
+        return report["complete"]
+    n = sum(b.result is not None and b.result.success for b in branches)
+    return (f"not cross-checked: the analytic enumeration (Sec. 7.3) solved {n} of its {len(branches)} branches "
+            "(each k-oscillating one also has its mirror image theta -> -theta, not listed); "
+            "solve.branches_cross_check: true runs deflation too and matches the two lists")
 
 
 def list_branches(problem, progress=None) -> tuple[dict, list]:
@@ -93,13 +108,24 @@ def branch_guess(problem, k: int):
     return trajectory_guess(best.result)
 
 
+def _label(a) -> str:
+    """An analytic branch as the table names it, a helix with its handedness."""
+    name = a.row()["branch"]
+    return f"{name} ({a.handedness})" if a.kind == "helix" and a.handedness else name
+
+
 @dataclass
 class Checked:
-    """One equilibrium of a cross-checked scene: the route(s) that produced it, the analytic
-    branch it is (or None) and the deflated equilibria that are it or its mirror image."""
+    """One equilibrium of a cross-checked scene, a row of its table: the analytic branch it is
+    (or None), the deflated equilibria that are it or its mirror image ([(branch, 'same' |
+    'mirror' | 'deflation only')]), for a deflated mirror image the analytic branch it mirrors,
+    its theta range and its distance to the nearest other equilibrium of the table."""
 
     analytic: object | None        # models/homogeneous.Branch
-    deflated: list = field(default_factory=list)  # strategy/deflation.Branch: [(branch, 'same' | 'mirror')]
+    deflated: list = field(default_factory=list)  # [(strategy/deflation.Branch, how)]
+    mirror_of: object | None = None  # a row of its own for a mirror image: the analytic branch mirrored
+    theta_range: tuple = (float("nan"), float("nan"))  # (min, max) of its theta(sigma)
+    nearest: float = float("inf")   # Deflation.distance to the nearest other row's equilibrium
 
     @property
     def source(self):
@@ -107,42 +133,109 @@ class Checked:
         return self.analytic if self.analytic is not None else self.deflated[0][0]
 
     result = property(lambda self: self.source.result)
-    energy = property(lambda self: self.source.energy)
     index = property(lambda self: self.source.index)
-    kind = property(lambda self: self.source.kind)
-    k = property(lambda self: self.source.k)
-    handedness = property(lambda self: self.source.handedness)
     status = property(lambda self: self.source.status)
 
     @property
+    def twin(self):
+        """The deflated equilibrium that is this analytic branch (the same NLP point), or None."""
+        return next((d for d, how in self.deflated if how == "same"), None) if self.analytic is not None else None
+
+    @property
+    def energy(self) -> float:
+        """The elastic energy, as the enumeration's (the deflated search ranks by the total energy)."""
+        if self.analytic is not None:
+            return self.analytic.energy
+        return float(self.result.summary.get("elastic_energy", self.source.energy))
+
+    @property
+    def kind(self) -> str:
+        return (self.analytic or self.mirror_of or self.source).kind
+
+    @property
+    def k(self) -> int:
+        return (self.analytic or self.mirror_of or self.source).k
+
+    @property
+    def handedness(self) -> str:
+        if self.analytic is not None:
+            return self.analytic.handedness
+        return MIRRORED.get(self.mirror_of.handedness, self.mirror_of.handedness) if self.mirror_of else ""
+
+    @property
+    def theta_min(self) -> float:
+        return self.analytic.theta_min if self.analytic is not None else self.theta_range[0]
+
+    @property
+    def theta_max(self) -> float:
+        return self.analytic.theta_max if self.analytic is not None else self.theta_range[1]
+
+    @property
+    def stem(self) -> str | None:
+        """Its directory's name (post/branches.branch_names) where <kind>-<k> would be another's."""
+        return f"{self.kind}-{self.k}-mirror" if self.mirror_of is not None else None
+
+    @property
     def route(self) -> str:
-        same = any(how == "same" for _, how in self.deflated)
         if self.analytic is None:
             return DEFLATION
-        return BOTH if same else ANALYTIC
+        return BOTH if self.twin is not None else ANALYTIC
+
+    def _found(self) -> str:
+        """What deflation found of it (the table's `deflation` column)."""
+        if self.mirror_of is not None:
+            return f"mirror image of {_label(self.mirror_of)}"
+        if self.analytic is None:
+            return "matches no analytic branch"
+        hows = {how for _, how in self.deflated}
+        text = {frozenset(): "not found", frozenset({"same"}): "itself", frozenset({"mirror"}): "its mirror image only",
+                frozenset({"same", "mirror"}): "itself and its mirror image"}[frozenset(hows)]
+        off = sorted({d.index for d, _ in self.deflated if d.index != self.analytic.index}, key=str)
+        return text + (f"; index {', '.join(map(str, off))} there" if off else "")
 
     def row(self) -> dict:
-        found = ", ".join(f"equilibrium-{b.k} ({how})" for b, how in self.deflated) or "not found"
-        return {**self.source.row(), "route": self.route, "deflation": found}
+        d = self.twin if self.analytic is not None else self.source  # the deflated equilibrium it is
+        if self.analytic is not None:
+            name = self.analytic.row()["branch"]
+        else:
+            name = f"{self.mirror_of.row()['branch']} mirror" if self.mirror_of else self.source.row()["branch"]
+        return {"branch": name, "k": self.k, "theta_min": self.theta_min, "theta_max": self.theta_max,
+                "energy": self.energy,
+                "handedness": self.handedness, "index": self.index, "route": self.route,
+                "found_by": None if d is None else d.found_by, "deflations": None if d is None else d.deflations,
+                "nearest_branch": self.nearest, "deflation": self._found(), "status": self.status}
 
 
 @dataclass
 class CrossCheck:
-    """The two routes on one scene: the analytic branches (each a Checked), the deflated ones, the
-    deflated ones matching no analytic branch, and whether the sets agree (with the indices)."""
+    """The two routes on one scene: the potential's shape, the analytic branches (each a Checked),
+    the deflated ones, the deflated ones matching no analytic branch, whether the sets agree (with
+    the indices), the deflated search's report (its 'complete' the verdict) and the table's rows
+    (the analytic branches, then the deflated mirror images, then the unmatched)."""
 
+    shape: dict
     checked: list
     deflated: list
     unmatched: list
     report: dict
     agree: bool
+    rows: list
 
     def to_dict(self) -> dict:
+        ok = [c for c in self.checked if _converged(c.analytic)]
         return {"agree": self.agree, "analytic": sum(c.analytic is not None for c in self.checked),
-                "deflated": len(self.deflated), "deflated_unmatched": [b.row() for b in self.unmatched],
+                "implied": len(ok) + sum(1 for c in ok if c.analytic.k), "deflated": len(self.deflated),
+                "analytic_only": [_label(c.analytic) for c in ok if c.twin is None],
+                "mirror_images_not_found": [_label(c.analytic) for c in ok if c.analytic.k
+                                            and not any(how == "mirror" for _, how in c.deflated)],
+                "deflated_unmatched": [b.row() for b in self.unmatched],
                 "index_mismatches": [c.row() for c in self.checked if any(b.index != c.analytic.index
                                                                          for b, _ in c.deflated)],
                 "complete": self.report["complete"]}
+
+
+def _converged(b) -> bool:
+    return b.result is not None and b.result.success
 
 
 def _theta(problem, res) -> np.ndarray:
@@ -162,17 +255,17 @@ def _match(problem, a, d, defl: Deflation) -> str | None:
 
 def cross_check(problem, progress=None, settings: DeflationSettings | None = None) -> CrossCheck:
     """Deflation alone against the analytic enumeration on a scene both cover (module doc); raises
-    ValueError where the enumeration does not apply."""
+    ValueError where the enumeration does not apply. progress(branch) as each is found or solved."""
     if route(problem) != ANALYTIC:
         raise ValueError("the cross-check needs a scene the analytic enumeration covers (homogeneous 3D birod, "
                          "free unloaded ends: models/homogeneous.check_enumerable)")
     settings = settings or DeflationSettings.of(problem)
     deflated, report = solve_all(problem, settings=settings, progress=progress)
     report = report.to_dict(settings)
-    _, analytic = list_branches(problem)
-    defl = Deflation(settings.power, settings.shift)
+    shape, analytic = list_branches(problem, progress)
+    defl = Deflation(settings.power, settings.shift, _sign_mask(problem))
     checked = [Checked(a) for a in analytic]
-    ok = [c for c in checked if c.analytic.result is not None and c.analytic.result.success]
+    ok = [c for c in checked if _converged(c.analytic)]
     same = {}  # a deflated equilibrium that is an analytic branch is no other's mirror (the helices are each other's)
     for c in ok:
         for d in deflated:
@@ -180,26 +273,66 @@ def cross_check(problem, progress=None, settings: DeflationSettings | None = Non
                 c.deflated.append((d, "same"))
                 same[id(d)] = c
     used = set(same)
+    mirrors = []
     for c in ok:
         for d in deflated:
             if id(d) not in same and _match(problem, c.analytic, d, defl) == "mirror":
                 c.deflated.append((d, "mirror"))
                 used.add(id(d))
+                mirrors.append(Checked(None, [(d, "mirror")], mirror_of=c.analytic))
     unmatched = [d for d in deflated if id(d) not in used]
+    rows = checked + mirrors + [Checked(None, [(d, "deflation only")]) for d in unmatched]
+    _distances(problem, rows, defl)
     # the count the enumeration implies: each branch itself, and each oscillating one's mirror image too
     agree = bool(ok) and len(ok) == len(checked) and not unmatched and all(
         {how for _, how in c.deflated} == ({"same"} if not c.analytic.k else {"same", "mirror"})
         and all(d.index == c.analytic.index for d, _ in c.deflated) for c in ok)
-    mirrors = sum(how == "mirror" for c in checked for _, how in c.deflated)
-    if agree:
-        report["complete"] = (f"confirmed by the analytic count: the {len(ok)} branches of V(theta) (Sec. 7.3) "
-                              f"and {mirrors} mirror images theta -> -theta are the {len(deflated)} equilibria "
-                              "deflation found, with the same stability indices")
-    else:
-        implied = len(ok) + sum(1 for c in ok if c.analytic.k)
-        report["complete"] = (f"not confirmed: the analytic enumeration implies {implied} equilibria ({len(ok)} "
-                              f"branches and the oscillating ones' mirror images); deflation found {len(deflated)}, "
-                              f"{sum(any(h == 'same' for _, h in c.deflated) for c in ok)} of the branches themselves, "
-                              f"{mirrors} mirror images, {len(unmatched)} matching none (see cross_check)")
+    report["complete"] = _verdict(checked, deflated, unmatched, agree)
     report["route"] = DEFLATION
-    return CrossCheck(checked, deflated, unmatched, report, agree)
+    return CrossCheck(shape, checked, deflated, unmatched, report, agree, rows)
+
+
+def _distances(problem, rows: list, defl: Deflation) -> None:
+    """Each row's theta range (the deflated rows') and its distance to the nearest other row's
+    equilibrium (RMS over the scaled unknowns modulo the gauges, as the deflation measures it)."""
+    xs = [np.asarray(r.result.raw["x"], float) if _converged(r) else None for r in rows]
+    for i, r in enumerate(rows):
+        if r.analytic is None:
+            th = _theta(problem, r.result)
+            r.theta_range = (float(th.min()), float(th.max()))
+        if xs[i] is not None:
+            r.nearest = min((defl.distance(xs[i], x) for j, x in enumerate(xs) if j != i and x is not None),
+                            default=float("inf"))
+
+
+def _names(branches: list) -> list[str]:
+    """Analytic branches named briefly: 'helix (left)', 'planar', 'k-oscillating for k = 1, 2, 5'."""
+    ks = [b.k for b in branches if b.k]
+    return [_label(b) for b in branches if not b.k] + ([f"k-oscillating for k = {', '.join(map(str, ks))}"] if ks else [])
+
+
+def _verdict(checked: list, deflated: list, unmatched: list, agree: bool) -> str:
+    """'confirmed by the analytic count: ...' where the sets agree, else 'not confirmed: ...' with
+    the states only one route found (and the indices that differ)."""
+    ok = [c for c in checked if _converged(c.analytic)]
+    mirrors = sum(how == "mirror" for c in checked for _, how in c.deflated)
+    osc = sum(1 for c in ok if c.analytic.k)
+    if agree:
+        return (f"confirmed by the analytic count: the {len(ok)} branches of V(theta) (Sec. 7.3) and {mirrors} "
+                f"mirror images theta -> -theta are the {len(deflated)} equilibria deflation found, with the same "
+                "stability indices")
+    found = sum(c.twin is not None for c in ok) + mirrors
+    only_a = _names([c.analytic for c in ok if c.twin is None])
+    lost = [c.analytic for c in ok if c.analytic.k and not any(how == "mirror" for _, how in c.deflated)]
+    only_a += [f"the mirror images of {' and '.join(_names(lost))}"] if lost else []
+    parts = [f"not confirmed: deflation found {found} of the {len(ok) + osc} equilibria the analytic count implies "
+             f"({len(ok)} branches of V(theta), Sec. 7.3, and {osc} mirror images theta -> -theta)"]
+    if len(ok) < len(checked):
+        parts.append(f"the enumeration solved {len(ok)} of its {len(checked)} branches")
+    parts.append(f"found by the analytic route only: {' and '.join(only_a) or 'none'}")
+    parts.append("found by deflation only: " + (", ".join(f"an equilibrium of energy {d.energy:.6g}, index {d.index}"
+                                                          for d in unmatched) or "none"))
+    off = [_label(c.analytic) for c in ok if any(d.index != c.analytic.index for d, _ in c.deflated)]
+    if off:
+        parts.append(f"stability index differs: {', '.join(off)}")
+    return "; ".join(parts)
