@@ -20,7 +20,7 @@ takes a third of the 60-interval time, which keeps the two cases within CI's bud
 import pytest
 
 from birod_ocp import Problem, load_scenes
-from birod_ocp.strategy.branches import BOTH, DEFLATION, all_branches
+from birod_ocp.strategy.branches import ANALYTIC, BOTH, DEFLATION, all_branches
 from birod_ocp.strategy.frustration import FRUSTRATION, frustration_problem
 
 MESH = ["solve.intervals=20"]
@@ -54,11 +54,11 @@ def test_deflation_alone_against_the_analytic_set_and_its_indices(config, K, nam
         assert hows.count("same") <= 1 and len(hows) <= (1 if a.k == 0 else 2)  # itself, and its mirror image
         if a.k == 0:  # the helices and the planar state: the ones the mode starts alone missed
             assert hows == ["same"], (a.kind, a.handedness)
-        assert c.row()["route"] == (BOTH if "same" in hows else "analytic V(theta) (Sec. 7.3)")
+        assert c.row()["route"] == (BOTH if "same" in hows else ANALYTIC)
     # no deflated equilibrium outside the analytic set and its mirror images
     assert cc["deflated_unmatched"] == [] and cc["index_mismatches"] == []
     mirrors = [b for b in branches if b.analytic is None]
-    assert all(b.row()["route"] == DEFLATION and b.row()["deflation"].endswith("(mirror)") for b in mirrors)
+    assert all(b.row()["route"] == DEFLATION and b.row()["deflation"].startswith("mirror image of") for b in mirrors)
     full = len(deflated) == 3 + 2 * K
     assert full or name != "fig15"
     assert cc["agree"] == full and report["complete"].startswith("confirmed" if full else "not confirmed")

@@ -7,8 +7,8 @@
 
 <name> is `<kind>-<k>` (planar-0, helix-0, oscillating-3), with the handedness appended when two
 branches share it (helix-0-left, helix-0-right) and then an index; with the cross-check
-(solve.branches_cross_check) a deflated mirror image theta -> -theta is `<kind>-<k>-mirror`. The branch's scene.yaml is the
-scene with `solve.branches: one` and `solve.guess: guess.npz`: `birod solve
+(solve.branches_cross_check) a deflated mirror image theta -> -theta is `<kind>-<k>-mirror`.
+The branch's scene.yaml is the scene with `solve.branches: one` and `solve.guess: guess.npz`: `birod solve
 DIR/branches/<name>/scene.yaml` re-solves that branch (post/guessfile.py).
 """
 from __future__ import annotations

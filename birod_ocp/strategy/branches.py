@@ -27,7 +27,8 @@ import numpy as np
 from ..accuracy.estimate import trajectory_guess
 from .deflation import SAME_BRANCH, Deflation, DeflationSettings, _sign_mask, solve_all
 
-__all__ = ["list_branches", "branch_guess", "route", "all_branches", "cross_check", "completeness", "CrossCheck",
+__all__ = ["list_branches", "branch_guess", "route", "all_branches", "cross_check", "completeness",
+           "no_enumeration", "CrossCheck",
            "Checked", "ANALYTIC", "DEFLATION", "BOTH"]
 # the route of a branch (the table's `route` column) and of a listing (result.json branches_route)
 ANALYTIC, DEFLATION, BOTH = "analytic", "deflation", "both"
@@ -41,46 +42,58 @@ MIRRORED = {"left": "right", "right": "left"}  # a handedness under theta -> -th
 
 def route(problem) -> str:
     """ANALYTIC where the model enumerates its branches and the scene is one it covers, else DEFLATION."""
+    return DEFLATION if no_enumeration(problem) else ANALYTIC
+
+
+def no_enumeration(problem) -> str | None:
+    """Why the analytic enumeration does not cover the problem's scene, or None where it does."""
     caps = problem.spec.branches
     if caps is None:
-        return DEFLATION
+        return (f"the {problem.scene.model} model has no analytic enumeration (only homogeneous 3D birods with "
+                "free unloaded ends have one, Sec. 7.3)")
     try:
         caps.check(problem.model)
-    except ValueError:  # outside the enumeration's assumptions (loads, clamped ends, non-uniform...)
-        return DEFLATION
-    return ANALYTIC
+    except ValueError as exc:  # outside the enumeration's assumptions (loads, clamped ends, non-uniform...)
+        return f"the analytic enumeration does not cover this scene ({exc})"
+    return None
 
 
 def all_branches(problem, progress=None, cross: bool | None = None) -> tuple[str, dict | None, list, dict | None]:
     """(route, the potential's shape or None, the branches, the deflated search's report or None).
-    Analytic branches are models/homogeneous.Branch, deflated ones strategy/deflation.Branch;
-    both have result, row(), energy, index, kind, k and handedness. cross (None: the scene's
+    Where the analytic route applies the branches are Checked (one per models/homogeneous.Branch,
+    its row with its route and its distance to the others), else strategy/deflation.Branch; both
+    have result, row(), energy, index, kind, k and handedness. cross (None: the scene's
     solve.branches_cross_check): where the analytic route applies, deflation runs too
-    (cross_check), the route is BOTH and the branches are Checked (each row says its route and
-    what deflation found of it; the deflated mirror images are rows of their own); the report is
-    then the deflated search's, its 'complete' the cross-check's verdict and 'cross_check' its
-    details (CrossCheck.to_dict)."""
+    (cross_check), the route is BOTH and each row says what deflation found of it (the deflated
+    mirror images are rows of their own); the report is then the deflated search's, its
+    'complete' the cross-check's verdict and 'cross_check' its details (CrossCheck.to_dict)."""
     if route(problem) == ANALYTIC:
         if cross is None:
             cross = problem.scene.data["solve"]["branches_cross_check"]
         if cross:
             cc = cross_check(problem, progress)
             return BOTH, cc.shape, cc.rows, {**cc.report, "cross_check": cc.to_dict()}
-        shape, branches = list_branches(problem, progress)
-        return ANALYTIC, shape, branches, None
+        shape, analytic = list_branches(problem, progress)
+        rows = [Checked(a, searched=False) for a in analytic]
+        _distances(problem, rows, Deflation(1.0, 0.0, _sign_mask(problem)))  # its distance only (no p, sigma)
+        return ANALYTIC, shape, rows, None
     if problem.solver.newton is None:
         raise problem.scene.error("solve.branches", "one here: deflation runs Newton on the square equilibrium "
                                   "system (solve.method auto or newton, no design objective)", "all")
     settings = DeflationSettings.of(problem)
     branches, report = solve_all(problem, settings=settings, progress=progress)
-    return DEFLATION, None, branches, report.to_dict(settings)
+    report = report.to_dict(settings)
+    if cross or (cross is None and problem.scene.data["solve"]["branches_cross_check"]):
+        report["cross_check"] = {"skipped": f"{no_enumeration(problem)}: nothing to cross-check"}
+    return DEFLATION, None, branches, report
 
 
 def completeness(how: str, branches: list, report: dict | None) -> str:
     """What the listing of all_branches proves: the deflated search's or the cross-check's
     verdict (report['complete']), or for the analytic route alone that it was not cross-checked."""
     if report is not None:
-        return report["complete"]
+        skipped = report.get("cross_check", {}).get("skipped")
+        return report["complete"] + (f"; solve.branches_cross_check: {skipped}" if skipped else "")
     n = sum(b.result is not None and b.result.success for b in branches)
     return (f"not cross-checked: the analytic enumeration (Sec. 7.3) solved {n} of its {len(branches)} branches "
             "(each k-oscillating one also has its mirror image theta -> -theta, not listed); "
@@ -126,6 +139,7 @@ class Checked:
     mirror_of: object | None = None  # a row of its own for a mirror image: the analytic branch mirrored
     theta_range: tuple = (float("nan"), float("nan"))  # (min, max) of its theta(sigma)
     nearest: float = float("inf")   # Deflation.distance to the nearest other row's equilibrium
+    searched: bool = True           # False: the analytic route alone (deflation did not run)
 
     @property
     def source(self):
@@ -187,6 +201,8 @@ class Checked:
             return f"mirror image of {_label(self.mirror_of)}"
         if self.analytic is None:
             return "matches no analytic branch"
+        if not self.searched:
+            return "not run"
         hows = {how for _, how in self.deflated}
         text = {frozenset(): "not found", frozenset({"same"}): "itself", frozenset({"mirror"}): "its mirror image only",
                 frozenset({"same", "mirror"}): "itself and its mirror image"}[frozenset(hows)]
@@ -242,15 +258,25 @@ def _theta(problem, res) -> np.ndarray:
     return np.asarray(problem.samples(res, 201)["theta"], float)
 
 
-def _match(problem, a, d, defl: Deflation) -> str | None:
-    """'same' when the deflated d is the analytic a (one NLP point), 'mirror' when it is a's mirror
-    image theta -> -theta, else None."""
+def _match(a, d, defl: Deflation, theta) -> str | None:
+    """'same' when the deflated d is the analytic a, 'mirror' when it is a's mirror image theta ->
+    -theta, else None. The same NLP point (SAME_BRANCH) is the same; so is a point of the same energy
+    (MIRROR_ENERGY_RTOL) whose theta(sigma) is a's to within the larger of MIRROR_THETA_ABS and the
+    two solutions' error estimates: near the separatrix (a k-oscillating state dwelling at the
+    helices) the turn's position is an almost free direction, and two converged solves of one state
+    differ by up to the solution's own error (measured: the helix template's 1-oscillating state at
+    40 intervals, 5.9e-6 rad and 1.1e-5 in the NLP's scaled unknowns, against an estimate of 9.4e-6;
+    tests/test_results_cli.py compares re-solved branches so). theta(res): its samples."""
     if defl.distance(d.result.raw["x"], a.result.raw["x"]) <= SAME_BRANCH:
         return "same"
     ea, ed = a.result.summary.get("total_energy", np.nan), d.energy
     if not abs(ea - ed) <= MIRROR_ENERGY_RTOL * max(abs(ea), 1.0):
         return None
-    return "mirror" if np.abs(_theta(problem, a.result) + _theta(problem, d.result)).max() <= MIRROR_THETA_ABS else None
+    tol = max(MIRROR_THETA_ABS, *(r.error_estimate for r in (a.result, d.result) if np.isfinite(r.error_estimate)))
+    ta, td = theta(a.result), theta(d.result)
+    if np.abs(ta - td).max() <= tol:
+        return "same"
+    return "mirror" if np.abs(ta + td).max() <= tol else None
 
 
 def cross_check(problem, progress=None, settings: DeflationSettings | None = None) -> CrossCheck:
@@ -266,17 +292,24 @@ def cross_check(problem, progress=None, settings: DeflationSettings | None = Non
     defl = Deflation(settings.power, settings.shift, _sign_mask(problem))
     checked = [Checked(a) for a in analytic]
     ok = [c for c in checked if _converged(c.analytic)]
-    same = {}  # a deflated equilibrium that is an analytic branch is no other's mirror (the helices are each other's)
+    samples: dict = {}  # theta(sigma) of each result, sampled once
+
+    def theta(res):
+        return samples.setdefault(id(res), _theta(problem, res))
+
+    match = {(id(c), id(d)): _match(c.analytic, d, defl, theta) for c in ok for d in deflated}
+    # each deflated equilibrium is one analytic branch or one's mirror image (the helices are each other's:
+    # matched as themselves first); an analytic branch has one of each at most (a second is "deflation only")
+    used = set()
     for c in ok:
         for d in deflated:
-            if id(d) not in same and defl.distance(d.result.raw["x"], c.analytic.result.raw["x"]) <= SAME_BRANCH:
+            if id(d) not in used and c.twin is None and match[id(c), id(d)] == "same":
                 c.deflated.append((d, "same"))
-                same[id(d)] = c
-    used = set(same)
+                used.add(id(d))
     mirrors = []
     for c in ok:
         for d in deflated:
-            if id(d) not in same and _match(problem, c.analytic, d, defl) == "mirror":
+            if id(d) not in used and match[id(c), id(d)] == "mirror" and not any(h == "mirror" for _, h in c.deflated):
                 c.deflated.append((d, "mirror"))
                 used.add(id(d))
                 mirrors.append(Checked(None, [(d, "mirror")], mirror_of=c.analytic))
@@ -308,7 +341,8 @@ def _distances(problem, rows: list, defl: Deflation) -> None:
 def _names(branches: list) -> list[str]:
     """Analytic branches named briefly: 'helix (left)', 'planar', 'k-oscillating for k = 1, 2, 5'."""
     ks = [b.k for b in branches if b.k]
-    return [_label(b) for b in branches if not b.k] + ([f"k-oscillating for k = {', '.join(map(str, ks))}"] if ks else [])
+    osc = [f"k-oscillating for k = {', '.join(map(str, ks))}"] if ks else []
+    return [_label(b) for b in branches if not b.k] + osc
 
 
 def _verdict(checked: list, deflated: list, unmatched: list, agree: bool) -> str:
