@@ -224,9 +224,16 @@ def _branch_table(sc, how, shape, branches, search, ok) -> list[str]:
         f"{plural(search['starts_tried'], 'start')}, {search['failed']} failed; {search['stopped_by']}; "
         f"{search['time_s']:.2f} s")
     if shape is not None:
-        head = (f"{sc.name}: V(theta) is {shape['shape']}-shaped; {len(ok)} of "
-                f"{plural(len(branches), 'branch', 'branches')} converged")
-        lines.append(head if how == ANALYTIC else f"{head}; cross-checked by deflation ({searched})")
+        listed = [b for b in branches if b.analytic is not None]  # the enumeration's (then deflation's own rows)
+        solved = sum(b.result is not None and b.result.success for b in listed)
+        head = (f"{sc.name}: V(theta) is {shape['shape']}-shaped; {solved} of "
+                f"{plural(len(listed), 'branch', 'branches')} converged")
+        mirrors = sum(b.mirror_of is not None for b in branches)
+        others = len(branches) - len(listed) - mirrors
+        adds = [plural(mirrors, "mirror image") + " theta -> -theta"] if mirrors else []
+        adds += [plural(others, "equilibrium", "equilibria") + " matching no branch"] if others else []
+        lines.append(head if how == ANALYTIC else f"{head}; cross-checked by deflation ({searched})"
+                     + (f", which adds {' and '.join(adds)}" if adds else ""))
         lines.append(f"  {'branch':{w}s} {'theta min':>10s} {'theta max':>10s} {'energy':>12s}  handedness  index  "
                      + ("" if how == ANALYTIC else "route      ") + "directory  status")
     else:

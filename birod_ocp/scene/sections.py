@@ -330,8 +330,8 @@ SOLVE = Spec({
     "branches": Field(choice("one", "all"), "one"),
     "deflation": Field(_deflation, {}),  # solve.branches: all by deflation (strategy/deflation.py)
     # solve.branches: all on a birod the analytic V(theta) covers: deflation too, the two sets matched
-    # (strategy/branches.py cross_check). Off by default: measured ~15x the enumeration's time (the
-    # helix template: 3.2 s -> 46 s at 40 intervals; Fig. 15 at 60: 2.3 s -> 49 s)
+    # (strategy/branches.py cross_check). Off by default: measured 10-20x the enumeration's time (the
+    # helix template: 3.2 s -> 46 s at 40 intervals; Fig. 15 at 60: 3.0 s -> 37 s CPU; docs/guide/branches-all.md)
     "branches_cross_check": Field(boolean, False, "branches: all on a homogeneous 3D birod: deflation too, "
                                   "matched with the analytic V(theta) (each branch's route, the count confirmed)"),
     "ipopt": Field(_ipopt, dict),
