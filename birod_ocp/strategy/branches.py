@@ -127,7 +127,7 @@ def _label(a) -> str:
     return f"{name} ({a.handedness})" if a.kind == "helix" and a.handedness else name
 
 
-@dataclass
+@dataclass(eq=False)  # one row each: compared by identity, never by its results
 class Checked:
     """One equilibrium of a cross-checked scene, a row of its table: the analytic branch it is
     (or None), the deflated equilibria that are it or its mirror image ([(branch, 'same' |
