@@ -44,8 +44,8 @@ from ..colloc.scheme import lagrange_basis
 from .data import DataSet, read_data
 
 __all__ = ["DataBuilt", "build_data_term", "arc_length", "read_term_data", "data_path", "rotation",
-           "lagrange_function", "kabsch", "start_positions", "unknown_positions", "lagrange_weights", "node_values", "rod_length",
-           "weights", "gluing_map", "reference_sigma"]
+           "lagrange_function", "kabsch", "start_positions", "unknown_positions", "lagrange_weights", "node_values",
+           "rod_length", "weights", "gluing_map", "reference_sigma"]
 EXTEND = 1.0            # an unknown position may leave its interval by this many intervals each side
 DENSE = 2001            # start of unknown positions: the start curve sampled at this many sigma
 GLUING_GRID = 4097      # the gluing map's inverse (reference_sigma): bracketed on this grid of s0-, finer than the
