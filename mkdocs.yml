@@ -75,6 +75,7 @@ nav:
       - Hard cases: guide/hard-cases.md
       - "Every equilibrium: deflation": guide/deflation.md
       - "Deflation in 3D": guide/deflation-3d.md
+      - "Branches all: routes and verdicts": guide/branches-all.md
       - Energy: guide/energy.md
       - Stability: guide/stability.md
       - Vibration modes: guide/modes.md
