@@ -1,7 +1,7 @@
 """What every `birod` subcommand shares (cli.py and the subcommands' modules, so that they do
 not import each other): the shared options (one declaration each: --set, --out, --no-plots,
 --format, -q/-v), loading the scenes of the command line, the per-run Reporter (what a person
-sees, each note once), plurals, numbers to their accuracy, and the summary of the files written.
+sees, each note once) and the summary of the files written (plurals and numbers: words.py).
 
 A new subcommand that writes results declares its options with
 
@@ -23,11 +23,11 @@ from importlib import resources
 from pathlib import Path
 
 from .progress import Progress
-from .words import at_accuracy, plural  # noqa: F401  (re-exported: the commands' words)
+from .words import plural
 
 __all__ = ["default_scene_text", "load_args_scenes", "report_written", "EXIT_OK", "EXIT_SOLVE_FAILED",
            "EXIT_BAD_INPUT", "EXIT_WRITE_FAILED", "add_cache_option", "cache_setting", "add_scene_options",
-           "add_output_options", "add_verbosity_options", "SHARED_HELP", "plural", "at_accuracy", "Reporter",
+           "add_output_options", "add_verbosity_options", "SHARED_HELP", "Reporter",
            "reporter_of", "written_summary", "NOTES", "formats", "out_help", "scene_overrides"]
 
 # the exit codes of every command: 0 success, 1 a solve failed (message and advice printed), 2 bad

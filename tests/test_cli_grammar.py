@@ -21,11 +21,11 @@ import numpy as np
 
 from birod_ocp.cli import build_parser, main
 from birod_ocp.cli_commands import COMMANDS
-from birod_ocp.cli_common import (SHARED_HELP, Reporter, add_output_options, add_scene_options, at_accuracy,
-                                  out_help, plural, written_summary)
+from birod_ocp.cli_common import SHARED_HELP, Reporter, add_output_options, add_scene_options, out_help, written_summary
 from birod_ocp.continuation.control import StepControl
 from birod_ocp import Problem, load_scene_text
 from birod_ocp.stability.descend import descend_result
+from birod_ocp.words import at_accuracy, plural
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).parent))

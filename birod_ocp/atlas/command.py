@@ -16,11 +16,12 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ..cli_common import plural, report_written, reporter_of
+from ..cli_common import report_written, reporter_of
 from ..models.registry import ModelNotAvailable
 from ..post.outdir import check_out_dir
 from ..post.rundir import RunDir
 from ..post.safewrite import writing
+from ..words import plural
 from .checkpoint import AtlasStore
 from .engines import registry as engines
 

@@ -7,8 +7,8 @@ from pathlib import Path
 
 from ..accuracy.report import write_study
 from ..accuracy.study import accuracy_study
-from ..cli_common import (EXIT_BAD_INPUT, EXIT_OK, EXIT_SOLVE_FAILED, load_args_scenes as _load, plural,
-                          report_written, reporter_of)
+from ..cli_common import (EXIT_BAD_INPUT, EXIT_OK, EXIT_SOLVE_FAILED, load_args_scenes as _load, report_written,
+                          reporter_of)
 from ..colloc.scheme import SCHEMES
 from ..errors import hint_suffix
 from ..models.registry import ModelNotAvailable
@@ -18,6 +18,7 @@ from ..post.safewrite import writing
 from ..problem import Problem
 from ..scene.sections import MAX_INTERVALS
 from ..strategy import branch_guess
+from ..words import plural
 
 __all__ = ["cmd_accuracy"]
 

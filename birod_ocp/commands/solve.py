@@ -6,7 +6,7 @@ import re
 import sys
 from pathlib import Path
 
-from ..cli_common import (EXIT_BAD_INPUT, EXIT_OK, EXIT_SOLVE_FAILED, load_args_scenes as _load, plural,
+from ..cli_common import (EXIT_BAD_INPUT, EXIT_OK, EXIT_SOLVE_FAILED, load_args_scenes as _load,
                           report_written as _report_written, reporter_of)
 from ..models.registry import ModelNotAvailable
 from ..post.branches import branch_names, save_branches
@@ -19,6 +19,7 @@ from ..post.writers import registry as writers
 from ..problem import Problem
 from ..strategy import all_branches, solve_as_asked
 from ..strategy.branches import ANALYTIC, completeness
+from ..words import plural
 
 __all__ = ["cmd_solve"]
 FORMATS = writers.names("solution")  # post/writers/registry.py: every export is cheap (no extra solve)

@@ -10,11 +10,12 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ..cli_common import EXIT_BAD_INPUT, load_args_scenes as _load, plural, report_written, reporter_of
+from ..cli_common import EXIT_BAD_INPUT, load_args_scenes as _load, report_written, reporter_of
 from ..post.outdir import check_out_dir
 from ..post.rundir import RunDir
 from ..post.safewrite import writing
 from ..post.writers import registry as writers
+from ..words import plural
 
 __all__ = ["cmd_design"]
 EXIT_OK, EXIT_FAILED = 0, 1

@@ -10,12 +10,13 @@ import sys
 
 import numpy as np
 
-from ..cli_common import (EXIT_BAD_INPUT, EXIT_OK, EXIT_SOLVE_FAILED as EXIT_FAILED, load_args_scenes, plural,
-                          report_written, reporter_of)
+from ..cli_common import (EXIT_BAD_INPUT, EXIT_OK, EXIT_SOLVE_FAILED as EXIT_FAILED, load_args_scenes, report_written,
+                          reporter_of)
 from ..post.outdir import check_out_dir
 from ..post.rundir import RunDir
 from ..post.safewrite import writing
 from ..post.writers import registry as writers
+from ..words import plural
 from .fit_report import write_fit
 from .fitting import fit
 

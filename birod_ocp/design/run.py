@@ -18,12 +18,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 import yaml
 
-from ..cli_common import plural
 from ..post.notebook import design_html
 from ..problem import Problem
 from ..result import jsonable
 from ..scene.loader import build_scene
 from ..scene.parameters import TIME, document_path, parse_keypath, set_value
+from ..words import plural
 from .nlp import DesignNLP, DesignRun
 from .profiles import rewrite_document
 from .spec import DesignSpec, parse_design

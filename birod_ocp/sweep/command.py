@@ -12,12 +12,13 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ..cli_common import at_accuracy, plural, report_written, reporter_of, scene_overrides
+from ..cli_common import report_written, reporter_of, scene_overrides
 from ..models.registry import ModelNotAvailable
 from ..post.outdir import check_out_dir
 from ..post.writers import registry as writers
 from ..post.rundir import RunDir
 from ..post.safewrite import plain_name, writing
+from ..words import at_accuracy, plural
 from . import modes as sweep_modes
 from .checkpoint import Store
 
