@@ -10,11 +10,12 @@ of the same built NLP from the branch's secant prediction (its previous point on
 step, which the deflated sweep predicts by the tangent) plus its stability assessment (median
 over the branches and --reps). The issue's goal: ratio <= 1.5. Each scene is swept over a few
 grid points where B is constant (no births: the cost of a routine step), with the scene's
-solve.deflation budgets, and again with solve.deflation.modes = 0 (no stable-mode starts: the
-search is then the previous points and the model's guess only). Scenes: the sliding-clamped
-column (pinned-pinned thresholds) at c = P L^2 / (pi^2 K) in 9.2 .. 9.8 (n = 3: B = 7) and the
-snap-through arch (configs/sweep-snap-arch.yaml) at t = 1.0 .. 1.3 between its folds (B = 4);
-the variant `sweep.deflation: 3` runs the full search at every third step only.
+solve.deflation budgets. Scenes: the sliding-clamped column (pinned-pinned thresholds) at
+c = P L^2 / (pi^2 K) in 9.2 .. 9.8 (n = 3: B = 7) and the snap-through arch
+(configs/sweep-snap-arch.yaml) at t = 1.0 .. 1.3 between its folds (B = 5). Variants:
+`sweep.deflation: true` (the default: B probes per step, the full search where the diagram
+changed), `1` (the full search at every step: the default before the probes) and `3` (the full
+search at every third step, probes between).
 Writes benchmarks/deflated_sweep.md.
 """
 from __future__ import annotations
@@ -40,17 +41,14 @@ from columns import COLUMN, K_INEXT  # noqa: E402  (tests/columns.py)
 P1 = np.pi ** 2 * K_INEXT
 
 
-def scenes(modes: int):
-    over = [f"solve.deflation.modes={modes}"]
-    yield ("column, end angle held, c = 9.2 .. 9.8 (n = 3)",
-           load_scene_text(COLUMN, overrides=over)[0],
+def scenes():
+    yield ("column, end angle held, c = 9.2 .. 9.8 (n = 3)", load_scene_text(COLUMN)[0],
            dict(over="boundary.end.force[0]", start=-9.2 * P1, stop=-9.8 * P1, steps=3))
     yield ("snap-through arch, t = 1.0 .. 1.3 (configs/sweep-snap-arch.yaml)",
-           load_scenes(str(ROOT / "configs/sweep-snap-arch.yaml"), overrides=over)[0],
-           dict(start=1.0, stop=1.3, steps=3))
+           load_scenes(str(ROOT / "configs/sweep-snap-arch.yaml"))[0], dict(start=1.0, stop=1.3, steps=3))
 
 
-def measure(sc, kw, reps: int, every: int) -> dict:
+def measure(sc, kw, reps: int, every) -> dict:
     """Per deflated step after the first point: its wall time, B, the starts it spent, and the
     undeflated reference (B warm solves + stability of the same branches over the same gap)."""
     s = sweep(sc, deflation=every, **kw)
@@ -85,7 +83,7 @@ def measure(sc, kw, reps: int, every: int) -> dict:
         search = s.searches[k]
         rows.append({"lam": lams[k], "B": B, "t_step": t_step, "one": one, "ratio": t_step / (B * one),
                      "starts": search["starts"], "failed": search["failed"], "new": search["new_branches"],
-                     "full": search["full"]})
+                     "full": search["full"], "probes": search["probes"]})
     return {"rows": rows, "indices": sorted(st.summary["stability"]["index"] for _, st in stamps[lams[-1]])}
 
 
@@ -97,17 +95,17 @@ def main() -> None:
     lines = ["# A deflated sweep step against undeflated steps (issue 22 item 4)", "",
              f"`python benchmarks/deflated_sweep.py --reps {args.reps}`, {time.strftime('%Y-%m-%d %H:%M')}, "
              f"{platform.machine()}, load average {load:.1f} at the start (2 cores).", "",
-             "| scene | sweep.deflation | solve.deflation.modes | parameter | full search | B | indices | "
+             "| scene | sweep.deflation | parameter | full search | B | indices | probes | "
              "search starts (failed) | undeflated step | deflated step | ratio | goal |",
-             "|---|---:|---:|---:|---|---:|---|---:|---:|---:|---:|---:|"]
-    for every, modes in ((1, 1), (1, 0), (3, 1)):
-        for name, sc, kw in scenes(modes):
+             "|---|---:|---:|---|---:|---|---:|---:|---:|---:|---:|---:|"]
+    for every in (True, 1, 3):
+        for name, sc, kw in scenes():
             m = measure(sc, kw, args.reps, every)
             for r in m["rows"]:
                 lam = f"c = {-r['lam'] / P1:.2f}" if "column" in name else f"t = {r['lam']:.2f}"
-                lines.append(f"| {name} | {'true' if every == 1 else every} | {modes} | {lam} | "
-                             f"{'yes' if r['full'] else 'no'} | {r['B']} | {m['indices']} | {r['starts']} "
-                             f"({r['failed']}) | {1e3 * r['one']:.0f} ms | {r['t_step']:.2f} s | "
+                lines.append(f"| {name} | {'true' if every is True else every} | {lam} | "
+                             f"{'yes' if r['full'] else 'no'} | {r['B']} | {m['indices']} | {r['probes']} | "
+                             f"{r['starts']} ({r['failed']}) | {1e3 * r['one']:.0f} ms | {r['t_step']:.2f} s | "
                              f"{r['ratio']:.1f} | 1.5 |")
                 print(lines[-1], flush=True)
     lines += ["", "Ratio = deflated step / (B x undeflated step). See deflated_sweep.md's notes below the table "

@@ -11,16 +11,22 @@ answers known independently of it.
   (located by the pseudo-arclength sweep, tests/test_sweep.py): the three states on the
   arclength path at t = 1 (one connected path, no deflation) are among the branches the
   deflated sweep carries there, with their energies and indices; below the lower fold one state.
+  Its fold pair is disconnected from the start (no index of branch 0 shows it): the per-step
+  probes (birod_ocp/sweep/probes.py) find it, with no full search before it.
+* probes.budgeted_newton on g(x) = x^2 - 1 (roots +-1) and g(x) = x^2 + 1 (none).
 """
 import csv
 import json
 
 import numpy as np
 import pytest
+import scipy.sparse as sps
 
 from birod_ocp import load_scene_text, load_scenes
 from birod_ocp.cli import main
+from birod_ocp.strategy.deflation import DEFLATED_TOL, Deflation
 from birod_ocp.sweep import run_sweep, sweep
+from birod_ocp.sweep.probes import PATIENCE, budgeted_newton, probe_count
 from columns import COLUMN, K_INEXT
 from test_deflation import AMPLITUDE_ABS, amplitude
 
@@ -36,9 +42,21 @@ def column_sweep(**kw):
     return run_sweep(load_scene_text(COLUMN)[0], over=OVER, deflation=True, **{**C_GRID, **kw})
 
 
+def driven(s):
+    """The sweep driver `s` run to its end (its searches are the driver's, not the result's)."""
+    for _ in s:
+        pass
+    return s
+
+
 @pytest.fixture(scope="module")
-def column():
-    return column_sweep()
+def column_run():
+    return driven(sweep(load_scene_text(COLUMN)[0], over=OVER, deflation=True, **C_GRID))
+
+
+@pytest.fixture(scope="module")
+def column(column_run):
+    return column_run.result
 
 
 def by_parameter(steps):
@@ -105,9 +123,14 @@ def test_branches_that_land_on_one_point_are_merged_and_reported():
 
 
 @pytest.fixture(scope="module")
-def arch():
+def arch_run():
     sc = load_scenes("configs/sweep-snap-arch.yaml")[0]
-    return sc, run_sweep(sc, start=0.0, stop=1.8, steps=9, deflation=True)  # t = 0, 0.2, ..., 1.8
+    return sc, driven(sweep(sc, start=0.0, stop=1.8, steps=9, deflation=True))  # t = 0, 0.2, ..., 1.8
+
+
+@pytest.fixture(scope="module")
+def arch(arch_run):
+    return arch_run[0], arch_run[1].result
 
 
 def test_the_snap_arch_between_its_folds_carries_the_three_states_of_its_s_curve(arch):
@@ -206,3 +229,61 @@ def test_a_sparse_full_search_still_finds_the_births_at_branch_points():
     assert [x["full"] for x in s.searches] == [True, False, False]
     born = [e for e in s.events if e["type"] == "branch_born" and e["parameter"] != s.grid[0]]
     assert len(born) == 2 and all(e["how"] == "branch point of branch 0" for e in born)
+
+
+def test_the_snap_arch_fold_pair_is_found_by_the_per_step_probes_without_a_full_search(arch_run):
+    """The pair born at the lower fold (t = 0.577) is not connected to branch 0 and shows in no
+    index of it: before it is found, every step ran ceil(B / 2) = 1 probe and no full search
+    (the cost of a routine step); the step that finds it by a probe runs the full search, which
+    finds the other half of the pair."""
+    res = arch_run[1]
+    born = [e for e in res.events if e["type"] == "branch_born" and e["parameter"] > 0]
+    first = min(e["parameter"] for e in born)
+    assert LOWER_FOLD < first <= 1.0 + 1e-12  # between the folds, by the first step the old full search found it
+    at_first = [e for e in born if e["parameter"] == first]
+    assert any(e["start"].split(": ", 1)[1].startswith("probe:") for e in at_first), at_first
+    before = [x for x in res.searches[1:] if x["parameter"] < first]
+    assert before and all(not x["full"] and x["probes"] == x["starts"] == 1 for x in before), before
+    here = next(x for x in res.searches if x["parameter"] == first)
+    assert here["full"] and "a branch found" in here["full_search"]
+
+
+def test_a_routine_column_step_runs_its_probes_and_no_full_search(column_run):
+    """Where nothing changes (no birth, end or index change), a step of `deflation: true` spends
+    ceil(B / 2) probes and a start from each point where a continuation jumped; the steps where the diagram changes (c = 1.1, 4.1) run
+    the full search."""
+    at = by_parameter(column_run.steps)
+    for x in column_run.searches[1:]:
+        c = round(-x["parameter"] / P1, 9)
+        if c in (1.1, 4.1):
+            assert x["full"] and "index" in x["full_search"], x
+        else:
+            assert not x["full"] and x["probes"] == probe_count(len(at[c])), x
+            assert x["starts"] == x["probes"] + x["jumps"], x  # and the points where continuations jumped
+
+
+class _Quadratic:
+    """The pieces of strategy/deflation._DeflatedNewton that budgeted_newton uses, for the scalar
+    g(x) = x^2 + c."""
+
+    def __init__(self, c):
+        self.c, self.P = c, None
+        self.tr = type("Bounds", (), {"lbx": np.array([-10.0]), "ubx": np.array([10.0])})
+        self.system = self
+
+    def residual(self, x):
+        return np.asarray(x, float) ** 2 + self.c
+
+    def jacobian(self, x, p):
+        return sps.csc_matrix(2.0 * np.asarray(x, float).reshape(1, 1)), self.residual(x)
+
+
+def test_budgeted_newton_finds_the_other_root_and_gives_up_without_progress():
+    defl = Deflation(2.0, 1.0)
+    defl.add([1.0])  # +1 known: from next to it, on the side of the other root, deflated Newton goes to -1
+    root, its, why = budgeted_newton(_Quadratic(-1.0), [0.9], defl, 30, PATIENCE)
+    assert why == "converged" and abs(root[0] + 1.0) <= DEFLATED_TOL  # |g| = |x^2 - 1| ~ 2 |x + 1| <= tol
+    # no real root: |g| >= 1 everywhere, so M max|g| stops halving; given up after PATIENCE such
+    # iterations, long before max_iter
+    root, its, why = budgeted_newton(_Quadratic(1.0), [0.5], Deflation(2.0, 1.0), 30, PATIENCE)
+    assert root is None and "did not halve" in why and its == PATIENCE

@@ -19,24 +19,31 @@ At each later lam_k:
      budgets: solve.deflation.max_starts per step, max_branches live), from the starts:
        - where a branch's stability index rose in the step, +- its newly unstable modes (the
          branches born at its branch point, as deflation's load path);
-       - a point a jumping continuation converged to (an equilibrium, maybe a new branch);
-       - the full search, at every step (`deflation: true`) or every N-th (`deflation: N`), for
-         the births no index shows (folds, disconnected branches): each stable branch's softest
-         solve.deflation.modes modes (over the saddle they climb lies a neighbour), each
-         continued branch's previous point (defcon's initial guesses: what lay near the old
-         branch and is not the continued one) and the model's guess;
+       - a point a jumping continuation converged to (an equilibrium, maybe a new branch; a
+         budgeted start, as a probe);
+       - the probes (probes.py), at every step: ceil(B / 2) budgeted deflated starts taken in
+         turn from a rotating list of each stable branch's softest modes (+-) and each branch's
+         previous point (defcon's initial guesses), each given up after probes.PATIENCE
+         iterations without progress: the births no index shows (folds, disconnected branches)
+         at about 0.5 B undeflated steps a step;
+       - the full search, where the diagram changed at this step (`deflation: true`: a branch
+         ended, merged or was found, or an index changed; at the first point solve_all's), or
+         at every N-th step (`deflation: N`; 1: every step): each stable branch's softest
+         solve.deflation.modes modes on the whole amplitude grid (over the saddle they climb
+         lies a neighbour), each continued branch's previous point and the model's guess, at
+         deflation.STALL;
        - each branch found new at lam_k: its unstable modes and, stable, its softest
          solve.deflation.modes (as solve_all for each root: the other half of a fold pair).
      A branch found is born at lam_k: "branch point of branch j" (along j's newly unstable
      modes), "fold with branch m" (two born in one step whose indices differ by one, the halves
      of a fold), else "disconnected". Births at branch points are found at the first step past
-     them; births no index shows, at the first full search that reaches them.
+     them; births no index shows, at the first probe or full search that reaches them.
 
 sweep.method and switch_branches are not used (each branch is continued by natural steps; the
 search finds what branch switching would). Every point is a Step (records.py) with its branch
-id; one checkpoint chunk per lam_k holds the steps and every live branch's state (tracks.py), so
-a resumed sweep computes what an uninterrupted one does (each step on the LU route the sweep
-started with).
+id; one checkpoint chunk per lam_k holds the steps, every live branch's state (tracks.py: its
+probe directions too) and the probes' position, so a resumed sweep computes what an
+uninterrupted one does (each step on the LU route the sweep started with).
 """
 from __future__ import annotations
 
@@ -51,6 +58,7 @@ from ..result import warm_guess
 from ..errors import did_you_mean
 from ..strategy.deflation import SAME_BRANCH, DeflationSettings, SearchReport, search_at, solve_all
 from .branchplot import plot_branches
+from .probes import probe, probe_count, probe_list, start
 from .driver import Sweep
 from .records import Step, flatten
 from .tracks import RAW, Track
@@ -97,6 +105,7 @@ class DeflatedSweep(Sweep):
         self.ended: list[dict] = []     # the ended branches (Track.summary with where and why)
         self.searches: list[dict] = []  # per parameter: starts tried, failed, new branches, stopped by
         self.next_id, self.k = 0, 0
+        self.probed = 0  # probes run so far: the position in the rotating list (probes.py)
 
     # -- checkpoint state -------------------------------------------------------------------------
     def _state(self):
@@ -106,12 +115,13 @@ class DeflatedSweep(Sweep):
             tracks.append(m)
             arrays.update(a)
         return {"next_index": len(self.steps), "next_k": self.k + 1, "next_id": self.next_id, "tracks": tracks,
+                "probed": self.probed,
                 "ended": self.ended, "searches": self.searches,
                 "events": [e for e in self.events if "tried" in e]}, arrays  # the ends and merges (no row's)
 
     def _restore(self, state, arrays):
         self.tracks = [Track.from_state(m, arrays, f"track{m['id']}.") for m in state["tracks"]]
-        self.k, self.next_id = state["next_k"] - 1, state["next_id"]
+        self.k, self.next_id, self.probed = state["next_k"] - 1, state["next_id"], state.get("probed", 0)
         self.ended, self.searches = list(state["ended"]), list(state["searches"])
         # the uninterrupted run's order: per parameter, the ends and merges, then the steps' events
         self.events = sorted(self.events + state["events"], key=lambda e: (e["k"], "tried" not in e))
@@ -135,14 +145,27 @@ class DeflatedSweep(Sweep):
         for b in branches:
             res = self._assessed(b.result)
             t = Track(self.next_id, lam, {k: res.raw[k] for k in RAW}, b.index,
-                      f"present at the start ({b.found_by})", lam, searched=b.index or 0, result=res)
+                      f"present at the start ({b.found_by})", lam, searched=b.index or 0, result=res,
+                      modes=self._softest(b, compute=True))
             self.next_id += 1
             born.append(t)
         return born
 
-    def _record_search(self, lam, report: SearchReport, new: int, full: bool = True):
-        self.searches.append({"parameter": lam, "full": full, "starts": len(report.starts),
-                              "failed": len(report.failed), "new_branches": new, "stopped_by": report.stopped_by})
+    def _record_search(self, lam, report: SearchReport, new: int, full: bool = True, why: str = "the first point",
+                       probes: int = 0, jumps: int = 0):
+        self.searches.append({"parameter": lam, "full": full, "full_search": why if full else None,
+                              "probes": probes, "jumps": jumps, "starts": len(report.starts),
+                              "failed": len(report.failed),
+                              "new_branches": new, "stopped_by": report.stopped_by})
+
+    def _softest(self, b, compute: bool = False) -> list:
+        """b's solve.deflation.modes softest stable modes (probes.py's directions): from its modes
+        computed by the search (Branch.mode_vectors), computed here only with `compute`; [] when
+        neither."""
+        if b.mode_cache is None and not compute:
+            return []
+        lo = b.index or 0
+        return [np.asarray(v, float) for v in b.mode_vectors(self.problem)[lo:lo + self.settings.modes]]
 
     def _predict(self, t: Track, lam: float) -> tuple[np.ndarray, bool]:
         """(predicted point, whether it is a prediction: the secant, else the tangent)."""
@@ -184,27 +207,59 @@ class DeflatedSweep(Sweep):
         {track id: its events at lam})."""
         report = SearchReport()
         search = search_at(self.problem, self._p(lam), self.settings, report, f"{self.spec.over} = {lam:.8g}: ")
-        jumps, live, prev, events = [], [], {}, {}
+        jumps, live, prev, events, changed = [], [], {}, {}, []
         for t in self.tracks:
             prev[t.id], before = np.asarray(t.raw["x"], float), t.index
             why = self._advance(t, lam, jumps)
             if why is not None:
                 self._end(t, lam, k, why)
+                changed.append(f"branch {t.id} ended")
                 continue
             if search.accept(t.result, f"branch {t.id}", 0) != "new branch":
                 j, dist = search.defl.nearest(t.result.raw["x"])
                 into = live[j].id
                 self._end(t, lam, k, f"merged into branch {into} (within {dist:.2g} of it at {lam:.8g}, "
                           f"below SAME_BRANCH = {SAME_BRANCH:g})", "branch_merged", into=into)
+                changed.append(f"branch {t.id} merged")
                 continue
             t.index = search.branches[-1].index
             if t.index != before:
                 events[t.id] = [{"type": "index_change", "branch": t.id, "parameter": lam, "from": before,
                                  "to": t.index}]
+                changed.append(f"branch {t.id} index {before} -> {t.index}")
             live.append(t)
         cont = list(search.branches)  # the continued branches, in live's order
-        births = {}  # id(Branch) -> how it was born
-        for t, b in zip(live, cont):  # where the index rose: the branches born at its branch point
+        births = self._branch_points(search, live, cont)
+        for j, res in enumerate(jumps):  # budgeted as the probes: where it lands is known at once, or never
+            if search.budget_left():
+                start(search, f"jump {j}", np.asarray(res.raw["x"], float), self.settings)
+        probes = self._probes(search, live)
+        if len(search.branches) > len(cont):
+            changed.append("a branch found")
+        full = bool(changed) if self.spec.deflation is True else k % self.every == 0
+        if full:  # the full search (module doc)
+            self._full_search(search, live, cont, prev, lam)
+        done = len(cont)
+        while done < len(search.branches) and search.budget_left():  # the new branches' neighbours
+            b = search.branches[done]
+            search.perturb(b, range(0, b.index if b.index else self.settings.modes), f"new branch {done - len(cont)}")
+            done += 1
+        for t, b in zip(live, cont):  # directions the search computed at lam (else the last ones)
+            t.modes = self._softest(b) or t.modes
+        new = search.branches[len(cont):]
+        why = ", ".join(changed) if self.spec.deflation is True else f"every {self.every} steps"
+        self._record_search(lam, report, len(new), full, why, probes, len(jumps))
+        born = self._born(new, births, lam, search.defl)
+        for t, b in zip(born, new):
+            events[t.id] = [{"type": "branch_born", "branch": t.id, "parameter": lam, "how": t.born,
+                             "start": b.found_by}]
+        return live + born, events
+
+    def _branch_points(self, search, live: list, cont: list) -> dict:
+        """Where a branch's index rose: the branches born at its branch point, along its newly
+        unstable modes; {id(Branch): how it was born}."""
+        births = {}
+        for t, b in zip(live, cont):
             if b.index and b.index > t.searched and search.budget_left():
                 n0 = len(search.branches)
                 search.perturb(b, range(t.searched, b.index), f"branch {t.id} index {t.searched} -> {b.index}:")
@@ -213,23 +268,20 @@ class DeflatedSweep(Sweep):
                     t.searched = b.index
             elif b.index is not None and b.index < t.searched:
                 t.searched = b.index
-        for j, res in enumerate(jumps):
-            if search.budget_left():
-                search.start(f"jump {j}", np.asarray(res.raw["x"], float))
-        if k % self.every == 0:  # the full search (sweep.deflation: every N-th step)
-            self._full_search(search, live, cont, prev, lam)
-        done = len(cont)
-        while done < len(search.branches) and search.budget_left():  # the new branches' neighbours
-            b = search.branches[done]
-            search.perturb(b, range(0, b.index if b.index else self.settings.modes), f"new branch {done - len(cont)}")
-            done += 1
-        new = search.branches[len(cont):]
-        self._record_search(lam, report, len(new), k % self.every == 0)
-        born = self._born(new, births, lam, search.defl)
-        for t, b in zip(born, new):
-            events[t.id] = [{"type": "branch_born", "branch": t.id, "parameter": lam, "how": t.born,
-                             "start": b.found_by}]
-        return live + born, events
+        return births
+
+    def _probes(self, search, live: list) -> int:
+        """probe_count(B) probes (probes.py), the next ones of the rotating list; how many ran."""
+        entries = probe_list(live, self.settings.modes)
+        n = min(probe_count(len(live)), len(entries))
+        ran = 0
+        for i in range(n):
+            if not search.budget_left():
+                break
+            probe(search, entries[(self.probed + i) % len(entries)], self.settings)
+            ran += 1
+        self.probed += n
+        return ran
 
     def _full_search(self, search, live: list, cont: list, prev: dict, lam: float) -> None:
         """The starts of the module doc that look for births no index shows (folds, disconnected)."""
@@ -246,7 +298,8 @@ class DeflatedSweep(Sweep):
     def _born(self, new: list, births: dict, lam: float, defl) -> list[Track]:
         """Tracks of the branches found new at lam, with how each was born (module doc)."""
         tracks = [Track(self.next_id + i, lam, {k: b.result.raw[k] for k in RAW}, b.index, births.get(id(b), ""), lam,
-                        searched=b.index or 0, result=self._assessed(b.result)) for i, b in enumerate(new)]
+                        searched=b.index or 0, result=self._assessed(b.result), modes=self._softest(b, compute=True))
+                  for i, b in enumerate(new)]
         self.next_id += len(new)
         for i, t in enumerate(tracks):  # fold pairs: two born in one step, indices differing by one
             if t.born:

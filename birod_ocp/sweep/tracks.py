@@ -14,8 +14,10 @@ RAW = ("x", "lam_x", "lam_g")  # the primal-dual point a warm start needs
 class Track:
     """One branch followed across the sweep: its id (the table's `branch`), its last accepted
     point (lam, the raw primal-dual vectors, its stability index), the point before it (the
-    secant predictor), how it was born, and `searched`: the index up to which the branches born
-    at its branch points have been searched for (the births of an index rise)."""
+    secant predictor), how it was born, `searched`: the index up to which the branches born at
+    its branch points have been searched for (the births of an index rise), and `modes`: its
+    softest stable modes as perturbations of the NLP vector (probes.py's directions; from the
+    last search that computed them: a probe needs a direction, not this point's eigenvector)."""
 
     id: int
     lam: float
@@ -27,6 +29,7 @@ class Track:
     prev_lam: float | None = None
     prev_x: np.ndarray | None = None
     points: int = 0
+    modes: list = field(default_factory=list, repr=False)
     result: object = field(default=None, repr=False)  # its last SolveResult (None when restored)
 
     def advance(self, lam: float, res) -> None:
@@ -40,13 +43,17 @@ class Track:
         arrays = {f"{prefix}raw.{k}": np.asarray(self.raw[k], float) for k in RAW}
         if self.prev_x is not None:
             arrays[f"{prefix}prev_x"] = self.prev_x
+        arrays.update({f"{prefix}mode{j}": np.asarray(v, float) for j, v in enumerate(self.modes)})
+        meta["modes"] = len(self.modes)
         return meta, arrays
 
     @classmethod
     def from_state(cls, meta: dict, arrays, prefix: str) -> "Track":
         raw = {k: np.array(arrays[f"{prefix}raw.{k}"]) for k in RAW}
         prev = arrays.get(f"{prefix}prev_x")
-        return cls(raw=raw, prev_x=None if prev is None else np.array(prev), **meta)
+        meta = dict(meta)
+        modes = [np.array(arrays[f"{prefix}mode{j}"]) for j in range(meta.pop("modes", 0))]
+        return cls(raw=raw, prev_x=None if prev is None else np.array(prev), modes=modes, **meta)
 
     def summary(self, ended: dict | None = None) -> dict:
         """Its line of sweep.json's branch list: born where and how, ended where and why."""

@@ -1,0 +1,139 @@
+"""The cheap deflated search of every step of a deflated sweep (deflated.py): a few budgeted
+deflated starts ("probes") per parameter value, taken in turn from a rotating list, so that a
+routine step costs about what its continuations do (issue 22: <= 1.5 B undeflated steps).
+
+The probes of a step are the next P = ceil(SHARE B) entries of the list (B live branches), at
+the sweep's running count `probed` (so every probe comes round within a few steps, and a resumed
+sweep takes the ones an uninterrupted one would):
+
+  * for each stable branch, for each of its solve.deflation.modes softest modes and each sign:
+    its point + a v, a the amplitude of smallest deflated residual
+    (AMPLITUDES: the starts of the full search, one per step: over the saddle the mode climbs lies a fold
+    pair or a disconnected branch, e.g. the snap arch's inverted states);
+  * for each branch, its point at the previous parameter value (defcon's initial guesses:
+    what lay near the old branch and is not the continued one).
+
+Each probe (and each start from a jumping continuation's point, deflated.py) is deflated Newton (strategy/deflation.py's step: the Sherman-Morrison update of one
+sparse LU, a trust radius, backtracking on the deflated residual) that gives up after PATIENCE
+iterations in which the deflated residual M max|g| did not halve, instead of deflation.STALL.
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.sparse.linalg import splu
+
+from ..result import primal_guess
+from ..strategy.deflation import DEFLATED_TOL, GROWTH, MAX_STEP
+
+__all__ = ["PATIENCE", "SHARE", "probe_count", "probe_list", "probe", "start", "budgeted_newton"]
+
+# a probe is given up after this many deflated Newton iterations without halving M max|g|.
+# Measured (every start of the full search at every step of the column sweep c = 0.6 .. 4.6 and
+# the snap arch t = 0 .. 1.8 of tests/test_deflated_sweep.py, 268 starts): the 10 discoveries from
+# mode starts halved M max|g| at least every 4th iteration (at most 3 iterations between two
+# halvings) and converged in 5 to 17 iterations; the other starts that found a branch were jumps
+# (0 to 3 iterations) and two with 5 iterations between halvings (a previous point, a jump), which
+# the full search still tries at deflation.STALL = 8. With 4 a failed probe costs 4 LUs, about 0.4
+# of an undeflated step (a warm solve and its stability assessment, benchmarks/deflated_sweep.md);
+# with 8, about 1.
+PATIENCE = 4
+# a probe's deflated Newton iterations at most: the measured discoveries converged in 5 to 17
+MAX_ITER = 20
+# probes per live branch and step: a probe costs 4 to 12 deflated Newton iterations of ~4 ms (an
+# LU each), 0.4 to 1.2 undeflated steps (measured, benchmarks/deflated_sweep.md), so half a
+# probe per branch keeps the search near 0.4 B of the step's B continuations (the goal: <= 1.5 B)
+SHARE = 0.5
+# a mode probe's amplitudes (max 1 over the states; the one of smallest deflated residual is
+# tried): the middle of solve.deflation's grid, where the measured mode starts found their
+# branches (0.75 on the arch, at t = 1 and 1.6), at 3 residuals instead of the grid's 8
+AMPLITUDES = (0.5, 0.75, 1.0)
+
+
+def probe_count(branches: int) -> int:
+    """The probes of a step with `branches` live branches: ceil(SHARE branches)."""
+    return int(np.ceil(SHARE * branches))
+
+
+def probe_list(tracks, modes: int) -> list[tuple]:
+    """The rotating list over the live tracks: (track, j, sign) for mode j of a stable track,
+    then (track, None, 0) for each track's previous point."""
+    out = [(t, j, s) for j in range(modes) for s in (1, -1) for t in tracks if t.index == 0 and j < len(t.modes)]
+    return out + [(t, None, 0) for t in tracks if t.prev_x is not None]
+
+
+def budgeted_newton(newton, x0, defl, max_iter: int, patience: int):
+    """(root or None, iterations, reason): strategy/deflation._DeflatedNewton.solve's iteration on
+    M(x) g(x) = 0 (`newton`: its residual, Jacobian and parameters; `defl`: the known roots),
+    given up after `patience` iterations without halving M max|g| or at max_iter."""
+    tr = newton.tr
+    x = np.clip(np.asarray(x0, float), tr.lbx, tr.ubx)
+    g = newton.residual(x)
+    M = defl.factor(x)
+    best, since = np.inf, 0
+    for it in range(max_iter):
+        if not np.all(np.isfinite(g)):
+            return None, it, "non-finite residual"
+        now = float(np.max(np.abs(g)))
+        if now <= DEFLATED_TOL:
+            return x, it, "converged"
+        if M * now < 0.5 * best:
+            best, since = M * now, 0
+        else:
+            since += 1
+            if since >= patience:
+                return None, it, f"no progress: M max|g| did not halve in {patience} deflated Newton iterations"
+        try:
+            d = -splu(newton.system.jacobian(x, newton.P)[0].tocsc()).solve(g)
+        except (RuntimeError, ValueError) as exc:
+            return None, it, f"singular Jacobian ({exc})"
+        u = defl.log_gradient(x)
+        if not (np.all(np.isfinite(d)) and np.all(np.isfinite(u))):
+            return None, it, "singular Jacobian or a known root reached"
+        denom = 1.0 - float(u @ d)
+        step = d / denom if abs(denom) > 1e-12 else d  # the deflated step (Sherman-Morrison)
+        merit = M * np.linalg.norm(g)
+        rms = np.sqrt(np.mean(step ** 2))
+        t = min(1.0, MAX_STEP / rms) if rms > 0 else 1.0  # the trust radius on the scaled unknowns
+        while t >= 2.0 ** -10:  # non-monotone backtracking on M ||g||, as deflation.py
+            xn = np.clip(x + t * step, tr.lbx, tr.ubx)
+            gn = newton.residual(xn)
+            Mn = defl.factor(xn) if np.all(np.isfinite(gn)) else np.inf
+            if Mn * np.linalg.norm(gn) <= GROWTH * merit:
+                break
+            t *= 0.5
+        else:
+            return None, it, "the step found no finite point of bounded deflated residual"
+        x, g, M = xn, gn, Mn
+    return None, max_iter, f"not converged in {max_iter} deflated Newton iterations"
+
+
+def probe(search, entry: tuple, settings) -> str:
+    """Run one entry of probe_list on `search` (a deflation.search_at at this parameter, every
+    continued branch deflated): its outcome, recorded in search.report as its other starts."""
+    t, j, sign = entry
+    if j is None:
+        return start(search, f"probe: branch {t.id} previous point", t.prev_x, settings)
+    x, v = np.asarray(t.raw["x"], float), sign * t.modes[j]
+    a = search.newton.amplitudes(x, v, search.defl, settings, AMPLITUDES)
+    if not a:
+        search.report.starts.append({"start": search.where + f"probe: branch {t.id} mode {j} x {sign:+d}",
+                                     "outcome": "failed", "iterations": 0, "reason": "no amplitude of finite residual"})
+        return "failed"
+    return start(search, f"probe: branch {t.id} mode {j} x {sign * a[0]:+.3g}", x + a[0] * v, settings)
+
+
+def start(search, name: str, x0, settings) -> str:
+    """One budgeted deflated start from x0 on `search` (budgeted_newton: PATIENCE, MAX_ITER),
+    confirmed by the problem's own solver as deflation's starts are; its outcome, recorded in
+    search.report."""
+    root, its, why = budgeted_newton(search.newton, x0, search.defl, min(MAX_ITER, settings.max_iter), PATIENCE)
+    entry = {"start": search.where + name, "outcome": "failed", "iterations": its, "reason": why}
+    if root is not None:
+        tr = search.problem.solver.tr
+        res = search.solve(primal_guess(root, tr.nv, tr.ng))
+        entry["outcome"] = search.accept(res, search.where + name, len(search.defl.roots))
+        entry["iterations"] = its + res.iterations
+        if entry["outcome"] not in ("new branch", "known branch"):
+            entry["reason"] = entry["outcome"]
+    search.report.starts.append(entry)
+    return entry["outcome"]
