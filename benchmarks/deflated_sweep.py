@@ -1,14 +1,15 @@
 #!/usr/bin/env python
 """What a deflated sweep step costs (issue 22 item 4), measured in one run. Not a test.
 
-    python benchmarks/deflated_sweep.py [--reps 3]
+    python benchmarks/deflated_sweep.py [--reps 3] [--runs 3]
 
 A deflated step at lam_k with B live branches (birod_ocp/sweep/deflated.py: B warm Newton
 continuations, then the deflated search for new branches) against B undeflated steps: one
 undeflated step is what a plain natural sweep does per point of one branch, a warm Newton solve
 of the same built NLP from the branch's secant prediction (its previous point on its first
 step, which the deflated sweep predicts by the tangent) plus its stability assessment (median
-over the branches and --reps). The issue's goal: ratio <= 1.5. Each scene is swept over a few
+over the branches and --reps, timed just before the step, at the same load; the median over
+--runs sweeps). The issue's goal: ratio <= 1.5. Each scene is swept over a few
 grid points where B is constant (no births: the cost of a routine step), with the scene's
 solve.deflation budgets. Scenes: the sliding-clamped column (pinned-pinned thresholds) at
 c = P L^2 / (pi^2 K) in 9.2 .. 9.8 (n = 3: B = 7) and the snap-through arch
@@ -48,68 +49,85 @@ def scenes():
            load_scenes(str(ROOT / "configs/sweep-snap-arch.yaml"))[0], dict(start=1.0, stop=1.3, steps=3))
 
 
+def reference(s, groups: list, reps: int) -> float:
+    """One undeflated step to the next grid value (median over the branches and reps): a warm
+    solve of the same built NLP from each branch's secant prediction, and its stability."""
+    lam1, now = groups[-1]
+    older = {st.branch: st for st in groups[-2][1]} if len(groups) > 1 else {}
+    lam2 = s.grid[len(groups)]
+    plain = []
+    for _ in range(reps):
+        for st in now:
+            prev = st.result
+            x = prev.raw["x"]
+            if st.branch in older:  # the secant predictor, as a plain natural sweep (and deflated.py)
+                lam0 = groups[-2][0]
+                x = x + (lam2 - lam1) / (lam1 - lam0) * (x - older[st.branch].result.raw["x"])
+            t0 = time.perf_counter()
+            res = s.problem.solve({s.path.name: lam2}, guess=warm_guess(prev.raw, x), rescale=False)
+            if res.stability is None:
+                s.problem.assess_stability(res)
+            plain.append(time.perf_counter() - t0)
+    return statistics.median(plain)
+
+
 def measure(sc, kw, reps: int, every) -> dict:
     """Per deflated step after the first point: its wall time, B, the starts it spent, and the
-    undeflated reference (B warm solves + stability of the same branches over the same gap)."""
+    undeflated reference (B warm solves + stability of the same branches over the same gap),
+    timed just before the step (the same load: the machine is shared)."""
     s = sweep(sc, deflation=every, **kw)
-    stamps = {}
-    for st in s:
-        stamps.setdefault(st.parameter, []).append((time.perf_counter(), st))
-    lams = list(stamps)
-    prob = s.problem
-    rows = []
-    for k in range(1, len(lams)):
-        t_step = stamps[lams[k]][0][0] - stamps[lams[k - 1]][-1][0]
-        before = {st.branch: st for _, st in stamps[lams[k - 1]]}
-        older = {st.branch: st for _, st in stamps[lams[k - 2]]} if k >= 2 else {}
-        after = [st for _, st in stamps[lams[k]]]
-        plain = []
-        for _ in range(reps):
-            for st in after:
-                if st.branch not in before:
-                    continue
-                prev = before[st.branch].result
-                x = prev.raw["x"]
-                if st.branch in older:  # the secant predictor, as a plain natural sweep (and deflated.py)
-                    slope = (lams[k] - lams[k - 1]) / (lams[k - 1] - lams[k - 2])
-                    x = x + slope * (x - older[st.branch].result.raw["x"])
-                t0 = time.perf_counter()
-                res = prob.solve({s.path.name: lams[k]}, guess=warm_guess(prev.raw, x), rescale=False)
-                if res.stability is None:
-                    prob.assess_stability(res)
-                plain.append(time.perf_counter() - t0)
-        B = len(after)
-        one = statistics.median(plain)
-        search = s.searches[k]
-        rows.append({"lam": lams[k], "B": B, "t_step": t_step, "one": one, "ratio": t_step / (B * one),
+    it = iter(s)
+    groups, rows = [], []
+    st = next(it, None)
+    while st is not None:
+        group = [st]
+        while len(group) < len(s.tracks):  # the step's points (one per live branch) come together
+            group.append(next(it))
+        groups.append((st.parameter, group))
+        if len(groups) >= len(s.grid):
+            break
+        one = reference(s, groups, reps)
+        t0 = time.perf_counter()
+        st = next(it)
+        t_step = time.perf_counter() - t0
+        B = len(s.tracks)
+        search = s.searches[len(groups)]
+        rows.append({"lam": st.parameter, "B": B, "t_step": t_step, "one": one, "ratio": t_step / (B * one),
                      "starts": search["starts"], "failed": search["failed"], "new": search["new_branches"],
                      "full": search["full"], "probes": search["probes"]})
-    return {"rows": rows, "indices": sorted(st.summary["stability"]["index"] for _, st in stamps[lams[-1]])}
+    for _ in it:
+        pass
+    return {"rows": rows, "indices": sorted(st.summary["stability"]["index"] for st in groups[-1][1])}
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     ap.add_argument("--reps", type=int, default=3)
+    ap.add_argument("--runs", type=int, default=3, help="whole sweeps per row: the median ratio (shared machine)")
     args = ap.parse_args()
     load = os.getloadavg()[0]
     lines = ["# A deflated sweep step against undeflated steps (issue 22 item 4)", "",
-             f"`python benchmarks/deflated_sweep.py --reps {args.reps}`, {time.strftime('%Y-%m-%d %H:%M')}, "
+             f"`python benchmarks/deflated_sweep.py --reps {args.reps} --runs {args.runs}`, "
+             f"{time.strftime('%Y-%m-%d %H:%M')}, "
              f"{platform.machine()}, load average {load:.1f} at the start (2 cores).", "",
              "| scene | sweep.deflation | parameter | full search | B | indices | probes | "
              "search starts (failed) | undeflated step | deflated step | ratio | goal |",
              "|---|---:|---:|---|---:|---|---:|---:|---:|---:|---:|---:|"]
     for every in (True, 1, 3):
         for name, sc, kw in scenes():
-            m = measure(sc, kw, args.reps, every)
-            for r in m["rows"]:
+            runs = [measure(sc, kw, args.reps, every) for _ in range(args.runs)]
+            m = runs[0]
+            for i, r in enumerate(m["rows"]):  # the median over the runs (the sweep is deterministic: same rows)
+                r = dict(r, **{k: statistics.median(run["rows"][i][k] for run in runs)
+                               for k in ("one", "t_step", "ratio")})
                 lam = f"c = {-r['lam'] / P1:.2f}" if "column" in name else f"t = {r['lam']:.2f}"
                 lines.append(f"| {name} | {'true' if every is True else every} | {lam} | "
                              f"{'yes' if r['full'] else 'no'} | {r['B']} | {m['indices']} | {r['probes']} | "
                              f"{r['starts']} ({r['failed']}) | {1e3 * r['one']:.0f} ms | {r['t_step']:.2f} s | "
                              f"{r['ratio']:.1f} | 1.5 |")
                 print(lines[-1], flush=True)
-    lines += ["", "Ratio = deflated step / (B x undeflated step). See deflated_sweep.md's notes below the table "
-              "(kept by hand) for why the goal is or is not met."]
+    lines += ["", "Ratio = deflated step / (B x undeflated step), each the median over the runs. See "
+              "deflated_sweep.md's notes below the table (kept by hand) for why the goal is or is not met."]
     out = ROOT / "benchmarks" / "deflated_sweep.md"
     notes = ""
     if out.exists() and "## Notes" in out.read_text():

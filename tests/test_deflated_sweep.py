@@ -250,8 +250,8 @@ def test_the_snap_arch_fold_pair_is_found_by_the_per_step_probes_without_a_full_
 
 def test_a_routine_column_step_runs_its_probes_and_no_full_search(column_run):
     """Where nothing changes (no birth, end or index change), a step of `deflation: true` spends
-    ceil(B / 2) probes and a start from each point where a continuation jumped; the steps where the diagram changes (c = 1.1, 4.1) run
-    the full search."""
+    ceil(B / 2) probes and a start from each point where a continuation jumped; the steps where
+    the diagram changes (c = 1.1, 4.1) run the full search."""
     at = by_parameter(column_run.steps)
     for x in column_run.searches[1:]:
         c = round(-x["parameter"] / P1, 9)

@@ -7,15 +7,16 @@ the sweep's running count `probed` (so every probe comes round within a few step
 sweep takes the ones an uninterrupted one would):
 
   * for each stable branch, for each of its solve.deflation.modes softest modes and each sign:
-    its point + a v, a the amplitude of smallest deflated residual
-    (AMPLITUDES: the starts of the full search, one per step: over the saddle the mode climbs lies a fold
-    pair or a disconnected branch, e.g. the snap arch's inverted states);
+    its point + a v, a the amplitude of AMPLITUDES of smallest deflated residual (the starts of
+    the full search, one a step: over the saddle the mode climbs lies a fold pair or a
+    disconnected branch, e.g. the snap arch's inverted states);
   * for each branch, its point at the previous parameter value (defcon's initial guesses:
     what lay near the old branch and is not the continued one).
 
-Each probe (and each start from a jumping continuation's point, deflated.py) is deflated Newton (strategy/deflation.py's step: the Sherman-Morrison update of one
-sparse LU, a trust radius, backtracking on the deflated residual) that gives up after PATIENCE
-iterations in which the deflated residual M max|g| did not halve, instead of deflation.STALL.
+Each probe (and each start from a jumping continuation's point, deflated.py) is deflated Newton
+(strategy/deflation.py's step: the Sherman-Morrison update of one sparse LU, a trust radius,
+backtracking on the deflated residual) given up after PATIENCE iterations in which the deflated
+residual M max|g| did not halve (deflation.STALL = 8 in the full search), or at MAX_ITER.
 """
 from __future__ import annotations
 
@@ -83,7 +84,9 @@ def budgeted_newton(newton, x0, defl, max_iter: int, patience: int):
             if since >= patience:
                 return None, it, f"no progress: M max|g| did not halve in {patience} deflated Newton iterations"
         try:
-            d = -splu(newton.system.jacobian(x, newton.P)[0].tocsc()).solve(g)
+            # the unknowns' own order (the collocation Jacobian is banded in it), row pivoting as
+            # SuperLU's default: measured 1.2 against COLAMD's 2.4 ms on the snap arch (729 unknowns)
+            d = -splu(newton.system.jacobian(x, newton.P)[0].tocsc(), permc_spec="NATURAL").solve(g)
         except (RuntimeError, ValueError) as exc:
             return None, it, f"singular Jacobian ({exc})"
         u = defl.log_gradient(x)
