@@ -233,7 +233,7 @@ def test_a_sparse_full_search_still_finds_the_births_at_branch_points():
 
 def test_the_snap_arch_fold_pair_is_found_by_the_per_step_probes_without_a_full_search(arch_run):
     """The pair born at the lower fold (t = 0.577) is not connected to branch 0 and shows in no
-    index of it: before it is found, every step ran ceil(B / 2) = 1 probe and no full search
+    index of it: before it is found, every step ran max(1, B // 3) = 1 probe and no full search
     (the cost of a routine step); the step that finds it by a probe runs the full search, which
     finds the other half of the pair."""
     res = arch_run[1]
@@ -250,7 +250,7 @@ def test_the_snap_arch_fold_pair_is_found_by_the_per_step_probes_without_a_full_
 
 def test_a_routine_column_step_runs_its_probes_and_no_full_search(column_run):
     """Where nothing changes (no birth, end or index change), a step of `deflation: true` spends
-    ceil(B / 2) probes and a start from each point where a continuation jumped; the steps where
+    max(1, B // 3) probes and a start from each point where a continuation jumped; the steps where
     the diagram changes (c = 1.1, 4.1) run the full search."""
     at = by_parameter(column_run.steps)
     for x in column_run.searches[1:]:

@@ -21,11 +21,11 @@ At each later lam_k:
          branches born at its branch point, as deflation's load path);
        - a point a jumping continuation converged to (an equilibrium, maybe a new branch; a
          budgeted start, as a probe);
-       - the probes (probes.py), at every step: ceil(B / 2) budgeted deflated starts taken in
+       - the probes (probes.py), at every step: max(1, B // 3) budgeted deflated starts taken in
          turn from a rotating list of each stable branch's softest modes (+-) and each branch's
          previous point (defcon's initial guesses), each given up after probes.PATIENCE
          iterations without progress: the births no index shows (folds, disconnected branches)
-         at about 0.5 B undeflated steps a step;
+         at about 0.25 B undeflated steps a step;
        - the full search, where the diagram changed at this step (`deflation: true`: a branch
          ended, merged or was found, or an index changed; at the first point solve_all's), or
          at every N-th step (`deflation: N`; 1: every step): each stable branch's softest
@@ -51,9 +51,10 @@ import logging
 import time
 
 import numpy as np
+from scipy.sparse.linalg import splu
 
 from ..continuation.control import STEP_FLOOR, corrector_ratio
-from ..continuation.linalg import Factor
+from ..continuation.linalg import to_matrix
 from ..result import warm_guess
 from ..errors import did_you_mean
 from ..strategy.deflation import SAME_BRANCH, DeflationSettings, SearchReport, search_at, solve_all
@@ -174,7 +175,7 @@ class DeflatedSweep(Sweep):
             return self.path.clip(x + (lam - t.lam) / (t.lam - t.prev_lam) * (x - t.prev_x)), True
         try:
             GV, Gl = self.path.jacobians(x, t.lam)
-            dx = -Factor(GV).solve(Gl)
+            dx = -splu(to_matrix(GV).tocsc(), permc_spec="NATURAL").solve(Gl)  # as probes.py's LU
         except (RuntimeError, ValueError):  # G_V singular (at a fold or branch point): the last point
             return x, False
         return (self.path.clip(x + (lam - t.lam) * dx), True) if np.all(np.isfinite(dx)) else (x, False)

@@ -2,7 +2,7 @@
 deflated starts ("probes") per parameter value, taken in turn from a rotating list, so that a
 routine step costs about what its continuations do (issue 22: <= 1.5 B undeflated steps).
 
-The probes of a step are the next P = ceil(SHARE B) entries of the list (B live branches), at
+The probes of a step are the next P = max(1, B // SHARE) entries of the list (B live branches), at
 the sweep's running count `probed` (so every probe comes round within a few steps, and a resumed
 sweep takes the ones an uninterrupted one would):
 
@@ -40,10 +40,12 @@ __all__ = ["PATIENCE", "SHARE", "probe_count", "probe_list", "probe", "start", "
 PATIENCE = 4
 # a probe's deflated Newton iterations at most: the measured discoveries converged in 5 to 17
 MAX_ITER = 20
-# probes per live branch and step: a probe costs 4 to 12 deflated Newton iterations of ~4 ms (an
-# LU each), 0.4 to 1.2 undeflated steps (measured, benchmarks/deflated_sweep.md), so half a
-# probe per branch keeps the search near 0.4 B of the step's B continuations (the goal: <= 1.5 B)
-SHARE = 0.5
+# live branches per probe and step: a failed probe costs 4 to 12 deflated Newton iterations of
+# 2 to 4 ms (an LU each), 0.4 to 1 undeflated step (a warm solve and its stability assessment,
+# ~25 to 45 ms; benchmarks/deflated_sweep.md), so one probe per SHARE branches keeps the search
+# near 0.25 B on top of the step's B continuations (the goal: <= 1.5 B; with one per two branches
+# it measured 1.2 to 1.8 B). At least one probe a step: a step without any searches nothing
+SHARE = 3
 # a mode probe's amplitudes (max 1 over the states; the one of smallest deflated residual is
 # tried): the middle of solve.deflation's grid, where the measured mode starts found their
 # branches (0.75 on the arch, at t = 1 and 1.6), at 3 residuals instead of the grid's 8
@@ -51,8 +53,8 @@ AMPLITUDES = (0.5, 0.75, 1.0)
 
 
 def probe_count(branches: int) -> int:
-    """The probes of a step with `branches` live branches: ceil(SHARE branches)."""
-    return int(np.ceil(SHARE * branches))
+    """The probes of a step with `branches` live branches: one per SHARE of them, at least one."""
+    return max(1, branches // SHARE)
 
 
 def probe_list(tracks, modes: int) -> list[tuple]:
