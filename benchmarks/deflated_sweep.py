@@ -8,15 +8,16 @@ continuations, then the deflated search for new branches) against B undeflated s
 undeflated step is what a plain natural sweep does per point of one branch, a warm Newton solve
 of the same built NLP from the branch's secant prediction (its previous point on its first
 step, which the deflated sweep predicts by the tangent) plus its stability assessment (median
-over the branches and --reps, timed just before the step, at the same load; the median over
---runs sweeps). The issue's goal: ratio <= 1.5. Each scene is swept over a few
-grid points where B is constant (no births: the cost of a routine step), with the scene's
-solve.deflation budgets. Scenes: the sliding-clamped column (pinned-pinned thresholds) at
-c = P L^2 / (pi^2 K) in 9.2 .. 9.8 (n = 3: B = 7) and the snap-through arch
-(configs/sweep-snap-arch.yaml) at t = 1.0 .. 1.3 between its folds (B = 5). Variants:
-`sweep.deflation: true` (the default: B probes per step, the full search where the diagram
-changed), `1` (the full search at every step: the default before the probes) and `3` (the full
-search at every third step, probes between).
+over the branches and --reps, timed just before the step; the median over --runs sweeps). Times
+are this process's CPU time (time.process_time: the machine is shared, and wall times of one
+step varied by x3 between runs at a load average of 3 to 7 on 2 cores). The issue's goal:
+ratio <= 1.5. Each scene is swept over a few grid points where B is constant (no births: the
+cost of a routine step), with the scene's solve.deflation budgets. Scenes: the sliding-clamped
+column (pinned-pinned thresholds) at c = P L^2 / (pi^2 K) in 9.2 .. 9.8 (n = 3: B = 7) and the
+snap-through arch (configs/sweep-snap-arch.yaml) at t = 1.0 .. 1.3 between its folds (B = 4 or
+5). Variants: `sweep.deflation: true` (the default: max(1, B // 3) probes a step, the full
+search where the diagram changed), `1` (the full search at every step: the default before the
+probes) and `3` (the full search at every third step, probes between).
 Writes benchmarks/deflated_sweep.md.
 """
 from __future__ import annotations
@@ -63,11 +64,11 @@ def reference(s, groups: list, reps: int) -> float:
             if st.branch in older:  # the secant predictor, as a plain natural sweep (and deflated.py)
                 lam0 = groups[-2][0]
                 x = x + (lam2 - lam1) / (lam1 - lam0) * (x - older[st.branch].result.raw["x"])
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             res = s.problem.solve({s.path.name: lam2}, guess=warm_guess(prev.raw, x), rescale=False)
             if res.stability is None:
                 s.problem.assess_stability(res)
-            plain.append(time.perf_counter() - t0)
+            plain.append(time.process_time() - t0)
     return statistics.median(plain)
 
 
@@ -87,9 +88,9 @@ def measure(sc, kw, reps: int, every) -> dict:
         if len(groups) >= len(s.grid):
             break
         one = reference(s, groups, reps)
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         st = next(it)
-        t_step = time.perf_counter() - t0
+        t_step = time.process_time() - t0
         B = len(s.tracks)
         search = s.searches[len(groups)]
         rows.append({"lam": st.parameter, "B": B, "t_step": t_step, "one": one, "ratio": t_step / (B * one),

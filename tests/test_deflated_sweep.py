@@ -281,9 +281,10 @@ class _Quadratic:
 def test_budgeted_newton_finds_the_other_root_and_gives_up_without_progress():
     defl = Deflation(2.0, 1.0)
     defl.add([1.0])  # +1 known: from next to it, on the side of the other root, deflated Newton goes to -1
-    root, its, why = budgeted_newton(_Quadratic(-1.0), [0.9], defl, 30, PATIENCE)
+    root, its, why = budgeted_newton(_Quadratic(-1.0), [0.9], defl, 30, PATIENCE["mode"])
     assert why == "converged" and abs(root[0] + 1.0) <= DEFLATED_TOL  # |g| = |x^2 - 1| ~ 2 |x + 1| <= tol
-    # no real root: |g| >= 1 everywhere, so M max|g| stops halving; given up after PATIENCE such
-    # iterations, long before max_iter
-    root, its, why = budgeted_newton(_Quadratic(1.0), [0.5], Deflation(2.0, 1.0), 30, PATIENCE)
-    assert root is None and "did not halve" in why and its == PATIENCE
+    # no real root: |g| >= 1 everywhere, so M max|g| = max|g| (nothing deflated) never halves from
+    # 1.25; given up after `patience` such iterations, long before max_iter
+    for patience in PATIENCE.values():
+        root, its, why = budgeted_newton(_Quadratic(1.0), [0.5], Deflation(2.0, 1.0), 30, patience)
+        assert root is None and "did not halve" in why and its == patience

@@ -23,9 +23,9 @@ At each later lam_k:
          budgeted start, as a probe);
        - the probes (probes.py), at every step: max(1, B // 3) budgeted deflated starts taken in
          turn from a rotating list of each stable branch's softest modes (+-) and each branch's
-         previous point (defcon's initial guesses), each given up after probes.PATIENCE
-         iterations without progress: the births no index shows (folds, disconnected branches)
-         at about 0.25 B undeflated steps a step;
+         previous point (defcon's initial guesses), each given up after probes.PATIENCE (4
+         along a mode, 6 from a point) iterations without progress: the births no index shows
+         (folds, disconnected branches) at about 0.25 B undeflated steps a step;
        - the full search, where the diagram changed at this step (`deflation: true`: a branch
          ended, merged or was found, or an index changed; at the first point solve_all's), or
          at every N-th step (`deflation: N`; 1: every step): each stable branch's softest

@@ -15,8 +15,8 @@ sweep takes the ones an uninterrupted one would):
 
 Each probe (and each start from a jumping continuation's point, deflated.py) is deflated Newton
 (strategy/deflation.py's step: the Sherman-Morrison update of one sparse LU, a trust radius,
-backtracking on the deflated residual) given up after PATIENCE iterations in which the deflated
-residual M max|g| did not halve (deflation.STALL = 8 in the full search), or at MAX_ITER.
+backtracking on the deflated residual) given up after PATIENCE iterations (4 along a mode, 6 from
+a point) in which the deflated residual M max|g| did not halve (deflation.STALL = 8 in the full search), or at MAX_ITER.
 """
 from __future__ import annotations
 
@@ -28,23 +28,23 @@ from ..strategy.deflation import DEFLATED_TOL, GROWTH, MAX_STEP
 
 __all__ = ["PATIENCE", "SHARE", "probe_count", "probe_list", "probe", "start", "budgeted_newton"]
 
-# a probe is given up after this many deflated Newton iterations without halving M max|g|.
-# Measured (every start of the full search at every step of the column sweep c = 0.6 .. 4.6 and
-# the snap arch t = 0 .. 1.8 of tests/test_deflated_sweep.py, 268 starts): the 10 discoveries from
-# mode starts halved M max|g| at least every 4th iteration (at most 3 iterations between two
-# halvings) and converged in 5 to 17 iterations; the other starts that found a branch were jumps
-# (0 to 3 iterations) and two with 5 iterations between halvings (a previous point, a jump), which
-# the full search still tries at deflation.STALL = 8. With 4 a failed probe costs 4 LUs, about 0.4
-# of an undeflated step (a warm solve and its stability assessment, benchmarks/deflated_sweep.md);
-# with 8, about 1.
-PATIENCE = 4
+# a probe is given up after this many deflated Newton iterations without halving M max|g|: along
+# a mode, and from a point (a previous point, a jump's). Measured (every start of the full search
+# at every step of the column sweep c = 0.6 .. 4.6 and the snap arch t = 0 .. 1.8 of
+# tests/test_deflated_sweep.py, 268 starts): the 10 discoveries from mode starts halved M max|g| at
+# least every 4th iteration (at most 3 iterations between two halvings) and converged in 5 to 17
+# iterations; of those from points, the jumps' in 0 to 3, and a previous point's (the arch's
+# asymmetric state at t = 1.2) and a jump's with 5 iterations between two halvings. A failed mode
+# probe climbs for 4 to 8 iterations before it stalls, a failed point probe mostly stalls at once,
+# so each costs about 4 to 12 LUs, 0.4 to 1 undeflated step; with deflation.STALL = 8, about 1 to 2
+PATIENCE = {"mode": 4, "point": 6}
 # a probe's deflated Newton iterations at most: the measured discoveries converged in 5 to 17
 MAX_ITER = 20
 # live branches per probe and step: a failed probe costs 4 to 12 deflated Newton iterations of
 # 2 to 4 ms (an LU each), 0.4 to 1 undeflated step (a warm solve and its stability assessment,
 # ~25 to 45 ms; benchmarks/deflated_sweep.md), so one probe per SHARE branches keeps the search
 # near 0.25 B on top of the step's B continuations (the goal: <= 1.5 B; with one per two branches
-# it measured 1.2 to 1.8 B). At least one probe a step: a step without any searches nothing
+# it measured 1.2 to 1.8 B in wall time). At least one probe a step: else a step searches nothing
 SHARE = 3
 # a mode probe's amplitudes (max 1 over the states; the one of smallest deflated residual is
 # tried): the middle of solve.deflation's grid, where the measured mode starts found their
@@ -117,21 +117,22 @@ def probe(search, entry: tuple, settings) -> str:
     continued branch deflated): its outcome, recorded in search.report as its other starts."""
     t, j, sign = entry
     if j is None:
-        return start(search, f"probe: branch {t.id} previous point", t.prev_x, settings)
+        return start(search, f"probe: branch {t.id} previous point", t.prev_x, settings, PATIENCE["point"])
     x, v = np.asarray(t.raw["x"], float), sign * t.modes[j]
     a = search.newton.amplitudes(x, v, search.defl, settings, AMPLITUDES)
     if not a:
         search.report.starts.append({"start": search.where + f"probe: branch {t.id} mode {j} x {sign:+d}",
                                      "outcome": "failed", "iterations": 0, "reason": "no amplitude of finite residual"})
         return "failed"
-    return start(search, f"probe: branch {t.id} mode {j} x {sign * a[0]:+.3g}", x + a[0] * v, settings)
+    return start(search, f"probe: branch {t.id} mode {j} x {sign * a[0]:+.3g}", x + a[0] * v, settings,
+                 PATIENCE["mode"])
 
 
-def start(search, name: str, x0, settings) -> str:
-    """One budgeted deflated start from x0 on `search` (budgeted_newton: PATIENCE, MAX_ITER),
+def start(search, name: str, x0, settings, patience: int = PATIENCE["point"]) -> str:
+    """One budgeted deflated start from x0 on `search` (budgeted_newton: patience, MAX_ITER),
     confirmed by the problem's own solver as deflation's starts are; its outcome, recorded in
     search.report."""
-    root, its, why = budgeted_newton(search.newton, x0, search.defl, min(MAX_ITER, settings.max_iter), PATIENCE)
+    root, its, why = budgeted_newton(search.newton, x0, search.defl, min(MAX_ITER, settings.max_iter), patience)
     entry = {"start": search.where + name, "outcome": "failed", "iterations": its, "reason": why}
     if root is not None:
         tr = search.problem.solver.tr
