@@ -31,10 +31,10 @@ __all__ = ["PATIENCE", "SHARE", "probe_count", "probe_list", "probe", "start", "
 # a probe is given up after this many deflated Newton iterations without halving M max|g|: along
 # a mode, and from a point (a previous point, a jump's). Measured (every start of the full search
 # at every step of the column sweep c = 0.6 .. 4.6 and the snap arch t = 0 .. 1.8 of
-# tests/test_deflated_sweep.py, 268 starts): the 10 discoveries from mode starts halved M max|g| at
+# tests/test_deflated_sweep.py, 268 starts): the 7 discoveries from mode starts halved M max|g| at
 # least every 4th iteration (at most 3 iterations between two halvings) and converged in 5 to 17
-# iterations; of those from points, the jumps' in 0 to 3, and a previous point's (the arch's
-# asymmetric state at t = 1.2) and a jump's with 5 iterations between two halvings. A failed mode
+# iterations; of the 7 from points, 5 jumps' in 0 to 2, and a previous point's (the arch's
+# index-2 state at t = 1.2, 13) and a jump's (10) with 5 iterations between two halvings. A failed mode
 # probe climbs for 4 to 8 iterations before it stalls, a failed point probe mostly stalls at once,
 # so each costs about 4 to 12 LUs, 0.4 to 1 undeflated step; with deflation.STALL = 8, about 1 to 2
 PATIENCE = {"mode": 4, "point": 6}
@@ -44,7 +44,7 @@ MAX_ITER = 20
 # 2 to 4 ms (an LU each), 0.4 to 1 undeflated step (a warm solve and its stability assessment,
 # ~25 to 45 ms; benchmarks/deflated_sweep.md), so one probe per SHARE branches keeps the search
 # near 0.25 B on top of the step's B continuations (the goal: <= 1.5 B; with one per two branches
-# it measured 1.2 to 1.8 B in wall time). At least one probe a step: else a step searches nothing
+# it measured 1.2 to 2.2 B in wall time). At least one probe a step: else a step searches nothing
 SHARE = 3
 # a mode probe's amplitudes (max 1 over the states; the one of smallest deflated residual is
 # tried): the middle of solve.deflation's grid, where the measured mode starts found their
