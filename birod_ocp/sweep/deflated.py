@@ -231,7 +231,7 @@ class DeflatedSweep(Sweep):
             live.append(t)
         cont = list(search.branches)  # the continued branches, in live's order
         births = self._branch_points(search, live, cont)
-        for j, res in enumerate(jumps):  # budgeted as the probes: where it lands is known at once, or never
+        for j, res in enumerate(jumps):  # budgeted as a probe from a point (probes.PATIENCE["point"])
             if search.budget_left():
                 start(search, f"jump {j}", np.asarray(res.raw["x"], float), self.settings)
         probes = self._probes(search, live)
