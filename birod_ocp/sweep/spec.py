@@ -13,8 +13,9 @@
       switch_branches: false   # follow both new branches at each branch point of the first branch
                                # (true), at its first N branch points only (an integer N >= 1), or not
       frames: DIR              # write one PNG of the shape per accepted step into DIR (optional)
-      deflation: false         # deflated continuation (deflated.py): every branch continued, and a
-                               # deflated search for new ones at every step (true) or every N-th (N)
+      deflation: false         # deflated continuation (deflated.py): every branch continued, budgeted
+                               # deflated probes for new ones at every step, and the full search where
+                               # the diagram changes (true) or at every N-th step (N; 1: every step)
 
 The keys, their checks and defaults are the field declarations of SWEEP (scene/fields.py), so
 errors read as the scene's: file:line: sweep.<key> (or the keyword, the flag, <--set>): expected
@@ -72,7 +73,8 @@ SWEEP = Spec({
     "min_step": Field(POSITIVE),
     "switch_branches": Field(_switch, False),
     "frames": Field(nonblank("a directory for the shape frames (PNG per step)")),
-    "deflation": Field(_deflation, False, "deflated continuation: every branch, a deflated search every N steps"),
+    "deflation": Field(_deflation, False, "deflated continuation: every branch, probes every step, the full search "
+                       "where the diagram changes (true) or every N steps"),
 }, exclusive=(("steps", "milestones"),), what="a mapping (the sweep: block)")
 KEYS = tuple(SWEEP.fields)
 
