@@ -165,7 +165,7 @@ def test_unknown_positions_and_a_rigid_motion(tmp_path, truth_curve):
     assert len(res.positions["objective[0]"]["s"]) == m
 
 
-def test_a_warm_restart_with_the_intervals_re_assigned(tmp_path, truth_curve):
+def test_a_warm_restart_with_the_intervals_re_assigned(tmp_path, truth_curve, monkeypatch):
     """A re-assignment pass (design/fitting.py): the fit NLP re-built with each point's interval
     assigned from its fitted position, re-solved warm from the optimum, primal and dual
     (DesignNLP.run(warm=...)), converges at once to the same estimate. Iterations <= 5 (0 here;
@@ -176,6 +176,7 @@ def test_a_warm_restart_with_the_intervals_re_assigned(tmp_path, truth_curve):
     rng = np.random.default_rng(5)
     P = truth_curve(np.linspace(0.05, 1.0, m)) + NOISE * rng.standard_normal((m, 2))
     write_points(tmp_path / "points.csv", P, sigma=NOISE)
+    monkeypatch.setattr(fitting, "reduced_refusal", lambda *a: "the NLP route (a warm re-start of its NLP)")
     res = fit(strip(tmp_path))
     assert res.success, res.message
     dn = res.nlp
@@ -218,6 +219,7 @@ def test_the_held_stage_against_differences_and_the_two_nlp_fit(tmp_path, truth_
         assert np.max(np.abs(fd - J[:, j])) < 1e-5 * np.max(np.abs(J[:, j])), j
     _, _, history, _ = stage.run(v0, fwd)
     assert history[-1] < 1e-2 * history[0], history
+    monkeypatch.setattr(fitting, "reduced_refusal", lambda *a: "the NLP route (its held stage and one NLP)")
     res = fit(sc)
     assert res.success, res.message
     assert [st["stage"] for st in res.cost["stages"]] == ["positions held (Gauss-Newton)",

@@ -43,8 +43,9 @@ from ..errors import SceneError
 from ..result import jsonable
 from .data import DataError
 from .dataterm import DENSE, read_term_data, rotation, unknown_positions
-from .heldfit import HeldStage, held_applicable
+from .heldfit import PROJECTED, HeldStage, held_applicable
 from .nlp import DesignNLP
+from .reduced_fit import ReducedFit, reduced_refusal
 from .run import design_problem, designed_document
 from .spec import parse_design
 from .uncertainty import uncertainty, warnings
@@ -99,7 +100,7 @@ class FitResult:
     profile: dict | None = None
     cost: dict = field(default_factory=dict)
     run: object = field(default=None, repr=False)
-    nlp: DesignNLP | None = field(default=None, repr=False)
+    nlp: DesignNLP | ReducedFit | None = field(default=None, repr=False)   # the fit NLP, or the reduced route's
     residuals: Residuals | None = field(default=None, repr=False)
     jacobian: np.ndarray | None = field(default=None, repr=False)
     document: dict = field(default_factory=dict, repr=False)
@@ -295,8 +296,10 @@ def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: f
     if profile is not None:
         _variable_index(slots, scene, profile)  # a bad name fails before the fit (exit 2)
     passes, stages, build_s, held, start_s = 1, [], [], None, None
-    if unknown and held_applicable(prob, spec.objective, sets):
-        # the first stage: Gauss-Newton at held positions on the forward problem (design/heldfit.py), one NLP
+    refusal, reduced, lm = reduced_refusal(prob, spec, sets, profile), None, None   # the route (reduced_fit.py)
+    if (unknown or refusal is None) and held_applicable(prob, spec.objective, sets):
+        # the first stage: Gauss-Newton at held positions on the forward problem (design/heldfit.py), then the
+        # reduced Levenberg-Marquardt (design/reduced_fit.py), or one NLP
         start = [x for v in spec.variables for x in v.starts[0]]
         tf = time.perf_counter()
         fwd = prob.solve(p={n: float(x) for (n, _), x in zip(slots, start)})
@@ -305,18 +308,40 @@ def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: f
             raise RuntimeError(f"the forward solve at the start did not succeed ({fwd.status}): {fwd.message}")
         tb = time.perf_counter()
         stage = HeldStage(prob, spec.objective, sets, [(n, v, None, None) for n, v in slots], fwd)
-        vals, fwd, history, gn_s = stage.run(start, fwd)
-        assign, extra = stage.project(fwd)
-        held = {"stage": "positions held (Gauss-Newton)", "status": "done", "iterations": 0, "ipopt_s": 0.0,
-                "gauss_newton_steps": len(history) - 1, "chi2": history, "s": time.perf_counter() - tb}
-        log.info("fit: %d Gauss-Newton step(s) at held positions, chi^2 %s", len(history) - 1,
-                 " -> ".join(f"{c:.4g}" for c in history))
-        tb = time.perf_counter()
-        dn = DesignNLP(prob, spec, fail, cold_build, assign=assign, ipopt=FIT_IPOPT)
-        build_s.append(time.perf_counter() - tb)
-        passes += 1
-        run = dn.run(list(vals), extra=extra, verify=False, forward=fwd)
-        stages.append(("positions projected, then free", run))
+        vals = start
+        if unknown:  # the reduced route projects the points itself: only the held steps (at the chord)
+            vals, fwd, history, gn_s = stage.run(start, fwd, projected=PROJECTED if refusal else 0)
+            held = {"stage": "positions held (Gauss-Newton)", "status": "done", "iterations": 0, "ipopt_s": 0.0,
+                    "gauss_newton_steps": len(history) - 1, "chi2": history, "s": time.perf_counter() - tb}
+            log.info("fit: %d Gauss-Newton step(s) at held positions, chi^2 %s", len(history) - 1,
+                     " -> ".join(f"{c:.4g}" for c in history))
+        if refusal is None:
+            red = ReducedFit(stage, prob, spec.objective, sets, [(n, v, v.scale, max(abs(v.lower), abs(v.upper)))
+                                                                 for n, v in slots])
+            dof = sum(n_res) - len(slots) - _extra_count(spec.objective, sets, prob)
+            out = red.run(vals, fwd, dof, all(d.sigma is not None for d in sets))
+            lm = {"stage": "reduced (Levenberg-Marquardt" + (", positions projected)" if unknown else ")"),
+                  "status": "converged" if out.success else "fell back", "iterations": 0, "ipopt_s": 0.0,
+                  "gauss_newton_steps": out.steps, "chi2": out.history, "step_se": out.step_se,
+                  "gradient": out.gradient, "s": out.seconds}
+            if out.success:
+                reduced = out
+            else:  # the NLP from the last iterate (module doc of reduced_fit.py)
+                refusal, vals, fwd = out.why, out.values, out.forward
+        if reduced is None and unknown:
+            assign, extra = stage.project(fwd)
+            tb = time.perf_counter()
+            dn = DesignNLP(prob, spec, fail, cold_build, assign=assign, ipopt=FIT_IPOPT)
+            build_s.append(time.perf_counter() - tb)
+            passes += 1
+            run = dn.run(list(vals), extra=extra, verify=False, forward=fwd)
+            stages.append(("positions projected, then free", run))
+        elif reduced is None:
+            tb = time.perf_counter()
+            dn = DesignNLP(prob, spec, fail, cold_build, ipopt=FIT_IPOPT)
+            build_s.append(time.perf_counter() - tb)
+            run = dn.run(list(vals), verify=False, forward=fwd)
+            stages.append(("fit", run))
     else:
         # with unknown positions, the first NLP only starts the fit: HELD_ITER iterations, positions held
         dn = DesignNLP(prob, spec, fail, cold_build,
@@ -333,7 +358,12 @@ def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: f
             passes += 1
             run = dn.run([run.values[n] for n, *_ in dn.slots], extra=extra, verify=False)
             stages.append(("positions projected, then free", run))
-    while run.raw is not None and passes < MAX_PASSES:
+    if reduced is not None:  # the data terms built at the fitted positions, verified (fitted.yaml solved cold)
+        red.build_terms(reduced, fail)
+        dn = red
+        run = red.result(reduced, dict(zip([n for n, _ in slots], map(float, start))),
+                         [t["weight"] for _, t in spec.objective], cold_build)
+    while reduced is None and run.raw is not None and passes < MAX_PASSES:
         assign = _edges(dn, run.raw["x"])
         if not assign:
             break
@@ -344,14 +374,16 @@ def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: f
         run = dn.run([run.values[n] for n, *_ in dn.slots], warm=run.raw, verify=False)
         stages.append(("intervals re-assigned", run))
         passes += 1
-    run = dn.verify(run)  # the final optimum only: designed.yaml built and solved cold (design/nlp.py)
+    if reduced is None:
+        run = dn.verify(run)  # the final optimum only: designed.yaml built and solved cold (design/nlp.py)
     solve_s = time.perf_counter() - t0
-    res = _uncertainty(dn, run, sets, n_res, doc)
-    stages = stages or [("fit", run)]
-    res.cost = {"wall_s": solve_s, "build_s": float(sum(build_s)), "passes": passes,
+    res = _uncertainty(dn, run, sets, n_res, doc, reduced)
+    stages = stages or ([] if reduced is not None else [("fit", run)])
+    res.cost = {"wall_s": solve_s, "route": "nlp" if reduced is None else "reduced", "route_reason": refusal or "",
+                "build_s": float(sum(build_s)), "passes": passes,
                 "ipopt_iterations": sum(r.iterations for _, r in stages), "ipopt_s": sum(r.solve_s for _, r in stages),
-                "stages": ([held] if held else []) + [{"stage": k, "status": r.status, "iterations": r.iterations,
-                                                        "ipopt_s": r.solve_s} for k, r in stages]}
+                "stages": [st for st in (held, lm) if st] + [{"stage": k, "status": r.status, "iterations": r.iterations,
+                                                               "ipopt_s": r.solve_s} for k, r in stages]}
     if res.residuals is not None:
         res.cost["covariance_s"] = res.covariance_s  # the reduced Jacobian's, its Function built
         if start_s is None:  # no cold forward solve of this Problem timed yet: one at the estimate
@@ -364,8 +396,9 @@ def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: f
     return res
 
 
-def _uncertainty(dn, run, sets, n_res, doc) -> FitResult:
-    """FitResult of a run: the covariance and what the data cannot fix (module doc)."""
+def _uncertainty(dn, run, sets, n_res, doc, reduced=None) -> FitResult:
+    """FitResult of a run: the covariance and what the data cannot fix (module doc); dn the fit's
+    DesignNLP, or its ReducedFit with `reduced` its ReducedOutcome (the reduced route)."""
     nq = dn.nq
     qnames = [n for n, *_ in dn.slots]
     labels = _labels(dn)
@@ -386,12 +419,17 @@ def _uncertainty(dn, run, sets, n_res, doc) -> FitResult:
                          np.full((nq, nq), np.nan), np.full((nq, nq), np.nan), np.zeros(0), [], {}, float("nan"), 0,
                          sum(n_res), run=run, nlp=dn, document=doc)
     x = run.raw["x"]
-    tc = time.perf_counter()
-    resid = Residuals(dn)
-    log.info("fit: residual derivatives built in %.2f s", time.perf_counter() - tc)
-    tj = time.perf_counter()
-    r, J = resid.reduced_jacobian(x)
-    jac_s = time.perf_counter() - tj
+    if reduced is None:
+        tc = time.perf_counter()
+        resid = Residuals(dn)
+        log.info("fit: residual derivatives built in %.2f s", time.perf_counter() - tc)
+        tj = time.perf_counter()
+        r, J = resid.reduced_jacobian(x)
+        jac_s = time.perf_counter() - tj
+    else:  # the reduced route's (design/reduced_fit.py): its last Jacobian, the positions' columns added
+        tj = time.perf_counter()
+        resid, (r, J) = dn.residuals, dn.covariance_jacobian(reduced)
+        jac_s = time.perf_counter() - tj
     n, p = r.size, J.shape[1]
     rss = float(r @ r)
     given = all(d.sigma is not None for d in sets)

@@ -30,7 +30,7 @@ import scipy.sparse.linalg as spla
 from .dataterm import DENSE, lagrange_weights, node_values, rod_length, start_positions, unknown_positions, weights
 from .sample import OutputSampler
 
-__all__ = ["HeldStage", "held_applicable", "GN_STEPS"]
+__all__ = ["HeldStage", "held_applicable", "GN_STEPS", "PROJECTED"]
 log = logging.getLogger(__name__)
 # the 200-point benchmark (tests/test_fit.py's strip, 16 segments; its optimum chi^2 192): 8.9e6 at the start,
 # 2.8e5 after the held step, then 526, 227, 206 after the projected ones; the one NLP then took 8-9 IPOPT
