@@ -14,9 +14,10 @@ its centreline sampled at 200 points with Gaussian noise sigma = 1e-3 (0.1 % of 
 
 And the statistics of the 4-segment test over 40 noise seeds: each variable's coverage of its
 95 % interval and its standard error against the spread of the estimates.
-Run: python benchmarks/fit.py [--baseline TREE [--label TEXT]]  (writes benchmarks/fit.md); TREE: a source tree of
-an earlier birod_ocp (e.g. `git archive <commit> | tar -x -C TREE`) whose fits are timed in the same run,
-each case right after this tree's, in a subprocess with PYTHONPATH=TREE (before/after, like for like).
+Run: python benchmarks/fit.py [--baseline TREE [--label TEXT]] [--runs N]  (writes benchmarks/fit.md); TREE: a
+source tree of an earlier birod_ocp (e.g. `git archive <commit> | tar -x -C TREE`) whose fits are timed in the same run,
+each case right after this tree's, in a subprocess with PYTHONPATH=TREE (before/after, like for like); N: the
+issue's case (16 segments, unknown positions) timed N times in all, each with its baseline.
 """
 from __future__ import annotations
 
@@ -92,16 +93,34 @@ def cost_case(d: Path, K: int, mode: str) -> dict:
     np.savetxt(d / "points.csv", np.column_stack(cols), delimiter=",", header=head, comments="", fmt="%.17g")
     res, wall = timed(lambda: fit(sc), FIT_REPEATS)
     z = np.abs((res.estimate[:K] - truth(K)) / res.se[:K])
-    resid, build = timed(lambda: Residuals(res.nlp))
-    (r, J), jac = timed(lambda: resid.reduced_jacobian(res.run.raw["x"]), 3)
+    if res.cost.get("route") == "reduced":  # its Jacobian at the fit: one LU, K solves, the points projected
+        build = 0.0
+        vals = [res.values[n] for n, *_ in res.nlp.slots]
+        (r, J), jac = timed(lambda: res.nlp.full_jacobian(vals, res.run.forward), 3)
+    else:
+        resid, build = timed(lambda: Residuals(res.nlp))
+        (r, J), jac = timed(lambda: resid.reduced_jacobian(res.run.raw["x"]), 3)
     _, svd = timed(lambda: uncertainty(J), 3)
     return {"K": K, "mode": mode, "status": res.status, "cold": cold, "cold_samples": cold_samples, "problem": built,
-            "stages": " + ".join(f"LM {st['gauss_newton_steps']}" if "gauss_newton_steps" in st
-                                 else str(st["iterations"]) for st in res.cost["stages"]), "warm": warm, "wall": wall,
+            "stages": stages_text(res.cost), "route": res.cost.get("route", "nlp"), "warm": warm, "wall": wall,
             "held": sum(st.get("s", 0.0) for st in res.cost["stages"]),
             "passes": res.cost["passes"], "iterations": res.run.iterations, "build": res.cost["build_s"],
             "ipopt": res.cost["ipopt_s"], "max_z": float(z.max()), "cov_build": build, "cov_jac": jac,
             "cov_svd": svd, "unknowns": J.shape[1]}
+
+
+def stages_text(cost: dict) -> str:
+    """'held 1 + LM 5' (Gauss-Newton steps at held positions, Levenberg-Marquardt steps of the reduced
+    route), '8' (IPOPT iterations), per stage."""
+    out = []
+    for st in cost["stages"]:
+        if "gauss_newton_steps" not in st:
+            out.append(str(st["iterations"]))
+        elif st["stage"].startswith("reduced"):
+            out.append(f"LM {st['gauss_newton_steps']}" + ("" if st["status"] == "converged" else " (fell back)"))
+        else:
+            out.append(f"held {st['gauss_newton_steps']}")
+    return " + ".join(out)
 
 
 def seeds_case(d: Path, n: int = 40) -> dict:
@@ -140,7 +159,8 @@ def baseline_case(tree: Path, K: int, mode: str) -> dict:
 def main():
     tree = Path(sys.argv[sys.argv.index("--baseline") + 1]).resolve() if "--baseline" in sys.argv else None
     label = sys.argv[sys.argv.index("--label") + 1] if "--label" in sys.argv else "the tree given"
-    rows, base = [], []
+    runs = int(sys.argv[sys.argv.index("--runs") + 1]) if "--runs" in sys.argv else 1
+    rows, base, again = [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         d = Path(tmp)
         for K, mode in ((4, "given"), (16, "given"), (16, "unknown"), (16, "rigid")):
@@ -149,6 +169,11 @@ def main():
             if tree is not None:
                 base.append(baseline_case(tree, K, mode))
                 print("baseline", base[-1], flush=True)
+        for _ in range(runs - 1):  # the issue's case again, each with its baseline right after
+            a = cost_case(d, 16, "unknown")
+            b = baseline_case(tree, 16, "unknown") if tree is not None else None
+            again.append((a, b, os.getloadavg()[0]))
+            print("again", a["wall"] / a["cold"], b, flush=True)
         st = seeds_case(d)
     unit = statistics.median(t for r in rows if r["K"] == 16 for t in r["cold_samples"])
     for r in rows:  # the 16-segment cases share one unit (COLD_REPEATS)
@@ -159,28 +184,30 @@ def main():
     lines = ["# Fit benchmark (benchmarks/fit.py)", "",
              f"Machine load (1/5/15 min): {load}; {os.cpu_count()} cores. 200 points, noise 1e-3, K segments on "
              "2K intervals (degree 3).", "",
-             "| K | positions | status | fit wall s | passes | IPOPT iterations per stage | NLP builds s | "
-             "max \\|z\\| | "
+             "| K | positions | route | status | fit wall s | passes | stages | NLP builds s | max \\|z\\| | "
              "forward cold s | forward warm s | fit / cold forward | fit / warm forward | fit / (Problem build + cold "
-             "forward) |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "forward) |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r['K']} | {r['mode']} | {r['status']} | {r['wall']:.2f} | {r['passes']} | "
+        lines.append(f"| {r['K']} | {r['mode']} | {r['route']} | {r['status']} | {r['wall']:.2f} | {r['passes']} | "
                      f"{r['stages']} | {r['build']:.2f} | {r['max_z']:.2f} | {r['cold']:.3f} | {r['warm']:.3f} | "
                      f"{r['wall'] / r['cold']:.1f} | {r['wall'] / r['warm']:.0f} | "
                      f"{r['wall'] / (r['problem'] + r['cold']):.1f} |")
-    lines += ["", "max |z|: the largest |estimate - truth| / SE over the K segments. The fit's wall time includes "
-              "building its Problem, the NLP(s), the verification (designed.yaml built and solved cold) and the "
-              "covariance; a forward solve is one solve of the built Problem (cold: from its own start; warm: from "
-              "the solution). The issue's target: a 200-point 16-segment fit with unknown positions in <= 30 "
-              "forward solves."]
+    lines += ["", "route: reduced (Levenberg-Marquardt on the design values, the equilibrium by the forward Newton, "
+              "unknown positions by orthogonal projection: design/reduced_fit.py, no NLP) or nlp (IPOPT on the fit "
+              "NLP: a rigid motion of the data is not in the reduced route). stages: held k (Gauss-Newton steps "
+              "with the positions held at the chord length, design/heldfit.py), LM k (the reduced route's steps), "
+              "a number (IPOPT iterations of one NLP). max |z|: the largest |estimate - truth| / SE over the K "
+              "segments. The fit's wall time includes building its Problem, the NLP(s) if any, the verification "
+              "(fitted.yaml built and solved cold) and the covariance; a forward solve is one solve of the built "
+              "Problem (cold: from its own start; warm: from the solution). The issue's target: a 200-point "
+              "16-segment fit with unknown positions in <= 30 forward solves."]
     lines += ["", "Where a fit's time goes, in cold forward solves (the same runs): building the Problem (the scene's "
               "equilibrium NLP; timed apart, the same build as the fit's own), the fit NLP(s) (CasADi nlpsol and "
-              "the terms' expressions), IPOPT's iterations, the first stage of an unknown-position fit without a "
-              "rigid motion (Levenberg-Marquardt steps on the forward problem, design/heldfit.py: its residual "
-              "Function, warm forward solves, one sparse LU per step) and "
-              "the rest (the forward solves that start each pass, the verification's cold build and solve of "
-              "fitted.yaml, the projection, the covariance, the final forward solve timed for fit.json):", "",
-              "| K | positions | Problem build | NLP builds | IPOPT | LM stage | rest | total |",
+              "the terms' expressions), IPOPT's iterations, the Gauss-Newton / Levenberg-Marquardt stages on the "
+              "forward problem (warm forward solves, one sparse LU and K solves per step, the projections) and the "
+              "rest (the start's cold forward solve, the verification's cold build and solve of fitted.yaml, the "
+              "data terms' expressions at the fitted positions (fit_report's residuals), the covariance):", "",
+              "| K | positions | Problem build | NLP builds | IPOPT | held + LM stages | rest | total |",
               "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         rest = r["wall"] - r["problem"] - r["build"] - r["ipopt"] - r["held"]
@@ -188,29 +215,32 @@ def main():
                      f"{r['ipopt'] / r['cold']:.1f} | {r['held'] / r['cold']:.1f} | {rest / r['cold']:.1f} | "
                      f"{r['wall'] / r['cold']:.1f} |")
     u = next(r for r in rows if r["mode"] == "unknown")
-    g = next(r for r in rows if r["mode"] == "given" and r["K"] == 16)
-    over = (u["wall"] - u["ipopt"]) / u["cold"]
     met = "met" if u["wall"] <= 30 * u["cold"] else "not met"
-    lines += ["", f"The target (unknown positions, <= 30 cold forward solves) is {met}: "
-              f"{u['wall'] / u['cold']:.0f}. Outside IPOPT the unknown-position fit spends {over:.0f} forward "
-              f"solves' worth, of which {u['build'] / u['cold']:.0f} are its one NLP build (each point's interval "
-              f"assigned from its projection) and {u['held'] / u['cold']:.0f} the Levenberg-Marquardt first stage "
-              "(positions held at the chord length, then projected), the rest the Problem build, the verification's "
-              "cold build and solve of fitted.yaml, the start's forward solve and the covariance; its stages "
-              f"({u['stages']}) spend {u['ipopt'] / u['cold']:.0f} more in IPOPT. The same fit with the positions "
-              f"given costs {g['wall'] / g['cold']:.0f} (one build, {g['stages']} iterations)."]
+    lines += ["", f"The target (unknown positions, <= 30 cold forward solves) is {met}: {u['wall'] / u['cold']:.1f} "
+              f"({u['route']} route, stages {u['stages']})."]
     if base:
         lines += ["", f"Before and after, the same run (each baseline case timed right after this tree's, in a "
                   f"subprocess, the median of {FIT_REPEATS} fits, divided by the same unit): the baseline is "
                   f"{label}.", "",
-                  "| K | positions | before: iterations per stage | before: fit / cold forward | "
-                  "after: iterations per stage (LM: Levenberg-Marquardt steps) | after: fit / cold forward |",
-                  "|---|---|---|---|---|---|"]
+                  "| K | positions | before: stages | before: fit / cold forward | after: stages | "
+                  "after: fit / cold forward |", "|---|---|---|---|---|---|"]
         for r, b in zip(rows, base):
             lines.append(f"| {r['K']} | {r['mode']} | {b['stages']} | {b['wall'] / b['cold']:.1f} | {r['stages']} | "
                          f"{r['wall'] / r['cold']:.1f} |")
-    lines += ["", "The covariance (same runs): the residuals' derivative Function built once, then the reduced "
-              "Jacobian (one sparse LU of the equilibrium Jacobian, K solves) and the SVD:", "",
+    if again:
+        lines += ["", f"The issue's case (16 segments, unknown positions) in {runs} runs, each with its own unit "
+                  "(the median of its cold solves) and, if given, the baseline right after:", "",
+                  "| run | load (1 min) | unit ms | after: stages | after: fit / cold forward | before: fit / cold "
+                  "forward |", "|---|---|---|---|---|---|"]
+        first = [(u, base[2] if base else None, None)] + again
+        for k, (a, b, ld) in enumerate(first):
+            bb = f"{b['wall'] / a['cold']:.1f}" if b else "-"
+            lines.append(f"| {k + 1} | {'(above)' if ld is None else f'{ld:.2f}'} | {1e3 * a['cold']:.1f} | "
+                         f"{a['stages']} | {a['wall'] / a['cold']:.1f} | {bb} |")
+    lines += ["", "The covariance (same runs): on the nlp route the residuals' derivative Function built once, then "
+              "the reduced Jacobian (one sparse LU of the equilibrium Jacobian, K solves); on the reduced route the "
+              "Jacobian of its last step (timed here again: the projection, one LU, K solves, the positions' "
+              "columns); then the SVD:", "",
               "| K | positions | unknowns | build s | reduced Jacobian s | SVD s | (Jacobian + SVD) / cold forward |",
               "|---|---|---|---|---|---|---|"]
     for r in rows:

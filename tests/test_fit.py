@@ -231,6 +231,68 @@ def test_the_held_stage_against_differences_and_the_two_nlp_fit(tmp_path, truth_
     assert np.all(np.abs(res.estimate - two.estimate) < 0.05 * two.se), (res.estimate - two.estimate) / two.se
 
 
+def test_the_reduced_route_reaches_the_nlp_optimum(tmp_path, truth_curve, monkeypatch):
+    """The reduced route (design/reduced_fit.py: Levenberg-Marquardt on the design values, the
+    positions projected; no NLP) against the NLP route (IPOPT on the fit NLP, monotone rows and all)
+    on one unknown-position fit: the same optimum. The reduced route stops at a Gauss-Newton step
+    below 1e-3 SE (STEP_SE), IPOPT at tol 1e-8 on chi^2 / n (on the 200-point benchmark the two
+    were 1.5e-4 SE and 8.6e-5 in chi^2 apart): estimates within 1e-2 SE; chi^2 rises by d^2 for a
+    shift of d SE, so |chi^2 difference| < 1e-3 (a 0.03 SE shift); the standard errors, the same J
+    at the same point, to 1e-3 relative (only a point on a mesh point sees another interval's
+    polynomial in the NLP); positions within 0.05 of their SE. At the reduced optimum every point's
+    residual is normal to the curve (the projection: |t . r| <= 1e-8 |r|, rounding in sigma's
+    Gauss-Newton), and the NLP's own data-term expressions (fit_report's residuals) give its chi^2
+    (to 1e-10 relative: the same polynomials at the same positions)."""
+    m = 40
+    rng = np.random.default_rng(11)
+    P = truth_curve(np.linspace(0.05, 1.0, m)) + NOISE * rng.standard_normal((m, 2))
+    write_points(tmp_path / "points.csv", P, sigma=NOISE)
+    sc = strip(tmp_path)
+    red = fit(sc)
+    assert red.success, red.message
+    assert red.cost["route"] == "reduced" and red.cost["passes"] == 1 and red.cost["build_s"] == 0.0, red.cost
+    lm = red.cost["stages"][-1]
+    assert lm["status"] == "converged" and lm["step_se"] <= 1e-3 and lm["gauss_newton_steps"] <= 10, lm
+    monkeypatch.setattr(fitting, "reduced_refusal", lambda *a: "the NLP route, for comparison")
+    nlp = fit(sc)
+    assert nlp.success, nlp.message
+    assert nlp.cost["route"] == "nlp" and nlp.cost["route_reason"] == "the NLP route, for comparison"
+    assert np.all(np.abs(red.estimate - nlp.estimate) < 1e-2 * nlp.se), (red.estimate - nlp.estimate) / nlp.se
+    assert abs(red.chi2 - nlp.chi2) < 1e-3, (red.chi2, nlp.chi2)
+    assert np.all(np.abs(red.se / nlp.se - 1) < 1e-3), red.se / nlp.se
+    a, b = (np.array(r.positions["objective[0]"]["s"]) for r in (red, nlp))
+    se = np.array(nlp.positions["objective[0]"]["standard_error"], float)
+    assert np.all(np.abs(a - b) < 0.05 * se), np.max(np.abs(a - b) / se)
+    st = red.nlp.states(red.run.forward)[0]
+    t = st.dc / np.linalg.norm(st.dc, axis=1, keepdims=True)
+    inner = ~st.end
+    assert np.all(np.abs((t * st.r).sum(1))[inner] <= 1e-8 * np.linalg.norm(st.r, axis=1)[inner])
+    r = np.array(red.residuals.fn(red.run.raw["x"])[0]).ravel()
+    assert abs(r @ r / red.chi2 - 1) < 1e-10
+
+
+def test_the_route_recorded_and_the_fallback_at_an_active_bound(tmp_path, truth_curve):
+    """The reduced route runs only where it is the NLP's optimum (module doc of reduced_fit.py):
+    with the upper bound of the growth below the truth's 1.05 and 1.06, Levenberg-Marquardt ends on
+    the bound, so the fit falls back to the NLP (its bound multipliers), records why, and reaches
+    the same bound; a measured quantity (not the centreline's states) goes to the NLP at once."""
+    sig = np.linspace(0.05, 1.0, 20)
+    write_points(tmp_path / "points.csv", truth_curve(sig) + NOISE * np.random.default_rng(2).standard_normal((20, 2)),
+                 s=sig, sigma=NOISE)
+    res = fit(strip(tmp_path, SCENE.replace("upper: 1.25", "upper: 1.04")))
+    assert res.success, res.message
+    assert res.cost["route"] == "nlp" and "at its bound" in res.cost["route_reason"], res.cost
+    assert [st["stage"] for st in res.cost["stages"]] == ["reduced (Levenberg-Marquardt)", "fit"]
+    assert res.cost["stages"][0]["status"] == "fell back"
+    assert max(res.values.values()) == pytest.approx(1.04, abs=1e-6)
+    s = np.linspace(0.02, 0.98, 12)
+    k = truth_curve(s, ("uhat2",))[:, 0]
+    np.savetxt(tmp_path / "kappa.csv", np.c_[s, k, np.full(12, 1e-3)], delimiter=",", header="s,uhat2,sigma",
+               comments="", fmt="%.17g")
+    res = fit(strip(tmp_path, SCENE.replace("file: points.csv}", "file: kappa.csv, quantity: uhat2}")))
+    assert res.success and res.cost["route"] == "nlp" and "measured quantity" in res.cost["route_reason"]
+
+
 def test_a_measured_curvature_profile(tmp_path, truth_curve):
     """A curvature-profile data term (quantity: uhat2, the reference curvature, against s): 12
     noisy values recover the four segments within 3 standard errors; the curvature of a segment

@@ -379,11 +379,13 @@ def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: f
     solve_s = time.perf_counter() - t0
     res = _uncertainty(dn, run, sets, n_res, doc, reduced)
     stages = stages or ([] if reduced is not None else [("fit", run)])
-    res.cost = {"wall_s": solve_s, "route": "nlp" if reduced is None else "reduced", "route_reason": refusal or "",
+    route = "nlp" if reduced is None else "reduced"
+    res.cost = {"wall_s": solve_s, "route": route, "route_reason": refusal or "",
                 "build_s": float(sum(build_s)), "passes": passes,
                 "ipopt_iterations": sum(r.iterations for _, r in stages), "ipopt_s": sum(r.solve_s for _, r in stages),
-                "stages": [st for st in (held, lm) if st] + [{"stage": k, "status": r.status, "iterations": r.iterations,
-                                                               "ipopt_s": r.solve_s} for k, r in stages]}
+                "stages": [st for st in (held, lm) if st] + [{"stage": k, "status": r.status,
+                                                               "iterations": r.iterations, "ipopt_s": r.solve_s}
+                                                              for k, r in stages]}
     if res.residuals is not None:
         res.cost["covariance_s"] = res.covariance_s  # the reduced Jacobian's, its Function built
         if start_s is None:  # no cold forward solve of this Problem timed yet: one at the estimate

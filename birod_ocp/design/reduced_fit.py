@@ -240,6 +240,12 @@ class ReducedFit:
         grad = float(np.max(np.abs(Jn.T @ r)[seen] / (norms[seen] * max(rn, 1e-300)), initial=0.0))
         return ratio, grad
 
+    def _outward(self, vals, step_to) -> str:
+        """The design unknowns on a bound that the point `step_to` lies beyond ('': none)."""
+        tol = AT_BOUND * (self.hi - self.lo)
+        out = ((vals - self.lo <= tol) & (step_to < self.lo)) | ((self.hi - vals <= tol) & (step_to > self.hi))
+        return ", ".join(n for (n, *_), o in zip(self.slots, out) if o)
+
     def run(self, vals, fwd, dof: int, given: bool) -> ReducedOutcome:
         """Levenberg-Marquardt from the design values `vals` at their equilibrium `fwd` (module
         doc); dof: residuals minus every fitted unknown; given: sigma given (else s^2 = RSS / dof)."""
@@ -261,6 +267,10 @@ class ReducedFit:
                 break
             JtJ, g = Jn.T @ Jn, Jn.T @ r
             D = np.maximum(np.diag(JtJ), 1e-12 * max(float(np.diag(JtJ).max()), 1e-300))
+            out = self._outward(vals, vals - np.linalg.solve(JtJ, g) if np.linalg.cond(JtJ) < 1e12 else vals)
+            if out:  # the Gauss-Newton step leaves the box where a value is on its bound already: a bound is active
+                why = "a design value at its bound: " + out
+                break
             accepted = None
             for _ in range(HALVINGS + 1):
                 new = np.clip(vals - np.linalg.solve(JtJ + lam * np.diag(D), g), self.lo, self.hi)
