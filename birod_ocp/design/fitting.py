@@ -7,7 +7,10 @@ terms (design/dataterm.py), then the covariance, identifiability and profile lik
 
 The estimate minimises chi^2 = sum_k |r_k / w_k|^2 over the design variables theta and the data
 terms' extra unknowns a (unknown positions, rigid motion) on the equilibrium manifold g(V, theta) =
-0: one IPOPT NLP (design/nlp.py) with objective chi^2 / n. Its uncertainty comes from the
+0. Two routes (cost.route in fit.json): `reduced` where no bound, row or rigid motion can be active
+(design/reduced_fit.py: Levenberg-Marquardt on theta, the equilibrium by the forward Newton, the
+positions by orthogonal projection; no NLP), else, or when its checks fail, `nlp`: one IPOPT NLP
+(design/nlp.py) with objective chi^2 / n. Its uncertainty comes from the
 residuals' total derivative along the manifold,
 
     J_theta = dr/dtheta + dr/dV dV/dtheta,   dV/dtheta = -G_V^-1 G_theta   (the implicit function:

@@ -112,7 +112,8 @@ class HeldStage:
         lam = DAMPING
         for _ in range(HALVINGS + 1):   # Levenberg-Marquardt: the damping raised tenfold while chi^2 grows
             new = np.clip(vals - np.linalg.solve(JtJ + lam * np.diag(np.diag(JtJ)), g), lo, hi)
-            trial = self.problem.solve(p=self._p(new), guess=fwd)
+            # the built NLP's own Newton (its scaling: the node matrices, G_V), finished by the caller
+            trial = self.problem.solver.solve(self.problem.parameters(self._p(new)), fwd)
             if trial.success:
                 r2 = self.residual(trial)[0]
                 if r2 @ r2 < chi2:

@@ -38,10 +38,10 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from ..colloc.scheme import lagrange_basis
+from ..continuation.linalg import Factor, to_matrix
+from ..continuation.path import newton_factor
 from .dataterm import build_data_term
 from .heldfit import held_applicable
 from .nlp import REPRODUCE, DesignRun
@@ -183,11 +183,12 @@ class ReducedFit:
         return np.concatenate([st.r.ravel() for st in states])
 
     def dV(self, vals, fwd) -> np.ndarray:
-        """dV/dv (nv, nq) at the equilibrium fwd: -G_V^-1 G_v (one sparse LU, nq solves)."""
+        """dV/dv (nv, nq) at the equilibrium fwd: -G_V^-1 G_v (one sparse LU, the forward Newton's
+        at its converged point when it kept it, nq solves)."""
         P = self.problem.parameters(self.p_of(vals))
         GV, GP = self.tr.equality_jacobian()(fwd.raw["x"], P)
-        index = self.stage.index
-        return -spla.splu(sp.csc_matrix(GV.sparse())).solve(sp.csc_matrix(GP.sparse())[:, index].toarray())
+        lu = newton_factor(self.problem, fwd.raw["x"], P) or Factor(to_matrix(GV))   # Newton's own LU if kept
+        return -lu.solve(to_matrix(GP)[:, self.stage.index].toarray())
 
     def jacobians(self, states, dV) -> tuple[np.ndarray, np.ndarray]:
         """(J, J_n), each (n, nq): the residuals' derivative along the manifold at held positions,
@@ -275,7 +276,7 @@ class ReducedFit:
             for _ in range(HALVINGS + 1):
                 new = np.clip(vals - np.linalg.solve(JtJ + lam * np.diag(D), g), self.lo, self.hi)
                 # the built NLP's own Newton (its scaling: dV, the node matrices), finished once at the end
-                trial = self.problem.solver.solve(self.problem.parameters(self.p_of(new)), fwd)
+                trial = self.problem.solver.solve(self.problem.parameters(self.p_of(new)), fwd, keep_factor=True)
                 if trial.success:
                     st2 = self.states(trial)
                     r2 = self.residual(st2)
@@ -290,10 +291,9 @@ class ReducedFit:
             history.append(float(r @ r))
             lam = max(lam / 10, MIN_DAMPING)
             steps += 1
-        if steps:
-            fwd = self.problem.finish(fwd)   # the model, its summary, the physical check (Problem.solve's)
-            if not fwd.success:
-                why = f"the forward solve at the last step failed the physical check: {fwd.message}"
+        fwd = self.problem.finish(fwd)   # the model, its summary, the physical check (Problem.solve's)
+        if not fwd.success:
+            why = f"the forward solve at the last step failed the physical check: {fwd.message}"
         if not why:
             span = self.hi - self.lo
             at = (vals - self.lo <= AT_BOUND * span) | (self.hi - vals <= AT_BOUND * span)
