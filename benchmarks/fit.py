@@ -91,7 +91,12 @@ def cost_case(d: Path, K: int, mode: str) -> dict:
         R = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
         cols[0] = P @ R.T + [0.2, -0.1]
     np.savetxt(d / "points.csv", np.column_stack(cols), delimiter=",", header=head, comments="", fmt="%.17g")
-    res, wall = timed(lambda: fit(sc), FIT_REPEATS)
+    fits = []
+    for _ in range(FIT_REPEATS):  # the median fit: its wall time and its stages' times (one fit's breakdown)
+        t0 = time.perf_counter()
+        res = fit(sc)
+        fits.append((time.perf_counter() - t0, res))
+    wall, res = sorted(fits, key=lambda f: f[0])[FIT_REPEATS // 2]
     z = np.abs((res.estimate[:K] - truth(K)) / res.se[:K])
     if res.cost.get("route") == "reduced":  # its Jacobian at the fit: one LU, K solves, the points projected
         build = 0.0

@@ -293,6 +293,25 @@ def test_the_route_recorded_and_the_fallback_at_an_active_bound(tmp_path, truth_
     assert res.success and res.cost["route"] == "nlp" and "measured quantity" in res.cost["route_reason"]
 
 
+def test_non_monotone_projections_fall_back_to_the_nlp(tmp_path, truth_curve):
+    """Two points swapped in the file (rows 11 and 12, 0.024 apart along the rod, 24 sigma): their
+    projections run backwards, so the NLP's row sigma_12 >= sigma_11 would be active and the
+    unconstrained optimum of the reduced route is not the fit's; it falls back to the NLP, which
+    holds the two at one position (the row active, to IPOPT's tolerance)."""
+    m = 40
+    P = truth_curve(np.linspace(0.05, 1.0, m)) + NOISE * np.random.default_rng(4).standard_normal((m, 2))
+    P[[10, 11]] = P[[11, 10]]
+    write_points(tmp_path / "points.csv", P, sigma=NOISE)
+    res = fit(strip(tmp_path))
+    assert res.cost["route"] == "nlp" and "not monotone" in res.cost["route_reason"], res.cost
+    assert [st["stage"] for st in res.cost["stages"]][:2] == ["positions held (Gauss-Newton)",
+                                                              "reduced (Levenberg-Marquardt, positions projected)"]
+    assert res.cost["stages"][1]["status"] == "fell back"
+    assert res.run.raw is not None, res.message
+    s = np.array(res.positions["objective[0]"]["s"])
+    assert np.all(np.diff(s) >= -1e-8) and abs(s[11] - s[10]) < 1e-6, s[9:13]
+
+
 def test_a_measured_curvature_profile(tmp_path, truth_curve):
     """A curvature-profile data term (quantity: uhat2, the reference curvature, against s): 12
     noisy values recover the four segments within 3 standard errors; the curvature of a segment

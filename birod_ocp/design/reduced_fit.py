@@ -20,13 +20,14 @@ complement of the full problem's (v, sigma) Gauss-Newton matrix, so (J_n^T J_n)^
 values' block of the full covariance. A point projecting on an end of the rod (sigma = 0 or 1, its
 bound active as in the NLP) keeps its whole residual row (its sigma does not move with v).
 
-Steps dv = -(J_n^T J_n + lam D)^-1 J_n^T r (D = diag J_n^T J_n, floored), clipped to the bounds, a
-forward solve warm from the last, lam / 10 on a step that lowers chi^2, x 10 (HALVINGS times at
-most) on one that does not. Converged when the Gauss-Newton step is below STEP_SE standard errors
-in every identifiable direction (|J^T r| in the covariance's metric: the optimum's own accuracy
-scale); success also needs every design value inside its bounds and the positions monotone along
-the rod (the NLP's rows sigma_k+1 >= sigma_k inactive): then it is the NLP's optimum, its KKT point
-with no active row. Otherwise (not converged, a bound, non-monotone) fitting.py falls back to the
+Steps dv = -(J_n^T J_n + lam D)^-1 J_n^T r (D = diag J_n^T J_n; `step`), clipped to the bounds, a
+forward solve warm from the last; lam starts at 0 (Gauss-Newton), / 10 on a step that lowers chi^2
+(to 0 below MIN_DAMPING), raised to REJECTED then x 10 (HALVINGS times at most) on one that does
+not. Converged when the Gauss-Newton step is below STEP_SE standard errors in every identifiable
+direction (|J^T r| in the covariance's metric: the optimum's own accuracy scale); success also
+needs every design value inside its bounds and the positions monotone along the rod (the NLP's rows
+sigma_k+1 >= sigma_k inactive): then it is the NLP's optimum, its KKT point with no active row.
+Otherwise (not converged, a bound, non-monotone) fitting.py falls back to the
 IPOPT NLP from the last iterate. The verification is the NLP route's: fitted.yaml built and solved
 cold reproduces the equilibrium and the data terms.
 """
@@ -50,10 +51,15 @@ __all__ = ["ReducedFit", "ReducedOutcome", "reduced_refusal", "STEP_SE"]
 log = logging.getLogger(__name__)
 STEP_SE = 1e-3      # converged: the Gauss-Newton step is below 1e-3 standard errors in every identifiable
                     # direction (its effect on chi^2 ~1e-6: far below the estimate's own error, 1 SE)
-MAX_STEPS = 25      # Levenberg-Marquardt steps at most (the 200-point benchmark: 4-6)
+MAX_STEPS = 15      # Levenberg-Marquardt steps at most (the 200-point benchmark: 5), then the NLP
 HALVINGS = 4        # a step that raises chi^2 is damped (tenfold) at most this many times
-DAMPING = 1e-3      # the first damping, times diag(J^T J); / 10 after an accepted step, down to MIN_DAMPING
-MIN_DAMPING = 1e-9
+# the damping, times diag(J^T J): none at first (Gauss-Newton); a rejected step raises it to REJECTED, then tenfold;
+# an accepted one lowers it tenfold, to none below MIN_DAMPING. The 200-point benchmark (16 segments, ill-conditioned:
+# a damping slows every step) with a damping kept at 1e-3 did not converge in 15 steps, at 1e-5 took 5 (given
+# positions; 7 with unknown ones), with none 4 (3)
+DAMPING = 0.0
+REJECTED = 1e-3
+MIN_DAMPING = 1e-6
 IDENTIFIABLE = 1e-6  # relative singular value below which a direction is not fixed by the data (uncertainty.py)
 SAMPLES = 8         # a projection starts at the nearest of SAMPLES points per interval on the curve (a cubic on
                     # 1/N of the rod: its nearest point is within 1/SAMPLES of an interval of the nearest sample)
@@ -241,6 +247,18 @@ class ReducedFit:
         grad = float(np.max(np.abs(Jn.T @ r)[seen] / (norms[seen] * max(rn, 1e-300)), initial=0.0))
         return ratio, grad
 
+    @staticmethod
+    def step(Jn, r, lam: float) -> np.ndarray:
+        """The Levenberg-Marquardt step -(J^T J + lam diag J^T J)^-1 J^T r, solved in the columns'
+        own scale (each |J e_j| = 1) by least squares: a direction the data do not fix (relative
+        singular value of J below IDENTIFIABLE, uncertainty.py) gets no step."""
+        norms = np.linalg.norm(Jn, axis=0)
+        scale = np.where(norms > 0, norms, 1.0)
+        Jd = Jn / scale
+        A = Jd.T @ Jd
+        A[np.diag_indices_from(A)] *= 1.0 + lam
+        return -np.linalg.lstsq(A, Jd.T @ r, rcond=IDENTIFIABLE ** 2)[0] / scale
+
     def _outward(self, vals, step_to) -> str:
         """The design unknowns on a bound that the point `step_to` lies beyond ('': none)."""
         tol = AT_BOUND * (self.hi - self.lo)
@@ -266,15 +284,13 @@ class ReducedFit:
             if steps >= MAX_STEPS:
                 why = f"not converged in {MAX_STEPS} steps (the step is {ratio:.2g} standard errors)"
                 break
-            JtJ, g = Jn.T @ Jn, Jn.T @ r
-            D = np.maximum(np.diag(JtJ), 1e-12 * max(float(np.diag(JtJ).max()), 1e-300))
-            out = self._outward(vals, vals - np.linalg.solve(JtJ, g) if np.linalg.cond(JtJ) < 1e12 else vals)
+            out = self._outward(vals, vals + self.step(Jn, r, 0.0))
             if out:  # the Gauss-Newton step leaves the box where a value is on its bound already: a bound is active
                 why = "a design value at its bound: " + out
                 break
             accepted = None
             for _ in range(HALVINGS + 1):
-                new = np.clip(vals - np.linalg.solve(JtJ + lam * np.diag(D), g), self.lo, self.hi)
+                new = np.clip(vals + self.step(Jn, r, lam), self.lo, self.hi)
                 # the built NLP's own Newton (its scaling: dV, the node matrices), finished once at the end
                 trial = self.problem.solver.solve(self.problem.parameters(self.p_of(new)), fwd, keep_factor=True)
                 if trial.success:
@@ -283,13 +299,13 @@ class ReducedFit:
                     if r2 @ r2 <= history[-1]:
                         accepted = (new, trial, st2, r2)
                         break
-                lam *= 10
+                lam = max(10 * lam, REJECTED)
             if accepted is None:
                 why = f"no step lowers chi^2 (the step is {ratio:.2g} standard errors)"
                 break
             vals, fwd, states, r = accepted
             history.append(float(r @ r))
-            lam = max(lam / 10, MIN_DAMPING)
+            lam = lam / 10 if lam > MIN_DAMPING else 0.0
             steps += 1
         fwd = self.problem.finish(fwd)   # the model, its summary, the physical check (Problem.solve's)
         if not fwd.success:
