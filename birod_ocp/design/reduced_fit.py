@@ -305,6 +305,8 @@ class ReducedFit:
                 break
             vals, fwd, states, r = accepted
             history.append(float(r @ r))
+            log.debug("fit: Levenberg-Marquardt step %d: chi^2 %.10g, damping %.1e (the step was %.2g SE)", steps + 1,
+                      history[-1], lam, ratio)
             lam = lam / 10 if lam > MIN_DAMPING else 0.0
             steps += 1
         fwd = self.problem.finish(fwd)   # the model, its summary, the physical check (Problem.solve's)
