@@ -48,7 +48,7 @@ from .data import DataError
 from .dataterm import DENSE, read_term_data, rotation, unknown_positions
 from .heldfit import PROJECTED, HeldStage, held_applicable
 from .nlp import DesignNLP
-from .reduced_fit import ReducedFit, reduced_refusal
+from .reduced_fit import ReducedFit, ReducedResiduals, reduced_refusal
 from .run import design_problem, designed_document
 from .spec import parse_design
 from .uncertainty import uncertainty, warnings
@@ -104,7 +104,7 @@ class FitResult:
     cost: dict = field(default_factory=dict)
     run: object = field(default=None, repr=False)
     nlp: DesignNLP | ReducedFit | None = field(default=None, repr=False)   # the fit NLP, or the reduced route's
-    residuals: Residuals | None = field(default=None, repr=False)
+    residuals: Residuals | ReducedResiduals | None = field(default=None, repr=False)
     jacobian: np.ndarray | None = field(default=None, repr=False)
     document: dict = field(default_factory=dict, repr=False)
     full_se: np.ndarray | None = field(default=None, repr=False)        # every unknown's, positions included

@@ -47,7 +47,7 @@ from .dataterm import build_data_term
 from .heldfit import held_applicable
 from .nlp import REPRODUCE, DesignRun
 
-__all__ = ["ReducedFit", "ReducedOutcome", "reduced_refusal", "STEP_SE"]
+__all__ = ["ReducedFit", "ReducedOutcome", "ReducedResiduals", "reduced_refusal", "STEP_SE"]
 log = logging.getLogger(__name__)
 STEP_SE = 1e-3      # converged: the Gauss-Newton step is below 1e-3 standard errors in every identifiable
                     # direction (its effect on chi^2 ~1e-6: far below the estimate's own error, 1 SE)
