@@ -235,11 +235,12 @@ def test_the_reduced_route_reaches_the_nlp_optimum(tmp_path, truth_curve, monkey
     """The reduced route (design/reduced_fit.py: Levenberg-Marquardt on the design values, the
     positions projected; no NLP) against the NLP route (IPOPT on the fit NLP, monotone rows and all)
     on one unknown-position fit: the same optimum. The reduced route stops at a Gauss-Newton step
-    below 1e-3 SE (STEP_SE), IPOPT at tol 1e-8 on chi^2 / n (on the 200-point benchmark the two
-    were 1.5e-4 SE and 8.6e-5 in chi^2 apart): estimates within 1e-2 SE; chi^2 rises by d^2 for a
-    shift of d SE, so |chi^2 difference| < 1e-3 (a 0.03 SE shift); the standard errors, the same J
-    at the same point, to 1e-3 relative (only a point on a mesh point sees another interval's
-    polynomial in the NLP); positions within 0.05 of their SE. At the reduced optimum every point's
+    below 1e-3 SE (STEP_SE), IPOPT at tol 1e-8 on chi^2 / n: here they were 2.5e-6 SE, 7e-8 in
+    chi^2, 5e-10 in the relative SE and 4e-7 SE in the positions apart (on the 200-point benchmark
+    1.5e-4 SE and 8.6e-5 in chi^2). Asserted: estimates within 1e-3 SE; chi^2 rises by d^2 for a
+    shift of d SE, so |chi^2 difference| < 1e-4 (a 0.01 SE shift); the standard errors, the same J
+    at the same point, to 1e-4 relative (a point on a mesh point sees another interval's polynomial
+    in the NLP); positions within 1e-2 of their SE. At the reduced optimum every point's
     residual is normal to the curve (the projection: |t . r| <= 1e-8 |r|, rounding in sigma's
     Gauss-Newton), and the NLP's own data-term expressions (fit_report's residuals) give its chi^2
     (to 1e-10 relative: the same polynomials at the same positions)."""
@@ -257,12 +258,12 @@ def test_the_reduced_route_reaches_the_nlp_optimum(tmp_path, truth_curve, monkey
     nlp = fit(sc)
     assert nlp.success, nlp.message
     assert nlp.cost["route"] == "nlp" and nlp.cost["route_reason"] == "the NLP route, for comparison"
-    assert np.all(np.abs(red.estimate - nlp.estimate) < 1e-2 * nlp.se), (red.estimate - nlp.estimate) / nlp.se
-    assert abs(red.chi2 - nlp.chi2) < 1e-3, (red.chi2, nlp.chi2)
-    assert np.all(np.abs(red.se / nlp.se - 1) < 1e-3), red.se / nlp.se
+    assert np.all(np.abs(red.estimate - nlp.estimate) < 1e-3 * nlp.se), (red.estimate - nlp.estimate) / nlp.se
+    assert abs(red.chi2 - nlp.chi2) < 1e-4, (red.chi2, nlp.chi2)
+    assert np.all(np.abs(red.se / nlp.se - 1) < 1e-4), red.se / nlp.se
     a, b = (np.array(r.positions["objective[0]"]["s"]) for r in (red, nlp))
     se = np.array(nlp.positions["objective[0]"]["standard_error"], float)
-    assert np.all(np.abs(a - b) < 0.05 * se), np.max(np.abs(a - b) / se)
+    assert np.all(np.abs(a - b) < 1e-2 * se), np.max(np.abs(a - b) / se)
     st = red.nlp.states(red.run.forward)[0]
     t = st.dc / np.linalg.norm(st.dc, axis=1, keepdims=True)
     inner = ~st.end
@@ -310,6 +311,31 @@ def test_non_monotone_projections_fall_back_to_the_nlp(tmp_path, truth_curve):
     assert res.run.raw is not None, res.message
     s = np.array(res.positions["objective[0]"]["s"])
     assert np.all(np.diff(s) >= -1e-8) and abs(s[11] - s[10]) < 1e-6, s[9:13]
+
+
+def test_the_reduced_route_with_sigma_estimated_and_its_figures(tmp_path, truth_curve, monkeypatch):
+    """`birod fit` on the reduced route with one sigma estimated (no sigma column, positions given):
+    exit 0, fit.json says the route, and the figures are drawn from its data terms (fit_report
+    reads them as of an NLP). The estimate is within 3 SE of the truth, sigma within 3 sd of the
+    noise (RSS / dof: 36 dof, sd 24 %), and the NLP route's estimate within 1e-2 SE (measured 6e-5
+    here): IPOPT stops at tol 1e-8 on chi^2 / n in units of the data's extent (~1e-6), which left
+    it 0.009 SE short of the optimum on a 40-point unknown-position case (the reduced RSS lower)."""
+    sig = np.linspace(0.05, 1.0, 20)
+    P = truth_curve(sig) + NOISE * np.random.default_rng(9).standard_normal((20, 2))
+    write_points(tmp_path / "points.csv", P, s=sig)
+    (tmp_path / "strip.yaml").write_text(SCENE)
+    out = tmp_path / "o"
+    assert main(["fit", str(tmp_path / "strip.yaml"), "--out", str(out), "-q"]) == 0
+    rec = json.loads((out / "fit.json").read_text())
+    assert rec["cost"]["route"] == "reduced" and (out / "fit_shape.png").is_file() and (out / "fitted.yaml").is_file()
+    res = fit(strip(tmp_path))
+    assert res.success and res.cost["route"] == "reduced", res.message
+    assert np.all(np.abs(res.estimate - TRUTH) < 3 * res.se), (res.estimate - TRUTH) / res.se
+    assert not res.sigma["given"] and abs(res.sigma["estimate"] / NOISE - 1) < 3 * np.sqrt(2 / res.dof)
+    monkeypatch.setattr(fitting, "reduced_refusal", lambda *a: "the NLP route, for comparison")
+    nlp = fit(strip(tmp_path))
+    assert nlp.success and nlp.cost["route"] == "nlp", nlp.message
+    assert np.all(np.abs(res.estimate - nlp.estimate) < 1e-2 * nlp.se), (res.estimate - nlp.estimate) / nlp.se
 
 
 def test_a_measured_curvature_profile(tmp_path, truth_curve):
