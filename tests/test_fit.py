@@ -165,7 +165,7 @@ def test_unknown_positions_and_a_rigid_motion(tmp_path, truth_curve):
     assert len(res.positions["objective[0]"]["s"]) == m
 
 
-def test_a_warm_restart_with_the_intervals_re_assigned(tmp_path, truth_curve):
+def test_a_warm_restart_with_the_intervals_re_assigned(tmp_path, truth_curve, monkeypatch):
     """A re-assignment pass (design/fitting.py): the fit NLP re-built with each point's interval
     assigned from its fitted position, re-solved warm from the optimum, primal and dual
     (DesignNLP.run(warm=...)), converges at once to the same estimate. Iterations <= 5 (0 here;
@@ -176,6 +176,7 @@ def test_a_warm_restart_with_the_intervals_re_assigned(tmp_path, truth_curve):
     rng = np.random.default_rng(5)
     P = truth_curve(np.linspace(0.05, 1.0, m)) + NOISE * rng.standard_normal((m, 2))
     write_points(tmp_path / "points.csv", P, sigma=NOISE)
+    monkeypatch.setattr(fitting, "reduced_refusal", lambda *a: "the NLP route (a warm re-start of its NLP)")
     res = fit(strip(tmp_path))
     assert res.success, res.message
     dn = res.nlp
@@ -218,6 +219,7 @@ def test_the_held_stage_against_differences_and_the_two_nlp_fit(tmp_path, truth_
         assert np.max(np.abs(fd - J[:, j])) < 1e-5 * np.max(np.abs(J[:, j])), j
     _, _, history, _ = stage.run(v0, fwd)
     assert history[-1] < 1e-2 * history[0], history
+    monkeypatch.setattr(fitting, "reduced_refusal", lambda *a: "the NLP route (its held stage and one NLP)")
     res = fit(sc)
     assert res.success, res.message
     assert [st["stage"] for st in res.cost["stages"]] == ["positions held (Gauss-Newton)",
@@ -227,6 +229,113 @@ def test_the_held_stage_against_differences_and_the_two_nlp_fit(tmp_path, truth_
     assert two.success, two.message
     assert two.cost["stages"][0]["stage"] == "positions held"
     assert np.all(np.abs(res.estimate - two.estimate) < 0.05 * two.se), (res.estimate - two.estimate) / two.se
+
+
+def test_the_reduced_route_reaches_the_nlp_optimum(tmp_path, truth_curve, monkeypatch):
+    """The reduced route (design/reduced_fit.py: Levenberg-Marquardt on the design values, the
+    positions projected; no NLP) against the NLP route (IPOPT on the fit NLP, monotone rows and all)
+    on one unknown-position fit: the same optimum. The reduced route stops at a Gauss-Newton step
+    below 1e-3 SE (STEP_SE), IPOPT at tol 1e-8 on chi^2 / n: here they were 2.5e-6 SE, 7e-8 in
+    chi^2, 5e-10 in the relative SE and 4e-7 SE in the positions apart (on the 200-point benchmark
+    1.5e-4 SE and 8.6e-5 in chi^2). Asserted: estimates within 1e-3 SE; chi^2 rises by d^2 for a
+    shift of d SE, so |chi^2 difference| < 1e-4 (a 0.01 SE shift); the standard errors, the same J
+    at the same point, to 1e-4 relative (a point on a mesh point sees another interval's polynomial
+    in the NLP); positions within 1e-2 of their SE. At the reduced optimum every point's
+    residual is normal to the curve (the projection: |t . r| <= 1e-8 |r|, rounding in sigma's
+    Gauss-Newton), and the NLP's own data-term expressions (fit_report's residuals) give its chi^2
+    (to 1e-10 relative: the same polynomials at the same positions)."""
+    m = 40
+    rng = np.random.default_rng(11)
+    P = truth_curve(np.linspace(0.05, 1.0, m)) + NOISE * rng.standard_normal((m, 2))
+    write_points(tmp_path / "points.csv", P, sigma=NOISE)
+    sc = strip(tmp_path)
+    red = fit(sc)
+    assert red.success, red.message
+    assert red.cost["route"] == "reduced" and red.cost["passes"] == 1 and red.cost["build_s"] == 0.0, red.cost
+    lm = red.cost["stages"][-1]
+    assert lm["status"] == "converged" and lm["step_se"] <= 1e-3 and lm["gauss_newton_steps"] <= 10, lm
+    monkeypatch.setattr(fitting, "reduced_refusal", lambda *a: "the NLP route, for comparison")
+    nlp = fit(sc)
+    assert nlp.success, nlp.message
+    assert nlp.cost["route"] == "nlp" and nlp.cost["route_reason"] == "the NLP route, for comparison"
+    assert np.all(np.abs(red.estimate - nlp.estimate) < 1e-3 * nlp.se), (red.estimate - nlp.estimate) / nlp.se
+    assert abs(red.chi2 - nlp.chi2) < 1e-4, (red.chi2, nlp.chi2)
+    assert np.all(np.abs(red.se / nlp.se - 1) < 1e-4), red.se / nlp.se
+    a, b = (np.array(r.positions["objective[0]"]["s"]) for r in (red, nlp))
+    se = np.array(nlp.positions["objective[0]"]["standard_error"], float)
+    assert np.all(np.abs(a - b) < 1e-2 * se), np.max(np.abs(a - b) / se)
+    st = red.nlp.states(red.run.forward)[0]
+    t = st.dc / np.linalg.norm(st.dc, axis=1, keepdims=True)
+    inner = ~st.end
+    assert np.all(np.abs((t * st.r).sum(1))[inner] <= 1e-8 * np.linalg.norm(st.r, axis=1)[inner])
+    r = np.array(red.residuals.fn(red.run.raw["x"])[0]).ravel()
+    assert abs(r @ r / red.chi2 - 1) < 1e-10
+
+
+def test_the_route_recorded_and_the_fallback_at_an_active_bound(tmp_path, truth_curve):
+    """The reduced route runs only where it is the NLP's optimum (module doc of reduced_fit.py):
+    with the upper bound of the growth below the truth's 1.05 and 1.06, Levenberg-Marquardt ends on
+    the bound, so the fit falls back to the NLP (its bound multipliers), records why, and reaches
+    the same bound; a measured quantity (not the centreline's states) goes to the NLP at once."""
+    sig = np.linspace(0.05, 1.0, 20)
+    write_points(tmp_path / "points.csv", truth_curve(sig) + NOISE * np.random.default_rng(2).standard_normal((20, 2)),
+                 s=sig, sigma=NOISE)
+    res = fit(strip(tmp_path, SCENE.replace("upper: 1.25", "upper: 1.04")))
+    assert res.success, res.message
+    assert res.cost["route"] == "nlp" and "at its bound" in res.cost["route_reason"], res.cost
+    assert [st["stage"] for st in res.cost["stages"]] == ["reduced (Levenberg-Marquardt)", "fit"]
+    assert res.cost["stages"][0]["status"] == "fell back"
+    assert max(res.values.values()) == pytest.approx(1.04, abs=1e-6)
+    s = np.linspace(0.02, 0.98, 12)
+    k = truth_curve(s, ("uhat2",))[:, 0]
+    np.savetxt(tmp_path / "kappa.csv", np.c_[s, k, np.full(12, 1e-3)], delimiter=",", header="s,uhat2,sigma",
+               comments="", fmt="%.17g")
+    res = fit(strip(tmp_path, SCENE.replace("file: points.csv}", "file: kappa.csv, quantity: uhat2}")))
+    assert res.success and res.cost["route"] == "nlp" and "measured quantity" in res.cost["route_reason"]
+
+
+def test_non_monotone_projections_fall_back_to_the_nlp(tmp_path, truth_curve):
+    """Two points swapped in the file (rows 11 and 12, 0.024 apart along the rod, 24 sigma): their
+    projections run backwards, so the NLP's row sigma_12 >= sigma_11 would be active and the
+    unconstrained optimum of the reduced route is not the fit's; it falls back to the NLP, which
+    holds the two at one position (the row active, to IPOPT's tolerance)."""
+    m = 40
+    P = truth_curve(np.linspace(0.05, 1.0, m)) + NOISE * np.random.default_rng(4).standard_normal((m, 2))
+    P[[10, 11]] = P[[11, 10]]
+    write_points(tmp_path / "points.csv", P, sigma=NOISE)
+    res = fit(strip(tmp_path))
+    assert res.cost["route"] == "nlp" and "not monotone" in res.cost["route_reason"], res.cost
+    assert [st["stage"] for st in res.cost["stages"]][:2] == ["positions held (Gauss-Newton)",
+                                                              "reduced (Levenberg-Marquardt, positions projected)"]
+    assert res.cost["stages"][1]["status"] == "fell back"
+    assert res.run.raw is not None, res.message
+    s = np.array(res.positions["objective[0]"]["s"])
+    assert np.all(np.diff(s) >= -1e-8) and abs(s[11] - s[10]) < 1e-6, s[9:13]
+
+
+def test_the_reduced_route_with_sigma_estimated_and_its_figures(tmp_path, truth_curve, monkeypatch):
+    """`birod fit` on the reduced route with one sigma estimated (no sigma column, positions given):
+    exit 0, fit.json says the route, and the figures are drawn from its data terms (fit_report
+    reads them as of an NLP). The estimate is within 3 SE of the truth, sigma within 3 sd of the
+    noise (RSS / dof: 36 dof, sd 24 %), and the NLP route's estimate within 1e-2 SE (measured 6e-5
+    here): IPOPT stops at tol 1e-8 on chi^2 / n in units of the data's extent (~1e-6), which left
+    it 0.009 SE short of the optimum on a 40-point unknown-position case (the reduced RSS lower)."""
+    sig = np.linspace(0.05, 1.0, 20)
+    P = truth_curve(sig) + NOISE * np.random.default_rng(9).standard_normal((20, 2))
+    write_points(tmp_path / "points.csv", P, s=sig)
+    (tmp_path / "strip.yaml").write_text(SCENE)
+    out = tmp_path / "o"
+    assert main(["fit", str(tmp_path / "strip.yaml"), "--out", str(out), "-q"]) == 0
+    rec = json.loads((out / "fit.json").read_text())
+    assert rec["cost"]["route"] == "reduced" and (out / "fit_shape.png").is_file() and (out / "fitted.yaml").is_file()
+    res = fit(strip(tmp_path))
+    assert res.success and res.cost["route"] == "reduced", res.message
+    assert np.all(np.abs(res.estimate - TRUTH) < 3 * res.se), (res.estimate - TRUTH) / res.se
+    assert not res.sigma["given"] and abs(res.sigma["estimate"] / NOISE - 1) < 3 * np.sqrt(2 / res.dof)
+    monkeypatch.setattr(fitting, "reduced_refusal", lambda *a: "the NLP route, for comparison")
+    nlp = fit(strip(tmp_path))
+    assert nlp.success and nlp.cost["route"] == "nlp", nlp.message
+    assert np.all(np.abs(res.estimate - nlp.estimate) < 1e-2 * nlp.se), (res.estimate - nlp.estimate) / nlp.se
 
 
 def test_a_measured_curvature_profile(tmp_path, truth_curve):
