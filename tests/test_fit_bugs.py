@@ -78,6 +78,27 @@ def test_plus_rod_points_with_a_gluing_map_recover_the_truth(glued):
     assert stats.chi2.ppf(0.001, 40) < chi2 < stats.chi2.ppf(0.999, 40), chi2
 
 
+def test_unknown_plus_rod_positions_are_reported_in_the_datas_arc_length(glued, tmp_path):
+    """Unknown positions on the plus rod glued by GLUING: fit.json's positions are the plus rod's arc
+    lengths s = G0(L0- sigma) of the points, within 4 of their SE of the s the data were made at
+    (40 positions: the largest of 40 |z| stays below 4 with probability 0.997), and their SE is
+    sigma's scaled by dG0/ds0. Was: s = sigma L0+, off by up to 0.075 (~0.3 sigma (1 - sigma)), far
+    beyond the SE."""
+    d, prob, res = glued
+    sig = np.linspace(0.05, 1.0, 20)
+    out = sample_outputs(prob.model, res, sig)
+    P = np.c_[out["x_plus"], out["y_plus"]] + NOISE * np.random.default_rng(2).standard_normal((20, 2))
+    write_points(tmp_path / "points.csv", P, sigma=NOISE)
+    (tmp_path / "strip.yaml").write_text(GLUED)
+    r = fit(load_scenes(tmp_path / "strip.yaml")[0])
+    assert r.success, r.message
+    pos = next(iter(r.to_dict()["positions"].values()))
+    s, se = np.array(pos["s"]), np.array([np.nan if v is None else v for v in pos["standard_error"]])
+    truth = sig + 0.3 * sig * (1 - sig)
+    ok = np.isfinite(se) & (se > 0)
+    assert ok.sum() >= 15 and np.all(np.abs(s[ok] - truth[ok]) < 4 * se[ok]), (s - truth) / se
+
+
 def test_reference_sigma_inverts_the_gluing_map(glued, tmp_path):
     """sigma of a plus-rod s: G0(L0- sigma) = s to rounding (bisection to 2^-60 of a grid cell;
     1e-13 leaves rounding room); minus rod and birod s / L0-; proportional gluing with L0+ = 1.5

@@ -45,7 +45,7 @@ from scipy import stats
 from ..errors import SceneError
 from ..result import jsonable
 from .data import DataError
-from .dataterm import DENSE, read_term_data, rotation, unknown_positions
+from .dataterm import DENSE, arc_length, read_term_data, rotation, unknown_positions
 from .heldfit import PROJECTED, HeldStage, held_applicable
 from .nlp import DesignNLP
 from .reduced_fit import ReducedFit, ReducedResiduals, reduced_refusal
@@ -461,9 +461,13 @@ def _uncertainty(dn, run, sets, n_res, doc, reduced=None) -> FitResult:
     positions, off = {}, nq
     for d in dn.data:
         if d.unknown:
-            s = est[off:off + d.data.m] * d.length
+            # the data's arc length s = arc_length(sigma) (G0(L0- sigma) on the plus rod) and its SE by the
+            # derivative ds/dsigma (central differences of a smooth map, h = 1e-6: error ~1e-12 of it)
+            sig = est[off:off + d.data.m]
+            s = arc_length(dn.problem, d.rod, sig)
+            ds = (arc_length(dn.problem, d.rod, sig + 1e-6) - arc_length(dn.problem, d.rod, sig - 1e-6)) / 2e-6
             positions[d.label.split(":")[0]] = {"s": s.tolist(), "standard_error": [
-                None if not np.isfinite(v) else float(v * d.length) for v in se[off:off + d.data.m]]}
+                None if not np.isfinite(v) else float(v * abs(g)) for v, g in zip(se[off:off + d.data.m], ds)]}
         off += d.extra.numel()
     status, success, message = run.status, run.success, run.message
     if given and dof > 0 and stats.chi2.sf(rss, dof) < POOR_FIT:

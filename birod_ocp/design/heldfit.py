@@ -27,7 +27,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .dataterm import DENSE, lagrange_weights, node_values, rod_length, start_positions, unknown_positions, weights
+from .dataterm import (DENSE, lagrange_weights, node_values, reference_sigma, start_positions, unknown_positions,
+                       weights)
 from .sample import OutputSampler
 
 __all__ = ["HeldStage", "held_applicable", "GN_STEPS", "PROJECTED"]
@@ -70,7 +71,7 @@ class HeldStage:
                 curve = lambda s, rows=rows: np.asarray(fwd.trajectory.x(np.asarray(s, float)), float)[rows]
                 sig = np.clip(np.maximum.accumulate(start_positions(d.values, curve, False)[0]), 0.0, 1.0)
             else:
-                sig = np.clip(d.s / rod_length(problem, t["rod"]), 0.0, 1.0)
+                sig = reference_sigma(problem, t["rod"], d)
             Q = node_values(self.sampler, V, ca.MX(0, 1), comps)                 # (k, nodes), linear in V
             B = sp.csr_matrix(ca.Function("nodes", [V], [ca.jacobian(ca.vec(Q), V)])(np.zeros(self.tr.nv)).sparse())
             k = len(comps)
