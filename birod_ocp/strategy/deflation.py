@@ -60,7 +60,7 @@ from ..stability.formulation import NotVariational
 from ..stability.index import RHOS, penalty_index
 from .cold import ColdStart
 from .frustration import FRUSTRATION, frustration_problem
-from .homotopy import LAMBDA, homotopy_problem
+from .homotopy import LAMBDA, homotopy_problem, homotopy_scene
 
 __all__ = ["DeflationSettings", "Deflation", "Branch", "SearchReport", "solve_all", "search_at", "SAME_BRANCH"]
 log = logging.getLogger(__name__)
@@ -75,6 +75,14 @@ GROWTH = 10.0        # largest growth of the deflated residual accepted per step
 MODES_KEPT = 4        # stable modes computed per branch (stability.assess's k: no extra eigenpairs)
 STALL = 8            # deflated Newton iterations without halving max|g|: the start is given up
 DEFLATED_TOL = 1e-8  # max |g| (scaled rows) at which a deflated solve hands over to the real solver
+PATIENCE_DROP = 0.9  # the decrease of M max|g| a deflated solve with a patience must show (DeflationSettings)
+# a mirror image R x of a root x is a root where max |g(R x)| (scaled rows) is below this: R maps the
+# residual rows of a symmetric scene onto each other (|g(R x)| = |g(x)| <= the solver's ~1e-10, to
+# rounding); a scene that is not symmetric leaves O(1e-2..1) residuals there (measured: the tilted arch)
+MIRROR_TOL = 1e-6
+# the planar unknowns odd under the reflection y -> -y of the plane (the rest are even): a symmetric
+# planar scene (loads, ends, reference and growth symmetric) has every root's mirror image as a root
+MIRROR_ODD = frozenset({"y", "theta", "ny", "m", "u2", "y_ref", "theta_ref"})
 
 
 @dataclass(frozen=True)
@@ -93,6 +101,12 @@ class DeflationSettings:
     amplitudes: tuple = (0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 2.5, 3.0)  # along a mode (max 1 over the states)
     tries: int = 2          # starts per mode and sign: the amplitudes of smallest deflated residual
     max_iter: int = 30      # deflated Newton iterations per start
+    # solve_all's starts give up once the smallest M max|g| of the last `patience` iterations is not
+    # PATIENCE_DROP times the smallest before them (measured on the columns and the arch, 146 starts:
+    # no start that converged within 40 iterations is stopped by it -- they descend steadily, ~0.8
+    # per iteration, and the slowest took 21 -- while a failed start ends after ~9 iterations
+    # against ~14 by STALL alone: a failed start stagnates, its M max|g| oscillating at a plateau)
+    patience: int = 3
 
     @classmethod
     def of(cls, problem, **changes) -> "DeflationSettings":
@@ -205,6 +219,8 @@ class SearchReport:
     load_path: list = field(default_factory=list)  # {load, start, outcome, iterations}: continuation solves
     stopped_by: str = "starts exhausted"
     time_s: float = 0.0
+    first: dict | None = None   # under loads: the cold start at the loads (the first root; no deflated start)
+    count: dict | None = None   # the Morse count of the branches found (_parity): a check, never a proof
 
     @property
     def failed(self) -> list:
@@ -212,7 +228,7 @@ class SearchReport:
 
     def to_dict(self, settings: DeflationSettings) -> dict:
         return {"starts": self.starts, "starts_tried": len(self.starts), "failed": len(self.failed),
-                "load_path": self.load_path,
+                "load_path": self.load_path, "first": self.first, "count": self.count,
                 "lost_on_load_path": sum(s["outcome"] == "lost" for s in self.load_path),
                 "stopped_by": self.stopped_by, "time_s": self.time_s,
                 "budget": {"max_branches": settings.max_branches, "max_starts": settings.max_starts},
@@ -249,11 +265,15 @@ class _DeflatedNewton:
         order = [i for i in np.argsort(merit) if np.isfinite(merit[i])]
         return [grid[i] for i in order[: settings.tries]]
 
-    def solve(self, x0, defl: Deflation, max_iter: int) -> tuple[np.ndarray | None, int, str]:
-        """(root or None, iterations, reason)."""
+    def solve(self, x0, defl: Deflation, max_iter: int, patience: int | None = None
+              ) -> tuple[np.ndarray | None, int, str]:
+        """(root or None, iterations, reason). patience k: also given up once the smallest M max|g|
+        of the last k iterations is not PATIENCE_DROP times the smallest before them (None: STALL
+        alone, as before)."""
         tr = self.tr
         x = np.clip(np.asarray(x0, float), tr.lbx, tr.ubx)
         g = self.residual(x)
+        history = []  # M max|g| per iteration (the patience test)
         # progress is judged on the deflated residual M max|g| (what these steps reduce): from a start
         # next to a known root max|g| is tiny and must first grow as the iterate leaves the root, so a
         # test on max|g| alone gave up there (measured: Fig. 15 at 60 intervals, 118 of 131 starts)
@@ -265,6 +285,11 @@ class _DeflatedNewton:
             if now <= DEFLATED_TOL:
                 return x, it, "converged"
             deflated = defl.factor(x) * now
+            history.append(deflated)
+            if patience and len(history) > patience and \
+                    min(history[-patience:]) > PATIENCE_DROP * min(history[:-patience]):
+                return None, it, (f"stalled: M max|g| did not fall by {1 - PATIENCE_DROP:.0%} in {patience} "
+                                  "deflated Newton iterations")
             if deflated < 0.5 * best:
                 best, since = deflated, 0
             else:
@@ -313,6 +338,27 @@ def _sign_mask(problem) -> np.ndarray | None:
     return tr.pack(Xc, Zc, XN, w) != 0.0
 
 
+def _mirror_signs(problem) -> np.ndarray | None:
+    """The reflection y -> -y of a planar scene on its NLP vector (-1 on the unknowns of
+    MIRROR_ODD, +1 on the rest), or None for the other models. Whether it maps a root onto a root
+    (a symmetric scene) is checked at each root (_Search.mirror_point), never assumed."""
+    if problem.scene.model != "planar":
+        return None
+    b = problem.bvp
+    tr = problem.solver.tr
+    zero = tr.unpack(np.zeros(tr.nv))
+    Xc, Zc, XN, w = (np.zeros_like(a) for a in zero)
+    for i, n in enumerate(b.x_names):
+        if n in MIRROR_ODD:
+            Xc[i, :] = 1.0
+            XN[i] = 1.0
+    for i, n in enumerate(getattr(b, "z_names", ())):
+        if n in MIRROR_ODD:
+            Zc[i, :] = 1.0
+    odd = tr.pack(Xc, Zc, XN, w) != tr.pack(*zero)  # the scaled unknowns of the odd fields
+    return np.where(odd, -1.0, 1.0) if odd.any() else None
+
+
 def _modes(problem, res, count: int) -> list[np.ndarray]:
     """The unstable modes of `res`, then `count` stable ones, as perturbations of the NLP vector
     (each normalised to max 1 over the states, as stability/descend.py)."""
@@ -339,24 +385,60 @@ class _Search:
     operator and the starts it spends (recorded in the shared report)."""
 
     def __init__(self, problem, p: dict | None, settings: DeflationSettings, report: SearchReport, where: str = "",
-                 validated: bool = True, progress=None):
+                 validated: bool = True, progress=None, patience: int | None = None, estimate: str = "defect",
+                 raw: bool = False):
         """validated: solves go through Problem.solve (values checked against the scene format);
-        False for the homotopy NLP, whose load factor is no value of the scene (as its walk)."""
+        False for the homotopy NLP, whose load factor is no value of the scene (as its walk).
+        patience: the deflated solves' (_DeflatedNewton.solve; None: STALL alone). estimate: the
+        validated solves' error estimate (Problem.solve). raw: the unvalidated solves' results
+        unfinished (no summary, no stability block: a path's points, indexed by _path_index)."""
         self.problem, self.p, self.settings, self.report, self.where = problem, p, settings, report, where
         self.validated, self.progress = validated, progress  # progress(branch): each new branch
+        self.patience, self.estimate, self.raw = patience, estimate, raw
         self.newton = _DeflatedNewton(problem, p)
         self.defl = Deflation(settings.power, settings.shift, _sign_mask(problem))
+        self.signs = _mirror_signs(problem)
         self.branches: list[Branch] = []
 
     def solve(self, guess=None):
         """The problem's own solve at this search's parameters (cold without a guess)."""
         prob = self.problem
         if self.validated:  # on this build (solve_all chose the one for p: Problem.build_for)
-            return prob.solve(self.p, guess=guess, rescale=False)
+            return prob.solve(self.p, guess=guess, estimate=self.estimate, rescale=False)
         pvec = prob.parameters(self.p)
         if guess is None:
             guess = prob.model.guess(dict(zip(prob.bvp.p_names, pvec)))
-        return prob.finish(prob.solver.solve(pvec, guess))
+        res = prob.solver.solve(pvec, guess)
+        return res if self.raw else prob.finish(res)
+
+    def mirror_point(self, x) -> np.ndarray | None:
+        """R x, the mirror image y -> -y of the root x (_mirror_signs), where it is a root of this
+        search's equations (max |g(R x)| <= MIRROR_TOL) other than x itself; else None."""
+        if self.signs is None:
+            return None
+        x = np.asarray(x, float)
+        xr = self.signs * x
+        if self.defl.distance(xr, x) <= SAME_BRANCH:  # a symmetric state: its own image
+            return None
+        g = self.newton.residual(xr)
+        return xr if np.all(np.isfinite(g)) and float(np.max(np.abs(g))) <= MIRROR_TOL else None
+
+    def mirror(self, b: Branch, searched: dict | None = None) -> str | None:
+        """b's mirror image as a branch of its own (a start: the problem's own solve from R x,
+        recorded in the report), where it is a root not known yet; its outcome, or None. searched:
+        the modes below which b's were searched, given to its image too."""
+        xr = self.mirror_point(b.result.raw["x"])
+        if xr is None or self.defl.nearest(xr)[1] <= SAME_BRANCH or not self.budget_left():
+            return None
+        tr = self.problem.solver.tr
+        res = self.solve(primal_guess(xr, tr.nv, tr.ng))
+        name = f"mirror image (y -> -y) of {b.found_by}"
+        outcome = self.accept(res, name, b.deflations)
+        self.report.starts.append({"start": self.where + name, "outcome": outcome, "iterations": res.iterations,
+                                   "reason": getattr(res, "status", "")})
+        if outcome == "new branch" and searched is not None and id(b) in searched:
+            searched[id(self.branches[-1])] = searched[id(b)]
+        return outcome
 
     def accept(self, res, how: str, deflations: int, origin=None) -> str:
         """Add `res` as a branch if it is a success of the scene's own NLP and not a known one."""
@@ -389,9 +471,10 @@ class _Search:
             return False
         return True
 
-    def start(self, name: str, x0) -> str:
-        """One deflated solve from x0, confirmed by the problem's own solver; its outcome."""
-        root, its, why = self.newton.solve(x0, self.defl, self.settings.max_iter)
+    def start(self, name: str, x0, patient: bool = True) -> str:
+        """One deflated solve from x0, confirmed by the problem's own solver; its outcome. patient:
+        with this search's patience (False: STALL alone, e.g. for a user's start)."""
+        root, its, why = self.newton.solve(x0, self.defl, self.settings.max_iter, self.patience if patient else None)
         if root is None:
             self.report.starts.append({"start": self.where + name, "outcome": "failed", "iterations": its,
                                        "reason": why})
@@ -449,18 +532,184 @@ class _Search:
                         break
         return len(self.branches) - found
 
+    def pitchfork(self, b: Branch, which, label: str, searched: dict | None = None, born: bool = True) -> list:
+        """perturb's starts along b's modes `which`, for the pairs born where they became unstable:
+        each new branch's mirror image is solved (mirror; with searched=None, on a path, it only
+        joins the deflated roots: mirror_point, a root), and where it is one, the mode's other sign
+        is not started (from a symmetric b the mirror image of the first sign's start: the pair is
+        complete). searched[id(new)]: the modes below which a new branch's are searched (born: its
+        index, the pair born as b's modes became unstable; else 0). The new branches found by the
+        starts, in order (not the images)."""
+        found = []
+        if not len(which):
+            return found
+        x = np.asarray(b.result.raw["x"], float)
+        symmetric = self.signs is not None and self.defl.distance(self.signs * x, x) <= SAME_BRANCH
+        modes = b.mode_vectors(self.problem)
+        for j in which:
+            if j >= len(modes):
+                continue
+            for sign in (1, -1):
+                paired = False
+                for a in self.newton.amplitudes(x, sign * modes[j], self.defl, self.settings):
+                    if not self.budget_left():
+                        return found
+                    if self.start(f"{label} mode {j} x {sign * a:+.3g}", x + sign * a * modes[j]) == "new branch":
+                        new = self.branches[-1]
+                        found.append(new)
+                        if searched is not None:
+                            searched[id(new)] = (new.index or 0) if born else 0
+                            paired = self.mirror(new, searched) == "new branch"
+                        else:
+                            xr = self.mirror_point(new.result.raw["x"])
+                            if xr is not None:
+                                self.defl.add(xr)
+                                paired = True
+                        break
+                if paired and symmetric:
+                    break
+        return found
 
-def _load_path(problem, p, settings, report):
-    """Branches at the scene's loads followed from small loads (_path on the homotopy's load
-    parameter lam_f: strategy/homotopy.py), or None when the scene has no loads."""
-    # the homotopy NLP (its load factor); a ColdStart keeps it, else it is built here
+
+def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, search: "_Search", first: Branch
+               ) -> tuple[int, dict]:
+    """The branches born along the first root's load path (the loads times lam_f of the homotopy
+    NLP, strategy/homotopy.py, at settings.load_steps values below 1), added to `search` at the
+    scene's loads. Run where the first root (the cold start at the loads) has index k > 0: its
+    branch, stable when unloaded, has had k eigenvalues cross zero on the way, and at each crossing
+    (a Z2 pitchfork under a symmetric load) a pair was born (the 2k states a trivial state of index
+    k has born from it), possibly far from it at the loads (the column's first pair: theta up to
+    3.09 at c = 10, beyond Newton from any mode start of the straight state, measured).
+    The first root's branch is continued (warm solves) and its index counted by the inertia alone
+    (_path_index) at each value; where it rose, the pairs born are searched for there (_Search.
+    pitchfork: along the modes that became unstable, small amplitudes reach them near their
+    birth), and each born branch is continued from value to value (one of a mirror pair: the
+    other is its image) and at the loads re-solved on the scene's NLP, its image solved there
+    (_Search.mirror). Returns (the first root's index at the last value below 1: the births
+    still to search at the loads, {id(branch): its index at its birth: the modes searched})."""
     hprob, phases = problem.start.homotopy if isinstance(problem.start, ColdStart) else homotopy_problem(problem)
-    if hprob is None or "loads" not in phases or settings.load_steps < 1:
-        return None
+    if hprob is None or "loads" not in phases or settings.load_steps < 1 or not first.index:
+        return 0, {}
     held = dict(zip(problem.bvp.p_names, problem.parameters(p)))
     if LAMBDA["stiffness"] in hprob.parameter_names:
         held[LAMBDA["stiffness"]] = 1.0  # the scene's own stiffnesses
-    return _path(hprob, LAMBDA["loads"], held, settings, report, "loads")
+    name, tr = LAMBDA["loads"], hprob.solver.tr
+    base, index, born, lo = None, 0, [], 0.0  # born: _Born each; lo: the last value below the births there
+    for lam in np.linspace(0.0, 1.0, settings.load_steps + 1)[1:-1]:
+        lam = float(lam)
+        at = _Search(hprob, {**held, name: lam}, settings, report, f"loads x {lam:.3g}: ", validated=False,
+                     patience=settings.patience, raw=True)
+        res = at.solve() if base is None else _warm(at, base.raw["x"])
+        report.load_path.append({"path": "loads", "load": lam, "start": "cold start" if base is None else
+                                 "continue cold start", "outcome": "continued" if res.success else "lost",
+                                 "iterations": res.iterations})
+        if not res.success:  # the first root's branch lost: the births past here are searched at the loads
+            break
+        for item in born:  # every born branch continued to lam
+            item.branch = _continued(at, item, report, lam, res)
+        born = [item for item in born if item.branch is not None]
+        base = res
+        now = _path_index(hprob, res)
+        if now is None or now <= index:
+            index, lo = (index, lo) if now is None else (now, lam)
+            continue
+        res = at.solve(primal_guess(res.raw["x"], tr.nv, tr.ng))  # a result of the NLP there (its modes' input)
+        at.defl.add(res.raw["x"])
+        for item in born:  # the branches born before are known here, with their images
+            at.defl.add(item.branch.result.raw["x"])
+            if item.mirrored:
+                at.defl.add(at.signs * np.asarray(item.branch.result.raw["x"], float))
+        found = at.pitchfork(Branch(res, "loads path: cold start", 0, now), range(index, now),
+                             f"index {index} -> {now} on the cold start's branch:")
+        for b in found:
+            born.append(_Born(b, b.index, at.mirror_point(b.result.raw["x"]) is not None, lam, lo, res))
+        if found:  # else (a value right at the branch point: the pair not yet apart) again at the next one
+            index, lo = now, lam
+        if not search.budget_left():
+            break
+    searched = {}
+    ptr = problem.solver.tr
+    for item in born:  # at the scene's loads, on its own NLP
+        if not search.budget_left():
+            break
+        b = item.branch
+        res = search.solve(primal_guess(item.predicted(1.0, None), ptr.nv, ptr.ng))
+        out = search.accept(res, b.found_by, b.deflations)
+        report.load_path.append({"path": "loads", "load": 1.0, "start": f"continue {b.found_by}",
+                                 "outcome": "continued" if out == "new branch" else "lost", "iterations": res.iterations,
+                                 "reason": out})
+        if out == "new branch":
+            searched[id(search.branches[-1])] = item.birth if item.birth is not None else 0
+            if item.mirrored:
+                search.mirror(search.branches[-1], searched)
+    return index, searched
+
+
+@dataclass(frozen=True)
+class _Point:
+    """A warm Newton solve's point on a path (_warm): what the path reads of a result, no more."""
+
+    raw: dict
+    p: np.ndarray
+    success: bool
+    iterations: int
+    status: str
+
+
+def _warm(at: "_Search", x0) -> _Point:
+    """A warm Newton solve of `at`'s NLP from the point x0: the solver's own Newton (its tolerance
+    and iteration cap, Solver.solve) without the result it makes (its outputs, energy and error
+    estimate: ~3 ms, half a path step) and without the IPOPT fallback (where it fails the branch
+    is lost there, and recorded so)."""
+    solver = at.problem.solver
+    pvec = np.atleast_1d(np.asarray(at.problem.parameters(at.p), float))
+    x0 = np.clip(np.asarray(x0, float), solver.tr.lbx, solver.tr.ubx)
+    V, st = solver.newton.solve(x0, pvec, ftol=0.1 * solver.tolerance, max_iter=min(solver.max_iter, 30),
+                                floor_tol=solver.tolerance)
+    return _Point({"x": V}, pvec, st.success, st.iterations, st.status.value)
+
+
+@dataclass
+class _Born:
+    """A branch born on the load path: its last point, its index at its birth, whether its mirror
+    image is a root (then not continued: at the loads it is the image of this one's point), and
+    what predicts its next point: at its first step the pitchfork's growth from the branch it was
+    born from (born at lam* in (lo, lam], it leaves it as sqrt(lam - lam*) along the mode), then
+    the secant through its last two points."""
+
+    branch: Branch
+    birth: int | None
+    mirrored: bool
+    lam: float                  # its last point's value
+    lo: float                   # the value below its birth
+    parent: object              # the branch it was born from, at its birth (a result)
+    previous: tuple | None = None  # (value, point) before the last
+
+    def predicted(self, lam: float, parent) -> np.ndarray:
+        """Its point predicted at lam (parent: the branch it was born from, at lam; None: unknown)."""
+        x = np.asarray(self.branch.result.raw["x"], float)
+        if self.previous is not None:
+            lam0, x0 = self.previous
+            return x + (x - x0) * (lam - self.lam) / (self.lam - lam0)
+        if parent is None:
+            return x
+        grow = np.sqrt((lam - self.lo) / (self.lam - self.lo))
+        return np.asarray(parent.raw["x"], float) + grow * (x - np.asarray(self.parent.raw["x"], float))
+
+
+def _continued(at: "_Search", item: _Born, report: SearchReport, lam: float, parent) -> Branch | None:
+    """The born branch continued to `at`'s parameters lam (a warm solve from its predicted point,
+    else from its last one), or None where it is lost (recorded); item's points move on."""
+    b = item.branch
+    res = _warm(at, item.predicted(lam, parent))
+    if not res.success:
+        res = _warm(at, b.result.raw["x"])
+    report.load_path.append({"path": "loads", "load": lam, "start": f"continue {b.found_by}",
+                             "outcome": "continued" if res.success else "lost", "iterations": res.iterations})
+    if not res.success:
+        return None
+    item.previous, item.lam = (item.lam, np.asarray(b.result.raw["x"], float)), lam
+    return Branch(res, b.found_by, b.deflations, b.index)
 
 
 def _frustration_path(problem, p, settings, report):
@@ -682,10 +931,90 @@ def search_at(problem, p: dict | None, settings: DeflationSettings, report: Sear
     return _Search(problem, p, settings, report, where)
 
 
+def _loaded(problem) -> bool:
+    """Whether the scene has loads (its homotopy has a load phase: strategy/homotopy.py)."""
+    return "loads" in homotopy_scene(problem.scene)[1]
+
+
 def _search_all(problem, p, settings: DeflationSettings, report: SearchReport, progress) -> list:
-    path = _load_path(problem, p, settings, report)
-    if path is None:
-        path = _frustration_path(problem, p, settings, report)
+    if _loaded(problem):
+        branches = _search_loaded(problem, p, settings, report, progress)
+    else:
+        branches = _search_unloaded(problem, p, settings, report, progress)
+    search_defl = Deflation(settings.power, settings.shift, _sign_mask(problem))
+    for b in branches:
+        others = [search_defl.distance(b.result.raw["x"], o.result.raw["x"]) for o in branches if o is not b]
+        b.nearest = min(others) if others else float("inf")
+    branches.sort(key=lambda b: b.energy if np.isfinite(b.energy) else np.inf)
+    for k, b in enumerate(branches):
+        b.k = k
+    return branches
+
+
+def _parity(branches) -> dict:
+    """The Morse count of the branches: sum (-1)^index, 1 for the complete set of nondegenerate
+    equilibria of an energy bounded below on a contractible space of states (the planar rod's
+    theta(s): each mirror pair adds +-2, a fold pair 0). A check that something is missing where
+    it differs, never a proof that nothing is where it is 1 (a fold pair leaves it unchanged);
+    None where an index is unknown."""
+    idx = [b.index for b in branches]
+    if not idx or any(i is None for i in idx):
+        return {"morse_sum": None, "expected": 1, "consistent": None}
+    total = int(sum((-1) ** i for i in idx))
+    return {"morse_sum": total, "expected": 1, "consistent": total == 1}
+
+
+def _search_loaded(problem, p, settings: DeflationSettings, report: SearchReport, progress) -> list:
+    """The search under loads, at the loads first (the cold start), then where the first root's
+    index says states were born along its load path, there (_load_path); then each root's modes
+    not searched yet (module doc). Every solve at the loads has the scene's own error estimate."""
+    estimate = problem.scene.data["solve"]["estimate"]
+    search = _Search(problem, p, settings, report, progress=progress, patience=settings.patience, estimate=estimate)
+    first = problem.solve(p, estimate=estimate, rescale=False)
+    outcome = search.accept(first, "cold start", 0)
+    report.first = {"start": "cold start", "outcome": outcome, "iterations": first.iterations, "reason": first.status}
+    _guesses(problem, p, settings, search)
+    searched: dict = {}
+    if search.branches:
+        root = search.branches[0]
+        below, searched = _load_path(problem, p, settings, report, search, root)
+        searched[id(root)] = below  # its modes below `below` became unstable on the path: searched there
+        if root.index and root.index > below and search.budget_left():  # the births between the path and 1
+            search.pitchfork(root, range(below, root.index), f"index {below} -> {root.index} at the cold start:",
+                             searched)
+            searched[id(root)] = root.index
+    born = set(searched) - {id(b) for b in search.branches[:1]}  # the states born at pitchforks (and images)
+    done = 0
+    while done < len(search.branches) and search.budget_left():  # each root's modes, in the order found
+        b = search.branches[done]
+        done += 1
+        lo = searched.get(id(b), 0)
+        if b.index:  # its unstable modes not searched yet (on the path: those that became unstable past its birth)
+            which = range(lo, b.index)
+        elif id(b) in born and _parity(search.branches)["consistent"]:
+            continue  # stable, born at a pitchfork, and the count consistent: over its softest saddle lies its pair's
+        else:  # stable: its softest settings.modes modes (over the saddle they climb towards lies its neighbour)
+            which = range(0, settings.modes)
+        search.pitchfork(b, which, f"branch {done - 1}", searched, born=False)  # their modes: all still to search
+    report.count = _parity(search.branches)
+    return search.branches
+
+
+def _guesses(problem, p, settings: DeflationSettings, search: "_Search") -> None:
+    """The model's guess (unless it lies on a known root: nothing to deflate from) and the user's
+    guess files (solve.deflation.starts; amplitudes joined the grid), each a deflated start."""
+    vals = dict(zip(problem.bvp.p_names, problem.parameters(p)))
+    guess = problem.solver.initial_vector(problem.model.guess(vals))
+    if search.budget_left() and search.defl.nearest(guess)[1] > SAME_BRANCH:
+        search.start("model guess", guess, patient=False)
+    for i, start in enumerate(settings.starts):  # (the patience was measured on mode starts, not on these)
+        if isinstance(start, str) and search.budget_left():
+            guess = read_guess(problem.scene, problem, start, f"solve.deflation.starts[{i}]")
+            search.start(f"solve.deflation.starts[{i}] ({start})", problem.solver.initial_vector(guess), patient=False)
+
+
+def _search_unloaded(problem, p, settings: DeflationSettings, report: SearchReport, progress) -> list:
+    path = _frustration_path(problem, p, settings, report)
     search = _Search(problem, p, settings, report, progress=progress)
     if path is not None:  # the branches followed from small loads, on the scene's own NLP
         for b in path:
@@ -719,11 +1048,5 @@ def _search_all(problem, p, settings: DeflationSettings, report: SearchReport, p
             again = problem.solve(p, guess=b.result, estimate=estimate, rescale=False)
             if again.success:
                 b.result = again if again.stability is not None else problem.assess_stability(again)
-    branches = search.branches
-    for b in branches:
-        others = [search.defl.distance(b.result.raw["x"], o.result.raw["x"]) for o in branches if o is not b]
-        b.nearest = min(others) if others else float("inf")
-    branches.sort(key=lambda b: b.energy if np.isfinite(b.energy) else np.inf)
-    for k, b in enumerate(branches):
-        b.k = k
-    return branches
+    report.count = _parity(search.branches)
+    return search.branches
