@@ -423,6 +423,12 @@ class _Search:
         g = self.newton.residual(xr)
         return xr if np.all(np.isfinite(g)) and float(np.max(np.abs(g))) <= MIRROR_TOL else None
 
+    def mirror_closed(self) -> bool:
+        """Whether the deflated roots are closed under the mirror image (each root's image, where
+        it is a root, deflated too)."""
+        return all(xr is None or self.defl.nearest(xr)[1] <= SAME_BRANCH
+                   for xr in (self.mirror_point(r) for r in self.defl.roots))
+
     def mirror(self, b: Branch, searched: dict | None = None) -> str | None:
         """b's mirror image as a branch of its own (a start: the problem's own solve from R x,
         recorded in the report), where it is a root not known yet; its outcome, or None. searched:
@@ -549,7 +555,12 @@ class _Search:
         for j in which:
             if j >= len(modes):
                 continue
+            # from a symmetric b along an odd mode (R v = -v) with the deflated roots closed under R, the
+            # other sign's start is the mirror image of the first's (R maps the deflated system onto itself)
+            odd = symmetric and np.allclose(self.signs * modes[j], -modes[j], atol=1e-8 * np.abs(modes[j]).max())
             for sign in (1, -1):
+                if sign < 0 and odd and self.mirror_closed():
+                    break
                 paired = False
                 for a in self.newton.amplitudes(x, sign * modes[j], self.defl, self.settings):
                     if not self.budget_left():
@@ -571,8 +582,8 @@ class _Search:
         return found
 
 
-def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, search: "_Search", first: Branch
-               ) -> tuple[int, dict]:
+def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, search: "_Search", first: Branch,
+               only: set | None = None) -> dict:
     """The branches born along the first root's load path (the loads times lam_f of the homotopy
     NLP, strategy/homotopy.py, at settings.load_steps values below 1), added to `search` at the
     scene's loads. Run where the first root (the cold start at the loads) has index k > 0: its
@@ -585,21 +596,22 @@ def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, se
     pitchfork: along the modes that became unstable, small amplitudes reach them near their
     birth), and each born branch is continued from value to value (one of a mirror pair: the
     other is its image) and at the loads re-solved on the scene's NLP, its image solved there
-    (_Search.mirror). Returns (the first root's index at the last value below 1: the births
-    still to search at the loads, {id(branch): its index at its birth: the modes searched})."""
+    (_Search.mirror). only: the crossings (its j-th eigenvalue's) whose births are searched (None:
+    all). Returns {id(branch): its index at its birth: the modes searched}."""
     hprob, phases = problem.start.homotopy if isinstance(problem.start, ColdStart) else homotopy_problem(problem)
     if hprob is None or "loads" not in phases or settings.load_steps < 1 or not first.index:
-        return 0, {}
+        return {}
     held = dict(zip(problem.bvp.p_names, problem.parameters(p)))
     if LAMBDA["stiffness"] in hprob.parameter_names:
         held[LAMBDA["stiffness"]] = 1.0  # the scene's own stiffnesses
     name, tr = LAMBDA["loads"], hprob.solver.tr
     base, index, born, lo = None, 0, [], 0.0  # born: _Born each; lo: the last value below the births there
+    counted, last_sign = 0, 0  # the last inertia count, the last sign of det J
     for lam in np.linspace(0.0, 1.0, settings.load_steps + 1)[1:-1]:
         lam = float(lam)
         at = _Search(hprob, {**held, name: lam}, settings, report, f"loads x {lam:.3g}: ", validated=False,
                      patience=settings.patience, raw=True)
-        res = at.solve() if base is None else _warm(at, base.raw["x"])
+        res = at.solve() if base is None else _warm(at, base.raw["x"], sign=True)
         report.load_path.append({"path": "loads", "load": lam, "start": "cold start" if base is None else
                                  "continue cold start", "outcome": "continued" if res.success else "lost",
                                  "iterations": res.iterations})
@@ -608,8 +620,15 @@ def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, se
         for item in born:  # every born branch continued to lam
             item.branch = _continued(at, item, report, lam, res)
         born = [item for item in born if item.branch is not None]
-        base = res
-        now = _path_index(hprob, res)
+        # its index by the inertia (_path_index) at the first value, where det J changed sign since the
+        # last (an odd number of eigenvalues crossed zero: a birth; an even number keeps it, and those
+        # births are searched at the loads), and while a birth found no pair yet
+        sign = getattr(res, "det_sign", 0)
+        if base is None or not sign or sign != last_sign or counted > index:
+            now = counted = _path_index(hprob, res)
+        else:
+            now = index
+        base, last_sign = res, sign
         if now is None or now <= index:
             index, lo = (index, lo) if now is None else (now, lam)
             continue
@@ -619,11 +638,13 @@ def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, se
             at.defl.add(item.branch.result.raw["x"])
             if item.mirrored:
                 at.defl.add(at.signs * np.asarray(item.branch.result.raw["x"], float))
-        found = at.pitchfork(Branch(res, "loads path: cold start", 0, now), range(index, now),
-                             f"index {index} -> {now} on the cold start's branch:")
+        which = [j for j in range(index, now) if only is None or j in only]
+        found = at.pitchfork(Branch(res, "loads path: cold start", 0, now), which,
+                             f"index {index} -> {now} on the cold start's branch:") if which else [None]
+        found = [b for b in found if b is not None]
         for b in found:
             born.append(_Born(b, b.index, at.mirror_point(b.result.raw["x"]) is not None, lam, lo, res))
-        if found:  # else (a value right at the branch point: the pair not yet apart) again at the next one
+        if found or not which:  # else (a value right at the branch point: the pair not yet apart) again at the next
             index, lo = now, lam
         if not search.budget_left():
             break
@@ -642,7 +663,7 @@ def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, se
             searched[id(search.branches[-1])] = item.birth if item.birth is not None else 0
             if item.mirrored:
                 search.mirror(search.branches[-1], searched)
-    return index, searched
+    return searched
 
 
 @dataclass(frozen=True)
@@ -654,19 +675,28 @@ class _Point:
     success: bool
     iterations: int
     status: str
+    det_sign: int = 0  # the sign of det J at the point (0: not computed)
 
 
-def _warm(at: "_Search", x0) -> _Point:
+def _warm(at: "_Search", x0, sign: bool = False) -> _Point:
     """A warm Newton solve of `at`'s NLP from the point x0: the solver's own Newton (its tolerance
     and iteration cap, Solver.solve) without the result it makes (its outputs, energy and error
     estimate: ~3 ms, half a path step) and without the IPOPT fallback (where it fails the branch
-    is lost there, and recorded so)."""
+    is lost there, and recorded so). sign: with the sign of det J at the point, from the LU that
+    Newton's convergence test made there (else one more)."""
     solver = at.problem.solver
     pvec = np.atleast_1d(np.asarray(at.problem.parameters(at.p), float))
     x0 = np.clip(np.asarray(x0, float), solver.tr.lbx, solver.tr.ubx)
     V, st = solver.newton.solve(x0, pvec, ftol=0.1 * solver.tolerance, max_iter=min(solver.max_iter, 30),
-                                floor_tol=solver.tolerance)
-    return _Point({"x": V}, pvec, st.success, st.iterations, st.status.value)
+                                floor_tol=solver.tolerance, keep_factor=sign)
+    det = 0
+    if sign and st.success:
+        kept = solver.newton.factor_at(V, pvec)
+        try:
+            det = Factor(*kept).sign if kept is not None else Factor(solver.newton.jacobian(V, pvec)[0]).sign
+        except (RuntimeError, ValueError):  # singular: no sign (the index is counted instead)
+            det = 0
+    return _Point({"x": V}, pvec, st.success, st.iterations, st.status.value, det)
 
 
 @dataclass
@@ -977,12 +1007,13 @@ def _search_loaded(problem, p, settings: DeflationSettings, report: SearchReport
     searched: dict = {}
     if search.branches:
         root = search.branches[0]
-        below, searched = _load_path(problem, p, settings, report, search, root)
-        searched[id(root)] = below  # its modes below `below` became unstable on the path: searched there
-        if root.index and root.index > below and search.budget_left():  # the births between the path and 1
-            search.pitchfork(root, range(below, root.index), f"index {below} -> {root.index} at the cold start:",
-                             searched)
-            searched[id(root)] = root.index
+        missing = _births_at_loads(search, root, searched)
+        if missing:  # the pairs not reached at the loads: where they were born, on the load path
+            searched.update(_load_path(problem, p, settings, report, search, root, missing))
+            if not _parity(search.branches)["consistent"] and len(missing) < (root.index or 0):
+                # the count says something is missing: the births judged found at the loads too
+                searched.update(_load_path(problem, p, settings, report, search, root, None))
+        searched[id(root)] = root.index or 0
     born = set(searched) - {id(b) for b in search.branches[:1]}  # the states born at pitchforks (and images)
     done = 0
     while done < len(search.branches) and search.budget_left():  # each root's modes, in the order found
@@ -998,6 +1029,29 @@ def _search_loaded(problem, p, settings: DeflationSettings, report: SearchReport
         search.pitchfork(b, which, f"branch {done - 1}", searched, born=False)  # their modes: all still to search
     report.count = _parity(search.branches)
     return search.branches
+
+
+def _births_at_loads(search: "_Search", root: Branch, searched: dict) -> set:
+    """The pairs born from the first root, searched for at the loads (pitchfork along each of its
+    unstable modes j, from the lowest): a branch found is the pair of the mode its displacement
+    from the root projects on most (the k-th buckled column is the k-th mode's shape, however
+    large), and a mode whose pair is found so is not started. The modes whose pair was not found
+    (their pairs far from the root at the loads: the load path finds them near their births)."""
+    if not root.index:
+        return set()
+    x0 = np.asarray(root.result.raw["x"], float)
+    modes = root.mode_vectors(search.problem)[: root.index]
+    if not modes:
+        return set()
+    unit = [v / np.linalg.norm(v) for v in modes]
+    matched: set = set()
+    for j in reversed(range(len(modes))):  # from the last born (nearest the root at the loads)
+        if j in matched or not search.budget_left():
+            continue
+        for b in search.pitchfork(root, [j], f"index {root.index} at the cold start:", searched):
+            d = np.asarray(b.result.raw["x"], float) - x0
+            matched.add(int(np.argmax([abs(float(d @ u)) for u in unit])))
+    return set(range(root.index)) - matched
 
 
 def _guesses(problem, p, settings: DeflationSettings, search: "_Search") -> None:
