@@ -244,3 +244,59 @@ def test_user_starts_guess_files_and_amplitudes(tmp_path):
     bad = load_scenes(str(scene), overrides=["solve.deflation={starts: [nowhere.npz]}"])[0]
     with pytest.raises(SceneError, match=r"solve.deflation.starts\[0\]"):
         Problem(bad).solve_all()
+
+
+def test_under_loads_the_report_says_which_route_found_each_state_and_images_are_mirror_images():
+    """The column at c = 10 (n = 3): the first root (the straight state, index 3) is the cold start
+    at the loads; the pairs of its last two crossings are found there from it, the first pair (a
+    near-loop, theta up to 3.09: no mode start of the straight state reaches it at c = 10) on the
+    load path near its birth; each pair's second state is the first's mirror image y -> -y, solved
+    as a start of its own. Checked against the physics: an image's theta(s) is minus its pair's."""
+    prob = column(10.0, "angle: 0.0")
+    branches, report = prob.solve_all()
+    assert report["first"]["start"] == "cold start" and report["first"]["outcome"] == "new branch"
+    assert report["count"] == {"morse_sum": 1, "expected": 1, "consistent": True}
+    theta = {id(b): prob.samples(b.result, 201)["theta"] for b in branches}
+    images = [b for b in branches if b.found_by.startswith("mirror image (y -> -y) of ")]
+    assert len(images) == 3
+    for b in images:
+        of = b.found_by.removeprefix("mirror image (y -> -y) of ")
+        pair = [o for o in branches if o is not b and o.found_by == of]
+        assert len(pair) == 1 and pair[0].index == b.index
+        # both converged to the solver's 1e-10 in the scaled residuals: theta agrees far below 1e-8
+        assert np.abs(theta[id(b)] + theta[id(pair[0])]).max() < 1e-8
+    route = {b.index: b.found_by for b in branches if b not in images}
+    assert route[3] == "cold start" and route[0].startswith("loads x ")  # the first pair: on the load path
+    assert all("at the cold start" in route[k] for k in (1, 2))  # the later pairs: at the loads
+    # the cost (issue 22): 9 starts measured (3 failed), against 16 (8 failed) when every branch was
+    # continued along the whole load path and every stable state's softest mode started
+    assert report["starts_tried"] <= 12 and report["failed"] <= 4
+
+
+def test_a_stable_first_root_walks_no_load_path():
+    """Below the first threshold (c = 0.5 < 1) the straight column is the one equilibrium, stable:
+    nothing was born on its load path, which is not walked."""
+    branches, report = column(0.5, "angle: 0.0").solve_all()
+    assert len(branches) == 1 and branches[0].index == 0 and report["load_path"] == []
+    assert report["count"]["consistent"]
+
+
+def test_a_stagnating_deflated_start_is_given_up_by_the_patience():
+    """From the straight column at c = 10 along its first mode, with every equilibrium deflated,
+    no root is left to find: the patience (3 iterations without a 10% fall of M max|g|) ends the
+    start earlier than STALL alone; a start that converges (along the third mode with only the
+    straight state deflated: the 3-half-wave state, 5 iterations measured) converges with it."""
+    prob = column(10.0, "angle: 0.0")
+    branches, _ = prob.solve_all()
+    straight = next(b for b in branches if b.index == 3)
+    search = _Search(prob, None, DeflationSettings.of(prob), SearchReport())
+    newton, x, modes = search.newton, straight.result.raw["x"], straight.mode_vectors(prob)
+    for b in branches:
+        search.defl.add(b.result.raw["x"])
+    root, its, why = newton.solve(x + 2.0 * modes[0], search.defl, 30, patience=3)
+    root_stall, its_stall, _ = newton.solve(x + 2.0 * modes[0], search.defl, 30)
+    assert root is None and root_stall is None and "in 3 deflated Newton iterations" in why and its < its_stall
+    only = Deflation(2.0, 1.0)
+    only.add(x)
+    root, its, why = newton.solve(x + 0.5 * modes[2], only, 30, patience=3)
+    assert root is not None and why == "converged"

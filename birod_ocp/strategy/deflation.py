@@ -22,11 +22,35 @@ Steps are damped by backtracking on ||G|| (the deflated residual). A converged p
 re-solved by the problem's own solver from there (undeflated, honest success check: result.
 classify), so a "branch" is always a result of the scene's NLP, never of the deflated system.
 
-Starts, in order (each one a budgeted deflated solve; solve.deflation.max_starts):
+Under loads (_search_loaded) the search starts where the loads are (Farrell, Birkisson & Funke
+find the buckled Euler states from the trivial one), and goes back along the load path only for
+what it cannot reach there:
+  1. the problem's cold start at the loads: the first root (reported as `first`, no deflated
+     start), then the model's guess (unless it lies on that root) and the user's guess files;
+  2. the pairs born from the first root (_births_at_loads): a root of index k had k eigenvalues
+     cross zero as the loads grew (stable unloaded), each crossing a pitchfork of a pair; each
+     unstable mode j, from the last born (the nearest), is started along (pitchfork: +- amplitude,
+     deflated against all found) and a state found is matched to the mode its displacement
+     projects on most;
+  3. the load path (_load_path) for the crossings whose pair was not found (those far from the
+     first root at the loads: the column's first pair, theta up to 3.09 at c = 10): the first
+     root's branch continued at solve.deflation.load_steps values of the load factor, its index
+     counted by the inertia alone (_path_index) where det J changed sign, and at its crossing the
+     pair searched for along that mode, near its birth, then continued to the loads by secant
+     steps. Where the Morse count (_parity) is off after it, the path runs again for every crossing;
+  4. each root's unstable modes not searched yet, and of a stable root its softest
+     solve.deflation.modes modes (not for a state born at a pitchfork once the count is consistent).
+A symmetric planar scene has every root's mirror image y -> -y (_mirror_signs) as a root: it is
+solved from R x (a start of its own, "mirror image"), and from a symmetric root along an odd mode
+only one sign is started (the other is its mirror image). Mode starts give up when the deflated
+residual stagnates (DeflationSettings.patience). The report says which route found each branch
+(found_by: "... at the cold start", "loads x lam: ...", "mirror image ..."), and the count.
+
+Without loads (_search_unloaded), starts in order (each one a budgeted deflated solve;
+solve.deflation.max_starts):
   1. the problem's cold start (the model's guess, load continuation, homotopy): the first root;
   2. the model's guess again, deflated;
-  3. a path (_path, the defcon idea): under loads the load path (_load_path, the loads times
-     lam_f), else for a frustrated birod the frustration path (_frustration_path: intrinsic
+  3. a path (_path, the defcon idea): for a frustrated birod the frustration path (_frustration_path: intrinsic
      curvatures and growth stretches times lam_u, strategy/frustration.py), each from small lam
      to 1 in solve.deflation.load_steps values. Every known branch is continued to each value
      (a warm solve; on the frustration path also a deflated solve where it lands on another, and
@@ -654,11 +678,11 @@ def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, se
         if not search.budget_left():
             break
         b = item.branch
-        res = search.solve(primal_guess(item.predicted(1.0, None), ptr.nv, ptr.ng))
+        res = search.solve(primal_guess(item.predicted(1.0, first.result), ptr.nv, ptr.ng))
         out = search.accept(res, b.found_by, b.deflations)
         report.load_path.append({"path": "loads", "load": 1.0, "start": f"continue {b.found_by}",
-                                 "outcome": "continued" if out == "new branch" else "lost", "iterations": res.iterations,
-                                 "reason": out})
+                                 "outcome": "continued" if out == "new branch" else "lost",
+                                 "iterations": res.iterations, "reason": out})
         if out == "new branch":
             searched[id(search.branches[-1])] = item.birth if item.birth is not None else 0
             if item.mirrored:
@@ -1060,8 +1084,8 @@ def _guesses(problem, p, settings: DeflationSettings, search: "_Search") -> None
     vals = dict(zip(problem.bvp.p_names, problem.parameters(p)))
     guess = problem.solver.initial_vector(problem.model.guess(vals))
     if search.budget_left() and search.defl.nearest(guess)[1] > SAME_BRANCH:
-        search.start("model guess", guess, patient=False)
-    for i, start in enumerate(settings.starts):  # (the patience was measured on mode starts, not on these)
+        search.start("model guess", guess)
+    for i, start in enumerate(settings.starts):  # (the patience was measured on the search's own starts, not these)
         if isinstance(start, str) and search.budget_left():
             guess = read_guess(problem.scene, problem, start, f"solve.deflation.starts[{i}]")
             search.start(f"solve.deflation.starts[{i}] ({start})", problem.solver.initial_vector(guess), patient=False)
