@@ -6,7 +6,12 @@
 For each scene: N (the equilibria deflation finds), the starts it spent and how many failed,
 its wall time against one cold solve of the same built Problem (`Problem.solve()` without a
 guess: the cold start a user's `birod solve` runs, median of --reps) and the issue's budget
-3 (N + 1) cold solves. Scenes: the sliding-clamped column at c = P L^2 / (pi^2 K) = 10 (n = 3:
+3 (N + 1) cold solves. The ratio is the median over --reps fresh builds of the scene (each: its
+cold solve, then the whole search, everything included: index, modes, confirmations, the scene's
+error estimate of each branch), timed without a profiler; a separate profiled run gives the
+shares of its parts. Which route found each equilibrium (the cold start, deflated starts at the
+loads, the load path, mirror images, the frustration path) and the Morse count are listed.
+Scenes: the sliding-clamped column at c = P L^2 / (pi^2 K) = 10 (n = 3:
 7 equilibria, tests/test_deflation.py), the snap-through arch at t = 1 between its folds, and a
 non-homogeneous column (bending stiffness growing 3x along the rod) for which no closed form
 exists: there the deflated set is compared with a dense multistart (--multistart undeflated
@@ -38,10 +43,12 @@ from birod_ocp import Problem, load_scene_text, load_scenes  # noqa: E402
 from birod_ocp.result import primal_guess  # noqa: E402
 from birod_ocp.strategy.branches import cross_check  # noqa: E402
 from birod_ocp.colloc.solve import Solver  # noqa: E402
-from birod_ocp.strategy.deflation import SAME_BRANCH, Deflation, _DeflatedNewton, _modes  # noqa: E402
+from birod_ocp.strategy.deflation import SAME_BRANCH, Deflation, _DeflatedNewton, _load_path, _modes  # noqa: E402
+from birod_ocp.accuracy.estimate import halving_estimate  # noqa: E402
 
 # where a search spends its time (cumulative, cProfile): (label, function)
-PARTS = [("index", Problem.assess_stability), ("deflated Newton", _DeflatedNewton.solve), ("own solves", Solver.solve)]
+PARTS = [("index", Problem.assess_stability), ("deflated Newton", _DeflatedNewton.solve), ("own solves", Solver.solve),
+         ("error estimates", halving_estimate), ("load path", _load_path)]
 
 COLUMN = """
 name: column
@@ -84,22 +91,55 @@ def _profiled(fn):
     return out, wall, parts
 
 
-def measure(name, prob, reps, check=False):
-    tc = cold_time(prob, reps)
-    if check:  # deflation alone, then the analytic enumeration (timed apart: the cross-check's cost)
-        cc, wall, parts = _profiled(lambda: cross_check(prob))
-        branches, report = cc.deflated, cc.report
+def route(found_by: str) -> str:
+    """Which route found a branch (strategy/deflation.py found_by)."""
+    if found_by == "cold start":
+        return "cold start"
+    if found_by.startswith("mirror image"):
+        return "mirror image"
+    if found_by.startswith("loads x"):
+        return "load path"
+    if found_by.startswith("frustration"):
+        return "frustration path"
+    return "deflated start"
+
+
+def measure(name, make, reps, check=False):
+    """The row of one scene: `make()` builds it afresh (its cold solve, then the search; median
+    ratio over `reps` builds, or one with `check`: deflation alone and the analytic enumeration)."""
+    runs = []
+    for _ in range(1 if check else reps):
+        prob = make()
+        tc = cold_time(prob, 3)
         t0 = time.perf_counter()
-        prob.spec.branches.enumerate(prob)
-        analytic = time.perf_counter() - t0
-        wall -= analytic
-    else:
-        (branches, report), wall, parts = _profiled(prob.solve_all)
+        if check:  # deflation alone, then the analytic enumeration (timed apart: the cross-check's cost)
+            cc = cross_check(prob)
+            branches, report = cc.deflated, cc.report
+            wall = time.perf_counter() - t0
+            t1 = time.perf_counter()
+            prob.spec.branches.enumerate(prob)
+            analytic = time.perf_counter() - t1
+            wall -= analytic  # cross_check ran the enumeration too
+        else:
+            branches, report = prob.solve_all()
+            wall = time.perf_counter() - t0
+            analytic = None
+        runs.append((wall / tc, tc, wall, branches, report, analytic))
+    runs.sort(key=lambda r: r[0])
+    ratio, tc, wall, branches, report, analytic = runs[len(runs) // 2]
+    prob = make()  # the profile: a run of its own (cProfile slows Python; its shares scale to `wall`)
+    cold_time(prob, 1)
+    _, pwall, parts = _profiled((lambda: cross_check(prob)) if check else prob.solve_all)
+    parts = {k: v / pwall * wall for k, v in parts.items()}
     n = len(branches)
+    routes = {}
+    for b in branches:
+        routes[route(b.found_by)] = routes.get(route(b.found_by), 0) + 1
     row = {"scene": name, "N": n, "indices": sorted(b.index for b in branches), "starts": report["starts_tried"],
            "failed": report["failed"], "stopped_by": report["stopped_by"], "cold_s": tc, "wall_s": wall,
-           "ratio": wall / tc, "budget": 3 * (n + 1), "branches": branches, "parts": parts,
-           "path_solves": len(report["load_path"]), "complete": report["complete"]}
+           "ratio": ratio, "ratios": [r[0] for r in runs], "budget": 3 * (n + 1), "branches": branches,
+           "parts": parts, "path_solves": len(report["load_path"]), "complete": report["complete"],
+           "routes": routes, "count": report.get("count")}
     if check:
         row["analytic_s"] = analytic
     return row
@@ -130,16 +170,18 @@ def main() -> None:
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "deflation.md"))
     args = ap.parse_args()
     load = os.getloadavg()[0]
-    rows = [measure("column, end angle held, c = 10 (n = 3)", column(10.0), args.reps),
+    arch = ROOT / "configs" / "sweep-snap-arch.yaml"
+    rows = [measure("column, end angle held, c = 10 (n = 3)", lambda: column(10.0), args.reps),
             measure("snap-through arch, t = 1 (configs/sweep-snap-arch.yaml)",
-                    Problem(load_scenes(ROOT / "configs" / "sweep-snap-arch.yaml", overrides=["growth.time=1.0"])[0]),
-                    args.reps)]
+                    lambda: Problem(load_scenes(arch, overrides=["growth.time=1.0"])[0]), args.reps)]
     for mesh in (20, 60):  # 20: the mesh of tests/test_deflation_3d.py; 60: the config's own
-        fig15 = Problem(load_scenes(ROOT / "configs" / "fig15-16-large-u2.yaml",
-                                    overrides=[f"solve.intervals={mesh}"])[0])
-        rows.append(measure(f"Fig. 15 birod, {mesh} intervals, deflation alone", fig15, args.reps, check=True))
+        rows.append(measure(f"Fig. 15 birod, {mesh} intervals, deflation alone",
+                            lambda: Problem(load_scenes(ROOT / "configs" / "fig15-16-large-u2.yaml",
+                                                        overrides=[f"solve.intervals={mesh}"])[0]),
+                            args.reps, check=True))
+    rows.append(measure("non-homogeneous column (bend 0.01 (1 + 2 s0)), c = 6",
+                        lambda: column(6.0, "'0.01*(1 + 2*s0)'"), args.reps))
     graded = column(6.0, "'0.01*(1 + 2*s0)'")
-    rows.append(measure("non-homogeneous column (bend 0.01 (1 + 2 s0)), c = 6", graded, args.reps))
     t0 = time.perf_counter()
     ms = multistart(graded, args.multistart)
     ms_wall = time.perf_counter() - t0
@@ -151,19 +193,34 @@ def main() -> None:
              f"`python benchmarks/deflation.py --reps {args.reps} --multistart {args.multistart}`, "
              f"{time.strftime('%Y-%m-%d %H:%M')}, {platform.processor() or platform.machine()}, "
              f"load average {load:.1f} at the start (2 cores).", "",
-             "| scene | N | indices | starts (failed) | stopped by | cold solve | all N | ratio | budget 3(N+1) |",
+             "| scene | N | indices | starts (failed) | stopped by | cold solve | all N | ratio (runs) "
+             "| budget 3(N+1) |",
              "|---|---:|---|---:|---|---:|---:|---:|---:|"]
     for r in rows:
+        runs = ", ".join(f"{x:.1f}" for x in r["ratios"])
         lines.append(f"| {r['scene']} | {r['N']} | {r['indices']} | {r['starts']} ({r['failed']}) | "
-                     f"{r['stopped_by']} | {r['cold_s'] * 1e3:.0f} ms | {r['wall_s']:.2f} s | {r['ratio']:.1f} | "
-                     f"{r['budget']} |")
-    lines += ["", "Where the time goes, in cold solves of the scene (cumulative: the own solves include the path's "
-              "and the confirmations; the index includes the modes' eigen-solves):", "",
-              "| scene | path solves | index | deflated Newton | own solves | all |", "|---|---:|---:|---:|---:|---:|"]
+                     f"{r['stopped_by']} | {r['cold_s'] * 1e3:.0f} ms | {r['wall_s']:.2f} s | {r['ratio']:.1f} "
+                     f"({runs}) | {r['budget']} |")
+    lines += ["", "Which route found each equilibrium (strategy/deflation.py found_by), and the Morse count "
+              "sum (-1)^index (1 for a complete set of nondegenerate equilibria of an energy bounded below on a "
+              "contractible space: a check, never a proof):", "",
+              "| scene | cold start | deflated starts | load path | mirror images | frustration path | Morse count |",
+              "|---|---:|---:|---:|---:|---:|---|"]
     for r in rows:
-        c = r["cold_s"]
-        lines.append(f"| {r['scene']} | {r['path_solves']} | {r['parts']['index'] / c:.1f} | "
-                     f"{r['parts']['deflated Newton'] / c:.1f} | {r['parts']['own solves'] / c:.1f} | "
+        k = r["routes"]
+        cnt = r["count"] or {}
+        lines.append(f"| {r['scene']} | {k.get('cold start', 0)} | {k.get('deflated start', 0)} | "
+                     f"{k.get('load path', 0)} | {k.get('mirror image', 0)} | {k.get('frustration path', 0)} | "
+                     f"{cnt.get('morse_sum')} ({'consistent' if cnt.get('consistent') else 'off'}) |")
+    lines += ["", "Where the time goes, in cold solves of the scene (cumulative, from a profiled run scaled to the "
+              "timed one: the own solves include the path's, the confirmations and the error estimates' fine "
+              "solves; the index includes the modes' eigen-solves; the load path includes its confirmations):", "",
+              "| scene | path solves | index | deflated Newton | own solves | error estimates | load path | all |",
+              "|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        c, q = r["cold_s"], r["parts"]
+        lines.append(f"| {r['scene']} | {r['path_solves']} | {q['index'] / c:.1f} | {q['deflated Newton'] / c:.1f} | "
+                     f"{q['own solves'] / c:.1f} | {q['error estimates'] / c:.1f} | {q['load path'] / c:.1f} | "
                      f"{r['ratio']:.1f} |")
     for r in rows:
         if "analytic_s" in r:
@@ -175,15 +232,19 @@ def main() -> None:
               f"{rows[-1]['N']}; equilibria of the multistart that deflation missed: {missed_by_deflation}.", ""]
     met = [r["scene"] for r in rows if r["ratio"] <= r["budget"]]
     lines += ["", "## The cost goal (issue 22: all N equilibria in <= 3 (N + 1) cold solves)", "",
-              f"Met on: {', '.join(met) if met else 'none of these scenes'}. Where it is not, the profile above "
-              "says why. The path (load or frustration) continues every branch at every value and counts "
-              "its index there; the index on a path is an inertia count alone (one sparse LDL^T, "
-              "strategy/deflation.py _path_index), the eigen-solves are left to the branches whose modes "
-              "are perturbed along and to the final branches. Each failed deflated start costs ~10 "
-              "deflated Newton iterations (a sparse LU each, ~1-2 cold solves). On the 3D birod the "
-              "frustration path also locates each birth (6 bisections, a warm solve and an inertia count "
-              "each) and walks born states in sub-steps. The analytic route of Sec. 7.3 stays far cheaper "
-              "on the scenes it covers.", ""]
+              f"Met on: {', '.join(met) if met else 'none of these scenes'}. Under loads the search starts at the "
+              "loads: the cold start there, then the pairs born from it along its unstable modes (from the last "
+              "born, the nearest; a state found is matched to the mode it projects on, and that mode is not "
+              "started again), their mirror images y -> -y solved from the image of the point (a symmetric "
+              "planar scene), and the load path only for the crossings whose pair was not reached (the "
+              "column's first pair, a near-loop at these loads): the first root's branch continued with its "
+              "index counted by inertia where det J changed sign, each missing pair searched near its birth "
+              "and continued by secant steps. Mode starts give up when the deflated residual stagnates "
+              "(3 iterations without a 10% fall). Each equilibrium's own confirming solve (its stability "
+              "block and the scene's halving error estimate, a solve on twice the intervals) costs ~1.5-2 cold "
+              "solves by itself, of the ~3 per equilibrium the budget allows. Without loads (Fig. 15) the frustration "
+              "path is as before: it continues every branch at every value and locates each birth by "
+              "bisection; the analytic route of Sec. 7.3 stays far cheaper on the scenes it covers.", ""]
     Path(args.out).write_text("\n".join(lines))
     print("\n".join(lines))
 

@@ -75,6 +75,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.sparse.linalg import splu
 
 from ..continuation.linalg import Factor
 from ..post.guessfile import read_guess
@@ -320,8 +321,10 @@ class _DeflatedNewton:
                 since += 1
                 if since >= STALL:
                     return None, it, f"stalled: M max|g| did not halve in {STALL} deflated Newton iterations"
-            try:
-                d = -Factor(self.system.jacobian(x, self.P)[0]).solve(g)
+            try:  # the natural order of the block-banded Jacobian, as the Newton system's own SuperLU
+                # (colloc/newton.py: COLAMD within 2 % of its fill, and 3x the time: 0.34 ms against 1.0 ms
+                # for Factor's default order and its determinant's bookkeeping, at 846 unknowns)
+                d = -splu(self.system.jacobian(x, self.P)[0], permc_spec="NATURAL").solve(g)
             except (RuntimeError, ValueError) as exc:
                 return None, it, f"singular Jacobian ({exc})"
             if not np.all(np.isfinite(d)):
@@ -635,6 +638,11 @@ def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, se
         lam = float(lam)
         at = _Search(hprob, {**held, name: lam}, settings, report, f"loads x {lam:.3g}: ", validated=False,
                      patience=settings.patience, raw=True)
+        if only is not None and index > max(only, default=-1):  # past the crossings searched: the born ones alone
+            for item in born:
+                item.branch = _continued(at, item, report, lam, base)
+            born = [item for item in born if item.branch is not None]
+            continue
         res = at.solve() if base is None else _warm(at, base.raw["x"], sign=True)
         report.load_path.append({"path": "loads", "load": lam, "start": "cold start" if base is None else
                                  "continue cold start", "outcome": "continued" if res.success else "lost",
@@ -717,7 +725,10 @@ def _warm(at: "_Search", x0, sign: bool = False) -> _Point:
     if sign and st.success:
         kept = solver.newton.factor_at(V, pvec)
         try:
-            det = Factor(*kept).sign if kept is not None else Factor(solver.newton.jacobian(V, pvec)[0]).sign
+            if kept is None:
+                A = solver.newton.jacobian(V, pvec)[0]
+                kept = (A, splu(A, permc_spec="NATURAL"))
+            det = Factor(*kept).sign
         except (RuntimeError, ValueError):  # singular: no sign (the index is counted instead)
             det = 0
     return _Point({"x": V}, pvec, st.success, st.iterations, st.status.value, det)
