@@ -29,7 +29,9 @@ from scipy.special import ellipk
 
 from birod_ocp import Problem, load_scene_text, load_scenes
 from birod_ocp.cli import main
-from birod_ocp.strategy.deflation import SAME_BRANCH, Deflation, DeflationSettings, _Search, SearchReport, solve_all
+from birod_ocp.strategy.deflation import (SAME_BRANCH, Deflation, DeflationSettings, _Search, SearchReport, _modes,
+                                          solve_all)
+from birod_ocp.result import primal_guess
 from birod_ocp.strategy.cold import DirectStart
 from birod_ocp.errors import SceneError
 from birod_ocp.sweep import run_sweep
@@ -300,3 +302,30 @@ def test_a_stagnating_deflated_start_is_given_up_by_the_patience():
     only.add(x)
     root, its, why = newton.solve(x + 0.5 * modes[2], only, 30, patience=3)
     assert root is not None and why == "converged"
+
+
+def test_the_non_homogeneous_column_deflated_set_holds_every_state_a_multistart_finds():
+    """Bending stiffness 0.01 (1 + 2 s0) (no closed form), c = 6: every equilibrium that 60 undeflated
+    Newton solves from the straight state plus random combinations of its four lowest modes
+    (amplitudes uniform in [-3, 3]: an independent route, no deflation, no load path) converge to is
+    in the deflated set (benchmarks/deflation.py runs 200: the same 5)."""
+    P = 6.0 * np.pi ** 2 * K_INEXT
+    graded = COLUMN.replace("stiffness: {bend: 0.01}", "stiffness: {bend: '0.01*(1 + 2*s0)'}")
+    prob = Problem(load_scene_text(graded, overrides=[f"boundary.end={{force: [{-P}, 0.0], angle: 0.0}}"])[0])
+    branches, report = prob.solve_all()
+    assert sorted(b.index for b in branches) == [0, 0, 1, 1, 2] and report["count"]["consistent"]
+    found = Deflation(2.0, 1.0)
+    for b in branches:
+        found.add(b.result.raw["x"])
+    base = prob.solve()
+    x0 = np.asarray(base.raw["x"], float)
+    modes = _modes(prob, base, 4)[:4]
+    rng = np.random.default_rng(0)
+    converged = 0
+    for _ in range(60):
+        x = x0 + sum(rng.uniform(-3, 3) * v for v in modes)
+        res = prob.solve(guess=primal_guess(x, x.size, prob.solver.tr.ng))
+        if res.success:
+            converged += 1
+            assert found.nearest(res.raw["x"])[1] <= SAME_BRANCH, res.summary["total_energy"]
+    assert converged >= 30  # the comparison has substance: most starts converge somewhere
