@@ -584,7 +584,8 @@ class _Search:
                 continue
             # from a symmetric b along an odd mode (R v = -v) with the deflated roots closed under R, the
             # other sign's start is the mirror image of the first's (R maps the deflated system onto itself)
-            odd = symmetric and np.allclose(self.signs * modes[j], -modes[j], atol=1e-8 * np.abs(modes[j]).max())
+            # (to 1e-6 of the mode's max: the eigen-solve's vectors; a mode of mixed parity is started both ways)
+            odd = symmetric and np.allclose(self.signs * modes[j], -modes[j], rtol=0.0, atol=1e-6)
             for sign in (1, -1):
                 if sign < 0 and odd and self.mirror_closed():
                     break
@@ -664,7 +665,8 @@ def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, se
         if now is None or now <= index:
             index, lo = (index, lo) if now is None else (now, lam)
             continue
-        res = at.solve(primal_guess(res.raw["x"], tr.nv, tr.ng))  # a result of the NLP there (its modes' input)
+        if isinstance(res, _Point):  # a result of the NLP there (its modes' input)
+            res = at.solve(primal_guess(res.raw["x"], tr.nv, tr.ng))
         at.defl.add(res.raw["x"])
         for item in born:  # the branches born before are known here, with their images
             at.defl.add(item.branch.result.raw["x"])
@@ -672,8 +674,7 @@ def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, se
                 at.defl.add(at.signs * np.asarray(item.branch.result.raw["x"], float))
         which = [j for j in range(index, now) if only is None or j in only]
         found = at.pitchfork(Branch(res, "loads path: cold start", 0, now), which,
-                             f"index {index} -> {now} on the cold start's branch:") if which else [None]
-        found = [b for b in found if b is not None]
+                             f"index {index} -> {now} on the cold start's branch:") if which else []
         for b in found:
             born.append(_Born(b, b.index, at.mirror_point(b.result.raw["x"]) is not None, lam, lo, res))
         if found or not which:  # else (a value right at the branch point: the pair not yet apart) again at the next
