@@ -339,10 +339,12 @@ class _Search:
     operator and the starts it spends (recorded in the shared report)."""
 
     def __init__(self, problem, p: dict | None, settings: DeflationSettings, report: SearchReport, where: str = "",
-                 validated: bool = True, progress=None):
+                 validated: bool = True, progress=None, index_rhos=RHOS[:1]):
         """validated: solves go through Problem.solve (values checked against the scene format);
-        False for the homotopy NLP, whose load factor is no value of the scene (as its walk)."""
+        False for the homotopy NLP, whose load factor is no value of the scene (as its walk), whose
+        points' index is counted at the penalties index_rhos (_path_index)."""
         self.problem, self.p, self.settings, self.report, self.where = problem, p, settings, report, where
+        self.index_rhos = index_rhos
         self.validated, self.progress = validated, progress  # progress(branch): each new branch
         self.newton = _DeflatedNewton(problem, p)
         self.defl = Deflation(settings.power, settings.shift, _sign_mask(problem))
@@ -371,7 +373,7 @@ class _Search:
                 res = self.problem.assess_stability(res)
             idx = (res.stability or {}).get("index")
         else:  # a point of a path: its index by the inertia alone (_path_index), no eigen-solve
-            idx = _path_index(self.problem, res)
+            idx = _path_index(self.problem, res, self.index_rhos)
         b = Branch(res, how, deflations, idx, float(res.summary.get("total_energy", np.nan)), origin=origin)
         self.branches.append(b)
         self.defl.add(x)
@@ -484,6 +486,12 @@ BIRTH_AMPLITUDES = (0.05, 0.1, 0.2, 0.4, 0.7, 1.0)
 BIRTH_REFINE = 6     # bisections locating a birth (a warm solve and an inertia count each): within 1/64 of a step
 BIRTH_RETRIES = 2    # where no born state is found just past a birth, once more at
 BIRTH_FURTHER = 8.0  # ... this many times as far past it (the born pair sqrt(8) ~ 2.8 times as far out)
+# the frustration path's index: n-(H + rho J^T J) counted until two successive penalties agree,
+# from the second (two LDL^T where it settles there). The first alone over-counts on fine meshes
+# (the threshold of stability/index.py's (2) grows as the mesh refines; measured on Fig. 15 at 60
+# intervals, lam_u = 0.748: 2 at rho 1e6 against the index 1 of the eigenvalues -0.251, +0.091),
+# and every spurious rise is a birth searched for in vain (12 failed starts each: the budget spent)
+SETTLED = RHOS[1:]
 
 
 def _path(hprob, lam_name, held, settings, report, label, located: bool = False):
@@ -501,7 +509,8 @@ def _path(hprob, lam_name, held, settings, report, label, located: bool = False)
     lam_prev = 0.0
     for k, lam in enumerate(np.linspace(0.0, 1.0, settings.load_steps + 1)[1:]):
         lam = float(lam)
-        search = _Search(hprob, {**held, lam_name: lam}, settings, report, f"{label} x {lam:.3g}: ", validated=False)
+        search = _Search(hprob, {**held, lam_name: lam}, settings, report, f"{label} x {lam:.3g}: ", validated=False,
+                         index_rhos=SETTLED if located else RHOS[:1])
         if k == 0:
             first = search.solve()
             out = search.accept(first, f"{label} path: cold start", 0)
@@ -539,12 +548,13 @@ def _path(hprob, lam_name, held, settings, report, label, located: bool = False)
     return known
 
 
-def _path_index(problem, res) -> int | None:
+def _path_index(problem, res, rhos=RHOS[:1]) -> int | None:
     """The stability index of a path point by the inertia alone: stability/index.py's first count,
     n-(H + rho J^T J) by one sparse LDL^T at its first penalty rho, without the eigenvalues that
     confirm it there (measured on Fig. 15: the shift-invert Lanczos of a full assessment was 65% of
     the search's time, 165 of 255 cold solves; the path only compares indices). None where the
-    energy criterion does not apply (loads without a potential) or the count fails."""
+    energy criterion does not apply (loads without a potential) or the count fails. rhos: counted at
+    each until two successive agree (penalty_index), the first alone by default."""
     if getattr(problem.model, "nonconservative", ()):
         return None
     form = formulation(problem.solver.tr)
@@ -554,7 +564,7 @@ def _path_index(problem, res) -> int | None:
     try:
         J = form.jacobian(V, p)
         lam, _ = form.multipliers(V, p, J=J)
-        return int(penalty_index(form.hessian(V, p, lam), J, rhos=RHOS[:1])[0])
+        return int(penalty_index(form.hessian(V, p, lam), J, rhos=rhos)[0])
     except (NotVariational, ArithmeticError, RuntimeError):
         return None
 
@@ -571,7 +581,7 @@ def _birth_point(hprob, held, lam_name, j: int, lo, hi):
         res = near_at(hprob, held, lam_name, lam, lo[1])
         if not res.success:
             break
-        idx = _path_index(hprob, res)
+        idx = _path_index(hprob, res, SETTLED)
         if idx is None:
             break
         if idx > j:
@@ -599,7 +609,8 @@ def _births(search: "_Search", b: Branch, prev: Branch | None, rose_from: int, s
                 if not res.success:
                     break
             near = _Search(hprob, {**held, lam_name: lam_b}, search.settings, search.report,
-                           f"{search.where}born at {lam_name} = {lam_b:.4g}: ", validated=False)
+                           f"{search.where}born at {lam_name} = {lam_b:.4g}: ", validated=False,
+                           index_rhos=search.index_rhos)
             if near.accept(res, b.found_by, b.deflations) != "new branch":
                 break
             for other in search.branches:  # the branches known at lam are deflated at lam_b too
