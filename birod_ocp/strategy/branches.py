@@ -30,10 +30,14 @@ __all__ = ["list_branches", "branch_guess", "route", "all_branches", "cross_chec
 ANALYTIC, DEFLATION = "analytic V(theta) (Sec. 7.3)", "deflation"
 BOTH = f"{ANALYTIC} and {DEFLATION}"
 # a mirror image theta -> -theta of a branch: energies equal to the solver's tolerance (1e-10, relative
-# energy error ~1e-10 cond) and theta(sigma) negated to the collocation's accuracy on the configs' meshes
-# (theta ~ 1e-8 at 60 intervals, degree 4; the mirror pairs of Figs. 15 and 17 differ by >= 0.5 rad)
+# energy error ~1e-10 cond) and theta(sigma) negated to within MIRROR_THETA_ABS; the same state where
+# theta(sigma) is equal to within it. Two solves of one state agree in theta to ~1e-8 at 60 intervals,
+# degree 4, but for a near-neutral one: Fig. 17's 1-oscillating state (a domain wall between the two
+# helices, its translation eigenvalue ~1e-8) lands 3.7e-4 rad apart from two starts (measured at 60
+# intervals: energies equal to 1e-15, the points 7e-4 apart, beyond SAME_BRANCH). The states of equal
+# energy of Figs. 15 and 17 (mirror pairs, the two helices) differ by >= 0.5 rad, 50x this tolerance
 MIRROR_ENERGY_RTOL = 1e-8
-MIRROR_THETA_ABS = 1e-6
+MIRROR_THETA_ABS = 1e-2
 
 
 def route(problem) -> str:
@@ -150,14 +154,17 @@ def _theta(problem, res) -> np.ndarray:
 
 
 def _match(problem, a, d, defl: Deflation) -> str | None:
-    """'same' when the deflated d is the analytic a (one NLP point), 'mirror' when it is a's mirror
-    image theta -> -theta, else None."""
+    """'same' when the deflated d is the analytic a (one NLP point, or equal energy and theta(sigma):
+    a near-neutral state), 'mirror' when it is a's mirror image theta -> -theta, else None."""
     if defl.distance(d.result.raw["x"], a.result.raw["x"]) <= SAME_BRANCH:
         return "same"
     ea, ed = a.result.summary.get("total_energy", np.nan), d.energy
     if not abs(ea - ed) <= MIRROR_ENERGY_RTOL * max(abs(ea), 1.0):
         return None
-    return "mirror" if np.abs(_theta(problem, a.result) + _theta(problem, d.result)).max() <= MIRROR_THETA_ABS else None
+    ta, td = _theta(problem, a.result), _theta(problem, d.result)
+    if np.abs(ta - td).max() <= MIRROR_THETA_ABS:
+        return "same"
+    return "mirror" if np.abs(ta + td).max() <= MIRROR_THETA_ABS else None
 
 
 def cross_check(problem, progress=None, settings: DeflationSettings | None = None) -> CrossCheck:
@@ -176,7 +183,7 @@ def cross_check(problem, progress=None, settings: DeflationSettings | None = Non
     same = {}  # a deflated equilibrium that is an analytic branch is no other's mirror (the helices are each other's)
     for c in ok:
         for d in deflated:
-            if id(d) not in same and defl.distance(d.result.raw["x"], c.analytic.result.raw["x"]) <= SAME_BRANCH:
+            if id(d) not in same and _match(problem, c.analytic, d, defl) == "same":
                 c.deflated.append((d, "same"))
                 same[id(d)] = c
     used = set(same)

@@ -484,8 +484,11 @@ def _frustration_path(problem, p, settings, report):
 # 0.1 .. 1, measured); a sign's starts end at the first new branch whose index is the born one's
 BIRTH_AMPLITUDES = (0.05, 0.1, 0.2, 0.4, 0.7, 1.0)
 BIRTH_REFINE = 6     # bisections locating a birth (a warm solve and an inertia count each): within 1/64 of a step
-BIRTH_RETRIES = 2    # where no born state is found just past a birth, once more at
-BIRTH_FURTHER = 8.0  # ... this many times as far past it (the born pair sqrt(8) ~ 2.8 times as far out)
+# the born pair is searched for this many brackets past the bracket's start (then just past it):
+# there the birth lam* is known to 1/16 of the distance from it (the pitchfork's prediction then
+# holds to ~3%: _walk's first step) and the pair lies ~sqrt(8) times farther from b than just past
+# it (measured, Fig. 15 at 60 intervals: just past, 12 starts failed at 0.748 where 2 found it at 0.75)
+BIRTH_FURTHER = 8.0
 # the frustration path's index: n-(H + rho J^T J) counted until two successive penalties agree,
 # from the second (two LDL^T where it settles there). The first alone over-counts on fine meshes
 # (the threshold of stability/index.py's (2) grows as the mesh refines; measured on Fig. 15 at 60
@@ -506,6 +509,7 @@ def _path(hprob, lam_name, held, settings, report, label, located: bool = False)
     Returns the branches at lam = 1 as points of `hprob` (the same unknowns as the scene's); every
     continuation is recorded in report.load_path ({path, load: lam, start, outcome, iterations})."""
     known: list[Branch] = []
+    trail: dict[int, tuple] = {}  # a branch's id -> (lam, x): its point before its last (_walk's secant)
     lam_prev = 0.0
     for k, lam in enumerate(np.linspace(0.0, 1.0, settings.load_steps + 1)[1:]):
         lam = float(lam)
@@ -519,9 +523,13 @@ def _path(hprob, lam_name, held, settings, report, label, located: bool = False)
         before: dict[int, Branch] = {}  # the new branch's id -> the branch it continues (its last point)
         for b in known:  # continue every branch from its last point
             n = len(search.branches)
-            if located:  # born states grow fast: sub-steps, then deflated continuation, where a step loses one
-                out, res = search.follow(b.result.raw["x"], b.found_by, b.deflations, origin=b.origin,
+            if located:  # a walk (_walk: the born states grow fast), then deflated continuation where it fails
+                x = np.asarray(b.result.raw["x"], float)
+                walked = _walk(hprob, held, lam_name, b.result, lam_prev, lam, trail.get(id(b)))
+                out, res = search.follow(x if walked is None else walked, b.found_by, b.deflations, origin=b.origin,
                                          closer=lambda b=b: _substeps(hprob, held, lam_name, b.result, lam_prev, lam))
+                if len(search.branches) > n:
+                    trail[id(search.branches[-1])] = (lam_prev, x)
             else:
                 res = search.solve(primal_guess(b.result.raw["x"], hprob.solver.tr.nv, hprob.solver.tr.ng))
                 out = search.accept(res, b.found_by, b.deflations, origin=b.origin)
@@ -534,7 +542,7 @@ def _path(hprob, lam_name, held, settings, report, label, located: bool = False)
             rose_from = b.origin if b.origin is not None else 0
             if b.index and b.index > rose_from and search.budget_left():
                 if located:  # next to each birth (_births)
-                    _births(search, b, before.get(id(b)), rose_from, (lam_prev, lam), (hprob, held, lam_name))
+                    _births(search, b, before.get(id(b)), rose_from, (lam_prev, lam), (hprob, held, lam_name), trail)
                 elif not search.perturb(b, range(rose_from, b.index),
                                         f"index {rose_from} -> {b.index} at {b.found_by}:"):  # at this value
                     b.origin = rose_from  # none found (e.g. a load right on the branch point): again at the next one
@@ -569,66 +577,95 @@ def _path_index(problem, res, rhos=RHOS[:1]) -> int | None:
         return None
 
 
-def _birth_point(hprob, held, lam_name, j: int, lo, hi):
-    """(lam_lo, lam, result): (lam, result) just past the point where a branch's index passes j
-    (its j-th eigenvalue crosses zero) and lam_lo just before it, bracketed by lo = (lam, result)
-    with index <= j and hi with index > j: bisection on the index (_path_index), BIRTH_REFINE warm
-    solves; hi itself where lo has no result."""
-    for _ in range(BIRTH_REFINE):
-        if lo[1] is None:
+def _birth_point(hprob, held, lam_name, j: int, points: list):
+    """((lam_lo, result_lo), (lam_hi, result_hi)) bracketing the point where a branch's index passes
+    j (its j-th eigenvalue crosses zero): index <= j at lam_lo, > j at lam_hi. `points` holds the
+    branch's points [lam, result, index] known in the step (its ends first; a result None where
+    not known): the tightest bracket among them, refined by bisection on the index (_path_index,
+    at most BIRTH_REFINE warm solves, each point added to `points`: the next crossing's bisection
+    starts from them)."""
+    for _ in range(BIRTH_REFINE + 1):
+        lo = max((q for q in points if q[2] is not None and q[2] <= j), key=lambda q: q[0])
+        hi = min((q for q in points if q[2] is not None and q[2] > j), key=lambda q: q[0])
+        if lo[1] is None or hi[0] - lo[0] <= (points[1][0] - points[0][0]) * 2.0 ** -BIRTH_REFINE * 1.0001:
             break
         lam = 0.5 * (lo[0] + hi[0])
         res = near_at(hprob, held, lam_name, lam, lo[1])
-        if not res.success:
-            break
-        idx = _path_index(hprob, res, SETTLED)
+        idx = _path_index(hprob, res, SETTLED) if res.success else None
         if idx is None:
             break
-        if idx > j:
-            hi = (lam, res)
-        else:
-            lo = (lam, res)
-    return (lo[0], *hi)
+        points.append([lam, res, idx])
+    return (lo[0], lo[1]), (hi[0], hi[1])
 
 
-def _births(search: "_Search", b: Branch, prev: Branch | None, rose_from: int, span, nlp) -> None:
+def _past_birth(hprob, held, lam_name, j: int, points: list, bracket, lam: float):
+    """The points (lam_b, result) of the branch where the pair born at its j-th crossing (in the
+    bracket (lam_lo, lam_hi, result at lam_hi)) is searched for: BIRTH_FURTHER brackets past lam_lo
+    (or 1/2, 1/4 .. as far) where the branch's index is j + 1 there (the next crossing not yet
+    passed: its j-th mode is then the one that crossed, measured on Fig. 17 at 60 intervals: past the
+    1-oscillating birth the helices' mode is the second), then lam_hi itself. Each point counted is
+    added to `points`."""
+    lam_lo, lam_hi, res_hi = bracket
+    f = BIRTH_FURTHER
+    while f > 1.0:
+        far = min(lam, lam_lo + f * (lam_hi - lam_lo))
+        f *= 0.5
+        if far <= lam_hi:
+            continue
+        res = near_at(hprob, held, lam_name, far, res_hi)
+        idx = _path_index(hprob, res, SETTLED) if res.success else None
+        if idx is not None:
+            points.append([far, res, idx])
+        if idx == j + 1:
+            yield far, res
+            break
+    yield lam_hi, res_hi
+
+
+def _births(search: "_Search", b: Branch, prev: Branch | None, rose_from: int, span, nlp, trail: dict) -> None:
     """The branches born where b's index rose from `rose_from` between span[0] and span[1]: for
-    each eigenvalue that crossed zero, the crossing is located along b (_birth_point), where the
-    born pair lies close to b along the mode that became unstable; deflated starts along that mode
-    at small amplitudes (BIRTH_AMPLITUDES, _born) find them, and each is followed to span[1] and
-    added to `search` (the path's search there: _Search.follow)."""
+    each eigenvalue that crossed zero, the crossing is located along b (_birth_point) and the born
+    pair searched for a little past it (BIRTH_FURTHER brackets, then just past it), where it lies
+    close to b along the mode that became unstable: deflated starts along that mode at small
+    amplitudes (BIRTH_AMPLITUDES, _born) find them. Each is walked to span[1] (_walk, from the
+    pitchfork's prediction) and added to `search` (the path's search there: _Search.follow), its
+    point at the birth kept in `trail` (the next step's secant)."""
     hprob, held, lam_name = nlp
     lam = span[1]
+    points = [[span[0], prev.result if prev is not None else None, rose_from], [lam, b.result, b.index]]
     for j in range(rose_from, b.index):
-        last = (span[0], prev.result if prev is not None else None)
-        lam_lo, lam_b, res = _birth_point(hprob, held, lam_name, j, last, (lam, b.result))
-        for again in range(BIRTH_RETRIES):  # none found just past the birth: further past it
-            if again:
-                lam_b = min(lam, lam_lo + BIRTH_FURTHER * (lam_b - lam_lo))
-                res = near_at(hprob, held, lam_name, lam_b, res)
-                if not res.success:
-                    break
+        (lam_lo, res_lo), (lam_hi, res_hi) = _birth_point(hprob, held, lam_name, j, points)
+        lam_star = 0.5 * (lam_lo + lam_hi)  # the birth, to within half the bracket
+        near = None
+        for lam_b, res in _past_birth(hprob, held, lam_name, j, points, (lam_lo, lam_hi, res_hi), lam):
             near = _Search(hprob, {**held, lam_name: lam_b}, search.settings, search.report,
                            f"{search.where}born at {lam_name} = {lam_b:.4g}: ", validated=False,
                            index_rhos=search.index_rhos)
             if near.accept(res, b.found_by, b.deflations) != "new branch":
-                break
+                continue
             for other in search.branches:  # the branches known at lam are deflated at lam_b too
                 if other is not b:
                     near.defl.add(other.result.raw["x"])
             _born(near, near.branches[0], j, f"index {rose_from} -> {b.index} at {b.found_by}:")
-            if len(near.branches) > 1 or lam_b >= lam:
+            if len(near.branches) > 1:
                 break
-        if len(near.branches) < 2:
+        if near is None or len(near.branches) < 2:
             continue
         base = np.asarray(near.branches[0].result.raw["x"], float)
-        # a pitchfork's branch leaves the one it is born from as sqrt(lam - lam*): its point at lam
-        # predicted so from b's there (lam* ~ lam_lo), else walked there in sub-steps
-        grow = np.sqrt((lam - lam_lo) / max(lam_b - lam_lo, 1e-12))
+        # b's own motion, by the secant through its points at lam_lo and lam_b (none where unknown)
+        rate = (base - np.asarray(res_lo.raw["x"], float)) / (lam_b - lam_lo) if res_lo is not None else 0.0
         for born in near.branches[1:]:  # to lam, the branches there deflated (b's continuation among them)
+            x = np.asarray(born.result.raw["x"], float)
+            # a pitchfork's branch leaves the one it is born from as sqrt(lam - lam*)
+            def pitchfork(at, x=x, base=base, rate=rate, lam_b=lam_b):
+                return base + rate * (at - lam_b) + (x - base) * np.sqrt(max(at - lam_star, 0.0) / (lam_b - lam_star))
             walk = (lambda r=born.result, lo=lam_b: _substeps(hprob, held, lam_name, r, lo, lam))
-            guess = np.asarray(b.result.raw["x"], float) + grow * (np.asarray(born.result.raw["x"], float) - base)
-            out, res = search.follow(guess, born.found_by, born.deflations, closer=walk)
+            walked = _walk(hprob, held, lam_name, born.result, lam_b, lam, first=(pitchfork, lam_b - lam_star))
+            n = len(search.branches)
+            out, res = search.follow(pitchfork(lam) if walked is None else walked, born.found_by, born.deflations,
+                                     closer=walk)
+            if len(search.branches) > n:
+                trail[id(search.branches[-1])] = (lam_b, x)
             search.report.load_path.append({"path": search.where.split(" x ")[0], "load": lam,
                                             "start": f"continue {born.found_by}",
                                             "outcome": "continued" if out in ("new branch", "known branch") else "lost",
@@ -667,11 +704,63 @@ def _substeps(hprob, held, lam_name, res, lo: float, hi: float):
     return np.asarray(res.raw["x"], float)
 
 
-def near_at(hprob, held, lam_name, lam, res):
-    """`hprob` solved at lam from the result `res` (a warm solve on the path; the result or None)."""
+# a walk's step is kept where its corrector moved the point from the predictor by at most WALK_REL
+# of the predicted move plus WALK_ABS (RMS over the scaled unknowns): a step that lands on another
+# branch moves by their distance (>= 1e-2 for distinct states of the configs, SAME_BRANCH), not by a
+# fraction of the step's own. Measured without it (Fig. 15, 60 intervals): the 1-oscillating pair
+# born at lam_u = 0.75, carried to 0.875 in one step, landed on the 3-oscillating one
+WALK_REL, WALK_ABS = 0.5, 1e-3
+WALK_HALVINGS = 8    # a walk gives up where its step fell below 2^-8 of the span
+
+
+def _walk(hprob, held, lam_name, res, lo: float, hi: float, before=None, first=None):
+    """The point at hi of the branch through `res` (at lo), walked there in warm solves whose
+    steps double while they are kept and halve where not (WALK_REL, WALK_ABS); None where a step
+    fell below 2^-WALK_HALVINGS of the span. Each step starts from a predictor: the secant through
+    `before` = (lam_p, x_p), an earlier point of the branch; or, for the first step, first =
+    (predict, step): predict(lam) the point at lam (a born branch: the pitchfork's sqrt) and the
+    first step's length. Without either, from the last point, a step kept where it converges."""
+    x = np.asarray(res.raw["x"], float)
+    lam, span = lo, hi - lo
+    h = span if first is None else min(span, first[1])
+    while hi - lam > 1e-12 * max(1.0, abs(hi)):
+        h = min(h, hi - lam)
+        nxt = hi if hi - (lam + h) <= 1e-12 * max(1.0, abs(hi)) else lam + h
+        if first is not None:
+            pred = first[0](nxt)
+        elif before is not None and lam > before[0]:
+            pred = x + (x - before[1]) * ((nxt - lam) / (lam - before[0]))
+        else:
+            pred = x
+        out = _solve_from(hprob, held, lam_name, nxt, pred)
+        if out.success:
+            xn = np.asarray(out.raw["x"], float)
+            drift = np.sqrt(np.mean((xn - pred) ** 2))
+            allowed = WALK_REL * np.sqrt(np.mean((pred - x) ** 2)) + WALK_ABS
+            if (first is None and before is None) or drift <= allowed:
+                before, first = (lam, x), None
+                lam, x, h = nxt, xn, 2.0 * h
+                continue
+            log.debug("walk %.6g -> %.6g: the corrector moved %.3g from the predictor (kept up to %.3g)",
+                      lam, nxt, drift, allowed)
+        else:
+            log.debug("walk %.6g -> %.6g: %s", lam, nxt, out.status)
+        h *= 0.5
+        if h < span * 2.0 ** -WALK_HALVINGS:
+            return None
+    return x
+
+
+def _solve_from(hprob, held, lam_name, lam, x):
+    """`hprob` solved at lam from the primal point x (a warm solve on the path; the result)."""
     pvec = hprob.parameters({**held, lam_name: float(lam)})
     tr = hprob.solver.tr
-    return hprob.finish(hprob.solver.solve(pvec, primal_guess(res.raw["x"], tr.nv, tr.ng)))
+    return hprob.finish(hprob.solver.solve(pvec, primal_guess(x, tr.nv, tr.ng)))
+
+
+def near_at(hprob, held, lam_name, lam, res):
+    """`hprob` solved at lam from the result `res` (a warm solve on the path; the result)."""
+    return _solve_from(hprob, held, lam_name, lam, res.raw["x"])
 
 
 def solve_all(problem, p=None, settings: DeflationSettings | None = None, progress=None):
