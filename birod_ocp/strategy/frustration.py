@@ -36,7 +36,8 @@ def _one(e) -> bool:
 def frustration_scene(scene):
     """(scene', frustrated): `scene` with every non-zero intrinsic curvature component and every
     growth stretch other than 1 written as a function of the NLP parameter FRUSTRATION (module
-    doc); frustrated is False (and scene' unchanged) when there is none."""
+    doc), its solves not assessed (solve.stability off); frustrated is False (and scene' unchanged)
+    when there is none."""
     data = scene.data
     lam = parameter(FRUSTRATION, 1.0)
     frustrated = False
@@ -53,6 +54,10 @@ def frustration_scene(scene):
     if not frustrated:
         return scene, False
     data["parameters"]["symbols"][FRUSTRATION] = 1.0
+    # no assessment with eigenvalues on each solve of the path (Problem.finish): its points' index is
+    # an inertia count (strategy/deflation.py _path_index) and modes are asked for where needed.
+    # Measured (Fig. 15, 60 intervals): the assessments of the walks' warm solves were half the search
+    data["solve"]["stability"] = "off"
     return dataclasses.replace(scene, _data=data), True
 
 
