@@ -8,61 +8,76 @@ extrema of V, the k-oscillating states for k = 1..K below kappa L / pi: K = 5 fo
 Fig. 18) and the indices of the reduced functional (tests/test_stability.py checks them by Jacobi
 fields): helices 0, the planar state K + 1, the k-oscillating state k. The equations have each
 k-oscillating state with its mirror image theta -> -theta (the enumeration lists one per k), so
-the full set is 3 + 2K equilibria: each analytic branch, and each oscillating one's mirror. Deflation
-alone finds all of Fig. 15's and all but one pair of Fig. 17's (REACHED); what it finds must be in
-that set, with those indices.
+the full set is 3 + 2K equilibria: each analytic branch, and each oscillating one's mirror.
+Deflation alone must find exactly that set, with those indices: a state missed, one counted twice
+or one outside it fails the test.
 
-Mesh: 20 intervals of degree 4 (the paper's configs use 60). The count is the physics' (kappa L / pi),
-not the mesh's; at 20 intervals the enumeration still converges all 3 + K branches with the indices
-above (checked here: the analytic side of the comparison runs on the same mesh), and the search
-takes a third of the 60-interval time, which keeps the two cases within CI's budget.
+Mesh: the configs' own, 60 intervals of degree 4 (where, before, deflation found 7 of Fig. 15's 13
+and 15 of Fig. 17's 17: the frustration path's index counted at one penalty over-counted there, and
+born states were carried to the next value in one step; docs/guide/deflation-3d.md).
 """
+import numpy as np
 import pytest
 
 from birod_ocp import Problem, load_scenes
 from birod_ocp.strategy.branches import BOTH, DEFLATION, all_branches
+from birod_ocp.strategy.deflation import SETTLED, _path_index, near_at
 from birod_ocp.strategy.frustration import FRUSTRATION, frustration_problem
 
-MESH = ["solve.intervals=20"]
-
-
-# what deflation alone reaches (measured, 20 intervals): all 13 of Fig. 15; 15 of Fig. 17's 17, all
-# but its 1-oscillating pair (a domain wall between the two helices whose translation mode is nearly
-# neutral, cf. tests/test_stability.py: the path loses it between its birth and lam_u = 1). Fig. 17's
-# is a lower bound, so that a better search still passes; there the cross-check must say "not confirmed"
-REACHED = {"fig15": 13, "fig17": 15}
+# Fig. 17 has 17 equilibria: above the default budget solve.deflation.max_branches = 16 (hitting it
+# is reported, and would fail the "starts exhausted" check below)
+BUDGET = ["solve.deflation.max_branches=24"]
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("config, K, name", [("configs/fig15-16-large-u2.yaml", 5, "fig15"),
-                                             ("configs/fig17-18-large-g.yaml", 7, "fig17")], ids=["fig15", "fig17"])
-def test_deflation_alone_against_the_analytic_set_and_its_indices(config, K, name):
-    prob = Problem(load_scenes(config, overrides=MESH)[0])
+@pytest.mark.parametrize("config, K", [("configs/fig15-16-large-u2.yaml", 5), ("configs/fig17-18-large-g.yaml", 7)],
+                         ids=["fig15", "fig17"])
+def test_deflation_alone_finds_the_analytic_set_with_its_indices_at_the_configs_mesh(config, K):
+    prob = Problem(load_scenes(config, overrides=BUDGET)[0])
+    assert len(prob.solver.tr.mesh) - 1 == 60  # the configs' own mesh
     how, shape, branches, report = all_branches(prob, cross=True)
     cc = report["cross_check"]
     checked = [b for b in branches if b.analytic is not None]
     assert shape["shape"] == "M" and len(checked) == cc["analytic"] == 3 + K
     deflated = {id(d): d for b in branches for d, _ in b.deflated}
-    assert len(deflated) == cc["deflated"] >= REACHED[name]
+    assert len(deflated) == cc["deflated"] == 3 + 2 * K  # every state once: none missed, none twice
     for c in checked:
         a = c.analytic
         expected = {"helix": 0, "planar": K + 1}.get(a.kind, a.k)
         assert a.result.success and a.index == expected, (a.kind, a.k, a.index)
         # every deflated equilibrium matched to this branch has its index
         assert all(d.index == expected for d, _ in c.deflated), (a.kind, a.k, [d.index for d, _ in c.deflated])
-        hows = [how for _, how in c.deflated]
-        assert hows.count("same") <= 1 and len(hows) <= (1 if a.k == 0 else 2)  # itself, and its mirror image
-        if a.k == 0:  # the helices and the planar state: the ones the mode starts alone missed
-            assert hows == ["same"], (a.kind, a.handedness)
-        assert c.row()["route"] == (BOTH if "same" in hows else "analytic V(theta) (Sec. 7.3)")
+        hows = sorted(how for _, how in c.deflated)
+        assert hows == (["same"] if a.k == 0 else ["mirror", "same"]), (a.kind, a.k, a.handedness, hows)
+        assert c.row()["route"] == BOTH
     # no deflated equilibrium outside the analytic set and its mirror images
     assert cc["deflated_unmatched"] == [] and cc["index_mismatches"] == []
     mirrors = [b for b in branches if b.analytic is None]
+    assert len(mirrors) == K
     assert all(b.row()["route"] == DEFLATION and b.row()["deflation"].endswith("(mirror)") for b in mirrors)
-    full = len(deflated) == 3 + 2 * K
-    assert full or name != "fig15"
-    assert cc["agree"] == full and report["complete"].startswith("confirmed" if full else "not confirmed")
+    assert cc["agree"] and report["complete"].startswith("confirmed by the analytic count")
     assert report["stopped_by"] == "starts exhausted"
+
+
+def test_the_frustration_paths_index_is_the_eigenvalues_at_the_configs_mesh():
+    """Fig. 15 at 60 intervals, lam_u = 0.748: between the helices' birth (0.742) and the
+    1-oscillating state's (0.75) the planar state has one negative eigenvalue. The index the path
+    counts (SETTLED: until two penalties agree) is that one; the count at the first penalty alone
+    said 2 there (a spurious birth, searched for in vain: 12 failed starts, the budget spent)."""
+    prob = Problem(load_scenes("configs/fig15-16-large-u2.yaml")[0])
+    fprob = frustration_problem(prob)
+    held = dict(zip(prob.bvp.p_names, prob.parameters(None)))
+    pvec = fprob.parameters({**held, FRUSTRATION: 0.125})
+    res = fprob.finish(fprob.solver.solve(pvec, fprob.model.guess(dict(zip(fprob.bvp.p_names, pvec)))))
+    for lam in (0.25, 0.375, 0.5, 0.625, 0.7, 0.748):  # the planar state, warm solves along the path
+        res = near_at(fprob, held, FRUSTRATION, lam, res)
+        assert res.success
+    st = fprob.assess_stability(res).stability
+    negative = int(np.sum(np.asarray(st["lowest_eigenvalues"]) < 0))
+    # the eigenvalues are far from zero (-0.25, +0.09 measured; marginal below 1e-6): their signs are sure
+    assert min(abs(v) for v in st["lowest_eigenvalues"]) > 1e-3
+    assert negative == st["index"] == 1
+    assert _path_index(fprob, res, SETTLED) == 1
 
 
 def test_the_frustration_path_ends_on_the_scenes_own_equations_and_starts_unfrustrated():

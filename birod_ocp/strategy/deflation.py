@@ -500,8 +500,9 @@ SETTLED = RHOS[1:]
 def _path(hprob, lam_name, held, settings, report, label, located: bool = False):
     """Branches at lam = 1 of the NLP `hprob` followed from small lam (the defcon idea, Farrell,
     Beentjes & Birkisson 2016): at each of settings.load_steps values of lam every known branch
-    is continued from its last point (a warm solve; `located`: _Search.follow, _substeps); where a
-    branch's stability index (_path_index) rose, the branches born there are searched for: along
+    is continued from its last point (a warm solve; `located`: a walk, _walk, then _Search.follow,
+    _substeps); where a branch's stability index (_path_index; `located`: SETTLED) rose, the
+    branches born there are searched for: along
     the modes that became unstable at that value (the load path: its births, e.g. the column's
     modes, lie there within the amplitudes' reach), or, `located`, next to each birth (_births:
     the frustration path, whose births crowd -- six within 0.21 of lam_u on Fig. 15 -- and whose
