@@ -526,9 +526,11 @@ def _path(hprob, lam_name, held, settings, report, label, located: bool = False)
             n = len(search.branches)
             if located:  # a walk (_walk: the born states grow fast), then deflated continuation where it fails
                 x = np.asarray(b.result.raw["x"], float)
-                walked = _walk(hprob, held, lam_name, b.result, lam_prev, lam, trail.get(id(b)))
-                out, res = search.follow(x if walked is None else walked, b.found_by, b.deflations, origin=b.origin,
-                                         closer=lambda b=b: _substeps(hprob, held, lam_name, b.result, lam_prev, lam))
+                res = _walk(hprob, held, lam_name, b.result, lam_prev, lam, trail.get(id(b)))
+                out = "not walked" if res is None else search.accept(res, b.found_by, b.deflations, origin=b.origin)
+                if out != "new branch":
+                    closer = (lambda b=b: _substeps(hprob, held, lam_name, b.result, lam_prev, lam))
+                    out, res = search.follow(x, b.found_by, b.deflations, origin=b.origin, closer=closer)
                 if len(search.branches) > n:
                     trail[id(search.branches[-1])] = (lam_prev, x)
             else:
@@ -661,10 +663,11 @@ def _births(search: "_Search", b: Branch, prev: Branch | None, rose_from: int, s
             def pitchfork(at, x=x, base=base, rate=rate, lam_b=lam_b):
                 return base + rate * (at - lam_b) + (x - base) * np.sqrt(max(at - lam_star, 0.0) / (lam_b - lam_star))
             walk = (lambda r=born.result, lo=lam_b: _substeps(hprob, held, lam_name, r, lo, lam))
-            walked = _walk(hprob, held, lam_name, born.result, lam_b, lam, first=(pitchfork, lam_b - lam_star))
+            res = _walk(hprob, held, lam_name, born.result, lam_b, lam, first=(pitchfork, lam_b - lam_star))
             n = len(search.branches)
-            out, res = search.follow(pitchfork(lam) if walked is None else walked, born.found_by, born.deflations,
-                                     closer=walk)
+            out = "not walked" if res is None else search.accept(res, born.found_by, born.deflations)
+            if out != "new branch":
+                out, res = search.follow(pitchfork(lam), born.found_by, born.deflations, closer=walk)
             if len(search.branches) > n:
                 trail[id(search.branches[-1])] = (lam_b, x)
             search.report.load_path.append({"path": search.where.split(" x ")[0], "load": lam,
@@ -715,7 +718,7 @@ WALK_HALVINGS = 8    # a walk gives up where its step fell below 2^-8 of the spa
 
 
 def _walk(hprob, held, lam_name, res, lo: float, hi: float, before=None, first=None):
-    """The point at hi of the branch through `res` (at lo), walked there in warm solves whose
+    """The result at hi of the branch through `res` (at lo), walked there in warm solves whose
     steps double while they are kept and halve where not (WALK_REL, WALK_ABS); None where a step
     fell below 2^-WALK_HALVINGS of the span. Each step starts from a predictor: the secant through
     `before` = (lam_p, x_p), an earlier point of the branch; or, for the first step, first =
@@ -723,6 +726,8 @@ def _walk(hprob, held, lam_name, res, lo: float, hi: float, before=None, first=N
     first step's length. Without either, from the last point, a step kept where it converges."""
     x = np.asarray(res.raw["x"], float)
     lam, span = lo, hi - lo
+    if span <= 0.0:
+        return res
     h = span if first is None else min(span, first[1])
     while hi - lam > 1e-12 * max(1.0, abs(hi)):
         h = min(h, hi - lam)
@@ -740,7 +745,7 @@ def _walk(hprob, held, lam_name, res, lo: float, hi: float, before=None, first=N
             allowed = WALK_REL * np.sqrt(np.mean((pred - x) ** 2)) + WALK_ABS
             if (first is None and before is None) or drift <= allowed:
                 before, first = (lam, x), None
-                lam, x, h = nxt, xn, 2.0 * h
+                lam, x, h, res = nxt, xn, 2.0 * h, out
                 continue
             log.debug("walk %.6g -> %.6g: the corrector moved %.3g from the predictor (kept up to %.3g)",
                       lam, nxt, drift, allowed)
@@ -749,7 +754,7 @@ def _walk(hprob, held, lam_name, res, lo: float, hi: float, before=None, first=N
         h *= 0.5
         if h < span * 2.0 ** -WALK_HALVINGS:
             return None
-    return x
+    return res
 
 
 def _solve_from(hprob, held, lam_name, lam, x):
