@@ -54,7 +54,7 @@ def test_deflation_alone_finds_the_analytic_set_with_its_indices_at_the_configs_
     assert cc["deflated_unmatched"] == [] and cc["index_mismatches"] == []
     mirrors = [b for b in branches if b.analytic is None]
     assert len(mirrors) == K
-    assert all(b.row()["route"] == DEFLATION and b.row()["deflation"].endswith("(mirror)") for b in mirrors)
+    assert all(b.row()["route"] == DEFLATION and [how for _, how in b.deflated] == ["mirror"] for b in mirrors)
     assert cc["agree"] and report["complete"].startswith("confirmed by the analytic count")
     assert report["stopped_by"] == "starts exhausted"
 
