@@ -480,9 +480,11 @@ def _frustration_path(problem, p, settings, report):
 
 # the births' amplitudes along a mode (max 1 over the states), tried from the smallest: a branch
 # born at a pitchfork lam* lies ~ c sqrt(lam - lam*) from the one it leaves along the mode that
-# became unstable, with a c no one knows beforehand (on Figs. 15 and 17, just past their births:
-# 0.1 .. 1, measured); a sign's starts end at the first new branch whose index is the born one's
-BIRTH_AMPLITUDES = (0.05, 0.1, 0.2, 0.4, 0.7, 1.0)
+# became unstable, with a c no one knows beforehand; a sign's starts end at the first new branch
+# whose index is the born one's. Measured at 20, 40, 60 and 80 intervals: every birth of Figs. 15 and
+# 17 found at the first, 0.05, a little past it (_past_birth); each amplitude tried where none is
+# born (a secondary crossing whose pair has died) is a failed start, so the grid is coarse
+BIRTH_AMPLITUDES = (0.05, 0.2, 0.7)
 BIRTH_REFINE = 6     # bisections locating a birth (a warm solve and an inertia count each): within 1/64 of a step
 # the born pair is searched for this many brackets past the bracket's start (then just past it):
 # there the birth lam* is known to 1/16 of the distance from it (the pitchfork's prediction then
