@@ -33,10 +33,14 @@ __all__ = ["list_branches", "branch_guess", "route", "all_branches", "cross_chec
 # the route of a branch (the table's `route` column) and of a listing (result.json branches_route)
 ANALYTIC, DEFLATION, BOTH = "analytic", "deflation", "both"
 # a mirror image theta -> -theta of a branch: energies equal to the solver's tolerance (1e-10, relative
-# energy error ~1e-10 cond) and theta(sigma) negated to the collocation's accuracy on the configs' meshes
-# (theta ~ 1e-8 at 60 intervals, degree 4; the mirror pairs of Figs. 15 and 17 differ by >= 0.5 rad)
+# energy error ~1e-10 cond) and theta(sigma) negated to within MIRROR_THETA_ABS; the same state where
+# theta(sigma) is equal to within it. Two solves of one state agree in theta to ~1e-8 at 60 intervals,
+# degree 4, but for a near-neutral one: Fig. 17's 1-oscillating state (a domain wall between the two
+# helices, its translation eigenvalue ~1e-8) lands 3.7e-4 rad apart from two starts (measured at 60
+# intervals: energies equal to 1e-15, the points 7e-4 apart, beyond SAME_BRANCH). The states of equal
+# energy of Figs. 15 and 17 (mirror pairs, the two helices) differ by >= 0.5 rad, 50x this tolerance
 MIRROR_ENERGY_RTOL = 1e-8
-MIRROR_THETA_ABS = 1e-6
+MIRROR_THETA_ABS = 1e-2
 MIRRORED = {"left": "right", "right": "left"}  # a handedness under theta -> -theta (planar, mixed: itself)
 
 
