@@ -17,8 +17,11 @@ nodes (known sigma) times the Lagrange basis of (sigma - mesh_i) / h_i. A point'
 the one holding its start position (the data's chord length, `start_positions`),
 and its sigma may leave it by EXTEND intervals each side (the polynomial extrapolated: still of
 the scheme's order for a smooth centreline, its error magnified by the polynomial's growth off
-its interval, ~10-100 for degree 3); a point on that window's edge makes fit() re-build with the
-intervals re-assigned. (A window of several intervals, each with its own polynomial, is not
+its interval, ~10-100 for degree 3). The fit is the model's only where every point ends in (or on
+the edge of) its interval: fit() re-builds with a point outside re-assigned to the interval that
+holds it and re-solves warm, until none is outside (design/assigned.py); a point that returns to an
+interval it had before is pinned to its interval (window 0, an Assignment), so it settles on the
+node between the two. (A window of several intervals, each with its own polynomial, is not
 smooth in sigma while IPOPT's iterates are off the equilibrium: the states jump across interval
 ends until continuity holds, and IPOPT stalled on it.) One interval per point
 keeps the Hessian sparse: a basis over all intervals couples each position to every node, and
@@ -45,13 +48,27 @@ from .data import DataSet, read_data
 
 __all__ = ["DataBuilt", "build_data_term", "arc_length", "read_term_data", "data_path", "rotation",
            "lagrange_function", "kabsch", "start_positions", "unknown_positions", "lagrange_weights", "node_values",
-           "rod_length", "weights", "gluing_map", "reference_sigma"]
+           "rod_length", "weights", "gluing_map", "reference_sigma",
+           "Assignment", "intervals_of"]
 EXTEND = 1.0            # an unknown position may leave its interval by this many intervals each side
 DENSE = 2001            # start of unknown positions: the start curve sampled at this many sigma
 GLUING_GRID = 4097      # the gluing map's inverse (reference_sigma): bracketed on this grid of s0-, finer than the
                         # scene check's, then BISECTIONS halvings: the cell (L0- / 4096) / 2^60, below rounding
 BISECTIONS = 60
 PREIMAGE = 1e-9         # |G0(s0) - s| left after the bisection, relative to L0+: more means G0 jumps over s
+
+
+@dataclass
+class Assignment:
+    """The unknown positions' intervals of a re-build: each point's interval the one holding
+    sigma (m,), its window `window` (m,) intervals each side (EXTEND, or 0: pinned to it)."""
+    sigma: np.ndarray
+    window: np.ndarray
+
+
+def intervals_of(mesh: np.ndarray, sig) -> np.ndarray:
+    """The interval index (m,) holding each sigma (a node: the interval to its right; 1: the last)."""
+    return np.clip(np.searchsorted(mesh, np.asarray(sig, float), side="right") - 1, 0, len(mesh) - 2)
 
 
 @dataclass
@@ -77,6 +94,9 @@ class DataBuilt:
     rigid: bool = False
     unknown: bool = False
     rod: str = "minus"                  # whose arc length the data's s measures (rod_length, reference_sigma)
+    intervals: np.ndarray | None = None  # unknown positions: each point's interval (its polynomial's)
+    window: np.ndarray | None = None     # unknown positions: each point's window, intervals each side
+    nodes: ca.MX | None = None           # the centreline at every interval's state nodes (node_values), (k, N (d+1))
 
     @property
     def J(self):
@@ -277,12 +297,16 @@ def build_data_term(at: str, t: dict, sampler, V, P, problem, centrelines: dict,
         sig = ca.MX.sym(f"{at}_sigma", m)
         extra.append(sig)
         extra_names += [f"s[{i}]" for i in range(m)]
-        sig0 = assign if assign is not None else \
-            start_positions(data.values, curve0(comps) if curve0 is not None else None, t["rigid"])[0]
-        iv = np.clip(np.searchsorted(mesh, sig0, side="right") - 1, 0, len(mesh) - 2)
+        if isinstance(assign, Assignment):
+            sig0, window = assign.sigma, np.asarray(assign.window, float)
+        else:
+            sig0 = assign if assign is not None else \
+                start_positions(data.values, curve0(comps) if curve0 is not None else None, t["rigid"])[0]
+            window = np.full(m, EXTEND)
+        iv = intervals_of(mesh, sig0)
         h = np.diff(mesh)[iv]
-        lb.append(np.maximum(mesh[iv] - EXTEND * h, 0.0))
-        ub.append(np.minimum(mesh[iv + 1] + EXTEND * h, 1.0))
+        lb.append(np.maximum(mesh[iv] - window * h, 0.0))
+        ub.append(np.minimum(mesh[iv + 1] + window * h, 1.0))
         if m > 1:
             rows[0].append(sig[1:] - sig[:-1])
             rows[1].append(np.zeros(m - 1))
@@ -321,7 +345,8 @@ def build_data_term(at: str, t: dict, sampler, V, P, problem, centrelines: dict,
 
     return DataBuilt(label, data, res, weighted, scale, ca.vertcat(*extra) if extra else ca.MX(0, 1), extra_names,
                      np.concatenate(lb) if lb else np.zeros(0), np.concatenate(ub) if ub else np.zeros(0),
-                     rows[0], rows[1], rows[2], start, L, tuple(comps), bool(t["rigid"]), unknown, rod)
+                     rows[0], rows[1], rows[2], start, L, tuple(comps), bool(t["rigid"]), unknown, rod,
+                     iv if unknown else None, window if unknown else None, Qm)
 
 
 def lagrange_weights(sampler, sig: np.ndarray) -> sp.csc_matrix:
@@ -329,7 +354,7 @@ def lagrange_weights(sampler, sig: np.ndarray) -> sp.csc_matrix:
     collocation polynomials at the known positions sig (m,): each column the Lagrange weights of
     its point's interval."""
     mesh, n, m = sampler.tr.mesh, sampler.scheme.degree + 1, len(sig)
-    iv = np.clip(np.searchsorted(mesh, sig, side="right") - 1, 0, len(mesh) - 2)
+    iv = intervals_of(mesh, sig)
     tau = (sig - mesh[iv]) / np.diff(mesh)[iv]
     Lw = lagrange_basis(sampler.scheme.nodes, tau)[0]                # (d+1, m)
     return sp.csc_matrix((Lw.T.ravel(), ((iv[:, None] * n + np.arange(n)).ravel(), np.repeat(np.arange(m), n))),

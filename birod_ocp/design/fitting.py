@@ -45,7 +45,8 @@ from scipy import stats
 from ..errors import SceneError
 from ..result import jsonable
 from .data import DataError
-from .dataterm import DENSE, arc_length, read_term_data, rotation, unknown_positions
+from .assigned import CURVE_CHI2, EDGE, MAX_PASSES, STEP_SE, curve_chi2, gauss_newton_se, reassign
+from .dataterm import DENSE, arc_length, read_term_data, rotation, unknown_positions, weights
 from .heldfit import PROJECTED, HeldStage, held_applicable
 from .nlp import DesignNLP
 from .reduced_fit import ReducedFit, ReducedResiduals, reduced_refusal
@@ -56,7 +57,6 @@ from .uncertainty import uncertainty, warnings
 __all__ = ["fit", "FitResult", "Residuals"]
 log = logging.getLogger(__name__)
 CHI2_95 = float(stats.chi2.ppf(0.95, 1))   # 3.84: the profile likelihood's 95 % threshold
-MAX_PASSES = 6     # re-builds with the unknown positions' intervals re-assigned (design/dataterm.py)
 POOR_FIT = 1e-3    # chi^2's upper tail probability below which the fit is reported as not explaining the data
 PROFILE_OK = ("success", "kkt_not_met", "stalled")  # a profile point's re-optimisation that reached its minimum
                    # (stalled: IPOPT's step too small at the optimum's objective, to rounding; its status is kept)
@@ -67,13 +67,16 @@ PROFILE_OK = ("success", "kkt_not_met", "stalled")  # a profile point's re-optim
 # the design variables off their start), and at 0.1 the 200-point benchmark spent 12 of its 16 iterations
 # only lowering the barrier (9 in all at 1e-4, the same optimum to 1e-6 in chi^2 / n)
 FIT_IPOPT = {"tol": 1e-8, "mu_init": 1e-4}
+# with sigma estimated the residuals are in units of the data's extent and chi^2 / n ~ (noise / extent)^2 ~ 1e-6:
+# tol 1e-8 left the 40-point rigid fit 0.24 SE short of its optimum. A fit NLP with unknown positions scales its
+# objective by 1 / chi^2 / n at its start (IPOPT's obj_scaling_factor, never below 1: with sigma given chi^2 / n
+# ~ 1 already): then 1e-5 SE (design/assigned.py's gauss_newton_se), in fewer iterations
 # without design/heldfit.py's first stage (a rigid motion, or a centreline that is not the states), the first
 # stage of a fit with unknown positions is an NLP with the positions held at the data's chord length: it only moves
 # the design variables off their start so that the points project near their final positions: 3 IPOPT iterations took
 # the 200-point benchmark's chi^2 from 2e4 to 1e3 (its converged value, 33 iterations on, is 264 at the
 # chord's wrong positions, and the projection after either lands the same: stage 2 took 16-17 iterations)
 HELD_ITER = 3
-EDGE = 1e-6        # a position within EDGE h of its window's edge (not the rod's end) is re-assigned
 
 
 @dataclass
@@ -111,6 +114,7 @@ class FitResult:
     full_names: list = field(default_factory=list, repr=False)
     full_estimate: np.ndarray | None = field(default=None, repr=False)
     covariance_s: float = field(default=0.0, repr=False)   # the reduced Jacobian's time (cost)
+    step_se: float = field(default=float("nan"), repr=False)  # the NLP route: the Gauss-Newton step left, in SE
 
     def fitted_document(self) -> dict:
         """The scene with the fitted values written in, the design block removed: re-solvable."""
@@ -226,12 +230,18 @@ def _position_indices(dn) -> tuple:
     return tuple(out)
 
 
-def _projected(dn, run) -> tuple[dict, np.ndarray]:
-    """({term: positions}, extra unknowns): every unknown-position term's points (moved by the
-    run's rigid motion) projected on the run's fitted curve, the rigid motion kept."""
+def _ipopt(objective: float) -> dict:
+    """FIT_IPOPT with the objective scaled by 1 / `objective` (chi^2 / n at the start), at least 1."""
+    return {**FIT_IPOPT, "obj_scaling_factor": 1.0 / min(max(objective, 1e-12), 1.0)}
+
+
+def _projected(dn, run) -> tuple[dict, np.ndarray, float]:
+    """({term: positions}, extra unknowns, chi^2 / n there): every unknown-position term's points
+    (moved by the run's rigid motion) projected on the run's fitted curve, the rigid motion kept;
+    chi^2 / n of those terms at their projections (the other terms' at the run)."""
     x = run.raw["x"]
     a = x[dn.tr.nv + dn.nq + dn.ne:].copy()
-    assign, off = {}, 0
+    assign, off, rss, n_res = {}, 0, 0.0, 0
     for d in dn.data:
         n = d.extra.numel()
         if d.unknown:
@@ -246,23 +256,11 @@ def _projected(dn, run) -> tuple[dict, np.ndarray]:
             sig = np.maximum.accumulate(dense[np.argmin(d2, axis=1)])
             assign[d.label.split(":")[0]] = sig
             a[off:off + d.data.m] = sig
+            rss += float((d2.min(axis=1) / weights(d.data)[0] ** 2).sum())
+            n_res += d.residual.numel()
         off += n
-    return assign, a
-
-
-def _edges(dn, x) -> dict:
-    """{data term key path: positions} of the terms with a position on its window's inner edge."""
-    out, off = {}, dn.tr.nv + dn.nq + dn.ne
-    for d in dn.data:
-        n = d.extra.numel()
-        if d.unknown:
-            sig, lo, hi = x[off:off + d.data.m], dn.lbx[off:off + d.data.m], dn.ubx[off:off + d.data.m]
-            h = hi - lo
-            edge = ((sig - lo < EDGE * h) & (lo > 0)) | ((hi - sig < EDGE * h) & (hi < 1))
-            if edge.any():
-                out[d.label.split(":")[0]] = sig.copy()
-        off += n
-    return out
+    J = run.objective if not n_res else rss / n_res
+    return assign, a, J
 
 
 def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: float = 3.0) -> FitResult:
@@ -337,7 +335,7 @@ def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: f
         if reduced is None and unknown:
             assign, extra = stage.project(fwd)
             tb = time.perf_counter()
-            dn = DesignNLP(prob, spec, fail, cold_build, assign=assign, ipopt=FIT_IPOPT)
+            dn = DesignNLP(prob, spec, fail, cold_build, assign=assign, ipopt=_ipopt(held["chi2"][-1] / sum(n_res)))
             build_s.append(time.perf_counter() - tb)
             passes += 1
             run = dn.run(list(vals), extra=extra, verify=False, forward=fwd)
@@ -357,9 +355,9 @@ def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: f
                      forward=dn.start_forward)
         stages.append(("positions held" if unknown else "fit", run))
         if unknown and run.raw is not None:  # the positions projected, their intervals assigned, then freed
-            assign, extra = _projected(dn, run)
+            assign, extra, J_start = _projected(dn, run)
             tb = time.perf_counter()
-            dn = DesignNLP(prob, spec, fail, cold_build, assign=assign, ipopt=FIT_IPOPT)
+            dn = DesignNLP(prob, spec, fail, cold_build, assign=assign, ipopt=_ipopt(J_start))
             build_s.append(time.perf_counter() - tb)
             passes += 1
             run = dn.run([run.values[n] for n, *_ in dn.slots], extra=extra, verify=False)
@@ -369,21 +367,38 @@ def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: f
         dn = red
         run = red.result(reduced, dict(zip([n for n, _ in slots], map(float, start))),
                          [t["weight"] for _, t in spec.objective], cold_build)
-    while reduced is None and run.raw is not None and passes < MAX_PASSES:
-        assign = _edges(dn, run.raw["x"])
-        if not assign:
+    tried, settled = {}, None   # the points' intervals so far (design/assigned.py); the last pass's outcome
+    while reduced is None and unknown and run.raw is not None:
+        assign, moved = reassign(dn, run.raw["x"], tried)
+        if not moved:
+            settled = True
             break
-        log.info("fit: %d data term(s) with positions on their interval's edge: re-assigned", len(assign))
+        if passes >= MAX_PASSES:
+            settled = moved
+            break
+        log.info("fit: %d point(s) outside their interval: re-assigned, the NLP re-solved warm", moved)
         tb = time.perf_counter()
-        dn = DesignNLP(prob, spec, fail, cold_build, assign=assign, ipopt=FIT_IPOPT)
+        dn = DesignNLP(prob, spec, fail, cold_build, assign=assign, ipopt=_ipopt(run.objective))
         build_s.append(time.perf_counter() - tb)
         run = dn.run([run.values[n] for n, *_ in dn.slots], warm=run.raw, verify=False)
-        stages.append(("intervals re-assigned", run))
+        stages.append((f"intervals re-assigned ({moved} point{'s' if moved > 1 else ''})", run))
         passes += 1
     if reduced is None:
         run = dn.verify(run)  # the final optimum only: designed.yaml built and solved cold (design/nlp.py)
+    chi2_nlp = chi2_curve = None
+    if reduced is None and unknown and run.raw is not None:
+        chi2_nlp, chi2_curve = curve_chi2(dn, run.raw["x"])
+        if settled is not True and run.success:
+            run.status, run.success = "assignment_unsettled", False
+            run.message = (f"after {MAX_PASSES} passes {settled} unknown position(s) still end outside the "
+                           "collocation interval whose polynomial they are evaluated on: the chi^2 is not the "
+                           "model's. Try a finer mesh (solve.intervals) or given positions.")
+        elif abs(chi2_curve - chi2_nlp) > CURVE_CHI2 * max(chi2_nlp, 1.0) and run.success:
+            run.status, run.success = "curve_mismatch", False
+            run.message = (f"the NLP's chi^2 {chi2_nlp:.8g} is not reproduced with every point on the fitted "
+                           f"curve ({chi2_curve:.8g}). Try a finer mesh (solve.intervals).")
     solve_s = time.perf_counter() - t0
-    res = _uncertainty(dn, run, sets, n_res, doc, reduced)
+    res = _uncertainty(dn, run, sets, n_res, doc, reduced, unknown)
     stages = stages or ([] if reduced is not None else [("fit", run)])
     route = "nlp" if reduced is None else "reduced"
     res.cost = {"wall_s": solve_s, "route": route, "route_reason": refusal or "",
@@ -392,6 +407,8 @@ def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: f
                 "stages": [st for st in (held, lm) if st] + [{"stage": k, "status": r.status,
                                                                "iterations": r.iterations, "ipopt_s": r.solve_s}
                                                               for k, r in stages]}
+    if chi2_nlp is not None:
+        res.cost.update(chi2_nlp=chi2_nlp, chi2_curve=chi2_curve, step_se=res.step_se)
     if res.residuals is not None:
         res.cost["covariance_s"] = res.covariance_s  # the reduced Jacobian's, its Function built
         if start_s is None:  # no cold forward solve of this Problem timed yet: one at the estimate
@@ -404,9 +421,21 @@ def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: f
     return res
 
 
-def _uncertainty(dn, run, sets, n_res, doc, reduced=None) -> FitResult:
+def _free_columns(dn, run) -> np.ndarray:
+    """(nq + na,) bool: the reduced Jacobian's unknowns (design values, extra unknowns) off their
+    bounds (within EDGE of the bound's span; an unbounded side is never reached)."""
+    x, (lb, ub) = run.raw["x"], run.bounds
+    nv, nq = dn.tr.nv, dn.nq
+    idx = np.r_[nv:nv + nq, nv + nq + dn.ne:x.size]
+    span = ub[idx] - lb[idx]
+    tol = EDGE * np.where(np.isfinite(span), span, 1.0)
+    return ~((x[idx] - lb[idx] <= tol) | (ub[idx] - x[idx] <= tol))
+
+
+def _uncertainty(dn, run, sets, n_res, doc, reduced=None, check_step=False) -> FitResult:
     """FitResult of a run: the covariance and what the data cannot fix (module doc); dn the fit's
-    DesignNLP, or its ReducedFit with `reduced` its ReducedOutcome (the reduced route)."""
+    DesignNLP, or its ReducedFit with `reduced` its ReducedOutcome (the reduced route); check_step:
+    a run that succeeded is not a success unless its Gauss-Newton step is <= STEP_SE (assigned.py)."""
     nq = dn.nq
     qnames = [n for n, *_ in dn.slots]
     labels = _labels(dn)
@@ -470,6 +499,11 @@ def _uncertainty(dn, run, sets, n_res, doc, reduced=None) -> FitResult:
                 None if not np.isfinite(v) else float(v * abs(g)) for v, g in zip(se[off:off + d.data.m], ds)]}
         off += d.extra.numel()
     status, success, message = run.status, run.success, run.message
+    step_se = gauss_newton_se(r, J, s2, _free_columns(dn, run)) if reduced is None else float("nan")
+    if check_step and success and step_se > STEP_SE:
+        status, success = "optimum_not_reached", False
+        message = (f"IPOPT stopped {step_se:.2g} standard errors (Gauss-Newton step) short of the optimum, more "
+                   f"than {STEP_SE:g}. Try a tighter solve.ipopt tol.")
     if given and dof > 0 and stats.chi2.sf(rss, dof) < POOR_FIT:
         warn.append(f"the data are not explained within their sigma: chi^2 = {rss:.4g} on {dof} degrees of freedom "
                     f"(p = {stats.chi2.sf(rss, dof):.1e}); the model (or the sigma) is wrong, and the error bars "
@@ -480,7 +514,8 @@ def _uncertainty(dn, run, sets, n_res, doc, reduced=None) -> FitResult:
     return FitResult(status, success, message, dict(run.values), names, [all_labels[i] for i in keep],
                      est[keep], se[keep], iv[keep], cov, corr, u.singular, warn, sigma, float(rss if given else dof),
                      int(dof), int(n), positions, run=run, nlp=dn, residuals=resid, jacobian=J, document=doc,
-                     full_se=se, full_names=qnames + extra_names, full_estimate=est, covariance_s=jac_s)
+                     full_se=se, full_names=qnames + extra_names, full_estimate=est, covariance_s=jac_s,
+                     step_se=step_se)
 
 
 def _variable_index(slots, scene, name: str) -> int:

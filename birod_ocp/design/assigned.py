@@ -1,0 +1,112 @@
+"""The NLP route's answer as the model's (issue 24): a fit with unknown positions evaluates each
+point on the collocation polynomial of the interval it was assigned at build time (design/dataterm.py),
+so its chi^2 is the model's only where every point ends in (or on the edge of) that interval.
+
+* `reassign`: after a solve, each point outside its interval (by more than EDGE of its length) is
+  re-assigned to the interval that holds it, and the NLP re-built and re-solved warm
+  (design/fitting.py, at most MAX_PASSES passes). A point that comes back to an interval it had
+  before oscillates across the node between two polynomials that both carry it past: it is pinned
+  (its window the interval itself), so it settles on the node, where the two agree. A pinned point
+  on an edge towards an interval it has not had is moved there.
+* `curve_chi2`: chi^2 with every point on the polynomial of the interval that holds it (the
+  curve's, design/dataterm.lagrange_weights): a fit whose chi^2 does not reproduce on the curve
+  to CURVE_CHI2 is not a success.
+* `gauss_newton_se`: the Gauss-Newton step from the optimum, |step| / SE (reduced_fit.py's
+  step_se, the same measure): the optimum is reached when it is <= STEP_SE.
+"""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from .dataterm import EXTEND, Assignment, intervals_of, lagrange_weights, rotation, weights
+
+__all__ = ["reassign", "curve_chi2", "gauss_newton_se", "EDGE", "CURVE_CHI2", "STEP_SE", "MAX_PASSES"]
+EDGE = 1e-6        # a position within EDGE h of its interval's edge is on it: the polynomial's value there is the
+                   # neighbour's to ~EDGE h |jump of dc/dsigma| ~1e-12 of the length, far below any point's sigma
+MAX_PASSES = 8     # NLP solves with unknown positions: the first, then re-assignments (a window moves a point by
+                   # at most EXTEND = 1 interval per pass; the rigid benchmark settles in 2-3)
+CURVE_CHI2 = 1e-6  # |chi^2 on the curve - the NLP's| / max(chi^2, 1): with every point in its interval or on its
+                   # edge the two differ by the states' continuity (the equilibrium's residual, ~1e-12) and the
+                   # EDGE slack; a point on an extrapolated polynomial shifted chi^2 by 0.5 % (the rigid benchmark)
+STEP_SE = 1e-3     # the optimum: the Gauss-Newton step below 1e-3 standard errors (reduced_fit.py's STEP_SE)
+IDENTIFIABLE = 1e-6  # relative singular value below which a direction gets no step (uncertainty.py's)
+
+
+def _position_slices(dn):
+    """(data term, slice of x) of each unknown-position term's positions."""
+    off = dn.tr.nv + dn.nq + dn.ne
+    for d in dn.data:
+        if d.unknown:
+            yield d, slice(off, off + d.data.m)
+        off += d.extra.numel()
+
+
+def reassign(dn, x: np.ndarray, tried: dict) -> tuple[dict, int]:
+    """({data term key path: Assignment} for a re-build, points moved) at the NLP point x of `dn`;
+    tried: {key path: (m, N) bool} the intervals each point has had, updated here. ({}, 0): settled."""
+    mesh = dn.tr.mesh
+    N = len(mesh) - 1
+    out, moved = {}, 0
+    for d, sl in _position_slices(dn):
+        key = d.label.split(":")[0]
+        sig, iv, window = x[sl], d.intervals, d.window
+        had = tried.setdefault(key, np.zeros((d.data.m, N), bool))
+        rows = np.arange(d.data.m)
+        had[rows, iv] = True
+        h = np.diff(mesh)[iv]
+        lo, hi = mesh[iv] - EDGE * h, mesh[iv + 1] + EDGE * h
+        target = np.where((sig < lo) | (sig > hi), intervals_of(mesh, sig), iv)
+        pinned = window == 0
+        at_lo = pinned & (sig <= mesh[iv] + EDGE * h) & (iv > 0)
+        at_hi = pinned & (sig >= mesh[iv + 1] - EDGE * h) & (iv < N - 1)
+        target = np.where(at_lo & ~had[rows, np.maximum(iv - 1, 0)], iv - 1, target)
+        target = np.where(at_hi & ~had[rows, np.minimum(iv + 1, N - 1)], iv + 1, target)
+        change = target != iv
+        moved += int(change.sum())
+        new_window = np.where(pinned | (change & had[rows, target]), 0.0, EXTEND)
+        out[key] = Assignment(0.5 * (mesh[target] + mesh[target + 1]), new_window)
+    return (out, moved) if moved else ({}, 0)
+
+
+def curve_chi2(dn, x: np.ndarray) -> tuple[float, float]:
+    """(chi^2 of the NLP at x, chi^2 with every unknown position on the interval holding it): the
+    weighted residuals' sums of squares (the covariance's r)."""
+    nlp = curve = 0.0
+    a0 = dn.tr.nv + dn.nq + dn.ne
+    off = a0
+    for d in dn.data:
+        fn = ca.Function("term", [dn.nlp["x"]], [d.residual] + ([d.nodes] if d.unknown else []))
+        out = fn(x)
+        r = np.array(out[0]).ravel()
+        nlp += float(r @ r)
+        if not d.unknown:
+            curve += float(r @ r)
+        else:
+            m, k = d.data.m, len(d.comps)
+            sig, params = x[off:off + m], x[off + m:off + d.extra.numel()]
+            C = np.array(out[1]) @ lagrange_weights(dn.sampler, sig).toarray()       # (k, m)
+            pts = d.data.values.T
+            if d.rigid:
+                pts = np.array(ca.DM(rotation(ca.DM(params), k))) @ pts + params[-k:, None]
+            w = weights(d.data)[0]
+            curve += float((((C - pts) / w) ** 2).sum())
+        off += d.extra.numel()
+    return nlp, curve
+
+
+def gauss_newton_se(r: np.ndarray, J: np.ndarray, s2: float, free: np.ndarray) -> float:
+    """max |step_j| / se_j of the Gauss-Newton step -(J^T J)^-1 J^T r over the columns `free` (n, p)
+    (the unknowns off their bounds), solved in the columns' own scale over the identifiable
+    directions; se from s2 (J^T J)^-1 there."""
+    Jn = J[:, free]
+    norms = np.linalg.norm(Jn, axis=0)
+    seen = norms > 0
+    if not seen.any():
+        return 0.0
+    Jd = Jn[:, seen] / norms[seen]
+    U, S, Vt = np.linalg.svd(Jd, full_matrices=False)
+    keep = S > IDENTIFIABLE * S[0]
+    step = Vt[keep].T @ ((U[:, keep].T @ r) / S[keep])
+    se = np.sqrt(s2 * ((Vt[keep] ** 2) / S[keep, None] ** 2).sum(0))
+    return float(np.max(np.abs(step) / np.maximum(se, 1e-300), initial=0.0))
