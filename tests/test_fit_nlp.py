@@ -109,16 +109,19 @@ def test_the_chi2_is_the_dense_projections(case, given):
     assert np.max(np.abs(sig - proj)) < POSITION_TOL, np.max(np.abs(sig - proj))
 
 
-@pytest.mark.parametrize("given", [True, False])
-def test_the_estimate_is_at_the_optimum(case, given):
+def test_the_estimate_is_at_the_optimum(case):
     """The Gauss-Newton step from the returned estimate (the reduced Jacobian J along the
-    equilibrium manifold, over every fitted unknown) is below 1e-3 of each one's standard error:
-    the reduced gradient J^T r vanishes in SE units."""
-    res, _, _ = case[given]
-    r, J = res.residuals.reduced_jacobian(res.run.raw["x"])
-    n, p = J.shape
-    s2 = 1.0 if given else float(r @ r) / (n - p)
-    A = np.linalg.inv(J.T @ J)
-    step = -A @ (J.T @ r)
-    ratio = np.abs(step) / np.sqrt(s2 * np.diag(A))
-    assert ratio.max() < STEP_SE, ratio.max()
+    equilibrium manifold, over every fitted unknown) is below 1e-3 of each one's standard error,
+    sigma given and estimated: the reduced gradient J^T r vanishes in SE units (with sigma
+    estimated, IPOPT's tol on the unscaled chi^2 / n ~ 1e-6 had stopped 0.24 SE short)."""
+    for given in (True, False):
+        res, _, _ = case[given]
+        r, J = res.residuals.reduced_jacobian(res.run.raw["x"])
+        n, p = J.shape
+        s2 = 1.0 if given else float(r @ r) / (n - p)
+        A = np.linalg.inv(J.T @ J)
+        step = -A @ (J.T @ r)
+        ratio = np.abs(step) / np.sqrt(s2 * np.diag(A))
+        assert ratio.max() < STEP_SE, (given, ratio.max())
+        assert res.cost["step_se"] < STEP_SE and res.cost["chi2_curve"] == pytest.approx(res.cost["chi2_nlp"],
+                                                                                         rel=CHI2_TOL)

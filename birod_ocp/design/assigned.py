@@ -4,10 +4,12 @@ so its chi^2 is the model's only where every point ends in (or on the edge of) t
 
 * `reassign`: after a solve, each point outside its interval (by more than EDGE of its length) is
   re-assigned to the interval that holds it, and the NLP re-built and re-solved warm
-  (design/fitting.py, at most MAX_PASSES passes). A point that comes back to an interval it had
-  before oscillates across the node between two polynomials that both carry it past: it is pinned
-  (its window the interval itself), so it settles on the node, where the two agree. A pinned point
-  on an edge towards an interval it has not had is moved there.
+  (design/fitting.py, at most MAX_PASSES passes), pinned to it (its window the interval itself):
+  a point just past a node is often carried back across it by the other polynomial (both
+  polynomials carry it past the node where the curve has a kink, at a growth segment's end), and
+  pinned it settles on the node, where the two agree (on the 200-point rigid benchmark, 4 of the
+  91 re-assigned points came back; windowed, they took a second pass). A pinned point on an edge
+  towards an interval it has not had is moved there.
 * `curve_chi2`: chi^2 with every point on the polynomial of the interval that holds it (the
   curve's, design/dataterm.lagrange_weights): a fit whose chi^2 does not reproduce on the curve
   to CURVE_CHI2 is not a success.
@@ -24,8 +26,8 @@ from .dataterm import EXTEND, Assignment, intervals_of, lagrange_weights, rotati
 __all__ = ["reassign", "curve_chi2", "gauss_newton_se", "EDGE", "CURVE_CHI2", "STEP_SE", "MAX_PASSES"]
 EDGE = 1e-6        # a position within EDGE h of its interval's edge is on it: the polynomial's value there is the
                    # neighbour's to ~EDGE h |jump of dc/dsigma| ~1e-12 of the length, far below any point's sigma
-MAX_PASSES = 8     # NLP solves with unknown positions: the first, then re-assignments (a window moves a point by
-                   # at most EXTEND = 1 interval per pass; the rigid benchmark settles in 2-3)
+MAX_PASSES = 8     # NLP solves with unknown positions: the first, then re-assignments (a pinned point moves by one
+                   # interval per pass; the rigid benchmark settles after one re-assignment)
 CURVE_CHI2 = 1e-6  # |chi^2 on the curve - the NLP's| / max(chi^2, 1): with every point in its interval or on its
                    # edge the two differ by the states' continuity (the equilibrium's residual, ~1e-12) and the
                    # EDGE slack; a point on an extrapolated polynomial shifted chi^2 by 0.5 % (the rigid benchmark)
@@ -64,7 +66,7 @@ def reassign(dn, x: np.ndarray, tried: dict) -> tuple[dict, int]:
         target = np.where(at_hi & ~had[rows, np.minimum(iv + 1, N - 1)], iv + 1, target)
         change = target != iv
         moved += int(change.sum())
-        new_window = np.where(pinned | (change & had[rows, target]), 0.0, EXTEND)
+        new_window = np.where(pinned | change, 0.0, EXTEND)
         out[key] = Assignment(0.5 * (mesh[target] + mesh[target + 1]), new_window)
     return (out, moved) if moved else ({}, 0)
 

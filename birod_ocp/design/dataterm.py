@@ -19,9 +19,8 @@ and its sigma may leave it by EXTEND intervals each side (the polynomial extrapo
 the scheme's order for a smooth centreline, its error magnified by the polynomial's growth off
 its interval, ~10-100 for degree 3). The fit is the model's only where every point ends in (or on
 the edge of) its interval: fit() re-builds with a point outside re-assigned to the interval that
-holds it and re-solves warm, until none is outside (design/assigned.py); a point that returns to an
-interval it had before is pinned to its interval (window 0, an Assignment), so it settles on the
-node between the two. (A window of several intervals, each with its own polynomial, is not
+holds it, pinned to it (window 0, an Assignment), and re-solves warm, until none is outside
+(design/assigned.py). (A window of several intervals, each with its own polynomial, is not
 smooth in sigma while IPOPT's iterates are off the equilibrium: the states jump across interval
 ends until continuity holds, and IPOPT stalled on it.) One interval per point
 keeps the Hessian sparse: a basis over all intervals couples each position to every node, and

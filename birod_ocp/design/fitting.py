@@ -77,6 +77,10 @@ FIT_IPOPT = {"tol": 1e-8, "mu_init": 1e-4}
 # the 200-point benchmark's chi^2 from 2e4 to 1e3 (its converged value, 33 iterations on, is 264 at the
 # chord's wrong positions, and the projection after either lands the same: stage 2 took 16-17 iterations)
 HELD_ITER = 3
+# a re-assigned NLP (design/assigned.py) starts at the last optimum, its points' polynomials changed by their
+# extrapolation error only: its barrier starts at 1e-9, not WARM's 1e-4 (which first moved it off the optimum:
+# the 200-point rigid benchmark's two passes took 11 + 20 iterations at 1e-4, 5 + 4 at 1e-9)
+REASSIGN = {"mu_init": 1e-9}
 
 
 @dataclass
@@ -378,7 +382,7 @@ def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: f
             break
         log.info("fit: %d point(s) outside their interval: re-assigned, the NLP re-solved warm", moved)
         tb = time.perf_counter()
-        dn = DesignNLP(prob, spec, fail, cold_build, assign=assign, ipopt=_ipopt(run.objective))
+        dn = DesignNLP(prob, spec, fail, cold_build, assign=assign, ipopt=_ipopt(run.objective), warm_ipopt=REASSIGN)
         build_s.append(time.perf_counter() - tb)
         run = dn.run([run.values[n] for n, *_ in dn.slots], warm=run.raw, verify=False)
         stages.append((f"intervals re-assigned ({moved} point{'s' if moved > 1 else ''})", run))

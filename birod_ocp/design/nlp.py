@@ -84,12 +84,14 @@ class DesignNLP:
     """Built once from a Problem (whose NLP parameters include every design variable) and a
     DesignSpec; `run(start)` is one local optimisation from one start."""
 
-    def __init__(self, problem, spec, fail, cold_build=None, assign=None, ipopt=None, start_forward=None):
+    def __init__(self, problem, spec, fail, cold_build=None, assign=None, ipopt=None, start_forward=None,
+                 warm_ipopt=None):
         """cold_build(values) -> (Problem, SolveResult): the cold build and solve of designed.yaml at
         the design values (the verification); None: a re-solve of this NLP from a perturbed start.
         assign: {data term key path: positions} the unknown positions' intervals come from
         (design/dataterm.py; default the start equilibrium's projection). ipopt: IPOPT options over
         the forward solver's (a fit's stopping tolerance: design/fitting.py), under the scene's own.
+        warm_ipopt: IPOPT options over WARM for warm starts (a fit's re-assigned NLP: design/fitting.py).
         start_forward: the equilibrium at start_values(0) if the caller has solved it (else solved here
         when the data terms' starts need it). A start that does not solve raises nothing: its run is
         'start_failed' (run), and the unknown positions' intervals come from the data alone."""
@@ -160,9 +162,8 @@ class DesignNLP:
             opts["hessian_approximation"] = "limited-memory"
         opts.update(ipopt or {})
         opts.update(problem.solver.user_ipopt)
-        self.solver = ca.nlpsol("design", "ipopt", self.nlp, {"ipopt": opts, "print_time": False,
-                                                                "error_on_fail": False})
-        self._opts = opts
+        self._opts, self._warm_opts = opts, dict(warm_ipopt or {})
+        self._solver = None       # built on the first cold start (a re-built fit NLP only starts warm)
         self._warm_solver = None  # built on the first warm start (run(warm=...)): IPOPT's warm-start options
         self.build_s = time.perf_counter() - t0
 
@@ -257,11 +258,19 @@ class DesignNLP:
             parts.append(np.asarray(d.start(self.curve(fwd, d.comps)), float))
         return np.concatenate(parts) if parts else np.zeros(0)
 
+    @property
+    def solver(self):
+        """The IPOPT solver of this NLP (built on first use: ~0.05 s, the fit's re-built NLPs start warm)."""
+        if self._solver is None:
+            self._solver = ca.nlpsol("design", "ipopt", self.nlp, {"ipopt": self._opts, "print_time": False,
+                                                                   "error_on_fail": False})
+        return self._solver
+
     def warm_solver(self):
         """The IPOPT solver of this NLP that starts from given primal and dual values (WARM)."""
         if self._warm_solver is None:
             self._warm_solver = ca.nlpsol("design_warm", "ipopt", self.nlp, {
-                "ipopt": {**self._opts, **WARM}, "print_time": False, "error_on_fail": False})
+                "ipopt": {**self._opts, **WARM, **self._warm_opts}, "print_time": False, "error_on_fail": False})
         return self._warm_solver
 
     def run(self, vals, fixed: tuple = (), extra: np.ndarray | None = None, hold_extra: tuple = (),
