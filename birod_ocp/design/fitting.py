@@ -69,8 +69,8 @@ PROFILE_OK = ("success", "kkt_not_met", "stalled")  # a profile point's re-optim
 FIT_IPOPT = {"tol": 1e-8, "mu_init": 1e-4}
 # with sigma estimated the residuals are in units of the data's extent and chi^2 / n ~ (noise / extent)^2 ~ 1e-6:
 # tol 1e-8 left the 40-point rigid fit 0.24 SE short of its optimum. A fit NLP with unknown positions scales its
-# objective by 1 / chi^2 / n at its start (IPOPT's obj_scaling_factor, never below 1: with sigma given chi^2 / n
-# ~ 1 already): then 1e-5 SE (design/assigned.py's gauss_newton_se), in fewer iterations
+# objective by 1 / (chi^2 / n) at its start (IPOPT's obj_scaling_factor, never below 1: with sigma given chi^2 / n
+# ~ 1 already): then 1e-5 SE (design/assigned.py's gauss_newton_se), in 14 iterations instead of 16
 # without design/heldfit.py's first stage (a rigid motion, or a centreline that is not the states), the first
 # stage of a fit with unknown positions is an NLP with the positions held at the data's chord length: it only moves
 # the design variables off their start so that the points project near their final positions: 3 IPOPT iterations took
@@ -79,7 +79,8 @@ FIT_IPOPT = {"tol": 1e-8, "mu_init": 1e-4}
 HELD_ITER = 3
 # a re-assigned NLP (design/assigned.py) starts at the last optimum, its points' polynomials changed by their
 # extrapolation error only: its barrier starts at 1e-9, not WARM's 1e-4 (which first moved it off the optimum:
-# the 200-point rigid benchmark's two passes took 11 + 20 iterations at 1e-4, 5 + 4 at 1e-9)
+# the 200-point rigid benchmark's passes took 11 + 20 iterations at 1e-4, 5 + 4 at 1e-9 with the re-assigned
+# points windowed; pinned (assigned.py), one pass of 7)
 REASSIGN = {"mu_init": 1e-9}
 
 
