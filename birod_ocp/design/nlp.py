@@ -91,7 +91,8 @@ class DesignNLP:
         assign: {data term key path: positions} the unknown positions' intervals come from
         (design/dataterm.py; default the start equilibrium's projection). ipopt: IPOPT options over
         the forward solver's (a fit's stopping tolerance: design/fitting.py), under the scene's own.
-        warm_ipopt: IPOPT options over WARM for warm starts (a fit's re-assigned NLP: design/fitting.py).
+        warm_ipopt: IPOPT options over WARM for warm starts (a fit's re-assigned NLP: design/fitting.py);
+        given, the NLP is one that starts warm: its cold solver is built only if a cold start asks for it.
         start_forward: the equilibrium at start_values(0) if the caller has solved it (else solved here
         when the data terms' starts need it). A start that does not solve raises nothing: its run is
         'start_failed' (run), and the unknown positions' intervals come from the data alone."""
@@ -163,8 +164,11 @@ class DesignNLP:
         opts.update(ipopt or {})
         opts.update(problem.solver.user_ipopt)
         self._opts, self._warm_opts = opts, dict(warm_ipopt or {})
-        self._solver = None       # built on the first cold start (a re-built fit NLP only starts warm)
-        self._warm_solver = None  # built on the first warm start (run(warm=...)): IPOPT's warm-start options
+        self._solver = self._warm_solver = None   # IPOPT's, cold and warm (warm_solver), each built on first use
+        if warm_ipopt is None:
+            self._solver = self.solver
+        else:  # a re-built NLP that starts warm (a fit's re-assignment): its warm solver built with it
+            self.warm_solver()
         self.build_s = time.perf_counter() - t0
 
     # -- values -------------------------------------------------------------------------------
@@ -260,7 +264,7 @@ class DesignNLP:
 
     @property
     def solver(self):
-        """The IPOPT solver of this NLP (built on first use: ~0.05 s, the fit's re-built NLPs start warm)."""
+        """The IPOPT solver of this NLP from a cold start."""
         if self._solver is None:
             self._solver = ca.nlpsol("design", "ipopt", self.nlp, {"ipopt": self._opts, "print_time": False,
                                                                    "error_on_fail": False})
