@@ -12,6 +12,7 @@ import pytest
 from scipy.optimize import minimize_scalar
 
 from birod_ocp import fit, load_scenes
+from birod_ocp.design import fitting
 from birod_ocp.design.run import design_problem
 from birod_ocp.design.spec import parse_design
 from birod_ocp.models.base import sample_outputs
@@ -125,3 +126,23 @@ def test_the_estimate_is_at_the_optimum(case):
         assert ratio.max() < STEP_SE, (given, ratio.max())
         assert res.cost["step_se"] < STEP_SE and res.cost["chi2_curve"] == pytest.approx(res.cost["chi2_nlp"],
                                                                                          rel=CHI2_TOL)
+
+
+def test_an_unsettled_or_unreproduced_fit_is_not_a_success(case, tmp_path, monkeypatch):
+    """The checks behind the three tests above: with no re-assignment pass allowed (MAX_PASSES 2:
+    the held NLP and the first free one) the points still outside make the fit
+    `assignment_unsettled`; with the re-assignment skipped (as before it existed) the chi^2 on the
+    extrapolated polynomials is not the curve's: `curve_mismatch`. Neither reports a success."""
+    res, _, pts = case[True]
+    write_points(tmp_path / "points.csv", pts, sigma=NOISE)
+    (tmp_path / "strip.yaml").write_text(RIGID)
+    sc = load_scenes(tmp_path / "strip.yaml")[0]
+    monkeypatch.setattr(fitting, "MAX_PASSES", 2)
+    short = fit(sc)
+    assert short.status == "assignment_unsettled" and not short.success, short.message
+    monkeypatch.setattr(fitting, "MAX_PASSES", 8)
+    monkeypatch.setattr(fitting, "reassign", lambda *a: ({}, 0))
+    skipped = fit(sc)
+    assert skipped.status == "curve_mismatch" and not skipped.success, skipped.message
+    c = skipped.cost
+    assert abs(c["chi2_curve"] - c["chi2_nlp"]) > 100 * CHI2_TOL * c["chi2_nlp"], c
