@@ -124,8 +124,9 @@ def test_the_estimate_is_at_the_optimum(case):
         step = -A @ (J.T @ r)
         ratio = np.abs(step) / np.sqrt(s2 * np.diag(A))
         assert ratio.max() < STEP_SE, (given, ratio.max())
-        assert res.cost["step_se"] < STEP_SE and res.cost["chi2_curve"] == pytest.approx(res.cost["chi2_nlp"],
-                                                                                         rel=CHI2_TOL)
+    for given in (True, False):   # fit.json's record of the checks (cost)
+        c = case[given][0].cost
+        assert c["step_se"] < STEP_SE and c["chi2_curve"] == pytest.approx(c["chi2_nlp"], rel=CHI2_TOL), c
 
 
 def test_an_unsettled_or_unreproduced_fit_is_not_a_success(case, tmp_path, monkeypatch):
