@@ -80,8 +80,10 @@ HELD_ITER = 3
 # a re-assigned NLP (design/assigned.py) starts at the last optimum, its points' polynomials changed by their
 # extrapolation error only: its barrier starts at 1e-9, not WARM's 1e-4 (which first moved it off the optimum:
 # the 200-point rigid benchmark's passes took 11 + 20 iterations at 1e-4, 5 + 4 at 1e-9 with the re-assigned
-# points windowed; pinned (assigned.py), one pass of 7)
-REASSIGN = {"mu_init": 1e-9}
+# points windowed; pinned (assigned.py), one pass of 7); its tol 1e-10: at 1e-8 the 200-point rigid fit with sigma
+# estimated stopped 6.6e-4 SE short of its optimum (assigned.py's STEP_SE 1e-3 barely met), at 1e-10 2.5e-8 SE
+# (its three passes 17 -> 29 iterations; sigma given, the benchmark's one pass 7 -> 9)
+REASSIGN = {"mu_init": 1e-9, "tol": 1e-10}
 
 
 @dataclass
