@@ -118,6 +118,26 @@ def test_two_points_closer_than_the_tolerance_are_one_branch():
     assert search.accept(again, "again", 0) == "known branch" and len(search.branches) == 1
 
 
+def test_a_second_solve_of_a_near_neutral_state_is_the_same_branch():
+    """A state with an almost free mode (Fig. 17's 1-oscillating domain wall at 20 intervals) converges
+    from two starts to points ~1e-3 apart at equal energies: one branch (NEUTRAL_DISTANCE), where
+    SAME_BRANCH alone made two. The same point moved 100x farther, or at another energy, is new."""
+    prob = column(5.0, "angle: 0.0")
+    res = prob.solve()
+    search = _Search(prob, None, DeflationSettings.of(prob), SearchReport())
+    assert search.accept(res, "first", 0) == "new branch"
+    x = np.asarray(res.raw["x"], float)
+    step = np.random.default_rng(0).standard_normal(x.size)
+    step /= np.sqrt(np.mean(step ** 2))  # unit RMS in the scaled unknowns: the deflation norm's
+    near = res.replace(raw={**res.raw, "x": x + 1e-3 * step})
+    assert search.accept(near, "near", 0).startswith("known branch (a near-neutral state")
+    far = res.replace(raw={**res.raw, "x": x + 1e-1 * step})
+    other = res.replace(raw={**res.raw, "x": x + 1e-3 * step},
+                        summary={**res.summary, "total_energy": res.summary["total_energy"] * (1 + 1e-6)})
+    assert search.accept(other, "other", 0) == "new branch"
+    assert search.accept(far, "far", 0) == "new branch" and len(search.branches) == 3
+
+
 def test_a_budget_that_is_hit_is_reported():
     prob = column(10.0, "angle: 0.0")
     branches, report = prob.solve_all(max_branches=2)

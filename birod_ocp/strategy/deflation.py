@@ -95,6 +95,11 @@ log = logging.getLogger(__name__)
 # from two starts differs by ~1e-9 cond(J) << 1e-6, while distinct equilibria of the configs
 # differ by >= 1e-2 (their shapes differ at O(1) in at least one state)
 SAME_BRANCH = 1e-6
+# ... and two converged points of equal energy (to 1e-8 relative: the solver's 1e-10 times a condition
+# margin) closer than NEUTRAL_DISTANCE are one state converged along an almost free direction (measured:
+# Fig. 17's 1-oscillating state, 7e-4 apart at 60 intervals and 20); distinct equilibria of equal energy
+# (mirror images, the two helices) lie >= 0.3 apart in the configs, 30x this
+NEUTRAL_ENERGY_RTOL, NEUTRAL_DISTANCE = 1e-8, 1e-2
 MAX_STEP = 1.0       # largest RMS move of the scaled unknowns per deflated Newton step
 GROWTH = 10.0        # largest growth of the deflated residual accepted per step
 MODES_KEPT = 4        # stable modes computed per branch (stability.assess's k: no extra eigenpairs)
@@ -483,6 +488,8 @@ class _Search:
         _, dist = self.defl.nearest(x)
         if dist <= SAME_BRANCH:
             return "known branch"
+        if self._near_neutral_twin(res, x) is not None:
+            return "known branch (a near-neutral state: the same energy, a little apart along its soft mode)"
         if self.validated:
             if res.stability is None:
                 res = self.problem.assess_stability(res)
@@ -495,6 +502,20 @@ class _Search:
         if self.progress is not None:
             self.progress(b)
         return "new branch"
+
+    def _near_neutral_twin(self, res, x):
+        """The known branch `res` is a second solve of, along a near-neutral direction: the same energy
+        (NEUTRAL_ENERGY_RTOL) within NEUTRAL_DISTANCE (module constants), or None. A state with an almost
+        free mode (Fig. 17's 1-oscillating domain wall, eigenvalue ~1e-8) is converged by two starts at
+        points up to ~1e-3 apart in the scaled unknowns, beyond SAME_BRANCH: one equilibrium, not two."""
+        e = float((res.summary or {}).get("total_energy", np.nan))
+        if not np.isfinite(e):
+            return None
+        for b in self.branches:
+            if (abs(b.energy - e) <= NEUTRAL_ENERGY_RTOL * max(abs(e), 1.0)
+                    and self.defl.distance(x, b.result.raw["x"]) <= NEUTRAL_DISTANCE):
+                return b
+        return None
 
     def budget_left(self) -> bool:
         s = self.settings
