@@ -24,7 +24,7 @@ import scipy.sparse as sps
 
 from birod_ocp import load_scene_text, load_scenes
 from birod_ocp.cli import main
-from birod_ocp.strategy.deflation import DEFLATED_TOL, Deflation
+from birod_ocp.strategy.deflation import DEFLATED_TOL, Deflation, _DeflatedNewton
 from birod_ocp.sweep import run_sweep, sweep
 from birod_ocp.sweep.probes import PATIENCE, budgeted_newton, probe_count
 from columns import COLUMN, K_INEXT
@@ -263,8 +263,10 @@ def test_a_routine_column_step_runs_its_probes_and_no_full_search(column_run):
 
 
 class _Quadratic:
-    """The pieces of strategy/deflation._DeflatedNewton that budgeted_newton uses, for the scalar
-    g(x) = x^2 + c."""
+    """strategy/deflation._DeflatedNewton's iteration (solve) on the scalar g(x) = x^2 + c: the
+    pieces it uses (residual, system.jacobian, P, tr's bounds)."""
+
+    solve = _DeflatedNewton.solve
 
     def __init__(self, c):
         self.c, self.P = c, None

@@ -295,11 +295,12 @@ class _DeflatedNewton:
         order = [i for i in np.argsort(merit) if np.isfinite(merit[i])]
         return [grid[i] for i in order[: settings.tries]]
 
-    def solve(self, x0, defl: Deflation, max_iter: int, patience: int | None = None
+    def solve(self, x0, defl: Deflation, max_iter: int, patience: int | None = None, stall: int = STALL
               ) -> tuple[np.ndarray | None, int, str]:
-        """(root or None, iterations, reason). patience k: also given up once the smallest M max|g|
-        of the last k iterations is not PATIENCE_DROP times the smallest before them (None: STALL
-        alone, as before)."""
+        """(root or None, iterations, reason). Given up after `stall` iterations without halving M
+        max|g| (a sweep's budgeted probes take fewer: sweep/probes.py); patience k: also once the
+        smallest M max|g| of the last k iterations is not PATIENCE_DROP times the smallest before
+        them (None: the stall test alone)."""
         tr = self.tr
         x = np.clip(np.asarray(x0, float), tr.lbx, tr.ubx)
         g = self.residual(x)
@@ -324,12 +325,12 @@ class _DeflatedNewton:
                 best, since = deflated, 0
             else:
                 since += 1
-                if since >= STALL:
-                    return None, it, f"stalled: M max|g| did not halve in {STALL} deflated Newton iterations"
+                if since >= stall:
+                    return None, it, f"stalled: M max|g| did not halve in {stall} deflated Newton iterations"
             try:  # the natural order of the block-banded Jacobian, as the Newton system's own SuperLU
                 # (colloc/newton.py: COLAMD within 2 % of its fill, and 3x the time: 0.34 ms against 1.0 ms
                 # for Factor's default order and its determinant's bookkeeping, at 846 unknowns)
-                d = -splu(self.system.jacobian(x, self.P)[0], permc_spec="NATURAL").solve(g)
+                d = -splu(self.system.jacobian(x, self.P)[0].tocsc(), permc_spec="NATURAL").solve(g)
             except (RuntimeError, ValueError) as exc:
                 return None, it, f"singular Jacobian ({exc})"
             if not np.all(np.isfinite(d)):

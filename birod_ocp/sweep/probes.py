@@ -21,10 +21,8 @@ a point) in which the deflated residual M max|g| did not halve (deflation.STALL 
 from __future__ import annotations
 
 import numpy as np
-from scipy.sparse.linalg import splu
 
 from ..result import primal_guess
-from ..strategy.deflation import DEFLATED_TOL, GROWTH, MAX_STEP
 
 __all__ = ["PATIENCE", "SHARE", "probe_count", "probe_list", "probe", "start", "budgeted_newton"]
 
@@ -65,51 +63,10 @@ def probe_list(tracks, modes: int) -> list[tuple]:
 
 
 def budgeted_newton(newton, x0, defl, max_iter: int, patience: int):
-    """(root or None, iterations, reason): strategy/deflation._DeflatedNewton.solve's iteration on
-    M(x) g(x) = 0 (`newton`: its residual, Jacobian and parameters; `defl`: the known roots),
-    given up after `patience` iterations without halving M max|g| or at max_iter."""
-    tr = newton.tr
-    x = np.clip(np.asarray(x0, float), tr.lbx, tr.ubx)
-    g = newton.residual(x)
-    M = defl.factor(x)
-    best, since = np.inf, 0
-    for it in range(max_iter):
-        if not np.all(np.isfinite(g)):
-            return None, it, "non-finite residual"
-        now = float(np.max(np.abs(g)))
-        if now <= DEFLATED_TOL:
-            return x, it, "converged"
-        if M * now < 0.5 * best:
-            best, since = M * now, 0
-        else:
-            since += 1
-            if since >= patience:
-                return None, it, f"no progress: M max|g| did not halve in {patience} deflated Newton iterations"
-        try:
-            # the unknowns' own order (the collocation Jacobian is banded in it), row pivoting as
-            # SuperLU's default: measured 1.2 against COLAMD's 2.4 ms on the snap arch (729 unknowns)
-            d = -splu(newton.system.jacobian(x, newton.P)[0].tocsc(), permc_spec="NATURAL").solve(g)
-        except (RuntimeError, ValueError) as exc:
-            return None, it, f"singular Jacobian ({exc})"
-        u = defl.log_gradient(x)
-        if not (np.all(np.isfinite(d)) and np.all(np.isfinite(u))):
-            return None, it, "singular Jacobian or a known root reached"
-        denom = 1.0 - float(u @ d)
-        step = d / denom if abs(denom) > 1e-12 else d  # the deflated step (Sherman-Morrison)
-        merit = M * np.linalg.norm(g)
-        rms = np.sqrt(np.mean(step ** 2))
-        t = min(1.0, MAX_STEP / rms) if rms > 0 else 1.0  # the trust radius on the scaled unknowns
-        while t >= 2.0 ** -10:  # non-monotone backtracking on M ||g||, as deflation.py
-            xn = np.clip(x + t * step, tr.lbx, tr.ubx)
-            gn = newton.residual(xn)
-            Mn = defl.factor(xn) if np.all(np.isfinite(gn)) else np.inf
-            if Mn * np.linalg.norm(gn) <= GROWTH * merit:
-                break
-            t *= 0.5
-        else:
-            return None, it, "the step found no finite point of bounded deflated residual"
-        x, g, M = xn, gn, Mn
-    return None, max_iter, f"not converged in {max_iter} deflated Newton iterations"
+    """(root or None, iterations, reason): strategy/deflation._DeflatedNewton.solve on M(x) g(x) = 0
+    (`newton`; `defl`: the known roots) given up after `patience` iterations without halving M max|g|
+    (its stall test at a probe's budget) or at max_iter."""
+    return newton.solve(x0, defl, max_iter, stall=patience)
 
 
 def probe(search, entry: tuple, settings) -> str:
