@@ -604,4 +604,7 @@ SPEC = ModelSpec(
     centrelines={"birod": ("x", "y"), "minus": ("x_minus", "y_minus"), "plus": ("x_plus", "y_plus")},
     kinetics=Kinetics(rates=planar_rates, positions=("x", "y"), beta_output="beta"),
     sweep_quantity="end_angle", templates=("bimetal", "ring"),
-    balance=balance_check, jacobi=True)
+    balance=balance_check, jacobi=True,
+    # the states the reflection y -> -y negates (strategy/deflation.py: a mirror image of a root of a
+    # symmetric scene is a root; checked at each root, never assumed)
+    mirror_odd=frozenset({"y", "theta", "ny", "m", "u2", "y_ref", "theta_ref"}))

@@ -139,6 +139,8 @@ class ModelSpec:
     jacobi          whether the Jacobi equation checks the index (stability/jacobi.py): with an
                     inextensible sub-rod the configuration is one tangent angle theta(S) (planar)
     kinetics        Kinetics capability or None (no vibration modes)
+    mirror_odd      the states a reflection of the model's space negates (planar: y -> -y), so that
+                    a symmetric scene's roots come in mirror pairs (strategy/deflation.py); empty: none
     """
 
     name: str
@@ -156,6 +158,7 @@ class ModelSpec:
     balance: Callable | None = None
     jacobi: bool = False
     kinetics: Kinetics | None = None
+    mirror_odd: frozenset = frozenset()
 
     def check_built(self, scene, model) -> None:
         for check in self.built_checks:

@@ -78,6 +78,7 @@ import numpy as np
 from scipy.sparse.linalg import splu
 
 from ..continuation.linalg import Factor
+from ..models import registry
 from ..post.guessfile import read_guess
 from ..result import primal_guess
 from ..stability import formulation
@@ -110,9 +111,6 @@ PATIENCE_DROP = 0.9  # the decrease of M max|g| a deflated solve with a patience
 # residual rows of a symmetric scene onto each other (|g(R x)| = |g(x)| <= the solver's ~1e-10, to
 # rounding); a scene that is not symmetric leaves O(1e-2..1) residuals there (measured: the tilted arch)
 MIRROR_TOL = 1e-6
-# the planar unknowns odd under the reflection y -> -y of the plane (the rest are even): a symmetric
-# planar scene (loads, ends, reference and growth symmetric) has every root's mirror image as a root
-MIRROR_ODD = frozenset({"y", "theta", "ny", "m", "u2", "y_ref", "theta_ref"})
 
 
 @dataclass(frozen=True)
@@ -372,21 +370,23 @@ def _sign_mask(problem) -> np.ndarray | None:
 
 
 def _mirror_signs(problem) -> np.ndarray | None:
-    """The reflection y -> -y of a planar scene on its NLP vector (-1 on the unknowns of
-    MIRROR_ODD, +1 on the rest), or None for the other models. Whether it maps a root onto a root
-    (a symmetric scene) is checked at each root (_Search.mirror_point), never assumed."""
-    if problem.scene.model != "planar":
+    """The model's reflection on the NLP vector (-1 on the unknowns of the states its spec's
+    mirror_odd lists, e.g. the planar y -> -y; +1 on the rest), or None for a model without one.
+    Whether it maps a root onto a root (a symmetric scene) is checked at each root
+    (_Search.mirror_point), never assumed."""
+    odd_states = registry.spec(problem.scene.model).mirror_odd
+    if not odd_states:
         return None
     b = problem.bvp
     tr = problem.solver.tr
     zero = tr.unpack(np.zeros(tr.nv))
     Xc, Zc, XN, w = (np.zeros_like(a) for a in zero)
     for i, n in enumerate(b.x_names):
-        if n in MIRROR_ODD:
+        if n in odd_states:
             Xc[i, :] = 1.0
             XN[i] = 1.0
     for i, n in enumerate(getattr(b, "z_names", ())):
-        if n in MIRROR_ODD:
+        if n in odd_states:
             Zc[i, :] = 1.0
     odd = tr.pack(Xc, Zc, XN, w) != tr.pack(*zero)  # the scaled unknowns of the odd fields
     return np.where(odd, -1.0, 1.0) if odd.any() else None
