@@ -1192,8 +1192,32 @@ def _search_loaded(problem, p, settings: DeflationSettings, report: SearchReport
         else:  # stable: its softest settings.modes modes (over the saddle they climb towards lies its neighbour)
             which = range(0, settings.modes)
         search.pitchfork(b, which, f"branch {done - 1}", searched, born=False)  # their modes: all still to search
+        if b.index and search.budget_left() and not _parity(search.branches)["consistent"]:
+            _fold_partner(search, b, searched, f"branch {done - 1}")
     report.count = _parity(search.branches)
     return search.branches
+
+
+def _fold_partner(search: "_Search", b: Branch, searched: dict, label: str) -> None:
+    """The saddle b's fold partner, searched for along b's softest stable mode (index b.index in
+    _modes' list) where the Morse count says a state is missing. A fold (limit point) of a load
+    path bears a pair of indices k and k + 1 that share every mode but the one whose eigenvalue
+    crossed zero there: the saddle's softest stable mode points to its partner (the snap-through
+    arch at t = 1: its asymmetric index-1 state's partner of index 2, -0.00348 against -0.00398,
+    4 starts measured; no mode start of the other states reaches it). The partner's other unstable
+    modes are b's, searched from b: they are not started again."""
+    modes = b.mode_vectors(search.problem)
+    if len(modes) <= b.index:
+        return
+    x, v = np.asarray(b.result.raw["x"], float), modes[b.index]
+    for sign in (1, -1):  # without the patience: the partner's start climbs for ~10 iterations first (measured)
+        for a in search.newton.amplitudes(x, sign * v, search.defl, search.settings):
+            if not search.budget_left():
+                return
+            if search.start(f"{label} its fold partner: mode {b.index} x {sign * a:+.3g}", x + sign * a * v,
+                            patient=False) == "new branch":
+                searched[id(search.branches[-1])] = search.branches[-1].index or 0
+                return
 
 
 def _births_at_loads(search: "_Search", root: Branch, searched: dict) -> set:
