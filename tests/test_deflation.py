@@ -349,3 +349,44 @@ def test_the_non_homogeneous_column_deflated_set_holds_every_state_a_multistart_
             converged += 1
             assert found.nearest(res.raw["x"])[1] <= SAME_BRANCH, res.summary["total_energy"]
     assert converged >= 30  # the comparison has substance: most starts converge somewhere
+
+
+# the arch's multistart (below): a converged state whose own halving error estimate exceeds 1 is a loop
+# the 16 intervals do not resolve (max |u2| ~ 130-240 against h = 1/16: a turn and more inside one
+# interval; measured estimates 190-4600, their energies 40-270 moving by ~1% at 32 intervals), no
+# equilibrium of the rod; the arch's own states have estimates <= 1.4e-4: 1 is 3 decades from both
+UNRESOLVED = 1.0
+
+
+def test_the_snap_arch_deflated_set_holds_every_state_a_multistart_finds_and_its_morse_count_is_1():
+    """configs/sweep-snap-arch.yaml at t = 1 (tilted load: no mirror symmetry): besides the S-curve's
+    three states (the arclength sweep's, with or without branch switching: the tilt leaves no branch
+    point on it) a pair of indices 1 and 2 lies on a branch disconnected from it, born at a fold of
+    its own. Deflation found its index-1 state and missed the index-2 one (Morse count 0): the
+    saddle's fold partner, along its softest stable mode. Independent route: 60 undeflated Newton
+    solves from the states of index 0 and 1 plus random combinations of their four lowest modes
+    (amplitudes uniform in [-a, a], a = 0.5, 1, 2), no deflation, reach all 5 and no other resolved
+    state (200 such solves, amplitudes up to 4: the same 5, and the same 5 at 32 intervals)."""
+    prob = Problem(load_scenes("configs/sweep-snap-arch.yaml", overrides=["growth.time=1.0"])[0])
+    branches, report = prob.solve_all()
+    assert sorted(b.index for b in branches) == [0, 0, 1, 1, 2]
+    assert report["count"] == {"morse_sum": 1, "expected": 1, "consistent": True}
+    found = Deflation(2.0, 1.0)
+    for b in branches:
+        found.add(b.result.raw["x"])
+    # from the states of index 0 and 1 alone (those deflation found before the fix): reaching the index-2
+    # state from them is no echo of the search's own start
+    bases = [(np.asarray(b.result.raw["x"], float), b.mode_vectors(prob)[:4]) for b in branches if b.index < 2]
+    rng = np.random.default_rng(1)
+    tr = prob.solver.tr
+    reached = set()
+    for i in range(60):
+        x0, modes = bases[i % len(bases)]
+        a = (0.5, 1.0, 2.0)[(i // len(bases)) % 3]
+        x = x0 + sum(rng.uniform(-a, a) * v for v in modes)
+        res = prob.solve(guess=primal_guess(x, tr.nv, tr.ng))
+        if res.success and res.error_estimate <= UNRESOLVED:
+            k, d = found.nearest(res.raw["x"])
+            assert d <= SAME_BRANCH, (res.summary["total_energy"], res.stability)
+            reached.add(k)
+    assert len(reached) == len(branches)  # the multistart reaches every deflated state: the sets are equal
