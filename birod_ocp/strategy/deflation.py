@@ -1162,7 +1162,8 @@ def _parity(branches) -> dict:
 def _search_loaded(problem, p, settings: DeflationSettings, report: SearchReport, progress) -> list:
     """The search under loads, at the loads first (the cold start), then where the first root's
     index says states were born along its load path, there (_load_path); then each root's modes
-    not searched yet (module doc). Every solve at the loads has the scene's own error estimate."""
+    not searched yet (module doc), and while the Morse count is off each saddle's fold partner
+    (_fold_partner). Every solve at the loads has the scene's own error estimate."""
     estimate = problem.scene.data["solve"]["estimate"]
     search = _Search(problem, p, settings, report, progress=progress, patience=settings.patience, estimate=estimate)
     first = problem.solve(p, estimate=estimate, rescale=False)
