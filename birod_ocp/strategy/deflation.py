@@ -981,7 +981,7 @@ def _births(search: "_Search", b: Branch, prev: Branch | None, rose_from: int, s
         for lam_b, res in _past_birth(hprob, held, lam_name, j, points, (lam_lo, lam_hi, res_hi), lam):
             near = _Search(hprob, {**held, lam_name: lam_b}, search.settings, search.report,
                            f"{search.where}born at {lam_name} = {lam_b:.4g}: ", validated=False,
-                           index_rhos=search.index_rhos)
+                           index_rhos=search.index_rhos, patience=search.settings.patience)
             if near.accept(res, b.found_by, b.deflations) != "new branch":
                 continue
             for other in search.branches:  # the branches known at lam are deflated at lam_b too
@@ -1259,6 +1259,8 @@ def _search_unloaded(problem, p, settings: DeflationSettings, report: SearchRepo
         # settings.modes modes: over the saddle they climb towards lies its neighbour
         first = (b.index or 0) if done < followed else 0
         last = b.index if b.index else settings.modes
+        if done < followed and not b.index and _parity(search.branches)["consistent"]:
+            last = 0  # stable, followed along the path (which searched its births) and the count consistent
         search.perturb(b, range(first, last), f"branch {done}")
         done += 1
     estimate = problem.scene.data["solve"]["estimate"]
