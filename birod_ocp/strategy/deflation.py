@@ -864,13 +864,16 @@ def _path(hprob, lam_name, held, settings, report, label, located: bool = False)
             n = len(search.branches)
             if located:  # a walk (_walk: the born states grow fast), then deflated continuation where it fails
                 x = np.asarray(b.result.raw["x"], float)
-                res = _walk(hprob, held, lam_name, b.result, lam_prev, lam, trail.get(id(b)))
+                lam_p, x_p, h_p = trail.get(id(b), (None, None, None))
+                res, kept = _walk(hprob, held, lam_name, b.result, lam_prev, lam,
+                                  None if lam_p is None else (lam_p, x_p), step=h_p)
                 out = "not walked" if res is None else search.accept(res, b.found_by, b.deflations, origin=b.origin)
                 if out != "new branch":
                     closer = (lambda b=b: _substeps(hprob, held, lam_name, b.result, lam_prev, lam))
                     out, res = search.follow(x, b.found_by, b.deflations, origin=b.origin, closer=closer)
                 if len(search.branches) > n:
-                    trail[id(search.branches[-1])] = (lam_prev, x)
+                    walked = res is search.branches[-1].result  # by the walk (not by follow: no step known)
+                    trail[id(search.branches[-1])] = (lam_prev, x, kept if walked else None)
             else:
                 res = search.solve(primal_guess(b.result.raw["x"], hprob.solver.tr.nv, hprob.solver.tr.ng))
                 out = search.accept(res, b.found_by, b.deflations, origin=b.origin)
@@ -1001,13 +1004,14 @@ def _births(search: "_Search", b: Branch, prev: Branch | None, rose_from: int, s
             def pitchfork(at, x=x, base=base, rate=rate, lam_b=lam_b):
                 return base + rate * (at - lam_b) + (x - base) * np.sqrt(max(at - lam_star, 0.0) / (lam_b - lam_star))
             walk = (lambda r=born.result, lo=lam_b: _substeps(hprob, held, lam_name, r, lo, lam))
-            res = _walk(hprob, held, lam_name, born.result, lam_b, lam, first=(pitchfork, lam_b - lam_star))
+            res, kept = _walk(hprob, held, lam_name, born.result, lam_b, lam, first=(pitchfork, lam_b - lam_star))
             n = len(search.branches)
             out = "not walked" if res is None else search.accept(res, born.found_by, born.deflations)
             if out != "new branch":
                 out, res = search.follow(pitchfork(lam), born.found_by, born.deflations, closer=walk)
             if len(search.branches) > n:
-                trail[id(search.branches[-1])] = (lam_b, x)
+                walked = res is search.branches[-1].result
+                trail[id(search.branches[-1])] = (lam_b, x, kept if walked else None)
             search.report.load_path.append({"path": search.where.split(" x ")[0], "load": lam,
                                             "start": f"continue {born.found_by}",
                                             "outcome": "continued" if out in ("new branch", "known branch") else "lost",
@@ -1053,20 +1057,33 @@ def _substeps(hprob, held, lam_name, res, lo: float, hi: float):
 # born at lam_u = 0.75, carried to 0.875 in one step, landed on the 3-oscillating one
 WALK_REL, WALK_ABS = 0.5, 1e-3
 WALK_HALVINGS = 8    # a walk gives up where its step fell below 2^-8 of the span
+# a branch's next walk starts at this many times the largest step its walk kept (not at the whole span):
+# a step refused costs a warm solve that is thrown away (measured, Fig. 15 at 60 intervals: the born
+# branches' walks from the birth to the next value, 13-15 warm solves each from the whole span)
+WALK_RESUME = 4.0
 
 
-def _walk(hprob, held, lam_name, res, lo: float, hi: float, before=None, first=None):
-    """The result at hi of the branch through `res` (at lo), walked there in warm solves whose
-    steps double while they are kept and halve where not (WALK_REL, WALK_ABS); None where a step
-    fell below 2^-WALK_HALVINGS of the span. Each step starts from a predictor: the secant through
-    `before` = (lam_p, x_p), an earlier point of the branch; or, for the first step, first =
-    (predict, step): predict(lam) the point at lam (a born branch: the pitchfork's sqrt) and the
-    first step's length. Without either, from the last point, a step kept where it converges."""
+def _walk(hprob, held, lam_name, res, lo: float, hi: float, before=None, first=None, step=None):
+    """(result at hi, the largest step kept) of the branch through `res` (at lo), walked there in warm
+    solves whose steps double while they are kept and halve where not (WALK_REL, WALK_ABS); (None,
+    None) where a step fell below 2^-WALK_HALVINGS of the span. Each step starts from a predictor: the
+    secant through `before` = (lam_p, x_p), an earlier point of the branch; or, for the first step,
+    first = (predict, step): predict(lam) the point at lam (a born branch: the pitchfork's sqrt) and
+    the first step's length. Without either, from the last point, a step kept where it converges.
+    step: the largest step the branch's previous walk kept (this one's first is WALK_RESUME times it)."""
     x = np.asarray(res.raw["x"], float)
     lam, span = lo, hi - lo
     if span <= 0.0:
-        return res
+        return res, None
     h = span if first is None else min(span, first[1])
+    if step is not None:
+        h = min(h, WALK_RESUME * step)
+    if before is not None and before[0] >= lo:
+        # no secant (a born branch whose point before is its birth search's, at lo itself): a drift test
+        # against a zero predicted move refuses every step down to WALK_ABS (measured: 9 warm solves, then
+        # lost); its steps are kept where they converge, as _Search.follow's warm solve from x would be
+        before = None
+    kept = None
     while hi - lam > 1e-12 * max(1.0, abs(hi)):
         h = min(h, hi - lam)
         nxt = hi if hi - (lam + h) <= 1e-12 * max(1.0, abs(hi)) else lam + h
@@ -1082,7 +1099,7 @@ def _walk(hprob, held, lam_name, res, lo: float, hi: float, before=None, first=N
             drift = np.sqrt(np.mean((xn - pred) ** 2))
             allowed = WALK_REL * np.sqrt(np.mean((pred - x) ** 2)) + WALK_ABS
             if (first is None and before is None) or drift <= allowed:
-                before, first = (lam, x), None
+                before, first, kept = (lam, x), None, max(kept or 0.0, nxt - lam)
                 lam, x, h, res = nxt, xn, 2.0 * h, out
                 continue
             log.debug("walk %.6g -> %.6g: the corrector moved %.3g from the predictor (kept up to %.3g)",
@@ -1091,8 +1108,8 @@ def _walk(hprob, held, lam_name, res, lo: float, hi: float, before=None, first=N
             log.debug("walk %.6g -> %.6g: %s", lam, nxt, out.status)
         h *= 0.5
         if h < span * 2.0 ** -WALK_HALVINGS:
-            return None
-    return res
+            return None, None
+    return res, kept
 
 
 def _solve_from(hprob, held, lam_name, lam, x):
