@@ -21,7 +21,8 @@ import pytest
 
 from birod_ocp import Problem, load_scenes
 from birod_ocp.strategy.branches import BOTH, DEFLATION, all_branches
-from birod_ocp.strategy.deflation import SETTLED, _path_index, near_at
+from birod_ocp.strategy import deflation
+from birod_ocp.strategy.deflation import SETTLED, _path_index, _walk, near_at
 from birod_ocp.strategy.frustration import FRUSTRATION, frustration_problem
 
 # Fig. 17 has 17 equilibria: above the default budget solve.deflation.max_branches = 16 (hitting it
@@ -98,3 +99,28 @@ def test_the_frustration_path_ends_on_the_scenes_own_equations_and_starts_unfrus
                                                                             "rods.minus.intrinsic.u2=0.0",
                                                                             "rods.plus.intrinsic.u2=0.0"])[0]
     assert frustration_problem(Problem(unfrustrated)) is None  # nothing to vary: no path
+
+
+def test_a_walk_whose_point_before_is_at_its_start_is_one_warm_solve_on_a_smooth_stretch(monkeypatch):
+    """A born branch's point before its walk may be its birth search's at the walk's start itself (a
+    zero-length secant). That is no predictor: the walk takes the whole step where it converges, as
+    without one, and lands on the branch's own point there (the planar state of Fig. 17, lam_u 0.5
+    -> 0.625, on 10 intervals: the walk, not the mesh, is under test). Before, the drift test against
+    a predicted move of zero refused every step down to WALK_ABS (9 warm solves measured, then lost)."""
+    prob = Problem(load_scenes("configs/fig17-18-large-g.yaml", overrides=["solve.intervals=10"])[0])
+    fprob = frustration_problem(prob)
+    held = dict(zip(prob.bvp.p_names, prob.parameters(None)))
+    pvec = fprob.parameters({**held, FRUSTRATION: 0.125})
+    res = fprob.finish(fprob.solver.solve(pvec, fprob.model.guess(dict(zip(fprob.bvp.p_names, pvec)))))
+    for lam in (0.25, 0.375, 0.5):
+        res = near_at(fprob, held, FRUSTRATION, lam, res)
+    reference = near_at(fprob, held, FRUSTRATION, 0.625, res)  # the branch's own point: one warm solve
+    x = np.asarray(res.raw["x"], float)
+    assert np.sqrt(np.mean((np.asarray(reference.raw["x"]) - x) ** 2)) > 10 * deflation.WALK_ABS  # a real move
+    solves = []
+    solve_from = deflation._solve_from
+    monkeypatch.setattr(deflation, "_solve_from", lambda *a: solves.append(a[3]) or solve_from(*a))
+    out, kept = _walk(fprob, held, FRUSTRATION, res, 0.5, 0.625, before=(0.5, x))
+    assert solves == [0.625] and kept == pytest.approx(0.125)
+    # the same warm solve from the same point: equal to rounding (the solver's 1e-10 in scaled units)
+    assert np.max(np.abs(np.asarray(out.raw["x"]) - np.asarray(reference.raw["x"]))) < 1e-8
