@@ -969,7 +969,8 @@ def _past_birth(hprob, held, lam_name, j: int, points: list, bracket, lam: float
 def _births(search: "_Search", b: Branch, prev: Branch | None, rose_from: int, span, nlp, trail: dict) -> None:
     """The branches born where b's index rose from `rose_from` between span[0] and span[1]: for
     each eigenvalue that crossed zero, the crossing is located along b (_birth_point) and the born
-    pair searched for a little past it (BIRTH_FURTHER brackets, then just past it), where it lies
+    pair searched for a little past it (BIRTH_FURTHER brackets where the index has risen by one only
+    there, else just past it: _past_birth's first point), where it lies
     close to b along the mode that became unstable: deflated starts along that mode at small
     amplitudes (BIRTH_AMPLITUDES, _born) find them. Each is walked to span[1] (_walk, from the
     pitchfork's prediction) and added to `search` (the path's search there: _Search.follow), its
@@ -991,8 +992,10 @@ def _births(search: "_Search", b: Branch, prev: Branch | None, rose_from: int, s
                 if other is not b:
                     near.defl.add(other.result.raw["x"])
             _born(near, near.branches[0], j, f"index {rose_from} -> {b.index} at {b.found_by}:")
-            if len(near.branches) > 1:
-                break
+            # searched at one point: the far one where its index is j + 1, else just past. Measured (Figs. 15
+            # and 17 at 60 intervals): every pair found at the first; where the far one found none (Fig. 15's
+            # 1-oscillating states, index 0 -> 1 past 0.875: no pair there) just past found none either
+            break
         if near is None or len(near.branches) < 2:
             continue
         base = np.asarray(near.branches[0].result.raw["x"], float)
