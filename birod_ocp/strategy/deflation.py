@@ -865,13 +865,16 @@ def _path(hprob, lam_name, held, settings, report, label, located: bool = False)
             n = len(search.branches)
             if located:  # a walk (_walk: the born states grow fast), then deflated continuation where it fails
                 x = np.asarray(b.result.raw["x"], float)
-                res = _walk(hprob, held, lam_name, b.result, lam_prev, lam, trail.get(id(b)))
+                lam_p, x_p, h_p = trail.get(id(b), (None, None, None))
+                res, kept = _walk(hprob, held, lam_name, b.result, lam_prev, lam,
+                                  None if lam_p is None else (lam_p, x_p), step=h_p)
                 out = "not walked" if res is None else search.accept(res, b.found_by, b.deflations, origin=b.origin)
                 if out != "new branch":
                     closer = (lambda b=b: _substeps(hprob, held, lam_name, b.result, lam_prev, lam))
                     out, res = search.follow(x, b.found_by, b.deflations, origin=b.origin, closer=closer)
                 if len(search.branches) > n:
-                    trail[id(search.branches[-1])] = (lam_prev, x)
+                    walked = res is search.branches[-1].result  # by the walk (not by follow: no step known)
+                    trail[id(search.branches[-1])] = (lam_prev, x, kept if walked else None)
             else:
                 res = search.solve(primal_guess(b.result.raw["x"], hprob.solver.tr.nv, hprob.solver.tr.ng))
                 out = search.accept(res, b.found_by, b.deflations, origin=b.origin)
@@ -967,7 +970,8 @@ def _past_birth(hprob, held, lam_name, j: int, points: list, bracket, lam: float
 def _births(search: "_Search", b: Branch, prev: Branch | None, rose_from: int, span, nlp, trail: dict) -> None:
     """The branches born where b's index rose from `rose_from` between span[0] and span[1]: for
     each eigenvalue that crossed zero, the crossing is located along b (_birth_point) and the born
-    pair searched for a little past it (BIRTH_FURTHER brackets, then just past it), where it lies
+    pair searched for a little past it (BIRTH_FURTHER brackets where the index has risen by one only
+    there, else just past it: _past_birth's first point), where it lies
     close to b along the mode that became unstable: deflated starts along that mode at small
     amplitudes (BIRTH_AMPLITUDES, _born) find them. Each is walked to span[1] (_walk, from the
     pitchfork's prediction) and added to `search` (the path's search there: _Search.follow), its
@@ -982,15 +986,17 @@ def _births(search: "_Search", b: Branch, prev: Branch | None, rose_from: int, s
         for lam_b, res in _past_birth(hprob, held, lam_name, j, points, (lam_lo, lam_hi, res_hi), lam):
             near = _Search(hprob, {**held, lam_name: lam_b}, search.settings, search.report,
                            f"{search.where}born at {lam_name} = {lam_b:.4g}: ", validated=False,
-                           index_rhos=search.index_rhos)
+                           index_rhos=search.index_rhos, patience=search.settings.patience)
             if near.accept(res, b.found_by, b.deflations) != "new branch":
                 continue
             for other in search.branches:  # the branches known at lam are deflated at lam_b too
                 if other is not b:
                     near.defl.add(other.result.raw["x"])
             _born(near, near.branches[0], j, f"index {rose_from} -> {b.index} at {b.found_by}:")
-            if len(near.branches) > 1:
-                break
+            # searched at one point: the far one where its index is j + 1, else just past. Measured (Figs. 15
+            # and 17 at 60 intervals): every pair found at the first; where the far one found none (Fig. 15's
+            # 1-oscillating states, index 0 -> 1 past 0.875: no pair there) just past found none either
+            break
         if near is None or len(near.branches) < 2:
             continue
         base = np.asarray(near.branches[0].result.raw["x"], float)
@@ -1002,13 +1008,14 @@ def _births(search: "_Search", b: Branch, prev: Branch | None, rose_from: int, s
             def pitchfork(at, x=x, base=base, rate=rate, lam_b=lam_b):
                 return base + rate * (at - lam_b) + (x - base) * np.sqrt(max(at - lam_star, 0.0) / (lam_b - lam_star))
             walk = (lambda r=born.result, lo=lam_b: _substeps(hprob, held, lam_name, r, lo, lam))
-            res = _walk(hprob, held, lam_name, born.result, lam_b, lam, first=(pitchfork, lam_b - lam_star))
+            res, kept = _walk(hprob, held, lam_name, born.result, lam_b, lam, first=(pitchfork, lam_b - lam_star))
             n = len(search.branches)
             out = "not walked" if res is None else search.accept(res, born.found_by, born.deflations)
             if out != "new branch":
                 out, res = search.follow(pitchfork(lam), born.found_by, born.deflations, closer=walk)
             if len(search.branches) > n:
-                trail[id(search.branches[-1])] = (lam_b, x)
+                walked = res is search.branches[-1].result
+                trail[id(search.branches[-1])] = (lam_b, x, kept if walked else None)
             search.report.load_path.append({"path": search.where.split(" x ")[0], "load": lam,
                                             "start": f"continue {born.found_by}",
                                             "outcome": "continued" if out in ("new branch", "known branch") else "lost",
@@ -1054,20 +1061,33 @@ def _substeps(hprob, held, lam_name, res, lo: float, hi: float):
 # born at lam_u = 0.75, carried to 0.875 in one step, landed on the 3-oscillating one
 WALK_REL, WALK_ABS = 0.5, 1e-3
 WALK_HALVINGS = 8    # a walk gives up where its step fell below 2^-8 of the span
+# a branch's next walk starts at this many times the largest step its walk kept (not at the whole span):
+# a step refused costs a warm solve that is thrown away (measured, Fig. 15 at 60 intervals: the born
+# branches' walks from the birth to the next value, 13-15 warm solves each from the whole span)
+WALK_RESUME = 4.0
 
 
-def _walk(hprob, held, lam_name, res, lo: float, hi: float, before=None, first=None):
-    """The result at hi of the branch through `res` (at lo), walked there in warm solves whose
-    steps double while they are kept and halve where not (WALK_REL, WALK_ABS); None where a step
-    fell below 2^-WALK_HALVINGS of the span. Each step starts from a predictor: the secant through
-    `before` = (lam_p, x_p), an earlier point of the branch; or, for the first step, first =
-    (predict, step): predict(lam) the point at lam (a born branch: the pitchfork's sqrt) and the
-    first step's length. Without either, from the last point, a step kept where it converges."""
+def _walk(hprob, held, lam_name, res, lo: float, hi: float, before=None, first=None, step=None):
+    """(result at hi, the largest step kept) of the branch through `res` (at lo), walked there in warm
+    solves whose steps double while they are kept and halve where not (WALK_REL, WALK_ABS); (None,
+    None) where a step fell below 2^-WALK_HALVINGS of the span. Each step starts from a predictor: the
+    secant through `before` = (lam_p, x_p), an earlier point of the branch; or, for the first step,
+    first = (predict, step): predict(lam) the point at lam (a born branch: the pitchfork's sqrt) and
+    the first step's length. Without either, from the last point, a step kept where it converges.
+    step: the largest step the branch's previous walk kept (this one's first is WALK_RESUME times it)."""
     x = np.asarray(res.raw["x"], float)
     lam, span = lo, hi - lo
     if span <= 0.0:
-        return res
+        return res, None
     h = span if first is None else min(span, first[1])
+    if step is not None:
+        h = min(h, WALK_RESUME * step)
+    if before is not None and before[0] >= lo:
+        # no secant (a born branch whose point before is its birth search's, at lo itself): a drift test
+        # against a zero predicted move refuses every step down to WALK_ABS (measured: 9 warm solves, then
+        # lost); its steps are kept where they converge, as _Search.follow's warm solve from x would be
+        before = None
+    kept = None
     while hi - lam > 1e-12 * max(1.0, abs(hi)):
         h = min(h, hi - lam)
         nxt = hi if hi - (lam + h) <= 1e-12 * max(1.0, abs(hi)) else lam + h
@@ -1083,7 +1103,7 @@ def _walk(hprob, held, lam_name, res, lo: float, hi: float, before=None, first=N
             drift = np.sqrt(np.mean((xn - pred) ** 2))
             allowed = WALK_REL * np.sqrt(np.mean((pred - x) ** 2)) + WALK_ABS
             if (first is None and before is None) or drift <= allowed:
-                before, first = (lam, x), None
+                before, first, kept = (lam, x), None, max(kept or 0.0, nxt - lam)
                 lam, x, h, res = nxt, xn, 2.0 * h, out
                 continue
             log.debug("walk %.6g -> %.6g: the corrector moved %.3g from the predictor (kept up to %.3g)",
@@ -1092,8 +1112,8 @@ def _walk(hprob, held, lam_name, res, lo: float, hi: float, before=None, first=N
             log.debug("walk %.6g -> %.6g: %s", lam, nxt, out.status)
         h *= 0.5
         if h < span * 2.0 ** -WALK_HALVINGS:
-            return None
-    return res
+            return None, None
+    return res, kept
 
 
 def _solve_from(hprob, held, lam_name, lam, x):
@@ -1285,6 +1305,8 @@ def _search_unloaded(problem, p, settings: DeflationSettings, report: SearchRepo
         # settings.modes modes: over the saddle they climb towards lies its neighbour
         first = (b.index or 0) if done < followed else 0
         last = b.index if b.index else settings.modes
+        if done < followed and not b.index and _parity(search.branches)["consistent"]:
+            last = 0  # stable, followed along the path (which searched its births) and the count consistent
         search.perturb(b, range(first, last), f"branch {done}")
         done += 1
     estimate = problem.scene.data["solve"]["estimate"]
