@@ -64,7 +64,8 @@ solve.deflation.max_starts):
   4. for each root found, +- amplitude times each of its unstable modes (negative second
      variation, stability/index.py; normalised to max 1 over the states, as stability/descend.py;
      not again for the load path's branches), and for a stable root its solve.deflation.modes
-     softest modes, at the amplitudes of smallest deflated residual.
+     softest modes, at the amplitudes of smallest deflated residual (skipped for the frustration
+     path's stable final states once the Morse count is consistent, as under loads).
 The search stops when every start is spent, or at a budget (max_branches, max_starts): the
 report says which, with every failed start and why. Deflation cannot prove that nothing is left.
 """
