@@ -50,15 +50,27 @@ design:
 """
 
 
-@pytest.fixture(scope="module")
-def truth_curve(tmp_path_factory):
-    """curve(sigma, comps) -> (m, k) of the true strip (the design Problem at TRUTH)."""
-    d = tmp_path_factory.mktemp("truth")
-    (d / "strip.yaml").write_text(SCENE)
+def true_equilibrium(d, text=SCENE):
+    """(the design Problem, its equilibrium at TRUTH) of the strip scene `text` written in directory d."""
+    (d / "strip.yaml").write_text(text)
     sc = load_scenes(d / "strip.yaml")[0]
     _, prob, _, _ = design_problem(sc, parse_design(sc))
     res = prob.solve(p=dict(zip(NAMES, TRUTH)))
     assert res.success, res.message
+    return prob, res
+
+
+def noisy_points(curve, path, m: int, seed: int):
+    """m points of curve(sigma) at sigma in [0.05, 1] with Gaussian noise NOISE, written to path."""
+    P = curve(np.linspace(0.05, 1.0, m)) + NOISE * np.random.default_rng(seed).standard_normal((m, 2))
+    write_points(path, P, sigma=NOISE)
+    return P
+
+
+@pytest.fixture(scope="module")
+def truth_curve(tmp_path_factory):
+    """curve(sigma, comps) -> (m, k) of the true strip (the design Problem at TRUTH)."""
+    prob, res = true_equilibrium(tmp_path_factory.mktemp("truth"))
     return lambda sig, comps=("x", "y"): np.array([sample_outputs(prob.model, res, sig)[c] for c in comps]).T
 
 
@@ -198,9 +210,7 @@ def test_the_held_stage_against_differences_and_the_two_nlp_fit(tmp_path, truth_
     two-NLP fit (the fallback, held_applicable false: its first NLP holds the positions) to 0.05
     SE: both are IPOPT's optimum at tol 1e-8 on a flat objective (on the benchmark: chi^2 equal to 1e-8)."""
     m = 40
-    rng = np.random.default_rng(7)
-    P = truth_curve(np.linspace(0.05, 1.0, m)) + NOISE * rng.standard_normal((m, 2))
-    write_points(tmp_path / "points.csv", P, sigma=NOISE)
+    noisy_points(truth_curve, tmp_path / "points.csv", m, 7)
     sc = strip(tmp_path)
     spec = parse_design(sc)
     _, prob, fail, _ = design_problem(sc, spec)
@@ -245,9 +255,7 @@ def test_the_reduced_route_reaches_the_nlp_optimum(tmp_path, truth_curve, monkey
     Gauss-Newton), and the NLP's own data-term expressions (fit_report's residuals) give its chi^2
     (to 1e-10 relative: the same polynomials at the same positions)."""
     m = 40
-    rng = np.random.default_rng(11)
-    P = truth_curve(np.linspace(0.05, 1.0, m)) + NOISE * rng.standard_normal((m, 2))
-    write_points(tmp_path / "points.csv", P, sigma=NOISE)
+    noisy_points(truth_curve, tmp_path / "points.csv", m, 11)
     sc = strip(tmp_path)
     red = fit(sc)
     assert red.success, red.message

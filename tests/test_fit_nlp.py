@@ -13,11 +13,9 @@ from scipy.optimize import minimize_scalar
 
 from birod_ocp import fit, load_scenes
 from birod_ocp.design import fitting
-from birod_ocp.design.run import design_problem
-from birod_ocp.design.spec import parse_design
 from birod_ocp.models.base import sample_outputs
 
-from test_fit import NAMES, NOISE, SCENE, TRUTH, write_points
+from test_fit import NAMES, NOISE, SCENE, true_equilibrium, write_points
 
 RIGID = SCENE.replace("file: points.csv}", "file: points.csv, rigid: true}")
 M, THETA, SHIFT = 40, 0.3, np.array([0.2, -0.1])
@@ -42,10 +40,7 @@ def _rotation(a):
 def case(tmp_path_factory):
     """{sigma given / estimated: (FitResult, the fitted curve(sigma) -> (m, 2), the points in the data frame)}."""
     d = tmp_path_factory.mktemp("rigid")
-    (d / "strip.yaml").write_text(SCENE)
-    sc = load_scenes(d / "strip.yaml")[0]
-    _, prob, _, _ = design_problem(sc, parse_design(sc))
-    tr = prob.solve(p=dict(zip(NAMES, TRUTH)))
+    prob, tr = true_equilibrium(d)
     P = np.array([sample_outputs(prob.model, tr, np.linspace(0.05, 1.0, M))[c] for c in ("x", "y")]).T
     P = P + NOISE * np.random.default_rng(3).standard_normal((M, 2))
     pts = P @ _rotation(THETA).T + SHIFT
