@@ -43,7 +43,8 @@ from birod_ocp import Problem, load_scene_text, load_scenes  # noqa: E402
 from birod_ocp.result import primal_guess  # noqa: E402
 from birod_ocp.strategy.branches import cross_check  # noqa: E402
 from birod_ocp.colloc.solve import Solver  # noqa: E402
-from birod_ocp.strategy.deflation import SAME_BRANCH, Deflation, _DeflatedNewton, _load_path, _modes  # noqa: E402
+from birod_ocp.strategy.deflation import SAME_BRANCH, Deflation, _DeflatedNewton, _modes  # noqa: E402
+from birod_ocp.strategy.loaded import _load_path  # noqa: E402
 from birod_ocp.accuracy.estimate import halving_estimate  # noqa: E402
 
 # where a search spends its time (cumulative, cProfile): (label, function)

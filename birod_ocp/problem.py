@@ -30,7 +30,8 @@ from .scene.parameters import canonical
 from .stability import assess, message as stability_message
 from .stability.modes import ModesReport, vibration_modes
 from .strategy.cold import ColdStart, Start
-from .strategy.deflation import DeflationSettings, solve_all
+from .strategy.deflation import DeflationSettings
+from .strategy.equilibria import solve_all
 from .strategy.settings import solve_as_asked
 
 if TYPE_CHECKING:

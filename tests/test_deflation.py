@@ -29,8 +29,8 @@ from scipy.special import ellipk
 
 from birod_ocp import Problem, load_scene_text, load_scenes
 from birod_ocp.cli import main
-from birod_ocp.strategy.deflation import (SAME_BRANCH, Deflation, DeflationSettings, _Search, SearchReport, _modes,
-                                          solve_all)
+from birod_ocp.strategy.deflation import SAME_BRANCH, Deflation, DeflationSettings, _Search, SearchReport, _modes
+from birod_ocp.strategy.equilibria import solve_all
 from birod_ocp.result import primal_guess
 from birod_ocp.strategy.cold import DirectStart
 from birod_ocp.errors import SceneError

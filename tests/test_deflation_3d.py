@@ -21,8 +21,9 @@ import pytest
 
 from birod_ocp import Problem, load_scenes
 from birod_ocp.strategy.branches import BOTH, DEFLATION, all_branches
-from birod_ocp.strategy import deflation
-from birod_ocp.strategy.deflation import SETTLED, _path_index, _walk, near_at
+from birod_ocp.strategy import frustration_path as path_module
+from birod_ocp.strategy.deflation import _path_index
+from birod_ocp.strategy.frustration_path import SETTLED, _walk, near_at
 from birod_ocp.strategy.frustration import FRUSTRATION, frustration_problem
 
 # Fig. 17 has 17 equilibria: above the default budget solve.deflation.max_branches = 16 (hitting it
@@ -116,10 +117,10 @@ def test_a_walk_whose_point_before_is_at_its_start_is_one_warm_solve_on_a_smooth
         res = near_at(fprob, held, FRUSTRATION, lam, res)
     reference = near_at(fprob, held, FRUSTRATION, 0.625, res)  # the branch's own point: one warm solve
     x = np.asarray(res.raw["x"], float)
-    assert np.sqrt(np.mean((np.asarray(reference.raw["x"]) - x) ** 2)) > 10 * deflation.WALK_ABS  # a real move
+    assert np.sqrt(np.mean((np.asarray(reference.raw["x"]) - x) ** 2)) > 10 * path_module.WALK_ABS  # a real move
     solves = []
-    solve_from = deflation._solve_from
-    monkeypatch.setattr(deflation, "_solve_from", lambda *a: solves.append(a[3]) or solve_from(*a))
+    solve_from = path_module._solve_from
+    monkeypatch.setattr(path_module, "_solve_from", lambda *a: solves.append(a[3]) or solve_from(*a))
     out, kept = _walk(fprob, held, FRUSTRATION, res, 0.5, 0.625, before=(0.5, x))
     assert solves == [0.625] and kept == pytest.approx(0.125)
     # the same warm solve from the same point: equal to rounding (the solver's 1e-10 in scaled units)

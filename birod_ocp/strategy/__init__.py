@@ -9,7 +9,7 @@ cold start (Problem(scene, start=ColdStart)), the CLI and the Python API call th
 """
 from .branches import all_branches, branch_guess, list_branches
 from .cold import ColdStart, DirectStart, Start
-from .deflation import solve_all
+from .equilibria import solve_all
 from .refine import solve_to_target
 from .settings import solve_as_asked
 

@@ -25,7 +25,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..accuracy.estimate import trajectory_guess
-from .deflation import SAME_BRANCH, Deflation, DeflationSettings, _sign_mask, solve_all
+from .deflation import SAME_BRANCH, Deflation, DeflationSettings, _sign_mask
+from .equilibria import solve_all
 
 __all__ = ["list_branches", "branch_guess", "route", "all_branches", "cross_check", "completeness",
            "no_enumeration", "CrossCheck",

@@ -57,7 +57,8 @@ from ..continuation.control import STEP_FLOOR, corrector_ratio
 from ..continuation.linalg import to_matrix
 from ..result import warm_guess
 from ..errors import did_you_mean
-from ..strategy.deflation import SAME_BRANCH, DeflationSettings, SearchReport, search_at, solve_all
+from ..strategy.deflation import SAME_BRANCH, DeflationSettings, SearchReport, search_at
+from ..strategy.equilibria import solve_all
 from .branchplot import plot_branches
 from .probes import probe, probe_count, probe_list, start
 from .driver import Sweep
