@@ -22,6 +22,7 @@ import casadi as ca
 import numpy as np
 
 from .dataterm import EXTEND, Assignment, intervals_of, lagrange_weights, rotation, weights
+from .uncertainty import IDENTIFIABLE
 
 __all__ = ["reassign", "curve_chi2", "gauss_newton_se", "EDGE", "CURVE_CHI2", "STEP_SE", "MAX_PASSES"]
 EDGE = 1e-6        # a position within EDGE h of its interval's edge is on it: the polynomial's value there is the
@@ -31,8 +32,9 @@ MAX_PASSES = 8     # NLP solves with unknown positions: the first, then re-assig
 CURVE_CHI2 = 1e-6  # |chi^2 on the curve - the NLP's| / max(chi^2, 1): with every point in its interval or on its
                    # edge the two differ by the states' continuity (the equilibrium's residual, ~1e-12) and the
                    # EDGE slack; a point on an extrapolated polynomial shifted chi^2 by 0.5 % (the rigid benchmark)
-STEP_SE = 1e-3     # the optimum: the Gauss-Newton step below 1e-3 standard errors (reduced_fit.py's STEP_SE)
-IDENTIFIABLE = 1e-6  # relative singular value below which a direction gets no step (uncertainty.py's)
+# the optimum (both routes): the Gauss-Newton step below 1e-3 standard errors in every identifiable direction
+# (its effect on chi^2 ~1e-6: far below the estimate's own error, 1 SE)
+STEP_SE = 1e-3
 
 
 def _position_slices(dn):

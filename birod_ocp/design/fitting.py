@@ -337,8 +337,10 @@ def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: f
                   "gradient": out.gradient, "s": out.seconds}
             if out.success:
                 reduced = out
-            else:  # the NLP from the last iterate (module doc of reduced_fit.py)
+            elif out.forward.success:  # the NLP from the last iterate (module doc of reduced_fit.py)
                 refusal, vals, fwd = out.why, out.values, out.forward
+            else:  # its last forward solve failed the physical check: the NLP from the point it started at
+                refusal = out.why
         if reduced is None and unknown:
             assign, extra = stage.project(fwd)
             tb = time.perf_counter()
@@ -498,10 +500,11 @@ def _uncertainty(dn, run, sets, n_res, doc, reduced=None, check_step=False) -> F
     for d in dn.data:
         if d.unknown:
             # the data's arc length s = arc_length(sigma) (G0(L0- sigma) on the plus rod) and its SE by the
-            # derivative ds/dsigma (central differences of a smooth map, h = 1e-6: error ~1e-12 of it)
+            # derivative ds/dsigma (central differences of a smooth map, h = 1e-6: error ~1e-12 of it; inside [0, 1])
             sig = est[off:off + d.data.m]
             s = arc_length(dn.problem, d.rod, sig)
-            ds = (arc_length(dn.problem, d.rod, sig + 1e-6) - arc_length(dn.problem, d.rod, sig - 1e-6)) / 2e-6
+            hi, lo = np.minimum(sig + 1e-6, 1.0), np.maximum(sig - 1e-6, 0.0)   # one-sided at the rod's ends
+            ds = (arc_length(dn.problem, d.rod, hi) - arc_length(dn.problem, d.rod, lo)) / (hi - lo)
             positions[d.label.split(":")[0]] = {"s": s.tolist(), "standard_error": [
                 None if not np.isfinite(v) else float(v * abs(g)) for v, g in zip(se[off:off + d.data.m], ds)]}
         off += d.extra.numel()

@@ -30,6 +30,7 @@ import scipy.sparse.linalg as spla
 from .dataterm import (DENSE, lagrange_weights, node_values, reference_sigma, start_positions, unknown_positions,
                        weights)
 from .sample import OutputSampler
+from .uncertainty import lm_step
 
 __all__ = ["HeldStage", "held_applicable", "GN_STEPS", "PROJECTED"]
 log = logging.getLogger(__name__)
@@ -109,10 +110,9 @@ class HeldStage:
         """(values, forward, chi^2) after one Levenberg-Marquardt step from vals at the held positions
         (None: none lowers chi^2 below `chi2`)."""
         r, J = self.jacobian(vals, fwd)
-        JtJ, g = J.T @ J, J.T @ r
         lam = DAMPING
         for _ in range(HALVINGS + 1):   # Levenberg-Marquardt: the damping raised tenfold while chi^2 grows
-            new = np.clip(vals - np.linalg.solve(JtJ + lam * np.diag(np.diag(JtJ)), g), lo, hi)
+            new = np.clip(vals + lm_step(J, r, lam), lo, hi)  # no LinAlgError for a column the data ignore
             # the built NLP's own Newton (its scaling: the node matrices, G_V), finished by the caller
             trial = self.problem.solver.solve(self.problem.parameters(self._p(new)), fwd)
             if trial.success:

@@ -43,14 +43,14 @@ import numpy as np
 from ..colloc.scheme import lagrange_basis
 from ..continuation.linalg import Factor, to_matrix
 from ..continuation.path import newton_factor
-from .dataterm import build_data_term
+from .dataterm import build_data_term, intervals_of
 from .heldfit import held_applicable
+from .assigned import STEP_SE
 from .nlp import REPRODUCE, DesignRun
+from .uncertainty import IDENTIFIABLE, lm_step
 
 __all__ = ["ReducedFit", "ReducedOutcome", "ReducedResiduals", "reduced_refusal", "STEP_SE"]
 log = logging.getLogger(__name__)
-STEP_SE = 1e-3      # converged: the Gauss-Newton step is below 1e-3 standard errors in every identifiable
-                    # direction (its effect on chi^2 ~1e-6: far below the estimate's own error, 1 SE)
 MAX_STEPS = 15      # Levenberg-Marquardt steps at most (the 200-point benchmark: 5), then the NLP
 HALVINGS = 4        # a step that raises chi^2 is damped (tenfold) at most this many times
 # the damping, times diag(J^T J): none at first (Gauss-Newton); a rejected step raises it to REJECTED, then tenfold;
@@ -60,7 +60,6 @@ HALVINGS = 4        # a step that raises chi^2 is damped (tenfold) at most this 
 DAMPING = 0.0
 REJECTED = 1e-3
 MIN_DAMPING = 1e-6
-IDENTIFIABLE = 1e-6  # relative singular value below which a direction is not fixed by the data (uncertainty.py)
 SAMPLES = 8         # a projection starts at the nearest of SAMPLES points per interval on the curve (a cubic on
                     # 1/N of the rod: its nearest point is within 1/SAMPLES of an interval of the nearest sample)
 PROJECT_STEPS = 8    # Gauss-Newton steps of each point's projection on its interval's polynomial
@@ -85,7 +84,7 @@ def interval_weights(mesh: np.ndarray, nodes: np.ndarray, sig: np.ndarray) -> tu
     derivatives: the curve of node values Q (N (d+1),) at sigma_k is L_k . Q[cols_k], its tangent
     dL_k . Q[cols_k]."""
     n = len(nodes)
-    iv = np.clip(np.searchsorted(mesh, sig, side="right") - 1, 0, len(mesh) - 2)
+    iv = intervals_of(mesh, sig)
     h = np.diff(mesh)[iv]
     L, dL = lagrange_basis(nodes, (sig - mesh[iv]) / h)                 # (d+1, m)
     return iv[:, None] * n + np.arange(n), L.T, (dL / h).T
@@ -247,18 +246,6 @@ class ReducedFit:
         grad = float(np.max(np.abs(Jn.T @ r)[seen] / (norms[seen] * max(rn, 1e-300)), initial=0.0))
         return ratio, grad
 
-    @staticmethod
-    def step(Jn, r, lam: float) -> np.ndarray:
-        """The Levenberg-Marquardt step -(J^T J + lam diag J^T J)^-1 J^T r, solved in the columns'
-        own scale (each |J e_j| = 1) by least squares: a direction the data do not fix (relative
-        singular value of J below IDENTIFIABLE, uncertainty.py) gets no step."""
-        norms = np.linalg.norm(Jn, axis=0)
-        scale = np.where(norms > 0, norms, 1.0)
-        Jd = Jn / scale
-        A = Jd.T @ Jd
-        A[np.diag_indices_from(A)] *= 1.0 + lam
-        return -np.linalg.lstsq(A, Jd.T @ r, rcond=IDENTIFIABLE ** 2)[0] / scale
-
     def _outward(self, vals, step_to) -> str:
         """The design unknowns on a bound that the point `step_to` lies beyond ('': none)."""
         tol = AT_BOUND * (self.hi - self.lo)
@@ -284,13 +271,13 @@ class ReducedFit:
             if steps >= MAX_STEPS:
                 why = f"not converged in {MAX_STEPS} steps (the step is {ratio:.2g} standard errors)"
                 break
-            out = self._outward(vals, vals + self.step(Jn, r, 0.0))
+            out = self._outward(vals, vals + lm_step(Jn, r, 0.0))
             if out:  # the Gauss-Newton step leaves the box where a value is on its bound already: a bound is active
                 why = "a design value at its bound: " + out
                 break
             accepted = None
             for _ in range(HALVINGS + 1):
-                new = np.clip(vals + self.step(Jn, r, lam), self.lo, self.hi)
+                new = np.clip(vals + lm_step(Jn, r, lam), self.lo, self.hi)
                 # the built NLP's own Newton (its scaling: dV, the node matrices), finished once at the end
                 trial = self.problem.solver.solve(self.problem.parameters(self.p_of(new)), fwd, keep_factor=True)
                 if trial.success:

@@ -18,12 +18,25 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Uncertainty", "uncertainty", "describe_direction", "warnings", "IDENTIFIABLE"]
+__all__ = ["Uncertainty", "uncertainty", "describe_direction", "warnings", "lm_step", "IDENTIFIABLE"]
 IDENTIFIABLE = 1e-6   # relative singular value below which a direction is not identifiable: its error
                       # bar would be > 1e6 times the best-determined one's (and at 1e-8 it is rounding)
 ZERO_COLUMN = 1e-12   # an unknown whose column, times its typical magnitude, is below this times the largest
                       # such column moves no residual at all: rounding (1e-30 where exactly 0), not data
 INVOLVED = 0.2        # an unknown is named in a direction when its share of it (|component|) exceeds this
+
+
+def lm_step(J, r, lam: float) -> np.ndarray:
+    """The Levenberg-Marquardt step -(J^T J + lam diag J^T J)^-1 J^T r, solved in the columns' own
+    scale (each |J e_j| = 1) by least squares: a direction the data do not fix (relative singular
+    value of J below IDENTIFIABLE) gets no step, and a column the data do not move at all no
+    LinAlgError (design/reduced_fit.py and design/heldfit.py take their steps by it)."""
+    norms = np.linalg.norm(J, axis=0)
+    scale = np.where(norms > 0, norms, 1.0)
+    Jd = J / scale
+    A = Jd.T @ Jd
+    A[np.diag_indices_from(A)] *= 1.0 + lam
+    return -np.linalg.lstsq(A, Jd.T @ r, rcond=IDENTIFIABLE ** 2)[0] / scale
 
 
 @dataclass(frozen=True)
