@@ -13,7 +13,8 @@ answers known independently of it.
   deflated sweep carries there, with their energies and indices; below the lower fold one state.
   Its fold pair is disconnected from the start (no index of branch 0 shows it): the per-step
   probes (birod_ocp/sweep/probes.py) find it, with no full search before it.
-* probes.budgeted_newton on g(x) = x^2 - 1 (roots +-1) and g(x) = x^2 + 1 (none).
+* a probe's budgeted deflated Newton (_DeflatedNewton.solve with stall = PATIENCE) on g(x) = x^2 - 1
+  (roots +-1) and g(x) = x^2 + 1 (none).
 """
 import csv
 import json
@@ -26,7 +27,7 @@ from birod_ocp import load_scene_text, load_scenes
 from birod_ocp.cli import main
 from birod_ocp.strategy.deflation import DEFLATED_TOL, Deflation, _DeflatedNewton
 from birod_ocp.sweep import run_sweep, sweep
-from birod_ocp.sweep.probes import PATIENCE, budgeted_newton, probe_count
+from birod_ocp.sweep.probes import PATIENCE, probe_count
 from columns import COLUMN, K_INEXT
 from test_deflation import AMPLITUDE_ABS, amplitude
 
@@ -280,13 +281,13 @@ class _Quadratic:
         return sps.csc_matrix(2.0 * np.asarray(x, float).reshape(1, 1)), self.residual(x)
 
 
-def test_budgeted_newton_finds_the_other_root_and_gives_up_without_progress():
+def test_a_probes_budget_finds_the_other_root_and_gives_up_without_progress():
     defl = Deflation(2.0, 1.0)
     defl.add([1.0])  # +1 known: from next to it, on the side of the other root, deflated Newton goes to -1
-    root, its, why = budgeted_newton(_Quadratic(-1.0), [0.9], defl, 30, PATIENCE["mode"])
+    root, its, why = _Quadratic(-1.0).solve([0.9], defl, 30, stall=PATIENCE["mode"])
     assert why == "converged" and abs(root[0] + 1.0) <= DEFLATED_TOL  # |g| = |x^2 - 1| ~ 2 |x + 1| <= tol
     # no real root: |g| >= 1 everywhere, so M max|g| = max|g| (nothing deflated) never halves from
     # 1.25; given up after `patience` such iterations, long before max_iter
     for patience in PATIENCE.values():
-        root, its, why = budgeted_newton(_Quadratic(1.0), [0.5], Deflation(2.0, 1.0), 30, patience)
+        root, its, why = _Quadratic(1.0).solve([0.5], Deflation(2.0, 1.0), 30, stall=patience)
         assert root is None and "did not halve" in why and its == patience

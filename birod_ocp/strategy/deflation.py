@@ -75,7 +75,6 @@ report says which, with every failed start and why. Deflation cannot prove that 
 """
 from __future__ import annotations
 
-import logging
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -88,7 +87,6 @@ from ..stability.formulation import NotVariational
 from ..stability.index import RHOS, penalty_index
 
 __all__ = ["DeflationSettings", "Deflation", "Branch", "SearchReport", "search_at", "SAME_BRANCH"]
-log = logging.getLogger(__name__)
 
 # two converged points closer than this (RMS over the scaled unknowns, O(1) each) are one branch:
 # the problem's solver converges a point to ~1e-9 in its scaled residuals, so a branch re-solved
@@ -527,10 +525,13 @@ class _Search:
             return False
         return True
 
-    def start(self, name: str, x0, patient: bool = True) -> str:
+    def start(self, name: str, x0, patient: bool = True, stall: int = STALL, max_iter: int | None = None) -> str:
         """One deflated solve from x0, confirmed by the problem's own solver; its outcome. patient:
-        with this search's patience (False: STALL alone, e.g. for a user's start)."""
-        root, its, why = self.newton.solve(x0, self.defl, self.settings.max_iter, self.patience if patient else None)
+        with this search's patience (False: the stall test alone, e.g. for a user's start); stall and
+        max_iter: its budget (a sweep's probes take less: sweep/probes.py; default STALL and
+        solve.deflation's max_iter)."""
+        root, its, why = self.newton.solve(x0, self.defl, self.settings.max_iter if max_iter is None else max_iter,
+                                           self.patience if patient else None, stall=stall)
         if root is None:
             self.report.starts.append({"start": self.where + name, "outcome": "failed", "iterations": its,
                                        "reason": why})

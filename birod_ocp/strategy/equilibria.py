@@ -3,7 +3,6 @@ by the route its loads call for: under loads strategy/loaded.py, else the frustr
 (strategy/frustration_path.py)."""
 from __future__ import annotations
 
-import logging
 import time
 
 import numpy as np
@@ -14,7 +13,6 @@ from .homotopy import homotopy_scene
 from .loaded import search_loaded
 
 __all__ = ["solve_all"]
-log = logging.getLogger(__name__)
 
 
 def solve_all(problem, p=None, settings: DeflationSettings | None = None, progress=None):

@@ -64,19 +64,17 @@ def _frustration_path(problem, p, settings, report):
     if fprob is None:
         return None
     held = dict(zip(problem.bvp.p_names, problem.parameters(p)))
-    return _path(fprob, FRUSTRATION, held, settings, report, "frustration", located=True)
+    return _path(fprob, FRUSTRATION, held, settings, report, "frustration")
 
 
-def _path(hprob, lam_name, held, settings, report, label, located: bool = False):
+def _path(hprob, lam_name, held, settings, report, label):
     """Branches at lam = 1 of the NLP `hprob` followed from small lam (the defcon idea, Farrell,
     Beentjes & Birkisson 2016): at each of settings.load_steps values of lam every known branch
-    is continued from its last point (a warm solve; `located`: a walk, _walk, then _Search.follow,
-    _substeps); where a branch's stability index (_path_index; `located`: SETTLED) rose, the
-    branches born there are searched for: along
-    the modes that became unstable at that value (the load path: its births, e.g. the column's
-    modes, lie there within the amplitudes' reach), or, `located`, next to each birth (_births:
-    the frustration path, whose births crowd -- six within 0.21 of lam_u on Fig. 15 -- and whose
-    born states grow fast from their birth).
+    is continued from its last point (a walk, _walk, then _Search.follow, _substeps); where a
+    branch's stability index (_path_index at the SETTLED penalties) rose, the branches born there
+    are searched for next to each birth (_births: the frustration path's births crowd -- six within
+    0.21 of lam_u on Fig. 15 -- and its born states grow fast from their birth). (The load path
+    under loads is strategy/loaded.py's.)
     Returns the branches at lam = 1 as points of `hprob` (the same unknowns as the scene's); every
     continuation is recorded in report.load_path ({path, load: lam, start, outcome, iterations})."""
     known: list[Branch] = []
@@ -85,7 +83,7 @@ def _path(hprob, lam_name, held, settings, report, label, located: bool = False)
     for k, lam in enumerate(np.linspace(0.0, 1.0, settings.load_steps + 1)[1:]):
         lam = float(lam)
         search = _Search(hprob, {**held, lam_name: lam}, settings, report, f"{label} x {lam:.3g}: ", validated=False,
-                         index_rhos=SETTLED if located else RHOS[:1])
+                         index_rhos=SETTLED)
         if k == 0:
             first = search.solve()
             out = search.accept(first, f"{label} path: cold start", 0)
@@ -94,22 +92,18 @@ def _path(hprob, lam_name, held, settings, report, label, located: bool = False)
         before: dict[int, Branch] = {}  # the new branch's id -> the branch it continues (its last point)
         for b in known:  # continue every branch from its last point
             n = len(search.branches)
-            if located:  # a walk (_walk: the born states grow fast), then deflated continuation where it fails
-                x = np.asarray(b.result.raw["x"], float)
-                lam_p, x_p, h_p = trail.get(id(b), (None, None, None))
-                res, kept = _walk(hprob, held, lam_name, b.result, lam_prev, lam,
-                                  None if lam_p is None else (lam_p, x_p), step=h_p)
-                out = "not walked" if res is None else search.accept(res, b.found_by, b.deflations, origin=b.origin)
-                if out != "new branch":
-                    closer = (lambda b=b: _substeps(hprob, held, lam_name, b.result, lam_prev, lam))
-                    out, res = search.follow(x, b.found_by, b.deflations, origin=b.origin, closer=closer)
-                if len(search.branches) > n:
-                    walked = res is search.branches[-1].result  # by the walk (not by follow: no step known)
-                    trail[id(search.branches[-1])] = (lam_prev, x, kept if walked else None)
-            else:
-                res = search.solve(primal_guess(b.result.raw["x"], hprob.solver.tr.nv, hprob.solver.tr.ng))
-                out = search.accept(res, b.found_by, b.deflations, origin=b.origin)
+            # a walk (_walk: the born states grow fast), then deflated continuation where it fails
+            x = np.asarray(b.result.raw["x"], float)
+            lam_p, x_p, h_p = trail.get(id(b), (None, None, None))
+            res, kept = _walk(hprob, held, lam_name, b.result, lam_prev, lam,
+                              None if lam_p is None else (lam_p, x_p), step=h_p)
+            out = "not walked" if res is None else search.accept(res, b.found_by, b.deflations, origin=b.origin)
+            if out != "new branch":
+                closer = (lambda b=b: _substeps(hprob, held, lam_name, b.result, lam_prev, lam))
+                out, res = search.follow(x, b.found_by, b.deflations, origin=b.origin, closer=closer)
             if len(search.branches) > n:
+                walked = res is search.branches[-1].result  # by the walk (not by follow: no step known)
+                trail[id(search.branches[-1])] = (lam_prev, x, kept if walked else None)
                 before[id(search.branches[-1])] = b
             report.load_path.append({"path": label, "load": lam, "start": f"continue {b.found_by}",
                                      "outcome": "continued" if out in ("new branch", "known branch") else "lost",
@@ -117,12 +111,7 @@ def _path(hprob, lam_name, held, settings, report, label, located: bool = False)
         for b in list(search.branches):  # where the index rose: the branches born there
             rose_from = b.origin if b.origin is not None else 0
             if b.index and b.index > rose_from and search.budget_left():
-                if located:  # next to each birth (_births)
-                    _births(search, b, before.get(id(b)), rose_from, (lam_prev, lam), (hprob, held, lam_name), trail)
-                elif not search.perturb(b, range(rose_from, b.index),
-                                        f"index {rose_from} -> {b.index} at {b.found_by}:"):  # at this value
-                    b.origin = rose_from  # none found (e.g. a load right on the branch point): again at the next one
-                    continue
+                _births(search, b, before.get(id(b)), rose_from, (lam_prev, lam), (hprob, held, lam_name), trail)
             b.origin = b.index
         known = search.branches
         for b in known:  # the branches born at this value: their births are still to come

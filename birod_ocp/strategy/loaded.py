@@ -4,7 +4,6 @@ the load path only for the crossings whose pair was not reached, a fold partner 
 count is off (search_loaded)."""
 from __future__ import annotations
 
-import logging
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,7 +17,6 @@ from .deflation import SAME_BRANCH, Branch, DeflationSettings, SearchReport, _pa
 from .homotopy import LAMBDA, homotopy_problem
 
 __all__ = ["search_loaded"]
-log = logging.getLogger(__name__)
 
 
 def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, search: "_Search", first: Branch,
@@ -78,6 +76,8 @@ def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, se
             continue
         if isinstance(res, _Point):  # a result of the NLP there (its modes' input)
             res = at.solve(primal_guess(res.raw["x"], tr.nv, tr.ng))
+            if res is None or not res.success:  # no equilibrium there to take modes from: searched at the next value
+                continue
         at.defl.add(res.raw["x"])
         for item in born:  # the branches born before are known here, with their images
             at.defl.add(item.branch.result.raw["x"])

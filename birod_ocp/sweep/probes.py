@@ -22,9 +22,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..result import primal_guess
 
-__all__ = ["PATIENCE", "SHARE", "probe_count", "probe_list", "probe", "start", "budgeted_newton"]
+__all__ = ["PATIENCE", "SHARE", "probe_count", "probe_list", "probe", "start"]
 
 # a probe is given up after this many deflated Newton iterations without halving M max|g|: along
 # a mode, and from a point (a previous point, a jump's). Measured (every start of the full search
@@ -62,13 +61,6 @@ def probe_list(tracks, modes: int) -> list[tuple]:
     return out + [(t, None, 0) for t in tracks if t.prev_x is not None]
 
 
-def budgeted_newton(newton, x0, defl, max_iter: int, patience: int):
-    """(root or None, iterations, reason): strategy/deflation._DeflatedNewton.solve on M(x) g(x) = 0
-    (`newton`; `defl`: the known roots) given up after `patience` iterations without halving M max|g|
-    (its stall test at a probe's budget) or at max_iter."""
-    return newton.solve(x0, defl, max_iter, stall=patience)
-
-
 def probe(search, entry: tuple, settings) -> str:
     """Run one entry of probe_list on `search` (a deflation.search_at at this parameter, every
     continued branch deflated): its outcome, recorded in search.report as its other starts."""
@@ -86,17 +78,7 @@ def probe(search, entry: tuple, settings) -> str:
 
 
 def start(search, name: str, x0, settings, patience: int = PATIENCE["point"]) -> str:
-    """One budgeted deflated start from x0 on `search` (budgeted_newton: patience, MAX_ITER),
-    confirmed by the problem's own solver as deflation's starts are; its outcome, recorded in
-    search.report."""
-    root, its, why = budgeted_newton(search.newton, x0, search.defl, min(MAX_ITER, settings.max_iter), patience)
-    entry = {"start": search.where + name, "outcome": "failed", "iterations": its, "reason": why}
-    if root is not None:
-        tr = search.problem.solver.tr
-        res = search.solve(primal_guess(root, tr.nv, tr.ng))
-        entry["outcome"] = search.accept(res, search.where + name, len(search.defl.roots))
-        entry["iterations"] = its + res.iterations
-        if entry["outcome"] not in ("new branch", "known branch"):
-            entry["reason"] = entry["outcome"]
-    search.report.starts.append(entry)
-    return entry["outcome"]
+    """One budgeted deflated start from x0 on `search` (deflation._Search.start at a probe's budget:
+    `patience` iterations without halving M max|g|, at most MAX_ITER), confirmed by the problem's
+    own solver as deflation's starts are; its outcome, recorded in search.report."""
+    return search.start(name, x0, patient=False, stall=patience, max_iter=min(MAX_ITER, settings.max_iter))
