@@ -114,6 +114,15 @@ class NewtonSystem:
         """(V, P) -> (the nonzeros of J, g) into preallocated arrays (this system's own): SuperLU's input."""
         return _Buffered(self.parts.jnz)
 
+    @cached_property
+    def _gbuf(self) -> "_Buffered":
+        """(V, P) -> g into a preallocated array (this system's own): 2x faster than a DM call."""
+        return _Buffered(self.parts.g)
+
+    def residual(self, V, p) -> np.ndarray:
+        """g(V) at parameters p (a new array: the buffer's is overwritten by the next call)."""
+        return self._gbuf(V, p)[0].copy()
+
     def _kept(self, dV, lin, res) -> bool:
         """The inexact-Newton test of a step: finite and |J dV + g| <= min(LU_ETA, |g|) |g|, or
         <= ftol / 10 (`_floor`, set by solve)."""
@@ -250,7 +259,7 @@ class NewtonSystem:
                 if t < self.MIN_STEP:
                     break
                 trial = V + t * dV
-                rt, dV_t, fac_t = np.array(self._g(trial, p)).ravel(), None, None
+                rt, dV_t, fac_t = self.residual(trial, p), None, None
             if t < self.MIN_STEP:
                 status = NewtonStatus.LINE_SEARCH_FAILED
                 break

@@ -591,4 +591,8 @@ SPEC = ModelSpec(
                       requires={"theta": "vibration modes of a spatial birod need an elastic or free glue (a rigid "
                                          "glue's prescribed theta is not a state)"}),
     sweep_quantity="theta.max", templates=("helix", "cantilever"),
-    balance=balance_check)
+    balance=balance_check,
+    # the states the reflection y -> -y negates, the frame conjugated by it (q -> (qw, -qx, qy, -qz)) and
+    # the glue's angle reversed (theta -> -theta: Fig. 15's right- and left-handed helices): a mirror image
+    # of a root of a symmetric scene is a root (strategy/deflation.py; checked at each root, never assumed)
+    mirror_odd=frozenset({"ry", "qx", "qz", "Ny", "Ax", "Az", "theta", "Q", "omega", "q1", "n2_plus"}))

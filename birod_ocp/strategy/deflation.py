@@ -246,6 +246,7 @@ class SearchReport:
     time_s: float = 0.0
     first: dict | None = None   # under loads: the cold start at the loads (the first root; no deflated start)
     count: dict | None = None   # the Morse count of the branches found (_parity): a check, never a proof
+    born: dict | None = None    # without loads: the born route's grid and switches (strategy/born.py)
 
     @property
     def failed(self) -> list:
@@ -253,7 +254,7 @@ class SearchReport:
 
     def to_dict(self, settings: DeflationSettings) -> dict:
         return {"starts": self.starts, "starts_tried": len(self.starts), "failed": len(self.failed),
-                "load_path": self.load_path, "first": self.first, "count": self.count,
+                "load_path": self.load_path, "first": self.first, "count": self.count, "born": self.born,
                 "lost_on_load_path": sum(s["outcome"] == "lost" for s in self.load_path),
                 "stopped_by": self.stopped_by, "time_s": self.time_s,
                 "budget": {"max_branches": settings.max_branches, "max_starts": settings.max_starts},
@@ -271,11 +272,10 @@ class _DeflatedNewton:
                              "newton, and a scene without a design objective or inequality rows")
         self.problem, self.tr = problem, tr
         self.P = problem.parameters(p)
-        self.g = problem.solver.newton.parts.g  # the Newton system's own residual Function
         self.system = problem.solver.newton     # its Jacobian through the preallocated buffer (SuperLU's input)
 
     def residual(self, x) -> np.ndarray:
-        return np.asarray(self.g(x, self.P), float).ravel()
+        return self.system.residual(x, self.P)
 
     def amplitudes(self, x, v, defl: Deflation, settings: DeflationSettings, grid=None) -> list[float]:
         """The settings.tries amplitudes a of the grid (settings.amplitudes unless given) at which
@@ -392,7 +392,11 @@ def _mirror_signs(problem) -> np.ndarray | None:
 def _modes(problem, res, count: int) -> list[np.ndarray]:
     """The unstable modes of `res`, then `count` stable ones, as perturbations of the NLP vector
     (each normalised to max 1 over the states, as stability/descend.py)."""
-    st = problem.assess_stability(res, keep_modes=True).stability or {}
+    return _normalised_modes(problem, problem.assess_stability(res, keep_modes=True).stability or {}, count)
+
+
+def _normalised_modes(problem, st: dict, count: int) -> list[np.ndarray]:
+    """_modes of a stability block `st` with its modes (stability.assess(keep_modes=True))."""
     modes = st.get("modes")
     if modes is None:
         return []

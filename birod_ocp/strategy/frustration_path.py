@@ -10,6 +10,7 @@ import numpy as np
 from ..post.guessfile import read_guess
 from ..result import primal_guess
 from ..stability.index import RHOS
+from .born import born_branches
 from .deflation import Branch, DeflationSettings, SearchReport, _parity, _path_index, _Search
 from .frustration import FRUSTRATION, frustration_problem
 
@@ -311,9 +312,60 @@ def near_at(hprob, held, lam_name, lam, res):
     return _solve_from(hprob, held, lam_name, lam, res.raw["x"])
 
 
+def _born_route(problem, p, settings: DeflationSettings, report: SearchReport, search: "_Search") -> bool:
+    """The frustrated birod's branches by the born route (strategy/born.py): the cold start at the
+    scene (the trivial branch at lam_u = 1), the branches born on it switched onto and walked there,
+    each solved on the scene's NLP and its mirror image solved. Whether the route is complete in its
+    own terms: the cold start's index rose along the path one crossing at a time from 0, every born
+    branch reached lam_u = 1 without an eigenvalue of its own crossing zero, and the Morse count is
+    consistent; else the caller runs the full frustration path (_frustration_path)."""
+    if settings.load_steps < 1:
+        return False
+    fprob = frustration_problem(problem)
+    if fprob is None:
+        return False
+    first = problem.solve(p, rescale=False)
+    outcome = search.accept(first, "cold start", 0)
+    report.first = {"start": "cold start", "outcome": outcome, "iterations": first.iterations,
+                    "reason": first.status}
+    if outcome != "new branch" or not search.branches[0].index:
+        return False
+    held = dict(zip(problem.bvp.p_names, problem.parameters(p)))
+    born, grid = born_branches(fprob, held, FRUSTRATION, first.raw["x"], settings.load_steps, search.signs,
+                               search.defl)
+    report.born = {"grid": [{"lam": lam, "index": idx} for lam, idx in grid],
+                   "branches": [b.row() for b in born]}
+    complete = bool(grid) and grid[0][1] == 0 and grid[-1][1] == search.branches[0].index
+    tr = problem.solver.tr
+    for b in born:
+        name = f"frustration path: born at {FRUSTRATION} = {b.lam_born:.4g} (mode {b.mode} at {b.lam_k:.3g})"
+        if b.depth:
+            name = f"frustration path: born at {FRUSTRATION} = {b.lam_born:.4g} on a born branch"
+        if b.x is None:
+            report.load_path.append({"path": "frustration", "load": 1.0, "start": name, "outcome": "lost",
+                                     "iterations": b.steps, "reason": b.why})
+            # (where an eigenvalue of a born branch crossed zero with no pair born, as Fig. 15's 1-oscillating
+            # states' past lam_u ~ 0.9, a secondary switch meets nothing or its own branch again: searched)
+            complete = complete and b.depth > 0
+            continue
+        res = search.solve(primal_guess(b.x, tr.nv, tr.ng))
+        out = search.accept(res, name, 0)
+        report.load_path.append({"path": "frustration", "load": 1.0, "start": name,
+                                 "outcome": "continued" if out == "new branch" else "lost",
+                                 "iterations": res.iterations, "reason": out})
+        complete = complete and (out == "new branch" or b.depth > 0)
+        if out == "new branch" and b.odd:
+            complete = search.mirror(search.branches[-1]) == "new branch" and complete
+    return complete and bool(_parity(search.branches)["consistent"])
+
+
 def search_unloaded(problem, p, settings: DeflationSettings, report: SearchReport, progress) -> list:
-    path = _frustration_path(problem, p, settings, report)
     search = _Search(problem, p, settings, report, progress=progress)
+    if _born_route(problem, p, settings, report, search):
+        report.count = _parity(search.branches)
+        return search.branches
+    search = _Search(problem, p, settings, report, progress=progress)  # the full path, from nothing
+    path = _frustration_path(problem, p, settings, report)
     if path is not None:  # the branches followed from small loads, on the scene's own NLP
         for b in path:
             x = primal_guess(b.result.raw["x"], problem.solver.tr.nv, problem.solver.tr.ng)

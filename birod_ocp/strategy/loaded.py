@@ -20,7 +20,7 @@ __all__ = ["search_loaded"]
 
 
 def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, search: "_Search", first: Branch,
-               only: set | None = None) -> dict:
+               only: set | None = None, path=None) -> dict:
     """The branches born along the first root's load path (the loads times lam_f of the homotopy
     NLP, strategy/homotopy.py, at settings.load_steps values below 1), added to `search` at the
     scene's loads. Run where the first root (the cold start at the loads) has index k > 0: its
@@ -35,18 +35,17 @@ def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, se
     other is its image) and at the loads re-solved on the scene's NLP, its image solved there
     (_Search.mirror). only: the crossings (its j-th eigenvalue's) whose births are searched (None:
     all). Returns {id(branch): its index at its birth: the modes searched}."""
-    hprob, phases = problem.start.homotopy if isinstance(problem.start, ColdStart) else homotopy_problem(problem)
-    if hprob is None or "loads" not in phases or settings.load_steps < 1 or not first.index:
+    if path is None:
+        path = _homotopy_path(problem, p)
+    if path is None or settings.load_steps < 1 or not first.index:
         return {}
-    held = dict(zip(problem.bvp.p_names, problem.parameters(p)))
-    if LAMBDA["stiffness"] in hprob.parameter_names:
-        held[LAMBDA["stiffness"]] = 1.0  # the scene's own stiffnesses
-    name, tr = LAMBDA["loads"], hprob.solver.tr
+    hprob, name, held, label = path
+    tr = hprob.solver.tr
     base, index, born, lo = None, 0, [], 0.0  # born: _Born each; lo: the last value below the births there
     counted, last_sign = 0, 0  # the last inertia count, the last sign of det J
     for lam in np.linspace(0.0, 1.0, settings.load_steps + 1)[1:-1]:
         lam = float(lam)
-        at = _Search(hprob, {**held, name: lam}, settings, report, f"loads x {lam:.3g}: ", validated=False,
+        at = _Search(hprob, {**held, name: lam}, settings, report, f"{label} x {lam:.3g}: ", validated=False,
                      patience=settings.patience, raw=True)
         if only is not None and index > max(only, default=-1):  # past the crossings searched: the born ones alone
             for item in born:
@@ -54,7 +53,7 @@ def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, se
             born = [item for item in born if item.branch is not None]
             continue
         res = at.solve() if base is None else _warm(at, base.raw["x"], sign=True)
-        report.load_path.append({"path": "loads", "load": lam, "start": "cold start" if base is None else
+        report.load_path.append({"path": label, "load": lam, "start": "cold start" if base is None else
                                  "continue cold start", "outcome": "continued" if res.success else "lost",
                                  "iterations": res.iterations})
         if not res.success:  # the first root's branch lost: the births past here are searched at the loads
@@ -66,7 +65,7 @@ def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, se
         # last (an odd number of eigenvalues crossed zero: a birth; an even number keeps it, and those
         # births are searched at the loads), and while a birth found no pair yet
         sign = getattr(res, "det_sign", 0)
-        if base is None or not sign or sign != last_sign or counted > index:
+        if base is None or not sign or sign != last_sign or counted > index or label == "frustration":
             now = counted = _path_index(hprob, res)
         else:
             now = index
@@ -84,7 +83,7 @@ def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, se
             if item.mirrored:
                 at.defl.add(at.signs * np.asarray(item.branch.result.raw["x"], float))
         which = [j for j in range(index, now) if only is None or j in only]
-        found = at.pitchfork(Branch(res, "loads path: cold start", 0, now), which,
+        found = at.pitchfork(Branch(res, f"{label} path: cold start", 0, now), which,
                              f"index {index} -> {now} on the cold start's branch:") if which else []
         for b in found:
             born.append(_Born(b, b.index, at.mirror_point(b.result.raw["x"]) is not None, lam, lo, res))
@@ -108,6 +107,18 @@ def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, se
             if item.mirrored:
                 search.mirror(search.branches[-1], searched)
     return searched
+
+
+def _homotopy_path(problem, p):
+    """(NLP, its load factor's name, the parameters held, label) of the load path: the homotopy NLP
+    (strategy/homotopy.py) at the scene's stiffnesses; None without loads."""
+    hprob, phases = problem.start.homotopy if isinstance(problem.start, ColdStart) else homotopy_problem(problem)
+    if hprob is None or "loads" not in phases:
+        return None
+    held = dict(zip(problem.bvp.p_names, problem.parameters(p)))
+    if LAMBDA["stiffness"] in hprob.parameter_names:
+        held[LAMBDA["stiffness"]] = 1.0  # the scene's own stiffnesses
+    return hprob, LAMBDA["loads"], held, "loads"
 
 
 @dataclass(frozen=True)
@@ -189,7 +200,7 @@ def _continued(at: "_Search", item: _Born, report: SearchReport, lam: float, par
     return Branch(res, b.found_by, b.deflations, b.index)
 
 
-def search_loaded(problem, p, settings: DeflationSettings, report: SearchReport, progress) -> list:
+def search_loaded(problem, p, settings: DeflationSettings, report: SearchReport, progress, path=None) -> list:
     """The search under loads, at the loads first (the cold start), then where the first root's
     index says states were born along its load path, there (_load_path); then each root's modes
     not searched yet (module doc), and while the Morse count is off each saddle's fold partner
@@ -205,10 +216,10 @@ def search_loaded(problem, p, settings: DeflationSettings, report: SearchReport,
         root = search.branches[0]
         missing = _births_at_loads(search, root, searched)
         if missing:  # the pairs not reached at the loads: where they were born, on the load path
-            searched.update(_load_path(problem, p, settings, report, search, root, missing))
+            searched.update(_load_path(problem, p, settings, report, search, root, missing, path))
             if not _parity(search.branches)["consistent"] and len(missing) < (root.index or 0):
                 # the count says something is missing: the births judged found at the loads too
-                searched.update(_load_path(problem, p, settings, report, search, root, None))
+                searched.update(_load_path(problem, p, settings, report, search, root, None, path))
         searched[id(root)] = root.index or 0
     born = set(searched) - {id(b) for b in search.branches[:1]}  # the states born at pitchforks (and images)
     done = 0

@@ -1,0 +1,325 @@
+"""The branches born on a trivial branch, switched onto and walked to lam = 1 (issue 22, a
+frustrated birod without loads: strategy/frustration_path.py search_unloaded's first route).
+
+On the frustration path (strategy/frustration.py) a homogeneous birod's planar state is one
+branch x0(lam) for every lam (the model's guess solves it); its index rises from 0 at lam -> 0
+to that of the scene's planar state at lam = 1, and each eigenvalue crossing zero is a pitchfork
+where a pair is born (the helices, the k-oscillating states: Sec. 7.3). Here
+  1. the trivial branch is solved on the path's grid downwards from lam = 1 until its index is
+     0 (warm solves, its unstable modes by the eigen-solve of stability/index.py); the modes
+     that are unstable at lam_k but not at lam_(k-1) (the least overlap with those that were)
+     became unstable in (lam_(k-1), lam_k];
+  2. each is switched onto by Newton on the bordered system (Keller; the amplitude a along the
+     mode fixed and lam free)
+
+         g(V, lam) = 0,     c^T (V - x0(lam_k)) = a,     c = the mode with the trivial branch's
+                                                          secant removed (so x0 is no solution)
+
+     which converges to the born branch near the birth lam* (lam - lam* ~ a^2) from
+     x0(lam_k) + a phi, whatever lam* is in the step (no bisection, no guess of the sqrt's factor);
+  3. the born branch is walked to lam = 1 by pseudo-arclength continuation in (V, lam) (the RMS
+     norm over the scaled unknowns and |lam|), secant predictor, chord corrector (one sparse LU
+     of the bordered Jacobian per step), its end solved at lam = 1 by the NLP's own Newton.
+Along each walk sign det g_V = sign det(bordered) sign(dlam/ds) (continuation/arclength.py's
+doc) is watched: where it changes, an eigenvalue of the born branch crossed zero (a secondary
+birth or a fold) and the caller falls back to the full frustration path. Of a mirror pair only
+one is walked (the mode odd under the reflection: its image is solved at lam = 1).
+"""
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.sparse.linalg import splu
+
+from ..continuation.linalg import Factor, bordered
+from ..stability import formulation
+from ..stability.formulation import NotVariational
+from ..stability.index import second_variation
+from .deflation import SAME_BRANCH, _normalised_modes
+
+__all__ = ["Arc", "BornBranch", "born_branches"]
+log = logging.getLogger(__name__)
+
+SWITCH_AMPLITUDE = 0.05  # a along the mode (max 1 over the states): the born pair ~ c sqrt(lam - lam*) from x0
+SWITCH_ITER = 15         # Newton iterations of the switch
+SWITCH_STALL = 3         # ... given up after this many without halving max |residual|
+CHORD_ITER = 10          # corrector iterations of one arclength step (chord: the predictor's LU)
+STEP_FIRST, STEP_MAX, STEP_MIN = 0.2, 1.0, 1e-4  # arclength steps (RMS of the scaled unknowns and lam)
+MAX_STEPS = 80           # arclength steps of one walk
+SECONDARY_DEPTH = 1      # switches where an eigenvalue of a born branch crossed (not of theirs)
+REFINE = 5               # bisections of a grid step holding more than one crossing (to 1/32 of it)
+JUMP = 0.5               # a step is refused where its corrector moved the predictor by more than JUMP ds
+FD_LAM = 1e-6            # the finite difference of g in lam (g is smooth in lam: O(1e-6) relative error)
+
+
+class Arc:
+    """g(V, lam) = 0: an NLP with one parameter lam free (the problem's Newton system: its residual
+    Function and Jacobian)."""
+
+    def __init__(self, problem, held: dict, lam_name: str):
+        self.problem = problem
+        self.newton = problem.solver.newton
+        self.base = np.atleast_1d(np.asarray(problem.parameters({**held, lam_name: 1.0}), float))
+        self.i = list(problem.bvp.p_names).index(lam_name)
+        self.tol = problem.solver.tolerance
+        self.tr = problem.solver.tr
+        self.n = self.tr.nv
+
+    def p(self, lam: float) -> np.ndarray:
+        q = self.base.copy()
+        q[self.i] = lam
+        return q
+
+    def residual(self, V, lam: float) -> np.ndarray:
+        return self.newton.residual(V, self.p(lam))
+
+    def g_lam(self, V, lam: float, g) -> np.ndarray:
+        """dg/dlam at (V, lam) (g: the residual there), by a forward difference."""
+        eps = FD_LAM * max(1.0, abs(lam))
+        return (self.residual(V, lam + eps) - g) / eps
+
+    def bordered(self, V, lam: float, row: np.ndarray, corner: float):
+        """(B, g): B = [[g_V, g_lam], [row^T, corner]] (sparse) at (V, lam)."""
+        A, g = self.newton.jacobian(V, self.p(lam))
+        return bordered(A, self.g_lam(V, lam, g), row, corner), g
+
+    def solve_at(self, V0, lam: float):
+        """(V, converged): the NLP's own Newton at lam from V0 (its tolerance)."""
+        s = self.problem.solver
+        V, st = self.newton.solve(np.clip(V0, self.tr.lbx, self.tr.ubx), self.p(lam), ftol=0.1 * s.tolerance,
+                                  max_iter=min(s.max_iter, 30), floor_tol=s.tolerance)
+        return V, st.success
+
+    def converged(self, g) -> bool:
+        return bool(np.all(np.isfinite(g)) and np.max(np.abs(g)) <= self.tol)
+
+    def softest_mode(self, V, lam: float):
+        """The mode of V's eigenvalue nearest zero (normalised as _normalised_modes), or None."""
+        try:
+            st = second_variation(formulation(self.tr), V, self.p(lam), 2, 0.0, modes=True)
+        except (NotVariational, ArithmeticError, RuntimeError):
+            return None
+        st["modes"] = st.pop("_modes")
+        modes = _normalised_modes(self.problem, st, 2)
+        vals = np.asarray(st["lowest_eigenvalues"][: len(modes)], float)
+        return modes[int(np.argmin(np.abs(vals)))] if modes else None
+
+    def unstable_modes(self, V, lam: float) -> tuple[int | None, list]:
+        """(index, its unstable modes as perturbations of V normalised to max 1 over the states)."""
+        try:
+            st = second_variation(formulation(self.tr), V, self.p(lam), 1, 0.0, modes=True)
+        except (NotVariational, ArithmeticError, RuntimeError) as exc:
+            log.debug("no index at lam = %.4g: %s", lam, exc)
+            return None, []
+        st["modes"] = st.pop("_modes")
+        return st["index"], _normalised_modes(self.problem, st, 0)[: st["index"]]
+
+
+@dataclass
+class BornBranch:
+    """A branch born on the trivial one: its point at lam = 1 (None: lost), where it was switched
+    onto, and what its walk saw."""
+
+    x: np.ndarray | None
+    mode: int              # the mode's rank among the unstable ones at lam_k
+    lam_k: float           # the grid value where the mode was first unstable
+    lam_born: float        # the switch's lam (the birth lam* to O(a^2))
+    steps: int             # arclength steps walked
+    crossed: int           # the changes of sign det g_V on the walk: an eigenvalue of its own crossed zero
+    odd: bool              # its mode is odd under the reflection (its mirror image is the pair's other)
+    why: str = ""
+    depth: int = 0         # 0: born on the trivial branch; 1: where an eigenvalue of a born one crossed
+
+    def row(self) -> dict:
+        return {"mode": self.mode, "first_unstable_at": self.lam_k, "born_at": self.lam_born,
+                "arclength_steps": self.steps, "crossings": self.crossed, "mirrored": self.odd,
+                "secondary": self.depth > 0,
+                "outcome": "reached lam = 1" if self.x is not None else self.why}
+
+
+def _wdot(a, b, n: int) -> float:
+    return float(a[:n] @ b[:n] / n + a[n] * b[n])
+
+
+def _switch(arc: Arc, x0, lam0: float, phi, secant, a: float):
+    """(V, lam, tangent) on the branch born where phi became unstable, at amplitude a, or None."""
+    n = arc.n
+    c = phi.copy()
+    if secant is not None and secant @ secant > 0:
+        c -= (c @ secant) / (secant @ secant) * secant  # the trivial branch's motion is no solution
+    c /= c @ phi
+    V, lam = x0 + a * phi, lam0
+    best, since = np.inf, 0
+    for it in range(SWITCH_ITER):
+        B, g = arc.bordered(V, lam, c, 0.0)
+        r = np.append(g, c @ (V - x0) - a)
+        now = float(np.max(np.abs(r)))
+        best, since = (now, 0) if now < 0.5 * best else (best, since + 1)
+        if since >= SWITCH_STALL:  # no pair there (a crossing of a born branch's own with none born)
+            log.debug("switch at lam = %.4g stalled after %d iterations (max |r| %.2g)", lam0, it, now)
+            return None
+        if arc.converged(g) and abs(r[-1]) <= 1e-10:
+            try:
+                lu = splu(B, permc_spec="NATURAL", panel_size=1)
+            except RuntimeError:
+                return None
+            t = lu.solve(np.append(np.zeros(n), 1.0))  # d(V, lam)/da
+            return V, lam, t / np.sqrt(_wdot(t, t, n))
+        try:
+            d = -splu(B, permc_spec="NATURAL", panel_size=1).solve(r)
+        except RuntimeError:
+            return None
+        if not np.all(np.isfinite(d)):
+            return None
+        rms = np.sqrt(np.mean(d[:n] ** 2))
+        s = min(1.0, 1.0 / rms) if rms > 0 else 1.0
+        V, lam = np.clip(V + s * d[:n], arc.tr.lbx, arc.tr.ubx), lam + s * d[n]
+    return None
+
+
+def _walk(arc: Arc, V, lam: float, tau, target: float = 1.0):
+    """(V at target or None, steps, crossings, why): pseudo-arclength from (V, lam) along tau;
+    crossings: the points (V, lam, tau) just past each change of sign det g_V (read at the
+    predictor, from the bordered LU: module doc). The first step's sign is not compared: at the
+    switch the born branch's own critical eigenvalue is O(a^2) and the predictor lies off the
+    branch by O(ds^2) (measured, Fig. 15 at 20 intervals: the 1-oscillating state's walk changed
+    sign there only, and past lam_u = 0.875, where its index rises: a crossing of its own)."""
+    n = arc.n
+    z = np.append(V, lam)
+    ds, last, crossings, accepted = STEP_FIRST, None, [], 0
+    for step in range(MAX_STEPS):
+        zp = z + ds * tau
+        try:  # the bordered system by block elimination on g_V's own LU (its sign: det g_V's)
+            A, g = arc.newton.jacobian(zp[:n], arc.p(zp[n]))
+            g_lam = arc.g_lam(zp[:n], zp[n], g)
+            fac = Factor(A, splu(A, permc_spec="NATURAL", panel_size=1))
+            w = fac.solve(g_lam)
+            if not np.all(np.isfinite(w)):
+                raise RuntimeError("singular")
+        except RuntimeError:
+            ds *= 0.5
+            if ds < STEP_MIN:
+                return None, step, crossings, "singular Jacobian"
+            continue
+        row_V, row_lam = tau[:n] / n, tau[n]
+        schur = row_lam - row_V @ w  # [[g_V, g_lam], [row_V^T, row_lam]]: its Schur complement
+        zc, ok = zp.copy(), False
+        for _ in range(CHORD_ITER):
+            g = arc.residual(zc[:n], zc[n])
+            if not np.all(np.isfinite(g)):
+                break
+            if arc.converged(g):
+                ok = True
+                break
+            u = fac.solve(g)
+            dl = (_wdot(tau, zc - zp, n) - row_V @ u) / schur
+            zc = zc - np.append(u - dl * w, dl)
+        moved = np.sqrt(_wdot(zc - zp, zc - zp, n)) if ok else np.inf
+        if not ok or moved > JUMP * ds:
+            ds *= 0.5
+            if ds < STEP_MIN:
+                return None, step, crossings, "the arclength step fell below its minimum"
+            continue
+        accepted += 1
+        sign = fac.sign
+        if accepted > 2 and sign != last and zc[n] <= target:  # (past the target: no state of the scene)
+            crossings.append((zc[:n].copy(), float(zc[n]), tau.copy()))
+        last = sign
+        if zc[n] >= target:  # passed lam = 1: the NLP's own Newton there, from the secant's point
+            f = (target - z[n]) / (zc[n] - z[n]) if zc[n] != z[n] else 1.0
+            Vt, good = arc.solve_at(z[:n] + f * (zc[:n] - z[:n]), target)
+            return (Vt if good else None), step + 1, crossings, "" if good else "not converged at lam = 1"
+        if zc[n] < 0.0:
+            return None, step + 1, crossings, "walked back below lam = 0"
+        sec = zc - z
+        tau = sec / np.sqrt(_wdot(sec, sec, n))
+        z = zc
+        ds = min(STEP_MAX, 2.0 * ds)
+    return None, MAX_STEPS, crossings, f"lam = 1 not reached in {MAX_STEPS} arclength steps"
+
+
+def _new_modes(modes: list, before: list, count: int) -> list[int]:
+    """The `count` modes of `modes` least in the span of `before` (their ranks)."""
+    if count <= 0:
+        return []
+    if not before:
+        return list(range(min(count, len(modes))))
+    Q = np.linalg.qr(np.array([m / np.linalg.norm(m) for m in before]).T)[0]
+    overlap = [float(np.linalg.norm(Q.T @ (m / np.linalg.norm(m)))) for m in modes]
+    return sorted(np.argsort(overlap)[:count].tolist())
+
+
+def _refine(arc: Arc, pts: list, width: float) -> None:
+    """Grid points inserted (bisection, in place) between neighbours whose index rose by more than
+    one, down to `width`: each crossing in its own bracket, so that a switch from its upper end
+    meets the one pair born in it (from a bracket of two crossings the switch along the second
+    mode converged to the first's pair: measured, Fig. 15 at lam_u in (0.625, 0.75])."""
+    k = 1
+    while k < len(pts):
+        lam_lo, _, i_lo, _ = pts[k - 1]
+        lam_hi, x_hi, i_hi, _ = pts[k]
+        if i_hi - i_lo <= 1 or lam_hi - lam_lo <= width * 1.0001:
+            k += 1
+            continue
+        lam = 0.5 * (lam_lo + lam_hi)
+        x, good = arc.solve_at(x_hi, lam)
+        idx, modes = arc.unstable_modes(x, lam) if good else (None, [])
+        if idx is None or not i_lo <= idx <= i_hi:
+            k += 1
+            continue
+        pts.insert(k, (lam, x, idx, modes))
+
+
+def born_branches(hprob, held: dict, lam_name: str, x1, steps: int, signs=None, defl=None) -> tuple[list, list]:
+    """(born branches, grid points [(lam, index)]) of the trivial branch through x1 (the NLP
+    `hprob`'s root at lam = 1), module doc. signs: the reflection's sign vector (None: none); a
+    mode odd under it is switched onto with one sign only. defl: a Deflation of the roots known
+    at lam = 1 (a born branch landing on one is dropped)."""
+    arc = Arc(hprob, held, lam_name)
+    grid = [float(v) for v in np.linspace(0.0, 1.0, steps + 1)[1:]]
+    pts = []  # (lam, x0, index, modes), from lam = 1 down
+    x = np.asarray(x1, float)
+    for lam in reversed(grid):
+        if pts:
+            x, good = arc.solve_at(x, lam)
+            if not good:
+                log.debug("the trivial branch lost at lam = %.4g", lam)
+                break
+        idx, modes = arc.unstable_modes(x, lam)
+        if idx is None:
+            break
+        pts.append((lam, x, idx, modes))
+        if idx == 0:
+            break
+    pts.reverse()
+    _refine(arc, pts, (grid[1] - grid[0]) * 2.0 ** -REFINE if len(grid) > 1 else 2.0 ** -REFINE)
+    todo = []  # switches: (x, lam, phi, the branch's secant there, odd, mode, lam_k, depth)
+    for k in range(1, len(pts)):
+        lam_lo, x_lo, i_lo, m_lo = pts[k - 1]
+        lam_k, x_k, i_k, m_k = pts[k]
+        symmetric = signs is not None and np.allclose(signs * x_k, x_k, atol=1e-9)
+        for j in _new_modes(m_k, m_lo, i_k - i_lo):
+            phi = m_k[j]
+            odd = symmetric and np.allclose(signs * phi, -phi, atol=1e-6)
+            todo.append((x_k, lam_k, phi, x_k - x_lo, odd, j, lam_k, 0))
+    out = []
+    while todo:
+        x_k, lam_k, phi, secant, odd, j, lam_first, depth = todo.pop(0)
+        for sign in ((1.0,) if odd else (1.0, -1.0)):
+            sw = _switch(arc, x_k, lam_k, sign * phi, secant, SWITCH_AMPLITUDE)
+            if sw is None:
+                out.append(BornBranch(None, j, lam_first, np.nan, 0, 0, odd, "switch not converged", depth))
+                continue
+            V, lam_b, tau = sw
+            Vt, nsteps, crossings, why = _walk(arc, V, lam_b, tau)
+            if Vt is not None and defl is not None and defl.nearest(Vt)[1] <= SAME_BRANCH:
+                why, Vt = "landed on a known root at lam = 1", None
+            out.append(BornBranch(Vt, j, lam_first, lam_b, nsteps, len(crossings), odd, why, depth))
+            if depth < SECONDARY_DEPTH:
+                for Vc, lam_c, tau_c in crossings:  # where an eigenvalue of its own crossed: its softest mode
+                    phi_c = arc.softest_mode(Vc, lam_c)
+                    if phi_c is not None:
+                        todo.append((Vc, lam_c, phi_c, tau_c[: arc.n], False, -1, lam_c, depth + 1))
+    return out, [(p[0], p[2]) for p in pts]
