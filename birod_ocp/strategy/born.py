@@ -2,28 +2,33 @@
 frustrated birod without loads: strategy/frustration_path.py search_unloaded's first route).
 
 On the frustration path (strategy/frustration.py) a homogeneous birod's planar state is one
-branch x0(lam) for every lam (the model's guess solves it); its index rises from 0 at lam -> 0
-to that of the scene's planar state at lam = 1, and each eigenvalue crossing zero is a pitchfork
-where a pair is born (the helices, the k-oscillating states: Sec. 7.3). Here
-  1. the trivial branch is solved on the path's grid downwards from lam = 1 until its index is
-     0 (warm solves, its unstable modes by the eigen-solve of stability/index.py); the modes
-     that are unstable at lam_k but not at lam_(k-1) (the least overlap with those that were)
-     became unstable in (lam_(k-1), lam_k];
-  2. each is switched onto by Newton on the bordered system (Keller; the amplitude a along the
-     mode fixed and lam free)
+branch x0(lam) for every lam (the model's guess solves it: 0 Newton iterations); its index rises
+from 0 at small lam to that of the scene's planar state at lam = 1, and each eigenvalue crossing
+zero is a pitchfork where a pair is born (the helices, the k-oscillating states: Sec. 7.3).
+  1. The trivial branch is solved on the path's grid downwards from lam = 1 until its index is
+     0 (warm solves; its unstable modes by the eigen-solve of stability/index.py), and a grid step
+     holding more than one crossing is bisected until each holds one (_refine). The mode unstable
+     at the top of a step but not at its bottom (the least overlap with those that were) crossed in it.
+  2. Each is switched onto by Newton on the bordered system (Keller; the amplitude a along the
+     mode fixed, lam free)
 
          g(V, lam) = 0,     c^T (V - x0(lam_k)) = a,     c = the mode with the trivial branch's
                                                           secant removed (so x0 is no solution)
 
-     which converges to the born branch near the birth lam* (lam - lam* ~ a^2) from
-     x0(lam_k) + a phi, whatever lam* is in the step (no bisection, no guess of the sqrt's factor);
-  3. the born branch is walked to lam = 1 by pseudo-arclength continuation in (V, lam) (the RMS
-     norm over the scaled unknowns and |lam|), secant predictor, chord corrector (one sparse LU
-     of the bordered Jacobian per step), its end solved at lam = 1 by the NLP's own Newton.
-Along each walk sign det g_V = sign det(bordered) sign(dlam/ds) (continuation/arclength.py's
-doc) is watched: where it changes, an eigenvalue of the born branch crossed zero (a secondary
-birth or a fold) and the caller falls back to the full frustration path. Of a mirror pair only
-one is walked (the mode odd under the reflection: its image is solved at lam = 1).
+     which converges onto the born branch near the birth lam* (lam - lam* ~ a^2 at a pitchfork)
+     from x0(lam_k) + a phi, without locating lam* first or guessing the sqrt's factor. A switch
+     that lands outside its step (another crossing's pair: it met the one whose eigenvalue was
+     near zero at lam_k) is tried again from the half of the step that holds the crossing (_halve).
+  3. The born branch is walked to lam = 1 by pseudo-arclength continuation in (V, lam) (the RMS
+     norm over the scaled unknowns, and |lam|), secant predictor, chord corrector (one sparse LU
+     of g_V per step, the border by block elimination), its end solved at lam = 1 by the NLP's
+     own Newton.
+Along each walk the sign of det g_V (from that LU) is watched: where it changes, an eigenvalue of
+the born branch crossed zero (a secondary birth, or a fold), and a switch along its softest mode
+is tried there (a pair born there is walked on like the others; Fig. 15's 1-oscillating states
+have such a crossing near lam_u = 0.9 with no pair: the switch meets nothing). Of a mirror pair
+only one is walked (the mode odd under the reflection: the caller solves its image at lam = 1).
+The caller (_born_route) judges the route complete or runs the full frustration path instead.
 """
 from __future__ import annotations
 
@@ -50,6 +55,8 @@ STEP_FIRST, STEP_MAX, STEP_MIN = 0.2, 1.0, 1e-4  # arclength steps (RMS of the s
 MAX_STEPS = 80           # arclength steps of one walk
 SECONDARY_DEPTH = 1      # switches where an eigenvalue of a born branch crossed (not of theirs)
 REFINE = 5               # bisections of a grid step holding more than one crossing (to 1/32 of it)
+BRACKET_TRIES = 3        # halvings of a crossing's bracket while its switch lands outside it
+SWITCH_SLACK = 0.25      # ... below its bottom by this much of it (a subcritical pair: lam* - lam ~ a^2) is in
 JUMP = 0.5               # a step is refused where its corrector moved the predictor by more than JUMP ds
 FD_LAM = 1e-6            # the finite difference of g in lam (g is smooth in lam: O(1e-6) relative error)
 
@@ -272,6 +279,24 @@ def _refine(arc: Arc, pts: list, width: float) -> None:
         pts.insert(k, (lam, x, idx, modes))
 
 
+def _halve(arc: Arc, top, below):
+    """(x0, lam, the crossing's mode, secant, the point below) of the half of the bracket (below,
+    top] that holds its crossing (top = (x0, lam, mode); below = (lam, x0, index, modes)): the
+    trivial branch solved at the midpoint, its index says which half; (None, ..) where it fails."""
+    x_k, lam_k, phi = top
+    lam_lo, x_lo, i_lo, m_lo = below
+    lam = 0.5 * (lam_lo + lam_k)
+    x, good = arc.solve_at(x_k, lam)
+    idx, modes = arc.unstable_modes(x, lam) if good else (None, [])
+    if idx is None:
+        return None, lam_k, phi, None, below
+    if idx > i_lo:  # crossed in (lam_lo, lam]: its mode is the one of those not unstable at lam_lo
+        js = _new_modes(modes, m_lo, idx - i_lo)
+        overlap = [abs(float(modes[i] @ phi)) / (np.linalg.norm(modes[i]) * np.linalg.norm(phi)) for i in js]
+        return x, lam, modes[js[int(np.argmax(overlap))]], x - x_lo, below
+    return x_k, lam_k, phi, x_k - x, (lam, x, idx, modes)  # in (lam, lam_k]: the same top, nearer below
+
+
 def born_branches(hprob, held: dict, lam_name: str, x1, steps: int, signs=None, defl=None) -> tuple[list, list]:
     """(born branches, grid points [(lam, index)]) of the trivial branch through x1 (the NLP
     `hprob`'s root at lam = 1), module doc. signs: the reflection's sign vector (None: none); a
@@ -295,7 +320,7 @@ def born_branches(hprob, held: dict, lam_name: str, x1, steps: int, signs=None, 
             break
     pts.reverse()
     _refine(arc, pts, (grid[1] - grid[0]) * 2.0 ** -REFINE if len(grid) > 1 else 2.0 ** -REFINE)
-    todo = []  # switches: (x, lam, phi, the branch's secant there, odd, mode, lam_k, depth)
+    todo = []  # switches: (x, lam, phi, the branch's secant there, odd, mode, lam_k, depth, bracket)
     for k in range(1, len(pts)):
         lam_lo, x_lo, i_lo, m_lo = pts[k - 1]
         lam_k, x_k, i_k, m_k = pts[k]
@@ -303,12 +328,24 @@ def born_branches(hprob, held: dict, lam_name: str, x1, steps: int, signs=None, 
         for j in _new_modes(m_k, m_lo, i_k - i_lo):
             phi = m_k[j]
             odd = symmetric and np.allclose(signs * phi, -phi, atol=1e-6)
-            todo.append((x_k, lam_k, phi, x_k - x_lo, odd, j, lam_k, 0))
+            todo.append((x_k, lam_k, phi, x_k - x_lo, odd, j, lam_k, 0, pts[k - 1]))
     out = []
     while todo:
-        x_k, lam_k, phi, secant, odd, j, lam_first, depth = todo.pop(0)
+        x_k, lam_k, phi, secant, odd, j, lam_first, depth, below = todo.pop(0)
         for sign in ((1.0,) if odd else (1.0, -1.0)):
             sw = _switch(arc, x_k, lam_k, sign * phi, secant, SWITCH_AMPLITUDE)
+            for _ in range(BRACKET_TRIES if below is not None else 0):
+                if sw is not None and below[0] - SWITCH_SLACK * (lam_k - below[0]) <= sw[1] <= lam_k:
+                    break
+                # the switch met another crossing's pair (outside its bracket): from the top of the half
+                # that holds the crossing, nearer it (measured, Fig. 17 at 60 intervals: from lam_u = 0.71875
+                # the crossing of (0.6875, 0.71875] switched to the pair born at 0.7203, a third eigenvalue
+                # 0.035 there; from 0.703 to its own)
+                x_k, lam_k, phi, secant, below = _halve(arc, (x_k, lam_k, phi), below)
+                if x_k is None:
+                    sw = None
+                    break
+                sw = _switch(arc, x_k, lam_k, sign * phi, secant, SWITCH_AMPLITUDE)
             if sw is None:
                 out.append(BornBranch(None, j, lam_first, np.nan, 0, 0, odd, "switch not converged", depth))
                 continue
@@ -321,5 +358,5 @@ def born_branches(hprob, held: dict, lam_name: str, x1, steps: int, signs=None, 
                 for Vc, lam_c, tau_c in crossings:  # where an eigenvalue of its own crossed: its softest mode
                     phi_c = arc.softest_mode(Vc, lam_c)
                     if phi_c is not None:
-                        todo.append((Vc, lam_c, phi_c, tau_c[: arc.n], False, -1, lam_c, depth + 1))
+                        todo.append((Vc, lam_c, phi_c, tau_c[: arc.n], False, -1, lam_c, depth + 1, None))
     return out, [(p[0], p[2]) for p in pts]

@@ -1,6 +1,15 @@
 """Every equilibrium of a frustrated birod without loads (strategy/deflation.py's module doc, start
-3): the frustration path (intrinsic curvatures and growth stretches times lambda_u, strategy/
-frustration.py), births located on it by the index and walked to lambda_u = 1 (search_unloaded)."""
+3), by two routes on the frustration path (intrinsic curvatures and growth stretches times lam_u,
+strategy/frustration.py):
+  * the born route first (_born_route, strategy/born.py): the cold start at the scene is the
+    trivial branch's point at lam_u = 1; the pairs born on that branch are switched onto at their
+    crossings and walked to lam_u = 1, each solved on the scene's NLP, its mirror image solved. It is
+    complete in its own terms where the trivial branch's index rose from 0, every born branch reached
+    lam_u = 1 as a new equilibrium, and the Morse count is consistent;
+  * else the full path (_path, the defcon idea): every branch continued at every value of lam_u,
+    each birth located by bisection on the index and searched along its mode, born states walked to
+    lam_u = 1 (search_unloaded after the born route).
+"""
 from __future__ import annotations
 
 import logging
@@ -362,8 +371,12 @@ def _born_route(problem, p, settings: DeflationSettings, report: SearchReport, s
 def search_unloaded(problem, p, settings: DeflationSettings, report: SearchReport, progress) -> list:
     search = _Search(problem, p, settings, report, progress=progress)
     if _born_route(problem, p, settings, report, search):
+        report.born["complete"] = True
         report.count = _parity(search.branches)
         return search.branches
+    if report.born is not None:  # the born route's own record, kept apart (its starts spend no budget of the path's)
+        report.born.update(complete=False, starts=report.starts, load_path=report.load_path, first=report.first)
+        report.starts, report.load_path, report.first = [], [], None
     search = _Search(problem, p, settings, report, progress=progress)  # the full path, from nothing
     path = _frustration_path(problem, p, settings, report)
     if path is not None:  # the branches followed from small loads, on the scene's own NLP
