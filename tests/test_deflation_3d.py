@@ -59,6 +59,11 @@ def test_deflation_alone_finds_the_analytic_set_with_its_indices_at_the_configs_
     assert all(b.row()["route"] == DEFLATION and [how for _, how in b.deflated] == ["mirror"] for b in mirrors)
     assert cc["agree"] and report["complete"].startswith("confirmed by the analytic count")
     assert report["stopped_by"] == "starts exhausted"
+    # by the born route alone (strategy/born.py), without the full frustration path: on Fig. 17 a
+    # crossing's switch from its step's top met the next crossing's pair (lam_u 0.7203 for the step
+    # (0.6875, 0.71875]) until it was tried again from the half that holds the crossing
+    assert report["born"]["complete"]
+    assert all(not d.found_by.startswith("frustration x") for d in deflated.values())
 
 
 def test_the_frustration_paths_index_is_the_eigenvalues_at_the_configs_mesh():
