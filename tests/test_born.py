@@ -111,3 +111,22 @@ def test_fig15_by_the_born_route_alone_is_the_analytic_set_with_its_indices(fig1
         assert b.index == expected, (a.kind, a.k, b.index)
         seen.add((k, how) if a.kind == "oscillating" else (k, "same"))
     assert len(seen) == 13  # none twice
+
+
+def test_the_born_route_starts_the_users_guess_files_too(tmp_path):
+    """solve.deflation.starts holds for the born route as for every route: a guess.npz (a branch
+    `birod solve --branches all` wrote: the analytic route's helix) is a deflated start, reported
+    by its key path; here it lies on a state the route found already (deflated there, the start
+    finds nothing new: 'failed' or 'known branch'), so the route stays complete. (Before, the born
+    route returned without starting it.)"""
+    from birod_ocp.cli import main
+
+    out = tmp_path / "o"
+    assert main(["solve", FIG15, "--set", "solve.intervals=20", "--branches", "all", "--out", str(out),
+                 "--no-plots"]) == 0
+    guess = out / "branches" / "helix-0-left" / "guess.npz"
+    sc = load_scenes(FIG15, overrides=["solve.intervals=20", f"solve.deflation={{starts: [{str(guess)!r}]}}"])[0]
+    branches, report = Problem(sc).solve_all()
+    mine = [s for s in report["starts"] if s["start"].startswith("solve.deflation.starts[0]")]
+    assert len(mine) == 1 and mine[0]["outcome"] in ("failed", "known branch")
+    assert report["born"]["complete"] and len(branches) == 13

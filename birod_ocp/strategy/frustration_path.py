@@ -16,12 +16,12 @@ import logging
 
 import numpy as np
 
-from ..post.guessfile import read_guess
 from ..result import primal_guess
 from ..stability.index import RHOS
 from .born import born_branches
 from .deflation import Branch, DeflationSettings, SearchReport, _parity, _path_index, _Search
 from .frustration import FRUSTRATION, frustration_problem
+from .loaded import _guesses
 
 __all__ = ["near_at", "search_unloaded"]
 log = logging.getLogger(__name__)
@@ -365,6 +365,9 @@ def _born_route(problem, p, settings: DeflationSettings, report: SearchReport, s
         complete = complete and (out == "new branch" or b.depth > 0)
         if out == "new branch" and b.odd:
             complete = search.mirror(search.branches[-1]) == "new branch" and complete
+    n = len(search.branches)
+    _guesses(problem, p, settings, search)  # the user's guess files (and the model's guess, off the roots)
+    complete = complete and len(search.branches) == n  # a start found what the route missed: the full path
     return complete and bool(_parity(search.branches)["consistent"])
 
 
@@ -389,13 +392,7 @@ def search_unloaded(problem, p, settings: DeflationSettings, report: SearchRepor
         outcome = search.accept(first, "cold start", 0)
         report.starts.append({"start": "cold start", "outcome": outcome, "iterations": first.iterations,
                               "reason": first.status})
-    vals = dict(zip(problem.bvp.p_names, problem.parameters(p)))
-    if search.budget_left():
-        search.start("model guess", problem.solver.initial_vector(problem.model.guess(vals)))
-    for i, start in enumerate(settings.starts):  # the user's guess files (amplitudes joined the grid)
-        if isinstance(start, str) and search.budget_left():
-            guess = read_guess(problem.scene, problem, start, f"solve.deflation.starts[{i}]")
-            search.start(f"solve.deflation.starts[{i}] ({start})", problem.solver.initial_vector(guess))
+    _guesses(problem, p, settings, search)  # the model's guess (unless on a known root), the user's files
     done = 0
     while done < len(search.branches) and search.budget_left():  # each root's modes, in the order found
         b = search.branches[done]
