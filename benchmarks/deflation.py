@@ -45,11 +45,12 @@ from birod_ocp.strategy.branches import cross_check  # noqa: E402
 from birod_ocp.colloc.solve import Solver  # noqa: E402
 from birod_ocp.strategy.deflation import SAME_BRANCH, Deflation, _DeflatedNewton, _modes  # noqa: E402
 from birod_ocp.strategy.loaded import _load_path  # noqa: E402
+from birod_ocp.strategy.born import born_branches  # noqa: E402
 from birod_ocp.accuracy.estimate import halving_estimate  # noqa: E402
 
 # where a search spends its time (cumulative, cProfile): (label, function)
 PARTS = [("index", Problem.assess_stability), ("deflated Newton", _DeflatedNewton.solve), ("own solves", Solver.solve),
-         ("error estimates", halving_estimate), ("load path", _load_path)]
+         ("error estimates", halving_estimate), ("load path", _load_path), ("born route", born_branches)]
 
 COLUMN = """
 name: column
@@ -100,6 +101,8 @@ def route(found_by: str) -> str:
         return "mirror image"
     if found_by.startswith("loads x"):
         return "load path"
+    if found_by.startswith("frustration path: born"):
+        return "born route"
     if found_by.startswith("frustration"):
         return "frustration path"
     return "deflated start"
@@ -109,7 +112,7 @@ def measure(name, make, reps, check=False):
     """The row of one scene: `make()` builds it afresh (its cold solve, then the search; median
     ratio over `reps` builds, or one with `check`: deflation alone and the analytic enumeration)."""
     runs = []
-    for _ in range(1 if check else reps):
+    for _ in range(reps):
         prob = make()
         tc = cold_time(prob, 3)
         t0 = time.perf_counter()
@@ -128,6 +131,7 @@ def measure(name, make, reps, check=False):
         runs.append((wall / tc, tc, wall, branches, report, analytic))
     runs.sort(key=lambda r: r[0])
     ratio, tc, wall, branches, report, analytic = runs[len(runs) // 2]
+    born = report.get("born") or {}
     prob = make()  # the profile: a run of its own (cProfile slows Python; its shares scale to `wall`)
     cold_time(prob, 1)
     _, pwall, parts = _profiled((lambda: cross_check(prob)) if check else prob.solve_all)
@@ -140,7 +144,7 @@ def measure(name, make, reps, check=False):
            "failed": report["failed"], "stopped_by": report["stopped_by"], "cold_s": tc, "wall_s": wall,
            "ratio": ratio, "ratios": [r[0] for r in runs], "budget": 3 * (n + 1), "branches": branches,
            "parts": parts, "path_solves": len(report["load_path"]), "complete": report["complete"],
-           "routes": routes, "count": report.get("count")}
+           "routes": routes, "count": report.get("count"), "born": born}
     if check:
         row["analytic_s"] = analytic
     return row
@@ -180,6 +184,10 @@ def main() -> None:
                             lambda: Problem(load_scenes(ROOT / "configs" / "fig15-16-large-u2.yaml",
                                                         overrides=[f"solve.intervals={mesh}"])[0]),
                             args.reps, check=True))
+    rows.append(measure("Fig. 17 birod, 60 intervals, deflation alone",
+                        lambda: Problem(load_scenes(ROOT / "configs" / "fig17-18-large-g.yaml",
+                                                    overrides=["solve.deflation.max_branches=24"])[0]),
+                        args.reps, check=True))
     rows.append(measure("non-homogeneous column (bend 0.01 (1 + 2 s0)), c = 6",
                         lambda: column(6.0, "'0.01*(1 + 2*s0)'"), args.reps))
     graded = column(6.0, "'0.01*(1 + 2*s0)'")
@@ -205,28 +213,44 @@ def main() -> None:
     lines += ["", "Which route found each equilibrium (strategy/deflation.py found_by), and the Morse count "
               "sum (-1)^index (1 for a complete set of nondegenerate equilibria of an energy bounded below on a "
               "contractible space: a check, never a proof):", "",
-              "| scene | cold start | deflated starts | load path | mirror images | frustration path | Morse count |",
-              "|---|---:|---:|---:|---:|---:|---|"]
+              "| scene | cold start | deflated starts | load path | mirror images | born route | frustration path "
+              "| Morse count |",
+              "|---|---:|---:|---:|---:|---:|---:|---|"]
     for r in rows:
         k = r["routes"]
         cnt = r["count"] or {}
         lines.append(f"| {r['scene']} | {k.get('cold start', 0)} | {k.get('deflated start', 0)} | "
-                     f"{k.get('load path', 0)} | {k.get('mirror image', 0)} | {k.get('frustration path', 0)} | "
+                     f"{k.get('load path', 0)} | {k.get('mirror image', 0)} | {k.get('born route', 0)} | "
+                     f"{k.get('frustration path', 0)} | "
                      f"{cnt.get('morse_sum')} ({'consistent' if cnt.get('consistent') else 'off'}) |")
     lines += ["", "Where the time goes, in cold solves of the scene (cumulative, from a profiled run scaled to the "
               "timed one: the own solves include the path's, the confirmations and the error estimates' fine "
               "solves; the index includes the modes' eigen-solves; the load path includes its confirmations):", "",
-              "| scene | path solves | index | deflated Newton | own solves | error estimates | load path | all |",
-              "|---|---:|---:|---:|---:|---:|---:|---:|"]
+              "| scene | path solves | index | deflated Newton | own solves | error estimates | load path "
+              "| born route | all |",
+              "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         c, q = r["cold_s"], r["parts"]
         lines.append(f"| {r['scene']} | {r['path_solves']} | {q['index'] / c:.1f} | {q['deflated Newton'] / c:.1f} | "
                      f"{q['own solves'] / c:.1f} | {q['error estimates'] / c:.1f} | {q['load path'] / c:.1f} | "
-                     f"{r['ratio']:.1f} |")
+                     f"{q['born route'] / c:.1f} | {r['ratio']:.1f} |")
     for r in rows:
         if "analytic_s" in r:
             lines += ["", f"{r['scene']}: {r['complete']}. The analytic enumeration itself took "
                       f"{r['analytic_s']:.2f} s ({r['analytic_s'] / r['cold_s']:.1f} cold solves)."]
+        born = r["born"]
+        if born.get("grid"):
+            sw = born["branches"]
+            primary = [b for b in sw if not b["secondary"]]
+            state = "complete" if born.get("complete") else "incomplete: the full frustration path ran"
+            index = " -> ".join(str(g["index"]) for g in born["grid"])
+            values = ", ".join(f"{g['lam']:.4g}" for g in born["grid"])
+            births = ", ".join(f"{b['born_at']:.4g}" for b in primary)
+            reached = sum(b["outcome"] == "reached lam = 1" for b in sw if b["secondary"])
+            lines += ["", f"{r['scene']}, the born route ({state}): the planar state's index {index} at lam_u = "
+                      f"{values}; {len(primary)} crossings switched onto (born at lam_u = {births}), "
+                      f"{sum(b['arclength_steps'] for b in sw)} arclength steps in all, {len(sw) - len(primary)} "
+                      f"secondary switches where a born branch's det g_V changed sign ({reached} reached a state)."]
     lines += ["", f"Dense multistart on the non-homogeneous column: {args.multistart} undeflated Newton solves from "
               "the straight state plus random combinations of its four lowest modes (amplitudes uniform in "
               f"[-3, 3]) found {len(ms)} distinct equilibria in {ms_wall:.1f} s; deflation found "
@@ -243,9 +267,14 @@ def main() -> None:
               "and continued by secant steps. Mode starts give up when the deflated residual stagnates "
               "(3 iterations without a 10% fall). Each equilibrium's own confirming solve (its stability "
               "block and the scene's halving error estimate, a solve on twice the intervals) costs ~1.5-2 cold "
-              "solves by itself, of the ~3 per equilibrium the budget allows. Without loads (Fig. 15) the frustration "
-              "path is as before: it continues every branch at every value and locates each birth by "
-              "bisection; the analytic route of Sec. 7.3 stays far cheaper on the scenes it covers.", ""]
+              "solves by itself, of the ~3 per equilibrium the budget allows. Without loads (Figs. 15, 17) the "
+              "born route (strategy/born.py): the cold start is the planar state at lam_u = 1; its crossings along "
+              "the frustration path are found on the path's grid (downwards, bisected to one per bracket), each "
+              "switched onto by a bordered Newton at a fixed amplitude along the new mode with lam_u free, the "
+              "born branch walked to lam_u = 1 by pseudo-arclength (a chord corrector: one LU per step), one of "
+              "each mirror pair (theta -> -theta: its image solved). The full frustration path (every branch "
+              "continued at every value, births by bisection and mode starts: 299 / 321 cold solves for Fig. 15 "
+              "before) runs only where the born route is incomplete.", ""]
     Path(args.out).write_text("\n".join(lines))
     print("\n".join(lines))
 
