@@ -130,3 +130,20 @@ def test_the_born_route_starts_the_users_guess_files_too(tmp_path):
     mine = [s for s in report["starts"] if s["start"].startswith("solve.deflation.starts[0]")]
     assert len(mine) == 1 and mine[0]["outcome"] in ("failed", "known branch")
     assert report["born"]["complete"] and len(branches) == 13
+
+
+@pytest.mark.slow
+def test_a_larger_reference_curvature_where_the_full_path_missed_a_pair():
+    """Fig. 15's birod with Uhat2 = 1.3 (K = 9 oscillating states below kappa L / pi): the born route
+    finds the 21 equilibria of the analytic enumeration (12 branches of V(theta) and 9 mirror images)
+    with their indices, and the cross-check confirms them. The full frustration path (before) found
+    20 there: the 2-oscillating pair missed and an index-0 state outside the analytic set counted
+    (measured on the configs' 60 intervals)."""
+    from birod_ocp.strategy.branches import cross_check
+
+    prob = Problem(load_scenes(FIG15, overrides=["rods.minus.intrinsic.u2=1.3", "rods.plus.intrinsic.u2=1.3",
+                                                 "solve.deflation.max_branches=24"])[0])
+    cc = cross_check(prob)
+    assert cc.agree and cc.report["complete"].startswith("confirmed by the analytic count")
+    assert cc.report["born"]["complete"] and len(cc.deflated) == 21
+    assert sorted(b.index for b in cc.deflated) == [0, 0] + [k for k in range(1, 10) for _ in (0, 1)] + [10]
