@@ -156,6 +156,8 @@ def _switch(arc: Arc, x0, lam0: float, phi, secant, a: float):
     c = phi.copy()
     if secant is not None and secant @ secant > 0:
         c -= (c @ secant) / (secant @ secant) * secant  # the trivial branch's motion is no solution
+    if abs(c @ phi) <= 1e-12 * (phi @ phi):  # the mode is the trivial branch's own motion: no switch
+        return None
     c /= c @ phi
     V, lam = x0 + a * phi, lam0
     best, since = np.inf, 0
@@ -188,11 +190,12 @@ def _switch(arc: Arc, x0, lam0: float, phi, secant, a: float):
 
 def _walk(arc: Arc, V, lam: float, tau, target: float = 1.0):
     """(V at target or None, steps, crossings, why): pseudo-arclength from (V, lam) along tau;
-    crossings: the points (V, lam, tau) just past each change of sign det g_V (read at the
-    predictor, from the bordered LU: module doc). The first step's sign is not compared: at the
-    switch the born branch's own critical eigenvalue is O(a^2) and the predictor lies off the
-    branch by O(ds^2) (measured, Fig. 15 at 20 intervals: the 1-oscillating state's walk changed
-    sign there only, and past lam_u = 0.875, where its index rises: a crossing of its own)."""
+    crossings: the points (V, lam, tau) just past each change of sign det g_V (read at each
+    step's predictor, from its LU: module doc). The sign is first compared at the third accepted
+    step: next to the switch the born branch's own critical eigenvalue is O(a^2) and the predictor
+    lies off the branch by O(ds^2) (measured, Fig. 15 at 20 intervals: the 1-oscillating state's
+    walk changed sign between its first two steps only, and again past lam_u = 0.9, where its
+    index rises: a crossing of its own)."""
     n = arc.n
     z = np.append(V, lam)
     ds, last, crossings, accepted = STEP_FIRST, None, [], 0
@@ -292,6 +295,8 @@ def _halve(arc: Arc, top, below):
         return None, lam_k, phi, None, below
     if idx > i_lo:  # crossed in (lam_lo, lam]: its mode is the one of those not unstable at lam_lo
         js = _new_modes(modes, m_lo, idx - i_lo)
+        if not js:
+            return None, lam_k, phi, None, below
         overlap = [abs(float(modes[i] @ phi)) / (np.linalg.norm(modes[i]) * np.linalg.norm(phi)) for i in js]
         return x, lam, modes[js[int(np.argmax(overlap))]], x - x_lo, below
     return x_k, lam_k, phi, x_k - x, (lam, x, idx, modes)  # in (lam, lam_k]: the same top, nearer below
