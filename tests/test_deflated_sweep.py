@@ -22,11 +22,14 @@ import json
 import numpy as np
 import pytest
 import scipy.sparse as sps
+from scipy.sparse.linalg import spsolve
 
 from birod_ocp import load_scene_text, load_scenes
 from birod_ocp.cli import main
+from birod_ocp.colloc.transcription import CollocationNLP
 from birod_ocp.strategy.deflation import DEFLATED_TOL, Deflation, _DeflatedNewton
 from birod_ocp.sweep import run_sweep, sweep
+from birod_ocp.sweep.deflated import parameter_derivative
 from birod_ocp.sweep.probes import PATIENCE, probe_count
 from columns import COLUMN, K_INEXT
 from test_deflation import AMPLITUDE_ABS, amplitude
@@ -261,6 +264,44 @@ def test_a_routine_column_step_runs_its_probes_and_no_full_search(column_run):
         else:
             assert not x["full"] and x["probes"] == probe_count(len(at[c])), x
             assert x["starts"] == x["probes"] + x["jumps"], x  # and the points where continuations jumped
+
+
+# one tangent by two routes: G_V the same nonzeros; g_lam by forward mode of the graph against a
+# central difference of the residual (h = 1e-6 |P|: truncation ~h^2 |g'''|, rounding ~eps |g| / h,
+# both <= 1e-9 of |g_lam| here); the solves' relative difference is cond(G_V) ~1e3 times that
+TANGENT_RTOL = 1e-6
+
+
+def test_the_first_step_tangent_is_the_jacobians_tangent_without_building_them(monkeypatch):
+    """A branch's first step (no previous point for the secant) predicts by the tangent
+    -G_V^-1 g_lam: the same as from path.jacobians' dg/dV and dg/dP, and g_lam (parameter_derivative)
+    is what a central difference of the residual gives; the step builds no dg/dV Function of its
+    own (path.jacobians cost 0.25-0.4 B on that step: benchmarks/deflated_sweep.md)."""
+    s = sweep(load_scene_text(COLUMN)[0], over=OVER, deflation=True, start=-1.6 * P1, stop=-1.8 * P1, steps=1)
+    s.tracks = s._first()
+    lam0, lam1 = s.grid
+    newton, index = s.problem.solver.newton, s.path.index
+    for t in s.tracks:
+        x, P = np.asarray(t.raw["x"], float), s.path.p_vector(lam0)
+        h = 1e-6 * abs(P[index])
+        Pa, Pb = P.copy(), P.copy()
+        Pa[index] += h
+        Pb[index] -= h
+        fd = (newton.residual(x, Pa) - newton.residual(x, Pb)) / (2 * h)
+        g_lam = np.asarray(parameter_derivative(s.problem.solver.tr, index)(x, P), float).ravel()
+        assert np.abs(g_lam - fd).max() <= TANGENT_RTOL * np.abs(fd).max()
+        GV, Gl = s.path.jacobians(x, lam0)
+        ref = x - (lam1 - lam0) * spsolve(sps.csc_matrix(GV.sparse()), Gl)
+        pred, predicted = s._predict(t, lam1)
+        assert predicted and np.abs(pred - ref).max() <= TANGENT_RTOL * np.abs(ref - x).max()
+
+    def refused(self):
+        raise AssertionError("a deflated step built path.jacobians' dg/dV")
+    monkeypatch.setattr(CollocationNLP, "equality_jacobian", property(refused))
+    s2 = sweep(load_scene_text(COLUMN)[0], over=OVER, deflation=True, start=-1.6 * P1, stop=-1.8 * P1, steps=1)
+    s2.tracks = s2._first()
+    live, _ = s2._step_at(s2.grid[1], 1)
+    assert len(live) == 3 and all(t.lam == s2.grid[1] for t in live)
 
 
 class _Quadratic:
