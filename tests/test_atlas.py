@@ -244,6 +244,21 @@ def _cli(*args, cwd=None):
                           capture_output=True, text=True, cwd=cwd)
 
 
+def test_a_note_every_worker_makes_is_shown_once_per_run(tmp_path, monkeypatch):
+    """Each worker process writes its structures to the disk cache; where that cannot be written
+    (here BIROD_CACHE is a file) each logs "structure cache: could not write to ..." once. On 2
+    workers the run shows it once (the workers' warnings go through the parent's logging and the
+    run's Reporter: each distinct warning once)."""
+    blocked = tmp_path / "cache-is-a-file"
+    blocked.write_text("")
+    monkeypatch.setenv("BIROD_CACHE", str(blocked))
+    r = _cli(SCENE, "--grid", "Ep=1:2:2", "--grid", "attachment.distance=0.05:0.15:2", "--workers", 2,
+             "--out", tmp_path / "o")
+    assert r.returncode == 0, r.stderr
+    assert r.stderr.count("structure cache: could not write to") == 1, r.stderr
+    assert len(set(json.loads((tmp_path / "o" / "atlas.json").read_text())["stats"]["workers"])) == 2
+
+
 def test_bad_input_exits_2_naming_the_option_and_key(tmp_path, capsys):
     from birod_ocp.cli import main
 

@@ -2,7 +2,10 @@
 thread through the environment they start with, threads.PINNED_ENV: BIROD_THREADS=1 too, so the
 run-time thread policy gives them one thread), each with its own pipe, so a point past its time
 limit is stopped by killing *its* worker and starting a fresh one -- the atlas never hangs, and
-the other workers keep their built NLPs."""
+the other workers keep their built NLPs. A worker's warnings travel to the parent over its pipe
+(_PipeLog) and are logged there once per atlas run: a note every worker makes (the structure
+cache's "could not write to ..." where its directory is read-only, one per worker and structure)
+reaches the run's own handler (the CLI's Reporter, -q) once, not once per worker on its stderr."""
 from __future__ import annotations
 
 import logging
@@ -19,9 +22,28 @@ __all__ = ["ENGINE", "ProcessEngine"]
 log = logging.getLogger(__name__)
 
 
+class _PipeLog(logging.Handler):
+    """A worker's handler: each warning (and error) sent to the parent as ("log", logger name,
+    level, message), which logs it once per run (ProcessEngine._log)."""
+
+    def __init__(self, conn):
+        super().__init__(logging.WARNING)
+        self.conn = conn
+
+    def emit(self, record):
+        try:
+            self.conn.send(("log", record.name, record.levelno, record.getMessage()))
+        except (OSError, ValueError):  # the parent has gone: nobody to tell
+            pass
+
+
 def _pool_main(conn, job):
     """A local worker: solve the tasks it is sent until told to stop (or killed). A task is one
-    point, or (no time limit) a run of consecutive points of one chain (worker.run_chain)."""
+    point, or (no time limit) a run of consecutive points of one chain (worker.run_chain). Its
+    warnings go to the parent (_PipeLog), not to its own stderr."""
+    root = logging.getLogger()
+    root.handlers[:] = [_PipeLog(conn)]
+    root.setLevel(logging.WARNING)
     conn.send(("ready", worker_name(), os.environ.get("OMP_NUM_THREADS")))
     while True:
         try:
@@ -71,6 +93,7 @@ class ProcessEngine(Engine):
         self.workers, self.threads = [], []
         self.batch = not time_limit  # chains per message; a per-point limit needs a point per message
         self.chain = chain  # a batch warm-starts each point from the one before (worker.run_chain)
+        self.logged = set()  # the workers' warnings logged in this run: (logger, level, message)
 
     @classmethod
     def from_spec(cls, spec) -> "ProcessEngine":
@@ -83,7 +106,7 @@ class ProcessEngine(Engine):
         return p
 
     def start(self, job):
-        self.job = job
+        self.job, self.logged = job, set()
         self.procs = [self._spawn() for _ in range(self.n)]
 
     def submit(self, task):
@@ -139,7 +162,9 @@ class ProcessEngine(Engine):
                     out.append({"index": t.index, "rows": [row], "state": None, "built": 0, "worker": p.name})
                 self._replace(p)
                 return out
-            if msg[0] == "ready":
+            if msg[0] == "log":
+                self._log(*msg[1:])
+            elif msg[0] == "ready":
                 p.name, p.threads = msg[1], msg[2]
                 self.workers.append(msg[1])
                 self.threads.append(msg[2])
@@ -152,6 +177,13 @@ class ProcessEngine(Engine):
                 p.task, p.deadline = None, None
                 out += msg[1]
         return out
+
+    def _log(self, name: str, level: int, text: str) -> None:
+        """A worker's warning, logged here under its logger's name the first time in this run (every
+        worker makes a process's once-only notes: one line for the run, not one per worker)."""
+        if (name, level, text) not in self.logged:
+            self.logged.add((name, level, text))
+            logging.getLogger(name).log(level, "%s", text)
 
     def _replace(self, p):
         p.kill()
