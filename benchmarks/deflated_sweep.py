@@ -5,9 +5,9 @@
 
 A deflated step at lam_k with B live branches (birod_ocp/sweep/deflated.py: B warm Newton
 continuations, then the deflated search for new branches) against B undeflated steps: one
-undeflated step is what a plain natural sweep does per point of one branch, a warm Newton solve
-of the same built NLP from the branch's secant prediction (its previous point on its first
-step, which the deflated sweep predicts by the tangent) plus its stability assessment (median
+undeflated step is what a plain natural sweep does per point of one branch (continuation/
+natural.py): its prediction (the secant; the tangent on a branch's first step, as the deflated
+sweep), a warm Newton solve of the same built NLP from it and its stability assessment (median
 over the branches and --reps, timed just before the step; the median over --runs sweeps). Times
 are this process's CPU time (time.process_time: the machine is shared, and wall times of one
 step varied by x3 between runs at a load average of 3 to 7 on 2 cores). The issue's goal:
@@ -36,6 +36,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(ROOT / "tests")]  # the column scene of the deflation tests (as hard_cases.py)
 
 from birod_ocp import load_scene_text, load_scenes  # noqa: E402
+from birod_ocp.continuation.control import Cursor  # noqa: E402
+from birod_ocp.continuation.natural import predict  # noqa: E402
 from birod_ocp.result import warm_guess  # noqa: E402
 from birod_ocp.sweep import sweep  # noqa: E402
 from columns import COLUMN, K_INEXT  # noqa: E402  (tests/columns.py)
@@ -51,20 +53,23 @@ def scenes():
 
 
 def reference(s, groups: list, reps: int) -> float:
-    """One undeflated step to the next grid value (median over the branches and reps): a warm
-    solve of the same built NLP from each branch's secant prediction, and its stability."""
+    """One undeflated step to the next grid value (median over the branches and reps): what a plain
+    natural sweep does per point of the same built NLP (continuation/natural.py): its prediction
+    (the secant; on a branch's first step the tangent, natural.predict), a warm solve from it and
+    its stability."""
     lam1, now = groups[-1]
     older = {st.branch: st for st in groups[-2][1]} if len(groups) > 1 else {}
+    lam0 = groups[-2][0] if older else None
     lam2 = s.grid[len(groups)]
     plain = []
     for _ in range(reps):
         for st in now:
             prev = st.result
-            x = prev.raw["x"]
-            if st.branch in older:  # the secant predictor, as a plain natural sweep (and deflated.py)
-                lam0 = groups[-2][0]
-                x = x + (lam2 - lam1) / (lam1 - lam0) * (x - older[st.branch].result.raw["x"])
+            old = older.get(st.branch)
+            cur = Cursor(st.branch, "natural", lam1, prev.raw, lam2 - lam1, prev_lam=lam0 if old else None,
+                         prev_x=old.result.raw["x"] if old else None)
             t0 = time.process_time()
+            x = predict(s.path, cur, lam2, tangent_ok=True)
             res = s.problem.solve({s.path.name: lam2}, guess=warm_guess(prev.raw, x), rescale=False)
             if res.stability is None:
                 s.problem.assess_stability(res)
