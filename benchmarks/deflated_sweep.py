@@ -5,19 +5,19 @@
 
 A deflated step at lam_k with B live branches (birod_ocp/sweep/deflated.py: B warm Newton
 continuations, then the deflated search for new branches) against B undeflated steps: one
-undeflated step is what a plain natural sweep does per point of one branch (continuation/
-natural.py): its prediction (the secant; the tangent on a branch's first step, as the deflated
-sweep), a warm Newton solve of the same built NLP from it and its stability assessment (median
-over the branches and --reps, timed just before the step; the median over --runs sweeps). Times
-are this process's CPU time (time.process_time: the machine is shared, and wall times of one
-step varied by x3 between runs at a load average of 3 to 7 on 2 cores). The issue's goal:
-ratio <= 1.5. Each scene is swept over a few grid points where B is constant (no births: the
-cost of a routine step), with the scene's solve.deflation budgets. Scenes: the sliding-clamped
-column (pinned-pinned thresholds) at c = P L^2 / (pi^2 K) in 9.2 .. 9.8 (n = 3: B = 7) and the
-snap-through arch (configs/sweep-snap-arch.yaml) at t = 1.0 .. 1.3 between its folds (B = 4 or
-5). Variants: `sweep.deflation: true` (the default: max(1, B // 3) probes a step, the full
-search where the diagram changed), `1` (the full search at every step: the default before the
-probes) and `3` (the full search at every third step, probes between).
+undeflated step is what a plain natural sweep does per point of one branch
+(continuation/natural.py): its prediction (the secant; the tangent on a branch's first step, as
+the deflated sweep), a warm Newton solve of the same built NLP from it and its stability
+assessment (median over the branches and --reps, timed just before and just after the step; the
+median over --runs sweeps). Times are this process's CPU time (time.process_time: the machine is
+shared, and wall times of one step varied by x3 between runs at a load average of 3 to 7 on 2
+cores). The issue's goal: ratio <= 1.5. Each scene is swept over a few grid points where B is
+constant (no births: the cost of a routine step), with the scene's solve.deflation budgets.
+Scenes: the sliding-clamped column (pinned-pinned thresholds) at c = P L^2 / (pi^2 K) in 9.2 ..
+9.8 (n = 3: B = 7) and the snap-through arch (configs/sweep-snap-arch.yaml) at t = 1.0 .. 1.3
+between its folds (B = 4 or 5). Variants: `sweep.deflation: true` (the default: max(1, B // 3)
+probes a step, the full search where the diagram changed), `1` (the full search at every step:
+the default before the probes) and `3` (the full search at every third step, probes between).
 Writes benchmarks/deflated_sweep.md.
 """
 from __future__ import annotations
@@ -52,8 +52,8 @@ def scenes():
            load_scenes(str(ROOT / "configs/sweep-snap-arch.yaml"))[0], dict(start=1.0, stop=1.3, steps=3))
 
 
-def reference(s, groups: list, reps: int) -> float:
-    """One undeflated step to the next grid value (median over the branches and reps): what a plain
+def reference(s, groups: list, reps: int) -> list:
+    """One undeflated step to the next grid value (its times over the branches and reps): what a plain
     natural sweep does per point of the same built NLP (continuation/natural.py): its prediction
     (the secant; on a branch's first step the tangent, natural.predict), a warm solve from it and
     its stability."""
@@ -74,13 +74,13 @@ def reference(s, groups: list, reps: int) -> float:
             if res.stability is None:
                 s.problem.assess_stability(res)
             plain.append(time.process_time() - t0)
-    return statistics.median(plain)
+    return plain
 
 
 def measure(sc, kw, reps: int, every) -> dict:
-    """Per deflated step after the first point: its wall time, B, the starts it spent, and the
-    undeflated reference (B warm solves + stability of the same branches over the same gap),
-    timed just before the step (the same load: the machine is shared)."""
+    """Per deflated step after the first point: its CPU time, B, the starts it spent, and the
+    undeflated reference (B natural steps of the same branches over the same gap), timed just
+    before and just after the step (its median over both: the load of the shared machine drifts)."""
     s = sweep(sc, deflation=every, **kw)
     it = iter(s)
     groups, rows = [], []
@@ -92,10 +92,11 @@ def measure(sc, kw, reps: int, every) -> dict:
         groups.append((st.parameter, group))
         if len(groups) >= len(s.grid):
             break
-        one = reference(s, groups, reps)
+        plain = reference(s, groups, reps)
         t0 = time.process_time()
         st = next(it)
         t_step = time.process_time() - t0
+        one = statistics.median(plain + reference(s, groups, reps))
         B = len(s.tracks)
         search = s.searches[len(groups)]
         rows.append({"lam": st.parameter, "B": B, "t_step": t_step, "one": one, "ratio": t_step / (B * one),
