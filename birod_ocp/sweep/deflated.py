@@ -183,7 +183,7 @@ class DeflatedSweep(Sweep):
     def _predict(self, t: Track, lam: float) -> tuple[np.ndarray, bool]:
         """(predicted point, whether it is a prediction: the secant, else the tangent -G_V^-1 g_lam).
         The tangent (a branch's first step) takes G_V from the Newton system's buffer and g_lam from
-        parameter_derivative: ~1 ms a branch, about the Newton iteration it saves. path.jacobians'
+        parameter_derivative: ~1.3 ms a branch, about the Newton iteration it saves. path.jacobians'
         dg/dV and dg/dP as CasADi DMs cost 2.5 ms a branch and 13 ms (column) to 19 ms (arch) to
         build at the sweep's first step: 0.25 to 0.4 B, what made that step cost 1.5 to 1.7 B."""
         x = np.asarray(t.raw["x"], float)
