@@ -43,12 +43,12 @@ from birod_ocp import Problem, load_scene_text, load_scenes  # noqa: E402
 from birod_ocp.result import primal_guess  # noqa: E402
 from birod_ocp.strategy.branches import cross_check  # noqa: E402
 from birod_ocp.colloc.solve import Solver  # noqa: E402
-from birod_ocp.strategy.deflation import SAME_BRANCH, Deflation, _DeflatedNewton, _modes  # noqa: E402
+from birod_ocp.strategy.deflation import SAME_BRANCH, Deflation, DeflatedNewton, modes_of  # noqa: E402
 from birod_ocp.strategy.loaded import _load_path  # noqa: E402
 from birod_ocp.accuracy.estimate import halving_estimate  # noqa: E402
 
 # where a search spends its time (cumulative, cProfile): (label, function)
-PARTS = [("index", Problem.assess_stability), ("deflated Newton", _DeflatedNewton.solve), ("own solves", Solver.solve),
+PARTS = [("index", Problem.assess_stability), ("deflated Newton", DeflatedNewton.solve), ("own solves", Solver.solve),
          ("error estimates", halving_estimate), ("load path", _load_path)]
 
 COLUMN = """
@@ -151,7 +151,7 @@ def multistart(prob, count: int, seed: int = 0):
     rng = np.random.default_rng(seed)
     base = prob.solve()
     x0 = np.asarray(base.raw["x"], float)
-    modes = _modes(prob, base, 4)[:4]
+    modes = modes_of(prob, base, 4)[:4]
     found = Deflation(2.0, 1.0)
     results = [base]
     found.add(x0)

@@ -9,7 +9,7 @@ import pytest
 
 from birod_ocp import Problem, load_scenes
 from birod_ocp.strategy import born
-from birod_ocp.strategy.deflation import SAME_BRANCH, Deflation, _mirror_signs
+from birod_ocp.strategy.deflation import SAME_BRANCH, Deflation, mirror_signs
 from birod_ocp.strategy.equilibria import solve_all
 from birod_ocp.strategy.frustration import FRUSTRATION, frustration_problem
 
@@ -30,7 +30,7 @@ def test_the_spatial_reflection_maps_each_analytic_state_onto_its_mirror_image(f
     scaled rows; R only permutes signs of rows): 1e-9 leaves a margin of 10; a wrong sign on any
     state field leaves O(1) residuals (measured: 6.5 .. 29 for each single field left out)."""
     prob, analytic = fig15
-    R = _mirror_signs(prob)
+    R = mirror_signs(prob)
     assert R is not None
     g = prob.solver.newton
     p = np.atleast_1d(prob.parameters(None))
@@ -77,7 +77,7 @@ def test_a_switch_from_the_bracket_above_a_birth_lands_on_the_born_branch_near_i
     d = Deflation(2.0, 1.0)
     for b in analytic:
         d.add(b.result.raw["x"])
-    R = _mirror_signs(prob)
+    R = mirror_signs(prob)
     k, dist = min((d.nearest(Vt), d.nearest(R * Vt)), key=lambda t: t[1])
     # the same equilibrium of the same discretisation: to the solver's rounding (amplified ~1e2)
     assert dist < 1e-8 and analytic[k].kind == "helix"
@@ -95,7 +95,7 @@ def test_fig15_by_the_born_route_alone_is_the_analytic_set_with_its_indices(fig1
     assert len(primary) == 6 and all(r["outcome"] == "reached lam = 1" for r in primary)
     assert all(b.found_by.startswith(("cold start", "frustration path: born", "mirror image")) for b in branches)
     assert len(branches) == 13 and report.count["consistent"]
-    R = _mirror_signs(prob)
+    R = mirror_signs(prob)
     d = Deflation(2.0, 1.0)
     for b in analytic:
         d.add(b.result.raw["x"])

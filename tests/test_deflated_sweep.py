@@ -13,7 +13,7 @@ answers known independently of it.
   deflated sweep carries there, with their energies and indices; below the lower fold one state.
   Its fold pair is disconnected from the start (no index of branch 0 shows it): the per-step
   probes (birod_ocp/sweep/probes.py) find it, with no full search before it.
-* a probe's budgeted deflated Newton (_DeflatedNewton.solve with stall = PATIENCE) on g(x) = x^2 - 1
+* a probe's budgeted deflated Newton (DeflatedNewton.solve with stall = PATIENCE) on g(x) = x^2 - 1
   (roots +-1) and g(x) = x^2 + 1 (none).
 """
 import csv
@@ -25,7 +25,7 @@ import scipy.sparse as sps
 
 from birod_ocp import load_scene_text, load_scenes
 from birod_ocp.cli import main
-from birod_ocp.strategy.deflation import DEFLATED_TOL, Deflation, _DeflatedNewton
+from birod_ocp.strategy.deflation import DEFLATED_TOL, Deflation, DeflatedNewton
 from birod_ocp.sweep import run_sweep, sweep
 from birod_ocp.sweep.probes import PATIENCE, probe_count
 from columns import COLUMN, K_INEXT
@@ -264,10 +264,10 @@ def test_a_routine_column_step_runs_its_probes_and_no_full_search(column_run):
 
 
 class _Quadratic:
-    """strategy/deflation._DeflatedNewton's iteration (solve) on the scalar g(x) = x^2 + c: the
+    """strategy/deflation.DeflatedNewton's iteration (solve) on the scalar g(x) = x^2 + c: the
     pieces it uses (residual, system.jacobian, P, tr's bounds)."""
 
-    solve = _DeflatedNewton.solve
+    solve = DeflatedNewton.solve
 
     def __init__(self, c):
         self.c, self.P = c, None

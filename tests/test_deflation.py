@@ -29,7 +29,7 @@ from scipy.special import ellipk
 
 from birod_ocp import Problem, load_scene_text, load_scenes
 from birod_ocp.cli import main
-from birod_ocp.strategy.deflation import SAME_BRANCH, Deflation, DeflationSettings, _Search, SearchReport, _modes
+from birod_ocp.strategy.deflation import SAME_BRANCH, Deflation, DeflationSettings, Search, SearchReport, modes_of
 from birod_ocp.strategy.equilibria import solve_all
 from birod_ocp.result import primal_guess
 from birod_ocp.strategy.cold import DirectStart
@@ -111,7 +111,7 @@ def test_the_deflated_step_is_the_newton_step_of_the_deflated_system():
 def test_two_points_closer_than_the_tolerance_are_one_branch():
     prob = column(5.0, "angle: 0.0")
     res = prob.solve()
-    search = _Search(prob, None, DeflationSettings.of(prob), SearchReport())
+    search = Search(prob, None, DeflationSettings.of(prob), SearchReport())
     assert search.accept(res, "first", 0) == "new branch"
     again = prob.solve(guess=res)  # the same equilibrium re-solved: within SAME_BRANCH of it
     assert search.defl.distance(again.raw["x"], res.raw["x"]) < SAME_BRANCH
@@ -124,7 +124,7 @@ def test_a_second_solve_of_a_near_neutral_state_is_the_same_branch():
     SAME_BRANCH alone made two. The same point moved 100x farther, or at another energy, is new."""
     prob = column(5.0, "angle: 0.0")
     res = prob.solve()
-    search = _Search(prob, None, DeflationSettings.of(prob), SearchReport())
+    search = Search(prob, None, DeflationSettings.of(prob), SearchReport())
     assert search.accept(res, "first", 0) == "new branch"
     x = np.asarray(res.raw["x"], float)
     step = np.random.default_rng(0).standard_normal(x.size)
@@ -311,7 +311,7 @@ def test_a_stagnating_deflated_start_is_given_up_by_the_patience():
     prob = column(10.0, "angle: 0.0")
     branches, _ = prob.solve_all()
     straight = next(b for b in branches if b.index == 3)
-    search = _Search(prob, None, DeflationSettings.of(prob), SearchReport())
+    search = Search(prob, None, DeflationSettings.of(prob), SearchReport())
     newton, x, modes = search.newton, straight.result.raw["x"], straight.mode_vectors(prob)
     for b in branches:
         search.defl.add(b.result.raw["x"])
@@ -339,7 +339,7 @@ def test_the_non_homogeneous_column_deflated_set_holds_every_state_a_multistart_
         found.add(b.result.raw["x"])
     base = prob.solve()
     x0 = np.asarray(base.raw["x"], float)
-    modes = _modes(prob, base, 4)[:4]
+    modes = modes_of(prob, base, 4)[:4]
     rng = np.random.default_rng(0)
     converged = 0
     for _ in range(60):

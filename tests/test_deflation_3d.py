@@ -22,7 +22,7 @@ import pytest
 from birod_ocp import Problem, load_scenes
 from birod_ocp.strategy.branches import BOTH, DEFLATION, all_branches
 from birod_ocp.strategy import frustration_path as path_module
-from birod_ocp.strategy.deflation import _path_index
+from birod_ocp.strategy.deflation import path_index
 from birod_ocp.strategy.frustration_path import SETTLED, _walk, near_at
 from birod_ocp.strategy.frustration import FRUSTRATION, frustration_problem
 
@@ -79,7 +79,7 @@ def test_the_frustration_paths_index_is_the_eigenvalues_at_the_configs_mesh():
     # the eigenvalues are far from zero (-0.25, +0.09 measured; marginal below 1e-6): their signs are sure
     assert min(abs(v) for v in st["lowest_eigenvalues"]) > 1e-3
     assert negative == st["index"] == 1
-    assert _path_index(fprob, res, SETTLED) == 1
+    assert path_index(fprob, res, SETTLED) == 1
 
 
 def test_the_frustration_path_ends_on_the_scenes_own_equations_and_starts_unfrustrated():

@@ -37,7 +37,7 @@ from ..continuation.linalg import Factor, bordered
 from ..stability import formulation
 from ..stability.formulation import NotVariational
 from ..stability.index import second_variation
-from .deflation import SAME_BRANCH, _normalised_modes
+from .deflation import SAME_BRANCH, normalised_modes
 
 __all__ = ["Arc", "BornBranch", "born_branches"]
 log = logging.getLogger(__name__)
@@ -102,7 +102,7 @@ class Arc:
         except (NotVariational, ArithmeticError, RuntimeError):
             return None
         st["modes"] = st.pop("_modes")
-        modes = _normalised_modes(self.problem, st, 2)
+        modes = normalised_modes(self.problem, st, 2)
         vals = np.asarray(st["lowest_eigenvalues"][: len(modes)], float)
         return modes[int(np.argmin(np.abs(vals)))] if modes else None
 
@@ -114,7 +114,7 @@ class Arc:
             log.debug("no index at lam = %.4g: %s", lam, exc)
             return None, []
         st["modes"] = st.pop("_modes")
-        return st["index"], _normalised_modes(self.problem, st, 0)[: st["index"]]
+        return st["index"], normalised_modes(self.problem, st, 0)[: st["index"]]
 
 
 @dataclass

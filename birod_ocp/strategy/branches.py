@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..accuracy.estimate import trajectory_guess
-from .deflation import SAME_BRANCH, Deflation, DeflationSettings, _sign_mask
+from .deflation import SAME_BRANCH, Deflation, DeflationSettings, sign_mask
 from .equilibria import solve_all
 
 __all__ = ["list_branches", "branch_guess", "route", "all_branches", "cross_check", "completeness",
@@ -80,7 +80,7 @@ def all_branches(problem, progress=None, cross: bool | None = None) -> tuple[str
             return BOTH, cc.shape, cc.rows, {**cc.report, "cross_check": cc.to_dict()}
         shape, analytic = list_branches(problem, progress)
         rows = [Checked(a, searched=False) for a in analytic]
-        _distances(problem, rows, Deflation(1.0, 0.0, _sign_mask(problem)))  # its distance only (no p, sigma)
+        _distances(problem, rows, Deflation(1.0, 0.0, sign_mask(problem)))  # its distance only (no p, sigma)
         return ANALYTIC, shape, rows, None
     if problem.solver.newton is None:
         raise problem.scene.error("solve.branches", "one here: deflation runs Newton on the square equilibrium "
@@ -294,7 +294,7 @@ def cross_check(problem, progress=None, settings: DeflationSettings | None = Non
     deflated, report = solve_all(problem, settings=settings, progress=progress)
     report = report.to_dict(settings)
     shape, analytic = list_branches(problem, progress)
-    defl = Deflation(settings.power, settings.shift, _sign_mask(problem))
+    defl = Deflation(settings.power, settings.shift, sign_mask(problem))
     checked = [Checked(a) for a in analytic]
     ok = [c for c in checked if _converged(c.analytic)]
     samples: dict = {}  # theta(sigma) of each result, sampled once

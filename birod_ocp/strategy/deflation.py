@@ -22,7 +22,7 @@ Steps are damped by backtracking on ||G|| (the deflated residual). A converged p
 re-solved by the problem's own solver from there (undeflated, honest success check: result.
 classify), so a "branch" is always a result of the scene's NLP, never of the deflated system.
 
-The modules: this one holds the operator, the deflated Newton and the search (_Search); the routes
+The modules: this one holds the operator, the deflated Newton and the search (Search); the routes
 are strategy/loaded.py (under loads: search_loaded) and strategy/frustration_path.py (a frustrated
 birod without loads: search_unloaded); strategy/equilibria.solve_all picks one.
 
@@ -39,12 +39,12 @@ what it cannot reach there:
   3. the load path (_load_path) for the crossings whose pair was not found (those far from the
      first root at the loads: the column's first pair, theta up to 3.09 at c = 10): the first
      root's branch continued at solve.deflation.load_steps values of the load factor, its index
-     counted by the inertia alone (_path_index) where det J changed sign, and at its crossing the
+     counted by the inertia alone (path_index) where det J changed sign, and at its crossing the
      pair searched for along that mode, near its birth, then continued to the loads by secant
-     steps. Where the Morse count (_parity) is off after it, the path runs again for every crossing;
+     steps. Where the Morse count (morse_count) is off after it, the path runs again for every crossing;
   4. each root's unstable modes not searched yet, and of a stable root its softest
      solve.deflation.modes modes (not for a state born at a pitchfork once the count is consistent).
-A symmetric planar scene has every root's mirror image y -> -y (_mirror_signs) as a root: it is
+A symmetric planar scene has every root's mirror image y -> -y (mirror_signs) as a root: it is
 solved from R x (a start of its own, "mirror image"), and from a symmetric root along an odd mode
 only one sign is started (the other is its mirror image). Mode starts give up when the deflated
 residual stagnates (DeflationSettings.patience). The report says which route found each branch
@@ -58,7 +58,7 @@ solve.deflation.max_starts):
      curvatures and growth stretches times lam_u, strategy/frustration.py), each from small lam
      to 1 in solve.deflation.load_steps values. Every known branch is continued to each value
      (a warm solve; on the frustration path also a deflated solve where it lands on another, and
-     sub-steps), its index counted by the inertia alone (_path_index), and where a branch's index
+     sub-steps), its index counted by the inertia alone (path_index), and where a branch's index
      rises the branches born there are searched for: under loads along the modes that became
      unstable, at that load; on the frustration path next to each birth (_births: located by
      bisection on the index, small amplitudes along its mode, each born state carried on from the
@@ -86,7 +86,8 @@ from ..stability import formulation
 from ..stability.formulation import NotVariational
 from ..stability.index import RHOS, penalty_index
 
-__all__ = ["DeflationSettings", "Deflation", "Branch", "SearchReport", "search_at", "SAME_BRANCH"]
+__all__ = ["DeflationSettings", "Deflation", "DeflatedNewton", "Branch", "SearchReport", "Search", "SAME_BRANCH",
+           "path_index", "morse_count", "sign_mask", "mirror_signs", "modes_of", "normalised_modes"]
 
 # two converged points closer than this (RMS over the scaled unknowns, O(1) each) are one branch:
 # the problem's solver converges a point to ~1e-9 in its scaled residuals, so a branch re-solved
@@ -225,9 +226,9 @@ class Branch:
 
     def mode_vectors(self, problem) -> list:
         """Its unstable modes, then the MODES_KEPT softest stable ones, as perturbations of the
-        NLP vector (_modes): one eigen-solve per branch, whatever the starts drawn from it."""
+        NLP vector (modes_of): one eigen-solve per branch, whatever the starts drawn from it."""
         if self.mode_cache is None:
-            self.mode_cache = _modes(problem, self.result, MODES_KEPT)
+            self.mode_cache = modes_of(problem, self.result, MODES_KEPT)
         return self.mode_cache
 
     def row(self) -> dict:
@@ -245,7 +246,7 @@ class SearchReport:
     stopped_by: str = "starts exhausted"
     time_s: float = 0.0
     first: dict | None = None   # under loads: the cold start at the loads (the first root; no deflated start)
-    count: dict | None = None   # the Morse count of the branches found (_parity): a check, never a proof
+    count: dict | None = None   # the Morse count of the branches found (morse_count): a check, never a proof
     born: dict | None = None    # without loads: the born route's grid and switches (strategy/born.py)
 
     @property
@@ -262,7 +263,7 @@ class SearchReport:
                 "complete": "not proven: deflation finds the equilibria its starts reach"}
 
 
-class _DeflatedNewton:
+class DeflatedNewton:
     """Damped Newton on M(x) g(x) = 0 for one problem at parameters p (module doc)."""
 
     def __init__(self, problem, p):
@@ -353,7 +354,7 @@ class _DeflatedNewton:
         return None, max_iter, f"not converged in {max_iter} deflated Newton iterations"
 
 
-def _sign_mask(problem) -> np.ndarray | None:
+def sign_mask(problem) -> np.ndarray | None:
     """The unknowns of the quaternion field (its sign is a gauge), or None."""
     names = problem.bvp.x_names
     quat = [i for i, n in enumerate(names) if n in ("qw", "qx", "qy", "qz")]
@@ -366,11 +367,11 @@ def _sign_mask(problem) -> np.ndarray | None:
     return tr.pack(Xc, Zc, XN, w) != 0.0
 
 
-def _mirror_signs(problem) -> np.ndarray | None:
+def mirror_signs(problem) -> np.ndarray | None:
     """The model's reflection on the NLP vector (-1 on the unknowns of the states its spec's
     mirror_odd lists, e.g. the planar y -> -y; +1 on the rest), or None for a model without one.
     Whether it maps a root onto a root (a symmetric scene) is checked at each root
-    (_Search.mirror_point), never assumed."""
+    (Search.mirror_point), never assumed."""
     odd_states = registry.spec(problem.scene.model).mirror_odd
     if not odd_states:
         return None
@@ -389,14 +390,14 @@ def _mirror_signs(problem) -> np.ndarray | None:
     return np.where(odd, -1.0, 1.0) if odd.any() else None
 
 
-def _modes(problem, res, count: int) -> list[np.ndarray]:
+def modes_of(problem, res, count: int) -> list[np.ndarray]:
     """The unstable modes of `res`, then `count` stable ones, as perturbations of the NLP vector
     (each normalised to max 1 over the states, as stability/descend.py)."""
-    return _normalised_modes(problem, problem.assess_stability(res, keep_modes=True).stability or {}, count)
+    return normalised_modes(problem, problem.assess_stability(res, keep_modes=True).stability or {}, count)
 
 
-def _normalised_modes(problem, st: dict, count: int) -> list[np.ndarray]:
-    """_modes of a stability block `st` with its modes (stability.assess(keep_modes=True))."""
+def normalised_modes(problem, st: dict, count: int) -> list[np.ndarray]:
+    """modes_of of a stability block `st` with its modes (stability.assess(keep_modes=True))."""
     modes = st.get("modes")
     if modes is None:
         return []
@@ -414,7 +415,7 @@ def _normalised_modes(problem, st: dict, count: int) -> list[np.ndarray]:
     return out
 
 
-class _Search:
+class Search:
     """The deflated search on one problem at one parameter vector: its branches, its deflation
     operator and the starts it spends (recorded in the shared report)."""
 
@@ -423,17 +424,17 @@ class _Search:
                  raw: bool = False, index_rhos=RHOS[:1]):
         """validated: solves go through Problem.solve (values checked against the scene format);
         False for the homotopy NLP, whose load factor is no value of the scene (as its walk).
-        patience: the deflated solves' (_DeflatedNewton.solve; None: STALL alone). estimate: the
+        patience: the deflated solves' (DeflatedNewton.solve; None: STALL alone). estimate: the
         validated solves' error estimate (Problem.solve). raw: the unvalidated solves' results
-        unfinished (no summary, no stability block: a path's points, indexed by _path_index at the
+        unfinished (no summary, no stability block: a path's points, indexed by path_index at the
         penalties index_rhos)."""
         self.problem, self.p, self.settings, self.report, self.where = problem, p, settings, report, where
         self.index_rhos = index_rhos
         self.validated, self.progress = validated, progress  # progress(branch): each new branch
         self.patience, self.estimate, self.raw = patience, estimate, raw
-        self.newton = _DeflatedNewton(problem, p)
-        self.defl = Deflation(settings.power, settings.shift, _sign_mask(problem))
-        self.signs = _mirror_signs(problem)
+        self.newton = DeflatedNewton(problem, p)
+        self.defl = Deflation(settings.power, settings.shift, sign_mask(problem))
+        self.signs = mirror_signs(problem)
         self.branches: list[Branch] = []
 
     def solve(self, guess=None):
@@ -448,7 +449,7 @@ class _Search:
         return res if self.raw else prob.finish(res)
 
     def mirror_point(self, x) -> np.ndarray | None:
-        """R x, the mirror image y -> -y of the root x (_mirror_signs), where it is a root of this
+        """R x, the mirror image y -> -y of the root x (mirror_signs), where it is a root of this
         search's equations (max |g(R x)| <= MIRROR_TOL) other than x itself; else None."""
         if self.signs is None:
             return None
@@ -496,8 +497,8 @@ class _Search:
             if res.stability is None:
                 res = self.problem.assess_stability(res)
             idx = (res.stability or {}).get("index")
-        else:  # a point of a path: its index by the inertia alone (_path_index), no eigen-solve
-            idx = _path_index(self.problem, res, self.index_rhos)
+        else:  # a point of a path: its index by the inertia alone (path_index), no eigen-solve
+            idx = path_index(self.problem, res, self.index_rhos)
         b = Branch(res, how, deflations, idx, float(res.summary.get("total_energy", np.nan)), origin=origin)
         self.branches.append(b)
         self.defl.add(x)
@@ -576,7 +577,7 @@ class _Search:
 
     def perturb(self, b: Branch, which, label: str, ordered=None) -> int:
         """Deflated starts along the modes `which` (indices into the unstable-then-stable list of
-        _modes) of branch b, both signs, at the amplitudes of smallest deflated residual on
+        modes_of) of branch b, both signs, at the amplitudes of smallest deflated residual on
         settings.amplitudes, or at the amplitudes `ordered` in their order; the number of new
         branches found (a sign's starts end at its first)."""
         found = len(self.branches)
@@ -638,7 +639,7 @@ class _Search:
         return found
 
 
-def _path_index(problem, res, rhos=RHOS[:1]) -> int | None:
+def path_index(problem, res, rhos=RHOS[:1]) -> int | None:
     """The stability index of a path point by the inertia alone: stability/index.py's first count,
     n-(H + rho J^T J) by one sparse LDL^T at its first penalty rho, without the eigenvalues that
     confirm it there (measured on Fig. 15: the shift-invert Lanczos of a full assessment was 65% of
@@ -659,13 +660,7 @@ def _path_index(problem, res, rhos=RHOS[:1]) -> int | None:
         return None
 
 
-def search_at(problem, p: dict | None, settings: DeflationSettings, report: SearchReport, where: str = ""):
-    """A deflated search on `problem`'s own NLP at parameters p with no start spent yet: its
-    accept, start, perturb and budget_left (the sweep's deflated continuation, sweep/deflated.py)."""
-    return _Search(problem, p, settings, report, where)
-
-
-def _parity(branches) -> dict:
+def morse_count(branches) -> dict:
     """The Morse count of the branches: sum (-1)^index, 1 for the complete set of nondegenerate
     equilibria of an energy bounded below on a contractible space of states (the planar rod's
     theta(s): each mirror pair adds +-2, a fold pair 0). A check that something is missing where

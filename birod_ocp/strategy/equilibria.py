@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 
-from .deflation import Deflation, DeflationSettings, SearchReport, _sign_mask
+from .deflation import Deflation, DeflationSettings, SearchReport, sign_mask
 from .frustration_path import search_unloaded
 from .homotopy import homotopy_scene
 from .loaded import search_loaded
@@ -38,7 +38,7 @@ def _search_all(problem, p, settings: DeflationSettings, report: SearchReport, p
         branches = search_loaded(problem, p, settings, report, progress)
     else:
         branches = search_unloaded(problem, p, settings, report, progress)
-    search_defl = Deflation(settings.power, settings.shift, _sign_mask(problem))
+    search_defl = Deflation(settings.power, settings.shift, sign_mask(problem))
     for b in branches:
         others = [search_defl.distance(b.result.raw["x"], o.result.raw["x"]) for o in branches if o is not b]
         b.nearest = min(others) if others else float("inf")

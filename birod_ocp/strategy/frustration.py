@@ -55,7 +55,7 @@ def frustration_scene(scene):
         return scene, False
     data["parameters"]["symbols"][FRUSTRATION] = 1.0
     # no assessment with eigenvalues on each solve of the path (Problem.finish): its points' index is
-    # an inertia count (strategy/deflation.py _path_index) and modes are asked for where needed.
+    # an inertia count (strategy/deflation.py path_index) and modes are asked for where needed.
     # Measured (Fig. 15, 60 intervals): the assessments of the walks' warm solves were half the search
     data["solve"]["stability"] = "off"
     return dataclasses.replace(scene, _data=data), True

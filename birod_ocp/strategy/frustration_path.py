@@ -11,7 +11,7 @@ from ..post.guessfile import read_guess
 from ..result import primal_guess
 from ..stability.index import RHOS
 from .born import born_branches
-from .deflation import Branch, DeflationSettings, SearchReport, _parity, _path_index, _Search
+from .deflation import Branch, DeflationSettings, Search, SearchReport, morse_count, path_index
 from .frustration import FRUSTRATION, frustration_problem
 
 __all__ = ["near_at", "search_unloaded"]
@@ -83,7 +83,7 @@ def _path(hprob, lam_name, held, settings, report, label):
     lam_prev = 0.0
     for k, lam in enumerate(np.linspace(0.0, 1.0, settings.load_steps + 1)[1:]):
         lam = float(lam)
-        search = _Search(hprob, {**held, lam_name: lam}, settings, report, f"{label} x {lam:.3g}: ", validated=False,
+        search = Search(hprob, {**held, lam_name: lam}, settings, report, f"{label} x {lam:.3g}: ", validated=False,
                          index_rhos=SETTLED)
         if k == 0:
             first = search.solve()
@@ -136,7 +136,7 @@ def _birth_point(hprob, held, lam_name, j: int, points: list):
             break
         lam = 0.5 * (lo[0] + hi[0])
         res = near_at(hprob, held, lam_name, lam, lo[1])
-        idx = _path_index(hprob, res, SETTLED) if res.success else None
+        idx = path_index(hprob, res, SETTLED) if res.success else None
         if idx is None:
             break
         points.append([lam, res, idx])
@@ -158,7 +158,7 @@ def _past_birth(hprob, held, lam_name, j: int, points: list, bracket, lam: float
         if far <= lam_hi:
             continue
         res = near_at(hprob, held, lam_name, far, res_hi)
-        idx = _path_index(hprob, res, SETTLED) if res.success else None
+        idx = path_index(hprob, res, SETTLED) if res.success else None
         if idx is not None:
             points.append([far, res, idx])
         if idx == j + 1:
@@ -167,7 +167,7 @@ def _past_birth(hprob, held, lam_name, j: int, points: list, bracket, lam: float
     yield lam_hi, res_hi
 
 
-def _births(search: "_Search", b: Branch, prev: Branch | None, rose_from: int, span, nlp, trail: dict) -> None:
+def _births(search: "Search", b: Branch, prev: Branch | None, rose_from: int, span, nlp, trail: dict) -> None:
     """The branches born where b's index rose from `rose_from` between span[0] and span[1]: for
     each eigenvalue that crossed zero, the crossing is located along b (_birth_point) and the born
     pair searched for a little past it (BIRTH_FURTHER brackets where the index has risen by one only
@@ -184,7 +184,7 @@ def _births(search: "_Search", b: Branch, prev: Branch | None, rose_from: int, s
         lam_star = 0.5 * (lam_lo + lam_hi)  # the birth, to within half the bracket
         near = None
         for lam_b, res in _past_birth(hprob, held, lam_name, j, points, (lam_lo, lam_hi, res_hi), lam):
-            near = _Search(hprob, {**held, lam_name: lam_b}, search.settings, search.report,
+            near = Search(hprob, {**held, lam_name: lam_b}, search.settings, search.report,
                            f"{search.where}born at {lam_name} = {lam_b:.4g}: ", validated=False,
                            index_rhos=search.index_rhos, patience=search.settings.patience)
             if near.accept(res, b.found_by, b.deflations) != "new branch":
@@ -222,7 +222,7 @@ def _births(search: "_Search", b: Branch, prev: Branch | None, rose_from: int, s
                                             "iterations": res.iterations, "reason": out})
 
 
-def _born(near: "_Search", base: Branch, j: int, label: str) -> None:
+def _born(near: "Search", base: Branch, j: int, label: str) -> None:
     """Deflated starts from `base` along its j-th mode, both signs, at BIRTH_AMPLITUDES from the
     smallest, until a new branch of index j or j + 1 is found on that side (the pair born as the
     j-th eigenvalue crosses zero: a supercritical pitchfork gives index j, a subcritical one j + 1).
@@ -312,7 +312,7 @@ def near_at(hprob, held, lam_name, lam, res):
     return _solve_from(hprob, held, lam_name, lam, res.raw["x"])
 
 
-def _born_route(problem, p, settings: DeflationSettings, report: SearchReport, search: "_Search") -> bool:
+def _born_route(problem, p, settings: DeflationSettings, report: SearchReport, search: "Search") -> bool:
     """The frustrated birod's branches by the born route (strategy/born.py): the cold start at the
     scene (the trivial branch at lam_u = 1), the branches born on it switched onto and walked there,
     each solved on the scene's NLP and its mirror image solved. Whether the route is complete in its
@@ -356,15 +356,15 @@ def _born_route(problem, p, settings: DeflationSettings, report: SearchReport, s
         complete = complete and (out == "new branch" or b.depth > 0)
         if out == "new branch" and b.odd:
             complete = search.mirror(search.branches[-1]) == "new branch" and complete
-    return complete and bool(_parity(search.branches)["consistent"])
+    return complete and bool(morse_count(search.branches)["consistent"])
 
 
 def search_unloaded(problem, p, settings: DeflationSettings, report: SearchReport, progress) -> list:
-    search = _Search(problem, p, settings, report, progress=progress)
+    search = Search(problem, p, settings, report, progress=progress)
     if _born_route(problem, p, settings, report, search):
-        report.count = _parity(search.branches)
+        report.count = morse_count(search.branches)
         return search.branches
-    search = _Search(problem, p, settings, report, progress=progress)  # the full path, from nothing
+    search = Search(problem, p, settings, report, progress=progress)  # the full path, from nothing
     path = _frustration_path(problem, p, settings, report)
     if path is not None:  # the branches followed from small loads, on the scene's own NLP
         for b in path:
@@ -390,7 +390,7 @@ def search_unloaded(problem, p, settings: DeflationSettings, report: SearchRepor
         # settings.modes modes: over the saddle they climb towards lies its neighbour
         first = (b.index or 0) if done < followed else 0
         last = b.index if b.index else settings.modes
-        if done < followed and not b.index and _parity(search.branches)["consistent"]:
+        if done < followed and not b.index and morse_count(search.branches)["consistent"]:
             last = 0  # stable, followed along the path (which searched its births) and the count consistent
         search.perturb(b, range(first, last), f"branch {done}")
         done += 1
@@ -400,5 +400,5 @@ def search_unloaded(problem, p, settings: DeflationSettings, report: SearchRepor
             again = problem.solve(p, guess=b.result, estimate=estimate, rescale=False)
             if again.success:
                 b.result = again if again.stability is not None else problem.assess_stability(again)
-    report.count = _parity(search.branches)
+    report.count = morse_count(search.branches)
     return search.branches

@@ -13,13 +13,13 @@ from ..continuation.linalg import Factor
 from ..post.guessfile import read_guess
 from ..result import primal_guess
 from .cold import ColdStart
-from .deflation import SAME_BRANCH, Branch, DeflationSettings, SearchReport, _parity, _path_index, _Search
+from .deflation import SAME_BRANCH, Branch, DeflationSettings, Search, SearchReport, morse_count, path_index
 from .homotopy import LAMBDA, homotopy_problem
 
 __all__ = ["search_loaded"]
 
 
-def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, search: "_Search", first: Branch,
+def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, search: "Search", first: Branch,
                only: set | None = None, path=None) -> dict:
     """The branches born along the first root's load path (the loads times lam_f of the homotopy
     NLP, strategy/homotopy.py, at settings.load_steps values below 1), added to `search` at the
@@ -29,11 +29,11 @@ def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, se
     k has born from it), possibly far from it at the loads (the column's first pair: theta up to
     3.09 at c = 10, beyond Newton from any mode start of the straight state, measured).
     The first root's branch is continued (warm solves) and its index counted by the inertia alone
-    (_path_index) at each value; where it rose, the pairs born are searched for there (_Search.
+    (path_index) at each value; where it rose, the pairs born are searched for there (Search.
     pitchfork: along the modes that became unstable, small amplitudes reach them near their
     birth), and each born branch is continued from value to value (one of a mirror pair: the
     other is its image) and at the loads re-solved on the scene's NLP, its image solved there
-    (_Search.mirror). only: the crossings (its j-th eigenvalue's) whose births are searched (None:
+    (Search.mirror). only: the crossings (its j-th eigenvalue's) whose births are searched (None:
     all). Returns {id(branch): its index at its birth: the modes searched}."""
     if path is None:
         path = _homotopy_path(problem, p)
@@ -45,7 +45,7 @@ def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, se
     counted, last_sign = 0, 0  # the last inertia count, the last sign of det J
     for lam in np.linspace(0.0, 1.0, settings.load_steps + 1)[1:-1]:
         lam = float(lam)
-        at = _Search(hprob, {**held, name: lam}, settings, report, f"{label} x {lam:.3g}: ", validated=False,
+        at = Search(hprob, {**held, name: lam}, settings, report, f"{label} x {lam:.3g}: ", validated=False,
                      patience=settings.patience, raw=True)
         if only is not None and index > max(only, default=-1):  # past the crossings searched: the born ones alone
             for item in born:
@@ -61,12 +61,12 @@ def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, se
         for item in born:  # every born branch continued to lam
             item.branch = _continued(at, item, report, lam, res)
         born = [item for item in born if item.branch is not None]
-        # its index by the inertia (_path_index) at the first value, where det J changed sign since the
+        # its index by the inertia (path_index) at the first value, where det J changed sign since the
         # last (an odd number of eigenvalues crossed zero: a birth; an even number keeps it, and those
         # births are searched at the loads), and while a birth found no pair yet
         sign = getattr(res, "det_sign", 0)
         if base is None or not sign or sign != last_sign or counted > index or label == "frustration":
-            now = counted = _path_index(hprob, res)
+            now = counted = path_index(hprob, res)
         else:
             now = index
         base, last_sign = res, sign
@@ -133,7 +133,7 @@ class _Point:
     det_sign: int = 0  # the sign of det J at the point (0: not computed)
 
 
-def _warm(at: "_Search", x0, sign: bool = False) -> _Point:
+def _warm(at: "Search", x0, sign: bool = False) -> _Point:
     """A warm Newton solve of `at`'s NLP from the point x0: the solver's own Newton (its tolerance
     and iteration cap, Solver.solve) without the result it makes (its outputs, energy and error
     estimate: ~3 ms, half a path step) and without the IPOPT fallback (where it fails the branch
@@ -185,7 +185,7 @@ class _Born:
         return np.asarray(parent.raw["x"], float) + grow * (x - np.asarray(self.parent.raw["x"], float))
 
 
-def _continued(at: "_Search", item: _Born, report: SearchReport, lam: float, parent) -> Branch | None:
+def _continued(at: "Search", item: _Born, report: SearchReport, lam: float, parent) -> Branch | None:
     """The born branch continued to `at`'s parameters lam (a warm solve from its predicted point,
     else from its last one), or None where it is lost (recorded); item's points move on."""
     b = item.branch
@@ -206,7 +206,7 @@ def search_loaded(problem, p, settings: DeflationSettings, report: SearchReport,
     not searched yet (module doc), and while the Morse count is off each saddle's fold partner
     (_fold_partner). Every solve at the loads has the scene's own error estimate."""
     estimate = problem.scene.data["solve"]["estimate"]
-    search = _Search(problem, p, settings, report, progress=progress, patience=settings.patience, estimate=estimate)
+    search = Search(problem, p, settings, report, progress=progress, patience=settings.patience, estimate=estimate)
     first = problem.solve(p, estimate=estimate, rescale=False)
     outcome = search.accept(first, "cold start", 0)
     report.first = {"start": "cold start", "outcome": outcome, "iterations": first.iterations, "reason": first.status}
@@ -217,7 +217,7 @@ def search_loaded(problem, p, settings: DeflationSettings, report: SearchReport,
         missing = _births_at_loads(search, root, searched)
         if missing:  # the pairs not reached at the loads: where they were born, on the load path
             searched.update(_load_path(problem, p, settings, report, search, root, missing, path))
-            if not _parity(search.branches)["consistent"] and len(missing) < (root.index or 0):
+            if not morse_count(search.branches)["consistent"] and len(missing) < (root.index or 0):
                 # the count says something is missing: the births judged found at the loads too
                 searched.update(_load_path(problem, p, settings, report, search, root, None, path))
         searched[id(root)] = root.index or 0
@@ -229,18 +229,18 @@ def search_loaded(problem, p, settings: DeflationSettings, report: SearchReport,
         lo = searched.get(id(b), 0)
         if b.index:  # its unstable modes not searched yet (on the path: those that became unstable past its birth)
             which = range(lo, b.index)
-        elif id(b) in born and _parity(search.branches)["consistent"]:
+        elif id(b) in born and morse_count(search.branches)["consistent"]:
             continue  # stable, born at a pitchfork, and the count consistent: over its softest saddle lies its pair's
         else:  # stable: its softest settings.modes modes (over the saddle they climb towards lies its neighbour)
             which = range(0, settings.modes)
         search.pitchfork(b, which, f"branch {done - 1}", searched, born=False)  # their modes: all still to search
-        if b.index and search.budget_left() and not _parity(search.branches)["consistent"]:
+        if b.index and search.budget_left() and not morse_count(search.branches)["consistent"]:
             _fold_partner(search, b, searched, f"branch {done - 1}")
-    report.count = _parity(search.branches)
+    report.count = morse_count(search.branches)
     return search.branches
 
 
-def _fold_partner(search: "_Search", b: Branch, searched: dict, label: str) -> None:
+def _fold_partner(search: "Search", b: Branch, searched: dict, label: str) -> None:
     """The saddle b's fold partner, searched for along b's softest stable mode (index b.index in
     _modes' list) where the Morse count says a state is missing. A fold (limit point) of a load
     path bears a pair of indices k and k + 1 that share every mode but the one whose eigenvalue
@@ -262,7 +262,7 @@ def _fold_partner(search: "_Search", b: Branch, searched: dict, label: str) -> N
                 return
 
 
-def _births_at_loads(search: "_Search", root: Branch, searched: dict) -> set:
+def _births_at_loads(search: "Search", root: Branch, searched: dict) -> set:
     """The pairs born from the first root, searched for at the loads (pitchfork along each of its
     unstable modes j, from the lowest): a branch found is the pair of the mode its displacement
     from the root projects on most (the k-th buckled column is the k-th mode's shape, however
@@ -285,7 +285,7 @@ def _births_at_loads(search: "_Search", root: Branch, searched: dict) -> set:
     return set(range(root.index)) - matched
 
 
-def _guesses(problem, p, settings: DeflationSettings, search: "_Search") -> None:
+def _guesses(problem, p, settings: DeflationSettings, search: "Search") -> None:
     """The model's guess (unless it lies on a known root: nothing to deflate from) and the user's
     guess files (solve.deflation.starts; amplitudes joined the grid), each a deflated start."""
     vals = dict(zip(problem.bvp.p_names, problem.parameters(p)))

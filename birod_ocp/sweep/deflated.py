@@ -15,7 +15,7 @@ At each later lam_k:
      step, control.py) is bisected up to SUBSTEPS times, the points between not recorded. A
      branch that still fails is ended (its last parameter and why: a fold, the domain's edge...);
      one that lands within SAME_BRANCH of another at lam_k is merged into it (reported).
-  2. the deflated search, every continued branch deflated (deflation.search_at: its Newton, its
+  2. the deflated search, every continued branch deflated (deflation.Search: its Newton, its
      budgets: solve.deflation.max_starts per step, max_branches live), from the starts:
        - where a branch's stability index rose in the step, +- its newly unstable modes (the
          branches born at its branch point, as deflation's load path);
@@ -57,7 +57,7 @@ from ..continuation.control import STEP_FLOOR, corrector_ratio
 from ..continuation.linalg import to_matrix
 from ..result import warm_guess
 from ..errors import did_you_mean
-from ..strategy.deflation import SAME_BRANCH, DeflationSettings, SearchReport, search_at
+from ..strategy.deflation import SAME_BRANCH, DeflationSettings, Search, SearchReport
 from ..strategy.equilibria import solve_all
 from .branchplot import plot_branches
 from .probes import probe, probe_count, probe_list, start
@@ -208,7 +208,7 @@ class DeflatedSweep(Sweep):
         """Steps 1 and 2 of the module doc at lam: (the live tracks there, born ones included;
         {track id: its events at lam})."""
         report = SearchReport()
-        search = search_at(self.problem, self._p(lam), self.settings, report, f"{self.spec.over} = {lam:.8g}: ")
+        search = Search(self.problem, self._p(lam), self.settings, report, f"{self.spec.over} = {lam:.8g}: ")
         jumps, live, prev, events, changed = [], [], {}, {}, []
         for t in self.tracks:
             prev[t.id], before = np.asarray(t.raw["x"], float), t.index

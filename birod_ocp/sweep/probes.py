@@ -62,7 +62,7 @@ def probe_list(tracks, modes: int) -> list[tuple]:
 
 
 def probe(search, entry: tuple, settings) -> str:
-    """Run one entry of probe_list on `search` (a deflation.search_at at this parameter, every
+    """Run one entry of probe_list on `search` (a deflation.Search at this parameter, every
     continued branch deflated): its outcome, recorded in search.report as its other starts."""
     t, j, sign = entry
     if j is None:
@@ -78,7 +78,7 @@ def probe(search, entry: tuple, settings) -> str:
 
 
 def start(search, name: str, x0, settings, patience: int = PATIENCE["point"]) -> str:
-    """One budgeted deflated start from x0 on `search` (deflation._Search.start at a probe's budget:
+    """One budgeted deflated start from x0 on `search` (deflation.Search.start at a probe's budget:
     `patience` iterations without halving M max|g|, at most MAX_ITER), confirmed by the problem's
     own solver as deflation's starts are; its outcome, recorded in search.report."""
     return search.start(name, x0, patient=False, stall=patience, max_iter=min(MAX_ITER, settings.max_iter))
