@@ -15,13 +15,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..colloc.newton import SUPERLU
+
 try:  # scipy is optional at run time (a test extra)
     import scipy.sparse as _sp
     from scipy.sparse.linalg import splu as _splu
 except ImportError:  # pragma: no cover - exercised only without scipy
     _sp = _splu = None
 
-__all__ = ["Factor", "to_matrix", "permutation_sign", "null_vector", "bordered", "smallest_singular"]
+__all__ = ["Factor", "superlu", "to_matrix", "permutation_sign", "null_vector", "bordered", "smallest_singular"]
 
 
 def to_matrix(A):
@@ -32,6 +34,13 @@ def to_matrix(A):
         colind, row = A.sparsity().get_ccs()
         return _sp.csc_matrix((np.array(A.nonzeros(), float), row, colind), shape=A.shape)
     return _sp.csc_matrix(A) if _sp is not None else np.asarray(A, float)
+
+
+def superlu(A):
+    """SuperLU of a square collocation Jacobian A (n, n; CasADi DM, array or scipy sparse) as Newton's
+    own (colloc.newton.SUPERLU: the natural order, panels of one column), for a caller that only
+    solves with it (Factor adds the determinant's bookkeeping: Factor(A, natural=True))."""
+    return _splu(to_matrix(A).tocsc(), **SUPERLU)
 
 
 def permutation_sign(perm) -> int:
@@ -55,15 +64,17 @@ class Factor:
     """LU of a square matrix A (n, n): `sign` of det A, `solve(b)`, `min_pivot` (|U_ii| min,
     relative to max), all from one factorisation."""
 
-    def __init__(self, A, lu=None):
+    def __init__(self, A, lu=None, natural: bool = False):
         """lu: a SuperLU factorisation of A (scipy CSC) made already, e.g. Newton's at its converged
-        point (colloc.newton.factor_at): used instead of factorising again."""
+        point (colloc.newton.factor_at): used instead of factorising again. natural: factorised as
+        Newton's own (superlu: a collocation Jacobian, block-banded as laid out), else with scipy's
+        defaults (COLAMD)."""
         A = to_matrix(A)
         if A.shape[0] != A.shape[1]:
             raise ValueError(f"a square matrix is needed, got {A.shape}")
         self.n, self.A = A.shape[0], A
         if _splu is not None and not isinstance(A, np.ndarray):
-            self._lu = lu if lu is not None else _splu(A.tocsc())
+            self._lu = lu if lu is not None else (superlu(A) if natural else _splu(A.tocsc()))
             d = self._lu.U.diagonal()
             perm = permutation_sign(self._lu.perm_r) * permutation_sign(self._lu.perm_c)
             self._solve = self._lu.solve

@@ -78,8 +78,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.sparse.linalg import splu
-
+from ..continuation.linalg import superlu
 from ..models import registry
 from ..result import primal_guess
 from ..stability import formulation
@@ -158,17 +157,19 @@ class Deflation:
     def add(self, x) -> None:
         self.roots.append(np.asarray(x, float).copy())
 
-    def _nearest_image(self, x: np.ndarray, root: np.ndarray) -> np.ndarray:
-        """root, or root with the gauge unknowns' sign flipped, whichever is closer to x."""
+    def _offset(self, x: np.ndarray, root: np.ndarray) -> np.ndarray:
+        """x - root, or x - root with the gauge unknowns' sign flipped, whichever is shorter (n,)."""
+        diff = x - root
         if self.sign_mask is None or not self.sign_mask.any():
-            return root
+            return diff
         flipped = root.copy()
         flipped[self.sign_mask] *= -1.0
-        return flipped if np.sum((x - flipped) ** 2) < np.sum((x - root) ** 2) else root
+        other = x - flipped
+        return other if np.sum(other ** 2) < np.sum(diff ** 2) else diff
 
     def distance(self, x, root) -> float:
         x = np.asarray(x, float)
-        return float(np.sqrt(np.mean((x - self._nearest_image(x, root)) ** 2)))
+        return float(np.sqrt(np.mean(self._offset(x, root) ** 2)))
 
     def nearest(self, x) -> tuple[int | None, float]:
         """(index of the nearest known root, its distance), (None, inf) without roots."""
@@ -178,26 +179,43 @@ class Deflation:
         i = int(np.argmin(d))
         return i, d[i]
 
+    def at(self, x) -> "Deflated":
+        """The operator at x (n,): its offsets to the known roots, taken once (M and grad M / M from them)."""
+        x = np.asarray(x, float)
+        offsets = tuple(self._offset(x, r) for r in self.roots)
+        rho = tuple(float(np.sqrt(np.mean(d ** 2))) for d in offsets)
+        M = np.inf if any(d == 0.0 for d in rho) else float(np.prod([d ** -self.power + self.shift for d in rho]))
+        return Deflated(self.power, self.shift, x.size, offsets, rho, M)
+
     def factor(self, x) -> float:
         """M(x); inf at a known root."""
-        x = np.asarray(x, float)
-        dist = [self.distance(x, r) for r in self.roots]
-        if any(d == 0.0 for d in dist):
-            return np.inf
-        return float(np.prod([d ** -self.power + self.shift for d in dist]))
+        return self.at(x).factor
 
     def log_gradient(self, x) -> np.ndarray:
         """grad M / M = sum_i grad m_i / m_i."""
-        x = np.asarray(x, float)
-        out = np.zeros_like(x)
-        n = x.size
-        for r in self.roots:
-            diff = x - self._nearest_image(x, r)
-            rho = np.sqrt(np.mean(diff ** 2))
+        return self.at(x).log_gradient()
+
+
+@dataclass(frozen=True)
+class Deflated:
+    """The deflation operator at one point x (n,) (Deflation.at): the offsets x - x_i to the known
+    roots (each root's nearest gauge image) and their RMS rho_i, M(x) = `factor` (inf at a root)."""
+
+    power: float
+    shift: float
+    n: int
+    offsets: tuple  # (n,) each
+    rho: tuple
+    factor: float
+
+    def log_gradient(self) -> np.ndarray:
+        """grad M / M = sum_i grad m_i / m_i, grad m_i = -p rho_i^(-p-2) (x - x_i) / n (n,); NaN at a root."""
+        out = np.zeros(self.n)
+        for diff, rho in zip(self.offsets, self.rho):
             if rho == 0.0:  # at a known root: no direction (the caller ends the start there)
-                return np.full_like(x, np.nan)
+                return np.full(self.n, np.nan)
             m = rho ** -self.power + self.shift
-            out += -self.power * rho ** (-self.power - 2) * diff / n / m
+            out += -self.power * rho ** (-self.power - 2) * diff / self.n / m
         return out
 
 
@@ -299,7 +317,7 @@ class DeflatedNewton:
         them (None: the stall test alone)."""
         tr = self.tr
         x = np.clip(np.asarray(x0, float), tr.lbx, tr.ubx)
-        g = self.residual(x)
+        g, at = self.residual(x), defl.at(x)  # the residual and the deflation at the iterate, once each
         history = []  # M max|g| per iteration (the patience test)
         # progress is judged on the deflated residual M max|g| (what these steps reduce): from a start
         # next to a known root max|g| is tiny and must first grow as the iterate leaves the root, so a
@@ -311,7 +329,7 @@ class DeflatedNewton:
             now = float(np.max(np.abs(g)))
             if now <= DEFLATED_TOL:
                 return x, it, "converged"
-            deflated = defl.factor(x) * now
+            deflated = at.factor * now
             history.append(deflated)
             if patience and len(history) > patience and \
                     min(history[-patience:]) > PATIENCE_DROP * min(history[:-patience]):
@@ -323,20 +341,20 @@ class DeflatedNewton:
                 since += 1
                 if since >= stall:
                     return None, it, f"stalled: M max|g| did not halve in {stall} deflated Newton iterations"
-            try:  # the natural order of the block-banded Jacobian, as the Newton system's own SuperLU
-                # (colloc/newton.py: COLAMD within 2 % of its fill, and 3x the time: 0.34 ms against 1.0 ms
-                # for Factor's default order and its determinant's bookkeeping, at 846 unknowns)
-                d = -splu(self.system.jacobian(x, self.P)[0].tocsc(), permc_spec="NATURAL").solve(g)
+            try:  # the Newton system's own SuperLU (linalg.superlu: the natural order of the block-banded
+                # Jacobian; COLAMD was within 2 % of its fill, and 3x the time: 0.34 ms against 1.0 ms for
+                # Factor's default order and its determinant's bookkeeping, at 846 unknowns)
+                d = -superlu(self.system.jacobian(x, self.P)[0]).solve(g)
             except (RuntimeError, ValueError) as exc:
                 return None, it, f"singular Jacobian ({exc})"
             if not np.all(np.isfinite(d)):
                 return None, it, "singular Jacobian"
-            u = defl.log_gradient(x)
+            u = at.log_gradient()
             if not np.all(np.isfinite(u)):
                 return None, it, "reached a known root"
             denom = 1.0 - float(u @ d)
             step = d / denom if abs(denom) > 1e-12 else d  # the deflated step (Sherman-Morrison)
-            merit = defl.factor(x) * np.linalg.norm(g)
+            merit = at.factor * np.linalg.norm(g)
             rms = np.sqrt(np.mean(step ** 2))
             t = min(1.0, MAX_STEP / rms) if rms > 0 else 1.0  # a trust radius on the scaled unknowns
             while t >= 2.0 ** -10:
@@ -345,12 +363,14 @@ class DeflatedNewton:
                 # non-monotone: the deflated residual may grow by GROWTH per step (deflation lifts
                 # the landscape near known roots; a monotone test stalls there, measured: 42 of 48
                 # starts on the Euler column)
-                if np.all(np.isfinite(gn)) and defl.factor(xn) * np.linalg.norm(gn) <= GROWTH * merit:
-                    break
+                if np.all(np.isfinite(gn)):
+                    at_n = defl.at(xn)
+                    if at_n.factor * np.linalg.norm(gn) <= GROWTH * merit:
+                        break
                 t *= 0.5
             else:
                 return None, it, "the step found no finite point of bounded deflated residual"
-            x, g = xn, gn
+            x, g, at = xn, gn, at_n
         return None, max_iter, f"not converged in {max_iter} deflated Newton iterations"
 
 

@@ -7,8 +7,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse.linalg import splu
-
 from ..continuation.linalg import Factor
 from ..post.guessfile import read_guess
 from ..result import primal_guess
@@ -148,10 +146,7 @@ def _warm(at: "Search", x0, sign: bool = False) -> _Point:
     if sign and st.success:
         kept = solver.newton.factor_at(V, pvec)
         try:
-            if kept is None:
-                A = solver.newton.jacobian(V, pvec)[0]
-                kept = (A, splu(A, permc_spec="NATURAL"))
-            det = Factor(*kept).sign
+            det = (Factor(*kept) if kept is not None else Factor(solver.newton.jacobian(V, pvec)[0], natural=True)).sign
         except (RuntimeError, ValueError):  # singular: no sign (the index is counted instead)
             det = 0
     return _Point({"x": V}, pvec, st.success, st.iterations, st.status.value, det)
