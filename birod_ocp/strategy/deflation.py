@@ -595,11 +595,22 @@ class Search:
                 return out, res
         return out, res
 
+    def along(self, x, v, name: str, sign: int = 1, ordered=None, patient: bool = True) -> bool | None:
+        """Deflated starts x + sign a v (start) at the amplitudes a of smallest deflated residual on
+        settings.amplitudes, or at the amplitudes `ordered` in their order, each named
+        f"{name} x {sign a}", up to the first new branch: True at one (self.branches[-1]), False
+        where none was found, None where the budget ran out first. patient: start's."""
+        for a in ordered or self.newton.amplitudes(x, sign * v, self.defl, self.settings):
+            if not self.budget_left():
+                return None
+            if self.start(f"{name} x {sign * a:+.3g}", x + sign * a * v, patient=patient) == "new branch":
+                return True
+        return False
+
     def perturb(self, b: Branch, which, label: str, ordered=None) -> int:
         """Deflated starts along the modes `which` (indices into the unstable-then-stable list of
-        modes_of) of branch b, both signs, at the amplitudes of smallest deflated residual on
-        settings.amplitudes, or at the amplitudes `ordered` in their order; the number of new
-        branches found (a sign's starts end at its first)."""
+        modes_of) of branch b, both signs (along, with `ordered`); the number of new branches found
+        (a sign's starts end at its first)."""
         found = len(self.branches)
         x = np.asarray(b.result.raw["x"], float)
         modes = b.mode_vectors(self.problem)
@@ -607,11 +618,8 @@ class Search:
             if j >= len(modes):
                 continue
             for sign in (1, -1):
-                for a in ordered or self.newton.amplitudes(x, sign * modes[j], self.defl, self.settings):
-                    if not self.budget_left():
-                        return len(self.branches) - found
-                    if self.start(f"{label} mode {j} x {sign * a:+.3g}", x + sign * a * modes[j]) == "new branch":
-                        break
+                if self.along(x, modes[j], f"{label} mode {j}", sign, ordered) is None:
+                    return len(self.branches) - found
         return len(self.branches) - found
 
     def pitchfork(self, b: Branch, which, label: str, searched: dict | None = None, born: bool = True) -> list:
@@ -638,22 +646,21 @@ class Search:
             for sign in (1, -1):
                 if sign < 0 and odd and self.mirror_closed():
                     break
+                hit = self.along(x, modes[j], f"{label} mode {j}", sign)
+                if hit is None:
+                    return found
                 paired = False
-                for a in self.newton.amplitudes(x, sign * modes[j], self.defl, self.settings):
-                    if not self.budget_left():
-                        return found
-                    if self.start(f"{label} mode {j} x {sign * a:+.3g}", x + sign * a * modes[j]) == "new branch":
-                        new = self.branches[-1]
-                        found.append(new)
-                        if searched is not None:
-                            searched[id(new)] = (new.index or 0) if born else 0
-                            paired = self.mirror(new, searched) == "new branch"
-                        else:
-                            xr = self.mirror_point(new.result.raw["x"])
-                            if xr is not None:
-                                self.defl.add(xr)
-                                paired = True
-                        break
+                if hit:
+                    new = self.branches[-1]
+                    found.append(new)
+                    if searched is not None:
+                        searched[id(new)] = (new.index or 0) if born else 0
+                        paired = self.mirror(new, searched) == "new branch"
+                    else:
+                        xr = self.mirror_point(new.result.raw["x"])
+                        if xr is not None:
+                            self.defl.add(xr)
+                            paired = True
                 if paired and symmetric:
                     break
         return found

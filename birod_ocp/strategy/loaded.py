@@ -246,15 +246,13 @@ def _fold_partner(search: "Search", b: Branch, searched: dict, label: str) -> No
     modes = b.mode_vectors(search.problem)
     if len(modes) <= b.index:
         return
-    x, v = np.asarray(b.result.raw["x"], float), modes[b.index]
+    x = np.asarray(b.result.raw["x"], float)
     for sign in (1, -1):  # without the patience: the partner's start climbs for ~10 iterations first (measured)
-        for a in search.newton.amplitudes(x, sign * v, search.defl, search.settings):
-            if not search.budget_left():
-                return
-            if search.start(f"{label} its fold partner: mode {b.index} x {sign * a:+.3g}", x + sign * a * v,
-                            patient=False) == "new branch":
-                searched[id(search.branches[-1])] = search.branches[-1].index or 0
-                return
+        hit = search.along(x, modes[b.index], f"{label} its fold partner: mode {b.index}", sign, patient=False)
+        if hit:
+            searched[id(search.branches[-1])] = search.branches[-1].index or 0
+        if hit is not False:  # found, or the budget spent
+            return
 
 
 def _births_at_loads(search: "Search", root: Branch, searched: dict) -> set:
