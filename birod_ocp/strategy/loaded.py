@@ -4,9 +4,10 @@ the load path only for the crossings whose pair was not reached, a fold partner 
 count is off (search_loaded)."""
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
+
 from ..continuation.linalg import Factor
 from ..post.guessfile import read_guess
 from ..result import primal_guess
@@ -17,8 +18,8 @@ from .homotopy import LAMBDA, homotopy_problem
 __all__ = ["search_loaded"]
 
 
-def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, search: "Search", first: Branch,
-               only: set | None = None, path=None) -> dict:
+def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, search: Search, first: Branch,
+               only: set | None = None, path=None, walked: "_Walked | None" = None) -> tuple[dict, "_Walked"]:
     """The branches born along the first root's load path (the loads times lam_f of the homotopy
     NLP, strategy/homotopy.py, at settings.load_steps values below 1), added to `search` at the
     scene's loads. Run where the first root (the cold start at the loads) has index k > 0: its
@@ -32,28 +33,28 @@ def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, se
     birth), and each born branch is continued from value to value (one of a mirror pair: the
     other is its image) and at the loads re-solved on the scene's NLP, its image solved there
     (Search.mirror). only: the crossings (its j-th eigenvalue's) whose births are searched (None:
-    all). Returns {id(branch): its index at its birth: the modes searched}."""
-    if path is None:
-        path = _homotopy_path(problem, p)
-    if path is None or settings.load_steps < 1 or not first.index:
-        return {}
-    hprob, name, held, label = path
-    tr = hprob.solver.tr
+    all). walked: an earlier run's _Walked on this path (path is then its): its points of the first
+    root's branch are reused, not solved again, and the branches it found born deflated where this
+    run searches (a second run for the crossings the first did not search). Returns ({id(branch):
+    its index at its birth: the modes searched}, the _Walked of the runs so far)."""
+    if walked is None:
+        walked = _Walked(path if path is not None else _homotopy_path(problem, p))
+    if walked.path is None or settings.load_steps < 1 or not first.index:
+        return {}, walked
+    hprob, name, held, label = walked.path
+    earlier = list(walked.born)  # the branches born on the runs before, at each value their points
     base, index, born, lo = None, 0, [], 0.0  # born: _Born each; lo: the last value below the births there
     counted, last_sign = 0, 0  # the last inertia count, the last sign of det J
-    for lam in np.linspace(0.0, 1.0, settings.load_steps + 1)[1:-1]:
+    for k, lam in enumerate(np.linspace(0.0, 1.0, settings.load_steps + 1)[1:-1]):
         lam = float(lam)
         at = Search(hprob, {**held, name: lam}, settings, report, f"{label} x {lam:.3g}: ", validated=False,
-                     patience=settings.patience, raw=True)
+                    patience=settings.patience, raw=True)
         if only is not None and index > max(only, default=-1):  # past the crossings searched: the born ones alone
             for item in born:
                 item.branch = _continued(at, item, report, lam, base)
             born = [item for item in born if item.branch is not None]
             continue
-        res = at.solve() if base is None else _warm(at, base.raw["x"], sign=True)
-        report.load_path.append({"path": label, "load": lam, "start": "cold start" if base is None else
-                                 "continue cold start", "outcome": "continued" if res.success else "lost",
-                                 "iterations": res.iterations})
+        res = walked.point(k, at, base, report)
         if not res.success:  # the first root's branch lost: the births past here are searched at the loads
             break
         for item in born:  # every born branch continued to lam
@@ -64,27 +65,30 @@ def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, se
         # births are searched at the loads), and while a birth found no pair yet
         sign = getattr(res, "det_sign", 0)
         if base is None or not sign or sign != last_sign or counted > index or label == "frustration":
-            now = counted = path_index(hprob, res)
+            now = counted = walked.count(k, res)
         else:
             now = index
         base, last_sign = res, sign
         if now is None or now <= index:
             index, lo = (index, lo) if now is None else (now, lam)
             continue
-        if isinstance(res, _Point):  # a result of the NLP there (its modes' input)
-            res = at.solve(primal_guess(res.raw["x"], tr.nv, tr.ng))
-            if res is None or not res.success:  # no equilibrium there to take modes from: searched at the next value
-                continue
+        res = walked.result(k, at, res)  # a result of the NLP there (its modes' input)
+        if res is None:  # no equilibrium there to take modes from: searched at the next value
+            continue
         at.defl.add(res.raw["x"])
         for item in born:  # the branches born before are known here, with their images
             at.defl.add(item.branch.result.raw["x"])
             if item.mirrored:
                 at.defl.add(at.signs * np.asarray(item.branch.result.raw["x"], float))
+        for x in (x for item in earlier for x in item.points_at(lam, at.signs)):  # and those of the runs before
+            at.defl.add(x)
         which = [j for j in range(index, now) if only is None or j in only]
         found = at.pitchfork(Branch(res, f"{label} path: cold start", 0, now), which,
                              f"index {index} -> {now} on the cold start's branch:") if which else []
         for b in found:
-            born.append(_Born(b, b.index, at.mirror_point(b.result.raw["x"]) is not None, lam, lo, res))
+            x = np.asarray(b.result.raw["x"], float)
+            born.append(_Born(b, b.index, at.mirror_point(x) is not None, lam, lo, res, trail={lam: x}))
+            walked.born.append(born[-1])
         if found or not which:  # else (a value right at the branch point: the pair not yet apart) again at the next
             index, lo = now, lam
         if not search.budget_left():
@@ -104,7 +108,7 @@ def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, se
             searched[id(search.branches[-1])] = item.birth if item.birth is not None else 0
             if item.mirrored:
                 search.mirror(search.branches[-1], searched)
-    return searched
+    return searched, walked
 
 
 def _homotopy_path(problem, p):
@@ -129,6 +133,47 @@ class _Point:
     iterations: int
     status: str
     det_sign: int = 0  # the sign of det J at the point (0: not computed)
+
+
+@dataclass
+class _Walked:
+    """The first root's load path as the _load_path runs walked it: its point at each value solved
+    once (a second run, for the crossings the first did not search, reuses the first's), and the
+    branches born on it, each with its points (where a later run searches, they are deflated)."""
+
+    path: tuple | None  # _homotopy_path's (NLP, its load factor's name, the parameters held, label); None: no loads
+    points: dict = field(default_factory=dict)   # step k -> the first root's point there (a lost one too)
+    counts: dict = field(default_factory=dict)   # k -> its index by the inertia (path_index)
+    results: dict = field(default_factory=dict)  # k -> its result of the NLP where its index rose (None: failed)
+    born: list = field(default_factory=list)     # the _Born of every run
+
+    def point(self, k: int, at: "Search", base, report: SearchReport):
+        """The first root's point at step k (at: the search there): the NLP's cold solve at the first
+        (base None), else a warm solve from base, its point before; recorded in the report once."""
+        if k not in self.points:
+            res = at.solve() if base is None else _warm(at, base.raw["x"], sign=True)
+            report.load_path.append({"path": self.path[3], "load": at.p[self.path[1]],
+                                     "start": "cold start" if base is None else "continue cold start",
+                                     "outcome": "continued" if res.success else "lost", "iterations": res.iterations})
+            self.points[k] = res
+        return self.points[k]
+
+    def count(self, k: int, res) -> int | None:
+        """path_index of the point res at step k, counted once."""
+        if k not in self.counts:
+            self.counts[k] = path_index(self.path[0], res)
+        return self.counts[k]
+
+    def result(self, k: int, at: "Search", res):
+        """The NLP's result at the point res of step k (res itself where it is one), solved once; None
+        where that solve fails."""
+        if not isinstance(res, _Point):
+            return res
+        if k not in self.results:
+            tr = self.path[0].solver.tr
+            full = at.solve(primal_guess(res.raw["x"], tr.nv, tr.ng))
+            self.results[k] = full if full is not None and full.success else None
+        return self.results[k]
 
 
 def _warm(at: "Search", x0, sign: bool = False) -> _Point:
@@ -167,6 +212,14 @@ class _Born:
     lo: float                   # the value below its birth
     parent: object              # the branch it was born from, at its birth (a result)
     previous: tuple | None = None  # (value, point) before the last
+    trail: dict = field(default_factory=dict)  # value -> its point there, from its birth on
+
+    def points_at(self, lam: float, signs) -> list:
+        """Its point at lam and, where mirrored, its mirror image signs * x ([] where it was not there)."""
+        x = self.trail.get(lam)
+        if x is None:
+            return []
+        return [x, signs * x] if self.mirrored else [x]
 
     def predicted(self, lam: float, parent) -> np.ndarray:
         """Its point predicted at lam (parent: the branch it was born from, at lam; None: unknown)."""
@@ -192,6 +245,7 @@ def _continued(at: "Search", item: _Born, report: SearchReport, lam: float, pare
     if not res.success:
         return None
     item.previous, item.lam = (item.lam, np.asarray(b.result.raw["x"], float)), lam
+    item.trail[lam] = np.asarray(res.raw["x"], float)
     return Branch(res, b.found_by, b.deflations, b.index)
 
 
@@ -211,10 +265,13 @@ def search_loaded(problem, p, settings: DeflationSettings, report: SearchReport,
         root = search.branches[0]
         missing = _births_at_loads(search, root, searched)
         if missing:  # the pairs not reached at the loads: where they were born, on the load path
-            searched.update(_load_path(problem, p, settings, report, search, root, missing, path))
+            found, walked = _load_path(problem, p, settings, report, search, root, missing, path)
+            searched.update(found)
             if not morse_count(search.branches)["consistent"] and len(missing) < (root.index or 0):
-                # the count says something is missing: the births judged found at the loads too
-                searched.update(_load_path(problem, p, settings, report, search, root, None, path))
+                # the count says something is missing: the births judged found at the loads too, on the
+                # path the first run walked (its points reused)
+                rest = set(range(root.index)) - missing
+                searched.update(_load_path(problem, p, settings, report, search, root, rest, walked=walked)[0])
         searched[id(root)] = root.index or 0
     born = set(searched) - {id(b) for b in search.branches[:1]}  # the states born at pitchforks (and images)
     done = 0
