@@ -26,7 +26,6 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from enum import StrEnum
 from functools import cached_property
-from types import MappingProxyType
 
 import casadi as ca
 import numpy as np
@@ -34,13 +33,7 @@ import numpy as np
 from .cache import STRUCTURES, structure_key
 from .transcription import Transcription
 
-__all__ = ["NewtonSystem", "NewtonStatus", "NewtonStats", "sumsq", "SUPERLU"]
-
-# scipy's splu options for the Jacobian, block-banded as laid out: the natural column order (COLAMD was
-# within 2 % of its fill, benchmarks/notes.md) and panels of one column (measured against the default
-# panel size on 20 Jacobians, 666 to 36,415 unknowns, planar and 3D, at guesses and roots: 1.17-1.75x
-# faster, never slower, the relative residual of the solve the same to rounding); continuation.linalg's too
-SUPERLU = MappingProxyType({"permc_spec": "NATURAL", "panel_size": 1})
+__all__ = ["NewtonSystem", "NewtonStatus", "NewtonStats", "sumsq"]
 
 
 class NewtonStatus(StrEnum):
@@ -172,7 +165,8 @@ class NewtonSystem:
         try:
             A, res = self.jacobian(V, p, copy=keep)
             if np.all(np.isfinite(A.data)) and np.all(np.isfinite(res)):
-                lu = splu(A, **SUPERLU)
+                lu = splu(A, permc_spec="NATURAL")  # block-banded as laid out:
+                # COLAMD was within 2 % of the natural order's fill (benchmarks/notes.md)
                 dV = -lu.solve(res)
                 if self._kept(dV, A @ dV + res, res):
                     self.factorisations["splu"] += 1

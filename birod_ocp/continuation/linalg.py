@@ -13,9 +13,9 @@ bound of the true one, converging like (sigma_i / sigma_{k+1})^(2 m) after m swe
 """
 from __future__ import annotations
 
-import numpy as np
+from types import MappingProxyType
 
-from ..colloc.newton import SUPERLU
+import numpy as np
 
 try:  # scipy is optional at run time (a test extra)
     import scipy.sparse as _sp
@@ -23,7 +23,16 @@ try:  # scipy is optional at run time (a test extra)
 except ImportError:  # pragma: no cover - exercised only without scipy
     _sp = _splu = None
 
-__all__ = ["Factor", "superlu", "to_matrix", "permutation_sign", "null_vector", "bordered", "smallest_singular"]
+__all__ = ["Factor", "superlu", "SUPERLU", "to_matrix", "permutation_sign", "null_vector", "bordered",
+           "smallest_singular"]
+
+# scipy's splu options for a collocation Jacobian, block-banded as laid out (superlu, Factor(natural=True)): the
+# natural column order, as Newton's own (colloc/newton.py; COLAMD was within 2 % of its fill, benchmarks/notes.md),
+# and panels of one column (against the default panel size on 20 Jacobians, 666 to 36,415 unknowns, planar and 3D,
+# at guesses and roots: 1.17-1.75x faster, never slower, the relative residual of the solve the same to rounding).
+# Newton keeps the default panel: with its rounding changed too, Fig. 17's frustration path converged two more
+# copies of its near-neutral 1-oscillating state (19 equilibria against 17, tests/test_deflation_3d.py)
+SUPERLU = MappingProxyType({"permc_spec": "NATURAL", "panel_size": 1})
 
 
 def to_matrix(A):
@@ -37,9 +46,9 @@ def to_matrix(A):
 
 
 def superlu(A):
-    """SuperLU of a square collocation Jacobian A (n, n; CasADi DM, array or scipy sparse) as Newton's
-    own (colloc.newton.SUPERLU: the natural order, panels of one column), for a caller that only
-    solves with it (Factor adds the determinant's bookkeeping: Factor(A, natural=True))."""
+    """SuperLU of a square collocation Jacobian A (n, n; CasADi DM, array or scipy sparse) with SUPERLU's
+    options (the natural order, panels of one column), for a caller that only solves with it (Factor
+    adds the determinant's bookkeeping: Factor(A, natural=True))."""
     return _splu(to_matrix(A).tocsc(), **SUPERLU)
 
 
@@ -66,9 +75,9 @@ class Factor:
 
     def __init__(self, A, lu=None, natural: bool = False):
         """lu: a SuperLU factorisation of A (scipy CSC) made already, e.g. Newton's at its converged
-        point (colloc.newton.factor_at): used instead of factorising again. natural: factorised as
-        Newton's own (superlu: a collocation Jacobian, block-banded as laid out), else with scipy's
-        defaults (COLAMD)."""
+        point (colloc.newton.factor_at): used instead of factorising again. natural: factorised with
+        SUPERLU's options (superlu: a collocation Jacobian, block-banded as laid out), else with
+        scipy's defaults (COLAMD)."""
         A = to_matrix(A)
         if A.shape[0] != A.shape[1]:
             raise ValueError(f"a square matrix is needed, got {A.shape}")

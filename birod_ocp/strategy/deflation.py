@@ -41,7 +41,8 @@ what it cannot reach there:
      root's branch continued at solve.deflation.load_steps values of the load factor, its index
      counted by the inertia alone (path_index) where det J changed sign, and at its crossing the
      pair searched for along that mode, near its birth, then continued to the loads by secant
-     steps. Where the Morse count (morse_count) is off after it, the path runs again for every crossing;
+     steps. Where the Morse count (morse_count) is off after it, the path runs again for the other
+     crossings, on the first run's points (each value of the first root's branch solved once);
   4. each root's unstable modes not searched yet, and of a stable root its softest
      solve.deflation.modes modes (not for a state born at a pitchfork once the count is consistent).
 A symmetric planar scene has every root's mirror image y -> -y (mirror_signs) as a root: it is
@@ -341,8 +342,8 @@ class DeflatedNewton:
                 since += 1
                 if since >= stall:
                     return None, it, f"stalled: M max|g| did not halve in {stall} deflated Newton iterations"
-            try:  # the Newton system's own SuperLU (linalg.superlu: the natural order of the block-banded
-                # Jacobian; COLAMD was within 2 % of its fill, and 3x the time: 0.34 ms against 1.0 ms for
+            try:  # SuperLU in the natural order of the block-banded Jacobian, panels of one column (linalg.
+                # SUPERLU; COLAMD was within 2 % of its fill, and 3x the time: 0.34 ms against 1.0 ms for
                 # Factor's default order and its determinant's bookkeeping, at 846 unknowns)
                 d = -superlu(self.system.jacobian(x, self.P)[0]).solve(g)
             except (RuntimeError, ValueError) as exc:
