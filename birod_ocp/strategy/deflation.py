@@ -438,7 +438,9 @@ def normalised_modes(problem, st: dict, count: int) -> list[np.ndarray]:
 
 class Search:
     """The deflated search on one problem at one parameter vector: its branches, its deflation
-    operator and the starts it spends (recorded in the shared report)."""
+    operator and the starts it spends (recorded in the shared report). The routes' (loaded.py,
+    frustration_path.py) and, with no start spent yet, the sweep's deflated continuation's at each
+    of its values (sweep/deflated.py: its accept, start, perturb and budget_left)."""
 
     def __init__(self, problem, p: dict | None, settings: DeflationSettings, report: SearchReport, where: str = "",
                  validated: bool = True, progress=None, patience: int | None = None, estimate: str = "defect",
