@@ -36,13 +36,11 @@ import logging
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse.linalg import splu
-
-from ..continuation.linalg import Factor, bordered
+from ..continuation.linalg import Factor, bordered, superlu
 from ..stability import formulation
 from ..stability.formulation import NotVariational
 from ..stability.index import second_variation
-from .deflation import SAME_BRANCH, _normalised_modes
+from .deflation import SAME_BRANCH, normalised_modes
 
 __all__ = ["Arc", "BornBranch", "born_branches"]
 log = logging.getLogger(__name__)
@@ -103,13 +101,13 @@ class Arc:
         return bool(np.all(np.isfinite(g)) and np.max(np.abs(g)) <= self.tol)
 
     def softest_mode(self, V, lam: float):
-        """The mode of V's eigenvalue nearest zero (normalised as _normalised_modes), or None."""
+        """The mode of V's eigenvalue nearest zero (normalised as normalised_modes), or None."""
         try:
             st = second_variation(formulation(self.tr), V, self.p(lam), 2, 0.0, modes=True)
         except (NotVariational, ArithmeticError, RuntimeError):
             return None
         st["modes"] = st.pop("_modes")
-        modes = _normalised_modes(self.problem, st, 2)
+        modes = normalised_modes(self.problem, st, 2)
         vals = np.asarray(st["lowest_eigenvalues"][: len(modes)], float)
         return modes[int(np.argmin(np.abs(vals)))] if modes else None
 
@@ -121,7 +119,7 @@ class Arc:
             log.debug("no index at lam = %.4g: %s", lam, exc)
             return None, []
         st["modes"] = st.pop("_modes")
-        return st["index"], _normalised_modes(self.problem, st, 0)[: st["index"]]
+        return st["index"], normalised_modes(self.problem, st, 0)[: st["index"]]
 
 
 @dataclass
@@ -171,13 +169,13 @@ def _switch(arc: Arc, x0, lam0: float, phi, secant, a: float):
             return None
         if arc.converged(g) and abs(r[-1]) <= 1e-10:
             try:
-                lu = splu(B, permc_spec="NATURAL", panel_size=1)
+                lu = superlu(B)
             except RuntimeError:
                 return None
             t = lu.solve(np.append(np.zeros(n), 1.0))  # d(V, lam)/da
             return V, lam, t / np.sqrt(_wdot(t, t, n))
         try:
-            d = -splu(B, permc_spec="NATURAL", panel_size=1).solve(r)
+            d = -superlu(B).solve(r)
         except RuntimeError:
             return None
         if not np.all(np.isfinite(d)):
@@ -204,7 +202,7 @@ def _walk(arc: Arc, V, lam: float, tau, target: float = 1.0):
         try:  # the bordered system by block elimination on g_V's own LU (its sign: det g_V's)
             A, g = arc.newton.jacobian(zp[:n], arc.p(zp[n]))
             g_lam = arc.g_lam(zp[:n], zp[n], g)
-            fac = Factor(A, splu(A, permc_spec="NATURAL", panel_size=1))
+            fac = Factor(A, natural=True)
             w = fac.solve(g_lam)
             if not np.all(np.isfinite(w)):
                 raise RuntimeError("singular")

@@ -22,7 +22,7 @@ Steps are damped by backtracking on ||G|| (the deflated residual). A converged p
 re-solved by the problem's own solver from there (undeflated, honest success check: result.
 classify), so a "branch" is always a result of the scene's NLP, never of the deflated system.
 
-The modules: this one holds the operator, the deflated Newton and the search (_Search); the routes
+The modules: this one holds the operator, the deflated Newton and the search (Search); the routes
 are strategy/loaded.py (under loads: search_loaded) and strategy/frustration_path.py (a frustrated
 birod without loads: search_unloaded); strategy/equilibria.solve_all picks one.
 
@@ -39,12 +39,13 @@ what it cannot reach there:
   3. the load path (_load_path) for the crossings whose pair was not found (those far from the
      first root at the loads: the column's first pair, theta up to 3.09 at c = 10): the first
      root's branch continued at solve.deflation.load_steps values of the load factor, its index
-     counted by the inertia alone (_path_index) where det J changed sign, and at its crossing the
+     counted by the inertia alone (path_index) where det J changed sign, and at its crossing the
      pair searched for along that mode, near its birth, then continued to the loads by secant
-     steps. Where the Morse count (_parity) is off after it, the path runs again for every crossing;
+     steps. Where the Morse count (morse_count) is off after it, the path runs again for the other
+     crossings, on the first run's points (each value of the first root's branch solved once);
   4. each root's unstable modes not searched yet, and of a stable root its softest
      solve.deflation.modes modes (not for a state born at a pitchfork once the count is consistent).
-A symmetric planar scene has every root's mirror image y -> -y (_mirror_signs) as a root: it is
+A symmetric planar scene has every root's mirror image y -> -y (mirror_signs) as a root: it is
 solved from R x (a start of its own, "mirror image"), and from a symmetric root along an odd mode
 only one sign is started (the other is its mirror image). Mode starts give up when the deflated
 residual stagnates (DeflationSettings.patience). The report says which route found each branch
@@ -58,7 +59,7 @@ solve.deflation.max_starts):
      curvatures and growth stretches times lam_u, strategy/frustration.py), each from small lam
      to 1 in solve.deflation.load_steps values. Every known branch is continued to each value
      (a warm solve; on the frustration path also a deflated solve where it lands on another, and
-     sub-steps), its index counted by the inertia alone (_path_index), and where a branch's index
+     sub-steps), its index counted by the inertia alone (path_index), and where a branch's index
      rises the branches born there are searched for: under loads along the modes that became
      unstable, at that load; on the frustration path next to each birth (_births: located by
      bisection on the index, small amplitudes along its mode, each born state carried on from the
@@ -78,15 +79,15 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.sparse.linalg import splu
-
+from ..continuation.linalg import superlu
 from ..models import registry
 from ..result import primal_guess
 from ..stability import formulation
 from ..stability.formulation import NotVariational
 from ..stability.index import RHOS, penalty_index
 
-__all__ = ["DeflationSettings", "Deflation", "Branch", "SearchReport", "search_at", "SAME_BRANCH"]
+__all__ = ["DeflationSettings", "Deflation", "DeflatedNewton", "Branch", "SearchReport", "Search", "SAME_BRANCH",
+           "path_index", "morse_count", "sign_mask", "mirror_signs", "modes_of", "normalised_modes"]
 
 # two converged points closer than this (RMS over the scaled unknowns, O(1) each) are one branch:
 # the problem's solver converges a point to ~1e-9 in its scaled residuals, so a branch re-solved
@@ -157,17 +158,19 @@ class Deflation:
     def add(self, x) -> None:
         self.roots.append(np.asarray(x, float).copy())
 
-    def _nearest_image(self, x: np.ndarray, root: np.ndarray) -> np.ndarray:
-        """root, or root with the gauge unknowns' sign flipped, whichever is closer to x."""
+    def _offset(self, x: np.ndarray, root: np.ndarray) -> np.ndarray:
+        """x - root, or x - root with the gauge unknowns' sign flipped, whichever is shorter (n,)."""
+        diff = x - root
         if self.sign_mask is None or not self.sign_mask.any():
-            return root
+            return diff
         flipped = root.copy()
         flipped[self.sign_mask] *= -1.0
-        return flipped if np.sum((x - flipped) ** 2) < np.sum((x - root) ** 2) else root
+        other = x - flipped
+        return other if np.sum(other ** 2) < np.sum(diff ** 2) else diff
 
     def distance(self, x, root) -> float:
         x = np.asarray(x, float)
-        return float(np.sqrt(np.mean((x - self._nearest_image(x, root)) ** 2)))
+        return float(np.sqrt(np.mean(self._offset(x, root) ** 2)))
 
     def nearest(self, x) -> tuple[int | None, float]:
         """(index of the nearest known root, its distance), (None, inf) without roots."""
@@ -177,26 +180,43 @@ class Deflation:
         i = int(np.argmin(d))
         return i, d[i]
 
+    def at(self, x) -> "Deflated":
+        """The operator at x (n,): its offsets to the known roots, taken once (M and grad M / M from them)."""
+        x = np.asarray(x, float)
+        offsets = tuple(self._offset(x, r) for r in self.roots)
+        rho = tuple(float(np.sqrt(np.mean(d ** 2))) for d in offsets)
+        M = np.inf if any(d == 0.0 for d in rho) else float(np.prod([d ** -self.power + self.shift for d in rho]))
+        return Deflated(self.power, self.shift, x.size, offsets, rho, M)
+
     def factor(self, x) -> float:
         """M(x); inf at a known root."""
-        x = np.asarray(x, float)
-        dist = [self.distance(x, r) for r in self.roots]
-        if any(d == 0.0 for d in dist):
-            return np.inf
-        return float(np.prod([d ** -self.power + self.shift for d in dist]))
+        return self.at(x).factor
 
     def log_gradient(self, x) -> np.ndarray:
         """grad M / M = sum_i grad m_i / m_i."""
-        x = np.asarray(x, float)
-        out = np.zeros_like(x)
-        n = x.size
-        for r in self.roots:
-            diff = x - self._nearest_image(x, r)
-            rho = np.sqrt(np.mean(diff ** 2))
+        return self.at(x).log_gradient()
+
+
+@dataclass(frozen=True)
+class Deflated:
+    """The deflation operator at one point x (n,) (Deflation.at): the offsets x - x_i to the known
+    roots (each root's nearest gauge image) and their RMS rho_i, M(x) = `factor` (inf at a root)."""
+
+    power: float
+    shift: float
+    n: int
+    offsets: tuple  # (n,) each
+    rho: tuple
+    factor: float
+
+    def log_gradient(self) -> np.ndarray:
+        """grad M / M = sum_i grad m_i / m_i, grad m_i = -p rho_i^(-p-2) (x - x_i) / n (n,); NaN at a root."""
+        out = np.zeros(self.n)
+        for diff, rho in zip(self.offsets, self.rho):
             if rho == 0.0:  # at a known root: no direction (the caller ends the start there)
-                return np.full_like(x, np.nan)
+                return np.full(self.n, np.nan)
             m = rho ** -self.power + self.shift
-            out += -self.power * rho ** (-self.power - 2) * diff / n / m
+            out += -self.power * rho ** (-self.power - 2) * diff / self.n / m
         return out
 
 
@@ -225,9 +245,9 @@ class Branch:
 
     def mode_vectors(self, problem) -> list:
         """Its unstable modes, then the MODES_KEPT softest stable ones, as perturbations of the
-        NLP vector (_modes): one eigen-solve per branch, whatever the starts drawn from it."""
+        NLP vector (modes_of): one eigen-solve per branch, whatever the starts drawn from it."""
         if self.mode_cache is None:
-            self.mode_cache = _modes(problem, self.result, MODES_KEPT)
+            self.mode_cache = modes_of(problem, self.result, MODES_KEPT)
         return self.mode_cache
 
     def row(self) -> dict:
@@ -245,7 +265,7 @@ class SearchReport:
     stopped_by: str = "starts exhausted"
     time_s: float = 0.0
     first: dict | None = None   # under loads: the cold start at the loads (the first root; no deflated start)
-    count: dict | None = None   # the Morse count of the branches found (_parity): a check, never a proof
+    count: dict | None = None   # the Morse count of the branches found (morse_count): a check, never a proof
     born: dict | None = None    # without loads: the born route's grid and switches (strategy/born.py)
 
     @property
@@ -262,7 +282,7 @@ class SearchReport:
                 "complete": "not proven: deflation finds the equilibria its starts reach"}
 
 
-class _DeflatedNewton:
+class DeflatedNewton:
     """Damped Newton on M(x) g(x) = 0 for one problem at parameters p (module doc)."""
 
     def __init__(self, problem, p):
@@ -298,7 +318,7 @@ class _DeflatedNewton:
         them (None: the stall test alone)."""
         tr = self.tr
         x = np.clip(np.asarray(x0, float), tr.lbx, tr.ubx)
-        g = self.residual(x)
+        g, at = self.residual(x), defl.at(x)  # the residual and the deflation at the iterate, once each
         history = []  # M max|g| per iteration (the patience test)
         # progress is judged on the deflated residual M max|g| (what these steps reduce): from a start
         # next to a known root max|g| is tiny and must first grow as the iterate leaves the root, so a
@@ -310,7 +330,7 @@ class _DeflatedNewton:
             now = float(np.max(np.abs(g)))
             if now <= DEFLATED_TOL:
                 return x, it, "converged"
-            deflated = defl.factor(x) * now
+            deflated = at.factor * now
             history.append(deflated)
             if patience and len(history) > patience and \
                     min(history[-patience:]) > PATIENCE_DROP * min(history[:-patience]):
@@ -322,20 +342,20 @@ class _DeflatedNewton:
                 since += 1
                 if since >= stall:
                     return None, it, f"stalled: M max|g| did not halve in {stall} deflated Newton iterations"
-            try:  # the natural order of the block-banded Jacobian, as the Newton system's own SuperLU
-                # (colloc/newton.py: COLAMD within 2 % of its fill, and 3x the time: 0.34 ms against 1.0 ms
-                # for Factor's default order and its determinant's bookkeeping, at 846 unknowns)
-                d = -splu(self.system.jacobian(x, self.P)[0].tocsc(), permc_spec="NATURAL").solve(g)
+            try:  # SuperLU in the natural order of the block-banded Jacobian, panels of one column (linalg.
+                # SUPERLU; COLAMD was within 2 % of its fill, and 3x the time: 0.34 ms against 1.0 ms for
+                # Factor's default order and its determinant's bookkeeping, at 846 unknowns)
+                d = -superlu(self.system.jacobian(x, self.P)[0]).solve(g)
             except (RuntimeError, ValueError) as exc:
                 return None, it, f"singular Jacobian ({exc})"
             if not np.all(np.isfinite(d)):
                 return None, it, "singular Jacobian"
-            u = defl.log_gradient(x)
+            u = at.log_gradient()
             if not np.all(np.isfinite(u)):
                 return None, it, "reached a known root"
             denom = 1.0 - float(u @ d)
             step = d / denom if abs(denom) > 1e-12 else d  # the deflated step (Sherman-Morrison)
-            merit = defl.factor(x) * np.linalg.norm(g)
+            merit = at.factor * np.linalg.norm(g)
             rms = np.sqrt(np.mean(step ** 2))
             t = min(1.0, MAX_STEP / rms) if rms > 0 else 1.0  # a trust radius on the scaled unknowns
             while t >= 2.0 ** -10:
@@ -344,16 +364,18 @@ class _DeflatedNewton:
                 # non-monotone: the deflated residual may grow by GROWTH per step (deflation lifts
                 # the landscape near known roots; a monotone test stalls there, measured: 42 of 48
                 # starts on the Euler column)
-                if np.all(np.isfinite(gn)) and defl.factor(xn) * np.linalg.norm(gn) <= GROWTH * merit:
-                    break
+                if np.all(np.isfinite(gn)):
+                    at_n = defl.at(xn)
+                    if at_n.factor * np.linalg.norm(gn) <= GROWTH * merit:
+                        break
                 t *= 0.5
             else:
                 return None, it, "the step found no finite point of bounded deflated residual"
-            x, g = xn, gn
+            x, g, at = xn, gn, at_n
         return None, max_iter, f"not converged in {max_iter} deflated Newton iterations"
 
 
-def _sign_mask(problem) -> np.ndarray | None:
+def sign_mask(problem) -> np.ndarray | None:
     """The unknowns of the quaternion field (its sign is a gauge), or None."""
     names = problem.bvp.x_names
     quat = [i for i, n in enumerate(names) if n in ("qw", "qx", "qy", "qz")]
@@ -366,11 +388,11 @@ def _sign_mask(problem) -> np.ndarray | None:
     return tr.pack(Xc, Zc, XN, w) != 0.0
 
 
-def _mirror_signs(problem) -> np.ndarray | None:
+def mirror_signs(problem) -> np.ndarray | None:
     """The model's reflection on the NLP vector (-1 on the unknowns of the states its spec's
     mirror_odd lists, e.g. the planar y -> -y; +1 on the rest), or None for a model without one.
     Whether it maps a root onto a root (a symmetric scene) is checked at each root
-    (_Search.mirror_point), never assumed."""
+    (Search.mirror_point), never assumed."""
     odd_states = registry.spec(problem.scene.model).mirror_odd
     if not odd_states:
         return None
@@ -389,14 +411,14 @@ def _mirror_signs(problem) -> np.ndarray | None:
     return np.where(odd, -1.0, 1.0) if odd.any() else None
 
 
-def _modes(problem, res, count: int) -> list[np.ndarray]:
+def modes_of(problem, res, count: int) -> list[np.ndarray]:
     """The unstable modes of `res`, then `count` stable ones, as perturbations of the NLP vector
     (each normalised to max 1 over the states, as stability/descend.py)."""
-    return _normalised_modes(problem, problem.assess_stability(res, keep_modes=True).stability or {}, count)
+    return normalised_modes(problem, problem.assess_stability(res, keep_modes=True).stability or {}, count)
 
 
-def _normalised_modes(problem, st: dict, count: int) -> list[np.ndarray]:
-    """_modes of a stability block `st` with its modes (stability.assess(keep_modes=True))."""
+def normalised_modes(problem, st: dict, count: int) -> list[np.ndarray]:
+    """modes_of of a stability block `st` with its modes (stability.assess(keep_modes=True))."""
     modes = st.get("modes")
     if modes is None:
         return []
@@ -414,26 +436,28 @@ def _normalised_modes(problem, st: dict, count: int) -> list[np.ndarray]:
     return out
 
 
-class _Search:
+class Search:
     """The deflated search on one problem at one parameter vector: its branches, its deflation
-    operator and the starts it spends (recorded in the shared report)."""
+    operator and the starts it spends (recorded in the shared report). The routes' (loaded.py,
+    frustration_path.py) and, with no start spent yet, the sweep's deflated continuation's at each
+    of its values (sweep/deflated.py: its accept, start, perturb and budget_left)."""
 
     def __init__(self, problem, p: dict | None, settings: DeflationSettings, report: SearchReport, where: str = "",
                  validated: bool = True, progress=None, patience: int | None = None, estimate: str = "defect",
                  raw: bool = False, index_rhos=RHOS[:1]):
         """validated: solves go through Problem.solve (values checked against the scene format);
         False for the homotopy NLP, whose load factor is no value of the scene (as its walk).
-        patience: the deflated solves' (_DeflatedNewton.solve; None: STALL alone). estimate: the
+        patience: the deflated solves' (DeflatedNewton.solve; None: STALL alone). estimate: the
         validated solves' error estimate (Problem.solve). raw: the unvalidated solves' results
-        unfinished (no summary, no stability block: a path's points, indexed by _path_index at the
+        unfinished (no summary, no stability block: a path's points, indexed by path_index at the
         penalties index_rhos)."""
         self.problem, self.p, self.settings, self.report, self.where = problem, p, settings, report, where
         self.index_rhos = index_rhos
         self.validated, self.progress = validated, progress  # progress(branch): each new branch
         self.patience, self.estimate, self.raw = patience, estimate, raw
-        self.newton = _DeflatedNewton(problem, p)
-        self.defl = Deflation(settings.power, settings.shift, _sign_mask(problem))
-        self.signs = _mirror_signs(problem)
+        self.newton = DeflatedNewton(problem, p)
+        self.defl = Deflation(settings.power, settings.shift, sign_mask(problem))
+        self.signs = mirror_signs(problem)
         self.branches: list[Branch] = []
 
     def solve(self, guess=None):
@@ -448,7 +472,7 @@ class _Search:
         return res if self.raw else prob.finish(res)
 
     def mirror_point(self, x) -> np.ndarray | None:
-        """R x, the mirror image y -> -y of the root x (_mirror_signs), where it is a root of this
+        """R x, the mirror image y -> -y of the root x (mirror_signs), where it is a root of this
         search's equations (max |g(R x)| <= MIRROR_TOL) other than x itself; else None."""
         if self.signs is None:
             return None
@@ -496,8 +520,8 @@ class _Search:
             if res.stability is None:
                 res = self.problem.assess_stability(res)
             idx = (res.stability or {}).get("index")
-        else:  # a point of a path: its index by the inertia alone (_path_index), no eigen-solve
-            idx = _path_index(self.problem, res, self.index_rhos)
+        else:  # a point of a path: its index by the inertia alone (path_index), no eigen-solve
+            idx = path_index(self.problem, res, self.index_rhos)
         b = Branch(res, how, deflations, idx, float(res.summary.get("total_energy", np.nan)), origin=origin)
         self.branches.append(b)
         self.defl.add(x)
@@ -574,11 +598,22 @@ class _Search:
                 return out, res
         return out, res
 
+    def along(self, x, v, name: str, sign: int = 1, ordered=None, patient: bool = True) -> bool | None:
+        """Deflated starts x + sign a v (start) at the amplitudes a of smallest deflated residual on
+        settings.amplitudes, or at the amplitudes `ordered` in their order, each named
+        f"{name} x {sign a}", up to the first new branch: True at one (self.branches[-1]), False
+        where none was found, None where the budget ran out first. patient: start's."""
+        for a in ordered or self.newton.amplitudes(x, sign * v, self.defl, self.settings):
+            if not self.budget_left():
+                return None
+            if self.start(f"{name} x {sign * a:+.3g}", x + sign * a * v, patient=patient) == "new branch":
+                return True
+        return False
+
     def perturb(self, b: Branch, which, label: str, ordered=None) -> int:
         """Deflated starts along the modes `which` (indices into the unstable-then-stable list of
-        _modes) of branch b, both signs, at the amplitudes of smallest deflated residual on
-        settings.amplitudes, or at the amplitudes `ordered` in their order; the number of new
-        branches found (a sign's starts end at its first)."""
+        modes_of) of branch b, both signs (along, with `ordered`); the number of new branches found
+        (a sign's starts end at its first)."""
         found = len(self.branches)
         x = np.asarray(b.result.raw["x"], float)
         modes = b.mode_vectors(self.problem)
@@ -586,11 +621,8 @@ class _Search:
             if j >= len(modes):
                 continue
             for sign in (1, -1):
-                for a in ordered or self.newton.amplitudes(x, sign * modes[j], self.defl, self.settings):
-                    if not self.budget_left():
-                        return len(self.branches) - found
-                    if self.start(f"{label} mode {j} x {sign * a:+.3g}", x + sign * a * modes[j]) == "new branch":
-                        break
+                if self.along(x, modes[j], f"{label} mode {j}", sign, ordered) is None:
+                    return len(self.branches) - found
         return len(self.branches) - found
 
     def pitchfork(self, b: Branch, which, label: str, searched: dict | None = None, born: bool = True) -> list:
@@ -617,28 +649,27 @@ class _Search:
             for sign in (1, -1):
                 if sign < 0 and odd and self.mirror_closed():
                     break
+                hit = self.along(x, modes[j], f"{label} mode {j}", sign)
+                if hit is None:
+                    return found
                 paired = False
-                for a in self.newton.amplitudes(x, sign * modes[j], self.defl, self.settings):
-                    if not self.budget_left():
-                        return found
-                    if self.start(f"{label} mode {j} x {sign * a:+.3g}", x + sign * a * modes[j]) == "new branch":
-                        new = self.branches[-1]
-                        found.append(new)
-                        if searched is not None:
-                            searched[id(new)] = (new.index or 0) if born else 0
-                            paired = self.mirror(new, searched) == "new branch"
-                        else:
-                            xr = self.mirror_point(new.result.raw["x"])
-                            if xr is not None:
-                                self.defl.add(xr)
-                                paired = True
-                        break
+                if hit:
+                    new = self.branches[-1]
+                    found.append(new)
+                    if searched is not None:
+                        searched[id(new)] = (new.index or 0) if born else 0
+                        paired = self.mirror(new, searched) == "new branch"
+                    else:
+                        xr = self.mirror_point(new.result.raw["x"])
+                        if xr is not None:
+                            self.defl.add(xr)
+                            paired = True
                 if paired and symmetric:
                     break
         return found
 
 
-def _path_index(problem, res, rhos=RHOS[:1]) -> int | None:
+def path_index(problem, res, rhos=RHOS[:1]) -> int | None:
     """The stability index of a path point by the inertia alone: stability/index.py's first count,
     n-(H + rho J^T J) by one sparse LDL^T at its first penalty rho, without the eigenvalues that
     confirm it there (measured on Fig. 15: the shift-invert Lanczos of a full assessment was 65% of
@@ -659,13 +690,7 @@ def _path_index(problem, res, rhos=RHOS[:1]) -> int | None:
         return None
 
 
-def search_at(problem, p: dict | None, settings: DeflationSettings, report: SearchReport, where: str = ""):
-    """A deflated search on `problem`'s own NLP at parameters p with no start spent yet: its
-    accept, start, perturb and budget_left (the sweep's deflated continuation, sweep/deflated.py)."""
-    return _Search(problem, p, settings, report, where)
-
-
-def _parity(branches) -> dict:
+def morse_count(branches) -> dict:
     """The Morse count of the branches: sum (-1)^index, 1 for the complete set of nondegenerate
     equilibria of an energy bounded below on a contractible space of states (the planar rod's
     theta(s): each mirror pair adds +-2, a fold pair 0). A check that something is missing where

@@ -19,7 +19,7 @@ import numpy as np
 from ..result import primal_guess
 from ..stability.index import RHOS
 from .born import born_branches
-from .deflation import Branch, DeflationSettings, SearchReport, _parity, _path_index, _Search
+from .deflation import Branch, DeflationSettings, Search, SearchReport, morse_count, path_index
 from .frustration import FRUSTRATION, frustration_problem
 from .loaded import _guesses
 
@@ -80,8 +80,8 @@ def _frustration_path(problem, p, settings, report):
 def _path(hprob, lam_name, held, settings, report, label):
     """Branches at lam = 1 of the NLP `hprob` followed from small lam (the defcon idea, Farrell,
     Beentjes & Birkisson 2016): at each of settings.load_steps values of lam every known branch
-    is continued from its last point (a walk, _walk, then _Search.follow, _substeps); where a
-    branch's stability index (_path_index at the SETTLED penalties) rose, the branches born there
+    is continued from its last point (a walk, _walk, then Search.follow, _substeps); where a
+    branch's stability index (path_index at the SETTLED penalties) rose, the branches born there
     are searched for next to each birth (_births: the frustration path's births crowd -- six within
     0.21 of lam_u on Fig. 15 -- and its born states grow fast from their birth). (The load path
     under loads is strategy/loaded.py's.)
@@ -92,7 +92,7 @@ def _path(hprob, lam_name, held, settings, report, label):
     lam_prev = 0.0
     for k, lam in enumerate(np.linspace(0.0, 1.0, settings.load_steps + 1)[1:]):
         lam = float(lam)
-        search = _Search(hprob, {**held, lam_name: lam}, settings, report, f"{label} x {lam:.3g}: ", validated=False,
+        search = Search(hprob, {**held, lam_name: lam}, settings, report, f"{label} x {lam:.3g}: ", validated=False,
                          index_rhos=SETTLED)
         if k == 0:
             first = search.solve()
@@ -135,7 +135,7 @@ def _birth_point(hprob, held, lam_name, j: int, points: list):
     """((lam_lo, result_lo), (lam_hi, result_hi)) bracketing the point where a branch's index passes
     j (its j-th eigenvalue crosses zero): index <= j at lam_lo, > j at lam_hi. `points` holds the
     branch's points [lam, result, index] known in the step (its ends first; a result None where
-    not known): the tightest bracket among them, refined by bisection on the index (_path_index,
+    not known): the tightest bracket among them, refined by bisection on the index (path_index,
     at most BIRTH_REFINE warm solves, each point added to `points`: the next crossing's bisection
     starts from them)."""
     for _ in range(BIRTH_REFINE + 1):
@@ -145,7 +145,7 @@ def _birth_point(hprob, held, lam_name, j: int, points: list):
             break
         lam = 0.5 * (lo[0] + hi[0])
         res = near_at(hprob, held, lam_name, lam, lo[1])
-        idx = _path_index(hprob, res, SETTLED) if res.success else None
+        idx = path_index(hprob, res, SETTLED) if res.success else None
         if idx is None:
             break
         points.append([lam, res, idx])
@@ -167,7 +167,7 @@ def _past_birth(hprob, held, lam_name, j: int, points: list, bracket, lam: float
         if far <= lam_hi:
             continue
         res = near_at(hprob, held, lam_name, far, res_hi)
-        idx = _path_index(hprob, res, SETTLED) if res.success else None
+        idx = path_index(hprob, res, SETTLED) if res.success else None
         if idx is not None:
             points.append([far, res, idx])
         if idx == j + 1:
@@ -176,14 +176,14 @@ def _past_birth(hprob, held, lam_name, j: int, points: list, bracket, lam: float
     yield lam_hi, res_hi
 
 
-def _births(search: "_Search", b: Branch, prev: Branch | None, rose_from: int, span, nlp, trail: dict) -> None:
+def _births(search: "Search", b: Branch, prev: Branch | None, rose_from: int, span, nlp, trail: dict) -> None:
     """The branches born where b's index rose from `rose_from` between span[0] and span[1]: for
     each eigenvalue that crossed zero, the crossing is located along b (_birth_point) and the born
     pair searched for a little past it (BIRTH_FURTHER brackets where the index has risen by one only
     there, else just past it: _past_birth's first point), where it lies
     close to b along the mode that became unstable: deflated starts along that mode at small
     amplitudes (BIRTH_AMPLITUDES, _born) find them. Each is walked to span[1] (_walk, from the
-    pitchfork's prediction) and added to `search` (the path's search there: _Search.follow), its
+    pitchfork's prediction) and added to `search` (the path's search there: Search.follow), its
     point at the birth kept in `trail` (the next step's secant)."""
     hprob, held, lam_name = nlp
     lam = span[1]
@@ -193,7 +193,7 @@ def _births(search: "_Search", b: Branch, prev: Branch | None, rose_from: int, s
         lam_star = 0.5 * (lam_lo + lam_hi)  # the birth, to within half the bracket
         near = None
         for lam_b, res in _past_birth(hprob, held, lam_name, j, points, (lam_lo, lam_hi, res_hi), lam):
-            near = _Search(hprob, {**held, lam_name: lam_b}, search.settings, search.report,
+            near = Search(hprob, {**held, lam_name: lam_b}, search.settings, search.report,
                            f"{search.where}born at {lam_name} = {lam_b:.4g}: ", validated=False,
                            index_rhos=search.index_rhos, patience=search.settings.patience)
             if near.accept(res, b.found_by, b.deflations) != "new branch":
@@ -231,7 +231,7 @@ def _births(search: "_Search", b: Branch, prev: Branch | None, rose_from: int, s
                                             "iterations": res.iterations, "reason": out})
 
 
-def _born(near: "_Search", base: Branch, j: int, label: str) -> None:
+def _born(near: "Search", base: Branch, j: int, label: str) -> None:
     """Deflated starts from `base` along its j-th mode, both signs, at BIRTH_AMPLITUDES from the
     smallest, until a new branch of index j or j + 1 is found on that side (the pair born as the
     j-th eigenvalue crosses zero: a supercritical pitchfork gives index j, a subcritical one j + 1).
@@ -278,7 +278,7 @@ def _walk(hprob, held, lam_name, res, lo: float, hi: float, before=None, first=N
     if before is not None and before[0] >= lo:
         # no secant (a born branch whose point before is its birth search's, at lo itself): a drift test
         # against a zero predicted move refuses every step down to WALK_ABS (measured: 9 warm solves, then
-        # lost); its steps are kept where they converge, as _Search.follow's warm solve from x would be
+        # lost); its steps are kept where they converge, as Search.follow's warm solve from x would be
         before = None
     kept = None
     while hi - lam > 1e-12 * max(1.0, abs(hi)):
@@ -321,7 +321,7 @@ def near_at(hprob, held, lam_name, lam, res):
     return _solve_from(hprob, held, lam_name, lam, res.raw["x"])
 
 
-def _born_route(problem, p, settings: DeflationSettings, report: SearchReport, search: "_Search") -> bool:
+def _born_route(problem, p, settings: DeflationSettings, report: SearchReport, search: "Search") -> bool:
     """The frustrated birod's branches by the born route (strategy/born.py): the cold start at the
     scene (the trivial branch at lam_u = 1), the branches born on it switched onto and walked there,
     each solved on the scene's NLP and its mirror image solved. Whether the route is complete in its
@@ -368,19 +368,19 @@ def _born_route(problem, p, settings: DeflationSettings, report: SearchReport, s
     n = len(search.branches)
     _guesses(problem, p, settings, search)  # the user's guess files (and the model's guess, off the roots)
     complete = complete and len(search.branches) == n  # a start found what the route missed: the full path
-    return complete and bool(_parity(search.branches)["consistent"])
+    return complete and bool(morse_count(search.branches)["consistent"])
 
 
 def search_unloaded(problem, p, settings: DeflationSettings, report: SearchReport, progress) -> list:
-    search = _Search(problem, p, settings, report, progress=progress)
+    search = Search(problem, p, settings, report, progress=progress)
     if _born_route(problem, p, settings, report, search):
         report.born["complete"] = True
-        report.count = _parity(search.branches)
+        report.count = morse_count(search.branches)
         return search.branches
     if report.born is not None:  # the born route's own record, kept apart (its starts spend no budget of the path's)
         report.born.update(complete=False, starts=report.starts, load_path=report.load_path, first=report.first)
         report.starts, report.load_path, report.first = [], [], None
-    search = _Search(problem, p, settings, report, progress=progress)  # the full path, from nothing
+    search = Search(problem, p, settings, report, progress=progress)  # the full path, from nothing
     path = _frustration_path(problem, p, settings, report)
     if path is not None:  # the branches followed from small loads, on the scene's own NLP
         for b in path:
@@ -400,7 +400,7 @@ def search_unloaded(problem, p, settings: DeflationSettings, report: SearchRepor
         # settings.modes modes: over the saddle they climb towards lies its neighbour
         first = (b.index or 0) if done < followed else 0
         last = b.index if b.index else settings.modes
-        if done < followed and not b.index and _parity(search.branches)["consistent"]:
+        if done < followed and not b.index and morse_count(search.branches)["consistent"]:
             last = 0  # stable, followed along the path (which searched its births) and the count consistent
         search.perturb(b, range(first, last), f"branch {done}")
         done += 1
@@ -410,5 +410,5 @@ def search_unloaded(problem, p, settings: DeflationSettings, report: SearchRepor
             again = problem.solve(p, guess=b.result, estimate=estimate, rescale=False)
             if again.success:
                 b.result = again if again.stability is not None else problem.assess_stability(again)
-    report.count = _parity(search.branches)
+    report.count = morse_count(search.branches)
     return search.branches

@@ -4,23 +4,22 @@ the load path only for the crossings whose pair was not reached, a fold partner 
 count is off (search_loaded)."""
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.sparse.linalg import splu
 
 from ..continuation.linalg import Factor
 from ..post.guessfile import read_guess
 from ..result import primal_guess
 from .cold import ColdStart
-from .deflation import SAME_BRANCH, Branch, DeflationSettings, SearchReport, _parity, _path_index, _Search
+from .deflation import SAME_BRANCH, Branch, DeflationSettings, Search, SearchReport, morse_count, path_index
 from .homotopy import LAMBDA, homotopy_problem
 
 __all__ = ["search_loaded"]
 
 
-def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, search: "_Search", first: Branch,
-               only: set | None = None, path=None) -> dict:
+def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, search: Search, first: Branch,
+               only: set | None = None, path=None, walked: "_Walked | None" = None) -> tuple[dict, "_Walked"]:
     """The branches born along the first root's load path (the loads times lam_f of the homotopy
     NLP, strategy/homotopy.py, at settings.load_steps values below 1), added to `search` at the
     scene's loads. Run where the first root (the cold start at the loads) has index k > 0: its
@@ -29,64 +28,67 @@ def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, se
     k has born from it), possibly far from it at the loads (the column's first pair: theta up to
     3.09 at c = 10, beyond Newton from any mode start of the straight state, measured).
     The first root's branch is continued (warm solves) and its index counted by the inertia alone
-    (_path_index) at each value; where it rose, the pairs born are searched for there (_Search.
+    (path_index) at each value; where it rose, the pairs born are searched for there (Search.
     pitchfork: along the modes that became unstable, small amplitudes reach them near their
     birth), and each born branch is continued from value to value (one of a mirror pair: the
     other is its image) and at the loads re-solved on the scene's NLP, its image solved there
-    (_Search.mirror). only: the crossings (its j-th eigenvalue's) whose births are searched (None:
-    all). Returns {id(branch): its index at its birth: the modes searched}."""
-    if path is None:
-        path = _homotopy_path(problem, p)
-    if path is None or settings.load_steps < 1 or not first.index:
-        return {}
-    hprob, name, held, label = path
-    tr = hprob.solver.tr
+    (Search.mirror). only: the crossings (its j-th eigenvalue's) whose births are searched (None:
+    all). walked: an earlier run's _Walked on this path (path is then its): its points of the first
+    root's branch are reused, not solved again, and the branches it found born deflated where this
+    run searches (a second run for the crossings the first did not search). Returns ({id(branch):
+    its index at its birth: the modes searched}, the _Walked of the runs so far)."""
+    if walked is None:
+        walked = _Walked(path if path is not None else _homotopy_path(problem, p))
+    if walked.path is None or settings.load_steps < 1 or not first.index:
+        return {}, walked
+    hprob, name, held, label = walked.path
+    earlier = list(walked.born)  # the branches born on the runs before, at each value their points
     base, index, born, lo = None, 0, [], 0.0  # born: _Born each; lo: the last value below the births there
     counted, last_sign = 0, 0  # the last inertia count, the last sign of det J
-    for lam in np.linspace(0.0, 1.0, settings.load_steps + 1)[1:-1]:
+    for k, lam in enumerate(np.linspace(0.0, 1.0, settings.load_steps + 1)[1:-1]):
         lam = float(lam)
-        at = _Search(hprob, {**held, name: lam}, settings, report, f"{label} x {lam:.3g}: ", validated=False,
-                     patience=settings.patience, raw=True)
+        at = Search(hprob, {**held, name: lam}, settings, report, f"{label} x {lam:.3g}: ", validated=False,
+                    patience=settings.patience, raw=True)
         if only is not None and index > max(only, default=-1):  # past the crossings searched: the born ones alone
             for item in born:
                 item.branch = _continued(at, item, report, lam, base)
             born = [item for item in born if item.branch is not None]
             continue
-        res = at.solve() if base is None else _warm(at, base.raw["x"], sign=True)
-        report.load_path.append({"path": label, "load": lam, "start": "cold start" if base is None else
-                                 "continue cold start", "outcome": "continued" if res.success else "lost",
-                                 "iterations": res.iterations})
+        res = walked.point(k, at, base, report)
         if not res.success:  # the first root's branch lost: the births past here are searched at the loads
             break
         for item in born:  # every born branch continued to lam
             item.branch = _continued(at, item, report, lam, res)
         born = [item for item in born if item.branch is not None]
-        # its index by the inertia (_path_index) at the first value, where det J changed sign since the
+        # its index by the inertia (path_index) at the first value, where det J changed sign since the
         # last (an odd number of eigenvalues crossed zero: a birth; an even number keeps it, and those
         # births are searched at the loads), and while a birth found no pair yet
         sign = getattr(res, "det_sign", 0)
         if base is None or not sign or sign != last_sign or counted > index or label == "frustration":
-            now = counted = _path_index(hprob, res)
+            now = counted = walked.count(k, res)
         else:
             now = index
         base, last_sign = res, sign
         if now is None or now <= index:
             index, lo = (index, lo) if now is None else (now, lam)
             continue
-        if isinstance(res, _Point):  # a result of the NLP there (its modes' input)
-            res = at.solve(primal_guess(res.raw["x"], tr.nv, tr.ng))
-            if res is None or not res.success:  # no equilibrium there to take modes from: searched at the next value
-                continue
+        res = walked.result(k, at, res)  # a result of the NLP there (its modes' input)
+        if res is None:  # no equilibrium there to take modes from: searched at the next value
+            continue
         at.defl.add(res.raw["x"])
         for item in born:  # the branches born before are known here, with their images
             at.defl.add(item.branch.result.raw["x"])
             if item.mirrored:
                 at.defl.add(at.signs * np.asarray(item.branch.result.raw["x"], float))
+        for x in (x for item in earlier for x in item.points_at(lam, at.signs)):  # and those of the runs before
+            at.defl.add(x)
         which = [j for j in range(index, now) if only is None or j in only]
         found = at.pitchfork(Branch(res, f"{label} path: cold start", 0, now), which,
                              f"index {index} -> {now} on the cold start's branch:") if which else []
         for b in found:
-            born.append(_Born(b, b.index, at.mirror_point(b.result.raw["x"]) is not None, lam, lo, res))
+            x = np.asarray(b.result.raw["x"], float)
+            born.append(_Born(b, b.index, at.mirror_point(x) is not None, lam, lo, res, trail={lam: x}))
+            walked.born.append(born[-1])
         if found or not which:  # else (a value right at the branch point: the pair not yet apart) again at the next
             index, lo = now, lam
         if not search.budget_left():
@@ -106,7 +108,7 @@ def _load_path(problem, p, settings: DeflationSettings, report: SearchReport, se
             searched[id(search.branches[-1])] = item.birth if item.birth is not None else 0
             if item.mirrored:
                 search.mirror(search.branches[-1], searched)
-    return searched
+    return searched, walked
 
 
 def _homotopy_path(problem, p):
@@ -133,7 +135,48 @@ class _Point:
     det_sign: int = 0  # the sign of det J at the point (0: not computed)
 
 
-def _warm(at: "_Search", x0, sign: bool = False) -> _Point:
+@dataclass
+class _Walked:
+    """The first root's load path as the _load_path runs walked it: its point at each value solved
+    once (a second run, for the crossings the first did not search, reuses the first's), and the
+    branches born on it, each with its points (where a later run searches, they are deflated)."""
+
+    path: tuple | None  # _homotopy_path's (NLP, its load factor's name, the parameters held, label); None: no loads
+    points: dict = field(default_factory=dict)   # step k -> the first root's point there (a lost one too)
+    counts: dict = field(default_factory=dict)   # k -> its index by the inertia (path_index)
+    results: dict = field(default_factory=dict)  # k -> its result of the NLP where its index rose (None: failed)
+    born: list = field(default_factory=list)     # the _Born of every run
+
+    def point(self, k: int, at: "Search", base, report: SearchReport):
+        """The first root's point at step k (at: the search there): the NLP's cold solve at the first
+        (base None), else a warm solve from base, its point before; recorded in the report once."""
+        if k not in self.points:
+            res = at.solve() if base is None else _warm(at, base.raw["x"], sign=True)
+            report.load_path.append({"path": self.path[3], "load": at.p[self.path[1]],
+                                     "start": "cold start" if base is None else "continue cold start",
+                                     "outcome": "continued" if res.success else "lost", "iterations": res.iterations})
+            self.points[k] = res
+        return self.points[k]
+
+    def count(self, k: int, res) -> int | None:
+        """path_index of the point res at step k, counted once."""
+        if k not in self.counts:
+            self.counts[k] = path_index(self.path[0], res)
+        return self.counts[k]
+
+    def result(self, k: int, at: "Search", res):
+        """The NLP's result at the point res of step k (res itself where it is one), solved once; None
+        where that solve fails."""
+        if not isinstance(res, _Point):
+            return res
+        if k not in self.results:
+            tr = self.path[0].solver.tr
+            full = at.solve(primal_guess(res.raw["x"], tr.nv, tr.ng))
+            self.results[k] = full if full is not None and full.success else None
+        return self.results[k]
+
+
+def _warm(at: "Search", x0, sign: bool = False) -> _Point:
     """A warm Newton solve of `at`'s NLP from the point x0: the solver's own Newton (its tolerance
     and iteration cap, Solver.solve) without the result it makes (its outputs, energy and error
     estimate: ~3 ms, half a path step) and without the IPOPT fallback (where it fails the branch
@@ -148,10 +191,7 @@ def _warm(at: "_Search", x0, sign: bool = False) -> _Point:
     if sign and st.success:
         kept = solver.newton.factor_at(V, pvec)
         try:
-            if kept is None:
-                A = solver.newton.jacobian(V, pvec)[0]
-                kept = (A, splu(A, permc_spec="NATURAL"))
-            det = Factor(*kept).sign
+            det = (Factor(*kept) if kept is not None else Factor(solver.newton.jacobian(V, pvec)[0], natural=True)).sign
         except (RuntimeError, ValueError):  # singular: no sign (the index is counted instead)
             det = 0
     return _Point({"x": V}, pvec, st.success, st.iterations, st.status.value, det)
@@ -172,6 +212,14 @@ class _Born:
     lo: float                   # the value below its birth
     parent: object              # the branch it was born from, at its birth (a result)
     previous: tuple | None = None  # (value, point) before the last
+    trail: dict = field(default_factory=dict)  # value -> its point there, from its birth on
+
+    def points_at(self, lam: float, signs) -> list:
+        """Its point at lam and, where mirrored, its mirror image signs * x ([] where it was not there)."""
+        x = self.trail.get(lam)
+        if x is None:
+            return []
+        return [x, signs * x] if self.mirrored else [x]
 
     def predicted(self, lam: float, parent) -> np.ndarray:
         """Its point predicted at lam (parent: the branch it was born from, at lam; None: unknown)."""
@@ -185,7 +233,7 @@ class _Born:
         return np.asarray(parent.raw["x"], float) + grow * (x - np.asarray(self.parent.raw["x"], float))
 
 
-def _continued(at: "_Search", item: _Born, report: SearchReport, lam: float, parent) -> Branch | None:
+def _continued(at: "Search", item: _Born, report: SearchReport, lam: float, parent) -> Branch | None:
     """The born branch continued to `at`'s parameters lam (a warm solve from its predicted point,
     else from its last one), or None where it is lost (recorded); item's points move on."""
     b = item.branch
@@ -197,6 +245,7 @@ def _continued(at: "_Search", item: _Born, report: SearchReport, lam: float, par
     if not res.success:
         return None
     item.previous, item.lam = (item.lam, np.asarray(b.result.raw["x"], float)), lam
+    item.trail[lam] = np.asarray(res.raw["x"], float)
     return Branch(res, b.found_by, b.deflations, b.index)
 
 
@@ -206,7 +255,7 @@ def search_loaded(problem, p, settings: DeflationSettings, report: SearchReport,
     not searched yet (module doc), and while the Morse count is off each saddle's fold partner
     (_fold_partner). Every solve at the loads has the scene's own error estimate."""
     estimate = problem.scene.data["solve"]["estimate"]
-    search = _Search(problem, p, settings, report, progress=progress, patience=settings.patience, estimate=estimate)
+    search = Search(problem, p, settings, report, progress=progress, patience=settings.patience, estimate=estimate)
     first = problem.solve(p, estimate=estimate, rescale=False)
     outcome = search.accept(first, "cold start", 0)
     report.first = {"start": "cold start", "outcome": outcome, "iterations": first.iterations, "reason": first.status}
@@ -216,10 +265,13 @@ def search_loaded(problem, p, settings: DeflationSettings, report: SearchReport,
         root = search.branches[0]
         missing = _births_at_loads(search, root, searched)
         if missing:  # the pairs not reached at the loads: where they were born, on the load path
-            searched.update(_load_path(problem, p, settings, report, search, root, missing, path))
-            if not _parity(search.branches)["consistent"] and len(missing) < (root.index or 0):
-                # the count says something is missing: the births judged found at the loads too
-                searched.update(_load_path(problem, p, settings, report, search, root, None, path))
+            found, walked = _load_path(problem, p, settings, report, search, root, missing, path)
+            searched.update(found)
+            if not morse_count(search.branches)["consistent"] and len(missing) < (root.index or 0):
+                # the count says something is missing: the births judged found at the loads too, on the
+                # path the first run walked (its points reused)
+                rest = set(range(root.index)) - missing
+                searched.update(_load_path(problem, p, settings, report, search, root, rest, walked=walked)[0])
         searched[id(root)] = root.index or 0
     born = set(searched) - {id(b) for b in search.branches[:1]}  # the states born at pitchforks (and images)
     done = 0
@@ -229,20 +281,20 @@ def search_loaded(problem, p, settings: DeflationSettings, report: SearchReport,
         lo = searched.get(id(b), 0)
         if b.index:  # its unstable modes not searched yet (on the path: those that became unstable past its birth)
             which = range(lo, b.index)
-        elif id(b) in born and _parity(search.branches)["consistent"]:
+        elif id(b) in born and morse_count(search.branches)["consistent"]:
             continue  # stable, born at a pitchfork, and the count consistent: over its softest saddle lies its pair's
         else:  # stable: its softest settings.modes modes (over the saddle they climb towards lies its neighbour)
             which = range(0, settings.modes)
         search.pitchfork(b, which, f"branch {done - 1}", searched, born=False)  # their modes: all still to search
-        if b.index and search.budget_left() and not _parity(search.branches)["consistent"]:
+        if b.index and search.budget_left() and not morse_count(search.branches)["consistent"]:
             _fold_partner(search, b, searched, f"branch {done - 1}")
-    report.count = _parity(search.branches)
+    report.count = morse_count(search.branches)
     return search.branches
 
 
-def _fold_partner(search: "_Search", b: Branch, searched: dict, label: str) -> None:
+def _fold_partner(search: "Search", b: Branch, searched: dict, label: str) -> None:
     """The saddle b's fold partner, searched for along b's softest stable mode (index b.index in
-    _modes' list) where the Morse count says a state is missing. A fold (limit point) of a load
+    modes_of' list) where the Morse count says a state is missing. A fold (limit point) of a load
     path bears a pair of indices k and k + 1 that share every mode but the one whose eigenvalue
     crossed zero there: the saddle's softest stable mode points to its partner (the snap-through
     arch at t = 1: its asymmetric index-1 state's partner of index 2, -0.00348 against -0.00398,
@@ -251,18 +303,16 @@ def _fold_partner(search: "_Search", b: Branch, searched: dict, label: str) -> N
     modes = b.mode_vectors(search.problem)
     if len(modes) <= b.index:
         return
-    x, v = np.asarray(b.result.raw["x"], float), modes[b.index]
+    x = np.asarray(b.result.raw["x"], float)
     for sign in (1, -1):  # without the patience: the partner's start climbs for ~10 iterations first (measured)
-        for a in search.newton.amplitudes(x, sign * v, search.defl, search.settings):
-            if not search.budget_left():
-                return
-            if search.start(f"{label} its fold partner: mode {b.index} x {sign * a:+.3g}", x + sign * a * v,
-                            patient=False) == "new branch":
-                searched[id(search.branches[-1])] = search.branches[-1].index or 0
-                return
+        hit = search.along(x, modes[b.index], f"{label} its fold partner: mode {b.index}", sign, patient=False)
+        if hit:
+            searched[id(search.branches[-1])] = search.branches[-1].index or 0
+        if hit is not False:  # found, or the budget spent
+            return
 
 
-def _births_at_loads(search: "_Search", root: Branch, searched: dict) -> set:
+def _births_at_loads(search: "Search", root: Branch, searched: dict) -> set:
     """The pairs born from the first root, searched for at the loads (pitchfork along each of its
     unstable modes j, from the lowest): a branch found is the pair of the mode its displacement
     from the root projects on most (the k-th buckled column is the k-th mode's shape, however
@@ -285,7 +335,7 @@ def _births_at_loads(search: "_Search", root: Branch, searched: dict) -> set:
     return set(range(root.index)) - matched
 
 
-def _guesses(problem, p, settings: DeflationSettings, search: "_Search") -> None:
+def _guesses(problem, p, settings: DeflationSettings, search: "Search") -> None:
     """The model's guess (unless it lies on a known root: nothing to deflate from) and the user's
     guess files (solve.deflation.starts; amplitudes joined the grid), each a deflated start."""
     vals = dict(zip(problem.bvp.p_names, problem.parameters(p)))
