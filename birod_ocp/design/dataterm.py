@@ -48,7 +48,7 @@ from .data import DataSet, read_data
 __all__ = ["DataBuilt", "build_data_term", "arc_length", "read_term_data", "data_path", "rotation",
            "lagrange_function", "kabsch", "start_positions", "unknown_positions", "lagrange_weights", "node_values",
            "rod_length", "weights", "gluing_map", "reference_sigma",
-           "Assignment", "intervals_of"]
+           "Assignment", "intervals_of", "rigid_count", "moved", "nearest"]
 EXTEND = 1.0            # an unknown position may leave its interval by this many intervals each side
 DENSE = 2001            # start of unknown positions: the start curve sampled at this many sigma
 GLUING_GRID = 4097      # the gluing map's inverse (reference_sigma): bracketed on this grid of s0-, finer than the
@@ -141,6 +141,30 @@ def start_positions(pts: np.ndarray, curve, rigid: bool, given_sigma=None) -> tu
         R, tt = kabsch(pts, curve(sig).T)
         params = _rigid_params(R, tt)
     return sig, params
+
+
+def rigid_count(k: int) -> int:
+    """The rigid motion's parameters for points of k coordinates: planar the angle and t (3),
+    spatial Cayley's w and t (6) (module doc)."""
+    return 3 if k == 2 else 6
+
+
+def moved(pts: np.ndarray, params) -> np.ndarray:
+    """The points pts (m, k) moved by the rigid motion of `params` (rigid_count(k),): R p + t."""
+    params = np.asarray(params, float)
+    k = pts.shape[1]
+    return pts @ np.array(ca.DM(rotation(ca.DM(params), k))).T + params[-k:]
+
+
+def nearest(pts: np.ndarray, cd: np.ndarray, grid: np.ndarray, monotone: bool = False) -> tuple:
+    """(sigma (m,), squared distance (m,)): each point of pts (m, k) at the nearest of the curve's
+    samples cd (g, k) at sigma = grid (g,), the projection's start or (on a dense grid) the
+    projection itself; monotone: sigma then made non-decreasing in file order (the distances stay the
+    nearest samples')."""
+    d2 = ((pts[:, None, :] - cd[None, :, :]) ** 2).sum(-1)
+    i = np.argmin(d2, axis=1)
+    sig = grid[i]
+    return (np.maximum.accumulate(sig) if monotone else sig), d2[np.arange(len(pts)), i]
 
 
 def rotation(params, k: int):
@@ -320,7 +344,7 @@ def build_data_term(at: str, t: dict, sampler, V, P, problem, centrelines: dict,
         C = Qm @ ca.DM(lagrange_weights(sampler, sig_given))
     pts = data.values
     if t["rigid"]:
-        nr = 1 + k if k == 2 else 6
+        nr = rigid_count(k)
         rp = ca.MX.sym(f"{at}_rigid", nr)
         extra.append(rp)
         extra_names += (["rigid.angle"] if k == 2 else ["rigid.w1", "rigid.w2", "rigid.w3"]) + \

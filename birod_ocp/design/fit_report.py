@@ -7,12 +7,11 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import casadi as ca
 import numpy as np
 
 from ..post.output import write_outputs
 from ..post.safewrite import atomic_write
-from .dataterm import arc_length, rotation
+from .dataterm import arc_length, moved, rigid_count
 
 __all__ = ["write_fit"]
 MAX_CORNER = 8       # fit_corner.png: at most this many variables (the first ones)
@@ -51,9 +50,7 @@ def model_frame(res, d) -> np.ndarray:
     names = res.full_names
     at = d.label.split(":")[0]
     i = names.index(f"{at}.rigid.angle" if k == 2 else f"{at}.rigid.w1")
-    params = res.full_estimate[i:i + (1 + k if k == 2 else 6)]
-    R = np.array(ca.DM(rotation(ca.DM(params), k)))
-    return pts @ R.T + params[-k:]
+    return moved(pts, res.full_estimate[i:i + rigid_count(k)])
 
 
 def _figures(res, out: Path) -> list:

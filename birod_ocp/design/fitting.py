@@ -38,7 +38,6 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 import yaml
 from scipy import stats
 
@@ -46,13 +45,13 @@ from ..errors import SceneError
 from ..result import jsonable
 from .data import DataError
 from .assigned import CURVE_CHI2, EDGE, MAX_PASSES, STEP_SE, curve_chi2, gauss_newton_se, reassign
-from .dataterm import DENSE, arc_length, read_term_data, rotation, unknown_positions, weights
+from .dataterm import DENSE, arc_length, moved, nearest, read_term_data, rigid_count, unknown_positions, weights
 from .heldfit import PROJECTED, HeldStage, held_applicable
 from .nlp import DesignNLP
 from .reduced_fit import ReducedFit, ReducedResiduals, reduced_refusal
 from .run import design_problem, designed_document
 from .spec import parse_design
-from .uncertainty import uncertainty, warnings
+from .uncertainty import manifold_tangent, uncertainty, warnings
 
 __all__ = ["fit", "FitResult", "Residuals"]
 log = logging.getLogger(__name__)
@@ -210,7 +209,7 @@ class Residuals:
         r, Jr, G = self.fn(x)
         Jr, G = sp.csc_matrix(Jr.sparse()), sp.csc_matrix(G.sparse())
         nv, nq, ne = dn.tr.nv, dn.nq, dn.ne
-        dVdq = -spla.splu(G[:, :nv].tocsc()).solve(G[:, nv:nv + nq].toarray())
+        dVdq = manifold_tangent(G[:, :nv], G[:, nv:nv + nq])   # IPOPT's point: no Newton factor there
         Jq = Jr[:, :nv] @ dVdq + Jr[:, nv:nv + nq].toarray()
         vals = dn.from_scaled(x[nv:nv + nq])
         dq_dv = np.array([1.0 / v if kind == "log" else 1.0 / sc for v, (_, _, kind, sc) in zip(vals, dn.slots)])
@@ -221,9 +220,9 @@ def _extra_count(objective, sets, prob) -> int:
     """The data terms' extra unknowns (design/dataterm.py): unknown positions, rigid motions."""
     n = 0
     for (_, t), d in zip(objective, sets):
-        k = len(prob.spec.centrelines[t["rod"]])
-        n += (d.m if unknown_positions(t, d) else 0) + ((1 + k if k == 2 else 6) if t["rigid"] and
-                                                         t["quantity"] is None else 0)
+        n += d.m if unknown_positions(t, d) else 0
+        if t["rigid"] and t["quantity"] is None:
+            n += rigid_count(len(prob.spec.centrelines[t["rod"]]))
     return n
 
 
@@ -252,18 +251,12 @@ def _projected(dn, run) -> tuple[dict, np.ndarray, float]:
     for d in dn.data:
         n = d.extra.numel()
         if d.unknown:
-            k = len(d.comps)
-            pts = d.data.values
-            if d.rigid:
-                params = a[off + d.data.m: off + n]
-                pts = pts @ np.array(ca.DM(rotation(ca.DM(params), k))).T + params[-k:]
+            pts = moved(d.data.values, a[off + d.data.m: off + n]) if d.rigid else d.data.values
             dense = np.linspace(0.0, 1.0, DENSE)
-            cd = dn.curve(run.forward, d.comps)(dense).T
-            d2 = ((pts[:, None, :] - cd[None, :, :]) ** 2).sum(-1)
-            sig = np.maximum.accumulate(dense[np.argmin(d2, axis=1)])
+            sig, d2 = nearest(pts, dn.curve(run.forward, d.comps)(dense).T, dense, monotone=True)
             assign[d.label.split(":")[0]] = sig
             a[off:off + d.data.m] = sig
-            rss += float((d2.min(axis=1) / weights(d.data)[0] ** 2).sum())
+            rss += float((d2 / weights(d.data)[0] ** 2).sum())
             n_res += d.residual.numel()
         off += n
     J = run.objective if not n_res else rss / n_res
@@ -295,7 +288,8 @@ def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: f
     t_build = time.perf_counter()
     unknown = any(unknown_positions(t, d) for (_, t), d in zip(spec.objective, sets))
     slots = [(n, v) for v in spec.variables for n in v.names]
-    p_total = len(slots) + _extra_count(spec.objective, sets, prob) + (1 if sets[0].sigma is None else 0)
+    n_extra = _extra_count(spec.objective, sets, prob)   # positions, rigid motions
+    p_total = len(slots) + n_extra + (1 if sets[0].sigma is None else 0)
     if sum(n_res) <= p_total:
         d = sets[0]
         raise DataError(d.source, d.lines[-1], 1, "", f"more residuals than unknowns: the fit has {p_total} "
@@ -304,8 +298,9 @@ def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: f
     if profile is not None:
         _variable_index(slots, scene, profile)  # a bad name fails before the fit (exit 2)
     passes, stages, build_s, held, start_s = 1, [], [], None, None
-    refusal, reduced, lm = reduced_refusal(prob, spec, sets, profile), None, None   # the route (reduced_fit.py)
-    if (unknown or refusal is None) and held_applicable(prob, spec.objective, sets):
+    applicable = held_applicable(prob, spec.objective, sets)
+    refusal, reduced, lm = reduced_refusal(spec, profile, applicable), None, None   # the route (reduced_fit.py)
+    if (unknown or refusal is None) and applicable:
         # the first stage: Gauss-Newton at held positions on the forward problem (design/heldfit.py), then the
         # reduced Levenberg-Marquardt (design/reduced_fit.py), or one NLP
         start = [x for v in spec.variables for x in v.starts[0]]
@@ -329,8 +324,7 @@ def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: f
         if refusal is None:
             red = ReducedFit(stage, prob, spec.objective, sets, [(n, v, v.scale, max(abs(v.lower), abs(v.upper)))
                                                                  for n, v in slots])
-            dof = sum(n_res) - len(slots) - _extra_count(spec.objective, sets, prob)
-            out = red.run(vals, fwd, dof, all(d.sigma is not None for d in sets))
+            out = red.run(vals, fwd, sum(n_res) - len(slots) - n_extra, all(d.sigma is not None for d in sets))
             lm = {"stage": "reduced (Levenberg-Marquardt" + (", positions projected)" if unknown else ")"),
                   "status": "converged" if out.success else "fell back", "iterations": 0, "ipopt_s": 0.0,
                   "gauss_newton_steps": out.steps, "chi2": out.history, "step_se": out.step_se,
@@ -343,8 +337,11 @@ def fit(scene, data=None, *, profile: str | None = None, grid: int = 11, span: f
                 refusal = out.why
         if reduced is None and unknown:
             assign, extra = stage.project(fwd)
+            # IPOPT's objective scale (a scale only, not the start's exact chi^2): the last chi^2 known, the
+            # reduced route's last step if it ran (the points projected), else the held stage's
+            chi2 = (lm or held)["chi2"][-1]
             tb = time.perf_counter()
-            dn = DesignNLP(prob, spec, fail, cold_build, assign=assign, ipopt=_ipopt(held["chi2"][-1] / sum(n_res)))
+            dn = DesignNLP(prob, spec, fail, cold_build, assign=assign, ipopt=_ipopt(chi2 / sum(n_res)))
             build_s.append(time.perf_counter() - tb)
             passes += 1
             run = dn.run(list(vals), extra=extra, verify=False, forward=fwd)

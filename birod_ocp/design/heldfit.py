@@ -25,12 +25,13 @@ import time
 import casadi as ca
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
-from .dataterm import (DENSE, lagrange_weights, node_values, reference_sigma, start_positions, unknown_positions,
-                       weights)
+from ..continuation.linalg import to_matrix
+from ..continuation.path import newton_factor
+from .dataterm import (DENSE, lagrange_weights, nearest, node_values, reference_sigma, start_positions,
+                       unknown_positions, weights)
 from .sample import OutputSampler
-from .uncertainty import lm_step
+from .uncertainty import lm_step, manifold_tangent
 
 __all__ = ["HeldStage", "held_applicable", "GN_STEPS", "PROJECTED"]
 log = logging.getLogger(__name__)
@@ -42,7 +43,8 @@ GN_STEPS = 1
 PROJECTED = 3   # then steps each from the positions projected on the last equilibrium
 SETTLED = 1e-2     # steps stop once chi^2 falls by less than this fraction
 HALVINGS = 3       # a step that raises chi^2 is damped (tenfold) at most this many times
-DAMPING = 1e-3     # Levenberg-Marquardt: the first damping, times diag(J^T J)
+DAMPING = 1e-3     # Levenberg-Marquardt: the first damping of every step, times diag(J^T J)
+REJECTED = 1e-3    # a rejected trial raises the damping to at least this, else tenfold (damped_step)
 
 
 def held_applicable(problem, objective, sets) -> bool:
@@ -79,6 +81,8 @@ class HeldStage:
             self.terms.append([at, unknown, rows, d.values, weights(d)[0], sig, [B[c::k] for c in range(k)],
                                self._weights_t(sig)])
         self.index = [problem.parameter_names.index(n) for n, *_ in slots]
+        self.lo = np.array([v.lower for _, v, *_ in slots])
+        self.hi = np.array([v.upper for _, v, *_ in slots])
 
     def _p(self, vals):
         return {n: float(v) for (n, *_), v in zip(self.slots, vals)}
@@ -97,53 +101,59 @@ class HeldStage:
                     As.append(sp.diags(1.0 / w) @ (WT @ Bc))
         return np.concatenate(rs), (sp.vstack(As).tocsr() if jacobian else None)
 
+    def dV(self, vals, fwd) -> np.ndarray:
+        """dV/dv (nv, nq) at the equilibrium fwd of the design values `vals` (uncertainty.manifold_tangent):
+        by the forward Newton's own LU where its solve(keep_factor=True) converged at fwd, else one here."""
+        V, P = fwd.raw["x"], self.problem.parameters(self._p(vals))
+        GV, GP = self.tr.equality_jacobian()(V, P)
+        return manifold_tangent(GV, to_matrix(GP)[:, self.index], newton_factor(self.problem, V, P))
+
     def jacobian(self, vals, fwd) -> tuple[np.ndarray, np.ndarray]:
         """(r (n,), J (n, nq)): the residuals at the held positions on the equilibrium `fwd` at the
         design values `vals`, and their derivative along the manifold (module doc)."""
         r, A = self.residual(fwd, jacobian=True)
-        P = self.problem.parameters(self._p(vals))
-        GV, GP = self.tr.equality_jacobian()(fwd.raw["x"], P)
-        dV = -spla.splu(sp.csc_matrix(GV.sparse())).solve(sp.csc_matrix(GP.sparse())[:, self.index].toarray())
-        return r, A @ dV
+        return r, A @ self.dV(vals, fwd)
 
-    def _step(self, vals, fwd, lo, hi, chi2):
-        """(values, forward, chi^2) after one Levenberg-Marquardt step from vals at the held positions
-        (None: none lowers chi^2 below `chi2`)."""
-        r, J = self.jacobian(vals, fwd)
-        lam = DAMPING
-        for _ in range(HALVINGS + 1):   # Levenberg-Marquardt: the damping raised tenfold while chi^2 grows
-            new = np.clip(vals + lm_step(J, r, lam), lo, hi)  # no LinAlgError for a column the data ignore
-            # the built NLP's own Newton (its scaling: the node matrices, G_V), finished by the caller
-            trial = self.problem.solver.solve(self.problem.parameters(self._p(new)), fwd)
+    def damped_step(self, vals, fwd, J, r, chi2: float, lam: float, tries: int, evaluate) -> tuple:
+        """One Levenberg-Marquardt step of the fit (the held stage's and the reduced route's): from the
+        design values `vals` at their equilibrium `fwd`, with the residuals r and their Jacobian J
+        there, the step lm_step(J, r, lam) clipped to the bounds, a warm forward solve (keeping its LU:
+        the next dV's), accepted if evaluate(trial) -> (r2, extra) lowers chi^2 below `chi2`; else the
+        damping raised (to at least REJECTED, else tenfold), `tries` trials at most. Returns
+        ((values, forward, r2, extra) or None, the damping of the last trial)."""
+        for _ in range(tries):
+            new = np.clip(vals + lm_step(J, r, lam), self.lo, self.hi)  # no LinAlgError for a column the data ignore
+            # the built NLP's own Newton (its scaling: dV, the node matrices), finished by the caller
+            trial = self.problem.solver.solve(self.problem.parameters(self._p(new)), fwd, keep_factor=True)
             if trial.success:
-                r2 = self.residual(trial)[0]
+                r2, extra = evaluate(trial)
                 if r2 @ r2 < chi2:
-                    return new, trial, float(r2 @ r2)
-            lam *= 10
-        return None
+                    return (new, trial, r2, extra), lam
+            lam = max(10 * lam, REJECTED)
+        return None, lam
 
     def run(self, vals, fwd, steps: int = GN_STEPS, projected: int = PROJECTED) -> tuple:
         """(values, forward solve there, chi^2 per step, seconds): up to `steps` Gauss-Newton steps
         from the design values `vals` at the equilibrium `fwd` at the start positions, then up to
         `projected` steps each from the positions projected on the last equilibrium (module doc)."""
         t0 = time.perf_counter()
-        lo = np.array([v.lower for _, v, _, _ in self.slots])
-        hi = np.array([v.upper for _, v, _, _ in self.slots])
         vals = np.asarray(vals, float)
         r = self.residual(fwd)[0]
         history = [float(r @ r)]
         for k in range(steps + projected):
             if k >= steps:
                 self.project(fwd)
-                r = self.residual(fwd)[0]
-                history[-1] = float(r @ r)
-            out = self._step(vals, fwd, lo, hi, history[-1])
+            r, J = self.jacobian(vals, fwd)
+            history[-1] = float(r @ r)
+            out, _ = self.damped_step(vals, fwd, J, r, history[-1], DAMPING, HALVINGS + 1,
+                                      lambda trial: (self.residual(trial)[0], None))
             if out is None:
                 log.info("fit: Gauss-Newton at held positions stopped: no step lowers chi^2")
                 if k < steps:
                     continue
                 break
-            vals, fwd, c = out
+            vals, fwd, r, _ = out
+            c = float(r @ r)
             settled = history[-1] - c < SETTLED * history[-1]
             history.append(c)
             if settled and k >= steps:
@@ -160,9 +170,7 @@ class HeldStage:
         for term in self.terms:
             at, unknown, rows, pts = term[:4]
             if unknown:
-                cd = X[rows].T
-                d2 = ((pts[:, None, :] - cd[None, :, :]) ** 2).sum(-1)
-                sig = np.maximum.accumulate(dense[np.argmin(d2, axis=1)])
+                sig = nearest(pts, X[rows].T, dense, monotone=True)[0]
                 term[5], term[7] = sig, self._weights_t(sig)
                 assign[at] = sig
                 extra.append(sig)

@@ -41,10 +41,7 @@ import casadi as ca
 import numpy as np
 
 from ..colloc.scheme import lagrange_basis
-from ..continuation.linalg import Factor, to_matrix
-from ..continuation.path import newton_factor
-from .dataterm import build_data_term, intervals_of
-from .heldfit import held_applicable
+from .dataterm import build_data_term, intervals_of, nearest
 from .assigned import STEP_SE
 from .nlp import REPRODUCE, DesignRun
 from .uncertainty import IDENTIFIABLE, lm_step
@@ -53,12 +50,12 @@ __all__ = ["ReducedFit", "ReducedOutcome", "ReducedResiduals", "reduced_refusal"
 log = logging.getLogger(__name__)
 MAX_STEPS = 15      # Levenberg-Marquardt steps at most (the 200-point benchmark: 5), then the NLP
 HALVINGS = 4        # a step that raises chi^2 is damped (tenfold) at most this many times
-# the damping, times diag(J^T J): none at first (Gauss-Newton); a rejected step raises it to REJECTED, then tenfold;
+# the damping, times diag(J^T J): none at first (Gauss-Newton); a rejected step raises it to REJECTED (heldfit's
+# damped_step, the one Levenberg-Marquardt step of both), then tenfold;
 # an accepted one lowers it tenfold, to none below MIN_DAMPING. The 200-point benchmark (16 segments, ill-conditioned:
 # a damping slows every step) with a damping kept at 1e-3 did not converge in 15 steps, at 1e-5 took 5 (given
 # positions; 7 with unknown ones), with none 4 (3)
 DAMPING = 0.0
-REJECTED = 1e-3
 MIN_DAMPING = 1e-6
 SAMPLES = 8         # a projection starts at the nearest of SAMPLES points per interval on the curve (a cubic on
                     # 1/N of the rod: its nearest point is within 1/SAMPLES of an interval of the nearest sample)
@@ -67,13 +64,14 @@ PROJECT_TOL = 1e-13  # ... until |d sigma| is below this (sigma in [0, 1]: round
 AT_BOUND = 1e-9      # a design value within this fraction of its range of a bound is at it
 
 
-def reduced_refusal(problem, spec, sets, profile) -> str | None:
-    """None if the reduced route applies to the fit (module doc), else why not (fit.json)."""
+def reduced_refusal(spec, profile, applicable: bool) -> str | None:
+    """None if the reduced route applies to the fit (module doc), else why not (fit.json);
+    applicable: heldfit.held_applicable of its data terms."""
     if profile is not None:
         return "a profile likelihood (its re-optimisations are NLPs with one variable held)"
     if spec.constraints or any(v.max_jump is not None for v in spec.variables):
         return "design constraints"
-    if not held_applicable(problem, spec.objective, sets):
+    if not applicable:
         return "a rigid motion, a measured quantity or a centreline that is not the states"
     return None
 
@@ -141,8 +139,7 @@ class ReducedFit:
         h = np.diff(self.mesh)
         self.dense = np.append((self.mesh[:-1, None] + h[:, None] * np.arange(SAMPLES)[None, :] / SAMPLES).ravel(), 1.0)
         self.W_dense = interval_weights(self.mesh, self.nodes, self.dense)[:2]
-        self.lo = np.array([v.lower for _, v, _, _ in slots])
-        self.hi = np.array([v.upper for _, v, _, _ in slots])
+        self.lo, self.hi = stage.lo, stage.hi
         self.data, self.residuals = [], None
 
     # -- values (DesignNLP's scaling: the unknowns' x = [V, q, a] of fit_report) -------------------
@@ -164,9 +161,7 @@ class ReducedFit:
         for _, unknown, _, pts, w, sig, Bs, _ in self.stage.terms:
             Q = np.array([Bc @ V for Bc in Bs]).T                             # (nodes, k)
             if unknown:
-                cd = at_points(Q, *self.W_dense)                              # (samples, k)
-                d2 = (cd ** 2).sum(1)[None, :] - 2 * pts @ cd.T
-                sig = self.dense[np.argmin(d2, axis=1)]
+                sig = nearest(pts, at_points(Q, *self.W_dense), self.dense)[0]   # then Gauss-Newton on sigma
                 for _ in range(PROJECT_STEPS):
                     cols, L, dL = interval_weights(self.mesh, self.nodes, sig)
                     c, dc = at_points(Q, cols, L), at_points(Q, cols, dL)
@@ -188,12 +183,9 @@ class ReducedFit:
         return np.concatenate([st.r.ravel() for st in states])
 
     def dV(self, vals, fwd) -> np.ndarray:
-        """dV/dv (nv, nq) at the equilibrium fwd: -G_V^-1 G_v (one sparse LU, the forward Newton's
+        """dV/dv (nv, nq) at the equilibrium fwd: -G_V^-1 G_v (HeldStage.dV: the forward Newton's LU
         at its converged point when it kept it, nq solves)."""
-        P = self.problem.parameters(self.p_of(vals))
-        GV, GP = self.tr.equality_jacobian()(fwd.raw["x"], P)
-        lu = newton_factor(self.problem, fwd.raw["x"], P) or Factor(to_matrix(GV))   # Newton's own LU if kept
-        return -lu.solve(to_matrix(GP)[:, self.stage.index].toarray())
+        return self.stage.dV(vals, fwd)
 
     def jacobians(self, states, dV) -> tuple[np.ndarray, np.ndarray]:
         """(J, J_n), each (n, nq): the residuals' derivative along the manifold at held positions,
@@ -246,6 +238,11 @@ class ReducedFit:
         grad = float(np.max(np.abs(Jn.T @ r)[seen] / (norms[seen] * max(rn, 1e-300)), initial=0.0))
         return ratio, grad
 
+    def _evaluate(self, fwd) -> tuple:
+        """(r, states) at the equilibrium fwd, the points projected (damped_step's evaluate)."""
+        states = self.states(fwd)
+        return self.residual(states), states
+
     def _outward(self, vals, step_to) -> str:
         """The design unknowns on a bound that the point `step_to` lies beyond ('': none)."""
         tol = AT_BOUND * (self.hi - self.lo)
@@ -275,22 +272,11 @@ class ReducedFit:
             if out:  # the Gauss-Newton step leaves the box where a value is on its bound already: a bound is active
                 why = "a design value at its bound: " + out
                 break
-            accepted = None
-            for _ in range(HALVINGS + 1):
-                new = np.clip(vals + lm_step(Jn, r, lam), self.lo, self.hi)
-                # the built NLP's own Newton (its scaling: dV, the node matrices), finished once at the end
-                trial = self.problem.solver.solve(self.problem.parameters(self.p_of(new)), fwd, keep_factor=True)
-                if trial.success:
-                    st2 = self.states(trial)
-                    r2 = self.residual(st2)
-                    if r2 @ r2 <= history[-1]:
-                        accepted = (new, trial, st2, r2)
-                        break
-                lam = max(10 * lam, REJECTED)
+            accepted, lam = self.stage.damped_step(vals, fwd, Jn, r, history[-1], lam, HALVINGS + 1, self._evaluate)
             if accepted is None:
                 why = f"no step lowers chi^2 (the step is {ratio:.2g} standard errors)"
                 break
-            vals, fwd, states, r = accepted
+            vals, fwd, r, states = accepted
             history.append(float(r @ r))
             log.debug("fit: Levenberg-Marquardt step %d: chi^2 %.10g, damping %.1e (the step was %.2g SE)", steps + 1,
                       history[-1], lam, ratio)

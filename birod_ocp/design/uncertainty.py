@@ -11,6 +11,10 @@ values of J D, D = diag(1 / |J e_j|) (each unknown's column equilibrated, so the
 depend on the unknowns' units); a direction whose singular value is below IDENTIFIABLE times the
 largest is one the data cannot fix: its unknowns get an infinite standard error (the inverse is
 taken on the identifiable subspace only) and a sentence naming them.
+
+J's equilibrium part is dr/dV dV/dv with dV/dv = -G_V^-1 G_v (the implicit function theorem on
+g(V, v) = 0): `manifold_tangent`, the one solve of the held stage, the reduced route and the NLP
+route's covariance (design/heldfit.py, reduced_fit.py, fitting.py).
 """
 from __future__ import annotations
 
@@ -18,7 +22,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Uncertainty", "uncertainty", "describe_direction", "warnings", "lm_step", "IDENTIFIABLE"]
+from ..continuation.linalg import Factor, to_matrix
+
+__all__ = ["Uncertainty", "uncertainty", "describe_direction", "warnings", "lm_step", "manifold_tangent",
+           "IDENTIFIABLE"]
 IDENTIFIABLE = 1e-6   # relative singular value below which a direction is not identifiable: its error
                       # bar would be > 1e6 times the best-determined one's (and at 1e-8 it is rounding)
 ZERO_COLUMN = 1e-12   # an unknown whose column, times its typical magnitude, is below this times the largest
@@ -37,6 +44,15 @@ def lm_step(J, r, lam: float) -> np.ndarray:
     A = Jd.T @ Jd
     A[np.diag_indices_from(A)] *= 1.0 + lam
     return -np.linalg.lstsq(A, Jd.T @ r, rcond=IDENTIFIABLE ** 2)[0] / scale
+
+
+def manifold_tangent(GV, Gv, factor: Factor | None = None) -> np.ndarray:
+    """dV/dv = -G_V^-1 G_v (nv, nq) on the equilibrium manifold g(V, v) = 0 (module doc): GV (nv,
+    nv) and Gv (nv, nq) its derivatives (CasADi DM or scipy sparse); `factor` the LU of G_V made
+    already (the forward Newton's at its converged point, continuation.path.newton_factor), else
+    one sparse LU of GV here; nq solves."""
+    lu = factor if factor is not None else Factor(to_matrix(GV))
+    return -lu.solve(to_matrix(Gv).toarray())
 
 
 @dataclass(frozen=True)
