@@ -6,7 +6,9 @@ code before its fix:
 2. a start whose forward solve fails: a failed FitResult / DesignResult (status start_failed,
    the reason), `birod fit` / `birod design` exit 1 with the reason and only the report written
    (was a RuntimeError traceback);
-3. DesignNLP keeps no bounds between runs: each run's KKT check is its own (run.bounds).
+3. DesignNLP keeps no bounds between runs: each run's KKT check is its own (run.bounds);
+4. the NLP a reduced fit falls back to scales its objective by the last Levenberg-Marquardt
+   chi^2 (was the held stage's, at the chord's positions, before the reduced route's steps).
 """
 import json
 import subprocess
@@ -15,10 +17,11 @@ import sys
 import numpy as np
 import pytest
 from scipy import stats
-from test_fit import NAMES, NOISE, SCENE, TRUTH, write_points
+from test_fit import NAMES, NOISE, SCENE, TRUTH, strip, true_equilibrium, write_points
 
 from birod_ocp import fit, load_scenes
 from birod_ocp.cli import main
+from birod_ocp.design import fitting
 from birod_ocp.design.dataterm import read_term_data, reference_sigma
 from birod_ocp.design.fitting import FIT_IPOPT
 from birod_ocp.design.nlp import DesignNLP
@@ -209,3 +212,35 @@ def test_two_runs_with_different_bounds_each_their_own_kkt_check(tmp_path):
     assert dn.kkt_of(free) == free.kkt_residual <= spec.kkt_tolerance
     x, lg, lx = held.raw["x"], held.raw["lam_g"], held.raw["lam_x"]
     assert dn._kkt(x, lg, lx, free.bounds, held.grad_scale) > 1e3 * spec.kkt_tolerance
+
+
+def test_the_fallback_nlp_is_scaled_by_the_last_levenberg_marquardt_chi2(tmp_path, monkeypatch):
+    """Two points swapped in the file (test_fit's non-monotone case), sigma estimated: the reduced
+    route's projections run backwards, it falls back to the NLP, whose objective chi^2 / n (in units
+    of the data's extent, ~1e-6) IPOPT sees scaled by 1 / (chi^2 / n) at the NLP's start (fitting.py's
+    FIT_IPOPT note). That start is the reduced route's last iterate: its scale is the last
+    Levenberg-Marquardt chi^2 (measured here 2.7e-4 of the held stage's, whose points sat at the chord's
+    positions); the factor is compared to rounding (1e-12 relative: the same floats). Scaled by the held
+    stage's, the NLP took 12 IPOPT iterations to the same optimum, 8 here."""
+    (tmp_path / "truth").mkdir()
+    prob, res = true_equilibrium(tmp_path / "truth")
+    m = 40
+    P = np.array([sample_outputs(prob.model, res, np.linspace(0.05, 1.0, m))[c] for c in ("x", "y")]).T
+    P = P + NOISE * np.random.default_rng(4).standard_normal((m, 2))
+    P[[10, 11]] = P[[11, 10]]
+    write_points(tmp_path / "points.csv", P)
+    seen = []
+
+    class Recorded(DesignNLP):
+        def __init__(self, *a, **kw):
+            seen.append(kw.get("ipopt"))
+            super().__init__(*a, **kw)
+
+    monkeypatch.setattr(fitting, "DesignNLP", Recorded)
+    fitted = fit(strip(tmp_path))
+    held, lm = fitted.cost["stages"][:2]
+    assert fitted.cost["route"] == "nlp" and "not monotone" in fitted.cost["route_reason"], fitted.cost
+    assert lm["status"] == "fell back" and not fitted.sigma["given"], lm
+    scale = seen[0]["obj_scaling_factor"]
+    assert abs(scale * lm["chi2"][-1] / fitted.n_residuals - 1) < 1e-12, (scale, lm["chi2"], held["chi2"])
+    assert fitted.run.raw is not None, fitted.message
