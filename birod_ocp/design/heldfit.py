@@ -7,11 +7,13 @@ at the data's chord length (dataterm.start_positions). There the weighted residu
 the collocation unknowns, r = A V - b (the collocation polynomials at known positions), and on the
 equilibrium g(V, v) = 0 their derivative along the manifold is
 
-    J = A dV/dv,   dV/dv = -G_V^-1 G_v     (one sparse LU of the forward Newton matrix, one solve
-                                            per design value: the covariance's reduced Jacobian)
+    J = A dV/dv,   dV/dv = -G_V^-1 G_v     (uncertainty.manifold_tangent: the forward Newton's own
+                                            LU at its converged point where it kept one, else one
+                                            sparse LU; one solve per design value, as the covariance)
 
 a Levenberg-Marquardt step dv = -(J^T J + lam diag J^T J)^-1 J^T r (clipped to the bounds; lam
-raised tenfold while chi^2 grows), then a forward solve warm from the last. GN_STEPS steps at the
+raised tenfold while chi^2 grows), then a forward solve warm from the last (`damped_step`, the
+reduced route's step too, design/reduced_fit.py). GN_STEPS steps at the
 chord positions, then PROJECTED steps each from the points projected on the last equilibrium (an
 alternating orthogonal-distance fit); the positions projected on the final shape, one NLP with
 them free is built (design/fitting.py). Applies to point terms without a rigid motion whose
