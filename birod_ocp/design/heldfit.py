@@ -29,7 +29,6 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..continuation.linalg import to_matrix
-from ..continuation.path import newton_factor
 from .dataterm import (DENSE, lagrange_weights, nearest, node_values, reference_sigma, start_positions,
                        unknown_positions, weights)
 from .sample import OutputSampler
@@ -108,7 +107,9 @@ class HeldStage:
         by the forward Newton's own LU where its solve(keep_factor=True) converged at fwd, else one here."""
         V, P = fwd.raw["x"], self.problem.parameters(self._p(vals))
         GV, GP = self.tr.equality_jacobian()(V, P)
-        return manifold_tangent(GV, to_matrix(GP)[:, self.index], newton_factor(self.problem, V, P))
+        newton = self.problem.solver.newton
+        kept = newton.factor_at(V, P) if newton is not None else None     # (G_V, its SuperLU) or None
+        return manifold_tangent(GV, to_matrix(GP)[:, self.index], kept[1] if kept is not None else None)
 
     def jacobian(self, vals, fwd) -> tuple[np.ndarray, np.ndarray]:
         """(r (n,), J (n, nq)): the residuals at the held positions on the equilibrium `fwd` at the

@@ -21,8 +21,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.sparse.linalg import splu
 
-from ..continuation.linalg import Factor, to_matrix
+from ..continuation.linalg import to_matrix
 
 __all__ = ["Uncertainty", "uncertainty", "describe_direction", "warnings", "lm_step", "manifold_tangent",
            "IDENTIFIABLE"]
@@ -46,12 +47,14 @@ def lm_step(J, r, lam: float) -> np.ndarray:
     return -np.linalg.lstsq(A, Jd.T @ r, rcond=IDENTIFIABLE ** 2)[0] / scale
 
 
-def manifold_tangent(GV, Gv, factor: Factor | None = None) -> np.ndarray:
+def manifold_tangent(GV, Gv, lu=None) -> np.ndarray:
     """dV/dv = -G_V^-1 G_v (nv, nq) on the equilibrium manifold g(V, v) = 0 (module doc): GV (nv,
-    nv) and Gv (nv, nq) its derivatives (CasADi DM or scipy sparse); `factor` the LU of G_V made
-    already (the forward Newton's at its converged point, continuation.path.newton_factor), else
-    one sparse LU of GV here; nq solves."""
-    lu = factor if factor is not None else Factor(to_matrix(GV))
+    nv) and Gv (nv, nq) its derivatives (CasADi DM or scipy sparse); `lu` a SuperLU factor of G_V
+    made already (the forward Newton's at its converged point, colloc.newton factor_at), else one
+    sparse LU of GV here; nq solves. (Not continuation.linalg.Factor: its determinant's sign and
+    pivots, unused here, cost a third of the LU again.)"""
+    if lu is None:
+        lu = splu(to_matrix(GV).tocsc())
     return -lu.solve(to_matrix(Gv).toarray())
 
 
