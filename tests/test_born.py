@@ -147,3 +147,14 @@ def test_a_larger_reference_curvature_where_the_full_path_missed_a_pair():
     assert cc.agree and cc.report["complete"].startswith("confirmed by the analytic count")
     assert cc.report["born"]["complete"] and len(cc.deflated) == 21
     assert sorted(b.index for b in cc.deflated) == [0, 0] + [k for k in range(1, 10) for _ in (0, 1)] + [10]
+
+
+def test_a_budget_the_born_route_reaches_is_reported_and_the_full_path_not_run():
+    """solve.deflation.max_branches = 8 on Fig. 15 (13 states): the born route stops at it; the full
+    frustration path would meet the same budget, so it is not run (it took minutes on a strongly
+    frustrated scene), and the report says which budget ended the search, never silently."""
+    prob = Problem(load_scenes(FIG15, overrides=["solve.intervals=20", "solve.deflation.max_branches=8"])[0])
+    branches, report = prob.solve_all()
+    assert len(branches) == 8 and report["stopped_by"] == "solve.deflation.max_branches = 8 reached"
+    assert report["born"]["complete"] is False
+    assert not any(s["path"] == "frustration" and s["start"].startswith("continue") for s in report["load_path"])

@@ -347,6 +347,9 @@ def _born_route(problem, p, settings: DeflationSettings, report: SearchReport, s
     complete = bool(grid) and grid[0][1] == 0 and grid[-1][1] == search.branches[0].index
     tr = problem.solver.tr
     for b in born:
+        if not search.budget_left():  # max_branches (or max_starts) reached: reported (report.stopped_by)
+            complete = False
+            break
         name = f"frustration path: born at {FRUSTRATION} = {b.lam_born:.4g} (mode {b.mode} at {b.lam_k:.3g})"
         if b.depth:
             name = f"frustration path: born at {FRUSTRATION} = {b.lam_born:.4g} on a born branch"
@@ -375,6 +378,10 @@ def search_unloaded(problem, p, settings: DeflationSettings, report: SearchRepor
     search = Search(problem, p, settings, report, progress=progress)
     if _born_route(problem, p, settings, report, search):
         report.born["complete"] = True
+        report.count = morse_count(search.branches)
+        return search.branches
+    if report.born is not None and not search.budget_left():  # a budget reached (reported): the full path would too
+        report.born["complete"] = False
         report.count = morse_count(search.branches)
         return search.branches
     if report.born is not None:  # the born route's own record, kept apart (its starts spend no budget of the path's)
