@@ -8,7 +8,9 @@ code before its fix:
    (was a RuntimeError traceback);
 3. DesignNLP keeps no bounds between runs: each run's KKT check is its own (run.bounds);
 4. the NLP a reduced fit falls back to scales its objective by the last Levenberg-Marquardt
-   chi^2 (was the held stage's, at the chord's positions, before the reduced route's steps).
+   chi^2 (was the held stage's, at the chord's positions, before the reduced route's steps);
+5. the optimum check at an active ordering row (two points held at one position) takes the step
+   the row allows (was the unconstrained one: 4.1 SE across the row, a false optimum_not_reached).
 """
 import json
 import subprocess
@@ -22,6 +24,7 @@ from test_fit import NAMES, NOISE, SCENE, TRUTH, strip, true_equilibrium, write_
 from birod_ocp import fit, load_scenes
 from birod_ocp.cli import main
 from birod_ocp.design import fitting
+from birod_ocp.design.assigned import STEP_SE
 from birod_ocp.design.dataterm import read_term_data, reference_sigma
 from birod_ocp.design.fitting import FIT_IPOPT
 from birod_ocp.design.nlp import DesignNLP
@@ -244,3 +247,47 @@ def test_the_fallback_nlp_is_scaled_by_the_last_levenberg_marquardt_chi2(tmp_pat
     scale = seen[0]["obj_scaling_factor"]
     assert abs(scale * lm["chi2"][-1] / fitted.n_residuals - 1) < 1e-12, (scale, lm["chi2"], held["chi2"])
     assert fitted.run.raw is not None, fitted.message
+
+
+def test_the_optimum_check_respects_an_active_ordering_row(tmp_path):
+    """Two points swapped in the file (test_fit's non-monotone case, sigma given): the NLP holds
+    them at one position (sigma_12 >= sigma_11 active) and is at the constrained optimum, which the
+    optimum check (design/assigned.py gauss_newton_se) now confirms: success (it reported a
+    4.1 SE Gauss-Newton step across the row, optimum_not_reached). Independently, chi^2 by forward
+    solves (Residuals.at) around the estimate: along each design variable and the pair moved
+    together (the directions the row allows both ways) the minimum of the parabola through +-1 SE
+    is within 1e-2 SE of the estimate (its rounding, forward solves at tolerance 1e-10, ~1e-6 SE;
+    IPOPT's stop ~1e-5 SE, fitting.py's FIT_IPOPT note); parting the pair (the one way the row
+    allows) raises chi^2 at first order: more than 0.1 at 0.1 SE (a slope < 1e-2 would be a
+    multiplier of rounding)."""
+    (tmp_path / "truth").mkdir()
+    prob, truth = true_equilibrium(tmp_path / "truth")
+    m = 40
+    P = np.array([sample_outputs(prob.model, truth, np.linspace(0.05, 1.0, m))[c] for c in ("x", "y")]).T
+    P = P + NOISE * np.random.default_rng(4).standard_normal((m, 2))
+    P[[10, 11]] = P[[11, 10]]
+    write_points(tmp_path / "points.csv", P, sigma=NOISE)
+    res = fit(strip(tmp_path))
+    assert res.cost["route"] == "nlp" and "not monotone" in res.cost["route_reason"], res.cost
+    assert res.success and res.status == "success", res.message
+    assert res.step_se <= STEP_SE, res.step_se
+    dn = res.nlp
+    sig = res.run.raw["x"][dn.tr.nv + dn.nq + dn.ne:]
+    assert abs(sig[11] - sig[10]) < 1e-6, sig[9:13]                  # the row active
+    vals = np.array([res.run.values[n] for n, *_ in dn.slots])
+
+    def chi2(dv, ds):
+        r = res.residuals.at(vals + dv, sig + ds)
+        return float(r @ r)
+
+    c0 = chi2(0.0, 0.0)
+    se_pair = np.hypot(*res.full_se[dn.nq + 10:dn.nq + 12]) / np.sqrt(2)
+    steps = [(np.eye(dn.nq)[j] * res.se[j], 0.0) for j in range(dn.nq)]
+    steps.append((0.0, se_pair * (np.arange(m) == 10) + se_pair * (np.arange(m) == 11)))
+    for dv, ds in steps:
+        up, down = chi2(dv, ds), chi2(-dv, -ds)
+        curv = up - 2 * c0 + down                                    # chi^2'' h^2
+        offset = (down - up) / (2 * curv)                             # the parabola's minimum, in units of h
+        assert curv > 0 and abs(offset) * np.sqrt(curv / 2) < 1e-2, (up, c0, down)
+    part = 0.1 * se_pair * ((np.arange(m) == 11).astype(float) - (np.arange(m) == 10))
+    assert chi2(0.0, part) - c0 > 0.1, chi2(0.0, part) - c0

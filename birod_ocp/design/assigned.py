@@ -14,12 +14,16 @@ so its chi^2 is the model's only where every point ends in (or on the edge of) t
   curve's, design/dataterm.lagrange_weights): a fit whose chi^2 does not reproduce on the curve
   to CURVE_CHI2 is not a success.
 * `gauss_newton_se`: the Gauss-Newton step from the optimum, |step| / SE (reduced_fit.py's
-  step_se, the same measure): the optimum is reached when it is <= STEP_SE.
+  step_se, the same measure): the optimum is reached when it is <= STEP_SE. At an active row (two
+  points held at one position by sigma_{i+1} >= sigma_i) the step is the one the row allows: that
+  of the least-squares problem with the active rows as equalities (a row whose multiplier says
+  chi^2 falls into its feasible side is released: the step then leaves it).
 """
 from __future__ import annotations
 
 import casadi as ca
 import numpy as np
+from scipy.linalg import null_space
 
 from .dataterm import EXTEND, Assignment, intervals_of, lagrange_weights, rotation, weights
 from .uncertainty import IDENTIFIABLE
@@ -99,18 +103,38 @@ def curve_chi2(dn, x: np.ndarray) -> tuple[float, float]:
     return nlp, curve
 
 
-def gauss_newton_se(r: np.ndarray, J: np.ndarray, s2: float, free: np.ndarray) -> float:
-    """max |step_j| / se_j of the Gauss-Newton step -(J^T J)^-1 J^T r over the columns `free` (n, p)
+def gauss_newton_se(r: np.ndarray, J: np.ndarray, s2: float, free: np.ndarray, rows=None, equal=None) -> tuple:
+    """(max |step_j| / se_j, rows released) of the Gauss-Newton step over the columns `free` (n, p)
     (the unknowns off their bounds), solved in the columns' own scale over the identifiable
-    directions; se from s2 (J^T J)^-1 there."""
-    Jn = J[:, free]
-    norms = np.linalg.norm(Jn, axis=0)
+    directions; se from s2 (J^T J)^-1 there. rows (k, p): the active rows' reduced Jacobian, each
+    oriented so that its feasible side is rows @ d >= 0 (equal (k,) bool: an equality, either
+    side); the step is then that of the equality-constrained problem (its null space), se that
+    of the constrained fit. A row whose multiplier has the wrong sign (chi^2 falls into its
+    feasible side) is not active: it is released (the step taken without it) and counted."""
+    norms = np.linalg.norm(J[:, free], axis=0)
     seen = norms > 0
     if not seen.any():
-        return 0.0
-    Jd = Jn[:, seen] / norms[seen]
-    U, S, Vt = np.linalg.svd(Jd, full_matrices=False)
-    keep = S > IDENTIFIABLE * S[0]
-    step = Vt[keep].T @ ((U[:, keep].T @ r) / S[keep])
-    se = np.sqrt(s2 * ((Vt[keep] ** 2) / S[keep, None] ** 2).sum(0))
-    return float(np.max(np.abs(step) / np.maximum(se, 1e-300), initial=0.0))
+        return 0.0, 0
+    Jd = J[:, free][:, seen] / norms[seen]
+    A = np.zeros((0, Jd.shape[1])) if rows is None else np.asarray(rows, float)[:, free][:, seen] / norms[seen]
+    eq = np.zeros(len(A), bool) if equal is None else np.asarray(equal, bool)
+    on, released = np.ones(len(A), bool), 0
+    while True:
+        N = null_space(A[on]) if on.any() else np.eye(Jd.shape[1])
+        if N.shape[1] == 0:
+            return 0.0, released
+        U, S, Vt = np.linalg.svd(Jd @ N, full_matrices=False)
+        keep = S > IDENTIFIABLE * S[0] if S.size and S[0] > 0 else np.zeros(S.size, bool)
+        W = N @ Vt[keep].T                                   # the identifiable feasible directions
+        step = -W @ ((U[:, keep].T @ r) / S[keep])
+        if not on.any():
+            break
+        grad = Jd.T @ (r + Jd @ step)                        # = A_on^T mu at the constrained step
+        mu = np.linalg.lstsq(A[on].T, grad, rcond=None)[0]
+        wrong = np.where(eq[on], 0.0, np.minimum(mu, 0.0))
+        if not (wrong < -1e-12 * max(np.abs(grad).max(), np.abs(Jd.T @ r).max(), 1e-300)).any():
+            break
+        on[np.flatnonzero(on)[np.argmin(wrong)]] = False
+        released += 1
+    se = np.sqrt(s2 * ((W / S[keep]) ** 2).sum(1))
+    return float(np.max(np.abs(step) / np.maximum(se, 1e-300), initial=0.0)), released

@@ -188,7 +188,8 @@ class Residuals:
         self.dn = dn
         X = dn.nlp["x"]
         self.fn = ca.Function("fit_jac", [X], [dn.residual, ca.jacobian(dn.residual, X),
-                                               ca.jacobian(dn.nlp["g"][: dn.n_eq], X)])
+                                               ca.jacobian(dn.nlp["g"][: dn.n_eq], X),
+                                               ca.jacobian(dn.nlp["g"][dn.n_eq:], X)])
 
     def at(self, values, extra) -> np.ndarray:
         """The weighted residuals at design `values` on the equilibrium (a forward solve) with the
@@ -205,15 +206,24 @@ class Residuals:
         """(r (n,), J (n, nq + na)): the weighted residuals at the NLP point x and their total
         derivative along the equilibrium manifold with respect to the design values (per unit of
         each value) and the data terms' extra unknowns (module doc)."""
+        r, J, _ = self.reduced_with_rows(x)
+        return r, J
+
+    def reduced_with_rows(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """reduced_jacobian's (r, J) and the design rows' (g beyond the equilibrium) total
+        derivative (n_design, nq + na) in the same unknowns: the active rows' of the optimum check."""
         dn = self.dn
-        r, Jr, G = self.fn(x)
-        Jr, G = sp.csc_matrix(Jr.sparse()), sp.csc_matrix(G.sparse())
+        r, Jr, G, Jg = self.fn(x)
+        Jr, G, Jg = (sp.csc_matrix(M.sparse()) for M in (Jr, G, Jg))
         nv, nq, ne = dn.tr.nv, dn.nq, dn.ne
         dVdq = manifold_tangent(G[:, :nv], G[:, nv:nv + nq])   # IPOPT's point: no Newton factor there
-        Jq = Jr[:, :nv] @ dVdq + Jr[:, nv:nv + nq].toarray()
         vals = dn.from_scaled(x[nv:nv + nq])
         dq_dv = np.array([1.0 / v if kind == "log" else 1.0 / sc for v, (_, _, kind, sc) in zip(vals, dn.slots)])
-        return np.array(r).ravel(), np.hstack([Jq * dq_dv, Jr[:, nv + nq + ne:].toarray()])
+
+        def reduce(M):
+            Mq = M[:, :nv] @ dVdq + M[:, nv:nv + nq].toarray()
+            return np.hstack([Mq * dq_dv, M[:, nv + nq + ne:].toarray()])
+        return np.array(r).ravel(), reduce(Jr), reduce(Jg)
 
 
 def _extra_count(objective, sets, prob) -> int:
@@ -438,6 +448,21 @@ def _free_columns(dn, run) -> np.ndarray:
     return ~((x[idx] - lb[idx] <= tol) | (ub[idx] - x[idx] <= tol))
 
 
+def _active_rows(dn, run, A) -> tuple[np.ndarray, np.ndarray, list]:
+    """(rows (k, nq + na), equal (k,), indices): the design rows active at the run's optimum (slack
+    <= sqrt(tolerance) max(1, |bound|), the KKT check's, design/nlp.py), their reduced Jacobian A's
+    rows oriented so that the feasible side is >= 0 (gauss_newton_se)."""
+    x = run.raw["x"]
+    g = np.array(dn.fns(x)[1]).ravel()
+    lb, ub = dn.lbg[dn.n_eq:], dn.ubg[dn.n_eq:]
+    rtol = np.sqrt(dn.problem.tolerance)
+    with np.errstate(invalid="ignore"):
+        lo = np.isfinite(lb) & (g - lb <= rtol * np.maximum(1.0, np.abs(lb)))
+        up = np.isfinite(ub) & (ub - g <= rtol * np.maximum(1.0, np.abs(ub)))
+    idx = np.flatnonzero(lo | up)
+    return np.where(up[idx, None] & ~lo[idx, None], -A[idx], A[idx]), lo[idx] & up[idx], idx.tolist()
+
+
 def _uncertainty(dn, run, sets, n_res, doc, reduced=None, check_step=False) -> FitResult:
     """FitResult of a run: the covariance and what the data cannot fix (module doc); dn the fit's
     DesignNLP, or its ReducedFit with `reduced` its ReducedOutcome (the reduced route); check_step:
@@ -467,7 +492,7 @@ def _uncertainty(dn, run, sets, n_res, doc, reduced=None, check_step=False) -> F
         resid = Residuals(dn)
         log.info("fit: residual derivatives built in %.2f s", time.perf_counter() - tc)
         tj = time.perf_counter()
-        r, J = resid.reduced_jacobian(x)
+        r, J, A = resid.reduced_with_rows(x)
         jac_s = time.perf_counter() - tj
     else:  # the reduced route's (design/reduced_fit.py): its last Jacobian, the positions' columns added
         tj = time.perf_counter()
@@ -506,7 +531,13 @@ def _uncertainty(dn, run, sets, n_res, doc, reduced=None, check_step=False) -> F
                 None if not np.isfinite(v) else float(v * abs(g)) for v, g in zip(se[off:off + d.data.m], ds)]}
         off += d.extra.numel()
     status, success, message = run.status, run.success, run.message
-    step_se = gauss_newton_se(r, J, s2, _free_columns(dn, run)) if reduced is None else float("nan")
+    step_se, active = float("nan"), []
+    if reduced is None:
+        rows, equal, active = _active_rows(dn, run, A)
+        step_se, released = gauss_newton_se(r, J, s2, _free_columns(dn, run), rows, equal)
+        if released:
+            log.warning("fit: %d design row(s) within tolerance of their bound are not held by it (chi^2 falls "
+                        "into their feasible side): the optimum check's step leaves them", released)
     if check_step and success and step_se > STEP_SE:
         status, success = "optimum_not_reached", False
         message = (f"IPOPT stopped {step_se:.2g} standard errors (Gauss-Newton step) short of the optimum, more "
