@@ -24,7 +24,7 @@ from test_fit import NAMES, NOISE, SCENE, TRUTH, strip, true_equilibrium, write_
 from birod_ocp import fit, load_scenes
 from birod_ocp.cli import main
 from birod_ocp.design import fitting
-from birod_ocp.design.assigned import STEP_SE
+from birod_ocp.design.assigned import STEP_SE, gauss_newton_se
 from birod_ocp.design.dataterm import read_term_data, reference_sigma
 from birod_ocp.design.fitting import FIT_IPOPT
 from birod_ocp.design.nlp import DesignNLP
@@ -246,7 +246,7 @@ def test_the_fallback_nlp_is_scaled_by_the_last_levenberg_marquardt_chi2(tmp_pat
     assert lm["status"] == "fell back" and not fitted.sigma["given"], lm
     scale = seen[0]["obj_scaling_factor"]
     assert abs(scale * lm["chi2"][-1] / fitted.n_residuals - 1) < 1e-12, (scale, lm["chi2"], held["chi2"])
-    assert fitted.run.raw is not None, fitted.message
+    assert fitted.success, fitted.message   # at its constrained optimum (the active row's step: bug 5)
 
 
 def test_the_optimum_check_respects_an_active_ordering_row(tmp_path):
@@ -255,11 +255,13 @@ def test_the_optimum_check_respects_an_active_ordering_row(tmp_path):
     optimum check (design/assigned.py gauss_newton_se) now confirms: success (it reported a
     4.1 SE Gauss-Newton step across the row, optimum_not_reached). Independently, chi^2 by forward
     solves (Residuals.at) around the estimate: along each design variable and the pair moved
-    together (the directions the row allows both ways) the minimum of the parabola through +-1 SE
-    is within 1e-2 SE of the estimate (its rounding, forward solves at tolerance 1e-10, ~1e-6 SE;
-    IPOPT's stop ~1e-5 SE, fitting.py's FIT_IPOPT note); parting the pair (the one way the row
-    allows) raises chi^2 at first order: more than 0.1 at 0.1 SE (a slope < 1e-2 would be a
-    multiplier of rounding)."""
+    together (the directions the row allows both ways, the others held) the minimum of the
+    parabola through +-1 SE is within 1e-2 SE of the estimate (measured <= 1e-3: the cubic term over
+    +-1 SE; IPOPT's stop ~1e-5 SE, fitting.py's FIT_IPOPT note); parting the pair (the one way the
+    row allows) raises chi^2 at first order: more than 0.1 at 0.1 SE (measured 3.7; at an optimum
+    the row does not hold it would fall, or rise by its curvature only, ~0.01). The error bars are
+    the fit's with the row held (the pair's one shared position: 1 / sqrt 2 of a lone point's; they
+    were the unconstrained fit's, as if free)."""
     (tmp_path / "truth").mkdir()
     prob, truth = true_equilibrium(tmp_path / "truth")
     m = 40
@@ -291,3 +293,28 @@ def test_the_optimum_check_respects_an_active_ordering_row(tmp_path):
         assert curv > 0 and abs(offset) * np.sqrt(curv / 2) < 1e-2, (up, c0, down)
     part = 0.1 * se_pair * ((np.arange(m) == 11).astype(float) - (np.arange(m) == 10))
     assert chi2(0.0, part) - c0 > 0.1, chi2(0.0, part) - c0
+    # the error bars are the fit's with the row held: the pair's one shared position (its two columns
+    # summed; sigma given, Cov = (J^T J)^-1), to rounding (1e-8 relative: one inverse of a 43-column J);
+    # said in a warning naming the two points
+    J = res.jacobian.copy()
+    a, b = dn.nq + 10, dn.nq + 11
+    J[:, a] += J[:, b]
+    Jm = np.delete(J, b, axis=1)
+    ref = np.sqrt(np.diag(np.linalg.inv(Jm.T @ Jm)))
+    assert np.allclose(res.full_se[[a, b]], ref[a], rtol=1e-8), (res.full_se[[a, b]], ref[a])
+    assert np.allclose(res.se, ref[:dn.nq], rtol=1e-8), (res.se, ref[:dn.nq])
+    assert any("point 11 " in w and "point 12 " in w and "held by 1 active" in w for w in res.warnings), res.warnings
+
+
+def test_the_constrained_step_and_a_wrongly_active_row():
+    """gauss_newton_se on chi^2 = |r + d|^2 (J = I, s2 = 1: the step -r, SE 1 in each unknown) with
+    the row d_0 >= 0 given as active, by hand: r = (1, 0) wants d_0 = -1, across the row: it holds
+    (multiplier +1), the constrained step 0; r = (-1, 0) wants d_0 = +1, into its feasible side (the
+    multiplier -1): the row is released and the step is 1 SE. Exact in floating point (2 x 2)."""
+    J, row, free = np.eye(2), np.array([[1.0, 0.0]]), np.ones(2, bool)
+    step, held = gauss_newton_se(np.array([1.0, 0.0]), J, 1.0, free, row)
+    assert step == pytest.approx(0.0, abs=1e-15) and held.tolist() == [True]
+    step, held = gauss_newton_se(np.array([-1.0, 0.0]), J, 1.0, free, row)
+    assert step == pytest.approx(1.0, rel=1e-15) and held.tolist() == [False]
+    step, held = gauss_newton_se(np.array([-1.0, 0.0]), J, 1.0, free, row, equal=np.array([True]))
+    assert step == pytest.approx(0.0, abs=1e-15) and held.tolist() == [True]   # an equality is never released

@@ -104,25 +104,25 @@ def curve_chi2(dn, x: np.ndarray) -> tuple[float, float]:
 
 
 def gauss_newton_se(r: np.ndarray, J: np.ndarray, s2: float, free: np.ndarray, rows=None, equal=None) -> tuple:
-    """(max |step_j| / se_j, rows released) of the Gauss-Newton step over the columns `free` (n, p)
-    (the unknowns off their bounds), solved in the columns' own scale over the identifiable
+    """(max |step_j| / se_j, held (k,) bool: the rows kept active) of the Gauss-Newton step over the
+    columns `free` (n, p) (the unknowns off their bounds), solved in the columns' own scale over the identifiable
     directions; se from s2 (J^T J)^-1 there. rows (k, p): the active rows' reduced Jacobian, each
     oriented so that its feasible side is rows @ d >= 0 (equal (k,) bool: an equality, either
     side); the step is then that of the equality-constrained problem (its null space), se that
     of the constrained fit. A row whose multiplier has the wrong sign (chi^2 falls into its
-    feasible side) is not active: it is released (the step taken without it) and counted."""
+    feasible side) is not active: it is released (the step taken without it; held False)."""
     norms = np.linalg.norm(J[:, free], axis=0)
     seen = norms > 0
     if not seen.any():
-        return 0.0, 0
+        return 0.0, np.ones(0 if rows is None else len(rows), bool)
     Jd = J[:, free][:, seen] / norms[seen]
     A = np.zeros((0, Jd.shape[1])) if rows is None else np.asarray(rows, float)[:, free][:, seen] / norms[seen]
     eq = np.zeros(len(A), bool) if equal is None else np.asarray(equal, bool)
-    on, released = np.ones(len(A), bool), 0
+    on = np.ones(len(A), bool)
     while True:
         N = null_space(A[on]) if on.any() else np.eye(Jd.shape[1])
         if N.shape[1] == 0:
-            return 0.0, released
+            return 0.0, on
         U, S, Vt = np.linalg.svd(Jd @ N, full_matrices=False)
         keep = S > IDENTIFIABLE * S[0] if S.size and S[0] > 0 else np.zeros(S.size, bool)
         W = N @ Vt[keep].T                                   # the identifiable feasible directions
@@ -135,6 +135,5 @@ def gauss_newton_se(r: np.ndarray, J: np.ndarray, s2: float, free: np.ndarray, r
         if not (wrong < -1e-12 * max(np.abs(grad).max(), np.abs(Jd.T @ r).max(), 1e-300)).any():
             break
         on[np.flatnonzero(on)[np.argmin(wrong)]] = False
-        released += 1
     se = np.sqrt(s2 * ((W / S[keep]) ** 2).sum(1))
-    return float(np.max(np.abs(step) / np.maximum(se, 1e-300), initial=0.0)), released
+    return float(np.max(np.abs(step) / np.maximum(se, 1e-300), initial=0.0)), on

@@ -51,7 +51,7 @@ from .nlp import DesignNLP
 from .reduced_fit import ReducedFit, ReducedResiduals, reduced_refusal
 from .run import design_problem, designed_document
 from .spec import parse_design
-from .uncertainty import manifold_tangent, uncertainty, warnings
+from .uncertainty import join_names, manifold_tangent, uncertainty, warnings
 
 __all__ = ["fit", "FitResult", "Residuals"]
 log = logging.getLogger(__name__)
@@ -506,9 +506,22 @@ def _uncertainty(dn, run, sets, n_res, doc, reduced=None, check_step=False) -> F
     mags = [sc for _, _, _, sc in dn.slots]
     for d in dn.data:  # positions in sigma (O(1)), angles in radians, translations in the rod's length
         mags += [d.length if n.startswith("rigid.") and n[6:] in ("x", "y", "z") else 1.0 for n in d.extra_names]
-    u = uncertainty(J, s2, magnitudes=mags)
+    step_se, held, hold = float("nan"), np.zeros((0, p)), []
+    if reduced is None:  # the optimum check (assigned.py) and the fit's covariance with its active rows held
+        rows, equal, active = _active_rows(dn, run, A)
+        step_se, kept = gauss_newton_se(r, J, s2, _free_columns(dn, run), rows, equal)
+        held, hold = rows[kept], [active[i] for i in np.flatnonzero(kept)]
+        if not kept.all():
+            log.warning("fit: %d design row(s) within tolerance of their bound are not held by it (chi^2 falls "
+                        "into their feasible side): the optimum check's step leaves them", int((~kept).sum()))
+    u = uncertainty(J, s2, magnitudes=mags, held=held)
     all_labels = labels + extra_labels
     warn = warnings(u, all_labels)
+    if hold:
+        pinned = sorted(set(np.flatnonzero(np.abs(held).max(0) > 0)))
+        warn.append(join_names([all_labels[i] for i in pinned]) + f" are held by {len(hold)} active constraint "
+                    "row(s) at the optimum (the positions' order, or a bound on a jump): their error bars are the "
+                    "fit's with the row(s) held as equalities, one-sided in truth")
     keep = [i for i, nm in enumerate(qnames + extra_names) if ".s[" not in nm]   # positions: listed apart
     est = np.concatenate([dn.from_scaled(x[dn.tr.nv:dn.tr.nv + nq]), x[dn.tr.nv + nq + dn.ne:]])
     z = stats.norm.ppf(0.975) if given else stats.t.ppf(0.975, max(dof, 1))
@@ -531,13 +544,6 @@ def _uncertainty(dn, run, sets, n_res, doc, reduced=None, check_step=False) -> F
                 None if not np.isfinite(v) else float(v * abs(g)) for v, g in zip(se[off:off + d.data.m], ds)]}
         off += d.extra.numel()
     status, success, message = run.status, run.success, run.message
-    step_se, active = float("nan"), []
-    if reduced is None:
-        rows, equal, active = _active_rows(dn, run, A)
-        step_se, released = gauss_newton_se(r, J, s2, _free_columns(dn, run), rows, equal)
-        if released:
-            log.warning("fit: %d design row(s) within tolerance of their bound are not held by it (chi^2 falls "
-                        "into their feasible side): the optimum check's step leaves them", released)
     if check_step and success and step_se > STEP_SE:
         status, success = "optimum_not_reached", False
         message = (f"IPOPT stopped {step_se:.2g} standard errors (Gauss-Newton step) short of the optimum, more "

@@ -21,11 +21,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import null_space
 from scipy.sparse.linalg import splu
 
 from ..continuation.linalg import to_matrix
 
-__all__ = ["Uncertainty", "uncertainty", "describe_direction", "warnings", "lm_step", "manifold_tangent",
+__all__ = ["Uncertainty", "uncertainty", "describe_direction", "join_names", "warnings", "lm_step", "manifold_tangent",
            "IDENTIFIABLE"]
 IDENTIFIABLE = 1e-6   # relative singular value below which a direction is not identifiable: its error
                       # bar would be > 1e6 times the best-determined one's (and at 1e-8 it is rounding)
@@ -72,10 +73,13 @@ class Uncertainty:
     s2: float
 
 
-def uncertainty(J: np.ndarray, s2: float = 1.0, tol: float = IDENTIFIABLE, magnitudes=None) -> Uncertainty:
+def uncertainty(J: np.ndarray, s2: float = 1.0, tol: float = IDENTIFIABLE, magnitudes=None,
+                held=None) -> Uncertainty:
     """The covariance, standard errors, correlations and identifiability of J (module doc);
     magnitudes (p,): each unknown's typical size (its column times it below ZERO_COLUMN of the
-    largest: a column of zeros, the unknown unseen; default 1)."""
+    largest: a column of zeros, the unknown unseen; default 1); held (k, p): rows active at the
+    optimum, taken as equalities (the fit with them held: Cov = s^2 N (N^T J^T J N)^-1 N^T, N
+    their null space; singular then over its p - k directions)."""
     J = np.asarray(J, float)
     p = J.shape[1]
     norms = np.linalg.norm(J, axis=0)
@@ -85,11 +89,14 @@ def uncertainty(J: np.ndarray, s2: float = 1.0, tol: float = IDENTIFIABLE, magni
     J = np.where(norms > 0, J, 0.0)
     scale = np.where(norms > 0, norms, 1.0)
     Jd = J / scale
-    _, sv, Vt = np.linalg.svd(Jd, full_matrices=False)
-    sv = np.concatenate([sv, np.zeros(p - sv.size)]) if sv.size < p else sv
-    if Vt.shape[0] < p:  # fewer residuals than unknowns: the rest of the space is unseen
-        _, _, Vfull = np.linalg.svd(np.vstack([Jd, np.zeros((p - Jd.shape[0], p))]))
+    N = np.eye(p) if held is None or not len(held) else null_space(np.asarray(held, float) / scale)
+    q = N.shape[1]
+    _, sv, Vt = np.linalg.svd(Jd @ N, full_matrices=False)
+    sv = np.concatenate([sv, np.zeros(q - sv.size)]) if sv.size < q else sv
+    if Vt.shape[0] < q:  # fewer residuals than unknowns: the rest of the space is unseen
+        _, _, Vfull = np.linalg.svd(np.vstack([Jd @ N, np.zeros((q - Jd.shape[0], q))]))
         Vt = Vfull
+    Vt = Vt @ N.T       # the directions in the (equilibrated) unknowns
     top = sv[0] if sv.size and sv[0] > 0 else 1.0
     rel = sv / top
     keep = rel > tol
