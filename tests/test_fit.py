@@ -316,7 +316,7 @@ def test_non_monotone_projections_fall_back_to_the_nlp(tmp_path, truth_curve):
     assert [st["stage"] for st in res.cost["stages"]][:2] == ["positions held (Gauss-Newton)",
                                                               "reduced (Levenberg-Marquardt, positions projected)"]
     assert res.cost["stages"][1]["status"] == "fell back"
-    assert res.run.raw is not None, res.message
+    assert res.run.raw is not None and res.success, res.message  # at the constrained optimum (the active row held)
     s = np.array(res.positions["objective[0]"]["s"])
     assert np.all(np.diff(s) >= -1e-8) and abs(s[11] - s[10]) < 1e-6, s[9:13]
 
