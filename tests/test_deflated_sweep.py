@@ -29,7 +29,7 @@ from birod_ocp.cli import main
 from birod_ocp.colloc.transcription import CollocationNLP
 from birod_ocp.strategy.deflation import DEFLATED_TOL, Deflation, _DeflatedNewton
 from birod_ocp.sweep import run_sweep, sweep
-from birod_ocp.sweep.deflated import parameter_derivative
+from birod_ocp.continuation.path import parameter_derivative
 from birod_ocp.sweep.probes import PATIENCE, probe_count
 from columns import COLUMN, K_INEXT
 from test_deflation import AMPLITUDE_ABS, amplitude
@@ -274,9 +274,9 @@ TANGENT_RTOL = 1e-6
 
 def test_the_first_step_tangent_is_the_jacobians_tangent_without_building_them(monkeypatch):
     """A branch's first step (no previous point for the secant) predicts by the tangent
-    -G_V^-1 g_lam: the same as from path.jacobians' dg/dV and dg/dP, and g_lam (parameter_derivative)
-    is what a central difference of the residual gives; the step builds no dg/dV Function of its
-    own (path.jacobians cost 0.25-0.4 B on that step: benchmarks/deflated_sweep.md)."""
+    -G_V^-1 g_lam: the same as from equality_jacobian's dg/dV and dg/dP (DMs), and g_lam
+    (parameter_derivative) is what a central difference of the residual gives; the step builds no
+    dg/dV Function of its own (the DM route cost 0.25-0.4 B on that step: benchmarks/deflated_sweep.md)."""
     s = sweep(load_scene_text(COLUMN)[0], over=OVER, deflation=True, start=-1.6 * P1, stop=-1.8 * P1, steps=1)
     s.tracks = s._first()
     lam0, lam1 = s.grid
@@ -290,13 +290,13 @@ def test_the_first_step_tangent_is_the_jacobians_tangent_without_building_them(m
         fd = (newton.residual(x, Pa) - newton.residual(x, Pb)) / (2 * h)
         g_lam = np.asarray(parameter_derivative(s.problem.solver.tr, index)(x, P), float).ravel()
         assert np.abs(g_lam - fd).max() <= TANGENT_RTOL * np.abs(fd).max()
-        GV, Gl = s.path.jacobians(x, lam0)
-        ref = x - (lam1 - lam0) * spsolve(sps.csc_matrix(GV.sparse()), Gl)
+        GV, GP = s.problem.solver.tr.equality_jacobian()(x, P)  # the DM route, independent of Newton's
+        ref = x - (lam1 - lam0) * spsolve(sps.csc_matrix(GV.sparse()), np.array(GP.full())[:, index])
         pred, predicted = s._predict(t, lam1)
         assert predicted and np.abs(pred - ref).max() <= TANGENT_RTOL * np.abs(ref - x).max()
 
     def refused(self):
-        raise AssertionError("a deflated step built path.jacobians' dg/dV")
+        raise AssertionError("a deflated step built equality_jacobian's dg/dV")
     monkeypatch.setattr(CollocationNLP, "equality_jacobian", property(refused))
     s2 = sweep(load_scene_text(COLUMN)[0], over=OVER, deflation=True, start=-1.6 * P1, stop=-1.8 * P1, steps=1)
     s2.tracks = s2._first()

@@ -9,19 +9,48 @@ natural continuation only.
 Both offer: solve(lam, guess) -> (SolveResult, Problem), jacobians(x, lam) -> (G_V, G_lam or None)
 of the equality system at the scaled NLP point x, factor(x, lam) -> the LU of G_V (Newton's own at
 the point it converged to, when the solve kept it), clip(x) to the variable bounds.
+
+G_V (ng_eq, nv) is a scipy CSC matrix: the Newton system's own Jacobian, evaluated into its
+preallocated buffer (colloc.newton NewtonSystem.jacobian), where the problem has one; else (no
+Newton system: an objective or inequality rows, solve.method ipopt) the transcription's
+equality_jacobian DM, converted. G_lam = dg/dlam (ng_eq,) is `parameter_derivative`, a forward
+derivative of the transcription's graph built once per path. Measured (benchmarks/sweep_cost.md,
+section 5): the DM route cost 13-19 ms to build on first use and ~10x the evaluation per call
+in the DM -> numpy conversion of a 3D Jacobian.
 """
 from __future__ import annotations
 
 import logging
 
+import casadi as ca
 import numpy as np
 
 from ..errors import SceneError
 from ..result import SolveResult
-from .linalg import Factor
+from .linalg import Factor, to_matrix
 
-__all__ = ["ParameterPath", "ScenePath"]
+__all__ = ["ParameterPath", "ScenePath", "parameter_derivative", "state_jacobian"]
 log = logging.getLogger(__name__)
+
+
+def parameter_derivative(tr, index: int) -> ca.Function:
+    """(V, P) -> dg/dP_index (ng_eq,): the equality rows' derivative in the swept NLP parameter, a
+    forward derivative of the transcription's own graph (built in ~3 ms, called in ~0.5 ms, at 846
+    unknowns)."""
+    V, P = tr.nlp["x"], tr.nlp["p"]
+    e = np.zeros(P.shape[0])
+    e[index] = 1.0
+    return ca.Function("g_lam", [V, P], [ca.jtimes(tr.nlp["g"][: tr.ng_eq], P, ca.DM(e))])
+
+
+def state_jacobian(problem, x, p):
+    """G_V = dg/dV (ng_eq, nv) of `problem`'s equality rows at the scaled point x, parameters p, as
+    scipy CSC: the Newton system's buffered Jacobian (a new matrix, no DM conversion), or, without
+    a Newton system, the transcription's equality_jacobian DM converted (to_matrix)."""
+    newton = problem.solver.newton
+    if newton is not None:
+        return newton.jacobian(np.asarray(x, float), p)[0]
+    return to_matrix(problem.solver.tr.equality_jacobian()(x, p)[0])
 
 
 def newton_factor(problem, x, p) -> Factor | None:
@@ -39,6 +68,7 @@ class ParameterPath:
         self.problem, self.name, self.label = problem, name, label or name
         self.index = list(problem.parameter_names).index(name)
         self.tr = problem.solver.tr
+        self._g_lam = None  # parameter_derivative's Function: built on the first `jacobians` call
 
     def p_vector(self, lam: float) -> np.ndarray:
         return self.problem.parameters({self.name: float(lam)})
@@ -63,13 +93,17 @@ class ParameterPath:
                                   rescale=False), self.problem
 
     def jacobians(self, x, lam: float):
-        GV, GP = self.tr.equality_jacobian()(x, self.p_vector(lam))
-        return GV, np.array(GP.full(), float)[:, self.index]
+        """(G_V as scipy CSC (ng_eq, nv), G_lam (ng_eq,)) at the scaled point x (module doc)."""
+        p = self.p_vector(lam)
+        if self._g_lam is None:
+            self._g_lam = parameter_derivative(self.tr, self.index)
+        return state_jacobian(self.problem, x, p), np.asarray(self._g_lam(x, p), float).ravel()
 
     def factor(self, x, lam: float) -> Factor:
         """The LU of G_V at x: Newton's own when x is the point its last solve(keep_factor=True)
         converged to at lam (no second factorisation), else a new one."""
-        return newton_factor(self.problem, x, self.p_vector(lam)) or Factor(self.jacobians(x, lam)[0])
+        p = self.p_vector(lam)
+        return newton_factor(self.problem, x, p) or Factor(state_jacobian(self.problem, x, p))
 
     def clip(self, x):
         return np.clip(x, self.tr.lbx, self.tr.ubx)
@@ -106,14 +140,14 @@ class ScenePath:
                 else prob.solver.solve(prob.parameters(), guess, keep_factor=True)), prob
 
     def jacobians(self, x, lam: float):
-        tr = self.problem_at(lam).solver.tr
-        p = self.problem_at(lam).parameters()
-        return tr.equality_jacobian()(x, p)[0], None
+        """(G_V as scipy CSC, None: a scene value is no NLP parameter) of the problem built at lam."""
+        prob = self.problem_at(lam)
+        return state_jacobian(prob, x, prob.parameters()), None
 
     def factor(self, x, lam: float) -> Factor:
         """As ParameterPath.factor, for the problem built at lam."""
         prob = self.problem_at(lam)
-        return newton_factor(prob, x, prob.parameters()) or Factor(self.jacobians(x, lam)[0])
+        return newton_factor(prob, x, prob.parameters()) or Factor(state_jacobian(prob, x, prob.parameters()))
 
     def clip(self, x, lam: float | None = None):
         return x

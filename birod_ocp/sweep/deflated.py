@@ -50,11 +50,11 @@ from __future__ import annotations
 import logging
 import time
 
-import casadi as ca
 import numpy as np
 from scipy.sparse.linalg import splu
 
 from ..continuation.control import STEP_FLOOR, corrector_ratio
+from ..continuation.path import parameter_derivative
 from ..result import warm_guess
 from ..errors import did_you_mean
 from ..strategy.deflation import SAME_BRANCH, DeflationSettings, SearchReport, search_at
@@ -65,7 +65,7 @@ from .driver import Sweep
 from .records import Step, flatten
 from .tracks import RAW, Track
 
-__all__ = ["DeflatedSweep", "SUBSTEPS", "grid", "parameter_derivative"]
+__all__ = ["DeflatedSweep", "SUBSTEPS", "grid"]
 log = logging.getLogger(__name__)
 SUBSTEPS = 3  # bisections of a failed continuation step (1/8 of the gap): past them the branch ends
 
@@ -80,16 +80,6 @@ def grid(spec) -> list[float]:
         n = int(np.ceil(abs(b - a) / spec.max_step - 1e-9)) if spec.max_step else 1
         out += [a + (b - a) * j / max(n, 1) for j in range(1, max(n, 1))] + [b]
     return [float(v) for v in out]
-
-
-def parameter_derivative(tr, index: int) -> ca.Function:
-    """(V, P) -> dg/dP_index (ng_eq,): the equality rows' derivative in the swept NLP parameter, a
-    forward derivative of the transcription's own graph (built in ~3 ms, called in ~0.5 ms, at 846
-    unknowns)."""
-    V, P = tr.nlp["x"], tr.nlp["p"]
-    e = np.zeros(P.shape[0])
-    e[index] = 1.0
-    return ca.Function("g_lam", [V, P], [ca.jtimes(tr.nlp["g"][: tr.ng_eq], P, ca.DM(e))])
 
 
 class DeflatedSweep(Sweep):
