@@ -14,7 +14,13 @@ Run from anywhere: ``python benchmarks/sweep_cost.py [--reps 3] [--skip-3d]``. P
    with solve.stability off and on, in fresh subprocesses interleaved over --reps, for this tree
    and every --tree (e.g. an export of main), and where a step's time goes (cProfile, off).
 
-``--only-steps`` runs section 4 alone. Results: benchmarks/sweep_cost.md (this run's output).
+5. (``--jacobians``) the continuation kernels' Jacobians (continuation/path.py jacobians: G_V and
+   dg/dlam) in a natural and an arclength sweep of a planar and a 3D scene, in fresh subprocesses
+   interleaved over --reps, for this tree and every --tree: wall time per step and in total, the
+   time inside path.jacobians, and whether the points and branch events are the same.
+
+``--only-steps`` runs section 4 alone, ``--only-jacobians`` section 5 alone. Results:
+benchmarks/sweep_cost.md (this run's output).
 """
 from __future__ import annotations
 
@@ -126,6 +132,100 @@ def step_cost_child(stability: str, profile: bool) -> dict:
     return out
 
 
+JAC_SWEEPS = {  # section 5: label -> (config, run_sweep overrides)
+    "planar natural (sweep-buckling)": ("sweep-buckling", {}),
+    "planar arclength (sweep-snap-arch)": ("sweep-snap-arch", {}),
+    "3D natural (sweep-pitchfork-3d)": ("sweep-pitchfork-3d", {}),
+    "3D arclength (sweep-pitchfork-3d, method arclength)": ("sweep-pitchfork-3d",
+                                                            {"method": "arclength", "switch_branches": False}),
+}
+
+
+def jacobian_child(label: str, points: str) -> dict:
+    """In this process: one sweep of JAC_SWEEPS[label] (the first in the process: every Function
+    built on first use is built in it), its points' x saved to `points` (.npz); wall time, steps,
+    events and the time inside ParameterPath.jacobians (wrapped here)."""
+    from birod_ocp.continuation.path import ParameterPath
+
+    name, kw = JAC_SWEEPS[label]
+    inner = ParameterPath.jacobians
+    spent = [0.0, 0]
+
+    def timed(self, x, lam):
+        t0 = time.perf_counter()
+        try:
+            return inner(self, x, lam)
+        finally:
+            spent[0] += time.perf_counter() - t0
+            spent[1] += 1
+
+    ParameterPath.jacobians = timed
+    sc = scene(name)
+    t0 = time.perf_counter()
+    res = run_sweep(sc, **kw)
+    wall = time.perf_counter() - t0
+    np.savez(points, *[np.asarray(s.result.raw["x"], float) for s in res.steps])
+    return {"wall": wall, "steps": len(res.steps), "status": res.status, "jac_s": spent[0], "jac_calls": spent[1],
+            "points": [(s.branch, s.parameter) for s in res.steps],
+            "events": [(e["type"], e["parameter"]) for e in res.events if "parameter" in e]}
+
+
+def same_sweep(a: dict, b: dict, rtol: float = 1e-8) -> bool:
+    """The same (branch, parameter) of every point and the same events (types; parameters to rtol)."""
+    pa, pb, ea, eb = a["points"], b["points"], a["events"], b["events"]
+    return (len(pa) == len(pb) and [p[0] for p in pa] == [p[0] for p in pb]
+            and np.allclose([p[1] for p in pa], [p[1] for p in pb], rtol=rtol, atol=0)
+            and [e[0] for e in ea] == [e[0] for e in eb]
+            and np.allclose([e[1] for e in ea], [e[1] for e in eb], rtol=rtol, atol=0))
+
+
+def jacobian_costs(trees, reps):
+    """Section 5: the sweeps of JAC_SWEEPS per tree, interleaved subprocesses."""
+    runs = {(t, lab): [] for t in trees for lab in JAC_SWEEPS}
+    pts = {}
+    load0 = os.getloadavg()[0]
+    with tempfile.TemporaryDirectory() as tmp:
+        for rep in range(reps):
+            for lab in JAC_SWEEPS:
+                for i, t in enumerate(trees):
+                    npz = str(Path(tmp) / f"{i}-{list(JAC_SWEEPS).index(lab)}.npz")
+                    code = (f"import sys, json; sys.path.insert(0, {str(ROOT / 'benchmarks')!r}); "
+                            f"import sweep_cost as b; import birod_ocp; "
+                            f"assert birod_ocp.__file__.startswith({str(t)!r}); "
+                            f"print(json.dumps(b.jacobian_child({lab!r}, {npz!r})))")
+                    env = {**os.environ, "PYTHONPATH": str(t), "BIROD_TREE": str(t)}
+                    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                                         check=True, cwd=tempfile.gettempdir()).stdout.strip().splitlines()[-1]
+                    runs[t, lab].append(json.loads(out))
+                    with np.load(npz) as z:
+                        pts[t, lab] = [z[f"arr_{k}"] for k in range(len(z.files))]
+    print(f"5. path.jacobians in natural and arclength sweeps ({reps} interleaved fresh subprocesses per tree; "
+          f"load average {load0:.2f} before, {os.getloadavg()[0]:.2f} after; medians)")
+    print("   | sweep | tree | steps | wall s | ms per step | in path.jacobians: calls, ms | same points "
+          "and events as this tree (max abs dx) |")
+    print("   |---|---|---|---|---|---|---|")
+    for lab in JAC_SWEEPS:
+        ref = runs[ROOT, lab][0]
+        for t in trees:
+            r = runs[t, lab]
+            wall = np.median([x["wall"] for x in r])
+            jac = np.median([x["jac_s"] for x in r])
+            n = r[0]["steps"]
+            same = "-"
+            if t != ROOT:
+                a, b = pts[ROOT, lab], pts[t, lab]
+                dx = (max((float(np.abs(u - v).max()) for u, v in zip(a, b)), default=0.0)
+                      if len(a) == len(b) else np.inf)
+                same = f"{'yes' if same_sweep(r[0], ref) else 'NO'} ({dx:.1e})"
+            print(f"   | {lab} | {'this tree' if t == ROOT else t} | {n} | {wall:.2f} | {1e3 * wall / n:.1f} | "
+                  f"{r[0]['jac_calls']}, {1e3 * jac:.0f} | {same} |")
+    for t in trees[1:]:
+        for lab in JAC_SWEEPS:
+            a, b = ({k: np.median([x[k] for x in runs[tt, lab]]) for k in ("wall", "jac_s")} for tt in (ROOT, t))
+            print(f"   {lab}: this tree / {t}: wall {a['wall'] / b['wall']:.2f}, "
+                  f"in path.jacobians {a['jac_s'] / max(b['jac_s'], 1e-12):.2f}")
+
+
 def step_costs(trees, reps):
     """Section 4: per-step cost, interleaved subprocesses per tree and stability setting."""
     runs = {(t, st): [] for t in trees for st in ("off", "on")}
@@ -165,6 +265,8 @@ def main(argv=None):
     ap.add_argument("--reps", type=int, default=3, help="repetitions of the cold solves (best of) and of section 4")
     ap.add_argument("--skip-3d", action="store_true", help="skip the 3D pitchfork sweep (about a minute)")
     ap.add_argument("--only-steps", action="store_true", help="section 4 only")
+    ap.add_argument("--jacobians", action="store_true", help="also section 5 (path.jacobians in sweeps)")
+    ap.add_argument("--only-jacobians", action="store_true", help="section 5 only")
     ap.add_argument("--tree", action="append", default=[], help="another source tree for section 4 (repeatable)")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "sweep_cost.md"))
     args = ap.parse_args(argv)
@@ -178,9 +280,13 @@ def main(argv=None):
 
     with contextlib.redirect_stdout(Tee()):
         print("# Sweep cost (benchmarks/sweep_cost.py)\n\n```")
-        if not args.only_steps:
+        trees = [ROOT] + [Path(t).resolve() for t in args.tree]
+        if not (args.only_steps or args.only_jacobians):
             sections(args)
-        step_costs([ROOT] + [Path(t).resolve() for t in args.tree], args.reps)
+        if not args.only_jacobians:
+            step_costs(trees, args.reps)
+        if args.jacobians or args.only_jacobians:
+            jacobian_costs(trees, args.reps)
         print("```")
     Path(args.out).write_text(buf.getvalue())
 
