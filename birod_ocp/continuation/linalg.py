@@ -1,8 +1,8 @@
 """Linear algebra on the square equilibrium Jacobian G_V = dg/dV (continuation kernels).
 
-All functions take the Jacobian as a CasADi DM (sparse) or a numpy array of shape (n, n). With
-scipy the LU is sparse (SuperLU); without it a dense LU (numpy) is used, which is fine up to a
-few thousand unknowns.
+All functions take the Jacobian as a scipy sparse matrix (path.jacobians' CSC), a CasADi DM
+(sparse) or a numpy array of shape (n, n). With scipy the LU is sparse (SuperLU); without it a
+dense LU (numpy) is used, which is fine up to a few thousand unknowns.
 
     sign(det A) = sign(P_r) sign(P_c) prod sign(U_ii)      for  P_r A P_c = L U,  L unit lower
 
@@ -25,12 +25,15 @@ __all__ = ["Factor", "to_matrix", "permutation_sign", "null_vector", "bordered",
 
 
 def to_matrix(A):
-    """CasADi DM or array (n, m) -> scipy CSC matrix (or a dense ndarray without scipy)."""
+    """CasADi DM, scipy sparse matrix or array (n, m) -> scipy CSC matrix (or a dense ndarray
+    without scipy); a CSC matrix is returned as it is (shared, not copied)."""
     if hasattr(A, "sparsity"):
         if _sp is None:
             return np.array(A.full(), float)
         colind, row = A.sparsity().get_ccs()
         return _sp.csc_matrix((np.array(A.nonzeros(), float), row, colind), shape=A.shape)
+    if _sp is not None and _sp.issparse(A) and A.format == "csc":
+        return A
     return _sp.csc_matrix(A) if _sp is not None else np.asarray(A, float)
 
 
