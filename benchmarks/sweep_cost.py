@@ -17,7 +17,8 @@ Run from anywhere: ``python benchmarks/sweep_cost.py [--reps 3] [--skip-3d]``. P
 5. (``--jacobians``) the continuation kernels' Jacobians (continuation/path.py jacobians: G_V and
    dg/dlam) in a natural and an arclength sweep of a planar and a 3D scene, in fresh subprocesses
    interleaved over --reps, for this tree and every --tree: wall time per step and in total, the
-   time inside path.jacobians, and whether the points and branch events are the same.
+   time inside path.jacobians, and whether the points and branch events are the same; 5b. one
+   path.jacobians call against the DM route it replaced on the 3D scene at 20 .. 800 intervals.
 
 ``--only-steps`` runs section 4 alone, ``--only-jacobians`` section 5 alone. Results:
 benchmarks/sweep_cost.md (this run's output).
@@ -226,6 +227,45 @@ def jacobian_costs(trees, reps):
                   f"in path.jacobians {a['jac_s'] / max(b['jac_s'], 1e-12):.2f}")
 
 
+def jacobian_calls(reps: int, intervals=(20, 200, 800)):
+    """Section 5b, in this process: one path.jacobians call against the DM route it replaced
+    (equality_jacobian's DMs converted as the kernels did: to_matrix, np.array(GP.full())) on the
+    3D pitchfork scene at a few meshes, best of `reps`; the first call (its Functions built) apart."""
+    from birod_ocp.continuation.linalg import to_matrix
+    from birod_ocp.continuation.path import ParameterPath
+
+    print("5b. one path.jacobians call on the 3D pitchfork scene (sweep-pitchfork-3d at g = 1, its solution): "
+          f"best of {reps}, ms")
+    print("   | intervals | unknowns | DM route: build + first call | later call | new: first call | later call |")
+    print("   |---|---|---|---|---|---|")
+    for n in intervals:
+        prob = Problem(scene("sweep-pitchfork-3d", f"solve.intervals={n}"))
+        x = prob.solve().raw["x"]
+        path = ParameterPath(prob, "t")
+        p = path.p_vector(1.0)
+
+        def dm():
+            GV, GP = prob.solver.tr.equality_jacobian()(x, p)
+            return to_matrix(GV), np.array(GP.full(), float)[:, path.index]
+
+        def best(f):
+            out = []
+            for _ in range(reps):
+                t0 = time.perf_counter()
+                f()
+                out.append(time.perf_counter() - t0)
+            return 1e3 * min(out)
+
+        t0 = time.perf_counter()
+        dm()
+        dm_first = 1e3 * (time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        path.jacobians(x, 1.0)
+        new_first = 1e3 * (time.perf_counter() - t0)
+        print(f"   | {n} | {prob.solver.tr.nv} | {dm_first:.1f} | {best(dm):.1f} | {new_first:.1f} | "
+              f"{best(lambda: path.jacobians(x, 1.0)):.2f} |")
+
+
 def step_costs(trees, reps):
     """Section 4: per-step cost, interleaved subprocesses per tree and stability setting."""
     runs = {(t, st): [] for t in trees for st in ("off", "on")}
@@ -287,6 +327,7 @@ def main(argv=None):
             step_costs(trees, args.reps)
         if args.jacobians or args.only_jacobians:
             jacobian_costs(trees, args.reps)
+            jacobian_calls(args.reps)
         print("```")
     Path(args.out).write_text(buf.getvalue())
 
