@@ -15,8 +15,10 @@ preallocated buffer (colloc.newton NewtonSystem.jacobian), where the problem has
 Newton system: an objective or inequality rows, solve.method ipopt) the transcription's
 equality_jacobian DM, converted. G_lam = dg/dlam (ng_eq,) is `parameter_derivative`, a forward
 derivative of the transcription's graph built once per path. Measured (benchmarks/sweep_cost.md,
-section 5): the DM route cost 13-19 ms to build on first use and ~10x the evaluation per call
-in the DM -> numpy conversion of a 3D Jacobian.
+section 5; 3D pitchfork scene): one call 1.4 / 17 / 80 ms at 20 / 200 / 800 intervals against
+10 / 112 / 675 ms through the DMs (their conversion, mostly), the first 2.5 / 23 / 111 ms against
+95 / 577 / 2,504 ms (the DM Function's build); the time in jacobians of natural and arclength
+sweeps, 0.17-0.44 of the DM route's, with the same points and events.
 """
 from __future__ import annotations
 
