@@ -180,6 +180,18 @@ def same_sweep(a: dict, b: dict, rtol: float = 1e-8) -> bool:
             and np.allclose([e[1] for e in ea], [e[1] for e in eb], rtol=rtol, atol=0))
 
 
+def _child(tree, call: str) -> dict:
+    """The JSON `call` (an expression of this module, as b) prints, run in a fresh interpreter on
+    `tree`'s birod_ocp (checked: the child imports that tree's, not the editable install)."""
+    code = (f"import sys, json; sys.path.insert(0, {str(ROOT / 'benchmarks')!r}); "
+            f"import sweep_cost as b; import birod_ocp; assert birod_ocp.__file__.startswith({str(tree)!r}); "
+            f"print(json.dumps({call}))")
+    env = {**os.environ, "PYTHONPATH": str(tree), "BIROD_TREE": str(tree)}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True,
+                         cwd=tempfile.gettempdir()).stdout.strip().splitlines()[-1]
+    return json.loads(out)
+
+
 def jacobian_costs(trees, reps):
     """Section 5: the sweeps of JAC_SWEEPS per tree, interleaved subprocesses."""
     runs = {(t, lab): [] for t in trees for lab in JAC_SWEEPS}
@@ -190,14 +202,7 @@ def jacobian_costs(trees, reps):
             for lab in JAC_SWEEPS:
                 for i, t in enumerate(trees):
                     npz = str(Path(tmp) / f"{i}-{list(JAC_SWEEPS).index(lab)}.npz")
-                    code = (f"import sys, json; sys.path.insert(0, {str(ROOT / 'benchmarks')!r}); "
-                            f"import sweep_cost as b; import birod_ocp; "
-                            f"assert birod_ocp.__file__.startswith({str(t)!r}); "
-                            f"print(json.dumps(b.jacobian_child({lab!r}, {npz!r})))")
-                    env = {**os.environ, "PYTHONPATH": str(t), "BIROD_TREE": str(t)}
-                    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
-                                         check=True, cwd=tempfile.gettempdir()).stdout.strip().splitlines()[-1]
-                    runs[t, lab].append(json.loads(out))
+                    runs[t, lab].append(_child(t, f"b.jacobian_child({lab!r}, {npz!r})"))
                     with np.load(npz) as z:
                         pts[t, lab] = [z[f"arr_{k}"] for k in range(len(z.files))]
     print(f"5. path.jacobians in natural and arclength sweeps ({reps} interleaved fresh subprocesses per tree; "
@@ -273,13 +278,7 @@ def step_costs(trees, reps):
     for rep in range(reps):
         for t in trees:
             for st in ("off", "on"):
-                code = (f"import sys, json; sys.path.insert(0, {str(ROOT / 'benchmarks')!r}); "
-                        f"import sweep_cost as b; import birod_ocp; assert birod_ocp.__file__.startswith({str(t)!r}); "
-                        f"print(json.dumps(b.step_cost_child({st!r}, {rep == 0 and st == 'off'!r})))")
-                env = {**os.environ, "PYTHONPATH": str(t), "BIROD_TREE": str(t)}
-                out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
-                                     check=True, cwd=tempfile.gettempdir()).stdout.strip().splitlines()[-1]
-                runs[t, st].append(json.loads(out))
+                runs[t, st].append(_child(t, f"b.step_cost_child({st!r}, {rep == 0 and st == 'off'!r})"))
     print(f"4. one step of the 100-step bimetal sweep vs its Newton solve ({reps} interleaved subprocess runs; "
           f"load average {load0:.2f} before, {os.getloadavg()[0]:.2f} after)")
     print("   | tree | solve.stability | ms per step | Newton ms per step | step / Newton |")

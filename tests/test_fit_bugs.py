@@ -217,6 +217,22 @@ def test_two_runs_with_different_bounds_each_their_own_kkt_check(tmp_path):
     assert dn._kkt(x, lg, lx, free.bounds, held.grad_scale) > 1e3 * spec.kkt_tolerance
 
 
+SWAPPED_POINTS = 40
+
+
+def swapped_points(tmp_path, sigma=None):
+    """(problem, true equilibrium): SWAPPED_POINTS noisy points of the true shape with points 10 and 11 swapped
+    (their unknown positions would run backwards), written to tmp_path/points.csv."""
+    (tmp_path / "truth").mkdir()
+    prob, truth = true_equilibrium(tmp_path / "truth")
+    m = SWAPPED_POINTS
+    P = np.array([sample_outputs(prob.model, truth, np.linspace(0.05, 1.0, m))[c] for c in ("x", "y")]).T
+    P = P + NOISE * np.random.default_rng(4).standard_normal((m, 2))
+    P[[10, 11]] = P[[11, 10]]
+    write_points(tmp_path / "points.csv", P, sigma=sigma)
+    return prob, truth
+
+
 def test_the_fallback_nlp_is_scaled_by_the_last_levenberg_marquardt_chi2(tmp_path, monkeypatch):
     """Two points swapped in the file (test_fit's non-monotone case), sigma estimated: the reduced
     route's projections run backwards, it falls back to the NLP, whose objective chi^2 / n (in units
@@ -225,13 +241,7 @@ def test_the_fallback_nlp_is_scaled_by_the_last_levenberg_marquardt_chi2(tmp_pat
     Levenberg-Marquardt chi^2 (measured here 2.7e-4 of the held stage's, whose points sat at the chord's
     positions); the factor is compared to rounding (1e-12 relative: the same floats). Scaled by the held
     stage's, the NLP took 12 IPOPT iterations to the same optimum, 8 here."""
-    (tmp_path / "truth").mkdir()
-    prob, res = true_equilibrium(tmp_path / "truth")
-    m = 40
-    P = np.array([sample_outputs(prob.model, res, np.linspace(0.05, 1.0, m))[c] for c in ("x", "y")]).T
-    P = P + NOISE * np.random.default_rng(4).standard_normal((m, 2))
-    P[[10, 11]] = P[[11, 10]]
-    write_points(tmp_path / "points.csv", P)
+    prob, res = swapped_points(tmp_path)
     seen = []
 
     class Recorded(DesignNLP):
@@ -262,13 +272,8 @@ def test_the_optimum_check_respects_an_active_ordering_row(tmp_path):
     the row does not hold it would fall, or rise by its curvature only, ~0.01). The error bars are
     the fit's with the row held (the pair's one shared position: 1 / sqrt 2 of a lone point's; they
     were the unconstrained fit's, as if free)."""
-    (tmp_path / "truth").mkdir()
-    prob, truth = true_equilibrium(tmp_path / "truth")
-    m = 40
-    P = np.array([sample_outputs(prob.model, truth, np.linspace(0.05, 1.0, m))[c] for c in ("x", "y")]).T
-    P = P + NOISE * np.random.default_rng(4).standard_normal((m, 2))
-    P[[10, 11]] = P[[11, 10]]
-    write_points(tmp_path / "points.csv", P, sigma=NOISE)
+    prob, truth = swapped_points(tmp_path, sigma=NOISE)
+    m = SWAPPED_POINTS
     res = fit(strip(tmp_path))
     assert res.cost["route"] == "nlp" and "not monotone" in res.cost["route_reason"], res.cost
     assert res.success and res.status == "success", res.message
