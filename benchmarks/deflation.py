@@ -245,7 +245,7 @@ def main() -> None:
             state = "complete" if born.get("complete") else "incomplete: the full frustration path ran"
             index = " -> ".join(str(g["index"]) for g in born["grid"])
             values = ", ".join(f"{g['lam']:.4g}" for g in born["grid"])
-            births = ", ".join(f"{b['born_at']:.4g}" for b in primary)
+            births = ", ".join(f"{b['born_at']:.4g}" if b['born_at'] is not None else "-" for b in primary)
             reached = sum(b["outcome"] == "reached lam = 1" for b in sw if b["secondary"])
             lines += ["", f"{r['scene']}, the born route ({state}): the planar state's index {index} at lam_u = "
                       f"{values}; {len(primary)} crossings switched onto (born at lam_u = {births}), "

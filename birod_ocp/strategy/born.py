@@ -42,9 +42,11 @@ from ..stability.formulation import NotVariational
 from ..stability.index import second_variation
 from .deflation import SAME_BRANCH, normalised_modes
 
-__all__ = ["Arc", "BornBranch", "born_branches"]
+__all__ = ["Arc", "BornBranch", "born_branches", "SWITCH_FAILED", "LANDED_ON_KNOWN"]
 log = logging.getLogger(__name__)
 
+SWITCH_FAILED = "switch not converged"   # a BornBranch's why: no branch met there
+LANDED_ON_KNOWN = "landed on a known root at lam = 1"
 SWITCH_AMPLITUDE = 0.05  # a along the mode (max 1 over the states): the born pair ~ c sqrt(lam - lam*) from x0
 SWITCH_ITER = 15         # Newton iterations of the switch
 SWITCH_STALL = 3         # ... given up after this many without halving max |residual|
@@ -130,7 +132,7 @@ class BornBranch:
     x: np.ndarray | None
     mode: int              # the mode's rank among the unstable ones at lam_k
     lam_k: float           # the grid value where the mode was first unstable
-    lam_born: float        # the switch's lam (the birth lam* to O(a^2))
+    lam_born: float | None  # the switch's lam (the birth lam* to O(a^2)); None where it did not converge
     steps: int             # arclength steps walked
     crossed: int           # the changes of sign det g_V on the walk: an eigenvalue of its own crossed zero
     odd: bool              # its mode is odd under the reflection (its mirror image is the pair's other)
@@ -213,6 +215,11 @@ def _walk(arc: Arc, V, lam: float, tau, target: float = 1.0):
             continue
         row_V, row_lam = tau[:n] / n, tau[n]
         schur = row_lam - row_V @ w  # [[g_V, g_lam], [row_V^T, row_lam]]: its Schur complement
+        if not abs(schur) > 1e-12 * (abs(row_lam) + np.abs(row_V) @ np.abs(w)):  # the border singular there
+            ds *= 0.5
+            if ds < STEP_MIN:
+                return None, step, crossings, "singular bordered system"
+            continue
         zc, ok = zp.copy(), False
         for _ in range(CHORD_ITER):
             g = arc.residual(zc[:n], zc[n])
@@ -350,12 +357,12 @@ def born_branches(hprob, held: dict, lam_name: str, x1, steps: int, signs=None, 
                     break
                 sw = _switch(arc, x_k, lam_k, sign * phi, secant, SWITCH_AMPLITUDE)
             if sw is None:
-                out.append(BornBranch(None, j, lam_first, np.nan, 0, 0, odd, "switch not converged", depth))
+                out.append(BornBranch(None, j, lam_first, None, 0, 0, odd, SWITCH_FAILED, depth))
                 continue
             V, lam_b, tau = sw
             Vt, nsteps, crossings, why = _walk(arc, V, lam_b, tau)
             if Vt is not None and defl is not None and defl.nearest(Vt)[1] <= SAME_BRANCH:
-                why, Vt = "landed on a known root at lam = 1", None
+                why, Vt = LANDED_ON_KNOWN, None
             out.append(BornBranch(Vt, j, lam_first, lam_b, nsteps, len(crossings), odd, why, depth))
             if depth < SECONDARY_DEPTH:
                 for Vc, lam_c, tau_c in crossings:  # where an eigenvalue of its own crossed: its softest mode

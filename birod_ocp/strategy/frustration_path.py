@@ -18,7 +18,7 @@ import numpy as np
 
 from ..result import primal_guess
 from ..stability.index import RHOS
-from .born import born_branches
+from .born import LANDED_ON_KNOWN, SWITCH_FAILED, born_branches
 from .deflation import Branch, DeflationSettings, Search, SearchReport, morse_count, path_index
 from .frustration import FRUSTRATION, frustration_problem
 from .loaded import _guesses
@@ -324,9 +324,11 @@ def near_at(hprob, held, lam_name, lam, res):
 def _born_route(problem, p, settings: DeflationSettings, report: SearchReport, search: "Search") -> bool:
     """The frustrated birod's branches by the born route (strategy/born.py): the cold start at the
     scene (the trivial branch at lam_u = 1), the branches born on it switched onto and walked there,
-    each solved on the scene's NLP and its mirror image solved. Whether the route is complete in its
-    own terms: the cold start's index rose along the path one crossing at a time from 0, every born
-    branch reached lam_u = 1 without an eigenvalue of its own crossing zero, and the Morse count is
+    each solved on the scene's NLP (with the scene's error estimate) and its mirror image solved.
+    Whether the route is complete in its own terms: the cold start's index rose along the path from 0
+    by at most one per (refined) grid step, every crossing's branch reached lam_u = 1 as a new
+    equilibrium, every secondary switch (where an eigenvalue of a born branch crossed zero) either
+    met no pair or reached lam_u = 1, the user's starts found nothing else, and the Morse count is
     consistent; else the caller runs the full frustration path (_frustration_path)."""
     if settings.load_steps < 1:
         return False
@@ -343,22 +345,28 @@ def _born_route(problem, p, settings: DeflationSettings, report: SearchReport, s
     born, grid = born_branches(fprob, held, FRUSTRATION, first.raw["x"], settings.load_steps, search.signs,
                                search.defl)
     report.born = {"grid": [{"lam": lam, "index": idx} for lam, idx in grid],
-                   "branches": [b.row() for b in born]}
-    complete = bool(grid) and grid[0][1] == 0 and grid[-1][1] == search.branches[0].index
+                   "branches": [b.row() for b in born], "complete": False}
+    rises = [b[1] - a[1] for a, b in zip(grid, grid[1:])]
+    complete = bool(grid) and grid[0][1] == 0 and grid[-1][1] == search.branches[0].index and \
+        all(0 <= r <= 1 for r in rises)
     tr = problem.solver.tr
     for b in born:
         if not search.budget_left():  # max_branches (or max_starts) reached: reported (report.stopped_by)
             complete = False
             break
-        name = f"frustration path: born at {FRUSTRATION} = {b.lam_born:.4g} (mode {b.mode} at {b.lam_k:.3g})"
-        if b.depth:
-            name = f"frustration path: born at {FRUSTRATION} = {b.lam_born:.4g} on a born branch"
+        born_at = f"born at {FRUSTRATION} = {b.lam_born:.4g}" if b.lam_born is not None else \
+            f"a switch at {FRUSTRATION} = {b.lam_k:.4g}"
+        where = "on a born branch" if b.depth else f"(mode {b.mode} at {b.lam_k:.3g})"
+        name = f"frustration path: {born_at} {where}"
         if b.x is None:
-            report.load_path.append({"path": "frustration", "load": 1.0, "start": name, "outcome": "lost",
-                                     "iterations": b.steps, "reason": b.why})
-            # (where an eigenvalue of a born branch crossed zero with no pair born, as Fig. 15's 1-oscillating
-            # states' past lam_u ~ 0.9, a secondary switch meets nothing or its own branch again: searched)
-            complete = complete and b.depth > 0
+            # where an eigenvalue of a born branch crossed zero with no pair born (Fig. 15's 1-oscillating
+            # states' near lam_u = 0.9) a secondary switch meets nothing: searched, no pair; a pair met and
+            # then lost on its walk (or a primary lost) leaves the route incomplete
+            no_pair = b.depth > 0 and b.why in (SWITCH_FAILED, LANDED_ON_KNOWN)
+            report.load_path.append({"path": "frustration", "load": 1.0, "start": name,
+                                     "outcome": "no pair" if no_pair else "lost", "iterations": b.steps,
+                                     "reason": b.why})
+            complete = complete and no_pair
             continue
         res = search.solve(primal_guess(b.x, tr.nv, tr.ng))
         out = search.accept(res, name, 0)
@@ -366,8 +374,10 @@ def _born_route(problem, p, settings: DeflationSettings, report: SearchReport, s
                                  "outcome": "continued" if out == "new branch" else "lost",
                                  "iterations": res.iterations, "reason": out})
         complete = complete and (out == "new branch" or b.depth > 0)
-        if out == "new branch" and b.odd:
-            complete = search.mirror(search.branches[-1]) == "new branch" and complete
+        if out == "new branch":  # its image (an odd mode's pair; a secondary's where the scene is symmetric)
+            mirrored = search.mirror(search.branches[-1])
+            if b.odd:
+                complete = complete and mirrored == "new branch"
     n = len(search.branches)
     _guesses(problem, p, settings, search)  # the user's guess files (and the model's guess, off the roots)
     complete = complete and len(search.branches) == n  # a start found what the route missed: the full path
@@ -375,18 +385,22 @@ def _born_route(problem, p, settings: DeflationSettings, report: SearchReport, s
 
 
 def search_unloaded(problem, p, settings: DeflationSettings, report: SearchReport, progress) -> list:
-    search = Search(problem, p, settings, report, progress=progress)
-    if _born_route(problem, p, settings, report, search):
-        report.born["complete"] = True
+    estimate = problem.scene.data["solve"]["estimate"]
+    # the route's branches are announced (progress) once it is complete: where it is not, the full path finds
+    # them again
+    search = Search(problem, p, settings, report, estimate=estimate)
+    done = _born_route(problem, p, settings, report, search)
+    if done or (report.born is not None and not search.budget_left()):  # (a budget reached: the path would too)
+        if report.born is not None:
+            report.born["complete"] = done
+        for b in search.branches if progress is not None else ():
+            progress(b)
         report.count = morse_count(search.branches)
         return search.branches
-    if report.born is not None and not search.budget_left():  # a budget reached (reported): the full path would too
-        report.born["complete"] = False
-        report.count = morse_count(search.branches)
-        return search.branches
-    if report.born is not None:  # the born route's own record, kept apart (its starts spend no budget of the path's)
-        report.born.update(complete=False, starts=report.starts, load_path=report.load_path, first=report.first)
-        report.starts, report.load_path, report.first = [], [], None
+    if report.born is not None:  # the born route's own record, kept apart; its starts count against max_starts
+        report.born.update(load_path=report.load_path, first=report.first)
+        report.load_path = []
+    report.first = None  # the full path's cold start is one of its starts
     search = Search(problem, p, settings, report, progress=progress)  # the full path, from nothing
     path = _frustration_path(problem, p, settings, report)
     if path is not None:  # the branches followed from small loads, on the scene's own NLP
