@@ -4,8 +4,9 @@
     python benchmarks/deflation.py [--reps 3] [--multistart 200]
 
 For each scene: N (the equilibria deflation finds), the starts it spent and how many failed,
-its wall time against one cold solve of the same built Problem (`Problem.solve()` without a
-guess: the cold start a user's `birod solve` runs, median of --reps) and the issue's budget
+its wall time against one cold solve of the same built Problem as `birod solve` runs it
+(`Problem.solve_scene_settings()`: the scene's solve block, its error estimate -- halving by
+default -- included, as every equilibrium the search reports carries it; median of --reps) and the issue's budget
 3 (N + 1) cold solves. The ratio is the median over --reps fresh builds of the scene (each: its
 cold solve, then the whole search, everything included: index, modes, confirmations, the scene's
 error estimate of each branch), timed without a profiler; a separate profiled run gives the
@@ -71,10 +72,12 @@ def column(c: float, bend: str = "0.01") -> Problem:
 
 
 def cold_time(prob, reps: int) -> float:
+    """One cold solve as `birod solve` runs it (Problem.solve_scene_settings: the scene's solve block,
+    its error estimate included, as each equilibrium the search reports carries it), median of reps."""
     times = []
     for _ in range(reps):
         t0 = time.perf_counter()
-        prob.solve()
+        prob.solve_scene_settings()
         times.append(time.perf_counter() - t0)
     return statistics.median(times)
 
