@@ -95,6 +95,10 @@ def test_fig15_by_the_born_route_alone_is_the_analytic_set_with_its_indices(fig1
     assert len(primary) == 6 and all(r["outcome"] == "reached lam = 1" for r in primary)
     assert all(b.found_by.startswith(("cold start", "frustration path: born", "mirror image")) for b in branches)
     assert len(branches) == 13 and report.count["consistent"]
+    # every state, the cold start included, carries the error estimate the scene asks for (halving by
+    # default), as a `birod solve` of it would
+    assert prob.scene.data["solve"]["estimate"] == "halving"
+    assert {b.result.error_estimate_method for b in branches} == {"halving"}
     R = mirror_signs(prob)
     d = Deflation(2.0, 1.0)
     for b in analytic:

@@ -102,26 +102,29 @@ class Arc:
     def converged(self, g) -> bool:
         return bool(np.all(np.isfinite(g)) and np.max(np.abs(g)) <= self.tol)
 
-    def softest_mode(self, V, lam: float):
-        """The mode of V's eigenvalue nearest zero (normalised as normalised_modes), or None."""
+    def _variation(self, V, lam: float, stable: int):
+        """(stability block with its 'modes', the index + `stable` lowest modes normalised as
+        normalised_modes) of V at lam (stability/index.py's second variation), or (None, [])."""
         try:
-            st = second_variation(formulation(self.tr), V, self.p(lam), 2, 0.0, modes=True)
-        except (NotVariational, ArithmeticError, RuntimeError):
-            return None
-        st["modes"] = st.pop("_modes")
-        modes = normalised_modes(self.problem, st, 2)
-        vals = np.asarray(st["lowest_eigenvalues"][: len(modes)], float)
-        return modes[int(np.argmin(np.abs(vals)))] if modes else None
-
-    def unstable_modes(self, V, lam: float) -> tuple[int | None, list]:
-        """(index, its unstable modes as perturbations of V normalised to max 1 over the states)."""
-        try:
-            st = second_variation(formulation(self.tr), V, self.p(lam), 1, 0.0, modes=True)
+            st = second_variation(formulation(self.tr), V, self.p(lam), stable, 0.0, modes=True)
         except (NotVariational, ArithmeticError, RuntimeError) as exc:
             log.debug("no index at lam = %.4g: %s", lam, exc)
             return None, []
         st["modes"] = st.pop("_modes")
-        return st["index"], normalised_modes(self.problem, st, 0)[: st["index"]]
+        return st, normalised_modes(self.problem, st, stable)
+
+    def softest_mode(self, V, lam: float):
+        """The mode of V's eigenvalue nearest zero (normalised as normalised_modes), or None."""
+        st, modes = self._variation(V, lam, 2)
+        if not modes:
+            return None
+        vals = np.asarray(st["lowest_eigenvalues"][: len(modes)], float)
+        return modes[int(np.argmin(np.abs(vals)))]
+
+    def unstable_modes(self, V, lam: float) -> tuple[int | None, list]:
+        """(index, its unstable modes as perturbations of V normalised to max 1 over the states)."""
+        st, modes = self._variation(V, lam, 1)
+        return (None, []) if st is None else (st["index"], modes[: st["index"]])
 
 
 @dataclass

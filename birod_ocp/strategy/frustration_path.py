@@ -64,13 +64,10 @@ WALK_HALVINGS = 8    # a walk gives up where its step fell below 2^-8 of the spa
 WALK_RESUME = 4.0
 
 
-def _frustration_path(problem, p, settings, report):
+def _frustration_path(problem, p, settings, report, fprob):
     """Branches of an unloaded scene followed from the unfrustrated birod (_path on lam_u of
-    strategy/frustration.py: intrinsic curvatures and growth stretches times lam_u), or None
-    when the scene has neither."""
-    if settings.load_steps < 1:
-        return None
-    fprob = frustration_problem(problem)
+    strategy/frustration.py's NLP `fprob`: intrinsic curvatures and growth stretches times lam_u),
+    or None without one (no frustration, or no path: solve.deflation.load_steps 0)."""
     if fprob is None:
         return None
     held = dict(zip(problem.bvp.p_names, problem.parameters(p)))
@@ -321,7 +318,7 @@ def near_at(hprob, held, lam_name, lam, res):
     return _solve_from(hprob, held, lam_name, lam, res.raw["x"])
 
 
-def _born_route(problem, p, settings: DeflationSettings, report: SearchReport, search: "Search") -> bool:
+def _born_route(problem, p, settings: DeflationSettings, report: SearchReport, search: "Search", fprob) -> bool:
     """The frustrated birod's branches by the born route (strategy/born.py): the cold start at the
     scene (the trivial branch at lam_u = 1), the branches born on it switched onto and walked there,
     each solved on the scene's NLP (with the scene's error estimate) and its mirror image solved.
@@ -329,13 +326,11 @@ def _born_route(problem, p, settings: DeflationSettings, report: SearchReport, s
     by at most one per (refined) grid step, every crossing's branch reached lam_u = 1 as a new
     equilibrium, every secondary switch (where an eigenvalue of a born branch crossed zero) either
     met no pair or reached lam_u = 1, the user's starts found nothing else, and the Morse count is
-    consistent; else the caller runs the full frustration path (_frustration_path)."""
-    if settings.load_steps < 1:
-        return False
-    fprob = frustration_problem(problem)
+    consistent; else the caller runs the full frustration path (_frustration_path). fprob: the
+    frustration NLP (None: no route)."""
     if fprob is None:
         return False
-    first = problem.solve(p, rescale=False)
+    first = search.solve()  # cold, with the scene's error estimate (as every state the route reports)
     outcome = search.accept(first, "cold start", 0)
     report.first = {"start": "cold start", "outcome": outcome, "iterations": first.iterations,
                     "reason": first.status}
@@ -388,8 +383,10 @@ def search_unloaded(problem, p, settings: DeflationSettings, report: SearchRepor
     estimate = problem.scene.data["solve"]["estimate"]
     # the route's branches are announced (progress) once it is complete: where it is not, the full path finds
     # them again
+    # one frustration NLP for both routes (a Problem build), none without a path to walk
+    fprob = frustration_problem(problem) if settings.load_steps >= 1 else None
     search = Search(problem, p, settings, report, estimate=estimate)
-    done = _born_route(problem, p, settings, report, search)
+    done = _born_route(problem, p, settings, report, search, fprob)
     if done or (report.born is not None and not search.budget_left()):  # (a budget reached: the path would too)
         if report.born is not None:
             report.born["complete"] = done
@@ -401,15 +398,17 @@ def search_unloaded(problem, p, settings: DeflationSettings, report: SearchRepor
         report.born.update(load_path=report.load_path, first=report.first)
         report.load_path = []
     report.first = None  # the full path's cold start is one of its starts
+    # the route's cold start (solved, not searched: the full path's own cold start is that solve)
+    cold = search.branches[0].result if search.branches and search.branches[0].found_by == "cold start" else None
     search = Search(problem, p, settings, report, progress=progress)  # the full path, from nothing
-    path = _frustration_path(problem, p, settings, report)
+    path = _frustration_path(problem, p, settings, report, fprob)
     if path is not None:  # the branches followed from small loads, on the scene's own NLP
         for b in path:
             x = primal_guess(b.result.raw["x"], problem.solver.tr.nv, problem.solver.tr.ng)
             search.accept(problem.solve(p, guess=x, rescale=False), b.found_by, b.deflations)
     followed = len(search.branches)  # these came by the load path, which searched their unstable modes
     if search.budget_left():  # the cold start (load continuation, homotopy) counts as a start
-        first = problem.solve(p, rescale=False)
+        first = cold if cold is not None else problem.solve(p, rescale=False)
         outcome = search.accept(first, "cold start", 0)
         report.starts.append({"start": "cold start", "outcome": outcome, "iterations": first.iterations,
                               "reason": first.status})
@@ -427,7 +426,7 @@ def search_unloaded(problem, p, settings: DeflationSettings, report: SearchRepor
         done += 1
     estimate = problem.scene.data["solve"]["estimate"]
     for b in search.branches:  # each branch's result as a solve from it reports it (the scene's estimate)
-        if estimate != "defect":
+        if estimate != "defect" and b.result.error_estimate_method != estimate:
             again = problem.solve(p, guess=b.result, estimate=estimate, rescale=False)
             if again.success:
                 b.result = again if again.stability is not None else problem.assess_stability(again)
