@@ -54,7 +54,6 @@ import numpy as np
 from scipy.sparse.linalg import splu
 
 from ..continuation.control import STEP_FLOOR, corrector_ratio
-from ..continuation.path import parameter_derivative
 from ..result import warm_guess
 from ..errors import did_you_mean
 from ..strategy.deflation import SAME_BRANCH, DeflationSettings, Search, SearchReport
@@ -108,7 +107,6 @@ class DeflatedSweep(Sweep):
         self.searches: list[dict] = []  # per parameter: starts tried, failed, new branches, stopped by
         self.next_id, self.k = 0, 0
         self.probed = 0  # probes run so far: the position in the rotating list (probes.py)
-        self.g_lam = parameter_derivative(self.problem.solver.tr, self.path.index)  # the tangent's right side
 
     # -- checkpoint state -------------------------------------------------------------------------
     def _state(self):
@@ -172,17 +170,16 @@ class DeflatedSweep(Sweep):
 
     def _predict(self, t: Track, lam: float) -> tuple[np.ndarray, bool]:
         """(predicted point, whether it is a prediction: the secant, else the tangent -G_V^-1 g_lam).
-        The tangent (a branch's first step) takes G_V from the Newton system's buffer and g_lam from
-        parameter_derivative: ~1.3 ms a branch, about the Newton iteration it saves. path.jacobians'
-        dg/dV and dg/dP as CasADi DMs cost 2.5 ms a branch and 13 ms (column) to 19 ms (arch) to
-        build at the sweep's first step: 0.25 to 0.4 B, what made that step cost 1.5 to 1.7 B."""
+        The tangent (a branch's first step) takes G_V and g_lam from path.jacobians (the Newton
+        system's buffer and parameter_derivative: ~1.3 ms a branch, about the Newton iteration it
+        saves; through CasADi DMs, as before, 2.5 ms a branch and 13-19 ms to build at the sweep's
+        first step: 0.25 to 0.4 B, what made that step cost 1.5 to 1.7 B)."""
         x = np.asarray(t.raw["x"], float)
         if t.prev_x is not None and t.prev_lam != t.lam:
             return self.path.clip(x + (lam - t.lam) / (t.lam - t.prev_lam) * (x - t.prev_x)), True
-        P = self.path.p_vector(t.lam)
         try:
-            GV, _ = self.problem.solver.newton.jacobian(x, P)
-            dx = -splu(GV, permc_spec="NATURAL").solve(np.asarray(self.g_lam(x, P), float).ravel())  # probes' order
+            GV, g_lam = self.path.jacobians(x, t.lam)
+            dx = -splu(GV, permc_spec="NATURAL").solve(g_lam)  # probes' order
         except (RuntimeError, ValueError):  # G_V singular (at a fold or branch point): the last point
             return x, False
         return (self.path.clip(x + (lam - t.lam) * dx), True) if np.all(np.isfinite(dx)) else (x, False)
